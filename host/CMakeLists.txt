@@ -1,0 +1,11 @@
+# walkscan::host — the CPU pipeline: readers and writers, grid, surfaces, navigation graph, routes, digital human, gait.
+# No Vulkan, no ImGui. Each room lists its own sources in <room>/sources.cmake.
+add_library(walkscan_host STATIC)
+add_library(walkscan::host ALIAS walkscan_host)
+
+include(core/sources.cmake)
+
+target_include_directories(walkscan_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/generated)
+target_link_libraries(walkscan_host
+    PUBLIC glm::glm nlohmann_json::nlohmann_json Threads::Threads TBB::tbb
+    PRIVATE walkscan::warnings)

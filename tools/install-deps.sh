@@ -1,0 +1,36 @@
+#!/usr/bin/env bash
+# Installs walkscan's build and test dependencies from the Debian 12 package archive, and nothing else.
+# Idempotent: when every package is present it prints so and changes nothing.
+set -euo pipefail
+
+PACKAGES=(
+    cmake g++ make pkg-config git
+    libopenvdb-dev libnanovdb-dev libtbb-dev libblosc-dev libboost-iostreams-dev zlib1g-dev
+    libvulkan-dev mesa-vulkan-drivers vulkan-validationlayers vulkan-tools
+    glslang-tools glslang-dev spirv-tools
+    libglfw3-dev libglm-dev libimgui-dev libeigen3-dev
+    nlohmann-json3-dev
+    libgtest-dev libgmock-dev
+    libembree-dev
+    xvfb xauth
+)
+
+missing=()
+for p in "${PACKAGES[@]}"; do
+    if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+        missing+=("$p")
+    fi
+done
+
+if [ ${#missing[@]} -eq 0 ]; then
+    echo "install-deps: all ${#PACKAGES[@]} packages present, nothing to do"
+    exit 0
+fi
+
+echo "install-deps: installing ${#missing[@]} missing packages: ${missing[*]}"
+SUDO=""
+if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
+export DEBIAN_FRONTEND=noninteractive
+$SUDO apt-get update -qq
+$SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
+echo "install-deps: done"

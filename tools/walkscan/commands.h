@@ -1,0 +1,20 @@
+#pragma once
+// The walkscan subcommands. Each lives in its own cmd_<name>.cpp and is listed once in main.cpp.
+
+#include <span>
+#include <string>
+
+namespace cli {
+
+using CommandFn = int (*)(std::span<const std::string> args);
+
+struct CommandEntry {
+    const char* name;
+    const char* summary;
+    CommandFn run;
+};
+
+int cmdInfo(std::span<const std::string> args);
+int cmdDemo(std::span<const std::string> args);
+
+} // namespace cli

@@ -1,0 +1,58 @@
+// walkscan: scans of buildings to walkable models, and digital humans walking through them.
+#include "commands.h"
+#include "cli.h"
+
+#include "walkscan/version.h"
+
+#include <cstring>
+#include <iostream>
+#include <string>
+#include <vector>
+
+namespace {
+
+const cli::CommandEntry COMMANDS[] = {
+    {"info", "devices, limits and library versions", cli::cmdInfo},
+    {"demo", "the main job on the built-in default scene", cli::cmdDemo},
+};
+
+void printUsage(std::ostream& os) {
+    os << "usage: walkscan [--version] [--help] <command> [options]\n\ncommands:\n";
+    for (const auto& c : COMMANDS) {
+        os << "  " << c.name << std::string(12 - std::strlen(c.name), ' ') << c.summary << "\n";
+    }
+    os << "\n'walkscan <command> --help' describes a command.\n"
+          "exit codes: 0 success, 1 runtime failure, 2 bad usage or bad input\n";
+}
+
+} // namespace
+
+int main(int argc, char** argv) {
+    std::vector<std::string> args(argv + 1, argv + argc);
+    if (args.empty()) {
+        printUsage(std::cerr);
+        return cli::EXIT_USAGE;
+    }
+    if (args[0] == "--help" || args[0] == "-h" || args[0] == "help") {
+        printUsage(std::cout);
+        return cli::EXIT_OK;
+    }
+    if (args[0] == "--version") {
+        std::cout << "walkscan " << WALKSCAN_VERSION << "\n";
+        return cli::EXIT_OK;
+    }
+    for (const auto& c : COMMANDS) {
+        if (args[0] == c.name) {
+            try {
+                return c.run(std::span<const std::string>(args).subspan(1));
+            } catch (const std::exception& e) {
+                // A last line of defence: module boundaries should already turn exceptions into errors.
+                std::cerr << "walkscan " << c.name << ": error: " << e.what() << "\n";
+                return cli::EXIT_RUNTIME;
+            }
+        }
+    }
+    std::cerr << "walkscan: error: unknown command '" << args[0] << "'\n";
+    printUsage(std::cerr);
+    return cli::EXIT_USAGE;
+}
