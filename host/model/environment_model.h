@@ -1,0 +1,39 @@
+#pragma once
+// The environment model A1–A2 as the pipeline builds it: down-sampled points with oriented normals, walk-surface
+// flags and walk surfaces. Immutable once built; the navigation graph is built from it and stored beside it.
+
+#include <glm/vec3.hpp>
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace host {
+
+/// One walk surface grown from walk-surface points (a floor, a stair tread, a landing, a table top).
+struct WalkSurface {
+    int32_t id = -1;
+    double area = 0;           ///< m², from the occupied voxel footprint
+    float zMin = 0, zMax = 0;  ///< local height range (metres)
+    uint32_t pointCount = 0;
+    glm::vec3 centroid{0.f};   ///< local
+};
+
+struct EnvironmentModel {
+    glm::dvec3 origin{0.0};              ///< world = origin + local (metres)
+    double voxelSize = 0;                ///< metres
+    glm::dvec3 gridOrigin{0.0};          ///< world position of the voxel grid's (0,0,0) corner (see design note)
+    std::vector<glm::vec3> points;       ///< voxel centroids, local (metres)
+    std::vector<glm::vec3> normals;      ///< unit, oriented
+    std::vector<uint8_t> isWalk;         ///< 1 where the normal is within maxSlope of +Z
+    std::vector<int32_t> surfaceId;      ///< index into surfaces, or -1
+    std::vector<WalkSurface> surfaces;
+    std::vector<glm::dvec3> scannerOrigins;  ///< world
+    double maxSlopeDeg = 20;             ///< walk-surface angle threshold used (degrees)
+    double normalRadius = 0;             ///< metres
+    std::string device;                  ///< "cpu" or the Vulkan device name that built it
+
+    size_t size() const { return points.size(); }
+};
+
+} // namespace host
