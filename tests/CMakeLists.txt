@@ -33,3 +33,6 @@ walkscan_add_test(test_cli SOURCES tools/test_cli.cpp LIBS walkscan::cli)
 add_test(NAME cli.version COMMAND walkscan --version)
 add_test(NAME cli.unknown_command COMMAND walkscan frobnicate)
 set_tests_properties(cli.unknown_command PROPERTIES WILL_FAIL TRUE)
+
+# Navigation graph: analytic buildings (tests/support/synthetic_model.h) against their truth; storage; bad input.
+walkscan_add_test(test_navgraph SOURCES host/navgraph/test_navgraph.cpp LIBS walkscan::host)

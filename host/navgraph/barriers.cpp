@@ -1,0 +1,313 @@
+// Barriers on the height field: floor barriers and steps (height jumps), steep slopes, and narrow passages.
+#include "navgraph/graph_build.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <unordered_map>
+
+namespace host::navgraph_detail {
+namespace {
+
+struct Jump {
+    uint32_t low, high;  // spans on either side
+    int dir;             // direction from low to high
+    bool isHigh;         // beyond the step height (no link)
+};
+
+struct UnionFind {
+    std::vector<uint32_t> parent;
+    explicit UnionFind(size_t n) : parent(n) { std::iota(parent.begin(), parent.end(), 0u); }
+    uint32_t find(uint32_t a) {
+        while (parent[a] != a) a = parent[a] = parent[parent[a]];
+        return a;
+    }
+    void unite(uint32_t a, uint32_t b) { parent[find(a)] = find(b); }
+};
+
+float median(std::vector<float> v) {
+    if (v.empty()) return 0;
+    std::nth_element(v.begin(), v.begin() + std::ptrdiff_t(v.size() / 2), v.end());
+    return v[v.size() / 2];
+}
+
+/// Height of a jump measured a few cells away on either side, so that a column averaging both sides of the edge
+/// does not halve it: the highest surface on the high side minus the lowest on the low side.
+float jumpHeight(const LayerField& f, const Jump& j, int reach) {
+    float lowZ = f.z[j.low], highZ = f.z[j.high];
+    int64_t s = j.low;
+    for (int k = 0; k < reach && s >= 0; ++k) {
+        s = f.neighbour(uint32_t(s), (j.dir + 4) % 8);
+        if (s >= 0 && !f.blocked[size_t(s)]) lowZ = std::min(lowZ, f.z[size_t(s)]);
+    }
+    s = j.high;
+    for (int k = 0; k < reach && s >= 0; ++k) {
+        s = f.neighbour(uint32_t(s), j.dir);
+        if (s >= 0 && !f.blocked[size_t(s)]) highZ = std::max(highZ, f.z[size_t(s)]);
+    }
+    return highZ - lowZ;
+}
+
+void addJumpBarriers(const NavGraphConfig& cfg, const LayerField& f, const std::vector<uint8_t>& mask,
+                     BarrierSet& out) {
+    const float detect = float(0.5 * cfg.barrierMinHeight);
+    const float step = float(cfg.stepHeight), highMax = float(cfg.highStepMax);
+    std::vector<Jump> jumps;
+    for (uint32_t s = 0; s < f.spanCount(); ++s) {
+        if (!mask[s]) continue;
+        for (int d = 0; d < 4; d += 2) {
+            int64_t nb = f.neighbour(s, d);
+            if (nb >= 0) {
+                if (!mask[size_t(nb)]) continue;
+                float j = f.jump(s, uint32_t(nb), d);
+                if (std::abs(j) < detect) continue;
+                if (j > 0) jumps.push_back({s, uint32_t(nb), d, false});
+                else jumps.push_back({uint32_t(nb), s, d + 4, false});
+                continue;
+            }
+            // No link: is there a free surface beyond the step height but low enough to be a step?
+            int x = f.cx(s) + DX[size_t(d)], y = f.cy(s) + DY[size_t(d)];
+            if (x >= f.nx || y >= f.ny) continue;
+            size_t c = size_t(y) * size_t(f.nx) + size_t(x);
+            for (uint32_t t = f.cellStart[c]; t < f.cellStart[c + 1]; ++t) {
+                float dz = f.z[t] - f.z[s];
+                if (!mask[t] || std::abs(dz) <= step || std::abs(dz) > highMax) continue;
+                if (dz > 0) jumps.push_back({s, t, d, true});
+                else jumps.push_back({t, s, d + 4, true});
+                break;
+            }
+        }
+    }
+    if (jumps.empty()) return;
+
+    // Jumps closer than mergeDist on similar ground are one barrier (both edges of a threshold strip, a cable).
+    const double mergeDist = 0.15;
+    const int R = std::max(1, int(std::ceil(mergeDist / f.cell)));
+    std::unordered_map<uint32_t, std::vector<uint32_t>> byColumn;
+    for (uint32_t i = 0; i < jumps.size(); ++i) byColumn[f.column[jumps[i].low]].push_back(i);
+    UnionFind uf(jumps.size());
+    for (uint32_t i = 0; i < jumps.size(); ++i) {
+        const int x = f.cx(jumps[i].low), y = f.cy(jumps[i].low);
+        for (int yy = std::max(0, y - R); yy <= std::min(f.ny - 1, y + R); ++yy) {
+            for (int xx = std::max(0, x - R); xx <= std::min(f.nx - 1, x + R); ++xx) {
+                auto it = byColumn.find(uint32_t(yy) * uint32_t(f.nx) + uint32_t(xx));
+                if (it == byColumn.end()) continue;
+                for (uint32_t k : it->second) {
+                    if (k <= i || jumps[k].isHigh != jumps[i].isHigh) continue;
+                    if (std::abs(f.z[jumps[k].low] - f.z[jumps[i].low]) > 0.5f * step) continue;
+                    uf.unite(i, k);
+                }
+            }
+        }
+    }
+    std::unordered_map<uint32_t, std::vector<uint32_t>> clusters;
+    for (uint32_t i = 0; i < jumps.size(); ++i) clusters[uf.find(i)].push_back(i);
+    std::vector<std::vector<uint32_t>> ordered;
+    for (auto& [root, members] : clusters) ordered.push_back(std::move(members));
+    std::sort(ordered.begin(), ordered.end(), [](const auto& a, const auto& b) { return a.front() < b.front(); });
+
+    const int reach = std::max(2, int(std::ceil(0.06 / f.cell)));
+    for (const auto& members : ordered) {
+        std::vector<float> heights, lows;
+        glm::vec2 sum(0.f), lo(1e30f), hi(-1e30f);
+        for (uint32_t i : members) {
+            heights.push_back(jumps[i].isHigh ? f.z[jumps[i].high] - f.z[jumps[i].low] : jumpHeight(f, jumps[i], reach));
+            lows.push_back(f.z[jumps[i].low]);
+            glm::vec2 mid = 0.5f * (f.centre(jumps[i].low) + f.centre(jumps[i].high));
+            sum += mid;
+            lo = glm::min(lo, mid);
+            hi = glm::max(hi, mid);
+        }
+        const float h = median(heights);
+        Barrier b;
+        if (h < float(cfg.barrierMinHeight)) continue;
+        b.kind = h > step ? BarrierKind::HighStep : BarrierKind::SmallBarrier;
+        b.value = h;
+        b.position = glm::vec3(sum / float(members.size()), median(lows));
+        b.extent = glm::length(hi - lo) + float(f.cell);
+        const int32_t id = int32_t(out.barriers.size());
+        out.barriers.push_back(b);
+        if (b.kind == BarrierKind::SmallBarrier)
+            for (uint32_t i : members) {
+                if (out.tag[jumps[i].low] < 0) out.tag[jumps[i].low] = id;
+                if (out.tag[jumps[i].high] < 0) out.tag[jumps[i].high] = id;
+            }
+    }
+}
+
+void addSlopeBarriers(const NavGraphConfig& cfg, const LayerField& f, const std::vector<uint8_t>& mask,
+                      BarrierSet& out) {
+    const float limit = float(std::tan(cfg.slopeLimit));
+    auto steep = [&](uint32_t s) { return mask[s] && glm::length(f.grad[s]) > limit; };
+    std::vector<uint8_t> seen(f.spanCount(), 0);
+    std::vector<uint32_t> members, stack;
+    for (uint32_t s0 = 0; s0 < f.spanCount(); ++s0) {
+        if (seen[s0] || !steep(s0)) continue;
+        members.clear();
+        stack.assign(1, s0);
+        seen[s0] = 1;
+        while (!stack.empty()) {
+            uint32_t s = stack.back();
+            stack.pop_back();
+            members.push_back(s);
+            for (int d = 0; d < 8; ++d) {
+                int64_t nb = f.neighbour(s, d);
+                if (nb < 0 || seen[size_t(nb)] || !steep(uint32_t(nb))) continue;
+                seen[size_t(nb)] = 1;
+                stack.push_back(uint32_t(nb));
+            }
+        }
+        if (double(members.size()) * f.cell * f.cell < cfg.slopeMinArea) continue;
+        std::vector<float> angles;
+        glm::vec3 sum(0.f);
+        glm::vec2 lo(1e30f), hi(-1e30f);
+        for (uint32_t s : members) {
+            angles.push_back(std::atan(glm::length(f.grad[s])));
+            sum += glm::vec3(f.centre(s), f.z[s]);
+            lo = glm::min(lo, f.centre(s));
+            hi = glm::max(hi, f.centre(s));
+        }
+        Barrier b;
+        b.kind = BarrierKind::SteepSlope;
+        b.value = median(angles);
+        b.position = sum / float(members.size());
+        b.extent = glm::length(hi - lo) + float(f.cell);
+        const int32_t id = int32_t(out.barriers.size());
+        out.barriers.push_back(b);
+        for (uint32_t s : members)
+            if (out.tag[s] < 0) out.tag[s] = id;
+    }
+}
+
+/// Narrow passages: stretches of the medial ridge of the clearance where a body of the width limit does not fit,
+/// that join the space where it does fit at two ends (a corner's ridge touches it at one end only).
+void addPassageBarriers(const NavGraphConfig& cfg, const LayerField& f, const std::vector<uint8_t>& mask,
+                        double minRadius, BarrierSet& out) {
+    const size_t spans = f.spanCount();
+    const float half = float(0.5 * cfg.minPassageWidth);
+    const float cell = float(f.cell);
+    auto wide = [&](size_t s) { return mask[s] && f.clearance[s] >= half; };
+    // Ridge spans: clearance not below either neighbour of some opposite pair and clearly above one of them.
+    std::vector<float> width(spans, 0.f);
+    std::vector<uint8_t> ridge(spans, 0);
+    for (uint32_t s = 0; s < spans; ++s) {
+        if (!mask[s] || f.clearance[s] >= half || f.clearance[s] < float(minRadius)) continue;
+        const float r = f.clearance[s];
+        for (int d = 0; d < 4; ++d) {
+            int64_t n1 = f.neighbour(s, d), n2 = f.neighbour(s, d + 4);
+            float r1 = n1 >= 0 ? f.clearance[size_t(n1)] : 0.f, r2 = n2 >= 0 ? f.clearance[size_t(n2)] : 0.f;
+            const float len = (d & 1) ? cell * 1.41421356f : cell;
+            if (r < r1 - 0.1f * cell || r < r2 - 0.1f * cell || r < std::min(r1, r2) + 0.5f * len) continue;
+            // Width across: the widest pair among the nearest obstacle points of the span and its two neighbours.
+            glm::vec2 p0 = f.site[s], p1 = n1 >= 0 ? f.site[size_t(n1)] : p0, p2 = n2 >= 0 ? f.site[size_t(n2)] : p0;
+            float wdt = std::max({glm::length(p0 - p1), glm::length(p0 - p2), glm::length(p1 - p2)});
+            wdt = std::clamp(wdt, 2.f * r, 2.f * r + 2.f * cell);
+            ridge[s] = 1;
+            width[s] = std::max(width[s], wdt);
+        }
+    }
+    // Labels of the wide space.
+    std::vector<int32_t> wideLabel(spans, -1);
+    std::vector<uint32_t> stack;
+    int32_t wideCount = 0;
+    for (uint32_t s0 = 0; s0 < spans; ++s0) {
+        if (!wide(s0) || wideLabel[s0] >= 0) continue;
+        wideLabel[s0] = wideCount;
+        stack.assign(1, s0);
+        while (!stack.empty()) {
+            uint32_t s = stack.back();
+            stack.pop_back();
+            for (int d = 0; d < 8; ++d) {
+                int64_t nb = f.neighbour(s, d);
+                if (nb < 0 || !wide(size_t(nb)) || wideLabel[size_t(nb)] >= 0) continue;
+                wideLabel[size_t(nb)] = wideCount;
+                stack.push_back(uint32_t(nb));
+            }
+        }
+        ++wideCount;
+    }
+    // Ridge components and where they touch the wide space (within a few cells through narrow free space).
+    const int depth = 3;
+    std::vector<uint8_t> seen(spans, 0);
+    std::vector<uint32_t> comp, frontier, next;
+    std::vector<uint32_t> touched(spans, 0);
+    uint32_t stampId = 0;
+    for (uint32_t s0 = 0; s0 < spans; ++s0) {
+        if (!ridge[s0] || seen[s0]) continue;
+        comp.clear();
+        stack.assign(1, s0);
+        seen[s0] = 1;
+        while (!stack.empty()) {
+            uint32_t s = stack.back();
+            stack.pop_back();
+            comp.push_back(s);
+            for (int d = 0; d < 8; ++d) {
+                int64_t nb = f.neighbour(s, d);
+                if (nb < 0 || !ridge[size_t(nb)] || seen[size_t(nb)]) continue;
+                seen[size_t(nb)] = 1;
+                stack.push_back(uint32_t(nb));
+            }
+        }
+        ++stampId;
+        frontier = comp;
+        for (uint32_t s : comp) touched[s] = stampId;
+        glm::vec2 clo(1e30f), chi(-1e30f);
+        bool contact = false;
+        for (int k = 0; k < depth && !frontier.empty(); ++k) {
+            next.clear();
+            for (uint32_t s : frontier) {
+                for (int d = 0; d < 8; ++d) {
+                    int64_t nb = f.neighbour(s, d);
+                    if (nb < 0 || !mask[size_t(nb)] || touched[size_t(nb)] == stampId) continue;
+                    touched[size_t(nb)] = stampId;
+                    if (wideLabel[size_t(nb)] >= 0) {
+                        contact = true;
+                        clo = glm::min(clo, f.centre(uint32_t(nb)));
+                        chi = glm::max(chi, f.centre(uint32_t(nb)));
+                    } else {
+                        next.push_back(uint32_t(nb));
+                    }
+                }
+            }
+            std::swap(frontier, next);
+        }
+        const float spread = contact ? glm::length(chi - clo) : 0.f;
+        if (spread <= std::max(2.f * float(depth + 1) * cell, 0.25f)) continue;
+        uint32_t narrowest = comp.front();
+        glm::vec2 lo(1e30f), hi(-1e30f);
+        for (uint32_t s : comp) {
+            if (width[s] < width[narrowest]) narrowest = s;
+            lo = glm::min(lo, f.centre(s));
+            hi = glm::max(hi, f.centre(s));
+        }
+        Barrier b;
+        b.kind = BarrierKind::NarrowPassage;
+        b.value = width[narrowest];
+        b.position = glm::vec3(f.centre(narrowest), f.z[narrowest]);
+        b.extent = glm::length(hi - lo) + cell;
+        const int32_t id = int32_t(out.barriers.size());
+        out.barriers.push_back(b);
+        // Tag the ridge and its narrow neighbours so that every edge through the passage meets the tag.
+        for (uint32_t s : comp) {
+            if (out.tag[s] < 0) out.tag[s] = id;
+            for (int d = 0; d < 8; ++d) {
+                int64_t nb = f.neighbour(s, d);
+                if (nb >= 0 && mask[size_t(nb)] && !wide(size_t(nb)) && out.tag[size_t(nb)] < 0) out.tag[size_t(nb)] = id;
+            }
+        }
+    }
+}
+
+} // namespace
+
+BarrierSet detectBarriers(const NavGraphConfig& cfg, const LayerField& f, const std::vector<uint8_t>& mask,
+                          double minRadius) {
+    BarrierSet out;
+    out.tag.assign(f.spanCount(), -1);
+    addJumpBarriers(cfg, f, mask, out);
+    addPassageBarriers(cfg, f, mask, minRadius, out);
+    addSlopeBarriers(cfg, f, mask, out);
+    return out;
+}
+
+} // namespace host::navgraph_detail

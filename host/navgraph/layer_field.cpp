@@ -1,0 +1,308 @@
+// The layered height field: columns of walk spans with obstacle flags and neighbour links, and the clearance of every
+// span by vector propagation of the nearest obstacle point.
+#include "navgraph/layer_field.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/parallel_reduce.h>
+
+#include <algorithm>
+#include <cmath>
+#include <deque>
+#include <limits>
+#include <sstream>
+
+namespace host::navgraph_detail {
+namespace {
+
+constexpr uint32_t OUTSIDE = std::numeric_limits<uint32_t>::max();
+// Columns more than this would need over ~2 GB of per-column tables: the cell is too small for the building.
+constexpr size_t MAX_COLUMNS = size_t(250) * 1000 * 1000;
+
+struct Bounds {
+    glm::vec2 lo{std::numeric_limits<float>::max()};
+    glm::vec2 hi{std::numeric_limits<float>::lowest()};
+};
+
+/// A walk cluster of one column: consecutive walk points (by height) closer than the merge tolerance.
+struct Cluster {
+    uint32_t begin, end;  // into the column's sorted walk list
+};
+
+/// Per-thread scratch of the column pass.
+struct ColumnScratch {
+    std::vector<uint32_t> walk;  // point ids, sorted by z
+    std::vector<Cluster> clusters;
+};
+
+void clusterColumn(const EnvironmentModel& m, const uint32_t* ids, uint32_t count, float mergeTol, ColumnScratch& s) {
+    s.walk.clear();
+    s.clusters.clear();
+    for (uint32_t i = 0; i < count; ++i)
+        if (m.isWalk[ids[i]]) s.walk.push_back(ids[i]);
+    if (s.walk.empty()) return;
+    std::sort(s.walk.begin(), s.walk.end(), [&](uint32_t a, uint32_t b) { return m.points[a].z < m.points[b].z; });
+    uint32_t start = 0;
+    for (uint32_t i = 1; i <= s.walk.size(); ++i) {
+        if (i == s.walk.size() || m.points[s.walk[i]].z - m.points[s.walk[i - 1]].z > mergeTol) {
+            s.clusters.push_back({start, i});
+            start = i;
+        }
+    }
+}
+
+} // namespace
+
+Result<LayerField> buildLayerField(Context& ctx, const NavGraphConfig& cfg, double cell, const EnvironmentModel& m) {
+    LayerField f;
+    f.cell = cell;
+    const size_t n = m.size();
+
+    // 1. Extent of the walk points; obstacles outside it cannot touch a walk span.
+    Bounds b = tbb::parallel_reduce(
+        tbb::blocked_range<size_t>(0, n), Bounds{},
+        [&](const tbb::blocked_range<size_t>& r, Bounds acc) {
+            for (size_t i = r.begin(); i < r.end(); ++i) {
+                if (!m.isWalk[i]) continue;
+                acc.lo = glm::min(acc.lo, glm::vec2(m.points[i]));
+                acc.hi = glm::max(acc.hi, glm::vec2(m.points[i]));
+            }
+            return acc;
+        },
+        [](Bounds a, const Bounds& c) {
+            a.lo = glm::min(a.lo, c.lo);
+            a.hi = glm::max(a.hi, c.hi);
+            return a;
+        });
+    // Columns are aligned with the voxel grid, with one empty column of margin so every span has a border.
+    glm::dvec2 gridCorner = glm::dvec2(m.gridOrigin - m.origin);
+    glm::dvec2 lo = gridCorner + glm::floor((glm::dvec2(b.lo) - gridCorner) / cell - 1.0) * cell;
+    f.corner = lo;
+    double nxD = std::floor((double(b.hi.x) - lo.x) / cell) + 2, nyD = std::floor((double(b.hi.y) - lo.y) / cell) + 2;
+    if (nxD * nyD > double(MAX_COLUMNS)) {
+        std::ostringstream os;
+        os << "the walk surfaces span " << (b.hi.x - b.lo.x) << " m x " << (b.hi.y - b.lo.y) << " m, which at a cell of "
+           << cell << " m is " << nxD * nyD << " columns (at most " << MAX_COLUMNS << "); use a larger cell size";
+        return Error::badInput(os.str());
+    }
+    f.nx = int(nxD);
+    f.ny = int(nyD);
+    const size_t columns = size_t(f.nx) * size_t(f.ny);
+
+    // 2. Column of every point, then a counting sort of the point ids by column.
+    std::vector<uint32_t> colOf(n);
+    const float invCell = float(1.0 / cell);
+    const float loX = float(lo.x), loY = float(lo.y);
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 1 << 14), [&](const tbb::blocked_range<size_t>& r) {
+        for (size_t i = r.begin(); i < r.end(); ++i) {
+            float fx = (m.points[i].x - loX) * invCell, fy = (m.points[i].y - loY) * invCell;
+            if (!(fx >= 0 && fy >= 0 && fx < float(f.nx) && fy < float(f.ny))) {
+                colOf[i] = OUTSIDE;
+                continue;
+            }
+            colOf[i] = uint32_t(fy) * uint32_t(f.nx) + uint32_t(fx);
+        }
+    });
+    if (ctx.isCancelled()) return Error::cancelled();
+    std::vector<uint32_t> pointStart(columns + 1, 0);
+    for (size_t i = 0; i < n; ++i)
+        if (colOf[i] != OUTSIDE) ++pointStart[colOf[i] + 1];
+    for (size_t c = 0; c < columns; ++c) pointStart[c + 1] += pointStart[c];
+    std::vector<uint32_t> sorted(pointStart[columns]);
+    {
+        std::vector<uint32_t> fill(pointStart.begin(), pointStart.end() - 1);
+        for (size_t i = 0; i < n; ++i)
+            if (colOf[i] != OUTSIDE) sorted[fill[colOf[i]]++] = uint32_t(i);
+    }
+    colOf = {};
+    if (ctx.isCancelled()) return Error::cancelled();
+
+    // 3. Walk spans per column: count, then fill. Walk points closer in height than mergeTol are one surface (a floor
+    //    cut by a voxel boundary, the two sides of a threshold's edge); a stair riser makes two spans.
+    const float mergeTol = float(std::min(std::max(1.5 * m.voxelSize, 0.03), 0.5 * cfg.stepHeight));
+    const float step = float(cfg.stepHeight), body = float(cfg.bodyHeight);
+    std::vector<uint32_t> spanCount(columns + 1, 0);
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, columns, 4096), [&](const tbb::blocked_range<size_t>& r) {
+        ColumnScratch s;
+        for (size_t c = r.begin(); c < r.end(); ++c) {
+            uint32_t cnt = pointStart[c + 1] - pointStart[c];
+            if (cnt == 0) continue;
+            clusterColumn(m, sorted.data() + pointStart[c], cnt, mergeTol, s);
+            spanCount[c + 1] = uint32_t(s.clusters.size());
+        }
+    });
+    f.cellStart.assign(columns + 1, 0);
+    for (size_t c = 0; c < columns; ++c) f.cellStart[c + 1] = f.cellStart[c] + spanCount[c + 1];
+    spanCount = {};
+    const size_t spans = f.cellStart[columns];
+    if (spans == 0) return Error::badInput("no walk point lies on the navigation grid");
+    f.column.resize(spans);
+    f.z.resize(spans);
+    f.grad.resize(spans);
+    f.surfaceId.resize(spans);
+    f.blocked.resize(spans);
+    f.obstacleXY.resize(spans);
+    f.link.resize(spans);
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, columns, 4096), [&](const tbb::blocked_range<size_t>& r) {
+        ColumnScratch s;
+        for (size_t c = r.begin(); c < r.end(); ++c) {
+            const uint32_t first = f.cellStart[c], cnt = pointStart[c + 1] - pointStart[c];
+            if (f.cellStart[c + 1] == first) continue;
+            const uint32_t* ids = sorted.data() + pointStart[c];
+            clusterColumn(m, ids, cnt, mergeTol, s);
+            for (size_t k = 0; k < s.clusters.size(); ++k) {
+                const Cluster& cl = s.clusters[k];
+                const uint32_t sp = first + uint32_t(k);
+                double zs = 0;
+                glm::vec3 nrm(0.f);
+                int32_t surf = -1, surfVotes = 0;
+                for (uint32_t i = cl.begin; i < cl.end; ++i) {
+                    uint32_t p = s.walk[i];
+                    zs += double(m.points[p].z);
+                    nrm += m.normals[p];
+                    // The majority surface: the clusters are a handful of points, so a quadratic vote is cheapest.
+                    int32_t sid = m.surfaceId[p], votes = 0;
+                    for (uint32_t j = cl.begin; j < cl.end; ++j) votes += m.surfaceId[s.walk[j]] == sid;
+                    if (votes > surfVotes) surf = sid, surfVotes = votes;
+                }
+                const float z = float(zs / double(cl.end - cl.begin));
+                f.column[sp] = uint32_t(c);
+                f.z[sp] = z;
+                f.surfaceId[sp] = surf;
+                f.grad[sp] = nrm.z > 0.2f * glm::length(nrm) ? glm::vec2(-nrm.x / nrm.z, -nrm.y / nrm.z) : glm::vec2(0.f);
+                // Obstacles: anything standing between the step height and the body height above the surface.
+                glm::dvec2 oxy(0.0);
+                uint32_t oc = 0;
+                for (uint32_t i = 0; i < cnt; ++i) {
+                    const glm::vec3& p = m.points[ids[i]];
+                    float dz = p.z - z;
+                    if (dz > step && dz <= body) {
+                        oxy += glm::dvec2(p.x, p.y);
+                        ++oc;
+                    }
+                }
+                f.blocked[sp] = oc > 0;
+                f.obstacleXY[sp] = oc ? glm::vec2(oxy / double(oc)) : glm::vec2(0.f);
+            }
+        }
+    });
+    sorted = {};
+    pointStart = {};
+    if (ctx.isCancelled()) return Error::cancelled();
+
+    // 4. Links: in each of the 8 neighbour columns, the span nearest in height if within the step height.
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, size_t(f.ny), 16), [&](const tbb::blocked_range<size_t>& r) {
+        for (size_t y = r.begin(); y < r.end(); ++y) {
+            for (int x = 0; x < f.nx; ++x) {
+                const size_t c = y * size_t(f.nx) + size_t(x);
+                for (uint32_t s = f.cellStart[c]; s < f.cellStart[c + 1]; ++s) {
+                    for (int d = 0; d < 8; ++d) {
+                        int xx = x + DX[size_t(d)], yy = int(y) + DY[size_t(d)];
+                        uint8_t best = NO_LINK;
+                        if (xx >= 0 && yy >= 0 && xx < f.nx && yy < f.ny) {
+                            size_t cc = size_t(yy) * size_t(f.nx) + size_t(xx);
+                            float bestDz = step;
+                            for (uint32_t t = f.cellStart[cc]; t < f.cellStart[cc + 1] && t - f.cellStart[cc] < 255;
+                                 ++t) {
+                                float dz = std::abs(f.z[t] - f.z[s]);
+                                if (dz <= bestDz) bestDz = dz, best = uint8_t(t - f.cellStart[cc]);
+                            }
+                        }
+                        f.link[s][size_t(d)] = best;
+                    }
+                }
+            }
+        }
+    });
+    return f;
+}
+
+void computeClearance(LayerField& f) {
+    const size_t spans = f.spanCount();
+    const float inf = std::numeric_limits<float>::infinity();
+    std::vector<float> d2(spans, inf);
+    f.site.assign(spans, glm::vec2(0.f));
+    const float half = float(0.5 * f.cell);
+
+    // Seeds: blocked spans carry their obstacle points; a free span with no link on a side has the obstacle (a hole,
+    // a drop, a wall too high to step on) at that side's edge.
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, spans, 1 << 14), [&](const tbb::blocked_range<size_t>& r) {
+        for (size_t s = r.begin(); s < r.end(); ++s) {
+            if (f.blocked[s]) {
+                f.site[s] = f.obstacleXY[s];
+                d2[s] = 0;
+                continue;
+            }
+            glm::vec2 c = f.centre(uint32_t(s));
+            for (int d = 0; d < 8; d += 2) {
+                if (f.link[s][size_t(d)] != NO_LINK) continue;
+                glm::vec2 e = c + half * glm::vec2(float(DX[size_t(d)]), float(DY[size_t(d)]));
+                if (half * half < d2[s]) {
+                    d2[s] = half * half;
+                    f.site[s] = e;
+                }
+            }
+        }
+    });
+
+    // Two raster passes in the manner of 8SSEDT, each with a forward and a backward sweep per row; the candidate for
+    // a span is its linked neighbour's nearest obstacle point.
+    auto relax = [&](uint32_t s, glm::vec2 c, int d) {
+        int64_t nb = f.neighbour(s, d);
+        if (nb < 0 || d2[size_t(nb)] == inf) return;
+        glm::vec2 e = f.site[size_t(nb)] - c;
+        float dd = e.x * e.x + e.y * e.y;
+        if (dd < d2[s]) {
+            d2[s] = dd;
+            f.site[s] = f.site[size_t(nb)];
+        }
+    };
+    auto visitColumn = [&](int x, int y, std::initializer_list<int> dirs) {
+        const size_t c = size_t(y) * size_t(f.nx) + size_t(x);
+        for (uint32_t s = f.cellStart[c]; s < f.cellStart[c + 1]; ++s) {
+            if (f.blocked[s]) continue;
+            glm::vec2 ctr{float(f.corner.x + (x + 0.5) * f.cell), float(f.corner.y + (y + 0.5) * f.cell)};
+            for (int d : dirs) relax(s, ctr, d);
+        }
+    };
+    for (int round = 0; round < 2; ++round) {
+        for (int y = 0; y < f.ny; ++y) {
+            for (int x = 0; x < f.nx; ++x) visitColumn(x, y, {4, 5, 6, 7});
+            for (int x = f.nx - 1; x >= 0; --x) visitColumn(x, y, {0});
+        }
+        for (int y = f.ny - 1; y >= 0; --y) {
+            for (int x = f.nx - 1; x >= 0; --x) visitColumn(x, y, {0, 1, 2, 3});
+            for (int x = 0; x < f.nx; ++x) visitColumn(x, y, {4});
+        }
+    }
+    f.clearance.resize(spans);
+    for (size_t s = 0; s < spans; ++s) f.clearance[s] = d2[s] == inf ? 1e6f : std::sqrt(d2[s]);
+}
+
+std::vector<int32_t> labelLayers(const LayerField& f, double barrierMinHeight, uint32_t& count) {
+    const size_t spans = f.spanCount();
+    std::vector<int32_t> label(spans, -1);
+    std::vector<uint32_t> stack;
+    count = 0;
+    const float tol = float(barrierMinHeight);
+    for (size_t s0 = 0; s0 < spans; ++s0) {
+        if (f.blocked[s0] || label[s0] >= 0) continue;
+        const int32_t id = int32_t(count++);
+        label[s0] = id;
+        stack.assign(1, uint32_t(s0));
+        while (!stack.empty()) {
+            uint32_t s = stack.back();
+            stack.pop_back();
+            for (int d = 0; d < 8; d += 2) {
+                int64_t nb = f.neighbour(s, d);
+                if (nb < 0 || f.blocked[size_t(nb)] || label[size_t(nb)] >= 0) continue;
+                if (std::abs(f.jump(s, uint32_t(nb), d)) >= tol) continue;
+                label[size_t(nb)] = id;
+                stack.push_back(uint32_t(nb));
+            }
+        }
+    }
+    return label;
+}
+
+} // namespace host::navgraph_detail

@@ -1,0 +1,73 @@
+#pragma once
+// Internal to navgraph/: the 2.5D layered height field the graph is built on. Each grid column holds zero or more
+// walk spans (one per walk surface crossing the column); spans link to the span of each of the 8 neighbour columns
+// whose height differs by at most the step height, so storeys and overlapping floors never link. This is the one
+// place where world units become grid units.
+
+#include "core/context.h"
+#include "core/result.h"
+#include "model/environment_model.h"
+#include "navgraph/navgraph.h"
+
+#include <glm/glm.hpp>
+
+#include <array>
+#include <cstdint>
+#include <vector>
+
+namespace host::navgraph_detail {
+
+/// Direction d: 0 +x, 1 +x+y, 2 +y, 3 -x+y, 4 -x, 5 -x-y, 6 -y, 7 +x-y. Opposite of d is (d + 4) % 8.
+inline constexpr std::array<int, 8> DX{1, 1, 0, -1, -1, -1, 0, 1};
+inline constexpr std::array<int, 8> DY{0, 1, 1, 1, 0, -1, -1, -1};
+inline constexpr uint8_t NO_LINK = 0xFF;
+
+struct LayerField {
+    double cell = 0;             ///< m
+    glm::dvec2 corner{0.0};      ///< local xy of column (0,0)'s lower corner
+    int nx = 0, ny = 0;
+    std::vector<uint32_t> cellStart;  ///< nx*ny+1; spans of column c are [cellStart[c], cellStart[c+1])
+    // per span
+    std::vector<uint32_t> column;     ///< column index of the span
+    std::vector<float> z;             ///< surface height (m, local)
+    std::vector<glm::vec2> grad;      ///< dz/dx, dz/dy of the surface from the walk normals
+    std::vector<int32_t> surfaceId;   ///< the model's walk surface (majority), or -1
+    std::vector<uint8_t> blocked;     ///< 1: an obstacle stands on it within the body height
+    std::vector<glm::vec2> obstacleXY;  ///< blocked spans: mean xy of the obstacle points (local)
+    std::vector<std::array<uint8_t, 8>> link;  ///< per direction, index of the linked span within its column
+    // filled by computeClearance
+    std::vector<float> clearance;     ///< m; 0 on blocked spans
+    std::vector<glm::vec2> site;      ///< nearest obstacle point (local xy)
+
+    size_t spanCount() const { return z.size(); }
+    int cx(uint32_t s) const { return int(column[s] % uint32_t(nx)); }
+    int cy(uint32_t s) const { return int(column[s] / uint32_t(nx)); }
+    glm::vec2 centre(uint32_t s) const {
+        return {float(corner.x + (cx(s) + 0.5) * cell), float(corner.y + (cy(s) + 0.5) * cell)};
+    }
+    /// The span linked in direction d, or -1.
+    int64_t neighbour(uint32_t s, int d) const {
+        uint8_t l = link[s][size_t(d)];
+        if (l == NO_LINK) return -1;
+        int x = cx(s) + DX[size_t(d)], y = cy(s) + DY[size_t(d)];
+        return int64_t(cellStart[size_t(y) * size_t(nx) + size_t(x)]) + l;
+    }
+    /// Height difference to a linked neighbour not explained by the surface slope (m).
+    float jump(uint32_t s, uint32_t n, int d) const {
+        glm::vec2 g = 0.5f * (grad[s] + grad[n]);
+        float pred = float(cell) * (g.x * float(DX[size_t(d)]) + g.y * float(DY[size_t(d)]));
+        return (z[n] - z[s]) - pred;
+    }
+};
+
+/// Bins the model's points into columns, forms walk spans, marks obstacles and links neighbours.
+Result<LayerField> buildLayerField(Context& ctx, const NavGraphConfig& cfg, double cell, const EnvironmentModel& model);
+
+/// Distance from every free span to the nearest obstacle (blocked span, hole, or drop/wall beyond the step height),
+/// exact-Euclidean to the obstacle points by vector propagation over the span links.
+void computeClearance(LayerField& field);
+
+/// Continuous regions: spans joined by links without a barrier-sized jump. Returns a label per span (-1 blocked).
+std::vector<int32_t> labelLayers(const LayerField& field, double barrierMinHeight, uint32_t& count);
+
+} // namespace host::navgraph_detail

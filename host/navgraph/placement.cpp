@@ -1,0 +1,278 @@
+// Node placement (greedy cylinder cover, medial axis first) and edges between overlapping cylinders.
+#include "navgraph/graph_build.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace host::navgraph_detail {
+
+std::vector<uint8_t> regionMask(const LayerField& f, double minArea) {
+    const size_t spans = f.spanCount();
+    std::vector<uint8_t> mask(spans, 0);
+    std::vector<int32_t> label(spans, -1);
+    std::vector<uint32_t> members, stack;
+    const double cellArea = f.cell * f.cell;
+    for (size_t s0 = 0; s0 < spans; ++s0) {
+        if (f.blocked[s0] || label[s0] >= 0) continue;
+        members.clear();
+        stack.assign(1, uint32_t(s0));
+        label[s0] = 1;
+        while (!stack.empty()) {
+            uint32_t s = stack.back();
+            stack.pop_back();
+            members.push_back(s);
+            for (int d = 0; d < 8; ++d) {
+                int64_t nb = f.neighbour(s, d);
+                if (nb < 0 || f.blocked[size_t(nb)] || label[size_t(nb)] >= 0) continue;
+                label[size_t(nb)] = 1;
+                stack.push_back(uint32_t(nb));
+            }
+        }
+        if (double(members.size()) * cellArea >= minArea)
+            for (uint32_t s : members) mask[s] = 1;
+    }
+    return mask;
+}
+
+Placement placeNodes(Context& ctx, const NavGraphConfig& cfg, const LayerField& f, const std::vector<uint8_t>& mask,
+                     const std::vector<int32_t>& layers, double minRadius) {
+    Placement out;
+    const size_t spans = f.spanCount();
+    const double cellArea = f.cell * f.cell;
+
+    // 1. Candidates by clearance, largest first (counting sort on millimetres; ties by span index keep it stable).
+    uint32_t maxKey = 0;
+    size_t freeCount = 0;
+    for (size_t s = 0; s < spans; ++s) {
+        if (!mask[s]) continue;
+        ++freeCount;
+        if (double(f.clearance[s]) >= minRadius) maxKey = std::max(maxKey, uint32_t(std::min(f.clearance[s], 1e5f) * 1000.f));
+    }
+    out.freeArea = double(freeCount) * cellArea;
+    std::vector<uint32_t> bucket(size_t(maxKey) + 2, 0);
+    auto key = [&](size_t s) { return maxKey - uint32_t(std::min(f.clearance[s], 1e5f) * 1000.f); };
+    for (size_t s = 0; s < spans; ++s)
+        if (mask[s] && double(f.clearance[s]) >= minRadius) ++bucket[key(s) + 1];
+    for (size_t k = 1; k < bucket.size(); ++k) bucket[k] += bucket[k - 1];
+    std::vector<uint32_t> order(bucket.back());
+    for (size_t s = 0; s < spans; ++s)
+        if (mask[s] && double(f.clearance[s]) >= minRadius) order[bucket[key(s)]++] = uint32_t(s);
+    bucket = {};
+
+    // 2. Greedy cover. A node's cylinder claims the free spans inside its radius whose height is within half a step
+    //    of its base: on stairs each tread gets its own node, so consecutive nodes differ by one riser.
+    std::vector<int32_t> owner(spans, -1);
+    std::vector<uint32_t> stamp(spans, 0);
+    std::vector<uint32_t> queue;
+    const float claimDz = float(0.5 * cfg.stepHeight);
+    size_t covered = 0;
+    for (size_t i = 0; i < order.size(); ++i) {
+        const uint32_t s0 = order[i];
+        if (owner[s0] >= 0) continue;
+        if ((out.nodes.size() & 255) == 0) {
+            if (ctx.isCancelled()) return out;
+            ctx.progress("graph", 0.3 + 0.3 * double(i) / double(order.size()));
+        }
+        const uint32_t id = uint32_t(out.nodes.size());
+        NavNode node;
+        const glm::vec2 c = f.centre(s0);
+        node.position = glm::vec3(c, f.z[s0]);
+        node.radius = f.clearance[s0];
+        node.height = float(cfg.stepHeight);
+        node.surfaceId = f.surfaceId[s0];
+        node.layer = layers[s0];
+        out.nodes.push_back(node);
+        out.nodeSpan.push_back(s0);
+        const float r2 = node.radius * node.radius;
+        queue.assign(1, s0);
+        stamp[s0] = id + 1;
+        for (size_t q = 0; q < queue.size(); ++q) {
+            const uint32_t s = queue[q];
+            if (owner[s] < 0) {
+                owner[s] = int32_t(id);
+                ++covered;
+            }
+            for (int d = 0; d < 8; ++d) {
+                int64_t nb = f.neighbour(s, d);
+                if (nb < 0) continue;
+                const uint32_t t = uint32_t(nb);
+                if (stamp[t] == id + 1 || !mask[t]) continue;
+                stamp[t] = id + 1;
+                glm::vec2 e = f.centre(t) - c;
+                if (e.x * e.x + e.y * e.y > r2 || std::abs(f.z[t] - f.z[s0]) > claimDz) continue;
+                queue.push_back(t);
+            }
+        }
+    }
+    out.coveredArea = double(covered) * cellArea;
+    return out;
+}
+
+namespace {
+
+constexpr float STEP_NOISE = 0.004f;  // m; height changes below this between cells are surface noise, not steps
+
+struct Walk {
+    bool ok = false;
+    float minClearance = std::numeric_limits<float>::max();
+    float up = 0, down = 0, stepSum = 0;
+    bool stair = false;
+    std::vector<uint32_t> barriers;
+};
+
+/// Walks the straight segment between two spans over the height field, column by column (4-connected, Amanatides
+/// and Woo), through links only. Fails where the segment leaves the free space.
+Walk walkSegment(const LayerField& f, const std::vector<int32_t>& tag, uint32_t from, uint32_t to, float stairMin) {
+    Walk w;
+    int x = f.cx(from), y = f.cy(from);
+    const int xb = f.cx(to), yb = f.cy(to);
+    const double ax = x + 0.5, ay = y + 0.5, dx = xb - x, dy = yb - y;
+    const int sx = dx > 0 ? 1 : -1, sy = dy > 0 ? 1 : -1;
+    const double inf = std::numeric_limits<double>::infinity();
+    const double tdx = dx != 0 ? 1.0 / std::abs(dx) : inf, tdy = dy != 0 ? 1.0 / std::abs(dy) : inf;
+    double tx = dx != 0 ? tdx * 0.5 : inf, ty = dy != 0 ? tdy * 0.5 : inf;
+    (void)ax, (void)ay;
+    uint32_t cur = from;
+    float run = 0;
+    auto flush = [&] {
+        if (run > 0) w.up = std::max(w.up, run);
+        if (run < 0) w.down = std::max(w.down, -run);
+        if (std::abs(run) >= stairMin) w.stair = true;
+        w.stepSum += run;
+        run = 0;
+    };
+    auto visit = [&](uint32_t s) {
+        w.minClearance = std::min(w.minClearance, f.clearance[s]);
+        if (tag[s] >= 0 && std::find(w.barriers.begin(), w.barriers.end(), uint32_t(tag[s])) == w.barriers.end())
+            w.barriers.push_back(uint32_t(tag[s]));
+    };
+    visit(cur);
+    const int steps = std::abs(xb - x) + std::abs(yb - y);
+    for (int i = 0; i < steps; ++i) {
+        int d;
+        if (tx < ty || (tx == ty && x != xb)) {
+            d = sx > 0 ? 0 : 4;
+            x += sx;
+            tx += tdx;
+        } else {
+            d = sy > 0 ? 2 : 6;
+            y += sy;
+            ty += tdy;
+        }
+        int64_t nb = f.neighbour(cur, d);
+        if (nb < 0 || f.blocked[size_t(nb)]) return w;
+        const float j = f.jump(cur, uint32_t(nb), d);
+        if (std::abs(j) >= STEP_NOISE) {
+            if (run != 0 && (run > 0) != (j > 0)) flush();
+            run += j;
+        } else if (run != 0) {
+            flush();
+        }
+        cur = uint32_t(nb);
+        visit(cur);
+    }
+    flush();
+    w.ok = cur == to;
+    return w;
+}
+
+} // namespace
+
+std::vector<NavEdge> buildEdges(Context& ctx, const NavGraphConfig& cfg, const LayerField& f,
+                                const std::vector<NavNode>& nodes, const std::vector<uint32_t>& nodeSpan,
+                                const std::vector<int32_t>& tag) {
+    // 1. Candidate pairs: cylinders that overlap horizontally and vertically (bases within one step height). A bucket
+    //    grid finds them; each pair is tested once, in the bucket holding the lower corner of their boxes' overlap.
+    const float B = 1.0f;
+    glm::vec2 lo(std::numeric_limits<float>::max()), hi(std::numeric_limits<float>::lowest());
+    for (const auto& n : nodes) {
+        lo = glm::min(lo, glm::vec2(n.position) - n.radius);
+        hi = glm::max(hi, glm::vec2(n.position) + n.radius);
+    }
+    std::vector<std::pair<uint32_t, uint32_t>> pairs;
+    if (!nodes.empty()) {
+        const int bx = int((hi.x - lo.x) / B) + 1, by = int((hi.y - lo.y) / B) + 1;
+        std::vector<uint32_t> start(size_t(bx) * size_t(by) + 1, 0);
+        auto range = [&](const NavNode& n, int& x0, int& y0, int& x1, int& y1) {
+            x0 = int((n.position.x - n.radius - lo.x) / B), y0 = int((n.position.y - n.radius - lo.y) / B);
+            x1 = std::min(bx - 1, int((n.position.x + n.radius - lo.x) / B));
+            y1 = std::min(by - 1, int((n.position.y + n.radius - lo.y) / B));
+        };
+        for (const auto& n : nodes) {
+            int x0, y0, x1, y1;
+            range(n, x0, y0, x1, y1);
+            for (int y = y0; y <= y1; ++y)
+                for (int x = x0; x <= x1; ++x) ++start[size_t(y) * size_t(bx) + size_t(x) + 1];
+        }
+        for (size_t k = 1; k < start.size(); ++k) start[k] += start[k - 1];
+        std::vector<uint32_t> items(start.back());
+        {
+            std::vector<uint32_t> fill(start.begin(), start.end() - 1);
+            for (uint32_t i = 0; i < nodes.size(); ++i) {
+                int x0, y0, x1, y1;
+                range(nodes[i], x0, y0, x1, y1);
+                for (int y = y0; y <= y1; ++y)
+                    for (int x = x0; x <= x1; ++x) items[fill[size_t(y) * size_t(bx) + size_t(x)]++] = i;
+            }
+        }
+        const float h = float(cfg.stepHeight);
+        for (int y = 0; y < by; ++y) {
+            for (int x = 0; x < bx; ++x) {
+                const size_t bk = size_t(y) * size_t(bx) + size_t(x);
+                for (uint32_t p = start[bk]; p < start[bk + 1]; ++p) {
+                    for (uint32_t q = p + 1; q < start[bk + 1]; ++q) {
+                        uint32_t i = std::min(items[p], items[q]), j = std::max(items[p], items[q]);
+                        const NavNode &a = nodes[i], &b = nodes[j];
+                        if (std::abs(a.position.z - b.position.z) > h) continue;
+                        glm::vec2 e = glm::vec2(a.position) - glm::vec2(b.position);
+                        float rr = a.radius + b.radius;
+                        if (e.x * e.x + e.y * e.y >= rr * rr) continue;
+                        float ox = std::max(a.position.x - a.radius, b.position.x - b.radius);
+                        float oy = std::max(a.position.y - a.radius, b.position.y - b.radius);
+                        if (std::max(0, int((ox - lo.x) / B)) != x || std::max(0, int((oy - lo.y) / B)) != y) continue;
+                        pairs.emplace_back(i, j);
+                    }
+                }
+            }
+        }
+    }
+    ctx.progress("graph", 0.75);
+
+    // 2. The straight walk between the centres decides the edge and gives its attributes.
+    std::vector<Walk> walks(pairs.size());
+    const float stairMin = float(cfg.stairRiserMin);
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, pairs.size(), 256), [&](const tbb::blocked_range<size_t>& r) {
+        for (size_t k = r.begin(); k < r.end(); ++k)
+            walks[k] = walkSegment(f, tag, nodeSpan[pairs[k].first], nodeSpan[pairs[k].second], stairMin);
+    });
+    std::vector<NavEdge> edges;
+    edges.reserve(pairs.size());
+    for (size_t k = 0; k < pairs.size(); ++k) {
+        if (!walks[k].ok) continue;
+        const NavNode &a = nodes[pairs[k].first], &b = nodes[pairs[k].second];
+        NavEdge e;
+        e.a = pairs[k].first;
+        e.b = pairs[k].second;
+        e.length = glm::length(b.position - a.position);
+        e.minClearance = walks[k].minClearance;
+        e.stepUp = walks[k].up;
+        e.stepDown = walks[k].down;
+        const float run = glm::length(glm::vec2(b.position) - glm::vec2(a.position));
+        const float rise = std::abs((b.position.z - a.position.z) - walks[k].stepSum);
+        e.slope = run > 0 ? std::atan2(rise, run) : 0.f;
+        e.isStair = walks[k].stair;
+        e.barriers = std::move(walks[k].barriers);
+        std::sort(e.barriers.begin(), e.barriers.end());
+        edges.push_back(std::move(e));
+    }
+    std::sort(edges.begin(), edges.end(), [](const NavEdge& p, const NavEdge& q) {
+        return p.a != q.a ? p.a < q.a : p.b < q.b;
+    });
+    return edges;
+}
+
+} // namespace host::navgraph_detail

@@ -1,0 +1,259 @@
+// The navigation graph on a two-storey building from analytic geometry, against the building's truth.
+#include "building_scene.h"
+
+#include "navgraph/navgraph.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <set>
+
+namespace {
+
+using testsupport::BuildingScene;
+
+constexpr double VOXEL = 0.05;
+
+struct Built {
+    BuildingScene scene{VOXEL};
+    host::EnvironmentModel model;
+    host::NavGraph graph;
+};
+
+const Built& built() {
+    static const Built* b = [] {
+        auto* out = new Built;
+        out->model = out->scene.geometry.build();
+        host::Context ctx;
+        auto g = host::buildNavGraph(ctx, host::NavGraphConfig{}, out->model);
+        if (!g) ADD_FAILURE() << g.error().message;
+        else out->graph = std::move(*g);
+        return out;
+    }();
+    return *b;
+}
+
+int32_t nodeAt(const host::NavGraph& g, glm::dvec3 p) {
+    host::NodeLocator loc(g);
+    return loc.nearest(glm::vec3(p), 0.3f, 1.0f);
+}
+
+TEST(NavGraphBuilding, HasNodesEdgesAndOneComponentForTheBuilding) {
+    const auto& g = built().graph;
+    ASSERT_GT(g.nodes.size(), 50u);
+    ASSERT_GT(g.edges.size(), g.nodes.size());
+    const int32_t c = nodeAt(g, built().scene.corridor);
+    ASSERT_GE(c, 0);
+    // Every sizeable room of the building is one component; isolated specks may remain only as tiny components.
+    size_t inMain = 0;
+    for (const auto& n : g.nodes) inMain += n.component == g.nodes[size_t(c)].component;
+    EXPECT_GT(double(inMain), 0.95 * double(g.nodes.size()));
+}
+
+TEST(NavGraphBuilding, EveryRoomConnectsToTheCorridorThroughItsDoor) {
+    const auto& s = built().scene;
+    const auto& g = built().graph;
+    const int32_t c = nodeAt(g, s.corridor);
+    ASSERT_GE(c, 0);
+    for (auto room : {s.roomA, s.roomB}) {
+        const int32_t r = nodeAt(g, room);
+        ASSERT_GE(r, 0);
+        EXPECT_EQ(g.nodes[size_t(r)].component, g.nodes[size_t(c)].component);
+    }
+    // Every ground-floor edge that crosses the corridor's north wall line does so in a door (or the stair opening).
+    std::vector<int> crossings(s.doors.size(), 0);
+    for (const auto& e : g.edges) {
+        glm::dvec3 a(g.nodes[e.a].position), b(g.nodes[e.b].position);
+        if (a.z > 1.0 || b.z > 1.0) continue;
+        if ((a.y < 2.05) == (b.y < 2.05)) continue;
+        double t = (2.05 - a.y) / (b.y - a.y), x = a.x + t * (b.x - a.x);
+        bool inDoor = false;
+        for (size_t d = 0; d < s.doors.size(); ++d)
+            if (x > s.doors[d].x0 && x < s.doors[d].x1) inDoor = true, ++crossings[d];
+        if (x > 8.9 && x < 10.1) inDoor = true;  // the stair's foot
+        EXPECT_TRUE(inDoor) << "edge crosses the corridor wall at x = " << x;
+    }
+    for (size_t d = 0; d < s.doors.size(); ++d) EXPECT_GT(crossings[d], 0) << "no edge through door " << d;
+}
+
+TEST(NavGraphBuilding, NoEdgeCrossesAWall) {
+    const auto& s = built().scene;
+    const auto& g = built().graph;
+    const double step = g.config.stepHeight, body = g.config.bodyHeight;
+    for (size_t k = 0; k < g.edges.size(); ++k) {
+        const auto& e = g.edges[k];
+        glm::dvec3 a(g.nodes[e.a].position), b(g.nodes[e.b].position);
+        const int samples = int(glm::length(b - a) / 0.01) + 2;
+        for (int i = 0; i <= samples; ++i) {
+            glm::dvec3 p = a + (b - a) * (double(i) / samples);
+            for (const auto& w : s.geometry.solids()) {
+                if (!(w.z1 > std::min(a.z, b.z) + step && w.z0 < std::max(a.z, b.z) + body)) continue;
+                ASSERT_FALSE(w.containsXY(p.x, p.y)) << "edge " << k << " from (" << a.x << "," << a.y << "," << a.z
+                                                     << ") to (" << b.x << "," << b.y << ") crosses a wall";
+            }
+        }
+    }
+}
+
+TEST(NavGraphBuilding, StoreysConnectOnlyThroughTheStairs) {
+    const auto& s = built().scene;
+    const auto& g = built().graph;
+    const int32_t lo = nodeAt(g, s.corridor), hi = nodeAt(g, s.upper);
+    ASSERT_GE(lo, 0);
+    ASSERT_GE(hi, 0);
+    EXPECT_EQ(g.nodes[size_t(lo)].component, g.nodes[size_t(hi)].component) << "the stair joins the storeys";
+    // Without the stair edges the storeys fall apart; and no edge climbs more than one step.
+    std::vector<int32_t> comp(g.nodes.size(), -1);
+    std::vector<uint32_t> stack{uint32_t(lo)};
+    comp[size_t(lo)] = 0;
+    while (!stack.empty()) {
+        uint32_t i = stack.back();
+        stack.pop_back();
+        for (uint32_t k = g.adjStart[i]; k < g.adjStart[i + 1]; ++k) {
+            const auto& e = g.edges[g.adjEdges[k]];
+            if (e.isStair) continue;
+            uint32_t j = g.other(g.adjEdges[k], i);
+            if (comp[j] < 0) comp[j] = 0, stack.push_back(j);
+        }
+    }
+    EXPECT_LT(comp[size_t(hi)], 0) << "the upper floor is reachable without stairs";
+    size_t stairNodes = 0;
+    for (const auto& n : g.nodes)
+        if (n.position.z > 0.1f && n.position.z < 2.9f) {
+            ++stairNodes;
+            EXPECT_GT(n.position.x, 8.9f);
+            EXPECT_LT(n.position.x, 10.1f);
+        }
+    EXPECT_GE(stairNodes, 15u) << "a chain of nodes up the 15 treads";
+    for (const auto& e : g.edges) {
+        EXPECT_LE(std::abs(g.nodes[e.a].position.z - g.nodes[e.b].position.z), g.config.stepHeight + 1e-4);
+        EXPECT_LE(e.stepUp, g.config.stepHeight + 1e-4);
+        EXPECT_LE(e.stepDown, g.config.stepHeight + 1e-4);
+    }
+}
+
+TEST(NavGraphBuilding, OverlappingFloorsStaySeparateLayers) {
+    const auto& s = built().scene;
+    const auto& g = built().graph;
+    host::NodeLocator loc(g);
+    // Room A lies under the upper floor: a node on each, one above the other, never joined directly.
+    int32_t below = loc.nearest(glm::vec3(s.roomA), 0.3f), above = loc.nearest(glm::vec3(s.roomA + glm::dvec3(0, 0, 3)), 0.3f);
+    ASSERT_GE(below, 0);
+    ASSERT_GE(above, 0);
+    EXPECT_NEAR(g.nodes[size_t(below)].position.z, 0.0, 0.03);
+    EXPECT_NEAR(g.nodes[size_t(above)].position.z, 3.0, 0.03);
+    EXPECT_NE(g.nodes[size_t(below)].layer, g.nodes[size_t(above)].layer);
+    for (const auto& e : g.edges)
+        EXPECT_FALSE(g.nodes[e.a].position.z < 1.f && g.nodes[e.b].position.z > 2.f);
+}
+
+TEST(NavGraphBuilding, NarrowPassageIsFlaggedAndDoorsAreNot) {
+    const auto& s = built().scene;
+    const auto& g = built().graph;
+    int found = 0;
+    for (const auto& b : g.barriers) {
+        if (b.kind != host::BarrierKind::NarrowPassage) continue;
+        ++found;
+        const double d = glm::length(glm::dvec2(b.position) - s.narrowCentre);
+        EXPECT_LT(d, 0.3) << "narrow passage reported at (" << b.position.x << ", " << b.position.y << ")";
+        // Within one voxel: the passage's sides are found to the voxel.
+        EXPECT_NEAR(b.value, s.narrowWidth, VOXEL);
+        EXPECT_FALSE(b.edges.empty()) << "the edges through the passage are listed";
+        for (uint32_t k : b.edges) EXPECT_LT(g.edges[k].minWidth(), g.config.minPassageWidth);
+    }
+    EXPECT_EQ(found, 1) << "only the 0.6 m gap is narrower than 0.8 m (doors are 0.9 m, the stair 1.2 m)";
+}
+
+TEST(NavGraphBuilding, DoorThresholdsAreReportedWithTheirHeight) {
+    const auto& s = built().scene;
+    const auto& g = built().graph;
+    std::vector<int> matched(s.doors.size(), 0);
+    int small = 0;
+    for (const auto& b : g.barriers) {
+        if (b.kind != host::BarrierKind::SmallBarrier || b.value > 0.05f) continue;
+        ++small;
+        for (size_t d = 0; d < s.doors.size(); ++d) {
+            if (glm::length(glm::dvec2(b.position) - s.doors[d].centre()) > 0.3) continue;
+            ++matched[d];
+            EXPECT_NEAR(b.value, s.doors[d].threshold, 0.005) << "door " << d;  // the acceptance tolerance
+            EXPECT_FALSE(b.edges.empty());
+        }
+    }
+    for (size_t d = 0; d < s.doors.size(); ++d) EXPECT_EQ(matched[d], 1) << "door " << d;
+    EXPECT_EQ(small, 2) << "no other floor barrier below 5 cm in the building";
+    // The stair's risers are single steps of 0.1875 m.
+    int risers = 0;
+    for (const auto& b : g.barriers)
+        if (b.kind == host::BarrierKind::SmallBarrier && std::abs(double(b.value) - s.riser) < 0.01) ++risers;
+    EXPECT_GE(risers, 15);
+}
+
+TEST(NavGraphBuilding, CylindersCoverTheWalkableArea) {
+    const auto& s = built().scene;
+    const auto& g = built().graph;
+    host::NodeLocator loc(g);
+    // Sampled on a grid unrelated to the voxels (offset 1.3 cm, pitch 5 cm).
+    auto samples = s.geometry.sampleWalkable(0.05, 0.013);
+    ASSERT_GT(samples.size(), 10000u);
+    size_t covered = 0;
+    for (const auto& p : samples)
+        if (!loc.touching(glm::vec3(p), 0.f, float(g.config.stepHeight)).empty()) ++covered;
+    const double share = double(covered) / double(samples.size());
+    EXPECT_GE(share, 0.95) << covered << " of " << samples.size();
+    EXPECT_GE(g.coveredArea / g.freeArea, 0.95);
+}
+
+TEST(NavGraphBuilding, NodeRadiiMatchTheTrueDistanceToTheNearestWall) {
+    const auto& s = built().scene;
+    const auto& g = built().graph;
+    double worst = 0;
+    for (const auto& n : g.nodes) {
+        const double truth = s.trueClearance(glm::dvec3(n.position), g.config.stepHeight, g.config.bodyHeight);
+        worst = std::max(worst, std::abs(double(n.radius) - truth));
+        EXPECT_NEAR(n.radius, truth, VOXEL) << "node at (" << n.position.x << ", " << n.position.y << ", "
+                                            << n.position.z << ")";
+    }
+    RecordProperty("worst_radius_error_m", std::to_string(worst));
+}
+
+TEST(NavGraphBuilding, EdgeAttributesDescribeTheWalk) {
+    const auto& g = built().graph;
+    size_t stairs = 0, thresholds = 0;
+    for (const auto& e : g.edges) {
+        EXPECT_GT(e.length, 0.f);
+        EXPECT_GT(e.minClearance, 0.f);
+        EXPECT_LE(e.minClearance, std::min(g.nodes[e.a].radius, g.nodes[e.b].radius) + 1e-4f);
+        if (e.isStair) {
+            ++stairs;
+            EXPECT_GE(std::max(e.stepUp, e.stepDown), g.config.stairRiserMin);
+        }
+        for (uint32_t b : e.barriers)
+            if (g.barriers[b].kind == host::BarrierKind::SmallBarrier && g.barriers[b].value < 0.05f) {
+                ++thresholds;
+                EXPECT_GT(std::max(e.stepUp, e.stepDown), 0.01f);
+            }
+        EXPECT_LT(e.slope, 0.02f) << "the building has no ramp";
+    }
+    EXPECT_GE(stairs, 15u);
+    EXPECT_GT(thresholds, 0u);
+    // Adjacency lists hold every edge twice, once per end.
+    EXPECT_EQ(g.adjEdges.size(), 2 * g.edges.size());
+}
+
+TEST(NavGraphBuilding, LocatorFindsTheNodeUnderAPoint) {
+    const auto& s = built().scene;
+    const auto& g = built().graph;
+    host::NodeLocator loc(g);
+    for (auto p : {s.roomA, s.roomB, s.corridor, s.upper}) {
+        int32_t i = loc.nearest(glm::vec3(p));
+        ASSERT_GE(i, 0);
+        const auto& n = g.nodes[size_t(i)];
+        EXPECT_LE(glm::length(glm::vec2(n.position) - glm::vec2(glm::vec3(p))), n.radius) << "its cylinder holds p";
+        EXPECT_NEAR(n.position.z, p.z, 0.05);
+    }
+    EXPECT_EQ(loc.nearest(glm::vec3(6, 4, 1.5f)), -1) << "mid-air between storeys";
+    EXPECT_EQ(loc.nearest(glm::vec3(50, 50, 0)), -1);
+    EXPECT_EQ(loc.nearest(glm::vec3(NAN, 0, 0)), -1);
+}
+
+} // namespace
