@@ -35,4 +35,6 @@ add_test(NAME cli.unknown_command COMMAND walkscan frobnicate)
 set_tests_properties(cli.unknown_command PROPERTIES WILL_FAIL TRUE)
 
 # Navigation graph: analytic buildings (tests/support/synthetic_model.h) against their truth; storage; bad input.
-walkscan_add_test(test_navgraph SOURCES host/navgraph/test_navgraph.cpp LIBS walkscan::host)
+walkscan_add_test(test_navgraph
+    SOURCES host/navgraph/test_navgraph.cpp host/navgraph/test_navgraph_slopes.cpp host/navgraph/test_navgraph_io.cpp
+    LIBS walkscan::host)
