@@ -11,3 +11,8 @@ add_executable(walkscan
     walkscan/versions.cpp
 )
 target_link_libraries(walkscan PRIVATE walkscan::cli walkscan::host walkscan::warnings OpenVDB::openvdb Vulkan::Headers embree)
+
+# Benchmarks (never timed assertions in tests). bench_graph builds its synthetic office from the tests' geometry helper.
+add_executable(bench_graph bench_graph.cpp)
+target_include_directories(bench_graph PRIVATE ${CMAKE_SOURCE_DIR}/tests/support)
+target_link_libraries(bench_graph PRIVATE walkscan::host walkscan::warnings)

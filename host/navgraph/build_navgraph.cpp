@@ -2,9 +2,6 @@
 #include "navgraph/graph_build.h"
 #include "navgraph/navgraph.h"
 
-#include <tbb/blocked_range.h>
-#include <tbb/parallel_reduce.h>
-
 #include <algorithm>
 #include <cmath>
 #include <sstream>
@@ -51,28 +48,8 @@ Status validate(const NavGraphConfig& c, const EnvironmentModel& m) {
     if (!finite(m.voxelSize) || m.voxelSize <= 0) return bad("the model's voxel size " + num(m.voxelSize) + " m is not > 0");
     if (c.cellSize != 0 && (!finite(c.cellSize) || c.cellSize < 0.5 * m.voxelSize || c.cellSize > 1.0))
         return bad("cell size " + num(c.cellSize) + " m must be 0 (the voxel size) or in [voxel/2, 1] m");
-    struct Count {
-        size_t walk = 0, bad = 0;
-    };
-    Count cnt = tbb::parallel_reduce(
-        tbb::blocked_range<size_t>(0, n), Count{},
-        [&](const tbb::blocked_range<size_t>& r, Count a) {
-            for (size_t i = r.begin(); i < r.end(); ++i) {
-                const glm::vec3& p = m.points[i];
-                if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z)) ++a.bad;
-                else if (m.isWalk[i]) ++a.walk;
-            }
-            return a;
-        },
-        [](Count a, const Count& b) {
-            a.walk += b.walk;
-            a.bad += b.bad;
-            return a;
-        });
-    if (cnt.bad) return bad("the model has " + std::to_string(cnt.bad) + " points that are not finite");
-    if (cnt.walk == 0 || m.surfaces.empty())
-        return bad("the model has no walk surfaces (" + std::to_string(cnt.walk) + " walk points, " +
-                   std::to_string(m.surfaces.size()) + " surfaces): nothing to walk on");
+    // Walk points and finite coordinates are counted in the first pass over the points (buildLayerField).
+    if (m.surfaces.empty()) return bad("the model has no walk surfaces: nothing to walk on");
     return Ok{};
 }
 

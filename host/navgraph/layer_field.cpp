@@ -7,6 +7,7 @@
 #include <tbb/parallel_reduce.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <deque>
 #include <limits>
@@ -15,6 +16,9 @@
 namespace host::navgraph_detail {
 namespace {
 
+// One round of the two raster passes leaves rare errors of a fraction of a cell where the nearest obstacle point
+// changes between neighbours; a second round removes most of them at twice the cost.
+constexpr int CLEARANCE_ROUNDS = 1;
 constexpr uint32_t OUTSIDE = std::numeric_limits<uint32_t>::max();
 // Columns more than this would need over ~2 GB of per-column tables: the cell is too small for the building.
 constexpr size_t MAX_COLUMNS = size_t(250) * 1000 * 1000;
@@ -22,6 +26,7 @@ constexpr size_t MAX_COLUMNS = size_t(250) * 1000 * 1000;
 struct Bounds {
     glm::vec2 lo{std::numeric_limits<float>::max()};
     glm::vec2 hi{std::numeric_limits<float>::lowest()};
+    size_t walk = 0, notFinite = 0;
 };
 
 /// A walk cluster of one column: consecutive walk points (by height) closer than the merge tolerance.
@@ -63,17 +68,31 @@ Result<LayerField> buildLayerField(Context& ctx, const NavGraphConfig& cfg, doub
         tbb::blocked_range<size_t>(0, n), Bounds{},
         [&](const tbb::blocked_range<size_t>& r, Bounds acc) {
             for (size_t i = r.begin(); i < r.end(); ++i) {
+                const glm::vec3& p = m.points[i];
+                if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z)) {
+                    ++acc.notFinite;
+                    continue;
+                }
                 if (!m.isWalk[i]) continue;
-                acc.lo = glm::min(acc.lo, glm::vec2(m.points[i]));
-                acc.hi = glm::max(acc.hi, glm::vec2(m.points[i]));
+                ++acc.walk;
+                acc.lo = glm::min(acc.lo, glm::vec2(p));
+                acc.hi = glm::max(acc.hi, glm::vec2(p));
             }
             return acc;
         },
         [](Bounds a, const Bounds& c) {
             a.lo = glm::min(a.lo, c.lo);
             a.hi = glm::max(a.hi, c.hi);
+            a.walk += c.walk;
+            a.notFinite += c.notFinite;
             return a;
         });
+    if (b.notFinite)
+        return Error::badInput("navigation graph: the model has " + std::to_string(b.notFinite) +
+                               " points that are not finite");
+    if (b.walk == 0)
+        return Error::badInput("navigation graph: the model has no walk surfaces (no point is flagged walkable): "
+                               "nothing to walk on");
     // Columns are aligned with the voxel grid, with one empty column of margin so every span has a border.
     glm::dvec2 gridCorner = glm::dvec2(m.gridOrigin - m.origin);
     glm::dvec2 lo = gridCorner + glm::floor((glm::dvec2(b.lo) - gridCorner) / cell - 1.0) * cell;
@@ -85,36 +104,46 @@ Result<LayerField> buildLayerField(Context& ctx, const NavGraphConfig& cfg, doub
            << cell << " m is " << nxD * nyD << " columns (at most " << MAX_COLUMNS << "); use a larger cell size";
         return Error::badInput(os.str());
     }
+    if (nxD > 65535 || nyD > 65535) {
+        std::ostringstream os;
+        os << "the walk surfaces span " << (b.hi.x - b.lo.x) << " m x " << (b.hi.y - b.lo.y) << " m, more than 65535 cells of "
+           << cell << " m along an axis; use a larger cell size";
+        return Error::badInput(os.str());
+    }
     f.nx = int(nxD);
     f.ny = int(nyD);
+    for (size_t d = 0; d < 8; ++d) f.offset[d] = int64_t(DX[d]) + int64_t(DY[d]) * f.nx;
     const size_t columns = size_t(f.nx) * size_t(f.ny);
-
-    // 2. Column of every point, then a counting sort of the point ids by column.
-    std::vector<uint32_t> colOf(n);
     const float invCell = float(1.0 / cell);
     const float loX = float(lo.x), loY = float(lo.y);
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 1 << 14), [&](const tbb::blocked_range<size_t>& r) {
-        for (size_t i = r.begin(); i < r.end(); ++i) {
-            float fx = (m.points[i].x - loX) * invCell, fy = (m.points[i].y - loY) * invCell;
-            if (!(fx >= 0 && fy >= 0 && fx < float(f.nx) && fy < float(f.ny))) {
-                colOf[i] = OUTSIDE;
-                continue;
-            }
-            colOf[i] = uint32_t(fy) * uint32_t(f.nx) + uint32_t(fx);
-        }
+    auto columnOf = [&](const glm::vec3& p) {
+        float fx = (p.x - loX) * invCell, fy = (p.y - loY) * invCell;
+        if (!(fx >= 0 && fy >= 0 && fx < float(f.nx) && fy < float(f.ny))) return OUTSIDE;
+        return uint32_t(fy) * uint32_t(f.nx) + uint32_t(fx);
+    };
+
+    // 2. The walk points by column (a counting sort of their ids). Other points are only needed for obstacles (4.).
+    std::vector<uint32_t> walkIds;
+    walkIds.reserve(n / 4);
+    for (size_t i = 0; i < n; ++i)
+        if (m.isWalk[i]) walkIds.push_back(uint32_t(i));
+    std::vector<uint32_t> colOf(walkIds.size());
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, walkIds.size(), 1 << 14), [&](const tbb::blocked_range<size_t>& r) {
+        for (size_t i = r.begin(); i < r.end(); ++i) colOf[i] = columnOf(m.points[walkIds[i]]);
     });
     if (ctx.isCancelled()) return Error::cancelled();
     std::vector<uint32_t> pointStart(columns + 1, 0);
-    for (size_t i = 0; i < n; ++i)
-        if (colOf[i] != OUTSIDE) ++pointStart[colOf[i] + 1];
+    for (uint32_t c : colOf)
+        if (c != OUTSIDE) ++pointStart[c + 1];
     for (size_t c = 0; c < columns; ++c) pointStart[c + 1] += pointStart[c];
     std::vector<uint32_t> sorted(pointStart[columns]);
     {
         std::vector<uint32_t> fill(pointStart.begin(), pointStart.end() - 1);
-        for (size_t i = 0; i < n; ++i)
-            if (colOf[i] != OUTSIDE) sorted[fill[colOf[i]]++] = uint32_t(i);
+        for (size_t i = 0; i < walkIds.size(); ++i)
+            if (colOf[i] != OUTSIDE) sorted[fill[colOf[i]]++] = walkIds[i];
     }
     colOf = {};
+    walkIds = {};
     if (ctx.isCancelled()) return Error::cancelled();
 
     // 3. Walk spans per column: count, then fill. Walk points closer in height than mergeTol are one surface (a floor
@@ -137,19 +166,19 @@ Result<LayerField> buildLayerField(Context& ctx, const NavGraphConfig& cfg, doub
     const size_t spans = f.cellStart[columns];
     if (spans == 0) return Error::badInput("no walk point lies on the navigation grid");
     f.column.resize(spans);
+    f.colXY.resize(spans);
     f.z.resize(spans);
     f.grad.resize(spans);
     f.surfaceId.resize(spans);
-    f.blocked.resize(spans);
-    f.obstacleXY.resize(spans);
+    f.blocked.assign(spans, 0);
+    f.obstacleXY.assign(spans, glm::vec2(0.f));
     f.link.resize(spans);
     tbb::parallel_for(tbb::blocked_range<size_t>(0, columns, 4096), [&](const tbb::blocked_range<size_t>& r) {
         ColumnScratch s;
         for (size_t c = r.begin(); c < r.end(); ++c) {
             const uint32_t first = f.cellStart[c], cnt = pointStart[c + 1] - pointStart[c];
             if (f.cellStart[c + 1] == first) continue;
-            const uint32_t* ids = sorted.data() + pointStart[c];
-            clusterColumn(m, ids, cnt, mergeTol, s);
+            clusterColumn(m, sorted.data() + pointStart[c], cnt, mergeTol, s);
             for (size_t k = 0; k < s.clusters.size(); ++k) {
                 const Cluster& cl = s.clusters[k];
                 const uint32_t sp = first + uint32_t(k);
@@ -165,24 +194,11 @@ Result<LayerField> buildLayerField(Context& ctx, const NavGraphConfig& cfg, doub
                     for (uint32_t j = cl.begin; j < cl.end; ++j) votes += m.surfaceId[s.walk[j]] == sid;
                     if (votes > surfVotes) surf = sid, surfVotes = votes;
                 }
-                const float z = float(zs / double(cl.end - cl.begin));
                 f.column[sp] = uint32_t(c);
-                f.z[sp] = z;
+                f.colXY[sp] = glm::u16vec2(uint16_t(c % size_t(f.nx)), uint16_t(c / size_t(f.nx)));
+                f.z[sp] = float(zs / double(cl.end - cl.begin));
                 f.surfaceId[sp] = surf;
                 f.grad[sp] = nrm.z > 0.2f * glm::length(nrm) ? glm::vec2(-nrm.x / nrm.z, -nrm.y / nrm.z) : glm::vec2(0.f);
-                // Obstacles: anything standing between the step height and the body height above the surface.
-                glm::dvec2 oxy(0.0);
-                uint32_t oc = 0;
-                for (uint32_t i = 0; i < cnt; ++i) {
-                    const glm::vec3& p = m.points[ids[i]];
-                    float dz = p.z - z;
-                    if (dz > step && dz <= body) {
-                        oxy += glm::dvec2(p.x, p.y);
-                        ++oc;
-                    }
-                }
-                f.blocked[sp] = oc > 0;
-                f.obstacleXY[sp] = oc ? glm::vec2(oxy / double(oc)) : glm::vec2(0.f);
             }
         }
     });
@@ -190,7 +206,36 @@ Result<LayerField> buildLayerField(Context& ctx, const NavGraphConfig& cfg, doub
     pointStart = {};
     if (ctx.isCancelled()) return Error::cancelled();
 
-    // 4. Links: in each of the 8 neighbour columns, the span nearest in height if within the step height.
+    // 4. Obstacles: any point (walk or not: a table top is an obstacle to the floor under it) standing between the
+    //    step height and the body height above a span. The span's obstacle point is the mean of those points.
+    {
+        std::vector<glm::dvec2> sum(spans, glm::dvec2(0.0));
+        std::vector<uint32_t> count(spans, 0);
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 1 << 15), [&](const tbb::blocked_range<size_t>& r) {
+            for (size_t i = r.begin(); i < r.end(); ++i) {
+                const glm::vec3& p = m.points[i];
+                const uint32_t c = columnOf(p);
+                if (c == OUTSIDE) continue;
+                for (uint32_t sp = f.cellStart[c]; sp < f.cellStart[size_t(c) + 1]; ++sp) {
+                    const float dz = p.z - f.z[sp];
+                    if (dz > step && dz <= body) {
+                        // Chunks of points meet in a column only along chunk seams: the atomics rarely contend.
+                        std::atomic_ref<double>(sum[sp].x).fetch_add(double(p.x), std::memory_order_relaxed);
+                        std::atomic_ref<double>(sum[sp].y).fetch_add(double(p.y), std::memory_order_relaxed);
+                        std::atomic_ref<uint32_t>(count[sp]).fetch_add(1, std::memory_order_relaxed);
+                    }
+                }
+            }
+        });
+        for (size_t sp = 0; sp < spans; ++sp) {
+            if (!count[sp]) continue;
+            f.blocked[sp] = 1;
+            f.obstacleXY[sp] = glm::vec2(sum[sp] / double(count[sp]));
+        }
+    }
+    if (ctx.isCancelled()) return Error::cancelled();
+
+    // 5. Links: in each of the 8 neighbour columns, the span nearest in height if within the step height.
     tbb::parallel_for(tbb::blocked_range<size_t>(0, size_t(f.ny), 16), [&](const tbb::blocked_range<size_t>& r) {
         for (size_t y = r.begin(); y < r.end(); ++y) {
             for (int x = 0; x < f.nx; ++x) {
@@ -265,7 +310,7 @@ void computeClearance(LayerField& f) {
             for (int d : dirs) relax(s, ctr, d);
         }
     };
-    for (int round = 0; round < 2; ++round) {
+    for (int round = 0; round < CLEARANCE_ROUNDS; ++round) {
         for (int y = 0; y < f.ny; ++y) {
             for (int x = 0; x < f.nx; ++x) visitColumn(x, y, {4, 5, 6, 7});
             for (int x = f.nx - 1; x >= 0; --x) visitColumn(x, y, {0});

@@ -10,6 +10,7 @@
 #include "navgraph/navgraph.h"
 
 #include <glm/glm.hpp>
+#include <glm/gtc/type_precision.hpp>
 
 #include <array>
 #include <cstdint>
@@ -25,10 +26,12 @@ inline constexpr uint8_t NO_LINK = 0xFF;
 struct LayerField {
     double cell = 0;             ///< m
     glm::dvec2 corner{0.0};      ///< local xy of column (0,0)'s lower corner
-    int nx = 0, ny = 0;
+    int nx = 0, ny = 0;               ///< at most 65535 each
+    std::array<int64_t, 8> offset{};  ///< column index step of each direction (DX + DY·nx)
     std::vector<uint32_t> cellStart;  ///< nx*ny+1; spans of column c are [cellStart[c], cellStart[c+1])
     // per span
     std::vector<uint32_t> column;     ///< column index of the span
+    std::vector<glm::u16vec2> colXY;  ///< column x, y of the span
     std::vector<float> z;             ///< surface height (m, local)
     std::vector<glm::vec2> grad;      ///< dz/dx, dz/dy of the surface from the walk normals
     std::vector<int32_t> surfaceId;   ///< the model's walk surface (majority), or -1
@@ -40,8 +43,8 @@ struct LayerField {
     std::vector<glm::vec2> site;      ///< nearest obstacle point (local xy)
 
     size_t spanCount() const { return z.size(); }
-    int cx(uint32_t s) const { return int(column[s] % uint32_t(nx)); }
-    int cy(uint32_t s) const { return int(column[s] / uint32_t(nx)); }
+    int cx(uint32_t s) const { return colXY[s].x; }
+    int cy(uint32_t s) const { return colXY[s].y; }
     glm::vec2 centre(uint32_t s) const {
         return {float(corner.x + (cx(s) + 0.5) * cell), float(corner.y + (cy(s) + 0.5) * cell)};
     }
@@ -49,8 +52,7 @@ struct LayerField {
     int64_t neighbour(uint32_t s, int d) const {
         uint8_t l = link[s][size_t(d)];
         if (l == NO_LINK) return -1;
-        int x = cx(s) + DX[size_t(d)], y = cy(s) + DY[size_t(d)];
-        return int64_t(cellStart[size_t(y) * size_t(nx) + size_t(x)]) + l;
+        return int64_t(cellStart[size_t(int64_t(column[s]) + offset[size_t(d)])]) + l;
     }
     /// Height difference to a linked neighbour not explained by the surface slope (m).
     float jump(uint32_t s, uint32_t n, int d) const {

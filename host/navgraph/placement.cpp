@@ -25,7 +25,7 @@ std::vector<uint8_t> regionMask(const LayerField& f, double minArea) {
             uint32_t s = stack.back();
             stack.pop_back();
             members.push_back(s);
-            for (int d = 0; d < 8; ++d) {
+            for (int d = 0; d < 8; d += 2) {
                 int64_t nb = f.neighbour(s, d);
                 if (nb < 0 || f.blocked[size_t(nb)] || label[size_t(nb)] >= 0) continue;
                 label[size_t(nb)] = 1;
@@ -64,11 +64,12 @@ Placement placeNodes(Context& ctx, const NavGraphConfig& cfg, const LayerField& 
     bucket = {};
 
     // 2. Greedy cover. A node's cylinder claims the free spans inside its radius whose height is within half a step
-    //    of its base: on stairs each tread gets its own node, so consecutive nodes differ by one riser.
+    //    of its base: on stairs each tread gets its own node, so consecutive nodes differ by one riser. The disk is
+    //    free of obstacles by construction (its radius is the distance to the nearest one), so its spans are found
+    //    row by row rather than by a flood through the links.
     std::vector<int32_t> owner(spans, -1);
-    std::vector<uint32_t> stamp(spans, 0);
-    std::vector<uint32_t> queue;
     const float claimDz = float(0.5 * cfg.stepHeight);
+    const double cell = f.cell;
     size_t covered = 0;
     for (size_t i = 0; i < order.size(); ++i) {
         const uint32_t s0 = order[i];
@@ -87,24 +88,19 @@ Placement placeNodes(Context& ctx, const NavGraphConfig& cfg, const LayerField& 
         node.layer = layers[s0];
         out.nodes.push_back(node);
         out.nodeSpan.push_back(s0);
-        const float r2 = node.radius * node.radius;
-        queue.assign(1, s0);
-        stamp[s0] = id + 1;
-        for (size_t q = 0; q < queue.size(); ++q) {
-            const uint32_t s = queue[q];
-            if (owner[s] < 0) {
-                owner[s] = int32_t(id);
+        const double rc = double(node.radius) / cell;  // radius in cells
+        const int x0 = f.cx(s0), y0 = f.cy(s0), R = int(rc);
+        const float z0 = f.z[s0];
+        for (int dy = -R; dy <= R; ++dy) {
+            const int y = y0 + dy;
+            if (y < 0 || y >= f.ny) continue;
+            const int X = int(std::sqrt(std::max(0.0, rc * rc - double(dy) * double(dy))));
+            const int xa = std::max(0, x0 - X), xb = std::min(f.nx - 1, x0 + X);
+            const size_t row = size_t(y) * size_t(f.nx);
+            for (uint32_t t = f.cellStart[row + size_t(xa)]; t < f.cellStart[row + size_t(xb) + 1]; ++t) {
+                if (owner[t] >= 0 || !mask[t] || std::abs(f.z[t] - z0) > claimDz) continue;
+                owner[t] = int32_t(id);
                 ++covered;
-            }
-            for (int d = 0; d < 8; ++d) {
-                int64_t nb = f.neighbour(s, d);
-                if (nb < 0) continue;
-                const uint32_t t = uint32_t(nb);
-                if (stamp[t] == id + 1 || !mask[t]) continue;
-                stamp[t] = id + 1;
-                glm::vec2 e = f.centre(t) - c;
-                if (e.x * e.x + e.y * e.y > r2 || std::abs(f.z[t] - f.z[s0]) > claimDz) continue;
-                queue.push_back(t);
             }
         }
     }

@@ -1,0 +1,130 @@
+// bench_graph: time buildNavGraph on a large synthetic office (two stacked storeys of rooms along corridors, doors
+// with thresholds), with all cores and, as the baseline in the same run, with one thread.
+//
+//   bench_graph [--voxel M] [--rooms N] [--repeat K]
+//
+// Defaults give about 7 million points (the size of the default scene). Prints the per-step times of the best run.
+#include "synthetic_model.h"
+
+#include "navgraph/navgraph.h"
+
+#include <tbb/global_control.h>
+#include <tbb/info.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <ctime>
+#include <cstdlib>
+#include <cstring>
+#include <string>
+
+namespace {
+
+/// Rooms of 6 m × 5 m on both sides of a 2 m corridor, `rooms` per side, on two storeys 3 m apart.
+testsupport::SyntheticModel office(double voxel, int rooms) {
+    testsupport::SyntheticModel g(voxel);
+    const double RW = 6.0, RD = 5.0, CW = 2.0, T = 0.1;
+    const double W = rooms * RW, D = 2 * RD + CW;
+    for (int s = 0; s < 2; ++s) {
+        const double z = 3.0 * s, H = z + 2.9;
+        g.floor(0, 0, W, D, z, s);
+        if (s == 0) g.ceiling(0, 0, W, D, 2.95);
+        g.solid(-T, -T, W + T, 0, z, H);
+        g.solid(-T, D, W + T, D + T, z, H);
+        g.solid(-T, -T, 0, D + T, z, H);
+        g.solid(W, -T, W + T, D + T, z, H);
+        for (int side = 0; side < 2; ++side) {
+            const double wy = side == 0 ? RD : RD + CW;  // corridor wall line
+            for (int r = 0; r < rooms; ++r) {
+                const double x0 = r * RW, dx = x0 + 2.0;
+                g.solid(x0, wy - T / 2, dx, wy + T / 2, z, H);
+                g.solid(dx + 0.9, wy - T / 2, x0 + RW, wy + T / 2, z, H);
+                g.solid(dx, wy - T / 2, dx + 0.9, wy + T / 2, z + 2.1, H);
+                g.bump(dx, wy - 0.1, dx + 0.9, wy + 0.1, z, 0.02);
+                if (r > 0) {
+                    const double y0 = side == 0 ? 0 : RD + CW, y1 = side == 0 ? RD : D;
+                    g.solid(x0 - T / 2, y0, x0 + T / 2, y1, z, H);
+                }
+            }
+        }
+    }
+    return g;
+}
+
+struct Run {
+    double total = 1e30;
+    double cpu = 0;  // process CPU seconds of the best run (all threads)
+    std::vector<host::StageTiming> steps;
+    size_t nodes = 0, edges = 0, barriers = 0;
+};
+
+Run timeBuild(const host::EnvironmentModel& m, int repeat) {
+    Run best;
+    for (int k = 0; k < repeat; ++k) {
+        host::Context ctx;
+        const double t0 = host::nowSeconds();
+        const std::clock_t c0 = std::clock();
+        auto g = host::buildNavGraph(ctx, host::NavGraphConfig{}, m);
+        const double t = host::nowSeconds() - t0;
+        const double cpu = double(std::clock() - c0) / CLOCKS_PER_SEC;
+        if (!g) {
+            std::fprintf(stderr, "bench_graph: %s\n", g.error().message.c_str());
+            std::exit(1);
+        }
+        if (t < best.total) {
+            best.total = t;
+            best.cpu = cpu;
+            best.steps = g->buildTimings;
+            best.nodes = g->nodes.size();
+            best.edges = g->edges.size();
+            best.barriers = g->barriers.size();
+        }
+    }
+    return best;
+}
+
+} // namespace
+
+int main(int argc, char** argv) {
+    double voxel = 0.03;
+    int rooms = 7, repeat = 3;
+    for (int i = 1; i + 1 < argc; i += 2) {
+        if (!std::strcmp(argv[i], "--voxel")) voxel = std::atof(argv[i + 1]);
+        else if (!std::strcmp(argv[i], "--rooms")) rooms = std::atoi(argv[i + 1]);
+        else if (!std::strcmp(argv[i], "--repeat")) repeat = std::atoi(argv[i + 1]);
+    }
+    const double tg = host::nowSeconds();
+    const host::EnvironmentModel model = office(voxel, rooms).build();
+    size_t walk = 0;
+    for (auto w : model.isWalk) walk += w;
+    std::printf("synthetic office: %d rooms per side x 2 sides x 2 storeys, voxel %.3f m: %zu points (%zu walk), "
+                "generated in %.2f s\n",
+                rooms, voxel, model.size(), walk, host::nowSeconds() - tg);
+    const int cores = tbb::info::default_concurrency();
+    timeBuild(model, 1);  // warm-up: thread pool, page faults
+    Run all, one;
+    {
+        tbb::global_control c(tbb::global_control::max_allowed_parallelism, size_t(cores));
+        all = timeBuild(model, repeat);
+    }
+    {
+        tbb::global_control c(tbb::global_control::max_allowed_parallelism, 1);
+        one = timeBuild(model, repeat);
+    }
+    std::printf("graph: %zu nodes, %zu edges, %zu barriers\n", all.nodes, all.edges, all.barriers);
+    std::printf("%-14s %10s %10s\n", "step", std::to_string(cores).append(" thr [s]").c_str(), "1 thr [s]");
+    for (size_t i = 0; i < all.steps.size(); ++i)
+        std::printf("%-14s %10.4f %10.4f\n", all.steps[i].stage.c_str(), all.steps[i].seconds,
+                    i < one.steps.size() ? one.steps[i].seconds : 0.0);
+    std::printf("%-14s %10.4f %10.4f\n", "total", all.total, one.total);
+    std::printf("%-14s %10.4f %10.4f\n", "total CPU", all.cpu, one.cpu);
+    std::printf("speed-up %d threads vs 1 thread: %.2fx (best of %d runs each, after one warm-up)\n", cores,
+                one.total / all.total, repeat);
+    // Other work on a shared machine inflates the wall-clock figures; the load says how much there was.
+    if (std::FILE* f = std::fopen("/proc/loadavg", "r")) {
+        double load = 0;
+        if (std::fscanf(f, "%lf", &load) == 1) std::printf("load average during the run: %.2f on %d cores\n", load, cores);
+        std::fclose(f);
+    }
+    return 0;
+}
