@@ -207,25 +207,10 @@ void addPassageBarriers(const NavGraphConfig& cfg, const LayerField& f, const st
         }
     }
     // Labels of the wide space.
-    std::vector<int32_t> wideLabel(spans, -1);
+    uint32_t wideCount = 0;
+    const auto wideLabel = labelComponents(
+        f, [&](uint32_t s) { return wide(s); }, [](uint32_t, uint32_t, int) { return true; }, wideCount);
     std::vector<uint32_t> stack;
-    int32_t wideCount = 0;
-    for (uint32_t s0 = 0; s0 < spans; ++s0) {
-        if (!wide(s0) || wideLabel[s0] >= 0) continue;
-        wideLabel[s0] = wideCount;
-        stack.assign(1, s0);
-        while (!stack.empty()) {
-            uint32_t s = stack.back();
-            stack.pop_back();
-            for (int d = 0; d < 8; ++d) {
-                int64_t nb = f.neighbour(s, d);
-                if (nb < 0 || !wide(size_t(nb)) || wideLabel[size_t(nb)] >= 0) continue;
-                wideLabel[size_t(nb)] = wideCount;
-                stack.push_back(uint32_t(nb));
-            }
-        }
-        ++wideCount;
-    }
     // Ridge components and where they touch the wide space (within a few cells through narrow free space).
     const int depth = 3;
     std::vector<uint8_t> seen(spans, 0);

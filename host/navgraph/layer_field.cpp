@@ -9,7 +9,6 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
-#include <deque>
 #include <limits>
 #include <sstream>
 
@@ -325,29 +324,10 @@ void computeClearance(LayerField& f) {
 }
 
 std::vector<int32_t> labelLayers(const LayerField& f, double barrierMinHeight, uint32_t& count) {
-    const size_t spans = f.spanCount();
-    std::vector<int32_t> label(spans, -1);
-    std::vector<uint32_t> stack;
-    count = 0;
     const float tol = float(barrierMinHeight);
-    for (size_t s0 = 0; s0 < spans; ++s0) {
-        if (f.blocked[s0] || label[s0] >= 0) continue;
-        const int32_t id = int32_t(count++);
-        label[s0] = id;
-        stack.assign(1, uint32_t(s0));
-        while (!stack.empty()) {
-            uint32_t s = stack.back();
-            stack.pop_back();
-            for (int d = 0; d < 8; d += 2) {
-                int64_t nb = f.neighbour(s, d);
-                if (nb < 0 || f.blocked[size_t(nb)] || label[size_t(nb)] >= 0) continue;
-                if (std::abs(f.jump(s, uint32_t(nb), d)) >= tol) continue;
-                label[size_t(nb)] = id;
-                stack.push_back(uint32_t(nb));
-            }
-        }
-    }
-    return label;
+    return labelComponents(
+        f, [&](uint32_t s) { return !f.blocked[s]; },
+        [&](uint32_t s, uint32_t n, int d) { return std::abs(f.jump(s, n, d)) < tol; }, count);
 }
 
 } // namespace host::navgraph_detail

@@ -62,6 +62,37 @@ struct LayerField {
     }
 };
 
+/// Connected components of the spans where keep(s) holds, joined through 4-direction links where join(s, n, d)
+/// holds (join must be symmetric). A raster-order union-find: sequential memory access, unlike a flood. Returns a
+/// label per span (-1 where !keep) numbered in raster order of first appearance, and the count.
+template <class Keep, class Join>
+std::vector<int32_t> labelComponents(const LayerField& f, Keep&& keep, Join&& join, uint32_t& count) {
+    const size_t spans = f.spanCount();
+    std::vector<uint32_t> parent(spans);
+    auto find = [&](uint32_t a) {
+        while (parent[a] != a) a = parent[a] = parent[parent[a]];
+        return a;
+    };
+    for (uint32_t s = 0; s < spans; ++s) {
+        parent[s] = s;
+        if (!keep(s)) continue;
+        for (int d : {4, 6}) {  // -x and -y: spans already visited in raster order
+            int64_t nb = f.neighbour(s, d);
+            if (nb < 0 || !keep(uint32_t(nb)) || !join(s, uint32_t(nb), d)) continue;
+            uint32_t a = find(s), b = find(uint32_t(nb));
+            if (a != b) parent[std::max(a, b)] = std::min(a, b);
+        }
+    }
+    std::vector<int32_t> label(spans, -1);
+    count = 0;
+    for (uint32_t s = 0; s < spans; ++s) {
+        if (!keep(s)) continue;
+        uint32_t r = find(s);
+        label[s] = r == s ? int32_t(count++) : label[r];
+    }
+    return label;
+}
+
 /// Bins the model's points into columns, forms walk spans, marks obstacles and links neighbours.
 Result<LayerField> buildLayerField(Context& ctx, const NavGraphConfig& cfg, double cell, const EnvironmentModel& model);
 

@@ -11,30 +11,16 @@
 namespace host::navgraph_detail {
 
 std::vector<uint8_t> regionMask(const LayerField& f, double minArea) {
-    const size_t spans = f.spanCount();
-    std::vector<uint8_t> mask(spans, 0);
-    std::vector<int32_t> label(spans, -1);
-    std::vector<uint32_t> members, stack;
+    uint32_t count = 0;
+    const auto label = labelComponents(
+        f, [&](uint32_t s) { return !f.blocked[s]; }, [](uint32_t, uint32_t, int) { return true; }, count);
+    std::vector<uint32_t> size(count, 0);
+    for (int32_t l : label)
+        if (l >= 0) ++size[size_t(l)];
     const double cellArea = f.cell * f.cell;
-    for (size_t s0 = 0; s0 < spans; ++s0) {
-        if (f.blocked[s0] || label[s0] >= 0) continue;
-        members.clear();
-        stack.assign(1, uint32_t(s0));
-        label[s0] = 1;
-        while (!stack.empty()) {
-            uint32_t s = stack.back();
-            stack.pop_back();
-            members.push_back(s);
-            for (int d = 0; d < 8; d += 2) {
-                int64_t nb = f.neighbour(s, d);
-                if (nb < 0 || f.blocked[size_t(nb)] || label[size_t(nb)] >= 0) continue;
-                label[size_t(nb)] = 1;
-                stack.push_back(uint32_t(nb));
-            }
-        }
-        if (double(members.size()) * cellArea >= minArea)
-            for (uint32_t s : members) mask[s] = 1;
-    }
+    std::vector<uint8_t> mask(f.spanCount(), 0);
+    for (size_t s = 0; s < mask.size(); ++s)
+        mask[s] = label[s] >= 0 && double(size[size_t(label[s])]) * cellArea >= minArea;
     return mask;
 }
 
