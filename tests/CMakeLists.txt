@@ -38,3 +38,7 @@ set_tests_properties(cli.unknown_command PROPERTIES WILL_FAIL TRUE)
 walkscan_add_test(test_navgraph
     SOURCES host/navgraph/test_navgraph.cpp host/navgraph/test_navgraph_slopes.cpp host/navgraph/test_navgraph_io.cpp
     LIBS walkscan::host)
+walkscan_add_test(test_cmd_graph SOURCES tools/test_cmd_graph.cpp LIBS walkscan::host)
+target_compile_definitions(test_cmd_graph PRIVATE WALKSCAN_BIN="$<TARGET_FILE:walkscan>")
+target_include_directories(test_cmd_graph PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/host/navgraph)
+add_dependencies(test_cmd_graph walkscan)

@@ -105,7 +105,7 @@ Result<NavGraph> buildNavGraph(Context& ctx, const NavGraphConfig& cfg, const En
     g.config = cfg;
     g.origin = model.origin;
     g.cellSize = cfg.cellSize > 0 ? cfg.cellSize : model.voxelSize;
-    const double minRadius = cfg.minNodeRadius > 0 ? cfg.minNodeRadius : 1.5 * g.cellSize;
+    const double minRadius = cfg.minNodeRadius > 0 ? cfg.minNodeRadius : 2.0 * g.cellSize;
     auto lap = [&, t = nowSeconds()](const char* stage) mutable {
         double now = nowSeconds();
         g.buildTimings.push_back({stage, now - t});
@@ -137,7 +137,7 @@ Result<NavGraph> buildNavGraph(Context& ctx, const NavGraphConfig& cfg, const En
     // 3. Barriers, then 4. edges that know which barriers they cross.
     auto bars = detectBarriers(cfg, *field, mask, minRadius);
     lap("barriers");
-    g.edges = buildEdges(ctx, cfg, *field, placed.nodes, placed.nodeSpan, bars.tag);
+    g.edges = buildEdges(ctx, cfg, *field, placed.nodes, placed.nodeSpan, bars.tag, bars.barriers);
     lap("edges");
     g.nodes = std::move(placed.nodes);
     g.freeArea = placed.freeArea;

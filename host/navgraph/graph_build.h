@@ -31,9 +31,9 @@ BarrierSet detectBarriers(const NavGraphConfig& cfg, const LayerField& field, co
                           double minRadius);
 
 /// Edges between overlapping cylinders whose straight walk over the height field succeeds, with their attributes and
-/// the barriers they cross.
+/// the barriers they cross (a floor barrier when the walk steps over its jump; a passage or slope when it enters it).
 std::vector<NavEdge> buildEdges(Context& ctx, const NavGraphConfig& cfg, const LayerField& field,
                                 const std::vector<NavNode>& nodes, const std::vector<uint32_t>& nodeSpan,
-                                const std::vector<int32_t>& tag);
+                                const std::vector<int32_t>& tag, const std::vector<Barrier>& barriers);
 
 } // namespace host::navgraph_detail

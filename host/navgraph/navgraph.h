@@ -34,7 +34,7 @@ struct NavGraphConfig {
     /// Grid cell of the layered height field (m); 0 = the model's voxel size. Limits: [voxel/2, 1].
     double cellSize = 0;
     /// Smallest node radius (m), >= 0. Free space closer to an obstacle than this gets no node of its own but is still
-    /// covered by the cylinders of nearby nodes. 0 = 1.5 cells.
+    /// covered by the cylinders of nearby nodes. 0 = 2 cells (the least that guarantees overlapping neighbours).
     double minNodeRadius = 0;
     /// A height jump between neighbouring cells of at least this (m) that is not explained by the surface slope is a
     /// floor barrier (threshold, cable, single step). Limits: (0, stepHeight).

@@ -10,6 +10,9 @@
 
 namespace host::navgraph_detail {
 
+/// Share of its radius within which a node claims spans (see placeNodes).
+constexpr double CLAIM_FACTOR = 0.6;
+
 std::vector<uint8_t> regionMask(const LayerField& f, double minArea) {
     uint32_t count = 0;
     const auto label = labelComponents(
@@ -49,11 +52,16 @@ Placement placeNodes(Context& ctx, const NavGraphConfig& cfg, const LayerField& 
         if (mask[s] && double(f.clearance[s]) >= minRadius) order[bucket[key(s)]++] = uint32_t(s);
     bucket = {};
 
-    // 2. Greedy cover. A node's cylinder claims the free spans inside its radius whose height is within half a step
-    //    of its base: on stairs each tread gets its own node, so consecutive nodes differ by one riser. The disk is
-    //    free of obstacles by construction (its radius is the distance to the nearest one), so its spans are found
-    //    row by row rather than by a flood through the links.
+    // 2. Greedy cover. A node claims the free spans within CLAIM_FACTOR of its radius whose height is within half a
+    //    step of its base (on stairs each tread gets its own node, so consecutive nodes differ by one riser); the
+    //    next node goes on the unclaimed span of largest clearance. Claiming less than the whole cylinder makes
+    //    neighbouring cylinders overlap: for neighbouring spans s, t claimed by nodes A, B, |AB| <= 0.6 (rA + rB) +
+    //    1.42 cells < rA + rB because rA, rB >= the smallest node radius of 2 cells. Claiming the whole cylinder
+    //    would let two large cylinders merely touch across a door, with no node in the door and no edge through it.
+    //    The disk is free of obstacles by construction (its radius is the distance to the nearest one), so its spans
+    //    are found row by row rather than by a flood through the links.
     std::vector<int32_t> owner(spans, -1);
+    std::vector<uint8_t> inside(spans, 0);
     const float claimDz = float(0.5 * cfg.stepHeight);
     const double cell = f.cell;
     size_t covered = 0;
@@ -74,19 +82,24 @@ Placement placeNodes(Context& ctx, const NavGraphConfig& cfg, const LayerField& 
         node.layer = layers[s0];
         out.nodes.push_back(node);
         out.nodeSpan.push_back(s0);
-        const double rc = double(node.radius) / cell;  // radius in cells
+        const double rc = double(node.radius) / cell, rk = CLAIM_FACTOR * rc;  // in cells
         const int x0 = f.cx(s0), y0 = f.cy(s0), R = int(rc);
         const float z0 = f.z[s0];
         for (int dy = -R; dy <= R; ++dy) {
             const int y = y0 + dy;
             if (y < 0 || y >= f.ny) continue;
-            const int X = int(std::sqrt(std::max(0.0, rc * rc - double(dy) * double(dy))));
+            const double dy2 = double(dy) * double(dy);
+            const int X = int(std::sqrt(std::max(0.0, rc * rc - dy2)));
+            const int K = dy2 <= rk * rk ? int(std::sqrt(rk * rk - dy2)) : -1;
             const int xa = std::max(0, x0 - X), xb = std::min(f.nx - 1, x0 + X);
             const size_t row = size_t(y) * size_t(f.nx);
-            for (uint32_t t = f.cellStart[row + size_t(xa)]; t < f.cellStart[row + size_t(xb) + 1]; ++t) {
-                if (owner[t] >= 0 || !mask[t] || std::abs(f.z[t] - z0) > claimDz) continue;
-                owner[t] = int32_t(id);
-                ++covered;
+            for (int x = xa; x <= xb; ++x) {
+                const bool claim = std::abs(x - x0) <= K;
+                for (uint32_t t = f.cellStart[row + size_t(x)]; t < f.cellStart[row + size_t(x) + 1]; ++t) {
+                    if (!mask[t] || std::abs(f.z[t] - z0) > claimDz) continue;
+                    if (!inside[t]) inside[t] = 1, ++covered;
+                    if (claim && owner[t] < 0) owner[t] = int32_t(id);
+                }
             }
         }
     }
@@ -108,7 +121,8 @@ struct Walk {
 
 /// Walks the straight segment between two spans over the height field, column by column (4-connected, Amanatides
 /// and Woo), through links only. Fails where the segment leaves the free space.
-Walk walkSegment(const LayerField& f, const std::vector<int32_t>& tag, uint32_t from, uint32_t to, float stairMin) {
+Walk walkSegment(const LayerField& f, const std::vector<int32_t>& tag, const std::vector<uint8_t>& isJumpTag,
+                 uint32_t from, uint32_t to, float stairMin, float jumpMin) {
     Walk w;
     int x = f.cx(from), y = f.cy(from);
     const int xb = f.cx(to), yb = f.cy(to);
@@ -127,10 +141,15 @@ Walk walkSegment(const LayerField& f, const std::vector<int32_t>& tag, uint32_t 
         w.stepSum += run;
         run = 0;
     };
+    auto record = [&](uint32_t s, bool jumped) {
+        // A floor barrier or step is crossed by a move over its jump; a passage or slope by any visit.
+        if (tag[s] < 0 || bool(isJumpTag[size_t(tag[s])]) != jumped) return;
+        if (std::find(w.barriers.begin(), w.barriers.end(), uint32_t(tag[s])) == w.barriers.end())
+            w.barriers.push_back(uint32_t(tag[s]));
+    };
     auto visit = [&](uint32_t s) {
         w.minClearance = std::min(w.minClearance, f.clearance[s]);
-        if (tag[s] >= 0 && std::find(w.barriers.begin(), w.barriers.end(), uint32_t(tag[s])) == w.barriers.end())
-            w.barriers.push_back(uint32_t(tag[s]));
+        record(s, false);
     };
     visit(cur);
     const int steps = std::abs(xb - x) + std::abs(yb - y);
@@ -148,6 +167,7 @@ Walk walkSegment(const LayerField& f, const std::vector<int32_t>& tag, uint32_t 
         int64_t nb = f.neighbour(cur, d);
         if (nb < 0 || f.blocked[size_t(nb)]) return w;
         const float j = f.jump(cur, uint32_t(nb), d);
+        if (std::abs(j) >= jumpMin) record(cur, true), record(uint32_t(nb), true);
         if (std::abs(j) >= STEP_NOISE) {
             if (run != 0 && (run > 0) != (j > 0)) flush();
             run += j;
@@ -166,7 +186,7 @@ Walk walkSegment(const LayerField& f, const std::vector<int32_t>& tag, uint32_t 
 
 std::vector<NavEdge> buildEdges(Context& ctx, const NavGraphConfig& cfg, const LayerField& f,
                                 const std::vector<NavNode>& nodes, const std::vector<uint32_t>& nodeSpan,
-                                const std::vector<int32_t>& tag) {
+                                const std::vector<int32_t>& tag, const std::vector<Barrier>& barriers) {
     // 1. Candidate pairs: cylinders that overlap horizontally and vertically (bases within one step height). A bucket
     //    grid finds them; each pair is tested once, in the bucket holding the lower corner of their boxes' overlap.
     const float B = 1.0f;
@@ -226,10 +246,14 @@ std::vector<NavEdge> buildEdges(Context& ctx, const NavGraphConfig& cfg, const L
 
     // 2. The straight walk between the centres decides the edge and gives its attributes.
     std::vector<Walk> walks(pairs.size());
-    const float stairMin = float(cfg.stairRiserMin);
+    const float stairMin = float(cfg.stairRiserMin), jumpMin = float(0.5 * cfg.barrierMinHeight);
+    std::vector<uint8_t> isJumpTag(barriers.size());
+    for (size_t b = 0; b < barriers.size(); ++b)
+        isJumpTag[b] = barriers[b].kind == BarrierKind::SmallBarrier || barriers[b].kind == BarrierKind::HighStep;
     tbb::parallel_for(tbb::blocked_range<size_t>(0, pairs.size(), 256), [&](const tbb::blocked_range<size_t>& r) {
         for (size_t k = r.begin(); k < r.end(); ++k)
-            walks[k] = walkSegment(f, tag, nodeSpan[pairs[k].first], nodeSpan[pairs[k].second], stairMin);
+            walks[k] = walkSegment(f, tag, isJumpTag, nodeSpan[pairs[k].first], nodeSpan[pairs[k].second], stairMin,
+                                   jumpMin);
     });
     std::vector<NavEdge> edges;
     edges.reserve(pairs.size());

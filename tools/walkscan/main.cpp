@@ -14,6 +14,7 @@ namespace {
 const cli::CommandEntry COMMANDS[] = {
     {"info", "devices, limits and library versions", cli::cmdInfo},
     {"demo", "the main job on the built-in default scene", cli::cmdDemo},
+    {"graph", "summary of a model's navigation graph: nodes, edges, components, barriers", cli::cmdGraph},
 };
 
 void printUsage(std::ostream& os) {

@@ -6,39 +6,46 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <set>
+#include <map>
+#include <memory>
 
 namespace {
 
 using testsupport::BuildingScene;
 
-constexpr double VOXEL = 0.05;
-
 struct Built {
-    BuildingScene scene{VOXEL};
+    explicit Built(double v) : scene(v) {}
+    BuildingScene scene;
     host::EnvironmentModel model;
     host::NavGraph graph;
 };
 
-const Built& built() {
-    static const Built* b = [] {
-        auto* out = new Built;
-        out->model = out->scene.geometry.build();
-        host::Context ctx;
-        auto g = host::buildNavGraph(ctx, host::NavGraphConfig{}, out->model);
-        if (!g) ADD_FAILURE() << g.error().message;
-        else out->graph = std::move(*g);
-        return out;
-    }();
-    return *b;
-}
+/// The building at three voxel sizes (the model stage's default density of 1000 points/m² gives about 3 cm), each
+/// built once for all tests.
+class NavGraphBuilding : public ::testing::TestWithParam<double> {
+  protected:
+    double VOXEL = GetParam();
+    const Built& built() const {
+        static std::map<double, std::unique_ptr<Built>> cache;
+        auto& b = cache[GetParam()];
+        if (!b) {
+            b = std::make_unique<Built>(GetParam());
+            b->model = b->scene.geometry.build();
+            host::Context ctx;
+            auto g = host::buildNavGraph(ctx, host::NavGraphConfig{}, b->model);
+            if (!g) ADD_FAILURE() << g.error().message;
+            else b->graph = std::move(*g);
+        }
+        return *b;
+    }
+};
 
 int32_t nodeAt(const host::NavGraph& g, glm::dvec3 p) {
     host::NodeLocator loc(g);
     return loc.nearest(glm::vec3(p), 0.3f, 1.0f);
 }
 
-TEST(NavGraphBuilding, HasNodesEdgesAndOneComponentForTheBuilding) {
+TEST_P(NavGraphBuilding, HasNodesEdgesAndOneComponentForTheBuilding) {
     const auto& g = built().graph;
     ASSERT_GT(g.nodes.size(), 50u);
     ASSERT_GT(g.edges.size(), g.nodes.size());
@@ -50,7 +57,7 @@ TEST(NavGraphBuilding, HasNodesEdgesAndOneComponentForTheBuilding) {
     EXPECT_GT(double(inMain), 0.95 * double(g.nodes.size()));
 }
 
-TEST(NavGraphBuilding, EveryRoomConnectsToTheCorridorThroughItsDoor) {
+TEST_P(NavGraphBuilding, EveryRoomConnectsToTheCorridorThroughItsDoor) {
     const auto& s = built().scene;
     const auto& g = built().graph;
     const int32_t c = nodeAt(g, s.corridor);
@@ -76,7 +83,7 @@ TEST(NavGraphBuilding, EveryRoomConnectsToTheCorridorThroughItsDoor) {
     for (size_t d = 0; d < s.doors.size(); ++d) EXPECT_GT(crossings[d], 0) << "no edge through door " << d;
 }
 
-TEST(NavGraphBuilding, NoEdgeCrossesAWall) {
+TEST_P(NavGraphBuilding, NoEdgeCrossesAWall) {
     const auto& s = built().scene;
     const auto& g = built().graph;
     const double step = g.config.stepHeight, body = g.config.bodyHeight;
@@ -95,7 +102,7 @@ TEST(NavGraphBuilding, NoEdgeCrossesAWall) {
     }
 }
 
-TEST(NavGraphBuilding, StoreysConnectOnlyThroughTheStairs) {
+TEST_P(NavGraphBuilding, StoreysConnectOnlyThroughTheStairs) {
     const auto& s = built().scene;
     const auto& g = built().graph;
     const int32_t lo = nodeAt(g, s.corridor), hi = nodeAt(g, s.upper);
@@ -132,7 +139,7 @@ TEST(NavGraphBuilding, StoreysConnectOnlyThroughTheStairs) {
     }
 }
 
-TEST(NavGraphBuilding, OverlappingFloorsStaySeparateLayers) {
+TEST_P(NavGraphBuilding, OverlappingFloorsStaySeparateLayers) {
     const auto& s = built().scene;
     const auto& g = built().graph;
     host::NodeLocator loc(g);
@@ -147,7 +154,7 @@ TEST(NavGraphBuilding, OverlappingFloorsStaySeparateLayers) {
         EXPECT_FALSE(g.nodes[e.a].position.z < 1.f && g.nodes[e.b].position.z > 2.f);
 }
 
-TEST(NavGraphBuilding, NarrowPassageIsFlaggedAndDoorsAreNot) {
+TEST_P(NavGraphBuilding, NarrowPassageIsFlaggedAndDoorsAreNot) {
     const auto& s = built().scene;
     const auto& g = built().graph;
     int found = 0;
@@ -164,7 +171,7 @@ TEST(NavGraphBuilding, NarrowPassageIsFlaggedAndDoorsAreNot) {
     EXPECT_EQ(found, 1) << "only the 0.6 m gap is narrower than 0.8 m (doors are 0.9 m, the stair 1.2 m)";
 }
 
-TEST(NavGraphBuilding, DoorThresholdsAreReportedWithTheirHeight) {
+TEST_P(NavGraphBuilding, DoorThresholdsAreReportedWithTheirHeight) {
     const auto& s = built().scene;
     const auto& g = built().graph;
     std::vector<int> matched(s.doors.size(), 0);
@@ -188,7 +195,7 @@ TEST(NavGraphBuilding, DoorThresholdsAreReportedWithTheirHeight) {
     EXPECT_GE(risers, 15);
 }
 
-TEST(NavGraphBuilding, CylindersCoverTheWalkableArea) {
+TEST_P(NavGraphBuilding, CylindersCoverTheWalkableArea) {
     const auto& s = built().scene;
     const auto& g = built().graph;
     host::NodeLocator loc(g);
@@ -203,7 +210,7 @@ TEST(NavGraphBuilding, CylindersCoverTheWalkableArea) {
     EXPECT_GE(g.coveredArea / g.freeArea, 0.95);
 }
 
-TEST(NavGraphBuilding, NodeRadiiMatchTheTrueDistanceToTheNearestWall) {
+TEST_P(NavGraphBuilding, NodeRadiiMatchTheTrueDistanceToTheNearestWall) {
     const auto& s = built().scene;
     const auto& g = built().graph;
     double worst = 0;
@@ -216,7 +223,7 @@ TEST(NavGraphBuilding, NodeRadiiMatchTheTrueDistanceToTheNearestWall) {
     RecordProperty("worst_radius_error_m", std::to_string(worst));
 }
 
-TEST(NavGraphBuilding, EdgeAttributesDescribeTheWalk) {
+TEST_P(NavGraphBuilding, EdgeAttributesDescribeTheWalk) {
     const auto& g = built().graph;
     size_t stairs = 0, thresholds = 0;
     for (const auto& e : g.edges) {
@@ -240,7 +247,7 @@ TEST(NavGraphBuilding, EdgeAttributesDescribeTheWalk) {
     EXPECT_EQ(g.adjEdges.size(), 2 * g.edges.size());
 }
 
-TEST(NavGraphBuilding, LocatorFindsTheNodeUnderAPoint) {
+TEST_P(NavGraphBuilding, LocatorFindsTheNodeUnderAPoint) {
     const auto& s = built().scene;
     const auto& g = built().graph;
     host::NodeLocator loc(g);
@@ -255,5 +262,8 @@ TEST(NavGraphBuilding, LocatorFindsTheNodeUnderAPoint) {
     EXPECT_EQ(loc.nearest(glm::vec3(50, 50, 0)), -1);
     EXPECT_EQ(loc.nearest(glm::vec3(NAN, 0, 0)), -1);
 }
+
+INSTANTIATE_TEST_SUITE_P(Voxels, NavGraphBuilding, ::testing::Values(0.03, 0.05, 0.1),
+                         [](const auto& p) { return "voxel_" + std::to_string(int(p.param * 100 + 0.5)) + "cm"; });
 
 } // namespace
