@@ -11,6 +11,7 @@ namespace {
 
 struct Jump {
     uint32_t low, high;  // spans on either side
+    int64_t mid;         // the span between them for a two-cell jump (a column averaging both sides), else -1
     int dir;             // direction from low to high
     bool isHigh;         // beyond the step height (no link)
 };
@@ -31,26 +32,50 @@ float median(std::vector<float> v) {
     return v[v.size() / 2];
 }
 
-/// Height of a jump measured a few cells away on either side, so that a column averaging both sides of the edge
-/// does not halve it: the highest surface on the high side minus the lowest on the low side.
-float jumpHeight(const LayerField& f, const Jump& j, int reach) {
-    float lowZ = f.z[j.low], highZ = f.z[j.high];
-    int64_t s = j.low;
-    for (int k = 0; k < reach && s >= 0; ++k) {
-        s = f.neighbour(uint32_t(s), (j.dir + 4) % 8);
-        if (s >= 0 && !f.blocked[size_t(s)]) lowZ = std::min(lowZ, f.z[size_t(s)]);
-    }
-    s = j.high;
-    for (int k = 0; k < reach && s >= 0; ++k) {
-        s = f.neighbour(uint32_t(s), j.dir);
-        if (s >= 0 && !f.blocked[size_t(s)]) highZ = std::max(highZ, f.z[size_t(s)]);
-    }
-    return highZ - lowZ;
+/// Height of a jump from the surfaces up to three cells away on either side, so that a column averaging both sides
+/// of the edge does not halve it and noise is damped: on each side, the median of the cells on that side of the
+/// mid-level (a strip one cell wide still counts its one cell).
+float jumpHeight(const LayerField& f, const Jump& j) {
+    const float midLevel = 0.5f * (f.z[j.low] + f.z[j.high]);
+    auto side = [&](uint32_t s0, int d, bool high) {
+        std::vector<float> zs{f.z[s0]};
+        int64_t s = s0;
+        for (int k = 0; k < 2; ++k) {
+            s = f.neighbour(uint32_t(s), d);
+            if (s < 0 || f.blocked[size_t(s)]) break;
+            if ((f.z[size_t(s)] > midLevel) == high) zs.push_back(f.z[size_t(s)]);
+        }
+        return median(zs);
+    };
+    return side(j.high, j.dir, true) - side(j.low, (j.dir + 4) % 8, false);
 }
 
-void addJumpBarriers(const NavGraphConfig& cfg, const LayerField& f, const std::vector<uint8_t>& mask,
+} // namespace
+
+float jumpNoise(const LayerField& f, const std::vector<uint8_t>& mask) {
+    // The spread of height changes between neighbours on walk surfaces (robust: 1.4826 × median absolute jump), over
+    // one cell and over two (where the slope predicted from noisy normals weighs twice); the larger. On a clean model
+    // it is near 0, on a noisy scan it sets how small a step can be told from noise.
+    std::vector<float> one, two;
+    const size_t stride = std::max<size_t>(1, f.spanCount() / 200000);
+    for (size_t s = 0; s < f.spanCount(); s += stride) {
+        if (!mask[s]) continue;
+        int64_t nb = f.neighbour(uint32_t(s), 0);
+        if (nb < 0 || !mask[size_t(nb)]) continue;
+        one.push_back(std::abs(f.jump(uint32_t(s), uint32_t(nb), 0)));
+        int64_t n2 = f.neighbour(uint32_t(nb), 0);
+        if (n2 < 0 || !mask[size_t(n2)]) continue;
+        const float g = 0.5f * (f.grad[s].x + f.grad[size_t(n2)].x);
+        two.push_back(std::abs(f.z[size_t(n2)] - f.z[s] - 2.f * float(f.cell) * g));
+    }
+    return 1.4826f * std::max(median(std::move(one)), median(std::move(two)));
+}
+
+namespace {
+
+void addJumpBarriers(const NavGraphConfig& cfg, const LayerField& f, const std::vector<uint8_t>& mask, float noise,
                      BarrierSet& out) {
-    const float detect = float(0.5 * cfg.barrierMinHeight);
+    const float detect = std::max(float(0.6 * cfg.barrierMinHeight), 4.f * noise);
     const float step = float(cfg.stepHeight), highMax = float(cfg.highStepMax);
     std::vector<Jump> jumps;
     for (uint32_t s = 0; s < f.spanCount(); ++s) {
@@ -59,10 +84,21 @@ void addJumpBarriers(const NavGraphConfig& cfg, const LayerField& f, const std::
             int64_t nb = f.neighbour(s, d);
             if (nb >= 0) {
                 if (!mask[size_t(nb)]) continue;
-                float j = f.jump(s, uint32_t(nb), d);
-                if (std::abs(j) < detect) continue;
-                if (j > 0) jumps.push_back({s, uint32_t(nb), d, false});
-                else jumps.push_back({uint32_t(nb), s, d + 4, false});
+                // Over one cell, and over two (where the middle column holds both sides of the edge).
+                const float j1 = f.jump(s, uint32_t(nb), d);
+                if (std::abs(j1) >= detect) {
+                    if (j1 > 0) jumps.push_back({s, uint32_t(nb), -1, d, false});
+                    else jumps.push_back({uint32_t(nb), s, -1, d + 4, false});
+                }
+                int64_t n2 = f.neighbour(uint32_t(nb), d);
+                if (n2 < 0 || !mask[size_t(n2)]) continue;
+                const glm::vec2 g = 0.5f * (f.grad[s] + f.grad[size_t(n2)]);
+                const float j2 = f.z[size_t(n2)] - f.z[s] -
+                                 2.f * float(f.cell) * (g.x * float(DX[size_t(d)]) + g.y * float(DY[size_t(d)]));
+                if (std::abs(j2) >= detect && std::abs(j2) <= step) {
+                    if (j2 > 0) jumps.push_back({s, uint32_t(n2), nb, d, false});
+                    else jumps.push_back({uint32_t(n2), s, nb, d + 4, false});
+                }
                 continue;
             }
             // No link: is there a free surface beyond the step height but low enough to be a step?
@@ -72,16 +108,17 @@ void addJumpBarriers(const NavGraphConfig& cfg, const LayerField& f, const std::
             for (uint32_t t = f.cellStart[c]; t < f.cellStart[c + 1]; ++t) {
                 float dz = f.z[t] - f.z[s];
                 if (!mask[t] || std::abs(dz) <= step || std::abs(dz) > highMax) continue;
-                if (dz > 0) jumps.push_back({s, t, d, true});
-                else jumps.push_back({t, s, d + 4, true});
+                if (dz > 0) jumps.push_back({s, t, -1, d, true});
+                else jumps.push_back({t, s, -1, d + 4, true});
                 break;
             }
         }
     }
     if (jumps.empty()) return;
 
-    // Jumps closer than mergeDist on similar ground are one barrier (both edges of a threshold strip, a cable).
-    const double mergeDist = 0.15;
+    // Jumps closer than mergeDist whose low sides are within half a step height are one barrier (both edges of a
+    // threshold strip, a cable).
+    const double mergeDist = 0.3;  // m: both edges of a threshold up to 0.3 m deep; stair risers differ in height
     const int R = std::max(1, int(std::ceil(mergeDist / f.cell)));
     std::unordered_map<uint32_t, std::vector<uint32_t>> byColumn;
     for (uint32_t i = 0; i < jumps.size(); ++i) byColumn[f.column[jumps[i].low]].push_back(i);
@@ -106,12 +143,14 @@ void addJumpBarriers(const NavGraphConfig& cfg, const LayerField& f, const std::
     for (auto& [root, members] : clusters) ordered.push_back(std::move(members));
     std::sort(ordered.begin(), ordered.end(), [](const auto& a, const auto& b) { return a.front() < b.front(); });
 
-    const int reach = std::max(2, int(std::ceil(0.06 / f.cell)));
+    // A barrier spans at least a few cells; a lone jump is noise or a scan artefact.
+    const size_t minJumps = 3;
     for (const auto& members : ordered) {
+        if (members.size() < minJumps) continue;
         std::vector<float> heights, lows;
         glm::vec2 sum(0.f), lo(1e30f), hi(-1e30f);
         for (uint32_t i : members) {
-            heights.push_back(jumps[i].isHigh ? f.z[jumps[i].high] - f.z[jumps[i].low] : jumpHeight(f, jumps[i], reach));
+            heights.push_back(jumps[i].isHigh ? f.z[jumps[i].high] - f.z[jumps[i].low] : jumpHeight(f, jumps[i]));
             lows.push_back(f.z[jumps[i].low]);
             glm::vec2 mid = 0.5f * (f.centre(jumps[i].low) + f.centre(jumps[i].high));
             sum += mid;
@@ -127,11 +166,18 @@ void addJumpBarriers(const NavGraphConfig& cfg, const LayerField& f, const std::
         b.extent = glm::length(hi - lo) + float(f.cell);
         const int32_t id = int32_t(out.barriers.size());
         out.barriers.push_back(b);
-        if (b.kind == BarrierKind::SmallBarrier)
-            for (uint32_t i : members) {
-                if (out.tag[jumps[i].low] < 0) out.tag[jumps[i].low] = id;
-                if (out.tag[jumps[i].high] < 0) out.tag[jumps[i].high] = id;
-            }
+        // Sides: an edge crosses the barrier when its walk visits both.
+        auto mark = [&](uint32_t s, uint8_t side) {
+            if (out.tag[s] >= 0) return;
+            out.tag[s] = id;
+            out.side[s] = side;
+        };
+        for (uint32_t i : members) {
+            const Jump& j = jumps[i];
+            mark(j.low, 0);
+            mark(j.high, 1);
+            if (j.mid >= 0) mark(uint32_t(j.mid), f.z[size_t(j.mid)] > 0.5f * (f.z[j.low] + f.z[j.high]) ? 1 : 0);
+        }
     }
 }
 
@@ -289,7 +335,9 @@ BarrierSet detectBarriers(const NavGraphConfig& cfg, const LayerField& f, const 
                           double minRadius) {
     BarrierSet out;
     out.tag.assign(f.spanCount(), -1);
-    addJumpBarriers(cfg, f, mask, out);
+    out.side.assign(f.spanCount(), 0);
+    out.noise = jumpNoise(f, mask);
+    addJumpBarriers(cfg, f, mask, out.noise, out);
     addPassageBarriers(cfg, f, mask, minRadius, out);
     addSlopeBarriers(cfg, f, mask, out);
     return out;

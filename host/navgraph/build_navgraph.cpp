@@ -137,7 +137,7 @@ Result<NavGraph> buildNavGraph(Context& ctx, const NavGraphConfig& cfg, const En
     // 3. Barriers, then 4. edges that know which barriers they cross.
     auto bars = detectBarriers(cfg, *field, mask, minRadius);
     lap("barriers");
-    g.edges = buildEdges(ctx, cfg, *field, placed.nodes, placed.nodeSpan, bars.tag, bars.barriers);
+    g.edges = buildEdges(ctx, cfg, *field, placed.nodes, placed.nodeSpan, bars);
     lap("edges");
     g.nodes = std::move(placed.nodes);
     g.freeArea = placed.freeArea;

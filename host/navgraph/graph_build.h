@@ -26,7 +26,11 @@ Placement placeNodes(Context& ctx, const NavGraphConfig& cfg, const LayerField& 
 struct BarrierSet {
     std::vector<Barrier> barriers;
     std::vector<int32_t> tag;
+    std::vector<uint8_t> side;  ///< floor barriers and steps: 0 on the low side, 1 on the high side
+    float noise = 0;            ///< robust spread of the height change between neighbouring cells (m)
 };
+/// Robust spread (m) of the height change between neighbouring cells of the walk surfaces: surface noise.
+float jumpNoise(const LayerField& field, const std::vector<uint8_t>& mask);
 BarrierSet detectBarriers(const NavGraphConfig& cfg, const LayerField& field, const std::vector<uint8_t>& mask,
                           double minRadius);
 
@@ -34,6 +38,6 @@ BarrierSet detectBarriers(const NavGraphConfig& cfg, const LayerField& field, co
 /// the barriers they cross (a floor barrier when the walk steps over its jump; a passage or slope when it enters it).
 std::vector<NavEdge> buildEdges(Context& ctx, const NavGraphConfig& cfg, const LayerField& field,
                                 const std::vector<NavNode>& nodes, const std::vector<uint32_t>& nodeSpan,
-                                const std::vector<int32_t>& tag, const std::vector<Barrier>& barriers);
+                                const BarrierSet& barriers);
 
 } // namespace host::navgraph_detail

@@ -109,8 +109,6 @@ Placement placeNodes(Context& ctx, const NavGraphConfig& cfg, const LayerField& 
 
 namespace {
 
-constexpr float STEP_NOISE = 0.004f;  // m; height changes below this between cells are surface noise, not steps
-
 struct Walk {
     bool ok = false;
     float minClearance = std::numeric_limits<float>::max();
@@ -121,8 +119,10 @@ struct Walk {
 
 /// Walks the straight segment between two spans over the height field, column by column (4-connected, Amanatides
 /// and Woo), through links only. Fails where the segment leaves the free space.
-Walk walkSegment(const LayerField& f, const std::vector<int32_t>& tag, const std::vector<uint8_t>& isJumpTag,
-                 uint32_t from, uint32_t to, float stairMin, float jumpMin) {
+Walk walkSegment(const LayerField& f, const BarrierSet& bars, const std::vector<uint8_t>& isJumpTag, uint32_t from,
+                 uint32_t to, float stairMin, float stepNoise) {
+    const auto& tag = bars.tag;
+    std::vector<std::pair<uint32_t, uint8_t>> sides;  // jump barriers met and the sides seen (bit 0 low, bit 1 high)
     Walk w;
     int x = f.cx(from), y = f.cy(from);
     const int xb = f.cx(to), yb = f.cy(to);
@@ -141,15 +141,19 @@ Walk walkSegment(const LayerField& f, const std::vector<int32_t>& tag, const std
         w.stepSum += run;
         run = 0;
     };
-    auto record = [&](uint32_t s, bool jumped) {
-        // A floor barrier or step is crossed by a move over its jump; a passage or slope by any visit.
-        if (tag[s] < 0 || bool(isJumpTag[size_t(tag[s])]) != jumped) return;
-        if (std::find(w.barriers.begin(), w.barriers.end(), uint32_t(tag[s])) == w.barriers.end())
-            w.barriers.push_back(uint32_t(tag[s]));
+    auto add = [&](uint32_t b) {
+        if (std::find(w.barriers.begin(), w.barriers.end(), b) == w.barriers.end()) w.barriers.push_back(b);
     };
     auto visit = [&](uint32_t s) {
         w.minClearance = std::min(w.minClearance, f.clearance[s]);
-        record(s, false);
+        if (tag[s] < 0) return;
+        const uint32_t b = uint32_t(tag[s]);
+        // A passage or slope is met by entering it; a floor barrier or step by reaching both of its sides.
+        if (!isJumpTag[b]) return add(b);
+        auto it = std::find_if(sides.begin(), sides.end(), [&](const auto& p) { return p.first == b; });
+        if (it == sides.end()) it = sides.insert(sides.end(), {b, uint8_t(0)});
+        it->second |= uint8_t(1u << bars.side[s]);
+        if (it->second == 3) add(b);
     };
     visit(cur);
     const int steps = std::abs(xb - x) + std::abs(yb - y);
@@ -167,8 +171,7 @@ Walk walkSegment(const LayerField& f, const std::vector<int32_t>& tag, const std
         int64_t nb = f.neighbour(cur, d);
         if (nb < 0 || f.blocked[size_t(nb)]) return w;
         const float j = f.jump(cur, uint32_t(nb), d);
-        if (std::abs(j) >= jumpMin) record(cur, true), record(uint32_t(nb), true);
-        if (std::abs(j) >= STEP_NOISE) {
+        if (std::abs(j) >= stepNoise) {
             if (run != 0 && (run > 0) != (j > 0)) flush();
             run += j;
         } else if (run != 0) {
@@ -186,7 +189,7 @@ Walk walkSegment(const LayerField& f, const std::vector<int32_t>& tag, const std
 
 std::vector<NavEdge> buildEdges(Context& ctx, const NavGraphConfig& cfg, const LayerField& f,
                                 const std::vector<NavNode>& nodes, const std::vector<uint32_t>& nodeSpan,
-                                const std::vector<int32_t>& tag, const std::vector<Barrier>& barriers) {
+                                const BarrierSet& bars) {
     // 1. Candidate pairs: cylinders that overlap horizontally and vertically (bases within one step height). A bucket
     //    grid finds them; each pair is tested once, in the bucket holding the lower corner of their boxes' overlap.
     const float B = 1.0f;
@@ -246,14 +249,16 @@ std::vector<NavEdge> buildEdges(Context& ctx, const NavGraphConfig& cfg, const L
 
     // 2. The straight walk between the centres decides the edge and gives its attributes.
     std::vector<Walk> walks(pairs.size());
-    const float stairMin = float(cfg.stairRiserMin), jumpMin = float(0.5 * cfg.barrierMinHeight);
-    std::vector<uint8_t> isJumpTag(barriers.size());
-    for (size_t b = 0; b < barriers.size(); ++b)
-        isJumpTag[b] = barriers[b].kind == BarrierKind::SmallBarrier || barriers[b].kind == BarrierKind::HighStep;
+    // Height changes between cells below stepNoise are surface noise, not steps.
+    const float stairMin = float(cfg.stairRiserMin), stepNoise = std::max(0.004f, 3.f * bars.noise);
+    std::vector<uint8_t> isJumpTag(bars.barriers.size());
+    for (size_t b = 0; b < bars.barriers.size(); ++b)
+        isJumpTag[b] =
+            bars.barriers[b].kind == BarrierKind::SmallBarrier || bars.barriers[b].kind == BarrierKind::HighStep;
     tbb::parallel_for(tbb::blocked_range<size_t>(0, pairs.size(), 256), [&](const tbb::blocked_range<size_t>& r) {
         for (size_t k = r.begin(); k < r.end(); ++k)
-            walks[k] = walkSegment(f, tag, isJumpTag, nodeSpan[pairs[k].first], nodeSpan[pairs[k].second], stairMin,
-                                   jumpMin);
+            walks[k] = walkSegment(f, bars, isJumpTag, nodeSpan[pairs[k].first], nodeSpan[pairs[k].second], stairMin,
+                                   stepNoise);
     });
     std::vector<NavEdge> edges;
     edges.reserve(pairs.size());

@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <map>
+#include <random>
 #include <memory>
 
 namespace {
@@ -261,6 +262,52 @@ TEST_P(NavGraphBuilding, LocatorFindsTheNodeUnderAPoint) {
     EXPECT_EQ(loc.nearest(glm::vec3(6, 4, 1.5f)), -1) << "mid-air between storeys";
     EXPECT_EQ(loc.nearest(glm::vec3(50, 50, 0)), -1);
     EXPECT_EQ(loc.nearest(glm::vec3(NAN, 0, 0)), -1);
+}
+
+// The same building as a real scan's model would give it: voxel centroids with height noise (σ 1.5 mm) and normals
+// off by about 1° (σ 0.02 per component), as the model stage's acceptance allows (mean normal error ≤ 3°).
+TEST(NavGraphNoisyBuilding, BarriersPassagesAndStairsSurviveScanNoise) {
+    BuildingScene scene(0.05);
+    auto model = scene.geometry.build();
+    std::mt19937 rng(7);
+    std::normal_distribution<float> dz(0.f, 0.0015f), dn(0.f, 0.02f);
+    for (size_t i = 0; i < model.size(); ++i) {
+        model.points[i].z += dz(rng);
+        model.normals[i] = glm::normalize(model.normals[i] + glm::vec3(dn(rng), dn(rng), dn(rng)));
+    }
+    host::Context ctx;
+    auto g = host::buildNavGraph(ctx, {}, model);
+    ASSERT_TRUE(g.ok()) << g.error().message;
+    int passages = 0;
+    std::vector<int> thresholds(scene.doors.size(), 0);
+    for (const auto& b : g->barriers) {
+        if (b.kind == host::BarrierKind::NarrowPassage) {
+            ++passages;
+            EXPECT_NEAR(b.value, scene.narrowWidth, 0.05);
+        }
+        if (b.kind != host::BarrierKind::SmallBarrier || b.value > 0.05f) continue;
+        bool matched = false;
+        for (size_t d = 0; d < scene.doors.size(); ++d)
+            if (glm::length(glm::dvec2(b.position) - scene.doors[d].centre()) < 0.3) {
+                matched = true;
+                ++thresholds[d];
+                EXPECT_NEAR(b.value, scene.doors[d].threshold, 0.005) << "door " << d;
+            }
+        EXPECT_TRUE(matched) << "a floor barrier of " << b.value << " m at (" << b.position.x << ", " << b.position.y
+                             << ", " << b.position.z << ") where there is none";
+    }
+    EXPECT_EQ(passages, 1);
+    for (int t : thresholds) EXPECT_EQ(t, 1);
+    EXPECT_EQ(g->componentCount, 1u);
+    for (const auto& n : g->nodes)
+        EXPECT_NEAR(n.radius, scene.trueClearance(glm::dvec3(n.position), 0.2, 1.8), 0.05);
+    // No step on the flat floors: noise is not mistaken for steps on the edges either (a run of noise may add up to
+    // about 5σ of the height change between cells, here about 1.5 cm).
+    for (const auto& e : g->edges) {
+        if (!e.isStair && e.barriers.empty()) {
+            EXPECT_LT(std::max(e.stepUp, e.stepDown), 0.015f);
+        }
+    }
 }
 
 INSTANTIATE_TEST_SUITE_P(Voxels, NavGraphBuilding, ::testing::Values(0.03, 0.05, 0.1),
