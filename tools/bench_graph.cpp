@@ -13,9 +13,9 @@
 
 #include <algorithm>
 #include <cstdio>
-#include <ctime>
 #include <cstdlib>
 #include <cstring>
+#include <ctime>
 #include <string>
 
 namespace {
@@ -34,7 +34,7 @@ testsupport::SyntheticModel office(double voxel, int rooms) {
         g.solid(-T, -T, 0, D + T, z, H);
         g.solid(W, -T, W + T, D + T, z, H);
         for (int side = 0; side < 2; ++side) {
-            const double wy = side == 0 ? RD : RD + CW;  // corridor wall line
+            const double wy = side == 0 ? RD : RD + CW; // corridor wall line
             for (int r = 0; r < rooms; ++r) {
                 const double x0 = r * RW, dx = x0 + 2.0;
                 g.solid(x0, wy - T / 2, dx, wy + T / 2, z, H);
@@ -53,7 +53,7 @@ testsupport::SyntheticModel office(double voxel, int rooms) {
 
 struct Run {
     double total = 1e30;
-    double cpu = 0;  // process CPU seconds of the best run (all threads)
+    double cpu = 0; // process CPU seconds of the best run (all threads)
     std::vector<host::StageTiming> steps;
     size_t nodes = 0, edges = 0, barriers = 0;
 };
@@ -89,9 +89,12 @@ int main(int argc, char** argv) {
     double voxel = 0.03;
     int rooms = 7, repeat = 3;
     for (int i = 1; i + 1 < argc; i += 2) {
-        if (!std::strcmp(argv[i], "--voxel")) voxel = std::atof(argv[i + 1]);
-        else if (!std::strcmp(argv[i], "--rooms")) rooms = std::atoi(argv[i + 1]);
-        else if (!std::strcmp(argv[i], "--repeat")) repeat = std::atoi(argv[i + 1]);
+        if (!std::strcmp(argv[i], "--voxel"))
+            voxel = std::atof(argv[i + 1]);
+        else if (!std::strcmp(argv[i], "--rooms"))
+            rooms = std::atoi(argv[i + 1]);
+        else if (!std::strcmp(argv[i], "--repeat"))
+            repeat = std::atoi(argv[i + 1]);
     }
     const double tg = host::nowSeconds();
     const host::EnvironmentModel model = office(voxel, rooms).build();
@@ -101,7 +104,7 @@ int main(int argc, char** argv) {
                 "generated in %.2f s\n",
                 rooms, voxel, model.size(), walk, host::nowSeconds() - tg);
     const int cores = tbb::info::default_concurrency();
-    timeBuild(model, 1);  // warm-up: thread pool, page faults
+    timeBuild(model, 1); // warm-up: thread pool, page faults
     Run all, one;
     {
         tbb::global_control c(tbb::global_control::max_allowed_parallelism, size_t(cores));
@@ -123,7 +126,8 @@ int main(int argc, char** argv) {
     // Other work on a shared machine inflates the wall-clock figures; the load says how much there was.
     if (std::FILE* f = std::fopen("/proc/loadavg", "r")) {
         double load = 0;
-        if (std::fscanf(f, "%lf", &load) == 1) std::printf("load average during the run: %.2f on %d cores\n", load, cores);
+        if (std::fscanf(f, "%lf", &load) == 1)
+            std::printf("load average during the run: %.2f on %d cores\n", load, cores);
         std::fclose(f);
     }
     return 0;

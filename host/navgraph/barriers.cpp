@@ -10,10 +10,10 @@ namespace host::navgraph_detail {
 namespace {
 
 struct Jump {
-    uint32_t low, high;  // spans on either side
-    int64_t mid;         // the span between them for a two-cell jump (a column averaging both sides), else -1
-    int dir;             // direction from low to high
-    bool isHigh;         // beyond the step height (no link)
+    uint32_t low, high; // spans on either side
+    int64_t mid;        // the span between them for a two-cell jump (a column averaging both sides), else -1
+    int dir;            // direction from low to high
+    bool isHigh;        // beyond the step height (no link)
 };
 
 struct UnionFind {
@@ -87,8 +87,10 @@ void addJumpBarriers(const NavGraphConfig& cfg, const LayerField& f, const std::
                 // Over one cell, and over two (where the middle column holds both sides of the edge).
                 const float j1 = f.jump(s, uint32_t(nb), d);
                 if (std::abs(j1) >= detect) {
-                    if (j1 > 0) jumps.push_back({s, uint32_t(nb), -1, d, false});
-                    else jumps.push_back({uint32_t(nb), s, -1, d + 4, false});
+                    if (j1 > 0)
+                        jumps.push_back({s, uint32_t(nb), -1, d, false});
+                    else
+                        jumps.push_back({uint32_t(nb), s, -1, d + 4, false});
                 }
                 int64_t n2 = f.neighbour(uint32_t(nb), d);
                 if (n2 < 0 || !mask[size_t(n2)]) continue;
@@ -96,8 +98,10 @@ void addJumpBarriers(const NavGraphConfig& cfg, const LayerField& f, const std::
                 const float j2 = f.z[size_t(n2)] - f.z[s] -
                                  2.f * float(f.cell) * (g.x * float(DX[size_t(d)]) + g.y * float(DY[size_t(d)]));
                 if (std::abs(j2) >= detect && std::abs(j2) <= step) {
-                    if (j2 > 0) jumps.push_back({s, uint32_t(n2), nb, d, false});
-                    else jumps.push_back({uint32_t(n2), s, nb, d + 4, false});
+                    if (j2 > 0)
+                        jumps.push_back({s, uint32_t(n2), nb, d, false});
+                    else
+                        jumps.push_back({uint32_t(n2), s, nb, d + 4, false});
                 }
                 continue;
             }
@@ -108,8 +112,10 @@ void addJumpBarriers(const NavGraphConfig& cfg, const LayerField& f, const std::
             for (uint32_t t = f.cellStart[c]; t < f.cellStart[c + 1]; ++t) {
                 float dz = f.z[t] - f.z[s];
                 if (!mask[t] || std::abs(dz) <= step || std::abs(dz) > highMax) continue;
-                if (dz > 0) jumps.push_back({s, t, -1, d, true});
-                else jumps.push_back({t, s, -1, d + 4, true});
+                if (dz > 0)
+                    jumps.push_back({s, t, -1, d, true});
+                else
+                    jumps.push_back({t, s, -1, d + 4, true});
                 break;
             }
         }
@@ -118,7 +124,7 @@ void addJumpBarriers(const NavGraphConfig& cfg, const LayerField& f, const std::
 
     // Jumps closer than mergeDist whose low sides are within half a step height are one barrier (both edges of a
     // threshold strip, a cable).
-    const double mergeDist = 0.3;  // m: both edges of a threshold up to 0.3 m deep; stair risers differ in height
+    const double mergeDist = 0.3; // m: both edges of a threshold up to 0.3 m deep; stair risers differ in height
     const int R = std::max(1, int(std::ceil(mergeDist / f.cell)));
     std::unordered_map<uint32_t, std::vector<uint32_t>> byColumn;
     for (uint32_t i = 0; i < jumps.size(); ++i) byColumn[f.column[jumps[i].low]].push_back(i);
@@ -323,7 +329,8 @@ void addPassageBarriers(const NavGraphConfig& cfg, const LayerField& f, const st
             if (out.tag[s] < 0) out.tag[s] = id;
             for (int d = 0; d < 8; ++d) {
                 int64_t nb = f.neighbour(s, d);
-                if (nb >= 0 && mask[size_t(nb)] && !wide(size_t(nb)) && out.tag[size_t(nb)] < 0) out.tag[size_t(nb)] = id;
+                if (nb >= 0 && mask[size_t(nb)] && !wide(size_t(nb)) && out.tag[size_t(nb)] < 0)
+                    out.tag[size_t(nb)] = id;
             }
         }
     }

@@ -43,9 +43,10 @@ Status validate(const NavGraphConfig& c, const EnvironmentModel& m) {
     if (n == 0) return bad("the model has no points");
     if (m.normals.size() != n || m.isWalk.size() != n || m.surfaceId.size() != n)
         return bad("the model's arrays disagree: " + std::to_string(n) + " points, " +
-                   std::to_string(m.normals.size()) + " normals, " + std::to_string(m.isWalk.size()) +
-                   " walk flags, " + std::to_string(m.surfaceId.size()) + " surface ids");
-    if (!finite(m.voxelSize) || m.voxelSize <= 0) return bad("the model's voxel size " + num(m.voxelSize) + " m is not > 0");
+                   std::to_string(m.normals.size()) + " normals, " + std::to_string(m.isWalk.size()) + " walk flags, " +
+                   std::to_string(m.surfaceId.size()) + " surface ids");
+    if (!finite(m.voxelSize) || m.voxelSize <= 0)
+        return bad("the model's voxel size " + num(m.voxelSize) + " m is not > 0");
     if (c.cellSize != 0 && (!finite(c.cellSize) || c.cellSize < 0.5 * m.voxelSize || c.cellSize > 1.0))
         return bad("cell size " + num(c.cellSize) + " m must be 0 (the voxel size) or in [voxel/2, 1] m");
     // Walk points and finite coordinates are counted in the first pass over the points (buildLayerField).
@@ -57,10 +58,14 @@ Status validate(const NavGraphConfig& c, const EnvironmentModel& m) {
 
 const char* barrierKindName(BarrierKind kind) {
     switch (kind) {
-    case BarrierKind::SmallBarrier: return "small_barrier";
-    case BarrierKind::HighStep: return "high_step";
-    case BarrierKind::SteepSlope: return "steep_slope";
-    case BarrierKind::NarrowPassage: return "narrow_passage";
+    case BarrierKind::SmallBarrier:
+        return "small_barrier";
+    case BarrierKind::HighStep:
+        return "high_step";
+    case BarrierKind::SteepSlope:
+        return "steep_slope";
+    case BarrierKind::NarrowPassage:
+        return "narrow_passage";
     }
     return "unknown";
 }
@@ -105,7 +110,7 @@ Result<NavGraph> buildNavGraph(Context& ctx, const NavGraphConfig& cfg, const En
     g.config = cfg;
     g.origin = model.origin;
     g.cellSize = cfg.cellSize > 0 ? cfg.cellSize : model.voxelSize;
-    const double minRadius = cfg.minNodeRadius > 0 ? cfg.minNodeRadius : 2.0 * g.cellSize;
+    const double minRadius = cfg.minNodeRadius > 0 ? cfg.minNodeRadius : 1.5 * g.cellSize;
     auto lap = [&, t = nowSeconds()](const char* stage) mutable {
         double now = nowSeconds();
         g.buildTimings.push_back({stage, now - t});

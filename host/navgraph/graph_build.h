@@ -12,9 +12,9 @@ std::vector<uint8_t> regionMask(const LayerField& field, double minArea);
 
 struct Placement {
     std::vector<NavNode> nodes;
-    std::vector<uint32_t> nodeSpan;  ///< the span under each node's centre
-    double freeArea = 0;             ///< m², free spans in kept regions
-    double coveredArea = 0;          ///< m², of which inside some node's cylinder
+    std::vector<uint32_t> nodeSpan; ///< the span under each node's centre
+    double freeArea = 0;            ///< m², free spans in kept regions
+    double coveredArea = 0;         ///< m², of which inside some node's cylinder
 };
 
 /// Greedy cover of the free space by cylinders, largest clearance first: the first nodes fall on the medial axis
@@ -26,8 +26,8 @@ Placement placeNodes(Context& ctx, const NavGraphConfig& cfg, const LayerField& 
 struct BarrierSet {
     std::vector<Barrier> barriers;
     std::vector<int32_t> tag;
-    std::vector<uint8_t> side;  ///< floor barriers and steps: 0 on the low side, 1 on the high side
-    float noise = 0;            ///< robust spread of the height change between neighbouring cells (m)
+    std::vector<uint8_t> side; ///< floor barriers and steps: 0 on the low side, 1 on the high side
+    float noise = 0;           ///< robust spread of the height change between neighbouring cells (m)
 };
 /// Robust spread (m) of the height change between neighbouring cells of the walk surfaces: surface noise.
 float jumpNoise(const LayerField& field, const std::vector<uint8_t>& mask);

@@ -389,15 +389,19 @@ nlohmann::json navGraphSummary(const NavGraph& g) {
     json list = json::array();
     for (const auto& b : g.barriers) {
         ++byKind[barrierKindName(b.kind)];
-        json item = {{"kind", barrierKindName(b.kind)},
-                     {"position", {b.position.x, b.position.y, b.position.z}},
-                     {"position_world",
-                      {g.origin.x + double(b.position.x), g.origin.y + double(b.position.y), g.origin.z + double(b.position.z)}},
-                     {"extent_m", b.extent},
-                     {"edges", b.edges.size()}};
-        if (b.kind == BarrierKind::SteepSlope) item["slope_deg"] = double(b.value) * 180.0 / 3.14159265358979323846;
-        else if (b.kind == BarrierKind::NarrowPassage) item["width_m"] = b.value;
-        else item["height_m"] = b.value;
+        json item = {
+            {"kind", barrierKindName(b.kind)},
+            {"position", {b.position.x, b.position.y, b.position.z}},
+            {"position_world",
+             {g.origin.x + double(b.position.x), g.origin.y + double(b.position.y), g.origin.z + double(b.position.z)}},
+            {"extent_m", b.extent},
+            {"edges", b.edges.size()}};
+        if (b.kind == BarrierKind::SteepSlope)
+            item["slope_deg"] = double(b.value) * 180.0 / 3.14159265358979323846;
+        else if (b.kind == BarrierKind::NarrowPassage)
+            item["width_m"] = b.value;
+        else
+            item["height_m"] = b.value;
         list.push_back(std::move(item));
     }
     j["barriers"] = {{"count", g.barriers.size()}, {"by_kind", byKind}, {"list", list}};

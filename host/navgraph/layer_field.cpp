@@ -30,12 +30,12 @@ struct Bounds {
 
 /// A walk cluster of one column: consecutive walk points (by height) closer than the merge tolerance.
 struct Cluster {
-    uint32_t begin, end;  // into the column's sorted walk list
+    uint32_t begin, end; // into the column's sorted walk list
 };
 
 /// Per-thread scratch of the column pass.
 struct ColumnScratch {
-    std::vector<uint32_t> walk;  // point ids, sorted by z
+    std::vector<uint32_t> walk; // point ids, sorted by z
     std::vector<Cluster> clusters;
 };
 
@@ -99,14 +99,15 @@ Result<LayerField> buildLayerField(Context& ctx, const NavGraphConfig& cfg, doub
     double nxD = std::floor((double(b.hi.x) - lo.x) / cell) + 2, nyD = std::floor((double(b.hi.y) - lo.y) / cell) + 2;
     if (nxD * nyD > double(MAX_COLUMNS)) {
         std::ostringstream os;
-        os << "the walk surfaces span " << (b.hi.x - b.lo.x) << " m x " << (b.hi.y - b.lo.y) << " m, which at a cell of "
-           << cell << " m is " << nxD * nyD << " columns (at most " << MAX_COLUMNS << "); use a larger cell size";
+        os << "the walk surfaces span " << (b.hi.x - b.lo.x) << " m x " << (b.hi.y - b.lo.y)
+           << " m, which at a cell of " << cell << " m is " << nxD * nyD << " columns (at most " << MAX_COLUMNS
+           << "); use a larger cell size";
         return Error::badInput(os.str());
     }
     if (nxD > 65535 || nyD > 65535) {
         std::ostringstream os;
-        os << "the walk surfaces span " << (b.hi.x - b.lo.x) << " m x " << (b.hi.y - b.lo.y) << " m, more than 65535 cells of "
-           << cell << " m along an axis; use a larger cell size";
+        os << "the walk surfaces span " << (b.hi.x - b.lo.x) << " m x " << (b.hi.y - b.lo.y)
+           << " m, more than 65535 cells of " << cell << " m along an axis; use a larger cell size";
         return Error::badInput(os.str());
     }
     f.nx = int(nxD);
@@ -197,7 +198,8 @@ Result<LayerField> buildLayerField(Context& ctx, const NavGraphConfig& cfg, doub
                 f.colXY[sp] = glm::u16vec2(uint16_t(c % size_t(f.nx)), uint16_t(c / size_t(f.nx)));
                 f.z[sp] = float(zs / double(cl.end - cl.begin));
                 f.surfaceId[sp] = surf;
-                f.grad[sp] = nrm.z > 0.2f * glm::length(nrm) ? glm::vec2(-nrm.x / nrm.z, -nrm.y / nrm.z) : glm::vec2(0.f);
+                f.grad[sp] =
+                    nrm.z > 0.2f * glm::length(nrm) ? glm::vec2(-nrm.x / nrm.z, -nrm.y / nrm.z) : glm::vec2(0.f);
             }
         }
     });
@@ -206,10 +208,11 @@ Result<LayerField> buildLayerField(Context& ctx, const NavGraphConfig& cfg, doub
     if (ctx.isCancelled()) return Error::cancelled();
 
     // 4. Obstacles: any point (walk or not: a table top is an obstacle to the floor under it) standing between the
-    //    step height and the body height above a span. The span's obstacle point is the mean of those points.
+    //    step height and the body height above a span. The span's obstacle point is the one of lowest index: the
+    //    model holds one centroid per voxel, so the obstacle points of a column are the voxels stacked in it, at one
+    //    spot of the wall face; keeping one is as good as their mean and needs one atomic per span, not per point.
     {
-        std::vector<glm::dvec2> sum(spans, glm::dvec2(0.0));
-        std::vector<uint32_t> count(spans, 0);
+        std::vector<uint32_t> first(spans, OUTSIDE);
         tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 1 << 15), [&](const tbb::blocked_range<size_t>& r) {
             for (size_t i = r.begin(); i < r.end(); ++i) {
                 const glm::vec3& p = m.points[i];
@@ -217,19 +220,19 @@ Result<LayerField> buildLayerField(Context& ctx, const NavGraphConfig& cfg, doub
                 if (c == OUTSIDE) continue;
                 for (uint32_t sp = f.cellStart[c]; sp < f.cellStart[size_t(c) + 1]; ++sp) {
                     const float dz = p.z - f.z[sp];
-                    if (dz > step && dz <= body) {
-                        // Chunks of points meet in a column only along chunk seams: the atomics rarely contend.
-                        std::atomic_ref<double>(sum[sp].x).fetch_add(double(p.x), std::memory_order_relaxed);
-                        std::atomic_ref<double>(sum[sp].y).fetch_add(double(p.y), std::memory_order_relaxed);
-                        std::atomic_ref<uint32_t>(count[sp]).fetch_add(1, std::memory_order_relaxed);
+                    if (!(dz > step && dz <= body)) continue;
+                    std::atomic_ref<uint32_t> slot(first[sp]);
+                    uint32_t cur = slot.load(std::memory_order_relaxed);
+                    while (uint32_t(i) < cur &&
+                           !slot.compare_exchange_weak(cur, uint32_t(i), std::memory_order_relaxed)) {
                     }
                 }
             }
         });
         for (size_t sp = 0; sp < spans; ++sp) {
-            if (!count[sp]) continue;
+            if (first[sp] == OUTSIDE) continue;
             f.blocked[sp] = 1;
-            f.obstacleXY[sp] = glm::vec2(sum[sp] / double(count[sp]));
+            f.obstacleXY[sp] = glm::vec2(m.points[first[sp]]);
         }
     }
     if (ctx.isCancelled()) return Error::cancelled();

@@ -24,23 +24,23 @@ inline constexpr std::array<int, 8> DY{0, 1, 1, 1, 0, -1, -1, -1};
 inline constexpr uint8_t NO_LINK = 0xFF;
 
 struct LayerField {
-    double cell = 0;             ///< m
-    glm::dvec2 corner{0.0};      ///< local xy of column (0,0)'s lower corner
-    int nx = 0, ny = 0;               ///< at most 65535 each
-    std::array<int64_t, 8> offset{};  ///< column index step of each direction (DX + DY·nx)
-    std::vector<uint32_t> cellStart;  ///< nx*ny+1; spans of column c are [cellStart[c], cellStart[c+1])
+    double cell = 0;                 ///< m
+    glm::dvec2 corner{0.0};          ///< local xy of column (0,0)'s lower corner
+    int nx = 0, ny = 0;              ///< at most 65535 each
+    std::array<int64_t, 8> offset{}; ///< column index step of each direction (DX + DY·nx)
+    std::vector<uint32_t> cellStart; ///< nx*ny+1; spans of column c are [cellStart[c], cellStart[c+1])
     // per span
-    std::vector<uint32_t> column;     ///< column index of the span
-    std::vector<glm::u16vec2> colXY;  ///< column x, y of the span
-    std::vector<float> z;             ///< surface height (m, local)
-    std::vector<glm::vec2> grad;      ///< dz/dx, dz/dy of the surface from the walk normals
-    std::vector<int32_t> surfaceId;   ///< the model's walk surface (majority), or -1
-    std::vector<uint8_t> blocked;     ///< 1: an obstacle stands on it within the body height
-    std::vector<glm::vec2> obstacleXY;  ///< blocked spans: mean xy of the obstacle points (local)
-    std::vector<std::array<uint8_t, 8>> link;  ///< per direction, index of the linked span within its column
+    std::vector<uint32_t> column;             ///< column index of the span
+    std::vector<glm::u16vec2> colXY;          ///< column x, y of the span
+    std::vector<float> z;                     ///< surface height (m, local)
+    std::vector<glm::vec2> grad;              ///< dz/dx, dz/dy of the surface from the walk normals
+    std::vector<int32_t> surfaceId;           ///< the model's walk surface (majority), or -1
+    std::vector<uint8_t> blocked;             ///< 1: an obstacle stands on it within the body height
+    std::vector<glm::vec2> obstacleXY;        ///< blocked spans: mean xy of the obstacle points (local)
+    std::vector<std::array<uint8_t, 8>> link; ///< per direction, index of the linked span within its column
     // filled by computeClearance
-    std::vector<float> clearance;     ///< m; 0 on blocked spans
-    std::vector<glm::vec2> site;      ///< nearest obstacle point (local xy)
+    std::vector<float> clearance; ///< m; 0 on blocked spans
+    std::vector<glm::vec2> site;  ///< nearest obstacle point (local xy)
 
     size_t spanCount() const { return z.size(); }
     int cx(uint32_t s) const { return colXY[s].x; }
@@ -76,7 +76,7 @@ std::vector<int32_t> labelComponents(const LayerField& f, Keep&& keep, Join&& jo
     for (uint32_t s = 0; s < spans; ++s) {
         parent[s] = s;
         if (!keep(s)) continue;
-        for (int d : {4, 6}) {  // -x and -y: spans already visited in raster order
+        for (int d : {4, 6}) { // -x and -y: spans already visited in raster order
             int64_t nb = f.neighbour(s, d);
             if (nb < 0 || !keep(uint32_t(nb)) || !join(s, uint32_t(nb), d)) continue;
             uint32_t a = find(s), b = find(uint32_t(nb));

@@ -34,7 +34,7 @@ struct NavGraphConfig {
     /// Grid cell of the layered height field (m); 0 = the model's voxel size. Limits: [voxel/2, 1].
     double cellSize = 0;
     /// Smallest node radius (m), >= 0. Free space closer to an obstacle than this gets no node of its own but is still
-    /// covered by the cylinders of nearby nodes. 0 = 2 cells (the least that guarantees overlapping neighbours).
+    /// covered by the cylinders of nearby nodes. 0 = 1.5 cells.
     double minNodeRadius = 0;
     /// A height jump between neighbouring cells of at least this (m) that is not explained by the surface slope is a
     /// floor barrier (threshold, cable, single step). Limits: (0, stepHeight).
@@ -57,24 +57,24 @@ struct NavGraphConfig {
 
 /// One node: a vertical cylinder on a walk surface.
 struct NavNode {
-    glm::vec3 position{0.f};  ///< centre of the cylinder's base, on the walk surface (local, m)
-    float radius = 0;         ///< r(v): horizontal distance to the nearest obstacle (m)
-    float height = 0;         ///< h: the walkable step height the graph was built with (m)
-    int32_t surfaceId = -1;   ///< the model's walk surface under the centre, or -1
-    int32_t layer = -1;       ///< continuous free-space region (no jump of barrierMinHeight or more inside it)
-    int32_t component = -1;   ///< connected component of the graph (nodes joined by edges)
+    glm::vec3 position{0.f}; ///< centre of the cylinder's base, on the walk surface (local, m)
+    float radius = 0;        ///< r(v): horizontal distance to the nearest obstacle (m)
+    float height = 0;        ///< h: the walkable step height the graph was built with (m)
+    int32_t surfaceId = -1;  ///< the model's walk surface under the centre, or -1
+    int32_t layer = -1;      ///< continuous free-space region (no jump of barrierMinHeight or more inside it)
+    int32_t component = -1;  ///< connected component of the graph (nodes joined by edges)
 };
 
 /// One edge between two overlapping cylinders. Directional attributes (stepUp, stepDown) read from a to b.
 struct NavEdge {
-    uint32_t a = 0, b = 0;      ///< node indices, a < b
-    float length = 0;           ///< 3D distance between the node centres (m)
-    float minClearance = 0;     ///< smallest distance to an obstacle along the segment a→b (m); passage width ≈ 2×
-    float stepUp = 0;           ///< highest single step up walking a→b (m), >= 0
-    float stepDown = 0;         ///< highest single step down walking a→b (m), >= 0
-    float slope = 0;            ///< inclination of the segment with the steps taken out (rad), >= 0
-    bool isStair = false;       ///< crosses a step of at least stairRiserMin
-    std::vector<uint32_t> barriers;  ///< indices into NavGraph::barriers of the barriers the edge crosses
+    uint32_t a = 0, b = 0;  ///< node indices, a < b
+    float length = 0;       ///< 3D distance between the node centres (m)
+    float minClearance = 0; ///< smallest distance to an obstacle along the segment a→b (m); passage width ≈ 2×
+    float stepUp = 0;       ///< highest single step up walking a→b (m), >= 0
+    float stepDown = 0;     ///< highest single step down walking a→b (m), >= 0
+    float slope = 0;        ///< inclination of the segment with the steps taken out (rad), >= 0
+    bool isStair = false;   ///< crosses a step of at least stairRiserMin
+    std::vector<uint32_t> barriers; ///< indices into NavGraph::barriers of the barriers the edge crosses
 
     float minWidth() const { return 2.f * minClearance; }
     float stepUpFrom(uint32_t node) const { return node == a ? stepUp : stepDown; }
@@ -82,30 +82,30 @@ struct NavEdge {
 };
 
 enum class BarrierKind : uint8_t {
-    SmallBarrier = 0,   ///< height jump in [barrierMinHeight, stepHeight]: threshold, cable, single step
-    HighStep = 1,       ///< height jump in (stepHeight, highStepMax]: a step that cannot be walked up
-    SteepSlope = 2,     ///< a region inclined more than slopeLimit
-    NarrowPassage = 3,  ///< free space narrower than minPassageWidth between two wider spaces
+    SmallBarrier = 0,  ///< height jump in [barrierMinHeight, stepHeight]: threshold, cable, single step
+    HighStep = 1,      ///< height jump in (stepHeight, highStepMax]: a step that cannot be walked up
+    SteepSlope = 2,    ///< a region inclined more than slopeLimit
+    NarrowPassage = 3, ///< free space narrower than minPassageWidth between two wider spaces
 };
 const char* barrierKindName(BarrierKind kind);
 
 struct Barrier {
     BarrierKind kind = BarrierKind::SmallBarrier;
-    glm::vec3 position{0.f};  ///< centre of the barrier on the lower walk surface (local, m)
+    glm::vec3 position{0.f}; ///< centre of the barrier on the lower walk surface (local, m)
     /// SmallBarrier/HighStep: height (m); SteepSlope: inclination (rad); NarrowPassage: width (m).
     float value = 0;
-    float extent = 0;                ///< length of the barrier along the floor (m)
-    std::vector<uint32_t> edges;     ///< edges that cross it (for HighStep: none can; see nodes)
-    std::vector<uint32_t> nodes;     ///< nodes whose cylinders touch it
+    float extent = 0;            ///< length of the barrier along the floor (m)
+    std::vector<uint32_t> edges; ///< edges that cross it (for HighStep: none can; see nodes)
+    std::vector<uint32_t> nodes; ///< nodes whose cylinders touch it
 };
 
 /// The graph. Node positions are local to the model (world = model origin + local).
 struct NavGraph {
     static constexpr uint32_t FORMAT_VERSION = 1;
 
-    NavGraphConfig config;       ///< what it was built with
-    double cellSize = 0;         ///< the grid cell actually used (m)
-    glm::dvec3 origin{0.0};      ///< the model's origin (world of local 0)
+    NavGraphConfig config;  ///< what it was built with
+    double cellSize = 0;    ///< the grid cell actually used (m)
+    glm::dvec3 origin{0.0}; ///< the model's origin (world of local 0)
     std::vector<NavNode> nodes;
     std::vector<NavEdge> edges;
     std::vector<Barrier> barriers;
@@ -113,8 +113,8 @@ struct NavGraph {
     std::vector<uint32_t> adjStart;
     std::vector<uint32_t> adjEdges;
     uint32_t componentCount = 0;
-    double freeArea = 0;         ///< walkable free area of the height field (m²)
-    double coveredArea = 0;      ///< part of freeArea inside some node's cylinder (m²)
+    double freeArea = 0;    ///< walkable free area of the height field (m²)
+    double coveredArea = 0; ///< part of freeArea inside some node's cylinder (m²)
     /// Seconds per build step (height field, clearance, regions, nodes, barriers, edges, finish); not stored.
     std::vector<StageTiming> buildTimings;
 
@@ -138,7 +138,9 @@ class NodeLocator {
     /// nearest centre among those), else the one whose cylinder is nearest. -1 when there is none (or p not finite).
     int32_t nearest(const glm::vec3& p, float maxVertical = 0.5f, float maxHorizontal = 2.0f) const;
     /// All nodes whose cylinder contains p horizontally and whose base is within maxVertical of p.z.
-    std::vector<uint32_t> containing(const glm::vec3& p, float maxVertical = 0.5f) const { return touching(p, 0, maxVertical); }
+    std::vector<uint32_t> containing(const glm::vec3& p, float maxVertical = 0.5f) const {
+        return touching(p, 0, maxVertical);
+    }
     /// All nodes whose cylinder comes within reach (m) of p horizontally and whose base is within maxVertical of p.z.
     std::vector<uint32_t> touching(const glm::vec3& p, float reach, float maxVertical) const;
 
@@ -148,8 +150,8 @@ class NodeLocator {
     float m_bucket;
     glm::vec2 m_min{0.f};
     int m_nx = 0, m_ny = 0;
-    std::vector<uint32_t> m_start;  ///< per bucket, into m_items
-    std::vector<uint32_t> m_items;  ///< node ids, each in every bucket its cylinder overlaps
+    std::vector<uint32_t> m_start; ///< per bucket, into m_items
+    std::vector<uint32_t> m_items; ///< node ids, each in every bucket its cylinder overlaps
 };
 
 } // namespace host

@@ -10,8 +10,8 @@
 
 namespace host::navgraph_detail {
 
-/// Share of its radius within which a node claims spans (see placeNodes).
-constexpr double CLAIM_FACTOR = 0.6;
+/// A node claims the spans within its radius less this margin (cells; see placeNodes).
+constexpr double CLAIM_MARGIN = 0.75;
 
 std::vector<uint8_t> regionMask(const LayerField& f, double minArea) {
     uint32_t count = 0;
@@ -39,7 +39,8 @@ Placement placeNodes(Context& ctx, const NavGraphConfig& cfg, const LayerField& 
     for (size_t s = 0; s < spans; ++s) {
         if (!mask[s]) continue;
         ++freeCount;
-        if (double(f.clearance[s]) >= minRadius) maxKey = std::max(maxKey, uint32_t(std::min(f.clearance[s], 1e5f) * 1000.f));
+        if (double(f.clearance[s]) >= minRadius)
+            maxKey = std::max(maxKey, uint32_t(std::min(f.clearance[s], 1e5f) * 1000.f));
     }
     out.freeArea = double(freeCount) * cellArea;
     std::vector<uint32_t> bucket(size_t(maxKey) + 2, 0);
@@ -52,12 +53,12 @@ Placement placeNodes(Context& ctx, const NavGraphConfig& cfg, const LayerField& 
         if (mask[s] && double(f.clearance[s]) >= minRadius) order[bucket[key(s)]++] = uint32_t(s);
     bucket = {};
 
-    // 2. Greedy cover. A node claims the free spans within CLAIM_FACTOR of its radius whose height is within half a
-    //    step of its base (on stairs each tread gets its own node, so consecutive nodes differ by one riser); the
-    //    next node goes on the unclaimed span of largest clearance. Claiming less than the whole cylinder makes
-    //    neighbouring cylinders overlap: for neighbouring spans s, t claimed by nodes A, B, |AB| <= 0.6 (rA + rB) +
-    //    1.42 cells < rA + rB because rA, rB >= the smallest node radius of 2 cells. Claiming the whole cylinder
-    //    would let two large cylinders merely touch across a door, with no node in the door and no edge through it.
+    // 2. Greedy cover. A node claims the free spans within its radius less CLAIM_MARGIN cells whose height is within
+    //    half a step of its base (on stairs each tread gets its own node, so consecutive nodes differ by one riser);
+    //    the next node goes on the unclaimed span of largest clearance. Claiming less than the whole cylinder makes
+    //    neighbouring cylinders overlap: for neighbouring spans s, t (at most 1.42 cells apart) claimed by nodes A, B,
+    //    |AB| <= (rA - 0.75) + (rB - 0.75) + 1.42 cells < rA + rB. Claiming the whole cylinder would let two large
+    //    cylinders merely touch across a door, with no node in the door and no edge through it.
     //    The disk is free of obstacles by construction (its radius is the distance to the nearest one), so its spans
     //    are found row by row rather than by a flood through the links.
     std::vector<int32_t> owner(spans, -1);
@@ -82,7 +83,7 @@ Placement placeNodes(Context& ctx, const NavGraphConfig& cfg, const LayerField& 
         node.layer = layers[s0];
         out.nodes.push_back(node);
         out.nodeSpan.push_back(s0);
-        const double rc = double(node.radius) / cell, rk = CLAIM_FACTOR * rc;  // in cells
+        const double rc = double(node.radius) / cell, rk = std::max(0.0, rc - CLAIM_MARGIN); // in cells
         const int x0 = f.cx(s0), y0 = f.cy(s0), R = int(rc);
         const float z0 = f.z[s0];
         for (int dy = -R; dy <= R; ++dy) {
@@ -122,7 +123,7 @@ struct Walk {
 Walk walkSegment(const LayerField& f, const BarrierSet& bars, const std::vector<uint8_t>& isJumpTag, uint32_t from,
                  uint32_t to, float stairMin, float stepNoise) {
     const auto& tag = bars.tag;
-    std::vector<std::pair<uint32_t, uint8_t>> sides;  // jump barriers met and the sides seen (bit 0 low, bit 1 high)
+    std::vector<std::pair<uint32_t, uint8_t>> sides; // jump barriers met and the sides seen (bit 0 low, bit 1 high)
     Walk w;
     int x = f.cx(from), y = f.cy(from);
     const int xb = f.cx(to), yb = f.cy(to);
@@ -280,9 +281,8 @@ std::vector<NavEdge> buildEdges(Context& ctx, const NavGraphConfig& cfg, const L
         std::sort(e.barriers.begin(), e.barriers.end());
         edges.push_back(std::move(e));
     }
-    std::sort(edges.begin(), edges.end(), [](const NavEdge& p, const NavEdge& q) {
-        return p.a != q.a ? p.a < q.a : p.b < q.b;
-    });
+    std::sort(edges.begin(), edges.end(),
+              [](const NavEdge& p, const NavEdge& q) { return p.a != q.a ? p.a < q.a : p.b < q.b; });
     return edges;
 }
 

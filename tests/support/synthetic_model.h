@@ -170,7 +170,7 @@ class SyntheticModel {
     double m_v;
     std::vector<Floor> m_floors;
     std::vector<Solid> m_solids;
-    std::vector<Solid> m_bumps;  // z0: the floor height it applies to, z1: the rise
+    std::vector<Solid> m_bumps; // z0: the floor height it applies to, z1: the rise
     std::vector<glm::vec3> m_points, m_normals;
     std::vector<uint8_t> m_walk;
     std::vector<int32_t> m_surface;

@@ -25,9 +25,9 @@ void printSummary(const std::string& where, const nlohmann::json& s) {
     if (!comps["node_counts"].empty()) std::cout << " (largest " << comps["node_counts"][0] << " nodes)";
     std::cout << "\n";
     const double freeArea = s["free_area_m2"], covered = s["covered_area_m2"];
-    std::cout << "  free area " << fixed(freeArea, 1) << " m2, " << fixed(freeArea > 0 ? 100 * covered / freeArea : 0, 1)
-              << " % inside node cylinders; cell " << fixed(s["cell_size_m"], 3) << " m, step height "
-              << fixed(s["step_height_m"], 3) << " m\n";
+    std::cout << "  free area " << fixed(freeArea, 1) << " m2, "
+              << fixed(freeArea > 0 ? 100 * covered / freeArea : 0, 1) << " % inside node cylinders; cell "
+              << fixed(s["cell_size_m"], 3) << " m, step height " << fixed(s["step_height_m"], 3) << " m\n";
     const auto& bars = s["barriers"];
     std::cout << "  barriers " << bars["count"];
     std::string sep = ": ";
@@ -39,11 +39,14 @@ void printSummary(const std::string& where, const nlohmann::json& s) {
     for (const auto& b : bars["list"]) {
         const auto& p = b["position_world"];
         std::cout << "    " << b["kind"].get<std::string>() << " ";
-        if (b.contains("height_m")) std::cout << "height " << fixed(b["height_m"], 3) << " m";
-        else if (b.contains("width_m")) std::cout << "width " << fixed(b["width_m"], 3) << " m";
-        else std::cout << "slope " << fixed(b["slope_deg"], 1) << " deg";
-        std::cout << " at " << fixed(p[0], 2) << ", " << fixed(p[1], 2) << ", " << fixed(p[2], 2) << "; "
-                  << b["edges"] << " edges cross it\n";
+        if (b.contains("height_m"))
+            std::cout << "height " << fixed(b["height_m"], 3) << " m";
+        else if (b.contains("width_m"))
+            std::cout << "width " << fixed(b["width_m"], 3) << " m";
+        else
+            std::cout << "slope " << fixed(b["slope_deg"], 1) << " deg";
+        std::cout << " at " << fixed(p[0], 2) << ", " << fixed(p[1], 2) << ", " << fixed(p[2], 2) << "; " << b["edges"]
+                  << " edges cross it\n";
     }
 }
 
@@ -58,7 +61,8 @@ int cmdGraph(std::span<const std::string> args) {
         "barriers and single steps (height), steps too high to climb (height), steep slopes (degrees) and narrow\n"
         "passages (width), each with its position in world coordinates and the number of edges that cross it.",
         {{"json", "", "print a JSON summary on stdout instead of text"}},
-        1, 1};
+        1,
+        1};
     int code = EXIT_OK;
     auto parsed = parseOrExit(SPEC, args, code);
     if (!parsed) return code;

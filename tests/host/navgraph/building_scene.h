@@ -12,8 +12,8 @@
 namespace testsupport {
 
 struct Door {
-    double x0, x1;      ///< opening along x, in the corridor's north wall (y ∈ [2, 2.1])
-    double threshold;   ///< m
+    double x0, x1;    ///< opening along x, in the corridor's north wall (y ∈ [2, 2.1])
+    double threshold; ///< m
     glm::dvec2 centre() const { return {0.5 * (x0 + x1), 2.05}; }
 };
 
@@ -27,7 +27,7 @@ struct BuildingScene {
 
     explicit BuildingScene(double voxel) : geometry(voxel) {
         SyntheticModel& g = geometry;
-        const double H = 2.9, TOP = 5.9;  // ground-floor walls reach the ceiling; outer walls both storeys
+        const double H = 2.9, TOP = 5.9; // ground-floor walls reach the ceiling; outer walls both storeys
         // Ground floor and thresholds.
         g.floor(0, 0, 12, 2, 0, 0);
         g.floor(0, 2, 8.8, 6, 0, 0);

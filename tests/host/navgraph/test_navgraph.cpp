@@ -7,8 +7,8 @@
 
 #include <cmath>
 #include <map>
-#include <random>
 #include <memory>
+#include <random>
 
 namespace {
 
@@ -34,8 +34,10 @@ class NavGraphBuilding : public ::testing::TestWithParam<double> {
             b->model = b->scene.geometry.build();
             host::Context ctx;
             auto g = host::buildNavGraph(ctx, host::NavGraphConfig{}, b->model);
-            if (!g) ADD_FAILURE() << g.error().message;
-            else b->graph = std::move(*g);
+            if (!g)
+                ADD_FAILURE() << g.error().message;
+            else
+                b->graph = std::move(*g);
         }
         return *b;
     }
@@ -78,7 +80,7 @@ TEST_P(NavGraphBuilding, EveryRoomConnectsToTheCorridorThroughItsDoor) {
         bool inDoor = false;
         for (size_t d = 0; d < s.doors.size(); ++d)
             if (x > s.doors[d].x0 && x < s.doors[d].x1) inDoor = true, ++crossings[d];
-        if (x > 8.9 && x < 10.1) inDoor = true;  // the stair's foot
+        if (x > 8.9 && x < 10.1) inDoor = true; // the stair's foot
         EXPECT_TRUE(inDoor) << "edge crosses the corridor wall at x = " << x;
     }
     for (size_t d = 0; d < s.doors.size(); ++d) EXPECT_GT(crossings[d], 0) << "no edge through door " << d;
@@ -145,14 +147,14 @@ TEST_P(NavGraphBuilding, OverlappingFloorsStaySeparateLayers) {
     const auto& g = built().graph;
     host::NodeLocator loc(g);
     // Room A lies under the upper floor: a node on each, one above the other, never joined directly.
-    int32_t below = loc.nearest(glm::vec3(s.roomA), 0.3f), above = loc.nearest(glm::vec3(s.roomA + glm::dvec3(0, 0, 3)), 0.3f);
+    int32_t below = loc.nearest(glm::vec3(s.roomA), 0.3f),
+            above = loc.nearest(glm::vec3(s.roomA + glm::dvec3(0, 0, 3)), 0.3f);
     ASSERT_GE(below, 0);
     ASSERT_GE(above, 0);
     EXPECT_NEAR(g.nodes[size_t(below)].position.z, 0.0, 0.03);
     EXPECT_NEAR(g.nodes[size_t(above)].position.z, 3.0, 0.03);
     EXPECT_NE(g.nodes[size_t(below)].layer, g.nodes[size_t(above)].layer);
-    for (const auto& e : g.edges)
-        EXPECT_FALSE(g.nodes[e.a].position.z < 1.f && g.nodes[e.b].position.z > 2.f);
+    for (const auto& e : g.edges) EXPECT_FALSE(g.nodes[e.a].position.z < 1.f && g.nodes[e.b].position.z > 2.f);
 }
 
 TEST_P(NavGraphBuilding, NarrowPassageIsFlaggedAndDoorsAreNot) {
@@ -183,7 +185,7 @@ TEST_P(NavGraphBuilding, DoorThresholdsAreReportedWithTheirHeight) {
         for (size_t d = 0; d < s.doors.size(); ++d) {
             if (glm::length(glm::dvec2(b.position) - s.doors[d].centre()) > 0.3) continue;
             ++matched[d];
-            EXPECT_NEAR(b.value, s.doors[d].threshold, 0.005) << "door " << d;  // the acceptance tolerance
+            EXPECT_NEAR(b.value, s.doors[d].threshold, 0.005) << "door " << d; // the acceptance tolerance
             EXPECT_FALSE(b.edges.empty());
         }
     }
@@ -218,8 +220,8 @@ TEST_P(NavGraphBuilding, NodeRadiiMatchTheTrueDistanceToTheNearestWall) {
     for (const auto& n : g.nodes) {
         const double truth = s.trueClearance(glm::dvec3(n.position), g.config.stepHeight, g.config.bodyHeight);
         worst = std::max(worst, std::abs(double(n.radius) - truth));
-        EXPECT_NEAR(n.radius, truth, VOXEL) << "node at (" << n.position.x << ", " << n.position.y << ", "
-                                            << n.position.z << ")";
+        EXPECT_NEAR(n.radius, truth, VOXEL)
+            << "node at (" << n.position.x << ", " << n.position.y << ", " << n.position.z << ")";
     }
     RecordProperty("worst_radius_error_m", std::to_string(worst));
 }
@@ -299,8 +301,7 @@ TEST(NavGraphNoisyBuilding, BarriersPassagesAndStairsSurviveScanNoise) {
     EXPECT_EQ(passages, 1);
     for (int t : thresholds) EXPECT_EQ(t, 1);
     EXPECT_EQ(g->componentCount, 1u);
-    for (const auto& n : g->nodes)
-        EXPECT_NEAR(n.radius, scene.trueClearance(glm::dvec3(n.position), 0.2, 1.8), 0.05);
+    for (const auto& n : g->nodes) EXPECT_NEAR(n.radius, scene.trueClearance(glm::dvec3(n.position), 0.2, 1.8), 0.05);
     // No step on the flat floors: noise is not mistaken for steps on the edges either (a run of noise may add up to
     // about 5σ of the height change between cells, here about 1.5 cm).
     for (const auto& e : g->edges) {

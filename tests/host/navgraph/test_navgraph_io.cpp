@@ -68,7 +68,7 @@ TEST(NavGraphStorage, BinaryAndJsonLoadBackIdentically) {
     auto g = buildOffice();
     ASSERT_FALSE(g.nodes.empty());
     ASSERT_FALSE(g.barriers.empty());
-    g.origin = {412345.125, 5412345.5, 87.25};  // survey coordinates must survive in double
+    g.origin = {412345.125, 5412345.5, 87.25}; // survey coordinates must survive in double
     const auto dir = testsupport::scratchDir("navgraph-roundtrip");
     ASSERT_TRUE(host::saveNavGraph(g, dir).ok());
     auto bin = host::loadNavGraph(dir);
@@ -96,13 +96,14 @@ TEST(NavGraphStorage, AnotherVersionIsAClearError) {
     const auto dir = testsupport::scratchDir("navgraph-version");
     ASSERT_TRUE(host::saveNavGraph(buildOffice(), dir).ok());
     std::string bin = slurp(dir / "graph.bin");
-    bin[8] = char(host::NavGraph::FORMAT_VERSION + 1);  // the version follows the 8 magic bytes
+    bin[8] = char(host::NavGraph::FORMAT_VERSION + 1); // the version follows the 8 magic bytes
     spit(dir / "graph.bin", bin);
     auto r = host::loadNavGraph(dir);
     ASSERT_FALSE(r.ok());
     EXPECT_EQ(r.error().code, host::ErrorCode::BadInput);
     EXPECT_NE(r.error().message.find("graph.bin"), std::string::npos) << r.error().message;
-    EXPECT_NE(r.error().message.find("version " + std::to_string(host::NavGraph::FORMAT_VERSION + 1)), std::string::npos)
+    EXPECT_NE(r.error().message.find("version " + std::to_string(host::NavGraph::FORMAT_VERSION + 1)),
+              std::string::npos)
         << r.error().message;
 
     auto j = nlohmann::json::parse(slurp(dir / "graph.json"));

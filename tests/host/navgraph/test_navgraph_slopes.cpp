@@ -10,7 +10,7 @@
 namespace {
 
 constexpr double VOXEL = 0.05, PLATFORM = 0.35, PI = 3.14159265358979323846;
-const double RAMP_SLOPE = std::atan(PLATFORM / 2.0);  // rises 0.35 m over x∈[3,5]
+const double RAMP_SLOPE = std::atan(PLATFORM / 2.0); // rises 0.35 m over x∈[3,5]
 
 struct Hall {
     host::EnvironmentModel model;
@@ -26,16 +26,18 @@ const Hall& hall() {
         g.solid(8, -0.1, 8.1, 4.1, 0, 2.5);
         g.floor(0, 0, 3, 4, 0, 0);
         g.rampX(3, 0, 5, 1.2, 0, PLATFORM, 1);
-        g.solid(3, 1.2, 5, 1.3, 0, 1.0);  // the ramp's kerb wall
+        g.solid(3, 1.2, 5, 1.3, 0, 1.0); // the ramp's kerb wall
         g.floor(3, 1.3, 5, 4, 0, 0);
-        g.riserAcrossY(1.3, 4, 5.0, 0, PLATFORM, false);  // the platform's edge: a step of 0.35 m
+        g.riserAcrossY(1.3, 4, 5.0, 0, PLATFORM, false); // the platform's edge: a step of 0.35 m
         g.floor(5, 0, 8, 4, PLATFORM, 2);
         auto* out = new Hall;
         out->model = g.build();
         host::Context ctx;
         auto r = host::buildNavGraph(ctx, {}, out->model);
-        if (!r) ADD_FAILURE() << r.error().message;
-        else out->graph = std::move(*r);
+        if (!r)
+            ADD_FAILURE() << r.error().message;
+        else
+            out->graph = std::move(*r);
         return out;
     }();
     return *h;
