@@ -55,6 +55,58 @@ void clusterColumn(const EnvironmentModel& m, const uint32_t* ids, uint32_t coun
     }
 }
 
+/// A span filled into a column without walk points between two opposite neighbours at the same height.
+struct Fill {
+    float z;
+    glm::vec2 grad;
+    int32_t surface;
+};
+
+/// One-column holes in a walk surface (a grazing-angle scan leaves some): where both neighbours across the column
+/// along x, or along y, hold walk surfaces within mergeTol of each other and the column has none at that height, it
+/// gets a span between them (also under or over another storey's span in the same column). Spans filled next to an
+/// obstacle are made obstacles themselves afterwards (a wall's hidden core is no hole). `own` holds the column's
+/// clusters.
+void fillColumn(const EnvironmentModel& m, const std::vector<uint32_t>& pointStart, const std::vector<uint32_t>& sorted,
+                int nx, int ny, size_t c, float mergeTol, double cell, const ColumnScratch& own, ColumnScratch& a,
+                ColumnScratch& b, std::vector<Fill>& out) {
+    out.clear();
+    const int x = int(c % size_t(nx)), y = int(c / size_t(nx));
+    const uint32_t cnt = pointStart[c + 1] - pointStart[c];
+    auto mean = [&](const ColumnScratch& s, const Cluster& cl) {
+        double z = 0;
+        for (uint32_t i = cl.begin; i < cl.end; ++i) z += double(m.points[s.walk[i]].z);
+        return float(z / double(cl.end - cl.begin));
+    };
+    for (int axis = 0; axis < 2; ++axis) {
+        const int dx = axis == 0 ? 1 : 0, dy = 1 - dx;
+        if (x - dx < 0 || y - dy < 0 || x + dx >= nx || y + dy >= ny) continue;
+        const size_t c0 = size_t(y - dy) * size_t(nx) + size_t(x - dx),
+                     c1 = size_t(y + dy) * size_t(nx) + size_t(x + dx);
+        const uint32_t n0 = pointStart[c0 + 1] - pointStart[c0], n1 = pointStart[c1 + 1] - pointStart[c1];
+        // A column with as many walk points as both neighbours has no hole: skip the clustering.
+        if (n0 == 0 || n1 == 0 || (n0 <= cnt && n1 <= cnt)) continue;
+        clusterColumn(m, sorted.data() + pointStart[c0], n0, mergeTol, a);
+        clusterColumn(m, sorted.data() + pointStart[c1], n1, mergeTol, b);
+        for (const auto& ca : a.clusters) {
+            const float za = mean(a, ca);
+            for (const auto& cb : b.clusters) {
+                const float zb = mean(b, cb);
+                if (std::abs(za - zb) > mergeTol) continue;
+                const float z = 0.5f * (za + zb), g = float(double(zb - za) / (2.0 * cell));
+                bool present = false;
+                for (const auto& co : own.clusters) present = present || std::abs(mean(own, co) - z) <= mergeTol;
+                if (present) continue;
+                auto it =
+                    std::find_if(out.begin(), out.end(), [&](const Fill& f) { return std::abs(f.z - z) <= mergeTol; });
+                if (it == out.end()) it = out.insert(out.end(), Fill{z, glm::vec2(0.f), m.surfaceId[a.walk[ca.begin]]});
+                (axis == 0 ? it->grad.x : it->grad.y) = g;
+            }
+        }
+    }
+    std::sort(out.begin(), out.end(), [](const Fill& p, const Fill& q) { return p.z < q.z; });
+}
+
 } // namespace
 
 Result<LayerField> buildLayerField(Context& ctx, const NavGraphConfig& cfg, double cell, const EnvironmentModel& m) {
@@ -152,12 +204,13 @@ Result<LayerField> buildLayerField(Context& ctx, const NavGraphConfig& cfg, doub
     const float step = float(cfg.stepHeight), body = float(cfg.bodyHeight);
     std::vector<uint32_t> spanCount(columns + 1, 0);
     tbb::parallel_for(tbb::blocked_range<size_t>(0, columns, 4096), [&](const tbb::blocked_range<size_t>& r) {
-        ColumnScratch s;
+        ColumnScratch s, left, right;
+        std::vector<Fill> fills;
         for (size_t c = r.begin(); c < r.end(); ++c) {
             uint32_t cnt = pointStart[c + 1] - pointStart[c];
-            if (cnt == 0) continue;
             clusterColumn(m, sorted.data() + pointStart[c], cnt, mergeTol, s);
-            spanCount[c + 1] = uint32_t(s.clusters.size());
+            fillColumn(m, pointStart, sorted, f.nx, f.ny, c, mergeTol, cell, s, left, right, fills);
+            spanCount[c + 1] = uint32_t(s.clusters.size() + fills.size());
         }
     });
     f.cellStart.assign(columns + 1, 0);
@@ -173,12 +226,26 @@ Result<LayerField> buildLayerField(Context& ctx, const NavGraphConfig& cfg, doub
     f.blocked.assign(spans, 0);
     f.obstacleXY.assign(spans, glm::vec2(0.f));
     f.link.resize(spans);
+    f.filled.assign(spans, 0);
     tbb::parallel_for(tbb::blocked_range<size_t>(0, columns, 4096), [&](const tbb::blocked_range<size_t>& r) {
-        ColumnScratch s;
+        ColumnScratch s, left, right;
+        std::vector<Fill> fills;
         for (size_t c = r.begin(); c < r.end(); ++c) {
             const uint32_t first = f.cellStart[c], cnt = pointStart[c + 1] - pointStart[c];
             if (f.cellStart[c + 1] == first) continue;
             clusterColumn(m, sorted.data() + pointStart[c], cnt, mergeTol, s);
+            fillColumn(m, pointStart, sorted, f.nx, f.ny, c, mergeTol, cell, s, left, right, fills);
+            {
+                for (size_t k = 0; k < fills.size(); ++k) {
+                    const uint32_t sp = first + uint32_t(s.clusters.size() + k);
+                    f.column[sp] = uint32_t(c);
+                    f.colXY[sp] = glm::u16vec2(uint16_t(c % size_t(f.nx)), uint16_t(c / size_t(f.nx)));
+                    f.z[sp] = fills[k].z;
+                    f.grad[sp] = fills[k].grad;
+                    f.surfaceId[sp] = fills[k].surface;
+                    f.filled[sp] = 1;
+                }
+            }
             for (size_t k = 0; k < s.clusters.size(); ++k) {
                 const Cluster& cl = s.clusters[k];
                 const uint32_t sp = first + uint32_t(k);
@@ -261,6 +328,22 @@ Result<LayerField> buildLayerField(Context& ctx, const NavGraphConfig& cfg, doub
             }
         }
     });
+    // 6. A filled span beside an obstacle is the hidden core of a wall or a pillar, not a hole in the floor.
+    std::vector<uint32_t> core;
+    for (uint32_t sp = 0; sp < spans; ++sp) {
+        if (!f.filled[sp] || f.blocked[sp]) continue;
+        for (int d = 0; d < 8; d += 2) {
+            int64_t nb = f.neighbour(sp, d);
+            if (nb >= 0 && f.blocked[size_t(nb)] && !f.filled[size_t(nb)]) {
+                core.push_back(sp);
+                break;
+            }
+        }
+    }
+    for (uint32_t sp : core) {
+        f.blocked[sp] = 1;
+        f.obstacleXY[sp] = f.centre(sp);
+    }
     return f;
 }
 
@@ -276,13 +359,17 @@ void computeClearance(LayerField& f) {
     tbb::parallel_for(tbb::blocked_range<size_t>(0, spans, 1 << 14), [&](const tbb::blocked_range<size_t>& r) {
         for (size_t s = r.begin(); s < r.end(); ++s) {
             if (f.blocked[s]) {
+                // A filled span that proved to be inside a wall is no obstacle point of its own: its neighbours see
+                // the wall at their cell edge, as if the column were empty (its obstacle point may be the far face).
+                if (f.filled[s]) continue;
                 f.site[s] = f.obstacleXY[s];
                 d2[s] = 0;
                 continue;
             }
             glm::vec2 c = f.centre(uint32_t(s));
             for (int d = 0; d < 8; d += 2) {
-                if (f.link[s][size_t(d)] != NO_LINK) continue;
+                const int64_t nb = f.neighbour(uint32_t(s), d);
+                if (nb >= 0 && !(f.filled[size_t(nb)] && f.blocked[size_t(nb)])) continue;
                 glm::vec2 e = c + half * glm::vec2(float(DX[size_t(d)]), float(DY[size_t(d)]));
                 if (half * half < d2[s]) {
                     d2[s] = half * half;

@@ -36,7 +36,8 @@ struct LayerField {
     std::vector<glm::vec2> grad;              ///< dz/dx, dz/dy of the surface from the walk normals
     std::vector<int32_t> surfaceId;           ///< the model's walk surface (majority), or -1
     std::vector<uint8_t> blocked;             ///< 1: an obstacle stands on it within the body height
-    std::vector<glm::vec2> obstacleXY;        ///< blocked spans: mean xy of the obstacle points (local)
+    std::vector<uint8_t> filled;              ///< 1: filled into a one-column hole (no walk point of its own)
+    std::vector<glm::vec2> obstacleXY;        ///< blocked spans: one obstacle point (local xy)
     std::vector<std::array<uint8_t, 8>> link; ///< per direction, index of the linked span within its column
     // filled by computeClearance
     std::vector<float> clearance; ///< m; 0 on blocked spans

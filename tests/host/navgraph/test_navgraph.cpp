@@ -311,6 +311,42 @@ TEST(NavGraphNoisyBuilding, BarriersPassagesAndStairsSurviveScanNoise) {
     }
 }
 
+// A grazing-angle scan leaves one-voxel holes in floors: 3 % of the floor voxels missing, at random.
+TEST(NavGraphHoles, OneVoxelHolesDoNotCutTheFloor) {
+    BuildingScene scene(0.05);
+    auto full = scene.geometry.build();
+    host::EnvironmentModel model = full;
+    model.points.clear(), model.normals.clear(), model.isWalk.clear(), model.surfaceId.clear();
+    std::mt19937 rng(11);
+    std::uniform_real_distribution<double> u(0, 1);
+    for (size_t i = 0; i < full.size(); ++i) {
+        if (full.isWalk[i] && u(rng) < 0.03) continue;
+        model.points.push_back(full.points[i]);
+        model.normals.push_back(full.normals[i]);
+        model.isWalk.push_back(full.isWalk[i]);
+        model.surfaceId.push_back(full.surfaceId[i]);
+    }
+    host::Context ctx;
+    auto clean = host::buildNavGraph(ctx, {}, full);
+    auto g = host::buildNavGraph(ctx, {}, model);
+    ASSERT_TRUE(g.ok() && clean.ok());
+    host::NodeLocator loc(*g);
+    const int32_t corridor = loc.nearest(glm::vec3(scene.corridor));
+    ASSERT_GE(corridor, 0);
+    for (auto p : {scene.roomA, scene.roomB, scene.upper}) {
+        const int32_t i = loc.nearest(glm::vec3(p));
+        ASSERT_GE(i, 0);
+        EXPECT_EQ(g->nodes[size_t(i)].component, g->nodes[size_t(corridor)].component);
+    }
+    // Holes two voxels wide stay holes (about 3 % × 3 % × 4 of the floor), so allow a few short radii.
+    size_t off = 0;
+    for (const auto& n : g->nodes)
+        off += std::abs(double(n.radius) - scene.trueClearance(glm::dvec3(n.position), 0.2, 1.8)) > 0.05;
+    EXPECT_LT(double(off), 0.05 * double(g->nodes.size())) << off << " of " << g->nodes.size();
+    EXPECT_LT(double(g->nodes.size()), 1.5 * double(clean->nodes.size()));
+    EXPECT_GE(g->coveredArea / clean->coveredArea, 0.97);
+}
+
 INSTANTIATE_TEST_SUITE_P(Voxels, NavGraphBuilding, ::testing::Values(0.03, 0.05, 0.1),
                          [](const auto& p) { return "voxel_" + std::to_string(int(p.param * 100 + 0.5)) + "cm"; });
 
