@@ -9,7 +9,7 @@ PACKAGES=(
     libvulkan-dev mesa-vulkan-drivers vulkan-validationlayers vulkan-tools
     glslang-tools glslang-dev spirv-tools
     libglfw3-dev libglm-dev libimgui-dev libeigen3-dev
-    nlohmann-json3-dev
+    nlohmann-json3-dev libstb-dev fonts-dejavu-core
     libgtest-dev libgmock-dev
     libembree-dev
     xvfb xauth
