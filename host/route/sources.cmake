@@ -1,0 +1,5 @@
+target_sources(walkscan_host PRIVATE
+    route/search_graph.cpp
+    route/trajectory.cpp
+    route/profile.cpp
+)

@@ -1,0 +1,186 @@
+#include "route/trajectory.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace host {
+
+CubicSpline1D::CubicSpline1D(std::vector<double> t, std::vector<double> y) : m_t(std::move(t)), m_y(std::move(y)) {
+    const size_t n = m_t.size();
+    m_m.assign(n, 0.0);
+    if (n < 3) return;
+    // Tridiagonal system for natural end conditions (m_0 = m_{n-1} = 0), Thomas algorithm.
+    std::vector<double> a(n, 0), b(n, 1), c(n, 0), d(n, 0);
+    for (size_t i = 1; i + 1 < n; ++i) {
+        const double h0 = m_t[i] - m_t[i - 1], h1 = m_t[i + 1] - m_t[i];
+        a[i] = h0;
+        b[i] = 2 * (h0 + h1);
+        c[i] = h1;
+        d[i] = 6 * ((m_y[i + 1] - m_y[i]) / h1 - (m_y[i] - m_y[i - 1]) / h0);
+    }
+    for (size_t i = 1; i < n; ++i) {
+        const double w = a[i] / b[i - 1];
+        b[i] -= w * c[i - 1];
+        d[i] -= w * d[i - 1];
+    }
+    m_m[n - 1] = d[n - 1] / b[n - 1];
+    for (size_t i = n - 1; i-- > 0;) m_m[i] = (d[i] - c[i] * m_m[i + 1]) / b[i];
+}
+
+size_t CubicSpline1D::segment(double t) const {
+    auto it = std::upper_bound(m_t.begin(), m_t.end(), t);
+    size_t i = it == m_t.begin() ? 0 : static_cast<size_t>(it - m_t.begin() - 1);
+    return std::min(i, m_t.size() - 2);
+}
+
+double CubicSpline1D::operator()(double t) const {
+    if (m_t.empty()) return 0;
+    if (m_t.size() == 1) return m_y[0];
+    t = std::clamp(t, m_t.front(), m_t.back());
+    const size_t i = segment(t);
+    const double h = m_t[i + 1] - m_t[i], A = (m_t[i + 1] - t) / h, B = (t - m_t[i]) / h;
+    return A * m_y[i] + B * m_y[i + 1] + ((A * A * A - A) * m_m[i] + (B * B * B - B) * m_m[i + 1]) * h * h / 6;
+}
+
+double CubicSpline1D::derivative(double t) const {
+    if (m_t.size() < 2) return 0;
+    t = std::clamp(t, m_t.front(), m_t.back());
+    const size_t i = segment(t);
+    const double h = m_t[i + 1] - m_t[i], A = (m_t[i + 1] - t) / h, B = (t - m_t[i]) / h;
+    return (m_y[i + 1] - m_y[i]) / h + ((1 - 3 * A * A) * m_m[i] + (3 * B * B - 1) * m_m[i + 1]) * h / 6;
+}
+
+double CubicSpline1D::second(double t) const {
+    if (m_t.size() < 2) return 0;
+    t = std::clamp(t, m_t.front(), m_t.back());
+    const size_t i = segment(t);
+    const double h = m_t[i + 1] - m_t[i], A = (m_t[i + 1] - t) / h, B = (t - m_t[i]) / h;
+    return A * m_m[i] + B * m_m[i + 1];
+}
+
+namespace {
+
+std::vector<glm::dvec3> resample(const std::vector<glm::dvec3>& pts, double spacing) {
+    std::vector<double> s(pts.size(), 0);
+    for (size_t i = 1; i < pts.size(); ++i) {
+        glm::dvec3 d = pts[i] - pts[i - 1];
+        s[i] = s[i - 1] + std::hypot(d.x, d.y) + 1e-9;
+    }
+    const double total = s.back();
+    const size_t n = std::max<size_t>(2, static_cast<size_t>(std::ceil(total / spacing)) + 1);
+    std::vector<glm::dvec3> out;
+    out.reserve(n);
+    size_t seg = 0;
+    for (size_t k = 0; k < n; ++k) {
+        const double target = total * static_cast<double>(k) / static_cast<double>(n - 1);
+        while (seg + 2 < pts.size() && s[seg + 1] < target) ++seg;
+        const double len = s[seg + 1] - s[seg];
+        const double u = len > 0 ? std::clamp((target - s[seg]) / len, 0.0, 1.0) : 0.0;
+        out.push_back(pts[seg] + u * (pts[seg + 1] - pts[seg]));
+    }
+    return out;
+}
+
+} // namespace
+
+Result<Trajectory> optimiseTrajectory(Context& ctx, const TrajectoryConfig& cfg, const std::vector<glm::dvec3>& waypoints,
+                                      const FreeSpace& space) {
+    if (waypoints.size() < 2) return Error::badInput("trajectory: needs at least two waypoints");
+    for (const auto& p : waypoints)
+        if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z))
+            return Error::badInput("trajectory: waypoint is not finite");
+    if (!(cfg.spacing >= 0.01 && cfg.spacing <= 1)) return Error::badInput("trajectory: spacing outside [0.01, 1] m");
+    if (!(cfg.smoothing > 0 && cfg.smoothing <= 0.5)) return Error::badInput("trajectory: smoothing outside (0, 0.5]");
+    if (!(cfg.pelvisHeight > 0 && cfg.pelvisHeight <= 2)) return Error::badInput("trajectory: pelvis height outside (0, 2] m");
+
+    const double required = cfg.bodyHalfWidth + cfg.margin;
+    std::vector<glm::dvec3> band = resample(waypoints, cfg.spacing);
+    const size_t n = band.size();
+    // Each point may not end closer to a wall than the path itself took it (or than `required`).
+    std::vector<double> floorClear(n);
+    for (size_t i = 0; i < n; ++i) floorClear[i] = std::min(required, space.clearance(band[i]));
+
+    const double h = std::max(0.02, cfg.spacing * 0.5);  // finite-difference step for the gradient
+    auto clearanceGradient = [&](const glm::dvec3& p) {
+        const double cx = space.clearance(p + glm::dvec3(h, 0, 0)) - space.clearance(p - glm::dvec3(h, 0, 0));
+        const double cy = space.clearance(p + glm::dvec3(0, h, 0)) - space.clearance(p - glm::dvec3(0, h, 0));
+        glm::dvec3 g(cx / (2 * h), cy / (2 * h), 0);
+        const double len = std::hypot(g.x, g.y);
+        return len > 1e-9 ? g / len : glm::dvec3(0);
+    };
+    auto accept = [&](size_t i, const glm::dvec3& candidate) {
+        auto fh = space.floorHeight(candidate);
+        if (!fh || std::abs(*fh - band[i].z) > 0.25) return false;
+        const double c = space.clearance(candidate);
+        if (c + 1e-9 < floorClear[i]) return false;
+        band[i] = {candidate.x, candidate.y, *fh};
+        return true;
+    };
+    for (int it = 0; it < cfg.iterations; ++it) {
+        if (ctx.isCancelled()) return Error::cancelled("trajectory: cancelled");
+        for (size_t i = 1; i + 1 < n; ++i) {
+            glm::dvec3 mid = 0.5 * (band[i - 1] + band[i + 1]);
+            glm::dvec3 cand = band[i] + cfg.smoothing * (mid - band[i]);
+            cand.z = band[i].z;
+            accept(i, cand);
+            const double c = space.clearance(band[i]);
+            if (c < required) {
+                glm::dvec3 g = clearanceGradient(band[i]);
+                if (g != glm::dvec3(0)) accept(i, band[i] + g * std::min(cfg.spacing, required - c));
+            }
+        }
+    }
+
+    // C2 interpolation in arc length, resampled uniformly.
+    std::vector<double> s(n, 0), xs(n), ys(n), zs(n);
+    for (size_t i = 0; i < n; ++i) {
+        if (i) s[i] = s[i - 1] + std::max(1e-6, std::hypot(band[i].x - band[i - 1].x, band[i].y - band[i - 1].y));
+        xs[i] = band[i].x;
+        ys[i] = band[i].y;
+        zs[i] = band[i].z;
+    }
+    CubicSpline1D sx(s, xs), sy(s, ys);
+    const double total = s.back();
+    const size_t m = std::max<size_t>(2, static_cast<size_t>(std::ceil(total / cfg.spacing)) + 1);
+    Trajectory out;
+    out.length = 0;
+    out.minClearance = 1e30;
+    std::vector<double> floorZ(m);
+    for (size_t k = 0; k < m; ++k) {
+        const double t = total * static_cast<double>(k) / static_cast<double>(m - 1);
+        glm::dvec3 p(sx(t), sy(t), 0);
+        // Floor height: nearest band point's layer, then the surface under the spline point.
+        const size_t near = static_cast<size_t>(std::lower_bound(s.begin(), s.end(), t) - s.begin());
+        p.z = zs[std::min(near, n - 1)];
+        auto fh = space.floorHeight(p);
+        if (fh) p.z = *fh;
+        floorZ[k] = p.z;
+        out.floor.push_back(p);
+        const double c = space.clearance(p);
+        out.clearance.push_back(c);
+        out.promised.push_back(std::min(required, floorClear[std::min(near, n - 1)]));
+        out.minClearance = std::min(out.minClearance, c);
+        const double dx = sx.derivative(t), dy = sy.derivative(t), ddx = sx.second(t), ddy = sy.second(t);
+        const double speed = std::hypot(dx, dy);
+        out.curvature.push_back(speed > 1e-9 ? (dx * ddy - dy * ddx) / (speed * speed * speed) : 0.0);
+        if (k) out.length += std::hypot(p.x - out.floor[k - 1].x, p.y - out.floor[k - 1].y);
+    }
+    // The pelvis follows the floor with a short moving average, so it rises steadily over stair nosings.
+    const int half = std::max(1, static_cast<int>(std::lround(0.3 / cfg.spacing)));
+    for (size_t k = 0; k < m; ++k) {
+        double sum = 0;
+        int cnt = 0;
+        for (int j = -half; j <= half; ++j) {
+            const long idx = static_cast<long>(k) + j;
+            if (idx < 0 || idx >= static_cast<long>(m)) continue;
+            sum += floorZ[static_cast<size_t>(idx)];
+            ++cnt;
+        }
+        glm::dvec3 p = out.floor[k];
+        p.z = sum / cnt + cfg.pelvisHeight;
+        out.points.push_back(p);
+    }
+    return out;
+}
+
+} // namespace host

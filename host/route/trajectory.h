@@ -1,0 +1,69 @@
+#pragma once
+// The macro level's pelvis trajectory S^O: a smooth curve through a chosen graph path that keeps clear of walls.
+//
+// Optimisation (documented in docs/design/route.md): the path's floor points are resampled every `spacing` metres;
+// an elastic band then alternates a Laplacian smoothing step (pulling each point towards the mid-point of its
+// neighbours) with a clearance step (pushing points whose clearance is below bodyHalfWidth + margin up the clearance
+// gradient), never accepting a move that lowers a point's clearance below what it had on the path or leaves the walk
+// surface. The band is then interpolated by a natural cubic spline in arc length (C2, so curvature is continuous) and
+// resampled uniformly; z follows the walk surface under each point plus the pelvis height, lightly smoothed so that
+// the pelvis rises steadily on stairs.
+
+#include "core/context.h"
+#include "core/result.h"
+
+#include <glm/vec3.hpp>
+
+#include <optional>
+#include <vector>
+
+namespace host {
+
+/// What the optimiser asks of free space. Implemented by the navigation graph's layers.
+class FreeSpace {
+  public:
+    virtual ~FreeSpace() = default;
+    /// Horizontal distance (metres) from p to the nearest obstacle on the walk layer nearest p; ≤ 0 off the layer.
+    virtual double clearance(const glm::dvec3& p) const = 0;
+    /// Height (metres, local) of the walk surface under p on the layer nearest p.z, or nullopt where there is none.
+    virtual std::optional<double> floorHeight(const glm::dvec3& p) const = 0;
+};
+
+struct TrajectoryConfig {
+    double pelvisHeight = 0.95;   ///< metres above the walk surface, (0, 2]
+    double bodyHalfWidth = 0.25;  ///< metres, half the shoulder width, [0, 1]
+    double margin = 0.10;         ///< metres kept beyond the half-width where the passage allows, [0, 1]
+    double spacing = 0.10;        ///< metres between output points, [0.01, 1]
+    int iterations = 150;         ///< elastic-band iterations, [0, 10000]
+    double smoothing = 0.35;      ///< Laplacian step per iteration, (0, 0.5]
+};
+
+struct Trajectory {
+    std::vector<glm::dvec3> points;      ///< pelvis positions (local metres)
+    std::vector<glm::dvec3> floor;       ///< the walk-surface point under each pelvis position
+    std::vector<double> clearance;       ///< metres from each floor point to the nearest obstacle
+    std::vector<double> promised;        ///< per point: min(bodyHalfWidth + margin, clearance the path itself had)
+    std::vector<double> curvature;       ///< 1/m, horizontal
+    double length = 0;                   ///< metres, horizontal arc length
+    double minClearance = 0;             ///< metres, over all points
+};
+
+/// `waypoints` are floor points (start, node centres, goal), at least two, finite.
+Result<Trajectory> optimiseTrajectory(Context& ctx, const TrajectoryConfig& cfg, const std::vector<glm::dvec3>& waypoints,
+                                      const FreeSpace& space);
+
+/// Natural cubic spline through (t_i, y_i), t strictly increasing; evaluates value at t (clamped to the range).
+class CubicSpline1D {
+  public:
+    CubicSpline1D() = default;
+    CubicSpline1D(std::vector<double> t, std::vector<double> y);
+    double operator()(double t) const;
+    double derivative(double t) const;
+    double second(double t) const;
+
+  private:
+    size_t segment(double t) const;
+    std::vector<double> m_t, m_y, m_m;  // m = second derivatives at knots
+};
+
+} // namespace host
