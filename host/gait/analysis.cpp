@@ -1,0 +1,343 @@
+// Gait events, steps, cycles, phase and phase-normalised curves of a DHM motion.
+#include "gait/gait.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <numeric>
+
+namespace host {
+namespace {
+
+constexpr double PI = 3.14159265358979323846;
+constexpr double NaN = std::numeric_limits<double>::quiet_NaN();
+using V = glm::dvec3;
+
+double wrapPi(double a) { return std::remainder(a, 2 * PI); }
+
+// Sub-frame position of an extremum at sample i (parabola through i−1, i, i+1), in frames.
+double refineExtremum(const std::vector<double>& y, size_t i) {
+    if (i == 0 || i + 1 >= y.size()) return double(i);
+    const double a = y[i - 1], b = y[i], c = y[i + 1];
+    const double den = a - 2 * b + c;
+    if (std::abs(den) < 1e-15) return double(i);
+    return double(i) + std::clamp(0.5 * (a - c) / den, -0.5, 0.5);
+}
+
+// Linear interpolation of per-frame values at a fractional frame.
+template <class T> T sampleAt(const std::vector<T>& v, double frame) {
+    const double f = std::clamp(frame, 0.0, double(v.size() - 1));
+    const size_t i = std::min(size_t(f), v.size() - 2);
+    const double t = f - double(i);
+    return v[i] * (1 - t) + v[i + 1] * t;
+}
+
+struct CurveAccumulator {
+    std::vector<std::vector<double>> rows;  // one resampled curve per step/cycle
+};
+
+PhaseCurve finish(const CurveAccumulator& acc, int samples) {
+    PhaseCurve c;
+    c.mean.assign(size_t(samples), 0.0);
+    c.sd.assign(size_t(samples), 0.0);
+    if (acc.rows.empty()) return c;
+    for (size_t s = 0; s < size_t(samples); ++s) {
+        double m = 0;
+        for (const auto& r : acc.rows) m += r[s];
+        m /= double(acc.rows.size());
+        double v = 0;
+        for (const auto& r : acc.rows) v += (r[s] - m) * (r[s] - m);
+        c.mean[s] = m;
+        c.sd[s] = acc.rows.size() > 1 ? std::sqrt(v / double(acc.rows.size() - 1)) : 0.0;
+    }
+    return c;
+}
+
+} // namespace
+
+double PhaseCurve::at(double phi) const {
+    if (mean.empty()) return 0;
+    if (mean.size() == 1) return mean[0];
+    const double x = std::clamp(phi, 0.0, 1.0) * double(mean.size() - 1);
+    const size_t i = std::min(size_t(x), mean.size() - 2);
+    const double t = x - double(i);
+    return mean[i] * (1 - t) + mean[i + 1] * t;
+}
+
+DhmPosture GaitReference::postureAtPhase(Side leading, double phi) const {
+    DhmPosture q{};
+    const auto& curves = stepCurves[leading == Side::Left ? 0 : 1];
+    for (int d = 0; d < DHM_DOFS; ++d) q[size_t(d)] = curves[size_t(d)].at(phi);
+    return q;
+}
+
+Result<GaitReference> analyseGait(Context& ctx, const GaitConfig& cfg, const DhmMotion& motion, double floorHeight) {
+    ScopedTimer timer(ctx, "gait analysis");
+    const std::string name = motion.source.empty() ? motion.name : motion.source;
+    const size_t F = motion.frames.size();
+    const double dt = motion.frameTime;
+    if (!(dt > 0)) return Error::badInput(name + ": frame time must be positive");
+    if (F < 8) return Error::badInput(name + ": " + std::to_string(F) + " frames are too few for a gait analysis (need 8)");
+    if (cfg.curveSamples < 2) return Error::badInput("gait analysis: curveSamples must be at least 2");
+
+    GaitReference ref;
+    ref.motion = motion;
+    // 1. Foot points and the pelvis per frame.
+    ref.footPoints.resize(F);
+    std::vector<V> pelvis(F);
+    const bool hasTip = glm::length(motion.body.offset[size_t(DhmPoint::ToeTipL)]) > 1e-6;
+    double lowest = 1e300;
+    for (size_t f = 0; f < F; ++f) {
+        const DhmPose pose = dhmForwardKinematics(motion.body, motion.frames[f]);
+        auto p = [&](DhmPoint x) { return pose.position[size_t(x)]; };
+        ref.footPoints[f] = {p(DhmPoint::HeelL), hasTip ? p(DhmPoint::ToeTipL) : p(DhmPoint::ToeL), p(DhmPoint::HeelR),
+                             hasTip ? p(DhmPoint::ToeTipR) : p(DhmPoint::ToeR)};
+        pelvis[f] = p(DhmPoint::Pelvis);
+        for (const V& v : ref.footPoints[f]) lowest = std::min(lowest, v.z);
+    }
+    ref.floorHeight = std::isnan(floorHeight) ? lowest : floorHeight;
+
+    // 2. Walking direction and speed from the pelvis's smoothed horizontal velocity.
+    const int half = std::max(1, int(std::lround(cfg.headingWindow / dt / 2)));
+    std::vector<V> dir(F);
+    std::vector<double> speed(F);
+    for (size_t f = 0; f < F; ++f) {
+        const size_t a = f >= size_t(half) ? f - size_t(half) : 0, b = std::min(F - 1, f + size_t(half));
+        V v = (pelvis[b] - pelvis[a]) / (double(b - a) * dt);
+        v.z = 0;
+        speed[f] = glm::length(v);
+        dir[f] = speed[f] > 1e-9 ? v / speed[f] : V(0);
+    }
+    if (*std::max_element(speed.begin(), speed.end()) < cfg.minSpeed)
+        return Error::badInput(name + ": the pelvis never moves faster than " + std::to_string(cfg.minSpeed) +
+                               " m/s; no walking to analyse");
+    // Directions where the pelvis is too slow are held from the nearest moving frame.
+    for (size_t f = 1; f < F; ++f)
+        if (speed[f] < cfg.minSpeed && speed[f - 1] >= cfg.minSpeed) dir[f] = dir[f - 1];
+    for (size_t f = F - 1; f-- > 0;)
+        if (speed[f] < cfg.minSpeed && glm::length(dir[f + 1]) > 0 && glm::length(dir[f]) == 0) dir[f] = dir[f + 1];
+
+    // 3. Events (Zeni et al. 2008): extrema of heel and toe positions relative to the pelvis along the direction.
+    const int win = std::max(1, int(std::lround(cfg.minStepTime / dt)));
+    for (int side = 0; side < 2; ++side) {
+        std::vector<double> heel(F), toe(F);
+        for (size_t f = 0; f < F; ++f) {
+            heel[f] = glm::dot(ref.footPoints[f][size_t(2 * side)] - pelvis[f], dir[f]);
+            toe[f] = glm::dot(ref.footPoints[f][size_t(2 * side + 1)] - pelvis[f], dir[f]);
+        }
+        for (int kind = 0; kind < 2; ++kind) {
+            const auto& y = kind == 0 ? heel : toe;
+            const double sign = kind == 0 ? 1.0 : -1.0;  // contacts: maxima of the heel; toe-offs: minima of the toe
+            for (size_t f = 1; f + 1 < F; ++f) {
+                if (speed[f] < cfg.minSpeed || sign * y[f] <= 0) continue;
+                bool isExt = true;
+                for (int k = -win; k <= win && isExt; ++k) {
+                    const long g = long(f) + k;
+                    if (g < 0 || g >= long(F) || k == 0) continue;
+                    if (sign * y[size_t(g)] > sign * y[f] || (k < 0 && sign * y[size_t(g)] == sign * y[f])) isExt = false;
+                }
+                // An extremum at the edge of the moving part may be cut off; require the window inside the clip.
+                if (!isExt || long(f) - win < 0 || f + size_t(win) >= F) continue;
+                GaitEvent e;
+                e.foot = side == 0 ? Side::Left : Side::Right;
+                e.kind = kind == 0 ? GaitEventKind::InitialContact : GaitEventKind::ToeOff;
+                e.time = refineExtremum(y, f) * dt;
+                e.frame = size_t(std::lround(e.time / dt));
+                ref.events.push_back(e);
+            }
+        }
+    }
+    std::sort(ref.events.begin(), ref.events.end(), [](const GaitEvent& a, const GaitEvent& b) { return a.time < b.time; });
+
+    // 4. Steps between alternating contacts; a repeated foot (a missed contact) ends the run of steps before it.
+    std::vector<const GaitEvent*> contacts;
+    for (const auto& e : ref.events)
+        if (e.kind == GaitEventKind::InitialContact) contacts.push_back(&e);
+    std::vector<std::vector<const GaitEvent*>> runs(1);
+    for (const GaitEvent* c : contacts) {
+        auto& run = runs.back();
+        if (!run.empty() && (run.back()->foot == c->foot || c->time - run.back()->time > cfg.maxStepTime ||
+                             c->time - run.back()->time < cfg.minStepTime)) {
+            runs.emplace_back();
+        }
+        runs.back().push_back(c);
+    }
+    const auto best = std::max_element(runs.begin(), runs.end(), [](const auto& a, const auto& b) { return a.size() < b.size(); });
+    if (best->size() < 2)
+        return Error::badInput(name + ": fewer than two alternating initial contacts found; no steps to analyse");
+    const auto& run = *best;
+    if (runs.size() > 1) {
+        char msg[160];
+        std::snprintf(msg, sizeof msg, "%s: %zu contacts outside the longest alternating run were left out", name.c_str(),
+                      contacts.size() - run.size());
+        ctx.debug(msg);
+    }
+    ref.stepOfFrame.assign(F, -1);
+    ref.phaseOfFrame.assign(F, NaN);
+    for (size_t i = 0; i + 1 < run.size(); ++i) {
+        GaitStep s;
+        s.leading = run[i]->foot;
+        s.startTime = run[i]->time;
+        s.endTime = run[i + 1]->time;
+        s.startFrame = run[i]->frame;
+        s.endFrame = run[i + 1]->frame;
+        const int lead = s.leading == Side::Left ? 0 : 2, other = 2 - lead;
+        const std::vector<V> heelLead = [&] {
+            std::vector<V> h(F);
+            for (size_t f = 0; f < F; ++f) h[f] = ref.footPoints[f][size_t(lead)];
+            return h;
+        }();
+        std::vector<V> heelOther(F);
+        for (size_t f = 0; f < F; ++f) heelOther[f] = ref.footPoints[f][size_t(other)];
+        s.origin = sampleAt(heelLead, s.startTime / dt);
+        const V d = sampleAt(dir, 0.5 * (s.startTime + s.endTime) / dt);
+        s.heading = std::atan2(d.y, d.x);
+        V delta = sampleAt(heelOther, s.endTime / dt) - s.origin;
+        delta.z = 0;
+        s.length = glm::dot(delta, glm::normalize(V(d.x, d.y, 0) + V(1e-12, 0, 0)));
+        s.toeOffPhase = NaN;
+        for (const auto& e : ref.events)
+            if (e.kind == GaitEventKind::ToeOff && e.foot != s.leading && e.time > s.startTime && e.time < s.endTime) {
+                s.toeOffPhase = (e.time - s.startTime) / (s.endTime - s.startTime);
+                break;
+            }
+        const int idx = int(ref.steps.size());
+        for (size_t f = s.startFrame; f <= s.endFrame && f < F; ++f) {
+            const double phi = std::clamp((double(f) * dt - s.startTime) / (s.endTime - s.startTime), 0.0, 1.0);
+            if (f == s.endFrame && i + 2 < run.size()) break;  // the next step owns its first frame
+            ref.stepOfFrame[f] = idx;
+            ref.phaseOfFrame[f] = phi;
+        }
+        ref.steps.push_back(s);
+    }
+    // 5. Cycles: contact to contact of the same foot within the run.
+    for (size_t i = 0; i + 2 < run.size(); ++i) {
+        GaitCycle c;
+        c.foot = run[i]->foot;
+        c.startTime = run[i]->time;
+        c.endTime = run[i + 2]->time;
+        const int h = c.foot == Side::Left ? 0 : 2;
+        std::vector<V> heel(F);
+        for (size_t f = 0; f < F; ++f) heel[f] = ref.footPoints[f][size_t(h)];
+        V delta = sampleAt(heel, c.endTime / dt) - sampleAt(heel, c.startTime / dt);
+        delta.z = 0;
+        c.length = glm::length(delta);
+        c.stanceFraction = NaN;
+        for (const auto& e : ref.events)
+            if (e.kind == GaitEventKind::ToeOff && e.foot == c.foot && e.time > c.startTime && e.time < c.endTime) {
+                c.stanceFraction = (e.time - c.startTime) / (c.endTime - c.startTime);
+                break;
+            }
+        ref.cycles.push_back(c);
+    }
+
+    // 6. Spatio-temporal summary.
+    double stepSum = 0, stepTime = 0;
+    for (const auto& s : ref.steps) stepSum += s.length, stepTime += s.endTime - s.startTime;
+    ref.stepLength = stepSum / double(ref.steps.size());
+    ref.cadence = 60.0 * double(ref.steps.size()) / stepTime;
+    double strideSum = 0, strideTime = 0, stance = 0;
+    int stanceN = 0;
+    for (const auto& c : ref.cycles) {
+        strideSum += c.length;
+        strideTime += c.endTime - c.startTime;
+        if (!std::isnan(c.stanceFraction)) stance += c.stanceFraction, ++stanceN;
+    }
+    if (!ref.cycles.empty()) {
+        ref.strideLength = strideSum / double(ref.cycles.size());
+        ref.speed = strideSum / strideTime;
+    } else {
+        ref.strideLength = 2 * ref.stepLength;
+        ref.speed = stepSum / stepTime;
+    }
+    ref.stanceFraction = stanceN ? stance / stanceN : NaN;
+    {
+        const double t0 = ref.steps.front().startTime, t1 = ref.steps.back().endTime;
+        V travel = sampleAt(pelvis, t1 / dt) - sampleAt(pelvis, t0 / dt);
+        travel.z = 0;
+        ref.pelvisSpeed = glm::length(travel) / (t1 - t0);
+    }
+
+    // 7. Phase curves. Values in the step frame: pelvis position from the step origin along the heading, height above
+    // the floor; pelvis rotation relative to the heading; joint angles as they are.
+    const int S = cfg.curveSamples;
+    auto localValue = [&](double frame, int d, const V& origin, double heading) {
+        if (d <= 2) {
+            const V p = sampleAt(pelvis, frame) - origin;
+            const double c = std::cos(heading), s = std::sin(heading);
+            if (d == 0) return c * p.x + s * p.y;
+            if (d == 1) return -s * p.x + c * p.y;
+            return sampleAt(pelvis, frame).z - ref.floorHeight;
+        }
+        // Angles: interpolate on the unwrapped difference to the previous frame so ±180° does not tear.
+        const double f = std::clamp(frame, 0.0, double(F - 1));
+        const size_t i = std::min(size_t(f), F - 2);
+        const double t = f - double(i);
+        const double a = motion.frames[i][size_t(d)], b = a + wrapPi(motion.frames[i + 1][size_t(d)] - a);
+        double v = a * (1 - t) + b * t;
+        if (d == int(DhmDof::PelvisRotation)) v = wrapPi(v - heading);
+        return v;
+    };
+    std::array<std::array<CurveAccumulator, DHM_DOFS>, 2> stepAcc;
+    std::array<std::array<std::array<CurveAccumulator, 3>, 2>, 2> ankleAcc;
+    for (const auto& s : ref.steps) {
+        const int li = s.leading == Side::Left ? 0 : 1;
+        const double c = std::cos(s.heading), sn = std::sin(s.heading);
+        for (int d = 0; d < DHM_DOFS; ++d) {
+            std::vector<double> row(static_cast<size_t>(S));
+            for (int k = 0; k < S; ++k) {
+                const double t = s.startTime + (s.endTime - s.startTime) * double(k) / double(S - 1);
+                row[size_t(k)] = localValue(t / dt, d, s.origin, s.heading);
+            }
+            stepAcc[size_t(li)][size_t(d)].rows.push_back(std::move(row));
+        }
+        for (int a = 0; a < 2; ++a) {
+            std::array<std::vector<double>, 3> rows;
+            for (auto& r : rows) r.resize(size_t(S));
+            for (int k = 0; k < S; ++k) {
+                const double t = s.startTime + (s.endTime - s.startTime) * double(k) / double(S - 1);
+                const double fr = std::clamp(t / dt, 0.0, double(F - 1));
+                const size_t i = std::min(size_t(fr), F - 2);
+                const double w = fr - double(i);
+                const DhmPose p0 = dhmForwardKinematics(motion.body, motion.frames[i]);
+                const DhmPose p1 = dhmForwardKinematics(motion.body, motion.frames[i + 1]);
+                const DhmPoint ank = a == 0 ? DhmPoint::AnkleL : DhmPoint::AnkleR;
+                const V p = glm::mix(p0.position[size_t(ank)], p1.position[size_t(ank)], w) - s.origin;
+                rows[0][size_t(k)] = c * p.x + sn * p.y;
+                rows[1][size_t(k)] = -sn * p.x + c * p.y;
+                rows[2][size_t(k)] = p.z + s.origin.z - ref.floorHeight;
+            }
+            for (int x = 0; x < 3; ++x) ankleAcc[size_t(li)][size_t(a)][size_t(x)].rows.push_back(std::move(rows[size_t(x)]));
+        }
+    }
+    for (int li = 0; li < 2; ++li) {
+        for (int d = 0; d < DHM_DOFS; ++d) ref.stepCurves[size_t(li)][size_t(d)] = finish(stepAcc[size_t(li)][size_t(d)], S);
+        for (int a = 0; a < 2; ++a)
+            for (int x = 0; x < 3; ++x)
+                ref.stepAnkles[size_t(li)][size_t(a)][size_t(x)] = finish(ankleAcc[size_t(li)][size_t(a)][size_t(x)], S);
+    }
+    // Cycle curves: right-side DOF from right cycles, everything else from left cycles.
+    for (int d = 0; d < DHM_DOFS; ++d) {
+        const bool rightDof = (d >= int(DhmDof::ShoulderRFlexion) && d < int(DhmDof::HipLFlexion)) || d >= int(DhmDof::HipRFlexion);
+        CurveAccumulator acc;
+        for (size_t ci = 0; ci < ref.cycles.size(); ++ci) {
+            const auto& cy = ref.cycles[ci];
+            if ((cy.foot == Side::Right) != rightDof) continue;
+            const GaitStep& s0 = ref.steps[ci];  // the cycle's first step starts at its contact
+            std::vector<double> row(static_cast<size_t>(S));
+            for (int k = 0; k < S; ++k) {
+                const double t = cy.startTime + (cy.endTime - cy.startTime) * double(k) / double(S - 1);
+                row[size_t(k)] = localValue(t / dt, d, s0.origin, s0.heading);
+            }
+            acc.rows.push_back(std::move(row));
+        }
+        ref.cycleCurves[size_t(d)] = finish(acc, S);
+    }
+    char msg[200];
+    std::snprintf(msg, sizeof msg, "%s: %zu steps, %zu cycles, stride %.3f m, cadence %.1f steps/min, speed %.3f m/s",
+                  motion.name.c_str(), ref.steps.size(), ref.cycles.size(), ref.strideLength, ref.cadence, ref.speed);
+    ctx.info(msg);
+    return ref;
+}
+
+} // namespace host

@@ -1,0 +1,4 @@
+# gait/: gait analysis (events, steps, phase curves), the gait database and the built-in reference gait, exports.
+target_sources(walkscan_host PRIVATE
+    ${CMAKE_CURRENT_LIST_DIR}/analysis.cpp
+)
