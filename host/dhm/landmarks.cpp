@@ -222,6 +222,12 @@ Result<ClipLandmarks> markerLandmarks(const Clip& clip) {
     lm.clipName[size_t(P::ToeR)] = "RTOE";
     lm.clipName[size_t(P::HeelL)] = "LHEE";
     lm.clipName[size_t(P::HeelR)] = "RHEE";
+    const bool modelCentres = idx("LHJC") >= 0 && idx("RHJC") >= 0;
+    const bool modelKnees = (idx("LKJC") >= 0 || idx("LFEO") >= 0) && (idx("RKJC") >= 0 || idx("RFEO") >= 0);
+    const bool modelAnkles = (idx("LAJC") >= 0 || idx("LTIO") >= 0) && (idx("RAJC") >= 0 || idx("RTIO") >= 0);
+    if (modelCentres) lm.clipName[size_t(P::HipL)] = "LHJC", lm.clipName[size_t(P::HipR)] = "RHJC";
+    if (modelKnees) lm.clipName[size_t(P::KneeL)] = "LKJC/LFEO", lm.clipName[size_t(P::KneeR)] = "RKJC/RFEO";
+    if (modelAnkles) lm.clipName[size_t(P::AnkleL)] = "LAJC/LTIO", lm.clipName[size_t(P::AnkleR)] = "RAJC/RTIO";
     for (size_t f = 0; f < clip.frameCount; ++f) {
         const glm::dvec3 la = clip.marker(f, size_t(lasi)), ra = clip.marker(f, size_t(rasi));
         const glm::dvec3 sa = sacr >= 0 ? clip.marker(f, size_t(sacr))
@@ -256,9 +262,18 @@ Result<ClipLandmarks> markerLandmarks(const Clip& clip) {
             };
             const glm::dvec3 knee = kneeM + (kw / 2 + mr) * medial(hip, kneeM);
             const glm::dvec3 ankle = ankM + (aw / 2 + mr) * medial(knee, ankM);
-            lm.at(f, left ? P::HipL : P::HipR) = hip;
-            lm.at(f, left ? P::KneeL : P::KneeR) = knee;
-            lm.at(f, left ? P::AnkleL : P::AnkleR) = ankle;
+            // Joint centres the lab's model already computed (Plug-in-Gait HJC, femur and tibia origins) win.
+            auto model = [&](std::initializer_list<const char*> names, const glm::dvec3& fallback) {
+                for (const char* n : names)
+                    if (const int i = idx(n); i >= 0) {
+                        const glm::dvec3 v = clip.marker(f, size_t(i));
+                        if (!std::isnan(v.x)) return v;
+                    }
+                return fallback;
+            };
+            lm.at(f, left ? P::HipL : P::HipR) = model({left ? "LHJC" : "RHJC"}, hip);
+            lm.at(f, left ? P::KneeL : P::KneeR) = model({left ? "LKJC" : "RKJC", left ? "LFEO" : "RFEO"}, knee);
+            lm.at(f, left ? P::AnkleL : P::AnkleR) = model({left ? "LAJC" : "RAJC", left ? "LTIO" : "RTIO"}, ankle);
             lm.at(f, left ? P::ToeL : P::ToeR) = clip.marker(f, size_t(idx(left ? "LTOE" : "RTOE")));
             lm.at(f, left ? P::HeelL : P::HeelR) = clip.marker(f, size_t(idx(left ? "LHEE" : "RHEE")));
         }

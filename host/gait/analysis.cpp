@@ -32,6 +32,37 @@ template <class T> T sampleAt(const std::vector<T>& v, double frame) {
     return v[i] * (1 - t) + v[i + 1] * t;
 }
 
+// Refines a Zeni event with the foot-velocity method of O'Connor et al. (2007, Gait & Posture 25:469–474): the foot
+// centre (midway between heel and toe) reaches its fastest descent at contact and its fastest rise after toe-off.
+// Zeni's heel maximum comes a few frames before contact; the search looks from it forwards, and around toe-off.
+double refineByFootVelocity(const std::vector<std::array<V, 4>>& pts, int side, const GaitEvent& e, double dt,
+                            const GaitConfig& cfg) {
+    const long F = long(pts.size());
+    const long e0 = long(std::lround(e.time / dt));
+    const long win = std::max(2L, long(std::lround(cfg.refineWindow / dt)));
+    auto vz = [&](long f) {
+        f = std::clamp(f, 1L, F - 1);
+        const double z1 = 0.5 * (pts[size_t(f)][size_t(2 * side)].z + pts[size_t(f)][size_t(2 * side + 1)].z);
+        const double z0 = 0.5 * (pts[size_t(f - 1)][size_t(2 * side)].z + pts[size_t(f - 1)][size_t(2 * side + 1)].z);
+        return (z1 - z0) / dt;  // velocity at f − ½
+    };
+    const bool ic = e.kind == GaitEventKind::InitialContact;
+    const long lo = ic ? e0 : e0 - win, hi = ic ? e0 + win : e0 + win;
+    long best = -1;
+    double bestV = 0;
+    for (long f = std::max(2L, lo); f <= std::min(F - 2, hi); ++f) {
+        const double v = vz(f);
+        const bool extremum = ic ? (v < vz(f - 1) && v <= vz(f + 1)) : (v > vz(f - 1) && v >= vz(f + 1));
+        if (!extremum) continue;
+        if (best < 0 || (ic ? v < bestV : v > bestV)) best = f, bestV = v;
+    }
+    if (best < 0) return e.time;
+    // Parabolic peak of the velocity samples (each sits half a frame before its index).
+    const double a = vz(best - 1), b = vz(best), c = vz(best + 1), den = a - 2 * b + c;
+    const double off = std::abs(den) > 1e-15 ? std::clamp(0.5 * (a - c) / den, -0.5, 0.5) : 0.0;
+    return (double(best) - 0.5 + off) * dt;
+}
+
 struct CurveAccumulator {
     std::vector<std::vector<double>> rows;  // one resampled curve per step/cycle
 };
@@ -136,12 +167,13 @@ Result<GaitReference> analyseGait(Context& ctx, const GaitConfig& cfg, const Dhm
                     if (g < 0 || g >= long(F) || k == 0) continue;
                     if (sign * y[size_t(g)] > sign * y[f] || (k < 0 && sign * y[size_t(g)] == sign * y[f])) isExt = false;
                 }
-                // An extremum at the edge of the moving part may be cut off; require the window inside the clip.
-                if (!isExt || long(f) - win < 0 || f + size_t(win) >= F) continue;
+                // An extremum at the clip's edge may be cut off; require half the window inside the clip.
+                if (!isExt || long(f) - win / 2 < 0 || f + size_t(win / 2) >= F) continue;
                 GaitEvent e;
                 e.foot = side == 0 ? Side::Left : Side::Right;
                 e.kind = kind == 0 ? GaitEventKind::InitialContact : GaitEventKind::ToeOff;
                 e.time = refineExtremum(y, f) * dt;
+                if (cfg.refineEvents) e.time = refineByFootVelocity(ref.footPoints, side, e, dt, cfg);
                 e.frame = size_t(std::lround(e.time / dt));
                 ref.events.push_back(e);
             }

@@ -28,6 +28,10 @@ struct GaitConfig {
     int curveSamples = 101;
     /// Smoothing window of the pelvis velocity that gives the walking direction, seconds.
     double headingWindow = 0.5;
+    /// Refine each Zeni event with the foot-velocity method (O'Connor et al. 2007), searched within refineWindow
+    /// seconds after a contact estimate and around a toe-off estimate.
+    bool refineEvents = true;
+    double refineWindow = 0.1;
 };
 
 enum class GaitEventKind { InitialContact, ToeOff };
