@@ -113,6 +113,10 @@ DhmPose dhmForwardKinematics(const DhmBody& body, const DhmPosture& posture);
 /// The local rotation of one joint for the given posture (product of its DOF rotations).
 glm::dquat dhmJointRotation(const DhmPosture& posture, DhmPoint joint);
 
+/// The DOF values of one joint whose local rotation is `local` (inverse of dhmJointRotation): Cardan angles for
+/// three-DOF joints, exact for rotations the joint's DOF can make. Writes dofCount values from the joint's first DOF.
+void dhmJointAngles(const glm::dquat& local, DhmPoint joint, DhmPosture& posture);
+
 /// How far a posture lies outside the range of motion: per DOF, the excess in radians (0 inside).
 std::array<double, DHM_DOFS> dhmRangeExcess(const DhmPosture& posture);
 /// The posture with every DOF clamped into its range of motion.

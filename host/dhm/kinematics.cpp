@@ -32,6 +32,37 @@ DhmPose dhmForwardKinematics(const DhmBody& body, const DhmPosture& posture) {
     return pose;
 }
 
+void dhmJointAngles(const glm::dquat& local, DhmPoint joint, DhmPosture& posture) {
+    const auto& pi = dhmPointInfo(joint);
+    const int d = pi.firstDof;
+    if (pi.dofCount == 0) return;
+    if (joint == DhmPoint::Pelvis) {
+        const glm::dvec3 a = decomposeCardan(local, dhmDofInfo(3).axis, dhmDofInfo(4).axis, dhmDofInfo(5).axis);
+        posture[3] = a.x, posture[4] = a.y, posture[5] = a.z;
+        return;
+    }
+    const glm::dvec3 a1 = dhmDofInfo(d).axis;
+    if (pi.dofCount == 1) {
+        const glm::dquat q = local.w < 0 ? -local : local;
+        posture[size_t(d)] = 2 * std::atan2(glm::dot(glm::dvec3(q.x, q.y, q.z), a1), q.w);
+        return;
+    }
+    const glm::dvec3 a2 = dhmDofInfo(d + 1).axis;
+    if (pi.dofCount == 2) {
+        // R·a2 = R(a1, θ1)·a2 because R(a2, θ2) keeps a2; then θ2 from what is left.
+        const glm::dvec3 w = local * a2;
+        const glm::dvec3 wp = a2 - glm::dot(a2, a1) * a1, dp = w - glm::dot(w, a1) * a1;
+        const double t1 = std::atan2(glm::dot(glm::cross(wp, dp), a1), glm::dot(wp, dp));
+        const glm::dquat rest = glm::conjugate(glm::angleAxis(t1, a1)) * local;
+        const glm::dquat q = rest.w < 0 ? -rest : rest;
+        posture[size_t(d)] = t1;
+        posture[size_t(d + 1)] = 2 * std::atan2(glm::dot(glm::dvec3(q.x, q.y, q.z), a2), q.w);
+        return;
+    }
+    const glm::dvec3 a = decomposeCardan(local, a1, a2, dhmDofInfo(d + 2).axis);
+    posture[size_t(d)] = a.x, posture[size_t(d + 1)] = a.y, posture[size_t(d + 2)] = a.z;
+}
+
 TwoAxisSolution solveTwoAxis(const glm::dvec3& a1, const glm::dvec3& a2, const glm::dvec3& f, const glm::dvec3& d,
                              double hint2) {
     TwoAxisSolution s;

@@ -4,6 +4,7 @@ target_sources(walkscan_host PRIVATE
     ${CMAKE_CURRENT_LIST_DIR}/../io/clip.cpp
     ${CMAKE_CURRENT_LIST_DIR}/../io/bvh_reader.cpp
     ${CMAKE_CURRENT_LIST_DIR}/../io/c3d_reader.cpp
+    ${CMAKE_CURRENT_LIST_DIR}/../io/bvh_writer.cpp
     ${CMAKE_CURRENT_LIST_DIR}/skeleton.cpp
     ${CMAKE_CURRENT_LIST_DIR}/kinematics.cpp
     ${CMAKE_CURRENT_LIST_DIR}/anthropometry.cpp
