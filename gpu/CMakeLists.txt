@@ -5,6 +5,7 @@ add_library(walkscan_gpu STATIC
     resources.cpp
     sequence.cpp
     split.cpp
+    self_check.cpp
     kernels/prefix_sum.cpp
 )
 add_library(walkscan::gpu ALIAS walkscan_gpu)

@@ -284,7 +284,7 @@ host::Result<std::unique_ptr<Context>> Context::create(const ContextOptions& opt
 
     // 1. Decide what was asked for, before touching the driver, so a malformed request is a usage error.
     std::string request = "auto";
-    std::string source = "default";
+    std::string source = "auto (no device requested)";
     if (options.device) {
         request = lower(*options.device);
         source = "device option '" + *options.device + "'";
@@ -440,7 +440,8 @@ VKAPI_ATTR VkBool32 VKAPI_CALL Context::debugCallback(VkDebugUtilsMessageSeverit
     if (isGeneralOnly && !(severity & VK_DEBUG_UTILS_MESSAGE_SEVERITY_ERROR_BIT_EXT)) return VK_FALSE;
     const MessageSeverity sev = (severity & VK_DEBUG_UTILS_MESSAGE_SEVERITY_ERROR_BIT_EXT) ? MessageSeverity::Error
                                                                                           : MessageSeverity::Warning;
-    std::string text = std::string(sev == MessageSeverity::Error ? "validation error: " : "validation warning: ") +
+    const char* source = isGeneralOnly ? "vulkan loader" : "validation";
+    std::string text = std::string(source) + (sev == MessageSeverity::Error ? " error: " : " warning: ") +
                        (data && data->pMessage ? data->pMessage : "(no message)");
     self->m_messageCount.fetch_add(1);
     {

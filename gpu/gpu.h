@@ -7,6 +7,7 @@
 //   sequence.h   record → submit → wait: upload, dispatch, barrier, download, with per-dispatch GPU times
 //   split.h      chunking so bindings and dispatches stay within the device limits
 //   kernels/     one class per compute shader (prefix_sum.h is the worked example)
+//   self_check.h the prefix sum against its CPU reference, for `walkscan demo`
 //
 // Adding a kernel:
 //   1. shaders/<name>.comp: storage buffers at set 0, bindings 0..n-1; one push-constant struct; workgroup size as
@@ -21,5 +22,6 @@
 #include "gpu/device_info.h"
 #include "gpu/kernels/prefix_sum.h"
 #include "gpu/resources.h"
+#include "gpu/self_check.h"
 #include "gpu/sequence.h"
 #include "gpu/split.h"

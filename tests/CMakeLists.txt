@@ -44,3 +44,34 @@ walkscan_add_test(test_gpu_context SOURCES gpu/test_context.cpp LIBS walkscan::g
 walkscan_add_test(test_gpu_sequence SOURCES gpu/test_sequence.cpp LIBS walkscan::gpu LABELS gpu)
 walkscan_add_test(test_gpu_shader_layout SOURCES gpu/test_shader_layout.cpp LIBS walkscan::gpu LABELS gpu)
 walkscan_add_test(test_gpu_prefix_sum SOURCES gpu/test_prefix_sum.cpp LIBS walkscan::gpu LABELS gpu)
+
+# walkscan_add_cli_test(NAME RC REGEX LABELS ENV COMMAND args...): runs build/bin/walkscan with args and checks its
+# exit code and output. ENV replaces the Vulkan pins when given.
+function(walkscan_add_cli_test name)
+    cmake_parse_arguments(T "" "RC;REGEX" "LABELS;ENV;COMMAND" ${ARGN})
+    add_test(NAME ${name}
+        COMMAND ${CMAKE_COMMAND} -DEXPECT_RC=${T_RC} "-DEXPECT_REGEX=${T_REGEX}"
+                -P ${CMAKE_CURRENT_SOURCE_DIR}/tools/expect_run.cmake -- $<TARGET_FILE:walkscan> ${T_COMMAND}
+        WORKING_DIRECTORY ${CMAKE_BINARY_DIR})
+    if(T_ENV)
+        set(env ${T_ENV})
+    else()
+        set(env ${WALKSCAN_TEST_VK_ENV})
+    endif()
+    set_tests_properties(${name} PROPERTIES ENVIRONMENT "${env}" TIMEOUT 300)
+    if(T_LABELS)
+        set_tests_properties(${name} PROPERTIES LABELS "${T_LABELS}")
+    endif()
+endfunction()
+
+# No usable Vulkan driver: a clear error saying what was tried, exit code 1, no crash.
+walkscan_add_cli_test(cli.info_without_vulkan_driver RC 1
+    REGEX "walkscan info: error: no usable Vulkan driver: vkCreateInstance.*VK_DRIVER_FILES=/nonexistent.json"
+    ENV VK_DRIVER_FILES=/nonexistent.json VK_ICD_FILENAMES=/nonexistent.json WALKSCAN_VALIDATION=1
+    COMMAND info)
+walkscan_add_cli_test(cli.info_lists_devices RC 0 REGEX "\"chosen\".*llvmpipe.*max_storage_buffer_range_bytes"
+    LABELS gpu COMMAND info --json)
+walkscan_add_cli_test(cli.info_absent_device RC 1 REGEX "no suitable discrete device; devices found: 'llvmpipe"
+    LABELS gpu COMMAND info --device discrete)
+walkscan_add_cli_test(cli.demo_self_check RC 0 REGEX "self-check: prefix sum of 10000000 values matches"
+    LABELS gpu COMMAND demo -o ${CMAKE_BINARY_DIR}/test-output/demo)

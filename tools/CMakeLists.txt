@@ -9,5 +9,10 @@ add_executable(walkscan
     walkscan/cmd_info.cpp
     walkscan/cmd_demo.cpp
     walkscan/versions.cpp
+    walkscan/gpu_report.cpp
 )
-target_link_libraries(walkscan PRIVATE walkscan::cli walkscan::host walkscan::warnings OpenVDB::openvdb Vulkan::Headers embree)
+target_link_libraries(walkscan PRIVATE walkscan::cli walkscan::gpu walkscan::host walkscan::warnings OpenVDB::openvdb embree)
+
+# Benchmarks: programs in build/bin, each comparing against a baseline run in the same invocation.
+add_executable(bench_gpu bench_gpu.cpp)
+target_link_libraries(bench_gpu PRIVATE walkscan::cli walkscan::gpu walkscan::warnings)

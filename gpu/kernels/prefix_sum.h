@@ -3,7 +3,7 @@
 // The example kernel of the compute core; shaders/prefix_sum_blocks.comp, shaders/prefix_sum_add.comp and
 // shaders/shared/prefix_sum.h hold the device side.
 //
-// Method: reduce-then-scan. Each workgroup scans one block of B = 4 x workgroup-size values and writes the block's
+// Method: reduce-then-scan. Each workgroup scans one block of B = 16 x workgroup-size values and writes the block's
 // total; the block totals are scanned by the same kernels (recursively, log_B(n) levels), and a second kernel adds
 // each block's scanned total to its values. Inputs larger than one storage-buffer binding are processed in chunks
 // of whole blocks, and chunks with more blocks than one dispatch may hold are dispatched in parts, so any length
@@ -21,7 +21,7 @@ namespace gpu {
 
 struct PrefixSumConfig {
     /// Invocations per workgroup, 1..256; clamped to the device's maxComputeWorkGroupInvocations and
-    /// maxComputeWorkGroupSize[0]. Each workgroup scans 4 x this many values.
+    /// maxComputeWorkGroupSize[0]. Each workgroup scans PREFIX_SUM_ITEMS_PER_THREAD (16) x this many values.
     std::uint32_t workgroupSize = 256;
     /// Largest storage-buffer binding in bytes; 0 = the device's maxStorageBufferRange. Smaller values force the
     /// chunked path (tests use them to exercise splitting with small data).

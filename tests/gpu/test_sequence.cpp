@@ -87,14 +87,17 @@ TEST_F(GpuTest, EveryDispatchIsTimed) {
     auto data = gpu::Buffer::create(ctx(), 1 << 20, gpu::MemoryUse::DeviceLocal, "data");
     auto offsets = gpu::Buffer::create(ctx(), 4096, gpu::MemoryUse::DeviceLocal, "offsets");
     ASSERT_TRUE(data && offsets);
-    const shaders::PrefixSumPush push{(1 << 20) / 4, 0, 0, 0};
+    const std::uint32_t count = (1 << 20) / 4;
+    const std::uint32_t groups = count / (64 * shaders::PREFIX_SUM_ITEMS_PER_THREAD);  // one block per workgroup
+    ASSERT_LE(groups * 4u, 4096u);
+    const shaders::PrefixSumPush push{count, 0, 0, 0};
     gpu::Sequence seq(ctx());
     seq.fill(*data, 1).fill(*offsets, 2);
     for (int i = 0; i < 3; ++i) {
-        seq.dispatch(*pipeline, {gpu::BufferRange(*data), gpu::BufferRange(*offsets)}, push, 1024,
+        seq.dispatch(*pipeline, {gpu::BufferRange(*data), gpu::BufferRange(*offsets)}, push, groups,
                      "add " + std::to_string(i));
     }
-    std::vector<std::uint32_t> out(16);
+    std::vector<std::uint32_t> out(count);
     seq.download(*data, std::span<std::uint32_t>(out));
     auto status = seq.run();
     ASSERT_TRUE(status) << status.error().message;

@@ -1,5 +1,6 @@
 #include "cli.h"
 #include "commands.h"
+#include "gpu_report.h"
 #include "versions.h"
 
 #include <iostream>
@@ -8,20 +9,37 @@ namespace cli {
 
 int cmdInfo(std::span<const std::string> args) {
     static const CommandSpec SPEC{
-        "info", "[--json]", "Print the library versions walkscan was built with.", "",
-        {{"json", "", "print JSON instead of text"}}, 0, 0};
+        "info",
+        "[--json] [--device auto|gpu|cpu|NAME]",
+        "Print the Vulkan devices, the one walkscan chooses and why, its limits, and the library versions.",
+        "Device choice prefers discrete > integrated > CPU (lavapipe); --device or the environment variable "
+        "WALKSCAN_DEVICE forces one by type (gpu, discrete, integrated, virtual, cpu) or by a name substring. "
+        "Exits with 1 when no usable Vulkan driver or device is found, saying what was tried.",
+        {{"json", "", "print JSON instead of text"},
+         {"device", "auto|gpu|cpu|NAME", "force a device by type or name substring (default: WALKSCAN_DEVICE, auto)"}},
+        0,
+        0};
     int code = EXIT_OK;
     auto parsed = parseOrExit(SPEC, args, code);
     if (!parsed) return code;
+    const bool isJson = parsed->has("json");
 
     nlohmann::json j;
     j["versions"] = libraryVersions();
-    if (parsed->has("json")) {
+    auto ctx = gpu::Context::create(contextOptions(parsed->get("device")));
+    if (ctx) j["vulkan"] = deviceReportJson(**ctx);
+    else j["vulkan"] = {{"error", ctx.error().message}};
+
+    if (isJson) {
         std::cout << j.dump(2) << "\n";
-        return EXIT_OK;
+    } else {
+        if (ctx) std::cout << deviceReportText(**ctx);
+        std::cout << "libraries:\n";
+        for (auto& [k, v] : j["versions"].items()) std::cout << "  " << k << ": " << v.get<std::string>() << "\n";
     }
-    std::cout << "libraries:\n";
-    for (auto& [k, v] : j["versions"].items()) std::cout << "  " << k << ": " << v.get<std::string>() << "\n";
+    if (!ctx) return fail("info", ctx.error());
+    if (std::uint32_t n = (*ctx)->validationMessageCount(); n > 0)
+        return fail("info", host::Error::runtime(std::to_string(n) + " Vulkan validation messages (see above)"));
     return EXIT_OK;
 }
 
