@@ -185,9 +185,9 @@ host::Result<Choice> chooseDevice(const std::vector<DeviceInfo>& devices, const 
     if (request == "auto") {
         auto all = [](const DeviceInfo&) { return true; };
         std::size_t i = *best(all);
-        std::string why = suitable.size() == 1 ? "the only suitable device"
-                                               : "the best-ranked of " + std::to_string(suitable.size()) +
-                                                     " suitable devices";
+        std::string why = suitable.size() == 1
+                              ? "the only suitable device"
+                              : "the best-ranked of " + std::to_string(suitable.size()) + " suitable devices";
         return Choice{i, source + ": prefers discrete > integrated > virtual > cpu; '" + devices[i].name + "' (" +
                              deviceTypeName(devices[i].type) + ") is " + why};
     }
@@ -223,7 +223,8 @@ bool hasLayer(const char* name) {
     vkEnumerateInstanceLayerProperties(&n, nullptr);
     std::vector<VkLayerProperties> layers(n);
     vkEnumerateInstanceLayerProperties(&n, layers.data());
-    return std::any_of(layers.begin(), layers.end(), [&](const VkLayerProperties& l) { return !std::strcmp(l.layerName, name); });
+    return std::any_of(layers.begin(), layers.end(),
+                       [&](const VkLayerProperties& l) { return !std::strcmp(l.layerName, name); });
 }
 
 std::vector<std::string> instanceExtensionNames(const char* layer) {
@@ -333,8 +334,8 @@ host::Result<std::unique_ptr<Context>> Context::create(const ContextOptions& opt
     app.apiVersion = API_VERSION;
 
     VkDebugUtilsMessengerCreateInfoEXT messenger{VK_STRUCTURE_TYPE_DEBUG_UTILS_MESSENGER_CREATE_INFO_EXT};
-    messenger.messageSeverity = VK_DEBUG_UTILS_MESSAGE_SEVERITY_WARNING_BIT_EXT |
-                                VK_DEBUG_UTILS_MESSAGE_SEVERITY_ERROR_BIT_EXT;
+    messenger.messageSeverity =
+        VK_DEBUG_UTILS_MESSAGE_SEVERITY_WARNING_BIT_EXT | VK_DEBUG_UTILS_MESSAGE_SEVERITY_ERROR_BIT_EXT;
     messenger.messageType = VK_DEBUG_UTILS_MESSAGE_TYPE_GENERAL_BIT_EXT |
                             VK_DEBUG_UTILS_MESSAGE_TYPE_VALIDATION_BIT_EXT |
                             VK_DEBUG_UTILS_MESSAGE_TYPE_PERFORMANCE_BIT_EXT;
@@ -354,9 +355,8 @@ host::Result<std::unique_ptr<Context>> Context::create(const ContextOptions& opt
     ici.ppEnabledExtensionNames = exts.data();
     if (VkResult r = vkCreateInstance(&ici, nullptr, &ctx->m_instance); r != VK_SUCCESS) {
         ctx->m_instance = VK_NULL_HANDLE;
-        std::string hint = r == VK_ERROR_INCOMPATIBLE_DRIVER
-                               ? "no usable Vulkan driver"
-                               : std::string("cannot create a Vulkan instance");
+        std::string hint = r == VK_ERROR_INCOMPATIBLE_DRIVER ? "no usable Vulkan driver"
+                                                             : std::string("cannot create a Vulkan instance");
         return host::Error::runtime(hint + ": vkCreateInstance (Vulkan 1.2, headless, validation " +
                                     (wantValidation ? "on" : "off") + ") failed with " + resultName(r) +
                                     "; the loader read " + driverSearchText() +
@@ -380,7 +380,8 @@ host::Result<std::unique_ptr<Context>> Context::create(const ContextOptions& opt
     if (count > 0) vkEnumeratePhysicalDevices(ctx->m_instance, &count, physical.data());
     if (physical.empty()) {
         return host::Error::runtime("no Vulkan device: the loader created an instance but reported no physical "
-                                    "device; it read " + driverSearchText());
+                                    "device; it read " +
+                                    driverSearchText());
     }
     std::vector<int> families(physical.size(), -1);
     for (std::uint32_t i = 0; i < physical.size(); ++i) {
@@ -435,11 +436,11 @@ VKAPI_ATTR VkBool32 VKAPI_CALL Context::debugCallback(VkDebugUtilsMessageSeverit
     auto* self = static_cast<Context*>(user);
     // General warnings come from the loader (e.g. "env var VK_INSTANCE_LAYERS defined and adding layers"), not from
     // validation; they say nothing about our use of the API.
-    const bool isGeneralOnly = !(types & (VK_DEBUG_UTILS_MESSAGE_TYPE_VALIDATION_BIT_EXT |
-                                          VK_DEBUG_UTILS_MESSAGE_TYPE_PERFORMANCE_BIT_EXT));
+    const bool isGeneralOnly =
+        !(types & (VK_DEBUG_UTILS_MESSAGE_TYPE_VALIDATION_BIT_EXT | VK_DEBUG_UTILS_MESSAGE_TYPE_PERFORMANCE_BIT_EXT));
     if (isGeneralOnly && !(severity & VK_DEBUG_UTILS_MESSAGE_SEVERITY_ERROR_BIT_EXT)) return VK_FALSE;
-    const MessageSeverity sev = (severity & VK_DEBUG_UTILS_MESSAGE_SEVERITY_ERROR_BIT_EXT) ? MessageSeverity::Error
-                                                                                          : MessageSeverity::Warning;
+    const MessageSeverity sev =
+        (severity & VK_DEBUG_UTILS_MESSAGE_SEVERITY_ERROR_BIT_EXT) ? MessageSeverity::Error : MessageSeverity::Warning;
     const char* source = isGeneralOnly ? "vulkan loader" : "validation";
     std::string text = std::string(source) + (sev == MessageSeverity::Error ? " error: " : " warning: ") +
                        (data && data->pMessage ? data->pMessage : "(no message)");

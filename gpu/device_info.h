@@ -16,7 +16,7 @@ const char* deviceTypeName(DeviceType type);
 
 /// The limits kernels must respect. Queried from the device, never assumed.
 struct DeviceLimits {
-    std::uint64_t maxStorageBufferRange = 0;           ///< bytes one storage-buffer binding may span (128 MiB on lavapipe)
+    std::uint64_t maxStorageBufferRange = 0; ///< bytes one storage-buffer binding may span (128 MiB on lavapipe)
     std::array<std::uint32_t, 3> maxWorkGroupCount{};  ///< workgroups per dispatch, per dimension (65535 on lavapipe)
     std::array<std::uint32_t, 3> maxWorkGroupSize{};   ///< invocations per workgroup, per dimension
     std::uint32_t maxWorkGroupInvocations = 0;         ///< invocations per workgroup in total
@@ -31,18 +31,18 @@ struct DeviceLimits {
 };
 
 struct DeviceInfo {
-    std::uint32_t index = 0;  ///< position in vkEnumeratePhysicalDevices
+    std::uint32_t index = 0; ///< position in vkEnumeratePhysicalDevices
     std::string name;
     DeviceType type = DeviceType::Other;
-    std::string apiVersion;     ///< "1.3.230"
-    std::string driverName;     ///< VkPhysicalDeviceDriverProperties::driverName, e.g. "llvmpipe"
-    std::string driverInfo;     ///< e.g. "Mesa 22.3.6 (LLVM 15.0.6)"
-    std::string driverVersion;  ///< the raw driverVersion decoded as major.minor.patch
+    std::string apiVersion;    ///< "1.3.230"
+    std::string driverName;    ///< VkPhysicalDeviceDriverProperties::driverName, e.g. "llvmpipe"
+    std::string driverInfo;    ///< e.g. "Mesa 22.3.6 (LLVM 15.0.6)"
+    std::string driverVersion; ///< the raw driverVersion decoded as major.minor.patch
     std::uint32_t vendorId = 0;
     std::uint32_t deviceId = 0;
     DeviceLimits limits;
-    bool isSuitable = false;       ///< Vulkan 1.2+, a compute queue, the requested extensions
-    std::string unsuitableReason;  ///< why not, when !isSuitable
+    bool isSuitable = false;      ///< Vulkan 1.2+, a compute queue, the requested extensions
+    std::string unsuitableReason; ///< why not, when !isSuitable
 };
 
 } // namespace gpu

@@ -161,9 +161,8 @@ host::Result<Buffer> Buffer::create(const Context& ctx, VkDeviceSize bytes, Memo
 
 Buffer::Buffer(Buffer&& o) noexcept
     : m_ctx(std::exchange(o.m_ctx, nullptr)), m_buffer(std::exchange(o.m_buffer, VK_NULL_HANDLE)),
-      m_memory(std::exchange(o.m_memory, VK_NULL_HANDLE)), m_size(std::exchange(o.m_size, 0)),
-      m_use(o.m_use), m_mapped(std::exchange(o.m_mapped, nullptr)), m_isCoherent(o.m_isCoherent),
-      m_label(std::move(o.m_label)) {}
+      m_memory(std::exchange(o.m_memory, VK_NULL_HANDLE)), m_size(std::exchange(o.m_size, 0)), m_use(o.m_use),
+      m_mapped(std::exchange(o.m_mapped, nullptr)), m_isCoherent(o.m_isCoherent), m_label(std::move(o.m_label)) {}
 
 Buffer& Buffer::operator=(Buffer&& o) noexcept {
     if (this != &o) {

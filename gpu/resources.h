@@ -87,9 +87,9 @@ class CommandBuffer {
 
 /// Where a buffer's memory lives and who touches it.
 enum class MemoryUse {
-    DeviceLocal,  ///< fastest for kernels; filled and read through Sequence::upload/download
-    Upload,       ///< host-visible, written by the host (staging), read by the device
-    Readback,     ///< host-visible and cached, written by the device, read by the host
+    DeviceLocal, ///< fastest for kernels; filled and read through Sequence::upload/download
+    Upload,      ///< host-visible, written by the host (staging), read by the device
+    Readback,    ///< host-visible and cached, written by the device, read by the host
 };
 
 /// A storage buffer and its own memory allocation. Usage is always storage | transfer source | transfer destination.
@@ -145,10 +145,10 @@ struct BufferRange {
 ///   layout(push_constant) uniform Push { <struct of pushConstantBytes> };
 ///   layout(local_size_x_id = 0, ...) in;                          // specialization constants 0..n-1, uint
 struct ComputePipelineDesc {
-    std::string_view shader;                    ///< embedded kernel name: the .comp file's base name
-    std::uint32_t storageBuffers = 0;           ///< bindings 0 .. storageBuffers-1 in set 0
-    std::uint32_t pushConstantBytes = 0;        ///< multiple of 4, at most the device's maxPushConstantsSize
-    std::vector<std::uint32_t> specialization;  ///< values of constant_id 0, 1, ...
+    std::string_view shader;                   ///< embedded kernel name: the .comp file's base name
+    std::uint32_t storageBuffers = 0;          ///< bindings 0 .. storageBuffers-1 in set 0
+    std::uint32_t pushConstantBytes = 0;       ///< multiple of 4, at most the device's maxPushConstantsSize
+    std::vector<std::uint32_t> specialization; ///< values of constant_id 0, 1, ...
 };
 
 /// A compute pipeline with its descriptor-set layout and pipeline layout.

@@ -13,15 +13,15 @@
 namespace gpu {
 
 struct SelfCheckConfig {
-    std::size_t values = 10'000'000;  ///< uint32 values scanned, >= 1
-    std::uint32_t seed = 1;           ///< of the pseudo-random input (values in [0, 4096])
+    std::size_t values = 10'000'000; ///< uint32 values scanned, >= 1
+    std::uint32_t seed = 1;          ///< of the pseudo-random input (values in [0, 4096])
 };
 
 struct SelfCheck {
     std::size_t values = 0;
-    bool isMatch = false;          ///< every GPU value equals the CPU reference
+    bool isMatch = false; ///< every GPU value equals the CPU reference
     std::size_t mismatches = 0;
-    std::size_t firstMismatch = 0;  ///< index of the first difference, when !isMatch
+    std::size_t firstMismatch = 0; ///< index of the first difference, when !isMatch
     double gpuKernelSeconds = 0;   ///< sum of the dispatch times (timestamps)
     double gpuWallSeconds = 0;     ///< upload + scan + download, host clock
     double cpuSeconds = 0;         ///< the CPU reference, host clock

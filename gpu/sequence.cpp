@@ -128,8 +128,10 @@ Sequence& Sequence::dispatch(const ComputePipeline& pipeline, std::span<const Bu
         return *this;
     }
     if (push.size() != pipeline.pushConstantBytes()) {
-        fail(host::Error::runtime(what + ": " + std::to_string(push.size()) + " push-constant bytes given, the kernel "
-                                  "takes " + std::to_string(pipeline.pushConstantBytes())));
+        fail(host::Error::runtime(what + ": " + std::to_string(push.size()) +
+                                  " push-constant bytes given, the kernel "
+                                  "takes " +
+                                  std::to_string(pipeline.pushConstantBytes())));
         return *this;
     }
     for (int d = 0; d < 3; ++d) {
@@ -295,7 +297,7 @@ host::Status Sequence::build() {
     std::uint32_t query = 0;
     bool isFirst = true;
     for (const Op& op : m_ops) {
-        if (op.kind == OpKind::Barrier) continue;  // every operation is already fenced off from the previous one
+        if (op.kind == OpKind::Barrier) continue; // every operation is already fenced off from the previous one
         if (!isFirst) fullBarrier(cmd);
         isFirst = false;
         switch (op.kind) {
@@ -380,9 +382,9 @@ host::Status Sequence::wait() {
     m_timings.clear();
     std::vector<std::uint64_t> stamps(m_queryCount);
     if (m_queryCount) {
-        if (VkResult qr = vkGetQueryPoolResults(m_ctx->device(), m_queries.get(), 0, m_queryCount,
-                                                stamps.size() * sizeof(std::uint64_t), stamps.data(),
-                                                sizeof(std::uint64_t), VK_QUERY_RESULT_64_BIT | VK_QUERY_RESULT_WAIT_BIT);
+        if (VkResult qr = vkGetQueryPoolResults(
+                m_ctx->device(), m_queries.get(), 0, m_queryCount, stamps.size() * sizeof(std::uint64_t), stamps.data(),
+                sizeof(std::uint64_t), VK_QUERY_RESULT_64_BIT | VK_QUERY_RESULT_WAIT_BIT);
             qr != VK_SUCCESS)
             return vulkanError("sequence timestamps", "vkGetQueryPoolResults", qr);
     }

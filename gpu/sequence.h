@@ -38,7 +38,7 @@ namespace gpu {
 
 struct DispatchTiming {
     std::string label;
-    double gpuSeconds = 0;  ///< from timestamps; NaN when the queue has no timestamps
+    double gpuSeconds = 0; ///< from timestamps; NaN when the queue has no timestamps
 };
 
 class Sequence {

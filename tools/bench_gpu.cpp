@@ -31,12 +31,15 @@ double median(std::vector<double> v) {
 
 int main(int argc, char** argv) {
     static const cli::CommandSpec SPEC{
-        "bench_gpu", "[--values N] [--reps R] [--device auto|gpu|cpu|NAME]",
-        "Prefix sum on the Vulkan device vs the CPU reference.", "",
+        "bench_gpu",
+        "[--values N] [--reps R] [--device auto|gpu|cpu|NAME]",
+        "Prefix sum on the Vulkan device vs the CPU reference.",
+        "",
         {{"values", "N", "uint32 values to scan (default 10000000)"},
          {"reps", "R", "timed repetitions after one warm-up (default 5)"},
          {"device", "auto|gpu|cpu|NAME", "force a device (default: WALKSCAN_DEVICE, auto)"}},
-        0, 0};
+        0,
+        0};
     std::vector<std::string> args(argv + 1, argv + argc);
     int code = cli::EXIT_OK;
     auto parsed = cli::parseOrExit(SPEC, args, code);
@@ -79,7 +82,7 @@ int main(int argc, char** argv) {
     std::size_t dispatches = 0;
     std::vector<gpu::DispatchTiming> lastTimings;
     bool isMatch = true;
-    for (int r = 0; r <= reps; ++r) {  // r == 0 is the warm-up
+    for (int r = 0; r <= reps; ++r) { // r == 0 is the warm-up
         double s = host::nowSeconds();
         expected = gpu::prefixSumReference(values);
         const double cpuSeconds = host::nowSeconds() - s;
@@ -106,8 +109,8 @@ int main(int argc, char** argv) {
     std::printf("bench_gpu: exclusive prefix sum of %zu uint32 values, median of %d runs after 1 warm-up\n", n, reps);
     std::printf("device: %s (%s), %u hardware threads on the host\n", c.chosen().name.c_str(),
                 gpu::deviceTypeName(c.chosen().type), std::thread::hardware_concurrency());
-    std::printf("pipeline creation (JIT): %.4f s; %zu dispatches per scan, workgroup %u\n", pipelineSeconds,
-                dispatches, scan->workgroupSize());
+    std::printf("pipeline creation (JIT): %.4f s; %zu dispatches per scan, workgroup %u\n", pipelineSeconds, dispatches,
+                scan->workgroupSize());
     auto row = [&](const char* name, double sec) {
         std::printf("  %-13s %9.4f s  %7.1f M values/s  ratio to cpu %6.2f\n", name, sec, double(n) / sec * 1e-6,
                     sec / cpuMed);

@@ -33,9 +33,9 @@ struct PrefixSumConfig {
 
 /// The result of PrefixSum::run with its timings.
 struct PrefixSumRun {
-    std::vector<std::uint32_t> values;  ///< the exclusive scan, same length as the input
-    double gpuSeconds = 0;              ///< sum of the dispatch times measured with timestamps
-    double wallSeconds = 0;             ///< upload + scan + download as seen by the host, seconds
+    std::vector<std::uint32_t> values; ///< the exclusive scan, same length as the input
+    double gpuSeconds = 0;             ///< sum of the dispatch times measured with timestamps
+    double wallSeconds = 0;            ///< upload + scan + download as seen by the host, seconds
     std::size_t dispatches = 0;
 };
 

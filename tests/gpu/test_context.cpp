@@ -34,8 +34,8 @@ TEST_F(GpuTest, LimitsAreQueriedFromTheDevice) {
 TEST_F(GpuTest, ValidationIsOnAndCountsMessages) {
     ASSERT_TRUE(ctx().isValidationEnabled()) << "tests must run with WALKSCAN_VALIDATION=1";
     // A deliberate misuse (a buffer with no usage flags) must be reported, or the zero-count checks prove nothing.
-    VkBufferCreateInfo bi{VK_STRUCTURE_TYPE_BUFFER_CREATE_INFO, nullptr, 0, 16, 0, VK_SHARING_MODE_EXCLUSIVE, 0,
-                          nullptr};
+    VkBufferCreateInfo bi{
+        VK_STRUCTURE_TYPE_BUFFER_CREATE_INFO, nullptr, 0, 16, 0, VK_SHARING_MODE_EXCLUSIVE, 0, nullptr};
     VkBuffer b = VK_NULL_HANDLE;
     if (vkCreateBuffer(ctx().device(), &bi, nullptr, &b) == VK_SUCCESS) vkDestroyBuffer(ctx().device(), b, nullptr);
     EXPECT_GE(ctx().validationMessageCount(), 1u);
@@ -63,7 +63,7 @@ TEST_F(GpuTest, BuffersMoveWithoutDoubleFree) {
     ASSERT_NE(moved.mapped(), nullptr);
     gpu::Buffer other;
     other = std::move(moved);
-    EXPECT_EQ(moved.handle(), VK_NULL_HANDLE);  // NOLINT(bugprone-use-after-move): moved-from owners are empty
+    EXPECT_EQ(moved.handle(), VK_NULL_HANDLE); // NOLINT(bugprone-use-after-move): moved-from owners are empty
     EXPECT_EQ(other.size(), 256u);
 }
 
@@ -82,7 +82,8 @@ TEST(GpuContext, ForcedByNameSubstringOrType) {
         auto ctx = gpu::Context::create(opt);
         ASSERT_TRUE(ctx) << request << ": " << ctx.error().message;
         EXPECT_EQ((*ctx)->chosen().type, gpu::DeviceType::Cpu) << request;
-        EXPECT_EQ((*ctx)->validationMessageCount(), 0u) << ((*ctx)->validationMessages().empty() ? std::string() : (*ctx)->validationMessages()[0]);
+        EXPECT_EQ((*ctx)->validationMessageCount(), 0u)
+            << ((*ctx)->validationMessages().empty() ? std::string() : (*ctx)->validationMessages()[0]);
     }
 }
 

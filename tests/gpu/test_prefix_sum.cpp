@@ -58,8 +58,8 @@ TEST_F(GpuTest, PrefixSumSplitsBindingsAndDispatches) {
     cfg.maxGroupsPerDispatch = 3;
     auto scan = gpu::PrefixSum::create(ctx(), cfg);
     ASSERT_TRUE(scan) << scan.error().message;
-    for (std::size_t n : {std::size_t(1), std::size_t(255), std::size_t(256), std::size_t(4097),
-                          std::size_t(300'001)}) {
+    for (std::size_t n :
+         {std::size_t(1), std::size_t(255), std::size_t(256), std::size_t(4097), std::size_t(300'001)}) {
         const auto values = randomValues(n, std::uint32_t(n), 0xFFFFFFFFu);
         auto run = scan->run(values);
         ASSERT_TRUE(run) << n << ": " << run.error().message;

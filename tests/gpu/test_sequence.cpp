@@ -27,7 +27,7 @@ TEST_F(GpuTest, UploadFillCopyDownloadRoundTrip) {
     gpu::Sequence seq(ctx());
     seq.fill(*b, 0xFFFFFFFFu)
         .upload(*a, std::span<const std::uint32_t>(src))
-        .copy(*a, *b, 2000)  // first half of a over b
+        .copy(*a, *b, 2000) // first half of a over b
         .barrier()
         .download(*b, std::span<std::uint32_t>(out))
         .download(*b, std::span<std::uint32_t>(filled), 3960);
@@ -88,7 +88,7 @@ TEST_F(GpuTest, EveryDispatchIsTimed) {
     auto offsets = gpu::Buffer::create(ctx(), 4096, gpu::MemoryUse::DeviceLocal, "offsets");
     ASSERT_TRUE(data && offsets);
     const std::uint32_t count = (1 << 20) / 4;
-    const std::uint32_t groups = count / (64 * shaders::PREFIX_SUM_ITEMS_PER_THREAD);  // one block per workgroup
+    const std::uint32_t groups = count / (64 * shaders::PREFIX_SUM_ITEMS_PER_THREAD); // one block per workgroup
     ASSERT_LE(groups * 4u, 4096u);
     const shaders::PrefixSumPush push{count, 0, 0, 0};
     gpu::Sequence seq(ctx());
@@ -105,10 +105,10 @@ TEST_F(GpuTest, EveryDispatchIsTimed) {
     for (const auto& t : seq.timings()) {
         EXPECT_TRUE(std::isfinite(t.gpuSeconds)) << t.label;
         EXPECT_GE(t.gpuSeconds, 0.0) << t.label;
-        EXPECT_LT(t.gpuSeconds, 60.0) << t.label;  // a wrapped or unscaled counter would be absurdly large
+        EXPECT_LT(t.gpuSeconds, 60.0) << t.label; // a wrapped or unscaled counter would be absurdly large
     }
     EXPECT_EQ(seq.timings()[2].label, "add 2");
-    for (std::uint32_t v : out) EXPECT_EQ(v, 1u + 3u * 2u);  // three adds of 2, in order, each after the last
+    for (std::uint32_t v : out) EXPECT_EQ(v, 1u + 3u * 2u); // three adds of 2, in order, each after the last
 }
 
 } // namespace

@@ -15,8 +15,8 @@
 
 namespace {
 
-using testsupport::GpuTest;
 using shaders::LayoutProbe;
+using testsupport::GpuTest;
 
 std::uint32_t bits(float f) { return std::bit_cast<std::uint32_t>(f); }
 std::uint32_t bits(int i) { return std::bit_cast<std::uint32_t>(i); }
@@ -39,10 +39,11 @@ LayoutProbe makeProbe(std::uint32_t seed) {
 
 /// The words the kernel must write, from the fields (not the bytes), in declaration order.
 std::vector<std::uint32_t> expectedWords(const LayoutProbe& p) {
-    return {p.a_uint,        bits(p.b_int),   bits(p.c_float),   p.pad0,          bits(p.d_vec4.x),
-            bits(p.d_vec4.y), bits(p.d_vec4.z), bits(p.d_vec4.w), p.e_uvec2.x,     p.e_uvec2.y,
-            bits(p.f_vec2.x), bits(p.f_vec2.y), bits(p.g_ivec4.x), bits(p.g_ivec4.y), bits(p.g_ivec4.z),
-            bits(p.g_ivec4.w), bits(p.h_float), p.i_uint,          bits(p.j_ivec2.x), bits(p.j_ivec2.y)};
+    return {p.a_uint,          bits(p.b_int),     bits(p.c_float),   p.pad0,
+            bits(p.d_vec4.x),  bits(p.d_vec4.y),  bits(p.d_vec4.z),  bits(p.d_vec4.w),
+            p.e_uvec2.x,       p.e_uvec2.y,       bits(p.f_vec2.x),  bits(p.f_vec2.y),
+            bits(p.g_ivec4.x), bits(p.g_ivec4.y), bits(p.g_ivec4.z), bits(p.g_ivec4.w),
+            bits(p.h_float),   p.i_uint,          bits(p.j_ivec2.x), bits(p.j_ivec2.y)};
 }
 
 TEST(SharedLayout, HostSizesMatchStd430) {
@@ -59,8 +60,8 @@ TEST_F(GpuTest, ShaderReadsHostStructsFieldByField) {
     auto pipeline = gpu::ComputePipeline::create(ctx(), {"layout_probe", 2, sizeof(LayoutProbe), {}});
     ASSERT_TRUE(pipeline) << pipeline.error().message;
     auto input = gpu::Buffer::create(ctx(), sizeof(LayoutProbe), gpu::MemoryUse::DeviceLocal, "probe input");
-    auto output = gpu::Buffer::create(ctx(), 2 * shaders::LAYOUT_PROBE_WORDS * 4, gpu::MemoryUse::DeviceLocal,
-                                      "probe output");
+    auto output =
+        gpu::Buffer::create(ctx(), 2 * shaders::LAYOUT_PROBE_WORDS * 4, gpu::MemoryUse::DeviceLocal, "probe output");
     ASSERT_TRUE(input && output);
 
     const LayoutProbe inBuffer = makeProbe(1);

@@ -50,7 +50,7 @@ TEST(SplitDispatch, LargeGridBecomesSeveralDispatches) {
     const auto lim = lavapipeLike();
     auto parts = gpu::splitDispatch(lim, 200'000);
     ASSERT_TRUE(parts);
-    EXPECT_EQ(parts->size(), 4u);  // ceil(200000 / 65535)
+    EXPECT_EQ(parts->size(), 4u); // ceil(200000 / 65535)
     expectExactCover(*parts, 200'000, 65535, 1);
 
     auto forced = gpu::splitDispatch(lim, 100, 7);
@@ -61,7 +61,7 @@ TEST(SplitDispatch, LargeGridBecomesSeveralDispatches) {
 TEST(SplitBinding, ItemsPerBindingRespectsRangeAndAlignment) {
     const auto lim = lavapipeLike();
     EXPECT_EQ(gpu::maxItemsPerBinding(lim, 4, 0), (128u << 20) / 4);
-    EXPECT_EQ(gpu::maxItemsPerBinding(lim, 4, 1000, 16), 240u);  // 250 fit, rounded down to whole 16-item granules
+    EXPECT_EQ(gpu::maxItemsPerBinding(lim, 4, 1000, 16), 240u); // 250 fit, rounded down to whole 16-item granules
     // 12-byte items: the smallest run whose byte size is a multiple of 16 is 4 items (48 bytes).
     EXPECT_EQ(gpu::alignedGranule(lim, 12, 1), 4u);
     // 1024-value blocks of 4 bytes are already 16-byte aligned.

@@ -41,7 +41,9 @@ int cmdDemo(std::span<const std::string> args) {
     const std::filesystem::path out = parsed->getOr("output", "walkscan-demo");
     std::error_code ec;
     std::filesystem::create_directories(out, ec);
-    if (ec) return fail("demo", host::Error::runtime("cannot create output folder '" + out.string() + "': " + ec.message()));
+    if (ec)
+        return fail("demo",
+                    host::Error::runtime("cannot create output folder '" + out.string() + "': " + ec.message()));
 
     auto hctx = makeConsoleContext(false);
     nlohmann::json summary;
@@ -57,8 +59,8 @@ int cmdDemo(std::span<const std::string> args) {
         return fail("demo", gpu.error());
     }
     summary["vulkan"] = deviceReportJson(**gpu);
-    std::cout << "device: " << (*gpu)->chosen().name << " (" << gpu::deviceTypeName((*gpu)->chosen().type)
-              << "); " << (*gpu)->selectionReason() << "\n";
+    std::cout << "device: " << (*gpu)->chosen().name << " (" << gpu::deviceTypeName((*gpu)->chosen().type) << "); "
+              << (*gpu)->selectionReason() << "\n";
 
     // 2. The compute self-check.
     auto check = gpu::runSelfCheck(*hctx, **gpu);
@@ -80,9 +82,9 @@ int cmdDemo(std::span<const std::string> args) {
     std::cout << timingTable(hctx->timings());
     std::cout << "walkscan demo: outputs in " << std::filesystem::absolute(out).string() << "\n";
     if (!check->isMatch) {
-        return fail("demo", host::Error::runtime("the compute self-check failed: " +
-                                                 std::to_string(check->mismatches) + " values differ, the first at " +
-                                                 std::to_string(check->firstMismatch)));
+        return fail("demo",
+                    host::Error::runtime("the compute self-check failed: " + std::to_string(check->mismatches) +
+                                         " values differ, the first at " + std::to_string(check->firstMismatch)));
     }
     if (messages > 0)
         return fail("demo", host::Error::runtime(std::to_string(messages) + " Vulkan validation messages (see above)"));

@@ -27,8 +27,10 @@ int cmdInfo(std::span<const std::string> args) {
     nlohmann::json j;
     j["versions"] = libraryVersions();
     auto ctx = gpu::Context::create(contextOptions(parsed->get("device")));
-    if (ctx) j["vulkan"] = deviceReportJson(**ctx);
-    else j["vulkan"] = {{"error", ctx.error().message}};
+    if (ctx)
+        j["vulkan"] = deviceReportJson(**ctx);
+    else
+        j["vulkan"] = {{"error", ctx.error().message}};
 
     if (isJson) {
         std::cout << j.dump(2) << "\n";
