@@ -48,15 +48,17 @@ DeviceType toType(VkPhysicalDeviceType t) {
     }
 }
 
-/// The compute queue family: one with timestamps if any, else the first with compute. -1 when none.
-int pickQueueFamily(VkPhysicalDevice pd, std::uint32_t& timestampBits) {
+/// The compute queue family (with graphics too when `needsGraphics`): one with timestamps if any, else the first.
+/// -1 when none.
+int pickQueueFamily(VkPhysicalDevice pd, bool needsGraphics, std::uint32_t& timestampBits) {
     std::uint32_t n = 0;
     vkGetPhysicalDeviceQueueFamilyProperties(pd, &n, nullptr);
     std::vector<VkQueueFamilyProperties> families(n);
     vkGetPhysicalDeviceQueueFamilyProperties(pd, &n, families.data());
+    const VkQueueFlags want = VK_QUEUE_COMPUTE_BIT | (needsGraphics ? VK_QUEUE_GRAPHICS_BIT : 0);
     int first = -1;
     for (std::uint32_t i = 0; i < n; ++i) {
-        if (!(families[i].queueFlags & VK_QUEUE_COMPUTE_BIT)) continue;
+        if ((families[i].queueFlags & want) != want) continue;
         if (families[i].timestampValidBits > 0) {
             timestampBits = families[i].timestampValidBits;
             return int(i);
@@ -67,8 +69,7 @@ int pickQueueFamily(VkPhysicalDevice pd, std::uint32_t& timestampBits) {
     return first;
 }
 
-DeviceInfo describeDevice(VkPhysicalDevice pd, std::uint32_t index, const std::vector<std::string>& deviceExtensions,
-                          int& queueFamily) {
+DeviceInfo describeDevice(VkPhysicalDevice pd, std::uint32_t index, const ContextOptions& options, int& queueFamily) {
     VkPhysicalDeviceProperties base{};
     vkGetPhysicalDeviceProperties(pd, &base);
 
@@ -118,9 +119,10 @@ DeviceInfo describeDevice(VkPhysicalDevice pd, std::uint32_t index, const std::v
             lim.deviceLocalHeapBytes = std::max<std::uint64_t>(lim.deviceLocalHeapBytes, mem.memoryHeaps[h].size);
     }
 
-    queueFamily = pickQueueFamily(pd, lim.timestampValidBits);
+    queueFamily = pickQueueFamily(pd, options.isGraphicsQueueRequired, lim.timestampValidBits);
     if (queueFamily < 0) {
-        info.unsuitableReason = "has no compute queue";
+        info.unsuitableReason = options.isGraphicsQueueRequired ? "has no queue for both graphics and compute"
+                                                                : "has no compute queue";
         return info;
     }
 
@@ -128,7 +130,7 @@ DeviceInfo describeDevice(VkPhysicalDevice pd, std::uint32_t index, const std::v
     vkEnumerateDeviceExtensionProperties(pd, nullptr, &n, nullptr);
     std::vector<VkExtensionProperties> exts(n);
     vkEnumerateDeviceExtensionProperties(pd, nullptr, &n, exts.data());
-    for (const std::string& want : deviceExtensions) {
+    for (const std::string& want : options.deviceExtensions) {
         bool found = std::any_of(exts.begin(), exts.end(),
                                  [&](const VkExtensionProperties& e) { return want == e.extensionName; });
         if (!found) {
@@ -385,7 +387,7 @@ host::Result<std::unique_ptr<Context>> Context::create(const ContextOptions& opt
     }
     std::vector<int> families(physical.size(), -1);
     for (std::uint32_t i = 0; i < physical.size(); ++i) {
-        ctx->m_devices.push_back(describeDevice(physical[i], i, options.deviceExtensions, families[i]));
+        ctx->m_devices.push_back(describeDevice(physical[i], i, options, families[i]));
     }
     auto choice = chooseDevice(ctx->m_devices, request, source);
     if (!choice) return choice.error();
@@ -478,6 +480,11 @@ host::Result<std::uint32_t> Context::findMemoryType(std::uint32_t typeBits, VkMe
     return host::Error::runtime("device '" + chosen().name + "' has no memory type with property flags " +
                                 std::to_string(required) + " among the allowed types (mask " +
                                 std::to_string(typeBits) + ")");
+}
+
+VkResult Context::submit(const VkSubmitInfo& info, VkFence fence) const {
+    std::lock_guard lock(m_queueMutex);
+    return vkQueueSubmit(m_queue, 1, &info, fence);
 }
 
 VkMemoryPropertyFlags Context::memoryTypeFlags(std::uint32_t index) const {

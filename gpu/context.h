@@ -41,6 +41,9 @@ struct ContextOptions {
     /// instance extensions fail create(); a device lacking a device extension is unsuitable, with that reason.
     std::vector<std::string> instanceExtensions;
     std::vector<std::string> deviceExtensions;
+    /// The queue must also do graphics (a renderer sharing the device); devices without such a family are
+    /// unsuitable. Presentation support needs a surface and is the renderer's check.
+    bool isGraphicsQueueRequired = false;
     /// pNext chain of feature structs passed to vkCreateDevice (for example VkPhysicalDeviceVulkan12Features);
     /// it must stay valid during create(). Null: no optional features.
     const void* deviceFeatures = nullptr;
@@ -63,6 +66,7 @@ class Context {
     VkInstance instance() const { return m_instance; }
     VkPhysicalDevice physicalDevice() const { return m_physical; }
     VkDevice device() const { return m_device; }
+    /// The one queue. Submit through submit(), which serialises callers (VkQueue needs external synchronisation).
     VkQueue queue() const { return m_queue; }
     std::uint32_t queueFamily() const { return m_queueFamily; }
 
@@ -79,6 +83,9 @@ class Context {
     /// The first messages (at most 32), for test diagnostics.
     std::vector<std::string> validationMessages() const;
     void resetValidationMessages();
+
+    /// vkQueueSubmit of one batch under the queue's lock; safe to call from several threads.
+    VkResult submit(const VkSubmitInfo& info, VkFence fence) const;
 
     /// A memory type index allowed by `typeBits` with all `required` flags, preferring one that also has `preferred`.
     host::Result<std::uint32_t> findMemoryType(std::uint32_t typeBits, VkMemoryPropertyFlags required,
@@ -109,6 +116,7 @@ class Context {
 
     std::function<void(MessageSeverity, std::string_view)> m_onMessage;
     std::atomic<std::uint32_t> m_messageCount{0};
+    mutable std::mutex m_queueMutex;
     mutable std::mutex m_messageMutex;
     std::vector<std::string> m_messages;
 };

@@ -358,7 +358,7 @@ host::Status Sequence::submit() {
     si.pCommandBuffers = &cmd;
     VkFence fence = m_fence.get();
     vkResetFences(m_ctx->device(), 1, &fence);
-    if (VkResult r = vkQueueSubmit(m_ctx->queue(), 1, &si, fence); r != VK_SUCCESS)
+    if (VkResult r = m_ctx->submit(si, fence); r != VK_SUCCESS)
         return vulkanError("sequence of " + std::to_string(m_ops.size()) + " operations", "vkQueueSubmit", r);
     m_isPending = true;
     return host::Ok{};

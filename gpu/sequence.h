@@ -16,6 +16,11 @@
 // compute/transfer memory barrier between consecutive operations), so a recorded sequence reads like a data-flow
 // diagram. barrier() exists for symmetry with the data-flow description and is never needed for correctness.
 //
+// Threads: a sequence is used from one thread at a time; sequences on different threads may submit concurrently
+// (Context::submit serialises the queue). Staging: all uploads of one submission share one host-visible buffer (and
+// downloads another), so the uploads of one sequence together must fit maxMemoryAllocationSize; split larger
+// transfers over several sequences.
+//
 // Errors while recording (a binding larger than maxStorageBufferRange, a dispatch larger than
 // maxComputeWorkGroupCount, a range outside its buffer) are kept: later operations are ignored and submit() returns
 // the first error, naming the operation.

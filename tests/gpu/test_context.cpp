@@ -87,6 +87,15 @@ TEST(GpuContext, ForcedByNameSubstringOrType) {
     }
 }
 
+TEST(GpuContext, SharedWithARendererGetsAGraphicsAndComputeQueue) {
+    // lavapipe's single queue family does both, as the interactive viewer will need.
+    gpu::ContextOptions opt;
+    opt.isGraphicsQueueRequired = true;
+    auto ctx = gpu::Context::create(opt);
+    ASSERT_TRUE(ctx) << ctx.error().message;
+    EXPECT_EQ((*ctx)->validationMessageCount(), 0u);
+}
+
 TEST(GpuContext, AbsentDeviceIsAnErrorListingWhatWasFound) {
     for (const char* request : {"discrete", "gpu", "no-such-card"}) {
         gpu::ContextOptions opt;
