@@ -8,6 +8,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <numeric>
 #include <vector>
@@ -109,6 +110,31 @@ TEST_F(GpuTest, EveryDispatchIsTimed) {
     }
     EXPECT_EQ(seq.timings()[2].label, "add 2");
     for (std::uint32_t v : out) EXPECT_EQ(v, 1u + 3u * 2u); // three adds of 2, in order, each after the last
+}
+
+} // namespace
+
+namespace {
+
+using testsupport::GpuTest;
+
+TEST_F(GpuTest, SequenceRunsAgainAndRecordsAfresh) {
+    auto a = gpu::Buffer::create(ctx(), 64, gpu::MemoryUse::DeviceLocal, "a");
+    ASSERT_TRUE(a);
+    std::vector<std::uint32_t> in(16, 5), out(16, 0);
+    gpu::Sequence seq(ctx());
+    seq.upload(*a, std::span<const std::uint32_t>(in)).download(*a, std::span<std::uint32_t>(out));
+    ASSERT_TRUE(seq.run());
+    EXPECT_EQ(out, in);
+    // A second run reads the host span again: changed input, changed output.
+    std::fill(in.begin(), in.end(), 9u);
+    ASSERT_TRUE(seq.run());
+    EXPECT_EQ(out, in);
+    // After clear() the sequence records new work; the old operations are gone.
+    seq.clear();
+    seq.fill(*a, 3).download(*a, std::span<std::uint32_t>(out));
+    ASSERT_TRUE(seq.run());
+    EXPECT_EQ(out, std::vector<std::uint32_t>(16, 3u));
 }
 
 } // namespace
