@@ -123,6 +123,8 @@ DeviceInfo describeDevice(VkPhysicalDevice pd, std::uint32_t index, const Contex
     if (queueFamily < 0) {
         info.unsuitableReason = options.isGraphicsQueueRequired ? "has no queue for both graphics and compute"
                                                                 : "has no compute queue";
+        info.unsuitableReason =
+            options.isGraphicsQueueRequired ? "has no queue for both graphics and compute" : "has no compute queue";
         return info;
     }
 
