@@ -15,6 +15,7 @@ namespace host {
 struct PointCloud {
     glm::dvec3 origin{0.0};                     ///< world position = origin + positions[i] (metres)
     std::vector<glm::vec3> positions;           ///< local positions (metres, +Z up)
+    std::vector<glm::vec3> normals;             ///< empty, or a unit normal per point (e.g. truth of simulated scans)
     std::vector<float> intensity;               ///< empty, or one per point (scanner units, usually [0, 1])
     std::vector<glm::u8vec3> colour;            ///< empty, or one RGB per point
     std::vector<uint16_t> label;                ///< empty, or a ground-truth class per point (see scenes/truth.h)

@@ -14,6 +14,7 @@ namespace {
 const cli::CommandEntry COMMANDS[] = {
     {"info", "devices, limits and library versions", cli::cmdInfo},
     {"demo", "the main job on the built-in default scene", cli::cmdDemo},
+    {"scene", "simulated laser scans of built-in scenes and meshes, with truth", cli::cmdScene},
 };
 
 void printUsage(std::ostream& os) {

@@ -1,0 +1,3 @@
+target_sources(walkscan_host PRIVATE
+    io/ply_writer.cpp
+)

@@ -1,0 +1,145 @@
+// walkscan scene: simulated laser scans of the built-in scenes, of scene JSON files and of OBJ meshes.
+#include "cli.h"
+#include "commands.h"
+
+#include "core/parse.h"
+#include "scenes/scenes.h"
+
+#include <nlohmann/json.hpp>
+
+#include <cstdio>
+#include <iostream>
+
+namespace cli {
+
+int cmdScene(std::span<const std::string> args) {
+    static const CommandSpec SPEC{
+        "scene",
+        "list | NAME|FILE.json -o scan.ply [options] | --mesh FILE.obj [--y-up] -o scan.ply",
+        "Simulate a terrestrial laser scan of a built-in scene, a scene file or a mesh, with ground truth.",
+        "Writes a binary PLY (float xyz, or double xyz with --offset) with per-point truth (scalar_label, "
+        "scalar_instance, scalar_station, normals, intensity) and a truth sidecar SCAN.truth.json beside it. "
+        "'walkscan scene list' names the presets; the scene format is described in scenes/README.md.",
+        {{"output", "FILE", "output PLY file", false, 'o'},
+         {"points", "N", "about N points in all (scales the angular steps)"},
+         {"noise", "M", "range noise sigma in metres (default 0.003)"},
+         {"seed", "S", "random seed (default 1); the same seed gives the same file"},
+         {"offset", "X,Y,Z", "global offset added to every point, e.g. 500000,5000000,100 (double coordinates)"},
+         {"stations-out", "DIR", "also write each station's cloud in its own frame with its pose"},
+         {"mesh", "FILE", "scan an OBJ mesh instead of a scene"},
+         {"y-up", "", "the mesh is Y-up (converted to Z-up)"},
+         {"station", "X,Y,Z", "a scanner station for --mesh (default: placed on its floors)", true},
+         {"packet", "N", "rays per Embree call: 1, 8 or 16 (default 16)"},
+         {"json", "", "print a summary as JSON on stdout"}},
+        0,
+        1};
+    int code = EXIT_OK;
+    auto parsed = parseOrExit(SPEC, args, code);
+    if (!parsed) return code;
+    const bool json = parsed->has("json");
+
+    if (!parsed->positional.empty() && parsed->positional[0] == "list") {
+        if (json) {
+            nlohmann::json j = nlohmann::json::array();
+            for (const auto& p : scenes::listPresets())
+                j.push_back({{"name", p.name}, {"summary", p.summary}, {"approx_points", p.approxPoints}});
+            std::cout << j.dump(2) << "\n";
+        } else {
+            for (const auto& p : scenes::listPresets()) {
+                char buf[256];
+                std::snprintf(buf, sizeof buf, "%-14s ~%9zu points  %s\n", p.name.c_str(), p.approxPoints,
+                              p.summary.c_str());
+                std::cout << buf;
+            }
+        }
+        return EXIT_OK;
+    }
+    const bool isMesh = parsed->has("mesh");
+    if (isMesh == !parsed->positional.empty())
+        return fail("scene", host::Error::badInput(isMesh ? "give either a scene NAME or --mesh, not both"
+                                                          : "missing scene NAME (see 'walkscan scene list') or --mesh"));
+    if (!parsed->has("output")) return fail("scene", host::Error::badInput("missing -o scan.ply"));
+    if (!isMesh && (parsed->has("y-up") || parsed->has("station")))
+        return fail("scene", host::Error::badInput("--y-up and --station apply to --mesh only"));
+
+    scenes::ScanConfig cfg;
+    if (auto v = parsed->get("points")) {
+        auto n = host::parseInteger(*v, "--points", 1, 2000000000LL);
+        if (!n) return fail("scene", n.error());
+        cfg.targetPoints = size_t(*n);
+    }
+    if (auto v = parsed->get("noise")) {
+        auto n = host::parseDouble(*v, "--noise");
+        if (!n) return fail("scene", n.error());
+        if (*n < 0 || *n >= 1) return fail("scene", host::Error::badInput("--noise must be in 0..1 m"));
+        cfg.noiseSigma = *n;
+    }
+    if (auto v = parsed->get("seed")) {
+        auto n = host::parseInteger(*v, "--seed", 0, (1LL << 62));
+        if (!n) return fail("scene", n.error());
+        cfg.seed = uint64_t(*n);
+    }
+    if (auto v = parsed->get("offset")) {
+        auto o = host::parseVec3(*v, "--offset");
+        if (!o) return fail("scene", o.error());
+        cfg.offset = *o;
+    }
+    if (auto v = parsed->get("packet")) {
+        auto n = host::parseInteger(*v, "--packet", 1, 16);
+        if (!n) return fail("scene", n.error());
+        cfg.packetWidth = int(*n);
+    }
+
+    auto ctx = makeConsoleContext(json);
+    host::Result<scenes::BuiltScene> scene = host::Error::runtime("unset");
+    if (isMesh) {
+        scenes::MeshSceneConfig mc;
+        mc.yUp = parsed->has("y-up");
+        for (const auto& s : parsed->all("station")) {
+            auto p = host::parseVec3(s, "--station");
+            if (!p) return fail("scene", p.error());
+            mc.stations.push_back(*p);
+        }
+        scene = scenes::loadMeshScene(*ctx, mc, *parsed->get("mesh"));
+        if (scene && cfg.targetPoints == 0) cfg.targetPoints = 2000000;
+    } else {
+        scene = scenes::loadScene(*ctx, parsed->positional[0]);
+    }
+    if (!scene) return fail("scene", scene.error());
+    auto scan = scenes::scanScene(*ctx, cfg, *scene);
+    if (!scan) return fail("scene", scan.error());
+    const std::string out = *parsed->get("output");
+    {
+        host::ScopedTimer t(*ctx, "write");
+        auto st = scenes::writeScan(out, *scan, *scene, parsed->getOr("stations-out", ""));
+        if (!st) return fail("scene", st.error());
+    }
+    const auto& s = scan->stats;
+    if (json) {
+        nlohmann::json j{{"scene", scene->name},
+                         {"output", out},
+                         {"truth", scenes::truthPathFor(out).string()},
+                         {"points", s.points},
+                         {"rays", s.rays},
+                         {"stations", scan->stations.size()},
+                         {"triangles", scene->mesh.triangleCount()},
+                         {"az_step_deg", s.azStepDeg},
+                         {"el_step_deg", s.elStepDeg},
+                         {"rays_per_s", s.seconds > 0 ? double(s.rays) / s.seconds : 0.0},
+                         {"timings_s", {{"build_bvh", s.buildSeconds}, {"cast", s.seconds}}}};
+        std::cout << j.dump(2) << "\n";
+    } else {
+        std::cerr << timingTable(ctx->timings(), "walkscan scene " + scene->name);
+        char buf[300];
+        std::snprintf(buf, sizeof buf,
+                      "walkscan scene: %s: %llu points from %zu stations (%llu rays, %.2f M rays/s, steps %.3f/%.3f "
+                      "deg) -> %s\n",
+                      scene->name.c_str(), (unsigned long long)s.points, scan->stations.size(),
+                      (unsigned long long)s.rays, s.seconds > 0 ? double(s.rays) / s.seconds / 1e6 : 0.0,
+                      s.azStepDeg, s.elStepDeg, out.c_str());
+        std::cout << buf;
+    }
+    return EXIT_OK;
+}
+
+} // namespace cli
