@@ -12,6 +12,7 @@
 #include <cmath>
 #include <memory>
 #include <string>
+#include <utility>
 
 namespace scenes {
 namespace {
@@ -328,6 +329,44 @@ host::Result<ScanResult> scanMesh(host::Context& ctx, const ScanConfig& cfg, con
     res.stats.seconds = host::nowSeconds() - t0;
     ctx.progress("scan", 1.0);
     return res;
+}
+
+struct RayQuery::Impl {
+    EmbreeScene es;
+    const TriangleMesh* mesh = nullptr;
+};
+
+host::Result<RayQuery> RayQuery::create(const TriangleMesh& mesh) {
+    RayQuery q;
+    q.m_impl = new Impl;
+    q.m_impl->mesh = &mesh;
+    WS_TRY(buildEmbree(q.m_impl->es, mesh, 0));
+    return q;
+}
+RayQuery::RayQuery(RayQuery&& o) noexcept : m_impl(std::exchange(o.m_impl, nullptr)) {}
+RayQuery& RayQuery::operator=(RayQuery&& o) noexcept {
+    if (this != &o) {
+        delete m_impl;
+        m_impl = std::exchange(o.m_impl, nullptr);
+    }
+    return *this;
+}
+RayQuery::~RayQuery() { delete m_impl; }
+
+std::optional<RayQuery::Hit> RayQuery::cast(glm::dvec3 o, glm::dvec3 d, double maxRange) const {
+    RTCIntersectContext ictx;
+    rtcInitIntersectContext(&ictx);
+    RTCRayHit rh{};
+    rh.ray.org_x = float(o.x), rh.ray.org_y = float(o.y), rh.ray.org_z = float(o.z);
+    rh.ray.dir_x = float(d.x), rh.ray.dir_y = float(d.y), rh.ray.dir_z = float(d.z);
+    rh.ray.tnear = 0, rh.ray.tfar = float(maxRange), rh.ray.mask = 0xFFFFFFFF;
+    rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+    rtcIntersect1(m_impl->es.scene, &ictx, &rh);
+    if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return std::nullopt;
+    const auto& tri = m_impl->mesh->triangles[rh.hit.primID];
+    const auto& v = m_impl->mesh->vertices;
+    const glm::dvec3 n = glm::cross(glm::dvec3(v[tri.y]) - glm::dvec3(v[tri.x]), glm::dvec3(v[tri.z]) - glm::dvec3(v[tri.x]));
+    return Hit{double(rh.ray.tfar), rh.hit.primID, glm::dot(n, d) > 0};
 }
 
 StationCloud stationCloud(const ScanResult& scan, size_t s) {

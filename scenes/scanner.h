@@ -14,6 +14,7 @@
 #include "scene.h"
 
 #include <cstdint>
+#include <optional>
 #include <vector>
 
 namespace scenes {
@@ -53,6 +54,28 @@ struct ScanResult {
 /// Scans `mesh` from `stations` with `scanner` settings. Errors: no stations, bad settings (BadInput).
 host::Result<ScanResult> scanMesh(host::Context& ctx, const ScanConfig& cfg, const TriangleMesh& mesh,
                                   const ScannerSpec& scanner, const std::vector<StationSpec>& stations);
+
+/// Single rays against a mesh, for placing and checking stations. Owns its Embree scene; not thread-safe to build,
+/// safe to query from several threads.
+class RayQuery {
+  public:
+    struct Hit {
+        double t = 0;             ///< distance along the unit direction (m)
+        uint32_t triangle = 0;
+        bool backFace = false;    ///< the ray met the triangle's back (its winding faces away)
+    };
+    static host::Result<RayQuery> create(const TriangleMesh& mesh);
+    RayQuery(RayQuery&&) noexcept;
+    RayQuery& operator=(RayQuery&&) noexcept;
+    ~RayQuery();
+    /// The first hit within maxRange of origin along the unit vector dir, if any.
+    std::optional<Hit> cast(glm::dvec3 origin, glm::dvec3 dir, double maxRange) const;
+
+  private:
+    RayQuery() = default;
+    struct Impl;
+    Impl* m_impl = nullptr;
+};
 
 /// One station's points in its own scanner frame (origin at the scanner, rotated by its yaw) and the 4×4 pose
 /// (row-major) that maps them to world coordinates (including the offset).

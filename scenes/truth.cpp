@@ -101,11 +101,11 @@ const TruthSurface* SceneTruth::surfaceAt(glm::dvec3 p, double tol) const {
     return best;
 }
 
-std::optional<double> SceneTruth::heightAt(int id, glm::dvec2 p) const {
+std::optional<double> SceneTruth::heightAt(int id, glm::dvec2 p, double margin) const {
     const TruthSurface* s = surface(id);
     if (!s) return std::nullopt;
     for (const auto& patch : s->patches)
-        if (patch.rect.contains(p, 1e-9)) return patch.heightAt(p);
+        if (patch.rect.contains(p, margin)) return patch.heightAt(p);
     return std::nullopt;
 }
 
@@ -125,7 +125,7 @@ double SceneTruth::distanceToNearestObstacle(glm::dvec3 p, double stepHeight, do
     return d;
 }
 
-const Solid* SceneTruth::segmentHitsSolid(glm::dvec3 a, glm::dvec3 b, double shrink) const {
+const Solid* SceneTruth::segmentHitsSolid(glm::dvec3 a, glm::dvec3 b, double shrink, double inset) const {
     const double len = glm::length(b - a);
     if (len <= 2 * shrink) return nullptr;
     const glm::dvec3 dir = (b - a) / len;
@@ -140,13 +140,14 @@ const Solid* SceneTruth::segmentHitsSolid(glm::dvec3 a, glm::dvec3 b, double shr
             else lo = std::max(lo, t);
             return lo < hi;
         };
-        if (!clip(s.z0 - a.z, -dir.z) || !clip(a.z - s.z1, dir.z)) continue;
+        if (!clip(s.z0 + inset - a.z, -dir.z) || !clip(a.z - s.z1 + inset, dir.z)) continue;
         bool ok = true;
         const size_t n = s.footprint.size();
         for (size_t i = 0; i < n && ok; ++i) {
             const glm::dvec2 e = s.footprint[(i + 1) % n] - s.footprint[i];
             const glm::dvec2 outward(e.y, -e.x);  // right of a counter-clockwise edge
-            ok = clip(glm::dot(glm::dvec2(a) - s.footprint[i], outward), glm::dot(glm::dvec2(dir), outward));
+            ok = clip(glm::dot(glm::dvec2(a) - s.footprint[i], outward) + inset * glm::length(e),
+                      glm::dot(glm::dvec2(dir), outward));
         }
         if (ok && lo < hi) return &s;
     }

@@ -89,16 +89,17 @@ struct SceneTruth {
     const TruthSurface* surface(int id) const;
     /// The walk (or furniture-top) surface whose patch contains p in plan with its height within `tol` of p.z.
     const TruthSurface* surfaceAt(glm::dvec3 p, double tol = 0.05) const;
-    /// Height of surface `id` at p (plan), if p lies on it.
-    std::optional<double> heightAt(int id, glm::dvec2 p) const;
+    /// Height of surface `id` at p (plan), if p lies on it or within `margin` metres of it.
+    std::optional<double> heightAt(int id, glm::dvec2 p, double margin = 1e-9) const;
     /// Horizontal distance from p to the nearest wall (class Wall) whose height range contains p.z (m); openings
     /// are holes. +infinity when none.
     double distanceToNearestWall(glm::dvec3 p) const;
     /// Like distanceToNearestWall over every solid (walls, columns, furniture, stairs) that overlaps the body's height
     /// range [p.z + stepHeight, p.z + bodyHeight].
     double distanceToNearestObstacle(glm::dvec3 p, double stepHeight = 0.2, double bodyHeight = 1.8) const;
-    /// The first solid that the segment a→b passes through, if any (`shrink` metres are spared at both ends).
-    const Solid* segmentHitsSolid(glm::dvec3 a, glm::dvec3 b, double shrink = 0.0) const;
+    /// The first solid that the segment a→b passes through, if any (`shrink` metres are spared at both ends; a
+    /// segment that only grazes a face, less than `inset` metres deep, does not count).
+    const Solid* segmentHitsSolid(glm::dvec3 a, glm::dvec3 b, double shrink = 0.0, double inset = 1e-3) const;
     /// The solid that contains p, if any.
     const Solid* solidContaining(glm::dvec3 p) const;
     /// The doors/passages narrower than `width` (m).

@@ -16,7 +16,11 @@ function(walkscan_add_test name)
     target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
     target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main walkscan::warnings)
     set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
-    set(props ENVIRONMENT "${WALKSCAN_TEST_VK_ENV}" TIMEOUT 600)
+    # The environment goes through `env` as the test executor: gtest_discover_tests (CMake 3.25) splits a list-valued
+    # ENVIRONMENT property into separate properties, which drops all variables but the first and every property
+    # after it (LABELS included).
+    set_target_properties(${name} PROPERTIES CROSSCOMPILING_EMULATOR "/usr/bin/env;${WALKSCAN_TEST_VK_ENV}")
+    set(props TIMEOUT 600)
     if(T_LABELS)
         list(APPEND props LABELS "${T_LABELS}")
     endif()
@@ -33,3 +37,40 @@ walkscan_add_test(test_cli SOURCES tools/test_cli.cpp LIBS walkscan::cli)
 add_test(NAME cli.version COMMAND walkscan --version)
 add_test(NAME cli.unknown_command COMMAND walkscan frobnicate)
 set_tests_properties(cli.unknown_command PROPERTIES WILL_FAIL TRUE)
+
+# scenes: the simulated scanner, presets, truth, scene files and mesh scenes.
+walkscan_add_test(test_ply_writer SOURCES host/test_ply_writer.cpp LIBS walkscan::host)
+walkscan_add_test(test_scenes
+    SOURCES scenes/test_scan.cpp scenes/test_truth.cpp scenes/test_scene_file.cpp
+    LIBS walkscan::scenes)
+walkscan_add_test(test_mesh_scene SOURCES scenes/test_mesh_scene.cpp LIBS walkscan::scenes)
+walkscan_add_test(test_mesh_dungeon SOURCES scenes/test_mesh_dungeon.cpp LIBS walkscan::scenes LABELS data)
+
+set(SCENE_DATA ${CMAKE_CURRENT_SOURCE_DIR}/scenes/data)
+set(SCENE_OUT ${CMAKE_BINARY_DIR}/test-out/scene)
+file(MAKE_DIRECTORY ${SCENE_OUT})
+set(EXPECT_EXIT ${CMAKE_CURRENT_SOURCE_DIR}/scenes/expect_exit.sh)
+add_test(NAME cli.scene.list COMMAND walkscan scene list)
+set_tests_properties(cli.scene.list PROPERTIES PASS_REGULAR_EXPRESSION "office-small")
+add_test(NAME cli.scene.office_small
+    COMMAND walkscan scene office-small -o ${SCENE_OUT}/office-small.ply --offset 500000,5000000,100
+            --stations-out ${SCENE_OUT}/office-small-stations --json)
+set_tests_properties(cli.scene.office_small PROPERTIES PASS_REGULAR_EXPRESSION "\"points\": [0-9]+")
+add_test(NAME cli.scene.points_noise_seed
+    COMMAND walkscan scene narrow -o ${SCENE_OUT}/narrow.ply --points 30000 --noise 0.005 --seed 3)
+add_test(NAME cli.scene.missing_file
+    COMMAND ${EXPECT_EXIT} 2 "nonexistent.json" $<TARGET_FILE:walkscan> scene nonexistent.json -o ${SCENE_OUT}/x.ply)
+add_test(NAME cli.scene.malformed_file
+    COMMAND ${EXPECT_EXIT} 2 "bad_syntax.json: not valid JSON" $<TARGET_FILE:walkscan> scene ${SCENE_DATA}/bad_syntax.json -o ${SCENE_OUT}/x.ply)
+add_test(NAME cli.scene.station_in_wall
+    COMMAND ${EXPECT_EXIT} 2 "station 'in the wall' at 4.05,2.00,1.50 is inside wall 'east'" $<TARGET_FILE:walkscan> scene ${SCENE_DATA}/station_in_wall.json -o ${SCENE_OUT}/x.ply)
+add_test(NAME cli.scene.mesh_no_triangles
+    COMMAND ${EXPECT_EXIT} 2 "no_triangles.obj: the mesh has no triangles" $<TARGET_FILE:walkscan> scene --mesh ${SCENE_DATA}/no_triangles.obj -o ${SCENE_OUT}/x.ply)
+add_test(NAME cli.scene.mesh_nan_vertex
+    COMMAND ${EXPECT_EXIT} 2 "nan_vertex.obj: line 3:" $<TARGET_FILE:walkscan> scene --mesh ${SCENE_DATA}/nan_vertex.obj -o ${SCENE_OUT}/x.ply)
+add_test(NAME cli.scene.unknown_preset
+    COMMAND ${EXPECT_EXIT} 2 "unknown scene 'ofice'" $<TARGET_FILE:walkscan> scene ofice -o ${SCENE_OUT}/x.ply)
+add_test(NAME cli.scene.dungeon
+    COMMAND walkscan scene --mesh ${WALKSCAN_DATA_DIR}/meshes/recast_dungeon.obj --y-up --points 100000
+            -o ${SCENE_OUT}/dungeon.ply)
+set_tests_properties(cli.scene.dungeon PROPERTIES LABELS data)

@@ -1,0 +1,63 @@
+// The PLY writer: header property names and types that CloudCompare and Open3D read, and the binary body.
+#include "io/ply_writer.h"
+
+#include "test_data.h"
+
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <fstream>
+#include <sstream>
+
+TEST(PlyWriter, FloatCloudWithAllProperties) {
+    host::PointCloud c;
+    c.positions = {{1, 2, 3}, {4, 5, 6}};
+    c.normals = {{0, 0, 1}, {1, 0, 0}};
+    c.intensity = {0.5f, 0.25f};
+    c.colour = {{255, 0, 0}, {0, 255, 0}};
+    c.label = {1, 5};
+    c.labelId = {7, 1003};
+    c.station = {0, 1};
+    auto b = host::encodePly(c);
+    ASSERT_TRUE(b.ok());
+    const std::string& s = *b;
+    const std::string header = s.substr(0, s.find("end_header\n") + 11);
+    for (const char* p : {"format binary_little_endian 1.0", "element vertex 2", "property float x", "property float nx",
+                          "property float intensity", "property uchar red", "property ushort scalar_label",
+                          "property int scalar_instance", "property ushort scalar_station"})
+        EXPECT_NE(header.find(p), std::string::npos) << p;
+    const size_t stride = 12 + 12 + 4 + 3 + 2 + 4 + 2;
+    ASSERT_EQ(s.size(), header.size() + 2 * stride);
+    float y;
+    std::memcpy(&y, s.data() + header.size() + stride + 4, 4);
+    EXPECT_EQ(y, 5.0f);
+    int32_t inst;
+    std::memcpy(&inst, s.data() + header.size() + stride + 12 + 12 + 4 + 3 + 2, 4);
+    EXPECT_EQ(inst, 1003);
+}
+
+TEST(PlyWriter, OffsetGivesDoubles) {
+    host::PointCloud c;
+    c.origin = {500000, 5000000, 100};
+    c.positions = {{0.25f, 0.5f, 1.0f}};
+    auto b = host::encodePly(c).value();
+    EXPECT_NE(b.find("property double x\nproperty double y\nproperty double z\n"), std::string::npos);
+    double v[3];
+    std::memcpy(v, b.data() + b.find("end_header\n") + 11, 24);
+    EXPECT_EQ(v[0], 500000.25);
+    EXPECT_EQ(v[1], 5000000.5);
+    EXPECT_EQ(v[2], 101.0);
+}
+
+TEST(PlyWriter, MismatchedArrayAndUnwritablePathAreErrors) {
+    host::PointCloud c;
+    c.positions = {{0, 0, 0}, {1, 1, 1}};
+    c.label = {1};
+    auto r = host::encodePly(c);
+    ASSERT_FALSE(r.ok());
+    EXPECT_NE(r.error().message.find("label"), std::string::npos);
+    c.label.clear();
+    auto w = host::writePly("/nonexistent-dir/x.ply", c);
+    ASSERT_FALSE(w.ok());
+    EXPECT_NE(w.error().message.find("/nonexistent-dir/x.ply"), std::string::npos);
+}
