@@ -32,7 +32,7 @@ class Rng {
 /// Natural log of x > 0 from frexp and an atanh series (error below 1e-15 relative).
 inline double detLog(double x) {
     int e = 0;
-    double m = std::frexp(x, &e);  // exact: x = m * 2^e, m in [0.5, 1)
+    double m = std::frexp(x, &e); // exact: x = m * 2^e, m in [0.5, 1)
     if (m < 0.70710678118654752) m *= 2, e -= 1;
     const double s = (m - 1) / (m + 1), s2 = s * s;
     double term = s, sum = 0;
@@ -44,7 +44,7 @@ inline double detLog(double x) {
 }
 
 /// sin and cos of a in [-2π, 2π] by Taylor series after reduction to [-π/4, π/4].
-void detSinCos(double a, double& s, double& c);
+void detSinCos(double a, double &s, double &c);
 
 inline double Rng::normal() {
     if (m_hasSpare) {
@@ -57,13 +57,13 @@ inline double Rng::normal() {
         v = 2 * uniform() - 1;
         q = u * u + v * v;
     } while (q >= 1 || q == 0);
-    const double f = std::sqrt(-2 * detLog(q) / q);  // sqrt is exactly rounded by IEEE 754
+    const double f = std::sqrt(-2 * detLog(q) / q); // sqrt is exactly rounded by IEEE 754
     m_spare = v * f;
     m_hasSpare = true;
     return u * f;
 }
 
-inline void detSinCos(double a, double& s, double& c) {
+inline void detSinCos(double a, double &s, double &c) {
     constexpr double HALF_PI = 1.57079632679489661923;
     const double k = std::nearbyint(a / HALF_PI);
     const double r = a - k * HALF_PI;
@@ -78,10 +78,18 @@ inline void detSinCos(double a, double& s, double& c) {
     }
     const int q = int(((long long)k % 4 + 4) % 4);
     switch (q) {
-    case 0: s = sn, c = cs; break;
-    case 1: s = cs, c = -sn; break;
-    case 2: s = -sn, c = -cs; break;
-    default: s = -cs, c = sn; break;
+    case 0:
+        s = sn, c = cs;
+        break;
+    case 1:
+        s = cs, c = -sn;
+        break;
+    case 2:
+        s = -sn, c = -cs;
+        break;
+    default:
+        s = -cs, c = sn;
+        break;
     }
 }
 

@@ -9,18 +9,18 @@
 namespace scenes {
 
 enum class SurfaceClass : uint16_t {
-    Other = 0,          ///< anything else (roof tops, hidden faces, unclassified mesh faces)
-    Floor = 1,          ///< walk surface: floors of rooms, corridors, platforms, mezzanines
-    StairTread = 2,     ///< walk surface: the horizontal part of a step
-    StairRiser = 3,     ///< the vertical part of a step
-    Ramp = 4,           ///< walk surface: a sloped floor
-    Wall = 5,           ///< walls, door jambs, slab edges, window sills
-    Ceiling = 6,        ///< down-facing surfaces overhead
-    FurnitureTop = 7,   ///< up-facing tops of tables and cabinets (horizontal but not for walking)
-    FurnitureSide = 8,  ///< sides, legs and undersides of furniture
-    Barrier = 9,        ///< small floor barriers: door thresholds, cable protectors
-    Column = 10,        ///< free-standing columns
-    Landing = 11,       ///< walk surface: a stair landing
+    Other = 0,         ///< anything else (roof tops, hidden faces, unclassified mesh faces)
+    Floor = 1,         ///< walk surface: floors of rooms, corridors, platforms, mezzanines
+    StairTread = 2,    ///< walk surface: the horizontal part of a step
+    StairRiser = 3,    ///< the vertical part of a step
+    Ramp = 4,          ///< walk surface: a sloped floor
+    Wall = 5,          ///< walls, door jambs, slab edges, window sills
+    Ceiling = 6,       ///< down-facing surfaces overhead
+    FurnitureTop = 7,  ///< up-facing tops of tables and cabinets (horizontal but not for walking)
+    FurnitureSide = 8, ///< sides, legs and undersides of furniture
+    Barrier = 9,       ///< small floor barriers: door thresholds, cable protectors
+    Column = 10,       ///< free-standing columns
+    Landing = 11,      ///< walk surface: a stair landing
 };
 
 constexpr uint16_t CLASS_COUNT = 12;

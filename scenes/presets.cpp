@@ -49,7 +49,7 @@ RouteNeeds route(std::string via, double minWidth, double maxStep, bool stairs =
 
 double slopeDeg(double rise, double run) { return std::atan(rise / run) * 180.0 / M_PI; }
 
-void exteriorWalls(SceneDescription& d, double x1, double y1, double z0, double z1) {
+void exteriorWalls(SceneDescription &d, double x1, double y1, double z0, double z1) {
     d.walls.push_back(wall("exterior south", {0, 0}, {x1, 0}, 0.3, z0, z1));
     d.walls.push_back(wall("exterior north", {0, y1}, {x1, y1}, 0.3, z0, z1));
     d.walls.push_back(wall("exterior west", {0, 0}, {0, y1}, 0.3, z0, z1));
@@ -67,7 +67,8 @@ SceneDescription office(double stepDeg) {
     d.storeys = {{"ground", 0.0, 3.0}, {"mezzanine", 3.2, 2.8}};
     auto floor = [&](int id, std::string name, std::string kind, int storey, double z, std::vector<Rect> r) {
         FloorSpec f;
-        f.id = id, f.name = std::move(name), f.kind = std::move(kind), f.storey = storey, f.z = z, f.rects = std::move(r);
+        f.id = id, f.name = std::move(name), f.kind = std::move(kind), f.storey = storey, f.z = z,
+        f.rects = std::move(r);
         d.floors.push_back(f);
     };
     // 1. Floors: the corridor's three legs, the rooms, the store, the mezzanine and the upper landing.
@@ -98,8 +99,8 @@ SceneDescription office(double stepDeg) {
     d.walls.push_back(wall("W3 corridor | room C", {0, 7}, {14, 7}, 0.15, g0, g1, 0,
                            {door("door C", 6.0, 1.0, 0.03, {4, 1}), window}));
     d.walls.push_back(wall("W4 room C | corridor", {14, 7}, {14, 14}, 0.15, g0, g1));
-    d.walls.push_back(wall("W5 corridor | room D", {16, 0}, {16, 12}, 0.15, g0, g1, 0,
-                           {door("door D", 9.0, 0.9, 0.01, {5, 1})}));
+    d.walls.push_back(
+        wall("W5 corridor | room D", {16, 0}, {16, 12}, 0.15, g0, g1, 0, {door("door D", 9.0, 0.9, 0.01, {5, 1})}));
     d.walls.push_back(wall("W6 room D | stairs", {16, 12}, {28, 12}, 0.15, g0, g1));
     d.walls.push_back(wall("W7 store", {25.5, 0}, {25.5, 2.5}, 0.15, g0, g1));
     d.walls.push_back(wall("W8 store", {25.5, 2.5}, {28, 2.5}, 0.15, g0, g1));
@@ -139,10 +140,10 @@ SceneDescription office(double stepDeg) {
     // 6. Scanner stations 1.5 m above each floor.
     d.scanner.azStepDeg = stepDeg;
     d.scanner.elStepDeg = stepDeg;
-    const glm::dvec3 stations[] = {{4.5, 3.0, 1.5},   {12.5, 3.0, 1.5},  {2.0, 11.0, 1.5}, {9.0, 8.5, 1.5},
-                                   {3.5, 6.0, 1.5},   {12.0, 6.0, 1.5},  {15.0, 10.0, 1.5}, {17.5, 13.0, 1.5},
-                                   {19.0, 5.0, 1.5},  {24.0, 9.0, 1.5},  {26.7, 1.3, 1.5},  {23.1, 12.96, 3.1},
-                                   {19.0, 8.0, 4.7},  {25.0, 4.0, 4.7},  {27.0, 13.0, 4.7}};
+    const glm::dvec3 stations[] = {{4.5, 3.0, 1.5},  {12.5, 3.0, 1.5}, {2.0, 11.0, 1.5},  {9.0, 8.5, 1.5},
+                                   {3.5, 6.0, 1.5},  {12.0, 6.0, 1.5}, {15.0, 10.0, 1.5}, {17.5, 13.0, 1.5},
+                                   {19.0, 5.0, 1.5}, {24.0, 9.0, 1.5}, {26.7, 1.3, 1.5},  {23.1, 12.96, 3.1},
+                                   {19.0, 8.0, 4.7}, {25.0, 4.0, 4.7}, {27.0, 13.0, 4.7}};
     int k = 0;
     for (auto p : stations) {
         ++k;
@@ -152,16 +153,31 @@ SceneDescription office(double stepDeg) {
     // 7. Start/goal pairs with known answers.
     d.pairs = {
         {"room A to room C", {4.0, 2.0, 0}, {2.5, 11.5, 0}, true, "", {route("door A, corridor, door C", 0.9, 0.03)}},
-        {"room A to room B", {4.0, 2.0, 0}, {12.0, 2.0, 0}, true, "",
+        {"room A to room B",
+         {4.0, 2.0, 0},
+         {12.0, 2.0, 0},
+         true,
+         "",
          {route("narrow passage A-B", 0.70, 0.0), route("door A, corridor, door B", 0.9, 0.02)}},
-        {"corridor to mezzanine", {3.0, 6.0, 0}, {22.0, 8.0, 3.2}, true, "",
+        {"corridor to mezzanine",
+         {3.0, 6.0, 0},
+         {22.0, 8.0, 3.2},
+         true,
+         "",
          {route("corridor, main stairs, upper landing, mezzanine opening", 1.5, 0.015, true)}},
-        {"room D to mezzanine above it", {20.0, 9.0, 0}, {22.0, 8.0, 3.2}, true, "",
+        {"room D to mezzanine above it",
+         {20.0, 9.0, 0},
+         {22.0, 8.0, 3.2},
+         true,
+         "",
          {route("door D, corridor, main stairs, mezzanine opening", 0.9, 0.01, true)}},
-        {"room C to room D", {8.0, 12.0, 0}, {24.0, 7.0, 0}, true, "",
-         {route("door C, corridor, door D", 0.9, 0.03)}},
-        {"corridor to closed store", {12.0, 6.0, 0}, {26.7, 1.3, 0}, false,
-         "the store room has no door: no way leads into it", {}},
+        {"room C to room D", {8.0, 12.0, 0}, {24.0, 7.0, 0}, true, "", {route("door C, corridor, door D", 0.9, 0.03)}},
+        {"corridor to closed store",
+         {12.0, 6.0, 0},
+         {26.7, 1.3, 0},
+         false,
+         "the store room has no door: no way leads into it",
+         {}},
     };
     return d;
 }
@@ -174,12 +190,17 @@ SceneDescription ramps() {
     d.storeys = {{"ground", 0.0, 3.0}};
     auto floor = [&](int id, std::string name, std::string kind, double z, double th, std::vector<Rect> r) {
         FloorSpec f;
-        f.id = id, f.name = std::move(name), f.kind = std::move(kind), f.z = z, f.thickness = th, f.rects = std::move(r);
+        f.id = id, f.name = std::move(name), f.kind = std::move(kind), f.z = z, f.thickness = th,
+        f.rects = std::move(r);
         d.floors.push_back(f);
     };
     floor(1, "hall", "room", 0.0, 0.2,
-          {{0.15, 0.15, 8.0, 9.85}, {8.0, 0.15, 14.0, 0.5}, {8.0, 1.7, 11.0, 9.85}, {11.0, 1.7, 14.0, 8.0},
-           {11.0, 9.2, 14.0, 9.85}, {14.0, 4.0, 19.85, 6.0}});
+          {{0.15, 0.15, 8.0, 9.85},
+           {8.0, 0.15, 14.0, 0.5},
+           {8.0, 1.7, 11.0, 9.85},
+           {11.0, 1.7, 14.0, 8.0},
+           {11.0, 9.2, 14.0, 9.85},
+           {14.0, 4.0, 19.85, 6.0}});
     floor(2, "platform south (1:12)", "platform", 0.5, 0.7, {{14.0, 0.15, 19.85, 4.0}});
     floor(4, "platform north (1:6)", "platform", 0.5, 0.7, {{14.0, 6.0, 19.85, 9.85}});
     d.ramps.push_back({3, "ramp 1:12", 0, {8.0, 0.5, 14.0, 1.7}, Dir::PosX, 0.0, 0.5, 0.0});
@@ -189,17 +210,36 @@ SceneDescription ramps() {
     d.barriers = {{"cable", "cable", {4.0, 0.15, 4.08, 9.85}, 0.0, 0.02, 1}};
     d.furniture = {furniture("bench", "box", 10, {1.0, 8.8, 3.0, 9.4}, 0.45)};
     d.scanner.azStepDeg = d.scanner.elStepDeg = 1.5;
-    d.stations = {{"S1", {3, 5, 1.5}, 0}, {"S2", {10, 5, 1.5}, 40}, {"S3", {17, 5, 1.5}, 80},
-                  {"S4", {17, 2, 2.0}, 120}, {"S5", {17, 8, 2.0}, 160}};
+    d.stations = {{"S1", {3, 5, 1.5}, 0},
+                  {"S2", {10, 5, 1.5}, 40},
+                  {"S3", {17, 5, 1.5}, 80},
+                  {"S4", {17, 2, 2.0}, 120},
+                  {"S5", {17, 8, 2.0}, 160}};
     const double gentle = slopeDeg(0.5, 6.0), steep = slopeDeg(0.5, 3.0);
     d.pairs = {
-        {"hall to platform by the 1:12 ramp", {2, 5, 0}, {17, 2, 0.5}, true, "",
+        {"hall to platform by the 1:12 ramp",
+         {2, 5, 0},
+         {17, 2, 0.5},
+         true,
+         "",
          {route("cable, ramp 1:12", 10, 0.02, false, gentle)}},
-        {"hall to platform by the 1:6 ramp", {2, 5, 0}, {17, 8, 0.5}, true, "",
+        {"hall to platform by the 1:6 ramp",
+         {2, 5, 0},
+         {17, 8, 0.5},
+         true,
+         "",
          {route("cable, ramp 1:6", 10, 0.02, false, steep)}},
-        {"hall east to the 1:12 platform", {12, 5, 0}, {17, 2, 0.5}, true, "",
+        {"hall east to the 1:12 platform",
+         {12, 5, 0},
+         {17, 2, 0.5},
+         true,
+         "",
          {route("ramp 1:12", 10, 0.0, false, gentle)}},
-        {"platform to platform", {17, 2, 0.5}, {17, 8, 0.5}, true, "",
+        {"platform to platform",
+         {17, 2, 0.5},
+         {17, 8, 0.5},
+         true,
+         "",
          {route("ramp 1:12, hall, ramp 1:6", 10, 0.0, false, steep)}},
     };
     return d;
@@ -224,8 +264,7 @@ SceneDescription narrow() {
     exteriorWalls(d, 15, 6, -0.2, 2.8);
     d.walls.push_back(wall("W1 L | R", {5, 0}, {5, 6}, 0.15, -0.2, 2.8, 0,
                            {door("narrow passage L-R", 3.0, 0.70, 0.0, {1, 2}, "passage")}));
-    d.walls.push_back(wall("W2 R | S", {10, 0}, {10, 6}, 0.15, -0.2, 2.8, 0,
-                           {door("door S", 3.0, 1.0, 0.02, {3, 2})}));
+    d.walls.push_back(wall("W2 R | S", {10, 0}, {10, 6}, 0.15, -0.2, 2.8, 0, {door("door S", 3.0, 1.0, 0.02, {3, 2})}));
     d.barriers = {{"cable", "cable", {7.46, 0.15, 7.54, 5.85}, 0.0, 0.012, 2}};
     d.furniture = {furniture("table L", "table", 10, {1.0, 4.0, 2.6, 4.8}, 0.74)};
     d.columns = {{"column S", {12.5, 4.5}, 0.2, true, -0.2, 2.8}};
@@ -234,7 +273,11 @@ SceneDescription narrow() {
     d.pairs = {
         {"room L to room R", {2.5, 1.0, 0}, {8.5, 1.0, 0}, true, "", {route("narrow passage L-R, cable", 0.70, 0.012)}},
         {"room R to room S", {8.5, 1.0, 0}, {12.5, 2.5, 0}, true, "", {route("door S", 1.0, 0.02)}},
-        {"room L to room S", {2.5, 1.0, 0}, {13.5, 1.0, 0}, true, "",
+        {"room L to room S",
+         {2.5, 1.0, 0},
+         {13.5, 1.0, 0},
+         true,
+         "",
          {route("narrow passage L-R, cable, door S", 0.70, 0.02)}},
     };
     return d;
@@ -249,7 +292,7 @@ std::vector<PresetInfo> listPresets() {
             {"narrow", "three rooms, a 0.70 m passage and a thresholded door", 100000}};
 }
 
-host::Result<SceneDescription> presetDescription(const std::string& name) {
+host::Result<SceneDescription> presetDescription(const std::string &name) {
     if (name == "office") return office(0.34);
     if (name == "office-small") {
         auto d = office(2.4);
@@ -259,7 +302,8 @@ host::Result<SceneDescription> presetDescription(const std::string& name) {
     if (name == "ramps") return ramps();
     if (name == "narrow") return narrow();
     std::string known;
-    for (const auto& p : listPresets()) known += (known.empty() ? "" : ", ") + p.name;
+    for (const auto &p : listPresets())
+        known += (known.empty() ? "" : ", ") + p.name;
     return host::Error::badInput("unknown scene '" + name + "' (presets: " + known + "; or give a .json file)");
 }
 

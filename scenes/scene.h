@@ -28,15 +28,15 @@ enum class Dir { PosX, NegX, PosY, NegY };
 
 struct Storey {
     std::string name;
-    double floorZ = 0;   ///< height of its finished floor (m)
-    double height = 3;   ///< floor to ceiling (m)
+    double floorZ = 0; ///< height of its finished floor (m)
+    double height = 3; ///< floor to ceiling (m)
 };
 
 /// A walkable slab: its top at `z` is one walk surface (id) made of rectangles; solid down to z - thickness.
 struct FloorSpec {
-    int id = 0;              ///< walk-surface id, unique in the scene, 1 .. 999
+    int id = 0; ///< walk-surface id, unique in the scene, 1 .. 999
     std::string name;
-    std::string kind = "room";  ///< room, corridor, mezzanine, landing, platform, store
+    std::string kind = "room"; ///< room, corridor, mezzanine, landing, platform, store
     int storey = 0;
     double z = 0;
     double thickness = 0.2;
@@ -46,7 +46,7 @@ struct FloorSpec {
 /// A slab overhead whose underside at `z` is a ceiling.
 struct CeilingSpec {
     int storey = 0;
-    double z = 3;            ///< underside height
+    double z = 3; ///< underside height
     double thickness = 0.2;
     std::vector<Rect> rects;
 };
@@ -54,21 +54,21 @@ struct CeilingSpec {
 /// A hole through a wall. Doors and passages start at the floor; windows and openings may have a sill.
 struct OpeningSpec {
     std::string name;
-    std::string kind = "door";  ///< door, passage, opening, window (none has glass or a leaf)
-    double at = 0;              ///< centre, metres along the wall from its start point
+    std::string kind = "door"; ///< door, passage, opening, window (none has glass or a leaf)
+    double at = 0;             ///< centre, metres along the wall from its start point
     double width = 0.9;
-    double bottom = 0;          ///< above the storey floor (0 for doors)
-    double top = 2.1;           ///< above the storey floor
-    double threshold = 0;       ///< door threshold height (m), 0 for none; doors use 0.01–0.03
-    std::vector<int> connects;  ///< the walk-surface ids on either side (first one owns the doorway floor)
+    double bottom = 0;         ///< above the storey floor (0 for doors)
+    double top = 2.1;          ///< above the storey floor
+    double threshold = 0;      ///< door threshold height (m), 0 for none; doors use 0.01–0.03
+    std::vector<int> connects; ///< the walk-surface ids on either side (first one owns the doorway floor)
 };
 
 struct WallSpec {
     std::string name;
     int storey = 0;
-    glm::dvec2 from{0}, to{0};  ///< centre line (m)
+    glm::dvec2 from{0}, to{0}; ///< centre line (m)
     double thickness = 0.15;
-    double z0 = 0, z1 = 3;      ///< bottom and top heights (absolute, m)
+    double z0 = 0, z1 = 3; ///< bottom and top heights (absolute, m)
     std::vector<OpeningSpec> openings;
 };
 
@@ -76,15 +76,15 @@ struct WallSpec {
 struct StairSpec {
     std::string name;
     int fromStorey = 0, toStorey = 1;
-    Dir dir = Dir::PosX;        ///< the way up
-    double start = 0;           ///< coordinate along `dir`'s axis of the first riser (m)
-    double across0 = 0, across1 = 1;  ///< extent on the other axis (m)
-    double baseZ = 0;           ///< floor height at the bottom
-    double riser = 0.16;        ///< 0.15–0.18 m
-    double tread = 0.28;        ///< 0.27–0.30 m
-    std::vector<int> flights;   ///< risers per flight; a flight's last riser steps onto a landing or the top floor
-    double landingLength = 1.2; ///< along `dir` (m)
-    int firstSurfaceId = 0;     ///< treads and landings take ids from here up
+    Dir dir = Dir::PosX;             ///< the way up
+    double start = 0;                ///< coordinate along `dir`'s axis of the first riser (m)
+    double across0 = 0, across1 = 1; ///< extent on the other axis (m)
+    double baseZ = 0;                ///< floor height at the bottom
+    double riser = 0.16;             ///< 0.15–0.18 m
+    double tread = 0.28;             ///< 0.27–0.30 m
+    std::vector<int> flights;        ///< risers per flight; a flight's last riser steps onto a landing or the top floor
+    double landingLength = 1.2;      ///< along `dir` (m)
+    int firstSurfaceId = 0;          ///< treads and landings take ids from here up
 };
 
 /// A straight ramp (a solid wedge) rising along `dir` from z0 to z1 over the rectangle.
@@ -95,13 +95,13 @@ struct RampSpec {
     Rect rect;
     Dir dir = Dir::PosX;
     double z0 = 0, z1 = 0.5;
-    double baseZ = 0;           ///< bottom of the wedge
+    double baseZ = 0; ///< bottom of the wedge
 };
 
 struct FurnitureSpec {
     std::string name;
-    std::string kind = "box";   ///< box (cabinet, shelf: solid) or table (top + four legs)
-    int surfaceId = 0;          ///< id of its top in the truth (kind furniture_top), 1 .. 999
+    std::string kind = "box"; ///< box (cabinet, shelf: solid) or table (top + four legs)
+    int surfaceId = 0;        ///< id of its top in the truth (kind furniture_top), 1 .. 999
     Rect rect;
     double baseZ = 0;
     double height = 0.75;
@@ -112,7 +112,7 @@ struct FurnitureSpec {
 struct ColumnSpec {
     std::string name;
     glm::dvec2 centre{0};
-    double radius = 0.2;        ///< round: radius; square: half the side
+    double radius = 0.2; ///< round: radius; square: half the side
     bool round = true;
     double z0 = 0, z1 = 3;
 };
@@ -124,41 +124,41 @@ struct BarrierSpec {
     Rect rect;
     double baseZ = 0;
     double height = 0.015;
-    int onSurface = 0;          ///< the walk surface it lies on
+    int onSurface = 0; ///< the walk surface it lies on
 };
 
 /// The simulated terrestrial laser scanner.
 struct ScannerSpec {
-    double azStepDeg = 0.3;     ///< horizontal angular step (deg), > 0
-    double elStepDeg = 0.3;     ///< vertical angular step (deg), > 0
-    double elMinDeg = -60;      ///< lowest elevation (deg); the tripod hides what is below
+    double azStepDeg = 0.3; ///< horizontal angular step (deg), > 0
+    double elStepDeg = 0.3; ///< vertical angular step (deg), > 0
+    double elMinDeg = -60;  ///< lowest elevation (deg); the tripod hides what is below
     double elMaxDeg = 90;
-    double minRange = 0.4;      ///< returns closer than this are dropped (m)
-    double maxRange = 60;       ///< and farther than this (m)
-    double noiseSigma = 0.003;  ///< Gaussian range noise (m)
+    double minRange = 0.4;     ///< returns closer than this are dropped (m)
+    double maxRange = 60;      ///< and farther than this (m)
+    double noiseSigma = 0.003; ///< Gaussian range noise (m)
 };
 
 struct StationSpec {
     std::string name;
-    glm::dvec3 position{0};     ///< scanner centre (m)
-    double yawDeg = 0;          ///< heading of the scanner frame (only changes the per-station files)
+    glm::dvec3 position{0}; ///< scanner centre (m)
+    double yawDeg = 0;      ///< heading of the scanner frame (only changes the per-station files)
 };
 
 /// What a walker needs along one way from start to goal.
 struct RouteNeeds {
-    std::string via;            ///< e.g. "door A, corridor, door B"
-    bool stairs = false;        ///< uses stairs
-    double minWidth = 10;       ///< narrowest opening on the way (m)
-    double maxStep = 0;         ///< highest step up or down that is not a stair riser (thresholds, cables) (m)
-    double maxSlopeDeg = 0;     ///< steepest ramp (deg)
+    std::string via;        ///< e.g. "door A, corridor, door B"
+    bool stairs = false;    ///< uses stairs
+    double minWidth = 10;   ///< narrowest opening on the way (m)
+    double maxStep = 0;     ///< highest step up or down that is not a stair riser (thresholds, cables) (m)
+    double maxSlopeDeg = 0; ///< steepest ramp (deg)
 };
 
 /// A start/goal pair with a known answer for an unimpaired adult, and the ways that exist.
 struct PairSpec {
     std::string name;
-    glm::dvec3 start{0}, goal{0};  ///< on walk surfaces (m)
-    bool reachable = true;         ///< for an unimpaired adult (any width ≥ 0.6 m, steps ≤ 0.2 m, stairs allowed)
-    std::string reason;            ///< why not, when not
+    glm::dvec3 start{0}, goal{0}; ///< on walk surfaces (m)
+    bool reachable = true;        ///< for an unimpaired adult (any width ≥ 0.6 m, steps ≤ 0.2 m, stairs allowed)
+    std::string reason;           ///< why not, when not
     std::vector<RouteNeeds> routes;
 };
 
@@ -180,16 +180,16 @@ struct SceneDescription {
 };
 
 /// Reads a scene file. Errors (BadInput) name the file and the field: "office.json: walls[2].thickness: ...".
-host::Result<SceneDescription> loadSceneFile(const std::filesystem::path& path);
+host::Result<SceneDescription> loadSceneFile(const std::filesystem::path &path);
 /// Parses scene JSON text; `source` names it in errors.
-host::Result<SceneDescription> parseSceneJson(const std::string& text, const std::string& source);
+host::Result<SceneDescription> parseSceneJson(const std::string &text, const std::string &source);
 /// The description as JSON text (what loadSceneFile reads back to the same description).
-std::string sceneToJson(const SceneDescription& scene);
+std::string sceneToJson(const SceneDescription &scene);
 
 /// Checks ranges and references (ids unique, risers 0.15–0.18 m are not enforced but must be > 0, rects ordered,
 /// stations not inside solids). `source` names the scene in errors.
-host::Status validateScene(const SceneDescription& scene, const std::string& source);
+host::Status validateScene(const SceneDescription &scene, const std::string &source);
 
-const char* dirName(Dir d);
+const char *dirName(Dir d);
 
 } // namespace scenes

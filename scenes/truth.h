@@ -31,27 +31,27 @@ struct TruthSurface {
     bool walkable = true; ///< false for furniture tops
     int storey = 0;
     std::vector<Patch> patches;
-    double area = 0;      ///< m²
+    double area = 0; ///< m²
     double zMin = 0, zMax = 0;
 };
 
 struct TruthBarrier {
     std::string name;
-    std::string kind;     ///< threshold, cable
+    std::string kind; ///< threshold, cable
     int objectId = 0;
     Rect rect;
     double baseZ = 0;
-    double height = 0;    ///< above the floor it lies on (m)
+    double height = 0; ///< above the floor it lies on (m)
     int onSurface = 0;
 };
 
 struct TruthDoor {
     std::string name;
-    std::string kind;     ///< door, passage, opening, window
+    std::string kind; ///< door, passage, opening, window
     std::string wall;
     glm::dvec3 centre{0}; ///< at floor level (sill level for windows)
     double width = 0;
-    double height = 0;    ///< clear height (m)
+    double height = 0; ///< clear height (m)
     double threshold = 0;
     std::vector<int> connects;
 };
@@ -59,7 +59,7 @@ struct TruthDoor {
 /// A solid obstacle as a vertical prism: convex footprint (counter-clockwise) between z0 and z1.
 struct Solid {
     std::string name;
-    SurfaceClass cls = SurfaceClass::Wall;  ///< Wall, Column, FurnitureSide (furniture), StairRiser (stairs)
+    SurfaceClass cls = SurfaceClass::Wall; ///< Wall, Column, FurnitureSide (furniture), StairRiser (stairs)
     int objectId = 0;
     std::vector<glm::dvec2> footprint;
     double z0 = 0, z1 = 0;
@@ -70,7 +70,7 @@ struct TruthStair {
     int fromStorey = 0, toStorey = 1;
     double riser = 0, tread = 0;
     int risers = 0;
-    std::vector<int> treadIds;    ///< bottom to top
+    std::vector<int> treadIds; ///< bottom to top
     std::vector<int> landingIds;
     double baseZ = 0, topZ = 0;
 };
@@ -86,9 +86,9 @@ struct SceneTruth {
     std::vector<PairSpec> pairs;
     std::vector<StationSpec> stations;
 
-    const TruthSurface* surface(int id) const;
+    const TruthSurface *surface(int id) const;
     /// The walk (or furniture-top) surface whose patch contains p in plan with its height within `tol` of p.z.
-    const TruthSurface* surfaceAt(glm::dvec3 p, double tol = 0.05) const;
+    const TruthSurface *surfaceAt(glm::dvec3 p, double tol = 0.05) const;
     /// Height of surface `id` at p (plan), if p lies on it or within `margin` metres of it.
     std::optional<double> heightAt(int id, glm::dvec2 p, double margin = 1e-9) const;
     /// Horizontal distance from p to the nearest wall (class Wall) whose height range contains p.z (m); openings
@@ -99,9 +99,9 @@ struct SceneTruth {
     double distanceToNearestObstacle(glm::dvec3 p, double stepHeight = 0.2, double bodyHeight = 1.8) const;
     /// The first solid that the segment a→b passes through, if any (`shrink` metres are spared at both ends; a
     /// segment that only grazes a face, less than `inset` metres deep, does not count).
-    const Solid* segmentHitsSolid(glm::dvec3 a, glm::dvec3 b, double shrink = 0.0, double inset = 1e-3) const;
+    const Solid *segmentHitsSolid(glm::dvec3 a, glm::dvec3 b, double shrink = 0.0, double inset = 1e-3) const;
     /// The solid that contains p, if any.
-    const Solid* solidContaining(glm::dvec3 p) const;
+    const Solid *solidContaining(glm::dvec3 p) const;
     /// The doors/passages narrower than `width` (m).
     std::vector<TruthDoor> narrowPassages(double width = 0.8) const;
     /// Sum of the walkable surfaces' areas (m²).
@@ -110,25 +110,25 @@ struct SceneTruth {
 
 /// What a walker can do, to judge a pair's reachability.
 struct AbilityLimits {
-    double maxStep = 0.2;        ///< highest threshold, cable or single step (m)
-    double minWidth = 0.6;       ///< narrowest opening (m)
+    double maxStep = 0.2;  ///< highest threshold, cable or single step (m)
+    double minWidth = 0.6; ///< narrowest opening (m)
     bool stairs = true;
     double maxSlopeDeg = 15;
 };
 
 struct Reachability {
     bool reachable = false;
-    std::string reason;          ///< why not, e.g. "needs stairs", "passage 0.70 m narrower than 0.80 m"
+    std::string reason; ///< why not, e.g. "needs stairs", "passage 0.70 m narrower than 0.80 m"
 };
 /// Whether the pair is reachable for `limits`, from its known routes.
-Reachability reachableFor(const PairSpec& pair, const AbilityLimits& limits);
+Reachability reachableFor(const PairSpec &pair, const AbilityLimits &limits);
 
 /// The truth as JSON (the sidecar's content) and back.
-nlohmann::json truthToJson(const SceneTruth& truth);
-host::Status writeTruthFile(const std::filesystem::path& path, const SceneTruth& truth);
-host::Result<SceneTruth> readTruthFile(const std::filesystem::path& path);
+nlohmann::json truthToJson(const SceneTruth &truth);
+host::Status writeTruthFile(const std::filesystem::path &path, const SceneTruth &truth);
+host::Result<SceneTruth> readTruthFile(const std::filesystem::path &path);
 
 /// "scan.ply" -> "scan.truth.json".
-std::filesystem::path truthPathFor(const std::filesystem::path& scanPath);
+std::filesystem::path truthPathFor(const std::filesystem::path &scanPath);
 
 } // namespace scenes

@@ -12,3 +12,7 @@ add_executable(walkscan
     walkscan/versions.cpp
 )
 target_link_libraries(walkscan PRIVATE walkscan::cli walkscan::scenes walkscan::host walkscan::warnings OpenVDB::openvdb Vulkan::Headers embree)
+
+# Benchmarks (programs, never timed tests).
+add_executable(bench_scene bench_scene.cpp)
+target_link_libraries(bench_scene PRIVATE walkscan::scenes walkscan::host walkscan::warnings)

@@ -17,26 +17,26 @@
 namespace host {
 
 struct PlyWriteOptions {
-    bool normals = true;        ///< nx ny nz (float) when the cloud has normals
-    bool intensity = true;      ///< intensity (float) when present
-    bool colour = true;         ///< red green blue (uchar) when present
-    bool labels = true;         ///< scalar_label (ushort), scalar_instance (int) when present
-    bool station = true;        ///< scalar_station (ushort) when present
+    bool normals = true;   ///< nx ny nz (float) when the cloud has normals
+    bool intensity = true; ///< intensity (float) when present
+    bool colour = true;    ///< red green blue (uchar) when present
+    bool labels = true;    ///< scalar_label (ushort), scalar_instance (int) when present
+    bool station = true;   ///< scalar_station (ushort) when present
     /// Force double coordinates even when the origin is zero (e.g. to keep one layout across files).
     bool forceDouble = false;
-    std::vector<std::string> comments;  ///< extra `comment` header lines (no newlines)
+    std::vector<std::string> comments; ///< extra `comment` header lines (no newlines)
 };
 
 /// The PLY property names the writer uses for ground truth, for readers that want to keep them.
-constexpr const char* PLY_LABEL_PROPERTY = "scalar_label";
-constexpr const char* PLY_INSTANCE_PROPERTY = "scalar_instance";
-constexpr const char* PLY_STATION_PROPERTY = "scalar_station";
+constexpr const char *PLY_LABEL_PROPERTY = "scalar_label";
+constexpr const char *PLY_INSTANCE_PROPERTY = "scalar_instance";
+constexpr const char *PLY_STATION_PROPERTY = "scalar_station";
 
 /// Writes `cloud` to `path`. Optional per-point arrays are written only when their size equals the point count;
 /// an array of another non-zero size is a programmer error reported as Error::runtime. Errors name the file.
-Status writePly(const std::filesystem::path& path, const PointCloud& cloud, const PlyWriteOptions& options = {});
+Status writePly(const std::filesystem::path &path, const PointCloud &cloud, const PlyWriteOptions &options = {});
 
 /// The whole PLY file as bytes (what writePly writes), for tests and in-memory use.
-Result<std::string> encodePly(const PointCloud& cloud, const PlyWriteOptions& options = {});
+Result<std::string> encodePly(const PointCloud &cloud, const PlyWriteOptions &options = {});
 
 } // namespace host

@@ -41,11 +41,11 @@ int cmdScene(std::span<const std::string> args) {
     if (!parsed->positional.empty() && parsed->positional[0] == "list") {
         if (json) {
             nlohmann::json j = nlohmann::json::array();
-            for (const auto& p : scenes::listPresets())
+            for (const auto &p : scenes::listPresets())
                 j.push_back({{"name", p.name}, {"summary", p.summary}, {"approx_points", p.approxPoints}});
             std::cout << j.dump(2) << "\n";
         } else {
-            for (const auto& p : scenes::listPresets()) {
+            for (const auto &p : scenes::listPresets()) {
                 char buf[256];
                 std::snprintf(buf, sizeof buf, "%-14s ~%9zu points  %s\n", p.name.c_str(), p.approxPoints,
                               p.summary.c_str());
@@ -56,8 +56,9 @@ int cmdScene(std::span<const std::string> args) {
     }
     const bool isMesh = parsed->has("mesh");
     if (isMesh == !parsed->positional.empty())
-        return fail("scene", host::Error::badInput(isMesh ? "give either a scene NAME or --mesh, not both"
-                                                          : "missing scene NAME (see 'walkscan scene list') or --mesh"));
+        return fail("scene",
+                    host::Error::badInput(isMesh ? "give either a scene NAME or --mesh, not both"
+                                                 : "missing scene NAME (see 'walkscan scene list') or --mesh"));
     if (!parsed->has("output")) return fail("scene", host::Error::badInput("missing -o scan.ply"));
     if (!isMesh && (parsed->has("y-up") || parsed->has("station")))
         return fail("scene", host::Error::badInput("--y-up and --station apply to --mesh only"));
@@ -95,7 +96,7 @@ int cmdScene(std::span<const std::string> args) {
     if (isMesh) {
         scenes::MeshSceneConfig mc;
         mc.yUp = parsed->has("y-up");
-        for (const auto& s : parsed->all("station")) {
+        for (const auto &s : parsed->all("station")) {
             auto p = host::parseVec3(s, "--station");
             if (!p) return fail("scene", p.error());
             mc.stations.push_back(*p);
@@ -114,7 +115,7 @@ int cmdScene(std::span<const std::string> args) {
         auto st = scenes::writeScan(out, *scan, *scene, parsed->getOr("stations-out", ""));
         if (!st) return fail("scene", st.error());
     }
-    const auto& s = scan->stats;
+    const auto &s = scan->stats;
     if (json) {
         nlohmann::json j{{"scene", scene->name},
                          {"output", out},
@@ -135,8 +136,8 @@ int cmdScene(std::span<const std::string> args) {
                       "walkscan scene: %s: %llu points from %zu stations (%llu rays, %.2f M rays/s, steps %.3f/%.3f "
                       "deg) -> %s\n",
                       scene->name.c_str(), (unsigned long long)s.points, scan->stations.size(),
-                      (unsigned long long)s.rays, s.seconds > 0 ? double(s.rays) / s.seconds / 1e6 : 0.0,
-                      s.azStepDeg, s.elStepDeg, out.c_str());
+                      (unsigned long long)s.rays, s.seconds > 0 ? double(s.rays) / s.seconds / 1e6 : 0.0, s.azStepDeg,
+                      s.elStepDeg, out.c_str());
         std::cout << buf;
     }
     return EXIT_OK;
