@@ -175,12 +175,16 @@ const Solid *SceneTruth::solidContaining(glm::dvec3 p) const {
     return nullptr;
 }
 
+bool SceneTruth::isFreeAt(glm::dvec3 p, double tol, double stepHeight, double bodyHeight) const {
+    const TruthSurface *s = surfaceAt(p, tol);
+    if (!s || !s->walkable) return false;
+    return distanceToNearestObstacle(p, stepHeight, bodyHeight) > 0;
+}
+
 std::vector<TruthDoor> SceneTruth::narrowPassages(double width) const {
     std::vector<TruthDoor> out;
     for (const auto &d : doors)
-        if ((d.kind == "door" || d.kind == "passage" || d.kind == "opening") && d.centre.z >= 0 - 1e9 &&
-            d.width < width)
-            out.push_back(d);
+        if ((d.kind == "door" || d.kind == "passage" || d.kind == "opening") && d.width < width) out.push_back(d);
     return out;
 }
 

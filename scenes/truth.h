@@ -102,6 +102,9 @@ struct SceneTruth {
     const Solid *segmentHitsSolid(glm::dvec3 a, glm::dvec3 b, double shrink = 0.0, double inset = 1e-3) const;
     /// The solid that contains p, if any.
     const Solid *solidContaining(glm::dvec3 p) const;
+    /// Free standing room at p: p lies on a walkable surface (within `tol` in height) and no solid occupies the
+    /// body's height range [p.z + stepHeight, p.z + bodyHeight] there (not under a table, not in a cabinet).
+    bool isFreeAt(glm::dvec3 p, double tol = 0.05, double stepHeight = 0.2, double bodyHeight = 1.8) const;
     /// The doors/passages narrower than `width` (m).
     std::vector<TruthDoor> narrowPassages(double width = 0.8) const;
     /// Sum of the walkable surfaces' areas (m²).

@@ -57,7 +57,10 @@ add_test(NAME cli.scene.office_small
             --stations-out ${SCENE_OUT}/office-small-stations --json)
 set_tests_properties(cli.scene.office_small PROPERTIES PASS_REGULAR_EXPRESSION "\"points\": [0-9]+")
 add_test(NAME cli.scene.points_noise_seed
-    COMMAND walkscan scene narrow -o ${SCENE_OUT}/narrow.ply --points 30000 --noise 0.005 --seed 3)
+    COMMAND walkscan scene narrow -o ${SCENE_OUT}/narrow.ply --points 30000 --noise 0.005 --seed 3
+            --write-scene ${SCENE_OUT}/narrow.json)
+add_test(NAME cli.scene.from_written_file COMMAND walkscan scene ${SCENE_OUT}/narrow.json -o ${SCENE_OUT}/narrow2.ply)
+set_tests_properties(cli.scene.from_written_file PROPERTIES DEPENDS cli.scene.points_noise_seed)
 add_test(NAME cli.scene.missing_file
     COMMAND ${EXPECT_EXIT} 2 "nonexistent.json" $<TARGET_FILE:walkscan> scene nonexistent.json -o ${SCENE_OUT}/x.ply)
 add_test(NAME cli.scene.malformed_file

@@ -93,6 +93,11 @@ TEST(Truth, QueriesAgreeWithTheLayout) {
     ASSERT_NE(tread, nullptr);
     EXPECT_EQ(tread->kind, "stair_tread");
     EXPECT_EQ(t.surfaceAt({4, 2, 0.5}), nullptr) << "half a metre above a floor is on no surface";
+    EXPECT_TRUE(t.isFreeAt({4, 2, 0}));
+    EXPECT_FALSE(t.isFreeAt({1.8, 1.0, 0})) << "under desk A";
+    EXPECT_FALSE(t.isFreeAt({6.3, 0.5, 0})) << "in cabinet A";
+    EXPECT_FALSE(t.isFreeAt({2.5, 9.0, 0})) << "in column C1";
+    EXPECT_TRUE(t.isFreeAt({20.1, 13, 0.16})) << "on the first tread";
     const auto *wall = t.segmentHitsSolid({3.5, 3.0, 1.5}, {3.5, 6.0, 1.5});
     ASSERT_NE(wall, nullptr) << "room A to corridor through W1 away from the door";
     EXPECT_EQ(t.segmentHitsSolid({3.0, 3.0, 1.0}, {3.0, 6.0, 1.0}), nullptr) << "through door A";

@@ -8,6 +8,8 @@
 #include <nlohmann/json.hpp>
 
 #include <cstdio>
+#include <filesystem>
+#include <fstream>
 #include <iostream>
 
 namespace cli {
@@ -30,6 +32,8 @@ int cmdScene(std::span<const std::string> args) {
          {"y-up", "", "the mesh is Y-up (converted to Z-up)"},
          {"station", "X,Y,Z", "a scanner station for --mesh (default: placed on its floors)", true},
          {"packet", "N", "rays per Embree call: 1, 8 or 16 (default 16)"},
+         {"no-intensity", "", "leave the intensity property out"},
+         {"write-scene", "FILE", "also write the scene description as JSON (a start for your own scenes)"},
          {"json", "", "print a summary as JSON on stdout"}},
         0,
         1};
@@ -91,6 +95,10 @@ int cmdScene(std::span<const std::string> args) {
         cfg.packetWidth = int(*n);
     }
 
+    cfg.intensity = !parsed->has("no-intensity");
+    if (isMesh && parsed->has("write-scene"))
+        return fail("scene", host::Error::badInput("--write-scene applies to scene names and files, not --mesh"));
+
     auto ctx = makeConsoleContext(json);
     host::Result<scenes::BuiltScene> scene = host::Error::runtime("unset");
     if (isMesh) {
@@ -105,6 +113,15 @@ int cmdScene(std::span<const std::string> args) {
         if (scene && cfg.targetPoints == 0) cfg.targetPoints = 2000000;
     } else {
         scene = scenes::loadScene(*ctx, parsed->positional[0]);
+        if (scene && parsed->has("write-scene")) {
+            const std::string &name = parsed->positional[0];
+            auto d = std::filesystem::exists(name) ? scenes::loadSceneFile(name) : scenes::presetDescription(name);
+            if (!d) return fail("scene", d.error());
+            const std::string path = *parsed->get("write-scene");
+            std::ofstream f(path, std::ios::trunc);
+            f << scenes::sceneToJson(*d);
+            if (!f) return fail("scene", host::Error::runtime(path + ": cannot write"));
+        }
     }
     if (!scene) return fail("scene", scene.error());
     auto scan = scenes::scanScene(*ctx, cfg, *scene);
