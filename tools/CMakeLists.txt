@@ -8,6 +8,7 @@ add_executable(walkscan
     walkscan/main.cpp
     walkscan/cmd_info.cpp
     walkscan/cmd_demo.cpp
+    walkscan/cmd_scene.cpp
     walkscan/versions.cpp
     walkscan/gpu_report.cpp
 )
@@ -16,3 +17,7 @@ target_link_libraries(walkscan PRIVATE walkscan::cli walkscan::gpu walkscan::hos
 # Benchmarks: programs in build/bin, each comparing against a baseline run in the same invocation.
 add_executable(bench_gpu bench_gpu.cpp)
 target_link_libraries(bench_gpu PRIVATE walkscan::cli walkscan::gpu walkscan::warnings)
+target_link_libraries(walkscan PRIVATE walkscan::cli walkscan::scenes walkscan::host walkscan::warnings OpenVDB::openvdb Vulkan::Headers embree)
+# Benchmarks (programs, never timed tests).
+add_executable(bench_scene bench_scene.cpp)
+target_link_libraries(bench_scene PRIVATE walkscan::scenes walkscan::host walkscan::warnings)
