@@ -40,13 +40,15 @@ double refineByFootVelocity(const std::vector<std::array<V, 4>>& pts, int side, 
     const long F = long(pts.size());
     const long e0 = long(std::lround(e.time / dt));
     const long win = std::max(2L, long(std::lround(cfg.refineWindow / dt)));
+    const bool ic = e.kind == GaitEventKind::InitialContact;
+    const double wHeel = 0.5;  // the foot centre, for both events (O'Connor et al.)
     auto vz = [&](long f) {
         f = std::clamp(f, 1L, F - 1);
-        const double z1 = 0.5 * (pts[size_t(f)][size_t(2 * side)].z + pts[size_t(f)][size_t(2 * side + 1)].z);
-        const double z0 = 0.5 * (pts[size_t(f - 1)][size_t(2 * side)].z + pts[size_t(f - 1)][size_t(2 * side + 1)].z);
-        return (z1 - z0) / dt;  // velocity at f − ½
+        auto z = [&](long g) {
+            return wHeel * pts[size_t(g)][size_t(2 * side)].z + (1 - wHeel) * pts[size_t(g)][size_t(2 * side + 1)].z;
+        };
+        return (z(f) - z(f - 1)) / dt;  // velocity at f − ½
     };
-    const bool ic = e.kind == GaitEventKind::InitialContact;
     const long lo = ic ? e0 : e0 - win, hi = ic ? e0 + win : e0 + win;
     long best = -1;
     double bestV = 0;
