@@ -470,7 +470,7 @@ Result<RetargetResult> retargetClip(Context& ctx, const RetargetConfig& cfg, con
     char msg[200];
     std::snprintf(msg, sizeof msg, "%s: retargeted %zu frames onto the DHM, joint-position RMS %.2f mm, max %.2f mm over %d points",
                   clip.name.c_str(), F, out.report.rmsError * 1000, out.report.maxError * 1000, out.report.pointsCompared);
-    ctx.info(msg);
+    ctx.debug(msg);
     out.landmarks = std::move(lm);
     return out;
 }

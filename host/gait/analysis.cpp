@@ -370,7 +370,7 @@ Result<GaitReference> analyseGait(Context& ctx, const GaitConfig& cfg, const Dhm
     char msg[200];
     std::snprintf(msg, sizeof msg, "%s: %zu steps, %zu cycles, stride %.3f m, cadence %.1f steps/min, speed %.3f m/s",
                   motion.name.c_str(), ref.steps.size(), ref.cycles.size(), ref.strideLength, ref.cadence, ref.speed);
-    ctx.info(msg);
+    ctx.debug(msg);
     return ref;
 }
 

@@ -14,6 +14,7 @@ namespace {
 const cli::CommandEntry COMMANDS[] = {
     {"info", "devices, limits and library versions", cli::cmdInfo},
     {"demo", "the main job on the built-in default scene", cli::cmdDemo},
+    {"subjects", "gait database subjects with speed, stride and cadence", cli::cmdSubjects},
 };
 
 void printUsage(std::ostream& os) {
