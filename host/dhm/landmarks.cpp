@@ -126,7 +126,11 @@ Result<ClipLandmarks> skeletonLandmarks(const Clip& clip) {
                                "; expected joints named like LeftUpLeg/LeftLeg/LeftFoot or UpperLeg_L/LowerLeg_L/Foot_L)");
 
     // Spine: the path from the pelvis to the head; the thorax is the lowest joint carrying both shoulders.
-    const int head = findPart(clip, NameSide::None, {"head"});
+    int head = findPart(clip, NameSide::None, {"head"});
+    if (head < 0) {  // no head joint: the neck's end site marks the head
+        const int neckJ = findPart(clip, NameSide::None, {"neck"});
+        if (neckJ >= 0) head = farthestChild(clip, neckJ, 0.02);
+    }
     const int shL = map[size_t(P::ShoulderL)], shR = map[size_t(P::ShoulderR)];
     if (head >= 0 && isAncestor(clip, pelvis, head)) {
         std::vector<int> path;
@@ -158,7 +162,7 @@ Result<ClipLandmarks> skeletonLandmarks(const Clip& clip) {
             map[size_t(P::Lumbar)] = lumbar;
             map[size_t(P::Thorax)] = thorax;
             map[size_t(P::Neck)] = neck;
-            const int tip = farthestChild(clip, head, 0.02);
+            const int tip = clip.joints[size_t(head)].isEndSite ? -1 : farthestChild(clip, head, 0.02);
             map[size_t(P::Head)] = tip >= 0 ? tip : head;
         }
     }

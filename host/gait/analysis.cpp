@@ -169,8 +169,9 @@ Result<GaitReference> analyseGait(Context& ctx, const GaitConfig& cfg, const Dhm
                     if (g < 0 || g >= long(F) || k == 0) continue;
                     if (sign * y[size_t(g)] > sign * y[f] || (k < 0 && sign * y[size_t(g)] == sign * y[f])) isExt = false;
                 }
-                // An extremum at the clip's edge may be cut off; require half the window inside the clip.
-                if (!isExt || long(f) - win / 2 < 0 || f + size_t(win / 2) >= F) continue;
+                // An extremum at the clip's very edge may be cut off; require a quarter window on both sides.
+                const long edge = std::max(2, win / 4);
+                if (!isExt || long(f) - edge < 0 || f + size_t(edge) >= F) continue;
                 GaitEvent e;
                 e.foot = side == 0 ? Side::Left : Side::Right;
                 e.kind = kind == 0 ? GaitEventKind::InitialContact : GaitEventKind::ToeOff;

@@ -313,7 +313,12 @@ Result<C3dFile> parseC3d(const std::vector<uint8_t>& b, const std::string& src) 
 Result<C3dFile> readC3d(const std::filesystem::path& path) {
     std::ifstream in(path, std::ios::binary);
     if (!in) return Error::badInput(path.string() + ": cannot open the file");
-    std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    in.seekg(0, std::ios::end);
+    const std::streamoff size = in.tellg();
+    in.seekg(0, std::ios::beg);
+    std::vector<uint8_t> bytes(size > 0 ? size_t(size) : 0);
+    if (!bytes.empty() && !in.read(reinterpret_cast<char*>(bytes.data()), std::streamsize(bytes.size())))
+        return Error::badInput(path.string() + ": cannot read the file");
     auto r = parseC3d(bytes, path.string());
     if (r.ok()) r->clip.name = path.stem().string();
     return r;

@@ -1,0 +1,110 @@
+// Retargeting clips onto the DHM: a clip made from known DHM angles comes back; real clips within 1 cm; bad skeletons.
+#include "dhm/retarget.h"
+#include "gait/database.h"
+#include "gait/export.h"
+#include "io/bvh_reader.h"
+#include "io/bvh_writer.h"
+
+#include "test_data.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <sstream>
+
+namespace {
+
+// The built-in gait renamed into a CMU-style skeleton (LeftUpLeg, LeftLeg, ...) and written as a centimetre BVH:
+// a foreign clip whose true DHM angles are known.
+host::Clip cmuStyleClip(const host::DhmMotion& m) {
+    host::Clip c = host::dhmMotionToClip(m);
+    const std::map<std::string, std::string> names = {
+        {"pelvis", "Hips"}, {"lumbar", "Spine"}, {"thorax", "Spine1"}, {"neck", "Neck"}, {"neck_End", "Head"},
+        {"shoulder_l", "LeftArm"}, {"elbow_l", "LeftForeArm"}, {"wrist_l", "LeftHand"}, {"shoulder_r", "RightArm"},
+        {"elbow_r", "RightForeArm"}, {"wrist_r", "RightHand"}, {"hip_l", "LeftUpLeg"}, {"knee_l", "LeftLeg"},
+        {"ankle_l", "LeftFoot"}, {"toe_l", "LeftToeBase"}, {"hip_r", "RightUpLeg"}, {"knee_r", "RightLeg"},
+        {"ankle_r", "RightFoot"}, {"toe_r", "RightToeBase"}};
+    for (auto& j : c.joints) {
+        auto it = names.find(j.name);
+        if (it != names.end()) {
+            j.name = it->second;
+            if (j.name == "Head") j.isEndSite = true;
+        }
+    }
+    return c;
+}
+
+} // namespace
+
+TEST(Retarget, RecoversKnownJointAnglesFromAForeignSkeleton) {
+    host::DefaultGaitConfig cfg;
+    cfg.cycles = 2;
+    const host::DhmMotion truth = host::defaultGaitMotion(cfg);
+    std::ostringstream bvh;
+    host::BvhWriteConfig wc;
+    wc.unitScale = 0.01;  // centimetres, Y up: the reader has to convert both
+    ASSERT_TRUE(host::writeBvh(bvh, cmuStyleClip(truth), wc).ok());
+    host::BvhReadConfig rc;
+    rc.dropCalibrationFrame = false;
+    auto clip = host::parseBvh(bvh.str(), "cmu_style.bvh", rc);
+    ASSERT_TRUE(clip.ok()) << clip.error().message;
+    host::Context ctx;
+    auto r = host::retargetClip(ctx, {}, *clip);
+    ASSERT_TRUE(r.ok()) << r.error().message;
+    // The DHM rebuilt from the clip reproduces its joints to well under a millimetre (text precision 1e-6 cm).
+    EXPECT_LT(r->report.rmsError, 1e-4);
+    // The sagittal leg angles come back: knee is a hinge in both, so exact; hip and ankle to within 1° (the
+    // retargeting rebuilds the neutral foot from the clip's lowest foot positions, not from the truth's offsets).
+    double kneeErr = 0, hipErr = 0;
+    for (size_t f = 0; f < truth.frames.size(); ++f) {
+        kneeErr = std::max(kneeErr, std::abs(r->motion.frames[f][size_t(host::DhmDof::KneeLFlexion)] -
+                                             truth.frames[f][size_t(host::DhmDof::KneeLFlexion)]));
+        hipErr = std::max(hipErr, std::abs(r->motion.frames[f][size_t(host::DhmDof::HipRFlexion)] -
+                                           truth.frames[f][size_t(host::DhmDof::HipRFlexion)]));
+    }
+    EXPECT_LT(glm::degrees(kneeErr), 0.01);
+    EXPECT_LT(glm::degrees(hipErr), 1.0);
+}
+
+TEST(Retarget, SkeletonWithoutLegsIsABadInputNamingTheFile) {
+    const std::string text =
+        "HIERARCHY\nROOT Hips\n{\n\tOFFSET 0 0 0\n\tCHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation "
+        "Yrotation\n\tJOINT Spine\n\t{\n\t\tOFFSET 0 20 0\n\t\tCHANNELS 3 Zrotation Xrotation Yrotation\n\t\tJOINT "
+        "Head\n\t\t{\n\t\t\tOFFSET 0 60 0\n\t\t\tCHANNELS 3 Zrotation Xrotation Yrotation\n\t\t\tEnd Site\n\t\t\t{\n"
+        "\t\t\t\tOFFSET 0 20 0\n\t\t\t}\n\t\t}\n\t}\n}\nMOTION\nFrames: 2\nFrame Time: 0.033\n"
+        "0 90 0 0 0 0 0 0 0 0 0 0\n0 90 1 0 0 0 0 0 0 0 0 0\n";
+    auto clip = host::parseBvh(text, "torso.bvh");
+    ASSERT_TRUE(clip.ok()) << clip.error().message;
+    host::Context ctx;
+    auto r = host::retargetClip(ctx, {}, *clip);
+    ASSERT_FALSE(r.ok());
+    EXPECT_EQ(r.error().code, host::ErrorCode::BadInput);
+    EXPECT_NE(r.error().message.find("torso.bvh"), std::string::npos);
+    EXPECT_NE(r.error().message.find("no recognisable legs"), std::string::npos) << r.error().message;
+}
+
+class RetargetData : public ::testing::TestWithParam<const char*> {};
+
+// Acceptance: ≤ 1 cm RMS joint-position error over all compared joints (legs, spine, neck, head, arms).
+TEST_P(RetargetData, JointPositionErrorIsBelowOneCentimetre) {
+    const auto path = testsupport::dataFile(std::string("mocap/") + GetParam());
+    WS_REQUIRE_DATA(path);
+    auto clip = host::readBvh(path);
+    ASSERT_TRUE(clip.ok()) << clip.error().message;
+    host::Context ctx;
+    auto r = host::retargetClip(ctx, {}, *clip);
+    ASSERT_TRUE(r.ok()) << r.error().message;
+    EXPECT_LT(r->report.rmsError, 0.01) << GetParam();
+    EXPECT_GE(r->report.pointsCompared, 19) << "legs, trunk, head and arms are all compared";
+    // The legs are exact up to text precision: hips, knees and ankles are placed, not fitted.
+    for (auto p : {host::DhmPoint::HipL, host::DhmPoint::KneeL, host::DhmPoint::AnkleL, host::DhmPoint::ToeR})
+        EXPECT_LT(r->report.rmsPerPoint[size_t(p)], 0.004) << host::dhmPointInfo(p).name;
+    // Segment lengths come from the clip: a standing height between 1.4 and 2.0 m.
+    EXPECT_GT(r->motion.body.height, 1.4);
+    EXPECT_LT(r->motion.body.height, 2.0);
+}
+
+INSTANTIATE_TEST_SUITE_P(Clips, RetargetData,
+                         ::testing::Values("cmu/07_01.bvh", "cmu/35_01.bvh", "bandai/dataset-2_walk_normal_001.bvh",
+                                           "bandai/dataset-2_walk_elderly_001.bvh", "bandai/dataset-2_walk_active_001.bvh",
+                                           "bandai/dataset-1_walk_old_001.bvh"));

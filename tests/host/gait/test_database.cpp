@@ -1,0 +1,134 @@
+// Gait database (manifest, plain folder), export (BVH round trip, CSV) and the bad-input paths.
+#include "gait/database.h"
+#include "gait/export.h"
+#include "io/bvh_reader.h"
+
+#include "test_data.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+
+namespace fs = std::filesystem;
+
+namespace {
+void writeText(const fs::path& p, const std::string& s) { std::ofstream(p, std::ios::binary) << s; }
+} // namespace
+
+TEST(MotionExport, BvhWriteThenReadGivesTheSameMotion) {
+    host::DefaultGaitConfig cfg;
+    cfg.cycles = 2;
+    const host::DhmMotion m = host::defaultGaitMotion(cfg);
+    const fs::path dir = testsupport::scratchDir("gait-export");
+    ASSERT_TRUE(host::writeMotionBvh(dir / "motion.bvh", m).ok());
+    host::BvhReadConfig rc;
+    rc.dropCalibrationFrame = false;
+    auto clip = host::readBvh(dir / "motion.bvh", rc);
+    ASSERT_TRUE(clip.ok()) << clip.error().message;
+    EXPECT_NEAR(clip->unitScale, 1.0, 1e-12) << "written in metres, read back as metres";
+    auto back = host::dhmMotionFromClip(*clip);
+    ASSERT_TRUE(back.ok()) << back.error().message;
+    ASSERT_EQ(back->frames.size(), m.frames.size());
+    // Acceptance: the same motion within 1e-4 (radians for angles, metres for positions and joint centres).
+    double maxDof = 0, maxPos = 0;
+    for (size_t f = 0; f < m.frames.size(); ++f) {
+        for (int d = 0; d < host::DHM_DOFS; ++d)
+            maxDof = std::max(maxDof, std::abs(std::remainder(back->frames[f][size_t(d)] - m.frames[f][size_t(d)], 2 * M_PI)));
+        const auto a = host::dhmForwardKinematics(m.body, m.frames[f]);
+        const auto b = host::dhmForwardKinematics(back->body, back->frames[f]);
+        for (int p = 0; p < host::DHM_POINTS; ++p) {
+            if (p == int(host::DhmPoint::HeelL) || p == int(host::DhmPoint::HeelR)) continue;  // not in BVH
+            maxPos = std::max(maxPos, glm::length(a.position[size_t(p)] - b.position[size_t(p)]));
+        }
+    }
+    EXPECT_LT(maxDof, 1e-4);
+    EXPECT_LT(maxPos, 1e-4);
+}
+
+TEST(MotionExport, JointAngleCsvHasOneColumnPerDofAndDegrees) {
+    host::Context ctx;
+    auto g = host::defaultReferenceGait(ctx);
+    ASSERT_TRUE(g.ok());
+    const fs::path dir = testsupport::scratchDir("gait-csv");
+    ASSERT_TRUE(host::writeJointAnglesCsv(dir / "angles.csv", g->motion, &*g).ok());
+    std::ifstream in(dir / "angles.csv");
+    std::string header, row;
+    std::getline(in, header);
+    EXPECT_EQ(std::count(header.begin(), header.end(), ','), 2 + 3 + 41 - 1) << header;
+    EXPECT_NE(header.find("knee_l_flexion_deg"), std::string::npos);
+    EXPECT_NE(header.find("pelvis_x_m"), std::string::npos);
+    size_t rows = 0;
+    while (std::getline(in, row)) ++rows;
+    EXPECT_EQ(rows, g->motion.frames.size());
+}
+
+TEST(GaitDatabase, PlainFolderMakesOneSubjectPerClip) {
+    const fs::path dir = testsupport::scratchDir("gait-db-plain");
+    host::DefaultGaitConfig cfg;
+    cfg.cycles = 3;
+    ASSERT_TRUE(host::writeMotionBvh(dir / "walker_a.bvh", host::defaultGaitMotion(cfg)).ok());
+    cfg.cadence = 90;
+    fs::create_directories(dir / "slow");
+    ASSERT_TRUE(host::writeMotionBvh(dir / "slow" / "walker_b.bvh", host::defaultGaitMotion(cfg)).ok());
+    auto db = host::openGaitDatabase(dir);
+    ASSERT_TRUE(db.ok()) << db.error().message;
+    ASSERT_EQ(db->subjects.size(), 2u);
+    ASSERT_NE(db->find("walker_a"), nullptr);
+    ASSERT_NE(db->find("walker_b"), nullptr);
+    host::Context ctx;
+    auto a = host::analyseSubject(ctx, *db->find("walker_a"));
+    auto b = host::analyseSubject(ctx, *db->find("walker_b"));
+    ASSERT_TRUE(a.ok()) << a.error().message;
+    ASSERT_TRUE(b.ok()) << b.error().message;
+    EXPECT_NEAR(a->gait.cadence, 110.0, 1.0);
+    EXPECT_NEAR(b->gait.cadence, 90.0, 1.0);
+    EXPECT_LT(b->gait.speed, a->gait.speed) << "same strides at a lower cadence are slower";
+}
+
+TEST(GaitDatabase, BadManifestsAreErrorsNamingTheEntry) {
+    const fs::path dir = testsupport::scratchDir("gait-db-bad");
+    ASSERT_TRUE(host::writeMotionBvh(dir / "a.bvh", host::defaultGaitMotion()).ok());
+    struct Case {
+        std::string json, expect;
+    };
+    const std::vector<Case> cases = {
+        {"{ not json", "not valid JSON"},
+        {R"({"subjects": [{"file": "a.bvh"}]})", "subjects[0]"},
+        {R"({"subjects": [{"id": "x", "file": "missing.bvh"}]})", "does not exist"},
+        {R"({"subjects": [{"id": "x", "file": "a.bvh", "height_m": -1}]})", "height_m"},
+        {R"({"subjects": [{"id": "x", "file": "a.bvh"}, {"id": "x", "file": "a.bvh"}]})", "twice"},
+        {R"({"subjects": []})", "no subjects"},
+    };
+    for (const auto& c : cases) {
+        writeText(dir / "m.json", c.json);
+        auto db = host::openGaitDatabase(dir, dir / "m.json");
+        ASSERT_FALSE(db.ok()) << c.json;
+        EXPECT_EQ(db.error().code, host::ErrorCode::BadInput);
+        EXPECT_NE(db.error().message.find("m.json"), std::string::npos) << db.error().message;
+        EXPECT_NE(db.error().message.find(c.expect), std::string::npos) << db.error().message;
+    }
+    EXPECT_FALSE(host::openGaitDatabase(dir / "nope").ok());
+    const fs::path empty = testsupport::scratchDir("gait-db-empty");
+    EXPECT_FALSE(host::openGaitDatabase(empty).ok());
+}
+
+TEST(GaitDatabaseData, TheMocapManifestDescribesEveryClip) {
+    const fs::path mocap = testsupport::dataFile("mocap");
+    WS_REQUIRE_DATA(mocap / "cmu/07_01.bvh");
+    const fs::path manifest = fs::path(WALKSCAN_TEST_SOURCE_DIR) / "data/mocap_manifest.json";
+    auto db = host::openGaitDatabase(mocap, manifest);
+    ASSERT_TRUE(db.ok()) << db.error().message;
+    EXPECT_EQ(db->subjects.size(), 22u) << "20 Bandai clips and 2 CMU clips";
+    size_t styled = 0;
+    for (const auto& s : db->subjects) {
+        EXPECT_FALSE(s.source.empty()) << s.id;
+        EXPECT_FALSE(s.licence.empty()) << s.id;
+        if (!s.style.empty()) ++styled;
+    }
+    EXPECT_EQ(styled, db->subjects.size());
+    const auto* e = db->find("bandai_d2_elderly_001");
+    ASSERT_NE(e, nullptr);
+    EXPECT_EQ(e->style, "elderly");
+    EXPECT_EQ(e->licence, "CC BY-NC 4.0");
+}
