@@ -34,12 +34,19 @@ add_test(NAME cli.version COMMAND walkscan --version)
 add_test(NAME cli.unknown_command COMMAND walkscan frobnicate)
 set_tests_properties(cli.unknown_command PROPERTIES WILL_FAIL TRUE)
 
-# Digital human, motion clips and gait (readers, DHM, retargeting, analysis, database, export).
-walkscan_add_test(test_host_motion_io SOURCES host/io/test_bvh.cpp host/io/test_c3d.cpp LIBS walkscan::host LABELS data)
-walkscan_add_test(test_host_dhm SOURCES host/dhm/test_dhm.cpp host/dhm/test_retarget.cpp LIBS walkscan::host LABELS data)
-walkscan_add_test(test_host_gait SOURCES host/gait/test_gait.cpp host/gait/test_database.cpp LIBS walkscan::host LABELS data)
-target_compile_definitions(test_host_gait PRIVATE WALKSCAN_TEST_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
-walkscan_add_test(test_cmd_subjects SOURCES tools/test_cmd_subjects.cpp LIBS walkscan::host LABELS data)
-target_compile_definitions(test_cmd_subjects PRIVATE WALKSCAN_TEST_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
-                                                     WALKSCAN_BIN="$<TARGET_FILE:walkscan>")
-add_dependencies(test_cmd_subjects walkscan)
+# Digital human, motion clips and gait (readers, DHM, retargeting, analysis, database, export). The *_data tests read
+# ../shared/data and carry the label `data`.
+walkscan_add_test(test_host_motion_io SOURCES host/io/test_bvh.cpp host/io/test_c3d.cpp LIBS walkscan::host)
+walkscan_add_test(test_host_dhm SOURCES host/dhm/test_dhm.cpp host/dhm/test_retarget.cpp LIBS walkscan::host)
+walkscan_add_test(test_host_gait SOURCES host/gait/test_gait.cpp host/gait/test_database.cpp LIBS walkscan::host)
+walkscan_add_test(test_host_motion_data
+    SOURCES host/io/test_motion_io_data.cpp host/dhm/test_retarget_data.cpp host/gait/test_gait_data.cpp
+    LIBS walkscan::host LABELS data)
+target_compile_definitions(test_host_motion_data PRIVATE WALKSCAN_TEST_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+walkscan_add_test(test_cmd_subjects SOURCES tools/test_cmd_subjects.cpp LIBS walkscan::host)
+walkscan_add_test(test_cmd_subjects_data SOURCES tools/test_cmd_subjects_data.cpp LIBS walkscan::host LABELS data)
+foreach(t test_cmd_subjects test_cmd_subjects_data)
+    target_compile_definitions(${t} PRIVATE WALKSCAN_TEST_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
+                                            WALKSCAN_BIN="$<TARGET_FILE:walkscan>")
+    add_dependencies(${t} walkscan)
+endforeach()

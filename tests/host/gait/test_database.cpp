@@ -112,23 +112,3 @@ TEST(GaitDatabase, BadManifestsAreErrorsNamingTheEntry) {
     const fs::path empty = testsupport::scratchDir("gait-db-empty");
     EXPECT_FALSE(host::openGaitDatabase(empty).ok());
 }
-
-TEST(GaitDatabaseData, TheMocapManifestDescribesEveryClip) {
-    const fs::path mocap = testsupport::dataFile("mocap");
-    WS_REQUIRE_DATA(mocap / "cmu/07_01.bvh");
-    const fs::path manifest = fs::path(WALKSCAN_TEST_SOURCE_DIR) / "data/mocap_manifest.json";
-    auto db = host::openGaitDatabase(mocap, manifest);
-    ASSERT_TRUE(db.ok()) << db.error().message;
-    EXPECT_EQ(db->subjects.size(), 22u) << "20 Bandai clips and 2 CMU clips";
-    size_t styled = 0;
-    for (const auto& s : db->subjects) {
-        EXPECT_FALSE(s.source.empty()) << s.id;
-        EXPECT_FALSE(s.licence.empty()) << s.id;
-        if (!s.style.empty()) ++styled;
-    }
-    EXPECT_EQ(styled, db->subjects.size());
-    const auto* e = db->find("bandai_d2_elderly_001");
-    ASSERT_NE(e, nullptr);
-    EXPECT_EQ(e->style, "elderly");
-    EXPECT_EQ(e->licence, "CC BY-NC 4.0");
-}

@@ -125,30 +125,3 @@ TEST(BvhWriter, WriteThenReadGivesTheSameLocalTransforms) {
         }
     }
 }
-
-TEST(BvhReaderData, ReadsTheCmuAndBandaiSkeletons) {
-    const auto cmu = testsupport::dataFile("mocap/cmu/07_01.bvh");
-    const auto bandai = testsupport::dataFile("mocap/bandai/dataset-2_walk_normal_001.bvh");
-    WS_REQUIRE_DATA(cmu);
-    WS_REQUIRE_DATA(bandai);
-    auto c = host::readBvh(cmu);
-    ASSERT_TRUE(c.ok()) << c.error().message;
-    EXPECT_EQ(c->droppedLeadingFrames, 1u) << "CMU clips start with a T-pose";
-    EXPECT_EQ(c->frameCount, 316u);
-    EXPECT_NEAR(1.0 / c->frameTime, 120.0, 0.1);
-    EXPECT_NEAR(c->unitScale, 0.0254 / 0.45, 1e-9) << "CMU units are inches/0.45";
-    auto b = host::readBvh(bandai);
-    ASSERT_TRUE(b.ok()) << b.error().message;
-    EXPECT_EQ(b->droppedLeadingFrames, 0u);
-    EXPECT_EQ(b->frameCount, 273u);
-    EXPECT_NEAR(1.0 / b->frameTime, 30.0, 0.01);
-    EXPECT_NEAR(b->unitScale, 0.01, 1e-12);
-    // Z up after conversion: the head joint (skull base) stands more than a metre above the feet.
-    std::vector<glm::dvec3> p;
-    std::vector<glm::dquat> r;
-    b->globalPose(100, p, r);
-    const int head = b->findJoint("Head"), foot = b->findJoint("Foot_L");
-    ASSERT_GE(head, 0);
-    ASSERT_GE(foot, 0);
-    EXPECT_GT(p[size_t(head)].z - p[size_t(foot)].z, 1.0);
-}

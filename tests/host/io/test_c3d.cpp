@@ -210,32 +210,3 @@ TEST(C3dReader, WrongParameterBlockIsAnErrorNamingTheFile) {
         EXPECT_NE(r.error().message.find(c.expect), std::string::npos) << r.error().message;
     }
 }
-
-TEST(C3dReaderData, ReadsTheGaitLabTrial) {
-    const auto path = testsupport::dataFile("gaitlab/biomechzoo/HC002D_straight.c3d");
-    WS_REQUIRE_DATA(path);
-    auto r = host::readC3d(path);
-    ASSERT_TRUE(r.ok()) << r.error().message;
-    const auto& c = r->clip;
-    EXPECT_EQ(r->processor, host::C3dProcessor::Intel);
-    EXPECT_NEAR(1.0 / c.frameTime, 100.0, 1e-6);
-    for (const char* m : {"LASI", "RASI", "SACR", "LKNE", "LANK", "LHEE", "LTOE"}) EXPECT_GE(c.findMarker(m), 0) << m;
-    for (const char* a : {"LHipAngles", "LKneeAngles", "LAnkleAngles", "LPelvisAngles"}) EXPECT_EQ(c.angleOutputs.count(a), 1u) << a;
-    ASSERT_TRUE(c.subject.height && c.subject.legLengthL);
-    EXPECT_GT(*c.subject.height, 1.2);
-    EXPECT_LT(*c.subject.height, 1.8);
-    EXPECT_EQ(c.events.size(), 4u) << "two foot strikes and two foot offs";
-    // The data README: for HC002D the left knee angle runs from about −5° to 54°.
-    double lo = 1e9, hi = -1e9;
-    for (const auto& v : c.angleOutputs.at("LKneeAngles"))
-        if (!std::isnan(v.x)) lo = std::min(lo, v.x), hi = std::max(hi, v.x);
-    EXPECT_NEAR(glm::degrees(lo), -5.0, 1.0);
-    EXPECT_NEAR(glm::degrees(hi), 54.0, 1.0);
-    // Markers are metres, +Z up: the heel stays within a few centimetres of the floor's level.
-    const int heel = c.findMarker("LHEE");
-    double zmin = 1e9;
-    for (size_t f = 0; f < c.frameCount; ++f)
-        if (!std::isnan(c.marker(f, size_t(heel)).z)) zmin = std::min(zmin, c.marker(f, size_t(heel)).z);
-    EXPECT_GT(zmin, -0.02);
-    EXPECT_LT(zmin, 0.06);
-}

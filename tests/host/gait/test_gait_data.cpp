@@ -1,0 +1,156 @@
+// Gait analysis and the database on the shared clips and gait-lab trials (label `data`).
+#include "dhm/retarget.h"
+#include "gait/database.h"
+#include "gait/gait.h"
+#include "io/bvh_reader.h"
+#include "io/c3d_reader.h"
+
+#include "test_data.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+host::Result<host::GaitReference> analyseFile(const std::filesystem::path& p) {
+    host::Context ctx;
+    auto clip = host::readClip(p);
+    if (!clip) return clip.error();
+    auto rt = host::retargetClip(ctx, {}, *clip);
+    if (!rt) return rt.error();
+    return host::analyseGait(ctx, {}, rt->motion, rt->landmarks.floorHeight);
+}
+
+// Steps alternate feet and each starts where the previous ended.
+void expectAlternatingWithoutGaps(const host::GaitReference& g, const std::string& what) {
+    ASSERT_GE(g.steps.size(), 2u) << what;
+    for (size_t i = 1; i < g.steps.size(); ++i) {
+        EXPECT_NE(g.steps[i].leading, g.steps[i - 1].leading) << what << " step " << i;
+        EXPECT_DOUBLE_EQ(g.steps[i].startTime, g.steps[i - 1].endTime) << what << " step " << i;
+    }
+}
+
+} // namespace
+
+class BandaiDataset2 : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(BandaiDataset2, SpeedMatchesPelvisTravelAndStepsAlternate) {
+    const auto path = testsupport::dataFile(std::string("mocap/bandai/dataset-2_walk_") + GetParam() + ".bvh");
+    WS_REQUIRE_DATA(path);
+    auto g = analyseFile(path);
+    ASSERT_TRUE(g.ok()) << g.error().message;
+    // Acceptance: speed from strides within 3 % of the pelvis's travel over the same steps.
+    EXPECT_NEAR(g->speed, g->pelvisSpeed, 0.03 * g->pelvisSpeed) << GetParam();
+    expectAlternatingWithoutGaps(*g, GetParam());
+    // A 10 m walk: at least four steps.
+    EXPECT_GE(g->steps.size(), 8u);
+}
+
+INSTANTIATE_TEST_SUITE_P(Clips, BandaiDataset2,
+                         ::testing::Values("active_001", "elderly_001", "elderly_002", "elderly_003", "exhausted_001",
+                                           "feminine_001", "feminine_002", "masculine_001", "masculine_002",
+                                           "normal_001", "normal_002", "normal_003", "normal_004", "youthful_001",
+                                           "youthful_002"));
+
+TEST(GaitAnalysisData, ElderlyClipsAreSlowerWithShorterStridesThanYouthful) {
+    double elderlySpeed = 0, elderlyStride = 0, youthSpeed = 1e9, youthStride = 1e9;
+    for (const char* f : {"elderly_001", "elderly_002", "elderly_003", "youthful_001", "youthful_002"}) {
+        const auto path = testsupport::dataFile(std::string("mocap/bandai/dataset-2_walk_") + f + ".bvh");
+        WS_REQUIRE_DATA(path);
+        auto g = analyseFile(path);
+        ASSERT_TRUE(g.ok()) << g.error().message;
+        if (std::string(f).rfind("elderly", 0) == 0) {
+            elderlySpeed = std::max(elderlySpeed, g->speed);
+            elderlyStride = std::max(elderlyStride, g->strideLength);
+        } else {
+            youthSpeed = std::min(youthSpeed, g->speed);
+            youthStride = std::min(youthStride, g->strideLength);
+        }
+    }
+    // Every elderly clip is slower and shorter-striding than every youthful one.
+    EXPECT_LT(elderlySpeed, youthSpeed);
+    EXPECT_LT(elderlyStride, youthStride);
+}
+
+TEST(GaitAnalysisData, CmuWalksAlternate) {
+    for (const char* f : {"mocap/cmu/07_01.bvh", "mocap/cmu/35_01.bvh"}) {
+        const auto path = testsupport::dataFile(f);
+        WS_REQUIRE_DATA(path);
+        auto g = analyseFile(path);
+        ASSERT_TRUE(g.ok()) << g.error().message;
+        expectAlternatingWithoutGaps(*g, f);
+        EXPECT_NEAR(g->speed, g->pelvisSpeed, 0.03 * g->pelvisSpeed) << f;
+    }
+}
+
+class GaitLabTrial : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(GaitLabTrial, ContactEventsMatchTheFileAndKneeRangeMatchesLKneeAngles) {
+    const auto path = testsupport::dataFile(std::string("gaitlab/biomechzoo/") + GetParam() + "_straight.c3d");
+    WS_REQUIRE_DATA(path);
+    auto file = host::readC3d(path);
+    ASSERT_TRUE(file.ok()) << file.error().message;
+    const host::Clip& clip = file->clip;
+    host::Context ctx;
+    auto rt = host::retargetClip(ctx, {}, clip);
+    ASSERT_TRUE(rt.ok()) << rt.error().message;
+    auto g = host::analyseGait(ctx, {}, rt->motion, rt->landmarks.floorHeight);
+    ASSERT_TRUE(g.ok()) << g.error().message;
+    expectAlternatingWithoutGaps(*g, GetParam());
+    // Acceptance: each of the file's own events inside the trial has a detected event of the same foot and kind
+    // within 3 frames. Events in the file's first or last 0.1 s cannot be seen whole and are left out.
+    int compared = 0;
+    for (const auto& e : clip.events) {
+        if (e.time < 0.1 || e.time > clip.duration() - 0.1) continue;
+        const bool left = e.context == "Left";
+        const bool contact = e.label == "Foot Strike";
+        double best = 1e9;
+        for (const auto& d : g->events)
+            if ((d.foot == host::Side::Left) == left && (d.kind == host::GaitEventKind::InitialContact) == contact)
+                best = std::min(best, std::abs(d.time - e.time));
+        EXPECT_LE(best / clip.frameTime, 3.0) << GetParam() << " " << e.context << " " << e.label << " at " << e.time;
+        ++compared;
+    }
+    if (!clip.events.empty()) {
+        EXPECT_GE(compared, 3) << "a trial with events has at least three inside it";
+    }
+    // Knee flexion range: the DHM's (from joint centres) against the file's LKneeAngles (Plug-in-Gait). Both
+    // measure the same knee, by different segment definitions; 5° allows for that difference.
+    const auto& ka = clip.angleOutputs.at("LKneeAngles");
+    double fileLo = 1e9, fileHi = -1e9, dhmLo = 1e9, dhmHi = -1e9;
+    for (size_t f = 0; f < clip.frameCount; ++f) {
+        if (std::isnan(ka[f].x)) continue;
+        fileLo = std::min(fileLo, ka[f].x), fileHi = std::max(fileHi, ka[f].x);
+        const double k = rt->motion.frames[f][size_t(host::DhmDof::KneeLFlexion)];
+        dhmLo = std::min(dhmLo, k), dhmHi = std::max(dhmHi, k);
+    }
+    EXPECT_NEAR(glm::degrees(dhmLo), glm::degrees(fileLo), 5.0) << GetParam();
+    EXPECT_NEAR(glm::degrees(dhmHi), glm::degrees(fileHi), 5.0) << GetParam();
+    EXPECT_NEAR(glm::degrees(dhmHi - dhmLo), glm::degrees(fileHi - fileLo), 5.0) << GetParam();
+}
+
+INSTANTIATE_TEST_SUITE_P(Trials, GaitLabTrial,
+                         ::testing::Values("HC002D", "HC032A", "HC038A", "HC040A", "HC044A", "HC055A"));
+
+TEST(GaitDatabaseData, TheMocapManifestDescribesEveryClip) {
+    const fs::path mocap = testsupport::dataFile("mocap");
+    WS_REQUIRE_DATA(mocap / "cmu/07_01.bvh");
+    const fs::path manifest = fs::path(WALKSCAN_TEST_SOURCE_DIR) / "data/mocap_manifest.json";
+    auto db = host::openGaitDatabase(mocap, manifest);
+    ASSERT_TRUE(db.ok()) << db.error().message;
+    EXPECT_EQ(db->subjects.size(), 22u) << "20 Bandai clips and 2 CMU clips";
+    size_t styled = 0;
+    for (const auto& s : db->subjects) {
+        EXPECT_FALSE(s.source.empty()) << s.id;
+        EXPECT_FALSE(s.licence.empty()) << s.id;
+        if (!s.style.empty()) ++styled;
+    }
+    EXPECT_EQ(styled, db->subjects.size());
+    const auto* e = db->find("bandai_d2_elderly_001");
+    ASSERT_NE(e, nullptr);
+    EXPECT_EQ(e->style, "elderly");
+    EXPECT_EQ(e->licence, "CC BY-NC 4.0");
+}
