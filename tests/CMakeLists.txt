@@ -118,3 +118,19 @@ add_test(NAME cli.scene.dungeon
     COMMAND walkscan scene --mesh ${WALKSCAN_DATA_DIR}/meshes/recast_dungeon.obj --y-up --points 100000
             -o ${SCENE_OUT}/dungeon.ply)
 set_tests_properties(cli.scene.dungeon PROPERTIES LABELS data)
+# Digital human, motion clips and gait (readers, DHM, retargeting, analysis, database, export). The *_data tests read
+# ../shared/data and carry the label `data`.
+walkscan_add_test(test_host_motion_io SOURCES host/io/test_bvh.cpp host/io/test_c3d.cpp LIBS walkscan::host)
+walkscan_add_test(test_host_dhm SOURCES host/dhm/test_dhm.cpp host/dhm/test_retarget.cpp LIBS walkscan::host)
+walkscan_add_test(test_host_gait SOURCES host/gait/test_gait.cpp host/gait/test_database.cpp LIBS walkscan::host)
+walkscan_add_test(test_host_motion_data
+    SOURCES host/io/test_motion_io_data.cpp host/dhm/test_retarget_data.cpp host/gait/test_gait_data.cpp
+    LIBS walkscan::host LABELS data)
+target_compile_definitions(test_host_motion_data PRIVATE WALKSCAN_TEST_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+walkscan_add_test(test_cmd_subjects SOURCES tools/test_cmd_subjects.cpp LIBS walkscan::host)
+walkscan_add_test(test_cmd_subjects_data SOURCES tools/test_cmd_subjects_data.cpp LIBS walkscan::host LABELS data)
+foreach(t test_cmd_subjects test_cmd_subjects_data)
+    target_compile_definitions(${t} PRIVATE WALKSCAN_TEST_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
+                                            WALKSCAN_BIN="$<TARGET_FILE:walkscan>")
+    add_dependencies(${t} walkscan)
+endforeach()

@@ -9,6 +9,7 @@ add_executable(walkscan
     walkscan/cmd_info.cpp
     walkscan/cmd_demo.cpp
     walkscan/cmd_scene.cpp
+    walkscan/cmd_subjects.cpp
     walkscan/versions.cpp
     walkscan/gpu_report.cpp
 )

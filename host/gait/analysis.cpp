@@ -40,13 +40,15 @@ double refineByFootVelocity(const std::vector<std::array<V, 4>>& pts, int side, 
     const long F = long(pts.size());
     const long e0 = long(std::lround(e.time / dt));
     const long win = std::max(2L, long(std::lround(cfg.refineWindow / dt)));
+    const bool ic = e.kind == GaitEventKind::InitialContact;
+    const double wHeel = 0.5;  // the foot centre, for both events (O'Connor et al.)
     auto vz = [&](long f) {
         f = std::clamp(f, 1L, F - 1);
-        const double z1 = 0.5 * (pts[size_t(f)][size_t(2 * side)].z + pts[size_t(f)][size_t(2 * side + 1)].z);
-        const double z0 = 0.5 * (pts[size_t(f - 1)][size_t(2 * side)].z + pts[size_t(f - 1)][size_t(2 * side + 1)].z);
-        return (z1 - z0) / dt;  // velocity at f − ½
+        auto z = [&](long g) {
+            return wHeel * pts[size_t(g)][size_t(2 * side)].z + (1 - wHeel) * pts[size_t(g)][size_t(2 * side + 1)].z;
+        };
+        return (z(f) - z(f - 1)) / dt;  // velocity at f − ½
     };
-    const bool ic = e.kind == GaitEventKind::InitialContact;
     const long lo = ic ? e0 : e0 - win, hi = ic ? e0 + win : e0 + win;
     long best = -1;
     double bestV = 0;
@@ -167,8 +169,9 @@ Result<GaitReference> analyseGait(Context& ctx, const GaitConfig& cfg, const Dhm
                     if (g < 0 || g >= long(F) || k == 0) continue;
                     if (sign * y[size_t(g)] > sign * y[f] || (k < 0 && sign * y[size_t(g)] == sign * y[f])) isExt = false;
                 }
-                // An extremum at the clip's edge may be cut off; require half the window inside the clip.
-                if (!isExt || long(f) - win / 2 < 0 || f + size_t(win / 2) >= F) continue;
+                // An extremum at the clip's very edge may be cut off; require a quarter window on both sides.
+                const long edge = std::max(2, win / 4);
+                if (!isExt || long(f) - edge < 0 || f + size_t(edge) >= F) continue;
                 GaitEvent e;
                 e.foot = side == 0 ? Side::Left : Side::Right;
                 e.kind = kind == 0 ? GaitEventKind::InitialContact : GaitEventKind::ToeOff;
@@ -368,7 +371,7 @@ Result<GaitReference> analyseGait(Context& ctx, const GaitConfig& cfg, const Dhm
     char msg[200];
     std::snprintf(msg, sizeof msg, "%s: %zu steps, %zu cycles, stride %.3f m, cadence %.1f steps/min, speed %.3f m/s",
                   motion.name.c_str(), ref.steps.size(), ref.cycles.size(), ref.strideLength, ref.cadence, ref.speed);
-    ctx.info(msg);
+    ctx.debug(msg);
     return ref;
 }
 

@@ -15,6 +15,7 @@ const cli::CommandEntry COMMANDS[] = {
     {"info", "devices, limits and library versions", cli::cmdInfo},
     {"demo", "the main job on the built-in default scene", cli::cmdDemo},
     {"scene", "simulated laser scans of built-in scenes and meshes, with truth", cli::cmdScene},
+    {"subjects", "gait database subjects with speed, stride and cadence", cli::cmdSubjects},
 };
 
 void printUsage(std::ostream& os) {
