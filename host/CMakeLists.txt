@@ -4,6 +4,7 @@ add_library(walkscan_host STATIC)
 add_library(walkscan::host ALIAS walkscan_host)
 
 include(core/sources.cmake)
+include(io/sources.cmake)
 
 target_include_directories(walkscan_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/generated)
 target_link_libraries(walkscan_host

@@ -1,0 +1,93 @@
+// LAS 1.2–1.4 reader, point data formats 0–10: X Y Z (scaled integers, scale and offset applied), intensity (scaled
+// to [0, 1]) and RGB where the format has it. LAZ (LASzip-compressed) files get a clear error.
+#include "io/read_util.h"
+#include "io/scan_reader.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+
+namespace host {
+
+namespace {
+constexpr size_t MIN_RECORD[11] = {20, 28, 26, 34, 57, 63, 30, 36, 38, 59, 67};
+constexpr int RGB_OFFSET[11] = {-1, -1, 20, 28, -1, 28, -1, 30, 30, -1, 30};
+const char* const LAZ_MESSAGE = "compressed LAS is not supported, decompress it first (e.g. laszip -i in.laz -o out.las)";
+} // namespace
+
+Result<RawScan> readLasRaw(const std::filesystem::path& path) {
+    const std::string file = path.string();
+    if (ioutil::lower(path.extension().string()) == ".laz") return Error::badInput(file + ": " + LAZ_MESSAGE);
+    auto bufR = ioutil::readFile(path);
+    if (!bufR) return bufR.error();
+    const auto& buf = *bufR;
+    if (buf.size() < 227) return Error::badInput(file + ": too short for a LAS header (" + std::to_string(buf.size()) + " bytes)");
+    if (std::memcmp(buf.data(), "LASF", 4) != 0) return Error::badInput(file + ": not a LAS file (no 'LASF' signature)");
+    const uint8_t major = buf[24], minor = buf[25];
+    if (major != 1 || minor > 4)
+        return Error::badInput(file + ": LAS version " + std::to_string(major) + "." + std::to_string(minor) +
+                               " is not supported (1.0–1.4 are)");
+    auto u16 = [&](size_t o) { return ioutil::loadScalar<uint16_t>(&buf[o], false); };
+    auto u32 = [&](size_t o) { return ioutil::loadScalar<uint32_t>(&buf[o], false); };
+    auto f64 = [&](size_t o) { return ioutil::loadScalar<double>(&buf[o], false); };
+    const size_t headerSize = u16(94);
+    const size_t dataOffset = u32(96);
+    const uint8_t formatByte = buf[104];
+    const size_t recordLength = u16(105);
+    uint64_t count = u32(107);
+    if (formatByte & 0xC0) return Error::badInput(file + ": " + LAZ_MESSAGE);
+    const unsigned format = formatByte;
+    if (format > 10) return Error::badInput(file + ": point data format " + std::to_string(format) + " is not supported (0–10 are)");
+    if (headerSize < 227 || headerSize > buf.size()) return Error::badInput(file + ": bad header size " + std::to_string(headerSize));
+    if (minor >= 4 && headerSize >= 375) {
+        const uint64_t count64 = ioutil::loadScalar<uint64_t>(&buf[247], false);
+        if (count64 != 0) count = count64;
+    }
+    if (recordLength < MIN_RECORD[format])
+        return Error::badInput(file + ": point record length " + std::to_string(recordLength) + " is shorter than format " +
+                               std::to_string(format) + "'s " + std::to_string(MIN_RECORD[format]) + " bytes");
+    if (dataOffset < headerSize || dataOffset > buf.size())
+        return Error::badInput(file + ": offset to point data " + std::to_string(dataOffset) + " lies outside the file");
+    const glm::dvec3 scale(f64(131), f64(139), f64(147));
+    const glm::dvec3 offset(f64(155), f64(163), f64(171));
+    for (int a = 0; a < 3; ++a)
+        if (!std::isfinite(scale[a]) || scale[a] == 0 || !std::isfinite(offset[a]))
+            return Error::badInput(file + ": bad scale or offset in the header");
+    const uint64_t avail = (buf.size() - dataOffset) / recordLength;
+    if (avail < count)
+        return Error::badInput(file + ": file ends after " + std::to_string(avail) + " of " + std::to_string(count) +
+                               " points (truncated, or a wrong point count in the header)");
+
+    RawScan out;
+    out.source = file;
+    const size_t n = static_cast<size_t>(count);
+    out.xyz.resize(n);
+    out.intensity.resize(n);
+    const int rgb = RGB_OFFSET[format];
+    std::vector<uint16_t> rgb16;
+    if (rgb >= 0) rgb16.resize(n * 3);
+    uint16_t maxChannel = 0;
+    for (size_t i = 0; i < n; ++i) {
+        const uint8_t* r = &buf[dataOffset + i * recordLength];
+        const int32_t x = ioutil::loadScalar<int32_t>(r, false), y = ioutil::loadScalar<int32_t>(r + 4, false),
+                      z = ioutil::loadScalar<int32_t>(r + 8, false);
+        out.xyz[i] = glm::dvec3(x, y, z) * scale + offset;
+        out.intensity[i] = static_cast<float>(ioutil::loadScalar<uint16_t>(r + 12, false)) / 65535.0f;
+        if (rgb >= 0)
+            for (int c = 0; c < 3; ++c) {
+                rgb16[i * 3 + size_t(c)] = ioutil::loadScalar<uint16_t>(r + rgb + 2 * c, false);
+                maxChannel = std::max(maxChannel, rgb16[i * 3 + size_t(c)]);
+            }
+    }
+    if (rgb >= 0) {
+        // The spec says 16-bit colour, but many writers store 0–255; scale only when values exceed 255.
+        const bool wide = maxChannel > 255;
+        out.colour.resize(n);
+        for (size_t i = 0; i < n; ++i)
+            for (int c = 0; c < 3; ++c)
+                out.colour[i][c] = static_cast<uint8_t>(wide ? rgb16[i * 3 + size_t(c)] >> 8 : rgb16[i * 3 + size_t(c)]);
+    }
+    return out;
+}
+
+} // namespace host

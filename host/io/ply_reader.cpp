@@ -1,0 +1,270 @@
+// PLY reader: ascii, binary_little_endian and binary_big_endian; float or double coordinates; intensity, colour,
+// label and instance properties kept, any other property skipped. Elements before "vertex" are skipped.
+#include "io/read_util.h"
+#include "io/scan_reader.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace host {
+
+namespace {
+
+using ioutil::Scalar;
+
+bool scalarFromName(std::string_view n, Scalar& s) {
+    static const std::pair<const char*, Scalar> NAMES[] = {
+        {"char", Scalar::I8},    {"int8", Scalar::I8},     {"uchar", Scalar::U8},   {"uint8", Scalar::U8},
+        {"short", Scalar::I16},  {"int16", Scalar::I16},   {"ushort", Scalar::U16}, {"uint16", Scalar::U16},
+        {"int", Scalar::I32},    {"int32", Scalar::I32},   {"uint", Scalar::U32},   {"uint32", Scalar::U32},
+        {"float", Scalar::F32},  {"float32", Scalar::F32}, {"double", Scalar::F64}, {"float64", Scalar::F64},
+        {"int64", Scalar::I64},  {"uint64", Scalar::U64}};
+    for (auto& [name, sc] : NAMES)
+        if (n == name) { s = sc; return true; }
+    return false;
+}
+
+enum class Role { None, X, Y, Z, Intensity, R, G, B, Label, LabelId };
+
+Role roleOf(const std::string& name) {
+    if (name == "x") return Role::X;
+    if (name == "y") return Role::Y;
+    if (name == "z") return Role::Z;
+    if (name == "intensity" || name == "scalar_intensity" || name == "reflectance") return Role::Intensity;
+    if (name == "red" || name == "r" || name == "diffuse_red") return Role::R;
+    if (name == "green" || name == "g" || name == "diffuse_green") return Role::G;
+    if (name == "blue" || name == "b" || name == "diffuse_blue") return Role::B;
+    if (name == "label" || name == "scalar_label" || name == "class") return Role::Label;
+    if (name == "label_id" || name == "instance" || name == "instance_id") return Role::LabelId;
+    return Role::None;
+}
+
+struct Property {
+    std::string name;
+    Scalar type = Scalar::F32;
+    bool isList = false;
+    Scalar countType = Scalar::U8;
+    Role role = Role::None;
+};
+
+struct Element {
+    std::string name;
+    size_t count = 0;
+    std::vector<Property> props;
+};
+
+uint8_t toColour(double v, Scalar type) {
+    if (type == Scalar::F32 || type == Scalar::F64) v *= 255.0;  // float colours are in [0, 1]
+    else if (type == Scalar::U16) v /= 257.0;
+    if (!(v >= 0)) v = 0;
+    if (v > 255) v = 255;
+    return static_cast<uint8_t>(std::lround(v));
+}
+
+} // namespace
+
+Result<RawScan> readPlyRaw(const std::filesystem::path& path) {
+    const std::string file = path.string();
+    auto bufR = ioutil::readFile(path);
+    if (!bufR) return bufR.error();
+    const auto& buf = *bufR;
+    if (buf.empty()) return Error::badInput(file + ": empty file");
+
+    size_t pos = 0;
+    std::string_view line;
+    size_t lineNo = 0;
+    if (!ioutil::nextLine(buf, pos, line) || line != "ply") return Error::badInput(file + ": not a PLY file (no 'ply' magic)");
+    ++lineNo;
+    enum class Format { Ascii, BinLE, BinBE } format = Format::Ascii;
+    bool haveFormat = false, haveEnd = false;
+    std::vector<Element> elements;
+    while (ioutil::nextLine(buf, pos, line)) {
+        ++lineNo;
+        auto f = ioutil::splitFields(line);
+        if (f.empty()) continue;
+        const std::string where = file + ": header line " + std::to_string(lineNo);
+        if (f[0] == "comment" || f[0] == "obj_info") continue;
+        if (f[0] == "end_header") { haveEnd = true; break; }
+        if (f[0] == "format") {
+            if (f.size() < 2) return Error::badInput(where + ": format line without a format");
+            if (f[1] == "ascii") format = Format::Ascii;
+            else if (f[1] == "binary_little_endian") format = Format::BinLE;
+            else if (f[1] == "binary_big_endian") format = Format::BinBE;
+            else return Error::badInput(where + ": unknown format '" + std::string(f[1]) + "'");
+            haveFormat = true;
+        } else if (f[0] == "element") {
+            if (f.size() != 3) return Error::badInput(where + ": element line needs a name and a count");
+            double n = 0;
+            if (!ioutil::parseNumber(f[2], n) || n < 0 || n != std::floor(n) || n > 1e12)
+                return Error::badInput(where + ": bad element count '" + std::string(f[2]) + "'");
+            elements.push_back({std::string(f[1]), static_cast<size_t>(n), {}});
+        } else if (f[0] == "property") {
+            if (elements.empty()) return Error::badInput(where + ": property before any element");
+            Property p;
+            if (f.size() >= 2 && f[1] == "list") {
+                if (f.size() != 5 || !scalarFromName(f[2], p.countType) || !scalarFromName(f[3], p.type))
+                    return Error::badInput(where + ": bad list property");
+                p.isList = true;
+                p.name = std::string(f[4]);
+            } else {
+                if (f.size() != 3 || !scalarFromName(f[1], p.type))
+                    return Error::badInput(where + ": bad property '" + std::string(line) + "'");
+                p.name = std::string(f[2]);
+            }
+            p.role = roleOf(ioutil::lower(p.name));
+            elements.back().props.push_back(p);
+        } else {
+            return Error::badInput(where + ": unknown header keyword '" + std::string(f[0]) + "'");
+        }
+    }
+    if (!haveEnd) return Error::badInput(file + ": header has no end_header (truncated?)");
+    if (!haveFormat) return Error::badInput(file + ": header has no format line");
+
+    size_t vertexIdx = elements.size();
+    for (size_t i = 0; i < elements.size(); ++i)
+        if (elements[i].name == "vertex") { vertexIdx = i; break; }
+    if (vertexIdx == elements.size()) return Error::badInput(file + ": no 'vertex' element");
+    const Element& vertex = elements[vertexIdx];
+    bool hasRole[10] = {};
+    for (const auto& p : vertex.props) {
+        if (p.isList && p.role != Role::None)
+            return Error::badInput(file + ": vertex property '" + p.name + "' is a list");
+        hasRole[static_cast<int>(p.role)] = true;
+    }
+    if (!hasRole[int(Role::X)] || !hasRole[int(Role::Y)] || !hasRole[int(Role::Z)])
+        return Error::badInput(file + ": vertex element lacks x, y or z");
+
+    RawScan out;
+    out.source = file;
+    const size_t n = vertex.count;
+    out.xyz.resize(n);
+    const bool keepI = hasRole[int(Role::Intensity)];
+    const bool keepC = hasRole[int(Role::R)] && hasRole[int(Role::G)] && hasRole[int(Role::B)];
+    const bool keepL = hasRole[int(Role::Label)];
+    const bool keepLI = hasRole[int(Role::LabelId)];
+    if (keepI) out.intensity.resize(n);
+    if (keepC) out.colour.resize(n);
+    if (keepL) out.label.resize(n);
+    if (keepLI) out.labelId.resize(n);
+
+    auto store = [&](size_t i, const Property& p, double v) {
+        switch (p.role) {
+        case Role::X: out.xyz[i].x = v; break;
+        case Role::Y: out.xyz[i].y = v; break;
+        case Role::Z: out.xyz[i].z = v; break;
+        case Role::Intensity: if (keepI) out.intensity[i] = static_cast<float>(v); break;
+        case Role::R: if (keepC) out.colour[i].r = toColour(v, p.type); break;
+        case Role::G: if (keepC) out.colour[i].g = toColour(v, p.type); break;
+        case Role::B: if (keepC) out.colour[i].b = toColour(v, p.type); break;
+        case Role::Label: if (keepL) out.label[i] = static_cast<uint16_t>(std::clamp(v, 0.0, 65535.0)); break;
+        case Role::LabelId: if (keepLI) out.labelId[i] = static_cast<int32_t>(std::clamp(v, -2147483648.0, 2147483647.0)); break;
+        case Role::None: break;
+        }
+    };
+
+    if (format == Format::Ascii) {
+        // Elements before the vertex element: one record per line.
+        size_t skip = 0;
+        for (size_t e = 0; e < vertexIdx; ++e) skip += elements[e].count;
+        for (size_t s = 0; s < skip; ++s) {
+            if (!ioutil::nextLine(buf, pos, line)) return Error::badInput(file + ": file ends inside element '" + elements[0].name + "'");
+            ++lineNo;
+        }
+        for (size_t i = 0; i < n; ++i) {
+            do {
+                if (!ioutil::nextLine(buf, pos, line))
+                    return Error::badInput(file + ": file ends after " + std::to_string(i) + " of " + std::to_string(n) +
+                                           " vertices (truncated, or a wrong header count)");
+                ++lineNo;
+            } while (line.find_first_not_of(" \t") == std::string_view::npos);
+            auto f = ioutil::splitFields(line);
+            size_t k = 0;
+            for (const auto& p : vertex.props) {
+                size_t items = 1;
+                if (p.isList) {
+                    double c = 0;
+                    if (k >= f.size() || !ioutil::parseNumber(f[k], c) || c < 0) goto bad;
+                    ++k;
+                    items = static_cast<size_t>(c);
+                    k += items;
+                    if (k > f.size()) goto bad;
+                    continue;
+                }
+                double v = 0;
+                if (k >= f.size() || !ioutil::parseNumber(f[k], v)) goto bad;
+                store(i, p, v);
+                k += items;
+            }
+            if (k != f.size()) goto bad;
+            continue;
+        bad:
+            return Error::badInput(file + ": line " + std::to_string(lineNo) + ": expected " +
+                                   std::to_string(vertex.props.size()) + " vertex values, got '" + std::string(line) + "'");
+        }
+        return out;
+    }
+
+    const bool be = format == Format::BinBE;
+    // Skip binary records of earlier elements, honouring list properties.
+    auto skipRecord = [&](const Element& el, size_t& p) -> bool {
+        for (const auto& pr : el.props) {
+            if (pr.isList) {
+                size_t cs = ioutil::scalarSize(pr.countType);
+                if (p + cs > buf.size()) return false;
+                double c = ioutil::loadAsDouble(&buf[p], pr.countType, be);
+                if (c < 0) return false;
+                p += cs + static_cast<size_t>(c) * ioutil::scalarSize(pr.type);
+            } else {
+                p += ioutil::scalarSize(pr.type);
+            }
+            if (p > buf.size()) return false;
+        }
+        return true;
+    };
+    for (size_t e = 0; e < vertexIdx; ++e)
+        for (size_t r = 0; r < elements[e].count; ++r)
+            if (!skipRecord(elements[e], pos))
+                return Error::badInput(file + ": file ends inside element '" + elements[e].name + "'");
+
+    bool fixed = true;
+    size_t stride = 0;
+    for (const auto& p : vertex.props) {
+        if (p.isList) fixed = false;
+        stride += ioutil::scalarSize(p.type);
+    }
+    if (fixed) {
+        const size_t avail = (buf.size() - pos) / (stride ? stride : 1);
+        if (avail < n)
+            return Error::badInput(file + ": file ends after " + std::to_string(avail) + " of " + std::to_string(n) +
+                                   " vertices (truncated, or a wrong header count)");
+        for (size_t i = 0; i < n; ++i) {
+            const uint8_t* rec = &buf[pos + i * stride];
+            size_t off = 0;
+            for (const auto& p : vertex.props) {
+                if (p.role != Role::None) store(i, p, ioutil::loadAsDouble(rec + off, p.type, be));
+                off += ioutil::scalarSize(p.type);
+            }
+        }
+        return out;
+    }
+    for (size_t i = 0; i < n; ++i) {
+        for (const auto& p : vertex.props) {
+            if (p.isList) {
+                Element one{"", 1, {p}};
+                if (!skipRecord(one, pos)) goto truncated;
+                continue;
+            }
+            const size_t s = ioutil::scalarSize(p.type);
+            if (pos + s > buf.size()) goto truncated;
+            store(i, p, ioutil::loadAsDouble(&buf[pos], p.type, be));
+            pos += s;
+        }
+        continue;
+    truncated:
+        return Error::badInput(file + ": file ends after " + std::to_string(i) + " of " + std::to_string(n) +
+                               " vertices (truncated, or a wrong header count)");
+    }
+    return out;
+}
+
+} // namespace host

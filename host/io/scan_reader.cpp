@@ -1,0 +1,159 @@
+// Format dispatch, transforms, the merge of several scans and the shift to a local origin.
+#include "io/scan_reader.h"
+
+#include "core/context.h"
+#include "io/read_util.h"
+
+#include <cmath>
+#include <limits>
+
+namespace host {
+
+size_t ReadReport::droppedTotal() const {
+    size_t n = 0;
+    for (const auto& [reason, count] : dropped) n += count;
+    return n;
+}
+
+void ReadReport::add(const ReadReport& other) {
+    pointsRead += other.pointsRead;
+    pointsKept += other.pointsKept;
+    for (const auto& [reason, count] : other.dropped) dropped[reason] += count;
+}
+
+Result<RawScan> readScanRaw(const std::filesystem::path& path) {
+    const std::string ext = ioutil::lower(path.extension().string());
+    if (ext == ".ply") return readPlyRaw(path);
+    if (ext == ".pcd") return readPcdRaw(path);
+    if (ext == ".xyz" || ext == ".pts" || ext == ".txt") return readXyzRaw(path);
+    if (ext == ".las" || ext == ".laz") return readLasRaw(path);
+    return Error::badInput(path.string() + ": unknown scan format '" + (ext.empty() ? std::string("(no extension)") : ext) +
+                           "'; walkscan reads .ply .pcd .xyz .pts .txt .las");
+}
+
+Result<glm::dmat4> readTransformFile(const std::filesystem::path& path) {
+    auto buf = ioutil::readFile(path);
+    if (!buf) return buf.error();
+    std::vector<double> v;
+    size_t pos = 0, lineNo = 0;
+    std::string_view line;
+    while (ioutil::nextLine(*buf, pos, line)) {
+        ++lineNo;
+        if (auto hash = line.find('#'); hash != std::string_view::npos) line = line.substr(0, hash);
+        for (auto f : ioutil::splitFields(line)) {
+            double x = 0;
+            if (!ioutil::parseNumber(f, x) || !std::isfinite(x))
+                return Error::badInput(path.string() + ": line " + std::to_string(lineNo) + ": bad number '" + std::string(f) + "'");
+            v.push_back(x);
+        }
+    }
+    if (v.size() != 16)
+        return Error::badInput(path.string() + ": a transform has 16 numbers (4×4, row-major), found " + std::to_string(v.size()));
+    if (v[12] != 0 || v[13] != 0 || v[14] != 0 || v[15] != 1)
+        return Error::badInput(path.string() + ": the last row of the transform must be 0 0 0 1");
+    glm::dmat4 m(1.0);
+    for (int r = 0; r < 4; ++r)
+        for (int c = 0; c < 4; ++c) m[c][r] = v[size_t(r * 4 + c)];  // glm is column-major
+    return m;
+}
+
+Result<PointCloud> shiftToLocal(const ReadScansConfig& cfg, std::vector<RawScan> scans,
+                                const std::vector<std::optional<glm::dvec3>>& stations, ReadReport* report) {
+    if (!(cfg.originRounding > 0) || !std::isfinite(cfg.originRounding))
+        return Error::badInput("origin rounding must be a positive number of metres");
+    ReadReport rep;
+    glm::dvec3 lo(std::numeric_limits<double>::infinity()), hi(-std::numeric_limits<double>::infinity());
+    bool allI = true, allC = true, allL = true, allLI = true;
+    std::string source;
+    for (const auto& s : scans) {
+        rep.pointsRead += s.xyz.size();
+        for (const auto& p : s.xyz)
+            if (std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z)) {
+                lo = glm::min(lo, p);
+                hi = glm::max(hi, p);
+            }
+        allI = allI && s.intensity.size() == s.xyz.size();
+        allC = allC && s.colour.size() == s.xyz.size();
+        allL = allL && s.label.size() == s.xyz.size();
+        allLI = allLI && s.labelId.size() == s.xyz.size();
+        source += (source.empty() ? "" : ", ") + s.source;
+    }
+    PointCloud out;
+    out.source = source;
+    if (std::isfinite(lo.x)) out.origin = glm::round((lo + hi) * 0.5 / cfg.originRounding) * cfg.originRounding;
+    const glm::dvec3 extent = std::isfinite(lo.x) ? hi - lo : glm::dvec3(0);
+    if (extent.x > 1e5 || extent.y > 1e5 || extent.z > 1e5)
+        return Error::badInput(source + ": the cloud spans more than 100 km (" + std::to_string(glm::max(extent.x, glm::max(extent.y, extent.z))) +
+                               " m); wrong units or a stray point?");
+    std::vector<uint16_t> stationOf(scans.size(), UINT16_MAX);
+    for (size_t s = 0; s < scans.size(); ++s)
+        if (s < stations.size() && stations[s]) {
+            stationOf[s] = static_cast<uint16_t>(out.scannerOrigins.size());
+            out.scannerOrigins.push_back(*stations[s]);
+        }
+    const bool anyStation = !out.scannerOrigins.empty();
+    size_t total = rep.pointsRead;
+    out.positions.reserve(total);
+    if (allI) out.intensity.reserve(total);
+    if (allC) out.colour.reserve(total);
+    if (allL) out.label.reserve(total);
+    if (allLI) out.labelId.reserve(total);
+    if (anyStation) out.station.reserve(total);
+    size_t nan = 0, inf = 0;
+    for (size_t s = 0; s < scans.size(); ++s) {
+        const RawScan& sc = scans[s];
+        for (size_t i = 0; i < sc.xyz.size(); ++i) {
+            const glm::dvec3& p = sc.xyz[i];
+            if (std::isnan(p.x) || std::isnan(p.y) || std::isnan(p.z)) { ++nan; continue; }
+            if (std::isinf(p.x) || std::isinf(p.y) || std::isinf(p.z)) { ++inf; continue; }
+            out.positions.emplace_back(glm::vec3(p - out.origin));
+            if (allI) out.intensity.push_back(sc.intensity[i]);
+            if (allC) out.colour.push_back(sc.colour[i]);
+            if (allL) out.label.push_back(sc.label[i]);
+            if (allLI) out.labelId.push_back(sc.labelId[i]);
+            if (anyStation) out.station.push_back(stationOf[s]);
+        }
+        scans[s] = RawScan{};  // release the doubles as we go
+    }
+    if (nan) rep.dropped["nan"] = nan;
+    if (inf) rep.dropped["inf"] = inf;
+    rep.pointsKept = out.positions.size();
+    if (report) report->add(rep);
+    return out;
+}
+
+Result<PointCloud> readScan(const std::filesystem::path& path, ReadReport* report) {
+    auto raw = readScanRaw(path);
+    if (!raw) return raw.error();
+    std::vector<std::optional<glm::dvec3>> stations{raw->viewpoint};
+    std::vector<RawScan> scans;
+    scans.push_back(std::move(raw).value());
+    return shiftToLocal(ReadScansConfig{}, std::move(scans), stations, report);
+}
+
+Result<PointCloud> readScans(Context& ctx, const ReadScansConfig& cfg, const std::vector<ScanInput>& inputs,
+                             ReadReport* report) {
+    ScopedTimer timer(ctx, "read");
+    if (inputs.empty()) return Error::badInput("no scan files given");
+    std::vector<RawScan> scans;
+    std::vector<std::optional<glm::dvec3>> stations;
+    for (size_t k = 0; k < inputs.size(); ++k) {
+        if (ctx.isCancelled()) return Error::cancelled();
+        const ScanInput& in = inputs[k];
+        auto raw = readScanRaw(in.path);
+        if (!raw) return raw.error();
+        std::optional<glm::dvec3> station = in.scannerOrigin ? in.scannerOrigin : raw->viewpoint;
+        if (in.transform) {
+            const glm::dmat4& m = *in.transform;
+            for (auto& p : raw->xyz) p = glm::dvec3(m * glm::dvec4(p, 1.0));
+            if (station) station = glm::dvec3(m * glm::dvec4(*station, 1.0));
+        }
+        ctx.info(in.path.string() + ": " + std::to_string(raw->xyz.size()) + " points");
+        stations.push_back(station);
+        scans.push_back(std::move(raw).value());
+        ctx.progress("read", double(k + 1) / double(inputs.size()));
+    }
+    return shiftToLocal(cfg, std::move(scans), stations, report);
+}
+
+} // namespace host

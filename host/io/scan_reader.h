@@ -1,0 +1,90 @@
+#pragma once
+// Scan readers: PLY, PCD, XYZ/PTS/TXT and LAS files into a host::PointCloud, and the merge of several scans.
+//
+// Coordinates are read in double precision, shifted to a local origin (recorded in PointCloud::origin, whole metres
+// near the cloud's centre) and only then stored as float, so a scan in a national grid (10^6 m) keeps the precision of
+// one at 0. Points with a NaN or infinite coordinate are dropped and counted in the ReadReport, never kept.
+//
+// Errors: a file that cannot be parsed (truncated, corrupt, wrong header counts, unknown extension, compressed LAS)
+// is Error::badInput naming the file and, where it helps, the line or the header field.
+
+#include "core/result.h"
+#include "io/point_cloud.h"
+
+#include <glm/mat4x4.hpp>
+
+#include <filesystem>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace host {
+
+class Context;
+
+/// What a read kept and what it dropped, summed over every file read.
+struct ReadReport {
+    size_t pointsRead = 0;                   ///< records in the files
+    size_t pointsKept = 0;                   ///< points in the returned cloud
+    std::map<std::string, size_t> dropped;   ///< reason ("nan", "inf") → count
+    size_t droppedTotal() const;
+    void add(const ReadReport& other);
+};
+
+/// One scan file, read in double precision, before the shift to a local origin. Formats fill what they have.
+struct RawScan {
+    std::vector<glm::dvec3> xyz;             ///< metres, file frame
+    std::vector<float> intensity;            ///< empty or one per point
+    std::vector<glm::u8vec3> colour;         ///< empty or one per point
+    std::vector<uint16_t> label;             ///< empty or one per point
+    std::vector<int32_t> labelId;            ///< empty or one per point
+    std::optional<glm::dvec3> viewpoint;     ///< scanner position in the file frame (PCD VIEWPOINT)
+    std::string source;                      ///< file name
+};
+
+/// Format readers. Each returns every record of the file (non-finite ones included; the shift drops them).
+Result<RawScan> readPlyRaw(const std::filesystem::path& path);
+Result<RawScan> readPcdRaw(const std::filesystem::path& path);
+Result<RawScan> readXyzRaw(const std::filesystem::path& path);  ///< .xyz, .pts, .txt
+Result<RawScan> readLasRaw(const std::filesystem::path& path);  ///< .las 1.2–1.4, point formats 0–10
+
+/// Chooses the reader by the (case-insensitive) extension: .ply .pcd .xyz .pts .txt .las (.laz: a clear error).
+Result<RawScan> readScanRaw(const std::filesystem::path& path);
+
+/// Decompresses LZF (as used by PCD binary_compressed) into exactly `outSize` bytes; errors on corrupt input.
+Result<std::vector<uint8_t>> lzfDecompress(const uint8_t* in, size_t inSize, size_t outSize);
+
+/// Reads one scan file and shifts it to a local origin. `report` (optional) receives the kept and dropped counts.
+Result<PointCloud> readScan(const std::filesystem::path& path, ReadReport* report = nullptr);
+
+/// A 4×4 rigid or affine transform from a text file: 16 numbers, row-major (the matrix that maps file coordinates to
+/// world coordinates, translation in the last column), separated by spaces, commas or newlines; '#' starts a comment.
+/// The last row must be 0 0 0 1.
+Result<glm::dmat4> readTransformFile(const std::filesystem::path& path);
+
+/// One scan to merge: the file, an optional transform into the common frame, and an optional scanner position
+/// (in the file's own frame, before the transform, like a PCD VIEWPOINT which it overrides).
+struct ScanInput {
+    std::filesystem::path path;
+    std::optional<glm::dmat4> transform;
+    std::optional<glm::dvec3> scannerOrigin;
+};
+
+struct ReadScansConfig {
+    /// The local origin is the centre of the merged bounding box rounded to this many metres (> 0). Rounding makes the
+    /// origin independent of small changes in the data, so clouds shifted by whole multiples of it give equal locals.
+    double originRounding = 1.0;
+};
+
+/// Reads and merges scans into one cloud (stage "read"). Each scan's transform is applied in double precision before
+/// the shift; each scan with a scanner position becomes a station (PointCloud::station per point).
+Result<PointCloud> readScans(Context& ctx, const ReadScansConfig& cfg, const std::vector<ScanInput>& scans,
+                             ReadReport* report = nullptr);
+
+/// Shifts raw scans (already in one frame) to a local origin, dropping non-finite points. Exposed for tests and for
+/// callers that build RawScans themselves. `stations[i]` is the scanner position of scans[i], if known.
+Result<PointCloud> shiftToLocal(const ReadScansConfig& cfg, std::vector<RawScan> scans,
+                                const std::vector<std::optional<glm::dvec3>>& stations, ReadReport* report);
+
+} // namespace host

@@ -1,0 +1,9 @@
+# host/io: scan readers (PLY, PCD, XYZ/PTS/TXT, LAS) and the merge of scans into one PointCloud.
+target_sources(walkscan_host PRIVATE
+    io/read_util.cpp
+    io/ply_reader.cpp
+    io/pcd_reader.cpp
+    io/xyz_reader.cpp
+    io/las_reader.cpp
+    io/scan_reader.cpp
+)

@@ -1,0 +1,73 @@
+// Plain-text point files (.xyz, .pts, .txt): one point per line, separated by spaces, tabs, commas or semicolons.
+// Columns: 3 = x y z; 4 = x y z intensity; 6 = x y z r g b; 7 = x y z intensity r g b (colour 0–255). Lines starting
+// with '#' or "//" are comments; a first line that is not numeric is a column header. In .pts files the first line is
+// the point count, and the count must match the lines that follow.
+#include "io/read_util.h"
+#include "io/scan_reader.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace host {
+
+Result<RawScan> readXyzRaw(const std::filesystem::path& path) {
+    const std::string file = path.string();
+    auto bufR = ioutil::readFile(path);
+    if (!bufR) return bufR.error();
+    const auto& buf = *bufR;
+    const bool isPts = ioutil::lower(path.extension().string()) == ".pts";
+
+    RawScan out;
+    out.source = file;
+    size_t pos = 0, lineNo = 0, columns = 0;
+    std::optional<size_t> declared;
+    bool sawData = false;
+    std::string_view line;
+    out.xyz.reserve(buf.size() / 24);
+    while (ioutil::nextLine(buf, pos, line)) {
+        ++lineNo;
+        auto f = ioutil::splitFields(line);
+        if (f.empty() || f[0][0] == '#' || f[0].rfind("//", 0) == 0) continue;
+        const std::string where = file + ": line " + std::to_string(lineNo);
+        if (isPts && !declared && !sawData) {
+            double c = 0;
+            if (f.size() != 1 || !ioutil::parseNumber(f[0], c) || c < 0 || c != std::floor(c))
+                return Error::badInput(where + ": a .pts file starts with its point count, got '" + std::string(line) + "'");
+            declared = static_cast<size_t>(c);
+            out.xyz.reserve(*declared);
+            continue;
+        }
+        double v[7];
+        bool numeric = f.size() <= 7;
+        for (size_t k = 0; numeric && k < f.size(); ++k) numeric = ioutil::parseNumber(f[k], v[k]);
+        if (!numeric) {
+            if (!sawData && lineNo == 1) continue;  // a column header such as "X Y Z"
+            return Error::badInput(where + ": not a row of numbers: '" + std::string(line.substr(0, 80)) + "'");
+        }
+        if (!sawData) {
+            columns = f.size();
+            if (columns != 3 && columns != 4 && columns != 6 && columns != 7)
+                return Error::badInput(where + ": " + std::to_string(columns) +
+                                       " columns; expected 3 (x y z), 4 (+ intensity), 6 (+ r g b) or 7 (+ intensity r g b)");
+            if (columns == 4 || columns == 7) out.intensity.reserve(out.xyz.capacity());
+            if (columns >= 6) out.colour.reserve(out.xyz.capacity());
+            sawData = true;
+        } else if (f.size() != columns) {
+            return Error::badInput(where + ": " + std::to_string(f.size()) + " columns where earlier lines have " +
+                                   std::to_string(columns));
+        }
+        out.xyz.emplace_back(v[0], v[1], v[2]);
+        if (columns == 4 || columns == 7) out.intensity.push_back(static_cast<float>(v[3]));
+        if (columns >= 6) {
+            const size_t c0 = columns == 7 ? 4 : 3;
+            auto ch = [&](double x) { return static_cast<uint8_t>(std::lround(std::clamp(std::isfinite(x) ? x : 0.0, 0.0, 255.0))); };
+            out.colour.emplace_back(ch(v[c0]), ch(v[c0 + 1]), ch(v[c0 + 2]));
+        }
+    }
+    if (declared && *declared != out.xyz.size())
+        return Error::badInput(file + ": the count line says " + std::to_string(*declared) + " points, the file has " +
+                               std::to_string(out.xyz.size()));
+    return out;
+}
+
+} // namespace host
