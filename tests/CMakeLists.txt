@@ -33,3 +33,6 @@ walkscan_add_test(test_cli SOURCES tools/test_cli.cpp LIBS walkscan::cli)
 add_test(NAME cli.version COMMAND walkscan --version)
 add_test(NAME cli.unknown_command COMMAND walkscan frobnicate)
 set_tests_properties(cli.unknown_command PROPERTIES WILL_FAIL TRUE)
+
+walkscan_add_test(test_host_io SOURCES host/io/test_scan_readers.cpp LIBS walkscan::host)
+walkscan_add_test(test_host_io_data SOURCES host/io/test_scan_readers_data.cpp LIBS walkscan::host LABELS data)
