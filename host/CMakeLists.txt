@@ -5,8 +5,11 @@ add_library(walkscan::host ALIAS walkscan_host)
 
 include(core/sources.cmake)
 include(io/sources.cmake)
+include(grid/sources.cmake)
+include(model/sources.cmake)
 
 target_include_directories(walkscan_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/generated)
 target_link_libraries(walkscan_host
     PUBLIC glm::glm nlohmann_json::nlohmann_json Threads::Threads TBB::tbb
+    PRIVATE OpenVDB::openvdb
     PRIVATE walkscan::warnings)

@@ -8,6 +8,7 @@ add_executable(walkscan
     walkscan/main.cpp
     walkscan/cmd_info.cpp
     walkscan/cmd_demo.cpp
+    walkscan/cmd_model.cpp
     walkscan/versions.cpp
 )
 target_link_libraries(walkscan PRIVATE walkscan::cli walkscan::host walkscan::warnings OpenVDB::openvdb Vulkan::Headers embree)

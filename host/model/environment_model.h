@@ -24,7 +24,8 @@ struct EnvironmentModel {
     double voxelSize = 0;                ///< metres
     glm::dvec3 gridOrigin{0.0};          ///< world position of the voxel grid's (0,0,0) corner (see design note)
     std::vector<glm::vec3> points;       ///< voxel centroids, local (metres)
-    std::vector<glm::vec3> normals;      ///< unit, oriented
+    std::vector<glm::ivec3> voxels;      ///< grid coordinate of each point's voxel (one point per occupied voxel)
+    std::vector<glm::vec3> normals;      ///< unit, oriented; (0,0,0) where too few neighbours define a plane
     std::vector<uint8_t> isWalk;         ///< 1 where the normal is within maxSlope of +Z
     std::vector<int32_t> surfaceId;      ///< index into surfaces, or -1
     std::vector<WalkSurface> surfaces;

@@ -14,6 +14,7 @@ namespace {
 const cli::CommandEntry COMMANDS[] = {
     {"info", "devices, limits and library versions", cli::cmdInfo},
     {"demo", "the main job on the built-in default scene", cli::cmdDemo},
+    {"model", "scans to an environment model (points, normals, walk surfaces)", cli::cmdModel},
 };
 
 void printUsage(std::ostream& os) {

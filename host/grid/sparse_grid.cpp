@@ -1,0 +1,202 @@
+// Stage "grid": voxel keys, a parallel sort that groups points by voxel (brick-major), the brick table, and the
+// OpenVDB tree built leaf by leaf from the bricks (no per-voxel tree insertions).
+#include "grid/vdb_grid.h"
+
+#include "core/context.h"
+
+#include <tbb/parallel_for.h>
+#include <tbb/parallel_sort.h>
+
+#include <cmath>
+#include <mutex>
+
+namespace host {
+
+namespace {
+
+constexpr int COORD_BITS = 21;                      // voxel coordinates in [-2^20, 2^20)
+constexpr int64_t COORD_LIMIT = int64_t(1) << (COORD_BITS - 1);
+constexpr int BRICK_BITS = COORD_BITS - BRICK_LOG2;  // 18 bits per brick coordinate
+
+// Brick-major key: brick x, y, z, then the slot inside the brick. Sorting by it groups voxels by brick.
+uint64_t voxelKey(glm::ivec3 v) {
+    const glm::ivec3 b = v >> BRICK_LOG2;
+    const glm::ivec3 l = v & (BRICK_DIM - 1);
+    const uint64_t off = uint64_t(1) << (BRICK_BITS - 1);
+    const uint64_t mask = (uint64_t(1) << BRICK_BITS) - 1;
+    return ((uint64_t(b.x) + off) & mask) << (2 * BRICK_BITS + 9) | ((uint64_t(b.y) + off) & mask) << (BRICK_BITS + 9) |
+           ((uint64_t(b.z) + off) & mask) << 9 | uint64_t(BrickTable::slotOf(l));
+}
+
+struct KeyIndex {
+    uint64_t key;
+    uint32_t index;
+    bool operator<(const KeyIndex& o) const { return key != o.key ? key < o.key : index < o.index; }
+};
+
+// The brick table and the OpenVDB tree from voxels already in brick-major order.
+Status buildBricksAndVdb(SparseGrid& g) {
+    BrickTable& bt = g.bricks;
+    for (size_t i = 0; i < g.voxels.size(); ++i) {
+        const glm::ivec3 b = g.voxels[i] >> BRICK_LOG2;
+        if (bt.origins.empty() || bt.origins.back() != b * BRICK_DIM) {
+            bt.index.emplace(BrickTable::packBrick(b), int32_t(bt.origins.size()));
+            bt.origins.push_back(b * BRICK_DIM);
+            bt.slots.resize(bt.slots.size() + BRICK_VOXELS, EMPTY_SLOT);
+        }
+        const glm::ivec3 l = g.voxels[i] & (BRICK_DIM - 1);
+        bt.slots[(bt.origins.size() - 1) * BRICK_VOXELS + size_t(BrickTable::slotOf(l))] = int32_t(i);
+    }
+    try {
+        ensureOpenVdb();
+        auto grid = openvdb::Int32Grid::create(EMPTY_SLOT);
+        auto& tree = grid->tree();
+        using Leaf = openvdb::Int32Tree::LeafNodeType;
+        static_assert(Leaf::DIM == BRICK_DIM, "bricks are OpenVDB leaf nodes");
+        for (size_t b = 0; b < bt.origins.size(); ++b) {
+            const glm::ivec3 o = bt.origins[b];
+            auto* leaf = new Leaf(openvdb::Coord(o.x, o.y, o.z), EMPTY_SLOT, false);
+            const int32_t* s = bt.brickSlots(int32_t(b));
+            for (int k = 0; k < BRICK_VOXELS; ++k)
+                if (s[k] != EMPTY_SLOT) leaf->setValueOn(openvdb::Index(k), s[k]);  // leaf offset = (x·8+y)·8+z too
+            tree.addLeaf(leaf);
+        }
+        const double h = g.voxelSize;
+        // Index space = walkscan voxel coordinates; OpenVDB puts voxel centres at integer coordinates, ours at +½.
+        auto xf = openvdb::math::Transform::createLinearTransform(h);
+        const glm::dvec3 t = g.gridOrigin - g.cloudOrigin + glm::dvec3(0.5 * h);
+        xf->postTranslate(openvdb::Vec3d(t.x, t.y, t.z));
+        grid->setTransform(xf);
+        grid->setName("voxel_index");
+        auto holder = std::make_shared<VdbGridHolder>();
+        holder->grid = grid;
+        g.vdb = holder;
+    } catch (const std::exception& e) {
+        return Error::runtime(std::string("OpenVDB: ") + e.what());
+    }
+    return Ok{};
+}
+
+} // namespace
+
+void ensureOpenVdb() {
+    static std::once_flag once;
+    std::call_once(once, [] { openvdb::initialize(); });
+}
+
+uint64_t BrickTable::packBrick(glm::ivec3 b) {
+    const uint64_t mask = (uint64_t(1) << 21) - 1;
+    return (uint64_t(uint32_t(b.x)) & mask) << 42 | (uint64_t(uint32_t(b.y)) & mask) << 21 | (uint64_t(uint32_t(b.z)) & mask);
+}
+
+int32_t BrickTable::findBrick(glm::ivec3 brickCoord) const {
+    auto it = index.find(packBrick(brickCoord));
+    return it == index.end() ? -1 : it->second;
+}
+
+int32_t BrickTable::voxelAt(glm::ivec3 v) const {
+    const int32_t b = findBrick(v >> BRICK_LOG2);
+    if (b < 0) return EMPTY_SLOT;
+    return brickSlots(b)[slotOf(v & (BRICK_DIM - 1))];
+}
+
+glm::ivec3 SparseGrid::voxelOf(const glm::vec3& p) const {
+    const glm::dvec3 q = (glm::dvec3(p) + cornerOffset()) / voxelSize;
+    return glm::ivec3(glm::floor(q));
+}
+
+Result<double> voxelSizeFor(const GridConfig& cfg) {
+    if (cfg.voxelSize != 0) {
+        if (!(cfg.voxelSize >= 0.001 && cfg.voxelSize <= 10))
+            return Error::badInput("--voxel " + std::to_string(cfg.voxelSize) + ": the voxel size must lie in [0.001, 10] m");
+        return cfg.voxelSize;
+    }
+    if (!(cfg.density > 0.01 && cfg.density <= 1e6))
+        return Error::badInput("--density " + std::to_string(cfg.density) + ": the density must lie in (0.01, 1e6] points/m²");
+    return 1.0 / std::sqrt(cfg.density);
+}
+
+Result<SparseGrid> buildSparseGrid(Context& ctx, const GridConfig& cfg, const PointCloud& cloud) {
+    ScopedTimer timer(ctx, "grid");
+    if (cloud.empty()) return Error::badInput((cloud.source.empty() ? std::string("the cloud") : cloud.source) + ": no points to grid");
+    if (cloud.size() >= size_t(INT32_MAX)) return Error::badInput("more than 2^31 points; split the scan");
+    auto h = voxelSizeFor(cfg);
+    if (!h) return h.error();
+    SparseGrid g;
+    g.voxelSize = *h;
+    g.cloudOrigin = cloud.origin;
+    g.gridOrigin = glm::floor(cloud.origin / g.voxelSize) * g.voxelSize;
+
+    // 1. A brick-major key per point.
+    const size_t n = cloud.size();
+    std::vector<KeyIndex> keys(n);
+    std::atomic<bool> outOfRange{false};
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 1 << 14), [&](const tbb::blocked_range<size_t>& r) {
+        for (size_t i = r.begin(); i < r.end(); ++i) {
+            const glm::dvec3 q = glm::floor((glm::dvec3(cloud.positions[i]) + g.cornerOffset()) / g.voxelSize);
+            if (q.x < -COORD_LIMIT || q.x >= COORD_LIMIT || q.y < -COORD_LIMIT || q.y >= COORD_LIMIT ||
+                q.z < -COORD_LIMIT || q.z >= COORD_LIMIT) {
+                outOfRange = true;
+                continue;
+            }
+            keys[i] = {voxelKey(glm::ivec3(q)), uint32_t(i)};
+        }
+    });
+    if (outOfRange)
+        return Error::badInput(cloud.source + ": the cloud reaches more than 2^20 voxels (" +
+                               std::to_string(std::ldexp(g.voxelSize, 20)) + " m) from its origin; use a larger --voxel");
+    ctx.progress("grid", 0.2);
+    if (ctx.isCancelled()) return Error::cancelled();
+
+    // 2. Group the points by voxel.
+    tbb::parallel_sort(keys.begin(), keys.end());
+    ctx.progress("grid", 0.7);
+    g.pointOrder.resize(n);
+    g.voxelStart.reserve(n / 4 + 1);
+    g.voxels.reserve(n / 4 + 1);
+    for (size_t i = 0; i < n; ++i) {
+        g.pointOrder[i] = keys[i].index;
+        if (i == 0 || keys[i].key != keys[i - 1].key) {
+            g.voxelStart.push_back(uint32_t(i));
+            g.voxels.push_back(g.voxelOf(cloud.positions[keys[i].index]));
+        }
+    }
+    g.voxelStart.push_back(uint32_t(n));
+    keys = {};
+
+    // 3. Bricks and the OpenVDB tree.
+    WS_TRY(buildBricksAndVdb(g));
+    ctx.progress("grid", 1.0);
+    ctx.debug("grid: " + std::to_string(g.voxels.size()) + " voxels in " + std::to_string(g.bricks.origins.size()) +
+              " bricks, voxel " + std::to_string(g.voxelSize) + " m");
+    return g;
+}
+
+Result<SparseGrid> gridFromVoxels(double voxelSize, glm::dvec3 gridOrigin, glm::dvec3 cloudOrigin,
+                                  const std::vector<glm::ivec3>& coords, std::vector<uint32_t>* order) {
+    if (!(voxelSize > 0)) return Error::badInput("voxel size must be positive");
+    std::vector<KeyIndex> keys(coords.size());
+    for (size_t i = 0; i < coords.size(); ++i) {
+        for (int a = 0; a < 3; ++a)
+            if (coords[i][a] < -COORD_LIMIT || coords[i][a] >= COORD_LIMIT)
+                return Error::badInput("voxel coordinate out of range");
+        keys[i] = {voxelKey(coords[i]), uint32_t(i)};
+    }
+    tbb::parallel_sort(keys.begin(), keys.end());
+    SparseGrid g;
+    g.voxelSize = voxelSize;
+    g.gridOrigin = gridOrigin;
+    g.cloudOrigin = cloudOrigin;
+    for (size_t i = 0; i < keys.size(); ++i) {
+        if (i > 0 && keys[i].key == keys[i - 1].key) return Error::badInput("the same voxel is listed twice");
+        g.voxels.push_back(coords[keys[i].index]);
+        g.voxelStart.push_back(uint32_t(i));
+        g.pointOrder.push_back(keys[i].index);
+        if (order) order->push_back(keys[i].index);
+    }
+    g.voxelStart.push_back(uint32_t(keys.size()));
+    WS_TRY(buildBricksAndVdb(g));
+    return g;
+}
+
+} // namespace host

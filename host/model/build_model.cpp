@@ -1,0 +1,74 @@
+// The environment-model pipeline as numbered steps, on the device the config chooses.
+#include "model/model_build.h"
+
+#include "core/context.h"
+
+namespace host {
+
+Result<Device> parseDevice(const std::string& text) {
+    if (text == "auto") return Device::Auto;
+    if (text == "cpu") return Device::Cpu;
+    if (text == "gpu") return Device::Gpu;
+    return Error::badInput("--device '" + text + "': expected auto, gpu or cpu");
+}
+
+const char* deviceName(Device d) {
+    switch (d) {
+    case Device::Auto: return "auto";
+    case Device::Cpu: return "cpu";
+    case Device::Gpu: return "gpu";
+    }
+    return "?";
+}
+
+Result<ModelBuild> buildEnvironmentModel(Context& ctx, const ModelConfig& cfg, const PointCloud& cloud) {
+    // 0. Device: the GPU kernels are not in this build yet, so auto means the CPU reference.
+    if (cfg.device == Device::Gpu)
+        return Error::runtime("--device gpu: this build has no GPU kernels for the model stages; use --device cpu or auto");
+    // Validate every parameter before the first long stage, so a typo fails in milliseconds.
+    auto h = voxelSizeFor(cfg.grid);
+    if (!h) return h.error();
+    const double rVox = normalRadiusVoxels(cfg.normals, *h);
+    if (!(rVox >= 1 && rVox <= 8))
+        return Error::badInput("--normal-radius " + std::to_string(rVox * *h) + " m is " + std::to_string(rVox) +
+                               " voxels of " + std::to_string(*h) + " m; it must lie in [1, 8] voxels");
+    if (!(cfg.classify.maxSlopeDeg > 0 && cfg.classify.maxSlopeDeg < 90))
+        return Error::badInput("--max-slope " + std::to_string(cfg.classify.maxSlopeDeg) + ": it must lie in (0, 90) degrees");
+
+    // 1. Grid.
+    auto grid = buildSparseGrid(ctx, cfg.grid, cloud);
+    if (!grid) return grid.error();
+    // 2. Down-sampling.
+    auto down = downsampleVoxels(ctx, cfg.downsample, *grid, cloud);
+    if (!down) return down.error();
+    // 3. Normals.
+    auto normals = estimateNormals(ctx, cfg.normals, *grid, *down, cloud.scannerOrigins);
+    if (!normals) return normals.error();
+    // 4. Classification.
+    auto walk = classifyWalk(ctx, cfg.classify, *normals);
+    if (!walk) return walk.error();
+    // 5. Walk surfaces.
+    auto surfaces = growWalkSurfaces(ctx, cfg.surfaces, *grid, down->centroids, *walk);
+    if (!surfaces) return surfaces.error();
+
+    ModelBuild out;
+    EnvironmentModel& m = out.model;
+    m.origin = cloud.origin;
+    m.voxelSize = grid->voxelSize;
+    m.gridOrigin = grid->gridOrigin;
+    m.points = std::move(down->centroids);
+    m.voxels = grid->voxels;
+    m.normals = std::move(normals).value();
+    m.isWalk = std::move(walk).value();
+    m.surfaceId = std::move(surfaces->surfaceId);
+    m.surfaces = std::move(surfaces->surfaces);
+    m.scannerOrigins = cloud.scannerOrigins;
+    m.maxSlopeDeg = cfg.classify.maxSlopeDeg;
+    m.normalRadius = rVox * grid->voxelSize;
+    m.device = "cpu";
+    out.droppedFragments = surfaces->droppedFragments;
+    out.grid = std::move(grid).value();
+    return out;
+}
+
+} // namespace host

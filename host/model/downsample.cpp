@@ -1,0 +1,40 @@
+// Stage "downsample": one centroid per occupied voxel (the mean of its points, summed in double).
+#include "model/model_build.h"
+
+#include "core/context.h"
+
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+
+namespace host {
+
+Result<Downsampled> downsampleVoxels(Context& ctx, const DownsampleConfig&, const SparseGrid& grid, const PointCloud& cloud) {
+    ScopedTimer timer(ctx, "downsample");
+    const size_t nv = grid.voxelCount();
+    Downsampled out;
+    out.centroids.assign(nv, glm::vec3(0.f));
+    out.station.assign(nv, NO_STATION);
+    out.pointCount.resize(nv);
+    const bool haveStations = cloud.station.size() == cloud.size();
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, nv, 4096), [&](const tbb::blocked_range<size_t>& r) {
+        for (size_t v = r.begin(); v < r.end(); ++v) {
+            glm::dvec3 sum(0.0);
+            uint16_t st = NO_STATION;
+            const uint32_t b = grid.voxelStart[v], e = grid.voxelStart[v + 1];
+            for (uint32_t k = b; k < e; ++k) {
+                const uint32_t i = grid.pointOrder[k];
+                sum += glm::dvec3(cloud.positions[i]);
+                if (haveStations) st = std::min(st, cloud.station[i]);
+            }
+            out.centroids[v] = glm::vec3(sum / double(e - b));
+            out.station[v] = st;
+            out.pointCount[v] = e - b;
+        }
+    });
+    if (ctx.isCancelled()) return Error::cancelled();
+    ctx.progress("downsample", 1.0);
+    return out;
+}
+
+} // namespace host

@@ -1,0 +1,124 @@
+#pragma once
+// The environment-model pipeline A1–A2 (one module header; one source file per stage):
+//
+//   PointCloud ──grid──▶ SparseGrid ──downsample──▶ voxel centroids ──normals──▶ oriented normals
+//              ──classify──▶ walk flags ──surfaces──▶ WalkSurfaces   = EnvironmentModel
+//
+// Each stage is a free function `stage(ctx, config, inputs...)` returning a value or an error, timed in the context
+// under its stage name. World units (metres, degrees) are converted to voxel units once, at the top of each stage.
+// The stages here are the CPU reference; the GPU kernels, where built, have the same signatures and results.
+
+#include "core/result.h"
+#include "grid/sparse_grid.h"
+#include "io/point_cloud.h"
+#include "model/environment_model.h"
+
+#include <string>
+#include <vector>
+
+namespace host {
+
+class Context;
+
+// ── down-sampling ────────────────────────────────────────────────────────────────────────────────────────────────
+struct DownsampleConfig {};  ///< nothing to set: one centroid per occupied voxel of the grid
+
+struct Downsampled {
+    std::vector<glm::vec3> centroids;   ///< one per grid voxel, same order; local metres (mean of its points)
+    std::vector<uint16_t> station;      ///< per voxel: the lowest station index of its points, or NO_STATION
+    std::vector<uint32_t> pointCount;   ///< per voxel: points averaged
+};
+constexpr uint16_t NO_STATION = UINT16_MAX;
+
+/// Stage "downsample". Errors: cancellation only (the grid already validated the cloud).
+Result<Downsampled> downsampleVoxels(Context& ctx, const DownsampleConfig& cfg, const SparseGrid& grid,
+                                     const PointCloud& cloud);
+
+// ── normals ──────────────────────────────────────────────────────────────────────────────────────────────────────
+struct NormalsConfig {
+    /// Neighbourhood radius (metres) for the PCA; 0 = 3 voxels. The neighbours are the voxels whose integer offset d
+    /// from the centre voxel has |d| ≤ radius / h (a sphere of voxels, the same set on CPU and GPU). Limits: [1, 8]
+    /// voxels after conversion.
+    double radius = 0;
+    /// Fewer occupied voxels than this in the neighbourhood leave the normal undefined (0, 0, 0). At least 3.
+    int minNeighbours = 3;
+    /// A neighbourhood whose middle PCA eigenvalue is below this fraction of the eigenvalue sum is a line (e.g. one
+    /// scan ring seen at a grazing angle), not a plane: its normal is left undefined. [0, 1/3).
+    double minSpread = 0.05;
+    /// Orientation without a scanner position: how far (metres) to look for the nearest surface on each side.
+    double freeSpaceReach = 10;
+};
+
+/// Stage "normals": unit normals from the PCA of neighbouring centroids (eigenvector of the smallest eigenvalue).
+/// Orientation: toward the voxel's scanner where its station is known (`scannerOrigins` are world positions, indexed
+/// by PointCloud::station); otherwise by the free-space rule: march along ±n from the voxel (from 2 voxels out, up to
+/// freeSpaceReach) to the first occupied voxel; a side that meets nothing counts as free distance 0 (outside the
+/// building), and n points to the side with the larger free distance; ties point n up (n.z ≥ 0). So a ground floor
+/// (nothing below, a ceiling above) points up, a top ceiling down, and a slab's floor side up and its ceiling side down.
+Result<std::vector<glm::vec3>> estimateNormals(Context& ctx, const NormalsConfig& cfg, const SparseGrid& grid,
+                                               const Downsampled& points, const std::vector<glm::dvec3>& scannerOrigins);
+
+/// The radius in voxels that a config gives for voxel size h (for tests and the GPU kernel).
+double normalRadiusVoxels(const NormalsConfig& cfg, double voxelSize);
+
+/// Integer voxel offsets d with |d|² ≤ r², r in voxels; the neighbourhood both paths use.
+std::vector<glm::ivec3> sphereOffsets(double radiusVoxels);
+
+// ── classification ───────────────────────────────────────────────────────────────────────────────────────────────
+struct ClassifyConfig {
+    double maxSlopeDeg = 20;  ///< ε: a point is a walk-surface point when its normal is within ε of +Z. (0, 90).
+};
+
+/// Stage "classify": 1 where the normal is defined and angle(n, +Z) < ε.
+Result<std::vector<uint8_t>> classifyWalk(Context& ctx, const ClassifyConfig& cfg, const std::vector<glm::vec3>& normals);
+
+// ── walk surfaces ────────────────────────────────────────────────────────────────────────────────────────────────
+struct SurfacesConfig {
+    /// Horizontal reach of the voxel adjacency (voxels, 1–4): walk voxels within this many voxels in x and y and one
+    /// voxel in z are neighbours. 2 bridges the one-voxel holes of sparse, grazing-angle floor sampling.
+    int reach = 2;
+    /// Height continuity (metres): neighbours join only when their centroids differ in z by at most this; 0 = one
+    /// voxel. Stair risers (≥ 0.1 m) are far above it, so each tread is its own surface.
+    double maxHeightStep = 0;
+    /// Surfaces smaller than this footprint (m²) are dropped as fragments (their points get surface id -1).
+    double minArea = 0.1;
+};
+
+struct SurfaceResult {
+    std::vector<int32_t> surfaceId;  ///< per point: index into surfaces, or -1
+    std::vector<WalkSurface> surfaces;  ///< sorted by area, largest first; id = index
+    size_t droppedFragments = 0;
+    size_t droppedPoints = 0;
+};
+
+/// Stage "surfaces": region growing of walk points over voxel adjacency with height continuity. Area is the number of
+/// occupied (x, y) voxel columns × h²; the height range and centroid are over the surface's points.
+Result<SurfaceResult> growWalkSurfaces(Context& ctx, const SurfacesConfig& cfg, const SparseGrid& grid,
+                                       const std::vector<glm::vec3>& points, const std::vector<uint8_t>& isWalk);
+
+// ── the whole pipeline ───────────────────────────────────────────────────────────────────────────────────────────
+enum class Device { Auto, Cpu, Gpu };
+Result<Device> parseDevice(const std::string& text);  ///< "auto" | "cpu" | "gpu"
+const char* deviceName(Device d);
+
+struct ModelConfig {
+    GridConfig grid;
+    DownsampleConfig downsample;
+    NormalsConfig normals;
+    ClassifyConfig classify;
+    SurfacesConfig surfaces;
+    /// Auto prefers the GPU where its kernels are built and a Vulkan device exists, else the CPU reference.
+    Device device = Device::Auto;
+};
+
+struct ModelBuild {
+    EnvironmentModel model;
+    SparseGrid grid;
+    size_t droppedFragments = 0;
+};
+
+/// Steps grid → downsample → normals → classify → surfaces on the chosen device. Errors: an empty cloud, bad config
+/// values (named), an unavailable device when one is demanded.
+Result<ModelBuild> buildEnvironmentModel(Context& ctx, const ModelConfig& cfg, const PointCloud& cloud);
+
+} // namespace host

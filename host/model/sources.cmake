@@ -1,0 +1,9 @@
+# host/model: the environment-model pipeline A1–A2 (CPU reference stages) and the model folder on disk.
+target_sources(walkscan_host PRIVATE
+    model/downsample.cpp
+    model/normals.cpp
+    model/classify.cpp
+    model/surfaces.cpp
+    model/build_model.cpp
+    model/model_io.cpp
+)

@@ -1,0 +1,140 @@
+// Stage "surfaces": union-find over walk voxels joined by voxel adjacency (reach in x/y, one voxel in z) and height
+// continuity, with the same brick-level neighbour lookup as the normals.
+#include "model/model_build.h"
+
+#include "core/context.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+namespace host {
+
+namespace {
+
+struct UnionFind {
+    std::vector<uint32_t> parent;
+    explicit UnionFind(size_t n) : parent(n) { std::iota(parent.begin(), parent.end(), 0u); }
+    uint32_t find(uint32_t x) {
+        while (parent[x] != x) x = parent[x] = parent[parent[x]];
+        return x;
+    }
+    void unite(uint32_t a, uint32_t b) {
+        a = find(a);
+        b = find(b);
+        if (a != b) parent[std::max(a, b)] = std::min(a, b);  // smallest index as root: deterministic
+    }
+};
+
+} // namespace
+
+Result<SurfaceResult> growWalkSurfaces(Context& ctx, const SurfacesConfig& cfg, const SparseGrid& grid,
+                                       const std::vector<glm::vec3>& points, const std::vector<uint8_t>& isWalk) {
+    ScopedTimer timer(ctx, "surfaces");
+    if (cfg.reach < 1 || cfg.reach > 4) return Error::badInput("surfaces: reach must lie in [1, 4] voxels");
+    if (!(cfg.minArea >= 0)) return Error::badInput("surfaces: the minimum area must be ≥ 0 m²");
+    if (!(cfg.maxHeightStep >= 0)) return Error::badInput("surfaces: the height step must be ≥ 0 m");
+    const double h = grid.voxelSize;
+    const float maxDz = float(cfg.maxHeightStep > 0 ? cfg.maxHeightStep : h);
+    const size_t nv = grid.voxelCount();
+    if (points.size() != nv || isWalk.size() != nv) return Error::runtime("surfaces: inputs do not match the grid");
+
+    // Half of the neighbourhood (offsets after 0 in x, y, z order) suffices for union-find.
+    std::vector<glm::ivec3> offsets;
+    for (int x = -cfg.reach; x <= cfg.reach; ++x)
+        for (int y = -cfg.reach; y <= cfg.reach; ++y)
+            for (int z = -1; z <= 1; ++z)
+                if (x > 0 || (x == 0 && (y > 0 || (y == 0 && z > 0)))) offsets.emplace_back(x, y, z);
+
+    UnionFind uf(nv);
+    const BrickTable& bt = grid.bricks;
+    constexpr int span = 3;  // reach ≤ 4 < 8: neighbours lie in the 3³ bricks around
+    const int32_t* near[27];
+    for (size_t b = 0; b < bt.origins.size(); ++b) {
+        const glm::ivec3 bc = bt.origins[b] >> BRICK_LOG2;
+        for (int x = 0; x < span; ++x)
+            for (int y = 0; y < span; ++y)
+                for (int z = 0; z < span; ++z) {
+                    const int32_t k = bt.findBrick(bc + glm::ivec3(x - 1, y - 1, z - 1));
+                    near[(x * span + y) * span + z] = k < 0 ? nullptr : bt.brickSlots(k);
+                }
+        const int32_t* own = bt.brickSlots(int32_t(b));
+        for (int s = 0; s < BRICK_VOXELS; ++s) {
+            const int32_t v = own[s];
+            if (v == EMPTY_SLOT || !isWalk[size_t(v)]) continue;
+            const glm::ivec3 l(s >> 6, (s >> 3) & 7, s & 7);
+            for (const auto& d : offsets) {
+                const glm::ivec3 q = l + d + BRICK_DIM;
+                const int32_t* slots = near[((q.x >> 3) * span + (q.y >> 3)) * span + (q.z >> 3)];
+                if (!slots) continue;
+                const int32_t u = slots[BrickTable::slotOf(q & 7)];
+                if (u == EMPTY_SLOT || !isWalk[size_t(u)]) continue;
+                if (std::abs(points[size_t(u)].z - points[size_t(v)].z) > maxDz) continue;
+                uf.unite(uint32_t(u), uint32_t(v));
+            }
+        }
+        if (ctx.isCancelled()) return Error::cancelled();
+    }
+
+    // Components: footprint columns, height range, centroid.
+    struct Acc {
+        std::vector<uint64_t> columns;
+        float zMin = 1e30f, zMax = -1e30f;
+        glm::dvec3 sum{0.0};
+        uint32_t count = 0;
+    };
+    std::vector<int32_t> compOf(nv, -1);
+    std::vector<Acc> comps;
+    std::vector<uint32_t> rootComp(nv, UINT32_MAX);
+    for (size_t v = 0; v < nv; ++v) {
+        if (!isWalk[v]) continue;
+        const uint32_t root = uf.find(uint32_t(v));
+        if (rootComp[root] == UINT32_MAX) {
+            rootComp[root] = uint32_t(comps.size());
+            comps.emplace_back();
+        }
+        Acc& a = comps[rootComp[root]];
+        compOf[v] = int32_t(rootComp[root]);
+        const glm::ivec3 c = grid.voxels[v];
+        a.columns.push_back(uint64_t(uint32_t(c.x)) << 32 | uint32_t(c.y));
+        a.zMin = std::min(a.zMin, points[v].z);
+        a.zMax = std::max(a.zMax, points[v].z);
+        a.sum += glm::dvec3(points[v]);
+        ++a.count;
+    }
+    SurfaceResult out;
+    std::vector<std::pair<double, uint32_t>> kept;  // (area, component)
+    for (uint32_t k = 0; k < comps.size(); ++k) {
+        auto& cols = comps[k].columns;
+        std::sort(cols.begin(), cols.end());
+        const size_t unique = size_t(std::unique(cols.begin(), cols.end()) - cols.begin());
+        const double area = double(unique) * h * h;
+        if (area < cfg.minArea) {
+            ++out.droppedFragments;
+            out.droppedPoints += comps[k].count;
+            continue;
+        }
+        kept.emplace_back(area, k);
+    }
+    std::sort(kept.begin(), kept.end(), [](auto& a, auto& b) { return a.first != b.first ? a.first > b.first : a.second < b.second; });
+    std::vector<int32_t> idOfComp(comps.size(), -1);
+    for (size_t i = 0; i < kept.size(); ++i) {
+        const Acc& a = comps[kept[i].second];
+        WalkSurface s;
+        s.id = int32_t(i);
+        s.area = kept[i].first;
+        s.zMin = a.zMin;
+        s.zMax = a.zMax;
+        s.pointCount = a.count;
+        s.centroid = glm::vec3(a.sum / double(a.count));
+        out.surfaces.push_back(s);
+        idOfComp[kept[i].second] = int32_t(i);
+    }
+    out.surfaceId.assign(nv, -1);
+    for (size_t v = 0; v < nv; ++v)
+        if (compOf[v] >= 0) out.surfaceId[v] = idOfComp[size_t(compOf[v])];
+    ctx.progress("surfaces", 1.0);
+    return out;
+}
+
+} // namespace host

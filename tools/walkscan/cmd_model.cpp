@@ -1,0 +1,164 @@
+// walkscan model: scans → environment model folder (points.ply, grid.vdb, model.json), with a per-stage timing table.
+#include "cli.h"
+#include "commands.h"
+#include "versions.h"
+
+#include "core/parse.h"
+#include "io/scan_reader.h"
+#include "model/model_build.h"
+#include "model/model_io.h"
+
+#include <iostream>
+
+namespace cli {
+
+namespace {
+
+// "SCAN=VALUE" → the scan it names (as given, or by file name) and the value.
+host::Result<std::pair<size_t, std::string>> scanAssignment(const std::string& opt, const std::string& text,
+                                                           const std::vector<std::string>& scans) {
+    const auto eq = text.rfind('=');
+    if (eq == std::string::npos || eq == 0 || eq + 1 == text.size())
+        return host::Error::badInput("--" + opt + " '" + text + "': expected SCAN=VALUE");
+    const std::string name = text.substr(0, eq);
+    for (size_t i = 0; i < scans.size(); ++i)
+        if (scans[i] == name || std::filesystem::path(scans[i]).filename() == name)
+            return std::pair{i, text.substr(eq + 1)};
+    return host::Error::badInput("--" + opt + " '" + text + "': '" + name + "' is not one of the scans given");
+}
+
+} // namespace
+
+int cmdModel(std::span<const std::string> args) {
+    static const CommandSpec SPEC{
+        "model",
+        "SCAN... -o MODEL [--voxel M | --density N] [--max-slope DEG] [--normal-radius M] [--device auto|gpu|cpu] "
+        "[--transform SCAN=FILE] [--origin SCAN=X,Y,Z] [--json]",
+        "Build the environment model (down-sampled points, oriented normals, walk surfaces) from laser scans.",
+        "Scans: .ply .pcd .xyz .pts .txt .las (LAS 1.2-1.4). Several scans are merged; each may get a 4x4 transform\n"
+        "(text file, row-major, into the common frame) and a scanner position (in the scan's own frame; a PCD\n"
+        "VIEWPOINT is used when none is given). MODEL is a folder: points.ply, grid.vdb, model.json.",
+        {{"output", "MODEL", "model folder to write (required)", false, 'o'},
+         {"voxel", "M", "voxel size in metres (default: from --density)"},
+         {"density", "N", "target density in points/m^2 (default 1000: voxel 1/sqrt(N) m)"},
+         {"max-slope", "DEG", "walk surfaces: normal within DEG of +Z (default 20)"},
+         {"normal-radius", "M", "PCA neighbourhood radius in metres (default 3 voxels)"},
+         {"device", "D", "auto, gpu or cpu (default auto)"},
+         {"transform", "SCAN=FILE", "4x4 transform file for a scan", true},
+         {"origin", "SCAN=X,Y,Z", "scanner position of a scan", true},
+         {"json", "", "print a JSON summary on stdout instead of the table"},
+         {"verbose", "", "more log lines on stderr"}},
+        1, SIZE_MAX};
+    int code = EXIT_OK;
+    auto parsed = parseOrExit(SPEC, args, code);
+    if (!parsed) return code;
+    const bool json = parsed->has("json");
+    auto usage = [&](const host::Error& e) { return fail("model", e); };
+    if (!parsed->has("output")) return usage(host::Error::badInput("missing -o MODEL"));
+    if (parsed->has("voxel") && parsed->has("density"))
+        return usage(host::Error::badInput("give --voxel or --density, not both"));
+
+    host::ModelConfig cfg;
+    auto voxel = parsed->number("voxel", 0);
+    auto density = parsed->number("density", 1000);
+    auto slope = parsed->number("max-slope", 20);
+    auto radius = parsed->number("normal-radius", 0);
+    for (auto* r : {&voxel, &density, &slope, &radius})
+        if (!r->ok()) return usage(r->error());
+    if (parsed->has("voxel") && !(*voxel > 0)) return usage(host::Error::badInput("--voxel must be positive"));
+    if (parsed->has("normal-radius") && !(*radius > 0)) return usage(host::Error::badInput("--normal-radius must be positive"));
+    cfg.grid.voxelSize = *voxel;
+    cfg.grid.density = *density;
+    cfg.classify.maxSlopeDeg = *slope;
+    cfg.normals.radius = *radius;
+    auto device = host::parseDevice(parsed->getOr("device", "auto"));
+    if (!device) return usage(device.error());
+    cfg.device = *device;
+
+    std::vector<host::ScanInput> scans;
+    for (const auto& s : parsed->positional) scans.push_back({s, {}, {}});
+    for (const auto& t : parsed->all("transform")) {
+        auto a = scanAssignment("transform", t, parsed->positional);
+        if (!a) return usage(a.error());
+        auto m = host::readTransformFile(a->second);
+        if (!m) return usage(m.error());
+        scans[a->first].transform = *m;
+    }
+    for (const auto& t : parsed->all("origin")) {
+        auto a = scanAssignment("origin", t, parsed->positional);
+        if (!a) return usage(a.error());
+        auto v = host::parseVec3(a->second, "--origin " + parsed->positional[a->first]);
+        if (!v) return usage(v.error());
+        scans[a->first].scannerOrigin = *v;
+    }
+
+    auto ctx = makeConsoleContext(json, parsed->has("verbose"));
+    host::ReadReport report;
+    auto cloud = host::readScans(*ctx, {}, scans, &report);
+    if (!cloud) return fail("model", cloud.error());
+    if (report.droppedTotal() > 0) {
+        std::string reasons;
+        for (const auto& [r, c] : report.dropped) reasons += (reasons.empty() ? "" : ", ") + std::to_string(c) + " " + r;
+        ctx->warn("dropped " + std::to_string(report.droppedTotal()) + " points with non-finite coordinates (" + reasons + ")");
+    }
+    if (cloud->empty()) return fail("model", host::Error::badInput("the scans hold no valid points"));
+    auto built = host::buildEnvironmentModel(*ctx, cfg, *cloud);
+    if (!built) return fail("model", built.error());
+    const host::EnvironmentModel& m = built->model;
+
+    nlohmann::json timings = nlohmann::json::object();
+    for (const auto& t : ctx->timings()) timings[t.stage] = t.seconds;
+    timings["total"] = ctx->totalSeconds();
+    size_t walk = 0;
+    for (auto w : m.isWalk) walk += w;
+    nlohmann::json extra;
+    extra["versions"] = libraryVersions();
+    extra["timings_s"] = timings;
+    extra["parameters"] = {{"density_per_m2", cfg.grid.voxelSize > 0 ? nlohmann::json(nullptr) : nlohmann::json(cfg.grid.density)},
+                           {"device_requested", host::deviceName(cfg.device)}};
+    extra["inputs"] = parsed->positional;
+    const std::filesystem::path out = *parsed->get("output");
+    {
+        host::ScopedTimer t(*ctx, "write");
+        auto saved = host::saveModel(m, out, extra);
+        if (!saved) return fail("model", saved.error());
+    }
+
+    nlohmann::json surfaces = nlohmann::json::array();
+    for (const auto& s : m.surfaces)
+        surfaces.push_back({{"id", s.id}, {"area_m2", s.area}, {"z_min", double(s.zMin) + m.origin.z}, {"z_max", double(s.zMax) + m.origin.z},
+                            {"point_count", s.pointCount}});
+    if (json) {
+        nlohmann::json j;
+        j["model"] = out.string();
+        j["points_in"] = report.pointsRead;
+        nlohmann::json reasons = nlohmann::json::object();
+        for (const auto& [r, c] : report.dropped) reasons[r] = c;
+        j["points_dropped"] = {{"total", report.droppedTotal()}, {"reasons", reasons}};
+        j["voxel_size_m"] = m.voxelSize;
+        j["voxels"] = m.points.size();
+        j["walk_points"] = walk;
+        j["surfaces"] = {{"count", m.surfaces.size()}, {"list", surfaces}};
+        j["surfaces_dropped_as_fragments"] = built->droppedFragments;
+        timings["write"] = ctx->timings().back().seconds;
+        j["timings_s"] = timings;
+        j["device"] = m.device;
+        j["origin"] = {m.origin.x, m.origin.y, m.origin.z};
+        std::cout << j.dump(2) << "\n";
+        return EXIT_OK;
+    }
+    std::cout << "model: " << out.string() << "\n"
+              << "  points in " << report.pointsRead << ", dropped " << report.droppedTotal() << ", voxels "
+              << m.points.size() << " (" << m.voxelSize << " m), walk points " << walk << ", walk surfaces "
+              << m.surfaces.size() << ", device " << m.device << "\n";
+    for (size_t i = 0; i < std::min<size_t>(m.surfaces.size(), 10); ++i) {
+        const auto& s = m.surfaces[i];
+        std::printf("  surface %d: %.2f m^2, z %.3f..%.3f m, %u points\n", s.id, s.area, double(s.zMin) + m.origin.z,
+                    double(s.zMax) + m.origin.z, s.pointCount);
+    }
+    if (m.surfaces.size() > 10) std::cout << "  ... " << m.surfaces.size() - 10 << " more\n";
+    std::cout << timingTable(ctx->timings()) << std::flush;
+    return EXIT_OK;
+}
+
+} // namespace cli
