@@ -100,6 +100,20 @@ int32_t BrickTable::voxelAt(glm::ivec3 v) const {
     return brickSlots(b)[slotOf(v & (BRICK_DIM - 1))];
 }
 
+BrickNeighbours::BrickNeighbours(const BrickTable& table, int reach)
+    : m_table(&table), m_nb((reach + BRICK_DIM - 1) / BRICK_DIM), m_span(2 * m_nb + 1), m_pad(m_nb * BRICK_DIM),
+      m_near(size_t(m_span * m_span * m_span), nullptr) {}
+
+void BrickNeighbours::load(int32_t brick) {
+    const glm::ivec3 bc = m_table->origins[size_t(brick)] >> BRICK_LOG2;
+    for (int x = 0; x < m_span; ++x)
+        for (int y = 0; y < m_span; ++y)
+            for (int z = 0; z < m_span; ++z) {
+                const int32_t k = m_table->findBrick(bc + glm::ivec3(x - m_nb, y - m_nb, z - m_nb));
+                m_near[size_t((x * m_span + y) * m_span + z)] = k < 0 ? nullptr : m_table->brickSlots(k);
+            }
+}
+
 glm::ivec3 SparseGrid::voxelOf(const glm::vec3& p) const {
     const glm::dvec3 q = (glm::dvec3(p) + cornerOffset()) / voxelSize;
     return glm::ivec3(glm::floor(q));
@@ -125,7 +139,7 @@ Result<SparseGrid> buildSparseGrid(Context& ctx, const GridConfig& cfg, const Po
     SparseGrid g;
     g.voxelSize = *h;
     g.cloudOrigin = cloud.origin;
-    g.gridOrigin = glm::floor(cloud.origin / g.voxelSize) * g.voxelSize;
+    g.gridOrigin = cloud.origin;  // the documented voxel phase
 
     // 1. A brick-major key per point.
     const size_t n = cloud.size();

@@ -3,9 +3,10 @@
 // (the 8³ leaf nodes of the OpenVDB tree, flattened) for cheap neighbour lookups on the CPU and, later, the GPU.
 //
 // Voxel phase (fixed and documented because it changes voxel counts by 10–38 % on axis-aligned floors): voxel
-// (i, j, k) covers the world box [gridOrigin + (i, j, k)·h, gridOrigin + (i+1, j+1, k+1)·h), where gridOrigin is the
-// multiple of h (per axis) at or just below the cloud's local origin. Voxel boundaries therefore lie on world
-// multiples of h whatever the data's extent, and a cloud shifted by whole multiples of h gets the same voxels.
+// (i, j, k) covers the local box [(i, j, k)·h, (i+1, j+1, k+1)·h), i.e. the grid's corner is the cloud's local origin.
+// The readers put that origin on whole metres (the bounding-box centre rounded to 1 m), so the phase does not follow
+// small changes of the data, every voxel size that divides 1 m (0.05, 0.04, 0.025 …) has its boundaries on world
+// multiples of h, and a cloud moved by whole metres (10^6 m included) gets exactly the same voxels.
 
 #include "core/result.h"
 #include "io/point_cloud.h"
@@ -52,13 +53,34 @@ struct BrickTable {
     const int32_t* brickSlots(int32_t brick) const { return slots.data() + size_t(brick) * BRICK_VOXELS; }
 };
 
+/// Leaf-level neighbour lookup: for one brick, the bricks within `reach` voxels are found once (one hash lookup per
+/// brick, not per neighbour voxel); then any voxel offset from a voxel of that brick is a table read. Owns its scratch.
+class BrickNeighbours {
+  public:
+    BrickNeighbours(const BrickTable& table, int reachVoxels);
+    /// Prepares lookups around brick `brick`.
+    void load(int32_t brick);
+    /// Voxel index at in-brick coordinate `local` (0..7) plus offset `d` (|d| ≤ reach per axis), or EMPTY_SLOT.
+    int32_t at(glm::ivec3 local, glm::ivec3 d) const {
+        const glm::ivec3 q = local + d + m_pad;
+        const int32_t* s = m_near[size_t(((q.x >> BRICK_LOG2) * m_span + (q.y >> BRICK_LOG2)) * m_span + (q.z >> BRICK_LOG2))];
+        return s ? s[BrickTable::slotOf(q & (BRICK_DIM - 1))] : EMPTY_SLOT;
+    }
+    static glm::ivec3 localOfSlot(int s) { return {s >> 6, (s >> 3) & 7, s & 7}; }
+
+  private:
+    const BrickTable* m_table;
+    int m_nb, m_span, m_pad;
+    std::vector<const int32_t*> m_near;
+};
+
 struct VdbGridHolder;  // OpenVDB kept out of this header (grid/vdb_grid.h)
 
 /// Immutable once built. Voxels are stored brick by brick, slot order inside a brick, so each brick's voxels are a
 /// contiguous index range (GPU-friendly and deterministic).
 struct SparseGrid {
     double voxelSize = 0;                  ///< h, metres
-    glm::dvec3 gridOrigin{0.0};            ///< world corner of voxel (0, 0, 0)
+    glm::dvec3 gridOrigin{0.0};            ///< world corner of voxel (0, 0, 0) (= cloudOrigin, see above)
     glm::dvec3 cloudOrigin{0.0};           ///< the cloud's local origin (world); local = world − cloudOrigin
     std::vector<glm::ivec3> voxels;        ///< occupied voxel coordinates
     std::vector<uint32_t> voxelStart;      ///< voxels.size() + 1 offsets into pointOrder

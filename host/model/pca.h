@@ -12,8 +12,8 @@ namespace host::pca {
 
 /// cov = {xx, xy, xz, yy, yz, zz}. Returns false (n unchanged) when the smallest eigenvalue is not separated from the
 /// middle one (an isotropic blob has no plane) or when the middle eigenvalue is below `minSpread` of the trace (a line,
-/// such as one scan ring at a grazing angle, has no plane either).
-inline bool smallestEigenvector(const double cov[6], glm::dvec3& n, double minSpread) {
+/// such as one scan ring at a grazing angle, has no plane either). `variation` receives λmin / (λ1 + λ2 + λ3).
+inline bool smallestEigenvector(const double cov[6], glm::dvec3& n, double minSpread, double* variation = nullptr) {
     const double trace = cov[0] + cov[3] + cov[5];
     if (!(trace > 0)) return false;
     // Scale to unit trace so the thresholds are relative.
@@ -39,6 +39,7 @@ inline bool smallestEigenvector(const double cov[6], glm::dvec3& n, double minSp
     const double len2 = glm::max(d0, glm::max(d1, d2));
     if (!(len2 > 1e-24)) return false;
     n = best / std::sqrt(len2);
+    if (variation) *variation = lMin < 0 ? 0 : lMin;  // of unit trace: the surface variation
     return true;
 }
 

@@ -48,26 +48,16 @@ Result<SurfaceResult> growWalkSurfaces(Context& ctx, const SurfacesConfig& cfg, 
 
     UnionFind uf(nv);
     const BrickTable& bt = grid.bricks;
-    constexpr int span = 3;  // reach ≤ 4 < 8: neighbours lie in the 3³ bricks around
-    const int32_t* near[27];
+    BrickNeighbours near(bt, cfg.reach);
     for (size_t b = 0; b < bt.origins.size(); ++b) {
-        const glm::ivec3 bc = bt.origins[b] >> BRICK_LOG2;
-        for (int x = 0; x < span; ++x)
-            for (int y = 0; y < span; ++y)
-                for (int z = 0; z < span; ++z) {
-                    const int32_t k = bt.findBrick(bc + glm::ivec3(x - 1, y - 1, z - 1));
-                    near[(x * span + y) * span + z] = k < 0 ? nullptr : bt.brickSlots(k);
-                }
+        near.load(int32_t(b));
         const int32_t* own = bt.brickSlots(int32_t(b));
         for (int s = 0; s < BRICK_VOXELS; ++s) {
             const int32_t v = own[s];
             if (v == EMPTY_SLOT || !isWalk[size_t(v)]) continue;
-            const glm::ivec3 l(s >> 6, (s >> 3) & 7, s & 7);
+            const glm::ivec3 l = BrickNeighbours::localOfSlot(s);
             for (const auto& d : offsets) {
-                const glm::ivec3 q = l + d + BRICK_DIM;
-                const int32_t* slots = near[((q.x >> 3) * span + (q.y >> 3)) * span + (q.z >> 3)];
-                if (!slots) continue;
-                const int32_t u = slots[BrickTable::slotOf(q & 7)];
+                const int32_t u = near.at(l, d);
                 if (u == EMPTY_SLOT || !isWalk[size_t(u)]) continue;
                 if (std::abs(points[size_t(u)].z - points[size_t(v)].z) > maxDz) continue;
                 uf.unite(uint32_t(u), uint32_t(v));

@@ -51,7 +51,7 @@ std::string errorOf(const fs::path& p) {
 } // namespace
 
 TEST(PlyReader, AsciiAndBothBinaryByteOrdersFloatAndDouble) {
-    auto dir = testsupport::scratchDir("ply");
+    auto dir = testsupport::scratchDir("reader-ply");
     const auto pts = samplePoints();
     for (std::string format : {"ascii", "binary_little_endian", "binary_big_endian"})
         for (bool dbl : {false, true}) {
@@ -69,7 +69,7 @@ TEST(PlyReader, AsciiAndBothBinaryByteOrdersFloatAndDouble) {
 }
 
 TEST(PlyReader, BadInput) {
-    auto dir = testsupport::scratchDir("ply-bad");
+    auto dir = testsupport::scratchDir("reader-ply-bad");
     const auto pts = samplePoints();
     auto good = scanfiles::ply(pts, "binary_little_endian", false);
     std::vector<uint8_t> truncated(good.begin(), good.end() - 200);
@@ -93,7 +93,7 @@ TEST(PlyReader, BadInput) {
 }
 
 TEST(PcdReader, AsciiBinaryAndCompressedWithViewpoint) {
-    auto dir = testsupport::scratchDir("pcd");
+    auto dir = testsupport::scratchDir("reader-pcd");
     const auto pts = samplePoints();
     for (std::string data : {"ascii", "binary", "binary_compressed"}) {
         const fs::path p = dir / (data + ".pcd");
@@ -109,7 +109,7 @@ TEST(PcdReader, AsciiBinaryAndCompressedWithViewpoint) {
 }
 
 TEST(PcdReader, BadInput) {
-    auto dir = testsupport::scratchDir("pcd-bad");
+    auto dir = testsupport::scratchDir("reader-pcd-bad");
     const auto pts = samplePoints();
     for (std::string data : {"binary", "binary_compressed"}) {
         auto good = scanfiles::pcd(pts, data);
@@ -147,7 +147,7 @@ TEST(Lzf, DecodesBackReferencesThatOverlapTheirOutput) {
 }
 
 TEST(XyzReader, ColumnsCommentsHeaderAndPtsCount) {
-    auto dir = testsupport::scratchDir("xyz");
+    auto dir = testsupport::scratchDir("reader-xyz");
     const auto pts = samplePoints();
     std::string x3 = "# comment\n", x4 = "X Y Z I\n", x6, x7, pts7 = std::to_string(pts.size()) + "\n";
     for (const auto& q : pts) {
@@ -186,7 +186,7 @@ TEST(XyzReader, ColumnsCommentsHeaderAndPtsCount) {
 }
 
 TEST(LasReader, EveryPointFormatWithScaleAndOffset) {
-    auto dir = testsupport::scratchDir("las");
+    auto dir = testsupport::scratchDir("reader-las");
     const glm::dvec3 offset(500000.0, 4200000.0, 100.0);  // a UTM-like offset
     const auto pts = samplePoints(offset);
     for (unsigned f = 0; f <= 10; ++f) {
@@ -206,7 +206,7 @@ TEST(LasReader, EveryPointFormatWithScaleAndOffset) {
 }
 
 TEST(LasReader, BadInputAndCompressedLas) {
-    auto dir = testsupport::scratchDir("las-bad");
+    auto dir = testsupport::scratchDir("reader-las-bad");
     const auto pts = samplePoints();
     auto good = scanfiles::las(pts, 3, {0, 0, 0});
     std::vector<uint8_t> cut(good.begin(), good.end() - 10);
@@ -229,14 +229,14 @@ TEST(LasReader, BadInputAndCompressedLas) {
 }
 
 TEST(ScanReader, UnknownExtensionAndMissingFile) {
-    auto dir = testsupport::scratchDir("ext");
+    auto dir = testsupport::scratchDir("reader-ext");
     scanfiles::writeText(dir / "scan.e57", "x");
     EXPECT_NE(errorOf(dir / "scan.e57").find("unknown scan format"), std::string::npos);
     EXPECT_FALSE(host::readScan(dir / "absent.ply").ok());
 }
 
 TEST(ScanReader, NonFinitePointsAreDroppedAndCountedByReason) {
-    auto dir = testsupport::scratchDir("nan");
+    auto dir = testsupport::scratchDir("reader-nan");
     scanfiles::writeText(dir / "n.xyz", "1 2 3\nnan 0 0\n0 inf 0\n0 0 -inf\n4 5 6\n0 0 1e999\n");
     host::ReadReport rep;
     auto c = host::readScan(dir / "n.xyz", &rep);
@@ -249,7 +249,7 @@ TEST(ScanReader, NonFinitePointsAreDroppedAndCountedByReason) {
 }
 
 TEST(ScanReader, EmptyAndSinglePointClouds) {
-    auto dir = testsupport::scratchDir("tiny");
+    auto dir = testsupport::scratchDir("reader-tiny");
     scanfiles::writeText(dir / "empty.xyz", "");
     auto e = host::readScan(dir / "empty.xyz");
     ASSERT_TRUE(e.ok()) << "an empty cloud reads as empty; the pipeline rejects it with its own message";
@@ -262,7 +262,7 @@ TEST(ScanReader, EmptyAndSinglePointClouds) {
 }
 
 TEST(ScanReader, MillionMetreOffsetsKeepSubMillimetrePrecision) {
-    auto dir = testsupport::scratchDir("offset");
+    auto dir = testsupport::scratchDir("reader-offset");
     const glm::dvec3 big(1e6, 2e6, 1e6);
     const auto near0 = samplePoints();
     const auto far = samplePoints(big);
@@ -278,7 +278,7 @@ TEST(ScanReader, MillionMetreOffsetsKeepSubMillimetrePrecision) {
 }
 
 TEST(ScanReader, MergesScansWithTransformsAndScannerOrigins) {
-    auto dir = testsupport::scratchDir("merge");
+    auto dir = testsupport::scratchDir("reader-merge");
     const auto pts = samplePoints();
     scanfiles::writeBytes(dir / "a.pcd", scanfiles::pcd(pts, "binary", {0, 0, 0}));
     scanfiles::writeBytes(dir / "b.ply", scanfiles::ply(pts, "ascii", false));
