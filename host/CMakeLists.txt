@@ -7,6 +7,10 @@ include(core/sources.cmake)
 include(io/sources.cmake)
 include(grid/sources.cmake)
 include(model/sources.cmake)
+include(route/sources.cmake)
+include(report/sources.cmake)
+include(dhm/sources.cmake)
+include(gait/sources.cmake)
 
 target_include_directories(walkscan_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/generated)
 target_link_libraries(walkscan_host
