@@ -17,3 +17,5 @@ target_link_libraries(walkscan PRIVATE walkscan::cli walkscan::gpu walkscan::hos
 # Benchmarks: programs in build/bin, each comparing against a baseline run in the same invocation.
 add_executable(bench_gpu bench_gpu.cpp)
 target_link_libraries(bench_gpu PRIVATE walkscan::cli walkscan::gpu walkscan::warnings)
+add_executable(bench_model bench_model.cpp)
+target_link_libraries(bench_model PRIVATE walkscan::cli walkscan::host walkscan::warnings)
