@@ -10,6 +10,7 @@ add_executable(walkscan
     walkscan/cmd_demo.cpp
     walkscan/cmd_scene.cpp
     walkscan/cmd_subjects.cpp
+    walkscan/cmd_model.cpp
     walkscan/versions.cpp
     walkscan/gpu_report.cpp
 )
@@ -22,3 +23,5 @@ target_link_libraries(walkscan PRIVATE walkscan::cli walkscan::scenes walkscan::
 # Benchmarks (programs, never timed tests).
 add_executable(bench_scene bench_scene.cpp)
 target_link_libraries(bench_scene PRIVATE walkscan::scenes walkscan::host walkscan::warnings)
+add_executable(bench_model bench_model.cpp)
+target_link_libraries(bench_model PRIVATE walkscan::cli walkscan::host walkscan::warnings)

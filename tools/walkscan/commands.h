@@ -18,5 +18,6 @@ int cmdInfo(std::span<const std::string> args);
 int cmdDemo(std::span<const std::string> args);
 int cmdScene(std::span<const std::string> args);
 int cmdSubjects(std::span<const std::string> args);
+int cmdModel(std::span<const std::string> args);
 
 } // namespace cli

@@ -16,6 +16,7 @@ const cli::CommandEntry COMMANDS[] = {
     {"demo", "the main job on the built-in default scene", cli::cmdDemo},
     {"scene", "simulated laser scans of built-in scenes and meshes, with truth", cli::cmdScene},
     {"subjects", "gait database subjects with speed, stride and cadence", cli::cmdSubjects},
+    {"model", "scans to an environment model (points, normals, walk surfaces)", cli::cmdModel},
 };
 
 void printUsage(std::ostream& os) {
