@@ -19,5 +19,6 @@ int cmdDemo(std::span<const std::string> args);
 int cmdScene(std::span<const std::string> args);
 int cmdSubjects(std::span<const std::string> args);
 int cmdModel(std::span<const std::string> args);
+int cmdGraph(std::span<const std::string> args);
 
 } // namespace cli

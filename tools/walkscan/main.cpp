@@ -17,6 +17,7 @@ const cli::CommandEntry COMMANDS[] = {
     {"scene", "simulated laser scans of built-in scenes and meshes, with truth", cli::cmdScene},
     {"subjects", "gait database subjects with speed, stride and cadence", cli::cmdSubjects},
     {"model", "scans to an environment model (points, normals, walk surfaces)", cli::cmdModel},
+    {"graph", "summary of a model's navigation graph: nodes, edges, components, barriers", cli::cmdGraph},
 };
 
 void printUsage(std::ostream& os) {
