@@ -4,6 +4,9 @@ add_library(walkscan_host STATIC)
 add_library(walkscan::host ALIAS walkscan_host)
 
 include(core/sources.cmake)
+include(io/sources.cmake)
+include(grid/sources.cmake)
+include(model/sources.cmake)
 include(route/sources.cmake)
 include(report/sources.cmake)
 include(dhm/sources.cmake)
@@ -12,4 +15,5 @@ include(gait/sources.cmake)
 target_include_directories(walkscan_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/generated)
 target_link_libraries(walkscan_host
     PUBLIC glm::glm nlohmann_json::nlohmann_json Threads::Threads TBB::tbb
+    PRIVATE OpenVDB::openvdb
     PRIVATE walkscan::warnings)

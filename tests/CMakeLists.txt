@@ -77,3 +77,14 @@ walkscan_add_cli_test(cli.info_absent_device RC 1 REGEX "no suitable discrete de
     LABELS gpu COMMAND info --device discrete)
 walkscan_add_cli_test(cli.demo_self_check RC 0 REGEX "self-check: prefix sum of 10000000 values matches"
     LABELS gpu COMMAND demo -o ${CMAKE_BINARY_DIR}/test-output/demo)
+
+# The environment model.
+walkscan_add_test(test_host_io SOURCES host/io/test_scan_readers.cpp LIBS walkscan::host)
+walkscan_add_test(test_host_io_data SOURCES host/io/test_scan_readers_data.cpp LIBS walkscan::host LABELS data)
+walkscan_add_test(test_host_model SOURCES host/model/test_model_stages.cpp LIBS walkscan::host)
+walkscan_add_test(test_host_model_io SOURCES host/model/test_model_io.cpp LIBS walkscan::host)
+walkscan_add_test(test_host_model_data SOURCES host/model/test_model_data.cpp LIBS walkscan::host LABELS data)
+walkscan_add_test(test_cmd_model SOURCES tools/test_cmd_model.cpp LIBS nlohmann_json::nlohmann_json)
+target_compile_definitions(test_cmd_model PRIVATE WALKSCAN_BIN="$<TARGET_FILE:walkscan>")
+target_include_directories(test_cmd_model PRIVATE ${CMAKE_BINARY_DIR}/generated)
+add_dependencies(test_cmd_model walkscan)
