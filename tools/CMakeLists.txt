@@ -17,3 +17,7 @@ target_link_libraries(walkscan PRIVATE walkscan::cli walkscan::gpu walkscan::hos
 # Benchmarks: programs in build/bin, each comparing against a baseline run in the same invocation.
 add_executable(bench_gpu bench_gpu.cpp)
 target_link_libraries(bench_gpu PRIVATE walkscan::cli walkscan::gpu walkscan::warnings)
+# Benchmarks (never timed assertions in tests). bench_graph builds its synthetic office from the tests' geometry helper.
+add_executable(bench_graph bench_graph.cpp)
+target_include_directories(bench_graph PRIVATE ${CMAKE_SOURCE_DIR}/tests/support)
+target_link_libraries(bench_graph PRIVATE walkscan::host walkscan::warnings)
