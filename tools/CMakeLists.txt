@@ -9,6 +9,7 @@ add_executable(walkscan
     walkscan/cmd_info.cpp
     walkscan/cmd_demo.cpp
     walkscan/cmd_model.cpp
+    walkscan/cmd_route.cpp
     walkscan/versions.cpp
     walkscan/gpu_report.cpp
 )

@@ -65,7 +65,7 @@ Result<PreferenceWeights> parsePreference(const std::string& text) {
     w.name = text;
     if (text == "shortest") return w;
     if (text == "fewest-turns") { w.turns = 2.0; return w; }
-    if (text == "widest") { w.narrow = 1.0; return w; }
+    if (text == "widest") { w.narrowest = 100.0; return w; }
     if (text == "avoid-stairs") { w.stairs = 20.0; return w; }
     if (text.find('=') == std::string::npos)
         return Error::badInput("--prefer: '" + text + "' is not shortest, fewest-turns, widest, avoid-stairs or weights "
@@ -89,10 +89,11 @@ Result<PreferenceWeights> parsePreference(const std::string& text) {
         else if (key == "narrow" || key == "widest") w.narrow = *v;
         else if (key == "stairs") w.stairs = *v;
         else if (key == "barriers") w.barriers = *v;
-        else return Error::badInput("--prefer: unknown cost term '" + key + "' (length, turns, narrow, stairs, barriers)");
+        else if (key == "narrowest") w.narrowest = *v;
+        else return Error::badInput("--prefer: unknown cost term '" + key + "' (length, turns, narrow, stairs, barriers, narrowest)");
         start = end + 1;
     }
-    if (w.length + w.turns + w.narrow + w.stairs + w.barriers <= 0)
+    if (w.length + w.turns + w.narrow + w.stairs + w.barriers + w.narrowest <= 0)
         return Error::badInput("--prefer: at least one weight must be positive");
     return w;
 }

@@ -36,10 +36,13 @@ struct PreferenceWeights {
     double narrow = 0.0;     ///< per metre walked, times 1/clearance (m⁻¹)
     double stairs = 0.0;     ///< per metre on stairs
     double barriers = 0.0;   ///< per barrier crossed
+    /// Per m⁻¹ of 1 / (the path's narrowest passage width). When positive, the first candidates are searched among
+    /// the paths of the largest possible narrowest width (a widest path), so a wider door wins over a shorter way.
+    double narrowest = 0.0;
 };
 
-/// "shortest", "fewest-turns", "widest", "avoid-stairs", or explicit weights "length=1,turns=0.5,narrow=0,
-/// stairs=2,barriers=1" (any subset, non-negative).
+/// "shortest", "fewest-turns", "widest" (length 1, narrowest 100), "avoid-stairs", or explicit weights
+/// "length=1,turns=0.5,narrow=0,stairs=2,barriers=1,narrowest=0" (any subset, non-negative).
 Result<PreferenceWeights> parsePreference(const std::string& text);
 
 } // namespace host

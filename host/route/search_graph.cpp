@@ -28,6 +28,38 @@ SearchGraph buildSearchGraph(size_t nodeCount, const std::vector<Arc>& arcs) {
     return g;
 }
 
+double widestPathCapacity(const SearchGraph& g, const std::vector<double>& capacity, uint32_t s, uint32_t t) {
+    if (s >= g.nodeCount() || t >= g.nodeCount()) return 0;
+    if (s == t) return std::numeric_limits<double>::infinity();
+    std::vector<double> best(g.nodeCount(), 0);
+    std::priority_queue<std::pair<double, uint32_t>> heap;  // max-heap on the bottleneck so far
+    best[s] = std::numeric_limits<double>::infinity();
+    heap.push({best[s], s});
+    while (!heap.empty()) {
+        auto [b, v] = heap.top();
+        heap.pop();
+        if (b < best[v]) continue;
+        if (v == t) return b;
+        for (uint32_t a = g.offsets[v]; a < g.offsets[v + 1]; ++a) {
+            const double nb = std::min(b, capacity[a]);
+            const uint32_t u = g.targets[a];
+            if (nb > best[u]) {
+                best[u] = nb;
+                heap.push({nb, u});
+            }
+        }
+    }
+    return 0;
+}
+
+SearchGraph filterArcs(const SearchGraph& g, const std::vector<double>& capacity, double minCapacity) {
+    std::vector<Arc> arcs;
+    for (uint32_t v = 0; v < g.nodeCount(); ++v)
+        for (uint32_t a = g.offsets[v]; a < g.offsets[v + 1]; ++a)
+            if (capacity[a] >= minCapacity) arcs.push_back({v, g.targets[a], g.weights[a], g.edgeIds[a]});
+    return buildSearchGraph(g.nodeCount(), arcs);
+}
+
 PathSearch::PathSearch(const SearchGraph& graph) : m_graph(&graph) {
     const size_t n = graph.nodeCount();
     m_revOffsets.assign(n + 1, 0);

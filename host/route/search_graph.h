@@ -36,6 +36,13 @@ struct GraphPath {
     double weight = 0;
 };
 
+/// The largest w such that some path s→t uses only arcs with capacity ≥ w (the maximin or "widest path" value);
+/// 0 when t cannot be reached, +infinity when s == t. `capacity` has one value per arc.
+double widestPathCapacity(const SearchGraph& graph, const std::vector<double>& capacity, uint32_t s, uint32_t t);
+
+/// The graph with only the arcs whose capacity is at least `minCapacity` (node indices unchanged).
+SearchGraph filterArcs(const SearchGraph& graph, const std::vector<double>& capacity, double minCapacity);
+
 class PathSearch {
   public:
     explicit PathSearch(const SearchGraph& graph);

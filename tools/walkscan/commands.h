@@ -17,5 +17,6 @@ struct CommandEntry {
 int cmdInfo(std::span<const std::string> args);
 int cmdDemo(std::span<const std::string> args);
 int cmdModel(std::span<const std::string> args);
+int cmdRoute(std::span<const std::string> args);
 
 } // namespace cli

@@ -15,6 +15,7 @@ const cli::CommandEntry COMMANDS[] = {
     {"info", "devices, limits and library versions", cli::cmdInfo},
     {"demo", "the main job on the built-in default scene", cli::cmdDemo},
     {"model", "scans to an environment model (points, normals, walk surfaces)", cli::cmdModel},
+    {"route", "candidate paths, the chosen one and its pelvis trajectory", cli::cmdRoute},
 };
 
 void printUsage(std::ostream& os) {

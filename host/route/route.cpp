@@ -1,0 +1,283 @@
+#include "route/route.h"
+
+#include "core/parse.h"
+#include "route/free_space.h"
+#include "route/search_graph.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <set>
+
+namespace host {
+
+namespace {
+
+constexpr double PI = 3.14159265358979323846;
+
+std::string metres(double v) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.2f m", v);
+    return buf;
+}
+
+double horizontalLength(const NavGraph& g, const NavEdge& e) {
+    const glm::vec3 d = g.nodes[e.b].position - g.nodes[e.a].position;
+    return std::hypot(static_cast<double>(d.x), static_cast<double>(d.y));
+}
+
+double arcWeight(const NavGraph& g, const NavEdge& e, const PreferenceWeights& w) {
+    const double len = std::max(1e-3, static_cast<double>(e.length));
+    double weight = w.length * len + w.narrow * len / std::max(0.05, static_cast<double>(e.minClearance)) +
+                    w.stairs * (e.isStair ? len : 0.0) + w.barriers * static_cast<double>(e.barriers.size());
+    (void)g;
+    // Keep every weight positive so that searches terminate even for a turns-only preference.
+    return weight + 1e-3 * len;
+}
+
+SearchGraph searchGraphFor(const NavGraph& g, const AbilityProfile* profile, const PreferenceWeights& w) {
+    std::vector<Arc> arcs;
+    arcs.reserve(g.edges.size() * 2);
+    for (uint32_t i = 0; i < g.edges.size(); ++i) {
+        const NavEdge& e = g.edges[i];
+        const double weight = arcWeight(g, e, w);
+        if (!profile || profileAllowsEdge(*profile, g, i, e.a, nullptr)) arcs.push_back({e.a, e.b, weight, i});
+        if (!profile || profileAllowsEdge(*profile, g, i, e.b, nullptr)) arcs.push_back({e.b, e.a, weight, i});
+    }
+    return buildSearchGraph(g.nodes.size(), arcs);
+}
+
+PathCostTerms costTerms(const NavGraph& g, const GraphPath& p, const SearchGraph& sg, const glm::dvec3& start,
+                        const glm::dvec3& goal, CandidatePath& out) {
+    PathCostTerms t;
+    std::set<uint32_t> barriers;
+    out.minWidth = 1e9;
+    for (uint32_t a : p.arcs) {
+        const uint32_t ei = sg.edgeIds[a];
+        const NavEdge& e = g.edges[ei];
+        out.edges.push_back(ei);
+        const double len = horizontalLength(g, e);
+        t.length += len;
+        t.narrow += len / std::max(0.05, static_cast<double>(e.minClearance));
+        if (e.isStair) { t.stairs += len; out.usesStairs = true; }
+        for (uint32_t b : e.barriers) barriers.insert(b);
+        out.minWidth = std::min(out.minWidth, static_cast<double>(e.minWidth()));
+    }
+    if (p.arcs.empty()) out.minWidth = 0;
+    t.narrowest = out.minWidth > 0 ? 1.0 / out.minWidth : 0.0;
+    // Turning: heading changes along start → node centres → goal.
+    std::vector<glm::dvec2> pts{{start.x, start.y}};
+    for (uint32_t n : p.nodes) pts.emplace_back(g.nodes[n].position.x, g.nodes[n].position.y);
+    pts.emplace_back(goal.x, goal.y);
+    double prevHeading = NAN;
+    for (size_t i = 1; i < pts.size(); ++i) {
+        const glm::dvec2 d = pts[i] - pts[i - 1];
+        if (std::hypot(d.x, d.y) < 0.05) continue;
+        const double h = std::atan2(d.y, d.x);
+        if (!std::isnan(prevHeading)) {
+            double dh = std::fmod(h - prevHeading + 3 * PI, 2 * PI) - PI;
+            t.turns += std::abs(dh);
+        }
+        prevHeading = h;
+    }
+    t.barriers = static_cast<double>(barriers.size());
+    out.barriers.assign(barriers.begin(), barriers.end());
+    out.nodes = p.nodes;
+    return t;
+}
+
+double weighted(const PathCostTerms& t, const PreferenceWeights& w) {
+    return w.length * t.length + w.turns * t.turns + w.narrow * t.narrow + w.stairs * t.stairs + w.barriers * t.barriers +
+           w.narrowest * t.narrowest;
+}
+
+double overlap(const NavGraph& g, const CandidatePath& a, const CandidatePath& b) {
+    std::set<uint32_t> eb(b.edges.begin(), b.edges.end());
+    double shared = 0, total = 0;
+    for (uint32_t e : a.edges) {
+        const double len = g.edges[e].length;
+        total += len;
+        if (eb.count(e)) shared += len;
+    }
+    return total > 0 ? shared / total : 1.0;
+}
+
+Status checkConfig(const RouteConfig& cfg) {
+    if (!(cfg.snapDistance > 0 && cfg.snapDistance <= 5)) return Error::badInput("route: snap distance outside (0, 5] m");
+    if (cfg.kShortest < 1 || cfg.kShortest > 50) return Error::badInput("route: k shortest outside [1, 50]");
+    if (!(cfg.maxLengthRatio >= 1)) return Error::badInput("route: max length ratio below 1");
+    if (cfg.maxCandidates < 1 || cfg.maxCandidates > 100) return Error::badInput("route: candidates outside [1, 100]");
+    if (!(cfg.maxOverlap > 0 && cfg.maxOverlap <= 1)) return Error::badInput("route: max overlap outside (0, 1]");
+    return Ok{};
+}
+
+bool finite(const glm::dvec3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
+
+} // namespace
+
+bool profileAllowsEdge(const AbilityProfile& profile, const NavGraph& graph, uint32_t e, uint32_t from, std::string* why) {
+    const NavEdge& edge = graph.edges[e];
+    const double up = edge.stepUpFrom(from), down = edge.stepDownFrom(from);
+    const double width = edge.minWidth();
+    const double slopeDeg = static_cast<double>(edge.slope) * 180.0 / PI;
+    // Small tolerances: scanned heights and widths carry voxel-level noise.
+    if (edge.isStair && !profile.mayUseStairs) {
+        if (why) *why = "needs stairs, profile forbids them";
+        return false;
+    }
+    if (width + 1e-3 < profile.minPassageWidth) {
+        if (why) *why = "passage " + metres(width) + " is narrower than " + metres(profile.minPassageWidth);
+        return false;
+    }
+    if (up > profile.maxStepUp + 0.005) {
+        if (why) *why = "step up of " + metres(up) + " is higher than the profile's " + metres(profile.maxStepUp);
+        return false;
+    }
+    if (down > profile.maxStepDown + 0.005) {
+        if (why) *why = "step down of " + metres(down) + " is deeper than the profile's " + metres(profile.maxStepDown);
+        return false;
+    }
+    if (slopeDeg > profile.maxSlopeDeg + 0.5) {
+        char buf[96];
+        std::snprintf(buf, sizeof buf, "slope of %.1f deg is steeper than the profile's %.1f deg", slopeDeg,
+                      profile.maxSlopeDeg);
+        if (why) *why = buf;
+        return false;
+    }
+    return true;
+}
+
+Result<RouteResult> planRoute(Context& ctx, const RouteConfig& cfg, const EnvironmentModel& model, const NavGraph& graph,
+                              const RouteQuery& query) {
+    WS_TRY(checkConfig(cfg));
+    if (!finite(query.start)) return Error::badInput("route: start coordinates are not finite");
+    if (!finite(query.goal)) return Error::badInput("route: goal coordinates are not finite");
+    if (graph.nodes.empty()) return Error::badInput("route: the model's navigation graph has no nodes");
+    RouteResult out;
+
+    // 1. Snap start and goal to the walk surface and to a node.
+    double t0 = nowSeconds();
+    GraphFreeSpace space(graph, model);
+    const glm::dvec3 startLocal = query.start - model.origin, goalLocal = query.goal - model.origin;
+    auto snap = [&](const glm::dvec3& p, const char* which, const glm::dvec3& world, glm::dvec3& onFloor,
+                    uint32_t& node) -> Status {
+        auto w = space.nearestWalkPoint(p, cfg.snapDistance);
+        if (!w)
+            return Error::badInput(std::string("route: ") + which + " " + formatVec3(world) + " is more than " +
+                                   metres(cfg.snapDistance) + " from any walk surface");
+        onFloor = *w;
+        const int32_t n = space.locator().nearest(glm::vec3(*w), static_cast<float>(graph.config.stepHeight + 0.1), 2.0f);
+        if (n < 0)
+            return Error::badInput(std::string("route: ") + which + " " + formatVec3(world) +
+                                   " is on a walk surface that has no free space around it (no graph node within 2 m)");
+        node = static_cast<uint32_t>(n);
+        return Ok{};
+    };
+    WS_TRY(snap(startLocal, "start", query.start, out.startOnFloor, out.startNode));
+    WS_TRY(snap(goalLocal, "goal", query.goal, out.goalOnFloor, out.goalNode));
+    {
+        const glm::dvec3 d = out.goalOnFloor - out.startOnFloor;
+        if (std::sqrt(d.x * d.x + d.y * d.y + d.z * d.z) < 0.05)
+            return Error::badInput("route: start and goal are the same place " + formatVec3(query.start));
+    }
+    out.timings.push_back({"snap", nowSeconds() - t0});
+
+    // 2. Candidates over the graph the profile can pass.
+    t0 = nowSeconds();
+    const SearchGraph sg = searchGraphFor(graph, &query.profile, query.preference);
+    PathSearch search(sg);
+    const auto& toGoal = search.distancesTo(out.goalNode);
+    if (toGoal[out.startNode] == PathSearch::INF) {
+        out.reachable = false;
+        if (graph.nodes[out.startNode].component != graph.nodes[out.goalNode].component) {
+            out.reason = "goal is not connected to the start: they lie in separate parts of the walkable space";
+        } else {
+            // The shortest path any walker could take, and what on it stops this profile.
+            const SearchGraph all = searchGraphFor(graph, nullptr, query.preference);
+            PathSearch allSearch(all);
+            auto p = allSearch.shortest(out.startNode, out.goalNode);
+            std::vector<std::string> reasons;
+            if (p) {
+                for (size_t i = 0; i < p->arcs.size(); ++i) {
+                    std::string why;
+                    if (!profileAllowsEdge(query.profile, graph, all.edgeIds[p->arcs[i]], p->nodes[i], &why) &&
+                        std::find(reasons.begin(), reasons.end(), why) == reasons.end())
+                        reasons.push_back(why);
+                }
+            }
+            for (size_t i = 0; i < reasons.size(); ++i) out.reason += (i ? "; " : "") + reasons[i];
+            if (out.reason.empty()) out.reason = "no path the profile '" + query.profile.name + "' can walk";
+        }
+        out.timings.push_back({"candidates", nowSeconds() - t0});
+        return out;
+    }
+    std::vector<GraphPath> raw;
+    if (query.preference.narrowest > 0) {
+        // Widest first: the paths whose narrowest passage is as wide as any path allows (2 cm of scan tolerance).
+        std::vector<double> width(sg.arcCount());
+        for (size_t a = 0; a < sg.arcCount(); ++a) width[a] = graph.edges[sg.edgeIds[a]].minWidth();
+        const double best = widestPathCapacity(sg, width, out.startNode, out.goalNode);
+        const SearchGraph wide = filterArcs(sg, width, best - 0.02);
+        PathSearch wideSearch(wide);
+        for (GraphPath& p : wideSearch.kShortest(out.startNode, out.goalNode, cfg.kShortest)) {
+            // Arc indices refer to `wide`; map them back to `sg` through the edge and its direction.
+            GraphPath q{p.nodes, {}, p.weight};
+            for (size_t i = 0; i + 1 < p.nodes.size(); ++i) {
+                const uint32_t e = wide.edgeIds[p.arcs[i]];
+                for (uint32_t a = sg.offsets[p.nodes[i]]; a < sg.offsets[p.nodes[i] + 1]; ++a)
+                    if (sg.edgeIds[a] == e && sg.targets[a] == p.nodes[i + 1]) { q.arcs.push_back(a); break; }
+            }
+            raw.push_back(std::move(q));
+        }
+    }
+    for (GraphPath& p : search.kShortest(out.startNode, out.goalNode, cfg.kShortest)) raw.push_back(std::move(p));
+    if (cfg.dfsMaxPaths > 0) {
+        auto dfs = search.boundedDepthFirst(out.startNode, out.goalNode, toGoal[out.startNode] * cfg.maxLengthRatio,
+                                            cfg.dfsMaxPaths, cfg.dfsMaxExpansions);
+        raw.insert(raw.end(), dfs.begin(), dfs.end());
+    }
+    out.timings.push_back({"candidates", nowSeconds() - t0});
+
+    // 3. Choice: cost terms, weighted by the preference; near-duplicates dropped.
+    t0 = nowSeconds();
+    std::vector<CandidatePath> cands;
+    std::set<std::vector<uint32_t>> seen;
+    for (const GraphPath& p : raw) {
+        if (!seen.insert(p.nodes).second) continue;
+        CandidatePath c;
+        c.terms = costTerms(graph, p, sg, out.startOnFloor, out.goalOnFloor, c);
+        c.cost = weighted(c.terms, query.preference);
+        cands.push_back(std::move(c));
+    }
+    std::stable_sort(cands.begin(), cands.end(), [](const auto& a, const auto& b) { return a.cost < b.cost; });
+    for (auto& c : cands) {
+        bool duplicate = false;
+        for (const auto& kept : out.paths)
+            duplicate = duplicate || (overlap(graph, c, kept) > cfg.maxOverlap && overlap(graph, kept, c) > cfg.maxOverlap);
+        if (!duplicate) out.paths.push_back(std::move(c));
+        if (out.paths.size() >= cfg.maxCandidates) break;
+    }
+    out.chosen = 0;
+    out.reachable = true;
+    out.timings.push_back({"choice", nowSeconds() - t0});
+
+    // 4. The trajectory along the chosen path.
+    t0 = nowSeconds();
+    std::vector<glm::dvec3> waypoints{out.startOnFloor};
+    for (uint32_t n : out.paths[0].nodes) waypoints.emplace_back(graph.nodes[n].position);
+    waypoints.push_back(out.goalOnFloor);
+    // Drop waypoints closer than 5 cm to the previous one (start inside its node's cylinder, say).
+    std::vector<glm::dvec3> wp;
+    for (const auto& p : waypoints)
+        if (wp.empty() || std::hypot(p.x - wp.back().x, p.y - wp.back().y) > 0.05 || &p == &waypoints.back()) wp.push_back(p);
+    TrajectoryConfig tc = cfg.trajectory;
+    tc.bodyHalfWidth = query.profile.bodyHalfWidth;
+    auto traj = optimiseTrajectory(ctx, tc, wp, space);
+    if (!traj) return traj.error();
+    out.trajectory = std::move(traj).value();
+    out.timings.push_back({"trajectory", nowSeconds() - t0});
+    return out;
+}
+
+} // namespace host
