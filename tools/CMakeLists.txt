@@ -12,6 +12,7 @@ add_executable(walkscan
     walkscan/cmd_subjects.cpp
     walkscan/cmd_model.cpp
     walkscan/cmd_graph.cpp
+    walkscan/cmd_route.cpp
     walkscan/versions.cpp
     walkscan/gpu_report.cpp
 )

@@ -20,5 +20,6 @@ int cmdScene(std::span<const std::string> args);
 int cmdSubjects(std::span<const std::string> args);
 int cmdModel(std::span<const std::string> args);
 int cmdGraph(std::span<const std::string> args);
+int cmdRoute(std::span<const std::string> args);
 
 } // namespace cli

@@ -18,6 +18,7 @@ const cli::CommandEntry COMMANDS[] = {
     {"subjects", "gait database subjects with speed, stride and cadence", cli::cmdSubjects},
     {"model", "scans to an environment model (points, normals, walk surfaces)", cli::cmdModel},
     {"graph", "summary of a model's navigation graph: nodes, edges, components, barriers", cli::cmdGraph},
+    {"route", "candidate paths, the chosen one and its pelvis trajectory", cli::cmdRoute},
 };
 
 void printUsage(std::ostream& os) {
