@@ -121,8 +121,6 @@ DeviceInfo describeDevice(VkPhysicalDevice pd, std::uint32_t index, const Contex
 
     queueFamily = pickQueueFamily(pd, options.isGraphicsQueueRequired, lim.timestampValidBits);
     if (queueFamily < 0) {
-        info.unsuitableReason = options.isGraphicsQueueRequired ? "has no queue for both graphics and compute"
-                                                                : "has no compute queue";
         info.unsuitableReason =
             options.isGraphicsQueueRequired ? "has no queue for both graphics and compute" : "has no compute queue";
         return info;
