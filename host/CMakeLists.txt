@@ -11,7 +11,6 @@ include(route/sources.cmake)
 include(report/sources.cmake)
 include(dhm/sources.cmake)
 include(gait/sources.cmake)
-include(io/sources.cmake)
 include(navgraph/sources.cmake)
 
 target_include_directories(walkscan_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/generated)

@@ -19,9 +19,6 @@ function(walkscan_add_test name)
     # The Vulkan pins go through `env` as the test launcher: gtest_discover_tests flattens PROPERTIES into one
     # argument list, so an ENVIRONMENT list there keeps only its first entry and reads the rest as property names.
     # The launcher also applies them to test discovery.
-    # The environment goes through `env` as the test executor: gtest_discover_tests (CMake 3.25) splits a list-valued
-    # ENVIRONMENT property into separate properties, which drops all variables but the first and every property
-    # after it (LABELS included).
     set_target_properties(${name} PROPERTIES CROSSCOMPILING_EMULATOR "/usr/bin/env;${WALKSCAN_TEST_VK_ENV}")
     set(props TIMEOUT 600)
     if(T_LABELS)

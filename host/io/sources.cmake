@@ -1,6 +1,6 @@
+# host/io: scan readers (PLY, PCD, XYZ/PTS/TXT, LAS) and the merge of scans into one PointCloud; the PLY writer.
 target_sources(walkscan_host PRIVATE
     io/ply_writer.cpp
-# host/io: scan readers (PLY, PCD, XYZ/PTS/TXT, LAS) and the merge of scans into one PointCloud.
     io/read_util.cpp
     io/ply_reader.cpp
     io/pcd_reader.cpp
