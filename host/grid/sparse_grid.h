@@ -1,0 +1,121 @@
+#pragma once
+// The sparse voxel grid of a point cloud: which voxels hold points, which points each voxel holds, and a brick table
+// (the 8³ leaf nodes of the OpenVDB tree, flattened) for cheap neighbour lookups on the CPU and, later, the GPU.
+//
+// Voxel phase (fixed and documented because it changes voxel counts by 10–38 % on axis-aligned floors): voxel
+// (i, j, k) covers the local box [(i, j, k)·h, (i+1, j+1, k+1)·h), i.e. the grid's corner is the cloud's local origin.
+// The readers put that origin on whole metres (the bounding-box centre rounded to 1 m), so the phase does not follow
+// small changes of the data, every voxel size that divides 1 m (0.05, 0.04, 0.025 …) has its boundaries on world
+// multiples of h, and a cloud moved by whole metres (10^6 m included) gets exactly the same voxels.
+
+#include "core/result.h"
+#include "io/point_cloud.h"
+
+#include <glm/vec3.hpp>
+
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+#include <unordered_map>
+#include <vector>
+
+namespace host {
+
+class Context;
+
+/// Voxel size: an explicit size wins, else the size that gives `density` voxels per m² of surface.
+struct GridConfig {
+    double voxelSize = 0;     ///< metres; 0 = derive from density. Limits: [0.001, 10] m.
+    double density = 1000;    ///< target points per m² of surface (> 0); voxel = 1/sqrt(density) m (1000 → 3.16 cm)
+};
+
+/// The voxel size the config asks for, or a bad-input error naming --voxel or --density.
+Result<double> voxelSizeFor(const GridConfig& cfg);
+
+constexpr int BRICK_LOG2 = 3;                 ///< bricks are OpenVDB's 8³ leaf nodes
+constexpr int BRICK_DIM = 1 << BRICK_LOG2;
+constexpr int BRICK_VOXELS = BRICK_DIM * BRICK_DIM * BRICK_DIM;
+constexpr int32_t EMPTY_SLOT = -1;
+
+/// The occupied 8³ bricks: for each, its origin (voxel coordinates, multiples of 8) and 512 slots holding the index of
+/// the voxel stored there or EMPTY_SLOT. Slot order is x-major like OpenVDB's leaf: slot = (x·8 + y)·8 + z.
+struct BrickTable {
+    std::vector<glm::ivec3> origins;
+    std::vector<int32_t> slots;             ///< origins.size() × 512
+    std::unordered_map<uint64_t, int32_t> index;  ///< packed brick coordinate → brick
+
+    static int slotOf(glm::ivec3 inBrick) { return (inBrick.x * BRICK_DIM + inBrick.y) * BRICK_DIM + inBrick.z; }
+    static uint64_t packBrick(glm::ivec3 brickCoord);
+    /// Brick holding voxel coordinate v (floor division by 8), or -1.
+    int32_t findBrick(glm::ivec3 brickCoord) const;
+    /// Voxel index at voxel coordinate v, or EMPTY_SLOT. One hash lookup; prefer brick-level loops in hot code.
+    int32_t voxelAt(glm::ivec3 v) const;
+    const int32_t* brickSlots(int32_t brick) const { return slots.data() + size_t(brick) * BRICK_VOXELS; }
+};
+
+/// Leaf-level neighbour lookup: for one brick, the bricks within `reach` voxels are found once (one hash lookup per
+/// brick, not per neighbour voxel); then any voxel offset from a voxel of that brick is a table read. Owns its scratch.
+class BrickNeighbours {
+  public:
+    BrickNeighbours(const BrickTable& table, int reachVoxels);
+    /// Prepares lookups around brick `brick`.
+    void load(int32_t brick);
+    /// Voxel index at in-brick coordinate `local` (0..7) plus offset `d` (|d| ≤ reach per axis), or EMPTY_SLOT.
+    int32_t at(glm::ivec3 local, glm::ivec3 d) const {
+        const glm::ivec3 q = local + d + m_pad;
+        const int32_t* s = m_near[size_t(((q.x >> BRICK_LOG2) * m_span + (q.y >> BRICK_LOG2)) * m_span + (q.z >> BRICK_LOG2))];
+        return s ? s[BrickTable::slotOf(q & (BRICK_DIM - 1))] : EMPTY_SLOT;
+    }
+    static glm::ivec3 localOfSlot(int s) { return {s >> 6, (s >> 3) & 7, s & 7}; }
+
+  private:
+    const BrickTable* m_table;
+    int m_nb, m_span, m_pad;
+    std::vector<const int32_t*> m_near;
+};
+
+struct VdbGridHolder;  // OpenVDB kept out of this header (grid/vdb_grid.h)
+
+/// Immutable once built. Voxels are stored brick by brick, slot order inside a brick, so each brick's voxels are a
+/// contiguous index range (GPU-friendly and deterministic).
+struct SparseGrid {
+    double voxelSize = 0;                  ///< h, metres
+    glm::dvec3 gridOrigin{0.0};            ///< world corner of voxel (0, 0, 0) (= cloudOrigin, see above)
+    glm::dvec3 cloudOrigin{0.0};           ///< the cloud's local origin (world); local = world − cloudOrigin
+    std::vector<glm::ivec3> voxels;        ///< occupied voxel coordinates
+    std::vector<uint32_t> voxelStart;      ///< voxels.size() + 1 offsets into pointOrder
+    std::vector<uint32_t> pointOrder;      ///< cloud point indices grouped by voxel (ascending inside a voxel)
+    BrickTable bricks;
+    std::shared_ptr<const VdbGridHolder> vdb;  ///< the OpenVDB grid (value = voxel index), background EMPTY_SLOT
+
+    size_t voxelCount() const { return voxels.size(); }
+    /// Local offset of the grid corner: voxel of local point p = floor((p + cornerOffset()) / h).
+    glm::dvec3 cornerOffset() const { return cloudOrigin - gridOrigin; }
+    glm::ivec3 voxelOf(const glm::vec3& local) const;
+};
+
+/// Stage "grid": the occupied voxels of the cloud in an OpenVDB grid and its brick table. Errors: an empty cloud, a
+/// bad voxel size, a cloud wider than ±2^20 voxels around its origin.
+Result<SparseGrid> buildSparseGrid(Context& ctx, const GridConfig& cfg, const PointCloud& cloud);
+
+/// Builds the grid of already known voxel coordinates (voxel i at coords[i]); used when loading a model. The voxel
+/// order is the brick order described above; `order` receives, for each stored voxel, its index in `coords`.
+Result<SparseGrid> gridFromVoxels(double voxelSize, glm::dvec3 gridOrigin, glm::dvec3 cloudOrigin,
+                                  const std::vector<glm::ivec3>& coords, std::vector<uint32_t>* order = nullptr);
+
+/// Writes the grid as a .vdb file (OpenVDB 10, opens in Houdini and Blender): a float grid "density" (1 in occupied
+/// voxels) for viewers and an int32 grid "voxel_index" for walkscan, both in the cloud's local frame (metres) with the
+/// world origin in the file metadata "walkscan_origin". `pointOfVoxel[i]` is the value stored for voxel i.
+Status writeGridVdb(const SparseGrid& grid, const std::vector<int32_t>& pointOfVoxel, const std::filesystem::path& path);
+
+/// Reads the "voxel_index" grid of a .vdb file: pairs of voxel coordinate and stored value, plus the voxel size and
+/// grid origin (world) recorded with it.
+struct VdbVoxels {
+    double voxelSize = 0;
+    glm::dvec3 gridOrigin{0.0};
+    std::vector<glm::ivec3> coords;
+    std::vector<int32_t> values;
+};
+Result<VdbVoxels> readGridVdb(const std::filesystem::path& path);
+
+} // namespace host
