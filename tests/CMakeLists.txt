@@ -145,6 +145,8 @@ add_dependencies(test_cmd_model walkscan)
 walkscan_add_test(test_navgraph
     SOURCES host/navgraph/test_navgraph.cpp host/navgraph/test_navgraph_slopes.cpp host/navgraph/test_navgraph_io.cpp
     LIBS walkscan::host)
+# The graph through the whole pipeline on the built-in scenes (simulated scan, CPU model), against their truth.
+walkscan_add_test(test_navgraph_scenes SOURCES host/navgraph/test_navgraph_scenes.cpp LIBS walkscan::host walkscan::scenes)
 walkscan_add_test(test_cmd_graph SOURCES tools/test_cmd_graph.cpp LIBS walkscan::host)
 target_compile_definitions(test_cmd_graph PRIVATE WALKSCAN_BIN="$<TARGET_FILE:walkscan>")
 target_include_directories(test_cmd_graph PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/host/navgraph)

@@ -55,6 +55,12 @@ void clusterColumn(const EnvironmentModel& m, const uint32_t* ids, uint32_t coun
     }
 }
 
+/// Widest hole in a walk surface that is filled (m): a cable cover or threshold whose top the model did not flag as
+/// walkable, a gap of grazing-angle sampling. Wider ones are holes or drops.
+constexpr double MAX_HOLE = 0.15;
+/// Radius (m) of the unseen floor under a scanner station that is filled (a blind cone of about 50° at 1.6 m).
+constexpr double BLIND_RADIUS = 2.0;
+
 /// A span filled into a column without walk points between two opposite neighbours at the same height.
 struct Fill {
     float z;
@@ -62,14 +68,16 @@ struct Fill {
     int32_t surface;
 };
 
-/// One-column holes in a walk surface (a grazing-angle scan leaves some): where both neighbours across the column
-/// along x, or along y, hold walk surfaces within mergeTol of each other and the column has none at that height, it
-/// gets a span between them (also under or over another storey's span in the same column). Spans filled next to an
-/// obstacle are made obstacles themselves afterwards (a wall's hidden core is no hole). `own` holds the column's
+/// Holes up to MAX_HOLE wide in a walk surface (a grazing-angle scan leaves some; a cable cover's top may not be
+/// flagged walkable): where the nearest columns on both sides across the hole along x, or along y, hold walk surfaces
+/// at the same height (one-column hole) or within a step of each other (wider), and the column has none at that
+/// height, it gets a span between them (also under or over another storey's span in the same column). Spans filled next
+/// to an obstacle are made obstacles themselves afterwards (a wall's hidden core is no hole). `own` holds the column's
 /// clusters.
 void fillColumn(const EnvironmentModel& m, const std::vector<uint32_t>& pointStart, const std::vector<uint32_t>& sorted,
-                int nx, int ny, size_t c, float mergeTol, double cell, const ColumnScratch& own, ColumnScratch& a,
-                ColumnScratch& b, std::vector<Fill>& out) {
+                int nx, int ny, double cornerX, double cornerY, const std::vector<glm::vec2>& stations, size_t c,
+                float mergeTol, float step, double cell, const ColumnScratch& own, ColumnScratch& a, ColumnScratch& b,
+                std::vector<Fill>& out) {
     out.clear();
     const int x = int(c % size_t(nx)), y = int(c / size_t(nx));
     const uint32_t cnt = pointStart[c + 1] - pointStart[c];
@@ -78,22 +86,47 @@ void fillColumn(const EnvironmentModel& m, const std::vector<uint32_t>& pointSta
         for (uint32_t i = cl.begin; i < cl.end; ++i) z += double(m.points[s.walk[i]].z);
         return float(z / double(cl.end - cl.begin));
     };
+    // Under a scanner station the floor is never seen (the scanner's blind cone): holes up to BLIND_RADIUS wide
+    // there are filled too.
+    int reach = std::max(1, int(std::lround(MAX_HOLE / cell)));
+    const glm::vec2 here(float(cornerX + (x + 0.5) * cell), float(cornerY + (y + 0.5) * cell));
+    for (const glm::vec2& st : stations)
+        if (glm::length(here - st) < float(BLIND_RADIUS))
+            reach = std::max(reach, int(std::lround(2 * BLIND_RADIUS / cell)));
     for (int axis = 0; axis < 2; ++axis) {
         const int dx = axis == 0 ? 1 : 0, dy = 1 - dx;
-        if (x - dx < 0 || y - dy < 0 || x + dx >= nx || y + dy >= ny) continue;
-        const size_t c0 = size_t(y - dy) * size_t(nx) + size_t(x - dx),
-                     c1 = size_t(y + dy) * size_t(nx) + size_t(x + dx);
-        const uint32_t n0 = pointStart[c0 + 1] - pointStart[c0], n1 = pointStart[c1 + 1] - pointStart[c1];
-        // A column with as many walk points as both neighbours has no hole: skip the clustering.
-        if (n0 == 0 || n1 == 0 || (n0 <= cnt && n1 <= cnt)) continue;
-        clusterColumn(m, sorted.data() + pointStart[c0], n0, mergeTol, a);
-        clusterColumn(m, sorted.data() + pointStart[c1], n1, mergeTol, b);
+        // The nearest column on each side with walk points, up to `reach` columns of hole in all. A column with as
+        // many walk points as both its neighbours has no hole (the common case): no clustering.
+        auto count = [&](int xx, int yy) -> uint32_t {
+            if (xx < 0 || yy < 0 || xx >= nx || yy >= ny) return 0;
+            const size_t cc = size_t(yy) * size_t(nx) + size_t(xx);
+            return pointStart[cc + 1] - pointStart[cc];
+        };
+        if (cnt > 0 && count(x - dx, y - dy) == cnt && count(x + dx, y + dy) == cnt) continue;
+        auto side = [&](int sgn, int& k) -> size_t {
+            for (k = 1; k <= reach; ++k) {
+                const int xx = x + sgn * k * dx, yy = y + sgn * k * dy;
+                if (xx < 0 || yy < 0 || xx >= nx || yy >= ny) return SIZE_MAX;
+                if (count(xx, yy) > 0) return size_t(yy) * size_t(nx) + size_t(xx);
+            }
+            return SIZE_MAX;
+        };
+        int k0 = 0, k1 = 0;
+        const size_t c0 = side(-1, k0);
+        if (c0 == SIZE_MAX) continue;
+        const size_t c1 = side(1, k1);
+        if (c1 == SIZE_MAX || k0 + k1 - 1 > reach) continue;
+        clusterColumn(m, sorted.data() + pointStart[c0], pointStart[c0 + 1] - pointStart[c0], mergeTol, a);
+        clusterColumn(m, sorted.data() + pointStart[c1], pointStart[c1 + 1] - pointStart[c1], mergeTol, b);
         for (const auto& ca : a.clusters) {
             const float za = mean(a, ca);
             for (const auto& cb : b.clusters) {
                 const float zb = mean(b, cb);
-                if (std::abs(za - zb) > mergeTol) continue;
-                const float z = 0.5f * (za + zb), g = float(double(zb - za) / (2.0 * cell));
+                // Across a one-column hole the two sides are one surface; across a wider one (an unclassified
+                // cable cover or threshold) they may differ by a small barrier.
+                if (std::abs(za - zb) > (k0 + k1 == 2 ? mergeTol : step)) continue;
+                const float t = float(k0) / float(k0 + k1);
+                const float z = za + t * (zb - za), g = float(double(zb - za) / (double(k0 + k1) * cell));
                 bool present = false;
                 for (const auto& co : own.clusters) present = present || std::abs(mean(own, co) - z) <= mergeTol;
                 if (present) continue;
@@ -201,7 +234,9 @@ Result<LayerField> buildLayerField(Context& ctx, const NavGraphConfig& cfg, doub
     // 3. Walk spans per column: count, then fill. Walk points closer in height than mergeTol are one surface (a floor
     //    cut by a voxel boundary, the two sides of a threshold's edge); a stair riser makes two spans.
     const float mergeTol = float(std::min(std::max(1.5 * m.voxelSize, 0.03), 0.5 * cfg.stepHeight));
-    const float step = float(cfg.stepHeight), body = float(cfg.bodyHeight);
+    const float step = float(cfg.stepHeight), body = float(cfg.bodyHeight), highStep = float(cfg.highStepMax);
+    std::vector<glm::vec2> stations;
+    for (const auto& o : m.scannerOrigins) stations.emplace_back(glm::dvec2(o - m.origin));
     std::vector<uint32_t> spanCount(columns + 1, 0);
     tbb::parallel_for(tbb::blocked_range<size_t>(0, columns, 4096), [&](const tbb::blocked_range<size_t>& r) {
         ColumnScratch s, left, right;
@@ -209,7 +244,8 @@ Result<LayerField> buildLayerField(Context& ctx, const NavGraphConfig& cfg, doub
         for (size_t c = r.begin(); c < r.end(); ++c) {
             uint32_t cnt = pointStart[c + 1] - pointStart[c];
             clusterColumn(m, sorted.data() + pointStart[c], cnt, mergeTol, s);
-            fillColumn(m, pointStart, sorted, f.nx, f.ny, c, mergeTol, cell, s, left, right, fills);
+            fillColumn(m, pointStart, sorted, f.nx, f.ny, f.corner.x, f.corner.y, stations, c, mergeTol, step, cell, s,
+                       left, right, fills);
             spanCount[c + 1] = uint32_t(s.clusters.size() + fills.size());
         }
     });
@@ -234,7 +270,8 @@ Result<LayerField> buildLayerField(Context& ctx, const NavGraphConfig& cfg, doub
             const uint32_t first = f.cellStart[c], cnt = pointStart[c + 1] - pointStart[c];
             if (f.cellStart[c + 1] == first) continue;
             clusterColumn(m, sorted.data() + pointStart[c], cnt, mergeTol, s);
-            fillColumn(m, pointStart, sorted, f.nx, f.ny, c, mergeTol, cell, s, left, right, fills);
+            fillColumn(m, pointStart, sorted, f.nx, f.ny, f.corner.x, f.corner.y, stations, c, mergeTol, step, cell, s,
+                       left, right, fills);
             {
                 for (size_t k = 0; k < fills.size(); ++k) {
                     const uint32_t sp = first + uint32_t(s.clusters.size() + k);
@@ -287,7 +324,9 @@ Result<LayerField> buildLayerField(Context& ctx, const NavGraphConfig& cfg, doub
                 if (c == OUTSIDE) continue;
                 for (uint32_t sp = f.cellStart[c]; sp < f.cellStart[size_t(c) + 1]; ++sp) {
                     const float dz = p.z - f.z[sp];
-                    if (!(dz > step && dz <= body)) continue;
+                    // A walk point a step or so above is the next tread across a riser in this column, not an
+                    // obstacle; a walk surface higher than a step can be (a table top) stands in the way.
+                    if (!(dz > (m.isWalk[i] ? highStep : step) && dz <= body)) continue;
                     std::atomic_ref<uint32_t> slot(first[sp]);
                     uint32_t cur = slot.load(std::memory_order_relaxed);
                     while (uint32_t(i) < cur &&
@@ -328,7 +367,8 @@ Result<LayerField> buildLayerField(Context& ctx, const NavGraphConfig& cfg, doub
             }
         }
     });
-    // 6. A filled span beside an obstacle is the hidden core of a wall or a pillar, not a hole in the floor.
+    // 6. Filled spans joined to an obstacle through filled spans are the hidden core of a wall or a pillar, not a
+    //    hole in the floor.
     std::vector<uint32_t> core;
     for (uint32_t sp = 0; sp < spans; ++sp) {
         if (!f.filled[sp] || f.blocked[sp]) continue;
@@ -336,14 +376,28 @@ Result<LayerField> buildLayerField(Context& ctx, const NavGraphConfig& cfg, doub
             int64_t nb = f.neighbour(sp, d);
             if (nb >= 0 && f.blocked[size_t(nb)] && !f.filled[size_t(nb)]) {
                 core.push_back(sp);
+                f.blocked[sp] = 1;
                 break;
             }
         }
     }
-    for (uint32_t sp : core) {
-        f.blocked[sp] = 1;
-        f.obstacleXY[sp] = f.centre(sp);
+    // A core is at most MAX_HOLE thick: the flood stops there (a filled blind spot beside a wall stays floor).
+    const int coreDepth = std::max(1, int(std::lround(MAX_HOLE / cell)));
+    std::vector<uint32_t> next;
+    for (int depth = 0; depth < coreDepth && !core.empty(); ++depth) {
+        next.clear();
+        for (const uint32_t sp : core) {
+            f.obstacleXY[sp] = f.centre(sp);
+            for (int d = 0; d < 8; d += 2) {
+                int64_t nb = f.neighbour(sp, d);
+                if (nb < 0 || !f.filled[size_t(nb)] || f.blocked[size_t(nb)]) continue;
+                f.blocked[size_t(nb)] = 1;
+                next.push_back(uint32_t(nb));
+            }
+        }
+        std::swap(core, next);
     }
+    for (const uint32_t sp : core) f.obstacleXY[sp] = f.centre(sp);
     return f;
 }
 

@@ -121,7 +121,7 @@ struct Walk {
 /// Walks the straight segment between two spans over the height field, column by column (4-connected, Amanatides
 /// and Woo), through links only. Fails where the segment leaves the free space.
 Walk walkSegment(const LayerField& f, const BarrierSet& bars, const std::vector<uint8_t>& isJumpTag, uint32_t from,
-                 uint32_t to, float stairMin, float stepNoise) {
+                 uint32_t to, float stairMin, float stepNoise, float stepHeight) {
     const auto& tag = bars.tag;
     std::vector<std::pair<uint32_t, uint8_t>> sides; // jump barriers met and the sides seen (bit 0 low, bit 1 high)
     Walk w;
@@ -179,6 +179,15 @@ Walk walkSegment(const LayerField& f, const BarrierSet& bars, const std::vector<
             flush();
         }
         cur = uint32_t(nb);
+        visit(cur);
+    }
+    // A column at a riser holds both treads; the link may have led to the other one. Stepping between the two
+    // spans of the target column is one more step.
+    if (cur != to && f.column[cur] == f.column[to] && !f.blocked[to] && std::abs(f.z[to] - f.z[cur]) <= stepHeight) {
+        const float j = f.z[to] - f.z[cur];
+        if (run != 0 && (run > 0) != (j > 0)) flush();
+        run += j;
+        cur = to;
         visit(cur);
     }
     flush();
@@ -259,7 +268,7 @@ std::vector<NavEdge> buildEdges(Context& ctx, const NavGraphConfig& cfg, const L
     tbb::parallel_for(tbb::blocked_range<size_t>(0, pairs.size(), 256), [&](const tbb::blocked_range<size_t>& r) {
         for (size_t k = r.begin(); k < r.end(); ++k)
             walks[k] = walkSegment(f, bars, isJumpTag, nodeSpan[pairs[k].first], nodeSpan[pairs[k].second], stairMin,
-                                   stepNoise);
+                                   stepNoise, float(cfg.stepHeight));
     });
     std::vector<NavEdge> edges;
     edges.reserve(pairs.size());

@@ -2,6 +2,7 @@
 #include "cli.h"
 #include "commands.h"
 
+#include "model/model_io.h"
 #include "navgraph/graph_io.h"
 
 #include <cstdio>
@@ -55,29 +56,78 @@ void printSummary(const std::string& where, const nlohmann::json& s) {
 int cmdGraph(std::span<const std::string> args) {
     static const CommandSpec SPEC{
         "graph",
-        "MODEL [--json]",
+        "MODEL [--rebuild] [--step-height M] [--body-height M] [--min-width M] [--max-slope DEG] [--json]",
         "Summarise the navigation graph of a model folder: nodes, edges, connected components, barriers.",
-        "Reads MODEL/graph.bin, written by 'walkscan model' (schema: docs/navgraph-format.md). Barriers are floor\n"
-        "barriers and single steps (height), steps too high to climb (height), steep slopes (degrees) and narrow\n"
-        "passages (width), each with its position in world coordinates and the number of edges that cross it.",
-        {{"json", "", "print a JSON summary on stdout instead of text"}},
+        "Reads MODEL/graph.bin, written by 'walkscan model' (schema: docs/navgraph-format.md). When the folder has no\n"
+        "graph, or with --rebuild or any build option, builds the graph from the model and writes graph.bin and\n"
+        "graph.json. Barriers are floor barriers and single steps (height), steps too high to climb (height), steep\n"
+        "slopes (degrees) and narrow passages (width), each with its position in world coordinates and the number of\n"
+        "edges that cross it.",
+        {{"rebuild", "", "build the graph again from the model even if the folder has one"},
+         {"step-height", "M", "walkable step height, > 0 and below the body height (default 0.2)"},
+         {"body-height", "M", "clear height a person needs above the floor (default 1.8)"},
+         {"min-width", "M", "passages narrower than this are barriers (default 0.8)"},
+         {"max-slope", "DEG", "slopes steeper than this are barriers (default 6)"},
+         {"json", "", "print a JSON summary on stdout instead of text"},
+         {"verbose", "", "more log lines on stderr"}},
         1,
         1};
     int code = EXIT_OK;
     auto parsed = parseOrExit(SPEC, args, code);
     if (!parsed) return code;
+    const bool json = parsed->has("json");
     const std::filesystem::path dir = parsed->positional[0];
     if (!std::filesystem::is_directory(dir))
         return fail("graph", host::Error::badInput(dir.string() + ": not a model folder"));
-    auto graph = host::loadNavGraph(dir);
-    if (!graph) return fail("graph", graph.error());
-    nlohmann::json summary = host::navGraphSummary(*graph);
+
+    host::NavGraphConfig cfg;
+    auto step = parsed->number("step-height", cfg.stepHeight);
+    auto body = parsed->number("body-height", cfg.bodyHeight);
+    auto width = parsed->number("min-width", cfg.minPassageWidth);
+    auto slope = parsed->number("max-slope", cfg.slopeLimit * 180.0 / 3.14159265358979323846);
+    for (auto* r : {&step, &body, &width, &slope})
+        if (!r->ok()) return fail("graph", r->error());
+    cfg.stepHeight = *step;
+    cfg.bodyHeight = *body;
+    cfg.minPassageWidth = *width;
+    cfg.slopeLimit = *slope * 3.14159265358979323846 / 180.0;
+    bool build = parsed->has("rebuild") || !std::filesystem::exists(dir / host::GRAPH_BIN_FILE);
+    for (const char* o : {"step-height", "body-height", "min-width", "max-slope"}) build = build || parsed->has(o);
+
+    auto ctx = makeConsoleContext(json, parsed->has("verbose"));
+    host::NavGraph graph;
+    if (build) {
+        auto model = host::loadModel(dir);
+        if (!model) return fail("graph", model.error());
+        {
+            host::ScopedTimer t(*ctx, "graph");
+            auto g = host::buildNavGraph(*ctx, cfg, *model);
+            if (!g) return fail("graph", g.error());
+            graph = std::move(*g);
+        }
+        host::ScopedTimer t(*ctx, "write");
+        auto saved = host::saveNavGraph(graph, dir);
+        if (!saved) return fail("graph", saved.error());
+    } else {
+        auto g = host::loadNavGraph(dir);
+        if (!g) return fail("graph", g.error().withContext("(rebuild it with --rebuild)"));
+        graph = std::move(*g);
+    }
+    nlohmann::json summary = host::navGraphSummary(graph);
     summary["model"] = dir.string();
-    if (parsed->has("json")) {
+    summary["built"] = build;
+    if (build) {
+        nlohmann::json timings = nlohmann::json::object();
+        for (const auto& t : ctx->timings()) timings[t.stage] = t.seconds;
+        for (const auto& t : graph.buildTimings) timings["graph." + t.stage] = t.seconds;
+        summary["timings_s"] = timings;
+    }
+    if (json) {
         std::cout << summary.dump(2) << "\n";
         return EXIT_OK;
     }
     printSummary((dir / host::GRAPH_BIN_FILE).string(), summary);
+    if (build) std::cout << timingTable(graph.buildTimings, "graph build steps") << std::flush;
     return EXIT_OK;
 }
 

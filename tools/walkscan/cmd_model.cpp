@@ -7,8 +7,10 @@
 #include "io/scan_reader.h"
 #include "model/model_build.h"
 #include "model/model_io.h"
+#include "navgraph/graph_io.h"
 
 #include <iostream>
+#include <optional>
 
 namespace cli {
 
@@ -33,11 +35,13 @@ int cmdModel(std::span<const std::string> args) {
     static const CommandSpec SPEC{
         "model",
         "SCAN... -o MODEL [--voxel M | --density N] [--max-slope DEG] [--normal-radius M] [--device auto|gpu|cpu] "
-        "[--transform SCAN=FILE] [--origin SCAN=X,Y,Z] [--json]",
-        "Build the environment model (down-sampled points, oriented normals, walk surfaces) from laser scans.",
+        "[--transform SCAN=FILE] [--origin SCAN=X,Y,Z] [--step-height M] [--json]",
+        "Build the environment model (down-sampled points, oriented normals, walk surfaces) and its navigation graph from "
+        "laser scans.",
         "Scans: .ply .pcd .xyz .pts .txt .las (LAS 1.2-1.4). Several scans are merged; each may get a 4x4 transform\n"
         "(text file, row-major, into the common frame) and a scanner position (in the scan's own frame; a PCD\n"
-        "VIEWPOINT is used when none is given). MODEL is a folder: points.ply, grid.vdb, model.json.",
+        "VIEWPOINT is used when none is given). MODEL is a folder: points.ply, grid.vdb, model.json, and the\n"
+        "navigation graph graph.bin/graph.json (see walkscan graph).",
         {{"output", "MODEL", "model folder to write (required)", false, 'o'},
          {"voxel", "M", "voxel size in metres (default: from --density)"},
          {"density", "N", "target density in points/m^2 (default 1000: voxel 1/sqrt(N) m)"},
@@ -46,6 +50,7 @@ int cmdModel(std::span<const std::string> args) {
          {"device", "D", "auto, gpu or cpu (default auto)"},
          {"transform", "SCAN=FILE", "4x4 transform file for a scan", true},
          {"origin", "SCAN=X,Y,Z", "scanner position of a scan", true},
+         {"step-height", "M", "navigation graph: walkable step height in metres (default 0.2)"},
          {"json", "", "print a JSON summary on stdout instead of the table"},
          {"verbose", "", "more log lines on stderr"}},
         1, SIZE_MAX};
@@ -63,7 +68,9 @@ int cmdModel(std::span<const std::string> args) {
     auto density = parsed->number("density", 1000);
     auto slope = parsed->number("max-slope", 20);
     auto radius = parsed->number("normal-radius", 0);
-    for (auto* r : {&voxel, &density, &slope, &radius})
+    host::NavGraphConfig graphCfg;
+    auto stepHeight = parsed->number("step-height", graphCfg.stepHeight);
+    for (auto* r : {&voxel, &density, &slope, &radius, &stepHeight})
         if (!r->ok()) return usage(r->error());
     if (parsed->has("voxel") && !(*voxel > 0)) return usage(host::Error::badInput("--voxel must be positive"));
     if (parsed->has("normal-radius") && !(*radius > 0)) return usage(host::Error::badInput("--normal-radius must be positive"));
@@ -105,6 +112,25 @@ int cmdModel(std::span<const std::string> args) {
     auto built = host::buildEnvironmentModel(*ctx, cfg, *cloud);
     if (!built) return fail("model", built.error());
     const host::EnvironmentModel& m = built->model;
+    // The navigation graph (stage "graph"); a model it cannot be built on is still written, without a graph.
+    graphCfg.stepHeight = *stepHeight;
+    std::optional<host::NavGraph> graph;
+    nlohmann::json graphJson;
+    {
+        host::ScopedTimer t(*ctx, "graph");
+        auto g = host::buildNavGraph(*ctx, graphCfg, m);
+        if (g) graph = std::move(*g);
+        else if (g.error().code == host::ErrorCode::Cancelled) return fail("model", g.error());
+        else {
+            ctx->warn("no navigation graph: " + g.error().message);
+            graphJson = {{"error", g.error().message}};
+        }
+    }
+    if (graph) {
+        const auto s = host::navGraphSummary(*graph);
+        graphJson = {{"nodes", s["nodes"]}, {"edges", s["edges"]}, {"components", s["components"]["count"]},
+                     {"barriers", s["barriers"]["by_kind"]}};
+    }
 
     nlohmann::json timings = nlohmann::json::object();
     for (const auto& t : ctx->timings()) timings[t.stage] = t.seconds;
@@ -122,6 +148,10 @@ int cmdModel(std::span<const std::string> args) {
         host::ScopedTimer t(*ctx, "write");
         auto saved = host::saveModel(m, out, extra);
         if (!saved) return fail("model", saved.error());
+        if (graph) {
+            auto savedGraph = host::saveNavGraph(*graph, out);
+            if (!savedGraph) return fail("model", savedGraph.error());
+        }
     }
 
     nlohmann::json surfaces = nlohmann::json::array();
@@ -144,6 +174,7 @@ int cmdModel(std::span<const std::string> args) {
         j["timings_s"] = timings;
         j["device"] = m.device;
         j["origin"] = {m.origin.x, m.origin.y, m.origin.z};
+        j["graph"] = graphJson;
         std::cout << j.dump(2) << "\n";
         return EXIT_OK;
     }
@@ -157,6 +188,9 @@ int cmdModel(std::span<const std::string> args) {
                     double(s.zMax) + m.origin.z, s.pointCount);
     }
     if (m.surfaces.size() > 10) std::cout << "  ... " << m.surfaces.size() - 10 << " more\n";
+    if (graph)
+        std::cout << "  navigation graph: " << graphJson["nodes"] << " nodes, " << graphJson["edges"] << " edges, "
+                  << graphJson["components"] << " components, " << graph->barriers.size() << " barriers\n";
     std::cout << timingTable(ctx->timings()) << std::flush;
     return EXIT_OK;
 }

@@ -6,6 +6,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdlib>
+#include <iostream>
 #include <map>
 #include <memory>
 #include <random>
@@ -340,8 +342,10 @@ TEST(NavGraphHoles, OneVoxelHolesDoNotCutTheFloor) {
     }
     // Holes two voxels wide stay holes (about 3 % × 3 % × 4 of the floor), so allow a few short radii.
     size_t off = 0;
-    for (const auto& n : g->nodes)
-        off += std::abs(double(n.radius) - scene.trueClearance(glm::dvec3(n.position), 0.2, 1.8)) > 0.05;
+    for (const auto& n : g->nodes) {
+        const double truth = scene.trueClearance(glm::dvec3(n.position), 0.2, 1.8);
+        off += std::abs(double(n.radius) - truth) > 0.05;
+    }
     EXPECT_LT(double(off), 0.05 * double(g->nodes.size())) << off << " of " << g->nodes.size();
     EXPECT_LT(double(g->nodes.size()), 1.5 * double(clean->nodes.size()));
     EXPECT_GE(g->coveredArea / clean->coveredArea, 0.97);
