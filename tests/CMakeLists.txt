@@ -147,6 +147,8 @@ walkscan_add_test(test_navgraph
     LIBS walkscan::host)
 # The graph through the whole pipeline on the built-in scenes (simulated scan, CPU model), against their truth.
 walkscan_add_test(test_navgraph_scenes SOURCES host/navgraph/test_navgraph_scenes.cpp LIBS walkscan::host walkscan::scenes)
+walkscan_add_test(test_navgraph_data SOURCES host/navgraph/test_navgraph_data.cpp LIBS walkscan::host walkscan::scenes
+    LABELS data)
 walkscan_add_test(test_cmd_graph SOURCES tools/test_cmd_graph.cpp LIBS walkscan::host)
 target_compile_definitions(test_cmd_graph PRIVATE WALKSCAN_BIN="$<TARGET_FILE:walkscan>")
 target_include_directories(test_cmd_graph PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/host/navgraph)
