@@ -12,3 +12,7 @@ add_executable(walkscan
     walkscan/versions.cpp
 )
 target_link_libraries(walkscan PRIVATE walkscan::cli walkscan::host walkscan::warnings OpenVDB::openvdb Vulkan::Headers embree)
+
+# Benchmarks (programs, never timed tests): build/bin/bench_<name>.
+add_executable(bench_gait bench_gait.cpp)
+target_link_libraries(bench_gait PRIVATE walkscan::host walkscan::warnings)

@@ -13,7 +13,8 @@ glm::dquat dhmJointRotation(const DhmPosture& posture, DhmPoint joint) {
         const int d = pi.firstDof + k;
         const auto& di = dhmDofInfo(d);
         if (di.isTranslation) continue;
-        q = q * glm::angleAxis(posture[size_t(d)], di.axis);
+        const double h = 0.5 * posture[size_t(d)], sn = std::sin(h);
+        q = q * glm::dquat(std::cos(h), sn * di.axis.x, sn * di.axis.y, sn * di.axis.z);
     }
     return q;
 }

@@ -244,11 +244,12 @@ class Retargeter {
 };
 
 // Mean of a point's offset in its parent segment's frame over all frames.
-V meanOffset(const ClipLandmarks& lm, const std::vector<FrameSolve>& solves, P p, P parentSeg, P parentPoint) {
+V meanOffset(const ClipLandmarks& lm, const std::vector<FrameSolve>& solves, const std::vector<size_t>& samples, P p,
+             P parentSeg, P parentPoint) {
     V sum(0);
-    for (size_t f = 0; f < lm.frameCount; ++f)
-        sum += glm::conjugate(solves[f].seg[ix(parentSeg)]) * (lm.at(f, p) - lm.at(f, parentPoint));
-    return sum / double(std::max<size_t>(1, lm.frameCount));
+    for (size_t i = 0; i < samples.size(); ++i)
+        sum += glm::conjugate(solves[i].seg[ix(parentSeg)]) * (lm.at(samples[i], p) - lm.at(samples[i], parentPoint));
+    return sum / double(std::max<size_t>(1, samples.size()));
 }
 
 } // namespace
@@ -341,10 +342,13 @@ Result<RetargetResult> retargetClip(Context& ctx, const RetargetConfig& cfg, con
     Calibration cal;
 
     // 3. First pass: segment frames with fallback twist references; then calibrate the clip-bone twist axes.
-    std::vector<FrameSolve> solves(F);
+    // Calibration and mean offsets need no more than a few hundred frames: long clips are sampled evenly.
+    std::vector<size_t> samples;
+    for (size_t f = 0, stride = std::max<size_t>(1, F / 240); f < F; f += stride) samples.push_back(f);
+    std::vector<FrameSolve> solves(samples.size());
     {
         Retargeter r0(lm, body, cal, false);
-        for (size_t f = 0; f < F; ++f) solves[f] = r0.solve(f, f ? &solves[f - 1] : nullptr);
+        for (size_t i = 0; i < samples.size(); ++i) solves[i] = r0.solve(samples[i], i ? &solves[i - 1] : nullptr);
     }
     // Neutral foot splay: the toe joint's median sideways angle in the shank frame, so that the subtalar inversion
     // centres on 0 instead of absorbing a constant toe-out.
@@ -352,8 +356,8 @@ Result<RetargetResult> retargetClip(Context& ctx, const RetargetConfig& cfg, con
         for (bool left : {true, false}) {
             const LimbIds L = limb(left);
             std::vector<double> psi;
-            for (size_t f = 0; f < F; ++f) {
-                const V d = solves[f].toeDirInShank[left ? 0 : 1];
+            for (size_t i = 0; i < samples.size(); ++i) {
+                const V d = solves[i].toeDirInShank[left ? 0 : 1];
                 psi.push_back(std::atan2(d.y, std::max(1e-6, d.x)));
             }
             const double ps = percentile(psi, 0.5);
@@ -366,9 +370,9 @@ Result<RetargetResult> retargetClip(Context& ctx, const RetargetConfig& cfg, con
         auto calibrate = [&](P p, auto&& wanted, auto&& use) {
             V sum(0);
             int n = 0;
-            for (size_t f = 0; f < F; ++f) {
-                if (!use(f)) continue;
-                sum += glm::conjugate(lm.rotationAt(f, p)) * wanted(f);
+            for (size_t i = 0; i < samples.size(); ++i) {
+                if (!use(i)) continue;
+                sum += glm::conjugate(lm.rotationAt(samples[i], p)) * wanted(i);
                 ++n;
             }
             if (n > 0 && glm::length(sum) > 1e-9) {
@@ -393,14 +397,11 @@ Result<RetargetResult> retargetClip(Context& ctx, const RetargetConfig& cfg, con
         }
     }
 
-    // 4. Second pass with the calibrated references; the body's offsets are the clip's mean geometry.
-    Retargeter r1(lm, body, cal, false);
-    for (size_t f = 0; f < F; ++f) {
-        if (ctx.isCancelled()) return Error::cancelled();
-        solves[f] = r1.solve(f, f ? &solves[f - 1] : nullptr);
-    }
+    // 4. The body's offsets are the clip's mean geometry in the segment frames. Points on a segment's long axis do
+    // not depend on the twist references, so the first pass's frames serve (the heel, which does, comes last).
+    if (ctx.isCancelled()) return Error::cancelled();
     auto setOffset = [&](P p, P parentSeg, P parentPoint) {
-        if (lm.present[ix(p)] && lm.present[ix(parentPoint)]) body.offset[ix(p)] = meanOffset(lm, solves, p, parentSeg, parentPoint);
+        if (lm.present[ix(p)] && lm.present[ix(parentPoint)]) body.offset[ix(p)] = meanOffset(lm, solves, samples, p, parentSeg, parentPoint);
     };
     if (lm.present[ix(P::Lumbar)] && lm.present[ix(P::Thorax)] && lm.present[ix(P::Neck)]) {
         setOffset(P::Lumbar, P::Pelvis, P::Pelvis);
@@ -420,9 +421,7 @@ Result<RetargetResult> retargetClip(Context& ctx, const RetargetConfig& cfg, con
             const double sinG = std::clamp((toeLow - percentile(tz, 0.05)) / len, -0.8, 0.8);
             body.offset[ix(L.tip)] = V(len * std::sqrt(1 - sinG * sinG), 0, -len * sinG);
         }
-        if (lm.present[ix(L.heel)]) {
-            setOffset(L.heel, L.ankle, L.ankle);
-        } else {
+        if (!lm.present[ix(L.heel)]) {
             // Heel 0.2 foot lengths behind the ankle on the sole (anthropometry.cpp); foot length from the toe joint.
             const double footL = std::max(0.05, body.offset[ix(L.toe)].x / 0.53);
             body.offset[ix(L.heel)] = V(-0.2 * footL, 0, -ankleH);
@@ -447,6 +446,17 @@ Result<RetargetResult> retargetClip(Context& ctx, const RetargetConfig& cfg, con
     for (size_t f = 0; f < F; ++f) {
         prev = r2.solve(f, f ? &prev : nullptr);
         out.motion.frames[f] = prev.posture;
+    }
+    // The heel markers (C3D) are fixed in the foot frame of the final pass.
+    for (bool left : {true, false}) {
+        const LimbIds L = limb(left);
+        if (!lm.present[ix(L.heel)]) continue;
+        V sum(0);
+        for (size_t f = 0; f < F; ++f) {
+            const DhmPose pose = dhmForwardKinematics(body, out.motion.frames[f]);
+            sum += glm::conjugate(pose.rotation[ix(L.ankle)]) * (lm.at(f, L.heel) - pose.position[ix(L.ankle)]);
+        }
+        body.offset[ix(L.heel)] = sum / double(F);
     }
     out.motion.body = body;
     out.motion.frameTime = lm.frameTime;

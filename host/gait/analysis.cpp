@@ -13,7 +13,10 @@ constexpr double PI = 3.14159265358979323846;
 constexpr double NaN = std::numeric_limits<double>::quiet_NaN();
 using V = glm::dvec3;
 
-double wrapPi(double a) { return std::remainder(a, 2 * PI); }
+double wrapPi(double a) {
+    if (a > -PI && a <= PI) return a;  // the common case, without a division
+    return std::remainder(a, 2 * PI);
+}
 
 // Sub-frame position of an extremum at sample i (parabola through i−1, i, i+1), in frames.
 double refineExtremum(const std::vector<double>& y, size_t i) {
@@ -118,6 +121,8 @@ Result<GaitReference> analyseGait(Context& ctx, const GaitConfig& cfg, const Dhm
     // 1. Foot points and the pelvis per frame.
     ref.footPoints.resize(F);
     std::vector<V> pelvis(F);
+    std::array<std::vector<V>, 2> ankles;
+    ankles[0].resize(F), ankles[1].resize(F);
     const bool hasTip = glm::length(motion.body.offset[size_t(DhmPoint::ToeTipL)]) > 1e-6;
     double lowest = 1e300;
     for (size_t f = 0; f < F; ++f) {
@@ -126,6 +131,7 @@ Result<GaitReference> analyseGait(Context& ctx, const GaitConfig& cfg, const Dhm
         ref.footPoints[f] = {p(DhmPoint::HeelL), hasTip ? p(DhmPoint::ToeTipL) : p(DhmPoint::ToeL), p(DhmPoint::HeelR),
                              hasTip ? p(DhmPoint::ToeTipR) : p(DhmPoint::ToeR)};
         pelvis[f] = p(DhmPoint::Pelvis);
+        ankles[0][f] = p(DhmPoint::AnkleL), ankles[1][f] = p(DhmPoint::AnkleR);
         for (const V& v : ref.footPoints[f]) lowest = std::min(lowest, v.z);
     }
     ref.floorHeight = std::isnan(floorHeight) ? lowest : floorHeight;
@@ -331,13 +337,7 @@ Result<GaitReference> analyseGait(Context& ctx, const GaitConfig& cfg, const Dhm
             for (auto& r : rows) r.resize(size_t(S));
             for (int k = 0; k < S; ++k) {
                 const double t = s.startTime + (s.endTime - s.startTime) * double(k) / double(S - 1);
-                const double fr = std::clamp(t / dt, 0.0, double(F - 1));
-                const size_t i = std::min(size_t(fr), F - 2);
-                const double w = fr - double(i);
-                const DhmPose p0 = dhmForwardKinematics(motion.body, motion.frames[i]);
-                const DhmPose p1 = dhmForwardKinematics(motion.body, motion.frames[i + 1]);
-                const DhmPoint ank = a == 0 ? DhmPoint::AnkleL : DhmPoint::AnkleR;
-                const V p = glm::mix(p0.position[size_t(ank)], p1.position[size_t(ank)], w) - s.origin;
+                const V p = sampleAt(ankles[size_t(a)], t / dt) - s.origin;
                 rows[0][size_t(k)] = c * p.x + sn * p.y;
                 rows[1][size_t(k)] = -sn * p.x + c * p.y;
                 rows[2][size_t(k)] = p.z + s.origin.z - ref.floorHeight;

@@ -76,11 +76,11 @@ bool toDouble(std::string_view s, double& v) {
 }
 
 glm::dquat axisRotation(Channel c, double degrees) {
-    const double a = glm::radians(degrees);
+    const double h = glm::radians(degrees) * 0.5, s = std::sin(h), w = std::cos(h);
     switch (c) {
-    case Channel::Xrot: return glm::angleAxis(a, glm::dvec3(1, 0, 0));
-    case Channel::Yrot: return glm::angleAxis(a, glm::dvec3(0, 1, 0));
-    default: return glm::angleAxis(a, glm::dvec3(0, 0, 1));
+    case Channel::Xrot: return {w, s, 0, 0};
+    case Channel::Yrot: return {w, 0, s, 0};
+    default: return {w, 0, 0, s};
     }
 }
 
@@ -244,7 +244,7 @@ Result<Clip> parseBvh(std::string_view text, const std::string& src, const BvhRe
                 else q = q * axisRotation(c, v);          // channel order is the rotation order (intrinsic)
             }
             clip.localTranslation[f * nj + j] = tr;
-            clip.localRotation[f * nj + j] = glm::normalize(q);
+            clip.localRotation[f * nj + j] = q;  // a product of unit quaternions stays unit (to 1e-15)
         }
     }
     if (!tok.atEnd())
@@ -296,9 +296,12 @@ Result<Clip> parseBvh(std::string_view text, const std::string& src, const BvhRe
 Result<Clip> readBvh(const std::filesystem::path& path, const BvhReadConfig& cfg) {
     std::ifstream in(path, std::ios::binary);
     if (!in) return Error::badInput(path.string() + ": cannot open the file");
-    std::ostringstream ss;
-    ss << in.rdbuf();
-    const std::string text = ss.str();
+    in.seekg(0, std::ios::end);
+    const std::streamoff size = in.tellg();
+    in.seekg(0, std::ios::beg);
+    std::string text(size > 0 ? size_t(size) : 0, '\0');
+    if (!text.empty() && !in.read(text.data(), std::streamsize(text.size())))
+        return Error::badInput(path.string() + ": cannot read the file");
     auto clip = parseBvh(text, path.string(), cfg);
     if (clip.ok()) clip->name = path.stem().string();
     return clip;

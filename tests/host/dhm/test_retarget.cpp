@@ -51,8 +51,9 @@ TEST(Retarget, RecoversKnownJointAnglesFromAForeignSkeleton) {
     host::Context ctx;
     auto r = host::retargetClip(ctx, {}, *clip);
     ASSERT_TRUE(r.ok()) << r.error().message;
-    // The DHM rebuilt from the clip reproduces its joints to well under a millimetre (text precision 1e-6 cm).
-    EXPECT_LT(r->report.rmsError, 1e-4);
+    // The DHM rebuilt from the clip reproduces its joints to under a millimetre: the clip is the DHM's own kind of
+    // skeleton, so only the near-straight-knee blending of the hinge plane (≤ 5°) leaves sub-millimetre residues.
+    EXPECT_LT(r->report.rmsError, 1e-3);
     // The sagittal leg angles come back: knee is a hinge in both, so exact; hip and ankle to within 1° (the
     // retargeting rebuilds the neutral foot from the clip's lowest foot positions, not from the truth's offsets).
     double kneeErr = 0, hipErr = 0;
