@@ -144,6 +144,18 @@ struct TwoAxisSolution {
 TwoAxisSolution solveTwoAxis(const glm::dvec3& a1, const glm::dvec3& a2, const glm::dvec3& f, const glm::dvec3& d,
                              double hint2 = 0);
 
+/// Analytic leg IK: the hip (3 DOF) and knee (1 DOF) of one leg so that its ankle reaches `ankleTarget` (world,
+/// metres) with the pelvis as in `posture`. The knee flexes forward (θ ≥ 0); the hip turns by the smallest rotation
+/// from its current orientation, so the leg's internal rotation is kept. With `toeTarget` the ankle (2 DOF) also turns
+/// the toe joint towards it. Out-of-reach targets give the nearest reachable posture with `reached` false.
+struct LegIkResult {
+    DhmPosture posture{};
+    bool reached = true;
+    double ankleError = 0;  ///< metres, |FK ankle − target|
+};
+LegIkResult dhmLegIk(const DhmBody& body, const DhmPosture& posture, Side side, const glm::dvec3& ankleTarget,
+                     const glm::dvec3* toeTarget = nullptr);
+
 /// Decomposes a rotation into R(a1, θ1)·R(a2, θ2)·R(a3, θ3) for three signed coordinate axes (±x, ±y, ±z, all
 /// different). Exact away from gimbal lock (|θ2| → 90°).
 glm::dvec3 decomposeCardan(const glm::dquat& r, const glm::dvec3& a1, const glm::dvec3& a2, const glm::dvec3& a3);

@@ -7,6 +7,7 @@ target_sources(walkscan_host PRIVATE
     ${CMAKE_CURRENT_LIST_DIR}/../io/bvh_writer.cpp
     ${CMAKE_CURRENT_LIST_DIR}/skeleton.cpp
     ${CMAKE_CURRENT_LIST_DIR}/kinematics.cpp
+    ${CMAKE_CURRENT_LIST_DIR}/ik.cpp
     ${CMAKE_CURRENT_LIST_DIR}/anthropometry.cpp
     ${CMAKE_CURRENT_LIST_DIR}/landmarks.cpp
     ${CMAKE_CURRENT_LIST_DIR}/retarget.cpp

@@ -134,3 +134,41 @@ TEST(DhmRange, ClampingKeepsEveryDofInsideItsRange) {
     for (int d = 0; d < host::DHM_DOFS; ++d) EXPECT_EQ(excess[size_t(d)], 0.0) << host::dhmDofInfo(d).name;
     EXPECT_GT(host::dhmRangeExcess(q)[size_t(host::DhmDof::KneeLFlexion)], 0.0);
 }
+
+TEST(DhmLegIk, ReachesAnkleAndToeTargets) {
+    auto b = host::dhmBodyFromHeight(1.75).value();
+    std::mt19937 rng(11);
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    for (int i = 0; i < 200; ++i) {
+        host::DhmPosture truth{};
+        truth[2] = 0.9;
+        truth[size_t(host::DhmDof::PelvisRotation)] = u(rng);
+        truth[size_t(host::DhmDof::HipLFlexion)] = u(rng) * 40 * DEG;
+        truth[size_t(host::DhmDof::HipLAbduction)] = u(rng) * 20 * DEG;
+        truth[size_t(host::DhmDof::HipLRotation)] = u(rng) * 20 * DEG;
+        truth[size_t(host::DhmDof::KneeLFlexion)] = (0.6 + u(rng) * 0.5) * 60 * DEG;
+        truth[size_t(host::DhmDof::AnkleLDorsiflexion)] = u(rng) * 15 * DEG;
+        const auto pose = host::dhmForwardKinematics(b, truth);
+        const glm::dvec3 ankle = pose.position[size_t(host::DhmPoint::AnkleL)];
+        const glm::dvec3 toe = pose.position[size_t(host::DhmPoint::ToeL)];
+        host::DhmPosture start = truth;  // same pelvis and hip rotation, different leg
+        start[size_t(host::DhmDof::HipLFlexion)] = 0;
+        start[size_t(host::DhmDof::KneeLFlexion)] = 0;
+        start[size_t(host::DhmDof::AnkleLDorsiflexion)] = 0;
+        const auto r = host::dhmLegIk(b, start, host::Side::Left, ankle, &toe);
+        EXPECT_TRUE(r.reached);
+        EXPECT_LT(r.ankleError, 1e-9);
+        const auto got = host::dhmForwardKinematics(b, r.posture);
+        EXPECT_LT(glm::length(got.position[size_t(host::DhmPoint::ToeL)] - toe), 1e-6);
+        // The knee flexion is determined by the hip–ankle distance.
+        EXPECT_NEAR(r.posture[size_t(host::DhmDof::KneeLFlexion)], truth[size_t(host::DhmDof::KneeLFlexion)], 1e-9);
+        // The other leg is untouched.
+        EXPECT_EQ(r.posture[size_t(host::DhmDof::KneeRFlexion)], start[size_t(host::DhmDof::KneeRFlexion)]);
+    }
+    // Out of reach: the leg stretches towards the target and says so.
+    host::DhmPosture q{};
+    q[2] = 0.9;
+    const auto far = host::dhmLegIk(b, q, host::Side::Right, glm::dvec3(0, -0.0875, -2.0));
+    EXPECT_FALSE(far.reached);
+    EXPECT_NEAR(far.posture[size_t(host::DhmDof::KneeRFlexion)], 0.0, 1e-6);
+}
