@@ -35,12 +35,12 @@ double quartileMs(int repeat, const std::function<void()>& fn) {
         t.push_back((host::nowSeconds() - a) * 1000.0);
     }
     std::sort(t.begin(), t.end());
-    return t[t.size() / 4];  // lower quartile: the machine is shared, so contention only ever adds time
+    return t[t.size() / 4]; // lower quartile: the machine is shared, so contention only ever adds time
 }
 
 struct Row {
     std::string name;
-    double seconds = 0;  // clip duration
+    double seconds = 0; // clip duration
     size_t frames = 0;
     double readMs = 0, retargetMs = 0, analyseMs = 0;
 };
@@ -61,7 +61,8 @@ bool measure(const fs::path& path, int repeat, Row& row) {
         return false;
     }
     row.retargetMs = quartileMs(repeat, [&] { auto r = host::retargetClip(ctx, {}, *clip); });
-    row.analyseMs = quartileMs(repeat, [&] { auto g = host::analyseGait(ctx, {}, rt->motion, rt->landmarks.floorHeight); });
+    row.analyseMs =
+        quartileMs(repeat, [&] { auto g = host::analyseGait(ctx, {}, rt->motion, rt->landmarks.floorHeight); });
     return true;
 }
 
@@ -71,8 +72,10 @@ int main(int argc, char** argv) {
     fs::path data = WALKSCAN_DATA_DIR_DEFAULT;
     int repeat = 15;
     for (int i = 1; i < argc; ++i) {
-        if (!std::strcmp(argv[i], "--data") && i + 1 < argc) data = argv[++i];
-        else if (!std::strcmp(argv[i], "--repeat") && i + 1 < argc) repeat = std::max(1, std::atoi(argv[++i]));
+        if (!std::strcmp(argv[i], "--data") && i + 1 < argc)
+            data = argv[++i];
+        else if (!std::strcmp(argv[i], "--repeat") && i + 1 < argc)
+            repeat = std::max(1, std::atoi(argv[++i]));
         else {
             std::fprintf(stderr, "usage: bench_gait [--data DIR] [--repeat N]\n");
             return 2;

@@ -25,29 +25,82 @@ namespace host {
 
 /// Points of the DHM: joint centres (which carry DOF) and end points (head top, hands, toe tips, heels).
 enum class DhmPoint : int {
-    Pelvis, Lumbar, Thorax, Neck, Head,
-    ShoulderL, ElbowL, WristL, HandL,
-    ShoulderR, ElbowR, WristR, HandR,
-    HipL, KneeL, AnkleL, ToeL, ToeTipL, HeelL,
-    HipR, KneeR, AnkleR, ToeR, ToeTipR, HeelR,
+    Pelvis,
+    Lumbar,
+    Thorax,
+    Neck,
+    Head,
+    ShoulderL,
+    ElbowL,
+    WristL,
+    HandL,
+    ShoulderR,
+    ElbowR,
+    WristR,
+    HandR,
+    HipL,
+    KneeL,
+    AnkleL,
+    ToeL,
+    ToeTipL,
+    HeelL,
+    HipR,
+    KneeR,
+    AnkleR,
+    ToeR,
+    ToeTipR,
+    HeelR,
     Count
 };
 constexpr int DHM_POINTS = int(DhmPoint::Count);
 
 enum class DhmDof : int {
-    PelvisX, PelvisY, PelvisZ, PelvisRotation, PelvisTilt, PelvisObliquity,
-    LumbarFlexion, LumbarLateral, LumbarRotation,
-    ThoraxFlexion, ThoraxLateral, ThoraxRotation,
-    NeckFlexion, NeckLateral, NeckRotation,
-    ShoulderLFlexion, ShoulderLAbduction, ShoulderLRotation, ElbowLFlexion, WristLFlexion, WristLDeviation,
-    ShoulderRFlexion, ShoulderRAbduction, ShoulderRRotation, ElbowRFlexion, WristRFlexion, WristRDeviation,
-    HipLFlexion, HipLAbduction, HipLRotation, KneeLFlexion, AnkleLDorsiflexion, AnkleLInversion, ToeLExtension,
-    HipRFlexion, HipRAbduction, HipRRotation, KneeRFlexion, AnkleRDorsiflexion, AnkleRInversion, ToeRExtension,
+    PelvisX,
+    PelvisY,
+    PelvisZ,
+    PelvisRotation,
+    PelvisTilt,
+    PelvisObliquity,
+    LumbarFlexion,
+    LumbarLateral,
+    LumbarRotation,
+    ThoraxFlexion,
+    ThoraxLateral,
+    ThoraxRotation,
+    NeckFlexion,
+    NeckLateral,
+    NeckRotation,
+    ShoulderLFlexion,
+    ShoulderLAbduction,
+    ShoulderLRotation,
+    ElbowLFlexion,
+    WristLFlexion,
+    WristLDeviation,
+    ShoulderRFlexion,
+    ShoulderRAbduction,
+    ShoulderRRotation,
+    ElbowRFlexion,
+    WristRFlexion,
+    WristRDeviation,
+    HipLFlexion,
+    HipLAbduction,
+    HipLRotation,
+    KneeLFlexion,
+    AnkleLDorsiflexion,
+    AnkleLInversion,
+    ToeLExtension,
+    HipRFlexion,
+    HipRAbduction,
+    HipRRotation,
+    KneeRFlexion,
+    AnkleRDorsiflexion,
+    AnkleRInversion,
+    ToeRExtension,
     Count
 };
 constexpr int DHM_DOFS = int(DhmDof::Count);
 static_assert(DHM_DOFS == 41, "the DHM has 41 degrees of freedom");
-constexpr int DHM_LEG_DOF_FIRST = int(DhmDof::HipLFlexion);  ///< legs: 14 DOF from here to the end
+constexpr int DHM_LEG_DOF_FIRST = int(DhmDof::HipLFlexion); ///< legs: 14 DOF from here to the end
 constexpr int DHM_LEG_DOFS = 14;
 
 /// A posture: one value per DOF (metres for the three pelvis positions, radians for the rest).
@@ -56,18 +109,18 @@ using DhmPosture = std::array<double, DHM_DOFS>;
 enum class Side { Left, Right };
 
 struct DhmPointInfo {
-    const char* name;  ///< snake_case, e.g. "knee_l"
-    DhmPoint parent;   ///< the point whose segment carries this one (Pelvis for the root itself)
-    int firstDof;      ///< first DOF of the joint at this point, -1 for end points
-    int dofCount;      ///< 0 for end points
+    const char* name; ///< snake_case, e.g. "knee_l"
+    DhmPoint parent;  ///< the point whose segment carries this one (Pelvis for the root itself)
+    int firstDof;     ///< first DOF of the joint at this point, -1 for end points
+    int dofCount;     ///< 0 for end points
 };
 
 struct DhmDofInfo {
-    const char* name;      ///< snake_case, e.g. "hip_l_flexion"
-    DhmPoint joint;        ///< the joint it moves
-    bool isTranslation;    ///< the three pelvis positions
-    glm::dvec3 axis;       ///< rotation axis (or translation direction) in the frame reached by the previous DOF
-    double minValue;       ///< range of motion, radians (metres for translations)
+    const char* name;   ///< snake_case, e.g. "hip_l_flexion"
+    DhmPoint joint;     ///< the joint it moves
+    bool isTranslation; ///< the three pelvis positions
+    glm::dvec3 axis;    ///< rotation axis (or translation direction) in the frame reached by the previous DOF
+    double minValue;    ///< range of motion, radians (metres for translations)
     double maxValue;
     const char* romSource; ///< where the range comes from
 };
@@ -83,13 +136,13 @@ DhmPoint dhmMirrorPoint(DhmPoint p);
 
 /// The subject's body: where each point sits in its parent segment's frame in the neutral posture.
 struct DhmBody {
-    std::array<glm::dvec3, DHM_POINTS> offset{};  ///< metres, parent segment frame; Pelvis: unused (0)
-    double height = 0;                            ///< standing height, metres
-    double soleHeight = 0;  ///< height of the ankle joint centre above the sole in the neutral posture, metres
-    std::string source;     ///< "clip skeleton 07_01", "height 1.75 m (Winter 2009 ratios)", ...
+    std::array<glm::dvec3, DHM_POINTS> offset{}; ///< metres, parent segment frame; Pelvis: unused (0)
+    double height = 0;                           ///< standing height, metres
+    double soleHeight = 0; ///< height of the ankle joint centre above the sole in the neutral posture, metres
+    std::string source;    ///< "clip skeleton 07_01", "height 1.75 m (Winter 2009 ratios)", ...
 
-    double segmentLength(DhmPoint p) const;  ///< |offset[p]|
-    double legLength(Side s) const;          ///< hip to ankle, straight leg, metres
+    double segmentLength(DhmPoint p) const; ///< |offset[p]|
+    double legLength(Side s) const;         ///< hip to ankle, straight leg, metres
 };
 
 /// A body scaled from standing height with the segment-length ratios of Winter (2009), Biomechanics and Motor
@@ -104,8 +157,8 @@ Result<DhmBody> dhmBodyFromHeightAndLeg(double height, double legLength);
 
 /// The result of forward kinematics: every point's position and every segment's orientation.
 struct DhmPose {
-    std::array<glm::dvec3, DHM_POINTS> position{};  ///< metres, world frame
-    std::array<glm::dquat, DHM_POINTS> rotation{};  ///< segment frame of each point (end points: their parent's)
+    std::array<glm::dvec3, DHM_POINTS> position{}; ///< metres, world frame
+    std::array<glm::dquat, DHM_POINTS> rotation{}; ///< segment frame of each point (end points: their parent's)
 };
 
 /// Forward kinematics. Cheap (no allocation): about 25 quaternion products.
@@ -125,7 +178,7 @@ DhmPosture dhmClampToRange(const DhmPosture& posture);
 /// A posture sequence on one body: the DHM's motion.
 struct DhmMotion {
     DhmBody body;
-    double frameTime = 0;              ///< seconds per frame
+    double frameTime = 0; ///< seconds per frame
     std::vector<DhmPosture> frames;
     std::string name;
     std::string source;
@@ -151,7 +204,7 @@ TwoAxisSolution solveTwoAxis(const glm::dvec3& a1, const glm::dvec3& a2, const g
 struct LegIkResult {
     DhmPosture posture{};
     bool reached = true;
-    double ankleError = 0;  ///< metres, |FK ankle − target|
+    double ankleError = 0; ///< metres, |FK ankle − target|
 };
 LegIkResult dhmLegIk(const DhmBody& body, const DhmPosture& posture, Side side, const glm::dvec3& ankleTarget,
                      const glm::dvec3* toeTarget = nullptr);

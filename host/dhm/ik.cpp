@@ -64,8 +64,8 @@ LegIkResult dhmLegIk(const DhmBody& body, const DhmPosture& posture, Side side, 
     glm::dquat newHip = hipRot;
     if (glm::length(want) > 1e-9 && glm::length(now) > 1e-9)
         newHip = rotationBetween(glm::normalize(now), glm::normalize(want)) * hipRot;
-    const glm::dvec3 h = decomposeCardan(newHip, dhmDofInfo(hipDof).axis, dhmDofInfo(hipDof + 1).axis,
-                                         dhmDofInfo(hipDof + 2).axis);
+    const glm::dvec3 h =
+        decomposeCardan(newHip, dhmDofInfo(hipDof).axis, dhmDofInfo(hipDof + 1).axis, dhmDofInfo(hipDof + 2).axis);
     out.posture[size_t(hipDof)] = h.x, out.posture[size_t(hipDof + 1)] = h.y, out.posture[size_t(hipDof + 2)] = h.z;
 
     // 3. Ankle: the toe joint towards its target, if one is given.

@@ -27,8 +27,8 @@ DhmPose dhmForwardKinematics(const DhmBody& body, const DhmPosture& posture) {
         const auto& pi = dhmPointInfo(DhmPoint(i));
         const int p = int(pi.parent);
         pose.position[size_t(i)] = pose.position[size_t(p)] + pose.rotation[size_t(p)] * body.offset[size_t(i)];
-        pose.rotation[size_t(i)] =
-            pi.dofCount > 0 ? pose.rotation[size_t(p)] * dhmJointRotation(posture, DhmPoint(i)) : pose.rotation[size_t(p)];
+        pose.rotation[size_t(i)] = pi.dofCount > 0 ? pose.rotation[size_t(p)] * dhmJointRotation(posture, DhmPoint(i))
+                                                   : pose.rotation[size_t(p)];
     }
     return pose;
 }
@@ -106,7 +106,7 @@ glm::dvec3 decomposeCardan(const glm::dquat& r, const glm::dvec3& a1, const glm:
     double s1, s2, s3;
     const int i = axisIndex(a1, s1), j = axisIndex(a2, s2), k = axisIndex(a3, s3);
     const glm::dmat3 m = glm::mat3_cast(r);
-    auto R = [&](int row, int col) { return m[col][row]; };  // glm is column-major
+    auto R = [&](int row, int col) { return m[col][row]; }; // glm is column-major
     // Tait–Bryan angles of R = R_i(α)·R_j(β)·R_k(γ); e is the parity of (i, j, k).
     const double e = ((j - i + 3) % 3 == 1) ? 1.0 : -1.0;
     const double beta = std::asin(std::clamp(e * R(i, k), -1.0, 1.0));

@@ -26,9 +26,15 @@ std::pair<NameSide, std::string> splitName(const std::string& raw) {
             if (std::isalnum(static_cast<unsigned char>(ch))) o += ch;
         return o;
     };
-    for (auto [suffix, side] : {std::pair{"_l", NameSide::Left}, {".l", NameSide::Left}, {"-l", NameSide::Left},
-                                {" l", NameSide::Left}, {"_r", NameSide::Right}, {".r", NameSide::Right},
-                                {"-r", NameSide::Right}, {" r", NameSide::Right}, {"left", NameSide::Left},
+    for (auto [suffix, side] : {std::pair{"_l", NameSide::Left},
+                                {".l", NameSide::Left},
+                                {"-l", NameSide::Left},
+                                {" l", NameSide::Left},
+                                {"_r", NameSide::Right},
+                                {".r", NameSide::Right},
+                                {"-r", NameSide::Right},
+                                {" r", NameSide::Right},
+                                {"left", NameSide::Left},
                                 {"right", NameSide::Right}}) {
         const std::string sf = suffix;
         if (low.size() > sf.size() && low.compare(low.size() - sf.size(), sf.size(), sf) == 0)
@@ -57,11 +63,13 @@ int findPart(const Clip& clip, NameSide side, std::initializer_list<const char*>
             if (side == NameSide::None) {
                 std::string low;
                 for (char ch : clip.joints[j].name)
-                    if (std::isalnum(static_cast<unsigned char>(ch))) low += char(std::tolower(static_cast<unsigned char>(ch)));
+                    if (std::isalnum(static_cast<unsigned char>(ch)))
+                        low += char(std::tolower(static_cast<unsigned char>(ch)));
                 if (auto c = clip.joints[j].name.rfind(':'); c != std::string::npos) {
                     low.clear();
                     for (char ch : clip.joints[j].name.substr(c + 1))
-                        if (std::isalnum(static_cast<unsigned char>(ch))) low += char(std::tolower(static_cast<unsigned char>(ch)));
+                        if (std::isalnum(static_cast<unsigned char>(ch)))
+                            low += char(std::tolower(static_cast<unsigned char>(ch)));
                 }
                 if (low != part) continue;
             } else if (s != side || name != part) {
@@ -96,11 +104,14 @@ Result<ClipLandmarks> skeletonLandmarks(const Clip& clip) {
     for (bool left : {true, false}) {
         const NameSide s = side(left);
         const int hip = findPart(clip, s, {"upleg", "upperleg", "thigh", "femur", "hip"});
-        const int knee = hip < 0 ? -1 : findPart(clip, s, {"leg", "lowerleg", "shin", "knee", "calf", "tibia", "lowleg"}, hip);
+        const int knee =
+            hip < 0 ? -1 : findPart(clip, s, {"leg", "lowerleg", "shin", "knee", "calf", "tibia", "lowleg"}, hip);
         const int ankle = knee < 0 ? -1 : findPart(clip, s, {"foot", "ankle"}, knee);
         if (hip < 0 || knee < 0 || ankle < 0) {
             missing += std::string(missing.empty() ? "" : ", ") + (left ? "left " : "right ") +
-                       (hip < 0 ? "hip" : knee < 0 ? "knee" : "ankle");
+                       (hip < 0    ? "hip"
+                        : knee < 0 ? "knee"
+                                   : "ankle");
             continue;
         }
         const int toe = findPart(clip, s, {"toebase", "toes", "toe", "ball"}, ankle);
@@ -122,12 +133,13 @@ Result<ClipLandmarks> skeletonLandmarks(const Clip& clip) {
         }
     }
     if (!missing.empty())
-        return Error::badInput(clip.source + ": no recognisable legs in the skeleton (missing " + missing +
-                               "; expected joints named like LeftUpLeg/LeftLeg/LeftFoot or UpperLeg_L/LowerLeg_L/Foot_L)");
+        return Error::badInput(
+            clip.source + ": no recognisable legs in the skeleton (missing " + missing +
+            "; expected joints named like LeftUpLeg/LeftLeg/LeftFoot or UpperLeg_L/LowerLeg_L/Foot_L)");
 
     // Spine: the path from the pelvis to the head; the thorax is the lowest joint carrying both shoulders.
     int head = findPart(clip, NameSide::None, {"head"});
-    if (head < 0) {  // no head joint: the neck's end site marks the head
+    if (head < 0) { // no head joint: the neck's end site marks the head
         const int neckJ = findPart(clip, NameSide::None, {"neck"});
         if (neckJ >= 0) head = farthestChild(clip, neckJ, 0.02);
     }
@@ -135,7 +147,7 @@ Result<ClipLandmarks> skeletonLandmarks(const Clip& clip) {
     if (head >= 0 && isAncestor(clip, pelvis, head)) {
         std::vector<int> path;
         for (int j = head; j >= 0 && j != pelvis; j = clip.joints[size_t(j)].parent) path.push_back(j);
-        std::reverse(path.begin(), path.end());  // pelvis child ... head
+        std::reverse(path.begin(), path.end()); // pelvis child ... head
         int thorax = -1;
         if (shL >= 0 && shR >= 0)
             for (int j : path)
@@ -178,7 +190,8 @@ Result<ClipLandmarks> skeletonLandmarks(const Clip& clip) {
         if (lm.present[size_t(p)]) lm.clipName[size_t(p)] = clip.joints[size_t(map[size_t(p)])].name;
     }
     lm.present[size_t(P::Pelvis)] = true;
-    lm.clipName[size_t(P::Pelvis)] = "midpoint of " + lm.clipName[size_t(P::HipL)] + " and " + lm.clipName[size_t(P::HipR)];
+    lm.clipName[size_t(P::Pelvis)] =
+        "midpoint of " + lm.clipName[size_t(P::HipL)] + " and " + lm.clipName[size_t(P::HipR)];
     std::vector<glm::dvec3> gp;
     std::vector<glm::dquat> gr;
     for (size_t f = 0; f < clip.frameCount; ++f) {
@@ -213,7 +226,8 @@ Result<ClipLandmarks> markerLandmarks(const Clip& clip) {
     lm.frameCount = clip.frameCount;
     lm.frameTime = clip.frameTime;
     lm.position.assign(clip.frameCount * DHM_POINTS, glm::dvec3(NaN));
-    for (P p : {P::Pelvis, P::HipL, P::HipR, P::KneeL, P::KneeR, P::AnkleL, P::AnkleR, P::ToeL, P::ToeR, P::HeelL, P::HeelR})
+    for (P p :
+         {P::Pelvis, P::HipL, P::HipR, P::KneeL, P::KneeR, P::AnkleL, P::AnkleR, P::ToeL, P::ToeR, P::HeelL, P::HeelR})
         lm.present[size_t(p)] = true;
     lm.clipName[size_t(P::HipL)] = "Davis 1991 hip centre from LASI/RASI/SACR";
     lm.clipName[size_t(P::HipR)] = lm.clipName[size_t(P::HipL)];

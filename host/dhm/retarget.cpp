@@ -69,14 +69,14 @@ struct LimbIds {
     P hip, knee, ankle, toe, tip, heel;
     P sh, el, wr, hand;
     int hipDof, kneeDof, ankleDof, toeDof, shDof, elDof, wrDof;
-    double side;  // +1 left, −1 right
+    double side; // +1 left, −1 right
 };
 LimbIds limb(bool left) {
     if (left)
-        return {P::HipL, P::KneeL, P::AnkleL, P::ToeL, P::ToeTipL, P::HeelL, P::ShoulderL, P::ElbowL, P::WristL,
-                P::HandL, 27, 30, 31, 33, 15, 18, 19, 1.0};
-    return {P::HipR, P::KneeR, P::AnkleR, P::ToeR, P::ToeTipR, P::HeelR, P::ShoulderR, P::ElbowR, P::WristR,
-            P::HandR, 34, 37, 38, 40, 21, 24, 25, -1.0};
+        return {P::HipL,  P::KneeL, P::AnkleL, P::ToeL, P::ToeTipL, P::HeelL, P::ShoulderL, P::ElbowL, P::WristL,
+                P::HandL, 27,       30,        31,      33,         15,       18,           19,        1.0};
+    return {P::HipR,  P::KneeR, P::AnkleR, P::ToeR, P::ToeTipR, P::HeelR, P::ShoulderR, P::ElbowR, P::WristR,
+            P::HandR, 34,       37,        38,      40,         21,       24,           25,        -1.0};
 }
 
 // Calibration shared by all frames.
@@ -102,9 +102,9 @@ V hingeLateral(const V& z, const V& distalDir, const V& ref) {
 }
 
 struct FrameSolve {
-    std::array<Q, DHM_POINTS> seg{};  // segment frames (world)
+    std::array<Q, DHM_POINTS> seg{}; // segment frames (world)
     DhmPosture posture{};
-    std::array<V, 2> toeDirInShank{};  // unit direction ankle → toe joint in the shank frame (left, right)
+    std::array<V, 2> toeDirInShank{}; // unit direction ankle → toe joint in the shank frame (left, right)
 };
 
 class Retargeter {
@@ -265,7 +265,8 @@ RetargetReport measureRetargetError(const DhmMotion& motion, const ClipLandmarks
         const DhmPose pose = dhmForwardKinematics(motion.body, motion.frames[f]);
         for (int p = 0; p < DHM_POINTS; ++p) {
             if (!r.compared[size_t(p)]) continue;
-            const double e2 = glm::dot(pose.position[size_t(p)] - lm.at(f, P(p)), pose.position[size_t(p)] - lm.at(f, P(p)));
+            const double e2 =
+                glm::dot(pose.position[size_t(p)] - lm.at(f, P(p)), pose.position[size_t(p)] - lm.at(f, P(p)));
             sum += e2;
             per[size_t(p)] += e2;
             r.maxError = std::max(r.maxError, std::sqrt(e2));
@@ -287,8 +288,9 @@ Result<RetargetResult> retargetClip(Context& ctx, const RetargetConfig& cfg, con
     auto lmr = clipLandmarks(clip);
     if (!lmr) return lmr.error();
     ClipLandmarks lm = std::move(*lmr);
-    if (lm.frameCount < 2) return Error::badInput(clip.source + ": the clip needs at least 2 frames, it has " +
-                                                  std::to_string(lm.frameCount));
+    if (lm.frameCount < 2)
+        return Error::badInput(clip.source + ": the clip needs at least 2 frames, it has " +
+                               std::to_string(lm.frameCount));
     WS_TRY(fillGaps(lm, clip.source));
     const size_t F = lm.frameCount;
 
@@ -325,7 +327,8 @@ Result<RetargetResult> retargetClip(Context& ctx, const RetargetConfig& cfg, con
                                meanDist(P::HipR, P::KneeR) + meanDist(P::KneeR, P::AnkleR));
     const double ankleH = std::max(0.02, ankleLow - floorZ);
     double heightEst = (legL + ankleH) / 0.530;
-    if (clip.subject.height && *clip.subject.height > 0.5 && *clip.subject.height < 2.5) heightEst = *clip.subject.height;
+    if (clip.subject.height && *clip.subject.height > 0.5 && *clip.subject.height < 2.5)
+        heightEst = *clip.subject.height;
     heightEst = std::clamp(heightEst, 0.6, 2.4);
     auto bodyR = dhmBodyFromHeight(heightEst);
     if (!bodyR) return bodyR.error().withContext(clip.source);
@@ -383,17 +386,21 @@ Result<RetargetResult> retargetClip(Context& ctx, const RetargetConfig& cfg, con
         for (bool left : {true, false}) {
             const LimbIds L = limb(left);
             const int kd = L.kneeDof, ed = L.elDof;
-            calibrate(L.hip, [&](size_t f) { return solves[f].seg[ix(L.hip)] * V(0, 1, 0); },
-                      [&](size_t f) { return std::abs(solves[f].posture[size_t(kd)]) > 20 * PI / 180; });
+            calibrate(
+                L.hip, [&](size_t f) { return solves[f].seg[ix(L.hip)] * V(0, 1, 0); },
+                [&](size_t f) { return std::abs(solves[f].posture[size_t(kd)]) > 20 * PI / 180; });
             if (lm.present[ix(L.sh)] && lm.present[ix(L.el)])
-                calibrate(L.sh, [&](size_t f) { return solves[f].seg[ix(L.sh)] * V(0, 1, 0); },
-                          [&](size_t f) { return std::abs(solves[f].posture[size_t(ed)]) > 20 * PI / 180; });
+                calibrate(
+                    L.sh, [&](size_t f) { return solves[f].seg[ix(L.sh)] * V(0, 1, 0); },
+                    [&](size_t f) { return std::abs(solves[f].posture[size_t(ed)]) > 20 * PI / 180; });
         }
         if (lm.present[ix(P::Lumbar)]) {
-            calibrate(P::Lumbar, [&](size_t f) { return solves[f].seg[ix(P::Lumbar)] * V(0, 1, 0); },
-                      [](size_t) { return true; });
-            calibrate(P::Neck, [&](size_t f) { return solves[f].seg[ix(P::Thorax)] * V(0, 1, 0); },
-                      [](size_t) { return true; });
+            calibrate(
+                P::Lumbar, [&](size_t f) { return solves[f].seg[ix(P::Lumbar)] * V(0, 1, 0); },
+                [](size_t) { return true; });
+            calibrate(
+                P::Neck, [&](size_t f) { return solves[f].seg[ix(P::Thorax)] * V(0, 1, 0); },
+                [](size_t) { return true; });
         }
     }
 
@@ -401,7 +408,8 @@ Result<RetargetResult> retargetClip(Context& ctx, const RetargetConfig& cfg, con
     // not depend on the twist references, so the first pass's frames serve (the heel, which does, comes last).
     if (ctx.isCancelled()) return Error::cancelled();
     auto setOffset = [&](P p, P parentSeg, P parentPoint) {
-        if (lm.present[ix(p)] && lm.present[ix(parentPoint)]) body.offset[ix(p)] = meanOffset(lm, solves, samples, p, parentSeg, parentPoint);
+        if (lm.present[ix(p)] && lm.present[ix(parentPoint)])
+            body.offset[ix(p)] = meanOffset(lm, solves, samples, p, parentSeg, parentPoint);
     };
     if (lm.present[ix(P::Lumbar)] && lm.present[ix(P::Thorax)] && lm.present[ix(P::Neck)]) {
         setOffset(P::Lumbar, P::Pelvis, P::Pelvis);
@@ -478,8 +486,10 @@ Result<RetargetResult> retargetClip(Context& ctx, const RetargetConfig& cfg, con
     const long wd = std::max_element(worst.begin(), worst.end()) - worst.begin();
     if (worst[size_t(wd)] > 0) out.report.worstDofOutsideRange = dhmDofInfo(int(wd)).name;
     char msg[200];
-    std::snprintf(msg, sizeof msg, "%s: retargeted %zu frames onto the DHM, joint-position RMS %.2f mm, max %.2f mm over %d points",
-                  clip.name.c_str(), F, out.report.rmsError * 1000, out.report.maxError * 1000, out.report.pointsCompared);
+    std::snprintf(msg, sizeof msg,
+                  "%s: retargeted %zu frames onto the DHM, joint-position RMS %.2f mm, max %.2f mm over %d points",
+                  clip.name.c_str(), F, out.report.rmsError * 1000, out.report.maxError * 1000,
+                  out.report.pointsCompared);
     ctx.debug(msg);
     out.landmarks = std::move(lm);
     return out;

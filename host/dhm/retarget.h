@@ -23,7 +23,7 @@ namespace host {
 struct ClipLandmarks {
     size_t frameCount = 0;
     double frameTime = 0;
-    std::array<bool, DHM_POINTS> present{};        ///< the clip has this point
+    std::array<bool, DHM_POINTS> present{};         ///< the clip has this point
     std::array<std::string, DHM_POINTS> clipName{}; ///< which clip joint or markers it comes from
     std::vector<glm::dvec3> position;               ///< frameCount × DHM_POINTS, metres (+Z up)
     bool hasRotations = false;                      ///< skeleton clips: the global rotation of each mapped joint
@@ -46,12 +46,12 @@ struct RetargetConfig {
 };
 
 struct RetargetReport {
-    double rmsError = 0;   ///< metres, RMS over all compared points and frames
-    double maxError = 0;   ///< metres
+    double rmsError = 0; ///< metres, RMS over all compared points and frames
+    double maxError = 0; ///< metres
     int pointsCompared = 0;
-    std::array<double, DHM_POINTS> rmsPerPoint{};  ///< metres; 0 for points the clip lacks
+    std::array<double, DHM_POINTS> rmsPerPoint{}; ///< metres; 0 for points the clip lacks
     std::array<bool, DHM_POINTS> compared{};
-    size_t framesOutsideRange = 0;  ///< frames where some joint angle lies outside the range of motion
+    size_t framesOutsideRange = 0; ///< frames where some joint angle lies outside the range of motion
     std::string worstDofOutsideRange;
 };
 

@@ -22,8 +22,9 @@ constexpr const char* FREE = "global pose, unconstrained";
 // Subtalar axis: 42° above the horizontal and 23° medial to the foot's long axis (Inman 1976, The Joints of the
 // Ankle). Inversion turns the sole medially, a negative turn about the forward-up-medial axis on the left.
 const double ST_C = std::cos(42 * DEG), ST_S = std::sin(42 * DEG), ST_M = std::sin(23 * DEG), ST_F = std::cos(23 * DEG);
-const glm::dvec3 SUBTALAR_L = -glm::dvec3(ST_C * ST_F, -ST_C * ST_M, ST_S);
-const glm::dvec3 SUBTALAR_R = glm::dvec3(ST_C * ST_F, ST_C * ST_M, ST_S);
+const double ST_X = ST_C * ST_F, ST_Y = ST_C * ST_M;
+const glm::dvec3 SUBTALAR_L = -glm::dvec3(ST_X, -ST_Y, ST_S);
+const glm::dvec3 SUBTALAR_R = glm::dvec3(ST_X, ST_Y, ST_S);
 
 const glm::dvec3 X(1, 0, 0), Y(0, 1, 0), Z(0, 0, 1);
 

@@ -14,7 +14,7 @@ constexpr double NaN = std::numeric_limits<double>::quiet_NaN();
 using V = glm::dvec3;
 
 double wrapPi(double a) {
-    if (a > -PI && a <= PI) return a;  // the common case, without a division
+    if (a > -PI && a <= PI) return a; // the common case, without a division
     return std::remainder(a, 2 * PI);
 }
 
@@ -44,13 +44,13 @@ double refineByFootVelocity(const std::vector<std::array<V, 4>>& pts, int side, 
     const long e0 = long(std::lround(e.time / dt));
     const long win = std::max(2L, long(std::lround(cfg.refineWindow / dt)));
     const bool ic = e.kind == GaitEventKind::InitialContact;
-    const double wHeel = 0.5;  // the foot centre, for both events (O'Connor et al.)
+    const double wHeel = 0.5; // the foot centre, for both events (O'Connor et al.)
     auto vz = [&](long f) {
         f = std::clamp(f, 1L, F - 1);
         auto z = [&](long g) {
             return wHeel * pts[size_t(g)][size_t(2 * side)].z + (1 - wHeel) * pts[size_t(g)][size_t(2 * side + 1)].z;
         };
-        return (z(f) - z(f - 1)) / dt;  // velocity at f − ½
+        return (z(f) - z(f - 1)) / dt; // velocity at f − ½
     };
     const long lo = ic ? e0 : e0 - win, hi = ic ? e0 + win : e0 + win;
     long best = -1;
@@ -69,7 +69,7 @@ double refineByFootVelocity(const std::vector<std::array<V, 4>>& pts, int side, 
 }
 
 struct CurveAccumulator {
-    std::vector<std::vector<double>> rows;  // one resampled curve per step/cycle
+    std::vector<std::vector<double>> rows; // one resampled curve per step/cycle
 };
 
 PhaseCurve finish(const CurveAccumulator& acc, int samples) {
@@ -113,7 +113,8 @@ Result<GaitReference> analyseGait(Context& ctx, const GaitConfig& cfg, const Dhm
     const size_t F = motion.frames.size();
     const double dt = motion.frameTime;
     if (!(dt > 0)) return Error::badInput(name + ": frame time must be positive");
-    if (F < 8) return Error::badInput(name + ": " + std::to_string(F) + " frames are too few for a gait analysis (need 8)");
+    if (F < 8)
+        return Error::badInput(name + ": " + std::to_string(F) + " frames are too few for a gait analysis (need 8)");
     if (cfg.curveSamples < 2) return Error::badInput("gait analysis: curveSamples must be at least 2");
 
     GaitReference ref;
@@ -166,14 +167,15 @@ Result<GaitReference> analyseGait(Context& ctx, const GaitConfig& cfg, const Dhm
         }
         for (int kind = 0; kind < 2; ++kind) {
             const auto& y = kind == 0 ? heel : toe;
-            const double sign = kind == 0 ? 1.0 : -1.0;  // contacts: maxima of the heel; toe-offs: minima of the toe
+            const double sign = kind == 0 ? 1.0 : -1.0; // contacts: maxima of the heel; toe-offs: minima of the toe
             for (size_t f = 1; f + 1 < F; ++f) {
                 if (speed[f] < cfg.minSpeed || sign * y[f] <= 0) continue;
                 bool isExt = true;
                 for (int k = -win; k <= win && isExt; ++k) {
                     const long g = long(f) + k;
                     if (g < 0 || g >= long(F) || k == 0) continue;
-                    if (sign * y[size_t(g)] > sign * y[f] || (k < 0 && sign * y[size_t(g)] == sign * y[f])) isExt = false;
+                    if (sign * y[size_t(g)] > sign * y[f] || (k < 0 && sign * y[size_t(g)] == sign * y[f]))
+                        isExt = false;
                 }
                 // An extremum at the clip's very edge may be cut off; require a quarter window on both sides.
                 const long edge = std::max(2, win / 4);
@@ -188,7 +190,8 @@ Result<GaitReference> analyseGait(Context& ctx, const GaitConfig& cfg, const Dhm
             }
         }
     }
-    std::sort(ref.events.begin(), ref.events.end(), [](const GaitEvent& a, const GaitEvent& b) { return a.time < b.time; });
+    std::sort(ref.events.begin(), ref.events.end(),
+              [](const GaitEvent& a, const GaitEvent& b) { return a.time < b.time; });
 
     // 4. Steps between alternating contacts; a repeated foot (a missed contact) ends the run of steps before it.
     std::vector<const GaitEvent*> contacts;
@@ -203,14 +206,15 @@ Result<GaitReference> analyseGait(Context& ctx, const GaitConfig& cfg, const Dhm
         }
         runs.back().push_back(c);
     }
-    const auto best = std::max_element(runs.begin(), runs.end(), [](const auto& a, const auto& b) { return a.size() < b.size(); });
+    const auto best =
+        std::max_element(runs.begin(), runs.end(), [](const auto& a, const auto& b) { return a.size() < b.size(); });
     if (best->size() < 2)
         return Error::badInput(name + ": fewer than two alternating initial contacts found; no steps to analyse");
     const auto& run = *best;
     if (runs.size() > 1) {
         char msg[160];
-        std::snprintf(msg, sizeof msg, "%s: %zu contacts outside the longest alternating run were left out", name.c_str(),
-                      contacts.size() - run.size());
+        std::snprintf(msg, sizeof msg, "%s: %zu contacts outside the longest alternating run were left out",
+                      name.c_str(), contacts.size() - run.size());
         ctx.debug(msg);
     }
     ref.stepOfFrame.assign(F, -1);
@@ -245,7 +249,7 @@ Result<GaitReference> analyseGait(Context& ctx, const GaitConfig& cfg, const Dhm
         const int idx = int(ref.steps.size());
         for (size_t f = s.startFrame; f <= s.endFrame && f < F; ++f) {
             const double phi = std::clamp((double(f) * dt - s.startTime) / (s.endTime - s.startTime), 0.0, 1.0);
-            if (f == s.endFrame && i + 2 < run.size()) break;  // the next step owns its first frame
+            if (f == s.endFrame && i + 2 < run.size()) break; // the next step owns its first frame
             ref.stepOfFrame[f] = idx;
             ref.phaseOfFrame[f] = phi;
         }
@@ -342,23 +346,27 @@ Result<GaitReference> analyseGait(Context& ctx, const GaitConfig& cfg, const Dhm
                 rows[1][size_t(k)] = -sn * p.x + c * p.y;
                 rows[2][size_t(k)] = p.z + s.origin.z - ref.floorHeight;
             }
-            for (int x = 0; x < 3; ++x) ankleAcc[size_t(li)][size_t(a)][size_t(x)].rows.push_back(std::move(rows[size_t(x)]));
+            for (int x = 0; x < 3; ++x)
+                ankleAcc[size_t(li)][size_t(a)][size_t(x)].rows.push_back(std::move(rows[size_t(x)]));
         }
     }
     for (int li = 0; li < 2; ++li) {
-        for (int d = 0; d < DHM_DOFS; ++d) ref.stepCurves[size_t(li)][size_t(d)] = finish(stepAcc[size_t(li)][size_t(d)], S);
+        for (int d = 0; d < DHM_DOFS; ++d)
+            ref.stepCurves[size_t(li)][size_t(d)] = finish(stepAcc[size_t(li)][size_t(d)], S);
         for (int a = 0; a < 2; ++a)
             for (int x = 0; x < 3; ++x)
-                ref.stepAnkles[size_t(li)][size_t(a)][size_t(x)] = finish(ankleAcc[size_t(li)][size_t(a)][size_t(x)], S);
+                ref.stepAnkles[size_t(li)][size_t(a)][size_t(x)] =
+                    finish(ankleAcc[size_t(li)][size_t(a)][size_t(x)], S);
     }
     // Cycle curves: right-side DOF from right cycles, everything else from left cycles.
     for (int d = 0; d < DHM_DOFS; ++d) {
-        const bool rightDof = (d >= int(DhmDof::ShoulderRFlexion) && d < int(DhmDof::HipLFlexion)) || d >= int(DhmDof::HipRFlexion);
+        const bool rightDof =
+            (d >= int(DhmDof::ShoulderRFlexion) && d < int(DhmDof::HipLFlexion)) || d >= int(DhmDof::HipRFlexion);
         CurveAccumulator acc;
         for (size_t ci = 0; ci < ref.cycles.size(); ++ci) {
             const auto& cy = ref.cycles[ci];
             if ((cy.foot == Side::Right) != rightDof) continue;
-            const GaitStep& s0 = ref.steps[ci];  // the cycle's first step starts at its contact
+            const GaitStep& s0 = ref.steps[ci]; // the cycle's first step starts at its contact
             std::vector<double> row(static_cast<size_t>(S));
             for (int k = 0; k < S; ++k) {
                 const double t = cy.startTime + (cy.endTime - cy.startTime) * double(k) / double(S - 1);

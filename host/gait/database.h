@@ -24,18 +24,18 @@ namespace host {
 
 struct SubjectEntry {
     std::string id;
-    std::filesystem::path file;  ///< absolute or relative to the working folder; empty for the built-in gait
-    std::string style;           ///< "normal", "elderly", ... (empty when unknown)
-    std::string ageGroup;        ///< "adult", "child", "elderly", ... (empty when unknown)
-    std::string gender;          ///< "female", "male" or empty when unknown
-    std::optional<double> height;  ///< metres
+    std::filesystem::path file;   ///< absolute or relative to the working folder; empty for the built-in gait
+    std::string style;            ///< "normal", "elderly", ... (empty when unknown)
+    std::string ageGroup;         ///< "adult", "child", "elderly", ... (empty when unknown)
+    std::string gender;           ///< "female", "male" or empty when unknown
+    std::optional<double> height; ///< metres
     std::string source;
     std::string licence;
 };
 
 struct GaitDatabase {
     std::filesystem::path folder;
-    std::filesystem::path manifest;  ///< empty when the folder was scanned
+    std::filesystem::path manifest; ///< empty when the folder was scanned
     std::string name;
     std::vector<SubjectEntry> subjects;
     const SubjectEntry* find(const std::string& id) const;
@@ -59,10 +59,10 @@ struct SubjectGait {
 Result<SubjectGait> analyseSubject(Context& ctx, const SubjectEntry& subject, const GaitConfig& cfg = {});
 
 struct DefaultGaitConfig {
-    double height = 1.75;    ///< body height, metres
-    double cadence = 110;    ///< steps per minute
-    double cycles = 8;       ///< gait cycles in the clip
-    double frameRate = 100;  ///< frames per second
+    double height = 1.75;   ///< body height, metres
+    double cadence = 110;   ///< steps per minute
+    double cycles = 8;      ///< gait cycles in the clip
+    double frameRate = 100; ///< frames per second
 };
 
 /// The built-in reference gait as a DHM motion (see default_gait.cpp for its sources): steady level walking along +X

@@ -33,7 +33,7 @@ using Keys = std::vector<Key>;
 
 // Periodic cubic Hermite (Catmull-Rom slopes) through keys over 0..100 % (the 100 % key repeats the 0 % one).
 double periodic(const Keys& k, double phase) {
-    const size_t n = k.size() - 1;  // last key is the wrap of the first
+    const size_t n = k.size() - 1; // last key is the wrap of the first
     double x = std::fmod(phase, 1.0) * 100.0;
     if (x < 0) x += 100.0;
     size_t i = 0;
@@ -53,12 +53,14 @@ double periodic(const Keys& k, double phase) {
 }
 
 const Keys HIP_FLEX = {{0, 30}, {10, 26}, {30, 9}, {52, -10}, {62, 2}, {72, 22}, {85, 35}, {100, 30}};
-const Keys KNEE_FLEX = {{0, 5}, {15, 15}, {35, 5}, {45, 4}, {52, 8}, {62, 40}, {73, 62}, {80, 54}, {87, 28}, {97, 3}, {100, 5}};
+const Keys KNEE_FLEX = {{0, 5},   {15, 15}, {35, 5},  {45, 4}, {52, 8}, {62, 40},
+                        {73, 62}, {80, 54}, {87, 28}, {97, 3}, {100, 5}};
 const Keys ANKLE_DF = {{0, 0}, {7, -4}, {15, 2}, {30, 8}, {48, 11}, {62, -17}, {72, -6}, {80, 2}, {87, 3}, {100, 0}};
 const Keys TOE_EXT = {{0, 0}, {35, 0}, {55, 25}, {62, 20}, {72, 12}, {85, 6}, {95, 0}, {100, 0}};
 const Keys HIP_ABD = {{0, 0}, {15, -6}, {40, -3}, {55, 2}, {67, 5}, {85, 1}, {100, 0}};
 const Keys HIP_ROT = {{0, 2}, {15, 4}, {50, -3}, {70, -5}, {90, 1}, {100, 2}};
-const Keys PELVIS_OBL = {{0, 0}, {15, 3}, {50, 0}, {65, -3}, {100, 0}};  // left side up in left stance  // left side up in left stance
+const Keys PELVIS_OBL = {
+    {0, 0}, {15, 3}, {50, 0}, {65, -3}, {100, 0}}; // left side up in left stance  // left side up in left stance
 
 double rad(double deg) { return deg * PI / 180.0; }
 constexpr double STANCE_END = 0.62;
@@ -77,7 +79,7 @@ DhmPosture postureAt(double phiL) {
     set(DhmDof::LumbarLateral, -0.5 * periodic(PELVIS_OBL, phiL));
     set(DhmDof::LumbarRotation, 3.0 * std::cos(2 * PI * phiL));
     set(DhmDof::ThoraxRotation, 3.0 * std::cos(2 * PI * phiL));
-    set(DhmDof::NeckRotation, -2.0 * std::cos(2 * PI * phiL));  // the head keeps facing the walking direction
+    set(DhmDof::NeckRotation, -2.0 * std::cos(2 * PI * phiL)); // the head keeps facing the walking direction
     set(DhmDof::NeckFlexion, -2.0);
     for (int side = 0; side < 2; ++side) {
         const double phi = side == 0 ? phiL : phiR;
@@ -104,14 +106,15 @@ DhmMotion defaultGaitMotion(const DefaultGaitConfig& cfg) {
     m.name = "builtin_normal";
     m.source = "built-in reference gait (synthesised from Perry & Burnfield 2010 normal-gait key values)";
     m.frameTime = 1.0 / std::clamp(cfg.frameRate, 10.0, 1000.0);
-    const double cycle = 120.0 / std::clamp(cfg.cadence, 40.0, 200.0);  // two steps per cycle
+    const double cycle = 120.0 / std::clamp(cfg.cadence, 40.0, 200.0); // two steps per cycle
     const size_t frames = size_t(std::lround(std::max(1.0, cfg.cycles) * cycle / m.frameTime)) + 1;
     const double H = m.body.height, toeH = 0.012 * H;
     // Sole points relative to the pelvis for a posture: heel, ball and toe tip of each foot, on the sole.
     auto sole = [&](const DhmPosture& q, std::array<glm::dvec3, 6>& out) {
         const DhmPose p = dhmForwardKinematics(m.body, q);
         for (int s = 0; s < 2; ++s) {
-            const DhmPoint heel = s == 0 ? DhmPoint::HeelL : DhmPoint::HeelR, toe = s == 0 ? DhmPoint::ToeL : DhmPoint::ToeR;
+            const DhmPoint heel = s == 0 ? DhmPoint::HeelL : DhmPoint::HeelR,
+                           toe = s == 0 ? DhmPoint::ToeL : DhmPoint::ToeR;
             const DhmPoint tip = s == 0 ? DhmPoint::ToeTipL : DhmPoint::ToeTipR;
             out[size_t(3 * s)] = p.position[size_t(heel)];
             out[size_t(3 * s + 1)] = p.position[size_t(toe)] + p.rotation[size_t(heel)] * glm::dvec3(0, 0, -toeH);

@@ -9,7 +9,7 @@ namespace host {
 
 namespace {
 bool isExported(DhmPoint p) { return p != DhmPoint::HeelL && p != DhmPoint::HeelR; }
-}
+} // namespace
 
 Clip dhmMotionToClip(const DhmMotion& motion) {
     Clip clip;
@@ -54,8 +54,7 @@ Result<DhmMotion> dhmMotionFromClip(const Clip& clip) {
         const auto& pi = dhmPointInfo(DhmPoint(p));
         const std::string name = pi.dofCount == 0 ? std::string(dhmPointInfo(pi.parent).name) + "_End" : pi.name;
         index[size_t(p)] = clip.findJoint(name);
-        if (index[size_t(p)] < 0)
-            return Error::badInput(clip.source + ": not a DHM motion (no joint '" + name + "')");
+        if (index[size_t(p)] < 0) return Error::badInput(clip.source + ": not a DHM motion (no joint '" + name + "')");
     }
     DhmMotion m;
     m.name = clip.name;
@@ -70,7 +69,8 @@ Result<DhmMotion> dhmMotionFromClip(const Clip& clip) {
         const glm::dvec3 t = m.body.offset[size_t(toe)];
         const double sole = 0.012 * m.body.height - t.z;
         const double footL = std::max(0.05, t.x / 0.53);
-        m.body.offset[size_t(toe == DhmPoint::ToeL ? DhmPoint::HeelL : DhmPoint::HeelR)] = glm::dvec3(-0.2 * footL, 0, -sole);
+        m.body.offset[size_t(toe == DhmPoint::ToeL ? DhmPoint::HeelL : DhmPoint::HeelR)] =
+            glm::dvec3(-0.2 * footL, 0, -sole);
         m.body.soleHeight = sole;
     }
     m.body.source = "DHM motion file " + clip.name;
@@ -98,7 +98,8 @@ Status writeJointAnglesCsv(const std::filesystem::path& path, const DhmMotion& m
     if (!out) return Error::runtime(path.string() + ": cannot open for writing");
     out << "frame,time_s";
     if (gait) out << ",step,leading,phase";
-    for (int d = 0; d < DHM_DOFS; ++d) out << "," << dhmDofInfo(d).name << (dhmDofInfo(d).isTranslation ? "_m" : "_deg");
+    for (int d = 0; d < DHM_DOFS; ++d)
+        out << "," << dhmDofInfo(d).name << (dhmDofInfo(d).isTranslation ? "_m" : "_deg");
     out << "\n";
     char buf[64];
     for (size_t f = 0; f < motion.frames.size(); ++f) {
@@ -107,8 +108,8 @@ Status writeJointAnglesCsv(const std::filesystem::path& path, const DhmMotion& m
         if (gait) {
             const int s = f < gait->stepOfFrame.size() ? gait->stepOfFrame[f] : -1;
             if (s >= 0) {
-                std::snprintf(buf, sizeof buf, ",%d,%s,%.4f", s, gait->steps[size_t(s)].leading == Side::Left ? "L" : "R",
-                              gait->phaseOfFrame[f]);
+                std::snprintf(buf, sizeof buf, ",%d,%s,%.4f", s,
+                              gait->steps[size_t(s)].leading == Side::Left ? "L" : "R", gait->phaseOfFrame[f]);
                 out << buf;
             } else {
                 out << ",,,";

@@ -24,6 +24,7 @@ Status writeMotionBvh(const std::filesystem::path& path, const DhmMotion& motion
 
 /// Writes joint angles as CSV: frame, time_s, [step, leading, phase when `gait` is given], then one column per DOF
 /// (pelvis positions in metres as *_m, angles in degrees as *_deg).
-Status writeJointAnglesCsv(const std::filesystem::path& path, const DhmMotion& motion, const GaitReference* gait = nullptr);
+Status writeJointAnglesCsv(const std::filesystem::path& path, const DhmMotion& motion,
+                           const GaitReference* gait = nullptr);
 
 } // namespace host

@@ -39,14 +39,14 @@ enum class GaitEventKind { InitialContact, ToeOff };
 struct GaitEvent {
     Side foot = Side::Left;
     GaitEventKind kind = GaitEventKind::InitialContact;
-    double time = 0;   ///< seconds from the first frame, sub-frame precise
-    size_t frame = 0;  ///< nearest frame
+    double time = 0;  ///< seconds from the first frame, sub-frame precise
+    size_t frame = 0; ///< nearest frame
 };
 
 /// A step: from one foot's initial contact (the leading foot, which then stands) to the other foot's.
 struct GaitStep {
     Side leading = Side::Left;
-    double startTime = 0, endTime = 0;  ///< seconds
+    double startTime = 0, endTime = 0; ///< seconds
     size_t startFrame = 0, endFrame = 0;
     double length = 0;      ///< metres, heel to heel along the walking direction
     double toeOffPhase = 0; ///< φ at which the other (swing) foot leaves the ground, NaN when not detected
@@ -65,13 +65,13 @@ struct GaitCycle {
 /// Mean and standard deviation of a quantity over normalised phase, `samples` values over [0, 1].
 struct PhaseCurve {
     std::vector<double> mean, sd;
-    double at(double phi) const;  ///< linear interpolation, φ clamped to [0, 1]
+    double at(double phi) const; ///< linear interpolation, φ clamped to [0, 1]
 };
 
 struct GaitReference {
     DhmMotion motion;
-    std::vector<GaitEvent> events;  ///< in time order
-    std::vector<GaitStep> steps;    ///< consecutive steps alternate feet and share their ends
+    std::vector<GaitEvent> events; ///< in time order
+    std::vector<GaitStep> steps;   ///< consecutive steps alternate feet and share their ends
     std::vector<GaitCycle> cycles;
     /// Per frame: the step it belongs to (−1 outside every step) and its phase φ in that step (NaN outside).
     std::vector<int> stepOfFrame;
@@ -79,11 +79,11 @@ struct GaitReference {
     /// Per frame: heel and toe (toe tip, else toe joint) positions, world metres: [heelL, toeL, heelR, toeR].
     std::vector<std::array<glm::dvec3, 4>> footPoints;
 
-    double stepLength = 0;    ///< m, mean
-    double strideLength = 0;  ///< m, mean
-    double cadence = 0;       ///< steps per minute
-    double speed = 0;         ///< m/s, stride length / stride time
-    double pelvisSpeed = 0;   ///< m/s, pelvis travel over the analysed steps / their duration
+    double stepLength = 0;   ///< m, mean
+    double strideLength = 0; ///< m, mean
+    double cadence = 0;      ///< steps per minute
+    double speed = 0;        ///< m/s, stride length / stride time
+    double pelvisSpeed = 0;  ///< m/s, pelvis travel over the analysed steps / their duration
     double stanceFraction = 0;
 
     /// Joint angles over the gait cycle (φ = 0 at the own foot's contact): left-side and trunk DOF from left cycles,
@@ -94,7 +94,7 @@ struct GaitReference {
     std::array<std::array<PhaseCurve, DHM_DOFS>, 2> stepCurves;
     /// Ankle positions over the step phase in the step frame: [leading side][ankle: 0 left, 1 right] → x, y, z curves.
     std::array<std::array<std::array<PhaseCurve, 3>, 2>, 2> stepAnkles;
-    double floorHeight = 0;  ///< z of the ground the clip walks on
+    double floorHeight = 0; ///< z of the ground the clip walks on
 
     /// The mean posture at a step phase (φ = 0: the leading foot's initial contact), in the step frame.
     DhmPosture postureAtPhase(Side leading, double phi) const;

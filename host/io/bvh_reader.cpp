@@ -45,7 +45,8 @@ class Tokenizer {
     void skipSpace() {
         while (m_pos < m_text.size() && isSpace(m_text[m_pos])) {
             const char c = m_text[m_pos++];
-            if (c == '\n') ++m_line;
+            if (c == '\n')
+                ++m_line;
             else if (c == '\r') {
                 if (m_pos < m_text.size() && m_text[m_pos] == '\n') ++m_pos;
                 ++m_line;
@@ -78,9 +79,12 @@ bool toDouble(std::string_view s, double& v) {
 glm::dquat axisRotation(Channel c, double degrees) {
     const double h = glm::radians(degrees) * 0.5, s = std::sin(h), w = std::cos(h);
     switch (c) {
-    case Channel::Xrot: return {w, s, 0, 0};
-    case Channel::Yrot: return {w, 0, s, 0};
-    default: return {w, 0, 0, s};
+    case Channel::Xrot:
+        return {w, s, 0, 0};
+    case Channel::Yrot:
+        return {w, 0, s, 0};
+    default:
+        return {w, 0, 0, s};
     }
 }
 
@@ -112,12 +116,13 @@ Result<Clip> parseBvh(std::string_view text, const std::string& src, const BvhRe
     if (!tok.next(t) || t != "HIERARCHY") return errAt(src, tok.line(), "not a BVH file (expected HIERARCHY)");
 
     std::vector<RawJoint> joints;
-    std::vector<int> stack;  // open joints
+    std::vector<int> stack; // open joints
     size_t totalChannels = 0;
     auto readVec3 = [&](glm::dvec3& v) -> Status {
         for (int k = 0; k < 3; ++k) {
             if (!tok.next(t)) return errAt(src, tok.line(), "file ends inside an OFFSET (truncated hierarchy)");
-            if (!toDouble(t, v[k])) return errAt(src, tok.line(), "OFFSET value '" + std::string(t) + "' is not a number");
+            if (!toDouble(t, v[k]))
+                return errAt(src, tok.line(), "OFFSET value '" + std::string(t) + "' is not a number");
         }
         return Ok{};
     };
@@ -125,7 +130,8 @@ Result<Clip> parseBvh(std::string_view text, const std::string& src, const BvhRe
     // 1. Hierarchy: ROOT/JOINT/End Site blocks with OFFSET and CHANNELS.
     bool sawRoot = false;
     while (true) {
-        if (!tok.next(t)) return errAt(src, tok.line(), "file ends inside the hierarchy (truncated; no MOTION section)");
+        if (!tok.next(t))
+            return errAt(src, tok.line(), "file ends inside the hierarchy (truncated; no MOTION section)");
         if (t == "MOTION") break;
         if (t == "ROOT" || t == "JOINT" || t == "End") {
             RawJoint rj;
@@ -144,7 +150,8 @@ Result<Clip> parseBvh(std::string_view text, const std::string& src, const BvhRe
             } else {
                 rj.joint.name = std::string(t);
             }
-            if (!tok.next(t) || t != "{") return errAt(src, tok.line(), "expected '{' after joint '" + rj.joint.name + "'");
+            if (!tok.next(t) || t != "{")
+                return errAt(src, tok.line(), "expected '{' after joint '" + rj.joint.name + "'");
             stack.push_back(int(joints.size()));
             joints.push_back(std::move(rj));
         } else if (t == "OFFSET") {
@@ -163,15 +170,22 @@ Result<Clip> parseBvh(std::string_view text, const std::string& src, const BvhRe
                 // A channel count larger than the names that follow shows up as a keyword where a name should be.
                 if (!tok.next(t)) return errAt(src, declLine, "file ends inside CHANNELS (truncated hierarchy)");
                 Channel c;
-                if (t == "Xposition") c = Channel::Xpos;
-                else if (t == "Yposition") c = Channel::Ypos;
-                else if (t == "Zposition") c = Channel::Zpos;
-                else if (t == "Xrotation") c = Channel::Xrot;
-                else if (t == "Yrotation") c = Channel::Yrot;
-                else if (t == "Zrotation") c = Channel::Zrot;
+                if (t == "Xposition")
+                    c = Channel::Xpos;
+                else if (t == "Yposition")
+                    c = Channel::Ypos;
+                else if (t == "Zposition")
+                    c = Channel::Zpos;
+                else if (t == "Xrotation")
+                    c = Channel::Xrot;
+                else if (t == "Yrotation")
+                    c = Channel::Yrot;
+                else if (t == "Zrotation")
+                    c = Channel::Zrot;
                 else
-                    return errAt(src, tok.line(), "joint '" + rj.joint.name + "' declares " + std::to_string(int(n)) +
-                                                      " channels but '" + std::string(t) + "' is not a channel name");
+                    return errAt(src, tok.line(),
+                                 "joint '" + rj.joint.name + "' declares " + std::to_string(int(n)) +
+                                     " channels but '" + std::string(t) + "' is not a channel name");
                 if (c <= Channel::Zpos) rj.joint.hasPositionChannels = true;
                 rj.channels.push_back(c);
             }
@@ -186,7 +200,8 @@ Result<Clip> parseBvh(std::string_view text, const std::string& src, const BvhRe
         }
     }
     if (!sawRoot || joints.empty()) return errAt(src, tok.line(), "the hierarchy has no ROOT joint");
-    if (!stack.empty()) return errAt(src, tok.line(), "MOTION before the hierarchy's braces close (truncated hierarchy)");
+    if (!stack.empty())
+        return errAt(src, tok.line(), "MOTION before the hierarchy's braces close (truncated hierarchy)");
 
     // 2. Motion header.
     size_t frames = 0;
@@ -216,39 +231,47 @@ Result<Clip> parseBvh(std::string_view text, const std::string& src, const BvhRe
     std::vector<double> values(totalChannels);
     for (size_t f = 0; f < frames; ++f) {
         if (tok.atEnd())
-            return errAt(src, tok.peekLine(), "file ends after " + std::to_string(f) + " of " + std::to_string(frames) +
-                                                  " frames (truncated motion)");
+            return errAt(src, tok.peekLine(),
+                         "file ends after " + std::to_string(f) + " of " + std::to_string(frames) +
+                             " frames (truncated motion)");
         const size_t line = tok.peekLine();
         for (size_t k = 0; k < totalChannels; ++k) {
             if (!tok.next(t))
-                return errAt(src, line, "file ends in frame " + std::to_string(f) + " of " + std::to_string(frames) +
-                                            " after " + std::to_string(k) + " of " + std::to_string(totalChannels) +
-                                            " values (truncated motion)");
+                return errAt(src, line,
+                             "file ends in frame " + std::to_string(f) + " of " + std::to_string(frames) + " after " +
+                                 std::to_string(k) + " of " + std::to_string(totalChannels) +
+                                 " values (truncated motion)");
             if (tok.line() != line)
-                return errAt(src, line, "frame " + std::to_string(f) + " has " + std::to_string(k) +
-                                            " values but the hierarchy declares " + std::to_string(totalChannels) +
-                                            " channels (channel count mismatch)");
+                return errAt(src, line,
+                             "frame " + std::to_string(f) + " has " + std::to_string(k) +
+                                 " values but the hierarchy declares " + std::to_string(totalChannels) +
+                                 " channels (channel count mismatch)");
             if (!toDouble(t, values[k]))
-                return errAt(src, line, "value '" + std::string(t) + "' in frame " + std::to_string(f) + " is not a number");
+                return errAt(src, line,
+                             "value '" + std::string(t) + "' in frame " + std::to_string(f) + " is not a number");
         }
         if (!tok.atEnd() && tok.peekLine() == line)
-            return errAt(src, line, "frame " + std::to_string(f) + " has more values than the " +
-                                        std::to_string(totalChannels) + " channels the hierarchy declares (channel count mismatch)");
+            return errAt(src, line,
+                         "frame " + std::to_string(f) + " has more values than the " + std::to_string(totalChannels) +
+                             " channels the hierarchy declares (channel count mismatch)");
         size_t k = 0;
         for (size_t j = 0; j < nj; ++j) {
             glm::dvec3 tr = joints[j].joint.offset;
             glm::dquat q(1, 0, 0, 0);
             for (Channel c : joints[j].channels) {
                 const double v = values[k++];
-                if (c <= Channel::Zpos) tr[int(c)] = v;  // replaces the offset component
-                else q = q * axisRotation(c, v);          // channel order is the rotation order (intrinsic)
+                if (c <= Channel::Zpos)
+                    tr[int(c)] = v; // replaces the offset component
+                else
+                    q = q * axisRotation(c, v); // channel order is the rotation order (intrinsic)
             }
             clip.localTranslation[f * nj + j] = tr;
-            clip.localRotation[f * nj + j] = q;  // a product of unit quaternions stays unit (to 1e-15)
+            clip.localRotation[f * nj + j] = q; // a product of unit quaternions stays unit (to 1e-15)
         }
     }
     if (!tok.atEnd())
-        return errAt(src, tok.peekLine(), "more data after the " + std::to_string(frames) + " frames the header declares");
+        return errAt(src, tok.peekLine(),
+                     "more data after the " + std::to_string(frames) + " frames the header declares");
 
     // 4. Calibration frame (T-pose) at the start.
     if (cfg.dropCalibrationFrame && frames >= 4) {
@@ -268,8 +291,10 @@ Result<Clip> parseBvh(std::string_view text, const std::string& src, const BvhRe
     // 5. Units and axes, converted once here.
     const glm::dvec3 extent = poseExtent(clip, frames / 2);
     int up = 1;
-    if (cfg.upAxis == BvhUpAxis::Z) up = 2;
-    else if (cfg.upAxis == BvhUpAxis::Auto) up = int(std::max_element(&extent[0], &extent[0] + 3) - &extent[0]);
+    if (cfg.upAxis == BvhUpAxis::Z)
+        up = 2;
+    else if (cfg.upAxis == BvhUpAxis::Auto)
+        up = int(std::max_element(&extent[0], &extent[0] + 3) - &extent[0]);
     double scale = cfg.unitScale;
     if (scale == 0) {
         const double height = std::max(extent[up], 1e-12);
@@ -282,9 +307,9 @@ Result<Clip> parseBvh(std::string_view text, const std::string& src, const BvhRe
     }
     clip.unitScale = scale;
     // Y up → Z up is a +90° turn about X: (x, y, z) → (x, −z, y). Z-up files keep their axes.
-    const glm::dquat toZUp = up == 1 ? glm::angleAxis(glm::radians(90.0), glm::dvec3(1, 0, 0))
-                                     : (up == 0 ? glm::angleAxis(glm::radians(-90.0), glm::dvec3(0, 1, 0))
-                                                : glm::dquat(1, 0, 0, 0));
+    const glm::dquat toZUp =
+        up == 1 ? glm::angleAxis(glm::radians(90.0), glm::dvec3(1, 0, 0))
+                : (up == 0 ? glm::angleAxis(glm::radians(-90.0), glm::dvec3(0, 1, 0)) : glm::dquat(1, 0, 0, 0));
     clip.convertedFromYUp = up == 1;
     const glm::dquat toZUpInv = glm::conjugate(toZUp);
     for (auto& j : clip.joints) j.offset = toZUp * (j.offset * scale);

@@ -3,8 +3,8 @@
 // The clip comes out in walkscan's frame (metres, +Z up). Position channels replace the joint's offset, as Blender and
 // MotionBuilder read them (the Bandai Namco files animate every joint's translation this way).
 
-#include "io/clip.h"
 #include "core/result.h"
+#include "io/clip.h"
 
 #include <filesystem>
 #include <string_view>

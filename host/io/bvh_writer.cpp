@@ -24,12 +24,14 @@ glm::dvec3 eulerZXY(const glm::dquat& q) {
 Status writeBvh(std::ostream& out, const Clip& clip, const BvhWriteConfig& cfg) {
     if (clip.joints.empty()) return Error::badInput(clip.source + ": the clip has no skeleton to write as BVH");
     if (clip.frameCount == 0) return Error::badInput(clip.source + ": the clip has zero frames");
-    if (!(cfg.unitScale > 0 && cfg.unitScale <= 1000)) return Error::badInput("BVH unit scale must lie in (0, 1000] m/unit");
+    if (!(cfg.unitScale > 0 && cfg.unitScale <= 1000))
+        return Error::badInput("BVH unit scale must lie in (0, 1000] m/unit");
     if (cfg.decimals < 1 || cfg.decimals > 12) return Error::badInput("BVH decimals must lie in 1..12");
     for (size_t j = 0; j < clip.joints.size(); ++j)
         if (clip.joints[j].parent >= int(j)) return Error::badInput(clip.source + ": joints must follow their parents");
     // Z up → Y up is a −90° turn about X: (x, y, z) → (x, z, −y).
-    const glm::dquat toFile = cfg.yUp ? glm::angleAxis(glm::radians(-90.0), glm::dvec3(1, 0, 0)) : glm::dquat(1, 0, 0, 0);
+    const glm::dquat toFile =
+        cfg.yUp ? glm::angleAxis(glm::radians(-90.0), glm::dvec3(1, 0, 0)) : glm::dquat(1, 0, 0, 0);
     const glm::dquat toFileInv = glm::conjugate(toFile);
     const double inv = 1.0 / cfg.unitScale;
     char buf[256];
@@ -43,7 +45,7 @@ Status writeBvh(std::ostream& out, const Clip& clip, const BvhWriteConfig& cfg) 
     std::vector<std::vector<size_t>> children(n);
     for (size_t j = 0; j < n; ++j)
         if (clip.joints[j].parent >= 0) children[size_t(clip.joints[j].parent)].push_back(j);
-    std::vector<size_t> order;  // joints with channels in file order
+    std::vector<size_t> order; // joints with channels in file order
     auto emit = [&](auto&& self, size_t j, int depth) -> void {
         const std::string ind(size_t(depth), '\t');
         const auto& jt = clip.joints[j];

@@ -12,12 +12,13 @@
 namespace host {
 
 struct BvhWriteConfig {
-    double unitScale = 1.0;  ///< metres per file unit (1: metres, 0.01: centimetres). Limits: (0, 1000].
-    bool yUp = true;         ///< write the conventional +Y up (the reader's default); false keeps +Z up
-    int decimals = 6;        ///< digits after the point for positions (file units) and angles (degrees), 1..12
+    double unitScale = 1.0; ///< metres per file unit (1: metres, 0.01: centimetres). Limits: (0, 1000].
+    bool yUp = true;        ///< write the conventional +Y up (the reader's default); false keeps +Z up
+    int decimals = 6;       ///< digits after the point for positions (file units) and angles (degrees), 1..12
 };
 
-/// Writes a skeleton clip. Errors: BadInput for a clip without joints or frames, Runtime when the file cannot be written.
+/// Writes a skeleton clip. Errors: BadInput for a clip without joints or frames, Runtime when the file cannot be
+/// written.
 Status writeBvh(const std::filesystem::path& path, const Clip& clip, const BvhWriteConfig& cfg = {});
 Status writeBvh(std::ostream& out, const Clip& clip, const BvhWriteConfig& cfg = {});
 

@@ -18,7 +18,8 @@ class Decoder {
   public:
     Decoder(const std::vector<uint8_t>& b, C3dProcessor p) : m_b(b), m_p(p) {}
     int16_t i16(size_t at) const {
-        const uint16_t v = m_p == C3dProcessor::Mips ? uint16_t(m_b[at] << 8 | m_b[at + 1]) : uint16_t(m_b[at + 1] << 8 | m_b[at]);
+        const uint16_t v =
+            m_p == C3dProcessor::Mips ? uint16_t(m_b[at] << 8 | m_b[at + 1]) : uint16_t(m_b[at + 1] << 8 | m_b[at]);
         return int16_t(v);
     }
     uint16_t u16(size_t at) const { return uint16_t(i16(at)); }
@@ -67,7 +68,8 @@ Result<C3dParameters> parseParameters(const std::vector<uint8_t>& b, size_t star
     std::vector<Pending> pending;
     size_t pos = start + 4;
     for (int guard = 0; guard < 100000; ++guard) {
-        if (pos + 2 > end) return bad(src, "parameter block: entry at byte " + std::to_string(pos) + " runs past the section");
+        if (pos + 2 > end)
+            return bad(src, "parameter block: entry at byte " + std::to_string(pos) + " runs past the section");
         const int nameLen = std::abs(int(int8_t(b[pos])));
         const int id = int(int8_t(b[pos + 1]));
         if (nameLen == 0) break;
@@ -76,7 +78,8 @@ Result<C3dParameters> parseParameters(const std::vector<uint8_t>& b, size_t star
         std::string name(reinterpret_cast<const char*>(&b[pos + 2]), size_t(nameLen));
         for (char c : name)
             if (!std::isprint(static_cast<unsigned char>(c)))
-                return bad(src, "parameter block: entry at byte " + std::to_string(pos) + " has a name that is not text");
+                return bad(src,
+                           "parameter block: entry at byte " + std::to_string(pos) + " has a name that is not text");
         const size_t offPos = pos + 2 + size_t(nameLen);
         const int next = int(dec.u16(offPos));
         size_t p = offPos + 2;
@@ -99,7 +102,8 @@ Result<C3dParameters> parseParameters(const std::vector<uint8_t>& b, size_t star
             }
             p += size_t(nd);
             const size_t elem = size_t(std::abs(par.type));
-            if (p + count * elem > end) return bad(src, "parameter " + name + "'s data runs past the parameter section");
+            if (p + count * elem > end)
+                return bad(src, "parameter " + name + "'s data runs past the parameter section");
             if (par.type == -1) {
                 const size_t len = nd == 0 ? 1 : size_t(par.dims[0]);
                 const size_t n = len == 0 ? 0 : count / len;
@@ -108,9 +112,12 @@ Result<C3dParameters> parseParameters(const std::vector<uint8_t>& b, size_t star
             } else {
                 for (size_t k = 0; k < count; ++k) {
                     const size_t at = p + k * elem;
-                    if (par.type == 1) par.numbers.push_back(double(b[at]));
-                    else if (par.type == 2) par.numbers.push_back(double(dec.i16(at)));
-                    else par.numbers.push_back(double(dec.f32(at)));
+                    if (par.type == 1)
+                        par.numbers.push_back(double(b[at]));
+                    else if (par.type == 2)
+                        par.numbers.push_back(double(dec.i16(at)));
+                    else
+                        par.numbers.push_back(double(dec.f32(at)));
                 }
             }
             pending.push_back({id, upper(name), std::move(par)});
@@ -155,14 +162,20 @@ Result<C3dFile> parseC3d(const std::vector<uint8_t>& b, const std::string& src) 
     if (b.size() < 2 * BLOCK) return bad(src, "not a C3D file (shorter than the header and one parameter block)");
     if (b[1] != 0x50) return bad(src, "not a C3D file (the header's key byte is not 0x50)");
     const size_t paramBlock = b[0];
-    if (paramBlock < 2) return bad(src, "the header points to parameter block " + std::to_string(paramBlock) + " (wrong parameter block)");
+    if (paramBlock < 2)
+        return bad(src,
+                   "the header points to parameter block " + std::to_string(paramBlock) + " (wrong parameter block)");
     const size_t pstart = (paramBlock - 1) * BLOCK;
-    if (pstart + 4 > b.size()) return bad(src, "the parameter section lies past the end of the file (wrong parameter block)");
+    if (pstart + 4 > b.size())
+        return bad(src, "the parameter section lies past the end of the file (wrong parameter block)");
     C3dFile out;
     const int proc = int(b[pstart + 3]);
-    if (proc == 84) out.processor = C3dProcessor::Intel;
-    else if (proc == 85) out.processor = C3dProcessor::Dec;
-    else if (proc == 86) out.processor = C3dProcessor::Mips;
+    if (proc == 84)
+        out.processor = C3dProcessor::Intel;
+    else if (proc == 85)
+        out.processor = C3dProcessor::Dec;
+    else if (proc == 86)
+        out.processor = C3dProcessor::Mips;
     else
         return bad(src, "unknown processor type " + std::to_string(proc) +
                             " in the parameter block (expected 84 Intel, 85 DEC or 86 MIPS; wrong parameter block)");
@@ -199,7 +212,7 @@ Result<C3dFile> parseC3d(const std::vector<uint8_t>& b, const std::string& src) 
     long frames = long(last) - long(first) + 1;
     if (auto fr = number(P, "POINT:FRAMES")) {
         long v = long(*fr);
-        if (v < 0) v += 65536;  // int16 counts above 32767
+        if (v < 0) v += 65536; // int16 counts above 32767
         if (v > frames) frames = v;
     }
     if (frames <= 0) return bad(src, "the file declares zero frames");
@@ -237,8 +250,10 @@ Result<C3dFile> parseC3d(const std::vector<uint8_t>& b, const std::string& src) 
     const size_t dstart = (dataStart - 1) * BLOCK;
     const size_t need = dstart + frameBytes * size_t(frames);
     if (need > b.size())
-        return bad(src, "the data section holds " + std::to_string(b.size() > dstart ? (b.size() - dstart) / std::max<size_t>(1, frameBytes) : 0) +
-                            " of the " + std::to_string(frames) + " frames declared (truncated file)");
+        return bad(src,
+                   "the data section holds " +
+                       std::to_string(b.size() > dstart ? (b.size() - dstart) / std::max<size_t>(1, frameBytes) : 0) +
+                       " of the " + std::to_string(frames) + " frames declared (truncated file)");
     Clip& clip = out.clip;
     clip.source = src;
     clip.frameTime = 1.0 / rate;
@@ -272,8 +287,10 @@ Result<C3dFile> parseC3d(const std::vector<uint8_t>& b, const std::string& src) 
             const bool valid = residual >= 0 && !(v.x == 0 && v.y == 0 && v.z == 0) && std::isfinite(v.x) &&
                                std::isfinite(v.y) && std::isfinite(v.z);
             if (!valid) continue;
-            if (isAngle[i]) clip.angleOutputs[labels[i]][f] = v * DEG;
-            else clip.markers[f * clip.markerNames.size() + markerIdx[i]] = v * toMetres;
+            if (isAngle[i])
+                clip.angleOutputs[labels[i]][f] = v * DEG;
+            else
+                clip.markers[f * clip.markerNames.size() + markerIdx[i]] = v * toMetres;
         }
     }
 
@@ -285,14 +302,17 @@ Result<C3dFile> parseC3d(const std::vector<uint8_t>& b, const std::string& src) 
     if (evUsed && evCtx && evLab && evTime && !evUsed->numbers.empty()) {
         const size_t n = size_t(std::max(0.0, evUsed->numbers[0]));
         const double t0 = double(first - 1) / rate;
-        for (size_t k = 0; k < n && k < evCtx->strings.size() && k < evLab->strings.size() && 2 * k + 1 < evTime->numbers.size(); ++k) {
+        for (size_t k = 0;
+             k < n && k < evCtx->strings.size() && k < evLab->strings.size() && 2 * k + 1 < evTime->numbers.size();
+             ++k) {
             ClipEvent e;
             e.context = evCtx->strings[k];
             e.label = evLab->strings[k];
             e.time = evTime->numbers[2 * k] * 60.0 + evTime->numbers[2 * k + 1] - t0;
             clip.events.push_back(e);
         }
-        std::sort(clip.events.begin(), clip.events.end(), [](const ClipEvent& a, const ClipEvent& c) { return a.time < c.time; });
+        std::sort(clip.events.begin(), clip.events.end(),
+                  [](const ClipEvent& a, const ClipEvent& c) { return a.time < c.time; });
     }
 
     // Subject.

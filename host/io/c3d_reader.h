@@ -18,10 +18,10 @@ namespace host {
 
 /// One parameter of a C3D file, decoded to numbers or strings.
 struct C3dParameter {
-    int type = 0;                    ///< -1 char, 1 byte, 2 int16, 4 float
+    int type = 0; ///< -1 char, 1 byte, 2 int16, 4 float
     std::vector<int> dims;
-    std::vector<double> numbers;     ///< numeric types
-    std::vector<std::string> strings;  ///< char type: one string per column (first dimension), right-trimmed
+    std::vector<double> numbers;      ///< numeric types
+    std::vector<std::string> strings; ///< char type: one string per column (first dimension), right-trimmed
 };
 
 /// The parameter section: "GROUP:PARAM" (upper case) → value.
@@ -30,12 +30,12 @@ using C3dParameters = std::map<std::string, C3dParameter>;
 enum class C3dProcessor { Intel, Dec, Mips };
 
 struct C3dFile {
-    Clip clip;                 ///< markers, angle outputs, events, subject; no skeleton
+    Clip clip; ///< markers, angle outputs, events, subject; no skeleton
     C3dParameters parameters;
     C3dProcessor processor = C3dProcessor::Intel;
-    double pointScale = 0;     ///< POINT:SCALE (negative: floating-point data)
-    int firstFrame = 1;        ///< the header's first frame number (1-based)
-    std::string pointUnits;    ///< POINT:UNITS, e.g. "mm"
+    double pointScale = 0;  ///< POINT:SCALE (negative: floating-point data)
+    int firstFrame = 1;     ///< the header's first frame number (1-based)
+    std::string pointUnits; ///< POINT:UNITS, e.g. "mm"
 };
 
 /// Reads a C3D file. Errors (BadInput) name the file and the problem: not a C3D file, a parameter block that does not

@@ -48,7 +48,7 @@ const char* HEADER = "HIERARCHY\nROOT Hips\n{\n\tOFFSET 0 0 0\n\tCHANNELS 6 Xpos
 TEST(CmdSubjects, BuiltInGaitListsAsJson) {
     auto r = walkscan("subjects --json");
     ASSERT_EQ(r.code, 0);
-    auto j = nlohmann::json::parse(r.out);  // stdout holds the JSON and nothing else
+    auto j = nlohmann::json::parse(r.out); // stdout holds the JSON and nothing else
     ASSERT_EQ(j["subjects"].size(), 1u);
     EXPECT_EQ(j["subjects"][0]["id"], "builtin");
     EXPECT_NEAR(j["subjects"][0]["cadence_spm"].get<double>(), 110.0, 1.0);
@@ -62,10 +62,11 @@ TEST(CmdSubjects, BadClipsExitWithCodeTwoAndNameTheFile) {
         std::string file, content, expect;
     };
     std::string c3d(1024, '\0');
-    c3d[0] = 2, c3d[1] = 0x50, c3d[512 + 1] = 0x50, c3d[512 + 2] = 1, c3d[512 + 3] = 99;  // unknown processor
+    c3d[0] = 2, c3d[1] = 0x50, c3d[512 + 1] = 0x50, c3d[512 + 2] = 1, c3d[512 + 3] = 99; // unknown processor
     const std::vector<Case> cases = {
         {"truncated.bvh", std::string(HEADER).substr(0, 60), "truncated"},
-        {"mismatch.bvh", std::string(HEADER) + "Frames: 2\nFrame Time: 0.1\n0 90 0 0 0 0 0 0 0\n0 90 0 0 0 0 0\n0 0 0\n",
+        {"mismatch.bvh",
+         std::string(HEADER) + "Frames: 2\nFrame Time: 0.1\n0 90 0 0 0 0 0 0 0\n0 90 0 0 0 0 0\n0 0 0\n",
          "channel count mismatch"},
         {"empty.bvh", std::string(HEADER) + "Frames: 0\nFrame Time: 0.1\n", "zero frames"},
         {"noleg.bvh", std::string(HEADER) + "Frames: 2\nFrame Time: 0.1\n0 90 0 0 0 0 0 0 0\n0 90 1 0 0 0 0 0 0\n",

@@ -72,7 +72,9 @@ int cmdSubjects(std::span<const std::string> args) {
         out = fs::path(*o);
         std::error_code ec;
         fs::create_directories(*out, ec);
-        if (ec) return fail("subjects", host::Error::runtime("cannot create output folder '" + out->string() + "': " + ec.message()));
+        if (ec)
+            return fail("subjects",
+                        host::Error::runtime("cannot create output folder '" + out->string() + "': " + ec.message()));
     }
 
     // 2. Analyse each subject; a bad clip is reported and the rest still listed.
@@ -113,11 +115,14 @@ int cmdSubjects(std::span<const std::string> args) {
         e["cycles"] = g.cycles.size();
         e["stance_fraction"] = orNull(g.stanceFraction);
         e["body_height_m"] = g.motion.body.height;
-        e["retarget_rms_mm"] = r->retarget.pointsCompared ? nlohmann::json(r->retarget.rmsError * 1000) : nlohmann::json();
+        e["retarget_rms_mm"] =
+            r->retarget.pointsCompared ? nlohmann::json(r->retarget.rmsError * 1000) : nlohmann::json();
         if (out) {
             const fs::path bvh = *out / (s.id + ".bvh"), csv = *out / (s.id + "_angles.csv");
-            if (auto st = host::writeMotionBvh(bvh, g.motion); !st) worst = std::max(worst, fail("subjects", st.error()));
-            if (auto st = host::writeJointAnglesCsv(csv, g.motion, &g); !st) worst = std::max(worst, fail("subjects", st.error()));
+            if (auto st = host::writeMotionBvh(bvh, g.motion); !st)
+                worst = std::max(worst, fail("subjects", st.error()));
+            if (auto st = host::writeJointAnglesCsv(csv, g.motion, &g); !st)
+                worst = std::max(worst, fail("subjects", st.error()));
             e["motion_bvh"] = bvh.string();
             e["angles_csv"] = csv.string();
         }
@@ -127,11 +132,14 @@ int cmdSubjects(std::span<const std::string> args) {
             std::printf("%-34s %-10s %-7s %6.2f %7.3f %8.3f %9.1f %6zu %8s\n", s.id.c_str(),
                         s.style.empty() ? "-" : s.style.c_str(), s.gender.empty() ? "-" : s.gender.c_str(), h, g.speed,
                         g.strideLength, g.cadence, g.steps.size(),
-                        r->retarget.pointsCompared ? std::to_string(r->retarget.rmsError * 1000).substr(0, 5).c_str() : "-");
+                        r->retarget.pointsCompared ? std::to_string(r->retarget.rmsError * 1000).substr(0, 5).c_str()
+                                                   : "-");
         }
     }
-    if (json) std::cout << j.dump(2) << "\n";
-    else std::printf("units: height m, speed m/s, stride m, cadence steps/min; rms_mm: DHM joint-position error\n");
+    if (json)
+        std::cout << j.dump(2) << "\n";
+    else
+        std::printf("units: height m, speed m/s, stride m, cadence steps/min; rms_mm: DHM joint-position error\n");
     return worst;
 }
 

@@ -76,11 +76,13 @@ TEST(DhmKinematics, AnatomicalSignsMoveTheSegmentsTheWayClinicianMean) {
     };
     EXPECT_GT(moved(host::DhmDof::HipLFlexion, host::DhmPoint::KneeL).x, 0.05) << "hip flexion brings the knee forward";
     EXPECT_GT(moved(host::DhmDof::HipRFlexion, host::DhmPoint::KneeR).x, 0.05);
-    EXPECT_LT(moved(host::DhmDof::KneeLFlexion, host::DhmPoint::AnkleL).x, -0.05) << "knee flexion takes the ankle back";
+    EXPECT_LT(moved(host::DhmDof::KneeLFlexion, host::DhmPoint::AnkleL).x, -0.05)
+        << "knee flexion takes the ankle back";
     EXPECT_GT(moved(host::DhmDof::HipLAbduction, host::DhmPoint::KneeL).y, 0.05) << "left abduction goes left";
     EXPECT_LT(moved(host::DhmDof::HipRAbduction, host::DhmPoint::KneeR).y, -0.05) << "right abduction goes right";
     EXPECT_GT(moved(host::DhmDof::AnkleLDorsiflexion, host::DhmPoint::ToeL).z, 0.02) << "dorsiflexion lifts the toes";
-    EXPECT_GT(moved(host::DhmDof::ElbowLFlexion, host::DhmPoint::WristL).x, 0.05) << "elbow flexion brings the hand forward";
+    EXPECT_GT(moved(host::DhmDof::ElbowLFlexion, host::DhmPoint::WristL).x, 0.05)
+        << "elbow flexion brings the hand forward";
     EXPECT_GT(moved(host::DhmDof::LumbarFlexion, host::DhmPoint::Head).x, 0.1) << "trunk flexion leans forward";
     // Internal rotation of the left hip turns the (bent) shank's toe medially (to −y).
     host::DhmPosture r{};
@@ -96,7 +98,7 @@ TEST(DhmKinematics, JointAnglesInvertJointRotations) {
     std::uniform_real_distribution<double> u(-1.0, 1.0);
     for (int trial = 0; trial < 200; ++trial) {
         host::DhmPosture q{};
-        for (int d = 3; d < host::DHM_DOFS; ++d) q[size_t(d)] = u(rng) * 70 * DEG;  // away from gimbal lock
+        for (int d = 3; d < host::DHM_DOFS; ++d) q[size_t(d)] = u(rng) * 70 * DEG; // away from gimbal lock
         for (int p = 0; p < host::DHM_POINTS; ++p) {
             const auto& pi = host::dhmPointInfo(host::DhmPoint(p));
             if (pi.dofCount == 0) continue;
@@ -151,7 +153,7 @@ TEST(DhmLegIk, ReachesAnkleAndToeTargets) {
         const auto pose = host::dhmForwardKinematics(b, truth);
         const glm::dvec3 ankle = pose.position[size_t(host::DhmPoint::AnkleL)];
         const glm::dvec3 toe = pose.position[size_t(host::DhmPoint::ToeL)];
-        host::DhmPosture start = truth;  // same pelvis and hip rotation, different leg
+        host::DhmPosture start = truth; // same pelvis and hip rotation, different leg
         start[size_t(host::DhmDof::HipLFlexion)] = 0;
         start[size_t(host::DhmDof::KneeLFlexion)] = 0;
         start[size_t(host::DhmDof::AnkleLDorsiflexion)] = 0;

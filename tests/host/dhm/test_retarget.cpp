@@ -19,11 +19,11 @@ namespace {
 host::Clip cmuStyleClip(const host::DhmMotion& m) {
     host::Clip c = host::dhmMotionToClip(m);
     const std::map<std::string, std::string> names = {
-        {"pelvis", "Hips"}, {"lumbar", "Spine"}, {"thorax", "Spine1"}, {"neck", "Neck"}, {"neck_End", "Head"},
-        {"shoulder_l", "LeftArm"}, {"elbow_l", "LeftForeArm"}, {"wrist_l", "LeftHand"}, {"shoulder_r", "RightArm"},
-        {"elbow_r", "RightForeArm"}, {"wrist_r", "RightHand"}, {"hip_l", "LeftUpLeg"}, {"knee_l", "LeftLeg"},
-        {"ankle_l", "LeftFoot"}, {"toe_l", "LeftToeBase"}, {"hip_r", "RightUpLeg"}, {"knee_r", "RightLeg"},
-        {"ankle_r", "RightFoot"}, {"toe_r", "RightToeBase"}};
+        {"pelvis", "Hips"},         {"lumbar", "Spine"},         {"thorax", "Spine1"},       {"neck", "Neck"},
+        {"neck_End", "Head"},       {"shoulder_l", "LeftArm"},   {"elbow_l", "LeftForeArm"}, {"wrist_l", "LeftHand"},
+        {"shoulder_r", "RightArm"}, {"elbow_r", "RightForeArm"}, {"wrist_r", "RightHand"},   {"hip_l", "LeftUpLeg"},
+        {"knee_l", "LeftLeg"},      {"ankle_l", "LeftFoot"},     {"toe_l", "LeftToeBase"},   {"hip_r", "RightUpLeg"},
+        {"knee_r", "RightLeg"},     {"ankle_r", "RightFoot"},    {"toe_r", "RightToeBase"}};
     for (auto& j : c.joints) {
         auto it = names.find(j.name);
         if (it != names.end()) {
@@ -42,7 +42,7 @@ TEST(Retarget, RecoversKnownJointAnglesFromAForeignSkeleton) {
     const host::DhmMotion truth = host::defaultGaitMotion(cfg);
     std::ostringstream bvh;
     host::BvhWriteConfig wc;
-    wc.unitScale = 0.01;  // centimetres, Y up: the reader has to convert both
+    wc.unitScale = 0.01; // centimetres, Y up: the reader has to convert both
     ASSERT_TRUE(host::writeBvh(bvh, cmuStyleClip(truth), wc).ok());
     host::BvhReadConfig rc;
     rc.dropCalibrationFrame = false;

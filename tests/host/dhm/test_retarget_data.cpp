@@ -29,5 +29,6 @@ TEST_P(RetargetData, JointPositionErrorIsBelowOneCentimetre) {
 
 INSTANTIATE_TEST_SUITE_P(Clips, RetargetData,
                          ::testing::Values("cmu/07_01.bvh", "cmu/35_01.bvh", "bandai/dataset-2_walk_normal_001.bvh",
-                                           "bandai/dataset-2_walk_elderly_001.bvh", "bandai/dataset-2_walk_active_001.bvh",
+                                           "bandai/dataset-2_walk_elderly_001.bvh",
+                                           "bandai/dataset-2_walk_active_001.bvh",
                                            "bandai/dataset-1_walk_old_001.bvh"));

@@ -34,11 +34,12 @@ TEST(MotionExport, BvhWriteThenReadGivesTheSameMotion) {
     double maxDof = 0, maxPos = 0;
     for (size_t f = 0; f < m.frames.size(); ++f) {
         for (int d = 0; d < host::DHM_DOFS; ++d)
-            maxDof = std::max(maxDof, std::abs(std::remainder(back->frames[f][size_t(d)] - m.frames[f][size_t(d)], 2 * M_PI)));
+            maxDof = std::max(maxDof,
+                              std::abs(std::remainder(back->frames[f][size_t(d)] - m.frames[f][size_t(d)], 2 * M_PI)));
         const auto a = host::dhmForwardKinematics(m.body, m.frames[f]);
         const auto b = host::dhmForwardKinematics(back->body, back->frames[f]);
         for (int p = 0; p < host::DHM_POINTS; ++p) {
-            if (p == int(host::DhmPoint::HeelL) || p == int(host::DhmPoint::HeelR)) continue;  // not in BVH
+            if (p == int(host::DhmPoint::HeelL) || p == int(host::DhmPoint::HeelR)) continue; // not in BVH
             maxPos = std::max(maxPos, glm::length(a.position[size_t(p)] - b.position[size_t(p)]));
         }
     }

@@ -68,7 +68,7 @@ TEST(GaitAnalysis, StandingStillOrTooShortIsABadInput) {
     host::DefaultGaitConfig cfg;
     cfg.cycles = 2;
     host::DhmMotion m = host::defaultGaitMotion(cfg);
-    for (auto& q : m.frames) q = m.frames[0];  // frozen: no walking
+    for (auto& q : m.frames) q = m.frames[0]; // frozen: no walking
     host::Context ctx;
     auto r = host::analyseGait(ctx, {}, m);
     ASSERT_FALSE(r.ok());

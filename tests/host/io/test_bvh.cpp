@@ -16,9 +16,10 @@ namespace {
 std::string chainBvh(const std::string& frames, int count, const std::string& eol = "\n") {
     std::string s = "HIERARCHY" + eol + "ROOT Hips" + eol + "{" + eol + "\tOFFSET 0 0 0" + eol +
                     "\tCHANNELS 6 Xposition Yposition Zposition Xrotation Zrotation Yrotation" + eol + "\tJOINT Spine" +
-                    eol + "\t{" + eol + "\t\tOFFSET 0 50 0" + eol + "\t\tCHANNELS 3 Xrotation Zrotation Yrotation" + eol +
-                    "\t\tEnd Site" + eol + "\t\t{" + eol + "\t\t\tOFFSET 0 60 0" + eol + "\t\t}" + eol + "\t}" + eol +
-                    "}" + eol + "MOTION" + eol + "Frames: " + std::to_string(count) + eol + "Frame Time: 0.1" + eol;
+                    eol + "\t{" + eol + "\t\tOFFSET 0 50 0" + eol + "\t\tCHANNELS 3 Xrotation Zrotation Yrotation" +
+                    eol + "\t\tEnd Site" + eol + "\t\t{" + eol + "\t\t\tOFFSET 0 60 0" + eol + "\t\t}" + eol + "\t}" +
+                    eol + "}" + eol + "MOTION" + eol + "Frames: " + std::to_string(count) + eol + "Frame Time: 0.1" +
+                    eol;
     return s + frames;
 }
 
@@ -53,7 +54,7 @@ TEST(BvhReader, AppliesRotationChannelsInTheirFileOrder) {
     // Spine: X 90° then Z 90° (intrinsic, in channel order). The child offset (0, 50, 0) in Y-up file axes:
     // Rz·(0,1,0) = (−1,0,0); Rx·(−1,0,0) = (−1,0,0). The end site goes to file (−60, 150, 0) → Z-up (−0.6, 0, 1.5).
     host::BvhReadConfig cfg = noCalibration();
-    cfg.unitScale = 0.01;  // a bent two-bone chain is no human to guess the unit from
+    cfg.unitScale = 0.01; // a bent two-bone chain is no human to guess the unit from
     auto c = host::parseBvh(chainBvh("0 100 0 0 0 0 90 90 0\n", 1), "chain.bvh", cfg);
     ASSERT_TRUE(c.ok()) << c.error().message;
     const glm::dvec3 top = endSite(*c, 0);

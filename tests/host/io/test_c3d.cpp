@@ -17,11 +17,15 @@ class C3dBuilder {
   public:
     explicit C3dBuilder(host::C3dProcessor p) : m_p(p) {}
 
-    std::vector<uint8_t> build(const std::vector<std::string>& labels, const std::vector<std::vector<glm::vec4>>& frames,
-                               float scale, float rate, const std::vector<std::pair<std::string, float>>& events) {
+    std::vector<uint8_t> build(const std::vector<std::string>& labels,
+                               const std::vector<std::vector<glm::vec4>>& frames, float scale, float rate,
+                               const std::vector<std::pair<std::string, float>>& events) {
         // Parameter block (block 2).
         std::vector<uint8_t> par(512, 0);
-        par[0] = 1, par[1] = 0x50, par[2] = 1, par[3] = uint8_t(m_p == host::C3dProcessor::Intel ? 84 : m_p == host::C3dProcessor::Dec ? 85 : 86);
+        par[0] = 1, par[1] = 0x50, par[2] = 1,
+        par[3] = uint8_t(m_p == host::C3dProcessor::Intel ? 84
+                         : m_p == host::C3dProcessor::Dec ? 85
+                                                          : 86);
         m_pos = 4;
         m_buf = &par;
         group(1, "POINT");
@@ -38,7 +42,8 @@ class C3dBuilder {
         param(1, "LABELS", -1, {uint8_t(len), uint8_t(labels.size())}, chars(labels, len));
         std::vector<std::string> ctx, lab;
         std::vector<float> times;
-        for (const auto& [l, t] : events) ctx.push_back("Left"), lab.push_back(l), times.push_back(0), times.push_back(t);
+        for (const auto& [l, t] : events)
+            ctx.push_back("Left"), lab.push_back(l), times.push_back(0), times.push_back(t);
         param(2, "USED", 2, {}, i16s({int16_t(events.size())}));
         param(2, "CONTEXTS", -1, {4, uint8_t(events.size())}, chars(ctx, 4));
         param(2, "LABELS", -1, {11, uint8_t(events.size())}, chars(lab, 11));
@@ -78,16 +83,21 @@ class C3dBuilder {
   private:
     void put16(std::vector<uint8_t>& b, size_t at, int16_t v) const {
         const uint16_t u = uint16_t(v);
-        if (m_p == host::C3dProcessor::Mips) b[at] = uint8_t(u >> 8), b[at + 1] = uint8_t(u);
-        else b[at] = uint8_t(u), b[at + 1] = uint8_t(u >> 8);
+        if (m_p == host::C3dProcessor::Mips)
+            b[at] = uint8_t(u >> 8), b[at + 1] = uint8_t(u);
+        else
+            b[at] = uint8_t(u), b[at + 1] = uint8_t(u >> 8);
     }
     void putF(std::vector<uint8_t>& b, size_t at, float f) const {
-        if (m_p == host::C3dProcessor::Dec) f *= 4.0f;  // VAX F is biased by 2 more in the exponent
+        if (m_p == host::C3dProcessor::Dec) f *= 4.0f; // VAX F is biased by 2 more in the exponent
         uint8_t e[4];
         std::memcpy(e, &f, 4);
-        if (m_p == host::C3dProcessor::Intel) std::memcpy(&b[at], e, 4);
-        else if (m_p == host::C3dProcessor::Mips) b[at] = e[3], b[at + 1] = e[2], b[at + 2] = e[1], b[at + 3] = e[0];
-        else b[at] = e[2], b[at + 1] = e[3], b[at + 2] = e[0], b[at + 3] = e[1];
+        if (m_p == host::C3dProcessor::Intel)
+            std::memcpy(&b[at], e, 4);
+        else if (m_p == host::C3dProcessor::Mips)
+            b[at] = e[3], b[at + 1] = e[2], b[at + 2] = e[1], b[at + 3] = e[0];
+        else
+            b[at] = e[2], b[at + 1] = e[3], b[at + 2] = e[0], b[at + 3] = e[1];
     }
     std::vector<uint8_t> i16s(std::vector<int16_t> v) const {
         std::vector<uint8_t> b(v.size() * 2);
@@ -113,7 +123,7 @@ class C3dBuilder {
         b[m_pos + 1] = uint8_t(int8_t(-id));
         std::memcpy(&b[m_pos + 2], name.data(), name.size());
         const size_t off = m_pos + 2 + name.size();
-        put16(b, off, 3);  // next entry after the offset word and a zero-length description
+        put16(b, off, 3); // next entry after the offset word and a zero-length description
         b[off + 2] = 0;
         m_pos = off + 3;
     }
@@ -130,7 +140,7 @@ class C3dBuilder {
         for (uint8_t d : dims) b[p++] = d;
         std::memcpy(&b[p], data.data(), data.size());
         p += data.size();
-        b[p++] = 0;  // description length
+        b[p++] = 0; // description length
         put16(b, off, last ? 0 : int16_t(p - off));
         m_pos = p;
     }
@@ -186,13 +196,13 @@ TEST(C3dReader, WrongParameterBlockIsAnErrorNamingTheFile) {
     };
     std::vector<Case> cases;
     auto b = good;
-    b[0] = 9;  // parameter block past the end
+    b[0] = 9; // parameter block past the end
     cases.push_back({b, "wrong parameter block"});
     b = good;
-    b[512 + 3] = 42;  // processor type
+    b[512 + 3] = 42; // processor type
     cases.push_back({b, "processor type"});
     b = good;
-    b[1] = 0x11;  // header key
+    b[1] = 0x11; // header key
     cases.push_back({b, "not a C3D file"});
     b = good;
     // The first parameter's type byte (after the three group entries) made invalid.
@@ -200,7 +210,7 @@ TEST(C3dReader, WrongParameterBlockIsAnErrorNamingTheFile) {
     b[firstParam + 2 + 4 + 2] = 7;
     cases.push_back({b, "invalid type"});
     b = good;
-    b.resize(1024 + 8);  // data cut short
+    b.resize(1024 + 8); // data cut short
     cases.push_back({b, "truncated"});
     for (const auto& c : cases) {
         auto r = host::parseC3d(c.bytes, "bad.c3d");

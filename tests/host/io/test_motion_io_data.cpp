@@ -44,7 +44,8 @@ TEST(C3dReaderData, ReadsTheGaitLabTrial) {
     EXPECT_EQ(r->processor, host::C3dProcessor::Intel);
     EXPECT_NEAR(1.0 / c.frameTime, 100.0, 1e-6);
     for (const char* m : {"LASI", "RASI", "SACR", "LKNE", "LANK", "LHEE", "LTOE"}) EXPECT_GE(c.findMarker(m), 0) << m;
-    for (const char* a : {"LHipAngles", "LKneeAngles", "LAnkleAngles", "LPelvisAngles"}) EXPECT_EQ(c.angleOutputs.count(a), 1u) << a;
+    for (const char* a : {"LHipAngles", "LKneeAngles", "LAnkleAngles", "LPelvisAngles"})
+        EXPECT_EQ(c.angleOutputs.count(a), 1u) << a;
     ASSERT_TRUE(c.subject.height && c.subject.legLengthL);
     EXPECT_GT(*c.subject.height, 1.2);
     EXPECT_LT(*c.subject.height, 1.8);
