@@ -240,6 +240,7 @@ Result<ClipLandmarks> markerLandmarks(const Clip& clip) {
     lm.clipName[size_t(P::ToeR)] = "RTOE";
     lm.clipName[size_t(P::HeelL)] = "LHEE";
     lm.clipName[size_t(P::HeelR)] = "RHEE";
+    lm.pelvisForward.assign(clip.frameCount, glm::dvec3(1, 0, 0));
     const bool modelCentres = idx("LHJC") >= 0 && idx("RHJC") >= 0;
     const bool modelKnees = (idx("LKJC") >= 0 || idx("LFEO") >= 0) && (idx("RKJC") >= 0 || idx("RFEO") >= 0);
     const bool modelAnkles = (idx("LAJC") >= 0 || idx("LTIO") >= 0) && (idx("RAJC") >= 0 || idx("RTIO") >= 0);
@@ -256,6 +257,7 @@ Result<ClipLandmarks> markerLandmarks(const Clip& clip) {
         const glm::dvec3 x = glm::normalize(xr - glm::dot(xr, y) * y);
         const glm::dvec3 z = glm::cross(x, y);
         const double aa = 0.5 * glm::length(la - ra);
+        lm.pelvisForward[f] = x;
         for (bool left : {true, false}) {
             // Davis et al. (1991) hip centre in the pelvis frame, from the leg length (mm in their regression).
             double leg = (left ? sp.legLengthL : sp.legLengthR).value_or(0.0);

@@ -127,12 +127,18 @@ class Retargeter {
         auto& q = s.posture;
         auto at = [&](P p) { return m_lm.at(f, p); };
         auto has = [&](P p) { return m_lm.present[ix(p)]; };
-        // 1. Pelvis: origin between the hips, lateral hip to hip, up towards the lumbar joint.
+        // 1. Pelvis: origin between the hips, lateral hip to hip. Forward: for marker clips sacrum to the ASIS
+        // (Plug-in-Gait); for skeletons an axis fixed in the clip's pelvis bone, calibrated so that the pelvis is
+        // level on average (joint centres alone cannot tell the pelvis's tilt); before calibration, horizontal.
         const V origin = at(P::Pelvis);
         const V py = unitOr(at(P::HipL) - at(P::HipR), V(0, 1, 0));
-        V upRef = has(P::Lumbar) ? at(P::Lumbar) - origin : V(0, 0, 1);
-        const V pz = unitOr(perpTo(upRef, py), V(0, 0, 1));
-        s.seg[ix(P::Pelvis)] = frameFromAxes(glm::cross(py, pz), py, pz);
+        V fwd = glm::cross(py, V(0, 0, 1));
+        if (!m_lm.pelvisForward.empty()) fwd = m_lm.pelvisForward[f];
+        else if (m_lm.hasRotations && m_cal.hasTwistRef[ix(P::Pelvis)])
+            fwd = m_lm.rotationAt(f, P::Pelvis) * m_cal.twistRef[ix(P::Pelvis)];
+        const V px = unitOr(perpTo(fwd, py), glm::cross(py, V(0, 0, 1)));
+        const V pz = glm::cross(px, py);
+        s.seg[ix(P::Pelvis)] = frameFromAxes(px, py, pz);
         q[0] = origin.x, q[1] = origin.y, q[2] = origin.z;
         setCardan(q, 3, s.seg[ix(P::Pelvis)], V(0, 0, 1), V(0, 1, 0), V(1, 0, 0));
 
@@ -394,6 +400,10 @@ Result<RetargetResult> retargetClip(Context& ctx, const RetargetConfig& cfg, con
                     L.sh, [&](size_t f) { return solves[f].seg[ix(L.sh)] * V(0, 1, 0); },
                     [&](size_t f) { return std::abs(solves[f].posture[size_t(ed)]) > 20 * PI / 180; });
         }
+        // Pelvis: the mean horizontal forward direction, as an axis of the clip's pelvis bone.
+        calibrate(
+            P::Pelvis, [&](size_t i) { return solves[i].seg[ix(P::Pelvis)] * V(1, 0, 0); },
+            [](size_t) { return true; });
         if (lm.present[ix(P::Lumbar)]) {
             calibrate(
                 P::Lumbar, [&](size_t f) { return solves[f].seg[ix(P::Lumbar)] * V(0, 1, 0); },

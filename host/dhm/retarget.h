@@ -29,6 +29,9 @@ struct ClipLandmarks {
     bool hasRotations = false;                      ///< skeleton clips: the global rotation of each mapped joint
     std::vector<glm::dquat> rotation;               ///< frameCount × DHM_POINTS when hasRotations
     double floorHeight = 0;                         ///< z of the ground the clip walks on, metres
+    /// Marker clips: the pelvis's forward direction per frame (sacrum to the mid-point of the ASIS markers, as
+    /// Plug-in-Gait defines the pelvis); empty for skeleton clips.
+    std::vector<glm::dvec3> pelvisForward;
 
     const glm::dvec3& at(size_t frame, DhmPoint p) const { return position[frame * DHM_POINTS + size_t(p)]; }
     glm::dvec3& at(size_t frame, DhmPoint p) { return position[frame * DHM_POINTS + size_t(p)]; }

@@ -8,6 +8,7 @@
 #include <fstream>
 #include <sstream>
 #include <sys/wait.h>
+#include <unistd.h>
 
 namespace fs = std::filesystem;
 
@@ -20,7 +21,10 @@ struct Run {
 
 // Runs the walkscan binary with arguments; stdout is captured, stderr goes to a file returned in `err`.
 Run walkscan(const std::string& args, std::string* err = nullptr) {
-    const fs::path errFile = fs::temp_directory_path() / "walkscan-test-subjects.err";
+    // One stderr file per process and call: ctest runs the tests of this file in parallel processes.
+    static int calls = 0;
+    const fs::path errFile = fs::temp_directory_path() / ("walkscan-test-subjects-" + std::to_string(getpid()) + "-" +
+                                                          std::to_string(++calls) + ".err");
     const std::string cmd = std::string("'") + WALKSCAN_BIN + "' " + args + " 2>'" + errFile.string() + "'";
     Run r;
     FILE* p = popen(cmd.c_str(), "r");
@@ -36,6 +40,7 @@ Run walkscan(const std::string& args, std::string* err = nullptr) {
         ss << in.rdbuf();
         *err = ss.str();
     }
+    fs::remove(errFile);
     return r;
 }
 

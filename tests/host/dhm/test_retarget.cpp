@@ -54,17 +54,21 @@ TEST(Retarget, RecoversKnownJointAnglesFromAForeignSkeleton) {
     // The DHM rebuilt from the clip reproduces its joints to under a millimetre: the clip is the DHM's own kind of
     // skeleton, so only the near-straight-knee blending of the hinge plane (≤ 5°) leaves sub-millimetre residues.
     EXPECT_LT(r->report.rmsError, 1e-3);
-    // The sagittal leg angles come back: knee is a hinge in both, so exact; hip and ankle to within 1° (the
-    // retargeting rebuilds the neutral foot from the clip's lowest foot positions, not from the truth's offsets).
+    // The sagittal leg angles come back. The knee is a hinge in both, so exact. Joint centres cannot tell the
+    // pelvis's tilt, which the retargeting sets to the clip's mean (the truth walks with 10° anterior tilt), so the
+    // thigh's angle to the vertical (hip flexion − anterior pelvis tilt) is what must agree; 1.5° allows for the Cardan
+    // coupling with the pelvis's ±4° rotation and obliquity.
     double kneeErr = 0, hipErr = 0;
     for (size_t f = 0; f < truth.frames.size(); ++f) {
+        auto thigh = [&](const host::DhmPosture& q) {
+            return q[size_t(host::DhmDof::HipRFlexion)] - q[size_t(host::DhmDof::PelvisTilt)];
+        };
         kneeErr = std::max(kneeErr, std::abs(r->motion.frames[f][size_t(host::DhmDof::KneeLFlexion)] -
                                              truth.frames[f][size_t(host::DhmDof::KneeLFlexion)]));
-        hipErr = std::max(hipErr, std::abs(r->motion.frames[f][size_t(host::DhmDof::HipRFlexion)] -
-                                           truth.frames[f][size_t(host::DhmDof::HipRFlexion)]));
+        hipErr = std::max(hipErr, std::abs(thigh(r->motion.frames[f]) - thigh(truth.frames[f])));
     }
     EXPECT_LT(glm::degrees(kneeErr), 0.01);
-    EXPECT_LT(glm::degrees(hipErr), 1.0);
+    EXPECT_LT(glm::degrees(hipErr), 1.5);
 }
 
 TEST(Retarget, SkeletonWithoutLegsIsABadInputNamingTheFile) {
