@@ -32,3 +32,6 @@ target_link_libraries(walkscan PRIVATE walkscan::cli walkscan::host walkscan::wa
 add_executable(bench_graph bench_graph.cpp)
 target_include_directories(bench_graph PRIVATE ${CMAKE_SOURCE_DIR}/tests/support)
 target_link_libraries(bench_graph PRIVATE walkscan::host walkscan::warnings)
+# Benchmarks (programs, never timed tests): build/bin/bench_<name>.
+add_executable(bench_gait bench_gait.cpp)
+target_link_libraries(bench_gait PRIVATE walkscan::host walkscan::warnings)
