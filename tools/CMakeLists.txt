@@ -16,22 +16,20 @@ add_executable(walkscan
     walkscan/versions.cpp
     walkscan/gpu_report.cpp
 )
-target_link_libraries(walkscan PRIVATE walkscan::cli walkscan::gpu walkscan::host walkscan::warnings OpenVDB::openvdb embree)
+target_link_libraries(walkscan PRIVATE walkscan::cli walkscan::gpu walkscan::scenes walkscan::host walkscan::warnings
+    OpenVDB::openvdb embree)
 
-# Benchmarks: programs in build/bin, each comparing against a baseline run in the same invocation.
-add_executable(bench_gpu bench_gpu.cpp)
-target_link_libraries(bench_gpu PRIVATE walkscan::cli walkscan::gpu walkscan::warnings)
-target_link_libraries(walkscan PRIVATE walkscan::cli walkscan::scenes walkscan::host walkscan::warnings OpenVDB::openvdb Vulkan::Headers embree)
-# Benchmarks (programs, never timed tests).
-add_executable(bench_scene bench_scene.cpp)
-target_link_libraries(bench_scene PRIVATE walkscan::scenes walkscan::host walkscan::warnings)
-add_executable(bench_model bench_model.cpp)
-target_link_libraries(bench_model PRIVATE walkscan::cli walkscan::host walkscan::warnings)
-target_link_libraries(walkscan PRIVATE walkscan::cli walkscan::host walkscan::warnings OpenVDB::openvdb Vulkan::Headers embree)
-# Benchmarks (never timed assertions in tests). bench_graph builds its synthetic office from the tests' geometry helper.
-add_executable(bench_graph bench_graph.cpp)
-target_include_directories(bench_graph PRIVATE ${CMAKE_SOURCE_DIR}/tests/support)
-target_link_libraries(bench_graph PRIVATE walkscan::host walkscan::warnings)
-# Benchmarks (programs, never timed tests): build/bin/bench_<name>.
-add_executable(bench_gait bench_gait.cpp)
-target_link_libraries(bench_gait PRIVATE walkscan::host walkscan::warnings)
+# Benchmarks: programs in build/bin (never timed assertions in tests), each comparing against a baseline run in the
+# same invocation. Some build synthetic buildings from the tests' geometry helpers.
+function(walkscan_add_bench name)
+    cmake_parse_arguments(B "" "" "LIBS" ${ARGN})
+    add_executable(${name} ${name}.cpp)
+    target_include_directories(${name} PRIVATE ${CMAKE_SOURCE_DIR}/tests/support)
+    target_link_libraries(${name} PRIVATE ${B_LIBS} walkscan::warnings)
+endfunction()
+
+walkscan_add_bench(bench_gpu LIBS walkscan::cli walkscan::gpu)
+walkscan_add_bench(bench_scene LIBS walkscan::scenes walkscan::host)
+walkscan_add_bench(bench_model LIBS walkscan::cli walkscan::host)
+walkscan_add_bench(bench_graph LIBS walkscan::host)
+walkscan_add_bench(bench_gait LIBS walkscan::host)
