@@ -8,8 +8,12 @@ add_executable(walkscan
     walkscan/main.cpp
     walkscan/cmd_info.cpp
     walkscan/cmd_demo.cpp
+<<<<<<< HEAD
     walkscan/cmd_model.cpp
     walkscan/cmd_route.cpp
+=======
+    walkscan/cmd_graph.cpp
+>>>>>>> navgraph
     walkscan/versions.cpp
     walkscan/gpu_report.cpp
 )

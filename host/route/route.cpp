@@ -148,8 +148,26 @@ bool profileAllowsEdge(const AbilityProfile& profile, const NavGraph& graph, uin
     return true;
 }
 
+struct RoutePlanner::Cached {
+    std::string key;
+    SearchGraph graph;
+    std::unique_ptr<PathSearch> search;
+};
+
+RoutePlanner::RoutePlanner(const EnvironmentModel& model, const NavGraph& graph)
+    : m_model(&model), m_graph(&graph), m_space(std::make_unique<GraphFreeSpace>(graph, model)) {}
+
+RoutePlanner::~RoutePlanner() = default;
+
 Result<RouteResult> planRoute(Context& ctx, const RouteConfig& cfg, const EnvironmentModel& model, const NavGraph& graph,
                               const RouteQuery& query) {
+    RoutePlanner planner(model, graph);
+    return planner.plan(ctx, cfg, query);
+}
+
+Result<RouteResult> RoutePlanner::plan(Context& ctx, const RouteConfig& cfg, const RouteQuery& query) {
+    const EnvironmentModel& model = *m_model;
+    const NavGraph& graph = *m_graph;
     WS_TRY(checkConfig(cfg));
     if (!finite(query.start)) return Error::badInput("route: start coordinates are not finite");
     if (!finite(query.goal)) return Error::badInput("route: goal coordinates are not finite");
@@ -158,7 +176,7 @@ Result<RouteResult> planRoute(Context& ctx, const RouteConfig& cfg, const Enviro
 
     // 1. Snap start and goal to the walk surface and to a node.
     double t0 = nowSeconds();
-    GraphFreeSpace space(graph, model);
+    const GraphFreeSpace& space = *m_space;
     const glm::dvec3 startLocal = query.start - model.origin, goalLocal = query.goal - model.origin;
     auto snap = [&](const glm::dvec3& p, const char* which, const glm::dvec3& world, glm::dvec3& onFloor,
                     uint32_t& node) -> Status {
@@ -185,8 +203,26 @@ Result<RouteResult> planRoute(Context& ctx, const RouteConfig& cfg, const Enviro
 
     // 2. Candidates over the graph the profile can pass.
     t0 = nowSeconds();
-    const SearchGraph sg = searchGraphFor(graph, &query.profile, query.preference);
-    PathSearch search(sg);
+    // The search graph of this profile and preference, built once per planner.
+    char keyBuf[256];
+    const AbilityProfile& pr = query.profile;
+    const PreferenceWeights& pw = query.preference;
+    std::snprintf(keyBuf, sizeof keyBuf, "%g %g %g %d %g|%g %g %g %g %g %g", pr.maxStepUp, pr.maxStepDown,
+                  pr.minPassageWidth, pr.mayUseStairs ? 1 : 0, pr.maxSlopeDeg, pw.length, pw.turns, pw.narrow,
+                  pw.stairs, pw.barriers, pw.narrowest);
+    Cached* cached = nullptr;
+    for (auto& c : m_cache)
+        if (c->key == keyBuf) cached = c.get();
+    if (!cached) {
+        auto c = std::make_unique<Cached>();
+        c->key = keyBuf;
+        c->graph = searchGraphFor(graph, &query.profile, query.preference);
+        c->search = std::make_unique<PathSearch>(c->graph);
+        cached = c.get();
+        m_cache.push_back(std::move(c));
+    }
+    const SearchGraph& sg = cached->graph;
+    PathSearch& search = *cached->search;
     const auto& toGoal = search.distancesTo(out.goalNode);
     if (toGoal[out.startNode] == PathSearch::INF) {
         out.reachable = false;

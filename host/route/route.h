@@ -10,6 +10,7 @@
 #include "route/profile.h"
 #include "route/trajectory.h"
 
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -69,6 +70,30 @@ struct RouteResult {
     int chosen = -1;                   ///< index into paths, -1 when unreachable
     Trajectory trajectory;             ///< of the chosen path (local metres)
     std::vector<StageTiming> timings;  ///< snap, candidates, choice, trajectory
+};
+
+class GraphFreeSpace;
+struct SearchGraph;
+
+/// A route query object over one model and its graph: owns the walk-point index and the search graphs it has built
+/// (one per profile and preference), so repeated queries stay fast. The model and the graph must outlive it.
+class RoutePlanner {
+  public:
+    RoutePlanner(const EnvironmentModel& model, const NavGraph& graph);
+    ~RoutePlanner();
+    RoutePlanner(const RoutePlanner&) = delete;
+    RoutePlanner& operator=(const RoutePlanner&) = delete;
+
+    /// As planRoute below.
+    Result<RouteResult> plan(Context& ctx, const RouteConfig& cfg, const RouteQuery& query);
+    const GraphFreeSpace& freeSpace() const { return *m_space; }
+
+  private:
+    struct Cached;
+    const EnvironmentModel* m_model;
+    const NavGraph* m_graph;
+    std::unique_ptr<GraphFreeSpace> m_space;
+    std::vector<std::unique_ptr<Cached>> m_cache;
 };
 
 /// Plans a route. BadInput errors: NaN coordinates, a start or goal off every walk surface (the message says which

@@ -108,12 +108,12 @@ Result<Trajectory> optimiseTrajectory(Context& ctx, const TrajectoryConfig& cfg,
         const double len = std::hypot(g.x, g.y);
         return len > 1e-9 ? g / len : glm::dvec3(0);
     };
+    // A move is accepted when the point keeps its promised clearance, which also keeps it on its own walk layer
+    // (clearance is only positive inside a cylinder at the point's level). Floor heights are read once at the end.
     auto accept = [&](size_t i, const glm::dvec3& candidate) {
-        auto fh = space.floorHeight(candidate);
-        if (!fh || std::abs(*fh - band[i].z) > 0.25) return false;
         const double c = space.clearance(candidate);
-        if (c + 1e-9 < floorClear[i]) return false;
-        band[i] = {candidate.x, candidate.y, *fh};
+        if (c + 1e-9 < floorClear[i] || c <= 0) return false;
+        band[i] = {candidate.x, candidate.y, band[i].z};
         return true;
     };
     for (int it = 0; it < cfg.iterations; ++it) {

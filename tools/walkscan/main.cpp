@@ -16,6 +16,7 @@ const cli::CommandEntry COMMANDS[] = {
     {"demo", "the main job on the built-in default scene", cli::cmdDemo},
     {"model", "scans to an environment model (points, normals, walk surfaces)", cli::cmdModel},
     {"route", "candidate paths, the chosen one and its pelvis trajectory", cli::cmdRoute},
+    {"graph", "summary of a model's navigation graph: nodes, edges, components, barriers", cli::cmdGraph},
 };
 
 void printUsage(std::ostream& os) {
