@@ -8,12 +8,9 @@ add_executable(walkscan
     walkscan/main.cpp
     walkscan/cmd_info.cpp
     walkscan/cmd_demo.cpp
-<<<<<<< HEAD
     walkscan/cmd_model.cpp
     walkscan/cmd_route.cpp
-=======
     walkscan/cmd_graph.cpp
->>>>>>> navgraph
     walkscan/versions.cpp
     walkscan/gpu_report.cpp
 )
@@ -26,3 +23,6 @@ target_link_libraries(bench_gpu PRIVATE walkscan::cli walkscan::gpu walkscan::wa
 add_executable(bench_graph bench_graph.cpp)
 target_include_directories(bench_graph PRIVATE ${CMAKE_SOURCE_DIR}/tests/support)
 target_link_libraries(bench_graph PRIVATE walkscan::host walkscan::warnings)
+add_executable(bench_route bench_route.cpp)
+target_include_directories(bench_route PRIVATE ${CMAKE_SOURCE_DIR}/tests/support)
+target_link_libraries(bench_route PRIVATE walkscan::host walkscan::warnings)

@@ -16,11 +16,8 @@ struct CommandEntry {
 
 int cmdInfo(std::span<const std::string> args);
 int cmdDemo(std::span<const std::string> args);
-<<<<<<< HEAD
 int cmdModel(std::span<const std::string> args);
 int cmdRoute(std::span<const std::string> args);
-=======
 int cmdGraph(std::span<const std::string> args);
->>>>>>> navgraph
 
 } // namespace cli
