@@ -48,8 +48,17 @@ SearchGraph searchGraphFor(const NavGraph& g, const AbilityProfile* profile, con
     return buildSearchGraph(g.nodes.size(), arcs);
 }
 
+/// Whether edge e lies within `zone` metres (horizontally) of the start or the goal.
+bool nearEnds(const NavGraph& g, const NavEdge& e, const glm::dvec3& start, const glm::dvec3& goal, double zone) {
+    for (uint32_t n : {e.a, e.b}) {
+        const glm::dvec3 p(g.nodes[n].position);
+        if (std::hypot(p.x - start.x, p.y - start.y) < zone || std::hypot(p.x - goal.x, p.y - goal.y) < zone) return true;
+    }
+    return false;
+}
+
 PathCostTerms costTerms(const NavGraph& g, const GraphPath& p, const SearchGraph& sg, const glm::dvec3& start,
-                        const glm::dvec3& goal, CandidatePath& out) {
+                        const glm::dvec3& goal, double endZone, CandidatePath& out) {
     PathCostTerms t;
     std::set<uint32_t> barriers;
     out.minWidth = 1e9;
@@ -62,7 +71,10 @@ PathCostTerms costTerms(const NavGraph& g, const GraphPath& p, const SearchGraph
         t.narrow += len / std::max(0.05, static_cast<double>(e.minClearance));
         if (e.isStair) { t.stairs += len; out.usesStairs = true; }
         for (uint32_t b : e.barriers) barriers.insert(b);
-        out.minWidth = std::min(out.minWidth, static_cast<double>(e.minWidth()));
+        if (!nearEnds(g, e, start, goal, endZone)) out.minWidth = std::min(out.minWidth, static_cast<double>(e.minWidth()));
+    }
+    if (out.minWidth > 1e8) {  // every edge lies near the ends: take them all
+        for (uint32_t ei : out.edges) out.minWidth = std::min(out.minWidth, static_cast<double>(g.edges[ei].minWidth()));
     }
     if (p.arcs.empty()) out.minWidth = 0;
     t.narrowest = out.minWidth > 0 ? 1.0 / out.minWidth : 0.0;
@@ -109,6 +121,7 @@ Status checkConfig(const RouteConfig& cfg) {
     if (!(cfg.maxLengthRatio >= 1)) return Error::badInput("route: max length ratio below 1");
     if (cfg.maxCandidates < 1 || cfg.maxCandidates > 100) return Error::badInput("route: candidates outside [1, 100]");
     if (!(cfg.maxOverlap > 0 && cfg.maxOverlap <= 1)) return Error::badInput("route: max overlap outside (0, 1]");
+    if (!(cfg.endZone >= 0 && cfg.endZone <= 10)) return Error::badInput("route: end zone outside [0, 10] m");
     return Ok{};
 }
 
@@ -252,7 +265,10 @@ Result<RouteResult> RoutePlanner::plan(Context& ctx, const RouteConfig& cfg, con
     if (query.preference.narrowest > 0) {
         // Widest first: the paths whose narrowest passage is as wide as any path allows (2 cm of scan tolerance).
         std::vector<double> width(sg.arcCount());
-        for (size_t a = 0; a < sg.arcCount(); ++a) width[a] = graph.edges[sg.edgeIds[a]].minWidth();
+        for (size_t a = 0; a < sg.arcCount(); ++a) {
+            const NavEdge& e = graph.edges[sg.edgeIds[a]];
+            width[a] = nearEnds(graph, e, out.startOnFloor, out.goalOnFloor, cfg.endZone) ? 1e9 : static_cast<double>(e.minWidth());
+        }
         const double best = widestPathCapacity(sg, width, out.startNode, out.goalNode);
         const SearchGraph wide = filterArcs(sg, width, best - 0.02);
         PathSearch wideSearch(wide);
@@ -282,7 +298,7 @@ Result<RouteResult> RoutePlanner::plan(Context& ctx, const RouteConfig& cfg, con
     for (const GraphPath& p : raw) {
         if (!seen.insert(p.nodes).second) continue;
         CandidatePath c;
-        c.terms = costTerms(graph, p, sg, out.startOnFloor, out.goalOnFloor, c);
+        c.terms = costTerms(graph, p, sg, out.startOnFloor, out.goalOnFloor, cfg.endZone, c);
         c.cost = weighted(c.terms, query.preference);
         cands.push_back(std::move(c));
     }

@@ -30,6 +30,9 @@ struct RouteConfig {
     size_t maxCandidates = 6;
     /// Two candidates sharing more than this fraction of their length are the same route for the user. (0, 1].
     double maxOverlap = 0.95;
+    /// Edges within this distance (m) of the start or the goal do not count as the path's narrowest passage: a start
+    /// beside a wall is not a narrow passage. [0, 10].
+    double endZone = 1.0;
     TrajectoryConfig trajectory;
 };
 
@@ -55,7 +58,7 @@ struct CandidatePath {
     std::vector<uint32_t> edges;
     PathCostTerms terms;
     double cost = 0;
-    double minWidth = 0;  ///< m, narrowest passage on the path (2 × the smallest edge clearance)
+    double minWidth = 0;  ///< m, narrowest passage on the path (2 × the smallest edge clearance), ends excluded
     bool usesStairs = false;
     std::vector<uint32_t> barriers;  ///< barrier indices crossed
 };

@@ -81,6 +81,24 @@ std::vector<glm::dvec3> resample(const std::vector<glm::dvec3>& pts, double spac
     return out;
 }
 
+/// Solves A x = b for a symmetric positive definite pentadiagonal A (diagonal a0, first and second super-diagonals
+/// a1, a2) by banded Cholesky, O(n).
+void solvePentadiagonal(const std::vector<double>& a0, const std::vector<double>& a1, const std::vector<double>& a2,
+                        const std::vector<double>& b, std::vector<double>& x) {
+    const size_t n = a0.size();
+    std::vector<double> l0(n), l1(n, 0.0), l2(n, 0.0), y(n);
+    for (size_t i = 0; i < n; ++i) {
+        if (i >= 2) l2[i] = a2[i - 2] / l0[i - 2];
+        if (i >= 1) l1[i] = (a1[i - 1] - (i >= 2 ? l2[i] * l1[i - 1] : 0.0)) / l0[i - 1];
+        l0[i] = std::sqrt(std::max(1e-300, a0[i] - l1[i] * l1[i] - l2[i] * l2[i]));
+    }
+    for (size_t i = 0; i < n; ++i)
+        y[i] = (b[i] - (i >= 1 ? l1[i] * y[i - 1] : 0.0) - (i >= 2 ? l2[i] * y[i - 2] : 0.0)) / l0[i];
+    x.assign(n, 0.0);
+    for (size_t i = n; i-- > 0;)
+        x[i] = (y[i] - (i + 1 < n ? l1[i + 1] * x[i + 1] : 0.0) - (i + 2 < n ? l2[i + 2] * x[i + 2] : 0.0)) / l0[i];
+}
+
 } // namespace
 
 Result<Trajectory> optimiseTrajectory(Context& ctx, const TrajectoryConfig& cfg, const std::vector<glm::dvec3>& waypoints,
@@ -90,17 +108,20 @@ Result<Trajectory> optimiseTrajectory(Context& ctx, const TrajectoryConfig& cfg,
         if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z))
             return Error::badInput("trajectory: waypoint is not finite");
     if (!(cfg.spacing >= 0.01 && cfg.spacing <= 1)) return Error::badInput("trajectory: spacing outside [0.01, 1] m");
-    if (!(cfg.smoothing > 0 && cfg.smoothing <= 0.5)) return Error::badInput("trajectory: smoothing outside (0, 0.5]");
+    if (!(cfg.smoothingLength >= 0.05 && cfg.smoothingLength <= 20))
+        return Error::badInput("trajectory: smoothing length outside [0.05, 20] m");
     if (!(cfg.pelvisHeight > 0 && cfg.pelvisHeight <= 2)) return Error::badInput("trajectory: pelvis height outside (0, 2] m");
 
     const double required = cfg.bodyHalfWidth + cfg.margin;
-    std::vector<glm::dvec3> band = resample(waypoints, cfg.spacing);
+    if (!(cfg.bandSpacing >= cfg.spacing && cfg.bandSpacing <= 1))
+        return Error::badInput("trajectory: band spacing outside [spacing, 1] m");
+    std::vector<glm::dvec3> band = resample(waypoints, cfg.bandSpacing);
     const size_t n = band.size();
     // Each point may not end closer to a wall than the path itself took it (or than `required`).
     std::vector<double> floorClear(n);
     for (size_t i = 0; i < n; ++i) floorClear[i] = std::min(required, space.clearance(band[i]));
 
-    const double h = std::max(0.02, cfg.spacing * 0.5);  // finite-difference step for the gradient
+    const double h = 0.02;  // finite-difference step for the gradient (m)
     auto clearanceGradient = [&](const glm::dvec3& p) {
         const double cx = space.clearance(p + glm::dvec3(h, 0, 0)) - space.clearance(p - glm::dvec3(h, 0, 0));
         const double cy = space.clearance(p + glm::dvec3(0, h, 0)) - space.clearance(p - glm::dvec3(0, h, 0));
@@ -108,28 +129,63 @@ Result<Trajectory> optimiseTrajectory(Context& ctx, const TrajectoryConfig& cfg,
         const double len = std::hypot(g.x, g.y);
         return len > 1e-9 ? g / len : glm::dvec3(0);
     };
-    // A move is accepted when the point keeps its promised clearance, which also keeps it on its own walk layer
-    // (clearance is only positive inside a cylinder at the point's level). Floor heights are read once at the end.
-    auto accept = [&](size_t i, const glm::dvec3& candidate) {
-        const double c = space.clearance(candidate);
-        if (c + 1e-9 < floorClear[i] || c <= 0) return false;
-        band[i] = {candidate.x, candidate.y, band[i].z};
-        return true;
-    };
-    for (int it = 0; it < cfg.iterations; ++it) {
-        if (ctx.isCancelled()) return Error::cancelled("trajectory: cancelled");
+
+    // 1. Targets: band points closer to a wall than `required` climb the clearance gradient (a few steps each).
+    std::vector<glm::dvec3> target = band;
+    for (size_t i = 1; i + 1 < n; ++i) {
+        double c = space.clearance(target[i]);
+        for (int step = 0; step < cfg.pushSteps && c < required; ++step) {
+            const glm::dvec3 g = clearanceGradient(target[i]);
+            if (g == glm::dvec3(0)) break;
+            const glm::dvec3 cand = target[i] + g * std::min(cfg.bandSpacing, required - c);
+            const double cc = space.clearance(cand);
+            if (cc <= c) break;
+            target[i] = {cand.x, cand.y, target[i].z};
+            c = cc;
+        }
+        floorClear[i] = std::max(floorClear[i], std::min(required, c));
+    }
+    if (ctx.isCancelled()) return Error::cancelled("trajectory: cancelled");
+
+    // 2. Smoothing: x = argmin Σ w_i |x_i − t_i|² + Σ |x_{i−1} − 2x_i + x_{i+1}|², a symmetric pentadiagonal system
+    //    solved exactly (banded Cholesky, O(n)). w = (bandSpacing / smoothingLength)^4 gives a smoothing length of
+    //    about smoothingLength; the ends are pinned. 3. A point that would break its promised clearance is pinned to
+    //    its target (w × 1e4) and the system solved again, until none does.
+    const double baseWeight = std::pow(cfg.bandSpacing / cfg.smoothingLength, 4.0);
+    std::vector<double> w(n, baseWeight);
+    w[0] = w[n - 1] = 1e6;
+    // The matrix diagonals: DᵀD of second differences (1, −2, 1) plus diag(w).
+    std::vector<double> d0(n, 0.0), d1(n, 0.0), d2(n, 0.0);
+    for (size_t r = 0; r + 2 < n; ++r) {
+        d0[r] += 1; d0[r + 1] += 4; d0[r + 2] += 1;
+        d1[r] += -2; d1[r + 1] += -2;
+        d2[r] += 1;
+    }
+    std::vector<double> rhsX(n), rhsY(n), solX(n), solY(n);
+    for (int pass = 0; pass < 8; ++pass) {
+        if (n < 3) break;
+        std::vector<double> a0 = d0;
+        for (size_t i = 0; i < n; ++i) {
+            a0[i] += w[i];
+            rhsX[i] = w[i] * target[i].x;
+            rhsY[i] = w[i] * target[i].y;
+        }
+        solvePentadiagonal(a0, d1, d2, rhsX, solX);
+        solvePentadiagonal(a0, d1, d2, rhsY, solY);
+        bool pinned = false;
         for (size_t i = 1; i + 1 < n; ++i) {
-            glm::dvec3 mid = 0.5 * (band[i - 1] + band[i + 1]);
-            glm::dvec3 cand = band[i] + cfg.smoothing * (mid - band[i]);
-            cand.z = band[i].z;
-            accept(i, cand);
-            const double c = space.clearance(band[i]);
-            if (c < required) {
-                glm::dvec3 g = clearanceGradient(band[i]);
-                if (g != glm::dvec3(0)) accept(i, band[i] + g * std::min(cfg.spacing, required - c));
+            const glm::dvec3 cand(solX[i], solY[i], target[i].z);
+            const double c = space.clearance(cand);
+            if (c + 1e-9 < floorClear[i] || c <= 0) {
+                if (w[i] < 1e3) { w[i] = std::max(w[i] * 1e4, 1.0); pinned = true; }
+                band[i] = target[i];
+            } else {
+                band[i] = cand;
             }
         }
+        if (!pinned) break;
     }
+    if (n < 3) band = target;
 
     // C2 interpolation in arc length, resampled uniformly.
     std::vector<double> s(n, 0), xs(n), ys(n), zs(n);

@@ -1,13 +1,13 @@
 #pragma once
 // The macro level's pelvis trajectory S^O: a smooth curve through a chosen graph path that keeps clear of walls.
 //
-// Optimisation (documented in docs/design/route.md): the path's floor points are resampled every `spacing` metres;
-// an elastic band then alternates a Laplacian smoothing step (pulling each point towards the mid-point of its
-// neighbours) with a clearance step (pushing points whose clearance is below bodyHalfWidth + margin up the clearance
-// gradient), never accepting a move that lowers a point's clearance below what it had on the path or leaves the walk
-// surface. The band is then interpolated by a natural cubic spline in arc length (C2, so curvature is continuous) and
-// resampled uniformly; z follows the walk surface under each point plus the pelvis height, lightly smoothed so that
-// the pelvis rises steadily on stairs.
+// Optimisation (documented in docs/design/route.md): the path's floor points are resampled every `bandSpacing` m;
+// points closer to a wall than bodyHalfWidth + margin climb the clearance gradient (targets); the band is then the
+// exact minimiser of Σ w|x − target|² + Σ |second difference|² (a pentadiagonal solve; the weight sets a smoothing
+// length), and any point that would come closer to a wall than it promises — min(required, what the path allowed
+// there) — is pinned to its target and the system solved again. The band is interpolated by a natural cubic spline
+// in arc length (C2, so curvature is continuous) and resampled uniformly; z follows the walk surface under each point
+// plus the pelvis height, lightly smoothed so that the pelvis rises steadily on stairs.
 
 #include "core/context.h"
 #include "core/result.h"
@@ -34,8 +34,9 @@ struct TrajectoryConfig {
     double bodyHalfWidth = 0.25;  ///< metres, half the shoulder width, [0, 1]
     double margin = 0.10;         ///< metres kept beyond the half-width where the passage allows, [0, 1]
     double spacing = 0.10;        ///< metres between output points, [0.01, 1]
-    int iterations = 150;         ///< elastic-band iterations, [0, 10000]
-    double smoothing = 0.35;      ///< Laplacian step per iteration, (0, 0.5]
+    double bandSpacing = 0.20;    ///< metres between elastic-band points, [spacing, 1]
+    double smoothingLength = 1.0; ///< metres over which the path is smoothed, [0.05, 20]
+    int pushSteps = 8;            ///< gradient steps that move a point away from a wall, [0, 100]
 };
 
 struct Trajectory {
