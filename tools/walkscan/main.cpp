@@ -14,7 +14,10 @@ namespace {
 const cli::CommandEntry COMMANDS[] = {
     {"info", "devices, limits and library versions", cli::cmdInfo},
     {"demo", "the main job on the built-in default scene", cli::cmdDemo},
+    {"scene", "simulated laser scans of built-in scenes and meshes, with truth", cli::cmdScene},
+    {"subjects", "gait database subjects with speed, stride and cadence", cli::cmdSubjects},
     {"model", "scans to an environment model (points, normals, walk surfaces)", cli::cmdModel},
+    {"graph", "summary of a model's navigation graph: nodes, edges, components, barriers", cli::cmdGraph},
     {"route", "candidate paths, the chosen one and its pelvis trajectory", cli::cmdRoute},
     {"graph", "summary of a model's navigation graph: nodes, edges, components, barriers", cli::cmdGraph},
 };

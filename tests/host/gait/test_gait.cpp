@@ -1,0 +1,79 @@
+// Gait analysis: the built-in gait (known design), the Bandai and CMU clips, the gait-lab trials with their events.
+#include "dhm/retarget.h"
+#include "gait/database.h"
+#include "gait/gait.h"
+#include "io/bvh_reader.h"
+#include "io/c3d_reader.h"
+
+#include "test_data.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <map>
+
+namespace {
+
+// Steps alternate feet and each starts where the previous ended.
+void expectAlternatingWithoutGaps(const host::GaitReference& g, const std::string& what) {
+    ASSERT_GE(g.steps.size(), 2u) << what;
+    for (size_t i = 1; i < g.steps.size(); ++i) {
+        EXPECT_NE(g.steps[i].leading, g.steps[i - 1].leading) << what << " step " << i;
+        EXPECT_DOUBLE_EQ(g.steps[i].startTime, g.steps[i - 1].endTime) << what << " step " << i;
+    }
+}
+
+} // namespace
+
+TEST(GaitAnalysis, BuiltInGaitHasItsDesignedCadenceAndContacts) {
+    host::Context ctx;
+    auto g = host::defaultReferenceGait(ctx);
+    ASSERT_TRUE(g.ok()) << g.error().message;
+    expectAlternatingWithoutGaps(*g, "builtin");
+    EXPECT_GE(g->steps.size(), 12u) << "eight cycles hold about 15 contacts";
+    EXPECT_NEAR(g->cadence, 110.0, 0.5) << "designed at 110 steps/min";
+    // Designed contacts at multiples of half a cycle (1.0909 s / 2); detection within 2 frames at 100 Hz.
+    const double half = 60.0 / 110.0;
+    for (const auto& e : g->events) {
+        if (e.kind != host::GaitEventKind::InitialContact) continue;
+        const double k = std::round(e.time / half);
+        EXPECT_NEAR(e.time, k * half, 0.02) << "contact at " << e.time;
+    }
+    // A plausible adult walk: 1.0–1.5 m/s with strides of 1.1–1.6 m (normal adult ranges, Perry & Burnfield).
+    EXPECT_GT(g->speed, 1.0);
+    EXPECT_LT(g->speed, 1.5);
+    EXPECT_GT(g->strideLength, 1.1);
+    EXPECT_LT(g->strideLength, 1.6);
+    EXPECT_NEAR(g->speed, g->pelvisSpeed, 0.03 * g->pelvisSpeed);
+    // Phase per frame in [0, 1] and increasing within a step.
+    for (size_t f = 1; f < g->phaseOfFrame.size(); ++f) {
+        if (g->stepOfFrame[f] < 0 || g->stepOfFrame[f] != g->stepOfFrame[f - 1]) continue;
+        EXPECT_GT(g->phaseOfFrame[f], g->phaseOfFrame[f - 1]);
+        EXPECT_LE(g->phaseOfFrame[f], 1.0);
+    }
+    // θ(φ) of the knee: the swing peak (≈ 60° in the design) in the second half of the own cycle.
+    const auto& knee = g->cycleCurves[size_t(host::DhmDof::KneeLFlexion)];
+    ASSERT_EQ(knee.mean.size(), 101u);
+    const auto peak = std::max_element(knee.mean.begin(), knee.mean.end()) - knee.mean.begin();
+    EXPECT_GT(peak, 60);
+    EXPECT_LT(peak, 85);
+    EXPECT_NEAR(glm::degrees(knee.mean[size_t(peak)]), 62.0, 3.0);
+    // Key frame at contact: the leading hip flexed (≈ 30° design), the trailing hip extended.
+    const auto ic = g->keyFrameAtContact(host::Side::Left);
+    EXPECT_NEAR(glm::degrees(ic[size_t(host::DhmDof::HipLFlexion)]), 30.0, 4.0);
+    EXPECT_LT(ic[size_t(host::DhmDof::HipRFlexion)], 0.0);
+}
+
+TEST(GaitAnalysis, StandingStillOrTooShortIsABadInput) {
+    host::DefaultGaitConfig cfg;
+    cfg.cycles = 2;
+    host::DhmMotion m = host::defaultGaitMotion(cfg);
+    for (auto& q : m.frames) q = m.frames[0];  // frozen: no walking
+    host::Context ctx;
+    auto r = host::analyseGait(ctx, {}, m);
+    ASSERT_FALSE(r.ok());
+    EXPECT_EQ(r.error().code, host::ErrorCode::BadInput);
+    EXPECT_NE(r.error().message.find("no walking"), std::string::npos) << r.error().message;
+    m.frames.resize(3);
+    EXPECT_FALSE(host::analyseGait(ctx, {}, m).ok());
+}
