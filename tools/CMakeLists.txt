@@ -13,7 +13,6 @@ add_executable(walkscan
     walkscan/cmd_model.cpp
     walkscan/cmd_graph.cpp
     walkscan/cmd_route.cpp
-    walkscan/cmd_graph.cpp
     walkscan/versions.cpp
     walkscan/gpu_report.cpp
 )

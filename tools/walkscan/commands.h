@@ -21,6 +21,5 @@ int cmdSubjects(std::span<const std::string> args);
 int cmdModel(std::span<const std::string> args);
 int cmdGraph(std::span<const std::string> args);
 int cmdRoute(std::span<const std::string> args);
-int cmdGraph(std::span<const std::string> args);
 
 } // namespace cli

@@ -19,7 +19,6 @@ const cli::CommandEntry COMMANDS[] = {
     {"model", "scans to an environment model (points, normals, walk surfaces)", cli::cmdModel},
     {"graph", "summary of a model's navigation graph: nodes, edges, components, barriers", cli::cmdGraph},
     {"route", "candidate paths, the chosen one and its pelvis trajectory", cli::cmdRoute},
-    {"graph", "summary of a model's navigation graph: nodes, edges, components, barriers", cli::cmdGraph},
 };
 
 void printUsage(std::ostream& os) {
