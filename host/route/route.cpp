@@ -151,7 +151,8 @@ bool profileAllowsEdge(const AbilityProfile& profile, const NavGraph& graph, uin
         if (why) *why = "step down of " + metres(down) + " is deeper than the profile's " + metres(profile.maxStepDown);
         return false;
     }
-    if (slopeDeg > profile.maxSlopeDeg + 0.5) {
+    // A stair's inclination is the stairs' business (mayUseStairs), not a ramp slope.
+    if (!edge.isStair && slopeDeg > profile.maxSlopeDeg + 0.5) {
         char buf[96];
         std::snprintf(buf, sizeof buf, "slope of %.1f deg is steeper than the profile's %.1f deg", slopeDeg,
                       profile.maxSlopeDeg);
