@@ -48,8 +48,17 @@ SearchGraph searchGraphFor(const NavGraph& g, const AbilityProfile* profile, con
     return buildSearchGraph(g.nodes.size(), arcs);
 }
 
+/// Whether edge e lies within `zone` metres (horizontally) of the start or the goal.
+bool nearEnds(const NavGraph& g, const NavEdge& e, const glm::dvec3& start, const glm::dvec3& goal, double zone) {
+    for (uint32_t n : {e.a, e.b}) {
+        const glm::dvec3 p(g.nodes[n].position);
+        if (std::hypot(p.x - start.x, p.y - start.y) < zone || std::hypot(p.x - goal.x, p.y - goal.y) < zone) return true;
+    }
+    return false;
+}
+
 PathCostTerms costTerms(const NavGraph& g, const GraphPath& p, const SearchGraph& sg, const glm::dvec3& start,
-                        const glm::dvec3& goal, CandidatePath& out) {
+                        const glm::dvec3& goal, double endZone, CandidatePath& out) {
     PathCostTerms t;
     std::set<uint32_t> barriers;
     out.minWidth = 1e9;
@@ -62,7 +71,10 @@ PathCostTerms costTerms(const NavGraph& g, const GraphPath& p, const SearchGraph
         t.narrow += len / std::max(0.05, static_cast<double>(e.minClearance));
         if (e.isStair) { t.stairs += len; out.usesStairs = true; }
         for (uint32_t b : e.barriers) barriers.insert(b);
-        out.minWidth = std::min(out.minWidth, static_cast<double>(e.minWidth()));
+        if (!nearEnds(g, e, start, goal, endZone)) out.minWidth = std::min(out.minWidth, static_cast<double>(e.minWidth()));
+    }
+    if (out.minWidth > 1e8) {  // every edge lies near the ends: take them all
+        for (uint32_t ei : out.edges) out.minWidth = std::min(out.minWidth, static_cast<double>(g.edges[ei].minWidth()));
     }
     if (p.arcs.empty()) out.minWidth = 0;
     t.narrowest = out.minWidth > 0 ? 1.0 / out.minWidth : 0.0;
@@ -109,6 +121,7 @@ Status checkConfig(const RouteConfig& cfg) {
     if (!(cfg.maxLengthRatio >= 1)) return Error::badInput("route: max length ratio below 1");
     if (cfg.maxCandidates < 1 || cfg.maxCandidates > 100) return Error::badInput("route: candidates outside [1, 100]");
     if (!(cfg.maxOverlap > 0 && cfg.maxOverlap <= 1)) return Error::badInput("route: max overlap outside (0, 1]");
+    if (!(cfg.endZone >= 0 && cfg.endZone <= 10)) return Error::badInput("route: end zone outside [0, 10] m");
     return Ok{};
 }
 
@@ -138,7 +151,8 @@ bool profileAllowsEdge(const AbilityProfile& profile, const NavGraph& graph, uin
         if (why) *why = "step down of " + metres(down) + " is deeper than the profile's " + metres(profile.maxStepDown);
         return false;
     }
-    if (slopeDeg > profile.maxSlopeDeg + 0.5) {
+    // A stair's inclination is the stairs' business (mayUseStairs), not a ramp slope.
+    if (!edge.isStair && slopeDeg > profile.maxSlopeDeg + 0.5) {
         char buf[96];
         std::snprintf(buf, sizeof buf, "slope of %.1f deg is steeper than the profile's %.1f deg", slopeDeg,
                       profile.maxSlopeDeg);
@@ -148,8 +162,26 @@ bool profileAllowsEdge(const AbilityProfile& profile, const NavGraph& graph, uin
     return true;
 }
 
+struct RoutePlanner::Cached {
+    std::string key;
+    SearchGraph graph;
+    std::unique_ptr<PathSearch> search;
+};
+
+RoutePlanner::RoutePlanner(const EnvironmentModel& model, const NavGraph& graph)
+    : m_model(&model), m_graph(&graph), m_space(std::make_unique<GraphFreeSpace>(graph, model)) {}
+
+RoutePlanner::~RoutePlanner() = default;
+
 Result<RouteResult> planRoute(Context& ctx, const RouteConfig& cfg, const EnvironmentModel& model, const NavGraph& graph,
                               const RouteQuery& query) {
+    RoutePlanner planner(model, graph);
+    return planner.plan(ctx, cfg, query);
+}
+
+Result<RouteResult> RoutePlanner::plan(Context& ctx, const RouteConfig& cfg, const RouteQuery& query) {
+    const EnvironmentModel& model = *m_model;
+    const NavGraph& graph = *m_graph;
     WS_TRY(checkConfig(cfg));
     if (!finite(query.start)) return Error::badInput("route: start coordinates are not finite");
     if (!finite(query.goal)) return Error::badInput("route: goal coordinates are not finite");
@@ -158,7 +190,7 @@ Result<RouteResult> planRoute(Context& ctx, const RouteConfig& cfg, const Enviro
 
     // 1. Snap start and goal to the walk surface and to a node.
     double t0 = nowSeconds();
-    GraphFreeSpace space(graph, model);
+    const GraphFreeSpace& space = *m_space;
     const glm::dvec3 startLocal = query.start - model.origin, goalLocal = query.goal - model.origin;
     auto snap = [&](const glm::dvec3& p, const char* which, const glm::dvec3& world, glm::dvec3& onFloor,
                     uint32_t& node) -> Status {
@@ -185,8 +217,26 @@ Result<RouteResult> planRoute(Context& ctx, const RouteConfig& cfg, const Enviro
 
     // 2. Candidates over the graph the profile can pass.
     t0 = nowSeconds();
-    const SearchGraph sg = searchGraphFor(graph, &query.profile, query.preference);
-    PathSearch search(sg);
+    // The search graph of this profile and preference, built once per planner.
+    char keyBuf[256];
+    const AbilityProfile& pr = query.profile;
+    const PreferenceWeights& pw = query.preference;
+    std::snprintf(keyBuf, sizeof keyBuf, "%g %g %g %d %g|%g %g %g %g %g %g", pr.maxStepUp, pr.maxStepDown,
+                  pr.minPassageWidth, pr.mayUseStairs ? 1 : 0, pr.maxSlopeDeg, pw.length, pw.turns, pw.narrow,
+                  pw.stairs, pw.barriers, pw.narrowest);
+    Cached* cached = nullptr;
+    for (auto& c : m_cache)
+        if (c->key == keyBuf) cached = c.get();
+    if (!cached) {
+        auto c = std::make_unique<Cached>();
+        c->key = keyBuf;
+        c->graph = searchGraphFor(graph, &query.profile, query.preference);
+        c->search = std::make_unique<PathSearch>(c->graph);
+        cached = c.get();
+        m_cache.push_back(std::move(c));
+    }
+    const SearchGraph& sg = cached->graph;
+    PathSearch& search = *cached->search;
     const auto& toGoal = search.distancesTo(out.goalNode);
     if (toGoal[out.startNode] == PathSearch::INF) {
         out.reachable = false;
@@ -216,7 +266,10 @@ Result<RouteResult> planRoute(Context& ctx, const RouteConfig& cfg, const Enviro
     if (query.preference.narrowest > 0) {
         // Widest first: the paths whose narrowest passage is as wide as any path allows (2 cm of scan tolerance).
         std::vector<double> width(sg.arcCount());
-        for (size_t a = 0; a < sg.arcCount(); ++a) width[a] = graph.edges[sg.edgeIds[a]].minWidth();
+        for (size_t a = 0; a < sg.arcCount(); ++a) {
+            const NavEdge& e = graph.edges[sg.edgeIds[a]];
+            width[a] = nearEnds(graph, e, out.startOnFloor, out.goalOnFloor, cfg.endZone) ? 1e9 : static_cast<double>(e.minWidth());
+        }
         const double best = widestPathCapacity(sg, width, out.startNode, out.goalNode);
         const SearchGraph wide = filterArcs(sg, width, best - 0.02);
         PathSearch wideSearch(wide);
@@ -246,7 +299,7 @@ Result<RouteResult> planRoute(Context& ctx, const RouteConfig& cfg, const Enviro
     for (const GraphPath& p : raw) {
         if (!seen.insert(p.nodes).second) continue;
         CandidatePath c;
-        c.terms = costTerms(graph, p, sg, out.startOnFloor, out.goalOnFloor, c);
+        c.terms = costTerms(graph, p, sg, out.startOnFloor, out.goalOnFloor, cfg.endZone, c);
         c.cost = weighted(c.terms, query.preference);
         cands.push_back(std::move(c));
     }
