@@ -7,6 +7,7 @@ add_library(walkscan_gpu STATIC
     split.cpp
     self_check.cpp
     kernels/prefix_sum.cpp
+    kernels/voxel_model.cpp
 )
 add_library(walkscan::gpu ALIAS walkscan_gpu)
 target_include_directories(walkscan_gpu PUBLIC ${CMAKE_SOURCE_DIR})

@@ -7,6 +7,7 @@
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_sort.h>
 
+#include <algorithm>
 #include <cmath>
 #include <mutex>
 
@@ -112,6 +113,37 @@ void BrickNeighbours::load(int32_t brick) {
                 const int32_t k = m_table->findBrick(bc + glm::ivec3(x - m_nb, y - m_nb, z - m_nb));
                 m_near[size_t((x * m_span + y) * m_span + z)] = k < 0 ? nullptr : m_table->brickSlots(k);
             }
+}
+
+BrickLayout makeBrickLayout(const SparseGrid& g) {
+    const BrickTable& bt = g.bricks;
+    const size_t nb = bt.origins.size();
+    BrickLayout out;
+    out.masks.assign(nb * 16, 0);
+    out.wordBase.assign(nb * 16, 0);
+    out.neighbours.assign(nb * 27, -1);
+    out.voxelBrickSlot.resize(g.voxelCount());
+    tbb::parallel_for(size_t(0), nb, [&](size_t b) {
+        const int32_t* s = bt.brickSlots(int32_t(b));
+        uint32_t first = UINT32_MAX;
+        for (int k = 0; k < BRICK_VOXELS; ++k)
+            if (s[k] != EMPTY_SLOT) {
+                out.masks[b * 16 + size_t(k >> 5)] |= 1u << (k & 31);
+                first = std::min(first, uint32_t(s[k]));
+                out.voxelBrickSlot[size_t(s[k])] = uint32_t(b) << 9 | uint32_t(k);
+            }
+        uint32_t base = first;
+        for (int w = 0; w < 16; ++w) {
+            out.wordBase[b * 16 + size_t(w)] = base;
+            base += uint32_t(__builtin_popcount(out.masks[b * 16 + size_t(w)]));
+        }
+        const glm::ivec3 bc = bt.origins[b] >> BRICK_LOG2;
+        for (int x = 0; x < 3; ++x)
+            for (int y = 0; y < 3; ++y)
+                for (int z = 0; z < 3; ++z)
+                    out.neighbours[b * 27 + size_t((x * 3 + y) * 3 + z)] = bt.findBrick(bc + glm::ivec3(x - 1, y - 1, z - 1));
+    });
+    return out;
 }
 
 glm::ivec3 SparseGrid::voxelOf(const glm::vec3& p) const {

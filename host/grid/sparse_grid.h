@@ -74,6 +74,20 @@ class BrickNeighbours {
     std::vector<const int32_t*> m_near;
 };
 
+/// The grid as the GPU kernels read it ("leaf bricks", see docs/design/grid-layout.md): each brick stored the way an
+/// OpenVDB leaf is, as its 512-bit occupancy mask, plus per 32-bit mask word the index of the first voxel in that word
+/// (voxels are brick-major and slot-ascending, so a voxel's index is wordBase + the rank of its bit in the word), plus
+/// the 27 bricks around it (−1 where absent), looked up once on the host. A neighbour lookup is then two reads of
+/// the brick's rows and a popcount: no hashing and no tree descent on the device.
+struct BrickLayout {
+    std::vector<uint32_t> masks;           ///< 16 words per brick; bit (slot & 31) of word (slot >> 5)
+    std::vector<uint32_t> wordBase;        ///< 16 per brick
+    std::vector<int32_t> neighbours;       ///< 27 per brick: brick offset (x−1, y−1, z−1) at (x·3 + y)·3 + z
+    std::vector<uint32_t> voxelBrickSlot;  ///< per voxel: brick << 9 | slot
+};
+struct SparseGrid;
+BrickLayout makeBrickLayout(const SparseGrid& grid);
+
 struct VdbGridHolder;  // OpenVDB kept out of this header (grid/vdb_grid.h)
 
 /// Immutable once built. Voxels are stored brick by brick, slot order inside a brick, so each brick's voxels are a

@@ -21,10 +21,12 @@ const char* deviceName(Device d) {
     return "?";
 }
 
-Result<ModelBuild> buildEnvironmentModel(Context& ctx, const ModelConfig& cfg, const PointCloud& cloud) {
-    // 0. Device: the GPU kernels are not in this build yet, so auto means the CPU reference.
-    if (cfg.device == Device::Gpu)
-        return Error::runtime("--device gpu: this build has no GPU kernels for the model stages; use --device cpu or auto");
+Result<ModelBuild> buildEnvironmentModel(Context& ctx, const ModelConfig& cfg, const PointCloud& cloud,
+                                         ModelAccelerator* accelerator) {
+    // 0. Device.
+    if (cfg.device == Device::Gpu && !accelerator)
+        return Error::runtime("--device gpu: no GPU (Vulkan compute) device is available; use --device cpu or auto");
+    ModelAccelerator* gpu = cfg.device == Device::Cpu ? nullptr : accelerator;
     // Validate every parameter before the first long stage, so a typo fails in milliseconds.
     auto h = voxelSizeFor(cfg.grid);
     if (!h) return h.error();
@@ -39,13 +41,14 @@ Result<ModelBuild> buildEnvironmentModel(Context& ctx, const ModelConfig& cfg, c
     auto grid = buildSparseGrid(ctx, cfg.grid, cloud);
     if (!grid) return grid.error();
     // 2. Down-sampling.
-    auto down = downsampleVoxels(ctx, cfg.downsample, *grid, cloud);
+    auto down = gpu ? gpu->downsample(ctx, cfg.downsample, *grid, cloud) : downsampleVoxels(ctx, cfg.downsample, *grid, cloud);
     if (!down) return down.error();
     // 3. Normals.
-    auto normals = estimateNormals(ctx, cfg.normals, *grid, *down, cloud.scannerOrigins);
+    auto normals = gpu ? gpu->normals(ctx, cfg.normals, *grid, *down, cloud.scannerOrigins)
+                       : estimateNormals(ctx, cfg.normals, *grid, *down, cloud.scannerOrigins);
     if (!normals) return normals.error();
     // 4. Classification.
-    auto walk = classifyWalk(ctx, cfg.classify, *normals);
+    auto walk = gpu ? gpu->classify(ctx, cfg.classify, *normals) : classifyWalk(ctx, cfg.classify, *normals);
     if (!walk) return walk.error();
     // 5. Walk surfaces.
     auto surfaces = growWalkSurfaces(ctx, cfg.surfaces, *grid, down->centroids, *walk);
@@ -65,7 +68,7 @@ Result<ModelBuild> buildEnvironmentModel(Context& ctx, const ModelConfig& cfg, c
     m.scannerOrigins = cloud.scannerOrigins;
     m.maxSlopeDeg = cfg.classify.maxSlopeDeg;
     m.normalRadius = rVox * grid->voxelSize;
-    m.device = "cpu";
+    m.device = gpu ? gpu->deviceName() : "cpu";
     out.droppedFragments = surfaces->droppedFragments;
     out.grid = std::move(grid).value();
     return out;

@@ -58,6 +58,11 @@ struct NormalsConfig {
 Result<std::vector<glm::vec3>> estimateNormals(Context& ctx, const NormalsConfig& cfg, const SparseGrid& grid,
                                                const Downsampled& points, const std::vector<glm::dvec3>& scannerOrigins);
 
+/// The free-space rule alone, for the voxels without a station (pts.station == NO_STATION) and with a normal: flips
+/// normals[v] in place. estimateNormals calls it; an accelerator that orients only toward scanners calls it after.
+void orientByFreeSpace(const NormalsConfig& cfg, const SparseGrid& grid, const Downsampled& pts,
+                       std::vector<glm::vec3>& normals);
+
 /// The radius in voxels that a config gives for voxel size h (for tests and the GPU kernel).
 double normalRadiusVoxels(const NormalsConfig& cfg, double voxelSize);
 
@@ -101,13 +106,28 @@ enum class Device { Auto, Cpu, Gpu };
 Result<Device> parseDevice(const std::string& text);  ///< "auto" | "cpu" | "gpu"
 const char* deviceName(Device d);
 
+/// Another device for the per-voxel stages, with the CPU reference's signatures and results (within the tolerances
+/// of the GPU acceptance tests). gpu::ModelKernels implements it; host/ knows nothing of Vulkan.
+class ModelAccelerator {
+  public:
+    virtual ~ModelAccelerator() = default;
+    virtual std::string deviceName() const = 0;
+    virtual Result<Downsampled> downsample(Context& ctx, const DownsampleConfig& cfg, const SparseGrid& grid,
+                                           const PointCloud& cloud) = 0;
+    virtual Result<std::vector<glm::vec3>> normals(Context& ctx, const NormalsConfig& cfg, const SparseGrid& grid,
+                                                   const Downsampled& points,
+                                                   const std::vector<glm::dvec3>& scannerOrigins) = 0;
+    virtual Result<std::vector<uint8_t>> classify(Context& ctx, const ClassifyConfig& cfg,
+                                                  const std::vector<glm::vec3>& normals) = 0;
+};
+
 struct ModelConfig {
     GridConfig grid;
     DownsampleConfig downsample;
     NormalsConfig normals;
     ClassifyConfig classify;
     SurfacesConfig surfaces;
-    /// Auto prefers the GPU where its kernels are built and a Vulkan device exists, else the CPU reference.
+    /// Auto prefers the accelerator (the GPU) when one is given, else the CPU reference; Gpu demands it.
     Device device = Device::Auto;
 };
 
@@ -117,8 +137,10 @@ struct ModelBuild {
     size_t droppedFragments = 0;
 };
 
-/// Steps grid → downsample → normals → classify → surfaces on the chosen device. Errors: an empty cloud, bad config
-/// values (named), an unavailable device when one is demanded.
-Result<ModelBuild> buildEnvironmentModel(Context& ctx, const ModelConfig& cfg, const PointCloud& cloud);
+/// Steps grid → downsample → normals → classify → surfaces on the chosen device (`accelerator`: the GPU, or null).
+/// Grid and surfaces always run on the CPU. Errors: an empty cloud, bad config values (named), Device::Gpu without
+/// an accelerator.
+Result<ModelBuild> buildEnvironmentModel(Context& ctx, const ModelConfig& cfg, const PointCloud& cloud,
+                                         ModelAccelerator* accelerator = nullptr);
 
 } // namespace host

@@ -1,9 +1,11 @@
 // Stage "normals", in three steps over the voxels, each with brick-level neighbour lookups (BrickNeighbours):
 //   1. PCA of the neighbour centroids in a sphere of voxel offsets → an unoriented normal and the surface variation
 //      σ = λmin / (λ1 + λ2 + λ3) (0 on a plane, larger at edges and corners);
-//   2. edge repair: a voxel takes the normal of the flattest neighbour (lowest σ, its own included) whose plane passes
-//      within half a voxel of the voxel's centroid. Near a floor–wall edge the mixed neighbourhood tilts the PCA
-//      normal; the flattest floor neighbour's plane contains the floor voxel, the wall's plane does not;
+//   2. edge repair: a voxel's normal becomes the mean of the PCA normals of the neighbours (itself included) whose
+//      plane passes within half a voxel of its centroid, weighted by 1 / (σ + ε)² so that flat neighbours dominate.
+//      Near a floor–wall edge the mixed neighbourhood tilts the PCA normal; the flat floor neighbours' planes contain
+//      the floor voxel, the wall's planes do not. A smooth weighting (rather than picking the single flattest
+//      neighbour) keeps the float GPU kernel and this double reference on the same answer when σ values nearly tie;
 //   3. orientation toward the scanner, or by the free-space rule (see model_build.h).
 #include "model/model_build.h"
 
@@ -32,6 +34,8 @@ std::vector<glm::ivec3> sphereOffsets(double r) {
 }
 
 namespace {
+
+constexpr float REPAIR_EPS = 1e-3f;  // ε of the edge-repair weights: about σ of a plane with millimetre noise
 
 // Distance (metres) from p along dir to the first occupied voxel at least two voxels out, or 0 when none within reach
 // or before the ray leaves the grid's bounding box. The ray is five voxels thick (± one voxel across its main axis)
@@ -73,6 +77,10 @@ double freeDistance(const SparseGrid& g, glm::ivec3 lo, glm::ivec3 hi, const glm
     }
     return 0;
 }
+
+} // namespace
+
+namespace {
 
 // Runs fn(voxel, localCoord, neighbours) for every voxel, in parallel over bricks, reporting progress as `stage`.
 template <class Fn>
@@ -145,39 +153,48 @@ Result<std::vector<glm::vec3>> estimateNormals(Context& ctx, const NormalsConfig
     std::vector<glm::dvec3> scannersLocal;
     for (const auto& s : scannerOrigins) scannersLocal.push_back(s - grid.cloudOrigin);
     const float tau = float(0.5 * h);
+    std::vector<glm::vec3> normals(nv, glm::vec3(0.f));
+    forEachVoxelByBrick(ctx, grid, R, 0.6, 1.0, [&](int32_t v, glm::ivec3 l, const BrickNeighbours& near) {
+        if (variation[size_t(v)] >= 1.f) return;
+        const glm::vec3 cv = c[size_t(v)];
+        const glm::vec3 ref = raw[size_t(v)];
+        glm::vec3 acc(0.f);
+        for (const auto& d : offsets) {
+            const int32_t u = near.at(l, d);
+            if (u == EMPTY_SLOT) continue;
+            const float su = variation[size_t(u)];
+            if (su >= 1.f) continue;
+            const glm::vec3 nu = raw[size_t(u)];
+            if (std::abs(glm::dot(cv - c[size_t(u)], nu)) > tau) continue;
+            const float w = 1.f / ((su + REPAIR_EPS) * (su + REPAIR_EPS));
+            acc += (glm::dot(nu, ref) < 0.f ? -w : w) * nu;
+        }
+        glm::dvec3 n = glm::normalize(glm::dvec3(acc));  // the voxel itself always contributes: acc ≠ 0
+        const uint16_t st = pts.station[size_t(v)];
+        if (st != NO_STATION && st < scannersLocal.size() && glm::dot(n, scannersLocal[st] - glm::dvec3(cv)) < 0) n = -n;
+        normals[size_t(v)] = glm::vec3(n);
+    });
+    if (ctx.isCancelled()) return Error::cancelled();
+    orientByFreeSpace(cfg, grid, pts, normals);
+    return normals;
+}
+
+void orientByFreeSpace(const NormalsConfig& cfg, const SparseGrid& grid, const Downsampled& pts,
+                       std::vector<glm::vec3>& normals) {
     glm::ivec3 lo(INT32_MAX), hi(INT32_MIN);
     for (const auto& v : grid.voxels) {
         lo = glm::min(lo, v);
         hi = glm::max(hi, v);
     }
-    std::vector<glm::vec3> normals(nv, glm::vec3(0.f));
-    forEachVoxelByBrick(ctx, grid, R, 0.6, 1.0, [&](int32_t v, glm::ivec3 l, const BrickNeighbours& near) {
-        if (variation[size_t(v)] >= 1.f) return;
-        const glm::vec3 cv = c[size_t(v)];
-        int32_t best = v;
-        float bestSigma = variation[size_t(v)];
-        for (const auto& d : offsets) {
-            const int32_t u = near.at(l, d);
-            if (u == EMPTY_SLOT || u == v) continue;
-            const float su = variation[size_t(u)];
-            if (su > bestSigma || (su == bestSigma && u > best)) continue;
-            if (std::abs(glm::dot(cv - c[size_t(u)], raw[size_t(u)])) > tau) continue;
-            best = u;
-            bestSigma = su;
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, normals.size(), 1024), [&](const tbb::blocked_range<size_t>& r) {
+        for (size_t v = r.begin(); v < r.end(); ++v) {
+            if (pts.station[v] != NO_STATION || normals[v] == glm::vec3(0.f)) continue;
+            const glm::dvec3 n(normals[v]);
+            const double up = freeDistance(grid, lo, hi, pts.centroids[v], n, cfg.freeSpaceReach);
+            const double down = freeDistance(grid, lo, hi, pts.centroids[v], -n, cfg.freeSpaceReach);
+            if (down > up || (down == up && n.z < 0)) normals[v] = -normals[v];
         }
-        glm::dvec3 n(raw[size_t(best)]);
-        const uint16_t st = pts.station[size_t(v)];
-        if (st != NO_STATION && st < scannersLocal.size()) {
-            if (glm::dot(n, scannersLocal[st] - glm::dvec3(cv)) < 0) n = -n;
-        } else {
-            const double up = freeDistance(grid, lo, hi, cv, n, cfg.freeSpaceReach);
-            const double down = freeDistance(grid, lo, hi, cv, -n, cfg.freeSpaceReach);
-            if (down > up || (down == up && n.z < 0)) n = -n;
-        }
-        normals[size_t(v)] = glm::vec3(n);
     });
-    if (ctx.isCancelled()) return Error::cancelled();
-    return normals;
 }
 
 } // namespace host

@@ -47,7 +47,7 @@ std::filesystem::path writeScan(const std::filesystem::path& dir) {
 TEST(CmdModel, JsonSummaryAndModelFolder) {
     const auto dir = testsupport::scratchDir("cmd-model");
     const auto scan = writeScan(dir);
-    auto r = run("model " + scan.string() + " -o " + (dir / "m").string() + " --voxel 0.05 --origin scan.xyz=1,1,1 --json");
+    auto r = run("model " + scan.string() + " -o " + (dir / "m").string() + " --voxel 0.05 --origin scan.xyz=1,1,1 --device cpu --json");
     ASSERT_EQ(r.code, 0) << r.out;
     auto j = nlohmann::json::parse(r.out, nullptr, false);
     ASSERT_FALSE(j.is_discarded()) << "stdout is only JSON: " << r.out;

@@ -3,6 +3,9 @@
 #include "commands.h"
 #include "versions.h"
 
+#include "gpu/context.h"
+#include "gpu/kernels/voxel_model.h"
+
 #include "core/parse.h"
 #include "io/scan_reader.h"
 #include "model/model_build.h"
@@ -93,6 +96,22 @@ int cmdModel(std::span<const std::string> args) {
     }
 
     auto ctx = makeConsoleContext(json, parsed->has("verbose"));
+    // The GPU kernels: demanded by --device gpu, tried by auto (falling back to the CPU reference with a note).
+    std::unique_ptr<gpu::Context> vk;
+    std::unique_ptr<gpu::VoxelModelKernels> kernels;
+    if (cfg.device != host::Device::Cpu) {
+        auto made = gpu::Context::create();
+        host::Result<std::unique_ptr<gpu::VoxelModelKernels>> k = made ? gpu::VoxelModelKernels::create(**made)
+                                                                       : host::Result<std::unique_ptr<gpu::VoxelModelKernels>>(made.error());
+        if (k) {
+            vk = std::move(made).value();
+            kernels = std::move(k).value();
+        } else if (cfg.device == host::Device::Gpu) {
+            return fail("model", k.error().withContext("--device gpu"));
+        } else {
+            ctx->info("no GPU for the model stages (" + k.error().message + "); using the CPU reference");
+        }
+    }
     host::ReadReport report;
     auto cloud = host::readScans(*ctx, {}, scans, &report);
     if (!cloud) return fail("model", cloud.error());
@@ -102,7 +121,7 @@ int cmdModel(std::span<const std::string> args) {
         ctx->warn("dropped " + std::to_string(report.droppedTotal()) + " points with non-finite coordinates (" + reasons + ")");
     }
     if (cloud->empty()) return fail("model", host::Error::badInput("the scans hold no valid points"));
-    auto built = host::buildEnvironmentModel(*ctx, cfg, *cloud);
+    auto built = host::buildEnvironmentModel(*ctx, cfg, *cloud, kernels.get());
     if (!built) return fail("model", built.error());
     const host::EnvironmentModel& m = built->model;
 

@@ -1,0 +1,55 @@
+#pragma once
+// The environment-model stages on the GPU: down-sampling, normals (PCA, edge repair, orientation toward scanners)
+// and walk classification, as a host::ModelAccelerator with the CPU reference's signatures. Device side:
+// shaders/voxel_{downsample,pca,orient,classify}.comp and shaders/shared/voxel_model.h; grid layout:
+// host::BrickLayout (docs/design/grid-layout.md).
+//
+// Splitting: down-sampling runs in chunks of whole voxels whose points and voxel arrays each fit one storage-buffer
+// binding (a separate upload/dispatch/download per chunk). The normal kernels read neighbours anywhere in the grid,
+// so the centroid and brick arrays must each fit one binding (about 11 million voxels at lavapipe's 128 MiB);
+// larger grids get a runtime error naming the limit (run them with --device cpu).
+
+#include "gpu/context.h"
+#include "gpu/resources.h"
+
+#include "model/model_build.h"
+
+namespace gpu {
+
+struct VoxelModelConfig {
+    /// Largest storage-buffer binding of a down-sampling chunk in bytes; 0 = the device's maxStorageBufferRange.
+    /// Tests set it small to exercise the chunked path. (The normal kernels always use the device's limit.)
+    std::uint64_t downsampleBindingBytes = 0;
+    /// Most workgroups per dispatch; 0 = the device's limit. Tests set it small to exercise split dispatches.
+    std::uint32_t maxGroupsPerDispatch = 0;
+};
+
+class VoxelModelKernels final : public host::ModelAccelerator {
+  public:
+    /// Builds the four pipelines (lavapipe compiles them here, not at the first dispatch).
+    static host::Result<std::unique_ptr<VoxelModelKernels>> create(const Context& ctx, const VoxelModelConfig& cfg = {});
+
+    std::string deviceName() const override;
+    host::Result<host::Downsampled> downsample(host::Context& ctx, const host::DownsampleConfig& cfg,
+                                               const host::SparseGrid& grid, const host::PointCloud& cloud) override;
+    host::Result<std::vector<glm::vec3>> normals(host::Context& ctx, const host::NormalsConfig& cfg,
+                                                 const host::SparseGrid& grid, const host::Downsampled& points,
+                                                 const std::vector<glm::dvec3>& scannerOrigins) override;
+    host::Result<std::vector<std::uint8_t>> classify(host::Context& ctx, const host::ClassifyConfig& cfg,
+                                                     const std::vector<glm::vec3>& normals) override;
+
+    /// GPU seconds (timestamps) of the dispatches of the last call of each stage.
+    double lastGpuSeconds() const { return m_lastGpuSeconds; }
+
+  private:
+    VoxelModelKernels() = default;
+    std::uint64_t maxBinding() const { return m_ctx->limits().maxStorageBufferRange; }
+    std::uint64_t downsampleBinding() const;
+
+    const Context* m_ctx = nullptr;
+    VoxelModelConfig m_config;
+    ComputePipeline m_downsample, m_pca, m_orient, m_classify;
+    double m_lastGpuSeconds = 0;
+};
+
+} // namespace gpu

@@ -1,0 +1,68 @@
+// The environment-model kernels over the leaf-brick layout of the sparse grid (host::BrickLayout):
+//   voxel_downsample.comp: one centroid per voxel (mean of its points, summed relative to the voxel corner) and the
+//                          lowest station index of its points;
+//   voxel_pca.comp:        PCA of the centroids in a sphere of voxel offsets → unoriented normal and surface variation;
+//   voxel_orient.comp:     edge repair (weighted mean of the flat neighbours' normals whose planes hold the voxel)
+//                          and orientation toward the voxel's scanner;
+//   voxel_classify.comp:   walk flag = normal within the slope limit of +Z.
+// One invocation per voxel; the workgroup size is specialization constant 0. Arrays of 3-vectors are float[3·n].
+#ifndef WS_SHADERS_SHARED_VOXEL_MODEL_H
+#define WS_SHADERS_SHARED_VOXEL_MODEL_H
+
+#include "shaders/shared/types.h"
+
+WS_BEGIN_NAMESPACE
+
+WS_CONST uint VOXEL_NO_STATION = 0xFFFFu;  ///< host::NO_STATION
+WS_CONST uint VOXEL_WORKGROUP = 64u;
+WS_CONST float VOXEL_REPAIR_EPS = 1e-3f;  ///< ε of the edge-repair weights (host/model/normals.cpp REPAIR_EPS)
+
+struct VoxelDownsamplePush {
+    uint voxel_count;   ///< voxels in this chunk
+    uint first_group;   ///< dispatch splitting
+    float voxel_size;   ///< metres
+    uint pad0;
+};
+WS_CHECK_LAYOUT(VoxelDownsamplePush, 16, 4)
+WS_CONST uint DOWNSAMPLE_BINDING_POSITIONS = 0u;  ///< float[3·points], local metres, grouped by voxel
+WS_CONST uint DOWNSAMPLE_BINDING_START = 1u;      ///< uint[voxels + 1], first point of each voxel (chunk-relative)
+WS_CONST uint DOWNSAMPLE_BINDING_COORDS = 2u;     ///< int[3·voxels], voxel coordinates
+WS_CONST uint DOWNSAMPLE_BINDING_STATIONS = 3u;   ///< uint[points], station of each point (VOXEL_NO_STATION: none)
+WS_CONST uint DOWNSAMPLE_BINDING_CENTROIDS = 4u;  ///< out float[3·voxels]
+WS_CONST uint DOWNSAMPLE_BINDING_STATION = 5u;    ///< out uint[voxels]
+
+struct VoxelNormalsPush {
+    uint voxel_count;
+    uint first_group;
+    float radius2;       ///< (radius in voxels)²: offsets d with |d|² ≤ radius2 are neighbours
+    int reach;           ///< floor(radius in voxels), ≤ 8
+    uint min_neighbours; ///< pca: fewer occupied neighbours leave the normal undefined
+    float min_spread;    ///< pca: middle eigenvalue / trace below this is a line
+    float tau;           ///< orient: plane distance (metres) for the edge repair, half a voxel
+    uint scanner_count;  ///< orient: entries in the scanner buffer
+};
+WS_CHECK_LAYOUT(VoxelNormalsPush, 32, 4)
+WS_CONST uint NORMALS_BINDING_CENTROIDS = 0u;  ///< float[3·voxels]
+WS_CONST uint NORMALS_BINDING_MASKS = 1u;      ///< uint[16·bricks]
+WS_CONST uint NORMALS_BINDING_WORD_BASE = 2u;  ///< uint[16·bricks]
+WS_CONST uint NORMALS_BINDING_NEIGHBOURS = 3u; ///< int[27·bricks]
+WS_CONST uint NORMALS_BINDING_BRICK_SLOT = 4u; ///< uint[voxels]: brick << 9 | slot
+WS_CONST uint NORMALS_BINDING_RAW = 5u;        ///< pca out / orient in: float[3·voxels]
+WS_CONST uint NORMALS_BINDING_VARIATION = 6u;  ///< pca out / orient in: float[voxels], 1 = no normal
+WS_CONST uint NORMALS_BINDING_STATION = 7u;    ///< orient: uint[voxels]
+WS_CONST uint NORMALS_BINDING_SCANNERS = 8u;   ///< orient: vec4[scanners], local metres
+WS_CONST uint NORMALS_BINDING_NORMALS = 9u;    ///< orient out: float[3·voxels]
+
+struct VoxelClassifyPush {
+    uint voxel_count;
+    uint first_group;
+    float cos_max_slope;
+    uint pad0;
+};
+WS_CHECK_LAYOUT(VoxelClassifyPush, 16, 4)
+WS_CONST uint CLASSIFY_BINDING_NORMALS = 0u;  ///< float[3·voxels]
+WS_CONST uint CLASSIFY_BINDING_WALK = 1u;     ///< out uint[voxels], 1 = walk
+
+WS_END_NAMESPACE
+
+#endif
