@@ -18,6 +18,7 @@ layout(std430, binding = NORMALS_BINDING_VARIATION) readonly buffer Variation { 
 layout(std430, binding = NORMALS_BINDING_STATION) readonly buffer Station { uint station[]; };
 layout(std430, binding = NORMALS_BINDING_SCANNERS) readonly buffer Scanners { vec4 scanners[]; };
 layout(std430, binding = NORMALS_BINDING_NORMALS) writeonly buffer Normals { float normals[]; };
+layout(std430, binding = NORMALS_ORIENT_BINDING_OFFSETS) readonly buffer Offsets { ivec4 offsets[]; };
 layout(push_constant, std430) uniform Push { VoxelNormalsPush pc; };
 
 #include "brick_lookup.glsl"
@@ -35,20 +36,17 @@ void main() {
         const vec3 c = load3(v);
         const vec3 ref = raw3(v);
         vec3 acc = vec3(0.0);
-        for (int x = -pc.reach; x <= pc.reach; ++x)
-            for (int y = -pc.reach; y <= pc.reach; ++y)
-                for (int z = -pc.reach; z <= pc.reach; ++z) {
-                    if (float(x * x + y * y + z * z) > pc.radius2 + 1e-6) continue;
-                    const int ui = voxel_at(brick, local, ivec3(x, y, z));
-                    if (ui < 0) continue;
-                    const uint u = uint(ui);
-                    const float su = variation[u];
-                    if (su >= 1.0) continue;
-                    const vec3 nu = raw3(u);
-                    if (abs(dot(c - load3(u), nu)) > pc.tau) continue;
-                    const float w = 1.0 / ((su + VOXEL_REPAIR_EPS) * (su + VOXEL_REPAIR_EPS));
-                    acc += (dot(nu, ref) < 0.0 ? -w : w) * nu;
-                }
+        for (uint k = 0u; k < pc.offset_count; ++k) {
+            const int ui = voxel_at(brick, local, offsets[k].xyz);
+            if (ui < 0) continue;
+            const uint u = uint(ui);
+            const float su = variation[u];
+            if (su >= 1.0) continue;
+            const vec3 nu = raw3(u);
+            if (abs(dot(c - load3(u), nu)) > pc.tau) continue;
+            const float w = 1.0 / ((su + VOXEL_REPAIR_EPS) * (su + VOXEL_REPAIR_EPS));
+            acc += (dot(nu, ref) < 0.0 ? -w : w) * nu;
+        }
         n = normalize(acc);
         const uint st = station[v];
         if (st != VOXEL_NO_STATION && st < pc.scanner_count && dot(n, scanners[st].xyz - c) < 0.0) n = -n;

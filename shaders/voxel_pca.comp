@@ -14,6 +14,7 @@ layout(std430, binding = NORMALS_BINDING_NEIGHBOURS) readonly buffer Neighbours 
 layout(std430, binding = NORMALS_BINDING_BRICK_SLOT) readonly buffer BrickSlot { uint brick_slot[]; };
 layout(std430, binding = NORMALS_BINDING_RAW) writeonly buffer Raw { float raw[]; };
 layout(std430, binding = NORMALS_BINDING_VARIATION) writeonly buffer Variation { float variation[]; };
+layout(std430, binding = NORMALS_PCA_BINDING_OFFSETS) readonly buffer Offsets { ivec4 offsets[]; };
 layout(push_constant, std430) uniform Push { VoxelNormalsPush pc; };
 
 #include "brick_lookup.glsl"
@@ -60,18 +61,15 @@ void main() {
     vec3 sum = vec3(0.0);
     float m00 = 0.0, m01 = 0.0, m02 = 0.0, m11 = 0.0, m12 = 0.0, m22 = 0.0;
     uint count = 0u;
-    for (int x = -pc.reach; x <= pc.reach; ++x)
-        for (int y = -pc.reach; y <= pc.reach; ++y)
-            for (int z = -pc.reach; z <= pc.reach; ++z) {
-                if (float(x * x + y * y + z * z) > pc.radius2 + 1e-6) continue;
-                const int u = voxel_at(brick, local, ivec3(x, y, z));
-                if (u < 0) continue;
-                const vec3 e = load3(uint(u)) - c;
-                sum += e;
-                m00 += e.x * e.x; m01 += e.x * e.y; m02 += e.x * e.z;
-                m11 += e.y * e.y; m12 += e.y * e.z; m22 += e.z * e.z;
-                ++count;
-            }
+    for (uint k = 0u; k < pc.offset_count; ++k) {
+        const int u = voxel_at(brick, local, offsets[k].xyz);
+        if (u < 0) continue;
+        const vec3 e = load3(uint(u)) - c;
+        sum += e;
+        m00 += e.x * e.x; m01 += e.x * e.y; m02 += e.x * e.z;
+        m11 += e.y * e.y; m12 += e.y * e.z; m22 += e.z * e.z;
+        ++count;
+    }
     vec3 n = vec3(0.0);
     float sigma = 1.0;
     if (count >= pc.min_neighbours) {

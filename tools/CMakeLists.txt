@@ -18,4 +18,4 @@ target_link_libraries(walkscan PRIVATE walkscan::cli walkscan::gpu walkscan::hos
 add_executable(bench_gpu bench_gpu.cpp)
 target_link_libraries(bench_gpu PRIVATE walkscan::cli walkscan::gpu walkscan::warnings)
 add_executable(bench_model bench_model.cpp)
-target_link_libraries(bench_model PRIVATE walkscan::cli walkscan::host walkscan::warnings)
+target_link_libraries(bench_model PRIVATE walkscan::cli walkscan::gpu walkscan::host walkscan::warnings)

@@ -1,9 +1,14 @@
 // bench_model: the environment-model stages (grid, down-sampling, normals, classification, walk surfaces) on a large
 // cloud, per stage, after one warm-up run, with the process's peak memory.
-//   build/bin/bench_model [SCAN...] [--points N] [--voxel M | --density N] [--reps R]
+//   build/bin/bench_model [SCAN...] [--points N] [--voxel M | --density N] [--reps R] [--no-gpu]
+// Runs the CPU reference (TBB) and, where a Vulkan device exists, the GPU kernels on the same cloud, and prints the
+// per-stage medians of both and their ratios (GPU / CPU; < 1 means the GPU path is faster).
 // Without SCAN it generates a building-like cloud of N points (default 7,000,000): a 4 × 4 grid of 5 × 4 m rooms,
 // 2.7 m high, with floors, ceilings, walls, a table per room, and a station per room.
 #include "cli.h"
+
+#include "gpu/context.h"
+#include "gpu/kernels/voxel_model.h"
 
 #include "core/context.h"
 #include "io/scan_reader.h"
@@ -73,7 +78,8 @@ int main(int argc, char** argv) {
         {{"points", "N", "points of the generated cloud when no SCAN is given (default 7000000)"},
          {"voxel", "M", "voxel size in metres"},
          {"density", "N", "target density, points/m^2 (default 1000)"},
-         {"reps", "R", "timed repetitions; the median per stage is printed (default 3)"}},
+         {"reps", "R", "timed repetitions; the median per stage is printed (default 3)"},
+         {"no-gpu", "", "only the CPU reference"}},
         0, SIZE_MAX};
     std::vector<std::string> args(argv + 1, argv + argc);
     int code = cli::EXIT_OK;
@@ -103,43 +109,59 @@ int main(int argc, char** argv) {
     host::ModelConfig cfg;
     cfg.grid.voxelSize = *voxel;
     cfg.grid.density = *density;
-    cfg.device = host::Device::Cpu;
 
-    std::map<std::string, std::vector<double>> perStage;
-    size_t voxels = 0, walk = 0, surfaces = 0;
-    for (int rep = 0; rep <= int(*reps); ++rep) {
-        host::Context ctx;
-        auto built = host::buildEnvironmentModel(ctx, cfg, cloud);
-        if (!built) return cli::fail("bench_model", built.error());
-        voxels = built->model.size();
-        walk = size_t(std::count(built->model.isWalk.begin(), built->model.isWalk.end(), 1));
-        surfaces = built->model.surfaces.size();
-        if (rep == 0) continue;  // warm-up
-        double total = 0;
-        for (const auto& t : ctx.timings()) {
-            perStage[t.stage].push_back(t.seconds);
-            total += t.seconds;
+    using Medians = std::map<std::string, double>;
+    auto runDevice = [&](host::ModelAccelerator* accel, Medians& med, std::string& device) -> int {
+        std::map<std::string, std::vector<double>> perStage;
+        size_t voxels = 0, walk = 0, surfaces = 0;
+        cfg.device = accel ? host::Device::Gpu : host::Device::Cpu;
+        for (int rep = 0; rep <= int(*reps); ++rep) {
+            host::Context ctx;
+            auto built = host::buildEnvironmentModel(ctx, cfg, cloud, accel);
+            if (!built) return cli::fail("bench_model", built.error());
+            voxels = built->model.size();
+            walk = size_t(std::count(built->model.isWalk.begin(), built->model.isWalk.end(), 1));
+            surfaces = built->model.surfaces.size();
+            device = built->model.device;
+            if (rep == 0) continue;  // warm-up (pays lavapipe's first-dispatch JIT)
+            for (const auto& t : ctx.timings()) perStage[t.stage].push_back(t.seconds);
         }
-        perStage["total"].push_back(total);
-    }
-    std::printf("voxels %zu, walk points %zu, walk surfaces %zu, device cpu (TBB)\n", voxels, walk, surfaces);
-    std::printf("  %-12s %10s\n", "stage", "median s");
-    for (const char* s : {"grid", "downsample", "normals", "classify", "surfaces", "total"}) {
-        auto v = perStage[s];
-        std::sort(v.begin(), v.end());
-        std::printf("  %-12s %10.3f\n", s, v.empty() ? 0.0 : v[v.size() / 2]);
-    }
-    auto sumMedian = [&](std::initializer_list<const char*> names) {
-        double s = 0;
-        for (auto n : names) {
-            auto v = perStage[n];
+        for (auto& [stage, v] : perStage) {
             std::sort(v.begin(), v.end());
-            s += v.empty() ? 0.0 : v[v.size() / 2];
+            med[stage] = v[v.size() / 2];
         }
-        return s;
+        med["model steps"] = med["downsample"] + med["normals"] + med["classify"] + med["surfaces"];
+        med["total"] = med["grid"] + med["model steps"];
+        std::printf("%s: voxels %zu, walk points %zu, walk surfaces %zu\n", device.c_str(), voxels, walk, surfaces);
+        return 0;
     };
-    std::printf("  down-sampling + normals + classification + region growing: %.3f s (issue target on lavapipe: 1.0 s)\n",
-                sumMedian({"downsample", "normals", "classify", "surfaces"}));
+    Medians cpu, gpuMed;
+    std::string cpuName, gpuName;
+    if (int rc = runDevice(nullptr, cpu, cpuName)) return rc;
+    std::unique_ptr<gpu::Context> vk;
+    std::unique_ptr<gpu::VoxelModelKernels> kernels;
+    if (!parsed->has("no-gpu")) {
+        auto made = gpu::Context::create();
+        if (made) {
+            vk = std::move(made).value();
+            auto k = gpu::VoxelModelKernels::create(*vk);
+            if (k) kernels = std::move(k).value();
+            else std::printf("no GPU kernels: %s\n", k.error().message.c_str());
+        } else {
+            std::printf("no Vulkan device: %s\n", made.error().message.c_str());
+        }
+    }
+    if (kernels)
+        if (int rc = runDevice(kernels.get(), gpuMed, gpuName)) return rc;
+    std::printf("  %-12s %10s %10s %8s\n", "stage", "cpu s", kernels ? "gpu s" : "", kernels ? "gpu/cpu" : "");
+    for (const char* s : {"grid", "downsample", "normals", "classify", "surfaces", "model steps", "total"}) {
+        if (kernels)
+            std::printf("  %-12s %10.3f %10.3f %8.2f\n", s, cpu[s], gpuMed[s], cpu[s] > 0 ? gpuMed[s] / cpu[s] : 0.0);
+        else
+            std::printf("  %-12s %10.3f\n", s, cpu[s]);
+    }
+    std::printf("  model steps = down-sampling + normals + classification + region growing (issue target on lavapipe: "
+                "1.0 s for 7M points); grid and surfaces run on the CPU on both paths\n");
     std::printf("peak memory (max RSS) %.2f GiB (issue bound for 7M points: 2 GB)\n", peakRssGiB());
     return 0;
 }

@@ -41,9 +41,9 @@ host::Result<std::unique_ptr<VoxelModelKernels>> VoxelModelKernels::create(const
         return host::Error::runtime("voxel kernels: the device allows fewer than 64 invocations per workgroup");
     auto ds = ComputePipeline::create(ctx, {"voxel_downsample", 6, sizeof(shaders::VoxelDownsamplePush), {wg}});
     if (!ds) return ds.error();
-    auto pca = ComputePipeline::create(ctx, {"voxel_pca", 7, sizeof(shaders::VoxelNormalsPush), {wg}});
+    auto pca = ComputePipeline::create(ctx, {"voxel_pca", 8, sizeof(shaders::VoxelNormalsPush), {wg}});
     if (!pca) return pca.error();
-    auto orient = ComputePipeline::create(ctx, {"voxel_orient", 10, sizeof(shaders::VoxelNormalsPush), {wg}});
+    auto orient = ComputePipeline::create(ctx, {"voxel_orient", 11, sizeof(shaders::VoxelNormalsPush), {wg}});
     if (!orient) return orient.error();
     auto cls = ComputePipeline::create(ctx, {"voxel_classify", 2, sizeof(shaders::VoxelClassifyPush), {wg}});
     if (!cls) return cls.error();
@@ -181,14 +181,20 @@ host::Result<std::vector<glm::vec3>> VoxelModelKernels::normals(host::Context& c
         .upload(*b[4], view(layout.voxelBrickSlot))
         .upload(*b[7], view(station))
         .upload(*b[8], std::span<const shaders::vec4>(scanners));
-    const shaders::VoxelNormalsPush base{std::uint32_t(nv), 0, float(rVox * rVox), int(std::floor(rVox + 1e-9)),
+    const auto sphere = host::sphereOffsets(rVox);  // the CPU reference's neighbourhood, in its order
+    std::vector<shaders::ivec4> offsets;
+    for (const auto& d : sphere) offsets.push_back({d.x, d.y, d.z, 0});
+    auto bOff = deviceBuffer(*m_ctx, offsets.size() * 16, "normals sphere offsets");
+    if (!bOff) return bOff.error();
+    seq.upload(*bOff, std::span<const shaders::ivec4>(offsets));
+    const shaders::VoxelNormalsPush base{std::uint32_t(nv), 0, std::uint32_t(offsets.size()), int(std::floor(rVox + 1e-9)),
                                          std::uint32_t(cfg.minNeighbours), float(cfg.minSpread), float(0.5 * h),
                                          std::uint32_t(scannerOrigins.size())};
     WS_TRY(forEachDispatch(*m_ctx, nv, m_config.maxGroupsPerDispatch, [&](std::uint32_t first, std::uint32_t groups) {
         auto push = base;
         push.first_group = first;
         seq.dispatch(m_pca, {BufferRange(*b[0]), BufferRange(*b[1]), BufferRange(*b[2]), BufferRange(*b[3]),
-                             BufferRange(*b[4]), BufferRange(*b[5]), BufferRange(*b[6])},
+                             BufferRange(*b[4]), BufferRange(*b[5]), BufferRange(*b[6]), BufferRange(*bOff)},
                      push, groups, "voxel pca");
     }));
     WS_TRY(forEachDispatch(*m_ctx, nv, m_config.maxGroupsPerDispatch, [&](std::uint32_t first, std::uint32_t groups) {
@@ -196,7 +202,7 @@ host::Result<std::vector<glm::vec3>> VoxelModelKernels::normals(host::Context& c
         push.first_group = first;
         seq.dispatch(m_orient, {BufferRange(*b[0]), BufferRange(*b[1]), BufferRange(*b[2]), BufferRange(*b[3]),
                                 BufferRange(*b[4]), BufferRange(*b[5]), BufferRange(*b[6]), BufferRange(*b[7]),
-                                BufferRange(*b[8]), BufferRange(*b[9])},
+                                BufferRange(*b[8]), BufferRange(*b[9]), BufferRange(*bOff)},
                      push, groups, "voxel orient");
     }));
     seq.download(*b[9], std::span<float>(result));

@@ -34,8 +34,8 @@ WS_CONST uint DOWNSAMPLE_BINDING_STATION = 5u;    ///< out uint[voxels]
 struct VoxelNormalsPush {
     uint voxel_count;
     uint first_group;
-    float radius2;       ///< (radius in voxels)²: offsets d with |d|² ≤ radius2 are neighbours
-    int reach;           ///< floor(radius in voxels), ≤ 8
+    uint offset_count;   ///< entries of the offsets buffer (host::sphereOffsets: |d| ≤ radius in voxels)
+    int reach;           ///< floor(radius in voxels), ≤ 8 (informative)
     uint min_neighbours; ///< pca: fewer occupied neighbours leave the normal undefined
     float min_spread;    ///< pca: middle eigenvalue / trace below this is a line
     float tau;           ///< orient: plane distance (metres) for the edge repair, half a voxel
@@ -52,6 +52,8 @@ WS_CONST uint NORMALS_BINDING_VARIATION = 6u;  ///< pca out / orient in: float[v
 WS_CONST uint NORMALS_BINDING_STATION = 7u;    ///< orient: uint[voxels]
 WS_CONST uint NORMALS_BINDING_SCANNERS = 8u;   ///< orient: vec4[scanners], local metres
 WS_CONST uint NORMALS_BINDING_NORMALS = 9u;    ///< orient out: float[3·voxels]
+WS_CONST uint NORMALS_PCA_BINDING_OFFSETS = 7u;      ///< pca: ivec4[offset_count], the sphere of voxel offsets
+WS_CONST uint NORMALS_ORIENT_BINDING_OFFSETS = 10u;  ///< orient: the same offsets (host::sphereOffsets order)
 
 struct VoxelClassifyPush {
     uint voxel_count;
