@@ -154,3 +154,4 @@ walkscan_add_test(test_cmd_graph SOURCES tools/test_cmd_graph.cpp LIBS walkscan:
 target_compile_definitions(test_cmd_graph PRIVATE WALKSCAN_BIN="$<TARGET_FILE:walkscan>")
 target_include_directories(test_cmd_graph PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/host/navgraph)
 add_dependencies(test_cmd_graph walkscan)
+walkscan_add_test(test_model_scenes SOURCES host/model/test_model_scenes.cpp LIBS walkscan::host walkscan::scenes)

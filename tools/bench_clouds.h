@@ -13,7 +13,9 @@ namespace bench {
 /// N points on a 4 × 4 grid of 5 × 4 m rooms, 2.7 m high (floors, ceilings, two walls each, a table top each), with
 /// 3 mm noise and one scanner station per room.
 inline host::PointCloud generateBuilding(size_t n) {
-    struct Rect { glm::dvec3 o, a, b; };
+    struct Rect {
+        glm::dvec3 o, a, b;
+    };
     std::vector<Rect> rects;
     std::vector<glm::dvec3> stations;
     const double W = 5, D = 4, H = 2.7;

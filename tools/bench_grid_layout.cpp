@@ -23,13 +23,15 @@
 #include <cstdio>
 
 int main(int argc, char** argv) {
-    static const cli::CommandSpec SPEC{
-        "bench_grid_layout", "[--points N] [--voxel M] [--reps R]",
-        "PCA normals on the GPU through the leaf-brick table vs through NanoVDB.", "",
-        {{"points", "N", "points of the generated building (default 1000000)"},
-         {"voxel", "M", "voxel size in metres (default 0.05)"},
-         {"reps", "R", "timed runs after one warm-up (default 3)"}},
-        0, 0};
+    static const cli::CommandSpec SPEC{"bench_grid_layout",
+                                       "[--points N] [--voxel M] [--reps R]",
+                                       "PCA normals on the GPU through the leaf-brick table vs through NanoVDB.",
+                                       "",
+                                       {{"points", "N", "points of the generated building (default 1000000)"},
+                                        {"voxel", "M", "voxel size in metres (default 0.05)"},
+                                        {"reps", "R", "timed runs after one warm-up (default 3)"}},
+                                       0,
+                                       0};
     std::vector<std::string> args(argv + 1, argv + argc);
     int code = cli::EXIT_OK;
     auto parsed = cli::parseOrExit(SPEC, args, code);
@@ -78,7 +80,9 @@ int main(int argc, char** argv) {
     if (!brickPca) return cli::fail("bench_grid_layout", brickPca.error());
     if (!nanoPca) return cli::fail("bench_grid_layout", nanoPca.error());
 
-    auto make = [&](uint64_t bytes, const char* name) { return gpu::Buffer::create(ctx, std::max<uint64_t>(bytes, 16), gpu::MemoryUse::DeviceLocal, name); };
+    auto make = [&](uint64_t bytes, const char* name) {
+        return gpu::Buffer::create(ctx, std::max<uint64_t>(bytes, 16), gpu::MemoryUse::DeviceLocal, name);
+    };
     auto bCent = make(nv * 12, "centroids"), bMasks = make(layout.masks.size() * 4, "masks"),
          bBase = make(layout.wordBase.size() * 4, "word bases"), bNb = make(layout.neighbours.size() * 4, "neighbours"),
          bSlot = make(nv * 4, "brick slots"), bNano = make(nanoWords.size() * 4, "nanovdb"),
@@ -98,7 +102,8 @@ int main(int argc, char** argv) {
             .upload(*bOff, std::span<const shaders::ivec4>(offsets));
         if (auto s = seq.run(); !s) return cli::fail("bench_grid_layout", s.error());
     }
-    const shaders::VoxelNormalsPush base{uint32_t(nv), 0, uint32_t(offsets.size()), 3, 3u, 0.05f, float(0.5 * *voxel), 0};
+    const shaders::VoxelNormalsPush base{uint32_t(nv), 0,     uint32_t(offsets.size()), 3,
+                                         3u,           0.05f, float(0.5 * *voxel),      0};
     auto groups = gpu::splitDispatch(ctx.limits(), (nv + wg - 1) / wg);
     if (!groups) return cli::fail("bench_grid_layout", groups.error());
 
@@ -110,14 +115,16 @@ int main(int argc, char** argv) {
                 auto push = base;
                 push.first_group = uint32_t(g.first);
                 if (isNano)
-                    seq.dispatch(p, {gpu::BufferRange(*bCent), gpu::BufferRange(*bNano), gpu::BufferRange(*bCoords),
-                                     gpu::BufferRange(*bMasks), gpu::BufferRange(*bSlot), gpu::BufferRange(*bRaw),
-                                     gpu::BufferRange(*bVar), gpu::BufferRange(*bOff)},
+                    seq.dispatch(p,
+                                 {gpu::BufferRange(*bCent), gpu::BufferRange(*bNano), gpu::BufferRange(*bCoords),
+                                  gpu::BufferRange(*bMasks), gpu::BufferRange(*bSlot), gpu::BufferRange(*bRaw),
+                                  gpu::BufferRange(*bVar), gpu::BufferRange(*bOff)},
                                  push, uint32_t(g.count), "pca nanovdb");
                 else
-                    seq.dispatch(p, {gpu::BufferRange(*bCent), gpu::BufferRange(*bMasks), gpu::BufferRange(*bBase),
-                                     gpu::BufferRange(*bNb), gpu::BufferRange(*bSlot), gpu::BufferRange(*bRaw),
-                                     gpu::BufferRange(*bVar), gpu::BufferRange(*bOff)},
+                    seq.dispatch(p,
+                                 {gpu::BufferRange(*bCent), gpu::BufferRange(*bMasks), gpu::BufferRange(*bBase),
+                                  gpu::BufferRange(*bNb), gpu::BufferRange(*bSlot), gpu::BufferRange(*bRaw),
+                                  gpu::BufferRange(*bVar), gpu::BufferRange(*bOff)},
                                  push, uint32_t(g.count), "pca bricks");
             }
             seq.download(*bRaw, std::span<float>(raw));

@@ -28,21 +28,24 @@ namespace {
 double peakRssGiB() {
     rusage ru{};
     getrusage(RUSAGE_SELF, &ru);
-    return double(ru.ru_maxrss) / (1024.0 * 1024.0);  // ru_maxrss is in KiB on Linux
+    return double(ru.ru_maxrss) / (1024.0 * 1024.0); // ru_maxrss is in KiB on Linux
 }
 
 } // namespace
 
 int main(int argc, char** argv) {
     static const cli::CommandSpec SPEC{
-        "bench_model", "[SCAN...] [--points N] [--voxel M | --density N] [--reps R]",
-        "Time the environment-model stages on a large cloud (after one warm-up run).", "",
+        "bench_model",
+        "[SCAN...] [--points N] [--voxel M | --density N] [--reps R]",
+        "Time the environment-model stages on a large cloud (after one warm-up run).",
+        "",
         {{"points", "N", "points of the generated cloud when no SCAN is given (default 7000000)"},
          {"voxel", "M", "voxel size in metres"},
          {"density", "N", "target density, points/m^2 (default 1000)"},
          {"reps", "R", "timed repetitions; the median per stage is printed (default 3)"},
          {"no-gpu", "", "only the CPU reference"}},
-        0, SIZE_MAX};
+        0,
+        SIZE_MAX};
     std::vector<std::string> args(argv + 1, argv + argc);
     int code = cli::EXIT_OK;
     auto parsed = cli::parseOrExit(SPEC, args, code);
@@ -85,7 +88,7 @@ int main(int argc, char** argv) {
             walk = size_t(std::count(built->model.isWalk.begin(), built->model.isWalk.end(), 1));
             surfaces = built->model.surfaces.size();
             device = built->model.device;
-            if (rep == 0) continue;  // warm-up (pays lavapipe's first-dispatch JIT)
+            if (rep == 0) continue; // warm-up (pays lavapipe's first-dispatch JIT)
             for (const auto& t : ctx.timings()) perStage[t.stage].push_back(t.seconds);
         }
         for (auto& [stage, v] : perStage) {
@@ -107,8 +110,10 @@ int main(int argc, char** argv) {
         if (made) {
             vk = std::move(made).value();
             auto k = gpu::VoxelModelKernels::create(*vk);
-            if (k) kernels = std::move(k).value();
-            else std::printf("no GPU kernels: %s\n", k.error().message.c_str());
+            if (k)
+                kernels = std::move(k).value();
+            else
+                std::printf("no GPU kernels: %s\n", k.error().message.c_str());
         } else {
             std::printf("no Vulkan device: %s\n", made.error().message.c_str());
         }

@@ -14,7 +14,9 @@ namespace gpu {
 
 namespace {
 
-template <class T> std::span<const T> view(const std::vector<T>& v) { return std::span<const T>(v); }
+template <class T> std::span<const T> view(const std::vector<T>& v) {
+    return std::span<const T>(v);
+}
 
 host::Result<Buffer> deviceBuffer(const Context& ctx, std::uint64_t bytes, const std::string& label) {
     return Buffer::create(ctx, std::max<std::uint64_t>(bytes, 16), MemoryUse::DeviceLocal, label);
@@ -32,7 +34,8 @@ host::Status forEachDispatch(const Context& ctx, std::uint64_t items, std::uint3
 
 } // namespace
 
-host::Result<std::unique_ptr<VoxelModelKernels>> VoxelModelKernels::create(const Context& ctx, const VoxelModelConfig& cfg) {
+host::Result<std::unique_ptr<VoxelModelKernels>> VoxelModelKernels::create(const Context& ctx,
+                                                                           const VoxelModelConfig& cfg) {
     std::unique_ptr<VoxelModelKernels> k(new VoxelModelKernels());
     k->m_ctx = &ctx;
     k->m_config = cfg;
@@ -54,7 +57,9 @@ host::Result<std::unique_ptr<VoxelModelKernels>> VoxelModelKernels::create(const
     return k;
 }
 
-std::string VoxelModelKernels::deviceName() const { return "gpu: " + m_ctx->chosen().name; }
+std::string VoxelModelKernels::deviceName() const {
+    return "gpu: " + m_ctx->chosen().name;
+}
 
 std::uint64_t VoxelModelKernels::downsampleBinding() const {
     const std::uint64_t dev = m_ctx->limits().maxStorageBufferRange;
@@ -62,7 +67,8 @@ std::uint64_t VoxelModelKernels::downsampleBinding() const {
 }
 
 host::Result<host::Downsampled> VoxelModelKernels::downsample(host::Context& ctx, const host::DownsampleConfig&,
-                                                              const host::SparseGrid& grid, const host::PointCloud& cloud) {
+                                                              const host::SparseGrid& grid,
+                                                              const host::PointCloud& cloud) {
     host::ScopedTimer timer(ctx, "downsample");
     const std::size_t nv = grid.voxelCount();
     const bool haveStations = cloud.station.size() == cloud.size();
@@ -81,7 +87,8 @@ host::Result<host::Downsampled> VoxelModelKernels::downsample(host::Context& ctx
         while (v1 < nv && std::uint64_t(grid.voxelStart[v1 + 1] - grid.voxelStart[v0]) * 12 <= limit &&
                std::uint64_t(v1 + 2 - v0) * 12 <= limit)
             ++v1;
-        if (v1 == v0) return host::Error::runtime("downsample: one voxel holds more points than a storage-buffer binding");
+        if (v1 == v0)
+            return host::Error::runtime("downsample: one voxel holds more points than a storage-buffer binding");
         const std::uint32_t p0 = grid.voxelStart[v0], p1 = grid.voxelStart[v1];
         const std::size_t np = p1 - p0, cv = v1 - v0;
         std::vector<float> pos(np * 3);
@@ -109,12 +116,14 @@ host::Result<host::Downsampled> VoxelModelKernels::downsample(host::Context& ctx
         std::vector<std::uint32_t> vst(cv);
         Sequence seq(*m_ctx);
         seq.upload(*bPos, view(pos)).upload(*bStart, view(start)).upload(*bCoords, view(coords)).upload(*bSt, view(st));
-        WS_TRY(forEachDispatch(*m_ctx, cv, m_config.maxGroupsPerDispatch, [&](std::uint32_t first, std::uint32_t groups) {
-            const shaders::VoxelDownsamplePush push{std::uint32_t(cv), first, float(grid.voxelSize), 0};
-            seq.dispatch(m_downsample, {BufferRange(*bPos), BufferRange(*bStart), BufferRange(*bCoords), BufferRange(*bSt),
-                                        BufferRange(*bCent), BufferRange(*bVst)},
-                         push, groups, "voxel downsample");
-        }));
+        WS_TRY(
+            forEachDispatch(*m_ctx, cv, m_config.maxGroupsPerDispatch, [&](std::uint32_t first, std::uint32_t groups) {
+                const shaders::VoxelDownsamplePush push{std::uint32_t(cv), first, float(grid.voxelSize), 0};
+                seq.dispatch(m_downsample,
+                             {BufferRange(*bPos), BufferRange(*bStart), BufferRange(*bCoords), BufferRange(*bSt),
+                              BufferRange(*bCent), BufferRange(*bVst)},
+                             push, groups, "voxel downsample");
+            }));
         seq.download(*bCent, std::span<float>(cent)).download(*bVst, std::span<std::uint32_t>(vst));
         WS_TRY(seq.run());
         m_lastGpuSeconds += seq.gpuSeconds();
@@ -144,8 +153,9 @@ host::Result<std::vector<glm::vec3>> VoxelModelKernels::normals(host::Context& c
     const std::size_t nb = grid.bricks.origins.size();
     const std::uint64_t limit = maxBinding();
     if (std::uint64_t(nv) * 12 > limit || std::uint64_t(nb) * 27 * 4 > limit)
-        return host::Error::runtime("normals on the GPU: " + std::to_string(nv) + " voxels exceed one storage-buffer binding (" +
-                                    std::to_string(limit) + " bytes); use --device cpu or a larger --voxel");
+        return host::Error::runtime("normals on the GPU: " + std::to_string(nv) +
+                                    " voxels exceed one storage-buffer binding (" + std::to_string(limit) +
+                                    " bytes); use --device cpu or a larger --voxel");
     std::vector<float> cent(nv * 3);
     for (std::size_t v = 0; v < nv; ++v)
         for (int a = 0; a < 3; ++a) cent[3 * v + std::size_t(a)] = pts.centroids[v][a];
@@ -162,10 +172,11 @@ host::Result<std::vector<glm::vec3>> VoxelModelKernels::normals(host::Context& c
     Buffer* b[10] = {};
     std::vector<Buffer> owned;
     owned.reserve(10);
-    const std::uint64_t sizes[10] = {nv * 12, nb * 64, nb * 64, nb * 108, nv * 4, nv * 12, nv * 4, nv * 4,
-                                     scanners.size() * 16, nv * 12};
-    const char* names[10] = {"centroids", "brick masks", "brick word bases", "brick neighbours", "voxel brick slots",
-                             "raw normals", "surface variation", "voxel stations", "scanners", "normals"};
+    const std::uint64_t sizes[10] = {
+        nv * 12, nb * 64, nb * 64, nb * 108, nv * 4, nv * 12, nv * 4, nv * 4, scanners.size() * 16, nv * 12};
+    const char* names[10] = {"centroids",         "brick masks", "brick word bases",  "brick neighbours",
+                             "voxel brick slots", "raw normals", "surface variation", "voxel stations",
+                             "scanners",          "normals"};
     for (int i = 0; i < 10; ++i) {
         auto buf = deviceBuffer(*m_ctx, sizes[i], std::string("normals ") + names[i]);
         if (!buf) return buf.error();
@@ -181,28 +192,35 @@ host::Result<std::vector<glm::vec3>> VoxelModelKernels::normals(host::Context& c
         .upload(*b[4], view(layout.voxelBrickSlot))
         .upload(*b[7], view(station))
         .upload(*b[8], std::span<const shaders::vec4>(scanners));
-    const auto sphere = host::sphereOffsets(rVox);  // the CPU reference's neighbourhood, in its order
+    const auto sphere = host::sphereOffsets(rVox); // the CPU reference's neighbourhood, in its order
     std::vector<shaders::ivec4> offsets;
     for (const auto& d : sphere) offsets.push_back({d.x, d.y, d.z, 0});
     auto bOff = deviceBuffer(*m_ctx, offsets.size() * 16, "normals sphere offsets");
     if (!bOff) return bOff.error();
     seq.upload(*bOff, std::span<const shaders::ivec4>(offsets));
-    const shaders::VoxelNormalsPush base{std::uint32_t(nv), 0, std::uint32_t(offsets.size()), int(std::floor(rVox + 1e-9)),
-                                         std::uint32_t(cfg.minNeighbours), float(cfg.minSpread), float(0.5 * h),
+    const shaders::VoxelNormalsPush base{std::uint32_t(nv),
+                                         0,
+                                         std::uint32_t(offsets.size()),
+                                         int(std::floor(rVox + 1e-9)),
+                                         std::uint32_t(cfg.minNeighbours),
+                                         float(cfg.minSpread),
+                                         float(0.5 * h),
                                          std::uint32_t(scannerOrigins.size())};
     WS_TRY(forEachDispatch(*m_ctx, nv, m_config.maxGroupsPerDispatch, [&](std::uint32_t first, std::uint32_t groups) {
         auto push = base;
         push.first_group = first;
-        seq.dispatch(m_pca, {BufferRange(*b[0]), BufferRange(*b[1]), BufferRange(*b[2]), BufferRange(*b[3]),
-                             BufferRange(*b[4]), BufferRange(*b[5]), BufferRange(*b[6]), BufferRange(*bOff)},
+        seq.dispatch(m_pca,
+                     {BufferRange(*b[0]), BufferRange(*b[1]), BufferRange(*b[2]), BufferRange(*b[3]),
+                      BufferRange(*b[4]), BufferRange(*b[5]), BufferRange(*b[6]), BufferRange(*bOff)},
                      push, groups, "voxel pca");
     }));
     WS_TRY(forEachDispatch(*m_ctx, nv, m_config.maxGroupsPerDispatch, [&](std::uint32_t first, std::uint32_t groups) {
         auto push = base;
         push.first_group = first;
-        seq.dispatch(m_orient, {BufferRange(*b[0]), BufferRange(*b[1]), BufferRange(*b[2]), BufferRange(*b[3]),
-                                BufferRange(*b[4]), BufferRange(*b[5]), BufferRange(*b[6]), BufferRange(*b[7]),
-                                BufferRange(*b[8]), BufferRange(*b[9]), BufferRange(*bOff)},
+        seq.dispatch(m_orient,
+                     {BufferRange(*b[0]), BufferRange(*b[1]), BufferRange(*b[2]), BufferRange(*b[3]),
+                      BufferRange(*b[4]), BufferRange(*b[5]), BufferRange(*b[6]), BufferRange(*b[7]),
+                      BufferRange(*b[8]), BufferRange(*b[9]), BufferRange(*bOff)},
                      push, groups, "voxel orient");
     }));
     seq.download(*b[9], std::span<float>(result));
@@ -210,7 +228,7 @@ host::Result<std::vector<glm::vec3>> VoxelModelKernels::normals(host::Context& c
     m_lastGpuSeconds = seq.gpuSeconds();
     std::vector<glm::vec3> normals(nv);
     for (std::size_t v = 0; v < nv; ++v) normals[v] = {result[3 * v], result[3 * v + 1], result[3 * v + 2]};
-    host::orientByFreeSpace(cfg, grid, pts, normals);  // voxels without a scanner: the host's free-space rule
+    host::orientByFreeSpace(cfg, grid, pts, normals); // voxels without a scanner: the host's free-space rule
     ctx.progress("normals", 1.0);
     return normals;
 }
@@ -219,7 +237,8 @@ host::Result<std::vector<std::uint8_t>> VoxelModelKernels::classify(host::Contex
                                                                     const std::vector<glm::vec3>& normals) {
     host::ScopedTimer timer(ctx, "classify");
     if (!(cfg.maxSlopeDeg > 0 && cfg.maxSlopeDeg < 90))
-        return host::Error::badInput("--max-slope " + std::to_string(cfg.maxSlopeDeg) + ": it must lie in (0, 90) degrees");
+        return host::Error::badInput("--max-slope " + std::to_string(cfg.maxSlopeDeg) +
+                                     ": it must lie in (0, 90) degrees");
     const std::size_t nv = normals.size();
     std::vector<std::uint8_t> out(nv);
     if (nv == 0) return out;

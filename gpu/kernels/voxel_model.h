@@ -27,7 +27,8 @@ struct VoxelModelConfig {
 class VoxelModelKernels final : public host::ModelAccelerator {
   public:
     /// Builds the four pipelines (lavapipe compiles them here, not at the first dispatch).
-    static host::Result<std::unique_ptr<VoxelModelKernels>> create(const Context& ctx, const VoxelModelConfig& cfg = {});
+    static host::Result<std::unique_ptr<VoxelModelKernels>> create(const Context& ctx,
+                                                                   const VoxelModelConfig& cfg = {});
 
     std::string deviceName() const override;
     host::Result<host::Downsampled> downsample(host::Context& ctx, const host::DownsampleConfig& cfg,

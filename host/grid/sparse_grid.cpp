@@ -15,9 +15,9 @@ namespace host {
 
 namespace {
 
-constexpr int COORD_BITS = 21;                      // voxel coordinates in [-2^20, 2^20)
+constexpr int COORD_BITS = 21; // voxel coordinates in [-2^20, 2^20)
 constexpr int64_t COORD_LIMIT = int64_t(1) << (COORD_BITS - 1);
-constexpr int BRICK_BITS = COORD_BITS - BRICK_LOG2;  // 18 bits per brick coordinate
+constexpr int BRICK_BITS = COORD_BITS - BRICK_LOG2; // 18 bits per brick coordinate
 
 // Brick-major key: brick x, y, z, then the slot inside the brick. Sorting by it groups voxels by brick.
 uint64_t voxelKey(glm::ivec3 v) {
@@ -59,7 +59,7 @@ Status buildBricksAndVdb(SparseGrid& g) {
             auto* leaf = new Leaf(openvdb::Coord(o.x, o.y, o.z), EMPTY_SLOT, false);
             const int32_t* s = bt.brickSlots(int32_t(b));
             for (int k = 0; k < BRICK_VOXELS; ++k)
-                if (s[k] != EMPTY_SLOT) leaf->setValueOn(openvdb::Index(k), s[k]);  // leaf offset = (x·8+y)·8+z too
+                if (s[k] != EMPTY_SLOT) leaf->setValueOn(openvdb::Index(k), s[k]); // leaf offset = (x·8+y)·8+z too
             tree.addLeaf(leaf);
         }
         const double h = g.voxelSize;
@@ -87,7 +87,8 @@ void ensureOpenVdb() {
 
 uint64_t BrickTable::packBrick(glm::ivec3 b) {
     const uint64_t mask = (uint64_t(1) << 21) - 1;
-    return (uint64_t(uint32_t(b.x)) & mask) << 42 | (uint64_t(uint32_t(b.y)) & mask) << 21 | (uint64_t(uint32_t(b.z)) & mask);
+    return (uint64_t(uint32_t(b.x)) & mask) << 42 | (uint64_t(uint32_t(b.y)) & mask) << 21 |
+           (uint64_t(uint32_t(b.z)) & mask);
 }
 
 int32_t BrickTable::findBrick(glm::ivec3 brickCoord) const {
@@ -141,7 +142,8 @@ BrickLayout makeBrickLayout(const SparseGrid& g) {
         for (int x = 0; x < 3; ++x)
             for (int y = 0; y < 3; ++y)
                 for (int z = 0; z < 3; ++z)
-                    out.neighbours[b * 27 + size_t((x * 3 + y) * 3 + z)] = bt.findBrick(bc + glm::ivec3(x - 1, y - 1, z - 1));
+                    out.neighbours[b * 27 + size_t((x * 3 + y) * 3 + z)] =
+                        bt.findBrick(bc + glm::ivec3(x - 1, y - 1, z - 1));
     });
     return out;
 }
@@ -154,24 +156,28 @@ glm::ivec3 SparseGrid::voxelOf(const glm::vec3& p) const {
 Result<double> voxelSizeFor(const GridConfig& cfg) {
     if (cfg.voxelSize != 0) {
         if (!(cfg.voxelSize >= 0.001 && cfg.voxelSize <= 10))
-            return Error::badInput("--voxel " + std::to_string(cfg.voxelSize) + ": the voxel size must lie in [0.001, 10] m");
+            return Error::badInput("--voxel " + std::to_string(cfg.voxelSize) +
+                                   ": the voxel size must lie in [0.001, 10] m");
         return cfg.voxelSize;
     }
     if (!(cfg.density > 0.01 && cfg.density <= 1e6))
-        return Error::badInput("--density " + std::to_string(cfg.density) + ": the density must lie in (0.01, 1e6] points/m²");
+        return Error::badInput("--density " + std::to_string(cfg.density) +
+                               ": the density must lie in (0.01, 1e6] points/m²");
     return 1.0 / std::sqrt(cfg.density);
 }
 
 Result<SparseGrid> buildSparseGrid(Context& ctx, const GridConfig& cfg, const PointCloud& cloud) {
     ScopedTimer timer(ctx, "grid");
-    if (cloud.empty()) return Error::badInput((cloud.source.empty() ? std::string("the cloud") : cloud.source) + ": no points to grid");
+    if (cloud.empty())
+        return Error::badInput((cloud.source.empty() ? std::string("the cloud") : cloud.source) +
+                               ": no points to grid");
     if (cloud.size() >= size_t(INT32_MAX)) return Error::badInput("more than 2^31 points; split the scan");
     auto h = voxelSizeFor(cfg);
     if (!h) return h.error();
     SparseGrid g;
     g.voxelSize = *h;
     g.cloudOrigin = cloud.origin;
-    g.gridOrigin = cloud.origin;  // the documented voxel phase
+    g.gridOrigin = cloud.origin; // the documented voxel phase
 
     // 1. A brick-major key per point.
     const size_t n = cloud.size();
@@ -190,7 +196,8 @@ Result<SparseGrid> buildSparseGrid(Context& ctx, const GridConfig& cfg, const Po
     });
     if (outOfRange)
         return Error::badInput(cloud.source + ": the cloud reaches more than 2^20 voxels (" +
-                               std::to_string(std::ldexp(g.voxelSize, 20)) + " m) from its origin; use a larger --voxel");
+                               std::to_string(std::ldexp(g.voxelSize, 20)) +
+                               " m) from its origin; use a larger --voxel");
     ctx.progress("grid", 0.2);
     if (ctx.isCancelled()) return Error::cancelled();
 

@@ -25,14 +25,14 @@ class Context;
 
 /// Voxel size: an explicit size wins, else the size that gives `density` voxels per m² of surface.
 struct GridConfig {
-    double voxelSize = 0;     ///< metres; 0 = derive from density. Limits: [0.001, 10] m.
-    double density = 1000;    ///< target points per m² of surface (> 0); voxel = 1/sqrt(density) m (1000 → 3.16 cm)
+    double voxelSize = 0;  ///< metres; 0 = derive from density. Limits: [0.001, 10] m.
+    double density = 1000; ///< target points per m² of surface (> 0); voxel = 1/sqrt(density) m (1000 → 3.16 cm)
 };
 
 /// The voxel size the config asks for, or a bad-input error naming --voxel or --density.
 Result<double> voxelSizeFor(const GridConfig& cfg);
 
-constexpr int BRICK_LOG2 = 3;                 ///< bricks are OpenVDB's 8³ leaf nodes
+constexpr int BRICK_LOG2 = 3; ///< bricks are OpenVDB's 8³ leaf nodes
 constexpr int BRICK_DIM = 1 << BRICK_LOG2;
 constexpr int BRICK_VOXELS = BRICK_DIM * BRICK_DIM * BRICK_DIM;
 constexpr int32_t EMPTY_SLOT = -1;
@@ -41,8 +41,8 @@ constexpr int32_t EMPTY_SLOT = -1;
 /// the voxel stored there or EMPTY_SLOT. Slot order is x-major like OpenVDB's leaf: slot = (x·8 + y)·8 + z.
 struct BrickTable {
     std::vector<glm::ivec3> origins;
-    std::vector<int32_t> slots;             ///< origins.size() × 512
-    std::unordered_map<uint64_t, int32_t> index;  ///< packed brick coordinate → brick
+    std::vector<int32_t> slots;                  ///< origins.size() × 512
+    std::unordered_map<uint64_t, int32_t> index; ///< packed brick coordinate → brick
 
     static int slotOf(glm::ivec3 inBrick) { return (inBrick.x * BRICK_DIM + inBrick.y) * BRICK_DIM + inBrick.z; }
     static uint64_t packBrick(glm::ivec3 brickCoord);
@@ -63,7 +63,8 @@ class BrickNeighbours {
     /// Voxel index at in-brick coordinate `local` (0..7) plus offset `d` (|d| ≤ reach per axis), or EMPTY_SLOT.
     int32_t at(glm::ivec3 local, glm::ivec3 d) const {
         const glm::ivec3 q = local + d + m_pad;
-        const int32_t* s = m_near[size_t(((q.x >> BRICK_LOG2) * m_span + (q.y >> BRICK_LOG2)) * m_span + (q.z >> BRICK_LOG2))];
+        const int32_t* s =
+            m_near[size_t(((q.x >> BRICK_LOG2) * m_span + (q.y >> BRICK_LOG2)) * m_span + (q.z >> BRICK_LOG2))];
         return s ? s[BrickTable::slotOf(q & (BRICK_DIM - 1))] : EMPTY_SLOT;
     }
     static glm::ivec3 localOfSlot(int s) { return {s >> 6, (s >> 3) & 7, s & 7}; }
@@ -80,27 +81,27 @@ class BrickNeighbours {
 /// the 27 bricks around it (−1 where absent), looked up once on the host. A neighbour lookup is then two reads of
 /// the brick's rows and a popcount: no hashing and no tree descent on the device.
 struct BrickLayout {
-    std::vector<uint32_t> masks;           ///< 16 words per brick; bit (slot & 31) of word (slot >> 5)
-    std::vector<uint32_t> wordBase;        ///< 16 per brick
-    std::vector<int32_t> neighbours;       ///< 27 per brick: brick offset (x−1, y−1, z−1) at (x·3 + y)·3 + z
-    std::vector<uint32_t> voxelBrickSlot;  ///< per voxel: brick << 9 | slot
+    std::vector<uint32_t> masks;          ///< 16 words per brick; bit (slot & 31) of word (slot >> 5)
+    std::vector<uint32_t> wordBase;       ///< 16 per brick
+    std::vector<int32_t> neighbours;      ///< 27 per brick: brick offset (x−1, y−1, z−1) at (x·3 + y)·3 + z
+    std::vector<uint32_t> voxelBrickSlot; ///< per voxel: brick << 9 | slot
 };
 struct SparseGrid;
 BrickLayout makeBrickLayout(const SparseGrid& grid);
 
-struct VdbGridHolder;  // OpenVDB kept out of this header (grid/vdb_grid.h)
+struct VdbGridHolder; // OpenVDB kept out of this header (grid/vdb_grid.h)
 
 /// Immutable once built. Voxels are stored brick by brick, slot order inside a brick, so each brick's voxels are a
 /// contiguous index range (GPU-friendly and deterministic).
 struct SparseGrid {
-    double voxelSize = 0;                  ///< h, metres
-    glm::dvec3 gridOrigin{0.0};            ///< world corner of voxel (0, 0, 0) (= cloudOrigin, see above)
-    glm::dvec3 cloudOrigin{0.0};           ///< the cloud's local origin (world); local = world − cloudOrigin
-    std::vector<glm::ivec3> voxels;        ///< occupied voxel coordinates
-    std::vector<uint32_t> voxelStart;      ///< voxels.size() + 1 offsets into pointOrder
-    std::vector<uint32_t> pointOrder;      ///< cloud point indices grouped by voxel (ascending inside a voxel)
+    double voxelSize = 0;             ///< h, metres
+    glm::dvec3 gridOrigin{0.0};       ///< world corner of voxel (0, 0, 0) (= cloudOrigin, see above)
+    glm::dvec3 cloudOrigin{0.0};      ///< the cloud's local origin (world); local = world − cloudOrigin
+    std::vector<glm::ivec3> voxels;   ///< occupied voxel coordinates
+    std::vector<uint32_t> voxelStart; ///< voxels.size() + 1 offsets into pointOrder
+    std::vector<uint32_t> pointOrder; ///< cloud point indices grouped by voxel (ascending inside a voxel)
     BrickTable bricks;
-    std::shared_ptr<const VdbGridHolder> vdb;  ///< the OpenVDB grid (value = voxel index), background EMPTY_SLOT
+    std::shared_ptr<const VdbGridHolder> vdb; ///< the OpenVDB grid (value = voxel index), background EMPTY_SLOT
 
     size_t voxelCount() const { return voxels.size(); }
     /// Local offset of the grid corner: voxel of local point p = floor((p + cornerOffset()) / h).
@@ -120,7 +121,8 @@ Result<SparseGrid> gridFromVoxels(double voxelSize, glm::dvec3 gridOrigin, glm::
 /// Writes the grid as a .vdb file (OpenVDB 10, opens in Houdini and Blender): a float grid "density" (1 in occupied
 /// voxels) for viewers and an int32 grid "voxel_index" for walkscan, both in the cloud's local frame (metres) with the
 /// world origin in the file metadata "walkscan_origin". `pointOfVoxel[i]` is the value stored for voxel i.
-Status writeGridVdb(const SparseGrid& grid, const std::vector<int32_t>& pointOfVoxel, const std::filesystem::path& path);
+Status writeGridVdb(const SparseGrid& grid, const std::vector<int32_t>& pointOfVoxel,
+                    const std::filesystem::path& path);
 
 /// Reads the "voxel_index" grid of a .vdb file: pairs of voxel coordinate and stored value, plus the voxel size and
 /// grid origin (world) recorded with it.

@@ -7,7 +7,7 @@
 namespace host {
 
 struct VdbGridHolder {
-    openvdb::Int32Grid::Ptr grid;  ///< value = voxel index, background EMPTY_SLOT, index space = walkscan voxel coords
+    openvdb::Int32Grid::Ptr grid; ///< value = voxel index, background EMPTY_SLOT, index space = walkscan voxel coords
 };
 
 /// openvdb::initialize(), once per process.

@@ -20,9 +20,12 @@ Status writeGridVdb(const SparseGrid& g, const std::vector<int32_t>& pointOfVoxe
         density->setTransform(index->transform().copy());
         density->setName("density");
         density->setGridClass(openvdb::GRID_FOG_VOLUME);
-        for (auto* grid : {static_cast<openvdb::GridBase*>(index.get()), static_cast<openvdb::GridBase*>(density.get())}) {
-            grid->insertMeta("walkscan_origin", openvdb::Vec3DMetadata(openvdb::Vec3d(g.cloudOrigin.x, g.cloudOrigin.y, g.cloudOrigin.z)));
-            grid->insertMeta("walkscan_grid_origin", openvdb::Vec3DMetadata(openvdb::Vec3d(g.gridOrigin.x, g.gridOrigin.y, g.gridOrigin.z)));
+        for (auto* grid :
+             {static_cast<openvdb::GridBase*>(index.get()), static_cast<openvdb::GridBase*>(density.get())}) {
+            grid->insertMeta("walkscan_origin",
+                             openvdb::Vec3DMetadata(openvdb::Vec3d(g.cloudOrigin.x, g.cloudOrigin.y, g.cloudOrigin.z)));
+            grid->insertMeta("walkscan_grid_origin",
+                             openvdb::Vec3DMetadata(openvdb::Vec3d(g.gridOrigin.x, g.gridOrigin.y, g.gridOrigin.z)));
             grid->insertMeta("walkscan_voxel_size", openvdb::DoubleMetadata(g.voxelSize));
             grid->setSaveFloatAsHalf(false);
         }

@@ -12,7 +12,8 @@ namespace host {
 namespace {
 constexpr size_t MIN_RECORD[11] = {20, 28, 26, 34, 57, 63, 30, 36, 38, 59, 67};
 constexpr int RGB_OFFSET[11] = {-1, -1, 20, 28, -1, 28, -1, 30, 30, -1, 30};
-const char* const LAZ_MESSAGE = "compressed LAS is not supported, decompress it first (e.g. laszip -i in.laz -o out.las)";
+const char* const LAZ_MESSAGE =
+    "compressed LAS is not supported, decompress it first (e.g. laszip -i in.laz -o out.las)";
 } // namespace
 
 Result<RawScan> readLasRaw(const std::filesystem::path& path) {
@@ -21,8 +22,10 @@ Result<RawScan> readLasRaw(const std::filesystem::path& path) {
     auto bufR = ioutil::readFile(path);
     if (!bufR) return bufR.error();
     const auto& buf = *bufR;
-    if (buf.size() < 227) return Error::badInput(file + ": too short for a LAS header (" + std::to_string(buf.size()) + " bytes)");
-    if (std::memcmp(buf.data(), "LASF", 4) != 0) return Error::badInput(file + ": not a LAS file (no 'LASF' signature)");
+    if (buf.size() < 227)
+        return Error::badInput(file + ": too short for a LAS header (" + std::to_string(buf.size()) + " bytes)");
+    if (std::memcmp(buf.data(), "LASF", 4) != 0)
+        return Error::badInput(file + ": not a LAS file (no 'LASF' signature)");
     const uint8_t major = buf[24], minor = buf[25];
     if (major != 1 || minor > 4)
         return Error::badInput(file + ": LAS version " + std::to_string(major) + "." + std::to_string(minor) +
@@ -37,17 +40,21 @@ Result<RawScan> readLasRaw(const std::filesystem::path& path) {
     uint64_t count = u32(107);
     if (formatByte & 0xC0) return Error::badInput(file + ": " + LAZ_MESSAGE);
     const unsigned format = formatByte;
-    if (format > 10) return Error::badInput(file + ": point data format " + std::to_string(format) + " is not supported (0–10 are)");
-    if (headerSize < 227 || headerSize > buf.size()) return Error::badInput(file + ": bad header size " + std::to_string(headerSize));
+    if (format > 10)
+        return Error::badInput(file + ": point data format " + std::to_string(format) + " is not supported (0–10 are)");
+    if (headerSize < 227 || headerSize > buf.size())
+        return Error::badInput(file + ": bad header size " + std::to_string(headerSize));
     if (minor >= 4 && headerSize >= 375) {
         const uint64_t count64 = ioutil::loadScalar<uint64_t>(&buf[247], false);
         if (count64 != 0) count = count64;
     }
     if (recordLength < MIN_RECORD[format])
-        return Error::badInput(file + ": point record length " + std::to_string(recordLength) + " is shorter than format " +
-                               std::to_string(format) + "'s " + std::to_string(MIN_RECORD[format]) + " bytes");
+        return Error::badInput(file + ": point record length " + std::to_string(recordLength) +
+                               " is shorter than format " + std::to_string(format) + "'s " +
+                               std::to_string(MIN_RECORD[format]) + " bytes");
     if (dataOffset < headerSize || dataOffset > buf.size())
-        return Error::badInput(file + ": offset to point data " + std::to_string(dataOffset) + " lies outside the file");
+        return Error::badInput(file + ": offset to point data " + std::to_string(dataOffset) +
+                               " lies outside the file");
     const glm::dvec3 scale(f64(131), f64(139), f64(147));
     const glm::dvec3 offset(f64(155), f64(163), f64(171));
     for (int a = 0; a < 3; ++a)
@@ -85,7 +92,8 @@ Result<RawScan> readLasRaw(const std::filesystem::path& path) {
         out.colour.resize(n);
         for (size_t i = 0; i < n; ++i)
             for (int c = 0; c < 3; ++c)
-                out.colour[i][c] = static_cast<uint8_t>(wide ? rgb16[i * 3 + size_t(c)] >> 8 : rgb16[i * 3 + size_t(c)]);
+                out.colour[i][c] =
+                    static_cast<uint8_t>(wide ? rgb16[i * 3 + size_t(c)] >> 8 : rgb16[i * 3 + size_t(c)]);
     }
     return out;
 }

@@ -35,12 +35,13 @@ Result<std::vector<uint8_t>> lzfDecompress(const uint8_t* in, size_t inSize, siz
             if (back > op) return Error::badInput("LZF back reference points before the start");
             if (op + len > outSize) return Error::badInput("LZF data expands beyond the stated size");
             const size_t ref = op - back;
-            for (size_t k = 0; k < len; ++k) out[op + k] = out[ref + k];  // may overlap: byte by byte
+            for (size_t k = 0; k < len; ++k) out[op + k] = out[ref + k]; // may overlap: byte by byte
             op += len;
         }
     }
     if (op != outSize)
-        return Error::badInput("LZF data expands to " + std::to_string(op) + " bytes, header says " + std::to_string(outSize));
+        return Error::badInput("LZF data expands to " + std::to_string(op) + " bytes, header says " +
+                               std::to_string(outSize));
     return out;
 }
 
@@ -54,21 +55,32 @@ struct Field {
     char type = 'F';
     size_t count = 1;
     Scalar scalar = Scalar::F32;
-    size_t offset = 0;  ///< byte offset in a binary record
+    size_t offset = 0; ///< byte offset in a binary record
 };
 
 bool scalarOf(char type, size_t size, Scalar& s) {
-    if (type == 'F' && size == 4) s = Scalar::F32;
-    else if (type == 'F' && size == 8) s = Scalar::F64;
-    else if (type == 'I' && size == 1) s = Scalar::I8;
-    else if (type == 'I' && size == 2) s = Scalar::I16;
-    else if (type == 'I' && size == 4) s = Scalar::I32;
-    else if (type == 'I' && size == 8) s = Scalar::I64;
-    else if (type == 'U' && size == 1) s = Scalar::U8;
-    else if (type == 'U' && size == 2) s = Scalar::U16;
-    else if (type == 'U' && size == 4) s = Scalar::U32;
-    else if (type == 'U' && size == 8) s = Scalar::U64;
-    else return false;
+    if (type == 'F' && size == 4)
+        s = Scalar::F32;
+    else if (type == 'F' && size == 8)
+        s = Scalar::F64;
+    else if (type == 'I' && size == 1)
+        s = Scalar::I8;
+    else if (type == 'I' && size == 2)
+        s = Scalar::I16;
+    else if (type == 'I' && size == 4)
+        s = Scalar::I32;
+    else if (type == 'I' && size == 8)
+        s = Scalar::I64;
+    else if (type == 'U' && size == 1)
+        s = Scalar::U8;
+    else if (type == 'U' && size == 2)
+        s = Scalar::U16;
+    else if (type == 'U' && size == 4)
+        s = Scalar::U32;
+    else if (type == 'U' && size == 8)
+        s = Scalar::U64;
+    else
+        return false;
     return true;
 }
 
@@ -124,7 +136,8 @@ Result<RawScan> readPcdRaw(const std::filesystem::path& path) {
             double v[7];
             for (int i = 0; i < 7; ++i)
                 if (!ioutil::parseNumber(f[static_cast<size_t>(i) + 1], v[i]) || !std::isfinite(v[i]))
-                    return Error::badInput(where + ": bad VIEWPOINT number '" + std::string(f[static_cast<size_t>(i) + 1]) + "'");
+                    return Error::badInput(where + ": bad VIEWPOINT number '" +
+                                           std::string(f[static_cast<size_t>(i) + 1]) + "'");
             viewpoint = glm::dvec3(v[0], v[1], v[2]);
         } else if (key == "data") {
             if (f.size() != 2) return Error::badInput(where + ": DATA needs one of ascii, binary, binary_compressed");
@@ -138,7 +151,8 @@ Result<RawScan> readPcdRaw(const std::filesystem::path& path) {
     if (data.empty()) return Error::badInput(file + ": header has no DATA line (not a PCD file, or truncated)");
     if (fields.empty()) return Error::badInput(file + ": header has no FIELDS");
     if (sizes.size() != fields.size() || types.size() != fields.size())
-        return Error::badInput(file + ": SIZE and TYPE must list one entry per field (" + std::to_string(fields.size()) + ")");
+        return Error::badInput(file + ": SIZE and TYPE must list one entry per field (" +
+                               std::to_string(fields.size()) + ")");
     if (!counts.empty() && counts.size() != fields.size())
         return Error::badInput(file + ": COUNT must list one entry per field");
     if (!havePoints) {
@@ -146,28 +160,35 @@ Result<RawScan> readPcdRaw(const std::filesystem::path& path) {
         points = width * height;
     }
     if (haveWidth && width * height != points)
-        return Error::badInput(file + ": WIDTH × HEIGHT (" + std::to_string(width * height) + ") differs from POINTS (" +
-                               std::to_string(points) + ")");
+        return Error::badInput(file + ": WIDTH × HEIGHT (" + std::to_string(width * height) +
+                               ") differs from POINTS (" + std::to_string(points) + ")");
     size_t stride = 0;
     int ix = -1, iy = -1, iz = -1, ii = -1, irgb = -1, il = -1;
     for (size_t i = 0; i < fields.size(); ++i) {
         Field& fd = fields[i];
-        if (!count(sizes[i], fd.size) || types[i].size() != 1) return Error::badInput(file + ": bad SIZE/TYPE for field " + fd.name);
+        if (!count(sizes[i], fd.size) || types[i].size() != 1)
+            return Error::badInput(file + ": bad SIZE/TYPE for field " + fd.name);
         fd.type = static_cast<char>(std::toupper(static_cast<unsigned char>(types[i][0])));
         if (!counts.empty() && (!count(counts[i], fd.count) || fd.count == 0))
             return Error::badInput(file + ": bad COUNT for field " + fd.name);
         if (!scalarOf(fd.type, fd.size, fd.scalar))
-            return Error::badInput(file + ": field " + fd.name + " has unsupported TYPE/SIZE " + std::string(1, fd.type) +
-                                   std::to_string(fd.size));
+            return Error::badInput(file + ": field " + fd.name + " has unsupported TYPE/SIZE " +
+                                   std::string(1, fd.type) + std::to_string(fd.size));
         fd.offset = stride;
         stride += fd.size * fd.count;
         const int idx = static_cast<int>(i);
-        if (fd.name == "x") ix = idx;
-        else if (fd.name == "y") iy = idx;
-        else if (fd.name == "z") iz = idx;
-        else if (fd.name == "intensity") ii = idx;
-        else if (fd.name == "rgb" || fd.name == "rgba") irgb = idx;
-        else if (fd.name == "label") il = idx;
+        if (fd.name == "x")
+            ix = idx;
+        else if (fd.name == "y")
+            iy = idx;
+        else if (fd.name == "z")
+            iz = idx;
+        else if (fd.name == "intensity")
+            ii = idx;
+        else if (fd.name == "rgb" || fd.name == "rgba")
+            irgb = idx;
+        else if (fd.name == "label")
+            il = idx;
     }
     if (ix < 0 || iy < 0 || iz < 0) return Error::badInput(file + ": FIELDS lacks x, y or z");
 
@@ -181,7 +202,7 @@ Result<RawScan> readPcdRaw(const std::filesystem::path& path) {
 
     auto storeColour = [&](size_t i, const uint8_t* p, const Field& fd) {
         uint32_t packed = 0;
-        if (fd.size == 4) std::memcpy(&packed, p, 4);  // PCL packs rgb as the bits of a float: 0x00RRGGBB
+        if (fd.size == 4) std::memcpy(&packed, p, 4); // PCL packs rgb as the bits of a float: 0x00RRGGBB
         out.colour[i] = {static_cast<uint8_t>((packed >> 16) & 0xff), static_cast<uint8_t>((packed >> 8) & 0xff),
                          static_cast<uint8_t>(packed & 0xff)};
     };
@@ -190,9 +211,12 @@ Result<RawScan> readPcdRaw(const std::filesystem::path& path) {
         out.xyz[i] = {ioutil::loadAsDouble(at(ix), fields[size_t(ix)].scalar, false),
                       ioutil::loadAsDouble(at(iy), fields[size_t(iy)].scalar, false),
                       ioutil::loadAsDouble(at(iz), fields[size_t(iz)].scalar, false)};
-        if (ii >= 0) out.intensity[i] = static_cast<float>(ioutil::loadAsDouble(at(ii), fields[size_t(ii)].scalar, false));
+        if (ii >= 0)
+            out.intensity[i] = static_cast<float>(ioutil::loadAsDouble(at(ii), fields[size_t(ii)].scalar, false));
         if (irgb >= 0) storeColour(i, at(irgb), fields[size_t(irgb)]);
-        if (il >= 0) out.label[i] = static_cast<uint16_t>(std::clamp(ioutil::loadAsDouble(at(il), fields[size_t(il)].scalar, false), 0.0, 65535.0));
+        if (il >= 0)
+            out.label[i] = static_cast<uint16_t>(
+                std::clamp(ioutil::loadAsDouble(at(il), fields[size_t(il)].scalar, false), 0.0, 65535.0));
     };
 
     if (data == "ascii") {
@@ -203,14 +227,14 @@ Result<RawScan> readPcdRaw(const std::filesystem::path& path) {
         size_t i = 0;
         while (i < points) {
             if (!ioutil::nextLine(buf, pos, line))
-                return Error::badInput(file + ": file ends after " + std::to_string(i) + " of " + std::to_string(points) +
-                                       " points (truncated, or a wrong POINTS count)");
+                return Error::badInput(file + ": file ends after " + std::to_string(i) + " of " +
+                                       std::to_string(points) + " points (truncated, or a wrong POINTS count)");
             ++lineNo;
             auto f = ioutil::splitFields(line);
             if (f.empty()) continue;
             if (f.size() != values)
-                return Error::badInput(file + ": line " + std::to_string(lineNo) + ": expected " + std::to_string(values) +
-                                       " values, got " + std::to_string(f.size()));
+                return Error::badInput(file + ": line " + std::to_string(lineNo) + ": expected " +
+                                       std::to_string(values) + " values, got " + std::to_string(f.size()));
             double v[3];
             const int xyzIdx[3] = {ix, iy, iz};
             for (int a = 0; a < 3; ++a)
@@ -220,14 +244,18 @@ Result<RawScan> readPcdRaw(const std::filesystem::path& path) {
             out.xyz[i] = {v[0], v[1], v[2]};
             double s = 0;
             if (ii >= 0 && ioutil::parseNumber(f[first[size_t(ii)]], s)) out.intensity[i] = static_cast<float>(s);
-            if (il >= 0 && ioutil::parseNumber(f[first[size_t(il)]], s)) out.label[i] = static_cast<uint16_t>(std::clamp(s, 0.0, 65535.0));
+            if (il >= 0 && ioutil::parseNumber(f[first[size_t(il)]], s))
+                out.label[i] = static_cast<uint16_t>(std::clamp(s, 0.0, 65535.0));
             if (irgb >= 0 && ioutil::parseNumber(f[first[size_t(irgb)]], s)) {
                 // ascii rgb is either the packed float's value or an integer 0xRRGGBB
                 uint32_t packed = 0;
-                if (fields[size_t(irgb)].type == 'F') { float fl = static_cast<float>(s); std::memcpy(&packed, &fl, 4); }
-                else packed = static_cast<uint32_t>(s);
-                out.colour[i] = {static_cast<uint8_t>((packed >> 16) & 0xff), static_cast<uint8_t>((packed >> 8) & 0xff),
-                                 static_cast<uint8_t>(packed & 0xff)};
+                if (fields[size_t(irgb)].type == 'F') {
+                    float fl = static_cast<float>(s);
+                    std::memcpy(&packed, &fl, 4);
+                } else
+                    packed = static_cast<uint32_t>(s);
+                out.colour[i] = {static_cast<uint8_t>((packed >> 16) & 0xff),
+                                 static_cast<uint8_t>((packed >> 8) & 0xff), static_cast<uint8_t>(packed & 0xff)};
             }
             ++i;
         }
@@ -237,8 +265,8 @@ Result<RawScan> readPcdRaw(const std::filesystem::path& path) {
     if (data == "binary") {
         const size_t avail = stride ? (buf.size() - pos) / stride : 0;
         if (avail < points)
-            return Error::badInput(file + ": file ends after " + std::to_string(avail) + " of " + std::to_string(points) +
-                                   " points (truncated, or a wrong POINTS count)");
+            return Error::badInput(file + ": file ends after " + std::to_string(avail) + " of " +
+                                   std::to_string(points) + " points (truncated, or a wrong POINTS count)");
         for (size_t i = 0; i < points; ++i) {
             const uint8_t* rec = &buf[pos + i * stride];
             storeBinary(i, [&](int f) { return rec + fields[size_t(f)].offset; });
@@ -256,7 +284,8 @@ Result<RawScan> readPcdRaw(const std::filesystem::path& path) {
                                " of " + std::to_string(compressed) + " bytes)");
     if (static_cast<uint64_t>(uncompressed) != static_cast<uint64_t>(stride) * points)
         return Error::badInput(file + ": binary_compressed size " + std::to_string(uncompressed) + " does not match " +
-                               std::to_string(points) + " points of " + std::to_string(stride) + " bytes (wrong POINTS count?)");
+                               std::to_string(points) + " points of " + std::to_string(stride) +
+                               " bytes (wrong POINTS count?)");
     auto raw = lzfDecompress(&buf[pos], compressed, uncompressed);
     if (!raw) return raw.error().withContext(file);
     std::vector<size_t> columnStart(fields.size());
@@ -266,7 +295,9 @@ Result<RawScan> readPcdRaw(const std::filesystem::path& path) {
     }
     const uint8_t* base = raw->data();
     for (size_t i = 0; i < points; ++i)
-        storeBinary(i, [&](int f) { return base + columnStart[size_t(f)] + i * fields[size_t(f)].size * fields[size_t(f)].count; });
+        storeBinary(i, [&](int f) {
+            return base + columnStart[size_t(f)] + i * fields[size_t(f)].size * fields[size_t(f)].count;
+        });
     return out;
 }
 

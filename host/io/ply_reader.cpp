@@ -14,13 +14,16 @@ using ioutil::Scalar;
 
 bool scalarFromName(std::string_view n, Scalar& s) {
     static const std::pair<const char*, Scalar> NAMES[] = {
-        {"char", Scalar::I8},    {"int8", Scalar::I8},     {"uchar", Scalar::U8},   {"uint8", Scalar::U8},
-        {"short", Scalar::I16},  {"int16", Scalar::I16},   {"ushort", Scalar::U16}, {"uint16", Scalar::U16},
-        {"int", Scalar::I32},    {"int32", Scalar::I32},   {"uint", Scalar::U32},   {"uint32", Scalar::U32},
-        {"float", Scalar::F32},  {"float32", Scalar::F32}, {"double", Scalar::F64}, {"float64", Scalar::F64},
-        {"int64", Scalar::I64},  {"uint64", Scalar::U64}};
+        {"char", Scalar::I8},   {"int8", Scalar::I8},     {"uchar", Scalar::U8},   {"uint8", Scalar::U8},
+        {"short", Scalar::I16}, {"int16", Scalar::I16},   {"ushort", Scalar::U16}, {"uint16", Scalar::U16},
+        {"int", Scalar::I32},   {"int32", Scalar::I32},   {"uint", Scalar::U32},   {"uint32", Scalar::U32},
+        {"float", Scalar::F32}, {"float32", Scalar::F32}, {"double", Scalar::F64}, {"float64", Scalar::F64},
+        {"int64", Scalar::I64}, {"uint64", Scalar::U64}};
     for (auto& [name, sc] : NAMES)
-        if (n == name) { s = sc; return true; }
+        if (n == name) {
+            s = sc;
+            return true;
+        }
     return false;
 }
 
@@ -35,7 +38,8 @@ Role roleOf(const std::string& name) {
     if (name == "green" || name == "g" || name == "diffuse_green") return Role::G;
     if (name == "blue" || name == "b" || name == "diffuse_blue") return Role::B;
     if (name == "label" || name == "scalar_label" || name == "class") return Role::Label;
-    if (name == "label_id" || name == "instance" || name == "instance_id") return Role::LabelId;
+    if (name == "label_id" || name == "instance" || name == "instance_id" || name == "scalar_instance")
+        return Role::LabelId;
     return Role::None;
 }
 
@@ -54,8 +58,10 @@ struct Element {
 };
 
 uint8_t toColour(double v, Scalar type) {
-    if (type == Scalar::F32 || type == Scalar::F64) v *= 255.0;  // float colours are in [0, 1]
-    else if (type == Scalar::U16) v /= 257.0;
+    if (type == Scalar::F32 || type == Scalar::F64)
+        v *= 255.0; // float colours are in [0, 1]
+    else if (type == Scalar::U16)
+        v /= 257.0;
     if (!(v >= 0)) v = 0;
     if (v > 255) v = 255;
     return static_cast<uint8_t>(std::lround(v));
@@ -73,7 +79,8 @@ Result<RawScan> readPlyRaw(const std::filesystem::path& path) {
     size_t pos = 0;
     std::string_view line;
     size_t lineNo = 0;
-    if (!ioutil::nextLine(buf, pos, line) || line != "ply") return Error::badInput(file + ": not a PLY file (no 'ply' magic)");
+    if (!ioutil::nextLine(buf, pos, line) || line != "ply")
+        return Error::badInput(file + ": not a PLY file (no 'ply' magic)");
     ++lineNo;
     enum class Format { Ascii, BinLE, BinBE } format = Format::Ascii;
     bool haveFormat = false, haveEnd = false;
@@ -84,13 +91,20 @@ Result<RawScan> readPlyRaw(const std::filesystem::path& path) {
         if (f.empty()) continue;
         const std::string where = file + ": header line " + std::to_string(lineNo);
         if (f[0] == "comment" || f[0] == "obj_info") continue;
-        if (f[0] == "end_header") { haveEnd = true; break; }
+        if (f[0] == "end_header") {
+            haveEnd = true;
+            break;
+        }
         if (f[0] == "format") {
             if (f.size() < 2) return Error::badInput(where + ": format line without a format");
-            if (f[1] == "ascii") format = Format::Ascii;
-            else if (f[1] == "binary_little_endian") format = Format::BinLE;
-            else if (f[1] == "binary_big_endian") format = Format::BinBE;
-            else return Error::badInput(where + ": unknown format '" + std::string(f[1]) + "'");
+            if (f[1] == "ascii")
+                format = Format::Ascii;
+            else if (f[1] == "binary_little_endian")
+                format = Format::BinLE;
+            else if (f[1] == "binary_big_endian")
+                format = Format::BinBE;
+            else
+                return Error::badInput(where + ": unknown format '" + std::string(f[1]) + "'");
             haveFormat = true;
         } else if (f[0] == "element") {
             if (f.size() != 3) return Error::badInput(where + ": element line needs a name and a count");
@@ -122,7 +136,10 @@ Result<RawScan> readPlyRaw(const std::filesystem::path& path) {
 
     size_t vertexIdx = elements.size();
     for (size_t i = 0; i < elements.size(); ++i)
-        if (elements[i].name == "vertex") { vertexIdx = i; break; }
+        if (elements[i].name == "vertex") {
+            vertexIdx = i;
+            break;
+        }
     if (vertexIdx == elements.size()) return Error::badInput(file + ": no 'vertex' element");
     const Element& vertex = elements[vertexIdx];
     bool hasRole[10] = {};
@@ -149,16 +166,35 @@ Result<RawScan> readPlyRaw(const std::filesystem::path& path) {
 
     auto store = [&](size_t i, const Property& p, double v) {
         switch (p.role) {
-        case Role::X: out.xyz[i].x = v; break;
-        case Role::Y: out.xyz[i].y = v; break;
-        case Role::Z: out.xyz[i].z = v; break;
-        case Role::Intensity: if (keepI) out.intensity[i] = static_cast<float>(v); break;
-        case Role::R: if (keepC) out.colour[i].r = toColour(v, p.type); break;
-        case Role::G: if (keepC) out.colour[i].g = toColour(v, p.type); break;
-        case Role::B: if (keepC) out.colour[i].b = toColour(v, p.type); break;
-        case Role::Label: if (keepL) out.label[i] = static_cast<uint16_t>(std::clamp(v, 0.0, 65535.0)); break;
-        case Role::LabelId: if (keepLI) out.labelId[i] = static_cast<int32_t>(std::clamp(v, -2147483648.0, 2147483647.0)); break;
-        case Role::None: break;
+        case Role::X:
+            out.xyz[i].x = v;
+            break;
+        case Role::Y:
+            out.xyz[i].y = v;
+            break;
+        case Role::Z:
+            out.xyz[i].z = v;
+            break;
+        case Role::Intensity:
+            if (keepI) out.intensity[i] = static_cast<float>(v);
+            break;
+        case Role::R:
+            if (keepC) out.colour[i].r = toColour(v, p.type);
+            break;
+        case Role::G:
+            if (keepC) out.colour[i].g = toColour(v, p.type);
+            break;
+        case Role::B:
+            if (keepC) out.colour[i].b = toColour(v, p.type);
+            break;
+        case Role::Label:
+            if (keepL) out.label[i] = static_cast<uint16_t>(std::clamp(v, 0.0, 65535.0));
+            break;
+        case Role::LabelId:
+            if (keepLI) out.labelId[i] = static_cast<int32_t>(std::clamp(v, -2147483648.0, 2147483647.0));
+            break;
+        case Role::None:
+            break;
         }
     };
 
@@ -167,14 +203,15 @@ Result<RawScan> readPlyRaw(const std::filesystem::path& path) {
         size_t skip = 0;
         for (size_t e = 0; e < vertexIdx; ++e) skip += elements[e].count;
         for (size_t s = 0; s < skip; ++s) {
-            if (!ioutil::nextLine(buf, pos, line)) return Error::badInput(file + ": file ends inside element '" + elements[0].name + "'");
+            if (!ioutil::nextLine(buf, pos, line))
+                return Error::badInput(file + ": file ends inside element '" + elements[0].name + "'");
             ++lineNo;
         }
         for (size_t i = 0; i < n; ++i) {
             do {
                 if (!ioutil::nextLine(buf, pos, line))
-                    return Error::badInput(file + ": file ends after " + std::to_string(i) + " of " + std::to_string(n) +
-                                           " vertices (truncated, or a wrong header count)");
+                    return Error::badInput(file + ": file ends after " + std::to_string(i) + " of " +
+                                           std::to_string(n) + " vertices (truncated, or a wrong header count)");
                 ++lineNo;
             } while (line.find_first_not_of(" \t") == std::string_view::npos);
             auto f = ioutil::splitFields(line);
@@ -199,7 +236,8 @@ Result<RawScan> readPlyRaw(const std::filesystem::path& path) {
             continue;
         bad:
             return Error::badInput(file + ": line " + std::to_string(lineNo) + ": expected " +
-                                   std::to_string(vertex.props.size()) + " vertex values, got '" + std::string(line) + "'");
+                                   std::to_string(vertex.props.size()) + " vertex values, got '" + std::string(line) +
+                                   "'");
         }
         return out;
     }

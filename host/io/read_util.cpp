@@ -10,8 +10,7 @@ namespace host::ioutil {
 
 Result<std::vector<uint8_t>> readFile(const std::filesystem::path& path) {
     std::error_code ec;
-    if (!std::filesystem::is_regular_file(path, ec))
-        return Error::badInput(path.string() + ": no such file");
+    if (!std::filesystem::is_regular_file(path, ec)) return Error::badInput(path.string() + ": no such file");
     std::ifstream in(path, std::ios::binary);
     if (!in) return Error::badInput(path.string() + ": cannot open");
     in.seekg(0, std::ios::end);
@@ -31,7 +30,8 @@ std::vector<std::string_view> splitFields(std::string_view line) {
     while (i < n) {
         while (i < n && (line[i] == ' ' || line[i] == '\t' || line[i] == ',' || line[i] == '\r' || line[i] == ';')) ++i;
         size_t start = i;
-        while (i < n && !(line[i] == ' ' || line[i] == '\t' || line[i] == ',' || line[i] == '\r' || line[i] == ';')) ++i;
+        while (i < n && !(line[i] == ' ' || line[i] == '\t' || line[i] == ',' || line[i] == '\r' || line[i] == ';'))
+            ++i;
         if (i > start) out.push_back(line.substr(start, i - start));
     }
     return out;
@@ -61,26 +61,46 @@ bool nextLine(const std::vector<uint8_t>& buf, size_t& pos, std::string_view& li
 
 size_t scalarSize(Scalar s) {
     switch (s) {
-    case Scalar::I8: case Scalar::U8: return 1;
-    case Scalar::I16: case Scalar::U16: return 2;
-    case Scalar::I32: case Scalar::U32: case Scalar::F32: return 4;
-    case Scalar::I64: case Scalar::U64: case Scalar::F64: return 8;
+    case Scalar::I8:
+    case Scalar::U8:
+        return 1;
+    case Scalar::I16:
+    case Scalar::U16:
+        return 2;
+    case Scalar::I32:
+    case Scalar::U32:
+    case Scalar::F32:
+        return 4;
+    case Scalar::I64:
+    case Scalar::U64:
+    case Scalar::F64:
+        return 8;
     }
     return 0;
 }
 
 double loadAsDouble(const uint8_t* p, Scalar s, bool be) {
     switch (s) {
-    case Scalar::I8: return static_cast<double>(static_cast<int8_t>(*p));
-    case Scalar::U8: return static_cast<double>(*p);
-    case Scalar::I16: return static_cast<double>(loadScalar<int16_t>(p, be));
-    case Scalar::U16: return static_cast<double>(loadScalar<uint16_t>(p, be));
-    case Scalar::I32: return static_cast<double>(loadScalar<int32_t>(p, be));
-    case Scalar::U32: return static_cast<double>(loadScalar<uint32_t>(p, be));
-    case Scalar::I64: return static_cast<double>(loadScalar<int64_t>(p, be));
-    case Scalar::U64: return static_cast<double>(loadScalar<uint64_t>(p, be));
-    case Scalar::F32: return static_cast<double>(loadScalar<float>(p, be));
-    case Scalar::F64: return loadScalar<double>(p, be);
+    case Scalar::I8:
+        return static_cast<double>(static_cast<int8_t>(*p));
+    case Scalar::U8:
+        return static_cast<double>(*p);
+    case Scalar::I16:
+        return static_cast<double>(loadScalar<int16_t>(p, be));
+    case Scalar::U16:
+        return static_cast<double>(loadScalar<uint16_t>(p, be));
+    case Scalar::I32:
+        return static_cast<double>(loadScalar<int32_t>(p, be));
+    case Scalar::U32:
+        return static_cast<double>(loadScalar<uint32_t>(p, be));
+    case Scalar::I64:
+        return static_cast<double>(loadScalar<int64_t>(p, be));
+    case Scalar::U64:
+        return static_cast<double>(loadScalar<uint64_t>(p, be));
+    case Scalar::F32:
+        return static_cast<double>(loadScalar<float>(p, be));
+    case Scalar::F64:
+        return loadScalar<double>(p, be);
     }
     return 0;
 }

@@ -27,7 +27,8 @@ Result<RawScan> readScanRaw(const std::filesystem::path& path) {
     if (ext == ".pcd") return readPcdRaw(path);
     if (ext == ".xyz" || ext == ".pts" || ext == ".txt") return readXyzRaw(path);
     if (ext == ".las" || ext == ".laz") return readLasRaw(path);
-    return Error::badInput(path.string() + ": unknown scan format '" + (ext.empty() ? std::string("(no extension)") : ext) +
+    return Error::badInput(path.string() + ": unknown scan format '" +
+                           (ext.empty() ? std::string("(no extension)") : ext) +
                            "'; walkscan reads .ply .pcd .xyz .pts .txt .las");
 }
 
@@ -43,17 +44,19 @@ Result<glm::dmat4> readTransformFile(const std::filesystem::path& path) {
         for (auto f : ioutil::splitFields(line)) {
             double x = 0;
             if (!ioutil::parseNumber(f, x) || !std::isfinite(x))
-                return Error::badInput(path.string() + ": line " + std::to_string(lineNo) + ": bad number '" + std::string(f) + "'");
+                return Error::badInput(path.string() + ": line " + std::to_string(lineNo) + ": bad number '" +
+                                       std::string(f) + "'");
             v.push_back(x);
         }
     }
     if (v.size() != 16)
-        return Error::badInput(path.string() + ": a transform has 16 numbers (4×4, row-major), found " + std::to_string(v.size()));
+        return Error::badInput(path.string() + ": a transform has 16 numbers (4×4, row-major), found " +
+                               std::to_string(v.size()));
     if (v[12] != 0 || v[13] != 0 || v[14] != 0 || v[15] != 1)
         return Error::badInput(path.string() + ": the last row of the transform must be 0 0 0 1");
     glm::dmat4 m(1.0);
     for (int r = 0; r < 4; ++r)
-        for (int c = 0; c < 4; ++c) m[c][r] = v[size_t(r * 4 + c)];  // glm is column-major
+        for (int c = 0; c < 4; ++c) m[c][r] = v[size_t(r * 4 + c)]; // glm is column-major
     return m;
 }
 
@@ -83,7 +86,8 @@ Result<PointCloud> shiftToLocal(const ReadScansConfig& cfg, std::vector<RawScan>
     if (std::isfinite(lo.x)) out.origin = glm::round((lo + hi) * 0.5 / cfg.originRounding) * cfg.originRounding;
     const glm::dvec3 extent = std::isfinite(lo.x) ? hi - lo : glm::dvec3(0);
     if (extent.x > 1e5 || extent.y > 1e5 || extent.z > 1e5)
-        return Error::badInput(source + ": the cloud spans more than 100 km (" + std::to_string(glm::max(extent.x, glm::max(extent.y, extent.z))) +
+        return Error::badInput(source + ": the cloud spans more than 100 km (" +
+                               std::to_string(glm::max(extent.x, glm::max(extent.y, extent.z))) +
                                " m); wrong units or a stray point?");
     std::vector<uint16_t> stationOf(scans.size(), UINT16_MAX);
     for (size_t s = 0; s < scans.size(); ++s)
@@ -104,8 +108,14 @@ Result<PointCloud> shiftToLocal(const ReadScansConfig& cfg, std::vector<RawScan>
         const RawScan& sc = scans[s];
         for (size_t i = 0; i < sc.xyz.size(); ++i) {
             const glm::dvec3& p = sc.xyz[i];
-            if (std::isnan(p.x) || std::isnan(p.y) || std::isnan(p.z)) { ++nan; continue; }
-            if (std::isinf(p.x) || std::isinf(p.y) || std::isinf(p.z)) { ++inf; continue; }
+            if (std::isnan(p.x) || std::isnan(p.y) || std::isnan(p.z)) {
+                ++nan;
+                continue;
+            }
+            if (std::isinf(p.x) || std::isinf(p.y) || std::isinf(p.z)) {
+                ++inf;
+                continue;
+            }
             out.positions.emplace_back(glm::vec3(p - out.origin));
             if (allI) out.intensity.push_back(sc.intensity[i]);
             if (allC) out.colour.push_back(sc.colour[i]);
@@ -113,7 +123,7 @@ Result<PointCloud> shiftToLocal(const ReadScansConfig& cfg, std::vector<RawScan>
             if (allLI) out.labelId.push_back(sc.labelId[i]);
             if (anyStation) out.station.push_back(stationOf[s]);
         }
-        scans[s] = RawScan{};  // release the doubles as we go
+        scans[s] = RawScan{}; // release the doubles as we go
     }
     if (nan) rep.dropped["nan"] = nan;
     if (inf) rep.dropped["inf"] = inf;

@@ -25,29 +25,29 @@ class Context;
 
 /// What a read kept and what it dropped, summed over every file read.
 struct ReadReport {
-    size_t pointsRead = 0;                   ///< records in the files
-    size_t pointsKept = 0;                   ///< points in the returned cloud
-    std::map<std::string, size_t> dropped;   ///< reason ("nan", "inf") → count
+    size_t pointsRead = 0;                 ///< records in the files
+    size_t pointsKept = 0;                 ///< points in the returned cloud
+    std::map<std::string, size_t> dropped; ///< reason ("nan", "inf") → count
     size_t droppedTotal() const;
     void add(const ReadReport& other);
 };
 
 /// One scan file, read in double precision, before the shift to a local origin. Formats fill what they have.
 struct RawScan {
-    std::vector<glm::dvec3> xyz;             ///< metres, file frame
-    std::vector<float> intensity;            ///< empty or one per point
-    std::vector<glm::u8vec3> colour;         ///< empty or one per point
-    std::vector<uint16_t> label;             ///< empty or one per point
-    std::vector<int32_t> labelId;            ///< empty or one per point
-    std::optional<glm::dvec3> viewpoint;     ///< scanner position in the file frame (PCD VIEWPOINT)
-    std::string source;                      ///< file name
+    std::vector<glm::dvec3> xyz;         ///< metres, file frame
+    std::vector<float> intensity;        ///< empty or one per point
+    std::vector<glm::u8vec3> colour;     ///< empty or one per point
+    std::vector<uint16_t> label;         ///< empty or one per point
+    std::vector<int32_t> labelId;        ///< empty or one per point
+    std::optional<glm::dvec3> viewpoint; ///< scanner position in the file frame (PCD VIEWPOINT)
+    std::string source;                  ///< file name
 };
 
 /// Format readers. Each returns every record of the file (non-finite ones included; the shift drops them).
 Result<RawScan> readPlyRaw(const std::filesystem::path& path);
 Result<RawScan> readPcdRaw(const std::filesystem::path& path);
-Result<RawScan> readXyzRaw(const std::filesystem::path& path);  ///< .xyz, .pts, .txt
-Result<RawScan> readLasRaw(const std::filesystem::path& path);  ///< .las 1.2–1.4, point formats 0–10
+Result<RawScan> readXyzRaw(const std::filesystem::path& path); ///< .xyz, .pts, .txt
+Result<RawScan> readLasRaw(const std::filesystem::path& path); ///< .las 1.2–1.4, point formats 0–10
 
 /// Chooses the reader by the (case-insensitive) extension: .ply .pcd .xyz .pts .txt .las (.laz: a clear error).
 Result<RawScan> readScanRaw(const std::filesystem::path& path);

@@ -32,7 +32,8 @@ Result<RawScan> readXyzRaw(const std::filesystem::path& path) {
         if (isPts && !declared && !sawData) {
             double c = 0;
             if (f.size() != 1 || !ioutil::parseNumber(f[0], c) || c < 0 || c != std::floor(c))
-                return Error::badInput(where + ": a .pts file starts with its point count, got '" + std::string(line) + "'");
+                return Error::badInput(where + ": a .pts file starts with its point count, got '" + std::string(line) +
+                                       "'");
             declared = static_cast<size_t>(c);
             out.xyz.reserve(*declared);
             continue;
@@ -41,14 +42,15 @@ Result<RawScan> readXyzRaw(const std::filesystem::path& path) {
         bool numeric = f.size() <= 7;
         for (size_t k = 0; numeric && k < f.size(); ++k) numeric = ioutil::parseNumber(f[k], v[k]);
         if (!numeric) {
-            if (!sawData && lineNo == 1) continue;  // a column header such as "X Y Z"
+            if (!sawData && lineNo == 1) continue; // a column header such as "X Y Z"
             return Error::badInput(where + ": not a row of numbers: '" + std::string(line.substr(0, 80)) + "'");
         }
         if (!sawData) {
             columns = f.size();
             if (columns != 3 && columns != 4 && columns != 6 && columns != 7)
-                return Error::badInput(where + ": " + std::to_string(columns) +
-                                       " columns; expected 3 (x y z), 4 (+ intensity), 6 (+ r g b) or 7 (+ intensity r g b)");
+                return Error::badInput(
+                    where + ": " + std::to_string(columns) +
+                    " columns; expected 3 (x y z), 4 (+ intensity), 6 (+ r g b) or 7 (+ intensity r g b)");
             if (columns == 4 || columns == 7) out.intensity.reserve(out.xyz.capacity());
             if (columns >= 6) out.colour.reserve(out.xyz.capacity());
             sawData = true;
@@ -60,7 +62,9 @@ Result<RawScan> readXyzRaw(const std::filesystem::path& path) {
         if (columns == 4 || columns == 7) out.intensity.push_back(static_cast<float>(v[3]));
         if (columns >= 6) {
             const size_t c0 = columns == 7 ? 4 : 3;
-            auto ch = [&](double x) { return static_cast<uint8_t>(std::lround(std::clamp(std::isfinite(x) ? x : 0.0, 0.0, 255.0))); };
+            auto ch = [&](double x) {
+                return static_cast<uint8_t>(std::lround(std::clamp(std::isfinite(x) ? x : 0.0, 0.0, 255.0)));
+            };
             out.colour.emplace_back(ch(v[c0]), ch(v[c0 + 1]), ch(v[c0 + 2]));
         }
     }

@@ -14,9 +14,12 @@ Result<Device> parseDevice(const std::string& text) {
 
 const char* deviceName(Device d) {
     switch (d) {
-    case Device::Auto: return "auto";
-    case Device::Cpu: return "cpu";
-    case Device::Gpu: return "gpu";
+    case Device::Auto:
+        return "auto";
+    case Device::Cpu:
+        return "cpu";
+    case Device::Gpu:
+        return "gpu";
     }
     return "?";
 }
@@ -35,13 +38,15 @@ Result<ModelBuild> buildEnvironmentModel(Context& ctx, const ModelConfig& cfg, c
         return Error::badInput("--normal-radius " + std::to_string(rVox * *h) + " m is " + std::to_string(rVox) +
                                " voxels of " + std::to_string(*h) + " m; it must lie in [1, 8] voxels");
     if (!(cfg.classify.maxSlopeDeg > 0 && cfg.classify.maxSlopeDeg < 90))
-        return Error::badInput("--max-slope " + std::to_string(cfg.classify.maxSlopeDeg) + ": it must lie in (0, 90) degrees");
+        return Error::badInput("--max-slope " + std::to_string(cfg.classify.maxSlopeDeg) +
+                               ": it must lie in (0, 90) degrees");
 
     // 1. Grid.
     auto grid = buildSparseGrid(ctx, cfg.grid, cloud);
     if (!grid) return grid.error();
     // 2. Down-sampling.
-    auto down = gpu ? gpu->downsample(ctx, cfg.downsample, *grid, cloud) : downsampleVoxels(ctx, cfg.downsample, *grid, cloud);
+    auto down =
+        gpu ? gpu->downsample(ctx, cfg.downsample, *grid, cloud) : downsampleVoxels(ctx, cfg.downsample, *grid, cloud);
     if (!down) return down.error();
     // 3. Normals.
     auto normals = gpu ? gpu->normals(ctx, cfg.normals, *grid, *down, cloud.scannerOrigins)

@@ -9,7 +9,8 @@
 
 namespace host {
 
-Result<Downsampled> downsampleVoxels(Context& ctx, const DownsampleConfig&, const SparseGrid& grid, const PointCloud& cloud) {
+Result<Downsampled> downsampleVoxels(Context& ctx, const DownsampleConfig&, const SparseGrid& grid,
+                                     const PointCloud& cloud) {
     ScopedTimer timer(ctx, "downsample");
     const size_t nv = grid.voxelCount();
     Downsampled out;

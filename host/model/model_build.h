@@ -21,12 +21,12 @@ namespace host {
 class Context;
 
 // ── down-sampling ────────────────────────────────────────────────────────────────────────────────────────────────
-struct DownsampleConfig {};  ///< nothing to set: one centroid per occupied voxel of the grid
+struct DownsampleConfig {}; ///< nothing to set: one centroid per occupied voxel of the grid
 
 struct Downsampled {
-    std::vector<glm::vec3> centroids;   ///< one per grid voxel, same order; local metres (mean of its points)
-    std::vector<uint16_t> station;      ///< per voxel: the lowest station index of its points, or NO_STATION
-    std::vector<uint32_t> pointCount;   ///< per voxel: points averaged
+    std::vector<glm::vec3> centroids; ///< one per grid voxel, same order; local metres (mean of its points)
+    std::vector<uint16_t> station;    ///< per voxel: the lowest station index of its points, or NO_STATION
+    std::vector<uint32_t> pointCount; ///< per voxel: points averaged
 };
 constexpr uint16_t NO_STATION = UINT16_MAX;
 
@@ -54,9 +54,11 @@ struct NormalsConfig {
 /// by PointCloud::station); otherwise by the free-space rule: march along ±n from the voxel (from 2 voxels out, up to
 /// freeSpaceReach) to the first occupied voxel; a side that meets nothing counts as free distance 0 (outside the
 /// building), and n points to the side with the larger free distance; ties point n up (n.z ≥ 0). So a ground floor
-/// (nothing below, a ceiling above) points up, a top ceiling down, and a slab's floor side up and its ceiling side down.
+/// (nothing below, a ceiling above) points up, a top ceiling down, and a slab's floor side up and its ceiling side
+/// down.
 Result<std::vector<glm::vec3>> estimateNormals(Context& ctx, const NormalsConfig& cfg, const SparseGrid& grid,
-                                               const Downsampled& points, const std::vector<glm::dvec3>& scannerOrigins);
+                                               const Downsampled& points,
+                                               const std::vector<glm::dvec3>& scannerOrigins);
 
 /// The free-space rule alone, for the voxels without a station (pts.station == NO_STATION) and with a normal: flips
 /// normals[v] in place. estimateNormals calls it; an accelerator that orients only toward scanners calls it after.
@@ -71,11 +73,12 @@ std::vector<glm::ivec3> sphereOffsets(double radiusVoxels);
 
 // ── classification ───────────────────────────────────────────────────────────────────────────────────────────────
 struct ClassifyConfig {
-    double maxSlopeDeg = 20;  ///< ε: a point is a walk-surface point when its normal is within ε of +Z. (0, 90).
+    double maxSlopeDeg = 20; ///< ε: a point is a walk-surface point when its normal is within ε of +Z. (0, 90).
 };
 
 /// Stage "classify": 1 where the normal is defined and angle(n, +Z) < ε.
-Result<std::vector<uint8_t>> classifyWalk(Context& ctx, const ClassifyConfig& cfg, const std::vector<glm::vec3>& normals);
+Result<std::vector<uint8_t>> classifyWalk(Context& ctx, const ClassifyConfig& cfg,
+                                          const std::vector<glm::vec3>& normals);
 
 // ── walk surfaces ────────────────────────────────────────────────────────────────────────────────────────────────
 struct SurfacesConfig {
@@ -90,8 +93,8 @@ struct SurfacesConfig {
 };
 
 struct SurfaceResult {
-    std::vector<int32_t> surfaceId;  ///< per point: index into surfaces, or -1
-    std::vector<WalkSurface> surfaces;  ///< sorted by area, largest first; id = index
+    std::vector<int32_t> surfaceId;    ///< per point: index into surfaces, or -1
+    std::vector<WalkSurface> surfaces; ///< sorted by area, largest first; id = index
     size_t droppedFragments = 0;
     size_t droppedPoints = 0;
 };
@@ -103,7 +106,7 @@ Result<SurfaceResult> growWalkSurfaces(Context& ctx, const SurfacesConfig& cfg, 
 
 // ── the whole pipeline ───────────────────────────────────────────────────────────────────────────────────────────
 enum class Device { Auto, Cpu, Gpu };
-Result<Device> parseDevice(const std::string& text);  ///< "auto" | "cpu" | "gpu"
+Result<Device> parseDevice(const std::string& text); ///< "auto" | "cpu" | "gpu"
 const char* deviceName(Device d);
 
 /// Another device for the per-voxel stages, with the CPU reference's signatures and results (within the tolerances

@@ -16,13 +16,15 @@ namespace {
 
 constexpr int FORMAT_VERSION = 1;
 constexpr const char* FORMAT_NAME = "walkscan-model";
-constexpr size_t RECORD = 6 * 4 + 1 + 4;  // x y z nx ny nz (float), label (uchar), surface_id (int)
+constexpr size_t RECORD = 6 * 4 + 1 + 4; // x y z nx ny nz (float), label (uchar), surface_id (int)
 
 std::string plyHeader(size_t n) {
     return "ply\nformat binary_little_endian 1.0\n"
            "comment walkscan environment model: voxel centroids in the model's local frame (metres, +Z up);\n"
            "comment world = origin in model.json + local. label: 1 walk surface, 0 other. surface_id: -1 none\n"
-           "element vertex " + std::to_string(n) + "\n"
+           "element vertex " +
+           std::to_string(n) +
+           "\n"
            "property float x\nproperty float y\nproperty float z\n"
            "property float nx\nproperty float ny\nproperty float nz\n"
            "property uchar label\nproperty int surface_id\nend_header\n";
@@ -36,7 +38,9 @@ template <class T> void putLE(std::vector<uint8_t>& b, size_t at, T v) {
     std::memcpy(&b[at], tmp, sizeof(T));
 }
 
-nlohmann::json vec3Json(const glm::dvec3& v) { return nlohmann::json::array({v.x, v.y, v.z}); }
+nlohmann::json vec3Json(const glm::dvec3& v) {
+    return nlohmann::json::array({v.x, v.y, v.z});
+}
 
 Result<glm::dvec3> vec3From(const nlohmann::json& j, const std::string& what) {
     if (!j.is_array() || j.size() != 3 || !j[0].is_number() || !j[1].is_number() || !j[2].is_number())
@@ -101,7 +105,8 @@ Status saveModel(const EnvironmentModel& m, const std::filesystem::path& dir, co
     j["voxel_size"] = m.voxelSize;
     j["grid_origin"] = vec3Json(m.gridOrigin);
     j["device"] = m.device;
-    j["parameters"] = {{"max_slope_deg", m.maxSlopeDeg}, {"normal_radius_m", m.normalRadius}, {"voxel_size_m", m.voxelSize}};
+    j["parameters"] = {
+        {"max_slope_deg", m.maxSlopeDeg}, {"normal_radius_m", m.normalRadius}, {"voxel_size_m", m.voxelSize}};
     j["scanner_origins"] = nlohmann::json::array();
     for (const auto& s : m.scannerOrigins) j["scanner_origins"].push_back(vec3Json(s));
     size_t walk = 0;
@@ -128,7 +133,8 @@ Result<nlohmann::json> loadModelJson(const std::filesystem::path& dir) {
     if (j.is_discarded()) return Error::badInput(path.string() + ": not valid JSON");
     if (!j.is_object() || j.value("format", "") != FORMAT_NAME)
         return Error::badInput(path.string() + ": not a walkscan model (\"format\" is not \"" + FORMAT_NAME + "\")");
-    if (!j.contains("format_version") || !j["format_version"].is_number_integer() || j["format_version"].get<int>() != FORMAT_VERSION)
+    if (!j.contains("format_version") || !j["format_version"].is_number_integer() ||
+        j["format_version"].get<int>() != FORMAT_VERSION)
         return Error::badInput(path.string() + ": model from a different version (format_version " +
                                (j.contains("format_version") ? j["format_version"].dump() : std::string("missing")) +
                                "; this walkscan reads " + std::to_string(FORMAT_VERSION) + ")");
@@ -180,13 +186,15 @@ Result<EnvironmentModel> loadModel(const std::filesystem::path& dir) {
     const std::string text(buf->begin(), buf->begin() + long(std::min<size_t>(buf->size(), 4096)));
     const size_t end = text.find("end_header\n");
     const size_t at = text.find("element vertex ");
-    if (end == std::string::npos || at == std::string::npos || text.rfind("ply\nformat binary_little_endian 1.0\n", 0) != 0)
+    if (end == std::string::npos || at == std::string::npos ||
+        text.rfind("ply\nformat binary_little_endian 1.0\n", 0) != 0)
         return Error::badInput(plyPath.string() + ": not a walkscan points file");
     const size_t n = std::strtoull(text.c_str() + at + 15, nullptr, 10);
     if (text.substr(0, end + 11) != plyHeader(n)) return Error::badInput(plyPath.string() + ": unexpected properties");
     const size_t dataAt = end + 11;
     if (buf->size() != dataAt + n * RECORD)
-        return Error::badInput(plyPath.string() + ": size does not match " + std::to_string(n) + " points (truncated?)");
+        return Error::badInput(plyPath.string() + ": size does not match " + std::to_string(n) +
+                               " points (truncated?)");
     m.points.resize(n);
     m.normals.resize(n);
     m.isWalk.resize(n);
@@ -205,8 +213,8 @@ Result<EnvironmentModel> loadModel(const std::filesystem::path& dir) {
     auto vox = readGridVdb(dir / "grid.vdb");
     if (!vox) return vox.error();
     if (vox->coords.size() != n)
-        return Error::badInput((dir / "grid.vdb").string() + ": " + std::to_string(vox->coords.size()) + " voxels for " +
-                               std::to_string(n) + " points");
+        return Error::badInput((dir / "grid.vdb").string() + ": " + std::to_string(vox->coords.size()) +
+                               " voxels for " + std::to_string(n) + " points");
     m.voxels.assign(n, glm::ivec3(0));
     std::vector<uint8_t> seen(n, 0);
     for (size_t k = 0; k < n; ++k) {

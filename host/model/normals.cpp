@@ -16,12 +16,14 @@
 
 #include <algorithm>
 #include <atomic>
-#include <glm/vector_relational.hpp>
 #include <cmath>
+#include <glm/vector_relational.hpp>
 
 namespace host {
 
-double normalRadiusVoxels(const NormalsConfig& cfg, double h) { return cfg.radius > 0 ? cfg.radius / h : 3.0; }
+double normalRadiusVoxels(const NormalsConfig& cfg, double h) {
+    return cfg.radius > 0 ? cfg.radius / h : 3.0;
+}
 
 std::vector<glm::ivec3> sphereOffsets(double r) {
     std::vector<glm::ivec3> out;
@@ -35,12 +37,13 @@ std::vector<glm::ivec3> sphereOffsets(double r) {
 
 namespace {
 
-constexpr float REPAIR_EPS = 1e-3f;  // ε of the edge-repair weights: about σ of a plane with millimetre noise
+constexpr float REPAIR_EPS = 1e-3f; // ε of the edge-repair weights: about σ of a plane with millimetre noise
 
 // Distance (metres) from p along dir to the first occupied voxel at least two voxels out, or 0 when none within reach
 // or before the ray leaves the grid's bounding box. The ray is five voxels thick (± one voxel across its main axis)
 // so that a one-voxel hole in a sparsely sampled surface does not let it through. Brick lookups are cached per ray.
-double freeDistance(const SparseGrid& g, glm::ivec3 lo, glm::ivec3 hi, const glm::vec3& p, glm::dvec3 dir, double reach) {
+double freeDistance(const SparseGrid& g, glm::ivec3 lo, glm::ivec3 hi, const glm::vec3& p, glm::dvec3 dir,
+                    double reach) {
     const double h = g.voxelSize;
     const glm::ivec3 self = g.voxelOf(p);
     const glm::dvec3 a = glm::abs(dir);
@@ -57,7 +60,10 @@ double freeDistance(const SparseGrid& g, glm::ivec3 lo, glm::ivec3 hi, const glm
         const int32_t* slots = nullptr;
         int k = 0;
         for (; k < cached; ++k)
-            if (cachedBrick[k] == b) { slots = cachedSlots[k]; break; }
+            if (cachedBrick[k] == b) {
+                slots = cachedSlots[k];
+                break;
+            }
         if (k == cached) {
             const int32_t idx = g.bricks.findBrick(b);
             slots = idx < 0 ? nullptr : g.bricks.brickSlots(idx);
@@ -84,7 +90,8 @@ namespace {
 
 // Runs fn(voxel, localCoord, neighbours) for every voxel, in parallel over bricks, reporting progress as `stage`.
 template <class Fn>
-void forEachVoxelByBrick(Context& ctx, const SparseGrid& grid, int reach, double progressFrom, double progressTo, Fn&& fn) {
+void forEachVoxelByBrick(Context& ctx, const SparseGrid& grid, int reach, double progressFrom, double progressTo,
+                         Fn&& fn) {
     const BrickTable& bt = grid.bricks;
     const size_t nBricks = bt.origins.size();
     std::atomic<size_t> done{0};
@@ -113,7 +120,8 @@ Result<std::vector<glm::vec3>> estimateNormals(Context& ctx, const NormalsConfig
         return Error::badInput("--normal-radius " + std::to_string(rVox * h) + " m is " + std::to_string(rVox) +
                                " voxels; it must lie in [1, 8] voxels (voxel " + std::to_string(h) + " m)");
     if (cfg.minNeighbours < 3) return Error::badInput("normals: minNeighbours must be at least 3");
-    if (!(cfg.minSpread >= 0 && cfg.minSpread < 1.0 / 3)) return Error::badInput("normals: minSpread must lie in [0, 1/3)");
+    if (!(cfg.minSpread >= 0 && cfg.minSpread < 1.0 / 3))
+        return Error::badInput("normals: minSpread must lie in [0, 1/3)");
     const auto offsets = sphereOffsets(rVox);
     const int R = int(std::floor(rVox + 1e-9));
     const size_t nv = grid.voxelCount();
@@ -121,7 +129,7 @@ Result<std::vector<glm::vec3>> estimateNormals(Context& ctx, const NormalsConfig
 
     // 1. PCA.
     std::vector<glm::vec3> raw(nv, glm::vec3(0.f));
-    std::vector<float> variation(nv, 1.f);  // 1 = no normal
+    std::vector<float> variation(nv, 1.f); // 1 = no normal
     forEachVoxelByBrick(ctx, grid, R, 0.0, 0.6, [&](int32_t v, glm::ivec3 l, const BrickNeighbours& near) {
         const glm::dvec3 cv(c[size_t(v)]);
         double m[6] = {0, 0, 0, 0, 0, 0};
@@ -132,8 +140,12 @@ Result<std::vector<glm::vec3>> estimateNormals(Context& ctx, const NormalsConfig
             if (u == EMPTY_SLOT) continue;
             const glm::dvec3 e = glm::dvec3(c[size_t(u)]) - cv;
             sum += e;
-            m[0] += e.x * e.x; m[1] += e.x * e.y; m[2] += e.x * e.z;
-            m[3] += e.y * e.y; m[4] += e.y * e.z; m[5] += e.z * e.z;
+            m[0] += e.x * e.x;
+            m[1] += e.x * e.y;
+            m[2] += e.x * e.z;
+            m[3] += e.y * e.y;
+            m[4] += e.y * e.z;
+            m[5] += e.z * e.z;
             ++count;
         }
         if (count < cfg.minNeighbours) return;
@@ -169,9 +181,10 @@ Result<std::vector<glm::vec3>> estimateNormals(Context& ctx, const NormalsConfig
             const float w = 1.f / ((su + REPAIR_EPS) * (su + REPAIR_EPS));
             acc += (glm::dot(nu, ref) < 0.f ? -w : w) * nu;
         }
-        glm::dvec3 n = glm::normalize(glm::dvec3(acc));  // the voxel itself always contributes: acc ≠ 0
+        glm::dvec3 n = glm::normalize(glm::dvec3(acc)); // the voxel itself always contributes: acc ≠ 0
         const uint16_t st = pts.station[size_t(v)];
-        if (st != NO_STATION && st < scannersLocal.size() && glm::dot(n, scannersLocal[st] - glm::dvec3(cv)) < 0) n = -n;
+        if (st != NO_STATION && st < scannersLocal.size() && glm::dot(n, scannersLocal[st] - glm::dvec3(cv)) < 0)
+            n = -n;
         normals[size_t(v)] = glm::vec3(n);
     });
     if (ctx.isCancelled()) return Error::cancelled();

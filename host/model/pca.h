@@ -24,12 +24,13 @@ inline bool smallestEigenvector(const double cov[6], glm::dvec3& n, double minSp
     const double p2 = (a00 - q) * (a00 - q) + (a11 - q) * (a11 - q) + (a22 - q) * (a22 - q) + 2 * p1;
     if (p2 < 1e-12) return false;
     const double p = std::sqrt(p2 / 6);
-    const double b00 = (a00 - q) / p, b11 = (a11 - q) / p, b22 = (a22 - q) / p, b01 = a01 / p, b02 = a02 / p, b12 = a12 / p;
+    const double b00 = (a00 - q) / p, b11 = (a11 - q) / p, b22 = (a22 - q) / p, b01 = a01 / p, b02 = a02 / p,
+                 b12 = a12 / p;
     double r = 0.5 * (b00 * (b11 * b22 - b12 * b12) - b01 * (b01 * b22 - b12 * b02) + b02 * (b01 * b12 - b11 * b02));
     r = r < -1 ? -1 : (r > 1 ? 1 : r);
     const double phi = std::acos(r) / 3;
     const double lMax = q + 2 * p * std::cos(phi);
-    const double lMin = q + 2 * p * std::cos(phi + 2.0943951023931957);  // + 2π/3
+    const double lMin = q + 2 * p * std::cos(phi + 2.0943951023931957); // + 2π/3
     const double lMid = 1.0 - lMax - lMin;
     if (lMid - lMin < 1e-6 || lMid < minSpread) return false;
     const glm::dvec3 r0(a00 - lMin, a01, a02), r1(a01, a11 - lMin, a12), r2(a02, a12, a22 - lMin);
@@ -39,7 +40,7 @@ inline bool smallestEigenvector(const double cov[6], glm::dvec3& n, double minSp
     const double len2 = glm::max(d0, glm::max(d1, d2));
     if (!(len2 > 1e-24)) return false;
     n = best / std::sqrt(len2);
-    if (variation) *variation = lMin < 0 ? 0 : lMin;  // of unit trace: the surface variation
+    if (variation) *variation = lMin < 0 ? 0 : lMin; // of unit trace: the surface variation
     return true;
 }
 

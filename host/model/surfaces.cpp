@@ -22,7 +22,7 @@ struct UnionFind {
     void unite(uint32_t a, uint32_t b) {
         a = find(a);
         b = find(b);
-        if (a != b) parent[std::max(a, b)] = std::min(a, b);  // smallest index as root: deterministic
+        if (a != b) parent[std::max(a, b)] = std::min(a, b); // smallest index as root: deterministic
     }
 };
 
@@ -93,7 +93,7 @@ Result<SurfaceResult> growWalkSurfaces(Context& ctx, const SurfacesConfig& cfg, 
         ++a.count;
     }
     SurfaceResult out;
-    std::vector<std::pair<double, uint32_t>> kept;  // (area, component)
+    std::vector<std::pair<double, uint32_t>> kept; // (area, component)
     for (uint32_t k = 0; k < comps.size(); ++k) {
         auto& cols = comps[k].columns;
         std::sort(cols.begin(), cols.end());
@@ -106,7 +106,8 @@ Result<SurfaceResult> growWalkSurfaces(Context& ctx, const SurfacesConfig& cfg, 
         }
         kept.emplace_back(area, k);
     }
-    std::sort(kept.begin(), kept.end(), [](auto& a, auto& b) { return a.first != b.first ? a.first > b.first : a.second < b.second; });
+    std::sort(kept.begin(), kept.end(),
+              [](auto& a, auto& b) { return a.first != b.first ? a.first > b.first : a.second < b.second; });
     std::vector<int32_t> idOfComp(comps.size(), -1);
     for (size_t i = 0; i < kept.size(); ++i) {
         const Acc& a = comps[kept[i].second];

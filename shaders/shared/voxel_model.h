@@ -13,23 +13,23 @@
 
 WS_BEGIN_NAMESPACE
 
-WS_CONST uint VOXEL_NO_STATION = 0xFFFFu;  ///< host::NO_STATION
+WS_CONST uint VOXEL_NO_STATION = 0xFFFFu; ///< host::NO_STATION
 WS_CONST uint VOXEL_WORKGROUP = 64u;
-WS_CONST float VOXEL_REPAIR_EPS = 1e-3f;  ///< ε of the edge-repair weights (host/model/normals.cpp REPAIR_EPS)
+WS_CONST float VOXEL_REPAIR_EPS = 1e-3f; ///< ε of the edge-repair weights (host/model/normals.cpp REPAIR_EPS)
 
 struct VoxelDownsamplePush {
-    uint voxel_count;   ///< voxels in this chunk
-    uint first_group;   ///< dispatch splitting
-    float voxel_size;   ///< metres
+    uint voxel_count; ///< voxels in this chunk
+    uint first_group; ///< dispatch splitting
+    float voxel_size; ///< metres
     uint pad0;
 };
 WS_CHECK_LAYOUT(VoxelDownsamplePush, 16, 4)
-WS_CONST uint DOWNSAMPLE_BINDING_POSITIONS = 0u;  ///< float[3·points], local metres, grouped by voxel
-WS_CONST uint DOWNSAMPLE_BINDING_START = 1u;      ///< uint[voxels + 1], first point of each voxel (chunk-relative)
-WS_CONST uint DOWNSAMPLE_BINDING_COORDS = 2u;     ///< int[3·voxels], voxel coordinates
-WS_CONST uint DOWNSAMPLE_BINDING_STATIONS = 3u;   ///< uint[points], station of each point (VOXEL_NO_STATION: none)
-WS_CONST uint DOWNSAMPLE_BINDING_CENTROIDS = 4u;  ///< out float[3·voxels]
-WS_CONST uint DOWNSAMPLE_BINDING_STATION = 5u;    ///< out uint[voxels]
+WS_CONST uint DOWNSAMPLE_BINDING_POSITIONS = 0u; ///< float[3·points], local metres, grouped by voxel
+WS_CONST uint DOWNSAMPLE_BINDING_START = 1u;     ///< uint[voxels + 1], first point of each voxel (chunk-relative)
+WS_CONST uint DOWNSAMPLE_BINDING_COORDS = 2u;    ///< int[3·voxels], voxel coordinates
+WS_CONST uint DOWNSAMPLE_BINDING_STATIONS = 3u;  ///< uint[points], station of each point (VOXEL_NO_STATION: none)
+WS_CONST uint DOWNSAMPLE_BINDING_CENTROIDS = 4u; ///< out float[3·voxels]
+WS_CONST uint DOWNSAMPLE_BINDING_STATION = 5u;   ///< out uint[voxels]
 
 struct VoxelNormalsPush {
     uint voxel_count;
@@ -42,18 +42,18 @@ struct VoxelNormalsPush {
     uint scanner_count;  ///< orient: entries in the scanner buffer
 };
 WS_CHECK_LAYOUT(VoxelNormalsPush, 32, 4)
-WS_CONST uint NORMALS_BINDING_CENTROIDS = 0u;  ///< float[3·voxels]
-WS_CONST uint NORMALS_BINDING_MASKS = 1u;      ///< uint[16·bricks]
-WS_CONST uint NORMALS_BINDING_WORD_BASE = 2u;  ///< uint[16·bricks]
-WS_CONST uint NORMALS_BINDING_NEIGHBOURS = 3u; ///< int[27·bricks]
-WS_CONST uint NORMALS_BINDING_BRICK_SLOT = 4u; ///< uint[voxels]: brick << 9 | slot
-WS_CONST uint NORMALS_BINDING_RAW = 5u;        ///< pca out / orient in: float[3·voxels]
-WS_CONST uint NORMALS_BINDING_VARIATION = 6u;  ///< pca out / orient in: float[voxels], 1 = no normal
-WS_CONST uint NORMALS_BINDING_STATION = 7u;    ///< orient: uint[voxels]
-WS_CONST uint NORMALS_BINDING_SCANNERS = 8u;   ///< orient: vec4[scanners], local metres
-WS_CONST uint NORMALS_BINDING_NORMALS = 9u;    ///< orient out: float[3·voxels]
-WS_CONST uint NORMALS_PCA_BINDING_OFFSETS = 7u;      ///< pca: ivec4[offset_count], the sphere of voxel offsets
-WS_CONST uint NORMALS_ORIENT_BINDING_OFFSETS = 10u;  ///< orient: the same offsets (host::sphereOffsets order)
+WS_CONST uint NORMALS_BINDING_CENTROIDS = 0u;       ///< float[3·voxels]
+WS_CONST uint NORMALS_BINDING_MASKS = 1u;           ///< uint[16·bricks]
+WS_CONST uint NORMALS_BINDING_WORD_BASE = 2u;       ///< uint[16·bricks]
+WS_CONST uint NORMALS_BINDING_NEIGHBOURS = 3u;      ///< int[27·bricks]
+WS_CONST uint NORMALS_BINDING_BRICK_SLOT = 4u;      ///< uint[voxels]: brick << 9 | slot
+WS_CONST uint NORMALS_BINDING_RAW = 5u;             ///< pca out / orient in: float[3·voxels]
+WS_CONST uint NORMALS_BINDING_VARIATION = 6u;       ///< pca out / orient in: float[voxels], 1 = no normal
+WS_CONST uint NORMALS_BINDING_STATION = 7u;         ///< orient: uint[voxels]
+WS_CONST uint NORMALS_BINDING_SCANNERS = 8u;        ///< orient: vec4[scanners], local metres
+WS_CONST uint NORMALS_BINDING_NORMALS = 9u;         ///< orient out: float[3·voxels]
+WS_CONST uint NORMALS_PCA_BINDING_OFFSETS = 7u;     ///< pca: ivec4[offset_count], the sphere of voxel offsets
+WS_CONST uint NORMALS_ORIENT_BINDING_OFFSETS = 10u; ///< orient: the same offsets (host::sphereOffsets order)
 
 struct VoxelClassifyPush {
     uint voxel_count;
@@ -62,8 +62,8 @@ struct VoxelClassifyPush {
     uint pad0;
 };
 WS_CHECK_LAYOUT(VoxelClassifyPush, 16, 4)
-WS_CONST uint CLASSIFY_BINDING_NORMALS = 0u;  ///< float[3·voxels]
-WS_CONST uint CLASSIFY_BINDING_WALK = 1u;     ///< out uint[voxels], 1 = walk
+WS_CONST uint CLASSIFY_BINDING_NORMALS = 0u; ///< float[3·voxels]
+WS_CONST uint CLASSIFY_BINDING_WALK = 1u;    ///< out uint[voxels], 1 = walk
 
 WS_END_NAMESPACE
 

@@ -3,9 +3,9 @@
 // single-binding path and on the chunked / split-dispatch path.
 #include "gpu/kernels/voxel_model.h"
 
+#include "../host/model/synthetic_room.h"
 #include "core/context.h"
 #include "gpu_test.h"
-#include "../host/model/synthetic_room.h"
 
 #include <gtest/gtest.h>
 
@@ -50,9 +50,10 @@ Agreement compare(gpu::Context& ctx, const host::PointCloud& cloud, const gpu::V
         }
         if (c.isWalk[i] != g.isWalk[i]) ++a.labelMismatch;
     }
-    std::cout << "voxels " << a.voxels << ", max centroid difference " << a.maxCentroidError << " m, normals below |dot| 0.999: "
-              << a.normalsBelow << " of " << a.normalsCompared << ", defined on one side only: " << a.definedMismatch
-              << ", walk labels differing: " << a.labelMismatch << "\n";
+    std::cout << "voxels " << a.voxels << ", max centroid difference " << a.maxCentroidError
+              << " m, normals below |dot| 0.999: " << a.normalsBelow << " of " << a.normalsCompared
+              << ", defined on one side only: " << a.definedMismatch << ", walk labels differing: " << a.labelMismatch
+              << "\n";
     return a;
 }
 
@@ -74,7 +75,7 @@ TEST_F(GpuTest, VoxelModelKernelsMatchTheCpuReferenceWithAScanner) {
 TEST_F(GpuTest, VoxelModelKernelsMatchWithoutAScannerAndThroughSplits) {
     auto room = synth::makeRoom(1000, {1e6, 1e6, 0}, false);
     gpu::VoxelModelConfig small;
-    small.downsampleBindingBytes = 256 * 1024;  // the down-sampling runs in many chunks
-    small.maxGroupsPerDispatch = 7;      // every kernel dispatches in parts
+    small.downsampleBindingBytes = 256 * 1024; // the down-sampling runs in many chunks
+    small.maxGroupsPerDispatch = 7;            // every kernel dispatches in parts
     expectAgreement(compare(ctx(), room.cloud, small));
 }

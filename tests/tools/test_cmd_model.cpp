@@ -47,7 +47,8 @@ std::filesystem::path writeScan(const std::filesystem::path& dir) {
 TEST(CmdModel, JsonSummaryAndModelFolder) {
     const auto dir = testsupport::scratchDir("cmd-model");
     const auto scan = writeScan(dir);
-    auto r = run("model " + scan.string() + " -o " + (dir / "m").string() + " --voxel 0.05 --origin scan.xyz=1,1,1 --device cpu --json");
+    auto r = run("model " + scan.string() + " -o " + (dir / "m").string() +
+                 " --voxel 0.05 --origin scan.xyz=1,1,1 --device cpu --json");
     ASSERT_EQ(r.code, 0) << r.out;
     auto j = nlohmann::json::parse(r.out, nullptr, false);
     ASSERT_FALSE(j.is_discarded()) << "stdout is only JSON: " << r.out;
@@ -61,7 +62,8 @@ TEST(CmdModel, JsonSummaryAndModelFolder) {
     for (const char* s : {"read", "grid", "downsample", "normals", "classify", "surfaces", "total"})
         EXPECT_TRUE(j["timings_s"].contains(s)) << s;
     EXPECT_EQ(j["device"], "cpu");
-    for (const char* f : {"points.ply", "grid.vdb", "model.json"}) EXPECT_TRUE(std::filesystem::exists(dir / "m" / f)) << f;
+    for (const char* f : {"points.ply", "grid.vdb", "model.json"})
+        EXPECT_TRUE(std::filesystem::exists(dir / "m" / f)) << f;
 
     auto table = run("model " + scan.string() + " -o " + (dir / "m2").string() + " --density 400");
     ASSERT_EQ(table.code, 0);

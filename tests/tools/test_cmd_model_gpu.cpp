@@ -32,9 +32,9 @@ TEST(CmdModelGpu, GpuAndCpuDevicesAgree) {
     std::uniform_real_distribution<double> u(0, 3);
     {
         std::ofstream f(dir / "room.xyz");
-        for (int i = 0; i < 30000; ++i) f << u(rng) << " " << u(rng) << " 0\n";          // floor
-        for (int i = 0; i < 30000; ++i) f << u(rng) << " " << u(rng) << " 2.5\n";        // ceiling
-        for (int i = 0; i < 20000; ++i) f << u(rng) << " 0 " << u(rng) * 0.8 << "\n";    // wall
+        for (int i = 0; i < 30000; ++i) f << u(rng) << " " << u(rng) << " 0\n";       // floor
+        for (int i = 0; i < 30000; ++i) f << u(rng) << " " << u(rng) << " 2.5\n";     // ceiling
+        for (int i = 0; i < 20000; ++i) f << u(rng) << " 0 " << u(rng) * 0.8 << "\n"; // wall
     }
     int codeGpu = -1, codeCpu = -1;
     const std::string common = (dir / "room.xyz").string() + " --voxel 0.05 --origin room.xyz=1.5,1.5,1.2 --json";

@@ -19,7 +19,7 @@ namespace {
 
 // "SCAN=VALUE" → the scan it names (as given, or by file name) and the value.
 host::Result<std::pair<size_t, std::string>> scanAssignment(const std::string& opt, const std::string& text,
-                                                           const std::vector<std::string>& scans) {
+                                                            const std::vector<std::string>& scans) {
     const auto eq = text.rfind('=');
     if (eq == std::string::npos || eq == 0 || eq + 1 == text.size())
         return host::Error::badInput("--" + opt + " '" + text + "': expected SCAN=VALUE");
@@ -51,7 +51,8 @@ int cmdModel(std::span<const std::string> args) {
          {"origin", "SCAN=X,Y,Z", "scanner position of a scan", true},
          {"json", "", "print a JSON summary on stdout instead of the table"},
          {"verbose", "", "more log lines on stderr"}},
-        1, SIZE_MAX};
+        1,
+        SIZE_MAX};
     int code = EXIT_OK;
     auto parsed = parseOrExit(SPEC, args, code);
     if (!parsed) return code;
@@ -69,7 +70,8 @@ int cmdModel(std::span<const std::string> args) {
     for (auto* r : {&voxel, &density, &slope, &radius})
         if (!r->ok()) return usage(r->error());
     if (parsed->has("voxel") && !(*voxel > 0)) return usage(host::Error::badInput("--voxel must be positive"));
-    if (parsed->has("normal-radius") && !(*radius > 0)) return usage(host::Error::badInput("--normal-radius must be positive"));
+    if (parsed->has("normal-radius") && !(*radius > 0))
+        return usage(host::Error::badInput("--normal-radius must be positive"));
     cfg.grid.voxelSize = *voxel;
     cfg.grid.density = *density;
     cfg.classify.maxSlopeDeg = *slope;
@@ -101,8 +103,9 @@ int cmdModel(std::span<const std::string> args) {
     std::unique_ptr<gpu::VoxelModelKernels> kernels;
     if (cfg.device != host::Device::Cpu) {
         auto made = gpu::Context::create();
-        host::Result<std::unique_ptr<gpu::VoxelModelKernels>> k = made ? gpu::VoxelModelKernels::create(**made)
-                                                                       : host::Result<std::unique_ptr<gpu::VoxelModelKernels>>(made.error());
+        host::Result<std::unique_ptr<gpu::VoxelModelKernels>> k =
+            made ? gpu::VoxelModelKernels::create(**made)
+                 : host::Result<std::unique_ptr<gpu::VoxelModelKernels>>(made.error());
         if (k) {
             vk = std::move(made).value();
             kernels = std::move(k).value();
@@ -117,8 +120,10 @@ int cmdModel(std::span<const std::string> args) {
     if (!cloud) return fail("model", cloud.error());
     if (report.droppedTotal() > 0) {
         std::string reasons;
-        for (const auto& [r, c] : report.dropped) reasons += (reasons.empty() ? "" : ", ") + std::to_string(c) + " " + r;
-        ctx->warn("dropped " + std::to_string(report.droppedTotal()) + " points with non-finite coordinates (" + reasons + ")");
+        for (const auto& [r, c] : report.dropped)
+            reasons += (reasons.empty() ? "" : ", ") + std::to_string(c) + " " + r;
+        ctx->warn("dropped " + std::to_string(report.droppedTotal()) + " points with non-finite coordinates (" +
+                  reasons + ")");
     }
     if (cloud->empty()) return fail("model", host::Error::badInput("the scans hold no valid points"));
     auto built = host::buildEnvironmentModel(*ctx, cfg, *cloud, kernels.get());
@@ -133,8 +138,9 @@ int cmdModel(std::span<const std::string> args) {
     nlohmann::json extra;
     extra["versions"] = libraryVersions();
     extra["timings_s"] = timings;
-    extra["parameters"] = {{"density_per_m2", cfg.grid.voxelSize > 0 ? nlohmann::json(nullptr) : nlohmann::json(cfg.grid.density)},
-                           {"device_requested", host::deviceName(cfg.device)}};
+    extra["parameters"] = {
+        {"density_per_m2", cfg.grid.voxelSize > 0 ? nlohmann::json(nullptr) : nlohmann::json(cfg.grid.density)},
+        {"device_requested", host::deviceName(cfg.device)}};
     extra["inputs"] = parsed->positional;
     const std::filesystem::path out = *parsed->get("output");
     {
@@ -145,7 +151,10 @@ int cmdModel(std::span<const std::string> args) {
 
     nlohmann::json surfaces = nlohmann::json::array();
     for (const auto& s : m.surfaces)
-        surfaces.push_back({{"id", s.id}, {"area_m2", s.area}, {"z_min", double(s.zMin) + m.origin.z}, {"z_max", double(s.zMax) + m.origin.z},
+        surfaces.push_back({{"id", s.id},
+                            {"area_m2", s.area},
+                            {"z_min", double(s.zMin) + m.origin.z},
+                            {"z_max", double(s.zMax) + m.origin.z},
                             {"point_count", s.pointCount}});
     if (json) {
         nlohmann::json j;

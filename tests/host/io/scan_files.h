@@ -26,7 +26,8 @@ inline void writeText(const std::filesystem::path& path, const std::string& text
 }
 
 inline void writeBytes(const std::filesystem::path& path, const std::vector<uint8_t>& bytes) {
-    std::ofstream(path, std::ios::binary).write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
+    std::ofstream(path, std::ios::binary)
+        .write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
 }
 
 template <class T> void put(std::vector<uint8_t>& b, T v, bool bigEndian = false) {
@@ -49,8 +50,9 @@ inline std::vector<uint8_t> ply(const std::vector<Pt>& pts, const std::string& f
                                 long headerCount = -1) {
     const std::string t = useDouble ? "double" : "float";
     std::string h = "ply\nformat " + format + " 1.0\ncomment written by a test\nelement vertex " +
-                    std::to_string(headerCount < 0 ? long(pts.size()) : headerCount) + "\nproperty " + t + " x\nproperty " + t +
-                    " y\nproperty " + t + " z\nproperty float quality\nproperty float intensity\n"
+                    std::to_string(headerCount < 0 ? long(pts.size()) : headerCount) + "\nproperty " + t +
+                    " x\nproperty " + t + " y\nproperty " + t +
+                    " z\nproperty float quality\nproperty float intensity\n"
                     "property uchar red\nproperty uchar green\nproperty uchar blue\n"
                     "element face 1\nproperty list uchar int vertex_indices\nend_header\n";
     std::vector<uint8_t> b(h.begin(), h.end());
@@ -66,12 +68,16 @@ inline std::vector<uint8_t> ply(const std::vector<Pt>& pts, const std::string& f
     const bool be = format == "binary_big_endian";
     for (const auto& q : pts) {
         for (int a = 0; a < 3; ++a) {
-            if (useDouble) put<double>(b, q.p[a], be);
-            else put<float>(b, static_cast<float>(q.p[a]), be);
+            if (useDouble)
+                put<double>(b, q.p[a], be);
+            else
+                put<float>(b, static_cast<float>(q.p[a]), be);
         }
         put<float>(b, 7.f, be);
         put<float>(b, q.intensity, be);
-        b.push_back(q.rgb.r); b.push_back(q.rgb.g); b.push_back(q.rgb.b);
+        b.push_back(q.rgb.r);
+        b.push_back(q.rgb.g);
+        b.push_back(q.rgb.b);
     }
     b.push_back(3);
     for (int i = 0; i < 3; ++i) put<int32_t>(b, i, be);
@@ -94,13 +100,14 @@ inline std::vector<uint8_t> pcd(const std::vector<Pt>& pts, const std::string& d
                                 long headerCount = -1) {
     const size_t n = headerCount < 0 ? pts.size() : size_t(headerCount);
     std::string h = "# .PCD v0.7 - Point Cloud Data file format\nVERSION 0.7\nFIELDS x y z intensity\nSIZE 4 4 4 4\n"
-                    "TYPE F F F F\nCOUNT 1 1 1 1\nWIDTH " + std::to_string(n) + "\nHEIGHT 1\nVIEWPOINT " +
-                    fmt(viewpoint.x) + " " + fmt(viewpoint.y) + " " + fmt(viewpoint.z) + " 1 0 0 0\nPOINTS " +
-                    std::to_string(n) + "\nDATA " + data + "\n";
+                    "TYPE F F F F\nCOUNT 1 1 1 1\nWIDTH " +
+                    std::to_string(n) + "\nHEIGHT 1\nVIEWPOINT " + fmt(viewpoint.x) + " " + fmt(viewpoint.y) + " " +
+                    fmt(viewpoint.z) + " 1 0 0 0\nPOINTS " + std::to_string(n) + "\nDATA " + data + "\n";
     std::vector<uint8_t> b(h.begin(), h.end());
     if (data == "ascii") {
         std::string body;
-        for (const auto& q : pts) body += fmt(q.p.x) + " " + fmt(q.p.y) + " " + fmt(q.p.z) + " " + fmt(q.intensity) + "\n";
+        for (const auto& q : pts)
+            body += fmt(q.p.x) + " " + fmt(q.p.y) + " " + fmt(q.p.z) + " " + fmt(q.intensity) + "\n";
         b.insert(b.end(), body.begin(), body.end());
     } else if (data == "binary") {
         for (const auto& q : pts) {

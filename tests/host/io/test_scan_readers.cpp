@@ -29,7 +29,9 @@ std::vector<Pt> samplePoints(glm::dvec3 offset = {0, 0, 0}) {
 }
 
 // Positions in world coordinates as the cloud reports them.
-glm::dvec3 world(const host::PointCloud& c, size_t i) { return c.origin + glm::dvec3(c.positions[i]); }
+glm::dvec3 world(const host::PointCloud& c, size_t i) {
+    return c.origin + glm::dvec3(c.positions[i]);
+}
 
 void expectSamePoints(const host::PointCloud& c, const std::vector<Pt>& pts, double tol) {
     ASSERT_EQ(c.size(), pts.size());
@@ -44,7 +46,8 @@ std::string errorOf(const fs::path& p) {
     EXPECT_FALSE(r.ok()) << p;
     if (r.ok()) return {};
     EXPECT_EQ(r.error().code, host::ErrorCode::BadInput);
-    EXPECT_NE(r.error().message.find(p.filename().string()), std::string::npos) << "the error names the file: " << r.error().message;
+    EXPECT_NE(r.error().message.find(p.filename().string()), std::string::npos)
+        << "the error names the file: " << r.error().message;
     return r.error().message;
 }
 
@@ -85,10 +88,13 @@ TEST(PlyReader, BadInput) {
     errorOf(dir / "magic.ply");
     scanfiles::writeText(dir / "noend.ply", "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\n");
     EXPECT_NE(errorOf(dir / "noend.ply").find("end_header"), std::string::npos);
-    scanfiles::writeText(dir / "noz.ply", "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\nend_header\n1 2\n");
+    scanfiles::writeText(
+        dir / "noz.ply",
+        "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\nend_header\n1 2\n");
     errorOf(dir / "noz.ply");
-    scanfiles::writeText(dir / "garbage.ply", "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n"
-                                             "property float z\nend_header\n1 2 abc\n");
+    scanfiles::writeText(dir / "garbage.ply",
+                         "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n"
+                         "property float z\nend_header\n1 2 abc\n");
     EXPECT_NE(errorOf(dir / "garbage.ply").find("line 8"), std::string::npos);
 }
 
@@ -123,12 +129,13 @@ TEST(PcdReader, BadInput) {
     auto good = scanfiles::pcd(pts, "binary_compressed");
     const std::string text(good.begin(), good.end());
     const size_t dataAt = text.find("DATA binary_compressed\n") + 23;
-    good[dataAt + 8] = 0xE0;  // ctrl: long back reference
+    good[dataAt + 8] = 0xE0; // ctrl: long back reference
     good[dataAt + 9] = 0x00;
     good[dataAt + 10] = 0xFF;
     scanfiles::writeBytes(dir / "corrupt.pcd", good);
     EXPECT_NE(errorOf(dir / "corrupt.pcd").find("LZF"), std::string::npos);
-    scanfiles::writeText(dir / "sizes.pcd", "FIELDS x y z\nSIZE 4 4\nTYPE F F F\nWIDTH 1\nHEIGHT 1\nPOINTS 1\nDATA ascii\n1 2 3\n");
+    scanfiles::writeText(dir / "sizes.pcd",
+                         "FIELDS x y z\nSIZE 4 4\nTYPE F F F\nWIDTH 1\nHEIGHT 1\nPOINTS 1\nDATA ascii\n1 2 3\n");
     errorOf(dir / "sizes.pcd");
     scanfiles::writeText(dir / "nodata.pcd", "FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\n");
     errorOf(dir / "nodata.pcd");
@@ -155,8 +162,8 @@ TEST(XyzReader, ColumnsCommentsHeaderAndPtsCount) {
         const std::string rgb = std::to_string(q.rgb.r) + " " + std::to_string(q.rgb.g) + " " + std::to_string(q.rgb.b);
         x3 += xyz + "\n";
         x4 += xyz + " " + scanfiles::fmt(q.intensity) + "\n";
-        x6 += scanfiles::fmt(q.p.x) + "," + scanfiles::fmt(q.p.y) + "," + scanfiles::fmt(q.p.z) + "," + std::to_string(q.rgb.r) +
-              "," + std::to_string(q.rgb.g) + "," + std::to_string(q.rgb.b) + "\r\n";
+        x6 += scanfiles::fmt(q.p.x) + "," + scanfiles::fmt(q.p.y) + "," + scanfiles::fmt(q.p.z) + "," +
+              std::to_string(q.rgb.r) + "," + std::to_string(q.rgb.g) + "," + std::to_string(q.rgb.b) + "\r\n";
         x7 += xyz + " " + scanfiles::fmt(q.intensity) + " " + rgb + "\n";
         pts7 += xyz + " " + scanfiles::fmt(q.intensity) + " " + rgb + "\n";
     }
@@ -187,7 +194,7 @@ TEST(XyzReader, ColumnsCommentsHeaderAndPtsCount) {
 
 TEST(LasReader, EveryPointFormatWithScaleAndOffset) {
     auto dir = testsupport::scratchDir("reader-las");
-    const glm::dvec3 offset(500000.0, 4200000.0, 100.0);  // a UTM-like offset
+    const glm::dvec3 offset(500000.0, 4200000.0, 100.0); // a UTM-like offset
     const auto pts = samplePoints(offset);
     for (unsigned f = 0; f <= 10; ++f) {
         const fs::path p = dir / ("f" + std::to_string(f) + ".las");
@@ -195,7 +202,7 @@ TEST(LasReader, EveryPointFormatWithScaleAndOffset) {
         host::ReadReport rep;
         auto c = host::readScan(p, &rep);
         ASSERT_TRUE(c.ok()) << "format " << f << ": " << c.error().message;
-        expectSamePoints(*c, pts, 0.0006);  // LAS stores millimetres here (scale 0.001): half a unit of rounding
+        expectSamePoints(*c, pts, 0.0006); // LAS stores millimetres here (scale 0.001): half a unit of rounding
         EXPECT_GT(glm::length(c->origin), 4e6) << "the large offset moved into the origin";
         const bool hasRgb = f == 2 || f == 3 || f == 5 || f == 7 || f == 8 || f == 10;
         EXPECT_EQ(c->colour.size(), hasRgb ? pts.size() : 0u) << f;
@@ -215,11 +222,13 @@ TEST(LasReader, BadInputAndCompressedLas) {
     scanfiles::writeBytes(dir / "count.las", scanfiles::las(pts, 1, {0, 0, 0}, 1000));
     errorOf(dir / "count.las");
     auto laz = good;
-    laz[104] |= 0x80;  // how LASzip marks compressed point data
+    laz[104] |= 0x80; // how LASzip marks compressed point data
     scanfiles::writeBytes(dir / "marked.las", laz);
-    EXPECT_NE(errorOf(dir / "marked.las").find("compressed LAS is not supported, decompress it first"), std::string::npos);
+    EXPECT_NE(errorOf(dir / "marked.las").find("compressed LAS is not supported, decompress it first"),
+              std::string::npos);
     scanfiles::writeBytes(dir / "scan.laz", good);
-    EXPECT_NE(errorOf(dir / "scan.laz").find("compressed LAS is not supported, decompress it first"), std::string::npos);
+    EXPECT_NE(errorOf(dir / "scan.laz").find("compressed LAS is not supported, decompress it first"),
+              std::string::npos);
     scanfiles::writeText(dir / "short.las", "LASF");
     errorOf(dir / "short.las");
     auto sig = good;

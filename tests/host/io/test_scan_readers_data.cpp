@@ -11,7 +11,7 @@ TEST(ScanReaderData, PclRoomScanReadsWithViewpointAtOrigin) {
     host::ReadReport rep;
     auto c = host::readScan(path, &rep);
     ASSERT_TRUE(c.ok()) << c.error().message;
-    EXPECT_EQ(rep.pointsRead, 112586u);  // the count given in the data README
+    EXPECT_EQ(rep.pointsRead, 112586u); // the count given in the data README
     EXPECT_GT(c->size(), 100000u);
     ASSERT_EQ(c->scannerOrigins.size(), 1u);
     EXPECT_EQ(c->scannerOrigins[0], glm::dvec3(0.0));

@@ -16,8 +16,8 @@ enum Class : uint16_t { FLOOR = 1, CEILING = 2, WALL = 3, TABLE = 4, TREAD = 5, 
 
 struct Truth {
     std::vector<uint16_t> cls;
-    std::vector<glm::vec3> normal;  ///< true outward normal (toward the room's air)
-    std::vector<int> part;          ///< which surface instance (tread k, table, floor...)
+    std::vector<glm::vec3> normal; ///< true outward normal (toward the room's air)
+    std::vector<int> part;         ///< which surface instance (tread k, table, floor...)
 };
 
 struct Room {

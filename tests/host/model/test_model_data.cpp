@@ -15,7 +15,7 @@ host::ModelBuild buildFrom(const std::vector<host::ScanInput>& scans) {
     host::Context ctx;
     auto cloud = host::readScans(ctx, {}, scans);
     EXPECT_TRUE(cloud.ok()) << cloud.error().message;
-    auto built = host::buildEnvironmentModel(ctx, {}, *cloud);  // defaults: 1000 points/m², 20°, 3 voxels
+    auto built = host::buildEnvironmentModel(ctx, {}, *cloud); // defaults: 1000 points/m², 20°, 3 voxels
     EXPECT_TRUE(built.ok()) << built.error().message;
     return std::move(built).value();
 }

@@ -30,7 +30,8 @@ TEST(ModelIo, LoadingGivesTheSameModel) {
     ASSERT_GT(m.surfaces.size(), 1u);
     auto saved = host::saveModel(m, dir / "model", {{"timings_s", {{"grid", 0.5}}}});
     ASSERT_TRUE(saved.ok()) << saved.error().message;
-    for (const char* f : {"points.ply", "grid.vdb", "model.json"}) EXPECT_TRUE(std::filesystem::exists(dir / "model" / f)) << f;
+    for (const char* f : {"points.ply", "grid.vdb", "model.json"})
+        EXPECT_TRUE(std::filesystem::exists(dir / "model" / f)) << f;
     auto l = host::loadModel(dir / "model");
     ASSERT_TRUE(l.ok()) << l.error().message;
     EXPECT_EQ(l->origin, m.origin);

@@ -22,7 +22,10 @@ std::vector<uint16_t> voxelClass(const host::SparseGrid& g, const synth::Truth& 
         for (uint32_t k = g.voxelStart[v]; k < g.voxelStart[v + 1]; ++k) ++votes[t.cls[g.pointOrder[k]]];
         int best = -1;
         for (auto [c, n] : votes)
-            if (n > best) { best = n; out[v] = c; }
+            if (n > best) {
+                best = n;
+                out[v] = c;
+            }
     }
     return out;
 }
@@ -33,7 +36,9 @@ std::vector<int> voxelPart(const host::SparseGrid& g, const synth::Truth& t) {
     return out;
 }
 
-bool isWalkClass(uint16_t c) { return c == synth::FLOOR || c == synth::TREAD || c == synth::TABLE; }
+bool isWalkClass(uint16_t c) {
+    return c == synth::FLOOR || c == synth::TREAD || c == synth::TABLE;
+}
 
 struct Built {
     synth::Room room;
@@ -112,8 +117,9 @@ TEST(Downsample, OneCentroidPerOccupiedVoxelIsTheMeanOfItsPoints) {
     // Independent reference: group points by floor(world / h) in a map.
     std::map<std::tuple<long, long, long>, std::pair<glm::dvec3, int>> ref;
     for (const auto& p : room.cloud.positions) {
-        const glm::dvec3 w = glm::dvec3(p);  // the grid's corner is the local origin
-        auto& e = ref[{std::lround(std::floor(w.x / VOXEL)), std::lround(std::floor(w.y / VOXEL)), std::lround(std::floor(w.z / VOXEL))}];
+        const glm::dvec3 w = glm::dvec3(p); // the grid's corner is the local origin
+        auto& e = ref[{std::lround(std::floor(w.x / VOXEL)), std::lround(std::floor(w.y / VOXEL)),
+                       std::lround(std::floor(w.z / VOXEL))}];
         e.first += glm::dvec3(p);
         e.second++;
     }
@@ -122,10 +128,11 @@ TEST(Downsample, OneCentroidPerOccupiedVoxelIsTheMeanOfItsPoints) {
     for (size_t v = 0; v < g->voxelCount(); ++v) {
         const glm::ivec3 k = g->voxels[v];
         const glm::dvec3 wc = (glm::dvec3(k) + 0.5) * VOXEL;
-        auto it = ref.find({std::lround(std::floor(wc.x / VOXEL)), std::lround(std::floor(wc.y / VOXEL)), std::lround(std::floor(wc.z / VOXEL))});
+        auto it = ref.find({std::lround(std::floor(wc.x / VOXEL)), std::lround(std::floor(wc.y / VOXEL)),
+                            std::lround(std::floor(wc.z / VOXEL))});
         ASSERT_NE(it, ref.end());
         const glm::dvec3 mean = it->second.first / double(it->second.second);
-        ASSERT_LT(glm::distance(glm::dvec3(d->centroids[v]), mean), 1e-6);  // float rounding of a mean of ~5 m values
+        ASSERT_LT(glm::distance(glm::dvec3(d->centroids[v]), mean), 1e-6); // float rounding of a mean of ~5 m values
         ASSERT_EQ(d->pointCount[v], uint32_t(it->second.second));
         ++checked;
     }
@@ -166,9 +173,18 @@ TEST(Normals, FreeSpaceRuleKeepsFloorsUpAndCeilingsDownWithoutAScanner) {
     for (size_t v = 0; v < m.size(); ++v) {
         if (glm::length(m.normals[v]) == 0) continue;
         const glm::vec3 truth = b.room.truth.normal[b.build.grid.pointOrder[b.build.grid.voxelStart[v]]];
-        if (cls[v] == synth::FLOOR || cls[v] == synth::TABLE || cls[v] == synth::TREAD) { ++floors; floorsUp += m.normals[v].z > 0; }
-        if (cls[v] == synth::CEILING) { ++ceilings; ceilingsDown += m.normals[v].z < 0; }
-        if (cls[v] == synth::WALL) { ++walls; wallsIn += glm::dot(m.normals[v], truth) > 0; }
+        if (cls[v] == synth::FLOOR || cls[v] == synth::TABLE || cls[v] == synth::TREAD) {
+            ++floors;
+            floorsUp += m.normals[v].z > 0;
+        }
+        if (cls[v] == synth::CEILING) {
+            ++ceilings;
+            ceilingsDown += m.normals[v].z < 0;
+        }
+        if (cls[v] == synth::WALL) {
+            ++walls;
+            wallsIn += glm::dot(m.normals[v], truth) > 0;
+        }
     }
     EXPECT_GT(double(floorsUp) / double(floors), 0.99);
     EXPECT_GT(double(ceilingsDown) / double(ceilings), 0.99);
@@ -192,7 +208,8 @@ TEST(Classify, ThresholdIsTheAngleToUp) {
     host::ClassifyConfig cfg;
     cfg.maxSlopeDeg = 20;
     const float a19 = float(19 * M_PI / 180), a21 = float(21 * M_PI / 180);
-    std::vector<glm::vec3> n = {{0, 0, 1}, {std::sin(a19), 0, std::cos(a19)}, {std::sin(a21), 0, std::cos(a21)}, {0, 0, -1}, {0, 0, 0}};
+    std::vector<glm::vec3> n = {
+        {0, 0, 1}, {std::sin(a19), 0, std::cos(a19)}, {std::sin(a21), 0, std::cos(a21)}, {0, 0, -1}, {0, 0, 0}};
     auto w = host::classifyWalk(ctx, cfg, n);
     ASSERT_TRUE(w.ok());
     EXPECT_EQ(*w, (std::vector<uint8_t>{1, 1, 0, 0, 0}));
@@ -228,8 +245,10 @@ TEST(Surfaces, FloorTreadsAndTableAreSeparateWalkSurfacesAndWallsCeilingAreNot) 
     std::map<int32_t, int> owner;
     for (int p : {0, 6, 10, 11, 12}) {
         ASSERT_TRUE(votes.count(p)) << "part " << p << " has a walk surface";
-        auto best = std::max_element(votes[p].begin(), votes[p].end(), [](auto& a, auto& c) { return a.second < c.second; });
-        EXPECT_FALSE(owner.count(best->first)) << "part " << p << " shares surface " << best->first << " with part " << owner[best->first];
+        auto best =
+            std::max_element(votes[p].begin(), votes[p].end(), [](auto& a, auto& c) { return a.second < c.second; });
+        EXPECT_FALSE(owner.count(best->first))
+            << "part " << p << " shares surface " << best->first << " with part " << owner[best->first];
         owner[best->first] = p;
     }
     ASSERT_FALSE(m.surfaces.empty());
