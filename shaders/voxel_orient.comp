@@ -34,7 +34,19 @@ void main() {
         const uint brick = bs >> 9u;
         const ivec3 local = local_of_slot(bs & 511u);
         const vec3 c = load3(v);
-        const vec3 ref = raw3(v);
+        uint best = v;
+        float best_sigma = variation[v];
+        for (uint k = 0u; k < pc.offset_count; ++k) {
+            const int ui = voxel_at(brick, local, offsets[k].xyz);
+            if (ui < 0 || uint(ui) == v) continue;
+            const uint u = uint(ui);
+            const float su = variation[u];
+            if (su >= 1.0 || su > best_sigma || (su == best_sigma && u > best)) continue;
+            if (abs(dot(c - load3(u), raw3(u))) > pc.tau) continue;
+            best = u;
+            best_sigma = su;
+        }
+        const vec3 ref = raw3(best);
         vec3 acc = vec3(0.0);
         for (uint k = 0u; k < pc.offset_count; ++k) {
             const int ui = voxel_at(brick, local, offsets[k].xyz);
@@ -44,9 +56,12 @@ void main() {
             if (su >= 1.0) continue;
             const vec3 nu = raw3(u);
             if (abs(dot(c - load3(u), nu)) > pc.tau) continue;
+            const float align = dot(nu, ref);
+            if (abs(align) < VOXEL_REPAIR_COS) continue;
             const float w = 1.0 / ((su + VOXEL_REPAIR_EPS) * (su + VOXEL_REPAIR_EPS));
-            acc += (dot(nu, ref) < 0.0 ? -w : w) * nu;
+            acc += (align < 0.0 ? -w : w) * nu;
         }
+        if (acc == vec3(0.0)) acc = ref;
         n = normalize(acc);
         const uint st = station[v];
         if (st != VOXEL_NO_STATION && st < pc.scanner_count && dot(n, scanners[st].xyz - c) < 0.0) n = -n;

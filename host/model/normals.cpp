@@ -1,11 +1,13 @@
 // Stage "normals", in three steps over the voxels, each with brick-level neighbour lookups (BrickNeighbours):
 //   1. PCA of the neighbour centroids in a sphere of voxel offsets → an unoriented normal and the surface variation
 //      σ = λmin / (λ1 + λ2 + λ3) (0 on a plane, larger at edges and corners);
-//   2. edge repair: a voxel's normal becomes the mean of the PCA normals of the neighbours (itself included) whose
-//      plane passes within half a voxel of its centroid, weighted by 1 / (σ + ε)² so that flat neighbours dominate.
+//   2. edge repair: among the neighbours (itself included) whose plane passes within half a voxel of its centroid,
+//      the flattest (lowest σ) picks the plane, and the voxel's normal becomes the mean of those neighbours' normals
+//      within 25° of it, weighted by 1 / (σ + ε)².
 //      Near a floor–wall edge the mixed neighbourhood tilts the PCA normal; the flat floor neighbours' planes contain
 //      the floor voxel, the wall's planes do not. A smooth weighting (rather than picking the single flattest
-//      neighbour) keeps the float GPU kernel and this double reference on the same answer when σ values nearly tie;
+//      neighbour's normal) keeps the float GPU kernel and this double reference on the same answer when σ values of
+//      neighbours on one plane nearly tie, and a stair nosing takes the tread's or the riser's normal, not a blend;
 //   3. orientation toward the scanner, or by the free-space rule (see model_build.h).
 #include "model/model_build.h"
 
@@ -37,7 +39,8 @@ std::vector<glm::ivec3> sphereOffsets(double r) {
 
 namespace {
 
-constexpr float REPAIR_EPS = 1e-3f; // ε of the edge-repair weights: about σ of a plane with millimetre noise
+constexpr float REPAIR_EPS = 1e-3f;  // ε of the edge-repair weights: about σ of a plane with millimetre noise
+constexpr float REPAIR_COS = 0.906f; // cos 25°: normals on the flattest candidate's plane (wider blends stair nosings)
 
 // Distance (metres) from p along dir to the first occupied voxel at least two voxels out, or 0 when none within reach
 // or before the ray leaves the grid's bounding box. The ray is five voxels thick (± one voxel across its main axis)
@@ -169,7 +172,20 @@ Result<std::vector<glm::vec3>> estimateNormals(Context& ctx, const NormalsConfig
     forEachVoxelByBrick(ctx, grid, R, 0.6, 1.0, [&](int32_t v, glm::ivec3 l, const BrickNeighbours& near) {
         if (variation[size_t(v)] >= 1.f) return;
         const glm::vec3 cv = c[size_t(v)];
-        const glm::vec3 ref = raw[size_t(v)];
+        // The flattest candidate (lowest σ, ties to the lower index) picks the plane; the normals of the candidates
+        // on that plane (within 25° of it) are averaged with weights 1 / (σ + ε)².
+        int32_t best = v;
+        float bestSigma = variation[size_t(v)];
+        for (const auto& d : offsets) {
+            const int32_t u = near.at(l, d);
+            if (u == EMPTY_SLOT || u == v) continue;
+            const float su = variation[size_t(u)];
+            if (su >= 1.f || su > bestSigma || (su == bestSigma && u > best)) continue;
+            if (std::abs(glm::dot(cv - c[size_t(u)], raw[size_t(u)])) > tau) continue;
+            best = u;
+            bestSigma = su;
+        }
+        const glm::vec3 ref = raw[size_t(best)];
         glm::vec3 acc(0.f);
         for (const auto& d : offsets) {
             const int32_t u = near.at(l, d);
@@ -178,9 +194,12 @@ Result<std::vector<glm::vec3>> estimateNormals(Context& ctx, const NormalsConfig
             if (su >= 1.f) continue;
             const glm::vec3 nu = raw[size_t(u)];
             if (std::abs(glm::dot(cv - c[size_t(u)], nu)) > tau) continue;
+            const float align = glm::dot(nu, ref);
+            if (std::abs(align) < REPAIR_COS) continue;
             const float w = 1.f / ((su + REPAIR_EPS) * (su + REPAIR_EPS));
-            acc += (glm::dot(nu, ref) < 0.f ? -w : w) * nu;
+            acc += (align < 0.f ? -w : w) * nu;
         }
+        if (acc == glm::vec3(0.f)) acc = ref;           // the voxel's own normal may lie off the chosen plane
         glm::dvec3 n = glm::normalize(glm::dvec3(acc)); // the voxel itself always contributes: acc ≠ 0
         const uint16_t st = pts.station[size_t(v)];
         if (st != NO_STATION && st < scannersLocal.size() && glm::dot(n, scannersLocal[st] - glm::dvec3(cv)) < 0)

@@ -15,7 +15,8 @@ WS_BEGIN_NAMESPACE
 
 WS_CONST uint VOXEL_NO_STATION = 0xFFFFu; ///< host::NO_STATION
 WS_CONST uint VOXEL_WORKGROUP = 64u;
-WS_CONST float VOXEL_REPAIR_EPS = 1e-3f; ///< ε of the edge-repair weights (host/model/normals.cpp REPAIR_EPS)
+WS_CONST float VOXEL_REPAIR_COS = 0.906f; ///< cos 25° (host/model/normals.cpp REPAIR_COS)
+WS_CONST float VOXEL_REPAIR_EPS = 1e-3f;  ///< ε of the edge-repair weights (host/model/normals.cpp REPAIR_EPS)
 
 struct VoxelDownsamplePush {
     uint voxel_count; ///< voxels in this chunk
