@@ -141,6 +141,11 @@ walkscan_add_test(test_cmd_model SOURCES tools/test_cmd_model.cpp LIBS nlohmann_
 target_compile_definitions(test_cmd_model PRIVATE WALKSCAN_BIN="$<TARGET_FILE:walkscan>")
 target_include_directories(test_cmd_model PRIVATE ${CMAKE_BINARY_DIR}/generated)
 add_dependencies(test_cmd_model walkscan)
+walkscan_add_test(test_gpu_voxel_model SOURCES gpu/test_voxel_model.cpp LIBS walkscan::gpu LABELS gpu)
+walkscan_add_test(test_cmd_model_gpu SOURCES tools/test_cmd_model_gpu.cpp LIBS nlohmann_json::nlohmann_json LABELS gpu)
+target_compile_definitions(test_cmd_model_gpu PRIVATE WALKSCAN_BIN="$<TARGET_FILE:walkscan>")
+target_include_directories(test_cmd_model_gpu PRIVATE ${CMAKE_BINARY_DIR}/generated)
+add_dependencies(test_cmd_model_gpu walkscan)
 # Navigation graph: analytic buildings (tests/support/synthetic_model.h) against their truth; storage; bad input.
 walkscan_add_test(test_navgraph
     SOURCES host/navgraph/test_navgraph.cpp host/navgraph/test_navgraph_slopes.cpp host/navgraph/test_navgraph_io.cpp
@@ -153,3 +158,4 @@ walkscan_add_test(test_cmd_graph SOURCES tools/test_cmd_graph.cpp LIBS walkscan:
 target_compile_definitions(test_cmd_graph PRIVATE WALKSCAN_BIN="$<TARGET_FILE:walkscan>")
 target_include_directories(test_cmd_graph PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/host/navgraph)
 add_dependencies(test_cmd_graph walkscan)
+walkscan_add_test(test_model_scenes SOURCES host/model/test_model_scenes.cpp LIBS walkscan::host walkscan::scenes)
