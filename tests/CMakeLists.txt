@@ -153,3 +153,6 @@ walkscan_add_test(test_cmd_graph SOURCES tools/test_cmd_graph.cpp LIBS walkscan:
 target_compile_definitions(test_cmd_graph PRIVATE WALKSCAN_BIN="$<TARGET_FILE:walkscan>")
 target_include_directories(test_cmd_graph PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/host/navgraph)
 add_dependencies(test_cmd_graph walkscan)
+
+# The pipeline end to end on built-in scenes: scan → model → graph → route, against the scenes' truth.
+walkscan_add_test(test_pipeline_route SOURCES pipeline/test_route_scenes.cpp LIBS walkscan::host walkscan::scenes)

@@ -71,10 +71,10 @@ PathCostTerms costTerms(const NavGraph& g, const GraphPath& p, const SearchGraph
         t.narrow += len / std::max(0.05, static_cast<double>(e.minClearance));
         if (e.isStair) { t.stairs += len; out.usesStairs = true; }
         for (uint32_t b : e.barriers) barriers.insert(b);
-        if (!nearEnds(g, e, start, goal, endZone)) out.minWidth = std::min(out.minWidth, static_cast<double>(e.minWidth()));
+        if (!nearEnds(g, e, start, goal, endZone)) out.minWidth = std::min(out.minWidth, edgePassageWidth(g, ei));
     }
     if (out.minWidth > 1e8) {  // every edge lies near the ends: take them all
-        for (uint32_t ei : out.edges) out.minWidth = std::min(out.minWidth, static_cast<double>(g.edges[ei].minWidth()));
+        for (uint32_t ei : out.edges) out.minWidth = std::min(out.minWidth, edgePassageWidth(g, ei));
     }
     if (p.arcs.empty()) out.minWidth = 0;
     t.narrowest = out.minWidth > 0 ? 1.0 / out.minWidth : 0.0;
@@ -129,10 +129,36 @@ bool finite(const glm::dvec3& v) { return std::isfinite(v.x) && std::isfinite(v.
 
 } // namespace
 
+double edgePassageWidth(const NavGraph& graph, uint32_t e) {
+    const NavEdge& edge = graph.edges[e];
+    const NavNode& a = graph.nodes[edge.a];
+    const NavNode& b = graph.nodes[edge.b];
+    const double d = std::hypot(static_cast<double>(a.position.x - b.position.x), static_cast<double>(a.position.y - b.position.y));
+    const double ra = a.radius, rb = b.radius;
+    double half = 0;
+    if (d < 1e-9) half = std::min(ra, rb);
+    else if (d < ra + rb) {
+        // Distance from a's centre to the chord of the two circles, then the half-chord.
+        const double x = (d * d + ra * ra - rb * rb) / (2 * d);
+        half = std::sqrt(std::max(0.0, ra * ra - x * x));
+        if (x < 0 || x > d) half = std::min(ra, rb);  // one circle holds the other's centre: the smaller disc fits
+    }
+    return 2.0 * std::max(static_cast<double>(edge.minClearance), half);
+}
+
+double edgeStep(const NavGraph& graph, uint32_t e, uint32_t from, bool up) {
+    const NavEdge& edge = graph.edges[e];
+    double barrier = -1;
+    for (uint32_t b : edge.barriers)
+        if (graph.barriers[b].kind == BarrierKind::SmallBarrier) barrier = std::max(barrier, static_cast<double>(graph.barriers[b].value));
+    if (barrier >= 0 && !edge.isStair) return barrier;
+    return up ? edge.stepUpFrom(from) : edge.stepDownFrom(from);
+}
+
 bool profileAllowsEdge(const AbilityProfile& profile, const NavGraph& graph, uint32_t e, uint32_t from, std::string* why) {
     const NavEdge& edge = graph.edges[e];
-    const double up = edge.stepUpFrom(from), down = edge.stepDownFrom(from);
-    const double width = edge.minWidth();
+    const double up = edgeStep(graph, e, from, true), down = edgeStep(graph, e, from, false);
+    const double width = edgePassageWidth(graph, e);
     const double slopeDeg = static_cast<double>(edge.slope) * 180.0 / PI;
     // Small tolerances: scanned heights and widths carry voxel-level noise.
     if (edge.isStair && !profile.mayUseStairs) {
@@ -268,7 +294,7 @@ Result<RouteResult> RoutePlanner::plan(Context& ctx, const RouteConfig& cfg, con
         std::vector<double> width(sg.arcCount());
         for (size_t a = 0; a < sg.arcCount(); ++a) {
             const NavEdge& e = graph.edges[sg.edgeIds[a]];
-            width[a] = nearEnds(graph, e, out.startOnFloor, out.goalOnFloor, cfg.endZone) ? 1e9 : static_cast<double>(e.minWidth());
+            width[a] = nearEnds(graph, e, out.startOnFloor, out.goalOnFloor, cfg.endZone) ? 1e9 : edgePassageWidth(graph, sg.edgeIds[a]);
         }
         const double best = widestPathCapacity(sg, width, out.startNode, out.goalNode);
         const SearchGraph wide = filterArcs(sg, width, best - 0.02);

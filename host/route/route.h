@@ -106,6 +106,15 @@ class RoutePlanner {
 Result<RouteResult> planRoute(Context& ctx, const RouteConfig& cfg, const EnvironmentModel& model, const NavGraph& graph,
                               const RouteQuery& query);
 
+/// The width (m) of the passage an edge crosses: 2 × the larger of two lower bounds on a walker's half-width that
+/// fits — the smallest clearance along the segment between the node centres, and the half-chord where the two free
+/// cylinders overlap (a disc of that radius slides from one cylinder into the other).
+double edgePassageWidth(const NavGraph& graph, uint32_t e);
+
+/// The highest step (m) walking edge e from node `from`, up or down: the measured floor barriers it crosses
+/// (thresholds, cables: detected robustly against scan noise) where it crosses any, else the edge's own steps.
+double edgeStep(const NavGraph& graph, uint32_t e, uint32_t from, bool up);
+
 /// Whether the profile can traverse edge e starting from node `from`; when not, `why` says what stops it.
 bool profileAllowsEdge(const AbilityProfile& profile, const NavGraph& graph, uint32_t e, uint32_t from, std::string* why);
 
