@@ -8,6 +8,7 @@ include(route/sources.cmake)
 include(report/sources.cmake)
 include(dhm/sources.cmake)
 include(gait/sources.cmake)
+include(walk/sources.cmake)
 
 target_include_directories(walkscan_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/generated)
 target_link_libraries(walkscan_host

@@ -77,3 +77,15 @@ walkscan_add_cli_test(cli.info_absent_device RC 1 REGEX "no suitable discrete de
     LABELS gpu COMMAND info --device discrete)
 walkscan_add_cli_test(cli.demo_self_check RC 0 REGEX "self-check: prefix sum of 10000000 values matches"
     LABELS gpu COMMAND demo -o ${CMAKE_BINARY_DIR}/test-output/demo)
+
+# The micro level (host/walk): footprints, splines, synthesis and the flat-ground validation.
+walkscan_add_test(test_walk_points SOURCES host/walk/test_walk_points.cpp LIBS walkscan::host)
+walkscan_add_test(test_walk_synthesis SOURCES host/walk/test_walk_synthesis.cpp LIBS walkscan::host LABELS data)
+walkscan_add_cli_test(cli.validate_help RC 0 REGEX "--reference CLIP --target CLIP" COMMAND validate --help)
+walkscan_add_cli_test(cli.validate_needs_clips RC 2 REGEX "--reference and --target are required" COMMAND validate)
+walkscan_add_cli_test(cli.validate_missing_clip RC 2 REGEX "walkscan validate: error: .*nonexistent.bvh"
+    COMMAND validate --reference nonexistent.bvh --target nonexistent.bvh)
+walkscan_add_cli_test(cli.validate_bandai RC 0 REGEX "\"knee_max_deg\".*\"dhm_walk\"|\"dhm_walk\".*\"knee_max_deg\"" LABELS data
+    COMMAND validate --reference ${WALKSCAN_DATA_DIR}/mocap/bandai/dataset-2_walk_normal_001.bvh
+            --target ${WALKSCAN_DATA_DIR}/mocap/bandai/dataset-2_walk_normal_001.bvh --json
+            -o ${CMAKE_BINARY_DIR}/test-output/validate)

@@ -8,6 +8,7 @@ add_executable(walkscan
     walkscan/main.cpp
     walkscan/cmd_info.cpp
     walkscan/cmd_demo.cpp
+    walkscan/cmd_validate.cpp
     walkscan/versions.cpp
     walkscan/gpu_report.cpp
 )
@@ -16,3 +17,5 @@ target_link_libraries(walkscan PRIVATE walkscan::cli walkscan::gpu walkscan::hos
 # Benchmarks: programs in build/bin, each comparing against a baseline run in the same invocation.
 add_executable(bench_gpu bench_gpu.cpp)
 target_link_libraries(bench_gpu PRIVATE walkscan::cli walkscan::gpu walkscan::warnings)
+add_executable(bench_walk bench_walk.cpp)
+target_link_libraries(bench_walk PRIVATE walkscan::host walkscan::warnings)

@@ -16,5 +16,6 @@ struct CommandEntry {
 
 int cmdInfo(std::span<const std::string> args);
 int cmdDemo(std::span<const std::string> args);
+int cmdValidate(std::span<const std::string> args);
 
 } // namespace cli

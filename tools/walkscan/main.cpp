@@ -14,6 +14,7 @@ namespace {
 const cli::CommandEntry COMMANDS[] = {
     {"info", "devices, limits and library versions", cli::cmdInfo},
     {"demo", "the main job on the built-in default scene", cli::cmdDemo},
+    {"validate", "the micro level on flat ground against a target clip", cli::cmdValidate},
 };
 
 void printUsage(std::ostream& os) {

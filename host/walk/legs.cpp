@@ -1,0 +1,187 @@
+// Sole points, planted feet, the stance rocker and the analytic leg IK.
+#include "walk/legs.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace host::walkdetail {
+namespace {
+const glm::dvec3 UP(0, 0, 1);
+double wrapPi(double a) {
+  return std::remainder(a, 2 * 3.14159265358979323846);
+}
+} // namespace
+
+FootGeometry footGeometry(const DhmBody &body) {
+  FootGeometry g;
+  DhmPosture q{};
+  const DhmPose pose = dhmForwardKinematics(body, q);
+  const glm::dvec3 heel = pose.position[size_t(DhmPoint::HeelL)];
+  const glm::dvec3 toe = pose.position[size_t(DhmPoint::ToeL)];
+  const bool hasTip =
+      glm::length(body.offset[size_t(DhmPoint::ToeTipL)]) > 1e-6;
+  const glm::dvec3 tip =
+      hasTip ? pose.position[size_t(DhmPoint::ToeTipL)] : toe;
+  double sole = pose.position[size_t(DhmPoint::AnkleL)].z - body.soleHeight;
+  if (!(body.soleHeight > 0))
+    sole = std::min({heel.z, toe.z, tip.z});
+  g.lift[HEEL] = std::max(0.0, heel.z - sole);
+  g.lift[BALL] = std::max(0.0, toe.z - sole);
+  g.lift[TIP] = std::max(0.0, tip.z - sole);
+  g.offset[HEEL] = glm::dvec2(0);
+  g.offset[BALL] = glm::dvec2(toe.x - heel.x, toe.y - heel.y);
+  g.offset[TIP] = glm::dvec2(tip.x - heel.x, tip.y - heel.y);
+  g.length = std::max(0.05, glm::length(g.offset[TIP]));
+  g.neutralYaw = std::atan2(g.offset[BALL].y, g.offset[BALL].x);
+  return g;
+}
+
+std::array<glm::dvec3, 3> solePoints(const DhmPose &pose, Side side,
+                                     const FootGeometry &g) {
+  const auto P = [&](DhmPoint p) { return size_t(pt(p, side)); };
+  return {pose.position[P(DhmPoint::HeelL)] -
+              g.lift[HEEL] * (pose.rotation[P(DhmPoint::HeelL)] * UP),
+          pose.position[P(DhmPoint::ToeL)] -
+              g.lift[BALL] * (pose.rotation[P(DhmPoint::AnkleL)] * UP),
+          pose.position[P(DhmPoint::ToeTipL)] -
+              g.lift[TIP] * (pose.rotation[P(DhmPoint::ToeTipL)] * UP)};
+}
+
+double footYaw(const DhmPose &pose, Side side, const FootGeometry &g) {
+  const glm::dvec3 d = pose.position[size_t(pt(DhmPoint::ToeL, side))] -
+                       pose.position[size_t(pt(DhmPoint::HeelL, side))];
+  // Mirror the neutral offset for the right foot (its y is the left's negated).
+  const double neutral = side == Side::Left ? g.neutralYaw : -g.neutralYaw;
+  return wrapPi(std::atan2(d.y, d.x) - neutral);
+}
+
+PlantedFoot plantFoot(const std::array<glm::dvec3, 3> &sole, double yaw,
+                      int fixedPoint, Side side, const FootGeometry &g,
+                      const WalkPointQuery *ground) {
+  PlantedFoot f;
+  f.yaw = yaw;
+  const double c = std::cos(yaw), s = std::sin(yaw);
+  // The right foot's layout is the left's mirrored in y.
+  const double mirror = side == Side::Left ? 1.0 : -1.0;
+  auto rot = [&](glm::dvec2 o) {
+    o.y *= mirror;
+    return glm::dvec3(c * o.x - s * o.y, s * o.x + c * o.y, 0.0);
+  };
+  const glm::dvec3 heel = sole[size_t(fixedPoint)] - rot(g.offset[fixedPoint]);
+  for (int i = 0; i < 3; ++i) {
+    glm::dvec3 p = i == fixedPoint ? sole[size_t(i)] : heel + rot(g.offset[i]);
+    if (i != fixedPoint) {
+      p.z = sole[size_t(fixedPoint)].z;
+      if (ground) {
+        const auto h = ground->surfaceHeight(p, 0.03, 0.05, 0.05);
+        if (h)
+          p.z = *h;
+      }
+    }
+    f.sole[size_t(i)] = p;
+  }
+  return f;
+}
+
+DhmPose placeOnStance(const DhmBody &body, DhmPosture &q, Side stance,
+                      const PlantedFoot &foot, const FootGeometry &g,
+                      bool correctYaw, int *anchor) {
+  q[0] = q[1] = q[2] = 0;
+  DhmPose pose = dhmForwardKinematics(body, q);
+  if (correctYaw) {
+    // The hip's internal rotation turns the foot about the thigh, nearly the
+    // vertical in stance: Newton on the foot's yaw with a numerical slope (two
+    // iterations reach well under 0.01°).
+    const int rot = dof(DhmDof::HipLRotation, stance);
+    const double e0 = wrapPi(footYaw(pose, stance, g) - foot.yaw);
+    if (std::abs(e0) > 1e-7) {
+      const double h = 0.01;
+      q[size_t(rot)] += h;
+      const double e1 =
+          wrapPi(footYaw(dhmForwardKinematics(body, q), stance, g) - foot.yaw);
+      const double slope = (e1 - e0) / h;
+      if (std::abs(slope) > 0.2) {
+        q[size_t(rot)] += -h - e0 / slope;
+        const double e2 = wrapPi(
+            footYaw(dhmForwardKinematics(body, q), stance, g) - foot.yaw);
+        q[size_t(rot)] -= e2 / slope;
+      } else {
+        q[size_t(rot)] -= h;
+      }
+      pose = dhmForwardKinematics(body, q);
+    }
+  }
+  const auto sole = solePoints(pose, stance, g);
+  int best = 0;
+  double bestZ = -1e300;
+  for (int i = 0; i < 3; ++i) {
+    const double z = foot.sole[size_t(i)].z - sole[size_t(i)].z;
+    if (z > bestZ + 1e-12)
+      bestZ = z, best = i;
+  }
+  const glm::dvec3 pelvis = foot.sole[size_t(best)] - sole[size_t(best)];
+  q[0] = pelvis.x, q[1] = pelvis.y, q[2] = pelvis.z;
+  for (auto &p : pose.position)
+    p += pelvis;
+  if (anchor)
+    *anchor = best;
+  return pose;
+}
+
+bool solveLegToAnkle(const DhmBody &body, DhmPosture &q, Side side,
+                     const DhmPose &pose, const glm::dvec3 &ankle,
+                     bool keepKnee) {
+  const DhmPoint hip = pt(DhmPoint::HipL, side),
+                 knee = pt(DhmPoint::KneeL, side),
+                 ank = pt(DhmPoint::AnkleL, side);
+  const glm::dquat pelvisRot = pose.rotation[size_t(DhmPoint::Pelvis)];
+  const glm::dvec3 d =
+      glm::conjugate(pelvisRot) * (ankle - pose.position[size_t(hip)]);
+  const glm::dvec3 k = body.offset[size_t(knee)], a = body.offset[size_t(ank)];
+  const int fFlex = dof(DhmDof::HipLFlexion, side), fAbd = fFlex + 1,
+            fRot = fFlex + 2, fKnee = fFlex + 3;
+  const glm::dvec3 n = dhmDofInfo(fKnee).axis;
+  // |k + R(n, θ) a|² = |d|²  →  A cos θ + B sin θ = C.
+  const double nk = glm::dot(n, k), na = glm::dot(n, a);
+  const double A = glm::dot(k, a) - nk * na, B = glm::dot(k, glm::cross(n, a));
+  const double C =
+      0.5 * (glm::dot(d, d) - glm::dot(k, k) - glm::dot(a, a)) - nk * na;
+  const double r = std::hypot(A, B);
+  bool exact = true;
+  double ratio = r > 1e-12 ? C / r : 1.0;
+  if (ratio > 1 || ratio < -1)
+    exact = false, ratio = std::clamp(ratio, -1.0, 1.0);
+  const double phi = std::atan2(B, A), delta = std::acos(ratio);
+  const double hint = q[size_t(fKnee)];
+  const double t1 = wrapPi(phi + delta), t2 = wrapPi(phi - delta);
+  // The knee bends forwards (flexion ≥ 0 within its range): of the two
+  // solutions, the one nearer the hint that lies in range.
+  const auto &ki = dhmDofInfo(fKnee);
+  auto score = [&](double t) {
+    const double out = t < ki.minValue
+                           ? ki.minValue - t
+                           : (t > ki.maxValue ? t - ki.maxValue : 0.0);
+    return 10 * out + std::abs(t - hint);
+  };
+  double theta = score(t1) <= score(t2) ? t1 : t2;
+  theta = std::clamp(theta, ki.minValue, ki.maxValue);
+  if (keepKnee)
+    theta = hint, exact = true;
+  q[size_t(fKnee)] = theta;
+  const glm::dvec3 v = k + glm::angleAxis(theta, n) * a;
+  const glm::dvec3 f =
+      glm::angleAxis(q[size_t(fRot)], dhmDofInfo(fRot).axis) * v;
+  const double dl = glm::length(d);
+  if (dl < 1e-9)
+    return false;
+  const TwoAxisSolution s =
+      solveTwoAxis(dhmDofInfo(fFlex).axis, dhmDofInfo(fAbd).axis,
+                   glm::normalize(f), d / dl, q[size_t(fAbd)]);
+  q[size_t(fFlex)] = std::clamp(s.theta1, dhmDofInfo(fFlex).minValue,
+                                dhmDofInfo(fFlex).maxValue);
+  q[size_t(fAbd)] = std::clamp(s.theta2, dhmDofInfo(fAbd).minValue,
+                               dhmDofInfo(fAbd).maxValue);
+  return exact && s.exact;
+}
+
+} // namespace host::walkdetail

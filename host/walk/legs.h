@@ -1,0 +1,74 @@
+#pragma once
+// Leg geometry of the micro level (internal to host/walk): sole points,
+// footprints laid flat, placing the pelvis on the stance foot without sliding,
+// and the analytic swing-leg IK.
+
+#include "dhm/dhm.h"
+#include "walk/walk_points.h"
+
+#include <array>
+
+namespace host::walkdetail {
+
+constexpr int HEEL = 0, BALL = 1, TIP = 2;
+
+/// Per-body constants: how far each sole point's DHM point sits above the sole,
+/// and the flat foot's layout.
+struct FootGeometry {
+  double lift[3] = {0, 0, 0}; ///< heel, toe joint (ball), toe tip: metres above
+                              ///< the sole in the neutral posture
+  glm::dvec2 offset[3]; ///< sole points relative to the heel in the neutral
+                        ///< foot (x forward, y left)
+  double length = 0.25; ///< heel to toe tip, metres
+  double neutralYaw =
+      0; ///< direction heel → ball in the neutral posture (radians)
+};
+FootGeometry footGeometry(const DhmBody &body);
+
+/// Sole points of one foot in a pose: heel, ball (under the toe joint), toe
+/// tip.
+std::array<glm::dvec3, 3> solePoints(const DhmPose &pose, Side side,
+                                     const FootGeometry &g);
+/// Yaw of a foot (heel → ball direction, less the neutral one).
+double footYaw(const DhmPose &pose, Side side, const FootGeometry &g);
+
+/// A foot standing on the ground: where its sole points are when it lies flat.
+struct PlantedFoot {
+  std::array<glm::dvec3, 3> sole;
+  double yaw = 0;
+};
+/// The foot laid flat around sole point `fixedPoint` (kept where it is), the
+/// others on the walk points beneath (or at the fixed point's height where
+/// there are none).
+PlantedFoot plantFoot(const std::array<glm::dvec3, 3> &sole, double yaw,
+                      int fixedPoint, Side side, const FootGeometry &g,
+                      const WalkPointQuery *ground);
+
+/// Sets the stance hip's internal rotation so that the stance foot keeps `yaw`,
+/// then the pelvis position so that the foot rests on its planted sole points
+/// (the one that lifts the body highest carries it: heel, ball or toe tip
+/// rocker). Returns the pose; `anchor` receives the carrying sole point.
+DhmPose placeOnStance(const DhmBody &body, DhmPosture &q, Side stance,
+                      const PlantedFoot &foot, const FootGeometry &g,
+                      bool correctYaw, int *anchor = nullptr);
+
+/// Analytic IK: hip flexion, abduction and knee flexion of `side` so that its
+/// ankle reaches `ankle` (world) from the pose's pelvis, keeping the hip's
+/// internal rotation in q. Returns false when the ankle is out of reach (the
+/// nearest reachable ankle is taken). `pose` must hold the pelvis and hip of q.
+/// keepKnee: the knee keeps q's flexion and only the hip turns the leg towards
+/// the ankle (well conditioned near full extension, where the knee's distance
+/// is not).
+bool solveLegToAnkle(const DhmBody &body, DhmPosture &q, Side side,
+                     const DhmPose &pose, const glm::dvec3 &ankle,
+                     bool keepKnee = false);
+
+inline int dof(DhmDof d, Side s) { // a left-leg DOF moved to `s`
+  return s == Side::Left ? int(d) : int(d) + 7;
+}
+inline Side other(Side s) { return s == Side::Left ? Side::Right : Side::Left; }
+inline DhmPoint pt(DhmPoint leftPoint, Side s) {
+  return s == Side::Left ? leftPoint : dhmMirrorPoint(leftPoint);
+}
+
+} // namespace host::walkdetail

@@ -1,0 +1,212 @@
+// Walk metrics: spatio-temporal figures, joint-angle differences to the clip,
+// foot slip, penetration, clearance.
+#include "walk/walk.h"
+
+#include "walk/legs.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace host {
+
+using namespace walkdetail;
+
+namespace {
+constexpr double PI = 3.14159265358979323846;
+constexpr double RAD2DEG = 180.0 / PI;
+double wrapPi(double a) { return std::remainder(a, 2 * PI); }
+glm::dvec3 rotZ(const glm::dvec3 &v, double a) {
+  const double c = std::cos(a), s = std::sin(a);
+  return {c * v.x - s * v.y, s * v.x + c * v.y, v.z};
+}
+} // namespace
+
+std::vector<JointDifference> walkJointDifferences(
+    const WalkResult &walk,
+    const std::array<std::array<PhaseCurve, DHM_DOFS>, 2> &curves) {
+  std::vector<JointDifference> out;
+  for (int d = 3; d < DHM_DOFS; ++d) {
+    JointDifference j;
+    j.dof = dhmDofInfo(d).name;
+    double sum = 0;
+    size_t n = 0;
+    for (size_t f = 0; f < walk.motion.frames.size(); ++f) {
+      const int s = walk.stepOfFrame[f];
+      if (s < 0)
+        continue;
+      const int li = walk.steps[size_t(s)].leading == Side::Left ? 0 : 1;
+      double v = walk.motion.frames[f][size_t(d)];
+      if (d == int(DhmDof::PelvisRotation))
+        v = wrapPi(v - walk.headingOfFrame[f]);
+      const double e =
+          wrapPi(v - curves[size_t(li)][size_t(d)].at(walk.phaseOfFrame[f])) *
+          RAD2DEG;
+      j.maxDeg = std::max(j.maxDeg, std::abs(e));
+      sum += e * e, ++n;
+    }
+    j.rmsDeg = n ? std::sqrt(sum / double(n)) : 0.0;
+    out.push_back(j);
+  }
+  return out;
+}
+
+std::array<std::array<PhaseCurve, DHM_DOFS>, 2>
+walkStepCurves(const WalkResult &walk, int samples) {
+  std::array<std::array<PhaseCurve, DHM_DOFS>, 2> out;
+  std::array<std::array<std::vector<std::vector<double>>, DHM_DOFS>, 2> rows;
+  samples = std::max(2, samples);
+  for (const WalkStep &st : walk.steps) {
+    const int li = st.leading == Side::Left ? 0 : 1;
+    const size_t n = st.endFrame - st.startFrame;
+    if (n < 2)
+      continue;
+    const double heading = walk.headingOfFrame[st.startFrame + n / 2];
+    // The step frame: origin at the stance heel (its footprint), x along the
+    // heading.
+    glm::dvec3 origin(0.0);
+    for (const Footprint &fp : walk.footprints)
+      if (fp.side == st.leading && fp.frame <= st.startFrame)
+        origin = fp.heel;
+    for (int d = 0; d < DHM_DOFS; ++d) {
+      std::vector<double> r(static_cast<size_t>(samples));
+      for (int k = 0; k < samples; ++k) {
+        const double x = double(k) / double(samples - 1) * double(n);
+        const size_t i = std::min(size_t(x), n - 1);
+        const double t = x - double(i);
+        auto val = [&](size_t f) {
+          const auto &q = walk.motion.frames[st.startFrame + f];
+          if (d <= 2) {
+            const glm::dvec3 p =
+                rotZ(glm::dvec3(q[0], q[1], q[2]) - origin, -heading);
+            return d == 0 ? p.x : d == 1 ? p.y : p.z;
+          }
+          return d == 3 ? wrapPi(q[3] - heading) : q[size_t(d)];
+        };
+        const double a = val(i),
+                     b = a + (d >= 3 ? wrapPi(val(i + 1) - a) : val(i + 1) - a);
+        r[size_t(k)] = a * (1 - t) + b * t;
+      }
+      rows[size_t(li)][size_t(d)].push_back(std::move(r));
+    }
+  }
+  for (int li = 0; li < 2; ++li)
+    for (int d = 0; d < DHM_DOFS; ++d) {
+      auto &c = out[size_t(li)][size_t(d)];
+      const auto &rs = rows[size_t(li)][size_t(d)];
+      c.mean.assign(size_t(samples), 0.0);
+      c.sd.assign(size_t(samples), 0.0);
+      if (rs.empty())
+        continue;
+      for (size_t k = 0; k < size_t(samples); ++k) {
+        double m = 0;
+        for (const auto &r : rs)
+          m += r[k];
+        m /= double(rs.size());
+        double v = 0;
+        for (const auto &r : rs)
+          v += (r[k] - m) * (r[k] - m);
+        c.mean[k] = m;
+        c.sd[k] = rs.size() > 1 ? std::sqrt(v / double(rs.size() - 1)) : 0.0;
+      }
+    }
+  return out;
+}
+
+namespace walkdetail {
+
+void computeWalkMetrics(WalkResult &walk, const GaitReference &reference,
+                        const WalkPointQuery &ground, const FootGeometry &geo) {
+  WalkMetrics &m = walk.metrics;
+  const auto &frames = walk.motion.frames;
+  const DhmBody &body = walk.motion.body;
+  m.steps = int(walk.steps.size());
+  m.frames = frames.size();
+  m.duration = walk.motion.duration();
+  m.stepLengths.clear();
+  double stepSeconds = 0;
+  m.maxStepSeconds = 0;
+  m.minSwingClearanceMm = 1e9;
+  for (const WalkStep &s : walk.steps) {
+    m.stepLengths.push_back(s.length);
+    stepSeconds += s.computeSeconds;
+    m.maxStepSeconds = std::max(m.maxStepSeconds, s.computeSeconds);
+    m.minSwingClearanceMm =
+        std::min(m.minSwingClearanceMm, s.minClearance * 1000);
+  }
+  if (walk.steps.empty())
+    m.minSwingClearanceMm = 0;
+  m.meanStepSeconds =
+      walk.steps.empty() ? 0 : stepSeconds / double(walk.steps.size());
+  // Path length over the step starts (the pelvis's sway left out), plus the
+  // last step's end.
+  m.pathLength = 0;
+  for (size_t i = 0; i < walk.steps.size(); ++i) {
+    const auto &a = frames[walk.steps[i].startFrame];
+    const auto &b = frames[walk.steps[i].endFrame];
+    m.pathLength += std::hypot(b[0] - a[0], b[1] - a[1]);
+  }
+  const double walkTime =
+      walk.steps.empty()
+          ? 0.0
+          : double(walk.steps.back().endFrame - walk.steps.front().startFrame) *
+                walk.motion.frameTime;
+  m.cadence = walkTime > 0 ? 60.0 * double(walk.steps.size()) / walkTime : 0.0;
+  m.speed = walkTime > 0 ? m.pathLength / walkTime : 0.0;
+  m.jointDifferences = walkJointDifferences(walk, reference.stepCurves);
+
+  // Contacts, slip, penetration and float, frame by frame.
+  m.footSlipMm = m.penetrationMm = m.floatMm = 0;
+  m.minFootSeparation = 1e9;
+  m.maxYawRateDegPerFrame = 0;
+  std::array<std::array<bool, 3>, 2> touching{};
+  std::array<std::array<glm::dvec2, 3>, 2> touchAt{};
+  for (size_t f = 0; f < frames.size(); ++f) {
+    const DhmPose pose = dhmForwardKinematics(body, frames[f]);
+    const int si = walk.stepOfFrame[f];
+    const WalkStep *st = si >= 0 ? &walk.steps[size_t(si)] : nullptr;
+    const double phi = walk.phaseOfFrame[f];
+    for (int s = 0; s < 2; ++s) {
+      const Side side = s == 0 ? Side::Left : Side::Right;
+      const bool isStance = !st || st->leading == side;
+      const bool inContact = isStance || phi <= st->toeOffPhase;
+      const auto sole = solePoints(pose, side, geo);
+      double lowest = 1e9;
+      for (int i = 0; i < 3; ++i) {
+        const auto g = ground.surfaceHeight(sole[size_t(i)], 0.03, 0.3, 0.15);
+        if (!g) {
+          touching[size_t(s)][size_t(i)] = false;
+          continue;
+        }
+        const double h = sole[size_t(i)].z - *g;
+        lowest = std::min(lowest, h);
+        m.penetrationMm = std::max(m.penetrationMm, -h * 1000);
+        const bool t = inContact && h < 0.001;
+        if (t && !touching[size_t(s)][size_t(i)])
+          touchAt[size_t(s)][size_t(i)] = glm::dvec2(sole[size_t(i)]);
+        if (t)
+          m.footSlipMm = std::max(
+              m.footSlipMm, 1000 * glm::length(glm::dvec2(sole[size_t(i)]) -
+                                               touchAt[size_t(s)][size_t(i)]));
+        touching[size_t(s)][size_t(i)] = t;
+      }
+      if (isStance && lowest < 1e8)
+        m.floatMm = std::max(m.floatMm, lowest * 1000);
+    }
+    const glm::dvec3 lr = rotZ(pose.position[size_t(DhmPoint::AnkleL)] -
+                                   pose.position[size_t(DhmPoint::AnkleR)],
+                               -walk.headingOfFrame[f]);
+    m.minFootSeparation = std::min(m.minFootSeparation, lr.y);
+    if (f > 0)
+      m.maxYawRateDegPerFrame =
+          std::max(m.maxYawRateDegPerFrame,
+                   std::abs(wrapPi(walk.headingOfFrame[f] -
+                                   walk.headingOfFrame[f - 1])) *
+                       RAD2DEG);
+  }
+  if (frames.empty())
+    m.minFootSeparation = 0;
+}
+
+} // namespace walkdetail
+
+} // namespace host

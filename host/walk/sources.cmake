@@ -1,0 +1,10 @@
+# walk/: the micro level A6–A9 (footprints on walk points, CCD target postures, stance and swing splines, metrics)
+# and the flat-ground validation against a clip.
+target_sources(walkscan_host PRIVATE
+    walk/walk_points.cpp
+    walk/spline.cpp
+    walk/legs.cpp
+    walk/synthesis.cpp
+    walk/metrics.cpp
+    walk/validate.cpp
+)

@@ -1,0 +1,1070 @@
+// The micro level A6–A9: step-by-step synthesis of a walk (see walk.h for the
+// method).
+#include "walk/walk.h"
+
+#include "walk/legs.h"
+#include "walk/spline.h"
+
+#include <glm/mat3x3.hpp>
+#include <glm/matrix.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+namespace host {
+
+using namespace walkdetail;
+
+namespace walkdetail {
+void computeWalkMetrics(WalkResult &walk, const GaitReference &reference,
+                        const WalkPointQuery &ground, const FootGeometry &geo);
+}
+
+namespace {
+
+constexpr double PI = 3.14159265358979323846;
+constexpr int FRAMES_PER_STEP = 100; // φ += 0.01 per frame
+constexpr double DPHI = 1.0 / FRAMES_PER_STEP;
+constexpr int HISTORY = 6; // frames in the local cubic fits
+const double STANCE_KNOTS[] = {0, 0.4, 0.5, 0.6, 1};
+const double SWING_KNOTS[] = {0, 0.2, 0.4, 0.6, 0.8, 0.9, 1};
+constexpr int N_STANCE = 5, N_SWING = 7;
+
+double wrapPi(double a) { return std::remainder(a, 2 * PI); }
+double smoothstep(double x) {
+  x = std::clamp(x, 0.0, 1.0);
+  return x * x * (3 - 2 * x);
+}
+glm::dvec3 rotZ(const glm::dvec3 &v, double a) {
+  const double c = std::cos(a), s = std::sin(a);
+  return {c * v.x - s * v.y, s * v.x + c * v.y, v.z};
+}
+
+// The trajectory resampled at equal horizontal arc length.
+struct Polyline {
+  std::vector<glm::dvec3> p;
+  std::vector<double> arc;
+  double length() const { return arc.empty() ? 0 : arc.back(); }
+  glm::dvec3 at(double s) const {
+    s = std::clamp(s, 0.0, length());
+    const size_t i =
+        size_t(std::upper_bound(arc.begin(), arc.end(), s) - arc.begin());
+    if (i == 0)
+      return p.front();
+    if (i >= p.size())
+      return p.back();
+    const double t = (s - arc[i - 1]) / std::max(1e-12, arc[i] - arc[i - 1]);
+    return glm::mix(p[i - 1], p[i], t);
+  }
+  // Arc length of the point nearest q (horizontal).
+  double project(const glm::dvec3 &q) const {
+    double best = 1e300, bestS = 0;
+    for (size_t i = 0; i + 1 < p.size(); ++i) {
+      const glm::dvec2 a(p[i]), b(p[i + 1]), x(q);
+      const glm::dvec2 ab = b - a;
+      const double L2 = glm::dot(ab, ab);
+      const double t =
+          L2 > 0 ? std::clamp(glm::dot(x - a, ab) / L2, 0.0, 1.0) : 0.0;
+      const double d = glm::length(a + ab * t - x);
+      if (d < best)
+        best = d, bestS = arc[i] + t * (arc[i + 1] - arc[i]);
+    }
+    return bestS;
+  }
+};
+
+Polyline makePolyline(const std::vector<glm::dvec3> &pts) {
+  Polyline l;
+  for (const auto &q : pts) {
+    if (!l.p.empty() &&
+        glm::length(glm::dvec2(q) - glm::dvec2(l.p.back())) < 1e-9)
+      continue;
+    l.arc.push_back(l.p.empty()
+                        ? 0.0
+                        : l.arc.back() + glm::length(glm::dvec2(q) -
+                                                     glm::dvec2(l.p.back())));
+    l.p.push_back(q);
+  }
+  return l;
+}
+
+Polyline resample(const Polyline &l, double spacing) {
+  std::vector<glm::dvec3> pts;
+  const int n = std::max(1, int(std::ceil(l.length() / spacing)));
+  for (int i = 0; i <= n; ++i)
+    pts.push_back(l.at(l.length() * double(i) / double(n)));
+  return makePolyline(pts);
+}
+
+// Everything one walk needs from the reference, per leading side.
+struct Reference {
+  const GaitReference *ref = nullptr;
+  double stride = 0, stepTime = 0, stepWidth = 0, scale = 1, bodyScale = 1;
+  double toeOff[2] = {0.2, 0.2};
+  double restZ[2][2] =
+      {}; // [lead][ankle]: lowest ankle height above the floor over the step
+
+  const PhaseCurve &curve(Side lead, int d) const {
+    return ref->stepCurves[lead == Side::Left ? 0 : 1][size_t(d)];
+  }
+  double value(Side lead, int d, double phi) const {
+    return curve(lead, d).at(phi);
+  }
+  double slopeAt1(Side lead, int d) const {
+    double y[HISTORY];
+    for (int i = 0; i < HISTORY; ++i)
+      y[i] = value(lead, d, 1.0 - double(HISTORY - 1 - i) * DPHI);
+    return cubicFitSlopeAtEnd(y, HISTORY, DPHI);
+  }
+  double slopeAt0(Side lead, int d) const {
+    double y[HISTORY];
+    for (int i = 0; i < HISTORY; ++i)
+      y[i] = value(lead, d, double(i) * DPHI);
+    return cubicFitSlopeAtStart(y, HISTORY, DPHI);
+  }
+  // The key-frame ankle of `ankleSide` relative to the pelvis, heading frame,
+  // adapted to stride and body.
+  glm::dvec3 relAnkle(Side lead, Side ankleSide, double phi) const {
+    const int li = lead == Side::Left ? 0 : 1,
+              ai = ankleSide == Side::Left ? 0 : 1;
+    const auto &a = ref->stepAnkles[size_t(li)][size_t(ai)];
+    const double ax = a[0].at(phi), ay = a[1].at(phi), az = a[2].at(phi);
+    glm::dvec3 r(ax - value(lead, 0, phi), ay - value(lead, 1, phi),
+                 az - value(lead, 2, phi));
+    r.x *= scale;
+    return r * bodyScale;
+  }
+  glm::dvec3 relAnkleSlopeAt1(Side lead, Side ankleSide) const {
+    glm::dvec3 y[HISTORY];
+    for (int i = 0; i < HISTORY; ++i)
+      y[i] = relAnkle(lead, ankleSide, 1.0 - double(HISTORY - 1 - i) * DPHI);
+    glm::dvec3 s;
+    for (int c = 0; c < 3; ++c) {
+      double v[HISTORY];
+      for (int i = 0; i < HISTORY; ++i)
+        v[i] = y[i][c];
+      s[c] = cubicFitSlopeAtEnd(v, HISTORY, DPHI);
+    }
+    return s;
+  }
+  glm::dvec3 relAnkleSlopeAt0(Side lead, Side ankleSide) const {
+    glm::dvec3 s;
+    for (int c = 0; c < 3; ++c) {
+      double v[HISTORY];
+      for (int i = 0; i < HISTORY; ++i)
+        v[i] = relAnkle(lead, ankleSide, double(i) * DPHI)[c];
+      s[c] = cubicFitSlopeAtStart(v, HISTORY, DPHI);
+    }
+    return s;
+  }
+};
+
+// A spline over one step, of a value or of its difference to the clip
+// (WalkInterpolation).
+struct StepSpline {
+  ClampedSpline s;
+  bool displacement = true;
+};
+
+// One DOF's spline: meets v0 (slope s0) at 0 and v1 (slope s1) at 1, the clip's
+// values at the inner knots.
+template <class ClipFn>
+StepSpline makeSpline(const double *knots, int n, double v0, double s0,
+                      double v1, double s1, ClipFn clip, double clipS0,
+                      double clipS1, bool displacement) {
+  double y[ClampedSpline::MAX_KNOTS];
+  StepSpline out;
+  out.displacement = displacement;
+  for (int i = 0; i < n; ++i)
+    y[i] = displacement ? 0.0 : clip(knots[i]);
+  if (displacement) {
+    y[0] = v0 - clip(0.0), y[n - 1] = v1 - clip(1.0);
+    out.s = ClampedSpline(knots, y, n, s0 - clipS0, s1 - clipS1);
+  } else {
+    y[0] = v0, y[n - 1] = v1;
+    out.s = ClampedSpline(knots, y, n, s0, s1);
+  }
+  return out;
+}
+
+bool isSwingSplineDof(int d, Side swing) {
+  return d == dof(DhmDof::HipLRotation, swing) ||
+         d == dof(DhmDof::KneeLFlexion, swing) ||
+         d == dof(DhmDof::AnkleLDorsiflexion, swing) ||
+         d == dof(DhmDof::AnkleLInversion, swing) ||
+         d == dof(DhmDof::ToeLExtension, swing);
+}
+bool isSwingIkDof(int d, Side swing) {
+  return d == dof(DhmDof::HipLFlexion, swing) ||
+         d == dof(DhmDof::HipLAbduction, swing);
+}
+
+struct FrameWork {
+  DhmPosture q;
+  DhmPose pose;      // after the stance placement (swing leg not yet solved)
+  glm::dvec3 path;   // swing ankle on its spline (world)
+  glm::dvec3 pin{0}; // correction that keeps the trailing foot where it stands
+  std::array<double, 4> delta{}; // the pin's joint corrections (hip flexion,
+                                 // abduction, knee, ankle)
+  bool pinned = false;
+  DhmPosture swingSolved{};
+  double heading = 0;
+};
+
+class Walker {
+public:
+  Walker(Context &ctx, const WalkConfig &cfg, const WalkPointGrid &grid,
+         const Reference &ref, const DhmBody &body, const FootGeometry &geo)
+      : m_ctx(ctx), m_cfg(cfg), m_query(grid), m_ref(ref), m_body(body),
+        m_geo(geo) {}
+  const FootGeometry &geometry() const { return m_geo; }
+
+  Status start(const Polyline &path, WalkResult &out);
+  const WalkPointQuery &query() const { return m_query; }
+  // One step; false when the walk ends (goal reached or nothing ahead).
+  Result<bool> step(const Polyline &path, const Polyline &goals,
+                    WalkResult &out);
+
+private:
+  std::optional<double> ground(const glm::dvec3 &p, double below = 0.3,
+                               double above = 0.1) const {
+    return m_query.surfaceHeight(p, 0.03, below, above);
+  }
+  double historySlope(const WalkResult &out, int d, double fallback) const;
+  glm::dvec3 historyAnkleSlope(const WalkResult &out, Side side,
+                               const glm::dvec3 &fallback) const;
+  double solveTarget(DhmPosture &q, Side stance, const PlantedFoot &foot,
+                     const glm::dvec3 &xf, int &sweeps);
+  std::array<glm::dvec3, 5> swingSamples(const DhmPose &pose, Side side) const;
+  void pinLeg(DhmPosture &q, Side side, const DhmPose &pose,
+              const PlantedFoot &foot) const;
+
+  Context &m_ctx;
+  const WalkConfig &m_cfg;
+  WalkPointQuery m_query;
+  const Reference &m_ref;
+  const DhmBody &m_body;
+  FootGeometry m_geo;
+  Side m_stance = Side::Left;
+  PlantedFoot m_feet[2]; // by side
+  double m_heading = 0;
+  bool m_stanceFlat =
+      false; // the stance foot has come down flat (its yaw is held)
+};
+
+std::array<glm::dvec3, 5> Walker::swingSamples(const DhmPose &pose,
+                                               Side side) const {
+  const auto s = solePoints(pose, side, m_geo);
+  return {s[HEEL], glm::mix(s[HEEL], s[BALL], 1.0 / 3),
+          glm::mix(s[HEEL], s[BALL], 2.0 / 3), s[BALL], s[TIP]};
+}
+
+// Weighted minimum-norm corrections (damped Gauss-Newton, numerical Jacobian)
+// of hip flexion, abduction, knee and ankle dorsiflexion that put the foot's
+// carrying sole point (the one that would sink deepest) onto its plant.
+void Walker::pinLeg(DhmPosture &q, Side side, const DhmPose &pose,
+                    const PlantedFoot &foot) const {
+  const int dofs[4] = {
+      dof(DhmDof::HipLFlexion, side), dof(DhmDof::HipLAbduction, side),
+      dof(DhmDof::KneeLFlexion, side), dof(DhmDof::AnkleLDorsiflexion, side)};
+  // Inverse weights: how readily each joint takes a share (the knee near
+  // extension is the most sensitive).
+  double share[4] = {0.15, 0.3, 1.0, 1.0};
+  auto sole = [&](const DhmPosture &x) {
+    DhmPose p = pose;
+    // Only the leg below the hip changes: FK from the pelvis of `pose`.
+    p = dhmForwardKinematics(m_body, x);
+    return solePoints(p, side, m_geo);
+  };
+  for (int it = 0; it < 6; ++it) {
+    const auto s0 = sole(q);
+    int k = 0;
+    double deepest = -1e300;
+    for (int i = 0; i < 3; ++i) {
+      const double d = foot.sole[size_t(i)].z - s0[size_t(i)].z;
+      if (d > deepest)
+        deepest = d, k = i;
+    }
+    const glm::dvec3 e = foot.sole[size_t(k)] - s0[size_t(k)];
+    if (glm::length(e) < 2e-5)
+      break;
+    glm::dvec3 J[4];
+    const double h = 1e-4;
+    for (int j = 0; j < 4; ++j) {
+      DhmPosture x = q;
+      x[size_t(dofs[j])] += h;
+      J[j] = (sole(x)[size_t(k)] - s0[size_t(k)]) / h;
+    }
+    // Δθ = W⁻¹ Jᵀ (J W⁻¹ Jᵀ + λI)⁻¹ e
+    glm::dmat3 A(0.0);
+    for (int j = 0; j < 4; ++j)
+      A += share[j] * glm::outerProduct(J[j], J[j]);
+    A += glm::dmat3(1e-6);
+    const glm::dvec3 y = glm::inverse(A) * e;
+    for (int j = 0; j < 4; ++j) {
+      const int d = dofs[j];
+      double t = share[j] * glm::dot(J[j], y);
+      t = std::clamp(t, -0.2, 0.2);
+      const double v = q[size_t(d)] + t,
+                   c = std::clamp(v, dhmDofInfo(d).minValue,
+                                  dhmDofInfo(d).maxValue);
+      if (c != v)
+        share[j] = 0; // at its range limit: the other joints take over
+      q[size_t(d)] = c;
+    }
+  }
+  (void)pose;
+}
+
+double Walker::historySlope(const WalkResult &out, int d,
+                            double fallback) const {
+  const auto &fr = out.motion.frames;
+  const int n = int(std::min<size_t>(HISTORY, fr.size()));
+  if (n < 4)
+    return fallback;
+  double y[HISTORY];
+  const size_t first = fr.size() - size_t(n);
+  for (int i = 0; i < n; ++i) {
+    const size_t f = first + size_t(i);
+    double v = fr[f][size_t(d)];
+    if (d == int(DhmDof::PelvisRotation))
+      v = wrapPi(v - out.headingOfFrame[f]);
+    y[i] = v;
+  }
+  for (int i = 1; i < n; ++i)
+    y[i] = y[i - 1] + wrapPi(y[i] - y[i - 1]);
+  return cubicFitSlopeAtEnd(y, n, DPHI);
+}
+
+glm::dvec3 Walker::historyAnkleSlope(const WalkResult &out, Side side,
+                                     const glm::dvec3 &fallback) const {
+  const auto &fr = out.motion.frames;
+  const int n = int(std::min<size_t>(HISTORY, fr.size()));
+  if (n < 4)
+    return fallback;
+  double y[3][HISTORY];
+  const size_t first = fr.size() - size_t(n);
+  for (int i = 0; i < n; ++i) {
+    const size_t f = first + size_t(i);
+    const DhmPose p = dhmForwardKinematics(m_body, fr[f]);
+    const glm::dvec3 r =
+        rotZ(p.position[size_t(pt(DhmPoint::AnkleL, side))] - p.position[0],
+             -out.headingOfFrame[f]);
+    for (int c = 0; c < 3; ++c)
+      y[c][i] = r[c];
+  }
+  return {cubicFitSlopeAtEnd(y[0], n, DPHI), cubicFitSlopeAtEnd(y[1], n, DPHI),
+          cubicFitSlopeAtEnd(y[2], n, DPHI)};
+}
+
+Status Walker::start(const Polyline &path, WalkResult &out) {
+  m_stance = m_cfg.firstLeading;
+  const glm::dvec3 s0 = path.p.front();
+  const glm::dvec3 ahead = path.at(std::min(path.length(), m_ref.stride));
+  m_heading = std::atan2(ahead.y - s0.y, ahead.x - s0.x);
+  DhmPosture q = m_ref.ref->keyFrameAtContact(m_stance);
+  q[3] = m_heading + q[3];
+  q[0] = s0.x, q[1] = s0.y, q[2] = 0;
+  DhmPose pose = dhmForwardKinematics(m_body, q);
+  // The leading heel rests on the walk points below; the body (and with it the
+  // trailing foot, planted around its lowest sole point) moves with it.
+  double dz = 0;
+  {
+    glm::dvec3 p = solePoints(pose, m_stance, m_geo)[HEEL];
+    p.z = s0.z;
+    const auto h = ground(p, 3.0, 3.0);
+    if (!h)
+      return Error::badInput(
+          "walk: no walk-surface points under the start's first heel at (" +
+          std::to_string(p.x) + ", " + std::to_string(p.y) + ")");
+    dz = *h - solePoints(pose, m_stance, m_geo)[HEEL].z;
+  }
+  for (Side s : {m_stance, other(m_stance)}) {
+    auto sole = solePoints(pose, s, m_geo);
+    for (auto &x : sole)
+      x.z += dz;
+    int low = HEEL;
+    if (s != m_stance) {
+      for (int i = 0; i < 3; ++i)
+        if (sole[size_t(i)].z < sole[size_t(low)].z)
+          low = i;
+      if (const auto h = ground(sole[size_t(low)], 0.3, 0.3))
+        sole[size_t(low)].z = *h;
+    }
+    m_feet[s == Side::Left ? 0 : 1] =
+        plantFoot(sole, footYaw(pose, s, m_geo), low, s, m_geo, &m_query);
+  }
+  placeOnStance(m_body, q, m_stance, m_feet[m_stance == Side::Left ? 0 : 1],
+                m_geo, false);
+  pose = dhmForwardKinematics(m_body, q);
+  pinLeg(q, other(m_stance), pose, m_feet[m_stance == Side::Left ? 1 : 0]);
+  out.motion.frames.push_back(q);
+  out.stepOfFrame.push_back(-1);
+  out.phaseOfFrame.push_back(0.0);
+  out.headingOfFrame.push_back(m_heading);
+  for (Side s : {m_stance, other(m_stance)}) {
+    Footprint f;
+    f.side = s;
+    f.step = -1;
+    f.frame = 0;
+    f.heel = m_feet[s == Side::Left ? 0 : 1].sole[HEEL];
+    f.yaw = m_feet[s == Side::Left ? 0 : 1].yaw;
+    f.searched = f.heel;
+    out.footprints.push_back(f);
+  }
+  return Ok{};
+}
+
+double Walker::solveTarget(DhmPosture &q, Side stance, const PlantedFoot &foot,
+                           const glm::dvec3 &xf, int &sweeps) {
+  const Side sw = other(stance);
+  const DhmPosture q0 = q;
+  // Regularisation keeps the solution near the key-frame: 0.1 rad away costs as
+  // much as 0.3 mm of residual.
+  const double lambda = 1e-5;
+  auto cost = [&](DhmPosture &x) {
+    const DhmPose p = placeOnStance(m_body, x, stance, foot, m_geo, false);
+    const glm::dvec3 heel = solePoints(p, sw, m_geo)[HEEL];
+    const glm::dvec3 e = heel - xf;
+    double reg = 0;
+    for (int d = DHM_LEG_DOF_FIRST; d < DHM_DOFS; ++d)
+      reg += (x[size_t(d)] - q0[size_t(d)]) * (x[size_t(d)] - q0[size_t(d)]);
+    return glm::dot(e, e) + lambda * reg;
+  };
+  auto residual = [&](DhmPosture &x) {
+    const DhmPose p = placeOnStance(m_body, x, stance, foot, m_geo, true);
+    return glm::length(solePoints(p, sw, m_geo)[HEEL] - xf);
+  };
+  struct Joint {
+    int a, b;
+    double sb;
+  };
+  // Swing side first (nearest the end effector), then the stance side; the hip
+  // flexions move together with opposite signs (symmetric hip angles). Of the
+  // 14 leg DOF the hip rotations are set by the feet's yaws (the stance foot
+  // keeps its footprint's, the swing foot lands along the new heading) and the
+  // ankle inversions and toes keep the key-frame's, so that the sole lands as
+  // the clip's does; the other eight (seven joints) move.
+  const Joint joints[] = {
+      {dof(DhmDof::HipLFlexion, sw), dof(DhmDof::HipLFlexion, stance), -1.0},
+      {dof(DhmDof::KneeLFlexion, sw), -1, 0},
+      {dof(DhmDof::HipLAbduction, sw), -1, 0},
+      {dof(DhmDof::HipLAbduction, stance), -1, 0},
+      {dof(DhmDof::KneeLFlexion, stance), -1, 0},
+      {dof(DhmDof::AnkleLDorsiflexion, stance), -1, 0},
+  };
+  auto setJ = [&](DhmPosture &x, const Joint &j, double base_a, double base_b,
+                  double t) {
+    x[size_t(j.a)] = std::clamp(base_a + t, dhmDofInfo(j.a).minValue,
+                                dhmDofInfo(j.a).maxValue);
+    if (j.b >= 0)
+      x[size_t(j.b)] = std::clamp(base_b + j.sb * t, dhmDofInfo(j.b).minValue,
+                                  dhmDofInfo(j.b).maxValue);
+  };
+  double res = residual(q);
+  sweeps = 0;
+  for (int it = 0; it < m_cfg.ccdIterations && res > m_cfg.ikTolerance; ++it) {
+    ++sweeps;
+    for (const Joint &j : joints) {
+      const double ba = q[size_t(j.a)], bb = j.b >= 0 ? q[size_t(j.b)] : 0.0;
+      const double h = 0.01;
+      DhmPosture x = q;
+      const double e0 = cost(x);
+      setJ(x, j, ba, bb, -h);
+      const double em = cost(x);
+      setJ(x, j, ba, bb, h);
+      const double ep = cost(x);
+      const double den = ep - 2 * e0 + em;
+      double t = den > 1e-18 ? -0.5 * h * (ep - em) / den : (ep < em ? h : -h);
+      // Damped CCD: each joint takes part of its own best turn per sweep, so
+      // the change spreads over the joints (hips, knees, ankle) instead of
+      // falling on the first in the sweep.
+      t = std::clamp(0.4 * t, -0.3, 0.3);
+      setJ(x, j, ba, bb, t);
+      double e1 = cost(x);
+      if (e1 >= e0) {
+        setJ(x, j, ba, bb, 0.5 * t);
+        e1 = cost(x);
+      }
+      if (e1 < e0)
+        q = x;
+    }
+    res = residual(q);
+  }
+  return res;
+}
+
+Result<bool> Walker::step(const Polyline &path, const Polyline &goals,
+                          WalkResult &out) {
+  const double t0 = nowSeconds();
+  const Side stance = m_stance, sw = other(stance);
+  const int li = stance == Side::Left ? 0 : 1;
+  PlantedFoot &stanceFoot = m_feet[li];
+  PlantedFoot &trailFoot = m_feet[1 - li];
+  const DhmPosture qCur = out.motion.frames.back();
+  const DhmPose poseCur = dhmForwardKinematics(m_body, qCur);
+  const glm::dvec3 xc = poseCur.position[0];
+  WalkStep st;
+  st.index = int(out.steps.size());
+  st.leading = stance;
+  st.startFrame = out.motion.frames.size() - 1;
+
+  // A6: sub-goal and locomotion vector. `goals` holds the trajectory resampled
+  // at half the stride.
+  const double arc = goals.project(xc);
+  const double stopAt =
+      m_cfg.goalTolerance > 0 ? m_cfg.goalTolerance : 0.5 * 0.5 * m_ref.stride;
+  if (goals.length() - arc < stopAt)
+    return false;
+  size_t k = size_t(std::upper_bound(goals.arc.begin(), goals.arc.end(), arc) -
+                    goals.arc.begin());
+  k = k == 0 ? 0 : k - 1;
+  const glm::dvec3 xt = goals.p[std::min(k + 2, goals.p.size() - 1)];
+  glm::dvec3 v(xt.x - xc.x, xt.y - xc.y, 0);
+  if (glm::length(v) < 1e-6)
+    return false;
+  v = glm::normalize(v);
+  double turn = wrapPi(std::atan2(v.y, v.x) - m_heading);
+  turn = std::clamp(turn, -m_cfg.maxTurnPerStep, m_cfg.maxTurnPerStep);
+  const double h0 = m_heading, h1 = m_heading + turn;
+  v = glm::dvec3(std::cos(h1), std::sin(h1), 0);
+  st.locomotion = v, st.subGoal = xt, st.turn = turn;
+
+  // Footprint search: half a stride along v from the stance heel, the step
+  // width to the swing side; near the goal the step shortens so that the walk
+  // ends there.
+  const glm::dvec3 nrm(-v.y, v.x, 0);
+  const double lateral = (sw == Side::Left ? 1.0 : -1.0) * m_ref.stepWidth;
+  double stepLen = 0.5 * m_ref.stride;
+  const double remaining = path.length() - path.project(xc);
+  bool last = false;
+  if (remaining < 1.5 * stepLen)
+    stepLen = std::max(0.3 * stepLen, std::min(stepLen, remaining)),
+    last = true;
+  // A8 splines per DOF (stance leg, pelvis orientation, upper body on the
+  // stance knots; swing-foot DOF on the swing knots), towards a target posture.
+  // The pelvis's rotation is splined relative to the heading.
+  const bool disp = m_cfg.interpolation == WalkInterpolation::Displacement;
+  std::array<StepSpline, DHM_DOFS> spl;
+  std::array<bool, DHM_DOFS> splined{};
+  auto buildSplines = [&](const DhmPosture &target) {
+    for (int d = 3; d < DHM_DOFS; ++d) {
+      if (isSwingIkDof(d, sw))
+        continue;
+      const bool swingKnots = isSwingSplineDof(d, sw);
+      auto clip = [&](double phi) { return m_ref.value(stance, d, phi); };
+      double v0 = qCur[size_t(d)], v1 = target[size_t(d)];
+      if (d == 3)
+        v0 = wrapPi(v0 - h0), v1 = wrapPi(v1 - h1);
+      const double c0 = m_ref.slopeAt0(stance, d),
+                   c1 = m_ref.slopeAt1(stance, d);
+      const double s0 = historySlope(out, d, c0);
+      spl[size_t(d)] = swingKnots ? makeSpline(SWING_KNOTS, N_SWING, v0, s0, v1,
+                                               c1, clip, c0, c1, disp)
+                                  : makeSpline(STANCE_KNOTS, N_STANCE, v0, s0,
+                                               v1, c1, clip, c0, c1, disp);
+      splined[size_t(d)] = true;
+    }
+  };
+  auto evalSpline = [&](const StepSpline &sp, double phi, double clipValue) {
+    return sp.displacement ? clipValue + sp.s.value(phi) : sp.s.value(phi);
+  };
+  // The stance leg at φ: splined DOF, the pelvis turned by the heading ramp,
+  // placed on the stance foot. While only the heel touches, the foot pivots
+  // about it and turns as the clip's does; once flat it keeps that yaw (the
+  // stance hip's rotation takes up the difference), so no sole point slides.
+  auto stanceFrame = [&](double phi, PlantedFoot &foot, bool &flat,
+                         DhmPosture &q) {
+    q = qCur;
+    for (int d = 3; d < DHM_DOFS; ++d)
+      if (splined[size_t(d)])
+        q[size_t(d)] =
+            evalSpline(spl[size_t(d)], phi, m_ref.value(stance, d, phi));
+    q[3] = h0 + turn * phi + q[3];
+    for (int d = DHM_LEG_DOF_FIRST; d < DHM_DOFS; ++d)
+      if (!isSwingIkDof(d, sw))
+        q[size_t(d)] = std::clamp(q[size_t(d)], dhmDofInfo(d).minValue,
+                                  dhmDofInfo(d).maxValue);
+    if (!flat) {
+      int anchor = HEEL;
+      DhmPose p = placeOnStance(m_body, q, stance, foot, m_geo, false, &anchor);
+      foot = plantFoot(foot.sole, footYaw(p, stance, m_geo), HEEL, stance,
+                       m_geo, &m_query);
+      p = placeOnStance(m_body, q, stance, foot, m_geo, false, &anchor);
+      // Flat: the ball or the toe tip has come within 2 mm of the walk points
+      // beneath (or mid-stance is reached).
+      const auto sole = solePoints(p, stance, m_geo);
+      if (anchor != HEEL || phi >= 0.6 ||
+          sole[BALL].z - foot.sole[BALL].z < 0.002 ||
+          sole[TIP].z - foot.sole[TIP].z < 0.002)
+        flat = true;
+      return p;
+    }
+    return placeOnStance(m_body, q, stance, foot, m_geo, true);
+  };
+
+  // A7: the key-frame at contact of the swing foot with the pelvis turned to
+  // the new heading; its stance foot as it will stand at φ = 1 (a first pass
+  // over the stance towards the unsolved key-frame gives the foot's yaw).
+  DhmPosture target = m_ref.ref->keyFrameAtContact(sw);
+  {
+    const DhmPosture clip1 = m_ref.ref->postureAtPhase(stance, 1.0);
+    for (int d = 3; d < DHM_LEG_DOF_FIRST; ++d)
+      target[size_t(d)] = clip1[size_t(d)];
+    target[3] = h1 + clip1[3];
+  }
+  const DhmPosture keyTarget = target;
+  PlantedFoot footAtEnd = stanceFoot;
+  {
+    buildSplines(target);
+    bool flat = m_stanceFlat;
+    DhmPosture q;
+    for (int i = 1; i <= FRAMES_PER_STEP && !flat; ++i)
+      stanceFrame(double(i) * DPHI, footAtEnd, flat, q);
+  }
+  std::optional<FootprintCandidate> found;
+  glm::dvec3 xf(0.0);
+  double residual = 1e9;
+  // Where the key-frame posture itself puts the swing heel (its natural
+  // landing, with the stance foot as it will stand): the clip's own step. The
+  // stride's change to the clip's moves it along v; the step width, when given,
+  // replaces its lateral offset.
+  double along = stepLen, side = lateral;
+  {
+    DhmPosture x = keyTarget;
+    const DhmPose p = placeOnStance(m_body, x, stance, footAtEnd, m_geo, true);
+    glm::dvec3 d = solePoints(p, sw, m_geo)[HEEL] - stanceFoot.sole[HEEL];
+    d.z = 0;
+    along = glm::dot(d, v) +
+            0.5 * (m_ref.stride - m_ref.ref->strideLength * m_ref.bodyScale);
+    if (std::isnan(m_cfg.stepWidth))
+      side = glm::dot(d, nrm);
+    if (last)
+      along = std::min(along, stepLen);
+    along = std::max(along, 0.05);
+  }
+  for (int attempt = 0; attempt < 4; ++attempt) {
+    const double len = along * (1.0 - 0.2 * attempt);
+    glm::dvec3 centre = stanceFoot.sole[HEEL] + v * len + nrm * side;
+    centre.z = stanceFoot.sole[HEEL].z;
+    found = m_query.searchFootprint(centre, v, m_geo.length, m_cfg.footprint);
+    if (!found) {
+      st.fallback = "no walk points in the search cylinder; shorter step tried";
+      continue;
+    }
+    xf = found->centroid;
+    // A step longer than 1.1 leg lengths (fast adult walking reaches about 0.9)
+    // counts as out of reach.
+    const double reach = glm::length(glm::dvec2(xf - stanceFoot.sole[HEEL]));
+    if (reach > 1.1 * m_body.legLength(sw) && attempt < 3) {
+      st.fallback = "target posture unreachable (step " +
+                    std::to_string(reach) +
+                    " m longer than 1.1 leg lengths); "
+                    "shorter step tried";
+      continue;
+    }
+    target = keyTarget;
+    residual = solveTarget(target, stance, footAtEnd, xf, st.ccdSweeps);
+    if (residual <= m_cfg.maxReachError)
+      break;
+    st.fallback = "target posture unreachable (" + std::to_string(residual) +
+                  " m off); shorter step tried";
+  }
+  if (!found) {
+    st.fallback = "walk stopped: no walk points ahead of (" +
+                  std::to_string(xc.x) + ", " + std::to_string(xc.y) + ")";
+    m_ctx.warn("walk: " + st.fallback);
+    out.metrics.fallbacks++;
+    return Error::badInput("walk: step " + std::to_string(st.index) +
+                           ": the footprint search found no walk points "
+                           "within " +
+                           std::to_string(m_cfg.footprint.radius) +
+                           " m of the next footprint ahead of (" +
+                           std::to_string(xc.x) + ", " + std::to_string(xc.y) +
+                           ", " + std::to_string(xc.z) + ")");
+  }
+  if (residual > m_cfg.maxReachError) {
+    st.fallback = "target posture unreachable after shorter steps; nearest "
+                  "reachable posture used (" +
+                  std::to_string(residual) + " m off)";
+    m_ctx.warn("walk: step " + std::to_string(st.index) + ": " + st.fallback);
+  }
+  if (!st.fallback.empty())
+    out.metrics.fallbacks++;
+  st.pointsInCylinder = found->pointsInCylinder,
+  st.pointsInSubset = found->pointsInSubset;
+  st.subsets = found->subsets, st.searchShift = found->shift,
+  st.ikResidual = residual;
+  const DhmPose poseT =
+      placeOnStance(m_body, target, stance, footAtEnd, m_geo, true);
+  buildSplines(target);
+
+  // A9: the swing ankle relative to the pelvis in the heading frame.
+  const glm::dvec3 rel0 = rotZ(
+      poseCur.position[size_t(pt(DhmPoint::AnkleL, sw))] - poseCur.position[0],
+      -h0);
+  const glm::dvec3 rel1 =
+      rotZ(poseT.position[size_t(pt(DhmPoint::AnkleL, sw))] - poseT.position[0],
+           -h1);
+  const glm::dvec3 cs0 = m_ref.relAnkleSlopeAt0(stance, sw),
+                   cs1 = m_ref.relAnkleSlopeAt1(stance, sw);
+  const glm::dvec3 hs0 = historyAnkleSlope(out, sw, cs0);
+  std::array<StepSpline, 3> ankleSpl;
+  for (int c = 0; c < 3; ++c) {
+    auto clip = [&](double phi) { return m_ref.relAnkle(stance, sw, phi)[c]; };
+    ankleSpl[size_t(c)] =
+        makeSpline(SWING_KNOTS, N_SWING, rel0[c], hs0[c], rel1[c], cs1[c], clip,
+                   cs0[c], cs1[c], disp);
+  }
+
+  // Frames: the stance leg and pelvis first, then the swing leg on its path.
+  const double phiTo = m_ref.toeOff[li];
+  std::array<FrameWork, FRAMES_PER_STEP> fw;
+  glm::dvec3 pinAtToeOff(0.0);
+  std::array<double, 4> deltaAtToeOff{};
+  const int pinDofs[4] = {
+      dof(DhmDof::HipLFlexion, sw), dof(DhmDof::HipLAbduction, sw),
+      dof(DhmDof::KneeLFlexion, sw), dof(DhmDof::AnkleLDorsiflexion, sw)};
+  for (int i = 1; i <= FRAMES_PER_STEP; ++i) {
+    const double phi = double(i) * DPHI;
+    FrameWork &w = fw[size_t(i - 1)];
+    DhmPosture q;
+    w.heading = h0 + turn * phi;
+    w.pose = stanceFrame(phi, stanceFoot, m_stanceFlat, q);
+    glm::dvec3 rel;
+    for (int c = 0; c < 3; ++c)
+      rel[c] = evalSpline(ankleSpl[size_t(c)], phi,
+                          m_ref.relAnkle(stance, sw, phi)[c]);
+    w.path = w.pose.position[0] + rotZ(rel, w.heading);
+    w.q = q;
+    // Double support, until the clip's toe-off: both feet stay on their planted
+    // sole points. The pelvis moves from where the trailing foot carries it (as
+    // in the step before) to where the stance foot does, and both legs reach
+    // their feet by IK, so that the clip's own foot slide at contact is shared
+    // by the two legs instead of making a foot slide. Double support, until the
+    // clip's toe-off: the trailing foot stays on its planted sole points. Its
+    // leg starts from the clip's (knee and ankle from their splines, the hip
+    // aiming at the path) and a weighted least-squares step over hip flexion,
+    // abduction, knee and ankle brings the carrying sole point back onto its
+    // plant; the correction is spread over the joints instead of falling on the
+    // knee alone. After toe-off the correction fades out.
+    if (phi <= phiTo) {
+      DhmPosture qs = q;
+      solveLegToAnkle(m_body, qs, sw, w.pose, w.path, true);
+      const DhmPosture q0 = qs;
+      pinLeg(qs, sw, w.pose, trailFoot);
+      for (int j = 0; j < 4; ++j)
+        w.delta[size_t(j)] = qs[size_t(pinDofs[j])] - q0[size_t(pinDofs[j])];
+      w.q = qs;
+      w.pinned = true;
+      const DhmPose pp = dhmForwardKinematics(m_body, qs);
+      w.pin = pp.position[size_t(pt(DhmPoint::AnkleL, sw))] - w.path;
+      pinAtToeOff = w.pin;
+      deltaAtToeOff = w.delta;
+    } else {
+      const double fade = 1.0 - smoothstep((phi - phiTo) / 0.12);
+      w.pin = pinAtToeOff * fade;
+      for (int j = 0; j < 4; ++j)
+        w.delta[size_t(j)] = deltaAtToeOff[size_t(j)] * fade;
+    }
+  }
+  // Clearance: the swing sole keeps minClearance above the walk points in
+  // mid-swing; a smooth bump lifts the path where it would not (twice, since
+  // the lift changes the foot's attitude a little).
+  const double swingLen = std::max(0.05, 1.0 - phiTo);
+  const double wA = phiTo + 0.15 * swingLen, wB = 1.0 - 0.15 * swingLen;
+  // The lift: full across the clearance window, easing in after toe-off and out
+  // before contact.
+  auto bump = [&](double phi) {
+    if (phi <= phiTo || phi >= 1.0)
+      return 0.0;
+    return smoothstep((phi - phiTo) / std::max(1e-3, wA - phiTo)) *
+           smoothstep((1.0 - phi) / std::max(1e-3, 1.0 - wB));
+  };
+  // Stride adaptation of the swing knee: its flexion above the swing's lowest
+  // value grows with the stride ratio.
+  const int kneeSw = dof(DhmDof::KneeLFlexion, sw);
+  double kneeLow = 1e9;
+  for (int i = 0; i <= 20; ++i)
+    kneeLow = std::min(
+        kneeLow, m_ref.value(stance, kneeSw, phiTo + (1 - phiTo) * i / 20.0));
+  auto kneeExcursion = [&](double phi) {
+    return std::max(0.0, m_ref.value(stance, kneeSw, phi) - kneeLow);
+  };
+  const double kneeGain =
+      (m_ref.scale >= 1 ? m_cfg.swingKneeGain : m_cfg.swingKneeGainShorter) *
+      (m_ref.scale - 1.0);
+  double lift = 0;
+  double minClear = 1e9;
+  for (int pass = 0; pass < 6; ++pass) {
+    double need = 0;
+    minClear = 1e9;
+    for (int i = 1; i <= FRAMES_PER_STEP; ++i) {
+      const double phi = double(i) * DPHI;
+      FrameWork &w = fw[size_t(i - 1)];
+      DhmPosture q = w.q;
+      if (w.pinned) {
+        w.swingSolved = w.q;
+        continue;
+      }
+      const glm::dvec3 goal =
+          w.path + w.pin + glm::dvec3(0, 0, lift * bump(phi));
+      q[size_t(pinDofs[2])] +=
+          w.delta[2] + kneeGain * kneeExcursion(phi) * bump(phi);
+      q[size_t(pinDofs[3])] += w.delta[3];
+      // The clearance lift: half of the knee bend that lifting the ankle asks
+      // (the IK's knee with and without it); the hip, aiming the leg at the
+      // raised path, does the rest.
+      if (lift > 0 && bump(phi) > 0) {
+        DhmPosture a = q, b = q;
+        solveLegToAnkle(m_body, a, sw, w.pose, goal, false);
+        solveLegToAnkle(m_body, b, sw, w.pose,
+                        goal - glm::dvec3(0, 0, lift * bump(phi)), false);
+        q[size_t(pinDofs[2])] +=
+            0.5 * (a[size_t(pinDofs[2])] - b[size_t(pinDofs[2])]);
+      }
+      solveLegToAnkle(m_body, q, sw, w.pose, goal, true);
+      w.swingSolved = q;
+      // In mid-swing the sole keeps minClearance; from toe-off to contact it at
+      // least never sinks (a threshold edge right after toe-off).
+      const bool mid = phi >= wA && phi <= wB;
+      if (!mid && (phi <= phiTo + 0.02 || phi >= 0.98))
+        continue;
+      const double want = mid ? m_cfg.minClearance : 0.0;
+      const DhmPose p = dhmForwardKinematics(m_body, q);
+      for (const glm::dvec3 &s : swingSamples(p, sw)) {
+        const auto g = ground(s, 0.3, 0.15);
+        if (!g)
+          continue;
+        const double c = s.z - *g;
+        if (mid)
+          minClear = std::min(minClear, c);
+        if (c < want)
+          need = std::max(need, (want - c + 0.001) / std::max(0.05, bump(phi)));
+      }
+    }
+    if (need <= 0)
+      break;
+    lift += need;
+  }
+  for (auto &w : fw)
+    w.q = w.swingSolved;
+  st.clearanceLift = lift;
+  st.toeOffPhase = phiTo;
+  st.minClearance = minClear;
+
+  for (int i = 1; i <= FRAMES_PER_STEP; ++i) {
+    out.motion.frames.push_back(fw[size_t(i - 1)].q);
+    out.stepOfFrame.push_back(st.index);
+    out.phaseOfFrame.push_back(double(i) * DPHI);
+    out.headingOfFrame.push_back(fw[size_t(i - 1)].heading);
+  }
+  // The first frame of the step (φ = 0) belongs to it too.
+  out.stepOfFrame[st.startFrame] = st.index;
+  out.phaseOfFrame[st.startFrame] = 0.0;
+  st.endFrame = out.motion.frames.size() - 1;
+
+  // The swing foot lands: it becomes the stance foot, planted around its heel.
+  const DhmPose poseEnd =
+      dhmForwardKinematics(m_body, out.motion.frames.back());
+  const auto sole = solePoints(poseEnd, sw, m_geo);
+  trailFoot =
+      plantFoot(sole, footYaw(poseEnd, sw, m_geo), HEEL, sw, m_geo, &m_query);
+  Footprint fp;
+  fp.side = sw;
+  fp.step = st.index;
+  fp.frame = st.endFrame;
+  fp.heel = trailFoot.sole[HEEL];
+  fp.yaw = trailFoot.yaw;
+  fp.searched = xf;
+  out.footprints.push_back(fp);
+  st.length = glm::dot(
+      glm::dvec3(fp.heel - stanceFoot.sole[HEEL]) * glm::dvec3(1, 1, 0), v);
+  m_heading = h1;
+  m_stance = sw;
+  m_stanceFlat = false;
+  st.computeSeconds = nowSeconds() - t0;
+  out.steps.push_back(st);
+  return !last;
+}
+
+} // namespace
+
+Result<WalkResult> synthesiseWalk(Context &ctx, const WalkConfig &cfg,
+                                  const EnvironmentModel &walkPoints,
+                                  const Trajectory &trajectory,
+                                  const GaitReference &reference,
+                                  const DhmBody &subject) {
+  ScopedTimer timer(ctx, "micro level");
+  // 1. Check the inputs.
+  if (reference.steps.empty())
+    return Error::badInput("walk: the reference clip has no detected steps");
+  bool hasSide[2] = {false, false};
+  for (const auto &s : reference.steps)
+    hasSide[s.leading == Side::Left ? 0 : 1] = true;
+  if (!hasSide[0] || !hasSide[1])
+    return Error::badInput(
+        "walk: the reference clip needs steps led by both feet (it has " +
+        std::to_string(reference.steps.size()) + " step(s) of one foot)");
+  if (reference.stepCurves[0][size_t(DhmDof::KneeLFlexion)].mean.empty())
+    return Error::badInput("walk: the reference clip has no phase curves");
+  if (!(cfg.stride >= 0) || cfg.stride > 2.0)
+    return Error::badInput("walk: stride " + std::to_string(cfg.stride) +
+                           " m is outside (0, 2] m");
+  const double stride = cfg.stride > 0 ? cfg.stride : reference.strideLength;
+  if (!(stride > 0) || stride > 2.0)
+    return Error::badInput("walk: the reference clip's stride " +
+                           std::to_string(stride) + " m is outside (0, 2] m");
+  if (cfg.cadence != 0 && !(cfg.cadence >= 20 && cfg.cadence <= 250))
+    return Error::badInput("walk: cadence " + std::to_string(cfg.cadence) +
+                           " steps/min is outside [20, 250]");
+  const double cadence = cfg.cadence > 0 ? cfg.cadence : reference.cadence;
+  if (!(cadence >= 20 && cadence <= 250))
+    return Error::badInput("walk: the reference clip's cadence " +
+                           std::to_string(cadence) +
+                           " steps/min is implausible");
+  if (!std::isnan(cfg.stepWidth) &&
+      !(cfg.stepWidth >= 0 && cfg.stepWidth <= 0.6))
+    return Error::badInput("walk: step width " + std::to_string(cfg.stepWidth) +
+                           " m is outside [0, 0.6] m");
+  if (!(cfg.footprint.radius > 0 && cfg.footprint.radius <= 1) ||
+      !(cfg.footprint.clusterGap > 0) || !(cfg.footprint.shiftStep > 0) ||
+      cfg.footprint.maxShifts < 0 || cfg.footprint.maxShifts > 50)
+    return Error::badInput("walk: footprint search parameters out of range");
+  if (cfg.ccdIterations < 1 || cfg.ccdIterations > 1000 ||
+      !(cfg.ikTolerance > 0) || !(cfg.maxReachError > 0) ||
+      !(cfg.maxTurnPerStep > 0) ||
+      !(cfg.minClearance >= 0 && cfg.minClearance <= 0.2) ||
+      !(cfg.swingKneeGain >= 0 && cfg.swingKneeGain <= 2) ||
+      !(cfg.swingKneeGainShorter >= 0 && cfg.swingKneeGainShorter <= 2))
+    return Error::badInput(
+        "walk: IK, turn or clearance parameters out of range");
+  if (trajectory.points.size() < 2)
+    return Error::badInput("walk: the trajectory has fewer than two points");
+  for (const auto &p : trajectory.points)
+    if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z))
+      return Error::badInput("walk: the trajectory has a non-finite point");
+  auto grid = WalkPointGrid::build(walkPoints);
+  if (!grid)
+    return grid.error();
+
+  // 2. What the walk takes from the reference.
+  Reference ref;
+  ref.ref = &reference;
+  ref.stride = stride;
+  ref.stepTime = 60.0 / cadence;
+  ref.scale = stride / reference.strideLength;
+  const double refLeg = reference.motion.body.legLength(Side::Left);
+  ref.bodyScale = refLeg > 0 ? subject.legLength(Side::Left) / refLeg : 1.0;
+  {
+    double sumW = 0;
+    int n = 0;
+    double to[2] = {0, 0};
+    int nto[2] = {0, 0};
+    for (const auto &s : reference.steps) {
+      const size_t f = std::min(s.endFrame, reference.footPoints.size() - 1);
+      const glm::dvec3 heel =
+          reference.footPoints[f][s.leading == Side::Left ? 2 : 0];
+      const glm::dvec3 d = rotZ(heel - s.origin, -s.heading);
+      sumW += std::abs(d.y), ++n;
+      const int li = s.leading == Side::Left ? 0 : 1;
+      if (std::isfinite(s.toeOffPhase))
+        to[li] += s.toeOffPhase, ++nto[li];
+    }
+    ref.stepWidth = std::isnan(cfg.stepWidth)
+                        ? (n ? sumW / n * ref.bodyScale : 0.1)
+                        : cfg.stepWidth;
+    for (int li = 0; li < 2; ++li)
+      ref.toeOff[li] = nto[li] ? std::clamp(to[li] / nto[li], 0.02, 0.6) : 0.2;
+    for (int li = 0; li < 2; ++li)
+      for (int a = 0; a < 2; ++a) {
+        const auto &z = reference.stepAnkles[size_t(li)][size_t(a)][2].mean;
+        ref.restZ[li][a] =
+            z.empty() ? 0.0 : *std::min_element(z.begin(), z.end());
+      }
+  }
+
+  // 3. The trajectory as a polyline, and resampled every half stride for the
+  // sub-goals.
+  const Polyline path = makePolyline(trajectory.points);
+  if (path.length() < 0.5 * stride)
+    return Error::badInput("walk: the trajectory (" +
+                           std::to_string(path.length()) +
+                           " m) is shorter than one step (" +
+                           std::to_string(0.5 * stride) + " m)");
+  const Polyline goals = resample(path, 0.5 * stride);
+
+  // 4. Step by step.
+  WalkResult out;
+  out.motion.body = subject;
+  out.motion.frameTime = ref.stepTime / FRAMES_PER_STEP;
+  out.motion.name = "walk";
+  out.motion.source = "synthesised from " + (reference.motion.name.empty()
+                                                 ? std::string("reference")
+                                                 : reference.motion.name);
+  // The sole as the clip shows it: each sole point's lift is corrected so that
+  // its lowest height over the reference clip (2nd percentile) lies on the
+  // clip's floor, which absorbs marker and floor-estimate offsets of a few mm.
+  FootGeometry geo = footGeometry(subject);
+  {
+    const FootGeometry refGeo = footGeometry(reference.motion.body);
+    std::array<std::vector<double>, 3> z;
+    for (size_t f = 0; f < reference.motion.frames.size(); ++f) {
+      if (reference.stepOfFrame.empty() || reference.stepOfFrame[f] < 0)
+        continue;
+      const DhmPose p = dhmForwardKinematics(reference.motion.body,
+                                             reference.motion.frames[f]);
+      for (Side sd : {Side::Left, Side::Right}) {
+        const auto sole = solePoints(p, sd, refGeo);
+        for (int i = 0; i < 3; ++i)
+          z[size_t(i)].push_back(sole[size_t(i)].z - reference.floorHeight);
+      }
+    }
+    for (int i = 0; i < 3; ++i) {
+      auto &v = z[size_t(i)];
+      if (v.empty())
+        continue;
+      const size_t k = v.size() / 50;
+      std::nth_element(v.begin(), v.begin() + long(k), v.end());
+      geo.lift[i] = std::clamp(geo.lift[i] + v[k] * ref.bodyScale, -0.05, 0.1);
+    }
+  }
+  Walker walker(ctx, cfg, *grid, ref, subject, geo);
+  WS_TRY(walker.start(path, out));
+  const int maxSteps = cfg.maxSteps > 0
+                           ? cfg.maxSteps
+                           : int(3.0 * path.length() / (0.5 * stride)) + 20;
+  for (int k = 0; k < maxSteps; ++k) {
+    if (ctx.isCancelled())
+      return Error::cancelled("walk cancelled");
+    auto more = walker.step(path, goals, out);
+    if (!more) {
+      if (out.steps.empty())
+        return more.error();
+      ctx.warn(more.error().message + "; the walk stops there");
+      break;
+    }
+    const glm::dvec3 at(out.motion.frames.back()[0],
+                        out.motion.frames.back()[1], 0);
+    ctx.progress("micro level",
+                 std::min(1.0, path.project(at) / path.length()));
+    if (!*more) {
+      out.reachedGoal = true;
+      break;
+    }
+    if (k + 1 == maxSteps)
+      ctx.warn("walk: stopped after " + std::to_string(maxSteps) +
+               " steps before the goal");
+  }
+  if (!out.reachedGoal) {
+    const glm::dvec3 end(out.motion.frames.back()[0],
+                         out.motion.frames.back()[1], 0);
+    out.reachedGoal = path.length() - path.project(end) < 0.5 * stride;
+  }
+  ctx.progress("micro level", 1.0);
+  computeWalkMetrics(out, reference, walker.query(), walker.geometry());
+  return out;
+}
+
+} // namespace host

@@ -1,0 +1,188 @@
+// Flat-ground validation of the micro level against a target clip.
+#include "walk/validate.h"
+
+#include "io/bvh_reader.h"
+#include "io/c3d_reader.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+namespace host {
+
+namespace {
+constexpr double PI = 3.14159265358979323846;
+constexpr double RAD2DEG = 180.0 / PI;
+double wrapPi(double a) { return std::remainder(a, 2 * PI); }
+} // namespace
+
+std::vector<JointDifference>
+stepCurveDifferences(const std::array<std::array<PhaseCurve, DHM_DOFS>, 2> &a,
+                     const std::array<std::array<PhaseCurve, DHM_DOFS>, 2> &b) {
+  std::vector<JointDifference> out;
+  for (int d = 3; d < DHM_DOFS; ++d) {
+    JointDifference j;
+    j.dof = dhmDofInfo(d).name;
+    double sum = 0;
+    int n = 0;
+    for (int li = 0; li < 2; ++li) {
+      const auto &ca = a[size_t(li)][size_t(d)];
+      const auto &cb = b[size_t(li)][size_t(d)];
+      if (ca.mean.empty() || cb.mean.empty())
+        continue;
+      const int S = 101;
+      for (int k = 0; k < S; ++k) {
+        const double phi = double(k) / (S - 1);
+        const double e = wrapPi(ca.at(phi) - cb.at(phi)) * RAD2DEG;
+        j.maxDeg = std::max(j.maxDeg, std::abs(e));
+        sum += e * e, ++n;
+      }
+    }
+    j.rmsDeg = n ? std::sqrt(sum / n) : 0.0;
+    out.push_back(j);
+  }
+  return out;
+}
+
+Result<GaitReference> gaitFromClipFile(Context &ctx,
+                                       const std::filesystem::path &file,
+                                       const GaitConfig &cfg) {
+  std::string ext = file.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return char(std::tolower(c)); });
+  Result<Clip> clip =
+      Error::badInput(file.string() + ": unknown clip format '" + ext +
+                      "' (expected .bvh or .c3d)");
+  if (ext == ".bvh")
+    clip = readBvh(file);
+  else if (ext == ".c3d") {
+    auto c3d = readC3d(file);
+    if (c3d)
+      clip = std::move(c3d->clip);
+    else
+      clip = c3d.error();
+  }
+  if (!clip)
+    return clip.error();
+  auto rt = retargetClip(ctx, RetargetConfig{}, *clip);
+  if (!rt)
+    return rt.error().withContext(file.string());
+  auto gait = analyseGait(ctx, cfg, rt->motion, rt->landmarks.floorHeight);
+  if (!gait)
+    return gait.error();
+  return std::move(gait).value();
+}
+
+Result<ValidationResult> validateWalk(Context &ctx, const ValidateConfig &cfg,
+                                      const GaitReference &reference,
+                                      const GaitReference &target) {
+  if (!(cfg.planeSpacing >= 0.005 && cfg.planeSpacing <= 0.2))
+    return Error::badInput("validate: plane spacing " +
+                           std::to_string(cfg.planeSpacing) +
+                           " m is outside [0.005, 0.2]");
+  if (!(cfg.planeMargin >= 0.5 && cfg.planeMargin <= 20))
+    return Error::badInput("validate: plane margin " +
+                           std::to_string(cfg.planeMargin) +
+                           " m is outside [0.5, 20]");
+  if (target.steps.size() < 2)
+    return Error::badInput(
+        "validate: the target clip has fewer than two steps");
+  ValidationResult r;
+  // 1. The target's walk: its pelvis path over its analysed steps, stride,
+  // cadence, first foot.
+  const auto &tm = target.motion;
+  const size_t f0 = target.steps.front().startFrame,
+               f1 =
+                   std::min(target.steps.back().endFrame, tm.frames.size() - 1);
+  for (size_t f = f0; f <= f1; ++f) {
+    const auto &q = tm.frames[f];
+    r.trajectory.points.emplace_back(q[0], q[1], q[2]);
+  }
+  // Smooth the pelvis's sway out of the path (a moving average over one stride
+  // time) so that v follows the walking direction, not the side-to-side motion.
+  {
+    const int half = std::max(
+        1, int(std::lround(0.5 * 120.0 / std::max(1.0, target.cadence) /
+                           tm.frameTime)));
+    std::vector<glm::dvec3> sm(r.trajectory.points.size());
+    for (size_t i = 0; i < sm.size(); ++i) {
+      glm::dvec3 s(0.0);
+      int n = 0;
+      for (long k = long(i) - half; k <= long(i) + half; ++k) {
+        const long kk = std::clamp(k, 0L, long(sm.size()) - 1);
+        s += r.trajectory.points[size_t(kk)], ++n;
+      }
+      sm[i] = s / double(n);
+    }
+    // Keep the true start and end points so the DHM covers the whole walk.
+    sm.front() = r.trajectory.points.front();
+    sm.back() = r.trajectory.points.back();
+    r.trajectory.points = sm;
+  }
+  double len = 0, xmin = 1e300, xmax = -1e300, ymin = 1e300, ymax = -1e300;
+  for (size_t i = 0; i < r.trajectory.points.size(); ++i) {
+    const auto &p = r.trajectory.points[i];
+    if (i)
+      len += std::hypot(p.x - r.trajectory.points[i - 1].x,
+                        p.y - r.trajectory.points[i - 1].y);
+    xmin = std::min(xmin, p.x), xmax = std::max(xmax, p.x),
+    ymin = std::min(ymin, p.y), ymax = std::max(ymax, p.y);
+  }
+  r.trajectory.length = len;
+  r.targetStride = target.strideLength;
+  r.targetCadence = target.cadence;
+  r.targetSpeed = target.speed;
+  r.targetHeadingChange =
+      wrapPi(target.steps.back().heading - target.steps.front().heading);
+  // 2. The flat plane of walk points under it.
+  const EnvironmentModel plane = flatWalkPlane(
+      xmin - cfg.planeMargin, xmax + cfg.planeMargin, ymin - cfg.planeMargin,
+      ymax + cfg.planeMargin, target.floorHeight, cfg.planeSpacing);
+  // 3. The walk.
+  WalkConfig wc = cfg.walk;
+  wc.stride = target.strideLength;
+  wc.cadence = target.cadence;
+  wc.firstLeading = target.steps.front().leading;
+  auto walk = synthesiseWalk(ctx, wc, plane, r.trajectory, reference,
+                             target.motion.body);
+  if (!walk)
+    return walk.error();
+  r.walk = std::move(walk).value();
+  // 4. Comparison after phase normalisation.
+  const auto dhmCurves = walkStepCurves(r.walk);
+  r.errors = stepCurveDifferences(dhmCurves, target.stepCurves);
+  for (const auto &e : r.errors) {
+    const std::string &n = e.dof;
+    auto upd = [&](double &mx, double &rms) {
+      mx = std::max(mx, e.maxDeg), rms = std::max(rms, e.rmsDeg);
+    };
+    if (n.rfind("hip_", 0) == 0)
+      upd(r.hipMaxDeg, r.hipRmsDeg);
+    else if (n.rfind("knee_", 0) == 0)
+      upd(r.kneeMaxDeg, r.kneeRmsDeg);
+    else if (n.rfind("ankle_", 0) == 0)
+      upd(r.ankleMaxDeg, r.ankleRmsDeg);
+  }
+  const auto &m = r.walk.metrics;
+  r.dhmCadence = m.cadence;
+  r.dhmSpeed = m.speed;
+  double sl = 0;
+  for (double x : m.stepLengths)
+    sl += x;
+  r.dhmStride =
+      m.stepLengths.empty() ? 0 : 2 * sl / double(m.stepLengths.size());
+  if (!r.walk.steps.empty())
+    r.dhmHeadingChange =
+        wrapPi(r.walk.headingOfFrame[r.walk.steps.back().endFrame] -
+               r.walk.headingOfFrame[r.walk.steps.front().startFrame]);
+  char msg[200];
+  std::snprintf(msg, sizeof msg,
+                "validate: hip max %.2f° rms %.2f°, knee max %.2f° rms %.2f°, "
+                "ankle max %.2f° rms %.2f°",
+                r.hipMaxDeg, r.hipRmsDeg, r.kneeMaxDeg, r.kneeRmsDeg,
+                r.ankleMaxDeg, r.ankleRmsDeg);
+  ctx.info(msg);
+  return r;
+}
+
+} // namespace host

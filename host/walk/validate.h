@@ -1,0 +1,61 @@
+#pragma once
+// Flat-ground validation of the micro level: the DHM walks the target clip's
+// walk (its stride, cadence, pelvis path and so its heading changes) on a
+// generated flat plane of walk points, using only the reference clip's phase
+// curves and key-frames, and its joint angles are compared with the target's
+// after phase normalisation. Reference equal to target is the method paper's
+// evaluation; another trial of the same person is the harder one.
+
+#include "core/context.h"
+#include "core/result.h"
+#include "dhm/retarget.h"
+#include "gait/gait.h"
+#include "walk/walk.h"
+
+#include <filesystem>
+#include <vector>
+
+namespace host {
+
+struct ValidateConfig {
+  WalkConfig walk; ///< stride, cadence and first foot are set from the target
+  double planeSpacing =
+      0.02; ///< metres between the flat plane's walk points, [0.005, 0.2]
+  double planeMargin =
+      1.5; ///< metres the plane extends beyond the target's path, [0.5, 20]
+};
+
+struct ValidationResult {
+  WalkResult walk;
+  Trajectory trajectory; ///< the target's pelvis path the DHM followed
+  /// DHM against the target, per angle DOF: both step curves (left- and
+  /// right-led steps), max and RMS over φ.
+  std::vector<JointDifference> errors;
+  double targetStride = 0, targetCadence = 0, targetSpeed = 0,
+         targetHeadingChange = 0; ///< m, steps/min, m/s, rad
+  double dhmStride = 0, dhmCadence = 0, dhmSpeed = 0, dhmHeadingChange = 0;
+  /// Summaries over both sides: the largest max and RMS among hip
+  /// flexion/abduction/rotation, knee, ankle DOF.
+  double hipMaxDeg = 0, hipRmsDeg = 0, kneeMaxDeg = 0, kneeRmsDeg = 0,
+         ankleMaxDeg = 0, ankleRmsDeg = 0;
+};
+
+/// Validates against a target. The DHM's body is the target's
+/// (target.motion.body).
+Result<ValidationResult> validateWalk(Context &ctx, const ValidateConfig &cfg,
+                                      const GaitReference &reference,
+                                      const GaitReference &target);
+
+/// Reads a clip (.bvh or .c3d), retargets it onto the DHM and analyses its
+/// gait; errors name the file.
+Result<GaitReference> gaitFromClipFile(Context &ctx,
+                                       const std::filesystem::path &file,
+                                       const GaitConfig &cfg = {});
+
+/// The per-DOF differences of two sets of step curves (both leading sides),
+/// angle DOF only.
+std::vector<JointDifference>
+stepCurveDifferences(const std::array<std::array<PhaseCurve, DHM_DOFS>, 2> &a,
+                     const std::array<std::array<PhaseCurve, DHM_DOFS>, 2> &b);
+
+} // namespace host

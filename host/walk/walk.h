@@ -1,0 +1,215 @@
+#pragma once
+// The micro level A6–A9: a DHM walks along a pelvis trajectory over
+// walk-surface points, step by step, adapting one reference clip of flat
+// walking to the ground, the stride and the turns.
+//
+// Per step (φ from 0 at the leading foot's initial contact to 1 at the other
+// foot's, 100 frames at φ += 0.01):
+//  A6  Locomotion vector. The trajectory is resampled every half stride (one
+//  step length) into points s_k; when the
+//      pelvis x_c has passed s_k the sub-goal is x_t = s_{k+2} (about one
+//      stride ahead) and v = (x_t − x_c)/|x_t − x_c| (horizontal). Footprint: a
+//      vertical cylinder (FootprintSearchConfig) centred one stride ahead of
+//      the swing foot's last heel position, measured from the stance heel: half
+//      a stride along v and the clip's step width to the swing side; of the
+//      walk points inside, the height subset with the most points wins; x_f is
+//      its centroid.
+//  A7  Target posture at φ = 1: the clip's key-frame posture at initial
+//  contact, moved by CCD inverse kinematics on
+//      the 14 leg DOF until the swing heel reaches x_f with the stance foot
+//      where it stands; every DOF stays in its range of motion; symmetric hip
+//      angles: the hip flexions change by equal and opposite amounts (one
+//      coupled DOF).
+//  A8  Stance leg: a clamped cubic spline per DOF through the clip's key-frame
+//  angles at φ = 0.4, 0.5, 0.6 that meets
+//      the current posture at 0 and the target at 1, with end slopes from local
+//      cubic fits (the DHM's own last frames at 0, the clip around φ = 1 at 1).
+//      Turning: the pelvis heading turns linearly from the previous to the new
+//      v while the stance foot keeps its footprint's yaw, so the stance hip's
+//      internal/external rotation grows frame by frame to the angle between the
+//      two locomotion vectors.
+//  A9  Swing leg: the pelvis follows from the stance leg (the stance foot rolls
+//  over heel, ball and toe tip without
+//      sliding and rests on the walk points); the swing ankle follows a clamped
+//      cubic spline through the clip's key-frame ankle positions (relative to
+//      the pelvis, in the heading frame) at φ = 0.2, 0.4, 0.6, 0.8, 0.9 that
+//      meets the current and target ankle positions with end velocities as
+//      above; hip flexion, abduction and knee flexion come from analytic IK
+//      along the path. The upper body follows the clip, phase-aligned.
+//
+// Interpolation (WalkConfig::interpolation): `KeyFrames` is the spline of the
+// method itself, through the key-frames only. `Displacement` (default) splines
+// the difference to the clip through the same knots (zero at the key-frames,
+// the end differences at 0 and 1: motion warping, Witkin & Popović 1995), so
+// between the knots the DHM keeps the clip's own curve instead of a spline's.
+// Both keep the key-frame values and meet the same ends.
+//
+// Stride adaptation: with a stride s = w / w_clip times the clip's, the
+// footprint moves by half the stride change, the key-frame ankle positions move
+// s times as far fore and aft of the pelvis, and the swing knee's flexion above
+// its lowest swing value scales by 1 + swingKneeGain·(s − 1) (Schwartz et al.
+// 2008: hip range and knee swing peak grow with speed). The cadence stays the
+// clip's, so speed scales with the stride.
+//
+// Safety: the swing foot's sole points are lifted by a smooth bump where they
+// would pass closer than minClearance to the walk points beneath (a door
+// threshold); the trailing foot stays pinned where it stands until the clip's
+// toe-off. Coordinates are the model's local metres (+Z up); the motion's
+// pelvis positions are in the same frame.
+
+#include "core/context.h"
+#include "core/result.h"
+#include "dhm/dhm.h"
+#include "gait/gait.h"
+#include "model/environment_model.h"
+#include "route/trajectory.h"
+#include "walk/walk_points.h"
+
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace host {
+
+enum class WalkInterpolation { Displacement, KeyFrames };
+
+struct WalkConfig {
+  /// Stride length (heel to heel of one foot), metres, (0, 2]; 0 takes the
+  /// reference clip's stride.
+  double stride = 0;
+  /// Steps per minute, [20, 250]; 0 takes the reference clip's cadence.
+  double cadence = 0;
+  /// Lateral distance between the feet (heel to heel), metres, [0, 0.6]; NaN
+  /// takes the reference clip's.
+  double stepWidth = std::numeric_limits<double>::quiet_NaN();
+  Side firstLeading = Side::Left; ///< the foot that stands first (its heel at
+                                  ///< the trajectory's start)
+  WalkInterpolation interpolation = WalkInterpolation::Displacement;
+  FootprintSearchConfig footprint;
+  double minClearance = 0.011; ///< metres the swing sole keeps above the walk
+                               ///< points in mid-swing, [0, 0.2]
+  /// Swing knee adaptation: its flexion above the swing's lowest value is
+  /// scaled by 1 + gain·(s − 1) for a stride s times the clip's, [0, 2]; one
+  /// gain for longer strides, one for shorter. Schwartz et al. (2008) report
+  /// the knee swing peak rising 3.9° from slow to free speed but only 1.9° from
+  /// free to fast, so the shorter-stride gain is the larger: 0.25 gives about
+  /// +3° for a 20 % longer stride, 0.5 about −6° for a 20 % shorter one (before
+  /// the clearance lift gives some of it back).
+  double swingKneeGain = 0.25;
+  double swingKneeGainShorter = 0.5;
+  double ikTolerance = 0.002; ///< metres: CCD stops when the swing heel is this
+                              ///< close to x_f, (0, 0.05]
+  double maxReachError = 0.02; ///< metres: a larger CCD residual makes the
+                               ///< footprint unreachable, (0, 0.5]
+  int ccdIterations = 40;      ///< CCD sweeps over the leg DOF, [1, 1000]
+  double maxTurnPerStep =
+      0.6;          ///< radians of heading change one step may take, (0, π/2]
+  int maxSteps = 0; ///< 0: 3 × trajectory length / step length + 20
+  double goalTolerance = 0.0; ///< metres of trajectory left at which the walk
+                              ///< stops; 0: half a step length
+};
+
+/// One footprint: where a heel touched down.
+struct Footprint {
+  Side side = Side::Left;
+  int step = -1;    ///< the step this contact starts (-1: the initial stance)
+  size_t frame = 0; ///< frame of the initial contact
+  glm::dvec3 heel{0.0};     ///< heel sole point at contact (local metres)
+  double yaw = 0;           ///< foot direction, radians about +Z
+  glm::dvec3 searched{0.0}; ///< x_f as the footprint search returned it
+};
+
+struct WalkStep {
+  int index = 0;
+  Side leading = Side::Left; ///< stance foot during the step
+  size_t startFrame = 0, endFrame = 0;
+  glm::dvec3 locomotion{1, 0, 0}; ///< v (unit, horizontal)
+  glm::dvec3 subGoal{0.0};        ///< x_t
+  double turn = 0;   ///< radians between this v and the previous one (+ left)
+  double length = 0; ///< metres, stance heel to the new heel along v
+  uint32_t pointsInCylinder = 0, pointsInSubset = 0;
+  int subsets = 0;
+  double searchShift =
+      0; ///< metres the search centre moved so that the sole rests flat
+  double ikResidual = 0; ///< metres between the swing heel and x_f after CCD
+  int ccdSweeps = 0;
+  double clearanceLift = 0; ///< metres the swing path was raised for clearance
+  double toeOffPhase =
+      0; ///< φ at which the trailing foot leaves the ground (the clip's)
+  double minClearance =
+      0; ///< metres, lowest swing sole point above the walk points in mid-swing
+  double computeSeconds = 0;
+  std::string fallback; ///< empty, or what was done instead (shorter step, flat
+                        ///< ground assumed, ...)
+};
+
+struct JointDifference {
+  std::string dof; ///< DOF name
+  double maxDeg = 0;
+  double rmsDeg = 0;
+};
+
+struct WalkMetrics {
+  int steps = 0;
+  size_t frames = 0;
+  double pathLength = 0;           ///< metres, horizontal pelvis travel
+  double duration = 0;             ///< seconds
+  std::vector<double> stepLengths; ///< metres
+  double cadence = 0;              ///< steps per minute
+  double speed = 0;                ///< m/s, path length / duration
+  std::vector<JointDifference>
+      jointDifferences; ///< to the reference clip at the same phase, angle DOF
+  double footSlipMm =
+      0; ///< max horizontal drift of a sole point while it touches the ground
+  double penetrationMm = 0; ///< max depth of a sole point below the walk points
+  double floatMm = 0; ///< max height of the stance foot's lowest sole point
+                      ///< above the walk points
+  double minSwingClearanceMm = 0; ///< lowest swing sole point above the walk
+                                  ///< points in mid-swing, over all steps
+  double minFootSeparation = 0; ///< metres, min lateral distance left ankle −
+                                ///< right ankle in the heading frame
+  double maxYawRateDegPerFrame = 0; ///< pelvis heading change between frames
+  double meanStepSeconds = 0, maxStepSeconds = 0; ///< compute time per step
+  int fallbacks = 0;
+};
+
+struct WalkResult {
+  DhmMotion motion;
+  std::vector<Footprint> footprints;
+  std::vector<WalkStep> steps;
+  /// Per frame: step index and phase φ.
+  std::vector<int> stepOfFrame;
+  std::vector<double> phaseOfFrame;
+  std::vector<double> headingOfFrame; ///< radians
+  WalkMetrics metrics;
+  bool reachedGoal = false;
+};
+
+/// Walks the subject along the trajectory. `walkPoints` needs points and walk
+/// flags (normals unused); `reference` supplies the phase curves, key-frames,
+/// stride, cadence and step width; `subject` the body. Errors (BadInput):
+/// stride ≤ 0 or > 2 m, cadence out of range, a reference with no steps of
+/// either foot, a trajectory of fewer than two points or shorter than one step,
+/// no walk points under the start, a footprint search that finds no walk points
+/// and no fallback. Runtime: cancelled. Unreachable target postures fall back
+/// to shorter steps (reported per step).
+Result<WalkResult> synthesiseWalk(Context &ctx, const WalkConfig &cfg,
+                                  const EnvironmentModel &walkPoints,
+                                  const Trajectory &trajectory,
+                                  const GaitReference &reference,
+                                  const DhmBody &subject);
+
+/// Per-DOF difference of a walk to phase curves (angle DOF; pelvis rotation
+/// relative to the heading): each frame against curves[leading][dof] at its
+/// phase. Max and RMS in degrees.
+std::vector<JointDifference> walkJointDifferences(
+    const WalkResult &walk,
+    const std::array<std::array<PhaseCurve, DHM_DOFS>, 2> &curves);
+
+/// The walk's own phase-normalised step curves (mean over its steps per leading
+/// side, `samples` values over [0, 1]), in the GaitReference's conventions, for
+/// comparison with a clip's stepCurves.
+std::array<std::array<PhaseCurve, DHM_DOFS>, 2>
+walkStepCurves(const WalkResult &walk, int samples = 101);
+
+} // namespace host

@@ -1,0 +1,194 @@
+// The walk-point grid, the footprint search (A6) and surface heights.
+#include "walk/walk_points.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <string>
+
+namespace host {
+
+Result<WalkPointGrid> WalkPointGrid::build(const EnvironmentModel &model,
+                                           double cellSize) {
+  const size_t n = model.points.size();
+  if (model.isWalk.size() != n ||
+      (!model.normals.empty() && model.normals.size() != n))
+    return Error::badInput("walk points: the model's points, normals and walk "
+                           "flags differ in length (" +
+                           std::to_string(n) + ", " +
+                           std::to_string(model.normals.size()) + ", " +
+                           std::to_string(model.isWalk.size()) + ")");
+  if (cellSize == 0)
+    cellSize = std::max(0.05, 2 * model.voxelSize);
+  if (!(cellSize >= 0.01 && cellSize <= 1))
+    return Error::badInput("walk points: grid cell size " +
+                           std::to_string(cellSize) +
+                           " m is outside [0.01, 1] m");
+  WalkPointGrid g;
+  g.m_cell = cellSize;
+  double x0 = 1e300, y0 = 1e300, x1 = -1e300, y1 = -1e300;
+  size_t walk = 0;
+  for (size_t i = 0; i < n; ++i) {
+    if (!model.isWalk[i])
+      continue;
+    const glm::vec3 &p = model.points[i];
+    if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z))
+      continue;
+    x0 = std::min(x0, double(p.x)), y0 = std::min(y0, double(p.y));
+    x1 = std::max(x1, double(p.x)), y1 = std::max(y1, double(p.y));
+    ++walk;
+  }
+  if (walk == 0)
+    return Error::badInput("walk points: the model has no walk-surface points");
+  const double extent = std::max(x1 - x0, y1 - y0) / cellSize;
+  if (extent > 2e5)
+    return Error::badInput(
+        "walk points: the walk surfaces span too far for a " +
+        std::to_string(cellSize) + " m grid");
+  g.m_x0 = x0, g.m_y0 = y0;
+  g.m_nx = int(std::floor((x1 - x0) / cellSize)) + 1;
+  g.m_ny = int(std::floor((y1 - y0) / cellSize)) + 1;
+  const size_t cells = size_t(g.m_nx) * size_t(g.m_ny);
+  std::vector<uint32_t> cellOf;
+  cellOf.reserve(walk);
+  g.m_start.assign(cells + 1, 0);
+  std::vector<uint32_t> index;
+  index.reserve(walk);
+  for (size_t i = 0; i < n; ++i) {
+    if (!model.isWalk[i])
+      continue;
+    const glm::vec3 &p = model.points[i];
+    if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z))
+      continue;
+    const int ci = std::min(g.m_nx - 1, int((double(p.x) - x0) / cellSize));
+    const int cj = std::min(g.m_ny - 1, int((double(p.y) - y0) / cellSize));
+    const uint32_t c = uint32_t(size_t(cj) * size_t(g.m_nx) + size_t(ci));
+    cellOf.push_back(c);
+    index.push_back(uint32_t(i));
+    ++g.m_start[c + 1];
+  }
+  for (size_t c = 0; c < cells; ++c)
+    g.m_start[c + 1] += g.m_start[c];
+  g.m_points.resize(walk);
+  std::vector<uint32_t> fill(g.m_start.begin(), g.m_start.end() - 1);
+  for (size_t k = 0; k < index.size(); ++k)
+    g.m_points[fill[cellOf[k]]++] = model.points[index[k]];
+  return g;
+}
+
+std::optional<double> WalkPointQuery::surfaceHeight(const glm::dvec3 &p,
+                                                    double radius, double below,
+                                                    double above) const {
+  double best = -std::numeric_limits<double>::infinity();
+  m_grid->forEachInCylinder(
+      p.x, p.y, radius, p.z - below, p.z + above,
+      [&](uint32_t k) { best = std::max(best, double(m_grid->point(k).z)); });
+  if (!std::isfinite(best))
+    return std::nullopt;
+  return best;
+}
+
+std::optional<FootprintCandidate>
+WalkPointQuery::searchAt(const glm::dvec3 &centre,
+                         const FootprintSearchConfig &cfg) {
+  m_found.clear();
+  m_grid->forEachInCylinder(
+      centre.x, centre.y, cfg.radius, centre.z - cfg.stepDown,
+      centre.z + cfg.stepUp,
+      [&](uint32_t k) { m_found.push_back(m_grid->point(k)); });
+  if (m_found.empty())
+    return std::nullopt;
+  // Height subsets: sorted heights split at gaps wider than clusterGap (a
+  // threshold top and the floor beside it, a stair tread and the next one). The
+  // subset with the most points wins; ties go to the one nearest centre.z.
+  std::sort(m_found.begin(), m_found.end(),
+            [](const glm::vec3 &a, const glm::vec3 &b) { return a.z < b.z; });
+  FootprintCandidate c;
+  c.pointsInCylinder = uint32_t(m_found.size());
+  size_t bestBegin = 0, bestEnd = 0;
+  double bestDz = 1e300;
+  for (size_t b = 0; b < m_found.size();) {
+    size_t e = b + 1;
+    while (e < m_found.size() &&
+           double(m_found[e].z - m_found[e - 1].z) <= cfg.clusterGap)
+      ++e;
+    ++c.subsets;
+    const double dz =
+        std::abs(0.5 * double(m_found[b].z + m_found[e - 1].z) - centre.z);
+    if (e - b > bestEnd - bestBegin ||
+        (e - b == bestEnd - bestBegin && dz < bestDz))
+      bestBegin = b, bestEnd = e, bestDz = dz;
+    b = e;
+  }
+  glm::dvec3 sum(0.0);
+  for (size_t k = bestBegin; k < bestEnd; ++k)
+    sum += glm::dvec3(m_found[k]);
+  c.pointsInSubset = uint32_t(bestEnd - bestBegin);
+  c.centroid = sum / double(c.pointsInSubset);
+  return c;
+}
+
+std::optional<FootprintCandidate>
+WalkPointQuery::searchFootprint(const glm::dvec3 &centre,
+                                const glm::dvec3 &forward, double footLength,
+                                const FootprintSearchConfig &cfg) {
+  glm::dvec3 fwd(forward.x, forward.y, 0.0);
+  const double len = std::hypot(fwd.x, fwd.y);
+  fwd = len > 1e-9 ? fwd / len : glm::dvec3(1, 0, 0);
+  std::optional<FootprintCandidate> first;
+  const double r = std::max(0.01, 0.5 * m_grid->cellSize());
+  for (int k = 0; k <= 2 * cfg.maxShifts; ++k) {
+    // 0, -1, +1, -2, +2, ...: shorter steps first, so a threshold is stepped
+    // over rather than onto.
+    const int s = (k + 1) / 2 * (k % 2 == 1 ? -1 : 1);
+    const double shift = double(s) * cfg.shiftStep;
+    auto cand = searchAt(centre + fwd * shift, cfg);
+    if (!cand)
+      continue;
+    cand->shift = shift;
+    if (!first)
+      first = cand;
+    // The sole: heel at x_f, samples every few centimetres to the toe tip.
+    bool flat = true;
+    const int samples = 5;
+    for (int i = 0; i < samples && flat; ++i) {
+      const glm::dvec3 p =
+          cand->centroid + fwd * (footLength * double(i) / double(samples - 1));
+      const auto h = surfaceHeight(p, r, cfg.stepDown, cfg.stepUp);
+      if (!h || std::abs(*h - cand->centroid.z) > cfg.flatTolerance)
+        flat = false;
+    }
+    if (flat)
+      return cand;
+  }
+  if (first)
+    first->flat = false;
+  return first;
+}
+
+EnvironmentModel flatWalkPlane(double xMin, double xMax, double yMin,
+                               double yMax, double z, double spacing) {
+  EnvironmentModel m;
+  m.voxelSize = spacing;
+  const int nx = std::max(1, int(std::floor((xMax - xMin) / spacing)) + 1);
+  const int ny = std::max(1, int(std::floor((yMax - yMin) / spacing)) + 1);
+  m.points.reserve(size_t(nx) * size_t(ny));
+  for (int j = 0; j < ny; ++j)
+    for (int i = 0; i < nx; ++i)
+      m.points.emplace_back(float(xMin + i * spacing),
+                            float(yMin + j * spacing), float(z));
+  m.normals.assign(m.points.size(), glm::vec3(0, 0, 1));
+  m.isWalk.assign(m.points.size(), 1);
+  m.surfaceId.assign(m.points.size(), 0);
+  WalkSurface s;
+  s.id = 0;
+  s.area = (xMax - xMin) * (yMax - yMin);
+  s.zMin = s.zMax = float(z);
+  s.pointCount = uint32_t(m.points.size());
+  s.centroid = glm::vec3(float(0.5 * (xMin + xMax)), float(0.5 * (yMin + yMax)),
+                         float(z));
+  m.surfaces.push_back(s);
+  return m;
+}
+
+} // namespace host

@@ -1,0 +1,140 @@
+#pragma once
+// Walk-surface points for the micro level: a 2-D grid over the walk-flagged
+// points of an environment model (read-only, shareable) and a query object that
+// owns its scratch memory (one per walking DHM or thread).
+//
+// The grid bins the walk points by their horizontal position (cells of
+// `cellSize` metres, compressed-row layout), so a cylinder or a disc query
+// visits only the cells it overlaps. Heights stay as the points give them: a
+// query's vertical window picks the layer (a floor, a stair tread, a threshold
+// top) and ignores others above or below.
+
+#include "core/result.h"
+#include "model/environment_model.h"
+
+#include <glm/vec3.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <optional>
+#include <vector>
+
+namespace host {
+
+class WalkPointGrid {
+public:
+  /// Bins the points with isWalk set. cellSize in metres, [0.01, 1]; 0 picks 2
+  /// voxels (at least 5 cm). BadInput: the model has no walk points, its arrays
+  /// differ in length, or cellSize is out of range.
+  static Result<WalkPointGrid> build(const EnvironmentModel &model,
+                                     double cellSize = 0);
+
+  size_t size() const { return m_points.size(); }
+  double cellSize() const { return m_cell; }
+  const glm::vec3 &point(uint32_t i) const { return m_points[i]; }
+  /// Calls fn(index) for every walk point with horizontal distance < radius
+  /// from (x, y) and z in [zMin, zMax].
+  template <class Fn>
+  void forEachInCylinder(double x, double y, double radius, double zMin,
+                         double zMax, Fn &&fn) const;
+
+private:
+  double m_cell = 0.05;
+  double m_x0 = 0, m_y0 = 0;
+  int m_nx = 0, m_ny = 0;
+  std::vector<uint32_t> m_start;   // m_nx * m_ny + 1 offsets into m_points
+  std::vector<glm::vec3> m_points; // walk points sorted by cell (local metres)
+};
+
+/// Where the footprint search looks, and how it splits the points it finds.
+struct FootprintSearchConfig {
+  double radius =
+      0.10; ///< metres, radius of the vertical search cylinder, (0, 1]
+  double stepUp =
+      0.25; ///< metres above the reference height the cylinder reaches, [0, 1]
+  double stepDown = 0.25;       ///< metres below, [0, 1]
+  double clusterGap = 0.008;    ///< metres: points whose heights differ by more
+                                ///< than this split into subsets, > 0
+  double flatTolerance = 0.008; ///< metres: the sole counts as resting on one
+                                ///< subset when heights under it differ less
+  double shiftStep = 0.04; ///< metres between alternative centres along the
+                           ///< walking direction, > 0
+  int maxShifts = 6; ///< alternatives tried on either side when the sole would
+                     ///< not rest flat, [0, 50]
+};
+
+struct FootprintCandidate {
+  glm::dvec3 centroid{
+      0.0}; ///< x_f: centroid of the chosen subset (local metres)
+  uint32_t pointsInCylinder = 0;
+  uint32_t pointsInSubset = 0;
+  int subsets = 0;  ///< height subsets found in the cylinder
+  double shift = 0; ///< metres the centre was moved along the walking direction
+                    ///< so that the sole rests flat
+  bool flat = true; ///< false: no alternative let the sole rest flat; the best
+                    ///< subset was taken anyway
+};
+
+/// The query object: the footprint search (A6) and surface heights under a
+/// point. Not thread-safe; cheap to copy.
+class WalkPointQuery {
+public:
+  explicit WalkPointQuery(const WalkPointGrid &grid) : m_grid(&grid) {}
+
+  /// The subset with the most points inside the cylinder centred at `centre`
+  /// (horizontal) within the height window around centre.z; x_f is its
+  /// centroid. The sole (heel at x_f, `footLength` along `forward`) is checked
+  /// against the points under it; when it would straddle two heights the centre
+  /// moves along `forward` in steps of shiftStep (nearest first). nullopt when
+  /// the cylinder holds no walk point at any of the tried centres.
+  std::optional<FootprintCandidate>
+  searchFootprint(const glm::dvec3 &centre, const glm::dvec3 &forward,
+                  double footLength, const FootprintSearchConfig &cfg);
+
+  /// Height of the highest walk point within `radius` horizontally of p with z
+  /// in [p.z - below, p.z + above]; nullopt when there is none.
+  std::optional<double> surfaceHeight(const glm::dvec3 &p, double radius,
+                                      double below, double above) const;
+
+private:
+  std::optional<FootprintCandidate> searchAt(const glm::dvec3 &centre,
+                                             const FootprintSearchConfig &cfg);
+
+  const WalkPointGrid *m_grid;
+  std::vector<float> m_heights; // scratch
+  std::vector<glm::vec3> m_found;
+};
+
+template <class Fn>
+void WalkPointGrid::forEachInCylinder(double x, double y, double radius,
+                                      double zMin, double zMax, Fn &&fn) const {
+  if (m_nx == 0)
+    return;
+  const int i0 = std::max(0, int(std::floor((x - radius - m_x0) / m_cell)));
+  const int i1 =
+      std::min(m_nx - 1, int(std::floor((x + radius - m_x0) / m_cell)));
+  const int j0 = std::max(0, int(std::floor((y - radius - m_y0) / m_cell)));
+  const int j1 =
+      std::min(m_ny - 1, int(std::floor((y + radius - m_y0) / m_cell)));
+  const double r2 = radius * radius;
+  for (int j = j0; j <= j1; ++j)
+    for (int i = i0; i <= i1; ++i) {
+      const size_t c = size_t(j) * size_t(m_nx) + size_t(i);
+      for (uint32_t k = m_start[c]; k < m_start[c + 1]; ++k) {
+        const glm::vec3 &p = m_points[k];
+        const double dx = double(p.x) - x, dy = double(p.y) - y;
+        if (dx * dx + dy * dy < r2 && double(p.z) >= zMin &&
+            double(p.z) <= zMax)
+          fn(k);
+      }
+    }
+}
+
+/// A flat walk surface for tests and the validation: a square grid of walk
+/// points with +Z normals covering [xMin, xMax] × [yMin, yMax] at height z,
+/// `spacing` metres apart (a real input to the footprint search).
+EnvironmentModel flatWalkPlane(double xMin, double xMax, double yMin,
+                               double yMax, double z, double spacing);
+
+} // namespace host

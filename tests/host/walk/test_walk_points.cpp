@@ -1,0 +1,130 @@
+// The walk-point grid, the footprint search (A6) and the clamped splines of the
+// micro level.
+#include "walk/spline.h"
+#include "walk/walk_points.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+using namespace host;
+
+namespace {
+
+// A floor at z = 0 with a 2 cm high strip of walk points across x ∈ [x0, x0 +
+// width) (a door threshold).
+EnvironmentModel floorWithThreshold(double x0, double width) {
+  EnvironmentModel m = flatWalkPlane(-1, 6, -2, 2, 0.0, 0.02);
+  for (auto &p : m.points)
+    if (p.x >= float(x0) - 1e-4f && p.x < float(x0 + width) - 1e-4f)
+      p.z = 0.02f;
+  return m;
+}
+
+} // namespace
+
+TEST(WalkPointGrid, RejectsModelsWithoutWalkPointsOrWithMismatchedArrays) {
+  EnvironmentModel m = flatWalkPlane(0, 1, 0, 1, 0, 0.1);
+  for (auto &w : m.isWalk)
+    w = 0;
+  auto g = WalkPointGrid::build(m);
+  ASSERT_FALSE(g);
+  EXPECT_EQ(g.error().code, ErrorCode::BadInput);
+  EXPECT_NE(g.error().message.find("no walk-surface points"),
+            std::string::npos);
+
+  EnvironmentModel bad = flatWalkPlane(0, 1, 0, 1, 0, 0.1);
+  bad.isWalk.pop_back();
+  EXPECT_FALSE(WalkPointGrid::build(bad));
+  EXPECT_FALSE(WalkPointGrid::build(flatWalkPlane(0, 1, 0, 1, 0, 0.1),
+                                    5.0)); // cell size out of range
+}
+
+TEST(WalkPointQuery, FootprintOnFlatGroundIsTheCylinderCentre) {
+  const auto m = flatWalkPlane(-2, 2, -2, 2, 0.3, 0.02);
+  auto g = WalkPointGrid::build(m);
+  ASSERT_TRUE(g);
+  WalkPointQuery q(*g);
+  const auto f = q.searchFootprint({0.5, 0.1, 0.3}, {1, 0, 0}, 0.25,
+                                   FootprintSearchConfig{});
+  ASSERT_TRUE(f);
+  // A uniform grid's points in a disc have their centroid at the centre to
+  // within a fraction of the spacing.
+  EXPECT_NEAR(f->centroid.x, 0.5, 0.005);
+  EXPECT_NEAR(f->centroid.y, 0.1, 0.005);
+  EXPECT_NEAR(f->centroid.z, 0.3, 1e-6);
+  EXPECT_EQ(f->subsets, 1);
+  EXPECT_TRUE(f->flat);
+  EXPECT_EQ(f->shift, 0.0);
+  // The cylinder (radius 10 cm) holds about π r² / spacing² points.
+  EXPECT_NEAR(double(f->pointsInCylinder), 3.14159 * 0.01 / 0.0004, 10.0);
+}
+
+TEST(WalkPointQuery, ThresholdAndFloorAreSeparateSubsetsAndTheSoleLandsFlat) {
+  const auto m = floorWithThreshold(2.0, 0.08);
+  auto g = WalkPointGrid::build(m);
+  ASSERT_TRUE(g);
+  WalkPointQuery q(*g);
+  FootprintSearchConfig cfg;
+  // Centred on the strip's edge: floor and strip top both lie in the cylinder.
+  const auto f = q.searchFootprint({2.0, 0.0, 0.0}, {1, 0, 0}, 0.25, cfg);
+  ASSERT_TRUE(f);
+  EXPECT_GE(f->subsets, 1);
+  EXPECT_TRUE(f->flat);
+  // The sole (heel at x_f, 25 cm forward) rests on one height: it does not
+  // straddle the strip.
+  const double heel = f->centroid.x;
+  const bool onFloorBefore = heel + 0.25 < 2.0,
+             onStrip = heel >= 2.0 && heel + 0.25 < 2.08;
+  const bool onFloorAfter = heel >= 2.08;
+  EXPECT_TRUE(onFloorBefore || onStrip || onFloorAfter)
+      << "heel at x = " << heel << " z " << f->centroid.z << " shift "
+      << f->shift;
+  // The 2 cm strip and the floor never merge into one subset (gap >
+  // clusterGap).
+  const auto straddle =
+      q.searchFootprint({2.04, 0.0, 0.0}, {0, 1, 0}, 0.01, cfg);
+  ASSERT_TRUE(straddle);
+  EXPECT_EQ(straddle->subsets, 2);
+  EXPECT_TRUE(std::abs(straddle->centroid.z) < 1e-6 ||
+              std::abs(straddle->centroid.z - 0.02) < 1e-6);
+}
+
+TEST(WalkPointQuery, NoWalkPointsInReachIsNoFootprint) {
+  const auto m = flatWalkPlane(0, 1, 0, 1, 0, 0.02);
+  auto g = WalkPointGrid::build(m);
+  ASSERT_TRUE(g);
+  WalkPointQuery q(*g);
+  EXPECT_FALSE(
+      q.searchFootprint({3, 3, 0}, {1, 0, 0}, 0.25, FootprintSearchConfig{}));
+  EXPECT_FALSE(q.surfaceHeight({3, 3, 0}, 0.05, 0.3, 0.3));
+  // A point 1 m above the floor is outside the search's height window.
+  EXPECT_FALSE(q.searchFootprint({0.5, 0.5, 1.0}, {1, 0, 0}, 0.25,
+                                 FootprintSearchConfig{}));
+}
+
+TEST(ClampedSpline, ReproducesACubicWithItsEndSlopes) {
+  auto f = [](double t) { return 1 - 2 * t + 0.5 * t * t + 3 * t * t * t; };
+  auto df = [](double t) { return -2 + t + 9 * t * t; };
+  const double t[] = {0, 0.4, 0.5, 0.6, 1};
+  double y[5];
+  for (int i = 0; i < 5; ++i)
+    y[i] = f(t[i]);
+  const ClampedSpline s(t, y, 5, df(0), df(1));
+  for (double x = 0; x <= 1.0; x += 0.05) {
+    EXPECT_NEAR(s.value(x), f(x), 1e-12);
+    EXPECT_NEAR(s.slope(x), df(x), 1e-11);
+  }
+}
+
+TEST(CubicFit, SlopeOfACubicIsExact) {
+  auto f = [](double x) { return 2 + 0.3 * x - 4 * x * x + 7 * x * x * x; };
+  double y[6];
+  const double h = 0.01;
+  for (int i = 0; i < 6; ++i)
+    y[i] = f(double(i - 5) * h);
+  EXPECT_NEAR(cubicFitSlopeAtEnd(y, 6, h), 0.3, 1e-9);
+  for (int i = 0; i < 6; ++i)
+    y[i] = f(double(i) * h);
+  EXPECT_NEAR(cubicFitSlopeAtStart(y, 6, h), 0.3, 1e-9);
+}

@@ -1,0 +1,124 @@
+// Benchmark of the micro level: one step (100 frames: footprint search, CCD
+// target posture, splines, IK) on one core, steps per second, and how many DHMs
+// could walk at once in real time. Baseline in the same run: the bare cost of
+// posing a step's 100 frames (forward kinematics) plus its footprint search,
+// the floor under any step synthesis.
+//
+//   bench_walk [REFERENCE_CLIP] [--steps N]
+// Default reference: ../shared/data/mocap/bandai/dataset-2_walk_normal_001.bvh
+// (Bandai Namco Research Motion Dataset).
+#include "walk/validate.h"
+#include "walk/walk.h"
+
+#include "walkscan/version.h"
+
+#include <algorithm>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+using namespace host;
+
+int main(int argc, char **argv) {
+  std::filesystem::path clip =
+      std::filesystem::path(WALKSCAN_DATA_DIR_DEFAULT) /
+      "mocap/bandai/dataset-2_walk_normal_001.bvh";
+  int targetSteps = 2000;
+  for (int i = 1; i < argc; ++i) {
+    if (!std::strcmp(argv[i], "--steps") && i + 1 < argc)
+      targetSteps = std::max(10, std::atoi(argv[++i]));
+    else
+      clip = argv[i];
+  }
+  if (!std::filesystem::exists(clip)) {
+    std::fprintf(stderr,
+                 "bench_walk: reference clip %s not found (pass one as the "
+                 "first argument)\n",
+                 clip.string().c_str());
+    return 2;
+  }
+  Context ctx;
+  auto ref = gaitFromClipFile(ctx, clip);
+  if (!ref) {
+    std::fprintf(stderr, "bench_walk: %s\n", ref.error().message.c_str());
+    return 2;
+  }
+  // A 30 m straight walk over a flat plane of walk points every 2 cm (about
+  // 300k points).
+  const double length = 30;
+  const EnvironmentModel plane =
+      flatWalkPlane(-2, length + 2, -2, 2, 0.0, 0.02);
+  Trajectory path;
+  for (double x = 0; x <= length + 1e-9; x += 0.1)
+    path.points.emplace_back(x, 0.0, 0.9);
+  path.length = length;
+
+  // Synthesis: repeat walks until targetSteps steps are done; per-step times
+  // from the walk itself.
+  std::vector<double> stepSeconds;
+  double wall = 0;
+  int walks = 0;
+  size_t frames = 0;
+  while (int(stepSeconds.size()) < targetSteps) {
+    const double t0 = nowSeconds();
+    auto w =
+        synthesiseWalk(ctx, WalkConfig{}, plane, path, *ref, ref->motion.body);
+    wall += nowSeconds() - t0;
+    if (!w) {
+      std::fprintf(stderr, "bench_walk: %s\n", w.error().message.c_str());
+      return 1;
+    }
+    for (const auto &s : w->steps)
+      stepSeconds.push_back(s.computeSeconds);
+    frames += w->motion.frames.size();
+    ++walks;
+  }
+  std::sort(stepSeconds.begin(), stepSeconds.end());
+  double sum = 0;
+  for (double s : stepSeconds)
+    sum += s;
+  const double mean = sum / double(stepSeconds.size());
+  const double median = stepSeconds[stepSeconds.size() / 2];
+  const double p95 = stepSeconds[stepSeconds.size() * 95 / 100];
+
+  // Baseline: 100 forward kinematics and one footprint search per step.
+  auto grid = WalkPointGrid::build(plane);
+  WalkPointQuery query(*grid);
+  const int baseSteps = std::max(200, targetSteps / 4);
+  double sink = 0;
+  const double b0 = nowSeconds();
+  for (int k = 0; k < baseSteps; ++k) {
+    for (int f = 0; f < 100; ++f) {
+      DhmPosture q = ref->postureAtPhase(Side::Left, f / 100.0);
+      q[0] = 0.01 * k;
+      sink += dhmForwardKinematics(ref->motion.body, q)
+                  .position[size_t(DhmPoint::ToeTipL)]
+                  .z;
+    }
+    const auto fp =
+        query.searchFootprint({0.5 + 0.01 * (k % 1000), 0.1, 0.0}, {1, 0, 0},
+                              0.22, FootprintSearchConfig{});
+    sink += fp ? fp->centroid.x : 0.0;
+  }
+  const double base = (nowSeconds() - b0) / baseSteps;
+
+  const double stepTime =
+      60.0 / ref->cadence; // seconds of motion one step covers
+  std::printf("bench_walk (walkscan %s), reference %s, 1 core\n",
+              WALKSCAN_VERSION, clip.filename().string().c_str());
+  std::printf("  walks: %d x %.0f m, %zu steps, %zu frames, %.3f s wall\n",
+              walks, length, stepSeconds.size(), frames, wall);
+  std::printf("  one step (100 frames): mean %.3f ms, median %.3f ms, p95 %.3f "
+              "ms  (target <= 0.5 ms; paper 271 ms)\n",
+              mean * 1e3, median * 1e3, p95 * 1e3);
+  std::printf("  steps per second: %.0f\n", 1.0 / mean);
+  std::printf("  baseline (100 FK + one footprint search): %.3f ms per step; "
+              "synthesis / baseline = %.1f\n",
+              base * 1e3, mean / base);
+  std::printf("  real time: a step covers %.3f s of motion (%.0f frames at 30 "
+              "Hz); DHMs walking at once on one core: %.0f\n",
+              stepTime, stepTime * 30, stepTime / mean);
+  return sink == 12345.678 ? 3 : 0;
+}

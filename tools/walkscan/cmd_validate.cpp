@@ -1,0 +1,172 @@
+// walkscan validate: the micro level on flat ground against a target clip
+// (joint-angle errors after phase normalisation), optionally writing the DHM's
+// motion and the target retargeted onto the DHM as BVH.
+#include "cli.h"
+#include "commands.h"
+
+#include "gait/export.h"
+#include "walk/validate.h"
+
+#include <nlohmann/json.hpp>
+
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+
+namespace cli {
+
+namespace {
+
+nlohmann::json walkMetricsJson(const host::WalkMetrics &m) {
+  nlohmann::json j;
+  j["steps"] = m.steps;
+  j["frames"] = m.frames;
+  j["path_length_m"] = m.pathLength;
+  j["duration_s"] = m.duration;
+  j["step_lengths_m"] = m.stepLengths;
+  j["cadence_steps_per_min"] = m.cadence;
+  j["speed_m_per_s"] = m.speed;
+  j["foot_slip_mm"] = m.footSlipMm;
+  j["penetration_mm"] = m.penetrationMm;
+  j["float_mm"] = m.floatMm;
+  j["min_swing_clearance_mm"] = m.minSwingClearanceMm;
+  j["min_foot_separation_m"] = m.minFootSeparation;
+  j["max_yaw_rate_deg_per_frame"] = m.maxYawRateDegPerFrame;
+  j["step_compute_s"] = {{"mean", m.meanStepSeconds},
+                         {"max", m.maxStepSeconds}};
+  j["fallbacks"] = m.fallbacks;
+  nlohmann::json jd = nlohmann::json::object();
+  for (const auto &d : m.jointDifferences)
+    jd[d.dof] = {{"max_deg", d.maxDeg}, {"rms_deg", d.rmsDeg}};
+  j["joint_differences_to_clip"] = jd;
+  return j;
+}
+
+} // namespace
+
+int cmdValidate(std::span<const std::string> args) {
+  static const CommandSpec SPEC{
+      "validate",
+      "--reference CLIP --target CLIP [--interpolation displacement|keyframes] "
+      "[--json] [-o DIR]",
+      "Walk the target clip's walk on flat ground with only the reference clip "
+      "and report joint-angle errors.",
+      "The DHM (the target's body) follows the target's pelvis path with the "
+      "target's stride and cadence over a "
+      "generated flat plane of walk points; its synthesis uses only the "
+      "reference clip's phase curves and "
+      "key-frames. Errors are per joint, max and RMS in degrees, after phase "
+      "normalisation of both walks. "
+      "Reference equal to target is the method paper's evaluation. -o writes "
+      "motion.bvh (the DHM) and target.bvh "
+      "(the target retargeted onto the DHM), both openable in Blender.",
+      {{"reference", "CLIP", "reference clip (.bvh or .c3d)"},
+       {"target", "CLIP", "target clip (.bvh or .c3d)"},
+       {"interpolation", "MODE",
+        "displacement (default) or keyframes (the method's own spline)"},
+       {"json", "", "print JSON instead of text"},
+       {"output", "DIR", "write motion.bvh and target.bvh here", false, 'o'}},
+      0,
+      0};
+  int code = EXIT_OK;
+  auto parsed = parseOrExit(SPEC, args, code);
+  if (!parsed)
+    return code;
+  const bool isJson = parsed->has("json");
+  if (!parsed->has("reference") || !parsed->has("target"))
+    return fail("validate",
+                host::Error::badInput("--reference and --target are required"));
+  host::ValidateConfig cfg;
+  const std::string mode = parsed->getOr("interpolation", "displacement");
+  if (mode == "keyframes")
+    cfg.walk.interpolation = host::WalkInterpolation::KeyFrames;
+  else if (mode != "displacement")
+    return fail("validate",
+                host::Error::badInput(
+                    "--interpolation must be displacement or keyframes, not '" +
+                    mode + "'"));
+  auto ctx = makeConsoleContext(isJson);
+  auto ref = host::gaitFromClipFile(*ctx, *parsed->get("reference"));
+  if (!ref)
+    return fail("validate", ref.error());
+  auto target = host::gaitFromClipFile(*ctx, *parsed->get("target"));
+  if (!target)
+    return fail("validate", target.error());
+  auto r = host::validateWalk(*ctx, cfg, *ref, *target);
+  if (!r)
+    return fail("validate", r.error());
+
+  if (auto dir = parsed->get("output")) {
+    std::error_code ec;
+    std::filesystem::create_directories(*dir, ec);
+    if (ec)
+      return fail("validate",
+                  host::Error::runtime(
+                      *dir + ": cannot create folder: " + ec.message()));
+    auto s = host::writeMotionBvh(std::filesystem::path(*dir) / "motion.bvh",
+                                  r->walk.motion);
+    if (!s)
+      return fail("validate", s.error());
+    host::DhmMotion t = target->motion;
+    t.name = "target";
+    s = host::writeMotionBvh(std::filesystem::path(*dir) / "target.bvh", t);
+    if (!s)
+      return fail("validate", s.error());
+  }
+
+  nlohmann::json j;
+  j["reference"] = *parsed->get("reference");
+  j["target"] = *parsed->get("target");
+  j["interpolation"] = mode;
+  j["target_walk"] = {
+      {"stride_m", r->targetStride},
+      {"cadence_steps_per_min", r->targetCadence},
+      {"speed_m_per_s", r->targetSpeed},
+      {"heading_change_deg", r->targetHeadingChange * 180 / 3.14159265358979}};
+  j["dhm_walk"] = {
+      {"stride_m", r->dhmStride},
+      {"cadence_steps_per_min", r->dhmCadence},
+      {"speed_m_per_s", r->dhmSpeed},
+      {"heading_change_deg", r->dhmHeadingChange * 180 / 3.14159265358979}};
+  j["summary"] = {
+      {"hip_max_deg", r->hipMaxDeg},     {"hip_rms_deg", r->hipRmsDeg},
+      {"knee_max_deg", r->kneeMaxDeg},   {"knee_rms_deg", r->kneeRmsDeg},
+      {"ankle_max_deg", r->ankleMaxDeg}, {"ankle_rms_deg", r->ankleRmsDeg}};
+  nlohmann::json je = nlohmann::json::object();
+  for (const auto &e : r->errors)
+    je[e.dof] = {{"max_deg", e.maxDeg}, {"rms_deg", e.rmsDeg}};
+  j["errors"] = je;
+  j["metrics"] = walkMetricsJson(r->walk.metrics);
+  j["reached_goal"] = r->walk.reachedGoal;
+  if (isJson) {
+    std::cout << j.dump(2) << "\n";
+    return EXIT_OK;
+  }
+  std::printf("target: stride %.3f m, cadence %.1f steps/min, speed %.3f m/s, "
+              "heading change %.1f deg\n",
+              r->targetStride, r->targetCadence, r->targetSpeed,
+              r->targetHeadingChange * 180 / 3.14159265358979);
+  std::printf("DHM:    stride %.3f m, cadence %.1f steps/min, speed %.3f m/s, "
+              "heading change %.1f deg, %d steps\n",
+              r->dhmStride, r->dhmCadence, r->dhmSpeed,
+              r->dhmHeadingChange * 180 / 3.14159265358979,
+              r->walk.metrics.steps);
+  std::printf(
+      "joint-angle error after phase normalisation (deg):\n  %-30s %8s %8s\n",
+      "dof", "max", "rms");
+  for (const auto &e : r->errors)
+    std::printf("  %-30s %8.2f %8.2f\n", e.dof.c_str(), e.maxDeg, e.rmsDeg);
+  std::printf("summary: hip max %.2f rms %.2f, knee max %.2f rms %.2f, ankle "
+              "max %.2f rms %.2f\n",
+              r->hipMaxDeg, r->hipRmsDeg, r->kneeMaxDeg, r->kneeRmsDeg,
+              r->ankleMaxDeg, r->ankleRmsDeg);
+  const auto &m = r->walk.metrics;
+  std::printf("feet: slip %.2f mm, penetration %.2f mm, float %.2f mm, min "
+              "swing clearance %.1f mm\n",
+              m.footSlipMm, m.penetrationMm, m.floatMm, m.minSwingClearanceMm);
+  std::printf("compute: %.3f ms per step (max %.3f)\n", m.meanStepSeconds * 1e3,
+              m.maxStepSeconds * 1e3);
+  return EXIT_OK;
+}
+
+} // namespace cli
