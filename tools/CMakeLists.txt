@@ -13,6 +13,7 @@ add_executable(walkscan
     walkscan/cmd_model.cpp
     walkscan/cmd_graph.cpp
     walkscan/cmd_route.cpp
+    walkscan/cmd_validate.cpp
     walkscan/versions.cpp
     walkscan/gpu_report.cpp
 )
@@ -34,3 +35,4 @@ walkscan_add_bench(bench_model LIBS walkscan::cli walkscan::host)
 walkscan_add_bench(bench_graph LIBS walkscan::host)
 walkscan_add_bench(bench_gait LIBS walkscan::host)
 walkscan_add_bench(bench_route LIBS walkscan::host)
+walkscan_add_bench(bench_walk LIBS walkscan::host)
