@@ -12,7 +12,7 @@ PACKAGES=(
     nlohmann-json3-dev libstb-dev fonts-dejavu-core
     libgtest-dev libgmock-dev
     libembree-dev
-    xvfb xauth
+    xvfb xauth chromium
 )
 
 missing=()

@@ -1,0 +1,197 @@
+#include "report/report_html.h"
+
+#include "report/views.h"
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+
+namespace host {
+
+namespace {
+
+std::string escape(const std::string& s) {
+    std::string out;
+    for (char c : s) {
+        switch (c) {
+        case '<': out += "&lt;"; break;
+        case '>': out += "&gt;"; break;
+        case '&': out += "&amp;"; break;
+        case '"': out += "&quot;"; break;
+        default: out += c;
+        }
+    }
+    return out;
+}
+
+std::string fmt(double v, int decimals = 3) {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
+    return buf;
+}
+
+std::string jsonCell(const nlohmann::json& v) {
+    if (v.is_number_float()) return fmt(v.get<double>(), 3);
+    if (v.is_string()) return escape(v.get<std::string>());
+    if (v.is_array() && v.size() > 8) return escape(std::to_string(v.size()) + " values");
+    return escape(v.dump());
+}
+
+const char* STYLE = R"(body{font-family:DejaVu Sans,Helvetica,Arial,sans-serif;margin:24px;color:#222;max-width:1500px}
+h1{font-size:24px}h2{font-size:19px;margin-top:30px;border-bottom:1px solid #ccc}
+table{border-collapse:collapse;margin:8px 0}td,th{border:1px solid #ccc;padding:3px 8px;text-align:right}
+th{background:#f0f0f0}td.l,th.l{text-align:left}img{max-width:100%;border:1px solid #ddd;margin:4px}
+.grid{display:flex;flex-wrap:wrap}.note{color:#555;font-size:13px})";
+
+} // namespace
+
+Result<std::vector<std::string>> writeReport(Context& ctx, const ReportData& d, const std::filesystem::path& dir) {
+    std::error_code ec;
+    std::filesystem::create_directories(dir / "images", ec);
+    if (ec) return Error::runtime("report: cannot create " + (dir / "images").string() + ": " + ec.message());
+    std::vector<std::string> images;
+    auto save = [&](const Image& img, const std::string& name) -> Status {
+        WS_TRY(writePng(img, dir / "images" / name));
+        images.push_back("images/" + name);
+        return Ok{};
+    };
+
+    // 1. Pictures.
+    if (d.model) {
+        WS_TRY(save(renderTopView(TopViewConfig{}, *d.model, d.graph, d.route, d.walk), "top_view.png"));
+        ctx.progress("report", 0.3);
+    }
+    std::vector<std::string> dhmImages;
+    if (d.walk && d.model && !d.walk->motion.frames.empty()) {
+        const size_t n = d.walk->motion.frames.size();
+        for (int k = 0; k < 4; ++k) {
+            const size_t frame = std::min(n - 1, static_cast<size_t>((static_cast<double>(k) + 0.5) / 4.0 * static_cast<double>(n)));
+            const std::string name = "dhm_" + std::to_string(k + 1) + ".png";
+            WS_TRY(save(renderDhmSideView(*d.walk, *d.model, frame), name));
+            dhmImages.push_back("images/" + name);
+        }
+    }
+    ctx.progress("report", 0.6);
+    std::vector<std::string> plotImages;
+    if (d.walk && d.reference) {
+        const auto walkCurves = walkStepCurves(*d.walk);
+        struct Joint { DhmDof dof; const char* title; int lead; };
+        const Joint joints[] = {
+            {DhmDof::HipLFlexion, "left hip flexion (left foot leading)", 0},
+            {DhmDof::HipRFlexion, "right hip flexion (right foot leading)", 1},
+            {DhmDof::KneeLFlexion, "left knee flexion (left foot leading)", 0},
+            {DhmDof::KneeRFlexion, "right knee flexion (right foot leading)", 1},
+            {DhmDof::AnkleLDorsiflexion, "left ankle dorsiflexion (left foot leading)", 0},
+            {DhmDof::AnkleRDorsiflexion, "right ankle dorsiflexion (right foot leading)", 1},
+        };
+        for (const auto& j : joints) {
+            const auto& dhm = walkCurves[static_cast<size_t>(j.lead)][static_cast<size_t>(j.dof)];
+            const auto& ref = d.reference->stepCurves[static_cast<size_t>(j.lead)][static_cast<size_t>(j.dof)];
+            if (dhm.mean.empty() || ref.mean.empty()) continue;
+            const std::string name = std::string("angle_") + dhmDofInfo(j.dof).name + ".png";
+            WS_TRY(save(renderJointPlot(j.title, dhm, ref), name));
+            plotImages.push_back("images/" + name);
+        }
+    }
+    ctx.progress("report", 0.9);
+
+    // 2. The page.
+    std::ostringstream h;
+    h << "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>" << escape(d.title)
+      << "</title>\n<style>" << STYLE << "</style></head><body>\n";
+    h << "<h1>" << escape(d.title) << "</h1>\n<p>Scene: <b>" << escape(d.scene) << "</b>. Subject: <b>"
+      << escape(d.subject) << "</b>. Model built on: <b>" << escape(d.device) << "</b>.</p>\n";
+
+    h << "<h2>Stage timings</h2>\n<table><tr><th class=l>stage</th><th>seconds</th><th>share</th></tr>\n";
+    double total = 0;
+    for (const auto& t : d.timings) total += t.seconds;
+    for (const auto& t : d.timings)
+        h << "<tr><td class=l>" << escape(t.stage) << "</td><td>" << fmt(t.seconds, 4) << "</td><td>"
+          << fmt(total > 0 ? 100 * t.seconds / total : 0, 1) << " %</td></tr>\n";
+    h << "<tr><th class=l>total</th><th>" << fmt(total, 4) << "</th><th></th></tr></table>\n";
+
+    if (d.model) {
+        h << "<h2>Top view</h2>\n<p class=note>Walk surfaces coloured by id; other points grey (darker is higher); "
+             "graph cylinders and edges in blue (stairs purple); barriers red rings; alternative paths thin and "
+             "coloured; the chosen trajectory black; start green, goal red; footprints left blue, right orange.</p>\n"
+             "<img src=\"images/top_view.png\" alt=\"top view\">\n";
+    }
+    if (!dhmImages.empty()) {
+        h << "<h2>The digital human</h2>\n<div class=grid>";
+        for (const auto& im : dhmImages) h << "<img src=\"" << im << "\" alt=\"DHM side view\">";
+        h << "</div>\n";
+    }
+    if (!plotImages.empty()) {
+        h << "<h2>Joint angles over the step phase: DHM against the reference clip</h2>\n<div class=grid>";
+        for (const auto& im : plotImages) h << "<img src=\"" << im << "\" alt=\"joint angle plot\">";
+        h << "</div>\n";
+    }
+    if (!d.metrics.is_null()) {
+        h << "<h2>Metrics</h2>\n<table><tr><th class=l>metric</th><th>value</th></tr>\n";
+        for (auto& [k, v] : d.metrics.items()) {
+            if (v.is_object() || (v.is_array() && !v.empty() && v[0].is_object())) continue;
+            h << "<tr><td class=l>" << escape(k) << "</td><td>" << jsonCell(v) << "</td></tr>\n";
+        }
+        h << "</table>\n";
+        if (d.metrics.contains("joint_differences_deg") && d.metrics["joint_differences_deg"].is_array()) {
+            h << "<h3>Joint-angle differences to the reference clip</h3>\n<table><tr><th class=l>DOF</th><th>max "
+                 "(deg)</th><th>RMS (deg)</th></tr>\n";
+            for (const auto& j : d.metrics["joint_differences_deg"])
+                h << "<tr><td class=l>" << escape(j.value("dof", "")) << "</td><td>" << fmt(j.value("max", 0.0), 2)
+                  << "</td><td>" << fmt(j.value("rms", 0.0), 2) << "</td></tr>\n";
+            h << "</table>\n";
+        }
+    }
+    if (d.graph) {
+        h << "<h2>Barriers</h2>\n";
+        if (d.graph->barriers.empty()) h << "<p>None found.</p>\n";
+        else {
+            h << "<table><tr><th class=l>kind</th><th>x</th><th>y</th><th>z</th><th>height, width or slope</th>"
+                 "<th>edges</th></tr>\n";
+            const glm::dvec3 o = d.model ? d.model->origin : glm::dvec3(0);
+            for (const auto& b : d.graph->barriers) {
+                std::string value = b.kind == BarrierKind::SteepSlope
+                                        ? fmt(static_cast<double>(b.value) * 180 / 3.14159265358979323846, 1) + " deg"
+                                        : fmt(static_cast<double>(b.value) * (b.kind == BarrierKind::NarrowPassage ? 1 : 1000),
+                                              b.kind == BarrierKind::NarrowPassage ? 2 : 0) +
+                                              (b.kind == BarrierKind::NarrowPassage ? " m wide" : " mm high");
+                h << "<tr><td class=l>" << barrierKindName(b.kind) << "</td><td>" << fmt(static_cast<double>(b.position.x) + o.x, 2)
+                  << "</td><td>" << fmt(static_cast<double>(b.position.y) + o.y, 2) << "</td><td>" << fmt(static_cast<double>(b.position.z) + o.z, 2)
+                  << "</td><td>" << value << "</td><td>" << b.edges.size() << "</td></tr>\n";
+            }
+            h << "</table>\n";
+        }
+    }
+    if (d.route) {
+        h << "<h2>Paths</h2>\n";
+        if (!d.route->reachable) h << "<p><b>Not reachable:</b> " << escape(d.route->reason) << "</p>\n";
+        else {
+            h << "<table><tr><th class=l>path</th><th>length (m)</th><th>turns (rad)</th><th>stairs (m)</th>"
+                 "<th>barriers</th><th>narrowest (m)</th><th>cost</th></tr>\n";
+            for (size_t i = 0; i < d.route->paths.size(); ++i) {
+                const auto& p = d.route->paths[i];
+                h << "<tr><td class=l>" << (i == 0 ? "chosen" : "alternative " + std::to_string(i)) << "</td><td>"
+                  << fmt(p.terms.length, 2) << "</td><td>" << fmt(p.terms.turns, 2) << "</td><td>"
+                  << fmt(p.terms.stairs, 2) << "</td><td>" << p.barriers.size() << "</td><td>" << fmt(p.minWidth, 2)
+                  << "</td><td>" << fmt(p.cost, 3) << "</td></tr>\n";
+            }
+            h << "</table>\n";
+        }
+    }
+    if (!d.files.empty()) {
+        h << "<h2>Files</h2>\n<ul>\n";
+        for (const auto& f : d.files) h << "<li><a href=\"" << escape(f) << "\">" << escape(f) << "</a></li>\n";
+        h << "</ul>\n";
+    }
+    for (const auto& n : d.notes) h << "<p class=note>" << escape(n) << "</p>\n";
+    h << "</body></html>\n";
+    std::ofstream f(dir / "report.html");
+    if (!f) return Error::runtime("report: cannot write " + (dir / "report.html").string());
+    f << h.str();
+    if (!f) return Error::runtime("report: write failed: " + (dir / "report.html").string());
+    ctx.progress("report", 1.0);
+    return images;
+}
+
+} // namespace host

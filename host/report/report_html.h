@@ -1,0 +1,40 @@
+#pragma once
+// The walk report: DIR/report.html, self-contained (inline style, no scripts, no network) and readable offline, with
+// its pictures in DIR/images/ and links to every file the stages wrote.
+
+#include "core/context.h"
+#include "core/result.h"
+#include "gait/gait.h"
+#include "model/environment_model.h"
+#include "navgraph/navgraph.h"
+#include "route/route.h"
+#include "walk/walk.h"
+
+#include <nlohmann/json.hpp>
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace host {
+
+struct ReportData {
+    std::string title = "walkscan report";
+    std::string scene;                    ///< scan files or the built-in scene's name
+    std::string subject;                  ///< the subject / reference clip
+    std::string device;                   ///< the device that built the model
+    std::vector<StageTiming> timings;     ///< the per-stage table
+    const EnvironmentModel* model = nullptr;
+    const NavGraph* graph = nullptr;
+    const RouteResult* route = nullptr;
+    const WalkResult* walk = nullptr;
+    const GaitReference* reference = nullptr;
+    nlohmann::json metrics;               ///< metrics.json as written
+    std::vector<std::string> files;       ///< files beside the report, relative to its folder
+    std::vector<std::string> notes;       ///< free lines (sources cited, warnings)
+};
+
+/// Writes report.html and images/*.png into `dir`. Returns the image files written (relative to dir).
+Result<std::vector<std::string>> writeReport(Context& ctx, const ReportData& data, const std::filesystem::path& dir);
+
+} // namespace host
