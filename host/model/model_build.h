@@ -21,12 +21,12 @@ namespace host {
 class Context;
 
 // ── down-sampling ────────────────────────────────────────────────────────────────────────────────────────────────
-struct DownsampleConfig {};  ///< nothing to set: one centroid per occupied voxel of the grid
+struct DownsampleConfig {}; ///< nothing to set: one centroid per occupied voxel of the grid
 
 struct Downsampled {
-    std::vector<glm::vec3> centroids;   ///< one per grid voxel, same order; local metres (mean of its points)
-    std::vector<uint16_t> station;      ///< per voxel: the lowest station index of its points, or NO_STATION
-    std::vector<uint32_t> pointCount;   ///< per voxel: points averaged
+    std::vector<glm::vec3> centroids; ///< one per grid voxel, same order; local metres (mean of its points)
+    std::vector<uint16_t> station;    ///< per voxel: the lowest station index of its points, or NO_STATION
+    std::vector<uint32_t> pointCount; ///< per voxel: points averaged
 };
 constexpr uint16_t NO_STATION = UINT16_MAX;
 
@@ -54,9 +54,16 @@ struct NormalsConfig {
 /// by PointCloud::station); otherwise by the free-space rule: march along ±n from the voxel (from 2 voxels out, up to
 /// freeSpaceReach) to the first occupied voxel; a side that meets nothing counts as free distance 0 (outside the
 /// building), and n points to the side with the larger free distance; ties point n up (n.z ≥ 0). So a ground floor
-/// (nothing below, a ceiling above) points up, a top ceiling down, and a slab's floor side up and its ceiling side down.
+/// (nothing below, a ceiling above) points up, a top ceiling down, and a slab's floor side up and its ceiling side
+/// down.
 Result<std::vector<glm::vec3>> estimateNormals(Context& ctx, const NormalsConfig& cfg, const SparseGrid& grid,
-                                               const Downsampled& points, const std::vector<glm::dvec3>& scannerOrigins);
+                                               const Downsampled& points,
+                                               const std::vector<glm::dvec3>& scannerOrigins);
+
+/// The free-space rule alone, for the voxels without a station (pts.station == NO_STATION) and with a normal: flips
+/// normals[v] in place. estimateNormals calls it; an accelerator that orients only toward scanners calls it after.
+void orientByFreeSpace(const NormalsConfig& cfg, const SparseGrid& grid, const Downsampled& pts,
+                       std::vector<glm::vec3>& normals);
 
 /// The radius in voxels that a config gives for voxel size h (for tests and the GPU kernel).
 double normalRadiusVoxels(const NormalsConfig& cfg, double voxelSize);
@@ -66,11 +73,12 @@ std::vector<glm::ivec3> sphereOffsets(double radiusVoxels);
 
 // ── classification ───────────────────────────────────────────────────────────────────────────────────────────────
 struct ClassifyConfig {
-    double maxSlopeDeg = 20;  ///< ε: a point is a walk-surface point when its normal is within ε of +Z. (0, 90).
+    double maxSlopeDeg = 20; ///< ε: a point is a walk-surface point when its normal is within ε of +Z. (0, 90).
 };
 
 /// Stage "classify": 1 where the normal is defined and angle(n, +Z) < ε.
-Result<std::vector<uint8_t>> classifyWalk(Context& ctx, const ClassifyConfig& cfg, const std::vector<glm::vec3>& normals);
+Result<std::vector<uint8_t>> classifyWalk(Context& ctx, const ClassifyConfig& cfg,
+                                          const std::vector<glm::vec3>& normals);
 
 // ── walk surfaces ────────────────────────────────────────────────────────────────────────────────────────────────
 struct SurfacesConfig {
@@ -85,8 +93,8 @@ struct SurfacesConfig {
 };
 
 struct SurfaceResult {
-    std::vector<int32_t> surfaceId;  ///< per point: index into surfaces, or -1
-    std::vector<WalkSurface> surfaces;  ///< sorted by area, largest first; id = index
+    std::vector<int32_t> surfaceId;    ///< per point: index into surfaces, or -1
+    std::vector<WalkSurface> surfaces; ///< sorted by area, largest first; id = index
     size_t droppedFragments = 0;
     size_t droppedPoints = 0;
 };
@@ -98,8 +106,23 @@ Result<SurfaceResult> growWalkSurfaces(Context& ctx, const SurfacesConfig& cfg, 
 
 // ── the whole pipeline ───────────────────────────────────────────────────────────────────────────────────────────
 enum class Device { Auto, Cpu, Gpu };
-Result<Device> parseDevice(const std::string& text);  ///< "auto" | "cpu" | "gpu"
+Result<Device> parseDevice(const std::string& text); ///< "auto" | "cpu" | "gpu"
 const char* deviceName(Device d);
+
+/// Another device for the per-voxel stages, with the CPU reference's signatures and results (within the tolerances
+/// of the GPU acceptance tests). gpu::ModelKernels implements it; host/ knows nothing of Vulkan.
+class ModelAccelerator {
+  public:
+    virtual ~ModelAccelerator() = default;
+    virtual std::string deviceName() const = 0;
+    virtual Result<Downsampled> downsample(Context& ctx, const DownsampleConfig& cfg, const SparseGrid& grid,
+                                           const PointCloud& cloud) = 0;
+    virtual Result<std::vector<glm::vec3>> normals(Context& ctx, const NormalsConfig& cfg, const SparseGrid& grid,
+                                                   const Downsampled& points,
+                                                   const std::vector<glm::dvec3>& scannerOrigins) = 0;
+    virtual Result<std::vector<uint8_t>> classify(Context& ctx, const ClassifyConfig& cfg,
+                                                  const std::vector<glm::vec3>& normals) = 0;
+};
 
 struct ModelConfig {
     GridConfig grid;
@@ -107,7 +130,7 @@ struct ModelConfig {
     NormalsConfig normals;
     ClassifyConfig classify;
     SurfacesConfig surfaces;
-    /// Auto prefers the GPU where its kernels are built and a Vulkan device exists, else the CPU reference.
+    /// Auto prefers the accelerator (the GPU) when one is given, else the CPU reference; Gpu demands it.
     Device device = Device::Auto;
 };
 
@@ -117,8 +140,10 @@ struct ModelBuild {
     size_t droppedFragments = 0;
 };
 
-/// Steps grid → downsample → normals → classify → surfaces on the chosen device. Errors: an empty cloud, bad config
-/// values (named), an unavailable device when one is demanded.
-Result<ModelBuild> buildEnvironmentModel(Context& ctx, const ModelConfig& cfg, const PointCloud& cloud);
+/// Steps grid → downsample → normals → classify → surfaces on the chosen device (`accelerator`: the GPU, or null).
+/// Grid and surfaces always run on the CPU. Errors: an empty cloud, bad config values (named), Device::Gpu without
+/// an accelerator.
+Result<ModelBuild> buildEnvironmentModel(Context& ctx, const ModelConfig& cfg, const PointCloud& cloud,
+                                         ModelAccelerator* accelerator = nullptr);
 
 } // namespace host

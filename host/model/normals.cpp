@@ -1,9 +1,11 @@
 // Stage "normals", in three steps over the voxels, each with brick-level neighbour lookups (BrickNeighbours):
 //   1. PCA of the neighbour centroids in a sphere of voxel offsets → an unoriented normal and the surface variation
 //      σ = λmin / (λ1 + λ2 + λ3) (0 on a plane, larger at edges and corners);
-//   2. edge repair: a voxel takes the normal of the flattest neighbour (lowest σ, its own included) whose plane passes
-//      within half a voxel of the voxel's centroid. Near a floor–wall edge the mixed neighbourhood tilts the PCA
-//      normal; the flattest floor neighbour's plane contains the floor voxel, the wall's plane does not;
+//   2. edge repair: a voxel's normal becomes the mean of the PCA normals of the neighbours (itself included) whose
+//      plane passes within half a voxel of its centroid, weighted by 1 / (σ + ε)² so that flat neighbours dominate.
+//      Near a floor–wall edge the mixed neighbourhood tilts the PCA normal; the flat floor neighbours' planes contain
+//      the floor voxel, the wall's planes do not. A smooth weighting (rather than picking the single flattest
+//      neighbour) keeps the float GPU kernel and this double reference on the same answer when σ values nearly tie;
 //   3. orientation toward the scanner, or by the free-space rule (see model_build.h).
 #include "model/model_build.h"
 
@@ -14,12 +16,14 @@
 
 #include <algorithm>
 #include <atomic>
-#include <glm/vector_relational.hpp>
 #include <cmath>
+#include <glm/vector_relational.hpp>
 
 namespace host {
 
-double normalRadiusVoxels(const NormalsConfig& cfg, double h) { return cfg.radius > 0 ? cfg.radius / h : 3.0; }
+double normalRadiusVoxels(const NormalsConfig& cfg, double h) {
+    return cfg.radius > 0 ? cfg.radius / h : 3.0;
+}
 
 std::vector<glm::ivec3> sphereOffsets(double r) {
     std::vector<glm::ivec3> out;
@@ -33,10 +37,13 @@ std::vector<glm::ivec3> sphereOffsets(double r) {
 
 namespace {
 
+constexpr float REPAIR_EPS = 1e-3f; // ε of the edge-repair weights: about σ of a plane with millimetre noise
+
 // Distance (metres) from p along dir to the first occupied voxel at least two voxels out, or 0 when none within reach
 // or before the ray leaves the grid's bounding box. The ray is five voxels thick (± one voxel across its main axis)
 // so that a one-voxel hole in a sparsely sampled surface does not let it through. Brick lookups are cached per ray.
-double freeDistance(const SparseGrid& g, glm::ivec3 lo, glm::ivec3 hi, const glm::vec3& p, glm::dvec3 dir, double reach) {
+double freeDistance(const SparseGrid& g, glm::ivec3 lo, glm::ivec3 hi, const glm::vec3& p, glm::dvec3 dir,
+                    double reach) {
     const double h = g.voxelSize;
     const glm::ivec3 self = g.voxelOf(p);
     const glm::dvec3 a = glm::abs(dir);
@@ -53,7 +60,10 @@ double freeDistance(const SparseGrid& g, glm::ivec3 lo, glm::ivec3 hi, const glm
         const int32_t* slots = nullptr;
         int k = 0;
         for (; k < cached; ++k)
-            if (cachedBrick[k] == b) { slots = cachedSlots[k]; break; }
+            if (cachedBrick[k] == b) {
+                slots = cachedSlots[k];
+                break;
+            }
         if (k == cached) {
             const int32_t idx = g.bricks.findBrick(b);
             slots = idx < 0 ? nullptr : g.bricks.brickSlots(idx);
@@ -74,9 +84,14 @@ double freeDistance(const SparseGrid& g, glm::ivec3 lo, glm::ivec3 hi, const glm
     return 0;
 }
 
+} // namespace
+
+namespace {
+
 // Runs fn(voxel, localCoord, neighbours) for every voxel, in parallel over bricks, reporting progress as `stage`.
 template <class Fn>
-void forEachVoxelByBrick(Context& ctx, const SparseGrid& grid, int reach, double progressFrom, double progressTo, Fn&& fn) {
+void forEachVoxelByBrick(Context& ctx, const SparseGrid& grid, int reach, double progressFrom, double progressTo,
+                         Fn&& fn) {
     const BrickTable& bt = grid.bricks;
     const size_t nBricks = bt.origins.size();
     std::atomic<size_t> done{0};
@@ -105,7 +120,8 @@ Result<std::vector<glm::vec3>> estimateNormals(Context& ctx, const NormalsConfig
         return Error::badInput("--normal-radius " + std::to_string(rVox * h) + " m is " + std::to_string(rVox) +
                                " voxels; it must lie in [1, 8] voxels (voxel " + std::to_string(h) + " m)");
     if (cfg.minNeighbours < 3) return Error::badInput("normals: minNeighbours must be at least 3");
-    if (!(cfg.minSpread >= 0 && cfg.minSpread < 1.0 / 3)) return Error::badInput("normals: minSpread must lie in [0, 1/3)");
+    if (!(cfg.minSpread >= 0 && cfg.minSpread < 1.0 / 3))
+        return Error::badInput("normals: minSpread must lie in [0, 1/3)");
     const auto offsets = sphereOffsets(rVox);
     const int R = int(std::floor(rVox + 1e-9));
     const size_t nv = grid.voxelCount();
@@ -113,7 +129,7 @@ Result<std::vector<glm::vec3>> estimateNormals(Context& ctx, const NormalsConfig
 
     // 1. PCA.
     std::vector<glm::vec3> raw(nv, glm::vec3(0.f));
-    std::vector<float> variation(nv, 1.f);  // 1 = no normal
+    std::vector<float> variation(nv, 1.f); // 1 = no normal
     forEachVoxelByBrick(ctx, grid, R, 0.0, 0.6, [&](int32_t v, glm::ivec3 l, const BrickNeighbours& near) {
         const glm::dvec3 cv(c[size_t(v)]);
         double m[6] = {0, 0, 0, 0, 0, 0};
@@ -124,8 +140,12 @@ Result<std::vector<glm::vec3>> estimateNormals(Context& ctx, const NormalsConfig
             if (u == EMPTY_SLOT) continue;
             const glm::dvec3 e = glm::dvec3(c[size_t(u)]) - cv;
             sum += e;
-            m[0] += e.x * e.x; m[1] += e.x * e.y; m[2] += e.x * e.z;
-            m[3] += e.y * e.y; m[4] += e.y * e.z; m[5] += e.z * e.z;
+            m[0] += e.x * e.x;
+            m[1] += e.x * e.y;
+            m[2] += e.x * e.z;
+            m[3] += e.y * e.y;
+            m[4] += e.y * e.z;
+            m[5] += e.z * e.z;
             ++count;
         }
         if (count < cfg.minNeighbours) return;
@@ -145,39 +165,49 @@ Result<std::vector<glm::vec3>> estimateNormals(Context& ctx, const NormalsConfig
     std::vector<glm::dvec3> scannersLocal;
     for (const auto& s : scannerOrigins) scannersLocal.push_back(s - grid.cloudOrigin);
     const float tau = float(0.5 * h);
+    std::vector<glm::vec3> normals(nv, glm::vec3(0.f));
+    forEachVoxelByBrick(ctx, grid, R, 0.6, 1.0, [&](int32_t v, glm::ivec3 l, const BrickNeighbours& near) {
+        if (variation[size_t(v)] >= 1.f) return;
+        const glm::vec3 cv = c[size_t(v)];
+        const glm::vec3 ref = raw[size_t(v)];
+        glm::vec3 acc(0.f);
+        for (const auto& d : offsets) {
+            const int32_t u = near.at(l, d);
+            if (u == EMPTY_SLOT) continue;
+            const float su = variation[size_t(u)];
+            if (su >= 1.f) continue;
+            const glm::vec3 nu = raw[size_t(u)];
+            if (std::abs(glm::dot(cv - c[size_t(u)], nu)) > tau) continue;
+            const float w = 1.f / ((su + REPAIR_EPS) * (su + REPAIR_EPS));
+            acc += (glm::dot(nu, ref) < 0.f ? -w : w) * nu;
+        }
+        glm::dvec3 n = glm::normalize(glm::dvec3(acc)); // the voxel itself always contributes: acc ≠ 0
+        const uint16_t st = pts.station[size_t(v)];
+        if (st != NO_STATION && st < scannersLocal.size() && glm::dot(n, scannersLocal[st] - glm::dvec3(cv)) < 0)
+            n = -n;
+        normals[size_t(v)] = glm::vec3(n);
+    });
+    if (ctx.isCancelled()) return Error::cancelled();
+    orientByFreeSpace(cfg, grid, pts, normals);
+    return normals;
+}
+
+void orientByFreeSpace(const NormalsConfig& cfg, const SparseGrid& grid, const Downsampled& pts,
+                       std::vector<glm::vec3>& normals) {
     glm::ivec3 lo(INT32_MAX), hi(INT32_MIN);
     for (const auto& v : grid.voxels) {
         lo = glm::min(lo, v);
         hi = glm::max(hi, v);
     }
-    std::vector<glm::vec3> normals(nv, glm::vec3(0.f));
-    forEachVoxelByBrick(ctx, grid, R, 0.6, 1.0, [&](int32_t v, glm::ivec3 l, const BrickNeighbours& near) {
-        if (variation[size_t(v)] >= 1.f) return;
-        const glm::vec3 cv = c[size_t(v)];
-        int32_t best = v;
-        float bestSigma = variation[size_t(v)];
-        for (const auto& d : offsets) {
-            const int32_t u = near.at(l, d);
-            if (u == EMPTY_SLOT || u == v) continue;
-            const float su = variation[size_t(u)];
-            if (su > bestSigma || (su == bestSigma && u > best)) continue;
-            if (std::abs(glm::dot(cv - c[size_t(u)], raw[size_t(u)])) > tau) continue;
-            best = u;
-            bestSigma = su;
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, normals.size(), 1024), [&](const tbb::blocked_range<size_t>& r) {
+        for (size_t v = r.begin(); v < r.end(); ++v) {
+            if (pts.station[v] != NO_STATION || normals[v] == glm::vec3(0.f)) continue;
+            const glm::dvec3 n(normals[v]);
+            const double up = freeDistance(grid, lo, hi, pts.centroids[v], n, cfg.freeSpaceReach);
+            const double down = freeDistance(grid, lo, hi, pts.centroids[v], -n, cfg.freeSpaceReach);
+            if (down > up || (down == up && n.z < 0)) normals[v] = -normals[v];
         }
-        glm::dvec3 n(raw[size_t(best)]);
-        const uint16_t st = pts.station[size_t(v)];
-        if (st != NO_STATION && st < scannersLocal.size()) {
-            if (glm::dot(n, scannersLocal[st] - glm::dvec3(cv)) < 0) n = -n;
-        } else {
-            const double up = freeDistance(grid, lo, hi, cv, n, cfg.freeSpaceReach);
-            const double down = freeDistance(grid, lo, hi, cv, -n, cfg.freeSpaceReach);
-            if (down > up || (down == up && n.z < 0)) n = -n;
-        }
-        normals[size_t(v)] = glm::vec3(n);
     });
-    if (ctx.isCancelled()) return Error::cancelled();
-    return normals;
 }
 
 } // namespace host
