@@ -14,6 +14,8 @@ add_executable(walkscan
     walkscan/cmd_graph.cpp
     walkscan/cmd_route.cpp
     walkscan/cmd_validate.cpp
+    walkscan/stages.cpp
+    walkscan/cmd_run.cpp
     walkscan/versions.cpp
     walkscan/gpu_report.cpp
 )

@@ -1,8 +1,13 @@
-// The main job on the built-in default scene. Each pipeline stage extends it as it lands.
+// The main job on the built-in default scene: device report and compute self-check, then the simulated scan of the
+// office, the model, the graph, the route, the walk of the built-in reference gait and the report.
 #include "cli.h"
 #include "commands.h"
 #include "gpu_report.h"
+#include "stages.h"
 #include "versions.h"
+
+#include "core/parse.h"
+#include "scenes/scenes.h"
 
 #include "gpu/self_check.h"
 
@@ -26,12 +31,20 @@ host::Status writeSummary(const std::filesystem::path& out, const nlohmann::json
 int cmdDemo(std::span<const std::string> args) {
     static const CommandSpec SPEC{
         "demo",
-        "[-o DIR] [--device auto|gpu|cpu|NAME]",
-        "Run the main job on the built-in default scene and write its outputs to DIR.",
-        "Steps so far: 1. choose the Vulkan device and report it; 2. a compute self-check (a prefix sum of 10^7 "
-        "values on the device against the CPU). DIR/summary.json holds the versions, the device report and the "
-        "self-check with its timings.",
+        "[-o DIR] [--scene NAME] [--device auto|gpu|cpu|NAME] [--start X,Y,Z --goal X,Y,Z] [--profile P]",
+        "Run the main job on the built-in default scene and write its outputs, with DIR/report.html, to DIR.",
+        "Steps: 1. choose the Vulkan device and report it; 2. a compute self-check (a prefix sum of 10^7 values on "
+        "the device against the CPU); 3. scan the built-in scene (default office, about 7 million points) with the "
+        "simulated laser scanner; 4. the model and its navigation graph; 5. the route of the scene's demo pair (for "
+        "the office: room A to room C, through two doors with thresholds and the corridor's corners); 6. the walk of "
+        "the built-in reference gait; 7. the report. DIR/summary.json holds the versions, the device report and the "
+        "self-check.",
         {{"output", "DIR", "output folder (default: walkscan-demo)", false, 'o'},
+         {"scene", "NAME", "built-in scene (default office; 'walkscan scene list')"},
+         {"start", "X,Y,Z", "start instead of the scene's demo pair"},
+         {"goal", "X,Y,Z", "goal instead of the scene's demo pair"},
+         {"profile", "NAME|FILE", "ability profile (default adult)"},
+         {"self-check-only", "", "stop after the device report and the self-check"},
          {"device", "auto|gpu|cpu|NAME", "force a device by type or name substring (default: WALKSCAN_DEVICE, auto)"}},
         0,
         0};
@@ -79,8 +92,6 @@ int cmdDemo(std::span<const std::string> args) {
     summary["timings"] = timings;
     if (auto s = writeSummary(out, summary); !s) return fail("demo", s.error());
 
-    std::cout << timingTable(hctx->timings());
-    std::cout << "walkscan demo: outputs in " << std::filesystem::absolute(out).string() << "\n";
     if (!check->isMatch) {
         return fail("demo",
                     host::Error::runtime("the compute self-check failed: " + std::to_string(check->mismatches) +
@@ -88,7 +99,59 @@ int cmdDemo(std::span<const std::string> args) {
     }
     if (messages > 0)
         return fail("demo", host::Error::runtime(std::to_string(messages) + " Vulkan validation messages (see above)"));
-    return EXIT_OK;
+    gpu->reset();  // the model stage opens its own context
+    if (parsed->has("self-check-only")) {
+        std::cout << timingTable(hctx->timings());
+        std::cout << "walkscan demo: outputs in " << std::filesystem::absolute(out).string() << "\n";
+        return EXIT_OK;
+    }
+
+    // 3. The built-in scene, scanned.
+    const std::string sceneName = parsed->getOr("scene", "office");
+    auto scene = scenes::loadPreset(*hctx, sceneName);
+    if (!scene) return fail("demo", scene.error());
+    host::ScopedTimer scanTimer(*hctx, "scan");
+    auto scan = scenes::scanScene(*hctx, scenes::ScanConfig{}, *scene);
+    scanTimer.stop();
+    if (!scan) return fail("demo", scan.error());
+    std::cout << "scene " << sceneName << ": " << scan->cloud.size() << " points from " << scene->stations.size()
+              << " stations\n";
+
+    // 4.–7. The main job.
+    MainJob job;
+    job.command = "demo";
+    job.out = out;
+    job.cloud = &scan->cloud;
+    job.sceneName = "built-in scene '" + sceneName + "' (simulated laser scan)";
+    auto device = host::parseDevice(parsed->getOr("device", "auto"));
+    job.model.device = device ? *device : host::Device::Auto;
+    // The demo pair: the scene's first reachable start/goal pair that needs no stairs, or the one given.
+    const scenes::PairSpec* pair = nullptr;
+    for (const auto& p : scene->truth.pairs) {
+        bool stairs = false;
+        for (const auto& r : p.routes) stairs = stairs || r.stairs;
+        if (p.reachable && !stairs) { pair = &p; break; }
+    }
+    glm::dvec3 start = pair ? pair->start : glm::dvec3(0), goal = pair ? pair->goal : glm::dvec3(0);
+    if (auto s = parsed->get("start")) {
+        auto v = host::parseVec3(*s, "--start");
+        if (!v) return fail("demo", v.error());
+        start = *v;
+    }
+    if (auto g = parsed->get("goal")) {
+        auto v = host::parseVec3(*g, "--goal");
+        if (!v) return fail("demo", v.error());
+        goal = *v;
+    }
+    if (!pair && !(parsed->has("start") && parsed->has("goal")))
+        return fail("demo", host::Error::badInput("scene '" + sceneName + "' has no demo pair: give --start and --goal"));
+    auto profile = host::loadProfile(parsed->getOr("profile", "adult"));
+    if (!profile) return fail("demo", profile.error());
+    job.query = {start, goal, *profile, *host::parsePreference("shortest")};
+    if (pair) job.notes.push_back("Route: " + pair->name + ".");
+    job.notes.push_back("The built-in reference gait is made by walkscan from published normal-gait joint angles "
+                        "(Perry & Burnfield 2010); see host/gait/README.md.");
+    return runMainJob(*hctx, job);
 }
 
 } // namespace cli

@@ -16,6 +16,7 @@ struct CommandEntry {
 
 int cmdInfo(std::span<const std::string> args);
 int cmdDemo(std::span<const std::string> args);
+int cmdRun(std::span<const std::string> args);
 int cmdScene(std::span<const std::string> args);
 int cmdSubjects(std::span<const std::string> args);
 int cmdModel(std::span<const std::string> args);

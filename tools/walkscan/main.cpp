@@ -14,6 +14,7 @@ namespace {
 const cli::CommandEntry COMMANDS[] = {
     {"info", "devices, limits and library versions", cli::cmdInfo},
     {"demo", "the main job on the built-in default scene", cli::cmdDemo},
+    {"run", "every stage in order: scans to a walk and its report", cli::cmdRun},
     {"scene", "simulated laser scans of built-in scenes and meshes, with truth", cli::cmdScene},
     {"subjects", "gait database subjects with speed, stride and cadence", cli::cmdSubjects},
     {"model", "scans to an environment model (points, normals, walk surfaces)", cli::cmdModel},

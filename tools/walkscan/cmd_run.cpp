@@ -1,0 +1,94 @@
+// walkscan run: every stage in order, from scans (or a model folder) to a walk and its report.
+#include "cli.h"
+#include "commands.h"
+#include "stages.h"
+
+#include "core/parse.h"
+#include "io/scan_reader.h"
+
+#include <filesystem>
+#include <iostream>
+
+namespace cli {
+
+int cmdRun(std::span<const std::string> args) {
+    static const CommandSpec SPEC{
+        "run",
+        "SCAN...|MODEL --subject ID|FILE --start X,Y,Z --goal X,Y,Z [--profile P] [--stride M] -o DIR",
+        "Run every stage in order: model, graph, route, walk and the report (DIR/report.html).",
+        "SCAN files are PLY, PCD, XYZ/PTS/TXT or LAS; a single folder holding model.json is reused as the model "
+        "instead. The subject is 'builtin', a clip file (.bvh, .c3d) or an id from --subjects DIR. Coordinates are "
+        "world metres.",
+        {{"subject", "ID|FILE", "reference clip: 'builtin' (default), a file, or an id from --subjects"},
+         {"subjects", "DIR", "gait database folder"},
+         {"start", "X,Y,Z", "start, world metres"},
+         {"goal", "X,Y,Z", "goal, world metres"},
+         {"profile", "NAME|FILE", "ability profile: adult (default), elderly, wheelchair, or a JSON file"},
+         {"prefer", "P", "path preference (default shortest)"},
+         {"stride", "M", "stride length in metres (default: the subject's)"},
+         {"voxel", "M", "voxel size in metres"},
+         {"density", "N", "target points per m² (default 1000)"},
+         {"device", "auto|gpu|cpu", "device of the model stages (default auto)"},
+         {"output", "DIR", "output folder", false, 'o'}},
+        1,
+        SIZE_MAX};
+    int code = EXIT_OK;
+    auto parsed = parseOrExit(SPEC, args, code);
+    if (!parsed) return code;
+    if (!parsed->has("output")) return fail("run", host::Error::badInput("-o DIR is required"));
+    if (!parsed->has("start") || !parsed->has("goal"))
+        return fail("run", host::Error::badInput("--start and --goal are required"));
+    auto ctx = makeConsoleContext(false);
+
+    MainJob job;
+    job.command = "run";
+    job.out = *parsed->get("output");
+    auto start = host::parseVec3(*parsed->get("start"), "--start");
+    if (!start) return fail("run", start.error());
+    auto goal = host::parseVec3(*parsed->get("goal"), "--goal");
+    if (!goal) return fail("run", goal.error());
+    auto profile = host::loadProfile(parsed->getOr("profile", "adult"));
+    if (!profile) return fail("run", profile.error());
+    auto pref = host::parsePreference(parsed->getOr("prefer", "shortest"));
+    if (!pref) return fail("run", pref.error());
+    job.query = {*start, *goal, *profile, *pref};
+    auto stride = parsed->number("stride", 0);
+    if (!stride) return fail("run", stride.error());
+    if (parsed->has("stride") && !(*stride > 0 && *stride <= 2))
+        return fail("run", host::Error::badInput("--stride " + *parsed->get("stride") + " is outside (0, 2] m"));
+    job.walk.stride = *stride;
+    job.subject = parsed->getOr("subject", "builtin");
+    if (auto s = parsed->get("subjects")) job.subjectsDir = *s;
+    auto voxel = parsed->number("voxel", 0);
+    auto density = parsed->number("density", 1000);
+    if (!voxel) return fail("run", voxel.error());
+    if (!density) return fail("run", density.error());
+    job.model.grid.voxelSize = *voxel;
+    job.model.grid.density = *density;
+    auto device = host::parseDevice(parsed->getOr("device", "auto"));
+    if (!device) return fail("run", device.error());
+    job.model.device = *device;
+
+    host::PointCloud cloud;
+    const auto& pos = parsed->positional;
+    if (pos.size() == 1 && std::filesystem::is_directory(pos[0]) && std::filesystem::exists(std::filesystem::path(pos[0]) / "model.json")) {
+        job.modelDir = pos[0];
+        job.sceneName = pos[0];
+    } else {
+        std::vector<host::ScanInput> scans;
+        for (const auto& s : pos) scans.push_back({s, {}, {}});
+        host::ReadReport report;
+        host::ScopedTimer t(*ctx, "read");
+        auto c = host::readScans(*ctx, {}, scans, &report);
+        if (!c) return fail("run", c.error());
+        if (c->empty()) return fail("run", host::Error::badInput("the scans hold no valid points"));
+        if (report.droppedTotal() > 0) ctx->warn("dropped " + std::to_string(report.droppedTotal()) + " non-finite points");
+        cloud = std::move(*c);
+        job.cloud = &cloud;
+        for (const auto& s : pos) job.sceneName += (job.sceneName.empty() ? "" : ", ") + s;
+        job.extra["inputs"] = pos;
+    }
+    return runMainJob(*ctx, job);
+}
+
+} // namespace cli
