@@ -158,6 +158,17 @@ walkscan_add_test(test_cmd_graph SOURCES tools/test_cmd_graph.cpp LIBS walkscan:
 target_compile_definitions(test_cmd_graph PRIVATE WALKSCAN_BIN="$<TARGET_FILE:walkscan>")
 target_include_directories(test_cmd_graph PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/host/navgraph)
 add_dependencies(test_cmd_graph walkscan)
+# The micro level (host/walk): footprints, splines, synthesis and the flat-ground validation.
+walkscan_add_test(test_walk_points SOURCES host/walk/test_walk_points.cpp LIBS walkscan::host)
+walkscan_add_test(test_walk_synthesis SOURCES host/walk/test_walk_synthesis.cpp LIBS walkscan::host LABELS data)
+walkscan_add_cli_test(cli.validate_help RC 0 REGEX "--reference CLIP --target CLIP" COMMAND validate --help)
+walkscan_add_cli_test(cli.validate_needs_clips RC 2 REGEX "--reference and --target are required" COMMAND validate)
+walkscan_add_cli_test(cli.validate_missing_clip RC 2 REGEX "walkscan validate: error: .*nonexistent.bvh"
+    COMMAND validate --reference nonexistent.bvh --target nonexistent.bvh)
+walkscan_add_cli_test(cli.validate_bandai RC 0 REGEX "\"knee_max_deg\".*\"dhm_walk\"|\"dhm_walk\".*\"knee_max_deg\"" LABELS data
+    COMMAND validate --reference ${WALKSCAN_DATA_DIR}/mocap/bandai/dataset-2_walk_normal_001.bvh
+            --target ${WALKSCAN_DATA_DIR}/mocap/bandai/dataset-2_walk_normal_001.bvh --json
+            -o ${CMAKE_BINARY_DIR}/test-output/validate)
 walkscan_add_test(test_model_scenes SOURCES host/model/test_model_scenes.cpp LIBS walkscan::host walkscan::scenes)
 # The pipeline end to end on built-in scenes: scan → model → graph → route, against the scenes' truth.
 walkscan_add_test(test_pipeline_route SOURCES pipeline/test_route_scenes.cpp LIBS walkscan::host walkscan::scenes)

@@ -13,6 +13,9 @@ add_executable(walkscan
     walkscan/cmd_model.cpp
     walkscan/cmd_graph.cpp
     walkscan/cmd_route.cpp
+    walkscan/cmd_validate.cpp
+    walkscan/stages.cpp
+    walkscan/cmd_run.cpp
     walkscan/versions.cpp
     walkscan/gpu_report.cpp
 )
@@ -35,3 +38,4 @@ walkscan_add_bench(bench_grid_layout LIBS walkscan::cli walkscan::gpu walkscan::
 walkscan_add_bench(bench_graph LIBS walkscan::host)
 walkscan_add_bench(bench_gait LIBS walkscan::host)
 walkscan_add_bench(bench_route LIBS walkscan::host)
+walkscan_add_bench(bench_walk LIBS walkscan::host)

@@ -16,10 +16,12 @@ struct CommandEntry {
 
 int cmdInfo(std::span<const std::string> args);
 int cmdDemo(std::span<const std::string> args);
+int cmdRun(std::span<const std::string> args);
 int cmdScene(std::span<const std::string> args);
 int cmdSubjects(std::span<const std::string> args);
 int cmdModel(std::span<const std::string> args);
 int cmdGraph(std::span<const std::string> args);
 int cmdRoute(std::span<const std::string> args);
+int cmdValidate(std::span<const std::string> args);
 
 } // namespace cli

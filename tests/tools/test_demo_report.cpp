@@ -1,0 +1,66 @@
+// `walkscan demo` as a user runs it, on the small office: the report, its pictures, metrics.json and the BVH.
+// The demo runs once (a CTest fixture, cli.demo_small); these tests read what it wrote.
+#include "gait/export.h"
+#include "io/bvh_reader.h"
+#include "report/image.h"
+
+#include "test_data.h"
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <fstream>
+#include <regex>
+#include <set>
+
+namespace fs = std::filesystem;
+
+namespace {
+const fs::path DIR = WALKSCAN_DEMO_DIR;
+
+std::string slurp(const fs::path& p) {
+    std::ifstream f(p);
+    return std::string((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+}
+} // namespace
+
+TEST(DemoReport, EveryReferencedImageIsAValidNonBlankPng) {
+    ASSERT_TRUE(fs::exists(DIR / "report.html")) << "run cli.demo_small first";
+    const std::string html = slurp(DIR / "report.html");
+    std::regex img(R"(<img src="([^"]+)")");
+    size_t count = 0;
+    for (auto it = std::sregex_iterator(html.begin(), html.end(), img); it != std::sregex_iterator(); ++it) {
+        const fs::path p = DIR / (*it)[1].str();
+        auto png = host::readPng(p);
+        ASSERT_TRUE(png.ok()) << png.error().message;
+        EXPECT_GT(host::countDistinctColours(*png), 20u) << p << " looks blank";
+        ++count;
+    }
+    // The top view, four DHM views and six joint-angle plots.
+    EXPECT_GE(count, 11u);
+    for (const char* section : {"Stage timings", "Top view", "The digital human", "Joint angles", "Metrics", "Barriers"})
+        EXPECT_NE(html.find(section), std::string::npos) << section;
+    EXPECT_EQ(html.find("http://"), std::string::npos) << "self-contained: nothing fetched from the network";
+    EXPECT_EQ(html.find("https://"), std::string::npos);
+}
+
+TEST(DemoReport, MetricsHaveTheDocumentedFields) {
+    std::ifstream f(DIR / "metrics.json");
+    ASSERT_TRUE(f) << "metrics.json missing";
+    auto j = nlohmann::json::parse(f);
+    for (const char* key : {"steps", "frames", "path_length_m", "duration_s", "step_lengths_m", "cadence_steps_per_min",
+                            "speed_mps", "joint_differences_deg", "foot_slip_mm", "penetration_mm",
+                            "per_step_compute_s"})
+        EXPECT_TRUE(j.contains(key)) << key;
+    EXPECT_GT(j["steps"].get<int>(), 4);
+    EXPECT_EQ(j["frames"].get<int>() % 1, 0);
+}
+
+TEST(DemoReport, TheBvhParsesWithWalkscansOwnReader) {
+    auto clip = host::readBvh(DIR / "motion.bvh");
+    ASSERT_TRUE(clip.ok()) << clip.error().message;
+    EXPECT_GT(clip->frameCount, 100u);
+    for (const char* file : {"joint_angles.csv", "footprints.csv", "trajectory.csv", "model/model.json", "model/points.ply",
+                             "model/grid.vdb", "model/graph.json"})
+        EXPECT_TRUE(fs::exists(DIR / file)) << file;
+}
