@@ -11,7 +11,7 @@ set(WALKSCAN_TEST_VK_ENV
 
 # walkscan_add_test(NAME SOURCES... LIBS ... LABELS ...)
 function(walkscan_add_test name)
-    cmake_parse_arguments(T "" "" "SOURCES;LIBS;LABELS" ${ARGN})
+    cmake_parse_arguments(T "" "" "SOURCES;LIBS;LABELS;FIXTURES" ${ARGN})
     add_executable(${name} ${T_SOURCES})
     target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
     target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main walkscan::warnings)
@@ -23,6 +23,9 @@ function(walkscan_add_test name)
     set(props TIMEOUT 600)
     if(T_LABELS)
         list(APPEND props LABELS "${T_LABELS}")
+    endif()
+    if(T_FIXTURES)
+        list(APPEND props FIXTURES_REQUIRED "${T_FIXTURES}")
     endif()
     gtest_discover_tests(${name}
         DISCOVERY_MODE PRE_TEST
@@ -76,7 +79,7 @@ walkscan_add_cli_test(cli.info_lists_devices RC 0 REGEX "\"chosen\".*llvmpipe.*m
 walkscan_add_cli_test(cli.info_absent_device RC 1 REGEX "no suitable discrete device; devices found: 'llvmpipe"
     LABELS gpu COMMAND info --device discrete)
 walkscan_add_cli_test(cli.demo_self_check RC 0 REGEX "self-check: prefix sum of 10000000 values matches"
-    LABELS gpu COMMAND demo -o ${CMAKE_BINARY_DIR}/test-output/demo)
+    LABELS gpu COMMAND demo --self-check-only -o ${CMAKE_BINARY_DIR}/test-output/demo-self-check)
 # scenes: the simulated scanner, presets, truth, scene files and mesh scenes.
 walkscan_add_test(test_ply_writer SOURCES host/test_ply_writer.cpp LIBS walkscan::host)
 walkscan_add_test(test_scenes
@@ -172,3 +175,15 @@ walkscan_add_cli_test(cli.validate_bandai RC 0 REGEX "\"knee_max_deg\".*\"dhm_wa
 walkscan_add_test(test_model_scenes SOURCES host/model/test_model_scenes.cpp LIBS walkscan::host walkscan::scenes)
 # The pipeline end to end on built-in scenes: scan → model → graph → route, against the scenes' truth.
 walkscan_add_test(test_pipeline_route SOURCES pipeline/test_route_scenes.cpp LIBS walkscan::host walkscan::scenes)
+
+# The main job: `walkscan demo` on the built-in office (the README's first command), then its report, files and the
+# report in a headless browser (label ui; skips visibly without chromium).
+set(WALKSCAN_DEMO_DIR ${CMAKE_BINARY_DIR}/test-output/demo)
+walkscan_add_cli_test(cli.demo RC 0 REGEX "report: .*report.html" LABELS gpu COMMAND demo -o ${WALKSCAN_DEMO_DIR})
+set_tests_properties(cli.demo PROPERTIES FIXTURES_SETUP demo_output)
+walkscan_add_test(test_demo_report SOURCES tools/test_demo_report.cpp LIBS walkscan::host FIXTURES demo_output)
+walkscan_add_test(test_report_browser SOURCES tools/test_report_browser.cpp LIBS walkscan::host LABELS ui
+    FIXTURES demo_output)
+foreach(t test_demo_report test_report_browser)
+    target_compile_definitions(${t} PRIVATE WALKSCAN_DEMO_DIR="${WALKSCAN_DEMO_DIR}")
+endforeach()

@@ -44,7 +44,7 @@ Image renderTopView(const TopViewConfig& cfg, const EnvironmentModel& model, con
     std::vector<Rgba> colour(top.size(), Rgba{250, 250, 250, 255});
     const size_t stride = std::max<size_t>(1, model.points.size() / std::max<size_t>(1, cfg.maxPoints));
     const double splat = std::max(1.0, model.voxelSize * cv.pixelsPerMetre());
-    const int r = std::max(0, static_cast<int>(std::ceil(splat / 2)) - 1);
+    const int r = std::max(0, static_cast<int>(std::ceil(splat / 2.0)));
     for (size_t i = 0; i < model.points.size(); i += stride) {
         const auto& p = model.points[i];
         const glm::dvec2 px = cv.toPixel({p.x, p.y});
@@ -72,12 +72,12 @@ Image renderTopView(const TopViewConfig& cfg, const EnvironmentModel& model, con
     if (graph) {
         if (cfg.drawCylinders)
             for (const auto& n : graph->nodes)
-                cv.worldCircle({n.position.x, n.position.y}, n.radius, 1.0, {60, 60, 160, 70});
+                cv.worldCircle({n.position.x, n.position.y}, n.radius, 1.0, {60, 60, 160, 40});
         if (cfg.drawEdges)
             for (const auto& e : graph->edges) {
                 const auto& a = graph->nodes[e.a].position;
                 const auto& b = graph->nodes[e.b].position;
-                cv.worldLine({a.x, a.y}, {b.x, b.y}, 1.0, e.isStair ? Rgba{150, 60, 150, 140} : Rgba{40, 40, 120, 90});
+                cv.worldLine({a.x, a.y}, {b.x, b.y}, 1.0, e.isStair ? Rgba{150, 60, 150, 160} : Rgba{40, 40, 120, 60});
             }
         for (const auto& b : graph->barriers) {
             const glm::dvec2 p(b.position.x, b.position.y);
