@@ -53,7 +53,9 @@ TEST(DemoReport, MetricsHaveTheDocumentedFields) {
                             "per_step_compute_s"})
         EXPECT_TRUE(j.contains(key)) << key;
     EXPECT_GT(j["steps"].get<int>(), 4);
-    EXPECT_EQ(j["frames"].get<int>() % 1, 0);
+    // The method's 100 frames per step (φ += 0.01), plus the first frame.
+    EXPECT_EQ(j["frames"].get<int>(), 100 * j["steps"].get<int>() + 1);
+    EXPECT_EQ(j["step_lengths_m"].size(), j["steps"].get<size_t>());
 }
 
 TEST(DemoReport, TheBvhParsesWithWalkscansOwnReader) {
