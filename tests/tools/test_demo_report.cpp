@@ -27,7 +27,7 @@ std::string slurp(const fs::path& p) {
 TEST(DemoReport, EveryReferencedImageIsAValidNonBlankPng) {
     ASSERT_TRUE(fs::exists(DIR / "report.html")) << "run cli.demo_small first";
     const std::string html = slurp(DIR / "report.html");
-    std::regex img(R"(<img src="([^"]+)")");
+    std::regex img(R"re(<img src="([^"]+)")re");
     size_t count = 0;
     for (auto it = std::sregex_iterator(html.begin(), html.end(), img); it != std::sregex_iterator(); ++it) {
         const fs::path p = DIR / (*it)[1].str();
