@@ -12,26 +12,24 @@ namespace host {
 /// y'(t_0) = slope0 and y'(t_n) = slope1. C2 inside; evaluates outside the
 /// knots by the end cubics.
 class ClampedSpline {
-public:
-  static constexpr int MAX_KNOTS = 16;
-  ClampedSpline() = default;
-  ClampedSpline(const double *t, const double *y, int n, double slope0,
-                double slope1);
-  double value(double t) const;
-  double slope(double t) const;
+  public:
+    static constexpr int MAX_KNOTS = 16;
+    ClampedSpline() = default;
+    ClampedSpline(const double* t, const double* y, int n, double slope0, double slope1);
+    double value(double t) const;
+    double slope(double t) const;
 
-private:
-  int segment(double t) const;
-  int m_n = 0;
-  std::array<double, MAX_KNOTS> m_t{}, m_y{},
-      m_m{}; // m: second derivatives at the knots
+  private:
+    int segment(double t) const;
+    int m_n = 0;
+    std::array<double, MAX_KNOTS> m_t{}, m_y{}, m_m{}; // m: second derivatives at the knots
 };
 
 /// Slope at x = 0 of the least-squares cubic through (x_i, y_i), x_i = (i -
 /// (n-1)) * h for the n samples ending at x = 0 (the most recent last). n in
 /// [2, 16]; with n < 4 the fit drops to the highest degree n allows.
-double cubicFitSlopeAtEnd(const double *y, int n, double h);
+double cubicFitSlopeAtEnd(const double* y, int n, double h);
 /// The same for samples that start at x = 0 (x_i = i * h), slope at x = 0.
-double cubicFitSlopeAtStart(const double *y, int n, double h);
+double cubicFitSlopeAtStart(const double* y, int n, double h);
 
 } // namespace host

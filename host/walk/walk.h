@@ -74,115 +74,109 @@ namespace host {
 enum class WalkInterpolation { Displacement, KeyFrames };
 
 struct WalkConfig {
-  /// Stride length (heel to heel of one foot), metres, (0, 2]; 0 takes the
-  /// reference clip's stride.
-  double stride = 0;
-  /// Steps per minute, [20, 250]; 0 takes the reference clip's cadence.
-  double cadence = 0;
-  /// Lateral distance between the feet (heel to heel), metres, [0, 0.6]; NaN
-  /// takes the reference clip's.
-  double stepWidth = std::numeric_limits<double>::quiet_NaN();
-  Side firstLeading = Side::Left; ///< the foot that stands first (its heel at
-                                  ///< the trajectory's start)
-  WalkInterpolation interpolation = WalkInterpolation::Displacement;
-  FootprintSearchConfig footprint;
-  double minClearance = 0.011; ///< metres the swing sole keeps above the walk
-                               ///< points in mid-swing, [0, 0.2]
-  /// Swing knee adaptation: its flexion above the swing's lowest value is
-  /// scaled by 1 + gain·(s − 1) for a stride s times the clip's, [0, 2]; one
-  /// gain for longer strides, one for shorter. Schwartz et al. (2008) report
-  /// the knee swing peak rising 3.9° from slow to free speed but only 1.9° from
-  /// free to fast, so the shorter-stride gain is the larger: 0.25 gives about
-  /// +3° for a 20 % longer stride, 0.5 about −6° for a 20 % shorter one (before
-  /// the clearance lift gives some of it back).
-  double swingKneeGain = 0.25;
-  double swingKneeGainShorter = 0.5;
-  double ikTolerance = 0.002; ///< metres: CCD stops when the swing heel is this
-                              ///< close to x_f, (0, 0.05]
-  double maxReachError = 0.02; ///< metres: a larger CCD residual makes the
-                               ///< footprint unreachable, (0, 0.5]
-  int ccdIterations = 40;      ///< CCD sweeps over the leg DOF, [1, 1000]
-  double maxTurnPerStep =
-      0.6;          ///< radians of heading change one step may take, (0, π/2]
-  int maxSteps = 0; ///< 0: 3 × trajectory length / step length + 20
-  double goalTolerance = 0.0; ///< metres of trajectory left at which the walk
-                              ///< stops; 0: half a step length
+    /// Stride length (heel to heel of one foot), metres, (0, 2]; 0 takes the
+    /// reference clip's stride.
+    double stride = 0;
+    /// Steps per minute, [20, 250]; 0 takes the reference clip's cadence.
+    double cadence = 0;
+    /// Lateral distance between the feet (heel to heel), metres, [0, 0.6]; NaN
+    /// takes the reference clip's.
+    double stepWidth = std::numeric_limits<double>::quiet_NaN();
+    Side firstLeading = Side::Left; ///< the foot that stands first (its heel at
+                                    ///< the trajectory's start)
+    WalkInterpolation interpolation = WalkInterpolation::Displacement;
+    FootprintSearchConfig footprint;
+    double minClearance = 0.011; ///< metres the swing sole keeps above the walk
+                                 ///< points in mid-swing, [0, 0.2]
+    /// Swing knee adaptation: its flexion above the swing's lowest value is
+    /// scaled by 1 + gain·(s − 1) for a stride s times the clip's, [0, 2]; one
+    /// gain for longer strides, one for shorter. Schwartz et al. (2008) report
+    /// the knee swing peak rising 3.9° from slow to free speed but only 1.9° from
+    /// free to fast, so the shorter-stride gain is the larger: 0.25 gives about
+    /// +3° for a 20 % longer stride, 0.5 about −6° for a 20 % shorter one (before
+    /// the clearance lift gives some of it back).
+    double swingKneeGain = 0.25;
+    double swingKneeGainShorter = 0.5;
+    double ikTolerance = 0.002;  ///< metres: CCD stops when the swing heel is this
+                                 ///< close to x_f, (0, 0.05]
+    double maxReachError = 0.02; ///< metres: a larger CCD residual makes the
+                                 ///< footprint unreachable, (0, 0.5]
+    int ccdIterations = 40;      ///< CCD sweeps over the leg DOF, [1, 1000]
+    double maxTurnPerStep = 0.6; ///< radians of heading change one step may take, (0, π/2]
+    int maxSteps = 0;            ///< 0: 3 × trajectory length / step length + 20
+    double goalTolerance = 0.0;  ///< metres of trajectory left at which the walk
+                                 ///< stops; 0: half a step length
 };
 
 /// One footprint: where a heel touched down.
 struct Footprint {
-  Side side = Side::Left;
-  int step = -1;    ///< the step this contact starts (-1: the initial stance)
-  size_t frame = 0; ///< frame of the initial contact
-  glm::dvec3 heel{0.0};     ///< heel sole point at contact (local metres)
-  double yaw = 0;           ///< foot direction, radians about +Z
-  glm::dvec3 searched{0.0}; ///< x_f as the footprint search returned it
+    Side side = Side::Left;
+    int step = -1;            ///< the step this contact starts (-1: the initial stance)
+    size_t frame = 0;         ///< frame of the initial contact
+    glm::dvec3 heel{0.0};     ///< heel sole point at contact (local metres)
+    double yaw = 0;           ///< foot direction, radians about +Z
+    glm::dvec3 searched{0.0}; ///< x_f as the footprint search returned it
 };
 
 struct WalkStep {
-  int index = 0;
-  Side leading = Side::Left; ///< stance foot during the step
-  size_t startFrame = 0, endFrame = 0;
-  glm::dvec3 locomotion{1, 0, 0}; ///< v (unit, horizontal)
-  glm::dvec3 subGoal{0.0};        ///< x_t
-  double turn = 0;   ///< radians between this v and the previous one (+ left)
-  double length = 0; ///< metres, stance heel to the new heel along v
-  uint32_t pointsInCylinder = 0, pointsInSubset = 0;
-  int subsets = 0;
-  double searchShift =
-      0; ///< metres the search centre moved so that the sole rests flat
-  double ikResidual = 0; ///< metres between the swing heel and x_f after CCD
-  int ccdSweeps = 0;
-  double clearanceLift = 0; ///< metres the swing path was raised for clearance
-  double toeOffPhase =
-      0; ///< φ at which the trailing foot leaves the ground (the clip's)
-  double minClearance =
-      0; ///< metres, lowest swing sole point above the walk points in mid-swing
-  double computeSeconds = 0;
-  std::string fallback; ///< empty, or what was done instead (shorter step, flat
-                        ///< ground assumed, ...)
+    int index = 0;
+    Side leading = Side::Left; ///< stance foot during the step
+    size_t startFrame = 0, endFrame = 0;
+    glm::dvec3 locomotion{1, 0, 0}; ///< v (unit, horizontal)
+    glm::dvec3 subGoal{0.0};        ///< x_t
+    double turn = 0;                ///< radians between this v and the previous one (+ left)
+    double length = 0;              ///< metres, stance heel to the new heel along v
+    uint32_t pointsInCylinder = 0, pointsInSubset = 0;
+    int subsets = 0;
+    double searchShift = 0; ///< metres the search centre moved so that the sole rests flat
+    double ikResidual = 0;  ///< metres between the swing heel and x_f after CCD
+    int ccdSweeps = 0;
+    double clearanceLift = 0; ///< metres the swing path was raised for clearance
+    double toeOffPhase = 0;   ///< φ at which the trailing foot leaves the ground (the clip's)
+    double minClearance = 0;  ///< metres, lowest swing sole point above the walk points in mid-swing
+    double computeSeconds = 0;
+    std::string fallback; ///< empty, or what was done instead (shorter step, flat
+                          ///< ground assumed, ...)
 };
 
 struct JointDifference {
-  std::string dof; ///< DOF name
-  double maxDeg = 0;
-  double rmsDeg = 0;
+    std::string dof; ///< DOF name
+    double maxDeg = 0;
+    double rmsDeg = 0;
 };
 
 struct WalkMetrics {
-  int steps = 0;
-  size_t frames = 0;
-  double pathLength = 0;           ///< metres, horizontal pelvis travel
-  double duration = 0;             ///< seconds
-  std::vector<double> stepLengths; ///< metres
-  double cadence = 0;              ///< steps per minute
-  double speed = 0;                ///< m/s, path length / duration
-  std::vector<JointDifference>
-      jointDifferences; ///< to the reference clip at the same phase, angle DOF
-  double footSlipMm =
-      0; ///< max horizontal drift of a sole point while it touches the ground
-  double penetrationMm = 0; ///< max depth of a sole point below the walk points
-  double floatMm = 0; ///< max height of the stance foot's lowest sole point
-                      ///< above the walk points
-  double minSwingClearanceMm = 0; ///< lowest swing sole point above the walk
-                                  ///< points in mid-swing, over all steps
-  double minFootSeparation = 0; ///< metres, min lateral distance left ankle −
-                                ///< right ankle in the heading frame
-  double maxYawRateDegPerFrame = 0; ///< pelvis heading change between frames
-  double meanStepSeconds = 0, maxStepSeconds = 0; ///< compute time per step
-  int fallbacks = 0;
+    int steps = 0;
+    size_t frames = 0;
+    double pathLength = 0;                         ///< metres, horizontal pelvis travel
+    double duration = 0;                           ///< seconds
+    std::vector<double> stepLengths;               ///< metres
+    double cadence = 0;                            ///< steps per minute
+    double speed = 0;                              ///< m/s, path length / duration
+    std::vector<JointDifference> jointDifferences; ///< to the reference clip at the same phase, angle DOF
+    double footSlipMm = 0;                         ///< max horizontal drift of a sole point while it touches the ground
+    double penetrationMm = 0;                      ///< max depth of a sole point below the walk points
+    double floatMm = 0;                            ///< max height of the stance foot's lowest sole point
+                                                   ///< above the walk points
+    double minSwingClearanceMm = 0;                ///< lowest swing sole point above the walk
+                                                   ///< points in mid-swing, over all steps
+    double minFootSeparation = 0;                  ///< metres, min lateral distance left ankle −
+                                                   ///< right ankle in the heading frame
+    double maxYawRateDegPerFrame = 0;              ///< pelvis heading change between frames
+    double meanStepSeconds = 0, maxStepSeconds = 0; ///< compute time per step
+    int fallbacks = 0;
 };
 
 struct WalkResult {
-  DhmMotion motion;
-  std::vector<Footprint> footprints;
-  std::vector<WalkStep> steps;
-  /// Per frame: step index and phase φ.
-  std::vector<int> stepOfFrame;
-  std::vector<double> phaseOfFrame;
-  std::vector<double> headingOfFrame; ///< radians
-  WalkMetrics metrics;
-  bool reachedGoal = false;
+    DhmMotion motion;
+    std::vector<Footprint> footprints;
+    std::vector<WalkStep> steps;
+    /// Per frame: step index and phase φ.
+    std::vector<int> stepOfFrame;
+    std::vector<double> phaseOfFrame;
+    std::vector<double> headingOfFrame; ///< radians
+    WalkMetrics metrics;
+    bool reachedGoal = false;
 };
 
 /// Walks the subject along the trajectory. `walkPoints` needs points and walk
@@ -193,23 +187,18 @@ struct WalkResult {
 /// no walk points under the start, a footprint search that finds no walk points
 /// and no fallback. Runtime: cancelled. Unreachable target postures fall back
 /// to shorter steps (reported per step).
-Result<WalkResult> synthesiseWalk(Context &ctx, const WalkConfig &cfg,
-                                  const EnvironmentModel &walkPoints,
-                                  const Trajectory &trajectory,
-                                  const GaitReference &reference,
-                                  const DhmBody &subject);
+Result<WalkResult> synthesiseWalk(Context& ctx, const WalkConfig& cfg, const EnvironmentModel& walkPoints,
+                                  const Trajectory& trajectory, const GaitReference& reference, const DhmBody& subject);
 
 /// Per-DOF difference of a walk to phase curves (angle DOF; pelvis rotation
 /// relative to the heading): each frame against curves[leading][dof] at its
 /// phase. Max and RMS in degrees.
-std::vector<JointDifference> walkJointDifferences(
-    const WalkResult &walk,
-    const std::array<std::array<PhaseCurve, DHM_DOFS>, 2> &curves);
+std::vector<JointDifference> walkJointDifferences(const WalkResult& walk,
+                                                  const std::array<std::array<PhaseCurve, DHM_DOFS>, 2>& curves);
 
 /// The walk's own phase-normalised step curves (mean over its steps per leading
 /// side, `samples` values over [0, 1]), in the GaitReference's conventions, for
 /// comparison with a clip's stepCurves.
-std::array<std::array<PhaseCurve, DHM_DOFS>, 2>
-walkStepCurves(const WalkResult &walk, int samples = 101);
+std::array<std::array<PhaseCurve, DHM_DOFS>, 2> walkStepCurves(const WalkResult& walk, int samples = 101);
 
 } // namespace host
