@@ -80,6 +80,7 @@ walkscan_add_cli_test(cli.info_absent_device RC 1 REGEX "no suitable discrete de
     LABELS gpu COMMAND info --device discrete)
 walkscan_add_cli_test(cli.demo_self_check RC 0 REGEX "self-check: prefix sum of 10000000 values matches"
     LABELS gpu COMMAND demo --self-check-only -o ${CMAKE_BINARY_DIR}/test-output/demo-self-check)
+    LABELS gpu COMMAND demo -o ${CMAKE_BINARY_DIR}/test-output/demo)
 # scenes: the simulated scanner, presets, truth, scene files and mesh scenes.
 walkscan_add_test(test_ply_writer SOURCES host/test_ply_writer.cpp LIBS walkscan::host)
 walkscan_add_test(test_scenes
@@ -164,6 +165,13 @@ add_dependencies(test_cmd_graph walkscan)
 # The micro level (host/walk): footprints, splines, synthesis and the flat-ground validation.
 walkscan_add_test(test_walk_points SOURCES host/walk/test_walk_points.cpp LIBS walkscan::host)
 walkscan_add_test(test_walk_synthesis SOURCES host/walk/test_walk_synthesis.cpp LIBS walkscan::host LABELS data)
+walkscan_add_test(test_walk_builtin SOURCES host/walk/test_walk_builtin.cpp LIBS walkscan::host)
+walkscan_add_test(test_walk_building SOURCES host/walk/test_walk_building.cpp LIBS walkscan::host LABELS data)
+target_include_directories(test_walk_building PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/host/navgraph)
+walkscan_add_cli_test(cli.walk_help RC 0 REGEX "--subject ID\\|FILE --start X,Y,Z --goal X,Y,Z" COMMAND walk --help)
+walkscan_add_cli_test(cli.walk_needs_start RC 2 REGEX "--start and --goal are required" COMMAND walk nomodel -o x)
+walkscan_add_cli_test(cli.walk_bad_stride RC 2 REGEX "--stride 3 m is outside" COMMAND walk nomodel --start 0,0,0
+    --goal 1,1,0 --stride 3 -o x)
 walkscan_add_cli_test(cli.validate_help RC 0 REGEX "--reference CLIP --target CLIP" COMMAND validate --help)
 walkscan_add_cli_test(cli.validate_needs_clips RC 2 REGEX "--reference and --target are required" COMMAND validate)
 walkscan_add_cli_test(cli.validate_missing_clip RC 2 REGEX "walkscan validate: error: .*nonexistent.bvh"

@@ -16,6 +16,7 @@ add_executable(walkscan
     walkscan/cmd_validate.cpp
     walkscan/stages.cpp
     walkscan/cmd_run.cpp
+    walkscan/cmd_walk.cpp
     walkscan/versions.cpp
     walkscan/gpu_report.cpp
 )

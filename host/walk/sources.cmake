@@ -4,6 +4,7 @@ target_sources(walkscan_host PRIVATE
     walk/walk_points.cpp
     walk/spline.cpp
     walk/legs.cpp
+    walk/reference.cpp
     walk/synthesis.cpp
     walk/metrics.cpp
     walk/validate.cpp

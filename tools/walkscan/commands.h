@@ -23,5 +23,6 @@ int cmdModel(std::span<const std::string> args);
 int cmdGraph(std::span<const std::string> args);
 int cmdRoute(std::span<const std::string> args);
 int cmdValidate(std::span<const std::string> args);
+int cmdWalk(std::span<const std::string> args);
 
 } // namespace cli

@@ -20,6 +20,7 @@ const cli::CommandEntry COMMANDS[] = {
     {"model", "scans to an environment model (points, normals, walk surfaces)", cli::cmdModel},
     {"graph", "summary of a model's navigation graph: nodes, edges, components, barriers", cli::cmdGraph},
     {"route", "candidate paths, the chosen one and its pelvis trajectory", cli::cmdRoute},
+    {"walk", "a digital human walks from start to goal through a model", cli::cmdWalk},
     {"validate", "the micro level on flat ground against a target clip", cli::cmdValidate},
 };
 

@@ -1,0 +1,90 @@
+// The walk's view of its reference clip and trajectory.
+#include "walk/reference.h"
+
+#include <cmath>
+
+namespace host::walkdetail {
+
+namespace {
+glm::dvec3 rotZ(const glm::dvec3& v, double a) {
+    const double c = std::cos(a), s = std::sin(a);
+    return {c * v.x - s * v.y, s * v.x + c * v.y, v.z};
+}
+} // namespace
+
+Polyline makePolyline(const std::vector<glm::dvec3>& pts) {
+    Polyline l;
+    for (const auto& q : pts) {
+        if (!l.p.empty() && glm::length(glm::dvec2(q) - glm::dvec2(l.p.back())) < 1e-9) continue;
+        l.arc.push_back(l.p.empty() ? 0.0 : l.arc.back() + glm::length(glm::dvec2(q) - glm::dvec2(l.p.back())));
+        l.p.push_back(q);
+    }
+    return l;
+}
+
+Polyline resample(const Polyline& l, double spacing) {
+    std::vector<glm::dvec3> pts;
+    const int n = std::max(1, int(std::ceil(l.length() / spacing)));
+    for (int i = 0; i <= n; ++i) pts.push_back(l.at(l.length() * double(i) / double(n)));
+    return makePolyline(pts);
+}
+
+WalkReference prepareReference(const WalkConfig& cfg, const GaitReference& reference, const DhmBody& subject,
+                               double stride, double cadence) {
+    WalkReference ref;
+    ref.ref = &reference;
+    ref.stride = stride;
+    ref.stepTime = 60.0 / cadence;
+    ref.scale = stride / reference.strideLength;
+    const double refLeg = reference.motion.body.legLength(Side::Left);
+    ref.bodyScale = refLeg > 0 ? subject.legLength(Side::Left) / refLeg : 1.0;
+    {
+        double sumW = 0;
+        int n = 0;
+        double to[2] = {0, 0};
+        int nto[2] = {0, 0};
+        for (const auto& s : reference.steps) {
+            const size_t f = std::min(s.endFrame, reference.footPoints.size() - 1);
+            const glm::dvec3 heel = reference.footPoints[f][s.leading == Side::Left ? 2 : 0];
+            const glm::dvec3 d = rotZ(heel - s.origin, -s.heading);
+            sumW += std::abs(d.y), ++n;
+            const int li = s.leading == Side::Left ? 0 : 1;
+            if (std::isfinite(s.toeOffPhase)) to[li] += s.toeOffPhase, ++nto[li];
+        }
+        ref.stepWidth = std::isnan(cfg.stepWidth) ? (n ? sumW / n * ref.bodyScale : 0.1) : cfg.stepWidth;
+        for (int li = 0; li < 2; ++li) ref.toeOff[li] = nto[li] ? std::clamp(to[li] / nto[li], 0.02, 0.6) : 0.2;
+        for (int li = 0; li < 2; ++li)
+            for (int a = 0; a < 2; ++a) {
+                const auto& z = reference.stepAnkles[size_t(li)][size_t(a)][2].mean;
+                ref.restZ[li][a] = z.empty() ? 0.0 : *std::min_element(z.begin(), z.end());
+            }
+    }
+
+    return ref;
+}
+
+FootGeometry calibratedFootGeometry(const GaitReference& reference, const DhmBody& subject, double bodyScale) {
+    FootGeometry geo = footGeometry(subject);
+    {
+        const FootGeometry refGeo = footGeometry(reference.motion.body);
+        std::array<std::vector<double>, 3> z;
+        for (size_t f = 0; f < reference.motion.frames.size(); ++f) {
+            if (reference.stepOfFrame.empty() || reference.stepOfFrame[f] < 0) continue;
+            const DhmPose p = dhmForwardKinematics(reference.motion.body, reference.motion.frames[f]);
+            for (Side sd : {Side::Left, Side::Right}) {
+                const auto sole = solePoints(p, sd, refGeo);
+                for (int i = 0; i < 3; ++i) z[size_t(i)].push_back(sole[size_t(i)].z - reference.floorHeight);
+            }
+        }
+        for (int i = 0; i < 3; ++i) {
+            auto& v = z[size_t(i)];
+            if (v.empty()) continue;
+            const size_t k = v.size() / 50;
+            std::nth_element(v.begin(), v.begin() + long(k), v.end());
+            geo.lift[i] = std::clamp(geo.lift[i] + v[k] * bodyScale, -0.05, 0.1);
+        }
+    }
+    return geo;
+}
+
+} // namespace host::walkdetail

@@ -1,0 +1,114 @@
+#pragma once
+// What one walk takes from its reference clip and its trajectory (internal to host/walk): the trajectory as a
+// polyline by horizontal arc length, the reference's curves with the walk's stride and body applied, and the sole
+// geometry calibrated on the clip.
+
+#include "gait/gait.h"
+#include "walk/legs.h"
+#include "walk/spline.h"
+#include "walk/walk.h"
+
+#include <glm/vec2.hpp>
+#include <glm/vec3.hpp>
+
+#include <algorithm>
+#include <vector>
+
+namespace host::walkdetail {
+
+constexpr int FRAMES_PER_STEP = 100; // φ += 0.01 per frame
+constexpr double DPHI = 1.0 / FRAMES_PER_STEP;
+constexpr int HISTORY = 6; // frames in the local cubic fits
+
+// The trajectory resampled at equal horizontal arc length.
+struct Polyline {
+    std::vector<glm::dvec3> p;
+    std::vector<double> arc;
+    double length() const { return arc.empty() ? 0 : arc.back(); }
+    glm::dvec3 at(double s) const {
+        s = std::clamp(s, 0.0, length());
+        const size_t i = size_t(std::upper_bound(arc.begin(), arc.end(), s) - arc.begin());
+        if (i == 0) return p.front();
+        if (i >= p.size()) return p.back();
+        const double t = (s - arc[i - 1]) / std::max(1e-12, arc[i] - arc[i - 1]);
+        return glm::mix(p[i - 1], p[i], t);
+    }
+    // Arc length of the point nearest q (horizontal).
+    double project(const glm::dvec3& q) const {
+        double best = 1e300, bestS = 0;
+        for (size_t i = 0; i + 1 < p.size(); ++i) {
+            const glm::dvec2 a(p[i]), b(p[i + 1]), x(q);
+            const glm::dvec2 ab = b - a;
+            const double L2 = glm::dot(ab, ab);
+            const double t = L2 > 0 ? std::clamp(glm::dot(x - a, ab) / L2, 0.0, 1.0) : 0.0;
+            const double d = glm::length(a + ab * t - x);
+            if (d < best) best = d, bestS = arc[i] + t * (arc[i + 1] - arc[i]);
+        }
+        return bestS;
+    }
+};
+
+Polyline makePolyline(const std::vector<glm::dvec3>& pts);
+/// The polyline resampled at `spacing` metres of horizontal arc length (both ends kept).
+Polyline resample(const Polyline& l, double spacing);
+
+// Everything one walk needs from the reference, per leading side.
+struct WalkReference {
+    const GaitReference* ref = nullptr;
+    double stride = 0, stepTime = 0, stepWidth = 0, scale = 1, bodyScale = 1;
+    double toeOff[2] = {0.2, 0.2};
+    double restZ[2][2] = {}; // [lead][ankle]: lowest ankle height above the floor over the step
+
+    const PhaseCurve& curve(Side lead, int d) const { return ref->stepCurves[lead == Side::Left ? 0 : 1][size_t(d)]; }
+    double value(Side lead, int d, double phi) const { return curve(lead, d).at(phi); }
+    double slopeAt1(Side lead, int d) const {
+        double y[HISTORY];
+        for (int i = 0; i < HISTORY; ++i) y[i] = value(lead, d, 1.0 - double(HISTORY - 1 - i) * DPHI);
+        return cubicFitSlopeAtEnd(y, HISTORY, DPHI);
+    }
+    double slopeAt0(Side lead, int d) const {
+        double y[HISTORY];
+        for (int i = 0; i < HISTORY; ++i) y[i] = value(lead, d, double(i) * DPHI);
+        return cubicFitSlopeAtStart(y, HISTORY, DPHI);
+    }
+    // The key-frame ankle of `ankleSide` relative to the pelvis, heading frame,
+    // adapted to stride and body.
+    glm::dvec3 relAnkle(Side lead, Side ankleSide, double phi) const {
+        const int li = lead == Side::Left ? 0 : 1, ai = ankleSide == Side::Left ? 0 : 1;
+        const auto& a = ref->stepAnkles[size_t(li)][size_t(ai)];
+        const double ax = a[0].at(phi), ay = a[1].at(phi), az = a[2].at(phi);
+        glm::dvec3 r(ax - value(lead, 0, phi), ay - value(lead, 1, phi), az - value(lead, 2, phi));
+        r.x *= scale;
+        return r * bodyScale;
+    }
+    glm::dvec3 relAnkleSlopeAt1(Side lead, Side ankleSide) const {
+        glm::dvec3 y[HISTORY];
+        for (int i = 0; i < HISTORY; ++i) y[i] = relAnkle(lead, ankleSide, 1.0 - double(HISTORY - 1 - i) * DPHI);
+        glm::dvec3 s;
+        for (int c = 0; c < 3; ++c) {
+            double v[HISTORY];
+            for (int i = 0; i < HISTORY; ++i) v[i] = y[i][c];
+            s[c] = cubicFitSlopeAtEnd(v, HISTORY, DPHI);
+        }
+        return s;
+    }
+    glm::dvec3 relAnkleSlopeAt0(Side lead, Side ankleSide) const {
+        glm::dvec3 s;
+        for (int c = 0; c < 3; ++c) {
+            double v[HISTORY];
+            for (int i = 0; i < HISTORY; ++i) v[i] = relAnkle(lead, ankleSide, double(i) * DPHI)[c];
+            s[c] = cubicFitSlopeAtStart(v, HISTORY, DPHI);
+        }
+        return s;
+    }
+};
+
+/// The reference as one walk uses it: stride ratio, body scale, step width, toe-off phases. Inputs already checked.
+WalkReference prepareReference(const WalkConfig& cfg, const GaitReference& reference, const DhmBody& subject,
+                               double stride, double cadence);
+
+/// The subject's sole geometry with each sole point's lift corrected so that its lowest height over the reference
+/// clip (2nd percentile) lies on the clip's floor, which absorbs marker and floor-estimate offsets of a few mm.
+FootGeometry calibratedFootGeometry(const GaitReference& reference, const DhmBody& subject, double bodyScale);
+
+} // namespace host::walkdetail
