@@ -32,5 +32,6 @@ configure_file(cmake/version.h.in ${CMAKE_BINARY_DIR}/generated/walkscan/version
 enable_testing()
 
 add_subdirectory(host)
+add_subdirectory(ui)
 add_subdirectory(tools)
 add_subdirectory(tests)

@@ -35,3 +35,10 @@ walkscan_add_test(test_report_image SOURCES host/test_report_image.cpp LIBS walk
 add_test(NAME cli.version COMMAND walkscan --version)
 add_test(NAME cli.unknown_command COMMAND walkscan frobnicate)
 set_tests_properties(cli.unknown_command PROPERTIES WILL_FAIL TRUE)
+
+# The viewer (ui/): pure parts without a window, then the renderer and the program on a private Xvfb (label ui).
+walkscan_add_test(test_ui_views SOURCES ui/test_ui_views.cpp LIBS walkscan::ui)
+walkscan_add_test(test_ui_renderer SOURCES ui/test_ui_renderer.cpp LIBS walkscan::ui LABELS ui)
+walkscan_add_test(test_ui_app SOURCES ui/test_ui_app.cpp LIBS walkscan::host nlohmann_json::nlohmann_json LABELS ui)
+target_compile_definitions(test_ui_app PRIVATE WALKSCAN_UI_EXE="$<TARGET_FILE:walkscan-ui>")
+add_dependencies(test_ui_app walkscan-ui)

@@ -1,0 +1,197 @@
+// The viewer's pure parts: camera, picking, level of detail, colours and the script parser. No window needed.
+#include "ui/app/script.h"
+#include "ui/view/camera.h"
+#include "ui/view/colouring.h"
+#include "ui/view/pick.h"
+#include "ui/view/point_lod.h"
+
+#include <gtest/gtest.h>
+
+#include <glm/geometric.hpp>
+
+#include <algorithm>
+#include <set>
+
+namespace {
+
+TEST(Camera, PixelRayPassesThroughTheProjectedPoint) {
+    ui::Camera cam;
+    cam.frameAll({-5, -3, 0}, {5, 3, 3});
+    cam.setAngles(0.7f, 0.4f);
+    const glm::vec3 p{2.f, -1.f, 1.5f};
+    auto px = cam.project(p, 1280, 800);
+    ASSERT_TRUE(px.has_value());
+    const ui::Ray ray = cam.pixelRay(px->x, px->y, 1280, 800);
+    // Distance from p to the ray: float round-off over a ~20 m view is well under a millimetre.
+    const glm::vec3 d = p - ray.origin;
+    const float perp = glm::length(d - glm::dot(d, ray.direction) * ray.direction);
+    EXPECT_LT(perp, 1e-3f);
+}
+
+TEST(Camera, FrameAllKeepsEveryCornerInView) {
+    ui::Camera cam;
+    for (float yaw : {0.f, 1.f, 2.5f, -2.f})
+        for (float elev : {-0.5f, 0.3f, 1.4f}) {
+            cam.setAngles(yaw, elev);
+            cam.frameAll({-20, -4, -1}, {30, 6, 8});
+            for (int i = 0; i < 8; ++i) {
+                glm::vec3 c{(i & 1) ? 30.f : -20.f, (i & 2) ? 6.f : -4.f, (i & 4) ? 8.f : -1.f};
+                auto px = cam.project(c, 1000, 800);
+                ASSERT_TRUE(px.has_value());
+                EXPECT_GE(px->x, -1.f);
+                EXPECT_LE(px->x, 1001.f);
+                EXPECT_GE(px->y, -1.f);
+                EXPECT_LE(px->y, 801.f);
+            }
+        }
+}
+
+TEST(Camera, OrbitKeepsTheTargetAndPanMovesIt) {
+    ui::Camera cam;
+    cam.setTarget({1, 2, 3});
+    cam.setDistance(10);
+    const glm::vec3 before = cam.eye();
+    cam.rotate(50, 20);
+    EXPECT_NEAR(glm::length(cam.eye() - cam.target()), 10.f, 1e-4f);
+    EXPECT_GT(glm::length(cam.eye() - before), 0.5f);
+    EXPECT_EQ(cam.target(), glm::vec3(1, 2, 3));
+    cam.pan(100, 0, 800);
+    EXPECT_GT(glm::length(cam.target() - glm::vec3(1, 2, 3)), 0.1f);
+    const float d = cam.distance();
+    cam.zoom(2);
+    EXPECT_LT(cam.distance(), d);
+}
+
+TEST(Camera, FlyModeLooksAroundTheEye) {
+    ui::Camera cam;
+    cam.setMode(ui::Camera::Mode::Fly);
+    const glm::vec3 eye = cam.eye();
+    cam.rotate(80, -30);
+    EXPECT_LT(glm::length(cam.eye() - eye), 1e-4f);
+    cam.fly(2, 0, 0);
+    EXPECT_NEAR(glm::length(cam.eye() - eye), 2.f, 1e-4f);
+}
+
+TEST(Pick, NearestPointAlongTheRayWithinTheCone) {
+    // A floor point in front of a wall point on the same line of sight: the floor (nearer) is picked.
+    std::vector<glm::vec3> pts = {{5, 0, 0}, {10, 0, 0}, {3, 2, 0}};
+    ui::Ray ray{{0, 0, 0}, {1, 0, 0}};
+    auto hit = ui::pickPoint(pts, nullptr, ray, 0.01f);
+    ASSERT_TRUE(hit.has_value());
+    EXPECT_EQ(hit->index, 0u);
+    // Masked out, the far one is left.
+    std::vector<uint8_t> mask = {0, 1, 1};
+    hit = ui::pickPoint(pts, &mask, ray, 0.01f);
+    ASSERT_TRUE(hit.has_value());
+    EXPECT_EQ(hit->index, 1u);
+    // Nothing inside a narrow cone off to the side.
+    ui::Ray off{{0, 0, 0}, glm::normalize(glm::vec3(1, -1, 0))};
+    EXPECT_FALSE(ui::pickPoint(pts, nullptr, off, 0.01f).has_value());
+}
+
+TEST(PointLod, ShuffledOrderIsAPermutationAndPrefixesAreUniform) {
+    const size_t n = 100000;
+    auto order = ui::shuffledOrder(n);
+    std::vector<uint32_t> sorted = order;
+    std::sort(sorted.begin(), sorted.end());
+    for (size_t i = 0; i < n; ++i) ASSERT_EQ(sorted[i], i);
+    // The first 10 % covers the index range evenly: each tenth of the cloud gets 1000 ± 15 % (binomial σ ≈ 3 %).
+    int bins[10] = {};
+    for (size_t i = 0; i < n / 10; ++i) ++bins[order[i] * 10 / n];
+    for (int b : bins) EXPECT_NEAR(b, 1000, 150);
+    EXPECT_EQ(ui::lodDrawCount(n, 5000, true), 5000u);
+    EXPECT_EQ(ui::lodDrawCount(n, 5000, false), n);
+    EXPECT_EQ(ui::lodDrawCount(100, 5000, true), 100u);
+    EXPECT_GT(ui::lodPointSize(2.f, n, n / 4, 8.f), 2.f);
+    EXPECT_EQ(ui::lodPointSize(2.f, n, n, 8.f), 2.f);
+}
+
+TEST(PointLod, AdaptiveBudgetFollowsTheFrameTime) {
+    EXPECT_LT(ui::adaptBudget(1'000'000, 0.2, 20), 1'000'000u);  // 5 fps against 20: shrink
+    EXPECT_GT(ui::adaptBudget(1'000'000, 0.01, 20), 1'000'000u); // 100 fps: grow
+    EXPECT_EQ(ui::adaptBudget(1'000'000, 0.05, 20), 1'000'000u); // on target: keep
+}
+
+TEST(Colouring, SurfaceIdsGetDistinctColoursAndNoSurfaceIsGrey) {
+    std::set<uint32_t> colours;
+    for (int id = 0; id < 40; ++id) colours.insert(ui::idColour(id));
+    EXPECT_EQ(colours.size(), 40u);
+    EXPECT_EQ(ui::idColour(-1), ui::packRgba(110, 110, 115));
+    EXPECT_NE(ui::rampColour(0.f), ui::rampColour(1.f));
+}
+
+TEST(Colouring, ModelByClassSeparatesWalkPoints) {
+    host::EnvironmentModel m;
+    m.points = {{0, 0, 0}, {0, 0, 1}};
+    m.normals = {{0, 0, 1}, {1, 0, 0}};
+    m.isWalk = {1, 0};
+    m.surfaceId = {0, -1};
+    const std::vector<uint32_t> order = {0, 1};
+    auto byClass = ui::colourModel(m, ui::ColourBy::Class, order);
+    EXPECT_NE(byClass[0], byClass[1]);
+    auto byNormal = ui::colourModel(m, ui::ColourBy::Normal, order);
+    EXPECT_GT((byNormal[0] >> 16) & 0xff, 200u);  // +Z normal: blue channel high
+    EXPECT_GT(byNormal[1] & 0xff, 200u);          // +X normal: red channel high
+    auto bySurface = ui::colourModel(m, ui::ColourBy::Surface, order);
+    EXPECT_EQ(bySurface[1], ui::idColour(-1));
+}
+
+TEST(Script, ParsesEveryCommand) {
+    const char* text = R"(# a demo
+open scan.ply other.ply
+set voxel 0.05
+build
+wait-build 120
+start 1.5,2,0
+goal -3,4.25,0.1   # trailing comment
+pick-start 640,400
+camera angles 30,45
+camera frame-all
+layer scan off
+colour-by surface
+wait-frames 10
+screenshot out/a.png
+quit
+)";
+    auto s = ui::parseScript(text, "demo.txt");
+    ASSERT_TRUE(s.ok()) << s.error().message;
+    ASSERT_EQ(s->size(), 14u);
+    EXPECT_EQ((*s)[0].op, ui::ScriptOp::Open);
+    EXPECT_EQ((*s)[0].args.size(), 2u);
+    EXPECT_EQ((*s)[1].number, 0.05);
+    EXPECT_EQ((*s)[3].number, 120);
+    EXPECT_EQ((*s)[5].xyz, glm::dvec3(-3, 4.25, 0.1));
+    EXPECT_EQ((*s)[5].line, 7);
+    EXPECT_EQ((*s)[6].xyz.x, 640);
+    EXPECT_EQ((*s)[11].number, 10);
+}
+
+TEST(Script, ErrorsNameTheFileLineAndProblem) {
+    struct Case {
+        const char* text;
+        const char* expect;
+    };
+    const Case cases[] = {
+        {"frobnicate\n", "demo.txt:1: frobnicate: unknown command"},
+        {"\n\nstart 1,2\n", "demo.txt:3: start: needs world coordinates"},
+        {"goal 1,2,nan\n", "demo.txt:1: goal"},
+        {"wait-frames -3\n", "whole number"},
+        {"screenshot out.jpg\n", ".png"},
+        {"build now\n", "takes no arguments"},
+        {"open\n", "at least one path"},
+        {"camera spin\n", "unknown camera action"},
+        {"stride 0\n", "(0, 2]"},
+        {"layer scan maybe\n", "on|off"},
+    };
+    for (const auto& c : cases) {
+        auto s = ui::parseScript(c.text, "demo.txt");
+        ASSERT_FALSE(s.ok()) << c.text;
+        EXPECT_EQ(s.error().code, host::ErrorCode::BadInput);
+        EXPECT_NE(s.error().message.find(c.expect), std::string::npos) << s.error().message;
+    }
+    auto missing = ui::loadScript("/nonexistent/script.txt");
+    ASSERT_FALSE(missing.ok());
+    EXPECT_NE(missing.error().message.find("/nonexistent/script.txt"), std::string::npos);
+}
+
+} // namespace

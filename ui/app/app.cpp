@@ -1,0 +1,535 @@
+#include "ui/app/app.h"
+
+#include "report/image.h"
+#include "ui/app/tools.h"
+#include "ui/platform/window.h"
+#include "ui/render/renderer.h"
+
+#include <GLFW/glfw3.h>
+#include <imgui.h>
+#include <imgui_impl_glfw.h>
+#include <imgui_impl_vulkan.h>
+
+#include <glm/gtc/constants.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+
+namespace ui {
+namespace {
+
+std::string formatXyz(const glm::dvec3& p) {
+    char buf[96];
+    std::snprintf(buf, sizeof buf, "%.3f,%.3f,%.3f", p.x, p.y, p.z);
+    return buf;
+}
+
+bool layerFromName(const std::string& name, Layer& out) {
+    static const std::pair<const char*, Layer> names[] = {
+        {"scan", Layer::RawPoints},      {"model", Layer::ModelPoints}, {"walk", Layer::WalkSurfaces},
+        {"nodes", Layer::GraphNodes},    {"edges", Layer::GraphEdges},  {"barriers", Layer::Barriers},
+        {"paths", Layer::Paths},         {"footprints", Layer::Footprints}, {"dhm", Layer::Dhm},
+        {"markers", Layer::Markers}};
+    for (const auto& [n, l] : names)
+        if (name == n) {
+            out = l;
+            return true;
+        }
+    return false;
+}
+
+} // namespace
+
+host::Result<std::unique_ptr<App>> App::create(const AppOptions& options) {
+    std::unique_ptr<App> app(new App());
+    app->m_options = options;
+    if (options.script) {
+        auto script = loadScript(*options.script);
+        if (!script) return script.error();
+        app->m_script = std::move(*script);
+    }
+    auto window = Window::create("walkscan", options.width, options.height, true);
+    if (!window) return window.error();
+    app->m_window = std::move(*window);
+    RendererOptions ro;
+    ro.unthrottled = options.unthrottled || options.bench;
+    auto renderer = Renderer::create(*app->m_window, ro);
+    if (!renderer) return renderer.error();
+    app->m_renderer = std::move(*renderer);
+    app->m_cameraController = std::make_unique<CameraController>();
+    app->m_pickTool = std::make_unique<PickTool>();
+
+    IMGUI_CHECKVERSION();
+    ImGui::CreateContext();
+    ImGui::GetIO().IniFilename = nullptr;  // no imgui.ini beside the user's files
+    ImGui::StyleColorsDark();
+    ImGui_ImplGlfw_InitForVulkan(app->m_window->handle(), true);
+    app->m_imgui = true;
+    WS_TRY(app->m_renderer->initImGui());
+    // On the CPU device a smaller default budget keeps the viewer interactive.
+    app->m_lod.pointBudget = app->m_renderer->device().isCpuDevice() ? 1'000'000 : 20'000'000;
+    app->m_browseDir = std::filesystem::current_path();
+    app->m_summary["device"] = app->m_renderer->device().deviceName();
+    app->m_summary["validation"] = app->m_renderer->device().isValidationEnabled();
+    if (!options.open.empty()) app->openPaths(options.open);
+    return app;
+}
+
+App::~App() {
+    m_openJob.cancel();
+    m_buildJob.cancel();
+    if (m_renderer) (void)m_renderer->waitFrame();
+    if (m_imgui) {
+        m_renderer->shutdownImGui();
+        ImGui_ImplGlfw_Shutdown();
+        ImGui::DestroyContext();
+    }
+    m_renderer.reset();
+    m_window.reset();
+}
+
+uint32_t App::validationMessageCount() const { return m_renderer->device().validationMessageCount(); }
+
+void App::status(const std::string& text, bool isError) {
+    m_statusLog.push_back({text, isError});
+    if (m_statusLog.size() > 50) m_statusLog.erase(m_statusLog.begin());
+    if (m_options.script || m_options.bench || isError) (isError ? std::cerr : std::cout) << "walkscan-ui: " << text << "\n";
+}
+
+void App::fail(const std::string& message, int exitCode) {
+    status(message, true);
+    m_summary["errors"].push_back(message);
+    if (m_exitCode == 0) m_exitCode = exitCode;
+    if (m_options.script) m_quit = true;  // a script stops at its first failure
+}
+
+// ---- actions ------------------------------------------------------------------------------------------------------
+
+void App::openPaths(const std::vector<std::filesystem::path>& paths) {
+    if (m_openJob.isRunning() || m_buildJob.isRunning()) {
+        status("busy: wait for the running job or cancel it first", true);
+        return;
+    }
+    std::string what;
+    for (const auto& p : paths) what += (what.empty() ? "" : " ") + p.string();
+    status("opening " + what);
+    m_openJob.start("open", [paths](host::Context& ctx) { return openScene(ctx, paths); });
+}
+
+void App::startBuild() {
+    if (m_buildJob.isRunning()) return;
+    if (!m_scene.scan()) {
+        fail("Build model: open scans first (a model folder is already built)", 2);
+        return;
+    }
+    status("building the model in the background");
+    auto scan = m_scene.scan();
+    PreprocessParams params = m_params;
+    m_framesDuringBuild = 0;
+    m_buildJob.start("build", [scan, params](host::Context& ctx) { return buildModel(ctx, params, *scan); });
+}
+
+void App::cancelJobs() {
+    m_openJob.cancel();
+    m_buildJob.cancel();
+}
+
+void App::setStart(const glm::dvec3& world) {
+    m_scene.start = world;
+    m_startInput = formatXyz(world);
+    m_markersDirty = true;
+    status("start " + m_startInput);
+}
+
+void App::setGoal(const glm::dvec3& world) {
+    m_scene.goal = world;
+    m_goalInput = formatXyz(world);
+    m_markersDirty = true;
+    status("goal " + m_goalInput);
+}
+
+void App::frameAll() {
+    glm::vec3 lo, hi;
+    if (m_scene.bounds(lo, hi)) m_camera.frameAll(lo, hi);
+}
+
+void App::requestScreenshot(const std::filesystem::path& path) { m_pendingScreenshot = path; }
+
+void App::setColourBy(ColourBy by) {
+    if (by == m_colourBy) return;
+    m_colourBy = by;
+    m_coloursDirty = true;
+}
+
+void App::showScan(std::shared_ptr<const host::PointCloud> scan) {
+    const bool first = m_scene.isEmpty();
+    m_scene.setScan(std::move(scan));
+    m_pointsDirty = true;
+    if (first) frameAll();
+}
+
+void App::refreshPoints() {
+    if (m_pointsDirty) {
+        if (auto s = m_scene.uploadPoints(m_renderer->layers(), m_colourBy); !s) fail(s.error().message, 1);
+        m_pointsDirty = m_coloursDirty = false;
+    }
+    if (m_coloursDirty) {
+        if (auto s = m_scene.recolour(m_renderer->layers(), m_colourBy); !s) fail(s.error().message, 1);
+        m_coloursDirty = false;
+    }
+    if (m_markersDirty) {
+        if (auto s = m_scene.uploadMarkers(m_renderer->layers()); !s) fail(s.error().message, 1);
+        m_markersDirty = false;
+    }
+    m_scene.applyLod(m_renderer->layers(), m_lod);
+}
+
+// ---- jobs ---------------------------------------------------------------------------------------------------------
+
+void App::pollJobs() {
+    if (m_openJob.hasResult()) {
+        auto r = m_openJob.take();
+        if (!r) {
+            fail("open: " + r.error().message, r.error().code == host::ErrorCode::BadInput ? 2 : 1);
+        } else {
+            m_scene.clear();
+            m_scene.setScan(r->scan);
+            m_scene.setModel(r->model);
+            m_pointsDirty = m_markersDirty = true;
+            frameAll();
+            status("opened " + r->description);
+        }
+    }
+    if (m_buildJob.hasResult()) {
+        m_lastBuildTimings = m_buildJob.timings();
+        m_lastBuildSeconds = m_buildJob.elapsedSeconds();
+        auto r = m_buildJob.take();
+        nlohmann::json b{{"seconds", m_lastBuildSeconds}, {"frames_during", m_framesDuringBuild}, {"ok", r.ok()}};
+        for (const auto& t : m_lastBuildTimings) b["timings_s"][t.stage] = t.seconds;
+        m_summary["builds"].push_back(b);
+        if (!r) {
+            fail("Build model: " + r.error().message, r.error().code == host::ErrorCode::BadInput ? 2 : 1);
+        } else {
+            m_scene.setModel(*r);
+            m_pointsDirty = true;
+            char buf[160];
+            std::snprintf(buf, sizeof buf, "model built in %.2f s (%zu points, %zu walk surfaces); %llu frames drawn "
+                          "meanwhile", m_lastBuildSeconds, (*r)->size(), (*r)->surfaces.size(),
+                          static_cast<unsigned long long>(m_framesDuringBuild));
+            status(buf);
+            // The model supersedes the raw scan in the default view.
+            m_renderer->layers().setVisible(Layer::RawPoints, false);
+        }
+    }
+}
+
+// ---- the script ---------------------------------------------------------------------------------------------------
+
+void App::stepScript() {
+    if (!m_options.script || m_quit) return;
+    while (m_scriptPos < m_script.size() && !m_quit) {
+        const ScriptCommand& c = m_script[m_scriptPos];
+        if (!m_waiting) {
+            m_waiting = true;
+            m_commandStarted = false;
+            m_waitUntilFrame = m_frame + static_cast<uint64_t>(c.number);
+            m_waitDeadline = host::nowSeconds() + c.number;
+        }
+        if (!executeCommand(c)) return;  // still waiting: next frame
+        m_waiting = false;
+        ++m_scriptPos;
+        // A screenshot is taken of this very frame: stop here so later commands do not change what it shows.
+        if (c.op == ScriptOp::Screenshot) return;
+    }
+    if (m_scriptPos >= m_script.size()) m_quit = true;
+}
+
+bool App::executeCommand(const ScriptCommand& c) {
+    const std::string where = m_options.script->string() + ":" + std::to_string(c.line) + ": ";
+    auto bad = [&](const std::string& msg) {
+        fail(where + msg, 2);
+        return true;
+    };
+    const bool busy = m_openJob.isRunning() || m_openJob.hasResult();
+    switch (c.op) {
+    case ScriptOp::Open: {
+        if (!m_commandStarted) {  // first call: start the job, then wait for it
+            std::vector<std::filesystem::path> paths(c.args.begin(), c.args.end());
+            openPaths(paths);
+            m_commandStarted = true;
+        }
+        if (m_openJob.isRunning()) return false;
+        if (m_openJob.hasResult()) pollJobs();
+        return true;  // an error already failed the script
+    }
+    case ScriptOp::Build:
+        if (busy) return false;
+        startBuild();
+        return true;
+    case ScriptOp::WaitBuild:
+        if (m_buildJob.hasResult()) pollJobs();
+        if (m_openJob.isRunning() || m_buildJob.isRunning()) {
+            if (host::nowSeconds() > m_waitDeadline) return bad("the build did not finish within the time limit");
+            return false;
+        }
+        return true;
+    case ScriptOp::Start: setStart(c.xyz); return true;
+    case ScriptOp::Goal: setGoal(c.xyz); return true;
+    case ScriptOp::PickStart:
+    case ScriptOp::PickGoal: {
+        VkExtent2D e = m_renderer->extent();
+        auto hit = m_pickTool->pickAt(m_camera, m_scene.pickPoints(), static_cast<float>(c.xyz.x),
+                                      static_cast<float>(c.xyz.y), static_cast<float>(e.width),
+                                      static_cast<float>(e.height));
+        if (!hit) return bad("no walk-surface point under pixel " + c.args[0]);
+        glm::dvec3 world = m_scene.toWorld(*hit);
+        if (c.op == ScriptOp::PickStart) setStart(world);
+        else setGoal(world);
+        return true;
+    }
+    case ScriptOp::Subject:
+    case ScriptOp::Profile:
+    case ScriptOp::Stride:
+    case ScriptOp::Prefer:
+    case ScriptOp::Walk:
+    case ScriptOp::WaitWalk:
+    case ScriptOp::Play:
+    case ScriptOp::Pause:
+    case ScriptOp::Speed:
+    case ScriptOp::Seek:
+    case ScriptOp::WaitPlayback:
+        return bad(std::string(scriptOpName(c.op)) + ": walking is not in this build yet (the route and gait stages "
+                   "have not landed)");
+    case ScriptOp::WaitFrames: return m_frame >= m_waitUntilFrame;
+    case ScriptOp::Camera: {
+        const std::string& sub = c.args[0];
+        if (sub == "frame-all") frameAll();
+        else if (sub == "top") m_camera.topView();
+        else if (sub == "angles")
+            m_camera.setAngles(static_cast<float>(glm::radians(c.xyz.x)), static_cast<float>(glm::radians(c.xyz.y)));
+        else if (sub == "target") m_camera.setTarget(m_scene.toLocal(c.xyz));
+        else if (sub == "distance") m_camera.setDistance(static_cast<float>(c.number));
+        return true;
+    }
+    case ScriptOp::Layer: {
+        Layer l;
+        if (!layerFromName(c.args[0], l)) return bad("unknown layer '" + c.args[0] + "'");
+        m_renderer->layers().setVisible(l, c.args[1] == "on");
+        return true;
+    }
+    case ScriptOp::ColourBy: {
+        ColourBy by;
+        if (!parseColourBy(c.args[0], by)) return bad("unknown colour mode '" + c.args[0] + "'");
+        setColourBy(by);
+        return true;
+    }
+    case ScriptOp::Set: {
+        const std::string& key = c.args[0];
+        const double v = c.number;
+        if (key == "voxel") m_params.voxelSize = v;
+        else if (key == "density") m_params.density = v;
+        else if (key == "max-slope") m_params.maxSlopeDeg = v;
+        else if (key == "step-height") m_params.stepHeight = v;
+        else if (key == "normal-radius") m_params.normalRadius = v;
+        else if (key == "point-budget") m_lod.pointBudget = static_cast<size_t>(std::max(1.0, v));
+        else if (key == "lod") m_lod.enabled = v != 0;
+        else if (key == "point-size") m_pointSize = static_cast<float>(std::clamp(v, 1.0, 16.0));
+        else if (key == "panel") m_showPanel = v != 0;
+        else return bad("unknown setting '" + key + "'");
+        return true;
+    }
+    case ScriptOp::Screenshot:
+        if (busy) return false;
+        requestScreenshot(c.args[0]);
+        return true;
+    case ScriptOp::Quit: m_quit = true; return true;
+    }
+    return true;
+}
+
+// ---- the frame ----------------------------------------------------------------------------------------------------
+
+void App::handleInput(const InputState& in) {
+    const ImGuiIO& io = ImGui::GetIO();
+    const bool mouseFree = !io.WantCaptureMouse;
+    const bool keysFree = !io.WantCaptureKeyboard;
+    glm::vec3 lo{0.f}, hi{1.f};
+    m_scene.bounds(lo, hi);
+    const float size = glm::length(hi - lo);
+    VkExtent2D e = m_renderer->extent();
+    m_cameraController->update(m_camera, *m_window, in, mouseFree, keysFree, size,
+                               static_cast<float>(std::min(0.1, m_frameSeconds)), static_cast<int>(e.height));
+    if (m_cameraController->frameAllRequested()) frameAll();
+    if (m_cameraController->wasClick() && mouseFree && m_pickTool->armed() != PickTool::Target::None) {
+        // The framebuffer may differ from window coordinates on high-DPI screens; scale the cursor.
+        int ww = 0, wh = 0;
+        glfwGetWindowSize(m_window->handle(), &ww, &wh);
+        const float sx = ww > 0 ? static_cast<float>(e.width) / static_cast<float>(ww) : 1.f;
+        const float sy = wh > 0 ? static_cast<float>(e.height) / static_cast<float>(wh) : 1.f;
+        bool hit = m_pickTool->click(m_camera, m_scene.pickPoints(), static_cast<float>(in.mouseX) * sx,
+                                     static_cast<float>(in.mouseY) * sy, static_cast<float>(e.width),
+                                     static_cast<float>(e.height), [&](PickTool::Target t, const glm::vec3& p) {
+                                         if (t == PickTool::Target::Start) setStart(m_scene.toWorld(p));
+                                         else setGoal(m_scene.toWorld(p));
+                                     });
+        if (!hit) status("no walk-surface point under the cursor", true);
+    }
+}
+
+void App::frame() {
+    const double now = host::nowSeconds();
+    if (m_lastFrameTime > 0) {
+        const double dt = now - m_lastFrameTime;
+        m_frameSeconds = m_frameSeconds == 0 ? dt : 0.9 * m_frameSeconds + 0.1 * dt;
+    }
+    m_lastFrameTime = now;
+
+    const InputState& in = m_window->beginFrame();
+    pollJobs();
+    stepScript();
+    if (auto s = m_renderer->waitFrame(); !s) {
+        fail(s.error().message, 1);
+        m_quit = true;
+        return;
+    }
+    if (m_lod.adaptive && m_frame > 2) m_lod.pointBudget = adaptBudget(m_lod.pointBudget, m_frameSeconds, m_lod.targetFps);
+    refreshPoints();
+
+    ImGui_ImplVulkan_NewFrame();
+    ImGui_ImplGlfw_NewFrame();
+    ImGui::NewFrame();
+    handleInput(in);
+    if (m_showPanel) drawPanels();
+    ImGui::Render();
+
+    VkExtent2D e = m_renderer->extent();
+    FrameView view;
+    view.viewProj = m_camera.viewProj(static_cast<float>(std::max(1u, e.width)), static_cast<float>(std::max(1u, e.height)));
+    size_t total = 0, drawn = 0;
+    for (Layer l : {Layer::RawPoints, Layer::ModelPoints}) {
+        if (!m_renderer->layers().isVisible(l)) continue;
+        total += m_renderer->layers().pointCount(l);
+        drawn += m_renderer->layers().drawnPointCount(l);
+    }
+    view.pointSize = lodPointSize(m_pointSize, total, drawn, 8.f);
+
+    host::Image shot;
+    const bool capture = m_pendingScreenshot.has_value();
+    auto r = m_renderer->render(view, ImGui::GetDrawData(), capture ? &shot : nullptr);
+    if (!r) {
+        fail(r.error().message, 1);
+        m_quit = true;
+        return;
+    }
+    if (capture && *r) {
+        writeScreenshot(shot);
+        m_pendingScreenshot.reset();
+    }
+    ++m_frame;
+    if (m_buildJob.isRunning()) ++m_framesDuringBuild;
+    if (m_window->shouldClose()) m_quit = true;
+}
+
+void App::writeScreenshot(const host::Image& image) {
+    const std::filesystem::path path = *m_pendingScreenshot;
+    std::error_code ec;
+    if (path.has_parent_path()) std::filesystem::create_directories(path.parent_path(), ec);
+    if (auto s = host::writePng(image, path); !s) {
+        fail("screenshot: " + s.error().message, 1);
+        return;
+    }
+    nlohmann::json j{{"path", path.string()},
+                     {"width", image.width},
+                     {"height", image.height},
+                     {"frame", m_frame},
+                     {"distinct_colours", host::countDistinctColours(image)}};
+    const float w = static_cast<float>(image.width), h = static_cast<float>(image.height);
+    auto px = [&](const glm::dvec3& world) -> nlohmann::json {
+        auto p = m_camera.project(m_scene.toLocal(world), w, h);
+        if (!p) return nullptr;
+        return nlohmann::json::array({p->x, p->y});
+    };
+    if (m_scene.start) j["start_px"] = px(*m_scene.start);
+    if (m_scene.goal) j["goal_px"] = px(*m_scene.goal);
+    j["points_drawn"] = m_scene.visiblePointCount(m_renderer->layers());
+    m_summary["screenshots"].push_back(j);
+    status("screenshot " + path.string());
+}
+
+void App::writeSummary() {
+    if (!m_options.summary) return;
+    m_summary["frames"] = m_frame;
+    m_summary["validation_messages"] = validationMessageCount();
+    m_summary["exit_code"] = m_exitCode;
+    std::ofstream f(*m_options.summary);
+    f << m_summary.dump(2) << "\n";
+    if (!f) std::cerr << "walkscan-ui: cannot write " << m_options.summary->string() << "\n";
+}
+
+int App::run() {
+    if (m_options.bench) {
+        runBench();
+    } else {
+        while (!m_quit) frame();
+    }
+    (void)m_renderer->waitFrame();
+    const uint32_t messages = validationMessageCount();
+    if (m_renderer->device().isValidationEnabled()) {
+        if (m_options.script || m_options.bench) std::cout << "walkscan-ui: validation messages: " << messages << "\n";
+        if (messages > 0) {
+            for (const auto& m : m_renderer->device().validationMessages()) std::cerr << "  validation: " << m << "\n";
+            if (m_exitCode == 0) m_exitCode = 1;
+        }
+    }
+    writeSummary();
+    return m_exitCode;
+}
+
+void App::runBench() {
+    // 1. Load what was given (frames keep coming meanwhile).
+    while ((m_openJob.isRunning() || m_openJob.hasResult()) && !m_quit) frame();
+    if (m_scene.isEmpty()) {
+        if (m_exitCode == 0) fail("bench: nothing to draw (give a scan or model to open)", 2);
+        return;
+    }
+    std::vector<size_t> budgets = m_options.benchBudgets;
+    if (budgets.empty()) budgets = {250'000, 1'000'000, 2'000'000};
+    m_showPanel = false;
+    frameAll();
+    size_t total = 0;
+    for (Layer l : {Layer::RawPoints, Layer::ModelPoints, Layer::WalkSurfaces})
+        if (m_renderer->layers().isVisible(l)) total += m_renderer->layers().pointCount(l);
+    auto measure = [&](bool lodOn, size_t budget) {
+        m_lod.enabled = lodOn;
+        m_lod.pointBudget = budget;
+        for (int i = 0; i < 3; ++i) frame();  // warm-up: pipelines JIT on lavapipe, budget applied
+        const double t0 = host::nowSeconds();
+        for (int i = 0; i < m_options.benchFrames && !m_quit; ++i) {
+            m_camera.setAngles(m_camera.yaw() + 0.02f, m_camera.elevation());
+            frame();
+        }
+        const double fps = m_options.benchFrames / std::max(1e-9, host::nowSeconds() - t0);
+        return fps;
+    };
+    std::printf("walkscan-ui bench: device %s, %u x %u, %zu points loaded, %d frames per row\n",
+                m_renderer->device().deviceName().c_str(), m_renderer->extent().width, m_renderer->extent().height,
+                total, m_options.benchFrames);
+    const double baseline = measure(false, total);
+    std::printf("  %-18s %12s %10s %10s\n", "configuration", "points drawn", "fps", "vs LOD off");
+    std::printf("  %-18s %12zu %10.2f %10.2f\n", "LOD off", total, baseline, 1.0);
+    nlohmann::json rows = nlohmann::json::array();
+    rows.push_back({{"lod", false}, {"points_drawn", total}, {"fps", baseline}});
+    for (size_t b : budgets) {
+        const double fps = measure(true, b);
+        const size_t drawn = std::min(b, total);
+        std::printf("  LOD budget %-7zu %12zu %10.2f %10.2f\n", b, drawn, fps, fps / baseline);
+        rows.push_back({{"lod", true}, {"point_budget", b}, {"points_drawn", drawn}, {"fps", fps}});
+    }
+    m_summary["bench"] = {{"points_loaded", total}, {"rows", rows}};
+}
+
+} // namespace ui

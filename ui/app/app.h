@@ -1,0 +1,148 @@
+#pragma once
+// The viewer application: a frame loop over the platform window, the renderer, the camera, the scene and the panels.
+// Long work (opening scans, building the model, walking) runs in background jobs; the loop only polls them, so
+// frames keep coming. A script (see script.h) can drive it for tests and demos; --bench measures frame rates.
+
+#include "core/result.h"
+#include "ui/app/background_job.h"
+#include "ui/app/pipeline.h"
+#include "ui/app/scene_state.h"
+#include "ui/app/script.h"
+#include "ui/view/camera.h"
+#include "ui/view/colouring.h"
+#include "ui/view/point_lod.h"
+
+#include <nlohmann/json.hpp>
+
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace host {
+struct Image;
+}
+
+namespace ui {
+
+class Window;
+struct InputState;
+class Renderer;
+class CameraController;
+class PickTool;
+
+struct AppOptions {
+    int width = 1280, height = 800;
+    std::vector<std::filesystem::path> open;          ///< opened at start
+    std::optional<std::filesystem::path> script;      ///< scripted mode
+    std::optional<std::filesystem::path> summary;     ///< JSON written at exit (scripted mode and bench)
+    bool bench = false;                               ///< frame-rate benchmark
+    int benchFrames = 60;                             ///< frames per measured configuration
+    std::vector<size_t> benchBudgets;                 ///< point budgets to measure (empty: 250k, 1M, 2M)
+    bool unthrottled = false;                         ///< present without vsync
+};
+
+/// A status line for the panel and the log.
+struct StatusLine {
+    std::string text;
+    bool isError = false;
+};
+
+class App {
+  public:
+    /// Opens the window and the renderer. Fails (no crash) without a display or a Vulkan device.
+    static host::Result<std::unique_ptr<App>> create(const AppOptions& options);
+    App(const App&) = delete;
+    App& operator=(const App&) = delete;
+    ~App();
+
+    /// The frame loop; returns the process exit code (0 ok, 1 a runtime failure, 2 a bad script).
+    int run();
+
+    // Actions shared by the panels, the mouse tools and the script.
+    void openPaths(const std::vector<std::filesystem::path>& paths);
+    void startBuild();
+    void cancelJobs();
+    void setStart(const glm::dvec3& world);
+    void setGoal(const glm::dvec3& world);
+    void frameAll();
+    void requestScreenshot(const std::filesystem::path& path);
+    void setColourBy(ColourBy by);
+    /// Shows a cloud directly (as if opened), e.g. for tests of the renderer.
+    void showScan(std::shared_ptr<const host::PointCloud> scan);
+
+    // State the panels and tools read.
+    SceneState& scene() { return m_scene; }
+    Camera& camera() { return m_camera; }
+    Renderer& renderer() { return *m_renderer; }
+    PreprocessParams& preprocess() { return m_params; }
+    LodSettings& lod() { return m_lod; }
+    uint64_t frameCount() const { return m_frame; }
+    uint32_t validationMessageCount() const;
+
+  private:
+    App() = default;
+    void frame();
+    void handleInput(const InputState& in);
+    void pollJobs();
+    void stepScript();
+    bool executeCommand(const ScriptCommand& c);  // false: the command waits (call again next frame)
+    void drawPanels();
+    void panelFile();
+    void panelPreprocess();
+    void panelRoute();
+    void panelWalk();
+    void panelView();
+    void fail(const std::string& message, int exitCode);
+    void status(const std::string& text, bool isError = false);
+    void writeScreenshot(const host::Image& image);
+    void writeSummary();
+    void runBench();
+    void refreshPoints();
+
+    AppOptions m_options;
+    std::unique_ptr<Window> m_window;
+    std::unique_ptr<Renderer> m_renderer;
+    std::unique_ptr<CameraController> m_cameraController;
+    std::unique_ptr<PickTool> m_pickTool;
+    bool m_imgui = false;
+    Camera m_camera;
+    SceneState m_scene;
+    PreprocessParams m_params;
+    LodSettings m_lod;
+    ColourBy m_colourBy = ColourBy::Class;
+    float m_pointSize = 2.f;
+    bool m_showPanel = true;
+    bool m_pointsDirty = false, m_markersDirty = false, m_coloursDirty = false;
+
+    BackgroundJob<OpenedScene> m_openJob;
+    BackgroundJob<std::shared_ptr<const host::EnvironmentModel>> m_buildJob;
+    std::vector<host::StageTiming> m_lastBuildTimings;
+    double m_lastBuildSeconds = 0;
+    uint64_t m_framesDuringBuild = 0;
+
+    // Paths typed or browsed in the file panel.
+    std::string m_pathInput;
+    std::filesystem::path m_browseDir;
+    std::string m_startInput, m_goalInput;
+
+    std::optional<std::filesystem::path> m_pendingScreenshot;
+    std::vector<StatusLine> m_statusLog;
+
+    std::vector<ScriptCommand> m_script;
+    size_t m_scriptPos = 0;
+    uint64_t m_waitUntilFrame = 0;
+    double m_waitDeadline = 0;
+    bool m_waiting = false;
+    bool m_commandStarted = false;
+    int m_exitCode = 0;
+    bool m_quit = false;
+
+    uint64_t m_frame = 0;
+    double m_lastFrameTime = 0;
+    double m_frameSeconds = 0;   // smoothed
+    nlohmann::json m_summary = nlohmann::json::object();
+};
+
+} // namespace ui

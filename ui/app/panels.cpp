@@ -1,0 +1,226 @@
+// The ImGui panels of the viewer: file, preprocessing, route and subject, walk, view. They only read the app's state
+// and call its actions; no pipeline logic lives here.
+#include "ui/app/app.h"
+
+#include "ui/app/tools.h"
+#include "ui/render/renderer.h"
+
+#include <imgui.h>
+#include <imgui_stdlib.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <system_error>
+
+namespace ui {
+namespace {
+
+bool parseXyzText(const std::string& text, glm::dvec3& out) {
+    double x = 0, y = 0, z = 0;
+    char tail = 0;
+    if (std::sscanf(text.c_str(), " %lf , %lf , %lf %c", &x, &y, &z, &tail) != 3) return false;
+    if (!std::isfinite(x) || !std::isfinite(y) || !std::isfinite(z)) return false;
+    out = {x, y, z};
+    return true;
+}
+
+} // namespace
+
+void App::drawPanels() {
+    ImGui::SetNextWindowPos(ImVec2(8, 8), ImGuiCond_FirstUseEver);
+    ImGui::SetNextWindowSize(ImVec2(370, 0), ImGuiCond_FirstUseEver);
+    ImGui::Begin("walkscan");
+    panelFile();
+    panelPreprocess();
+    panelRoute();
+    panelWalk();
+    panelView();
+    if (!m_statusLog.empty()) {
+        ImGui::Separator();
+        const size_t from = m_statusLog.size() > 4 ? m_statusLog.size() - 4 : 0;
+        for (size_t i = from; i < m_statusLog.size(); ++i) {
+            const auto& s = m_statusLog[i];
+            if (s.isError) ImGui::TextColored(ImVec4(1.f, 0.45f, 0.4f, 1.f), "%s", s.text.c_str());
+            else ImGui::TextWrapped("%s", s.text.c_str());
+        }
+    }
+    ImGui::End();
+}
+
+void App::panelFile() {
+    if (!ImGui::CollapsingHeader("Open", ImGuiTreeNodeFlags_DefaultOpen)) return;
+    ImGui::TextDisabled("scans (.ply .pcd .xyz .pts .txt .las) or a model folder");
+    ImGui::SetNextItemWidth(-60);
+    const bool enter = ImGui::InputText("##path", &m_pathInput, ImGuiInputTextFlags_EnterReturnsTrue);
+    ImGui::SameLine();
+    const bool busy = m_openJob.isRunning() || m_buildJob.isRunning();
+    ImGui::BeginDisabled(busy || m_pathInput.empty());
+    if (ImGui::Button("Open") || (enter && !busy && !m_pathInput.empty())) {
+        // Several scans separated by ';' are merged.
+        std::vector<std::filesystem::path> paths;
+        size_t pos = 0;
+        while (pos <= m_pathInput.size()) {
+            size_t semi = m_pathInput.find(';', pos);
+            std::string part = m_pathInput.substr(pos, semi == std::string::npos ? std::string::npos : semi - pos);
+            if (!part.empty()) paths.emplace_back(part);
+            if (semi == std::string::npos) break;
+            pos = semi + 1;
+        }
+        openPaths(paths);
+    }
+    ImGui::EndDisabled();
+    if (m_openJob.isRunning()) {
+        JobProgress p = m_openJob.progress();
+        ImGui::ProgressBar(static_cast<float>(p.fraction), ImVec2(-1, 0), p.stage.empty() ? "reading" : p.stage.c_str());
+    }
+
+    if (ImGui::TreeNode("Browse")) {
+        ImGui::TextWrapped("%s", m_browseDir.string().c_str());
+        if (ImGui::Button("Up") && m_browseDir.has_parent_path()) m_browseDir = m_browseDir.parent_path();
+        ImGui::BeginChild("files", ImVec2(0, 140), true);
+        std::error_code ec;
+        std::vector<std::filesystem::directory_entry> entries;
+        for (auto it = std::filesystem::directory_iterator(m_browseDir, ec);
+             !ec && it != std::filesystem::directory_iterator(); it.increment(ec))
+            entries.push_back(*it);
+        std::sort(entries.begin(), entries.end(), [](const auto& a, const auto& b) {
+            if (a.is_directory() != b.is_directory()) return a.is_directory();
+            return a.path().filename() < b.path().filename();
+        });
+        for (const auto& e : entries) {
+            const std::string name = e.path().filename().string();
+            if (!name.empty() && name[0] == '.') continue;
+            const bool dir = e.is_directory(ec);
+            const bool isModel = dir && std::filesystem::exists(e.path() / "model.json", ec);
+            std::string label = (dir ? (isModel ? "[model] " : "[dir] ") : "") + name;
+            if (ImGui::Selectable(label.c_str(), false, ImGuiSelectableFlags_AllowDoubleClick)) {
+                if (dir && !isModel && ImGui::IsMouseDoubleClicked(0)) m_browseDir = e.path();
+                else m_pathInput = e.path().string();
+            }
+        }
+        if (ec) ImGui::TextColored(ImVec4(1, 0.5f, 0.4f, 1), "%s", ec.message().c_str());
+        ImGui::EndChild();
+        ImGui::TreePop();
+    }
+    if (const auto& scan = m_scene.scan()) ImGui::Text("scan: %zu points (%s)", scan->size(), scan->source.c_str());
+    if (const auto& model = m_scene.model())
+        ImGui::Text("model: %zu points, %zu walk surfaces, voxel %.3f m", model->size(), model->surfaces.size(),
+                    model->voxelSize);
+}
+
+void App::panelPreprocess() {
+    if (!ImGui::CollapsingHeader("Preprocessing", ImGuiTreeNodeFlags_DefaultOpen)) return;
+    auto inputDouble = [](const char* label, double& v, double lo, double hi, const char* fmt) {
+        ImGui::SetNextItemWidth(120);
+        if (ImGui::InputDouble(label, &v, 0, 0, fmt)) v = std::clamp(v, lo, hi);
+    };
+    inputDouble("voxel size (m, 0 = from density)", m_params.voxelSize, 0, 1, "%.3f");
+    ImGui::BeginDisabled(m_params.voxelSize > 0);
+    inputDouble("density (points/m²)", m_params.density, 1, 1e6, "%.0f");
+    ImGui::EndDisabled();
+    inputDouble("max slope (°)", m_params.maxSlopeDeg, 1, 89, "%.1f");
+    inputDouble("step height (m)", m_params.stepHeight, 0, 0.5, "%.2f");
+    inputDouble("normal radius (m, 0 = 3 voxels)", m_params.normalRadius, 0, 2, "%.3f");
+
+    const bool running = m_buildJob.isRunning();
+    ImGui::BeginDisabled(running || !m_scene.scan() || m_openJob.isRunning());
+    if (ImGui::Button("Build model")) startBuild();
+    ImGui::EndDisabled();
+    if (running) {
+        ImGui::SameLine();
+        if (ImGui::Button("Cancel")) m_buildJob.cancel();
+        JobProgress p = m_buildJob.progress();
+        char overlay[96];
+        std::snprintf(overlay, sizeof overlay, "%s %.0f%% (%.1f s)", p.stage.empty() ? "starting" : p.stage.c_str(),
+                      p.fraction * 100.0, m_buildJob.elapsedSeconds());
+        ImGui::ProgressBar(static_cast<float>(p.fraction), ImVec2(-1, 0), overlay);
+    }
+    const auto timings = running ? m_buildJob.timings() : m_lastBuildTimings;
+    if (!timings.empty() && ImGui::BeginTable("timings", 2, ImGuiTableFlags_BordersInnerH)) {
+        double total = 0;
+        for (const auto& t : timings) {
+            ImGui::TableNextRow();
+            ImGui::TableNextColumn();
+            ImGui::TextUnformatted(t.stage.c_str());
+            ImGui::TableNextColumn();
+            ImGui::Text("%.3f s", t.seconds);
+            total += t.seconds;
+        }
+        ImGui::TableNextRow();
+        ImGui::TableNextColumn();
+        ImGui::TextUnformatted("total");
+        ImGui::TableNextColumn();
+        ImGui::Text("%.3f s", running ? m_buildJob.elapsedSeconds() : m_lastBuildSeconds);
+        ImGui::EndTable();
+        (void)total;
+    }
+}
+
+void App::panelRoute() {
+    if (!ImGui::CollapsingHeader("Route and subject", ImGuiTreeNodeFlags_DefaultOpen)) return;
+    auto xyzRow = [&](const char* label, std::string& text, PickTool::Target target) {
+        ImGui::PushID(label);
+        ImGui::SetNextItemWidth(190);
+        if (ImGui::InputText(label, &text, ImGuiInputTextFlags_EnterReturnsTrue)) {
+            glm::dvec3 p;
+            if (parseXyzText(text, p)) {
+                if (target == PickTool::Target::Start) setStart(p);
+                else setGoal(p);
+            } else {
+                status(std::string(label) + ": type world coordinates X,Y,Z in metres", true);
+            }
+        }
+        ImGui::SameLine();
+        const bool armed = m_pickTool->armed() == target;
+        if (ImGui::Button(armed ? "click a floor..." : "Pick")) m_pickTool->arm(armed ? PickTool::Target::None : target);
+        ImGui::PopID();
+    };
+    xyzRow("start", m_startInput, PickTool::Target::Start);
+    xyzRow("goal", m_goalInput, PickTool::Target::Goal);
+    ImGui::TextDisabled("subject, stride, profile and Walk: need the route and gait stages");
+}
+
+void App::panelWalk() {
+    // The walk's playback, plots, metrics and export appear once the walking stages are part of the build.
+}
+
+void App::panelView() {
+    if (!ImGui::CollapsingHeader("View", ImGuiTreeNodeFlags_DefaultOpen)) return;
+    SceneLayers& layers = m_renderer->layers();
+    for (size_t i = 0; i < LAYER_COUNT; ++i) {
+        const Layer l = static_cast<Layer>(i);
+        bool on = layers.isVisible(l);
+        const std::string label(layerName(l));
+        if (ImGui::Checkbox(label.c_str(), &on)) layers.setVisible(l, on);
+        if (i % 2 == 0) ImGui::SameLine(180);
+    }
+    int mode = static_cast<int>(m_colourBy);
+    const char* modes[] = {"class", "normal", "height", "surface id"};
+    ImGui::SetNextItemWidth(140);
+    if (ImGui::Combo("colour by", &mode, modes, 4)) setColourBy(static_cast<ColourBy>(mode));
+    ImGui::Checkbox("level of detail", &m_lod.enabled);
+    ImGui::SameLine();
+    ImGui::Checkbox("adaptive", &m_lod.adaptive);
+    int budgetK = static_cast<int>(m_lod.pointBudget / 1000);
+    ImGui::SetNextItemWidth(180);
+    if (ImGui::SliderInt("budget (k points)", &budgetK, 50, 20000, "%d", ImGuiSliderFlags_Logarithmic))
+        m_lod.pointBudget = static_cast<size_t>(budgetK) * 1000;
+    ImGui::SetNextItemWidth(180);
+    ImGui::SliderFloat("point size", &m_pointSize, 1.f, 8.f, "%.1f px");
+    bool fly = m_camera.mode() == Camera::Mode::Fly;
+    if (ImGui::Checkbox("fly (Tab; W A S D Q E)", &fly)) m_camera.setMode(fly ? Camera::Mode::Fly : Camera::Mode::Orbit);
+    if (ImGui::Button("Frame all (F)")) frameAll();
+    ImGui::SameLine();
+    if (ImGui::Button("Top (T)")) m_camera.topView();
+    ImGui::SameLine();
+    if (ImGui::Button("Screenshot")) {
+        char name[64];
+        std::snprintf(name, sizeof name, "walkscan-%06llu.png", static_cast<unsigned long long>(m_frame));
+        requestScreenshot(m_browseDir / name);
+    }
+    const double fps = m_frameSeconds > 0 ? 1.0 / m_frameSeconds : 0;
+    ImGui::Text("%.1f fps, %zu points drawn, %s", fps, m_scene.visiblePointCount(layers),
+                m_renderer->device().deviceName().c_str());
+}
+
+} // namespace ui

@@ -1,0 +1,531 @@
+#include "ui/render/renderer.h"
+
+#include "ui/platform/window.h"
+#include "ui/render/ui_shaders.h"
+
+#include <imgui.h>
+#include <imgui_impl_vulkan.h>
+
+#include <glm/gtc/constants.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+
+namespace ui {
+namespace {
+
+struct MeshVertex {
+    glm::vec3 position;
+    glm::vec3 normal;
+};
+
+// Unit cylinder: radius 1, z in [0, 1], with caps.
+std::vector<MeshVertex> cylinderMesh(int segments) {
+    std::vector<MeshVertex> v;
+    const float step = 2.f * glm::pi<float>() / static_cast<float>(segments);
+    for (int i = 0; i < segments; ++i) {
+        float a0 = step * static_cast<float>(i), a1 = step * static_cast<float>(i + 1);
+        glm::vec3 n0{std::cos(a0), std::sin(a0), 0.f}, n1{std::cos(a1), std::sin(a1), 0.f};
+        glm::vec3 p00 = n0, p10 = n1, p01 = n0 + glm::vec3(0, 0, 1), p11 = n1 + glm::vec3(0, 0, 1);
+        v.insert(v.end(), {{p00, n0}, {p10, n1}, {p11, n1}, {p00, n0}, {p11, n1}, {p01, n0}});
+        const glm::vec3 down{0, 0, -1}, up{0, 0, 1};
+        v.insert(v.end(), {{{0, 0, 0}, down}, {p10, down}, {p00, down}});
+        v.insert(v.end(), {{{0, 0, 1}, up}, {p01, up}, {p11, up}});
+    }
+    return v;
+}
+
+std::vector<MeshVertex> sphereMesh(int rings, int segments) {
+    std::vector<MeshVertex> v;
+    auto at = [&](int r, int s) {
+        float theta = glm::pi<float>() * static_cast<float>(r) / static_cast<float>(rings);
+        float phi = 2.f * glm::pi<float>() * static_cast<float>(s) / static_cast<float>(segments);
+        glm::vec3 p{std::sin(theta) * std::cos(phi), std::sin(theta) * std::sin(phi), std::cos(theta)};
+        return MeshVertex{p, p};
+    };
+    for (int r = 0; r < rings; ++r)
+        for (int s = 0; s < segments; ++s) {
+            MeshVertex a = at(r, s), b = at(r + 1, s), c = at(r + 1, s + 1), d = at(r, s + 1);
+            v.insert(v.end(), {a, b, c, a, c, d});
+        }
+    return v;
+}
+
+struct ColourPush {
+    glm::mat4 viewProj;
+    glm::vec4 params;
+};
+struct ShapePush {
+    glm::mat4 viewProj;
+    glm::vec4 lightDir;
+    glm::ivec4 shape;
+};
+
+} // namespace
+
+host::Result<std::unique_ptr<Renderer>> Renderer::create(Window& window, const RendererOptions& options) {
+    std::unique_ptr<Renderer> r(new Renderer(window));
+    r->m_unthrottled = options.unthrottled;
+    auto dev = VulkanDevice::create(window, options.device);
+    if (!dev) return dev.error();
+    r->m_device = std::move(*dev);
+    const VulkanDevice& d = *r->m_device;
+    r->m_layers.emplace(d);
+
+    auto format = Swapchain::chooseFormat(d);
+    if (!format) return format.error();
+    r->m_format = *format;
+
+    // Render pass: colour cleared and kept for presentation (and read-back), depth cleared and dropped.
+    VkAttachmentDescription att[2]{};
+    att[0].format = r->m_format.format;
+    att[0].samples = VK_SAMPLE_COUNT_1_BIT;
+    att[0].loadOp = VK_ATTACHMENT_LOAD_OP_CLEAR;
+    att[0].storeOp = VK_ATTACHMENT_STORE_OP_STORE;
+    att[0].stencilLoadOp = VK_ATTACHMENT_LOAD_OP_DONT_CARE;
+    att[0].stencilStoreOp = VK_ATTACHMENT_STORE_OP_DONT_CARE;
+    att[0].initialLayout = VK_IMAGE_LAYOUT_UNDEFINED;
+    att[0].finalLayout = VK_IMAGE_LAYOUT_PRESENT_SRC_KHR;
+    att[1].format = Swapchain::depthFormat();
+    att[1].samples = VK_SAMPLE_COUNT_1_BIT;
+    att[1].loadOp = VK_ATTACHMENT_LOAD_OP_CLEAR;
+    att[1].storeOp = VK_ATTACHMENT_STORE_OP_DONT_CARE;
+    att[1].stencilLoadOp = VK_ATTACHMENT_LOAD_OP_DONT_CARE;
+    att[1].stencilStoreOp = VK_ATTACHMENT_STORE_OP_DONT_CARE;
+    att[1].initialLayout = VK_IMAGE_LAYOUT_UNDEFINED;
+    att[1].finalLayout = VK_IMAGE_LAYOUT_DEPTH_STENCIL_ATTACHMENT_OPTIMAL;
+    VkAttachmentReference colourRef{0, VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL};
+    VkAttachmentReference depthRef{1, VK_IMAGE_LAYOUT_DEPTH_STENCIL_ATTACHMENT_OPTIMAL};
+    VkSubpassDescription sub{};
+    sub.pipelineBindPoint = VK_PIPELINE_BIND_POINT_GRAPHICS;
+    sub.colorAttachmentCount = 1;
+    sub.pColorAttachments = &colourRef;
+    sub.pDepthStencilAttachment = &depthRef;
+    VkSubpassDependency dep{};
+    dep.srcSubpass = VK_SUBPASS_EXTERNAL;
+    dep.dstSubpass = 0;
+    dep.srcStageMask = VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT | VK_PIPELINE_STAGE_LATE_FRAGMENT_TESTS_BIT;
+    dep.dstStageMask = VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT | VK_PIPELINE_STAGE_EARLY_FRAGMENT_TESTS_BIT;
+    dep.srcAccessMask = VK_ACCESS_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT;
+    dep.dstAccessMask = VK_ACCESS_COLOR_ATTACHMENT_WRITE_BIT | VK_ACCESS_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT |
+                        VK_ACCESS_DEPTH_STENCIL_ATTACHMENT_READ_BIT;
+    VkRenderPassCreateInfo rpci{VK_STRUCTURE_TYPE_RENDER_PASS_CREATE_INFO};
+    rpci.attachmentCount = 2;
+    rpci.pAttachments = att;
+    rpci.subpassCount = 1;
+    rpci.pSubpasses = &sub;
+    rpci.dependencyCount = 1;
+    rpci.pDependencies = &dep;
+    VkRenderPass pass = VK_NULL_HANDLE;
+    VkResult res = vkCreateRenderPass(d.device(), &rpci, nullptr, &pass);
+    if (res != VK_SUCCESS) return vkError("vkCreateRenderPass", res);
+    r->m_pass = RenderPass(d, pass);
+
+    WS_TRY(r->recreateSwapchain());
+    WS_TRY(r->createPipelines());
+    WS_TRY(r->createMeshes());
+
+    VkCommandBufferAllocateInfo ai{VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO};
+    ai.commandPool = d.commandPool();
+    ai.level = VK_COMMAND_BUFFER_LEVEL_PRIMARY;
+    ai.commandBufferCount = 1;
+    res = vkAllocateCommandBuffers(d.device(), &ai, &r->m_cmd);
+    if (res != VK_SUCCESS) return vkError("vkAllocateCommandBuffers", res);
+    auto fence = createFence(d, true);
+    if (!fence) return fence.error();
+    r->m_frameFence = std::move(*fence);
+    auto sem = createSemaphore(d);
+    if (!sem) return sem.error();
+    r->m_acquired = std::move(*sem);
+    return r;
+}
+
+Renderer::~Renderer() {
+    if (m_device) vkDeviceWaitIdle(m_device->device());
+    shutdownImGui();
+    if (m_device && m_cmd) vkFreeCommandBuffers(m_device->device(), m_device->commandPool(), 1, &m_cmd);
+}
+
+host::Status Renderer::recreateSwapchain() {
+    int w = 0, h = 0;
+    m_window->framebufferSize(w, h);
+    if (w <= 0 || h <= 0) return host::Ok{};
+    vkDeviceWaitIdle(m_device->device());
+    Swapchain old = std::move(m_swapchain);
+    auto s = Swapchain::create(*m_device, m_pass.get(), m_format, static_cast<uint32_t>(w), static_cast<uint32_t>(h),
+                               m_unthrottled, old.handle());
+    if (!s) return s.error();
+    m_swapchain = std::move(*s);
+    if (m_imguiReady) ImGui_ImplVulkan_SetMinImageCount(m_swapchain.minImageCount());
+    return host::Ok{};
+}
+
+host::Status Renderer::createPipelines() {
+    const VulkanDevice& d = *m_device;
+    auto module = [&](const char* name) { return createShaderModule(d, findShader(name), name); };
+    auto colourVert = module("colour.vert");
+    auto colourFrag = module("colour.frag");
+    auto shapeVert = module("shape.vert");
+    auto shapeFrag = module("shape.frag");
+    for (auto* m : {&colourVert, &colourFrag, &shapeVert, &shapeFrag})
+        if (!*m) return m->error();
+
+    {
+        VkPushConstantRange range{VK_SHADER_STAGE_VERTEX_BIT, 0, sizeof(ColourPush)};
+        VkPipelineLayoutCreateInfo ci{VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO};
+        ci.pushConstantRangeCount = 1;
+        ci.pPushConstantRanges = &range;
+        VkPipelineLayout layout = VK_NULL_HANDLE;
+        VkResult r = vkCreatePipelineLayout(d.device(), &ci, nullptr, &layout);
+        if (r != VK_SUCCESS) return vkError("vkCreatePipelineLayout", r);
+        m_colourLayout = PipelineLayout(d, layout);
+    }
+    {
+        VkPushConstantRange range{VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT, 0, sizeof(ShapePush)};
+        VkPipelineLayoutCreateInfo ci{VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO};
+        ci.pushConstantRangeCount = 1;
+        ci.pPushConstantRanges = &range;
+        VkPipelineLayout layout = VK_NULL_HANDLE;
+        VkResult r = vkCreatePipelineLayout(d.device(), &ci, nullptr, &layout);
+        if (r != VK_SUCCESS) return vkError("vkCreatePipelineLayout", r);
+        m_shapeLayout = PipelineLayout(d, layout);
+    }
+
+    auto build = [&](VkShaderModule vs, VkShaderModule fs, VkPrimitiveTopology topology, VkPipelineLayout layout,
+                     const std::vector<VkVertexInputBindingDescription>& bindings,
+                     const std::vector<VkVertexInputAttributeDescription>& attrs) -> host::Result<Pipeline> {
+        VkPipelineShaderStageCreateInfo stages[2]{};
+        stages[0] = {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO};
+        stages[0].stage = VK_SHADER_STAGE_VERTEX_BIT;
+        stages[0].module = vs;
+        stages[0].pName = "main";
+        stages[1] = {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO};
+        stages[1].stage = VK_SHADER_STAGE_FRAGMENT_BIT;
+        stages[1].module = fs;
+        stages[1].pName = "main";
+        VkPipelineVertexInputStateCreateInfo vi{VK_STRUCTURE_TYPE_PIPELINE_VERTEX_INPUT_STATE_CREATE_INFO};
+        vi.vertexBindingDescriptionCount = static_cast<uint32_t>(bindings.size());
+        vi.pVertexBindingDescriptions = bindings.data();
+        vi.vertexAttributeDescriptionCount = static_cast<uint32_t>(attrs.size());
+        vi.pVertexAttributeDescriptions = attrs.data();
+        VkPipelineInputAssemblyStateCreateInfo ia{VK_STRUCTURE_TYPE_PIPELINE_INPUT_ASSEMBLY_STATE_CREATE_INFO};
+        ia.topology = topology;
+        VkPipelineViewportStateCreateInfo vp{VK_STRUCTURE_TYPE_PIPELINE_VIEWPORT_STATE_CREATE_INFO};
+        vp.viewportCount = 1;
+        vp.scissorCount = 1;
+        VkPipelineRasterizationStateCreateInfo rs{VK_STRUCTURE_TYPE_PIPELINE_RASTERIZATION_STATE_CREATE_INFO};
+        rs.polygonMode = VK_POLYGON_MODE_FILL;
+        rs.cullMode = VK_CULL_MODE_NONE;
+        rs.frontFace = VK_FRONT_FACE_COUNTER_CLOCKWISE;
+        rs.lineWidth = 1.f;
+        VkPipelineMultisampleStateCreateInfo ms{VK_STRUCTURE_TYPE_PIPELINE_MULTISAMPLE_STATE_CREATE_INFO};
+        ms.rasterizationSamples = VK_SAMPLE_COUNT_1_BIT;
+        VkPipelineDepthStencilStateCreateInfo ds{VK_STRUCTURE_TYPE_PIPELINE_DEPTH_STENCIL_STATE_CREATE_INFO};
+        ds.depthTestEnable = VK_TRUE;
+        ds.depthWriteEnable = VK_TRUE;
+        ds.depthCompareOp = VK_COMPARE_OP_LESS_OR_EQUAL;
+        VkPipelineColorBlendAttachmentState blend{};
+        blend.colorWriteMask = VK_COLOR_COMPONENT_R_BIT | VK_COLOR_COMPONENT_G_BIT | VK_COLOR_COMPONENT_B_BIT |
+                               VK_COLOR_COMPONENT_A_BIT;
+        VkPipelineColorBlendStateCreateInfo cb{VK_STRUCTURE_TYPE_PIPELINE_COLOR_BLEND_STATE_CREATE_INFO};
+        cb.attachmentCount = 1;
+        cb.pAttachments = &blend;
+        VkDynamicState dyn[2] = {VK_DYNAMIC_STATE_VIEWPORT, VK_DYNAMIC_STATE_SCISSOR};
+        VkPipelineDynamicStateCreateInfo dy{VK_STRUCTURE_TYPE_PIPELINE_DYNAMIC_STATE_CREATE_INFO};
+        dy.dynamicStateCount = 2;
+        dy.pDynamicStates = dyn;
+        VkGraphicsPipelineCreateInfo ci{VK_STRUCTURE_TYPE_GRAPHICS_PIPELINE_CREATE_INFO};
+        ci.stageCount = 2;
+        ci.pStages = stages;
+        ci.pVertexInputState = &vi;
+        ci.pInputAssemblyState = &ia;
+        ci.pViewportState = &vp;
+        ci.pRasterizationState = &rs;
+        ci.pMultisampleState = &ms;
+        ci.pDepthStencilState = &ds;
+        ci.pColorBlendState = &cb;
+        ci.pDynamicState = &dy;
+        ci.layout = layout;
+        ci.renderPass = m_pass.get();
+        VkPipeline p = VK_NULL_HANDLE;
+        VkResult r = vkCreateGraphicsPipelines(d.device(), VK_NULL_HANDLE, 1, &ci, nullptr, &p);
+        if (r != VK_SUCCESS) return vkError("vkCreateGraphicsPipelines", r);
+        return Pipeline(d, p);
+    };
+
+    // Points and lines: positions (binding 0) and colours (binding 1) from one buffer, colours after positions.
+    std::vector<VkVertexInputBindingDescription> colourBindings = {{0, sizeof(glm::vec3), VK_VERTEX_INPUT_RATE_VERTEX},
+                                                                   {1, sizeof(uint32_t), VK_VERTEX_INPUT_RATE_VERTEX}};
+    std::vector<VkVertexInputAttributeDescription> colourAttrs = {{0, 0, VK_FORMAT_R32G32B32_SFLOAT, 0},
+                                                                  {1, 1, VK_FORMAT_R8G8B8A8_UNORM, 0}};
+    auto points = build(colourVert->get(), colourFrag->get(), VK_PRIMITIVE_TOPOLOGY_POINT_LIST, m_colourLayout.get(),
+                        colourBindings, colourAttrs);
+    if (!points) return points.error();
+    m_pointPipeline = std::move(*points);
+    auto lines = build(colourVert->get(), colourFrag->get(), VK_PRIMITIVE_TOPOLOGY_LINE_LIST, m_colourLayout.get(),
+                       colourBindings, colourAttrs);
+    if (!lines) return lines.error();
+    m_linePipeline = std::move(*lines);
+
+    std::vector<VkVertexInputBindingDescription> shapeBindings = {
+        {0, sizeof(MeshVertex), VK_VERTEX_INPUT_RATE_VERTEX}, {1, sizeof(ShapeInstance), VK_VERTEX_INPUT_RATE_INSTANCE}};
+    std::vector<VkVertexInputAttributeDescription> shapeAttrs = {
+        {0, 0, VK_FORMAT_R32G32B32_SFLOAT, offsetof(MeshVertex, position)},
+        {1, 0, VK_FORMAT_R32G32B32_SFLOAT, offsetof(MeshVertex, normal)},
+        {2, 1, VK_FORMAT_R32G32B32A32_SFLOAT, offsetof(ShapeInstance, a)},
+        {3, 1, VK_FORMAT_R32G32B32_SFLOAT, offsetof(ShapeInstance, b)},
+        {4, 1, VK_FORMAT_R8G8B8A8_UNORM, offsetof(ShapeInstance, colour)}};
+    auto shapes = build(shapeVert->get(), shapeFrag->get(), VK_PRIMITIVE_TOPOLOGY_TRIANGLE_LIST, m_shapeLayout.get(),
+                        shapeBindings, shapeAttrs);
+    if (!shapes) return shapes.error();
+    m_shapePipeline = std::move(*shapes);
+    return host::Ok{};
+}
+
+host::Status Renderer::createMeshes() {
+    auto upload = [&](const std::vector<MeshVertex>& v, Buffer& out, uint32_t& count) -> host::Status {
+        auto b = Buffer::create(*m_device, v.size() * sizeof(MeshVertex), VK_BUFFER_USAGE_VERTEX_BUFFER_BIT);
+        if (!b) return b.error();
+        std::memcpy(b->mapped(), v.data(), v.size() * sizeof(MeshVertex));
+        out = std::move(*b);
+        count = static_cast<uint32_t>(v.size());
+        return host::Ok{};
+    };
+    WS_TRY(upload(cylinderMesh(16), m_cylinderMesh, m_cylinderVertices));
+    WS_TRY(upload(sphereMesh(8, 16), m_sphereMesh, m_sphereVertices));
+    return host::Ok{};
+}
+
+host::Status Renderer::initImGui() {
+    const VulkanDevice& d = *m_device;
+    VkDescriptorPoolSize size{VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 16};
+    VkDescriptorPoolCreateInfo pci{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
+    pci.flags = VK_DESCRIPTOR_POOL_CREATE_FREE_DESCRIPTOR_SET_BIT;
+    pci.maxSets = 16;
+    pci.poolSizeCount = 1;
+    pci.pPoolSizes = &size;
+    VkDescriptorPool pool = VK_NULL_HANDLE;
+    VkResult r = vkCreateDescriptorPool(d.device(), &pci, nullptr, &pool);
+    if (r != VK_SUCCESS) return vkError("vkCreateDescriptorPool (ImGui)", r);
+    m_imguiPool = DescriptorPool(d, pool);
+
+    ImGui_ImplVulkan_InitInfo info{};
+    info.Instance = d.instance();
+    info.PhysicalDevice = d.physical();
+    info.Device = d.device();
+    info.QueueFamily = d.queueFamily();
+    info.Queue = d.queue();
+    info.DescriptorPool = pool;
+    info.MinImageCount = m_swapchain.minImageCount();
+    info.ImageCount = std::max(m_swapchain.imageCount(), info.MinImageCount);
+    info.MSAASamples = VK_SAMPLE_COUNT_1_BIT;
+    if (!ImGui_ImplVulkan_Init(&info, m_pass.get())) return host::Error::runtime("ImGui's Vulkan backend failed to start");
+    m_imguiReady = true;
+    WS_TRY(d.submitNow([](VkCommandBuffer cmd) { ImGui_ImplVulkan_CreateFontsTexture(cmd); }));
+    ImGui_ImplVulkan_DestroyFontUploadObjects();
+    return host::Ok{};
+}
+
+void Renderer::shutdownImGui() {
+    if (!m_imguiReady) return;
+    vkDeviceWaitIdle(m_device->device());
+    ImGui_ImplVulkan_Shutdown();
+    m_imguiReady = false;
+    m_imguiPool.reset();
+}
+
+host::Status Renderer::waitFrame() {
+    VkFence fence = m_frameFence.get();
+    VkResult r = vkWaitForFences(m_device->device(), 1, &fence, VK_TRUE, UINT64_MAX);
+    if (r != VK_SUCCESS) return vkError("vkWaitForFences", r);
+    return host::Ok{};
+}
+
+void Renderer::recordScene(VkCommandBuffer cmd, const FrameView& view) {
+    const SceneLayers& L = *m_layers;
+    ColourPush cp{view.viewProj, glm::vec4(std::clamp(view.pointSize, 1.f, m_device->maxPointSize()), 0, 0, 0)};
+    ShapePush sp{view.viewProj, glm::vec4(view.lightDir, 0.f), glm::ivec4(0)};
+
+    vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, m_pointPipeline.get());
+    for (size_t i = 0; i < LAYER_COUNT; ++i) {
+        const auto& s = L.slot(static_cast<Layer>(i));
+        uint32_t n = L.drawnPointCount(static_cast<Layer>(i));
+        if (!s.visible || n == 0) continue;
+        VkBuffer bufs[2] = {s.points.handle(), s.points.handle()};
+        VkDeviceSize offs[2] = {0, VkDeviceSize(s.pointCount) * sizeof(glm::vec3)};
+        vkCmdBindVertexBuffers(cmd, 0, 2, bufs, offs);
+        // Walk surfaces are drawn a little larger so they read over the model points they coincide with.
+        ColourPush p = cp;
+        if (static_cast<Layer>(i) == Layer::WalkSurfaces)
+            p.params.x = std::clamp(view.pointSize + 1.f, 1.f, m_device->maxPointSize());
+        vkCmdPushConstants(cmd, m_colourLayout.get(), VK_SHADER_STAGE_VERTEX_BIT, 0, sizeof(p), &p);
+        vkCmdDraw(cmd, n, 1, 0, 0);
+    }
+    vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, m_linePipeline.get());
+    vkCmdPushConstants(cmd, m_colourLayout.get(), VK_SHADER_STAGE_VERTEX_BIT, 0, sizeof(cp), &cp);
+    for (size_t i = 0; i < LAYER_COUNT; ++i) {
+        const auto& s = L.slot(static_cast<Layer>(i));
+        if (!s.visible || s.lineVertexCount == 0) continue;
+        VkBuffer bufs[2] = {s.lines.handle(), s.lines.handle()};
+        VkDeviceSize offs[2] = {0, VkDeviceSize(s.lineVertexCount) * sizeof(glm::vec3)};
+        // The colour block starts after all positions the buffer was filled with (an even count was drawn).
+        offs[1] = s.lines.size() / 16 * sizeof(glm::vec3);
+        vkCmdBindVertexBuffers(cmd, 0, 2, bufs, offs);
+        vkCmdDraw(cmd, s.lineVertexCount, 1, 0, 0);
+    }
+    vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, m_shapePipeline.get());
+    for (size_t i = 0; i < LAYER_COUNT; ++i) {
+        const auto& s = L.slot(static_cast<Layer>(i));
+        if (!s.visible || s.cylinderCount + s.sphereCount == 0) continue;
+        VkBuffer inst = s.shapes.handle();
+        if (s.cylinderCount) {
+            sp.shape.x = 0;
+            vkCmdPushConstants(cmd, m_shapeLayout.get(), VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT, 0,
+                               sizeof(sp), &sp);
+            VkBuffer bufs[2] = {m_cylinderMesh.handle(), inst};
+            VkDeviceSize offs[2] = {0, 0};
+            vkCmdBindVertexBuffers(cmd, 0, 2, bufs, offs);
+            vkCmdDraw(cmd, m_cylinderVertices, s.cylinderCount, 0, 0);
+        }
+        if (s.sphereCount) {
+            sp.shape.x = 1;
+            vkCmdPushConstants(cmd, m_shapeLayout.get(), VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT, 0,
+                               sizeof(sp), &sp);
+            VkBuffer bufs[2] = {m_sphereMesh.handle(), inst};
+            VkDeviceSize offs[2] = {0, VkDeviceSize(s.cylinderCount) * sizeof(ShapeInstance)};
+            vkCmdBindVertexBuffers(cmd, 0, 2, bufs, offs);
+            vkCmdDraw(cmd, m_sphereVertices, s.sphereCount, 0, 0);
+        }
+    }
+}
+
+host::Result<bool> Renderer::render(const FrameView& view, ImDrawData* ui, host::Image* screenshot) {
+    const VulkanDevice& d = *m_device;
+    int w = 0, h = 0;
+    m_window->framebufferSize(w, h);
+    if (w <= 0 || h <= 0) return false;
+    if (!m_swapchain.handle() || static_cast<uint32_t>(w) != m_swapchain.extent().width ||
+        static_cast<uint32_t>(h) != m_swapchain.extent().height) {
+        WS_TRY(recreateSwapchain());
+        if (!m_swapchain.handle()) return false;
+    }
+
+    uint32_t index = 0;
+    VkResult r = vkAcquireNextImageKHR(d.device(), m_swapchain.handle(), UINT64_MAX, m_acquired.get(), VK_NULL_HANDLE,
+                                       &index);
+    if (r == VK_ERROR_OUT_OF_DATE_KHR) {
+        WS_TRY(recreateSwapchain());
+        return false;
+    }
+    if (r != VK_SUCCESS && r != VK_SUBOPTIMAL_KHR) return vkError("vkAcquireNextImageKHR", r);
+
+    const VkExtent2D ext = m_swapchain.extent();
+    if (screenshot) {
+        VkDeviceSize bytes = VkDeviceSize(ext.width) * ext.height * 4;
+        if (!m_readback || m_readback.size() < bytes) {
+            auto b = Buffer::create(d, bytes, VK_BUFFER_USAGE_TRANSFER_DST_BIT);
+            if (!b) return b.error();
+            m_readback = std::move(*b);
+        }
+    }
+
+    VkFence fence = m_frameFence.get();
+    vkResetFences(d.device(), 1, &fence);
+    vkResetCommandBuffer(m_cmd, 0);
+    VkCommandBufferBeginInfo bi{VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO};
+    bi.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
+    vkBeginCommandBuffer(m_cmd, &bi);
+    VkClearValue clears[2]{};
+    clears[0].color = {{view.clearColour.r, view.clearColour.g, view.clearColour.b, view.clearColour.a}};
+    clears[1].depthStencil = {1.f, 0};
+    VkRenderPassBeginInfo rbi{VK_STRUCTURE_TYPE_RENDER_PASS_BEGIN_INFO};
+    rbi.renderPass = m_pass.get();
+    rbi.framebuffer = m_swapchain.framebuffer(index);
+    rbi.renderArea = {{0, 0}, ext};
+    rbi.clearValueCount = 2;
+    rbi.pClearValues = clears;
+    vkCmdBeginRenderPass(m_cmd, &rbi, VK_SUBPASS_CONTENTS_INLINE);
+    VkViewport viewport{0.f, 0.f, static_cast<float>(ext.width), static_cast<float>(ext.height), 0.f, 1.f};
+    VkRect2D scissor{{0, 0}, ext};
+    vkCmdSetViewport(m_cmd, 0, 1, &viewport);
+    vkCmdSetScissor(m_cmd, 0, 1, &scissor);
+    recordScene(m_cmd, view);
+    if (ui && m_imguiReady) ImGui_ImplVulkan_RenderDrawData(ui, m_cmd);
+    vkCmdEndRenderPass(m_cmd);
+
+    if (screenshot) {
+        VkImageMemoryBarrier toSrc{VK_STRUCTURE_TYPE_IMAGE_MEMORY_BARRIER};
+        toSrc.srcAccessMask = VK_ACCESS_COLOR_ATTACHMENT_WRITE_BIT;
+        toSrc.dstAccessMask = VK_ACCESS_TRANSFER_READ_BIT;
+        toSrc.oldLayout = VK_IMAGE_LAYOUT_PRESENT_SRC_KHR;
+        toSrc.newLayout = VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL;
+        toSrc.srcQueueFamilyIndex = toSrc.dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
+        toSrc.image = m_swapchain.image(index);
+        toSrc.subresourceRange = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
+        vkCmdPipelineBarrier(m_cmd, VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT, VK_PIPELINE_STAGE_TRANSFER_BIT, 0, 0,
+                             nullptr, 0, nullptr, 1, &toSrc);
+        VkBufferImageCopy copy{};
+        copy.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
+        copy.imageExtent = {ext.width, ext.height, 1};
+        vkCmdCopyImageToBuffer(m_cmd, toSrc.image, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, m_readback.handle(), 1, &copy);
+        VkImageMemoryBarrier back = toSrc;
+        back.srcAccessMask = VK_ACCESS_TRANSFER_READ_BIT;
+        back.dstAccessMask = 0;
+        back.oldLayout = VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL;
+        back.newLayout = VK_IMAGE_LAYOUT_PRESENT_SRC_KHR;
+        VkBufferMemoryBarrier host{VK_STRUCTURE_TYPE_BUFFER_MEMORY_BARRIER};
+        host.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
+        host.dstAccessMask = VK_ACCESS_HOST_READ_BIT;
+        host.srcQueueFamilyIndex = host.dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
+        host.buffer = m_readback.handle();
+        host.size = VK_WHOLE_SIZE;
+        vkCmdPipelineBarrier(m_cmd, VK_PIPELINE_STAGE_TRANSFER_BIT,
+                             VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT | VK_PIPELINE_STAGE_HOST_BIT, 0, 0, nullptr, 1,
+                             &host, 1, &back);
+    }
+    vkEndCommandBuffer(m_cmd);
+
+    VkSemaphore wait = m_acquired.get();
+    VkSemaphore signal = m_swapchain.renderDone(index);
+    VkPipelineStageFlags waitStage = VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT;
+    VkSubmitInfo si{VK_STRUCTURE_TYPE_SUBMIT_INFO};
+    si.waitSemaphoreCount = 1;
+    si.pWaitSemaphores = &wait;
+    si.pWaitDstStageMask = &waitStage;
+    si.commandBufferCount = 1;
+    si.pCommandBuffers = &m_cmd;
+    si.signalSemaphoreCount = 1;
+    si.pSignalSemaphores = &signal;
+    r = vkQueueSubmit(d.queue(), 1, &si, fence);
+    if (r != VK_SUCCESS) return vkError("vkQueueSubmit", r);
+
+    VkSwapchainKHR sc = m_swapchain.handle();
+    VkPresentInfoKHR pi{VK_STRUCTURE_TYPE_PRESENT_INFO_KHR};
+    pi.waitSemaphoreCount = 1;
+    pi.pWaitSemaphores = &signal;
+    pi.swapchainCount = 1;
+    pi.pSwapchains = &sc;
+    pi.pImageIndices = &index;
+    VkResult pr = vkQueuePresentKHR(d.queue(), &pi);
+
+    if (screenshot) {
+        WS_TRY(waitFrame());
+        *screenshot = host::Image(static_cast<int>(ext.width), static_cast<int>(ext.height));
+        const auto* src = static_cast<const uint8_t*>(m_readback.mapped());
+        const bool bgra = m_swapchain.format() == VK_FORMAT_B8G8R8A8_UNORM;
+        for (size_t i = 0; i < screenshot->pixels.size(); ++i) {
+            const uint8_t* p = src + i * 4;
+            screenshot->pixels[i] = bgra ? host::Rgba{p[2], p[1], p[0], 255} : host::Rgba{p[0], p[1], p[2], 255};
+        }
+    }
+    if (pr == VK_ERROR_OUT_OF_DATE_KHR || pr == VK_SUBOPTIMAL_KHR) {
+        WS_TRY(waitFrame());
+        WS_TRY(recreateSwapchain());
+    } else if (pr != VK_SUCCESS) {
+        return vkError("vkQueuePresentKHR", pr);
+    }
+    return true;
+}
+
+} // namespace ui

@@ -1,0 +1,85 @@
+#pragma once
+// The Vulkan renderer: swapchain, depth, three pipelines (points, lines, instanced shapes), the ImGui draw data and
+// screenshots read back from the presented image. One frame in flight: after waitFrame() the GPU is idle, so the app
+// may change layers without double-buffering them (lavapipe runs on the same CPU cores anyway).
+
+#include "core/result.h"
+#include "report/image.h"
+#include "ui/render/scene_layers.h"
+#include "ui/render/swapchain.h"
+#include "ui/render/vk_device.h"
+
+#include <glm/mat4x4.hpp>
+#include <glm/vec4.hpp>
+
+#include <memory>
+#include <optional>
+
+struct ImDrawData;
+
+namespace ui {
+
+class Window;
+
+struct RendererOptions {
+    DeviceOptions device;
+    bool unthrottled = false;  ///< present without vsync where the surface allows (benchmarks)
+};
+
+struct FrameView {
+    glm::mat4 viewProj{1.f};              ///< local metres → Vulkan clip space
+    glm::vec3 lightDir{0.3f, 0.5f, 0.8f}; ///< towards the light
+    float pointSize = 2.f;                ///< pixels, clamped to the device's range
+    glm::vec4 clearColour{0.12f, 0.13f, 0.15f, 1.f};
+};
+
+class Renderer {
+  public:
+    static host::Result<std::unique_ptr<Renderer>> create(Window& window, const RendererOptions& options = {});
+    Renderer(const Renderer&) = delete;
+    Renderer& operator=(const Renderer&) = delete;
+    ~Renderer();
+
+    /// Sets up ImGui's Vulkan backend (ImGui's context and its GLFW backend must exist already).
+    host::Status initImGui();
+    void shutdownImGui();
+
+    /// Waits for the previous frame; afterwards layers may change.
+    host::Status waitFrame();
+    /// Acquires an image, draws the visible layers and the ImGui data (may be null), presents. When `screenshot` is
+    /// given, the presented image is copied into it (RGBA, top row first). Returns false when nothing was drawn
+    /// (window minimised, or the swapchain was out of date and has been recreated).
+    host::Result<bool> render(const FrameView& view, ImDrawData* ui, host::Image* screenshot);
+
+    SceneLayers& layers() { return *m_layers; }
+    const VulkanDevice& device() const { return *m_device; }
+    VkExtent2D extent() const { return m_swapchain.extent(); }
+    VkPresentModeKHR presentMode() const { return m_swapchain.presentMode(); }
+
+  private:
+    explicit Renderer(Window& window) : m_window(&window) {}
+    host::Status createPipelines();
+    host::Status createMeshes();
+    host::Status recreateSwapchain();
+    void recordScene(VkCommandBuffer cmd, const FrameView& view);
+
+    Window* m_window;
+    std::unique_ptr<VulkanDevice> m_device;
+    std::optional<SceneLayers> m_layers;  // made once the device exists
+    VkSurfaceFormatKHR m_format{};
+    bool m_unthrottled = false;
+    RenderPass m_pass;
+    Swapchain m_swapchain;
+    PipelineLayout m_colourLayout, m_shapeLayout;
+    Pipeline m_pointPipeline, m_linePipeline, m_shapePipeline;
+    Buffer m_cylinderMesh, m_sphereMesh;
+    uint32_t m_cylinderVertices = 0, m_sphereVertices = 0;
+    VkCommandBuffer m_cmd = VK_NULL_HANDLE;
+    Fence m_frameFence;
+    Semaphore m_acquired;
+    Buffer m_readback;
+    DescriptorPool m_imguiPool;
+    bool m_imguiReady = false;
+};
+
+} // namespace ui
