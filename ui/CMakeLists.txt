@@ -49,6 +49,8 @@ add_library(walkscan_ui STATIC
     view/colouring.cpp
     view/point_lod.cpp
     view/pick.cpp
+    view/playback.cpp
+    view/skeleton_shapes.cpp
     app/script.cpp
     app/background_job.cpp
     app/scene_state.cpp

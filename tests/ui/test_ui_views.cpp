@@ -3,7 +3,9 @@
 #include "ui/view/camera.h"
 #include "ui/view/colouring.h"
 #include "ui/view/pick.h"
+#include "ui/view/playback.h"
 #include "ui/view/point_lod.h"
+#include "ui/view/skeleton_shapes.h"
 
 #include <gtest/gtest.h>
 
@@ -192,6 +194,49 @@ TEST(Script, ErrorsNameTheFileLineAndProblem) {
     auto missing = ui::loadScript("/nonexistent/script.txt");
     ASSERT_FALSE(missing.ok());
     EXPECT_NE(missing.error().message.find("/nonexistent/script.txt"), std::string::npos);
+}
+
+TEST(Playback, AdvancesWithWallClockTimesSpeedAndStopsAtTheEnd) {
+    ui::Playback pb;
+    pb.reset(2.0, 0.01);  // 201 frames at 100 Hz
+    EXPECT_TRUE(pb.isPlaying());
+    EXPECT_EQ(pb.frameCount(), 201u);
+    pb.advance(0.5);
+    EXPECT_NEAR(pb.time(), 0.5, 1e-12);
+    EXPECT_EQ(pb.frameIndex(), 50u);
+    pb.setSpeed(2);
+    pb.advance(0.5);
+    EXPECT_NEAR(pb.time(), 1.5, 1e-12);
+    pb.pause();
+    pb.advance(1.0);
+    EXPECT_NEAR(pb.time(), 1.5, 1e-12);
+    pb.play();
+    pb.advance(10);
+    EXPECT_TRUE(pb.atEnd());
+    EXPECT_FALSE(pb.isPlaying());
+    EXPECT_EQ(pb.frameIndex(), 200u);
+    pb.seek(-3);
+    EXPECT_EQ(pb.time(), 0.0);
+    pb.seek(99);
+    EXPECT_EQ(pb.time(), 2.0);
+    pb.setLooping(true);
+    pb.seek(1.9);
+    pb.play();
+    pb.setSpeed(1);
+    pb.advance(0.2);
+    EXPECT_NEAR(pb.time(), 0.1, 1e-9);
+}
+
+TEST(SkeletonShapes, OneCapsulePerSegmentBetweenItsPoints) {
+    const std::vector<glm::vec3> pts = {{0, 0, 1}, {0, 0, 1.5f}, {0.1f, 0, 0.5f}};
+    const std::vector<ui::SkeletonSegment> segs = {{0, -1, 0.1f}, {1, 0, 0.08f}, {2, 0, 0.06f}};
+    ui::ShapeSet s;
+    ui::appendSkeletonCapsules(pts, segs, ui::packRgba(1, 2, 3), s);
+    ASSERT_EQ(s.cylinders.size(), 2u);
+    EXPECT_EQ(s.spheres.size(), 3u);
+    EXPECT_EQ(s.cylinders[0].a, pts[0]);
+    EXPECT_EQ(s.cylinders[0].b, pts[1]);
+    EXPECT_EQ(s.cylinders[1].radius, 0.06f);
 }
 
 } // namespace
