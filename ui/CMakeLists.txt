@@ -50,7 +50,7 @@ add_library(walkscan_ui STATIC
     view/point_lod.cpp
     view/pick.cpp
     view/playback.cpp
-    view/skeleton_shapes.cpp
+    view/dhm_shapes.cpp
     app/script.cpp
     app/background_job.cpp
     app/scene_state.cpp

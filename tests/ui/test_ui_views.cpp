@@ -5,7 +5,7 @@
 #include "ui/view/pick.h"
 #include "ui/view/playback.h"
 #include "ui/view/point_lod.h"
-#include "ui/view/skeleton_shapes.h"
+#include "ui/view/dhm_shapes.h"
 
 #include <gtest/gtest.h>
 
@@ -227,16 +227,31 @@ TEST(Playback, AdvancesWithWallClockTimesSpeedAndStopsAtTheEnd) {
     EXPECT_NEAR(pb.time(), 0.1, 1e-9);
 }
 
-TEST(SkeletonShapes, OneCapsulePerSegmentBetweenItsPoints) {
-    const std::vector<glm::vec3> pts = {{0, 0, 1}, {0, 0, 1.5f}, {0.1f, 0, 0.5f}};
-    const std::vector<ui::SkeletonSegment> segs = {{0, -1, 0.1f}, {1, 0, 0.08f}, {2, 0, 0.06f}};
+TEST(DhmShapes, OneCapsulePerSegmentSpanningTheBody) {
+    auto body = host::dhmBodyFromHeight(1.75);
+    ASSERT_TRUE(body.ok()) << body.error().message;
+    host::DhmPosture neutral{};
+    const host::DhmPose pose = host::dhmForwardKinematics(*body, neutral);
     ui::ShapeSet s;
-    ui::appendSkeletonCapsules(pts, segs, ui::packRgba(1, 2, 3), s);
-    ASSERT_EQ(s.cylinders.size(), 2u);
-    EXPECT_EQ(s.spheres.size(), 3u);
-    EXPECT_EQ(s.cylinders[0].a, pts[0]);
-    EXPECT_EQ(s.cylinders[0].b, pts[1]);
-    EXPECT_EQ(s.cylinders[1].radius, 0.06f);
+    ui::appendDhmCapsules(pose, body->height, glm::dvec3(10, 0, 0), s, 1, 2, 3);
+    EXPECT_EQ(s.cylinders.size(), size_t(host::DHM_POINTS - 1));  // every point but the pelvis hangs from a parent
+    float lo = 1e9f, hi = -1e9f, minX = 1e9f;
+    for (const auto& c : s.spheres) {
+        lo = std::min(lo, c.a.z - c.radius);
+        hi = std::max(hi, c.a.z + c.radius);
+        minX = std::min(minX, c.a.x);
+    }
+    // Soles to head top: the body's height, give or take the drawing radii and the sole thickness (±10 %).
+    EXPECT_NEAR(hi - lo, 1.75f, 0.175f);
+    EXPECT_GT(minX, 9.f);  // the shift was applied
+    // Left and right limbs are told apart by colour.
+    size_t left = 0, right = 0;
+    for (const auto& c : s.cylinders) {
+        left += c.colour == 2;
+        right += c.colour == 3;
+    }
+    EXPECT_EQ(left, right);
+    EXPECT_GT(left, 5u);
 }
 
 } // namespace
