@@ -1,6 +1,7 @@
 #include "ui/app/app.h"
 
 #include "report/image.h"
+#include "route/profile.h"
 #include "ui/app/tools.h"
 #include "ui/platform/window.h"
 #include "ui/render/renderer.h"
@@ -115,7 +116,10 @@ void App::openPaths(const std::vector<std::filesystem::path>& paths) {
         return;
     }
     std::string what;
-    for (const auto& p : paths) what += (what.empty() ? "" : " ") + p.string();
+    for (const auto& p : paths) {
+        if (!what.empty()) what += ' ';
+        what += p.string();
+    }
     status("opening " + what);
     m_openJob.start("open", [paths](host::Context& ctx) { return openScene(ctx, paths); });
 }
@@ -291,10 +295,20 @@ bool App::executeCommand(const ScriptCommand& c) {
         else setGoal(world);
         return true;
     }
-    case ScriptOp::Subject:
-    case ScriptOp::Profile:
-    case ScriptOp::Stride:
-    case ScriptOp::Prefer:
+    case ScriptOp::Subject: m_walk.subject = c.args[0]; return true;
+    case ScriptOp::Profile: {
+        auto p = host::loadProfile(c.args[0]);
+        if (!p) return bad(p.error().message);
+        m_walk.profile = c.args[0];
+        return true;
+    }
+    case ScriptOp::Prefer: {
+        auto p = host::parsePreference(c.args[0]);
+        if (!p) return bad(p.error().message);
+        m_walk.preference = c.args[0];
+        return true;
+    }
+    case ScriptOp::Stride: m_walk.stride = c.number; return true;
     case ScriptOp::Walk:
     case ScriptOp::WaitWalk:
     case ScriptOp::Play:

@@ -126,6 +126,7 @@ class App {
     std::string m_pathInput;
     std::filesystem::path m_browseDir;
     std::string m_startInput, m_goalInput;
+    WalkRequest m_walk;  // subject, profile, preference, stride (start and goal from the scene)
 
     std::optional<std::filesystem::path> m_pendingScreenshot;
     std::vector<StatusLine> m_statusLog;

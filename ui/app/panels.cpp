@@ -3,6 +3,7 @@
 #include "ui/app/app.h"
 
 #include "ui/app/tools.h"
+#include "route/profile.h"
 #include "ui/render/renderer.h"
 
 #include <imgui.h>
@@ -177,7 +178,34 @@ void App::panelRoute() {
     };
     xyzRow("start", m_startInput, PickTool::Target::Start);
     xyzRow("goal", m_goalInput, PickTool::Target::Goal);
-    ImGui::TextDisabled("subject, stride, profile and Walk: need the route and gait stages");
+    ImGui::SetNextItemWidth(190);
+    ImGui::InputText("subject", &m_walk.subject);
+    // Ability profiles and preferences are the route stage's own presets (host/route/profile.h).
+    static const std::vector<host::AbilityProfile> profiles = host::builtinProfiles();
+    if (ImGui::BeginCombo("profile", m_walk.profile.c_str())) {
+        for (const auto& p : profiles) {
+            char tip[160];
+            std::snprintf(tip, sizeof tip, "%s (steps %.2f m, passages %.2f m, %s, %.1f m/s)", p.name.c_str(),
+                          p.maxStepUp, p.minPassageWidth, p.mayUseStairs ? "stairs" : "no stairs", p.walkingSpeed);
+            if (ImGui::Selectable(tip, p.name == m_walk.profile)) m_walk.profile = p.name;
+        }
+        ImGui::EndCombo();
+    }
+    const char* prefs[] = {"shortest", "fewest-turns", "widest", "avoid-stairs"};
+    if (ImGui::BeginCombo("prefer", m_walk.preference.c_str())) {
+        for (const char* p : prefs)
+            if (ImGui::Selectable(p, m_walk.preference == p)) m_walk.preference = p;
+        ImGui::EndCombo();
+    }
+    float stride = static_cast<float>(m_walk.stride);
+    ImGui::SetNextItemWidth(190);
+    if (ImGui::SliderFloat("stride (m)", &stride, 0.f, 2.f, stride == 0.f ? "subject's own" : "%.2f m"))
+        m_walk.stride = stride;
+    ImGui::BeginDisabled(true);
+    ImGui::Button("Walk");
+    ImGui::EndDisabled();
+    ImGui::SameLine();
+    ImGui::TextDisabled("needs the route and gait stages");
 }
 
 void App::panelWalk() {

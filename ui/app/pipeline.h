@@ -8,6 +8,8 @@
 #include "io/point_cloud.h"
 #include "model/environment_model.h"
 
+#include <glm/vec3.hpp>
+
 #include <filesystem>
 #include <memory>
 #include <string>
@@ -22,6 +24,15 @@ struct PreprocessParams {
     double maxSlopeDeg = 20;      ///< walk-surface angle threshold (degrees), (0, 90)
     double stepHeight = 0.20;     ///< metres, highest step the graph joins, [0, 0.5]
     double normalRadius = 0;      ///< metres; 0: three voxels
+};
+
+/// Who walks where: what "Walk" asks of the route and gait stages.
+struct WalkRequest {
+    glm::dvec3 start{0.0}, goal{0.0};  ///< world metres
+    std::string subject;               ///< subject id in the gait database, or a clip file
+    std::string profile = "adult";     ///< ability profile name (host::builtinProfiles()) or JSON file
+    std::string preference = "shortest";
+    double stride = 0;                 ///< metres; 0: the subject's own
 };
 
 /// What "open" produced: scans (a cloud) or a saved model (a model, perhaps with its source cloud absent).
