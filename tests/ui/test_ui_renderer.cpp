@@ -93,13 +93,24 @@ TEST(Renderer, DrawsLayersWhereTheCameraProjectsThem) {
     EXPECT_FALSE(isRed(hidden.at(cx, cy)));
     r.layers().setVisible(ui::Layer::Dhm, true);
 
-    // Level of detail: drawing a tenth of the points covers clearly fewer pixels (with 1-px points and no size
-    // compensation, at this zoom the full floor covers nearly its whole footprint and a tenth far less).
+    // Level of detail: with a budget of a tenth of the points per frame, a new view first shows a tenth (clearly
+    // fewer covered pixels with 1-px points at this zoom), and a still view refines, after ten frames, to exactly
+    // the image drawn all at once (same points in the same order, so the same depth-test winners).
     view.pointSize = 1.f;
     host::Image dense = draw();
-    r.layers().setDrawCount(ui::Layer::ModelPoints, static_cast<uint32_t>(scene.plane.positions.size() / 10));
+    const ui::FrameView still = view;
+    view.viewProj = cam.viewProj(640, 401);  // another view: the next one starts again
+    (void)draw();
+    view = still;
+    view.pointBudget = scene.plane.positions.size() / 10;
     host::Image sparse = draw();
     EXPECT_LT(countNonBackground(sparse, background) * 10, countNonBackground(dense, background) * 7);
+    EXPECT_FALSE(r.isRefined());
+    host::Image refined;
+    for (int i = 0; i < 12 && !r.isRefined(); ++i) refined = draw();
+    EXPECT_TRUE(r.isRefined());
+    EXPECT_EQ(r.pointsDrawn(), scene.plane.positions.size());
+    EXPECT_TRUE(refined.pixels == dense.pixels);
 
     EXPECT_EQ(r.device().validationMessageCount(), 0u);
     for (const auto& m : r.device().validationMessages()) ADD_FAILURE() << m;

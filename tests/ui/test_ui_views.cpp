@@ -101,11 +101,6 @@ TEST(PointLod, ShuffledOrderIsAPermutationAndPrefixesAreUniform) {
     int bins[10] = {};
     for (size_t i = 0; i < n / 10; ++i) ++bins[order[i] * 10 / n];
     for (int b : bins) EXPECT_NEAR(b, 1000, 150);
-    EXPECT_EQ(ui::lodDrawCount(n, 5000, true), 5000u);
-    EXPECT_EQ(ui::lodDrawCount(n, 5000, false), n);
-    EXPECT_EQ(ui::lodDrawCount(100, 5000, true), 100u);
-    EXPECT_GT(ui::lodPointSize(2.f, n, n / 4, 8.f), 2.f);
-    EXPECT_EQ(ui::lodPointSize(2.f, n, n, 8.f), 2.f);
 }
 
 TEST(PointLod, AdaptiveBudgetFollowsTheFrameTime) {

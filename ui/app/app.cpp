@@ -189,7 +189,6 @@ void App::refreshPoints() {
         if (auto s = m_scene.uploadMarkers(m_renderer->layers()); !s) fail(s.error().message, 1);
         m_markersDirty = false;
     }
-    m_scene.applyLod(m_renderer->layers(), m_lod);
 }
 
 // ---- jobs ---------------------------------------------------------------------------------------------------------
@@ -423,13 +422,8 @@ void App::frame() {
     VkExtent2D e = m_renderer->extent();
     FrameView view;
     view.viewProj = m_camera.viewProj(static_cast<float>(std::max(1u, e.width)), static_cast<float>(std::max(1u, e.height)));
-    size_t total = 0, drawn = 0;
-    for (Layer l : {Layer::RawPoints, Layer::ModelPoints}) {
-        if (!m_renderer->layers().isVisible(l)) continue;
-        total += m_renderer->layers().pointCount(l);
-        drawn += m_renderer->layers().drawnPointCount(l);
-    }
-    view.pointSize = lodPointSize(m_pointSize, total, drawn, 8.f);
+    view.pointSize = m_pointSize;
+    view.pointBudget = m_lod.enabled ? m_lod.pointBudget : SIZE_MAX;
 
     host::Image shot;
     const bool capture = m_pendingScreenshot.has_value();
@@ -469,7 +463,8 @@ void App::writeScreenshot(const host::Image& image) {
     };
     if (m_scene.start) j["start_px"] = px(*m_scene.start);
     if (m_scene.goal) j["goal_px"] = px(*m_scene.goal);
-    j["points_drawn"] = m_scene.visiblePointCount(m_renderer->layers());
+    j["points_drawn"] = m_renderer->pointsDrawn();
+    j["points_visible"] = m_renderer->pointsTotal();
     m_summary["screenshots"].push_back(j);
     status("screenshot " + path.string());
 }

@@ -231,7 +231,7 @@ void App::panelView() {
     ImGui::Checkbox("adaptive", &m_lod.adaptive);
     int budgetK = static_cast<int>(m_lod.pointBudget / 1000);
     ImGui::SetNextItemWidth(180);
-    if (ImGui::SliderInt("budget (k points)", &budgetK, 50, 20000, "%d", ImGuiSliderFlags_Logarithmic))
+    if (ImGui::SliderInt("budget (k points/frame)", &budgetK, 50, 20000, "%d", ImGuiSliderFlags_Logarithmic))
         m_lod.pointBudget = static_cast<size_t>(budgetK) * 1000;
     ImGui::SetNextItemWidth(180);
     ImGui::SliderFloat("point size", &m_pointSize, 1.f, 8.f, "%.1f px");
@@ -247,8 +247,8 @@ void App::panelView() {
         requestScreenshot(m_browseDir / name);
     }
     const double fps = m_frameSeconds > 0 ? 1.0 / m_frameSeconds : 0;
-    ImGui::Text("%.1f fps, %zu points drawn, %s", fps, m_scene.visiblePointCount(layers),
-                m_renderer->device().deviceName().c_str());
+    ImGui::Text("%.1f fps, %zu of %zu points drawn", fps, m_renderer->pointsDrawn(), m_renderer->pointsTotal());
+    ImGui::TextDisabled("%s", m_renderer->device().deviceName().c_str());
 }
 
 } // namespace ui

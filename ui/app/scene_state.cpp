@@ -104,25 +104,4 @@ host::Status SceneState::uploadMarkers(SceneLayers& layers) const {
     return layers.setShapes(Layer::Markers, s);
 }
 
-void SceneState::applyLod(SceneLayers& layers, const LodSettings& lod) const {
-    const Layer pointLayers[] = {Layer::RawPoints, Layer::ModelPoints, Layer::WalkSurfaces};
-    size_t total = 0;
-    for (Layer l : pointLayers)
-        if (layers.isVisible(l)) total += layers.pointCount(l);
-    for (Layer l : pointLayers) {
-        size_t n = layers.pointCount(l);
-        size_t share = total == 0 ? n
-                                  : static_cast<size_t>(static_cast<double>(lod.pointBudget) *
-                                                        static_cast<double>(n) / static_cast<double>(total));
-        layers.setDrawCount(l, lodDrawCount(n, share, lod.enabled));
-    }
-}
-
-size_t SceneState::visiblePointCount(const SceneLayers& layers) const {
-    size_t n = 0;
-    for (Layer l : {Layer::RawPoints, Layer::ModelPoints, Layer::WalkSurfaces})
-        if (layers.isVisible(l)) n += layers.drawnPointCount(l);
-    return n;
-}
-
 } // namespace ui

@@ -42,9 +42,6 @@ class SceneState {
     host::Status uploadPoints(SceneLayers& layers, ColourBy by);
     host::Status recolour(SceneLayers& layers, ColourBy by);
     host::Status uploadMarkers(SceneLayers& layers) const;
-    /// Sets each point layer's draw count from the budget (shared in proportion to the layers' sizes).
-    void applyLod(SceneLayers& layers, const LodSettings& lod) const;
-    size_t visiblePointCount(const SceneLayers& layers) const;
 
   private:
     void updateOrigin();

@@ -77,50 +77,15 @@ host::Result<std::unique_ptr<Renderer>> Renderer::create(Window& window, const R
     if (!format) return format.error();
     r->m_format = *format;
 
-    // Render pass: colour cleared and kept for presentation (and read-back), depth cleared and dropped.
-    VkAttachmentDescription att[2]{};
-    att[0].format = r->m_format.format;
-    att[0].samples = VK_SAMPLE_COUNT_1_BIT;
-    att[0].loadOp = VK_ATTACHMENT_LOAD_OP_CLEAR;
-    att[0].storeOp = VK_ATTACHMENT_STORE_OP_STORE;
-    att[0].stencilLoadOp = VK_ATTACHMENT_LOAD_OP_DONT_CARE;
-    att[0].stencilStoreOp = VK_ATTACHMENT_STORE_OP_DONT_CARE;
-    att[0].initialLayout = VK_IMAGE_LAYOUT_UNDEFINED;
-    att[0].finalLayout = VK_IMAGE_LAYOUT_PRESENT_SRC_KHR;
-    att[1].format = Swapchain::depthFormat();
-    att[1].samples = VK_SAMPLE_COUNT_1_BIT;
-    att[1].loadOp = VK_ATTACHMENT_LOAD_OP_CLEAR;
-    att[1].storeOp = VK_ATTACHMENT_STORE_OP_DONT_CARE;
-    att[1].stencilLoadOp = VK_ATTACHMENT_LOAD_OP_DONT_CARE;
-    att[1].stencilStoreOp = VK_ATTACHMENT_STORE_OP_DONT_CARE;
-    att[1].initialLayout = VK_IMAGE_LAYOUT_UNDEFINED;
-    att[1].finalLayout = VK_IMAGE_LAYOUT_DEPTH_STENCIL_ATTACHMENT_OPTIMAL;
-    VkAttachmentReference colourRef{0, VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL};
-    VkAttachmentReference depthRef{1, VK_IMAGE_LAYOUT_DEPTH_STENCIL_ATTACHMENT_OPTIMAL};
-    VkSubpassDescription sub{};
-    sub.pipelineBindPoint = VK_PIPELINE_BIND_POINT_GRAPHICS;
-    sub.colorAttachmentCount = 1;
-    sub.pColorAttachments = &colourRef;
-    sub.pDepthStencilAttachment = &depthRef;
-    VkSubpassDependency dep{};
-    dep.srcSubpass = VK_SUBPASS_EXTERNAL;
-    dep.dstSubpass = 0;
-    dep.srcStageMask = VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT | VK_PIPELINE_STAGE_LATE_FRAGMENT_TESTS_BIT;
-    dep.dstStageMask = VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT | VK_PIPELINE_STAGE_EARLY_FRAGMENT_TESTS_BIT;
-    dep.srcAccessMask = VK_ACCESS_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT;
-    dep.dstAccessMask = VK_ACCESS_COLOR_ATTACHMENT_WRITE_BIT | VK_ACCESS_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT |
-                        VK_ACCESS_DEPTH_STENCIL_ATTACHMENT_READ_BIT;
-    VkRenderPassCreateInfo rpci{VK_STRUCTURE_TYPE_RENDER_PASS_CREATE_INFO};
-    rpci.attachmentCount = 2;
-    rpci.pAttachments = att;
-    rpci.subpassCount = 1;
-    rpci.pSubpasses = &sub;
-    rpci.dependencyCount = 1;
-    rpci.pDependencies = &dep;
-    VkRenderPass pass = VK_NULL_HANDLE;
-    VkResult res = vkCreateRenderPass(d.device(), &rpci, nullptr, &pass);
-    if (res != VK_SUCCESS) return vkError("vkCreateRenderPass", res);
-    r->m_pass = RenderPass(d, pass);
+    auto pass = r->makePass(false, false);
+    if (!pass) return pass.error();
+    r->m_pass = std::move(*pass);
+    auto clearPass = r->makePass(true, false);
+    if (!clearPass) return clearPass.error();
+    r->m_accumClear = std::move(*clearPass);
+    auto loadPass = r->makePass(true, true);
+    if (!loadPass) return loadPass.error();
+    r->m_accumLoad = std::move(*loadPass);
 
     WS_TRY(r->recreateSwapchain());
     WS_TRY(r->createPipelines());
@@ -130,7 +95,7 @@ host::Result<std::unique_ptr<Renderer>> Renderer::create(Window& window, const R
     ai.commandPool = d.commandPool();
     ai.level = VK_COMMAND_BUFFER_LEVEL_PRIMARY;
     ai.commandBufferCount = 1;
-    res = vkAllocateCommandBuffers(d.device(), &ai, &r->m_cmd);
+    VkResult res = vkAllocateCommandBuffers(d.device(), &ai, &r->m_cmd);
     if (res != VK_SUCCESS) return vkError("vkAllocateCommandBuffers", res);
     auto fence = createFence(d, true);
     if (!fence) return fence.error();
@@ -147,6 +112,86 @@ Renderer::~Renderer() {
     if (m_device && m_cmd) vkFreeCommandBuffers(m_device->device(), m_device->commandPool(), 1, &m_cmd);
 }
 
+host::Result<RenderPass> Renderer::makePass(bool accumulate, bool load) const {
+    VkAttachmentDescription att[2]{};
+    for (auto& a : att) {
+        a.samples = VK_SAMPLE_COUNT_1_BIT;
+        a.stencilLoadOp = VK_ATTACHMENT_LOAD_OP_DONT_CARE;
+        a.stencilStoreOp = VK_ATTACHMENT_STORE_OP_DONT_CARE;
+    }
+    att[0].format = m_format.format;
+    att[1].format = Swapchain::depthFormat();
+    if (accumulate) {
+        // The offscreen point image: cleared (restart) or continued, and left ready to be copied from.
+        for (auto& a : att) {
+            a.loadOp = load ? VK_ATTACHMENT_LOAD_OP_LOAD : VK_ATTACHMENT_LOAD_OP_CLEAR;
+            a.storeOp = VK_ATTACHMENT_STORE_OP_STORE;
+            a.initialLayout = load ? VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL : VK_IMAGE_LAYOUT_UNDEFINED;
+            a.finalLayout = VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL;
+        }
+    } else {
+        // The swapchain image, holding the copied points: drawn over, then presented (and perhaps read back).
+        att[0].loadOp = VK_ATTACHMENT_LOAD_OP_LOAD;
+        att[0].storeOp = VK_ATTACHMENT_STORE_OP_STORE;
+        att[0].initialLayout = VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL;
+        att[0].finalLayout = VK_IMAGE_LAYOUT_PRESENT_SRC_KHR;
+        att[1].loadOp = VK_ATTACHMENT_LOAD_OP_LOAD;
+        att[1].storeOp = VK_ATTACHMENT_STORE_OP_DONT_CARE;
+        att[1].initialLayout = VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL;
+        att[1].finalLayout = VK_IMAGE_LAYOUT_DEPTH_STENCIL_ATTACHMENT_OPTIMAL;
+    }
+    VkAttachmentReference colourRef{0, VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL};
+    VkAttachmentReference depthRef{1, VK_IMAGE_LAYOUT_DEPTH_STENCIL_ATTACHMENT_OPTIMAL};
+    VkSubpassDescription sub{};
+    sub.pipelineBindPoint = VK_PIPELINE_BIND_POINT_GRAPHICS;
+    sub.colorAttachmentCount = 1;
+    sub.pColorAttachments = &colourRef;
+    sub.pDepthStencilAttachment = &depthRef;
+    const VkPipelineStageFlags attachmentStages = VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT |
+                                                  VK_PIPELINE_STAGE_EARLY_FRAGMENT_TESTS_BIT |
+                                                  VK_PIPELINE_STAGE_LATE_FRAGMENT_TESTS_BIT;
+    const VkAccessFlags attachmentAccess = VK_ACCESS_COLOR_ATTACHMENT_READ_BIT | VK_ACCESS_COLOR_ATTACHMENT_WRITE_BIT |
+                                           VK_ACCESS_DEPTH_STENCIL_ATTACHMENT_READ_BIT |
+                                           VK_ACCESS_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT;
+    VkSubpassDependency deps[2]{};
+    // In: after the copies of the previous frame (reads of the point image) or of this one (writes into the
+    // swapchain image and depth). The dependencies are the same in all three passes: render passes that differ in
+    // their dependencies are not compatible, and the pipelines are shared between them.
+    deps[0].srcSubpass = VK_SUBPASS_EXTERNAL;
+    deps[0].dstSubpass = 0;
+    deps[0].srcStageMask = VK_PIPELINE_STAGE_TRANSFER_BIT;
+    deps[0].srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
+    deps[0].dstStageMask = attachmentStages;
+    deps[0].dstAccessMask = attachmentAccess;
+    // Out: the point image is copied from; the swapchain image may be copied to a read-back buffer.
+    deps[1].srcSubpass = 0;
+    deps[1].dstSubpass = VK_SUBPASS_EXTERNAL;
+    deps[1].srcStageMask = VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT | VK_PIPELINE_STAGE_LATE_FRAGMENT_TESTS_BIT;
+    deps[1].srcAccessMask = VK_ACCESS_COLOR_ATTACHMENT_WRITE_BIT | VK_ACCESS_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT;
+    deps[1].dstStageMask = VK_PIPELINE_STAGE_TRANSFER_BIT;
+    deps[1].dstAccessMask = VK_ACCESS_TRANSFER_READ_BIT;
+    VkRenderPassCreateInfo rpci{VK_STRUCTURE_TYPE_RENDER_PASS_CREATE_INFO};
+    rpci.attachmentCount = 2;
+    rpci.pAttachments = att;
+    rpci.subpassCount = 1;
+    rpci.pSubpasses = &sub;
+    rpci.dependencyCount = 2;
+    rpci.pDependencies = deps;
+    VkRenderPass pass = VK_NULL_HANDLE;
+    VkResult res = vkCreateRenderPass(m_device->device(), &rpci, nullptr, &pass);
+    if (res != VK_SUCCESS) return vkError("vkCreateRenderPass", res);
+    return RenderPass(*m_device, pass);
+}
+
+size_t Renderer::pointsDrawn() const {
+    size_t n = 0;
+    for (size_t i = 0; i < LAYER_COUNT; ++i) {
+        const auto& s = m_layers->slot(static_cast<Layer>(i));
+        if (s.visible) n += std::min(s.pointCount, m_drawn[i]);
+    }
+    return n;
+}
+
 host::Status Renderer::recreateSwapchain() {
     int w = 0, h = 0;
     m_window->framebufferSize(w, h);
@@ -158,6 +203,33 @@ host::Status Renderer::recreateSwapchain() {
     if (!s) return s.error();
     m_swapchain = std::move(*s);
     if (m_imguiReady) ImGui_ImplVulkan_SetMinImageCount(m_swapchain.minImageCount());
+
+    // The offscreen point image, the swapchain's size.
+    const VkExtent2D e = m_swapchain.extent();
+    m_accumFramebuffer.reset();
+    auto colour = Image::create(*m_device, e.width, e.height, m_format.format,
+                                VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT,
+                                VK_IMAGE_ASPECT_COLOR_BIT);
+    if (!colour) return colour.error();
+    m_accumColour = std::move(*colour);
+    auto depth = Image::create(*m_device, e.width, e.height, Swapchain::depthFormat(),
+                               VK_IMAGE_USAGE_DEPTH_STENCIL_ATTACHMENT_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT,
+                               VK_IMAGE_ASPECT_DEPTH_BIT);
+    if (!depth) return depth.error();
+    m_accumDepth = std::move(*depth);
+    VkImageView views[2] = {m_accumColour.view(), m_accumDepth.view()};
+    VkFramebufferCreateInfo fci{VK_STRUCTURE_TYPE_FRAMEBUFFER_CREATE_INFO};
+    fci.renderPass = m_accumClear.get();
+    fci.attachmentCount = 2;
+    fci.pAttachments = views;
+    fci.width = e.width;
+    fci.height = e.height;
+    fci.layers = 1;
+    VkFramebuffer fb = VK_NULL_HANDLE;
+    VkResult r = vkCreateFramebuffer(m_device->device(), &fci, nullptr, &fb);
+    if (r != VK_SUCCESS) return vkError("vkCreateFramebuffer (points)", r);
+    m_accumFramebuffer = Framebuffer(*m_device, fb);
+    m_accumValid = false;
     return host::Ok{};
 }
 
@@ -342,16 +414,27 @@ host::Status Renderer::waitFrame() {
     return host::Ok{};
 }
 
-void Renderer::recordScene(VkCommandBuffer cmd, const FrameView& view) {
+bool Renderer::recordPoints(VkCommandBuffer cmd, const FrameView& view) {
     const SceneLayers& L = *m_layers;
+    size_t remaining = 0;
+    for (size_t i = 0; i < LAYER_COUNT; ++i) {
+        const auto& s = L.slot(static_cast<Layer>(i));
+        if (s.visible && s.pointCount > m_drawn[i]) remaining += s.pointCount - m_drawn[i];
+    }
+    if (remaining == 0) return false;
+    const size_t budget = std::max<size_t>(1, view.pointBudget);
     ColourPush cp{view.viewProj, glm::vec4(std::clamp(view.pointSize, 1.f, m_device->maxPointSize()), 0, 0, 0)};
-    ShapePush sp{view.viewProj, glm::vec4(view.lightDir, 0.f), glm::ivec4(0)};
-
     vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, m_pointPipeline.get());
     for (size_t i = 0; i < LAYER_COUNT; ++i) {
         const auto& s = L.slot(static_cast<Layer>(i));
-        uint32_t n = L.drawnPointCount(static_cast<Layer>(i));
-        if (!s.visible || n == 0) continue;
+        if (!s.visible || s.pointCount <= m_drawn[i]) continue;
+        const size_t left = s.pointCount - m_drawn[i];
+        // Each layer gets its share of this frame's budget, so all layers refine at the same pace.
+        const size_t chunk = budget >= remaining ? left
+                                                 : std::max<size_t>(1, static_cast<size_t>(static_cast<double>(budget) *
+                                                                                           static_cast<double>(left) /
+                                                                                           static_cast<double>(remaining)));
+        const uint32_t count = static_cast<uint32_t>(std::min(left, chunk));
         VkBuffer bufs[2] = {s.points.handle(), s.points.handle()};
         VkDeviceSize offs[2] = {0, VkDeviceSize(s.pointCount) * sizeof(glm::vec3)};
         vkCmdBindVertexBuffers(cmd, 0, 2, bufs, offs);
@@ -360,17 +443,24 @@ void Renderer::recordScene(VkCommandBuffer cmd, const FrameView& view) {
         if (static_cast<Layer>(i) == Layer::WalkSurfaces)
             p.params.x = std::clamp(view.pointSize + 1.f, 1.f, m_device->maxPointSize());
         vkCmdPushConstants(cmd, m_colourLayout.get(), VK_SHADER_STAGE_VERTEX_BIT, 0, sizeof(p), &p);
-        vkCmdDraw(cmd, n, 1, 0, 0);
+        vkCmdDraw(cmd, count, 1, m_drawn[i], 0);
+        m_drawn[i] += count;
     }
+    return true;
+}
+
+void Renderer::recordOverlay(VkCommandBuffer cmd, const FrameView& view) {
+    const SceneLayers& L = *m_layers;
+    ColourPush cp{view.viewProj, glm::vec4(1.f, 0, 0, 0)};
+    ShapePush sp{view.viewProj, glm::vec4(view.lightDir, 0.f), glm::ivec4(0)};
     vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, m_linePipeline.get());
     vkCmdPushConstants(cmd, m_colourLayout.get(), VK_SHADER_STAGE_VERTEX_BIT, 0, sizeof(cp), &cp);
     for (size_t i = 0; i < LAYER_COUNT; ++i) {
         const auto& s = L.slot(static_cast<Layer>(i));
         if (!s.visible || s.lineVertexCount == 0) continue;
         VkBuffer bufs[2] = {s.lines.handle(), s.lines.handle()};
-        VkDeviceSize offs[2] = {0, VkDeviceSize(s.lineVertexCount) * sizeof(glm::vec3)};
-        // The colour block starts after all positions the buffer was filled with (an even count was drawn).
-        offs[1] = s.lines.size() / 16 * sizeof(glm::vec3);
+        // Colours follow all the positions the buffer was filled with (16 bytes per vertex in all).
+        VkDeviceSize offs[2] = {0, s.lines.size() / 16 * sizeof(glm::vec3)};
         vkCmdBindVertexBuffers(cmd, 0, 2, bufs, offs);
         vkCmdDraw(cmd, s.lineVertexCount, 1, 0, 0);
     }
@@ -436,21 +526,75 @@ host::Result<bool> Renderer::render(const FrameView& view, ImDrawData* ui, host:
     VkCommandBufferBeginInfo bi{VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO};
     bi.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
     vkBeginCommandBuffer(m_cmd, &bi);
-    VkClearValue clears[2]{};
-    clears[0].color = {{view.clearColour.r, view.clearColour.g, view.clearColour.b, view.clearColour.a}};
-    clears[1].depthStencil = {1.f, 0};
+    VkViewport viewport{0.f, 0.f, static_cast<float>(ext.width), static_cast<float>(ext.height), 0.f, 1.f};
+    VkRect2D scissor{{0, 0}, ext};
+
+    // 1. Points: restart when the view or the point layers changed, else continue with the next chunk.
+    const AccumKey key{view.viewProj, view.pointSize, m_layers->pointsVersion(), ext.width, ext.height};
+    const bool restart = !m_accumValid || !(key == m_accumKey);
+    if (restart) m_drawn.fill(0);
+    {
+        VkClearValue clears[2]{};
+        clears[0].color = {{view.clearColour.r, view.clearColour.g, view.clearColour.b, view.clearColour.a}};
+        clears[1].depthStencil = {1.f, 0};
+        VkRenderPassBeginInfo rbi{VK_STRUCTURE_TYPE_RENDER_PASS_BEGIN_INFO};
+        rbi.renderPass = restart ? m_accumClear.get() : m_accumLoad.get();
+        rbi.framebuffer = m_accumFramebuffer.get();
+        rbi.renderArea = {{0, 0}, ext};
+        rbi.clearValueCount = 2;
+        rbi.pClearValues = clears;
+        size_t remaining = pointsTotal() - std::min(pointsTotal(), pointsDrawn());
+        if (restart || remaining > 0) {
+            vkCmdBeginRenderPass(m_cmd, &rbi, VK_SUBPASS_CONTENTS_INLINE);
+            vkCmdSetViewport(m_cmd, 0, 1, &viewport);
+            vkCmdSetScissor(m_cmd, 0, 1, &scissor);
+            recordPoints(m_cmd, view);
+            vkCmdEndRenderPass(m_cmd);
+        }
+        m_accumKey = key;
+        m_accumValid = true;
+    }
+
+    // 2. Copy the point image and its depth into this frame's swapchain image and depth.
+    {
+        VkImageMemoryBarrier toDst[2]{};
+        for (auto& b : toDst) {
+            b.sType = VK_STRUCTURE_TYPE_IMAGE_MEMORY_BARRIER;
+            b.oldLayout = VK_IMAGE_LAYOUT_UNDEFINED;
+            b.newLayout = VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL;
+            b.srcQueueFamilyIndex = b.dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
+            b.dstAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
+        }
+        toDst[0].image = m_swapchain.image(index);
+        toDst[0].subresourceRange = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
+        toDst[1].image = m_swapchain.depthImage();
+        toDst[1].srcAccessMask = VK_ACCESS_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT;  // the previous frame's overlay
+        toDst[1].subresourceRange = {VK_IMAGE_ASPECT_DEPTH_BIT, 0, 1, 0, 1};
+        vkCmdPipelineBarrier(m_cmd,
+                             VK_PIPELINE_STAGE_TRANSFER_BIT | VK_PIPELINE_STAGE_LATE_FRAGMENT_TESTS_BIT |
+                                 VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT,
+                             VK_PIPELINE_STAGE_TRANSFER_BIT, 0, 0, nullptr, 0, nullptr, 2, toDst);
+        VkImageCopy colourCopy{};
+        colourCopy.srcSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
+        colourCopy.dstSubresource = colourCopy.srcSubresource;
+        colourCopy.extent = {ext.width, ext.height, 1};
+        vkCmdCopyImage(m_cmd, m_accumColour.handle(), VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, m_swapchain.image(index),
+                       VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, 1, &colourCopy);
+        VkImageCopy depthCopy = colourCopy;
+        depthCopy.srcSubresource.aspectMask = depthCopy.dstSubresource.aspectMask = VK_IMAGE_ASPECT_DEPTH_BIT;
+        vkCmdCopyImage(m_cmd, m_accumDepth.handle(), VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, m_swapchain.depthImage(),
+                       VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, 1, &depthCopy);
+    }
+
+    // 3. Lines, shapes and the panels over the points, with the points' depth.
     VkRenderPassBeginInfo rbi{VK_STRUCTURE_TYPE_RENDER_PASS_BEGIN_INFO};
     rbi.renderPass = m_pass.get();
     rbi.framebuffer = m_swapchain.framebuffer(index);
     rbi.renderArea = {{0, 0}, ext};
-    rbi.clearValueCount = 2;
-    rbi.pClearValues = clears;
     vkCmdBeginRenderPass(m_cmd, &rbi, VK_SUBPASS_CONTENTS_INLINE);
-    VkViewport viewport{0.f, 0.f, static_cast<float>(ext.width), static_cast<float>(ext.height), 0.f, 1.f};
-    VkRect2D scissor{{0, 0}, ext};
     vkCmdSetViewport(m_cmd, 0, 1, &viewport);
     vkCmdSetScissor(m_cmd, 0, 1, &scissor);
-    recordScene(m_cmd, view);
+    recordOverlay(m_cmd, view);
     if (ui && m_imguiReady) ImGui_ImplVulkan_RenderDrawData(ui, m_cmd);
     vkCmdEndRenderPass(m_cmd);
 
@@ -488,7 +632,8 @@ host::Result<bool> Renderer::render(const FrameView& view, ImDrawData* ui, host:
 
     VkSemaphore wait = m_acquired.get();
     VkSemaphore signal = m_swapchain.renderDone(index);
-    VkPipelineStageFlags waitStage = VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT;
+    // The swapchain image is first written by the copy, then by the overlay pass.
+    VkPipelineStageFlags waitStage = VK_PIPELINE_STAGE_TRANSFER_BIT | VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT;
     VkSubmitInfo si{VK_STRUCTURE_TYPE_SUBMIT_INFO};
     si.waitSemaphoreCount = 1;
     si.pWaitSemaphores = &wait;

@@ -2,6 +2,13 @@
 // The Vulkan renderer: swapchain, depth, three pipelines (points, lines, instanced shapes), the ImGui draw data and
 // screenshots read back from the presented image. One frame in flight: after waitFrame() the GPU is idle, so the app
 // may change layers without double-buffering them (lavapipe runs on the same CPU cores anyway).
+//
+// Points are drawn progressively into an offscreen colour + depth pair that persists across frames: each frame adds
+// the next `pointBudget` points (the buffers are shuffled, so every prefix is a uniform subsample), until all are
+// drawn; a change of camera, point size or point layers starts again. Each frame then copies that image into the
+// swapchain image and draws the lines, shapes and ImGui over it with the points' depth. So a still view refines to
+// the full cloud while a moving one costs only the budget (level of detail), and a walking digital human does not
+// restart the points.
 
 #include "core/result.h"
 #include "report/image.h"
@@ -12,6 +19,7 @@
 #include <glm/mat4x4.hpp>
 #include <glm/vec4.hpp>
 
+#include <array>
 #include <memory>
 #include <optional>
 
@@ -30,6 +38,7 @@ struct FrameView {
     glm::mat4 viewProj{1.f};              ///< local metres → Vulkan clip space
     glm::vec3 lightDir{0.3f, 0.5f, 0.8f}; ///< towards the light
     float pointSize = 2.f;                ///< pixels, clamped to the device's range
+    size_t pointBudget = SIZE_MAX;        ///< points added per frame (level of detail); SIZE_MAX: all at once
     glm::vec4 clearColour{0.12f, 0.13f, 0.15f, 1.f};
 };
 
@@ -55,21 +64,41 @@ class Renderer {
     const VulkanDevice& device() const { return *m_device; }
     VkExtent2D extent() const { return m_swapchain.extent(); }
     VkPresentModeKHR presentMode() const { return m_swapchain.presentMode(); }
+    /// Points drawn so far into the current view, and the total of the visible point layers.
+    size_t pointsDrawn() const;
+    size_t pointsTotal() const { return m_layers->visiblePointCount(); }
+    bool isRefined() const { return m_accumValid && pointsDrawn() >= pointsTotal(); }
 
   private:
     explicit Renderer(Window& window) : m_window(&window) {}
     host::Status createPipelines();
     host::Status createMeshes();
     host::Status recreateSwapchain();
-    void recordScene(VkCommandBuffer cmd, const FrameView& view);
+    host::Result<RenderPass> makePass(bool accumulate, bool load) const;
+    /// Records the next chunk of points into the accumulation pass; returns false when nothing was left to draw.
+    bool recordPoints(VkCommandBuffer cmd, const FrameView& view);
+    void recordOverlay(VkCommandBuffer cmd, const FrameView& view);
 
     Window* m_window;
     std::unique_ptr<VulkanDevice> m_device;
     std::optional<SceneLayers> m_layers;  // made once the device exists
     VkSurfaceFormatKHR m_format{};
     bool m_unthrottled = false;
-    RenderPass m_pass;
+    RenderPass m_pass;                        // swapchain image + depth: lines, shapes, ImGui over the copied points
+    RenderPass m_accumClear, m_accumLoad;     // the offscreen point image, restarted or continued
     Swapchain m_swapchain;
+    Image m_accumColour, m_accumDepth;
+    Framebuffer m_accumFramebuffer;
+    struct AccumKey {
+        glm::mat4 viewProj{0.f};
+        float pointSize = 0;
+        uint64_t version = 0;
+        uint32_t width = 0, height = 0;
+        bool operator==(const AccumKey&) const = default;
+    };
+    AccumKey m_accumKey;
+    bool m_accumValid = false;
+    std::array<uint32_t, LAYER_COUNT> m_drawn{};
     PipelineLayout m_colourLayout, m_shapeLayout;
     Pipeline m_pointPipeline, m_linePipeline, m_shapePipeline;
     Buffer m_cylinderMesh, m_sphereMesh;

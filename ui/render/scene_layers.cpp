@@ -34,6 +34,7 @@ host::Result<Buffer> SceneLayers::upload(const ColouredVertices& v) {
 }
 
 host::Status SceneLayers::setPoints(Layer layer, const ColouredVertices& v) {
+    ++m_pointsVersion;
     Slot& s = slot(layer);
     s.points.reset();
     s.pointCount = 0;
@@ -49,6 +50,7 @@ host::Status SceneLayers::setPointColours(Layer layer, const std::vector<uint32_
     Slot& s = slot(layer);
     if (colours.size() != s.pointCount) return host::Error::runtime("recolour: colour count differs from the points");
     if (s.pointCount == 0) return host::Ok{};
+    ++m_pointsVersion;
     auto* bytes = static_cast<uint8_t*>(s.points.mapped());
     std::memcpy(bytes + size_t(s.pointCount) * sizeof(glm::vec3), colours.data(), colours.size() * sizeof(uint32_t));
     return host::Ok{};
@@ -89,15 +91,24 @@ host::Status SceneLayers::setShapes(Layer layer, const ShapeSet& shapes) {
 }
 
 void SceneLayers::clear(Layer layer) {
+    ++m_pointsVersion;
     Slot& s = slot(layer);
     bool visible = s.visible;
     s = Slot{};
     s.visible = visible;
 }
 
-uint32_t SceneLayers::drawnPointCount(Layer layer) const {
-    const Slot& s = slot(layer);
-    return std::min(s.pointCount, s.drawCount);
+void SceneLayers::setVisible(Layer layer, bool visible) {
+    Slot& s = slot(layer);
+    if (s.visible != visible && s.pointCount > 0) ++m_pointsVersion;
+    s.visible = visible;
+}
+
+size_t SceneLayers::visiblePointCount() const {
+    size_t n = 0;
+    for (const Slot& s : m_slots)
+        if (s.visible) n += s.pointCount;
+    return n;
 }
 
 } // namespace ui

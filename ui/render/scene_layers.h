@@ -66,7 +66,8 @@ class SceneLayers {
   public:
     explicit SceneLayers(const VulkanDevice& dev) : m_dev(&dev) {}
 
-    /// Replaces a layer's points (drawn as point primitives). The first `drawCount` are drawn (see setDrawCount).
+    /// Replaces a layer's points (drawn as point primitives). Upload them in a random order (see point_lod.h): the
+    /// renderer draws them progressively from the start of the buffer.
     host::Status setPoints(Layer layer, const ColouredVertices& v);
     /// Rewrites the colours of a layer's points in place (same count as setPoints gave).
     host::Status setPointColours(Layer layer, const std::vector<uint32_t>& colours);
@@ -75,17 +76,17 @@ class SceneLayers {
     host::Status setShapes(Layer layer, const ShapeSet& shapes);
     void clear(Layer layer);
 
-    void setVisible(Layer layer, bool visible) { slot(layer).visible = visible; }
+    void setVisible(Layer layer, bool visible);
     bool isVisible(Layer layer) const { return slot(layer).visible; }
-    /// How many of the layer's points to draw (level of detail); clamped to the count.
-    void setDrawCount(Layer layer, uint32_t count) { slot(layer).drawCount = count; }
     uint32_t pointCount(Layer layer) const { return slot(layer).pointCount; }
-    uint32_t drawnPointCount(Layer layer) const;
+    /// Points in visible point layers.
+    size_t visiblePointCount() const;
+    /// Changes whenever a point layer's points, colours or visibility change (the renderer then redraws them).
+    uint64_t pointsVersion() const { return m_pointsVersion; }
 
     struct Slot {
         Buffer points;  // positions then colours
         uint32_t pointCount = 0;
-        uint32_t drawCount = UINT32_MAX;
         Buffer lines;
         uint32_t lineVertexCount = 0;
         Buffer shapes;  // cylinders then spheres
@@ -99,6 +100,7 @@ class SceneLayers {
     host::Result<Buffer> upload(const ColouredVertices& v);
     const VulkanDevice* m_dev;
     std::array<Slot, LAYER_COUNT> m_slots{};
+    uint64_t m_pointsVersion = 1;
 };
 
 } // namespace ui

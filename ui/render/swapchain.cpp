@@ -24,9 +24,10 @@ host::Result<Swapchain> Swapchain::create(const VulkanDevice& dev, VkRenderPass 
     VkSurfaceCapabilitiesKHR caps;
     VkResult r = vkGetPhysicalDeviceSurfaceCapabilitiesKHR(dev.physical(), dev.surface(), &caps);
     if (r != VK_SUCCESS) return vkError("vkGetPhysicalDeviceSurfaceCapabilitiesKHR", r);
-    if (!(caps.supportedUsageFlags & VK_IMAGE_USAGE_TRANSFER_SRC_BIT))
-        return host::Error::runtime("the window's swapchain images cannot be read back (no TRANSFER_SRC usage), so "
-                                    "screenshots are impossible on this display");
+    if ((caps.supportedUsageFlags & (VK_IMAGE_USAGE_TRANSFER_SRC_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT)) !=
+        (VK_IMAGE_USAGE_TRANSFER_SRC_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT))
+        return host::Error::runtime("the window's swapchain images cannot be copied to and from (TRANSFER_SRC and "
+                                    "TRANSFER_DST usage), which the renderer needs");
     if (caps.currentExtent.width != UINT32_MAX) {
         s.m_extent = caps.currentExtent;
     } else {
@@ -57,7 +58,8 @@ host::Result<Swapchain> Swapchain::create(const VulkanDevice& dev, VkRenderPass 
     ci.imageColorSpace = format.colorSpace;
     ci.imageExtent = s.m_extent;
     ci.imageArrayLayers = 1;
-    ci.imageUsage = VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT;
+    ci.imageUsage =
+        VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT;
     ci.imageSharingMode = VK_SHARING_MODE_EXCLUSIVE;
     ci.preTransform = caps.currentTransform;
     ci.compositeAlpha = (caps.supportedCompositeAlpha & VK_COMPOSITE_ALPHA_OPAQUE_BIT_KHR)
@@ -75,7 +77,8 @@ host::Result<Swapchain> Swapchain::create(const VulkanDevice& dev, VkRenderPass 
     vkGetSwapchainImagesKHR(dev.device(), s.m_swapchain, &n, s.m_images.data());
 
     auto depth = Image::create(dev, s.m_extent.width, s.m_extent.height, depthFormat(),
-                               VK_IMAGE_USAGE_DEPTH_STENCIL_ATTACHMENT_BIT, VK_IMAGE_ASPECT_DEPTH_BIT);
+                               VK_IMAGE_USAGE_DEPTH_STENCIL_ATTACHMENT_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT,
+                               VK_IMAGE_ASPECT_DEPTH_BIT);
     if (!depth) return depth.error();
     s.m_depth = std::move(*depth);
 

@@ -1,6 +1,7 @@
 #pragma once
 // The window's swapchain with a depth buffer and one framebuffer per image. Images are created with TRANSFER_SRC
-// usage so that a screenshot reads back exactly what was presented.
+// usage so that a screenshot reads back exactly what was presented, and TRANSFER_DST (colour and depth) so that the
+// accumulated point image can be copied in before the per-frame layers are drawn over it.
 
 #include "ui/render/vk_resources.h"
 
@@ -33,6 +34,7 @@ class Swapchain {
     VkImage image(uint32_t i) const { return m_images[i]; }
     VkFramebuffer framebuffer(uint32_t i) const { return m_framebuffers[i].get(); }
     VkSemaphore renderDone(uint32_t i) const { return m_renderDone[i].get(); }
+    VkImage depthImage() const { return m_depth.handle(); }
     VkFormat format() const { return m_format; }
     VkPresentModeKHR presentMode() const { return m_presentMode; }
 
