@@ -32,7 +32,7 @@ endfunction()
 
 walkscan_add_test(test_host_core SOURCES host/test_core.cpp LIBS walkscan::host)
 walkscan_add_test(test_cli SOURCES tools/test_cli.cpp LIBS walkscan::cli)
-walkscan_add_test(test_route SOURCES host/test_route_search.cpp host/test_route_trajectory.cpp host/test_route_profile.cpp LIBS walkscan::host)
+walkscan_add_test(test_route SOURCES host/test_route_search.cpp host/test_route_trajectory.cpp host/test_route_profile.cpp host/test_route_plan.cpp LIBS walkscan::host)
 walkscan_add_test(test_report_image SOURCES host/test_report_image.cpp LIBS walkscan::host)
 
 # The CLI itself, as a user runs it.
@@ -77,6 +77,78 @@ walkscan_add_cli_test(cli.info_absent_device RC 1 REGEX "no suitable discrete de
     LABELS gpu COMMAND info --device discrete)
 walkscan_add_cli_test(cli.demo_self_check RC 0 REGEX "self-check: prefix sum of 10000000 values matches"
     LABELS gpu COMMAND demo -o ${CMAKE_BINARY_DIR}/test-output/demo)
+# scenes: the simulated scanner, presets, truth, scene files and mesh scenes.
+walkscan_add_test(test_ply_writer SOURCES host/test_ply_writer.cpp LIBS walkscan::host)
+walkscan_add_test(test_scenes
+    SOURCES scenes/test_scan.cpp scenes/test_truth.cpp scenes/test_scene_file.cpp
+    LIBS walkscan::scenes)
+walkscan_add_test(test_mesh_scene SOURCES scenes/test_mesh_scene.cpp LIBS walkscan::scenes)
+walkscan_add_test(test_mesh_dungeon SOURCES scenes/test_mesh_dungeon.cpp LIBS walkscan::scenes LABELS data)
+set(SCENE_DATA ${CMAKE_CURRENT_SOURCE_DIR}/scenes/data)
+set(SCENE_OUT ${CMAKE_BINARY_DIR}/test-out/scene)
+file(MAKE_DIRECTORY ${SCENE_OUT})
+set(EXPECT_EXIT ${CMAKE_CURRENT_SOURCE_DIR}/scenes/expect_exit.sh)
+add_test(NAME cli.scene.list COMMAND walkscan scene list)
+set_tests_properties(cli.scene.list PROPERTIES PASS_REGULAR_EXPRESSION "office-small")
+add_test(NAME cli.scene.office_small
+    COMMAND walkscan scene office-small -o ${SCENE_OUT}/office-small.ply --offset 500000,5000000,100
+            --stations-out ${SCENE_OUT}/office-small-stations --json)
+set_tests_properties(cli.scene.office_small PROPERTIES PASS_REGULAR_EXPRESSION "\"points\": [0-9]+")
+add_test(NAME cli.scene.points_noise_seed
+    COMMAND walkscan scene narrow -o ${SCENE_OUT}/narrow.ply --points 30000 --noise 0.005 --seed 3
+            --write-scene ${SCENE_OUT}/narrow.json)
+add_test(NAME cli.scene.from_written_file COMMAND walkscan scene ${SCENE_OUT}/narrow.json -o ${SCENE_OUT}/narrow2.ply)
+set_tests_properties(cli.scene.from_written_file PROPERTIES DEPENDS cli.scene.points_noise_seed)
+add_test(NAME cli.scene.missing_file
+    COMMAND ${EXPECT_EXIT} 2 "nonexistent.json" $<TARGET_FILE:walkscan> scene nonexistent.json -o ${SCENE_OUT}/x.ply)
+add_test(NAME cli.scene.malformed_file
+    COMMAND ${EXPECT_EXIT} 2 "bad_syntax.json: not valid JSON" $<TARGET_FILE:walkscan> scene ${SCENE_DATA}/bad_syntax.json -o ${SCENE_OUT}/x.ply)
+add_test(NAME cli.scene.station_in_wall
+    COMMAND ${EXPECT_EXIT} 2 "station 'in the wall' at 4.05,2.00,1.50 is inside wall 'east'" $<TARGET_FILE:walkscan> scene ${SCENE_DATA}/station_in_wall.json -o ${SCENE_OUT}/x.ply)
+add_test(NAME cli.scene.mesh_no_triangles
+    COMMAND ${EXPECT_EXIT} 2 "no_triangles.obj: the mesh has no triangles" $<TARGET_FILE:walkscan> scene --mesh ${SCENE_DATA}/no_triangles.obj -o ${SCENE_OUT}/x.ply)
+add_test(NAME cli.scene.mesh_nan_vertex
+    COMMAND ${EXPECT_EXIT} 2 "nan_vertex.obj: line 3:" $<TARGET_FILE:walkscan> scene --mesh ${SCENE_DATA}/nan_vertex.obj -o ${SCENE_OUT}/x.ply)
+add_test(NAME cli.scene.unknown_preset
+    COMMAND ${EXPECT_EXIT} 2 "unknown scene 'ofice'" $<TARGET_FILE:walkscan> scene ofice -o ${SCENE_OUT}/x.ply)
+add_test(NAME cli.scene.dungeon
+    COMMAND walkscan scene --mesh ${WALKSCAN_DATA_DIR}/meshes/recast_dungeon.obj --y-up --points 100000
+            -o ${SCENE_OUT}/dungeon.ply)
+set_tests_properties(cli.scene.dungeon PROPERTIES LABELS data)
+# Digital human, motion clips and gait (readers, DHM, retargeting, analysis, database, export). The *_data tests read
+# ../shared/data and carry the label `data`.
+walkscan_add_test(test_host_motion_io SOURCES host/io/test_bvh.cpp host/io/test_c3d.cpp LIBS walkscan::host)
+walkscan_add_test(test_host_dhm SOURCES host/dhm/test_dhm.cpp host/dhm/test_retarget.cpp LIBS walkscan::host)
+walkscan_add_test(test_host_gait SOURCES host/gait/test_gait.cpp host/gait/test_database.cpp LIBS walkscan::host)
+walkscan_add_test(test_host_motion_data
+    SOURCES host/io/test_motion_io_data.cpp host/dhm/test_retarget_data.cpp host/gait/test_gait_data.cpp
+    LIBS walkscan::host LABELS data)
+target_compile_definitions(test_host_motion_data PRIVATE WALKSCAN_TEST_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+walkscan_add_test(test_cmd_subjects SOURCES tools/test_cmd_subjects.cpp LIBS walkscan::host)
+walkscan_add_test(test_cmd_subjects_data SOURCES tools/test_cmd_subjects_data.cpp LIBS walkscan::host LABELS data)
+foreach(t test_cmd_subjects test_cmd_subjects_data)
+    target_compile_definitions(${t} PRIVATE WALKSCAN_TEST_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
+                                            WALKSCAN_BIN="$<TARGET_FILE:walkscan>")
+    add_dependencies(${t} walkscan)
+endforeach()
+# The environment model.
+walkscan_add_test(test_host_io SOURCES host/io/test_scan_readers.cpp LIBS walkscan::host)
+walkscan_add_test(test_host_io_data SOURCES host/io/test_scan_readers_data.cpp LIBS walkscan::host LABELS data)
+walkscan_add_test(test_host_model SOURCES host/model/test_model_stages.cpp LIBS walkscan::host)
+walkscan_add_test(test_host_model_io SOURCES host/model/test_model_io.cpp LIBS walkscan::host)
+walkscan_add_test(test_host_model_data SOURCES host/model/test_model_data.cpp LIBS walkscan::host LABELS data)
+walkscan_add_test(test_cmd_model SOURCES tools/test_cmd_model.cpp LIBS nlohmann_json::nlohmann_json)
+target_compile_definitions(test_cmd_model PRIVATE WALKSCAN_BIN="$<TARGET_FILE:walkscan>")
+target_include_directories(test_cmd_model PRIVATE ${CMAKE_BINARY_DIR}/generated)
+add_dependencies(test_cmd_model walkscan)
+# Navigation graph: analytic buildings (tests/support/synthetic_model.h) against their truth; storage; bad input.
+walkscan_add_test(test_navgraph
+    SOURCES host/navgraph/test_navgraph.cpp host/navgraph/test_navgraph_slopes.cpp host/navgraph/test_navgraph_io.cpp
+    LIBS walkscan::host)
+walkscan_add_test(test_cmd_graph SOURCES tools/test_cmd_graph.cpp LIBS walkscan::host)
+target_compile_definitions(test_cmd_graph PRIVATE WALKSCAN_BIN="$<TARGET_FILE:walkscan>")
+target_include_directories(test_cmd_graph PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/host/navgraph)
+add_dependencies(test_cmd_graph walkscan)
 
 # The viewer (ui/): pure parts without a window, then the renderer and the program on a private Xvfb (label ui).
 walkscan_add_test(test_ui_views SOURCES ui/test_ui_views.cpp LIBS walkscan::ui)
