@@ -63,7 +63,7 @@ add_library(walkscan::ui ALIAS walkscan_ui)
 target_include_directories(walkscan_ui PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/.. PRIVATE ${ui_gen_dir})
 target_include_directories(walkscan_ui SYSTEM PRIVATE ${IMGUI_INCLUDE_DIR} ${IMGUI_INCLUDE_DIR}/backends)
 target_link_libraries(walkscan_ui
-    PUBLIC walkscan::host Vulkan::Vulkan glfw
+    PUBLIC walkscan::host walkscan::scenes Vulkan::Vulkan glfw
     PRIVATE PkgConfig::IMGUI walkscan::warnings)
 
 add_executable(walkscan-ui main.cpp)

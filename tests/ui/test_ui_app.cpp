@@ -82,4 +82,79 @@ TEST(UiApp, ScriptTakesAScreenshotOfThePanelAndExitsCleanly) {
     EXPECT_GE(s["frames"].get<int>(), 4);
 }
 
+// The user's whole session, scripted over a built-in scene (simulated scan of "narrow", 1.5 million points): open
+// it, build the model and its graph (the frame loop keeps drawing meanwhile), type start and goal, plan the route,
+// and take screenshots.
+TEST(UiApp, ScriptBuildsTheModelAndPlansARouteOverABuiltInScene) {
+    WS_REQUIRE_XVFB(display);
+    auto dir = testsupport::scratchDir("ui-script-scene");
+    // Across room R of the "narrow" scene (see scenes/presets.cpp), over its 1.2 cm cable at x = 7.5 m. The coarse
+    // default scan leaves the floor too sparse for the graph, hence 1.5 million points and 5 cm voxels.
+    const std::string script = "open scene:narrow@1500000\n"
+                               "set voxel 0.05\n"
+                               "wait-refined 120\n"
+                               "build\n"
+                               "wait-build 600\n"
+                               "camera frame-all\n"
+                               "set clip-height 2.0\n"
+                               "wait-refined 120\n"
+                               "screenshot " + (dir / "model.png").string() + "\n"
+                               "start 6,1,0\n"
+                               "goal 9.2,5,0\n"
+                               "route\n"
+                               "wait-route 120\n"
+                               "set panel 0\n"
+                               "camera top\n"
+                               "layer model off\n"
+                               "wait-refined 120\n"
+                               "screenshot " + (dir / "route.png").string() + "\n"
+                               "quit\n";
+    writeFile(dir / "s.txt", script);
+    ProcessRun r = run(UI + " --size 960x640 --script " + (dir / "s.txt").string() + " --summary " +
+                       (dir / "summary.json").string());
+    ASSERT_EQ(r.code, 0) << r.output;
+    std::ifstream f(dir / "summary.json");
+    nlohmann::json s = nlohmann::json::parse(f);
+    EXPECT_EQ(s["validation_messages"], 0) << r.output;
+
+    // Frames kept coming while the model was built in the background: at least two per second of building (a
+    // blocked loop draws none; the view is refined, so a frame is a copy and the panel, held to 30 per second).
+    ASSERT_EQ(s["builds"].size(), 1u);
+    const auto& build = s["builds"][0];
+    EXPECT_TRUE(build["ok"].get<bool>());
+    EXPECT_GT(build["graph_nodes"].get<int>(), 10);
+    const double seconds = build["seconds"].get<double>();
+    const double frames = build["frames_during"].get<double>();
+    EXPECT_GE(frames, 3.0) << "build took " << seconds << " s";
+    EXPECT_GE(frames, seconds * 2.0) << "build took " << seconds << " s";
+
+    ASSERT_EQ(s["routes"].size(), 1u);
+    EXPECT_TRUE(s["routes"][0]["reachable"].get<bool>());
+    EXPECT_GT(s["routes"][0]["length_m"].get<double>(), 5.0);  // the straight line is 5.1 m
+
+    ASSERT_EQ(s["screenshots"].size(), 2u);
+    for (const auto& shot : s["screenshots"]) {
+        auto img = host::readPng(shot["path"].get<std::string>());
+        ASSERT_TRUE(img.ok()) << img.error().message;
+        // Walls, floors coloured by class, walk surfaces by id, the graph: hundreds of colours; blank is one.
+        EXPECT_GT(host::countDistinctColours(*img), 200u) << shot["path"];
+        EXPECT_EQ(shot["points_drawn"], shot["points_visible"]);  // fully refined when taken
+    }
+    // The route screenshot shows the trajectory reaching the goal: magenta tube pixels near the projected end.
+    const auto& last = s["screenshots"][1];
+    ASSERT_TRUE(last["trajectory_end_px"].is_array());
+    auto img = host::readPng(last["path"].get<std::string>());
+    ASSERT_TRUE(img.ok());
+    const int ex = static_cast<int>(last["trajectory_end_px"][0].get<double>());
+    const int ey = static_cast<int>(last["trajectory_end_px"][1].get<double>());
+    int magenta = 0;
+    for (int y = ey - 12; y <= ey + 12; ++y)
+        for (int x = ex - 12; x <= ex + 12; ++x) {
+            if (!img->contains(x, y)) continue;
+            const host::Rgba c = img->at(x, y);
+            magenta += c.r > 120 && c.b > 110 && c.g < 90;  // the tube's lit magenta (230, 60, 220) × [0.35, 1]
+        }
+    EXPECT_GT(magenta, 5) << "no trajectory near its projected end at " << ex << "," << ey;
+}
+
 } // namespace

@@ -71,8 +71,15 @@ host::Result<std::unique_ptr<App>> App::create(const AppOptions& options) {
     ImGui_ImplGlfw_InitForVulkan(app->m_window->handle(), true);
     app->m_imgui = true;
     WS_TRY(app->m_renderer->initImGui());
-    // On the CPU device a smaller default budget keeps the viewer interactive.
-    app->m_lod.pointBudget = app->m_renderer->device().isCpuDevice() ? 1'000'000 : 20'000'000;
+    // On the CPU device (lavapipe, about a million points per second per core) the budget adapts to hold 15 frames
+    // per second, so the loop stays responsive while it refines; a GPU draws tens of millions per frame.
+    if (app->m_renderer->device().isCpuDevice()) {
+        app->m_lod.pointBudget = 200'000;
+        app->m_lod.adaptive = true;
+        app->m_lod.targetFps = 15;
+    } else {
+        app->m_lod.pointBudget = 20'000'000;
+    }
     app->m_browseDir = std::filesystem::current_path();
     app->m_summary["device"] = app->m_renderer->device().deviceName();
     app->m_summary["validation"] = app->m_renderer->device().isValidationEnabled();
@@ -81,8 +88,7 @@ host::Result<std::unique_ptr<App>> App::create(const AppOptions& options) {
 }
 
 App::~App() {
-    m_openJob.cancel();
-    m_buildJob.cancel();
+    cancelJobs();
     if (m_renderer) (void)m_renderer->waitFrame();
     if (m_imgui) {
         m_renderer->shutdownImGui();
@@ -140,6 +146,34 @@ void App::startBuild() {
 void App::cancelJobs() {
     m_openJob.cancel();
     m_buildJob.cancel();
+    m_routeJob.cancel();
+    m_subjectsJob.cancel();
+}
+
+void App::startRoute() {
+    if (m_routeJob.isRunning()) return;
+    if (!m_scene.model() || !m_scene.graph()) {
+        fail("Route: build or open a model with its navigation graph first", 2);
+        return;
+    }
+    if (!m_scene.start || !m_scene.goal) {
+        fail("Route: set a start and a goal first (pick them on a walk surface or type them)", 2);
+        return;
+    }
+    WalkRequest req = m_walk;
+    req.start = *m_scene.start;
+    req.goal = *m_scene.goal;
+    auto model = m_scene.model();
+    auto graph = m_scene.graph();
+    status("planning the route in the background");
+    m_routeJob.start("route", [model, graph, req](host::Context& ctx) { return planWalkRoute(ctx, *model, *graph, req); });
+}
+
+void App::openSubjects(const std::filesystem::path& folder) {
+    if (m_subjectsJob.isRunning()) return;
+    m_subjectFolder = folder.string();
+    status("analysing the subjects of " + (folder.empty() ? std::string("the built-in gait") : folder.string()));
+    m_subjectsJob.start("subjects", [folder](host::Context& ctx) { return listSubjects(ctx, folder); });
 }
 
 void App::setStart(const glm::dvec3& world) {
@@ -185,6 +219,14 @@ void App::refreshPoints() {
         if (auto s = m_scene.recolour(m_renderer->layers(), m_colourBy); !s) fail(s.error().message, 1);
         m_coloursDirty = false;
     }
+    if (m_graphDirty) {
+        if (auto s = m_scene.uploadGraph(m_renderer->layers()); !s) fail(s.error().message, 1);
+        m_graphDirty = false;
+    }
+    if (m_routeDirty) {
+        if (auto s = m_scene.uploadRoute(m_renderer->layers()); !s) fail(s.error().message, 1);
+        m_routeDirty = false;
+    }
     if (m_markersDirty) {
         if (auto s = m_scene.uploadMarkers(m_renderer->layers()); !s) fail(s.error().message, 1);
         m_markersDirty = false;
@@ -202,7 +244,8 @@ void App::pollJobs() {
             m_scene.clear();
             m_scene.setScan(r->scan);
             m_scene.setModel(r->model);
-            m_pointsDirty = m_markersDirty = true;
+            m_scene.setGraph(r->graph);
+            m_pointsDirty = m_markersDirty = m_graphDirty = m_routeDirty = true;
             frameAll();
             status("opened " + r->description);
         }
@@ -217,15 +260,52 @@ void App::pollJobs() {
         if (!r) {
             fail("Build model: " + r.error().message, r.error().code == host::ErrorCode::BadInput ? 2 : 1);
         } else {
-            m_scene.setModel(*r);
-            m_pointsDirty = true;
-            char buf[160];
-            std::snprintf(buf, sizeof buf, "model built in %.2f s (%zu points, %zu walk surfaces); %llu frames drawn "
-                          "meanwhile", m_lastBuildSeconds, (*r)->size(), (*r)->surfaces.size(),
+            m_scene.setModel(r->model);
+            m_scene.setGraph(r->graph);
+            m_scene.setRoute(nullptr);
+            m_pointsDirty = m_graphDirty = m_routeDirty = true;
+            char buf[200];
+            std::snprintf(buf, sizeof buf,
+                          "model built in %.2f s (%zu points, %zu walk surfaces, graph of %zu nodes); %llu frames "
+                          "drawn meanwhile",
+                          m_lastBuildSeconds, r->model->size(), r->model->surfaces.size(), r->graph->nodes.size(),
                           static_cast<unsigned long long>(m_framesDuringBuild));
+            m_summary["builds"].back()["points"] = r->model->size();
+            m_summary["builds"].back()["surfaces"] = r->model->surfaces.size();
+            m_summary["builds"].back()["graph_nodes"] = r->graph->nodes.size();
             status(buf);
             // The model supersedes the raw scan in the default view.
             m_renderer->layers().setVisible(Layer::RawPoints, false);
+        }
+    }
+    if (m_routeJob.hasResult()) {
+        auto r = m_routeJob.take();
+        if (!r) {
+            fail("Route: " + r.error().message, r.error().code == host::ErrorCode::BadInput ? 2 : 1);
+        } else {
+            const host::RouteResult& route = **r;
+            nlohmann::json j{{"reachable", route.reachable}, {"reason", route.reason}, {"paths", route.paths.size()},
+                             {"trajectory_points", route.trajectory.points.size()},
+                             {"length_m", route.trajectory.length}};
+            m_summary["routes"].push_back(j);
+            if (!route.reachable) {
+                fail("Route: the goal cannot be reached: " + route.reason, 1);
+            } else {
+                char buf[160];
+                std::snprintf(buf, sizeof buf, "route: %zu candidate paths, the chosen one %.2f m long",
+                              route.paths.size(), route.trajectory.length);
+                status(buf);
+            }
+            m_scene.setRoute(*r);
+            m_routeDirty = true;
+        }
+    }
+    if (m_subjectsJob.hasResult()) {
+        auto r = m_subjectsJob.take();
+        if (!r) fail("subjects: " + r.error().message, r.error().code == host::ErrorCode::BadInput ? 2 : 1);
+        else {
+            m_subjects = std::move(*r);
+            status(std::to_string(m_subjects.size()) + " subjects listed");
         }
     }
 }
@@ -308,6 +388,26 @@ bool App::executeCommand(const ScriptCommand& c) {
         return true;
     }
     case ScriptOp::Stride: m_walk.stride = c.number; return true;
+    case ScriptOp::Route:
+        if (busy || m_buildJob.isRunning()) return false;
+        startRoute();
+        return true;
+    case ScriptOp::WaitRoute:
+        if (m_routeJob.hasResult()) pollJobs();
+        if (m_routeJob.isRunning()) {
+            if (host::nowSeconds() > m_waitDeadline) return bad("the route was not planned within the time limit");
+            return false;
+        }
+        return true;
+    case ScriptOp::WaitRefined:
+        // At least one frame first: a view changed by the commands just before is only drawn from the next frame.
+        if (!m_commandStarted) {
+            m_commandStarted = true;
+            return false;
+        }
+        if (m_renderer->isRefined()) return true;
+        if (host::nowSeconds() > m_waitDeadline) return bad("the view was not fully drawn within the time limit");
+        return false;
     case ScriptOp::Walk:
     case ScriptOp::WaitWalk:
     case ScriptOp::Play:
@@ -315,8 +415,8 @@ bool App::executeCommand(const ScriptCommand& c) {
     case ScriptOp::Speed:
     case ScriptOp::Seek:
     case ScriptOp::WaitPlayback:
-        return bad(std::string(scriptOpName(c.op)) + ": walking is not in this build yet (the route and gait stages "
-                   "have not landed)");
+        return bad(std::string(scriptOpName(c.op)) + ": the micro-level walk (footprints, IK, the DHM's motion) is "
+                   "not in this build yet; 'route' plans the macro level");
     case ScriptOp::WaitFrames: return m_frame >= m_waitUntilFrame;
     case ScriptOp::Camera: {
         const std::string& sub = c.args[0];
@@ -348,10 +448,17 @@ bool App::executeCommand(const ScriptCommand& c) {
         else if (key == "max-slope") m_params.maxSlopeDeg = v;
         else if (key == "step-height") m_params.stepHeight = v;
         else if (key == "normal-radius") m_params.normalRadius = v;
-        else if (key == "point-budget") m_lod.pointBudget = static_cast<size_t>(std::max(1.0, v));
+        else if (key == "point-budget") {
+            m_lod.pointBudget = static_cast<size_t>(std::max(1.0, v));
+            m_lod.adaptive = false;  // a budget asked for is kept
+        }
         else if (key == "lod") m_lod.enabled = v != 0;
         else if (key == "point-size") m_pointSize = static_cast<float>(std::clamp(v, 1.0, 16.0));
         else if (key == "panel") m_showPanel = v != 0;
+        else if (key == "clip-height") {
+            m_clip = true;
+            m_clipHeight = v;
+        } else if (key == "clip") m_clip = v != 0;
         else return bad("unknown setting '" + key + "'");
         return true;
     }
@@ -398,6 +505,7 @@ void App::frame() {
     if (m_lastFrameTime > 0) {
         const double dt = now - m_lastFrameTime;
         m_frameSeconds = m_frameSeconds == 0 ? dt : 0.9 * m_frameSeconds + 0.1 * dt;
+        m_lastDt = dt;
     }
     m_lastFrameTime = now;
 
@@ -409,7 +517,9 @@ void App::frame() {
         m_quit = true;
         return;
     }
-    if (m_lod.adaptive && m_frame > 2) m_lod.pointBudget = adaptBudget(m_lod.pointBudget, m_frameSeconds, m_lod.targetFps);
+    // Adapt only while points are being drawn: a refined view's frames are cheap and say nothing about the budget.
+    if (m_lod.adaptive && m_frame > 2 && !m_renderer->isRefined())
+        m_lod.pointBudget = adaptBudget(m_lod.pointBudget, m_lastDt, m_lod.targetFps, 20'000);
     refreshPoints();
 
     ImGui_ImplVulkan_NewFrame();
@@ -423,6 +533,7 @@ void App::frame() {
     FrameView view;
     view.viewProj = m_camera.viewProj(static_cast<float>(std::max(1u, e.width)), static_cast<float>(std::max(1u, e.height)));
     view.pointSize = m_pointSize;
+    if (m_clip) view.clipHeight = static_cast<float>(m_clipHeight - m_scene.renderOrigin().z);
     view.pointBudget = m_lod.enabled ? m_lod.pointBudget : SIZE_MAX;
 
     host::Image shot;
@@ -440,6 +551,11 @@ void App::frame() {
     ++m_frame;
     if (m_buildJob.isRunning()) ++m_framesDuringBuild;
     if (m_window->shouldClose()) m_quit = true;
+    // A fully drawn view has nothing to add: hold such frames to 30 per second, leaving the cores to the jobs.
+    if (!m_options.bench && m_renderer->isRefined()) {
+        const double wait = now + 1.0 / 30.0 - host::nowSeconds();
+        if (wait > 0) glfwWaitEventsTimeout(wait);
+    }
 }
 
 void App::writeScreenshot(const host::Image& image) {
@@ -463,6 +579,8 @@ void App::writeScreenshot(const host::Image& image) {
     };
     if (m_scene.start) j["start_px"] = px(*m_scene.start);
     if (m_scene.goal) j["goal_px"] = px(*m_scene.goal);
+    if (const auto& route = m_scene.route(); route && !route->trajectory.points.empty() && m_scene.model())
+        j["trajectory_end_px"] = px(m_scene.model()->origin + route->trajectory.points.back());
     j["points_drawn"] = m_renderer->pointsDrawn();
     j["points_visible"] = m_renderer->pointsTotal();
     m_summary["screenshots"].push_back(j);
@@ -508,6 +626,7 @@ void App::runBench() {
     std::vector<size_t> budgets = m_options.benchBudgets;
     if (budgets.empty()) budgets = {250'000, 1'000'000, 2'000'000};
     m_showPanel = false;
+    m_lod.adaptive = false;
     frameAll();
     size_t total = 0;
     for (Layer l : {Layer::RawPoints, Layer::ModelPoints, Layer::WalkSurfaces})
@@ -515,7 +634,7 @@ void App::runBench() {
     auto measure = [&](bool lodOn, size_t budget) {
         m_lod.enabled = lodOn;
         m_lod.pointBudget = budget;
-        for (int i = 0; i < 3; ++i) frame();  // warm-up: pipelines JIT on lavapipe, budget applied
+        frame();  // warm-up: the first frame after a change pays for pipeline compilation on lavapipe
         const double t0 = host::nowSeconds();
         for (int i = 0; i < m_options.benchFrames && !m_quit; ++i) {
             m_camera.setAngles(m_camera.yaw() + 0.02f, m_camera.elevation());

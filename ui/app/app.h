@@ -63,6 +63,10 @@ class App {
     // Actions shared by the panels, the mouse tools and the script.
     void openPaths(const std::vector<std::filesystem::path>& paths);
     void startBuild();
+    /// Plans the route from start to goal for the subject's profile and preference (background).
+    void startRoute();
+    /// Lists and analyses the subjects of a gait database folder (background; empty: the built-in gait only).
+    void openSubjects(const std::filesystem::path& folder);
     void cancelJobs();
     void setStart(const glm::dvec3& world);
     void setGoal(const glm::dvec3& world);
@@ -113,11 +117,18 @@ class App {
     LodSettings m_lod;
     ColourBy m_colourBy = ColourBy::Class;
     float m_pointSize = 2.f;
+    bool m_clip = false;
+    double m_clipHeight = 2.0;  // world z
     bool m_showPanel = true;
     bool m_pointsDirty = false, m_markersDirty = false, m_coloursDirty = false;
 
     BackgroundJob<OpenedScene> m_openJob;
-    BackgroundJob<std::shared_ptr<const host::EnvironmentModel>> m_buildJob;
+    BackgroundJob<BuiltModel> m_buildJob;
+    BackgroundJob<std::shared_ptr<const host::RouteResult>> m_routeJob;
+    BackgroundJob<std::vector<SubjectRow>> m_subjectsJob;
+    std::vector<SubjectRow> m_subjects;
+    std::string m_subjectFolder;
+    bool m_graphDirty = false, m_routeDirty = false;
     std::vector<host::StageTiming> m_lastBuildTimings;
     double m_lastBuildSeconds = 0;
     uint64_t m_framesDuringBuild = 0;
@@ -143,6 +154,7 @@ class App {
     uint64_t m_frame = 0;
     double m_lastFrameTime = 0;
     double m_frameSeconds = 0;   // smoothed
+    double m_lastDt = 0;         // the last frame's
     nlohmann::json m_summary = nlohmann::json::object();
 };
 

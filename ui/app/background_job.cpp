@@ -1,5 +1,9 @@
 #include "ui/app/background_job.h"
 
+#include <sys/resource.h>
+#include <sys/syscall.h>
+#include <unistd.h>
+
 namespace ui {
 
 JobBase::~JobBase() { join(); }
@@ -27,6 +31,10 @@ void JobBase::launch(std::string name, std::function<void(host::Context&)> body)
         });
     m_running.store(true);
     m_thread = std::thread([this, body = std::move(body)] {
+        // The work runs at a lower priority than the frame loop. On Linux the nice value is per thread and threads
+        // inherit it when created, so the worker pools the stages start from here (TBB, lavapipe's compute
+        // threads) yield to the loop and its renderer too: on a 2-core machine that keeps frames coming.
+        setpriority(PRIO_PROCESS, static_cast<id_t>(syscall(SYS_gettid)), 10);
         body(*m_ctx);
         {
             std::lock_guard lock(m_mutex);

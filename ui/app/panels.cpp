@@ -178,6 +178,48 @@ void App::panelRoute() {
     };
     xyzRow("start", m_startInput, PickTool::Target::Start);
     xyzRow("goal", m_goalInput, PickTool::Target::Goal);
+    // The subject: from a gait database folder (manifest or plain folder of clips), or the built-in gait.
+    ImGui::SetNextItemWidth(190);
+    ImGui::InputText("gait database", &m_subjectFolder);
+    ImGui::SameLine();
+    ImGui::BeginDisabled(m_subjectsJob.isRunning());
+    if (ImGui::Button("List")) openSubjects(m_subjectFolder);
+    ImGui::EndDisabled();
+    if (m_subjectsJob.isRunning()) {
+        JobProgress p = m_subjectsJob.progress();
+        ImGui::ProgressBar(static_cast<float>(p.fraction), ImVec2(-1, 0), "analysing clips");
+    }
+    if (!m_subjects.empty() &&
+        ImGui::BeginTable("subjects", 5, ImGuiTableFlags_Borders | ImGuiTableFlags_ScrollY | ImGuiTableFlags_RowBg,
+                          ImVec2(0, 120))) {
+        ImGui::TableSetupColumn("subject");
+        ImGui::TableSetupColumn("style / age");
+        ImGui::TableSetupColumn("gender");
+        ImGui::TableSetupColumn("height");
+        ImGui::TableSetupColumn("speed");
+        ImGui::TableHeadersRow();
+        for (const auto& row : m_subjects) {
+            ImGui::TableNextRow();
+            ImGui::TableNextColumn();
+            if (ImGui::Selectable(row.entry.id.c_str(), m_walk.subject == row.entry.id,
+                                  ImGuiSelectableFlags_SpanAllColumns))
+                m_walk.subject = row.entry.id;
+            if (!row.error.empty() && ImGui::IsItemHovered()) ImGui::SetTooltip("%s", row.error.c_str());
+            ImGui::TableNextColumn();
+            std::string style = row.entry.style;
+            if (!row.entry.ageGroup.empty()) style += (style.empty() ? "" : " / ") + row.entry.ageGroup;
+            ImGui::TextUnformatted(style.empty() ? "-" : style.c_str());
+            ImGui::TableNextColumn();
+            ImGui::TextUnformatted(row.entry.gender.empty() ? "-" : row.entry.gender.c_str());
+            ImGui::TableNextColumn();
+            if (row.entry.height) ImGui::Text("%.2f m", *row.entry.height);
+            else ImGui::TextUnformatted("-");
+            ImGui::TableNextColumn();
+            if (row.error.empty()) ImGui::Text("%.2f m/s", row.speed);
+            else ImGui::TextColored(ImVec4(1, 0.5f, 0.4f, 1), "error");
+        }
+        ImGui::EndTable();
+    }
     ImGui::SetNextItemWidth(190);
     ImGui::InputText("subject", &m_walk.subject);
     // Ability profiles and preferences are the route stage's own presets (host/route/profile.h).
@@ -201,11 +243,41 @@ void App::panelRoute() {
     ImGui::SetNextItemWidth(190);
     if (ImGui::SliderFloat("stride (m)", &stride, 0.f, 2.f, stride == 0.f ? "subject's own" : "%.2f m"))
         m_walk.stride = stride;
-    ImGui::BeginDisabled(true);
-    ImGui::Button("Walk");
+    const bool canRoute = m_scene.model() && m_scene.graph() && m_scene.start && m_scene.goal;
+    ImGui::BeginDisabled(!canRoute || m_routeJob.isRunning() || m_buildJob.isRunning());
+    if (ImGui::Button("Route")) startRoute();
     ImGui::EndDisabled();
     ImGui::SameLine();
-    ImGui::TextDisabled("needs the route and gait stages");
+    ImGui::BeginDisabled(!hasWalkStage());
+    ImGui::Button("Walk");
+    ImGui::EndDisabled();
+    if (!hasWalkStage()) {
+        ImGui::SameLine();
+        ImGui::TextDisabled("(micro level not in this build)");
+    }
+    if (const auto& route = m_scene.route()) {
+        if (route->reachable) {
+            ImGui::Text("%zu candidates; chosen %.2f m, min clearance %.2f m", route->paths.size(),
+                        route->trajectory.length, route->trajectory.minClearance);
+            if (route->chosen >= 0 && ImGui::BeginTable("paths", 4, ImGuiTableFlags_BordersInnerH)) {
+                for (size_t i = 0; i < route->paths.size(); ++i) {
+                    const auto& p = route->paths[i];
+                    ImGui::TableNextRow();
+                    ImGui::TableNextColumn();
+                    ImGui::Text("%s%zu", static_cast<int>(i) == route->chosen ? "* " : "  ", i);
+                    ImGui::TableNextColumn();
+                    ImGui::Text("%.2f m", p.terms.length);
+                    ImGui::TableNextColumn();
+                    ImGui::Text("cost %.2f", p.cost);
+                    ImGui::TableNextColumn();
+                    ImGui::Text("width %.2f m%s", p.minWidth, p.usesStairs ? ", stairs" : "");
+                }
+                ImGui::EndTable();
+            }
+        } else {
+            ImGui::TextColored(ImVec4(1, 0.5f, 0.4f, 1), "not reachable: %s", route->reason.c_str());
+        }
+    }
 }
 
 void App::panelWalk() {
@@ -235,6 +307,11 @@ void App::panelView() {
         m_lod.pointBudget = static_cast<size_t>(budgetK) * 1000;
     ImGui::SetNextItemWidth(180);
     ImGui::SliderFloat("point size", &m_pointSize, 1.f, 8.f, "%.1f px");
+    ImGui::Checkbox("clip above", &m_clip);
+    ImGui::SameLine();
+    float clip = static_cast<float>(m_clipHeight);
+    ImGui::SetNextItemWidth(120);
+    if (ImGui::DragFloat("z (m)", &clip, 0.05f, -1e4f, 1e4f, "%.2f")) m_clipHeight = clip;
     bool fly = m_camera.mode() == Camera::Mode::Fly;
     if (ImGui::Checkbox("fly (Tab; W A S D Q E)", &fly)) m_camera.setMode(fly ? Camera::Mode::Fly : Camera::Mode::Orbit);
     if (ImGui::Button("Frame all (F)")) frameAll();

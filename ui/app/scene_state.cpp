@@ -1,6 +1,7 @@
 #include "ui/app/scene_state.h"
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
 
 namespace ui {
@@ -8,6 +9,8 @@ namespace ui {
 void SceneState::clear() {
     m_scan.reset();
     m_model.reset();
+    m_graph.reset();
+    m_route.reset();
     start.reset();
     goal.reset();
     m_scanOrder.clear();
@@ -102,6 +105,73 @@ host::Status SceneState::uploadMarkers(SceneLayers& layers) const {
     if (start) marker(*start, packRgba(40, 220, 60));
     if (goal) marker(*goal, packRgba(230, 40, 40));
     return layers.setShapes(Layer::Markers, s);
+}
+
+host::Status SceneState::uploadGraph(SceneLayers& layers) const {
+    ColouredVertices circles, edges;
+    ShapeSet barriers;
+    if (m_graph && m_model) {
+        const host::NavGraph& g = *m_graph;
+        const glm::vec3 shift = glm::vec3(g.origin - m_origin);
+        constexpr int SEGMENTS = 16;
+        for (const auto& n : g.nodes) {
+            // White for the largest component (0), hues for the others; walk surfaces use the hues from 0 upwards.
+            const uint32_t c = n.component <= 0 ? packRgba(235, 235, 235) : idColour(n.component + 5);
+            const glm::vec3 centre = n.position + shift + glm::vec3(0, 0, 0.02f);
+            for (int k = 0; k < SEGMENTS; ++k) {
+                const float a0 = 6.2831853f * static_cast<float>(k) / SEGMENTS;
+                const float a1 = 6.2831853f * static_cast<float>(k + 1) / SEGMENTS;
+                circles.add(centre + n.radius * glm::vec3(std::cos(a0), std::sin(a0), 0), c);
+                circles.add(centre + n.radius * glm::vec3(std::cos(a1), std::sin(a1), 0), c);
+            }
+        }
+        const glm::vec3 lift(0, 0, 0.05f);
+        for (const auto& e : g.edges) {
+            const uint32_t c = !e.barriers.empty() ? packRgba(230, 50, 50)
+                               : e.isStair        ? packRgba(245, 150, 40)
+                                                  : packRgba(60, 200, 230);
+            edges.add(g.nodes[e.a].position + shift + lift, c);
+            edges.add(g.nodes[e.b].position + shift + lift, c);
+        }
+        for (const auto& b : g.barriers) {
+            static const uint32_t kindColour[] = {packRgba(230, 40, 40), packRgba(200, 0, 120), packRgba(250, 120, 0),
+                                                  packRgba(150, 60, 230)};
+            const uint32_t c = kindColour[static_cast<size_t>(b.kind) % 4];
+            const glm::vec3 p = b.position + shift;
+            barriers.cylinders.push_back({p, 0.05f, p + glm::vec3(0, 0, 0.6f), c});
+            barriers.spheres.push_back({p + glm::vec3(0, 0, 0.6f), 0.1f, {}, c});
+        }
+    }
+    WS_TRY(layers.setLines(Layer::GraphNodes, circles));
+    WS_TRY(layers.setLines(Layer::GraphEdges, edges));
+    return layers.setShapes(Layer::Barriers, barriers);
+}
+
+host::Status SceneState::uploadRoute(SceneLayers& layers) const {
+    ColouredVertices lines;
+    ShapeSet tube;
+    if (m_route && m_graph && m_route->reachable) {
+        const host::NavGraph& g = *m_graph;
+        const glm::vec3 shift = glm::vec3(g.origin - m_origin);
+        for (size_t i = 0; i < m_route->paths.size(); ++i) {
+            const auto& p = m_route->paths[i];
+            const bool chosen = static_cast<int>(i) == m_route->chosen;
+            const uint32_t c = chosen ? packRgba(250, 230, 40) : packRgba(150, 160, 200);
+            const glm::vec3 lift(0, 0, chosen ? 0.12f : 0.09f);
+            for (size_t k = 0; k + 1 < p.nodes.size(); ++k) {
+                lines.add(g.nodes[p.nodes[k]].position + shift + lift, c);
+                lines.add(g.nodes[p.nodes[k + 1]].position + shift + lift, c);
+            }
+        }
+        // The trajectory is local to the model (the route stage's frame).
+        const glm::vec3 mshift = m_model ? glm::vec3(m_model->origin - m_origin) : shift;
+        const auto& pts = m_route->trajectory.points;
+        const uint32_t magenta = packRgba(230, 60, 220);
+        for (size_t k = 0; k + 1 < pts.size(); ++k)
+            tube.cylinders.push_back({glm::vec3(pts[k]) + mshift, 0.03f, glm::vec3(pts[k + 1]) + mshift, magenta});
+    }
+    WS_TRY(layers.setLines(Layer::Paths, lines));
+    return layers.setShapes(Layer::Paths, tube);
 }
 
 } // namespace ui

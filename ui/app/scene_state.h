@@ -5,6 +5,8 @@
 
 #include "io/point_cloud.h"
 #include "model/environment_model.h"
+#include "navgraph/navgraph.h"
+#include "route/route.h"
 #include "ui/render/scene_layers.h"
 #include "ui/view/colouring.h"
 #include "ui/view/point_lod.h"
@@ -23,6 +25,10 @@ class SceneState {
     void setModel(std::shared_ptr<const host::EnvironmentModel> model);
     const std::shared_ptr<const host::PointCloud>& scan() const { return m_scan; }
     const std::shared_ptr<const host::EnvironmentModel>& model() const { return m_model; }
+    void setGraph(std::shared_ptr<const host::NavGraph> graph) { m_graph = std::move(graph); }
+    const std::shared_ptr<const host::NavGraph>& graph() const { return m_graph; }
+    void setRoute(std::shared_ptr<const host::RouteResult> route) { m_route = std::move(route); }
+    const std::shared_ptr<const host::RouteResult>& route() const { return m_route; }
     bool isEmpty() const { return !m_scan && !m_model; }
 
     /// world = renderOrigin + local
@@ -42,11 +48,18 @@ class SceneState {
     host::Status uploadPoints(SceneLayers& layers, ColourBy by);
     host::Status recolour(SceneLayers& layers, ColourBy by);
     host::Status uploadMarkers(SceneLayers& layers) const;
+    /// The graph's cylinders (base circles, coloured by component), edges (stairs orange, crossing a barrier red,
+    /// others cyan) and barriers (posts coloured by kind).
+    host::Status uploadGraph(SceneLayers& layers) const;
+    /// Candidate paths over the node centres (the chosen one yellow) and the pelvis trajectory as a magenta tube.
+    host::Status uploadRoute(SceneLayers& layers) const;
 
   private:
     void updateOrigin();
     std::shared_ptr<const host::PointCloud> m_scan;
     std::shared_ptr<const host::EnvironmentModel> m_model;
+    std::shared_ptr<const host::NavGraph> m_graph;
+    std::shared_ptr<const host::RouteResult> m_route;
     glm::dvec3 m_origin{0.0};
     std::vector<uint32_t> m_scanOrder, m_modelOrder, m_walkOrder;
     std::vector<glm::vec3> m_pickPoints;

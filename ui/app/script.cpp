@@ -17,6 +17,7 @@ constexpr OpName OPS[] = {
     {ScriptOp::Start, "start"},        {ScriptOp::Goal, "goal"},             {ScriptOp::PickStart, "pick-start"},
     {ScriptOp::PickGoal, "pick-goal"}, {ScriptOp::Subject, "subject"},       {ScriptOp::Profile, "profile"},
     {ScriptOp::Stride, "stride"},      {ScriptOp::Prefer, "prefer"},         {ScriptOp::Walk, "walk"},
+    {ScriptOp::Route, "route"},        {ScriptOp::WaitRoute, "wait-route"},  {ScriptOp::WaitRefined, "wait-refined"},
     {ScriptOp::WaitWalk, "wait-walk"}, {ScriptOp::Play, "play"},             {ScriptOp::Pause, "pause"},
     {ScriptOp::Speed, "speed"},        {ScriptOp::Seek, "seek"},             {ScriptOp::WaitFrames, "wait-frames"},
     {ScriptOp::WaitPlayback, "wait-playback"}, {ScriptOp::Camera, "camera"}, {ScriptOp::Layer, "layer"},
@@ -86,10 +87,11 @@ host::Result<std::vector<ScriptCommand>> parseScript(std::string_view text, cons
         case ScriptOp::Open:
             if (nargs == 0) return where("needs at least one path");
             break;
-        case ScriptOp::Build: case ScriptOp::Walk: case ScriptOp::Play: case ScriptOp::Pause: case ScriptOp::Quit:
+        case ScriptOp::Build: case ScriptOp::Walk: case ScriptOp::Route: case ScriptOp::Play: case ScriptOp::Pause: case ScriptOp::Quit:
             if (nargs != 0) return where("takes no arguments");
             break;
-        case ScriptOp::WaitBuild: case ScriptOp::WaitWalk: case ScriptOp::WaitPlayback:
+        case ScriptOp::WaitBuild: case ScriptOp::WaitWalk: case ScriptOp::WaitPlayback: case ScriptOp::WaitRoute:
+        case ScriptOp::WaitRefined:
             c.number = 600;
             if (!needArgs(0, 1)) return where("takes at most one argument, a time limit in seconds");
             if (nargs == 1 && (!parseNumber(c.args[0], c.number) || c.number <= 0))

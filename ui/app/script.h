@@ -8,6 +8,8 @@
 //   start X,Y,Z | goal X,Y,Z  typed start / goal
 //   pick-start PX,PY | pick-goal PX,PY   clicks at a window pixel, through the same picker as the mouse
 //   subject ID | profile NAME | stride METRES | prefer NAME
+//   route                     plans the route (candidates, chosen path, trajectory) in the background
+//   wait-route [SECONDS]      draws frames until the route is planned; an error or an unreachable goal stops it
 //   walk                      starts the walk in the background; wait-walk [SECONDS] waits for it to be computed
 //   play | pause | speed X | seek SECONDS   the walk's playback
 //   wait-frames N             draws N frames
@@ -15,7 +17,9 @@
 //   camera frame-all | camera top | camera angles YAW_DEG,ELEV_DEG | camera target X,Y,Z | camera distance M
 //   layer NAME on|off         NAME: scan, model, walk, nodes, edges, barriers, paths, footprints, dhm, markers
 //   colour-by class|normal|height|surface
-//   set KEY VALUE             voxel, density, max-slope, step-height, normal-radius, point-budget, lod, point-size
+//   set KEY VALUE             voxel, density, max-slope, step-height, normal-radius, point-budget, lod, point-size,
+//                             panel (0 hides the panel), clip-height Z (world metres; points above are hidden), clip
+//   wait-refined [SECONDS]    draws frames until every point of the current view is drawn
 //   screenshot PATH.png       writes the next frame as drawn
 //   quit                      ends the script (exit code 0 unless something failed)
 
@@ -31,8 +35,8 @@
 namespace ui {
 
 enum class ScriptOp {
-    Open, Build, WaitBuild, Start, Goal, PickStart, PickGoal, Subject, Profile, Stride, Prefer, Walk, WaitWalk,
-    Play, Pause, Speed, Seek, WaitFrames, WaitPlayback, Camera, Layer, ColourBy, Set, Screenshot, Quit
+    Open, Build, WaitBuild, Start, Goal, PickStart, PickGoal, Subject, Profile, Stride, Prefer, Route, WaitRoute, Walk, WaitWalk,
+    Play, Pause, Speed, Seek, WaitFrames, WaitPlayback, WaitRefined, Camera, Layer, ColourBy, Set, Screenshot, Quit
 };
 
 struct ScriptCommand {

@@ -423,7 +423,8 @@ bool Renderer::recordPoints(VkCommandBuffer cmd, const FrameView& view) {
     }
     if (remaining == 0) return false;
     const size_t budget = std::max<size_t>(1, view.pointBudget);
-    ColourPush cp{view.viewProj, glm::vec4(std::clamp(view.pointSize, 1.f, m_device->maxPointSize()), 0, 0, 0)};
+    ColourPush cp{view.viewProj,
+                  glm::vec4(std::clamp(view.pointSize, 1.f, m_device->maxPointSize()), view.clipHeight, 0, 0)};
     vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, m_pointPipeline.get());
     for (size_t i = 0; i < LAYER_COUNT; ++i) {
         const auto& s = L.slot(static_cast<Layer>(i));
@@ -451,7 +452,7 @@ bool Renderer::recordPoints(VkCommandBuffer cmd, const FrameView& view) {
 
 void Renderer::recordOverlay(VkCommandBuffer cmd, const FrameView& view) {
     const SceneLayers& L = *m_layers;
-    ColourPush cp{view.viewProj, glm::vec4(1.f, 0, 0, 0)};
+    ColourPush cp{view.viewProj, glm::vec4(1.f, 1e30f, 0, 0)};
     ShapePush sp{view.viewProj, glm::vec4(view.lightDir, 0.f), glm::ivec4(0)};
     vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, m_linePipeline.get());
     vkCmdPushConstants(cmd, m_colourLayout.get(), VK_SHADER_STAGE_VERTEX_BIT, 0, sizeof(cp), &cp);
@@ -530,7 +531,7 @@ host::Result<bool> Renderer::render(const FrameView& view, ImDrawData* ui, host:
     VkRect2D scissor{{0, 0}, ext};
 
     // 1. Points: restart when the view or the point layers changed, else continue with the next chunk.
-    const AccumKey key{view.viewProj, view.pointSize, m_layers->pointsVersion(), ext.width, ext.height};
+    const AccumKey key{view.viewProj, view.pointSize, view.clipHeight, m_layers->pointsVersion(), ext.width, ext.height};
     const bool restart = !m_accumValid || !(key == m_accumKey);
     if (restart) m_drawn.fill(0);
     {

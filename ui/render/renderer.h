@@ -39,6 +39,7 @@ struct FrameView {
     glm::vec3 lightDir{0.3f, 0.5f, 0.8f}; ///< towards the light
     float pointSize = 2.f;                ///< pixels, clamped to the device's range
     size_t pointBudget = SIZE_MAX;        ///< points added per frame (level of detail); SIZE_MAX: all at once
+    float clipHeight = 1e30f;             ///< local z above which points are not drawn (a section to look into rooms)
     glm::vec4 clearColour{0.12f, 0.13f, 0.15f, 1.f};
 };
 
@@ -92,6 +93,7 @@ class Renderer {
     struct AccumKey {
         glm::mat4 viewProj{0.f};
         float pointSize = 0;
+        float clipHeight = 0;
         uint64_t version = 0;
         uint32_t width = 0, height = 0;
         bool operator==(const AccumKey&) const = default;

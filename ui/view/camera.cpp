@@ -62,7 +62,11 @@ void Camera::frameAll(const glm::vec3& boxMin, const glm::vec3& boxMax) {
     m_distance = m_sceneRadius / std::sin(m_fovY * 0.5f) * 1.05f;
 }
 
-void Camera::topView() { m_elevation = MAX_ELEVATION; }
+void Camera::topView() {
+    // From above with +X to the right and +Y up the screen, as on a plan.
+    m_yaw = -1.5707963f;
+    m_elevation = MAX_ELEVATION;
+}
 
 void Camera::setAngles(float yaw, float elevation) {
     m_yaw = yaw;

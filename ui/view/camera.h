@@ -33,7 +33,7 @@ class Camera {
     void fly(float forward, float right, float up);
     /// Fits the box in view, keeping the direction the camera looks from.
     void frameAll(const glm::vec3& boxMin, const glm::vec3& boxMax);
-    /// Looks straight down on the target.
+    /// Looks straight down on the target, +X to the right and +Y up (a plan view).
     void topView();
     /// Puts the eye at yaw/elevation (radians) around the target.
     void setAngles(float yaw, float elevation);
