@@ -58,6 +58,7 @@ add_library(walkscan_ui STATIC
     app/tools.cpp
     app/app.cpp
     app/panels.cpp
+    app/app_walk.cpp
 )
 add_library(walkscan::ui ALIAS walkscan_ui)
 target_include_directories(walkscan_ui PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/.. PRIVATE ${ui_gen_dir})
@@ -65,6 +66,12 @@ target_include_directories(walkscan_ui SYSTEM PRIVATE ${IMGUI_INCLUDE_DIR} ${IMG
 target_link_libraries(walkscan_ui
     PUBLIC walkscan::host walkscan::scenes Vulkan::Vulkan glfw
     PRIVATE PkgConfig::IMGUI walkscan::warnings)
+
+# The micro-level walk (host/walk) joins when the library has it; without it the viewer plans routes only.
+if(EXISTS ${CMAKE_SOURCE_DIR}/host/walk/walk.h)
+    target_sources(walkscan_ui PRIVATE app/walk_stage.cpp)
+    target_compile_definitions(walkscan_ui PRIVATE WALKSCAN_HAS_WALK=1)
+endif()
 
 add_executable(walkscan-ui main.cpp)
 target_link_libraries(walkscan-ui PRIVATE walkscan::ui walkscan::warnings)

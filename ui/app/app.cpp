@@ -89,6 +89,7 @@ host::Result<std::unique_ptr<App>> App::create(const AppOptions& options) {
 
 App::~App() {
     cancelJobs();
+    m_walkJob.cancel();
     if (m_renderer) (void)m_renderer->waitFrame();
     if (m_imgui) {
         m_renderer->shutdownImGui();
@@ -415,8 +416,10 @@ bool App::executeCommand(const ScriptCommand& c) {
     case ScriptOp::Speed:
     case ScriptOp::Seek:
     case ScriptOp::WaitPlayback:
-        return bad(std::string(scriptOpName(c.op)) + ": the micro-level walk (footprints, IK, the DHM's motion) is "
-                   "not in this build yet; 'route' plans the macro level");
+        if (!hasWalkStage())
+            return bad(std::string(scriptOpName(c.op)) + ": the micro-level walk (footprints, IK, the DHM's motion) "
+                       "is not in this build; 'route' plans the macro level");
+        return executeWalkCommand(c);
     case ScriptOp::WaitFrames: return m_frame >= m_waitUntilFrame;
     case ScriptOp::Camera: {
         const std::string& sub = c.args[0];
@@ -521,6 +524,7 @@ void App::frame() {
     if (m_lod.adaptive && m_frame > 2 && !m_renderer->isRefined())
         m_lod.pointBudget = adaptBudget(m_lod.pointBudget, m_lastDt, m_lod.targetFps, 20'000);
     refreshPoints();
+    updateWalk();
 
     ImGui_ImplVulkan_NewFrame();
     ImGui_ImplGlfw_NewFrame();
@@ -579,6 +583,10 @@ void App::writeScreenshot(const host::Image& image) {
     };
     if (m_scene.start) j["start_px"] = px(*m_scene.start);
     if (m_scene.goal) j["goal_px"] = px(*m_scene.goal);
+    if (m_dhmPelvis) {
+        j["dhm_px"] = px(*m_dhmPelvis);
+        j["dhm_pelvis"] = {m_dhmPelvis->x, m_dhmPelvis->y, m_dhmPelvis->z};
+    }
     if (const auto& route = m_scene.route(); route && !route->trajectory.points.empty() && m_scene.model())
         j["trajectory_end_px"] = px(m_scene.model()->origin + route->trajectory.points.back());
     j["points_drawn"] = m_renderer->pointsDrawn();

@@ -10,6 +10,7 @@
 #include "ui/app/script.h"
 #include "ui/view/camera.h"
 #include "ui/view/colouring.h"
+#include "ui/view/playback.h"
 #include "ui/view/point_lod.h"
 
 #include <nlohmann/json.hpp>
@@ -31,6 +32,7 @@ struct InputState;
 class Renderer;
 class CameraController;
 class PickTool;
+struct WalkOutput;
 
 struct AppOptions {
     int width = 1280, height = 800;
@@ -65,6 +67,8 @@ class App {
     void startBuild();
     /// Plans the route from start to goal for the subject's profile and preference (background).
     void startRoute();
+    /// Route, subject gait and the micro-level walk (background); the DHM then plays back.
+    void startWalk();
     /// Lists and analyses the subjects of a gait database folder (background; empty: the built-in gait only).
     void openSubjects(const std::filesystem::path& folder);
     void cancelJobs();
@@ -92,6 +96,7 @@ class App {
     void pollJobs();
     void stepScript();
     bool executeCommand(const ScriptCommand& c);  // false: the command waits (call again next frame)
+    bool executeWalkCommand(const ScriptCommand& c);
     void drawPanels();
     void panelFile();
     void panelPreprocess();
@@ -104,6 +109,10 @@ class App {
     void writeSummary();
     void runBench();
     void refreshPoints();
+    void updateWalk();                      // playback clock and the DHM's capsules, once per frame
+    host::Status uploadFootprints();
+    void takeWalkResult();
+    void exportWalk(const std::filesystem::path& dir);
 
     AppOptions m_options;
     std::unique_ptr<Window> m_window;
@@ -129,6 +138,13 @@ class App {
     std::vector<SubjectRow> m_subjects;
     std::string m_subjectFolder;
     bool m_graphDirty = false, m_routeDirty = false;
+    BackgroundJob<std::shared_ptr<const WalkOutput>> m_walkJob;
+    std::shared_ptr<const WalkOutput> m_walkResult;
+    Playback m_playback;
+    size_t m_shownFrame = SIZE_MAX;
+    std::optional<glm::dvec3> m_dhmPelvis;  // world, of the frame shown
+    bool m_followDhm = false;
+    std::string m_exportDir = "walkscan-walk";
     std::vector<host::StageTiming> m_lastBuildTimings;
     double m_lastBuildSeconds = 0;
     uint64_t m_framesDuringBuild = 0;

@@ -248,8 +248,8 @@ void App::panelRoute() {
     if (ImGui::Button("Route")) startRoute();
     ImGui::EndDisabled();
     ImGui::SameLine();
-    ImGui::BeginDisabled(!hasWalkStage());
-    ImGui::Button("Walk");
+    ImGui::BeginDisabled(!hasWalkStage() || !canRoute || m_walkJob.isRunning() || m_buildJob.isRunning());
+    if (ImGui::Button("Walk")) startWalk();
     ImGui::EndDisabled();
     if (!hasWalkStage()) {
         ImGui::SameLine();
@@ -278,10 +278,6 @@ void App::panelRoute() {
             ImGui::TextColored(ImVec4(1, 0.5f, 0.4f, 1), "not reachable: %s", route->reason.c_str());
         }
     }
-}
-
-void App::panelWalk() {
-    // The walk's playback, plots, metrics and export appear once the walking stages are part of the build.
 }
 
 void App::panelView() {

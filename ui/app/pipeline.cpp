@@ -15,7 +15,6 @@ namespace {
 const std::string SCENE_PREFIX = "scene:";
 } // namespace
 
-bool hasWalkStage() { return false; }
 
 host::Result<OpenedScene> openScene(host::Context& ctx, const std::vector<std::filesystem::path>& paths) {
     if (paths.empty()) return host::Error::badInput("open: no path given");

@@ -76,7 +76,7 @@ struct SubjectRow {
 /// analysed for speed, stride and cadence. A clip that fails is listed with its error.
 host::Result<std::vector<SubjectRow>> listSubjects(host::Context& ctx, const std::filesystem::path& folder);
 
-/// The micro-level walk (footprints, IK, splines): not in this build yet.
+/// Whether this build has the micro-level walk (footprints, IK, splines; see app_walk.cpp).
 bool hasWalkStage();
 
 } // namespace ui

@@ -1,0 +1,252 @@
+// The App's walk: starting it, taking its result, the DHM's playback and capsules, footprints, the walk panel
+// (play, pause, speed, scrubber, joint-angle plots against the reference, metrics, export).
+#include "ui/app/app.h"
+
+#include "ui/render/renderer.h"
+
+#ifdef WALKSCAN_HAS_WALK
+#include "gait/export.h"
+#include "ui/app/walk_stage.h"
+#include "ui/view/dhm_shapes.h"
+#endif
+
+#include <imgui.h>
+#include <imgui_stdlib.h>
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+
+namespace ui {
+
+#ifdef WALKSCAN_HAS_WALK
+
+bool hasWalkStage() { return true; }
+
+namespace {
+constexpr double RAD_TO_DEG = 57.29577951308232;
+const uint32_t DHM_TRUNK = packRgba(235, 190, 150), DHM_LEFT = packRgba(60, 120, 250), DHM_RIGHT = packRgba(250, 120, 40);
+} // namespace
+
+void App::startWalk() {
+    if (m_walkJob.isRunning()) return;
+    if (!m_scene.model() || !m_scene.graph()) {
+        fail("Walk: build or open a model with its navigation graph first", 2);
+        return;
+    }
+    if (!m_scene.start || !m_scene.goal) {
+        fail("Walk: set a start and a goal first (pick them on a walk surface or type them)", 2);
+        return;
+    }
+    WalkRequest req = m_walk;
+    req.start = *m_scene.start;
+    req.goal = *m_scene.goal;
+    auto model = m_scene.model();
+    auto graph = m_scene.graph();
+    const std::filesystem::path folder = m_subjectFolder;
+    status("walking '" + req.subject + "' in the background");
+    m_walkJob.start("walk", [model, graph, req, folder](host::Context& ctx) {
+        return computeWalk(ctx, *model, *graph, req, folder);
+    });
+}
+
+void App::takeWalkResult() {
+    if (!m_walkJob.hasResult()) return;
+    auto r = m_walkJob.take();
+    if (!r) {
+        fail("Walk: " + r.error().message, r.error().code == host::ErrorCode::BadInput ? 2 : 1);
+        return;
+    }
+    m_walkResult = *r;
+    const auto& w = m_walkResult->walk;
+    m_scene.setRoute(m_walkResult->route);
+    m_routeDirty = true;
+    m_playback.reset(w.motion.duration(), w.motion.frameTime);
+    m_shownFrame = SIZE_MAX;
+    if (auto s = uploadFootprints(); !s) fail(s.error().message, 1);
+    char buf[200];
+    std::snprintf(buf, sizeof buf, "walk: %d steps, %zu frames, %.2f m in %.2f s%s", w.metrics.steps, w.metrics.frames,
+                  w.metrics.pathLength, w.metrics.duration, w.reachedGoal ? ", goal reached" : ", goal NOT reached");
+    status(buf);
+    m_summary["walks"].push_back({{"steps", w.metrics.steps},
+                                  {"frames", w.metrics.frames},
+                                  {"duration_s", w.metrics.duration},
+                                  {"path_length_m", w.metrics.pathLength},
+                                  {"reached_goal", w.reachedGoal}});
+}
+
+host::Status App::uploadFootprints() {
+    ShapeSet s;
+    if (m_walkResult && m_scene.model()) {
+        const glm::dvec3 shift = m_scene.model()->origin - m_scene.renderOrigin();
+        for (const auto& f : m_walkResult->walk.footprints) {
+            const glm::vec3 heel = glm::vec3(f.heel + shift) + glm::vec3(0, 0, 0.01f);
+            const glm::vec3 toe = heel + 0.2f * glm::vec3(std::cos(f.yaw), std::sin(f.yaw), 0.f);
+            s.cylinders.push_back({heel, 0.04f, toe, f.side == host::Side::Left ? DHM_LEFT : DHM_RIGHT});
+        }
+    }
+    return m_renderer->layers().setShapes(Layer::Footprints, s);
+}
+
+void App::updateWalk() {
+    takeWalkResult();
+    if (!m_walkResult) return;
+    m_playback.advance(m_lastDt);
+    const auto& motion = m_walkResult->walk.motion;
+    if (motion.frames.empty()) return;
+    const size_t frame = std::min(m_playback.frameIndex(), motion.frames.size() - 1);
+    if (frame == m_shownFrame) return;
+    m_shownFrame = frame;
+    const host::DhmPose pose = host::dhmForwardKinematics(motion.body, motion.frames[frame]);
+    ShapeSet s;
+    const glm::dvec3 shift = m_scene.model() ? m_scene.model()->origin - m_scene.renderOrigin() : glm::dvec3(0.0);
+    appendDhmCapsules(pose, motion.body.height, shift, s, DHM_TRUNK, DHM_LEFT, DHM_RIGHT);
+    if (auto st = m_renderer->layers().setShapes(Layer::Dhm, s); !st) fail(st.error().message, 1);
+    m_dhmPelvis = m_scene.toWorld(glm::vec3(pose.position[0] + shift));
+    if (m_followDhm) m_camera.setTarget(glm::vec3(pose.position[0] + shift));
+}
+
+void App::exportWalk(const std::filesystem::path& dir) {
+    if (!m_walkResult) return;
+    std::error_code ec;
+    std::filesystem::create_directories(dir, ec);
+    if (ec) {
+        fail("export: cannot create " + dir.string() + ": " + ec.message(), 1);
+        return;
+    }
+    const auto& w = m_walkResult->walk;
+    if (auto s = host::writeMotionBvh(dir / "motion.bvh", w.motion); !s) return fail("export: " + s.error().message, 1);
+    if (auto s = host::writeJointAnglesCsv(dir / "joint_angles.csv", w.motion, &m_walkResult->reference); !s)
+        return fail("export: " + s.error().message, 1);
+    nlohmann::json m{{"steps", w.metrics.steps},       {"frames", w.metrics.frames},
+                     {"path_length_m", w.metrics.pathLength}, {"duration_s", w.metrics.duration},
+                     {"cadence_steps_per_min", w.metrics.cadence}, {"speed_mps", w.metrics.speed},
+                     {"step_lengths_m", w.metrics.stepLengths},  {"foot_slip_mm", w.metrics.footSlipMm},
+                     {"penetration_mm", w.metrics.penetrationMm}, {"float_mm", w.metrics.floatMm},
+                     {"reached_goal", w.reachedGoal}};
+    for (const auto& d : w.metrics.jointDifferences)
+        m["joint_differences_deg"][d.dof] = {{"max", d.maxDeg}, {"rms", d.rmsDeg}};
+    std::ofstream f(dir / "metrics.json");
+    f << m.dump(2) << "\n";
+    if (!f) return fail("export: cannot write " + (dir / "metrics.json").string(), 1);
+    status("exported motion.bvh, joint_angles.csv and metrics.json to " + dir.string());
+}
+
+bool App::executeWalkCommand(const ScriptCommand& c) {
+    const std::string where = m_options.script->string() + ":" + std::to_string(c.line) + ": ";
+    switch (c.op) {
+    case ScriptOp::Walk:
+        if (m_openJob.isRunning() || m_buildJob.isRunning() || m_routeJob.isRunning()) return false;
+        startWalk();
+        return true;
+    case ScriptOp::WaitWalk:
+        takeWalkResult();
+        if (m_walkJob.isRunning()) {
+            if (host::nowSeconds() > m_waitDeadline) fail(where + "the walk was not computed within the time limit", 1);
+            return m_quit;
+        }
+        return true;
+    case ScriptOp::Play: m_playback.play(); return true;
+    case ScriptOp::Pause: m_playback.pause(); return true;
+    case ScriptOp::Speed: m_playback.setSpeed(c.number); return true;
+    case ScriptOp::Seek: m_playback.seek(c.number); return true;
+    case ScriptOp::WaitPlayback:
+        if (!m_walkResult) {
+            fail(where + "wait-playback: no walk to play (walk and wait-walk first)", 2);
+            return true;
+        }
+        if (m_playback.atEnd() || !m_playback.isPlaying()) return true;
+        if (host::nowSeconds() > m_waitDeadline) fail(where + "the playback did not end within the time limit", 1);
+        return m_quit;
+    default: return true;
+    }
+}
+
+void App::panelWalk() {
+    if (!ImGui::CollapsingHeader("Walk", ImGuiTreeNodeFlags_DefaultOpen)) return;
+    if (m_walkJob.isRunning()) {
+        JobProgress p = m_walkJob.progress();
+        ImGui::ProgressBar(static_cast<float>(p.fraction), ImVec2(-1, 0), p.stage.empty() ? "walking" : p.stage.c_str());
+        if (ImGui::Button("Cancel walk")) m_walkJob.cancel();
+    }
+    if (!m_walkResult) {
+        ImGui::TextDisabled("press Walk (Route and subject) to compute the DHM's walk");
+        return;
+    }
+    const auto& w = m_walkResult->walk;
+    if (ImGui::Button(m_playback.isPlaying() ? "Pause" : "Play")) {
+        if (m_playback.isPlaying()) m_playback.pause();
+        else {
+            if (m_playback.atEnd()) m_playback.seek(0);
+            m_playback.play();
+        }
+    }
+    ImGui::SameLine();
+    float speed = static_cast<float>(m_playback.speed());
+    ImGui::SetNextItemWidth(100);
+    if (ImGui::SliderFloat("speed", &speed, 0.1f, 4.f, "%.2fx")) m_playback.setSpeed(speed);
+    ImGui::SameLine();
+    ImGui::Checkbox("follow", &m_followDhm);
+    float t = static_cast<float>(m_playback.time());
+    ImGui::SetNextItemWidth(-1);
+    if (ImGui::SliderFloat("##time", &t, 0.f, static_cast<float>(m_playback.duration()), "%.2f s")) m_playback.seek(t);
+
+    // Joint angles of the walk (left side, degrees over time) against the subject's reference over one cycle.
+    const struct {
+        const char* label;
+        host::DhmDof dof;
+    } plots[] = {{"hip flexion L", host::DhmDof::HipLFlexion},
+                 {"knee flexion L", host::DhmDof::KneeLFlexion},
+                 {"ankle dorsiflexion L", host::DhmDof::AnkleLDorsiflexion}};
+    for (const auto& p : plots) {
+        std::vector<float> walkDeg, refDeg;
+        walkDeg.reserve(w.motion.frames.size());
+        for (const auto& fr : w.motion.frames) walkDeg.push_back(static_cast<float>(fr[size_t(p.dof)] * RAD_TO_DEG));
+        for (double v : m_walkResult->reference.cycleCurves[size_t(p.dof)].mean)
+            refDeg.push_back(static_cast<float>(v * RAD_TO_DEG));
+        char overlay[64];
+        const size_t fi = std::min(m_shownFrame, walkDeg.empty() ? size_t(0) : walkDeg.size() - 1);
+        std::snprintf(overlay, sizeof overlay, "%s: %.1f°", p.label, walkDeg.empty() ? 0.f : walkDeg[fi]);
+        ImGui::PlotLines("##walk", walkDeg.data(), static_cast<int>(walkDeg.size()), 0, overlay, FLT_MAX, FLT_MAX,
+                         ImVec2(-1, 50));
+        ImGui::PlotLines("##ref", refDeg.data(), static_cast<int>(refDeg.size()), 0, "reference cycle", FLT_MAX,
+                         FLT_MAX, ImVec2(-1, 35));
+    }
+    if (ImGui::BeginTable("metrics", 2, ImGuiTableFlags_BordersInnerH)) {
+        auto row = [](const char* k, const char* fmt, double v) {
+            ImGui::TableNextRow();
+            ImGui::TableNextColumn();
+            ImGui::TextUnformatted(k);
+            ImGui::TableNextColumn();
+            ImGui::Text(fmt, v);
+        };
+        row("steps", "%.0f", w.metrics.steps);
+        row("path length", "%.2f m", w.metrics.pathLength);
+        row("duration", "%.2f s", w.metrics.duration);
+        row("cadence", "%.1f steps/min", w.metrics.cadence);
+        row("speed", "%.2f m/s", w.metrics.speed);
+        row("foot slip", "%.1f mm", w.metrics.footSlipMm);
+        row("penetration", "%.1f mm", w.metrics.penetrationMm);
+        row("fallbacks", "%.0f", w.metrics.fallbacks);
+        ImGui::EndTable();
+    }
+    ImGui::SetNextItemWidth(190);
+    ImGui::InputText("##export", &m_exportDir);
+    ImGui::SameLine();
+    if (ImGui::Button("Export BVH, CSV, metrics")) exportWalk(m_exportDir);
+}
+
+#else  // the micro level is not part of this build: no walk, nothing drawn for it
+
+bool hasWalkStage() { return false; }
+bool App::executeWalkCommand(const ScriptCommand&) { return true; }
+void App::startWalk() { fail("Walk: the micro-level walk is not in this build", 1); }
+void App::takeWalkResult() {}
+host::Status App::uploadFootprints() { return host::Ok{}; }
+void App::updateWalk() {}
+void App::exportWalk(const std::filesystem::path&) {}
+void App::panelWalk() {}
+
+#endif
+
+} // namespace ui
