@@ -69,14 +69,14 @@ struct LimbIds {
     P hip, knee, ankle, toe, tip, heel;
     P sh, el, wr, hand;
     int hipDof, kneeDof, ankleDof, toeDof, shDof, elDof, wrDof;
-    double side;  // +1 left, −1 right
+    double side; // +1 left, −1 right
 };
 LimbIds limb(bool left) {
     if (left)
-        return {P::HipL, P::KneeL, P::AnkleL, P::ToeL, P::ToeTipL, P::HeelL, P::ShoulderL, P::ElbowL, P::WristL,
-                P::HandL, 27, 30, 31, 33, 15, 18, 19, 1.0};
-    return {P::HipR, P::KneeR, P::AnkleR, P::ToeR, P::ToeTipR, P::HeelR, P::ShoulderR, P::ElbowR, P::WristR,
-            P::HandR, 34, 37, 38, 40, 21, 24, 25, -1.0};
+        return {P::HipL,  P::KneeL, P::AnkleL, P::ToeL, P::ToeTipL, P::HeelL, P::ShoulderL, P::ElbowL, P::WristL,
+                P::HandL, 27,       30,        31,      33,         15,       18,           19,        1.0};
+    return {P::HipR,  P::KneeR, P::AnkleR, P::ToeR, P::ToeTipR, P::HeelR, P::ShoulderR, P::ElbowR, P::WristR,
+            P::HandR, 34,       37,        38,      40,         21,       24,           25,        -1.0};
 }
 
 // Calibration shared by all frames.
@@ -102,9 +102,9 @@ V hingeLateral(const V& z, const V& distalDir, const V& ref) {
 }
 
 struct FrameSolve {
-    std::array<Q, DHM_POINTS> seg{};  // segment frames (world)
+    std::array<Q, DHM_POINTS> seg{}; // segment frames (world)
     DhmPosture posture{};
-    std::array<V, 2> toeDirInShank{};  // unit direction ankle → toe joint in the shank frame (left, right)
+    std::array<V, 2> toeDirInShank{}; // unit direction ankle → toe joint in the shank frame (left, right)
 };
 
 class Retargeter {
@@ -127,12 +127,18 @@ class Retargeter {
         auto& q = s.posture;
         auto at = [&](P p) { return m_lm.at(f, p); };
         auto has = [&](P p) { return m_lm.present[ix(p)]; };
-        // 1. Pelvis: origin between the hips, lateral hip to hip, up towards the lumbar joint.
+        // 1. Pelvis: origin between the hips, lateral hip to hip. Forward: for marker clips sacrum to the ASIS
+        // (Plug-in-Gait); for skeletons an axis fixed in the clip's pelvis bone, calibrated so that the pelvis is
+        // level on average (joint centres alone cannot tell the pelvis's tilt); before calibration, horizontal.
         const V origin = at(P::Pelvis);
         const V py = unitOr(at(P::HipL) - at(P::HipR), V(0, 1, 0));
-        V upRef = has(P::Lumbar) ? at(P::Lumbar) - origin : V(0, 0, 1);
-        const V pz = unitOr(perpTo(upRef, py), V(0, 0, 1));
-        s.seg[ix(P::Pelvis)] = frameFromAxes(glm::cross(py, pz), py, pz);
+        V fwd = glm::cross(py, V(0, 0, 1));
+        if (!m_lm.pelvisForward.empty()) fwd = m_lm.pelvisForward[f];
+        else if (m_lm.hasRotations && m_cal.hasTwistRef[ix(P::Pelvis)])
+            fwd = m_lm.rotationAt(f, P::Pelvis) * m_cal.twistRef[ix(P::Pelvis)];
+        const V px = unitOr(perpTo(fwd, py), glm::cross(py, V(0, 0, 1)));
+        const V pz = glm::cross(px, py);
+        s.seg[ix(P::Pelvis)] = frameFromAxes(px, py, pz);
         q[0] = origin.x, q[1] = origin.y, q[2] = origin.z;
         setCardan(q, 3, s.seg[ix(P::Pelvis)], V(0, 0, 1), V(0, 1, 0), V(1, 0, 0));
 
@@ -244,11 +250,12 @@ class Retargeter {
 };
 
 // Mean of a point's offset in its parent segment's frame over all frames.
-V meanOffset(const ClipLandmarks& lm, const std::vector<FrameSolve>& solves, P p, P parentSeg, P parentPoint) {
+V meanOffset(const ClipLandmarks& lm, const std::vector<FrameSolve>& solves, const std::vector<size_t>& samples, P p,
+             P parentSeg, P parentPoint) {
     V sum(0);
-    for (size_t f = 0; f < lm.frameCount; ++f)
-        sum += glm::conjugate(solves[f].seg[ix(parentSeg)]) * (lm.at(f, p) - lm.at(f, parentPoint));
-    return sum / double(std::max<size_t>(1, lm.frameCount));
+    for (size_t i = 0; i < samples.size(); ++i)
+        sum += glm::conjugate(solves[i].seg[ix(parentSeg)]) * (lm.at(samples[i], p) - lm.at(samples[i], parentPoint));
+    return sum / double(std::max<size_t>(1, samples.size()));
 }
 
 } // namespace
@@ -264,7 +271,8 @@ RetargetReport measureRetargetError(const DhmMotion& motion, const ClipLandmarks
         const DhmPose pose = dhmForwardKinematics(motion.body, motion.frames[f]);
         for (int p = 0; p < DHM_POINTS; ++p) {
             if (!r.compared[size_t(p)]) continue;
-            const double e2 = glm::dot(pose.position[size_t(p)] - lm.at(f, P(p)), pose.position[size_t(p)] - lm.at(f, P(p)));
+            const double e2 =
+                glm::dot(pose.position[size_t(p)] - lm.at(f, P(p)), pose.position[size_t(p)] - lm.at(f, P(p)));
             sum += e2;
             per[size_t(p)] += e2;
             r.maxError = std::max(r.maxError, std::sqrt(e2));
@@ -286,8 +294,9 @@ Result<RetargetResult> retargetClip(Context& ctx, const RetargetConfig& cfg, con
     auto lmr = clipLandmarks(clip);
     if (!lmr) return lmr.error();
     ClipLandmarks lm = std::move(*lmr);
-    if (lm.frameCount < 2) return Error::badInput(clip.source + ": the clip needs at least 2 frames, it has " +
-                                                  std::to_string(lm.frameCount));
+    if (lm.frameCount < 2)
+        return Error::badInput(clip.source + ": the clip needs at least 2 frames, it has " +
+                               std::to_string(lm.frameCount));
     WS_TRY(fillGaps(lm, clip.source));
     const size_t F = lm.frameCount;
 
@@ -324,7 +333,8 @@ Result<RetargetResult> retargetClip(Context& ctx, const RetargetConfig& cfg, con
                                meanDist(P::HipR, P::KneeR) + meanDist(P::KneeR, P::AnkleR));
     const double ankleH = std::max(0.02, ankleLow - floorZ);
     double heightEst = (legL + ankleH) / 0.530;
-    if (clip.subject.height && *clip.subject.height > 0.5 && *clip.subject.height < 2.5) heightEst = *clip.subject.height;
+    if (clip.subject.height && *clip.subject.height > 0.5 && *clip.subject.height < 2.5)
+        heightEst = *clip.subject.height;
     heightEst = std::clamp(heightEst, 0.6, 2.4);
     auto bodyR = dhmBodyFromHeight(heightEst);
     if (!bodyR) return bodyR.error().withContext(clip.source);
@@ -341,10 +351,13 @@ Result<RetargetResult> retargetClip(Context& ctx, const RetargetConfig& cfg, con
     Calibration cal;
 
     // 3. First pass: segment frames with fallback twist references; then calibrate the clip-bone twist axes.
-    std::vector<FrameSolve> solves(F);
+    // Calibration and mean offsets need no more than a few hundred frames: long clips are sampled evenly.
+    std::vector<size_t> samples;
+    for (size_t f = 0, stride = std::max<size_t>(1, F / 240); f < F; f += stride) samples.push_back(f);
+    std::vector<FrameSolve> solves(samples.size());
     {
         Retargeter r0(lm, body, cal, false);
-        for (size_t f = 0; f < F; ++f) solves[f] = r0.solve(f, f ? &solves[f - 1] : nullptr);
+        for (size_t i = 0; i < samples.size(); ++i) solves[i] = r0.solve(samples[i], i ? &solves[i - 1] : nullptr);
     }
     // Neutral foot splay: the toe joint's median sideways angle in the shank frame, so that the subtalar inversion
     // centres on 0 instead of absorbing a constant toe-out.
@@ -352,8 +365,8 @@ Result<RetargetResult> retargetClip(Context& ctx, const RetargetConfig& cfg, con
         for (bool left : {true, false}) {
             const LimbIds L = limb(left);
             std::vector<double> psi;
-            for (size_t f = 0; f < F; ++f) {
-                const V d = solves[f].toeDirInShank[left ? 0 : 1];
+            for (size_t i = 0; i < samples.size(); ++i) {
+                const V d = solves[i].toeDirInShank[left ? 0 : 1];
                 psi.push_back(std::atan2(d.y, std::max(1e-6, d.x)));
             }
             const double ps = percentile(psi, 0.5);
@@ -366,9 +379,9 @@ Result<RetargetResult> retargetClip(Context& ctx, const RetargetConfig& cfg, con
         auto calibrate = [&](P p, auto&& wanted, auto&& use) {
             V sum(0);
             int n = 0;
-            for (size_t f = 0; f < F; ++f) {
-                if (!use(f)) continue;
-                sum += glm::conjugate(lm.rotationAt(f, p)) * wanted(f);
+            for (size_t i = 0; i < samples.size(); ++i) {
+                if (!use(i)) continue;
+                sum += glm::conjugate(lm.rotationAt(samples[i], p)) * wanted(i);
                 ++n;
             }
             if (n > 0 && glm::length(sum) > 1e-9) {
@@ -379,28 +392,34 @@ Result<RetargetResult> retargetClip(Context& ctx, const RetargetConfig& cfg, con
         for (bool left : {true, false}) {
             const LimbIds L = limb(left);
             const int kd = L.kneeDof, ed = L.elDof;
-            calibrate(L.hip, [&](size_t f) { return solves[f].seg[ix(L.hip)] * V(0, 1, 0); },
-                      [&](size_t f) { return std::abs(solves[f].posture[size_t(kd)]) > 20 * PI / 180; });
+            calibrate(
+                L.hip, [&](size_t f) { return solves[f].seg[ix(L.hip)] * V(0, 1, 0); },
+                [&](size_t f) { return std::abs(solves[f].posture[size_t(kd)]) > 20 * PI / 180; });
             if (lm.present[ix(L.sh)] && lm.present[ix(L.el)])
-                calibrate(L.sh, [&](size_t f) { return solves[f].seg[ix(L.sh)] * V(0, 1, 0); },
-                          [&](size_t f) { return std::abs(solves[f].posture[size_t(ed)]) > 20 * PI / 180; });
+                calibrate(
+                    L.sh, [&](size_t f) { return solves[f].seg[ix(L.sh)] * V(0, 1, 0); },
+                    [&](size_t f) { return std::abs(solves[f].posture[size_t(ed)]) > 20 * PI / 180; });
         }
+        // Pelvis: the mean horizontal forward direction, as an axis of the clip's pelvis bone.
+        calibrate(
+            P::Pelvis, [&](size_t i) { return solves[i].seg[ix(P::Pelvis)] * V(1, 0, 0); },
+            [](size_t) { return true; });
         if (lm.present[ix(P::Lumbar)]) {
-            calibrate(P::Lumbar, [&](size_t f) { return solves[f].seg[ix(P::Lumbar)] * V(0, 1, 0); },
-                      [](size_t) { return true; });
-            calibrate(P::Neck, [&](size_t f) { return solves[f].seg[ix(P::Thorax)] * V(0, 1, 0); },
-                      [](size_t) { return true; });
+            calibrate(
+                P::Lumbar, [&](size_t f) { return solves[f].seg[ix(P::Lumbar)] * V(0, 1, 0); },
+                [](size_t) { return true; });
+            calibrate(
+                P::Neck, [&](size_t f) { return solves[f].seg[ix(P::Thorax)] * V(0, 1, 0); },
+                [](size_t) { return true; });
         }
     }
 
-    // 4. Second pass with the calibrated references; the body's offsets are the clip's mean geometry.
-    Retargeter r1(lm, body, cal, false);
-    for (size_t f = 0; f < F; ++f) {
-        if (ctx.isCancelled()) return Error::cancelled();
-        solves[f] = r1.solve(f, f ? &solves[f - 1] : nullptr);
-    }
+    // 4. The body's offsets are the clip's mean geometry in the segment frames. Points on a segment's long axis do
+    // not depend on the twist references, so the first pass's frames serve (the heel, which does, comes last).
+    if (ctx.isCancelled()) return Error::cancelled();
     auto setOffset = [&](P p, P parentSeg, P parentPoint) {
-        if (lm.present[ix(p)] && lm.present[ix(parentPoint)]) body.offset[ix(p)] = meanOffset(lm, solves, p, parentSeg, parentPoint);
+        if (lm.present[ix(p)] && lm.present[ix(parentPoint)])
+            body.offset[ix(p)] = meanOffset(lm, solves, samples, p, parentSeg, parentPoint);
     };
     if (lm.present[ix(P::Lumbar)] && lm.present[ix(P::Thorax)] && lm.present[ix(P::Neck)]) {
         setOffset(P::Lumbar, P::Pelvis, P::Pelvis);
@@ -420,9 +439,7 @@ Result<RetargetResult> retargetClip(Context& ctx, const RetargetConfig& cfg, con
             const double sinG = std::clamp((toeLow - percentile(tz, 0.05)) / len, -0.8, 0.8);
             body.offset[ix(L.tip)] = V(len * std::sqrt(1 - sinG * sinG), 0, -len * sinG);
         }
-        if (lm.present[ix(L.heel)]) {
-            setOffset(L.heel, L.ankle, L.ankle);
-        } else {
+        if (!lm.present[ix(L.heel)]) {
             // Heel 0.2 foot lengths behind the ankle on the sole (anthropometry.cpp); foot length from the toe joint.
             const double footL = std::max(0.05, body.offset[ix(L.toe)].x / 0.53);
             body.offset[ix(L.heel)] = V(-0.2 * footL, 0, -ankleH);
@@ -448,6 +465,17 @@ Result<RetargetResult> retargetClip(Context& ctx, const RetargetConfig& cfg, con
         prev = r2.solve(f, f ? &prev : nullptr);
         out.motion.frames[f] = prev.posture;
     }
+    // The heel markers (C3D) are fixed in the foot frame of the final pass.
+    for (bool left : {true, false}) {
+        const LimbIds L = limb(left);
+        if (!lm.present[ix(L.heel)]) continue;
+        V sum(0);
+        for (size_t f = 0; f < F; ++f) {
+            const DhmPose pose = dhmForwardKinematics(body, out.motion.frames[f]);
+            sum += glm::conjugate(pose.rotation[ix(L.ankle)]) * (lm.at(f, L.heel) - pose.position[ix(L.ankle)]);
+        }
+        body.offset[ix(L.heel)] = sum / double(F);
+    }
     out.motion.body = body;
     out.motion.frameTime = lm.frameTime;
     out.motion.name = clip.name;
@@ -468,8 +496,10 @@ Result<RetargetResult> retargetClip(Context& ctx, const RetargetConfig& cfg, con
     const long wd = std::max_element(worst.begin(), worst.end()) - worst.begin();
     if (worst[size_t(wd)] > 0) out.report.worstDofOutsideRange = dhmDofInfo(int(wd)).name;
     char msg[200];
-    std::snprintf(msg, sizeof msg, "%s: retargeted %zu frames onto the DHM, joint-position RMS %.2f mm, max %.2f mm over %d points",
-                  clip.name.c_str(), F, out.report.rmsError * 1000, out.report.maxError * 1000, out.report.pointsCompared);
+    std::snprintf(msg, sizeof msg,
+                  "%s: retargeted %zu frames onto the DHM, joint-position RMS %.2f mm, max %.2f mm over %d points",
+                  clip.name.c_str(), F, out.report.rmsError * 1000, out.report.maxError * 1000,
+                  out.report.pointsCompared);
     ctx.debug(msg);
     out.landmarks = std::move(lm);
     return out;

@@ -10,6 +10,7 @@
 #include "route/profile.h"
 #include "route/trajectory.h"
 
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -29,6 +30,9 @@ struct RouteConfig {
     size_t maxCandidates = 6;
     /// Two candidates sharing more than this fraction of their length are the same route for the user. (0, 1].
     double maxOverlap = 0.95;
+    /// Edges within this distance (m) of the start or the goal do not count as the path's narrowest passage: a start
+    /// beside a wall is not a narrow passage. [0, 10].
+    double endZone = 1.0;
     TrajectoryConfig trajectory;
 };
 
@@ -54,7 +58,7 @@ struct CandidatePath {
     std::vector<uint32_t> edges;
     PathCostTerms terms;
     double cost = 0;
-    double minWidth = 0;  ///< m, narrowest passage on the path (2 × the smallest edge clearance)
+    double minWidth = 0;  ///< m, narrowest passage on the path (2 × the smallest edge clearance), ends excluded
     bool usesStairs = false;
     std::vector<uint32_t> barriers;  ///< barrier indices crossed
 };
@@ -69,6 +73,30 @@ struct RouteResult {
     int chosen = -1;                   ///< index into paths, -1 when unreachable
     Trajectory trajectory;             ///< of the chosen path (local metres)
     std::vector<StageTiming> timings;  ///< snap, candidates, choice, trajectory
+};
+
+class GraphFreeSpace;
+struct SearchGraph;
+
+/// A route query object over one model and its graph: owns the walk-point index and the search graphs it has built
+/// (one per profile and preference), so repeated queries stay fast. The model and the graph must outlive it.
+class RoutePlanner {
+  public:
+    RoutePlanner(const EnvironmentModel& model, const NavGraph& graph);
+    ~RoutePlanner();
+    RoutePlanner(const RoutePlanner&) = delete;
+    RoutePlanner& operator=(const RoutePlanner&) = delete;
+
+    /// As planRoute below.
+    Result<RouteResult> plan(Context& ctx, const RouteConfig& cfg, const RouteQuery& query);
+    const GraphFreeSpace& freeSpace() const { return *m_space; }
+
+  private:
+    struct Cached;
+    const EnvironmentModel* m_model;
+    const NavGraph* m_graph;
+    std::unique_ptr<GraphFreeSpace> m_space;
+    std::vector<std::unique_ptr<Cached>> m_cache;
 };
 
 /// Plans a route. BadInput errors: NaN coordinates, a start or goal off every walk surface (the message says which
