@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include <array>
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <string>
@@ -68,7 +69,7 @@ TEST(UiApp, ScriptTakesAScreenshotOfThePanelAndExitsCleanly) {
     auto dir = testsupport::scratchDir("ui-script-smoke");
     writeFile(dir / "s.txt", "wait-frames 3\nscreenshot " + (dir / "shot.png").string() + "\nquit\n");
     ProcessRun r = run(UI + " --size 800x600 --script " + (dir / "s.txt").string() + " --summary " +
-                (dir / "summary.json").string());
+                       (dir / "summary.json").string());
     ASSERT_EQ(r.code, 0) << r.output;
     auto img = host::readPng(dir / "shot.png");
     ASSERT_TRUE(img.ok()) << img.error().message;
@@ -98,7 +99,9 @@ TEST(UiApp, ScriptBuildsTheModelAndPlansARouteOverABuiltInScene) {
                                "camera frame-all\n"
                                "set clip-height 2.0\n"
                                "wait-refined 120\n"
-                               "screenshot " + (dir / "model.png").string() + "\n"
+                               "screenshot " +
+                               (dir / "model.png").string() +
+                               "\n"
                                "start 6,1,0\n"
                                "goal 9.2,5,0\n"
                                "route\n"
@@ -107,7 +110,9 @@ TEST(UiApp, ScriptBuildsTheModelAndPlansARouteOverABuiltInScene) {
                                "camera top\n"
                                "layer model off\n"
                                "wait-refined 120\n"
-                               "screenshot " + (dir / "route.png").string() + "\n"
+                               "screenshot " +
+                               (dir / "route.png").string() +
+                               "\n"
                                "quit\n";
     writeFile(dir / "s.txt", script);
     ProcessRun r = run(UI + " --size 960x640 --script " + (dir / "s.txt").string() + " --summary " +
@@ -130,7 +135,7 @@ TEST(UiApp, ScriptBuildsTheModelAndPlansARouteOverABuiltInScene) {
 
     ASSERT_EQ(s["routes"].size(), 1u);
     EXPECT_TRUE(s["routes"][0]["reachable"].get<bool>());
-    EXPECT_GT(s["routes"][0]["length_m"].get<double>(), 5.0);  // the straight line is 5.1 m
+    EXPECT_GT(s["routes"][0]["length_m"].get<double>(), 5.0); // the straight line is 5.1 m
 
     ASSERT_EQ(s["screenshots"].size(), 2u);
     for (const auto& shot : s["screenshots"]) {
@@ -138,7 +143,7 @@ TEST(UiApp, ScriptBuildsTheModelAndPlansARouteOverABuiltInScene) {
         ASSERT_TRUE(img.ok()) << img.error().message;
         // Walls, floors coloured by class, walk surfaces by id, the graph: hundreds of colours; blank is one.
         EXPECT_GT(host::countDistinctColours(*img), 200u) << shot["path"];
-        EXPECT_EQ(shot["points_drawn"], shot["points_visible"]);  // fully refined when taken
+        EXPECT_EQ(shot["points_drawn"], shot["points_visible"]); // fully refined when taken
     }
     // The route screenshot shows the trajectory reaching the goal: magenta tube pixels near the projected end.
     const auto& last = s["screenshots"][1];
@@ -152,9 +157,81 @@ TEST(UiApp, ScriptBuildsTheModelAndPlansARouteOverABuiltInScene) {
         for (int x = ex - 12; x <= ex + 12; ++x) {
             if (!img->contains(x, y)) continue;
             const host::Rgba c = img->at(x, y);
-            magenta += c.r > 120 && c.b > 110 && c.g < 90;  // the tube's lit magenta (230, 60, 220) × [0.35, 1]
+            magenta += c.r > 120 && c.b > 110 && c.g < 90; // the tube's lit magenta (230, 60, 220) × [0.35, 1]
         }
     EXPECT_GT(magenta, 5) << "no trajectory near its projected end at " << ex << "," << ey;
+}
+
+// The walk: the digital human walks the planned route and the last screenshot shows it at the goal. Skips visibly
+// in a build without the micro level (host/walk).
+TEST(UiApp, ScriptWalksTheDigitalHumanToTheGoal) {
+    WS_REQUIRE_XVFB(display);
+    auto dir = testsupport::scratchDir("ui-script-walk");
+    const std::string script = "open scene:narrow@1500000\n"
+                               "set voxel 0.05\n"
+                               "build\n"
+                               "wait-build 600\n"
+                               "start 6,1,0\n"
+                               "goal 9.2,5,0\n"
+                               "subject builtin\n"
+                               "walk\n"
+                               "wait-walk 300\n"
+                               "set panel 0\n"
+                               "layer scan off\n"
+                               "layer walk off\n"
+                               "layer nodes off\n"
+                               "layer edges off\n"
+                               "layer paths off\n"
+                               "layer footprints off\n"
+                               "set clip-height 2.0\n"
+                               "camera target 9.2,5,0.9\n"
+                               "camera distance 6\n"
+                               "camera angles -60,35\n"
+                               "seek 100000\n"
+                               "wait-frames 2\n"
+                               "wait-refined 120\n"
+                               "screenshot " +
+                               (dir / "goal.png").string() +
+                               "\n"
+                               "quit\n";
+    writeFile(dir / "s.txt", script);
+    ProcessRun r = run(UI + " --size 800x600 --script " + (dir / "s.txt").string() + " --summary " +
+                       (dir / "summary.json").string());
+    if (r.code != 0 && r.output.find("micro-level walk") != std::string::npos &&
+        r.output.find("not in this build") != std::string::npos)
+        GTEST_SKIP() << "the micro-level walk (host/walk) is not in this build";
+    ASSERT_EQ(r.code, 0) << r.output;
+    std::ifstream f(dir / "summary.json");
+    nlohmann::json s = nlohmann::json::parse(f);
+    EXPECT_EQ(s["validation_messages"], 0);
+    ASSERT_EQ(s["walks"].size(), 1u);
+    EXPECT_GT(s["walks"][0]["steps"].get<int>(), 3);
+    ASSERT_EQ(s["screenshots"].size(), 1u);
+    const auto& shot = s["screenshots"][0];
+    ASSERT_TRUE(shot["dhm_pelvis"].is_array());
+    // At the end of the playback the pelvis stands over the goal: within a stride (0.8 m) horizontally, since the
+    // walk stops within half a step of the trajectory's end, which the route snaps within a node of the goal.
+    const double dx = shot["dhm_pelvis"][0].get<double>() - 9.2, dy = shot["dhm_pelvis"][1].get<double>() - 5.0;
+    EXPECT_LT(std::hypot(dx, dy), 0.8);
+    // And the picture shows it there: the DHM's limb colours (left blue, right orange) around its projected pelvis.
+    // Only the model points (green walk surface, grey rest) and the start/goal markers are drawn besides it, so
+    // the colour ratios below (lighting scales all channels alike) pick out the limbs.
+    auto img = host::readPng(shot["path"].get<std::string>());
+    ASSERT_TRUE(img.ok());
+    const int px = static_cast<int>(shot["dhm_px"][0].get<double>());
+    const int py = static_cast<int>(shot["dhm_px"][1].get<double>());
+    int left = 0, right = 0;
+    for (int y = py - 80; y <= py + 80; ++y)
+        for (int x = px - 60; x <= px + 60; ++x) {
+            if (!img->contains(x, y)) continue;
+            const host::Rgba c = img->at(x, y);
+            const double r = c.r, g = c.g, b = c.b;
+            left += b > 80 && g > 0.3 * b && g < 0.65 * b && r < 0.4 * b;   // (60, 120, 250) lit
+            right += r > 80 && g > 0.3 * r && g < 0.65 * r && b < 0.35 * r; // (250, 120, 40) lit
+        }
+    EXPECT_GT(left, 20);
+    EXPECT_GT(right, 20);
+    EXPECT_GT(host::countDistinctColours(*img), 200u);
 }
 
 } // namespace

@@ -26,7 +26,8 @@ Scene makeScene() {
     auto order = ui::shuffledOrder(size_t(nx) * ny);
     for (uint32_t k : order) {
         const int i = static_cast<int>(k) % nx, j = static_cast<int>(k) / nx;
-        const float x = -5.f + 10.f * static_cast<float>(i) / (nx - 1), y = -3.f + 6.f * static_cast<float>(j) / (ny - 1);
+        const float x = -5.f + 10.f * static_cast<float>(i) / (nx - 1),
+                    y = -3.f + 6.f * static_cast<float>(j) / (ny - 1);
         s.plane.add({x, y, 0.f}, ui::rampColour((x + 5.f) / 10.f));
     }
     s.body.spheres.push_back({{1.f, 0.f, 0.8f}, 0.8f, {}, ui::packRgba(255, 0, 0)});
@@ -34,7 +35,9 @@ Scene makeScene() {
     return s;
 }
 
-bool isRed(const host::Rgba& c) { return c.r > 60 && c.g < 20 && c.b < 20; }
+bool isRed(const host::Rgba& c) {
+    return c.r > 60 && c.g < 20 && c.b < 20;
+}
 
 size_t countNonBackground(const host::Image& img, const host::Rgba& background) {
     size_t n = 0;
@@ -99,7 +102,7 @@ TEST(Renderer, DrawsLayersWhereTheCameraProjectsThem) {
     view.pointSize = 1.f;
     host::Image dense = draw();
     const ui::FrameView still = view;
-    view.viewProj = cam.viewProj(640, 401);  // another view: the next one starts again
+    view.viewProj = cam.viewProj(640, 401); // another view: the next one starts again
     (void)draw();
     view = still;
     view.pointBudget = scene.plane.positions.size() / 10;

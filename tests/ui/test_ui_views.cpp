@@ -2,10 +2,10 @@
 #include "ui/app/script.h"
 #include "ui/view/camera.h"
 #include "ui/view/colouring.h"
+#include "ui/view/dhm_shapes.h"
 #include "ui/view/pick.h"
 #include "ui/view/playback.h"
 #include "ui/view/point_lod.h"
-#include "ui/view/dhm_shapes.h"
 
 #include <gtest/gtest.h>
 
@@ -127,8 +127,8 @@ TEST(Colouring, ModelByClassSeparatesWalkPoints) {
     auto byClass = ui::colourModel(m, ui::ColourBy::Class, order);
     EXPECT_NE(byClass[0], byClass[1]);
     auto byNormal = ui::colourModel(m, ui::ColourBy::Normal, order);
-    EXPECT_GT((byNormal[0] >> 16) & 0xff, 200u);  // +Z normal: blue channel high
-    EXPECT_GT(byNormal[1] & 0xff, 200u);          // +X normal: red channel high
+    EXPECT_GT((byNormal[0] >> 16) & 0xff, 200u); // +Z normal: blue channel high
+    EXPECT_GT(byNormal[1] & 0xff, 200u);         // +X normal: red channel high
     auto bySurface = ui::colourModel(m, ui::ColourBy::Surface, order);
     EXPECT_EQ(bySurface[1], ui::idColour(-1));
 }
@@ -193,7 +193,7 @@ TEST(Script, ErrorsNameTheFileLineAndProblem) {
 
 TEST(Playback, AdvancesWithWallClockTimesSpeedAndStopsAtTheEnd) {
     ui::Playback pb;
-    pb.reset(2.0, 0.01);  // 201 frames at 100 Hz
+    pb.reset(2.0, 0.01); // 201 frames at 100 Hz
     EXPECT_TRUE(pb.isPlaying());
     EXPECT_EQ(pb.frameCount(), 201u);
     pb.advance(0.5);
@@ -229,7 +229,7 @@ TEST(DhmShapes, OneCapsulePerSegmentSpanningTheBody) {
     const host::DhmPose pose = host::dhmForwardKinematics(*body, neutral);
     ui::ShapeSet s;
     ui::appendDhmCapsules(pose, body->height, glm::dvec3(10, 0, 0), s, 1, 2, 3);
-    EXPECT_EQ(s.cylinders.size(), size_t(host::DHM_POINTS - 1));  // every point but the pelvis hangs from a parent
+    EXPECT_EQ(s.cylinders.size(), size_t(host::DHM_POINTS - 1)); // every point but the pelvis hangs from a parent
     float lo = 1e9f, hi = -1e9f, minX = 1e9f;
     for (const auto& c : s.spheres) {
         lo = std::min(lo, c.a.z - c.radius);
@@ -238,7 +238,7 @@ TEST(DhmShapes, OneCapsulePerSegmentSpanningTheBody) {
     }
     // Soles to head top: the body's height, give or take the drawing radii and the sole thickness (±10 %).
     EXPECT_NEAR(hi - lo, 1.75f, 0.175f);
-    EXPECT_GT(minX, 9.f);  // the shift was applied
+    EXPECT_GT(minX, 9.f); // the shift was applied
     // Left and right limbs are told apart by colour.
     size_t left = 0, right = 0;
     for (const auto& c : s.cylinders) {

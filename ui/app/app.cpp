@@ -31,9 +31,9 @@ std::string formatXyz(const glm::dvec3& p) {
 
 bool layerFromName(const std::string& name, Layer& out) {
     static const std::pair<const char*, Layer> names[] = {
-        {"scan", Layer::RawPoints},      {"model", Layer::ModelPoints}, {"walk", Layer::WalkSurfaces},
-        {"nodes", Layer::GraphNodes},    {"edges", Layer::GraphEdges},  {"barriers", Layer::Barriers},
-        {"paths", Layer::Paths},         {"footprints", Layer::Footprints}, {"dhm", Layer::Dhm},
+        {"scan", Layer::RawPoints},   {"model", Layer::ModelPoints},     {"walk", Layer::WalkSurfaces},
+        {"nodes", Layer::GraphNodes}, {"edges", Layer::GraphEdges},      {"barriers", Layer::Barriers},
+        {"paths", Layer::Paths},      {"footprints", Layer::Footprints}, {"dhm", Layer::Dhm},
         {"markers", Layer::Markers}};
     for (const auto& [n, l] : names)
         if (name == n) {
@@ -66,7 +66,7 @@ host::Result<std::unique_ptr<App>> App::create(const AppOptions& options) {
 
     IMGUI_CHECKVERSION();
     ImGui::CreateContext();
-    ImGui::GetIO().IniFilename = nullptr;  // no imgui.ini beside the user's files
+    ImGui::GetIO().IniFilename = nullptr; // no imgui.ini beside the user's files
     ImGui::StyleColorsDark();
     ImGui_ImplGlfw_InitForVulkan(app->m_window->handle(), true);
     app->m_imgui = true;
@@ -100,19 +100,22 @@ App::~App() {
     m_window.reset();
 }
 
-uint32_t App::validationMessageCount() const { return m_renderer->device().validationMessageCount(); }
+uint32_t App::validationMessageCount() const {
+    return m_renderer->device().validationMessageCount();
+}
 
 void App::status(const std::string& text, bool isError) {
     m_statusLog.push_back({text, isError});
     if (m_statusLog.size() > 50) m_statusLog.erase(m_statusLog.begin());
-    if (m_options.script || m_options.bench || isError) (isError ? std::cerr : std::cout) << "walkscan-ui: " << text << "\n";
+    if (m_options.script || m_options.bench || isError)
+        (isError ? std::cerr : std::cout) << "walkscan-ui: " << text << "\n";
 }
 
 void App::fail(const std::string& message, int exitCode) {
     status(message, true);
     m_summary["errors"].push_back(message);
     if (m_exitCode == 0) m_exitCode = exitCode;
-    if (m_options.script) m_quit = true;  // a script stops at its first failure
+    if (m_options.script) m_quit = true; // a script stops at its first failure
 }
 
 // ---- actions ------------------------------------------------------------------------------------------------------
@@ -167,7 +170,8 @@ void App::startRoute() {
     auto model = m_scene.model();
     auto graph = m_scene.graph();
     status("planning the route in the background");
-    m_routeJob.start("route", [model, graph, req](host::Context& ctx) { return planWalkRoute(ctx, *model, *graph, req); });
+    m_routeJob.start("route",
+                     [model, graph, req](host::Context& ctx) { return planWalkRoute(ctx, *model, *graph, req); });
 }
 
 void App::openSubjects(const std::filesystem::path& folder) {
@@ -196,7 +200,9 @@ void App::frameAll() {
     if (m_scene.bounds(lo, hi)) m_camera.frameAll(lo, hi);
 }
 
-void App::requestScreenshot(const std::filesystem::path& path) { m_pendingScreenshot = path; }
+void App::requestScreenshot(const std::filesystem::path& path) {
+    m_pendingScreenshot = path;
+}
 
 void App::setColourBy(ColourBy by) {
     if (by == m_colourBy) return;
@@ -285,7 +291,9 @@ void App::pollJobs() {
             fail("Route: " + r.error().message, r.error().code == host::ErrorCode::BadInput ? 2 : 1);
         } else {
             const host::RouteResult& route = **r;
-            nlohmann::json j{{"reachable", route.reachable}, {"reason", route.reason}, {"paths", route.paths.size()},
+            nlohmann::json j{{"reachable", route.reachable},
+                             {"reason", route.reason},
+                             {"paths", route.paths.size()},
                              {"trajectory_points", route.trajectory.points.size()},
                              {"length_m", route.trajectory.length}};
             m_summary["routes"].push_back(j);
@@ -303,7 +311,8 @@ void App::pollJobs() {
     }
     if (m_subjectsJob.hasResult()) {
         auto r = m_subjectsJob.take();
-        if (!r) fail("subjects: " + r.error().message, r.error().code == host::ErrorCode::BadInput ? 2 : 1);
+        if (!r)
+            fail("subjects: " + r.error().message, r.error().code == host::ErrorCode::BadInput ? 2 : 1);
         else {
             m_subjects = std::move(*r);
             status(std::to_string(m_subjects.size()) + " subjects listed");
@@ -323,7 +332,7 @@ void App::stepScript() {
             m_waitUntilFrame = m_frame + static_cast<uint64_t>(c.number);
             m_waitDeadline = host::nowSeconds() + c.number;
         }
-        if (!executeCommand(c)) return;  // still waiting: next frame
+        if (!executeCommand(c)) return; // still waiting: next frame
         m_waiting = false;
         ++m_scriptPos;
         // A screenshot is taken of this very frame: stop here so later commands do not change what it shows.
@@ -341,14 +350,14 @@ bool App::executeCommand(const ScriptCommand& c) {
     const bool busy = m_openJob.isRunning() || m_openJob.hasResult();
     switch (c.op) {
     case ScriptOp::Open: {
-        if (!m_commandStarted) {  // first call: start the job, then wait for it
+        if (!m_commandStarted) { // first call: start the job, then wait for it
             std::vector<std::filesystem::path> paths(c.args.begin(), c.args.end());
             openPaths(paths);
             m_commandStarted = true;
         }
         if (m_openJob.isRunning()) return false;
         if (m_openJob.hasResult()) pollJobs();
-        return true;  // an error already failed the script
+        return true; // an error already failed the script
     }
     case ScriptOp::Build:
         if (busy) return false;
@@ -361,21 +370,29 @@ bool App::executeCommand(const ScriptCommand& c) {
             return false;
         }
         return true;
-    case ScriptOp::Start: setStart(c.xyz); return true;
-    case ScriptOp::Goal: setGoal(c.xyz); return true;
+    case ScriptOp::Start:
+        setStart(c.xyz);
+        return true;
+    case ScriptOp::Goal:
+        setGoal(c.xyz);
+        return true;
     case ScriptOp::PickStart:
     case ScriptOp::PickGoal: {
         VkExtent2D e = m_renderer->extent();
-        auto hit = m_pickTool->pickAt(m_camera, m_scene.pickPoints(), static_cast<float>(c.xyz.x),
-                                      static_cast<float>(c.xyz.y), static_cast<float>(e.width),
-                                      static_cast<float>(e.height));
+        auto hit =
+            m_pickTool->pickAt(m_camera, m_scene.pickPoints(), static_cast<float>(c.xyz.x), static_cast<float>(c.xyz.y),
+                               static_cast<float>(e.width), static_cast<float>(e.height));
         if (!hit) return bad("no walk-surface point under pixel " + c.args[0]);
         glm::dvec3 world = m_scene.toWorld(*hit);
-        if (c.op == ScriptOp::PickStart) setStart(world);
-        else setGoal(world);
+        if (c.op == ScriptOp::PickStart)
+            setStart(world);
+        else
+            setGoal(world);
         return true;
     }
-    case ScriptOp::Subject: m_walk.subject = c.args[0]; return true;
+    case ScriptOp::Subject:
+        m_walk.subject = c.args[0];
+        return true;
     case ScriptOp::Profile: {
         auto p = host::loadProfile(c.args[0]);
         if (!p) return bad(p.error().message);
@@ -388,7 +405,9 @@ bool App::executeCommand(const ScriptCommand& c) {
         m_walk.preference = c.args[0];
         return true;
     }
-    case ScriptOp::Stride: m_walk.stride = c.number; return true;
+    case ScriptOp::Stride:
+        m_walk.stride = c.number;
+        return true;
     case ScriptOp::Route:
         if (busy || m_buildJob.isRunning()) return false;
         startRoute();
@@ -418,17 +437,22 @@ bool App::executeCommand(const ScriptCommand& c) {
     case ScriptOp::WaitPlayback:
         if (!hasWalkStage())
             return bad(std::string(scriptOpName(c.op)) + ": the micro-level walk (footprints, IK, the DHM's motion) "
-                       "is not in this build; 'route' plans the macro level");
+                                                         "is not in this build; 'route' plans the macro level");
         return executeWalkCommand(c);
-    case ScriptOp::WaitFrames: return m_frame >= m_waitUntilFrame;
+    case ScriptOp::WaitFrames:
+        return m_frame >= m_waitUntilFrame;
     case ScriptOp::Camera: {
         const std::string& sub = c.args[0];
-        if (sub == "frame-all") frameAll();
-        else if (sub == "top") m_camera.topView();
+        if (sub == "frame-all")
+            frameAll();
+        else if (sub == "top")
+            m_camera.topView();
         else if (sub == "angles")
             m_camera.setAngles(static_cast<float>(glm::radians(c.xyz.x)), static_cast<float>(glm::radians(c.xyz.y)));
-        else if (sub == "target") m_camera.setTarget(m_scene.toLocal(c.xyz));
-        else if (sub == "distance") m_camera.setDistance(static_cast<float>(c.number));
+        else if (sub == "target")
+            m_camera.setTarget(m_scene.toLocal(c.xyz));
+        else if (sub == "distance")
+            m_camera.setDistance(static_cast<float>(c.number));
         return true;
     }
     case ScriptOp::Layer: {
@@ -446,30 +470,41 @@ bool App::executeCommand(const ScriptCommand& c) {
     case ScriptOp::Set: {
         const std::string& key = c.args[0];
         const double v = c.number;
-        if (key == "voxel") m_params.voxelSize = v;
-        else if (key == "density") m_params.density = v;
-        else if (key == "max-slope") m_params.maxSlopeDeg = v;
-        else if (key == "step-height") m_params.stepHeight = v;
-        else if (key == "normal-radius") m_params.normalRadius = v;
+        if (key == "voxel")
+            m_params.voxelSize = v;
+        else if (key == "density")
+            m_params.density = v;
+        else if (key == "max-slope")
+            m_params.maxSlopeDeg = v;
+        else if (key == "step-height")
+            m_params.stepHeight = v;
+        else if (key == "normal-radius")
+            m_params.normalRadius = v;
         else if (key == "point-budget") {
             m_lod.pointBudget = static_cast<size_t>(std::max(1.0, v));
-            m_lod.adaptive = false;  // a budget asked for is kept
-        }
-        else if (key == "lod") m_lod.enabled = v != 0;
-        else if (key == "point-size") m_pointSize = static_cast<float>(std::clamp(v, 1.0, 16.0));
-        else if (key == "panel") m_showPanel = v != 0;
+            m_lod.adaptive = false; // a budget asked for is kept
+        } else if (key == "lod")
+            m_lod.enabled = v != 0;
+        else if (key == "point-size")
+            m_pointSize = static_cast<float>(std::clamp(v, 1.0, 16.0));
+        else if (key == "panel")
+            m_showPanel = v != 0;
         else if (key == "clip-height") {
             m_clip = true;
             m_clipHeight = v;
-        } else if (key == "clip") m_clip = v != 0;
-        else return bad("unknown setting '" + key + "'");
+        } else if (key == "clip")
+            m_clip = v != 0;
+        else
+            return bad("unknown setting '" + key + "'");
         return true;
     }
     case ScriptOp::Screenshot:
         if (busy) return false;
         requestScreenshot(c.args[0]);
         return true;
-    case ScriptOp::Quit: m_quit = true; return true;
+    case ScriptOp::Quit:
+        m_quit = true;
+        return true;
     }
     return true;
 }
@@ -496,8 +531,10 @@ void App::handleInput(const InputState& in) {
         bool hit = m_pickTool->click(m_camera, m_scene.pickPoints(), static_cast<float>(in.mouseX) * sx,
                                      static_cast<float>(in.mouseY) * sy, static_cast<float>(e.width),
                                      static_cast<float>(e.height), [&](PickTool::Target t, const glm::vec3& p) {
-                                         if (t == PickTool::Target::Start) setStart(m_scene.toWorld(p));
-                                         else setGoal(m_scene.toWorld(p));
+                                         if (t == PickTool::Target::Start)
+                                             setStart(m_scene.toWorld(p));
+                                         else
+                                             setGoal(m_scene.toWorld(p));
                                      });
         if (!hit) status("no walk-surface point under the cursor", true);
     }
@@ -535,7 +572,8 @@ void App::frame() {
 
     VkExtent2D e = m_renderer->extent();
     FrameView view;
-    view.viewProj = m_camera.viewProj(static_cast<float>(std::max(1u, e.width)), static_cast<float>(std::max(1u, e.height)));
+    view.viewProj =
+        m_camera.viewProj(static_cast<float>(std::max(1u, e.width)), static_cast<float>(std::max(1u, e.height)));
     view.pointSize = m_pointSize;
     if (m_clip) view.clipHeight = static_cast<float>(m_clipHeight - m_scene.renderOrigin().z);
     view.pointBudget = m_lod.enabled ? m_lod.pointBudget : SIZE_MAX;
@@ -642,7 +680,7 @@ void App::runBench() {
     auto measure = [&](bool lodOn, size_t budget) {
         m_lod.enabled = lodOn;
         m_lod.pointBudget = budget;
-        frame();  // warm-up: the first frame after a change pays for pipeline compilation on lavapipe
+        frame(); // warm-up: the first frame after a change pays for pipeline compilation on lavapipe
         const double t0 = host::nowSeconds();
         for (int i = 0; i < m_options.benchFrames && !m_quit; ++i) {
             m_camera.setAngles(m_camera.yaw() + 0.02f, m_camera.elevation());

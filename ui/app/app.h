@@ -36,13 +36,13 @@ struct WalkOutput;
 
 struct AppOptions {
     int width = 1280, height = 800;
-    std::vector<std::filesystem::path> open;          ///< opened at start
-    std::optional<std::filesystem::path> script;      ///< scripted mode
-    std::optional<std::filesystem::path> summary;     ///< JSON written at exit (scripted mode and bench)
-    bool bench = false;                               ///< frame-rate benchmark
-    int benchFrames = 60;                             ///< frames per measured configuration
-    std::vector<size_t> benchBudgets;                 ///< point budgets to measure (empty: 250k, 1M, 2M)
-    bool unthrottled = false;                         ///< present without vsync
+    std::vector<std::filesystem::path> open;      ///< opened at start
+    std::optional<std::filesystem::path> script;  ///< scripted mode
+    std::optional<std::filesystem::path> summary; ///< JSON written at exit (scripted mode and bench)
+    bool bench = false;                           ///< frame-rate benchmark
+    int benchFrames = 60;                         ///< frames per measured configuration
+    std::vector<size_t> benchBudgets;             ///< point budgets to measure (empty: 250k, 1M, 2M)
+    bool unthrottled = false;                     ///< present without vsync
 };
 
 /// A status line for the panel and the log.
@@ -95,7 +95,7 @@ class App {
     void handleInput(const InputState& in);
     void pollJobs();
     void stepScript();
-    bool executeCommand(const ScriptCommand& c);  // false: the command waits (call again next frame)
+    bool executeCommand(const ScriptCommand& c); // false: the command waits (call again next frame)
     bool executeWalkCommand(const ScriptCommand& c);
     void drawPanels();
     void panelFile();
@@ -109,7 +109,7 @@ class App {
     void writeSummary();
     void runBench();
     void refreshPoints();
-    void updateWalk();                      // playback clock and the DHM's capsules, once per frame
+    void updateWalk(); // playback clock and the DHM's capsules, once per frame
     host::Status uploadFootprints();
     void takeWalkResult();
     void exportWalk(const std::filesystem::path& dir);
@@ -127,7 +127,7 @@ class App {
     ColourBy m_colourBy = ColourBy::Class;
     float m_pointSize = 2.f;
     bool m_clip = false;
-    double m_clipHeight = 2.0;  // world z
+    double m_clipHeight = 2.0; // world z
     bool m_showPanel = true;
     bool m_pointsDirty = false, m_markersDirty = false, m_coloursDirty = false;
 
@@ -142,7 +142,7 @@ class App {
     std::shared_ptr<const WalkOutput> m_walkResult;
     Playback m_playback;
     size_t m_shownFrame = SIZE_MAX;
-    std::optional<glm::dvec3> m_dhmPelvis;  // world, of the frame shown
+    std::optional<glm::dvec3> m_dhmPelvis; // world, of the frame shown
     bool m_followDhm = false;
     std::string m_exportDir = "walkscan-walk";
     std::vector<host::StageTiming> m_lastBuildTimings;
@@ -153,7 +153,7 @@ class App {
     std::string m_pathInput;
     std::filesystem::path m_browseDir;
     std::string m_startInput, m_goalInput;
-    WalkRequest m_walk;  // subject, profile, preference, stride (start and goal from the scene)
+    WalkRequest m_walk; // subject, profile, preference, stride (start and goal from the scene)
 
     std::optional<std::filesystem::path> m_pendingScreenshot;
     std::vector<StatusLine> m_statusLog;
@@ -169,8 +169,8 @@ class App {
 
     uint64_t m_frame = 0;
     double m_lastFrameTime = 0;
-    double m_frameSeconds = 0;   // smoothed
-    double m_lastDt = 0;         // the last frame's
+    double m_frameSeconds = 0; // smoothed
+    double m_lastDt = 0;       // the last frame's
     nlohmann::json m_summary = nlohmann::json::object();
 };
 

@@ -21,11 +21,14 @@ namespace ui {
 
 #ifdef WALKSCAN_HAS_WALK
 
-bool hasWalkStage() { return true; }
+bool hasWalkStage() {
+    return true;
+}
 
 namespace {
 constexpr double RAD_TO_DEG = 57.29577951308232;
-const uint32_t DHM_TRUNK = packRgba(235, 190, 150), DHM_LEFT = packRgba(60, 120, 250), DHM_RIGHT = packRgba(250, 120, 40);
+const uint32_t DHM_TRUNK = packRgba(235, 190, 150), DHM_LEFT = packRgba(60, 120, 250),
+               DHM_RIGHT = packRgba(250, 120, 40);
 } // namespace
 
 void App::startWalk() {
@@ -118,11 +121,16 @@ void App::exportWalk(const std::filesystem::path& dir) {
     if (auto s = host::writeMotionBvh(dir / "motion.bvh", w.motion); !s) return fail("export: " + s.error().message, 1);
     if (auto s = host::writeJointAnglesCsv(dir / "joint_angles.csv", w.motion, &m_walkResult->reference); !s)
         return fail("export: " + s.error().message, 1);
-    nlohmann::json m{{"steps", w.metrics.steps},       {"frames", w.metrics.frames},
-                     {"path_length_m", w.metrics.pathLength}, {"duration_s", w.metrics.duration},
-                     {"cadence_steps_per_min", w.metrics.cadence}, {"speed_mps", w.metrics.speed},
-                     {"step_lengths_m", w.metrics.stepLengths},  {"foot_slip_mm", w.metrics.footSlipMm},
-                     {"penetration_mm", w.metrics.penetrationMm}, {"float_mm", w.metrics.floatMm},
+    nlohmann::json m{{"steps", w.metrics.steps},
+                     {"frames", w.metrics.frames},
+                     {"path_length_m", w.metrics.pathLength},
+                     {"duration_s", w.metrics.duration},
+                     {"cadence_steps_per_min", w.metrics.cadence},
+                     {"speed_mps", w.metrics.speed},
+                     {"step_lengths_m", w.metrics.stepLengths},
+                     {"foot_slip_mm", w.metrics.footSlipMm},
+                     {"penetration_mm", w.metrics.penetrationMm},
+                     {"float_mm", w.metrics.floatMm},
                      {"reached_goal", w.reachedGoal}};
     for (const auto& d : w.metrics.jointDifferences)
         m["joint_differences_deg"][d.dof] = {{"max", d.maxDeg}, {"rms", d.rmsDeg}};
@@ -146,10 +154,18 @@ bool App::executeWalkCommand(const ScriptCommand& c) {
             return m_quit;
         }
         return true;
-    case ScriptOp::Play: m_playback.play(); return true;
-    case ScriptOp::Pause: m_playback.pause(); return true;
-    case ScriptOp::Speed: m_playback.setSpeed(c.number); return true;
-    case ScriptOp::Seek: m_playback.seek(c.number); return true;
+    case ScriptOp::Play:
+        m_playback.play();
+        return true;
+    case ScriptOp::Pause:
+        m_playback.pause();
+        return true;
+    case ScriptOp::Speed:
+        m_playback.setSpeed(c.number);
+        return true;
+    case ScriptOp::Seek:
+        m_playback.seek(c.number);
+        return true;
     case ScriptOp::WaitPlayback:
         if (!m_walkResult) {
             fail(where + "wait-playback: no walk to play (walk and wait-walk first)", 2);
@@ -158,7 +174,8 @@ bool App::executeWalkCommand(const ScriptCommand& c) {
         if (m_playback.atEnd() || !m_playback.isPlaying()) return true;
         if (host::nowSeconds() > m_waitDeadline) fail(where + "the playback did not end within the time limit", 1);
         return m_quit;
-    default: return true;
+    default:
+        return true;
     }
 }
 
@@ -166,7 +183,8 @@ void App::panelWalk() {
     if (!ImGui::CollapsingHeader("Walk", ImGuiTreeNodeFlags_DefaultOpen)) return;
     if (m_walkJob.isRunning()) {
         JobProgress p = m_walkJob.progress();
-        ImGui::ProgressBar(static_cast<float>(p.fraction), ImVec2(-1, 0), p.stage.empty() ? "walking" : p.stage.c_str());
+        ImGui::ProgressBar(static_cast<float>(p.fraction), ImVec2(-1, 0),
+                           p.stage.empty() ? "walking" : p.stage.c_str());
         if (ImGui::Button("Cancel walk")) m_walkJob.cancel();
     }
     if (!m_walkResult) {
@@ -175,7 +193,8 @@ void App::panelWalk() {
     }
     const auto& w = m_walkResult->walk;
     if (ImGui::Button(m_playback.isPlaying() ? "Pause" : "Play")) {
-        if (m_playback.isPlaying()) m_playback.pause();
+        if (m_playback.isPlaying())
+            m_playback.pause();
         else {
             if (m_playback.atEnd()) m_playback.seek(0);
             m_playback.play();
@@ -236,13 +255,21 @@ void App::panelWalk() {
     if (ImGui::Button("Export BVH, CSV, metrics")) exportWalk(m_exportDir);
 }
 
-#else  // the micro level is not part of this build: no walk, nothing drawn for it
+#else // the micro level is not part of this build: no walk, nothing drawn for it
 
-bool hasWalkStage() { return false; }
-bool App::executeWalkCommand(const ScriptCommand&) { return true; }
-void App::startWalk() { fail("Walk: the micro-level walk is not in this build", 1); }
+bool hasWalkStage() {
+    return false;
+}
+bool App::executeWalkCommand(const ScriptCommand&) {
+    return true;
+}
+void App::startWalk() {
+    fail("Walk: the micro-level walk is not in this build", 1);
+}
 void App::takeWalkResult() {}
-host::Status App::uploadFootprints() { return host::Ok{}; }
+host::Status App::uploadFootprints() {
+    return host::Ok{};
+}
 void App::updateWalk() {}
 void App::exportWalk(const std::filesystem::path&) {}
 void App::panelWalk() {}

@@ -6,7 +6,9 @@
 
 namespace ui {
 
-JobBase::~JobBase() { join(); }
+JobBase::~JobBase() {
+    join();
+}
 
 void JobBase::launch(std::string name, std::function<void(host::Context&)> body) {
     m_name = std::move(name);

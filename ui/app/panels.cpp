@@ -2,8 +2,8 @@
 // and call its actions; no pipeline logic lives here.
 #include "ui/app/app.h"
 
-#include "ui/app/tools.h"
 #include "route/profile.h"
+#include "ui/app/tools.h"
 #include "ui/render/renderer.h"
 
 #include <imgui.h>
@@ -41,8 +41,10 @@ void App::drawPanels() {
         const size_t from = m_statusLog.size() > 4 ? m_statusLog.size() - 4 : 0;
         for (size_t i = from; i < m_statusLog.size(); ++i) {
             const auto& s = m_statusLog[i];
-            if (s.isError) ImGui::TextColored(ImVec4(1.f, 0.45f, 0.4f, 1.f), "%s", s.text.c_str());
-            else ImGui::TextWrapped("%s", s.text.c_str());
+            if (s.isError)
+                ImGui::TextColored(ImVec4(1.f, 0.45f, 0.4f, 1.f), "%s", s.text.c_str());
+            else
+                ImGui::TextWrapped("%s", s.text.c_str());
         }
     }
     ImGui::End();
@@ -72,7 +74,8 @@ void App::panelFile() {
     ImGui::EndDisabled();
     if (m_openJob.isRunning()) {
         JobProgress p = m_openJob.progress();
-        ImGui::ProgressBar(static_cast<float>(p.fraction), ImVec2(-1, 0), p.stage.empty() ? "reading" : p.stage.c_str());
+        ImGui::ProgressBar(static_cast<float>(p.fraction), ImVec2(-1, 0),
+                           p.stage.empty() ? "reading" : p.stage.c_str());
     }
 
     if (ImGui::TreeNode("Browse")) {
@@ -95,8 +98,10 @@ void App::panelFile() {
             const bool isModel = dir && std::filesystem::exists(e.path() / "model.json", ec);
             std::string label = (dir ? (isModel ? "[model] " : "[dir] ") : "") + name;
             if (ImGui::Selectable(label.c_str(), false, ImGuiSelectableFlags_AllowDoubleClick)) {
-                if (dir && !isModel && ImGui::IsMouseDoubleClicked(0)) m_browseDir = e.path();
-                else m_pathInput = e.path().string();
+                if (dir && !isModel && ImGui::IsMouseDoubleClicked(0))
+                    m_browseDir = e.path();
+                else
+                    m_pathInput = e.path().string();
             }
         }
         if (ec) ImGui::TextColored(ImVec4(1, 0.5f, 0.4f, 1), "%s", ec.message().c_str());
@@ -165,15 +170,18 @@ void App::panelRoute() {
         if (ImGui::InputText(label, &text, ImGuiInputTextFlags_EnterReturnsTrue)) {
             glm::dvec3 p;
             if (parseXyzText(text, p)) {
-                if (target == PickTool::Target::Start) setStart(p);
-                else setGoal(p);
+                if (target == PickTool::Target::Start)
+                    setStart(p);
+                else
+                    setGoal(p);
             } else {
                 status(std::string(label) + ": type world coordinates X,Y,Z in metres", true);
             }
         }
         ImGui::SameLine();
         const bool armed = m_pickTool->armed() == target;
-        if (ImGui::Button(armed ? "click a floor..." : "Pick")) m_pickTool->arm(armed ? PickTool::Target::None : target);
+        if (ImGui::Button(armed ? "click a floor..." : "Pick"))
+            m_pickTool->arm(armed ? PickTool::Target::None : target);
         ImGui::PopID();
     };
     xyzRow("start", m_startInput, PickTool::Target::Start);
@@ -212,11 +220,15 @@ void App::panelRoute() {
             ImGui::TableNextColumn();
             ImGui::TextUnformatted(row.entry.gender.empty() ? "-" : row.entry.gender.c_str());
             ImGui::TableNextColumn();
-            if (row.entry.height) ImGui::Text("%.2f m", *row.entry.height);
-            else ImGui::TextUnformatted("-");
+            if (row.entry.height)
+                ImGui::Text("%.2f m", *row.entry.height);
+            else
+                ImGui::TextUnformatted("-");
             ImGui::TableNextColumn();
-            if (row.error.empty()) ImGui::Text("%.2f m/s", row.speed);
-            else ImGui::TextColored(ImVec4(1, 0.5f, 0.4f, 1), "error");
+            if (row.error.empty())
+                ImGui::Text("%.2f m/s", row.speed);
+            else
+                ImGui::TextColored(ImVec4(1, 0.5f, 0.4f, 1), "error");
         }
         ImGui::EndTable();
     }
@@ -309,7 +321,8 @@ void App::panelView() {
     ImGui::SetNextItemWidth(120);
     if (ImGui::DragFloat("z (m)", &clip, 0.05f, -1e4f, 1e4f, "%.2f")) m_clipHeight = clip;
     bool fly = m_camera.mode() == Camera::Mode::Fly;
-    if (ImGui::Checkbox("fly (Tab; W A S D Q E)", &fly)) m_camera.setMode(fly ? Camera::Mode::Fly : Camera::Mode::Orbit);
+    if (ImGui::Checkbox("fly (Tab; W A S D Q E)", &fly))
+        m_camera.setMode(fly ? Camera::Mode::Fly : Camera::Mode::Orbit);
     if (ImGui::Button("Frame all (F)")) frameAll();
     ImGui::SameLine();
     if (ImGui::Button("Top (T)")) m_camera.topView();

@@ -15,7 +15,6 @@ namespace {
 const std::string SCENE_PREFIX = "scene:";
 } // namespace
 
-
 host::Result<OpenedScene> openScene(host::Context& ctx, const std::vector<std::filesystem::path>& paths) {
     if (paths.empty()) return host::Error::badInput("open: no path given");
     const std::string first = paths[0].string();
@@ -32,7 +31,8 @@ host::Result<OpenedScene> openScene(host::Context& ctx, const std::vector<std::f
             char* end = nullptr;
             const unsigned long long n = std::strtoull(count.c_str(), &end, 10);
             if (count.empty() || *end != 0 || n < 1000 || n > 200'000'000ULL)
-                return host::Error::badInput("open " + first + ": the point count after '@' must be a whole number "
+                return host::Error::badInput("open " + first +
+                                             ": the point count after '@' must be a whole number "
                                              "in [1000, 200000000]");
             scfg.targetPoints = static_cast<size_t>(n);
             name.resize(at);
@@ -105,9 +105,10 @@ host::Result<BuiltModel> buildModel(host::Context& ctx, const PreprocessParams& 
     return BuiltModel{model, std::make_shared<host::NavGraph>(std::move(*graph))};
 }
 
-host::Result<std::shared_ptr<const host::RouteResult>> planWalkRoute(host::Context& ctx, const host::EnvironmentModel& model,
-                                                                      const host::NavGraph& graph,
-                                                                      const WalkRequest& request) {
+host::Result<std::shared_ptr<const host::RouteResult>> planWalkRoute(host::Context& ctx,
+                                                                     const host::EnvironmentModel& model,
+                                                                     const host::NavGraph& graph,
+                                                                     const WalkRequest& request) {
     auto profile = host::loadProfile(request.profile);
     if (!profile) return profile.error();
     auto preference = host::parsePreference(request.preference);

@@ -24,20 +24,20 @@ namespace ui {
 
 /// What "Build model" uses; the UI's preprocessing panel edits it.
 struct PreprocessParams {
-    double voxelSize = 0;         ///< metres; 0: derived from `density`. [0.001, 10] when set
-    double density = 1000;        ///< target points per m² when voxelSize is 0, > 0
-    double maxSlopeDeg = 20;      ///< walk-surface angle threshold (degrees), (0, 90)
-    double stepHeight = 0.20;     ///< metres, highest step the graph walks over, (0, 0.5]
-    double normalRadius = 0;      ///< metres; 0: three voxels
+    double voxelSize = 0;     ///< metres; 0: derived from `density`. [0.001, 10] when set
+    double density = 1000;    ///< target points per m² when voxelSize is 0, > 0
+    double maxSlopeDeg = 20;  ///< walk-surface angle threshold (degrees), (0, 90)
+    double stepHeight = 0.20; ///< metres, highest step the graph walks over, (0, 0.5]
+    double normalRadius = 0;  ///< metres; 0: three voxels
 };
 
 /// Who walks where: what "Route" and "Walk" ask of the route and gait stages.
 struct WalkRequest {
-    glm::dvec3 start{0.0}, goal{0.0};  ///< world metres
-    std::string subject = "builtin";   ///< subject id in the gait database ("builtin": the built-in gait)
-    std::string profile = "adult";     ///< ability profile name (host::builtinProfiles()) or JSON file
+    glm::dvec3 start{0.0}, goal{0.0}; ///< world metres
+    std::string subject = "builtin";  ///< subject id in the gait database ("builtin": the built-in gait)
+    std::string profile = "adult";    ///< ability profile name (host::builtinProfiles()) or JSON file
     std::string preference = "shortest";
-    double stride = 0;                 ///< metres; 0: the subject's own
+    double stride = 0; ///< metres; 0: the subject's own
 };
 
 /// What "open" produced: scans (a cloud), or a saved model folder (the model and, when saved, its graph).
@@ -62,15 +62,16 @@ struct BuiltModel {
 host::Result<BuiltModel> buildModel(host::Context& ctx, const PreprocessParams& params, const host::PointCloud& cloud);
 
 /// Plans the route (candidates, the chosen path, the pelvis trajectory) for a request.
-host::Result<std::shared_ptr<const host::RouteResult>> planWalkRoute(host::Context& ctx, const host::EnvironmentModel& model,
-                                                                      const host::NavGraph& graph,
-                                                                      const WalkRequest& request);
+host::Result<std::shared_ptr<const host::RouteResult>> planWalkRoute(host::Context& ctx,
+                                                                     const host::EnvironmentModel& model,
+                                                                     const host::NavGraph& graph,
+                                                                     const WalkRequest& request);
 
 /// One row of the subject table.
 struct SubjectRow {
     host::SubjectEntry entry;
-    double speed = 0, stride = 0, cadence = 0;  ///< m/s, m, steps/min, from the gait analysis (0 when it failed)
-    std::string error;                          ///< why the clip could not be analysed
+    double speed = 0, stride = 0, cadence = 0; ///< m/s, m, steps/min, from the gait analysis (0 when it failed)
+    std::string error;                         ///< why the clip could not be analysed
 };
 /// The built-in subject first, then every subject of the database folder (empty: only the built-in one), each
 /// analysed for speed, stride and cadence. A clip that fails is listed with its error.

@@ -128,8 +128,8 @@ host::Status SceneState::uploadGraph(SceneLayers& layers) const {
         const glm::vec3 lift(0, 0, 0.05f);
         for (const auto& e : g.edges) {
             const uint32_t c = !e.barriers.empty() ? packRgba(230, 50, 50)
-                               : e.isStair        ? packRgba(245, 150, 40)
-                                                  : packRgba(60, 200, 230);
+                               : e.isStair         ? packRgba(245, 150, 40)
+                                                   : packRgba(60, 200, 230);
             edges.add(g.nodes[e.a].position + shift + lift, c);
             edges.add(g.nodes[e.b].position + shift + lift, c);
         }

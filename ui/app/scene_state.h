@@ -38,7 +38,7 @@ class SceneState {
     /// Bounds of what is loaded, local; false when empty.
     bool bounds(glm::vec3& lo, glm::vec3& hi) const;
 
-    std::optional<glm::dvec3> start, goal;  ///< world metres
+    std::optional<glm::dvec3> start, goal; ///< world metres
 
     /// Points that a click may pick, local: the model's walk-surface points, else the scan's points.
     const std::vector<glm::vec3>& pickPoints() const { return m_pickPoints; }

@@ -13,15 +13,33 @@ struct OpName {
     const char* name;
 };
 constexpr OpName OPS[] = {
-    {ScriptOp::Open, "open"},          {ScriptOp::Build, "build"},           {ScriptOp::WaitBuild, "wait-build"},
-    {ScriptOp::Start, "start"},        {ScriptOp::Goal, "goal"},             {ScriptOp::PickStart, "pick-start"},
-    {ScriptOp::PickGoal, "pick-goal"}, {ScriptOp::Subject, "subject"},       {ScriptOp::Profile, "profile"},
-    {ScriptOp::Stride, "stride"},      {ScriptOp::Prefer, "prefer"},         {ScriptOp::Walk, "walk"},
-    {ScriptOp::Route, "route"},        {ScriptOp::WaitRoute, "wait-route"},  {ScriptOp::WaitRefined, "wait-refined"},
-    {ScriptOp::WaitWalk, "wait-walk"}, {ScriptOp::Play, "play"},             {ScriptOp::Pause, "pause"},
-    {ScriptOp::Speed, "speed"},        {ScriptOp::Seek, "seek"},             {ScriptOp::WaitFrames, "wait-frames"},
-    {ScriptOp::WaitPlayback, "wait-playback"}, {ScriptOp::Camera, "camera"}, {ScriptOp::Layer, "layer"},
-    {ScriptOp::ColourBy, "colour-by"}, {ScriptOp::Set, "set"},               {ScriptOp::Screenshot, "screenshot"},
+    {ScriptOp::Open, "open"},
+    {ScriptOp::Build, "build"},
+    {ScriptOp::WaitBuild, "wait-build"},
+    {ScriptOp::Start, "start"},
+    {ScriptOp::Goal, "goal"},
+    {ScriptOp::PickStart, "pick-start"},
+    {ScriptOp::PickGoal, "pick-goal"},
+    {ScriptOp::Subject, "subject"},
+    {ScriptOp::Profile, "profile"},
+    {ScriptOp::Stride, "stride"},
+    {ScriptOp::Prefer, "prefer"},
+    {ScriptOp::Walk, "walk"},
+    {ScriptOp::Route, "route"},
+    {ScriptOp::WaitRoute, "wait-route"},
+    {ScriptOp::WaitRefined, "wait-refined"},
+    {ScriptOp::WaitWalk, "wait-walk"},
+    {ScriptOp::Play, "play"},
+    {ScriptOp::Pause, "pause"},
+    {ScriptOp::Speed, "speed"},
+    {ScriptOp::Seek, "seek"},
+    {ScriptOp::WaitFrames, "wait-frames"},
+    {ScriptOp::WaitPlayback, "wait-playback"},
+    {ScriptOp::Camera, "camera"},
+    {ScriptOp::Layer, "layer"},
+    {ScriptOp::ColourBy, "colour-by"},
+    {ScriptOp::Set, "set"},
+    {ScriptOp::Screenshot, "screenshot"},
     {ScriptOp::Quit, "quit"},
 };
 
@@ -87,24 +105,37 @@ host::Result<std::vector<ScriptCommand>> parseScript(std::string_view text, cons
         case ScriptOp::Open:
             if (nargs == 0) return where("needs at least one path");
             break;
-        case ScriptOp::Build: case ScriptOp::Walk: case ScriptOp::Route: case ScriptOp::Play: case ScriptOp::Pause: case ScriptOp::Quit:
+        case ScriptOp::Build:
+        case ScriptOp::Walk:
+        case ScriptOp::Route:
+        case ScriptOp::Play:
+        case ScriptOp::Pause:
+        case ScriptOp::Quit:
             if (nargs != 0) return where("takes no arguments");
             break;
-        case ScriptOp::WaitBuild: case ScriptOp::WaitWalk: case ScriptOp::WaitPlayback: case ScriptOp::WaitRoute:
+        case ScriptOp::WaitBuild:
+        case ScriptOp::WaitWalk:
+        case ScriptOp::WaitPlayback:
+        case ScriptOp::WaitRoute:
         case ScriptOp::WaitRefined:
             c.number = 600;
             if (!needArgs(0, 1)) return where("takes at most one argument, a time limit in seconds");
             if (nargs == 1 && (!parseNumber(c.args[0], c.number) || c.number <= 0))
                 return where("the time limit must be a positive number of seconds, got '" + c.args[0] + "'");
             break;
-        case ScriptOp::Start: case ScriptOp::Goal:
+        case ScriptOp::Start:
+        case ScriptOp::Goal:
             if (nargs != 1 || !parseTuple(c.args[0], 3, c.xyz))
                 return where("needs world coordinates X,Y,Z in metres (e.g. 1.5,2,0)");
             break;
-        case ScriptOp::PickStart: case ScriptOp::PickGoal:
+        case ScriptOp::PickStart:
+        case ScriptOp::PickGoal:
             if (nargs != 1 || !parseTuple(c.args[0], 2, c.xyz)) return where("needs a window pixel PX,PY");
             break;
-        case ScriptOp::Subject: case ScriptOp::Profile: case ScriptOp::Prefer: case ScriptOp::ColourBy:
+        case ScriptOp::Subject:
+        case ScriptOp::Profile:
+        case ScriptOp::Prefer:
+        case ScriptOp::ColourBy:
             if (nargs != 1) return where("needs exactly one name");
             break;
         case ScriptOp::Stride:

@@ -35,16 +35,42 @@
 namespace ui {
 
 enum class ScriptOp {
-    Open, Build, WaitBuild, Start, Goal, PickStart, PickGoal, Subject, Profile, Stride, Prefer, Route, WaitRoute, Walk, WaitWalk,
-    Play, Pause, Speed, Seek, WaitFrames, WaitPlayback, WaitRefined, Camera, Layer, ColourBy, Set, Screenshot, Quit
+    Open,
+    Build,
+    WaitBuild,
+    Start,
+    Goal,
+    PickStart,
+    PickGoal,
+    Subject,
+    Profile,
+    Stride,
+    Prefer,
+    Route,
+    WaitRoute,
+    Walk,
+    WaitWalk,
+    Play,
+    Pause,
+    Speed,
+    Seek,
+    WaitFrames,
+    WaitPlayback,
+    WaitRefined,
+    Camera,
+    Layer,
+    ColourBy,
+    Set,
+    Screenshot,
+    Quit
 };
 
 struct ScriptCommand {
     ScriptOp op = ScriptOp::Quit;
-    int line = 0;                    ///< 1-based, for messages
-    std::vector<std::string> args;   ///< words after the command (paths, names, the camera sub-command)
-    glm::dvec3 xyz{0.0};             ///< start/goal/camera target; pick-* use x, y as pixels; angles in degrees
-    double number = 0;               ///< wait limits, N frames, stride, speed, seek, set value, camera distance
+    int line = 0;                  ///< 1-based, for messages
+    std::vector<std::string> args; ///< words after the command (paths, names, the camera sub-command)
+    glm::dvec3 xyz{0.0};           ///< start/goal/camera target; pick-* use x, y as pixels; angles in degrees
+    double number = 0;             ///< wait limits, N frames, stride, speed, seek, set value, camera distance
 };
 
 /// Parses a script. Errors are Error::badInput "FILE:LINE: ..." naming the command and what is wrong.

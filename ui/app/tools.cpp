@@ -6,8 +6,8 @@
 
 namespace ui {
 
-void CameraController::update(Camera& camera, const Window& window, const InputState& in, bool mouseFree,
-                              bool keysFree, float sceneSize, float dt, int viewportHeight) {
+void CameraController::update(Camera& camera, const Window& window, const InputState& in, bool mouseFree, bool keysFree,
+                              float sceneSize, float dt, int viewportHeight) {
     m_click = false;
     m_frameAll = false;
     const float dx = static_cast<float>(in.deltaX), dy = static_cast<float>(in.deltaY);
@@ -17,8 +17,10 @@ void CameraController::update(Camera& camera, const Window& window, const InputS
     }
     if (m_dragging && in.buttonDown[0]) {
         m_dragDistance += std::hypot(in.deltaX, in.deltaY);
-        if (in.shift) camera.pan(dx, dy, static_cast<float>(viewportHeight));
-        else camera.rotate(dx, dy);
+        if (in.shift)
+            camera.pan(dx, dy, static_cast<float>(viewportHeight));
+        else
+            camera.rotate(dx, dy);
     }
     if (m_dragging && in.buttonReleased[0]) {
         m_dragging = false;

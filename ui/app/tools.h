@@ -38,8 +38,8 @@ class PickTool {
     void arm(Target t) { m_target = t; }
     Target armed() const { return m_target; }
     /// Picks the point under pixel (x, y); when it hits, calls `onPick(target, local position)` and disarms.
-    bool click(const Camera& camera, const std::vector<glm::vec3>& points, float x, float y, float width,
-               float height, const std::function<void(Target, const glm::vec3&)>& onPick);
+    bool click(const Camera& camera, const std::vector<glm::vec3>& points, float x, float y, float width, float height,
+               const std::function<void(Target, const glm::vec3&)>& onPick);
     /// Picks for an explicit target (the script's pick-start / pick-goal).
     std::optional<glm::vec3> pickAt(const Camera& camera, const std::vector<glm::vec3>& points, float x, float y,
                                     float width, float height) const;

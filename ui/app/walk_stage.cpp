@@ -5,8 +5,8 @@
 namespace ui {
 
 host::Result<std::shared_ptr<const WalkOutput>> computeWalk(host::Context& ctx, const host::EnvironmentModel& model,
-                                                             const host::NavGraph& graph, const WalkRequest& request,
-                                                             const std::filesystem::path& subjectFolder) {
+                                                            const host::NavGraph& graph, const WalkRequest& request,
+                                                            const std::filesystem::path& subjectFolder) {
     auto out = std::make_shared<WalkOutput>();
     // 1. Macro level: the route and its pelvis trajectory.
     auto route = planWalkRoute(ctx, model, graph, request);
@@ -35,8 +35,8 @@ host::Result<std::shared_ptr<const WalkOutput>> computeWalk(host::Context& ctx, 
     // 3. Micro level along the trajectory.
     host::WalkConfig cfg;
     cfg.stride = request.stride;
-    auto walk = host::synthesiseWalk(ctx, cfg, model, out->route->trajectory, out->reference,
-                                     out->reference.motion.body);
+    auto walk =
+        host::synthesiseWalk(ctx, cfg, model, out->route->trajectory, out->reference, out->reference.motion.body);
     if (!walk) return walk.error();
     out->walk = std::move(*walk);
     return std::shared_ptr<const WalkOutput>(std::move(out));

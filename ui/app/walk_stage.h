@@ -13,14 +13,14 @@ namespace ui {
 
 struct WalkOutput {
     std::shared_ptr<const host::RouteResult> route;
-    host::GaitReference reference;  ///< the subject's gait (phase curves the plots compare against)
-    host::WalkResult walk;          ///< the DHM's motion (local metres of the model), footprints, metrics
+    host::GaitReference reference; ///< the subject's gait (phase curves the plots compare against)
+    host::WalkResult walk;         ///< the DHM's motion (local metres of the model), footprints, metrics
 };
 
 /// Plans the route, analyses the subject's clip (or takes the built-in gait) and synthesises the walk. The subject
 /// is "builtin" or an id of the gait database in `subjectFolder`.
 host::Result<std::shared_ptr<const WalkOutput>> computeWalk(host::Context& ctx, const host::EnvironmentModel& model,
-                                                             const host::NavGraph& graph, const WalkRequest& request,
-                                                             const std::filesystem::path& subjectFolder);
+                                                            const host::NavGraph& graph, const WalkRequest& request,
+                                                            const std::filesystem::path& subjectFolder);
 
 } // namespace ui

@@ -42,7 +42,8 @@ host::Result<std::unique_ptr<Window>> Window::create(const std::string& title, i
     if (!glfwVulkanSupported()) {
         if (g_windows == 0) glfwTerminate();
         return host::Error::runtime("the display has no Vulkan presentation support (no Vulkan loader or driver "
-                                    "found by GLFW: " + lastGlfwError() + ")");
+                                    "found by GLFW: " +
+                                    lastGlfwError() + ")");
     }
     glfwWindowHint(GLFW_CLIENT_API, GLFW_NO_API);
     glfwWindowHint(GLFW_VISIBLE, visible ? GLFW_TRUE : GLFW_FALSE);
@@ -77,7 +78,8 @@ std::vector<std::string> Window::requiredInstanceExtensions() {
 host::Result<VkSurfaceKHR> Window::createSurface(VkInstance instance) const {
     VkSurfaceKHR surface = VK_NULL_HANDLE;
     VkResult r = glfwCreateWindowSurface(instance, m_window, nullptr, &surface);
-    if (r != VK_SUCCESS) return host::Error::runtime("cannot create a Vulkan surface for the window: " + lastGlfwError());
+    if (r != VK_SUCCESS)
+        return host::Error::runtime("cannot create a Vulkan surface for the window: " + lastGlfwError());
     return surface;
 }
 
@@ -112,10 +114,20 @@ const InputState& Window::beginFrame() {
     return in;
 }
 
-bool Window::shouldClose() const { return glfwWindowShouldClose(m_window) != 0; }
-void Window::requestClose() { glfwSetWindowShouldClose(m_window, GLFW_TRUE); }
-void Window::framebufferSize(int& width, int& height) const { glfwGetFramebufferSize(m_window, &width, &height); }
-bool Window::isKeyDown(int glfwKey) const { return glfwGetKey(m_window, glfwKey) == GLFW_PRESS; }
-void Window::setTitle(const std::string& title) { glfwSetWindowTitle(m_window, title.c_str()); }
+bool Window::shouldClose() const {
+    return glfwWindowShouldClose(m_window) != 0;
+}
+void Window::requestClose() {
+    glfwSetWindowShouldClose(m_window, GLFW_TRUE);
+}
+void Window::framebufferSize(int& width, int& height) const {
+    glfwGetFramebufferSize(m_window, &width, &height);
+}
+bool Window::isKeyDown(int glfwKey) const {
+    return glfwGetKey(m_window, glfwKey) == GLFW_PRESS;
+}
+void Window::setTitle(const std::string& title) {
+    glfwSetWindowTitle(m_window, title.c_str());
+}
 
 } // namespace ui

@@ -18,8 +18,8 @@ namespace ui {
 /// Input gathered since the last beginFrame(); positions in window pixels, top-left origin.
 struct InputState {
     double mouseX = 0, mouseY = 0;
-    double deltaX = 0, deltaY = 0;   ///< mouse motion since the last frame
-    double scroll = 0;               ///< wheel steps since the last frame (positive: away from the user)
+    double deltaX = 0, deltaY = 0;        ///< mouse motion since the last frame
+    double scroll = 0;                    ///< wheel steps since the last frame (positive: away from the user)
     std::array<bool, 3> buttonDown{};     ///< left, right, middle held
     std::array<bool, 3> buttonPressed{};  ///< went down this frame
     std::array<bool, 3> buttonReleased{}; ///< went up this frame

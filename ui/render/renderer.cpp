@@ -207,9 +207,9 @@ host::Status Renderer::recreateSwapchain() {
     // The offscreen point image, the swapchain's size.
     const VkExtent2D e = m_swapchain.extent();
     m_accumFramebuffer.reset();
-    auto colour = Image::create(*m_device, e.width, e.height, m_format.format,
-                                VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT,
-                                VK_IMAGE_ASPECT_COLOR_BIT);
+    auto colour =
+        Image::create(*m_device, e.width, e.height, m_format.format,
+                      VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT, VK_IMAGE_ASPECT_COLOR_BIT);
     if (!colour) return colour.error();
     m_accumColour = std::move(*colour);
     auto depth = Image::create(*m_device, e.width, e.height, Swapchain::depthFormat(),
@@ -298,8 +298,8 @@ host::Status Renderer::createPipelines() {
         ds.depthWriteEnable = VK_TRUE;
         ds.depthCompareOp = VK_COMPARE_OP_LESS_OR_EQUAL;
         VkPipelineColorBlendAttachmentState blend{};
-        blend.colorWriteMask = VK_COLOR_COMPONENT_R_BIT | VK_COLOR_COMPONENT_G_BIT | VK_COLOR_COMPONENT_B_BIT |
-                               VK_COLOR_COMPONENT_A_BIT;
+        blend.colorWriteMask =
+            VK_COLOR_COMPONENT_R_BIT | VK_COLOR_COMPONENT_G_BIT | VK_COLOR_COMPONENT_B_BIT | VK_COLOR_COMPONENT_A_BIT;
         VkPipelineColorBlendStateCreateInfo cb{VK_STRUCTURE_TYPE_PIPELINE_COLOR_BLEND_STATE_CREATE_INFO};
         cb.attachmentCount = 1;
         cb.pAttachments = &blend;
@@ -341,7 +341,8 @@ host::Status Renderer::createPipelines() {
     m_linePipeline = std::move(*lines);
 
     std::vector<VkVertexInputBindingDescription> shapeBindings = {
-        {0, sizeof(MeshVertex), VK_VERTEX_INPUT_RATE_VERTEX}, {1, sizeof(ShapeInstance), VK_VERTEX_INPUT_RATE_INSTANCE}};
+        {0, sizeof(MeshVertex), VK_VERTEX_INPUT_RATE_VERTEX},
+        {1, sizeof(ShapeInstance), VK_VERTEX_INPUT_RATE_INSTANCE}};
     std::vector<VkVertexInputAttributeDescription> shapeAttrs = {
         {0, 0, VK_FORMAT_R32G32B32_SFLOAT, offsetof(MeshVertex, position)},
         {1, 0, VK_FORMAT_R32G32B32_SFLOAT, offsetof(MeshVertex, normal)},
@@ -392,7 +393,8 @@ host::Status Renderer::initImGui() {
     info.MinImageCount = m_swapchain.minImageCount();
     info.ImageCount = std::max(m_swapchain.imageCount(), info.MinImageCount);
     info.MSAASamples = VK_SAMPLE_COUNT_1_BIT;
-    if (!ImGui_ImplVulkan_Init(&info, m_pass.get())) return host::Error::runtime("ImGui's Vulkan backend failed to start");
+    if (!ImGui_ImplVulkan_Init(&info, m_pass.get()))
+        return host::Error::runtime("ImGui's Vulkan backend failed to start");
     m_imguiReady = true;
     WS_TRY(d.submitNow([](VkCommandBuffer cmd) { ImGui_ImplVulkan_CreateFontsTexture(cmd); }));
     ImGui_ImplVulkan_DestroyFontUploadObjects();
@@ -431,10 +433,11 @@ bool Renderer::recordPoints(VkCommandBuffer cmd, const FrameView& view) {
         if (!s.visible || s.pointCount <= m_drawn[i]) continue;
         const size_t left = s.pointCount - m_drawn[i];
         // Each layer gets its share of this frame's budget, so all layers refine at the same pace.
-        const size_t chunk = budget >= remaining ? left
-                                                 : std::max<size_t>(1, static_cast<size_t>(static_cast<double>(budget) *
-                                                                                           static_cast<double>(left) /
-                                                                                           static_cast<double>(remaining)));
+        const size_t chunk =
+            budget >= remaining
+                ? left
+                : std::max<size_t>(1, static_cast<size_t>(static_cast<double>(budget) * static_cast<double>(left) /
+                                                          static_cast<double>(remaining)));
         const uint32_t count = static_cast<uint32_t>(std::min(left, chunk));
         VkBuffer bufs[2] = {s.points.handle(), s.points.handle()};
         VkDeviceSize offs[2] = {0, VkDeviceSize(s.pointCount) * sizeof(glm::vec3)};
@@ -503,8 +506,8 @@ host::Result<bool> Renderer::render(const FrameView& view, ImDrawData* ui, host:
     }
 
     uint32_t index = 0;
-    VkResult r = vkAcquireNextImageKHR(d.device(), m_swapchain.handle(), UINT64_MAX, m_acquired.get(), VK_NULL_HANDLE,
-                                       &index);
+    VkResult r =
+        vkAcquireNextImageKHR(d.device(), m_swapchain.handle(), UINT64_MAX, m_acquired.get(), VK_NULL_HANDLE, &index);
     if (r == VK_ERROR_OUT_OF_DATE_KHR) {
         WS_TRY(recreateSwapchain());
         return false;
@@ -531,7 +534,8 @@ host::Result<bool> Renderer::render(const FrameView& view, ImDrawData* ui, host:
     VkRect2D scissor{{0, 0}, ext};
 
     // 1. Points: restart when the view or the point layers changed, else continue with the next chunk.
-    const AccumKey key{view.viewProj, view.pointSize, view.clipHeight, m_layers->pointsVersion(), ext.width, ext.height};
+    const AccumKey key{view.viewProj, view.pointSize, view.clipHeight, m_layers->pointsVersion(),
+                       ext.width,     ext.height};
     const bool restart = !m_accumValid || !(key == m_accumKey);
     if (restart) m_drawn.fill(0);
     {
@@ -569,7 +573,7 @@ host::Result<bool> Renderer::render(const FrameView& view, ImDrawData* ui, host:
         toDst[0].image = m_swapchain.image(index);
         toDst[0].subresourceRange = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
         toDst[1].image = m_swapchain.depthImage();
-        toDst[1].srcAccessMask = VK_ACCESS_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT;  // the previous frame's overlay
+        toDst[1].srcAccessMask = VK_ACCESS_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT; // the previous frame's overlay
         toDst[1].subresourceRange = {VK_IMAGE_ASPECT_DEPTH_BIT, 0, 1, 0, 1};
         vkCmdPipelineBarrier(m_cmd,
                              VK_PIPELINE_STAGE_TRANSFER_BIT | VK_PIPELINE_STAGE_LATE_FRAGMENT_TESTS_BIT |
@@ -626,8 +630,8 @@ host::Result<bool> Renderer::render(const FrameView& view, ImDrawData* ui, host:
         host.buffer = m_readback.handle();
         host.size = VK_WHOLE_SIZE;
         vkCmdPipelineBarrier(m_cmd, VK_PIPELINE_STAGE_TRANSFER_BIT,
-                             VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT | VK_PIPELINE_STAGE_HOST_BIT, 0, 0, nullptr, 1,
-                             &host, 1, &back);
+                             VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT | VK_PIPELINE_STAGE_HOST_BIT, 0, 0, nullptr, 1, &host,
+                             1, &back);
     }
     vkEndCommandBuffer(m_cmd);
 

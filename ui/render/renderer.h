@@ -31,7 +31,7 @@ class Window;
 
 struct RendererOptions {
     DeviceOptions device;
-    bool unthrottled = false;  ///< present without vsync where the surface allows (benchmarks)
+    bool unthrottled = false; ///< present without vsync where the surface allows (benchmarks)
 };
 
 struct FrameView {
@@ -82,11 +82,11 @@ class Renderer {
 
     Window* m_window;
     std::unique_ptr<VulkanDevice> m_device;
-    std::optional<SceneLayers> m_layers;  // made once the device exists
+    std::optional<SceneLayers> m_layers; // made once the device exists
     VkSurfaceFormatKHR m_format{};
     bool m_unthrottled = false;
-    RenderPass m_pass;                        // swapchain image + depth: lines, shapes, ImGui over the copied points
-    RenderPass m_accumClear, m_accumLoad;     // the offscreen point image, restarted or continued
+    RenderPass m_pass;                    // swapchain image + depth: lines, shapes, ImGui over the copied points
+    RenderPass m_accumClear, m_accumLoad; // the offscreen point image, restarted or continued
     Swapchain m_swapchain;
     Image m_accumColour, m_accumDepth;
     Framebuffer m_accumFramebuffer;

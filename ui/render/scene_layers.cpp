@@ -7,17 +7,28 @@ namespace ui {
 
 std::string_view layerName(Layer layer) {
     switch (layer) {
-    case Layer::RawPoints: return "Scan points";
-    case Layer::ModelPoints: return "Model points";
-    case Layer::WalkSurfaces: return "Walk surfaces";
-    case Layer::GraphNodes: return "Graph cylinders";
-    case Layer::GraphEdges: return "Graph edges";
-    case Layer::Barriers: return "Barriers";
-    case Layer::Paths: return "Paths";
-    case Layer::Footprints: return "Footprints";
-    case Layer::Dhm: return "Digital human";
-    case Layer::Markers: return "Start / goal";
-    case Layer::Count: break;
+    case Layer::RawPoints:
+        return "Scan points";
+    case Layer::ModelPoints:
+        return "Model points";
+    case Layer::WalkSurfaces:
+        return "Walk surfaces";
+    case Layer::GraphNodes:
+        return "Graph cylinders";
+    case Layer::GraphEdges:
+        return "Graph edges";
+    case Layer::Barriers:
+        return "Barriers";
+    case Layer::Paths:
+        return "Paths";
+    case Layer::Footprints:
+        return "Footprints";
+    case Layer::Dhm:
+        return "Digital human";
+    case Layer::Markers:
+        return "Start / goal";
+    case Layer::Count:
+        break;
     }
     return "?";
 }

@@ -15,16 +15,16 @@
 namespace ui {
 
 enum class Layer : uint8_t {
-    RawPoints,     ///< the scans as read
-    ModelPoints,   ///< the down-sampled model points
-    WalkSurfaces,  ///< walk-surface points, coloured by surface id
-    GraphNodes,    ///< the navigation graph's cylinders
-    GraphEdges,    ///< its edges
-    Barriers,      ///< barriers found on the graph
-    Paths,         ///< candidate paths and the chosen trajectory
-    Footprints,    ///< footprints of the walk
-    Dhm,           ///< the digital human as capsules
-    Markers,       ///< start and goal
+    RawPoints,    ///< the scans as read
+    ModelPoints,  ///< the down-sampled model points
+    WalkSurfaces, ///< walk-surface points, coloured by surface id
+    GraphNodes,   ///< the navigation graph's cylinders
+    GraphEdges,   ///< its edges
+    Barriers,     ///< barriers found on the graph
+    Paths,        ///< candidate paths and the chosen trajectory
+    Footprints,   ///< footprints of the walk
+    Dhm,          ///< the digital human as capsules
+    Markers,      ///< start and goal
     Count
 };
 constexpr size_t LAYER_COUNT = static_cast<size_t>(Layer::Count);
@@ -85,11 +85,11 @@ class SceneLayers {
     uint64_t pointsVersion() const { return m_pointsVersion; }
 
     struct Slot {
-        Buffer points;  // positions then colours
+        Buffer points; // positions then colours
         uint32_t pointCount = 0;
         Buffer lines;
         uint32_t lineVertexCount = 0;
-        Buffer shapes;  // cylinders then spheres
+        Buffer shapes; // cylinders then spheres
         uint32_t cylinderCount = 0, sphereCount = 0;
         bool visible = true;
     };

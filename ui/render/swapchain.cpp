@@ -140,4 +140,3 @@ void Swapchain::reset() {
 }
 
 } // namespace ui
-

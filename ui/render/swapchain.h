@@ -48,7 +48,7 @@ class Swapchain {
     std::vector<VkImage> m_images;
     std::vector<ImageView> m_views;
     std::vector<Framebuffer> m_framebuffers;
-    std::vector<Semaphore> m_renderDone;  // one per image: presentation waits on the one of its image
+    std::vector<Semaphore> m_renderDone; // one per image: presentation waits on the one of its image
     Image m_depth;
 };
 

@@ -23,7 +23,7 @@ class Window;
 
 struct DeviceOptions {
     /// Validation layer and messenger; unset: on when WALKSCAN_VALIDATION is "1".
-    int validation = -1;  ///< -1 from the environment, 0 off, 1 on
+    int validation = -1; ///< -1 from the environment, 0 off, 1 on
 };
 
 class VulkanDevice {

@@ -44,7 +44,7 @@ Buffer& Buffer::operator=(Buffer&& o) noexcept {
 void Buffer::reset() {
     if (!m_dev) return;
     if (m_buffer) vkDestroyBuffer(m_dev->device(), m_buffer, nullptr);
-    if (m_memory) vkFreeMemory(m_dev->device(), m_memory, nullptr);  // unmaps implicitly
+    if (m_memory) vkFreeMemory(m_dev->device(), m_memory, nullptr); // unmaps implicitly
     m_buffer = VK_NULL_HANDLE;
     m_memory = VK_NULL_HANDLE;
     m_mapped = nullptr;

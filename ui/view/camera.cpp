@@ -1,14 +1,14 @@
 #include "ui/view/camera.h"
 
-#include <glm/gtc/matrix_transform.hpp>
 #include <glm/geometric.hpp>
+#include <glm/gtc/matrix_transform.hpp>
 
 #include <algorithm>
 #include <cmath>
 
 namespace ui {
 namespace {
-constexpr float MAX_ELEVATION = 1.5600f;  // just short of straight down, so lookAt keeps a defined "up"
+constexpr float MAX_ELEVATION = 1.5600f; // just short of straight down, so lookAt keeps a defined "up"
 constexpr float ROTATE_PER_PIXEL = 0.006f;
 } // namespace
 
@@ -18,7 +18,9 @@ glm::vec3 Camera::forward() const {
     return -toEye;
 }
 
-glm::vec3 Camera::eye() const { return m_target - forward() * m_distance; }
+glm::vec3 Camera::eye() const {
+    return m_target - forward() * m_distance;
+}
 
 void Camera::rotate(float dx, float dy) {
     if (m_mode == Mode::Orbit) {
@@ -73,9 +75,13 @@ void Camera::setAngles(float yaw, float elevation) {
     m_elevation = std::clamp(elevation, -MAX_ELEVATION, MAX_ELEVATION);
 }
 
-void Camera::setDistance(float d) { m_distance = std::clamp(d, 0.05f, 1e5f); }
+void Camera::setDistance(float d) {
+    m_distance = std::clamp(d, 0.05f, 1e5f);
+}
 
-glm::mat4 Camera::view() const { return glm::lookAt(eye(), m_target, glm::vec3(0, 0, 1)); }
+glm::mat4 Camera::view() const {
+    return glm::lookAt(eye(), m_target, glm::vec3(0, 0, 1));
+}
 
 glm::mat4 Camera::projection(float aspect) const {
     // Near and far follow the scene and the distance so that depth precision stays useful at any zoom.
@@ -88,7 +94,7 @@ glm::mat4 Camera::projection(float aspect) const {
 
 Ray Camera::pixelRay(float x, float y, float width, float height) const {
     const float ndcX = 2.f * (x + 0.5f) / width - 1.f;
-    const float ndcY = 2.f * (y + 0.5f) / height - 1.f;  // Vulkan: +y is down, like pixels
+    const float ndcY = 2.f * (y + 0.5f) / height - 1.f; // Vulkan: +y is down, like pixels
     const glm::mat4 inv = glm::inverse(viewProj(width, height));
     glm::vec4 nearH = inv * glm::vec4(ndcX, ndcY, 0.f, 1.f);
     glm::vec4 farH = inv * glm::vec4(ndcX, ndcY, 1.f, 1.f);

@@ -13,7 +13,7 @@ namespace ui {
 
 struct Ray {
     glm::vec3 origin{0.f};
-    glm::vec3 direction{0.f, 0.f, -1.f};  ///< unit
+    glm::vec3 direction{0.f, 0.f, -1.f}; ///< unit
 };
 
 class Camera {
@@ -64,7 +64,7 @@ class Camera {
     float m_distance = 10.f;
     float m_yaw = -2.2f;
     float m_elevation = 0.6f;
-    float m_fovY = 0.9f;  // radians (≈ 52°)
+    float m_fovY = 0.9f; // radians (≈ 52°)
     float m_sceneRadius = 10.f;
 };
 

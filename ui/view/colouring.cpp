@@ -8,10 +8,14 @@ namespace ui {
 
 std::string_view colourByName(ColourBy c) {
     switch (c) {
-    case ColourBy::Class: return "class";
-    case ColourBy::Normal: return "normal";
-    case ColourBy::Height: return "height";
-    case ColourBy::Surface: return "surface";
+    case ColourBy::Class:
+        return "class";
+    case ColourBy::Normal:
+        return "normal";
+    case ColourBy::Height:
+        return "height";
+    case ColourBy::Surface:
+        return "surface";
     }
     return "?";
 }
@@ -28,8 +32,8 @@ bool parseColourBy(std::string_view text, ColourBy& out) {
 uint32_t rampColour(float t) {
     t = std::clamp(std::isfinite(t) ? t : 0.f, 0.f, 1.f);
     // Piecewise-linear blue → cyan → green → yellow → red.
-    const float stops[5][3] = {{0.15f, 0.25f, 0.9f}, {0.1f, 0.8f, 0.9f}, {0.2f, 0.85f, 0.2f}, {0.95f, 0.9f, 0.15f},
-                               {0.9f, 0.15f, 0.1f}};
+    const float stops[5][3] = {
+        {0.15f, 0.25f, 0.9f}, {0.1f, 0.8f, 0.9f}, {0.2f, 0.85f, 0.2f}, {0.95f, 0.9f, 0.15f}, {0.9f, 0.15f, 0.1f}};
     float x = t * 4.f;
     int i = std::min(3, static_cast<int>(x));
     float f = x - static_cast<float>(i);
@@ -49,12 +53,36 @@ uint32_t idColour(int64_t id) {
     const double p = v * (1 - s), q = v * (1 - s * f), t = v * (1 - s * (1 - f));
     double r = v, g = t, b = p;
     switch (sector) {
-    case 0: r = v; g = t; b = p; break;
-    case 1: r = q; g = v; b = p; break;
-    case 2: r = p; g = v; b = t; break;
-    case 3: r = p; g = q; b = v; break;
-    case 4: r = t; g = p; b = v; break;
-    default: r = v; g = p; b = q; break;
+    case 0:
+        r = v;
+        g = t;
+        b = p;
+        break;
+    case 1:
+        r = q;
+        g = v;
+        b = p;
+        break;
+    case 2:
+        r = p;
+        g = v;
+        b = t;
+        break;
+    case 3:
+        r = p;
+        g = q;
+        b = v;
+        break;
+    case 4:
+        r = t;
+        g = p;
+        b = v;
+        break;
+    default:
+        r = v;
+        g = p;
+        b = q;
+        break;
     }
     return packRgba(static_cast<uint8_t>(r * 255), static_cast<uint8_t>(g * 255), static_cast<uint8_t>(b * 255));
 }
@@ -106,7 +134,8 @@ std::vector<uint32_t> colourCloud(const host::PointCloud& cloud, ColourBy by, co
     }
     if (by == ColourBy::Class && !cloud.intensity.empty()) {
         float lo = 0, hi = 1;
-        zRange(cloud.intensity.size(), [&](size_t i) { return cloud.intensity[i]; }, lo, hi);
+        zRange(
+            cloud.intensity.size(), [&](size_t i) { return cloud.intensity[i]; }, lo, hi);
         for (size_t i = 0; i < order.size(); ++i) {
             auto g = static_cast<uint8_t>(40.f + 215.f * (cloud.intensity[order[i]] - lo) / (hi - lo));
             out[i] = packRgba(g, g, g);
@@ -114,12 +143,14 @@ std::vector<uint32_t> colourCloud(const host::PointCloud& cloud, ColourBy by, co
         return out;
     }
     float lo = 0, hi = 1;
-    zRange(P.size(), [&](size_t i) { return P[i].z; }, lo, hi);
+    zRange(
+        P.size(), [&](size_t i) { return P[i].z; }, lo, hi);
     for (size_t i = 0; i < order.size(); ++i) out[i] = rampColour((P[order[i]].z - lo) / (hi - lo));
     return out;
 }
 
-std::vector<uint32_t> colourModel(const host::EnvironmentModel& model, ColourBy by, const std::vector<uint32_t>& order) {
+std::vector<uint32_t> colourModel(const host::EnvironmentModel& model, ColourBy by,
+                                  const std::vector<uint32_t>& order) {
     std::vector<uint32_t> out(order.size());
     const auto& P = model.points;
     switch (by) {
@@ -142,10 +173,12 @@ std::vector<uint32_t> colourModel(const host::EnvironmentModel& model, ColourBy 
             out[i] = idColour(k < model.surfaceId.size() ? model.surfaceId[k] : -1);
         }
         return out;
-    case ColourBy::Height: break;
+    case ColourBy::Height:
+        break;
     }
     float lo = 0, hi = 1;
-    zRange(P.size(), [&](size_t i) { return P[i].z; }, lo, hi);
+    zRange(
+        P.size(), [&](size_t i) { return P[i].z; }, lo, hi);
     for (size_t i = 0; i < order.size(); ++i) out[i] = rampColour((P[order[i]].z - lo) / (hi - lo));
     return out;
 }

@@ -12,10 +12,10 @@
 namespace ui {
 
 enum class ColourBy {
-    Class,    ///< model: walk surface / other; scan: ground-truth class when present, else its RGB or intensity
-    Normal,   ///< |n| as RGB (model only; scans fall back to height)
-    Height,   ///< a blue→red ramp over the z range
-    Surface,  ///< walk-surface id (model) or ground-truth instance id (scan); others grey
+    Class,   ///< model: walk surface / other; scan: ground-truth class when present, else its RGB or intensity
+    Normal,  ///< |n| as RGB (model only; scans fall back to height)
+    Height,  ///< a blue→red ramp over the z range
+    Surface, ///< walk-surface id (model) or ground-truth instance id (scan); others grey
 };
 std::string_view colourByName(ColourBy c);
 /// "class", "normal", "height", "surface"; false when unknown.

@@ -9,16 +9,35 @@ namespace {
 float radiusFraction(host::DhmPoint p) {
     using P = host::DhmPoint;
     switch (p) {
-    case P::Lumbar: case P::Thorax: return 0.075f;
-    case P::Neck: return 0.04f;
-    case P::Head: return 0.055f;
-    case P::ElbowL: case P::ElbowR: return 0.028f;
-    case P::WristL: case P::WristR: case P::HandL: case P::HandR: return 0.022f;
-    case P::KneeL: case P::KneeR: return 0.042f;
-    case P::AnkleL: case P::AnkleR: return 0.032f;
-    case P::HipL: case P::HipR: return 0.05f;
-    case P::ShoulderL: case P::ShoulderR: return 0.035f;
-    default: return 0.022f;  // feet
+    case P::Lumbar:
+    case P::Thorax:
+        return 0.075f;
+    case P::Neck:
+        return 0.04f;
+    case P::Head:
+        return 0.055f;
+    case P::ElbowL:
+    case P::ElbowR:
+        return 0.028f;
+    case P::WristL:
+    case P::WristR:
+    case P::HandL:
+    case P::HandR:
+        return 0.022f;
+    case P::KneeL:
+    case P::KneeR:
+        return 0.042f;
+    case P::AnkleL:
+    case P::AnkleR:
+        return 0.032f;
+    case P::HipL:
+    case P::HipR:
+        return 0.05f;
+    case P::ShoulderL:
+    case P::ShoulderR:
+        return 0.035f;
+    default:
+        return 0.022f; // feet
     }
 }
 

@@ -11,9 +11,9 @@
 namespace ui {
 
 struct PickResult {
-    uint32_t index = 0;       ///< into the points given
-    glm::vec3 position{0.f};  ///< local metres
-    float distance = 0;       ///< along the ray (metres)
+    uint32_t index = 0;      ///< into the points given
+    glm::vec3 position{0.f}; ///< local metres
+    float distance = 0;      ///< along the ray (metres)
 };
 
 /// `mask` (optional, same size) keeps only points where it is non-zero (e.g. walk-surface points).

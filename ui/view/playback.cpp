@@ -12,7 +12,9 @@ void Playback::reset(double duration, double frameTime) {
     m_playing = true;
 }
 
-void Playback::setSpeed(double s) { m_speed = std::clamp(std::isfinite(s) ? s : 1.0, 1.0 / 16, 16.0); }
+void Playback::setSpeed(double s) {
+    m_speed = std::clamp(std::isfinite(s) ? s : 1.0, 1.0 / 16, 16.0);
+}
 
 void Playback::advance(double dt) {
     if (!m_playing || !(dt > 0)) return;
@@ -27,7 +29,9 @@ void Playback::advance(double dt) {
     }
 }
 
-void Playback::seek(double t) { m_time = std::clamp(std::isfinite(t) ? t : 0.0, 0.0, m_duration); }
+void Playback::seek(double t) {
+    m_time = std::clamp(std::isfinite(t) ? t : 0.0, 0.0, m_duration);
+}
 
 size_t Playback::frameCount() const {
     if (m_frameTime <= 0) return 0;

@@ -21,8 +21,10 @@ std::vector<uint32_t> shuffledOrder(size_t n, uint64_t seed) {
 size_t adaptBudget(size_t budget, double frameSeconds, double targetFps, size_t minBudget, size_t maxBudget) {
     const double target = 1.0 / std::max(1.0, targetFps);
     double b = static_cast<double>(budget);
-    if (frameSeconds > target * 1.1) b *= std::max(0.5, target / frameSeconds);
-    else if (frameSeconds < target * 0.7) b *= 1.15;
+    if (frameSeconds > target * 1.1)
+        b *= std::max(0.5, target / frameSeconds);
+    else if (frameSeconds < target * 0.7)
+        b *= 1.15;
     return std::clamp(static_cast<size_t>(b), minBudget, maxBudget);
 }
 

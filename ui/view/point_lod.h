@@ -15,9 +15,9 @@ std::vector<uint32_t> shuffledOrder(size_t n, uint64_t seed = 0x5eed);
 
 struct LodSettings {
     bool enabled = true;
-    size_t pointBudget = 1'500'000;  ///< points added per frame over all point layers, [1e4, 1e9]
-    bool adaptive = false;           ///< adjust the budget to hold targetFps
-    double targetFps = 20;           ///< frames per second the adaptive budget aims for, [1, 240]
+    size_t pointBudget = 1'500'000; ///< points added per frame over all point layers, [1e4, 1e9]
+    bool adaptive = false;          ///< adjust the budget to hold targetFps
+    double targetFps = 20;          ///< frames per second the adaptive budget aims for, [1, 240]
 };
 
 /// Adaptive budget: shrinks when a frame took longer than the target, grows when well under it.
