@@ -195,3 +195,9 @@ walkscan_add_test(test_report_browser SOURCES tools/test_report_browser.cpp LIBS
 foreach(t test_demo_report test_report_browser)
     target_compile_definitions(${t} PRIVATE WALKSCAN_DEMO_DIR="${WALKSCAN_DEMO_DIR}")
 endforeach()
+# The viewer (ui/): pure parts without a window, then the renderer and the program on a private Xvfb (label ui).
+walkscan_add_test(test_ui_views SOURCES ui/test_ui_views.cpp LIBS walkscan::ui)
+walkscan_add_test(test_ui_renderer SOURCES ui/test_ui_renderer.cpp LIBS walkscan::ui LABELS ui)
+walkscan_add_test(test_ui_app SOURCES ui/test_ui_app.cpp LIBS walkscan::host nlohmann_json::nlohmann_json LABELS ui)
+target_compile_definitions(test_ui_app PRIVATE WALKSCAN_UI_EXE="$<TARGET_FILE:walkscan-ui>")
+add_dependencies(test_ui_app walkscan-ui)

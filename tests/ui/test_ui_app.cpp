@@ -1,0 +1,237 @@
+// walkscan-ui as a user runs it: without a display, with a bad script, and scripted under a private Xvfb.
+#include "report/image.h"
+
+#include "test_data.h"
+#include "xvfb.h"
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <string>
+
+#include <sys/wait.h>
+
+namespace {
+
+struct ProcessRun {
+    int code = -1;
+    std::string output;
+};
+
+// Runs a shell command line, capturing stdout and stderr together.
+ProcessRun run(const std::string& command) {
+    ProcessRun r;
+    FILE* p = popen((command + " 2>&1").c_str(), "r");
+    if (!p) return r;
+    std::array<char, 4096> buf;
+    size_t n = 0;
+    while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) r.output.append(buf.data(), n);
+    int status = pclose(p);
+    r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    return r;
+}
+
+const std::string UI = WALKSCAN_UI_EXE;
+
+void writeFile(const std::filesystem::path& path, const std::string& text) {
+    std::ofstream f(path);
+    f << text;
+}
+
+TEST(UiApp, WithoutADisplayExitsNonZeroWithAClearMessage) {
+    ProcessRun r = run("env -u DISPLAY -u WAYLAND_DISPLAY " + UI);
+    EXPECT_EQ(r.code, 1) << r.output;
+    EXPECT_NE(r.output.find("no display"), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find("xvfb-run"), std::string::npos) << r.output;
+}
+
+TEST(UiApp, BadScriptIsABadInputNamingTheLine) {
+    auto dir = testsupport::scratchDir("ui-bad-script");
+    writeFile(dir / "s.txt", "wait-frames 2\nteleport 1,2,3\n");
+    // The script is read before any window opens, so this needs no display.
+    ProcessRun r = run("env -u DISPLAY " + UI + " --script " + (dir / "s.txt").string());
+    EXPECT_EQ(r.code, 2) << r.output;
+    EXPECT_NE(r.output.find("s.txt:2: teleport: unknown command"), std::string::npos) << r.output;
+}
+
+TEST(UiApp, UnknownOptionIsUsageError) {
+    ProcessRun r = run(UI + " --frobnicate");
+    EXPECT_EQ(r.code, 2);
+    EXPECT_NE(r.output.find("--frobnicate"), std::string::npos);
+}
+
+TEST(UiApp, ScriptTakesAScreenshotOfThePanelAndExitsCleanly) {
+    WS_REQUIRE_XVFB(display);
+    auto dir = testsupport::scratchDir("ui-script-smoke");
+    writeFile(dir / "s.txt", "wait-frames 3\nscreenshot " + (dir / "shot.png").string() + "\nquit\n");
+    ProcessRun r = run(UI + " --size 800x600 --script " + (dir / "s.txt").string() + " --summary " +
+                       (dir / "summary.json").string());
+    ASSERT_EQ(r.code, 0) << r.output;
+    auto img = host::readPng(dir / "shot.png");
+    ASSERT_TRUE(img.ok()) << img.error().message;
+    EXPECT_EQ(img->width, 800);
+    EXPECT_EQ(img->height, 600);
+    // The panel's text and widgets alone give dozens of colours; a blank frame has one.
+    EXPECT_GT(host::countDistinctColours(*img), 20u);
+    std::ifstream f(dir / "summary.json");
+    nlohmann::json s = nlohmann::json::parse(f);
+    EXPECT_EQ(s["validation_messages"], 0);
+    EXPECT_GE(s["frames"].get<int>(), 4);
+}
+
+// The user's whole session, scripted over a built-in scene (simulated scan of "narrow", 1.5 million points): open
+// it, build the model and its graph (the frame loop keeps drawing meanwhile), type start and goal, plan the route,
+// and take screenshots.
+TEST(UiApp, ScriptBuildsTheModelAndPlansARouteOverABuiltInScene) {
+    WS_REQUIRE_XVFB(display);
+    auto dir = testsupport::scratchDir("ui-script-scene");
+    // Across room R of the "narrow" scene (see scenes/presets.cpp), over its 1.2 cm cable at x = 7.5 m. The coarse
+    // default scan leaves the floor too sparse for the graph, hence 1.5 million points and 5 cm voxels.
+    const std::string script = "open scene:narrow@1500000\n"
+                               "set voxel 0.05\n"
+                               "wait-refined 120\n"
+                               "build\n"
+                               "wait-build 600\n"
+                               "camera frame-all\n"
+                               "set clip-height 2.0\n"
+                               "wait-refined 120\n"
+                               "screenshot " +
+                               (dir / "model.png").string() +
+                               "\n"
+                               "start 6,1,0\n"
+                               "goal 9.2,5,0\n"
+                               "route\n"
+                               "wait-route 120\n"
+                               "set panel 0\n"
+                               "camera top\n"
+                               "layer model off\n"
+                               "wait-refined 120\n"
+                               "screenshot " +
+                               (dir / "route.png").string() +
+                               "\n"
+                               "quit\n";
+    writeFile(dir / "s.txt", script);
+    ProcessRun r = run(UI + " --size 960x640 --script " + (dir / "s.txt").string() + " --summary " +
+                       (dir / "summary.json").string());
+    ASSERT_EQ(r.code, 0) << r.output;
+    std::ifstream f(dir / "summary.json");
+    nlohmann::json s = nlohmann::json::parse(f);
+    EXPECT_EQ(s["validation_messages"], 0) << r.output;
+
+    // Frames kept coming while the model was built in the background: at least two per second of building (a
+    // blocked loop draws none; the view is refined, so a frame is a copy and the panel, held to 30 per second).
+    ASSERT_EQ(s["builds"].size(), 1u);
+    const auto& build = s["builds"][0];
+    EXPECT_TRUE(build["ok"].get<bool>());
+    EXPECT_GT(build["graph_nodes"].get<int>(), 10);
+    const double seconds = build["seconds"].get<double>();
+    const double frames = build["frames_during"].get<double>();
+    EXPECT_GE(frames, 3.0) << "build took " << seconds << " s";
+    EXPECT_GE(frames, seconds * 2.0) << "build took " << seconds << " s";
+
+    ASSERT_EQ(s["routes"].size(), 1u);
+    EXPECT_TRUE(s["routes"][0]["reachable"].get<bool>());
+    EXPECT_GT(s["routes"][0]["length_m"].get<double>(), 5.0); // the straight line is 5.1 m
+
+    ASSERT_EQ(s["screenshots"].size(), 2u);
+    for (const auto& shot : s["screenshots"]) {
+        auto img = host::readPng(shot["path"].get<std::string>());
+        ASSERT_TRUE(img.ok()) << img.error().message;
+        // Walls, floors coloured by class, walk surfaces by id, the graph: hundreds of colours; blank is one.
+        EXPECT_GT(host::countDistinctColours(*img), 200u) << shot["path"];
+        EXPECT_EQ(shot["points_drawn"], shot["points_visible"]); // fully refined when taken
+    }
+    // The route screenshot shows the trajectory reaching the goal: magenta tube pixels near the projected end.
+    const auto& last = s["screenshots"][1];
+    ASSERT_TRUE(last["trajectory_end_px"].is_array());
+    auto img = host::readPng(last["path"].get<std::string>());
+    ASSERT_TRUE(img.ok());
+    const int ex = static_cast<int>(last["trajectory_end_px"][0].get<double>());
+    const int ey = static_cast<int>(last["trajectory_end_px"][1].get<double>());
+    int magenta = 0;
+    for (int y = ey - 12; y <= ey + 12; ++y)
+        for (int x = ex - 12; x <= ex + 12; ++x) {
+            if (!img->contains(x, y)) continue;
+            const host::Rgba c = img->at(x, y);
+            magenta += c.r > 120 && c.b > 110 && c.g < 90; // the tube's lit magenta (230, 60, 220) × [0.35, 1]
+        }
+    EXPECT_GT(magenta, 5) << "no trajectory near its projected end at " << ex << "," << ey;
+}
+
+// The walk: the digital human walks the planned route and the last screenshot shows it at the goal. Skips visibly
+// in a build without the micro level (host/walk).
+TEST(UiApp, ScriptWalksTheDigitalHumanToTheGoal) {
+    WS_REQUIRE_XVFB(display);
+    auto dir = testsupport::scratchDir("ui-script-walk");
+    const std::string script = "open scene:narrow@1500000\n"
+                               "set voxel 0.05\n"
+                               "build\n"
+                               "wait-build 600\n"
+                               "start 6,1,0\n"
+                               "goal 9.2,5,0\n"
+                               "subject builtin\n"
+                               "walk\n"
+                               "wait-walk 300\n"
+                               "set panel 0\n"
+                               "layer scan off\n"
+                               "layer walk off\n"
+                               "layer nodes off\n"
+                               "layer edges off\n"
+                               "layer paths off\n"
+                               "layer footprints off\n"
+                               "set clip-height 2.0\n"
+                               "camera target 9.2,5,0.9\n"
+                               "camera distance 6\n"
+                               "camera angles -60,35\n"
+                               "seek 100000\n"
+                               "wait-frames 2\n"
+                               "wait-refined 120\n"
+                               "screenshot " +
+                               (dir / "goal.png").string() +
+                               "\n"
+                               "quit\n";
+    writeFile(dir / "s.txt", script);
+    ProcessRun r = run(UI + " --size 800x600 --script " + (dir / "s.txt").string() + " --summary " +
+                       (dir / "summary.json").string());
+    if (r.code != 0 && r.output.find("micro-level walk") != std::string::npos &&
+        r.output.find("not in this build") != std::string::npos)
+        GTEST_SKIP() << "the micro-level walk (host/walk) is not in this build";
+    ASSERT_EQ(r.code, 0) << r.output;
+    std::ifstream f(dir / "summary.json");
+    nlohmann::json s = nlohmann::json::parse(f);
+    EXPECT_EQ(s["validation_messages"], 0);
+    ASSERT_EQ(s["walks"].size(), 1u);
+    EXPECT_GT(s["walks"][0]["steps"].get<int>(), 3);
+    ASSERT_EQ(s["screenshots"].size(), 1u);
+    const auto& shot = s["screenshots"][0];
+    ASSERT_TRUE(shot["dhm_pelvis"].is_array());
+    // At the end of the playback the pelvis stands over the goal: within a stride (0.8 m) horizontally, since the
+    // walk stops within half a step of the trajectory's end, which the route snaps within a node of the goal.
+    const double dx = shot["dhm_pelvis"][0].get<double>() - 9.2, dy = shot["dhm_pelvis"][1].get<double>() - 5.0;
+    EXPECT_LT(std::hypot(dx, dy), 0.8);
+    // And the picture shows it there: the DHM's limb colours (left blue, right orange) around its projected pelvis.
+    // Only the model points (green walk surface, grey rest) and the start/goal markers are drawn besides it, so
+    // the colour ratios below (lighting scales all channels alike) pick out the limbs.
+    auto img = host::readPng(shot["path"].get<std::string>());
+    ASSERT_TRUE(img.ok());
+    const int px = static_cast<int>(shot["dhm_px"][0].get<double>());
+    const int py = static_cast<int>(shot["dhm_px"][1].get<double>());
+    int left = 0, right = 0;
+    for (int y = py - 80; y <= py + 80; ++y)
+        for (int x = px - 60; x <= px + 60; ++x) {
+            if (!img->contains(x, y)) continue;
+            const host::Rgba c = img->at(x, y);
+            const double r = c.r, g = c.g, b = c.b;
+            left += b > 80 && g > 0.3 * b && g < 0.65 * b && r < 0.4 * b;   // (60, 120, 250) lit
+            right += r > 80 && g > 0.3 * r && g < 0.65 * r && b < 0.35 * r; // (250, 120, 40) lit
+        }
+    EXPECT_GT(left, 20);
+    EXPECT_GT(right, 20);
+    EXPECT_GT(host::countDistinctColours(*img), 200u);
+}
+
+} // namespace
