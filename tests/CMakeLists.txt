@@ -28,7 +28,7 @@ function(walkscan_add_test name)
         list(APPEND props FIXTURES_REQUIRED "${T_FIXTURES}")
     endif()
     gtest_discover_tests(${name}
-        DISCOVERY_MODE PRE_TEST
+        DISCOVERY_MODE POST_BUILD
         WORKING_DIRECTORY ${CMAKE_BINARY_DIR}
         PROPERTIES ${props})
 endfunction()
@@ -80,7 +80,6 @@ walkscan_add_cli_test(cli.info_absent_device RC 1 REGEX "no suitable discrete de
     LABELS gpu COMMAND info --device discrete)
 walkscan_add_cli_test(cli.demo_self_check RC 0 REGEX "self-check: prefix sum of 10000000 values matches"
     LABELS gpu COMMAND demo --self-check-only -o ${CMAKE_BINARY_DIR}/test-output/demo-self-check)
-    LABELS gpu COMMAND demo -o ${CMAKE_BINARY_DIR}/test-output/demo)
 # scenes: the simulated scanner, presets, truth, scene files and mesh scenes.
 walkscan_add_test(test_ply_writer SOURCES host/test_ply_writer.cpp LIBS walkscan::host)
 walkscan_add_test(test_scenes

@@ -134,12 +134,12 @@ Result<std::vector<std::string>> writeReport(Context& ctx, const ReportData& d, 
             h << "<tr><td class=l>" << escape(k) << "</td><td>" << jsonCell(v) << "</td></tr>\n";
         }
         h << "</table>\n";
-        if (d.metrics.contains("joint_differences_deg") && d.metrics["joint_differences_deg"].is_array()) {
+        if (d.metrics.contains("joint_differences_to_clip") && d.metrics["joint_differences_to_clip"].is_object()) {
             h << "<h3>Joint-angle differences to the reference clip</h3>\n<table><tr><th class=l>DOF</th><th>max "
                  "(deg)</th><th>RMS (deg)</th></tr>\n";
-            for (const auto& j : d.metrics["joint_differences_deg"])
-                h << "<tr><td class=l>" << escape(j.value("dof", "")) << "</td><td>" << fmt(j.value("max", 0.0), 2)
-                  << "</td><td>" << fmt(j.value("rms", 0.0), 2) << "</td></tr>\n";
+            for (auto& [dof, j] : d.metrics["joint_differences_to_clip"].items())
+                h << "<tr><td class=l>" << escape(dof) << "</td><td>" << fmt(j.value("max_deg", 0.0), 2)
+                  << "</td><td>" << fmt(j.value("rms_deg", 0.0), 2) << "</td></tr>\n";
             h << "</table>\n";
         }
     }

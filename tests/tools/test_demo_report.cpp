@@ -49,13 +49,15 @@ TEST(DemoReport, MetricsHaveTheDocumentedFields) {
     ASSERT_TRUE(f) << "metrics.json missing";
     auto j = nlohmann::json::parse(f);
     for (const char* key : {"steps", "frames", "path_length_m", "duration_s", "step_lengths_m", "cadence_steps_per_min",
-                            "speed_mps", "joint_differences_deg", "foot_slip_mm", "penetration_mm",
-                            "per_step_compute_s"})
+                            "speed_m_per_s", "joint_differences_to_clip", "foot_slip_mm", "penetration_mm",
+                            "per_step", "step_compute_s"})
         EXPECT_TRUE(j.contains(key)) << key;
     EXPECT_GT(j["steps"].get<int>(), 4);
     // The method's 100 frames per step (φ += 0.01), plus the first frame.
     EXPECT_EQ(j["frames"].get<int>(), 100 * j["steps"].get<int>() + 1);
     EXPECT_EQ(j["step_lengths_m"].size(), j["steps"].get<size_t>());
+    EXPECT_EQ(j["per_step"].size(), j["steps"].get<size_t>());
+    EXPECT_TRUE(j["joint_differences_to_clip"].contains("knee_l_flexion"));
 }
 
 TEST(DemoReport, TheBvhParsesWithWalkscansOwnReader) {

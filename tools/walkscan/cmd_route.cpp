@@ -1,6 +1,7 @@
 // walkscan route: the macro level on a model folder.
 #include "cli.h"
 #include "commands.h"
+#include "stages.h"
 
 #include "core/parse.h"
 #include "model/model_io.h"
@@ -57,21 +58,6 @@ nlohmann::json routeJson(const host::RouteResult& r, const host::NavGraph& graph
     return j;
 }
 
-host::Status writeTrajectoryCsv(const std::filesystem::path& path, const host::Trajectory& t, const glm::dvec3& origin) {
-    std::ofstream f(path);
-    if (!f) return host::Error::runtime("cannot write " + path.string());
-    f << "index,x,y,z,floor_z,clearance_m,promised_m,curvature_per_m\n";
-    char buf[256];
-    for (size_t i = 0; i < t.points.size(); ++i) {
-        const auto p = t.points[i] + origin;
-        std::snprintf(buf, sizeof buf, "%zu,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.5f\n", i, p.x, p.y, p.z,
-                      t.floor[i].z + origin.z, t.clearance[i], t.promised[i], t.curvature[i]);
-        f << buf;
-    }
-    if (!f) return host::Error::runtime("write failed: " + path.string());
-    return host::Ok{};
-}
-
 } // namespace
 
 int cmdRoute(std::span<const std::string> args) {
@@ -95,16 +81,8 @@ int cmdRoute(std::span<const std::string> args) {
     if (!parsed) return code;
     const bool json = parsed->has("json");
     auto ctx = makeConsoleContext(json);
-    if (!parsed->has("start") || !parsed->has("goal"))
-        return fail("route", host::Error::badInput("--start and --goal are required"));
-    auto start = host::parseVec3(*parsed->get("start"), "--start");
-    if (!start) return fail("route", start.error());
-    auto goal = host::parseVec3(*parsed->get("goal"), "--goal");
-    if (!goal) return fail("route", goal.error());
-    auto profile = host::loadProfile(parsed->getOr("profile", "adult"));
-    if (!profile) return fail("route", profile.error());
-    auto pref = host::parsePreference(parsed->getOr("prefer", "shortest"));
-    if (!pref) return fail("route", pref.error());
+    auto query = routeQueryFromArgs(*parsed);
+    if (!query) return fail("route", query.error());
     host::RouteConfig cfg;
     if (auto n = parsed->get("candidates")) {
         auto v = host::parseInteger(*n, "--candidates", 1, 100);
@@ -122,8 +100,7 @@ int cmdRoute(std::span<const std::string> args) {
                                                        "'walkscan model' or 'walkscan graph')"));
     ctx->addTiming("load", host::nowSeconds() - t0);
 
-    host::RouteQuery q{*start, *goal, *profile, *pref};
-    auto r = host::planRoute(*ctx, cfg, *model, *graph, q);
+    auto r = host::planRoute(*ctx, cfg, *model, *graph, *query);
     if (!r) return fail("route", r.error());
     for (const auto& t : r->timings) ctx->addTiming(t.stage, t.seconds);
 
@@ -134,13 +111,13 @@ int cmdRoute(std::span<const std::string> args) {
         if (ec) return fail("route", host::Error::runtime("cannot create " + *out + ": " + ec.message()));
         std::ofstream(std::filesystem::path(*out) / "paths.json") << j.dump(2) << "\n";
         if (r->reachable) {
-            auto st = writeTrajectoryCsv(std::filesystem::path(*out) / "trajectory.csv", r->trajectory, model->origin);
+            auto st = writeText(std::filesystem::path(*out) / "trajectory.csv", trajectoryCsv(r->trajectory, model->origin));
             if (!st) return fail("route", st.error());
         }
     }
     if (json) std::cout << j.dump(2) << "\n";
     if (!r->reachable) {
-        std::cerr << "walkscan route: goal unreachable for profile '" << profile->name << "': " << r->reason << "\n";
+        std::cerr << "walkscan route: goal unreachable for profile '" << query->profile.name << "': " << r->reason << "\n";
         return EXIT_USAGE;
     }
     if (!json) {

@@ -36,22 +36,14 @@ int cmdRun(std::span<const std::string> args) {
     auto parsed = parseOrExit(SPEC, args, code);
     if (!parsed) return code;
     if (!parsed->has("output")) return fail("run", host::Error::badInput("-o DIR is required"));
-    if (!parsed->has("start") || !parsed->has("goal"))
-        return fail("run", host::Error::badInput("--start and --goal are required"));
     auto ctx = makeConsoleContext(false);
 
     MainJob job;
     job.command = "run";
     job.out = *parsed->get("output");
-    auto start = host::parseVec3(*parsed->get("start"), "--start");
-    if (!start) return fail("run", start.error());
-    auto goal = host::parseVec3(*parsed->get("goal"), "--goal");
-    if (!goal) return fail("run", goal.error());
-    auto profile = host::loadProfile(parsed->getOr("profile", "adult"));
-    if (!profile) return fail("run", profile.error());
-    auto pref = host::parsePreference(parsed->getOr("prefer", "shortest"));
-    if (!pref) return fail("run", pref.error());
-    job.query = {*start, *goal, *profile, *pref};
+    auto query = routeQueryFromArgs(*parsed);
+    if (!query) return fail("run", query.error());
+    job.query = *query;
     auto stride = parsed->number("stride", 0);
     if (!stride) return fail("run", stride.error());
     if (parsed->has("stride") && !(*stride > 0 && *stride <= 2))

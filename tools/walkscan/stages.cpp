@@ -1,6 +1,10 @@
 #include "stages.h"
 
+#include "cli.h"
 #include "versions.h"
+
+#include "core/parse.h"
+#include "walk_json.h"
 
 #include "gait/export.h"
 #include "gpu/context.h"
@@ -100,7 +104,19 @@ host::Result<host::SubjectGait> loadSubject(host::Context& ctx, const std::strin
     return host::analyseSubject(ctx, subject);
 }
 
-namespace {
+
+host::Result<host::RouteQuery> routeQueryFromArgs(const ParsedArgs& args) {
+    if (!args.has("start") || !args.has("goal")) return host::Error::badInput("--start and --goal are required");
+    auto start = host::parseVec3(*args.get("start"), "--start");
+    if (!start) return start.error();
+    auto goal = host::parseVec3(*args.get("goal"), "--goal");
+    if (!goal) return goal.error();
+    auto profile = host::loadProfile(args.getOr("profile", "adult"));
+    if (!profile) return profile.error();
+    auto pref = host::parsePreference(args.getOr("prefer", "shortest"));
+    if (!pref) return pref.error();
+    return host::RouteQuery{*start, *goal, *profile, *pref};
+}
 
 host::Status writeText(const fs::path& path, const std::string& text) {
     std::ofstream f(path);
@@ -109,6 +125,7 @@ host::Status writeText(const fs::path& path, const std::string& text) {
     if (!f) return host::Error::runtime("write failed: " + path.string());
     return host::Ok{};
 }
+
 
 std::string footprintsCsv(const host::WalkResult& w, const glm::dvec3& o) {
     std::string s = "index,side,step,frame,heel_x,heel_y,heel_z,yaw_deg\n";
@@ -134,32 +151,22 @@ std::string trajectoryCsv(const host::Trajectory& t, const glm::dvec3& o) {
     return s;
 }
 
-} // namespace
 
 nlohmann::json walkStageMetrics(const host::WalkResult& w, const host::RouteResult& route) {
-    const auto& m = w.metrics;
-    nlohmann::json j;
-    j["steps"] = m.steps;
-    j["frames"] = m.frames;
-    j["path_length_m"] = m.pathLength;
-    j["route_length_m"] = route.trajectory.length;
-    j["duration_s"] = m.duration;
-    j["step_lengths_m"] = m.stepLengths;
-    j["cadence_steps_per_min"] = m.cadence;
-    j["speed_mps"] = m.speed;
-    nlohmann::json jd = nlohmann::json::array();
-    for (const auto& d : m.jointDifferences) jd.push_back({{"dof", d.dof}, {"max", d.maxDeg}, {"rms", d.rmsDeg}});
-    j["joint_differences_deg"] = jd;
-    j["foot_slip_mm"] = m.footSlipMm;
-    j["penetration_mm"] = m.penetrationMm;
-    j["float_mm"] = m.floatMm;
-    j["min_swing_clearance_mm"] = m.minSwingClearanceMm;
-    std::vector<double> perStep;
-    for (const auto& s : w.steps) perStep.push_back(s.computeSeconds);
-    j["per_step_compute_s"] = perStep;
-    j["mean_step_compute_s"] = m.meanStepSeconds;
-    j["fallbacks"] = m.fallbacks;
+    nlohmann::json j = walkMetricsJson(w.metrics);
     j["reached_goal"] = w.reachedGoal;
+    j["route_length_m"] = route.trajectory.length;
+    nlohmann::json steps = nlohmann::json::array();
+    for (const auto& s : w.steps)
+        steps.push_back({{"index", s.index},
+                         {"leading", s.leading == host::Side::Left ? "left" : "right"},
+                         {"length_m", s.length},
+                         {"turn_deg", s.turn * 180.0 / M_PI},
+                         {"ik_residual_m", s.ikResidual},
+                         {"clearance_lift_m", s.clearanceLift},
+                         {"compute_s", s.computeSeconds},
+                         {"fallback", s.fallback}});
+    j["per_step"] = steps;
     return j;
 }
 
@@ -197,6 +204,7 @@ host::Result<WalkStage> runWalkStage(host::Context& ctx, const ModelStage& ms, c
     }
     // The motion in world coordinates for the files: the pelvis positions carry the model's origin.
     host::DhmMotion world = out.walk.motion;
+    world.name = "walk";
     for (auto& f : world.frames) {
         f[static_cast<int>(host::DhmDof::PelvisX)] += o.x;
         f[static_cast<int>(host::DhmDof::PelvisY)] += o.y;
@@ -207,6 +215,10 @@ host::Result<WalkStage> runWalkStage(host::Context& ctx, const ModelStage& ms, c
     WS_TRY(writeText(dir / "footprints.csv", footprintsCsv(out.walk, o)));
     out.metrics = walkStageMetrics(out.walk, out.route);
     out.metrics["subject"] = subject.subject.id;
+    out.metrics["reference"] = subject.gait.motion.name;
+    out.metrics["profile"] = query.profile.name;
+    out.metrics["stride_m"] = walkCfg.stride > 0 ? walkCfg.stride : subject.gait.strideLength;
+    out.metrics["origin"] = {o.x, o.y, o.z};
     WS_TRY(writeText(dir / "metrics.json", out.metrics.dump(2) + "\n"));
     for (const char* f : {"motion.bvh", "joint_angles.csv", "footprints.csv", "metrics.json"}) out.files.push_back(f);
     return out;

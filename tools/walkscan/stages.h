@@ -67,6 +67,15 @@ host::Result<WalkStage> runWalkStage(host::Context& ctx, const ModelStage& model
                                      const host::RouteQuery& query, const host::RouteConfig& routeCfg,
                                      const host::WalkConfig& walkCfg, const std::filesystem::path& dir);
 
+class ParsedArgs;
+/// The query of --start, --goal (required, world metres), --profile (default adult) and --prefer (default shortest).
+host::Result<host::RouteQuery> routeQueryFromArgs(const ParsedArgs& args);
+
+/// footprints.csv and trajectory.csv contents, world coordinates (origin added).
+std::string footprintsCsv(const host::WalkResult& walk, const glm::dvec3& origin);
+std::string trajectoryCsv(const host::Trajectory& trajectory, const glm::dvec3& origin);
+host::Status writeText(const std::filesystem::path& path, const std::string& text);
+
 /// metrics.json of a walk (field names carry their units).
 nlohmann::json walkStageMetrics(const host::WalkResult& walk, const host::RouteResult& route);
 
