@@ -2,6 +2,8 @@
 // (play, pause, speed, scrubber, joint-angle plots against the reference, metrics, export).
 #include "ui/app/app.h"
 
+#include "report/report_html.h"
+
 #include "ui/render/renderer.h"
 
 #ifdef WALKSCAN_HAS_WALK
@@ -137,7 +139,21 @@ void App::exportWalk(const std::filesystem::path& dir) {
     std::ofstream f(dir / "metrics.json");
     f << m.dump(2) << "\n";
     if (!f) return fail("export: cannot write " + (dir / "metrics.json").string(), 1);
-    status("exported motion.bvh, joint_angles.csv and metrics.json to " + dir.string());
+    // The same report as `walkscan run` writes, from what the viewer holds.
+    host::ReportData report;
+    report.title = "walkscan-ui: walk report";
+    report.scene = "viewer session";
+    report.device = m_scene.model() ? m_scene.model()->device : "";
+    report.model = m_scene.model().get();
+    report.graph = m_scene.graph().get();
+    report.route = m_scene.route().get();
+    report.walk = &w;
+    report.reference = &m_walkResult->reference;
+    report.metrics = m;
+    report.files = {"motion.bvh", "joint_angles.csv", "metrics.json"};
+    host::Context ctx;
+    if (auto r = host::writeReport(ctx, report, dir); !r) return fail("export: " + r.error().message, 1);
+    status("exported motion.bvh, joint_angles.csv, metrics.json and report.html to " + dir.string());
 }
 
 bool App::executeWalkCommand(const ScriptCommand& c) {
@@ -225,7 +241,7 @@ void App::panelWalk() {
             refDeg.push_back(static_cast<float>(v * RAD_TO_DEG));
         char overlay[64];
         const size_t fi = std::min(m_shownFrame, walkDeg.empty() ? size_t(0) : walkDeg.size() - 1);
-        std::snprintf(overlay, sizeof overlay, "%s: %.1f°", p.label, walkDeg.empty() ? 0.f : walkDeg[fi]);
+        std::snprintf(overlay, sizeof overlay, "%s: %.1f°", p.label, walkDeg.empty() ? 0.0 : static_cast<double>(walkDeg[fi]));
         ImGui::PlotLines("##walk", walkDeg.data(), static_cast<int>(walkDeg.size()), 0, overlay, FLT_MAX, FLT_MAX,
                          ImVec2(-1, 50));
         ImGui::PlotLines("##ref", refDeg.data(), static_cast<int>(refDeg.size()), 0, "reference cycle", FLT_MAX,
@@ -246,7 +262,7 @@ void App::panelWalk() {
         row("speed", "%.2f m/s", w.metrics.speed);
         row("foot slip", "%.1f mm", w.metrics.footSlipMm);
         row("penetration", "%.1f mm", w.metrics.penetrationMm);
-        row("fallbacks", "%.0f", w.metrics.fallbacks);
+        row("fallbacks", 0, w.metrics.fallbacks);
         ImGui::EndTable();
     }
     ImGui::SetNextItemWidth(190);
