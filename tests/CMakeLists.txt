@@ -200,3 +200,11 @@ walkscan_add_test(test_ui_renderer SOURCES ui/test_ui_renderer.cpp LIBS walkscan
 walkscan_add_test(test_ui_app SOURCES ui/test_ui_app.cpp LIBS walkscan::host nlohmann_json::nlohmann_json LABELS ui)
 target_compile_definitions(test_ui_app PRIVATE WALKSCAN_UI_EXE="$<TARGET_FILE:walkscan-ui>")
 add_dependencies(test_ui_app walkscan-ui)
+# Bad input late in the chain stops `walkscan run` with that stage's error and keeps what the stages before wrote.
+walkscan_add_cli_test(cli.run_stops_at_the_bad_stage RC 2 REGEX "start 1.000,1.000,30.000 is more than 0.50 m from any walk surface"
+    COMMAND run ${SCENE_OUT}/narrow.ply --start 1,1,30 --goal 2,2,0 -o ${CMAKE_BINARY_DIR}/test-output/run-bad)
+set_tests_properties(cli.run_stops_at_the_bad_stage PROPERTIES DEPENDS cli.scene.points_noise_seed)
+add_test(NAME cli.run_keeps_the_model_it_built
+    COMMAND ${CMAKE_COMMAND} -E md5sum ${CMAKE_BINARY_DIR}/test-output/run-bad/model/points.ply
+            ${CMAKE_BINARY_DIR}/test-output/run-bad/model/graph.bin ${CMAKE_BINARY_DIR}/test-output/run-bad/report.html)
+set_tests_properties(cli.run_keeps_the_model_it_built PROPERTIES DEPENDS cli.run_stops_at_the_bad_stage)

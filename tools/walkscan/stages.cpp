@@ -178,7 +178,7 @@ host::Result<WalkStage> runWalkStage(host::Context& ctx, const ModelStage& ms, c
     {
         host::ScopedTimer t(ctx, "route");
         auto r = host::planRoute(ctx, routeCfg, ms.model, ms.graph, query);
-        if (!r) return r.error().withContext("route");
+        if (!r) return r.error();
         out.route = std::move(*r);
     }
     nlohmann::json paths;
