@@ -110,9 +110,7 @@ int cmdDemo(std::span<const std::string> args) {
     const std::string sceneName = parsed->getOr("scene", "office");
     auto scene = scenes::loadPreset(*hctx, sceneName);
     if (!scene) return fail("demo", scene.error());
-    host::ScopedTimer scanTimer(*hctx, "scan");
-    auto scan = scenes::scanScene(*hctx, scenes::ScanConfig{}, *scene);
-    scanTimer.stop();
+    auto scan = scenes::scanScene(*hctx, scenes::ScanConfig{}, *scene);  // times itself ("scan: ...")
     if (!scan) return fail("demo", scan.error());
     std::cout << "scene " << sceneName << ": " << scan->cloud.size() << " points from " << scene->stations.size()
               << " stations\n";

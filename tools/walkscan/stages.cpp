@@ -176,10 +176,11 @@ host::Result<WalkStage> runWalkStage(host::Context& ctx, const ModelStage& ms, c
     WalkStage out;
     const glm::dvec3 o = ms.model.origin;
     {
-        host::ScopedTimer t(ctx, "route");
+        const double t0 = host::nowSeconds();
         auto r = host::planRoute(ctx, routeCfg, ms.model, ms.graph, query);
         if (!r) return r.error();
         out.route = std::move(*r);
+        ctx.addTiming("route", host::nowSeconds() - t0);
     }
     nlohmann::json paths;
     paths["reachable"] = out.route.reachable;
@@ -197,7 +198,7 @@ host::Result<WalkStage> runWalkStage(host::Context& ctx, const ModelStage& ms, c
     out.files.push_back("trajectory.csv");
 
     {
-        host::ScopedTimer t(ctx, "walk");
+        // synthesiseWalk times itself ("micro level").
         auto w = host::synthesiseWalk(ctx, walkCfg, ms.model, out.route.trajectory, subject.gait, subject.gait.motion.body);
         if (!w) return w.error().withContext("walk");
         out.walk = std::move(*w);
