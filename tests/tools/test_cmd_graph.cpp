@@ -6,6 +6,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "run_cli.h"
+
 #include <gtest/gtest.h>
 
 #include <array>
@@ -15,23 +17,9 @@
 
 namespace {
 
-struct Run {
-    int code = -1;
-    std::string out;
-};
+using Run = testsupport::CliRun;
 
-Run run(const std::string& args) {
-    Run r;
-    const std::string cmd = std::string(WALKSCAN_BIN) + " " + args + " 2>/dev/null";
-    FILE* p = popen(cmd.c_str(), "r");
-    if (!p) return r;
-    std::array<char, 4096> buf;
-    size_t n;
-    while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) r.out.append(buf.data(), n);
-    const int status = pclose(p);
-    r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    return r;
-}
+Run run(const std::string& args) { return testsupport::runWalkscan(args); }
 
 std::filesystem::path graphFolder(const std::string& name) {
     const auto dir = testsupport::scratchDir(name);

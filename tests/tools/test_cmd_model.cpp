@@ -3,6 +3,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "run_cli.h"
+
 #include <gtest/gtest.h>
 
 #include <array>
@@ -13,23 +15,9 @@
 
 namespace {
 
-struct Run {
-    int code = -1;
-    std::string out;
-};
+using Run = testsupport::CliRun;
 
-Run run(const std::string& args) {
-    Run r;
-    const std::string cmd = std::string(WALKSCAN_BIN) + " " + args + " 2>/dev/null";
-    FILE* p = popen(cmd.c_str(), "r");
-    if (!p) return r;
-    std::array<char, 4096> buf;
-    size_t n;
-    while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) r.out.append(buf.data(), n);
-    const int status = pclose(p);
-    r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    return r;
-}
+Run run(const std::string& args) { return testsupport::runWalkscan(args); }
 
 // A 2 × 2 m floor and a 2 m high wall, 2500 points/m², with two NaN rows.
 std::filesystem::path writeScan(const std::filesystem::path& dir) {

@@ -1,6 +1,8 @@
 // `walkscan subjects` on the shared mocap folder with the repository's manifest (label `data`).
 #include "test_data.h"
 
+#include "run_cli.h"
+
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
@@ -14,35 +16,9 @@ namespace fs = std::filesystem;
 
 namespace {
 
-struct Run {
-    int code = -1;
-    std::string out;
-};
+using Run = testsupport::CliRun;
 
-// Runs the walkscan binary with arguments; stdout is captured, stderr goes to a file returned in `err`.
-Run walkscan(const std::string& args, std::string* err = nullptr) {
-    // One stderr file per process and call: ctest runs the tests of this file in parallel processes.
-    static int calls = 0;
-    const fs::path errFile = fs::temp_directory_path() / ("walkscan-test-subjects-" + std::to_string(getpid()) + "-" +
-                                                          std::to_string(++calls) + ".err");
-    const std::string cmd = std::string("'") + WALKSCAN_BIN + "' " + args + " 2>'" + errFile.string() + "'";
-    Run r;
-    FILE* p = popen(cmd.c_str(), "r");
-    if (!p) return r;
-    char buf[4096];
-    size_t n;
-    while ((n = fread(buf, 1, sizeof buf, p)) > 0) r.out.append(buf, n);
-    const int status = pclose(p);
-    r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    if (err) {
-        std::ifstream in(errFile);
-        std::ostringstream ss;
-        ss << in.rdbuf();
-        *err = ss.str();
-    }
-    fs::remove(errFile);
-    return r;
-}
+Run walkscan(const std::string& args, std::string* err = nullptr) { return testsupport::runWalkscan(args, err); }
 
 } // namespace
 
