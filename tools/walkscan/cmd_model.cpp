@@ -1,6 +1,7 @@
 // walkscan model: scans → environment model folder (points.ply, grid.vdb, model.json), with a per-stage timing table.
 #include "cli.h"
 #include "commands.h"
+#include "stages.h"
 #include "versions.h"
 
 #include "gpu/context.h"
@@ -105,23 +106,9 @@ int cmdModel(std::span<const std::string> args) {
     }
 
     auto ctx = makeConsoleContext(json, parsed->has("verbose"));
-    // The GPU kernels: demanded by --device gpu, tried by auto (falling back to the CPU reference with a note).
-    std::unique_ptr<gpu::Context> vk;
-    std::unique_ptr<gpu::VoxelModelKernels> kernels;
-    if (cfg.device != host::Device::Cpu) {
-        auto made = gpu::Context::create();
-        host::Result<std::unique_ptr<gpu::VoxelModelKernels>> k =
-            made ? gpu::VoxelModelKernels::create(**made)
-                 : host::Result<std::unique_ptr<gpu::VoxelModelKernels>>(made.error());
-        if (k) {
-            vk = std::move(made).value();
-            kernels = std::move(k).value();
-        } else if (cfg.device == host::Device::Gpu) {
-            return fail("model", k.error().withContext("--device gpu"));
-        } else {
-            ctx->info("no GPU for the model stages (" + k.error().message + "); using the CPU reference");
-        }
-    }
+    // The GPU kernels: demanded by --device gpu, chosen by auto on a hardware GPU (stages.h).
+    auto modelDevice = openModelDevice(*ctx, cfg.device);
+    if (!modelDevice) return fail("model", modelDevice.error());
     host::ReadReport report;
     auto cloud = host::readScans(*ctx, {}, scans, &report);
     if (!cloud) return fail("model", cloud.error());
@@ -133,7 +120,7 @@ int cmdModel(std::span<const std::string> args) {
                   reasons + ")");
     }
     if (cloud->empty()) return fail("model", host::Error::badInput("the scans hold no valid points"));
-    auto built = host::buildEnvironmentModel(*ctx, cfg, *cloud, kernels.get());
+    auto built = host::buildEnvironmentModel(*ctx, cfg, *cloud, modelDevice->kernels.get());
     if (!built) return fail("model", built.error());
     const host::EnvironmentModel& m = built->model;
     // The navigation graph (stage "graph"); a model it cannot be built on is still written, without a graph.

@@ -24,7 +24,8 @@ class VoxelModelKernels;
 
 namespace cli {
 
-/// The GPU kernels of the model stages, when a device is there (Auto falls back to the CPU with a note).
+/// The GPU kernels of the model stages: Gpu demands them on any Vulkan device; Auto takes them on a hardware GPU
+/// and falls back to the CPU reference (with a note) on a CPU-only device or when there is none; Cpu never.
 struct ModelDevice {
     std::shared_ptr<gpu::Context> vk;  ///< held only so the kernels outlive nothing they use
     std::unique_ptr<gpu::VoxelModelKernels> kernels;
