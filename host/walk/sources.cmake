@@ -7,5 +7,6 @@ target_sources(walkscan_host PRIVATE
     walk/reference.cpp
     walk/synthesis.cpp
     walk/metrics.cpp
+    walk/metrics_json.cpp
     walk/validate.cpp
 )

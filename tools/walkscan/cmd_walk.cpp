@@ -2,7 +2,6 @@
 #include "cli.h"
 #include "commands.h"
 #include "stages.h"
-#include "walk_json.h"
 
 #include "core/parse.h"
 #include "gait/database.h"

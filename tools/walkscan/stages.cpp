@@ -4,8 +4,8 @@
 #include "versions.h"
 
 #include "core/parse.h"
-#include "walk_json.h"
 
+#include "walk/metrics_json.h"
 #include "gait/export.h"
 #include "gpu/context.h"
 #include "gpu/kernels/voxel_model.h"
@@ -160,7 +160,7 @@ std::string trajectoryCsv(const host::Trajectory& t, const glm::dvec3& o) {
 
 
 nlohmann::json walkStageMetrics(const host::WalkResult& w, const host::RouteResult& route) {
-    nlohmann::json j = walkMetricsJson(w.metrics);
+    nlohmann::json j = host::walkMetricsJson(w.metrics);
     j["reached_goal"] = w.reachedGoal;
     j["route_length_m"] = route.trajectory.length;
     nlohmann::json steps = nlohmann::json::array();

@@ -154,19 +154,26 @@ void App::cancelJobs() {
     m_subjectsJob.cancel();
 }
 
-void App::startRoute() {
-    if (m_routeJob.isRunning()) return;
+std::optional<WalkRequest> App::requestFor(const char* action) {
     if (!m_scene.model() || !m_scene.graph()) {
-        fail("Route: build or open a model with its navigation graph first", 2);
-        return;
+        fail(std::string(action) + ": build or open a model with its navigation graph first", 2);
+        return std::nullopt;
     }
     if (!m_scene.start || !m_scene.goal) {
-        fail("Route: set a start and a goal first (pick them on a walk surface or type them)", 2);
-        return;
+        fail(std::string(action) + ": set a start and a goal first (pick them on a walk surface or type them)", 2);
+        return std::nullopt;
     }
     WalkRequest req = m_walk;
     req.start = *m_scene.start;
     req.goal = *m_scene.goal;
+    return req;
+}
+
+void App::startRoute() {
+    if (m_routeJob.isRunning()) return;
+    auto request = requestFor("Route");
+    if (!request) return;
+    const WalkRequest req = *request;
     auto model = m_scene.model();
     auto graph = m_scene.graph();
     status("planning the route in the background");

@@ -67,6 +67,8 @@ class App {
     void startBuild();
     /// Plans the route from start to goal for the subject's profile and preference (background).
     void startRoute();
+    /// The walk request with the scene's start and goal, or nullopt (and a message) when `action` cannot run yet.
+    std::optional<WalkRequest> requestFor(const char* action);
     /// Route, subject gait and the micro-level walk (background); the DHM then plays back.
     void startWalk();
     /// Lists and analyses the subjects of a gait database folder (background; empty: the built-in gait only).

@@ -3,6 +3,7 @@
 #include "ui/app/app.h"
 
 #include "report/report_html.h"
+#include "walk/metrics_json.h"
 
 #include "ui/render/renderer.h"
 
@@ -35,17 +36,9 @@ const uint32_t DHM_TRUNK = packRgba(235, 190, 150), DHM_LEFT = packRgba(60, 120,
 
 void App::startWalk() {
     if (m_walkJob.isRunning()) return;
-    if (!m_scene.model() || !m_scene.graph()) {
-        fail("Walk: build or open a model with its navigation graph first", 2);
-        return;
-    }
-    if (!m_scene.start || !m_scene.goal) {
-        fail("Walk: set a start and a goal first (pick them on a walk surface or type them)", 2);
-        return;
-    }
-    WalkRequest req = m_walk;
-    req.start = *m_scene.start;
-    req.goal = *m_scene.goal;
+    auto request = requestFor("Walk");
+    if (!request) return;
+    const WalkRequest req = *request;
     auto model = m_scene.model();
     auto graph = m_scene.graph();
     const std::filesystem::path folder = m_subjectFolder;
@@ -123,19 +116,8 @@ void App::exportWalk(const std::filesystem::path& dir) {
     if (auto s = host::writeMotionBvh(dir / "motion.bvh", w.motion); !s) return fail("export: " + s.error().message, 1);
     if (auto s = host::writeJointAnglesCsv(dir / "joint_angles.csv", w.motion, &m_walkResult->reference); !s)
         return fail("export: " + s.error().message, 1);
-    nlohmann::json m{{"steps", w.metrics.steps},
-                     {"frames", w.metrics.frames},
-                     {"path_length_m", w.metrics.pathLength},
-                     {"duration_s", w.metrics.duration},
-                     {"cadence_steps_per_min", w.metrics.cadence},
-                     {"speed_mps", w.metrics.speed},
-                     {"step_lengths_m", w.metrics.stepLengths},
-                     {"foot_slip_mm", w.metrics.footSlipMm},
-                     {"penetration_mm", w.metrics.penetrationMm},
-                     {"float_mm", w.metrics.floatMm},
-                     {"reached_goal", w.reachedGoal}};
-    for (const auto& d : w.metrics.jointDifferences)
-        m["joint_differences_deg"][d.dof] = {{"max", d.maxDeg}, {"rms", d.rmsDeg}};
+    nlohmann::json m = host::walkMetricsJson(w.metrics);
+    m["reached_goal"] = w.reachedGoal;
     std::ofstream f(dir / "metrics.json");
     f << m.dump(2) << "\n";
     if (!f) return fail("export: cannot write " + (dir / "metrics.json").string(), 1);

@@ -1,0 +1,28 @@
+#include "walk/metrics_json.h"
+
+namespace host {
+
+nlohmann::json walkMetricsJson(const WalkMetrics& m) {
+    nlohmann::json j;
+    j["steps"] = m.steps;
+    j["frames"] = m.frames;
+    j["path_length_m"] = m.pathLength;
+    j["duration_s"] = m.duration;
+    j["step_lengths_m"] = m.stepLengths;
+    j["cadence_steps_per_min"] = m.cadence;
+    j["speed_m_per_s"] = m.speed;
+    j["foot_slip_mm"] = m.footSlipMm;
+    j["penetration_mm"] = m.penetrationMm;
+    j["float_mm"] = m.floatMm;
+    j["min_swing_clearance_mm"] = m.minSwingClearanceMm;
+    j["min_foot_separation_m"] = m.minFootSeparation;
+    j["max_yaw_rate_deg_per_frame"] = m.maxYawRateDegPerFrame;
+    j["step_compute_s"] = {{"mean", m.meanStepSeconds}, {"max", m.maxStepSeconds}};
+    j["fallbacks"] = m.fallbacks;
+    nlohmann::json jd = nlohmann::json::object();
+    for (const auto& d : m.jointDifferences) jd[d.dof] = {{"max_deg", d.maxDeg}, {"rms_deg", d.rmsDeg}};
+    j["joint_differences_to_clip"] = jd;
+    return j;
+}
+
+} // namespace host
