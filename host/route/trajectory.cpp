@@ -5,6 +5,15 @@
 
 namespace host {
 
+double FreeSpace::clearanceAscent(const glm::dvec3& p, glm::dvec3& direction) const {
+    const double h = 0.02;  // finite-difference step (m)
+    const double cx = clearance(p + glm::dvec3(h, 0, 0)) - clearance(p - glm::dvec3(h, 0, 0));
+    const double cy = clearance(p + glm::dvec3(0, h, 0)) - clearance(p - glm::dvec3(0, h, 0));
+    const double len = std::sqrt(cx * cx + cy * cy);
+    direction = len > 1e-9 * 2 * h ? glm::dvec3(cx / len, cy / len, 0) : glm::dvec3(0);
+    return clearance(p);
+}
+
 CubicSpline1D::CubicSpline1D(std::vector<double> t, std::vector<double> y) : m_t(std::move(t)), m_y(std::move(y)) {
     const size_t n = m_t.size();
     m_m.assign(n, 0.0);
@@ -50,6 +59,20 @@ double CubicSpline1D::derivative(double t) const {
     return (m_y[i + 1] - m_y[i]) / h + ((1 - 3 * A * A) * m_m[i] + (3 * B * B - 1) * m_m[i + 1]) * h / 6;
 }
 
+CubicSpline1D::Sample CubicSpline1D::sample(double t, size_t& seg) const {
+    if (m_t.empty()) return {0, 0, 0};
+    if (m_t.size() == 1) return {m_y[0], 0, 0};
+    t = std::clamp(t, m_t.front(), m_t.back());
+    size_t i = std::min(seg, m_t.size() - 2);
+    if (m_t[i] > t) i = segment(t);  // the hint is ahead of t: search
+    while (i + 2 < m_t.size() && m_t[i + 1] <= t) ++i;
+    seg = i;
+    const double h = m_t[i + 1] - m_t[i], A = (m_t[i + 1] - t) / h, B = (t - m_t[i]) / h;
+    return {A * m_y[i] + B * m_y[i + 1] + ((A * A * A - A) * m_m[i] + (B * B * B - B) * m_m[i + 1]) * h * h / 6,
+            (m_y[i + 1] - m_y[i]) / h + ((1 - 3 * A * A) * m_m[i] + (3 * B * B - 1) * m_m[i + 1]) * h / 6,
+            A * m_m[i] + B * m_m[i + 1]};
+}
+
 double CubicSpline1D::second(double t) const {
     if (m_t.size() < 2) return 0;
     t = std::clamp(t, m_t.front(), m_t.back());
@@ -60,12 +83,14 @@ double CubicSpline1D::second(double t) const {
 
 namespace {
 
+double horizontal(const glm::dvec3& a, const glm::dvec3& b) {
+    const double dx = a.x - b.x, dy = a.y - b.y;
+    return std::sqrt(dx * dx + dy * dy);
+}
+
 std::vector<glm::dvec3> resample(const std::vector<glm::dvec3>& pts, double spacing) {
     std::vector<double> s(pts.size(), 0);
-    for (size_t i = 1; i < pts.size(); ++i) {
-        glm::dvec3 d = pts[i] - pts[i - 1];
-        s[i] = s[i - 1] + std::hypot(d.x, d.y) + 1e-9;
-    }
+    for (size_t i = 1; i < pts.size(); ++i) s[i] = s[i - 1] + horizontal(pts[i], pts[i - 1]) + 1e-9;
     const double total = s.back();
     const size_t n = std::max<size_t>(2, static_cast<size_t>(std::ceil(total / spacing)) + 1);
     std::vector<glm::dvec3> out;
@@ -81,23 +106,32 @@ std::vector<glm::dvec3> resample(const std::vector<glm::dvec3>& pts, double spac
     return out;
 }
 
-/// Solves A x = b for a symmetric positive definite pentadiagonal A (diagonal a0, first and second super-diagonals
-/// a1, a2) by banded Cholesky, O(n).
-void solvePentadiagonal(const std::vector<double>& a0, const std::vector<double>& a1, const std::vector<double>& a2,
-                        const std::vector<double>& b, std::vector<double>& x) {
-    const size_t n = a0.size();
-    std::vector<double> l0(n), l1(n, 0.0), l2(n, 0.0), y(n);
-    for (size_t i = 0; i < n; ++i) {
-        if (i >= 2) l2[i] = a2[i - 2] / l0[i - 2];
-        if (i >= 1) l1[i] = (a1[i - 1] - (i >= 2 ? l2[i] * l1[i - 1] : 0.0)) / l0[i - 1];
-        l0[i] = std::sqrt(std::max(1e-300, a0[i] - l1[i] * l1[i] - l2[i] * l2[i]));
+/// Banded Cholesky factor L (diagonal l0, sub-diagonals l1, l2) of a symmetric positive definite pentadiagonal A
+/// (diagonal a0, super-diagonals a1, a2): factor once, then solve for several right-hand sides, O(n) each.
+struct PentadiagonalCholesky {
+    std::vector<double> l0, l1, l2, y;
+
+    void factor(const std::vector<double>& a0, const std::vector<double>& a1, const std::vector<double>& a2) {
+        const size_t n = a0.size();
+        l0.assign(n, 0.0);
+        l1.assign(n, 0.0);
+        l2.assign(n, 0.0);
+        for (size_t i = 0; i < n; ++i) {
+            if (i >= 2) l2[i] = a2[i - 2] / l0[i - 2];
+            if (i >= 1) l1[i] = (a1[i - 1] - (i >= 2 ? l2[i] * l1[i - 1] : 0.0)) / l0[i - 1];
+            l0[i] = std::sqrt(std::max(1e-300, a0[i] - l1[i] * l1[i] - l2[i] * l2[i]));
+        }
     }
-    for (size_t i = 0; i < n; ++i)
-        y[i] = (b[i] - (i >= 1 ? l1[i] * y[i - 1] : 0.0) - (i >= 2 ? l2[i] * y[i - 2] : 0.0)) / l0[i];
-    x.assign(n, 0.0);
-    for (size_t i = n; i-- > 0;)
-        x[i] = (y[i] - (i + 1 < n ? l1[i + 1] * x[i + 1] : 0.0) - (i + 2 < n ? l2[i + 2] * x[i + 2] : 0.0)) / l0[i];
-}
+    void solve(const std::vector<double>& b, std::vector<double>& x) {
+        const size_t n = l0.size();
+        y.resize(n);
+        for (size_t i = 0; i < n; ++i)
+            y[i] = (b[i] - (i >= 1 ? l1[i] * y[i - 1] : 0.0) - (i >= 2 ? l2[i] * y[i - 2] : 0.0)) / l0[i];
+        x.assign(n, 0.0);
+        for (size_t i = n; i-- > 0;)
+            x[i] = (y[i] - (i + 1 < n ? l1[i + 1] * x[i + 1] : 0.0) - (i + 2 < n ? l2[i + 2] * x[i + 2] : 0.0)) / l0[i];
+    }
+};
 
 } // namespace
 
@@ -117,40 +151,34 @@ Result<Trajectory> optimiseTrajectory(Context& ctx, const TrajectoryConfig& cfg,
         return Error::badInput("trajectory: band spacing outside [spacing, 1] m");
     std::vector<glm::dvec3> band = resample(waypoints, cfg.bandSpacing);
     const size_t n = band.size();
-    // Each point may not end closer to a wall than the path itself took it (or than `required`).
-    std::vector<double> floorClear(n);
-    for (size_t i = 0; i < n; ++i) floorClear[i] = std::min(required, space.clearance(band[i]));
-
-    const double h = 0.02;  // finite-difference step for the gradient (m)
-    auto clearanceGradient = [&](const glm::dvec3& p) {
-        const double cx = space.clearance(p + glm::dvec3(h, 0, 0)) - space.clearance(p - glm::dvec3(h, 0, 0));
-        const double cy = space.clearance(p + glm::dvec3(0, h, 0)) - space.clearance(p - glm::dvec3(0, h, 0));
-        glm::dvec3 g(cx / (2 * h), cy / (2 * h), 0);
-        const double len = std::hypot(g.x, g.y);
-        return len > 1e-9 ? g / len : glm::dvec3(0);
-    };
 
     // 1. Targets: band points closer to a wall than `required` climb the clearance gradient (a few steps each).
+    //    Each point may not end closer to a wall than the path itself took it (or than `required`): floorClear.
     std::vector<glm::dvec3> target = band;
-    for (size_t i = 1; i + 1 < n; ++i) {
-        double c = space.clearance(target[i]);
+    std::vector<double> floorClear(n);
+    for (size_t i = 0; i < n; ++i) {
+        glm::dvec3 g;
+        double c = space.clearanceAscent(target[i], g);
+        floorClear[i] = std::min(required, c);
+        if (i == 0 || i + 1 == n) continue;  // the ends stay where the walker starts and stops
         for (int step = 0; step < cfg.pushSteps && c < required; ++step) {
-            const glm::dvec3 g = clearanceGradient(target[i]);
             if (g == glm::dvec3(0)) break;
             const glm::dvec3 cand = target[i] + g * std::min(cfg.bandSpacing, required - c);
-            const double cc = space.clearance(cand);
+            glm::dvec3 gc;
+            const double cc = space.clearanceAscent(cand, gc);
             if (cc <= c) break;
             target[i] = {cand.x, cand.y, target[i].z};
             c = cc;
+            g = gc;
         }
         floorClear[i] = std::max(floorClear[i], std::min(required, c));
     }
     if (ctx.isCancelled()) return Error::cancelled("trajectory: cancelled");
 
     // 2. Smoothing: x = argmin Σ w_i |x_i − t_i|² + Σ |x_{i−1} − 2x_i + x_{i+1}|², a symmetric pentadiagonal system
-    //    solved exactly (banded Cholesky, O(n)). w = (bandSpacing / smoothingLength)^4 gives a smoothing length of
-    //    about smoothingLength; the ends are pinned. 3. A point that would break its promised clearance is pinned to
-    //    its target (w × 1e4) and the system solved again, until none does.
+    //    solved exactly (banded Cholesky, O(n), one factor for x and y). w = (bandSpacing / smoothingLength)^4 gives
+    //    a smoothing length of about smoothingLength; the ends are pinned. 3. A point that would break its promised
+    //    clearance is pinned to its target (w × 1e4) and the system solved again, until none does.
     const double baseWeight = std::pow(cfg.bandSpacing / cfg.smoothingLength, 4.0);
     std::vector<double> w(n, baseWeight);
     w[0] = w[n - 1] = 1e6;
@@ -161,17 +189,18 @@ Result<Trajectory> optimiseTrajectory(Context& ctx, const TrajectoryConfig& cfg,
         d1[r] += -2; d1[r + 1] += -2;
         d2[r] += 1;
     }
-    std::vector<double> rhsX(n), rhsY(n), solX(n), solY(n);
+    std::vector<double> a0(n), rhsX(n), rhsY(n), solX(n), solY(n);
+    PentadiagonalCholesky chol;
     for (int pass = 0; pass < 8; ++pass) {
         if (n < 3) break;
-        std::vector<double> a0 = d0;
         for (size_t i = 0; i < n; ++i) {
-            a0[i] += w[i];
+            a0[i] = d0[i] + w[i];
             rhsX[i] = w[i] * target[i].x;
             rhsY[i] = w[i] * target[i].y;
         }
-        solvePentadiagonal(a0, d1, d2, rhsX, solX);
-        solvePentadiagonal(a0, d1, d2, rhsY, solY);
+        chol.factor(a0, d1, d2);
+        chol.solve(rhsX, solX);
+        chol.solve(rhsY, solY);
         bool pinned = false;
         for (size_t i = 1; i + 1 < n; ++i) {
             const glm::dvec3 cand(solX[i], solY[i], target[i].z);
@@ -190,7 +219,7 @@ Result<Trajectory> optimiseTrajectory(Context& ctx, const TrajectoryConfig& cfg,
     // C2 interpolation in arc length, resampled uniformly.
     std::vector<double> s(n, 0), xs(n), ys(n), zs(n);
     for (size_t i = 0; i < n; ++i) {
-        if (i) s[i] = s[i - 1] + std::max(1e-6, std::hypot(band[i].x - band[i - 1].x, band[i].y - band[i - 1].y));
+        if (i) s[i] = s[i - 1] + std::max(1e-6, horizontal(band[i], band[i - 1]));
         xs[i] = band[i].x;
         ys[i] = band[i].y;
         zs[i] = band[i].z;
@@ -201,25 +230,33 @@ Result<Trajectory> optimiseTrajectory(Context& ctx, const TrajectoryConfig& cfg,
     Trajectory out;
     out.length = 0;
     out.minClearance = 1e30;
+    out.points.reserve(m);
+    out.floor.reserve(m);
+    out.clearance.reserve(m);
+    out.promised.reserve(m);
+    out.curvature.reserve(m);
     std::vector<double> floorZ(m);
+    size_t segX = 0, segY = 0, near = 0;
     for (size_t k = 0; k < m; ++k) {
         const double t = total * static_cast<double>(k) / static_cast<double>(m - 1);
-        glm::dvec3 p(sx(t), sy(t), 0);
-        // Floor height: nearest band point's layer, then the surface under the spline point.
-        const size_t near = static_cast<size_t>(std::lower_bound(s.begin(), s.end(), t) - s.begin());
-        p.z = zs[std::min(near, n - 1)];
+        const CubicSpline1D::Sample ex = sx.sample(t, segX), ey = sy.sample(t, segY);
+        glm::dvec3 p(ex.value, ey.value, 0);
+        // Floor height: nearest band point's layer (the first knot at or after t), then the surface under the point.
+        while (near < n && s[near] < t) ++near;
+        const size_t at = std::min(near, n - 1);
+        p.z = zs[at];
         auto fh = space.floorHeight(p);
         if (fh) p.z = *fh;
         floorZ[k] = p.z;
         out.floor.push_back(p);
         const double c = space.clearance(p);
         out.clearance.push_back(c);
-        out.promised.push_back(std::min(required, floorClear[std::min(near, n - 1)]));
+        out.promised.push_back(std::min(required, floorClear[at]));
         out.minClearance = std::min(out.minClearance, c);
-        const double dx = sx.derivative(t), dy = sy.derivative(t), ddx = sx.second(t), ddy = sy.second(t);
-        const double speed = std::hypot(dx, dy);
-        out.curvature.push_back(speed > 1e-9 ? (dx * ddy - dy * ddx) / (speed * speed * speed) : 0.0);
-        if (k) out.length += std::hypot(p.x - out.floor[k - 1].x, p.y - out.floor[k - 1].y);
+        const double speed = std::sqrt(ex.first * ex.first + ey.first * ey.first);
+        out.curvature.push_back(speed > 1e-9 ? (ex.first * ey.second - ey.first * ex.second) / (speed * speed * speed)
+                                             : 0.0);
+        if (k) out.length += horizontal(p, out.floor[k - 1]);
     }
     // The pelvis follows the floor with a short moving average, so it rises steadily over stair nosings.
     const int half = std::max(1, static_cast<int>(std::lround(0.3 / cfg.spacing)));

@@ -25,6 +25,10 @@ class FreeSpace {
     virtual ~FreeSpace() = default;
     /// Horizontal distance (metres) from p to the nearest obstacle on the walk layer nearest p; ≤ 0 off the layer.
     virtual double clearance(const glm::dvec3& p) const = 0;
+    /// The clearance at p, and in `direction` the unit horizontal direction in which it grows fastest (zero where it
+    /// does not grow). The default differentiates clearance() by central differences over 2 cm; an implementation
+    /// that knows its gradient should say so, since the optimiser asks for it at every point it moves.
+    virtual double clearanceAscent(const glm::dvec3& p, glm::dvec3& direction) const;
     /// Height (metres, local) of the walk surface under p on the layer nearest p.z, or nullopt where there is none.
     virtual std::optional<double> floorHeight(const glm::dvec3& p) const = 0;
 };
@@ -61,6 +65,12 @@ class CubicSpline1D {
     double operator()(double t) const;
     double derivative(double t) const;
     double second(double t) const;
+    /// Value, first and second derivative at t (clamped to the range). `segment` is a search hint that is updated:
+    /// start it at 0 and evaluate at increasing t, and the whole sweep costs O(knots + samples).
+    struct Sample {
+        double value, first, second;
+    };
+    Sample sample(double t, size_t& segment) const;
 
   private:
     size_t segment(double t) const;
