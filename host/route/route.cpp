@@ -129,65 +129,6 @@ bool finite(const glm::dvec3& v) { return std::isfinite(v.x) && std::isfinite(v.
 
 } // namespace
 
-double edgePassageWidth(const NavGraph& graph, uint32_t e) {
-    const NavEdge& edge = graph.edges[e];
-    const NavNode& a = graph.nodes[edge.a];
-    const NavNode& b = graph.nodes[edge.b];
-    const double d = std::hypot(static_cast<double>(a.position.x - b.position.x), static_cast<double>(a.position.y - b.position.y));
-    const double ra = a.radius, rb = b.radius;
-    double half = 0;
-    if (d < 1e-9) half = std::min(ra, rb);
-    else if (d < ra + rb) {
-        // Distance from a's centre to the chord of the two circles, then the half-chord.
-        const double x = (d * d + ra * ra - rb * rb) / (2 * d);
-        half = std::sqrt(std::max(0.0, ra * ra - x * x));
-        if (x < 0 || x > d) half = std::min(ra, rb);  // one circle holds the other's centre: the smaller disc fits
-    }
-    return 2.0 * std::max(static_cast<double>(edge.minClearance), half);
-}
-
-double edgeStep(const NavGraph& graph, uint32_t e, uint32_t from, bool up) {
-    const NavEdge& edge = graph.edges[e];
-    double barrier = -1;
-    for (uint32_t b : edge.barriers)
-        if (graph.barriers[b].kind == BarrierKind::SmallBarrier) barrier = std::max(barrier, static_cast<double>(graph.barriers[b].value));
-    if (barrier >= 0 && !edge.isStair) return barrier;
-    return up ? edge.stepUpFrom(from) : edge.stepDownFrom(from);
-}
-
-bool profileAllowsEdge(const AbilityProfile& profile, const NavGraph& graph, uint32_t e, uint32_t from, std::string* why) {
-    const NavEdge& edge = graph.edges[e];
-    const double up = edgeStep(graph, e, from, true), down = edgeStep(graph, e, from, false);
-    const double width = edgePassageWidth(graph, e);
-    const double slopeDeg = static_cast<double>(edge.slope) * 180.0 / PI;
-    // Small tolerances: scanned heights and widths carry voxel-level noise.
-    if (edge.isStair && !profile.mayUseStairs) {
-        if (why) *why = "needs stairs, profile forbids them";
-        return false;
-    }
-    if (width + 1e-3 < profile.minPassageWidth) {
-        if (why) *why = "passage " + metres(width) + " is narrower than " + metres(profile.minPassageWidth);
-        return false;
-    }
-    if (up > profile.maxStepUp + 0.005) {
-        if (why) *why = "step up of " + metres(up) + " is higher than the profile's " + metres(profile.maxStepUp);
-        return false;
-    }
-    if (down > profile.maxStepDown + 0.005) {
-        if (why) *why = "step down of " + metres(down) + " is deeper than the profile's " + metres(profile.maxStepDown);
-        return false;
-    }
-    // A stair's inclination is the stairs' business (mayUseStairs), not a ramp slope.
-    if (!edge.isStair && slopeDeg > profile.maxSlopeDeg + 0.5) {
-        char buf[96];
-        std::snprintf(buf, sizeof buf, "slope of %.1f deg is steeper than the profile's %.1f deg", slopeDeg,
-                      profile.maxSlopeDeg);
-        if (why) *why = buf;
-        return false;
-    }
-    return true;
-}
-
 struct RoutePlanner::Cached {
     std::string key;
     SearchGraph graph;
@@ -269,20 +210,8 @@ Result<RouteResult> RoutePlanner::plan(Context& ctx, const RouteConfig& cfg, con
         if (graph.nodes[out.startNode].component != graph.nodes[out.goalNode].component) {
             out.reason = "goal is not connected to the start: they lie in separate parts of the walkable space";
         } else {
-            // The shortest path any walker could take, and what on it stops this profile.
-            const SearchGraph all = searchGraphFor(graph, nullptr, query.preference);
-            PathSearch allSearch(all);
-            auto p = allSearch.shortest(out.startNode, out.goalNode);
-            std::vector<std::string> reasons;
-            if (p) {
-                for (size_t i = 0; i < p->arcs.size(); ++i) {
-                    std::string why;
-                    if (!profileAllowsEdge(query.profile, graph, all.edgeIds[p->arcs[i]], p->nodes[i], &why) &&
-                        std::find(reasons.begin(), reasons.end(), why) == reasons.end())
-                        reasons.push_back(why);
-                }
-            }
-            for (size_t i = 0; i < reasons.size(); ++i) out.reason += (i ? "; " : "") + reasons[i];
+            // The limits of the profile that bind, and the obstacles that break them.
+            out.reason = explainUnreachable(graph, query.profile, out.startNode, out.goalNode);
             if (out.reason.empty()) out.reason = "no path the profile '" + query.profile.name + "' can walk";
         }
         out.timings.push_back({"candidates", nowSeconds() - t0});

@@ -7,6 +7,7 @@
 #include "core/result.h"
 #include "model/environment_model.h"
 #include "navgraph/navgraph.h"
+#include "route/constraints.h"
 #include "route/profile.h"
 #include "route/trajectory.h"
 
@@ -101,21 +102,10 @@ class RoutePlanner {
 
 /// Plans a route. BadInput errors: NaN coordinates, a start or goal off every walk surface (the message says which
 /// and how far), start equal to goal, a config outside its limits. An unreachable goal is not an error: the result
-/// says reachable = false and why ("needs stairs, profile forbids them", "door 0.70 m is narrower than 0.80 m", or
-/// "goal is not connected to the start").
+/// says reachable = false and why: "goal is not connected to the start" when no walker could get there, else the
+/// profile's limits that bind and where (explainUnreachable: "needs stairs, profile forbids them", "passage 0.70 m
+/// is narrower than 0.80 m at (...)", "threshold 0.03 m is higher than 0.02 m at (...)").
 Result<RouteResult> planRoute(Context& ctx, const RouteConfig& cfg, const EnvironmentModel& model, const NavGraph& graph,
                               const RouteQuery& query);
-
-/// The width (m) of the passage an edge crosses: 2 × the larger of two lower bounds on a walker's half-width that
-/// fits — the smallest clearance along the segment between the node centres, and the half-chord where the two free
-/// cylinders overlap (a disc of that radius slides from one cylinder into the other).
-double edgePassageWidth(const NavGraph& graph, uint32_t e);
-
-/// The highest step (m) walking edge e from node `from`, up or down: the measured floor barriers it crosses
-/// (thresholds, cables: detected robustly against scan noise) where it crosses any, else the edge's own steps.
-double edgeStep(const NavGraph& graph, uint32_t e, uint32_t from, bool up);
-
-/// Whether the profile can traverse edge e starting from node `from`; when not, `why` says what stops it.
-bool profileAllowsEdge(const AbilityProfile& profile, const NavGraph& graph, uint32_t e, uint32_t from, std::string* why);
 
 } // namespace host

@@ -3,5 +3,6 @@ target_sources(walkscan_host PRIVATE
     route/trajectory.cpp
     route/profile.cpp
     route/free_space.cpp
+    route/constraints.cpp
     route/route.cpp
 )

@@ -90,15 +90,19 @@ TEST_P(RouteOnScene, EveryKnownPairGetsTheKnownAnswerForEachProfile) {
             EXPECT_EQ(r->reachable, truth.reachable)
                 << GetParam() << ": " << pair.name << " (" << profile << "): truth says '" << truth.reason
                 << "', route says '" << r->reason << "'";
-            // The reason names the truth's obstacle. Not checked on office-small, where the scan measures its 0.90 m
-            // doors 0.76 m wide, so a wheelchair's reason names the door width before the threshold (route notes).
-            if (!truth.reachable && !r->reachable && !truth.reason.empty() && GetParam() != "office-small") {
-                // The reason names the same kind of obstacle as the truth.
+            // The reason names the truth's obstacle. On office-small the scan measures door C (1.0 m, 3 cm threshold)
+            // 0.76 m wide: the reason names both, the width and the threshold the truth names.
+            if (!truth.reachable && !r->reachable && !truth.reason.empty()) {
+                // The reason names the same kind of obstacle as the truth (a step over a floor barrier is a threshold).
                 for (const char* word : {"stairs", "narrower", "no door", "step"}) {
                     if (truth.reason.find(word) == std::string::npos) continue;
-                    const char* ours = std::string(word) == "no door" ? "not connected" : word;
-                    EXPECT_NE(r->reason.find(ours), std::string::npos)
-                        << pair.name << ": truth '" << truth.reason << "' vs '" << r->reason << "'";
+                    const std::string w = word;
+                    const bool named = w == "no door" ? r->reason.find("not connected") != std::string::npos
+                                       : w == "step"  ? r->reason.find("step") != std::string::npos ||
+                                                           r->reason.find("threshold") != std::string::npos
+                                                      : r->reason.find(w) != std::string::npos;
+                    EXPECT_TRUE(named) << GetParam() << ": " << pair.name << ": truth '" << truth.reason << "' vs '"
+                                       << r->reason << "'";
                 }
             }
         }
