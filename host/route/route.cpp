@@ -272,8 +272,24 @@ Result<RouteResult> RoutePlanner::plan(Context& ctx, const RouteConfig& cfg, con
 
     // 4. The trajectory along the chosen path.
     t0 = nowSeconds();
+    // The walker heads straight for the farthest of the path's first nodes whose cylinder already holds the start,
+    // instead of stepping back to the start node's centre and turning round, which would bend the band into a
+    // hairpin; likewise at the goal. A cylinder is convex and free of obstacles, so the straight segment from a
+    // point inside it to its centre is free, and no tighter than the cylinder's clearance at that point.
+    const std::vector<uint32_t>& nodes = out.paths[0].nodes;
+    auto holds = [&](uint32_t n, const glm::dvec3& p) {
+        const NavNode& v = graph.nodes[n];
+        const double dx = p.x - static_cast<double>(v.position.x), dy = p.y - static_cast<double>(v.position.y);
+        return std::sqrt(dx * dx + dy * dy) < static_cast<double>(v.radius) &&
+               std::abs(p.z - static_cast<double>(v.position.z)) <= graph.config.stepHeight + 0.1;
+    };
+    size_t first = 0, last = nodes.size();  // the nodes [first, last) are waypoints
+    for (size_t k = first + 1; k < last; ++k)
+        if (holds(nodes[k], out.startOnFloor)) first = k;
+    for (size_t k = last - 1; k-- > first;)
+        if (holds(nodes[k], out.goalOnFloor)) last = k + 1;
     std::vector<glm::dvec3> waypoints{out.startOnFloor};
-    for (uint32_t n : out.paths[0].nodes) waypoints.emplace_back(graph.nodes[n].position);
+    for (size_t i = first; i < last; ++i) waypoints.emplace_back(graph.nodes[nodes[i]].position);
     waypoints.push_back(out.goalOnFloor);
     // Drop waypoints closer than 5 cm to the previous one (start inside its node's cylinder, say).
     std::vector<glm::dvec3> wp;
