@@ -35,7 +35,7 @@ endfunction()
 
 walkscan_add_test(test_host_core SOURCES host/test_core.cpp LIBS walkscan::host)
 walkscan_add_test(test_cli SOURCES tools/test_cli.cpp LIBS walkscan::cli)
-walkscan_add_test(test_route SOURCES host/test_route_search.cpp host/test_route_trajectory.cpp host/test_route_profile.cpp host/test_route_plan.cpp host/test_route_reasons.cpp LIBS walkscan::host)
+walkscan_add_test(test_route SOURCES host/test_route_search.cpp host/test_route_trajectory.cpp host/test_route_profile.cpp host/test_route_plan.cpp host/test_route_reasons.cpp host/test_route_free_space.cpp LIBS walkscan::host)
 walkscan_add_test(test_report_image SOURCES host/test_report_image.cpp LIBS walkscan::host)
 
 # The CLI itself, as a user runs it.
