@@ -60,7 +60,7 @@ bool nearEnds(const NavGraph& g, const NavEdge& e, const glm::dvec3& start, cons
 PathCostTerms costTerms(const NavGraph& g, const GraphPath& p, const SearchGraph& sg, const glm::dvec3& start,
                         const glm::dvec3& goal, double endZone, CandidatePath& out) {
     PathCostTerms t;
-    std::set<uint32_t> barriers;
+    std::vector<uint32_t> barriers;
     out.minWidth = 1e9;
     for (uint32_t a : p.arcs) {
         const uint32_t ei = sg.edgeIds[a];
@@ -70,7 +70,7 @@ PathCostTerms costTerms(const NavGraph& g, const GraphPath& p, const SearchGraph
         t.length += len;
         t.narrow += len / std::max(0.05, static_cast<double>(e.minClearance));
         if (e.isStair) { t.stairs += len; out.usesStairs = true; }
-        for (uint32_t b : e.barriers) barriers.insert(b);
+        barriers.insert(barriers.end(), e.barriers.begin(), e.barriers.end());
         if (!nearEnds(g, e, start, goal, endZone)) out.minWidth = std::min(out.minWidth, edgePassageWidth(g, ei));
     }
     if (out.minWidth > 1e8) {  // every edge lies near the ends: take them all
@@ -93,8 +93,10 @@ PathCostTerms costTerms(const NavGraph& g, const GraphPath& p, const SearchGraph
         }
         prevHeading = h;
     }
+    std::sort(barriers.begin(), barriers.end());
+    barriers.erase(std::unique(barriers.begin(), barriers.end()), barriers.end());
     t.barriers = static_cast<double>(barriers.size());
-    out.barriers.assign(barriers.begin(), barriers.end());
+    out.barriers = std::move(barriers);
     out.nodes = p.nodes;
     return t;
 }
@@ -104,15 +106,21 @@ double weighted(const PathCostTerms& t, const PreferenceWeights& w) {
            w.narrowest * t.narrowest;
 }
 
-double overlap(const NavGraph& g, const CandidatePath& a, const CandidatePath& b) {
-    std::set<uint32_t> eb(b.edges.begin(), b.edges.end());
+/// The fraction of a's length on edges that b uses too; `bSorted` is b's edges in increasing order.
+double overlap(const NavGraph& g, const CandidatePath& a, const std::vector<uint32_t>& bSorted) {
     double shared = 0, total = 0;
     for (uint32_t e : a.edges) {
         const double len = g.edges[e].length;
         total += len;
-        if (eb.count(e)) shared += len;
+        if (std::binary_search(bSorted.begin(), bSorted.end(), e)) shared += len;
     }
     return total > 0 ? shared / total : 1.0;
+}
+
+std::vector<uint32_t> sortedEdges(const CandidatePath& c) {
+    std::vector<uint32_t> v = c.edges;
+    std::sort(v.begin(), v.end());
+    return v;
 }
 
 Status checkConfig(const RouteConfig& cfg) {
@@ -259,11 +267,16 @@ Result<RouteResult> RoutePlanner::plan(Context& ctx, const RouteConfig& cfg, con
         cands.push_back(std::move(c));
     }
     std::stable_sort(cands.begin(), cands.end(), [](const auto& a, const auto& b) { return a.cost < b.cost; });
+    std::vector<std::vector<uint32_t>> keptEdges;  // each kept path's edges, sorted
     for (auto& c : cands) {
+        std::vector<uint32_t> edges = sortedEdges(c);
         bool duplicate = false;
-        for (const auto& kept : out.paths)
-            duplicate = duplicate || (overlap(graph, c, kept) > cfg.maxOverlap && overlap(graph, kept, c) > cfg.maxOverlap);
-        if (!duplicate) out.paths.push_back(std::move(c));
+        for (size_t k = 0; k < out.paths.size() && !duplicate; ++k)
+            duplicate = overlap(graph, c, keptEdges[k]) > cfg.maxOverlap && overlap(graph, out.paths[k], edges) > cfg.maxOverlap;
+        if (!duplicate) {
+            out.paths.push_back(std::move(c));
+            keptEdges.push_back(std::move(edges));
+        }
         if (out.paths.size() >= cfg.maxCandidates) break;
     }
     out.chosen = 0;
