@@ -4,6 +4,8 @@
 #include "route/free_space.h"
 #include "route/search_graph.h"
 
+#include <glm/geometric.hpp>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -288,19 +290,56 @@ Result<RouteResult> RoutePlanner::plan(Context& ctx, const RouteConfig& cfg, con
     // The walker heads straight for the farthest of the path's first nodes whose cylinder already holds the start,
     // instead of stepping back to the start node's centre and turning round, which would bend the band into a
     // hairpin; likewise at the goal. A cylinder is convex and free of obstacles, so the straight segment from a
-    // point inside it to its centre is free, and no tighter than the cylinder's clearance at that point.
+    // point inside it to its centre is free, and no tighter than the cylinder's clearance at that point. Where the
+    // path still turns back at its first node (by more than 120°), the walker heads for the next node when the two
+    // cylinders together cover the straight segment (so it is free as well); likewise at the goal.
     const std::vector<uint32_t>& nodes = out.paths[0].nodes;
-    auto holds = [&](uint32_t n, const glm::dvec3& p) {
-        const NavNode& v = graph.nodes[n];
-        const double dx = p.x - static_cast<double>(v.position.x), dy = p.y - static_cast<double>(v.position.y);
-        return std::sqrt(dx * dx + dy * dy) < static_cast<double>(v.radius) &&
-               std::abs(p.z - static_cast<double>(v.position.z)) <= graph.config.stepHeight + 0.1;
+    auto centre = [&](size_t i) { return glm::dvec3(graph.nodes[nodes[i]].position); };
+    auto holds = [&](size_t i, const glm::dvec3& p) {
+        const NavNode& v = graph.nodes[nodes[i]];
+        const glm::dvec3 c = centre(i);
+        return std::hypot(p.x - c.x, p.y - c.y) < static_cast<double>(v.radius) &&
+               std::abs(p.z - c.z) <= graph.config.stepHeight + 0.1;
+    };
+    // Whether the cylinders of nodes i and j (1 cm less, for the scan's single precision) cover the segment a→b.
+    auto covered = [&](const glm::dvec3& a, const glm::dvec3& b, size_t i, size_t j) {
+        const glm::dvec2 d(b.x - a.x, b.y - a.y);
+        const double dd = glm::dot(d, d);
+        if (dd < 1e-12) return true;
+        double lo[2], hi[2];
+        int k = 0;
+        for (size_t n : {i, j}) {
+            const glm::dvec3 c = centre(n);
+            const double r = static_cast<double>(graph.nodes[nodes[n]].radius) - 0.01;
+            const glm::dvec2 f(a.x - c.x, a.y - c.y);
+            // |f + u d|² < r²: dd u² + 2 (f·d) u + f·f − r² < 0.
+            const double bq = glm::dot(f, d), cq = glm::dot(f, f) - r * r, disc = bq * bq - dd * cq;
+            if (r <= 0 || disc <= 0) return false;
+            lo[k] = (-bq - std::sqrt(disc)) / dd;
+            hi[k] = (-bq + std::sqrt(disc)) / dd;
+            ++k;
+        }
+        if (lo[0] > lo[1]) std::swap(lo[0], lo[1]), std::swap(hi[0], hi[1]);
+        return lo[0] <= 0 && hi[0] >= lo[1] && std::max(hi[0], hi[1]) >= 1;
+    };
+    auto turnsBack = [](const glm::dvec3& a, const glm::dvec3& b, const glm::dvec3& c) {
+        const glm::dvec2 u(b.x - a.x, b.y - a.y), v(c.x - b.x, c.y - b.y);
+        const double nu = glm::length(u), nv = glm::length(v);
+        return nu > 1e-6 && nv > 1e-6 && glm::dot(u, v) < -0.5 * nu * nv;
     };
     size_t first = 0, last = nodes.size();  // the nodes [first, last) are waypoints
     for (size_t k = first + 1; k < last; ++k)
-        if (holds(nodes[k], out.startOnFloor)) first = k;
+        if (holds(k, out.startOnFloor)) first = k;
     for (size_t k = last - 1; k-- > first;)
-        if (holds(nodes[k], out.goalOnFloor)) last = k + 1;
+        if (holds(k, out.goalOnFloor)) last = k + 1;
+    while (last - first >= 2 && turnsBack(out.startOnFloor, centre(first), centre(first + 1)) &&
+           std::abs(out.startOnFloor.z - centre(first + 1).z) <= graph.config.stepHeight + 0.1 &&
+           covered(out.startOnFloor, centre(first + 1), first, first + 1))
+        ++first;
+    while (last - first >= 2 && turnsBack(centre(last - 2), centre(last - 1), out.goalOnFloor) &&
+           std::abs(out.goalOnFloor.z - centre(last - 2).z) <= graph.config.stepHeight + 0.1 &&
+           covered(out.goalOnFloor, centre(last - 2), last - 1, last - 2))
+        --last;
     std::vector<glm::dvec3> waypoints{out.startOnFloor};
     for (size_t i = first; i < last; ++i) waypoints.emplace_back(graph.nodes[nodes[i]].position);
     waypoints.push_back(out.goalOnFloor);

@@ -162,3 +162,26 @@ TEST(Route, BadQueriesAreClearErrors) {
     NavGraph empty;
     EXPECT_FALSE(planRoute(ctx, RouteConfig{}, b.model, empty, query({1, 1, 0}, {3, 6, 0})).ok());
 }
+
+TEST(Route, TrajectoryNeverTurnsOnTheSpotWhereverTheStartIs) {
+    // Starts all along the corridor, each 1 m from the wall: wherever the start lies in its node's cylinder, the
+    // walker heads off without first stepping back to a node centre behind it and turning round, which shows as a
+    // curvature spike near the start.
+    const auto& b = building();
+    RoutePlanner planner(b.model, b.graph);
+    Context ctx;
+    for (const glm::dvec3 goal : {glm::dvec3{3, 6, 0}, {10.5, 6, 0}}) {
+        double worst = 0, worstX = 0;
+        for (double x = 0.4; x < 13.6; x += 0.07) {
+            auto r = planner.plan(ctx, RouteConfig{}, query({x, 1.0, 0}, goal));
+            ASSERT_TRUE(r.ok() && r->reachable) << x;
+            const Trajectory& t = r->trajectory;
+            for (size_t i = 0; i < t.curvature.size() && t.floor[i].y < 1.5; ++i) {
+                if (std::hypot(t.floor[i].x - x, t.floor[i].y - 1.0) > 0.5) break;  // the first half metre
+                if (std::abs(t.curvature[i]) > worst) worst = std::abs(t.curvature[i]), worstX = x;
+            }
+        }
+        // Heading off towards a door 1 m away needs no turn tighter than about a 0.1 m radius.
+        EXPECT_LT(worst, 10.0) << "start at x = " << worstX << " for the goal at x = " << goal.x;
+    }
+}
