@@ -279,8 +279,8 @@ class Builder {
         m_mb.wedge(r.rect, r.dir, r.z0, r.z1, r.baseZ, SC::Ramp, SC::Other, r.id, id);
         auto &s = surface(r.id, r.name, "ramp", r.storey);
         s.patches.push_back({r.rect, r.z0, r.z1, r.dir});
-        // The wedge is an obstacle only where it rises above a step; the truth keeps it as one solid.
-        addSolid(r.name, SC::Other, id, rectFootprint(r.rect), r.baseZ, std::max(r.z0, r.z1));
+        // The wedge is walked on, not an obstacle, for a walker at its foot (SceneTruth::distanceToNearestObstacle).
+        addSolid(r.name, SC::Ramp, id, rectFootprint(r.rect), r.baseZ, std::max(r.z0, r.z1));
     }
 
     void furniture(const FurnitureSpec &f) {

@@ -133,8 +133,13 @@ double SceneTruth::distanceToNearestWall(glm::dvec3 p) const {
 double SceneTruth::distanceToNearestObstacle(glm::dvec3 p, double stepHeight, double bodyHeight) const {
     double d = std::numeric_limits<double>::infinity();
     const double lo = p.z + stepHeight, hi = p.z + bodyHeight;
-    for (const auto &s : solids)
-        if (s.z1 > lo && s.z0 < hi) d = std::min(d, footprintDistance(s.footprint, {p.x, p.y}));
+    for (const auto &s : solids) {
+        if (!(s.z1 > lo && s.z0 < hi)) continue;
+        // A stair's body or a ramp's wedge rising from within a step of the feet is the way on, not an obstacle:
+        // the treads above are climbed one riser at a time. (A landing or a slab overhead still counts.)
+        if ((s.cls == SurfaceClass::StairRiser || s.cls == SurfaceClass::Ramp) && s.z0 <= lo) continue;
+        d = std::min(d, footprintDistance(s.footprint, {p.x, p.y}));
+    }
     return d;
 }
 

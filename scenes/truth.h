@@ -94,8 +94,9 @@ struct SceneTruth {
     /// Horizontal distance from p to the nearest wall (class Wall) whose height range contains p.z (m); openings
     /// are holes. +infinity when none.
     double distanceToNearestWall(glm::dvec3 p) const;
-    /// Like distanceToNearestWall over every solid (walls, columns, furniture, stairs) that overlaps the body's height
-    /// range [p.z + stepHeight, p.z + bodyHeight].
+    /// Like distanceToNearestWall over every solid (walls, columns, furniture, overhead slabs) that overlaps the
+    /// body's height range [p.z + stepHeight, p.z + bodyHeight]; a stair or ramp rising from within a step of the
+    /// feet is the way on, not an obstacle.
     double distanceToNearestObstacle(glm::dvec3 p, double stepHeight = 0.2, double bodyHeight = 1.8) const;
     /// The first solid that the segment a→b passes through, if any (`shrink` metres are spared at both ends; a
     /// segment that only grazes a face, less than `inset` metres deep, does not count).

@@ -27,7 +27,7 @@ bool scalarFromName(std::string_view n, Scalar& s) {
     return false;
 }
 
-enum class Role { None, X, Y, Z, Intensity, R, G, B, Label, LabelId };
+enum class Role { None, X, Y, Z, Intensity, R, G, B, Label, LabelId, Station };
 
 Role roleOf(const std::string& name) {
     if (name == "x") return Role::X;
@@ -40,6 +40,7 @@ Role roleOf(const std::string& name) {
     if (name == "label" || name == "scalar_label" || name == "class") return Role::Label;
     if (name == "label_id" || name == "instance" || name == "instance_id" || name == "scalar_instance")
         return Role::LabelId;
+    if (name == "station" || name == "scalar_station") return Role::Station;
     return Role::None;
 }
 
@@ -85,12 +86,26 @@ Result<RawScan> readPlyRaw(const std::filesystem::path& path) {
     enum class Format { Ascii, BinLE, BinBE } format = Format::Ascii;
     bool haveFormat = false, haveEnd = false;
     std::vector<Element> elements;
+    std::vector<glm::dvec3> origins;
     while (ioutil::nextLine(buf, pos, line)) {
         ++lineNo;
         auto f = ioutil::splitFields(line);
         if (f.empty()) continue;
         const std::string where = file + ": header line " + std::to_string(lineNo);
-        if (f[0] == "comment" || f[0] == "obj_info") continue;
+        if (f[0] == "comment" || f[0] == "obj_info") {
+            // "comment scanner_origin I X Y Z": station I's position in the file frame (written by walkscan).
+            if (f.size() >= 2 && f[1] == "scanner_origin") {
+                double idx = 0;
+                glm::dvec3 o;
+                if (f.size() != 6 || !ioutil::parseNumber(f[2], idx) || !ioutil::parseNumber(f[3], o.x) ||
+                    !ioutil::parseNumber(f[4], o.y) || !ioutil::parseNumber(f[5], o.z) || !std::isfinite(o.x) ||
+                    !std::isfinite(o.y) || !std::isfinite(o.z) || idx != double(origins.size()))
+                    return Error::badInput(where + ": bad scanner_origin comment (expected 'comment scanner_origin " +
+                                           std::to_string(origins.size()) + " X Y Z')");
+                origins.push_back(o);
+            }
+            continue;
+        }
         if (f[0] == "end_header") {
             haveEnd = true;
             break;
@@ -142,7 +157,7 @@ Result<RawScan> readPlyRaw(const std::filesystem::path& path) {
         }
     if (vertexIdx == elements.size()) return Error::badInput(file + ": no 'vertex' element");
     const Element& vertex = elements[vertexIdx];
-    bool hasRole[10] = {};
+    bool hasRole[11] = {};
     for (const auto& p : vertex.props) {
         if (p.isList && p.role != Role::None)
             return Error::badInput(file + ": vertex property '" + p.name + "' is a list");
@@ -163,6 +178,12 @@ Result<RawScan> readPlyRaw(const std::filesystem::path& path) {
     if (keepC) out.colour.resize(n);
     if (keepL) out.label.resize(n);
     if (keepLI) out.labelId.resize(n);
+    // Per-point stations count only with the stations' positions; an index past them is an error after the read.
+    const bool keepS = hasRole[int(Role::Station)] && !origins.empty();
+    if (keepS) {
+        out.stations = origins;
+        out.stationOfPoint.resize(n);
+    }
 
     auto store = [&](size_t i, const Property& p, double v) {
         switch (p.role) {
@@ -192,6 +213,9 @@ Result<RawScan> readPlyRaw(const std::filesystem::path& path) {
             break;
         case Role::LabelId:
             if (keepLI) out.labelId[i] = static_cast<int32_t>(std::clamp(v, -2147483648.0, 2147483647.0));
+            break;
+        case Role::Station:
+            if (keepS) out.stationOfPoint[i] = static_cast<uint16_t>(std::clamp(v, 0.0, 65535.0));
             break;
         case Role::None:
             break;

@@ -89,12 +89,27 @@ Result<PointCloud> shiftToLocal(const ReadScansConfig& cfg, std::vector<RawScan>
         return Error::badInput(source + ": the cloud spans more than 100 km (" +
                                std::to_string(glm::max(extent.x, glm::max(extent.y, extent.z))) +
                                " m); wrong units or a stray point?");
+    // Each scan gives one station (its given origin or viewpoint) or, failing that, the stations its file lists per
+    // point; `firstStation[s]` is where scan s's own station indices start in the merged list.
     std::vector<uint16_t> stationOf(scans.size(), UINT16_MAX);
-    for (size_t s = 0; s < scans.size(); ++s)
+    std::vector<size_t> firstStation(scans.size(), SIZE_MAX);
+    for (size_t s = 0; s < scans.size(); ++s) {
         if (s < stations.size() && stations[s]) {
             stationOf[s] = static_cast<uint16_t>(out.scannerOrigins.size());
             out.scannerOrigins.push_back(*stations[s]);
+        } else if (!scans[s].stations.empty() && scans[s].stationOfPoint.size() == scans[s].xyz.size()) {
+            const size_t k = scans[s].stations.size();
+            for (size_t i = 0; i < scans[s].xyz.size(); ++i)
+                if (scans[s].stationOfPoint[i] >= k)
+                    return Error::badInput(scans[s].source + ": point " + std::to_string(i) + " names station " +
+                                           std::to_string(scans[s].stationOfPoint[i]) + " but the file lists " +
+                                           std::to_string(k) + " scanner origins");
+            firstStation[s] = out.scannerOrigins.size();
+            out.scannerOrigins.insert(out.scannerOrigins.end(), scans[s].stations.begin(), scans[s].stations.end());
         }
+    }
+    if (out.scannerOrigins.size() >= UINT16_MAX)
+        return Error::badInput(source + ": more than 65534 scanner stations");
     const bool anyStation = !out.scannerOrigins.empty();
     size_t total = rep.pointsRead;
     out.positions.reserve(total);
@@ -121,7 +136,10 @@ Result<PointCloud> shiftToLocal(const ReadScansConfig& cfg, std::vector<RawScan>
             if (allC) out.colour.push_back(sc.colour[i]);
             if (allL) out.label.push_back(sc.label[i]);
             if (allLI) out.labelId.push_back(sc.labelId[i]);
-            if (anyStation) out.station.push_back(stationOf[s]);
+            if (anyStation)
+                out.station.push_back(firstStation[s] != SIZE_MAX
+                                          ? static_cast<uint16_t>(firstStation[s] + sc.stationOfPoint[i])
+                                          : stationOf[s]);
         }
         scans[s] = RawScan{}; // release the doubles as we go
     }
@@ -157,6 +175,7 @@ Result<PointCloud> readScans(Context& ctx, const ReadScansConfig& cfg, const std
             const glm::dmat4& m = *in.transform;
             for (auto& p : raw->xyz) p = glm::dvec3(m * glm::dvec4(p, 1.0));
             if (station) station = glm::dvec3(m * glm::dvec4(*station, 1.0));
+            for (auto& o : raw->stations) o = glm::dvec3(m * glm::dvec4(o, 1.0));
         }
         ctx.info(in.path.string() + ": " + std::to_string(raw->xyz.size()) + " points");
         stations.push_back(station);

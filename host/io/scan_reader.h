@@ -40,6 +40,8 @@ struct RawScan {
     std::vector<uint16_t> label;         ///< empty or one per point
     std::vector<int32_t> labelId;        ///< empty or one per point
     std::optional<glm::dvec3> viewpoint; ///< scanner position in the file frame (PCD VIEWPOINT)
+    std::vector<glm::dvec3> stations;    ///< several scanner positions in the file frame (PLY scanner_origin comments)
+    std::vector<uint16_t> stationOfPoint; ///< empty, or each point's index into `stations` (PLY station property)
     std::string source;                  ///< file name
 };
 
@@ -83,7 +85,8 @@ Result<PointCloud> readScans(Context& ctx, const ReadScansConfig& cfg, const std
                              ReadReport* report = nullptr);
 
 /// Shifts raw scans (already in one frame) to a local origin, dropping non-finite points. Exposed for tests and for
-/// callers that build RawScans themselves. `stations[i]` is the scanner position of scans[i], if known.
+/// callers that build RawScans themselves. `stations[i]` is the scanner position of scans[i], if known; it overrides
+/// the per-point stations a scan may carry (RawScan::stations), which are used otherwise.
 Result<PointCloud> shiftToLocal(const ReadScansConfig& cfg, std::vector<RawScan> scans,
                                 const std::vector<std::optional<glm::dvec3>>& stations, ReadReport* report);
 

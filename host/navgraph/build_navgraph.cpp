@@ -37,6 +37,8 @@ Status validate(const NavGraphConfig& c, const EnvironmentModel& m) {
     if (!finite(c.minPassageWidth) || c.minPassageWidth <= 0 || c.minPassageWidth > 10)
         return bad("passage width limit " + num(c.minPassageWidth) + " m must be in (0, 10]");
     if (!finite(c.minRegionArea) || c.minRegionArea < 0) return bad("smallest region area must be >= 0");
+    if (!finite(c.maxHoleWidth) || c.maxHoleWidth < 0 || c.maxHoleWidth > 1)
+        return bad("widest filled hole must be in [0, 1] m");
     if (!finite(c.minNodeRadius) || c.minNodeRadius < 0) return bad("smallest node radius must be >= 0");
 
     const size_t n = m.size();

@@ -35,6 +35,7 @@ const ConfigField CONFIG_FIELDS[] = {
     {"slope_min_area_m2", &NavGraphConfig::slopeMinArea},
     {"min_passage_width_m", &NavGraphConfig::minPassageWidth},
     {"min_region_area_m2", &NavGraphConfig::minRegionArea},
+    {"max_hole_width_m", &NavGraphConfig::maxHoleWidth},
 };
 
 class Writer {

@@ -55,87 +55,130 @@ void clusterColumn(const EnvironmentModel& m, const uint32_t* ids, uint32_t coun
     }
 }
 
-/// Widest hole in a walk surface that is filled (m): a cable cover or threshold whose top the model did not flag as
-/// walkable, a gap of grazing-angle sampling. Wider ones are holes or drops.
-constexpr double MAX_HOLE = 0.15;
 /// Radius (m) of the unseen floor under a scanner station that is filled (a blind cone of about 50° at 1.6 m).
 constexpr double BLIND_RADIUS = 2.0;
 
-/// A span filled into a column without walk points between two opposite neighbours at the same height.
+/// The walk clusters of every column before any fill (step 3a): one per piece of walk surface crossing the column.
+struct RawSpans {
+    std::vector<uint32_t> start; ///< columns + 1; clusters of column c are [start[c], start[c + 1])
+    std::vector<float> z;        ///< mean height (m, local)
+    std::vector<glm::vec2> grad; ///< dz/dx, dz/dy from the walk normals
+    std::vector<int32_t> surface;
+};
+
+/// A span filled into a column without walk points at that height, between walk surfaces on opposite sides.
 struct Fill {
     float z;
     glm::vec2 grad;
     int32_t surface;
+    bool wide; ///< wider than an ordinary hole (a blind spot's)
 };
 
-/// Holes up to MAX_HOLE wide in a walk surface (a grazing-angle scan leaves some; a cable cover's top may not be
-/// flagged walkable): where the nearest columns on both sides across the hole along x, or along y, hold walk surfaces
-/// at the same height (one-column hole) or within a step of each other (wider), and the column has none at that
-/// height, it gets a span between them (also under or over another storey's span in the same column). Spans filled next
-/// to an obstacle are made obstacles themselves afterwards (a wall's hidden core is no hole). `own` holds the column's
-/// clusters.
-void fillColumn(const EnvironmentModel& m, const std::vector<uint32_t>& pointStart, const std::vector<uint32_t>& sorted,
-                int nx, int ny, double cornerX, double cornerY, const std::vector<glm::vec2>& stations, size_t c,
-                float mergeTol, float step, double cell, const ColumnScratch& own, ColumnScratch& a, ColumnScratch& b,
-                std::vector<Fill>& out) {
-    out.clear();
-    const int x = int(c % size_t(nx)), y = int(c / size_t(nx));
-    const uint32_t cnt = pointStart[c + 1] - pointStart[c];
-    auto mean = [&](const ColumnScratch& s, const Cluster& cl) {
-        double z = 0;
-        for (uint32_t i = cl.begin; i < cl.end; ++i) z += double(m.points[s.walk[i]].z);
-        return float(z / double(cl.end - cl.begin));
+/// What fillColumn needs to know about the grid.
+struct FillGrid {
+    const RawSpans* raw;
+    int nx, ny;
+    double cell, cornerX, cornerY;
+    float mergeTol, step;
+    float barrier; ///< smallest floor barrier (m)
+    int holeReach;  ///< holes up to this many cells are filled
+    int blindReach; ///< the same under a scanner station
+    const std::vector<glm::vec3>* stations; ///< local positions
+    const std::vector<float>* stationFloor; ///< height of the floor each station stands on (NaN: none found)
+};
+
+/// The fills of one column along one axis (x: 0, y: 1) for holes up to `reach` cells, merged into `out`.
+void axisFills(const FillGrid& g, size_t c, int axis, int reach, std::vector<Fill>& out) {
+    const RawSpans& raw = *g.raw;
+    const int x = int(c % size_t(g.nx)), y = int(c / size_t(g.nx));
+    const uint32_t ownBegin = raw.start[c], ownEnd = raw.start[c + 1];
+    auto present = [&](float z) {
+        for (uint32_t i = ownBegin; i < ownEnd; ++i)
+            if (std::abs(raw.z[i] - z) <= g.mergeTol) return true;
+        return false;
     };
-    // Under a scanner station the floor is never seen (the scanner's blind cone): holes up to BLIND_RADIUS wide
-    // there are filled too.
-    int reach = std::max(1, int(std::lround(MAX_HOLE / cell)));
-    const glm::vec2 here(float(cornerX + (x + 0.5) * cell), float(cornerY + (y + 0.5) * cell));
-    for (const glm::vec2& st : stations)
-        if (glm::length(here - st) < float(BLIND_RADIUS))
-            reach = std::max(reach, int(std::lround(2 * BLIND_RADIUS / cell)));
-    for (int axis = 0; axis < 2; ++axis) {
-        const int dx = axis == 0 ? 1 : 0, dy = 1 - dx;
-        // The nearest column on each side with walk points, up to `reach` columns of hole in all. A column with as
-        // many walk points as both its neighbours has no hole (the common case): no clustering.
-        auto count = [&](int xx, int yy) -> uint32_t {
-            if (xx < 0 || yy < 0 || xx >= nx || yy >= ny) return 0;
-            const size_t cc = size_t(yy) * size_t(nx) + size_t(xx);
-            return pointStart[cc + 1] - pointStart[cc];
-        };
-        if (cnt > 0 && count(x - dx, y - dy) == cnt && count(x + dx, y + dy) == cnt) continue;
-        auto side = [&](int sgn, int& k) -> size_t {
-            for (k = 1; k <= reach; ++k) {
-                const int xx = x + sgn * k * dx, yy = y + sgn * k * dy;
-                if (xx < 0 || yy < 0 || xx >= nx || yy >= ny) return SIZE_MAX;
-                if (count(xx, yy) > 0) return size_t(yy) * size_t(nx) + size_t(xx);
-            }
-            return SIZE_MAX;
-        };
-        int k0 = 0, k1 = 0;
-        const size_t c0 = side(-1, k0);
-        if (c0 == SIZE_MAX) continue;
-        const size_t c1 = side(1, k1);
-        if (c1 == SIZE_MAX || k0 + k1 - 1 > reach) continue;
-        clusterColumn(m, sorted.data() + pointStart[c0], pointStart[c0 + 1] - pointStart[c0], mergeTol, a);
-        clusterColumn(m, sorted.data() + pointStart[c1], pointStart[c1 + 1] - pointStart[c1], mergeTol, b);
-        for (const auto& ca : a.clusters) {
-            const float za = mean(a, ca);
-            for (const auto& cb : b.clusters) {
-                const float zb = mean(b, cb);
-                // Across a one-column hole the two sides are one surface; across a wider one (an unclassified
-                // cable cover or threshold) they may differ by a small barrier.
-                if (std::abs(za - zb) > (k0 + k1 == 2 ? mergeTol : step)) continue;
-                const float t = float(k0) / float(k0 + k1);
-                const float z = za + t * (zb - za), g = float(double(zb - za) / (double(k0 + k1) * cell));
-                bool present = false;
-                for (const auto& co : own.clusters) present = present || std::abs(mean(own, co) - z) <= mergeTol;
-                if (present) continue;
-                auto it =
-                    std::find_if(out.begin(), out.end(), [&](const Fill& f) { return std::abs(f.z - z) <= mergeTol; });
-                if (it == out.end()) it = out.insert(out.end(), Fill{z, glm::vec2(0.f), m.surfaceId[a.walk[ca.begin]]});
-                (axis == 0 ? it->grad.x : it->grad.y) = g;
+    struct Hit {
+        float z;
+        int k;
+        int32_t surface;
+    };
+    Hit hits[2][8];
+    int count[2] = {0, 0};
+    const int dx = axis == 0 ? 1 : 0, dy = 1 - dx;
+    // On each side, for each height this column lacks, the nearest column holding a surface there (a hole under a
+    // landing: the landing's own gaps must not hide the floor further on).
+    for (int side = 0; side < 2; ++side) {
+        const int sgn = side == 0 ? -1 : 1;
+        for (int k = 1; k <= reach && count[side] < 8; ++k) {
+            const int xx = x + sgn * k * dx, yy = y + sgn * k * dy;
+            if (xx < 0 || yy < 0 || xx >= g.nx || yy >= g.ny) break;
+            const size_t cc = size_t(yy) * size_t(g.nx) + size_t(xx);
+            for (uint32_t i = raw.start[cc]; i < raw.start[cc + 1] && count[side] < 8; ++i) {
+                const float z = raw.z[i];
+                if (present(z)) continue;
+                bool known = false;
+                for (int h = 0; h < count[side]; ++h) known = known || std::abs(hits[side][h].z - z) <= g.mergeTol;
+                if (!known) hits[side][count[side]++] = {z, k, raw.surface[i]};
             }
         }
+        if (count[side] == 0) return;
+    }
+    for (int i = 0; i < count[0]; ++i) {
+        const Hit& a = hits[0][i];
+        for (int j = 0; j < count[1]; ++j) {
+            const Hit& b = hits[1][j];
+            if (a.k + b.k - 1 > reach || std::abs(a.z - b.z) > g.step) continue;
+            // Sides at one height (closer than half a floor barrier; under a scanner, where the sides are metres
+            // apart, within the merge tolerance) are one surface: interpolate. Sides a barrier or a riser apart (the
+            // shadow behind a threshold; a tread whose walk points stop short of the riser, where the PCA normals
+            // tilt) keep their own heights up to the middle: the step stays a step, not a ramp.
+            const float t = float(a.k) / float(a.k + b.k);
+            const bool wide = a.k + b.k - 1 > g.holeReach;
+            const bool level = std::abs(a.z - b.z) < (wide ? g.mergeTol : 0.5f * g.barrier);
+            const float z = level ? a.z + t * (b.z - a.z) : (t < 0.5f || (t == 0.5f && a.z < b.z) ? a.z : b.z);
+            if (present(z)) continue;
+            auto it =
+                std::find_if(out.begin(), out.end(), [&](const Fill& f) { return std::abs(f.z - z) <= g.mergeTol; });
+            if (it == out.end()) it = out.insert(out.end(), Fill{z, glm::vec2(0.f), a.surface, wide});
+            it->wide = it->wide && wide;
+            if (level) (axis == 0 ? it->grad.x : it->grad.y) = float(double(b.z - a.z) / (double(a.k + b.k) * g.cell));
+        }
+    }
+}
+
+/// Holes in a walk surface up to NavGraphConfig::maxHoleWidth across, along x or y (gaps between scan lines at grazing
+/// angles, the shadow behind a threshold, a cable cover's top the model did not flag walkable): where the nearest
+/// columns on both sides that hold a surface this column lacks hold surfaces within a step of each other, the column
+/// gets a span between them. Under a scanner station (within BLIND_RADIUS, below the scanner) holes are filled up to
+/// 2 BLIND_RADIUS across: the scanner never sees the floor under itself. No fill goes where the column shows a surface
+/// less than a body height below it: the scan saw through there (a stair well beside a landing), so it is an opening.
+/// Filled spans enclosed by obstacles are made obstacles afterwards (a wall's hidden core is no hole).
+void fillColumn(const FillGrid& g, size_t c, float body, std::vector<Fill>& out, std::vector<Fill>& scratch) {
+    out.clear();
+    const int x = int(c % size_t(g.nx)), y = int(c / size_t(g.nx));
+    const glm::vec2 here(float(g.cornerX + (x + 0.5) * g.cell), float(g.cornerY + (y + 0.5) * g.cell));
+    const RawSpans& raw = *g.raw;
+    auto seenThrough = [&](float z) {
+        for (uint32_t i = raw.start[c]; i < raw.start[c + 1]; ++i)
+            if (raw.z[i] < z - g.mergeTol && raw.z[i] > z - body) return true;
+        return false;
+    };
+    scratch.clear();
+    for (int axis = 0; axis < 2; ++axis) axisFills(g, c, axis, g.holeReach, scratch);
+    for (const Fill& fl : scratch)
+        if (!seenThrough(fl.z)) out.push_back(fl);
+    // Under a scanner: its floor's height, wherever a wide hole there is enclosed by that floor along x or y. One
+    // height for the whole blind spot, so that the sides' noise (metres apart) makes no steps inside it.
+    for (size_t k = 0; k < g.stations->size(); ++k) {
+        const float zf = (*g.stationFloor)[k];
+        if (!std::isfinite(zf) || glm::length(here - glm::vec2((*g.stations)[k])) >= float(BLIND_RADIUS)) continue;
+        if (std::any_of(out.begin(), out.end(), [&](const Fill& f) { return std::abs(f.z - zf) <= g.mergeTol; }))
+            continue;
+        scratch.clear();
+        for (int axis = 0; axis < 2; ++axis) axisFills(g, c, axis, g.blindReach, scratch);
+        const bool enclosed =
+            std::any_of(scratch.begin(), scratch.end(), [&](const Fill& f) { return std::abs(f.z - zf) <= g.mergeTol; });
+        if (enclosed && !seenThrough(zf)) out.push_back({zf, glm::vec2(0.f), -1, true});
     }
     std::sort(out.begin(), out.end(), [](const Fill& p, const Fill& q) { return p.z < q.z; });
 }
@@ -235,18 +278,80 @@ Result<LayerField> buildLayerField(Context& ctx, const NavGraphConfig& cfg, doub
     //    cut by a voxel boundary, the two sides of a threshold's edge); a stair riser makes two spans.
     const float mergeTol = float(std::min(std::max(1.5 * m.voxelSize, 0.03), 0.5 * cfg.stepHeight));
     const float step = float(cfg.stepHeight), body = float(cfg.bodyHeight), highStep = float(cfg.highStepMax);
-    std::vector<glm::vec2> stations;
-    for (const auto& o : m.scannerOrigins) stations.emplace_back(glm::dvec2(o - m.origin));
+    std::vector<glm::vec3> stations;
+    for (const auto& o : m.scannerOrigins) stations.emplace_back(o - m.origin);
+    // 3a. The walk clusters of every column: count, then fill.
+    RawSpans raw;
+    raw.start.assign(columns + 1, 0);
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, columns, 4096), [&](const tbb::blocked_range<size_t>& r) {
+        ColumnScratch s;
+        for (size_t c = r.begin(); c < r.end(); ++c) {
+            clusterColumn(m, sorted.data() + pointStart[c], pointStart[c + 1] - pointStart[c], mergeTol, s);
+            raw.start[c + 1] = uint32_t(s.clusters.size());
+        }
+    });
+    for (size_t c = 0; c < columns; ++c) raw.start[c + 1] += raw.start[c];
+    raw.z.resize(raw.start[columns]);
+    raw.grad.resize(raw.start[columns]);
+    raw.surface.resize(raw.start[columns]);
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, columns, 4096), [&](const tbb::blocked_range<size_t>& r) {
+        ColumnScratch s;
+        for (size_t c = r.begin(); c < r.end(); ++c) {
+            if (raw.start[c + 1] == raw.start[c]) continue;
+            clusterColumn(m, sorted.data() + pointStart[c], pointStart[c + 1] - pointStart[c], mergeTol, s);
+            for (size_t k = 0; k < s.clusters.size(); ++k) {
+                const Cluster& cl = s.clusters[k];
+                const uint32_t sp = raw.start[c] + uint32_t(k);
+                double zs = 0;
+                glm::vec3 nrm(0.f);
+                int32_t surf = -1, surfVotes = 0;
+                for (uint32_t i = cl.begin; i < cl.end; ++i) {
+                    uint32_t p = s.walk[i];
+                    zs += double(m.points[p].z);
+                    nrm += m.normals[p];
+                    // The majority surface: the clusters are a handful of points, so a quadratic vote is cheapest.
+                    int32_t sid = m.surfaceId[p], votes = 0;
+                    for (uint32_t j = cl.begin; j < cl.end; ++j) votes += m.surfaceId[s.walk[j]] == sid;
+                    if (votes > surfVotes) surf = sid, surfVotes = votes;
+                }
+                raw.z[sp] = float(zs / double(cl.end - cl.begin));
+                raw.surface[sp] = surf;
+                raw.grad[sp] =
+                    nrm.z > 0.2f * glm::length(nrm) ? glm::vec2(-nrm.x / nrm.z, -nrm.y / nrm.z) : glm::vec2(0.f);
+            }
+        }
+    });
+    if (ctx.isCancelled()) return Error::cancelled();
+
+    // 3b. Fills (holes, blind spots), counted per column, then the spans: a column's clusters, then its fills.
+    // The floor each station stands on: the median height of the walk surfaces within 2.5 m of it, 0.3 to 2.5 m
+    // below it (the nearest storey down; the annulus around the blind spot dominates).
+    std::vector<float> stationFloor(stations.size(), std::numeric_limits<float>::quiet_NaN());
+    for (size_t k = 0; k < stations.size(); ++k) {
+        const glm::vec3 st = stations[k];
+        std::vector<float> zs;
+        const int r = int(std::ceil(2.5 / cell));
+        const int sx = int(std::floor((st.x - f.corner.x) / cell)), sy = int(std::floor((st.y - f.corner.y) / cell));
+        for (int yy = std::max(0, sy - r); yy <= std::min(f.ny - 1, sy + r); ++yy)
+            for (int xx = std::max(0, sx - r); xx <= std::min(f.nx - 1, sx + r); ++xx) {
+                const size_t cc = size_t(yy) * size_t(f.nx) + size_t(xx);
+                for (uint32_t i = raw.start[cc]; i < raw.start[cc + 1]; ++i)
+                    if (raw.z[i] < st.z - 0.3f && raw.z[i] > st.z - 2.5f) zs.push_back(raw.z[i]);
+            }
+        if (zs.empty()) continue;
+        std::nth_element(zs.begin(), zs.begin() + std::ptrdiff_t(zs.size() / 2), zs.end());
+        stationFloor[k] = zs[zs.size() / 2];
+    }
+    FillGrid fg{&raw, f.nx, f.ny, cell, f.corner.x, f.corner.y, mergeTol, step, float(cfg.barrierMinHeight), 0, 0,
+                &stations, &stationFloor};
+    fg.holeReach = int(std::floor(cfg.maxHoleWidth / cell + 1e-9));
+    fg.blindReach = std::max(fg.holeReach, int(std::lround(2 * BLIND_RADIUS / cell)));
     std::vector<uint32_t> spanCount(columns + 1, 0);
     tbb::parallel_for(tbb::blocked_range<size_t>(0, columns, 4096), [&](const tbb::blocked_range<size_t>& r) {
-        ColumnScratch s, left, right;
-        std::vector<Fill> fills;
+        std::vector<Fill> fills, alongX, alongY;
         for (size_t c = r.begin(); c < r.end(); ++c) {
-            uint32_t cnt = pointStart[c + 1] - pointStart[c];
-            clusterColumn(m, sorted.data() + pointStart[c], cnt, mergeTol, s);
-            fillColumn(m, pointStart, sorted, f.nx, f.ny, f.corner.x, f.corner.y, stations, c, mergeTol, step, cell, s,
-                       left, right, fills);
-            spanCount[c + 1] = uint32_t(s.clusters.size() + fills.size());
+            fillColumn(fg, c, body, fills, alongX);
+            spanCount[c + 1] = raw.start[c + 1] - raw.start[c] + uint32_t(fills.size());
         }
     });
     f.cellStart.assign(columns + 1, 0);
@@ -264,49 +369,34 @@ Result<LayerField> buildLayerField(Context& ctx, const NavGraphConfig& cfg, doub
     f.link.resize(spans);
     f.filled.assign(spans, 0);
     tbb::parallel_for(tbb::blocked_range<size_t>(0, columns, 4096), [&](const tbb::blocked_range<size_t>& r) {
-        ColumnScratch s, left, right;
-        std::vector<Fill> fills;
+        std::vector<Fill> fills, alongX, alongY;
         for (size_t c = r.begin(); c < r.end(); ++c) {
-            const uint32_t first = f.cellStart[c], cnt = pointStart[c + 1] - pointStart[c];
+            const uint32_t first = f.cellStart[c];
             if (f.cellStart[c + 1] == first) continue;
-            clusterColumn(m, sorted.data() + pointStart[c], cnt, mergeTol, s);
-            fillColumn(m, pointStart, sorted, f.nx, f.ny, f.corner.x, f.corner.y, stations, c, mergeTol, step, cell, s,
-                       left, right, fills);
-            {
-                for (size_t k = 0; k < fills.size(); ++k) {
-                    const uint32_t sp = first + uint32_t(s.clusters.size() + k);
-                    f.column[sp] = uint32_t(c);
-                    f.colXY[sp] = glm::u16vec2(uint16_t(c % size_t(f.nx)), uint16_t(c / size_t(f.nx)));
-                    f.z[sp] = fills[k].z;
-                    f.grad[sp] = fills[k].grad;
-                    f.surfaceId[sp] = fills[k].surface;
-                    f.filled[sp] = 1;
-                }
-            }
-            for (size_t k = 0; k < s.clusters.size(); ++k) {
-                const Cluster& cl = s.clusters[k];
-                const uint32_t sp = first + uint32_t(k);
-                double zs = 0;
-                glm::vec3 nrm(0.f);
-                int32_t surf = -1, surfVotes = 0;
-                for (uint32_t i = cl.begin; i < cl.end; ++i) {
-                    uint32_t p = s.walk[i];
-                    zs += double(m.points[p].z);
-                    nrm += m.normals[p];
-                    // The majority surface: the clusters are a handful of points, so a quadratic vote is cheapest.
-                    int32_t sid = m.surfaceId[p], votes = 0;
-                    for (uint32_t j = cl.begin; j < cl.end; ++j) votes += m.surfaceId[s.walk[j]] == sid;
-                    if (votes > surfVotes) surf = sid, surfVotes = votes;
-                }
+            const uint32_t own = raw.start[c + 1] - raw.start[c];
+            const glm::u16vec2 xy(uint16_t(c % size_t(f.nx)), uint16_t(c / size_t(f.nx)));
+            for (uint32_t k = 0; k < own; ++k) {
+                const uint32_t sp = first + k, rs = raw.start[c] + k;
                 f.column[sp] = uint32_t(c);
-                f.colXY[sp] = glm::u16vec2(uint16_t(c % size_t(f.nx)), uint16_t(c / size_t(f.nx)));
-                f.z[sp] = float(zs / double(cl.end - cl.begin));
-                f.surfaceId[sp] = surf;
-                f.grad[sp] =
-                    nrm.z > 0.2f * glm::length(nrm) ? glm::vec2(-nrm.x / nrm.z, -nrm.y / nrm.z) : glm::vec2(0.f);
+                f.colXY[sp] = xy;
+                f.z[sp] = raw.z[rs];
+                f.grad[sp] = raw.grad[rs];
+                f.surfaceId[sp] = raw.surface[rs];
+            }
+            if (f.cellStart[c + 1] - first == own) continue;
+            fillColumn(fg, c, body, fills, alongX);
+            for (size_t k = 0; k < fills.size(); ++k) {
+                const uint32_t sp = first + own + uint32_t(k);
+                f.column[sp] = uint32_t(c);
+                f.colXY[sp] = xy;
+                f.z[sp] = fills[k].z;
+                f.grad[sp] = fills[k].grad;
+                f.surfaceId[sp] = fills[k].surface;
+                f.filled[sp] = 1;
             }
         }
     });
+    raw = RawSpans{};
     sorted = {};
     pointStart = {};
     if (ctx.isCancelled()) return Error::cancelled();
@@ -341,6 +431,21 @@ Result<LayerField> buildLayerField(Context& ctx, const NavGraphConfig& cfg, doub
             f.obstacleXY[sp] = glm::vec2(m.points[first[sp]]);
         }
     }
+    // 4b. A filled span is a surface the scan missed in part (a table top seen at a grazing angle): it is in the way
+    //     of the spans of its column a step to a body height below it, like the points it stands for.
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, columns, 4096), [&](const tbb::blocked_range<size_t>& r) {
+        for (size_t c = r.begin(); c < r.end(); ++c)
+            for (uint32_t u = f.cellStart[c]; u < f.cellStart[c + 1]; ++u) {
+                if (!f.filled[u]) continue;
+                for (uint32_t l = f.cellStart[c]; l < f.cellStart[c + 1]; ++l) {
+                    const float dz = f.z[u] - f.z[l];
+                    if (dz > highStep && dz <= body && !f.blocked[l]) {
+                        f.blocked[l] = 1;
+                        f.obstacleXY[l] = f.centre(l);
+                    }
+                }
+            }
+    });
     if (ctx.isCancelled()) return Error::cancelled();
 
     // 5. Links: in each of the 8 neighbour columns, the span nearest in height if within the step height.
@@ -367,36 +472,69 @@ Result<LayerField> buildLayerField(Context& ctx, const NavGraphConfig& cfg, doub
             }
         }
     });
-    // 6. Filled spans joined to an obstacle through filled spans are the hidden core of a wall or a pillar, not a
-    //    hole in the floor.
+    // 5b. The surface gradient, checked against the heights of the linked neighbours: along each axis the median of
+    //     the height changes between the spans two cells either side. The walk normals alone cannot give it on a
+    //     stair: their PCA neighbourhood spans tread and riser, so the whole flight looks like a 30° slope and its
+    //     risers would be explained away. A tread next to a riser sees {0, 0, 0, riser}, median 0; a ramp sees its
+    //     slope four times.
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, spans, 1 << 14), [&](const tbb::blocked_range<size_t>& r) {
+        for (size_t sp = r.begin(); sp < r.end(); ++sp) {
+            glm::vec2 g(0.f);
+            for (int axis = 0; axis < 2; ++axis) {
+                float dz[4];
+                int n = 0;
+                for (const int d : {axis * 2, axis * 2 + 4}) {
+                    const float sgn = d < 4 ? 1.f : -1.f;
+                    uint32_t cur = uint32_t(sp);
+                    for (int k = 0; k < 2; ++k) {
+                        const int64_t nb = f.neighbour(cur, d);
+                        if (nb < 0) break;
+                        dz[n++] = sgn * (f.z[size_t(nb)] - f.z[cur]);
+                        cur = uint32_t(nb);
+                    }
+                }
+                std::sort(dz, dz + n);
+                float v = 0.f;
+                if (n >= 3)
+                    v = n % 2 ? dz[n / 2] : 0.5f * (dz[n / 2 - 1] + dz[n / 2]);
+                else if (n == 2)
+                    v = std::abs(dz[0]) < std::abs(dz[1]) ? dz[0] : dz[1];
+                (axis == 0 ? g.x : g.y) = v / float(cell);
+            }
+            // Both estimates must agree on a slope: the smaller of the two where they have one sign, else none. The
+            // normals keep a threshold's smeared edge flat; the heights keep a stair's treads flat.
+            auto minmod = [](float p, float q) { return p * q > 0 ? (std::abs(p) < std::abs(q) ? p : q) : 0.f; };
+            f.grad[sp] = glm::vec2(minmod(g.x, f.grad[sp].x), minmod(g.y, f.grad[sp].y));
+        }
+    });
+    // 6. Free spans enclosed along x or y by obstacles less than maxHoleWidth apart are closed: the hidden core of a
+    //    wall or a pillar (the scan sees a wall's faces, never its inside, and the hole fill spans it), the floor under
+    //    a table whose top the scan saw in lines with gaps between them, a gap no one fits through. A span open on one
+    //    side of each axis stays floor: the shadow of a threshold beside a door jamb, the blind spot under a scanner
+    //    by a wall.
+    const int gapReach = std::max(1, int(std::floor(cfg.maxHoleWidth / cell + 1e-9)));
+    auto wallSide = [&](uint32_t sp, int d) { // free cells from sp to an obstacle in direction d (sp included), or 0
+        for (int k = 1; k <= gapReach; ++k) {
+            const int64_t nb = f.neighbour(sp, d);
+            if (nb < 0) return 0; // a drop or a hole beyond: open
+            if (f.blocked[size_t(nb)]) return k;
+            sp = uint32_t(nb);
+        }
+        return 0;
+    };
     std::vector<uint32_t> core;
     for (uint32_t sp = 0; sp < spans; ++sp) {
-        if (!f.filled[sp] || f.blocked[sp]) continue;
-        for (int d = 0; d < 8; d += 2) {
-            int64_t nb = f.neighbour(sp, d);
-            if (nb >= 0 && f.blocked[size_t(nb)] && !f.filled[size_t(nb)]) {
+        if (f.blocked[sp]) continue;
+        for (int axis = 0; axis < 2; ++axis) {
+            const int k0 = wallSide(sp, 2 * axis);
+            const int k1 = k0 ? wallSide(sp, 2 * axis + 4) : 0;
+            if (k1 && k0 + k1 - 1 <= gapReach) {
                 core.push_back(sp);
-                f.blocked[sp] = 1;
                 break;
             }
         }
     }
-    // A core is at most MAX_HOLE thick: the flood stops there (a filled blind spot beside a wall stays floor).
-    const int coreDepth = std::max(1, int(std::lround(MAX_HOLE / cell)));
-    std::vector<uint32_t> next;
-    for (int depth = 0; depth < coreDepth && !core.empty(); ++depth) {
-        next.clear();
-        for (const uint32_t sp : core) {
-            f.obstacleXY[sp] = f.centre(sp);
-            for (int d = 0; d < 8; d += 2) {
-                int64_t nb = f.neighbour(sp, d);
-                if (nb < 0 || !f.filled[size_t(nb)] || f.blocked[size_t(nb)]) continue;
-                f.blocked[size_t(nb)] = 1;
-                next.push_back(uint32_t(nb));
-            }
-        }
-        std::swap(core, next);
-    }
+    for (const uint32_t sp : core) f.blocked[sp] = 1;
     for (const uint32_t sp : core) f.obstacleXY[sp] = f.centre(sp);
     return f;
 }

@@ -13,6 +13,7 @@
 #include <glm/gtc/type_precision.hpp>
 
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <vector>
 
@@ -57,8 +58,12 @@ struct LayerField {
     }
     /// Height difference to a linked neighbour not explained by the surface slope (m).
     float jump(uint32_t s, uint32_t n, int d) const {
-        glm::vec2 g = 0.5f * (grad[s] + grad[n]);
-        float pred = float(cell) * (g.x * float(DX[size_t(d)]) + g.y * float(DY[size_t(d)]));
+        // The slope that both spans agree on (the smaller of their directional slopes when of one sign, else 0): a
+        // ramp predicts its rise, a riser next to a flat tread is not explained away by the slope at its nosing.
+        const float a = grad[s].x * float(DX[size_t(d)]) + grad[s].y * float(DY[size_t(d)]);
+        const float b = grad[n].x * float(DX[size_t(d)]) + grad[n].y * float(DY[size_t(d)]);
+        const float both = a * b > 0 ? (std::abs(a) < std::abs(b) ? a : b) : 0.f;
+        const float pred = float(cell) * both;
         return (z[n] - z[s]) - pred;
     }
 };

@@ -53,6 +53,11 @@ struct NavGraphConfig {
     double minPassageWidth = 0.8;
     /// Free regions smaller than this (m²) get no nodes (specks of floor between furniture, scan artefacts).
     double minRegionArea = 0.25;
+    /// Holes in a walk surface up to this wide (m) are filled: gaps between scan lines where the floor is seen at a
+    /// grazing angle, the shadow behind a threshold, a cable cover's top the model did not flag walkable. Wider ones
+    /// are holes (or drops, where the surface beyond is lower by more than a step). Limits: [0, 1]. The unseen floor
+    /// within 2 m of a scanner station (the model's scannerOrigins) is filled whatever this is.
+    double maxHoleWidth = 0.3;
 };
 
 /// One node: a vertical cylinder on a walk surface.
@@ -101,7 +106,7 @@ struct Barrier {
 
 /// The graph. Node positions are local to the model (world = model origin + local).
 struct NavGraph {
-    static constexpr uint32_t FORMAT_VERSION = 1;
+    static constexpr uint32_t FORMAT_VERSION = 2;
 
     NavGraphConfig config;  ///< what it was built with
     double cellSize = 0;    ///< the grid cell actually used (m)

@@ -134,14 +134,10 @@ Walk walkSegment(const LayerField& f, const BarrierSet& bars, const std::vector<
     double tx = dx != 0 ? tdx * 0.5 : inf, ty = dy != 0 ? tdy * 0.5 : inf;
     (void)ax, (void)ay;
     uint32_t cur = from;
-    float run = 0;
-    auto flush = [&] {
-        if (run > 0) w.up = std::max(w.up, run);
-        if (run < 0) w.down = std::max(w.down, -run);
-        if (std::abs(run) >= stairMin) w.stair = true;
-        w.stepSum += run;
-        run = 0;
-    };
+    // The heights met and the slope-corrected jump of each move; steps are found once the walk is done.
+    thread_local std::vector<float> zs, js;
+    zs.assign(1, f.z[from]);
+    js.clear();
     auto add = [&](uint32_t b) {
         if (std::find(w.barriers.begin(), w.barriers.end(), b) == w.barriers.end()) w.barriers.push_back(b);
     };
@@ -171,27 +167,70 @@ Walk walkSegment(const LayerField& f, const BarrierSet& bars, const std::vector<
         }
         int64_t nb = f.neighbour(cur, d);
         if (nb < 0 || f.blocked[size_t(nb)]) return w;
-        const float j = f.jump(cur, uint32_t(nb), d);
+        js.push_back(f.jump(cur, uint32_t(nb), d));
+        cur = uint32_t(nb);
+        zs.push_back(f.z[cur]);
+        visit(cur);
+    }
+    // A column at a riser holds both treads; the link may have led to the other one. Stepping between the two
+    // spans of the target column is one more step.
+    if (cur != to && f.column[cur] == f.column[to] && !f.blocked[to] && std::abs(f.z[to] - f.z[cur]) <= stepHeight) {
+        js.push_back(f.z[to] - f.z[cur]);
+        cur = to;
+        zs.push_back(f.z[cur]);
+        visit(cur);
+    }
+    w.ok = cur == to;
+    if (!w.ok) return w;
+
+    // Steps. A riser is smeared over a couple of columns (a column holding tread and nosing averages them): a raw
+    // height change of at least `coarseStep` within `window` moves, all of one sign, is one step whatever the slope
+    // estimates say (no walkable ramp rises that fast). Elsewhere consecutive slope-corrected jumps of one sign above
+    // the noise are one step (thresholds, cables: a centimetre or two on a possibly sloping floor).
+    const size_t moves = js.size();
+    const size_t window = size_t(std::max(2, int(std::lround(0.15 / f.cell))));
+    const float coarseStep = 0.06f;
+    float run = 0;
+    auto flush = [&] {
+        if (run > 0) w.up = std::max(w.up, run);
+        if (run < 0) w.down = std::max(w.down, -run);
+        if (std::abs(run) >= stairMin) w.stair = true;
+        w.stepSum += run;
+        run = 0;
+    };
+    for (size_t i = 0; i < moves;) {
+        // The longest one-signed raw stretch from i (moves below the noise may sit inside it), up to `window`.
+        size_t end = i;
+        float raw = 0;
+        for (size_t k = i; k < moves && k < i + window; ++k) {
+            const float dz = zs[k + 1] - zs[k];
+            if (raw != 0 && std::abs(dz) >= stepNoise && (dz > 0) != (raw > 0)) break;
+            if (std::abs(dz) >= stepNoise || raw != 0) {
+                raw += dz;
+                if (std::abs(raw) >= coarseStep) end = k + 1;
+            }
+        }
+        if (end > i) {
+            flush();
+            // Extend while the change goes on in the same sense (a riser cut by two boundary columns).
+            while (end < moves && std::abs(zs[end + 1] - zs[end]) >= stepNoise &&
+                   ((zs[end + 1] - zs[end]) > 0) == (zs[end] - zs[i] > 0))
+                ++end;
+            run = zs[end] - zs[i];
+            flush();
+            i = end;
+            continue;
+        }
+        const float j = js[i];
         if (std::abs(j) >= stepNoise) {
             if (run != 0 && (run > 0) != (j > 0)) flush();
             run += j;
         } else if (run != 0) {
             flush();
         }
-        cur = uint32_t(nb);
-        visit(cur);
-    }
-    // A column at a riser holds both treads; the link may have led to the other one. Stepping between the two
-    // spans of the target column is one more step.
-    if (cur != to && f.column[cur] == f.column[to] && !f.blocked[to] && std::abs(f.z[to] - f.z[cur]) <= stepHeight) {
-        const float j = f.z[to] - f.z[cur];
-        if (run != 0 && (run > 0) != (j > 0)) flush();
-        run += j;
-        cur = to;
-        visit(cur);
+        ++i;
     }
     flush();
-    w.ok = cur == to;
     return w;
 }
 

@@ -1,5 +1,6 @@
 // The PLY writer: header property names and types that CloudCompare and Open3D read, and the binary body.
 #include "io/ply_writer.h"
+#include "io/scan_reader.h"
 
 #include "test_data.h"
 
@@ -61,4 +62,29 @@ TEST(PlyWriter, MismatchedArrayAndUnwritablePathAreErrors) {
     auto w = host::writePly("/nonexistent-dir/x.ply", c);
     ASSERT_FALSE(w.ok());
     EXPECT_NE(w.error().message.find("/nonexistent-dir/x.ply"), std::string::npos);
+}
+
+TEST(PlyWriter, ScannerStationsSurviveAWriteAndARead) {
+    // The stations' positions travel as header comments and each point's station as a property, so a model built
+    // from a written scan knows where each point was seen from (normal orientation, the floor under a scanner).
+    host::PointCloud c;
+    c.origin = {100, 200, 0};
+    c.positions = {{1, 2, 3}, {4, 5, 6}, {7, 8, 9}};
+    c.scannerOrigins = {{101, 201, 1.5}, {110, 205, 1.5}};
+    c.station = {1, 0, 1};
+    const auto path = testsupport::scratchDir("ply_stations") / "two_stations.ply";
+    ASSERT_TRUE(host::writePly(path, c).ok());
+    auto back = host::readScan(path);
+    ASSERT_TRUE(back.ok()) << back.error().message;
+    ASSERT_EQ(back->scannerOrigins.size(), 2u);
+    EXPECT_EQ(back->scannerOrigins[1], glm::dvec3(110, 205, 1.5));
+    EXPECT_EQ(back->station, (std::vector<uint16_t>{1, 0, 1}));
+
+    // A station index past the listed origins names the file and the point.
+    c.station = {1, 0, 2};
+    ASSERT_TRUE(host::writePly(path, c).ok());
+    auto bad = host::readScan(path);
+    ASSERT_FALSE(bad.ok());
+    EXPECT_NE(bad.error().message.find("two_stations.ply: point 2 names station 2"), std::string::npos)
+        << bad.error().message;
 }
