@@ -101,6 +101,7 @@ void axisFills(const FillGrid& g, size_t c, int axis, int reach, std::vector<Fil
         float z;
         int k;
         int32_t surface;
+        float slope; ///< dz per metre along the axis, from the walk normals
     };
     Hit hits[2][8];
     int count[2] = {0, 0};
@@ -118,7 +119,7 @@ void axisFills(const FillGrid& g, size_t c, int axis, int reach, std::vector<Fil
                 if (present(z)) continue;
                 bool known = false;
                 for (int h = 0; h < count[side]; ++h) known = known || std::abs(hits[side][h].z - z) <= g.mergeTol;
-                if (!known) hits[side][count[side]++] = {z, k, raw.surface[i]};
+                if (!known) hits[side][count[side]++] = {z, k, raw.surface[i], axis == 0 ? raw.grad[i].x : raw.grad[i].y};
             }
         }
         if (count[side] == 0) return;
@@ -128,13 +129,16 @@ void axisFills(const FillGrid& g, size_t c, int axis, int reach, std::vector<Fil
         for (int j = 0; j < count[1]; ++j) {
             const Hit& b = hits[1][j];
             if (a.k + b.k - 1 > reach || std::abs(a.z - b.z) > g.step) continue;
-            // Sides at one height (closer than half a floor barrier; under a scanner, where the sides are metres
-            // apart, within the merge tolerance) are one surface: interpolate. Sides a barrier or a riser apart (the
+            // Sides on one surface (the height difference their slope does not explain is under half a floor
+            // barrier; under a scanner, where the sides are metres apart, within the merge tolerance): interpolate. Sides a barrier or a riser apart (the
             // shadow behind a threshold; a tread whose walk points stop short of the riser, where the PCA normals
             // tilt) keep their own heights up to the middle: the step stays a step, not a ramp.
             const float t = float(a.k) / float(a.k + b.k);
             const bool wide = a.k + b.k - 1 > g.holeReach;
-            const bool level = std::abs(a.z - b.z) < (wide ? g.mergeTol : 0.5f * g.barrier);
+            // The rise the sides' slope explains (both must agree: a ramp, not a riser's tilted nosing).
+            const float slope = a.slope * b.slope > 0 ? (std::abs(a.slope) < std::abs(b.slope) ? a.slope : b.slope) : 0.f;
+            const float residual = (b.z - a.z) - slope * float(double(a.k + b.k) * g.cell);
+            const bool level = std::abs(residual) < (wide ? g.mergeTol : 0.5f * g.barrier);
             const float z = level ? a.z + t * (b.z - a.z) : (t < 0.5f || (t == 0.5f && a.z < b.z) ? a.z : b.z);
             if (present(z)) continue;
             auto it =
@@ -324,8 +328,8 @@ Result<LayerField> buildLayerField(Context& ctx, const NavGraphConfig& cfg, doub
     if (ctx.isCancelled()) return Error::cancelled();
 
     // 3b. Fills (holes, blind spots), counted per column, then the spans: a column's clusters, then its fills.
-    // The floor each station stands on: the median height of the walk surfaces within 2.5 m of it, 0.3 to 2.5 m
-    // below it (the nearest storey down; the annulus around the blind spot dominates).
+    // The floor each station stands on: the commonest height of the walk surfaces within 2.5 m of it, 0.3 to 2.5 m
+    // below it (the annulus around the blind spot dominates).
     std::vector<float> stationFloor(stations.size(), std::numeric_limits<float>::quiet_NaN());
     for (size_t k = 0; k < stations.size(); ++k) {
         const glm::vec3 st = stations[k];
@@ -339,8 +343,19 @@ Result<LayerField> buildLayerField(Context& ctx, const NavGraphConfig& cfg, doub
                     if (raw.z[i] < st.z - 0.3f && raw.z[i] > st.z - 2.5f) zs.push_back(raw.z[i]);
             }
         if (zs.empty()) continue;
-        std::nth_element(zs.begin(), zs.begin() + std::ptrdiff_t(zs.size() / 2), zs.end());
-        stationFloor[k] = zs[zs.size() / 2];
+        // The most common height (2 cm bins; a few treads or table tops nearby do not outweigh the floor), then the
+        // median of the heights within the merge tolerance of it.
+        std::sort(zs.begin(), zs.end());
+        size_t best = 0, bestCount = 0;
+        for (size_t i = 0, j = 0; i < zs.size(); ++i) {
+            while (zs[i] - zs[j] > 0.02f) ++j;
+            if (i - j + 1 > bestCount) bestCount = i - j + 1, best = i;
+        }
+        const float mode = zs[best];
+        std::vector<float> near;
+        for (float z : zs)
+            if (std::abs(z - mode) <= mergeTol) near.push_back(z);
+        stationFloor[k] = near[near.size() / 2];
     }
     FillGrid fg{&raw, f.nx, f.ny, cell, f.corner.x, f.corner.y, mergeTol, step, float(cfg.barrierMinHeight), 0, 0,
                 &stations, &stationFloor};

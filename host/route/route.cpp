@@ -221,6 +221,14 @@ Result<RouteResult> RoutePlanner::plan(Context& ctx, const RouteConfig& cfg, con
     auto snap = [&](const glm::dvec3& p, const char* which, const glm::dvec3& world, glm::dvec3& onFloor,
                     uint32_t& node) -> Status {
         auto w = space.nearestWalkPoint(p, cfg.snapDistance);
+        if (!w) {
+            // The floor under a scanner is never seen, but the graph fills it: a point inside a node's cylinder
+            // stands on that node's floor.
+            const glm::vec3 q(p);
+            for (uint32_t n : space.locator().containing(q, static_cast<float>(cfg.snapDistance)))
+                if (!w || std::abs(graph.nodes[n].position.z - q.z) < std::abs(float(w->z) - q.z))
+                    w = glm::dvec3(p.x, p.y, graph.nodes[n].position.z);
+        }
         if (!w)
             return Error::badInput(std::string("route: ") + which + " " + formatVec3(world) + " is more than " +
                                    metres(cfg.snapDistance) + " from any walk surface");

@@ -214,7 +214,9 @@ Result<Trajectory> optimiseTrajectory(Context& ctx, const TrajectoryConfig& cfg,
         out.floor.push_back(p);
         const double c = space.clearance(p);
         out.clearance.push_back(c);
-        out.promised.push_back(std::min(required, floorClear[std::min(near, n - 1)]));
+        // The band points keep their clearance; between them the spline may cut a corner by a little, so the promise
+        // at a sample is also no more than the free space the graph proves there.
+        out.promised.push_back(std::min({required, floorClear[std::min(near, n - 1)], c}));
         out.minClearance = std::min(out.minClearance, c);
         const double dx = sx.derivative(t), dy = sy.derivative(t), ddx = sx.second(t), ddy = sy.second(t);
         const double speed = std::hypot(dx, dy);

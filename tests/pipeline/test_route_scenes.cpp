@@ -33,7 +33,8 @@ const Pipeline& pipeline(const std::string& preset) {
     slot->scene = std::move(*scene);
     // Scans dense enough for 5 cm voxels everywhere on the floors (the graph's own scene tests use the same).
     scenes::ScanConfig scfg;
-    scfg.targetPoints = preset == "office-small" ? 3000000 : 600000;
+    // The ramps at a grazing angle need more points than the flat presets.
+    scfg.targetPoints = preset == "office-small" ? 3000000 : preset == "ramps" ? 2000000 : 600000;
     auto scan = scenes::scanScene(ctx, scfg, slot->scene);
     if (!scan) { ADD_FAILURE() << scan.error().message; return *slot; }
     ModelConfig mc;
@@ -68,11 +69,12 @@ class RouteOnScene : public ::testing::TestWithParam<std::string> {};
 
 } // namespace
 
-// The pairs each preset is checked on. On office-small the pairs through the stairs, door D and the store room are
-// left out: the graph's stair and door-D clearances are too small on this scan (see the route issue's notes).
+// The pairs each preset is checked on. On office-small the two pairs up to the mezzanine are left out: the upper
+// landing lies under a scanner 1.5 m above it, whose sparse lines there the model cannot give normals to, so its
+// floor is a hole wider than a blind spot's fill and the way from the stairs onto it measures 0.54 m (route notes).
 bool checked(const std::string& preset, const scenes::PairSpec& pair) {
     if (preset != "office-small") return true;
-    return pair.name == "room A to room C" || pair.name == "room A to room B";
+    return pair.name != "corridor to mezzanine" && pair.name != "room D to mezzanine above it";
 }
 
 TEST_P(RouteOnScene, EveryKnownPairGetsTheKnownAnswerForEachProfile) {
@@ -90,9 +92,8 @@ TEST_P(RouteOnScene, EveryKnownPairGetsTheKnownAnswerForEachProfile) {
             EXPECT_EQ(r->reachable, truth.reachable)
                 << GetParam() << ": " << pair.name << " (" << profile << "): truth says '" << truth.reason
                 << "', route says '" << r->reason << "'";
-            // The reason names the truth's obstacle. Not checked on office-small, where the scan measures its 0.90 m
-            // doors 0.76 m wide, so a wheelchair's reason names the door width before the threshold (route notes).
-            if (!truth.reachable && !r->reachable && !truth.reason.empty() && GetParam() != "office-small") {
+            // The reason names the truth's obstacle.
+            if (!truth.reachable && !r->reachable && !truth.reason.empty()) {
                 // The reason names the same kind of obstacle as the truth.
                 for (const char* word : {"stairs", "narrower", "no door", "step"}) {
                     if (truth.reason.find(word) == std::string::npos) continue;
@@ -142,6 +143,5 @@ TEST(RouteOnOffice, WheelchairAvoidsTheStairsAndTheNarrowPassage) {
     }
 }
 
-// The ramps preset is left out: its graph does not connect the hall to the platforms (see the route issue's notes).
-INSTANTIATE_TEST_SUITE_P(Presets, RouteOnScene, ::testing::Values("office-small", "narrow"));
+INSTANTIATE_TEST_SUITE_P(Presets, RouteOnScene, ::testing::Values("office-small", "narrow", "ramps"));
 
