@@ -64,6 +64,10 @@ struct RawSpans {
     std::vector<float> z;        ///< mean height (m, local)
     std::vector<glm::vec2> grad; ///< dz/dx, dz/dy from the walk normals
     std::vector<int32_t> surface;
+    /// Per column, its heights in merge-tolerance bins (count and up to two bins) or NO_SIG: columns with equal
+    /// signatures hold the same surfaces, so a hole search passes them without looking at their heights.
+    std::vector<uint64_t> sig;
+    static constexpr uint64_t NO_SIG = ~uint64_t(0);
 };
 
 /// A span filled into a column without walk points at that height, between walk surfaces on opposite sides.
@@ -114,6 +118,7 @@ void axisFills(const FillGrid& g, size_t c, int axis, int reach, std::vector<Fil
             const int xx = x + sgn * k * dx, yy = y + sgn * k * dy;
             if (xx < 0 || yy < 0 || xx >= g.nx || yy >= g.ny) break;
             const size_t cc = size_t(yy) * size_t(g.nx) + size_t(xx);
+            if (raw.sig[cc] == raw.sig[c] && raw.sig[c] != RawSpans::NO_SIG) continue;
             for (uint32_t i = raw.start[cc]; i < raw.start[cc + 1] && count[side] < 8; ++i) {
                 const float z = raw.z[i];
                 if (present(z)) continue;
@@ -178,6 +183,9 @@ void fillColumn(const FillGrid& g, size_t c, float body, std::vector<Fill>& out,
         if (!std::isfinite(zf) || glm::length(here - glm::vec2((*g.stations)[k])) >= float(BLIND_RADIUS)) continue;
         if (std::any_of(out.begin(), out.end(), [&](const Fill& f) { return std::abs(f.z - zf) <= g.mergeTol; }))
             continue;
+        bool own = false; // the floor is seen here: nothing to fill (most of the disk beyond the blind cone)
+        for (uint32_t i = raw.start[c]; i < raw.start[c + 1]; ++i) own = own || std::abs(raw.z[i] - zf) <= g.mergeTol;
+        if (own) continue;
         scratch.clear();
         for (int axis = 0; axis < 2; ++axis) axisFills(g, c, axis, g.blindReach, scratch);
         const bool enclosed =
@@ -325,6 +333,18 @@ Result<LayerField> buildLayerField(Context& ctx, const NavGraphConfig& cfg, doub
             }
         }
     });
+    raw.sig.assign(columns, RawSpans::NO_SIG);
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, columns, 4096), [&](const tbb::blocked_range<size_t>& r) {
+        for (size_t c = r.begin(); c < r.end(); ++c) {
+            const uint32_t k = raw.start[c + 1] - raw.start[c];
+            if (k > 2) continue;
+            uint64_t sg = uint64_t(k) << 62;
+            for (uint32_t i = 0; i < k; ++i)
+                sg |= (uint64_t(uint32_t(int32_t(std::floor(raw.z[raw.start[c] + i] / mergeTol)))) & 0x7FFFFFFFull)
+                      << (31 * i);
+            raw.sig[c] = sg;
+        }
+    });
     if (ctx.isCancelled()) return Error::cancelled();
 
     // 3b. Fills (holes, blind spots), counted per column, then the spans: a column's clusters, then its fills.
@@ -361,13 +381,18 @@ Result<LayerField> buildLayerField(Context& ctx, const NavGraphConfig& cfg, doub
                 &stations, &stationFloor};
     fg.holeReach = int(std::floor(cfg.maxHoleWidth / cell + 1e-9));
     fg.blindReach = std::max(fg.holeReach, int(std::lround(2 * BLIND_RADIUS / cell)));
+    // The fills of each block of columns, kept for the assembly below (few columns have any).
+    constexpr size_t FILL_BLOCK = 4096;
+    std::vector<std::vector<std::pair<uint32_t, Fill>>> blockFills((columns + FILL_BLOCK - 1) / FILL_BLOCK);
     std::vector<uint32_t> spanCount(columns + 1, 0);
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, columns, 4096), [&](const tbb::blocked_range<size_t>& r) {
-        std::vector<Fill> fills, alongX, alongY;
-        for (size_t c = r.begin(); c < r.end(); ++c) {
-            fillColumn(fg, c, body, fills, alongX);
-            spanCount[c + 1] = raw.start[c + 1] - raw.start[c] + uint32_t(fills.size());
-        }
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, blockFills.size()), [&](const tbb::blocked_range<size_t>& r) {
+        std::vector<Fill> fills, scratch;
+        for (size_t blk = r.begin(); blk < r.end(); ++blk)
+            for (size_t c = blk * FILL_BLOCK; c < std::min(columns, (blk + 1) * FILL_BLOCK); ++c) {
+                fillColumn(fg, c, body, fills, scratch);
+                for (const Fill& fl : fills) blockFills[blk].emplace_back(uint32_t(c), fl);
+                spanCount[c + 1] = raw.start[c + 1] - raw.start[c] + uint32_t(fills.size());
+            }
     });
     f.cellStart.assign(columns + 1, 0);
     for (size_t c = 0; c < columns; ++c) f.cellStart[c + 1] = f.cellStart[c] + spanCount[c + 1];
@@ -384,11 +409,8 @@ Result<LayerField> buildLayerField(Context& ctx, const NavGraphConfig& cfg, doub
     f.link.resize(spans);
     f.filled.assign(spans, 0);
     tbb::parallel_for(tbb::blocked_range<size_t>(0, columns, 4096), [&](const tbb::blocked_range<size_t>& r) {
-        std::vector<Fill> fills, alongX, alongY;
         for (size_t c = r.begin(); c < r.end(); ++c) {
-            const uint32_t first = f.cellStart[c];
-            if (f.cellStart[c + 1] == first) continue;
-            const uint32_t own = raw.start[c + 1] - raw.start[c];
+            const uint32_t first = f.cellStart[c], own = raw.start[c + 1] - raw.start[c];
             const glm::u16vec2 xy(uint16_t(c % size_t(f.nx)), uint16_t(c / size_t(f.nx)));
             for (uint32_t k = 0; k < own; ++k) {
                 const uint32_t sp = first + k, rs = raw.start[c] + k;
@@ -398,19 +420,24 @@ Result<LayerField> buildLayerField(Context& ctx, const NavGraphConfig& cfg, doub
                 f.grad[sp] = raw.grad[rs];
                 f.surfaceId[sp] = raw.surface[rs];
             }
-            if (f.cellStart[c + 1] - first == own) continue;
-            fillColumn(fg, c, body, fills, alongX);
-            for (size_t k = 0; k < fills.size(); ++k) {
-                const uint32_t sp = first + own + uint32_t(k);
-                f.column[sp] = uint32_t(c);
-                f.colXY[sp] = xy;
-                f.z[sp] = fills[k].z;
-                f.grad[sp] = fills[k].grad;
-                f.surfaceId[sp] = fills[k].surface;
+        }
+    });
+    for (const auto& list : blockFills) {
+        for (size_t i = 0; i < list.size();) {
+            const uint32_t c = list[i].first;
+            uint32_t sp = f.cellStart[c] + (raw.start[c + 1] - raw.start[c]);
+            for (; i < list.size() && list[i].first == c; ++i, ++sp) {
+                const Fill& fl = list[i].second;
+                f.column[sp] = c;
+                f.colXY[sp] = glm::u16vec2(uint16_t(c % uint32_t(f.nx)), uint16_t(c / uint32_t(f.nx)));
+                f.z[sp] = fl.z;
+                f.grad[sp] = fl.grad;
+                f.surfaceId[sp] = fl.surface;
                 f.filled[sp] = 1;
             }
         }
-    });
+    }
+    blockFills = {};
     raw = RawSpans{};
     sorted = {};
     pointStart = {};
@@ -528,22 +555,34 @@ Result<LayerField> buildLayerField(Context& ctx, const NavGraphConfig& cfg, doub
     //    side of each axis stays floor: the shadow of a threshold beside a door jamb, the blind spot under a scanner
     //    by a wall.
     const int gapReach = std::max(1, int(std::floor(cfg.maxHoleWidth / cell + 1e-9)));
-    auto wallSide = [&](uint32_t sp, int d) { // free cells from sp to an obstacle in direction d (sp included), or 0
-        for (int k = 1; k <= gapReach; ++k) {
-            const int64_t nb = f.neighbour(sp, d);
-            if (nb < 0) return 0; // a drop or a hole beyond: open
-            if (f.blocked[size_t(nb)]) return k;
-            sp = uint32_t(nb);
-        }
-        return 0;
+    // Moves to the nearest obstacle in each direction through the links (capped), by raster sweeps: a span's count
+    // follows from its neighbour's, which the sweep has already visited.
+    const uint8_t FAR = uint8_t(std::min(255, gapReach + 1));
+    std::array<std::vector<uint8_t>, 4> toWall; // directions 0 (+x), 2 (+y), 4 (-x), 6 (-y)
+    for (auto& v : toWall) v.assign(spans, FAR);
+    auto sweep = [&](int d, int x0, int x1, int xs, int y0, int y1, int ys) {
+        auto& v = toWall[size_t(d / 2)];
+        for (int y = y0; y != y1; y += ys)
+            for (int x = x0; x != x1; x += xs) {
+                const size_t c = size_t(y) * size_t(f.nx) + size_t(x);
+                for (uint32_t sp = f.cellStart[c]; sp < f.cellStart[c + 1]; ++sp) {
+                    if (f.blocked[sp]) continue;
+                    const int64_t nb = f.neighbour(sp, d);
+                    if (nb < 0) continue; // open: a drop or a hole beyond
+                    v[sp] = f.blocked[size_t(nb)] ? 1 : uint8_t(std::min<int>(FAR, toWall[size_t(d / 2)][size_t(nb)] + 1));
+                }
+            }
     };
+    sweep(4, 0, f.nx, 1, 0, f.ny, 1);            // -x: left to right
+    sweep(0, f.nx - 1, -1, -1, 0, f.ny, 1);      // +x: right to left
+    sweep(6, 0, f.nx, 1, 0, f.ny, 1);            // -y: bottom to top
+    sweep(2, 0, f.nx, 1, f.ny - 1, -1, -1);      // +y: top to bottom
     std::vector<uint32_t> core;
     for (uint32_t sp = 0; sp < spans; ++sp) {
         if (f.blocked[sp]) continue;
         for (int axis = 0; axis < 2; ++axis) {
-            const int k0 = wallSide(sp, 2 * axis);
-            const int k1 = k0 ? wallSide(sp, 2 * axis + 4) : 0;
-            if (k1 && k0 + k1 - 1 <= gapReach) {
+            const int k0 = toWall[size_t(axis)][sp], k1 = toWall[size_t(axis + 2)][sp];
+            if (k0 <= gapReach && k1 <= gapReach && k0 + k1 - 1 <= gapReach) {
                 core.push_back(sp);
                 break;
             }
