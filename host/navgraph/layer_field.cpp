@@ -363,14 +363,19 @@ Result<LayerField> buildLayerField(Context& ctx, const NavGraphConfig& cfg, doub
                     if (raw.z[i] < st.z - 0.3f && raw.z[i] > st.z - 2.5f) zs.push_back(raw.z[i]);
             }
         if (zs.empty()) continue;
-        // The most common height (2 cm bins; a few treads or table tops nearby do not outweigh the floor), then the
-        // median of the heights within the merge tolerance of it.
+        // The lowest height at least 30 % as common as the commonest (2 cm windows; a few treads or a desk top do not
+        // outweigh the floor), then the median of the heights within the merge tolerance of it.
         std::sort(zs.begin(), zs.end());
-        size_t best = 0, bestCount = 0;
+        std::vector<size_t> window(zs.size());
+        size_t bestCount = 0;
         for (size_t i = 0, j = 0; i < zs.size(); ++i) {
             while (zs[i] - zs[j] > 0.02f) ++j;
-            if (i - j + 1 > bestCount) bestCount = i - j + 1, best = i;
+            window[i] = i - j + 1;
+            bestCount = std::max(bestCount, window[i]);
         }
+        // The lowest height nearly as common as the commonest: the floor, not a large desk top above it.
+        size_t best = 0;
+        while (window[best] * 10 < bestCount * 3) ++best;
         const float mode = zs[best];
         std::vector<float> near;
         for (float z : zs)
