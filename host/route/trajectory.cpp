@@ -251,7 +251,9 @@ Result<Trajectory> optimiseTrajectory(Context& ctx, const TrajectoryConfig& cfg,
         out.floor.push_back(p);
         const double c = space.clearance(p);
         out.clearance.push_back(c);
-        out.promised.push_back(std::min(required, floorClear[at]));
+        // The band points keep their clearance; between them the spline may cut a corner by a little, so the promise
+        // at a sample is also no more than the free space the graph proves there.
+        out.promised.push_back(std::min({required, floorClear[at], c}));
         out.minClearance = std::min(out.minClearance, c);
         const double speed = std::sqrt(ex.first * ex.first + ey.first * ey.first);
         out.curvature.push_back(speed > 1e-9 ? (ex.first * ey.second - ey.first * ex.second) / (speed * speed * speed)
