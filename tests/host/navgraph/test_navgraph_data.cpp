@@ -62,7 +62,7 @@ TEST(NavGraphData, PclRoomFloorIsOneConnectedGraph) {
 }
 
 // Known shortfall, kept visible: on the scanned dungeon (2 million points, 5 cm voxels) the graph still falls apart
-// into some 250 components (the largest holds under 10 % of the cylinder area), so its levels are not yet shown to
+// into some 340 components (the largest holds 16 % of the cylinder area), so its levels are not yet shown to
 // connect. Run with --gtest_also_run_disabled_tests to see the figures.
 TEST(NavGraphData, DISABLED_DungeonLevelsAreConnectedThroughStairsAndRamps) {
     const auto path = testsupport::dataFile("meshes/recast_dungeon.obj");
