@@ -2,7 +2,9 @@
 // target posture, splines, IK) on one core, steps per second, and how many DHMs
 // could walk at once in real time. Baseline in the same run: the bare cost of
 // posing a step's 100 frames (forward kinematics) plus its footprint search,
-// the floor under any step synthesis.
+// the floor under any step synthesis. Times are CPU seconds of the benchmark's
+// thread (the walk's own per-step figures), so other load on a shared machine
+// does not count; the machine the figures were taken on is a 2-core VM.
 //
 //   bench_walk [REFERENCE_CLIP] [--steps N]
 // Default reference: ../shared/data/mocap/bandai/dataset-2_walk_normal_001.bvh
@@ -14,12 +16,21 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <ctime>
 #include <cstring>
 #include <filesystem>
 #include <string>
 #include <vector>
 
 using namespace host;
+
+namespace {
+double threadCpuSeconds() {
+    timespec t{};
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+    return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
+}
+} // namespace
 
 int main(int argc, char** argv) {
     std::filesystem::path clip =
@@ -55,13 +66,13 @@ int main(int argc, char** argv) {
     // Synthesis: repeat walks until targetSteps steps are done; per-step times
     // from the walk itself.
     std::vector<double> stepSeconds;
-    double wall = 0;
+    double cpu = 0;
     int walks = 0;
     size_t frames = 0;
     while (int(stepSeconds.size()) < targetSteps) {
-        const double t0 = nowSeconds();
+        const double t0 = threadCpuSeconds();
         auto w = synthesiseWalk(ctx, WalkConfig{}, plane, path, *ref, ref->motion.body);
-        wall += nowSeconds() - t0;
+        cpu += threadCpuSeconds() - t0;
         if (!w) {
             std::fprintf(stderr, "bench_walk: %s\n", w.error().message.c_str());
             return 1;
@@ -82,7 +93,7 @@ int main(int argc, char** argv) {
     WalkPointQuery query(*grid);
     const int baseSteps = std::max(200, targetSteps / 4);
     double sink = 0;
-    const double b0 = nowSeconds();
+    const double b0 = threadCpuSeconds();
     for (int k = 0; k < baseSteps; ++k) {
         for (int f = 0; f < 100; ++f) {
             DhmPosture q = ref->postureAtPhase(Side::Left, f / 100.0);
@@ -93,12 +104,12 @@ int main(int argc, char** argv) {
             query.searchFootprint({0.5 + 0.01 * (k % 1000), 0.1, 0.0}, {1, 0, 0}, 0.22, FootprintSearchConfig{});
         sink += fp ? fp->centroid.x : 0.0;
     }
-    const double base = (nowSeconds() - b0) / baseSteps;
+    const double base = (threadCpuSeconds() - b0) / baseSteps;
 
     const double stepTime = 60.0 / ref->cadence; // seconds of motion one step covers
     std::printf("bench_walk (walkscan %s), reference %s, 1 core\n", WALKSCAN_VERSION, clip.filename().string().c_str());
-    std::printf("  walks: %d x %.0f m, %zu steps, %zu frames, %.3f s wall\n", walks, length, stepSeconds.size(), frames,
-                wall);
+    std::printf("  walks: %d x %.0f m, %zu steps, %zu frames, %.3f s CPU (with the walk-point grid and the metrics)\n",
+                walks, length, stepSeconds.size(), frames, cpu);
     std::printf("  one step (100 frames): mean %.3f ms, median %.3f ms, p95 %.3f "
                 "ms  (target <= 0.5 ms; paper 271 ms)\n",
                 mean * 1e3, median * 1e3, p95 * 1e3);
@@ -107,7 +118,7 @@ int main(int argc, char** argv) {
                 "synthesis / baseline = %.1f\n",
                 base * 1e3, mean / base);
     std::printf("  real time: a step covers %.3f s of motion (%.0f frames at 30 "
-                "Hz); DHMs walking at once on one core: %.0f\n",
+                "Hz); DHMs walking at once in real time on one core: %.0f\n",
                 stepTime, stepTime * 30, stepTime / mean);
     return sink == 12345.678 ? 3 : 0;
 }

@@ -10,7 +10,58 @@ const glm::dvec3 UP(0, 0, 1);
 double wrapPi(double a) {
     return std::remainder(a, 2 * 3.14159265358979323846);
 }
+
+// The leg chain's joints, from the skeleton's tables once: parent, DOF and axes of each point of the left leg
+// (the right leg's are the mirrored points, 6 later, and its DOF 7 later).
+struct LegChain {
+    struct Link {
+        int point, parent, firstDof, dofCount;
+        glm::dvec3 axis[3];
+    };
+    Link left[6], right[6];
+    LegChain() {
+        for (int s = 0; s < 2; ++s)
+            for (int k = 0; k < 6; ++k) {
+                Link& l = (s == 0 ? left : right)[k];
+                l.point = int(DhmPoint::HipL) + 6 * s + k;
+                const auto& pi = dhmPointInfo(DhmPoint(l.point));
+                l.parent = int(pi.parent), l.firstDof = pi.firstDof, l.dofCount = pi.dofCount;
+                for (int d = 0; d < l.dofCount; ++d) l.axis[d] = dhmDofInfo(l.firstDof + d).axis;
+            }
+    }
+};
+const LegChain& legChain() {
+    static const LegChain chain;
+    return chain;
+}
+
+void poseLeg(const DhmBody& body, const DhmPosture& q, const LegChain::Link* links, DhmPose& pose) {
+    for (int k = 0; k < 6; ++k) {
+        const auto& l = links[k];
+        const size_t i = size_t(l.point), p = size_t(l.parent);
+        pose.position[i] = pose.position[p] + pose.rotation[p] * body.offset[i];
+        glm::dquat r(1, 0, 0, 0);
+        for (int d = 0; d < l.dofCount; ++d) {
+            const double h = 0.5 * q[size_t(l.firstDof + d)], sn = std::sin(h);
+            r = r * glm::dquat(std::cos(h), sn * l.axis[d].x, sn * l.axis[d].y, sn * l.axis[d].z);
+        }
+        pose.rotation[i] = l.dofCount > 0 ? pose.rotation[p] * r : pose.rotation[p];
+    }
+}
 } // namespace
+
+DhmPose legPose(const DhmBody& body, const DhmPosture& q) {
+    DhmPose pose;
+    pose.position[0] = glm::dvec3(q[0], q[1], q[2]);
+    pose.rotation[0] = dhmJointRotation(q, DhmPoint::Pelvis);
+    poseLeg(body, q, legChain().left, pose);
+    poseLeg(body, q, legChain().right, pose);
+    return pose;
+}
+
+void updateLeg(const DhmBody& body, const DhmPosture& q, Side side, DhmPose& pose) {
+    poseLeg(body, q, side == Side::Left ? legChain().left : legChain().right, pose);
+}
 
 FootGeometry footGeometry(const DhmBody& body) {
     FootGeometry g;
@@ -77,7 +128,12 @@ PlantedFoot plantFoot(const std::array<glm::dvec3, 3>& sole, double yaw, int fix
 DhmPose placeOnStance(const DhmBody& body, DhmPosture& q, Side stance, const PlantedFoot& foot, const FootGeometry& g,
                       bool correctYaw, int* anchor) {
     q[0] = q[1] = q[2] = 0;
-    DhmPose pose = dhmForwardKinematics(body, q);
+    DhmPose pose = legPose(body, q);
+    // The hip rotation moves the stance leg only.
+    auto yawWith = [&](const DhmPosture& x) {
+        updateLeg(body, x, stance, pose);
+        return footYaw(pose, stance, g);
+    };
     if (correctYaw) {
         // The hip's internal rotation turns the foot about the thigh, nearly the
         // vertical in stance: Newton on the foot's yaw with a numerical slope (two
@@ -87,18 +143,24 @@ DhmPose placeOnStance(const DhmBody& body, DhmPosture& q, Side stance, const Pla
         if (std::abs(e0) > 1e-7) {
             const double h = 0.01;
             q[size_t(rot)] += h;
-            const double e1 = wrapPi(footYaw(dhmForwardKinematics(body, q), stance, g) - foot.yaw);
+            const double e1 = wrapPi(yawWith(q) - foot.yaw);
             const double slope = (e1 - e0) / h;
             if (std::abs(slope) > 0.2) {
                 q[size_t(rot)] += -h - e0 / slope;
-                const double e2 = wrapPi(footYaw(dhmForwardKinematics(body, q), stance, g) - foot.yaw);
+                const double e2 = wrapPi(yawWith(q) - foot.yaw);
                 q[size_t(rot)] -= e2 / slope;
             } else {
                 q[size_t(rot)] -= h;
             }
-            pose = dhmForwardKinematics(body, q);
+            updateLeg(body, q, stance, pose);
         }
     }
+    restOnStance(pose, q, stance, foot, g, anchor);
+    return pose;
+}
+
+void restOnStance(DhmPose& pose, DhmPosture& q, Side stance, const PlantedFoot& foot, const FootGeometry& g,
+                     int* anchor) {
     const auto sole = solePoints(pose, stance, g);
     int best = 0;
     double bestZ = -1e300;
@@ -110,7 +172,6 @@ DhmPose placeOnStance(const DhmBody& body, DhmPosture& q, Side stance, const Pla
     q[0] = pelvis.x, q[1] = pelvis.y, q[2] = pelvis.z;
     for (auto& p : pose.position) p += pelvis;
     if (anchor) *anchor = best;
-    return pose;
 }
 
 bool solveLegToAnkle(const DhmBody& body, DhmPosture& q, Side side, const DhmPose& pose, const glm::dvec3& ankle,

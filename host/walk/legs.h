@@ -12,6 +12,14 @@ namespace host::walkdetail {
 
 constexpr int HEEL = 0, BALL = 1, TIP = 2;
 
+/// Forward kinematics of the pelvis and the legs only: the entries Pelvis and HipL … HeelR are set, the upper
+/// body's stay zero. The walk's geometry reads nothing above the pelvis, and this costs 17 of the full FK's 41
+/// sine-cosine pairs. Same products in the same order as dhmForwardKinematics, so the same values.
+DhmPose legPose(const DhmBody& body, const DhmPosture& q);
+/// Recomputes the points of one leg in `pose` for q from the pose's pelvis entry (its position and rotation must
+/// be q's): 7 sine-cosine pairs, for the solvers that move one leg's joints.
+void updateLeg(const DhmBody& body, const DhmPosture& q, Side side, DhmPose& pose);
+
 /// Per-body constants: how far each sole point's DHM point sits above the sole,
 /// and the flat foot's layout.
 struct FootGeometry {
@@ -47,6 +55,11 @@ PlantedFoot plantFoot(const std::array<glm::dvec3, 3>& sole, double yaw, int fix
 /// rocker). Returns the pose; `anchor` receives the carrying sole point.
 DhmPose placeOnStance(const DhmBody& body, DhmPosture& q, Side stance, const PlantedFoot& foot, const FootGeometry& g,
                       bool correctYaw, int* anchor = nullptr);
+
+/// The second half of placeOnStance: `pose` (of q with the pelvis at the origin) is moved so that the stance foot
+/// rests on its planted sole points, and q's pelvis position set to match.
+void restOnStance(DhmPose& pose, DhmPosture& q, Side stance, const PlantedFoot& foot, const FootGeometry& g,
+                     int* anchor = nullptr);
 
 /// Analytic IK: hip flexion, abduction and knee flexion of `side` so that its
 /// ankle reaches `ankle` (world) from the pose's pelvis, keeping the hip's

@@ -145,7 +145,7 @@ void computeWalkMetrics(WalkResult& walk, const GaitReference& reference, const 
     std::array<std::array<bool, 3>, 2> touching{};
     std::array<std::array<glm::dvec2, 3>, 2> touchAt{};
     for (size_t f = 0; f < frames.size(); ++f) {
-        const DhmPose pose = dhmForwardKinematics(body, frames[f]);
+        const DhmPose pose = legPose(body, frames[f]);
         const int si = walk.stepOfFrame[f];
         const WalkStep* st = si >= 0 ? &walk.steps[size_t(si)] : nullptr;
         const double phi = walk.phaseOfFrame[f];

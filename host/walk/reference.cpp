@@ -59,7 +59,33 @@ WalkReference prepareReference(const WalkConfig& cfg, const GaitReference& refer
                 ref.restZ[li][a] = z.empty() ? 0.0 : *std::min_element(z.begin(), z.end());
             }
     }
-
+    // The tables of the clip at the step's frames and its end slopes.
+    for (Side lead : {Side::Left, Side::Right}) {
+        const size_t l = size_t(WalkReference::li(lead));
+        for (int d = 0; d < DHM_DOFS; ++d) {
+            double y0[HISTORY], y1[HISTORY];
+            for (int i = 0; i <= FRAMES_PER_STEP; ++i) ref.frameValue[l][size_t(d)][size_t(i)] = ref.value(lead, d, i * DPHI);
+            for (int i = 0; i < HISTORY; ++i) {
+                y0[i] = ref.value(lead, d, double(i) * DPHI);
+                y1[i] = ref.value(lead, d, 1.0 - double(HISTORY - 1 - i) * DPHI);
+            }
+            ref.slope0[l][size_t(d)] = cubicFitSlopeAtStart(y0, HISTORY, DPHI);
+            ref.slope1[l][size_t(d)] = cubicFitSlopeAtEnd(y1, HISTORY, DPHI);
+        }
+        for (Side ankle : {Side::Left, Side::Right}) {
+            const size_t a = size_t(WalkReference::li(ankle));
+            for (int i = 0; i <= FRAMES_PER_STEP; ++i) ref.frameAnkle[l][a][size_t(i)] = ref.relAnkle(lead, ankle, i * DPHI);
+            for (int c = 0; c < 3; ++c) {
+                double y0[HISTORY], y1[HISTORY];
+                for (int i = 0; i < HISTORY; ++i) {
+                    y0[i] = ref.relAnkle(lead, ankle, double(i) * DPHI)[c];
+                    y1[i] = ref.relAnkle(lead, ankle, 1.0 - double(HISTORY - 1 - i) * DPHI)[c];
+                }
+                ref.ankleSlope0[l][a][c] = cubicFitSlopeAtStart(y0, HISTORY, DPHI);
+                ref.ankleSlope1[l][a][c] = cubicFitSlopeAtEnd(y1, HISTORY, DPHI);
+            }
+        }
+    }
     return ref;
 }
 
@@ -70,7 +96,7 @@ FootGeometry calibratedFootGeometry(const GaitReference& reference, const DhmBod
         std::array<std::vector<double>, 3> z;
         for (size_t f = 0; f < reference.motion.frames.size(); ++f) {
             if (reference.stepOfFrame.empty() || reference.stepOfFrame[f] < 0) continue;
-            const DhmPose p = dhmForwardKinematics(reference.motion.body, reference.motion.frames[f]);
+            const DhmPose p = legPose(reference.motion.body, reference.motion.frames[f]);
             for (Side sd : {Side::Left, Side::Right}) {
                 const auto sole = solePoints(p, sd, refGeo);
                 for (int i = 0; i < 3; ++i) z[size_t(i)].push_back(sole[size_t(i)].z - reference.floorHeight);

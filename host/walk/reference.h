@@ -12,6 +12,7 @@
 #include <glm/vec3.hpp>
 
 #include <algorithm>
+#include <array>
 #include <vector>
 
 namespace host::walkdetail {
@@ -59,47 +60,37 @@ struct WalkReference {
     double toeOff[2] = {0.2, 0.2};
     double restZ[2][2] = {}; // [lead][ankle]: lowest ankle height above the floor over the step
 
-    const PhaseCurve& curve(Side lead, int d) const { return ref->stepCurves[lead == Side::Left ? 0 : 1][size_t(d)]; }
+    // Tables filled once per walk (prepareReference): the clip's values at the step's frames (φ = i / 100), its end
+    // slopes from the local cubic fits, and the key-frame ankle positions.
+    std::array<std::array<std::array<double, FRAMES_PER_STEP + 1>, DHM_DOFS>, 2> frameValue{}; // [lead][dof][i]
+    std::array<std::array<double, DHM_DOFS>, 2> slope0{}, slope1{};                           // [lead][dof]
+    std::array<std::array<std::array<glm::dvec3, FRAMES_PER_STEP + 1>, 2>, 2> frameAnkle{};  // [lead][ankle][i]
+    std::array<std::array<glm::dvec3, 2>, 2> ankleSlope0{}, ankleSlope1{};                   // [lead][ankle]
+
+    static int li(Side s) { return s == Side::Left ? 0 : 1; }
+    const PhaseCurve& curve(Side lead, int d) const { return ref->stepCurves[size_t(li(lead))][size_t(d)]; }
     double value(Side lead, int d, double phi) const { return curve(lead, d).at(phi); }
-    double slopeAt1(Side lead, int d) const {
-        double y[HISTORY];
-        for (int i = 0; i < HISTORY; ++i) y[i] = value(lead, d, 1.0 - double(HISTORY - 1 - i) * DPHI);
-        return cubicFitSlopeAtEnd(y, HISTORY, DPHI);
+    double valueAt(Side lead, int d, int frame) const {
+        return frameValue[size_t(li(lead))][size_t(d)][size_t(frame)];
     }
-    double slopeAt0(Side lead, int d) const {
-        double y[HISTORY];
-        for (int i = 0; i < HISTORY; ++i) y[i] = value(lead, d, double(i) * DPHI);
-        return cubicFitSlopeAtStart(y, HISTORY, DPHI);
-    }
-    // The key-frame ankle of `ankleSide` relative to the pelvis, heading frame,
-    // adapted to stride and body.
+    double slopeAt0(Side lead, int d) const { return slope0[size_t(li(lead))][size_t(d)]; }
+    double slopeAt1(Side lead, int d) const { return slope1[size_t(li(lead))][size_t(d)]; }
+    // The key-frame ankle of `ankleSide` relative to the pelvis, heading frame, adapted to stride and body.
     glm::dvec3 relAnkle(Side lead, Side ankleSide, double phi) const {
-        const int li = lead == Side::Left ? 0 : 1, ai = ankleSide == Side::Left ? 0 : 1;
-        const auto& a = ref->stepAnkles[size_t(li)][size_t(ai)];
+        const auto& a = ref->stepAnkles[size_t(li(lead))][size_t(li(ankleSide))];
         const double ax = a[0].at(phi), ay = a[1].at(phi), az = a[2].at(phi);
         glm::dvec3 r(ax - value(lead, 0, phi), ay - value(lead, 1, phi), az - value(lead, 2, phi));
         r.x *= scale;
         return r * bodyScale;
     }
-    glm::dvec3 relAnkleSlopeAt1(Side lead, Side ankleSide) const {
-        glm::dvec3 y[HISTORY];
-        for (int i = 0; i < HISTORY; ++i) y[i] = relAnkle(lead, ankleSide, 1.0 - double(HISTORY - 1 - i) * DPHI);
-        glm::dvec3 s;
-        for (int c = 0; c < 3; ++c) {
-            double v[HISTORY];
-            for (int i = 0; i < HISTORY; ++i) v[i] = y[i][c];
-            s[c] = cubicFitSlopeAtEnd(v, HISTORY, DPHI);
-        }
-        return s;
+    const glm::dvec3& relAnkleAt(Side lead, Side ankleSide, int frame) const {
+        return frameAnkle[size_t(li(lead))][size_t(li(ankleSide))][size_t(frame)];
     }
-    glm::dvec3 relAnkleSlopeAt0(Side lead, Side ankleSide) const {
-        glm::dvec3 s;
-        for (int c = 0; c < 3; ++c) {
-            double v[HISTORY];
-            for (int i = 0; i < HISTORY; ++i) v[i] = relAnkle(lead, ankleSide, double(i) * DPHI)[c];
-            s[c] = cubicFitSlopeAtStart(v, HISTORY, DPHI);
-        }
-        return s;
+    const glm::dvec3& relAnkleSlopeAt0(Side lead, Side ankleSide) const {
+        return ankleSlope0[size_t(li(lead))][size_t(li(ankleSide))];
+    }
+    const glm::dvec3& relAnkleSlopeAt1(Side lead, Side ankleSide) const {
+        return ankleSlope1[size_t(li(lead))][size_t(li(ankleSide))];
     }
 };
 

@@ -88,22 +88,46 @@ double polySlopeAtZero(const double* x, const double* y, int n, int deg) {
     return deg >= 1 ? A[1][m] / A[1][1] : 0;
 }
 
+// The fitted slope is linear in the samples: slope = Σ w_i y_i / h, with weights that depend only on n (and on
+// which end). They are the fits of the unit samples, computed once.
+struct FitWeights {
+    double end[17][16] = {}, start[17][16] = {};
+    FitWeights() {
+        for (int n = 2; n <= 16; ++n) {
+            double xe[16], xs[16];
+            for (int i = 0; i < n; ++i) xe[i] = double(i - (n - 1)), xs[i] = double(i);
+            for (int k = 0; k < n; ++k) {
+                double e[16] = {};
+                e[k] = 1;
+                end[n][k] = polySlopeAtZero(xe, e, n, std::min(3, n - 1));
+                start[n][k] = polySlopeAtZero(xs, e, n, std::min(3, n - 1));
+            }
+        }
+    }
+};
+const FitWeights& fitWeights() {
+    static const FitWeights w;
+    return w;
+}
+
+double weighted(const double* w, const double* y, int n, double h) {
+    double s = 0;
+    for (int i = 0; i < n; ++i) s += w[i] * y[i];
+    return s / h;
+}
+
 } // namespace
 
 double cubicFitSlopeAtEnd(const double* y, int n, double h) {
     n = std::clamp(n, 0, 16);
     if (n < 2) return 0;
-    double x[16];
-    for (int i = 0; i < n; ++i) x[i] = double(i - (n - 1)) * h;
-    return polySlopeAtZero(x, y, n, std::min(3, n - 1));
+    return weighted(fitWeights().end[n], y, n, h);
 }
 
 double cubicFitSlopeAtStart(const double* y, int n, double h) {
     n = std::clamp(n, 0, 16);
     if (n < 2) return 0;
-    double x[16];
-    for (int i = 0; i < n; ++i) x[i] = double(i) * h;
-    return polySlopeAtZero(x, y, n, std::min(3, n - 1));
+    return weighted(fitWeights().start[n], y, n, h);
 }
 
 } // namespace host

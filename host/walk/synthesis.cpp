@@ -12,6 +12,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 
 namespace host {
 
@@ -31,6 +32,12 @@ constexpr int N_STANCE = 5, N_SWING = 7;
 
 double wrapPi(double a) {
     return std::remainder(a, 2 * PI);
+}
+// CPU seconds of the calling thread: a step's compute time whatever else the machine runs.
+double threadCpuSeconds() {
+    timespec t{};
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+    return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
 }
 double smoothstep(double x) {
     x = std::clamp(x, 0.0, 1.0);
@@ -136,10 +143,11 @@ void Walker::pinLeg(DhmPosture& q, Side side, const DhmPose& pose, const Planted
     // Inverse weights: how readily each joint takes a share (the knee near
     // extension is the most sensitive).
     double share[4] = {0.15, 0.3, 1.0, 1.0};
+    // Only the leg below the hip changes: its FK from the pelvis of `pose`.
+    DhmPose p = pose;
+    p.position[0] = glm::dvec3(q[0], q[1], q[2]);
     auto sole = [&](const DhmPosture& x) {
-        DhmPose p = pose;
-        // Only the leg below the hip changes: FK from the pelvis of `pose`.
-        p = dhmForwardKinematics(m_body, x);
+        updateLeg(m_body, x, side, p);
         return solePoints(p, side, m_geo);
     };
     for (int it = 0; it < 6; ++it) {
@@ -173,7 +181,6 @@ void Walker::pinLeg(DhmPosture& q, Side side, const DhmPose& pose, const Planted
             q[size_t(d)] = c;
         }
     }
-    (void)pose;
 }
 
 double Walker::historySlope(const WalkResult& out, int d, double fallback) const {
@@ -200,7 +207,7 @@ glm::dvec3 Walker::historyAnkleSlope(const WalkResult& out, Side side, const glm
     const size_t first = fr.size() - size_t(n);
     for (int i = 0; i < n; ++i) {
         const size_t f = first + size_t(i);
-        const DhmPose p = dhmForwardKinematics(m_body, fr[f]);
+        const DhmPose p = legPose(m_body, fr[f]);
         const glm::dvec3 r =
             rotZ(p.position[size_t(pt(DhmPoint::AnkleL, side))] - p.position[0], -out.headingOfFrame[f]);
         for (int c = 0; c < 3; ++c) y[c][i] = r[c];
@@ -216,7 +223,7 @@ Status Walker::start(const Polyline& path, WalkResult& out) {
     DhmPosture q = m_ref.ref->keyFrameAtContact(m_stance);
     q[3] = m_heading + q[3];
     q[0] = s0.x, q[1] = s0.y, q[2] = 0;
-    DhmPose pose = dhmForwardKinematics(m_body, q);
+    DhmPose pose = legPose(m_body, q);
     // The leading heel rests on the walk points below; the body (and with it the
     // trailing foot, planted around its lowest sole point) moves with it.
     double dz = 0;
@@ -241,7 +248,7 @@ Status Walker::start(const Polyline& path, WalkResult& out) {
         m_feet[s == Side::Left ? 0 : 1] = plantFoot(sole, footYaw(pose, s, m_geo), low, s, m_geo, &m_query);
     }
     placeOnStance(m_body, q, m_stance, m_feet[m_stance == Side::Left ? 0 : 1], m_geo, false);
-    pose = dhmForwardKinematics(m_body, q);
+    pose = legPose(m_body, q);
     pinLeg(q, other(m_stance), pose, m_feet[m_stance == Side::Left ? 1 : 0]);
     out.motion.frames.push_back(q);
     out.stepOfFrame.push_back(-1);
@@ -338,13 +345,13 @@ double Walker::solveTarget(DhmPosture& q, Side stance, const PlantedFoot& foot, 
 }
 
 Result<bool> Walker::step(const Polyline& path, const Polyline& goals, WalkResult& out) {
-    const double t0 = nowSeconds();
+    const double t0 = threadCpuSeconds();
     const Side stance = m_stance, sw = other(stance);
     const int li = stance == Side::Left ? 0 : 1;
     PlantedFoot& stanceFoot = m_feet[li];
     PlantedFoot& trailFoot = m_feet[1 - li];
     const DhmPosture qCur = out.motion.frames.back();
-    const DhmPose poseCur = dhmForwardKinematics(m_body, qCur);
+    const DhmPose poseCur = legPose(m_body, qCur);
     const glm::dvec3 xc = poseCur.position[0];
     WalkStep st;
     st.index = int(out.steps.size());
@@ -404,19 +411,21 @@ Result<bool> Walker::step(const Polyline& path, const Polyline& goals, WalkResul
     // placed on the stance foot. While only the heel touches, the foot pivots
     // about it and turns as the clip's does; once flat it keeps that yaw (the
     // stance hip's rotation takes up the difference), so no sole point slides.
-    auto stanceFrame = [&](double phi, PlantedFoot& foot, bool& flat, DhmPosture& q) {
+    auto stanceFrame = [&](int frame, PlantedFoot& foot, bool& flat, DhmPosture& q) {
+        const double phi = double(frame) * DPHI;
         q = qCur;
         for (int d = 3; d < DHM_DOFS; ++d)
-            if (splined[size_t(d)]) q[size_t(d)] = evalSpline(spl[size_t(d)], phi, m_ref.value(stance, d, phi));
+            if (splined[size_t(d)]) q[size_t(d)] = evalSpline(spl[size_t(d)], phi, m_ref.valueAt(stance, d, frame));
         q[3] = h0 + turn * phi + q[3];
         for (int d = DHM_LEG_DOF_FIRST; d < DHM_DOFS; ++d)
             if (!isSwingIkDof(d, sw))
                 q[size_t(d)] = std::clamp(q[size_t(d)], dhmDofInfo(d).minValue, dhmDofInfo(d).maxValue);
         if (!flat) {
             int anchor = HEEL;
-            DhmPose p = placeOnStance(m_body, q, stance, foot, m_geo, false, &anchor);
+            q[0] = q[1] = q[2] = 0;
+            DhmPose p = legPose(m_body, q);
             foot = plantFoot(foot.sole, footYaw(p, stance, m_geo), HEEL, stance, m_geo, &m_query);
-            p = placeOnStance(m_body, q, stance, foot, m_geo, false, &anchor);
+            restOnStance(p, q, stance, foot, m_geo, &anchor);
             // Flat: the ball or the toe tip has come within 2 mm of the walk points
             // beneath (or mid-stance is reached).
             const auto sole = solePoints(p, stance, m_geo);
@@ -443,7 +452,7 @@ Result<bool> Walker::step(const Polyline& path, const Polyline& goals, WalkResul
         buildSplines(target);
         bool flat = m_stanceFlat;
         DhmPosture q;
-        for (int i = 1; i <= FRAMES_PER_STEP && !flat; ++i) stanceFrame(double(i) * DPHI, footAtEnd, flat, q);
+        for (int i = 1; i <= FRAMES_PER_STEP && !flat; ++i) stanceFrame(i, footAtEnd, flat, q);
     }
     std::optional<FootprintCandidate> found;
     glm::dvec3 xf(0.0);
@@ -536,9 +545,9 @@ Result<bool> Walker::step(const Polyline& path, const Polyline& goals, WalkResul
         FrameWork& w = fw[size_t(i - 1)];
         DhmPosture q;
         w.heading = h0 + turn * phi;
-        w.pose = stanceFrame(phi, stanceFoot, m_stanceFlat, q);
+        w.pose = stanceFrame(i, stanceFoot, m_stanceFlat, q);
         glm::dvec3 rel;
-        for (int c = 0; c < 3; ++c) rel[c] = evalSpline(ankleSpl[size_t(c)], phi, m_ref.relAnkle(stance, sw, phi)[c]);
+        for (int c = 0; c < 3; ++c) rel[c] = evalSpline(ankleSpl[size_t(c)], phi, m_ref.relAnkleAt(stance, sw, i)[c]);
         w.path = w.pose.position[0] + rotZ(rel, w.heading);
         w.q = q;
         // Double support, until the clip's toe-off: both feet stay on their planted
@@ -560,7 +569,8 @@ Result<bool> Walker::step(const Polyline& path, const Polyline& goals, WalkResul
             for (int j = 0; j < 4; ++j) w.delta[size_t(j)] = qs[size_t(pinDofs[j])] - q0[size_t(pinDofs[j])];
             w.q = qs;
             w.pinned = true;
-            const DhmPose pp = dhmForwardKinematics(m_body, qs);
+            DhmPose pp = w.pose;
+            updateLeg(m_body, qs, sw, pp);
             w.pin = pp.position[size_t(pt(DhmPoint::AnkleL, sw))] - w.path;
             pinAtToeOff = w.pin;
             deltaAtToeOff = w.delta;
@@ -588,7 +598,7 @@ Result<bool> Walker::step(const Polyline& path, const Polyline& goals, WalkResul
     double kneeLow = 1e9;
     for (int i = 0; i <= 20; ++i)
         kneeLow = std::min(kneeLow, m_ref.value(stance, kneeSw, phiTo + (1 - phiTo) * i / 20.0));
-    auto kneeExcursion = [&](double phi) { return std::max(0.0, m_ref.value(stance, kneeSw, phi) - kneeLow); };
+    auto kneeExcursion = [&](int frame) { return std::max(0.0, m_ref.valueAt(stance, kneeSw, frame) - kneeLow); };
     const double kneeGain = (m_ref.scale >= 1 ? m_cfg.swingKneeGain : m_cfg.swingKneeGainShorter) * (m_ref.scale - 1.0);
     double lift = 0;
     double minClear = 1e9;
@@ -605,7 +615,7 @@ Result<bool> Walker::step(const Polyline& path, const Polyline& goals, WalkResul
                 continue;
             }
             const glm::dvec3 goal = w.path + w.pin + glm::dvec3(0, 0, lift * bump(phi));
-            q[size_t(pinDofs[2])] += w.delta[2] + kneeGain * kneeExcursion(phi) * bump(phi);
+            q[size_t(pinDofs[2])] += w.delta[2] + kneeGain * kneeExcursion(i) * bump(phi);
             q[size_t(pinDofs[3])] += w.delta[3];
             // The clearance lift: half of the knee bend that lifting the ankle asks
             // (the IK's knee with and without it); the hip, aiming the leg at the
@@ -623,7 +633,8 @@ Result<bool> Walker::step(const Polyline& path, const Polyline& goals, WalkResul
             const bool mid = phi >= wA && phi <= wB;
             if (!mid && (phi <= phiTo + 0.02 || phi >= 0.98)) continue;
             const double want = mid ? m_cfg.minClearance : 0.0;
-            const DhmPose p = dhmForwardKinematics(m_body, q);
+            DhmPose p = w.pose;
+            updateLeg(m_body, q, sw, p);
             for (const glm::dvec3& s : swingSamples(p, sw)) {
                 // Walk points between the two footprints lie at most a threshold's height above both; a sole point
                 // well above that needs no look-up.
@@ -658,7 +669,7 @@ Result<bool> Walker::step(const Polyline& path, const Polyline& goals, WalkResul
     st.endFrame = out.motion.frames.size() - 1;
 
     // The swing foot lands: it becomes the stance foot, planted around its heel.
-    const DhmPose poseEnd = dhmForwardKinematics(m_body, out.motion.frames.back());
+    const DhmPose poseEnd = legPose(m_body, out.motion.frames.back());
     const auto sole = solePoints(poseEnd, sw, m_geo);
     trailFoot = plantFoot(sole, footYaw(poseEnd, sw, m_geo), HEEL, sw, m_geo, &m_query);
     Footprint fp;
@@ -673,7 +684,7 @@ Result<bool> Walker::step(const Polyline& path, const Polyline& goals, WalkResul
     m_heading = h1;
     m_stance = sw;
     m_stanceFlat = false;
-    st.computeSeconds = nowSeconds() - t0;
+    st.computeSeconds = threadCpuSeconds() - t0;
     out.steps.push_back(st);
     return !last;
 }

@@ -134,7 +134,7 @@ struct WalkStep {
     double clearanceLift = 0; ///< metres the swing path was raised for clearance
     double toeOffPhase = 0;   ///< φ at which the trailing foot leaves the ground (the clip's)
     double minClearance = 0;  ///< metres, lowest swing sole point above the walk points in mid-swing
-    double computeSeconds = 0;
+    double computeSeconds = 0; ///< CPU seconds of the synthesising thread for this step
     std::string fallback; ///< empty, or what was done instead (shorter step, flat
                           ///< ground assumed, ...)
 };
@@ -163,7 +163,7 @@ struct WalkMetrics {
     double minFootSeparation = 0;                  ///< metres, min lateral distance left ankle −
                                                    ///< right ankle in the heading frame
     double maxYawRateDegPerFrame = 0;              ///< pelvis heading change between frames
-    double meanStepSeconds = 0, maxStepSeconds = 0; ///< compute time per step
+    double meanStepSeconds = 0, maxStepSeconds = 0; ///< compute time per step (thread CPU seconds) (thread CPU seconds)
     int fallbacks = 0;
 };
 
