@@ -87,7 +87,7 @@ FootGeometry footGeometry(const DhmBody& body) {
 std::array<glm::dvec3, 3> solePoints(const DhmPose& pose, Side side, const FootGeometry& g) {
     const auto P = [&](DhmPoint p) { return size_t(pt(p, side)); };
     return {pose.position[P(DhmPoint::HeelL)] - g.lift[HEEL] * (pose.rotation[P(DhmPoint::HeelL)] * UP),
-            pose.position[P(DhmPoint::ToeL)] - g.lift[BALL] * (pose.rotation[P(DhmPoint::AnkleL)] * UP),
+            pose.position[P(DhmPoint::ToeL)] - g.lift[BALL] * UP,
             pose.position[P(DhmPoint::ToeTipL)] - g.lift[TIP] * (pose.rotation[P(DhmPoint::ToeTipL)] * UP)};
 }
 
@@ -122,32 +122,84 @@ PlantedFoot plantFoot(const std::array<glm::dvec3, 3>& sole, double yaw, int fix
         }
         f.sole[size_t(i)] = p;
     }
+    f.touched[size_t(fixedPoint)] = true;
+    f.carrier = fixedPoint;
     return f;
+}
+
+namespace {
+// The stance hip's rotation that keeps the foot's yaw, on a pose of q at the origin.
+void correctStanceYaw(const DhmBody& body, DhmPosture& q, Side stance, double yaw, const FootGeometry& g,
+                      DhmPose& pose);
+} // namespace
+
+DhmPose standOnFoot(const DhmBody& body, DhmPosture& q, Side stance, PlantedFoot& foot, const FootGeometry& g,
+                    bool correctYaw, int* anchor) {
+    q[0] = q[1] = q[2] = 0;
+    DhmPose pose = legPose(body, q);
+    if (correctYaw) correctStanceYaw(body, q, stance, foot.yaw, g, pose);
+    restOnFootTracked(pose, q, stance, foot, g, anchor);
+    return pose;
+}
+
+void restOnFootTracked(DhmPose& pose, DhmPosture& q, Side stance, PlantedFoot& foot, const FootGeometry& g,
+                       int* anchor) {
+    const auto sole = solePoints(pose, stance, g);
+    int best = 0;
+    double bestZ = -1e300;
+    for (int i = 0; i < 3; ++i) {
+        const double z = foot.sole[size_t(i)].z - sole[size_t(i)].z;
+        if (z > bestZ + 1e-12) bestZ = z, best = i;
+    }
+    const int h = foot.touched[size_t(best)] ? best : foot.carrier;
+    const glm::dvec3 pelvis(foot.sole[size_t(h)].x - sole[size_t(h)].x, foot.sole[size_t(h)].y - sole[size_t(h)].y,
+                            bestZ);
+    q[0] = pelvis.x, q[1] = pelvis.y, q[2] = pelvis.z;
+    for (auto& p : pose.position) p += pelvis;
+    // Points on their plant's height now touch where they are.
+    for (int i = 0; i < 3; ++i) {
+        if (foot.touched[size_t(i)]) continue;
+        const glm::dvec3 at = sole[size_t(i)] + pelvis;
+        if (at.z - foot.sole[size_t(i)].z < TOUCH_BAND) {
+            foot.sole[size_t(i)].x = at.x, foot.sole[size_t(i)].y = at.y;
+            foot.touched[size_t(i)] = true;
+        }
+    }
+    foot.carrier = best;
+    if (anchor) *anchor = best;
 }
 
 DhmPose placeOnStance(const DhmBody& body, DhmPosture& q, Side stance, const PlantedFoot& foot, const FootGeometry& g,
                       bool correctYaw, int* anchor) {
     q[0] = q[1] = q[2] = 0;
     DhmPose pose = legPose(body, q);
+    if (correctYaw) correctStanceYaw(body, q, stance, foot.yaw, g, pose);
+    restOnStance(pose, q, stance, foot, g, anchor);
+    return pose;
+}
+
+namespace {
+void correctStanceYaw(const DhmBody& body, DhmPosture& q, Side stance, double yaw, const FootGeometry& g,
+                      DhmPose& pose) {
     // The hip rotation moves the stance leg only.
     auto yawWith = [&](const DhmPosture& x) {
         updateLeg(body, x, stance, pose);
         return footYaw(pose, stance, g);
     };
-    if (correctYaw) {
+    {
         // The hip's internal rotation turns the foot about the thigh, nearly the
         // vertical in stance: Newton on the foot's yaw with a numerical slope (two
         // iterations reach well under 0.01°).
         const int rot = dof(DhmDof::HipLRotation, stance);
-        const double e0 = wrapPi(footYaw(pose, stance, g) - foot.yaw);
+        const double e0 = wrapPi(footYaw(pose, stance, g) - yaw);
         if (std::abs(e0) > 1e-7) {
             const double h = 0.01;
             q[size_t(rot)] += h;
-            const double e1 = wrapPi(yawWith(q) - foot.yaw);
+            const double e1 = wrapPi(yawWith(q) - yaw);
             const double slope = (e1 - e0) / h;
             if (std::abs(slope) > 0.2) {
                 q[size_t(rot)] += -h - e0 / slope;
-                const double e2 = wrapPi(yawWith(q) - foot.yaw);
+                const double e2 = wrapPi(yawWith(q) - yaw);
                 q[size_t(rot)] -= e2 / slope;
             } else {
                 q[size_t(rot)] -= h;
@@ -155,12 +207,11 @@ DhmPose placeOnStance(const DhmBody& body, DhmPosture& q, Side stance, const Pla
             updateLeg(body, q, stance, pose);
         }
     }
-    restOnStance(pose, q, stance, foot, g, anchor);
-    return pose;
 }
+} // namespace
 
 void restOnStance(DhmPose& pose, DhmPosture& q, Side stance, const PlantedFoot& foot, const FootGeometry& g,
-                     int* anchor) {
+                  int* anchor) {
     const auto sole = solePoints(pose, stance, g);
     int best = 0;
     double bestZ = -1e300;

@@ -11,6 +11,9 @@
 namespace host::walkdetail {
 
 constexpr int HEEL = 0, BALL = 1, TIP = 2;
+/// Metres above its plant's height within which a sole point counts as touching down (the walk metrics' contact
+/// band): it keeps the place where it came this close.
+constexpr double TOUCH_BAND = 0.001;
 
 /// Forward kinematics of the pelvis and the legs only: the entries Pelvis and HipL … HeelR are set, the upper
 /// body's stay zero. The walk's geometry reads nothing above the pelvis, and this costs 17 of the full FK's 41
@@ -32,8 +35,10 @@ struct FootGeometry {
 };
 FootGeometry footGeometry(const DhmBody& body);
 
-/// Sole points of one foot in a pose: heel, ball (under the toe joint), toe
-/// tip.
+/// Sole points of one foot in a pose: heel, ball (under the toe joint), toe tip. The heel and the toe tip are points
+/// of their segments (`lift` below the DHM point along the segment's up axis). The ball is the lowest point of the
+/// pad about the toe joint, `lift` straight below it: the foot turns about the toe joint in the forefoot rocker, and a
+/// point fixed in the foot would be dragged over the floor by lift × the turn (2 mm and more) while it still touches.
 std::array<glm::dvec3, 3> solePoints(const DhmPose& pose, Side side, const FootGeometry& g);
 /// Yaw of a foot (heel → ball direction, less the neutral one).
 double footYaw(const DhmPose& pose, Side side, const FootGeometry& g);
@@ -42,6 +47,11 @@ double footYaw(const DhmPose& pose, Side side, const FootGeometry& g);
 struct PlantedFoot {
     std::array<glm::dvec3, 3> sole;
     double yaw = 0;
+    /// Which sole points have touched down: their plants are where they touched. The others' plants come from the
+    /// flat foot's layout until they touch (a foot rolling onto its toe tip brings the tip down a little off the
+    /// layout's place, and pinning it there would drag the foot).
+    std::array<bool, 3> touched{};
+    int carrier = HEEL; ///< the sole point that carried the body last (touched)
 };
 /// The foot laid flat around sole point `fixedPoint` (kept where it is), the
 /// others on the walk points beneath (or at the fixed point's height where
@@ -59,7 +69,16 @@ DhmPose placeOnStance(const DhmBody& body, DhmPosture& q, Side stance, const Pla
 /// The second half of placeOnStance: `pose` (of q with the pelvis at the origin) is moved so that the stance foot
 /// rests on its planted sole points, and q's pelvis position set to match.
 void restOnStance(DhmPose& pose, DhmPosture& q, Side stance, const PlantedFoot& foot, const FootGeometry& g,
-                     int* anchor = nullptr);
+                  int* anchor = nullptr);
+
+/// placeOnStance for the walk's own stance foot: the carrying sole point holds the body vertically; horizontally the
+/// body stays on the last carrier until the new one has touched down, and a point that touches keeps that place.
+/// Updates the foot's touched plants.
+DhmPose standOnFoot(const DhmBody& body, DhmPosture& q, Side stance, PlantedFoot& foot, const FootGeometry& g,
+                    bool correctYaw, int* anchor = nullptr);
+/// The same from a pose of q with the pelvis at the origin (placed in place).
+void restOnFootTracked(DhmPose& pose, DhmPosture& q, Side stance, PlantedFoot& foot, const FootGeometry& g,
+                       int* anchor = nullptr);
 
 /// Analytic IK: hip flexion, abduction and knee flexion of `side` so that its
 /// ankle reaches `ankle` (world) from the pose's pelvis, keeping the hip's

@@ -59,12 +59,22 @@ WalkReference prepareReference(const WalkConfig& cfg, const GaitReference& refer
                 ref.restZ[li][a] = z.empty() ? 0.0 : *std::min_element(z.begin(), z.end());
             }
     }
+    for (int d = 0; d < DHM_DOFS; ++d) {
+        ref.rangeMin[size_t(d)] = dhmDofInfo(d).minValue, ref.rangeMax[size_t(d)] = dhmDofInfo(d).maxValue;
+        if (d < DHM_LEG_DOF_FIRST) continue;
+        for (const auto& curves : reference.stepCurves)
+            for (double v : curves[size_t(d)].mean) {
+                ref.rangeMin[size_t(d)] = std::min(ref.rangeMin[size_t(d)], v);
+                ref.rangeMax[size_t(d)] = std::max(ref.rangeMax[size_t(d)], v);
+            }
+    }
     // The tables of the clip at the step's frames and its end slopes.
     for (Side lead : {Side::Left, Side::Right}) {
         const size_t l = size_t(WalkReference::li(lead));
         for (int d = 0; d < DHM_DOFS; ++d) {
             double y0[HISTORY], y1[HISTORY];
-            for (int i = 0; i <= FRAMES_PER_STEP; ++i) ref.frameValue[l][size_t(d)][size_t(i)] = ref.value(lead, d, i * DPHI);
+            for (int i = 0; i <= FRAMES_PER_STEP; ++i)
+                ref.frameValue[l][size_t(d)][size_t(i)] = ref.value(lead, d, i * DPHI);
             for (int i = 0; i < HISTORY; ++i) {
                 y0[i] = ref.value(lead, d, double(i) * DPHI);
                 y1[i] = ref.value(lead, d, 1.0 - double(HISTORY - 1 - i) * DPHI);
@@ -74,7 +84,8 @@ WalkReference prepareReference(const WalkConfig& cfg, const GaitReference& refer
         }
         for (Side ankle : {Side::Left, Side::Right}) {
             const size_t a = size_t(WalkReference::li(ankle));
-            for (int i = 0; i <= FRAMES_PER_STEP; ++i) ref.frameAnkle[l][a][size_t(i)] = ref.relAnkle(lead, ankle, i * DPHI);
+            for (int i = 0; i <= FRAMES_PER_STEP; ++i)
+                ref.frameAnkle[l][a][size_t(i)] = ref.relAnkle(lead, ankle, i * DPHI);
             for (int c = 0; c < 3; ++c) {
                 double y0[HISTORY], y1[HISTORY];
                 for (int i = 0; i < HISTORY; ++i) {

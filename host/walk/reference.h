@@ -63,16 +63,20 @@ struct WalkReference {
     // Tables filled once per walk (prepareReference): the clip's values at the step's frames (φ = i / 100), its end
     // slopes from the local cubic fits, and the key-frame ankle positions.
     std::array<std::array<std::array<double, FRAMES_PER_STEP + 1>, DHM_DOFS>, 2> frameValue{}; // [lead][dof][i]
-    std::array<std::array<double, DHM_DOFS>, 2> slope0{}, slope1{};                           // [lead][dof]
-    std::array<std::array<std::array<glm::dvec3, FRAMES_PER_STEP + 1>, 2>, 2> frameAnkle{};  // [lead][ankle][i]
-    std::array<std::array<glm::dvec3, 2>, 2> ankleSlope0{}, ankleSlope1{};                   // [lead][ankle]
+    std::array<std::array<double, DHM_DOFS>, 2> slope0{}, slope1{};                            // [lead][dof]
+    std::array<std::array<std::array<glm::dvec3, FRAMES_PER_STEP + 1>, 2>, 2> frameAnkle{};    // [lead][ankle][i]
+    std::array<std::array<glm::dvec3, 2>, 2> ankleSlope0{}, ankleSlope1{};                     // [lead][ankle]
+
+    // The range each leg DOF may take: the DHM's range of motion widened to what the clip itself does (a clip's
+    // trailing ankle passes the 20° of active dorsiflexion under body weight). The key-frames lie in it, so the
+    // target posture and the frames that reach it clamp alike.
+    std::array<double, DHM_DOFS> rangeMin{}, rangeMax{};
+    double clampToRange(int d, double v) const { return std::clamp(v, rangeMin[size_t(d)], rangeMax[size_t(d)]); }
 
     static int li(Side s) { return s == Side::Left ? 0 : 1; }
     const PhaseCurve& curve(Side lead, int d) const { return ref->stepCurves[size_t(li(lead))][size_t(d)]; }
     double value(Side lead, int d, double phi) const { return curve(lead, d).at(phi); }
-    double valueAt(Side lead, int d, int frame) const {
-        return frameValue[size_t(li(lead))][size_t(d)][size_t(frame)];
-    }
+    double valueAt(Side lead, int d, int frame) const { return frameValue[size_t(li(lead))][size_t(d)][size_t(frame)]; }
     double slopeAt0(Side lead, int d) const { return slope0[size_t(li(lead))][size_t(d)]; }
     double slopeAt1(Side lead, int d) const { return slope1[size_t(li(lead))][size_t(d)]; }
     // The key-frame ankle of `ankleSide` relative to the pelvis, heading frame, adapted to stride and body.

@@ -91,8 +91,9 @@ struct FrameWork {
     std::array<double, 4> delta{}; // the pin's joint corrections (hip flexion,
                                    // abduction, knee, ankle)
     bool pinned = false;
-    DhmPosture swingSolved{};
     double heading = 0;
+    PlantedFoot stanceFoot;  // the stance foot as this frame stood on it
+    bool stanceFlat = false; // ... and whether it had come down flat (its yaw held)
 };
 
 class Walker {
@@ -115,7 +116,7 @@ class Walker {
     glm::dvec3 historyAnkleSlope(const WalkResult& out, Side side, const glm::dvec3& fallback) const;
     double solveTarget(DhmPosture& q, Side stance, const PlantedFoot& foot, const glm::dvec3& xf, int& sweeps);
     std::array<glm::dvec3, 5> swingSamples(const DhmPose& pose, Side side) const;
-    void pinLeg(DhmPosture& q, Side side, const DhmPose& pose, const PlantedFoot& foot) const;
+    void pinLeg(DhmPosture& q, Side side, const DhmPose& pose, PlantedFoot& foot) const;
 
     Context& m_ctx;
     const WalkConfig& m_cfg;
@@ -137,7 +138,7 @@ std::array<glm::dvec3, 5> Walker::swingSamples(const DhmPose& pose, Side side) c
 // Weighted minimum-norm corrections (damped Gauss-Newton, numerical Jacobian)
 // of hip flexion, abduction, knee and ankle dorsiflexion that put the foot's
 // carrying sole point (the one that would sink deepest) onto its plant.
-void Walker::pinLeg(DhmPosture& q, Side side, const DhmPose& pose, const PlantedFoot& foot) const {
+void Walker::pinLeg(DhmPosture& q, Side side, const DhmPose& pose, PlantedFoot& foot) const {
     const int dofs[4] = {dof(DhmDof::HipLFlexion, side), dof(DhmDof::HipLAbduction, side),
                          dof(DhmDof::KneeLFlexion, side), dof(DhmDof::AnkleLDorsiflexion, side)};
     // Inverse weights: how readily each joint takes a share (the knee near
@@ -158,14 +159,21 @@ void Walker::pinLeg(DhmPosture& q, Side side, const DhmPose& pose, const Planted
             const double d = foot.sole[size_t(i)].z - s0[size_t(i)].z;
             if (d > deepest) deepest = d, k = i;
         }
-        const glm::dvec3 e = foot.sole[size_t(k)] - s0[size_t(k)];
+        // Until the deepest point has touched, the last carrier holds the foot's place and the deepest point
+        // only its height; once it touches it holds both where it touched.
+        const int hold = foot.touched[size_t(k)] ? k : foot.carrier;
+        auto pick = [&](const std::array<glm::dvec3, 3>& s) {
+            return glm::dvec3(s[size_t(hold)].x, s[size_t(hold)].y, s[size_t(k)].z);
+        };
+        const glm::dvec3 target(foot.sole[size_t(hold)].x, foot.sole[size_t(hold)].y, foot.sole[size_t(k)].z);
+        const glm::dvec3 e = target - pick(s0);
         if (glm::length(e) < 1e-4) break;
         glm::dvec3 J[4];
         const double h = 1e-4;
         for (int j = 0; j < 4; ++j) {
             DhmPosture x = q;
             x[size_t(dofs[j])] += h;
-            J[j] = (sole(x)[size_t(k)] - s0[size_t(k)]) / h;
+            J[j] = (pick(sole(x)) - pick(s0)) / h;
         }
         // Δθ = W⁻¹ Jᵀ (J W⁻¹ Jᵀ + λI)⁻¹ e
         glm::dmat3 A(0.0);
@@ -176,11 +184,24 @@ void Walker::pinLeg(DhmPosture& q, Side side, const DhmPose& pose, const Planted
             const int d = dofs[j];
             double t = share[j] * glm::dot(J[j], y);
             t = std::clamp(t, -0.2, 0.2);
-            const double v = q[size_t(d)] + t, c = std::clamp(v, dhmDofInfo(d).minValue, dhmDofInfo(d).maxValue);
+            const double v = q[size_t(d)] + t, c = m_ref.clampToRange(d, v);
             if (c != v) share[j] = 0; // at its range limit: the other joints take over
             q[size_t(d)] = c;
         }
     }
+    // Sole points on their plant's height now touch where they are; the deepest carries.
+    const auto s1 = sole(q);
+    int k = 0;
+    double deepest = -1e300;
+    for (int i = 0; i < 3; ++i) {
+        const double d = foot.sole[size_t(i)].z - s1[size_t(i)].z;
+        if (d > deepest) deepest = d, k = i;
+        if (!foot.touched[size_t(i)] && d > -TOUCH_BAND) {
+            foot.sole[size_t(i)].x = s1[size_t(i)].x, foot.sole[size_t(i)].y = s1[size_t(i)].y;
+            foot.touched[size_t(i)] = true;
+        }
+    }
+    if (foot.touched[size_t(k)]) foot.carrier = k;
 }
 
 double Walker::historySlope(const WalkResult& out, int d, double fallback) const {
@@ -305,9 +326,8 @@ double Walker::solveTarget(DhmPosture& q, Side stance, const PlantedFoot& foot, 
         {dof(DhmDof::AnkleLDorsiflexion, stance), -1, 0},
     };
     auto setJ = [&](DhmPosture& x, const Joint& j, double base_a, double base_b, double t) {
-        x[size_t(j.a)] = std::clamp(base_a + t, dhmDofInfo(j.a).minValue, dhmDofInfo(j.a).maxValue);
-        if (j.b >= 0)
-            x[size_t(j.b)] = std::clamp(base_b + j.sb * t, dhmDofInfo(j.b).minValue, dhmDofInfo(j.b).maxValue);
+        x[size_t(j.a)] = m_ref.clampToRange(j.a, base_a + t);
+        if (j.b >= 0) x[size_t(j.b)] = m_ref.clampToRange(j.b, base_b + j.sb * t);
     };
     double res = residual(q);
     sweeps = 0;
@@ -418,14 +438,13 @@ Result<bool> Walker::step(const Polyline& path, const Polyline& goals, WalkResul
             if (splined[size_t(d)]) q[size_t(d)] = evalSpline(spl[size_t(d)], phi, m_ref.valueAt(stance, d, frame));
         q[3] = h0 + turn * phi + q[3];
         for (int d = DHM_LEG_DOF_FIRST; d < DHM_DOFS; ++d)
-            if (!isSwingIkDof(d, sw))
-                q[size_t(d)] = std::clamp(q[size_t(d)], dhmDofInfo(d).minValue, dhmDofInfo(d).maxValue);
+            if (!isSwingIkDof(d, sw)) q[size_t(d)] = m_ref.clampToRange(d, q[size_t(d)]);
         if (!flat) {
             int anchor = HEEL;
             q[0] = q[1] = q[2] = 0;
             DhmPose p = legPose(m_body, q);
             foot = plantFoot(foot.sole, footYaw(p, stance, m_geo), HEEL, stance, m_geo, &m_query);
-            restOnStance(p, q, stance, foot, m_geo, &anchor);
+            restOnFootTracked(p, q, stance, foot, m_geo, &anchor);
             // Flat: the ball or the toe tip has come within 2 mm of the walk points
             // beneath (or mid-stance is reached).
             const auto sole = solePoints(p, stance, m_geo);
@@ -434,7 +453,7 @@ Result<bool> Walker::step(const Polyline& path, const Polyline& goals, WalkResul
                 flat = true;
             return p;
         }
-        return placeOnStance(m_body, q, stance, foot, m_geo, true);
+        return standOnFoot(m_body, q, stance, foot, m_geo, true);
     };
 
     // A7: the key-frame at contact of the swing foot with the pelvis turned to
@@ -446,6 +465,9 @@ Result<bool> Walker::step(const Polyline& path, const Polyline& goals, WalkResul
         for (int d = 3; d < DHM_LEG_DOF_FIRST; ++d) target[size_t(d)] = clip1[size_t(d)];
         target[3] = h1 + clip1[3];
     }
+    // In the range the frames clamp to, so that the frames reach the posture the CCD solved (a key-frame beyond
+    // it would land the swing heel off its footprint, and the heel would float through the next stance).
+    for (int d = DHM_LEG_DOF_FIRST; d < DHM_DOFS; ++d) target[size_t(d)] = m_ref.clampToRange(d, target[size_t(d)]);
     const DhmPosture keyTarget = target;
     PlantedFoot footAtEnd = stanceFoot;
     {
@@ -550,6 +572,8 @@ Result<bool> Walker::step(const Polyline& path, const Polyline& goals, WalkResul
         for (int c = 0; c < 3; ++c) rel[c] = evalSpline(ankleSpl[size_t(c)], phi, m_ref.relAnkleAt(stance, sw, i)[c]);
         w.path = w.pose.position[0] + rotZ(rel, w.heading);
         w.q = q;
+        w.stanceFoot = stanceFoot;
+        w.stanceFlat = m_stanceFlat;
         // Double support, until the clip's toe-off: both feet stay on their planted
         // sole points. The pelvis moves from where the trailing foot carries it (as
         // in the step before) to where the stance foot does, and both legs reach
@@ -580,13 +604,17 @@ Result<bool> Walker::step(const Polyline& path, const Polyline& goals, WalkResul
             for (int j = 0; j < 4; ++j) w.delta[size_t(j)] = deltaAtToeOff[size_t(j)] * fade;
         }
     }
-    // Clearance: the swing sole keeps minClearance above the walk points in
-    // mid-swing; a smooth bump lifts the path where it would not (twice, since
-    // the lift changes the foot's attitude a little).
+    // Clearance: the swing sole keeps minClearance above the walk points in mid-swing and never sinks from toe-off
+    // to contact. Where it would not, the foot is lifted by the least weighted change of the swing hip's and knee's
+    // flexion and the stance ankle's plantarflexion (the minimum-norm step along the lowest sole point's height
+    // gradient), so the lift costs as little hip and knee difference to the clip as it can: the stance foot rises
+    // onto its forefoot (vaulting, as people with little swing clearance do), the swing hip takes most of the rest
+    // in late swing, where the leg reaches forward, the knee in mid-swing, where it hangs. The lift profile is
+    // smooth: each frame's shortfall spreads over ±12 frames (a cos² window) and eases in after toe-off and out
+    // before contact. (Lifting the swing knee alone bent it up to 20° off the clip on clips whose own foot passes
+    // within a few millimetres of the floor.)
     const double swingLen = std::max(0.05, 1.0 - phiTo);
     const double wA = phiTo + 0.15 * swingLen, wB = 1.0 - 0.15 * swingLen;
-    // The lift: full across the clearance window, easing in after toe-off and out
-    // before contact.
     auto bump = [&](double phi) {
         if (phi <= phiTo || phi >= 1.0) return 0.0;
         return smoothstep((phi - phiTo) / std::max(1e-3, wA - phiTo)) *
@@ -600,59 +628,144 @@ Result<bool> Walker::step(const Polyline& path, const Polyline& goals, WalkResul
         kneeLow = std::min(kneeLow, m_ref.value(stance, kneeSw, phiTo + (1 - phiTo) * i / 20.0));
     auto kneeExcursion = [&](int frame) { return std::max(0.0, m_ref.valueAt(stance, kneeSw, frame) - kneeLow); };
     const double kneeGain = (m_ref.scale >= 1 ? m_cfg.swingKneeGain : m_cfg.swingKneeGainShorter) * (m_ref.scale - 1.0);
-    double lift = 0;
-    double minClear = 1e9;
+    for (int i = 1; i <= FRAMES_PER_STEP; ++i) {
+        const double phi = double(i) * DPHI;
+        FrameWork& w = fw[size_t(i - 1)];
+        if (w.pinned) continue;
+        DhmPosture& q = w.q;
+        q[size_t(pinDofs[2])] += w.delta[2] + kneeGain * kneeExcursion(i) * bump(phi);
+        q[size_t(pinDofs[3])] += w.delta[3];
+        solveLegToAnkle(m_body, q, sw, w.pose, w.path + w.pin, true);
+    }
     const double groundTop = std::max({stanceFoot.sole[HEEL].z, trailFoot.sole[TIP].z, xf.z}) + 0.06;
-    for (int pass = 0; pass < 6; ++pass) {
-        double need = 0;
+    constexpr int SPREAD = 12;
+    // The vault's weight in the minimum-norm step: a degree of stance-ankle plantarflexion costs 1/4 of a degree of
+    // hip or knee flexion (the ankles are not among the joints whose fidelity to the clip matters most).
+    constexpr double VAULT_WEIGHT = 16.0;
+    const int ankleSt = dof(DhmDof::AnkleLDorsiflexion, stance);
+    std::array<double, FRAMES_PER_STEP> shortfall{}, liftOf{};
+    std::array<int, FRAMES_PER_STEP> lowestOf{};
+    double minClear = 1e9, lift = 0;
+    constexpr int PASSES = 10; // the last one only measures
+    for (int pass = 0; pass < PASSES; ++pass) {
+        // The lowest swing sole point of each frame and its shortfall.
+        bool any = false;
         minClear = 1e9;
         for (int i = 1; i <= FRAMES_PER_STEP; ++i) {
             const double phi = double(i) * DPHI;
             FrameWork& w = fw[size_t(i - 1)];
-            DhmPosture q = w.q;
-            if (w.pinned) {
-                w.swingSolved = w.q;
-                continue;
-            }
-            const glm::dvec3 goal = w.path + w.pin + glm::dvec3(0, 0, lift * bump(phi));
-            q[size_t(pinDofs[2])] += w.delta[2] + kneeGain * kneeExcursion(i) * bump(phi);
-            q[size_t(pinDofs[3])] += w.delta[3];
-            // The clearance lift: half of the knee bend that lifting the ankle asks
-            // (the IK's knee with and without it); the hip, aiming the leg at the
-            // raised path, does the rest.
-            if (lift > 0 && bump(phi) > 0) {
-                DhmPosture a = q, b = q;
-                solveLegToAnkle(m_body, a, sw, w.pose, goal, false);
-                solveLegToAnkle(m_body, b, sw, w.pose, goal - glm::dvec3(0, 0, lift * bump(phi)), false);
-                q[size_t(pinDofs[2])] += 0.5 * (a[size_t(pinDofs[2])] - b[size_t(pinDofs[2])]);
-            }
-            solveLegToAnkle(m_body, q, sw, w.pose, goal, true);
-            w.swingSolved = q;
-            // In mid-swing the sole keeps minClearance; from toe-off to contact it at
-            // least never sinks (a threshold edge right after toe-off).
+            shortfall[size_t(i - 1)] = 0;
+            if (w.pinned) continue;
             const bool mid = phi >= wA && phi <= wB;
             if (!mid && (phi <= phiTo + 0.02 || phi >= 0.98)) continue;
             const double want = mid ? m_cfg.minClearance : 0.0;
             DhmPose p = w.pose;
-            updateLeg(m_body, q, sw, p);
-            for (const glm::dvec3& s : swingSamples(p, sw)) {
+            updateLeg(m_body, w.q, sw, p);
+            const auto samples = swingSamples(p, sw);
+            double lowest = 1e9;
+            for (int n = 0; n < int(samples.size()); ++n) {
+                const glm::dvec3& sp = samples[size_t(n)];
                 // Walk points between the two footprints lie at most a threshold's height above both; a sole point
                 // well above that needs no look-up.
-                if (s.z > groundTop + want) {
-                    if (mid) minClear = std::min(minClear, s.z - groundTop);
-                    continue;
+                double c = sp.z - groundTop;
+                if (sp.z <= groundTop + want) {
+                    const auto g = ground(sp, 0.3, 0.15);
+                    if (!g) continue;
+                    c = sp.z - *g;
                 }
-                const auto g = ground(s, 0.3, 0.15);
-                if (!g) continue;
-                const double c = s.z - *g;
-                if (mid) minClear = std::min(minClear, c);
-                if (c < want) need = std::max(need, (want - c + 0.001) / std::max(0.05, bump(phi)));
+                if (c < lowest) lowest = c, lowestOf[size_t(i - 1)] = n;
+            }
+            if (lowest > 1e8) continue;
+            if (mid) minClear = std::min(minClear, lowest);
+            if (lowest < want) {
+                shortfall[size_t(i - 1)] = (want - lowest + 0.0005) / std::max(0.05, bump(phi));
+                any = true;
             }
         }
-        if (need <= 0) break;
-        lift += need;
+        if (!any || pass + 1 == PASSES) break;
+        // The smooth lift that covers every shortfall, and the joint step that gives it.
+        PlantedFoot running = fw[0].stanceFoot;
+        for (int i = 1; i <= FRAMES_PER_STEP; ++i) {
+            FrameWork& w = fw[size_t(i - 1)];
+            if (w.pinned) {
+                running = w.stanceFoot;
+                continue;
+            }
+            double e = 0;
+            for (int j = std::max(1, i - SPREAD); j <= std::min(FRAMES_PER_STEP, i + SPREAD); ++j) {
+                const double c = std::cos(0.5 * PI * double(j - i) / double(SPREAD + 1));
+                e = std::max(e, shortfall[size_t(j - 1)] * c * c);
+            }
+            e *= bump(double(i) * DPHI);
+            if (e <= 0) {
+                for (int n = 0; n < 3; ++n)
+                    if (running.touched[size_t(n)] && !w.stanceFoot.touched[size_t(n)]) {
+                        w.stanceFoot.sole[size_t(n)] = running.sole[size_t(n)];
+                        w.stanceFoot.touched[size_t(n)] = true;
+                    }
+                running = w.stanceFoot;
+                continue;
+            }
+            liftOf[size_t(i - 1)] += e;
+            lift = std::max(lift, liftOf[size_t(i - 1)]);
+            const size_t low = size_t(lowestOf[size_t(i - 1)]);
+            const int jd[2] = {pinDofs[0], pinDofs[2]};
+            DhmPose p = w.pose;
+            updateLeg(m_body, w.q, sw, p);
+            const double z0 = swingSamples(p, sw)[low].z;
+            // Gradients of the lowest sole point's height: swing hip and knee flexion, and the stance ankle's
+            // plantarflexion, which raises the body over the stance forefoot (vaulting).
+            double grad[3];
+            const double h = 1e-3;
+            for (int j = 0; j < 2; ++j) {
+                DhmPosture x = w.q;
+                x[size_t(jd[j])] += h;
+                updateLeg(m_body, x, sw, p);
+                grad[j] = (swingSamples(p, sw)[low].z - z0) / h;
+            }
+            grad[2] = 0;
+            // The body standing on the stance foot with the stance ankle plantarflexed by `by` more.
+            // The foot as this frame stands on it, with what touched down in the frames before (a vault can bring
+            // the toe tip down earlier than the first placement did).
+            PlantedFoot foot = w.stanceFoot;
+            for (int n = 0; n < 3; ++n)
+                if (running.touched[size_t(n)] && !foot.touched[size_t(n)]) {
+                    foot.sole[size_t(n)] = running.sole[size_t(n)];
+                    foot.touched[size_t(n)] = true;
+                }
+            auto vaulted = [&](DhmPosture& x, double by, PlantedFoot& f) {
+                x[size_t(ankleSt)] = m_ref.clampToRange(ankleSt, x[size_t(ankleSt)] - by);
+                return standOnFoot(m_body, x, stance, f, m_geo, w.stanceFlat);
+            };
+            {
+                DhmPosture x0 = w.q, x1 = w.q;
+                PlantedFoot f0 = foot, f1 = foot;
+                vaulted(x0, 0.0, f0);
+                vaulted(x1, h, f1);
+                // Only where plantarflexion lifts the body: with the heel carrying and the ball still above its
+                // plant it lowers it.
+                grad[2] = std::max(0.0, (x1[2] - x0[2]) / h);
+            }
+            const double wt[3] = {1.0, 1.0, VAULT_WEIGHT};
+            const double g2 = wt[0] * grad[0] * grad[0] + wt[1] * grad[1] * grad[1] + wt[2] * grad[2] * grad[2];
+            if (g2 < 1e-6) {
+                running = foot;
+                continue;
+            }
+            for (int j = 0; j < 2; ++j)
+                w.q[size_t(jd[j])] = m_ref.clampToRange(jd[j], w.q[size_t(jd[j])] + wt[j] * grad[j] * e / g2);
+            if (wt[2] * grad[2] * e / g2 > 0) {
+                // The body rises on the stance leg: re-place it, the swing leg's joints kept.
+                DhmPosture x = w.q;
+                const DhmPose moved = vaulted(x, wt[2] * grad[2] * e / g2, foot);
+                w.stanceFoot = foot;
+                w.path += glm::dvec3(x[0] - w.q[0], x[1] - w.q[1], x[2] - w.q[2]);
+                w.q = x;
+                w.pose = moved;
+            }
+            running = foot;
+        }
     }
-    for (auto& w : fw) w.q = w.swingSolved;
     st.clearanceLift = lift;
     st.toeOffPhase = phiTo;
     st.minClearance = minClear;

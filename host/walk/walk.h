@@ -53,8 +53,9 @@
 //
 // Safety: the swing foot's sole points are lifted by a smooth bump where they
 // would pass closer than minClearance to the walk points beneath (a door
-// threshold); the trailing foot stays pinned where it stands until the clip's
-// toe-off. Coordinates are the model's local metres (+Z up); the motion's
+// threshold), by the least change of the swing hip and knee and the stance
+// ankle (vaulting); the trailing foot stays pinned where it stands until the
+// clip's toe-off. A sole point keeps the place where it touched down. Coordinates are the model's local metres (+Z up); the motion's
 // pelvis positions are in the same frame.
 
 #include "core/context.h"
@@ -131,12 +132,12 @@ struct WalkStep {
     double searchShift = 0; ///< metres the search centre moved so that the sole rests flat
     double ikResidual = 0;  ///< metres between the swing heel and x_f after CCD
     int ccdSweeps = 0;
-    double clearanceLift = 0; ///< metres the swing path was raised for clearance
-    double toeOffPhase = 0;   ///< φ at which the trailing foot leaves the ground (the clip's)
-    double minClearance = 0;  ///< metres, lowest swing sole point above the walk points in mid-swing
+    double clearanceLift = 0;  ///< metres the swing sole was lifted (at most) for clearance
+    double toeOffPhase = 0;    ///< φ at which the trailing foot leaves the ground (the clip's)
+    double minClearance = 0;   ///< metres, lowest swing sole point above the walk points in mid-swing
     double computeSeconds = 0; ///< CPU seconds of the synthesising thread for this step
-    std::string fallback; ///< empty, or what was done instead (shorter step, flat
-                          ///< ground assumed, ...)
+    std::string fallback;      ///< empty, or what was done instead (shorter step, flat
+                               ///< ground assumed, ...)
 };
 
 struct JointDifference {

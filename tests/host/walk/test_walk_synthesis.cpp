@@ -92,25 +92,27 @@ TEST(WalkSynthesis, ReferenceEqualsTargetOnFlatGround) {
         auto r = validateWalk(ctx, ValidateConfig{}, *ref, *ref);
         ASSERT_TRUE(r) << r.error().message;
         SCOPED_TRACE(clip);
-        // Tolerances: what this implementation reaches on these clips (the issue
-        // asks for knee 5°, hip 3°, RMS 2°; the method paper reports about 10° and
-        // 5°). The largest errors sit in double support, where the clip's own heel
-        // slides ~2 cm after contact and the DHM's planted feet cannot: the pin
-        // spreads that over the trailing leg's joints.
+        // The issue's acceptance values: hip flexion within 3° and knee within 5° at
+        // every phase, both within 2° RMS (the method paper reports about 10° and 5°).
+        // What remains sits in swing, where the 11 mm clearance lifts a foot that the
+        // clip itself brings closer to the floor, and in double support, where the
+        // clip's own heel slides after contact and the DHM's planted feet cannot.
         for (const auto& e : r->errors) {
             if (e.dof.rfind("hip_", 0) != 0 || e.dof.find("_flexion") == std::string::npos) continue;
-            EXPECT_LE(e.maxDeg, 4.0) << e.dof;
+            EXPECT_LE(e.maxDeg, 3.0) << e.dof;
             EXPECT_LE(e.rmsDeg, 2.0) << e.dof;
         }
-        EXPECT_LE(r->kneeMaxDeg, 7.0);
+        EXPECT_LE(r->kneeMaxDeg, 5.0);
         EXPECT_LE(r->kneeRmsDeg, 2.0);
         // The walk itself: the target's cadence, its stride within 4 % (the clip's
-        // heel slide again), feet that do not slide (2.5 mm: the contact band of 1
-        // mm lets a rolling sole point creep), the sole on the plane.
+        // heel slide again), feet that do not slide (1 mm within the contact band of
+        // 1 mm), the sole on the plane: neither below it nor the stance foot above it
+        // by more than 5 mm (the issue's acceptance values).
         EXPECT_NEAR(r->dhmCadence, r->targetCadence, 0.5);
         EXPECT_NEAR(r->dhmStride, r->targetStride, 0.04 * r->targetStride);
-        EXPECT_LE(r->walk.metrics.footSlipMm, 2.5);
+        EXPECT_LE(r->walk.metrics.footSlipMm, 1.0);
         EXPECT_LE(r->walk.metrics.penetrationMm, 5.0);
+        EXPECT_LE(r->walk.metrics.floatMm, 5.0);
         EXPECT_GE(r->walk.metrics.minSwingClearanceMm, 9.5);
         EXPECT_TRUE(r->walk.reachedGoal);
         // 100 frames per step.
@@ -134,7 +136,8 @@ TEST(WalkSynthesis, StrideAdaptationFollowsTheSpeedGroupsOfSchwartz2008) {
         at[f] = sagittal(*w);
 
         EXPECT_GE(w->metrics.minSwingClearanceMm, 9.5) << "stride x" << f;
-        EXPECT_LE(w->metrics.footSlipMm, 3.0) << "stride x" << f;
+        EXPECT_LE(w->metrics.footSlipMm, 1.0) << "stride x" << f;
+        EXPECT_LE(w->metrics.floatMm, 5.0) << "stride x" << f;
     }
     const auto hip = schwartzMeans("AHip_FlexExt.txt"), knee = schwartzMeans("AKnee_FlexExt.txt");
     auto range = [](const std::vector<double>& v) {
@@ -183,7 +186,8 @@ TEST(WalkSynthesis, StepsOverADoorThreshold) {
     EXPECT_GE(w->metrics.minSwingClearanceMm,
               10.0); // the swing sole clears the strip top by ≥ 1 cm
     EXPECT_LE(w->metrics.penetrationMm, 5.0);
-    EXPECT_LE(w->metrics.footSlipMm, 2.5);
+    EXPECT_LE(w->metrics.floatMm, 5.0);
+    EXPECT_LE(w->metrics.footSlipMm, 1.0);
     // Every footprint lies flat: the sole (heel to toe tip along the walking
     // direction) never straddles the strip.
     const DhmPose neutral = dhmForwardKinematics(ref->motion.body, DhmPosture{});
@@ -222,8 +226,9 @@ TEST(WalkSynthesis, TurnsACornerSmoothlyWithoutCrossingTheLegs) {
     // than the per-step limit allows, and the 90° corner takes several steps.
     EXPECT_LE(w->metrics.maxYawRateDegPerFrame, WalkConfig{}.maxTurnPerStep * 180 / PI / 100 + 1e-6);
     for (const auto& s : w->steps) EXPECT_LE(std::abs(s.turn), WalkConfig{}.maxTurnPerStep + 1e-9);
-    EXPECT_LE(w->metrics.footSlipMm, 2.5);
+    EXPECT_LE(w->metrics.footSlipMm, 1.0);
     EXPECT_LE(w->metrics.penetrationMm, 5.0);
+    EXPECT_LE(w->metrics.floatMm, 5.0);
 }
 
 TEST(WalkSynthesis, BadInputIsAClearErrorOrAReportedFallback) {
