@@ -156,11 +156,14 @@ void restOnFootTracked(DhmPose& pose, DhmPosture& q, Side stance, PlantedFoot& f
                             bestZ);
     q[0] = pelvis.x, q[1] = pelvis.y, q[2] = pelvis.z;
     for (auto& p : pose.position) p += pelvis;
-    // Points on their plant's height now touch where they are.
+    // Points that come within the contact band of their plant's height touch down where they are; points that
+    // rise above it have left the ground and will touch down afresh.
     for (int i = 0; i < 3; ++i) {
-        if (foot.touched[size_t(i)]) continue;
         const glm::dvec3 at = sole[size_t(i)] + pelvis;
-        if (at.z - foot.sole[size_t(i)].z < TOUCH_BAND) {
+        const bool inBand = at.z - foot.sole[size_t(i)].z < TOUCH_BAND;
+        if (foot.touched[size_t(i)]) {
+            if (!inBand && i != best) foot.touched[size_t(i)] = false;
+        } else if (inBand) {
             foot.sole[size_t(i)].x = at.x, foot.sole[size_t(i)].y = at.y;
             foot.touched[size_t(i)] = true;
         }

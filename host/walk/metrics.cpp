@@ -156,10 +156,12 @@ void computeWalkMetrics(WalkResult& walk, const GaitReference& reference, const 
             const bool inContact = isStance || !st || phi <= st->toeOffPhase;
             const auto sole = solePoints(pose, side, geo);
             double lowest = 1e9;
+            bool allOverGround = true;
             for (int i = 0; i < 3; ++i) {
                 const auto g = ground.surfaceHeight(sole[size_t(i)], 0.03, 0.3, 0.15);
                 if (!g) {
                     touching[size_t(s)][size_t(i)] = false;
+                    allOverGround = false;
                     continue;
                 }
                 const double h = sole[size_t(i)].z - *g;
@@ -172,7 +174,9 @@ void computeWalkMetrics(WalkResult& walk, const GaitReference& reference, const 
                         m.footSlipMm, 1000 * glm::length(glm::dvec2(sole[size_t(i)]) - touchAt[size_t(s)][size_t(i)]));
                 touching[size_t(s)][size_t(i)] = t;
             }
-            if (isStance && lowest < 1e8) m.floatMm = std::max(m.floatMm, lowest * 1000);
+            // Float needs the ground under every sole point: over a gap in the walk points the lowest point is
+            // unknown (the foot may rest there on the floor assumed to go on), and the heel alone would count.
+            if (isStance && allOverGround) m.floatMm = std::max(m.floatMm, lowest * 1000);
         }
         const glm::dvec3 lr = rotZ(pose.position[size_t(DhmPoint::AnkleL)] - pose.position[size_t(DhmPoint::AnkleR)],
                                    -walk.headingOfFrame[f]);

@@ -113,6 +113,16 @@ class Walker {
         return m_query.surfaceHeight(p, 0.03, below, above);
     }
     double historySlope(const WalkResult& out, int d, double fallback) const;
+    // Whether walk points lie on the trajectory beyond `centre` (within 2 m along it, at centre's height ± 0.25 m).
+    bool walkSurfaceResumes(const Polyline& path, const glm::dvec3& centre) const {
+        const double s0 = path.project(centre);
+        for (double s = s0 + 0.2; s <= std::min(path.length(), s0 + 2.0); s += 0.1) {
+            glm::dvec3 p = path.at(s);
+            p.z = centre.z;
+            if (ground(p, 0.25, 0.25)) return true;
+        }
+        return false;
+    }
     glm::dvec3 historyAnkleSlope(const WalkResult& out, Side side, const glm::dvec3& fallback) const;
     double solveTarget(DhmPosture& q, Side stance, const PlantedFoot& foot, const glm::dvec3& xf, int& sweeps);
     std::array<glm::dvec3, 5> swingSamples(const DhmPose& pose, Side side) const;
@@ -202,6 +212,10 @@ void Walker::pinLeg(DhmPosture& q, Side side, const DhmPose& pose, PlantedFoot& 
         }
     }
     if (foot.touched[size_t(k)]) foot.carrier = k;
+    // Points that have risen above the contact band have left the ground (touch down afresh).
+    for (int i = 0; i < 3; ++i)
+        if (i != foot.carrier && foot.touched[size_t(i)] && foot.sole[size_t(i)].z - s1[size_t(i)].z < -TOUCH_BAND)
+            foot.touched[size_t(i)] = false;
 }
 
 double Walker::historySlope(const WalkResult& out, int d, double fallback) const {
@@ -499,6 +513,15 @@ Result<bool> Walker::step(const Polyline& path, const Polyline& goals, WalkResul
         glm::dvec3 centre = stanceFoot.sole[HEEL] + v * len + nrm * side;
         centre.z = stanceFoot.sole[HEEL].z;
         found = m_query.searchFootprint(centre, v, m_geo.length, m_cfg.footprint);
+        if (!found && attempt == 0 && walkSurfaceResumes(path, centre)) {
+            // A gap in the scanned walk surface (floor hidden under furniture, a scan shadow) that the route
+            // crosses: the floor is taken to go on at the stance foot's height.
+            FootprintCandidate flat;
+            flat.centroid = centre;
+            found = flat;
+            st.fallback = "no walk points in the search cylinder (a gap in the walk surface); flat ground assumed "
+                          "at the stance foot's height";
+        }
         if (!found) {
             st.fallback = "no walk points in the search cylinder; shorter step tried";
             continue;

@@ -55,8 +55,8 @@
 // would pass closer than minClearance to the walk points beneath (a door
 // threshold), by the least change of the swing hip and knee and the stance
 // ankle (vaulting); the trailing foot stays pinned where it stands until the
-// clip's toe-off. A sole point keeps the place where it touched down. Coordinates are the model's local metres (+Z up); the motion's
-// pelvis positions are in the same frame.
+// clip's toe-off. A sole point keeps the place where it touched down. Coordinates are the model's local metres (+Z up);
+// the motion's pelvis positions are in the same frame.
 
 #include "core/context.h"
 #include "core/result.h"
@@ -158,7 +158,8 @@ struct WalkMetrics {
     double footSlipMm = 0;                         ///< max horizontal drift of a sole point while it touches the ground
     double penetrationMm = 0;                      ///< max depth of a sole point below the walk points
     double floatMm = 0;                            ///< max height of the stance foot's lowest sole point
-                                                   ///< above the walk points
+                                                   ///< above the walk points (frames with walk points under
+                                                   ///< all its sole points)
     double minSwingClearanceMm = 0;                ///< lowest swing sole point above the walk
                                                    ///< points in mid-swing, over all steps
     double minFootSeparation = 0;                  ///< metres, min lateral distance left ankle −
