@@ -92,6 +92,7 @@ struct FrameWork {
                                    // abduction, knee, ankle)
     bool pinned = false;
     double heading = 0;
+    double vault = 0;        // radians of stance-ankle plantarflexion added for clearance
     PlantedFoot stanceFoot;  // the stance foot as this frame stood on it
     bool stanceFlat = false; // ... and whether it had come down flat (its yaw held)
 };
@@ -664,7 +665,7 @@ Result<bool> Walker::step(const Polyline& path, const Polyline& goals, WalkResul
     constexpr int SPREAD = 12;
     // The vault's weight in the minimum-norm step: a degree of stance-ankle plantarflexion costs 1/4 of a degree of
     // hip or knee flexion (the ankles are not among the joints whose fidelity to the clip matters most).
-    constexpr double VAULT_WEIGHT = 16.0;
+    constexpr double VAULT_WEIGHT = 16.0, MAX_VAULT = 0.15;
     const int ankleSt = dof(DhmDof::AnkleLDorsiflexion, stance);
     std::array<double, FRAMES_PER_STEP> shortfall{}, liftOf{};
     std::array<int, FRAMES_PER_STEP> lowestOf{};
@@ -769,7 +770,11 @@ Result<bool> Walker::step(const Polyline& path, const Polyline& goals, WalkResul
                 // plant it lowers it.
                 grad[2] = std::max(0.0, (x1[2] - x0[2]) / h);
             }
-            const double wt[3] = {1.0, 1.0, VAULT_WEIGHT};
+            // The vault only once the stance heel has lifted off by itself (fully from 5 mm up), and to 0.15 rad at
+            // most: its share then grows continuously from zero instead of the body jumping onto the forefoot.
+            const double heelUp = solePoints(w.pose, stance, m_geo)[HEEL].z - foot.sole[HEEL].z;
+            const double vaultRoom = std::max(0.0, MAX_VAULT - w.vault);
+            const double wt[3] = {1.0, 1.0, VAULT_WEIGHT * smoothstep(heelUp / 0.005) * (vaultRoom > 0 ? 1.0 : 0.0)};
             const double g2 = wt[0] * grad[0] * grad[0] + wt[1] * grad[1] * grad[1] + wt[2] * grad[2] * grad[2];
             if (g2 < 1e-6) {
                 running = foot;
@@ -777,10 +782,12 @@ Result<bool> Walker::step(const Polyline& path, const Polyline& goals, WalkResul
             }
             for (int j = 0; j < 2; ++j)
                 w.q[size_t(jd[j])] = m_ref.clampToRange(jd[j], w.q[size_t(jd[j])] + wt[j] * grad[j] * e / g2);
-            if (wt[2] * grad[2] * e / g2 > 0) {
+            const double by = std::min(vaultRoom, wt[2] * grad[2] * e / g2);
+            if (by > 0) {
                 // The body rises on the stance leg: re-place it, the swing leg's joints kept.
+                w.vault += by;
                 DhmPosture x = w.q;
-                const DhmPose moved = vaulted(x, wt[2] * grad[2] * e / g2, foot);
+                const DhmPose moved = vaulted(x, by, foot);
                 w.stanceFoot = foot;
                 w.path += glm::dvec3(x[0] - w.q[0], x[1] - w.q[1], x[2] - w.q[2]);
                 w.q = x;
