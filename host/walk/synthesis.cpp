@@ -761,19 +761,16 @@ Result<bool> Walker::step(const Polyline& path, const Polyline& goals, WalkResul
                 x[size_t(ankleSt)] = m_ref.clampToRange(ankleSt, x[size_t(ankleSt)] - by);
                 return standOnFoot(m_body, x, stance, f, m_geo, w.stanceFlat);
             };
-            {
-                DhmPosture x0 = w.q, x1 = w.q;
-                PlantedFoot f0 = foot, f1 = foot;
-                vaulted(x0, 0.0, f0);
-                vaulted(x1, h, f1);
-                // Only where plantarflexion lifts the body: with the heel carrying and the ball still above its
-                // plant it lowers it.
-                grad[2] = std::max(0.0, (x1[2] - x0[2]) / h);
-            }
             // The vault only once the stance heel has lifted off by itself (fully from 5 mm up), and to 0.15 rad at
             // most: its share then grows continuously from zero instead of the body jumping onto the forefoot.
-            const double heelUp = solePoints(w.pose, stance, m_geo)[HEEL].z - foot.sole[HEEL].z;
+            // The body stands on its forefoot then: plantarflexion turns the foot toe-down about the ankle and the
+            // body rises by the carrying point's lever in front of the ankle.
+            const auto soleSt = solePoints(w.pose, stance, m_geo);
+            const double heelUp = soleSt[HEEL].z - foot.sole[HEEL].z;
             const double vaultRoom = std::max(0.0, MAX_VAULT - w.vault);
+            const int carrier = soleSt[BALL].z - foot.sole[BALL].z <= soleSt[TIP].z - foot.sole[TIP].z ? BALL : TIP;
+            grad[2] = glm::length(
+                glm::dvec2(soleSt[size_t(carrier)] - w.pose.position[size_t(pt(DhmPoint::AnkleL, stance))]));
             const double wt[3] = {1.0, 1.0, VAULT_WEIGHT * smoothstep(heelUp / 0.005) * (vaultRoom > 0 ? 1.0 : 0.0)};
             const double g2 = wt[0] * grad[0] * grad[0] + wt[1] * grad[1] * grad[1] + wt[2] * grad[2] * grad[2];
             if (g2 < 1e-6) {
