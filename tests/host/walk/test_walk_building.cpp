@@ -38,15 +38,15 @@ TEST(WalkBuilding, RoomToCorridorThroughTheThresholdDoor) {
     EXPECT_TRUE(w->reachedGoal);
     EXPECT_GE(m.steps, 8);
     // Feet (tolerances as on flat ground: a 1 mm contact band, the scan's 5 cm voxels under the sole).
-    EXPECT_LE(m.footSlipMm, 2.5);
+    EXPECT_LE(m.footSlipMm, 1.0);
     EXPECT_LE(m.penetrationMm, 5.0);
+    EXPECT_LE(m.floatMm, 5.0);
     EXPECT_GE(m.minSwingClearanceMm, 9.5);
     // Corners: no leg crossing, the heading never turning faster than the per-step limit.
     EXPECT_GT(m.minFootSeparation, 0.0);
     EXPECT_LE(m.maxYawRateDegPerFrame, WalkConfig{}.maxTurnPerStep * 180 / 3.14159265358979 / 100 + 1e-6);
     // The door's threshold (20 mm, y ∈ [1.95, 2.15] under x ∈ [1.5, 2.4]) is crossed: the pelvis passes it, and
-    // the sole does not sink into it (penetration above). (The stance foot's float is not asserted here: on this
-    // route it reaches about 45 mm in one step, an open defect.)
+    // the sole neither sinks into it nor floats above the walk points (above).
     const auto& door = scene.doors[0];
     bool crossed = false;
     for (size_t f = 1; f < w->motion.frames.size(); ++f) {
