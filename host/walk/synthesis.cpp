@@ -665,7 +665,7 @@ Result<bool> Walker::step(const Polyline& path, const Polyline& goals, WalkResul
     constexpr int SPREAD = 12;
     // The vault's weight in the minimum-norm step: a degree of stance-ankle plantarflexion costs 1/4 of a degree of
     // hip or knee flexion (the ankles are not among the joints whose fidelity to the clip matters most).
-    constexpr double VAULT_WEIGHT = 16.0, MAX_VAULT = 0.15;
+    constexpr double VAULT_WEIGHT = 16.0, MAX_VAULT = 0.15, MAX_VAULT_RATE = 0.01;
     const int ankleSt = dof(DhmDof::AnkleLDorsiflexion, stance);
     std::array<double, FRAMES_PER_STEP> shortfall{}, liftOf{};
     std::array<int, FRAMES_PER_STEP> lowestOf{};
@@ -707,13 +707,25 @@ Result<bool> Walker::step(const Polyline& path, const Polyline& goals, WalkResul
             }
         }
         if (!any || pass + 1 == PASSES) break;
-        // The smooth lift that covers every shortfall, and the joint step that gives it.
+        // The smooth lift that covers every shortfall, and the joint step that gives it. The stance foot's state
+        // runs through the frames in order: once a frame has vaulted, the later ones stand on the foot as the
+        // vaulted frames left it (a vault can bring the toe tip down where the first placement did not).
         PlantedFoot running = fw[0].stanceFoot;
+        bool vaultedBefore = false;
+        double prevVault = 0;
         for (int i = 1; i <= FRAMES_PER_STEP; ++i) {
             FrameWork& w = fw[size_t(i - 1)];
             if (w.pinned) {
                 running = w.stanceFoot;
                 continue;
+            }
+            PlantedFoot foot = w.stanceFoot;
+            if (vaultedBefore) {
+                for (int n = 0; n < 3; ++n) {
+                    foot.touched[size_t(n)] = running.touched[size_t(n)];
+                    if (running.touched[size_t(n)]) foot.sole[size_t(n)] = running.sole[size_t(n)];
+                }
+                foot.carrier = running.carrier;
             }
             double e = 0;
             for (int j = std::max(1, i - SPREAD); j <= std::min(FRAMES_PER_STEP, i + SPREAD); ++j) {
@@ -721,75 +733,59 @@ Result<bool> Walker::step(const Polyline& path, const Polyline& goals, WalkResul
                 e = std::max(e, shortfall[size_t(j - 1)] * c * c);
             }
             e *= bump(double(i) * DPHI);
-            if (e <= 0) {
-                for (int n = 0; n < 3; ++n)
-                    if (running.touched[size_t(n)] && !w.stanceFoot.touched[size_t(n)]) {
-                        w.stanceFoot.sole[size_t(n)] = running.sole[size_t(n)];
-                        w.stanceFoot.touched[size_t(n)] = true;
-                    }
-                running = w.stanceFoot;
-                continue;
-            }
-            liftOf[size_t(i - 1)] += e;
-            lift = std::max(lift, liftOf[size_t(i - 1)]);
-            const size_t low = size_t(lowestOf[size_t(i - 1)]);
-            const int jd[2] = {pinDofs[0], pinDofs[2]};
-            DhmPose p = w.pose;
-            updateLeg(m_body, w.q, sw, p);
-            const double z0 = swingSamples(p, sw)[low].z;
-            // Gradients of the lowest sole point's height: swing hip and knee flexion, and the stance ankle's
-            // plantarflexion, which raises the body over the stance forefoot (vaulting).
-            double grad[3];
-            const double h = 1e-3;
-            for (int j = 0; j < 2; ++j) {
-                DhmPosture x = w.q;
-                x[size_t(jd[j])] += h;
-                updateLeg(m_body, x, sw, p);
-                grad[j] = (swingSamples(p, sw)[low].z - z0) / h;
-            }
-            grad[2] = 0;
-            // The body standing on the stance foot with the stance ankle plantarflexed by `by` more.
-            // The foot as this frame stands on it, with what touched down in the frames before (a vault can bring
-            // the toe tip down earlier than the first placement did).
-            PlantedFoot foot = w.stanceFoot;
-            for (int n = 0; n < 3; ++n)
-                if (running.touched[size_t(n)] && !foot.touched[size_t(n)]) {
-                    foot.sole[size_t(n)] = running.sole[size_t(n)];
-                    foot.touched[size_t(n)] = true;
+            double by = 0;
+            if (e > 0) {
+                liftOf[size_t(i - 1)] += e;
+                lift = std::max(lift, liftOf[size_t(i - 1)]);
+                const size_t low = size_t(lowestOf[size_t(i - 1)]);
+                const int jd[2] = {pinDofs[0], pinDofs[2]};
+                DhmPose p = w.pose;
+                updateLeg(m_body, w.q, sw, p);
+                const double z0 = swingSamples(p, sw)[low].z;
+                // Gradients of the lowest sole point's height: swing hip and knee flexion, and the stance ankle's
+                // plantarflexion, which raises the body over the stance forefoot (vaulting).
+                double grad[3];
+                const double h = 1e-3;
+                for (int j = 0; j < 2; ++j) {
+                    DhmPosture x = w.q;
+                    x[size_t(jd[j])] += h;
+                    updateLeg(m_body, x, sw, p);
+                    grad[j] = (swingSamples(p, sw)[low].z - z0) / h;
                 }
-            auto vaulted = [&](DhmPosture& x, double by, PlantedFoot& f) {
-                x[size_t(ankleSt)] = m_ref.clampToRange(ankleSt, x[size_t(ankleSt)] - by);
-                return standOnFoot(m_body, x, stance, f, m_geo, w.stanceFlat);
-            };
-            // The vault only once the stance heel has lifted off by itself (fully from 5 mm up), and to 0.15 rad at
-            // most: its share then grows continuously from zero instead of the body jumping onto the forefoot.
-            // The body stands on its forefoot then: plantarflexion turns the foot toe-down about the ankle and the
-            // body rises by the carrying point's lever in front of the ankle.
-            const auto soleSt = solePoints(w.pose, stance, m_geo);
-            const double heelUp = soleSt[HEEL].z - foot.sole[HEEL].z;
-            const double vaultRoom = std::max(0.0, MAX_VAULT - w.vault);
-            const int carrier = soleSt[BALL].z - foot.sole[BALL].z <= soleSt[TIP].z - foot.sole[TIP].z ? BALL : TIP;
-            grad[2] = glm::length(
-                glm::dvec2(soleSt[size_t(carrier)] - w.pose.position[size_t(pt(DhmPoint::AnkleL, stance))]));
-            const double wt[3] = {1.0, 1.0, VAULT_WEIGHT * smoothstep(heelUp / 0.005) * (vaultRoom > 0 ? 1.0 : 0.0)};
-            const double g2 = wt[0] * grad[0] * grad[0] + wt[1] * grad[1] * grad[1] + wt[2] * grad[2] * grad[2];
-            if (g2 < 1e-6) {
-                running = foot;
-                continue;
+                // The vault only once the stance heel has lifted off by itself (fully from 5 mm up), by 0.01 rad a
+                // frame more than the frame before and to 0.15 rad at most: its share grows continuously from zero
+                // instead of the body jumping onto the forefoot. The body stands on its forefoot then:
+                // plantarflexion turns the foot toe-down about the ankle and the body rises by the carrying point's
+                // lever in front of the ankle.
+                const auto soleSt = solePoints(w.pose, stance, m_geo);
+                const double heelUp = soleSt[HEEL].z - foot.sole[HEEL].z;
+                const double vaultRoom = std::max(0.0, std::min(MAX_VAULT, prevVault + MAX_VAULT_RATE) - w.vault);
+                const int carrier = soleSt[BALL].z - foot.sole[BALL].z <= soleSt[TIP].z - foot.sole[TIP].z ? BALL : TIP;
+                grad[2] = glm::length(
+                    glm::dvec2(soleSt[size_t(carrier)] - w.pose.position[size_t(pt(DhmPoint::AnkleL, stance))]));
+                const double wt[3] = {1.0, 1.0,
+                                      VAULT_WEIGHT * smoothstep(heelUp / 0.005) * (vaultRoom > 0 ? 1.0 : 0.0)};
+                const double g2 = wt[0] * grad[0] * grad[0] + wt[1] * grad[1] * grad[1] + wt[2] * grad[2] * grad[2];
+                if (g2 >= 1e-6) {
+                    for (int j = 0; j < 2; ++j)
+                        w.q[size_t(jd[j])] = m_ref.clampToRange(jd[j], w.q[size_t(jd[j])] + wt[j] * grad[j] * e / g2);
+                    by = std::min(vaultRoom, wt[2] * grad[2] * e / g2);
+                }
             }
-            for (int j = 0; j < 2; ++j)
-                w.q[size_t(jd[j])] = m_ref.clampToRange(jd[j], w.q[size_t(jd[j])] + wt[j] * grad[j] * e / g2);
-            const double by = std::min(vaultRoom, wt[2] * grad[2] * e / g2);
-            if (by > 0) {
-                // The body rises on the stance leg: re-place it, the swing leg's joints kept.
+            if (by > 0 || vaultedBefore) {
+                // The body rises on the stance leg (or stands on the foot as the vault left it): re-place it, the
+                // swing leg's joints kept.
                 w.vault += by;
                 DhmPosture x = w.q;
-                const DhmPose moved = vaulted(x, by, foot);
+                x[size_t(ankleSt)] = m_ref.clampToRange(ankleSt, x[size_t(ankleSt)] - by);
+                const DhmPose moved = standOnFoot(m_body, x, stance, foot, m_geo, w.stanceFlat);
                 w.stanceFoot = foot;
                 w.path += glm::dvec3(x[0] - w.q[0], x[1] - w.q[1], x[2] - w.q[2]);
                 w.q = x;
                 w.pose = moved;
             }
+            vaultedBefore = vaultedBefore || w.vault > 0;
+            prevVault = w.vault;
             running = foot;
         }
     }
