@@ -127,7 +127,9 @@ struct DhmDofInfo {
 
 const DhmPointInfo& dhmPointInfo(DhmPoint p);
 const DhmDofInfo& dhmDofInfo(int dof);
-inline const DhmDofInfo& dhmDofInfo(DhmDof d) { return dhmDofInfo(int(d)); }
+inline const DhmDofInfo& dhmDofInfo(DhmDof d) {
+    return dhmDofInfo(int(d));
+}
 /// DOF index by name ("knee_l_flexion"), -1 when unknown.
 int dhmDofByName(const std::string& name);
 /// The DOF of the other side (left ↔ right), the same DOF for pelvis, spine and neck.
@@ -197,17 +199,21 @@ struct TwoAxisSolution {
 TwoAxisSolution solveTwoAxis(const glm::dvec3& a1, const glm::dvec3& a2, const glm::dvec3& f, const glm::dvec3& d,
                              double hint2 = 0);
 
-/// Analytic leg IK: the hip (3 DOF) and knee (1 DOF) of one leg so that its ankle reaches `ankleTarget` (world,
-/// metres) with the pelvis as in `posture`. The knee flexes forward (θ ≥ 0); the hip turns by the smallest rotation
-/// from its current orientation, so the leg's internal rotation is kept. With `toeTarget` the ankle (2 DOF) also turns
-/// the toe joint towards it. Out-of-reach targets give the nearest reachable posture with `reached` false.
+/// Analytic leg IK (the one leg IK of the project; the micro level's swing and trailing legs use it): hip flexion,
+/// hip abduction and knee flexion of one leg so that its ankle reaches `ankleTarget` (world, metres) with the pelvis
+/// as in `posture`; the hip's internal rotation is kept. The knee's flexion follows from the hip–ankle distance: of
+/// the two solutions the one in its range, bending forwards, nearer the current flexion. keepKnee: the knee keeps
+/// its flexion and the hip only aims the leg at the target (well conditioned near full extension, where the distance
+/// tells the knee poorly); `reached` then says whether the ankle got there. Hip flexion and abduction are clamped to
+/// their ranges. With `toeTarget` the ankle (2 DOF) also turns the toe joint towards it. Out-of-reach targets give
+/// the nearest reachable posture with `reached` false. No allocation; forward kinematics only for `toeTarget`.
 struct LegIkResult {
     DhmPosture posture{};
     bool reached = true;
     double ankleError = 0; ///< metres, |FK ankle − target|
 };
 LegIkResult dhmLegIk(const DhmBody& body, const DhmPosture& posture, Side side, const glm::dvec3& ankleTarget,
-                     const glm::dvec3* toeTarget = nullptr);
+                     const glm::dvec3* toeTarget = nullptr, bool keepKnee = false);
 
 /// Decomposes a rotation into R(a1, θ1)·R(a2, θ2)·R(a3, θ3) for three signed coordinate axes (±x, ±y, ±z, all
 /// different). Exact away from gimbal lock (|θ2| → 90°).

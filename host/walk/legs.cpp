@@ -228,45 +228,4 @@ void restOnStance(DhmPose& pose, DhmPosture& q, Side stance, const PlantedFoot& 
     if (anchor) *anchor = best;
 }
 
-bool solveLegToAnkle(const DhmBody& body, DhmPosture& q, Side side, const DhmPose& pose, const glm::dvec3& ankle,
-                     bool keepKnee) {
-    const DhmPoint hip = pt(DhmPoint::HipL, side), knee = pt(DhmPoint::KneeL, side), ank = pt(DhmPoint::AnkleL, side);
-    const glm::dquat pelvisRot = pose.rotation[size_t(DhmPoint::Pelvis)];
-    const glm::dvec3 d = glm::conjugate(pelvisRot) * (ankle - pose.position[size_t(hip)]);
-    const glm::dvec3 k = body.offset[size_t(knee)], a = body.offset[size_t(ank)];
-    const int fFlex = dof(DhmDof::HipLFlexion, side), fAbd = fFlex + 1, fRot = fFlex + 2, fKnee = fFlex + 3;
-    const glm::dvec3 n = dhmDofInfo(fKnee).axis;
-    // |k + R(n, θ) a|² = |d|²  →  A cos θ + B sin θ = C.
-    const double nk = glm::dot(n, k), na = glm::dot(n, a);
-    const double A = glm::dot(k, a) - nk * na, B = glm::dot(k, glm::cross(n, a));
-    const double C = 0.5 * (glm::dot(d, d) - glm::dot(k, k) - glm::dot(a, a)) - nk * na;
-    const double r = std::hypot(A, B);
-    bool exact = true;
-    double ratio = r > 1e-12 ? C / r : 1.0;
-    if (ratio > 1 || ratio < -1) exact = false, ratio = std::clamp(ratio, -1.0, 1.0);
-    const double phi = std::atan2(B, A), delta = std::acos(ratio);
-    const double hint = q[size_t(fKnee)];
-    const double t1 = wrapPi(phi + delta), t2 = wrapPi(phi - delta);
-    // The knee bends forwards (flexion ≥ 0 within its range): of the two
-    // solutions, the one nearer the hint that lies in range.
-    const auto& ki = dhmDofInfo(fKnee);
-    auto score = [&](double t) {
-        const double out = t < ki.minValue ? ki.minValue - t : (t > ki.maxValue ? t - ki.maxValue : 0.0);
-        return 10 * out + std::abs(t - hint);
-    };
-    double theta = score(t1) <= score(t2) ? t1 : t2;
-    theta = std::clamp(theta, ki.minValue, ki.maxValue);
-    if (keepKnee) theta = hint, exact = true;
-    q[size_t(fKnee)] = theta;
-    const glm::dvec3 v = k + glm::angleAxis(theta, n) * a;
-    const glm::dvec3 f = glm::angleAxis(q[size_t(fRot)], dhmDofInfo(fRot).axis) * v;
-    const double dl = glm::length(d);
-    if (dl < 1e-9) return false;
-    const TwoAxisSolution s =
-        solveTwoAxis(dhmDofInfo(fFlex).axis, dhmDofInfo(fAbd).axis, glm::normalize(f), d / dl, q[size_t(fAbd)]);
-    q[size_t(fFlex)] = std::clamp(s.theta1, dhmDofInfo(fFlex).minValue, dhmDofInfo(fFlex).maxValue);
-    q[size_t(fAbd)] = std::clamp(s.theta2, dhmDofInfo(fAbd).minValue, dhmDofInfo(fAbd).maxValue);
-    return exact && s.exact;
-}
-
 } // namespace host::walkdetail

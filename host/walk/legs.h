@@ -1,7 +1,7 @@
 #pragma once
 // Leg geometry of the micro level (internal to host/walk): sole points,
-// footprints laid flat, placing the pelvis on the stance foot without sliding,
-// and the analytic swing-leg IK.
+// footprints laid flat, placing the pelvis on the stance foot without sliding
+// (the legs' IK is dhmLegIk).
 
 #include "dhm/dhm.h"
 #include "walk/walk_points.h"
@@ -79,16 +79,6 @@ DhmPose standOnFoot(const DhmBody& body, DhmPosture& q, Side stance, PlantedFoot
 /// The same from a pose of q with the pelvis at the origin (placed in place).
 void restOnFootTracked(DhmPose& pose, DhmPosture& q, Side stance, PlantedFoot& foot, const FootGeometry& g,
                        int* anchor = nullptr);
-
-/// Analytic IK: hip flexion, abduction and knee flexion of `side` so that its
-/// ankle reaches `ankle` (world) from the pose's pelvis, keeping the hip's
-/// internal rotation in q. Returns false when the ankle is out of reach (the
-/// nearest reachable ankle is taken). `pose` must hold the pelvis and hip of q.
-/// keepKnee: the knee keeps q's flexion and only the hip turns the leg towards
-/// the ankle (well conditioned near full extension, where the knee's distance
-/// is not).
-bool solveLegToAnkle(const DhmBody& body, DhmPosture& q, Side side, const DhmPose& pose, const glm::dvec3& ankle,
-                     bool keepKnee = false);
 
 inline int dof(DhmDof d, Side s) { // a left-leg DOF moved to `s`
     return s == Side::Left ? int(d) : int(d) + 7;

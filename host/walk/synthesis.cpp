@@ -611,7 +611,7 @@ Result<bool> Walker::step(const Polyline& path, const Polyline& goals, WalkResul
         // knee alone. After toe-off the correction fades out.
         if (phi <= phiTo) {
             DhmPosture qs = q;
-            solveLegToAnkle(m_body, qs, sw, w.pose, w.path, true);
+            qs = dhmLegIk(m_body, qs, sw, w.path, nullptr, true).posture;
             const DhmPosture q0 = qs;
             pinLeg(qs, sw, w.pose, trailFoot);
             for (int j = 0; j < 4; ++j) w.delta[size_t(j)] = qs[size_t(pinDofs[j])] - q0[size_t(pinDofs[j])];
@@ -659,7 +659,7 @@ Result<bool> Walker::step(const Polyline& path, const Polyline& goals, WalkResul
         DhmPosture& q = w.q;
         q[size_t(pinDofs[2])] += w.delta[2] + kneeGain * kneeExcursion(i) * bump(phi);
         q[size_t(pinDofs[3])] += w.delta[3];
-        solveLegToAnkle(m_body, q, sw, w.pose, w.path + w.pin, true);
+        q = dhmLegIk(m_body, q, sw, w.path + w.pin, nullptr, true).posture;
     }
     const double groundTop = std::max({stanceFoot.sole[HEEL].z, trailFoot.sole[TIP].z, xf.z}) + 0.06;
     constexpr int SPREAD = 12;
