@@ -145,7 +145,8 @@ TEST(DhmLegIk, ReachesAnkleAndToeTargets) {
         host::DhmPosture truth{};
         truth[2] = 0.9;
         truth[size_t(host::DhmDof::PelvisRotation)] = u(rng);
-        truth[size_t(host::DhmDof::HipLFlexion)] = u(rng) * 40 * DEG;
+        // Within the hip's range (extension to −30°): dhmLegIk keeps hip flexion and abduction in range.
+        truth[size_t(host::DhmDof::HipLFlexion)] = u(rng) * 28 * DEG;
         truth[size_t(host::DhmDof::HipLAbduction)] = u(rng) * 20 * DEG;
         truth[size_t(host::DhmDof::HipLRotation)] = u(rng) * 20 * DEG;
         truth[size_t(host::DhmDof::KneeLFlexion)] = (0.6 + u(rng) * 0.5) * 60 * DEG;
@@ -166,6 +167,20 @@ TEST(DhmLegIk, ReachesAnkleAndToeTargets) {
         EXPECT_NEAR(r.posture[size_t(host::DhmDof::KneeLFlexion)], truth[size_t(host::DhmDof::KneeLFlexion)], 1e-9);
         // The other leg is untouched.
         EXPECT_EQ(r.posture[size_t(host::DhmDof::KneeRFlexion)], start[size_t(host::DhmDof::KneeRFlexion)]);
+    }
+    // A target only a hip extension past its range (−30°) reaches: the hip stops at its limit and says so.
+    {
+        host::DhmPosture truth{};
+        truth[2] = 0.9;
+        truth[size_t(host::DhmDof::HipLFlexion)] = -40 * DEG;
+        truth[size_t(host::DhmDof::KneeLFlexion)] = 20 * DEG;
+        const glm::dvec3 ankle = host::dhmForwardKinematics(b, truth).position[size_t(host::DhmPoint::AnkleL)];
+        host::DhmPosture start = truth;
+        start[size_t(host::DhmDof::HipLFlexion)] = 0;
+        start[size_t(host::DhmDof::KneeLFlexion)] = 0;
+        const auto r = host::dhmLegIk(b, start, host::Side::Left, ankle);
+        EXPECT_FALSE(r.reached);
+        EXPECT_NEAR(r.posture[size_t(host::DhmDof::HipLFlexion)], -30 * DEG, 1e-9);
     }
     // Out of reach: the leg stretches towards the target and says so.
     host::DhmPosture q{};
