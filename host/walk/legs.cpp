@@ -10,7 +10,58 @@ const glm::dvec3 UP(0, 0, 1);
 double wrapPi(double a) {
     return std::remainder(a, 2 * 3.14159265358979323846);
 }
+
+// The leg chain's joints, from the skeleton's tables once: parent, DOF and axes of each point of the left leg
+// (the right leg's are the mirrored points, 6 later, and its DOF 7 later).
+struct LegChain {
+    struct Link {
+        int point, parent, firstDof, dofCount;
+        glm::dvec3 axis[3];
+    };
+    Link left[6], right[6];
+    LegChain() {
+        for (int s = 0; s < 2; ++s)
+            for (int k = 0; k < 6; ++k) {
+                Link& l = (s == 0 ? left : right)[k];
+                l.point = int(DhmPoint::HipL) + 6 * s + k;
+                const auto& pi = dhmPointInfo(DhmPoint(l.point));
+                l.parent = int(pi.parent), l.firstDof = pi.firstDof, l.dofCount = pi.dofCount;
+                for (int d = 0; d < l.dofCount; ++d) l.axis[d] = dhmDofInfo(l.firstDof + d).axis;
+            }
+    }
+};
+const LegChain& legChain() {
+    static const LegChain chain;
+    return chain;
+}
+
+void poseLeg(const DhmBody& body, const DhmPosture& q, const LegChain::Link* links, DhmPose& pose) {
+    for (int k = 0; k < 6; ++k) {
+        const auto& l = links[k];
+        const size_t i = size_t(l.point), p = size_t(l.parent);
+        pose.position[i] = pose.position[p] + pose.rotation[p] * body.offset[i];
+        glm::dquat r(1, 0, 0, 0);
+        for (int d = 0; d < l.dofCount; ++d) {
+            const double h = 0.5 * q[size_t(l.firstDof + d)], sn = std::sin(h);
+            r = r * glm::dquat(std::cos(h), sn * l.axis[d].x, sn * l.axis[d].y, sn * l.axis[d].z);
+        }
+        pose.rotation[i] = l.dofCount > 0 ? pose.rotation[p] * r : pose.rotation[p];
+    }
+}
 } // namespace
+
+DhmPose legPose(const DhmBody& body, const DhmPosture& q) {
+    DhmPose pose;
+    pose.position[0] = glm::dvec3(q[0], q[1], q[2]);
+    pose.rotation[0] = dhmJointRotation(q, DhmPoint::Pelvis);
+    poseLeg(body, q, legChain().left, pose);
+    poseLeg(body, q, legChain().right, pose);
+    return pose;
+}
+
+void updateLeg(const DhmBody& body, const DhmPosture& q, Side side, DhmPose& pose) {
+    poseLeg(body, q, side == Side::Left ? legChain().left : legChain().right, pose);
+}
 
 FootGeometry footGeometry(const DhmBody& body) {
     FootGeometry g;
@@ -36,7 +87,7 @@ FootGeometry footGeometry(const DhmBody& body) {
 std::array<glm::dvec3, 3> solePoints(const DhmPose& pose, Side side, const FootGeometry& g) {
     const auto P = [&](DhmPoint p) { return size_t(pt(p, side)); };
     return {pose.position[P(DhmPoint::HeelL)] - g.lift[HEEL] * (pose.rotation[P(DhmPoint::HeelL)] * UP),
-            pose.position[P(DhmPoint::ToeL)] - g.lift[BALL] * (pose.rotation[P(DhmPoint::AnkleL)] * UP),
+            pose.position[P(DhmPoint::ToeL)] - g.lift[BALL] * UP,
             pose.position[P(DhmPoint::ToeTipL)] - g.lift[TIP] * (pose.rotation[P(DhmPoint::ToeTipL)] * UP)};
 }
 
@@ -71,34 +122,99 @@ PlantedFoot plantFoot(const std::array<glm::dvec3, 3>& sole, double yaw, int fix
         }
         f.sole[size_t(i)] = p;
     }
+    f.touched[size_t(fixedPoint)] = true;
+    f.carrier = fixedPoint;
     return f;
+}
+
+namespace {
+// The stance hip's rotation that keeps the foot's yaw, on a pose of q at the origin.
+void correctStanceYaw(const DhmBody& body, DhmPosture& q, Side stance, double yaw, const FootGeometry& g,
+                      DhmPose& pose);
+} // namespace
+
+DhmPose standOnFoot(const DhmBody& body, DhmPosture& q, Side stance, PlantedFoot& foot, const FootGeometry& g,
+                    bool correctYaw, int* anchor) {
+    q[0] = q[1] = q[2] = 0;
+    DhmPose pose = legPose(body, q);
+    if (correctYaw) correctStanceYaw(body, q, stance, foot.yaw, g, pose);
+    restOnFootTracked(pose, q, stance, foot, g, anchor);
+    return pose;
+}
+
+void restOnFootTracked(DhmPose& pose, DhmPosture& q, Side stance, PlantedFoot& foot, const FootGeometry& g,
+                       int* anchor) {
+    const auto sole = solePoints(pose, stance, g);
+    int best = 0;
+    double bestZ = -1e300;
+    for (int i = 0; i < 3; ++i) {
+        const double z = foot.sole[size_t(i)].z - sole[size_t(i)].z;
+        if (z > bestZ + 1e-12) bestZ = z, best = i;
+    }
+    const int h = foot.touched[size_t(best)] ? best : foot.carrier;
+    const glm::dvec3 pelvis(foot.sole[size_t(h)].x - sole[size_t(h)].x, foot.sole[size_t(h)].y - sole[size_t(h)].y,
+                            bestZ);
+    q[0] = pelvis.x, q[1] = pelvis.y, q[2] = pelvis.z;
+    for (auto& p : pose.position) p += pelvis;
+    // Points that come within the contact band of their plant's height touch down where they are; points that
+    // rise above it have left the ground and will touch down afresh.
+    for (int i = 0; i < 3; ++i) {
+        const glm::dvec3 at = sole[size_t(i)] + pelvis;
+        const bool inBand = at.z - foot.sole[size_t(i)].z < TOUCH_BAND;
+        if (foot.touched[size_t(i)]) {
+            if (!inBand && i != best) foot.touched[size_t(i)] = false;
+        } else if (inBand) {
+            foot.sole[size_t(i)].x = at.x, foot.sole[size_t(i)].y = at.y;
+            foot.touched[size_t(i)] = true;
+        }
+    }
+    foot.carrier = best;
+    if (anchor) *anchor = best;
 }
 
 DhmPose placeOnStance(const DhmBody& body, DhmPosture& q, Side stance, const PlantedFoot& foot, const FootGeometry& g,
                       bool correctYaw, int* anchor) {
     q[0] = q[1] = q[2] = 0;
-    DhmPose pose = dhmForwardKinematics(body, q);
-    if (correctYaw) {
+    DhmPose pose = legPose(body, q);
+    if (correctYaw) correctStanceYaw(body, q, stance, foot.yaw, g, pose);
+    restOnStance(pose, q, stance, foot, g, anchor);
+    return pose;
+}
+
+namespace {
+void correctStanceYaw(const DhmBody& body, DhmPosture& q, Side stance, double yaw, const FootGeometry& g,
+                      DhmPose& pose) {
+    // The hip rotation moves the stance leg only.
+    auto yawWith = [&](const DhmPosture& x) {
+        updateLeg(body, x, stance, pose);
+        return footYaw(pose, stance, g);
+    };
+    {
         // The hip's internal rotation turns the foot about the thigh, nearly the
         // vertical in stance: Newton on the foot's yaw with a numerical slope (two
         // iterations reach well under 0.01°).
         const int rot = dof(DhmDof::HipLRotation, stance);
-        const double e0 = wrapPi(footYaw(pose, stance, g) - foot.yaw);
+        const double e0 = wrapPi(footYaw(pose, stance, g) - yaw);
         if (std::abs(e0) > 1e-7) {
             const double h = 0.01;
             q[size_t(rot)] += h;
-            const double e1 = wrapPi(footYaw(dhmForwardKinematics(body, q), stance, g) - foot.yaw);
+            const double e1 = wrapPi(yawWith(q) - yaw);
             const double slope = (e1 - e0) / h;
             if (std::abs(slope) > 0.2) {
                 q[size_t(rot)] += -h - e0 / slope;
-                const double e2 = wrapPi(footYaw(dhmForwardKinematics(body, q), stance, g) - foot.yaw);
+                const double e2 = wrapPi(yawWith(q) - yaw);
                 q[size_t(rot)] -= e2 / slope;
             } else {
                 q[size_t(rot)] -= h;
             }
-            pose = dhmForwardKinematics(body, q);
+            updateLeg(body, q, stance, pose);
         }
     }
+}
+} // namespace
+
+void restOnStance(DhmPose& pose, DhmPosture& q, Side stance, const PlantedFoot& foot, const FootGeometry& g,
+                  int* anchor) {
     const auto sole = solePoints(pose, stance, g);
     int best = 0;
     double bestZ = -1e300;
@@ -110,48 +226,6 @@ DhmPose placeOnStance(const DhmBody& body, DhmPosture& q, Side stance, const Pla
     q[0] = pelvis.x, q[1] = pelvis.y, q[2] = pelvis.z;
     for (auto& p : pose.position) p += pelvis;
     if (anchor) *anchor = best;
-    return pose;
-}
-
-bool solveLegToAnkle(const DhmBody& body, DhmPosture& q, Side side, const DhmPose& pose, const glm::dvec3& ankle,
-                     bool keepKnee) {
-    const DhmPoint hip = pt(DhmPoint::HipL, side), knee = pt(DhmPoint::KneeL, side), ank = pt(DhmPoint::AnkleL, side);
-    const glm::dquat pelvisRot = pose.rotation[size_t(DhmPoint::Pelvis)];
-    const glm::dvec3 d = glm::conjugate(pelvisRot) * (ankle - pose.position[size_t(hip)]);
-    const glm::dvec3 k = body.offset[size_t(knee)], a = body.offset[size_t(ank)];
-    const int fFlex = dof(DhmDof::HipLFlexion, side), fAbd = fFlex + 1, fRot = fFlex + 2, fKnee = fFlex + 3;
-    const glm::dvec3 n = dhmDofInfo(fKnee).axis;
-    // |k + R(n, θ) a|² = |d|²  →  A cos θ + B sin θ = C.
-    const double nk = glm::dot(n, k), na = glm::dot(n, a);
-    const double A = glm::dot(k, a) - nk * na, B = glm::dot(k, glm::cross(n, a));
-    const double C = 0.5 * (glm::dot(d, d) - glm::dot(k, k) - glm::dot(a, a)) - nk * na;
-    const double r = std::hypot(A, B);
-    bool exact = true;
-    double ratio = r > 1e-12 ? C / r : 1.0;
-    if (ratio > 1 || ratio < -1) exact = false, ratio = std::clamp(ratio, -1.0, 1.0);
-    const double phi = std::atan2(B, A), delta = std::acos(ratio);
-    const double hint = q[size_t(fKnee)];
-    const double t1 = wrapPi(phi + delta), t2 = wrapPi(phi - delta);
-    // The knee bends forwards (flexion ≥ 0 within its range): of the two
-    // solutions, the one nearer the hint that lies in range.
-    const auto& ki = dhmDofInfo(fKnee);
-    auto score = [&](double t) {
-        const double out = t < ki.minValue ? ki.minValue - t : (t > ki.maxValue ? t - ki.maxValue : 0.0);
-        return 10 * out + std::abs(t - hint);
-    };
-    double theta = score(t1) <= score(t2) ? t1 : t2;
-    theta = std::clamp(theta, ki.minValue, ki.maxValue);
-    if (keepKnee) theta = hint, exact = true;
-    q[size_t(fKnee)] = theta;
-    const glm::dvec3 v = k + glm::angleAxis(theta, n) * a;
-    const glm::dvec3 f = glm::angleAxis(q[size_t(fRot)], dhmDofInfo(fRot).axis) * v;
-    const double dl = glm::length(d);
-    if (dl < 1e-9) return false;
-    const TwoAxisSolution s =
-        solveTwoAxis(dhmDofInfo(fFlex).axis, dhmDofInfo(fAbd).axis, glm::normalize(f), d / dl, q[size_t(fAbd)]);
-    q[size_t(fFlex)] = std::clamp(s.theta1, dhmDofInfo(fFlex).minValue, dhmDofInfo(fFlex).maxValue);
-    q[size_t(fAbd)] = std::clamp(s.theta2, dhmDofInfo(fAbd).minValue, dhmDofInfo(fAbd).maxValue);
-    return exact && s.exact;
 }
 
 } // namespace host::walkdetail

@@ -1,7 +1,7 @@
 #pragma once
 // Leg geometry of the micro level (internal to host/walk): sole points,
-// footprints laid flat, placing the pelvis on the stance foot without sliding,
-// and the analytic swing-leg IK.
+// footprints laid flat, placing the pelvis on the stance foot without sliding
+// (the legs' IK is dhmLegIk).
 
 #include "dhm/dhm.h"
 #include "walk/walk_points.h"
@@ -11,6 +11,17 @@
 namespace host::walkdetail {
 
 constexpr int HEEL = 0, BALL = 1, TIP = 2;
+/// Metres above its plant's height within which a sole point counts as touching down (the walk metrics' contact
+/// band): it keeps the place where it came this close.
+constexpr double TOUCH_BAND = 0.001;
+
+/// Forward kinematics of the pelvis and the legs only: the entries Pelvis and HipL … HeelR are set, the upper
+/// body's stay zero. The walk's geometry reads nothing above the pelvis, and this costs 17 of the full FK's 41
+/// sine-cosine pairs. Same products in the same order as dhmForwardKinematics, so the same values.
+DhmPose legPose(const DhmBody& body, const DhmPosture& q);
+/// Recomputes the points of one leg in `pose` for q from the pose's pelvis entry (its position and rotation must
+/// be q's): 7 sine-cosine pairs, for the solvers that move one leg's joints.
+void updateLeg(const DhmBody& body, const DhmPosture& q, Side side, DhmPose& pose);
 
 /// Per-body constants: how far each sole point's DHM point sits above the sole,
 /// and the flat foot's layout.
@@ -24,8 +35,10 @@ struct FootGeometry {
 };
 FootGeometry footGeometry(const DhmBody& body);
 
-/// Sole points of one foot in a pose: heel, ball (under the toe joint), toe
-/// tip.
+/// Sole points of one foot in a pose: heel, ball (under the toe joint), toe tip. The heel and the toe tip are points
+/// of their segments (`lift` below the DHM point along the segment's up axis). The ball is the lowest point of the
+/// pad about the toe joint, `lift` straight below it: the foot turns about the toe joint in the forefoot rocker, and a
+/// point fixed in the foot would be dragged over the floor by lift × the turn (2 mm and more) while it still touches.
 std::array<glm::dvec3, 3> solePoints(const DhmPose& pose, Side side, const FootGeometry& g);
 /// Yaw of a foot (heel → ball direction, less the neutral one).
 double footYaw(const DhmPose& pose, Side side, const FootGeometry& g);
@@ -34,6 +47,11 @@ double footYaw(const DhmPose& pose, Side side, const FootGeometry& g);
 struct PlantedFoot {
     std::array<glm::dvec3, 3> sole;
     double yaw = 0;
+    /// Which sole points have touched down: their plants are where they touched. The others' plants come from the
+    /// flat foot's layout until they touch (a foot rolling onto its toe tip brings the tip down a little off the
+    /// layout's place, and pinning it there would drag the foot).
+    std::array<bool, 3> touched{};
+    int carrier = HEEL; ///< the sole point that carried the body last (touched)
 };
 /// The foot laid flat around sole point `fixedPoint` (kept where it is), the
 /// others on the walk points beneath (or at the fixed point's height where
@@ -48,15 +66,19 @@ PlantedFoot plantFoot(const std::array<glm::dvec3, 3>& sole, double yaw, int fix
 DhmPose placeOnStance(const DhmBody& body, DhmPosture& q, Side stance, const PlantedFoot& foot, const FootGeometry& g,
                       bool correctYaw, int* anchor = nullptr);
 
-/// Analytic IK: hip flexion, abduction and knee flexion of `side` so that its
-/// ankle reaches `ankle` (world) from the pose's pelvis, keeping the hip's
-/// internal rotation in q. Returns false when the ankle is out of reach (the
-/// nearest reachable ankle is taken). `pose` must hold the pelvis and hip of q.
-/// keepKnee: the knee keeps q's flexion and only the hip turns the leg towards
-/// the ankle (well conditioned near full extension, where the knee's distance
-/// is not).
-bool solveLegToAnkle(const DhmBody& body, DhmPosture& q, Side side, const DhmPose& pose, const glm::dvec3& ankle,
-                     bool keepKnee = false);
+/// The second half of placeOnStance: `pose` (of q with the pelvis at the origin) is moved so that the stance foot
+/// rests on its planted sole points, and q's pelvis position set to match.
+void restOnStance(DhmPose& pose, DhmPosture& q, Side stance, const PlantedFoot& foot, const FootGeometry& g,
+                  int* anchor = nullptr);
+
+/// placeOnStance for the walk's own stance foot: the carrying sole point holds the body vertically; horizontally the
+/// body stays on the last carrier until the new one has touched down, and a point that touches keeps that place.
+/// Updates the foot's touched plants.
+DhmPose standOnFoot(const DhmBody& body, DhmPosture& q, Side stance, PlantedFoot& foot, const FootGeometry& g,
+                    bool correctYaw, int* anchor = nullptr);
+/// The same from a pose of q with the pelvis at the origin (placed in place).
+void restOnFootTracked(DhmPose& pose, DhmPosture& q, Side stance, PlantedFoot& foot, const FootGeometry& g,
+                       int* anchor = nullptr);
 
 inline int dof(DhmDof d, Side s) { // a left-leg DOF moved to `s`
     return s == Side::Left ? int(d) : int(d) + 7;

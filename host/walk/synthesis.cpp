@@ -12,6 +12,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 
 namespace host {
 
@@ -31,6 +32,12 @@ constexpr int N_STANCE = 5, N_SWING = 7;
 
 double wrapPi(double a) {
     return std::remainder(a, 2 * PI);
+}
+// CPU seconds of the calling thread: a step's compute time whatever else the machine runs.
+double threadCpuSeconds() {
+    timespec t{};
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+    return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
 }
 double smoothstep(double x) {
     x = std::clamp(x, 0.0, 1.0);
@@ -84,8 +91,10 @@ struct FrameWork {
     std::array<double, 4> delta{}; // the pin's joint corrections (hip flexion,
                                    // abduction, knee, ankle)
     bool pinned = false;
-    DhmPosture swingSolved{};
     double heading = 0;
+    double vault = 0;        // radians of stance-ankle plantarflexion added for clearance
+    PlantedFoot stanceFoot;  // the stance foot as this frame stood on it
+    bool stanceFlat = false; // ... and whether it had come down flat (its yaw held)
 };
 
 class Walker {
@@ -105,10 +114,20 @@ class Walker {
         return m_query.surfaceHeight(p, 0.03, below, above);
     }
     double historySlope(const WalkResult& out, int d, double fallback) const;
+    // Whether walk points lie on the trajectory beyond `centre` (within 2 m along it, at centre's height ± 0.25 m).
+    bool walkSurfaceResumes(const Polyline& path, const glm::dvec3& centre) const {
+        const double s0 = path.project(centre);
+        for (double s = s0 + 0.2; s <= std::min(path.length(), s0 + 2.0); s += 0.1) {
+            glm::dvec3 p = path.at(s);
+            p.z = centre.z;
+            if (ground(p, 0.25, 0.25)) return true;
+        }
+        return false;
+    }
     glm::dvec3 historyAnkleSlope(const WalkResult& out, Side side, const glm::dvec3& fallback) const;
     double solveTarget(DhmPosture& q, Side stance, const PlantedFoot& foot, const glm::dvec3& xf, int& sweeps);
     std::array<glm::dvec3, 5> swingSamples(const DhmPose& pose, Side side) const;
-    void pinLeg(DhmPosture& q, Side side, const DhmPose& pose, const PlantedFoot& foot) const;
+    void pinLeg(DhmPosture& q, Side side, const DhmPose& pose, PlantedFoot& foot) const;
 
     Context& m_ctx;
     const WalkConfig& m_cfg;
@@ -130,16 +149,17 @@ std::array<glm::dvec3, 5> Walker::swingSamples(const DhmPose& pose, Side side) c
 // Weighted minimum-norm corrections (damped Gauss-Newton, numerical Jacobian)
 // of hip flexion, abduction, knee and ankle dorsiflexion that put the foot's
 // carrying sole point (the one that would sink deepest) onto its plant.
-void Walker::pinLeg(DhmPosture& q, Side side, const DhmPose& pose, const PlantedFoot& foot) const {
+void Walker::pinLeg(DhmPosture& q, Side side, const DhmPose& pose, PlantedFoot& foot) const {
     const int dofs[4] = {dof(DhmDof::HipLFlexion, side), dof(DhmDof::HipLAbduction, side),
                          dof(DhmDof::KneeLFlexion, side), dof(DhmDof::AnkleLDorsiflexion, side)};
     // Inverse weights: how readily each joint takes a share (the knee near
     // extension is the most sensitive).
     double share[4] = {0.15, 0.3, 1.0, 1.0};
+    // Only the leg below the hip changes: its FK from the pelvis of `pose`.
+    DhmPose p = pose;
+    p.position[0] = glm::dvec3(q[0], q[1], q[2]);
     auto sole = [&](const DhmPosture& x) {
-        DhmPose p = pose;
-        // Only the leg below the hip changes: FK from the pelvis of `pose`.
-        p = dhmForwardKinematics(m_body, x);
+        updateLeg(m_body, x, side, p);
         return solePoints(p, side, m_geo);
     };
     for (int it = 0; it < 6; ++it) {
@@ -150,14 +170,21 @@ void Walker::pinLeg(DhmPosture& q, Side side, const DhmPose& pose, const Planted
             const double d = foot.sole[size_t(i)].z - s0[size_t(i)].z;
             if (d > deepest) deepest = d, k = i;
         }
-        const glm::dvec3 e = foot.sole[size_t(k)] - s0[size_t(k)];
+        // Until the deepest point has touched, the last carrier holds the foot's place and the deepest point
+        // only its height; once it touches it holds both where it touched.
+        const int hold = foot.touched[size_t(k)] ? k : foot.carrier;
+        auto pick = [&](const std::array<glm::dvec3, 3>& s) {
+            return glm::dvec3(s[size_t(hold)].x, s[size_t(hold)].y, s[size_t(k)].z);
+        };
+        const glm::dvec3 target(foot.sole[size_t(hold)].x, foot.sole[size_t(hold)].y, foot.sole[size_t(k)].z);
+        const glm::dvec3 e = target - pick(s0);
         if (glm::length(e) < 1e-4) break;
         glm::dvec3 J[4];
         const double h = 1e-4;
         for (int j = 0; j < 4; ++j) {
             DhmPosture x = q;
             x[size_t(dofs[j])] += h;
-            J[j] = (sole(x)[size_t(k)] - s0[size_t(k)]) / h;
+            J[j] = (pick(sole(x)) - pick(s0)) / h;
         }
         // Δθ = W⁻¹ Jᵀ (J W⁻¹ Jᵀ + λI)⁻¹ e
         glm::dmat3 A(0.0);
@@ -168,12 +195,28 @@ void Walker::pinLeg(DhmPosture& q, Side side, const DhmPose& pose, const Planted
             const int d = dofs[j];
             double t = share[j] * glm::dot(J[j], y);
             t = std::clamp(t, -0.2, 0.2);
-            const double v = q[size_t(d)] + t, c = std::clamp(v, dhmDofInfo(d).minValue, dhmDofInfo(d).maxValue);
+            const double v = q[size_t(d)] + t, c = m_ref.clampToRange(d, v);
             if (c != v) share[j] = 0; // at its range limit: the other joints take over
             q[size_t(d)] = c;
         }
     }
-    (void)pose;
+    // Sole points on their plant's height now touch where they are; the deepest carries.
+    const auto s1 = sole(q);
+    int k = 0;
+    double deepest = -1e300;
+    for (int i = 0; i < 3; ++i) {
+        const double d = foot.sole[size_t(i)].z - s1[size_t(i)].z;
+        if (d > deepest) deepest = d, k = i;
+        if (!foot.touched[size_t(i)] && d > -TOUCH_BAND) {
+            foot.sole[size_t(i)].x = s1[size_t(i)].x, foot.sole[size_t(i)].y = s1[size_t(i)].y;
+            foot.touched[size_t(i)] = true;
+        }
+    }
+    if (foot.touched[size_t(k)]) foot.carrier = k;
+    // Points that have risen above the contact band have left the ground (touch down afresh).
+    for (int i = 0; i < 3; ++i)
+        if (i != foot.carrier && foot.touched[size_t(i)] && foot.sole[size_t(i)].z - s1[size_t(i)].z < -TOUCH_BAND)
+            foot.touched[size_t(i)] = false;
 }
 
 double Walker::historySlope(const WalkResult& out, int d, double fallback) const {
@@ -200,7 +243,7 @@ glm::dvec3 Walker::historyAnkleSlope(const WalkResult& out, Side side, const glm
     const size_t first = fr.size() - size_t(n);
     for (int i = 0; i < n; ++i) {
         const size_t f = first + size_t(i);
-        const DhmPose p = dhmForwardKinematics(m_body, fr[f]);
+        const DhmPose p = legPose(m_body, fr[f]);
         const glm::dvec3 r =
             rotZ(p.position[size_t(pt(DhmPoint::AnkleL, side))] - p.position[0], -out.headingOfFrame[f]);
         for (int c = 0; c < 3; ++c) y[c][i] = r[c];
@@ -216,7 +259,7 @@ Status Walker::start(const Polyline& path, WalkResult& out) {
     DhmPosture q = m_ref.ref->keyFrameAtContact(m_stance);
     q[3] = m_heading + q[3];
     q[0] = s0.x, q[1] = s0.y, q[2] = 0;
-    DhmPose pose = dhmForwardKinematics(m_body, q);
+    DhmPose pose = legPose(m_body, q);
     // The leading heel rests on the walk points below; the body (and with it the
     // trailing foot, planted around its lowest sole point) moves with it.
     double dz = 0;
@@ -241,7 +284,7 @@ Status Walker::start(const Polyline& path, WalkResult& out) {
         m_feet[s == Side::Left ? 0 : 1] = plantFoot(sole, footYaw(pose, s, m_geo), low, s, m_geo, &m_query);
     }
     placeOnStance(m_body, q, m_stance, m_feet[m_stance == Side::Left ? 0 : 1], m_geo, false);
-    pose = dhmForwardKinematics(m_body, q);
+    pose = legPose(m_body, q);
     pinLeg(q, other(m_stance), pose, m_feet[m_stance == Side::Left ? 1 : 0]);
     out.motion.frames.push_back(q);
     out.stepOfFrame.push_back(-1);
@@ -298,9 +341,8 @@ double Walker::solveTarget(DhmPosture& q, Side stance, const PlantedFoot& foot, 
         {dof(DhmDof::AnkleLDorsiflexion, stance), -1, 0},
     };
     auto setJ = [&](DhmPosture& x, const Joint& j, double base_a, double base_b, double t) {
-        x[size_t(j.a)] = std::clamp(base_a + t, dhmDofInfo(j.a).minValue, dhmDofInfo(j.a).maxValue);
-        if (j.b >= 0)
-            x[size_t(j.b)] = std::clamp(base_b + j.sb * t, dhmDofInfo(j.b).minValue, dhmDofInfo(j.b).maxValue);
+        x[size_t(j.a)] = m_ref.clampToRange(j.a, base_a + t);
+        if (j.b >= 0) x[size_t(j.b)] = m_ref.clampToRange(j.b, base_b + j.sb * t);
     };
     double res = residual(q);
     sweeps = 0;
@@ -338,13 +380,13 @@ double Walker::solveTarget(DhmPosture& q, Side stance, const PlantedFoot& foot, 
 }
 
 Result<bool> Walker::step(const Polyline& path, const Polyline& goals, WalkResult& out) {
-    const double t0 = nowSeconds();
+    const double t0 = threadCpuSeconds();
     const Side stance = m_stance, sw = other(stance);
     const int li = stance == Side::Left ? 0 : 1;
     PlantedFoot& stanceFoot = m_feet[li];
     PlantedFoot& trailFoot = m_feet[1 - li];
     const DhmPosture qCur = out.motion.frames.back();
-    const DhmPose poseCur = dhmForwardKinematics(m_body, qCur);
+    const DhmPose poseCur = legPose(m_body, qCur);
     const glm::dvec3 xc = poseCur.position[0];
     WalkStep st;
     st.index = int(out.steps.size());
@@ -404,19 +446,20 @@ Result<bool> Walker::step(const Polyline& path, const Polyline& goals, WalkResul
     // placed on the stance foot. While only the heel touches, the foot pivots
     // about it and turns as the clip's does; once flat it keeps that yaw (the
     // stance hip's rotation takes up the difference), so no sole point slides.
-    auto stanceFrame = [&](double phi, PlantedFoot& foot, bool& flat, DhmPosture& q) {
+    auto stanceFrame = [&](int frame, PlantedFoot& foot, bool& flat, DhmPosture& q) {
+        const double phi = double(frame) * DPHI;
         q = qCur;
         for (int d = 3; d < DHM_DOFS; ++d)
-            if (splined[size_t(d)]) q[size_t(d)] = evalSpline(spl[size_t(d)], phi, m_ref.value(stance, d, phi));
+            if (splined[size_t(d)]) q[size_t(d)] = evalSpline(spl[size_t(d)], phi, m_ref.valueAt(stance, d, frame));
         q[3] = h0 + turn * phi + q[3];
         for (int d = DHM_LEG_DOF_FIRST; d < DHM_DOFS; ++d)
-            if (!isSwingIkDof(d, sw))
-                q[size_t(d)] = std::clamp(q[size_t(d)], dhmDofInfo(d).minValue, dhmDofInfo(d).maxValue);
+            if (!isSwingIkDof(d, sw)) q[size_t(d)] = m_ref.clampToRange(d, q[size_t(d)]);
         if (!flat) {
             int anchor = HEEL;
-            DhmPose p = placeOnStance(m_body, q, stance, foot, m_geo, false, &anchor);
+            q[0] = q[1] = q[2] = 0;
+            DhmPose p = legPose(m_body, q);
             foot = plantFoot(foot.sole, footYaw(p, stance, m_geo), HEEL, stance, m_geo, &m_query);
-            p = placeOnStance(m_body, q, stance, foot, m_geo, false, &anchor);
+            restOnFootTracked(p, q, stance, foot, m_geo, &anchor);
             // Flat: the ball or the toe tip has come within 2 mm of the walk points
             // beneath (or mid-stance is reached).
             const auto sole = solePoints(p, stance, m_geo);
@@ -425,7 +468,7 @@ Result<bool> Walker::step(const Polyline& path, const Polyline& goals, WalkResul
                 flat = true;
             return p;
         }
-        return placeOnStance(m_body, q, stance, foot, m_geo, true);
+        return standOnFoot(m_body, q, stance, foot, m_geo, true);
     };
 
     // A7: the key-frame at contact of the swing foot with the pelvis turned to
@@ -437,13 +480,16 @@ Result<bool> Walker::step(const Polyline& path, const Polyline& goals, WalkResul
         for (int d = 3; d < DHM_LEG_DOF_FIRST; ++d) target[size_t(d)] = clip1[size_t(d)];
         target[3] = h1 + clip1[3];
     }
+    // In the range the frames clamp to, so that the frames reach the posture the CCD solved (a key-frame beyond
+    // it would land the swing heel off its footprint, and the heel would float through the next stance).
+    for (int d = DHM_LEG_DOF_FIRST; d < DHM_DOFS; ++d) target[size_t(d)] = m_ref.clampToRange(d, target[size_t(d)]);
     const DhmPosture keyTarget = target;
     PlantedFoot footAtEnd = stanceFoot;
     {
         buildSplines(target);
         bool flat = m_stanceFlat;
         DhmPosture q;
-        for (int i = 1; i <= FRAMES_PER_STEP && !flat; ++i) stanceFrame(double(i) * DPHI, footAtEnd, flat, q);
+        for (int i = 1; i <= FRAMES_PER_STEP && !flat; ++i) stanceFrame(i, footAtEnd, flat, q);
     }
     std::optional<FootprintCandidate> found;
     glm::dvec3 xf(0.0);
@@ -468,6 +514,15 @@ Result<bool> Walker::step(const Polyline& path, const Polyline& goals, WalkResul
         glm::dvec3 centre = stanceFoot.sole[HEEL] + v * len + nrm * side;
         centre.z = stanceFoot.sole[HEEL].z;
         found = m_query.searchFootprint(centre, v, m_geo.length, m_cfg.footprint);
+        if (!found && attempt == 0 && walkSurfaceResumes(path, centre)) {
+            // A gap in the scanned walk surface (floor hidden under furniture, a scan shadow) that the route
+            // crosses: the floor is taken to go on at the stance foot's height.
+            FootprintCandidate flat;
+            flat.centroid = centre;
+            found = flat;
+            st.fallback = "no walk points in the search cylinder (a gap in the walk surface); flat ground assumed "
+                          "at the stance foot's height";
+        }
         if (!found) {
             st.fallback = "no walk points in the search cylinder; shorter step tried";
             continue;
@@ -536,11 +591,13 @@ Result<bool> Walker::step(const Polyline& path, const Polyline& goals, WalkResul
         FrameWork& w = fw[size_t(i - 1)];
         DhmPosture q;
         w.heading = h0 + turn * phi;
-        w.pose = stanceFrame(phi, stanceFoot, m_stanceFlat, q);
+        w.pose = stanceFrame(i, stanceFoot, m_stanceFlat, q);
         glm::dvec3 rel;
-        for (int c = 0; c < 3; ++c) rel[c] = evalSpline(ankleSpl[size_t(c)], phi, m_ref.relAnkle(stance, sw, phi)[c]);
+        for (int c = 0; c < 3; ++c) rel[c] = evalSpline(ankleSpl[size_t(c)], phi, m_ref.relAnkleAt(stance, sw, i)[c]);
         w.path = w.pose.position[0] + rotZ(rel, w.heading);
         w.q = q;
+        w.stanceFoot = stanceFoot;
+        w.stanceFlat = m_stanceFlat;
         // Double support, until the clip's toe-off: both feet stay on their planted
         // sole points. The pelvis moves from where the trailing foot carries it (as
         // in the step before) to where the stance foot does, and both legs reach
@@ -554,13 +611,14 @@ Result<bool> Walker::step(const Polyline& path, const Polyline& goals, WalkResul
         // knee alone. After toe-off the correction fades out.
         if (phi <= phiTo) {
             DhmPosture qs = q;
-            solveLegToAnkle(m_body, qs, sw, w.pose, w.path, true);
+            qs = dhmLegIk(m_body, qs, sw, w.path, nullptr, true).posture;
             const DhmPosture q0 = qs;
             pinLeg(qs, sw, w.pose, trailFoot);
             for (int j = 0; j < 4; ++j) w.delta[size_t(j)] = qs[size_t(pinDofs[j])] - q0[size_t(pinDofs[j])];
             w.q = qs;
             w.pinned = true;
-            const DhmPose pp = dhmForwardKinematics(m_body, qs);
+            DhmPose pp = w.pose;
+            updateLeg(m_body, qs, sw, pp);
             w.pin = pp.position[size_t(pt(DhmPoint::AnkleL, sw))] - w.path;
             pinAtToeOff = w.pin;
             deltaAtToeOff = w.delta;
@@ -570,13 +628,17 @@ Result<bool> Walker::step(const Polyline& path, const Polyline& goals, WalkResul
             for (int j = 0; j < 4; ++j) w.delta[size_t(j)] = deltaAtToeOff[size_t(j)] * fade;
         }
     }
-    // Clearance: the swing sole keeps minClearance above the walk points in
-    // mid-swing; a smooth bump lifts the path where it would not (twice, since
-    // the lift changes the foot's attitude a little).
+    // Clearance: the swing sole keeps minClearance above the walk points in mid-swing and never sinks from toe-off
+    // to contact. Where it would not, the foot is lifted by the least weighted change of the swing hip's and knee's
+    // flexion and the stance ankle's plantarflexion (the minimum-norm step along the lowest sole point's height
+    // gradient), so the lift costs as little hip and knee difference to the clip as it can: the stance foot rises
+    // onto its forefoot (vaulting, as people with little swing clearance do), the swing hip takes most of the rest
+    // in late swing, where the leg reaches forward, the knee in mid-swing, where it hangs. The lift profile is
+    // smooth: each frame's shortfall spreads over ±12 frames (a cos² window) and eases in after toe-off and out
+    // before contact. (Lifting the swing knee alone bent it up to 20° off the clip on clips whose own foot passes
+    // within a few millimetres of the floor.)
     const double swingLen = std::max(0.05, 1.0 - phiTo);
     const double wA = phiTo + 0.15 * swingLen, wB = 1.0 - 0.15 * swingLen;
-    // The lift: full across the clearance window, easing in after toe-off and out
-    // before contact.
     auto bump = [&](double phi) {
         if (phi <= phiTo || phi >= 1.0) return 0.0;
         return smoothstep((phi - phiTo) / std::max(1e-3, wA - phiTo)) *
@@ -588,60 +650,145 @@ Result<bool> Walker::step(const Polyline& path, const Polyline& goals, WalkResul
     double kneeLow = 1e9;
     for (int i = 0; i <= 20; ++i)
         kneeLow = std::min(kneeLow, m_ref.value(stance, kneeSw, phiTo + (1 - phiTo) * i / 20.0));
-    auto kneeExcursion = [&](double phi) { return std::max(0.0, m_ref.value(stance, kneeSw, phi) - kneeLow); };
+    auto kneeExcursion = [&](int frame) { return std::max(0.0, m_ref.valueAt(stance, kneeSw, frame) - kneeLow); };
     const double kneeGain = (m_ref.scale >= 1 ? m_cfg.swingKneeGain : m_cfg.swingKneeGainShorter) * (m_ref.scale - 1.0);
-    double lift = 0;
-    double minClear = 1e9;
+    for (int i = 1; i <= FRAMES_PER_STEP; ++i) {
+        const double phi = double(i) * DPHI;
+        FrameWork& w = fw[size_t(i - 1)];
+        if (w.pinned) continue;
+        DhmPosture& q = w.q;
+        q[size_t(pinDofs[2])] += w.delta[2] + kneeGain * kneeExcursion(i) * bump(phi);
+        q[size_t(pinDofs[3])] += w.delta[3];
+        q = dhmLegIk(m_body, q, sw, w.path + w.pin, nullptr, true).posture;
+    }
     const double groundTop = std::max({stanceFoot.sole[HEEL].z, trailFoot.sole[TIP].z, xf.z}) + 0.06;
-    for (int pass = 0; pass < 6; ++pass) {
-        double need = 0;
+    constexpr int SPREAD = 12;
+    // The vault's weight in the minimum-norm step: a degree of stance-ankle plantarflexion costs 1/4 of a degree of
+    // hip or knee flexion (the ankles are not among the joints whose fidelity to the clip matters most).
+    constexpr double VAULT_WEIGHT = 16.0, MAX_VAULT = 0.15, MAX_VAULT_RATE = 0.01;
+    const int ankleSt = dof(DhmDof::AnkleLDorsiflexion, stance);
+    std::array<double, FRAMES_PER_STEP> shortfall{}, liftOf{};
+    std::array<int, FRAMES_PER_STEP> lowestOf{};
+    double minClear = 1e9, lift = 0;
+    constexpr int PASSES = 10; // the last one only measures
+    for (int pass = 0; pass < PASSES; ++pass) {
+        // The lowest swing sole point of each frame and its shortfall.
+        bool any = false;
         minClear = 1e9;
         for (int i = 1; i <= FRAMES_PER_STEP; ++i) {
             const double phi = double(i) * DPHI;
             FrameWork& w = fw[size_t(i - 1)];
-            DhmPosture q = w.q;
-            if (w.pinned) {
-                w.swingSolved = w.q;
-                continue;
-            }
-            const glm::dvec3 goal = w.path + w.pin + glm::dvec3(0, 0, lift * bump(phi));
-            q[size_t(pinDofs[2])] += w.delta[2] + kneeGain * kneeExcursion(phi) * bump(phi);
-            q[size_t(pinDofs[3])] += w.delta[3];
-            // The clearance lift: half of the knee bend that lifting the ankle asks
-            // (the IK's knee with and without it); the hip, aiming the leg at the
-            // raised path, does the rest.
-            if (lift > 0 && bump(phi) > 0) {
-                DhmPosture a = q, b = q;
-                solveLegToAnkle(m_body, a, sw, w.pose, goal, false);
-                solveLegToAnkle(m_body, b, sw, w.pose, goal - glm::dvec3(0, 0, lift * bump(phi)), false);
-                q[size_t(pinDofs[2])] += 0.5 * (a[size_t(pinDofs[2])] - b[size_t(pinDofs[2])]);
-            }
-            solveLegToAnkle(m_body, q, sw, w.pose, goal, true);
-            w.swingSolved = q;
-            // In mid-swing the sole keeps minClearance; from toe-off to contact it at
-            // least never sinks (a threshold edge right after toe-off).
+            shortfall[size_t(i - 1)] = 0;
+            if (w.pinned) continue;
             const bool mid = phi >= wA && phi <= wB;
             if (!mid && (phi <= phiTo + 0.02 || phi >= 0.98)) continue;
             const double want = mid ? m_cfg.minClearance : 0.0;
-            const DhmPose p = dhmForwardKinematics(m_body, q);
-            for (const glm::dvec3& s : swingSamples(p, sw)) {
+            DhmPose p = w.pose;
+            updateLeg(m_body, w.q, sw, p);
+            const auto samples = swingSamples(p, sw);
+            double lowest = 1e9;
+            for (int n = 0; n < int(samples.size()); ++n) {
+                const glm::dvec3& sp = samples[size_t(n)];
                 // Walk points between the two footprints lie at most a threshold's height above both; a sole point
                 // well above that needs no look-up.
-                if (s.z > groundTop + want) {
-                    if (mid) minClear = std::min(minClear, s.z - groundTop);
-                    continue;
+                double c = sp.z - groundTop;
+                if (sp.z <= groundTop + want) {
+                    const auto g = ground(sp, 0.3, 0.15);
+                    if (!g) continue;
+                    c = sp.z - *g;
                 }
-                const auto g = ground(s, 0.3, 0.15);
-                if (!g) continue;
-                const double c = s.z - *g;
-                if (mid) minClear = std::min(minClear, c);
-                if (c < want) need = std::max(need, (want - c + 0.001) / std::max(0.05, bump(phi)));
+                if (c < lowest) lowest = c, lowestOf[size_t(i - 1)] = n;
+            }
+            if (lowest > 1e8) continue;
+            if (mid) minClear = std::min(minClear, lowest);
+            if (lowest < want) {
+                shortfall[size_t(i - 1)] = (want - lowest + 0.0005) / std::max(0.05, bump(phi));
+                any = true;
             }
         }
-        if (need <= 0) break;
-        lift += need;
+        if (!any || pass + 1 == PASSES) break;
+        // The smooth lift that covers every shortfall, and the joint step that gives it. The stance foot's state
+        // runs through the frames in order: once a frame has vaulted, the later ones stand on the foot as the
+        // vaulted frames left it (a vault can bring the toe tip down where the first placement did not).
+        PlantedFoot running = fw[0].stanceFoot;
+        bool vaultedBefore = false;
+        double prevVault = 0;
+        for (int i = 1; i <= FRAMES_PER_STEP; ++i) {
+            FrameWork& w = fw[size_t(i - 1)];
+            if (w.pinned) {
+                running = w.stanceFoot;
+                continue;
+            }
+            PlantedFoot foot = w.stanceFoot;
+            if (vaultedBefore) {
+                for (int n = 0; n < 3; ++n) {
+                    foot.touched[size_t(n)] = running.touched[size_t(n)];
+                    if (running.touched[size_t(n)]) foot.sole[size_t(n)] = running.sole[size_t(n)];
+                }
+                foot.carrier = running.carrier;
+            }
+            double e = 0;
+            for (int j = std::max(1, i - SPREAD); j <= std::min(FRAMES_PER_STEP, i + SPREAD); ++j) {
+                const double c = std::cos(0.5 * PI * double(j - i) / double(SPREAD + 1));
+                e = std::max(e, shortfall[size_t(j - 1)] * c * c);
+            }
+            e *= bump(double(i) * DPHI);
+            double by = 0;
+            if (e > 0) {
+                liftOf[size_t(i - 1)] += e;
+                lift = std::max(lift, liftOf[size_t(i - 1)]);
+                const size_t low = size_t(lowestOf[size_t(i - 1)]);
+                const int jd[2] = {pinDofs[0], pinDofs[2]};
+                DhmPose p = w.pose;
+                updateLeg(m_body, w.q, sw, p);
+                const double z0 = swingSamples(p, sw)[low].z;
+                // Gradients of the lowest sole point's height: swing hip and knee flexion, and the stance ankle's
+                // plantarflexion, which raises the body over the stance forefoot (vaulting).
+                double grad[3];
+                const double h = 1e-3;
+                for (int j = 0; j < 2; ++j) {
+                    DhmPosture x = w.q;
+                    x[size_t(jd[j])] += h;
+                    updateLeg(m_body, x, sw, p);
+                    grad[j] = (swingSamples(p, sw)[low].z - z0) / h;
+                }
+                // The vault only once the stance heel has lifted off by itself (fully from 5 mm up), by 0.01 rad a
+                // frame more than the frame before and to 0.15 rad at most: its share grows continuously from zero
+                // instead of the body jumping onto the forefoot. The body stands on its forefoot then:
+                // plantarflexion turns the foot toe-down about the ankle and the body rises by the carrying point's
+                // lever in front of the ankle.
+                const auto soleSt = solePoints(w.pose, stance, m_geo);
+                const double heelUp = soleSt[HEEL].z - foot.sole[HEEL].z;
+                const double vaultRoom = std::max(0.0, std::min(MAX_VAULT, prevVault + MAX_VAULT_RATE) - w.vault);
+                const int carrier = soleSt[BALL].z - foot.sole[BALL].z <= soleSt[TIP].z - foot.sole[TIP].z ? BALL : TIP;
+                grad[2] = glm::length(
+                    glm::dvec2(soleSt[size_t(carrier)] - w.pose.position[size_t(pt(DhmPoint::AnkleL, stance))]));
+                const double wt[3] = {1.0, 1.0,
+                                      VAULT_WEIGHT * smoothstep(heelUp / 0.005) * (vaultRoom > 0 ? 1.0 : 0.0)};
+                const double g2 = wt[0] * grad[0] * grad[0] + wt[1] * grad[1] * grad[1] + wt[2] * grad[2] * grad[2];
+                if (g2 >= 1e-6) {
+                    for (int j = 0; j < 2; ++j)
+                        w.q[size_t(jd[j])] = m_ref.clampToRange(jd[j], w.q[size_t(jd[j])] + wt[j] * grad[j] * e / g2);
+                    by = std::min(vaultRoom, wt[2] * grad[2] * e / g2);
+                }
+            }
+            if (by > 0 || vaultedBefore) {
+                // The body rises on the stance leg (or stands on the foot as the vault left it): re-place it, the
+                // swing leg's joints kept.
+                w.vault += by;
+                DhmPosture x = w.q;
+                x[size_t(ankleSt)] = m_ref.clampToRange(ankleSt, x[size_t(ankleSt)] - by);
+                const DhmPose moved = standOnFoot(m_body, x, stance, foot, m_geo, w.stanceFlat);
+                w.stanceFoot = foot;
+                w.path += glm::dvec3(x[0] - w.q[0], x[1] - w.q[1], x[2] - w.q[2]);
+                w.q = x;
+                w.pose = moved;
+            }
+            vaultedBefore = vaultedBefore || w.vault > 0;
+            prevVault = w.vault;
+            running = foot;
+        }
     }
-    for (auto& w : fw) w.q = w.swingSolved;
     st.clearanceLift = lift;
     st.toeOffPhase = phiTo;
     st.minClearance = minClear;
@@ -658,7 +805,7 @@ Result<bool> Walker::step(const Polyline& path, const Polyline& goals, WalkResul
     st.endFrame = out.motion.frames.size() - 1;
 
     // The swing foot lands: it becomes the stance foot, planted around its heel.
-    const DhmPose poseEnd = dhmForwardKinematics(m_body, out.motion.frames.back());
+    const DhmPose poseEnd = legPose(m_body, out.motion.frames.back());
     const auto sole = solePoints(poseEnd, sw, m_geo);
     trailFoot = plantFoot(sole, footYaw(poseEnd, sw, m_geo), HEEL, sw, m_geo, &m_query);
     Footprint fp;
@@ -673,7 +820,7 @@ Result<bool> Walker::step(const Polyline& path, const Polyline& goals, WalkResul
     m_heading = h1;
     m_stance = sw;
     m_stanceFlat = false;
-    st.computeSeconds = nowSeconds() - t0;
+    st.computeSeconds = threadCpuSeconds() - t0;
     out.steps.push_back(st);
     return !last;
 }

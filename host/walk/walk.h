@@ -53,9 +53,10 @@
 //
 // Safety: the swing foot's sole points are lifted by a smooth bump where they
 // would pass closer than minClearance to the walk points beneath (a door
-// threshold); the trailing foot stays pinned where it stands until the clip's
-// toe-off. Coordinates are the model's local metres (+Z up); the motion's
-// pelvis positions are in the same frame.
+// threshold), by the least change of the swing hip and knee and the stance
+// ankle (vaulting); the trailing foot stays pinned where it stands until the
+// clip's toe-off. A sole point keeps the place where it touched down. Coordinates are the model's local metres (+Z up);
+// the motion's pelvis positions are in the same frame.
 
 #include "core/context.h"
 #include "core/result.h"
@@ -131,12 +132,12 @@ struct WalkStep {
     double searchShift = 0; ///< metres the search centre moved so that the sole rests flat
     double ikResidual = 0;  ///< metres between the swing heel and x_f after CCD
     int ccdSweeps = 0;
-    double clearanceLift = 0; ///< metres the swing path was raised for clearance
-    double toeOffPhase = 0;   ///< φ at which the trailing foot leaves the ground (the clip's)
-    double minClearance = 0;  ///< metres, lowest swing sole point above the walk points in mid-swing
-    double computeSeconds = 0;
-    std::string fallback; ///< empty, or what was done instead (shorter step, flat
-                          ///< ground assumed, ...)
+    double clearanceLift = 0;  ///< metres the swing sole was lifted (at most) for clearance
+    double toeOffPhase = 0;    ///< φ at which the trailing foot leaves the ground (the clip's)
+    double minClearance = 0;   ///< metres, lowest swing sole point above the walk points in mid-swing
+    double computeSeconds = 0; ///< CPU seconds of the synthesising thread for this step
+    std::string fallback;      ///< empty, or what was done instead (shorter step, flat
+                               ///< ground assumed, ...)
 };
 
 struct JointDifference {
@@ -157,13 +158,14 @@ struct WalkMetrics {
     double footSlipMm = 0;                         ///< max horizontal drift of a sole point while it touches the ground
     double penetrationMm = 0;                      ///< max depth of a sole point below the walk points
     double floatMm = 0;                            ///< max height of the stance foot's lowest sole point
-                                                   ///< above the walk points
+                                                   ///< above the walk points (frames with walk points under
+                                                   ///< all its sole points)
     double minSwingClearanceMm = 0;                ///< lowest swing sole point above the walk
                                                    ///< points in mid-swing, over all steps
     double minFootSeparation = 0;                  ///< metres, min lateral distance left ankle −
                                                    ///< right ankle in the heading frame
     double maxYawRateDegPerFrame = 0;              ///< pelvis heading change between frames
-    double meanStepSeconds = 0, maxStepSeconds = 0; ///< compute time per step
+    double meanStepSeconds = 0, maxStepSeconds = 0; ///< compute time per step (thread CPU seconds) (thread CPU seconds)
     int fallbacks = 0;
 };
 
