@@ -186,10 +186,25 @@ void fillColumn(const FillGrid& g, size_t c, float body, std::vector<Fill>& out,
         bool own = false; // the floor is seen here: nothing to fill (most of the disk beyond the blind cone)
         for (uint32_t i = raw.start[c]; i < raw.start[c + 1]; ++i) own = own || std::abs(raw.z[i] - zf) <= g.mergeTol;
         if (own) continue;
-        scratch.clear();
-        for (int axis = 0; axis < 2; ++axis) axisFills(g, c, axis, g.blindReach, scratch);
-        const bool enclosed =
-            std::any_of(scratch.begin(), scratch.end(), [&](const Fill& f) { return std::abs(f.z - zf) <= g.mergeTol; });
+        // That floor itself on both sides, along x or y: not a tread beside a landing the scanner stands on.
+        bool enclosed = false;
+        for (int axis = 0; axis < 2 && !enclosed; ++axis) {
+            const int dx = axis == 0 ? 1 : 0, dy = 1 - dx;
+            int k0 = 0, k1 = 0;
+            for (int side = 0; side < 2; ++side) {
+                const int sgn = side == 0 ? -1 : 1;
+                int& found = side == 0 ? k0 : k1;
+                for (int kk = 1; kk <= g.blindReach && !found; ++kk) {
+                    const int xx = x + sgn * kk * dx, yy = y + sgn * kk * dy;
+                    if (xx < 0 || yy < 0 || xx >= g.nx || yy >= g.ny) break;
+                    const size_t cc = size_t(yy) * size_t(g.nx) + size_t(xx);
+                    for (uint32_t i = raw.start[cc]; i < raw.start[cc + 1]; ++i)
+                        if (std::abs(raw.z[i] - zf) <= g.mergeTol) found = kk;
+                }
+                if (!found) break;
+            }
+            enclosed = k0 && k1 && k0 + k1 - 1 <= g.blindReach;
+        }
         if (enclosed && !seenThrough(zf)) out.push_back({zf, glm::vec2(0.f), -1, true});
     }
     std::sort(out.begin(), out.end(), [](const Fill& p, const Fill& q) { return p.z < q.z; });
