@@ -58,6 +58,12 @@ Result<glm::dvec3> parseVec3(std::string_view text, std::string_view what) {
     return v;
 }
 
+std::string formatMetres(double v) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.2f m", v);
+    return buf;
+}
+
 std::string formatVec3(const glm::dvec3& v, int decimals) {
     char buf[128];
     std::snprintf(buf, sizeof buf, "%.*f,%.*f,%.*f", decimals, v.x, decimals, v.y, decimals, v.z);

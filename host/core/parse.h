@@ -19,5 +19,7 @@ Result<long long> parseInteger(std::string_view text, std::string_view what, lon
 Result<glm::dvec3> parseVec3(std::string_view text, std::string_view what);
 
 std::string formatVec3(const glm::dvec3& v, int decimals = 3);
+/// A length for messages: "0.70 m".
+std::string formatMetres(double v);
 
 } // namespace host

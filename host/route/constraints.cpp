@@ -17,11 +17,7 @@ namespace {
 
 constexpr double PI = 3.14159265358979323846;
 
-std::string metres(double v) {
-    char buf[32];
-    std::snprintf(buf, sizeof buf, "%.2f m", v);
-    return buf;
-}
+std::string metres(double v) { return formatMetres(v); }
 
 using Mask = uint32_t; // one bit per Constraint
 

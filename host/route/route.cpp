@@ -18,11 +18,7 @@ namespace {
 
 constexpr double PI = 3.14159265358979323846;
 
-std::string metres(double v) {
-    char buf[32];
-    std::snprintf(buf, sizeof buf, "%.2f m", v);
-    return buf;
-}
+std::string metres(double v) { return formatMetres(v); }
 
 double horizontalLength(const NavGraph& g, const NavEdge& e) {
     const glm::vec3 d = g.nodes[e.b].position - g.nodes[e.a].position;
