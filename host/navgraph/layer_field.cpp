@@ -64,10 +64,9 @@ struct RawSpans {
     std::vector<float> z;        ///< mean height (m, local)
     std::vector<glm::vec2> grad; ///< dz/dx, dz/dy from the walk normals
     std::vector<int32_t> surface;
-    /// Per column, its heights in merge-tolerance bins (count and up to two bins) or NO_SIG: columns with equal
-    /// signatures hold the same surfaces, so a hole search passes them without looking at their heights.
-    std::vector<uint64_t> sig;
-    static constexpr uint64_t NO_SIG = ~uint64_t(0);
+    /// Per direction (+x, -x, +y, -y) and column, how many columns on the first one holding other surfaces is
+    /// (at most 255): a hole search jumps over runs of columns like the last it looked at.
+    std::array<std::vector<uint8_t>, 4> run;
 };
 
 /// A span filled into a column without walk points at that height, between walk surfaces on opposite sides.
@@ -114,17 +113,19 @@ void axisFills(const FillGrid& g, size_t c, int axis, int reach, std::vector<Fil
     // landing: the landing's own gaps must not hide the floor further on).
     for (int side = 0; side < 2; ++side) {
         const int sgn = side == 0 ? -1 : 1;
-        for (int k = 1; k <= reach && count[side] < 8; ++k) {
+        const auto& run = raw.run[size_t(axis * 2 + (side == 0 ? 1 : 0))];
+        for (int k = run[c]; k <= reach && count[side] < 8;) {
             const int xx = x + sgn * k * dx, yy = y + sgn * k * dy;
             if (xx < 0 || yy < 0 || xx >= g.nx || yy >= g.ny) break;
             const size_t cc = size_t(yy) * size_t(g.nx) + size_t(xx);
-            if (raw.sig[cc] == raw.sig[c] && raw.sig[c] != RawSpans::NO_SIG) continue;
+            const int at = k;
+            k += run[cc];
             for (uint32_t i = raw.start[cc]; i < raw.start[cc + 1] && count[side] < 8; ++i) {
                 const float z = raw.z[i];
                 if (present(z)) continue;
                 bool known = false;
                 for (int h = 0; h < count[side]; ++h) known = known || std::abs(hits[side][h].z - z) <= g.mergeTol;
-                if (!known) hits[side][count[side]++] = {z, k, raw.surface[i], axis == 0 ? raw.grad[i].x : raw.grad[i].y};
+                if (!known) hits[side][count[side]++] = {z, at, raw.surface[i], axis == 0 ? raw.grad[i].x : raw.grad[i].y};
             }
         }
         if (count[side] == 0) return;
@@ -348,18 +349,46 @@ Result<LayerField> buildLayerField(Context& ctx, const NavGraphConfig& cfg, doub
             }
         }
     });
-    raw.sig.assign(columns, RawSpans::NO_SIG);
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, columns, 4096), [&](const tbb::blocked_range<size_t>& r) {
-        for (size_t c = r.begin(); c < r.end(); ++c) {
-            const uint32_t k = raw.start[c + 1] - raw.start[c];
-            if (k > 2) continue;
-            uint64_t sg = uint64_t(k) << 62;
-            for (uint32_t i = 0; i < k; ++i)
-                sg |= (uint64_t(uint32_t(int32_t(std::floor(raw.z[raw.start[c] + i] / mergeTol)))) & 0x7FFFFFFFull)
-                      << (31 * i);
-            raw.sig[c] = sg;
-        }
-    });
+    {
+        auto same = [&](size_t a, size_t b) {
+            if (raw.start[a + 1] - raw.start[a] != raw.start[b + 1] - raw.start[b]) return false;
+            for (uint32_t i = raw.start[a]; i < raw.start[a + 1]; ++i) {
+                bool found = false;
+                for (uint32_t j = raw.start[b]; j < raw.start[b + 1] && !found; ++j)
+                    found = std::abs(raw.z[i] - raw.z[j]) <= mergeTol;
+                if (!found) return false;
+            }
+            return true;
+        };
+        for (auto& v : raw.run) v.assign(columns, 1);
+        const size_t nx = size_t(f.nx), ny = size_t(f.ny);
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, ny), [&](const tbb::blocked_range<size_t>& r) {
+            for (size_t y = r.begin(); y < r.end(); ++y) {
+                for (size_t x = nx - 1; x-- > 0;) { // +x
+                    const size_t c = y * nx + x;
+                    if (same(c, c + 1)) raw.run[0][c] = uint8_t(std::min(255, raw.run[0][c + 1] + 1));
+                }
+                for (size_t x = 1; x < nx; ++x) { // -x
+                    const size_t c = y * nx + x;
+                    if (same(c, c - 1)) raw.run[1][c] = uint8_t(std::min(255, raw.run[1][c - 1] + 1));
+                }
+            }
+        });
+        for (size_t y = ny - 1; y-- > 0;) // +y
+            tbb::parallel_for(tbb::blocked_range<size_t>(0, nx, 4096), [&](const tbb::blocked_range<size_t>& r) {
+                for (size_t x = r.begin(); x < r.end(); ++x) {
+                    const size_t c = y * nx + x;
+                    if (same(c, c + nx)) raw.run[2][c] = uint8_t(std::min(255, raw.run[2][c + nx] + 1));
+                }
+            });
+        for (size_t y = 1; y < ny; ++y) // -y
+            tbb::parallel_for(tbb::blocked_range<size_t>(0, nx, 4096), [&](const tbb::blocked_range<size_t>& r) {
+                for (size_t x = r.begin(); x < r.end(); ++x) {
+                    const size_t c = y * nx + x;
+                    if (same(c, c - nx)) raw.run[3][c] = uint8_t(std::min(255, raw.run[3][c - nx] + 1));
+                }
+            });
+    }
     if (ctx.isCancelled()) return Error::cancelled();
 
     // 3b. Fills (holes, blind spots), counted per column, then the spans: a column's clusters, then its fills.
