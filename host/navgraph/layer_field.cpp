@@ -181,7 +181,8 @@ void fillColumn(const FillGrid& g, size_t c, float body, std::vector<Fill>& out,
     // height for the whole blind spot, so that the sides' noise (metres apart) makes no steps inside it.
     for (size_t k = 0; k < g.stations->size(); ++k) {
         const float zf = (*g.stationFloor)[k];
-        if (!std::isfinite(zf) || glm::length(here - glm::vec2((*g.stations)[k])) >= float(BLIND_RADIUS)) continue;
+        const glm::vec2 d = here - glm::vec2((*g.stations)[k]);
+        if (!std::isfinite(zf) || d.x * d.x + d.y * d.y >= float(BLIND_RADIUS * BLIND_RADIUS)) continue;
         if (std::any_of(out.begin(), out.end(), [&](const Fill& f) { return std::abs(f.z - zf) <= g.mergeTol; }))
             continue;
         bool own = false; // the floor is seen here: nothing to fill (most of the disk beyond the blind cone)
