@@ -40,3 +40,17 @@ walkscan_add_bench(bench_graph LIBS walkscan::host)
 walkscan_add_bench(bench_gait LIBS walkscan::host)
 walkscan_add_bench(bench_route LIBS walkscan::host)
 walkscan_add_bench(bench_walk LIBS walkscan::host)
+
+# The PCL baseline of bench_model (tools/bench_model_compare builds and runs it): only where PCL 1.13 is installed,
+# and not part of `all`, so PCL's heavy headers never slow the main build. Found through pkg-config, not
+# find_package(PCL): PCLConfig.cmake pulls in VTK, whose FindTBB redefines the TBB targets this project already has.
+find_package(PkgConfig QUIET)
+if(PkgConfig_FOUND)
+    pkg_check_modules(PCL QUIET IMPORTED_TARGET pcl_common>=1.13 pcl_kdtree pcl_search pcl_filters pcl_features
+        pcl_segmentation)
+endif()
+if(PCL_FOUND)
+    add_executable(bench_model_pcl EXCLUDE_FROM_ALL bench_model_pcl.cpp)
+    find_package(OpenMP QUIET)
+    target_link_libraries(bench_model_pcl PRIVATE PkgConfig::PCL $<$<BOOL:${OpenMP_CXX_FOUND}>:OpenMP::OpenMP_CXX>)
+endif()

@@ -1,10 +1,13 @@
 // bench_model: the environment-model stages (grid, down-sampling, normals, classification, walk surfaces) on a large
 // cloud, per stage, after one warm-up run, with the process's peak memory.
-//   build/bin/bench_model [SCAN...] [--points N] [--voxel M | --density N] [--reps R] [--no-gpu]
+//   build/bin/bench_model [SCAN...] [--points N] [--voxel M | --density N] [--reps R] [--no-gpu] [--write-cloud F]
 // Runs the CPU reference (TBB) and, where a Vulkan device exists, the GPU kernels on the same cloud, and prints the
 // per-stage medians of both and their ratios (GPU / CPU; < 1 means the GPU path is faster).
 // Without SCAN it generates a building-like cloud of N points (default 7,000,000): a 4 × 4 grid of 5 × 4 m rooms,
 // 2.7 m high, with floors, ceilings, walls, a table per room, and a station per room.
+// --write-cloud F writes the cloud it times (PLY with scalar_station and the writer's scanner_origin comments, plus
+// `comment bench voxel H`) for the
+// Open3D and PCL baselines; tools/bench_model_compare runs all three on one cloud and prints the ratios.
 #include "bench_clouds.h"
 #include "cli.h"
 
@@ -12,6 +15,7 @@
 #include "gpu/kernels/voxel_model.h"
 
 #include "core/context.h"
+#include "io/ply_writer.h"
 #include "io/scan_reader.h"
 #include "model/model_build.h"
 
@@ -43,7 +47,8 @@ int main(int argc, char** argv) {
          {"voxel", "M", "voxel size in metres"},
          {"density", "N", "target density, points/m^2 (default 1000)"},
          {"reps", "R", "timed repetitions; the median per stage is printed (default 3)"},
-         {"no-gpu", "", "only the CPU reference"}},
+         {"no-gpu", "", "only the CPU reference"},
+         {"write-cloud", "F", "also write the timed cloud to F (PLY) for tools/bench_model_compare's baselines"}},
         0,
         SIZE_MAX};
     std::vector<std::string> args(argv + 1, argv + argc);
@@ -79,6 +84,7 @@ int main(int argc, char** argv) {
     auto runDevice = [&](host::ModelAccelerator* accel, Medians& med, std::string& device) -> int {
         std::map<std::string, std::vector<double>> perStage;
         size_t voxels = 0, walk = 0, surfaces = 0;
+        double h = 0;
         cfg.device = accel ? host::Device::Gpu : host::Device::Cpu;
         for (int rep = 0; rep <= int(*reps); ++rep) {
             host::Context ctx;
@@ -88,6 +94,7 @@ int main(int argc, char** argv) {
             walk = size_t(std::count(built->model.isWalk.begin(), built->model.isWalk.end(), 1));
             surfaces = built->model.surfaces.size();
             device = built->model.device;
+            h = built->grid.voxelSize;
             if (rep == 0) continue; // warm-up (pays lavapipe's first-dispatch JIT)
             for (const auto& t : ctx.timings()) perStage[t.stage].push_back(t.seconds);
         }
@@ -97,7 +104,16 @@ int main(int argc, char** argv) {
         }
         med["model steps"] = med["downsample"] + med["normals"] + med["classify"] + med["surfaces"];
         med["total"] = med["grid"] + med["model steps"];
-        std::printf("%s: voxels %zu, walk points %zu, walk surfaces %zu\n", device.c_str(), voxels, walk, surfaces);
+        std::printf("%s: voxel %.4f m: voxels %zu, walk points %zu, walk surfaces %zu\n", device.c_str(), h, voxels,
+                    walk, surfaces);
+        if (!accel && parsed->has("write-cloud")) {
+            host::PlyWriteOptions opt;
+            char line[128];
+            std::snprintf(line, sizeof line, "bench voxel %.9g", h);
+            opt.comments.push_back(line);
+            if (auto w = host::writePly(*parsed->get("write-cloud"), cloud, opt); !w)
+                return cli::fail("bench_model", w.error());
+        }
         return 0;
     };
     Medians cpu, gpuMed;

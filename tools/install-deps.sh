@@ -12,6 +12,7 @@ PACKAGES=(
     nlohmann-json3-dev libstb-dev fonts-dejavu-core
     libgtest-dev libgmock-dev
     libembree-dev
+    libpcl-dev python3-open3d # only for the baselines of tools/bench_model_compare
     xvfb xauth chromium
 )
 
