@@ -25,7 +25,7 @@ void main() {
         sum += vec3(positions[3u * k], positions[3u * k + 1u], positions[3u * k + 2u]) - corner;
         st = min(st, stations[k]);
     }
-    const vec3 c = corner + sum / float(e - b);
+    const vec3 c = corner + sum * (1.0 / float(e - b)); // as host/model/downsample.cpp, step for step
     centroids[3u * v] = c.x;
     centroids[3u * v + 1u] = c.y;
     centroids[3u * v + 2u] = c.z;

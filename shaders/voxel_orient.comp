@@ -1,7 +1,9 @@
 #version 450
-// Edge repair and orientation (the CPU reference's steps 2–3 toward a scanner): the voxel's normal becomes the mean
-// of the raw normals of the neighbours (itself included) whose plane passes within tau of its centroid, weighted by
-// 1 / (variation + eps)², then flips toward its station's scanner. Voxels without a station keep the repaired normal
+// Edge repair and orientation (the CPU reference's steps 2–3 toward a scanner): among the neighbours (itself
+// included) whose plane passes within tau of its centroid, the lowest d / tau + variation / VOXEL_REPAIR_SIGMA picks
+// the plane; the voxel's normal becomes the mean of those neighbours' raw normals within 25° of it, weighted by
+// 1 / (variation + eps)², then flips toward its station's scanner. A voxel without a fit of its own takes the plane
+// of its candidates. Voxels without a station keep the repaired normal
 // unoriented; the host applies the free-space rule to them.
 #extension GL_GOOGLE_include_directive : require
 #include "shaders/shared/voxel_model.h"
@@ -23,36 +25,53 @@ layout(push_constant, std430) uniform Push { VoxelNormalsPush pc; };
 
 #include "brick_lookup.glsl"
 
-vec3 raw3(uint i) { return vec3(raw[3u * i], raw[3u * i + 1u], raw[3u * i + 2u]); }
+// Raw normal and surface variation of global voxel i (inside the window).
+vec3 raw3(uint i) {
+    const uint j = 3u * (i - pc.window_voxel);
+    return vec3(raw[j], raw[j + 1u], raw[j + 2u]);
+}
+float variation_of(uint i) { return variation[i - pc.window_voxel]; }
 
 void main() {
-    const uint v = (pc.first_group + gl_WorkGroupID.x) * gl_WorkGroupSize.x + gl_LocalInvocationID.x;
-    if (v >= pc.voxel_count) return;
+    const uint v = chunk_voxel();
+    if (v == 0xFFFFFFFFu) return;
+    const uint o = v - pc.own_voxel;
     vec3 n = vec3(0.0);
-    if (variation[v] < 1.0) {
-        const uint bs = brick_slot[v];
-        const uint brick = bs >> 9u;
-        const ivec3 local = local_of_slot(bs & 511u);
-        const vec3 c = load3(v);
-        uint best = v;
-        float best_sigma = variation[v];
-        for (uint k = 0u; k < pc.offset_count; ++k) {
-            const int ui = voxel_at(brick, local, offsets[k].xyz);
-            if (ui < 0 || uint(ui) == v) continue;
-            const uint u = uint(ui);
-            const float su = variation[u];
-            if (su >= 1.0 || su > best_sigma || (su == best_sigma && u > best)) continue;
-            if (abs(dot(c - load3(u), raw3(u))) > pc.tau) continue;
-            best = u;
-            best_sigma = su;
-        }
-        const vec3 ref = raw3(best);
+    const uint bs = brick_slot[o];
+    const uint brick = bs >> 9u;
+    const ivec3 local = local_of_slot(bs & 511u);
+    const vec3 c = load3(v);
+    const float sv = variation_of(v);
+    const bool own = sv < 1.0;
+    if (!own && pc.fill_undefined == 0u) {
+        normals[3u * o] = 0.0;
+        normals[3u * o + 1u] = 0.0;
+        normals[3u * o + 2u] = 0.0;
+        return;
+    }
+    int best = own ? int(v) : -1;
+    float best_score = own ? sv / VOXEL_REPAIR_SIGMA : 1e30;
+    for (uint k = 0u; k < pc.offset_count; ++k) {
+        const int ui = voxel_at(brick, local, offsets[k].xyz);
+        if (ui < 0 || uint(ui) == v) continue;
+        const uint u = uint(ui);
+        const float su = variation_of(u);
+        if (su >= 1.0) continue;
+        const float dist = abs(dot(c - load3(u), raw3(u)));
+        if (dist > pc.tau) continue;
+        const float score = dist * pc.distance_weight + su / VOXEL_REPAIR_SIGMA;
+        if (score > best_score || (score == best_score && ui > best)) continue;
+        best = ui;
+        best_score = score;
+    }
+    if (best >= 0) {
+        const vec3 ref = raw3(uint(best));
         vec3 acc = vec3(0.0);
         for (uint k = 0u; k < pc.offset_count; ++k) {
             const int ui = voxel_at(brick, local, offsets[k].xyz);
             if (ui < 0) continue;
             const uint u = uint(ui);
-            const float su = variation[u];
+            const float su = variation_of(u);
             if (su >= 1.0) continue;
             const vec3 nu = raw3(u);
             if (abs(dot(c - load3(u), nu)) > pc.tau) continue;
@@ -63,10 +82,10 @@ void main() {
         }
         if (acc == vec3(0.0)) acc = ref;
         n = normalize(acc);
-        const uint st = station[v];
+        const uint st = station[o];
         if (st != VOXEL_NO_STATION && st < pc.scanner_count && dot(n, scanners[st].xyz - c) < 0.0) n = -n;
     }
-    normals[3u * v] = n.x;
-    normals[3u * v + 1u] = n.y;
-    normals[3u * v + 2u] = n.z;
+    normals[3u * o] = n.x;
+    normals[3u * o + 1u] = n.y;
+    normals[3u * o + 2u] = n.z;
 }

@@ -1,7 +1,7 @@
 #version 450
-// PCA of the neighbour centroids in a sphere of voxel offsets (the CPU reference's neighbourhood, same order):
-// unoriented normal = eigenvector of the smallest eigenvalue (closed form, as host/model/pca.h), and the surface
-// variation λmin / trace; variation 1 marks "no normal" (too few neighbours, a line, an isotropic blob).
+// PCA of the neighbour centroids in two spheres of voxel offsets (the CPU reference's neighbourhoods, same order):
+// unoriented normal = the eigenvectors of the smallest eigenvalue (closed form, as host/model/pca.h) of both fits,
+// weighted by flatness, and the lower surface variation λmin / trace; variation 1 marks "no normal" (too few neighbours, a line, an isotropic blob).
 #extension GL_GOOGLE_include_directive : require
 #include "shaders/shared/voxel_model.h"
 
@@ -39,48 +39,92 @@ bool smallest_eigenvector(float c00, float c01, float c02, float c11, float c12,
     const float l_max = q + 2.0 * p * cos(phi);
     const float l_min = q + 2.0 * p * cos(phi + 2.0943951023931957);
     const float l_mid = 1.0 - l_max - l_min;
-    if (l_mid - l_min < 1e-6 || l_mid < pc.min_spread) return false;
-    const vec3 r0 = vec3(a00 - l_min, a01, a02), r1 = vec3(a01, a11 - l_min, a12), r2 = vec3(a02, a12, a22 - l_min);
-    const vec3 x0 = cross(r0, r1), x1 = cross(r0, r2), x2 = cross(r1, r2);
-    const float d0 = dot(x0, x0), d1 = dot(x1, x1), d2 = dot(x2, x2);
-    const vec3 best = d0 >= d1 && d0 >= d2 ? x0 : (d1 >= d2 ? x1 : x2);
-    const float len2 = max(d0, max(d1, d2));
-    if (!(len2 > 1e-24)) return false;
-    n = best / sqrt(len2);
-    sigma = max(l_min, 0.0);
+    if (l_mid - l_min < VOXEL_MIN_SEPARATION || l_mid < pc.min_spread) return false; // host/model/pca.h
+    // The eigenvector, then twice the Rayleigh quotient and again (host/model/pca.h): acos's error is gone after it.
+    float lambda = l_min;
+    for (int step = 0; step < 3; ++step) {
+        const vec3 r0 = vec3(a00 - lambda, a01, a02), r1 = vec3(a01, a11 - lambda, a12),
+                   r2 = vec3(a02, a12, a22 - lambda);
+        const vec3 x0 = cross(r0, r1), x1 = cross(r0, r2), x2 = cross(r1, r2);
+        const float d0 = dot(x0, x0), d1 = dot(x1, x1), d2 = dot(x2, x2);
+        const vec3 best = d0 >= d1 && d0 >= d2 ? x0 : (d1 >= d2 ? x1 : x2);
+        const float len2 = max(d0, max(d1, d2));
+        if (!(len2 > 1e-24)) return false;
+        n = best / sqrt(len2);
+        const vec3 an = vec3(a00 * n.x + a01 * n.y + a02 * n.z, a01 * n.x + a11 * n.y + a12 * n.z,
+                             a02 * n.x + a12 * n.y + a22 * n.z);
+        lambda = dot(n, an);
+    }
+    sigma = max(lambda, 0.0);
     return true;
 }
 
+// Adds a fit's normal to acc with weight 1 / (sigma + eps)², its sign aligned to acc (host/model/normals.cpp).
+void fit(float m00, float m01, float m02, float m11, float m12, float m22, uint count, inout vec3 acc,
+         inout float best_sigma) {
+    if (count < pc.min_neighbours) return;
+    const float inv = 1.0 / float(count);
+    vec3 n;
+    float sigma;
+    if (!smallest_eigenvector(m00 * inv, m01 * inv, m02 * inv, m11 * inv, m12 * inv, m22 * inv, n, sigma)) return;
+    const float w = 1.0 / ((sigma + VOXEL_REPAIR_EPS) * (sigma + VOXEL_REPAIR_EPS));
+    acc += (dot(acc, n) < 0.0 ? -w : w) * n;
+    best_sigma = min(best_sigma, sigma);
+}
+
 void main() {
-    const uint v = (pc.first_group + gl_WorkGroupID.x) * gl_WorkGroupSize.x + gl_LocalInvocationID.x;
-    if (v >= pc.voxel_count) return;
-    const uint bs = brick_slot[v];
+    const uint v = chunk_voxel();
+    if (v == 0xFFFFFFFFu) return;
+    const uint o = v - pc.own_voxel;
+    const uint bs = brick_slot[o];
     const uint brick = bs >> 9u;
     const ivec3 local = local_of_slot(bs & 511u);
     const vec3 c = load3(v);
-    vec3 sum = vec3(0.0);
-    float m00 = 0.0, m01 = 0.0, m02 = 0.0, m11 = 0.0, m12 = 0.0, m22 = 0.0;
-    uint count = 0u;
+    // Two scales: the inner sphere is the first inner_count offsets (sorted by length), then the whole sphere.
+    // Pass 1: the means of both.
+    vec3 sum_inner = vec3(0.0), sum = vec3(0.0);
+    uint count_inner = 0u, count = 0u;
     for (uint k = 0u; k < pc.offset_count; ++k) {
+        if (k == pc.inner_count) {
+            sum_inner = sum;
+            count_inner = count;
+        }
         const int u = voxel_at(brick, local, offsets[k].xyz);
         if (u < 0) continue;
-        const vec3 e = load3(uint(u)) - c;
-        sum += e;
-        m00 += e.x * e.x; m01 += e.x * e.y; m02 += e.x * e.z;
-        m11 += e.y * e.y; m12 += e.y * e.z; m22 += e.z * e.z;
+        sum += load3(uint(u)) - c;
         ++count;
+    }
+    if (pc.inner_count == pc.offset_count) {
+        sum_inner = sum;
+        count_inner = count;
     }
     vec3 n = vec3(0.0);
     float sigma = 1.0;
     if (count >= pc.min_neighbours) {
-        const float inv = 1.0 / float(count);
-        const vec3 mean = sum * inv;
-        smallest_eigenvector(m00 * inv - mean.x * mean.x, m01 * inv - mean.x * mean.y, m02 * inv - mean.x * mean.z,
-                             m11 * inv - mean.y * mean.y, m12 * inv - mean.y * mean.z, m22 * inv - mean.z * mean.z,
-                             n, sigma);
+        const vec3 mean_inner = sum_inner * (1.0 / float(max(count_inner, 1u)));
+        const vec3 mean = sum * (1.0 / float(count));
+        // Pass 2: the centred second moments of both (host/model/normals.cpp).
+        float i00 = 0.0, i01 = 0.0, i02 = 0.0, i11 = 0.0, i12 = 0.0, i22 = 0.0;
+        float m00 = 0.0, m01 = 0.0, m02 = 0.0, m11 = 0.0, m12 = 0.0, m22 = 0.0;
+        for (uint k = 0u; k < pc.offset_count; ++k) {
+            const int u = voxel_at(brick, local, offsets[k].xyz);
+            if (u < 0) continue;
+            const vec3 e = load3(uint(u)) - c;
+            if (k < pc.inner_count) {
+                const vec3 f = e - mean_inner;
+                i00 += f.x * f.x; i01 += f.x * f.y; i02 += f.x * f.z;
+                i11 += f.y * f.y; i12 += f.y * f.z; i22 += f.z * f.z;
+            }
+            const vec3 g = e - mean;
+            m00 += g.x * g.x; m01 += g.x * g.y; m02 += g.x * g.z;
+            m11 += g.y * g.y; m12 += g.y * g.z; m22 += g.z * g.z;
+        }
+        fit(i00, i01, i02, i11, i12, i22, count_inner, n, sigma);
+        fit(m00, m01, m02, m11, m12, m22, count, n, sigma);
     }
-    raw[3u * v] = n.x;
-    raw[3u * v + 1u] = n.y;
-    raw[3u * v + 2u] = n.z;
-    variation[v] = sigma;
+    n = sigma < 1.0 ? normalize(n) : vec3(0.0);
+    raw[3u * o] = n.x;
+    raw[3u * o + 1u] = n.y;
+    raw[3u * o + 2u] = n.z;
+    variation[o] = sigma;
 }

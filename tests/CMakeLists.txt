@@ -145,6 +145,7 @@ target_compile_definitions(test_cmd_model PRIVATE WALKSCAN_BIN="$<TARGET_FILE:wa
 target_include_directories(test_cmd_model PRIVATE ${CMAKE_BINARY_DIR}/generated)
 add_dependencies(test_cmd_model walkscan)
 walkscan_add_test(test_gpu_voxel_model SOURCES gpu/test_voxel_model.cpp LIBS walkscan::gpu LABELS gpu)
+walkscan_add_test(test_gpu_voxel_model_data SOURCES gpu/test_voxel_model_data.cpp LIBS walkscan::gpu LABELS gpu data)
 walkscan_add_test(test_cmd_model_gpu SOURCES tools/test_cmd_model_gpu.cpp LIBS nlohmann_json::nlohmann_json LABELS gpu)
 target_compile_definitions(test_cmd_model_gpu PRIVATE WALKSCAN_BIN="$<TARGET_FILE:walkscan>")
 target_include_directories(test_cmd_model_gpu PRIVATE ${CMAKE_BINARY_DIR}/generated)

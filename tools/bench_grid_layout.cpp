@@ -102,8 +102,12 @@ int main(int argc, char** argv) {
             .upload(*bOff, std::span<const shaders::ivec4>(offsets));
         if (auto s = seq.run(); !s) return cli::fail("bench_grid_layout", s.error());
     }
-    const shaders::VoxelNormalsPush base{uint32_t(nv), 0,     uint32_t(offsets.size()), 3,
-                                         3u,           0.05f, float(0.5 * *voxel),      0};
+    shaders::VoxelNormalsPush base{}; // one chunk: every window starts at 0; one PCA scale (inner = whole sphere)
+    base.voxel_count = uint32_t(nv);
+    base.offset_count = base.inner_count = uint32_t(offsets.size());
+    base.min_neighbours = 4;
+    base.min_spread = 0.05f;
+    base.tau = float(0.5 * *voxel);
     auto groups = gpu::splitDispatch(ctx.limits(), (nv + wg - 1) / wg);
     if (!groups) return cli::fail("bench_grid_layout", groups.error());
 

@@ -61,6 +61,11 @@ std::string VoxelModelKernels::deviceName() const {
     return "gpu: " + m_ctx->chosen().name;
 }
 
+std::uint64_t VoxelModelKernels::normalsBinding() const {
+    const std::uint64_t dev = m_ctx->limits().maxStorageBufferRange;
+    return m_config.normalsBindingBytes ? std::min(m_config.normalsBindingBytes, dev) : dev;
+}
+
 std::uint64_t VoxelModelKernels::downsampleBinding() const {
     const std::uint64_t dev = m_ctx->limits().maxStorageBufferRange;
     return m_config.downsampleBindingBytes ? std::min(m_config.downsampleBindingBytes, dev) : dev;
@@ -138,6 +143,70 @@ host::Result<host::Downsampled> VoxelModelKernels::downsample(host::Context& ctx
     return out;
 }
 
+namespace {
+
+// One chunk of the normal kernels: the voxels of bricks [b0, b1) (global voxel range [v0, v1)), and the windows
+// its bindings hold: per-voxel outputs and brick slots from ownVoxel, brick neighbours from ownBrick, centroids (and
+// the orient kernel's raw normals and variations) over [winVoxel, winVoxelEnd), brick masks and word bases over
+// [winBrick, winBrickEnd). Window starts are rounded down to `align` elements for the binding offset alignment.
+struct NormalsChunk {
+    std::uint32_t b0, b1, v0, v1;
+    std::uint32_t ownVoxel, ownBrick, winVoxel, winVoxelEnd, winBrick, winBrickEnd;
+};
+
+// Greedy chunks of whole bricks whose windows each fit `limit` bytes. Voxels are brick-major and bricks sorted by
+// (x, y, z), so a chunk's 27-neighbourhood spans its own bricks and about one x-slab of bricks on either side.
+host::Result<std::vector<NormalsChunk>> planNormalsChunks(const host::BrickLayout& layout, std::size_t nv,
+                                                          std::size_t nb, std::uint64_t limit, std::uint32_t align) {
+    std::vector<std::uint32_t> brickFirst(nb + 1, std::uint32_t(nv));
+    for (std::size_t v = nv; v-- > 0;) brickFirst[layout.voxelBrickSlot[v] >> 9] = std::uint32_t(v);
+    for (std::size_t b = nb; b-- > 0;) brickFirst[b] = std::min(brickFirst[b], brickFirst[b + 1]);
+    auto down = [align](std::uint32_t i) { return i / align * align; };
+    std::vector<NormalsChunk> out;
+    std::uint32_t b0 = 0;
+    while (b0 < nb) {
+        std::uint32_t lo = UINT32_MAX, hi = 0, b1 = b0;
+        NormalsChunk c{};
+        while (b1 < nb) {
+            std::uint32_t nlo = lo, nhi = hi;
+            for (int k = 0; k < 27; ++k) {
+                const std::int32_t n = layout.neighbours[std::size_t(b1) * 27 + std::size_t(k)];
+                if (n < 0) continue;
+                nlo = std::min(nlo, std::uint32_t(n));
+                nhi = std::max(nhi, std::uint32_t(n));
+            }
+            NormalsChunk t{b0,
+                           b1 + 1,
+                           brickFirst[b0],
+                           brickFirst[b1 + 1],
+                           down(brickFirst[b0]),
+                           down(b0),
+                           down(brickFirst[nlo]),
+                           brickFirst[nhi + 1],
+                           down(nlo),
+                           nhi + 1};
+            const bool fits = std::uint64_t(t.winVoxelEnd - t.winVoxel) * 12 <= limit &&
+                              std::uint64_t(t.winBrickEnd - t.winBrick) * 64 <= limit &&
+                              std::uint64_t(t.b1 - t.ownBrick) * 108 <= limit &&
+                              std::uint64_t(t.v1 - t.ownVoxel) * 12 <= limit;
+            if (!fits) break;
+            c = t;
+            lo = nlo;
+            hi = nhi;
+            ++b1;
+        }
+        if (b1 == b0)
+            return host::Error::runtime("normals on the GPU: the neighbourhood of one brick exceeds a storage-buffer "
+                                        "binding (" +
+                                        std::to_string(limit) + " bytes)");
+        out.push_back(c);
+        b0 = b1;
+    }
+    return out;
+}
+
+} // namespace
+
 host::Result<std::vector<glm::vec3>> VoxelModelKernels::normals(host::Context& ctx, const host::NormalsConfig& cfg,
                                                                 const host::SparseGrid& grid,
                                                                 const host::Downsampled& pts,
@@ -149,83 +218,114 @@ host::Result<std::vector<glm::vec3>> VoxelModelKernels::normals(host::Context& c
         return host::Error::badInput("--normal-radius " + std::to_string(rVox * h) + " m is " + std::to_string(rVox) +
                                      " voxels; it must lie in [1, 8] voxels");
     const std::size_t nv = grid.voxelCount();
+    if (nv == 0) return std::vector<glm::vec3>{};
     const auto layout = host::makeBrickLayout(grid);
     const std::size_t nb = grid.bricks.origins.size();
-    const std::uint64_t limit = maxBinding();
-    if (std::uint64_t(nv) * 12 > limit || std::uint64_t(nb) * 27 * 4 > limit)
-        return host::Error::runtime("normals on the GPU: " + std::to_string(nv) +
-                                    " voxels exceed one storage-buffer binding (" + std::to_string(limit) +
-                                    " bytes); use --device cpu or a larger --voxel");
+    const std::uint64_t align = std::max<std::uint64_t>(1, m_ctx->limits().minStorageBufferOffsetAlignment / 4);
+    auto chunks = planNormalsChunks(layout, nv, nb, normalsBinding(), std::uint32_t(align));
+    if (!chunks) return chunks.error();
     std::vector<float> cent(nv * 3);
     for (std::size_t v = 0; v < nv; ++v)
         for (int a = 0; a < 3; ++a) cent[3 * v + std::size_t(a)] = pts.centroids[v][a];
     std::vector<std::uint32_t> station(pts.station.begin(), pts.station.end());
-    for (auto& s : station)
-        if (s == host::NO_STATION) s = shaders::VOXEL_NO_STATION;
+    for (auto& st : station)
+        if (st == host::NO_STATION) st = shaders::VOXEL_NO_STATION;
     std::vector<shaders::vec4> scanners;
-    for (const auto& s : scannerOrigins) {
-        const glm::dvec3 l = s - grid.cloudOrigin;
+    for (const auto& sc : scannerOrigins) {
+        const glm::dvec3 l = sc - grid.cloudOrigin;
         scanners.push_back({float(l.x), float(l.y), float(l.z), 0.f});
     }
     if (scanners.empty()) scanners.push_back({0, 0, 0, 0});
 
-    Buffer* b[10] = {};
-    std::vector<Buffer> owned;
-    owned.reserve(10);
-    const std::uint64_t sizes[10] = {
-        nv * 12, nb * 64, nb * 64, nb * 108, nv * 4, nv * 12, nv * 4, nv * 4, scanners.size() * 16, nv * 12};
-    const char* names[10] = {"centroids",         "brick masks", "brick word bases",  "brick neighbours",
-                             "voxel brick slots", "raw normals", "surface variation", "voxel stations",
-                             "scanners",          "normals"};
-    for (int i = 0; i < 10; ++i) {
-        auto buf = deviceBuffer(*m_ctx, sizes[i], std::string("normals ") + names[i]);
-        if (!buf) return buf.error();
-        owned.push_back(std::move(buf).value());
-        b[i] = &owned.back();
-    }
-    std::vector<float> result(nv * 3);
-    Sequence seq(*m_ctx);
-    seq.upload(*b[0], view(cent))
-        .upload(*b[1], view(layout.masks))
-        .upload(*b[2], view(layout.wordBase))
-        .upload(*b[3], view(layout.neighbours))
-        .upload(*b[4], view(layout.voxelBrickSlot))
-        .upload(*b[7], view(station))
-        .upload(*b[8], std::span<const shaders::vec4>(scanners));
+    // Whole arrays on the device (a buffer may exceed one binding); each chunk binds windows of them.
+    enum { CENT, MASKS, WBASE, NEIGH, SLOT, RAW, VAR, STATION, SCANNERS, NORMALS, OFFSETS, COUNT };
     const auto sphere = host::sphereOffsets(rVox); // the CPU reference's neighbourhood, in its order
     std::vector<shaders::ivec4> offsets;
     for (const auto& d : sphere) offsets.push_back({d.x, d.y, d.z, 0});
-    auto bOff = deviceBuffer(*m_ctx, offsets.size() * 16, "normals sphere offsets");
-    if (!bOff) return bOff.error();
-    seq.upload(*bOff, std::span<const shaders::ivec4>(offsets));
-    const shaders::VoxelNormalsPush base{std::uint32_t(nv),
-                                         0,
-                                         std::uint32_t(offsets.size()),
-                                         int(std::floor(rVox + 1e-9)),
-                                         std::uint32_t(cfg.minNeighbours),
-                                         float(cfg.minSpread),
-                                         float(0.5 * h),
-                                         std::uint32_t(scannerOrigins.size())};
-    WS_TRY(forEachDispatch(*m_ctx, nv, m_config.maxGroupsPerDispatch, [&](std::uint32_t first, std::uint32_t groups) {
+    const std::uint64_t sizes[COUNT] = {nv * 12,
+                                        nb * 64,
+                                        nb * 64,
+                                        nb * 108,
+                                        nv * 4,
+                                        nv * 12,
+                                        nv * 4,
+                                        nv * 4,
+                                        scanners.size() * 16,
+                                        nv * 12,
+                                        offsets.size() * 16};
+    const std::uint64_t elem[COUNT] = {12, 64, 64, 108, 4, 12, 4, 4, 16, 12, 16}; // bytes per voxel / brick / entry
+    const char* names[COUNT] = {"centroids",         "brick masks", "brick word bases",  "brick neighbours",
+                                "voxel brick slots", "raw normals", "surface variation", "voxel stations",
+                                "scanners",          "normals",     "sphere offsets"};
+    std::vector<Buffer> buf;
+    buf.reserve(COUNT);
+    for (int i = 0; i < COUNT; ++i) {
+        auto made = deviceBuffer(*m_ctx, sizes[i], std::string("normals ") + names[i]);
+        if (!made) return made.error();
+        buf.push_back(std::move(made).value());
+    }
+    // A window [first, end) of array i as a binding.
+    auto window = [&](int i, std::uint64_t first, std::uint64_t end) {
+        return BufferRange(buf[std::size_t(i)], first * elem[i], std::max<std::uint64_t>(end - first, 1) * elem[i]);
+    };
+    std::vector<float> result(nv * 3);
+    Sequence seq(*m_ctx);
+    seq.upload(buf[CENT], view(cent))
+        .upload(buf[MASKS], view(layout.masks))
+        .upload(buf[WBASE], view(layout.wordBase))
+        .upload(buf[NEIGH], view(layout.neighbours))
+        .upload(buf[SLOT], view(layout.voxelBrickSlot))
+        .upload(buf[STATION], view(station))
+        .upload(buf[SCANNERS], std::span<const shaders::vec4>(scanners))
+        .upload(buf[OFFSETS], std::span<const shaders::ivec4>(offsets));
+    const shaders::VoxelNormalsPush base{
+        0,
+        0,
+        std::uint32_t(offsets.size()),
+        std::uint32_t(cfg.refinedEdges ? host::innerOffsetCount(sphere, host::innerRadiusVoxels(rVox)) : sphere.size()),
+        std::uint32_t(cfg.minNeighbours),
+        float(cfg.minSpread),
+        float(0.5 * h),
+        std::uint32_t(scannerOrigins.size())};
+    auto pushFor = [&](const NormalsChunk& c, std::uint32_t firstGroup) {
         auto push = base;
-        push.first_group = first;
-        seq.dispatch(m_pca,
-                     {BufferRange(*b[0]), BufferRange(*b[1]), BufferRange(*b[2]), BufferRange(*b[3]),
-                      BufferRange(*b[4]), BufferRange(*b[5]), BufferRange(*b[6]), BufferRange(*bOff)},
-                     push, groups, "voxel pca");
-    }));
-    WS_TRY(forEachDispatch(*m_ctx, nv, m_config.maxGroupsPerDispatch, [&](std::uint32_t first, std::uint32_t groups) {
-        auto push = base;
-        push.first_group = first;
-        seq.dispatch(m_orient,
-                     {BufferRange(*b[0]), BufferRange(*b[1]), BufferRange(*b[2]), BufferRange(*b[3]),
-                      BufferRange(*b[4]), BufferRange(*b[5]), BufferRange(*b[6]), BufferRange(*b[7]),
-                      BufferRange(*b[8]), BufferRange(*b[9]), BufferRange(*bOff)},
-                     push, groups, "voxel orient");
-    }));
-    seq.download(*b[9], std::span<float>(result));
+        push.distance_weight = cfg.refinedEdges ? 1.f / float(0.5 * h) : 0.f; // the CPU's, to the bit
+        push.fill_undefined = cfg.refinedEdges ? 1u : 0u;
+        push.voxel_count = c.v1;
+        push.first_group = firstGroup;
+        push.first_voxel = c.v0;
+        push.own_voxel = c.ownVoxel;
+        push.own_brick = c.ownBrick;
+        push.window_voxel = c.winVoxel;
+        push.window_brick = c.winBrick;
+        return push;
+    };
+    // All PCA chunks, then all orient chunks (the orient windows read raw normals that other chunks wrote).
+    for (const NormalsChunk& c : *chunks)
+        WS_TRY(forEachDispatch(
+            *m_ctx, c.v1 - c.v0, m_config.maxGroupsPerDispatch, [&](std::uint32_t first, std::uint32_t groups) {
+                seq.dispatch(m_pca,
+                             {window(CENT, c.winVoxel, c.winVoxelEnd), window(MASKS, c.winBrick, c.winBrickEnd),
+                              window(WBASE, c.winBrick, c.winBrickEnd), window(NEIGH, c.ownBrick, c.b1),
+                              window(SLOT, c.ownVoxel, c.v1), window(RAW, c.ownVoxel, c.v1),
+                              window(VAR, c.ownVoxel, c.v1), BufferRange(buf[OFFSETS])},
+                             pushFor(c, first), groups, "voxel pca");
+            }));
+    for (const NormalsChunk& c : *chunks)
+        WS_TRY(forEachDispatch(
+            *m_ctx, c.v1 - c.v0, m_config.maxGroupsPerDispatch, [&](std::uint32_t first, std::uint32_t groups) {
+                seq.dispatch(m_orient,
+                             {window(CENT, c.winVoxel, c.winVoxelEnd), window(MASKS, c.winBrick, c.winBrickEnd),
+                              window(WBASE, c.winBrick, c.winBrickEnd), window(NEIGH, c.ownBrick, c.b1),
+                              window(SLOT, c.ownVoxel, c.v1), window(RAW, c.winVoxel, c.winVoxelEnd),
+                              window(VAR, c.winVoxel, c.winVoxelEnd), window(STATION, c.ownVoxel, c.v1),
+                              BufferRange(buf[SCANNERS]), window(NORMALS, c.ownVoxel, c.v1), BufferRange(buf[OFFSETS])},
+                             pushFor(c, first), groups, "voxel orient");
+            }));
+    seq.download(buf[NORMALS], std::span<float>(result));
     WS_TRY(seq.run());
     m_lastGpuSeconds = seq.gpuSeconds();
+    m_lastNormalChunks = chunks->size();
     std::vector<glm::vec3> normals(nv);
     for (std::size_t v = 0; v < nv; ++v) normals[v] = {result[3 * v], result[3 * v + 1], result[3 * v + 2]};
     host::orientByFreeSpace(cfg, grid, pts, normals); // voxels without a scanner: the host's free-space rule
@@ -242,27 +342,32 @@ host::Result<std::vector<std::uint8_t>> VoxelModelKernels::classify(host::Contex
     const std::size_t nv = normals.size();
     std::vector<std::uint8_t> out(nv);
     if (nv == 0) return out;
-    if (std::uint64_t(nv) * 12 > maxBinding())
-        return host::Error::runtime("classify on the GPU: too many voxels for one storage-buffer binding");
-    std::vector<float> flat(nv * 3);
-    for (std::size_t v = 0; v < nv; ++v)
-        for (int a = 0; a < 3; ++a) flat[3 * v + std::size_t(a)] = normals[v][a];
-    auto bN = deviceBuffer(*m_ctx, nv * 12, "classify normals");
-    auto bW = deviceBuffer(*m_ctx, nv * 4, "classify walk flags");
-    if (!bN) return bN.error();
-    if (!bW) return bW.error();
-    std::vector<std::uint32_t> walk(nv);
-    Sequence seq(*m_ctx);
-    seq.upload(*bN, view(flat));
     const float cosMax = float(std::cos(cfg.maxSlopeDeg * M_PI / 180.0));
-    WS_TRY(forEachDispatch(*m_ctx, nv, m_config.maxGroupsPerDispatch, [&](std::uint32_t first, std::uint32_t groups) {
-        const shaders::VoxelClassifyPush push{std::uint32_t(nv), first, cosMax, 0};
-        seq.dispatch(m_classify, {BufferRange(*bN), BufferRange(*bW)}, push, groups, "voxel classify");
-    }));
-    seq.download(*bW, std::span<std::uint32_t>(walk));
-    WS_TRY(seq.run());
-    m_lastGpuSeconds = seq.gpuSeconds();
-    for (std::size_t v = 0; v < nv; ++v) out[v] = walk[v] ? 1 : 0;
+    // Chunks of voxels whose normals fit one binding.
+    const std::size_t perChunk = std::max<std::size_t>(1, std::size_t(normalsBinding() / 12) / 64 * 64);
+    m_lastGpuSeconds = 0;
+    for (std::size_t v0 = 0; v0 < nv; v0 += perChunk) {
+        const std::size_t cv = std::min(perChunk, nv - v0);
+        std::vector<float> flat(cv * 3);
+        for (std::size_t v = 0; v < cv; ++v)
+            for (int a = 0; a < 3; ++a) flat[3 * v + std::size_t(a)] = normals[v0 + v][a];
+        auto bN = deviceBuffer(*m_ctx, cv * 12, "classify normals");
+        auto bW = deviceBuffer(*m_ctx, cv * 4, "classify walk flags");
+        if (!bN) return bN.error();
+        if (!bW) return bW.error();
+        std::vector<std::uint32_t> walk(cv);
+        Sequence seq(*m_ctx);
+        seq.upload(*bN, view(flat));
+        WS_TRY(
+            forEachDispatch(*m_ctx, cv, m_config.maxGroupsPerDispatch, [&](std::uint32_t first, std::uint32_t groups) {
+                const shaders::VoxelClassifyPush push{std::uint32_t(cv), first, cosMax, 0};
+                seq.dispatch(m_classify, {BufferRange(*bN), BufferRange(*bW)}, push, groups, "voxel classify");
+            }));
+        seq.download(*bW, std::span<std::uint32_t>(walk));
+        WS_TRY(seq.run());
+        m_lastGpuSeconds += seq.gpuSeconds();
+        for (std::size_t v = 0; v < cv; ++v) out[v0 + v] = walk[v] ? 1 : 0;
+    }
     ctx.progress("classify", 1.0);
     return out;
 }

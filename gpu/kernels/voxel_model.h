@@ -4,10 +4,12 @@
 // shaders/voxel_{downsample,pca,orient,classify}.comp and shaders/shared/voxel_model.h; grid layout:
 // host::BrickLayout (docs/design/grid-layout.md).
 //
-// Splitting: down-sampling runs in chunks of whole voxels whose points and voxel arrays each fit one storage-buffer
-// binding (a separate upload/dispatch/download per chunk). The normal kernels read neighbours anywhere in the grid,
-// so the centroid and brick arrays must each fit one binding (about 11 million voxels at lavapipe's 128 MiB);
-// larger grids get a runtime error naming the limit (run them with --device cpu).
+// Splitting below the device's storage-buffer limit (maxStorageBufferRange, 128 MiB on lavapipe): down-sampling runs
+// in chunks of whole voxels whose points and voxel arrays each fit one binding (a separate upload/dispatch/download
+// per chunk); classification in chunks of voxels. The normal kernels keep whole arrays on the device and run over
+// chunks of whole bricks, each binding windows of the arrays: the chunk's own voxels, and the voxels and bricks of
+// its 27-brick neighbourhood (bricks are sorted by x, so that is the chunk plus one x-slab of bricks on each side).
+// Only a single x-slab of bricks whose neighbourhood exceeds one binding is an error.
 
 #include "gpu/context.h"
 #include "gpu/resources.h"
@@ -18,8 +20,11 @@ namespace gpu {
 
 struct VoxelModelConfig {
     /// Largest storage-buffer binding of a down-sampling chunk in bytes; 0 = the device's maxStorageBufferRange.
-    /// Tests set it small to exercise the chunked path. (The normal kernels always use the device's limit.)
+    /// Tests set it small to exercise the chunked path.
     std::uint64_t downsampleBindingBytes = 0;
+    /// Largest storage-buffer binding of the normal and classification kernels in bytes; 0 = the device's
+    /// maxStorageBufferRange. Tests set it small to exercise the chunked path.
+    std::uint64_t normalsBindingBytes = 0;
     /// Most workgroups per dispatch; 0 = the device's limit. Tests set it small to exercise split dispatches.
     std::uint32_t maxGroupsPerDispatch = 0;
 };
@@ -41,16 +46,19 @@ class VoxelModelKernels final : public host::ModelAccelerator {
 
     /// GPU seconds (timestamps) of the dispatches of the last call of each stage.
     double lastGpuSeconds() const { return m_lastGpuSeconds; }
+    /// Chunks the last normals call ran in (1 when every array fit one binding).
+    std::size_t lastNormalChunks() const { return m_lastNormalChunks; }
 
   private:
     VoxelModelKernels() = default;
-    std::uint64_t maxBinding() const { return m_ctx->limits().maxStorageBufferRange; }
     std::uint64_t downsampleBinding() const;
+    std::uint64_t normalsBinding() const;
 
     const Context* m_ctx = nullptr;
     VoxelModelConfig m_config;
     ComputePipeline m_downsample, m_pca, m_orient, m_classify;
     double m_lastGpuSeconds = 0;
+    std::size_t m_lastNormalChunks = 0;
 };
 
 } // namespace gpu

@@ -1,4 +1,7 @@
-// Stage "downsample": one centroid per occupied voxel (the mean of its points, summed in double).
+// Stage "downsample": one centroid per occupied voxel, the mean of its points summed relative to the voxel's corner in
+// float, in the grid's point order: the GPU kernel's arithmetic step for step, so both paths give the same centroid
+// to the last bit (the normals' neighbour choices hinge on near-ties that a last-bit difference can tip).
+// Relative to the corner, |p − corner| < h√3, so float keeps sub-micrometre precision.
 #include "model/model_build.h"
 
 #include "core/context.h"
@@ -18,17 +21,19 @@ Result<Downsampled> downsampleVoxels(Context& ctx, const DownsampleConfig&, cons
     out.station.assign(nv, NO_STATION);
     out.pointCount.resize(nv);
     const bool haveStations = cloud.station.size() == cloud.size();
+    const float h = float(grid.voxelSize);
     tbb::parallel_for(tbb::blocked_range<size_t>(0, nv, 4096), [&](const tbb::blocked_range<size_t>& r) {
         for (size_t v = r.begin(); v < r.end(); ++v) {
-            glm::dvec3 sum(0.0);
+            const glm::vec3 corner = glm::vec3(grid.voxels[v]) * h;
+            glm::vec3 sum(0.f);
             uint16_t st = NO_STATION;
             const uint32_t b = grid.voxelStart[v], e = grid.voxelStart[v + 1];
             for (uint32_t k = b; k < e; ++k) {
                 const uint32_t i = grid.pointOrder[k];
-                sum += glm::dvec3(cloud.positions[i]);
+                sum += cloud.positions[i] - corner;
                 if (haveStations) st = std::min(st, cloud.station[i]);
             }
-            out.centroids[v] = glm::vec3(sum / double(e - b));
+            out.centroids[v] = corner + sum * (1.f / float(e - b));
             out.station[v] = st;
             out.pointCount[v] = e - b;
         }

@@ -40,13 +40,22 @@ struct NormalsConfig {
     /// from the centre voxel has |d| ≤ radius / h (a sphere of voxels, the same set on CPU and GPU). Limits: [1, 8]
     /// voxels after conversion.
     double radius = 0;
-    /// Fewer occupied voxels than this in the neighbourhood leave the normal undefined (0, 0, 0). At least 3.
-    int minNeighbours = 3;
+    /// Fewer occupied voxels than this in the neighbourhood leave the normal undefined (0, 0, 0). At least 3. The
+    /// default 4: three voxels always fit a plane exactly (σ = 0), so they show no plane, and their exact ties in the
+    /// edge repair would fall either way on float and double.
+    int minNeighbours = 4;
     /// A neighbourhood whose middle PCA eigenvalue is below this fraction of the eigenvalue sum is a line (e.g. one
     /// scan ring seen at a grazing angle), not a plane: its normal is left undefined. [0, 1/3).
     double minSpread = 0.05;
     /// Orientation without a scanner position: how far (metres) to look for the nearest surface on each side.
     double freeSpaceReach = 10;
+    /// The refined edge handling (host/model/normals.cpp): a second, inner PCA sphere blended with the whole one, the
+    /// edge repair's plane chosen by distance and flatness (not flatness alone), and voxels without a fit of their
+    /// own given their candidates' plane. On the built-in office it takes the walk-point F1 from 0.977 to 0.99 and the
+    /// mean normal error from 3.3° to 1.7° (tests/host/model/test_model_scenes.cpp). Off by default for now: the
+    /// navigation-graph and route tests on the built-in scenes are tuned to the single-scale normals (a wheelchair's
+    /// door passage, the PCL room's connected floor share) and fail with it.
+    bool refinedEdges = false;
 };
 
 /// Stage "normals": unit normals from the PCA of neighbouring centroids (eigenvector of the smallest eigenvalue).
@@ -68,8 +77,18 @@ void orientByFreeSpace(const NormalsConfig& cfg, const SparseGrid& grid, const D
 /// The radius in voxels that a config gives for voxel size h (for tests and the GPU kernel).
 double normalRadiusVoxels(const NormalsConfig& cfg, double voxelSize);
 
-/// Integer voxel offsets d with |d|² ≤ r², r in voxels; the neighbourhood both paths use.
+/// Integer voxel offsets d with |d|² ≤ r², r in voxels; the neighbourhood both paths use. Sorted by |d|² (then
+/// x-major), so every smaller sphere is a prefix.
 std::vector<glm::ivec3> sphereOffsets(double radiusVoxels);
+
+/// The radius (voxels) of the second, smaller PCA neighbourhood: max(2, radius / 2). Where a surface is narrower
+/// than the whole sphere (a 28 cm stair tread at 7 cm voxels, a floor strip beside a wall) the inner sphere still
+/// sees one plane; the two fits are blended by flatness. (At 1.5 voxels the inner sphere of a tread's back row holds
+/// three rows of voxels across the stair's slope — tread, itself, the riser's foot — that fit a tilted plane well.)
+double innerRadiusVoxels(double radiusVoxels);
+
+/// How many of `offsets` (sphereOffsets order) lie within innerRadius: the inner sphere's prefix length.
+size_t innerOffsetCount(const std::vector<glm::ivec3>& offsets, double innerRadius);
 
 // ── classification ───────────────────────────────────────────────────────────────────────────────────────────────
 struct ClassifyConfig {

@@ -1,14 +1,20 @@
 // Stage "normals", in three steps over the voxels, each with brick-level neighbour lookups (BrickNeighbours):
-//   1. PCA of the neighbour centroids in a sphere of voxel offsets → an unoriented normal and the surface variation
-//      σ = λmin / (λ1 + λ2 + λ3) (0 on a plane, larger at edges and corners);
-//   2. edge repair: among the neighbours (itself included) whose plane passes within half a voxel of its centroid,
-//      the flattest (lowest σ) picks the plane, and the voxel's normal becomes the mean of those neighbours' normals
-//      within 25° of it, weighted by 1 / (σ + ε)².
-//      Near a floor–wall edge the mixed neighbourhood tilts the PCA normal; the flat floor neighbours' planes contain
-//      the floor voxel, the wall's planes do not. A smooth weighting (rather than picking the single flattest
-//      neighbour's normal) keeps the float GPU kernel and this double reference on the same answer when σ values of
-//      neighbours on one plane nearly tie, and a stair nosing takes the tread's or the riser's normal, not a blend;
+//   1. PCA of the neighbour centroids with centred (two-pass) moments → an unoriented normal and the surface
+//      variation σ = λmin / (λ1 + λ2 + λ3) (0 on a plane, larger at edges and corners). With refinedEdges at two
+//      scales, the inner sphere (innerRadiusVoxels) and the whole one, whose normals are blended with weights
+//      1 / (σ + ε)² (σ: the flatter's): the inner sphere sees one plane where the whole one straddles two — a 28 cm
+//      stair tread at 7 cm voxels, a floor strip beside a wall — and the blend keeps the normal continuous in σ;
+//   2. edge repair: among the neighbours (itself included) whose plane passes within τ = half a voxel of its
+//      centroid, the flattest picks the plane — with refinedEdges the lowest d / τ + σ / REPAIR_SIGMA, a flat plane
+//      close to the centroid, so a voxel at a wall's foot that holds mostly wall takes the wall, one that holds mostly
+//      floor the floor — and the voxel's normal becomes the mean of those neighbours' normals within 25° of it,
+//      weighted by 1 / (σ + ε)². Near a floor–wall edge the mixed neighbourhood tilts the PCA normal; the flat floor
+//      neighbours' planes contain the floor voxel, the wall's planes do not. A stair nosing takes the tread's or the
+//      riser's normal, not a blend. With refinedEdges a voxel without a fit of its own (a line, too few neighbours)
+//      takes the plane of its candidates;
 //   3. orientation toward the scanner, or by the free-space rule (see model_build.h).
+// All in float, in the GPU kernels' order (shaders/voxel_pca.comp, voxel_orient.comp), on the down-sampling's
+// bit-identical centroids: the choices of step 2 hinge on near-ties, which a float/double difference would tip.
 #include "model/model_build.h"
 
 #include "core/context.h"
@@ -34,12 +40,28 @@ std::vector<glm::ivec3> sphereOffsets(double r) {
         for (int y = -R; y <= R; ++y)
             for (int z = -R; z <= R; ++z)
                 if (double(x * x + y * y + z * z) <= r * r + 1e-9) out.emplace_back(x, y, z);
+    std::stable_sort(out.begin(), out.end(), [](const glm::ivec3& a, const glm::ivec3& b) {
+        return a.x * a.x + a.y * a.y + a.z * a.z < b.x * b.x + b.y * b.y + b.z * b.z;
+    });
     return out;
+}
+
+double innerRadiusVoxels(double radiusVoxels) {
+    return std::max(2.0, 0.5 * radiusVoxels);
+}
+
+size_t innerOffsetCount(const std::vector<glm::ivec3>& offsets, double innerRadius) {
+    size_t k = 0;
+    while (k < offsets.size() && double(offsets[k].x * offsets[k].x + offsets[k].y * offsets[k].y +
+                                        offsets[k].z * offsets[k].z) <= innerRadius * innerRadius + 1e-9)
+        ++k;
+    return k;
 }
 
 namespace {
 
 constexpr float REPAIR_EPS = 1e-3f;  // ε of the edge-repair weights: about σ of a plane with millimetre noise
+constexpr float REPAIR_SIGMA = 0.2f; // σ worth a plane distance of τ when choosing the plane (planes: σ < 10⁻³)
 constexpr float REPAIR_COS = 0.906f; // cos 25°: normals on the flattest candidate's plane (wider blends stair nosings)
 
 // Distance (metres) from p along dir to the first occupied voxel at least two voxels out, or 0 when none within reach
@@ -130,37 +152,69 @@ Result<std::vector<glm::vec3>> estimateNormals(Context& ctx, const NormalsConfig
     const size_t nv = grid.voxelCount();
     const auto& c = pts.centroids;
 
-    // 1. PCA.
+    // 1. PCA at two scales (refinedEdges; else the inner sphere is the whole one): the inner sphere is the first
+    //    `inner` offsets.
+    const size_t inner = cfg.refinedEdges ? innerOffsetCount(offsets, innerRadiusVoxels(rVox)) : offsets.size();
     std::vector<glm::vec3> raw(nv, glm::vec3(0.f));
     std::vector<float> variation(nv, 1.f); // 1 = no normal
     forEachVoxelByBrick(ctx, grid, R, 0.0, 0.6, [&](int32_t v, glm::ivec3 l, const BrickNeighbours& near) {
-        const glm::dvec3 cv(c[size_t(v)]);
-        double m[6] = {0, 0, 0, 0, 0, 0};
-        glm::dvec3 sum(0.0);
-        int count = 0;
-        for (const auto& d : offsets) {
-            const int32_t u = near.at(l, d);
+        const glm::vec3 cv = c[size_t(v)];
+        // Pass 1: the means of both spheres (offsets relative to the voxel's own centroid).
+        glm::vec3 sumInner(0.f), sum(0.f);
+        unsigned countInner = 0, count = 0;
+        for (size_t k = 0; k < offsets.size(); ++k) {
+            if (k == inner) {
+                sumInner = sum;
+                countInner = count;
+            }
+            const int32_t u = near.at(l, offsets[k]);
             if (u == EMPTY_SLOT) continue;
-            const glm::dvec3 e = glm::dvec3(c[size_t(u)]) - cv;
-            sum += e;
-            m[0] += e.x * e.x;
-            m[1] += e.x * e.y;
-            m[2] += e.x * e.z;
-            m[3] += e.y * e.y;
-            m[4] += e.y * e.z;
-            m[5] += e.z * e.z;
+            sum += c[size_t(u)] - cv;
             ++count;
         }
-        if (count < cfg.minNeighbours) return;
-        const glm::dvec3 mean = sum / double(count);
-        const double cov[6] = {m[0] / count - mean.x * mean.x, m[1] / count - mean.x * mean.y,
-                               m[2] / count - mean.x * mean.z, m[3] / count - mean.y * mean.y,
-                               m[4] / count - mean.y * mean.z, m[5] / count - mean.z * mean.z};
-        glm::dvec3 n;
-        double sigma = 1;
-        if (!pca::smallestEigenvector(cov, n, cfg.minSpread, &sigma)) return;
-        raw[size_t(v)] = glm::vec3(n);
-        variation[size_t(v)] = float(sigma);
+        if (inner == offsets.size()) {
+            sumInner = sum;
+            countInner = count;
+        }
+        if (count < unsigned(cfg.minNeighbours)) return;
+        const glm::vec3 meanInner = sumInner * (1.f / float(std::max(countInner, 1u)));
+        const glm::vec3 mean = sum * (1.f / float(count));
+        // Pass 2: the centred second moments of both (a one-pass Σe² / n − mean² loses digits to cancellation where
+        // the voxel sits at the edge of its neighbourhood's points).
+        float mi[6] = {0, 0, 0, 0, 0, 0}, m[6] = {0, 0, 0, 0, 0, 0};
+        auto addMoments = [](float* mo, const glm::vec3& e) {
+            mo[0] += e.x * e.x;
+            mo[1] += e.x * e.y;
+            mo[2] += e.x * e.z;
+            mo[3] += e.y * e.y;
+            mo[4] += e.y * e.z;
+            mo[5] += e.z * e.z;
+        };
+        for (size_t k = 0; k < offsets.size(); ++k) {
+            const int32_t u = near.at(l, offsets[k]);
+            if (u == EMPTY_SLOT) continue;
+            const glm::vec3 e = c[size_t(u)] - cv;
+            if (k < inner) addMoments(mi, e - meanInner);
+            addMoments(m, e - mean);
+        }
+        glm::vec3 acc(0.f); // the fits' normals, weighted by 1 / (σ + ε)², signs aligned to the first
+        float bestSigma = 1;
+        auto fit = [&](const float* mo, unsigned n) {
+            if (n < unsigned(cfg.minNeighbours)) return;
+            const float inv = 1.f / float(n);
+            const float cov[6] = {mo[0] * inv, mo[1] * inv, mo[2] * inv, mo[3] * inv, mo[4] * inv, mo[5] * inv};
+            glm::vec3 nrm;
+            float sigma = 1;
+            if (!pca::smallestEigenvector(cov, nrm, float(cfg.minSpread), &sigma)) return;
+            const float w = 1.f / ((sigma + REPAIR_EPS) * (sigma + REPAIR_EPS));
+            acc += (glm::dot(acc, nrm) < 0.f ? -w : w) * nrm;
+            bestSigma = std::min(bestSigma, sigma);
+        };
+        fit(mi, countInner);
+        fit(m, count);
+        if (bestSigma >= 1) return;
+        raw[size_t(v)] = glm::normalize(acc);
+        variation[size_t(v)] = float(bestSigma);
     });
     if (ctx.isCancelled()) return Error::cancelled();
 
@@ -168,23 +222,31 @@ Result<std::vector<glm::vec3>> estimateNormals(Context& ctx, const NormalsConfig
     std::vector<glm::dvec3> scannersLocal;
     for (const auto& s : scannerOrigins) scannersLocal.push_back(s - grid.cloudOrigin);
     const float tau = float(0.5 * h);
+    const float distanceWeight = cfg.refinedEdges ? 1.f / tau : 0.f; // 0: the flattest candidate picks the plane
     std::vector<glm::vec3> normals(nv, glm::vec3(0.f));
     forEachVoxelByBrick(ctx, grid, R, 0.6, 1.0, [&](int32_t v, glm::ivec3 l, const BrickNeighbours& near) {
-        if (variation[size_t(v)] >= 1.f) return;
         const glm::vec3 cv = c[size_t(v)];
-        // The flattest candidate (lowest σ, ties to the lower index) picks the plane; the normals of the candidates
-        // on that plane (within 25° of it) are averaged with weights 1 / (σ + ε)².
-        int32_t best = v;
-        float bestSigma = variation[size_t(v)];
+        // The candidate with the lowest score d · distanceWeight + σ / REPAIR_SIGMA (ties to the lower index) picks
+        // the plane: the flattest, or (refinedEdges) a flat plane near the centroid. The normals of the candidates on
+        // that plane (within 25° of it) are averaged with weights 1 / (σ + ε)². With refinedEdges a voxel without a
+        // fit of its own (a line, too few neighbours) takes the plane of its candidates, if any.
+        const bool own = variation[size_t(v)] < 1.f;
+        if (!own && !cfg.refinedEdges) return;
+        int32_t best = own ? v : -1;
+        float bestScore = own ? variation[size_t(v)] / REPAIR_SIGMA : 1e30f; // its own plane: d = 0
         for (const auto& d : offsets) {
             const int32_t u = near.at(l, d);
             if (u == EMPTY_SLOT || u == v) continue;
             const float su = variation[size_t(u)];
-            if (su >= 1.f || su > bestSigma || (su == bestSigma && u > best)) continue;
-            if (std::abs(glm::dot(cv - c[size_t(u)], raw[size_t(u)])) > tau) continue;
+            if (su >= 1.f) continue;
+            const float dist = std::abs(glm::dot(cv - c[size_t(u)], raw[size_t(u)]));
+            if (dist > tau) continue;
+            const float score = dist * distanceWeight + su / REPAIR_SIGMA;
+            if (score > bestScore || (score == bestScore && u > best)) continue;
             best = u;
-            bestSigma = su;
+            bestScore = score;
         }
+        if (best < 0) return;
         const glm::vec3 ref = raw[size_t(best)];
         glm::vec3 acc(0.f);
         for (const auto& d : offsets) {
@@ -199,8 +261,8 @@ Result<std::vector<glm::vec3>> estimateNormals(Context& ctx, const NormalsConfig
             const float w = 1.f / ((su + REPAIR_EPS) * (su + REPAIR_EPS));
             acc += (align < 0.f ? -w : w) * nu;
         }
-        if (acc == glm::vec3(0.f)) acc = ref;           // the voxel's own normal may lie off the chosen plane
-        glm::dvec3 n = glm::normalize(glm::dvec3(acc)); // the voxel itself always contributes: acc ≠ 0
+        if (acc == glm::vec3(0.f)) acc = ref; // the voxel's own normal may lie off the chosen plane
+        glm::dvec3 n = glm::normalize(glm::dvec3(acc));
         const uint16_t st = pts.station[size_t(v)];
         if (st != NO_STATION && st < scannersLocal.size() && glm::dot(n, scannersLocal[st] - glm::dvec3(cv)) < 0)
             n = -n;

@@ -17,6 +17,8 @@ WS_CONST uint VOXEL_NO_STATION = 0xFFFFu; ///< host::NO_STATION
 WS_CONST uint VOXEL_WORKGROUP = 64u;
 WS_CONST float VOXEL_REPAIR_COS = 0.906f; ///< cos 25° (host/model/normals.cpp REPAIR_COS)
 WS_CONST float VOXEL_REPAIR_EPS = 1e-3f;  ///< ε of the edge-repair weights (host/model/normals.cpp REPAIR_EPS)
+WS_CONST float VOXEL_MIN_SEPARATION = 0.01f; ///< least λmid − λmin of the unit trace (host/model/pca.h)
+WS_CONST float VOXEL_REPAIR_SIGMA = 0.2f; ///< σ scale of the plane choice (host/model/normals.cpp REPAIR_SIGMA)
 
 struct VoxelDownsamplePush {
     uint voxel_count; ///< voxels in this chunk
@@ -32,31 +34,42 @@ WS_CONST uint DOWNSAMPLE_BINDING_STATIONS = 3u;  ///< uint[points], station of e
 WS_CONST uint DOWNSAMPLE_BINDING_CENTROIDS = 4u; ///< out float[3·voxels]
 WS_CONST uint DOWNSAMPLE_BINDING_STATION = 5u;   ///< out uint[voxels]
 
+// The normal kernels run over chunks of whole bricks when the arrays exceed one storage-buffer binding: every
+// index in the data is global (voxel v, brick b), and each binding holds a window of its array, starting at the
+// global index named here (gpu/kernels/voxel_model.cpp plans the chunks; all bases are 0 for one chunk).
 struct VoxelNormalsPush {
-    uint voxel_count;
-    uint first_group;
+    uint voxel_count;    ///< end (global, exclusive) of this chunk's voxels
+    uint first_group;    ///< dispatch splitting, relative to first_voxel
     uint offset_count;   ///< entries of the offsets buffer (host::sphereOffsets: |d| ≤ radius in voxels)
-    int reach;           ///< floor(radius in voxels), ≤ 8 (informative)
+    uint inner_count;    ///< pca: the first inner_count offsets are the inner sphere (host::innerOffsetCount)
     uint min_neighbours; ///< pca: fewer occupied neighbours leave the normal undefined
     float min_spread;    ///< pca: middle eigenvalue / trace below this is a line
     float tau;           ///< orient: plane distance (metres) for the edge repair, half a voxel
     uint scanner_count;  ///< orient: entries in the scanner buffer
+    uint first_voxel;    ///< first voxel (global) of this chunk
+    uint own_voxel;      ///< global voxel at element 0 of brick_slot, station and the outputs
+    uint own_brick;      ///< global brick at element 0 of neighbours
+    uint window_voxel;   ///< global voxel at element 0 of centroids (and of raw, variation as orient inputs)
+    uint window_brick;   ///< global brick at element 0 of masks and word_base
+    float distance_weight; ///< orient: weight of the plane distance in the plane choice (1 / tau, or 0: flatness only)
+    uint fill_undefined;   ///< orient: 1 = a voxel without a fit of its own takes its candidates' plane
+    uint pad0;
 };
-WS_CHECK_LAYOUT(VoxelNormalsPush, 32, 4)
+WS_CHECK_LAYOUT(VoxelNormalsPush, 64, 4)
 WS_CONST uint NORMALS_BINDING_CENTROIDS = 0u;       ///< float[3·voxels]
 WS_CONST uint NORMALS_BINDING_MASKS = 1u;           ///< uint[16·bricks]
 WS_CONST uint NORMALS_BINDING_WORD_BASE = 2u;       ///< uint[16·bricks]
 WS_CONST uint NORMALS_BINDING_NEIGHBOURS = 3u;      ///< int[27·bricks]
 WS_CONST uint NORMALS_BINDING_BRICK_SLOT = 4u;      ///< uint[voxels]: brick << 9 | slot
-WS_CONST uint NORMALS_BINDING_RAW = 5u;             ///< pca out / orient in: float[3·voxels]
-WS_CONST uint NORMALS_BINDING_VARIATION = 6u;       ///< pca out / orient in: float[voxels], 1 = no normal
+WS_CONST uint NORMALS_BINDING_RAW = 5u;             ///< pca out (own) / orient in (window): float[3·voxels]
+WS_CONST uint NORMALS_BINDING_VARIATION = 6u;       ///< pca out (own) / orient in (window): float[voxels], 1 = none
 WS_CONST uint NORMALS_BINDING_STATION = 7u;         ///< orient: uint[voxels]
 WS_CONST uint NORMALS_BINDING_SCANNERS = 8u;        ///< orient: vec4[scanners], local metres
 WS_CONST uint NORMALS_BINDING_NORMALS = 9u;         ///< orient out: float[3·voxels]
 WS_CONST uint NORMALS_PCA_BINDING_OFFSETS = 7u;     ///< pca: ivec4[offset_count], the sphere of voxel offsets
 WS_CONST uint NORMALS_ORIENT_BINDING_OFFSETS = 10u; ///< orient: the same offsets (host::sphereOffsets order)
 
-struct VoxelClassifyPush {
+struct VoxelClassifyPush { // bindings hold this chunk's voxels only
     uint voxel_count;
     uint first_group;
     float cos_max_slope;

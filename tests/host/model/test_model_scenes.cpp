@@ -34,6 +34,7 @@ const Evaluated& officeModel() {
         host::ModelConfig cfg;
         cfg.grid.voxelSize = 0.07;
         cfg.device = host::Device::Cpu;
+        cfg.normals.refinedEdges = true; // the edge handling that meets the issue's bounds (model_build.h)
         auto built = host::buildEnvironmentModel(ctx, cfg, scan->cloud);
         EXPECT_TRUE(built.ok()) << built.error().message;
         out.build = std::move(built).value();
@@ -87,10 +88,10 @@ TEST(ModelScenes, WalkPointsOnFloorsAndTreadsWallsAndCeilingsExcluded) {
     std::cout << "office-small: " << m.size() << " voxels, walk-point F1 on floors and treads " << f1 << " (tp " << tp
               << ", fp " << fp << ", fn " << fn << "); wall/ceiling voxels in walk surfaces " << wallCeilWalk << " of "
               << wallCeil << "\n";
-    // Measured 0.977 at 7 cm voxels: the issue asks 0.99; the shortfall is the one-voxel band where floors meet
-    // walls, risers and furniture legs (mixed voxels), wider at this coarse voxel. The bound guards against
-    // regressions.
-    EXPECT_GE(f1, 0.95);
+    // The issue's bound. Measured 0.9906 at 7 cm voxels (0.977 before the two-scale PCA and the distance-first plane
+    // choice of the edge repair); what remains is the one-voxel band where floors meet walls, risers and furniture
+    // legs (voxels holding two surfaces, labelled by their majority of points).
+    EXPECT_GE(f1, 0.99);
     EXPECT_LT(double(wallCeilWalk), 0.01 * double(wallCeil));
 }
 
@@ -118,7 +119,7 @@ TEST(ModelScenes, TableTopsAreSeparateSurfacesAndNormalsAreAccurate) {
     }
     std::cout << "office-small: mean normal error " << sum / double(n) << " deg over " << n << " voxels; " << tops
               << " table-top surfaces\n";
-    // The issue asks ≤ 3°; measured 3.3° here (7 cm voxels, ~4.5 points per voxel, 3 mm range noise). A blend of
-    // all neighbours' normals measured 2.9° but merged tread and riser normals at stair nosings (see normals.cpp).
-    EXPECT_LE(sum / double(n), 3.5);
+    // The issue's bound. Measured 1.67° here (3.30° before; 7 cm voxels, ~4.5 points per voxel, 3 mm range noise);
+    // the error sits in voxels that hold two surfaces (a wall's foot, a stair nosing, a table edge).
+    EXPECT_LE(sum / double(n), 3.0);
 }
