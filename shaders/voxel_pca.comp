@@ -60,13 +60,17 @@ bool smallest_eigenvector(float c00, float c01, float c02, float c11, float c12,
 }
 
 // Adds a fit's normal to acc with weight 1 / (sigma + eps)², its sign aligned to acc (host/model/normals.cpp).
-void fit(float m00, float m01, float m02, float m11, float m12, float m22, uint count, inout vec3 acc,
+void fit(vec3 sum, float m00, float m01, float m02, float m11, float m12, float m22, uint count, inout vec3 acc,
          inout float best_sigma) {
     if (count < pc.min_neighbours) return;
     const float inv = 1.0 / float(count);
+    const vec3 mean = sum * inv;
     vec3 n;
     float sigma;
-    if (!smallest_eigenvector(m00 * inv, m01 * inv, m02 * inv, m11 * inv, m12 * inv, m22 * inv, n, sigma)) return;
+    if (!smallest_eigenvector(m00 * inv - mean.x * mean.x, m01 * inv - mean.x * mean.y, m02 * inv - mean.x * mean.z,
+                              m11 * inv - mean.y * mean.y, m12 * inv - mean.y * mean.z, m22 * inv - mean.z * mean.z,
+                              n, sigma))
+        return;
     const float w = 1.0 / ((sigma + VOXEL_REPAIR_EPS) * (sigma + VOXEL_REPAIR_EPS));
     acc += (dot(acc, n) < 0.0 ? -w : w) * n;
     best_sigma = min(best_sigma, sigma);
@@ -80,48 +84,29 @@ void main() {
     const uint brick = bs >> 9u;
     const ivec3 local = local_of_slot(bs & 511u);
     const vec3 c = load3(v);
-    // Two scales: the inner sphere is the first inner_count offsets (sorted by length), then the whole sphere.
-    // Pass 1: the means of both.
-    vec3 sum_inner = vec3(0.0), sum = vec3(0.0);
-    uint count_inner = 0u, count = 0u;
+    // Moments relative to the voxel's centroid; the inner sphere (refined edges) is the first inner_count offsets.
+    vec3 sum = vec3(0.0), sum_i = vec3(0.0);
+    float m00 = 0.0, m01 = 0.0, m02 = 0.0, m11 = 0.0, m12 = 0.0, m22 = 0.0;
+    float i00 = 0.0, i01 = 0.0, i02 = 0.0, i11 = 0.0, i12 = 0.0, i22 = 0.0;
+    uint count = 0u, count_i = 0u;
     for (uint k = 0u; k < pc.offset_count; ++k) {
         if (k == pc.inner_count) {
-            sum_inner = sum;
-            count_inner = count;
+            sum_i = sum;
+            i00 = m00; i01 = m01; i02 = m02; i11 = m11; i12 = m12; i22 = m22;
+            count_i = count;
         }
         const int u = voxel_at(brick, local, offsets[k].xyz);
         if (u < 0) continue;
-        sum += load3(uint(u)) - c;
+        const vec3 e = load3(uint(u)) - c;
+        sum += e;
+        m00 += e.x * e.x; m01 += e.x * e.y; m02 += e.x * e.z;
+        m11 += e.y * e.y; m12 += e.y * e.z; m22 += e.z * e.z;
         ++count;
-    }
-    if (pc.inner_count == pc.offset_count) {
-        sum_inner = sum;
-        count_inner = count;
     }
     vec3 n = vec3(0.0);
     float sigma = 1.0;
-    if (count >= pc.min_neighbours) {
-        const vec3 mean_inner = sum_inner * (1.0 / float(max(count_inner, 1u)));
-        const vec3 mean = sum * (1.0 / float(count));
-        // Pass 2: the centred second moments of both (host/model/normals.cpp).
-        float i00 = 0.0, i01 = 0.0, i02 = 0.0, i11 = 0.0, i12 = 0.0, i22 = 0.0;
-        float m00 = 0.0, m01 = 0.0, m02 = 0.0, m11 = 0.0, m12 = 0.0, m22 = 0.0;
-        for (uint k = 0u; k < pc.offset_count; ++k) {
-            const int u = voxel_at(brick, local, offsets[k].xyz);
-            if (u < 0) continue;
-            const vec3 e = load3(uint(u)) - c;
-            if (k < pc.inner_count) {
-                const vec3 f = e - mean_inner;
-                i00 += f.x * f.x; i01 += f.x * f.y; i02 += f.x * f.z;
-                i11 += f.y * f.y; i12 += f.y * f.z; i22 += f.z * f.z;
-            }
-            const vec3 g = e - mean;
-            m00 += g.x * g.x; m01 += g.x * g.y; m02 += g.x * g.z;
-            m11 += g.y * g.y; m12 += g.y * g.z; m22 += g.z * g.z;
-        }
-        fit(i00, i01, i02, i11, i12, i22, count_inner, n, sigma);
-        fit(m00, m01, m02, m11, m12, m22, count, n, sigma);
-    }
+    if (pc.inner_count < pc.offset_count) fit(sum_i, i00, i01, i02, i11, i12, i22, count_i, n, sigma);
+    fit(sum, m00, m01, m02, m11, m12, m22, count, n, sigma);
     n = sigma < 1.0 ? normalize(n) : vec3(0.0);
     raw[3u * o] = n.x;
     raw[3u * o + 1u] = n.y;

@@ -224,6 +224,9 @@ host::Result<std::vector<glm::vec3>> VoxelModelKernels::normals(host::Context& c
     const std::uint64_t align = std::max<std::uint64_t>(1, m_ctx->limits().minStorageBufferOffsetAlignment / 4);
     auto chunks = planNormalsChunks(layout, nv, nb, normalsBinding(), std::uint32_t(align));
     if (!chunks) return chunks.error();
+    if (chunks->size() > 1)
+        ctx.info("normals on the GPU: " + std::to_string(nv) + " voxels in " + std::to_string(chunks->size()) +
+                 " chunks below the " + std::to_string(normalsBinding()) + "-byte storage-buffer binding limit");
     std::vector<float> cent(nv * 3);
     for (std::size_t v = 0; v < nv; ++v)
         for (int a = 0; a < 3; ++a) cent[3 * v + std::size_t(a)] = pts.centroids[v][a];
@@ -239,7 +242,9 @@ host::Result<std::vector<glm::vec3>> VoxelModelKernels::normals(host::Context& c
 
     // Whole arrays on the device (a buffer may exceed one binding); each chunk binds windows of them.
     enum { CENT, MASKS, WBASE, NEIGH, SLOT, RAW, VAR, STATION, SCANNERS, NORMALS, OFFSETS, COUNT };
-    const auto sphere = host::sphereOffsets(rVox); // the CPU reference's neighbourhood, in its order
+    auto sphere = host::sphereOffsets(rVox); // the CPU reference's neighbourhood, in its order
+    const std::size_t inner =
+        cfg.refinedEdges ? host::partitionInner(sphere, host::innerRadiusVoxels(rVox)) : sphere.size();
     std::vector<shaders::ivec4> offsets;
     for (const auto& d : sphere) offsets.push_back({d.x, d.y, d.z, 0});
     const std::uint64_t sizes[COUNT] = {nv * 12,
@@ -278,15 +283,14 @@ host::Result<std::vector<glm::vec3>> VoxelModelKernels::normals(host::Context& c
         .upload(buf[STATION], view(station))
         .upload(buf[SCANNERS], std::span<const shaders::vec4>(scanners))
         .upload(buf[OFFSETS], std::span<const shaders::ivec4>(offsets));
-    const shaders::VoxelNormalsPush base{
-        0,
-        0,
-        std::uint32_t(offsets.size()),
-        std::uint32_t(cfg.refinedEdges ? host::innerOffsetCount(sphere, host::innerRadiusVoxels(rVox)) : sphere.size()),
-        std::uint32_t(cfg.minNeighbours),
-        float(cfg.minSpread),
-        float(0.5 * h),
-        std::uint32_t(scannerOrigins.size())};
+    const shaders::VoxelNormalsPush base{0,
+                                         0,
+                                         std::uint32_t(offsets.size()),
+                                         std::uint32_t(inner),
+                                         std::uint32_t(cfg.minNeighbours),
+                                         float(cfg.minSpread),
+                                         float(0.5 * h),
+                                         std::uint32_t(scannerOrigins.size())};
     auto pushFor = [&](const NormalsChunk& c, std::uint32_t firstGroup) {
         auto push = base;
         push.distance_weight = cfg.refinedEdges ? 1.f / float(0.5 * h) : 0.f; // the CPU's, to the bit

@@ -77,8 +77,7 @@ void orientByFreeSpace(const NormalsConfig& cfg, const SparseGrid& grid, const D
 /// The radius in voxels that a config gives for voxel size h (for tests and the GPU kernel).
 double normalRadiusVoxels(const NormalsConfig& cfg, double voxelSize);
 
-/// Integer voxel offsets d with |d|² ≤ r², r in voxels; the neighbourhood both paths use. Sorted by |d|² (then
-/// x-major), so every smaller sphere is a prefix.
+/// Integer voxel offsets d with |d|² ≤ r², r in voxels, x-major; the neighbourhood both paths use.
 std::vector<glm::ivec3> sphereOffsets(double radiusVoxels);
 
 /// The radius (voxels) of the second, smaller PCA neighbourhood: max(2, radius / 2). Where a surface is narrower
@@ -87,8 +86,9 @@ std::vector<glm::ivec3> sphereOffsets(double radiusVoxels);
 /// three rows of voxels across the stair's slope — tread, itself, the riser's foot — that fit a tilted plane well.)
 double innerRadiusVoxels(double radiusVoxels);
 
-/// How many of `offsets` (sphereOffsets order) lie within innerRadius: the inner sphere's prefix length.
-size_t innerOffsetCount(const std::vector<glm::ivec3>& offsets, double innerRadius);
+/// Moves the offsets within innerRadius to the front (stable: x-major within each part) and returns their count:
+/// the inner sphere is then a prefix of the list both paths loop over.
+size_t partitionInner(std::vector<glm::ivec3>& offsets, double innerRadius);
 
 // ── classification ───────────────────────────────────────────────────────────────────────────────────────────────
 struct ClassifyConfig {

@@ -1,5 +1,5 @@
 // Stage "normals", in three steps over the voxels, each with brick-level neighbour lookups (BrickNeighbours):
-//   1. PCA of the neighbour centroids with centred (two-pass) moments → an unoriented normal and the surface
+//   1. PCA of the neighbour centroids (moments relative to the voxel's centroid) → an unoriented normal and the surface
 //      variation σ = λmin / (λ1 + λ2 + λ3) (0 on a plane, larger at edges and corners). With refinedEdges at two
 //      scales, the inner sphere (innerRadiusVoxels) and the whole one, whose normals are blended with weights
 //      1 / (σ + ε)² (σ: the flatter's): the inner sphere sees one plane where the whole one straddles two — a 28 cm
@@ -40,9 +40,6 @@ std::vector<glm::ivec3> sphereOffsets(double r) {
         for (int y = -R; y <= R; ++y)
             for (int z = -R; z <= R; ++z)
                 if (double(x * x + y * y + z * z) <= r * r + 1e-9) out.emplace_back(x, y, z);
-    std::stable_sort(out.begin(), out.end(), [](const glm::ivec3& a, const glm::ivec3& b) {
-        return a.x * a.x + a.y * a.y + a.z * a.z < b.x * b.x + b.y * b.y + b.z * b.z;
-    });
     return out;
 }
 
@@ -50,12 +47,11 @@ double innerRadiusVoxels(double radiusVoxels) {
     return std::max(2.0, 0.5 * radiusVoxels);
 }
 
-size_t innerOffsetCount(const std::vector<glm::ivec3>& offsets, double innerRadius) {
-    size_t k = 0;
-    while (k < offsets.size() && double(offsets[k].x * offsets[k].x + offsets[k].y * offsets[k].y +
-                                        offsets[k].z * offsets[k].z) <= innerRadius * innerRadius + 1e-9)
-        ++k;
-    return k;
+size_t partitionInner(std::vector<glm::ivec3>& offsets, double innerRadius) {
+    const auto mid = std::stable_partition(offsets.begin(), offsets.end(), [&](const glm::ivec3& d) {
+        return double(d.x * d.x + d.y * d.y + d.z * d.z) <= innerRadius * innerRadius + 1e-9;
+    });
+    return size_t(mid - offsets.begin());
 }
 
 namespace {
@@ -147,62 +143,48 @@ Result<std::vector<glm::vec3>> estimateNormals(Context& ctx, const NormalsConfig
     if (cfg.minNeighbours < 3) return Error::badInput("normals: minNeighbours must be at least 3");
     if (!(cfg.minSpread >= 0 && cfg.minSpread < 1.0 / 3))
         return Error::badInput("normals: minSpread must lie in [0, 1/3)");
-    const auto offsets = sphereOffsets(rVox);
+    auto offsets = sphereOffsets(rVox);
     const int R = int(std::floor(rVox + 1e-9));
     const size_t nv = grid.voxelCount();
     const auto& c = pts.centroids;
 
-    // 1. PCA at two scales (refinedEdges; else the inner sphere is the whole one): the inner sphere is the first
-    //    `inner` offsets.
-    const size_t inner = cfg.refinedEdges ? innerOffsetCount(offsets, innerRadiusVoxels(rVox)) : offsets.size();
+    // 1. PCA, with refinedEdges at two scales: the inner sphere is the first `inner` offsets.
+    const size_t inner = cfg.refinedEdges ? partitionInner(offsets, innerRadiusVoxels(rVox)) : offsets.size();
     std::vector<glm::vec3> raw(nv, glm::vec3(0.f));
     std::vector<float> variation(nv, 1.f); // 1 = no normal
     forEachVoxelByBrick(ctx, grid, R, 0.0, 0.6, [&](int32_t v, glm::ivec3 l, const BrickNeighbours& near) {
         const glm::vec3 cv = c[size_t(v)];
-        // Pass 1: the means of both spheres (offsets relative to the voxel's own centroid).
-        glm::vec3 sumInner(0.f), sum(0.f);
-        unsigned countInner = 0, count = 0;
+        // Moments relative to the voxel's own centroid; the inner sphere's are the sums after its `inner` offsets.
+        float m[6] = {0, 0, 0, 0, 0, 0}, mi[6] = {0, 0, 0, 0, 0, 0};
+        glm::vec3 sum(0.f), sumInner(0.f);
+        unsigned count = 0, countInner = 0;
         for (size_t k = 0; k < offsets.size(); ++k) {
             if (k == inner) {
+                std::copy(m, m + 6, mi);
                 sumInner = sum;
                 countInner = count;
             }
             const int32_t u = near.at(l, offsets[k]);
             if (u == EMPTY_SLOT) continue;
-            sum += c[size_t(u)] - cv;
-            ++count;
-        }
-        if (inner == offsets.size()) {
-            sumInner = sum;
-            countInner = count;
-        }
-        if (count < unsigned(cfg.minNeighbours)) return;
-        const glm::vec3 meanInner = sumInner * (1.f / float(std::max(countInner, 1u)));
-        const glm::vec3 mean = sum * (1.f / float(count));
-        // Pass 2: the centred second moments of both (a one-pass Σe² / n − mean² loses digits to cancellation where
-        // the voxel sits at the edge of its neighbourhood's points).
-        float mi[6] = {0, 0, 0, 0, 0, 0}, m[6] = {0, 0, 0, 0, 0, 0};
-        auto addMoments = [](float* mo, const glm::vec3& e) {
-            mo[0] += e.x * e.x;
-            mo[1] += e.x * e.y;
-            mo[2] += e.x * e.z;
-            mo[3] += e.y * e.y;
-            mo[4] += e.y * e.z;
-            mo[5] += e.z * e.z;
-        };
-        for (size_t k = 0; k < offsets.size(); ++k) {
-            const int32_t u = near.at(l, offsets[k]);
-            if (u == EMPTY_SLOT) continue;
             const glm::vec3 e = c[size_t(u)] - cv;
-            if (k < inner) addMoments(mi, e - meanInner);
-            addMoments(m, e - mean);
+            sum += e;
+            m[0] += e.x * e.x;
+            m[1] += e.x * e.y;
+            m[2] += e.x * e.z;
+            m[3] += e.y * e.y;
+            m[4] += e.y * e.z;
+            m[5] += e.z * e.z;
+            ++count;
         }
         glm::vec3 acc(0.f); // the fits' normals, weighted by 1 / (σ + ε)², signs aligned to the first
         float bestSigma = 1;
-        auto fit = [&](const float* mo, unsigned n) {
+        auto fit = [&](const float* mo, glm::vec3 s1, unsigned n) {
             if (n < unsigned(cfg.minNeighbours)) return;
             const float inv = 1.f / float(n);
-            const float cov[6] = {mo[0] * inv, mo[1] * inv, mo[2] * inv, mo[3] * inv, mo[4] * inv, mo[5] * inv};
+            const glm::vec3 mean = s1 * inv;
+            const float cov[6] = {mo[0] * inv - mean.x * mean.x, mo[1] * inv - mean.x * mean.y,
+                                  mo[2] * inv - mean.x * mean.z, mo[3] * inv - mean.y * mean.y,
+                                  mo[4] * inv - mean.y * mean.z, mo[5] * inv - mean.z * mean.z};
             glm::vec3 nrm;
             float sigma = 1;
             if (!pca::smallestEigenvector(cov, nrm, float(cfg.minSpread), &sigma)) return;
@@ -210,8 +192,8 @@ Result<std::vector<glm::vec3>> estimateNormals(Context& ctx, const NormalsConfig
             acc += (glm::dot(acc, nrm) < 0.f ? -w : w) * nrm;
             bestSigma = std::min(bestSigma, sigma);
         };
-        fit(mi, countInner);
-        fit(m, count);
+        if (inner < offsets.size()) fit(mi, sumInner, countInner);
+        fit(m, sum, count);
         if (bestSigma >= 1) return;
         raw[size_t(v)] = glm::normalize(acc);
         variation[size_t(v)] = float(bestSigma);
