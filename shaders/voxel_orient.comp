@@ -57,9 +57,12 @@ void main() {
         const uint u = uint(ui);
         const float su = variation_of(u);
         if (su >= 1.0) continue;
+        // The flatness part bounds the score from below: skip the loads when it cannot win (as the CPU reference).
+        const float flatness = su / VOXEL_REPAIR_SIGMA;
+        if (flatness > best_score || (flatness == best_score && ui > best)) continue;
         const float dist = abs(dot(c - load3(u), raw3(u)));
         if (dist > pc.tau) continue;
-        const float score = dist * pc.distance_weight + su / VOXEL_REPAIR_SIGMA;
+        const float score = dist * pc.distance_weight + flatness;
         if (score > best_score || (score == best_score && ui > best)) continue;
         best = ui;
         best_score = score;

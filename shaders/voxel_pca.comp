@@ -84,17 +84,12 @@ void main() {
     const uint brick = bs >> 9u;
     const ivec3 local = local_of_slot(bs & 511u);
     const vec3 c = load3(v);
-    // Moments relative to the voxel's centroid; the inner sphere (refined edges) is the first inner_count offsets.
-    vec3 sum = vec3(0.0), sum_i = vec3(0.0);
+    // Moments relative to the voxel's centroid; the inner sphere (refined edges) is the first inner_count offsets,
+    // fitted between the two loops so that only its normal, not its moments, stays live (lavapipe spills registers).
+    vec3 sum = vec3(0.0);
     float m00 = 0.0, m01 = 0.0, m02 = 0.0, m11 = 0.0, m12 = 0.0, m22 = 0.0;
-    float i00 = 0.0, i01 = 0.0, i02 = 0.0, i11 = 0.0, i12 = 0.0, i22 = 0.0;
-    uint count = 0u, count_i = 0u;
-    for (uint k = 0u; k < pc.offset_count; ++k) {
-        if (k == pc.inner_count) {
-            sum_i = sum;
-            i00 = m00; i01 = m01; i02 = m02; i11 = m11; i12 = m12; i22 = m22;
-            count_i = count;
-        }
+    uint count = 0u;
+    for (uint k = 0u; k < pc.inner_count; ++k) {
         const int u = voxel_at(brick, local, offsets[k].xyz);
         if (u < 0) continue;
         const vec3 e = load3(uint(u)) - c;
@@ -105,7 +100,16 @@ void main() {
     }
     vec3 n = vec3(0.0);
     float sigma = 1.0;
-    if (pc.inner_count < pc.offset_count) fit(sum_i, i00, i01, i02, i11, i12, i22, count_i, n, sigma);
+    if (pc.inner_count < pc.offset_count) fit(sum, m00, m01, m02, m11, m12, m22, count, n, sigma);
+    for (uint k = pc.inner_count; k < pc.offset_count; ++k) {
+        const int u = voxel_at(brick, local, offsets[k].xyz);
+        if (u < 0) continue;
+        const vec3 e = load3(uint(u)) - c;
+        sum += e;
+        m00 += e.x * e.x; m01 += e.x * e.y; m02 += e.x * e.z;
+        m11 += e.y * e.y; m12 += e.y * e.z; m22 += e.z * e.z;
+        ++count;
+    }
     fit(sum, m00, m01, m02, m11, m12, m22, count, n, sigma);
     n = sigma < 1.0 ? normalize(n) : vec3(0.0);
     raw[3u * o] = n.x;

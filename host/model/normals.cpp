@@ -154,28 +154,26 @@ Result<std::vector<glm::vec3>> estimateNormals(Context& ctx, const NormalsConfig
     std::vector<float> variation(nv, 1.f); // 1 = no normal
     forEachVoxelByBrick(ctx, grid, R, 0.0, 0.6, [&](int32_t v, glm::ivec3 l, const BrickNeighbours& near) {
         const glm::vec3 cv = c[size_t(v)];
-        // Moments relative to the voxel's own centroid; the inner sphere's are the sums after its `inner` offsets.
-        float m[6] = {0, 0, 0, 0, 0, 0}, mi[6] = {0, 0, 0, 0, 0, 0};
-        glm::vec3 sum(0.f), sumInner(0.f);
-        unsigned count = 0, countInner = 0;
-        for (size_t k = 0; k < offsets.size(); ++k) {
-            if (k == inner) {
-                std::copy(m, m + 6, mi);
-                sumInner = sum;
-                countInner = count;
+        // Moments relative to the voxel's own centroid; the inner sphere (the first `inner` offsets) is fitted between
+        // the two loops, as the kernel does.
+        float m[6] = {0, 0, 0, 0, 0, 0};
+        glm::vec3 sum(0.f);
+        unsigned count = 0;
+        auto accumulate = [&](size_t k0, size_t k1) {
+            for (size_t k = k0; k < k1; ++k) {
+                const int32_t u = near.at(l, offsets[k]);
+                if (u == EMPTY_SLOT) continue;
+                const glm::vec3 e = c[size_t(u)] - cv;
+                sum += e;
+                m[0] += e.x * e.x;
+                m[1] += e.x * e.y;
+                m[2] += e.x * e.z;
+                m[3] += e.y * e.y;
+                m[4] += e.y * e.z;
+                m[5] += e.z * e.z;
+                ++count;
             }
-            const int32_t u = near.at(l, offsets[k]);
-            if (u == EMPTY_SLOT) continue;
-            const glm::vec3 e = c[size_t(u)] - cv;
-            sum += e;
-            m[0] += e.x * e.x;
-            m[1] += e.x * e.y;
-            m[2] += e.x * e.z;
-            m[3] += e.y * e.y;
-            m[4] += e.y * e.z;
-            m[5] += e.z * e.z;
-            ++count;
-        }
+        };
         glm::vec3 acc(0.f); // the fits' normals, weighted by 1 / (σ + ε)², signs aligned to the first
         float bestSigma = 1;
         auto fit = [&](const float* mo, glm::vec3 s1, unsigned n) {
@@ -192,7 +190,9 @@ Result<std::vector<glm::vec3>> estimateNormals(Context& ctx, const NormalsConfig
             acc += (glm::dot(acc, nrm) < 0.f ? -w : w) * nrm;
             bestSigma = std::min(bestSigma, sigma);
         };
-        if (inner < offsets.size()) fit(mi, sumInner, countInner);
+        accumulate(0, inner);
+        if (inner < offsets.size()) fit(m, sum, count);
+        accumulate(inner, offsets.size());
         fit(m, sum, count);
         if (bestSigma >= 1) return;
         raw[size_t(v)] = glm::normalize(acc);
@@ -221,9 +221,11 @@ Result<std::vector<glm::vec3>> estimateNormals(Context& ctx, const NormalsConfig
             if (u == EMPTY_SLOT || u == v) continue;
             const float su = variation[size_t(u)];
             if (su >= 1.f) continue;
+            const float flat = su / REPAIR_SIGMA; // a lower bound of the score: skip the loads when it cannot win
+            if (flat > bestScore || (flat == bestScore && u > best)) continue;
             const float dist = std::abs(glm::dot(cv - c[size_t(u)], raw[size_t(u)]));
             if (dist > tau) continue;
-            const float score = dist * distanceWeight + su / REPAIR_SIGMA;
+            const float score = dist * distanceWeight + flat;
             if (score > bestScore || (score == bestScore && u > best)) continue;
             best = u;
             bestScore = score;
