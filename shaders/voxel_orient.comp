@@ -1,6 +1,6 @@
 #version 450
 // Edge repair and orientation (the CPU reference's steps 2–3 toward a scanner): among the neighbours (itself
-// included) whose plane passes within tau of its centroid, the lowest d / tau + variation / VOXEL_REPAIR_SIGMA picks
+// included) whose plane passes within tau of its centroid, the lowest d / tau + variation · VOXEL_REPAIR_FLATNESS picks
 // the plane; the voxel's normal becomes the mean of those neighbours' raw normals within 25° of it, weighted by
 // 1 / (variation + eps)², then flips toward its station's scanner. A voxel without a fit of its own takes the plane
 // of its candidates. Voxels without a station keep the repaired normal
@@ -50,7 +50,7 @@ void main() {
         return;
     }
     int best = own ? int(v) : -1;
-    float best_score = own ? sv / VOXEL_REPAIR_SIGMA : 1e30;
+    float best_score = own ? sv * VOXEL_REPAIR_FLATNESS : 1e30;
     for (uint k = 0u; k < pc.offset_count; ++k) {
         const int ui = voxel_at(brick, local, offsets[k].xyz);
         if (ui < 0 || uint(ui) == v) continue;
@@ -58,7 +58,7 @@ void main() {
         const float su = variation_of(u);
         if (su >= 1.0) continue;
         // The flatness part bounds the score from below: skip the loads when it cannot win (as the CPU reference).
-        const float flatness = su / VOXEL_REPAIR_SIGMA;
+        const float flatness = su * VOXEL_REPAIR_FLATNESS;
         if (flatness > best_score || (flatness == best_score && ui > best)) continue;
         const float dist = abs(dot(c - load3(u), raw3(u)));
         if (dist > pc.tau) continue;

@@ -5,7 +5,7 @@
 //      1 / (σ + ε)² (σ: the flatter's): the inner sphere sees one plane where the whole one straddles two — a 28 cm
 //      stair tread at 7 cm voxels, a floor strip beside a wall — and the blend keeps the normal continuous in σ;
 //   2. edge repair: among the neighbours (itself included) whose plane passes within τ = half a voxel of its
-//      centroid, the flattest picks the plane — with refinedEdges the lowest d / τ + σ / REPAIR_SIGMA, a flat plane
+//      centroid, the flattest picks the plane — with refinedEdges the lowest d / τ + σ · REPAIR_FLATNESS, a flat plane
 //      close to the centroid, so a voxel at a wall's foot that holds mostly wall takes the wall, one that holds mostly
 //      floor the floor — and the voxel's normal becomes the mean of those neighbours' normals within 25° of it,
 //      weighted by 1 / (σ + ε)². Near a floor–wall edge the mixed neighbourhood tilts the PCA normal; the flat floor
@@ -56,8 +56,9 @@ size_t partitionInner(std::vector<glm::ivec3>& offsets, double innerRadius) {
 
 namespace {
 
-constexpr float REPAIR_EPS = 1e-3f;  // ε of the edge-repair weights: about σ of a plane with millimetre noise
-constexpr float REPAIR_SIGMA = 0.2f; // σ worth a plane distance of τ when choosing the plane (planes: σ < 10⁻³)
+constexpr float REPAIR_EPS = 1e-3f; // ε of the edge-repair weights: about σ of a plane with millimetre noise
+constexpr float REPAIR_FLATNESS =
+    5.f; // 1 / 0.2: σ = 0.2 is worth a plane distance τ in the plane choice (planes: σ < 10⁻³)
 constexpr float REPAIR_COS = 0.906f; // cos 25°: normals on the flattest candidate's plane (wider blends stair nosings)
 
 // Distance (metres) from p along dir to the first occupied voxel at least two voxels out, or 0 when none within reach
@@ -208,20 +209,20 @@ Result<std::vector<glm::vec3>> estimateNormals(Context& ctx, const NormalsConfig
     std::vector<glm::vec3> normals(nv, glm::vec3(0.f));
     forEachVoxelByBrick(ctx, grid, R, 0.6, 1.0, [&](int32_t v, glm::ivec3 l, const BrickNeighbours& near) {
         const glm::vec3 cv = c[size_t(v)];
-        // The candidate with the lowest score d · distanceWeight + σ / REPAIR_SIGMA (ties to the lower index) picks
+        // The candidate with the lowest score d · distanceWeight + σ · REPAIR_FLATNESS (ties to the lower index) picks
         // the plane: the flattest, or (refinedEdges) a flat plane near the centroid. The normals of the candidates on
         // that plane (within 25° of it) are averaged with weights 1 / (σ + ε)². With refinedEdges a voxel without a
         // fit of its own (a line, too few neighbours) takes the plane of its candidates, if any.
         const bool own = variation[size_t(v)] < 1.f;
         if (!own && !cfg.refinedEdges) return;
         int32_t best = own ? v : -1;
-        float bestScore = own ? variation[size_t(v)] / REPAIR_SIGMA : 1e30f; // its own plane: d = 0
+        float bestScore = own ? variation[size_t(v)] * REPAIR_FLATNESS : 1e30f; // its own plane: d = 0
         for (const auto& d : offsets) {
             const int32_t u = near.at(l, d);
             if (u == EMPTY_SLOT || u == v) continue;
             const float su = variation[size_t(u)];
             if (su >= 1.f) continue;
-            const float flat = su / REPAIR_SIGMA; // a lower bound of the score: skip the loads when it cannot win
+            const float flat = su * REPAIR_FLATNESS; // a lower bound of the score: skip the loads when it cannot win
             if (flat > bestScore || (flat == bestScore && u > best)) continue;
             const float dist = std::abs(glm::dot(cv - c[size_t(u)], raw[size_t(u)]));
             if (dist > tau) continue;

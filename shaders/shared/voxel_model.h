@@ -18,7 +18,7 @@ WS_CONST uint VOXEL_WORKGROUP = 64u;
 WS_CONST float VOXEL_REPAIR_COS = 0.906f; ///< cos 25° (host/model/normals.cpp REPAIR_COS)
 WS_CONST float VOXEL_REPAIR_EPS = 1e-3f;  ///< ε of the edge-repair weights (host/model/normals.cpp REPAIR_EPS)
 WS_CONST float VOXEL_MIN_SEPARATION = 0.01f; ///< least λmid − λmin of the unit trace (host/model/pca.h)
-WS_CONST float VOXEL_REPAIR_SIGMA = 0.2f; ///< σ scale of the plane choice (host/model/normals.cpp REPAIR_SIGMA)
+WS_CONST float VOXEL_REPAIR_FLATNESS = 5.0f; ///< σ weight of the plane choice (host/model/normals.cpp)
 
 struct VoxelDownsamplePush {
     uint voxel_count; ///< voxels in this chunk
