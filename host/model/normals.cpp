@@ -1,14 +1,20 @@
 // Stage "normals", in three steps over the voxels, each with brick-level neighbour lookups (BrickNeighbours):
-//   1. PCA of the neighbour centroids in a sphere of voxel offsets → an unoriented normal and the surface variation
-//      σ = λmin / (λ1 + λ2 + λ3) (0 on a plane, larger at edges and corners);
-//   2. edge repair: among the neighbours (itself included) whose plane passes within half a voxel of its centroid,
-//      the flattest (lowest σ) picks the plane, and the voxel's normal becomes the mean of those neighbours' normals
-//      within 25° of it, weighted by 1 / (σ + ε)².
-//      Near a floor–wall edge the mixed neighbourhood tilts the PCA normal; the flat floor neighbours' planes contain
-//      the floor voxel, the wall's planes do not. A smooth weighting (rather than picking the single flattest
-//      neighbour's normal) keeps the float GPU kernel and this double reference on the same answer when σ values of
-//      neighbours on one plane nearly tie, and a stair nosing takes the tread's or the riser's normal, not a blend;
+//   1. PCA of the neighbour centroids (moments relative to the voxel's centroid) → an unoriented normal and the surface
+//      variation σ = λmin / (λ1 + λ2 + λ3) (0 on a plane, larger at edges and corners). With refinedEdges at two
+//      scales, the inner sphere (innerRadiusVoxels) and the whole one, whose normals are blended with weights
+//      1 / (σ + ε)² (σ: the flatter's): the inner sphere sees one plane where the whole one straddles two — a 28 cm
+//      stair tread at 7 cm voxels, a floor strip beside a wall — and the blend keeps the normal continuous in σ;
+//   2. edge repair: among the neighbours (itself included) whose plane passes within τ = half a voxel of its
+//      centroid, the flattest picks the plane — with refinedEdges the lowest d / τ + σ · REPAIR_FLATNESS, a flat plane
+//      close to the centroid, so a voxel at a wall's foot that holds mostly wall takes the wall, one that holds mostly
+//      floor the floor — and the voxel's normal becomes the mean of those neighbours' normals within 25° of it,
+//      weighted by 1 / (σ + ε)². Near a floor–wall edge the mixed neighbourhood tilts the PCA normal; the flat floor
+//      neighbours' planes contain the floor voxel, the wall's planes do not. A stair nosing takes the tread's or the
+//      riser's normal, not a blend. With refinedEdges a voxel without a fit of its own (a line, too few neighbours)
+//      takes the plane of its candidates;
 //   3. orientation toward the scanner, or by the free-space rule (see model_build.h).
+// All in float, in the GPU kernels' order (shaders/voxel_pca.comp, voxel_orient.comp), on the down-sampling's
+// bit-identical centroids: the choices of step 2 hinge on near-ties, which a float/double difference would tip.
 #include "model/model_build.h"
 
 #include "core/context.h"
@@ -37,9 +43,22 @@ std::vector<glm::ivec3> sphereOffsets(double r) {
     return out;
 }
 
+double innerRadiusVoxels(double radiusVoxels) {
+    return std::max(2.0, 0.5 * radiusVoxels);
+}
+
+size_t partitionInner(std::vector<glm::ivec3>& offsets, double innerRadius) {
+    const auto mid = std::stable_partition(offsets.begin(), offsets.end(), [&](const glm::ivec3& d) {
+        return double(d.x * d.x + d.y * d.y + d.z * d.z) <= innerRadius * innerRadius + 1e-9;
+    });
+    return size_t(mid - offsets.begin());
+}
+
 namespace {
 
-constexpr float REPAIR_EPS = 1e-3f;  // ε of the edge-repair weights: about σ of a plane with millimetre noise
+constexpr float REPAIR_EPS = 1e-3f; // ε of the edge-repair weights: about σ of a plane with millimetre noise
+constexpr float REPAIR_FLATNESS =
+    5.f; // 1 / 0.2: σ = 0.2 is worth a plane distance τ in the plane choice (planes: σ < 10⁻³)
 constexpr float REPAIR_COS = 0.906f; // cos 25°: normals on the flattest candidate's plane (wider blends stair nosings)
 
 // Distance (metres) from p along dir to the first occupied voxel at least two voxels out, or 0 when none within reach
@@ -125,42 +144,60 @@ Result<std::vector<glm::vec3>> estimateNormals(Context& ctx, const NormalsConfig
     if (cfg.minNeighbours < 3) return Error::badInput("normals: minNeighbours must be at least 3");
     if (!(cfg.minSpread >= 0 && cfg.minSpread < 1.0 / 3))
         return Error::badInput("normals: minSpread must lie in [0, 1/3)");
-    const auto offsets = sphereOffsets(rVox);
+    auto offsets = sphereOffsets(rVox);
     const int R = int(std::floor(rVox + 1e-9));
     const size_t nv = grid.voxelCount();
     const auto& c = pts.centroids;
 
-    // 1. PCA.
+    // 1. PCA, with refinedEdges at two scales: the inner sphere is the first `inner` offsets.
+    const size_t inner = cfg.refinedEdges ? partitionInner(offsets, innerRadiusVoxels(rVox)) : offsets.size();
     std::vector<glm::vec3> raw(nv, glm::vec3(0.f));
     std::vector<float> variation(nv, 1.f); // 1 = no normal
     forEachVoxelByBrick(ctx, grid, R, 0.0, 0.6, [&](int32_t v, glm::ivec3 l, const BrickNeighbours& near) {
-        const glm::dvec3 cv(c[size_t(v)]);
-        double m[6] = {0, 0, 0, 0, 0, 0};
-        glm::dvec3 sum(0.0);
-        int count = 0;
-        for (const auto& d : offsets) {
-            const int32_t u = near.at(l, d);
-            if (u == EMPTY_SLOT) continue;
-            const glm::dvec3 e = glm::dvec3(c[size_t(u)]) - cv;
-            sum += e;
-            m[0] += e.x * e.x;
-            m[1] += e.x * e.y;
-            m[2] += e.x * e.z;
-            m[3] += e.y * e.y;
-            m[4] += e.y * e.z;
-            m[5] += e.z * e.z;
-            ++count;
-        }
-        if (count < cfg.minNeighbours) return;
-        const glm::dvec3 mean = sum / double(count);
-        const double cov[6] = {m[0] / count - mean.x * mean.x, m[1] / count - mean.x * mean.y,
-                               m[2] / count - mean.x * mean.z, m[3] / count - mean.y * mean.y,
-                               m[4] / count - mean.y * mean.z, m[5] / count - mean.z * mean.z};
-        glm::dvec3 n;
-        double sigma = 1;
-        if (!pca::smallestEigenvector(cov, n, cfg.minSpread, &sigma)) return;
-        raw[size_t(v)] = glm::vec3(n);
-        variation[size_t(v)] = float(sigma);
+        const glm::vec3 cv = c[size_t(v)];
+        // Moments relative to the voxel's own centroid; the inner sphere (the first `inner` offsets) is fitted between
+        // the two loops, as the kernel does.
+        float m[6] = {0, 0, 0, 0, 0, 0};
+        glm::vec3 sum(0.f);
+        unsigned count = 0;
+        auto accumulate = [&](size_t k0, size_t k1) {
+            for (size_t k = k0; k < k1; ++k) {
+                const int32_t u = near.at(l, offsets[k]);
+                if (u == EMPTY_SLOT) continue;
+                const glm::vec3 e = c[size_t(u)] - cv;
+                sum += e;
+                m[0] += e.x * e.x;
+                m[1] += e.x * e.y;
+                m[2] += e.x * e.z;
+                m[3] += e.y * e.y;
+                m[4] += e.y * e.z;
+                m[5] += e.z * e.z;
+                ++count;
+            }
+        };
+        glm::vec3 acc(0.f); // the fits' normals, weighted by 1 / (σ + ε)², signs aligned to the first
+        float bestSigma = 1;
+        auto fit = [&](const float* mo, glm::vec3 s1, unsigned n) {
+            if (n < unsigned(cfg.minNeighbours)) return;
+            const float inv = 1.f / float(n);
+            const glm::vec3 mean = s1 * inv;
+            const float cov[6] = {mo[0] * inv - mean.x * mean.x, mo[1] * inv - mean.x * mean.y,
+                                  mo[2] * inv - mean.x * mean.z, mo[3] * inv - mean.y * mean.y,
+                                  mo[4] * inv - mean.y * mean.z, mo[5] * inv - mean.z * mean.z};
+            glm::vec3 nrm;
+            float sigma = 1;
+            if (!pca::smallestEigenvector(cov, nrm, float(cfg.minSpread), &sigma)) return;
+            const float w = 1.f / ((sigma + REPAIR_EPS) * (sigma + REPAIR_EPS));
+            acc += (glm::dot(acc, nrm) < 0.f ? -w : w) * nrm;
+            bestSigma = std::min(bestSigma, sigma);
+        };
+        accumulate(0, inner);
+        if (inner < offsets.size()) fit(m, sum, count);
+        accumulate(inner, offsets.size());
+        fit(m, sum, count);
+        if (bestSigma >= 1) return;
+        raw[size_t(v)] = glm::normalize(acc);
+        variation[size_t(v)] = float(bestSigma);
     });
     if (ctx.isCancelled()) return Error::cancelled();
 
@@ -168,23 +205,33 @@ Result<std::vector<glm::vec3>> estimateNormals(Context& ctx, const NormalsConfig
     std::vector<glm::dvec3> scannersLocal;
     for (const auto& s : scannerOrigins) scannersLocal.push_back(s - grid.cloudOrigin);
     const float tau = float(0.5 * h);
+    const float distanceWeight = cfg.refinedEdges ? 1.f / tau : 0.f; // 0: the flattest candidate picks the plane
     std::vector<glm::vec3> normals(nv, glm::vec3(0.f));
     forEachVoxelByBrick(ctx, grid, R, 0.6, 1.0, [&](int32_t v, glm::ivec3 l, const BrickNeighbours& near) {
-        if (variation[size_t(v)] >= 1.f) return;
         const glm::vec3 cv = c[size_t(v)];
-        // The flattest candidate (lowest σ, ties to the lower index) picks the plane; the normals of the candidates
-        // on that plane (within 25° of it) are averaged with weights 1 / (σ + ε)².
-        int32_t best = v;
-        float bestSigma = variation[size_t(v)];
+        // The candidate with the lowest score d · distanceWeight + σ · REPAIR_FLATNESS (ties to the lower index) picks
+        // the plane: the flattest, or (refinedEdges) a flat plane near the centroid. The normals of the candidates on
+        // that plane (within 25° of it) are averaged with weights 1 / (σ + ε)². With refinedEdges a voxel without a
+        // fit of its own (a line, too few neighbours) takes the plane of its candidates, if any.
+        const bool own = variation[size_t(v)] < 1.f;
+        if (!own && !cfg.refinedEdges) return;
+        int32_t best = own ? v : -1;
+        float bestScore = own ? variation[size_t(v)] * REPAIR_FLATNESS : 1e30f; // its own plane: d = 0
         for (const auto& d : offsets) {
             const int32_t u = near.at(l, d);
             if (u == EMPTY_SLOT || u == v) continue;
             const float su = variation[size_t(u)];
-            if (su >= 1.f || su > bestSigma || (su == bestSigma && u > best)) continue;
-            if (std::abs(glm::dot(cv - c[size_t(u)], raw[size_t(u)])) > tau) continue;
+            if (su >= 1.f) continue;
+            const float flat = su * REPAIR_FLATNESS; // a lower bound of the score: skip the loads when it cannot win
+            if (flat > bestScore || (flat == bestScore && u > best)) continue;
+            const float dist = std::abs(glm::dot(cv - c[size_t(u)], raw[size_t(u)]));
+            if (dist > tau) continue;
+            const float score = dist * distanceWeight + flat;
+            if (score > bestScore || (score == bestScore && u > best)) continue;
             best = u;
-            bestSigma = su;
+            bestScore = score;
         }
+        if (best < 0) return;
         const glm::vec3 ref = raw[size_t(best)];
         glm::vec3 acc(0.f);
         for (const auto& d : offsets) {
@@ -199,8 +246,8 @@ Result<std::vector<glm::vec3>> estimateNormals(Context& ctx, const NormalsConfig
             const float w = 1.f / ((su + REPAIR_EPS) * (su + REPAIR_EPS));
             acc += (align < 0.f ? -w : w) * nu;
         }
-        if (acc == glm::vec3(0.f)) acc = ref;           // the voxel's own normal may lie off the chosen plane
-        glm::dvec3 n = glm::normalize(glm::dvec3(acc)); // the voxel itself always contributes: acc ≠ 0
+        if (acc == glm::vec3(0.f)) acc = ref; // the voxel's own normal may lie off the chosen plane
+        glm::dvec3 n = glm::normalize(glm::dvec3(acc));
         const uint16_t st = pts.station[size_t(v)];
         if (st != NO_STATION && st < scannersLocal.size() && glm::dot(n, scannersLocal[st] - glm::dvec3(cv)) < 0)
             n = -n;
