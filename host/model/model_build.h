@@ -52,10 +52,9 @@ struct NormalsConfig {
     /// The refined edge handling (host/model/normals.cpp): a second, inner PCA sphere blended with the whole one, the
     /// edge repair's plane chosen by distance and flatness (not flatness alone), and voxels without a fit of their
     /// own given their candidates' plane. On the built-in office it takes the walk-point F1 from 0.977 to 0.99 and the
-    /// mean normal error from 3.3° to 1.7° (tests/host/model/test_model_scenes.cpp). Off by default for now: the
-    /// navigation-graph and route tests on the built-in scenes are tuned to the single-scale normals (a wheelchair's
-    /// door passage, the PCL room's connected floor share) and fail with it.
-    bool refinedEdges = false;
+    /// mean normal error from 3.3° to 1.7° (tests/host/model/test_model_scenes.cpp). `walkscan model
+    /// --single-scale-normals` turns it off.
+    bool refinedEdges = true;
 };
 
 /// Stage "normals": unit normals from the PCA of neighbouring centroids (eigenvector of the smallest eigenvalue).

@@ -180,7 +180,13 @@ Result<RouteResult> RoutePlanner::plan(Context& ctx, const RouteConfig& cfg, con
             return Error::badInput(std::string("route: ") + which + " " + formatVec3(world) + " is more than " +
                                    metres(cfg.snapDistance) + " from any walk surface");
         onFloor = *w;
-        const int32_t n = space.locator().nearest(glm::vec3(*w), static_cast<float>(graph.config.stepHeight + 0.1), 2.0f);
+        // Of the cylinders that hold the point, the widest: a walker standing there can move into it, and a small
+        // node squeezed against a table next to the goal must not make the goal look narrower than it is.
+        int32_t n = -1;
+        const float reachZ = static_cast<float>(graph.config.stepHeight + 0.1);
+        for (uint32_t c : space.locator().containing(glm::vec3(*w), reachZ))
+            if (n < 0 || graph.nodes[c].radius > graph.nodes[size_t(n)].radius) n = int32_t(c);
+        if (n < 0) n = space.locator().nearest(glm::vec3(*w), reachZ, 2.0f);
         if (n < 0)
             return Error::badInput(std::string("route: ") + which + " " + formatVec3(world) +
                                    " is on a walk surface that has no free space around it (no graph node within 2 m)");

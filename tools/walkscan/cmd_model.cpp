@@ -51,7 +51,8 @@ int cmdModel(std::span<const std::string> args) {
          {"density", "N", "target density in points/m^2 (default 1000: voxel 1/sqrt(N) m)"},
          {"max-slope", "DEG", "walk surfaces: normal within DEG of +Z (default 20)"},
          {"normal-radius", "M", "PCA neighbourhood radius in metres (default 3 voxels)"},
-         {"refined-edges", "", "two-scale normals and distance-first edge repair (sharper at wall feet and stairs)"},
+         {"refined-edges", "", "two-scale normals and distance-first edge repair (the default; sharper at wall feet and stairs)"},
+         {"single-scale-normals", "", "the single-scale normals and flattest-first edge repair instead of --refined-edges"},
          {"device", "D", "auto, gpu or cpu (default auto)"},
          {"transform", "SCAN=FILE", "4x4 transform file for a scan", true},
          {"origin", "SCAN=X,Y,Z", "scanner position of a scan", true},
@@ -85,7 +86,9 @@ int cmdModel(std::span<const std::string> args) {
     cfg.grid.density = *density;
     cfg.classify.maxSlopeDeg = *slope;
     cfg.normals.radius = *radius;
-    cfg.normals.refinedEdges = parsed->has("refined-edges");
+    if (parsed->has("refined-edges") && parsed->has("single-scale-normals"))
+        return usage(host::Error::badInput("--refined-edges and --single-scale-normals exclude each other"));
+    cfg.normals.refinedEdges = !parsed->has("single-scale-normals");
     auto device = host::parseDevice(parsed->getOr("device", "auto"));
     if (!device) return usage(device.error());
     cfg.device = *device;

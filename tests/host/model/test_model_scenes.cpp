@@ -34,7 +34,6 @@ const Evaluated& officeModel() {
         host::ModelConfig cfg;
         cfg.grid.voxelSize = 0.07;
         cfg.device = host::Device::Cpu;
-        cfg.normals.refinedEdges = true; // the edge handling that meets the bounds (model_build.h)
         auto built = host::buildEnvironmentModel(ctx, cfg, scan->cloud);
         EXPECT_TRUE(built.ok()) << built.error().message;
         out.build = std::move(built).value();
