@@ -29,6 +29,31 @@ constexpr double PI = 3.14159265358979323846;
 const double STANCE_KNOTS[] = {0, 0.4, 0.5, 0.6, 1};
 const double SWING_KNOTS[] = {0, 0.2, 0.4, 0.6, 0.8, 0.9, 1};
 constexpr int N_STANCE = 5, N_SWING = 7;
+// The trailing foot's pin corrections fade out over this much phase after toe-off.
+constexpr double TOE_OFF_FADE = 0.12;
+// The trailing leg's pinned joints: hip flexion, abduction, knee, ankle, toe, hip rotation.
+constexpr int PIN_DOFS = 6;
+
+// Solves the n×n system in A (augmented with its right-hand side in column n) by Gaussian elimination with partial
+// pivoting; n ≤ 5 and A symmetric positive definite (damped), so a pivot never vanishes.
+void solveSmall(double (&A)[5][6], int n, double* x) {
+    for (int c = 0; c < n; ++c) {
+        int piv = c;
+        for (int r = c + 1; r < n; ++r)
+            if (std::abs(A[r][c]) > std::abs(A[piv][c])) piv = r;
+        if (piv != c)
+            for (int k = 0; k <= n; ++k) std::swap(A[c][k], A[piv][k]);
+        for (int r = c + 1; r < n; ++r) {
+            const double f = A[r][c] / A[c][c];
+            for (int k = c; k <= n; ++k) A[r][k] -= f * A[c][k];
+        }
+    }
+    for (int r = n - 1; r >= 0; --r) {
+        double v = A[r][n];
+        for (int k = r + 1; k < n; ++k) v -= A[r][k] * x[k];
+        x[r] = v / A[r][r];
+    }
+}
 
 double wrapPi(double a) {
     return std::remainder(a, 2 * PI);
@@ -85,11 +110,11 @@ bool isSwingIkDof(int d, Side swing) {
 
 struct FrameWork {
     DhmPosture q;
-    DhmPose pose;                  // after the stance placement (swing leg not yet solved)
-    glm::dvec3 path;               // swing ankle on its spline (world)
-    glm::dvec3 pin{0};             // correction that keeps the trailing foot where it stands
-    std::array<double, 4> delta{}; // the pin's joint corrections (hip flexion,
-                                   // abduction, knee, ankle)
+    DhmPose pose;                         // after the stance placement (swing leg not yet solved)
+    glm::dvec3 path;                      // swing ankle on its spline (world)
+    glm::dvec3 pin{0};                    // correction that keeps the trailing foot where it stands
+    std::array<double, PIN_DOFS> delta{}; // the pin's joint corrections (hip flexion,
+                                          // abduction, knee, ankle, toe, hip rotation)
     bool pinned = false;
     double heading = 0;
     double vault = 0;        // radians of stance-ankle plantarflexion added for clearance
@@ -127,7 +152,7 @@ class Walker {
     glm::dvec3 historyAnkleSlope(const WalkResult& out, Side side, const glm::dvec3& fallback) const;
     double solveTarget(DhmPosture& q, Side stance, const PlantedFoot& foot, const glm::dvec3& xf, int& sweeps);
     std::array<glm::dvec3, 5> swingSamples(const DhmPose& pose, Side side) const;
-    void pinLeg(DhmPosture& q, Side side, const DhmPose& pose, PlantedFoot& foot) const;
+    void pinLeg(DhmPosture& q, Side side, const DhmPose& pose, PlantedFoot& foot, bool heightOnly = false) const;
 
     Context& m_ctx;
     const WalkConfig& m_cfg;
@@ -147,14 +172,24 @@ std::array<glm::dvec3, 5> Walker::swingSamples(const DhmPose& pose, Side side) c
 }
 
 // Weighted minimum-norm corrections (damped Gauss-Newton, numerical Jacobian)
-// of hip flexion, abduction, knee and ankle dorsiflexion that put the foot's
-// carrying sole point (the one that would sink deepest) onto its plant.
-void Walker::pinLeg(DhmPosture& q, Side side, const DhmPose& pose, PlantedFoot& foot) const {
-    const int dofs[4] = {dof(DhmDof::HipLFlexion, side), dof(DhmDof::HipLAbduction, side),
-                         dof(DhmDof::KneeLFlexion, side), dof(DhmDof::AnkleLDorsiflexion, side)};
+// of hip flexion, abduction, knee, ankle dorsiflexion, toe extension and hip
+// rotation that put the foot's carrying sole point (the one that would sink
+// deepest) onto its plant. A touched toe tip or ball on its plant's height
+// beside the one that holds the foot's place keeps its place too: the toe joint
+// lets both stand while the heel rises, the hip rotation keeps the foot's yaw.
+// (With the carrier alone, the toes coming down as the clip's do slid the ball
+// or the tip by up to 1.8 mm at toe-off; without the hip rotation, holding both
+// forced the yaw through the knee, up to 10° off the clip.) With heightOnly, only the
+// deepest point's height: it rises onto its plant's height wherever it is, and
+// the foot's plants stay as they are.
+void Walker::pinLeg(DhmPosture& q, Side side, const DhmPose& pose, PlantedFoot& foot, bool heightOnly) const {
+    constexpr int NJ = PIN_DOFS;
+    const int dofs[NJ] = {dof(DhmDof::HipLFlexion, side),   dof(DhmDof::HipLAbduction, side),
+                          dof(DhmDof::KneeLFlexion, side),  dof(DhmDof::AnkleLDorsiflexion, side),
+                          dof(DhmDof::ToeLExtension, side), dof(DhmDof::HipLRotation, side)};
     // Inverse weights: how readily each joint takes a share (the knee near
     // extension is the most sensitive).
-    double share[4] = {0.15, 0.3, 1.0, 1.0};
+    double share[NJ] = {0.15, 0.3, 1.0, 1.0, 1.0, 1.0};
     // Only the leg below the hip changes: its FK from the pelvis of `pose`.
     DhmPose p = pose;
     p.position[0] = glm::dvec3(q[0], q[1], q[2]);
@@ -173,33 +208,63 @@ void Walker::pinLeg(DhmPosture& q, Side side, const DhmPose& pose, PlantedFoot& 
         // Until the deepest point has touched, the last carrier holds the foot's place and the deepest point
         // only its height; once it touches it holds both where it touched.
         const int hold = foot.touched[size_t(k)] ? k : foot.carrier;
-        auto pick = [&](const std::array<glm::dvec3, 3>& s) {
-            return glm::dvec3(s[size_t(hold)].x, s[size_t(hold)].y, s[size_t(k)].z);
+        // The other forefoot point, where it has touched and stands on its plant's height.
+        int also = -1;
+        if (!heightOnly && hold != HEEL) {
+            const int o = hold == BALL ? TIP : BALL;
+            if (foot.touched[size_t(o)] && foot.sole[size_t(o)].z - s0[size_t(o)].z > -TOUCH_BAND) also = o;
+        }
+        const int n = heightOnly ? 1 : also >= 0 ? 5 : 3;
+        auto pick = [&](const std::array<glm::dvec3, 3>& s, double* out) {
+            out[0] = s[size_t(k)].z;
+            if (n == 1) return;
+            out[1] = s[size_t(hold)].x, out[2] = s[size_t(hold)].y;
+            if (n == 5) out[3] = s[size_t(also)].x, out[4] = s[size_t(also)].y;
         };
-        const glm::dvec3 target(foot.sole[size_t(hold)].x, foot.sole[size_t(hold)].y, foot.sole[size_t(k)].z);
-        const glm::dvec3 e = target - pick(s0);
-        if (glm::length(e) < 1e-4) break;
-        glm::dvec3 J[4];
+        double e[5], c0[5];
+        pick(s0, c0);
+        {
+            const auto& t = foot.sole;
+            e[0] = t[size_t(k)].z - c0[0];
+            if (n > 1) e[1] = t[size_t(hold)].x - c0[1], e[2] = t[size_t(hold)].y - c0[2];
+            if (n > 3) e[3] = t[size_t(also)].x - c0[3], e[4] = t[size_t(also)].y - c0[4];
+        }
+        double norm = 0;
+        for (int r = 0; r < n; ++r) norm += e[r] * e[r];
+        if (norm < 1e-8) break;
+        double J[NJ][5];
         const double h = 1e-4;
-        for (int j = 0; j < 4; ++j) {
+        for (int j = 0; j < NJ; ++j) {
             DhmPosture x = q;
             x[size_t(dofs[j])] += h;
-            J[j] = (pick(sole(x)) - pick(s0)) / h;
+            double c1[5];
+            pick(sole(x), c1);
+            for (int r = 0; r < n; ++r) J[j][r] = (c1[r] - c0[r]) / h;
         }
         // Δθ = W⁻¹ Jᵀ (J W⁻¹ Jᵀ + λI)⁻¹ e
-        glm::dmat3 A(0.0);
-        for (int j = 0; j < 4; ++j) A += share[j] * glm::outerProduct(J[j], J[j]);
-        A += glm::dmat3(1e-6);
-        const glm::dvec3 y = glm::inverse(A) * e;
-        for (int j = 0; j < 4; ++j) {
+        double y[5];
+        {
+            double A[5][6];
+            for (int r = 0; r < n; ++r) {
+                for (int c = 0; c < n; ++c) {
+                    A[r][c] = r == c ? 1e-6 : 0.0;
+                    for (int j = 0; j < NJ; ++j) A[r][c] += share[j] * J[j][r] * J[j][c];
+                }
+                A[r][n] = e[r];
+            }
+            solveSmall(A, n, y);
+        }
+        for (int j = 0; j < NJ; ++j) {
             const int d = dofs[j];
-            double t = share[j] * glm::dot(J[j], y);
-            t = std::clamp(t, -0.2, 0.2);
+            double t = 0;
+            for (int r = 0; r < n; ++r) t += J[j][r] * y[r];
+            t = std::clamp(share[j] * t, -0.2, 0.2);
             const double v = q[size_t(d)] + t, c = m_ref.clampToRange(d, v);
             if (c != v) share[j] = 0; // at its range limit: the other joints take over
             q[size_t(d)] = c;
         }
     }
+    if (heightOnly) return;
     // Sole points on their plant's height now touch where they are; the deepest carries.
     const auto s1 = sole(q);
     int k = 0;
@@ -583,9 +648,10 @@ Result<bool> Walker::step(const Polyline& path, const Polyline& goals, WalkResul
     const double phiTo = m_ref.toeOff[li];
     std::array<FrameWork, FRAMES_PER_STEP> fw;
     glm::dvec3 pinAtToeOff(0.0);
-    std::array<double, 4> deltaAtToeOff{};
-    const int pinDofs[4] = {dof(DhmDof::HipLFlexion, sw), dof(DhmDof::HipLAbduction, sw), dof(DhmDof::KneeLFlexion, sw),
-                            dof(DhmDof::AnkleLDorsiflexion, sw)};
+    std::array<double, PIN_DOFS> deltaAtToeOff{};
+    const int pinDofs[PIN_DOFS] = {dof(DhmDof::HipLFlexion, sw),   dof(DhmDof::HipLAbduction, sw),
+                                   dof(DhmDof::KneeLFlexion, sw),  dof(DhmDof::AnkleLDorsiflexion, sw),
+                                   dof(DhmDof::ToeLExtension, sw), dof(DhmDof::HipLRotation, sw)};
     for (int i = 1; i <= FRAMES_PER_STEP; ++i) {
         const double phi = double(i) * DPHI;
         FrameWork& w = fw[size_t(i - 1)];
@@ -614,7 +680,7 @@ Result<bool> Walker::step(const Polyline& path, const Polyline& goals, WalkResul
             qs = dhmLegIk(m_body, qs, sw, w.path, nullptr, true).posture;
             const DhmPosture q0 = qs;
             pinLeg(qs, sw, w.pose, trailFoot);
-            for (int j = 0; j < 4; ++j) w.delta[size_t(j)] = qs[size_t(pinDofs[j])] - q0[size_t(pinDofs[j])];
+            for (int j = 0; j < PIN_DOFS; ++j) w.delta[size_t(j)] = qs[size_t(pinDofs[j])] - q0[size_t(pinDofs[j])];
             w.q = qs;
             w.pinned = true;
             DhmPose pp = w.pose;
@@ -623,9 +689,9 @@ Result<bool> Walker::step(const Polyline& path, const Polyline& goals, WalkResul
             pinAtToeOff = w.pin;
             deltaAtToeOff = w.delta;
         } else {
-            const double fade = 1.0 - smoothstep((phi - phiTo) / 0.12);
+            const double fade = 1.0 - smoothstep((phi - phiTo) / TOE_OFF_FADE);
             w.pin = pinAtToeOff * fade;
-            for (int j = 0; j < 4; ++j) w.delta[size_t(j)] = deltaAtToeOff[size_t(j)] * fade;
+            for (int j = 0; j < PIN_DOFS; ++j) w.delta[size_t(j)] = deltaAtToeOff[size_t(j)] * fade;
         }
     }
     // Clearance: the swing sole keeps minClearance above the walk points in mid-swing and never sinks from toe-off
@@ -659,7 +725,19 @@ Result<bool> Walker::step(const Polyline& path, const Polyline& goals, WalkResul
         DhmPosture& q = w.q;
         q[size_t(pinDofs[2])] += w.delta[2] + kneeGain * kneeExcursion(i) * bump(phi);
         q[size_t(pinDofs[3])] += w.delta[3];
+        q[size_t(pinDofs[4])] += w.delta[4];
+        q[size_t(pinDofs[5])] += w.delta[5];
         q = dhmLegIk(m_body, q, sw, w.path + w.pin, nullptr, true).posture;
+        // While the pin fades the foot rolls off its toe tip: a sole point that the faded correction would push
+        // below its plant's height rises onto it (the toe tip sank up to 7 mm into the office floor here).
+        if (phi - phiTo < TOE_OFF_FADE) {
+            DhmPose p = w.pose;
+            updateLeg(m_body, q, sw, p);
+            const auto s = solePoints(p, sw, m_geo);
+            bool sinks = false;
+            for (int n = 0; n < 3; ++n) sinks |= trailFoot.sole[size_t(n)].z - s[size_t(n)].z > 1e-4;
+            if (sinks) pinLeg(q, sw, w.pose, trailFoot, true);
+        }
     }
     const double groundTop = std::max({stanceFoot.sole[HEEL].z, trailFoot.sole[TIP].z, xf.z}) + 0.06;
     constexpr int SPREAD = 12;
@@ -789,6 +867,9 @@ Result<bool> Walker::step(const Polyline& path, const Polyline& goals, WalkResul
             running = foot;
         }
     }
+    // The next step's trailing foot is the stance foot as the last frame stood on it (the vault re-places the
+    // frames on their own copies: the first placement's plants put the ball 1.3 mm from where it had touched).
+    stanceFoot = fw[FRAMES_PER_STEP - 1].stanceFoot;
     st.clearanceLift = lift;
     st.toeOffPhase = phiTo;
     st.minClearance = minClear;

@@ -60,6 +60,25 @@ TEST(DemoReport, MetricsHaveTheDocumentedFields) {
     EXPECT_TRUE(j["joint_differences_to_clip"].contains("knee_l_flexion"));
 }
 
+TEST(DemoReport, TheWalkThroughTheOfficeKeepsItsFeetAndDoesNotCrossItsLegs) {
+    std::ifstream f(DIR / "metrics.json");
+    ASSERT_TRUE(f) << "metrics.json missing";
+    auto j = nlohmann::json::parse(f);
+    ASSERT_TRUE(j["reached_goal"].get<bool>());
+    // The acceptance values on the scanned office (noisy walk points, two corridor corners): a sole point in
+    // contact (within 1 mm of the walk points) drifts by at most 1 mm, no sole point sinks more than 5 mm below them
+    // (toe-off on the trailing foot was the deepest: 9.4 mm before its height was held), the stance foot floats at
+    // most 5 mm.
+    EXPECT_LE(j["foot_slip_mm"].get<double>(), 1.0);
+    EXPECT_LE(j["penetration_mm"].get<double>(), 5.0);
+    EXPECT_LE(j["float_mm"].get<double>(), 5.0);
+    // Through the corners the left ankle stays left of the right one in the walking frame (≤ 0 is a leg crossing).
+    EXPECT_GT(j["min_foot_separation_m"].get<double>(), 0.0);
+    // The heading turns smoothly: at most WalkConfig::maxTurnPerStep (0.6 rad) spread over a step's 100 frames
+    // (0.34° a frame), with margin.
+    EXPECT_LE(j["max_yaw_rate_deg_per_frame"].get<double>(), 0.5);
+}
+
 TEST(DemoReport, TheBvhParsesWithWalkscansOwnReader) {
     auto clip = host::readBvh(DIR / "motion.bvh");
     ASSERT_TRUE(clip.ok()) << clip.error().message;

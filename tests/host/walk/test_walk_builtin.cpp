@@ -42,11 +42,11 @@ TEST(WalkBuiltin, WalksAStraightLineOnFlatGround) {
     // Steps alternate feet, footprints alternate sides of the path.
     for (size_t i = 1; i < w->steps.size(); ++i) EXPECT_NE(w->steps[i].leading, w->steps[i - 1].leading);
     const auto& m = w->metrics;
-    // The real clips meet the 1 mm slip and 5 mm penetration (test_walk_synthesis); the built-in gait, made
-    // from published key values rather than recorded, reaches 1.3 mm and 5.5 mm today (its trailing toe tip comes
-    // down fast at toe-off), so these two bounds are what it reaches, not yet the acceptance values. Float: 5 mm.
-    EXPECT_LE(m.footSlipMm, 1.5);
-    EXPECT_LE(m.penetrationMm, 6.0);
+    // The acceptance values: 1 mm slip (a sole point within the 1 mm contact band), 5 mm penetration and
+    // float. The built-in gait, made from published key values rather than recorded, brings its trailing toes down
+    // fast at toe-off: the toe joint takes part in the trailing foot's pin, so the tip and the ball both stay.
+    EXPECT_LE(m.footSlipMm, 1.0);
+    EXPECT_LE(m.penetrationMm, 5.0);
     EXPECT_LE(m.floatMm, 5.0);
     EXPECT_GE(m.minSwingClearanceMm, 9.5);
     EXPECT_GT(m.minFootSeparation, 0.0);
