@@ -226,6 +226,9 @@ void Walker::pinLeg(DhmPosture& q, Side side, const DhmPose& pose, PlantedFoot& 
         {
             const auto& t = foot.sole;
             e[0] = t[size_t(k)].z - c0[0];
+            // A point above its plant's height is not pulled down: the foot lifts off as the clip's does
+            // before the toe-off detected on the clip (pulling it down straightened the knee by up to 8°).
+            if (e[0] < 0) e[0] = 0;
             if (n > 1) e[1] = t[size_t(hold)].x - c0[1], e[2] = t[size_t(hold)].y - c0[2];
             if (n > 3) e[3] = t[size_t(also)].x - c0[3], e[4] = t[size_t(also)].y - c0[4];
         }
