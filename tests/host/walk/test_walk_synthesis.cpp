@@ -84,7 +84,9 @@ std::vector<std::vector<double>> schwartzMeans(const std::string& file) {
 } // namespace
 
 TEST(WalkSynthesis, ReferenceEqualsTargetOnFlatGround) {
-    for (const char* clip : {NORMAL, "mocap/bandai/dataset-2_walk_elderly_001.bvh"}) {
+    // The active clip is the fast one whose trailing knee the pin straightened before toe-off (8.7° off the clip).
+    for (const char* clip :
+         {NORMAL, "mocap/bandai/dataset-2_walk_elderly_001.bvh", "mocap/bandai/dataset-2_walk_active_001.bvh"}) {
         WS_REQUIRE_DATA(testsupport::dataFile(clip));
         const GaitReference* ref = reference(clip);
         ASSERT_TRUE(ref);
