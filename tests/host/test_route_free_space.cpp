@@ -1,5 +1,6 @@
 // Free space as the trajectory optimiser sees it: the packed indices of GraphFreeSpace against the definitions
 // computed by brute force over every node and walk point, on a building from analytic geometry with two storeys.
+#include "nav_graph.h"
 #include "synthetic_model.h"
 
 #include "navgraph/navgraph.h"
@@ -32,12 +33,7 @@ struct TwoStoreys {
         }
         geo.bump(5, 0, 5.1, 5, 0, 0.03);
         model = geo.build();
-        Context ctx;
-        auto g = buildNavGraph(ctx, NavGraphConfig{}, model);
-        if (!g)
-            ADD_FAILURE() << g.error().message;
-        else
-            graph = std::move(*g);
+        graph = testsupport::buildGraphOrFail(model);
     }
 };
 

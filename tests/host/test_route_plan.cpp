@@ -1,4 +1,5 @@
 // The macro level on a building from analytic geometry: corridor, two rooms, a closed room; doors of known widths.
+#include "nav_graph.h"
 #include "synthetic_model.h"
 
 #include "navgraph/navgraph.h"
@@ -36,10 +37,7 @@ struct Building {
         geo.solid(12, 2.2, 12.2, 9, 0, H);
         geo.bump(1.5, 2.0, 2.4, 2.2, 0, 0.02);
         model = geo.build();
-        Context ctx;
-        auto g = buildNavGraph(ctx, NavGraphConfig{}, model);
-        if (!g) ADD_FAILURE() << g.error().message;
-        else graph = std::move(*g);
+        graph = testsupport::buildGraphOrFail(model);
     }
 };
 

@@ -1,5 +1,6 @@
 // Why a profile cannot reach a goal: the limits that bind, each with its obstacle's measured value and place, on a
 // building from analytic geometry whose doors each block a wheelchair in a known way.
+#include "nav_graph.h"
 #include "synthetic_model.h"
 
 #include "navgraph/navgraph.h"
@@ -45,12 +46,7 @@ struct Building {
         for (double wx : {5.0, 10.0, 15.0}) geo.solid(wx, 2.2, wx + 0.2, 9, 0, H);
         for (const auto& d : {doors[0], doors[3], doors[4]}) geo.bump(d[0], 2.0, d[1], 2.2, 0, 0.03);
         model = geo.build();
-        Context ctx;
-        auto g = buildNavGraph(ctx, NavGraphConfig{}, model);
-        if (!g)
-            ADD_FAILURE() << g.error().message;
-        else
-            graph = std::move(*g);
+        graph = testsupport::buildGraphOrFail(model);
     }
 };
 
