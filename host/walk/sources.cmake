@@ -6,6 +6,8 @@ target_sources(walkscan_host PRIVATE
     walk/legs.cpp
     walk/reference.cpp
     walk/synthesis.cpp
+    walk/foot_pin.cpp
+    walk/target_posture.cpp
     walk/metrics.cpp
     walk/metrics_json.cpp
     walk/validate.cpp

@@ -5,6 +5,7 @@
 #include "walk/legs.h"
 #include "walk/reference.h"
 #include "walk/spline.h"
+#include "walk/walker.h"
 
 #include <glm/mat3x3.hpp>
 #include <glm/matrix.hpp>
@@ -31,29 +32,6 @@ const double SWING_KNOTS[] = {0, 0.2, 0.4, 0.6, 0.8, 0.9, 1};
 constexpr int N_STANCE = 5, N_SWING = 7;
 // The trailing foot's pin corrections fade out over this much phase after toe-off.
 constexpr double TOE_OFF_FADE = 0.12;
-// The trailing leg's pinned joints: hip flexion, abduction, knee, ankle, toe, hip rotation.
-constexpr int PIN_DOFS = 6;
-
-// Solves the n×n system in A (augmented with its right-hand side in column n) by Gaussian elimination with partial
-// pivoting; n ≤ 5 and A symmetric positive definite (damped), so a pivot never vanishes.
-void solveSmall(double (&A)[5][6], int n, double* x) {
-    for (int c = 0; c < n; ++c) {
-        int piv = c;
-        for (int r = c + 1; r < n; ++r)
-            if (std::abs(A[r][c]) > std::abs(A[piv][c])) piv = r;
-        if (piv != c)
-            for (int k = 0; k <= n; ++k) std::swap(A[c][k], A[piv][k]);
-        for (int r = c + 1; r < n; ++r) {
-            const double f = A[r][c] / A[c][c];
-            for (int k = c; k <= n; ++k) A[r][k] -= f * A[c][k];
-        }
-    }
-    for (int r = n - 1; r >= 0; --r) {
-        double v = A[r][n];
-        for (int k = r + 1; k < n; ++k) v -= A[r][k] * x[k];
-        x[r] = v / A[r][r];
-    }
-}
 
 double wrapPi(double a) {
     return std::remainder(a, 2 * PI);
@@ -122,170 +100,9 @@ struct FrameWork {
     bool stanceFlat = false; // ... and whether it had come down flat (its yaw held)
 };
 
-class Walker {
-  public:
-    Walker(Context& ctx, const WalkConfig& cfg, const WalkPointGrid& grid, const WalkReference& ref,
-           const DhmBody& body, const FootGeometry& geo)
-        : m_ctx(ctx), m_cfg(cfg), m_query(grid), m_ref(ref), m_body(body), m_geo(geo) {}
-    const FootGeometry& geometry() const { return m_geo; }
+} // namespace
 
-    Status start(const Polyline& path, WalkResult& out);
-    const WalkPointQuery& query() const { return m_query; }
-    // One step; false when the walk ends (goal reached or nothing ahead).
-    Result<bool> step(const Polyline& path, const Polyline& goals, WalkResult& out);
-
-  private:
-    std::optional<double> ground(const glm::dvec3& p, double below = 0.3, double above = 0.1) const {
-        return m_query.surfaceHeight(p, 0.03, below, above);
-    }
-    double historySlope(const WalkResult& out, int d, double fallback) const;
-    // Whether walk points lie on the trajectory beyond `centre` (within 2 m along it, at centre's height ± 0.25 m).
-    bool walkSurfaceResumes(const Polyline& path, const glm::dvec3& centre) const {
-        const double s0 = path.project(centre);
-        for (double s = s0 + 0.2; s <= std::min(path.length(), s0 + 2.0); s += 0.1) {
-            glm::dvec3 p = path.at(s);
-            p.z = centre.z;
-            if (ground(p, 0.25, 0.25)) return true;
-        }
-        return false;
-    }
-    glm::dvec3 historyAnkleSlope(const WalkResult& out, Side side, const glm::dvec3& fallback) const;
-    double solveTarget(DhmPosture& q, Side stance, const PlantedFoot& foot, const glm::dvec3& xf, int& sweeps);
-    std::array<glm::dvec3, 5> swingSamples(const DhmPose& pose, Side side) const;
-    void pinLeg(DhmPosture& q, Side side, const DhmPose& pose, PlantedFoot& foot, bool heightOnly = false) const;
-
-    Context& m_ctx;
-    const WalkConfig& m_cfg;
-    WalkPointQuery m_query;
-    const WalkReference& m_ref;
-    const DhmBody& m_body;
-    FootGeometry m_geo;
-    Side m_stance = Side::Left;
-    PlantedFoot m_feet[2]; // by side
-    double m_heading = 0;
-    bool m_stanceFlat = false; // the stance foot has come down flat (its yaw is held)
-};
-
-std::array<glm::dvec3, 5> Walker::swingSamples(const DhmPose& pose, Side side) const {
-    const auto s = solePoints(pose, side, m_geo);
-    return {s[HEEL], glm::mix(s[HEEL], s[BALL], 1.0 / 3), glm::mix(s[HEEL], s[BALL], 2.0 / 3), s[BALL], s[TIP]};
-}
-
-// Weighted minimum-norm corrections (damped Gauss-Newton, numerical Jacobian)
-// of hip flexion, abduction, knee, ankle dorsiflexion, toe extension and hip
-// rotation that put the foot's carrying sole point (the one that would sink
-// deepest) onto its plant. A touched toe tip or ball on its plant's height
-// beside the one that holds the foot's place keeps its place too: the toe joint
-// lets both stand while the heel rises, the hip rotation keeps the foot's yaw.
-// (With the carrier alone, the toes coming down as the clip's do slid the ball
-// or the tip by up to 1.8 mm at toe-off; without the hip rotation, holding both
-// forced the yaw through the knee, up to 10° off the clip.) With heightOnly, only the
-// deepest point's height: it rises onto its plant's height wherever it is, and
-// the foot's plants stay as they are.
-void Walker::pinLeg(DhmPosture& q, Side side, const DhmPose& pose, PlantedFoot& foot, bool heightOnly) const {
-    constexpr int NJ = PIN_DOFS;
-    const int dofs[NJ] = {dof(DhmDof::HipLFlexion, side),   dof(DhmDof::HipLAbduction, side),
-                          dof(DhmDof::KneeLFlexion, side),  dof(DhmDof::AnkleLDorsiflexion, side),
-                          dof(DhmDof::ToeLExtension, side), dof(DhmDof::HipLRotation, side)};
-    // Inverse weights: how readily each joint takes a share (the knee near
-    // extension is the most sensitive).
-    double share[NJ] = {0.15, 0.3, 1.0, 1.0, 1.0, 1.0};
-    // Only the leg below the hip changes: its FK from the pelvis of `pose`.
-    DhmPose p = pose;
-    p.position[0] = glm::dvec3(q[0], q[1], q[2]);
-    auto sole = [&](const DhmPosture& x) {
-        updateLeg(m_body, x, side, p);
-        return solePoints(p, side, m_geo);
-    };
-    for (int it = 0; it < 6; ++it) {
-        const auto s0 = sole(q);
-        int k = 0;
-        double deepest = -1e300;
-        for (int i = 0; i < 3; ++i) {
-            const double d = foot.sole[size_t(i)].z - s0[size_t(i)].z;
-            if (d > deepest) deepest = d, k = i;
-        }
-        // Until the deepest point has touched, the last carrier holds the foot's place and the deepest point
-        // only its height; once it touches it holds both where it touched.
-        const int hold = foot.touched[size_t(k)] ? k : foot.carrier;
-        // The other forefoot point, where it has touched and stands on its plant's height.
-        int also = -1;
-        if (!heightOnly && hold != HEEL) {
-            const int o = hold == BALL ? TIP : BALL;
-            if (foot.touched[size_t(o)] && foot.sole[size_t(o)].z - s0[size_t(o)].z > -TOUCH_BAND) also = o;
-        }
-        const int n = heightOnly ? 1 : also >= 0 ? 5 : 3;
-        auto pick = [&](const std::array<glm::dvec3, 3>& s, double* out) {
-            out[0] = s[size_t(k)].z;
-            if (n == 1) return;
-            out[1] = s[size_t(hold)].x, out[2] = s[size_t(hold)].y;
-            if (n == 5) out[3] = s[size_t(also)].x, out[4] = s[size_t(also)].y;
-        };
-        double e[5], c0[5];
-        pick(s0, c0);
-        {
-            const auto& t = foot.sole;
-            e[0] = t[size_t(k)].z - c0[0];
-            // A point above its plant's height is not pulled down: the foot lifts off as the clip's does
-            // before the toe-off detected on the clip (pulling it down straightened the knee by up to 8°).
-            if (e[0] < 0) e[0] = 0;
-            if (n > 1) e[1] = t[size_t(hold)].x - c0[1], e[2] = t[size_t(hold)].y - c0[2];
-            if (n > 3) e[3] = t[size_t(also)].x - c0[3], e[4] = t[size_t(also)].y - c0[4];
-        }
-        double norm = 0;
-        for (int r = 0; r < n; ++r) norm += e[r] * e[r];
-        if (norm < 1e-8) break;
-        double J[NJ][5];
-        const double h = 1e-4;
-        for (int j = 0; j < NJ; ++j) {
-            DhmPosture x = q;
-            x[size_t(dofs[j])] += h;
-            double c1[5];
-            pick(sole(x), c1);
-            for (int r = 0; r < n; ++r) J[j][r] = (c1[r] - c0[r]) / h;
-        }
-        // Δθ = W⁻¹ Jᵀ (J W⁻¹ Jᵀ + λI)⁻¹ e
-        double y[5];
-        {
-            double A[5][6];
-            for (int r = 0; r < n; ++r) {
-                for (int c = 0; c < n; ++c) {
-                    A[r][c] = r == c ? 1e-6 : 0.0;
-                    for (int j = 0; j < NJ; ++j) A[r][c] += share[j] * J[j][r] * J[j][c];
-                }
-                A[r][n] = e[r];
-            }
-            solveSmall(A, n, y);
-        }
-        for (int j = 0; j < NJ; ++j) {
-            const int d = dofs[j];
-            double t = 0;
-            for (int r = 0; r < n; ++r) t += J[j][r] * y[r];
-            t = std::clamp(share[j] * t, -0.2, 0.2);
-            const double v = q[size_t(d)] + t, c = m_ref.clampToRange(d, v);
-            if (c != v) share[j] = 0; // at its range limit: the other joints take over
-            q[size_t(d)] = c;
-        }
-    }
-    if (heightOnly) return;
-    // Sole points on their plant's height now touch where they are; the deepest carries.
-    const auto s1 = sole(q);
-    int k = 0;
-    double deepest = -1e300;
-    for (int i = 0; i < 3; ++i) {
-        const double d = foot.sole[size_t(i)].z - s1[size_t(i)].z;
-        if (d > deepest) deepest = d, k = i;
-        if (!foot.touched[size_t(i)] && d > -TOUCH_BAND) {
-            foot.sole[size_t(i)].x = s1[size_t(i)].x, foot.sole[size_t(i)].y = s1[size_t(i)].y;
-            foot.touched[size_t(i)] = true;
-        }
-    }
-    if (foot.touched[size_t(k)]) foot.carrier = k;
-    // Points that have risen above the contact band have left the ground (touch down afresh).
-    for (int i = 0; i < 3; ++i)
-        if (i != foot.carrier && foot.touched[size_t(i)] && foot.sole[size_t(i)].z - s1[size_t(i)].z < -TOUCH_BAND)
-            foot.touched[size_t(i)] = false;
-}
+namespace walkdetail {
 
 double Walker::historySlope(const WalkResult& out, int d, double fallback) const {
     const auto& fr = out.motion.frames;
@@ -369,82 +186,6 @@ Status Walker::start(const Polyline& path, WalkResult& out) {
         out.footprints.push_back(f);
     }
     return Ok{};
-}
-
-double Walker::solveTarget(DhmPosture& q, Side stance, const PlantedFoot& foot, const glm::dvec3& xf, int& sweeps) {
-    const Side sw = other(stance);
-    const DhmPosture q0 = q;
-    // Regularisation keeps the solution near the key-frame: 0.1 rad away costs as
-    // much as 0.3 mm of residual.
-    const double lambda = 1e-5;
-    auto cost = [&](DhmPosture& x) {
-        const DhmPose p = placeOnStance(m_body, x, stance, foot, m_geo, false);
-        const glm::dvec3 heel = solePoints(p, sw, m_geo)[HEEL];
-        const glm::dvec3 e = heel - xf;
-        double reg = 0;
-        for (int d = DHM_LEG_DOF_FIRST; d < DHM_DOFS; ++d)
-            reg += (x[size_t(d)] - q0[size_t(d)]) * (x[size_t(d)] - q0[size_t(d)]);
-        return glm::dot(e, e) + lambda * reg;
-    };
-    auto residual = [&](DhmPosture& x) {
-        const DhmPose p = placeOnStance(m_body, x, stance, foot, m_geo, true);
-        return glm::length(solePoints(p, sw, m_geo)[HEEL] - xf);
-    };
-    struct Joint {
-        int a, b;
-        double sb;
-    };
-    // Swing side first (nearest the end effector), then the stance side; the hip
-    // flexions move together with opposite signs (symmetric hip angles). Of the
-    // 14 leg DOF the hip rotations are set by the feet's yaws (the stance foot
-    // keeps its footprint's, the swing foot lands along the new heading) and the
-    // ankle inversions and toes keep the key-frame's, so that the sole lands as
-    // the clip's does; the other eight (seven joints) move.
-    const Joint joints[] = {
-        {dof(DhmDof::HipLFlexion, sw), dof(DhmDof::HipLFlexion, stance), -1.0},
-        {dof(DhmDof::KneeLFlexion, sw), -1, 0},
-        {dof(DhmDof::HipLAbduction, sw), -1, 0},
-        {dof(DhmDof::HipLAbduction, stance), -1, 0},
-        {dof(DhmDof::KneeLFlexion, stance), -1, 0},
-        {dof(DhmDof::AnkleLDorsiflexion, stance), -1, 0},
-    };
-    auto setJ = [&](DhmPosture& x, const Joint& j, double base_a, double base_b, double t) {
-        x[size_t(j.a)] = m_ref.clampToRange(j.a, base_a + t);
-        if (j.b >= 0) x[size_t(j.b)] = m_ref.clampToRange(j.b, base_b + j.sb * t);
-    };
-    double res = residual(q);
-    sweeps = 0;
-    for (int it = 0; it < m_cfg.ccdIterations && res > m_cfg.ikTolerance; ++it) {
-        ++sweeps;
-        // 40 % of each joint's best turn in the first sweeps, growing to the full turn: the change spreads over the
-        // joints, and the last millimetres converge quickly.
-        const double damping = std::min(1.0, 0.4 + 0.1 * it);
-        for (const Joint& j : joints) {
-            const double ba = q[size_t(j.a)], bb = j.b >= 0 ? q[size_t(j.b)] : 0.0;
-            const double h = 0.01;
-            DhmPosture x = q;
-            const double e0 = cost(x);
-            setJ(x, j, ba, bb, -h);
-            const double em = cost(x);
-            setJ(x, j, ba, bb, h);
-            const double ep = cost(x);
-            const double den = ep - 2 * e0 + em;
-            double t = den > 1e-18 ? -0.5 * h * (ep - em) / den : (ep < em ? h : -h);
-            // Damped CCD: each joint takes part of its own best turn per sweep, so
-            // the change spreads over the joints (hips, knees, ankle) instead of
-            // falling on the first in the sweep.
-            t = std::clamp(damping * t, -0.3, 0.3);
-            setJ(x, j, ba, bb, t);
-            double e1 = cost(x);
-            if (e1 >= e0) {
-                setJ(x, j, ba, bb, 0.5 * t);
-                e1 = cost(x);
-            }
-            if (e1 < e0) q = x;
-        }
-        res = residual(q);
-    }
-    return res;
 }
 
 Result<bool> Walker::step(const Polyline& path, const Polyline& goals, WalkResult& out) {
@@ -909,7 +650,7 @@ Result<bool> Walker::step(const Polyline& path, const Polyline& goals, WalkResul
     return !last;
 }
 
-} // namespace
+} // namespace walkdetail
 
 Result<WalkResult> synthesiseWalk(Context& ctx, const WalkConfig& cfg, const EnvironmentModel& walkPoints,
                                   const Trajectory& trajectory, const GaitReference& reference,

@@ -1,0 +1,156 @@
+// The trailing foot on the ground: the stance foot's sole points pinned to their plants, and the swing foot's sample
+// points for the clearance check (see walk.h for the method).
+#include "walk/walker.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace host::walkdetail {
+
+namespace {
+
+// Solves the n×n system in A (augmented with its right-hand side in column n) by Gaussian elimination with partial
+// pivoting; n ≤ 5 and A symmetric positive definite (damped), so a pivot never vanishes.
+void solveSmall(double (&A)[5][6], int n, double* x) {
+    for (int c = 0; c < n; ++c) {
+        int piv = c;
+        for (int r = c + 1; r < n; ++r)
+            if (std::abs(A[r][c]) > std::abs(A[piv][c])) piv = r;
+        if (piv != c)
+            for (int k = 0; k <= n; ++k) std::swap(A[c][k], A[piv][k]);
+        for (int r = c + 1; r < n; ++r) {
+            const double f = A[r][c] / A[c][c];
+            for (int k = c; k <= n; ++k) A[r][k] -= f * A[c][k];
+        }
+    }
+    for (int r = n - 1; r >= 0; --r) {
+        double v = A[r][n];
+        for (int k = r + 1; k < n; ++k) v -= A[r][k] * x[k];
+        x[r] = v / A[r][r];
+    }
+}
+
+} // namespace
+
+std::array<glm::dvec3, 5> Walker::swingSamples(const DhmPose& pose, Side side) const {
+    const auto s = solePoints(pose, side, m_geo);
+    return {s[HEEL], glm::mix(s[HEEL], s[BALL], 1.0 / 3), glm::mix(s[HEEL], s[BALL], 2.0 / 3), s[BALL], s[TIP]};
+}
+
+// Weighted minimum-norm corrections (damped Gauss-Newton, numerical Jacobian)
+// of hip flexion, abduction, knee, ankle dorsiflexion, toe extension and hip
+// rotation that put the foot's carrying sole point (the one that would sink
+// deepest) onto its plant. A touched toe tip or ball on its plant's height
+// beside the one that holds the foot's place keeps its place too: the toe joint
+// lets both stand while the heel rises, the hip rotation keeps the foot's yaw.
+// (With the carrier alone, the toes coming down as the clip's do slid the ball
+// or the tip by up to 1.8 mm at toe-off; without the hip rotation, holding both
+// forced the yaw through the knee, up to 10° off the clip.) With heightOnly, only the
+// deepest point's height: it rises onto its plant's height wherever it is, and
+// the foot's plants stay as they are.
+void Walker::pinLeg(DhmPosture& q, Side side, const DhmPose& pose, PlantedFoot& foot, bool heightOnly) const {
+    constexpr int NJ = PIN_DOFS;
+    const int dofs[NJ] = {dof(DhmDof::HipLFlexion, side),   dof(DhmDof::HipLAbduction, side),
+                          dof(DhmDof::KneeLFlexion, side),  dof(DhmDof::AnkleLDorsiflexion, side),
+                          dof(DhmDof::ToeLExtension, side), dof(DhmDof::HipLRotation, side)};
+    // Inverse weights: how readily each joint takes a share (the knee near
+    // extension is the most sensitive).
+    double share[NJ] = {0.15, 0.3, 1.0, 1.0, 1.0, 1.0};
+    // Only the leg below the hip changes: its FK from the pelvis of `pose`.
+    DhmPose p = pose;
+    p.position[0] = glm::dvec3(q[0], q[1], q[2]);
+    auto sole = [&](const DhmPosture& x) {
+        updateLeg(m_body, x, side, p);
+        return solePoints(p, side, m_geo);
+    };
+    for (int it = 0; it < 6; ++it) {
+        const auto s0 = sole(q);
+        int k = 0;
+        double deepest = -1e300;
+        for (int i = 0; i < 3; ++i) {
+            const double d = foot.sole[size_t(i)].z - s0[size_t(i)].z;
+            if (d > deepest) deepest = d, k = i;
+        }
+        // Until the deepest point has touched, the last carrier holds the foot's place and the deepest point
+        // only its height; once it touches it holds both where it touched.
+        const int hold = foot.touched[size_t(k)] ? k : foot.carrier;
+        // The other forefoot point, where it has touched and stands on its plant's height.
+        int also = -1;
+        if (!heightOnly && hold != HEEL) {
+            const int o = hold == BALL ? TIP : BALL;
+            if (foot.touched[size_t(o)] && foot.sole[size_t(o)].z - s0[size_t(o)].z > -TOUCH_BAND) also = o;
+        }
+        const int n = heightOnly ? 1 : also >= 0 ? 5 : 3;
+        auto pick = [&](const std::array<glm::dvec3, 3>& s, double* out) {
+            out[0] = s[size_t(k)].z;
+            if (n == 1) return;
+            out[1] = s[size_t(hold)].x, out[2] = s[size_t(hold)].y;
+            if (n == 5) out[3] = s[size_t(also)].x, out[4] = s[size_t(also)].y;
+        };
+        double e[5], c0[5];
+        pick(s0, c0);
+        {
+            const auto& t = foot.sole;
+            e[0] = t[size_t(k)].z - c0[0];
+            // A point above its plant's height is not pulled down: the foot lifts off as the clip's does
+            // before the toe-off detected on the clip (pulling it down straightened the knee by up to 8°).
+            if (e[0] < 0) e[0] = 0;
+            if (n > 1) e[1] = t[size_t(hold)].x - c0[1], e[2] = t[size_t(hold)].y - c0[2];
+            if (n > 3) e[3] = t[size_t(also)].x - c0[3], e[4] = t[size_t(also)].y - c0[4];
+        }
+        double norm = 0;
+        for (int r = 0; r < n; ++r) norm += e[r] * e[r];
+        if (norm < 1e-8) break;
+        double J[NJ][5];
+        const double h = 1e-4;
+        for (int j = 0; j < NJ; ++j) {
+            DhmPosture x = q;
+            x[size_t(dofs[j])] += h;
+            double c1[5];
+            pick(sole(x), c1);
+            for (int r = 0; r < n; ++r) J[j][r] = (c1[r] - c0[r]) / h;
+        }
+        // Δθ = W⁻¹ Jᵀ (J W⁻¹ Jᵀ + λI)⁻¹ e
+        double y[5];
+        {
+            double A[5][6];
+            for (int r = 0; r < n; ++r) {
+                for (int c = 0; c < n; ++c) {
+                    A[r][c] = r == c ? 1e-6 : 0.0;
+                    for (int j = 0; j < NJ; ++j) A[r][c] += share[j] * J[j][r] * J[j][c];
+                }
+                A[r][n] = e[r];
+            }
+            solveSmall(A, n, y);
+        }
+        for (int j = 0; j < NJ; ++j) {
+            const int d = dofs[j];
+            double t = 0;
+            for (int r = 0; r < n; ++r) t += J[j][r] * y[r];
+            t = std::clamp(share[j] * t, -0.2, 0.2);
+            const double v = q[size_t(d)] + t, c = m_ref.clampToRange(d, v);
+            if (c != v) share[j] = 0; // at its range limit: the other joints take over
+            q[size_t(d)] = c;
+        }
+    }
+    if (heightOnly) return;
+    // Sole points on their plant's height now touch where they are; the deepest carries.
+    const auto s1 = sole(q);
+    int k = 0;
+    double deepest = -1e300;
+    for (int i = 0; i < 3; ++i) {
+        const double d = foot.sole[size_t(i)].z - s1[size_t(i)].z;
+        if (d > deepest) deepest = d, k = i;
+        if (!foot.touched[size_t(i)] && d > -TOUCH_BAND) {
+            foot.sole[size_t(i)].x = s1[size_t(i)].x, foot.sole[size_t(i)].y = s1[size_t(i)].y;
+            foot.touched[size_t(i)] = true;
+        }
+    }
+    if (foot.touched[size_t(k)]) foot.carrier = k;
+    // Points that have risen above the contact band have left the ground (touch down afresh).
+    for (int i = 0; i < 3; ++i)
+        if (i != foot.carrier && foot.touched[size_t(i)] && foot.sole[size_t(i)].z - s1[size_t(i)].z < -TOUCH_BAND)
+            foot.touched[size_t(i)] = false;
+}
+
+} // namespace host::walkdetail
