@@ -88,3 +88,16 @@ TEST(PlyWriter, ScannerStationsSurviveAWriteAndARead) {
     EXPECT_NE(bad.error().message.find("two_stations.ply: point 2 names station 2"), std::string::npos)
         << bad.error().message;
 }
+
+TEST(PlyWriter, AMalformedScannerOriginCommentIsAClearError) {
+    const auto path = testsupport::scratchDir("ply_stations") / "bad_origin.ply";
+    {
+        std::ofstream f(path);
+        f << "ply\nformat ascii 1.0\ncomment scanner_origin 0 1.0 2.0\nelement vertex 1\nproperty float x\n"
+             "property float y\nproperty float z\nend_header\n0 0 0\n";
+    }
+    auto r = host::readScan(path);
+    ASSERT_FALSE(r.ok());
+    EXPECT_NE(r.error().message.find("bad_origin.ply: header line 3: bad scanner_origin comment"), std::string::npos)
+        << r.error().message;
+}
