@@ -74,7 +74,6 @@ struct Fill {
     float z;
     glm::vec2 grad;
     int32_t surface;
-    bool wide; ///< wider than an ordinary hole (a blind spot's)
 };
 
 /// What fillColumn needs to know about the grid.
@@ -83,9 +82,9 @@ struct FillGrid {
     int nx, ny;
     double cell, cornerX, cornerY;
     float mergeTol, step;
-    float barrier; ///< smallest floor barrier (m)
-    int holeReach;  ///< holes up to this many cells are filled
-    int blindReach; ///< the same under a scanner station
+    float barrier;                          ///< smallest floor barrier (m)
+    int holeReach;                          ///< holes up to this many cells are filled
+    int blindReach;                         ///< the same under a scanner station
     const std::vector<glm::vec3>* stations; ///< local positions
     const std::vector<float>* stationFloor; ///< height of the floor each station stands on (NaN: none found)
 };
@@ -125,7 +124,8 @@ void axisFills(const FillGrid& g, size_t c, int axis, int reach, std::vector<Fil
                 if (present(z)) continue;
                 bool known = false;
                 for (int h = 0; h < count[side]; ++h) known = known || std::abs(hits[side][h].z - z) <= g.mergeTol;
-                if (!known) hits[side][count[side]++] = {z, at, raw.surface[i], axis == 0 ? raw.grad[i].x : raw.grad[i].y};
+                if (!known)
+                    hits[side][count[side]++] = {z, at, raw.surface[i], axis == 0 ? raw.grad[i].x : raw.grad[i].y};
             }
         }
         if (count[side] == 0) return;
@@ -136,21 +136,20 @@ void axisFills(const FillGrid& g, size_t c, int axis, int reach, std::vector<Fil
             const Hit& b = hits[1][j];
             if (a.k + b.k - 1 > reach || std::abs(a.z - b.z) > g.step) continue;
             // Sides on one surface (the height difference their slope does not explain is under half a floor
-            // barrier; under a scanner, where the sides are metres apart, within the merge tolerance): interpolate. Sides a barrier or a riser apart (the
-            // shadow behind a threshold; a tread whose walk points stop short of the riser, where the PCA normals
-            // tilt) keep their own heights up to the middle: the step stays a step, not a ramp.
+            // barrier) are interpolated. Sides a barrier or a riser apart (the shadow behind a threshold; a tread
+            // whose walk points stop short of the riser, where the PCA normals tilt) keep their own heights up to
+            // the middle: the step stays a step, not a ramp. The rise the sides' slope explains needs both to agree
+            // on it (a ramp, not a riser's tilted nosing).
             const float t = float(a.k) / float(a.k + b.k);
-            const bool wide = a.k + b.k - 1 > g.holeReach;
-            // The rise the sides' slope explains (both must agree: a ramp, not a riser's tilted nosing).
-            const float slope = a.slope * b.slope > 0 ? (std::abs(a.slope) < std::abs(b.slope) ? a.slope : b.slope) : 0.f;
+            const float slope =
+                a.slope * b.slope > 0 ? (std::abs(a.slope) < std::abs(b.slope) ? a.slope : b.slope) : 0.f;
             const float residual = (b.z - a.z) - slope * float(double(a.k + b.k) * g.cell);
-            const bool level = std::abs(residual) < (wide ? g.mergeTol : 0.5f * g.barrier);
+            const bool level = std::abs(residual) < 0.5f * g.barrier;
             const float z = level ? a.z + t * (b.z - a.z) : (t < 0.5f || (t == 0.5f && a.z < b.z) ? a.z : b.z);
             if (present(z)) continue;
             auto it =
                 std::find_if(out.begin(), out.end(), [&](const Fill& f) { return std::abs(f.z - z) <= g.mergeTol; });
-            if (it == out.end()) it = out.insert(out.end(), Fill{z, glm::vec2(0.f), a.surface, wide});
-            it->wide = it->wide && wide;
+            if (it == out.end()) it = out.insert(out.end(), Fill{z, glm::vec2(0.f), a.surface});
             if (level) (axis == 0 ? it->grad.x : it->grad.y) = float(double(b.z - a.z) / (double(a.k + b.k) * g.cell));
         }
     }
@@ -207,7 +206,7 @@ void fillColumn(const FillGrid& g, size_t c, float body, std::vector<Fill>& out,
             }
             enclosed = k0 && k1 && k0 + k1 - 1 <= g.blindReach;
         }
-        if (enclosed && !seenThrough(zf)) out.push_back({zf, glm::vec2(0.f), -1, true});
+        if (enclosed && !seenThrough(zf)) out.push_back({zf, glm::vec2(0.f), -1});
     }
     std::sort(out.begin(), out.end(), [](const Fill& p, const Fill& q) { return p.z < q.z; });
 }
@@ -427,8 +426,9 @@ Result<LayerField> buildLayerField(Context& ctx, const NavGraphConfig& cfg, doub
             if (std::abs(z - mode) <= mergeTol) near.push_back(z);
         stationFloor[k] = near[near.size() / 2];
     }
-    FillGrid fg{&raw, f.nx, f.ny, cell, f.corner.x, f.corner.y, mergeTol, step, float(cfg.barrierMinHeight), 0, 0,
-                &stations, &stationFloor};
+    FillGrid fg{
+        &raw, f.nx, f.ny,      cell,         f.corner.x, f.corner.y, mergeTol, step, float(cfg.barrierMinHeight),
+        0,    0,    &stations, &stationFloor};
     fg.holeReach = int(std::floor(cfg.maxHoleWidth / cell + 1e-9));
     fg.blindReach = std::max(fg.holeReach, int(std::lround(2 * BLIND_RADIUS / cell)));
     // The fills of each block of columns, kept for the assembly below (few columns have any).
@@ -619,14 +619,15 @@ Result<LayerField> buildLayerField(Context& ctx, const NavGraphConfig& cfg, doub
                     if (f.blocked[sp]) continue;
                     const int64_t nb = f.neighbour(sp, d);
                     if (nb < 0) continue; // open: a drop or a hole beyond
-                    v[sp] = f.blocked[size_t(nb)] ? 1 : uint8_t(std::min<int>(FAR, toWall[size_t(d / 2)][size_t(nb)] + 1));
+                    v[sp] =
+                        f.blocked[size_t(nb)] ? 1 : uint8_t(std::min<int>(FAR, toWall[size_t(d / 2)][size_t(nb)] + 1));
                 }
             }
     };
-    sweep(4, 0, f.nx, 1, 0, f.ny, 1);            // -x: left to right
-    sweep(0, f.nx - 1, -1, -1, 0, f.ny, 1);      // +x: right to left
-    sweep(6, 0, f.nx, 1, 0, f.ny, 1);            // -y: bottom to top
-    sweep(2, 0, f.nx, 1, f.ny - 1, -1, -1);      // +y: top to bottom
+    sweep(4, 0, f.nx, 1, 0, f.ny, 1);       // -x: left to right
+    sweep(0, f.nx - 1, -1, -1, 0, f.ny, 1); // +x: right to left
+    sweep(6, 0, f.nx, 1, 0, f.ny, 1);       // -y: bottom to top
+    sweep(2, 0, f.nx, 1, f.ny - 1, -1, -1); // +y: top to bottom
     std::vector<uint32_t> core;
     for (uint32_t sp = 0; sp < spans; ++sp) {
         if (f.blocked[sp]) continue;
