@@ -1,5 +1,6 @@
 #version 450
-// PCA of the neighbour centroids in two spheres of voxel offsets (the CPU reference's neighbourhoods, same order):
+// PCA of the neighbour centroids in two spheres of voxel offsets (the CPU reference's neighbourhoods, same order),
+// and a wide third where neither fits a plane:
 // unoriented normal = the eigenvectors of the smallest eigenvalue (closed form, as host/model/pca.h) of both fits,
 // weighted by flatness, and the lower surface variation λmin / trace; variation 1 marks "no normal" (too few neighbours, a line, an isotropic blob).
 #extension GL_GOOGLE_include_directive : require
@@ -111,6 +112,19 @@ void main() {
         ++count;
     }
     fit(sum, m00, m01, m02, m11, m12, m22, count, n, sigma);
+    // Neither fits a plane (one scan ring, too few neighbours): the wide sphere continues the moments.
+    if (sigma >= 1.0 && pc.offset_count < pc.wide_count) {
+        for (uint k = pc.offset_count; k < pc.wide_count; ++k) {
+            const int u = voxel_at(brick, local, offsets[k].xyz);
+            if (u < 0) continue;
+            const vec3 e = load3(uint(u)) - c;
+            sum += e;
+            m00 += e.x * e.x; m01 += e.x * e.y; m02 += e.x * e.z;
+            m11 += e.y * e.y; m12 += e.y * e.z; m22 += e.z * e.z;
+            ++count;
+        }
+        fit(sum, m00, m01, m02, m11, m12, m22, count, n, sigma);
+    }
     n = sigma < 1.0 ? normalize(n) : vec3(0.0);
     raw[3u * o] = n.x;
     raw[3u * o + 1u] = n.y;

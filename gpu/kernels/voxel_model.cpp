@@ -242,9 +242,8 @@ host::Result<std::vector<glm::vec3>> VoxelModelKernels::normals(host::Context& c
 
     // Whole arrays on the device (a buffer may exceed one binding); each chunk binds windows of them.
     enum { CENT, MASKS, WBASE, NEIGH, SLOT, RAW, VAR, STATION, SCANNERS, NORMALS, OFFSETS, COUNT };
-    auto sphere = host::sphereOffsets(rVox); // the CPU reference's neighbourhood, in its order
-    const std::size_t inner =
-        cfg.refinedEdges ? host::partitionInner(sphere, host::innerRadiusVoxels(rVox)) : sphere.size();
+    std::size_t inner = 0, whole = 0; // the CPU reference's neighbourhoods, in its order
+    const auto sphere = host::normalOffsets(cfg, rVox, inner, whole);
     std::vector<shaders::ivec4> offsets;
     for (const auto& d : sphere) offsets.push_back({d.x, d.y, d.z, 0});
     const std::uint64_t sizes[COUNT] = {nv * 12,
@@ -285,7 +284,7 @@ host::Result<std::vector<glm::vec3>> VoxelModelKernels::normals(host::Context& c
         .upload(buf[OFFSETS], std::span<const shaders::ivec4>(offsets));
     const shaders::VoxelNormalsPush base{0,
                                          0,
-                                         std::uint32_t(offsets.size()),
+                                         std::uint32_t(whole),
                                          std::uint32_t(inner),
                                          std::uint32_t(cfg.minNeighbours),
                                          float(cfg.minSpread),
@@ -295,6 +294,7 @@ host::Result<std::vector<glm::vec3>> VoxelModelKernels::normals(host::Context& c
         auto push = base;
         push.distance_weight = cfg.refinedEdges ? 1.f / float(0.5 * h) : 0.f; // the CPU's, to the bit
         push.fill_undefined = cfg.refinedEdges ? 1u : 0u;
+        push.wide_count = std::uint32_t(offsets.size());
         push.voxel_count = c.v1;
         push.first_group = firstGroup;
         push.first_voxel = c.v0;

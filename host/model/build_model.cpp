@@ -73,6 +73,7 @@ Result<ModelBuild> buildEnvironmentModel(Context& ctx, const ModelConfig& cfg, c
     m.scannerOrigins = cloud.scannerOrigins;
     m.maxSlopeDeg = cfg.classify.maxSlopeDeg;
     m.normalRadius = rVox * grid->voxelSize;
+    m.normalWideRadius = wideRadiusVoxels(cfg.normals, rVox) * grid->voxelSize;
     m.device = gpu ? gpu->deviceName() : "cpu";
     out.droppedFragments = surfaces->droppedFragments;
     out.grid = std::move(grid).value();

@@ -32,6 +32,7 @@ struct EnvironmentModel {
     std::vector<glm::dvec3> scannerOrigins;  ///< world
     double maxSlopeDeg = 20;             ///< walk-surface angle threshold used (degrees)
     double normalRadius = 0;             ///< metres
+    double normalWideRadius = 0;         ///< metres: the fallback sphere where the radius fits no plane (= radius: off)
     std::string device;                  ///< "cpu" or the Vulkan device name that built it
 
     size_t size() const { return points.size(); }

@@ -55,6 +55,11 @@ struct NormalsConfig {
     /// mean normal error from 3.3° to 1.7° (tests/host/model/test_model_scenes.cpp). `walkscan model
     /// --single-scale-normals` turns it off.
     bool refinedEdges = true;
+    /// A voxel whose neighbourhood fits no plane (one scan ring where the rings lie further apart than the radius, far
+    /// from a scanner; too few neighbours) is fitted again on a sphere this many times the radius, at most 8 voxels,
+    /// continuing the same moments. 1 turns it off. On the office's mezzanine, 7 m from its scanners, the rings lie
+    /// 0.2–0.3 m apart and the 3-voxel sphere holds one ring.
+    double wideRadiusFactor = 2;
 };
 
 /// Stage "normals": unit normals from the PCA of neighbouring centroids (eigenvector of the smallest eigenvalue).
@@ -88,6 +93,14 @@ double innerRadiusVoxels(double radiusVoxels);
 /// Moves the offsets within innerRadius to the front (stable: x-major within each part) and returns their count:
 /// the inner sphere is then a prefix of the list both paths loop over.
 size_t partitionInner(std::vector<glm::ivec3>& offsets, double innerRadius);
+
+/// The radius (voxels) of the wide fallback sphere: radius · wideRadiusFactor, at most 8 (the brick lookup's reach);
+/// equal to radiusVoxels when the fallback is off.
+double wideRadiusVoxels(const NormalsConfig& cfg, double radiusVoxels);
+
+/// The offsets both paths loop over, in their order: the inner sphere (refinedEdges), the rest of the radius sphere,
+/// then the wide fallback's shell. `inner` and `whole` receive the ends of the first two parts.
+std::vector<glm::ivec3> normalOffsets(const NormalsConfig& cfg, double radiusVoxels, size_t& inner, size_t& whole);
 
 // ── classification ───────────────────────────────────────────────────────────────────────────────────────────────
 struct ClassifyConfig {

@@ -106,7 +106,8 @@ Status saveModel(const EnvironmentModel& m, const std::filesystem::path& dir, co
     j["grid_origin"] = vec3Json(m.gridOrigin);
     j["device"] = m.device;
     j["parameters"] = {
-        {"max_slope_deg", m.maxSlopeDeg}, {"normal_radius_m", m.normalRadius}, {"voxel_size_m", m.voxelSize}};
+        {"max_slope_deg", m.maxSlopeDeg}, {"normal_radius_m", m.normalRadius},
+        {"normal_wide_radius_m", m.normalWideRadius}, {"voxel_size_m", m.voxelSize}};
     j["scanner_origins"] = nlohmann::json::array();
     for (const auto& s : m.scannerOrigins) j["scanner_origins"].push_back(vec3Json(s));
     size_t walk = 0;
@@ -158,6 +159,7 @@ Result<EnvironmentModel> loadModel(const std::filesystem::path& dir) {
         m.device = j.value("device", "");
         m.maxSlopeDeg = j.at("parameters").at("max_slope_deg").get<double>();
         m.normalRadius = j.at("parameters").at("normal_radius_m").get<double>();
+        m.normalWideRadius = j.at("parameters").value("normal_wide_radius_m", m.normalRadius); // older models: none
         for (const auto& s : j.at("scanner_origins")) {
             auto v = vec3From(s, jsonPath + ": scanner_origins");
             if (!v) return v.error();

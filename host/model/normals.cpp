@@ -1,6 +1,8 @@
 // Stage "normals", in three steps over the voxels, each with brick-level neighbour lookups (BrickNeighbours):
 //   1. PCA of the neighbour centroids (moments relative to the voxel's centroid) → an unoriented normal and the surface
-//      variation σ = λmin / (λ1 + λ2 + λ3) (0 on a plane, larger at edges and corners). With refinedEdges at two
+//      variation σ = λmin / (λ1 + λ2 + λ3) (0 on a plane, larger at edges and corners). Where no fit gives a plane
+//      (one scan ring far from its scanner, too few neighbours) the moments go on over a wide sphere
+//      (wideRadiusFactor times the radius, at most 8 voxels) and that fit gives the normal. With refinedEdges at two
 //      scales, the inner sphere (innerRadiusVoxels) and the whole one, whose normals are blended with weights
 //      1 / (σ + ε)² (σ: the flatter's): the inner sphere sees one plane where the whole one straddles two — a 28 cm
 //      stair tread at 7 cm voxels, a floor strip beside a wall — and the blend keeps the normal continuous in σ;
@@ -52,6 +54,20 @@ size_t partitionInner(std::vector<glm::ivec3>& offsets, double innerRadius) {
         return double(d.x * d.x + d.y * d.y + d.z * d.z) <= innerRadius * innerRadius + 1e-9;
     });
     return size_t(mid - offsets.begin());
+}
+
+double wideRadiusVoxels(const NormalsConfig& cfg, double radiusVoxels) {
+    return cfg.wideRadiusFactor > 1 ? std::max(radiusVoxels, std::min(8.0, radiusVoxels * cfg.wideRadiusFactor))
+                                    : radiusVoxels;
+}
+
+std::vector<glm::ivec3> normalOffsets(const NormalsConfig& cfg, double radiusVoxels, size_t& inner, size_t& whole) {
+    auto offsets = sphereOffsets(wideRadiusVoxels(cfg, radiusVoxels));
+    whole = partitionInner(offsets, radiusVoxels); // stable: the prefix is sphereOffsets(radiusVoxels)
+    std::vector<glm::ivec3> head(offsets.begin(), offsets.begin() + std::ptrdiff_t(whole));
+    inner = cfg.refinedEdges ? partitionInner(head, innerRadiusVoxels(radiusVoxels)) : whole;
+    std::copy(head.begin(), head.end(), offsets.begin());
+    return offsets;
 }
 
 namespace {
@@ -144,16 +160,20 @@ Result<std::vector<glm::vec3>> estimateNormals(Context& ctx, const NormalsConfig
     if (cfg.minNeighbours < 3) return Error::badInput("normals: minNeighbours must be at least 3");
     if (!(cfg.minSpread >= 0 && cfg.minSpread < 1.0 / 3))
         return Error::badInput("normals: minSpread must lie in [0, 1/3)");
-    auto offsets = sphereOffsets(rVox);
+    if (!(cfg.wideRadiusFactor >= 1)) return Error::badInput("normals: wideRadiusFactor must be at least 1");
+    size_t inner = 0, whole = 0;
+    const std::vector<glm::ivec3> wide = normalOffsets(cfg, rVox, inner, whole);
+    const std::vector<glm::ivec3> offsets(wide.begin(), wide.begin() + std::ptrdiff_t(whole));
     const int R = int(std::floor(rVox + 1e-9));
+    const int wideR = int(std::floor(wideRadiusVoxels(cfg, rVox) + 1e-9));
     const size_t nv = grid.voxelCount();
     const auto& c = pts.centroids;
 
-    // 1. PCA, with refinedEdges at two scales: the inner sphere is the first `inner` offsets.
-    const size_t inner = cfg.refinedEdges ? partitionInner(offsets, innerRadiusVoxels(rVox)) : offsets.size();
+    // 1. PCA, with refinedEdges at two scales: the inner sphere is the first `inner` offsets; where neither fits a
+    //    plane, the wide sphere continues the moments.
     std::vector<glm::vec3> raw(nv, glm::vec3(0.f));
     std::vector<float> variation(nv, 1.f); // 1 = no normal
-    forEachVoxelByBrick(ctx, grid, R, 0.0, 0.6, [&](int32_t v, glm::ivec3 l, const BrickNeighbours& near) {
+    forEachVoxelByBrick(ctx, grid, wideR, 0.0, 0.6, [&](int32_t v, glm::ivec3 l, const BrickNeighbours& near) {
         const glm::vec3 cv = c[size_t(v)];
         // Moments relative to the voxel's own centroid; the inner sphere (the first `inner` offsets) is fitted between
         // the two loops, as the kernel does.
@@ -162,7 +182,7 @@ Result<std::vector<glm::vec3>> estimateNormals(Context& ctx, const NormalsConfig
         unsigned count = 0;
         auto accumulate = [&](size_t k0, size_t k1) {
             for (size_t k = k0; k < k1; ++k) {
-                const int32_t u = near.at(l, offsets[k]);
+                const int32_t u = near.at(l, wide[k]);
                 if (u == EMPTY_SLOT) continue;
                 const glm::vec3 e = c[size_t(u)] - cv;
                 sum += e;
@@ -192,9 +212,13 @@ Result<std::vector<glm::vec3>> estimateNormals(Context& ctx, const NormalsConfig
             bestSigma = std::min(bestSigma, sigma);
         };
         accumulate(0, inner);
-        if (inner < offsets.size()) fit(m, sum, count);
-        accumulate(inner, offsets.size());
+        if (inner < whole) fit(m, sum, count);
+        accumulate(inner, whole);
         fit(m, sum, count);
+        if (bestSigma >= 1 && whole < wide.size()) {
+            accumulate(whole, wide.size());
+            fit(m, sum, count);
+        }
         if (bestSigma >= 1) return;
         raw[size_t(v)] = glm::normalize(acc);
         variation[size_t(v)] = float(bestSigma);

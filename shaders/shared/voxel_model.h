@@ -40,7 +40,7 @@ WS_CONST uint DOWNSAMPLE_BINDING_STATION = 5u;   ///< out uint[voxels]
 struct VoxelNormalsPush {
     uint voxel_count;    ///< end (global, exclusive) of this chunk's voxels
     uint first_group;    ///< dispatch splitting, relative to first_voxel
-    uint offset_count;   ///< entries of the offsets buffer (host::sphereOffsets: |d| ≤ radius in voxels)
+    uint offset_count;   ///< the radius sphere: the first offset_count offsets (host::normalOffsets)
     uint inner_count;    ///< pca: the first inner_count offsets are the inner sphere (host::innerOffsetCount)
     uint min_neighbours; ///< pca: fewer occupied neighbours leave the normal undefined
     float min_spread;    ///< pca: middle eigenvalue / trace below this is a line
@@ -53,7 +53,7 @@ struct VoxelNormalsPush {
     uint window_brick;   ///< global brick at element 0 of masks and word_base
     float distance_weight; ///< orient: weight of the plane distance in the plane choice (1 / tau, or 0: flatness only)
     uint fill_undefined;   ///< orient: 1 = a voxel without a fit of its own takes its candidates' plane
-    uint pad0;
+    uint wide_count;       ///< pca: offsets up to here are the wide fallback sphere (host::normalOffsets)
 };
 WS_CHECK_LAYOUT(VoxelNormalsPush, 64, 4)
 WS_CONST uint NORMALS_BINDING_CENTROIDS = 0u;       ///< float[3·voxels]

@@ -37,3 +37,10 @@ TEST_F(GpuTest, VoxelModelKernelsMatchWithoutAScannerAndThroughSplits) {
     expectAgreement(a);
     EXPECT_GT(a.normalChunks, 2u);
 }
+
+TEST_F(GpuTest, VoxelModelKernelsMatchOnSparseScanRingsThroughTheWideSphere) {
+    // Every voxel's 3-voxel sphere holds one ring: the normals all come from the wide fallback sphere.
+    const auto a = compare(ctx(), synth::makeRingFloor(), {}, 0.05, true);
+    expectAgreement(a);
+    EXPECT_GE(double(a.normalsCompared), 0.99 * double(a.voxels));
+}

@@ -53,6 +53,7 @@ int cmdModel(std::span<const std::string> args) {
          {"normal-radius", "M", "PCA neighbourhood radius in metres (default 3 voxels)"},
          {"refined-edges", "", "two-scale normals and distance-first edge repair (the default; sharper at wall feet and stairs)"},
          {"single-scale-normals", "", "the single-scale normals and flattest-first edge repair instead of --refined-edges"},
+         {"wide-normal-factor", "F", "where the PCA sphere fits no plane (sparse scan rings), fit again on one F times as wide, at most 8 voxels (default 2; 1 = off)"},
          {"device", "D", "auto, gpu or cpu (default auto)"},
          {"transform", "SCAN=FILE", "4x4 transform file for a scan", true},
          {"origin", "SCAN=X,Y,Z", "scanner position of a scan", true},
@@ -75,9 +76,10 @@ int cmdModel(std::span<const std::string> args) {
     auto density = parsed->number("density", 1000);
     auto slope = parsed->number("max-slope", 20);
     auto radius = parsed->number("normal-radius", 0);
+    auto wideFactor = parsed->number("wide-normal-factor", cfg.normals.wideRadiusFactor);
     host::NavGraphConfig graphCfg;
     auto stepHeight = parsed->number("step-height", graphCfg.stepHeight);
-    for (auto* r : {&voxel, &density, &slope, &radius, &stepHeight})
+    for (auto* r : {&voxel, &density, &slope, &radius, &wideFactor, &stepHeight})
         if (!r->ok()) return usage(r->error());
     if (parsed->has("voxel") && !(*voxel > 0)) return usage(host::Error::badInput("--voxel must be positive"));
     if (parsed->has("normal-radius") && !(*radius > 0))
@@ -86,6 +88,8 @@ int cmdModel(std::span<const std::string> args) {
     cfg.grid.density = *density;
     cfg.classify.maxSlopeDeg = *slope;
     cfg.normals.radius = *radius;
+    if (!(*wideFactor >= 1)) return usage(host::Error::badInput("--wide-normal-factor must be at least 1"));
+    cfg.normals.wideRadiusFactor = *wideFactor;
     if (parsed->has("refined-edges") && parsed->has("single-scale-normals"))
         return usage(host::Error::badInput("--refined-edges and --single-scale-normals exclude each other"));
     cfg.normals.refinedEdges = !parsed->has("single-scale-normals");

@@ -7,6 +7,7 @@
 
 #include <glm/geometric.hpp>
 
+#include <cmath>
 #include <random>
 #include <vector>
 
@@ -69,6 +70,25 @@ inline Room makeRoom(double perM2, glm::dvec3 offset = {0, 0, 0}, bool scanner =
     }
     r.cloud.source = "synthetic room";
     return r;
+}
+
+/// A 6 × 6 m floor at z = 0 seen far from its scanner: points only on concentric scan rings 0.25 m apart (1 cm along
+/// each ring, σ = 2 mm), from 1.5 m out, around a station 1.5 m above the floor's centre. At 5 cm voxels the default
+/// 3-voxel PCA sphere around a ring voxel holds that ring alone.
+inline host::PointCloud makeRingFloor() {
+    host::PointCloud c;
+    std::mt19937 rng(7);
+    std::normal_distribution<double> noise(0.0, 0.002);
+    for (double r = 1.5; r < 4.2; r += 0.25)
+        for (double t = 0; t < 2 * M_PI; t += 0.01 / r) {
+            const double x = r * std::cos(t), y = r * std::sin(t);
+            if (std::abs(x) > 3 || std::abs(y) > 3) continue;
+            c.positions.emplace_back(float(x + noise(rng)), float(y + noise(rng)), float(noise(rng)));
+        }
+    c.scannerOrigins.push_back({0, 0, 1.5});
+    c.station.assign(c.positions.size(), 0);
+    c.source = "ring floor";
+    return c;
 }
 
 } // namespace synth

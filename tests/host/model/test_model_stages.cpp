@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <iostream>
 #include <map>
@@ -201,6 +202,42 @@ TEST(Normals, RejectsRadiiOutsideOneToEightVoxels) {
     ASSERT_FALSE(r.ok());
     EXPECT_NE(r.error().message.find("--normal-radius"), std::string::npos);
     EXPECT_EQ(host::sphereOffsets(3).size(), 123u) << "the lattice points of a ball of radius 3";
+}
+
+TEST(Normals, SparseScanRingsGetTheirNormalFromTheWideSphere) {
+    const host::PointCloud cloud = synth::makeRingFloor();
+    struct Outcome {
+        double walkShare = 0, meanDeg = 0;
+    };
+    auto build = [&](double factor) {
+        host::Context ctx;
+        host::ModelConfig cfg;
+        cfg.grid.voxelSize = 0.05;
+        cfg.device = host::Device::Cpu;
+        cfg.normals.wideRadiusFactor = factor;
+        auto b = host::buildEnvironmentModel(ctx, cfg, cloud);
+        EXPECT_TRUE(b.ok()) << b.error().message;
+        Outcome o;
+        if (!b.ok()) return o;
+        const auto& m = b->model;
+        size_t walk = 0, defined = 0;
+        double sumDeg = 0;
+        for (size_t v = 0; v < m.size(); ++v) {
+            walk += m.isWalk[v];
+            if (glm::length(m.normals[v]) == 0) continue;
+            ++defined;
+            sumDeg += std::acos(std::clamp(double(m.normals[v].z), -1.0, 1.0)) * 180 / M_PI;
+        }
+        o.walkShare = double(walk) / double(m.size());
+        o.meanDeg = defined ? sumDeg / double(defined) : 180;
+        return o;
+    };
+    const Outcome off = build(1), on = build(2);
+    std::cout << "ring floor: walk share " << off.walkShare << " with the radius alone, " << on.walkShare
+              << " with the wide sphere (mean angle to up " << on.meanDeg << " deg)\n";
+    EXPECT_LT(off.walkShare, 0.5) << "one ring per 3-voxel sphere: a line, no plane";
+    EXPECT_GE(on.walkShare, 0.99);
+    EXPECT_LE(on.meanDeg, 3.0);
 }
 
 TEST(Classify, ThresholdIsTheAngleToUp) {
