@@ -57,6 +57,8 @@ void clusterColumn(const EnvironmentModel& m, const uint32_t* ids, uint32_t coun
 
 /// Radius (m) of the unseen floor under a scanner station that is filled (a blind cone of about 50° at 1.6 m).
 constexpr double BLIND_RADIUS = 2.0;
+/// Half-width (columns) of the band in which a blind spot looks for its floor on each side.
+constexpr int FLOOR_BAND = 2;
 
 /// The walk clusters of every column before any fill (step 3a): one per piece of walk surface crossing the column.
 struct RawSpans {
@@ -84,13 +86,17 @@ struct FillGrid {
     float mergeTol, step;
     float barrier;                          ///< smallest floor barrier (m)
     int holeReach;                          ///< holes up to this many cells are filled
+    int diagonalReach;                      ///< the same in diagonal steps (√2 cells)
     int blindReach;                         ///< the same under a scanner station
     const std::vector<glm::vec3>* stations; ///< local positions
     const std::vector<float>* stationFloor; ///< height of the floor each station stands on (NaN: none found)
 };
 
-/// The fills of one column along one axis (x: 0, y: 1) for holes up to `reach` cells, merged into `out`.
-void axisFills(const FillGrid& g, size_t c, int axis, int reach, std::vector<Fill>& out) {
+/// The fills of one column along one axis for holes up to `reach` steps, merged into `out`; with levelOnly only
+/// between sides on one surface. Axes 0 and 1 are x and y
+/// (searched with the run arrays), 2 and 3 the diagonals (1, 1) and (1, −1), whose steps are √2 cells long: scan
+/// lines at 45° to the grid lie √2 times further apart along x and y than across.
+void axisFills(const FillGrid& g, size_t c, int axis, int reach, bool levelOnly, std::vector<Fill>& out) {
     const RawSpans& raw = *g.raw;
     const int x = int(c % size_t(g.nx)), y = int(c / size_t(g.nx));
     const uint32_t ownBegin = raw.start[c], ownEnd = raw.start[c + 1];
@@ -107,25 +113,30 @@ void axisFills(const FillGrid& g, size_t c, int axis, int reach, std::vector<Fil
     };
     Hit hits[2][8];
     int count[2] = {0, 0};
-    const int dx = axis == 0 ? 1 : 0, dy = 1 - dx;
+    const int dx = axis == 1 ? 0 : 1, dy = axis == 0 ? 0 : (axis == 3 ? -1 : 1);
+    const bool diagonal = axis >= 2;
+    const float stepLength = float(g.cell) * (diagonal ? float(M_SQRT2) : 1.f);
+    auto slopeAlong = [&](glm::vec2 grad) {
+        return diagonal ? (grad.x * float(dx) + grad.y * float(dy)) * float(M_SQRT1_2) : (axis == 0 ? grad.x : grad.y);
+    };
     // On each side, for each height this column lacks, the nearest column holding a surface there (a hole under a
     // landing: the landing's own gaps must not hide the floor further on).
     for (int side = 0; side < 2; ++side) {
         const int sgn = side == 0 ? -1 : 1;
-        const auto& run = raw.run[size_t(axis * 2 + (side == 0 ? 1 : 0))];
-        for (int k = run[c]; k <= reach && count[side] < 8;) {
+        const std::vector<uint8_t>* run = diagonal ? nullptr : &raw.run[size_t(axis * 2 + (side == 0 ? 1 : 0))];
+        for (int k = run ? (*run)[c] : 1; k <= reach && count[side] < 8;) {
             const int xx = x + sgn * k * dx, yy = y + sgn * k * dy;
             if (xx < 0 || yy < 0 || xx >= g.nx || yy >= g.ny) break;
             const size_t cc = size_t(yy) * size_t(g.nx) + size_t(xx);
             const int at = k;
-            k += run[cc];
+            k += run ? (*run)[cc] : 1;
             for (uint32_t i = raw.start[cc]; i < raw.start[cc + 1] && count[side] < 8; ++i) {
                 const float z = raw.z[i];
                 if (present(z)) continue;
                 bool known = false;
                 for (int h = 0; h < count[side]; ++h) known = known || std::abs(hits[side][h].z - z) <= g.mergeTol;
                 if (!known)
-                    hits[side][count[side]++] = {z, at, raw.surface[i], axis == 0 ? raw.grad[i].x : raw.grad[i].y};
+                    hits[side][count[side]++] = {z, at, raw.surface[i], slopeAlong(raw.grad[i])};
             }
         }
         if (count[side] == 0) return;
@@ -143,14 +154,16 @@ void axisFills(const FillGrid& g, size_t c, int axis, int reach, std::vector<Fil
             const float t = float(a.k) / float(a.k + b.k);
             const float slope =
                 a.slope * b.slope > 0 ? (std::abs(a.slope) < std::abs(b.slope) ? a.slope : b.slope) : 0.f;
-            const float residual = (b.z - a.z) - slope * float(double(a.k + b.k) * g.cell);
+            const float residual = (b.z - a.z) - slope * float(a.k + b.k) * stepLength;
             const bool level = std::abs(residual) < 0.5f * g.barrier;
+            if (levelOnly && !level) continue;
             const float z = level ? a.z + t * (b.z - a.z) : (t < 0.5f || (t == 0.5f && a.z < b.z) ? a.z : b.z);
             if (present(z)) continue;
             auto it =
                 std::find_if(out.begin(), out.end(), [&](const Fill& f) { return std::abs(f.z - z) <= g.mergeTol; });
             if (it == out.end()) it = out.insert(out.end(), Fill{z, glm::vec2(0.f), a.surface});
-            if (level) (axis == 0 ? it->grad.x : it->grad.y) = float(double(b.z - a.z) / (double(a.k + b.k) * g.cell));
+            if (level && !diagonal)
+                (axis == 0 ? it->grad.x : it->grad.y) = float(double(b.z - a.z) / (double(a.k + b.k) * g.cell));
         }
     }
 }
@@ -167,15 +180,35 @@ void fillColumn(const FillGrid& g, size_t c, float body, std::vector<Fill>& out,
     const int x = int(c % size_t(g.nx)), y = int(c / size_t(g.nx));
     const glm::vec2 here(float(g.cornerX + (x + 0.5) * g.cell), float(g.cornerY + (y + 0.5) * g.cell));
     const RawSpans& raw = *g.raw;
-    auto seenThrough = [&](float z) {
+    auto seenThrough = [&](float z, float depth) {
         for (uint32_t i = raw.start[c]; i < raw.start[c + 1]; ++i)
-            if (raw.z[i] < z - g.mergeTol && raw.z[i] > z - body) return true;
+            if (raw.z[i] < z - g.mergeTol && raw.z[i] > z - depth) return true;
         return false;
     };
     scratch.clear();
-    for (int axis = 0; axis < 2; ++axis) axisFills(g, c, axis, g.holeReach, scratch);
+    for (int axis = 0; axis < 2; ++axis) axisFills(g, c, axis, g.holeReach, false, scratch);
+    for (int axis = 2; axis < 4; ++axis) axisFills(g, c, axis, g.diagonalReach, true, scratch);
     for (const Fill& fl : scratch)
-        if (!seenThrough(fl.z)) out.push_back(fl);
+        if (!seenThrough(fl.z, body)) out.push_back(fl);
+    // Under a scanner, holes between sides on one surface (level: no riser between them) are filled up to blindReach
+    // along x or y (a stair tread
+    // beside the landing a scanner stands on lies in its blind cone, between the tread's seen ends along the stair's
+    // width), below the scanner and where the column shows no walk surface below at all: an opening the scanners saw
+    // through, even storeys down (an atrium beside a gallery), stays open.
+    float blindTop = -std::numeric_limits<float>::infinity(); // the highest station within BLIND_RADIUS
+    for (size_t k = 0; k < g.stations->size(); ++k) {
+        const glm::vec2 d = here - glm::vec2((*g.stations)[k]);
+        if (d.x * d.x + d.y * d.y < float(BLIND_RADIUS * BLIND_RADIUS)) blindTop = std::max(blindTop, (*g.stations)[k].z);
+    }
+    if (std::isfinite(blindTop) && g.blindReach > g.holeReach) {
+        scratch.clear();
+        for (int axis = 0; axis < 2; ++axis) axisFills(g, c, axis, g.blindReach, true, scratch);
+        for (const Fill& fl : scratch) {
+            if (fl.z > blindTop - 0.3f || seenThrough(fl.z, std::numeric_limits<float>::infinity())) continue;
+            if (std::none_of(out.begin(), out.end(), [&](const Fill& f) { return std::abs(f.z - fl.z) <= g.mergeTol; }))
+                out.push_back(fl);
+        }
+    }
     // Under a scanner: its floor's height, wherever a wide hole there is enclosed by that floor along x or y. One
     // height for the whole blind spot, so that the sides' noise (metres apart) makes no steps inside it.
     for (size_t k = 0; k < g.stations->size(); ++k) {
@@ -187,26 +220,34 @@ void fillColumn(const FillGrid& g, size_t c, float body, std::vector<Fill>& out,
         bool own = false; // the floor is seen here: nothing to fill (most of the disk beyond the blind cone)
         for (uint32_t i = raw.start[c]; i < raw.start[c + 1]; ++i) own = own || std::abs(raw.z[i] - zf) <= g.mergeTol;
         if (own) continue;
-        // That floor itself on both sides, along x or y: not a tread beside a landing the scanner stands on.
+        // That floor itself on both sides, along x or y, looked for across a band 2 FLOOR_BAND + 1 columns wide (the
+        // rings near a scanner's nadir are sparse): not a tread beside a landing the scanner stands on.
         bool enclosed = false;
         for (int axis = 0; axis < 2 && !enclosed; ++axis) {
             const int dx = axis == 0 ? 1 : 0, dy = 1 - dx;
-            int k0 = 0, k1 = 0;
+            int found[2] = {0, 0};
             for (int side = 0; side < 2; ++side) {
                 const int sgn = side == 0 ? -1 : 1;
-                int& found = side == 0 ? k0 : k1;
-                for (int kk = 1; kk <= g.blindReach && !found; ++kk) {
+                for (int kk = 1; kk <= g.blindReach && !found[side]; ++kk) {
                     const int xx = x + sgn * kk * dx, yy = y + sgn * kk * dy;
                     if (xx < 0 || yy < 0 || xx >= g.nx || yy >= g.ny) break;
-                    const size_t cc = size_t(yy) * size_t(g.nx) + size_t(xx);
-                    for (uint32_t i = raw.start[cc]; i < raw.start[cc + 1]; ++i)
-                        if (std::abs(raw.z[i] - zf) <= g.mergeTol) found = kk;
+                    for (int w = -FLOOR_BAND; w <= FLOOR_BAND; ++w) {
+                        const int bx = xx + w * dy, by = yy + w * dx;
+                        if (bx < 0 || by < 0 || bx >= g.nx || by >= g.ny) continue;
+                        const size_t bc = size_t(by) * size_t(g.nx) + size_t(bx);
+                        for (uint32_t i = raw.start[bc]; i < raw.start[bc + 1]; ++i)
+                            if (std::abs(raw.z[i] - zf) <= g.mergeTol) found[side] = kk;
+                    }
                 }
-                if (!found) break;
+                if (!found[side]) break;
             }
-            enclosed = k0 && k1 && k0 + k1 - 1 <= g.blindReach;
+            enclosed = found[0] && found[1] && found[0] + found[1] - 1 <= g.blindReach;
         }
-        if (enclosed && !seenThrough(zf)) out.push_back({zf, glm::vec2(0.f), -1});
+        // Not over a surface seen or filled less than a body height below (a tread filled along its width).
+        const bool filledBelow = std::any_of(out.begin(), out.end(), [&](const Fill& f) {
+            return f.z < zf - g.mergeTol && f.z > zf - body;
+        });
+        if (enclosed && !filledBelow && !seenThrough(zf, body)) out.push_back({zf, glm::vec2(0.f), -1});
     }
     std::sort(out.begin(), out.end(), [](const Fill& p, const Fill& q) { return p.z < q.z; });
 }
@@ -428,8 +469,9 @@ Result<LayerField> buildLayerField(Context& ctx, const NavGraphConfig& cfg, doub
     }
     FillGrid fg{
         &raw, f.nx, f.ny,      cell,         f.corner.x, f.corner.y, mergeTol, step, float(cfg.barrierMinHeight),
-        0,    0,    &stations, &stationFloor};
+        0,    0,    0,    &stations, &stationFloor};
     fg.holeReach = int(std::floor(cfg.maxHoleWidth / cell + 1e-9));
+    fg.diagonalReach = int(std::floor(cfg.maxHoleWidth / (cell * M_SQRT2) + 1e-9));
     fg.blindReach = std::max(fg.holeReach, int(std::lround(2 * BLIND_RADIUS / cell)));
     // The fills of each block of columns, kept for the assembly below (few columns have any).
     constexpr size_t FILL_BLOCK = 4096;

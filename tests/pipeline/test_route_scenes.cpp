@@ -69,14 +69,6 @@ class RouteOnScene : public ::testing::TestWithParam<std::string> {};
 
 } // namespace
 
-// The pairs each preset is checked on. On office-small the two pairs up to the mezzanine are left out: the upper
-// landing lies under a scanner 1.5 m above it, whose sparse lines there the model cannot give normals to, so its
-// floor is a hole wider than a blind spot's fill and the way from the stairs onto it measures 0.54 m (route notes).
-bool checked(const std::string& preset, const scenes::PairSpec& pair) {
-    if (preset != "office-small") return true;
-    return pair.name != "corridor to mezzanine" && pair.name != "room D to mezzanine above it";
-}
-
 TEST_P(RouteOnScene, EveryKnownPairGetsTheKnownAnswerForEachProfile) {
     const Pipeline& p = pipeline(GetParam());
     ASSERT_TRUE(p.planner) << "pipeline failed";
@@ -84,7 +76,6 @@ TEST_P(RouteOnScene, EveryKnownPairGetsTheKnownAnswerForEachProfile) {
     Context ctx;
     for (const std::string profile : {"adult", "wheelchair"}) {
         for (const auto& pair : p.scene.truth.pairs) {
-            if (!checked(GetParam(), pair)) continue;
             const RouteQuery q = queryFor(pair, p.model.origin, profile);
             const scenes::Reachability truth = scenes::reachableFor(pair, limitsOf(q.profile));
             auto r = p.planner->plan(ctx, RouteConfig{}, q);
@@ -116,7 +107,7 @@ TEST_P(RouteOnScene, TrajectoriesKeepTheirPromiseAgainstTheTrueWalls) {
     Context ctx;
     const double voxel = p.model.voxelSize;
     for (const auto& pair : p.scene.truth.pairs) {
-        if (!pair.reachable || !checked(GetParam(), pair)) continue;
+        if (!pair.reachable) continue;
         auto r = p.planner->plan(ctx, RouteConfig{}, queryFor(pair, p.model.origin, "adult"));
         ASSERT_TRUE(r.ok() && r->reachable) << pair.name;
         const auto& t = r->trajectory;
@@ -135,7 +126,6 @@ TEST(RouteOnOffice, WheelchairAvoidsTheStairsAndTheNarrowPassage) {
     ASSERT_TRUE(p.planner);
     Context ctx;
     for (const auto& pair : p.scene.truth.pairs) {
-        if (!checked("office-small", pair)) continue;
         RouteQuery q = queryFor(pair, p.model.origin, "wheelchair");
         auto r = p.planner->plan(ctx, RouteConfig{}, q);
         ASSERT_TRUE(r.ok()) << r.error().message;
