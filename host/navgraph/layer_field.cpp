@@ -4,6 +4,7 @@
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_invoke.h>
 #include <tbb/parallel_reduce.h>
 
 #include <algorithm>
@@ -59,6 +60,10 @@ void clusterColumn(const EnvironmentModel& m, const uint32_t* ids, uint32_t coun
 constexpr double BLIND_RADIUS = 2.0;
 /// Half-width (columns) of the band in which a blind spot looks for its floor on each side.
 constexpr int FLOOR_BAND = 2;
+/// Widest seam (columns) between spans that step 3c closes.
+constexpr int SEAM_WIDTH = 2;
+/// Radius (m) around a station within which a blind spot's floor is looked for.
+constexpr double FLOOR_RADIUS = BLIND_RADIUS + 0.5;
 
 /// The walk clusters of every column before any fill (step 3a): one per piece of walk surface crossing the column.
 struct RawSpans {
@@ -66,9 +71,10 @@ struct RawSpans {
     std::vector<float> z;        ///< mean height (m, local)
     std::vector<glm::vec2> grad; ///< dz/dx, dz/dy from the walk normals
     std::vector<int32_t> surface;
-    /// Per direction (+x, -x, +y, -y) and column, how many columns on the first one holding other surfaces is
-    /// (at most 255): a hole search jumps over runs of columns like the last it looked at.
-    std::array<std::vector<uint8_t>, 4> run;
+    /// Per direction (+x, -x, +y, -y, then the diagonals (1, 1), (-1, -1), (1, -1), (-1, 1)) and column, how many
+    /// steps on the first column holding other surfaces is (at most 255): a hole search jumps over runs of columns
+    /// like the last it looked at.
+    std::array<std::vector<uint8_t>, 8> run;
 };
 
 /// A span filled into a column without walk points at that height, between walk surfaces on opposite sides.
@@ -76,6 +82,16 @@ struct Fill {
     float z;
     glm::vec2 grad;
     int32_t surface;
+};
+
+/// Around one station, within FLOOR_RADIUS: per column, bit 0 where its floor's height is seen, bit 1 where it is
+/// seen within FLOOR_BAND columns along y (the band of a search along x), bit 2 the same along x.
+struct StationDisk {
+    int x0 = 0, y0 = 0, w = 0, h = 0; ///< the box of columns
+    std::vector<uint8_t> bits;
+    uint8_t at(int x, int y) const {
+        return x < x0 || y < y0 || x >= x0 + w || y >= y0 + h ? 0 : bits[size_t(y - y0) * size_t(w) + size_t(x - x0)];
+    }
 };
 
 /// What fillColumn needs to know about the grid.
@@ -90,19 +106,31 @@ struct FillGrid {
     int blindReach;                         ///< the same under a scanner station
     const std::vector<glm::vec3>* stations; ///< local positions
     const std::vector<float>* stationFloor; ///< height of the floor each station stands on (NaN: none found)
+    const std::vector<uint8_t>* nearStation; ///< per column: 1 within BLIND_RADIUS of a station
+    const std::vector<StationDisk>* disks;   ///< per station
 };
 
 /// The fills of one column along one axis for holes up to `reach` steps, merged into `out`; with levelOnly only
-/// between sides on one surface. Axes 0 and 1 are x and y
-/// (searched with the run arrays), 2 and 3 the diagonals (1, 1) and (1, −1), whose steps are √2 cells long: scan
-/// lines at 45° to the grid lie √2 times further apart along x and y than across.
-void axisFills(const FillGrid& g, size_t c, int axis, int reach, bool levelOnly, std::vector<Fill>& out) {
+/// between sides on one surface; heights with a surface of the column less than seenDepth below are not looked for.
+/// Axes 0 and 1 are x and y, 2 and 3 the diagonals (1, 1) and (1, −1), whose steps are √2 cells long: scan lines at 45° to the grid lie √2 times further apart along x
+/// and y than across.
+void axisFills(const FillGrid& g, size_t c, int axis, int reach, bool levelOnly, float seenDepth,
+               std::vector<Fill>& out) {
     const RawSpans& raw = *g.raw;
     const int x = int(c % size_t(g.nx)), y = int(c / size_t(g.nx));
     const uint32_t ownBegin = raw.start[c], ownEnd = raw.start[c + 1];
     auto present = [&](float z) {
         for (uint32_t i = ownBegin; i < ownEnd; ++i)
             if (std::abs(raw.z[i] - z) <= g.mergeTol) return true;
+        return false;
+    };
+    // A height this column holds, or one it shows a surface less than seenDepth below (which fillColumn would refuse:
+    // the floor under a desk top), is no hole here: skipping it keeps the search's eight slots for real ones.
+    auto skip = [&](float z) {
+        for (uint32_t i = ownBegin; i < ownEnd; ++i) {
+            const float dz = z - raw.z[i];
+            if (std::abs(dz) <= g.mergeTol || (dz > g.mergeTol && dz < seenDepth)) return true;
+        }
         return false;
     };
     struct Hit {
@@ -123,16 +151,16 @@ void axisFills(const FillGrid& g, size_t c, int axis, int reach, bool levelOnly,
     // landing: the landing's own gaps must not hide the floor further on).
     for (int side = 0; side < 2; ++side) {
         const int sgn = side == 0 ? -1 : 1;
-        const std::vector<uint8_t>* run = diagonal ? nullptr : &raw.run[size_t(axis * 2 + (side == 0 ? 1 : 0))];
-        for (int k = run ? (*run)[c] : 1; k <= reach && count[side] < 8;) {
+        const std::vector<uint8_t>& run = raw.run[size_t(axis * 2 + (side == 0 ? 1 : 0))];
+        for (int k = run[c]; k <= reach && count[side] < 8;) {
             const int xx = x + sgn * k * dx, yy = y + sgn * k * dy;
             if (xx < 0 || yy < 0 || xx >= g.nx || yy >= g.ny) break;
             const size_t cc = size_t(yy) * size_t(g.nx) + size_t(xx);
             const int at = k;
-            k += run ? (*run)[cc] : 1;
+            k += run[cc];
             for (uint32_t i = raw.start[cc]; i < raw.start[cc + 1] && count[side] < 8; ++i) {
                 const float z = raw.z[i];
-                if (present(z)) continue;
+                if (skip(z)) continue;
                 bool known = false;
                 for (int h = 0; h < count[side]; ++h) known = known || std::abs(hits[side][h].z - z) <= g.mergeTol;
                 if (!known)
@@ -186,23 +214,37 @@ void fillColumn(const FillGrid& g, size_t c, float body, std::vector<Fill>& out,
         return false;
     };
     scratch.clear();
-    for (int axis = 0; axis < 2; ++axis) axisFills(g, c, axis, g.holeReach, false, scratch);
-    for (int axis = 2; axis < 4; ++axis) axisFills(g, c, axis, g.diagonalReach, true, scratch);
+    // (An axis whose first side holds only this column's surfaces within reach has no hole. The diagonals are
+    // searched only where x and y found none: most gaps between scan lines are narrow along one of them.)
+    for (int axis = 0; axis < 2; ++axis)
+        if (raw.run[size_t(axis * 2 + 1)][c] <= g.holeReach) axisFills(g, c, axis, g.holeReach, false, body, scratch);
+    if (scratch.empty())
+        for (int axis = 2; axis < 4; ++axis)
+            if (raw.run[size_t(axis * 2 + 1)][c] <= g.diagonalReach)
+                axisFills(g, c, axis, g.diagonalReach, true, body, scratch);
     for (const Fill& fl : scratch)
         if (!seenThrough(fl.z, body)) out.push_back(fl);
+    if (!(*g.nearStation)[c]) {
+        std::sort(out.begin(), out.end(), [](const Fill& p, const Fill& q) { return p.z < q.z; });
+        return;
+    }
     // Under a scanner, holes between sides on one surface (level: no riser between them) are filled up to blindReach
-    // along x or y (a stair tread
-    // beside the landing a scanner stands on lies in its blind cone, between the tread's seen ends along the stair's
-    // width), below the scanner and where the column shows no walk surface below at all: an opening the scanners saw
-    // through, even storeys down (an atrium beside a gallery), stays open.
+    // along x or y (a stair tread beside the landing a scanner stands on lies in its blind cone, between the tread's
+    // seen ends along the stair's width), below the scanner and where the column shows no walk surface below at all:
+    // an opening the scanners saw through, even storeys down (an atrium beside a gallery), stays open.
     float blindTop = -std::numeric_limits<float>::infinity(); // the highest station within BLIND_RADIUS
     for (size_t k = 0; k < g.stations->size(); ++k) {
         const glm::vec2 d = here - glm::vec2((*g.stations)[k]);
         if (d.x * d.x + d.y * d.y < float(BLIND_RADIUS * BLIND_RADIUS)) blindTop = std::max(blindTop, (*g.stations)[k].z);
     }
-    if (std::isfinite(blindTop) && g.blindReach > g.holeReach) {
+    // Only where the column shows nothing below the scanner's reach at all (the rest of the disk is seen) and no
+    // ordinary hole fill went (the gaps between scan lines near a scanner).
+    const bool unseen = std::none_of(raw.z.begin() + raw.start[c], raw.z.begin() + raw.start[c + 1],
+                                     [&](float z) { return z < blindTop - 0.3f; });
+    if (std::isfinite(blindTop) && unseen && out.empty() && g.blindReach > g.holeReach) {
         scratch.clear();
-        for (int axis = 0; axis < 2; ++axis) axisFills(g, c, axis, g.blindReach, true, scratch);
+        for (int axis = 0; axis < 2; ++axis)
+            axisFills(g, c, axis, g.blindReach, true, std::numeric_limits<float>::infinity(), scratch);
         for (const Fill& fl : scratch) {
             if (fl.z > blindTop - 0.3f || seenThrough(fl.z, std::numeric_limits<float>::infinity())) continue;
             if (std::none_of(out.begin(), out.end(), [&](const Fill& f) { return std::abs(f.z - fl.z) <= g.mergeTol; }))
@@ -217,27 +259,21 @@ void fillColumn(const FillGrid& g, size_t c, float body, std::vector<Fill>& out,
         if (!std::isfinite(zf) || d.x * d.x + d.y * d.y >= float(BLIND_RADIUS * BLIND_RADIUS)) continue;
         if (std::any_of(out.begin(), out.end(), [&](const Fill& f) { return std::abs(f.z - zf) <= g.mergeTol; }))
             continue;
-        bool own = false; // the floor is seen here: nothing to fill (most of the disk beyond the blind cone)
-        for (uint32_t i = raw.start[c]; i < raw.start[c + 1]; ++i) own = own || std::abs(raw.z[i] - zf) <= g.mergeTol;
-        if (own) continue;
+        const StationDisk& disk = (*g.disks)[k];
+        if (disk.at(x, y) & 1) continue; // the floor is seen here: nothing to fill (most of the disk)
         // That floor itself on both sides, along x or y, looked for across a band 2 FLOOR_BAND + 1 columns wide (the
         // rings near a scanner's nadir are sparse): not a tread beside a landing the scanner stands on.
         bool enclosed = false;
         for (int axis = 0; axis < 2 && !enclosed; ++axis) {
             const int dx = axis == 0 ? 1 : 0, dy = 1 - dx;
+            const uint8_t band = axis == 0 ? 2 : 4;
             int found[2] = {0, 0};
             for (int side = 0; side < 2; ++side) {
                 const int sgn = side == 0 ? -1 : 1;
                 for (int kk = 1; kk <= g.blindReach && !found[side]; ++kk) {
                     const int xx = x + sgn * kk * dx, yy = y + sgn * kk * dy;
-                    if (xx < 0 || yy < 0 || xx >= g.nx || yy >= g.ny) break;
-                    for (int w = -FLOOR_BAND; w <= FLOOR_BAND; ++w) {
-                        const int bx = xx + w * dy, by = yy + w * dx;
-                        if (bx < 0 || by < 0 || bx >= g.nx || by >= g.ny) continue;
-                        const size_t bc = size_t(by) * size_t(g.nx) + size_t(bx);
-                        for (uint32_t i = raw.start[bc]; i < raw.start[bc + 1]; ++i)
-                            if (std::abs(raw.z[i] - zf) <= g.mergeTol) found[side] = kk;
-                    }
+                    if (xx < disk.x0 || yy < disk.y0 || xx >= disk.x0 + disk.w || yy >= disk.y0 + disk.h) break;
+                    if (disk.at(xx, yy) & band) found[side] = kk;
                 }
                 if (!found[side]) break;
             }
@@ -429,6 +465,22 @@ Result<LayerField> buildLayerField(Context& ctx, const NavGraphConfig& cfg, doub
                     if (same(c, c - nx)) raw.run[3][c] = uint8_t(std::min(255, raw.run[3][c - nx] + 1));
                 }
             });
+        // The diagonals: (1, 1), (−1, −1), (1, −1), (−1, 1), row by row away from the row they look at.
+        auto diagonalRuns = [&](int dir, int ddx, int ddy) {
+            const int64_t step = int64_t(ddx) + int64_t(ddy) * int64_t(nx);
+            auto row = [&](size_t y) {
+                for (size_t x = ddx > 0 ? 0 : 1; x < (ddx > 0 ? nx - 1 : nx); ++x) {
+                    const size_t c = y * nx + x, n = size_t(int64_t(c) + step);
+                    if (same(c, n)) raw.run[size_t(dir)][c] = uint8_t(std::min(255, raw.run[size_t(dir)][n] + 1));
+                }
+            };
+            if (ddy > 0)
+                for (size_t y = ny - 1; y-- > 0;) row(y);
+            else
+                for (size_t y = 1; y < ny; ++y) row(y);
+        };
+        tbb::parallel_invoke([&] { diagonalRuns(4, 1, 1); }, [&] { diagonalRuns(5, -1, -1); },
+                             [&] { diagonalRuns(6, 1, -1); }, [&] { diagonalRuns(7, -1, 1); });
     }
     if (ctx.isCancelled()) return Error::cancelled();
 
@@ -467,9 +519,50 @@ Result<LayerField> buildLayerField(Context& ctx, const NavGraphConfig& cfg, doub
             if (std::abs(z - mode) <= mergeTol) near.push_back(z);
         stationFloor[k] = near[near.size() / 2];
     }
+    std::vector<StationDisk> disks(stations.size());
+    for (size_t k = 0; k < stations.size(); ++k) {
+        const float zf = stationFloor[k];
+        if (!std::isfinite(zf)) continue;
+        StationDisk& dk = disks[k];
+        const int r = int(std::ceil(FLOOR_RADIUS / cell));
+        const int sx = int(std::floor((stations[k].x - f.corner.x) / cell)),
+                  sy = int(std::floor((stations[k].y - f.corner.y) / cell));
+        dk.x0 = std::max(0, sx - r), dk.y0 = std::max(0, sy - r);
+        dk.w = std::min(f.nx - 1, sx + r) - dk.x0 + 1, dk.h = std::min(f.ny - 1, sy + r) - dk.y0 + 1;
+        if (dk.w <= 0 || dk.h <= 0) {
+            dk.w = dk.h = 0;
+            continue;
+        }
+        dk.bits.assign(size_t(dk.w) * size_t(dk.h), 0);
+        for (int yy = 0; yy < dk.h; ++yy)
+            for (int xx = 0; xx < dk.w; ++xx) {
+                const size_t cc = size_t(dk.y0 + yy) * size_t(f.nx) + size_t(dk.x0 + xx);
+                for (uint32_t i = raw.start[cc]; i < raw.start[cc + 1]; ++i)
+                    if (std::abs(raw.z[i] - zf) <= mergeTol) dk.bits[size_t(yy) * size_t(dk.w) + size_t(xx)] = 1;
+            }
+        for (int yy = 0; yy < dk.h; ++yy)
+            for (int xx = 0; xx < dk.w; ++xx) {
+                uint8_t& b = dk.bits[size_t(yy) * size_t(dk.w) + size_t(xx)];
+                for (int w = -FLOOR_BAND; w <= FLOOR_BAND; ++w) {
+                    if (yy + w >= 0 && yy + w < dk.h && (dk.bits[size_t(yy + w) * size_t(dk.w) + size_t(xx)] & 1)) b |= 2;
+                    if (xx + w >= 0 && xx + w < dk.w && (dk.bits[size_t(yy) * size_t(dk.w) + size_t(xx + w)] & 1)) b |= 4;
+                }
+            }
+    }
+    std::vector<uint8_t> nearStation(columns, 0);
+    for (const glm::vec3& st : stations) {
+        const int r = int(std::ceil(BLIND_RADIUS / cell)) + 1;
+        const int sx = int(std::floor((st.x - f.corner.x) / cell)), sy = int(std::floor((st.y - f.corner.y) / cell));
+        for (int yy = std::max(0, sy - r); yy <= std::min(f.ny - 1, sy + r); ++yy)
+            for (int xx = std::max(0, sx - r); xx <= std::min(f.nx - 1, sx + r); ++xx) {
+                const double ex = f.corner.x + (xx + 0.5) * cell - double(st.x),
+                             ey = f.corner.y + (yy + 0.5) * cell - double(st.y);
+                if (ex * ex + ey * ey < BLIND_RADIUS * BLIND_RADIUS) nearStation[size_t(yy) * size_t(f.nx) + size_t(xx)] = 1;
+            }
+    }
     FillGrid fg{
         &raw, f.nx, f.ny,      cell,         f.corner.x, f.corner.y, mergeTol, step, float(cfg.barrierMinHeight),
-        0,    0,    0,    &stations, &stationFloor};
+        0,    0,    0,    &stations, &stationFloor, &nearStation, &disks};
     fg.holeReach = int(std::floor(cfg.maxHoleWidth / cell + 1e-9));
     fg.diagonalReach = int(std::floor(cfg.maxHoleWidth / (cell * M_SQRT2) + 1e-9));
     fg.blindReach = std::max(fg.holeReach, int(std::lround(2 * BLIND_RADIUS / cell)));
@@ -486,6 +579,77 @@ Result<LayerField> buildLayerField(Context& ctx, const NavGraphConfig& cfg, doub
                 spanCount[c + 1] = raw.start[c + 1] - raw.start[c] + uint32_t(fills.size());
             }
     });
+    // 3c. Seams: an empty column (no walk point, no fill) with spans, raw or filled, at most SEAM_WIDTH columns away
+    //     on both sides along x or y within a step of each other gets one, as fillColumn would: the strip at a
+    //     riser's edge between a tread's seen end and the next tread filled in a scanner's blind cone.
+    {
+        std::vector<uint32_t> fillStart(columns + 1, 0);
+        for (const auto& list : blockFills)
+            for (const auto& [c, fl] : list) ++fillStart[c + 1];
+        for (size_t c = 0; c < columns; ++c) fillStart[c + 1] += fillStart[c];
+        std::vector<Fill> filled(fillStart[columns]);
+        {
+            std::vector<uint32_t> at(fillStart.begin(), fillStart.end() - 1);
+            for (const auto& list : blockFills)
+                for (const auto& [c, fl] : list) filled[at[c]++] = fl;
+        }
+        std::vector<std::vector<std::pair<uint32_t, Fill>>> seams(blockFills.size());
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, blockFills.size()), [&](const tbb::blocked_range<size_t>& r) {
+            for (size_t blk = r.begin(); blk < r.end(); ++blk)
+                for (size_t c = blk * FILL_BLOCK; c < std::min(columns, (blk + 1) * FILL_BLOCK); ++c) {
+                    if (raw.start[c] != raw.start[c + 1] || fillStart[c] != fillStart[c + 1]) continue;
+                    const int x = int(c % size_t(f.nx)), y = int(c / size_t(f.nx));
+                    std::vector<Fill> found; // the fills of this column, one per height
+                    for (int axis = 0; axis < 2; ++axis) {
+                        const int dx = axis == 0 ? 1 : 0, dy = 1 - dx;
+                        // The nearest non-empty column on each side within SEAM_WIDTH, and its distance.
+                        int kSide[2] = {0, 0};
+                        size_t cSide[2] = {0, 0};
+                        for (int side = 0; side < 2; ++side) {
+                            const int sgn = side == 0 ? -1 : 1;
+                            for (int k = 1; k <= SEAM_WIDTH && !kSide[side]; ++k) {
+                                const int xx = x + sgn * k * dx, yy = y + sgn * k * dy;
+                                if (xx < 0 || yy < 0 || xx >= f.nx || yy >= f.ny) break;
+                                const size_t cc = size_t(yy) * size_t(f.nx) + size_t(xx);
+                                if (raw.start[cc] != raw.start[cc + 1] || fillStart[cc] != fillStart[cc + 1])
+                                    kSide[side] = k, cSide[side] = cc;
+                            }
+                        }
+                        if (!kSide[0] || !kSide[1] || kSide[0] + kSide[1] - 1 > SEAM_WIDTH) continue;
+                        auto spansOf = [&](size_t cc, std::vector<Fill>& out) {
+                            out.clear();
+                            for (uint32_t i = raw.start[cc]; i < raw.start[cc + 1]; ++i)
+                                out.push_back({raw.z[i], raw.grad[i], raw.surface[i]});
+                            for (uint32_t i = fillStart[cc]; i < fillStart[cc + 1]; ++i) out.push_back(filled[i]);
+                        };
+                        std::vector<Fill> side0Spans, side1Spans;
+                        spansOf(cSide[0], side0Spans);
+                        spansOf(cSide[1], side1Spans);
+                        for (const Fill& sa : side0Spans)
+                            for (const Fill& sb : side1Spans) {
+                                if (std::abs(sa.z - sb.z) > step) continue;
+                                // The nearer side's surface (the first side on a tie), as a step stays a step.
+                                const Fill& near = kSide[0] <= kSide[1] ? sa : sb;
+                                if (std::none_of(found.begin(), found.end(),
+                                                 [&](const Fill& q) { return std::abs(q.z - near.z) <= mergeTol; }))
+                                    found.push_back(near);
+                            }
+                    }
+                    std::sort(found.begin(), found.end(), [](const Fill& p, const Fill& q) { return p.z < q.z; });
+                    for (const Fill& fl : found) seams[blk].emplace_back(uint32_t(c), fl);
+                }
+        });
+        for (size_t blk = 0; blk < blockFills.size(); ++blk) {
+            if (seams[blk].empty()) continue;
+            for (const auto& [c, fl] : seams[blk]) ++spanCount[c + 1];
+            auto& list = blockFills[blk];
+            std::vector<std::pair<uint32_t, Fill>> merged;
+            merged.reserve(list.size() + seams[blk].size());
+            std::merge(list.begin(), list.end(), seams[blk].begin(), seams[blk].end(), std::back_inserter(merged),
+                       [](const auto& p, const auto& q) { return p.first < q.first; });
+            list = std::move(merged);
+        }
+    }
     f.cellStart.assign(columns + 1, 0);
     for (size_t c = 0; c < columns; ++c) f.cellStart[c + 1] = f.cellStart[c] + spanCount[c + 1];
     spanCount = {};
