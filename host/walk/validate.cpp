@@ -2,10 +2,12 @@
 #include "walk/validate.h"
 
 #include "gait/database.h"
+#include "walk/legs.h"
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 
 namespace host {
 
@@ -41,6 +43,29 @@ std::vector<JointDifference> stepCurveDifferences(const std::array<std::array<Ph
         out.push_back(j);
     }
     return out;
+}
+
+double clipSwingClearance(const GaitReference& clip) {
+    using namespace walkdetail;
+    const FootGeometry geo = footGeometry(clip.motion.body);
+    double lowest = std::numeric_limits<double>::infinity();
+    for (const GaitStep& s : clip.steps) {
+        if (!std::isfinite(s.toeOffPhase)) continue;
+        // Mid-swing as the walk's clearance keeps it (synthesis.cpp): the swing less 15 % at either end.
+        const double swingLen = std::max(0.05, 1.0 - s.toeOffPhase);
+        const double wA = s.toeOffPhase + 0.15 * swingLen, wB = 1.0 - 0.15 * swingLen;
+        const Side sw = s.leading == Side::Left ? Side::Right : Side::Left;
+        for (size_t f = s.startFrame; f <= s.endFrame && f < clip.motion.frames.size(); ++f) {
+            const double phi = f < clip.phaseOfFrame.size() ? clip.phaseOfFrame[f] : std::nan("");
+            if (!(phi >= wA && phi <= wB)) continue;
+            const auto sole = solePoints(legPose(clip.motion.body, clip.motion.frames[f]), sw, geo);
+            // The walk's samples: heel, two points between heel and ball, ball, toe tip.
+            for (const glm::dvec3& p : {sole[HEEL], glm::mix(sole[HEEL], sole[BALL], 1.0 / 3),
+                                        glm::mix(sole[HEEL], sole[BALL], 2.0 / 3), sole[BALL], sole[TIP]})
+                lowest = std::min(lowest, p.z - clip.floorHeight);
+        }
+    }
+    return std::isfinite(lowest) ? lowest : std::nan("");
 }
 
 Result<GaitReference> gaitFromClipFile(Context& ctx, const std::filesystem::path& file, const GaitConfig& cfg) {
@@ -106,6 +131,10 @@ Result<ValidationResult> validateWalk(Context& ctx, const ValidateConfig& cfg, c
                                                  ymax + cfg.planeMargin, target.floorHeight, cfg.planeSpacing);
     // 3. The walk.
     WalkConfig wc = cfg.walk;
+    r.targetMinClearance = clipSwingClearance(target);
+    if (cfg.targetClearance && std::isfinite(r.targetMinClearance))
+        wc.minClearance = std::clamp(r.targetMinClearance, 0.0, wc.minClearance);
+    r.walkMinClearance = wc.minClearance;
     wc.stride = target.strideLength;
     wc.cadence = target.cadence;
     wc.firstLeading = target.steps.front().leading;

@@ -19,6 +19,10 @@ namespace host {
 
 struct ValidateConfig {
     WalkConfig walk;            ///< stride, cadence and first foot are set from the target
+    /// The DHM reproduces the person: where the target's own swing foot passes lower over its floor than
+    /// walk.minClearance (some clips pass within 5 mm), the walk keeps the target's clearance instead, so that
+    /// the lift does not bend the hip and knee away from the person's. false keeps walk.minClearance.
+    bool targetClearance = true;
     double planeSpacing = 0.02; ///< metres between the flat plane's walk points, [0.005, 0.2]
     double planeMargin = 1.5;   ///< metres the plane extends beyond the target's path, [0.5, 20]
 };
@@ -32,6 +36,9 @@ struct ValidationResult {
     double targetStride = 0, targetCadence = 0, targetSpeed = 0,
            targetHeadingChange = 0; ///< m, steps/min, m/s, rad
     double dhmStride = 0, dhmCadence = 0, dhmSpeed = 0, dhmHeadingChange = 0;
+    /// Metres: the target's own lowest swing sole point over its floor in mid-swing (the walk's measure), and the
+    /// clearance the walk kept.
+    double targetMinClearance = 0, walkMinClearance = 0;
     /// Summaries over both sides: the largest max and RMS among hip
     /// flexion/abduction/rotation, knee, ankle DOF.
     double hipMaxDeg = 0, hipRmsDeg = 0, kneeMaxDeg = 0, kneeRmsDeg = 0, ankleMaxDeg = 0, ankleRmsDeg = 0;
@@ -41,6 +48,10 @@ struct ValidationResult {
 /// (target.motion.body).
 Result<ValidationResult> validateWalk(Context& ctx, const ValidateConfig& cfg, const GaitReference& reference,
                                       const GaitReference& target);
+
+/// The clip's own lowest swing sole point above its floor in mid-swing (metres), measured as the walk measures
+/// the DHM's (walk.h: WalkMetrics::minSwingClearanceMm), over its steps with a detected toe-off; NaN without any.
+double clipSwingClearance(const GaitReference& clip);
 
 /// Reads a clip (.bvh or .c3d), retargets it onto the DHM and analyses its
 /// gait; errors name the file.

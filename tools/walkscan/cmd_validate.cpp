@@ -10,6 +10,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -21,7 +22,7 @@ int cmdValidate(std::span<const std::string> args) {
     static const CommandSpec SPEC{
         "validate",
         "--reference CLIP --target CLIP [--interpolation displacement|keyframes] "
-        "[--json] [-o DIR]",
+        "[--walk-clearance] [--json] [-o DIR]",
         "Walk the target clip's walk on flat ground with only the reference clip "
         "and report joint-angle errors.",
         "The DHM (the target's body) follows the target's pelvis path with the "
@@ -36,6 +37,7 @@ int cmdValidate(std::span<const std::string> args) {
         {{"reference", "CLIP", "reference clip (.bvh or .c3d)"},
          {"target", "CLIP", "target clip (.bvh or .c3d)"},
          {"interpolation", "MODE", "displacement (default) or keyframes (the method's own spline)"},
+         {"walk-clearance", "", "keep the walk's 11 mm swing clearance even where the target's own foot passes lower"},
          {"json", "", "print JSON instead of text"},
          {"output", "DIR", "write motion.bvh and target.bvh here", false, 'o'}},
         0,
@@ -47,6 +49,7 @@ int cmdValidate(std::span<const std::string> args) {
     if (!parsed->has("reference") || !parsed->has("target"))
         return fail("validate", host::Error::badInput("--reference and --target are required"));
     host::ValidateConfig cfg;
+    cfg.targetClearance = !parsed->has("walk-clearance");
     const std::string mode = parsed->getOr("interpolation", "displacement");
     if (mode == "keyframes")
         cfg.walk.interpolation = host::WalkInterpolation::KeyFrames;
@@ -91,6 +94,9 @@ int cmdValidate(std::span<const std::string> args) {
     nlohmann::json je = nlohmann::json::object();
     for (const auto& e : r->errors) je[e.dof] = {{"max_deg", e.maxDeg}, {"rms_deg", e.rmsDeg}};
     j["errors"] = je;
+    j["clearance"] = {{"target_min_mm", std::isfinite(r->targetMinClearance) ? nlohmann::json(r->targetMinClearance * 1e3)
+                                                                          : nlohmann::json(nullptr)},
+                      {"walk_min_mm", r->walkMinClearance * 1e3}};
     j["metrics"] = host::walkMetricsJson(r->walk.metrics);
     j["reached_goal"] = r->walk.reachedGoal;
     if (isJson) {
@@ -113,6 +119,8 @@ int cmdValidate(std::span<const std::string> args) {
     std::printf("feet: slip %.2f mm, penetration %.2f mm, float %.2f mm, min "
                 "swing clearance %.1f mm\n",
                 m.footSlipMm, m.penetrationMm, m.floatMm, m.minSwingClearanceMm);
+    std::printf("swing clearance kept: %.1f mm (the target's own: %.1f mm)\n", r->walkMinClearance * 1e3,
+                r->targetMinClearance * 1e3);
     std::printf("compute: %.3f ms per step (max %.3f)\n", m.meanStepSeconds * 1e3, m.maxStepSeconds * 1e3);
     return EXIT_OK;
 }

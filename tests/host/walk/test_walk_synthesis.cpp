@@ -8,6 +8,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <map>
@@ -96,9 +97,8 @@ TEST(WalkSynthesis, ReferenceEqualsTargetOnFlatGround) {
         SCOPED_TRACE(clip);
         // The acceptance values: hip flexion within 3° and knee within 5° at
         // every phase, both within 2° RMS (the method paper reports about 10° and 5°).
-        // What remains sits in swing, where the 11 mm clearance lifts a foot that the
-        // clip itself brings closer to the floor, and in double support, where the
-        // clip's own heel slides after contact and the DHM's planted feet cannot.
+        // What remains sits in double support, where the clip's own heel slides after
+        // contact and the DHM's planted feet cannot.
         for (const auto& e : r->errors) {
             if (e.dof.rfind("hip_", 0) != 0 || e.dof.find("_flexion") == std::string::npos) continue;
             EXPECT_LE(e.maxDeg, 3.0) << e.dof;
@@ -115,10 +115,48 @@ TEST(WalkSynthesis, ReferenceEqualsTargetOnFlatGround) {
         EXPECT_LE(r->walk.metrics.footSlipMm, 1.0);
         EXPECT_LE(r->walk.metrics.penetrationMm, 5.0);
         EXPECT_LE(r->walk.metrics.floatMm, 5.0);
-        EXPECT_GE(r->walk.metrics.minSwingClearanceMm, 9.5);
+        // The swing clearance kept: 11 mm, or the target's own where it passes lower (never below the floor).
+        EXPECT_NEAR(r->walkMinClearance, std::clamp(r->targetMinClearance, 0.0, WalkConfig{}.minClearance), 1e-12);
+        EXPECT_GE(r->walk.metrics.minSwingClearanceMm, r->walkMinClearance * 1e3 - 1.5);
         EXPECT_TRUE(r->walk.reachedGoal);
         // 100 frames per step.
         for (const auto& s : r->walk.steps) EXPECT_EQ(s.endFrame - s.startFrame, 100u);
+    }
+}
+
+TEST(WalkSynthesis, ClipsThatSwingLowKeepTheirOwnClearanceAndTheirHipAndKnee) {
+    // These clips swing their own foot lower over their floor than the walk's 11 mm. Lifting it to 11 mm bent the
+    // hip flexion 3.6-4.7° and the knee up to 5.6° away from the clip. The DHM reproduces the person, so it keeps
+    // the target's clearance instead (ValidateConfig::targetClearance), never below the floor.
+    for (const char* clip : {"mocap/bandai/dataset-2_walk_elderly_002.bvh", "gaitlab/biomechzoo/HC055A_straight.c3d",
+                             "gaitlab/biomechzoo/HC040A_straight.c3d", "gaitlab/biomechzoo/HC002D_straight.c3d"}) {
+        WS_REQUIRE_DATA(testsupport::dataFile(clip));
+        const GaitReference* ref = reference(clip);
+        ASSERT_TRUE(ref);
+        Context ctx;
+        auto r = validateWalk(ctx, ValidateConfig{}, *ref, *ref);
+        ASSERT_TRUE(r) << r.error().message;
+        SCOPED_TRACE(clip);
+        EXPECT_LT(r->targetMinClearance, WalkConfig{}.minClearance);
+        EXPECT_NEAR(r->walkMinClearance, std::clamp(r->targetMinClearance, 0.0, WalkConfig{}.minClearance), 1e-12);
+        EXPECT_GE(r->walk.metrics.minSwingClearanceMm, r->walkMinClearance * 1e3 - 1.5);
+        for (const auto& e : r->errors) {
+            if (e.dof.rfind("hip_", 0) != 0 || e.dof.find("_flexion") == std::string::npos) continue;
+            EXPECT_LE(e.maxDeg, 3.0) << e.dof;
+            EXPECT_LE(e.rmsDeg, 2.0) << e.dof;
+        }
+        EXPECT_LE(r->kneeMaxDeg, 5.0);
+        EXPECT_LE(r->kneeRmsDeg, 2.0);
+        EXPECT_LE(r->walk.metrics.footSlipMm, 1.0);
+        EXPECT_LE(r->walk.metrics.penetrationMm, 5.0);
+        EXPECT_LE(r->walk.metrics.floatMm, 5.0);
+        // With --walk-clearance the same clip keeps 11 mm.
+        ValidateConfig keep;
+        keep.targetClearance = false;
+        auto k = validateWalk(ctx, keep, *ref, *ref);
+        ASSERT_TRUE(k) << k.error().message;
+        EXPECT_EQ(k->walkMinClearance, WalkConfig{}.minClearance);
+        EXPECT_GE(k->walk.metrics.minSwingClearanceMm, 9.5);
     }
 }
 
