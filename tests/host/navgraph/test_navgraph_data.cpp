@@ -62,8 +62,12 @@ TEST(NavGraphData, PclRoomFloorIsOneConnectedGraph) {
 }
 
 // Known shortfall, kept visible: on the scanned dungeon (2 million points, 5 cm voxels) the graph still falls apart
-// into some 340 components (the largest holds 16 % of the cylinder area), so its levels are not yet shown to
-// connect. Run with --gtest_also_run_disabled_tests to see the figures.
+// into 295 components (the largest holds 34 % of the cylinder area, on the 10 m level; 598 components before the wide
+// normals and the diagonal and blind-spot fills). The mesh's stairs are 0.2 m steps overlaid by inclined planes of
+// 19-42 deg, which a 20 deg walk-surface limit cannot walk; with 8 million points and Recast's own agent slope of 45 deg
+// (walkscan model --max-slope 45) the 10 m and 15 m levels join, but each ramp up from 0 m and from 5 m ends in an
+// unseen strip 0.15-0.3 m wide below the next level's edge. Run with --gtest_also_run_disabled_tests to see the
+// figures.
 TEST(NavGraphData, DISABLED_DungeonLevelsAreConnectedThroughStairsAndRamps) {
     const auto path = testsupport::dataFile("meshes/recast_dungeon.obj");
     WS_REQUIRE_DATA(path);
