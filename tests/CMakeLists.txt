@@ -118,6 +118,10 @@ add_test(NAME cli.scene.dungeon
     COMMAND walkscan scene --mesh ${WALKSCAN_DATA_DIR}/meshes/recast_dungeon.obj --y-up --points 100000
             -o ${SCENE_OUT}/dungeon.ply)
 set_tests_properties(cli.scene.dungeon PROPERTIES LABELS data)
+add_test(NAME cli.scene.max_stations_not_for_presets
+    COMMAND ${EXPECT_EXIT} 2 "--y-up, --station and --max-stations apply to --mesh only" $<TARGET_FILE:walkscan> scene office-small --max-stations 30 -o ${SCENE_OUT}/x.ply)
+add_test(NAME cli.scene.max_stations_range
+    COMMAND ${EXPECT_EXIT} 2 "--max-stations" $<TARGET_FILE:walkscan> scene --mesh ${SCENE_DATA}/no_triangles.obj --max-stations 0 -o ${SCENE_OUT}/x.ply)
 # Digital human, motion clips and gait (readers, DHM, retargeting, analysis, database, export). The *_data tests read
 # ../shared/data and carry the label `data`.
 walkscan_add_test(test_host_motion_io SOURCES host/io/test_bvh.cpp host/io/test_c3d.cpp LIBS walkscan::host)

@@ -31,6 +31,7 @@ int cmdScene(std::span<const std::string> args) {
          {"mesh", "FILE", "scan an OBJ mesh instead of a scene"},
          {"y-up", "", "the mesh is Y-up (converted to Z-up)"},
          {"station", "X,Y,Z", "a scanner station for --mesh (default: placed on its floors)", true},
+         {"max-stations", "N", "--mesh: at most N stations placed on its floors, besides those on its stairs (default 12)"},
          {"packet", "N", "rays per Embree call: 1, 8 or 16 (default 16)"},
          {"no-intensity", "", "leave the intensity property out"},
          {"write-scene", "FILE", "also write the scene description as JSON (a start for your own scenes)"},
@@ -64,8 +65,8 @@ int cmdScene(std::span<const std::string> args) {
                     host::Error::badInput(isMesh ? "give either a scene NAME or --mesh, not both"
                                                  : "missing scene NAME (see 'walkscan scene list') or --mesh"));
     if (!parsed->has("output")) return fail("scene", host::Error::badInput("missing -o scan.ply"));
-    if (!isMesh && (parsed->has("y-up") || parsed->has("station")))
-        return fail("scene", host::Error::badInput("--y-up and --station apply to --mesh only"));
+    if (!isMesh && (parsed->has("y-up") || parsed->has("station") || parsed->has("max-stations")))
+        return fail("scene", host::Error::badInput("--y-up, --station and --max-stations apply to --mesh only"));
 
     scenes::ScanConfig cfg;
     if (auto v = parsed->get("points")) {
@@ -104,6 +105,11 @@ int cmdScene(std::span<const std::string> args) {
     if (isMesh) {
         scenes::MeshSceneConfig mc;
         mc.yUp = parsed->has("y-up");
+        if (auto v = parsed->get("max-stations")) {
+            auto n = host::parseInteger(*v, "--max-stations", 1, 1000);
+            if (!n) return fail("scene", n.error());
+            mc.maxStations = int(*n);
+        }
         for (const auto &s : parsed->all("station")) {
             auto p = host::parseVec3(s, "--station");
             if (!p) return fail("scene", p.error());

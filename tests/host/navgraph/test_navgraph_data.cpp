@@ -61,28 +61,29 @@ TEST(NavGraphData, PclRoomFloorIsOneConnectedGraph) {
     EXPECT_GE(share, 0.95);
 }
 
-// Known shortfall, kept visible: on the scanned dungeon (2 million points, 5 cm voxels) the graph still falls apart
-// into 295 components (the largest holds 34 % of the cylinder area, on the 10 m level; 598 components before the wide
-// normals and the diagonal and blind-spot fills). The mesh's stairs are 0.2 m steps overlaid by inclined planes of
-// 19-42 deg, which a 20 deg walk-surface limit cannot walk; with 8 million points and Recast's own agent slope of 45 deg
-// (walkscan model --max-slope 45) the 10 m and 15 m levels join, but each ramp up from 0 m and from 5 m ends in an
-// unseen strip 0.15-0.3 m wide below the next level's edge. Run with --gtest_also_run_disabled_tests to see the
-// figures.
-TEST(NavGraphData, DISABLED_DungeonLevelsAreConnectedThroughStairsAndRamps) {
+// The Recast dungeon (about 70 m by 100 m, its levels from 0 m to 23 m joined by spiral stairs and ramps) scanned
+// as a survey of it would be: 40 stations (the scenes module places them on its floors and stairs; its default of
+// 12 leaves the 0 m and 5 m levels with one each), 8 million points, 5 cm voxels. The mesh's stairs are 0.2 m steps
+// overlaid by inclined planes of 19-42 deg, so the walk surfaces take Recast's own agent slope, 45 deg (walkscan
+// model --max-slope 45), not a building's 20 deg. With the default 12 stations and 2 million points the graph falls
+// apart into 295 components; with 12 stations and 8 million points into 60, the largest holding 59 % of the area.
+TEST(NavGraphData, DungeonLevelsAreConnectedThroughStairsAndRamps) {
     const auto path = testsupport::dataFile("meshes/recast_dungeon.obj");
     WS_REQUIRE_DATA(path);
     host::Context ctx;
     scenes::MeshSceneConfig mc;
     mc.yUp = true;
+    mc.maxStations = 40;
     auto s = scenes::loadMeshScene(ctx, mc, path);
     ASSERT_TRUE(s.ok()) << s.error().message;
     scenes::ScanConfig sc;
-    sc.targetPoints = 2000000;
+    sc.targetPoints = 8000000;
     auto scan = scenes::scanScene(ctx, sc, *s);
     ASSERT_TRUE(scan.ok()) << scan.error().message;
     host::ModelConfig mcfg;
     mcfg.device = host::Device::Cpu;
     mcfg.grid.voxelSize = 0.05;
+    mcfg.classify.maxSlopeDeg = 45;
     auto built = host::buildEnvironmentModel(ctx, mcfg, scan->cloud);
     ASSERT_TRUE(built.ok()) << built.error().message;
     // The dungeon's steps rise 0.2 m; with the scanner's noise on top, a step height of 0.25 m walks them.
