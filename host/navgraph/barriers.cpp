@@ -1,6 +1,9 @@
 // Barriers on the height field: floor barriers and steps (height jumps), steep slopes, and narrow passages.
 #include "navgraph/graph_build.h"
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <cmath>
 #include <numeric>
@@ -77,49 +80,60 @@ void addJumpBarriers(const NavGraphConfig& cfg, const LayerField& f, const std::
                      BarrierSet& out) {
     const float detect = std::max(float(0.6 * cfg.barrierMinHeight), 4.f * noise);
     const float step = float(cfg.stepHeight), highMax = float(cfg.highStepMax);
-    std::vector<Jump> jumps;
-    for (uint32_t s = 0; s < f.spanCount(); ++s) {
-        if (!mask[s]) continue;
-        for (int d = 0; d < 4; d += 2) {
-            int64_t nb = f.neighbour(s, d);
-            if (nb >= 0) {
-                if (!mask[size_t(nb)]) continue;
-                // Over one cell, and over two (where the middle column holds both sides of the edge).
-                const float j1 = f.jump(s, uint32_t(nb), d);
-                if (std::abs(j1) >= detect) {
-                    if (j1 > 0)
-                        jumps.push_back({s, uint32_t(nb), -1, d, false});
-                    else
-                        jumps.push_back({uint32_t(nb), s, -1, d + 4, false});
+    // Per block of spans in parallel, then joined in block order: the same list as one pass in span order.
+    constexpr uint32_t BLOCK = 16384;
+    const uint32_t spans = uint32_t(f.spanCount());
+    std::vector<std::vector<Jump>> blockJumps((spans + BLOCK - 1) / BLOCK);
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, blockJumps.size()), [&](const tbb::blocked_range<size_t>& r) {
+        for (size_t blk = r.begin(); blk < r.end(); ++blk) {
+            std::vector<Jump>& jumps = blockJumps[blk];
+            for (uint32_t s = uint32_t(blk) * BLOCK; s < std::min(spans, uint32_t(blk + 1) * BLOCK); ++s) {
+                if (!mask[s]) continue;
+                for (int d = 0; d < 4; d += 2) {
+                    int64_t nb = f.neighbour(s, d);
+                    if (nb >= 0) {
+                        if (!mask[size_t(nb)]) continue;
+                        // Over one cell, and over two (where the middle column holds both sides of the edge).
+                        const float j1 = f.jump(s, uint32_t(nb), d);
+                        if (std::abs(j1) >= detect) {
+                            if (j1 > 0)
+                                jumps.push_back({s, uint32_t(nb), -1, d, false});
+                            else
+                                jumps.push_back({uint32_t(nb), s, -1, d + 4, false});
+                        }
+                        int64_t n2 = f.neighbour(uint32_t(nb), d);
+                        if (n2 < 0 || !mask[size_t(n2)]) continue;
+                        const glm::vec2 g = 0.5f * (f.grad[s] + f.grad[size_t(n2)]);
+                        const float j2 =
+                            f.z[size_t(n2)] - f.z[s] -
+                            2.f * float(f.cell) * (g.x * float(DX[size_t(d)]) + g.y * float(DY[size_t(d)]));
+                        if (std::abs(j2) >= detect && std::abs(j2) <= step) {
+                            if (j2 > 0)
+                                jumps.push_back({s, uint32_t(n2), nb, d, false});
+                            else
+                                jumps.push_back({uint32_t(n2), s, nb, d + 4, false});
+                        }
+                        continue;
+                    }
+                    // No link: is there a free surface beyond the step height but low enough to be a step?
+                    int x = f.cx(s) + DX[size_t(d)], y = f.cy(s) + DY[size_t(d)];
+                    if (x >= f.nx || y >= f.ny) continue;
+                    size_t c = size_t(y) * size_t(f.nx) + size_t(x);
+                    for (uint32_t t = f.cellStart[c]; t < f.cellStart[c + 1]; ++t) {
+                        float dz = f.z[t] - f.z[s];
+                        if (!mask[t] || std::abs(dz) <= step || std::abs(dz) > highMax) continue;
+                        if (dz > 0)
+                            jumps.push_back({s, t, -1, d, true});
+                        else
+                            jumps.push_back({t, s, -1, d + 4, true});
+                        break;
+                    }
                 }
-                int64_t n2 = f.neighbour(uint32_t(nb), d);
-                if (n2 < 0 || !mask[size_t(n2)]) continue;
-                const glm::vec2 g = 0.5f * (f.grad[s] + f.grad[size_t(n2)]);
-                const float j2 = f.z[size_t(n2)] - f.z[s] -
-                                 2.f * float(f.cell) * (g.x * float(DX[size_t(d)]) + g.y * float(DY[size_t(d)]));
-                if (std::abs(j2) >= detect && std::abs(j2) <= step) {
-                    if (j2 > 0)
-                        jumps.push_back({s, uint32_t(n2), nb, d, false});
-                    else
-                        jumps.push_back({uint32_t(n2), s, nb, d + 4, false});
-                }
-                continue;
-            }
-            // No link: is there a free surface beyond the step height but low enough to be a step?
-            int x = f.cx(s) + DX[size_t(d)], y = f.cy(s) + DY[size_t(d)];
-            if (x >= f.nx || y >= f.ny) continue;
-            size_t c = size_t(y) * size_t(f.nx) + size_t(x);
-            for (uint32_t t = f.cellStart[c]; t < f.cellStart[c + 1]; ++t) {
-                float dz = f.z[t] - f.z[s];
-                if (!mask[t] || std::abs(dz) <= step || std::abs(dz) > highMax) continue;
-                if (dz > 0)
-                    jumps.push_back({s, t, -1, d, true});
-                else
-                    jumps.push_back({t, s, -1, d + 4, true});
-                break;
             }
         }
-    }
+    });
+    std::vector<Jump> jumps;
+    for (auto& b : blockJumps) jumps.insert(jumps.end(), b.begin(), b.end());
     if (jumps.empty()) return;
 
     // Jumps closer than mergeDist whose low sides are within half a step height are one barrier (both edges of a
