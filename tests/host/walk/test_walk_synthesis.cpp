@@ -36,6 +36,25 @@ const GaitReference* reference(const std::string& rel) {
     return r.get();
 }
 
+// The acceptance values on a validation walk: hip flexion within 3° and knee within 5° at every phase, both
+// within 2° RMS (the method paper reports about 10° and 5°); feet that do not slide (1 mm within the contact band of
+// 1 mm), the sole on the plane: neither below it nor the stance foot above it by more than 5 mm; the swing clearance
+// kept is 11 mm, or the target's own where it passes lower (never below the floor).
+void expectFidelityAndContact(const ValidationResult& r) {
+    for (const auto& e : r.errors) {
+        if (e.dof.rfind("hip_", 0) != 0 || e.dof.find("_flexion") == std::string::npos) continue;
+        EXPECT_LE(e.maxDeg, 3.0) << e.dof;
+        EXPECT_LE(e.rmsDeg, 2.0) << e.dof;
+    }
+    EXPECT_LE(r.kneeMaxDeg, 5.0);
+    EXPECT_LE(r.kneeRmsDeg, 2.0);
+    EXPECT_LE(r.walk.metrics.footSlipMm, 1.0);
+    EXPECT_LE(r.walk.metrics.penetrationMm, 5.0);
+    EXPECT_LE(r.walk.metrics.floatMm, 5.0);
+    EXPECT_NEAR(r.walkMinClearance, std::clamp(r.targetMinClearance, 0.0, WalkConfig{}.minClearance), 1e-12);
+    EXPECT_GE(r.walk.metrics.minSwingClearanceMm, r.walkMinClearance * 1e3 - 1.5);
+}
+
 Trajectory straightPath(double length, double pelvisZ) {
     Trajectory t;
     for (double x = 0; x <= length + 1e-9; x += 0.1) t.points.emplace_back(x, 0.0, pelvisZ);
@@ -95,29 +114,12 @@ TEST(WalkSynthesis, ReferenceEqualsTargetOnFlatGround) {
         auto r = validateWalk(ctx, ValidateConfig{}, *ref, *ref);
         ASSERT_TRUE(r) << r.error().message;
         SCOPED_TRACE(clip);
-        // The acceptance values: hip flexion within 3° and knee within 5° at
-        // every phase, both within 2° RMS (the method paper reports about 10° and 5°).
-        // What remains sits in double support, where the clip's own heel slides after
-        // contact and the DHM's planted feet cannot.
-        for (const auto& e : r->errors) {
-            if (e.dof.rfind("hip_", 0) != 0 || e.dof.find("_flexion") == std::string::npos) continue;
-            EXPECT_LE(e.maxDeg, 3.0) << e.dof;
-            EXPECT_LE(e.rmsDeg, 2.0) << e.dof;
-        }
-        EXPECT_LE(r->kneeMaxDeg, 5.0);
-        EXPECT_LE(r->kneeRmsDeg, 2.0);
-        // The walk itself: the target's cadence, its stride within 4 % (the clip's
-        // heel slide again), feet that do not slide (1 mm within the contact band of
-        // 1 mm), the sole on the plane: neither below it nor the stance foot above it
-        // by more than 5 mm (the acceptance values).
+        // What remains of the joint-angle differences sits in double support, where the clip's own heel slides
+        // after contact and the DHM's planted feet cannot.
+        expectFidelityAndContact(*r);
+        // The walk itself: the target's cadence, its stride within 4 % (the clip's heel slide again).
         EXPECT_NEAR(r->dhmCadence, r->targetCadence, 0.5);
         EXPECT_NEAR(r->dhmStride, r->targetStride, 0.04 * r->targetStride);
-        EXPECT_LE(r->walk.metrics.footSlipMm, 1.0);
-        EXPECT_LE(r->walk.metrics.penetrationMm, 5.0);
-        EXPECT_LE(r->walk.metrics.floatMm, 5.0);
-        // The swing clearance kept: 11 mm, or the target's own where it passes lower (never below the floor).
-        EXPECT_NEAR(r->walkMinClearance, std::clamp(r->targetMinClearance, 0.0, WalkConfig{}.minClearance), 1e-12);
-        EXPECT_GE(r->walk.metrics.minSwingClearanceMm, r->walkMinClearance * 1e3 - 1.5);
         EXPECT_TRUE(r->walk.reachedGoal);
         // 100 frames per step.
         for (const auto& s : r->walk.steps) EXPECT_EQ(s.endFrame - s.startFrame, 100u);
@@ -138,18 +140,7 @@ TEST(WalkSynthesis, ClipsThatSwingLowKeepTheirOwnClearanceAndTheirHipAndKnee) {
         ASSERT_TRUE(r) << r.error().message;
         SCOPED_TRACE(clip);
         EXPECT_LT(r->targetMinClearance, WalkConfig{}.minClearance);
-        EXPECT_NEAR(r->walkMinClearance, std::clamp(r->targetMinClearance, 0.0, WalkConfig{}.minClearance), 1e-12);
-        EXPECT_GE(r->walk.metrics.minSwingClearanceMm, r->walkMinClearance * 1e3 - 1.5);
-        for (const auto& e : r->errors) {
-            if (e.dof.rfind("hip_", 0) != 0 || e.dof.find("_flexion") == std::string::npos) continue;
-            EXPECT_LE(e.maxDeg, 3.0) << e.dof;
-            EXPECT_LE(e.rmsDeg, 2.0) << e.dof;
-        }
-        EXPECT_LE(r->kneeMaxDeg, 5.0);
-        EXPECT_LE(r->kneeRmsDeg, 2.0);
-        EXPECT_LE(r->walk.metrics.footSlipMm, 1.0);
-        EXPECT_LE(r->walk.metrics.penetrationMm, 5.0);
-        EXPECT_LE(r->walk.metrics.floatMm, 5.0);
+        expectFidelityAndContact(*r);
         // With --walk-clearance the same clip keeps 11 mm.
         ValidateConfig keep;
         keep.targetClearance = false;
