@@ -196,13 +196,15 @@ void axisFills(const FillGrid& g, size_t c, int axis, int reach, bool levelOnly,
     }
 }
 
-/// Holes in a walk surface up to NavGraphConfig::maxHoleWidth across, along x or y (gaps between scan lines at grazing
-/// angles, the shadow behind a threshold, a cable cover's top the model did not flag walkable): where the nearest
-/// columns on both sides that hold a surface this column lacks hold surfaces within a step of each other, the column
-/// gets a span between them. Under a scanner station (within BLIND_RADIUS, below the scanner) holes are filled up to
-/// 2 BLIND_RADIUS across: the scanner never sees the floor under itself. No fill goes where the column shows a surface
-/// less than a body height below it: the scan saw through there (a stair well beside a landing), so it is an opening.
-/// Filled spans enclosed by obstacles are made obstacles afterwards (a wall's hidden core is no hole).
+/// Holes in a walk surface up to NavGraphConfig::maxHoleWidth across, along x or y, or (sides on one surface) along a
+/// diagonal where x and y give none (gaps between scan lines at grazing angles, the shadow behind a threshold, a
+/// cable cover's top the model did not flag walkable): where the nearest columns on both sides that hold a surface
+/// this column lacks hold surfaces within a step of each other, the column gets a span between them. Under a scanner
+/// station (within BLIND_RADIUS, below the scanner) a column that shows nothing below gets level fills up to
+/// 2 BLIND_RADIUS across along x or y, and the floor the station stands on where that floor encloses it: the scanner
+/// never sees the floor under itself. No fill goes where the column shows a surface less than a body height below
+/// it: the scan saw through there (a stair well beside a landing), so it is an opening. Filled spans enclosed by
+/// obstacles are made obstacles afterwards (a wall's hidden core is no hole).
 void fillColumn(const FillGrid& g, size_t c, float body, std::vector<Fill>& out, std::vector<Fill>& scratch) {
     out.clear();
     const int x = int(c % size_t(g.nx)), y = int(c / size_t(g.nx));
