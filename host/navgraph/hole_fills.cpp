@@ -1,0 +1,415 @@
+// Hole fills of the layered height field (navgraph/hole_fills.h): per column, from the walk clusters of the columns
+// around it, along x, y and the diagonals; under scanner stations; then the seams beside fills.
+#include "navgraph/hole_fills.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <iterator>
+#include <limits>
+
+namespace host::navgraph_detail {
+namespace {
+
+/// Radius (m) of the unseen floor under a scanner station that is filled (a blind cone of about 50° at 1.6 m).
+constexpr double BLIND_RADIUS = 2.0;
+/// Half-width (columns) of the band in which a blind spot looks for its floor on each side.
+constexpr int FLOOR_BAND = 2;
+/// Widest seam (columns) between spans that step 3c closes.
+constexpr int SEAM_WIDTH = 2;
+/// Radius (m) around a station within which a blind spot's floor is looked for.
+constexpr double FLOOR_RADIUS = BLIND_RADIUS + 0.5;
+
+/// Around one station, within FLOOR_RADIUS: per column, bit 0 where its floor's height is seen, bit 1 where it is
+/// seen within FLOOR_BAND columns along y (the band of a search along x), bit 2 the same along x.
+struct StationDisk {
+    int x0 = 0, y0 = 0, w = 0, h = 0; ///< the box of columns
+    std::vector<uint8_t> bits;
+    uint8_t at(int x, int y) const {
+        return x < x0 || y < y0 || x >= x0 + w || y >= y0 + h ? 0 : bits[size_t(y - y0) * size_t(w) + size_t(x - x0)];
+    }
+};
+
+/// What fillColumn needs to know about the grid.
+struct FillGrid {
+    const RawSpans* raw;
+    int nx, ny;
+    double cell, cornerX, cornerY;
+    float mergeTol, step;
+    float barrier;                           ///< smallest floor barrier (m)
+    int holeReach;                           ///< holes up to this many cells are filled
+    int diagonalReach;                       ///< the same in diagonal steps (√2 cells)
+    int blindReach;                          ///< the same under a scanner station
+    const std::vector<glm::vec3>* stations;  ///< local positions
+    const std::vector<float>* stationFloor;  ///< height of the floor each station stands on (NaN: none found)
+    const std::vector<uint8_t>* nearStation; ///< per column: 1 within BLIND_RADIUS of a station
+    const std::vector<StationDisk>* disks;   ///< per station
+};
+
+/// The fills of one column along one axis for holes up to `reach` steps, merged into `out`; with levelOnly only
+/// between sides on one surface; heights with a surface of the column less than seenDepth below are not looked for.
+/// Axes 0 and 1 are x and y, 2 and 3 the diagonals (1, 1) and (1, −1), whose steps are √2 cells long: scan lines at 45°
+/// to the grid lie √2 times further apart along x and y than across.
+void axisFills(const FillGrid& g, size_t c, int axis, int reach, bool levelOnly, float seenDepth,
+               std::vector<Fill>& out) {
+    const RawSpans& raw = *g.raw;
+    const int x = int(c % size_t(g.nx)), y = int(c / size_t(g.nx));
+    const uint32_t ownBegin = raw.start[c], ownEnd = raw.start[c + 1];
+    auto present = [&](float z) {
+        for (uint32_t i = ownBegin; i < ownEnd; ++i)
+            if (std::abs(raw.z[i] - z) <= g.mergeTol) return true;
+        return false;
+    };
+    // A height this column holds, or one it shows a surface less than seenDepth below (which fillColumn would refuse:
+    // the floor under a desk top), is no hole here: skipping it keeps the search's eight slots for real ones.
+    auto skip = [&](float z) {
+        for (uint32_t i = ownBegin; i < ownEnd; ++i) {
+            const float dz = z - raw.z[i];
+            if (std::abs(dz) <= g.mergeTol || (dz > g.mergeTol && dz < seenDepth)) return true;
+        }
+        return false;
+    };
+    struct Hit {
+        float z;
+        int k;
+        int32_t surface;
+        float slope; ///< dz per metre along the axis, from the walk normals
+    };
+    Hit hits[2][8];
+    int count[2] = {0, 0};
+    const int dx = axis == 1 ? 0 : 1, dy = axis == 0 ? 0 : (axis == 3 ? -1 : 1);
+    const bool diagonal = axis >= 2;
+    const float stepLength = float(g.cell) * (diagonal ? float(M_SQRT2) : 1.f);
+    auto slopeAlong = [&](glm::vec2 grad) {
+        return diagonal ? (grad.x * float(dx) + grad.y * float(dy)) * float(M_SQRT1_2) : (axis == 0 ? grad.x : grad.y);
+    };
+    // On each side, for each height this column lacks, the nearest column holding a surface there (a hole under a
+    // landing: the landing's own gaps must not hide the floor further on).
+    for (int side = 0; side < 2; ++side) {
+        const int sgn = side == 0 ? -1 : 1;
+        const std::vector<uint8_t>& run = raw.run[size_t(axis * 2 + (side == 0 ? 1 : 0))];
+        for (int k = run[c]; k <= reach && count[side] < 8;) {
+            const int xx = x + sgn * k * dx, yy = y + sgn * k * dy;
+            if (xx < 0 || yy < 0 || xx >= g.nx || yy >= g.ny) break;
+            const size_t cc = size_t(yy) * size_t(g.nx) + size_t(xx);
+            const int at = k;
+            k += run[cc];
+            for (uint32_t i = raw.start[cc]; i < raw.start[cc + 1] && count[side] < 8; ++i) {
+                const float z = raw.z[i];
+                if (skip(z)) continue;
+                bool known = false;
+                for (int h = 0; h < count[side]; ++h) known = known || std::abs(hits[side][h].z - z) <= g.mergeTol;
+                if (!known) hits[side][count[side]++] = {z, at, raw.surface[i], slopeAlong(raw.grad[i])};
+            }
+        }
+        if (count[side] == 0) return;
+    }
+    for (int i = 0; i < count[0]; ++i) {
+        const Hit& a = hits[0][i];
+        for (int j = 0; j < count[1]; ++j) {
+            const Hit& b = hits[1][j];
+            if (a.k + b.k - 1 > reach || std::abs(a.z - b.z) > g.step) continue;
+            // Sides on one surface (the height difference their slope does not explain is under half a floor
+            // barrier) are interpolated. Sides a barrier or a riser apart (the shadow behind a threshold; a tread
+            // whose walk points stop short of the riser, where the PCA normals tilt) keep their own heights up to
+            // the middle: the step stays a step, not a ramp. The rise the sides' slope explains needs both to agree
+            // on it (a ramp, not a riser's tilted nosing).
+            const float t = float(a.k) / float(a.k + b.k);
+            const float slope =
+                a.slope * b.slope > 0 ? (std::abs(a.slope) < std::abs(b.slope) ? a.slope : b.slope) : 0.f;
+            const float residual = (b.z - a.z) - slope * float(a.k + b.k) * stepLength;
+            const bool level = std::abs(residual) < 0.5f * g.barrier;
+            if (levelOnly && !level) continue;
+            const float z = level ? a.z + t * (b.z - a.z) : (t < 0.5f || (t == 0.5f && a.z < b.z) ? a.z : b.z);
+            if (present(z)) continue;
+            auto it =
+                std::find_if(out.begin(), out.end(), [&](const Fill& f) { return std::abs(f.z - z) <= g.mergeTol; });
+            if (it == out.end()) it = out.insert(out.end(), Fill{z, glm::vec2(0.f), a.surface});
+            if (level && !diagonal)
+                (axis == 0 ? it->grad.x : it->grad.y) = float(double(b.z - a.z) / (double(a.k + b.k) * g.cell));
+        }
+    }
+}
+
+/// Holes in a walk surface up to NavGraphConfig::maxHoleWidth across, along x or y, or (sides on one surface) along a
+/// diagonal where x and y give none (gaps between scan lines at grazing angles, the shadow behind a threshold, a
+/// cable cover's top the model did not flag walkable): where the nearest columns on both sides that hold a surface
+/// this column lacks hold surfaces within a step of each other, the column gets a span between them. Under a scanner
+/// station (within BLIND_RADIUS, below the scanner) a column that shows nothing below gets level fills up to
+/// 2 BLIND_RADIUS across along x or y, and the floor the station stands on where that floor encloses it: the scanner
+/// never sees the floor under itself. No fill goes where the column shows a surface less than a body height below
+/// it: the scan saw through there (a stair well beside a landing), so it is an opening. Filled spans enclosed by
+/// obstacles are made obstacles afterwards (a wall's hidden core is no hole).
+void fillColumn(const FillGrid& g, size_t c, float body, std::vector<Fill>& out, std::vector<Fill>& scratch) {
+    out.clear();
+    const int x = int(c % size_t(g.nx)), y = int(c / size_t(g.nx));
+    const glm::vec2 here(float(g.cornerX + (x + 0.5) * g.cell), float(g.cornerY + (y + 0.5) * g.cell));
+    const RawSpans& raw = *g.raw;
+    auto seenThrough = [&](float z, float depth) {
+        for (uint32_t i = raw.start[c]; i < raw.start[c + 1]; ++i)
+            if (raw.z[i] < z - g.mergeTol && raw.z[i] > z - depth) return true;
+        return false;
+    };
+    scratch.clear();
+    // (An axis whose first side holds only this column's surfaces within reach has no hole. The diagonals are
+    // searched only where x and y found none: most gaps between scan lines are narrow along one of them.)
+    for (int axis = 0; axis < 2; ++axis)
+        if (raw.run[size_t(axis * 2 + 1)][c] <= g.holeReach) axisFills(g, c, axis, g.holeReach, false, body, scratch);
+    if (scratch.empty())
+        for (int axis = 2; axis < 4; ++axis)
+            if (raw.run[size_t(axis * 2 + 1)][c] <= g.diagonalReach)
+                axisFills(g, c, axis, g.diagonalReach, true, body, scratch);
+    for (const Fill& fl : scratch)
+        if (!seenThrough(fl.z, body)) out.push_back(fl);
+    if (!(*g.nearStation)[c]) {
+        std::sort(out.begin(), out.end(), [](const Fill& p, const Fill& q) { return p.z < q.z; });
+        return;
+    }
+    // Under a scanner, holes between sides on one surface (level: no riser between them) are filled up to blindReach
+    // along x or y (a stair tread beside the landing a scanner stands on lies in its blind cone, between the tread's
+    // seen ends along the stair's width), below the scanner and where the column shows no walk surface below at all:
+    // an opening the scanners saw through, even storeys down (an atrium beside a gallery), stays open.
+    float blindTop = -std::numeric_limits<float>::infinity(); // the highest station within BLIND_RADIUS
+    for (size_t k = 0; k < g.stations->size(); ++k) {
+        const glm::vec2 d = here - glm::vec2((*g.stations)[k]);
+        if (d.x * d.x + d.y * d.y < float(BLIND_RADIUS * BLIND_RADIUS))
+            blindTop = std::max(blindTop, (*g.stations)[k].z);
+    }
+    // Only where the column shows nothing below the scanner's reach at all (the rest of the disk is seen) and no
+    // ordinary hole fill went (the gaps between scan lines near a scanner).
+    const bool unseen = std::none_of(raw.z.begin() + raw.start[c], raw.z.begin() + raw.start[c + 1],
+                                     [&](float z) { return z < blindTop - 0.3f; });
+    if (std::isfinite(blindTop) && unseen && out.empty() && g.blindReach > g.holeReach) {
+        scratch.clear();
+        for (int axis = 0; axis < 2; ++axis)
+            axisFills(g, c, axis, g.blindReach, true, std::numeric_limits<float>::infinity(), scratch);
+        for (const Fill& fl : scratch) {
+            if (fl.z > blindTop - 0.3f || seenThrough(fl.z, std::numeric_limits<float>::infinity())) continue;
+            if (std::none_of(out.begin(), out.end(), [&](const Fill& f) { return std::abs(f.z - fl.z) <= g.mergeTol; }))
+                out.push_back(fl);
+        }
+    }
+    // Under a scanner: its floor's height, wherever a wide hole there is enclosed by that floor along x or y. One
+    // height for the whole blind spot, so that the sides' noise (metres apart) makes no steps inside it.
+    for (size_t k = 0; k < g.stations->size(); ++k) {
+        const float zf = (*g.stationFloor)[k];
+        const glm::vec2 d = here - glm::vec2((*g.stations)[k]);
+        if (!std::isfinite(zf) || d.x * d.x + d.y * d.y >= float(BLIND_RADIUS * BLIND_RADIUS)) continue;
+        if (std::any_of(out.begin(), out.end(), [&](const Fill& f) { return std::abs(f.z - zf) <= g.mergeTol; }))
+            continue;
+        const StationDisk& disk = (*g.disks)[k];
+        if (disk.at(x, y) & 1) continue; // the floor is seen here: nothing to fill (most of the disk)
+        // That floor itself on both sides, along x or y, looked for across a band 2 FLOOR_BAND + 1 columns wide (the
+        // rings near a scanner's nadir are sparse): not a tread beside a landing the scanner stands on.
+        bool enclosed = false;
+        for (int axis = 0; axis < 2 && !enclosed; ++axis) {
+            const int dx = axis == 0 ? 1 : 0, dy = 1 - dx;
+            const uint8_t band = axis == 0 ? 2 : 4;
+            int found[2] = {0, 0};
+            for (int side = 0; side < 2; ++side) {
+                const int sgn = side == 0 ? -1 : 1;
+                for (int kk = 1; kk <= g.blindReach && !found[side]; ++kk) {
+                    const int xx = x + sgn * kk * dx, yy = y + sgn * kk * dy;
+                    if (xx < disk.x0 || yy < disk.y0 || xx >= disk.x0 + disk.w || yy >= disk.y0 + disk.h) break;
+                    if (disk.at(xx, yy) & band) found[side] = kk;
+                }
+                if (!found[side]) break;
+            }
+            enclosed = found[0] && found[1] && found[0] + found[1] - 1 <= g.blindReach;
+        }
+        // Not over a surface seen or filled less than a body height below (a tread filled along its width).
+        const bool filledBelow = std::any_of(out.begin(), out.end(),
+                                             [&](const Fill& f) { return f.z < zf - g.mergeTol && f.z > zf - body; });
+        if (enclosed && !filledBelow && !seenThrough(zf, body)) out.push_back({zf, glm::vec2(0.f), -1});
+    }
+    std::sort(out.begin(), out.end(), [](const Fill& p, const Fill& q) { return p.z < q.z; });
+}
+
+} // namespace
+
+HoleFills fillHoles(Context& ctx, const NavGraphConfig& cfg, const RawSpans& raw, const ColumnGrid& grid,
+                    float mergeTol, const std::vector<glm::vec3>& stations) {
+    HoleFills out;
+    const struct {
+        int nx, ny;
+        glm::dvec2 corner;
+    } f{grid.nx, grid.ny, grid.corner};
+    const double cell = grid.cell;
+    const size_t columns = size_t(f.nx) * size_t(f.ny);
+    const float step = float(cfg.stepHeight), body = float(cfg.bodyHeight);
+    out.count.assign(columns, 0);
+    // The floor each station stands on: the commonest height of the walk surfaces within 2.5 m of it, 0.3 to 2.5 m
+    // below it (the annulus around the blind spot dominates).
+    std::vector<float> stationFloor(stations.size(), std::numeric_limits<float>::quiet_NaN());
+    for (size_t k = 0; k < stations.size(); ++k) {
+        const glm::vec3 st = stations[k];
+        std::vector<float> zs;
+        const int r = int(std::ceil(2.5 / cell));
+        const int sx = int(std::floor((double(st.x) - f.corner.x) / cell)),
+                  sy = int(std::floor((double(st.y) - f.corner.y) / cell));
+        for (int yy = std::max(0, sy - r); yy <= std::min(f.ny - 1, sy + r); ++yy)
+            for (int xx = std::max(0, sx - r); xx <= std::min(f.nx - 1, sx + r); ++xx) {
+                const size_t cc = size_t(yy) * size_t(f.nx) + size_t(xx);
+                for (uint32_t i = raw.start[cc]; i < raw.start[cc + 1]; ++i)
+                    if (raw.z[i] < st.z - 0.3f && raw.z[i] > st.z - 2.5f) zs.push_back(raw.z[i]);
+            }
+        if (zs.empty()) continue;
+        // The lowest height at least 30 % as common as the commonest (2 cm windows; a few treads or a desk top do not
+        // outweigh the floor), then the median of the heights within the merge tolerance of it.
+        std::sort(zs.begin(), zs.end());
+        std::vector<size_t> window(zs.size());
+        size_t bestCount = 0;
+        for (size_t i = 0, j = 0; i < zs.size(); ++i) {
+            while (zs[i] - zs[j] > 0.02f) ++j;
+            window[i] = i - j + 1;
+            bestCount = std::max(bestCount, window[i]);
+        }
+        // The lowest height nearly as common as the commonest: the floor, not a large desk top above it.
+        size_t best = 0;
+        while (window[best] * 10 < bestCount * 3) ++best;
+        const float mode = zs[best];
+        std::vector<float> near;
+        for (float z : zs)
+            if (std::abs(z - mode) <= mergeTol) near.push_back(z);
+        stationFloor[k] = near[near.size() / 2];
+    }
+    std::vector<StationDisk> disks(stations.size());
+    for (size_t k = 0; k < stations.size(); ++k) {
+        const float zf = stationFloor[k];
+        if (!std::isfinite(zf)) continue;
+        StationDisk& dk = disks[k];
+        const int r = int(std::ceil(FLOOR_RADIUS / cell));
+        const int sx = int(std::floor((double(stations[k].x) - f.corner.x) / cell)),
+                  sy = int(std::floor((double(stations[k].y) - f.corner.y) / cell));
+        dk.x0 = std::max(0, sx - r), dk.y0 = std::max(0, sy - r);
+        dk.w = std::min(f.nx - 1, sx + r) - dk.x0 + 1, dk.h = std::min(f.ny - 1, sy + r) - dk.y0 + 1;
+        if (dk.w <= 0 || dk.h <= 0) {
+            dk.w = dk.h = 0;
+            continue;
+        }
+        dk.bits.assign(size_t(dk.w) * size_t(dk.h), 0);
+        for (int yy = 0; yy < dk.h; ++yy)
+            for (int xx = 0; xx < dk.w; ++xx) {
+                const size_t cc = size_t(dk.y0 + yy) * size_t(f.nx) + size_t(dk.x0 + xx);
+                for (uint32_t i = raw.start[cc]; i < raw.start[cc + 1]; ++i)
+                    if (std::abs(raw.z[i] - zf) <= mergeTol) dk.bits[size_t(yy) * size_t(dk.w) + size_t(xx)] = 1;
+            }
+        for (int yy = 0; yy < dk.h; ++yy)
+            for (int xx = 0; xx < dk.w; ++xx) {
+                uint8_t& b = dk.bits[size_t(yy) * size_t(dk.w) + size_t(xx)];
+                for (int w = -FLOOR_BAND; w <= FLOOR_BAND; ++w) {
+                    if (yy + w >= 0 && yy + w < dk.h && (dk.bits[size_t(yy + w) * size_t(dk.w) + size_t(xx)] & 1))
+                        b |= 2;
+                    if (xx + w >= 0 && xx + w < dk.w && (dk.bits[size_t(yy) * size_t(dk.w) + size_t(xx + w)] & 1))
+                        b |= 4;
+                }
+            }
+    }
+    std::vector<uint8_t> nearStation(columns, 0);
+    for (const glm::vec3& st : stations) {
+        const int r = int(std::ceil(BLIND_RADIUS / cell)) + 1;
+        const int sx = int(std::floor((double(st.x) - f.corner.x) / cell)),
+                  sy = int(std::floor((double(st.y) - f.corner.y) / cell));
+        for (int yy = std::max(0, sy - r); yy <= std::min(f.ny - 1, sy + r); ++yy)
+            for (int xx = std::max(0, sx - r); xx <= std::min(f.nx - 1, sx + r); ++xx) {
+                const double ex = f.corner.x + (xx + 0.5) * cell - double(st.x),
+                             ey = f.corner.y + (yy + 0.5) * cell - double(st.y);
+                if (ex * ex + ey * ey < BLIND_RADIUS * BLIND_RADIUS)
+                    nearStation[size_t(yy) * size_t(f.nx) + size_t(xx)] = 1;
+            }
+    }
+    FillGrid fg{&raw, f.nx, f.ny, cell,      f.corner.x,    f.corner.y,   mergeTol, step, float(cfg.barrierMinHeight),
+                0,    0,    0,    &stations, &stationFloor, &nearStation, &disks};
+    fg.holeReach = int(std::floor(cfg.maxHoleWidth / cell + 1e-9));
+    fg.diagonalReach = int(std::floor(cfg.maxHoleWidth / (cell * M_SQRT2) + 1e-9));
+    fg.blindReach = std::max(fg.holeReach, int(std::lround(2 * BLIND_RADIUS / cell)));
+    // The fills of each block of columns (few columns have any).
+    out.blocks.resize((columns + FILL_BLOCK - 1) / FILL_BLOCK);
+    auto& blockFills = out.blocks;
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, blockFills.size()), [&](const tbb::blocked_range<size_t>& r) {
+        if (ctx.isCancelled()) return; // the caller checks once this returns
+        std::vector<Fill> fills, scratch;
+        for (size_t blk = r.begin(); blk < r.end(); ++blk)
+            for (size_t c = blk * FILL_BLOCK; c < std::min(columns, (blk + 1) * FILL_BLOCK); ++c) {
+                fillColumn(fg, c, body, fills, scratch);
+                for (const Fill& fl : fills) blockFills[blk].emplace_back(uint32_t(c), fl);
+                out.count[c] = uint32_t(fills.size());
+            }
+    });
+    // Seams: an empty column (no walk point, no fill) with spans, raw or filled, at most SEAM_WIDTH columns away
+    // on both sides along x or y within a step of each other gets one, as fillColumn would: the strip at a
+    // riser's edge between a tread's seen end and the next tread filled in a scanner's blind cone.
+    {
+        std::vector<uint32_t> fillStart(columns + 1, 0);
+        for (const auto& list : blockFills)
+            for (const auto& [c, fl] : list) ++fillStart[c + 1];
+        for (size_t c = 0; c < columns; ++c) fillStart[c + 1] += fillStart[c];
+        std::vector<Fill> filled(fillStart[columns]);
+        {
+            std::vector<uint32_t> at(fillStart.begin(), fillStart.end() - 1);
+            for (const auto& list : blockFills)
+                for (const auto& [c, fl] : list) filled[at[c]++] = fl;
+        }
+        std::vector<std::vector<std::pair<uint32_t, Fill>>> seams(blockFills.size());
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, blockFills.size()), [&](const tbb::blocked_range<size_t>& r) {
+            for (size_t blk = r.begin(); blk < r.end(); ++blk)
+                for (size_t c = blk * FILL_BLOCK; c < std::min(columns, (blk + 1) * FILL_BLOCK); ++c) {
+                    if (raw.start[c] != raw.start[c + 1] || fillStart[c] != fillStart[c + 1]) continue;
+                    const int x = int(c % size_t(f.nx)), y = int(c / size_t(f.nx));
+                    std::vector<Fill> found; // the fills of this column, one per height
+                    for (int axis = 0; axis < 2; ++axis) {
+                        const int dx = axis == 0 ? 1 : 0, dy = 1 - dx;
+                        // The nearest non-empty column on each side within SEAM_WIDTH, and its distance.
+                        int kSide[2] = {0, 0};
+                        size_t cSide[2] = {0, 0};
+                        for (int side = 0; side < 2; ++side) {
+                            const int sgn = side == 0 ? -1 : 1;
+                            for (int k = 1; k <= SEAM_WIDTH && !kSide[side]; ++k) {
+                                const int xx = x + sgn * k * dx, yy = y + sgn * k * dy;
+                                if (xx < 0 || yy < 0 || xx >= f.nx || yy >= f.ny) break;
+                                const size_t cc = size_t(yy) * size_t(f.nx) + size_t(xx);
+                                if (raw.start[cc] != raw.start[cc + 1] || fillStart[cc] != fillStart[cc + 1])
+                                    kSide[side] = k, cSide[side] = cc;
+                            }
+                        }
+                        if (!kSide[0] || !kSide[1] || kSide[0] + kSide[1] - 1 > SEAM_WIDTH) continue;
+                        auto spansOf = [&](size_t cc, std::vector<Fill>& list) {
+                            list.clear();
+                            for (uint32_t i = raw.start[cc]; i < raw.start[cc + 1]; ++i)
+                                list.push_back({raw.z[i], raw.grad[i], raw.surface[i]});
+                            for (uint32_t i = fillStart[cc]; i < fillStart[cc + 1]; ++i) list.push_back(filled[i]);
+                        };
+                        std::vector<Fill> side0Spans, side1Spans;
+                        spansOf(cSide[0], side0Spans);
+                        spansOf(cSide[1], side1Spans);
+                        for (const Fill& sa : side0Spans)
+                            for (const Fill& sb : side1Spans) {
+                                if (std::abs(sa.z - sb.z) > step) continue;
+                                // The nearer side's surface (the first side on a tie), as a step stays a step.
+                                const Fill& near = kSide[0] <= kSide[1] ? sa : sb;
+                                if (std::none_of(found.begin(), found.end(),
+                                                 [&](const Fill& q) { return std::abs(q.z - near.z) <= mergeTol; }))
+                                    found.push_back(near);
+                            }
+                    }
+                    std::sort(found.begin(), found.end(), [](const Fill& p, const Fill& q) { return p.z < q.z; });
+                    for (const Fill& fl : found) seams[blk].emplace_back(uint32_t(c), fl);
+                }
+        });
+        for (size_t blk = 0; blk < blockFills.size(); ++blk) {
+            if (seams[blk].empty()) continue;
+            for (const auto& [c, fl] : seams[blk]) ++out.count[c];
+            auto& list = blockFills[blk];
+            std::vector<std::pair<uint32_t, Fill>> merged;
+            merged.reserve(list.size() + seams[blk].size());
+            std::merge(list.begin(), list.end(), seams[blk].begin(), seams[blk].end(), std::back_inserter(merged),
+                       [](const auto& p, const auto& q) { return p.first < q.first; });
+            list = std::move(merged);
+        }
+    }
+    return out;
+}
+
+} // namespace host::navgraph_detail
