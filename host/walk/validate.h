@@ -20,8 +20,9 @@ namespace host {
 struct ValidateConfig {
     WalkConfig walk;            ///< stride, cadence and first foot are set from the target
     /// The DHM reproduces the person: where the target's own swing foot passes lower over its floor than
-    /// walk.minClearance (some clips pass within 5 mm), the walk keeps the target's clearance instead, so that
-    /// the lift does not bend the hip and knee away from the person's. false keeps walk.minClearance.
+    /// walk.minClearance (the DHM's sole points on some gait-lab clips pass at or below their floor), the walk keeps
+    /// the target's clearance instead, never below 0, so that the lift does not bend the hip and knee away from the
+    /// person's. false keeps walk.minClearance.
     bool targetClearance = true;
     double planeSpacing = 0.02; ///< metres between the flat plane's walk points, [0.005, 0.2]
     double planeMargin = 1.5;   ///< metres the plane extends beyond the target's path, [0.5, 20]
