@@ -32,6 +32,10 @@ vec3 raw3(uint i) {
 }
 float variation_of(uint i) { return variation[i - pc.window_voxel]; }
 
+// Neighbours with a normal listed per invocation: enough for the default 3-voxel sphere (123 offsets).
+const uint ORIENT_LIST = 128u;
+uint list[ORIENT_LIST];
+
 void main() {
     const uint v = chunk_voxel();
     if (v == 0xFFFFFFFFu) return;
@@ -51,12 +55,18 @@ void main() {
     }
     int best = own ? int(v) : -1;
     float best_score = own ? sv * VOXEL_REPAIR_FLATNESS : 1e30;
+    // The neighbours with a normal, in offset order, for the averaging below (it then needs no lookups); where the
+    // sphere has more offsets than the list holds, the averaging looks them up again.
+    const bool listed = pc.offset_count <= ORIENT_LIST;
+    uint count = 0u;
     for (uint k = 0u; k < pc.offset_count; ++k) {
         const int ui = voxel_at(brick, local, offsets[k].xyz);
-        if (ui < 0 || uint(ui) == v) continue;
+        if (ui < 0) continue;
         const uint u = uint(ui);
         const float su = variation_of(u);
         if (su >= 1.0) continue;
+        if (listed) list[count++] = u;
+        if (u == v) continue;
         // The flatness part bounds the score from below: skip the loads when it cannot win (as the CPU reference).
         const float flatness = su * VOXEL_REPAIR_FLATNESS;
         if (flatness > best_score || (flatness == best_score && ui > best)) continue;
@@ -70,10 +80,16 @@ void main() {
     if (best >= 0) {
         const vec3 ref = raw3(uint(best));
         vec3 acc = vec3(0.0);
-        for (uint k = 0u; k < pc.offset_count; ++k) {
-            const int ui = voxel_at(brick, local, offsets[k].xyz);
-            if (ui < 0) continue;
-            const uint u = uint(ui);
+        const uint n_iter = listed ? count : pc.offset_count;
+        for (uint k = 0u; k < n_iter; ++k) {
+            uint u;
+            if (listed) {
+                u = list[k];
+            } else {
+                const int ui = voxel_at(brick, local, offsets[k].xyz);
+                if (ui < 0) continue;
+                u = uint(ui);
+            }
             const float su = variation_of(u);
             if (su >= 1.0) continue;
             const vec3 nu = raw3(u);
