@@ -2,11 +2,19 @@
 // which declare the buffers masks[], word_base[], neighbours[], brick_slot[] and centroids[] and the push constants
 // pc (VoxelNormalsPush: the global index at element 0 of each binding's window).
 
-// The voxel (global index) at in-brick coordinate `local` of brick `brick` plus offset d (|d| ≤ 8 per axis), or -1.
-int voxel_at(uint brick, ivec3 local, ivec3 d) {
+// The 27 bricks around this invocation's brick (global ids, -1 where absent), read once by load_near_bricks: the
+// lookups below then read them from the invocation's own memory, not the buffer.
+int near_bricks[27];
+void load_near_bricks(uint brick) {
+    for (uint i = 0u; i < 27u; ++i) near_bricks[i] = neighbours[(brick - pc.own_brick) * 27u + i];
+}
+
+// The voxel (global index) at in-brick coordinate `local` of the brick load_near_bricks was given, plus offset d
+// (|d| ≤ 8 per axis), or -1.
+int voxel_at(ivec3 local, ivec3 d) {
     const ivec3 q = local + d + ivec3(8);
     const ivec3 bq = q >> 3;
-    const int nb = neighbours[(brick - pc.own_brick) * 27u + uint((bq.x * 3 + bq.y) * 3 + bq.z)];
+    const int nb = near_bricks[(bq.x * 3 + bq.y) * 3 + bq.z];
     if (nb < 0) return -1;
     const ivec3 l = q & ivec3(7);
     const uint slot = uint((l.x * 8 + l.y) * 8 + l.z);

@@ -44,6 +44,7 @@ void main() {
     const uint bs = brick_slot[o];
     const uint brick = bs >> 9u;
     const ivec3 local = local_of_slot(bs & 511u);
+    load_near_bricks(brick);
     const vec3 c = load3(v);
     const float sv = variation_of(v);
     const bool own = sv < 1.0;
@@ -60,7 +61,7 @@ void main() {
     const bool listed = pc.offset_count <= ORIENT_LIST;
     uint count = 0u;
     for (uint k = 0u; k < pc.offset_count; ++k) {
-        const int ui = voxel_at(brick, local, offsets[k].xyz);
+        const int ui = voxel_at(local, offsets[k].xyz);
         if (ui < 0) continue;
         const uint u = uint(ui);
         const float su = variation_of(u);
@@ -86,7 +87,7 @@ void main() {
             if (listed) {
                 u = list[k];
             } else {
-                const int ui = voxel_at(brick, local, offsets[k].xyz);
+                const int ui = voxel_at(local, offsets[k].xyz);
                 if (ui < 0) continue;
                 u = uint(ui);
             }

@@ -84,6 +84,7 @@ void main() {
     const uint bs = brick_slot[o];
     const uint brick = bs >> 9u;
     const ivec3 local = local_of_slot(bs & 511u);
+    load_near_bricks(brick);
     const vec3 c = load3(v);
     // Moments relative to the voxel's centroid; the inner sphere (refined edges) is the first inner_count offsets,
     // fitted between the two loops so that only its normal, not its moments, stays live (lavapipe spills registers).
@@ -91,7 +92,7 @@ void main() {
     float m00 = 0.0, m01 = 0.0, m02 = 0.0, m11 = 0.0, m12 = 0.0, m22 = 0.0;
     uint count = 0u;
     for (uint k = 0u; k < pc.inner_count; ++k) {
-        const int u = voxel_at(brick, local, offsets[k].xyz);
+        const int u = voxel_at(local, offsets[k].xyz);
         if (u < 0) continue;
         const vec3 e = load3(uint(u)) - c;
         sum += e;
@@ -103,7 +104,7 @@ void main() {
     float sigma = 1.0;
     if (pc.inner_count < pc.offset_count) fit(sum, m00, m01, m02, m11, m12, m22, count, n, sigma);
     for (uint k = pc.inner_count; k < pc.offset_count; ++k) {
-        const int u = voxel_at(brick, local, offsets[k].xyz);
+        const int u = voxel_at(local, offsets[k].xyz);
         if (u < 0) continue;
         const vec3 e = load3(uint(u)) - c;
         sum += e;
@@ -115,7 +116,7 @@ void main() {
     // Neither fits a plane (one scan ring, too few neighbours): the wide sphere continues the moments.
     if (sigma >= 1.0 && pc.offset_count < pc.wide_count) {
         for (uint k = pc.offset_count; k < pc.wide_count; ++k) {
-            const int u = voxel_at(brick, local, offsets[k].xyz);
+            const int u = voxel_at(local, offsets[k].xyz);
             if (u < 0) continue;
             const vec3 e = load3(uint(u)) - c;
             sum += e;
