@@ -7,6 +7,9 @@
 
 #include <cstdlib>
 #include <filesystem>
+#include <string>
+
+#include <unistd.h>
 
 namespace testsupport {
 
@@ -19,9 +22,10 @@ inline std::filesystem::path dataDir() {
 /// Path of a file under the data folder.
 inline std::filesystem::path dataFile(const std::string& relative) { return dataDir() / relative; }
 
-/// A scratch folder for one test, emptied first.
+/// A scratch folder for one test, emptied first. Its name carries the process id: CTest runs each test case as its
+/// own process, in parallel, and cases of one file that shared a folder emptied it under each other.
 inline std::filesystem::path scratchDir(const std::string& name) {
-    auto dir = std::filesystem::temp_directory_path() / ("walkscan-test-" + name);
+    auto dir = std::filesystem::temp_directory_path() / ("walkscan-test-" + name + "-" + std::to_string(getpid()));
     std::filesystem::remove_all(dir);
     std::filesystem::create_directories(dir);
     return dir;
