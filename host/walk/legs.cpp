@@ -142,15 +142,25 @@ DhmPose standOnFoot(const DhmBody& body, DhmPosture& q, Side stance, PlantedFoot
     return pose;
 }
 
+namespace {
+// The sole point that lies deepest below its plant (the first on a tie), and how far (rise, metres) the body must
+// move up to put it on its plant.
+int deepestSolePoint(const PlantedFoot& foot, const std::array<glm::dvec3, 3>& sole, double& rise) {
+    int best = 0;
+    rise = -1e300;
+    for (int i = 0; i < 3; ++i) {
+        const double z = foot.sole[size_t(i)].z - sole[size_t(i)].z;
+        if (z > rise + 1e-12) rise = z, best = i;
+    }
+    return best;
+}
+} // namespace
+
 void restOnFootTracked(DhmPose& pose, DhmPosture& q, Side stance, PlantedFoot& foot, const FootGeometry& g,
                        int* anchor) {
     const auto sole = solePoints(pose, stance, g);
-    int best = 0;
-    double bestZ = -1e300;
-    for (int i = 0; i < 3; ++i) {
-        const double z = foot.sole[size_t(i)].z - sole[size_t(i)].z;
-        if (z > bestZ + 1e-12) bestZ = z, best = i;
-    }
+    double bestZ = 0;
+    const int best = deepestSolePoint(foot, sole, bestZ);
     const int h = foot.touched[size_t(best)] ? best : foot.carrier;
     const glm::dvec3 pelvis(foot.sole[size_t(h)].x - sole[size_t(h)].x, foot.sole[size_t(h)].y - sole[size_t(h)].y,
                             bestZ);
@@ -216,12 +226,8 @@ void correctStanceYaw(const DhmBody& body, DhmPosture& q, Side stance, double ya
 void restOnStance(DhmPose& pose, DhmPosture& q, Side stance, const PlantedFoot& foot, const FootGeometry& g,
                   int* anchor) {
     const auto sole = solePoints(pose, stance, g);
-    int best = 0;
-    double bestZ = -1e300;
-    for (int i = 0; i < 3; ++i) {
-        const double z = foot.sole[size_t(i)].z - sole[size_t(i)].z;
-        if (z > bestZ + 1e-12) bestZ = z, best = i;
-    }
+    double bestZ = 0;
+    const int best = deepestSolePoint(foot, sole, bestZ);
     const glm::dvec3 pelvis = foot.sole[size_t(best)] - sole[size_t(best)];
     q[0] = pelvis.x, q[1] = pelvis.y, q[2] = pelvis.z;
     for (auto& p : pose.position) p += pelvis;
