@@ -65,12 +65,8 @@ void Walker::pinLeg(DhmPosture& q, Side side, const DhmPose& pose, PlantedFoot& 
     };
     for (int it = 0; it < 6; ++it) {
         const auto s0 = sole(q);
-        int k = 0;
-        double deepest = -1e300;
-        for (int i = 0; i < 3; ++i) {
-            const double d = foot.sole[size_t(i)].z - s0[size_t(i)].z;
-            if (d > deepest) deepest = d, k = i;
-        }
+        double deepest = 0;
+        const int k = deepestSolePoint(foot, s0, deepest);
         // Until the deepest point has touched, the last carrier holds the foot's place and the deepest point
         // only its height; once it touches it holds both where it touched.
         const int hold = foot.touched[size_t(k)] ? k : foot.carrier;

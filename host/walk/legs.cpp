@@ -142,9 +142,6 @@ DhmPose standOnFoot(const DhmBody& body, DhmPosture& q, Side stance, PlantedFoot
     return pose;
 }
 
-namespace {
-// The sole point that lies deepest below its plant (the first on a tie), and how far (rise, metres) the body must
-// move up to put it on its plant.
 int deepestSolePoint(const PlantedFoot& foot, const std::array<glm::dvec3, 3>& sole, double& rise) {
     int best = 0;
     rise = -1e300;
@@ -154,7 +151,6 @@ int deepestSolePoint(const PlantedFoot& foot, const std::array<glm::dvec3, 3>& s
     }
     return best;
 }
-} // namespace
 
 void restOnFootTracked(DhmPose& pose, DhmPosture& q, Side stance, PlantedFoot& foot, const FootGeometry& g,
                        int* anchor) {

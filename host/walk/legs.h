@@ -66,6 +66,10 @@ PlantedFoot plantFoot(const std::array<glm::dvec3, 3>& sole, double yaw, int fix
 DhmPose placeOnStance(const DhmBody& body, DhmPosture& q, Side stance, const PlantedFoot& foot, const FootGeometry& g,
                       bool correctYaw, int* anchor = nullptr);
 
+/// The sole point (HEEL, BALL, TIP) that lies deepest below its plant (the first on a tie), and in `rise` how far
+/// (metres) the body must move up to put it on its plant.
+int deepestSolePoint(const PlantedFoot& foot, const std::array<glm::dvec3, 3>& sole, double& rise);
+
 /// The second half of placeOnStance: `pose` (of q with the pelvis at the origin) is moved so that the stance foot
 /// rests on its planted sole points, and q's pelvis position set to match.
 void restOnStance(DhmPose& pose, DhmPosture& q, Side stance, const PlantedFoot& foot, const FootGeometry& g,
