@@ -71,6 +71,9 @@ TEST(CmdModel, BadInputExitsWithTwo) {
     EXPECT_EQ(run("model " + scan.string() + out + " --voxel -1").code, 2);
     EXPECT_EQ(run("model " + scan.string() + out + " --max-slope 95").code, 2);
     EXPECT_EQ(run("model " + scan.string() + out + " --device tpu").code, 2);
+    std::string err;
+    EXPECT_EQ(testsupport::runWalkscan("model " + scan.string() + out + " --wide-normal-factor 0.5", &err).code, 2);
+    EXPECT_NE(err.find("--wide-normal-factor must be at least 1"), std::string::npos) << err;
     EXPECT_EQ(run("model " + scan.string() + out + " --transform other.xyz=t.txt").code, 2);
     EXPECT_EQ(run("model " + scan.string() + out + " --origin scan.xyz=1,2").code, 2);
     std::ofstream(dir / "empty.xyz") << "";
