@@ -247,6 +247,16 @@ Result<ClipLandmarks> markerLandmarks(const Clip& clip) {
     if (modelCentres) lm.clipName[size_t(P::HipL)] = "LHJC", lm.clipName[size_t(P::HipR)] = "RHJC";
     if (modelKnees) lm.clipName[size_t(P::KneeL)] = "LKJC/LFEO", lm.clipName[size_t(P::KneeR)] = "RKJC/RFEO";
     if (modelAnkles) lm.clipName[size_t(P::AnkleL)] = "LAJC/LTIO", lm.clipName[size_t(P::AnkleR)] = "RAJC/RTIO";
+    const int feo[2] = {idx("LFEO"), idx("RFEO")}, fel[2] = {idx("LFEL"), idx("RFEL")};
+    if (feo[0] >= 0 && feo[1] >= 0 && fel[0] >= 0 && fel[1] >= 0)
+        for (int side = 0; side < 2; ++side) {
+            lm.thighLateral[size_t(side)].assign(clip.frameCount, glm::dvec3(NaN));
+            for (size_t f = 0; f < clip.frameCount; ++f) {
+                const glm::dvec3 a = clip.marker(f, size_t(fel[side])) - clip.marker(f, size_t(feo[side]));
+                const double len = glm::length(a);
+                if (std::isfinite(len) && len > 1e-6) lm.thighLateral[size_t(side)][f] = a / len;
+            }
+        }
     for (size_t f = 0; f < clip.frameCount; ++f) {
         const glm::dvec3 la = clip.marker(f, size_t(lasi)), ra = clip.marker(f, size_t(rasi));
         const glm::dvec3 sa = sacr >= 0 ? clip.marker(f, size_t(sacr))

@@ -172,7 +172,10 @@ class Retargeter {
             // 3. Leg: hip (3 DOF) puts the knee and the ankle exactly; the knee is a hinge.
             const V hz = unitOr(at(L.hip) - at(L.knee), pelvis * V(0, 0, 1));
             const V shankDir = unitOr(at(L.ankle) - at(L.knee), -hz);
-            const V hy = hingeLateral(hz, shankDir, twist(f, L.hip, pelvis * V(0, 1, 0)));
+            V thighRef = twist(f, L.hip, pelvis * V(0, 1, 0));
+            if (const auto& tl = m_lm.thighLateral[left ? 0 : 1]; !tl.empty() && std::isfinite(tl[f].x))
+                thighRef = tl[f];
+            const V hy = hingeLateral(hz, shankDir, thighRef);
             const Q thigh = frameFromAxes(glm::cross(hy, hz), hy, hz);
             setJoint(q, L.hip, pelvis, thigh);
             const V sl = glm::conjugate(thigh) * (at(L.knee) - at(L.ankle));
