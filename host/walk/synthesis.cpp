@@ -228,6 +228,7 @@ Result<bool> Walker::step(const Polyline& path, const Polyline& goals, WalkResul
     const double remaining = path.length() - path.project(xc);
     bool last = false;
     if (remaining < 1.5 * stepLen) stepLen = std::max(0.3 * stepLen, std::min(stepLen, remaining)), last = true;
+    st.last = last;
     // A8 splines per DOF (stance leg, pelvis orientation, upper body on the
     // stance knots; swing-foot DOF on the swing knots), towards a target posture.
     // The pelvis's rotation is splined relative to the heading.

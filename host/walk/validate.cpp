@@ -157,9 +157,12 @@ Result<ValidationResult> validateWalk(Context& ctx, const ValidateConfig& cfg, c
     const auto& m = r.walk.metrics;
     r.dhmCadence = m.cadence;
     r.dhmSpeed = m.speed;
+    // Stride: twice the mean step, the final step left out where others remain (it is cut to the path's end).
     double sl = 0;
-    for (double x : m.stepLengths) sl += x;
-    r.dhmStride = m.stepLengths.empty() ? 0 : 2 * sl / double(m.stepLengths.size());
+    size_t counted = 0;
+    for (const WalkStep& s : r.walk.steps)
+        if (!s.last || r.walk.steps.size() == 1) sl += s.length, ++counted;
+    r.dhmStride = counted == 0 ? 0 : 2 * sl / double(counted);
     if (!r.walk.steps.empty())
         r.dhmHeadingChange = wrapPi(r.walk.headingOfFrame[r.walk.steps.back().endFrame] -
                                     r.walk.headingOfFrame[r.walk.steps.front().startFrame]);

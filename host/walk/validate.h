@@ -36,6 +36,8 @@ struct ValidationResult {
     std::vector<JointDifference> errors;
     double targetStride = 0, targetCadence = 0, targetSpeed = 0,
            targetHeadingChange = 0; ///< m, steps/min, m/s, rad
+    /// dhmStride: twice the mean step length, the final step (WalkStep::last, as long as what remained of the
+    /// target's path) left out.
     double dhmStride = 0, dhmCadence = 0, dhmSpeed = 0, dhmHeadingChange = 0;
     /// Metres: the target's own lowest swing sole point over its floor in mid-swing (the walk's measure), and the
     /// clearance the walk kept.

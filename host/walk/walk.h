@@ -138,6 +138,7 @@ struct WalkStep {
     double computeSeconds = 0; ///< CPU seconds of the synthesising thread for this step
     std::string fallback;      ///< empty, or what was done instead (shorter step, flat
                                ///< ground assumed, ...)
+    bool last = false;         ///< the walk's final step, to the goal: as long as what remained of the path
 };
 
 struct JointDifference {

@@ -121,8 +121,11 @@ TEST(WalkSynthesis, ReferenceEqualsTargetOnFlatGround) {
         EXPECT_NEAR(r->dhmCadence, r->targetCadence, 0.5);
         EXPECT_NEAR(r->dhmStride, r->targetStride, 0.04 * r->targetStride);
         EXPECT_TRUE(r->walk.reachedGoal);
-        // 100 frames per step.
-        for (const auto& s : r->walk.steps) EXPECT_EQ(s.endFrame - s.startFrame, 100u);
+        // 100 frames per step; only the final step, to the goal, is marked last (the stride leaves it out).
+        for (const auto& s : r->walk.steps) {
+            EXPECT_EQ(s.endFrame - s.startFrame, 100u);
+            EXPECT_EQ(s.last, &s == &r->walk.steps.back());
+        }
     }
 }
 
