@@ -7,6 +7,7 @@
 #include "walk/walk_points.h"
 
 #include <array>
+#include <limits>
 
 namespace host::walkdetail {
 
@@ -14,6 +15,10 @@ constexpr int HEEL = 0, BALL = 1, TIP = 2;
 /// Metres above its plant's height within which a sole point counts as touching down (the walk metrics' contact
 /// band): it keeps the place where it came this close.
 constexpr double TOUCH_BAND = 0.001;
+/// A stance foot rolling over its forefoot pivots about the one point on the ground once the heel and the other
+/// forefoot point are this far (metres) above their plants (three times the contact band: clear of the walk metrics'
+/// contact test too).
+constexpr double PIVOT_CLEAR = 0.003;
 
 /// Forward kinematics of the pelvis and the legs only: the entries Pelvis and HipL … HeelR are set, the upper
 /// body's stay zero. The walk's geometry reads nothing above the pelvis, and this costs 17 of the full FK's 41
@@ -52,6 +57,10 @@ struct PlantedFoot {
     /// layout's place, and pinning it there would drag the foot).
     std::array<bool, 3> touched{};
     int carrier = HEEL; ///< the sole point that carried the body last (touched)
+    /// Rolling over the forefoot with one point on the ground, the foot pivots about it: its yaw where the pivot
+    /// began and the clip's stance-foot yaw (relative to the heading) at that phase; NaN while it does not pivot.
+    double pivotYaw = std::numeric_limits<double>::quiet_NaN();
+    double pivotClipYaw = std::numeric_limits<double>::quiet_NaN();
 };
 /// The foot laid flat around sole point `fixedPoint` (kept where it is), the
 /// others on the walk points beneath (or at the fixed point's height where

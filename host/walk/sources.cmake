@@ -7,6 +7,7 @@ target_sources(walkscan_host PRIVATE
     walk/reference.cpp
     walk/synthesis.cpp
     walk/foot_pin.cpp
+    walk/stance_foot.cpp
     walk/target_posture.cpp
     walk/metrics.cpp
     walk/metrics_json.cpp

@@ -255,7 +255,8 @@ Result<bool> Walker::step(const Polyline& path, const Polyline& goals, WalkResul
     // The stance leg at φ: splined DOF, the pelvis turned by the heading ramp,
     // placed on the stance foot. While only the heel touches, the foot pivots
     // about it and turns as the clip's does; once flat it keeps that yaw (the
-    // stance hip's rotation takes up the difference), so no sole point slides.
+    // stance hip's rotation takes up the difference), so no sole point slides,
+    // until it rolls onto one forefoot point and pivots about that (standFlat).
     auto stanceFrame = [&](int frame, PlantedFoot& foot, bool& flat, DhmPosture& q) {
         const double phi = double(frame) * DPHI;
         q = qCur;
@@ -278,7 +279,7 @@ Result<bool> Walker::step(const Polyline& path, const Polyline& goals, WalkResul
                 flat = true;
             return p;
         }
-        return standOnFoot(m_body, q, stance, foot, m_geo, true);
+        return standFlat(q, stance, foot, frame);
     };
 
     // A7: the key-frame at contact of the swing foot with the pelvis turned to
@@ -299,7 +300,12 @@ Result<bool> Walker::step(const Polyline& path, const Polyline& goals, WalkResul
         buildSplines(target);
         bool flat = m_stanceFlat;
         DhmPosture q;
-        for (int i = 1; i <= FRAMES_PER_STEP && !flat; ++i) stanceFrame(i, footAtEnd, flat, q);
+        // Frame by frame until the foot is flat, then on to φ = 1 in steps of 4 frames: the foot may pivot over its
+        // forefoot before the swing foot lands.
+        for (int i = 1; i <= FRAMES_PER_STEP;) {
+            stanceFrame(i, footAtEnd, flat, q);
+            i = !flat || i == FRAMES_PER_STEP ? i + 1 : std::min(i + 4, FRAMES_PER_STEP);
+        }
     }
     std::optional<FootprintCandidate> found;
     glm::dvec3 xf(0.0);
@@ -437,6 +443,16 @@ Result<bool> Walker::step(const Polyline& path, const Polyline& goals, WalkResul
             const double fade = 1.0 - smoothstep((phi - phiTo) / TOE_OFF_FADE);
             w.pin = pinAtToeOff * fade;
             for (int j = 0; j < PIN_DOFS; ++j) w.delta[size_t(j)] = deltaAtToeOff[size_t(j)] * fade;
+        }
+    }
+    // The stance foot at φ = 1 may stand a little otherwise than the target posture assumed (a foot pivoting over its
+    // forefoot turns as the clip's does, which the target foresaw from frames every 4): the swing ankle's path bends by
+    // the difference over the swing so that the heel lands on its footprint.
+    {
+        const glm::dvec3 miss = poseT.position[size_t(pt(DhmPoint::AnkleL, sw))] - fw[FRAMES_PER_STEP - 1].path;
+        for (int i = 1; i <= FRAMES_PER_STEP; ++i) {
+            const double phi = double(i) * DPHI;
+            if (phi > phiTo) fw[size_t(i - 1)].path += miss * smoothstep((phi - phiTo) / std::max(1e-3, 1.0 - phiTo));
         }
     }
     // Clearance: the swing sole keeps minClearance above the walk points in mid-swing and never sinks from toe-off

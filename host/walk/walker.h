@@ -20,7 +20,9 @@ class Walker {
   public:
     Walker(Context& ctx, const WalkConfig& cfg, const WalkPointGrid& grid, const WalkReference& ref,
            const DhmBody& body, const FootGeometry& geo)
-        : m_ctx(ctx), m_cfg(cfg), m_query(grid), m_ref(ref), m_body(body), m_geo(geo) {}
+        : m_ctx(ctx), m_cfg(cfg), m_query(grid), m_ref(ref), m_body(body), m_geo(geo) {
+        prepareClipFootYaw();
+    }
     const FootGeometry& geometry() const { return m_geo; }
 
     Status start(const Polyline& path, WalkResult& out);
@@ -47,6 +49,12 @@ class Walker {
     double solveTarget(DhmPosture& q, Side stance, const PlantedFoot& foot, const glm::dvec3& xf, int& sweeps);
     std::array<glm::dvec3, 5> swingSamples(const DhmPose& pose, Side side) const;
     void pinLeg(DhmPosture& q, Side side, const DhmPose& pose, PlantedFoot& foot, bool heightOnly = false) const;
+    // The clip's stance-foot yaw relative to the heading at each frame of a step, per leading side (the pivot over
+    // the forefoot follows it).
+    void prepareClipFootYaw();
+    // The stance foot at a frame once it is flat: its yaw held by the stance hip's rotation, or, rolling over the
+    // forefoot with one point on the ground, pivoting about that point as the clip's foot turns.
+    DhmPose standFlat(DhmPosture& q, Side stance, PlantedFoot& foot, int frame) const;
 
     Context& m_ctx;
     const WalkConfig& m_cfg;
@@ -58,6 +66,7 @@ class Walker {
     PlantedFoot m_feet[2]; // by side
     double m_heading = 0;
     bool m_stanceFlat = false; // the stance foot has come down flat (its yaw is held)
+    std::array<std::array<double, FRAMES_PER_STEP + 1>, 2> m_clipFootYaw{}; // [lead][frame], radians
 };
 
 } // namespace host::walkdetail

@@ -154,6 +154,28 @@ TEST(WalkSynthesis, ClipsThatSwingLowKeepTheirOwnClearanceAndTheirHipAndKnee) {
     }
 }
 
+TEST(WalkSynthesis, TheStanceFootPivotsOverItsForefootAsTheClipsDoes) {
+    // These clips turn their stance foot outwards by up to 15° as the heel rises. Held at its flat yaw, the foot bent
+    // the stance hip's rotation 6.1-8.3° (RMS 2.6-3.7°) away from the clip's; pivoting about the forefoot point that
+    // carries, it follows the clip, and no sole point slides.
+    for (const char* clip : {"mocap/bandai/dataset-2_walk_active_001.bvh", "mocap/bandai/dataset-2_walk_masculine_001.bvh",
+                             "mocap/bandai/dataset-2_walk_masculine_002.bvh"}) {
+        WS_REQUIRE_DATA(testsupport::dataFile(clip));
+        const GaitReference* ref = reference(clip);
+        ASSERT_TRUE(ref);
+        Context ctx;
+        auto r = validateWalk(ctx, ValidateConfig{}, *ref, *ref);
+        ASSERT_TRUE(r) << r.error().message;
+        SCOPED_TRACE(clip);
+        expectFidelityAndContact(*r);
+        for (const auto& e : r->errors) {
+            if (e.dof.find("hip_") != 0 || e.dof.find("_internal_rotation") == std::string::npos) continue;
+            EXPECT_LE(e.maxDeg, 4.5) << e.dof;
+            EXPECT_LE(e.rmsDeg, 2.0) << e.dof;
+        }
+    }
+}
+
 TEST(WalkSynthesis, StrideAdaptationFollowsTheSpeedGroupsOfSchwartz2008) {
     WS_REQUIRE_DATA(testsupport::dataFile(NORMAL));
     WS_REQUIRE_DATA(testsupport::dataFile("norms/schwartz2008/AKnee_FlexExt.txt"));

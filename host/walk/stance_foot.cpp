@@ -1,0 +1,61 @@
+// The stance foot once it is flat on the ground (see walk.h for the method): its yaw held by the stance hip's
+// rotation, or pivoting about its one point on the ground as it rolls over the forefoot.
+#include "walk/walker.h"
+
+#include <cmath>
+
+namespace host::walkdetail {
+
+namespace {
+
+constexpr double PI = 3.14159265358979323846;
+
+double wrapPi(double a) {
+    return std::remainder(a, 2 * PI);
+}
+
+} // namespace
+
+void Walker::prepareClipFootYaw() {
+    for (Side lead : {Side::Left, Side::Right}) {
+        const size_t l = size_t(WalkReference::li(lead));
+        for (int i = 0; i <= FRAMES_PER_STEP; ++i) {
+            DhmPosture q{};
+            for (int d = 3; d < DHM_DOFS; ++d) q[size_t(d)] = m_ref.valueAt(lead, d, i);
+            m_clipFootYaw[l][size_t(i)] = footYaw(legPose(m_body, q), lead, m_geo); // q[3] is relative to the heading
+        }
+    }
+}
+
+// The clip's stance foot turns while it rolls over its forefoot (by up to 10-15° between heel rise and toe-off on
+// the Bandai clips); a foot whose yaw is held there bends the stance hip's rotation away from the clip's by as much.
+// With the heel and the other forefoot point clear of the ground, the one point left on it is a pivot: the foot's
+// yaw follows the clip's change since the pivot began (relative to the heading, so the heading's turn stays with the
+// hip), and that point keeps its place.
+DhmPose Walker::standFlat(DhmPosture& q, Side stance, PlantedFoot& foot, int frame) const {
+    DhmPosture x = q;
+    PlantedFoot held = foot;
+    const DhmPose p = standOnFoot(m_body, x, stance, held, m_geo, true);
+    const int c = held.carrier, other = c == BALL ? TIP : BALL;
+    const auto sole = solePoints(p, stance, m_geo);
+    const bool pivot = (c == BALL || c == TIP) && held.touched[size_t(c)] &&
+                       sole[HEEL].z - held.sole[HEEL].z > PIVOT_CLEAR &&
+                       sole[size_t(other)].z - held.sole[size_t(other)].z > PIVOT_CLEAR;
+    if (!pivot) {
+        held.pivotYaw = held.pivotClipYaw = std::numeric_limits<double>::quiet_NaN();
+        foot = held;
+        q = x;
+        return p;
+    }
+    // The points off the ground will touch down where the pivot has turned them: on the walk points beneath them
+    // then, not at the height their plant had in the flat foot's layout.
+    for (int i = 0; i < 3; ++i)
+        if (i != c)
+            if (const auto g = m_query.surfaceHeight(sole[size_t(i)], 0.03, 0.05, 0.05)) foot.sole[size_t(i)].z = *g;
+    const double clipYaw = m_clipFootYaw[size_t(WalkReference::li(stance))][size_t(frame)];
+    if (std::isnan(foot.pivotYaw)) foot.pivotYaw = foot.yaw, foot.pivotClipYaw = clipYaw;
+    foot.yaw = foot.pivotYaw + wrapPi(clipYaw - foot.pivotClipYaw);
+    return standOnFoot(m_body, q, stance, foot, m_geo, true);
+}
+
+} // namespace host::walkdetail
