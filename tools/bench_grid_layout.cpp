@@ -2,8 +2,9 @@
 //   build/bin/bench_grid_layout [--points N] [--voxel M] [--reps R]
 // "bricks": host::BrickLayout (leaf masks, per-word voxel bases, 27 neighbour bricks per brick found on the host);
 // "nanovdb": the same OpenVDB grid converted to NanoVDB and read through PNanoVDB's read accessor, one tree lookup
-// per neighbour voxel. Both kernels visit the same sphere of offsets and must produce the same normals. Prints the
-// median GPU time (timestamps) of R runs after one warm-up, the ratio, and the layouts' sizes.
+// per neighbour voxel. Both kernels visit the same sphere of offsets and must produce the same normals (up to sign and
+// rounding: it counts those more than 2.6° apart). Prints the median GPU time (timestamps) of R runs after one
+// warm-up, the ratio, and the layouts' sizes.
 #include "bench_clouds.h"
 #include "cli.h"
 
@@ -17,9 +18,11 @@
 #include "grid/vdb_grid.h"
 #include "model/model_build.h"
 
+#include <glm/geometric.hpp>
 #include <nanovdb/util/OpenToNanoVDB.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 
 int main(int argc, char** argv) {
@@ -144,8 +147,18 @@ int main(int argc, char** argv) {
     std::vector<float> rawBricks(nv * 3), rawNano(nv * 3);
     const double tb = timeKernel(*brickPca, false, rawBricks);
     const double tn = timeKernel(*nanoPca, true, rawNano);
-    size_t differ = 0;
-    for (size_t i = 0; i < rawBricks.size(); ++i) differ += rawBricks[i] != rawNano[i];
+    // Normals agree up to sign (an eigenvector's is arbitrary; the brick kernel aligns its fits' signs, the NanoVDB
+    // variant writes the eigenvector as it comes) and up to float rounding.
+    size_t differ = 0, oneSided = 0, defined = 0;
+    for (size_t v = 0; v < nv; ++v) {
+        const glm::vec3 a(rawBricks[3 * v], rawBricks[3 * v + 1], rawBricks[3 * v + 2]),
+            b(rawNano[3 * v], rawNano[3 * v + 1], rawNano[3 * v + 2]);
+        const bool da = glm::dot(a, a) > 0.5f, db = glm::dot(b, b) > 0.5f;
+        if (da != db) ++oneSided;
+        if (!da || !db) continue;
+        ++defined;
+        differ += std::abs(glm::dot(glm::normalize(a), glm::normalize(b))) < 0.999f;
+    }
     std::printf("bench_grid_layout: %zu points, %zu voxels (%.3f m), %zu bricks, device %s\n", cloud.size(), nv, *voxel,
                 grid->bricks.origins.size(), ctx.chosen().name.c_str());
     std::printf("  layout    pca GPU s (median of %d)   bytes on the device\n", int(*reps));
@@ -153,7 +166,8 @@ int main(int argc, char** argv) {
                 (layout.masks.size() + layout.wordBase.size() + layout.neighbours.size()) * 4, nv * 4);
     std::printf("  nanovdb   %10.4f               %zu (NanoVDB int32 grid) + %zu (voxel coordinates)\n", tn,
                 size_t(nano.size()), nv * 12);
-    std::printf("  nanovdb / bricks: %.2f; normal components differing: %zu of %zu\n", tb > 0 ? tn / tb : 0.0, differ,
-                rawBricks.size());
+    std::printf("  nanovdb / bricks: %.2f; normals: %zu of %zu defined on both differ by more than 2.6 deg "
+                "(|dot| < 0.999), %zu defined on one only\n",
+                tb > 0 ? tn / tb : 0.0, differ, defined, oneSided);
     return 0;
 }
