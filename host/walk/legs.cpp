@@ -7,9 +7,6 @@
 namespace host::walkdetail {
 namespace {
 const glm::dvec3 UP(0, 0, 1);
-double wrapPi(double a) {
-    return std::remainder(a, 2 * 3.14159265358979323846);
-}
 
 // The leg chain's joints, from the skeleton's tables once: parent, DOF and axes of each point of the left leg
 // (the right leg's are the mirrored points, 6 later, and its DOF 7 later).

@@ -7,11 +7,17 @@
 #include "walk/walk_points.h"
 
 #include <array>
+#include <cmath>
 #include <limits>
 
 namespace host::walkdetail {
 
 constexpr int HEEL = 0, BALL = 1, TIP = 2;
+
+/// An angle (radians) wrapped to [-π, π].
+inline double wrapPi(double a) {
+    return std::remainder(a, 2 * 3.14159265358979323846);
+}
 /// Metres above its plant's height within which a sole point counts as touching down (the walk metrics' contact
 /// band): it keeps the place where it came this close.
 constexpr double TOUCH_BAND = 0.001;

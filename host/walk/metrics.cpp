@@ -14,9 +14,6 @@ using namespace walkdetail;
 namespace {
 constexpr double PI = 3.14159265358979323846;
 constexpr double RAD2DEG = 180.0 / PI;
-double wrapPi(double a) {
-    return std::remainder(a, 2 * PI);
-}
 glm::dvec3 rotZ(const glm::dvec3& v, double a) {
     const double c = std::cos(a), s = std::sin(a);
     return {c * v.x - s * v.y, s * v.x + c * v.y, v.z};

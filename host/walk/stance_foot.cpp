@@ -6,16 +6,6 @@
 
 namespace host::walkdetail {
 
-namespace {
-
-constexpr double PI = 3.14159265358979323846;
-
-double wrapPi(double a) {
-    return std::remainder(a, 2 * PI);
-}
-
-} // namespace
-
 void Walker::prepareClipFootYaw() {
     for (Side lead : {Side::Left, Side::Right}) {
         const size_t l = size_t(WalkReference::li(lead));
@@ -27,7 +17,7 @@ void Walker::prepareClipFootYaw() {
     }
 }
 
-// The clip's stance foot turns while it rolls over its forefoot (by up to 10-15° between heel rise and toe-off on
+// The clip's stance foot turns while it rolls over its forefoot (by 5-15° between heel rise and toe-off on
 // the Bandai clips); a foot whose yaw is held there bends the stance hip's rotation away from the clip's by as much.
 // With the heel and the other forefoot point clear of the ground, the one point left on it is a pivot: the foot's
 // yaw follows the clip's change since the pivot began (relative to the heading, so the heading's turn stays with the

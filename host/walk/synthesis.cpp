@@ -33,9 +33,6 @@ constexpr int N_STANCE = 5, N_SWING = 7;
 // The trailing foot's pin corrections fade out over this much phase after toe-off.
 constexpr double TOE_OFF_FADE = 0.12;
 
-double wrapPi(double a) {
-    return std::remainder(a, 2 * PI);
-}
 // CPU seconds of the calling thread: a step's compute time whatever else the machine runs.
 double threadCpuSeconds() {
     timespec t{};

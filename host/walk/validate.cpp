@@ -14,9 +14,7 @@ namespace host {
 namespace {
 constexpr double PI = 3.14159265358979323846;
 constexpr double RAD2DEG = 180.0 / PI;
-double wrapPi(double a) {
-    return std::remainder(a, 2 * PI);
-}
+using walkdetail::wrapPi;
 } // namespace
 
 std::vector<JointDifference> stepCurveDifferences(const std::array<std::array<PhaseCurve, DHM_DOFS>, 2>& a,
