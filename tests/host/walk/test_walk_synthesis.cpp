@@ -12,6 +12,7 @@
 #include <cmath>
 #include <fstream>
 #include <map>
+#include <optional>
 #include <sstream>
 
 using namespace host;
@@ -53,6 +54,16 @@ void expectFidelityAndContact(const ValidationResult& r) {
     EXPECT_LE(r.walk.metrics.floatMm, 5.0);
     EXPECT_NEAR(r.walkMinClearance, std::clamp(r.targetMinClearance, 0.0, WalkConfig{}.minClearance), 1e-12);
     EXPECT_GE(r.walk.metrics.minSwingClearanceMm, r.walkMinClearance * 1e3 - 1.5);
+}
+
+// The clip's validation walk with the clip as reference and target (the method paper's evaluation), into `out`.
+void validateAgainstItself(const char* clip, std::optional<ValidationResult>& out) {
+    const GaitReference* ref = reference(clip);
+    ASSERT_TRUE(ref);
+    Context ctx;
+    auto r = validateWalk(ctx, ValidateConfig{}, *ref, *ref);
+    ASSERT_TRUE(r) << r.error().message;
+    out = std::move(r).value();
 }
 
 Trajectory straightPath(double length, double pelvisZ) {
@@ -108,11 +119,9 @@ TEST(WalkSynthesis, ReferenceEqualsTargetOnFlatGround) {
     for (const char* clip :
          {NORMAL, "mocap/bandai/dataset-2_walk_elderly_001.bvh", "mocap/bandai/dataset-2_walk_active_001.bvh"}) {
         WS_REQUIRE_DATA(testsupport::dataFile(clip));
-        const GaitReference* ref = reference(clip);
-        ASSERT_TRUE(ref);
-        Context ctx;
-        auto r = validateWalk(ctx, ValidateConfig{}, *ref, *ref);
-        ASSERT_TRUE(r) << r.error().message;
+        std::optional<ValidationResult> r;
+        validateAgainstItself(clip, r);
+        ASSERT_TRUE(r);
         SCOPED_TRACE(clip);
         // What remains of the joint-angle differences sits in double support, where the clip's own heel slides
         // after contact and the DHM's planted feet cannot.
@@ -136,17 +145,17 @@ TEST(WalkSynthesis, ClipsThatSwingLowKeepTheirOwnClearanceAndTheirHipAndKnee) {
     for (const char* clip : {"mocap/bandai/dataset-2_walk_elderly_002.bvh", "gaitlab/biomechzoo/HC055A_straight.c3d",
                              "gaitlab/biomechzoo/HC040A_straight.c3d", "gaitlab/biomechzoo/HC002D_straight.c3d"}) {
         WS_REQUIRE_DATA(testsupport::dataFile(clip));
-        const GaitReference* ref = reference(clip);
-        ASSERT_TRUE(ref);
-        Context ctx;
-        auto r = validateWalk(ctx, ValidateConfig{}, *ref, *ref);
-        ASSERT_TRUE(r) << r.error().message;
+        std::optional<ValidationResult> r;
+        validateAgainstItself(clip, r);
+        ASSERT_TRUE(r);
         SCOPED_TRACE(clip);
         EXPECT_LT(r->targetMinClearance, WalkConfig{}.minClearance);
         expectFidelityAndContact(*r);
         // With --walk-clearance the same clip keeps 11 mm.
         ValidateConfig keep;
         keep.targetClearance = false;
+        Context ctx;
+        const GaitReference* ref = reference(clip);
         auto k = validateWalk(ctx, keep, *ref, *ref);
         ASSERT_TRUE(k) << k.error().message;
         EXPECT_EQ(k->walkMinClearance, WalkConfig{}.minClearance);
@@ -161,11 +170,9 @@ TEST(WalkSynthesis, TheStanceFootPivotsOverItsForefootAsTheClipsDoes) {
     for (const char* clip : {"mocap/bandai/dataset-2_walk_active_001.bvh", "mocap/bandai/dataset-2_walk_masculine_001.bvh",
                              "mocap/bandai/dataset-2_walk_masculine_002.bvh"}) {
         WS_REQUIRE_DATA(testsupport::dataFile(clip));
-        const GaitReference* ref = reference(clip);
-        ASSERT_TRUE(ref);
-        Context ctx;
-        auto r = validateWalk(ctx, ValidateConfig{}, *ref, *ref);
-        ASSERT_TRUE(r) << r.error().message;
+        std::optional<ValidationResult> r;
+        validateAgainstItself(clip, r);
+        ASSERT_TRUE(r);
         SCOPED_TRACE(clip);
         expectFidelityAndContact(*r);
         for (const auto& e : r->errors) {
