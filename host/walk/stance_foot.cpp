@@ -23,29 +23,43 @@ void Walker::prepareClipFootYaw() {
 // yaw follows the clip's change since the pivot began (relative to the heading, so the heading's turn stays with the
 // hip), and that point keeps its place.
 DhmPose Walker::standFlat(DhmPosture& q, Side stance, PlantedFoot& foot, int frame) const {
-    DhmPosture x = q;
-    PlantedFoot held = foot;
-    const DhmPose p = standOnFoot(m_body, x, stance, held, m_geo, true);
-    const int c = held.carrier, other = c == BALL ? TIP : BALL;
-    const auto sole = solePoints(p, stance, m_geo);
-    const bool pivot = (c == BALL || c == TIP) && held.touched[size_t(c)] &&
-                       sole[HEEL].z - held.sole[HEEL].z > PIVOT_CLEAR &&
-                       sole[size_t(other)].z - held.sole[size_t(other)].z > PIVOT_CLEAR;
-    if (!pivot) {
-        held.pivotYaw = held.pivotClipYaw = std::numeric_limits<double>::quiet_NaN();
-        foot = held;
-        q = x;
-        return p;
-    }
+    const double clipYaw = m_clipFootYaw[size_t(WalkReference::li(stance))][size_t(frame)];
+    // One forefoot point carries, the heel and the other are clear of their plants.
+    auto pivots = [&](const DhmPose& p, const PlantedFoot& f) {
+        const int c = f.carrier, other = c == BALL ? TIP : BALL;
+        const auto sole = solePoints(p, stance, m_geo);
+        return (c == BALL || c == TIP) && f.touched[size_t(c)] && sole[HEEL].z - f.sole[HEEL].z > PIVOT_CLEAR &&
+               sole[size_t(other)].z - f.sole[size_t(other)].z > PIVOT_CLEAR;
+    };
     // The points off the ground will touch down where the pivot has turned them: on the walk points beneath them
     // then, not at the height their plant had in the flat foot's layout.
-    for (int i = 0; i < 3; ++i)
-        if (i != c)
-            if (const auto g = m_query.surfaceHeight(sole[size_t(i)], 0.03, 0.05, 0.05)) foot.sole[size_t(i)].z = *g;
-    const double clipYaw = m_clipFootYaw[size_t(WalkReference::li(stance))][size_t(frame)];
-    if (std::isnan(foot.pivotYaw)) foot.pivotYaw = foot.yaw, foot.pivotClipYaw = clipYaw;
-    foot.yaw = foot.pivotYaw + wrapPi(clipYaw - foot.pivotClipYaw);
-    return standOnFoot(m_body, q, stance, foot, m_geo, true);
+    auto replant = [&](const DhmPose& p, PlantedFoot& f) {
+        const auto sole = solePoints(p, stance, m_geo);
+        for (int i = 0; i < 3; ++i)
+            if (i != f.carrier)
+                if (const auto g = m_query.surfaceHeight(sole[size_t(i)], 0.03, 0.05, 0.05)) f.sole[size_t(i)].z = *g;
+    };
+    if (!std::isnan(foot.pivotYaw)) {
+        // Pivoting since the frame before: turned as the clip's foot has turned since the pivot began, while that
+        // still leaves one point on the ground.
+        DhmPosture x = q;
+        PlantedFoot turned = foot;
+        turned.yaw = turned.pivotYaw + wrapPi(clipYaw - turned.pivotClipYaw);
+        const DhmPose p = standOnFoot(m_body, x, stance, turned, m_geo, true);
+        if (pivots(p, turned)) {
+            replant(p, turned);
+            foot = turned;
+            q = x;
+            return p;
+        }
+        foot.pivotYaw = foot.pivotClipYaw = std::numeric_limits<double>::quiet_NaN(); // held at the last yaw
+    }
+    const DhmPose p = standOnFoot(m_body, q, stance, foot, m_geo, true);
+    if (pivots(p, foot)) {
+        foot.pivotYaw = foot.yaw, foot.pivotClipYaw = clipYaw;
+        replant(p, foot);
+    }
+    return p;
 }
 
 } // namespace host::walkdetail
