@@ -1,5 +1,5 @@
-// The stance foot once it is flat on the ground (see walk.h for the method): its yaw held by the stance hip's
-// rotation, or pivoting about its one point on the ground as it rolls over the forefoot.
+// The stance foot once it is flat on the ground: its yaw held by the stance hip's rotation, or pivoting about its one
+// point on the ground as it rolls over the forefoot (the method: docs/design/walk.md, "Forefoot pivot").
 #include "walk/walker.h"
 
 #include <cmath>
