@@ -32,17 +32,37 @@ const LegChain& legChain() {
     return chain;
 }
 
+// Each link's rotation from its DOF, remembered per thread with the angles it came from: the solvers pose one leg
+// many times a frame while changing few of its angles, and a remembered rotation is the one recomputing would give.
+struct LinkRotation {
+    double angle[3] = {NAN, NAN, NAN};
+    glm::dquat r{1, 0, 0, 0};
+};
+
 void poseLeg(const DhmBody& body, const DhmPosture& q, const LegChain::Link* links, DhmPose& pose) {
+    thread_local LinkRotation remembered[2][6];
+    LinkRotation* memo = remembered[links == legChain().left ? 0 : 1];
     for (int k = 0; k < 6; ++k) {
         const auto& l = links[k];
         const size_t i = size_t(l.point), p = size_t(l.parent);
         pose.position[i] = pose.position[p] + pose.rotation[p] * body.offset[i];
-        glm::dquat r(1, 0, 0, 0);
-        for (int d = 0; d < l.dofCount; ++d) {
-            const double h = 0.5 * q[size_t(l.firstDof + d)], sn = std::sin(h);
-            r = r * glm::dquat(std::cos(h), sn * l.axis[d].x, sn * l.axis[d].y, sn * l.axis[d].z);
+        if (l.dofCount == 0) {
+            pose.rotation[i] = pose.rotation[p];
+            continue;
         }
-        pose.rotation[i] = l.dofCount > 0 ? pose.rotation[p] * r : pose.rotation[p];
+        LinkRotation& m = memo[k];
+        bool same = true;
+        for (int d = 0; d < l.dofCount; ++d) same = same && m.angle[d] == q[size_t(l.firstDof + d)];
+        if (!same) {
+            glm::dquat r(1, 0, 0, 0);
+            for (int d = 0; d < l.dofCount; ++d) {
+                const double a = q[size_t(l.firstDof + d)], h = 0.5 * a, sn = std::sin(h);
+                r = r * glm::dquat(std::cos(h), sn * l.axis[d].x, sn * l.axis[d].y, sn * l.axis[d].z);
+                m.angle[d] = a;
+            }
+            m.r = r;
+        }
+        pose.rotation[i] = pose.rotation[p] * m.r;
     }
 }
 } // namespace
@@ -187,32 +207,31 @@ DhmPose placeOnStance(const DhmBody& body, DhmPosture& q, Side stance, const Pla
 namespace {
 void correctStanceYaw(const DhmBody& body, DhmPosture& q, Side stance, double yaw, const FootGeometry& g,
                       DhmPose& pose) {
-    // The hip rotation moves the stance leg only.
-    auto yawWith = [&](const DhmPosture& x) {
-        updateLeg(body, x, stance, pose);
-        return footYaw(pose, stance, g);
-    };
-    {
-        // The hip's internal rotation turns the foot about the thigh, nearly the
-        // vertical in stance: Newton on the foot's yaw with a numerical slope (two
-        // iterations reach well under 0.01°).
-        const int rot = dof(DhmDof::HipLRotation, stance);
-        const double e0 = wrapPi(footYaw(pose, stance, g) - yaw);
-        if (std::abs(e0) > 1e-7) {
-            const double h = 0.01;
-            q[size_t(rot)] += h;
-            const double e1 = wrapPi(yawWith(q) - yaw);
-            const double slope = (e1 - e0) / h;
-            if (std::abs(slope) > 0.2) {
-                q[size_t(rot)] += -h - e0 / slope;
-                const double e2 = wrapPi(yawWith(q) - yaw);
-                q[size_t(rot)] -= e2 / slope;
-            } else {
-                q[size_t(rot)] -= h;
-            }
-            updateLeg(body, q, stance, pose);
-        }
+    // The hip's internal rotation is its last DOF, so a change δ turns the whole leg below it about the thigh's
+    // rotation axis a (world). The foot's heel-to-ball vector d turns with it: d(δ) = d∥ + cos δ d⊥ + sin δ (a × d⊥).
+    // Its yaw is the target where it is normal to n = (−sin ψ, cos ψ, 0) and points along f = (cos ψ, sin ψ, 0):
+    // A cos δ + B sin δ = C, solved exactly; of the two roots, the one pointing forward with the smaller turn.
+    const int rot = dof(DhmDof::HipLRotation, stance);
+    if (std::abs(wrapPi(footYaw(pose, stance, g) - yaw)) <= 1e-7) return;
+    const glm::dvec3 a =
+        glm::normalize(pose.rotation[size_t(pt(DhmPoint::HipL, stance))] * dhmDofInfo(rot).axis);
+    const glm::dvec3 d =
+        pose.position[size_t(pt(DhmPoint::ToeL, stance))] - pose.position[size_t(pt(DhmPoint::HeelL, stance))];
+    const double psi = yaw + (stance == Side::Left ? g.neutralYaw : -g.neutralYaw);
+    const glm::dvec3 n(-std::sin(psi), std::cos(psi), 0), f(std::cos(psi), std::sin(psi), 0);
+    const glm::dvec3 par = glm::dot(a, d) * a, perp = d - par, w = glm::cross(a, perp);
+    const double A = glm::dot(n, perp), B = glm::dot(n, w), C = -glm::dot(n, par), r = std::hypot(A, B);
+    if (!(r > 1e-12) || std::abs(C) > r) return; // the foot cannot reach that yaw by the hip's rotation
+    const double phi = std::atan2(B, A), delta = std::acos(C / r);
+    double best = 0;
+    bool found = false;
+    for (const double t : {wrapPi(phi + delta), wrapPi(phi - delta)}) {
+        const double forward = glm::dot(f, par + std::cos(t) * perp + std::sin(t) * w);
+        if (forward > 0 && (!found || std::abs(t) < std::abs(best))) best = t, found = true;
     }
+    if (!found) return;
+    q[size_t(rot)] += best;
+    updateLeg(body, q, stance, pose);
 }
 } // namespace
 

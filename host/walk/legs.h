@@ -28,10 +28,11 @@ constexpr double PIVOT_CLEAR = 0.003;
 
 /// Forward kinematics of the pelvis and the legs only: the entries Pelvis and HipL … HeelR are set, the upper
 /// body's stay zero. The walk's geometry reads nothing above the pelvis, and this costs 17 of the full FK's 41
-/// sine-cosine pairs. Same products in the same order as dhmForwardKinematics, so the same values.
+/// sine-cosine pairs, fewer where a link's angles are those of the last call on this thread (its rotation is then
+/// reused). Same products in the same order as dhmForwardKinematics, so the same values.
 DhmPose legPose(const DhmBody& body, const DhmPosture& q);
 /// Recomputes the points of one leg in `pose` for q from the pose's pelvis entry (its position and rotation must
-/// be q's): 7 sine-cosine pairs, for the solvers that move one leg's joints.
+/// be q's): at most 7 sine-cosine pairs, for the solvers that move one leg's joints.
 void updateLeg(const DhmBody& body, const DhmPosture& q, Side side, DhmPose& pose);
 
 /// Per-body constants: how far each sole point's DHM point sits above the sole,
