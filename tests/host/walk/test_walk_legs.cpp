@@ -78,8 +78,11 @@ TEST(WalkLegs, TheStanceHipsRotationHoldsTheFootsYawExactly) {
             const DhmPose p = standOnFoot(body, q, stance, foot, g, true);
             EXPECT_NEAR(wrapPi(footYaw(p, stance, g) - yaw), 0.0, 1e-9) << "frame " << f;
             // Only the stance hip's rotation (and the pelvis's place) changed.
-            for (int d = 3; d < DHM_DOFS; ++d)
-                if (d != dof(DhmDof::HipLRotation, stance)) EXPECT_EQ(q[size_t(d)], before[size_t(d)]) << d;
+            for (int d = 3; d < DHM_DOFS; ++d) {
+                if (d != dof(DhmDof::HipLRotation, stance)) {
+                    EXPECT_EQ(q[size_t(d)], before[size_t(d)]) << d;
+                }
+            }
             ++held;
         }
     }
