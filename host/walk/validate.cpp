@@ -66,6 +66,30 @@ double clipSwingClearance(const GaitReference& clip) {
     return std::isfinite(lowest) ? lowest : std::nan("");
 }
 
+ClipFootTravel clipStanceFootTravel(const GaitReference& clip) {
+    using namespace walkdetail;
+    const FootGeometry geo = footGeometry(clip.motion.body);
+    const size_t frames = clip.motion.frames.size();
+    double heel = 0, ball = 0;
+    int n = 0;
+    for (size_t k = 0; k + 1 < clip.steps.size(); ++k) {
+        const GaitStep& s = clip.steps[k];
+        const GaitStep& next = clip.steps[k + 1];
+        const double toeOff = std::isfinite(next.toeOffPhase) ? std::max(0.0, next.toeOffPhase - 0.05) : 0.15;
+        const size_t f0 = s.startFrame, f1 = s.startFrame + size_t(0.3 * double(s.endFrame - s.startFrame)),
+                     f2 = next.startFrame + size_t(toeOff * double(next.endFrame - next.startFrame));
+        if (f2 >= frames || f1 < f0 || f2 < f1) continue;
+        auto sole = [&](size_t f) { return solePoints(legPose(clip.motion.body, clip.motion.frames[f]), s.leading, geo); };
+        const glm::dvec3 dir(std::cos(s.heading), std::sin(s.heading), 0);
+        heel += glm::dot(sole(f1)[HEEL] - sole(f0)[HEEL], dir);
+        ball += glm::dot(sole(f2)[BALL] - sole(f1)[BALL], dir);
+        ++n;
+    }
+    ClipFootTravel t;
+    if (n > 0) t.heelSlide = heel / n, t.forefoot = ball / n;
+    return t;
+}
+
 Result<GaitReference> gaitFromClipFile(Context& ctx, const std::filesystem::path& file, const GaitConfig& cfg) {
     auto clip = readClip(file);
     if (!clip) return clip.error();
@@ -133,6 +157,7 @@ Result<ValidationResult> validateWalk(Context& ctx, const ValidateConfig& cfg, c
     if (cfg.targetClearance && std::isfinite(r.targetMinClearance))
         wc.minClearance = std::clamp(r.targetMinClearance, 0.0, wc.minClearance);
     r.walkMinClearance = wc.minClearance;
+    r.targetFootTravel = clipStanceFootTravel(target);
     wc.stride = target.strideLength;
     wc.cadence = target.cadence;
     wc.firstLeading = target.steps.front().leading;

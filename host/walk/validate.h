@@ -13,6 +13,7 @@
 #include "walk/walk.h"
 
 #include <filesystem>
+#include <limits>
 #include <vector>
 
 namespace host {
@@ -26,6 +27,16 @@ struct ValidateConfig {
     bool targetClearance = true;
     double planeSpacing = 0.02; ///< metres between the flat plane's walk points, [0.005, 0.2]
     double planeMargin = 1.5;   ///< metres the plane extends beyond the target's path, [0.5, 20]
+};
+
+/// How far the clip's stance feet move forward over its floor in a step (metres along the step's heading, mean
+/// over the steps followed by another): the heel from contact to φ 0.3 (the slide after heel strike), and the ball
+/// (the sole point under the toe joint) from φ 0.3 to just before that foot's toe-off (φ toe-off − 0.05 of the next
+/// step, 0.15 where none was detected; it includes the pad's rolling). A planted foot does neither, so the DHM
+/// covers the clip's stride with its joint angles less this travel. NaN without two steps.
+struct ClipFootTravel {
+    double heelSlide = std::numeric_limits<double>::quiet_NaN();
+    double forefoot = std::numeric_limits<double>::quiet_NaN();
 };
 
 struct ValidationResult {
@@ -42,6 +53,8 @@ struct ValidationResult {
     /// Metres: the target's own lowest swing sole point over its floor in mid-swing (the walk's measure), and the
     /// clearance the walk kept.
     double targetMinClearance = 0, walkMinClearance = 0;
+    /// The target's stance feet's travel over its floor per step (clipStanceFootTravel).
+    ClipFootTravel targetFootTravel;
     /// Summaries over both sides: the largest max and RMS among hip
     /// flexion/abduction/rotation, knee, ankle DOF.
     double hipMaxDeg = 0, hipRmsDeg = 0, kneeMaxDeg = 0, kneeRmsDeg = 0, ankleMaxDeg = 0, ankleRmsDeg = 0;
@@ -55,6 +68,10 @@ Result<ValidationResult> validateWalk(Context& ctx, const ValidateConfig& cfg, c
 /// The clip's own lowest swing sole point above its floor in mid-swing (metres), measured as the walk measures
 /// the DHM's (walk.h: WalkMetrics::minSwingClearanceMm), over its steps with a detected toe-off; NaN without any.
 double clipSwingClearance(const GaitReference& clip);
+
+
+/// The clip's stance-foot travel (ClipFootTravel).
+ClipFootTravel clipStanceFootTravel(const GaitReference& clip);
 
 /// Reads a clip (.bvh or .c3d), retargets it onto the DHM and analyses its
 /// gait; errors name the file.

@@ -84,6 +84,10 @@ int cmdValidate(std::span<const std::string> args) {
                         {"cadence_steps_per_min", r->targetCadence},
                         {"speed_m_per_s", r->targetSpeed},
                         {"heading_change_deg", r->targetHeadingChange * 180 / 3.14159265358979}};
+    auto finiteOrNull = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); };
+    // How far the target's stance feet move over its floor per step: the planted DHM feet do not.
+    j["target_walk"]["stance_foot_travel_m"] = {{"heel_slide", finiteOrNull(r->targetFootTravel.heelSlide)},
+                                                {"forefoot", finiteOrNull(r->targetFootTravel.forefoot)}};
     j["dhm_walk"] = {{"stride_m", r->dhmStride},
                      {"cadence_steps_per_min", r->dhmCadence},
                      {"speed_m_per_s", r->dhmSpeed},
@@ -106,6 +110,9 @@ int cmdValidate(std::span<const std::string> args) {
     std::printf("target: stride %.3f m, cadence %.1f steps/min, speed %.3f m/s, "
                 "heading change %.1f deg\n",
                 r->targetStride, r->targetCadence, r->targetSpeed, r->targetHeadingChange * 180 / 3.14159265358979);
+    std::printf("target's stance feet over its floor, per step: heel slide %.1f cm after contact, forefoot %.1f cm "
+                "from mid-stance to toe-off (planted DHM feet do neither)\n",
+                r->targetFootTravel.heelSlide * 100, r->targetFootTravel.forefoot * 100);
     std::printf("DHM:    stride %.3f m, cadence %.1f steps/min, speed %.3f m/s, "
                 "heading change %.1f deg, %d steps\n",
                 r->dhmStride, r->dhmCadence, r->dhmSpeed, r->dhmHeadingChange * 180 / 3.14159265358979,

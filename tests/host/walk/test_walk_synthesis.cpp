@@ -126,9 +126,14 @@ TEST(WalkSynthesis, ReferenceEqualsTargetOnFlatGround) {
         // What remains of the joint-angle differences sits in double support, where the clip's own heel slides
         // after contact and the DHM's planted feet cannot.
         expectFidelityAndContact(*r);
-        // The walk itself: the target's cadence, its stride within 4 % (the clip's heel slide again).
+        // The walk itself: the target's cadence, its stride within 4 % (the clip's feet slide on its floor).
         EXPECT_NEAR(r->dhmCadence, r->targetCadence, 0.5);
         EXPECT_NEAR(r->dhmStride, r->targetStride, 0.04 * r->targetStride);
+        // The step the DHM falls short by is within what the target's own stance feet travel over its floor.
+        const ClipFootTravel& travel = r->targetFootTravel;
+        ASSERT_TRUE(std::isfinite(travel.heelSlide) && std::isfinite(travel.forefoot));
+        EXPECT_GT(travel.heelSlide + travel.forefoot, 0.0);
+        EXPECT_LE(0.5 * (r->targetStride - r->dhmStride), travel.heelSlide + travel.forefoot);
         EXPECT_TRUE(r->walk.reachedGoal);
         // 100 frames per step; only the final step, to the goal, is marked last (the stride leaves it out).
         for (const auto& s : r->walk.steps) {
