@@ -10,6 +10,9 @@
 #include <cmath>
 #include <span>
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 namespace gpu {
 
 namespace {
@@ -96,18 +99,25 @@ host::Result<host::Downsampled> VoxelModelKernels::downsample(host::Context& ctx
             return host::Error::runtime("downsample: one voxel holds more points than a storage-buffer binding");
         const std::uint32_t p0 = grid.voxelStart[v0], p1 = grid.voxelStart[v1];
         const std::size_t np = p1 - p0, cv = v1 - v0;
+        // The points grouped by voxel (a gather over the whole cloud: in parallel, as the CPU reference reads it).
         std::vector<float> pos(np * 3);
         std::vector<std::uint32_t> st(np, shaders::VOXEL_NO_STATION);
-        for (std::size_t k = 0; k < np; ++k) {
-            const std::uint32_t i = grid.pointOrder[p0 + k];
-            for (int a = 0; a < 3; ++a) pos[3 * k + std::size_t(a)] = cloud.positions[i][a];
-            if (haveStations) st[k] = cloud.station[i];
-        }
+        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, np, 1 << 16), [&](const tbb::blocked_range<std::size_t>& r) {
+            for (std::size_t k = r.begin(); k < r.end(); ++k) {
+                const std::uint32_t i = grid.pointOrder[p0 + k];
+                for (int a = 0; a < 3; ++a) pos[3 * k + std::size_t(a)] = cloud.positions[i][a];
+                if (haveStations) st[k] = cloud.station[i];
+            }
+        });
         std::vector<std::uint32_t> start(cv + 1);
-        for (std::size_t v = 0; v <= cv; ++v) start[v] = grid.voxelStart[v0 + v] - p0;
         std::vector<std::int32_t> coords(cv * 3);
-        for (std::size_t v = 0; v < cv; ++v)
-            for (int a = 0; a < 3; ++a) coords[3 * v + std::size_t(a)] = grid.voxels[v0 + v][a];
+        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, cv, 1 << 16), [&](const tbb::blocked_range<std::size_t>& r) {
+            for (std::size_t v = r.begin(); v < r.end(); ++v) {
+                start[v] = grid.voxelStart[v0 + v] - p0;
+                for (int a = 0; a < 3; ++a) coords[3 * v + std::size_t(a)] = grid.voxels[v0 + v][a];
+            }
+        });
+        start[cv] = grid.voxelStart[v0 + cv] - p0;
 
         auto bPos = deviceBuffer(*m_ctx, np * 12, "downsample positions");
         auto bStart = deviceBuffer(*m_ctx, (cv + 1) * 4, "downsample voxel starts");
