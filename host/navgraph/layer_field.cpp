@@ -197,11 +197,11 @@ Result<LayerField> buildLayerField(Context& ctx, const NavGraphConfig& cfg, doub
         }
     });
     {
-        auto same = [&](size_t a, size_t b) {
-            if (raw.start[a + 1] - raw.start[a] != raw.start[b + 1] - raw.start[b]) return false;
+        auto same = [&](size_t a, size_t other) {
+            if (raw.start[a + 1] - raw.start[a] != raw.start[other + 1] - raw.start[other]) return false;
             for (uint32_t i = raw.start[a]; i < raw.start[a + 1]; ++i) {
                 bool found = false;
-                for (uint32_t j = raw.start[b]; j < raw.start[b + 1] && !found; ++j)
+                for (uint32_t j = raw.start[other]; j < raw.start[other + 1] && !found; ++j)
                     found = std::abs(raw.z[i] - raw.z[j]) <= mergeTol;
                 if (!found) return false;
             }
@@ -391,22 +391,25 @@ Result<LayerField> buildLayerField(Context& ctx, const NavGraphConfig& cfg, doub
             glm::vec2 g(0.f);
             for (int axis = 0; axis < 2; ++axis) {
                 float dz[4];
-                int n = 0;
+                int count = 0;
                 for (const int d : {axis * 2, axis * 2 + 4}) {
                     const float sgn = d < 4 ? 1.f : -1.f;
                     uint32_t cur = uint32_t(sp);
                     for (int k = 0; k < 2; ++k) {
                         const int64_t nb = f.neighbour(cur, d);
                         if (nb < 0) break;
-                        dz[n++] = sgn * (f.z[size_t(nb)] - f.z[cur]);
+                        // Inserted in order (at most four values).
+                        const float x = sgn * (f.z[size_t(nb)] - f.z[cur]);
+                        int at = count++;
+                        for (; at > 0 && dz[at - 1] > x; --at) dz[at] = dz[at - 1];
+                        dz[at] = x;
                         cur = uint32_t(nb);
                     }
                 }
-                std::sort(dz, dz + n);
                 float v = 0.f;
-                if (n >= 3)
-                    v = n % 2 ? dz[n / 2] : 0.5f * (dz[n / 2 - 1] + dz[n / 2]);
-                else if (n == 2)
+                if (count >= 3)
+                    v = count % 2 ? dz[count / 2] : 0.5f * (dz[count / 2 - 1] + dz[count / 2]);
+                else if (count == 2)
                     v = std::abs(dz[0]) < std::abs(dz[1]) ? dz[0] : dz[1];
                 (axis == 0 ? g.x : g.y) = v / float(cell);
             }
