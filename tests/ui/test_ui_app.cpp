@@ -225,13 +225,59 @@ TEST(UiApp, ScriptWalksTheDigitalHumanToTheGoal) {
         for (int x = px - 60; x <= px + 60; ++x) {
             if (!img->contains(x, y)) continue;
             const host::Rgba c = img->at(x, y);
-            const double r = c.r, g = c.g, b = c.b;
-            left += b > 80 && g > 0.3 * b && g < 0.65 * b && r < 0.4 * b;   // (60, 120, 250) lit
-            right += r > 80 && g > 0.3 * r && g < 0.65 * r && b < 0.35 * r; // (250, 120, 40) lit
+            const double red = c.r, g = c.g, b = c.b;
+            left += b > 80 && g > 0.3 * b && g < 0.65 * b && red < 0.4 * b;         // (60, 120, 250) lit
+            right += red > 80 && g > 0.3 * red && g < 0.65 * red && b < 0.35 * red; // (250, 120, 40) lit
         }
     EXPECT_GT(left, 20);
     EXPECT_GT(right, 20);
     EXPECT_GT(host::countDistinctColours(*img), 200u);
+}
+
+// The walk panel after a walk, the panel tall enough to show all of it: its three joint-angle plots and their
+// reference cycles fill the panel's width with the plot frame's colour (a plot given a negative width once drew
+// nothing, and the metrics table printed its last row through a null format).
+TEST(UiApp, ScriptShowsTheWalkPanelsJointAnglePlots) {
+    WS_REQUIRE_XVFB(display);
+    auto dir = testsupport::scratchDir("ui-script-walk-panel");
+    const std::string script = "open scene:narrow@1500000\n"
+                               "set voxel 0.05\n"
+                               "build\n"
+                               "wait-build 600\n"
+                               "start 6,1,0\n"
+                               "goal 9.2,5,0\n"
+                               "subject builtin\n"
+                               "walk\n"
+                               "wait-walk 300\n"
+                               "pause\n"
+                               "set panel-height 1290\n"
+                               "wait-frames 3\n"
+                               "screenshot " +
+                               (dir / "panel.png").string() +
+                               "\n"
+                               "quit\n";
+    writeFile(dir / "s.txt", script);
+    ProcessRun r = run(UI + " --size 390x1300 --script " + (dir / "s.txt").string() + " --summary " +
+                       (dir / "summary.json").string());
+    if (r.code != 0 && r.output.find("micro-level walk") != std::string::npos &&
+        r.output.find("not in this build") != std::string::npos)
+        GTEST_SKIP() << "the micro-level walk (host/walk) is not in this build";
+    ASSERT_EQ(r.code, 0) << r.output;
+    auto img = host::readPng(dir / "panel.png");
+    ASSERT_TRUE(img.ok());
+    // Rows of the panel (x 20-340) that are a frame's colour across most of the width: ImGui's FrameBg over the
+    // window's background is a dark blue (about 29, 47, 73). Headers and full-width sliders give such rows too
+    // (133 here without the plots); the six plots add about 250 (387 with them).
+    int frameRows = 0;
+    for (int y = 0; y < img->height; ++y) {
+        int n = 0;
+        for (int x = 20; x <= 340; ++x) {
+            const host::Rgba c = img->at(x, y);
+            n += c.b > 55 && c.b < 110 && c.b > c.r + 25 && c.g > c.r + 8;
+        }
+        frameRows += n > 250;
+    }
+    EXPECT_GT(frameRows, 300) << "the walk panel's plots are missing";
 }
 
 } // namespace

@@ -496,6 +496,8 @@ bool App::executeCommand(const ScriptCommand& c) {
             m_pointSize = static_cast<float>(std::clamp(v, 1.0, 16.0));
         else if (key == "panel")
             m_showPanel = v != 0;
+        else if (key == "panel-height")
+            m_panelHeight = static_cast<float>(std::clamp(v, 100.0, 10000.0));
         else if (key == "clip-height") {
             m_clip = true;
             m_clipHeight = v;

@@ -224,27 +224,35 @@ void App::panelWalk() {
         char overlay[64];
         const size_t fi = std::min(m_shownFrame, walkDeg.empty() ? size_t(0) : walkDeg.size() - 1);
         std::snprintf(overlay, sizeof overlay, "%s: %.1f°", p.label, walkDeg.empty() ? 0.0 : static_cast<double>(walkDeg[fi]));
+        // PlotLines takes its width from the next item width when the size's x is 0 (a negative x is not "fill" there:
+        // it draws nothing).
+        ImGui::PushID(p.label);
+        ImGui::SetNextItemWidth(-1);
         ImGui::PlotLines("##walk", walkDeg.data(), static_cast<int>(walkDeg.size()), 0, overlay, FLT_MAX, FLT_MAX,
-                         ImVec2(-1, 50));
+                         ImVec2(0, 50));
+        ImGui::SetNextItemWidth(-1);
         ImGui::PlotLines("##ref", refDeg.data(), static_cast<int>(refDeg.size()), 0, "reference cycle", FLT_MAX,
-                         FLT_MAX, ImVec2(-1, 35));
+                         FLT_MAX, ImVec2(0, 35));
+        ImGui::PopID();
     }
     if (ImGui::BeginTable("metrics", 2, ImGuiTableFlags_BordersInnerH)) {
-        auto row = [](const char* k, const char* fmt, double v) {
+        auto row = [](const char* k, double v, int decimals, const char* unit) {
+            char text[64];
+            std::snprintf(text, sizeof text, "%.*f%s", decimals, v, unit);
             ImGui::TableNextRow();
             ImGui::TableNextColumn();
             ImGui::TextUnformatted(k);
             ImGui::TableNextColumn();
-            ImGui::Text(fmt, v);
+            ImGui::TextUnformatted(text);
         };
-        row("steps", "%.0f", w.metrics.steps);
-        row("path length", "%.2f m", w.metrics.pathLength);
-        row("duration", "%.2f s", w.metrics.duration);
-        row("cadence", "%.1f steps/min", w.metrics.cadence);
-        row("speed", "%.2f m/s", w.metrics.speed);
-        row("foot slip", "%.1f mm", w.metrics.footSlipMm);
-        row("penetration", "%.1f mm", w.metrics.penetrationMm);
-        row("fallbacks", 0, w.metrics.fallbacks);
+        row("steps", w.metrics.steps, 0, "");
+        row("path length", w.metrics.pathLength, 2, " m");
+        row("duration", w.metrics.duration, 2, " s");
+        row("cadence", w.metrics.cadence, 1, " steps/min");
+        row("speed", w.metrics.speed, 2, " m/s");
+        row("foot slip", w.metrics.footSlipMm, 1, " mm");
+        row("penetration", w.metrics.penetrationMm, 1, " mm");
+        row("fallbacks", w.metrics.fallbacks, 0, "");
         ImGui::EndTable();
     }
     ImGui::SetNextItemWidth(190);

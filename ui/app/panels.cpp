@@ -30,6 +30,10 @@ bool parseXyzText(const std::string& text, glm::dvec3& out) {
 void App::drawPanels() {
     ImGui::SetNextWindowPos(ImVec2(8, 8), ImGuiCond_FirstUseEver);
     ImGui::SetNextWindowSize(ImVec2(370, 0), ImGuiCond_FirstUseEver);
+    if (m_panelHeight > 0) {
+        ImGui::SetNextWindowSize(ImVec2(370, m_panelHeight), ImGuiCond_Always);
+        m_panelHeight = 0;
+    }
     ImGui::Begin("walkscan");
     panelFile();
     panelPreprocess();

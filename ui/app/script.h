@@ -18,7 +18,8 @@
 //   layer NAME on|off         NAME: scan, model, walk, nodes, edges, barriers, paths, footprints, dhm, markers
 //   colour-by class|normal|height|surface
 //   set KEY VALUE             voxel, density, max-slope, step-height, normal-radius, point-budget, lod, point-size,
-//                             panel (0 hides the panel), clip-height Z (world metres; points above are hidden), clip
+//                             panel (0 hides the panel), panel-height PIXELS (resizes the panel once), clip-height Z
+//                             (world metres; points above are hidden), clip
 //   wait-refined [SECONDS]    draws frames until every point of the current view is drawn
 //   screenshot PATH.png       writes the next frame as drawn
 //   quit                      ends the script (exit code 0 unless something failed)
