@@ -102,21 +102,23 @@ host::Result<host::Downsampled> VoxelModelKernels::downsample(host::Context& ctx
         // The points grouped by voxel (a gather over the whole cloud: in parallel, as the CPU reference reads it).
         std::vector<float> pos(np * 3);
         std::vector<std::uint32_t> st(np, shaders::VOXEL_NO_STATION);
-        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, np, 1 << 16), [&](const tbb::blocked_range<std::size_t>& r) {
-            for (std::size_t k = r.begin(); k < r.end(); ++k) {
-                const std::uint32_t i = grid.pointOrder[p0 + k];
-                for (int a = 0; a < 3; ++a) pos[3 * k + std::size_t(a)] = cloud.positions[i][a];
-                if (haveStations) st[k] = cloud.station[i];
-            }
-        });
+        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, np, 1 << 16),
+                          [&](const tbb::blocked_range<std::size_t>& r) {
+                              for (std::size_t k = r.begin(); k < r.end(); ++k) {
+                                  const std::uint32_t i = grid.pointOrder[p0 + k];
+                                  for (int a = 0; a < 3; ++a) pos[3 * k + std::size_t(a)] = cloud.positions[i][a];
+                                  if (haveStations) st[k] = cloud.station[i];
+                              }
+                          });
         std::vector<std::uint32_t> start(cv + 1);
         std::vector<std::int32_t> coords(cv * 3);
-        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, cv, 1 << 16), [&](const tbb::blocked_range<std::size_t>& r) {
-            for (std::size_t v = r.begin(); v < r.end(); ++v) {
-                start[v] = grid.voxelStart[v0 + v] - p0;
-                for (int a = 0; a < 3; ++a) coords[3 * v + std::size_t(a)] = grid.voxels[v0 + v][a];
-            }
-        });
+        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, cv, 1 << 16),
+                          [&](const tbb::blocked_range<std::size_t>& r) {
+                              for (std::size_t v = r.begin(); v < r.end(); ++v) {
+                                  start[v] = grid.voxelStart[v0 + v] - p0;
+                                  for (int a = 0; a < 3; ++a) coords[3 * v + std::size_t(a)] = grid.voxels[v0 + v][a];
+                              }
+                          });
         start[cv] = grid.voxelStart[v0 + cv] - p0;
 
         auto bPos = deviceBuffer(*m_ctx, np * 12, "downsample positions");

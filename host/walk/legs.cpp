@@ -213,8 +213,7 @@ void correctStanceYaw(const DhmBody& body, DhmPosture& q, Side stance, double ya
     // A cos δ + B sin δ = C, solved exactly; of the two roots, the one pointing forward with the smaller turn.
     const int rot = dof(DhmDof::HipLRotation, stance);
     if (std::abs(wrapPi(footYaw(pose, stance, g) - yaw)) <= 1e-7) return;
-    const glm::dvec3 a =
-        glm::normalize(pose.rotation[size_t(pt(DhmPoint::HipL, stance))] * dhmDofInfo(rot).axis);
+    const glm::dvec3 a = glm::normalize(pose.rotation[size_t(pt(DhmPoint::HipL, stance))] * dhmDofInfo(rot).axis);
     const glm::dvec3 d =
         pose.position[size_t(pt(DhmPoint::ToeL, stance))] - pose.position[size_t(pt(DhmPoint::HeelL, stance))];
     const double psi = yaw + (stance == Side::Left ? g.neutralYaw : -g.neutralYaw);

@@ -79,7 +79,9 @@ ClipFootTravel clipStanceFootTravel(const GaitReference& clip) {
         const size_t f0 = s.startFrame, f1 = s.startFrame + size_t(0.3 * double(s.endFrame - s.startFrame)),
                      f2 = next.startFrame + size_t(toeOff * double(next.endFrame - next.startFrame));
         if (f2 >= frames || f1 < f0 || f2 < f1) continue;
-        auto sole = [&](size_t f) { return solePoints(legPose(clip.motion.body, clip.motion.frames[f]), s.leading, geo); };
+        auto sole = [&](size_t f) {
+            return solePoints(legPose(clip.motion.body, clip.motion.frames[f]), s.leading, geo);
+        };
         const glm::dvec3 dir(std::cos(s.heading), std::sin(s.heading), 0);
         heel += glm::dot(sole(f1)[HEEL] - sole(f0)[HEEL], dir);
         ball += glm::dot(sole(f2)[BALL] - sole(f1)[BALL], dir);

@@ -162,44 +162,53 @@ TEST(UiApp, ScriptBuildsTheModelAndPlansARouteOverABuiltInScene) {
     EXPECT_GT(magenta, 5) << "no trajectory near its projected end at " << ex << "," << ey;
 }
 
+// The scripted walk of the walk tests: the narrow scene's model, a route across it and the built-in gait walking it.
+constexpr const char* WALK_SCRIPT = "open scene:narrow@1500000\n"
+                                    "set voxel 0.05\n"
+                                    "build\n"
+                                    "wait-build 600\n"
+                                    "start 6,1,0\n"
+                                    "goal 9.2,5,0\n"
+                                    "subject builtin\n"
+                                    "walk\n"
+                                    "wait-walk 300\n";
+
+// Runs walkscan-ui on `script` then a screenshot to DIR/SHOT and quit (written to DIR/s.txt), in a window of `size`
+// pixels, its summary to DIR/summary.json.
+ProcessRun runScript(const std::filesystem::path& dir, const std::string& script, const std::string& shot,
+                     const std::string& size) {
+    writeFile(dir / "s.txt", script + "screenshot " + (dir / shot).string() + "\nquit\n");
+    return run(UI + " --size " + size + " --script " + (dir / "s.txt").string() + " --summary " +
+               (dir / "summary.json").string());
+}
+
+// A build without the micro level (host/walk) says so and fails the walk command.
+bool walkNotInBuild(const ProcessRun& r) {
+    return r.code != 0 && r.output.find("micro-level walk") != std::string::npos &&
+           r.output.find("not in this build") != std::string::npos;
+}
+
 // The walk: the digital human walks the planned route and the last screenshot shows it at the goal. Skips visibly
 // in a build without the micro level (host/walk).
 TEST(UiApp, ScriptWalksTheDigitalHumanToTheGoal) {
     WS_REQUIRE_XVFB(display);
     auto dir = testsupport::scratchDir("ui-script-walk");
-    const std::string script = "open scene:narrow@1500000\n"
-                               "set voxel 0.05\n"
-                               "build\n"
-                               "wait-build 600\n"
-                               "start 6,1,0\n"
-                               "goal 9.2,5,0\n"
-                               "subject builtin\n"
-                               "walk\n"
-                               "wait-walk 300\n"
-                               "set panel 0\n"
-                               "layer scan off\n"
-                               "layer walk off\n"
-                               "layer nodes off\n"
-                               "layer edges off\n"
-                               "layer paths off\n"
-                               "layer footprints off\n"
-                               "set clip-height 2.0\n"
-                               "camera target 9.2,5,0.9\n"
-                               "camera distance 6\n"
-                               "camera angles -60,35\n"
-                               "seek 100000\n"
-                               "wait-frames 2\n"
-                               "wait-refined 120\n"
-                               "screenshot " +
-                               (dir / "goal.png").string() +
-                               "\n"
-                               "quit\n";
-    writeFile(dir / "s.txt", script);
-    ProcessRun r = run(UI + " --size 800x600 --script " + (dir / "s.txt").string() + " --summary " +
-                       (dir / "summary.json").string());
-    if (r.code != 0 && r.output.find("micro-level walk") != std::string::npos &&
-        r.output.find("not in this build") != std::string::npos)
-        GTEST_SKIP() << "the micro-level walk (host/walk) is not in this build";
+    const std::string script = std::string(WALK_SCRIPT) + "set panel 0\n"
+                                                          "layer scan off\n"
+                                                          "layer walk off\n"
+                                                          "layer nodes off\n"
+                                                          "layer edges off\n"
+                                                          "layer paths off\n"
+                                                          "layer footprints off\n"
+                                                          "set clip-height 2.0\n"
+                                                          "camera target 9.2,5,0.9\n"
+                                                          "camera distance 6\n"
+                                                          "camera angles -60,35\n"
+                                                          "seek 100000\n"
+                                                          "wait-frames 2\n"
+                                                          "wait-refined 120\n";
+    const ProcessRun r = runScript(dir, script, "goal.png", "800x600");
+    if (walkNotInBuild(r)) GTEST_SKIP() << "the micro-level walk (host/walk) is not in this build";
     ASSERT_EQ(r.code, 0) << r.output;
     std::ifstream f(dir / "summary.json");
     nlohmann::json s = nlohmann::json::parse(f);
@@ -240,28 +249,11 @@ TEST(UiApp, ScriptWalksTheDigitalHumanToTheGoal) {
 TEST(UiApp, ScriptShowsTheWalkPanelsJointAnglePlots) {
     WS_REQUIRE_XVFB(display);
     auto dir = testsupport::scratchDir("ui-script-walk-panel");
-    const std::string script = "open scene:narrow@1500000\n"
-                               "set voxel 0.05\n"
-                               "build\n"
-                               "wait-build 600\n"
-                               "start 6,1,0\n"
-                               "goal 9.2,5,0\n"
-                               "subject builtin\n"
-                               "walk\n"
-                               "wait-walk 300\n"
-                               "pause\n"
-                               "set panel-height 1290\n"
-                               "wait-frames 3\n"
-                               "screenshot " +
-                               (dir / "panel.png").string() +
-                               "\n"
-                               "quit\n";
-    writeFile(dir / "s.txt", script);
-    ProcessRun r = run(UI + " --size 390x1300 --script " + (dir / "s.txt").string() + " --summary " +
-                       (dir / "summary.json").string());
-    if (r.code != 0 && r.output.find("micro-level walk") != std::string::npos &&
-        r.output.find("not in this build") != std::string::npos)
-        GTEST_SKIP() << "the micro-level walk (host/walk) is not in this build";
+    const std::string script = std::string(WALK_SCRIPT) + "pause\n"
+                                                          "set panel-height 1290\n"
+                                                          "wait-frames 3\n";
+    const ProcessRun r = runScript(dir, script, "panel.png", "390x1300");
+    if (walkNotInBuild(r)) GTEST_SKIP() << "the micro-level walk (host/walk) is not in this build";
     ASSERT_EQ(r.code, 0) << r.output;
     auto img = host::readPng(dir / "panel.png");
     ASSERT_TRUE(img.ok());
