@@ -69,7 +69,6 @@ Result<ValidationResult> validateWalk(Context& ctx, const ValidateConfig& cfg, c
 /// the DHM's (walk.h: WalkMetrics::minSwingClearanceMm), over its steps with a detected toe-off; NaN without any.
 double clipSwingClearance(const GaitReference& clip);
 
-
 /// The clip's stance-foot travel (ClipFootTravel).
 ClipFootTravel clipStanceFootTravel(const GaitReference& clip);
 

@@ -131,8 +131,8 @@ class App {
     bool m_clip = false;
     double m_clipHeight = 2.0; // world z
     bool m_showPanel = true;
-    float m_panelHeight =
-        0; ///< pixels the side panel is resized to on the next frame (script: set panel-height), 0: none
+    // Pixels the side panel is resized to on the next frame (script: set panel-height), 0: none.
+    float m_panelHeight = 0;
     bool m_pointsDirty = false, m_markersDirty = false, m_coloursDirty = false;
 
     BackgroundJob<OpenedScene> m_openJob;
