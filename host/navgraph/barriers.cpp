@@ -140,20 +140,26 @@ void addJumpBarriers(const NavGraphConfig& cfg, const LayerField& f, const std::
     // threshold strip, a cable).
     const double mergeDist = 0.3; // m: both edges of a threshold up to 0.3 m deep; stair risers differ in height
     const int R = std::max(1, int(std::ceil(mergeDist / f.cell)));
-    std::unordered_map<uint32_t, std::vector<uint32_t>> byColumn;
-    for (uint32_t i = 0; i < jumps.size(); ++i) byColumn[f.column[jumps[i].low]].push_back(i);
+    // The jumps by the column of their low side (in jump order within a column): the columns of one row within R
+    // of a jump are one run of that order, found by binary search.
+    std::vector<uint32_t> byColumn(jumps.size());
+    std::iota(byColumn.begin(), byColumn.end(), 0u);
+    std::stable_sort(byColumn.begin(), byColumn.end(),
+                     [&](uint32_t a, uint32_t b) { return f.column[jumps[a].low] < f.column[jumps[b].low]; });
+    std::vector<uint32_t> columnOf(jumps.size());
+    for (size_t p = 0; p < byColumn.size(); ++p) columnOf[p] = f.column[jumps[byColumn[p]].low];
     UnionFind uf(jumps.size());
     for (uint32_t i = 0; i < jumps.size(); ++i) {
         const int x = f.cx(jumps[i].low), y = f.cy(jumps[i].low);
         for (int yy = std::max(0, y - R); yy <= std::min(f.ny - 1, y + R); ++yy) {
-            for (int xx = std::max(0, x - R); xx <= std::min(f.nx - 1, x + R); ++xx) {
-                auto it = byColumn.find(uint32_t(yy) * uint32_t(f.nx) + uint32_t(xx));
-                if (it == byColumn.end()) continue;
-                for (uint32_t k : it->second) {
-                    if (k <= i || jumps[k].isHigh != jumps[i].isHigh) continue;
-                    if (std::abs(f.z[jumps[k].low] - f.z[jumps[i].low]) > 0.5f * step) continue;
-                    uf.unite(i, k);
-                }
+            const uint32_t row = uint32_t(yy) * uint32_t(f.nx);
+            const auto first = std::lower_bound(columnOf.begin(), columnOf.end(), row + uint32_t(std::max(0, x - R)));
+            const auto last = std::upper_bound(first, columnOf.end(), row + uint32_t(std::min(f.nx - 1, x + R)));
+            for (auto p = first; p != last; ++p) {
+                const uint32_t k = byColumn[size_t(p - columnOf.begin())];
+                if (k <= i || jumps[k].isHigh != jumps[i].isHigh) continue;
+                if (std::abs(f.z[jumps[k].low] - f.z[jumps[i].low]) > 0.5f * step) continue;
+                uf.unite(i, k);
             }
         }
     }
