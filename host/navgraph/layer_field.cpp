@@ -221,20 +221,19 @@ Result<LayerField> buildLayerField(Context& ctx, const NavGraphConfig& cfg, doub
                 }
             }
         });
-        for (size_t y = ny - 1; y-- > 0;) // +y
-            tbb::parallel_for(tbb::blocked_range<size_t>(0, nx, 4096), [&](const tbb::blocked_range<size_t>& r) {
+        // ±y: each column of the grid on its own, blocks of columns in parallel, rows in order within a block.
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, nx, 64), [&](const tbb::blocked_range<size_t>& r) {
+            for (size_t y = ny - 1; y-- > 0;) // +y
                 for (size_t x = r.begin(); x < r.end(); ++x) {
                     const size_t c = y * nx + x;
                     if (same(c, c + nx)) raw.run[2][c] = uint8_t(std::min(255, raw.run[2][c + nx] + 1));
                 }
-            });
-        for (size_t y = 1; y < ny; ++y) // -y
-            tbb::parallel_for(tbb::blocked_range<size_t>(0, nx, 4096), [&](const tbb::blocked_range<size_t>& r) {
+            for (size_t y = 1; y < ny; ++y) // -y
                 for (size_t x = r.begin(); x < r.end(); ++x) {
                     const size_t c = y * nx + x;
                     if (same(c, c - nx)) raw.run[3][c] = uint8_t(std::min(255, raw.run[3][c - nx] + 1));
                 }
-            });
+        });
         // The diagonals: (1, 1), (−1, −1), (1, −1), (−1, 1), row by row away from the row they look at.
         auto diagonalRuns = [&](int dir, int ddx, int ddy) {
             const int64_t toNext = int64_t(ddx) + int64_t(ddy) * int64_t(nx);
