@@ -13,6 +13,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <vector>
 
 namespace host::walkdetail {
@@ -43,6 +44,23 @@ struct Polyline {
             const double L2 = glm::dot(ab, ab);
             const double t = L2 > 0 ? std::clamp(glm::dot(x - a, ab) / L2, 0.0, 1.0) : 0.0;
             const double d = glm::length(a + ab * t - x);
+            if (d < best) best = d, bestS = arc[i] + t * (arc[i + 1] - arc[i]);
+        }
+        return bestS;
+    }
+    // Arc length of the point nearest q among the parts of the polyline within arc lengths [lo, hi]: horizontal
+    // distance, plus 5 times the height difference beyond 0.5 m, so that a storey above or below the walked one is
+    // not taken for it where the trajectory passes over itself.
+    double projectNear(const glm::dvec3& q, double lo, double hi) const {
+        double best = 1e300, bestS = std::clamp(lo, 0.0, length());
+        for (size_t i = 0; i + 1 < p.size(); ++i) {
+            if (arc[i + 1] < lo || arc[i] > hi) continue;
+            const glm::dvec2 a(p[i]), b(p[i + 1]), x(q);
+            const glm::dvec2 ab = b - a;
+            const double L2 = glm::dot(ab, ab);
+            const double t = L2 > 0 ? std::clamp(glm::dot(x - a, ab) / L2, 0.0, 1.0) : 0.0;
+            const double z = p[i].z + t * (p[i + 1].z - p[i].z);
+            const double d = glm::length(a + ab * t - x) + 5.0 * std::max(0.0, std::abs(q.z - z) - 0.5);
             if (d < best) best = d, bestS = arc[i] + t * (arc[i + 1] - arc[i]);
         }
         return bestS;

@@ -71,6 +71,19 @@ std::optional<double> WalkPointQuery::surfaceHeight(const glm::dvec3& p, double 
     return best;
 }
 
+std::optional<double> WalkPointQuery::nearestHeight(const glm::dvec3& p, double radius, double below,
+                                                    double above) const {
+    double best = radius * radius, z = 0;
+    bool found = false;
+    m_grid->forEachInCylinder(p.x, p.y, radius, p.z - below, p.z + above, [&](uint32_t k) {
+        const glm::vec3& q = m_grid->point(k);
+        const double dx = double(q.x) - p.x, dy = double(q.y) - p.y, d2 = dx * dx + dy * dy;
+        if (d2 <= best) best = d2, z = double(q.z), found = true;
+    });
+    if (!found) return std::nullopt;
+    return z;
+}
+
 std::optional<FootprintCandidate> WalkPointQuery::searchAt(const glm::dvec3& centre, const FootprintSearchConfig& cfg) {
     m_found.clear();
     m_grid->forEachInCylinder(centre.x, centre.y, cfg.radius, centre.z - cfg.stepDown, centre.z + cfg.stepUp,

@@ -89,6 +89,9 @@ class WalkPointQuery {
     /// Height of the highest walk point within `radius` horizontally of p with z
     /// in [p.z - below, p.z + above]; nullopt when there is none.
     std::optional<double> surfaceHeight(const glm::dvec3& p, double radius, double below, double above) const;
+    /// Height of the walk point horizontally nearest p within `radius`, with z in [p.z - below, p.z + above];
+    /// nullopt when there is none.
+    std::optional<double> nearestHeight(const glm::dvec3& p, double radius, double below, double above) const;
 
   private:
     std::optional<FootprintCandidate> searchAt(const glm::dvec3& centre, const FootprintSearchConfig& cfg);

@@ -1,0 +1,206 @@
+// The ground along a walk's trajectory, and the built-in stair gait (see terrain.h).
+#include "walk/terrain.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace host::walkdetail {
+
+namespace {
+
+constexpr double DEG = 3.14159265358979323846 / 180.0;
+
+double median5(const std::vector<double>& h, size_t i) {
+    std::array<double, 5> w{};
+    int n = 0;
+    for (long j = long(i) - 2; j <= long(i) + 2; ++j)
+        if (j >= 0 && size_t(j) < h.size() && std::isfinite(h[size_t(j)])) w[size_t(n++)] = h[size_t(j)];
+    if (n == 0) return std::numeric_limits<double>::quiet_NaN();
+    std::sort(w.begin(), w.begin() + n);
+    return w[size_t(n / 2)];
+}
+
+// Least-squares line z = a + b (s − s0) over samples [i0, i1].
+GroundSegment fitSegment(const std::vector<double>& s, const std::vector<double>& h, size_t i0, size_t i1) {
+    GroundSegment g;
+    g.s0 = s[i0], g.s1 = s[i1];
+    double sx = 0, sy = 0, sxx = 0, sxy = 0;
+    const double n = double(i1 - i0 + 1);
+    for (size_t i = i0; i <= i1; ++i) {
+        const double x = s[i] - g.s0;
+        sx += x, sy += h[i], sxx += x * x, sxy += x * h[i];
+    }
+    const double den = n * sxx - sx * sx;
+    g.slope = den > 1e-12 && i1 - i0 >= 4 ? (n * sxy - sx * sy) / den : 0.0;
+    g.z0 = (sy - g.slope * sx) / n;
+    return g;
+}
+
+// Key points (% of cycle, degrees) of one joint's curve; the spline runs over [0, 1] with the slope at both ends
+// taken across the wrap, so the cycle closes smoothly.
+ClampedSpline periodic(std::initializer_list<std::pair<double, double>> pts) {
+    double t[ClampedSpline::MAX_KNOTS], y[ClampedSpline::MAX_KNOTS];
+    int n = 0;
+    for (const auto& [c, v] : pts) t[n] = c / 100.0, y[n] = v * DEG, ++n;
+    // Close the cycle: the value at 100 % equals the value at 0 %.
+    t[n] = 1.0, y[n] = y[0], ++n;
+    const double slope = (y[1] - y[n - 2]) / (t[1] + 1.0 - t[n - 2]);
+    return ClampedSpline(t, y, n, slope, slope);
+}
+
+} // namespace
+
+int Terrain::segmentAt(double s) const {
+    int lo = 0;
+    for (int i = 0; i < int(segments.size()); ++i)
+        if (segments[size_t(i)].s0 <= s) lo = i;
+    return lo;
+}
+
+Terrain analyseTerrain(const TerrainConfig& cfg, const Polyline& floorLine, const WalkPointQuery& ground) {
+    Terrain out;
+    const double L = floorLine.length();
+    const size_t n = std::max<size_t>(2, size_t(std::ceil(L / cfg.sampleStep)) + 1);
+    std::vector<double> s(n), raw(n), h(n);
+    for (size_t i = 0; i < n; ++i) {
+        s[i] = L * double(i) / double(n - 1);
+        const glm::dvec3 p = floorLine.at(s[i]);
+        const auto g = ground.nearestHeight(p, cfg.searchRadius, 0.22, 0.22);
+        raw[i] = g ? *g : std::numeric_limits<double>::quiet_NaN();
+    }
+    for (size_t i = 0; i < n; ++i) h[i] = median5(raw, i);
+    // Gaps: samples with no walk point within the radius take the nearest one within twice it; what is still empty
+    // takes the nearer valid neighbour's height when the gap is short (a riser in a gap lands halfway across it), else
+    // the floor line's own height (the graph's floor under the trajectory).
+    for (size_t i = 0; i < n; ++i)
+        if (!std::isfinite(h[i])) {
+            const auto g = ground.nearestHeight(floorLine.at(s[i]), 2 * cfg.searchRadius, 0.22, 0.22);
+            if (g) h[i] = *g;
+        }
+    for (size_t i = 0; i < n;) {
+        if (std::isfinite(h[i])) {
+            ++i;
+            continue;
+        }
+        size_t j = i;
+        while (j < n && !std::isfinite(h[j])) ++j;
+        const bool left = i > 0, right = j < n;
+        for (size_t k = i; k < j; ++k) {
+            if (left && right && s[j] - s[i - 1] <= 0.3 + 2 * cfg.sampleStep)
+                h[k] = s[k] - s[i - 1] <= s[j] - s[k] ? h[i - 1] : h[j];
+            else
+                h[k] = floorLine.at(s[k]).z;
+        }
+        i = j;
+    }
+    // Risers: where the height 3 cm ahead differs from the height 3 cm behind by at least 80 % of a riser, at the
+    // largest such difference within 6 cm (a ramp rises 1 cm over 6 cm at 1:6; a riser all at once).
+    const int k = std::max(1, int(std::lround(0.03 / cfg.sampleStep)));
+    const int nms = std::max(1, int(std::lround(0.06 / cfg.sampleStep)));
+    std::vector<double> J(n, 0.0);
+    for (size_t i = size_t(k); i + size_t(k) < n; ++i) J[i] = h[i + size_t(k)] - h[i - size_t(k)];
+    std::vector<size_t> risers;
+    for (size_t i = 0; i < n; ++i) {
+        if (std::abs(J[i]) < 0.8 * cfg.minRiser) continue;
+        bool isMax = true;
+        for (long j = long(i) - nms; j <= long(i) + nms && isMax; ++j)
+            if (j >= 0 && size_t(j) < n && j != long(i))
+                isMax = std::abs(J[size_t(j)]) < std::abs(J[i]) || (std::abs(J[size_t(j)]) == std::abs(J[i]) && j > long(i));
+        if (isMax) risers.push_back(i);
+    }
+    // Segments between the risers, each a line fitted to its samples clear of the risers' faces; a riser whose two
+    // sides' fits differ by less than minRiser is dropped and its segments fitted as one.
+    auto fitBetween = [&](size_t a, size_t b) {
+        size_t a2 = a, b2 = b;
+        if (b - a > size_t(2 * k + 4)) a2 = a == 0 ? a : a + size_t(k), b2 = b + 1 == n ? b : b - size_t(k);
+        GroundSegment g = fitSegment(s, h, a2, b2);
+        g.z0 = g.zAt(s[a]);
+        g.s0 = s[a], g.s1 = s[b];
+        return g;
+    };
+    for (bool changed = true; changed;) {
+        changed = false;
+        std::vector<GroundSegment> segs;
+        size_t prev = 0;
+        for (size_t r : risers) segs.push_back(fitBetween(prev, r)), prev = r;
+        segs.push_back(fitBetween(prev, n - 1));
+        for (size_t i = 0; i < risers.size(); ++i) {
+            const double d = segs[i + 1].z0 - segs[i].zAt(segs[i].s1);
+            if (std::abs(d) < cfg.minRiser) {
+                risers.erase(risers.begin() + long(i));
+                changed = true;
+                break;
+            }
+        }
+        if (!changed) {
+            out.segments = std::move(segs);
+            out.riserAfter.assign(out.segments.size(), 0.0);
+            for (size_t i = 0; i + 1 < out.segments.size(); ++i)
+                out.riserAfter[i] = out.segments[i + 1].z0 - out.segments[i].zAt(out.segments[i].s1);
+        }
+    }
+    // A riser about twice the flight's usual one, between two treads of a flight, hides a tread the scan left
+    // without walk points (a shadow): it is put back halfway, one usual tread deep, and marked inferred.
+    {
+        std::vector<double> rs, depths;
+        for (size_t i = 0; i + 1 < out.segments.size(); ++i)
+            if (out.riserAfter[i] != 0.0) rs.push_back(std::abs(out.riserAfter[i]));
+        for (size_t i = 1; i + 1 < out.segments.size(); ++i)
+            if (out.riserAfter[i - 1] != 0.0 && out.riserAfter[i] != 0.0 && out.segments[i].length() < 0.6)
+                depths.push_back(out.segments[i].length());
+        if (rs.size() >= 3 && depths.size() >= 2) {
+            std::sort(rs.begin(), rs.end());
+            std::sort(depths.begin(), depths.end());
+            const double r = rs[rs.size() / 2], d = depths[depths.size() / 2];
+            for (size_t i = 0; i + 1 < out.segments.size(); ++i) {
+                const double a = std::abs(out.riserAfter[i]);
+                if (a < 1.6 * r || a > 2.4 * r) continue;
+                const double at = out.segments[i].s1, z = out.segments[i].zAt(at) + 0.5 * out.riserAfter[i];
+                GroundSegment g;
+                g.s0 = at - 0.5 * d, g.s1 = at + 0.5 * d, g.z0 = z, g.slope = 0, g.inferred = true;
+                if (g.s0 <= out.segments[i].s0 + 0.05 || g.s1 >= out.segments[i + 1].s1 - 0.05) continue;
+                out.segments[i].s1 = g.s0;
+                out.segments[i + 1].z0 = out.segments[i + 1].zAt(g.s1);
+                out.segments[i + 1].s0 = g.s1;
+                const double half = 0.5 * out.riserAfter[i];
+                out.segments.insert(out.segments.begin() + long(i) + 1, g);
+                out.riserAfter[i] = half;
+                out.riserAfter.insert(out.riserAfter.begin() + long(i) + 1, half);
+                ++i;
+            }
+        }
+    }
+    return out;
+}
+
+const StairGaitCurves& builtInStairGait() {
+    // Peaks from Camargo et al. (2021) (degrees at % of cycle, phase 0 at foot contact on the new tread):
+    // ascent hip 54.5 (89 %) / 0.2 (50 %), knee 85.8 (79 %) / 9.2 (47 %), ankle 13.9 (7 %) / -12.1 (61 %);
+    // descent hip 31.2 (64 %) / 3.9 (25 %), knee 87.0 (56 %) / 12.0 (89 %), ankle 25.8 (40 %) / -29.1 (85 %).
+    // The other key points are this model's: the ascending stance knee near 60° at contact, the descending foot
+    // landing plantarflexed, forefoot first, on an almost straight knee.
+    static const StairGaitCurves curves = [] {
+        StairGaitCurves c;
+        c.up[0] = periodic({{0, 50}, {12, 42}, {30, 20}, {50, 0.2}, {62, 12}, {76, 42}, {89, 54.5}});
+        c.up[1] = periodic({{0, 58}, {12, 52}, {30, 24}, {47, 9.2}, {58, 22}, {68, 62}, {79, 85.8}, {90, 70}});
+        c.up[2] = periodic({{0, 4}, {7, 13.9}, {25, 10}, {45, 2}, {61, -12.1}, {72, 4}, {85, 9}});
+        c.down[0] = periodic({{0, 16}, {12, 8}, {25, 3.9}, {42, 10}, {54, 24}, {64, 31.2}, {78, 26}, {90, 18}});
+        c.down[1] = periodic({{0, 14}, {12, 30}, {28, 45}, {44, 72}, {56, 87.0}, {68, 68}, {80, 30}, {89, 12.0}});
+        c.down[2] = periodic({{0, -16}, {12, 8}, {25, 18}, {40, 25.8}, {55, 12}, {70, -20}, {85, -29.1}});
+        return c;
+    }();
+    return curves;
+}
+
+double stairAngle(bool ascent, StairJoint j, double cycle, double riser) {
+    const auto& c = builtInStairGait();
+    cycle -= std::floor(cycle);
+    const double a = (ascent ? c.up : c.down)[size_t(j)].value(cycle);
+    // The hip and knee flex further on higher risers; the ankle's curve is kept.
+    if (j == StairJoint::AnkleDorsiflexion) return a;
+    const double scale = std::clamp(0.7 + 0.3 * std::abs(riser) / 0.16, 0.6, 1.3);
+    return a * scale;
+}
+
+} // namespace host::walkdetail

@@ -1,0 +1,69 @@
+#pragma once
+// The ground along a walk's trajectory (internal to host/walk): the walk-surface height profile under the
+// trajectory's floor line, split into segments of one surface each (floors, landings, stair treads, ramps) with the
+// risers between them, and the built-in stair gait that drives the legs over risers.
+//
+// Profile: every `sampleStep` metres of horizontal arc length, the height of the walk point horizontally nearest the
+// floor line's point (within `searchRadius`, so a riser lies within half the points' spacing of where the profile
+// puts it) and within 0.22 m of its height (the floor line is the trajectory's walk-surface point under each
+// pelvis position, so the window picks the storey being walked, never a surface overhead), median-filtered over five
+// samples; gaps in the walk points up to 0.3 m long are bridged linearly. A riser is where the height 3 cm ahead
+// differs from the height 3 cm behind by at least 80 % of `minRiser` (at the largest such difference within 6 cm); the
+// segments between risers are lines fitted to their samples clear of the risers' faces, and a riser whose two sides
+// differ by less than `minRiser` is dropped (smaller steps, door thresholds and cables, stay inside a level segment
+// and are cleared by the swing foot's clearance lift).
+
+#include "walk/reference.h"
+#include "walk/walk_points.h"
+
+#include <array>
+#include <string>
+#include <vector>
+
+namespace host::walkdetail {
+
+struct TerrainConfig {
+    double sampleStep = 0.01;  ///< metres of arc between profile samples, [0.005, 0.05]
+    double searchRadius = 0.08; ///< metres: each sample takes the walk point horizontally nearest it within this
+    double minRiser = 0.05;    ///< metres: a height change at least this large between segments is a riser, > 0
+    double rampSlopeDeg = 2.0; ///< degrees: a step whose heels differ by a steeper slope is a ramp step, > 0
+};
+
+/// One surface along the path: [s0, s1] in arc length (walking direction), its height at s0 and its slope.
+struct GroundSegment {
+    double s0 = 0, s1 = 0; ///< metres of horizontal arc length
+    double z0 = 0;         ///< metres, height at s0 (linear fit)
+    double slope = 0;      ///< dz/ds along the walking direction
+    bool inferred = false; ///< a tread put back where the scan has no walk points on it (a riser twice the flight's)
+    double zAt(double s) const { return z0 + slope * (s - s0); }
+    double length() const { return s1 - s0; }
+};
+
+struct Terrain {
+    std::vector<GroundSegment> segments; ///< in walking order, covering the path without overlap
+    /// riserAfter[i]: height change (metres, signed, + up) from segment i to i + 1 when it is a riser, else 0.
+    std::vector<double> riserAfter;
+    /// Index of the segment holding arc length s (the last one whose s0 ≤ s).
+    int segmentAt(double s) const;
+    /// Ground height at arc length s (the segment's fit).
+    double heightAt(double s) const { return segments[size_t(segmentAt(s))].zAt(s); }
+};
+
+/// Analyses the ground under `floorLine` (the trajectory's floor points, same arc length as the pelvis path).
+Terrain analyseTerrain(const TerrainConfig& cfg, const Polyline& floorLine, const WalkPointQuery& ground);
+
+/// Sagittal angles (radians) of the built-in stair gait over one gait cycle of one leg, c ∈ [0, 1) from its foot
+/// contact on the new tread: hip flexion, knee flexion, ankle dorsiflexion. Periodic cubic splines through key points
+/// placed at the peaks (value and % of cycle) of Camargo et al. (2021), J Biomech 119:110320, 15 healthy adults
+/// averaged, risers 10-18 cm; the key points between the peaks are this model's choice (smooth curves that keep the
+/// stance knee flexed near 60° at contact in ascent and land the descending foot plantarflexed). `riser` (metres)
+/// scales hip and knee flexion by 0.7 + 0.3·|riser|/0.16 (a model choice: both grow with the riser), clamped to
+/// [0.6, 1.3].
+struct StairGaitCurves {
+    std::array<ClampedSpline, 3> up, down; // hip flexion, knee flexion, ankle dorsiflexion
+};
+const StairGaitCurves& builtInStairGait();
+enum class StairJoint { HipFlexion, KneeFlexion, AnkleDorsiflexion };
+double stairAngle(bool ascent, StairJoint j, double cycle, double riser);
+
+} // namespace host::walkdetail
