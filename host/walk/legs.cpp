@@ -245,4 +245,8 @@ void restOnStance(DhmPose& pose, DhmPosture& q, Side stance, const PlantedFoot& 
     if (anchor) *anchor = best;
 }
 
+void holdFootYaw(const DhmBody& body, DhmPosture& q, Side side, double yaw, const FootGeometry& g, DhmPose& pose) {
+    correctStanceYaw(body, q, side, yaw, g, pose);
+}
+
 } // namespace host::walkdetail

@@ -82,6 +82,10 @@ PlantedFoot plantFoot(const std::array<glm::dvec3, 3>& sole, double yaw, int fix
 DhmPose placeOnStance(const DhmBody& body, DhmPosture& q, Side stance, const PlantedFoot& foot, const FootGeometry& g,
                       bool correctYaw, int* anchor = nullptr);
 
+/// Turns the hip's internal rotation of `side` so that its foot points at `yaw` (closed form; `pose` must be q's and is
+/// updated). Unchanged where the hip's rotation cannot reach that yaw.
+void holdFootYaw(const DhmBody& body, DhmPosture& q, Side side, double yaw, const FootGeometry& g, DhmPose& pose);
+
 /// The sole point (HEEL, BALL, TIP) that lies deepest below its plant (the first on a tie), and in `rise` how far
 /// (metres) the body must move up to put it on its plant.
 int deepestSolePoint(const PlantedFoot& foot, const std::array<glm::dvec3, 3>& sole, double& rise);

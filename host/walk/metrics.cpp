@@ -141,10 +141,11 @@ void computeWalkMetrics(WalkResult& walk, const GaitReference& reference, const 
     m.maxYawRateDegPerFrame = 0;
     std::array<std::array<bool, 3>, 2> touching{};
     std::array<std::array<glm::dvec2, 3>, 2> touchAt{};
+    for (auto& s : walk.steps) s.slipMm = s.penetrationMm = s.floatMm = 0;
     for (size_t f = 0; f < frames.size(); ++f) {
         const DhmPose pose = legPose(body, frames[f]);
         const int si = walk.stepOfFrame[f];
-        const WalkStep* st = si >= 0 ? &walk.steps[size_t(si)] : nullptr;
+        WalkStep* st = si >= 0 ? &walk.steps[size_t(si)] : nullptr;
         const double phi = walk.phaseOfFrame[f];
         for (int s = 0; s < 2; ++s) {
             const Side side = s == 0 ? Side::Left : Side::Right;
@@ -164,16 +165,24 @@ void computeWalkMetrics(WalkResult& walk, const GaitReference& reference, const 
                 const double h = sole[size_t(i)].z - *g;
                 lowest = std::min(lowest, h);
                 m.penetrationMm = std::max(m.penetrationMm, -h * 1000);
+                if (st) st->penetrationMm = std::max(st->penetrationMm, -h * 1000);
+
                 const bool t = inContact && h < 0.001;
                 if (t && !touching[size_t(s)][size_t(i)]) touchAt[size_t(s)][size_t(i)] = glm::dvec2(sole[size_t(i)]);
-                if (t)
-                    m.footSlipMm = std::max(
-                        m.footSlipMm, 1000 * glm::length(glm::dvec2(sole[size_t(i)]) - touchAt[size_t(s)][size_t(i)]));
+                if (t) {
+                    const double slip = 1000 * glm::length(glm::dvec2(sole[size_t(i)]) - touchAt[size_t(s)][size_t(i)]);
+                    m.footSlipMm = std::max(m.footSlipMm, slip);
+                    if (st) st->slipMm = std::max(st->slipMm, slip);
+
+                }
                 touching[size_t(s)][size_t(i)] = t;
             }
             // Float needs the ground under every sole point: over a gap in the walk points the lowest point is
             // unknown (the foot may rest there on the floor assumed to go on), and the heel alone would count.
-            if (isStance && allOverGround) m.floatMm = std::max(m.floatMm, lowest * 1000);
+            if (isStance && allOverGround) {
+                m.floatMm = std::max(m.floatMm, lowest * 1000);
+                if (st) st->floatMm = std::max(st->floatMm, lowest * 1000);
+            }
         }
         const glm::dvec3 lr = rotZ(pose.position[size_t(DhmPoint::AnkleL)] - pose.position[size_t(DhmPoint::AnkleR)],
                                    -walk.headingOfFrame[f]);

@@ -6,6 +6,8 @@ target_sources(walkscan_host PRIVATE
     walk/legs.cpp
     walk/reference.cpp
     walk/synthesis.cpp
+    walk/terrain.cpp
+    walk/stairs.cpp
     walk/foot_pin.cpp
     walk/stance_foot.cpp
     walk/target_posture.cpp

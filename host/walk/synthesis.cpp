@@ -133,7 +133,36 @@ glm::dvec3 Walker::historyAnkleSlope(const WalkResult& out, Side side, const glm
     return {cubicFitSlopeAtEnd(y[0], n, DPHI), cubicFitSlopeAtEnd(y[1], n, DPHI), cubicFitSlopeAtEnd(y[2], n, DPHI)};
 }
 
-Status Walker::start(const Polyline& path, WalkResult& out) {
+void Walker::prepareNeutralFoot() {
+    // The foot laid flat: the neutral posture's foot turned about its heel until the lower of ball and toe tip lies at
+    // the heel's height (the calibrated sole points need not lie in one plane in the neutral posture).
+    const DhmPosture zero{};
+    const DhmPose p = legPose(m_body, zero);
+    for (Side s : {Side::Left, Side::Right}) {
+        const auto sole = solePoints(p, s, m_geo);
+        const int i = s == Side::Left ? 0 : 1;
+        const glm::dvec3 low = sole[BALL].z <= sole[TIP].z ? sole[BALL] : sole[TIP];
+        const glm::dvec3 d = low - sole[HEEL];
+        const double along = std::hypot(d.x, d.y);
+        const double pitch = std::atan2(-d.z, along); // toe up by this much lays the foot flat
+        const glm::dvec3 axis = glm::normalize(glm::dvec3(d.y, -d.x, 0)); // the foot's right: + turns the toe up
+        const glm::dquat r = glm::angleAxis(pitch, axis);
+        auto flat = [&](const glm::dvec3& x) { return r * (x - sole[HEEL]); };
+        m_neutralAnkle[i] = flat(p.position[size_t(pt(DhmPoint::AnkleL, s))]);
+        m_neutralToe[i] = flat(p.position[size_t(pt(DhmPoint::ToeL, s))]);
+        m_neutralBall[i] = flat(sole[BALL]);
+        m_neutralTip[i] = flat(sole[TIP]);
+    }
+}
+
+double Walker::arcOf(const glm::dvec3& p) const {
+    return m_floor->projectNear(p, m_arc - 1.5, m_arc + 3.0);
+}
+
+Status Walker::start(const Polyline& path, const Polyline& floorLine, WalkResult& out) {
+    m_floor = &floorLine;
+    m_arc = 0;
+    m_terrain = analyseTerrain(TerrainConfig{}, floorLine, m_query);
     m_stance = m_cfg.firstLeading;
     const glm::dvec3 s0 = path.p.front();
     const glm::dvec3 ahead = path.at(std::min(path.length(), m_ref.stride));
@@ -144,14 +173,16 @@ Status Walker::start(const Polyline& path, WalkResult& out) {
     DhmPose pose = legPose(m_body, q);
     // The leading heel rests on the walk points below; the body (and with it the
     // trailing foot, planted around its lowest sole point) moves with it.
+    // The storey is the trajectory's own: the floor line's height at the start, never a surface overhead. Where the
+    // scan has no walk points right under the heel (the blind spot under a scanner station), the nearest walk points
+    // of that storey within 1 m give the height, and failing those the floor line itself.
     double dz = 0;
     {
         glm::dvec3 p = solePoints(pose, m_stance, m_geo)[HEEL];
-        p.z = s0.z;
-        const auto h = ground(p, 3.0, 3.0);
-        if (!h)
-            return Error::badInput("walk: no walk-surface points under the start's first heel at (" +
-                                   std::to_string(p.x) + ", " + std::to_string(p.y) + ")");
+        p.z = floorLine.p.front().z;
+        std::optional<double> h = ground(p, 0.3, 0.3);
+        for (double r = 0.1; !h && r <= 1.0; r += 0.15) h = m_query.surfaceHeight(p, r, 0.3, 0.3);
+        if (!h) h = p.z;
         dz = *h - solePoints(pose, m_stance, m_geo)[HEEL].z;
     }
     for (Side s : {m_stance, other(m_stance)}) {
@@ -185,7 +216,123 @@ Status Walker::start(const Polyline& path, WalkResult& out) {
     return Ok{};
 }
 
+std::optional<StairPlan> Walker::planStairStep(const Polyline& path, double& levelCap) {
+    levelCap = std::numeric_limits<double>::infinity();
+    const Terrain& T = m_terrain;
+    if (T.segments.size() < 2) return std::nullopt;
+    const int li = m_stance == Side::Left ? 0 : 1;
+    const PlantedFoot& sf = m_feet[li];
+    const PlantedFoot& tf = m_feet[1 - li];
+    const double L = m_geo.length;
+    const double sHeel = arcOf(sf.sole[HEEL]);
+    const int seg = T.segmentAt(sHeel + 0.5 * L);
+    const double minLevel = 0.25; // metres: the shortest level step worth taking before a riser
+    const double sideSign = m_stance == Side::Left ? -1.0 : 1.0; // the swing foot's side
+    const GroundSegment& g = T.segments[size_t(seg)];
+    auto planAt = [&](double sh, int onSeg, double riser) {
+        StairPlan plan;
+        const double ds = 0.05;
+        const glm::dvec3 a = m_floor->at(std::max(0.0, sh - ds)), b = m_floor->at(std::min(path.length(), sh + ds));
+        double heading = std::atan2(b.y - a.y, b.x - a.x);
+        heading = m_heading + std::clamp(wrapPi(heading - m_heading), -m_cfg.maxTurnPerStep, m_cfg.maxTurnPerStep);
+        const glm::dvec3 nrm(-std::sin(heading), std::cos(heading), 0);
+        glm::dvec3 heel = m_floor->at(sh) + nrm * (0.5 * sideSign * m_ref.stepWidth);
+        heel.z = T.segments[size_t(onSeg)].zAt(sh);
+        // The sole on the tread: heel and ball over walk points of its height, and under no sole point (within the
+        // 3 cm the walk metrics look) a walk point higher than the sole by more than 4 mm: not the next riser's top
+        // going up, nor the tread behind going down, nor the raised points along a riser's foot. The profile puts a
+        // riser within a few centimetres of its place, so the foot moves along the walking direction by up to 12 cm,
+        // nearest first, until it fits; the sole then rests on the highest walk point under it.
+        const glm::dvec3 f(std::cos(heading), std::sin(heading), 0);
+        const int si = m_stance == Side::Left ? 1 : 0;
+        auto local = [&](const glm::dvec3& v) { return f * v.x + nrm * v.y; };
+        auto soleAt = [&](const glm::dvec3& h) {
+            return std::array<glm::dvec3, 3>{h, h + local(m_neutralBall[si]), h + local(m_neutralTip[si])};
+        };
+        // The height the sole rests at (the highest walk point within 2 cm of the tread's height under it), or
+        // nullopt where it does not fit.
+        auto fits = [&](const glm::dvec3& h) -> std::optional<double> {
+            const auto sole = soleAt(h);
+            double top = -1e300;
+            for (int k = 0; k < 3; ++k) {
+                const auto hz = m_query.surfaceHeight(sole[size_t(k)], 0.035, 0.02, 0.02);
+                if (hz) top = std::max(top, *hz);
+                else if (k < 2) return std::nullopt;
+            }
+            for (int k = 0; k < 3; ++k) {
+                glm::dvec3 x = sole[size_t(k)];
+                x.z = top;
+                if (m_query.surfaceHeight(x, 0.035, -0.004, 0.35)) return std::nullopt;
+            }
+            return top;
+        };
+        for (int k = 0; k <= 24; ++k) {
+            const double d = 0.01 * double((k + 1) / 2) * (k % 2 ? 1.0 : -1.0);
+            if (const auto top = fits(heel + f * d)) {
+                heel += f * d;
+                heel.z = *top;
+                break;
+            }
+        }
+        plan.heel = heel;
+        plan.yaw = plan.heading = heading;
+        plan.riser = riser;
+        plan.last = path.length() - sh < 0.5 * L;
+        return plan;
+    };
+    // The trailing foot stands across a riser from the stance foot (the step after the top or the bottom of a
+    // flight): the swing leg leaves its tread as on the stairs, for a footprint on the stance foot's surface.
+    const double dzFeet = sf.sole[HEEL].z - tf.sole[BALL].z;
+    const double roomEnd = size_t(seg) + 1 < T.segments.size() && T.riserAfter[size_t(seg)] != 0.0
+                               ? g.s1 - 0.03
+                               : std::numeric_limits<double>::infinity();
+    if (roomEnd - L >= sHeel + minLevel) {
+        levelCap = roomEnd - sHeel;
+        if (std::abs(dzFeet) >= 0.8 * TerrainConfig{}.minRiser) {
+            const double along = std::min(0.5 * m_ref.stride, roomEnd - L - sHeel);
+            return planAt(sHeel + along, seg, dzFeet);
+        }
+        return std::nullopt;
+    }
+    // Step-to: the trailing foot first joins the stance foot on its tread, beside it.
+    if (m_cfg.stairPattern == StairPattern::StepTo && std::abs(dzFeet) >= 0.8 * TerrainConfig{}.minRiser)
+        return planAt(sHeel, seg, dzFeet);
+    if (size_t(seg) + 1 >= T.segments.size() || T.riserAfter[size_t(seg)] == 0.0) return std::nullopt;
+    // A riser ahead and no room for a level footprint before it: the swing foot goes onto the next tread, centred on
+    // it, or 5 cm past the edge of a landing or floor.
+    const GroundSegment& next = T.segments[size_t(seg) + 1];
+    const bool nextIsTread = size_t(seg) + 2 < T.segments.size() && T.riserAfter[size_t(seg) + 1] != 0.0 &&
+                             next.length() < L + minLevel;
+    // Going up, the toe tip stays 3.5 cm short of the next riser (the heel may reach the nosing); going down, the heel
+    // stays 3.5 cm clear of the riser behind (the toe may reach the nosing).
+    const bool up = T.riserAfter[size_t(seg)] > 0;
+    double sh = next.s0 + 0.05;
+    if (nextIsTread) sh = up ? std::max(next.s0 - 0.01, next.s1 - 0.035 - L) : next.s0 + 0.035;
+    StairPlan plan = planAt(sh, seg + 1, T.riserAfter[size_t(seg)]);
+    if (next.inferred) {
+        plan.heel.z = next.zAt(sh);
+        plan.note = "no walk points on this tread (a scan shadow); its height inferred halfway up a double riser";
+    }
+    // Going down onto a tread the foot lands forefoot first, toe down by about the stair gait's ankle at contact
+    // (its plantarflexion less the shank's forward lean); the next step lowers the heel.
+    if (plan.riser < 0) plan.landingPitch = 15.0 * PI / 180.0;
+    return plan;
+}
+
 Result<bool> Walker::step(const Polyline& path, const Polyline& goals, WalkResult& out) {
+    double levelCap = 0;
+    const auto plan = planStairStep(path, levelCap);
+    m_levelCap = levelCap;
+    auto r = plan ? stairStep(*plan, out) : levelStep(path, goals, out);
+    if (r && !out.steps.empty()) {
+        const DhmPosture& q = out.motion.frames.back();
+        const double floorZ = m_feet[m_stance == Side::Left ? 0 : 1].sole[HEEL].z;
+        m_arc = std::max(m_arc, arcOf(glm::dvec3(q[0], q[1], floorZ)));
+    }
+    return r;
+}
+
+Result<bool> Walker::levelStep(const Polyline& path, const Polyline& goals, WalkResult& out) {
     const double t0 = threadCpuSeconds();
     const Side stance = m_stance, sw = other(stance);
     const int li = stance == Side::Left ? 0 : 1;
@@ -201,7 +348,7 @@ Result<bool> Walker::step(const Polyline& path, const Polyline& goals, WalkResul
 
     // A6: sub-goal and locomotion vector. `goals` holds the trajectory resampled
     // at half the stride.
-    const double arc = goals.project(xc);
+    const double arc = arcOf(glm::dvec3(xc.x, xc.y, stanceFoot.sole[HEEL].z));
     const double stopAt = m_cfg.goalTolerance > 0 ? m_cfg.goalTolerance : 0.5 * 0.5 * m_ref.stride;
     if (goals.length() - arc < stopAt) return false;
     size_t k = size_t(std::upper_bound(goals.arc.begin(), goals.arc.end(), arc) - goals.arc.begin());
@@ -222,7 +369,7 @@ Result<bool> Walker::step(const Polyline& path, const Polyline& goals, WalkResul
     const glm::dvec3 nrm(-v.y, v.x, 0);
     const double lateral = (sw == Side::Left ? 1.0 : -1.0) * m_ref.stepWidth;
     double stepLen = 0.5 * m_ref.stride;
-    const double remaining = path.length() - path.project(xc);
+    const double remaining = path.length() - arc;
     bool last = false;
     if (remaining < 1.5 * stepLen) stepLen = std::max(0.3 * stepLen, std::min(stepLen, remaining)), last = true;
     st.last = last;
@@ -320,13 +467,21 @@ Result<bool> Walker::step(const Polyline& path, const Polyline& goals, WalkResul
         along = glm::dot(d, v) + 0.5 * (m_ref.stride - m_ref.ref->strideLength * m_ref.bodyScale);
         if (std::isnan(m_cfg.stepWidth)) side = glm::dot(d, nrm);
         if (last) along = std::min(along, stepLen);
+        // Before a riser the toe stays short of it (the next step climbs or descends it).
+        along = std::min(along, m_levelCap - m_geo.length);
         along = std::max(along, 0.05);
     }
+    FootprintSearchConfig footprintCfg = m_cfg.footprint;
+    const double window = TerrainConfig{}.minRiser - 0.005;
+    footprintCfg.stepUp = std::min(footprintCfg.stepUp, window);
+    footprintCfg.stepDown = std::min(footprintCfg.stepDown, window);
     for (int attempt = 0; attempt < 4; ++attempt) {
         const double len = along * (1.0 - 0.2 * attempt);
         glm::dvec3 centre = stanceFoot.sole[HEEL] + v * len + nrm * side;
-        centre.z = stanceFoot.sole[HEEL].z;
-        found = m_query.searchFootprint(centre, v, m_geo.length, m_cfg.footprint);
+        // The search looks at the height of the walked surface there (a ramp rises under it), in a window that
+        // stops short of a stair's riser (the stair steps take those).
+        centre.z = m_terrain.heightAt(arcOf(glm::dvec3(centre.x, centre.y, stanceFoot.sole[HEEL].z)));
+        found = m_query.searchFootprint(centre, v, m_geo.length, footprintCfg);
         if (!found && attempt == 0 && walkSurfaceResumes(path, centre)) {
             // A gap in the scanned walk surface (floor hidden under furniture, a scan shadow) that the route
             // crosses: the floor is taken to go on at the stance foot's height.
@@ -656,6 +811,13 @@ Result<bool> Walker::step(const Polyline& path, const Polyline& goals, WalkResul
     fp.searched = xf;
     out.footprints.push_back(fp);
     st.length = glm::dot(glm::dvec3(fp.heel - stanceFoot.sole[HEEL]) * glm::dvec3(1, 1, 0), v);
+    {
+        // Level or ramp: the ground's slope between the two heels, along the step.
+        const double rise = fp.heel.z - stanceFoot.sole[HEEL].z;
+        st.slopeDeg = st.length > 0.05 ? std::atan2(rise, st.length) * 180.0 / PI : 0.0;
+        const double rampDeg = TerrainConfig{}.rampSlopeDeg;
+        st.mode = st.slopeDeg > rampDeg ? StepMode::RampUp : st.slopeDeg < -rampDeg ? StepMode::RampDown : StepMode::Level;
+    }
     m_heading = h1;
     m_stance = sw;
     m_stanceFlat = false;
@@ -665,6 +827,16 @@ Result<bool> Walker::step(const Polyline& path, const Polyline& goals, WalkResul
 }
 
 } // namespace walkdetail
+
+const char* stepModeName(StepMode m) {
+    switch (m) {
+    case StepMode::StairsUp: return "stairs_up";
+    case StepMode::StairsDown: return "stairs_down";
+    case StepMode::RampUp: return "ramp_up";
+    case StepMode::RampDown: return "ramp_down";
+    default: return "level";
+    }
+}
 
 Result<WalkResult> synthesiseWalk(Context& ctx, const WalkConfig& cfg, const EnvironmentModel& walkPoints,
                                   const Trajectory& trajectory, const GaitReference& reference,
@@ -696,6 +868,8 @@ Result<WalkResult> synthesiseWalk(Context& ctx, const WalkConfig& cfg, const Env
     if (!(cfg.footprint.radius > 0 && cfg.footprint.radius <= 1) || !(cfg.footprint.clusterGap > 0) ||
         !(cfg.footprint.shiftStep > 0) || cfg.footprint.maxShifts < 0 || cfg.footprint.maxShifts > 50)
         return Error::badInput("walk: footprint search parameters out of range");
+    if (!(cfg.nosingClearance >= 0 && cfg.nosingClearance <= 0.2) || cfg.stallSteps < 1 || cfg.stallSteps > 100)
+        return Error::badInput("walk: nosing clearance or stall steps out of range");
     if (cfg.ccdIterations < 1 || cfg.ccdIterations > 1000 || !(cfg.ikTolerance > 0) || !(cfg.maxReachError > 0) ||
         !(cfg.maxTurnPerStep > 0) || !(cfg.minClearance >= 0 && cfg.minClearance <= 0.2) ||
         !(cfg.swingKneeGain >= 0 && cfg.swingKneeGain <= 2) ||
@@ -712,15 +886,24 @@ Result<WalkResult> synthesiseWalk(Context& ctx, const WalkConfig& cfg, const Env
     const WalkReference ref = prepareReference(cfg, reference, subject, stride, cadence);
     const FootGeometry geo = calibratedFootGeometry(reference, subject, ref.bodyScale);
 
-    // 3. The trajectory as a polyline, and resampled every half stride for the
-    // sub-goals.
+    // 3. The trajectory as a polyline, its floor line (the walk-surface point under each pelvis position, which
+    // picks the storey walked), and resampled every half stride for the sub-goals.
     const Polyline path = makePolyline(trajectory.points);
+    std::vector<glm::dvec3> floorPoints = trajectory.floor;
+    if (floorPoints.size() != trajectory.points.size()) {
+        // A trajectory without its floor points: the floor lies the trajectory's default pelvis height below.
+        floorPoints = trajectory.points;
+        for (auto& p : floorPoints) p.z -= TrajectoryConfig{}.pelvisHeight;
+    }
+    const Polyline floorLine = makePolyline(floorPoints);
     if (path.length() < 0.5 * stride)
         return Error::badInput("walk: the trajectory (" + std::to_string(path.length()) +
                                " m) is shorter than one step (" + std::to_string(0.5 * stride) + " m)");
     const Polyline goals = resample(path, 0.5 * stride);
 
-    // 4. Step by step.
+    // 4. Step by step. The walk ends at the goal, or where it cannot go on (with the reason): no progress along the
+    // trajectory for `stallSteps` steps, or more steps than the route can take (its length over 0.3 strides, plus
+    // one step per riser on it).
     WalkResult out;
     out.motion.body = subject;
     out.motion.frameTime = ref.stepTime / FRAMES_PER_STEP;
@@ -728,28 +911,48 @@ Result<WalkResult> synthesiseWalk(Context& ctx, const WalkConfig& cfg, const Env
     out.motion.source =
         "synthesised from " + (reference.motion.name.empty() ? std::string("reference") : reference.motion.name);
     Walker walker(ctx, cfg, *grid, ref, subject, geo);
-    WS_TRY(walker.start(path, out));
-    const int maxSteps = cfg.maxSteps > 0 ? cfg.maxSteps : int(3.0 * path.length() / (0.5 * stride)) + 20;
+    WS_TRY(walker.start(path, floorLine, out));
+    int risers = 0;
+    for (double r : walker.terrain().riserAfter) risers += r != 0.0;
+    const int bound = int(std::ceil(path.length() / (0.3 * stride))) + risers + 2;
+    const int maxSteps = cfg.maxSteps > 0 ? std::min(cfg.maxSteps, bound) : bound;
+    double best = walker.progress();
+    int sinceProgress = 0;
     for (int k = 0; k < maxSteps; ++k) {
         if (ctx.isCancelled()) return Error::cancelled("walk cancelled");
         auto more = walker.step(path, goals, out);
         if (!more) {
             if (out.steps.empty()) return more.error();
+            out.stopReason = more.error().message;
             ctx.warn(more.error().message + "; the walk stops there");
             break;
         }
-        const glm::dvec3 at(out.motion.frames.back()[0], out.motion.frames.back()[1], 0);
-        ctx.progress("micro level", std::min(1.0, path.project(at) / path.length()));
+        ctx.progress("micro level", std::min(1.0, walker.progress() / path.length()));
         if (!*more) {
             out.reachedGoal = true;
             break;
         }
-        if (k + 1 == maxSteps) ctx.warn("walk: stopped after " + std::to_string(maxSteps) + " steps before the goal");
+        if (walker.progress() > best + 0.05) {
+            best = walker.progress();
+            sinceProgress = 0;
+        } else if (++sinceProgress >= cfg.stallSteps) {
+            out.stopReason = "no progress along the trajectory for " + std::to_string(cfg.stallSteps) +
+                             " steps at arc length " + std::to_string(best) + " m of " +
+                             std::to_string(path.length()) + " m";
+            ctx.warn("walk: " + out.stopReason);
+            break;
+        }
+        if (k + 1 == maxSteps) {
+            out.stopReason = "stopped after " + std::to_string(maxSteps) + " steps (the bound for a " +
+                             std::to_string(path.length()) + " m route) before the goal";
+            ctx.warn("walk: " + out.stopReason);
+        }
     }
-    if (!out.reachedGoal) {
-        const glm::dvec3 end(out.motion.frames.back()[0], out.motion.frames.back()[1], 0);
-        out.reachedGoal = path.length() - path.project(end) < 0.5 * stride;
+    if (!out.reachedGoal && out.stopReason.empty()) {
+        out.reachedGoal = path.length() - walker.progress() < 0.5 * stride;
+        if (!out.reachedGoal) out.stopReason = "the walk ended before the goal";
     }
+    if (out.reachedGoal) out.stopReason.clear();
     ctx.progress("micro level", 1.0);
     computeWalkMetrics(out, reference, walker.query(), walker.geometry());
     return out;

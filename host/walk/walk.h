@@ -74,6 +74,14 @@ namespace host {
 
 enum class WalkInterpolation { Displacement, KeyFrames };
 
+/// How a step moves over the ground: on one level, over a riser of a stair (up or down), or on a ramp.
+enum class StepMode { Level, StairsUp, StairsDown, RampUp, RampDown };
+/// "level", "stairs_up", "stairs_down", "ramp_up", "ramp_down".
+const char* stepModeName(StepMode m);
+/// How the feet take a flight: one foot per tread (step-over-step), or both feet on each tread, the same foot leading
+/// (step-to, as people with little strength or balance climb).
+enum class StairPattern { StepOverStep, StepTo };
+
 struct WalkConfig {
     /// Stride length (heel to heel of one foot), metres, (0, 2]; 0 takes the
     /// reference clip's stride.
@@ -107,6 +115,9 @@ struct WalkConfig {
     int maxSteps = 0;            ///< 0: 3 × trajectory length / step length + 20
     double goalTolerance = 0.0;  ///< metres of trajectory left at which the walk
                                  ///< stops; 0: half a step length
+    double nosingClearance = 0.02; ///< metres the swing sole keeps above every stair nosing it passes, [0, 0.2]
+    int stallSteps = 3;            ///< steps without progress along the trajectory that end the walk, [1, 100]
+    StairPattern stairPattern = StairPattern::StepOverStep;
 };
 
 /// One footprint: where a heel touched down.
@@ -139,6 +150,11 @@ struct WalkStep {
     std::string fallback;      ///< empty, or what was done instead (shorter step, flat
                                ///< ground assumed, ...)
     bool last = false;         ///< the walk's final step, to the goal: as long as what remained of the path
+    StepMode mode = StepMode::Level;
+    double riser = 0;    ///< metres (+ up) of the stair riser the step crosses; 0 off stairs
+    double slopeDeg = 0; ///< degrees (+ up) of the ground along the step; 0 on stairs
+    // The walk metrics over this step's frames (computeWalkMetrics): sole slip, penetration and stance float, mm.
+    double slipMm = 0, penetrationMm = 0, floatMm = 0;
 };
 
 struct JointDifference {
@@ -180,6 +196,7 @@ struct WalkResult {
     std::vector<double> headingOfFrame; ///< radians
     WalkMetrics metrics;
     bool reachedGoal = false;
+    std::string stopReason; ///< empty when the goal was reached; else why the walk stopped before it
 };
 
 /// Walks the subject along the trajectory. `walkPoints` needs points and walk

@@ -5,6 +5,7 @@
 #include "core/context.h"
 #include "walk/legs.h"
 #include "walk/reference.h"
+#include "walk/terrain.h"
 #include "walk/walk.h"
 #include "walk/walk_points.h"
 
@@ -15,6 +16,28 @@ namespace host::walkdetail {
 
 // The trailing leg's pinned joints: hip flexion, abduction, knee, ankle, toe, hip rotation.
 constexpr int PIN_DOFS = 6;
+// φ at which the trailing foot leaves its tread on stairs: stance takes 65 % of the stair cycle (Beaulieu et al. 2008,
+// Gait Posture 27:564: 65:35 to 70:30 in descent, against 59:41 on level ground), so double support lasts 15 % of the
+// cycle, 0.3 of a step.
+constexpr double STAIR_TOE_OFF = 0.3;
+
+// One stair step as the terrain plans it: where the swing heel lands (local metres, on the tread's height), the
+// foot's yaw, the heading at the end of the step and the riser crossed (metres, + up).
+struct StairPlan {
+    glm::dvec3 heel{0.0};
+    double yaw = 0, heading = 0;
+    double riser = 0;
+    double landingPitch = 0; ///< radians toe down at contact (a forefoot landing going down a flight), else 0
+    std::string note;        ///< a fallback the plan took (reported with the step), or empty
+    bool last = false;
+};
+// The stance foot of a stair step: it turns flat about `pivot` (a sole point, kept at pivotAt) from its ankle angle at
+// the step's start.
+struct StairFoot {
+    int pivot = HEEL;
+    glm::dvec3 pivotAt{0.0};
+    double yaw = 0, ankle0 = 0;
+};
 
 class Walker {
   public:
@@ -22,22 +45,41 @@ class Walker {
            const DhmBody& body, const FootGeometry& geo)
         : m_ctx(ctx), m_cfg(cfg), m_query(grid), m_ref(ref), m_body(body), m_geo(geo) {
         prepareClipFootYaw();
+        prepareNeutralFoot();
     }
     const FootGeometry& geometry() const { return m_geo; }
 
-    Status start(const Polyline& path, WalkResult& out);
+    /// `floorLine`: the trajectory's walk-surface points (same arc length as `path`); it chooses the storey walked
+    /// and gives the terrain profile. Both must outlive the walker.
+    Status start(const Polyline& path, const Polyline& floorLine, WalkResult& out);
+    const Terrain& terrain() const { return m_terrain; }
+    /// Arc length along the trajectory reached by the pelvis after the last step.
+    double progress() const { return m_arc; }
     const WalkPointQuery& query() const { return m_query; }
     // One step; false when the walk ends (goal reached or nothing ahead).
     Result<bool> step(const Polyline& path, const Polyline& goals, WalkResult& out);
 
   private:
+    Result<bool> levelStep(const Polyline& path, const Polyline& goals, WalkResult& out);
+    Result<bool> stairStep(const StairPlan& plan, WalkResult& out);
+    // The stair step that the terrain asks for next, if any (a riser ahead with no room for a level footprint before
+    // it, or the trailing foot on another tread across a riser); `levelCap` receives how far (metres along the path
+    // from the stance heel) a level footprint's toe may reach, or +inf.
+    std::optional<StairPlan> planStairStep(const Polyline& path, double& levelCap);
+    double arcOf(const glm::dvec3& p) const; // arc length of p on the floor line near the walk's progress
+    void flattenFoot(DhmPosture& q, Side side, DhmPose& pose) const;
+    DhmPose stairStance(DhmPosture& q, Side stance, const StairFoot& foot, double phi) const;
+    void flatFootJoints(Side side, const glm::dvec3& heel, double yaw, glm::dvec3& ankle, glm::dvec3& toe) const;
+    double reachFoot(DhmPosture& q, Side side, const DhmPose& pelvisPose, const glm::dvec3& heel, double yaw,
+                     double pitch) const;
+    void prepareNeutralFoot();
     std::optional<double> ground(const glm::dvec3& p, double below = 0.3, double above = 0.1) const {
         return m_query.surfaceHeight(p, 0.03, below, above);
     }
     double historySlope(const WalkResult& out, int d, double fallback) const;
     // Whether walk points lie on the trajectory beyond `centre` (within 2 m along it, at centre's height ± 0.25 m).
     bool walkSurfaceResumes(const Polyline& path, const glm::dvec3& centre) const {
-        const double s0 = path.project(centre);
+        const double s0 = arcOf(centre);
         for (double s = s0 + 0.2; s <= std::min(path.length(), s0 + 2.0); s += 0.1) {
             glm::dvec3 p = path.at(s);
             p.z = centre.z;
@@ -67,6 +109,12 @@ class Walker {
     double m_heading = 0;
     bool m_stanceFlat = false; // the stance foot has come down flat (its yaw is held)
     std::array<std::array<double, FRAMES_PER_STEP + 1>, 2> m_clipFootYaw{}; // [lead][frame], radians
+    // A flat foot's ankle, toe joint, ball and toe tip sole points from its heel sole point.
+    glm::dvec3 m_neutralAnkle[2], m_neutralToe[2], m_neutralBall[2], m_neutralTip[2];
+    const Polyline* m_floor = nullptr;
+    Terrain m_terrain;
+    double m_arc = 0;      // the pelvis's arc length along the trajectory
+    double m_levelCap = 0; // metres along the path from the stance heel a level footprint's toe may reach
 };
 
 } // namespace host::walkdetail

@@ -1,0 +1,441 @@
+// The stair gait mode of the micro level: one step from one tread to the next (see walk.h, "Stairs").
+#include "walk/terrain.h"
+#include "walk/walker.h"
+
+#include <algorithm>
+#include <cmath>
+#include <ctime>
+
+namespace host::walkdetail {
+
+namespace {
+
+constexpr double PI = 3.14159265358979323846;
+
+double threadSeconds() {
+    timespec t{};
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+    return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
+}
+double smooth(double x) {
+    x = std::clamp(x, 0.0, 1.0);
+    return x * x * (3 - 2 * x);
+}
+void translatePose(DhmPose& p, const glm::dvec3& d) {
+    for (auto& x : p.position) x += d;
+}
+
+} // namespace
+
+// The stance ankle's dorsiflexion that lays the foot flat (heel and ball sole points at one height), by secant steps
+// on the leg's own kinematics; the pose is updated to it.
+void Walker::flattenFoot(DhmPosture& q, Side side, DhmPose& pose) const {
+    const int a = dof(DhmDof::AnkleLDorsiflexion, side);
+    auto tilt = [&](double v) {
+        q[size_t(a)] = v;
+        updateLeg(m_body, q, side, pose);
+        const auto s = solePoints(pose, side, m_geo);
+        return std::min(s[BALL].z, s[TIP].z) - s[HEEL].z;
+    };
+    double x0 = q[size_t(a)], f0 = tilt(x0);
+    double x1 = x0 + 0.05, f1 = tilt(x1);
+    for (int it = 0; it < 6 && std::abs(f1) > 1e-6; ++it) {
+        if (std::abs(f1 - f0) < 1e-12) break;
+        const double x2 = std::clamp(x1 - f1 * (x1 - x0) / (f1 - f0), -1.2, 1.2);
+        x0 = x1, f0 = f1, x1 = x2, f1 = tilt(x1);
+    }
+}
+
+// The stance leg of a stair step at one frame: q holds every angle but the stance ankle's, which blends from the
+// step's first frame to the flat foot by φ = 0.12 while the foot turns about its pivot sole point; the hip's rotation
+// keeps the foot's yaw and the pelvis is placed so that the pivot stays on its plant.
+DhmPose Walker::stairStance(DhmPosture& q, Side stance, const StairFoot& foot, double phi) const {
+    const int a = dof(DhmDof::AnkleLDorsiflexion, stance);
+    PlantedFoot yawOnly;
+    yawOnly.yaw = foot.yaw;
+    for (auto& s : yawOnly.sole) s = glm::dvec3(0.0);
+    yawOnly.touched = {true, true, true};
+    DhmPose pose = placeOnStance(m_body, q, stance, yawOnly, m_geo, true);
+    const double w = smooth(phi / 0.12);
+    if (w > 0) {
+        const double start = foot.ankle0;
+        flattenFoot(q, stance, pose);
+        q[size_t(a)] = start + w * (q[size_t(a)] - start);
+    } else {
+        q[size_t(a)] = foot.ankle0;
+    }
+    updateLeg(m_body, q, stance, pose);
+    const auto sole = solePoints(pose, stance, m_geo);
+    // The pivot keeps its place; the lowest sole point rests on the plant's height.
+    glm::dvec3 d = foot.pivotAt - sole[size_t(foot.pivot)];
+    d.z = foot.pivotAt.z - std::min({sole[HEEL].z, sole[BALL].z, sole[TIP].z});
+    translatePose(pose, d);
+    q[0] += d.x, q[1] += d.y, q[2] += d.z;
+    return pose;
+}
+
+// Where a flat foot's ankle and toe joint lie relative to its heel sole point at yaw ψ.
+void Walker::flatFootJoints(Side side, const glm::dvec3& heel, double yaw, glm::dvec3& ankle, glm::dvec3& toe) const {
+    const int s = side == Side::Left ? 0 : 1;
+    const double c = std::cos(yaw), sn = std::sin(yaw);
+    auto rot = [&](const glm::dvec3& v) { return glm::dvec3(c * v.x - sn * v.y, sn * v.x + c * v.y, v.z); };
+    ankle = heel + rot(m_neutralAnkle[s]);
+    toe = heel + rot(m_neutralToe[s]);
+}
+
+// The swing leg reaching its footprint: the foot at yaw ψ, flat with its heel sole point at `heel`, or pitched toe
+// down by `pitch` radians about its ball (a forefoot landing, the ball where the flat foot's would be). Analytic IK,
+// with the hip's rotation turned until the foot's yaw is the footprint's. Returns the ankle's miss (metres).
+double Walker::reachFoot(DhmPosture& q, Side side, const DhmPose& pelvisPose, const glm::dvec3& heel, double yaw,
+                         double pitch) const {
+    glm::dvec3 ankle, toe;
+    flatFootJoints(side, heel, yaw, ankle, toe);
+    if (pitch != 0) {
+        const int s = side == Side::Left ? 0 : 1;
+        const double c = std::cos(yaw), sn = std::sin(yaw);
+        const glm::dvec3 ball = heel + glm::dvec3(c * m_neutralBall[s].x - sn * m_neutralBall[s].y,
+                                                  sn * m_neutralBall[s].x + c * m_neutralBall[s].y, 0);
+        const glm::dvec3 axis(-sn, c, 0); // the foot's left: a positive turn about it lowers the toe
+        const glm::dquat r = glm::angleAxis(pitch, axis);
+        ankle = ball + r * (ankle - ball);
+        toe = ball + r * (toe - ball);
+    }
+    // The hip's rotation turns the foot towards the footprint's yaw, within 0.3 rad of where it started (internal
+    // rotation turns a left foot clockwise, a right foot anticlockwise); a step that turns the foot away is undone.
+    const int rot = dof(DhmDof::HipLRotation, side);
+    const double rot0 = q[size_t(rot)];
+    double err = 1e9, lastOff = 1e9;
+    DhmPosture best = q;
+    for (int it = 0; it < 4; ++it) {
+        const LegIkResult r = dhmLegIk(m_body, q, side, ankle, &toe);
+        DhmPose p = pelvisPose;
+        updateLeg(m_body, r.posture, side, p);
+        const double dy = wrapPi(yaw - footYaw(p, side, m_geo));
+        if (std::abs(dy) >= lastOff) break;
+        lastOff = std::abs(dy);
+        best = r.posture;
+        err = r.ankleError;
+        if (lastOff < 1e-3) break;
+        q = r.posture;
+        q[size_t(rot)] = m_ref.clampToRange(
+            rot, std::clamp(q[size_t(rot)] + (side == Side::Left ? -dy : dy), rot0 - 0.3, rot0 + 0.3));
+    }
+    q = best;
+    return err;
+}
+
+Result<bool> Walker::stairStep(const StairPlan& plan, WalkResult& out) {
+    const double t0 = threadSeconds();
+    const Side stance = m_stance, sw = other(stance);
+    const int li = stance == Side::Left ? 0 : 1;
+    PlantedFoot& stanceFoot = m_feet[li];
+    PlantedFoot& trailFoot = m_feet[1 - li];
+    const DhmPosture qCur = out.motion.frames.back();
+    const DhmPose poseCur = legPose(m_body, qCur);
+    const bool up = plan.riser > 0;
+    const double riser = plan.riser;
+    WalkStep st;
+    st.index = int(out.steps.size());
+    st.leading = stance;
+    st.startFrame = out.motion.frames.size() - 1;
+    st.mode = up ? StepMode::StairsUp : StepMode::StairsDown;
+    st.riser = riser;
+    const double h0 = m_heading, h1 = plan.heading;
+    const double turn = wrapPi(h1 - h0);
+    st.turn = turn;
+    st.locomotion = glm::dvec3(std::cos(h1), std::sin(h1), 0);
+    st.subGoal = plan.heel;
+    st.last = plan.last;
+
+    // The stance foot: it turns flat about the sole point that carries it now (the heel after a heel strike, the ball
+    // after a forefoot landing), keeping its yaw.
+    StairFoot sf;
+    {
+        const auto sole = solePoints(poseCur, stance, m_geo);
+        sf.pivot = sole[BALL].z < sole[HEEL].z - 0.002 ? BALL : HEEL;
+        sf.pivotAt = sole[size_t(sf.pivot)];
+        sf.yaw = stanceFoot.yaw;
+        sf.ankle0 = qCur[size_t(dof(DhmDof::AnkleLDorsiflexion, stance))];
+    }
+    const double phiTo = STAIR_TOE_OFF;
+    const int hipSt = dof(DhmDof::HipLFlexion, stance), kneeSt = dof(DhmDof::KneeLFlexion, stance);
+    const int hipSw = dof(DhmDof::HipLFlexion, sw), kneeSw = dof(DhmDof::KneeLFlexion, sw);
+    const int ankSw = dof(DhmDof::AnkleLDorsiflexion, sw);
+    const int toeSt = dof(DhmDof::ToeLExtension, stance), toeSw = dof(DhmDof::ToeLExtension, sw);
+    auto G = [&](StairJoint j, double cycle) { return stairAngle(up, j, cycle, riser); };
+
+    // A7: the target posture at φ = 1. The stance leg at the middle of its cycle, the swing foot flat on its
+    // footprint by analytic IK; where the footprint is out of the swing leg's reach, the stance hip and knee move (a
+    // small coordinate search) until it is in reach.
+    DhmPosture target = m_ref.ref->keyFrameAtContact(sw);
+    {
+        const DhmPosture clip1 = m_ref.ref->postureAtPhase(stance, 1.0);
+        for (int d = 3; d < DHM_LEG_DOF_FIRST; ++d) target[size_t(d)] = clip1[size_t(d)];
+        target[3] = h1 + clip1[3];
+    }
+    target[size_t(hipSt)] = G(StairJoint::HipFlexion, 0.5);
+    target[size_t(kneeSt)] = G(StairJoint::KneeFlexion, 0.5);
+    target[size_t(toeSt)] = 0;
+    target[size_t(toeSw)] = 0;
+    for (int d : {dof(DhmDof::HipLAbduction, stance), dof(DhmDof::HipLRotation, stance),
+                  dof(DhmDof::AnkleLInversion, stance)})
+        target[size_t(d)] = qCur[size_t(d)];
+    StairFoot flatFoot = sf;
+    // At φ = 1 the stance foot lies flat: its plant is where the flat foot's pivot point is.
+    auto placeTarget = [&](DhmPosture& x) {
+        DhmPose p = stairStance(x, stance, flatFoot, 1.0);
+        const double miss = reachFoot(x, sw, p, plan.heel, plan.yaw, plan.landingPitch);
+        return miss;
+    };
+    double miss = 0;
+    {
+        DhmPosture x = target;
+        miss = placeTarget(x);
+        double bestCost = miss * miss;
+        double stepSize = 0.08;
+        const double lambda = 1e-4; // 0.1 rad away from the stair gait costs as much as 1 mm of miss
+        const DhmPosture key = target;
+        auto cost = [&](DhmPosture& y, double& m) {
+            m = placeTarget(y);
+            const double a = y[size_t(hipSt)] - key[size_t(hipSt)], b = y[size_t(kneeSt)] - key[size_t(kneeSt)];
+            return m * m + lambda * (a * a + b * b);
+        };
+        bestCost = cost(x, miss);
+        for (int it = 0; it < 30 && miss > 0.002; ++it) {
+            bool improved = false;
+            for (int j : {kneeSt, hipSt})
+                for (double sgn : {1.0, -1.0}) {
+                    DhmPosture y = x;
+                    y[size_t(j)] = m_ref.clampToRange(j, y[size_t(j)] + sgn * stepSize);
+                    double m = 0;
+                    const double c = cost(y, m);
+                    if (c < bestCost) bestCost = c, x = y, miss = m, improved = true;
+                }
+            if (!improved) stepSize *= 0.5;
+            if (stepSize < 1e-3) break;
+        }
+        target = x;
+        placeTarget(target);
+    }
+    st.ikResidual = miss;
+    st.fallback = plan.note;
+    if (miss > m_cfg.maxReachError) {
+        st.fallback += (st.fallback.empty() ? "" : "; ") + std::string("stair footprint out of reach (") +
+                       std::to_string(miss) + " m off); nearest posture used";
+        m_ctx.warn("walk: step " + std::to_string(st.index) + ": " + st.fallback);
+    }
+
+    // A8 frames, stance leg: hip and knee on the stair gait's stance curve, displaced so that they meet the current
+    // posture at φ = 0 and the target at φ = 1; the other DOF blend between the two; the upper body follows the clip.
+    // During double support (to φ = STAIR_TOE_OFF) the trailing foot stays where it stands.
+    std::array<DhmPosture, FRAMES_PER_STEP> frames;
+    std::array<DhmPose, FRAMES_PER_STEP> poses;
+    std::array<double, FRAMES_PER_STEP> heading{};
+    const glm::dvec3 trailAnkle = poseCur.position[size_t(pt(DhmPoint::AnkleL, sw))];
+    const glm::dvec3 trailToe = poseCur.position[size_t(pt(DhmPoint::ToeL, sw))];
+    const double trailYaw = footYaw(poseCur, sw, m_geo);
+    // The trailing foot turns about its toe joint as the body moves away (its heel rises, the toes stay), by the least
+    // pitch that lets the leg reach it; where no pitch up to 40° does, it leaves the ground there (toe-off).
+    const glm::dvec3 trailAxis = glm::dvec3(-std::sin(trailYaw + m_geo.neutralYaw * (sw == Side::Left ? 1 : -1)),
+                                            std::cos(trailYaw + m_geo.neutralYaw * (sw == Side::Left ? 1 : -1)), 0);
+    const double toe0 = qCur[size_t(toeSw)];
+    double trailPitch = 0;
+    int iTo = int(std::lround(phiTo * FRAMES_PER_STEP));
+    bool released = false;
+    for (int i = 1; i <= FRAMES_PER_STEP; ++i) {
+        const double phi = double(i) * DPHI;
+        DhmPosture q = qCur;
+        heading[size_t(i - 1)] = h0 + turn * phi;
+        const double w = smooth(phi);
+        for (int d = 4; d < DHM_LEG_DOF_FIRST; ++d) {
+            // The upper body and the pelvis's tilt and obliquity: the clip's own curve, moved from the current
+            // posture to the target's.
+            const double c = m_ref.valueAt(stance, d, i);
+            q[size_t(d)] = c + (1 - w) * (qCur[size_t(d)] - m_ref.valueAt(stance, d, 0)) +
+                           w * (target[size_t(d)] - m_ref.valueAt(stance, d, FRAMES_PER_STEP));
+        }
+        q[3] = heading[size_t(i - 1)] + (1 - w) * wrapPi(qCur[3] - h0) + w * wrapPi(target[3] - h1);
+        for (int j : {0, 1}) {
+            const int d = j == 0 ? hipSt : kneeSt;
+            const StairJoint sj = j == 0 ? StairJoint::HipFlexion : StairJoint::KneeFlexion;
+            const double g = G(sj, 0.5 * phi);
+            q[size_t(d)] = g + (1 - w) * (qCur[size_t(d)] - G(sj, 0.0)) + w * (target[size_t(d)] - G(sj, 0.5));
+        }
+        for (int d : {dof(DhmDof::HipLAbduction, stance), dof(DhmDof::AnkleLInversion, stance), toeSt})
+            q[size_t(d)] = qCur[size_t(d)] + w * (target[size_t(d)] - qCur[size_t(d)]);
+        DhmPose pose = stairStance(q, stance, sf, phi);
+        if (i <= iTo && !released) {
+            bool reached = false;
+            for (double pitch = trailPitch; pitch <= 0.7 && !reached; pitch += 0.02) {
+                const glm::dquat r = glm::angleAxis(pitch, trailAxis);
+                const glm::dvec3 ankle = trailToe + r * (trailAnkle - trailToe);
+                const glm::dvec3& toe = trailToe;
+                DhmPosture x = q;
+                x[size_t(toeSw)] = toe0 + pitch;
+                double off = 1;
+                for (int it = 0; it < 2; ++it) {
+                    const LegIkResult ik = dhmLegIk(m_body, x, sw, ankle, &toe);
+                    x = ik.posture;
+                    updateLeg(m_body, x, sw, pose);
+                    holdFootYaw(m_body, x, sw, trailYaw, m_geo, pose);
+                    off = glm::length(pose.position[size_t(pt(DhmPoint::AnkleL, sw))] - ankle);
+                }
+                if (off <= 0.001) q = x, trailPitch = pitch, reached = true;
+            }
+            if (!reached) released = true, iTo = std::max(1, i - 1);
+        }
+        updateLeg(m_body, q, sw, pose);
+        frames[size_t(i - 1)] = q;
+        poses[size_t(i - 1)] = pose;
+    }
+    const DhmPosture atToeOff = frames[size_t(iTo - 1)];
+
+    // A9, swing leg: the ankle on a path that rises from where the foot left its tread to above the highest nosing
+    // it passes (by nosingClearance, with the foot's own depth below the ankle), comes over the footprint and sets
+    // down on it; hip and knee by analytic IK along it, the ankle's dorsiflexion on the stair gait's swing curve
+    // (displaced from toe-off to the target), the other DOF blended. Where a sole point would still pass closer than
+    // nosingClearance to a tread, the path rises there (smoothly, by the shortfall) and the leg follows.
+    frames[FRAMES_PER_STEP - 1] = target;
+    poses[FRAMES_PER_STEP - 1] = legPose(m_body, target);
+    const DhmPose poseT = poses[FRAMES_PER_STEP - 1];
+    const glm::dvec3 A0 = poses[size_t(iTo - 1)].position[size_t(pt(DhmPoint::AnkleL, sw))];
+    const glm::dvec3 A3 = poseT.position[size_t(pt(DhmPoint::AnkleL, sw))];
+    double zTop = -1e300;
+    {
+        const double sa = arcOf(solePoints(poses[size_t(iTo - 1)], sw, m_geo)[BALL]);
+        const double sb = arcOf(solePoints(poseT, sw, m_geo)[TIP]);
+        for (double x = std::min(sa, sb); x <= std::max(sa, sb) + 1e-9; x += 0.02)
+            zTop = std::max(zTop, m_terrain.heightAt(x));
+        if (!(zTop > -1e299)) zTop = std::max(plan.heel.z, stanceFoot.sole[HEEL].z);
+    }
+    const double ankleAboveSole = m_neutralAnkle[sw == Side::Left ? 0 : 1].z;
+    const double zOver = zTop + m_cfg.nosingClearance + ankleAboveSole + 0.03;
+    const double p1 = phiTo + 0.4 * (1 - phiTo), p2 = phiTo + 0.8 * (1 - phiTo);
+    glm::dvec3 P1 = A0 + 0.45 * (A3 - A0), P2 = A3 + 0.25 * (A0 - A3);
+    P1.z = std::max({zOver, A0.z + 0.03, A3.z + 0.03});
+    P2.z = std::max(A3.z + 0.04, std::min(P1.z, zOver));
+    std::array<ClampedSpline, 3> path;
+    {
+        const double t[4] = {phiTo, p1, p2, 1.0};
+        for (int c = 0; c < 3; ++c) {
+            const double y[4] = {A0[c], P1[c], P2[c], A3[c]};
+            path[size_t(c)] = ClampedSpline(t, y, 4, 0.0, 0.0);
+        }
+    }
+    std::array<double, FRAMES_PER_STEP> raise{};
+    auto swingFrame = [&](int i) {
+        const double phi = double(i) * DPHI;
+        DhmPosture q = frames[size_t(i - 1)];
+        const double u = smooth((phi - phiTo) / (1 - phiTo));
+        const double ua = smooth((phi - phiTo) / 0.25), ub = smooth((phi - 0.75) / 0.25);
+        const double c = 0.5 + 0.5 * phi, cTo = 0.5 + 0.5 * phiTo;
+        q[size_t(ankSw)] = G(StairJoint::AnkleDorsiflexion, c) +
+                           (1 - ua) * (atToeOff[size_t(ankSw)] - G(StairJoint::AnkleDorsiflexion, cTo)) +
+                           ub * (target[size_t(ankSw)] - G(StairJoint::AnkleDorsiflexion, 1.0));
+        for (int d : {dof(DhmDof::HipLAbduction, sw), dof(DhmDof::HipLRotation, sw), dof(DhmDof::AnkleLInversion, sw),
+                      toeSw})
+            q[size_t(d)] = atToeOff[size_t(d)] + u * (target[size_t(d)] - atToeOff[size_t(d)]);
+        q[size_t(hipSw)] = atToeOff[size_t(hipSw)] + u * (target[size_t(hipSw)] - atToeOff[size_t(hipSw)]);
+        q[size_t(kneeSw)] = atToeOff[size_t(kneeSw)] + u * (target[size_t(kneeSw)] - atToeOff[size_t(kneeSw)]);
+        glm::dvec3 a(path[0].value(phi), path[1].value(phi), path[2].value(phi));
+        // The spline may dip below the footprint's height before it sets down: the ankle comes down onto it.
+        if (phi > p2) a.z = std::max(a.z, A3.z);
+        a.z += raise[size_t(i - 1)];
+        if (i == FRAMES_PER_STEP) a = A3;
+        q = dhmLegIk(m_body, q, sw, a).posture;
+        DhmPose p = poses[size_t(i - 1)];
+        updateLeg(m_body, q, sw, p);
+        frames[size_t(i - 1)] = q;
+        poses[size_t(i - 1)] = p;
+    };
+    for (int i = iTo + 1; i < FRAMES_PER_STEP; ++i) swingFrame(i);
+
+    double minClear = 1e9, lift = 0;
+    auto lowestOf = [&](const DhmPose& p) {
+        const auto smp = swingSamples(p, sw);
+        double lo = 1e9;
+        for (const auto& x : smp) {
+            const auto g = m_query.surfaceHeight(x, 0.03, 0.4, 0.4);
+            if (g) lo = std::min(lo, x.z - *g);
+        }
+        return lo;
+    };
+    auto bump = [&](double phi) { return std::sin(PI * std::clamp((phi - phiTo) / (1 - phiTo), 0.0, 1.0)); };
+    for (int pass = 0; pass < 8; ++pass) {
+        std::array<double, FRAMES_PER_STEP> shortfall{};
+        bool any = false;
+        minClear = 1e9;
+        for (int i = iTo + 2; i <= 95; ++i) {
+            const double phi = double(i) * DPHI;
+            const double lo = lowestOf(poses[size_t(i - 1)]);
+            if (lo > 1e8) continue;
+            const bool mid = phi >= phiTo + 0.1 && phi <= 0.9;
+            const double want = mid ? m_cfg.nosingClearance : 0.0;
+            if (mid) minClear = std::min(minClear, lo);
+            if (lo < want) shortfall[size_t(i - 1)] = want - lo + 0.001, any = true;
+        }
+        if (!any || pass == 7) break;
+        // The raise covers each shortfall at its frame and fades over 10 frames either side, never beyond the
+        // shortfall itself, and to nothing at toe-off and at contact.
+        constexpr int SPREAD = 10;
+        for (int i = iTo + 1; i < FRAMES_PER_STEP; ++i) {
+            double e = 0;
+            const double bi = bump(double(i) * DPHI);
+            for (int j = std::max(iTo + 1, i - SPREAD); j <= std::min(95, i + SPREAD); ++j) {
+                if (shortfall[size_t(j - 1)] <= 0) continue;
+                const double cc = std::cos(0.5 * PI * double(j - i) / double(SPREAD + 1));
+                const double bj = std::max(1e-3, bump(double(j) * DPHI));
+                e = std::max(e, shortfall[size_t(j - 1)] * cc * cc * std::min(1.0, bi / bj));
+            }
+            if (e <= 0) continue;
+            raise[size_t(i - 1)] = std::min(0.3, raise[size_t(i - 1)] + e);
+            lift = std::max(lift, raise[size_t(i - 1)]);
+            swingFrame(i);
+        }
+    }
+    st.clearanceLift = lift;
+    st.minClearance = minClear > 1e8 ? 0.0 : minClear;
+    st.toeOffPhase = double(iTo) * DPHI;
+
+    for (int i = 1; i <= FRAMES_PER_STEP; ++i) {
+        out.motion.frames.push_back(frames[size_t(i - 1)]);
+        out.stepOfFrame.push_back(st.index);
+        out.phaseOfFrame.push_back(double(i) * DPHI);
+        out.headingOfFrame.push_back(heading[size_t(i - 1)]);
+    }
+    out.stepOfFrame[st.startFrame] = st.index;
+    out.phaseOfFrame[st.startFrame] = 0.0;
+    st.endFrame = out.motion.frames.size() - 1;
+
+    // The stance foot as it stands flat now, and the swing foot landed flat on its footprint.
+    const DhmPose poseEnd = poses[FRAMES_PER_STEP - 1];
+    {
+        const auto sole = solePoints(poseEnd, stance, m_geo);
+        stanceFoot.sole = sole;
+        stanceFoot.touched = {true, true, true};
+        stanceFoot.carrier = BALL;
+        stanceFoot.pivotYaw = stanceFoot.pivotClipYaw = std::numeric_limits<double>::quiet_NaN();
+    }
+    const auto sole = solePoints(poseEnd, sw, m_geo);
+    trailFoot = plantFoot(sole, footYaw(poseEnd, sw, m_geo), HEEL, sw, m_geo, &m_query);
+    trailFoot.sole = sole;
+    trailFoot.touched = {true, true, true};
+    Footprint fp;
+    fp.side = sw;
+    fp.step = st.index;
+    fp.frame = st.endFrame;
+    fp.heel = sole[HEEL];
+    fp.yaw = trailFoot.yaw;
+    fp.searched = plan.heel;
+    out.footprints.push_back(fp);
+    st.length = glm::dot(glm::dvec3(fp.heel - stanceFoot.sole[HEEL]) * glm::dvec3(1, 1, 0), st.locomotion);
+    if (!st.fallback.empty()) out.metrics.fallbacks++;
+    m_heading = h1;
+    m_stance = sw;
+    m_stanceFlat = true;
+    st.computeSeconds = threadSeconds() - t0;
+    out.steps.push_back(st);
+    return !plan.last;
+}
+
+} // namespace host::walkdetail
