@@ -10,7 +10,7 @@ namespace host {
 
 std::vector<AbilityProfile> builtinProfiles() {
     AbilityProfile adult;
-    AbilityProfile elderly{"elderly", 0.17, 0.17, 0.70, true, 8.0, 0.9, 0.27};
+    AbilityProfile elderly{"elderly", 0.17, 0.17, 0.70, true, 8.0, 0.9, 0.27, true};
     // Wheelchair: ADA 2010 §303 (changes in level ≤ 1/2 in. bevelled, we take 2 cm), §404.2.3 (door clear width
     // ≥ 32 in. ≈ 0.815 m, we take 0.80 m), §405.2 (ramp slope ≤ 1:12).
     AbilityProfile wheelchair{"wheelchair", 0.02, 0.02, 0.80, false, 4.8, 0.8, 0.35};
@@ -56,6 +56,11 @@ Result<AbilityProfile> loadProfile(const std::string& nameOrFile) {
     if (j.contains("may_use_stairs")) {
         if (!j["may_use_stairs"].is_boolean()) return Error::badInput(path.string() + ": 'may_use_stairs' must be true or false");
         p.mayUseStairs = j["may_use_stairs"].get<bool>();
+    }
+    if (j.contains("stair_step_to")) {
+        if (!j["stair_step_to"].is_boolean())
+            return Error::badInput(path.string() + ": 'stair_step_to' must be true or false");
+        p.stairStepTo = j["stair_step_to"].get<bool>();
     }
     return p;
 }

@@ -18,9 +18,11 @@ struct AbilityProfile {
     double maxSlopeDeg = 15;        ///< degrees, the steepest ramp the subject takes, [0, 45]
     double walkingSpeed = 1.3;      ///< metres/second, (0, 3]
     double bodyHalfWidth = 0.25;    ///< metres, used for the trajectory's wall clearance, [0.1, 0.8]
+    bool stairStepTo = false;       ///< takes stairs step-to (both feet on each tread), not one foot per tread
 };
 
-/// Built-in profiles: "adult" (unimpaired adult), "elderly" (lower steps, slower, wider berth, gentle slopes),
+/// Built-in profiles: "adult" (unimpaired adult), "elderly" (lower steps, slower, wider berth, gentle slopes, stairs
+/// step-to),
 /// "wheelchair" (no stairs, thresholds of at most 2 cm, 0.80 m passages, slopes up to 1:12 ≈ 4.8°).
 std::vector<AbilityProfile> builtinProfiles();
 

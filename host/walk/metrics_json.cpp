@@ -25,4 +25,26 @@ nlohmann::json walkMetricsJson(const WalkMetrics& m) {
     return j;
 }
 
+nlohmann::json walkStepsJson(const WalkResult& w) {
+    constexpr double DEG = 180.0 / 3.14159265358979323846;
+    nlohmann::json steps = nlohmann::json::array();
+    for (const auto& s : w.steps)
+        steps.push_back({{"index", s.index},
+                         {"leading", s.leading == Side::Left ? "left" : "right"},
+                         {"mode", stepModeName(s.mode)},
+                         {"riser_m", s.riser},
+                         {"slope_deg", s.slopeDeg},
+                         {"length_m", s.length},
+                         {"turn_deg", s.turn * DEG},
+                         {"ik_residual_m", s.ikResidual},
+                         {"clearance_lift_m", s.clearanceLift},
+                         {"min_clearance_mm", s.minClearance * 1000},
+                         {"slip_mm", s.slipMm},
+                         {"penetration_mm", s.penetrationMm},
+                         {"float_mm", s.floatMm},
+                         {"compute_s", s.computeSeconds},
+                         {"fallback", s.fallback}});
+    return steps;
+}
+
 } // namespace host

@@ -90,6 +90,7 @@ int cmdWalk(std::span<const std::string> args) {
         const auto& m = walk.metrics;
         std::printf("walked %d steps, %.2f m in %.2f s (%.2f m/s, %.1f steps/min)%s\n", m.steps, m.pathLength,
                     m.duration, m.speed, m.cadence, walk.reachedGoal ? "" : " - stopped before the goal");
+        if (!walk.reachedGoal) std::printf("stopped: %s\n", walk.stopReason.c_str());
         std::printf(
             "feet: slip %.2f mm, penetration %.2f mm, float %.2f mm, min swing clearance %.1f mm; %d fallbacks\n",
             m.footSlipMm, m.penetrationMm, m.floatMm, m.minSwingClearanceMm, m.fallbacks);

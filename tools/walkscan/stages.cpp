@@ -163,17 +163,8 @@ nlohmann::json walkStageMetrics(const host::WalkResult& w, const host::RouteResu
     nlohmann::json j = host::walkMetricsJson(w.metrics);
     j["reached_goal"] = w.reachedGoal;
     j["route_length_m"] = route.trajectory.length;
-    nlohmann::json steps = nlohmann::json::array();
-    for (const auto& s : w.steps)
-        steps.push_back({{"index", s.index},
-                         {"leading", s.leading == host::Side::Left ? "left" : "right"},
-                         {"length_m", s.length},
-                         {"turn_deg", s.turn * 180.0 / M_PI},
-                         {"ik_residual_m", s.ikResidual},
-                         {"clearance_lift_m", s.clearanceLift},
-                         {"compute_s", s.computeSeconds},
-                         {"fallback", s.fallback}});
-    j["per_step"] = steps;
+    if (!w.reachedGoal) j["stop_reason"] = w.stopReason;
+    j["per_step"] = host::walkStepsJson(w);
     return j;
 }
 
@@ -206,7 +197,9 @@ host::Result<WalkStage> runWalkStage(host::Context& ctx, const ModelStage& ms, c
 
     {
         // synthesiseWalk times itself ("micro level").
-        auto w = host::synthesiseWalk(ctx, walkCfg, ms.model, out.route.trajectory, subject.gait, subject.gait.motion.body);
+        host::WalkConfig cfg = walkCfg;
+        if (query.profile.stairStepTo) cfg.stairPattern = host::StairPattern::StepTo;
+        auto w = host::synthesiseWalk(ctx, cfg, ms.model, out.route.trajectory, subject.gait, subject.gait.motion.body);
         if (!w) return w.error().withContext("walk");
         out.walk = std::move(*w);
     }

@@ -1,0 +1,190 @@
+// The micro level over stairs and storeys on analytic geometry with the built-in reference gait (no external data):
+// the terrain profile finds every riser of a flight (and puts back a tread the scan left without walk points), the walk
+// climbs and descends a flight one foot per tread with its steps marked by mode, starts on the storey the trajectory
+// walks under a slab overhead, and ends with the reason when it cannot go on.
+#include "synthetic_model.h"
+
+#include "gait/database.h"
+#include "walk/metrics_json.h"
+#include "walk/reference.h"
+#include "walk/terrain.h"
+#include "walk/walk.h"
+
+#include <gtest/gtest.h>
+
+#include <map>
+
+using namespace host;
+using namespace host::walkdetail;
+
+namespace {
+
+const GaitReference& builtin() {
+    static const GaitReference ref = [] {
+        Context ctx;
+        auto r = defaultReferenceGait(ctx);
+        EXPECT_TRUE(r) << r.error().message;
+        return r ? std::move(r).value() : GaitReference{};
+    }();
+    return ref;
+}
+
+constexpr double RISER = 0.16, TREAD = 0.28, X0 = 3.0; // the first riser at x = X0
+constexpr int RISERS = 10;
+
+// A straight flight along +x across y ∈ [0, 1.6]: floor to X0, RISERS risers of RISER, treads of TREAD, a top landing
+// 3 m long. `skipTread` (1-based) leaves one tread without walk points (a scan shadow).
+EnvironmentModel flight(int skipTread = 0) {
+    testsupport::SyntheticModel m(0.03);
+    m.floor(0, 0, X0, 1.6, 0.0, 0);
+    for (int k = 1; k < RISERS; ++k) {
+        const double x = X0 + (k - 1) * TREAD;
+        if (k != skipTread) m.floor(x, 0, x + TREAD, 1.6, k * RISER, k);
+        m.riserAcrossY(0, 1.6, x, (k - 1) * RISER, k * RISER, false);
+    }
+    const double top = X0 + (RISERS - 1) * TREAD;
+    m.riserAcrossY(0, 1.6, top, (RISERS - 1) * RISER, RISERS * RISER, false);
+    m.floor(top, 0, top + 3.0, 1.6, RISERS * RISER, RISERS);
+    return m.build();
+}
+
+double groundAt(double x) {
+    if (x < X0) return 0;
+    const int k = std::min(RISERS, 1 + int(std::floor((x - X0) / TREAD)));
+    return k * RISER;
+}
+
+// A trajectory along y = 0.8 from x0 to x1 over the flight, with its floor points.
+Trajectory along(double x0, double x1) {
+    Trajectory t;
+    const double dir = x1 > x0 ? 1 : -1;
+    for (double x = x0; dir * (x1 - x) >= -1e-9; x += 0.1 * dir) {
+        const glm::dvec3 f(x, 0.8, groundAt(x));
+        t.floor.push_back(f);
+        t.points.push_back(f + glm::dvec3(0, 0, 0.95));
+    }
+    t.length = std::abs(x1 - x0);
+    return t;
+}
+
+Terrain terrainOf(const EnvironmentModel& model, const Trajectory& t) {
+    auto grid = WalkPointGrid::build(model);
+    EXPECT_TRUE(grid) << grid.error().message;
+    WalkPointQuery q(*grid);
+    return analyseTerrain(TerrainConfig{}, makePolyline(t.floor), q);
+}
+
+} // namespace
+
+TEST(WalkTerrain, FindsEveryRiserOfAFlightWhereItIs) {
+    const Trajectory t = along(1.0, 8.0);
+    const Terrain T = terrainOf(flight(), t);
+    std::vector<double> at, height;
+    for (size_t i = 0; i + 1 < T.segments.size(); ++i)
+        if (T.riserAfter[i] != 0.0) at.push_back(T.segments[i].s1 + 1.0), height.push_back(T.riserAfter[i]);
+    ASSERT_EQ(at.size(), size_t(RISERS));
+    for (int k = 0; k < RISERS; ++k) {
+        // Within 3 cm of the riser's face (one voxel of the synthetic scan) and 1 cm of its height.
+        EXPECT_NEAR(at[size_t(k)], X0 + k * TREAD, 0.03) << "riser " << k + 1;
+        EXPECT_NEAR(height[size_t(k)], RISER, 0.01) << "riser " << k + 1;
+    }
+    // The floor and the landing are level.
+    EXPECT_NEAR(T.segments.front().slope, 0.0, 0.01);
+    EXPECT_NEAR(T.segments.back().slope, 0.0, 0.01);
+}
+
+TEST(WalkTerrain, PutsBackATreadWithoutWalkPoints) {
+    const Trajectory t = along(1.0, 8.0);
+    const Terrain T = terrainOf(flight(5), t);
+    int risers = 0, inferred = 0;
+    for (size_t i = 0; i < T.segments.size(); ++i) {
+        risers += i + 1 < T.segments.size() && T.riserAfter[i] != 0.0;
+        inferred += T.segments[i].inferred;
+    }
+    EXPECT_EQ(risers, RISERS);
+    EXPECT_EQ(inferred, 1);
+}
+
+TEST(WalkStairs, ClimbsAFlightOneFootPerTread) {
+    Context ctx;
+    const auto model = flight();
+    auto w = synthesiseWalk(ctx, WalkConfig{}, model, along(0.5, 7.5), builtin(), builtin().motion.body);
+    ASSERT_TRUE(w) << w.error().message;
+    EXPECT_TRUE(w->reachedGoal) << w->stopReason;
+    std::map<int, int> onTread; // footprints per tread (by height)
+    for (const auto& f : w->footprints)
+        if (f.step >= 0) onTread[int(std::lround(f.heel.z / RISER))]++;
+    for (int k = 1; k < RISERS; ++k) EXPECT_EQ(onTread[k], 1) << "tread " << k;
+    int up = 0;
+    for (const auto& s : w->steps) up += s.mode == StepMode::StairsUp;
+    EXPECT_GE(up, RISERS);
+    // Every footprint on a tread lies on it: heel and ball over walk points of that tread's height.
+    for (const auto& f : w->footprints)
+        if (f.step >= 0) EXPECT_NEAR(f.heel.z, groundAt(f.heel.x + 0.05), 0.01) << "footprint of step " << f.step;
+    // The per-step output names the mode and the riser.
+    const auto j = walkStepsJson(*w);
+    bool sawStairs = false;
+    for (const auto& s : j) sawStairs |= s["mode"] == "stairs_up" && s["riser_m"].get<double>() > 0.1;
+    EXPECT_TRUE(sawStairs);
+}
+
+TEST(WalkStairs, DescendsAFlightOneFootPerTread) {
+    Context ctx;
+    const auto model = flight();
+    auto w = synthesiseWalk(ctx, WalkConfig{}, model, along(7.5, 0.5), builtin(), builtin().motion.body);
+    ASSERT_TRUE(w) << w.error().message;
+    EXPECT_TRUE(w->reachedGoal) << w->stopReason;
+    std::map<int, int> onTread;
+    for (const auto& f : w->footprints)
+        if (f.step >= 0) onTread[int(std::lround(f.heel.z / RISER))]++;
+    for (int k = 1; k < RISERS; ++k) EXPECT_EQ(onTread[k], 1) << "tread " << k;
+    int down = 0;
+    for (const auto& s : w->steps) down += s.mode == StepMode::StairsDown;
+    EXPECT_GE(down, RISERS);
+}
+
+TEST(WalkStairs, StepToPutsBothFeetOnEachTread) {
+    Context ctx;
+    const auto model = flight();
+    WalkConfig cfg;
+    cfg.stairPattern = StairPattern::StepTo;
+    auto w = synthesiseWalk(ctx, cfg, model, along(0.5, 7.5), builtin(), builtin().motion.body);
+    ASSERT_TRUE(w) << w.error().message;
+    EXPECT_TRUE(w->reachedGoal) << w->stopReason;
+    std::map<int, int> onTread;
+    for (const auto& f : w->footprints)
+        if (f.step >= 0) onTread[int(std::lround(f.heel.z / RISER))]++;
+    for (int k = 1; k < RISERS; ++k) EXPECT_EQ(onTread[k], 2) << "tread " << k;
+}
+
+TEST(WalkStoreys, StartsOnTheStoreyWalkedNotTheSlabOverhead) {
+    // A floor at z = 0 and a slab at 3.2 m over its first half: the walk along the floor stays on it.
+    testsupport::SyntheticModel m(0.03);
+    m.floor(0, 0, 8, 1.6, 0.0, 0);
+    m.floor(0, 0, 4, 1.6, 3.2, 1);
+    const auto model = m.build();
+    Trajectory t;
+    for (double x = 1.0; x <= 7.0 + 1e-9; x += 0.1) {
+        t.floor.emplace_back(x, 0.8, 0.0);
+        t.points.emplace_back(x, 0.8, 0.95);
+    }
+    t.length = 6.0;
+    Context ctx;
+    auto w = synthesiseWalk(ctx, WalkConfig{}, model, t, builtin(), builtin().motion.body);
+    ASSERT_TRUE(w) << w.error().message;
+    EXPECT_TRUE(w->reachedGoal) << w->stopReason;
+    for (const auto& f : w->footprints) EXPECT_LT(std::abs(f.heel.z), 0.02) << "footprint of step " << f.step;
+}
+
+TEST(WalkStoreys, AWalkThatCannotFinishStopsWithTheReason) {
+    // A step bound far below what the route needs: the walk stops there, says why, and does not claim the goal.
+    Context ctx;
+    const auto model = flight();
+    WalkConfig cfg;
+    cfg.maxSteps = 4;
+    auto w = synthesiseWalk(ctx, cfg, model, along(0.5, 7.5), builtin(), builtin().motion.body);
+    ASSERT_TRUE(w) << w.error().message;
+    EXPECT_FALSE(w->reachedGoal);
+    EXPECT_EQ(w->metrics.steps, 4);
+    EXPECT_NE(w->stopReason.find("steps"), std::string::npos) << w->stopReason;
+}
