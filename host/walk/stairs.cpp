@@ -56,15 +56,20 @@ DhmPose Walker::stairStance(DhmPosture& q, Side stance, const StairFoot& foot, d
     for (auto& s : yawOnly.sole) s = glm::dvec3(0.0);
     yawOnly.touched = {true, true, true};
     DhmPose pose = placeOnStance(m_body, q, stance, yawOnly, m_geo, true);
+    // The ankle's dorsiflexion turns the foot's yaw a little too (its axis is oblique): the yaw is held again after
+    // each change of the ankle.
     const double w = smooth(phi / 0.12);
-    if (w > 0) {
-        const double start = foot.ankle0;
-        flattenFoot(q, stance, pose);
-        q[size_t(a)] = start + w * (q[size_t(a)] - start);
-    } else {
-        q[size_t(a)] = foot.ankle0;
+    for (int it = 0; it < 2; ++it) {
+        if (w > 0) {
+            const double start = foot.ankle0;
+            flattenFoot(q, stance, pose);
+            q[size_t(a)] = start + w * (q[size_t(a)] - start);
+        } else {
+            q[size_t(a)] = foot.ankle0;
+        }
+        updateLeg(m_body, q, stance, pose);
+        holdFootYaw(m_body, q, stance, foot.yaw, m_geo, pose);
     }
-    updateLeg(m_body, q, stance, pose);
     const auto sole = solePoints(pose, stance, m_geo);
     // The pivot keeps its place; the lowest sole point rests on the plant's height.
     glm::dvec3 d = foot.pivotAt - sole[size_t(foot.pivot)];
@@ -100,13 +105,13 @@ double Walker::reachFoot(DhmPosture& q, Side side, const DhmPose& pelvisPose, co
         ankle = ball + r * (ankle - ball);
         toe = ball + r * (toe - ball);
     }
-    // The hip's rotation turns the foot towards the footprint's yaw, within 0.3 rad of where it started (internal
-    // rotation turns a left foot clockwise, a right foot anticlockwise); a step that turns the foot away is undone.
+    // The hip's rotation turns the foot to the footprint's yaw (closed form, then the leg reaches the foot again),
+    // within 0.6 rad of where it started; a round that turns the foot away is undone.
     const int rot = dof(DhmDof::HipLRotation, side);
     const double rot0 = q[size_t(rot)];
     double err = 1e9, lastOff = 1e9;
     DhmPosture best = q;
-    for (int it = 0; it < 4; ++it) {
+    for (int it = 0; it < 8; ++it) {
         const LegIkResult r = dhmLegIk(m_body, q, side, ankle, &toe);
         DhmPose p = pelvisPose;
         updateLeg(m_body, r.posture, side, p);
@@ -117,8 +122,8 @@ double Walker::reachFoot(DhmPosture& q, Side side, const DhmPose& pelvisPose, co
         err = r.ankleError;
         if (lastOff < 1e-3) break;
         q = r.posture;
-        q[size_t(rot)] = m_ref.clampToRange(
-            rot, std::clamp(q[size_t(rot)] + (side == Side::Left ? -dy : dy), rot0 - 0.3, rot0 + 0.3));
+        holdFootYaw(m_body, q, side, yaw, m_geo, p);
+        q[size_t(rot)] = m_ref.clampToRange(rot, std::clamp(q[size_t(rot)], rot0 - 0.6, rot0 + 0.6));
     }
     q = best;
     return err;
@@ -173,8 +178,10 @@ Result<bool> Walker::stairStep(const StairPlan& plan, WalkResult& out) {
         for (int d = 3; d < DHM_LEG_DOF_FIRST; ++d) target[size_t(d)] = clip1[size_t(d)];
         target[3] = h1 + clip1[3];
     }
-    target[size_t(hipSt)] = G(StairJoint::HipFlexion, 0.5);
-    target[size_t(kneeSt)] = G(StairJoint::KneeFlexion, 0.5);
+    // A join step (step-to) does not carry the body over the next tread: the stance leg starts from where it is and
+    // rises straight as the other foot comes up beside it.
+    target[size_t(hipSt)] = plan.join ? 0.5 * qCur[size_t(hipSt)] : G(StairJoint::HipFlexion, 0.5);
+    target[size_t(kneeSt)] = plan.join ? 0.5 * qCur[size_t(kneeSt)] : G(StairJoint::KneeFlexion, 0.5);
     target[size_t(toeSt)] = 0;
     target[size_t(toeSw)] = 0;
     for (int d : {dof(DhmDof::HipLAbduction, stance), dof(DhmDof::HipLRotation, stance),
@@ -182,7 +189,11 @@ Result<bool> Walker::stairStep(const StairPlan& plan, WalkResult& out) {
         target[size_t(d)] = qCur[size_t(d)];
     StairFoot flatFoot = sf;
     // At φ = 1 the stance foot lies flat: its plant is where the flat foot's pivot point is.
+    const DhmPosture swingKey = target;
     auto placeTarget = [&](DhmPosture& x) {
+        // The swing leg starts from the key-frame each time, so that the search's rounds do not accumulate its
+        // turns.
+        for (int d = dof(DhmDof::HipLFlexion, sw), e = d + 7; d < e; ++d) x[size_t(d)] = swingKey[size_t(d)];
         DhmPose p = stairStance(x, stance, flatFoot, 1.0);
         const double miss = reachFoot(x, sw, p, plan.heel, plan.yaw, plan.landingPitch);
         return miss;
@@ -239,6 +250,7 @@ Result<bool> Walker::stairStep(const StairPlan& plan, WalkResult& out) {
     const glm::dvec3 trailAxis = glm::dvec3(-std::sin(trailYaw + m_geo.neutralYaw * (sw == Side::Left ? 1 : -1)),
                                             std::cos(trailYaw + m_geo.neutralYaw * (sw == Side::Left ? 1 : -1)), 0);
     const double toe0 = qCur[size_t(toeSw)];
+    const glm::dvec3 trailTip = solePoints(poseCur, sw, m_geo)[TIP];
     double trailPitch = 0;
     int iTo = int(std::lround(phiTo * FRAMES_PER_STEP));
     bool released = false;
@@ -258,8 +270,9 @@ Result<bool> Walker::stairStep(const StairPlan& plan, WalkResult& out) {
         for (int j : {0, 1}) {
             const int d = j == 0 ? hipSt : kneeSt;
             const StairJoint sj = j == 0 ? StairJoint::HipFlexion : StairJoint::KneeFlexion;
-            const double g = G(sj, 0.5 * phi);
-            q[size_t(d)] = g + (1 - w) * (qCur[size_t(d)] - G(sj, 0.0)) + w * (target[size_t(d)] - G(sj, 0.5));
+            const double g = plan.join ? 0.0 : G(sj, 0.5 * phi);
+            const double g0 = plan.join ? 0.0 : G(sj, 0.0), g1 = plan.join ? 0.0 : G(sj, 0.5);
+            q[size_t(d)] = g + (1 - w) * (qCur[size_t(d)] - g0) + w * (target[size_t(d)] - g1);
         }
         for (int d : {dof(DhmDof::HipLAbduction, stance), dof(DhmDof::AnkleLInversion, stance), toeSt})
             q[size_t(d)] = qCur[size_t(d)] + w * (target[size_t(d)] - qCur[size_t(d)]);
@@ -278,9 +291,24 @@ Result<bool> Walker::stairStep(const StairPlan& plan, WalkResult& out) {
                     x = ik.posture;
                     updateLeg(m_body, x, sw, pose);
                     holdFootYaw(m_body, x, sw, trailYaw, m_geo, pose);
-                    off = glm::length(pose.position[size_t(pt(DhmPoint::AnkleL, sw))] - ankle);
+                    off = std::max(glm::length(pose.position[size_t(pt(DhmPoint::AnkleL, sw))] - ankle),
+                                   glm::length(pose.position[size_t(pt(DhmPoint::ToeL, sw))] - toe));
                 }
-                if (off <= 0.001) q = x, trailPitch = pitch, reached = true;
+                // The toes stay flat where they stand: the toe joint's extension that keeps the toe tip on its plant.
+                {
+                    const int t = toeSw;
+                    auto tipErr = [&](double v) {
+                        x[size_t(t)] = v;
+                        updateLeg(m_body, x, sw, pose);
+                        return solePoints(pose, sw, m_geo)[TIP].z - trailTip.z;
+                    };
+                    double x0 = x[size_t(t)], f0 = tipErr(x0), x1 = x0 + 0.05, f1 = tipErr(x1);
+                    for (int it = 0; it < 4 && std::abs(f1) > 1e-5 && std::abs(f1 - f0) > 1e-12; ++it) {
+                        const double x2 = m_ref.clampToRange(t, x1 - f1 * (x1 - x0) / (f1 - f0));
+                        x0 = x1, f0 = f1, x1 = x2, f1 = tipErr(x1);
+                    }
+                }
+                if (off <= 0.0015) q = x, trailPitch = pitch, reached = true;
             }
             if (!reached) released = true, iTo = std::max(1, i - 1);
         }
@@ -288,6 +316,7 @@ Result<bool> Walker::stairStep(const StairPlan& plan, WalkResult& out) {
         frames[size_t(i - 1)] = q;
         poses[size_t(i - 1)] = pose;
     }
+    const double phiOff = double(iTo) * DPHI; // the trailing foot's toe-off as it happened
     const DhmPosture atToeOff = frames[size_t(iTo - 1)];
 
     // A9, swing leg: the ankle on a path that rises from where the foot left its tread to above the highest nosing
@@ -310,13 +339,13 @@ Result<bool> Walker::stairStep(const StairPlan& plan, WalkResult& out) {
     }
     const double ankleAboveSole = m_neutralAnkle[sw == Side::Left ? 0 : 1].z;
     const double zOver = zTop + m_cfg.nosingClearance + ankleAboveSole + 0.03;
-    const double p1 = phiTo + 0.4 * (1 - phiTo), p2 = phiTo + 0.8 * (1 - phiTo);
+    const double p1 = phiOff + 0.4 * (1 - phiOff), p2 = phiOff + 0.8 * (1 - phiOff);
     glm::dvec3 P1 = A0 + 0.45 * (A3 - A0), P2 = A3 + 0.25 * (A0 - A3);
     P1.z = std::max({zOver, A0.z + 0.03, A3.z + 0.03});
     P2.z = std::max(A3.z + 0.04, std::min(P1.z, zOver));
     std::array<ClampedSpline, 3> path;
     {
-        const double t[4] = {phiTo, p1, p2, 1.0};
+        const double t[4] = {phiOff, p1, p2, 1.0};
         for (int c = 0; c < 3; ++c) {
             const double y[4] = {A0[c], P1[c], P2[c], A3[c]};
             path[size_t(c)] = ClampedSpline(t, y, 4, 0.0, 0.0);
@@ -326,9 +355,9 @@ Result<bool> Walker::stairStep(const StairPlan& plan, WalkResult& out) {
     auto swingFrame = [&](int i) {
         const double phi = double(i) * DPHI;
         DhmPosture q = frames[size_t(i - 1)];
-        const double u = smooth((phi - phiTo) / (1 - phiTo));
-        const double ua = smooth((phi - phiTo) / 0.25), ub = smooth((phi - 0.75) / 0.25);
-        const double c = 0.5 + 0.5 * phi, cTo = 0.5 + 0.5 * phiTo;
+        const double u = smooth((phi - phiOff) / (1 - phiOff));
+        const double ua = smooth((phi - phiOff) / 0.25), ub = smooth((phi - 0.75) / 0.25);
+        const double c = 0.5 + 0.5 * phi, cTo = 0.5 + 0.5 * phiOff;
         q[size_t(ankSw)] = G(StairJoint::AnkleDorsiflexion, c) +
                            (1 - ua) * (atToeOff[size_t(ankSw)] - G(StairJoint::AnkleDorsiflexion, cTo)) +
                            ub * (target[size_t(ankSw)] - G(StairJoint::AnkleDorsiflexion, 1.0));
@@ -360,7 +389,7 @@ Result<bool> Walker::stairStep(const StairPlan& plan, WalkResult& out) {
         }
         return lo;
     };
-    auto bump = [&](double phi) { return std::sin(PI * std::clamp((phi - phiTo) / (1 - phiTo), 0.0, 1.0)); };
+    auto bump = [&](double phi) { return std::sin(PI * std::clamp((phi - phiOff) / (1 - phiOff), 0.0, 1.0)); };
     for (int pass = 0; pass < 8; ++pass) {
         std::array<double, FRAMES_PER_STEP> shortfall{};
         bool any = false;
@@ -369,7 +398,7 @@ Result<bool> Walker::stairStep(const StairPlan& plan, WalkResult& out) {
             const double phi = double(i) * DPHI;
             const double lo = lowestOf(poses[size_t(i - 1)]);
             if (lo > 1e8) continue;
-            const bool mid = phi >= phiTo + 0.1 && phi <= 0.9;
+            const bool mid = phi >= phiOff + 0.1 && phi <= 0.9;
             const double want = mid ? m_cfg.nosingClearance : 0.0;
             if (mid) minClear = std::min(minClear, lo);
             if (lo < want) shortfall[size_t(i - 1)] = want - lo + 0.001, any = true;
@@ -395,7 +424,7 @@ Result<bool> Walker::stairStep(const StairPlan& plan, WalkResult& out) {
     }
     st.clearanceLift = lift;
     st.minClearance = minClear > 1e8 ? 0.0 : minClear;
-    st.toeOffPhase = double(iTo) * DPHI;
+    st.toeOffPhase = phiOff;
 
     for (int i = 1; i <= FRAMES_PER_STEP; ++i) {
         out.motion.frames.push_back(frames[size_t(i - 1)]);

@@ -295,8 +295,11 @@ std::optional<StairPlan> Walker::planStairStep(const Polyline& path, double& lev
         return std::nullopt;
     }
     // Step-to: the trailing foot first joins the stance foot on its tread, beside it.
-    if (m_cfg.stairPattern == StairPattern::StepTo && std::abs(dzFeet) >= 0.8 * TerrainConfig{}.minRiser)
-        return planAt(sHeel, seg, dzFeet);
+    if (m_cfg.stairPattern == StairPattern::StepTo && std::abs(dzFeet) >= 0.8 * TerrainConfig{}.minRiser) {
+        StairPlan plan = planAt(sHeel, seg, dzFeet);
+        plan.join = true;
+        return plan;
+    }
     if (size_t(seg) + 1 >= T.segments.size() || T.riserAfter[size_t(seg)] == 0.0) return std::nullopt;
     // A riser ahead and no room for a level footprint before it: the swing foot goes onto the next tread, centred on
     // it, or 5 cm past the edge of a landing or floor.

@@ -100,14 +100,19 @@ Terrain analyseTerrain(const TerrainConfig& cfg, const Polyline& floorLine, cons
     const int nms = std::max(1, int(std::lround(0.06 / cfg.sampleStep)));
     std::vector<double> J(n, 0.0);
     for (size_t i = size_t(k); i + size_t(k) < n; ++i) J[i] = h[i + size_t(k)] - h[i - size_t(k)];
+    // A sharp riser gives a plateau of equal differences 6 cm wide; it sits at the plateau's middle.
     std::vector<size_t> risers;
     for (size_t i = 0; i < n; ++i) {
         if (std::abs(J[i]) < 0.8 * cfg.minRiser) continue;
         bool isMax = true;
         for (long j = long(i) - nms; j <= long(i) + nms && isMax; ++j)
             if (j >= 0 && size_t(j) < n && j != long(i))
-                isMax = std::abs(J[size_t(j)]) < std::abs(J[i]) || (std::abs(J[size_t(j)]) == std::abs(J[i]) && j > long(i));
-        if (isMax) risers.push_back(i);
+                isMax = std::abs(J[size_t(j)]) < std::abs(J[i]) ||
+                        (std::abs(J[size_t(j)]) == std::abs(J[i]) && j > long(i));
+        if (!isMax) continue;
+        size_t b = i;
+        while (b + 1 < n && std::abs(J[b + 1]) >= 0.98 * std::abs(J[i]) && (J[b + 1] > 0) == (J[i] > 0)) ++b;
+        risers.push_back((i + b) / 2);
     }
     // Segments between the risers, each a line fitted to its samples clear of the risers' faces; a riser whose two
     // sides' fits differ by less than minRiser is dropped and its segments fitted as one.
