@@ -139,8 +139,8 @@ TEST(WalkStairs, ClimbsAFlightOneFootPerTread) {
     EXPECT_GE(up, RISERS);
     // Every footprint on a tread lies on it: heel and ball over walk points of that tread's height.
     for (const auto& f : w->footprints) {
-        if (f.step >= 0)
-            EXPECT_NEAR(f.heel.z, groundAt(f.heel.x + 0.05), 0.01) << "footprint of step " << f.step << "\n" << describe(*w);
+        if (f.step < 0) continue;
+        EXPECT_NEAR(f.heel.z, groundAt(f.heel.x + 0.05), 0.01) << "footprint of step " << f.step << "\n" << describe(*w);
     }
     // The per-step output names the mode and the riser.
     const auto j = walkStepsJson(*w);
