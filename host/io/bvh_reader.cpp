@@ -1,5 +1,7 @@
 #include "io/bvh_reader.h"
 
+#include "io/read_util.h"
+
 #include <glm/gtc/quaternion.hpp>
 
 #include <algorithm>
@@ -319,14 +321,10 @@ Result<Clip> parseBvh(std::string_view text, const std::string& src, const BvhRe
 }
 
 Result<Clip> readBvh(const std::filesystem::path& path, const BvhReadConfig& cfg) {
-    std::ifstream in(path, std::ios::binary);
-    if (!in) return Error::badInput(path.string() + ": cannot open the file");
-    in.seekg(0, std::ios::end);
-    const std::streamoff size = in.tellg();
-    in.seekg(0, std::ios::beg);
-    std::string text(size > 0 ? size_t(size) : 0, '\0');
-    if (!text.empty() && !in.read(text.data(), std::streamsize(text.size())))
-        return Error::badInput(path.string() + ": cannot read the file");
+    // A folder opens as a stream whose size reads as 2^63: the shared reader names it instead.
+    auto bytes = ioutil::readFile(path);
+    if (!bytes) return bytes.error();
+    const std::string text(bytes->begin(), bytes->end());
     auto clip = parseBvh(text, path.string(), cfg);
     if (clip.ok()) clip->name = path.stem().string();
     return clip;

@@ -1,5 +1,7 @@
 #include "io/c3d_reader.h"
 
+#include "io/read_util.h"
+
 #include <algorithm>
 #include <cctype>
 #include <cmath>
@@ -331,14 +333,9 @@ Result<C3dFile> parseC3d(const std::vector<uint8_t>& b, const std::string& src) 
 }
 
 Result<C3dFile> readC3d(const std::filesystem::path& path) {
-    std::ifstream in(path, std::ios::binary);
-    if (!in) return Error::badInput(path.string() + ": cannot open the file");
-    in.seekg(0, std::ios::end);
-    const std::streamoff size = in.tellg();
-    in.seekg(0, std::ios::beg);
-    std::vector<uint8_t> bytes(size > 0 ? size_t(size) : 0);
-    if (!bytes.empty() && !in.read(reinterpret_cast<char*>(bytes.data()), std::streamsize(bytes.size())))
-        return Error::badInput(path.string() + ": cannot read the file");
+    auto read = ioutil::readFile(path); // names a folder or a missing file as such
+    if (!read) return read.error();
+    const std::vector<uint8_t>& bytes = *read;
     auto r = parseC3d(bytes, path.string());
     if (r.ok()) r->clip.name = path.stem().string();
     return r;

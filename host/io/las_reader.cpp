@@ -38,10 +38,13 @@ Result<RawScan> readLasRaw(const std::filesystem::path& path) {
     const uint8_t formatByte = buf[104];
     const size_t recordLength = u16(105);
     uint64_t count = u32(107);
-    if (formatByte & 0xC0) return Error::badInput(file + ": " + LAZ_MESSAGE);
+    // LASzip marks compressed points by setting bit 7 of the format (bit 6 too in its 1.4 compatibility mode) on one
+    // of the formats 0-10; any other value (99, say) is a point format that does not exist, not a compressed one.
+    if ((formatByte & 0xC0) && (formatByte & 0x3F) <= 10) return Error::badInput(file + ": " + LAZ_MESSAGE);
     const unsigned format = formatByte;
     if (format > 10)
-        return Error::badInput(file + ": point data format " + std::to_string(format) + " is not supported (0–10 are)");
+        return Error::badInput(file + ": unsupported point data format " + std::to_string(format) +
+                               " (formats 0–10 are read)");
     if (headerSize < 227 || headerSize > buf.size())
         return Error::badInput(file + ": bad header size " + std::to_string(headerSize));
     if (minor >= 4 && headerSize >= 375) {

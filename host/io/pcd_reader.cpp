@@ -12,7 +12,9 @@
 namespace host {
 
 Result<std::vector<uint8_t>> lzfDecompress(const uint8_t* in, size_t inSize, size_t outSize) {
-    std::vector<uint8_t> out(outSize);
+    // Reserved, not filled: the pages are touched only as data is decoded, so a lying size costs no memory.
+    std::vector<uint8_t> out;
+    out.reserve(outSize);
     size_t ip = 0, op = 0;
     while (ip < inSize) {
         const unsigned ctrl = in[ip++];
@@ -20,7 +22,7 @@ Result<std::vector<uint8_t>> lzfDecompress(const uint8_t* in, size_t inSize, siz
             const size_t len = ctrl + 1;
             if (ip + len > inSize) return Error::badInput("LZF data ends inside a literal run");
             if (op + len > outSize) return Error::badInput("LZF data expands beyond the stated size");
-            std::memcpy(&out[op], &in[ip], len);
+            out.insert(out.end(), in + ip, in + ip + len);
             ip += len;
             op += len;
         } else {
@@ -35,7 +37,7 @@ Result<std::vector<uint8_t>> lzfDecompress(const uint8_t* in, size_t inSize, siz
             if (back > op) return Error::badInput("LZF back reference points before the start");
             if (op + len > outSize) return Error::badInput("LZF data expands beyond the stated size");
             const size_t ref = op - back;
-            for (size_t k = 0; k < len; ++k) out[op + k] = out[ref + k]; // may overlap: byte by byte
+            for (size_t k = 0; k < len; ++k) out.push_back(out[ref + k]); // may overlap: byte by byte
             op += len;
         }
     }
@@ -136,16 +138,16 @@ Result<RawScan> readPcdRaw(const std::filesystem::path& path) {
             double v[7];
             for (int i = 0; i < 7; ++i)
                 if (!ioutil::parseNumber(f[static_cast<size_t>(i) + 1], v[i]) || !std::isfinite(v[i]))
-                    return Error::badInput(where + ": bad VIEWPOINT number '" +
-                                           std::string(f[static_cast<size_t>(i) + 1]) + "'");
+                    return Error::badInput(where + ": bad VIEWPOINT number " +
+                                           ioutil::quoted(f[static_cast<size_t>(i) + 1]));
             viewpoint = glm::dvec3(v[0], v[1], v[2]);
         } else if (key == "data") {
             if (f.size() != 2) return Error::badInput(where + ": DATA needs one of ascii, binary, binary_compressed");
             data = ioutil::lower(f[1]);
             if (data != "ascii" && data != "binary" && data != "binary_compressed")
-                return Error::badInput(where + ": unknown DATA '" + std::string(f[1]) + "'");
+                return Error::badInput(where + ": unknown DATA " + ioutil::quoted(f[1]));
         } else {
-            return Error::badInput(where + ": unknown header keyword '" + std::string(f[0]) + "'");
+            return Error::badInput(where + ": unknown header keyword " + ioutil::quoted(f[0]));
         }
     }
     if (data.empty()) return Error::badInput(file + ": header has no DATA line (not a PCD file, or truncated)");
@@ -155,6 +157,9 @@ Result<RawScan> readPcdRaw(const std::filesystem::path& path) {
                                std::to_string(fields.size()) + ")");
     if (!counts.empty() && counts.size() != fields.size())
         return Error::badInput(file + ": COUNT must list one entry per field");
+    if (double(width) * double(height) > 1e12)
+        return Error::badInput(file + ": WIDTH × HEIGHT (" + std::to_string(width) + " × " + std::to_string(height) +
+                               ") is beyond any scan");
     if (!havePoints) {
         if (!haveWidth) return Error::badInput(file + ": header has neither POINTS nor WIDTH");
         points = width * height;
@@ -167,13 +172,13 @@ Result<RawScan> readPcdRaw(const std::filesystem::path& path) {
     for (size_t i = 0; i < fields.size(); ++i) {
         Field& fd = fields[i];
         if (!count(sizes[i], fd.size) || types[i].size() != 1)
-            return Error::badInput(file + ": bad SIZE/TYPE for field " + fd.name);
+            return Error::badInput(file + ": bad SIZE/TYPE for field " + ioutil::quoted(fd.name));
         fd.type = static_cast<char>(std::toupper(static_cast<unsigned char>(types[i][0])));
         if (!counts.empty() && (!count(counts[i], fd.count) || fd.count == 0))
-            return Error::badInput(file + ": bad COUNT for field " + fd.name);
+            return Error::badInput(file + ": bad COUNT for field " + ioutil::quoted(fd.name));
         if (!scalarOf(fd.type, fd.size, fd.scalar))
-            return Error::badInput(file + ": field " + fd.name + " has unsupported TYPE/SIZE " +
-                                   std::string(1, fd.type) + std::to_string(fd.size));
+            return Error::badInput(file + ": field " + ioutil::quoted(fd.name) + " has unsupported TYPE/SIZE " +
+                                   ioutil::quoted(std::string(1, fd.type) + std::to_string(fd.size)));
         fd.offset = stride;
         stride += fd.size * fd.count;
         const int idx = static_cast<int>(i);
@@ -192,9 +197,41 @@ Result<RawScan> readPcdRaw(const std::filesystem::path& path) {
     }
     if (ix < 0 || iy < 0 || iz < 0) return Error::badInput(file + ": FIELDS lacks x, y or z");
 
+    // The header's count against the bytes after it, before anything is allocated (binary_compressed: after the
+    // data expanded to the size it must have).
+    size_t values = 0;
+    for (const auto& fd : fields) values += fd.count;
+    if (data == "ascii") WS_TRY(ioutil::checkCount(file, "points", double(points), 2 * values, buf.size() - pos + 1));
+    if (data == "binary") WS_TRY(ioutil::checkCount(file, "points", double(points), stride, buf.size() - pos));
+    std::vector<uint8_t> columns; // binary_compressed: the fields one after another
+    if (data == "binary_compressed") {
+        // Two uint32 sizes, then LZF data that expands to the fields one after another.
+        if (buf.size() - pos < 8) return Error::badInput(file + ": binary_compressed data ends before its sizes");
+        const uint32_t compressed = ioutil::loadScalar<uint32_t>(&buf[pos], false);
+        const uint32_t uncompressed = ioutil::loadScalar<uint32_t>(&buf[pos + 4], false);
+        pos += 8;
+        if (compressed > buf.size() - pos)
+            return Error::badInput(file + ": binary_compressed data is truncated (" + std::to_string(buf.size() - pos) +
+                                   " of " + std::to_string(compressed) + " bytes)");
+        if (static_cast<uint64_t>(uncompressed) != static_cast<uint64_t>(stride) * points)
+            return Error::badInput(file + ": binary_compressed size " + std::to_string(uncompressed) +
+                                   " does not match " + std::to_string(points) + " points of " +
+                                   std::to_string(stride) + " bytes (wrong POINTS count?)");
+        // LZF's densest code, a 3-byte back reference, expands to 264 bytes: more than that is a wrong count.
+        if (static_cast<uint64_t>(uncompressed) > 88ull * compressed)
+            return Error::badInput(file + ": the header says " + std::to_string(points) + " points (" +
+                                   std::to_string(uncompressed) + " bytes), but " + std::to_string(compressed) +
+                                   " bytes of LZF data expand to at most " + std::to_string(88ull * compressed) +
+                                   "; a truncated file or a wrong count");
+        auto raw = lzfDecompress(&buf[pos], compressed, uncompressed);
+        if (!raw) return raw.error().withContext(file);
+        columns = std::move(*raw);
+    }
+
     RawScan out;
     out.source = file;
     out.viewpoint = viewpoint;
+    for (int f : {ix, iy, iz}) out.float32Xyz = out.float32Xyz || fields[size_t(f)].scalar == Scalar::F32;
     out.xyz.resize(points);
     if (ii >= 0) out.intensity.resize(points);
     if (irgb >= 0) out.colour.resize(points);
@@ -220,8 +257,6 @@ Result<RawScan> readPcdRaw(const std::filesystem::path& path) {
     };
 
     if (data == "ascii") {
-        size_t values = 0;
-        for (const auto& fd : fields) values += fd.count;
         std::vector<size_t> first(fields.size());
         for (size_t i = 0, k = 0; i < fields.size(); k += fields[i].count, ++i) first[i] = k;
         size_t i = 0;
@@ -239,8 +274,8 @@ Result<RawScan> readPcdRaw(const std::filesystem::path& path) {
             const int xyzIdx[3] = {ix, iy, iz};
             for (int a = 0; a < 3; ++a)
                 if (!ioutil::parseNumber(f[first[size_t(xyzIdx[a])]], v[a]))
-                    return Error::badInput(file + ": line " + std::to_string(lineNo) + ": bad number '" +
-                                           std::string(f[first[size_t(xyzIdx[a])]]) + "'");
+                    return Error::badInput(file + ": line " + std::to_string(lineNo) + ": bad number " +
+                                           ioutil::quoted(f[first[size_t(xyzIdx[a])]]));
             out.xyz[i] = {v[0], v[1], v[2]};
             double s = 0;
             if (ii >= 0 && ioutil::parseNumber(f[first[size_t(ii)]], s)) out.intensity[i] = static_cast<float>(s);
@@ -274,26 +309,12 @@ Result<RawScan> readPcdRaw(const std::filesystem::path& path) {
         return out;
     }
 
-    // binary_compressed: two uint32 sizes, then LZF data that expands to the fields one after another.
-    if (buf.size() - pos < 8) return Error::badInput(file + ": binary_compressed data ends before its sizes");
-    const uint32_t compressed = ioutil::loadScalar<uint32_t>(&buf[pos], false);
-    const uint32_t uncompressed = ioutil::loadScalar<uint32_t>(&buf[pos + 4], false);
-    pos += 8;
-    if (compressed > buf.size() - pos)
-        return Error::badInput(file + ": binary_compressed data is truncated (" + std::to_string(buf.size() - pos) +
-                               " of " + std::to_string(compressed) + " bytes)");
-    if (static_cast<uint64_t>(uncompressed) != static_cast<uint64_t>(stride) * points)
-        return Error::badInput(file + ": binary_compressed size " + std::to_string(uncompressed) + " does not match " +
-                               std::to_string(points) + " points of " + std::to_string(stride) +
-                               " bytes (wrong POINTS count?)");
-    auto raw = lzfDecompress(&buf[pos], compressed, uncompressed);
-    if (!raw) return raw.error().withContext(file);
     std::vector<size_t> columnStart(fields.size());
     for (size_t f = 0, off = 0; f < fields.size(); ++f) {
         columnStart[f] = off;
         off += fields[f].size * fields[f].count * points;
     }
-    const uint8_t* base = raw->data();
+    const uint8_t* base = columns.data();
     for (size_t i = 0; i < points; ++i)
         storeBinary(i, [&](int f) {
             return base + columnStart[size_t(f)] + i * fields[size_t(f)].size * fields[size_t(f)].count;

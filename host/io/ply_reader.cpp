@@ -119,13 +119,13 @@ Result<RawScan> readPlyRaw(const std::filesystem::path& path) {
             else if (f[1] == "binary_big_endian")
                 format = Format::BinBE;
             else
-                return Error::badInput(where + ": unknown format '" + std::string(f[1]) + "'");
+                return Error::badInput(where + ": unknown format " + ioutil::quoted(f[1]));
             haveFormat = true;
         } else if (f[0] == "element") {
             if (f.size() != 3) return Error::badInput(where + ": element line needs a name and a count");
             double n = 0;
             if (!ioutil::parseNumber(f[2], n) || n < 0 || n != std::floor(n) || n > 1e12)
-                return Error::badInput(where + ": bad element count '" + std::string(f[2]) + "'");
+                return Error::badInput(where + ": bad element count " + ioutil::quoted(f[2]));
             elements.push_back({std::string(f[1]), static_cast<size_t>(n), {}});
         } else if (f[0] == "property") {
             if (elements.empty()) return Error::badInput(where + ": property before any element");
@@ -137,13 +137,13 @@ Result<RawScan> readPlyRaw(const std::filesystem::path& path) {
                 p.name = std::string(f[4]);
             } else {
                 if (f.size() != 3 || !scalarFromName(f[1], p.type))
-                    return Error::badInput(where + ": bad property '" + std::string(line) + "'");
+                    return Error::badInput(where + ": bad property " + ioutil::quoted(line));
                 p.name = std::string(f[2]);
             }
             p.role = roleOf(ioutil::lower(p.name));
             elements.back().props.push_back(p);
         } else {
-            return Error::badInput(where + ": unknown header keyword '" + std::string(f[0]) + "'");
+            return Error::badInput(where + ": unknown header keyword " + ioutil::quoted(f[0]));
         }
     }
     if (!haveEnd) return Error::badInput(file + ": header has no end_header (truncated?)");
@@ -160,14 +160,39 @@ Result<RawScan> readPlyRaw(const std::filesystem::path& path) {
     bool hasRole[11] = {};
     for (const auto& p : vertex.props) {
         if (p.isList && p.role != Role::None)
-            return Error::badInput(file + ": vertex property '" + p.name + "' is a list");
+            return Error::badInput(file + ": vertex property " + ioutil::quoted(p.name) + " is a list");
         hasRole[static_cast<int>(p.role)] = true;
     }
     if (!hasRole[int(Role::X)] || !hasRole[int(Role::Y)] || !hasRole[int(Role::Z)])
         return Error::badInput(file + ": vertex element lacks x, y or z");
 
+    // 1. The header's counts against the bytes after it, before anything is allocated: every record of the elements up
+    // to the vertices takes at least its fixed-size properties and list counts (binary) or a value and a separator per
+    // property (ascii).
+    {
+        const size_t available = buf.size() - pos + (format == Format::Ascii ? 1 : 0); // the last line may lack '\n'
+        auto minRecord = [&](const Element& el) {
+            size_t bytes = 0;
+            for (const auto& p : el.props)
+                bytes += format == Format::Ascii ? 2 : ioutil::scalarSize(p.isList ? p.countType : p.type);
+            return format == Format::Ascii ? std::max<size_t>(bytes, 1) : bytes; // ascii: a line per record
+        };
+        double before = 0;
+        for (size_t e = 0; e < vertexIdx; ++e) {
+            WS_TRY(ioutil::checkCount(file, "records of element " + ioutil::quoted(elements[e].name),
+                                      double(elements[e].count), minRecord(elements[e]),
+                                      available - std::min(available, size_t(before))));
+            before += double(elements[e].count) * double(minRecord(elements[e]));
+        }
+        WS_TRY(ioutil::checkCount(file, "vertices", double(vertex.count), minRecord(vertex),
+                                  available - std::min(available, size_t(before))));
+    }
+
     RawScan out;
     out.source = file;
+    for (const auto& p : vertex.props)
+        if ((p.role == Role::X || p.role == Role::Y || p.role == Role::Z) && p.type == Scalar::F32)
+            out.float32Xyz = true;
     const size_t n = vertex.count;
     out.xyz.resize(n);
     const bool keepI = hasRole[int(Role::Intensity)];
@@ -228,7 +253,7 @@ Result<RawScan> readPlyRaw(const std::filesystem::path& path) {
         for (size_t e = 0; e < vertexIdx; ++e) skip += elements[e].count;
         for (size_t s = 0; s < skip; ++s) {
             if (!ioutil::nextLine(buf, pos, line))
-                return Error::badInput(file + ": file ends inside element '" + elements[0].name + "'");
+                return Error::badInput(file + ": file ends inside element " + ioutil::quoted(elements[0].name));
             ++lineNo;
         }
         for (size_t i = 0; i < n; ++i) {
@@ -244,7 +269,7 @@ Result<RawScan> readPlyRaw(const std::filesystem::path& path) {
                 size_t items = 1;
                 if (p.isList) {
                     double c = 0;
-                    if (k >= f.size() || !ioutil::parseNumber(f[k], c) || c < 0) goto bad;
+                    if (k >= f.size() || !ioutil::parseNumber(f[k], c) || !(c >= 0 && c <= double(f.size()))) goto bad;
                     ++k;
                     items = static_cast<size_t>(c);
                     k += items;
@@ -260,8 +285,7 @@ Result<RawScan> readPlyRaw(const std::filesystem::path& path) {
             continue;
         bad:
             return Error::badInput(file + ": line " + std::to_string(lineNo) + ": expected " +
-                                   std::to_string(vertex.props.size()) + " vertex values, got '" + std::string(line) +
-                                   "'");
+                                   std::to_string(vertex.props.size()) + " vertex values, got " + ioutil::quoted(line));
         }
         return out;
     }
@@ -274,7 +298,7 @@ Result<RawScan> readPlyRaw(const std::filesystem::path& path) {
                 size_t cs = ioutil::scalarSize(pr.countType);
                 if (p + cs > buf.size()) return false;
                 double c = ioutil::loadAsDouble(&buf[p], pr.countType, be);
-                if (c < 0) return false;
+                if (!(c >= 0 && c <= double(buf.size()))) return false; // also keeps the size_t cast defined
                 p += cs + static_cast<size_t>(c) * ioutil::scalarSize(pr.type);
             } else {
                 p += ioutil::scalarSize(pr.type);
@@ -284,9 +308,9 @@ Result<RawScan> readPlyRaw(const std::filesystem::path& path) {
         return true;
     };
     for (size_t e = 0; e < vertexIdx; ++e)
-        for (size_t r = 0; r < elements[e].count; ++r)
+        for (size_t r = 0; !elements[e].props.empty() && r < elements[e].count; ++r)
             if (!skipRecord(elements[e], pos))
-                return Error::badInput(file + ": file ends inside element '" + elements[e].name + "'");
+                return Error::badInput(file + ": file ends inside element " + ioutil::quoted(elements[e].name));
 
     bool fixed = true;
     size_t stride = 0;

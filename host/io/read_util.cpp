@@ -1,8 +1,10 @@
 #include "io/read_util.h"
 
+#include <algorithm>
 #include <cctype>
 #include <charconv>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <limits>
 
@@ -10,6 +12,7 @@ namespace host::ioutil {
 
 Result<std::vector<uint8_t>> readFile(const std::filesystem::path& path) {
     std::error_code ec;
+    if (std::filesystem::is_directory(path, ec)) return Error::badInput(path.string() + ": is a folder, not a file");
     if (!std::filesystem::is_regular_file(path, ec)) return Error::badInput(path.string() + ": no such file");
     std::ifstream in(path, std::ios::binary);
     if (!in) return Error::badInput(path.string() + ": cannot open");
@@ -109,6 +112,69 @@ std::string lower(std::string_view s) {
     std::string out(s);
     for (char& c : out) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
     return out;
+}
+
+Status checkCount(const std::string& file, const std::string& what, double count, size_t minBytes, size_t available) {
+    const double most = double(available) / double(minBytes ? minBytes : 1);
+    if (count >= 0 && count <= most) return Ok{};
+    char claimed[64];
+    std::snprintf(claimed, sizeof claimed, "%.15g", count);
+    return Error::badInput(file + ": the header says " + claimed + " " + what + ", but the " +
+                           std::to_string(available) + " bytes that follow hold at most " +
+                           std::to_string(static_cast<uint64_t>(most)) + " (" + std::to_string(minBytes) +
+                           " bytes each); a truncated file or a wrong count");
+}
+
+std::string float32PrecisionWarning(const std::string& file, double maxAbs) {
+    if (!(maxAbs > 0) || !std::isfinite(maxAbs)) return {};
+    const double spacing = std::ldexp(1.0, std::ilogb(maxAbs) - 23); // float32: 24 significant bits
+    if (spacing <= 1e-3) return {};
+    char buf[256];
+    std::snprintf(buf, sizeof buf,
+                  ": coordinates reach %.0f m from 0 but are stored as float32, which resolves only %.3g m there "
+                  "(less than 1 mm of precision is lost); store them as double or relative to a local origin",
+                  maxAbs, spacing);
+    return file + buf;
+}
+
+std::string farViewpointWarning(const std::string& file, const glm::dvec3& v, const std::vector<glm::dvec3>& xyz) {
+    glm::dvec3 lo(std::numeric_limits<double>::infinity()), hi(-std::numeric_limits<double>::infinity());
+    for (const auto& p : xyz)
+        if (std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z))
+            for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], p[a]), hi[a] = std::max(hi[a], p[a]);
+    if (!std::isfinite(lo.x)) return {};
+    double d2 = 0;
+    for (int a = 0; a < 3; ++a) {
+        const double d = std::max({lo[a] - v[a], 0.0, v[a] - hi[a]});
+        d2 += d * d;
+    }
+    if (d2 <= 1e6) return {};
+    char buf[320];
+    std::snprintf(buf, sizeof buf,
+                  ": VIEWPOINT %g %g %g lies %.0f m from every point (PCL writes 0 0 0 when the scanner position is "
+                  "unknown); ignored, give the scanner position with --origin SCAN=X,Y,Z",
+                  v.x, v.y, v.z, std::sqrt(d2));
+    return file + buf;
+}
+
+std::string quoted(std::string_view s, size_t max) {
+    std::string out = "'";
+    static const char* HEX = "0123456789abcdef";
+    for (size_t i = 0; i < s.size(); ++i) {
+        if (i == max) {
+            out += "...";
+            break;
+        }
+        const auto c = static_cast<unsigned char>(s[i]);
+        if (c >= 0x20 && c < 0x7f && c != '\\') {
+            out += char(c);
+        } else {
+            out += "\\x";
+            out += HEX[c >> 4];
+            out += HEX[c & 15];
+        }
+    }
+    return out + "'";
 }
 
 } // namespace host::ioutil

@@ -4,6 +4,8 @@
 
 #include "core/result.h"
 
+#include <glm/vec3.hpp>
+
 #include <bit>
 #include <cstdint>
 #include <cstring>
@@ -44,5 +46,23 @@ size_t scalarSize(Scalar s);
 double loadAsDouble(const uint8_t* p, Scalar s, bool bigEndian);
 
 std::string lower(std::string_view s);
+
+/// `count` records of at least `minBytes` each (header counts, before any allocation) must fit in `available` bytes.
+/// BadInput otherwise, naming the file, what the header claims and what the bytes can hold. `count` is a double so that
+/// a count line such as 1e30 is refused rather than converted.
+Status checkCount(const std::string& file, const std::string& what, double count, size_t minBytes, size_t available);
+
+/// A warning when coordinates stored as float32 and reaching `maxAbs` metres from 0 resolve less than 1 mm (empty
+/// otherwise): names the file, the magnitude and the spacing left.
+std::string float32PrecisionWarning(const std::string& file, double maxAbs);
+
+/// A warning when a scanner viewpoint lies more than 1 km from the bounding box of the finite points (empty
+/// otherwise: the viewpoint is used). Names the file, the viewpoint and the distance.
+std::string farViewpointWarning(const std::string& file, const glm::dvec3& viewpoint,
+                                const std::vector<glm::dvec3>& xyz);
+
+/// `s` quoted for an error message: printable ASCII as is, anything else (control characters, escape sequences, raw
+/// bytes) as \xHH, cut to `max` characters with "..." so that a binary file never floods the terminal.
+std::string quoted(std::string_view s, size_t max = 80);
 
 } // namespace host::ioutil

@@ -18,13 +18,36 @@ size_t ReadReport::droppedTotal() const {
 void ReadReport::add(const ReadReport& other) {
     pointsRead += other.pointsRead;
     pointsKept += other.pointsKept;
+    warnings.insert(warnings.end(), other.warnings.begin(), other.warnings.end());
     for (const auto& [reason, count] : other.dropped) dropped[reason] += count;
 }
 
+namespace {
+
+/// The warnings every format shares: float32 coordinates far from 0, a viewpoint far from the points (dropped).
+Result<RawScan> withWarnings(Result<RawScan> r) {
+    if (!r) return r;
+    if (r->float32Xyz) {
+        double maxAbs = 0;
+        for (const auto& p : r->xyz)
+            for (int a = 0; a < 3; ++a)
+                if (std::isfinite(p[a])) maxAbs = std::max(maxAbs, std::abs(p[a]));
+        if (auto w = ioutil::float32PrecisionWarning(r->source, maxAbs); !w.empty()) r->warnings.push_back(w);
+    }
+    if (r->viewpoint)
+        if (auto w = ioutil::farViewpointWarning(r->source, *r->viewpoint, r->xyz); !w.empty()) {
+            r->warnings.push_back(w);
+            r->viewpoint.reset();
+        }
+    return r;
+}
+
+} // namespace
+
 Result<RawScan> readScanRaw(const std::filesystem::path& path) {
     const std::string ext = ioutil::lower(path.extension().string());
-    if (ext == ".ply") return readPlyRaw(path);
-    if (ext == ".pcd") return readPcdRaw(path);
+    if (ext == ".ply") return withWarnings(readPlyRaw(path));
+    if (ext == ".pcd") return withWarnings(readPcdRaw(path));
     if (ext == ".xyz" || ext == ".pts" || ext == ".txt") return readXyzRaw(path);
     if (ext == ".las" || ext == ".laz") return readLasRaw(path);
     return Error::badInput(path.string() + ": unknown scan format '" +
@@ -44,8 +67,8 @@ Result<glm::dmat4> readTransformFile(const std::filesystem::path& path) {
         for (auto f : ioutil::splitFields(line)) {
             double x = 0;
             if (!ioutil::parseNumber(f, x) || !std::isfinite(x))
-                return Error::badInput(path.string() + ": line " + std::to_string(lineNo) + ": bad number '" +
-                                       std::string(f) + "'");
+                return Error::badInput(path.string() + ": line " + std::to_string(lineNo) + ": bad number " +
+                                       ioutil::quoted(f));
             v.push_back(x);
         }
     }
@@ -110,6 +133,7 @@ Result<PointCloud> shiftToLocal(const ReadScansConfig& cfg, std::vector<RawScan>
     }
     if (out.scannerOrigins.size() >= UINT16_MAX)
         return Error::badInput(source + ": more than 65534 scanner stations");
+    for (const auto& s : scans) rep.warnings.insert(rep.warnings.end(), s.warnings.begin(), s.warnings.end());
     const bool anyStation = !out.scannerOrigins.empty();
     size_t total = rep.pointsRead;
     out.positions.reserve(total);
@@ -171,6 +195,10 @@ Result<PointCloud> readScans(Context& ctx, const ReadScansConfig& cfg, const std
         auto raw = readScanRaw(in.path);
         if (!raw) return raw.error();
         std::optional<glm::dvec3> station = in.scannerOrigin ? in.scannerOrigin : raw->viewpoint;
+        for (const auto& w : raw->warnings) ctx.warn(w);
+        if (raw->viewpoint)
+            ctx.info(in.path.string() + (in.scannerOrigin ? ": its VIEWPOINT is overridden by --origin"
+                                                          : ": the scanner position is its VIEWPOINT"));
         if (in.transform) {
             const glm::dmat4& m = *in.transform;
             for (auto& p : raw->xyz) p = glm::dvec3(m * glm::dvec4(p, 1.0));

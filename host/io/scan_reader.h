@@ -3,7 +3,10 @@
 //
 // Coordinates are read in double precision, shifted to a local origin (recorded in PointCloud::origin, whole metres
 // near the cloud's centre) and only then stored as float, so a scan in a national grid (10^6 m) keeps the precision of
-// one at 0. Points with a NaN or infinite coordinate are dropped and counted in the ReadReport, never kept.
+// one at 0. Points with a NaN or infinite coordinate are dropped and counted in the ReadReport, never kept. Coordinates
+// stored as float32 in the file itself keep less than 1 mm of precision beyond 16 km from 0: such a file is read with a
+// warning that names it and the precision left. A PCD VIEWPOINT more than 1 km from every point is ignored with a
+// warning (PCL writes 0 0 0 when the scanner position is unknown); nearer, it is the scanner position.
 //
 // Errors: a file that cannot be parsed (truncated, corrupt, wrong header counts, unknown extension, compressed LAS)
 // is Error::badInput naming the file and, where it helps, the line or the header field.
@@ -28,6 +31,7 @@ struct ReadReport {
     size_t pointsRead = 0;                 ///< records in the files
     size_t pointsKept = 0;                 ///< points in the returned cloud
     std::map<std::string, size_t> dropped; ///< reason ("nan", "inf") → count
+    std::vector<std::string> warnings;     ///< lost precision, an ignored VIEWPOINT, ... (each names its file)
     size_t droppedTotal() const;
     void add(const ReadReport& other);
 };
@@ -43,6 +47,10 @@ struct RawScan {
     std::vector<glm::dvec3> stations;    ///< several scanner positions in the file frame (PLY scanner_origin comments)
     std::vector<uint16_t> stationOfPoint; ///< empty, or each point's index into `stations` (PLY station property)
     std::string source;                  ///< file name
+    bool float32Xyz = false;             ///< the file stores a coordinate as float32 (PLY, PCD)
+    /// What the reader noticed but did not refuse, each naming the file: float32 coordinates too far from 0 to keep
+    /// 1 mm of precision, a PCD VIEWPOINT far from every point (PCL's default 0 0 0 for a georeferenced cloud).
+    std::vector<std::string> warnings;
 };
 
 /// Format readers. Each returns every record of the file (non-finite ones included; the shift drops them).

@@ -32,10 +32,12 @@ Result<RawScan> readXyzRaw(const std::filesystem::path& path) {
         if (isPts && !declared && !sawData) {
             double c = 0;
             if (f.size() != 1 || !ioutil::parseNumber(f[0], c) || c < 0 || c != std::floor(c))
-                return Error::badInput(where + ": a .pts file starts with its point count, got '" + std::string(line) +
-                                       "'");
+                return Error::badInput(where + ": a .pts file starts with its point count, got " +
+                                       ioutil::quoted(line));
+            // Every point takes a line of at least "0 0 0": a count beyond that is refused before the cast, which
+            // would be undefined for 1e30, and before any memory is reserved for it.
+            WS_TRY(ioutil::checkCount(file, "points (count line)", c, 6, buf.size() - pos + 1));
             declared = static_cast<size_t>(c);
-            out.xyz.reserve(*declared);
             continue;
         }
         double v[7];
@@ -43,7 +45,7 @@ Result<RawScan> readXyzRaw(const std::filesystem::path& path) {
         for (size_t k = 0; numeric && k < f.size(); ++k) numeric = ioutil::parseNumber(f[k], v[k]);
         if (!numeric) {
             if (!sawData && lineNo == 1) continue; // a column header such as "X Y Z"
-            return Error::badInput(where + ": not a row of numbers: '" + std::string(line.substr(0, 80)) + "'");
+            return Error::badInput(where + ": not a row of numbers: " + ioutil::quoted(line));
         }
         if (!sawData) {
             columns = f.size();

@@ -79,7 +79,7 @@ TEST(PlyReader, BadInput) {
     scanfiles::writeBytes(dir / "truncated.ply", truncated);
     EXPECT_NE(errorOf(dir / "truncated.ply").find("truncated"), std::string::npos);
     scanfiles::writeBytes(dir / "count.ply", scanfiles::ply(pts, "binary_little_endian", false, 80));
-    EXPECT_NE(errorOf(dir / "count.ply").find("of 80 vertices"), std::string::npos);
+    EXPECT_NE(errorOf(dir / "count.ply").find("the header says 80 vertices"), std::string::npos);
     scanfiles::writeBytes(dir / "count_ascii.ply", scanfiles::ply(pts, "ascii", false, 80));
     errorOf(dir / "count_ascii.ply");
     scanfiles::writeText(dir / "empty.ply", "");
