@@ -34,6 +34,9 @@ struct EnvironmentModel {
     double normalRadius = 0;             ///< metres
     double normalWideRadius = 0;         ///< metres: the fallback sphere where the radius fits no plane (= radius: off)
     std::string device;                  ///< "cpu" or the Vulkan device name that built it
+    /// Content id of the saved model (model.json "content_id", a hash of points.ply): set by loadModel, empty for a
+    /// model not yet saved. A navigation graph records the id of the model it was built on.
+    std::string contentId;
 
     size_t size() const { return points.size(); }
 };

@@ -1,14 +1,21 @@
 // The model folder: points.ply (binary little-endian: x y z nx ny nz label surface_id), grid.vdb (voxel_index = point
-// index, density = 1) and model.json. Writes go to temporary names first and are renamed, so a failed save never
-// leaves a folder that looks complete.
+// index, density = 1) and model.json. A save writes a temporary sibling folder and renames it into place, so a failed
+// save never leaves a folder that looks complete and a reused folder never mixes two models.
 #include "model/model_io.h"
 
 #include "grid/sparse_grid.h"
 #include "io/read_util.h"
 
+#include <glm/geometric.hpp>
+
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <fstream>
 #include <unordered_map>
+
+#include <unistd.h>
 
 namespace host {
 
@@ -45,63 +52,91 @@ nlohmann::json vec3Json(const glm::dvec3& v) {
 Result<glm::dvec3> vec3From(const nlohmann::json& j, const std::string& what) {
     if (!j.is_array() || j.size() != 3 || !j[0].is_number() || !j[1].is_number() || !j[2].is_number())
         return Error::badInput(what + " must be an array of 3 numbers");
-    return glm::dvec3(j[0].get<double>(), j[1].get<double>(), j[2].get<double>());
+    const glm::dvec3 v(j[0].get<double>(), j[1].get<double>(), j[2].get<double>());
+    // World positions: a national grid is 10^7 m at most; anything beyond is a corrupt file, not a place.
+    for (int a = 0; a < 3; ++a)
+        if (!std::isfinite(v[a]) || std::abs(v[a]) > 1e9)
+            return Error::badInput(what + " has the value " + j[a].dump() + ", outside ±1e9 m");
+    return v;
 }
 
-Status writeAtomically(const std::filesystem::path& path, const void* data, size_t size) {
-    const auto tmp = std::filesystem::path(path.string() + ".tmp");
+/// A number of model.json that must lie in [lo, hi]; errors name the file, the field and the value.
+Status checkRange(const std::string& jsonPath, const char* field, double v, double lo, double hi) {
+    if (std::isfinite(v) && v >= lo && v <= hi) return Ok{};
+    char buf[160];
+    std::snprintf(buf, sizeof buf, ": %s is %.17g, outside [%g, %g]", field, v, lo, hi);
+    return Error::badInput(jsonPath + buf);
+}
+
+/// Local coordinates of a model stay within the 100 km the readers accept for a cloud.
+constexpr float MAX_LOCAL_M = 1e5f;
+
+/// Writes a whole file; on failure the partial file is removed. Errors name `shown` (the path the user knows).
+Status writeWhole(const std::filesystem::path& path, const void* data, size_t size,
+                  const std::filesystem::path& shown) {
     {
-        std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-        if (!out) return Error::runtime(tmp.string() + ": cannot create");
-        out.write(static_cast<const char*>(data), std::streamsize(size));
-        if (!out) return Error::runtime(tmp.string() + ": write failed (disk full?)");
+        std::ofstream out(path, std::ios::binary | std::ios::trunc);
+        if (out) out.write(static_cast<const char*>(data), std::streamsize(size));
+        if (out) out.close();
+        if (out) return Ok{};
     }
     std::error_code ec;
-    std::filesystem::rename(tmp, path, ec);
-    if (ec) return Error::runtime(path.string() + ": cannot rename into place: " + ec.message());
-    return Ok{};
+    std::filesystem::remove(path, ec);
+    return Error::runtime(shown.string() + ": write failed (disk full?)");
 }
 
-} // namespace
+/// Files a model folder may hold; saveModel replaces only folders that hold nothing else.
+bool isModelFile(const std::string& name) {
+    for (const char* f : {"points.ply", "grid.vdb", "model.json", "graph.bin", "graph.json"})
+        if (name == f) return true;
+    return name.size() > 4 && name.compare(name.size() - 4, 4, ".tmp") == 0; // left by older versions
+}
 
-Status saveModel(const EnvironmentModel& m, const std::filesystem::path& dir, const nlohmann::json& extra) {
-    const size_t n = m.points.size();
-    if (m.normals.size() != n || m.isWalk.size() != n || m.surfaceId.size() != n || m.voxels.size() != n)
-        return Error::runtime("saveModel: the model's per-point arrays differ in length");
+/// `dir` as an absolute path without a trailing separator, so that its parent and name are what they look like.
+std::filesystem::path folderPath(const std::filesystem::path& dir) {
     std::error_code ec;
-    std::filesystem::create_directories(dir, ec);
-    if (ec) return Error::runtime(dir.string() + ": cannot create the model folder: " + ec.message());
+    std::filesystem::path p = std::filesystem::absolute(dir, ec).lexically_normal();
+    if (p.filename().empty()) p = p.parent_path();
+    return p;
+}
 
+/// Every file of the model into `folder` (the temporary folder); errors name `shown`, the folder being saved.
+Status writeModelFiles(const EnvironmentModel& m, const std::filesystem::path& folder, const nlohmann::json& extra,
+                       const ModelFolderFiles& more, const std::filesystem::path& shown) {
+    const size_t n = m.points.size();
     // 1. points.ply
     const std::string header = plyHeader(n);
     std::vector<uint8_t> ply(header.size() + n * RECORD);
     std::memcpy(ply.data(), header.data(), header.size());
+    glm::vec3 lo(0.f), hi(0.f);
     for (size_t i = 0; i < n; ++i) {
         const size_t at = header.size() + i * RECORD;
         for (int a = 0; a < 3; ++a) putLE<float>(ply, at + 4 * size_t(a), m.points[i][a]);
         for (int a = 0; a < 3; ++a) putLE<float>(ply, at + 12 + 4 * size_t(a), m.normals[i][a]);
         ply[at + 24] = m.isWalk[i];
         putLE<int32_t>(ply, at + 25, m.surfaceId[i]);
+        lo = i ? glm::min(lo, m.points[i]) : m.points[i];
+        hi = i ? glm::max(hi, m.points[i]) : m.points[i];
     }
-    WS_TRY(writeAtomically(dir / "points.ply", ply.data(), ply.size()));
+    const std::string contentId = contentIdOf(ply.data(), ply.size());
+    WS_TRY(writeWhole(folder / "points.ply", ply.data(), ply.size(), shown / "points.ply"));
     ply = {};
 
     // 2. grid.vdb: the voxels of the points, value = point index.
     std::vector<uint32_t> order;
     auto grid = gridFromVoxels(m.voxelSize, m.gridOrigin, m.origin, m.voxels, &order);
-    if (!grid) return grid.error().withContext(dir.string() + ": grid");
+    if (!grid) return grid.error().withContext(shown.string() + ": grid");
     std::vector<int32_t> pointOfVoxel(order.begin(), order.end());
-    const auto vdbTmp = std::filesystem::path((dir / "grid.vdb").string() + ".tmp");
-    WS_TRY(writeGridVdb(*grid, pointOfVoxel, vdbTmp));
-    std::filesystem::rename(vdbTmp, dir / "grid.vdb", ec);
-    if (ec) return Error::runtime((dir / "grid.vdb").string() + ": cannot rename into place: " + ec.message());
+    WS_TRY(writeGridVdb(*grid, pointOfVoxel, folder / "grid.vdb"));
 
     // 3. model.json
     nlohmann::json j;
     j["format"] = FORMAT_NAME;
     j["format_version"] = FORMAT_VERSION;
+    j["content_id"] = contentId;
     j["files"] = {{"points", "points.ply"}, {"grid", "grid.vdb"}};
     j["origin"] = vec3Json(m.origin);
+    j["bounds_m"] = {{"min", {lo.x, lo.y, lo.z}}, {"max", {hi.x, hi.y, hi.z}}};
     j["voxel_size"] = m.voxelSize;
     j["grid_origin"] = vec3Json(m.gridOrigin);
     j["device"] = m.device;
@@ -123,7 +158,87 @@ Status saveModel(const EnvironmentModel& m, const std::filesystem::path& dir, co
                                  {"centroid", {s.centroid.x, s.centroid.y, s.centroid.z}}});
     if (!extra.is_null()) j.merge_patch(extra);
     const std::string text = j.dump(2) + "\n";
-    return writeAtomically(dir / "model.json", text.data(), text.size());
+    WS_TRY(writeWhole(folder / "model.json", text.data(), text.size(), shown / "model.json"));
+
+    // 4. What the caller adds (the navigation graph), stamped with the content id.
+    if (more) WS_TRY(more(folder, contentId));
+    return Ok{};
+}
+
+} // namespace
+
+std::string contentIdOf(const uint8_t* data, size_t size) {
+    uint64_t h = 1469598103934665603ull; // FNV-1a, 64 bits
+    for (size_t i = 0; i < size; ++i) h = (h ^ data[i]) * 1099511628211ull;
+    char hex[17];
+    std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(h));
+    return std::string("fnv1a64:") + hex;
+}
+
+Status checkModelFolder(const std::filesystem::path& given) {
+    namespace fs = std::filesystem;
+    std::error_code ec;
+    const fs::path dir = folderPath(given);
+    const std::string what = given.string() + ": cannot write the model folder: ";
+    if (fs::exists(dir, ec)) {
+        if (!fs::is_directory(dir, ec)) return Error::badInput(what + "it exists and is not a folder");
+        for (auto it = fs::directory_iterator(dir, ec); !ec && it != fs::directory_iterator(); it.increment(ec))
+            if (!isModelFile(it->path().filename().string()))
+                return Error::badInput(what + "it holds " + it->path().filename().string() +
+                                       ", which is not part of a model (a model folder is replaced whole; give a "
+                                       "new or empty folder)");
+        if (ec) return Error::badInput(what + "cannot list it: " + ec.message());
+    }
+    // The folder is created (or replaced) in its parent: the nearest existing ancestor must be a writable folder.
+    fs::path a = dir.parent_path();
+    while (!a.empty() && a != a.root_path() && !fs::exists(a, ec)) a = a.parent_path();
+    if (!a.empty() && !fs::is_directory(a, ec)) return Error::badInput(what + a.string() + " is not a folder");
+    if (!a.empty() && ::access(a.c_str(), W_OK | X_OK) != 0)
+        return Error::badInput(what + a.string() + " is not writable (" + std::strerror(errno) + ")");
+    return Ok{};
+}
+
+Status saveModel(const EnvironmentModel& m, const std::filesystem::path& dir, const nlohmann::json& extra,
+                 const ModelFolderFiles& more) {
+    namespace fs = std::filesystem;
+    const size_t n = m.points.size();
+    if (m.normals.size() != n || m.isWalk.size() != n || m.surfaceId.size() != n || m.voxels.size() != n)
+        return Error::runtime("saveModel: the model's per-point arrays differ in length");
+    WS_TRY(checkModelFolder(dir));
+    const fs::path target = folderPath(dir);
+    const std::string pid = std::to_string(::getpid());
+    const fs::path tmp = target.parent_path() / ("." + target.filename().string() + ".writing-" + pid);
+    const fs::path old = target.parent_path() / ("." + target.filename().string() + ".old-" + pid);
+    std::error_code ec;
+    fs::create_directories(target.parent_path(), ec);
+    fs::remove_all(tmp, ec);
+    if (!fs::create_directory(tmp, ec) || ec)
+        return Error::runtime(dir.string() + ": cannot create the model folder: " + ec.message());
+    // 1. Every file into the temporary folder; on failure it goes, and the old folder stays as it was.
+    if (auto w = writeModelFiles(m, tmp, extra, more, dir); !w) {
+        fs::remove_all(tmp, ec);
+        return w.error();
+    }
+    // 2. The temporary folder replaces the old one (a rename cannot replace a folder that holds files).
+    const bool replacing = fs::exists(target, ec);
+    if (replacing) {
+        fs::remove_all(old, ec);
+        fs::rename(target, old, ec);
+        if (ec) {
+            const std::string why = ec.message();
+            fs::remove_all(tmp, ec);
+            return Error::runtime(dir.string() + ": cannot replace the old model folder: " + why);
+        }
+    }
+    fs::rename(tmp, target, ec);
+    if (ec) {
+        const std::string why = ec.message();
+        if (replacing) fs::rename(old, target, ec);
+        fs::remove_all(tmp, ec);
+        return Error::runtime(dir.string() + ": cannot rename the new model into place: " + why);
+    }
+    if (replacing) fs::remove_all(old, ec);
+    return Ok{};
 }
 
 Result<nlohmann::json> loadModelJson(const std::filesystem::path& dir) {
@@ -179,7 +294,25 @@ Result<EnvironmentModel> loadModel(const std::filesystem::path& dir) {
     } catch (const nlohmann::json::exception& e) {
         return Error::badInput(jsonPath + ": missing or malformed field: " + e.what());
     }
-    if (!(m.voxelSize > 0)) return Error::badInput(jsonPath + ": voxel_size must be positive");
+    // Every number the model's users rely on, in the ranges the model stage itself produces.
+    WS_TRY(checkRange(jsonPath, "voxel_size", m.voxelSize, 1e-4, 10.0));
+    WS_TRY(checkRange(jsonPath, "parameters.max_slope_deg", m.maxSlopeDeg, 0.0, 90.0));
+    WS_TRY(checkRange(jsonPath, "parameters.normal_radius_m", m.normalRadius, 0.0, 100.0));
+    WS_TRY(checkRange(jsonPath, "parameters.normal_wide_radius_m", m.normalWideRadius, 0.0, 100.0));
+    for (size_t k = 0; k < m.surfaces.size(); ++k) {
+        const WalkSurface& w = m.surfaces[k];
+        const std::string at = "surfaces[" + std::to_string(k) + "]";
+        if (w.id != int32_t(k)) return Error::badInput(jsonPath + ": " + at + " has id " + std::to_string(w.id));
+        WS_TRY(checkRange(jsonPath, (at + ".area_m2").c_str(), w.area, 0.0, 1e10));
+        WS_TRY(checkRange(jsonPath, (at + ".z_min").c_str(), w.zMin, -MAX_LOCAL_M, MAX_LOCAL_M));
+        WS_TRY(checkRange(jsonPath, (at + ".z_max").c_str(), w.zMax, w.zMin, MAX_LOCAL_M));
+        for (int a = 0; a < 3; ++a)
+            WS_TRY(checkRange(jsonPath, (at + ".centroid").c_str(), w.centroid[a], -MAX_LOCAL_M, MAX_LOCAL_M));
+    }
+    if (j.contains("content_id")) {
+        if (!j["content_id"].is_string()) return Error::badInput(jsonPath + ": content_id is not a string");
+        m.contentId = j["content_id"].get<std::string>();
+    }
 
     // points.ply, exactly as saveModel writes it.
     const auto plyPath = dir / "points.ply";
@@ -192,11 +325,20 @@ Result<EnvironmentModel> loadModel(const std::filesystem::path& dir) {
         text.rfind("ply\nformat binary_little_endian 1.0\n", 0) != 0)
         return Error::badInput(plyPath.string() + ": not a walkscan points file");
     const size_t n = std::strtoull(text.c_str() + at + 15, nullptr, 10);
-    if (text.substr(0, end + 11) != plyHeader(n)) return Error::badInput(plyPath.string() + ": unexpected properties");
+    if (n > buf->size() / RECORD || text.substr(0, end + 11) != plyHeader(n))
+        return Error::badInput(plyPath.string() + ": unexpected properties");
     const size_t dataAt = end + 11;
     if (buf->size() != dataAt + n * RECORD)
         return Error::badInput(plyPath.string() + ": size does not match " + std::to_string(n) +
                                " points (truncated?)");
+    // The content id model.json records is that of this points.ply: a folder that mixes two models is refused.
+    if (!m.contentId.empty()) {
+        const std::string id = contentIdOf(buf->data(), buf->size());
+        if (id != m.contentId)
+            return Error::badInput(plyPath.string() + ": content id " + id + " differs from " + m.contentId +
+                                   " in model.json: the folder mixes files of two models; rebuild it with "
+                                   "'walkscan model'");
+    }
     m.points.resize(n);
     m.normals.resize(n);
     m.isWalk.resize(n);
@@ -209,6 +351,18 @@ Result<EnvironmentModel> loadModel(const std::filesystem::path& dir) {
         m.surfaceId[i] = ioutil::loadScalar<int32_t>(p + 25, false);
         if (m.surfaceId[i] < -1 || m.surfaceId[i] >= int32_t(m.surfaces.size()))
             return Error::badInput(plyPath.string() + ": point " + std::to_string(i) + " has an unknown surface id");
+        // NaN or absurd values would pass silently into the graph and the walk: refuse them, naming the value.
+        for (int a = 0; a < 3; ++a)
+            if (!(std::abs(m.points[i][a]) <= MAX_LOCAL_M))
+                return Error::badInput(plyPath.string() + ": point " + std::to_string(i) + " has " + "xyz"[a] + " = " +
+                                       std::to_string(m.points[i][a]) + " (not finite or beyond ±100 km)");
+        const float len = glm::length(m.normals[i]);
+        if (!(len == 0 || std::abs(len - 1) < 1e-3f))
+            return Error::badInput(plyPath.string() + ": point " + std::to_string(i) + " has a normal of length " +
+                                   std::to_string(len) + " (not finite, not unit and not 0)");
+        if (m.isWalk[i] > 1)
+            return Error::badInput(plyPath.string() + ": point " + std::to_string(i) + " has label " +
+                                   std::to_string(m.isWalk[i]) + " (0 or 1)");
     }
 
     // grid.vdb: each point's voxel.

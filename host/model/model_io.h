@@ -9,11 +9,29 @@
 #include <nlohmann/json.hpp>
 
 #include <filesystem>
+#include <functional>
+#include <string>
 
 namespace host {
 
-/// Writes the model folder (created if missing). `extra` is merged into model.json (e.g. timings, versions).
-Status saveModel(const EnvironmentModel& model, const std::filesystem::path& dir, const nlohmann::json& extra = {});
+/// Writes more files into a model folder being written (`folder` is the temporary folder), given the content id the
+/// model gets (model.json "content_id"); used to write the navigation graph with the model.
+using ModelFolderFiles = std::function<Status(const std::filesystem::path& folder, const std::string& contentId)>;
+
+/// Writes the model folder whole: everything goes into a temporary sibling folder, which then replaces `dir`, so a
+/// folder never mixes two models and a failed save leaves the old folder as it was (and no temporary files). `extra`
+/// is merged into model.json (e.g. timings, versions); `more` adds files (the graph) before the folder is renamed.
+/// BadInput: `dir` cannot be a model folder (see checkModelFolder). Runtime: a write failed (disk full).
+Status saveModel(const EnvironmentModel& model, const std::filesystem::path& dir, const nlohmann::json& extra = {},
+                 const ModelFolderFiles& more = {});
+
+/// Whether `dir` can be written as a model folder, checked without writing anything (run it before long work):
+/// the first existing folder on its path must be writable, and an existing `dir` must be empty or hold only model
+/// files (points.ply, grid.vdb, model.json, graph.bin, graph.json), since saveModel replaces it. BadInput otherwise.
+Status checkModelFolder(const std::filesystem::path& dir);
+
+/// The content id of points.ply's bytes (a 64-bit FNV-1a hash, as "fnv1a64:<16 hex digits>").
+std::string contentIdOf(const uint8_t* data, size_t size);
 
 /// Reads a folder written by saveModel. Errors name the folder and the file at fault.
 Result<EnvironmentModel> loadModel(const std::filesystem::path& dir);

@@ -112,6 +112,7 @@ Result<NavGraph> buildNavGraph(Context& ctx, const NavGraphConfig& cfg, const En
     g.config = cfg;
     g.origin = model.origin;
     g.cellSize = cfg.cellSize > 0 ? cfg.cellSize : model.voxelSize;
+    g.modelId = model.contentId;
     const double minRadius = cfg.minNodeRadius > 0 ? cfg.minNodeRadius : 1.5 * g.cellSize;
     auto lap = [&, t = nowSeconds()](const char* stage) mutable {
         double now = nowSeconds();

@@ -1,10 +1,13 @@
 // graph.bin and graph.json: writing, reading with checks, and the CLI summary.
 #include "navgraph/graph_io.h"
 
+#include "model/model_io.h"
+
 #include <glm/glm.hpp>
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <fstream>
 #include <map>
@@ -93,21 +96,46 @@ std::string versionMismatch(uint32_t found) {
            std::to_string(NavGraph::FORMAT_VERSION) + "; rebuild the graph (walkscan model) with this version";
 }
 
-/// Indices and values a loaded graph must satisfy; errors name `what`.
+/// Indices and values a loaded graph must satisfy; errors name `what` and the value. Local coordinates stay within
+/// the 100 km the readers accept for a cloud; radii and heights within a building's.
 Status checkGraph(const NavGraph& g, const std::string& what) {
     auto bad = [&](const std::string& m) { return Error::badInput(what + ": " + m); };
+    auto num = [](double v) {
+        char buf[32];
+        std::snprintf(buf, sizeof buf, "%.9g", v);
+        return std::string(buf);
+    };
+    constexpr double MAX_LOCAL = 1e5, MAX_SIZE = 1e4;
+    if (!(g.cellSize > 0 && g.cellSize <= 1.0)) return bad("cell size " + num(g.cellSize) + " m is outside (0, 1]");
+    for (int a = 0; a < 3; ++a)
+        if (!(std::abs(g.origin[a]) <= 1e9)) return bad("origin " + num(g.origin[a]) + " m is outside ±1e9 m");
+    for (const auto& f : CONFIG_FIELDS)
+        if (!std::isfinite(g.config.*f.member)) return bad(std::string("config ") + f.json + " is not finite");
+    if (!(g.freeArea >= 0 && g.freeArea <= 1e10) || !(g.coveredArea >= 0 && g.coveredArea <= 1e10))
+        return bad("free or covered area " + num(g.freeArea) + " / " + num(g.coveredArea) + " m² is out of range");
     const uint32_t nn = uint32_t(g.nodes.size()), ne = uint32_t(g.edges.size()), nb = uint32_t(g.barriers.size());
     for (uint32_t i = 0; i < nn; ++i) {
         const auto& n = g.nodes[i];
-        if (!std::isfinite(n.position.x) || !std::isfinite(n.position.y) || !std::isfinite(n.position.z) ||
-            !std::isfinite(n.radius) || n.radius < 0)
-            return bad("node " + std::to_string(i) + " has a position or radius that is not finite");
+        const std::string node = "node " + std::to_string(i);
+        for (int a = 0; a < 3; ++a) {
+            if (!std::isfinite(n.position[a])) return bad(node + " has a position that is not finite");
+            if (double(std::abs(n.position[a])) > MAX_LOCAL)
+                return bad(node + " has " + "xyz"[a] + " = " + num(n.position[a]) + " m, outside ±100 km");
+        }
+        if (!std::isfinite(n.radius)) return bad(node + " has a radius that is not finite");
+        if (n.radius < 0) return bad(node + " has a negative radius (" + num(n.radius) + " m)");
+        if (double(n.radius) > MAX_SIZE) return bad(node + " has a radius of " + num(n.radius) + " m (above 10 km)");
+        if (!(n.height >= 0 && double(n.height) <= MAX_SIZE))
+            return bad(node + " has a height of " + num(n.height) + " m (not finite, negative or above 10 km)");
     }
     for (uint32_t k = 0; k < ne; ++k) {
         const auto& e = g.edges[k];
         if (e.a >= e.b || e.b >= nn)
             return bad("edge " + std::to_string(k) + " joins nodes " + std::to_string(e.a) + " and " +
                        std::to_string(e.b) + " (of " + std::to_string(nn) + ")");
+        for (float v : {e.length, e.minClearance, e.stepUp, e.stepDown, e.slope})
+            if (!(double(std::abs(v)) <= 2 * MAX_LOCAL))
+                return bad("edge " + std::to_string(k) + " has a value " + num(v) + " that is not finite or too large");
         for (uint32_t b : e.barriers)
             if (b >= nb) return bad("edge " + std::to_string(k) + " names barrier " + std::to_string(b));
     }
@@ -115,10 +143,52 @@ Status checkGraph(const NavGraph& g, const std::string& what) {
         const auto& b = g.barriers[k];
         if (uint8_t(b.kind) > uint8_t(BarrierKind::NarrowPassage))
             return bad("barrier " + std::to_string(k) + " has an unknown kind " + std::to_string(int(b.kind)));
+        for (float v : {b.position.x, b.position.y, b.position.z, b.value, b.extent})
+            if (!(double(std::abs(v)) <= MAX_LOCAL))
+                return bad("barrier " + std::to_string(k) + " has a value " + num(v) +
+                           " that is not finite or beyond 100 km");
         for (uint32_t e : b.edges)
             if (e >= ne) return bad("barrier " + std::to_string(k) + " names edge " + std::to_string(e));
         for (uint32_t i : b.nodes)
             if (i >= nn) return bad("barrier " + std::to_string(k) + " names node " + std::to_string(i));
+    }
+    return Ok{};
+}
+
+/// A graph read from a model folder must belong to the model beside it: the content ids agree, and its nodes lie
+/// within the model's bounds (so that the grids the route builds over them stay the model's size).
+Status checkAgainstModel(const NavGraph& g, const std::filesystem::path& dir, const std::string& what) {
+    std::error_code ec;
+    if (!std::filesystem::exists(dir / "model.json", ec)) return Ok{}; // a graph on its own (tests, tools)
+    auto mj = loadModelJson(dir);
+    if (!mj) return mj.error();
+    const nlohmann::json& j = *mj;
+    if (j.contains("content_id") && j["content_id"].is_string()) {
+        const std::string id = j["content_id"].get<std::string>();
+        if (g.modelId != id)
+            return Error::badInput(what + ": built on another model (model id " +
+                                   (g.modelId.empty() ? std::string("none") : g.modelId) + ", model.json has " + id +
+                                   "); rebuild the graph with 'walkscan graph " + dir.string() + " --rebuild'");
+    }
+    if (j.contains("bounds_m")) {
+        try {
+            const auto& lo = j["bounds_m"].at("min");
+            const auto& hi = j["bounds_m"].at("max");
+            const glm::dvec3 l(lo.at(0).get<double>(), lo.at(1).get<double>(), lo.at(2).get<double>());
+            const glm::dvec3 h(hi.at(0).get<double>(), hi.at(1).get<double>(), hi.at(2).get<double>());
+            const double margin = 1.0 + g.config.bodyHeight; // nodes stand on the points, cylinders rise above
+            const double reach = glm::length(glm::dvec2(h - l)) + margin;
+            for (size_t i = 0; i < g.nodes.size(); ++i) {
+                const auto& n = g.nodes[i];
+                const glm::dvec3 p(n.position);
+                if (glm::any(glm::lessThan(p, l - margin)) || glm::any(glm::greaterThan(p, h + margin)) ||
+                    double(n.radius) > reach)
+                    return Error::badInput(what + ": node " + std::to_string(i) +
+                                           " lies outside the model's bounds (model.json bounds_m)");
+            }
+        } catch (const nlohmann::json::exception& e) {
+            return Error::badInput((dir / "model.json").string() + ": bounds_m: " + e.what());
+        }
     }
     return Ok{};
 }
@@ -148,6 +218,7 @@ nlohmann::json navGraphToJson(const NavGraph& g) {
     json j;
     j["format"] = FORMAT_NAME;
     j["version"] = NavGraph::FORMAT_VERSION;
+    j["model_id"] = g.modelId;
     j["cell_size_m"] = g.cellSize;
     j["origin"] = {g.origin.x, g.origin.y, g.origin.z};
     j["free_area_m2"] = g.freeArea;
@@ -197,6 +268,7 @@ Result<NavGraph> navGraphFromJson(const nlohmann::json& j, const std::string& wh
     NavGraph g;
     std::string field = "header";
     try {
+        g.modelId = j.at("model_id").get<std::string>();
         g.cellSize = j.at("cell_size_m").get<double>();
         const auto& o = j.at("origin");
         g.origin = {o.at(0).get<double>(), o.at(1).get<double>(), o.at(2).get<double>()};
@@ -258,7 +330,16 @@ Result<NavGraph> navGraphFromJson(const nlohmann::json& j, const std::string& wh
     return g;
 }
 
-Status saveNavGraph(const NavGraph& g, const std::filesystem::path& dir) {
+Status saveModelWithGraph(const EnvironmentModel& model, const NavGraph* graph, const std::filesystem::path& dir,
+                          const nlohmann::json& extra) {
+    return saveModel(model, dir, extra, [&](const std::filesystem::path& folder, const std::string& id) -> Status {
+        if (!graph) return Ok{};
+        return saveNavGraph(*graph, folder, id);
+    });
+}
+
+Status saveNavGraph(const NavGraph& g, const std::filesystem::path& dir, const std::string& modelIdIn) {
+    const std::string& modelId = modelIdIn.empty() ? g.modelId : modelIdIn;
     std::error_code ec;
     std::filesystem::create_directories(dir, ec);
     if (ec) return Error::runtime(dir.string() + ": cannot create folder: " + ec.message());
@@ -269,6 +350,8 @@ Status saveNavGraph(const NavGraph& g, const std::filesystem::path& dir) {
     w.put(g.cellSize);
     w.put(g.origin.x), w.put(g.origin.y), w.put(g.origin.z);
     w.put(g.freeArea), w.put(g.coveredArea);
+    w.put(uint32_t(modelId.size()));
+    w.raw(modelId.data(), modelId.size());
     w.put(uint32_t(std::size(CONFIG_FIELDS)));
     for (const auto& f : CONFIG_FIELDS) w.put(g.config.*f.member);
     w.put(uint32_t(g.nodes.size()));
@@ -293,7 +376,9 @@ Status saveNavGraph(const NavGraph& g, const std::filesystem::path& dir) {
     }
     w.raw(END_MARK, sizeof END_MARK);
     WS_TRY(writeFile(dir / GRAPH_BIN_FILE, w.bytes()));
-    return writeFile(dir / GRAPH_JSON_FILE, navGraphToJson(g).dump(1) + "\n");
+    nlohmann::json j = navGraphToJson(g);
+    j["model_id"] = modelId;
+    return writeFile(dir / GRAPH_JSON_FILE, j.dump(1) + "\n");
 }
 
 Result<NavGraph> loadNavGraph(const std::filesystem::path& dir) {
@@ -316,8 +401,12 @@ Result<NavGraph> loadNavGraph(const std::filesystem::path& dir) {
     NavGraph g;
     uint32_t nConfig = 0;
     if (!r.get(g.cellSize) || !r.get(g.origin.x) || !r.get(g.origin.y) || !r.get(g.origin.z) || !r.get(g.freeArea) ||
-        !r.get(g.coveredArea) || !r.get(nConfig))
+        !r.get(g.coveredArea))
         return truncated("the header");
+    uint32_t idLength = 0;
+    if (!r.count(idLength, 1) || idLength > 256) return truncated("the model id");
+    g.modelId.resize(idLength);
+    if (!r.raw(g.modelId.data(), idLength) || !r.get(nConfig)) return truncated("the header");
     if (nConfig != std::size(CONFIG_FIELDS))
         return Error::badInput(what + ": " + std::to_string(nConfig) + " configuration values, expected " +
                                std::to_string(std::size(CONFIG_FIELDS)));
@@ -353,6 +442,7 @@ Result<NavGraph> loadNavGraph(const std::filesystem::path& dir) {
     if (r.pos() != r.size())
         return Error::badInput(what + ": " + std::to_string(r.size() - r.pos()) + " unexpected bytes after the end");
     WS_TRY(checkGraph(g, what));
+    WS_TRY(checkAgainstModel(g, dir, what));
     g.finalize();
     return g;
 }
@@ -367,7 +457,10 @@ Result<NavGraph> loadNavGraphJson(const std::filesystem::path& dir) {
     } catch (const nlohmann::json::exception& e) {
         return Error::badInput(file.string() + ": " + e.what());
     }
-    return navGraphFromJson(j, file.string());
+    auto g = navGraphFromJson(j, file.string());
+    if (!g) return g.error();
+    WS_TRY(checkAgainstModel(*g, dir, file.string()));
+    return g;
 }
 
 nlohmann::json navGraphSummary(const NavGraph& g) {

@@ -15,9 +15,15 @@ namespace host {
 inline constexpr const char* GRAPH_BIN_FILE = "graph.bin";
 inline constexpr const char* GRAPH_JSON_FILE = "graph.json";
 
-/// Writes graph.bin and graph.json into the model folder `dir` (created if missing).
-Status saveNavGraph(const NavGraph& graph, const std::filesystem::path& dir);
-/// Reads dir/graph.bin. Errors name the file: missing, truncated, another format or version.
+/// Writes graph.bin and graph.json into the model folder `dir` (created if missing), stamped with `modelId` (the
+/// content id of the model it belongs to; empty: graph.modelId).
+Status saveNavGraph(const NavGraph& graph, const std::filesystem::path& dir, const std::string& modelId = {});
+/// Writes the model folder whole with its graph (none: a model without a graph), see saveModel.
+Status saveModelWithGraph(const EnvironmentModel& model, const NavGraph* graph, const std::filesystem::path& dir,
+                          const nlohmann::json& extra = {});
+/// Reads dir/graph.bin. Errors name the file: missing, truncated, another format or version, a value out of range
+/// (not finite, a negative radius, a node outside ±100 km or outside the model's bounds), or a graph built on
+/// another model than dir/model.json's (content ids differ).
 Result<NavGraph> loadNavGraph(const std::filesystem::path& dir);
 /// Reads dir/graph.json (the same graph as graph.bin).
 Result<NavGraph> loadNavGraphJson(const std::filesystem::path& dir);

@@ -106,7 +106,7 @@ struct Barrier {
 
 /// The graph. Node positions are local to the model (world = model origin + local).
 struct NavGraph {
-    static constexpr uint32_t FORMAT_VERSION = 2;
+    static constexpr uint32_t FORMAT_VERSION = 3;
 
     NavGraphConfig config;  ///< what it was built with
     double cellSize = 0;    ///< the grid cell actually used (m)
@@ -120,6 +120,9 @@ struct NavGraph {
     uint32_t componentCount = 0;
     double freeArea = 0;    ///< walkable free area of the height field (m²)
     double coveredArea = 0; ///< part of freeArea inside some node's cylinder (m²)
+    /// Content id of the model it was built on (EnvironmentModel::contentId, model.json "content_id"); the loader
+    /// refuses a graph whose id differs from its folder's model. Empty: the model was not saved yet.
+    std::string modelId;
     /// Seconds per build step (height field, clearance, regions, nodes, barriers, edges, finish); not stored.
     std::vector<StageTiming> buildTimings;
 

@@ -80,3 +80,44 @@ TEST(CmdModel, BadInputExitsWithTwo) {
     EXPECT_EQ(run("model " + (dir / "empty.xyz").string() + out).code, 2) << "an empty cloud";
     EXPECT_EQ(run("model --help").code, 0);
 }
+
+// `walkscan model A -o S`, then `walkscan model B -o S` where B yields no navigation graph: S holds B's model and no
+// graph; before, A's graph.bin stayed and `walkscan graph S` reported it as B's.
+TEST(CmdModel, AReusedFolderNeverMixesTwoModels) {
+    const auto dir = testsupport::scratchDir("cmd-model-reuse");
+    const auto scan = writeScan(dir);
+    const std::string out = (dir / "S").string();
+    ASSERT_EQ(run("model " + scan.string() + " -o " + out + " --voxel 0.05 --device cpu").code, 0);
+    ASSERT_TRUE(std::filesystem::exists(dir / "S" / "graph.bin")) << "A has a navigation graph";
+    std::filesystem::copy_file(dir / "S" / "graph.bin", dir / "graph-of-A.bin");
+    std::ofstream(dir / "one.xyz") << "1 1 0\n";
+    std::string err;
+    ASSERT_EQ(
+        testsupport::runWalkscan("model " + (dir / "one.xyz").string() + " -o " + out + " --device cpu", &err).code, 0)
+        << err;
+    EXPECT_NE(err.find("no navigation graph"), std::string::npos) << err;
+    EXPECT_FALSE(std::filesystem::exists(dir / "S" / "graph.bin")) << "A's graph does not survive in B's folder";
+    EXPECT_FALSE(std::filesystem::exists(dir / "S" / "graph.json"));
+    auto model = nlohmann::json::parse(std::ifstream(dir / "S" / "model.json"));
+    EXPECT_EQ(model["counts"]["points"], 1);
+    EXPECT_EQ(model["inputs"][0], (dir / "one.xyz").string());
+    // A's graph put back by hand is refused: it was built on another model.
+    std::filesystem::copy_file(dir / "graph-of-A.bin", dir / "S" / "graph.bin");
+    std::string graphErr;
+    EXPECT_EQ(testsupport::runWalkscan("graph " + out, &graphErr).code, 2);
+    EXPECT_NE(graphErr.find("graph.bin: built on another model"), std::string::npos) << graphErr;
+}
+
+// The output folder is checked before the pipeline runs: below a file it cannot be created (exit 2, at once).
+TEST(CmdModel, AnOutputFolderThatCannotBeCreatedIsRefusedFirst) {
+    const auto dir = testsupport::scratchDir("cmd-model-out");
+    const auto scan = writeScan(dir);
+    std::ofstream(dir / "file") << "x";
+    std::string err;
+    auto r = testsupport::runWalkscan("model " + scan.string() + " -o " + (dir / "file" / "m").string(), &err);
+    EXPECT_EQ(r.code, 2) << err;
+    EXPECT_NE(err.find("cannot write the model folder: " + (dir / "file").string() + " is not a folder"),
+              std::string::npos)
+        << err;
+    EXPECT_EQ(err.find("stage"), std::string::npos) << "no stage ran: " << err;
+}

@@ -114,6 +114,7 @@ int cmdModel(std::span<const std::string> args) {
         scans[a->first].scannerOrigin = *v;
     }
 
+    if (auto st = host::checkModelFolder(*parsed->get("output")); !st) return usage(st.error()); // before the work
     auto ctx = makeConsoleContext(json, parsed->has("verbose"));
     // The GPU kernels: demanded by --device gpu, chosen by auto on a hardware GPU (stages.h).
     auto modelDevice = openModelDevice(*ctx, cfg.device);
@@ -167,12 +168,8 @@ int cmdModel(std::span<const std::string> args) {
     const std::filesystem::path out = *parsed->get("output");
     {
         host::ScopedTimer t(*ctx, "write");
-        auto saved = host::saveModel(m, out, extra);
+        auto saved = host::saveModelWithGraph(m, graph ? &*graph : nullptr, out, extra);
         if (!saved) return fail("model", saved.error());
-        if (graph) {
-            auto savedGraph = host::saveNavGraph(*graph, out);
-            if (!savedGraph) return fail("model", savedGraph.error());
-        }
     }
 
     nlohmann::json surfaces = nlohmann::json::array();

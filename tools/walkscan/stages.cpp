@@ -66,7 +66,7 @@ host::Result<ModelStage> runModelStage(host::Context& ctx, const host::ModelConf
         auto g = host::buildNavGraph(ctx, graphCfg, out.model);
         if (!g) {
             // Keep the model on disk: the user can look at it and try other graph settings.
-            (void)host::saveModel(out.model, dir, extra);
+            (void)host::saveModelWithGraph(out.model, nullptr, dir, extra);
             return g.error().withContext("graph");
         }
         out.graph = std::move(*g);
@@ -74,8 +74,7 @@ host::Result<ModelStage> runModelStage(host::Context& ctx, const host::ModelConf
     host::ScopedTimer t(ctx, "write model");
     nlohmann::json j = extra;
     j["versions"] = libraryVersions();
-    WS_TRY(host::saveModel(out.model, dir, j));
-    WS_TRY(host::saveNavGraph(out.graph, dir));
+    WS_TRY(host::saveModelWithGraph(out.model, &out.graph, dir, j));
     return out;
 }
 
@@ -238,7 +237,9 @@ int runMainJob(host::Context& ctx, const MainJob& job) {
     const std::string& cmd = job.command;
     std::error_code ec;
     fs::create_directories(job.out, ec);
-    if (ec) return fail(cmd, host::Error::runtime("cannot create output folder '" + job.out.string() + "': " + ec.message()));
+    if (ec)
+        return fail(cmd,
+                    host::Error::badInput("cannot create output folder '" + job.out.string() + "': " + ec.message()));
 
     // 1. The environment model and its graph.
     ModelStage ms;

@@ -207,3 +207,67 @@ TEST(NavGraphBadInput, CancelledBuildReturnsAnError) {
 }
 
 } // namespace
+
+// Finite but absurd values (a node at 3e38 m, a radius of 1e30 m) used to pass the loader and end in
+// "cannot create std::vector larger than max_size()" in the route; a NaN cell size passed silently; a negative radius
+// was reported as "not finite". Each is now refused naming the file and the value.
+TEST(NavGraphStorage, AbsurdValuesAreRefusedNamingTheValue) {
+    const auto dir = testsupport::scratchDir("navgraph-absurd");
+    const auto good = buildOffice();
+    ASSERT_FALSE(good.nodes.empty());
+    struct Case {
+        const char* name;
+        void (*mutate)(host::NavGraph&);
+        const char* expect;
+    };
+    const Case cases[] = {
+        {"far node", [](host::NavGraph& g) { g.nodes[0].position.x = 3e38f; },
+         "node 0 has x = 3.00000001e+38 m, outside ±100 km"},
+        {"huge radius", [](host::NavGraph& g) { g.nodes[1].radius = 1e30f; },
+         "node 1 has a radius of 1.00000002e+30 m (above 10 km)"},
+        {"negative radius", [](host::NavGraph& g) { g.nodes[2].radius = -0.5f; }, "node 2 has a negative radius"},
+        {"nan cell", [](host::NavGraph& g) { g.cellSize = std::nan(""); }, "cell size nan m"},
+        {"nan edge", [](host::NavGraph& g) { g.edges[0].length = std::nanf(""); }, "edge 0 has a value nan"},
+    };
+    for (const auto& c : cases) {
+        host::NavGraph g = good;
+        c.mutate(g);
+        ASSERT_TRUE(host::saveNavGraph(g, dir).ok()) << c.name;
+        for (bool json : {false, true}) {
+            auto r = json ? host::loadNavGraphJson(dir) : host::loadNavGraph(dir);
+            ASSERT_FALSE(r.ok()) << c.name << (json ? " (json)" : "");
+            EXPECT_EQ(r.error().code, host::ErrorCode::BadInput);
+            EXPECT_NE(r.error().message.find(json ? "graph.json" : "graph.bin"), std::string::npos)
+                << r.error().message;
+            // JSON has no NaN (it is written as null): there the field's type is the error.
+            if (!json || (std::string(c.name) != "nan cell" && std::string(c.name) != "nan edge")) {
+                EXPECT_NE(r.error().message.find(c.expect), std::string::npos) << c.name << ": " << r.error().message;
+            }
+        }
+    }
+}
+
+// A graph belongs to the model beside it: its model id must be the content id model.json records.
+TEST(NavGraphStorage, AGraphOfAnotherModelIsRefused) {
+    const auto dir = testsupport::scratchDir("navgraph-model-id");
+    auto g = buildOffice();
+    g.modelId = "fnv1a64:00000000000000aa";
+    ASSERT_TRUE(host::saveNavGraph(g, dir).ok());
+    ASSERT_TRUE(host::loadNavGraph(dir).ok()) << "no model.json: a graph on its own loads";
+    spit(dir / "model.json",
+         "{\"format\": \"walkscan-model\", \"format_version\": 1, \"content_id\": \"fnv1a64:00000000000000bb\"}");
+    for (bool json : {false, true}) {
+        auto r = json ? host::loadNavGraphJson(dir) : host::loadNavGraph(dir);
+        ASSERT_FALSE(r.ok());
+        EXPECT_EQ(r.error().code, host::ErrorCode::BadInput);
+        EXPECT_NE(r.error().message.find("built on another model (model id fnv1a64:00000000000000aa, model.json has "
+                                         "fnv1a64:00000000000000bb)"),
+                  std::string::npos)
+            << r.error().message;
+    }
+    ASSERT_TRUE(host::saveNavGraph(g, dir, "fnv1a64:00000000000000bb").ok());
+    auto ok = host::loadNavGraph(dir);
+    ASSERT_TRUE(ok.ok()) << ok.error().message;
+    EXPECT_EQ(ok->modelId, "fnv1a64:00000000000000bb");
+    ASSERT_TRUE(host::loadNavGraphJson(dir).ok());
+}
