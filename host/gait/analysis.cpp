@@ -383,4 +383,13 @@ Result<GaitReference> analyseGait(Context& ctx, const GaitConfig& cfg, const Dhm
     return ref;
 }
 
+std::string gaitUnusableReason(const GaitReference& gait) {
+    size_t led[2] = {0, 0};
+    for (const GaitStep& s : gait.steps) ++led[s.leading == Side::Left ? 0 : 1];
+    if (led[0] >= MIN_STEPS_PER_FOOT && led[1] >= MIN_STEPS_PER_FOOT) return {};
+    return "too short to walk: " + std::to_string(led[0]) + " step(s) led by the left foot and " +
+           std::to_string(led[1]) + " by the right; a walk needs at least " + std::to_string(MIN_STEPS_PER_FOOT) +
+           " of each";
+}
+
 } // namespace host

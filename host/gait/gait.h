@@ -108,4 +108,10 @@ struct GaitReference {
 Result<GaitReference> analyseGait(Context& ctx, const GaitConfig& cfg, const DhmMotion& motion,
                                   double floorHeight = std::numeric_limits<double>::quiet_NaN());
 
+/// Why a reference cannot drive a walk, or empty when it can: the walk takes each foot's step curves from the steps
+/// that foot leads, so it needs at least MIN_STEPS_PER_FOOT of each (a 1-second clip has one or two steps in all,
+/// and its speed and stride come from a single step).
+inline constexpr size_t MIN_STEPS_PER_FOOT = 2;
+std::string gaitUnusableReason(const GaitReference& gait);
+
 } // namespace host

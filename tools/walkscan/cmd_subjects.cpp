@@ -115,6 +115,11 @@ int cmdSubjects(std::span<const std::string> args) {
         e["cycles"] = g.cycles.size();
         e["stance_fraction"] = orNull(g.stanceFraction);
         e["body_height_m"] = g.motion.body.height;
+        const std::string unusable = host::gaitUnusableReason(g);
+        e["usable"] = unusable.empty();
+        e["unusable_reason"] = orNull(unusable);
+        if (!unusable.empty() && !json)
+            std::fprintf(stderr, "walkscan subjects: %s: %s\n", s.id.c_str(), unusable.c_str());
         e["retarget_rms_mm"] =
             r->retarget.pointsCompared ? nlohmann::json(r->retarget.rmsError * 1000) : nlohmann::json();
         if (out) {
@@ -129,11 +134,12 @@ int cmdSubjects(std::span<const std::string> args) {
         j["subjects"].push_back(e);
         if (!json) {
             const double h = s.height ? *s.height : g.motion.body.height;
-            std::printf("%-34s %-10s %-7s %6.2f %7.3f %8.3f %9.1f %6zu %8s\n", s.id.c_str(),
+            std::printf("%-34s %-10s %-7s %6.2f %7.3f %8.3f %9.1f %6zu %8s%s\n", s.id.c_str(),
                         s.style.empty() ? "-" : s.style.c_str(), s.gender.empty() ? "-" : s.gender.c_str(), h, g.speed,
                         g.strideLength, g.cadence, g.steps.size(),
                         r->retarget.pointsCompared ? std::to_string(r->retarget.rmsError * 1000).substr(0, 5).c_str()
-                                                   : "-");
+                                                   : "-",
+                        unusable.empty() ? "" : "  UNUSABLE (too short)");
         }
     }
     if (json)

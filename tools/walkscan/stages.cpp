@@ -107,7 +107,10 @@ host::Result<host::SubjectGait> loadSubject(host::Context& ctx, const std::strin
         return host::Error::badInput("--subject '" + id + "' is neither 'builtin', a clip file, nor an id (give --subjects DIR)");
     }
     host::ScopedTimer t(ctx, "subject");
-    return host::analyseSubject(ctx, subject);
+    auto analysed = host::analyseSubject(ctx, subject);
+    if (analysed && !host::gaitUnusableReason(analysed->gait).empty())
+        return host::Error::badInput("subject '" + id + "': " + host::gaitUnusableReason(analysed->gait));
+    return analysed;
 }
 
 
