@@ -129,7 +129,13 @@ std::optional<ParsedArgs> parseOrExit(const CommandSpec& spec, std::span<const s
 }
 
 int fail(const std::string& command, const host::Error& error) {
-    std::cerr << "walkscan " << command << ": error: " << error.message << "\n";
+    // Control characters but newline and tab (an escape sequence echoed from a file, say) are printed escaped.
+    std::string text;
+    for (unsigned char c : error.message)
+        text += ((c < 0x20 && c != '\n' && c != '\t') || c == 0x7f)
+                    ? "\\x" + std::string(1, "0123456789abcdef"[c >> 4]) + "0123456789abcdef"[c & 15]
+                    : std::string(1, char(c));
+    std::cerr << "walkscan " << command << ": error: " << text << "\n";
     return error.code == host::ErrorCode::BadInput ? EXIT_USAGE : EXIT_RUNTIME;
 }
 
