@@ -166,6 +166,10 @@ walkscan_add_test(test_cmd_graph SOURCES tools/test_cmd_graph.cpp LIBS walkscan:
 target_compile_definitions(test_cmd_graph PRIVATE WALKSCAN_BIN="$<TARGET_FILE:walkscan>")
 target_include_directories(test_cmd_graph PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/host/navgraph)
 add_dependencies(test_cmd_graph walkscan)
+# Bad input over every command (a table of input, command line, exit code, message), and a lying header's memory.
+walkscan_add_test(test_bad_input SOURCES tools/test_bad_input.cpp LIBS walkscan::host nlohmann_json::nlohmann_json)
+target_compile_definitions(test_bad_input PRIVATE WALKSCAN_BIN="$<TARGET_FILE:walkscan>")
+add_dependencies(test_bad_input walkscan)
 # The micro level (host/walk): footprints, splines, synthesis and the flat-ground validation.
 walkscan_add_test(test_walk_points SOURCES host/walk/test_walk_points.cpp LIBS walkscan::host)
 walkscan_add_test(test_walk_synthesis SOURCES host/walk/test_walk_synthesis.cpp LIBS walkscan::host LABELS data)
