@@ -132,7 +132,7 @@ std::string float32PrecisionWarning(const std::string& file, double maxAbs) {
     char buf[256];
     std::snprintf(buf, sizeof buf,
                   ": coordinates reach %.0f m from 0 but are stored as float32, which resolves only %.3g m there "
-                  "(less than 1 mm of precision is lost); store them as double or relative to a local origin",
+                  "(coarser than 1 mm: walk surfaces may be lost); store them as double or near 0",
                   maxAbs, spacing);
     return file + buf;
 }
