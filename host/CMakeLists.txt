@@ -13,6 +13,7 @@ include(dhm/sources.cmake)
 include(gait/sources.cmake)
 include(navgraph/sources.cmake)
 include(walk/sources.cmake)
+include(pipeline/sources.cmake)
 
 target_include_directories(walkscan_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/generated)
 target_link_libraries(walkscan_host

@@ -187,6 +187,8 @@ walkscan_add_cli_test(cli.validate_bandai RC 0 REGEX "\"knee_max_deg\".*\"dhm_wa
 walkscan_add_test(test_model_scenes SOURCES host/model/test_model_scenes.cpp LIBS walkscan::host walkscan::scenes)
 # The pipeline end to end on built-in scenes: scan → model → graph → route, against the scenes' truth.
 walkscan_add_test(test_pipeline_route SOURCES pipeline/test_route_scenes.cpp LIBS walkscan::host walkscan::scenes)
+# host/pipeline, the orchestration the CLI and the viewer share: refusals, a failed graph, several walks, world files.
+walkscan_add_test(test_pipeline_stages SOURCES pipeline/test_pipeline_stages.cpp LIBS walkscan::host walkscan::scenes)
 
 # The main job: `walkscan demo` on the built-in office (the README's first command), then its report, files and the
 # report in a headless browser (label ui; skips visibly without chromium).

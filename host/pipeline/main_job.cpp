@@ -1,0 +1,93 @@
+// The main job: model, subjects, walks and the report, each writing its files as soon as it ends.
+#include "pipeline/pipeline.h"
+
+#include <map>
+#include <system_error>
+
+namespace host {
+
+namespace fs = std::filesystem;
+
+Result<MainJobOutput> runMainJob(Context& ctx, const PipelineConfig& cfg, const MainJob& job) {
+    if (job.walks.empty()) return Error::badInput("the job has no walk");
+    std::error_code ec;
+    fs::create_directories(job.out, ec);
+    if (ec) return Error::runtime("cannot create output folder '" + job.out.string() + "': " + ec.message());
+    MainJobOutput out;
+
+    // 1. The environment model and its graph: built into OUT/model (kept even when the graph fails), or loaded.
+    if (job.modelDir) {
+        ScopedTimer t(ctx, "load model");
+        auto loaded = loadModelFolder(*job.modelDir);
+        if (!loaded) return loaded.error();
+        out.model = std::move(*loaded);
+        out.modelDir = *job.modelDir;
+        out.device = out.model.model->device.empty() ? "unknown" : out.model.model->device;
+    } else {
+        if (!job.cloud) return Error::badInput("no scans and no model folder given");
+        auto built = runModelStage(ctx, cfg, *job.cloud, job.accelerator);
+        if (!built) return built.error();
+        out.model = std::move(*built);
+        out.modelDir = job.out / "model";
+        out.device = job.deviceName;
+        ScopedTimer t(ctx, "write model");
+        WS_TRY(writeModelFolder(out.model, out.modelDir, job.extra));
+    }
+    if (auto g = out.model.requireGraph(); !g) return g.error();
+
+    // 2. The report, written at the end or where a later stage stops.
+    std::map<std::string, std::shared_ptr<const SubjectGait>> subjects;
+    auto report = [&](const WalkOutput* walk, const std::string& stopped) -> Status {
+        ReportData r = reportInputs(out.model, walk);
+        if (auto s = subjects.find(job.walks[0].subject); !walk && s != subjects.end()) {
+            const SubjectEntry& e = s->second->subject;
+            r.subject = e.id + (e.source.empty() ? "" : " (" + e.source + ")");
+            r.reference = &s->second->gait;
+        }
+        r.title = "walkscan: " + (walk && walk->subject ? walk->subject->subject.id : job.walks[0].subject) +
+                  " walks through " + job.sceneName;
+        r.scene = job.sceneName;
+        r.device = out.device;
+        r.notes = job.notes;
+        if (!stopped.empty()) r.notes.push_back("stopped: " + stopped);
+        std::vector<std::string> files = {"model/model.json", "model/points.ply", "model/grid.vdb", "model/graph.json",
+                                          "model/graph.bin"};
+        for (const auto& w : out.walks) {
+            const size_t i = static_cast<size_t>(&w - out.walks.data());
+            const fs::path sub = job.walks[i].subdir;
+            for (const auto& f : w.files) files.push_back(sub.empty() ? f : (sub / f).string());
+        }
+        r.files = std::move(files);
+        r.timings = ctx.timings();
+        return writeReportStage(ctx, r, job.out);
+    };
+
+    // 3. The subjects (each id once) and the walks, in order.
+    for (const auto& w : job.walks) {
+        if (subjects.count(w.subject)) continue;
+        auto s = loadSubject(ctx, w.subject, job.subjectsDir);
+        if (!s) {
+            (void)report(nullptr, s.error().message);
+            return s.error();
+        }
+        subjects[w.subject] = *s;
+    }
+    for (const auto& w : job.walks) {
+        WalkRequest request{w.query, subjects.at(w.subject), w.stride, w.subdir.empty() ? job.out : job.out / w.subdir};
+        fs::create_directories(request.outDir, ec);
+        if (ec) return Error::runtime("cannot create output folder '" + request.outDir.string() + "': " + ec.message());
+        auto walked = runWalkStage(ctx, cfg, out.model, request);
+        if (!walked) {
+            // Keep what was written and say why in the report too.
+            (void)report(out.walks.empty() ? nullptr : &out.walks[0], walked.error().message);
+            return walked.error();
+        }
+        out.walks.push_back(std::move(*walked));
+    }
+
+    // 4. The report.
+    WS_TRY(report(&out.walks[0], ""));
+    return out;
+}
+
+} // namespace host

@@ -1,0 +1,102 @@
+// Model stage: scans → cloud → environment model + navigation graph, and the model folder on disk.
+#include "pipeline/pipeline.h"
+
+#include "model/model_io.h"
+#include "navgraph/graph_io.h"
+
+#include <fstream>
+#include <system_error>
+
+namespace host {
+
+namespace fs = std::filesystem;
+
+Result<const NavGraph*> BuiltModel::requireGraph() const {
+    if (graph) return graph.get();
+    if (graphError) return *graphError;
+    return Error::badInput("the model has no navigation graph (build it with 'walkscan graph MODEL')");
+}
+
+Result<PointCloud> readScanStage(Context& ctx, const std::vector<ScanInput>& scans, ReadReport* report) {
+    ReadReport local;
+    ReadReport& r = report ? *report : local;
+    auto cloud = readScans(ctx, {}, scans, &r);
+    if (!cloud) return cloud.error();
+    if (r.droppedTotal() > 0) {
+        std::string reasons;
+        for (const auto& [reason, count] : r.dropped)
+            reasons += (reasons.empty() ? "" : ", ") + std::to_string(count) + " " + reason;
+        ctx.warn("dropped " + std::to_string(r.droppedTotal()) + " points with non-finite coordinates (" + reasons +
+                 ")");
+    }
+    if (cloud->empty()) return Error::badInput("the scans hold no valid points");
+    return std::move(*cloud);
+}
+
+Result<BuiltModel> runModelStage(Context& ctx, const PipelineConfig& cfg, const PointCloud& cloud,
+                                 ModelAccelerator* accelerator) {
+    // 1. The graph's thresholds first: a bad step height should not cost a model build.
+    WS_TRY(checkGraphConfig(cfg.graph));
+    // 2. The environment model.
+    auto built = buildEnvironmentModel(ctx, cfg.model, cloud, accelerator);
+    if (!built) return built.error();
+    if (ctx.isCancelled()) return Error::cancelled();
+    BuiltModel out;
+    out.droppedFragments = built->droppedFragments;
+    auto model = std::make_shared<EnvironmentModel>(std::move(built->model));
+    out.model = model;
+    // 3. Its navigation graph; a failed one keeps the model (the user can look at it and try other settings).
+    auto graph = runGraphStage(ctx, cfg.graph, *model);
+    if (graph) {
+        out.graph = std::move(*graph);
+    } else if (graph.error().code == ErrorCode::Cancelled) {
+        return graph.error();
+    } else {
+        ctx.warn("no navigation graph: " + graph.error().message);
+        out.graphError = graph.error();
+    }
+    return out;
+}
+
+Status writeModelFolder(const BuiltModel& built, const fs::path& dir, const nlohmann::json& extra) {
+    if (!built.model) return Error::runtime("writeModelFolder: no model");
+    WS_TRY(saveModel(*built.model, dir, extra));
+    if (built.graph) WS_TRY(writeGraphFiles(*built.graph, dir));
+    return Ok{};
+}
+
+Result<BuiltModel> loadModelFolder(const fs::path& dir, bool withGraph) {
+    std::error_code ec;
+    if (!fs::is_directory(dir, ec)) return Error::badInput(dir.string() + ": not a model folder");
+    if (!fs::exists(dir / "model.json", ec))
+        return Error::badInput(dir.string() + ": not a model folder (no model.json)");
+    auto model = loadModel(dir);
+    if (!model) return model.error();
+    BuiltModel out;
+    out.model = std::make_shared<EnvironmentModel>(std::move(*model));
+    if (!withGraph) {
+        out.graphError = Error::badInput(dir.string() + ": the navigation graph was not loaded");
+    } else if (fs::exists(dir / GRAPH_BIN_FILE, ec)) {
+        auto graph = loadNavGraph(dir);
+        if (!graph)
+            return graph.error().withContext("the model has no usable navigation graph (rebuild it with "
+                                             "'walkscan graph " +
+                                             dir.string() + " --rebuild')");
+        out.graph = std::make_shared<NavGraph>(std::move(*graph));
+    } else {
+        out.graphError =
+            Error::badInput(dir.string() + ": the model has no navigation graph (no " + std::string(GRAPH_BIN_FILE) +
+                            "); build it with 'walkscan graph " + dir.string() + "'");
+    }
+    return out;
+}
+
+Status writeText(const fs::path& path, const std::string& text) {
+    std::ofstream f(path);
+    if (!f) return Error::runtime("cannot write " + path.string());
+    f << text;
+    if (!f) return Error::runtime("write failed: " + path.string());
+    return Ok{};
+}
+
+} // namespace host

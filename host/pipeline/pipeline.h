@@ -1,0 +1,238 @@
+#pragma once
+// The one orchestration of the main job's stages and their output files, used by the `walkscan` commands (model,
+// graph, route, walk, run, demo) and by the viewer alike; they keep only argument parsing and presentation.
+//
+//   scans ──readScanStage──▶ PointCloud ──runModelStage──▶ BuiltModel (model, graph) ──writeModelFolder──▶ MODEL/
+//                                          (model stage, then runGraphStage)              loadModelFolder ◀──┘
+//   subject id ──loadSubject──▶ SubjectGait
+//   BuiltModel + WalkRequest ──runWalkStage──▶ WalkOutput (route, walk, metrics)
+//        (runRouteStage, then synthesiseWalk)    ──writeRouteFiles / writeWalkFiles──▶ paths.json, trajectory.csv,
+//                                                   motion.bvh, joint_angles.csv, footprints.csv, metrics.json
+//   BuiltModel + WalkOutput ──reportInputs + writeReportStage──▶ report.html
+//
+// Each stage is a free function: context first (log, timers, progress, cancel), then the config, then const inputs;
+// it returns a value or an Error (Result), never a half-filled output. Built data (the model, the graph, a subject's
+// gait, a route) is immutable and shared, so several walks can run on one model (runWalkStages).
+//
+// Where the front ends used to differ, the pipeline decides once (docs/design/pipeline.md):
+// - a graph config that does not fit the step height is refused with a message naming the values (checkGraphConfig);
+//   no front end lowers a threshold behind the user's back;
+// - every exported file is in world coordinates (the model's origin added), motion.bvh included;
+// - a graph build that fails keeps the model: BuiltModel::graph is null and graphError says why; the model folder is
+//   still written without the graph, and a stage that needs the graph fails with that reason;
+// - subjects load in one place (loadSubject), the built-in gait and database entries alike.
+
+#include "core/context.h"
+#include "core/result.h"
+#include "gait/database.h"
+#include "io/point_cloud.h"
+#include "io/scan_reader.h"
+#include "model/environment_model.h"
+#include "model/model_build.h"
+#include "navgraph/navgraph.h"
+#include "report/report_html.h"
+#include "route/route.h"
+#include "walk/walk.h"
+
+#include <nlohmann/json.hpp>
+
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace host {
+
+// ── the one config ───────────────────────────────────────────────────────────────────────────────────────────────
+/// Everything the stages read, with the libraries' own configs and their defaults. The fields the front ends set:
+struct PipelineConfig {
+    /// The model stage (host/model/model_build.h). model.grid.voxelSize: metres, [0.001, 10], 0 derives it from
+    /// model.grid.density (points per m², > 0, default 1000: voxel 1/√N m); model.classify.maxSlopeDeg: degrees,
+    /// (0, 90), default 20; model.normals.radius: metres, > 0, 0 = three voxels; model.device: Auto, Cpu or Gpu.
+    ModelConfig model;
+    /// The graph stage (host/navgraph/navgraph.h). graph.stepHeight: metres, the highest step walked over, in
+    /// [graph.stairRiserMin, graph.bodyHeight), default 0.2; graph.stairRiserMin: metres, default 0.1, a step at least
+    /// this high is a stair; graph.barrierMinHeight: metres, (0, stairRiserMin], default 0.01. checkGraphConfig
+    /// refuses values outside these limits; nothing is lowered to fit.
+    NavGraphConfig graph;
+    /// The route stage (host/route/route.h): route.maxCandidates in [1, 100], default 6; the trajectory's body half
+    /// width comes from the query's ability profile.
+    RouteConfig route;
+    /// The walk stage's defaults (host/walk/walk.h); a WalkRequest's stride overrides walk.stride.
+    WalkConfig walk;
+};
+
+// ── model stage ──────────────────────────────────────────────────────────────────────────────────────────────────
+/// Reads and merges scan files (.ply .pcd .xyz .pts .txt .las). Non-finite points are dropped with a warning that
+/// counts them by reason (`report` receives the counts). BadInput: a reader's error (naming the file), or scans that
+/// hold no valid point.
+Result<PointCloud> readScanStage(Context& ctx, const std::vector<ScanInput>& scans, ReadReport* report = nullptr);
+
+/// The environment model and its navigation graph: immutable once built, shared by the walks and the viewer.
+struct BuiltModel {
+    std::shared_ptr<const EnvironmentModel> model; ///< never null in a returned value
+    /// Null when the graph stage failed (graphError says why) or a loaded folder has no graph.bin.
+    std::shared_ptr<const NavGraph> graph;
+    std::optional<Error> graphError; ///< why there is no graph
+    size_t droppedFragments = 0;     ///< walk-surface fragments dropped by the model stage (0 when loaded)
+    /// The graph, or a BadInput error saying why there is none (for the route and walk stages).
+    Result<const NavGraph*> requireGraph() const;
+};
+
+/// Model stage then graph stage. `accelerator` runs the per-voxel steps (the GPU kernels; null: the CPU reference);
+/// cfg.model.device = Gpu demands one. The graph config is checked before the model is built (checkGraphConfig), so
+/// a bad step height costs no model build. Errors: the model stage's (bad config values, named; an empty cloud),
+/// cancellation at any point. A graph build that fails otherwise keeps the model (graph null, graphError set).
+Result<BuiltModel> runModelStage(Context& ctx, const PipelineConfig& cfg, const PointCloud& cloud,
+                                 ModelAccelerator* accelerator = nullptr);
+
+/// Writes the model folder: points.ply, grid.vdb, model.json (with `extra` merged into it) and, when there is a
+/// graph, graph.bin and graph.json. Runtime errors name the file that could not be written.
+Status writeModelFolder(const BuiltModel& built, const std::filesystem::path& dir, const nlohmann::json& extra = {});
+
+/// Reads a model folder written by writeModelFolder and, with `withGraph`, its graph when graph.bin is there (a
+/// graph.bin that does not read is then an error). BadInput: not a model folder (no model.json), or a file that does
+/// not parse (named).
+Result<BuiltModel> loadModelFolder(const std::filesystem::path& dir, bool withGraph = true);
+
+// ── graph stage ──────────────────────────────────────────────────────────────────────────────────────────────────
+/// BadInput naming the values and what to change when the thresholds do not fit together: a step height below the
+/// stair riser height (a step the walker takes would be a stair), a barrier height at or above the step height, a
+/// step height at or above the body height, or a non-finite or non-positive value.
+Status checkGraphConfig(const NavGraphConfig& cfg);
+
+/// The navigation graph on a model (timed as "graph"). Errors: checkGraphConfig's, the builder's (no walk surface,
+/// nothing walkable), cancellation.
+Result<std::shared_ptr<const NavGraph>> runGraphStage(Context& ctx, const NavGraphConfig& cfg,
+                                                      const EnvironmentModel& model);
+
+/// Reads the graph of a model folder (graph.bin) alone.
+Result<std::shared_ptr<const NavGraph>> loadGraphFiles(const std::filesystem::path& dir);
+
+/// Writes graph.bin and graph.json into a model folder.
+Status writeGraphFiles(const NavGraph& graph, const std::filesystem::path& dir);
+
+// ── subjects ─────────────────────────────────────────────────────────────────────────────────────────────────────
+/// The subject, analysed (timed as "subject"): "builtin" (the built-in reference gait), a clip file (.bvh, .c3d), or
+/// an id in the gait database `subjectsDir`. BadInput: an id with no database, an id not in it, a clip that does not
+/// read or analyse (named).
+Result<std::shared_ptr<const SubjectGait>> loadSubject(Context& ctx, const std::string& subject,
+                                                       const std::optional<std::filesystem::path>& subjectsDir);
+
+/// One row of a subject listing.
+struct SubjectRow {
+    SubjectEntry entry;
+    double speed = 0, stride = 0, cadence = 0; ///< m/s, m, steps/min, from the gait analysis (0 when it failed)
+    std::string error;                         ///< why the clip could not be analysed
+};
+/// The built-in subject first, then every subject of the database folder (empty: only the built-in one), each
+/// analysed for speed, stride and cadence; a clip that fails is listed with its error. BadInput: the folder is no
+/// gait database.
+Result<std::vector<SubjectRow>> listSubjects(Context& ctx, const std::filesystem::path& folder);
+
+// ── route stage ──────────────────────────────────────────────────────────────────────────────────────────────────
+/// A route query from its text form: start and goal in world metres, `profile` a built-in profile name (adult,
+/// elderly, wheelchair) or a JSON file, `preference` shortest, fewest-turns, widest, avoid-stairs or weights.
+Result<RouteQuery> makeRouteQuery(const glm::dvec3& start, const glm::dvec3& goal, const std::string& profile,
+                                  const std::string& preference);
+
+/// Candidate paths, the chosen one and its pelvis trajectory. An unreachable goal is not an error here (the result
+/// says why); runWalkStage makes it one. Errors: no graph (BuiltModel::requireGraph), planRoute's BadInput.
+Result<std::shared_ptr<const RouteResult>> runRouteStage(Context& ctx, const RouteConfig& cfg, const BuiltModel& model,
+                                                         const RouteQuery& query);
+
+/// paths.json as `walkscan route --json` prints it (world coordinates).
+nlohmann::json routeJson(const RouteResult& route, const NavGraph& graph, const glm::dvec3& origin);
+/// trajectory.csv (world coordinates).
+std::string trajectoryCsv(const Trajectory& trajectory, const glm::dvec3& origin);
+/// Writes paths.json and, when the goal is reachable, trajectory.csv into `dir`; returns the files written.
+Result<std::vector<std::string>> writeRouteFiles(const std::filesystem::path& dir, const RouteResult& route,
+                                                 const NavGraph& graph, const glm::dvec3& origin);
+
+// ── walk stage ───────────────────────────────────────────────────────────────────────────────────────────────────
+/// One walk on a model: who walks where.
+struct WalkRequest {
+    RouteQuery query;                           ///< start, goal (world metres), ability profile, preference
+    std::shared_ptr<const SubjectGait> subject; ///< who walks (loadSubject); required
+    double stride = 0;            ///< metres, (0, 2]; 0 takes PipelineConfig::walk.stride (0 there: the subject's own)
+    std::filesystem::path outDir; ///< where its files go as each stage ends; empty: no files (writeWalkFiles later)
+};
+
+struct WalkOutput {
+    std::shared_ptr<const SubjectGait> subject;
+    RouteQuery query;
+    std::shared_ptr<const RouteResult> route;
+    WalkResult walk;                ///< the motion, footprints and steps in the model's local metres
+    nlohmann::json metrics;         ///< metrics.json as written (world coordinates)
+    std::vector<std::string> files; ///< written, relative to the request's outDir
+};
+
+/// Route (timed as "route") then walk ("micro level"), writing paths.json and trajectory.csv after the route and
+/// motion.bvh, joint_angles.csv, footprints.csv and metrics.json after the walk when the request has an outDir, so a
+/// later failure keeps what came before. BadInput: no subject, a stride outside (0, 2] m, an unreachable goal
+/// ("route: goal unreachable for profile 'P': REASON"), the route's and the walker's bad input.
+Result<WalkOutput> runWalkStage(Context& ctx, const PipelineConfig& cfg, const BuiltModel& model,
+                                const WalkRequest& request);
+
+/// Several walks on one model, in order, each as runWalkStage; one that fails does not stop the others.
+std::vector<Result<WalkOutput>> runWalkStages(Context& ctx, const PipelineConfig& cfg, const BuiltModel& model,
+                                              const std::vector<WalkRequest>& requests);
+
+/// The motion with the model's origin added to the pelvis positions: what motion.bvh and joint_angles.csv hold.
+DhmMotion worldMotion(const WalkResult& walk, const glm::dvec3& origin);
+/// footprints.csv (world coordinates).
+std::string footprintsCsv(const WalkResult& walk, const glm::dvec3& origin);
+/// metrics.json of a walk (without timings): the walker's metrics, per-step values, subject, profile, stride, origin.
+nlohmann::json walkMetrics(const WalkOutput& walk, double stride, const glm::dvec3& origin);
+
+/// Writes motion.bvh, joint_angles.csv, footprints.csv and metrics.json (walk.metrics) into `dir`, all in world
+/// coordinates; returns the files written. The viewer's export and the CLI write the same bytes for the same walk.
+Result<std::vector<std::string>> writeWalkFiles(const std::filesystem::path& dir, const WalkOutput& walk,
+                                                const glm::dvec3& origin);
+
+// ── report ───────────────────────────────────────────────────────────────────────────────────────────────────────
+/// The report's inputs from what the stages produced (model, graph, route, walk, reference, metrics, subject and the
+/// walk's files); the caller adds the title, scene, device, notes and timings. `walk` may be null (stopped early).
+ReportData reportInputs(const BuiltModel& model, const WalkOutput* walk);
+/// Writes report.html and its images into `dir` (timed as "report").
+Status writeReportStage(Context& ctx, const ReportData& data, const std::filesystem::path& dir);
+
+// ── the main job ─────────────────────────────────────────────────────────────────────────────────────────────────
+/// One walk of the main job, its subject given by id (loaded once per id).
+struct MainJobWalk {
+    RouteQuery query;
+    std::string subject = "builtin"; ///< as loadSubject takes it
+    double stride = 0;               ///< metres; 0: the subject's
+    std::filesystem::path subdir;    ///< its files' folder under the job's `out`; empty: `out` itself
+};
+
+struct MainJob {
+    std::filesystem::path out;                     ///< output folder (created)
+    const PointCloud* cloud = nullptr;             ///< scans to build the model from, or
+    std::optional<std::filesystem::path> modelDir; ///< a model folder to reuse
+    ModelAccelerator* accelerator = nullptr;       ///< the model stage's device (null: the CPU reference)
+    std::string deviceName = "cpu";                ///< what builds the model, for the report
+    std::optional<std::filesystem::path> subjectsDir;
+    std::vector<MainJobWalk> walks; ///< at least one; the report shows the first
+    std::string sceneName;          ///< for the report
+    std::vector<std::string> notes; ///< for the report (sources cited)
+    nlohmann::json extra;           ///< merged into model.json
+};
+
+struct MainJobOutput {
+    BuiltModel model;
+    std::filesystem::path modelDir;
+    std::string device;
+    std::vector<WalkOutput> walks;
+};
+
+/// Model (built into OUT/model, or loaded), subjects, walks, report (OUT/report.html). A failing stage stops the job
+/// with its error and keeps what the stages before it wrote; once the model exists the report is written even then,
+/// saying where it stopped.
+Result<MainJobOutput> runMainJob(Context& ctx, const PipelineConfig& cfg, const MainJob& job);
+
+/// Writes a text file whole. Runtime error naming the file.
+Status writeText(const std::filesystem::path& path, const std::string& text);
+
+} // namespace host

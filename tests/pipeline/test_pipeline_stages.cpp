@@ -1,0 +1,173 @@
+// host/pipeline, the one orchestration the CLI and the viewer share: its decisions where they used to differ (a
+// step height below the stair riser is refused, a failed graph keeps the model, files are in world coordinates) and
+// several walks on one model.
+#include "pipeline/pipeline.h"
+
+#include "gait/export.h"
+#include "io/bvh_reader.h"
+#include "scenes/scenes.h"
+
+#include "test_data.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+
+using namespace host;
+namespace fs = std::filesystem;
+
+namespace {
+
+// The "narrow" scene at 1.5 million points, offset by whole kilometres (so a file in local coordinates shows), and
+// its model at 5 cm voxels, as the viewer's walk tests use it: built once for the tests below.
+struct Narrow {
+    PointCloud cloud;
+    Result<BuiltModel> built = Error::runtime("not built");
+};
+
+const Narrow& narrow() {
+    static Narrow* n = [] {
+        auto* out = new Narrow;
+        Context ctx;
+        auto scene = scenes::loadPreset(ctx, "narrow");
+        if (!scene) {
+            out->built = scene.error();
+            return out;
+        }
+        scenes::ScanConfig scfg;
+        scfg.targetPoints = 1500000;
+        scfg.offset = {2000, 3000, 100};
+        auto scan = scenes::scanScene(ctx, scfg, *scene);
+        if (!scan) {
+            out->built = scan.error();
+            return out;
+        }
+        out->cloud = std::move(scan->cloud);
+        PipelineConfig cfg;
+        cfg.model.device = Device::Cpu;
+        cfg.model.grid.voxelSize = 0.05;
+        out->built = runModelStage(ctx, cfg, out->cloud);
+        return out;
+    }();
+    return *n;
+}
+
+const glm::dvec3 OFFSET{2000, 3000, 100};
+
+TEST(PipelineGraphStage, RefusesAStepHeightBelowTheStairRiserNamingBoth) {
+    NavGraphConfig g;
+    g.stepHeight = 0.05;
+    auto s = checkGraphConfig(g);
+    ASSERT_FALSE(s.ok());
+    EXPECT_EQ(s.error().code, ErrorCode::BadInput);
+    EXPECT_NE(s.error().message.find("step height 0.05 m"), std::string::npos) << s.error().message;
+    EXPECT_NE(s.error().message.find("stair riser height 0.1 m"), std::string::npos) << s.error().message;
+    // The model stage refuses it before building anything, and does not lower the thresholds to fit.
+    PipelineConfig cfg;
+    cfg.graph.stepHeight = 0.05;
+    Context ctx;
+    auto built = runModelStage(ctx, cfg, PointCloud{});
+    ASSERT_FALSE(built.ok());
+    EXPECT_NE(built.error().message.find("stair riser"), std::string::npos) << built.error().message;
+    EXPECT_TRUE(ctx.timings().empty()); // no stage ran
+    // The default thresholds fit together.
+    EXPECT_TRUE(checkGraphConfig(NavGraphConfig{}).ok());
+}
+
+TEST(PipelineModelStage, AFailedGraphKeepsTheModelAndSaysWhy) {
+    const Narrow& n = narrow();
+    ASSERT_TRUE(n.built.ok()) << n.built.error().message;
+    PipelineConfig cfg;
+    cfg.model.device = Device::Cpu;
+    cfg.model.grid.voxelSize = 0.05;
+    cfg.graph.minPassageWidth = 20; // outside the builder's (0, 10] m
+    Context ctx;
+    auto built = runModelStage(ctx, cfg, n.cloud);
+    ASSERT_TRUE(built.ok()) << built.error().message;
+    ASSERT_TRUE(built->model);
+    EXPECT_GT(built->model->size(), 1000u);
+    EXPECT_FALSE(built->graph);
+    ASSERT_TRUE(built->graphError);
+    EXPECT_NE(built->graphError->message.find("passage width"), std::string::npos) << built->graphError->message;
+    // The folder is written without a graph; a stage that needs one says why there is none.
+    const fs::path dir = testsupport::scratchDir("pipeline-no-graph") / "model";
+    ASSERT_TRUE(writeModelFolder(*built, dir).ok());
+    EXPECT_TRUE(fs::exists(dir / "model.json"));
+    EXPECT_FALSE(fs::exists(dir / "graph.bin"));
+    auto loaded = loadModelFolder(dir);
+    ASSERT_TRUE(loaded.ok()) << loaded.error().message;
+    auto graph = loaded->requireGraph();
+    ASSERT_FALSE(graph.ok());
+    EXPECT_NE(graph.error().message.find("graph.bin"), std::string::npos) << graph.error().message;
+    auto route = runRouteStage(
+        ctx, cfg.route, *loaded,
+        *makeRouteQuery(OFFSET + glm::dvec3(6, 1, 0), OFFSET + glm::dvec3(9.2, 5, 0), "adult", "shortest"));
+    ASSERT_FALSE(route.ok());
+    EXPECT_EQ(route.error().code, ErrorCode::BadInput);
+}
+
+// Two walks on one model (two subjects' strides, two folders); each one's files are in world coordinates: the BVH
+// read back gives the walk's local pelvis positions plus the model's origin.
+TEST(PipelineWalkStage, SeveralWalksOnOneModelWriteWorldCoordinates) {
+    const Narrow& n = narrow();
+    ASSERT_TRUE(n.built.ok()) << n.built.error().message;
+    const BuiltModel& model = *n.built;
+    ASSERT_TRUE(model.graph) << (model.graphError ? model.graphError->message : "");
+    Context ctx;
+    auto subject = loadSubject(ctx, "builtin", std::nullopt);
+    ASSERT_TRUE(subject.ok()) << subject.error().message;
+    const fs::path dir = testsupport::scratchDir("pipeline-two-walks");
+    fs::create_directories(dir / "a");
+    fs::create_directories(dir / "b");
+    auto query = makeRouteQuery(OFFSET + glm::dvec3(6, 1, 0), OFFSET + glm::dvec3(9.2, 5, 0), "adult", "shortest");
+    ASSERT_TRUE(query.ok()) << query.error().message;
+    auto back = makeRouteQuery(OFFSET + glm::dvec3(9.2, 5, 0), OFFSET + glm::dvec3(6, 1, 0), "adult", "shortest");
+    ASSERT_TRUE(back.ok());
+    const std::vector<WalkRequest> requests = {{*query, *subject, 0, dir / "a"}, {*back, *subject, 1.2, dir / "b"}};
+    auto walks = runWalkStages(ctx, PipelineConfig{}, model, requests);
+    ASSERT_EQ(walks.size(), 2u);
+    for (size_t i = 0; i < walks.size(); ++i) {
+        ASSERT_TRUE(walks[i].ok()) << i << ": " << walks[i].error().message;
+        const WalkOutput& w = *walks[i];
+        EXPECT_GT(w.walk.metrics.steps, 3) << i;
+        for (const char* f :
+             {"paths.json", "trajectory.csv", "motion.bvh", "joint_angles.csv", "footprints.csv", "metrics.json"})
+            EXPECT_TRUE(fs::exists(requests[i].outDir / f)) << requests[i].outDir / f;
+        auto clip = readBvh(requests[i].outDir / "motion.bvh");
+        ASSERT_TRUE(clip.ok()) << clip.error().message;
+        auto motion = dhmMotionFromClip(*clip);
+        ASSERT_TRUE(motion.ok()) << motion.error().message;
+        ASSERT_EQ(motion->frames.size(), w.walk.motion.frames.size());
+        const glm::dvec3 o = model.model->origin;
+        for (size_t f : {size_t(0), w.walk.motion.frames.size() / 2, w.walk.motion.frames.size() - 1}) {
+            const auto& local = w.walk.motion.frames[f];
+            const auto& world = motion->frames[f];
+            // The BVH stores positions with a few decimals (written text): within a millimetre.
+            EXPECT_NEAR(world[size_t(DhmDof::PelvisX)], local[size_t(DhmDof::PelvisX)] + o.x, 1e-3) << i << " " << f;
+            EXPECT_NEAR(world[size_t(DhmDof::PelvisY)], local[size_t(DhmDof::PelvisY)] + o.y, 1e-3) << i << " " << f;
+            EXPECT_NEAR(world[size_t(DhmDof::PelvisZ)], local[size_t(DhmDof::PelvisZ)] + o.z, 1e-3) << i << " " << f;
+        }
+        // The walk starts near its request's start, in world metres.
+        const auto& f0 = motion->frames.front();
+        EXPECT_LT(std::hypot(f0[size_t(DhmDof::PelvisX)] - requests[i].query.start.x,
+                             f0[size_t(DhmDof::PelvisY)] - requests[i].query.start.y),
+                  0.8);
+    }
+    EXPECT_NEAR((*walks[1]).metrics["stride_m"].get<double>(), 1.2, 1e-12);
+    // One request without a subject fails alone; the others still walk.
+    auto mixed = runWalkStages(ctx, PipelineConfig{}, model, {{*query, nullptr, 0, {}}, {*query, *subject, 0, {}}});
+    ASSERT_EQ(mixed.size(), 2u);
+    EXPECT_FALSE(mixed[0].ok());
+    EXPECT_TRUE(mixed[1].ok()) << mixed[1].error().message;
+}
+
+TEST(PipelineSubjects, UnknownSubjectWithoutADatabaseIsBadInput) {
+    Context ctx;
+    auto s = loadSubject(ctx, "nobody", std::nullopt);
+    ASSERT_FALSE(s.ok());
+    EXPECT_EQ(s.error().code, ErrorCode::BadInput);
+    EXPECT_NE(s.error().message.find("'nobody'"), std::string::npos) << s.error().message;
+}
+
+} // namespace
