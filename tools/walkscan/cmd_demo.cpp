@@ -99,7 +99,7 @@ int cmdDemo(std::span<const std::string> args) {
     }
     if (messages > 0)
         return fail("demo", host::Error::runtime(std::to_string(messages) + " Vulkan validation messages (see above)"));
-    gpu->reset();  // the model stage opens its own context
+    gpu->reset(); // the model stage opens its own context
     if (parsed->has("self-check-only")) {
         std::cout << timingTable(hctx->timings());
         std::cout << "walkscan demo: outputs in " << std::filesystem::absolute(out).string() << "\n";
@@ -110,25 +110,28 @@ int cmdDemo(std::span<const std::string> args) {
     const std::string sceneName = parsed->getOr("scene", "office");
     auto scene = scenes::loadPreset(*hctx, sceneName);
     if (!scene) return fail("demo", scene.error());
-    auto scan = scenes::scanScene(*hctx, scenes::ScanConfig{}, *scene);  // times itself ("scan: ...")
+    auto scan = scenes::scanScene(*hctx, scenes::ScanConfig{}, *scene); // times itself ("scan: ...")
     if (!scan) return fail("demo", scan.error());
     std::cout << "scene " << sceneName << ": " << scan->cloud.size() << " points from " << scene->stations.size()
               << " stations\n";
 
     // 4.–7. The main job.
-    MainJob job;
-    job.command = "demo";
+    host::PipelineConfig cfg;
+    host::MainJob job;
     job.out = out;
     job.cloud = &scan->cloud;
     job.sceneName = "built-in scene '" + sceneName + "' (simulated laser scan)";
     auto device = host::parseDevice(parsed->getOr("device", "auto"));
-    job.model.device = device ? *device : host::Device::Auto;
+    cfg.model.device = device ? *device : host::Device::Auto;
     // The demo pair: the scene's first reachable start/goal pair that needs no stairs, or the one given.
     const scenes::PairSpec* pair = nullptr;
     for (const auto& p : scene->truth.pairs) {
         bool stairs = false;
         for (const auto& r : p.routes) stairs = stairs || r.stairs;
-        if (p.reachable && !stairs) { pair = &p; break; }
+        if (p.reachable && !stairs) {
+            pair = &p;
+            break;
+        }
     }
     glm::dvec3 start = pair ? pair->start : glm::dvec3(0), goal = pair ? pair->goal : glm::dvec3(0);
     if (auto s = parsed->get("start")) {
@@ -142,14 +145,15 @@ int cmdDemo(std::span<const std::string> args) {
         goal = *v;
     }
     if (!pair && !(parsed->has("start") && parsed->has("goal")))
-        return fail("demo", host::Error::badInput("scene '" + sceneName + "' has no demo pair: give --start and --goal"));
-    auto profile = host::loadProfile(parsed->getOr("profile", "adult"));
-    if (!profile) return fail("demo", profile.error());
-    job.query = {start, goal, *profile, *host::parsePreference("shortest")};
+        return fail("demo",
+                    host::Error::badInput("scene '" + sceneName + "' has no demo pair: give --start and --goal"));
+    auto query = host::makeRouteQuery(start, goal, parsed->getOr("profile", "adult"), "shortest");
+    if (!query) return fail("demo", query.error());
+    job.walks.push_back({*query, "builtin", 0, {}});
     if (pair) job.notes.push_back("Route: " + pair->name + ".");
     job.notes.push_back("The built-in reference gait is made by walkscan from published normal-gait joint angles "
                         "(Perry & Burnfield 2010); see host/gait/README.md.");
-    return runMainJob(*hctx, job);
+    return runMainJob(*hctx, "demo", cfg, std::move(job));
 }
 
 } // namespace cli

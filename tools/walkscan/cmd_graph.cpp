@@ -2,8 +2,8 @@
 #include "cli.h"
 #include "commands.h"
 
-#include "model/model_io.h"
 #include "navgraph/graph_io.h"
+#include "pipeline/pipeline.h"
 
 #include <cstdio>
 #include <iostream>
@@ -95,31 +95,28 @@ int cmdGraph(std::span<const std::string> args) {
     for (const char* o : {"step-height", "body-height", "min-width", "max-slope"}) build = build || parsed->has(o);
 
     auto ctx = makeConsoleContext(json, parsed->has("verbose"));
-    host::NavGraph graph;
+    std::shared_ptr<const host::NavGraph> graph;
     if (build) {
-        auto model = host::loadModel(dir);
+        auto model = host::loadModelFolder(dir, false);
         if (!model) return fail("graph", model.error());
-        {
-            host::ScopedTimer t(*ctx, "graph");
-            auto g = host::buildNavGraph(*ctx, cfg, *model);
-            if (!g) return fail("graph", g.error());
-            graph = std::move(*g);
-        }
+        auto g = host::runGraphStage(*ctx, cfg, *model->model);
+        if (!g) return fail("graph", g.error());
+        graph = *g;
         host::ScopedTimer t(*ctx, "write");
-        auto saved = host::saveNavGraph(graph, dir);
+        auto saved = host::writeGraphFiles(*graph, dir);
         if (!saved) return fail("graph", saved.error());
     } else {
-        auto g = host::loadNavGraph(dir);
+        auto g = host::loadGraphFiles(dir);
         if (!g) return fail("graph", g.error().withContext("(rebuild it with --rebuild)"));
-        graph = std::move(*g);
+        graph = *g;
     }
-    nlohmann::json summary = host::navGraphSummary(graph);
+    nlohmann::json summary = host::navGraphSummary(*graph);
     summary["model"] = dir.string();
     summary["built"] = build;
     if (build) {
         nlohmann::json timings = nlohmann::json::object();
         for (const auto& t : ctx->timings()) timings[t.stage] = t.seconds;
-        for (const auto& t : graph.buildTimings) timings["graph." + t.stage] = t.seconds;
+        for (const auto& t : graph->buildTimings) timings["graph." + t.stage] = t.seconds;
         summary["timings_s"] = timings;
     }
     if (json) {
@@ -127,7 +124,7 @@ int cmdGraph(std::span<const std::string> args) {
         return EXIT_OK;
     }
     printSummary((dir / host::GRAPH_BIN_FILE).string(), summary);
-    if (build) std::cout << timingTable(graph.buildTimings, "graph build steps") << std::flush;
+    if (build) std::cout << timingTable(graph->buildTimings, "graph build steps") << std::flush;
     return EXIT_OK;
 }
 

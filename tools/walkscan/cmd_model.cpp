@@ -9,9 +9,8 @@
 
 #include "core/parse.h"
 #include "io/scan_reader.h"
-#include "model/model_build.h"
-#include "model/model_io.h"
 #include "navgraph/graph_io.h"
+#include "pipeline/pipeline.h"
 
 #include <iostream>
 #include <optional>
@@ -40,7 +39,8 @@ int cmdModel(std::span<const std::string> args) {
         "model",
         "SCAN... -o MODEL [--voxel M | --density N] [--max-slope DEG] [--normal-radius M] [--device auto|gpu|cpu] "
         "[--transform SCAN=FILE] [--origin SCAN=X,Y,Z] [--step-height M] [--json]",
-        "Build the environment model (down-sampled points, oriented normals, walk surfaces) and its navigation graph from "
+        "Build the environment model (down-sampled points, oriented normals, walk surfaces) and its navigation graph "
+        "from "
         "laser scans.",
         "Scans: .ply .pcd .xyz .pts .txt .las (LAS 1.2-1.4). Several scans are merged; each may get a 4x4 transform\n"
         "(text file, row-major, into the common frame) and a scanner position (in the scan's own frame; a PCD\n"
@@ -51,9 +51,13 @@ int cmdModel(std::span<const std::string> args) {
          {"density", "N", "target density in points/m^2 (default 1000: voxel 1/sqrt(N) m)"},
          {"max-slope", "DEG", "walk surfaces: normal within DEG of +Z (default 20)"},
          {"normal-radius", "M", "PCA neighbourhood radius in metres (default 3 voxels)"},
-         {"refined-edges", "", "two-scale normals and distance-first edge repair (the default; sharper at wall feet and stairs)"},
-         {"single-scale-normals", "", "the single-scale normals and flattest-first edge repair instead of --refined-edges"},
-         {"wide-normal-factor", "F", "where the PCA sphere fits no plane (sparse scan rings), fit again on one F times as wide, at most 8 voxels (default 2; 1 = off)"},
+         {"refined-edges", "",
+          "two-scale normals and distance-first edge repair (the default; sharper at wall feet and stairs)"},
+         {"single-scale-normals", "",
+          "the single-scale normals and flattest-first edge repair instead of --refined-edges"},
+         {"wide-normal-factor", "F",
+          "where the PCA sphere fits no plane (sparse scan rings), fit again on one F times as wide, at most 8 voxels "
+          "(default 2; 1 = off)"},
          {"device", "D", "auto, gpu or cpu (default auto)"},
          {"transform", "SCAN=FILE", "4x4 transform file for a scan", true},
          {"origin", "SCAN=X,Y,Z", "scanner position of a scan", true},
@@ -71,31 +75,31 @@ int cmdModel(std::span<const std::string> args) {
     if (parsed->has("voxel") && parsed->has("density"))
         return usage(host::Error::badInput("give --voxel or --density, not both"));
 
-    host::ModelConfig cfg;
+    host::PipelineConfig cfg;
     auto voxel = parsed->number("voxel", 0);
     auto density = parsed->number("density", 1000);
     auto slope = parsed->number("max-slope", 20);
     auto radius = parsed->number("normal-radius", 0);
-    auto wideFactor = parsed->number("wide-normal-factor", cfg.normals.wideRadiusFactor);
-    host::NavGraphConfig graphCfg;
-    auto stepHeight = parsed->number("step-height", graphCfg.stepHeight);
+    auto wideFactor = parsed->number("wide-normal-factor", cfg.model.normals.wideRadiusFactor);
+    auto stepHeight = parsed->number("step-height", cfg.graph.stepHeight);
     for (auto* r : {&voxel, &density, &slope, &radius, &wideFactor, &stepHeight})
         if (!r->ok()) return usage(r->error());
     if (parsed->has("voxel") && !(*voxel > 0)) return usage(host::Error::badInput("--voxel must be positive"));
     if (parsed->has("normal-radius") && !(*radius > 0))
         return usage(host::Error::badInput("--normal-radius must be positive"));
-    cfg.grid.voxelSize = *voxel;
-    cfg.grid.density = *density;
-    cfg.classify.maxSlopeDeg = *slope;
-    cfg.normals.radius = *radius;
+    cfg.model.grid.voxelSize = *voxel;
+    cfg.model.grid.density = *density;
+    cfg.model.classify.maxSlopeDeg = *slope;
+    cfg.model.normals.radius = *radius;
     if (!(*wideFactor >= 1)) return usage(host::Error::badInput("--wide-normal-factor must be at least 1"));
-    cfg.normals.wideRadiusFactor = *wideFactor;
+    cfg.model.normals.wideRadiusFactor = *wideFactor;
     if (parsed->has("refined-edges") && parsed->has("single-scale-normals"))
         return usage(host::Error::badInput("--refined-edges and --single-scale-normals exclude each other"));
-    cfg.normals.refinedEdges = !parsed->has("single-scale-normals");
+    cfg.model.normals.refinedEdges = !parsed->has("single-scale-normals");
     auto device = host::parseDevice(parsed->getOr("device", "auto"));
     if (!device) return usage(device.error());
-    cfg.device = *device;
+    cfg.model.device = *device;
+    cfg.graph.stepHeight = *stepHeight;
 
     std::vector<host::ScanInput> scans;
     for (const auto& s : parsed->positional) scans.push_back({s, {}, {}});
@@ -116,40 +120,25 @@ int cmdModel(std::span<const std::string> args) {
 
     auto ctx = makeConsoleContext(json, parsed->has("verbose"));
     // The GPU kernels: demanded by --device gpu, chosen by auto on a hardware GPU (stages.h).
-    auto modelDevice = openModelDevice(*ctx, cfg.device);
+    auto modelDevice = openModelDevice(*ctx, cfg.model.device);
     if (!modelDevice) return fail("model", modelDevice.error());
     host::ReadReport report;
-    auto cloud = host::readScans(*ctx, {}, scans, &report);
+    auto cloud = host::readScanStage(*ctx, scans, &report);
     if (!cloud) return fail("model", cloud.error());
-    if (report.droppedTotal() > 0) {
-        std::string reasons;
-        for (const auto& [r, c] : report.dropped)
-            reasons += (reasons.empty() ? "" : ", ") + std::to_string(c) + " " + r;
-        ctx->warn("dropped " + std::to_string(report.droppedTotal()) + " points with non-finite coordinates (" +
-                  reasons + ")");
-    }
-    if (cloud->empty()) return fail("model", host::Error::badInput("the scans hold no valid points"));
-    auto built = host::buildEnvironmentModel(*ctx, cfg, *cloud, modelDevice->kernels.get());
+    // The model and its navigation graph (stage "graph"); a model the graph cannot be built on is still written,
+    // without a graph (host/pipeline).
+    auto built = host::runModelStage(*ctx, cfg, *cloud, modelDevice->kernels.get());
     if (!built) return fail("model", built.error());
-    const host::EnvironmentModel& m = built->model;
-    // The navigation graph (stage "graph"); a model it cannot be built on is still written, without a graph.
-    graphCfg.stepHeight = *stepHeight;
-    std::optional<host::NavGraph> graph;
+    const host::EnvironmentModel& m = *built->model;
     nlohmann::json graphJson;
-    {
-        host::ScopedTimer t(*ctx, "graph");
-        auto g = host::buildNavGraph(*ctx, graphCfg, m);
-        if (g) graph = std::move(*g);
-        else if (g.error().code == host::ErrorCode::Cancelled) return fail("model", g.error());
-        else {
-            ctx->warn("no navigation graph: " + g.error().message);
-            graphJson = {{"error", g.error().message}};
-        }
-    }
-    if (graph) {
-        const auto s = host::navGraphSummary(*graph);
-        graphJson = {{"nodes", s["nodes"]}, {"edges", s["edges"]}, {"components", s["components"]["count"]},
+    if (built->graph) {
+        const auto s = host::navGraphSummary(*built->graph);
+        graphJson = {{"nodes", s["nodes"]},
+                     {"edges", s["edges"]},
+                     {"components", s["components"]["count"]},
                      {"barriers", s["barriers"]["by_kind"]}};
+    } else {
+        graphJson = {{"error", built->graphError ? built->graphError->message : "no graph"}};
     }
 
     nlohmann::json timings = nlohmann::json::object();
@@ -160,19 +149,15 @@ int cmdModel(std::span<const std::string> args) {
     nlohmann::json extra;
     extra["versions"] = libraryVersions();
     extra["timings_s"] = timings;
-    extra["parameters"] = {
-        {"density_per_m2", cfg.grid.voxelSize > 0 ? nlohmann::json(nullptr) : nlohmann::json(cfg.grid.density)},
-        {"device_requested", host::deviceName(cfg.device)}};
+    extra["parameters"] = {{"density_per_m2", cfg.model.grid.voxelSize > 0 ? nlohmann::json(nullptr)
+                                                                           : nlohmann::json(cfg.model.grid.density)},
+                           {"device_requested", host::deviceName(cfg.model.device)}};
     extra["inputs"] = parsed->positional;
     const std::filesystem::path out = *parsed->get("output");
     {
         host::ScopedTimer t(*ctx, "write");
-        auto saved = host::saveModel(m, out, extra);
+        auto saved = host::writeModelFolder(*built, out, extra);
         if (!saved) return fail("model", saved.error());
-        if (graph) {
-            auto savedGraph = host::saveNavGraph(*graph, out);
-            if (!savedGraph) return fail("model", savedGraph.error());
-        }
     }
 
     nlohmann::json surfaces = nlohmann::json::array();
@@ -212,9 +197,9 @@ int cmdModel(std::span<const std::string> args) {
                     double(s.zMax) + m.origin.z, s.pointCount);
     }
     if (m.surfaces.size() > 10) std::cout << "  ... " << m.surfaces.size() - 10 << " more\n";
-    if (graph)
+    if (built->graph)
         std::cout << "  navigation graph: " << graphJson["nodes"] << " nodes, " << graphJson["edges"] << " edges, "
-                  << graphJson["components"] << " components, " << graph->barriers.size() << " barriers\n";
+                  << graphJson["components"] << " components, " << built->graph->barriers.size() << " barriers\n";
     std::cout << timingTable(ctx->timings()) << std::flush;
     return EXIT_OK;
 }

@@ -4,7 +4,7 @@
 #include "stages.h"
 
 #include "core/parse.h"
-#include "io/scan_reader.h"
+#include "pipeline/pipeline.h"
 
 #include <filesystem>
 #include <iostream>
@@ -38,49 +38,45 @@ int cmdRun(std::span<const std::string> args) {
     if (!parsed->has("output")) return fail("run", host::Error::badInput("-o DIR is required"));
     auto ctx = makeConsoleContext(false);
 
-    MainJob job;
-    job.command = "run";
+    host::PipelineConfig cfg;
+    host::MainJob job;
     job.out = *parsed->get("output");
     auto query = routeQueryFromArgs(*parsed);
     if (!query) return fail("run", query.error());
-    job.query = *query;
     auto stride = parsed->number("stride", 0);
     if (!stride) return fail("run", stride.error());
     if (parsed->has("stride") && !(*stride > 0 && *stride <= 2))
         return fail("run", host::Error::badInput("--stride " + *parsed->get("stride") + " is outside (0, 2] m"));
-    job.walk.stride = *stride;
-    job.subject = parsed->getOr("subject", "builtin");
+    job.walks.push_back({*query, parsed->getOr("subject", "builtin"), *stride, {}});
     if (auto s = parsed->get("subjects")) job.subjectsDir = *s;
     auto voxel = parsed->number("voxel", 0);
     auto density = parsed->number("density", 1000);
     if (!voxel) return fail("run", voxel.error());
     if (!density) return fail("run", density.error());
-    job.model.grid.voxelSize = *voxel;
-    job.model.grid.density = *density;
+    cfg.model.grid.voxelSize = *voxel;
+    cfg.model.grid.density = *density;
     auto device = host::parseDevice(parsed->getOr("device", "auto"));
     if (!device) return fail("run", device.error());
-    job.model.device = *device;
+    cfg.model.device = *device;
 
     host::PointCloud cloud;
     const auto& pos = parsed->positional;
-    if (pos.size() == 1 && std::filesystem::is_directory(pos[0]) && std::filesystem::exists(std::filesystem::path(pos[0]) / "model.json")) {
+    if (pos.size() == 1 && std::filesystem::is_directory(pos[0]) &&
+        std::filesystem::exists(std::filesystem::path(pos[0]) / "model.json")) {
         job.modelDir = pos[0];
         job.sceneName = pos[0];
     } else {
         std::vector<host::ScanInput> scans;
         for (const auto& s : pos) scans.push_back({s, {}, {}});
-        host::ReadReport report;
         host::ScopedTimer t(*ctx, "read");
-        auto c = host::readScans(*ctx, {}, scans, &report);
+        auto c = host::readScanStage(*ctx, scans);
         if (!c) return fail("run", c.error());
-        if (c->empty()) return fail("run", host::Error::badInput("the scans hold no valid points"));
-        if (report.droppedTotal() > 0) ctx->warn("dropped " + std::to_string(report.droppedTotal()) + " non-finite points");
         cloud = std::move(*c);
         job.cloud = &cloud;
         for (const auto& s : pos) job.sceneName += (job.sceneName.empty() ? "" : ", ") + s;
         job.extra["inputs"] = pos;
     }
-    return runMainJob(*ctx, job);
+    return runMainJob(*ctx, "run", cfg, std::move(job));
 }
 
 } // namespace cli

@@ -4,18 +4,12 @@
 #include "stages.h"
 
 #include "core/parse.h"
-#include "gait/database.h"
-#include "gait/export.h"
-#include "model/model_io.h"
-#include "navgraph/graph_io.h"
-#include "route/route.h"
-#include "walk/walk.h"
+#include "pipeline/pipeline.h"
 
 #include <nlohmann/json.hpp>
 
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <iostream>
 
 namespace cli {
@@ -53,36 +47,38 @@ int cmdWalk(std::span<const std::string> args) {
     if (!query) return fail("walk", query.error());
     if (!parsed->has("output")) return fail("walk", host::Error::badInput("-o DIR is required"));
 
-    host::WalkConfig wcfg;
+    double stride = 0;
     if (parsed->has("stride")) {
         auto s = parsed->number("stride", 0);
         if (!s) return fail("walk", s.error());
         if (!(*s > 0 && *s <= 2.0))
             return fail("walk", host::Error::badInput("--stride " + *parsed->get("stride") + " m is outside (0, 2] m"));
-        wcfg.stride = *s;
+        stride = *s;
     }
 
     // 1. The subject, 2. the model folder and its graph, 3. route and walk (files written as they come).
     std::optional<fs::path> subjectsDir;
     if (auto d = parsed->get("subjects")) subjectsDir = *d;
-    auto gait = loadSubject(*ctx, parsed->getOr("subject", "builtin"), subjectsDir);
-    if (!gait) return fail("walk", gait.error());
+    auto subject = host::loadSubject(*ctx, parsed->getOr("subject", "builtin"), subjectsDir);
+    if (!subject) return fail("walk", subject.error());
     const fs::path dir = parsed->positional[0];
     double t0 = host::nowSeconds();
-    auto model = loadModelStage(dir);
+    auto model = host::loadModelFolder(dir);
     if (!model) return fail("walk", model.error());
+    if (auto g = model->requireGraph(); !g) return fail("walk", g.error());
     ctx->addTiming("load", host::nowSeconds() - t0);
     const fs::path out = *parsed->get("output");
     std::error_code ec;
     fs::create_directories(out, ec);
     if (ec) return fail("walk", host::Error::runtime("cannot create " + out.string() + ": " + ec.message()));
-    auto walked = runWalkStage(*ctx, *model, *gait, *query, host::RouteConfig{}, wcfg, out);
+    const host::PipelineConfig cfg;
+    auto walked = host::runWalkStage(*ctx, cfg, *model, {*query, *subject, stride, out});
     if (!walked) return fail("walk", walked.error());
     nlohmann::json j = walked->metrics;
     nlohmann::json t;
     for (const auto& s : ctx->timings()) t[s.stage] = s.seconds;
     j["timings_s"] = t;
-    if (auto s = writeText(out / "metrics.json", j.dump(2) + "\n"); !s) return fail("walk", s.error());
+    if (auto s = host::writeText(out / "metrics.json", j.dump(2) + "\n"); !s) return fail("walk", s.error());
     const host::WalkResult& walk = walked->walk;
     if (json) {
         std::cout << j.dump(2) << "\n";
