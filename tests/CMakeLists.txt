@@ -205,8 +205,9 @@ endforeach()
 walkscan_add_test(test_ui_views SOURCES ui/test_ui_views.cpp LIBS walkscan::ui)
 walkscan_add_test(test_ui_renderer SOURCES ui/test_ui_renderer.cpp LIBS walkscan::ui LABELS ui)
 walkscan_add_test(test_ui_app SOURCES ui/test_ui_app.cpp LIBS walkscan::host nlohmann_json::nlohmann_json LABELS ui)
-target_compile_definitions(test_ui_app PRIVATE WALKSCAN_UI_EXE="$<TARGET_FILE:walkscan-ui>")
-add_dependencies(test_ui_app walkscan-ui)
+target_compile_definitions(test_ui_app PRIVATE WALKSCAN_UI_EXE="$<TARGET_FILE:walkscan-ui>"
+                                           WALKSCAN_BIN="$<TARGET_FILE:walkscan>")
+add_dependencies(test_ui_app walkscan-ui walkscan)
 # Bad input late in the chain stops `walkscan run` with that stage's error and keeps what the stages before wrote.
 walkscan_add_cli_test(cli.run_stops_at_the_bad_stage RC 2 REGEX "start 1.000,1.000,30.000 is more than 0.50 m from any walk surface"
     COMMAND run ${SCENE_OUT}/narrow.ply --start 1,1,30 --goal 2,2,0 -o ${CMAKE_BINARY_DIR}/test-output/run-bad)

@@ -69,7 +69,6 @@ target_link_libraries(walkscan_ui
 
 # The micro-level walk (host/walk) joins when the library has it; without it the viewer plans routes only.
 if(EXISTS ${CMAKE_SOURCE_DIR}/host/walk/walk.h)
-    target_sources(walkscan_ui PRIVATE app/walk_stage.cpp)
     target_compile_definitions(walkscan_ui PRIVATE WALKSCAN_HAS_WALK=1)
 endif()
 

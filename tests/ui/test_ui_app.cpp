@@ -7,10 +7,12 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <sstream>
 #include <string>
 
 #include <sys/wait.h>
@@ -36,6 +38,12 @@ ProcessRun run(const std::string& command) {
 }
 
 const std::string UI = WALKSCAN_UI_EXE;
+const std::string CLI = WALKSCAN_BIN;
+
+std::string readBytes(const std::filesystem::path& path) {
+    std::ifstream f(path, std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
+}
 
 void writeFile(const std::filesystem::path& path, const std::string& text) {
     std::ofstream f(path);
@@ -270,6 +278,53 @@ TEST(UiApp, ScriptShowsTheWalkPanelsJointAnglePlots) {
         frameRows += n > 250;
     }
     EXPECT_GT(frameRows, 300) << "the walk panel's plots are missing";
+}
+
+// The viewer and the CLI run one pipeline (host/pipeline): the same walk on the same model folder gives the same
+// files, byte for byte, in world coordinates. The scene is offset by whole kilometres so that a file left in the
+// model's local frame could not pass.
+TEST(UiApp, ExportedWalkEqualsTheCliWalk) {
+    WS_REQUIRE_XVFB(display);
+    auto dir = testsupport::scratchDir("ui-export-equals-cli");
+    const std::string scan = (dir / "narrow.ply").string(), model = (dir / "model").string();
+    // 1. The model folder, by the CLI (the narrow scene at 1.5 million points, 5 cm voxels, as the walk tests use).
+    ProcessRun r = run(CLI + " scene narrow --points 1500000 --offset 2000,3000,100 -o " + scan);
+    ASSERT_EQ(r.code, 0) << r.output;
+    r = run(CLI + " model " + scan + " --voxel 0.05 --device cpu -o " + model);
+    ASSERT_EQ(r.code, 0) << r.output;
+    // 2. The CLI's walk across room R.
+    const std::string start = "2006,3001,100", goal = "2009.2,3005,100";
+    r = run(CLI + " walk " + model + " --subject builtin --start " + start + " --goal " + goal + " -o " +
+            (dir / "cli").string());
+    ASSERT_EQ(r.code, 0) << r.output;
+    // 3. The viewer's walk of the same request on the same folder, exported.
+    const std::string script = "open " + model + "\nstart " + start + "\ngoal " + goal +
+                               "\nsubject builtin\nwalk\nwait-walk 300\nexport " + (dir / "ui").string() + "\n";
+    r = runScript(dir, script, "shot.png", "640x480");
+    ASSERT_EQ(r.code, 0) << r.output;
+    for (const char* file : {"motion.bvh", "joint_angles.csv", "footprints.csv"}) {
+        const std::string cli = readBytes(dir / "cli" / file), ui = readBytes(dir / "ui" / file);
+        ASSERT_FALSE(cli.empty()) << file;
+        EXPECT_TRUE(cli == ui) << file << " differs between walkscan walk and the viewer's export";
+    }
+    // World coordinates: the first frame's pelvis lies near the offset start, thousands of metres from the model's
+    // local origin. The MOTION block's first frame starts with the root position.
+    const std::string bvh = readBytes(dir / "ui" / "motion.bvh");
+    const size_t motion = bvh.find("Frame Time:");
+    ASSERT_NE(motion, std::string::npos);
+    const size_t line = bvh.find('\n', motion) + 1;
+    std::istringstream first(bvh.substr(line, bvh.find('\n', line) - line));
+    double a = 0, b = 0, c = 0;
+    first >> a >> b >> c;
+    EXPECT_GT(std::max({std::abs(a), std::abs(b), std::abs(c)}), 1000.0) << "motion.bvh is not in world coordinates";
+    // The metrics agree too (the CLI adds its timings).
+    auto cliMetrics = nlohmann::json::parse(readBytes(dir / "cli" / "metrics.json"));
+    auto uiMetrics = nlohmann::json::parse(readBytes(dir / "ui" / "metrics.json"));
+    cliMetrics.erase("timings_s");
+    for (auto* m : {&cliMetrics, &uiMetrics})
+        for (auto& step : (*m)["per_step"]) step.erase("compute_s"); // thread CPU time, differs run to run
+    for (auto* m : {&cliMetrics, &uiMetrics}) m->erase("step_compute_s");
+    EXPECT_EQ(cliMetrics.dump(), uiMetrics.dump());
 }
 
 } // namespace

@@ -174,18 +174,16 @@ void App::startRoute() {
     auto request = requestFor("Route");
     if (!request) return;
     const WalkRequest req = *request;
-    auto model = m_scene.model();
-    auto graph = m_scene.graph();
+    const BuiltModel model{m_scene.model(), m_scene.graph()};
     status("planning the route in the background");
-    m_routeJob.start("route",
-                     [model, graph, req](host::Context& ctx) { return planWalkRoute(ctx, *model, *graph, req); });
+    m_routeJob.start("route", [model, req](host::Context& ctx) { return planWalkRoute(ctx, model, req); });
 }
 
 void App::openSubjects(const std::filesystem::path& folder) {
     if (m_subjectsJob.isRunning()) return;
     m_subjectFolder = folder.string();
     status("analysing the subjects of " + (folder.empty() ? std::string("the built-in gait") : folder.string()));
-    m_subjectsJob.start("subjects", [folder](host::Context& ctx) { return listSubjects(ctx, folder); });
+    m_subjectsJob.start("subjects", [folder](host::Context& ctx) { return host::listSubjects(ctx, folder); });
 }
 
 void App::setStart(const glm::dvec3& world) {
@@ -273,6 +271,17 @@ void App::pollJobs() {
         m_summary["builds"].push_back(b);
         if (!r) {
             fail("Build model: " + r.error().message, r.error().code == host::ErrorCode::BadInput ? 2 : 1);
+        } else if (!r->graph) {
+            // The model is kept and shown; the graph's error says what to change (host::runModelStage).
+            m_scene.setModel(r->model);
+            m_scene.setGraph(nullptr);
+            m_scene.setRoute(nullptr);
+            m_pointsDirty = m_graphDirty = m_routeDirty = true;
+            m_summary["builds"].back()["ok"] = false;
+            m_summary["builds"].back()["points"] = r->model->size();
+            const host::Error& e = *r->graphError;
+            fail("Build model: the model was built but not its graph: " + e.message,
+                 e.code == host::ErrorCode::BadInput ? 2 : 1);
         } else {
             m_scene.setModel(r->model);
             m_scene.setGraph(r->graph);
@@ -442,6 +451,7 @@ bool App::executeCommand(const ScriptCommand& c) {
     case ScriptOp::Speed:
     case ScriptOp::Seek:
     case ScriptOp::WaitPlayback:
+    case ScriptOp::Export:
         if (!hasWalkStage())
             return bad(std::string(scriptOpName(c.op)) + ": the micro-level walk (footprints, IK, the DHM's motion) "
                                                          "is not in this build; 'route' plans the macro level");

@@ -32,7 +32,6 @@ struct InputState;
 class Renderer;
 class CameraController;
 class PickTool;
-struct WalkOutput;
 
 struct AppOptions {
     int width = 1280, height = 800;

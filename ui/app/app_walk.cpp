@@ -2,14 +2,11 @@
 // (play, pause, speed, scrubber, joint-angle plots against the reference, metrics, export).
 #include "ui/app/app.h"
 
-#include "report/report_html.h"
-#include "walk/metrics_json.h"
+#include "pipeline/pipeline.h"
 
 #include "ui/render/renderer.h"
 
 #ifdef WALKSCAN_HAS_WALK
-#include "gait/export.h"
-#include "ui/app/walk_stage.h"
 #include "ui/view/dhm_shapes.h"
 #endif
 
@@ -39,13 +36,10 @@ void App::startWalk() {
     auto request = requestFor("Walk");
     if (!request) return;
     const WalkRequest req = *request;
-    auto model = m_scene.model();
-    auto graph = m_scene.graph();
+    const BuiltModel model{m_scene.model(), m_scene.graph()};
     const std::filesystem::path folder = m_subjectFolder;
     status("walking '" + req.subject + "' in the background");
-    m_walkJob.start("walk", [model, graph, req, folder](host::Context& ctx) {
-        return computeWalk(ctx, *model, *graph, req, folder);
-    });
+    m_walkJob.start("walk", [model, req, folder](host::Context& ctx) { return computeWalk(ctx, model, req, folder); });
 }
 
 void App::takeWalkResult() {
@@ -105,37 +99,28 @@ void App::updateWalk() {
 }
 
 void App::exportWalk(const std::filesystem::path& dir) {
-    if (!m_walkResult) return;
+    if (!m_walkResult || !m_scene.model()) return;
     std::error_code ec;
     std::filesystem::create_directories(dir, ec);
     if (ec) {
         fail("export: cannot create " + dir.string() + ": " + ec.message(), 1);
         return;
     }
-    const auto& w = m_walkResult->walk;
-    if (auto s = host::writeMotionBvh(dir / "motion.bvh", w.motion); !s) return fail("export: " + s.error().message, 1);
-    if (auto s = host::writeJointAnglesCsv(dir / "joint_angles.csv", w.motion, &m_walkResult->reference); !s)
-        return fail("export: " + s.error().message, 1);
-    nlohmann::json m = host::walkMetricsJson(w.metrics);
-    m["reached_goal"] = w.reachedGoal;
-    std::ofstream f(dir / "metrics.json");
-    f << m.dump(2) << "\n";
-    if (!f) return fail("export: cannot write " + (dir / "metrics.json").string(), 1);
-    // The same report as `walkscan run` writes, from what the viewer holds.
-    host::ReportData report;
+    // The files `walkscan walk` writes, in world coordinates (host::writeWalkFiles), and the report `walkscan run`
+    // writes, from what the viewer holds.
+    const BuiltModel model{m_scene.model(), m_scene.graph()};
+    auto files = host::writeWalkFiles(dir, *m_walkResult, model.model->origin);
+    if (!files) return fail("export: " + files.error().message, 1);
+    host::ReportData report = host::reportInputs(model, m_walkResult.get());
     report.title = "walkscan-ui: walk report";
     report.scene = "viewer session";
-    report.device = m_scene.model() ? m_scene.model()->device : "";
-    report.model = m_scene.model().get();
-    report.graph = m_scene.graph().get();
-    report.route = m_scene.route().get();
-    report.walk = &w;
-    report.reference = &m_walkResult->reference;
-    report.metrics = m;
-    report.files = {"motion.bvh", "joint_angles.csv", "metrics.json"};
+    report.device = model.model->device;
+    report.files = *files;
     host::Context ctx;
-    if (auto r = host::writeReport(ctx, report, dir); !r) return fail("export: " + r.error().message, 1);
-    status("exported motion.bvh, joint_angles.csv, metrics.json and report.html to " + dir.string());
+    if (auto r = host::writeReportStage(ctx, report, dir); !r) return fail("export: " + r.error().message, 1);
+    std::string list;
+    for (const auto& f : *files) list += f + ", ";
+    status("exported " + list + "report.html to " + dir.string());
 }
 
 bool App::executeWalkCommand(const ScriptCommand& c) {
@@ -163,6 +148,13 @@ bool App::executeWalkCommand(const ScriptCommand& c) {
         return true;
     case ScriptOp::Seek:
         m_playback.seek(c.number);
+        return true;
+    case ScriptOp::Export:
+        if (!m_walkResult) {
+            fail(where + "export: no walk to export (walk and wait-walk first)", 2);
+            return true;
+        }
+        exportWalk(c.args[0]);
         return true;
     case ScriptOp::WaitPlayback:
         if (!m_walkResult) {
@@ -219,11 +211,12 @@ void App::panelWalk() {
         std::vector<float> walkDeg, refDeg;
         walkDeg.reserve(w.motion.frames.size());
         for (const auto& fr : w.motion.frames) walkDeg.push_back(static_cast<float>(fr[size_t(p.dof)] * RAD_TO_DEG));
-        for (double v : m_walkResult->reference.cycleCurves[size_t(p.dof)].mean)
+        for (double v : m_walkResult->subject->gait.cycleCurves[size_t(p.dof)].mean)
             refDeg.push_back(static_cast<float>(v * RAD_TO_DEG));
         char overlay[64];
         const size_t fi = std::min(m_shownFrame, walkDeg.empty() ? size_t(0) : walkDeg.size() - 1);
-        std::snprintf(overlay, sizeof overlay, "%s: %.1f°", p.label, walkDeg.empty() ? 0.0 : static_cast<double>(walkDeg[fi]));
+        std::snprintf(overlay, sizeof overlay, "%s: %.1f°", p.label,
+                      walkDeg.empty() ? 0.0 : static_cast<double>(walkDeg[fi]));
         // PlotLines takes its width from the next item width when the size's x is 0 (a negative x is not "fill" there:
         // it draws nothing).
         ImGui::PushID(p.label);

@@ -1,8 +1,6 @@
 #pragma once
-// The pipeline stages the viewer runs, behind one small seam so that the app and its panels hold no pipeline
-// logic: each function calls the library's stages in order, as the CLI does (readers, scenes, the model stage, the
-// navigation graph, the route, the gait database). Stages the library does not have yet (the micro-level walk)
-// return an error that says so; the UI shows it and draws nothing for that part.
+// The viewer's requests to the pipeline (host/pipeline, which the CLI runs too): its panels' values turned into the
+// pipeline's config and queries, and the built-in scenes, which host/ cannot open. No stage logic lives here.
 
 #include "core/context.h"
 #include "core/result.h"
@@ -10,6 +8,7 @@
 #include "io/point_cloud.h"
 #include "model/environment_model.h"
 #include "navgraph/navgraph.h"
+#include "pipeline/pipeline.h"
 #include "route/route.h"
 
 #include <glm/vec3.hpp>
@@ -22,14 +21,23 @@
 
 namespace ui {
 
+using host::BuiltModel;
+using host::SubjectRow;
+using host::WalkOutput;
+
 /// What "Build model" uses; the UI's preprocessing panel edits it.
 struct PreprocessParams {
-    double voxelSize = 0;     ///< metres; 0: derived from `density`. [0.001, 10] when set
-    double density = 1000;    ///< target points per m² when voxelSize is 0, > 0
-    double maxSlopeDeg = 20;  ///< walk-surface angle threshold (degrees), (0, 90)
-    double stepHeight = 0.20; ///< metres, highest step the graph walks over, (0, 0.5]
-    double normalRadius = 0;  ///< metres; 0: three voxels
+    double voxelSize = 0;    ///< metres; 0: derived from `density`. [0.001, 10] when set
+    double density = 1000;   ///< target points per m² when voxelSize is 0, > 0
+    double maxSlopeDeg = 20; ///< walk-surface angle threshold (degrees), (0, 90)
+    /// metres, highest step the graph walks over, [stair riser height 0.1, 0.5]; a lower one is refused with a
+    /// message (host::checkGraphConfig), never fitted by lowering the stair and barrier thresholds.
+    double stepHeight = 0.20;
+    double normalRadius = 0; ///< metres; 0: three voxels
 };
+
+/// The pipeline config of the panel's values (the rest at the pipeline's defaults, as the CLI has them).
+host::PipelineConfig pipelineConfig(const PreprocessParams& params);
 
 /// Who walks where: what "Route" and "Walk" ask of the route and gait stages.
 struct WalkRequest {
@@ -53,29 +61,19 @@ struct OpenedScene {
 /// POINTS points when given.
 host::Result<OpenedScene> openScene(host::Context& ctx, const std::vector<std::filesystem::path>& paths);
 
-struct BuiltModel {
-    std::shared_ptr<const host::EnvironmentModel> model;
-    std::shared_ptr<const host::NavGraph> graph;
-};
-
-/// Builds the environment model from a cloud, then its navigation graph (stages grid … surfaces, then graph).
+/// Builds the environment model from a cloud, then its navigation graph (host::runModelStage). A graph that fails
+/// keeps the model (BuiltModel::graphError says why).
 host::Result<BuiltModel> buildModel(host::Context& ctx, const PreprocessParams& params, const host::PointCloud& cloud);
 
-/// Plans the route (candidates, the chosen path, the pelvis trajectory) for a request.
-host::Result<std::shared_ptr<const host::RouteResult>> planWalkRoute(host::Context& ctx,
-                                                                     const host::EnvironmentModel& model,
-                                                                     const host::NavGraph& graph,
+/// Plans the route (candidates, the chosen path, the pelvis trajectory) for a request (host::runRouteStage).
+host::Result<std::shared_ptr<const host::RouteResult>> planWalkRoute(host::Context& ctx, const BuiltModel& model,
                                                                      const WalkRequest& request);
 
-/// One row of the subject table.
-struct SubjectRow {
-    host::SubjectEntry entry;
-    double speed = 0, stride = 0, cadence = 0; ///< m/s, m, steps/min, from the gait analysis (0 when it failed)
-    std::string error;                         ///< why the clip could not be analysed
-};
-/// The built-in subject first, then every subject of the database folder (empty: only the built-in one), each
-/// analysed for speed, stride and cadence. A clip that fails is listed with its error.
-host::Result<std::vector<SubjectRow>> listSubjects(host::Context& ctx, const std::filesystem::path& folder);
+/// Loads the subject ("builtin" or an id of the gait database `subjectFolder`), plans the route and walks it
+/// (host::loadSubject, host::runWalkStage), writing no files; exportWalk writes them (host::writeWalkFiles).
+host::Result<std::shared_ptr<const WalkOutput>> computeWalk(host::Context& ctx, const BuiltModel& model,
+                                                            const WalkRequest& request,
+                                                            const std::filesystem::path& subjectFolder);
 
 /// Whether this build has the micro-level walk (footprints, IK, splines; see app_walk.cpp).
 bool hasWalkStage();

@@ -35,6 +35,7 @@ constexpr OpName OPS[] = {
     {ScriptOp::Seek, "seek"},
     {ScriptOp::WaitFrames, "wait-frames"},
     {ScriptOp::WaitPlayback, "wait-playback"},
+    {ScriptOp::Export, "export"},
     {ScriptOp::Camera, "camera"},
     {ScriptOp::Layer, "layer"},
     {ScriptOp::ColourBy, "colour-by"},
@@ -177,6 +178,9 @@ host::Result<std::vector<ScriptCommand>> parseScript(std::string_view text, cons
             break;
         case ScriptOp::Set:
             if (nargs != 2 || !parseNumber(c.args[1], c.number)) return where("needs KEY and a numeric VALUE");
+            break;
+        case ScriptOp::Export:
+            if (nargs != 1) return where("needs one output folder");
             break;
         case ScriptOp::Screenshot:
             if (nargs != 1) return where("needs one output path");

@@ -14,6 +14,8 @@
 //   play | pause | speed X | seek SECONDS   the walk's playback
 //   wait-frames N             draws N frames
 //   wait-playback [SECONDS]   draws frames until playback reaches the end
+//   export DIR                writes the walk's files (motion.bvh, CSV, metrics.json; world coordinates, as
+//                             `walkscan walk` writes them) and report.html into DIR, as the walk panel's Export does
 //   camera frame-all | camera top | camera angles YAW_DEG,ELEV_DEG | camera target X,Y,Z | camera distance M
 //   layer NAME on|off         NAME: scan, model, walk, nodes, edges, barriers, paths, footprints, dhm, markers
 //   colour-by class|normal|height|surface
@@ -57,6 +59,7 @@ enum class ScriptOp {
     Seek,
     WaitFrames,
     WaitPlayback,
+    Export,
     WaitRefined,
     Camera,
     Layer,
