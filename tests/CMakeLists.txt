@@ -216,3 +216,9 @@ add_test(NAME cli.run_keeps_the_model_it_built
     COMMAND ${CMAKE_COMMAND} -E md5sum ${CMAKE_BINARY_DIR}/test-output/run-bad/model/points.ply
             ${CMAKE_BINARY_DIR}/test-output/run-bad/model/graph.bin ${CMAKE_BINARY_DIR}/test-output/run-bad/report.html)
 set_tests_properties(cli.run_keeps_the_model_it_built PROPERTIES DEPENDS cli.run_stops_at_the_bad_stage)
+# A step height below the stair riser height is refused before the model is built (host::checkGraphConfig), as in
+# the viewer; no threshold is lowered to fit it.
+walkscan_add_cli_test(cli.model_refuses_a_step_below_the_stair_riser RC 2
+    REGEX "step height 0.05 m is below the stair riser height 0.1 m"
+    COMMAND model ${SCENE_OUT}/narrow.ply --step-height 0.05 -o ${CMAKE_BINARY_DIR}/test-output/model-low-step)
+set_tests_properties(cli.model_refuses_a_step_below_the_stair_riser PROPERTIES DEPENDS cli.scene.points_noise_seed)

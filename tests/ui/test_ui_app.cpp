@@ -280,6 +280,17 @@ TEST(UiApp, ScriptShowsTheWalkPanelsJointAnglePlots) {
     EXPECT_GT(frameRows, 300) << "the walk panel's plots are missing";
 }
 
+// A step height below the stair riser height is refused with both values named, as `walkscan model` refuses it; the
+// viewer used to lower the stair and barrier thresholds to fit it without a word.
+TEST(UiApp, BuildRefusesAStepHeightBelowTheStairRiser) {
+    WS_REQUIRE_XVFB(display);
+    auto dir = testsupport::scratchDir("ui-low-step");
+    const ProcessRun r = runScript(dir, "open scene:narrow@200000\nset step-height 0.05\nbuild\nwait-build 300\n",
+                                   "shot.png", "640x480");
+    EXPECT_EQ(r.code, 2) << r.output;
+    EXPECT_NE(r.output.find("step height 0.05 m is below the stair riser height 0.1 m"), std::string::npos) << r.output;
+}
+
 // The viewer and the CLI run one pipeline (host/pipeline): the same walk on the same model folder gives the same
 // files, byte for byte, in world coordinates. The scene is offset by whole kilometres so that a file left in the
 // model's local frame could not pass.

@@ -100,6 +100,8 @@ int cmdModel(std::span<const std::string> args) {
     if (!device) return usage(device.error());
     cfg.model.device = *device;
     cfg.graph.stepHeight = *stepHeight;
+    // Refused before the scans are read (host/pipeline checks it again before the model stage).
+    if (auto s = host::checkGraphConfig(cfg.graph); !s) return usage(s.error());
 
     std::vector<host::ScanInput> scans;
     for (const auto& s : parsed->positional) scans.push_back({s, {}, {}});
