@@ -164,6 +164,7 @@ struct WalkOutput {
     RouteQuery query;
     std::shared_ptr<const RouteResult> route;
     WalkResult walk;                ///< the motion, footprints and steps in the model's local metres
+    glm::dvec3 origin{0.0};         ///< the model's origin: world = local + origin (what the files add)
     nlohmann::json metrics;         ///< metrics.json as written (world coordinates)
     std::vector<std::string> files; ///< written, relative to the request's outDir
 };
@@ -184,12 +185,12 @@ DhmMotion worldMotion(const WalkResult& walk, const glm::dvec3& origin);
 /// footprints.csv (world coordinates).
 std::string footprintsCsv(const WalkResult& walk, const glm::dvec3& origin);
 /// metrics.json of a walk (without timings): the walker's metrics, per-step values, subject, profile, stride, origin.
-nlohmann::json walkMetrics(const WalkOutput& walk, double stride, const glm::dvec3& origin);
+nlohmann::json walkMetrics(const WalkOutput& walk, double stride);
 
 /// Writes motion.bvh, joint_angles.csv, footprints.csv and metrics.json (walk.metrics) into `dir`, all in world
-/// coordinates; returns the files written. The viewer's export and the CLI write the same bytes for the same walk.
-Result<std::vector<std::string>> writeWalkFiles(const std::filesystem::path& dir, const WalkOutput& walk,
-                                                const glm::dvec3& origin);
+/// coordinates (walk.origin added); returns the files written. The viewer's export and `walkscan walk` write the same
+/// bytes for the same walk.
+Result<std::vector<std::string>> writeWalkFiles(const std::filesystem::path& dir, const WalkOutput& walk);
 
 // ── report ───────────────────────────────────────────────────────────────────────────────────────────────────────
 /// The report's inputs from what the stages produced (model, graph, route, walk, reference, metrics, subject and the

@@ -26,6 +26,7 @@ Result<WalkOutput> walkWithPlanner(Context& ctx, const PipelineConfig& cfg, cons
     WalkOutput out;
     out.subject = request.subject;
     out.query = request.query;
+    out.origin = o;
 
     // 1. The macro level: candidate paths, the chosen one, the pelvis trajectory; its files at once.
     {
@@ -52,11 +53,11 @@ Result<WalkOutput> walkWithPlanner(Context& ctx, const PipelineConfig& cfg, cons
     auto w = synthesiseWalk(ctx, wcfg, *model.model, out.route->trajectory, subject.gait, subject.gait.motion.body);
     if (!w) return w.error().withContext("walk");
     out.walk = std::move(*w);
-    out.metrics = walkMetrics(out, wcfg.stride, o);
+    out.metrics = walkMetrics(out, wcfg.stride);
 
     // 3. Its files.
     if (writing) {
-        auto files = writeWalkFiles(request.outDir, out, o);
+        auto files = writeWalkFiles(request.outDir, out);
         if (!files) return files.error();
         out.files.insert(out.files.end(), files->begin(), files->end());
     }
@@ -115,8 +116,9 @@ std::string footprintsCsv(const WalkResult& w, const glm::dvec3& o) {
     return s;
 }
 
-nlohmann::json walkMetrics(const WalkOutput& out, double stride, const glm::dvec3& o) {
+nlohmann::json walkMetrics(const WalkOutput& out, double stride) {
     const WalkResult& w = out.walk;
+    const glm::dvec3 o = out.origin;
     nlohmann::json j = walkMetricsJson(w.metrics);
     j["reached_goal"] = w.reachedGoal;
     j["route_length_m"] = out.route ? out.route->trajectory.length : 0.0;
@@ -141,11 +143,11 @@ nlohmann::json walkMetrics(const WalkOutput& out, double stride, const glm::dvec
     return j;
 }
 
-Result<std::vector<std::string>> writeWalkFiles(const fs::path& dir, const WalkOutput& walk, const glm::dvec3& origin) {
-    const DhmMotion world = worldMotion(walk.walk, origin);
+Result<std::vector<std::string>> writeWalkFiles(const fs::path& dir, const WalkOutput& walk) {
+    const DhmMotion world = worldMotion(walk.walk, walk.origin);
     WS_TRY(writeMotionBvh(dir / "motion.bvh", world));
     WS_TRY(writeJointAnglesCsv(dir / "joint_angles.csv", world));
-    WS_TRY(writeText(dir / "footprints.csv", footprintsCsv(walk.walk, origin)));
+    WS_TRY(writeText(dir / "footprints.csv", footprintsCsv(walk.walk, walk.origin)));
     WS_TRY(writeText(dir / "metrics.json", walk.metrics.dump(2) + "\n"));
     return std::vector<std::string>{"motion.bvh", "joint_angles.csv", "footprints.csv", "metrics.json"};
 }

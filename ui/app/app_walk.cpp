@@ -109,7 +109,7 @@ void App::exportWalk(const std::filesystem::path& dir) {
     // The files `walkscan walk` writes, in world coordinates (host::writeWalkFiles), and the report `walkscan run`
     // writes, from what the viewer holds.
     const BuiltModel model{m_scene.model(), m_scene.graph()};
-    auto files = host::writeWalkFiles(dir, *m_walkResult, model.model->origin);
+    auto files = host::writeWalkFiles(dir, *m_walkResult);
     if (!files) return fail("export: " + files.error().message, 1);
     host::ReportData report = host::reportInputs(model, m_walkResult.get());
     report.title = "walkscan-ui: walk report";
