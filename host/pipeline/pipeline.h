@@ -185,6 +185,7 @@ DhmMotion worldMotion(const WalkResult& walk, const glm::dvec3& origin);
 /// footprints.csv (world coordinates).
 std::string footprintsCsv(const WalkResult& walk, const glm::dvec3& origin);
 /// metrics.json of a walk (without timings): the walker's metrics, per-step values, subject, profile, stride, origin.
+/// `stride` is the stride the walk was given (metres; 0: the subject's own, written as stride_m).
 nlohmann::json walkMetrics(const WalkOutput& walk, double stride);
 
 /// Writes motion.bvh, joint_angles.csv, footprints.csv and metrics.json (walk.metrics) into `dir`, all in world
