@@ -49,6 +49,8 @@ Result<WalkOutput> walkWithPlanner(Context& ctx, const PipelineConfig& cfg, cons
     // 2. The micro level along the trajectory (synthesiseWalk times itself: "micro level").
     WalkConfig wcfg = cfg.walk;
     if (request.stride > 0) wcfg.stride = request.stride;
+    // A profile that takes stairs step-to (both feet on each tread) walks them so.
+    if (request.query.profile.stairStepTo) wcfg.stairPattern = StairPattern::StepTo;
     const SubjectGait& subject = *request.subject;
     auto w = synthesiseWalk(ctx, wcfg, *model.model, out.route->trajectory, subject.gait, subject.gait.motion.body);
     if (!w) return w.error().withContext("walk");
@@ -122,17 +124,8 @@ nlohmann::json walkMetrics(const WalkOutput& out, double stride) {
     nlohmann::json j = walkMetricsJson(w.metrics);
     j["reached_goal"] = w.reachedGoal;
     j["route_length_m"] = out.route ? out.route->trajectory.length : 0.0;
-    nlohmann::json steps = nlohmann::json::array();
-    for (const auto& s : w.steps)
-        steps.push_back({{"index", s.index},
-                         {"leading", s.leading == Side::Left ? "left" : "right"},
-                         {"length_m", s.length},
-                         {"turn_deg", s.turn * 180.0 / M_PI},
-                         {"ik_residual_m", s.ikResidual},
-                         {"clearance_lift_m", s.clearanceLift},
-                         {"compute_s", s.computeSeconds},
-                         {"fallback", s.fallback}});
-    j["per_step"] = steps;
+    if (!w.reachedGoal) j["stop_reason"] = w.stopReason;
+    j["per_step"] = walkStepsJson(w);
     if (out.subject) {
         j["subject"] = out.subject->subject.id;
         j["reference"] = out.subject->gait.motion.name;
