@@ -192,6 +192,8 @@ walkscan_add_cli_test(cli.validate_bandai RC 0 REGEX "\"knee_max_deg\".*\"dhm_wa
 walkscan_add_test(test_model_scenes SOURCES host/model/test_model_scenes.cpp LIBS walkscan::host walkscan::scenes)
 # The pipeline end to end on built-in scenes: scan → model → graph → route, against the scenes' truth.
 walkscan_add_test(test_pipeline_route SOURCES pipeline/test_route_scenes.cpp LIBS walkscan::host walkscan::scenes)
+# host/pipeline, the orchestration the CLI and the viewer share: refusals, a failed graph, several walks, world files.
+walkscan_add_test(test_pipeline_stages SOURCES pipeline/test_pipeline_stages.cpp LIBS walkscan::host walkscan::scenes)
 
 # The main job: `walkscan demo` on the built-in office (the README's first command), then its report, files and the
 # report in a headless browser (label ui; skips visibly without chromium).
@@ -208,8 +210,9 @@ endforeach()
 walkscan_add_test(test_ui_views SOURCES ui/test_ui_views.cpp LIBS walkscan::ui)
 walkscan_add_test(test_ui_renderer SOURCES ui/test_ui_renderer.cpp LIBS walkscan::ui LABELS ui)
 walkscan_add_test(test_ui_app SOURCES ui/test_ui_app.cpp LIBS walkscan::host nlohmann_json::nlohmann_json LABELS ui)
-target_compile_definitions(test_ui_app PRIVATE WALKSCAN_UI_EXE="$<TARGET_FILE:walkscan-ui>")
-add_dependencies(test_ui_app walkscan-ui)
+target_compile_definitions(test_ui_app PRIVATE WALKSCAN_UI_EXE="$<TARGET_FILE:walkscan-ui>"
+                                           WALKSCAN_BIN="$<TARGET_FILE:walkscan>")
+add_dependencies(test_ui_app walkscan-ui walkscan)
 # Bad input late in the chain stops `walkscan run` with that stage's error and keeps what the stages before wrote.
 walkscan_add_cli_test(cli.run_stops_at_the_bad_stage RC 2 REGEX "start 1.000,1.000,30.000 is more than 0.50 m from any walk surface"
     COMMAND run ${SCENE_OUT}/narrow.ply --start 1,1,30 --goal 2,2,0 -o ${CMAKE_BINARY_DIR}/test-output/run-bad)
@@ -218,3 +221,9 @@ add_test(NAME cli.run_keeps_the_model_it_built
     COMMAND ${CMAKE_COMMAND} -E md5sum ${CMAKE_BINARY_DIR}/test-output/run-bad/model/points.ply
             ${CMAKE_BINARY_DIR}/test-output/run-bad/model/graph.bin ${CMAKE_BINARY_DIR}/test-output/run-bad/report.html)
 set_tests_properties(cli.run_keeps_the_model_it_built PROPERTIES DEPENDS cli.run_stops_at_the_bad_stage)
+# A step height below the stair riser height is refused before the model is built (host::checkGraphConfig), as in
+# the viewer; no threshold is lowered to fit it.
+walkscan_add_cli_test(cli.model_refuses_a_step_below_the_stair_riser RC 2
+    REGEX "step height 0.05 m is below the stair riser height 0.1 m"
+    COMMAND model ${SCENE_OUT}/narrow.ply --step-height 0.05 -o ${CMAKE_BINARY_DIR}/test-output/model-low-step)
+set_tests_properties(cli.model_refuses_a_step_below_the_stair_riser PROPERTIES DEPENDS cli.scene.points_noise_seed)
