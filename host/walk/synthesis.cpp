@@ -182,7 +182,10 @@ Status Walker::start(const Polyline& path, const Polyline& floorLine, WalkResult
         p.z = floorLine.p.front().z;
         std::optional<double> h = ground(p, 0.3, 0.3);
         for (double r = 0.1; !h && r <= 1.0; r += 0.15) h = m_query.surfaceHeight(p, r, 0.3, 0.3);
-        if (!h) h = p.z;
+        if (!h)
+            return Error::badInput("no walk-surface points within 1 m of the start's first heel at (" +
+                                   std::to_string(p.x) + ", " + std::to_string(p.y) + ", " + std::to_string(p.z) +
+                                   ") (model-local metres), on the storey the trajectory starts on");
         dz = *h - solePoints(pose, m_stance, m_geo)[HEEL].z;
     }
     for (Side s : {m_stance, other(m_stance)}) {
@@ -894,9 +897,15 @@ Result<WalkResult> synthesiseWalk(Context& ctx, const WalkConfig& cfg, const Env
     const Polyline path = makePolyline(trajectory.points);
     std::vector<glm::dvec3> floorPoints = trajectory.floor;
     if (floorPoints.size() != trajectory.points.size()) {
-        // A trajectory without its floor points: the floor lies the trajectory's default pelvis height below.
+        // A trajectory without its floor points: the floor is the highest walk surface below each pelvis point
+        // (within 2 m below it, 0.3 m around it, then 1 m), or the trajectory's default pelvis height below it.
         floorPoints = trajectory.points;
-        for (auto& p : floorPoints) p.z -= TrajectoryConfig{}.pelvisHeight;
+        const WalkPointQuery q(*grid);
+        for (auto& p : floorPoints) {
+            auto h = q.surfaceHeight(p, 0.3, 2.0, 0.0);
+            if (!h) h = q.surfaceHeight(p, 1.0, 2.0, 0.0);
+            p.z = h ? *h : p.z - TrajectoryConfig{}.pelvisHeight;
+        }
     }
     const Polyline floorLine = makePolyline(floorPoints);
     if (path.length() < 0.5 * stride)
