@@ -58,6 +58,9 @@ Result<MainJobOutput> runMainJob(Context& ctx, const PipelineConfig& cfg, const 
             for (const auto& f : w.files) files.push_back(sub.empty() ? f : (sub / f).string());
         }
         r.files = std::move(files);
+        for (size_t i = 1; i < out.walks.size(); ++i)
+            r.otherWalks.push_back({job.walks[i].name.empty() ? job.walks[i].subdir.string() : job.walks[i].name,
+                                    job.walks[i].subdir.string(), out.walks[i].metrics});
         r.timings = ctx.timings();
         return writeReportStage(ctx, r, job.out);
     };

@@ -207,6 +207,7 @@ struct MainJobWalk {
     std::string subject = "builtin"; ///< as loadSubject takes it
     double stride = 0;               ///< metres; 0: the subject's
     std::filesystem::path subdir;    ///< its files' folder under the job's `out`; empty: `out` itself
+    std::string name;                ///< how the report names it (walks after the first)
 };
 
 struct MainJob {

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <map>
 #include <sstream>
 
 namespace host {
@@ -142,6 +143,42 @@ Result<std::vector<std::string>> writeReport(Context& ctx, const ReportData& d, 
                   << "</td><td>" << fmt(j.value("rms_deg", 0.0), 2) << "</td></tr>\n";
             h << "</table>\n";
         }
+    }
+    if (!d.metrics.is_null() && d.metrics.contains("per_step") && d.metrics["per_step"].is_array()) {
+        // Steps by mode: level, stairs up and down, ramps, with the feet's worst contact figures in each.
+        std::map<std::string, std::array<double, 4>> modes; // count, slip, penetration, float (mm)
+        for (const auto& s : d.metrics["per_step"]) {
+            auto& m = modes[s.value("mode", std::string("level"))];
+            m[0] += 1;
+            m[1] = std::max(m[1], s.value("slip_mm", 0.0));
+            m[2] = std::max(m[2], s.value("penetration_mm", 0.0));
+            m[3] = std::max(m[3], s.value("float_mm", 0.0));
+        }
+        h << "<h3>Steps by mode</h3>\n<table><tr><th class=l>mode</th><th>steps</th><th>max slip (mm)</th><th>max "
+             "penetration (mm)</th><th>max float (mm)</th></tr>\n";
+        for (const auto& [mode, m] : modes)
+            h << "<tr><td class=l>" << escape(mode) << "</td><td>" << fmt(m[0], 0) << "</td><td>" << fmt(m[1], 1)
+              << "</td><td>" << fmt(m[2], 1) << "</td><td>" << fmt(m[3], 1) << "</td></tr>\n";
+        h << "</table>\n";
+    }
+    if (!d.otherWalks.empty()) {
+        h << "<h2>Other walks</h2>\n<table><tr><th class=l>walk</th><th>reached goal</th><th>steps</th><th>level</th>"
+             "<th>stairs up</th><th>stairs down</th><th>ramp</th><th>max penetration (mm)</th><th>max float (mm)</th>"
+             "<th>max slip (mm)</th><th class=l>files</th></tr>\n";
+        for (const auto& w : d.otherWalks) {
+            std::map<std::string, int> count;
+            if (w.metrics.contains("per_step"))
+                for (const auto& s : w.metrics["per_step"]) count[s.value("mode", std::string("level"))]++;
+            h << "<tr><td class=l>" << escape(w.name) << "</td><td>"
+              << (w.metrics.value("reached_goal", false) ? "yes" : "no: " + escape(w.metrics.value("stop_reason", "")))
+              << "</td><td>" << w.metrics.value("steps", 0) << "</td><td>" << count["level"] << "</td><td>"
+              << count["stairs_up"] << "</td><td>" << count["stairs_down"] << "</td><td>"
+              << count["ramp_up"] + count["ramp_down"] << "</td><td>" << fmt(w.metrics.value("penetration_mm", 0.0), 1)
+              << "</td><td>" << fmt(w.metrics.value("float_mm", 0.0), 1) << "</td><td>"
+              << fmt(w.metrics.value("foot_slip_mm", 0.0), 1) << "</td><td class=l><a href=\"" << escape(w.folder)
+              << "/metrics.json\">" << escape(w.folder) << "/</a></td></tr>\n";
+        }
+        h << "</table>\n";
     }
     if (d.graph) {
         h << "<h2>Barriers</h2>\n";

@@ -32,6 +32,13 @@ struct ReportData {
     nlohmann::json metrics;               ///< metrics.json as written
     std::vector<std::string> files;       ///< files beside the report, relative to its folder
     std::vector<std::string> notes;       ///< free lines (sources cited, warnings)
+    /// The job's further walks (e.g. the demo's stairs up and down): a name, their folder and metrics.json each,
+    /// shown as a table with the steps counted by mode.
+    struct OtherWalk {
+        std::string name, folder;
+        nlohmann::json metrics;
+    };
+    std::vector<OtherWalk> otherWalks;
 };
 
 /// Writes report.html and images/*.png into `dir`. Returns the image files written (relative to dir).

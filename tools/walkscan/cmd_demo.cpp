@@ -37,7 +37,8 @@ int cmdDemo(std::span<const std::string> args) {
         "the device against the CPU); 3. scan the built-in scene (default office, about 7 million points) with the "
         "simulated laser scanner; 4. the model and its navigation graph; 5. the route of the scene's demo pair (for "
         "the office: room A to room C, through two doors with thresholds and the corridor's corners); 6. the walk of "
-        "the built-in reference gait; 7. the report. DIR/summary.json holds the versions, the device report and the "
+        "the built-in reference gait, and a second walk up the scene's stairs and back (DIR/stairs-up, "
+        "DIR/stairs-down); 7. the report. DIR/summary.json holds the versions, the device report and the "
         "self-check.",
         {{"output", "DIR", "output folder (default: walkscan-demo)", false, 'o'},
          {"scene", "NAME", "built-in scene (default office; 'walkscan scene list')"},
@@ -149,8 +150,21 @@ int cmdDemo(std::span<const std::string> args) {
                     host::Error::badInput("scene '" + sceneName + "' has no demo pair: give --start and --goal"));
     auto query = host::makeRouteQuery(start, goal, parsed->getOr("profile", "adult"), "shortest");
     if (!query) return fail("demo", query.error());
-    job.walks.push_back({*query, "builtin", 0, {}});
+    job.walks.push_back({*query, "builtin", 0, {}, {}});
     if (pair) job.notes.push_back("Route: " + pair->name + ".");
+    // A second walk takes the scene's first stair pair up, and back down (folders stairs-up and stairs-down).
+    if (!parsed->has("start") && !parsed->has("goal"))
+        for (const auto& p : scene->truth.pairs) {
+            bool stairs = false;
+            for (const auto& r : p.routes) stairs = stairs || r.stairs;
+            if (!p.reachable || !stairs) continue;
+            auto up = host::makeRouteQuery(p.start, p.goal, parsed->getOr("profile", "adult"), "shortest");
+            auto down = host::makeRouteQuery(p.goal, p.start, parsed->getOr("profile", "adult"), "shortest");
+            if (!up || !down) break;
+            job.walks.push_back({*up, "builtin", 0, "stairs-up", p.name + " (up the stairs)"});
+            job.walks.push_back({*down, "builtin", 0, "stairs-down", p.name + ", back (down the stairs)"});
+            break;
+        }
     job.notes.push_back("The built-in reference gait is made by walkscan from published normal-gait joint angles "
                         "(Perry & Burnfield 2010); see host/gait/README.md.");
     return runMainJob(*hctx, "demo", cfg, std::move(job));

@@ -47,7 +47,7 @@ int cmdRun(std::span<const std::string> args) {
     if (!stride) return fail("run", stride.error());
     if (parsed->has("stride") && !(*stride > 0 && *stride <= 2))
         return fail("run", host::Error::badInput("--stride " + *parsed->get("stride") + " is outside (0, 2] m"));
-    job.walks.push_back({*query, parsed->getOr("subject", "builtin"), *stride, {}});
+    job.walks.push_back({*query, parsed->getOr("subject", "builtin"), *stride, {}, {}});
     if (auto s = parsed->get("subjects")) job.subjectsDir = *s;
     auto voxel = parsed->number("voxel", 0);
     auto density = parsed->number("density", 1000);
