@@ -51,6 +51,14 @@ ClampedSpline periodic(std::initializer_list<std::pair<double, double>> pts) {
 
 } // namespace
 
+double Terrain::heightAt(double s) const {
+    if (profile.empty()) return segments.empty() ? 0.0 : segments[size_t(segmentAt(s))].zAt(s);
+    const double x = std::clamp(s / profileStep, 0.0, double(profile.size() - 1));
+    const size_t i = std::min(profile.size() - 1, size_t(x));
+    const size_t j = std::min(profile.size() - 1, i + 1);
+    return profile[i] + (x - double(i)) * (profile[j] - profile[i]);
+}
+
 int Terrain::segmentAt(double s) const {
     int lo = 0;
     for (int i = 0; i < int(segments.size()); ++i)
@@ -145,6 +153,8 @@ Terrain analyseTerrain(const TerrainConfig& cfg, const Polyline& floorLine, cons
                 out.riserAfter[i] = out.segments[i + 1].z0 - out.segments[i].zAt(out.segments[i].s1);
         }
     }
+    out.profile = h;
+    out.profileStep = n > 1 ? L / double(n - 1) : cfg.sampleStep;
     // A riser about twice the flight's usual one, between two treads of a flight, hides a tread the scan left
     // without walk points (a shadow): it is put back halfway, one usual tread deep, and marked inferred.
     {

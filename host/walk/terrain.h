@@ -43,10 +43,14 @@ struct Terrain {
     std::vector<GroundSegment> segments; ///< in walking order, covering the path without overlap
     /// riserAfter[i]: height change (metres, signed, + up) from segment i to i + 1 when it is a riser, else 0.
     std::vector<double> riserAfter;
+    /// The profile itself: heights every `profileStep` metres of arc length from 0 (filtered, gaps filled).
+    std::vector<double> profile;
+    double profileStep = 0.01;
     /// Index of the segment holding arc length s (the last one whose s0 ≤ s).
     int segmentAt(double s) const;
-    /// Ground height at arc length s (the segment's fit).
-    double heightAt(double s) const { return segments[size_t(segmentAt(s))].zAt(s); }
+    /// Ground height at arc length s: the profile, linearly between its samples (a ramp that flattens onto a
+    /// landing, an uneven floor); 0 without a profile.
+    double heightAt(double s) const;
 };
 
 /// Analyses the ground under `floorLine` (the trajectory's floor points, same arc length as the pelvis path).
