@@ -183,7 +183,7 @@ Result<bool> Walker::stairStep(const StairPlan& plan, WalkResult& out) {
     target[size_t(hipSt)] = plan.join ? 0.5 * qCur[size_t(hipSt)] : G(StairJoint::HipFlexion, 0.5);
     target[size_t(kneeSt)] = plan.join ? 0.5 * qCur[size_t(kneeSt)] : G(StairJoint::KneeFlexion, 0.5);
     target[size_t(toeSt)] = 0;
-    target[size_t(toeSw)] = 0;
+    target[size_t(toeSw)] = plan.landingPitch; // the toes flat on the tread under a forefoot landing
     for (int d : {dof(DhmDof::HipLAbduction, stance), dof(DhmDof::HipLRotation, stance),
                   dof(DhmDof::AnkleLInversion, stance)})
         target[size_t(d)] = qCur[size_t(d)];
