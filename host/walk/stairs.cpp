@@ -109,24 +109,35 @@ double Walker::reachFoot(DhmPosture& q, Side side, const DhmPose& pelvisPose, co
     // within 0.6 rad of where it started; a round that turns the foot away is undone.
     const int rot = dof(DhmDof::HipLRotation, side);
     const double rot0 = q[size_t(rot)];
-    double err = 1e9, lastOff = 1e9;
+    const DhmPosture start = q;
+    // Two ways to turn the hip, and the better result kept: the closed-form hold (exact where the leg's other angles
+    // stay), and steps of the yaw error itself (internal rotation turns a left foot clockwise, a right foot
+    // anticlockwise), which converge where re-reaching the foot moves the thigh's axis a lot.
+    double bestErr = 1e9, bestOff = 1e9;
     DhmPosture best = q;
-    for (int it = 0; it < 8; ++it) {
-        const LegIkResult r = dhmLegIk(m_body, q, side, ankle, &toe);
-        DhmPose p = pelvisPose;
-        updateLeg(m_body, r.posture, side, p);
-        const double dy = wrapPi(yaw - footYaw(p, side, m_geo));
-        if (std::abs(dy) >= lastOff) break;
-        lastOff = std::abs(dy);
-        best = r.posture;
-        err = r.ankleError;
-        if (lastOff < 1e-3) break;
-        q = r.posture;
-        holdFootYaw(m_body, q, side, yaw, m_geo, p);
-        q[size_t(rot)] = m_ref.clampToRange(rot, std::clamp(q[size_t(rot)], rot0 - 0.6, rot0 + 0.6));
+    for (int way = 0; way < 2; ++way) {
+        DhmPosture x = start;
+        double lastOff = 1e9;
+        for (int it = 0; it < 8; ++it) {
+            const LegIkResult r = dhmLegIk(m_body, x, side, ankle, &toe);
+            DhmPose p = pelvisPose;
+            updateLeg(m_body, r.posture, side, p);
+            const double dy = wrapPi(yaw - footYaw(p, side, m_geo));
+            if (std::abs(dy) >= lastOff) break;
+            lastOff = std::abs(dy);
+            // A better yaw counts only while the leg still reaches the foot as well (1 mm).
+            if (lastOff < bestOff && r.ankleError <= std::max(bestErr, 0.001)) {
+                bestOff = lastOff, bestErr = r.ankleError, best = r.posture;
+            }
+            if (lastOff < 1e-3) break;
+            x = r.posture;
+            if (way == 0) holdFootYaw(m_body, x, side, yaw, m_geo, p);
+            else x[size_t(rot)] += side == Side::Left ? -dy : dy;
+            x[size_t(rot)] = m_ref.clampToRange(rot, std::clamp(x[size_t(rot)], rot0 - 0.6, rot0 + 0.6));
+        }
     }
     q = best;
-    return err;
+    return bestErr;
 }
 
 Result<bool> Walker::stairStep(const StairPlan& plan, WalkResult& out) {

@@ -258,7 +258,7 @@ std::optional<StairPlan> Walker::planStairStep(const Polyline& path, double& lev
             const auto sole = soleAt(h);
             double top = -1e300;
             for (int k = 0; k < 3; ++k) {
-                const auto hz = m_query.surfaceHeight(sole[size_t(k)], 0.035, 0.02, 0.02);
+                const auto hz = m_query.surfaceHeight(sole[size_t(k)], k == HEEL ? 0.05 : 0.035, 0.02, 0.02);
                 if (hz) top = std::max(top, *hz);
                 else if (k < 2) return std::nullopt;
             }
@@ -269,14 +269,18 @@ std::optional<StairPlan> Walker::planStairStep(const Polyline& path, double& lev
             }
             return top;
         };
-        for (int k = 0; k <= 24; ++k) {
+        bool fitted = false;
+        for (int k = 0; k <= 24 && !fitted; ++k) {
             const double d = 0.01 * double((k + 1) / 2) * (k % 2 ? 1.0 : -1.0);
             if (const auto top = fits(heel + f * d)) {
                 heel += f * d;
                 heel.z = *top;
-                break;
+                fitted = true;
             }
         }
+        if (!fitted)
+            plan.note = "no place within 12 cm lets the whole sole rest on this surface clear of the next riser; "
+                        "the planned place taken";
         plan.heel = heel;
         plan.yaw = plan.heading = heading;
         plan.riser = riser;
