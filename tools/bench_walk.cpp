@@ -15,6 +15,8 @@
 #include "walkscan/version.h"
 
 #include <algorithm>
+#include <cmath>
+#include <map>
 #include <cstdio>
 #include <cstring>
 #include <ctime>
@@ -30,6 +32,48 @@ double threadCpuSeconds() {
     clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
     return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
 }
+
+// Walk points every 2 cm over a surface z(x) across y ∈ [-0.9, 0.9], x ∈ [x0, x1].
+EnvironmentModel surfaceModel(double x0, double x1, double (*z)(double)) {
+    EnvironmentModel m;
+    m.voxelSize = 0.02;
+    for (double x = x0; x <= x1; x += 0.02)
+        for (double y = -0.9; y <= 0.9; y += 0.02) m.points.emplace_back(float(x), float(y), float(z(x)));
+    m.normals.assign(m.points.size(), glm::vec3(0, 0, 1));
+    m.isWalk.assign(m.points.size(), 1);
+    m.surfaceId.assign(m.points.size(), 0);
+    return m;
+}
+// A flight of 12 risers of 0.16 m and treads of 0.28 m from x = 3, landings either side; a 1:12 ramp of 6 m from x = 3.
+double stairZ(double x) {
+    return x < 3 ? 0.0 : 0.16 * std::min(12.0, 1.0 + std::floor((x - 3) / 0.28));
+}
+double rampZ(double x) {
+    return std::clamp((x - 3) / 12.0, 0.0, 0.5);
+}
+Trajectory over(double from, double to, double (*z)(double)) {
+    Trajectory t;
+    const double d = to > from ? 0.1 : -0.1;
+    for (double x = from; (to - x) * d >= -1e-9; x += d) {
+        t.floor.emplace_back(x, 0.0, z(x));
+        t.points.emplace_back(x, 0.0, z(x) + 0.95);
+    }
+    t.length = std::abs(to - from);
+    return t;
+}
+struct ModeTimes {
+    std::vector<double> s;
+    void add(double v) { s.push_back(v); }
+    void print(const char* name, double levelMean) {
+        if (s.empty()) return;
+        std::sort(s.begin(), s.end());
+        double sum = 0;
+        for (double v : s) sum += v;
+        const double mean = sum / double(s.size());
+        std::printf("  %-12s %5zu steps: mean %.3f ms, median %.3f ms, p95 %.3f ms; / level step %.2f\n", name,
+                    s.size(), mean * 1e3, s[s.size() / 2] * 1e3, s[s.size() * 95 / 100] * 1e3, mean / levelMean);
+    }
+};
 } // namespace
 
 int main(int argc, char** argv) {
@@ -120,5 +164,27 @@ int main(int argc, char** argv) {
     std::printf("  real time: a step covers %.3f s of motion (%.0f frames at 30 "
                 "Hz); DHMs walking at once in real time on one core: %.0f\n",
                 stepTime, stepTime * 30, stepTime / mean);
+    // Stairs and ramps: a 12-riser flight and a 1:12 ramp walked up and down, per-step time by mode.
+    {
+        const EnvironmentModel stairs = surfaceModel(-1, 12, stairZ), ramp = surfaceModel(-1, 14, rampZ);
+        std::map<StepMode, ModeTimes> byMode;
+        for (int rep = 0; rep < std::max(1, targetSteps / 200); ++rep)
+            for (int k = 0; k < 2; ++k)
+                for (bool up : {true, false}) {
+                    const EnvironmentModel* model = k == 0 ? &stairs : &ramp;
+                    double (*z)(double) = k == 0 ? stairZ : rampZ;
+                    const double to = k == 0 ? 9.0 : 11.0;
+                    auto w = synthesiseWalk(ctx, WalkConfig{}, *model, up ? over(0.5, to, z) : over(to, 0.5, z), *ref,
+                                            ref->motion.body);
+                    if (!w) {
+                        std::fprintf(stderr, "bench_walk: %s\n", w.error().message.c_str());
+                        return 1;
+                    }
+                    for (const auto& s : w->steps) byMode[s.mode].add(s.computeSeconds);
+                }
+        std::printf("  by mode (a 12-riser flight of 0.16 m x 0.28 m and a 1:12 ramp, up and down; target <= 1 ms "
+                    "per stair step):\n");
+        for (auto& [mode, t] : byMode) t.print(stepModeName(mode), mean);
+    }
     return sink == 12345.678 ? 3 : 0;
 }
