@@ -4,7 +4,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <ctime>
 
 namespace host::walkdetail {
 
@@ -12,15 +11,6 @@ namespace {
 
 constexpr double PI = 3.14159265358979323846;
 
-double threadSeconds() {
-    timespec t{};
-    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
-    return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
-}
-double smooth(double x) {
-    x = std::clamp(x, 0.0, 1.0);
-    return x * x * (3 - 2 * x);
-}
 void translatePose(DhmPose& p, const glm::dvec3& d) {
     for (auto& x : p.position) x += d;
 }
@@ -58,7 +48,7 @@ DhmPose Walker::stairStance(DhmPosture& q, Side stance, const StairFoot& foot, d
     DhmPose pose = placeOnStance(m_body, q, stance, yawOnly, m_geo, true);
     // The ankle's dorsiflexion turns the foot's yaw a little too (its axis is oblique): the yaw is held again after
     // each change of the ankle.
-    const double w = smooth(phi / 0.12);
+    const double w = smoothstep(phi / 0.12);
     for (int it = 0; it < 2; ++it) {
         if (w > 0) {
             const double start = foot.ankle0;
@@ -141,7 +131,7 @@ double Walker::reachFoot(DhmPosture& q, Side side, const DhmPose& pelvisPose, co
 }
 
 Result<bool> Walker::stairStep(const StairPlan& plan, WalkResult& out) {
-    const double t0 = threadSeconds();
+    const double t0 = threadCpuSeconds();
     const Side stance = m_stance, sw = other(stance);
     const int li = stance == Side::Left ? 0 : 1;
     PlantedFoot& stanceFoot = m_feet[li];
@@ -269,7 +259,7 @@ Result<bool> Walker::stairStep(const StairPlan& plan, WalkResult& out) {
         const double phi = double(i) * DPHI;
         DhmPosture q = qCur;
         heading[size_t(i - 1)] = h0 + turn * phi;
-        const double w = smooth(phi);
+        const double w = smoothstep(phi);
         for (int d = 4; d < DHM_LEG_DOF_FIRST; ++d) {
             // The upper body and the pelvis's tilt and obliquity: the clip's own curve, moved from the current
             // posture to the target's.
@@ -366,8 +356,8 @@ Result<bool> Walker::stairStep(const StairPlan& plan, WalkResult& out) {
     auto swingFrame = [&](int i) {
         const double phi = double(i) * DPHI;
         DhmPosture q = frames[size_t(i - 1)];
-        const double u = smooth((phi - phiOff) / (1 - phiOff));
-        const double ua = smooth((phi - phiOff) / 0.25), ub = smooth((phi - 0.75) / 0.25);
+        const double u = smoothstep((phi - phiOff) / (1 - phiOff));
+        const double ua = smoothstep((phi - phiOff) / 0.25), ub = smoothstep((phi - 0.75) / 0.25);
         const double c = 0.5 + 0.5 * phi, cTo = 0.5 + 0.5 * phiOff;
         q[size_t(ankSw)] = G(StairJoint::AnkleDorsiflexion, c) +
                            (1 - ua) * (atToeOff[size_t(ankSw)] - G(StairJoint::AnkleDorsiflexion, cTo)) +
@@ -473,7 +463,7 @@ Result<bool> Walker::stairStep(const StairPlan& plan, WalkResult& out) {
     m_heading = h1;
     m_stance = sw;
     m_stanceFlat = true;
-    st.computeSeconds = threadSeconds() - t0;
+    st.computeSeconds = threadCpuSeconds() - t0;
     out.steps.push_back(st);
     return !plan.last;
 }

@@ -33,16 +33,6 @@ constexpr int N_STANCE = 5, N_SWING = 7;
 // The trailing foot's pin corrections fade out over this much phase after toe-off.
 constexpr double TOE_OFF_FADE = 0.12;
 
-// CPU seconds of the calling thread: a step's compute time whatever else the machine runs.
-double threadCpuSeconds() {
-    timespec t{};
-    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
-    return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
-}
-double smoothstep(double x) {
-    x = std::clamp(x, 0.0, 1.0);
-    return x * x * (3 - 2 * x);
-}
 glm::dvec3 rotZ(const glm::dvec3& v, double a) {
     const double c = std::cos(a), s = std::sin(a);
     return {c * v.x - s * v.y, s * v.x + c * v.y, v.z};

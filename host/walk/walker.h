@@ -9,10 +9,24 @@
 #include "walk/walk.h"
 #include "walk/walk_points.h"
 
+#include <algorithm>
 #include <array>
+#include <ctime>
 #include <optional>
 
 namespace host::walkdetail {
+
+/// CPU seconds of the calling thread: a step's compute time whatever else the machine runs.
+inline double threadCpuSeconds() {
+    timespec t{};
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+    return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
+}
+/// 3x² − 2x³ of x clamped to [0, 1].
+inline double smoothstep(double x) {
+    x = std::clamp(x, 0.0, 1.0);
+    return x * x * (3 - 2 * x);
+}
 
 // The trailing leg's pinned joints: hip flexion, abduction, knee, ankle, toe, hip rotation.
 constexpr int PIN_DOFS = 6;

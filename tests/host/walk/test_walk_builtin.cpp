@@ -1,6 +1,7 @@
 // The micro level with the project's built-in reference gait (no external data): a flat walk, bad input, and the leg
 // geometry (walk/legs.h): the leg kinematics that reuse a link's rotation give the full kinematics' values, and the
 // stance hip's rotation holds the foot's yaw exactly.
+#include "builtin_gait.h"
 #include "gait/database.h"
 #include "walk/legs.h"
 #include "walk/walk.h"
@@ -14,13 +15,7 @@ using namespace host;
 namespace {
 
 const GaitReference& builtin() {
-    static const GaitReference ref = [] {
-        Context ctx;
-        auto r = defaultReferenceGait(ctx);
-        EXPECT_TRUE(r) << r.error().message;
-        return r ? std::move(r).value() : GaitReference{};
-    }();
-    return ref;
+    return testsupport::builtinGait();
 }
 
 Trajectory straight(double length) {

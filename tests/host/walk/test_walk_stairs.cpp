@@ -4,6 +4,7 @@
 // walks under a slab overhead, and ends with the reason when it cannot go on.
 #include "synthetic_model.h"
 
+#include "builtin_gait.h"
 #include "gait/database.h"
 #include "walk/metrics_json.h"
 #include "walk/reference.h"
@@ -21,13 +22,7 @@ using namespace host::walkdetail;
 namespace {
 
 const GaitReference& builtin() {
-    static const GaitReference ref = [] {
-        Context ctx;
-        auto r = defaultReferenceGait(ctx);
-        EXPECT_TRUE(r) << r.error().message;
-        return r ? std::move(r).value() : GaitReference{};
-    }();
-    return ref;
+    return testsupport::builtinGait();
 }
 
 constexpr double RISER = 0.16, TREAD = 0.28, X0 = 3.0; // the first riser at x = X0
