@@ -515,7 +515,7 @@ Result<bool> Walker::levelStep(const Polyline& path, const Polyline& goals, Walk
             "walk stopped: no walk points ahead of (" + std::to_string(xc.x) + ", " + std::to_string(xc.y) + ")";
         m_ctx.warn("walk: " + st.fallback);
         out.metrics.fallbacks++;
-        return Error::badInput("walk: step " + std::to_string(st.index) +
+        return Error::badInput("step " + std::to_string(st.index) +
                                ": the footprint search found no walk points "
                                "within " +
                                std::to_string(m_cfg.footprint.radius) + " m of the next footprint ahead of (" +
@@ -843,42 +843,54 @@ Result<WalkResult> synthesiseWalk(Context& ctx, const WalkConfig& cfg, const Env
                                   const DhmBody& subject) {
     ScopedTimer timer(ctx, "micro level");
     // 1. Check the inputs.
-    if (reference.steps.empty()) return Error::badInput("walk: the reference clip has no detected steps");
+    if (reference.steps.empty()) return Error::badInput("the reference clip has no detected steps");
     bool hasSide[2] = {false, false};
     for (const auto& s : reference.steps) hasSide[s.leading == Side::Left ? 0 : 1] = true;
     if (!hasSide[0] || !hasSide[1])
-        return Error::badInput("walk: the reference clip needs steps led by both feet (it has " +
+        return Error::badInput("the reference clip needs steps led by both feet (it has " +
                                std::to_string(reference.steps.size()) + " step(s) of one foot)");
     if (reference.stepCurves[0][size_t(DhmDof::KneeLFlexion)].mean.empty())
-        return Error::badInput("walk: the reference clip has no phase curves");
+        return Error::badInput("the reference clip has no phase curves");
     if (!(cfg.stride >= 0) || cfg.stride > 2.0)
-        return Error::badInput("walk: stride " + std::to_string(cfg.stride) + " m is outside (0, 2] m");
+        return Error::badInput("stride " + std::to_string(cfg.stride) + " m is outside (0, 2] m");
     const double stride = cfg.stride > 0 ? cfg.stride : reference.strideLength;
     if (!(stride > 0) || stride > 2.0)
-        return Error::badInput("walk: the reference clip's stride " + std::to_string(stride) +
+        return Error::badInput("the reference clip's stride " + std::to_string(stride) +
                                " m is outside (0, 2] m");
+    if (cfg.stride > 0 && reference.strideLength > 0 &&
+        !(cfg.stride >= STRIDE_RATIO_MIN * reference.strideLength &&
+          cfg.stride <= STRIDE_RATIO_MAX * reference.strideLength)) {
+        char buf[256];
+        std::snprintf(buf, sizeof buf,
+                      "walk: stride %.3f m is outside the range this gait adapts to, [%.2f, %.2f] m (%.1f to %.1f "
+                      "times its clip's %.2f m)",
+                      cfg.stride, STRIDE_RATIO_MIN * reference.strideLength,
+                      STRIDE_RATIO_MAX * reference.strideLength, STRIDE_RATIO_MIN, STRIDE_RATIO_MAX,
+                      reference.strideLength);
+        return Error::badInput(buf);
+    }
     if (cfg.cadence != 0 && !(cfg.cadence >= 20 && cfg.cadence <= 250))
-        return Error::badInput("walk: cadence " + std::to_string(cfg.cadence) + " steps/min is outside [20, 250]");
+        return Error::badInput("cadence " + std::to_string(cfg.cadence) + " steps/min is outside [20, 250]");
     const double cadence = cfg.cadence > 0 ? cfg.cadence : reference.cadence;
     if (!(cadence >= 20 && cadence <= 250))
-        return Error::badInput("walk: the reference clip's cadence " + std::to_string(cadence) +
+        return Error::badInput("the reference clip's cadence " + std::to_string(cadence) +
                                " steps/min is implausible");
     if (!std::isnan(cfg.stepWidth) && !(cfg.stepWidth >= 0 && cfg.stepWidth <= 0.6))
-        return Error::badInput("walk: step width " + std::to_string(cfg.stepWidth) + " m is outside [0, 0.6] m");
+        return Error::badInput("step width " + std::to_string(cfg.stepWidth) + " m is outside [0, 0.6] m");
     if (!(cfg.footprint.radius > 0 && cfg.footprint.radius <= 1) || !(cfg.footprint.clusterGap > 0) ||
         !(cfg.footprint.shiftStep > 0) || cfg.footprint.maxShifts < 0 || cfg.footprint.maxShifts > 50)
-        return Error::badInput("walk: footprint search parameters out of range");
+        return Error::badInput("footprint search parameters out of range");
     if (!(cfg.nosingClearance >= 0 && cfg.nosingClearance <= 0.2) || cfg.stallSteps < 1 || cfg.stallSteps > 100)
-        return Error::badInput("walk: nosing clearance or stall steps out of range");
+        return Error::badInput("nosing clearance or stall steps out of range");
     if (cfg.ccdIterations < 1 || cfg.ccdIterations > 1000 || !(cfg.ikTolerance > 0) || !(cfg.maxReachError > 0) ||
         !(cfg.maxTurnPerStep > 0) || !(cfg.minClearance >= 0 && cfg.minClearance <= 0.2) ||
         !(cfg.swingKneeGain >= 0 && cfg.swingKneeGain <= 2) ||
         !(cfg.swingKneeGainShorter >= 0 && cfg.swingKneeGainShorter <= 2))
-        return Error::badInput("walk: IK, turn or clearance parameters out of range");
-    if (trajectory.points.size() < 2) return Error::badInput("walk: the trajectory has fewer than two points");
+        return Error::badInput("IK, turn or clearance parameters out of range");
+    if (trajectory.points.size() < 2) return Error::badInput("the trajectory has fewer than two points");
     for (const auto& p : trajectory.points)
         if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z))
-            return Error::badInput("walk: the trajectory has a non-finite point");
+            return Error::badInput("the trajectory has a non-finite point");
     auto grid = WalkPointGrid::build(walkPoints);
     if (!grid) return grid.error();
 
@@ -903,7 +915,7 @@ Result<WalkResult> synthesiseWalk(Context& ctx, const WalkConfig& cfg, const Env
     }
     const Polyline floorLine = makePolyline(floorPoints);
     if (path.length() < 0.5 * stride)
-        return Error::badInput("walk: the trajectory (" + std::to_string(path.length()) +
+        return Error::badInput("the trajectory (" + std::to_string(path.length()) +
                                " m) is shorter than one step (" + std::to_string(0.5 * stride) + " m)");
     const Polyline goals = resample(path, 0.5 * stride);
 

@@ -82,9 +82,15 @@ const char* stepModeName(StepMode m);
 /// (step-to, as people with little strength or balance climb).
 enum class StairPattern { StepOverStep, StepTo };
 
+/// The strides a walk accepts, as multiples of its reference clip's (WalkConfig::stride): measured on the office, a
+/// 0.9 m stride of the built-in gait's 1.28 m (0.7) keeps the feet within 1.2 mm of slip, a 0.7 m one (0.55) slides
+/// them by 0.1 m.
+constexpr double STRIDE_RATIO_MIN = 0.7, STRIDE_RATIO_MAX = 1.5;
+
 struct WalkConfig {
-    /// Stride length (heel to heel of one foot), metres, (0, 2]; 0 takes the
-    /// reference clip's stride.
+    /// Stride length (heel to heel of one foot), metres, (0, 2] and within [STRIDE_RATIO_MIN, STRIDE_RATIO_MAX]
+    /// times the reference clip's stride (the range the adaptation works in; shorter strides land the swing foot
+    /// on the stance foot); 0 takes the reference clip's stride.
     double stride = 0;
     /// Steps per minute, [20, 250]; 0 takes the reference clip's cadence.
     double cadence = 0;

@@ -8,6 +8,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <random>
 
 using namespace host;
@@ -64,6 +65,16 @@ TEST(WalkBuiltin, BadInputIsAClearError) {
     ASSERT_FALSE(ref.steps.empty());
     const auto plane = flatWalkPlane(-2, 8, -1.5, 2.5, 0.0, 0.02);
     Context ctx;
+    // A stride outside the range the gait adapts to (0.7 to 1.5 times the clip's) is refused, naming the range: a
+    // 0.3 m stride once walked 305 steps and stopped short, a 1 mm one never ended.
+    for (double stride : {0.001, 0.3, 0.6 * ref.strideLength, std::min(1.95, 1.6 * ref.strideLength)}) {
+        WalkConfig cfg;
+        cfg.stride = stride;
+        auto w = synthesiseWalk(ctx, cfg, plane, straight(5.0), ref, ref.motion.body);
+        ASSERT_FALSE(w) << stride;
+        EXPECT_EQ(w.error().code, ErrorCode::BadInput);
+        EXPECT_NE(w.error().message.find("range this gait adapts to"), std::string::npos) << w.error().message;
+    }
     for (double stride : {-0.1, 2.01}) {
         WalkConfig cfg;
         cfg.stride = stride;
