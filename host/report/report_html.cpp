@@ -115,7 +115,8 @@ Result<std::vector<std::string>> writeReport(Context& ctx, const ReportData& d, 
     if (d.model) {
         h << "<h2>Top view</h2>\n<p class=note>Walk surfaces coloured by id; other points grey (darker is higher); "
              "graph cylinders and edges in blue (stairs purple); barriers red rings; alternative paths thin and "
-             "coloured; the chosen trajectory black; start green, goal red; footprints left blue, right orange.</p>\n"
+             "coloured; the chosen trajectory black; start green, goal red; footprints left blue, right orange, on stairs "
+             "green (left darker), on ramps brown.</p>\n"
              "<img src=\"images/top_view.png\" alt=\"top view\">\n";
     }
     if (!dhmImages.empty()) {

@@ -103,7 +103,16 @@ Image renderTopView(const TopViewConfig& cfg, const EnvironmentModel& model, con
         for (const auto& f : walk->footprints) {
             const glm::dvec2 heel(f.heel.x, f.heel.y);
             const glm::dvec2 dir(std::cos(f.yaw), std::sin(f.yaw));
-            const Rgba c = f.side == Side::Left ? LEFT_FOOT : RIGHT_FOOT;
+            Rgba c = f.side == Side::Left ? LEFT_FOOT : RIGHT_FOOT;
+            // A footprint a stair step put down is drawn green (a darker green for the left foot), a ramp step's
+            // brown: the top view shows where the walk took the stairs and ramps.
+            if (f.step >= 0 && size_t(f.step) < walk->steps.size()) {
+                const StepMode m = walk->steps[size_t(f.step)].mode;
+                if (m == StepMode::StairsUp || m == StepMode::StairsDown)
+                    c = f.side == Side::Left ? Rgba{0, 110, 60, 255} : Rgba{60, 180, 90, 255};
+                else if (m == StepMode::RampUp || m == StepMode::RampDown)
+                    c = f.side == Side::Left ? Rgba{120, 70, 20, 255} : Rgba{190, 120, 50, 255};
+            }
             cv.worldLine(heel, heel + 0.22 * dir, 6, c);
         }
     }
