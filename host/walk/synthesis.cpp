@@ -134,7 +134,7 @@ void Walker::prepareNeutralFoot() {
         const glm::dvec3 low = sole[BALL].z <= sole[TIP].z ? sole[BALL] : sole[TIP];
         const glm::dvec3 d = low - sole[HEEL];
         const double along = std::hypot(d.x, d.y);
-        const double pitch = std::atan2(-d.z, along); // toe up by this much lays the foot flat
+        const double pitch = std::atan2(-d.z, along);                     // toe up by this much lays the foot flat
         const glm::dvec3 axis = glm::normalize(glm::dvec3(d.y, -d.x, 0)); // the foot's right: + turns the toe up
         const glm::dquat r = glm::angleAxis(pitch, axis);
         auto flat = [&](const glm::dvec3& x) { return r * (x - sole[HEEL]); };
@@ -249,8 +249,10 @@ std::optional<StairPlan> Walker::planStairStep(const Polyline& path, double& lev
             double top = -1e300;
             for (int k = 0; k < 3; ++k) {
                 const auto hz = m_query.surfaceHeight(sole[size_t(k)], k == HEEL ? 0.05 : 0.035, 0.02, 0.02);
-                if (hz) top = std::max(top, *hz);
-                else if (k < 2) return std::nullopt;
+                if (hz)
+                    top = std::max(top, *hz);
+                else if (k < 2)
+                    return std::nullopt;
             }
             for (int k = 0; k < 3; ++k) {
                 glm::dvec3 x = sole[size_t(k)];
@@ -301,8 +303,8 @@ std::optional<StairPlan> Walker::planStairStep(const Polyline& path, double& lev
     // A riser ahead and no room for a level footprint before it: the swing foot goes onto the next tread, centred on
     // it, or 5 cm past the edge of a landing or floor.
     const GroundSegment& next = T.segments[size_t(seg) + 1];
-    const bool nextIsTread = size_t(seg) + 2 < T.segments.size() && T.riserAfter[size_t(seg) + 1] != 0.0 &&
-                             next.length() < L + minLevel;
+    const bool nextIsTread =
+        size_t(seg) + 2 < T.segments.size() && T.riserAfter[size_t(seg) + 1] != 0.0 && next.length() < L + minLevel;
     // Going up, the toe tip stays 3.5 cm short of the next riser (the heel may reach the nosing); going down, the heel
     // stays 3.5 cm clear of the riser behind (the toe may reach the nosing).
     const bool up = T.riserAfter[size_t(seg)] > 0;
@@ -816,7 +818,9 @@ Result<bool> Walker::levelStep(const Polyline& path, const Polyline& goals, Walk
         const double rise = fp.heel.z - stanceFoot.sole[HEEL].z;
         st.slopeDeg = st.length > 0.05 ? std::atan2(rise, st.length) * 180.0 / PI : 0.0;
         const double rampDeg = TerrainConfig{}.rampSlopeDeg;
-        st.mode = st.slopeDeg > rampDeg ? StepMode::RampUp : st.slopeDeg < -rampDeg ? StepMode::RampDown : StepMode::Level;
+        st.mode = st.slopeDeg > rampDeg    ? StepMode::RampUp
+                  : st.slopeDeg < -rampDeg ? StepMode::RampDown
+                                           : StepMode::Level;
     }
     m_heading = h1;
     m_stance = sw;
@@ -830,11 +834,16 @@ Result<bool> Walker::levelStep(const Polyline& path, const Polyline& goals, Walk
 
 const char* stepModeName(StepMode m) {
     switch (m) {
-    case StepMode::StairsUp: return "stairs_up";
-    case StepMode::StairsDown: return "stairs_down";
-    case StepMode::RampUp: return "ramp_up";
-    case StepMode::RampDown: return "ramp_down";
-    default: return "level";
+    case StepMode::StairsUp:
+        return "stairs_up";
+    case StepMode::StairsDown:
+        return "stairs_down";
+    case StepMode::RampUp:
+        return "ramp_up";
+    case StepMode::RampDown:
+        return "ramp_down";
+    default:
+        return "level";
     }
 }
 
@@ -943,8 +952,8 @@ Result<WalkResult> synthesiseWalk(Context& ctx, const WalkConfig& cfg, const Env
             sinceProgress = 0;
         } else if (++sinceProgress >= cfg.stallSteps) {
             out.stopReason = "no progress along the trajectory for " + std::to_string(cfg.stallSteps) +
-                             " steps at arc length " + std::to_string(best) + " m of " +
-                             std::to_string(path.length()) + " m";
+                             " steps at arc length " + std::to_string(best) + " m of " + std::to_string(path.length()) +
+                             " m";
             ctx.warn("walk: " + out.stopReason);
             break;
         }
