@@ -64,6 +64,10 @@ StepSpline makeSpline(const double* knots, int n, double v0, double s0, double v
     return out;
 }
 
+double evalSpline(const StepSpline& sp, double phi, double clipValue) {
+    return sp.displacement ? clipValue + sp.s.value(phi) : sp.s.value(phi);
+}
+
 bool isSwingSplineDof(int d, Side swing) {
     return d == dof(DhmDof::HipLRotation, swing) || d == dof(DhmDof::KneeLFlexion, swing) ||
            d == dof(DhmDof::AnkleLDorsiflexion, swing) || d == dof(DhmDof::AnkleLInversion, swing) ||
@@ -334,23 +338,77 @@ Result<bool> Walker::step(const Polyline& path, const Polyline& goals, WalkResul
     return r;
 }
 
+// The state one level step carries from stage to stage (A6 → A7 → footprint → A9 → frames → clearance → commit).
+struct LevelStep {
+    Side stance = Side::Left, sw = Side::Right;
+    int li = 0; // the stance side's index in m_feet
+    DhmPosture qCur{};
+    DhmPose poseCur;
+    glm::dvec3 xc{0.0}; // the pelvis at the step's start
+    WalkStep st;
+    // A6: the locomotion vector v (the new heading h1), its normal and the footprint's nominal offsets.
+    double arc = 0, h0 = 0, h1 = 0, turn = 0;
+    glm::dvec3 v{0.0}, nrm{0.0};
+    double lateral = 0, stepLen = 0;
+    bool last = false;
+    // A8: splines per DOF towards the target posture.
+    bool disp = true;
+    std::array<StepSpline, DHM_DOFS> spl;
+    std::array<bool, DHM_DOFS> splined{};
+    // A7: the target posture, the unsolved key-frame and the stance foot as it will stand at φ = 1.
+    DhmPosture target{}, keyTarget{};
+    PlantedFoot footAtEnd;
+    // The footprint found, the swing heel's target and the target posture's reach residual.
+    std::optional<FootprintCandidate> found;
+    glm::dvec3 xf{0.0};
+    double residual = 1e9;
+    DhmPose poseT;
+    // A9: the swing ankle's spline relative to the pelvis, and the frames.
+    std::array<StepSpline, 3> ankleSpl;
+    double phiTo = 0;
+    std::array<FrameWork, FRAMES_PER_STEP> fw;
+    int pinDofs[PIN_DOFS] = {};
+    // The swing's mid part, where the sole keeps minClearance.
+    double wA = 0, wB = 0;
+
+    // The lift profile's weight at φ: eases in after toe-off and out before contact.
+    double bump(double phi) const {
+        if (phi <= phiTo || phi >= 1.0) return 0.0;
+        return smoothstep((phi - phiTo) / std::max(1e-3, wA - phiTo)) *
+               smoothstep((1.0 - phi) / std::max(1e-3, 1.0 - wB));
+    }
+};
+
 Result<bool> Walker::levelStep(const Polyline& path, const Polyline& goals, WalkResult& out) {
     const double t0 = threadCpuSeconds();
-    const Side stance = m_stance, sw = other(stance);
-    const int li = stance == Side::Left ? 0 : 1;
-    PlantedFoot& stanceFoot = m_feet[li];
-    PlantedFoot& trailFoot = m_feet[1 - li];
-    const DhmPosture qCur = out.motion.frames.back();
-    const DhmPose poseCur = legPose(m_body, qCur);
-    const glm::dvec3 xc = poseCur.position[0];
-    WalkStep st;
+    LevelStep s;
+    if (!levelLocomotion(s, path, goals, out)) return false; // the goal is reached or nothing lies ahead
+    levelTargetPosture(s, out);
+    WS_TRY(levelFootprint(s, path, out));
+    levelSwingPath(s, out);
+    levelStanceFrames(s);
+    levelSwingFrames(s);
+    levelClearance(s);
+    return levelCommit(s, out, t0);
+}
+
+bool Walker::levelLocomotion(LevelStep& s, const Polyline& path, const Polyline& goals, const WalkResult& out) const {
+    s.stance = m_stance, s.sw = other(s.stance);
+    s.li = s.stance == Side::Left ? 0 : 1;
+    const PlantedFoot& stanceFoot = m_feet[s.li];
+    s.qCur = out.motion.frames.back();
+    s.poseCur = legPose(m_body, s.qCur);
+    s.xc = s.poseCur.position[0];
+    const glm::dvec3 xc = s.xc;
+    WalkStep& st = s.st;
     st.index = int(out.steps.size());
-    st.leading = stance;
+    st.leading = s.stance;
     st.startFrame = out.motion.frames.size() - 1;
 
     // A6: sub-goal and locomotion vector. `goals` holds the trajectory resampled
     // at half the stride.
-    const double arc = arcOf(glm::dvec3(xc.x, xc.y, stanceFoot.sole[HEEL].z));
+    s.arc = arcOf(glm::dvec3(xc.x, xc.y, stanceFoot.sole[HEEL].z));
+    const double arc = s.arc;
     const double stopAt = m_cfg.goalTolerance > 0 ? m_cfg.goalTolerance : 0.5 * 0.5 * m_ref.stride;
     if (goals.length() - arc < stopAt) return false;
     size_t k = size_t(std::upper_bound(goals.arc.begin(), goals.arc.end(), arc) - goals.arc.begin());
@@ -361,158 +419,166 @@ Result<bool> Walker::levelStep(const Polyline& path, const Polyline& goals, Walk
     v = glm::normalize(v);
     double turn = wrapPi(std::atan2(v.y, v.x) - m_heading);
     turn = std::clamp(turn, -m_cfg.maxTurnPerStep, m_cfg.maxTurnPerStep);
-    const double h0 = m_heading, h1 = m_heading + turn;
-    v = glm::dvec3(std::cos(h1), std::sin(h1), 0);
+    s.h0 = m_heading, s.h1 = m_heading + turn;
+    v = glm::dvec3(std::cos(s.h1), std::sin(s.h1), 0);
     st.locomotion = v, st.subGoal = xt, st.turn = turn;
+    s.v = v, s.turn = turn;
 
     // Footprint search: half a stride along v from the stance heel, the step
     // width to the swing side; near the goal the step shortens so that the walk
     // ends there.
-    const glm::dvec3 nrm(-v.y, v.x, 0);
-    const double lateral = (sw == Side::Left ? 1.0 : -1.0) * m_ref.stepWidth;
+    s.nrm = glm::dvec3(-v.y, v.x, 0);
+    s.lateral = (s.sw == Side::Left ? 1.0 : -1.0) * m_ref.stepWidth;
     double stepLen = 0.5 * m_ref.stride;
     const double remaining = path.length() - arc;
     bool last = false;
     if (remaining < 1.5 * stepLen) stepLen = std::max(0.3 * stepLen, std::min(stepLen, remaining)), last = true;
     st.last = last;
+    s.stepLen = stepLen, s.last = last;
     // A8 splines per DOF (stance leg, pelvis orientation, upper body on the
     // stance knots; swing-foot DOF on the swing knots), towards a target posture.
     // The pelvis's rotation is splined relative to the heading.
-    const bool disp = m_cfg.interpolation == WalkInterpolation::Displacement;
-    std::array<StepSpline, DHM_DOFS> spl;
-    std::array<bool, DHM_DOFS> splined{};
-    auto buildSplines = [&](const DhmPosture& target) {
-        for (int d = 3; d < DHM_DOFS; ++d) {
-            if (isSwingIkDof(d, sw)) continue;
-            const bool swingKnots = isSwingSplineDof(d, sw);
-            auto clip = [&](double phi) { return m_ref.value(stance, d, phi); };
-            double v0 = qCur[size_t(d)], v1 = target[size_t(d)];
-            if (d == 3) v0 = wrapPi(v0 - h0), v1 = wrapPi(v1 - h1);
-            const double c0 = m_ref.slopeAt0(stance, d), c1 = m_ref.slopeAt1(stance, d);
-            const double s0 = historySlope(out, d, c0);
-            spl[size_t(d)] = swingKnots ? makeSpline(SWING_KNOTS, N_SWING, v0, s0, v1, c1, clip, c0, c1, disp)
-                                        : makeSpline(STANCE_KNOTS, N_STANCE, v0, s0, v1, c1, clip, c0, c1, disp);
-            splined[size_t(d)] = true;
-        }
-    };
-    auto evalSpline = [&](const StepSpline& sp, double phi, double clipValue) {
-        return sp.displacement ? clipValue + sp.s.value(phi) : sp.s.value(phi);
-    };
-    // The stance leg at φ: splined DOF, the pelvis turned by the heading ramp,
-    // placed on the stance foot. While only the heel touches, the foot pivots
-    // about it and turns as the clip's does; once flat it keeps that yaw (the
-    // stance hip's rotation takes up the difference), so no sole point slides,
-    // until it rolls onto one forefoot point and pivots about that (standFlat).
-    auto stanceFrame = [&](int frame, PlantedFoot& foot, bool& flat, DhmPosture& q) {
-        const double phi = double(frame) * DPHI;
-        q = qCur;
-        for (int d = 3; d < DHM_DOFS; ++d)
-            if (splined[size_t(d)]) q[size_t(d)] = evalSpline(spl[size_t(d)], phi, m_ref.valueAt(stance, d, frame));
-        q[3] = h0 + turn * phi + q[3];
-        for (int d = DHM_LEG_DOF_FIRST; d < DHM_DOFS; ++d)
-            if (!isSwingIkDof(d, sw)) q[size_t(d)] = m_ref.clampToRange(d, q[size_t(d)]);
-        if (!flat) {
-            int anchor = HEEL;
-            q[0] = q[1] = q[2] = 0;
-            DhmPose p = legPose(m_body, q);
-            foot = plantFoot(foot.sole, footYaw(p, stance, m_geo), HEEL, stance, m_geo, &m_query);
-            restOnFootTracked(p, q, stance, foot, m_geo, &anchor);
-            // Flat: the ball or the toe tip has come within 2 mm of the walk points
-            // beneath (or mid-stance is reached).
-            const auto sole = solePoints(p, stance, m_geo);
-            if (anchor != HEEL || phi >= 0.6 || sole[BALL].z - foot.sole[BALL].z < 0.002 ||
-                sole[TIP].z - foot.sole[TIP].z < 0.002)
-                flat = true;
-            return p;
-        }
-        return standFlat(q, stance, foot, frame);
-    };
+    s.disp = m_cfg.interpolation == WalkInterpolation::Displacement;
+    return true;
+}
 
+void Walker::levelSplines(LevelStep& s, const DhmPosture& target, const WalkResult& out) const {
+    for (int d = 3; d < DHM_DOFS; ++d) {
+        if (isSwingIkDof(d, s.sw)) continue;
+        const bool swingKnots = isSwingSplineDof(d, s.sw);
+        auto clip = [&](double phi) { return m_ref.value(s.stance, d, phi); };
+        double v0 = s.qCur[size_t(d)], v1 = target[size_t(d)];
+        if (d == 3) v0 = wrapPi(v0 - s.h0), v1 = wrapPi(v1 - s.h1);
+        const double c0 = m_ref.slopeAt0(s.stance, d), c1 = m_ref.slopeAt1(s.stance, d);
+        const double s0 = historySlope(out, d, c0);
+        s.spl[size_t(d)] = swingKnots ? makeSpline(SWING_KNOTS, N_SWING, v0, s0, v1, c1, clip, c0, c1, s.disp)
+                                      : makeSpline(STANCE_KNOTS, N_STANCE, v0, s0, v1, c1, clip, c0, c1, s.disp);
+        s.splined[size_t(d)] = true;
+    }
+}
+
+// The stance leg at φ: splined DOF, the pelvis turned by the heading ramp,
+// placed on the stance foot. While only the heel touches, the foot pivots
+// about it and turns as the clip's does; once flat it keeps that yaw (the
+// stance hip's rotation takes up the difference), so no sole point slides,
+// until it rolls onto one forefoot point and pivots about that (standFlat).
+DhmPose Walker::levelStanceFrame(const LevelStep& s, int frame, PlantedFoot& foot, bool& flat, DhmPosture& q) const {
+    const Side stance = s.stance, sw = s.sw;
+    const double phi = double(frame) * DPHI;
+    q = s.qCur;
+    for (int d = 3; d < DHM_DOFS; ++d)
+        if (s.splined[size_t(d)]) q[size_t(d)] = evalSpline(s.spl[size_t(d)], phi, m_ref.valueAt(stance, d, frame));
+    q[3] = s.h0 + s.turn * phi + q[3];
+    for (int d = DHM_LEG_DOF_FIRST; d < DHM_DOFS; ++d)
+        if (!isSwingIkDof(d, sw)) q[size_t(d)] = m_ref.clampToRange(d, q[size_t(d)]);
+    if (!flat) {
+        int anchor = HEEL;
+        q[0] = q[1] = q[2] = 0;
+        DhmPose p = legPose(m_body, q);
+        foot = plantFoot(foot.sole, footYaw(p, stance, m_geo), HEEL, stance, m_geo, &m_query);
+        restOnFootTracked(p, q, stance, foot, m_geo, &anchor);
+        // Flat: the ball or the toe tip has come within 2 mm of the walk points
+        // beneath (or mid-stance is reached).
+        const auto sole = solePoints(p, stance, m_geo);
+        if (anchor != HEEL || phi >= 0.6 || sole[BALL].z - foot.sole[BALL].z < 0.002 ||
+            sole[TIP].z - foot.sole[TIP].z < 0.002)
+            flat = true;
+        return p;
+    }
+    return standFlat(q, stance, foot, frame);
+}
+
+void Walker::levelTargetPosture(LevelStep& s, const WalkResult& out) const {
     // A7: the key-frame at contact of the swing foot with the pelvis turned to
     // the new heading; its stance foot as it will stand at φ = 1 (a first pass
     // over the stance towards the unsolved key-frame gives the foot's yaw).
-    DhmPosture target = m_ref.ref->keyFrameAtContact(sw);
+    DhmPosture target = m_ref.ref->keyFrameAtContact(s.sw);
     {
-        const DhmPosture clip1 = m_ref.ref->postureAtPhase(stance, 1.0);
+        const DhmPosture clip1 = m_ref.ref->postureAtPhase(s.stance, 1.0);
         for (int d = 3; d < DHM_LEG_DOF_FIRST; ++d) target[size_t(d)] = clip1[size_t(d)];
-        target[3] = h1 + clip1[3];
+        target[3] = s.h1 + clip1[3];
     }
     // In the range the frames clamp to, so that the frames reach the posture the CCD solved (a key-frame beyond
     // it would land the swing heel off its footprint, and the heel would float through the next stance).
     for (int d = DHM_LEG_DOF_FIRST; d < DHM_DOFS; ++d) target[size_t(d)] = m_ref.clampToRange(d, target[size_t(d)]);
-    const DhmPosture keyTarget = target;
-    PlantedFoot footAtEnd = stanceFoot;
-    {
-        buildSplines(target);
-        bool flat = m_stanceFlat;
-        DhmPosture q;
-        // Frame by frame until the foot is flat, then on to φ = 1 in steps of 4 frames: the foot may pivot over its
-        // forefoot before the swing foot lands.
-        for (int i = 1; i <= FRAMES_PER_STEP;) {
-            stanceFrame(i, footAtEnd, flat, q);
-            i = !flat || i == FRAMES_PER_STEP ? i + 1 : std::min(i + 4, FRAMES_PER_STEP);
-        }
+    s.target = target;
+    s.keyTarget = target;
+    s.footAtEnd = m_feet[s.li];
+    levelSplines(s, target, out);
+    bool flat = m_stanceFlat;
+    DhmPosture q;
+    // Frame by frame until the foot is flat, then on to φ = 1 in steps of 4 frames: the foot may pivot over its
+    // forefoot before the swing foot lands.
+    for (int i = 1; i <= FRAMES_PER_STEP;) {
+        levelStanceFrame(s, i, s.footAtEnd, flat, q);
+        i = !flat || i == FRAMES_PER_STEP ? i + 1 : std::min(i + 4, FRAMES_PER_STEP);
     }
-    std::optional<FootprintCandidate> found;
-    glm::dvec3 xf(0.0);
-    double residual = 1e9;
-    // Where the key-frame posture itself puts the swing heel (its natural
-    // landing, with the stance foot as it will stand): the clip's own step. The
-    // stride's change to the clip's moves it along v; the step width, when given,
-    // replaces its lateral offset.
-    double along = stepLen, side = lateral;
-    {
-        DhmPosture x = keyTarget;
-        const DhmPose p = placeOnStance(m_body, x, stance, footAtEnd, m_geo, true);
-        glm::dvec3 d = solePoints(p, sw, m_geo)[HEEL] - stanceFoot.sole[HEEL];
-        d.z = 0;
-        along = glm::dot(d, v) + 0.5 * (m_ref.stride - m_ref.ref->strideLength * m_ref.bodyScale);
-        if (std::isnan(m_cfg.stepWidth)) side = glm::dot(d, nrm);
-        if (last) along = std::min(along, stepLen);
-        // Before a riser the toe stays short of it (the next step climbs or descends it).
-        along = std::min(along, m_levelCap - m_geo.length);
-        along = std::max(along, 0.05);
-    }
+}
+
+// Where the key-frame posture itself puts the swing heel (its natural
+// landing, with the stance foot as it will stand): the clip's own step. The
+// stride's change to the clip's moves it along v; the step width, when given,
+// replaces its lateral offset.
+void Walker::levelNaturalLanding(const LevelStep& s, double& along, double& side) const {
+    along = s.stepLen, side = s.lateral;
+    DhmPosture x = s.keyTarget;
+    const DhmPose p = placeOnStance(m_body, x, s.stance, s.footAtEnd, m_geo, true);
+    glm::dvec3 d = solePoints(p, s.sw, m_geo)[HEEL] - m_feet[s.li].sole[HEEL];
+    d.z = 0;
+    along = glm::dot(d, s.v) + 0.5 * (m_ref.stride - m_ref.ref->strideLength * m_ref.bodyScale);
+    if (std::isnan(m_cfg.stepWidth)) side = glm::dot(d, s.nrm);
+    if (s.last) along = std::min(along, s.stepLen);
+    // Before a riser the toe stays short of it (the next step climbs or descends it).
+    along = std::min(along, m_levelCap - m_geo.length);
+    along = std::max(along, 0.05);
+}
+
+Status Walker::levelFootprint(LevelStep& s, const Polyline& path, WalkResult& out) {
+    const PlantedFoot& stanceFoot = m_feet[s.li];
+    WalkStep& st = s.st;
+    const glm::dvec3 v = s.v, xc = s.xc;
+    double along = 0, side = 0;
+    levelNaturalLanding(s, along, side);
     FootprintSearchConfig footprintCfg = m_cfg.footprint;
     const double window = TerrainConfig{}.minRiser - 0.005;
     footprintCfg.stepUp = std::min(footprintCfg.stepUp, window);
     footprintCfg.stepDown = std::min(footprintCfg.stepDown, window);
     for (int attempt = 0; attempt < 4; ++attempt) {
         const double len = along * (1.0 - 0.2 * attempt);
-        glm::dvec3 centre = stanceFoot.sole[HEEL] + v * len + nrm * side;
+        glm::dvec3 centre = stanceFoot.sole[HEEL] + v * len + s.nrm * side;
         // The search looks at the height of the walked surface there (a ramp rises under it), in a window that
         // stops short of a stair's riser (the stair steps take those).
         centre.z = m_terrain.heightAt(arcOf(glm::dvec3(centre.x, centre.y, stanceFoot.sole[HEEL].z)));
-        found = m_query.searchFootprint(centre, v, m_geo.length, footprintCfg);
-        if (!found && attempt == 0 && walkSurfaceResumes(path, centre)) {
+        s.found = m_query.searchFootprint(centre, v, m_geo.length, footprintCfg);
+        if (!s.found && attempt == 0 && walkSurfaceResumes(path, centre)) {
             // A gap in the scanned walk surface (floor hidden under furniture, a scan shadow) that the route
             // crosses: the floor is taken to go on at the stance foot's height.
             FootprintCandidate flat;
             flat.centroid = centre;
-            found = flat;
+            s.found = flat;
             st.fallback = "no walk points in the search cylinder (a gap in the walk surface); flat ground assumed "
                           "at the stance foot's height";
         }
-        if (!found) {
+        if (!s.found) {
             st.fallback = "no walk points in the search cylinder; shorter step tried";
             continue;
         }
-        xf = found->centroid;
+        s.xf = s.found->centroid;
         // A step longer than 1.1 leg lengths (fast adult walking reaches about 0.9)
         // counts as out of reach.
-        const double reach = glm::length(glm::dvec2(xf - stanceFoot.sole[HEEL]));
-        if (reach > 1.1 * m_body.legLength(sw) && attempt < 3) {
+        const double reach = glm::length(glm::dvec2(s.xf - stanceFoot.sole[HEEL]));
+        if (reach > 1.1 * m_body.legLength(s.sw) && attempt < 3) {
             st.fallback = "target posture unreachable (step " + std::to_string(reach) +
                           " m longer than 1.1 leg lengths); "
                           "shorter step tried";
             continue;
         }
-        target = keyTarget;
-        residual = solveTarget(target, stance, footAtEnd, xf, st.ccdSweeps);
-        if (residual <= m_cfg.maxReachError) break;
-        st.fallback = "target posture unreachable (" + std::to_string(residual) + " m off); shorter step tried";
+        s.target = s.keyTarget;
+        s.residual = solveTarget(s.target, s.stance, s.footAtEnd, s.xf, st.ccdSweeps);
+        if (s.residual <= m_cfg.maxReachError) break;
+        st.fallback = "target posture unreachable (" + std::to_string(s.residual) + " m off); shorter step tried";
     }
-    if (!found) {
+    if (!s.found) {
         st.fallback =
             "walk stopped: no walk points ahead of (" + std::to_string(xc.x) + ", " + std::to_string(xc.y) + ")";
         m_ctx.warn("walk: " + st.fallback);
@@ -523,48 +589,58 @@ Result<bool> Walker::levelStep(const Polyline& path, const Polyline& goals, Walk
                                std::to_string(m_cfg.footprint.radius) + " m of the next footprint ahead of (" +
                                std::to_string(xc.x) + ", " + std::to_string(xc.y) + ", " + std::to_string(xc.z) + ")");
     }
-    if (residual > m_cfg.maxReachError) {
+    if (s.residual > m_cfg.maxReachError) {
         st.fallback = "target posture unreachable after shorter steps; nearest "
                       "reachable posture used (" +
-                      std::to_string(residual) + " m off)";
+                      std::to_string(s.residual) + " m off)";
         m_ctx.warn("walk: step " + std::to_string(st.index) + ": " + st.fallback);
     }
-    if (!found->flat && st.fallback.empty())
+    if (!s.found->flat && st.fallback.empty())
         st.fallback = "no footprint within reach lets the sole rest on one height; the largest subset was taken";
     if (!st.fallback.empty()) out.metrics.fallbacks++;
-    st.pointsInCylinder = found->pointsInCylinder, st.pointsInSubset = found->pointsInSubset;
-    st.subsets = found->subsets, st.searchShift = found->shift, st.ikResidual = residual;
-    const DhmPose poseT = placeOnStance(m_body, target, stance, footAtEnd, m_geo, true);
-    buildSplines(target);
+    st.pointsInCylinder = s.found->pointsInCylinder, st.pointsInSubset = s.found->pointsInSubset;
+    st.subsets = s.found->subsets, st.searchShift = s.found->shift, st.ikResidual = s.residual;
+    s.poseT = placeOnStance(m_body, s.target, s.stance, s.footAtEnd, m_geo, true);
+    levelSplines(s, s.target, out);
+    return Ok{};
+}
 
+void Walker::levelSwingPath(LevelStep& s, const WalkResult& out) const {
+    const Side stance = s.stance, sw = s.sw;
     // A9: the swing ankle relative to the pelvis in the heading frame.
-    const glm::dvec3 rel0 = rotZ(poseCur.position[size_t(pt(DhmPoint::AnkleL, sw))] - poseCur.position[0], -h0);
-    const glm::dvec3 rel1 = rotZ(poseT.position[size_t(pt(DhmPoint::AnkleL, sw))] - poseT.position[0], -h1);
+    const glm::dvec3 rel0 = rotZ(s.poseCur.position[size_t(pt(DhmPoint::AnkleL, sw))] - s.poseCur.position[0], -s.h0);
+    const glm::dvec3 rel1 = rotZ(s.poseT.position[size_t(pt(DhmPoint::AnkleL, sw))] - s.poseT.position[0], -s.h1);
     const glm::dvec3 cs0 = m_ref.relAnkleSlopeAt0(stance, sw), cs1 = m_ref.relAnkleSlopeAt1(stance, sw);
     const glm::dvec3 hs0 = historyAnkleSlope(out, sw, cs0);
-    std::array<StepSpline, 3> ankleSpl;
     for (int c = 0; c < 3; ++c) {
         auto clip = [&](double phi) { return m_ref.relAnkle(stance, sw, phi)[c]; };
-        ankleSpl[size_t(c)] =
-            makeSpline(SWING_KNOTS, N_SWING, rel0[c], hs0[c], rel1[c], cs1[c], clip, cs0[c], cs1[c], disp);
+        s.ankleSpl[size_t(c)] =
+            makeSpline(SWING_KNOTS, N_SWING, rel0[c], hs0[c], rel1[c], cs1[c], clip, cs0[c], cs1[c], s.disp);
     }
-
-    // Frames: the stance leg and pelvis first, then the swing leg on its path.
-    const double phiTo = m_ref.toeOff[li];
-    std::array<FrameWork, FRAMES_PER_STEP> fw;
-    glm::dvec3 pinAtToeOff(0.0);
-    std::array<double, PIN_DOFS> deltaAtToeOff{};
+    s.phiTo = m_ref.toeOff[s.li];
     const int pinDofs[PIN_DOFS] = {dof(DhmDof::HipLFlexion, sw),   dof(DhmDof::HipLAbduction, sw),
                                    dof(DhmDof::KneeLFlexion, sw),  dof(DhmDof::AnkleLDorsiflexion, sw),
                                    dof(DhmDof::ToeLExtension, sw), dof(DhmDof::HipLRotation, sw)};
+    std::copy(pinDofs, pinDofs + PIN_DOFS, s.pinDofs);
+}
+
+// Frames: the stance leg and pelvis first, then (levelSwingFrames) the swing leg on its path.
+void Walker::levelStanceFrames(LevelStep& s) {
+    const Side stance = s.stance, sw = s.sw;
+    PlantedFoot& stanceFoot = m_feet[s.li];
+    PlantedFoot& trailFoot = m_feet[1 - s.li];
+    const double phiTo = s.phiTo;
+    auto& fw = s.fw;
+    glm::dvec3 pinAtToeOff(0.0);
+    std::array<double, PIN_DOFS> deltaAtToeOff{};
     for (int i = 1; i <= FRAMES_PER_STEP; ++i) {
         const double phi = double(i) * DPHI;
         FrameWork& w = fw[size_t(i - 1)];
         DhmPosture q;
-        w.heading = h0 + turn * phi;
-        w.pose = stanceFrame(i, stanceFoot, m_stanceFlat, q);
+        w.heading = s.h0 + s.turn * phi;
+        w.pose = levelStanceFrame(s, i, stanceFoot, m_stanceFlat, q);
         glm::dvec3 rel;
-        for (int c = 0; c < 3; ++c) rel[c] = evalSpline(ankleSpl[size_t(c)], phi, m_ref.relAnkleAt(stance, sw, i)[c]);
+        for (int c = 0; c < 3; ++c) rel[c] = evalSpline(s.ankleSpl[size_t(c)], phi, m_ref.relAnkleAt(stance, sw, i)[c]);
         w.path = w.pose.position[0] + rotZ(rel, w.heading);
         w.q = q;
         w.stanceFoot = stanceFoot;
@@ -585,7 +661,7 @@ Result<bool> Walker::levelStep(const Polyline& path, const Polyline& goals, Walk
             qs = dhmLegIk(m_body, qs, sw, w.path, nullptr, true).posture;
             const DhmPosture q0 = qs;
             pinLeg(qs, sw, w.pose, trailFoot);
-            for (int j = 0; j < PIN_DOFS; ++j) w.delta[size_t(j)] = qs[size_t(pinDofs[j])] - q0[size_t(pinDofs[j])];
+            for (int j = 0; j < PIN_DOFS; ++j) w.delta[size_t(j)] = qs[size_t(s.pinDofs[j])] - q0[size_t(s.pinDofs[j])];
             w.q = qs;
             w.pinned = true;
             DhmPose pp = w.pose;
@@ -602,29 +678,21 @@ Result<bool> Walker::levelStep(const Polyline& path, const Polyline& goals, Walk
     // The stance foot at φ = 1 may stand a little otherwise than the target posture assumed (a foot pivoting over its
     // forefoot turns as the clip's does, which the target foresaw from frames every 4): the swing ankle's path bends by
     // the difference over the swing so that the heel lands on its footprint.
-    {
-        const glm::dvec3 miss = poseT.position[size_t(pt(DhmPoint::AnkleL, sw))] - fw[FRAMES_PER_STEP - 1].path;
-        for (int i = 1; i <= FRAMES_PER_STEP; ++i) {
-            const double phi = double(i) * DPHI;
-            if (phi > phiTo) fw[size_t(i - 1)].path += miss * smoothstep((phi - phiTo) / std::max(1e-3, 1.0 - phiTo));
-        }
+    const glm::dvec3 miss = s.poseT.position[size_t(pt(DhmPoint::AnkleL, sw))] - fw[FRAMES_PER_STEP - 1].path;
+    for (int i = 1; i <= FRAMES_PER_STEP; ++i) {
+        const double phi = double(i) * DPHI;
+        if (phi > phiTo) fw[size_t(i - 1)].path += miss * smoothstep((phi - phiTo) / std::max(1e-3, 1.0 - phiTo));
     }
-    // Clearance: the swing sole keeps minClearance above the walk points in mid-swing and never sinks from toe-off
-    // to contact. Where it would not, the foot is lifted by the least weighted change of the swing hip's and knee's
-    // flexion and the stance ankle's plantarflexion (the minimum-norm step along the lowest sole point's height
-    // gradient), so the lift costs as little hip and knee difference to the clip as it can: the stance foot rises
-    // onto its forefoot (vaulting, as people with little swing clearance do), the swing hip takes most of the rest
-    // in late swing, where the leg reaches forward, the knee in mid-swing, where it hangs. The lift profile is
-    // smooth: each frame's shortfall spreads over ±12 frames (a cos² window) and eases in after toe-off and out
-    // before contact. (Lifting the swing knee alone bent it up to 20° off the clip on clips whose own foot passes
-    // within a few millimetres of the floor.)
+}
+
+// The swing leg after toe-off: its pin corrections (fading), the stride's knee adaptation, IK onto its path.
+void Walker::levelSwingFrames(LevelStep& s) {
+    const Side stance = s.stance, sw = s.sw;
+    PlantedFoot& trailFoot = m_feet[1 - s.li];
+    const double phiTo = s.phiTo;
+    const int* pinDofs = s.pinDofs;
     const double swingLen = std::max(0.05, 1.0 - phiTo);
-    const double wA = phiTo + 0.15 * swingLen, wB = 1.0 - 0.15 * swingLen;
-    auto bump = [&](double phi) {
-        if (phi <= phiTo || phi >= 1.0) return 0.0;
-        return smoothstep((phi - phiTo) / std::max(1e-3, wA - phiTo)) *
-               smoothstep((1.0 - phi) / std::max(1e-3, 1.0 - wB));
-    };
+    s.wA = phiTo + 0.15 * swingLen, s.wB = 1.0 - 0.15 * swingLen;
     // Stride adaptation of the swing knee: its flexion above the swing's lowest
     // value grows with the stride ratio.
     const int kneeSw = dof(DhmDof::KneeLFlexion, sw);
@@ -635,10 +703,10 @@ Result<bool> Walker::levelStep(const Polyline& path, const Polyline& goals, Walk
     const double kneeGain = (m_ref.scale >= 1 ? m_cfg.swingKneeGain : m_cfg.swingKneeGainShorter) * (m_ref.scale - 1.0);
     for (int i = 1; i <= FRAMES_PER_STEP; ++i) {
         const double phi = double(i) * DPHI;
-        FrameWork& w = fw[size_t(i - 1)];
+        FrameWork& w = s.fw[size_t(i - 1)];
         if (w.pinned) continue;
         DhmPosture& q = w.q;
-        q[size_t(pinDofs[2])] += w.delta[2] + kneeGain * kneeExcursion(i) * bump(phi);
+        q[size_t(pinDofs[2])] += w.delta[2] + kneeGain * kneeExcursion(i) * s.bump(phi);
         q[size_t(pinDofs[3])] += w.delta[3];
         q[size_t(pinDofs[4])] += w.delta[4];
         q[size_t(pinDofs[5])] += w.delta[5];
@@ -648,159 +716,199 @@ Result<bool> Walker::levelStep(const Polyline& path, const Polyline& goals, Walk
         if (phi - phiTo < TOE_OFF_FADE) {
             DhmPose p = w.pose;
             updateLeg(m_body, q, sw, p);
-            const auto s = solePoints(p, sw, m_geo);
+            const auto sp = solePoints(p, sw, m_geo);
             bool sinks = false;
-            for (int n = 0; n < 3; ++n) sinks |= trailFoot.sole[size_t(n)].z - s[size_t(n)].z > 1e-4;
+            for (int n = 0; n < 3; ++n) sinks |= trailFoot.sole[size_t(n)].z - sp[size_t(n)].z > 1e-4;
             if (sinks) pinLeg(q, sw, w.pose, trailFoot, true);
         }
     }
-    const double groundTop = std::max({stanceFoot.sole[HEEL].z, trailFoot.sole[TIP].z, xf.z}) + 0.06;
-    constexpr int SPREAD = 12;
-    // The vault's weight in the minimum-norm step: a degree of stance-ankle plantarflexion costs 1/4 of a degree of
-    // hip or knee flexion (the ankles are not among the joints whose fidelity to the clip matters most).
-    constexpr double VAULT_WEIGHT = 16.0, MAX_VAULT = 0.15, MAX_VAULT_RATE = 0.01;
-    const int ankleSt = dof(DhmDof::AnkleLDorsiflexion, stance);
+}
+// The clearance lift's per-frame state across its passes.
+struct LevelClearance {
+    double groundTop = 0; // metres: walk points between the two footprints lie below this
     std::array<double, FRAMES_PER_STEP> shortfall{}, liftOf{};
-    std::array<int, FRAMES_PER_STEP> lowestOf{};
+    std::array<int, FRAMES_PER_STEP> lowestOf{}; // the lowest swing sample of each frame
     double minClear = 1e9, lift = 0;
+};
+
+// Clearance: the swing sole keeps minClearance above the walk points in mid-swing and never sinks from toe-off
+// to contact. Where it would not, the foot is lifted by the least weighted change of the swing hip's and knee's
+// flexion and the stance ankle's plantarflexion (the minimum-norm step along the lowest sole point's height
+// gradient), so the lift costs as little hip and knee difference to the clip as it can: the stance foot rises
+// onto its forefoot (vaulting, as people with little swing clearance do), the swing hip takes most of the rest
+// in late swing, where the leg reaches forward, the knee in mid-swing, where it hangs. The lift profile is
+// smooth: each frame's shortfall spreads over ±12 frames (a cos² window) and eases in after toe-off and out
+// before contact. (Lifting the swing knee alone bent it up to 20° off the clip on clips whose own foot passes
+// within a few millimetres of the floor.)
+void Walker::levelClearance(LevelStep& s) {
+    const PlantedFoot& stanceFoot = m_feet[s.li];
+    const PlantedFoot& trailFoot = m_feet[1 - s.li];
+    LevelClearance c;
+    c.groundTop = std::max({stanceFoot.sole[HEEL].z, trailFoot.sole[TIP].z, s.xf.z}) + 0.06;
     constexpr int PASSES = 10; // the last one only measures
     for (int pass = 0; pass < PASSES; ++pass) {
-        // The lowest swing sole point of each frame and its shortfall.
-        bool any = false;
-        minClear = 1e9;
-        for (int i = 1; i <= FRAMES_PER_STEP; ++i) {
-            const double phi = double(i) * DPHI;
-            FrameWork& w = fw[size_t(i - 1)];
-            shortfall[size_t(i - 1)] = 0;
-            if (w.pinned) continue;
-            const bool mid = phi >= wA && phi <= wB;
-            if (!mid && (phi <= phiTo + 0.02 || phi >= 0.98)) continue;
-            const double want = mid ? m_cfg.minClearance : 0.0;
-            DhmPose p = w.pose;
-            updateLeg(m_body, w.q, sw, p);
-            const auto samples = swingSamples(p, sw);
-            double lowest = 1e9;
-            for (int n = 0; n < int(samples.size()); ++n) {
-                const glm::dvec3& sp = samples[size_t(n)];
-                // Walk points between the two footprints lie at most a threshold's height above both; a sole point
-                // well above that needs no look-up.
-                double c = sp.z - groundTop;
-                if (sp.z <= groundTop + want) {
-                    const auto g = ground(sp, 0.3, 0.15);
-                    if (!g) continue;
-                    c = sp.z - *g;
-                }
-                if (c < lowest) lowest = c, lowestOf[size_t(i - 1)] = n;
-            }
-            if (lowest > 1e8) continue;
-            if (mid) minClear = std::min(minClear, lowest);
-            if (lowest < want) {
-                shortfall[size_t(i - 1)] = (want - lowest + 0.0005) / std::max(0.05, bump(phi));
-                any = true;
-            }
-        }
+        const bool any = measureShortfall(s, c);
         if (!any || pass + 1 == PASSES) break;
-        // The smooth lift that covers every shortfall, and the joint step that gives it. The stance foot's state
-        // runs through the frames in order: once a frame has vaulted, the later ones stand on the foot as the
-        // vaulted frames left it (a vault can bring the toe tip down where the first placement did not).
-        PlantedFoot running = fw[0].stanceFoot;
-        bool vaultedBefore = false;
-        double prevVault = 0;
-        for (int i = 1; i <= FRAMES_PER_STEP; ++i) {
-            FrameWork& w = fw[size_t(i - 1)];
-            if (w.pinned) {
-                running = w.stanceFoot;
-                continue;
-            }
-            PlantedFoot foot = w.stanceFoot;
-            if (vaultedBefore) {
-                for (int n = 0; n < 3; ++n) {
-                    foot.touched[size_t(n)] = running.touched[size_t(n)];
-                    if (running.touched[size_t(n)]) foot.sole[size_t(n)] = running.sole[size_t(n)];
-                }
-                foot.carrier = running.carrier;
-            }
-            double e = 0;
-            for (int j = std::max(1, i - SPREAD); j <= std::min(FRAMES_PER_STEP, i + SPREAD); ++j) {
-                const double c = std::cos(0.5 * PI * double(j - i) / double(SPREAD + 1));
-                e = std::max(e, shortfall[size_t(j - 1)] * c * c);
-            }
-            e *= bump(double(i) * DPHI);
-            double by = 0;
-            if (e > 0) {
-                liftOf[size_t(i - 1)] += e;
-                lift = std::max(lift, liftOf[size_t(i - 1)]);
-                const size_t low = size_t(lowestOf[size_t(i - 1)]);
-                const int jd[2] = {pinDofs[0], pinDofs[2]};
-                DhmPose p = w.pose;
-                updateLeg(m_body, w.q, sw, p);
-                const double z0 = swingSamples(p, sw)[low].z;
-                // Gradients of the lowest sole point's height: swing hip and knee flexion, and the stance ankle's
-                // plantarflexion, which raises the body over the stance forefoot (vaulting).
-                double grad[3];
-                const double h = 1e-3;
-                for (int j = 0; j < 2; ++j) {
-                    DhmPosture x = w.q;
-                    x[size_t(jd[j])] += h;
-                    updateLeg(m_body, x, sw, p);
-                    grad[j] = (swingSamples(p, sw)[low].z - z0) / h;
-                }
-                // The vault only once the stance heel has lifted off by itself (fully from 5 mm up), by 0.01 rad a
-                // frame more than the frame before and to 0.15 rad at most: its share grows continuously from zero
-                // instead of the body jumping onto the forefoot. The body stands on its forefoot then:
-                // plantarflexion turns the foot toe-down about the ankle and the body rises by the carrying point's
-                // lever in front of the ankle.
-                const auto soleSt = solePoints(w.pose, stance, m_geo);
-                const double heelUp = soleSt[HEEL].z - foot.sole[HEEL].z;
-                const double vaultRoom = std::max(0.0, std::min(MAX_VAULT, prevVault + MAX_VAULT_RATE) - w.vault);
-                const int carrier = soleSt[BALL].z - foot.sole[BALL].z <= soleSt[TIP].z - foot.sole[TIP].z ? BALL : TIP;
-                grad[2] = glm::length(
-                    glm::dvec2(soleSt[size_t(carrier)] - w.pose.position[size_t(pt(DhmPoint::AnkleL, stance))]));
-                const double wt[3] = {1.0, 1.0,
-                                      VAULT_WEIGHT * smoothstep(heelUp / 0.005) * (vaultRoom > 0 ? 1.0 : 0.0)};
-                const double g2 = wt[0] * grad[0] * grad[0] + wt[1] * grad[1] * grad[1] + wt[2] * grad[2] * grad[2];
-                if (g2 >= 1e-6) {
-                    for (int j = 0; j < 2; ++j)
-                        w.q[size_t(jd[j])] = m_ref.clampToRange(jd[j], w.q[size_t(jd[j])] + wt[j] * grad[j] * e / g2);
-                    by = std::min(vaultRoom, wt[2] * grad[2] * e / g2);
-                }
-            }
-            if (by > 0 || vaultedBefore) {
-                // The body rises on the stance leg (or stands on the foot as the vault left it): re-place it, the
-                // swing leg's joints kept.
-                w.vault += by;
-                DhmPosture x = w.q;
-                x[size_t(ankleSt)] = m_ref.clampToRange(ankleSt, x[size_t(ankleSt)] - by);
-                const DhmPose moved = standOnFoot(m_body, x, stance, foot, m_geo, w.stanceFlat);
-                w.stanceFoot = foot;
-                w.path += glm::dvec3(x[0] - w.q[0], x[1] - w.q[1], x[2] - w.q[2]);
-                w.q = x;
-                w.pose = moved;
-            }
-            vaultedBefore = vaultedBefore || w.vault > 0;
-            prevVault = w.vault;
-            running = foot;
-        }
+        liftSwing(s, c);
     }
     // The next step's trailing foot is the stance foot as the last frame stood on it (the vault re-places the
     // frames on their own copies: the first placement's plants put the ball 1.3 mm from where it had touched).
-    stanceFoot = fw[FRAMES_PER_STEP - 1].stanceFoot;
-    st.clearanceLift = lift;
-    st.toeOffPhase = phiTo;
-    st.minClearance = minClear;
+    m_feet[s.li] = s.fw[FRAMES_PER_STEP - 1].stanceFoot;
+    s.st.clearanceLift = c.lift;
+    s.st.toeOffPhase = s.phiTo;
+    s.st.minClearance = c.minClear;
+}
 
+// The lowest swing sole point of each frame and its shortfall; whether any frame falls short.
+bool Walker::measureShortfall(const LevelStep& s, LevelClearance& c) const {
+    bool any = false;
+    c.minClear = 1e9;
     for (int i = 1; i <= FRAMES_PER_STEP; ++i) {
-        out.motion.frames.push_back(fw[size_t(i - 1)].q);
+        const double phi = double(i) * DPHI;
+        const FrameWork& w = s.fw[size_t(i - 1)];
+        c.shortfall[size_t(i - 1)] = 0;
+        if (w.pinned) continue;
+        const bool mid = phi >= s.wA && phi <= s.wB;
+        if (!mid && (phi <= s.phiTo + 0.02 || phi >= 0.98)) continue;
+        const double want = mid ? m_cfg.minClearance : 0.0;
+        DhmPose p = w.pose;
+        updateLeg(m_body, w.q, s.sw, p);
+        const auto samples = swingSamples(p, s.sw);
+        double lowest = 1e9;
+        for (int n = 0; n < int(samples.size()); ++n) {
+            const glm::dvec3& sp = samples[size_t(n)];
+            // Walk points between the two footprints lie at most a threshold's height above both; a sole point
+            // well above that needs no look-up.
+            double h = sp.z - c.groundTop;
+            if (sp.z <= c.groundTop + want) {
+                const auto g = ground(sp, 0.3, 0.15);
+                if (!g) continue;
+                h = sp.z - *g;
+            }
+            if (h < lowest) lowest = h, c.lowestOf[size_t(i - 1)] = n;
+        }
+        if (lowest > 1e8) continue;
+        if (mid) c.minClear = std::min(c.minClear, lowest);
+        if (lowest < want) {
+            c.shortfall[size_t(i - 1)] = (want - lowest + 0.0005) / std::max(0.05, s.bump(phi));
+            any = true;
+        }
+    }
+    return any;
+}
+
+// The smooth lift that covers every shortfall, and the joint step that gives it. The stance foot's state
+// runs through the frames in order: once a frame has vaulted, the later ones stand on the foot as the
+// vaulted frames left it (a vault can bring the toe tip down where the first placement did not).
+void Walker::liftSwing(LevelStep& s, LevelClearance& c) const {
+    constexpr int SPREAD = 12;
+    PlantedFoot running = s.fw[0].stanceFoot;
+    bool vaultedBefore = false;
+    double prevVault = 0;
+    for (int i = 1; i <= FRAMES_PER_STEP; ++i) {
+        FrameWork& w = s.fw[size_t(i - 1)];
+        if (w.pinned) {
+            running = w.stanceFoot;
+            continue;
+        }
+        PlantedFoot foot = w.stanceFoot;
+        if (vaultedBefore) {
+            for (int n = 0; n < 3; ++n) {
+                foot.touched[size_t(n)] = running.touched[size_t(n)];
+                if (running.touched[size_t(n)]) foot.sole[size_t(n)] = running.sole[size_t(n)];
+            }
+            foot.carrier = running.carrier;
+        }
+        double e = 0;
+        for (int j = std::max(1, i - SPREAD); j <= std::min(FRAMES_PER_STEP, i + SPREAD); ++j) {
+            const double cw = std::cos(0.5 * PI * double(j - i) / double(SPREAD + 1));
+            e = std::max(e, c.shortfall[size_t(j - 1)] * cw * cw);
+        }
+        e *= s.bump(double(i) * DPHI);
+        double by = 0;
+        if (e > 0) {
+            c.liftOf[size_t(i - 1)] += e;
+            c.lift = std::max(c.lift, c.liftOf[size_t(i - 1)]);
+            by = liftFrame(s, i, foot, size_t(c.lowestOf[size_t(i - 1)]), e, prevVault);
+        }
+        if (by > 0 || vaultedBefore) {
+            // The body rises on the stance leg (or stands on the foot as the vault left it): re-place it, the
+            // swing leg's joints kept.
+            const int ankleSt = dof(DhmDof::AnkleLDorsiflexion, s.stance);
+            w.vault += by;
+            DhmPosture x = w.q;
+            x[size_t(ankleSt)] = m_ref.clampToRange(ankleSt, x[size_t(ankleSt)] - by);
+            const DhmPose moved = standOnFoot(m_body, x, s.stance, foot, m_geo, w.stanceFlat);
+            w.stanceFoot = foot;
+            w.path += glm::dvec3(x[0] - w.q[0], x[1] - w.q[1], x[2] - w.q[2]);
+            w.q = x;
+            w.pose = moved;
+        }
+        vaultedBefore = vaultedBefore || w.vault > 0;
+        prevVault = w.vault;
+        running = foot;
+    }
+}
+
+// One frame's minimum-norm joint step that raises its lowest swing sole point `low` by e: the swing hip's and
+// knee's flexion change in the frame's posture; returns the stance ankle's share (radians of vault) for the caller to
+// apply.
+double Walker::liftFrame(LevelStep& s, int frame, const PlantedFoot& foot, size_t low, double e,
+                         double prevVault) const {
+    FrameWork& w = s.fw[size_t(frame - 1)];
+    // The vault's weight in the minimum-norm step: a degree of stance-ankle plantarflexion costs 1/4 of a degree of
+    // hip or knee flexion (the ankles are not among the joints whose fidelity to the clip matters most).
+    constexpr double VAULT_WEIGHT = 16.0, MAX_VAULT = 0.15, MAX_VAULT_RATE = 0.01;
+    const Side stance = s.stance, sw = s.sw;
+    const int jd[2] = {s.pinDofs[0], s.pinDofs[2]};
+    DhmPose p = w.pose;
+    updateLeg(m_body, w.q, sw, p);
+    const double z0 = swingSamples(p, sw)[low].z;
+    // Gradients of the lowest sole point's height: swing hip and knee flexion, and the stance ankle's
+    // plantarflexion, which raises the body over the stance forefoot (vaulting).
+    double grad[3];
+    const double h = 1e-3;
+    for (int j = 0; j < 2; ++j) {
+        DhmPosture x = w.q;
+        x[size_t(jd[j])] += h;
+        updateLeg(m_body, x, sw, p);
+        grad[j] = (swingSamples(p, sw)[low].z - z0) / h;
+    }
+    // The vault only once the stance heel has lifted off by itself (fully from 5 mm up), by 0.01 rad a
+    // frame more than the frame before and to 0.15 rad at most: its share grows continuously from zero
+    // instead of the body jumping onto the forefoot. The body stands on its forefoot then:
+    // plantarflexion turns the foot toe-down about the ankle and the body rises by the carrying point's
+    // lever in front of the ankle.
+    const auto soleSt = solePoints(w.pose, stance, m_geo);
+    const double heelUp = soleSt[HEEL].z - foot.sole[HEEL].z;
+    const double vaultRoom = std::max(0.0, std::min(MAX_VAULT, prevVault + MAX_VAULT_RATE) - w.vault);
+    const int carrier = soleSt[BALL].z - foot.sole[BALL].z <= soleSt[TIP].z - foot.sole[TIP].z ? BALL : TIP;
+    grad[2] = glm::length(glm::dvec2(soleSt[size_t(carrier)] - w.pose.position[size_t(pt(DhmPoint::AnkleL, stance))]));
+    const double wt[3] = {1.0, 1.0, VAULT_WEIGHT * smoothstep(heelUp / 0.005) * (vaultRoom > 0 ? 1.0 : 0.0)};
+    const double g2 = wt[0] * grad[0] * grad[0] + wt[1] * grad[1] * grad[1] + wt[2] * grad[2] * grad[2];
+    if (g2 < 1e-6) return 0;
+    for (int j = 0; j < 2; ++j)
+        w.q[size_t(jd[j])] = m_ref.clampToRange(jd[j], w.q[size_t(jd[j])] + wt[j] * grad[j] * e / g2);
+    return std::min(vaultRoom, wt[2] * grad[2] * e / g2);
+}
+
+// The frames join the walk and the swing foot lands: it becomes the stance foot, planted around its heel.
+bool Walker::levelCommit(LevelStep& s, WalkResult& out, double t0) {
+    const Side sw = s.sw;
+    const PlantedFoot& stanceFoot = m_feet[s.li];
+    PlantedFoot& trailFoot = m_feet[1 - s.li];
+    WalkStep& st = s.st;
+    for (int i = 1; i <= FRAMES_PER_STEP; ++i) {
+        out.motion.frames.push_back(s.fw[size_t(i - 1)].q);
         out.stepOfFrame.push_back(st.index);
         out.phaseOfFrame.push_back(double(i) * DPHI);
-        out.headingOfFrame.push_back(fw[size_t(i - 1)].heading);
+        out.headingOfFrame.push_back(s.fw[size_t(i - 1)].heading);
     }
     // The first frame of the step (φ = 0) belongs to it too.
     out.stepOfFrame[st.startFrame] = st.index;
     out.phaseOfFrame[st.startFrame] = 0.0;
     st.endFrame = out.motion.frames.size() - 1;
 
-    // The swing foot lands: it becomes the stance foot, planted around its heel.
     const DhmPose poseEnd = legPose(m_body, out.motion.frames.back());
     const auto sole = solePoints(poseEnd, sw, m_geo);
     trailFoot = plantFoot(sole, footYaw(poseEnd, sw, m_geo), HEEL, sw, m_geo, &m_query);
@@ -810,9 +918,9 @@ Result<bool> Walker::levelStep(const Polyline& path, const Polyline& goals, Walk
     fp.frame = st.endFrame;
     fp.heel = trailFoot.sole[HEEL];
     fp.yaw = trailFoot.yaw;
-    fp.searched = xf;
+    fp.searched = s.xf;
     out.footprints.push_back(fp);
-    st.length = glm::dot(glm::dvec3(fp.heel - stanceFoot.sole[HEEL]) * glm::dvec3(1, 1, 0), v);
+    st.length = glm::dot(glm::dvec3(fp.heel - stanceFoot.sole[HEEL]) * glm::dvec3(1, 1, 0), s.v);
     {
         // Level or ramp: the ground's slope between the two heels, along the step.
         const double rise = fp.heel.z - stanceFoot.sole[HEEL].z;
@@ -822,12 +930,12 @@ Result<bool> Walker::levelStep(const Polyline& path, const Polyline& goals, Walk
                   : st.slopeDeg < -rampDeg ? StepMode::RampDown
                                            : StepMode::Level;
     }
-    m_heading = h1;
+    m_heading = s.h1;
     m_stance = sw;
     m_stanceFlat = false;
     st.computeSeconds = threadCpuSeconds() - t0;
     out.steps.push_back(st);
-    return !last;
+    return !s.last;
 }
 
 } // namespace walkdetail

@@ -54,6 +54,10 @@ struct StairFoot {
     double yaw = 0, ankle0 = 0;
 };
 
+// A level step's state between its stages, and its clearance lift's (synthesis.cpp).
+struct LevelStep;
+struct LevelClearance;
+
 class Walker {
   public:
     Walker(Context& ctx, const WalkConfig& cfg, const WalkPointGrid& grid, const WalkReference& ref,
@@ -76,6 +80,31 @@ class Walker {
 
   private:
     Result<bool> levelStep(const Polyline& path, const Polyline& goals, WalkResult& out);
+    // The level step's stages, in order. A6: the sub-goal, the locomotion vector and the step's nominal length;
+    // false when the walk ends there.
+    bool levelLocomotion(LevelStep& s, const Polyline& path, const Polyline& goals, const WalkResult& out) const;
+    // A7: the target posture at contact and the stance foot as it will stand at φ = 1.
+    void levelTargetPosture(LevelStep& s, const WalkResult& out) const;
+    // The footprint search around the natural landing, shortening the step until the target posture reaches it;
+    // an error when no walk points lie ahead.
+    Status levelFootprint(LevelStep& s, const Polyline& path, WalkResult& out);
+    void levelNaturalLanding(const LevelStep& s, double& along, double& side) const;
+    // A8: the splines of the DOF towards `target`.
+    void levelSplines(LevelStep& s, const DhmPosture& target, const WalkResult& out) const;
+    DhmPose levelStanceFrame(const LevelStep& s, int frame, PlantedFoot& foot, bool& flat, DhmPosture& q) const;
+    // A9: the swing ankle's path relative to the pelvis.
+    void levelSwingPath(LevelStep& s, const WalkResult& out) const;
+    // The frames' stance leg and pelvis, the trailing foot pinned through double support.
+    void levelStanceFrames(LevelStep& s);
+    // The frames' swing leg after toe-off.
+    void levelSwingFrames(LevelStep& s);
+    // The swing sole lifted clear of the walk points.
+    void levelClearance(LevelStep& s);
+    bool measureShortfall(const LevelStep& s, LevelClearance& c) const;
+    void liftSwing(LevelStep& s, LevelClearance& c) const;
+    double liftFrame(LevelStep& s, int frame, const PlantedFoot& foot, size_t low, double e, double prevVault) const;
+    // The frames join the walk, the swing foot becomes the stance foot; false when this was the last step.
+    bool levelCommit(LevelStep& s, WalkResult& out, double t0);
     Result<bool> stairStep(const StairPlan& plan, WalkResult& out);
     // The stair step that the terrain asks for next, if any (a riser ahead with no room for a level footprint before
     // it, or the trailing foot on another tread across a riser); `levelCap` receives how far (metres along the path
