@@ -240,8 +240,7 @@ Result<LayerField> buildLayerField(Context& ctx, const NavGraphConfig& cfg, doub
             auto row = [&](size_t y) {
                 for (size_t x = ddx > 0 ? 0 : 1; x < (ddx > 0 ? nx - 1 : nx); ++x) {
                     const size_t c = y * nx + x, next = size_t(int64_t(c) + toNext);
-                    if (same(c, next))
-                        raw.run[size_t(dir)][c] = uint8_t(std::min(255, raw.run[size_t(dir)][next] + 1));
+                    if (same(c, next)) raw.run[size_t(dir)][c] = uint8_t(std::min(255, raw.run[size_t(dir)][next] + 1));
                 }
             };
             if (ddy > 0)
