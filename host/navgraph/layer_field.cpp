@@ -58,14 +58,27 @@ void clusterColumn(const EnvironmentModel& m, const uint32_t* ids, uint32_t coun
     }
 }
 
-} // namespace
+/// The column of a point on the grid, or OUTSIDE: the one conversion of local metres to columns.
+struct ColumnIndex {
+    float invCell = 0, loX = 0, loY = 0;
+    int nx = 0, ny = 0;
+    uint32_t operator()(const glm::vec3& p) const {
+        float fx = (p.x - loX) * invCell, fy = (p.y - loY) * invCell;
+        if (!(fx >= 0 && fy >= 0 && fx < float(nx) && fy < float(ny))) return OUTSIDE;
+        return uint32_t(fy) * uint32_t(nx) + uint32_t(fx);
+    }
+};
 
-Result<LayerField> buildLayerField(Context& ctx, const NavGraphConfig& cfg, double cell, const EnvironmentModel& m) {
-    LayerField f;
-    f.cell = cell;
+/// The walk points by column: the points of column c are ids[start[c]] .. ids[start[c + 1] - 1].
+struct ColumnPoints {
+    std::vector<uint32_t> start; ///< columns + 1
+    std::vector<uint32_t> ids;
+};
+
+// 1. Extent of the walk points; obstacles outside it cannot touch a walk span. Sets the field's corner, size and
+//    direction offsets.
+Status sizeGrid(const EnvironmentModel& m, double cell, LayerField& f) {
     const size_t n = m.size();
-
-    // 1. Extent of the walk points; obstacles outside it cannot touch a walk span.
     Bounds b = tbb::parallel_reduce(
         tbb::blocked_range<size_t>(0, n), Bounds{},
         [&](const tbb::blocked_range<size_t>& r, Bounds acc) {
@@ -116,16 +129,13 @@ Result<LayerField> buildLayerField(Context& ctx, const NavGraphConfig& cfg, doub
     f.nx = int(nxD);
     f.ny = int(nyD);
     for (size_t d = 0; d < 8; ++d) f.offset[d] = int64_t(DX[d]) + int64_t(DY[d]) * f.nx;
-    const size_t columns = size_t(f.nx) * size_t(f.ny);
-    const float invCell = float(1.0 / cell);
-    const float loX = float(lo.x), loY = float(lo.y);
-    auto columnOf = [&](const glm::vec3& p) {
-        float fx = (p.x - loX) * invCell, fy = (p.y - loY) * invCell;
-        if (!(fx >= 0 && fy >= 0 && fx < float(f.nx) && fy < float(f.ny))) return OUTSIDE;
-        return uint32_t(fy) * uint32_t(f.nx) + uint32_t(fx);
-    };
+    return Ok{};
+}
 
-    // 2. The walk points by column (a counting sort of their ids). Other points are only needed for obstacles (4.).
+// 2. The walk points by column (a counting sort of their ids). Other points are only needed for obstacles.
+Result<ColumnPoints> binWalkPoints(Context& ctx, const EnvironmentModel& m, const ColumnIndex& columnOf,
+                                   size_t columns) {
+    const size_t n = m.size();
     std::vector<uint32_t> walkIds;
     walkIds.reserve(n / 4);
     for (size_t i = 0; i < n; ++i)
@@ -135,27 +145,26 @@ Result<LayerField> buildLayerField(Context& ctx, const NavGraphConfig& cfg, doub
         for (size_t i = r.begin(); i < r.end(); ++i) colOf[i] = columnOf(m.points[walkIds[i]]);
     });
     if (ctx.isCancelled()) return Error::cancelled();
-    std::vector<uint32_t> pointStart(columns + 1, 0);
+    ColumnPoints cp;
+    std::vector<uint32_t>& pointStart = cp.start;
+    pointStart.assign(columns + 1, 0);
     for (uint32_t c : colOf)
         if (c != OUTSIDE) ++pointStart[c + 1];
     for (size_t c = 0; c < columns; ++c) pointStart[c + 1] += pointStart[c];
-    std::vector<uint32_t> sorted(pointStart[columns]);
+    cp.ids.resize(pointStart[columns]);
     {
         std::vector<uint32_t> fill(pointStart.begin(), pointStart.end() - 1);
         for (size_t i = 0; i < walkIds.size(); ++i)
-            if (colOf[i] != OUTSIDE) sorted[fill[colOf[i]]++] = walkIds[i];
+            if (colOf[i] != OUTSIDE) cp.ids[fill[colOf[i]]++] = walkIds[i];
     }
-    colOf = {};
-    walkIds = {};
-    if (ctx.isCancelled()) return Error::cancelled();
+    return cp;
+}
 
-    // 3. Walk spans per column: count, then fill. Walk points closer in height than mergeTol are one surface (a floor
-    //    cut by a voxel boundary, the two sides of a threshold's edge); a stair riser makes two spans.
-    const float mergeTol = float(std::min(std::max(1.5 * m.voxelSize, 0.03), 0.5 * cfg.stepHeight));
-    const float step = float(cfg.stepHeight), body = float(cfg.bodyHeight), highStep = float(cfg.highStepMax);
-    std::vector<glm::vec3> stations;
-    for (const auto& o : m.scannerOrigins) stations.emplace_back(o - m.origin);
-    // 3a. The walk clusters of every column: count, then fill.
+// 3a. The walk clusters of every column: count, then fill. Walk points closer in height than mergeTol are one
+//     surface (a floor cut by a voxel boundary, the two sides of a threshold's edge); a stair riser makes two spans.
+RawSpans clusterWalkSpans(const EnvironmentModel& m, const ColumnPoints& cp, size_t columns, float mergeTol) {
+    const std::vector<uint32_t>& pointStart = cp.start;
+    const std::vector<uint32_t>& sorted = cp.ids;
     RawSpans raw;
     raw.start.assign(columns + 1, 0);
     tbb::parallel_for(tbb::blocked_range<size_t>(0, columns, 4096), [&](const tbb::blocked_range<size_t>& r) {
@@ -196,68 +205,70 @@ Result<LayerField> buildLayerField(Context& ctx, const NavGraphConfig& cfg, doub
             }
         }
     });
-    {
-        auto same = [&](size_t a, size_t other) {
-            if (raw.start[a + 1] - raw.start[a] != raw.start[other + 1] - raw.start[other]) return false;
-            for (uint32_t i = raw.start[a]; i < raw.start[a + 1]; ++i) {
-                bool found = false;
-                for (uint32_t j = raw.start[other]; j < raw.start[other + 1] && !found; ++j)
-                    found = std::abs(raw.z[i] - raw.z[j]) <= mergeTol;
-                if (!found) return false;
-            }
-            return true;
-        };
-        for (auto& v : raw.run) v.assign(columns, 1);
-        const size_t nx = size_t(f.nx), ny = size_t(f.ny);
-        tbb::parallel_for(tbb::blocked_range<size_t>(0, ny), [&](const tbb::blocked_range<size_t>& r) {
-            for (size_t y = r.begin(); y < r.end(); ++y) {
-                for (size_t x = nx - 1; x-- > 0;) { // +x
-                    const size_t c = y * nx + x;
-                    if (same(c, c + 1)) raw.run[0][c] = uint8_t(std::min(255, raw.run[0][c + 1] + 1));
-                }
-                for (size_t x = 1; x < nx; ++x) { // -x
-                    const size_t c = y * nx + x;
-                    if (same(c, c - 1)) raw.run[1][c] = uint8_t(std::min(255, raw.run[1][c - 1] + 1));
-                }
-            }
-        });
-        // ±y: each column of the grid on its own, blocks of columns in parallel, rows in order within a block.
-        tbb::parallel_for(tbb::blocked_range<size_t>(0, nx, 64), [&](const tbb::blocked_range<size_t>& r) {
-            for (size_t y = ny - 1; y-- > 0;) // +y
-                for (size_t x = r.begin(); x < r.end(); ++x) {
-                    const size_t c = y * nx + x;
-                    if (same(c, c + nx)) raw.run[2][c] = uint8_t(std::min(255, raw.run[2][c + nx] + 1));
-                }
-            for (size_t y = 1; y < ny; ++y) // -y
-                for (size_t x = r.begin(); x < r.end(); ++x) {
-                    const size_t c = y * nx + x;
-                    if (same(c, c - nx)) raw.run[3][c] = uint8_t(std::min(255, raw.run[3][c - nx] + 1));
-                }
-        });
-        // The diagonals: (1, 1), (−1, −1), (1, −1), (−1, 1), row by row away from the row they look at.
-        auto diagonalRuns = [&](int dir, int ddx, int ddy) {
-            const int64_t toNext = int64_t(ddx) + int64_t(ddy) * int64_t(nx);
-            auto row = [&](size_t y) {
-                for (size_t x = ddx > 0 ? 0 : 1; x < (ddx > 0 ? nx - 1 : nx); ++x) {
-                    const size_t c = y * nx + x, next = size_t(int64_t(c) + toNext);
-                    if (same(c, next)) raw.run[size_t(dir)][c] = uint8_t(std::min(255, raw.run[size_t(dir)][next] + 1));
-                }
-            };
-            if (ddy > 0)
-                for (size_t y = ny - 1; y-- > 0;) row(y);
-            else
-                for (size_t y = 1; y < ny; ++y) row(y);
-        };
-        tbb::parallel_invoke([&] { diagonalRuns(4, 1, 1); }, [&] { diagonalRuns(5, -1, -1); },
-                             [&] { diagonalRuns(6, 1, -1); }, [&] { diagonalRuns(7, -1, 1); });
-    }
-    if (ctx.isCancelled()) return Error::cancelled();
+    return raw;
+}
 
-    // 3b-3c. Fills: holes, blind spots, seams (hole_fills.cpp).
-    HoleFills fills = fillHoles(ctx, cfg, raw, ColumnGrid{f.nx, f.ny, cell, f.corner}, mergeTol, stations);
-    if (ctx.isCancelled()) return Error::cancelled();
+// The runs of columns like their neighbour in each direction (RawSpans::run), for the hole search to jump over.
+void measureSurfaceRuns(RawSpans& raw, size_t nx, size_t ny, float mergeTol) {
+    const size_t columns = nx * ny;
+    auto same = [&](size_t a, size_t other) {
+        if (raw.start[a + 1] - raw.start[a] != raw.start[other + 1] - raw.start[other]) return false;
+        for (uint32_t i = raw.start[a]; i < raw.start[a + 1]; ++i) {
+            bool found = false;
+            for (uint32_t j = raw.start[other]; j < raw.start[other + 1] && !found; ++j)
+                found = std::abs(raw.z[i] - raw.z[j]) <= mergeTol;
+            if (!found) return false;
+        }
+        return true;
+    };
+    for (auto& v : raw.run) v.assign(columns, 1);
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, ny), [&](const tbb::blocked_range<size_t>& r) {
+        for (size_t y = r.begin(); y < r.end(); ++y) {
+            for (size_t x = nx - 1; x-- > 0;) { // +x
+                const size_t c = y * nx + x;
+                if (same(c, c + 1)) raw.run[0][c] = uint8_t(std::min(255, raw.run[0][c + 1] + 1));
+            }
+            for (size_t x = 1; x < nx; ++x) { // -x
+                const size_t c = y * nx + x;
+                if (same(c, c - 1)) raw.run[1][c] = uint8_t(std::min(255, raw.run[1][c - 1] + 1));
+            }
+        }
+    });
+    // ±y: each column of the grid on its own, blocks of columns in parallel, rows in order within a block.
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, nx, 64), [&](const tbb::blocked_range<size_t>& r) {
+        for (size_t y = ny - 1; y-- > 0;) // +y
+            for (size_t x = r.begin(); x < r.end(); ++x) {
+                const size_t c = y * nx + x;
+                if (same(c, c + nx)) raw.run[2][c] = uint8_t(std::min(255, raw.run[2][c + nx] + 1));
+            }
+        for (size_t y = 1; y < ny; ++y) // -y
+            for (size_t x = r.begin(); x < r.end(); ++x) {
+                const size_t c = y * nx + x;
+                if (same(c, c - nx)) raw.run[3][c] = uint8_t(std::min(255, raw.run[3][c - nx] + 1));
+            }
+    });
+    // The diagonals: (1, 1), (−1, −1), (1, −1), (−1, 1), row by row away from the row they look at.
+    auto diagonalRuns = [&](int dir, int ddx, int ddy) {
+        const int64_t toNext = int64_t(ddx) + int64_t(ddy) * int64_t(nx);
+        auto row = [&](size_t y) {
+            for (size_t x = ddx > 0 ? 0 : 1; x < (ddx > 0 ? nx - 1 : nx); ++x) {
+                const size_t c = y * nx + x, next = size_t(int64_t(c) + toNext);
+                if (same(c, next)) raw.run[size_t(dir)][c] = uint8_t(std::min(255, raw.run[size_t(dir)][next] + 1));
+            }
+        };
+        if (ddy > 0)
+            for (size_t y = ny - 1; y-- > 0;) row(y);
+        else
+            for (size_t y = 1; y < ny; ++y) row(y);
+    };
+    tbb::parallel_invoke([&] { diagonalRuns(4, 1, 1); }, [&] { diagonalRuns(5, -1, -1); },
+                         [&] { diagonalRuns(6, 1, -1); }, [&] { diagonalRuns(7, -1, 1); });
+}
+
+// The spans of a column: its clusters, then its fills.
+Status assembleSpans(const RawSpans& raw, HoleFills& fills, LayerField& f) {
+    const size_t columns = size_t(f.nx) * size_t(f.ny);
     auto& blockFills = fills.blocks;
-    // The spans of a column: its clusters, then its fills.
     f.cellStart.assign(columns + 1, 0);
     for (size_t c = 0; c < columns; ++c)
         f.cellStart[c + 1] = f.cellStart[c] + (raw.start[c + 1] - raw.start[c]) + fills.count[c];
@@ -303,15 +314,16 @@ Result<LayerField> buildLayerField(Context& ctx, const NavGraphConfig& cfg, doub
         }
     }
     blockFills = {};
-    raw = RawSpans{};
-    sorted = {};
-    pointStart = {};
-    if (ctx.isCancelled()) return Error::cancelled();
+    return Ok{};
+}
 
-    // 4. Obstacles: any point (walk or not: a table top is an obstacle to the floor under it) standing between the
-    //    step height and the body height above a span. The span's obstacle point is the one of lowest index: the
-    //    model holds one centroid per voxel, so the obstacle points of a column are the voxels stacked in it, at one
-    //    spot of the wall face; keeping one is as good as their mean and needs one atomic per span, not per point.
+// 4. Obstacles: any point (walk or not: a table top is an obstacle to the floor under it) standing between the
+//    step height and the body height above a span. The span's obstacle point is the one of lowest index: the
+//    model holds one centroid per voxel, so the obstacle points of a column are the voxels stacked in it, at one
+//    spot of the wall face; keeping one is as good as their mean and needs one atomic per span, not per point.
+void markObstacles(const EnvironmentModel& m, const ColumnIndex& columnOf, float step, float highStep, float body,
+                   LayerField& f) {
+    const size_t n = m.size(), spans = f.spanCount(), columns = size_t(f.nx) * size_t(f.ny);
     {
         std::vector<uint32_t> first(spans, OUTSIDE);
         tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 1 << 15), [&](const tbb::blocked_range<size_t>& r) {
@@ -353,9 +365,10 @@ Result<LayerField> buildLayerField(Context& ctx, const NavGraphConfig& cfg, doub
                 }
             }
     });
-    if (ctx.isCancelled()) return Error::cancelled();
+}
 
-    // 5. Links: in each of the 8 neighbour columns, the span nearest in height if within the step height.
+// 5. Links: in each of the 8 neighbour columns, the span nearest in height if within the step height.
+void linkSpans(float step, LayerField& f) {
     tbb::parallel_for(tbb::blocked_range<size_t>(0, size_t(f.ny), 16), [&](const tbb::blocked_range<size_t>& r) {
         for (size_t y = r.begin(); y < r.end(); ++y) {
             for (int x = 0; x < f.nx; ++x) {
@@ -379,12 +392,16 @@ Result<LayerField> buildLayerField(Context& ctx, const NavGraphConfig& cfg, doub
             }
         }
     });
-    // 5b. The surface gradient, checked against the heights of the linked neighbours: along each axis the median of
-    //     the height changes between the spans two cells either side. The walk normals alone cannot give it on a
-    //     stair: their PCA neighbourhood spans tread and riser, so the whole flight looks like a 30° slope and its
-    //     risers would be explained away. A tread next to a riser sees {0, 0, 0, riser}, median 0; a ramp sees its
-    //     slope four times.
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, spans, 1 << 14), [&](const tbb::blocked_range<size_t>& r) {
+}
+
+// 5b. The surface gradient, checked against the heights of the linked neighbours: along each axis the median of
+//     the height changes between the spans two cells either side. The walk normals alone cannot give it on a
+//     stair: their PCA neighbourhood spans tread and riser, so the whole flight looks like a 30° slope and its
+//     risers would be explained away. A tread next to a riser sees {0, 0, 0, riser}, median 0; a ramp sees its
+//     slope four times.
+void checkGradients(LayerField& f) {
+    const double cell = f.cell;
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, f.spanCount(), 1 << 14), [&](const tbb::blocked_range<size_t>& r) {
         for (size_t sp = r.begin(); sp < r.end(); ++sp) {
             glm::vec2 g(0.f);
             for (int axis = 0; axis < 2; ++axis) {
@@ -417,12 +434,16 @@ Result<LayerField> buildLayerField(Context& ctx, const NavGraphConfig& cfg, doub
             f.grad[sp] = glm::vec2(minmod(g.x, f.grad[sp].x), minmod(g.y, f.grad[sp].y));
         }
     });
-    // 6. Free spans enclosed along x or y by obstacles less than maxHoleWidth apart are closed: the hidden core of a
-    //    wall or a pillar (the scan sees a wall's faces, never its inside, and the hole fill spans it), the floor under
-    //    a table whose top the scan saw in lines with gaps between them, a gap no one fits through. A span open on one
-    //    side of each axis stays floor: the shadow of a threshold beside a door jamb, the blind spot under a scanner
-    //    by a wall.
-    const int gapReach = std::max(1, int(std::floor(cfg.maxHoleWidth / cell + 1e-9)));
+}
+
+// 6. Free spans enclosed along x or y by obstacles less than maxHoleWidth apart are closed: the hidden core of a
+//    wall or a pillar (the scan sees a wall's faces, never its inside, and the hole fill spans it), the floor under
+//    a table whose top the scan saw in lines with gaps between them, a gap no one fits through. A span open on one
+//    side of each axis stays floor: the shadow of a threshold beside a door jamb, the blind spot under a scanner
+//    by a wall.
+void closeEnclosedGaps(double maxHoleWidth, LayerField& f) {
+    const size_t spans = f.spanCount();
+    const int gapReach = std::max(1, int(std::floor(maxHoleWidth / f.cell + 1e-9)));
     // Moves to the nearest obstacle in each direction through the links (capped), by raster sweeps: a span's count
     // follows from its neighbour's, which the sweep has already visited.
     const uint8_t FAR = uint8_t(std::min(255, gapReach + 1));
@@ -459,6 +480,70 @@ Result<LayerField> buildLayerField(Context& ctx, const NavGraphConfig& cfg, doub
     }
     for (const uint32_t sp : core) f.blocked[sp] = 1;
     for (const uint32_t sp : core) f.obstacleXY[sp] = f.centre(sp);
+}
+
+} // namespace
+
+Result<LayerField> buildLayerField(Context& ctx, const NavGraphConfig& cfg, double cell, const EnvironmentModel& m) {
+    LayerField f;
+    f.cell = cell;
+    {
+        ScopedTimer t(ctx, "graph: grid size");
+        WS_TRY(sizeGrid(m, cell, f));
+    }
+    const size_t columns = size_t(f.nx) * size_t(f.ny);
+    const glm::dvec2 lo = f.corner;
+    const ColumnIndex columnOf{float(1.0 / cell), float(lo.x), float(lo.y), f.nx, f.ny};
+    const float mergeTol = float(std::min(std::max(1.5 * m.voxelSize, 0.03), 0.5 * cfg.stepHeight));
+    const float step = float(cfg.stepHeight), body = float(cfg.bodyHeight), highStep = float(cfg.highStepMax);
+
+    // 2. The walk points by column.
+    Result<ColumnPoints> points = [&] {
+        ScopedTimer t(ctx, "graph: bin walk points");
+        return binWalkPoints(ctx, m, columnOf, columns);
+    }();
+    if (!points) return points.error();
+    if (ctx.isCancelled()) return Error::cancelled();
+
+    // 3. Walk spans per column and the runs of like columns the hole search jumps over.
+    RawSpans raw;
+    {
+        ScopedTimer t(ctx, "graph: walk spans");
+        raw = clusterWalkSpans(m, *points, columns, mergeTol);
+        measureSurfaceRuns(raw, size_t(f.nx), size_t(f.ny), mergeTol);
+    }
+    if (ctx.isCancelled()) return Error::cancelled();
+
+    // 3b-3c. Fills: holes, blind spots, seams (hole_fills.cpp).
+    std::vector<glm::vec3> stations;
+    for (const auto& o : m.scannerOrigins) stations.emplace_back(o - m.origin);
+    HoleFills fills = [&] {
+        ScopedTimer t(ctx, "graph: hole fills");
+        return fillHoles(ctx, cfg, raw, ColumnGrid{f.nx, f.ny, cell, f.corner}, mergeTol, stations);
+    }();
+    if (ctx.isCancelled()) return Error::cancelled();
+    {
+        ScopedTimer t(ctx, "graph: spans");
+        WS_TRY(assembleSpans(raw, fills, f));
+    }
+    raw = RawSpans{};
+    points = ColumnPoints{};
+    if (ctx.isCancelled()) return Error::cancelled();
+
+    {
+        ScopedTimer t(ctx, "graph: obstacles");
+        markObstacles(m, columnOf, step, highStep, body, f);
+    }
+    if (ctx.isCancelled()) return Error::cancelled();
+    {
+        ScopedTimer t(ctx, "graph: links");
+        linkSpans(step, f);
+        checkGradients(f);
+    }
+    {
+        ScopedTimer t(ctx, "graph: enclosed gaps");
+        closeEnclosedGaps(cfg.maxHoleWidth, f);
+    }
     return f;
 }
 
