@@ -227,21 +227,11 @@ void fillColumn(const FillGrid& g, size_t c, float body, std::vector<Fill>& out,
     std::sort(out.begin(), out.end(), [](const Fill& p, const Fill& q) { return p.z < q.z; });
 }
 
-} // namespace
-
-HoleFills fillHoles(Context& ctx, const NavGraphConfig& cfg, const RawSpans& raw, const ColumnGrid& grid,
-                    float mergeTol, const std::vector<glm::vec3>& stations) {
-    HoleFills out;
-    const struct {
-        int nx, ny;
-        glm::dvec2 corner;
-    } f{grid.nx, grid.ny, grid.corner};
-    const double cell = grid.cell;
-    const size_t columns = size_t(f.nx) * size_t(f.ny);
-    const float step = float(cfg.stepHeight), body = float(cfg.bodyHeight);
-    out.count.assign(columns, 0);
-    // The floor each station stands on: the commonest height of the walk surfaces within 2.5 m of it, 0.3 to 2.5 m
-    // below it (the annulus around the blind spot dominates).
+// The floor each station stands on: the commonest height of the walk surfaces within 2.5 m of it, 0.3 to 2.5 m
+// below it (the annulus around the blind spot dominates); NaN where there is none.
+std::vector<float> stationFloors(const RawSpans& raw, const ColumnGrid& f, float mergeTol,
+                                 const std::vector<glm::vec3>& stations) {
+    const double cell = f.cell;
     std::vector<float> stationFloor(stations.size(), std::numeric_limits<float>::quiet_NaN());
     for (size_t k = 0; k < stations.size(); ++k) {
         const glm::vec3 st = stations[k];
@@ -275,6 +265,13 @@ HoleFills fillHoles(Context& ctx, const NavGraphConfig& cfg, const RawSpans& raw
             if (std::abs(z - mode) <= mergeTol) near.push_back(z);
         stationFloor[k] = near[near.size() / 2];
     }
+    return stationFloor;
+}
+
+// Each station's StationDisk: where its floor's height is seen around it.
+std::vector<StationDisk> stationDisks(const RawSpans& raw, const ColumnGrid& f, float mergeTol,
+                                      const std::vector<glm::vec3>& stations, const std::vector<float>& stationFloor) {
+    const double cell = f.cell;
     std::vector<StationDisk> disks(stations.size());
     for (size_t k = 0; k < stations.size(); ++k) {
         const float zf = stationFloor[k];
@@ -307,7 +304,13 @@ HoleFills fillHoles(Context& ctx, const NavGraphConfig& cfg, const RawSpans& raw
                 }
             }
     }
-    std::vector<uint8_t> nearStation(columns, 0);
+    return disks;
+}
+
+// Per column: 1 within BLIND_RADIUS of a station.
+std::vector<uint8_t> blindSpotColumns(const ColumnGrid& f, const std::vector<glm::vec3>& stations) {
+    const double cell = f.cell;
+    std::vector<uint8_t> nearStation(size_t(f.nx) * size_t(f.ny), 0);
     for (const glm::vec3& st : stations) {
         const int r = int(std::ceil(BLIND_RADIUS / cell)) + 1;
         const int sx = int(std::floor((double(st.x) - f.corner.x) / cell)),
@@ -320,27 +323,15 @@ HoleFills fillHoles(Context& ctx, const NavGraphConfig& cfg, const RawSpans& raw
                     nearStation[size_t(yy) * size_t(f.nx) + size_t(xx)] = 1;
             }
     }
-    FillGrid fg{&raw, f.nx, f.ny, cell,      f.corner.x,    f.corner.y,   mergeTol, step, float(cfg.barrierMinHeight),
-                0,    0,    0,    &stations, &stationFloor, &nearStation, &disks};
-    fg.holeReach = int(std::floor(cfg.maxHoleWidth / cell + 1e-9));
-    fg.diagonalReach = int(std::floor(cfg.maxHoleWidth / (cell * M_SQRT2) + 1e-9));
-    fg.blindReach = std::max(fg.holeReach, int(std::lround(2 * BLIND_RADIUS / cell)));
-    // The fills of each block of columns (few columns have any).
-    out.blocks.resize((columns + FILL_BLOCK - 1) / FILL_BLOCK);
+    return nearStation;
+}
+
+// Seams: an empty column (no walk point, no fill) with spans, raw or filled, at most SEAM_WIDTH columns away
+// on both sides along x or y within a step of each other gets one, as fillColumn would: the strip at a
+// riser's edge between a tread's seen end and the next tread filled in a scanner's blind cone.
+void addSeams(const RawSpans& raw, const ColumnGrid& f, float step, float mergeTol, HoleFills& out) {
+    const size_t columns = size_t(f.nx) * size_t(f.ny);
     auto& blockFills = out.blocks;
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, blockFills.size()), [&](const tbb::blocked_range<size_t>& r) {
-        if (ctx.isCancelled()) return; // the caller checks once this returns
-        std::vector<Fill> fills, scratch;
-        for (size_t blk = r.begin(); blk < r.end(); ++blk)
-            for (size_t c = blk * FILL_BLOCK; c < std::min(columns, (blk + 1) * FILL_BLOCK); ++c) {
-                fillColumn(fg, c, body, fills, scratch);
-                for (const Fill& fl : fills) blockFills[blk].emplace_back(uint32_t(c), fl);
-                out.count[c] = uint32_t(fills.size());
-            }
-    });
-    // Seams: an empty column (no walk point, no fill) with spans, raw or filled, at most SEAM_WIDTH columns away
-    // on both sides along x or y within a step of each other gets one, as fillColumn would: the strip at a
-    // riser's edge between a tread's seen end and the next tread filled in a scanner's blind cone.
     {
         std::vector<uint32_t> fillStart(columns + 1, 0);
         for (const auto& list : blockFills)
@@ -409,6 +400,40 @@ HoleFills fillHoles(Context& ctx, const NavGraphConfig& cfg, const RawSpans& raw
             list = std::move(merged);
         }
     }
+}
+
+} // namespace
+
+HoleFills fillHoles(Context& ctx, const NavGraphConfig& cfg, const RawSpans& raw, const ColumnGrid& grid,
+                    float mergeTol, const std::vector<glm::vec3>& stations) {
+    HoleFills out;
+    const ColumnGrid& f = grid;
+    const double cell = grid.cell;
+    const size_t columns = size_t(f.nx) * size_t(f.ny);
+    const float step = float(cfg.stepHeight), body = float(cfg.bodyHeight);
+    out.count.assign(columns, 0);
+    const std::vector<float> stationFloor = stationFloors(raw, f, mergeTol, stations);
+    const std::vector<StationDisk> disks = stationDisks(raw, f, mergeTol, stations, stationFloor);
+    const std::vector<uint8_t> nearStation = blindSpotColumns(f, stations);
+    FillGrid fg{&raw, f.nx, f.ny, cell,      f.corner.x,    f.corner.y,   mergeTol, step, float(cfg.barrierMinHeight),
+                0,    0,    0,    &stations, &stationFloor, &nearStation, &disks};
+    fg.holeReach = int(std::floor(cfg.maxHoleWidth / cell + 1e-9));
+    fg.diagonalReach = int(std::floor(cfg.maxHoleWidth / (cell * M_SQRT2) + 1e-9));
+    fg.blindReach = std::max(fg.holeReach, int(std::lround(2 * BLIND_RADIUS / cell)));
+    // The fills of each block of columns (few columns have any).
+    out.blocks.resize((columns + FILL_BLOCK - 1) / FILL_BLOCK);
+    auto& blockFills = out.blocks;
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, blockFills.size()), [&](const tbb::blocked_range<size_t>& r) {
+        if (ctx.isCancelled()) return; // the caller checks once this returns
+        std::vector<Fill> fills, scratch;
+        for (size_t blk = r.begin(); blk < r.end(); ++blk)
+            for (size_t c = blk * FILL_BLOCK; c < std::min(columns, (blk + 1) * FILL_BLOCK); ++c) {
+                fillColumn(fg, c, body, fills, scratch);
+                for (const Fill& fl : fills) blockFills[blk].emplace_back(uint32_t(c), fl);
+                out.count[c] = uint32_t(fills.size());
+            }
+    });
+    addSeams(raw, f, step, mergeTol, out);
     return out;
 }
 
