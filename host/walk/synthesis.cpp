@@ -955,11 +955,13 @@ const char* stepModeName(StepMode m) {
     }
 }
 
-Result<WalkResult> synthesiseWalk(Context& ctx, const WalkConfig& cfg, const EnvironmentModel& walkPoints,
-                                  const Trajectory& trajectory, const GaitReference& reference,
-                                  const DhmBody& subject) {
-    ScopedTimer timer(ctx, "micro level");
-    // 1. Check the inputs.
+namespace {
+
+// 1. The inputs checked; the stride (m) and cadence (steps/min) walked, the configuration's or else the clip's.
+struct WalkPace {
+    double stride = 0, cadence = 0;
+};
+Result<WalkPace> checkWalkInputs(const WalkConfig& cfg, const Trajectory& trajectory, const GaitReference& reference) {
     if (reference.steps.empty()) return Error::badInput("walk: the reference clip has no detected steps");
     bool hasSide[2] = {false, false};
     for (const auto& s : reference.steps) hasSide[s.leading == Side::Left ? 0 : 1] = true;
@@ -996,6 +998,36 @@ Result<WalkResult> synthesiseWalk(Context& ctx, const WalkConfig& cfg, const Env
     for (const auto& p : trajectory.points)
         if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z))
             return Error::badInput("walk: the trajectory has a non-finite point");
+    return WalkPace{stride, cadence};
+}
+
+// The walk-surface point under each pelvis point of the trajectory: its own floor points where it has them.
+std::vector<glm::dvec3> floorPointsOf(const Trajectory& trajectory, const WalkPointGrid& grid) {
+    std::vector<glm::dvec3> floorPoints = trajectory.floor;
+    if (floorPoints.size() != trajectory.points.size()) {
+        // A trajectory without its floor points: the floor is the highest walk surface below each pelvis point
+        // (within 2 m below it, 0.3 m around it, then 1 m), or the trajectory's default pelvis height below it.
+        floorPoints = trajectory.points;
+        const WalkPointQuery q(grid);
+        for (auto& p : floorPoints) {
+            auto h = q.surfaceHeight(p, 0.3, 2.0, 0.0);
+            if (!h) h = q.surfaceHeight(p, 1.0, 2.0, 0.0);
+            p.z = h ? *h : p.z - TrajectoryConfig{}.pelvisHeight;
+        }
+    }
+    return floorPoints;
+}
+
+} // namespace
+
+Result<WalkResult> synthesiseWalk(Context& ctx, const WalkConfig& cfg, const EnvironmentModel& walkPoints,
+                                  const Trajectory& trajectory, const GaitReference& reference,
+                                  const DhmBody& subject) {
+    ScopedTimer timer(ctx, "micro level");
+    // 1. Check the inputs.
+    const auto pace = checkWalkInputs(cfg, trajectory, reference);
+    if (!pace) return pace.error();
+    const double stride = pace->stride, cadence = pace->cadence;
     auto grid = WalkPointGrid::build(walkPoints);
     if (!grid) return grid.error();
 
@@ -1006,19 +1038,7 @@ Result<WalkResult> synthesiseWalk(Context& ctx, const WalkConfig& cfg, const Env
     // 3. The trajectory as a polyline, its floor line (the walk-surface point under each pelvis position, which
     // picks the storey walked), and resampled every half stride for the sub-goals.
     const Polyline path = makePolyline(trajectory.points);
-    std::vector<glm::dvec3> floorPoints = trajectory.floor;
-    if (floorPoints.size() != trajectory.points.size()) {
-        // A trajectory without its floor points: the floor is the highest walk surface below each pelvis point
-        // (within 2 m below it, 0.3 m around it, then 1 m), or the trajectory's default pelvis height below it.
-        floorPoints = trajectory.points;
-        const WalkPointQuery q(*grid);
-        for (auto& p : floorPoints) {
-            auto h = q.surfaceHeight(p, 0.3, 2.0, 0.0);
-            if (!h) h = q.surfaceHeight(p, 1.0, 2.0, 0.0);
-            p.z = h ? *h : p.z - TrajectoryConfig{}.pelvisHeight;
-        }
-    }
-    const Polyline floorLine = makePolyline(floorPoints);
+    const Polyline floorLine = makePolyline(floorPointsOf(trajectory, *grid));
     if (path.length() < 0.5 * stride)
         return Error::badInput("walk: the trajectory (" + std::to_string(path.length()) +
                                " m) is shorter than one step (" + std::to_string(0.5 * stride) + " m)");
