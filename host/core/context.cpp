@@ -23,7 +23,8 @@ std::vector<StageTiming> Context::timings() const {
 double Context::totalSeconds() const {
     std::lock_guard lock(m_mutex);
     double total = 0;
-    for (const auto& t : m_timings) total += t.seconds;
+    for (const auto& t : m_timings)
+        if (!t.isPhase()) total += t.seconds;
     return total;
 }
 

@@ -60,7 +60,7 @@ nlohmann::json routeJson(const RouteResult& r, const NavGraph& graph, const glm:
     double total = 0;
     for (const auto& s : r.timings) {
         t[s.stage] = s.seconds;
-        total += s.seconds;
+        if (!s.isPhase()) total += s.seconds;
     }
     t["total"] = total;
     j["timings_s"] = t;

@@ -106,7 +106,8 @@ Result<std::vector<std::string>> writeReport(Context& ctx, const ReportData& d, 
 
     h << "<h2>Stage timings</h2>\n<table><tr><th class=l>stage</th><th>seconds</th><th>share</th></tr>\n";
     double total = 0;
-    for (const auto& t : d.timings) total += t.seconds;
+    for (const auto& t : d.timings)
+        if (!t.isPhase()) total += t.seconds; // a phase is inside its stage's time
     for (const auto& t : d.timings)
         h << "<tr><td class=l>" << escape(t.stage) << "</td><td>" << fmt(t.seconds, 4) << "</td><td>"
           << fmt(total > 0 ? 100 * t.seconds / total : 0, 1) << " %</td></tr>\n";

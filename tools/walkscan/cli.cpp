@@ -194,14 +194,18 @@ std::unique_ptr<host::Context> makeConsoleContext(bool quiet, bool verbose) {
 std::string timingTable(const std::vector<host::StageTiming>& timings, const std::string& title) {
     double total = 0;
     size_t width = 5;
-    for (const auto& t : timings) { total += t.seconds; width = std::max(width, t.stage.size()); }
+    for (const auto& t : timings) {
+        if (!t.isPhase()) total += t.seconds; // a phase is inside its stage's time
+        width = std::max(width, t.stage.size() + 2);
+    }
     std::ostringstream s;
     char buf[256];
     s << title << "\n";
     std::snprintf(buf, sizeof buf, "  %-*s %10s %7s\n", static_cast<int>(width), "stage", "seconds", "share");
     s << buf;
     for (const auto& t : timings) {
-        std::snprintf(buf, sizeof buf, "  %-*s %10.4f %6.1f%%\n", static_cast<int>(width), t.stage.c_str(), t.seconds,
+        const std::string name = t.isPhase() ? "  " + t.stage : t.stage;
+        std::snprintf(buf, sizeof buf, "  %-*s %10.4f %6.1f%%\n", static_cast<int>(width), name.c_str(), t.seconds,
                       total > 0 ? 100.0 * t.seconds / total : 0.0);
         s << buf;
     }

@@ -154,7 +154,7 @@ void App::panelPreprocess() {
             ImGui::TextUnformatted(t.stage.c_str());
             ImGui::TableNextColumn();
             ImGui::Text("%.3f s", t.seconds);
-            total += t.seconds;
+            if (!t.isPhase()) total += t.seconds; // a phase is inside its stage's time
         }
         ImGui::TableNextRow();
         ImGui::TableNextColumn();
