@@ -130,135 +130,149 @@ double Walker::reachFoot(DhmPosture& q, Side side, const DhmPose& pelvisPose, co
     return bestErr;
 }
 
-Result<bool> Walker::stairStep(const StairPlan& plan, WalkResult& out) {
-    const double t0 = threadCpuSeconds();
-    const Side stance = m_stance, sw = other(stance);
-    const int li = stance == Side::Left ? 0 : 1;
-    PlantedFoot& stanceFoot = m_feet[li];
-    PlantedFoot& trailFoot = m_feet[1 - li];
-    const DhmPosture qCur = out.motion.frames.back();
-    const DhmPose poseCur = legPose(m_body, qCur);
-    const bool up = plan.riser > 0;
-    const double riser = plan.riser;
+// The state one stair step carries from stage to stage.
+struct StairStep {
+    const StairPlan& plan;
+    Side stance, sw;
+    DhmPosture qCur;
+    DhmPose poseCur;
+    bool up;
+    double h0, h1, turn;
     WalkStep st;
-    st.index = int(out.steps.size());
-    st.leading = stance;
-    st.startFrame = out.motion.frames.size() - 1;
-    st.mode = up ? StepMode::StairsUp : StepMode::StairsDown;
-    st.riser = riser;
-    const double h0 = m_heading, h1 = plan.heading;
-    const double turn = wrapPi(h1 - h0);
-    st.turn = turn;
-    st.locomotion = glm::dvec3(std::cos(h1), std::sin(h1), 0);
-    st.subGoal = plan.heel;
-    st.last = plan.last;
-
-    // The stance foot: it turns flat about the sole point that carries it now (the heel after a heel strike, the ball
-    // after a forefoot landing), keeping its yaw.
-    StairFoot sf;
-    {
-        const auto sole = solePoints(poseCur, stance, m_geo);
-        sf.pivot = sole[BALL].z < sole[HEEL].z - 0.002 ? BALL : HEEL;
-        sf.pivotAt = sole[size_t(sf.pivot)];
-        sf.yaw = stanceFoot.yaw;
-        sf.ankle0 = qCur[size_t(dof(DhmDof::AnkleLDorsiflexion, stance))];
-    }
-    const double phiTo = STAIR_TOE_OFF;
-    const int hipSt = dof(DhmDof::HipLFlexion, stance), kneeSt = dof(DhmDof::KneeLFlexion, stance);
-    const int hipSw = dof(DhmDof::HipLFlexion, sw), kneeSw = dof(DhmDof::KneeLFlexion, sw);
-    const int ankSw = dof(DhmDof::AnkleLDorsiflexion, sw);
-    const int toeSt = dof(DhmDof::ToeLExtension, stance), toeSw = dof(DhmDof::ToeLExtension, sw);
-    auto G = [&](StairJoint j, double cycle) { return stairAngle(up, j, cycle, riser); };
-
-    // A7: the target posture at φ = 1. The stance leg at the middle of its cycle, the swing foot flat on its
-    // footprint by analytic IK; where the footprint is out of the swing leg's reach, the stance hip and knee move (a
-    // small coordinate search) until it is in reach.
-    DhmPosture target = m_ref.ref->keyFrameAtContact(sw);
-    {
-        const DhmPosture clip1 = m_ref.ref->postureAtPhase(stance, 1.0);
-        for (int d = 3; d < DHM_LEG_DOF_FIRST; ++d) target[size_t(d)] = clip1[size_t(d)];
-        target[3] = h1 + clip1[3];
-    }
-    // A join step (step-to) does not carry the body over the next tread: the stance leg starts from where it is and
-    // rises straight as the other foot comes up beside it.
-    target[size_t(hipSt)] = plan.join ? 0.5 * qCur[size_t(hipSt)] : G(StairJoint::HipFlexion, 0.5);
-    target[size_t(kneeSt)] = plan.join ? 0.5 * qCur[size_t(kneeSt)] : G(StairJoint::KneeFlexion, 0.5);
-    target[size_t(toeSt)] = 0;
-    target[size_t(toeSw)] = plan.landingPitch; // the toes flat on the tread under a forefoot landing
-    for (int d : {dof(DhmDof::HipLAbduction, stance), dof(DhmDof::HipLRotation, stance),
-                  dof(DhmDof::AnkleLInversion, stance)})
-        target[size_t(d)] = qCur[size_t(d)];
-    StairFoot flatFoot = sf;
-    // At φ = 1 the stance foot lies flat: its plant is where the flat foot's pivot point is.
-    const DhmPosture swingKey = target;
-    auto placeTarget = [&](DhmPosture& x) {
-        // The swing leg starts from the key-frame each time, so that the search's rounds do not accumulate its
-        // turns.
-        for (int d = dof(DhmDof::HipLFlexion, sw), e = d + 7; d < e; ++d) x[size_t(d)] = swingKey[size_t(d)];
-        DhmPose p = stairStance(x, stance, flatFoot, 1.0);
-        const double miss = reachFoot(x, sw, p, plan.heel, plan.yaw, plan.landingPitch);
-        return miss;
-    };
-    double miss = 0;
-    {
-        DhmPosture x = target;
-        miss = placeTarget(x);
-        double bestCost = miss * miss;
-        double stepSize = 0.08;
-        const double lambda = 1e-4; // 0.1 rad away from the stair gait costs as much as 1 mm of miss
-        const DhmPosture key = target;
-        auto cost = [&](DhmPosture& y, double& m) {
-            m = placeTarget(y);
-            const double a = y[size_t(hipSt)] - key[size_t(hipSt)], b = y[size_t(kneeSt)] - key[size_t(kneeSt)];
-            return m * m + lambda * (a * a + b * b);
-        };
-        bestCost = cost(x, miss);
-        for (int it = 0; it < 30 && miss > 0.002; ++it) {
-            bool improved = false;
-            for (int j : {kneeSt, hipSt})
-                for (double sgn : {1.0, -1.0}) {
-                    DhmPosture y = x;
-                    y[size_t(j)] = m_ref.clampToRange(j, y[size_t(j)] + sgn * stepSize);
-                    double m = 0;
-                    const double c = cost(y, m);
-                    if (c < bestCost) bestCost = c, x = y, miss = m, improved = true;
-                }
-            if (!improved) stepSize *= 0.5;
-            if (stepSize < 1e-3) break;
-        }
-        target = x;
-        placeTarget(target);
-    }
-    st.ikResidual = miss;
-    st.fallback = plan.note;
-    if (miss > m_cfg.maxReachError) {
-        st.fallback += (st.fallback.empty() ? "" : "; ") + std::string("stair footprint out of reach (") +
-                       std::to_string(miss) + " m off); nearest posture used";
-        m_ctx.warn("walk: step " + std::to_string(st.index) + ": " + st.fallback);
-    }
-
-    // A8 frames, stance leg: hip and knee on the stair gait's stance curve, displaced so that they meet the current
-    // posture at φ = 0 and the target at φ = 1; the other DOF blend between the two; the upper body follows the clip.
-    // During double support (to φ = STAIR_TOE_OFF) the trailing foot stays where it stands.
+    StairFoot sf;            // the stance foot
+    DhmPosture target{};     // A7
     std::array<DhmPosture, FRAMES_PER_STEP> frames;
     std::array<DhmPose, FRAMES_PER_STEP> poses;
     std::array<double, FRAMES_PER_STEP> heading{};
-    const glm::dvec3 trailAnkle = poseCur.position[size_t(pt(DhmPoint::AnkleL, sw))];
-    const glm::dvec3 trailToe = poseCur.position[size_t(pt(DhmPoint::ToeL, sw))];
-    const double trailYaw = footYaw(poseCur, sw, m_geo);
-    // The trailing foot turns about its toe joint as the body moves away (its heel rises, the toes stay), by the least
-    // pitch that lets the leg reach it; where no pitch up to 40° does, it leaves the ground there (toe-off).
-    const glm::dvec3 trailAxis = glm::dvec3(-std::sin(trailYaw + m_geo.neutralYaw * (sw == Side::Left ? 1 : -1)),
-                                            std::cos(trailYaw + m_geo.neutralYaw * (sw == Side::Left ? 1 : -1)), 0);
-    const double toe0 = qCur[size_t(toeSw)];
-    const glm::dvec3 trailTip = solePoints(poseCur, sw, m_geo)[TIP];
-    double trailPitch = 0;
-    int iTo = int(std::lround(phiTo * FRAMES_PER_STEP));
-    bool released = false;
+    int iTo = 0;             // the trailing foot's toe-off frame
+    double phiOff = 0;       // ... and phase
+    DhmPosture atToeOff{};
+    std::array<ClampedSpline, 3> path; // the swing ankle's path (A9)
+    double p2 = 0;                     // its last inner knot
+    glm::dvec3 ankleAtContact{0.0};
+    std::array<double, FRAMES_PER_STEP> raise{}; // metres the path rises for clearance, per frame
+    StairStep(const StairPlan& p, Side s) : plan(p), stance(s), sw(other(s)), up(p.riser > 0), h0(0), h1(0), turn(0) {}
+    double G(StairJoint j, double cycle) const { return stairAngle(up, j, cycle, plan.riser); }
+    int hipSt() const { return dof(DhmDof::HipLFlexion, stance); }
+    int kneeSt() const { return dof(DhmDof::KneeLFlexion, stance); }
+};
+
+Result<bool> Walker::stairStep(const StairPlan& plan, WalkResult& out) {
+    const double t0 = threadCpuSeconds();
+    StairStep S(plan, m_stance);
+    S.qCur = out.motion.frames.back();
+    S.poseCur = legPose(m_body, S.qCur);
+    WalkStep& st = S.st;
+    st.index = int(out.steps.size());
+    st.leading = S.stance;
+    st.startFrame = out.motion.frames.size() - 1;
+    st.mode = S.up ? StepMode::StairsUp : StepMode::StairsDown;
+    st.riser = plan.riser;
+    S.h0 = m_heading, S.h1 = plan.heading;
+    S.turn = wrapPi(S.h1 - S.h0);
+    st.turn = S.turn;
+    st.locomotion = glm::dvec3(std::cos(S.h1), std::sin(S.h1), 0);
+    st.subGoal = plan.heel;
+    st.last = plan.last;
+    // The stance foot: it turns flat about the sole point that carries it now (the heel after a heel strike, the ball
+    // after a forefoot landing), keeping its yaw.
+    {
+        const auto sole = solePoints(S.poseCur, S.stance, m_geo);
+        S.sf.pivot = sole[BALL].z < sole[HEEL].z - 0.002 ? BALL : HEEL;
+        S.sf.pivotAt = sole[size_t(S.sf.pivot)];
+        S.sf.yaw = m_feet[S.stance == Side::Left ? 0 : 1].yaw;
+        S.sf.ankle0 = S.qCur[size_t(dof(DhmDof::AnkleLDorsiflexion, S.stance))];
+    }
+    stairTarget(S);
+    stairStanceFrames(S);
+    stairSwingPath(S);
+    for (int i = S.iTo + 1; i < FRAMES_PER_STEP; ++i) stairSwingFrame(S, i);
+    stairClearance(S);
+    stairCommit(S, out);
+    S.st.computeSeconds = threadCpuSeconds() - t0;
+    out.steps.push_back(S.st);
+    return !plan.last;
+}
+
+// A7: the target posture at φ = 1. The stance leg at the middle of its cycle, the swing foot on its footprint by
+// analytic IK; where the footprint is out of the swing leg's reach, the stance hip and knee move (a small coordinate
+// search) until it is in reach.
+void Walker::stairTarget(StairStep& S) {
+    const Side stance = S.stance, sw = S.sw;
+    const StairPlan& plan = S.plan;
+    const int hipSt = S.hipSt(), kneeSt = S.kneeSt();
+    DhmPosture& target = S.target;
+    target = m_ref.ref->keyFrameAtContact(sw);
+    {
+        const DhmPosture clip1 = m_ref.ref->postureAtPhase(stance, 1.0);
+        for (int d = 3; d < DHM_LEG_DOF_FIRST; ++d) target[size_t(d)] = clip1[size_t(d)];
+        target[3] = S.h1 + clip1[3];
+    }
+    // A join step (step-to) does not carry the body over the next tread: the stance leg starts from where it is and
+    // rises straight as the other foot comes up beside it.
+    target[size_t(hipSt)] = plan.join ? 0.5 * S.qCur[size_t(hipSt)] : S.G(StairJoint::HipFlexion, 0.5);
+    target[size_t(kneeSt)] = plan.join ? 0.5 * S.qCur[size_t(kneeSt)] : S.G(StairJoint::KneeFlexion, 0.5);
+    target[size_t(dof(DhmDof::ToeLExtension, stance))] = 0;
+    target[size_t(dof(DhmDof::ToeLExtension, sw))] = plan.landingPitch; // the toes flat under a forefoot landing
+    for (int d : {dof(DhmDof::HipLAbduction, stance), dof(DhmDof::HipLRotation, stance),
+                  dof(DhmDof::AnkleLInversion, stance)})
+        target[size_t(d)] = S.qCur[size_t(d)];
+    // At φ = 1 the stance foot lies flat: its plant is where the flat foot's pivot point is. The swing leg starts
+    // from the key-frame each time, so that the search's rounds do not accumulate its turns.
+    const DhmPosture swingKey = target;
+    auto placeTarget = [&](DhmPosture& x) {
+        for (int d = dof(DhmDof::HipLFlexion, sw), e = d + 7; d < e; ++d) x[size_t(d)] = swingKey[size_t(d)];
+        DhmPose p = stairStance(x, stance, S.sf, 1.0);
+        return reachFoot(x, sw, p, plan.heel, plan.yaw, plan.landingPitch);
+    };
+    DhmPosture x = target;
+    double miss = placeTarget(x);
+    double stepSize = 0.08;
+    const double lambda = 1e-4; // 0.1 rad away from the stair gait costs as much as 1 mm of miss
+    auto cost = [&](DhmPosture& y, double& m) {
+        m = placeTarget(y);
+        const double a = y[size_t(hipSt)] - swingKey[size_t(hipSt)], b = y[size_t(kneeSt)] - swingKey[size_t(kneeSt)];
+        return m * m + lambda * (a * a + b * b);
+    };
+    double bestCost = cost(x, miss);
+    for (int it = 0; it < 30 && miss > 0.002; ++it) {
+        bool improved = false;
+        for (int j : {kneeSt, hipSt})
+            for (double sgn : {1.0, -1.0}) {
+                DhmPosture y = x;
+                y[size_t(j)] = m_ref.clampToRange(j, y[size_t(j)] + sgn * stepSize);
+                double m = 0;
+                const double c = cost(y, m);
+                if (c < bestCost) bestCost = c, x = y, miss = m, improved = true;
+            }
+        if (!improved) stepSize *= 0.5;
+        if (stepSize < 1e-3) break;
+    }
+    target = x;
+    placeTarget(target);
+    S.st.ikResidual = miss;
+    S.st.fallback = plan.note;
+    if (miss > m_cfg.maxReachError) {
+        S.st.fallback += (S.st.fallback.empty() ? "" : "; ") + std::string("stair footprint out of reach (") +
+                         std::to_string(miss) + " m off); nearest posture used";
+        m_ctx.warn("walk: step " + std::to_string(S.st.index) + ": " + S.st.fallback);
+    }
+}
+
+// A8 frames, stance leg: hip and knee on the stair gait's stance curve, displaced so that they meet the current
+// posture at φ = 0 and the target at φ = 1; the other DOF blend between the two; the upper body follows the clip.
+// During double support (to φ = STAIR_TOE_OFF at the latest) the trailing foot stays where it stands.
+void Walker::stairStanceFrames(StairStep& S) {
+    const Side stance = S.stance;
+    const DhmPosture& qCur = S.qCur;
+    const DhmPosture& target = S.target;
+    const int hipSt = S.hipSt(), kneeSt = S.kneeSt(), toeSt = dof(DhmDof::ToeLExtension, stance);
+    TrailingFoot trail = trailingFoot(S);
+    S.iTo = int(std::lround(STAIR_TOE_OFF * FRAMES_PER_STEP));
     for (int i = 1; i <= FRAMES_PER_STEP; ++i) {
         const double phi = double(i) * DPHI;
         DhmPosture q = qCur;
-        heading[size_t(i - 1)] = h0 + turn * phi;
+        S.heading[size_t(i - 1)] = S.h0 + S.turn * phi;
         const double w = smoothstep(phi);
         for (int d = 4; d < DHM_LEG_DOF_FIRST; ++d) {
             // The upper body and the pelvis's tilt and obliquity: the clip's own curve, moved from the current
@@ -267,205 +281,228 @@ Result<bool> Walker::stairStep(const StairPlan& plan, WalkResult& out) {
             q[size_t(d)] = c + (1 - w) * (qCur[size_t(d)] - m_ref.valueAt(stance, d, 0)) +
                            w * (target[size_t(d)] - m_ref.valueAt(stance, d, FRAMES_PER_STEP));
         }
-        q[3] = heading[size_t(i - 1)] + (1 - w) * wrapPi(qCur[3] - h0) + w * wrapPi(target[3] - h1);
+        q[3] = S.heading[size_t(i - 1)] + (1 - w) * wrapPi(qCur[3] - S.h0) + w * wrapPi(target[3] - S.h1);
         for (int j : {0, 1}) {
             const int d = j == 0 ? hipSt : kneeSt;
             const StairJoint sj = j == 0 ? StairJoint::HipFlexion : StairJoint::KneeFlexion;
-            const double g = plan.join ? 0.0 : G(sj, 0.5 * phi);
-            const double g0 = plan.join ? 0.0 : G(sj, 0.0), g1 = plan.join ? 0.0 : G(sj, 0.5);
+            const double g = S.plan.join ? 0.0 : S.G(sj, 0.5 * phi);
+            const double g0 = S.plan.join ? 0.0 : S.G(sj, 0.0), g1 = S.plan.join ? 0.0 : S.G(sj, 0.5);
             q[size_t(d)] = g + (1 - w) * (qCur[size_t(d)] - g0) + w * (target[size_t(d)] - g1);
         }
         for (int d : {dof(DhmDof::HipLAbduction, stance), dof(DhmDof::AnkleLInversion, stance), toeSt})
             q[size_t(d)] = qCur[size_t(d)] + w * (target[size_t(d)] - qCur[size_t(d)]);
-        DhmPose pose = stairStance(q, stance, sf, phi);
-        if (i <= iTo && !released) {
-            bool reached = false;
-            for (double pitch = trailPitch; pitch <= 0.7 && !reached; pitch += 0.02) {
-                const glm::dquat r = glm::angleAxis(pitch, trailAxis);
-                const glm::dvec3 ankle = trailToe + r * (trailAnkle - trailToe);
-                const glm::dvec3& toe = trailToe;
-                DhmPosture x = q;
-                x[size_t(toeSw)] = toe0 + pitch;
-                double off = 1;
-                for (int it = 0; it < 2; ++it) {
-                    const LegIkResult ik = dhmLegIk(m_body, x, sw, ankle, &toe);
-                    x = ik.posture;
-                    updateLeg(m_body, x, sw, pose);
-                    holdFootYaw(m_body, x, sw, trailYaw, m_geo, pose);
-                    off = std::max(glm::length(pose.position[size_t(pt(DhmPoint::AnkleL, sw))] - ankle),
-                                   glm::length(pose.position[size_t(pt(DhmPoint::ToeL, sw))] - toe));
-                }
-                // The toes stay flat where they stand: the toe joint's extension that keeps the toe tip on its plant.
-                {
-                    const int t = toeSw;
-                    auto tipErr = [&](double v) {
-                        x[size_t(t)] = v;
-                        updateLeg(m_body, x, sw, pose);
-                        return solePoints(pose, sw, m_geo)[TIP].z - trailTip.z;
-                    };
-                    double x0 = x[size_t(t)], f0 = tipErr(x0), x1 = x0 + 0.05, f1 = tipErr(x1);
-                    for (int it = 0; it < 4 && std::abs(f1) > 1e-5 && std::abs(f1 - f0) > 1e-12; ++it) {
-                        const double x2 = m_ref.clampToRange(t, x1 - f1 * (x1 - x0) / (f1 - f0));
-                        x0 = x1, f0 = f1, x1 = x2, f1 = tipErr(x1);
-                    }
-                }
-                if (off <= 0.0015) q = x, trailPitch = pitch, reached = true;
-            }
-            if (!reached) released = true, iTo = std::max(1, i - 1);
+        DhmPose pose = stairStance(q, stance, S.sf, phi);
+        if (i <= S.iTo && !trail.released && !pinTrailingFoot(S.sw, trail, q, pose)) {
+            trail.released = true;
+            S.iTo = std::max(1, i - 1);
         }
-        updateLeg(m_body, q, sw, pose);
-        frames[size_t(i - 1)] = q;
-        poses[size_t(i - 1)] = pose;
+        updateLeg(m_body, q, S.sw, pose);
+        S.frames[size_t(i - 1)] = q;
+        S.poses[size_t(i - 1)] = pose;
     }
-    const double phiOff = double(iTo) * DPHI; // the trailing foot's toe-off as it happened
-    const DhmPosture atToeOff = frames[size_t(iTo - 1)];
+    S.phiOff = double(S.iTo) * DPHI;
+    S.atToeOff = S.frames[size_t(S.iTo - 1)];
+    S.frames[FRAMES_PER_STEP - 1] = target;
+    S.poses[FRAMES_PER_STEP - 1] = legPose(m_body, target);
+}
 
-    // A9, swing leg: the ankle on a path that rises from where the foot left its tread to above the highest nosing
-    // it passes (by nosingClearance, with the foot's own depth below the ankle), comes over the footprint and sets
-    // down on it; hip and knee by analytic IK along it, the ankle's dorsiflexion on the stair gait's swing curve
-    // (displaced from toe-off to the target), the other DOF blended. Where a sole point would still pass closer than
-    // nosingClearance to a tread, the path rises there (smoothly, by the shortfall) and the leg follows.
-    frames[FRAMES_PER_STEP - 1] = target;
-    poses[FRAMES_PER_STEP - 1] = legPose(m_body, target);
-    const DhmPose poseT = poses[FRAMES_PER_STEP - 1];
-    const glm::dvec3 A0 = poses[size_t(iTo - 1)].position[size_t(pt(DhmPoint::AnkleL, sw))];
+// The trailing foot as the step starts: where its ankle, toe joint and toe tip stand, its yaw and the axis it turns
+// about as its heel rises.
+TrailingFoot Walker::trailingFoot(const StairStep& S) const {
+    TrailingFoot t;
+    t.ankle = S.poseCur.position[size_t(pt(DhmPoint::AnkleL, S.sw))];
+    t.toe = S.poseCur.position[size_t(pt(DhmPoint::ToeL, S.sw))];
+    t.tip = solePoints(S.poseCur, S.sw, m_geo)[TIP];
+    t.yaw = footYaw(S.poseCur, S.sw, m_geo);
+    const double psi = t.yaw + m_geo.neutralYaw * (S.sw == Side::Left ? 1 : -1);
+    t.axis = glm::dvec3(-std::sin(psi), std::cos(psi), 0);
+    t.toe0 = S.qCur[size_t(dof(DhmDof::ToeLExtension, S.sw))];
+    return t;
+}
+
+// The trailing foot turns about its toe joint as the body moves away (its heel rises, the toes stay flat where they
+// stand), by the least pitch that lets the leg reach it. False where no pitch up to 40° does: it leaves the ground.
+bool Walker::pinTrailingFoot(Side sw, TrailingFoot& t, DhmPosture& q, DhmPose& pose) const {
+    const int toeSw = dof(DhmDof::ToeLExtension, sw);
+    for (double pitch = t.pitch; pitch <= 0.7; pitch += 0.02) {
+        const glm::dquat r = glm::angleAxis(pitch, t.axis);
+        const glm::dvec3 ankle = t.toe + r * (t.ankle - t.toe);
+        DhmPosture x = q;
+        x[size_t(toeSw)] = t.toe0 + pitch;
+        double off = 1;
+        for (int it = 0; it < 2; ++it) {
+            x = dhmLegIk(m_body, x, sw, ankle, &t.toe).posture;
+            updateLeg(m_body, x, sw, pose);
+            holdFootYaw(m_body, x, sw, t.yaw, m_geo, pose);
+            off = std::max(glm::length(pose.position[size_t(pt(DhmPoint::AnkleL, sw))] - ankle),
+                           glm::length(pose.position[size_t(pt(DhmPoint::ToeL, sw))] - t.toe));
+        }
+        // The toe joint's extension that keeps the toe tip on its plant.
+        auto tipErr = [&](double v) {
+            x[size_t(toeSw)] = v;
+            updateLeg(m_body, x, sw, pose);
+            return solePoints(pose, sw, m_geo)[TIP].z - t.tip.z;
+        };
+        double x0 = x[size_t(toeSw)], f0 = tipErr(x0), x1 = x0 + 0.05, f1 = tipErr(x1);
+        for (int it = 0; it < 4 && std::abs(f1) > 1e-5 && std::abs(f1 - f0) > 1e-12; ++it) {
+            const double x2 = m_ref.clampToRange(toeSw, x1 - f1 * (x1 - x0) / (f1 - f0));
+            x0 = x1, f0 = f1, x1 = x2, f1 = tipErr(x1);
+        }
+        if (off <= 0.0015) {
+            q = x, t.pitch = pitch;
+            return true;
+        }
+    }
+    return false;
+}
+
+// A9, the swing ankle's path: from where the foot left its tread to above the highest nosing it passes (by
+// nosingClearance, with the foot's own depth below the ankle), over the footprint, and down onto it.
+void Walker::stairSwingPath(StairStep& S) {
+    const Side sw = S.sw;
+    const DhmPose& poseT = S.poses[FRAMES_PER_STEP - 1];
+    const glm::dvec3 A0 = S.poses[size_t(S.iTo - 1)].position[size_t(pt(DhmPoint::AnkleL, sw))];
     const glm::dvec3 A3 = poseT.position[size_t(pt(DhmPoint::AnkleL, sw))];
+    S.ankleAtContact = A3;
     double zTop = -1e300;
     {
-        const double sa = arcOf(solePoints(poses[size_t(iTo - 1)], sw, m_geo)[BALL]);
+        const double sa = arcOf(solePoints(S.poses[size_t(S.iTo - 1)], sw, m_geo)[BALL]);
         const double sb = arcOf(solePoints(poseT, sw, m_geo)[TIP]);
         for (double x = std::min(sa, sb); x <= std::max(sa, sb) + 1e-9; x += 0.02)
             zTop = std::max(zTop, m_terrain.heightAt(x));
-        if (!(zTop > -1e299)) zTop = std::max(plan.heel.z, stanceFoot.sole[HEEL].z);
+        if (!(zTop > -1e299)) zTop = std::max(S.plan.heel.z, m_feet[S.stance == Side::Left ? 0 : 1].sole[HEEL].z);
     }
     const double ankleAboveSole = m_neutralAnkle[sw == Side::Left ? 0 : 1].z;
     const double zOver = zTop + m_cfg.nosingClearance + ankleAboveSole + 0.03;
-    const double p1 = phiOff + 0.4 * (1 - phiOff), p2 = phiOff + 0.8 * (1 - phiOff);
+    const double p1 = S.phiOff + 0.4 * (1 - S.phiOff);
+    S.p2 = S.phiOff + 0.8 * (1 - S.phiOff);
     glm::dvec3 P1 = A0 + 0.45 * (A3 - A0), P2 = A3 + 0.25 * (A0 - A3);
     P1.z = std::max({zOver, A0.z + 0.03, A3.z + 0.03});
     P2.z = std::max(A3.z + 0.04, std::min(P1.z, zOver));
-    std::array<ClampedSpline, 3> path;
-    {
-        const double t[4] = {phiOff, p1, p2, 1.0};
-        for (int c = 0; c < 3; ++c) {
-            const double y[4] = {A0[c], P1[c], P2[c], A3[c]};
-            path[size_t(c)] = ClampedSpline(t, y, 4, 0.0, 0.0);
-        }
+    const double t[4] = {S.phiOff, p1, S.p2, 1.0};
+    for (int c = 0; c < 3; ++c) {
+        const double y[4] = {A0[c], P1[c], P2[c], A3[c]};
+        S.path[size_t(c)] = ClampedSpline(t, y, 4, 0.0, 0.0);
     }
-    std::array<double, FRAMES_PER_STEP> raise{};
-    auto swingFrame = [&](int i) {
-        const double phi = double(i) * DPHI;
-        DhmPosture q = frames[size_t(i - 1)];
-        const double u = smoothstep((phi - phiOff) / (1 - phiOff));
-        const double ua = smoothstep((phi - phiOff) / 0.25), ub = smoothstep((phi - 0.75) / 0.25);
-        const double c = 0.5 + 0.5 * phi, cTo = 0.5 + 0.5 * phiOff;
-        q[size_t(ankSw)] = G(StairJoint::AnkleDorsiflexion, c) +
-                           (1 - ua) * (atToeOff[size_t(ankSw)] - G(StairJoint::AnkleDorsiflexion, cTo)) +
-                           ub * (target[size_t(ankSw)] - G(StairJoint::AnkleDorsiflexion, 1.0));
-        for (int d : {dof(DhmDof::HipLAbduction, sw), dof(DhmDof::HipLRotation, sw), dof(DhmDof::AnkleLInversion, sw),
-                      toeSw})
-            q[size_t(d)] = atToeOff[size_t(d)] + u * (target[size_t(d)] - atToeOff[size_t(d)]);
-        q[size_t(hipSw)] = atToeOff[size_t(hipSw)] + u * (target[size_t(hipSw)] - atToeOff[size_t(hipSw)]);
-        q[size_t(kneeSw)] = atToeOff[size_t(kneeSw)] + u * (target[size_t(kneeSw)] - atToeOff[size_t(kneeSw)]);
-        glm::dvec3 a(path[0].value(phi), path[1].value(phi), path[2].value(phi));
-        // The spline may dip below the footprint's height before it sets down: the ankle comes down onto it.
-        if (phi > p2) a.z = std::max(a.z, A3.z);
-        a.z += raise[size_t(i - 1)];
-        if (i == FRAMES_PER_STEP) a = A3;
-        q = dhmLegIk(m_body, q, sw, a).posture;
-        DhmPose p = poses[size_t(i - 1)];
-        updateLeg(m_body, q, sw, p);
-        frames[size_t(i - 1)] = q;
-        poses[size_t(i - 1)] = p;
-    };
-    for (int i = iTo + 1; i < FRAMES_PER_STEP; ++i) swingFrame(i);
+}
 
+// A9, one swing frame: hip and knee by analytic IK along the path, the ankle's dorsiflexion on the stair gait's swing
+// curve (displaced from toe-off over the first quarter step of the swing and to the target over the last), the other
+// DOF blended from toe-off to the target.
+void Walker::stairSwingFrame(StairStep& S, int i) {
+    const Side sw = S.sw;
+    const int hipSw = dof(DhmDof::HipLFlexion, sw), kneeSw = dof(DhmDof::KneeLFlexion, sw);
+    const int ankSw = dof(DhmDof::AnkleLDorsiflexion, sw);
+    const DhmPosture& a0 = S.atToeOff;
+    const DhmPosture& a1 = S.target;
+    const double phi = double(i) * DPHI;
+    DhmPosture q = S.frames[size_t(i - 1)];
+    const double u = smoothstep((phi - S.phiOff) / (1 - S.phiOff));
+    const double ua = smoothstep((phi - S.phiOff) / 0.25), ub = smoothstep((phi - 0.75) / 0.25);
+    const double c = 0.5 + 0.5 * phi, cTo = 0.5 + 0.5 * S.phiOff;
+    const StairJoint A = StairJoint::AnkleDorsiflexion;
+    q[size_t(ankSw)] =
+        S.G(A, c) + (1 - ua) * (a0[size_t(ankSw)] - S.G(A, cTo)) + ub * (a1[size_t(ankSw)] - S.G(A, 1.0));
+    for (int d : {dof(DhmDof::HipLAbduction, sw), dof(DhmDof::HipLRotation, sw), dof(DhmDof::AnkleLInversion, sw),
+                  dof(DhmDof::ToeLExtension, sw), hipSw, kneeSw})
+        q[size_t(d)] = a0[size_t(d)] + u * (a1[size_t(d)] - a0[size_t(d)]);
+    glm::dvec3 a(S.path[0].value(phi), S.path[1].value(phi), S.path[2].value(phi));
+    // The spline may dip below the footprint's height before it sets down: the ankle comes down onto it.
+    if (phi > S.p2) a.z = std::max(a.z, S.ankleAtContact.z);
+    a.z += S.raise[size_t(i - 1)];
+    if (i == FRAMES_PER_STEP) a = S.ankleAtContact;
+    q = dhmLegIk(m_body, q, sw, a).posture;
+    DhmPose p = S.poses[size_t(i - 1)];
+    updateLeg(m_body, q, sw, p);
+    S.frames[size_t(i - 1)] = q;
+    S.poses[size_t(i - 1)] = p;
+}
+
+// Clearance: where a sole sample passes closer than nosingClearance to a tread in mid-swing (or below one near its
+// ends), the path rises there by the shortfall, spread smoothly over ten frames either side and never beyond the
+// shortfall itself, to nothing at toe-off and at contact; the frames are solved again.
+void Walker::stairClearance(StairStep& S) {
+    const Side sw = S.sw;
     double minClear = 1e9, lift = 0;
     auto lowestOf = [&](const DhmPose& p) {
-        const auto smp = swingSamples(p, sw);
         double lo = 1e9;
-        for (const auto& x : smp) {
-            const auto g = m_query.surfaceHeight(x, 0.03, 0.4, 0.4);
-            if (g) lo = std::min(lo, x.z - *g);
-        }
+        for (const auto& x : swingSamples(p, sw))
+            if (const auto g = m_query.surfaceHeight(x, 0.03, 0.4, 0.4)) lo = std::min(lo, x.z - *g);
         return lo;
     };
-    auto bump = [&](double phi) { return std::sin(PI * std::clamp((phi - phiOff) / (1 - phiOff), 0.0, 1.0)); };
+    auto bump = [&](double phi) { return std::sin(PI * std::clamp((phi - S.phiOff) / (1 - S.phiOff), 0.0, 1.0)); };
     for (int pass = 0; pass < 8; ++pass) {
         std::array<double, FRAMES_PER_STEP> shortfall{};
         bool any = false;
         minClear = 1e9;
-        for (int i = iTo + 2; i <= 95; ++i) {
+        for (int i = S.iTo + 2; i <= 95; ++i) {
             const double phi = double(i) * DPHI;
-            const double lo = lowestOf(poses[size_t(i - 1)]);
+            const double lo = lowestOf(S.poses[size_t(i - 1)]);
             if (lo > 1e8) continue;
-            const bool mid = phi >= phiOff + 0.1 && phi <= 0.9;
+            const bool mid = phi >= S.phiOff + 0.1 && phi <= 0.9;
             const double want = mid ? m_cfg.nosingClearance : 0.0;
             if (mid) minClear = std::min(minClear, lo);
             if (lo < want) shortfall[size_t(i - 1)] = want - lo + 0.001, any = true;
         }
         if (!any || pass == 7) break;
-        // The raise covers each shortfall at its frame and fades over 10 frames either side, never beyond the
-        // shortfall itself, and to nothing at toe-off and at contact.
         constexpr int SPREAD = 10;
-        for (int i = iTo + 1; i < FRAMES_PER_STEP; ++i) {
+        for (int i = S.iTo + 1; i < FRAMES_PER_STEP; ++i) {
             double e = 0;
             const double bi = bump(double(i) * DPHI);
-            for (int j = std::max(iTo + 1, i - SPREAD); j <= std::min(95, i + SPREAD); ++j) {
+            for (int j = std::max(S.iTo + 1, i - SPREAD); j <= std::min(95, i + SPREAD); ++j) {
                 if (shortfall[size_t(j - 1)] <= 0) continue;
                 const double cc = std::cos(0.5 * PI * double(j - i) / double(SPREAD + 1));
                 const double bj = std::max(1e-3, bump(double(j) * DPHI));
                 e = std::max(e, shortfall[size_t(j - 1)] * cc * cc * std::min(1.0, bi / bj));
             }
             if (e <= 0) continue;
-            raise[size_t(i - 1)] = std::min(0.3, raise[size_t(i - 1)] + e);
-            lift = std::max(lift, raise[size_t(i - 1)]);
-            swingFrame(i);
+            S.raise[size_t(i - 1)] = std::min(0.3, S.raise[size_t(i - 1)] + e);
+            lift = std::max(lift, S.raise[size_t(i - 1)]);
+            stairSwingFrame(S, i);
         }
     }
-    st.clearanceLift = lift;
-    st.minClearance = minClear > 1e8 ? 0.0 : minClear;
-    st.toeOffPhase = phiOff;
+    S.st.clearanceLift = lift;
+    S.st.minClearance = minClear > 1e8 ? 0.0 : minClear;
+    S.st.toeOffPhase = S.phiOff;
+}
 
+// The frames into the walk; the stance foot as it stands flat now, the swing foot landed on its footprint.
+void Walker::stairCommit(StairStep& S, WalkResult& out) {
+    WalkStep& st = S.st;
+    const int li = S.stance == Side::Left ? 0 : 1;
+    PlantedFoot& stanceFoot = m_feet[li];
+    PlantedFoot& trailFoot = m_feet[1 - li];
     for (int i = 1; i <= FRAMES_PER_STEP; ++i) {
-        out.motion.frames.push_back(frames[size_t(i - 1)]);
+        out.motion.frames.push_back(S.frames[size_t(i - 1)]);
         out.stepOfFrame.push_back(st.index);
         out.phaseOfFrame.push_back(double(i) * DPHI);
-        out.headingOfFrame.push_back(heading[size_t(i - 1)]);
+        out.headingOfFrame.push_back(S.heading[size_t(i - 1)]);
     }
     out.stepOfFrame[st.startFrame] = st.index;
     out.phaseOfFrame[st.startFrame] = 0.0;
     st.endFrame = out.motion.frames.size() - 1;
-
-    // The stance foot as it stands flat now, and the swing foot landed flat on its footprint.
-    const DhmPose poseEnd = poses[FRAMES_PER_STEP - 1];
-    {
-        const auto sole = solePoints(poseEnd, stance, m_geo);
-        stanceFoot.sole = sole;
-        stanceFoot.touched = {true, true, true};
-        stanceFoot.carrier = BALL;
-        stanceFoot.pivotYaw = stanceFoot.pivotClipYaw = std::numeric_limits<double>::quiet_NaN();
-    }
-    const auto sole = solePoints(poseEnd, sw, m_geo);
-    trailFoot = plantFoot(sole, footYaw(poseEnd, sw, m_geo), HEEL, sw, m_geo, &m_query);
+    const DhmPose& poseEnd = S.poses[FRAMES_PER_STEP - 1];
+    stanceFoot.sole = solePoints(poseEnd, S.stance, m_geo);
+    stanceFoot.touched = {true, true, true};
+    stanceFoot.carrier = BALL;
+    stanceFoot.pivotYaw = stanceFoot.pivotClipYaw = std::numeric_limits<double>::quiet_NaN();
+    const auto sole = solePoints(poseEnd, S.sw, m_geo);
+    trailFoot = plantFoot(sole, footYaw(poseEnd, S.sw, m_geo), HEEL, S.sw, m_geo, &m_query);
     trailFoot.sole = sole;
     trailFoot.touched = {true, true, true};
     Footprint fp;
-    fp.side = sw;
+    fp.side = S.sw;
     fp.step = st.index;
     fp.frame = st.endFrame;
     fp.heel = sole[HEEL];
     fp.yaw = trailFoot.yaw;
-    fp.searched = plan.heel;
+    fp.searched = S.plan.heel;
     out.footprints.push_back(fp);
     st.length = glm::dot(glm::dvec3(fp.heel - stanceFoot.sole[HEEL]) * glm::dvec3(1, 1, 0), st.locomotion);
     if (!st.fallback.empty()) out.metrics.fallbacks++;
-    m_heading = h1;
-    m_stance = sw;
+    m_heading = S.h1;
+    m_stance = S.sw;
     m_stanceFlat = true;
-    st.computeSeconds = threadCpuSeconds() - t0;
-    out.steps.push_back(st);
-    return !plan.last;
 }
 
 } // namespace host::walkdetail

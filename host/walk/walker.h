@@ -56,6 +56,13 @@ struct StairFoot {
 
 // A level step's state between its stages, and its clearance lift's (synthesis.cpp).
 struct LevelStep;
+struct StairStep;
+// The trailing foot of a stair step while it stays on its tread: its plants and the pitch its heel has risen by.
+struct TrailingFoot {
+    glm::dvec3 ankle{0.0}, toe{0.0}, tip{0.0}, axis{0.0};
+    double yaw = 0, toe0 = 0, pitch = 0;
+    bool released = false;
+};
 struct LevelClearance;
 
 class Walker {
@@ -106,6 +113,16 @@ class Walker {
     // The frames join the walk, the swing foot becomes the stance foot; false when this was the last step.
     bool levelCommit(LevelStep& s, WalkResult& out, double t0);
     Result<bool> stairStep(const StairPlan& plan, WalkResult& out);
+    // The stair step's stages (stairs.cpp): A7 target posture, A8 stance frames with the trailing foot, A9 swing path
+    // and frames, clearance, commit.
+    void stairTarget(StairStep& s);
+    void stairStanceFrames(StairStep& s);
+    TrailingFoot trailingFoot(const StairStep& s) const;
+    bool pinTrailingFoot(Side sw, TrailingFoot& t, DhmPosture& q, DhmPose& pose) const;
+    void stairSwingPath(StairStep& s);
+    void stairSwingFrame(StairStep& s, int i);
+    void stairClearance(StairStep& s);
+    void stairCommit(StairStep& s, WalkResult& out);
     // The stair step that the terrain asks for next, if any (a riser ahead with no room for a level footprint before
     // it, or the trailing foot on another tread across a riser); `levelCap` receives how far (metres along the path
     // from the stance heel) a level footprint's toe may reach, or +inf.
