@@ -2,8 +2,6 @@
 # build directory and embedded into the binary as uint32 arrays, looked up by name through shaders/embedded.h.
 # The GLSL headers in shared/ compile as C++ too; C++ code includes them as "shaders/shared/<name>.h".
 #
-# /usr/include is on the include path for nanovdb/PNanoVDB.h (Debian's libnanovdb-dev).
-#
 # The kernel list is the folder's *.comp files (globbed with CONFIGURE_DEPENDS, so adding a kernel is dropping a file
 # in): each one is compiled with a depfile, so editing a shared header recompiles exactly its users.
 find_program(GLSLANG_VALIDATOR glslangValidator REQUIRED)
@@ -21,7 +19,7 @@ foreach(src IN LISTS WALKSCAN_SHADER_SOURCES)
     set(out ${gen_dir}/${name}.spv.h)
     add_custom_command(
         OUTPUT ${out}
-        COMMAND ${GLSLANG_VALIDATOR} --quiet --target-env vulkan1.2 -I${CMAKE_SOURCE_DIR} -I/usr/include
+        COMMAND ${GLSLANG_VALIDATOR} --quiet --target-env vulkan1.2 -I${CMAKE_SOURCE_DIR}
                 --vn ws_spv_${name} --depfile ${gen_dir}/${name}.d -o ${out} ${src}
         DEPENDS ${src}
         DEPFILE ${gen_dir}/${name}.d

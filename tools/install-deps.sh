@@ -5,7 +5,7 @@ set -euo pipefail
 
 PACKAGES=(
     cmake g++ make pkg-config git
-    libopenvdb-dev libnanovdb-dev libtbb-dev libblosc-dev libboost-iostreams-dev zlib1g-dev
+    libopenvdb-dev libtbb-dev libblosc-dev libboost-iostreams-dev zlib1g-dev
     libvulkan-dev mesa-vulkan-drivers vulkan-validationlayers vulkan-tools
     glslang-tools glslang-dev spirv-tools
     libglfw3-dev libglm-dev libimgui-dev libeigen3-dev
