@@ -67,11 +67,6 @@ target_link_libraries(walkscan_ui
     PUBLIC walkscan::host walkscan::scenes Vulkan::Vulkan glfw
     PRIVATE PkgConfig::IMGUI walkscan::warnings)
 
-# The micro-level walk (host/walk) joins when the library has it; without it the viewer plans routes only.
-if(EXISTS ${CMAKE_SOURCE_DIR}/host/walk/walk.h)
-    target_compile_definitions(walkscan_ui PRIVATE WALKSCAN_HAS_WALK=1)
-endif()
-
 add_executable(walkscan-ui main.cpp)
 target_link_libraries(walkscan-ui PRIVATE walkscan::ui walkscan::warnings)
 

@@ -190,14 +190,7 @@ ProcessRun runScript(const std::filesystem::path& dir, const std::string& script
                (dir / "summary.json").string());
 }
 
-// A build without the micro level (host/walk) says so and fails the walk command.
-bool walkNotInBuild(const ProcessRun& r) {
-    return r.code != 0 && r.output.find("micro-level walk") != std::string::npos &&
-           r.output.find("not in this build") != std::string::npos;
-}
-
-// The walk: the digital human walks the planned route and the last screenshot shows it at the goal. Skips visibly
-// in a build without the micro level (host/walk).
+// The walk: the digital human walks the planned route and the last screenshot shows it at the goal.
 TEST(UiApp, ScriptWalksTheDigitalHumanToTheGoal) {
     WS_REQUIRE_XVFB(display);
     auto dir = testsupport::scratchDir("ui-script-walk");
@@ -216,7 +209,6 @@ TEST(UiApp, ScriptWalksTheDigitalHumanToTheGoal) {
                                                           "wait-frames 2\n"
                                                           "wait-refined 120\n";
     const ProcessRun r = runScript(dir, script, "goal.png", "800x600");
-    if (walkNotInBuild(r)) GTEST_SKIP() << "the micro-level walk (host/walk) is not in this build";
     ASSERT_EQ(r.code, 0) << r.output;
     std::ifstream f(dir / "summary.json");
     nlohmann::json s = nlohmann::json::parse(f);
@@ -261,7 +253,6 @@ TEST(UiApp, ScriptShowsTheWalkPanelsJointAnglePlots) {
                                                           "set panel-height 1290\n"
                                                           "wait-frames 3\n";
     const ProcessRun r = runScript(dir, script, "panel.png", "390x1300");
-    if (walkNotInBuild(r)) GTEST_SKIP() << "the micro-level walk (host/walk) is not in this build";
     ASSERT_EQ(r.code, 0) << r.output;
     auto img = host::readPng(dir / "panel.png");
     ASSERT_TRUE(img.ok());

@@ -452,9 +452,6 @@ bool App::executeCommand(const ScriptCommand& c) {
     case ScriptOp::Seek:
     case ScriptOp::WaitPlayback:
     case ScriptOp::Export:
-        if (!hasWalkStage())
-            return bad(std::string(scriptOpName(c.op)) + ": the micro-level walk (footprints, IK, the DHM's motion) "
-                                                         "is not in this build; 'route' plans the macro level");
         return executeWalkCommand(c);
     case ScriptOp::WaitFrames:
         return m_frame >= m_waitUntilFrame;

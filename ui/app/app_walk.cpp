@@ -5,10 +5,7 @@
 #include "pipeline/pipeline.h"
 
 #include "ui/render/renderer.h"
-
-#ifdef WALKSCAN_HAS_WALK
 #include "ui/view/dhm_shapes.h"
-#endif
 
 #include <imgui.h>
 #include <imgui_stdlib.h>
@@ -18,12 +15,6 @@
 #include <fstream>
 
 namespace ui {
-
-#ifdef WALKSCAN_HAS_WALK
-
-bool hasWalkStage() {
-    return true;
-}
 
 namespace {
 constexpr double RAD_TO_DEG = 57.29577951308232;
@@ -253,26 +244,5 @@ void App::panelWalk() {
     ImGui::SameLine();
     if (ImGui::Button("Export BVH, CSV, metrics")) exportWalk(m_exportDir);
 }
-
-#else // the micro level is not part of this build: no walk, nothing drawn for it
-
-bool hasWalkStage() {
-    return false;
-}
-bool App::executeWalkCommand(const ScriptCommand&) {
-    return true;
-}
-void App::startWalk() {
-    fail("Walk: the micro-level walk is not in this build", 1);
-}
-void App::takeWalkResult() {}
-host::Status App::uploadFootprints() {
-    return host::Ok{};
-}
-void App::updateWalk() {}
-void App::exportWalk(const std::filesystem::path&) {}
-void App::panelWalk() {}
-
-#endif
 
 } // namespace ui

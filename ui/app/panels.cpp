@@ -264,13 +264,9 @@ void App::panelRoute() {
     if (ImGui::Button("Route")) startRoute();
     ImGui::EndDisabled();
     ImGui::SameLine();
-    ImGui::BeginDisabled(!hasWalkStage() || !canRoute || m_walkJob.isRunning() || m_buildJob.isRunning());
+    ImGui::BeginDisabled(!canRoute || m_walkJob.isRunning() || m_buildJob.isRunning());
     if (ImGui::Button("Walk")) startWalk();
     ImGui::EndDisabled();
-    if (!hasWalkStage()) {
-        ImGui::SameLine();
-        ImGui::TextDisabled("(micro level not in this build)");
-    }
     if (const auto& route = m_scene.route()) {
         if (route->reachable) {
             ImGui::Text("%zu candidates; chosen %.2f m, min clearance %.2f m", route->paths.size(),

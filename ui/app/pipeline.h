@@ -75,7 +75,4 @@ host::Result<std::shared_ptr<const WalkOutput>> computeWalk(host::Context& ctx, 
                                                             const WalkRequest& request,
                                                             const std::filesystem::path& subjectFolder);
 
-/// Whether this build has the micro-level walk (footprints, IK, splines; see app_walk.cpp).
-bool hasWalkStage();
-
 } // namespace ui
