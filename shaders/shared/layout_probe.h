@@ -24,11 +24,16 @@ struct LayoutProbe {
 };                  // 80 bytes, 16-byte aligned
 
 WS_CHECK_LAYOUT(LayoutProbe, 80, 16)
+WS_CHECK_OFFSET(LayoutProbe, a_uint, 0)
+WS_CHECK_OFFSET(LayoutProbe, b_int, 4)
+WS_CHECK_OFFSET(LayoutProbe, c_float, 8)
+WS_CHECK_OFFSET(LayoutProbe, pad0, 12)
 WS_CHECK_OFFSET(LayoutProbe, d_vec4, 16)
 WS_CHECK_OFFSET(LayoutProbe, e_uvec2, 32)
 WS_CHECK_OFFSET(LayoutProbe, f_vec2, 40)
 WS_CHECK_OFFSET(LayoutProbe, g_ivec4, 48)
 WS_CHECK_OFFSET(LayoutProbe, h_float, 64)
+WS_CHECK_OFFSET(LayoutProbe, i_uint, 68)
 WS_CHECK_OFFSET(LayoutProbe, j_ivec2, 72)
 
 /// Number of 32-bit words the probe kernel writes per struct: every field, in declaration order.

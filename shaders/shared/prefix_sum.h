@@ -19,6 +19,10 @@ struct PrefixSumPush {
     uint pad1;
 };
 WS_CHECK_LAYOUT(PrefixSumPush, 16, 4)
+WS_CHECK_OFFSET(PrefixSumPush, count, 0)
+WS_CHECK_OFFSET(PrefixSumPush, first_block, 4)
+WS_CHECK_OFFSET(PrefixSumPush, pad0, 8)
+WS_CHECK_OFFSET(PrefixSumPush, pad1, 12)
 
 /// Values each invocation scans serially; 16 amortises the workgroup barriers (3x faster than 4 on lavapipe).
 WS_CONST uint PREFIX_SUM_ITEMS_PER_THREAD = 16u;

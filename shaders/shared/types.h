@@ -4,10 +4,12 @@
 // Rules for shared structs (std430 in storage buffers and push constants):
 //   - use only uint, int, float, uvec2/ivec2/vec2 (8-byte aligned) and uvec4/ivec4/vec4 (16-byte aligned);
 //   - no vec3/uvec3: std430 aligns them to 16 bytes, a classic source of drift (the C++ side does not define them);
-//   - pad explicitly so that sizeof is a multiple of the largest member's alignment, and add WS_CHECK_LAYOUT
-//     assertions (checked by the C++ compiler; written without a trailing semicolon) next to the struct;
+//   - pad explicitly so that sizeof is a multiple of the largest member's alignment, and add a WS_CHECK_LAYOUT and
+//     one WS_CHECK_OFFSET per field next to the struct (checked by the C++ compiler; written without a trailing
+//     semicolon);
 //   - binding numbers and workgroup sizes are WS_CONST values, usable in GLSL layout qualifiers and in C++.
-// tests/gpu/test_shader_layout.cpp runs a kernel that echoes a host-written struct field by field.
+// tests/gpu/test_shader_layout.cpp compares every kernel's push-constant struct in its SPIR-V with the C++ struct
+// field by field (add a new struct and kernel to its tables), and runs a kernel that echoes a host-written struct.
 #ifndef WS_SHADERS_SHARED_TYPES_H
 #define WS_SHADERS_SHARED_TYPES_H
 

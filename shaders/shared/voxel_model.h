@@ -15,10 +15,16 @@ WS_BEGIN_NAMESPACE
 
 WS_CONST uint VOXEL_NO_STATION = 0xFFFFu; ///< host::NO_STATION
 WS_CONST uint VOXEL_WORKGROUP = 64u;
-WS_CONST float VOXEL_REPAIR_COS = 0.906f; ///< cos 25° (host/model/normals.cpp REPAIR_COS)
-WS_CONST float VOXEL_REPAIR_EPS = 1e-3f;  ///< ε of the edge-repair weights (host/model/normals.cpp REPAIR_EPS)
-WS_CONST float VOXEL_MIN_SEPARATION = 0.01f; ///< least λmid − λmin of the unit trace (host/model/pca.h)
-WS_CONST float VOXEL_REPAIR_FLATNESS = 5.0f; ///< σ weight of the plane choice (host/model/normals.cpp)
+// Constants of both paths: the kernels and the CPU reference (host/model/normals.cpp, host/model/pca.h) use these.
+/// cos 25°: the edge repair averages the candidates' normals within 25° of the chosen plane (wider blends stair
+/// nosings).
+WS_CONST float VOXEL_REPAIR_COS = 0.906f;
+/// ε of the edge-repair weights 1 / (σ + ε)²: about σ of a plane with millimetre noise.
+WS_CONST float VOXEL_REPAIR_EPS = 1e-3f;
+/// Least λmid − λmin of the unit trace for a defined normal (an isotropic blob or a thick line has no plane).
+WS_CONST float VOXEL_MIN_SEPARATION = 0.01f;
+/// σ weight of the plane choice, 1 / 0.2: σ = 0.2 is worth a plane distance τ (planes: σ < 10⁻³).
+WS_CONST float VOXEL_REPAIR_FLATNESS = 5.0f;
 
 struct VoxelDownsamplePush {
     uint voxel_count; ///< voxels in this chunk
@@ -27,6 +33,10 @@ struct VoxelDownsamplePush {
     uint pad0;
 };
 WS_CHECK_LAYOUT(VoxelDownsamplePush, 16, 4)
+WS_CHECK_OFFSET(VoxelDownsamplePush, voxel_count, 0)
+WS_CHECK_OFFSET(VoxelDownsamplePush, first_group, 4)
+WS_CHECK_OFFSET(VoxelDownsamplePush, voxel_size, 8)
+WS_CHECK_OFFSET(VoxelDownsamplePush, pad0, 12)
 WS_CONST uint DOWNSAMPLE_BINDING_POSITIONS = 0u; ///< float[3·points], local metres, grouped by voxel
 WS_CONST uint DOWNSAMPLE_BINDING_START = 1u;     ///< uint[voxels + 1], first point of each voxel (chunk-relative)
 WS_CONST uint DOWNSAMPLE_BINDING_COORDS = 2u;    ///< int[3·voxels], voxel coordinates
@@ -56,6 +66,22 @@ struct VoxelNormalsPush {
     uint wide_count;       ///< pca: offsets up to here are the wide fallback sphere (host::normalOffsets)
 };
 WS_CHECK_LAYOUT(VoxelNormalsPush, 64, 4)
+WS_CHECK_OFFSET(VoxelNormalsPush, voxel_count, 0)
+WS_CHECK_OFFSET(VoxelNormalsPush, first_group, 4)
+WS_CHECK_OFFSET(VoxelNormalsPush, offset_count, 8)
+WS_CHECK_OFFSET(VoxelNormalsPush, inner_count, 12)
+WS_CHECK_OFFSET(VoxelNormalsPush, min_neighbours, 16)
+WS_CHECK_OFFSET(VoxelNormalsPush, min_spread, 20)
+WS_CHECK_OFFSET(VoxelNormalsPush, tau, 24)
+WS_CHECK_OFFSET(VoxelNormalsPush, scanner_count, 28)
+WS_CHECK_OFFSET(VoxelNormalsPush, first_voxel, 32)
+WS_CHECK_OFFSET(VoxelNormalsPush, own_voxel, 36)
+WS_CHECK_OFFSET(VoxelNormalsPush, own_brick, 40)
+WS_CHECK_OFFSET(VoxelNormalsPush, window_voxel, 44)
+WS_CHECK_OFFSET(VoxelNormalsPush, window_brick, 48)
+WS_CHECK_OFFSET(VoxelNormalsPush, distance_weight, 52)
+WS_CHECK_OFFSET(VoxelNormalsPush, fill_undefined, 56)
+WS_CHECK_OFFSET(VoxelNormalsPush, wide_count, 60)
 WS_CONST uint NORMALS_BINDING_CENTROIDS = 0u;       ///< float[3·voxels]
 WS_CONST uint NORMALS_BINDING_MASKS = 1u;           ///< uint[16·bricks]
 WS_CONST uint NORMALS_BINDING_WORD_BASE = 2u;       ///< uint[16·bricks]
@@ -76,6 +102,10 @@ struct VoxelClassifyPush { // bindings hold this chunk's voxels only
     uint pad0;
 };
 WS_CHECK_LAYOUT(VoxelClassifyPush, 16, 4)
+WS_CHECK_OFFSET(VoxelClassifyPush, voxel_count, 0)
+WS_CHECK_OFFSET(VoxelClassifyPush, first_group, 4)
+WS_CHECK_OFFSET(VoxelClassifyPush, cos_max_slope, 8)
+WS_CHECK_OFFSET(VoxelClassifyPush, pad0, 12)
 WS_CONST uint CLASSIFY_BINDING_NORMALS = 0u; ///< float[3·voxels]
 WS_CONST uint CLASSIFY_BINDING_WALK = 1u;    ///< out uint[voxels], 1 = walk
 
