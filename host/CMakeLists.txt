@@ -16,6 +16,9 @@ include(walk/sources.cmake)
 include(pipeline/sources.cmake)
 
 target_include_directories(walkscan_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/generated)
+# The repository root, privately, for the constants the CPU reference shares with the kernels
+# ("shaders/shared/voxel_model.h": plain C++ constants, no Vulkan).
+target_include_directories(walkscan_host PRIVATE ${CMAKE_SOURCE_DIR})
 target_link_libraries(walkscan_host
     PUBLIC glm::glm nlohmann_json::nlohmann_json Threads::Threads TBB::tbb
     PRIVATE OpenVDB::openvdb

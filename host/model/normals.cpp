@@ -21,6 +21,7 @@
 
 #include "core/context.h"
 #include "model/pca.h"
+#include "shaders/shared/voxel_model.h"
 
 #include <tbb/parallel_for.h>
 
@@ -72,10 +73,10 @@ std::vector<glm::ivec3> normalOffsets(const NormalsConfig& cfg, double radiusVox
 
 namespace {
 
-constexpr float REPAIR_EPS = 1e-3f; // ε of the edge-repair weights: about σ of a plane with millimetre noise
-constexpr float REPAIR_FLATNESS =
-    5.f; // 1 / 0.2: σ = 0.2 is worth a plane distance τ in the plane choice (planes: σ < 10⁻³)
-constexpr float REPAIR_COS = 0.906f; // cos 25°: normals on the flattest candidate's plane (wider blends stair nosings)
+// The edge repair's constants are the kernels' (shaders/shared/voxel_model.h), so both paths cannot drift apart.
+constexpr float REPAIR_EPS = shaders::VOXEL_REPAIR_EPS;
+constexpr float REPAIR_FLATNESS = shaders::VOXEL_REPAIR_FLATNESS;
+constexpr float REPAIR_COS = shaders::VOXEL_REPAIR_COS;
 
 // Distance (metres) from p along dir to the first occupied voxel at least two voxels out, or 0 when none within reach
 // or before the ray leaves the grid's bounding box. The ray is five voxels thick (± one voxel across its main axis)

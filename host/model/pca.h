@@ -3,6 +3,8 @@
 // GLSL kernel can run the same steps: eigenvalues by the trigonometric method, the eigenvector as the largest cross
 // product of two rows of (A − λ_min I), refined by Rayleigh-quotient steps.
 
+#include "shaders/shared/voxel_model.h"
+
 #include <glm/geometric.hpp>
 #include <glm/vec3.hpp>
 
@@ -10,8 +12,8 @@
 
 namespace host::pca {
 
-/// Least λmid − λmin (of the unit trace) for a defined normal; shaders/voxel_pca.comp uses the same value.
-constexpr float MIN_SEPARATION = 0.01f;
+/// Least λmid − λmin (of the unit trace) for a defined normal: the value shaders/voxel_pca.comp uses.
+constexpr float MIN_SEPARATION = shaders::VOXEL_MIN_SEPARATION;
 
 /// cov = {xx, xy, xz, yy, yz, zz}. Returns false (n unchanged) when the smallest eigenvalue is not separated from the
 /// middle one by MIN_SEPARATION (an isotropic blob or a thick line has no plane) or when the middle eigenvalue is below
