@@ -17,6 +17,7 @@ list(APPEND CMAKE_MODULE_PATH ${CMAKE_SOURCE_DIR}/cmake /usr/lib/x86_64-linux-gn
 set(WALKSCAN_DATA_DIR "${CMAKE_SOURCE_DIR}/../shared/data" CACHE PATH "Folder of the shared third-party data")
 
 include(cmake/Warnings.cmake)
+include(cmake/Sanitizers.cmake)
 
 find_package(Threads REQUIRED)
 find_package(glm REQUIRED)
@@ -35,6 +36,8 @@ add_subdirectory(host)
 add_subdirectory(shaders)
 add_subdirectory(gpu)
 add_subdirectory(scenes)
-add_subdirectory(ui)
+if(WALKSCAN_UI)
+    add_subdirectory(ui)
+endif()
 add_subdirectory(tools)
 add_subdirectory(tests)

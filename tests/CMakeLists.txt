@@ -207,12 +207,15 @@ foreach(t test_demo_report test_report_browser)
     target_compile_definitions(${t} PRIVATE WALKSCAN_DEMO_DIR="${WALKSCAN_DEMO_DIR}")
 endforeach()
 # The viewer (ui/): pure parts without a window, then the renderer and the program on a private Xvfb (label ui).
-walkscan_add_test(test_ui_views SOURCES ui/test_ui_views.cpp LIBS walkscan::ui)
-walkscan_add_test(test_ui_renderer SOURCES ui/test_ui_renderer.cpp LIBS walkscan::ui LABELS ui)
-walkscan_add_test(test_ui_app SOURCES ui/test_ui_app.cpp LIBS walkscan::host nlohmann_json::nlohmann_json LABELS ui)
-target_compile_definitions(test_ui_app PRIVATE WALKSCAN_UI_EXE="$<TARGET_FILE:walkscan-ui>"
-                                           WALKSCAN_BIN="$<TARGET_FILE:walkscan>")
-add_dependencies(test_ui_app walkscan-ui walkscan)
+if(WALKSCAN_UI)
+    walkscan_add_test(test_ui_views SOURCES ui/test_ui_views.cpp LIBS walkscan::ui)
+    walkscan_add_test(test_ui_renderer SOURCES ui/test_ui_renderer.cpp LIBS walkscan::ui LABELS ui)
+    walkscan_add_test(test_ui_app SOURCES ui/test_ui_app.cpp LIBS walkscan::host nlohmann_json::nlohmann_json
+        LABELS ui)
+    target_compile_definitions(test_ui_app PRIVATE WALKSCAN_UI_EXE="$<TARGET_FILE:walkscan-ui>"
+                                               WALKSCAN_BIN="$<TARGET_FILE:walkscan>")
+    add_dependencies(test_ui_app walkscan-ui walkscan)
+endif()
 # Bad input late in the chain stops `walkscan run` with that stage's error and keeps what the stages before wrote.
 walkscan_add_cli_test(cli.run_stops_at_the_bad_stage RC 2 REGEX "start 1.000,1.000,30.000 is more than 0.50 m from any walk surface"
     COMMAND run ${SCENE_OUT}/narrow.ply --start 1,1,30 --goal 2,2,0 -o ${CMAKE_BINARY_DIR}/test-output/run-bad)
@@ -227,3 +230,8 @@ walkscan_add_cli_test(cli.model_refuses_a_step_below_the_stair_riser RC 2
     REGEX "step height 0.05 m is below the stair riser height 0.1 m"
     COMMAND model ${SCENE_OUT}/narrow.ply --step-height 0.05 -o ${CMAKE_BINARY_DIR}/test-output/model-low-step)
 set_tests_properties(cli.model_refuses_a_step_below_the_stair_riser PROPERTIES DEPENDS cli.scene.points_noise_seed)
+
+# libFuzzer harnesses of every reader (WALKSCAN_FUZZ, clang; run by tools/ci_checks.sh).
+if(WALKSCAN_FUZZ)
+    add_subdirectory(fuzz)
+endif()
