@@ -138,7 +138,7 @@ class C3dBuilder {
         b[p++] = uint8_t(int8_t(type));
         b[p++] = uint8_t(dims.size());
         for (uint8_t d : dims) b[p++] = d;
-        std::memcpy(&b[p], data.data(), data.size());
+        if (!data.empty()) std::memcpy(&b[p], data.data(), data.size()); // an empty vector's data() may be null
         p += data.size();
         b[p++] = 0; // description length
         put16(b, off, last ? 0 : int16_t(p - off));
