@@ -152,7 +152,6 @@ run_fuzzer() {
             "$(find "$corpus" -type f | wc -l) corpus files)"
     else
         echo "fuzz: $name: FAILED (log $log, input in $ASAN_BUILD/fuzz-artifacts/)"
-        tail -n 60 "$log"
         return 1
     fi
 }
@@ -160,8 +159,18 @@ export -f run_fuzzer
 export ASAN_BUILD FUZZ_SECONDS
 
 fuzz_all() {
-    # Two harnesses at a time, one per core; every harness runs, and any failure fails the step.
-    printf '%s\n' "${FUZZERS[@]}" | xargs -P "$JOBS" -I{} bash -c 'run_fuzzer {}'
+    # Two harnesses at a time, one per core; every harness runs, and any failure fails the step. The failures'
+    # reports follow, one after the other.
+    rm -rf "$ASAN_BUILD/fuzz-artifacts"
+    local status=0
+    printf '%s\n' "${FUZZERS[@]}" | xargs -P "$JOBS" -I{} bash -c 'run_fuzzer {}' || status=1
+    for f in "${FUZZERS[@]}"; do
+        if ls "$ASAN_BUILD/fuzz-artifacts/$f-"* >/dev/null 2>&1; then
+            echo "---- fuzz_$f: the end of its log"
+            tail -n 40 "$ASAN_BUILD/fuzz-logs/$f.log"
+        fi
+    done
+    return $status
 }
 
 report() {
