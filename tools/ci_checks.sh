@@ -43,6 +43,7 @@ timed() { # timed NAME command...: runs the command (errexit on inside), records
     (set -e; "$@")
     status=$?
     set -e
+    LAST_STATUS=$status
     [ $status -eq 0 ] || rc=1
     TIMES+=("$name: $((SECONDS - t0)) s$([ $status -eq 0 ] || echo ", FAILED")")
 }
@@ -194,7 +195,7 @@ fi
 if wants fuzz; then
     stage "fuzzing: ${#FUZZERS[@]} harnesses, ${FUZZ_SECONDS} s each"
     timed "fuzz seeds" make_corpus
-    if [ $rc -eq 0 ]; then timed "fuzz runs" fuzz_all; fi
+    if [ $LAST_STATUS -eq 0 ]; then timed "fuzz runs" fuzz_all; fi
 fi
 report
 exit $rc
