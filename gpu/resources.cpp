@@ -87,7 +87,9 @@ CommandBuffer& CommandBuffer::operator=(CommandBuffer&& o) noexcept {
     return *this;
 }
 
-CommandBuffer::~CommandBuffer() { release(); }
+CommandBuffer::~CommandBuffer() {
+    release();
+}
 
 void CommandBuffer::release() {
     if (m_cmd) vkFreeCommandBuffers(m_ctx->device(), m_pool, 1, &m_cmd);
@@ -125,7 +127,9 @@ host::Result<Buffer> Buffer::create(const Context& ctx, VkDeviceSize bytes, Memo
     vkGetBufferMemoryRequirements(ctx.device(), b.m_buffer, &req);
     VkMemoryPropertyFlags required = 0, preferred = 0;
     switch (use) {
-    case MemoryUse::DeviceLocal: preferred = VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT; break;
+    case MemoryUse::DeviceLocal:
+        preferred = VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT;
+        break;
     case MemoryUse::Upload:
         required = VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT;
         preferred = VK_MEMORY_PROPERTY_HOST_COHERENT_BIT;
@@ -179,7 +183,9 @@ Buffer& Buffer::operator=(Buffer&& o) noexcept {
     return *this;
 }
 
-Buffer::~Buffer() { destroy(); }
+Buffer::~Buffer() {
+    destroy();
+}
 
 void Buffer::destroy() {
     if (!m_ctx) return;

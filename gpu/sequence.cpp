@@ -9,7 +9,9 @@ namespace {
 
 constexpr VkDeviceSize STAGING_ALIGN = 16;
 
-VkDeviceSize alignUp(VkDeviceSize v, VkDeviceSize a) { return (v + a - 1) / a * a; }
+VkDeviceSize alignUp(VkDeviceSize v, VkDeviceSize a) {
+    return (v + a - 1) / a * a;
+}
 
 /// Every compute or transfer write before it is visible to every compute or transfer access after it.
 void fullBarrier(VkCommandBuffer cmd) {
@@ -311,7 +313,9 @@ host::Status Sequence::build() {
             vkCmdCopyBuffer(cmd, op.src->handle(), m_downloadStaging.handle(), 1, &c);
             break;
         }
-        case OpKind::Fill: vkCmdFillBuffer(cmd, op.dst->handle(), op.dstOffset, op.bytes, op.value); break;
+        case OpKind::Fill:
+            vkCmdFillBuffer(cmd, op.dst->handle(), op.dstOffset, op.bytes, op.value);
+            break;
         case OpKind::Copy: {
             VkBufferCopy c{op.srcOffset, op.dstOffset, op.bytes};
             vkCmdCopyBuffer(cmd, op.src->handle(), op.dst->handle(), 1, &c);
@@ -333,7 +337,8 @@ host::Status Sequence::build() {
             ++set;
             break;
         }
-        case OpKind::Barrier: break;
+        case OpKind::Barrier:
+            break;
         }
     }
     if (downBytes) {

@@ -26,11 +26,11 @@ std::string fmt(double v, int decimals = 2) {
     return s.str();
 }
 
-host::Error bad(const std::string &source, const std::string &field, const std::string &problem) {
+host::Error bad(const std::string& source, const std::string& field, const std::string& problem) {
     return host::Error::badInput(source + ": " + field + ": " + problem);
 }
 
-host::Status checkRect(const Rect &r, const std::string &src, const std::string &field) {
+host::Status checkRect(const Rect& r, const std::string& src, const std::string& field) {
     for (double v : {r.x0, r.y0, r.x1, r.y1})
         if (!std::isfinite(v)) return bad(src, field, "coordinates must be finite");
     if (!(r.x1 > r.x0 && r.y1 > r.y0)) return bad(src, field, "rectangle needs x0 < x1 and y0 < y1");
@@ -38,7 +38,7 @@ host::Status checkRect(const Rect &r, const std::string &src, const std::string 
 }
 
 /// Along-axis and across-axis coordinates of a stair: world (x, y) from (s, a).
-glm::dvec2 stairPoint(const StairSpec &st, double s, double a) {
+glm::dvec2 stairPoint(const StairSpec& st, double s, double a) {
     switch (st.dir) {
     case Dir::PosX:
         return {st.start + s, a};
@@ -52,7 +52,7 @@ glm::dvec2 stairPoint(const StairSpec &st, double s, double a) {
     return {0, 0};
 }
 
-Rect stairRect(const StairSpec &st, double s0, double s1) {
+Rect stairRect(const StairSpec& st, double s0, double s1) {
     const glm::dvec2 p = stairPoint(st, s0, st.across0), q = stairPoint(st, s1, st.across1);
     return {std::min(p.x, q.x), std::min(p.y, q.y), std::max(p.x, q.x), std::max(p.y, q.y)};
 }
@@ -83,39 +83,30 @@ std::vector<glm::dvec2> circleFootprint(glm::dvec2 c, double r, int n = 16) {
 
 class Builder {
   public:
-    Builder(const SceneDescription &d, BuiltScene &out) : m_d(d), m_out(out), m_mb(out.mesh) {}
+    Builder(const SceneDescription& d, BuiltScene& out) : m_d(d), m_out(out), m_mb(out.mesh) {}
 
     void run() {
-        auto &t = m_out.truth;
+        auto& t = m_out.truth;
         t.scene = m_d.name;
         t.storeys = m_d.storeys;
         t.pairs = m_d.pairs;
         t.stations = m_d.stations;
-        for (const auto &f : m_d.floors)
-            floor(f);
-        for (const auto &c : m_d.ceilings)
-            ceiling(c);
-        for (const auto &w : m_d.walls)
-            wall(w);
-        for (const auto &s : m_d.stairs)
-            stair(s);
-        for (const auto &r : m_d.ramps)
-            ramp(r);
-        for (const auto &f : m_d.furniture)
-            furniture(f);
-        for (const auto &c : m_d.columns)
-            column(c);
-        for (const auto &b : m_d.barriers)
-            barrier(b);
-        for (auto &s : t.surfaces)
-            finishSurface(s);
+        for (const auto& f : m_d.floors) floor(f);
+        for (const auto& c : m_d.ceilings) ceiling(c);
+        for (const auto& w : m_d.walls) wall(w);
+        for (const auto& s : m_d.stairs) stair(s);
+        for (const auto& r : m_d.ramps) ramp(r);
+        for (const auto& f : m_d.furniture) furniture(f);
+        for (const auto& c : m_d.columns) column(c);
+        for (const auto& b : m_d.barriers) barrier(b);
+        for (auto& s : t.surfaces) finishSurface(s);
     }
 
   private:
     int32_t nextObject() { return m_nextObject++; }
 
-    TruthSurface &surface(int id, const std::string &name, const std::string &kind, int storey) {
-        for (auto &s : m_out.truth.surfaces)
+    TruthSurface& surface(int id, const std::string& name, const std::string& kind, int storey) {
+        for (auto& s : m_out.truth.surfaces)
             if (s.id == id) return s;
         TruthSurface s;
         s.id = id;
@@ -127,27 +118,27 @@ class Builder {
         return m_out.truth.surfaces.back();
     }
 
-    void addSolid(const std::string &name, SC cls, int32_t id, std::vector<glm::dvec2> fp, double z0, double z1) {
+    void addSolid(const std::string& name, SC cls, int32_t id, std::vector<glm::dvec2> fp, double z0, double z1) {
         m_out.truth.solids.push_back({name, cls, id, std::move(fp), z0, z1});
     }
 
-    void floor(const FloorSpec &f) {
-        auto &s = surface(f.id, f.name, f.kind, f.storey);
-        for (const auto &r : f.rects) {
+    void floor(const FloorSpec& f) {
+        auto& s = surface(f.id, f.name, f.kind, f.storey);
+        for (const auto& r : f.rects) {
             m_mb.box(r, f.z - f.thickness, f.z, SC::Floor, SC::Ceiling, {SC::Wall, SC::Wall, SC::Wall, SC::Wall}, f.id,
                      nextObject());
             s.patches.push_back({r, f.z, f.z, Dir::PosX});
         }
     }
 
-    void ceiling(const CeilingSpec &c) {
+    void ceiling(const CeilingSpec& c) {
         const int32_t id = nextObject();
-        for (const auto &r : c.rects)
+        for (const auto& r : c.rects)
             m_mb.box(r, c.z, c.z + c.thickness, SC::Other, SC::Ceiling, {SC::Wall, SC::Wall, SC::Wall, SC::Wall}, id,
                      id);
     }
 
-    void wall(const WallSpec &w) {
+    void wall(const WallSpec& w) {
         const int32_t id = nextObject();
         const glm::dvec2 d = w.to - w.from;
         const double len = glm::length(d);
@@ -165,10 +156,10 @@ class Builder {
             addSolid(w.name, SC::Wall, id, std::move(fp), z0, z1);
         };
         std::vector<OpeningSpec> ops = w.openings;
-        std::sort(ops.begin(), ops.end(), [](const auto &a, const auto &b) { return a.at < b.at; });
+        std::sort(ops.begin(), ops.end(), [](const auto& a, const auto& b) { return a.at < b.at; });
         // Solid ends reach half a thickness past the centre line's ends so that corners close.
         double s = -half;
-        for (const auto &o : ops) {
+        for (const auto& o : ops) {
             const double a = o.at - o.width / 2, b = o.at + o.width / 2;
             piece(s, a, w.z0, w.z1, SC::Wall, id);
             const double zb = floorZ + o.bottom, zt = floorZ + o.top;
@@ -198,7 +189,7 @@ class Builder {
             }
             if (atFloor && owner > 0) {
                 // The doorway floor belongs to the first surface it connects (exact for axis-aligned walls).
-                auto &surf = surface(owner, "", "room", w.storey);
+                auto& surf = surface(owner, "", "room", w.storey);
                 surf.patches.push_back({bounds, zb, zb, Dir::PosX});
             }
             if (o.threshold > 0) {
@@ -218,7 +209,7 @@ class Builder {
         piece(s, len + half, w.z0, w.z1, SC::Wall, id);
     }
 
-    void stair(const StairSpec &st) {
+    void stair(const StairSpec& st) {
         const int32_t id = nextObject();
         TruthStair ts;
         ts.name = st.name;
@@ -260,7 +251,7 @@ class Builder {
                 const int sid = nextId++;
                 m_mb.box(r, st.baseZ, top, cls, SC::Wall, sides(SC::StairRiser), sid, id);
                 addSolid(st.name, SC::StairRiser, id, rectFootprint(r), st.baseZ, top);
-                auto &surf = surface(sid,
+                auto& surf = surface(sid,
                                      st.name + (cls == SC::Landing ? " landing " : " tread ") +
                                          std::to_string(sid - st.firstSurfaceId + 1),
                                      kind, st.fromStorey);
@@ -274,20 +265,20 @@ class Builder {
         m_out.truth.stairs.push_back(ts);
     }
 
-    void ramp(const RampSpec &r) {
+    void ramp(const RampSpec& r) {
         const int32_t id = nextObject();
         m_mb.wedge(r.rect, r.dir, r.z0, r.z1, r.baseZ, SC::Ramp, SC::Other, r.id, id);
-        auto &s = surface(r.id, r.name, "ramp", r.storey);
+        auto& s = surface(r.id, r.name, "ramp", r.storey);
         s.patches.push_back({r.rect, r.z0, r.z1, r.dir});
         // The wedge is walked on, not an obstacle, for a walker at its foot (SceneTruth::distanceToNearestObstacle).
         addSolid(r.name, SC::Ramp, id, rectFootprint(r.rect), r.baseZ, std::max(r.z0, r.z1));
     }
 
-    void furniture(const FurnitureSpec &f) {
+    void furniture(const FurnitureSpec& f) {
         const int32_t id = nextObject();
         const double top = f.baseZ + f.height;
         const std::array<SC, 4> side{SC::FurnitureSide, SC::FurnitureSide, SC::FurnitureSide, SC::FurnitureSide};
-        auto &s = surface(f.surfaceId, f.name, "furniture_top", 0);
+        auto& s = surface(f.surfaceId, f.name, "furniture_top", 0);
         s.walkable = false;
         s.patches.push_back({f.rect, top, top, Dir::PosX});
         if (f.kind == "table") {
@@ -299,7 +290,7 @@ class Builder {
                                   {f.rect.x1 - in - l, f.rect.y0 + in, f.rect.x1 - in, f.rect.y0 + in + l},
                                   {f.rect.x1 - in - l, f.rect.y1 - in - l, f.rect.x1 - in, f.rect.y1 - in},
                                   {f.rect.x0 + in, f.rect.y1 - in - l, f.rect.x0 + in + l, f.rect.y1 - in}};
-            for (const auto &lr : legs) {
+            for (const auto& lr : legs) {
                 m_mb.box(lr, f.baseZ, zt, SC::FurnitureSide, SC::FurnitureSide, side, id, id);
                 addSolid(f.name + " leg", SC::FurnitureSide, id, rectFootprint(lr), f.baseZ, zt);
             }
@@ -309,7 +300,7 @@ class Builder {
         }
     }
 
-    void column(const ColumnSpec &c) {
+    void column(const ColumnSpec& c) {
         const int32_t id = nextObject();
         auto fp = c.round ? circleFootprint(c.centre, c.radius)
                           : rectFootprint({c.centre.x - c.radius, c.centre.y - c.radius, c.centre.x + c.radius,
@@ -318,18 +309,18 @@ class Builder {
         addSolid(c.name, SC::Column, id, std::move(fp), c.z0, c.z1);
     }
 
-    void barrier(const BarrierSpec &b) {
+    void barrier(const BarrierSpec& b) {
         const int32_t id = nextObject();
         m_mb.box(b.rect, b.baseZ, b.baseZ + b.height, SC::Barrier, SC::Barrier,
                  {SC::Barrier, SC::Barrier, SC::Barrier, SC::Barrier}, id, id);
         m_out.truth.barriers.push_back({b.name, b.kind, id, b.rect, b.baseZ, b.height, b.onSurface});
     }
 
-    static void finishSurface(TruthSurface &s) {
+    static void finishSurface(TruthSurface& s) {
         s.area = 0;
         s.zMin = 1e300;
         s.zMax = -1e300;
-        for (const auto &p : s.patches) {
+        for (const auto& p : s.patches) {
             s.area +=
                 p.rect.area() * std::sqrt(1 + std::pow((p.zHigh - p.zLow) / ((p.dir == Dir::PosX || p.dir == Dir::NegX)
                                                                                  ? p.rect.x1 - p.rect.x0
@@ -340,33 +331,33 @@ class Builder {
         }
     }
 
-    const SceneDescription &m_d;
-    BuiltScene &m_out;
+    const SceneDescription& m_d;
+    BuiltScene& m_out;
     MeshBuilder m_mb;
     int32_t m_nextObject = OBJECT_ID_BASE;
 };
 
 } // namespace
 
-host::Status validateScene(const SceneDescription &d, const std::string &src) {
+host::Status validateScene(const SceneDescription& d, const std::string& src) {
     if (d.storeys.empty()) return bad(src, "storeys", "a scene needs at least one storey");
     for (size_t i = 0; i < d.storeys.size(); ++i)
         if (!(d.storeys[i].height > 0)) return bad(src, "storeys[" + std::to_string(i) + "].height", "must be > 0");
     std::set<int> ids;
-    auto useId = [&](int id, const std::string &field) -> host::Status {
+    auto useId = [&](int id, const std::string& field) -> host::Status {
         if (id < 1 || id >= OBJECT_ID_BASE)
             return bad(src, field,
                        "surface id " + std::to_string(id) + " must be in 1.." + std::to_string(OBJECT_ID_BASE - 1));
         if (!ids.insert(id).second) return bad(src, field, "surface id " + std::to_string(id) + " is used twice");
         return host::Ok{};
     };
-    auto storeyOk = [&](int s, const std::string &field) -> host::Status {
+    auto storeyOk = [&](int s, const std::string& field) -> host::Status {
         if (s < 0 || size_t(s) >= d.storeys.size())
             return bad(src, field, "storey " + std::to_string(s) + " does not exist");
         return host::Ok{};
     };
     for (size_t i = 0; i < d.floors.size(); ++i) {
-        const auto &f = d.floors[i];
+        const auto& f = d.floors[i];
         const std::string at = "floors[" + std::to_string(i) + "]";
         WS_TRY(useId(f.id, at + ".id"));
         WS_TRY(storeyOk(f.storey, at + ".storey"));
@@ -380,7 +371,7 @@ host::Status validateScene(const SceneDescription &d, const std::string &src) {
             WS_TRY(checkRect(d.ceilings[i].rects[k], src,
                              "ceilings[" + std::to_string(i) + "].rects[" + std::to_string(k) + "]"));
     for (size_t i = 0; i < d.walls.size(); ++i) {
-        const auto &w = d.walls[i];
+        const auto& w = d.walls[i];
         const std::string at = "walls[" + std::to_string(i) + "]";
         WS_TRY(storeyOk(w.storey, at + ".storey"));
         const double len = glm::length(w.to - w.from);
@@ -388,7 +379,7 @@ host::Status validateScene(const SceneDescription &d, const std::string &src) {
         if (!(w.thickness > 0)) return bad(src, at + ".thickness", "must be > 0");
         if (!(w.z1 > w.z0)) return bad(src, at, "needs z0 < z1");
         for (size_t k = 0; k < w.openings.size(); ++k) {
-            const auto &o = w.openings[k];
+            const auto& o = w.openings[k];
             const std::string oat = at + ".openings[" + std::to_string(k) + "]";
             if (!(o.width > 0)) return bad(src, oat + ".width", "must be > 0");
             if (o.at - o.width / 2 < 0 || o.at + o.width / 2 > len + 1e-9)
@@ -400,7 +391,7 @@ host::Status validateScene(const SceneDescription &d, const std::string &src) {
         }
     }
     for (size_t i = 0; i < d.stairs.size(); ++i) {
-        const auto &s = d.stairs[i];
+        const auto& s = d.stairs[i];
         const std::string at = "stairs[" + std::to_string(i) + "]";
         if (!(s.riser > 0 && s.riser < 0.3)) return bad(src, at + ".riser", "must be in (0, 0.3) m");
         if (!(s.tread > 0.1)) return bad(src, at + ".tread", "must be > 0.1 m");
@@ -411,8 +402,7 @@ host::Status validateScene(const SceneDescription &d, const std::string &src) {
             if (f < 1) return bad(src, at + ".flights", "each flight needs at least one riser");
             n += f;
         }
-        for (int k = 0; k < n - 1; ++k)
-            WS_TRY(useId(s.firstSurfaceId + k, at + ".first_surface_id"));
+        for (int k = 0; k < n - 1; ++k) WS_TRY(useId(s.firstSurfaceId + k, at + ".first_surface_id"));
     }
     for (size_t i = 0; i < d.ramps.size(); ++i) {
         const std::string at = "ramps[" + std::to_string(i) + "]";
@@ -421,7 +411,7 @@ host::Status validateScene(const SceneDescription &d, const std::string &src) {
     }
     for (size_t i = 0; i < d.furniture.size(); ++i) {
         const std::string at = "furniture[" + std::to_string(i) + "]";
-        const auto &f = d.furniture[i];
+        const auto& f = d.furniture[i];
         WS_TRY(useId(f.surfaceId, at + ".surface_id"));
         WS_TRY(checkRect(f.rect, src, at + ".rect"));
         if (f.kind != "box" && f.kind != "table") return bad(src, at + ".kind", "must be box or table");
@@ -431,7 +421,7 @@ host::Status validateScene(const SceneDescription &d, const std::string &src) {
         if (!(d.columns[i].radius > 0)) return bad(src, "columns[" + std::to_string(i) + "].radius", "must be > 0");
     for (size_t i = 0; i < d.barriers.size(); ++i)
         WS_TRY(checkRect(d.barriers[i].rect, src, "barriers[" + std::to_string(i) + "].rect"));
-    const auto &sc = d.scanner;
+    const auto& sc = d.scanner;
     if (!(sc.azStepDeg >= 0.005 && sc.azStepDeg <= 45)) return bad(src, "scanner.az_step_deg", "must be in 0.005..45");
     if (!(sc.elStepDeg >= 0.005 && sc.elStepDeg <= 45)) return bad(src, "scanner.el_step_deg", "must be in 0.005..45");
     if (!(sc.elMinDeg >= -90 && sc.elMaxDeg <= 90 && sc.elMinDeg < sc.elMaxDeg))
@@ -443,7 +433,7 @@ host::Status validateScene(const SceneDescription &d, const std::string &src) {
     return host::Ok{};
 }
 
-host::Result<BuiltScene> buildScene(host::Context &ctx, const SceneDescription &scene) {
+host::Result<BuiltScene> buildScene(host::Context& ctx, const SceneDescription& scene) {
     host::ScopedTimer timer(ctx, "build scene");
     const std::string src = scene.name.empty() ? std::string("scene") : scene.name;
     WS_TRY(validateScene(scene, src));
@@ -453,8 +443,8 @@ host::Result<BuiltScene> buildScene(host::Context &ctx, const SceneDescription &
     out.stations = scene.stations;
     Builder(scene, out).run();
     for (size_t i = 0; i < scene.stations.size(); ++i) {
-        const auto &st = scene.stations[i];
-        if (const Solid *s = out.truth.solidContaining(st.position))
+        const auto& st = scene.stations[i];
+        if (const Solid* s = out.truth.solidContaining(st.position))
             return bad(src, "stations[" + std::to_string(i) + "]",
                        "station '" + st.name + "' at " + fmt(st.position.x) + "," + fmt(st.position.y) + "," +
                            fmt(st.position.z) + " is inside " + std::string(className(s->cls)) + " '" + s->name + "'");

@@ -44,7 +44,7 @@ inline double detLog(double x) {
 }
 
 /// sin and cos of a in [-2π, 2π] by Taylor series after reduction to [-π/4, π/4].
-void detSinCos(double a, double &s, double &c);
+void detSinCos(double a, double& s, double& c);
 
 inline double Rng::normal() {
     if (m_hasSpare) {
@@ -63,7 +63,7 @@ inline double Rng::normal() {
     return u * f;
 }
 
-inline void detSinCos(double a, double &s, double &c) {
+inline void detSinCos(double a, double& s, double& c) {
     constexpr double HALF_PI = 1.57079632679489661923;
     const double k = std::nearbyint(a / HALF_PI);
     const double r = a - k * HALF_PI;

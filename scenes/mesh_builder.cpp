@@ -6,14 +6,14 @@
 
 namespace scenes::detail {
 
-std::vector<glm::dvec2> rectFootprint(const Rect &r) {
+std::vector<glm::dvec2> rectFootprint(const Rect& r) {
     return {{r.x0, r.y0}, {r.x1, r.y0}, {r.x1, r.y1}, {r.x0, r.y1}};
 }
 
 void MeshBuilder::triangle(glm::dvec3 a, glm::dvec3 b, glm::dvec3 c, SurfaceClass cls, int32_t inst) {
     // Zero-area triangles add nothing a ray can hit.
     if (glm::length(glm::cross(b - a, c - a)) < 1e-12) return;
-    auto &m = *m_mesh;
+    auto& m = *m_mesh;
     const uint32_t base = uint32_t(m.vertices.size());
     m.vertices.emplace_back(a);
     m.vertices.emplace_back(b);
@@ -28,8 +28,8 @@ void MeshBuilder::quad(glm::dvec3 a, glm::dvec3 b, glm::dvec3 c, glm::dvec3 d, S
     triangle(a, c, d, cls, inst);
 }
 
-void MeshBuilder::prism(const std::vector<glm::dvec2> &fp, double z0, double z1, SurfaceClass top, SurfaceClass bottom,
-                        const std::vector<SurfaceClass> &sideClasses, int32_t topInstance, int32_t instance) {
+void MeshBuilder::prism(const std::vector<glm::dvec2>& fp, double z0, double z1, SurfaceClass top, SurfaceClass bottom,
+                        const std::vector<SurfaceClass>& sideClasses, int32_t topInstance, int32_t instance) {
     if (z1 - z0 < 1e-9 || fp.size() < 3) return;
     const size_t n = fp.size();
     for (size_t i = 0; i < n; ++i) {
@@ -43,12 +43,12 @@ void MeshBuilder::prism(const std::vector<glm::dvec2> &fp, double z0, double z1,
     }
 }
 
-void MeshBuilder::box(const Rect &r, double z0, double z1, SurfaceClass top, SurfaceClass bottom,
-                      const std::array<SurfaceClass, 4> &sides, int32_t topInstance, int32_t instance) {
+void MeshBuilder::box(const Rect& r, double z0, double z1, SurfaceClass top, SurfaceClass bottom,
+                      const std::array<SurfaceClass, 4>& sides, int32_t topInstance, int32_t instance) {
     prism(rectFootprint(r), z0, z1, top, bottom, {sides.begin(), sides.end()}, topInstance, instance);
 }
 
-void MeshBuilder::wedge(const Rect &r, Dir dir, double zLow, double zHigh, double baseZ, SurfaceClass top,
+void MeshBuilder::wedge(const Rect& r, Dir dir, double zLow, double zHigh, double baseZ, SurfaceClass top,
                         SurfaceClass sides, int32_t topInstance, int32_t instance) {
     const auto fp = rectFootprint(r);
     Patch patch{r, zLow, zHigh, dir};

@@ -30,7 +30,7 @@ struct Box2 {
     void add(glm::dvec2 p) {
         x0 = std::min(x0, p.x), y0 = std::min(y0, p.y), x1 = std::max(x1, p.x), y1 = std::max(y1, p.y);
     }
-    bool touches(const Box2 &o, double gap) const {
+    bool touches(const Box2& o, double gap) const {
         return x0 <= o.x1 + gap && o.x0 <= x1 + gap && y0 <= o.y1 + gap && o.y0 <= y1 + gap;
     }
 };
@@ -49,8 +49,7 @@ struct Dsu {
     std::vector<uint32_t> p;
     explicit Dsu(size_t n) : p(n) { std::iota(p.begin(), p.end(), 0u); }
     uint32_t find(uint32_t x) {
-        while (p[x] != x)
-            x = p[x] = p[p[x]];
+        while (p[x] != x) x = p[x] = p[p[x]];
         return x;
     }
     void join(uint32_t a, uint32_t b) { p[find(a)] = find(b); }
@@ -66,8 +65,8 @@ std::string fmt(glm::dvec3 v) {
 
 } // namespace
 
-host::Result<BuiltScene> loadMeshScene(host::Context &ctx, const MeshSceneConfig &cfg,
-                                       const std::filesystem::path &path) {
+host::Result<BuiltScene> loadMeshScene(host::Context& ctx, const MeshSceneConfig& cfg,
+                                       const std::filesystem::path& path) {
     host::ScopedTimer timer(ctx, "mesh scene");
     auto obj = readObj(path, cfg.yUp);
     if (!obj) return obj.error();
@@ -75,7 +74,7 @@ host::Result<BuiltScene> loadMeshScene(host::Context &ctx, const MeshSceneConfig
     out.name = path.stem().string();
     out.scanner = cfg.scanner;
     out.truth.scene = out.name;
-    auto &mesh = out.mesh;
+    auto& mesh = out.mesh;
     const size_t nt = obj->triangles.size();
 
     // 1. Weld vertices at 1 mm so faces that share a corner in space share it in the index too.
@@ -90,8 +89,7 @@ host::Result<BuiltScene> loadMeshScene(host::Context &ctx, const MeshSceneConfig
             weld[i] = seen.emplace(key, uint32_t(i)).first->second;
         }
     }
-    for (const auto &v : obj->vertices)
-        mesh.vertices.emplace_back(v);
+    for (const auto& v : obj->vertices) mesh.vertices.emplace_back(v);
     mesh.triangles = obj->triangles;
 
     // 2. Per-triangle geometry: flat, ramp, steep or wall, from the angle between the normal and ±Z (the winding of
@@ -102,8 +100,8 @@ host::Result<BuiltScene> loadMeshScene(host::Context &ctx, const MeshSceneConfig
     const double cosFlat = std::cos(FLAT_DEG * M_PI / 180), cosWalk = std::cos(cfg.maxWalkSlopeDeg * M_PI / 180);
     const double cosWall = std::cos(WALL_MIN_DEG * M_PI / 180);
     for (size_t t = 0; t < nt; ++t) {
-        const auto &tr = obj->triangles[t];
-        const auto &v = obj->vertices;
+        const auto& tr = obj->triangles[t];
+        const auto& v = obj->vertices;
         const glm::dvec3 c = glm::cross(v[tr.y] - v[tr.x], v[tr.z] - v[tr.x]);
         area[t] = glm::length(c) / 2;
         nrm[t] = c / (2 * area[t]);
@@ -119,7 +117,7 @@ host::Result<BuiltScene> loadMeshScene(host::Context &ctx, const MeshSceneConfig
             if (kind[t] == 'f' || kind[t] == 'r')
                 for (uint32_t v : {obj->triangles[t].x, obj->triangles[t].y, obj->triangles[t].z})
                     byVertex[weld[v]].push_back(uint32_t(t));
-        for (auto &[v, ts] : byVertex)
+        for (auto& [v, ts] : byVertex)
             for (size_t i = 1; i < ts.size(); ++i) {
                 const uint32_t a = ts[0], b = ts[i];
                 if (kind[a] != kind[b]) continue;
@@ -137,17 +135,17 @@ host::Result<BuiltScene> loadMeshScene(host::Context &ctx, const MeshSceneConfig
         const uint32_t r = dsu.find(uint32_t(t));
         auto [it, isNew] = compOf.emplace(r, comps.size());
         if (isNew) comps.emplace_back();
-        auto &c = comps[it->second];
+        auto& c = comps[it->second];
         c.tris.push_back(uint32_t(t));
         c.flat = kind[t] == 'f';
         c.cls = c.flat ? SC::Floor : SC::Ramp;
         c.area += area[t];
         for (uint32_t v : {obj->triangles[t].x, obj->triangles[t].y, obj->triangles[t].z}) {
-            const auto &p = obj->vertices[v];
+            const auto& p = obj->vertices[v];
             c.box.add({p.x, p.y});
             c.zMin = std::min(c.zMin, p.z), c.zMax = std::max(c.zMax, p.z);
         }
-        const auto &tr = obj->triangles[t];
+        const auto& tr = obj->triangles[t];
         c.zSum += area[t] * (obj->vertices[tr.x].z + obj->vertices[tr.y].z + obj->vertices[tr.z].z) / 3;
     }
 
@@ -164,13 +162,11 @@ host::Result<BuiltScene> loadMeshScene(host::Context &ctx, const MeshSceneConfig
                 chains.join(uint32_t(a), uint32_t(b));
         }
     std::map<uint32_t, std::vector<size_t>> chainMembers;
-    for (size_t a = 0; a < cand.size(); ++a)
-        chainMembers[chains.find(uint32_t(a))].push_back(cand[a]);
+    for (size_t a = 0; a < cand.size(); ++a) chainMembers[chains.find(uint32_t(a))].push_back(cand[a]);
     std::vector<std::vector<size_t>> stairs;
-    for (auto &[r, members] : chainMembers)
+    for (auto& [r, members] : chainMembers)
         if (int(members.size()) >= MIN_STAIR_TREADS) {
-            for (size_t m : members)
-                comps[m].cls = SC::StairTread;
+            for (size_t m : members) comps[m].cls = SC::StairTread;
             std::sort(members.begin(), members.end(), [&](size_t x, size_t y) { return comps[x].z() < comps[y].z(); });
             stairs.push_back(members);
         }
@@ -179,13 +175,12 @@ host::Result<BuiltScene> loadMeshScene(host::Context &ctx, const MeshSceneConfig
     std::vector<size_t> order(comps.size());
     std::iota(order.begin(), order.end(), 0);
     std::sort(order.begin(), order.end(), [&](size_t a, size_t b) { return comps[a].area > comps[b].area; });
-    for (size_t k = 0; k < order.size() && k + 1 < size_t(OBJECT_ID_BASE); ++k)
-        comps[order[k]].id = int(k + 1);
+    for (size_t k = 0; k < order.size() && k + 1 < size_t(OBJECT_ID_BASE); ++k) comps[order[k]].id = int(k + 1);
 
     mesh.triClass.assign(nt, SC::Other);
     mesh.triInstance.assign(nt, 0);
     mesh.triTwoSided.assign(nt, 0);
-    for (const auto &c : comps)
+    for (const auto& c : comps)
         for (uint32_t t : c.tris) {
             mesh.triClass[t] = c.cls;
             mesh.triInstance[t] = c.id;
@@ -194,13 +189,13 @@ host::Result<BuiltScene> loadMeshScene(host::Context &ctx, const MeshSceneConfig
     // Risers: wall faces no taller than a riser that sit between the treads of a stair.
     std::vector<Box2> treadBoxes;
     std::vector<std::pair<double, double>> treadZ;
-    for (const auto &c : comps)
+    for (const auto& c : comps)
         if (c.cls == SC::StairTread) treadBoxes.push_back(c.box), treadZ.push_back({c.zMin, c.zMax});
     for (size_t t = 0; t < nt; ++t) {
         if (kind[t] == 'f' || kind[t] == 'r') continue;
         mesh.triClass[t] = kind[t] == 'w' ? SC::Wall : SC::Other;
         if (kind[t] != 'w') continue;
-        const auto &tr = obj->triangles[t];
+        const auto& tr = obj->triangles[t];
         Box2 b;
         double z0 = 1e300, z1 = -1e300;
         for (uint32_t v : {tr.x, tr.y, tr.z}) {
@@ -216,7 +211,7 @@ host::Result<BuiltScene> loadMeshScene(host::Context &ctx, const MeshSceneConfig
     }
 
     // 6. Truth: surfaces (plan bounding boxes; exact triangles are in the PLY labels), stairs.
-    for (const auto &c : comps) {
+    for (const auto& c : comps) {
         if (c.id == 0) continue;
         TruthSurface s;
         s.id = c.id;
@@ -231,8 +226,7 @@ host::Result<BuiltScene> loadMeshScene(host::Context &ctx, const MeshSceneConfig
     for (size_t k = 0; k < stairs.size(); ++k) {
         TruthStair ts;
         ts.name = "stairs " + std::to_string(k + 1);
-        for (size_t m : stairs[k])
-            ts.treadIds.push_back(comps[m].id);
+        for (size_t m : stairs[k]) ts.treadIds.push_back(comps[m].id);
         ts.risers = int(stairs[k].size()) + 1;
         ts.baseZ = comps[stairs[k].front()].z();
         ts.topZ = comps[stairs[k].back()].z();
@@ -280,16 +274,15 @@ host::Result<BuiltScene> loadMeshScene(host::Context &ctx, const MeshSceneConfig
         detail::Rng rng(12345);
         std::vector<std::pair<glm::dvec3, double>> cands; // position, area weight of its floor
         // Only floors whose winding faces up: the top of a ceiling slab is a roof, not a floor to set up on.
-        auto facesUp = [&](const Component &c) {
+        auto facesUp = [&](const Component& c) {
             double up = 0;
-            for (uint32_t t : c.tris)
-                up += nrm[t].z > 0 ? area[t] : -area[t];
+            for (uint32_t t : c.tris) up += nrm[t].z > 0 ? area[t] : -area[t];
             return up > 0;
         };
         // Stations on the treads of each stair (a quarter and three quarters up long ones, else the middle), so
         // every staircase, spiral ones included, is scanned from inside.
         std::vector<size_t> stairTread;
-        for (const auto &st : stairs) {
+        for (const auto& st : stairs) {
             if (st.size() >= 8) {
                 stairTread.push_back(st[st.size() / 4]);
                 stairTread.push_back(st[3 * st.size() / 4]);
@@ -298,20 +291,19 @@ host::Result<BuiltScene> loadMeshScene(host::Context &ctx, const MeshSceneConfig
             }
         }
         for (size_t ci = 0; ci < comps.size(); ++ci) {
-            const auto &c = comps[ci];
+            const auto& c = comps[ci];
             const bool isStairStation = std::find(stairTread.begin(), stairTread.end(), ci) != stairTread.end();
             if (!isStairStation && (!c.flat || c.cls == SC::StairTread || c.area < 4.0 || !facesUp(c))) continue;
             const int samples = isStairStation ? 16 : std::clamp(int(c.area / 10.0), 4, 200);
             std::vector<double> cum;
             double acc = 0;
-            for (uint32_t t : c.tris)
-                cum.push_back(acc += area[t]);
+            for (uint32_t t : c.tris) cum.push_back(acc += area[t]);
             for (int s = 0; s < samples; ++s) {
                 const double pick = rng.uniform() * acc;
                 const uint32_t t = c.tris[size_t(std::lower_bound(cum.begin(), cum.end(), pick) - cum.begin())];
                 double u = rng.uniform(), v = rng.uniform();
                 if (u + v > 1) u = 1 - u, v = 1 - v;
-                const auto &tr = obj->triangles[t];
+                const auto& tr = obj->triangles[t];
                 const glm::dvec3 fp = obj->vertices[tr.x] + u * (obj->vertices[tr.y] - obj->vertices[tr.x]) +
                                       v * (obj->vertices[tr.z] - obj->vertices[tr.x]);
                 // On stairs the scanner stands lower: headroom over a flight is often barely 2 m.

@@ -11,19 +11,17 @@
 namespace scenes {
 namespace {
 
-std::string_view nextToken(std::string_view &s) {
+std::string_view nextToken(std::string_view& s) {
     size_t i = 0;
-    while (i < s.size() && (s[i] == ' ' || s[i] == '\t' || s[i] == '\r'))
-        ++i;
+    while (i < s.size() && (s[i] == ' ' || s[i] == '\t' || s[i] == '\r')) ++i;
     size_t j = i;
-    while (j < s.size() && s[j] != ' ' && s[j] != '\t' && s[j] != '\r')
-        ++j;
+    while (j < s.size() && s[j] != ' ' && s[j] != '\t' && s[j] != '\r') ++j;
     std::string_view t = s.substr(i, j - i);
     s = s.substr(j);
     return t;
 }
 
-bool parseDouble(std::string_view t, double &out) {
+bool parseDouble(std::string_view t, double& out) {
     // from_chars for double is in libstdc++ 11+; strtod would depend on the locale.
     auto r = std::from_chars(t.data(), t.data() + t.size(), out);
     return r.ec == std::errc() && r.ptr == t.data() + t.size();
@@ -31,7 +29,7 @@ bool parseDouble(std::string_view t, double &out) {
 
 } // namespace
 
-host::Result<ObjMesh> readObj(const std::filesystem::path &path, bool yUp) {
+host::Result<ObjMesh> readObj(const std::filesystem::path& path, bool yUp) {
     const std::string name = path.string();
     std::ifstream f(path, std::ios::binary);
     if (!f) return host::Error::badInput(name + ": cannot open mesh file");
@@ -39,7 +37,7 @@ host::Result<ObjMesh> readObj(const std::filesystem::path &path, bool yUp) {
     std::string line;
     size_t lineNo = 0;
     std::vector<long long> face;
-    auto err = [&](const std::string &what) {
+    auto err = [&](const std::string& what) {
         return host::Error::badInput(name + ": line " + std::to_string(lineNo) + ": " + what);
     };
     while (std::getline(f, line)) {
@@ -48,7 +46,7 @@ host::Result<ObjMesh> readObj(const std::filesystem::path &path, bool yUp) {
         const std::string_view key = nextToken(s);
         if (key == "v") {
             double c[3];
-            for (double &x : c) {
+            for (double& x : c) {
                 const auto t = nextToken(s);
                 if (t.empty() || !parseDouble(t, x)) return err("vertex needs three numbers, got '" + line + "'");
                 if (!std::isfinite(x)) return err("vertex coordinate is not finite (NaN or infinity)");
@@ -73,7 +71,7 @@ host::Result<ObjMesh> readObj(const std::filesystem::path &path, bool yUp) {
             if (face.size() < 3) return err("face with fewer than three vertices");
             for (size_t i = 1; i + 1 < face.size(); ++i) {
                 const glm::uvec3 t{unsigned(face[0]), unsigned(face[i]), unsigned(face[i + 1])};
-                const auto &a = m.vertices[t.x];
+                const auto& a = m.vertices[t.x];
                 if (glm::length(glm::cross(m.vertices[t.y] - a, m.vertices[t.z] - a)) < 1e-12) {
                     ++m.degenerate;
                     continue;

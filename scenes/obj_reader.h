@@ -19,6 +19,6 @@ struct ObjMesh {
 
 /// Errors (BadInput) name the file and line: no triangles, a non-finite vertex, an index out of range, a face with
 /// fewer than three vertices, unreadable numbers. `yUp` converts Y-up files to Z-up: (x, y, z) -> (x, -z, y).
-host::Result<ObjMesh> readObj(const std::filesystem::path &path, bool yUp);
+host::Result<ObjMesh> readObj(const std::filesystem::path& path, bool yUp);
 
 } // namespace scenes

@@ -47,9 +47,11 @@ RouteNeeds route(std::string via, double minWidth, double maxStep, bool stairs =
     return {std::move(via), stairs, minWidth, maxStep, slopeDeg};
 }
 
-double slopeDeg(double rise, double run) { return std::atan(rise / run) * 180.0 / M_PI; }
+double slopeDeg(double rise, double run) {
+    return std::atan(rise / run) * 180.0 / M_PI;
+}
 
-void exteriorWalls(SceneDescription &d, double x1, double y1, double z0, double z1) {
+void exteriorWalls(SceneDescription& d, double x1, double y1, double z0, double z1) {
     d.walls.push_back(wall("exterior south", {0, 0}, {x1, 0}, 0.3, z0, z1));
     d.walls.push_back(wall("exterior north", {0, y1}, {x1, y1}, 0.3, z0, z1));
     d.walls.push_back(wall("exterior west", {0, 0}, {0, y1}, 0.3, z0, z1));
@@ -292,7 +294,7 @@ std::vector<PresetInfo> listPresets() {
             {"narrow", "three rooms, a 0.70 m passage and a thresholded door", 100000}};
 }
 
-host::Result<SceneDescription> presetDescription(const std::string &name) {
+host::Result<SceneDescription> presetDescription(const std::string& name) {
     if (name == "office") return office(0.34);
     if (name == "office-small") {
         auto d = office(2.4);
@@ -302,8 +304,7 @@ host::Result<SceneDescription> presetDescription(const std::string &name) {
     if (name == "ramps") return ramps();
     if (name == "narrow") return narrow();
     std::string known;
-    for (const auto &p : listPresets())
-        known += (known.empty() ? "" : ", ") + p.name;
+    for (const auto& p : listPresets()) known += (known.empty() ? "" : ", ") + p.name;
     return host::Error::badInput("unknown scene '" + name + "' (presets: " + known + "; or give a .json file)");
 }
 

@@ -24,15 +24,15 @@ struct EmbreeScene {
     RTCDevice device = nullptr;
     RTCScene scene = nullptr;
     EmbreeScene() = default;
-    EmbreeScene(const EmbreeScene &) = delete;
-    EmbreeScene &operator=(const EmbreeScene &) = delete;
+    EmbreeScene(const EmbreeScene&) = delete;
+    EmbreeScene& operator=(const EmbreeScene&) = delete;
     ~EmbreeScene() {
         if (scene) rtcReleaseScene(scene);
         if (device) rtcReleaseDevice(device);
     }
 };
 
-host::Status buildEmbree(EmbreeScene &es, const TriangleMesh &mesh, int threads) {
+host::Status buildEmbree(EmbreeScene& es, const TriangleMesh& mesh, int threads) {
     const std::string config = threads > 0 ? "threads=" + std::to_string(threads) : std::string();
     es.device = rtcNewDevice(config.empty() ? nullptr : config.c_str());
     if (!es.device)
@@ -43,10 +43,10 @@ host::Status buildEmbree(EmbreeScene &es, const TriangleMesh &mesh, int threads)
     rtcSetSceneFlags(es.scene, RTC_SCENE_FLAG_ROBUST);
     rtcSetSceneBuildQuality(es.scene, RTC_BUILD_QUALITY_HIGH);
     RTCGeometry g = rtcNewGeometry(es.device, RTC_GEOMETRY_TYPE_TRIANGLE);
-    auto *v = static_cast<float *>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
-                                                           3 * sizeof(float), mesh.vertices.size()));
-    auto *idx = static_cast<unsigned *>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
-                                                                3 * sizeof(unsigned), mesh.triangles.size()));
+    auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
+                                                          3 * sizeof(float), mesh.vertices.size()));
+    auto* idx = static_cast<unsigned*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                                                               3 * sizeof(unsigned), mesh.triangles.size()));
     if (!v || !idx) {
         rtcReleaseGeometry(g);
         return host::Error::runtime("Embree: out of memory for " + std::to_string(mesh.triangles.size()) +
@@ -70,7 +70,7 @@ struct Grid {
     double azStep = 0, elStep = 0, elMin = 0; // radians
 };
 
-Grid makeGrid(const ScannerSpec &s, double scale) {
+Grid makeGrid(const ScannerSpec& s, double scale) {
     Grid g;
     g.nAz = std::max(4, int(std::lround(360.0 / (s.azStepDeg * scale))));
     g.azStep = 2 * M_PI / g.nAz;
@@ -127,7 +127,7 @@ SurfaceClass seenFromBelow(SurfaceClass c) {
 }
 
 struct Caster {
-    const TriangleMesh &mesh;
+    const TriangleMesh& mesh;
     RTCScene scene;
     ScannerSpec spec;
     double sigma;
@@ -136,7 +136,7 @@ struct Caster {
     uint64_t seed;
 
     /// Casts one azimuth column of one station and appends its returns in elevation order.
-    void column(size_t stationIndex, glm::dvec3 o, const Grid &g, int ia, Column &out, uint64_t &hits) const {
+    void column(size_t stationIndex, glm::dvec3 o, const Grid& g, int ia, Column& out, uint64_t& hits) const {
         double sa, ca;
         detail::detSinCos(ia * g.azStep, sa, ca);
         detail::Rng rng(detail::mix64(seed ^ detail::mix64((uint64_t(stationIndex) << 32) + uint64_t(ia) + 1)));
@@ -188,7 +188,7 @@ struct Caster {
             for (int k = 0; k < n; ++k) {
                 if (geom[k] == RTC_INVALID_GEOMETRY_ID) continue;
                 const glm::dvec3 d = dirs[k];
-                const auto &tri = mesh.triangles[prim[k]];
+                const auto& tri = mesh.triangles[prim[k]];
                 const glm::dvec3 v0(mesh.vertices[tri.x]), v1(mesh.vertices[tri.y]), v2(mesh.vertices[tri.z]);
                 glm::dvec3 nrm = glm::cross(v1 - v0, v2 - v0);
                 const double den = glm::dot(nrm, d);
@@ -217,7 +217,7 @@ struct Caster {
     }
 
     template <class P>
-    static void fillPacket(P &rh, int *valid, glm::dvec3 o, const glm::dvec3 *dirs, int n, float tfar) {
+    static void fillPacket(P& rh, int* valid, glm::dvec3 o, const glm::dvec3* dirs, int n, float tfar) {
         constexpr int W = sizeof(rh.ray.org_x) / sizeof(float);
         for (int k = 0; k < W; ++k) {
             const bool on = k < n;
@@ -235,8 +235,8 @@ struct Caster {
 
 } // namespace
 
-host::Result<ScanResult> scanMesh(host::Context &ctx, const ScanConfig &cfg, const TriangleMesh &mesh,
-                                  const ScannerSpec &scanner, const std::vector<StationSpec> &stations) {
+host::Result<ScanResult> scanMesh(host::Context& ctx, const ScanConfig& cfg, const TriangleMesh& mesh,
+                                  const ScannerSpec& scanner, const std::vector<StationSpec>& stations) {
     if (stations.empty()) return host::Error::badInput("scan: no scanner stations");
     if (mesh.triangles.empty()) return host::Error::badInput("scan: the scene has no triangles");
     if (cfg.packetWidth != 1 && cfg.packetWidth != 8 && cfg.packetWidth != 16)
@@ -278,8 +278,7 @@ host::Result<ScanResult> scanMesh(host::Context &ctx, const ScanConfig &cfg, con
         for (size_t s = 0; s < stations.size(); ++s) {
             const Grid g = makeGrid(scanner, pilotScale);
             Column none;
-            for (int ia = 0; ia < g.nAz; ++ia)
-                pilot.column(s, stations[s].position, g, ia, none, pilotHits);
+            for (int ia = 0; ia < g.nAz; ++ia) pilot.column(s, stations[s].position, g, ia, none, pilotHits);
             pilotRays += uint64_t(g.nAz) * uint64_t(g.nEl);
         }
         const double returnShare = std::max(1e-3, double(pilotHits) / double(std::max<uint64_t>(pilotRays, 1)));
@@ -298,8 +297,7 @@ host::Result<ScanResult> scanMesh(host::Context &ctx, const ScanConfig &cfg, con
     std::vector<Grid> grids;
     for (size_t s = 0; s < stations.size(); ++s) {
         grids.push_back(makeGrid(scanner, scale));
-        for (int ia = 0; ia < grids.back().nAz; ++ia)
-            jobs.push_back({s, ia});
+        for (int ia = 0; ia < grids.back().nAz; ++ia) jobs.push_back({s, ia});
         res.stats.rays += uint64_t(grids.back().nAz) * uint64_t(grids.back().nEl);
     }
     res.stats.azStepDeg = grids.front().azStep / DEG;
@@ -307,7 +305,7 @@ host::Result<ScanResult> scanMesh(host::Context &ctx, const ScanConfig &cfg, con
     std::vector<Column> cols(jobs.size());
     std::atomic<size_t> done{0};
     std::atomic<uint64_t> hitsTotal{0};
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, jobs.size(), 8), [&](const tbb::blocked_range<size_t> &r) {
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, jobs.size(), 8), [&](const tbb::blocked_range<size_t>& r) {
         if (ctx.isCancelled()) return;
         uint64_t hits = 0;
         for (size_t i = r.begin(); i != r.end(); ++i)
@@ -321,10 +319,9 @@ host::Result<ScanResult> scanMesh(host::Context &ctx, const ScanConfig &cfg, con
 
     // 3. Merge in (station, azimuth, elevation) order.
     std::vector<size_t> offsets(jobs.size() + 1, 0);
-    for (size_t i = 0; i < jobs.size(); ++i)
-        offsets[i + 1] = offsets[i] + cols[i].size();
+    for (size_t i = 0; i < jobs.size(); ++i) offsets[i + 1] = offsets[i] + cols[i].size();
     const size_t n = offsets.back();
-    auto &c = res.cloud;
+    auto& c = res.cloud;
     c.origin = cfg.offset;
     c.positions.resize(n);
     c.label.resize(n);
@@ -334,7 +331,7 @@ host::Result<ScanResult> scanMesh(host::Context &ctx, const ScanConfig &cfg, con
     if (cfg.intensity) c.intensity.resize(n);
     tbb::parallel_for(size_t(0), jobs.size(), [&](size_t i) {
         const size_t o = offsets[i];
-        const auto &col = cols[i];
+        const auto& col = cols[i];
         std::copy(col.pos.begin(), col.pos.end(), c.positions.begin() + long(o));
         std::copy(col.cls.begin(), col.cls.end(), c.label.begin() + long(o));
         std::copy(col.inst.begin(), col.inst.end(), c.labelId.begin() + long(o));
@@ -344,11 +341,9 @@ host::Result<ScanResult> scanMesh(host::Context &ctx, const ScanConfig &cfg, con
         cols[i] = Column{};
     });
     res.stationBegin.assign(stations.size() + 1, n);
-    for (size_t i = jobs.size(); i-- > 0;)
-        res.stationBegin[jobs[i].station] = offsets[i];
+    for (size_t i = jobs.size(); i-- > 0;) res.stationBegin[jobs[i].station] = offsets[i];
     res.stations = stations;
-    for (const auto &s : stations)
-        c.scannerOrigins.push_back(cfg.offset + s.position);
+    for (const auto& s : stations) c.scannerOrigins.push_back(cfg.offset + s.position);
     c.source = "simulated scan";
     res.stats.points = n;
     res.stats.seconds = host::nowSeconds() - t0;
@@ -358,25 +353,27 @@ host::Result<ScanResult> scanMesh(host::Context &ctx, const ScanConfig &cfg, con
 
 struct RayQuery::Impl {
     EmbreeScene es;
-    const TriangleMesh *mesh = nullptr;
+    const TriangleMesh* mesh = nullptr;
 };
 
-host::Result<RayQuery> RayQuery::create(const TriangleMesh &mesh) {
+host::Result<RayQuery> RayQuery::create(const TriangleMesh& mesh) {
     RayQuery q;
     q.m_impl = new Impl;
     q.m_impl->mesh = &mesh;
     WS_TRY(buildEmbree(q.m_impl->es, mesh, 0));
     return q;
 }
-RayQuery::RayQuery(RayQuery &&o) noexcept : m_impl(std::exchange(o.m_impl, nullptr)) {}
-RayQuery &RayQuery::operator=(RayQuery &&o) noexcept {
+RayQuery::RayQuery(RayQuery&& o) noexcept : m_impl(std::exchange(o.m_impl, nullptr)) {}
+RayQuery& RayQuery::operator=(RayQuery&& o) noexcept {
     if (this != &o) {
         delete m_impl;
         m_impl = std::exchange(o.m_impl, nullptr);
     }
     return *this;
 }
-RayQuery::~RayQuery() { delete m_impl; }
+RayQuery::~RayQuery() {
+    delete m_impl;
+}
 
 std::optional<RayQuery::Hit> RayQuery::cast(glm::dvec3 o, glm::dvec3 d, double maxRange) const {
     RTCIntersectContext ictx;
@@ -388,22 +385,22 @@ std::optional<RayQuery::Hit> RayQuery::cast(glm::dvec3 o, glm::dvec3 d, double m
     rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
     rtcIntersect1(m_impl->es.scene, &ictx, &rh);
     if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return std::nullopt;
-    const auto &tri = m_impl->mesh->triangles[rh.hit.primID];
-    const auto &v = m_impl->mesh->vertices;
+    const auto& tri = m_impl->mesh->triangles[rh.hit.primID];
+    const auto& v = m_impl->mesh->vertices;
     const glm::dvec3 n =
         glm::cross(glm::dvec3(v[tri.y]) - glm::dvec3(v[tri.x]), glm::dvec3(v[tri.z]) - glm::dvec3(v[tri.x]));
     return Hit{double(rh.ray.tfar), rh.hit.primID, glm::dot(n, d) > 0};
 }
 
-StationCloud stationCloud(const ScanResult &scan, size_t s) {
+StationCloud stationCloud(const ScanResult& scan, size_t s) {
     StationCloud out;
-    const auto &st = scan.stations[s];
+    const auto& st = scan.stations[s];
     double sy, cy;
     detail::detSinCos(st.yawDeg * DEG, sy, cy);
     const size_t b = scan.stationBegin[s], e = scan.stationBegin[s + 1];
-    const auto &c = scan.cloud;
-    auto &o = out.cloud;
-    auto slice = [&](const auto &v, auto &dst) {
+    const auto& c = scan.cloud;
+    auto& o = out.cloud;
+    auto slice = [&](const auto& v, auto& dst) {
         if (!v.empty()) dst.assign(v.begin() + long(b), v.begin() + long(e));
     };
     o.positions.reserve(e - b);

@@ -52,8 +52,8 @@ struct ScanResult {
 };
 
 /// Scans `mesh` from `stations` with `scanner` settings. Errors: no stations, bad settings (BadInput).
-host::Result<ScanResult> scanMesh(host::Context &ctx, const ScanConfig &cfg, const TriangleMesh &mesh,
-                                  const ScannerSpec &scanner, const std::vector<StationSpec> &stations);
+host::Result<ScanResult> scanMesh(host::Context& ctx, const ScanConfig& cfg, const TriangleMesh& mesh,
+                                  const ScannerSpec& scanner, const std::vector<StationSpec>& stations);
 
 /// Single rays against a mesh, for placing and checking stations. Owns its Embree scene; not thread-safe to build,
 /// safe to query from several threads.
@@ -64,9 +64,9 @@ class RayQuery {
         uint32_t triangle = 0;
         bool backFace = false; ///< the ray met the triangle's back (its winding faces away)
     };
-    static host::Result<RayQuery> create(const TriangleMesh &mesh);
-    RayQuery(RayQuery &&) noexcept;
-    RayQuery &operator=(RayQuery &&) noexcept;
+    static host::Result<RayQuery> create(const TriangleMesh& mesh);
+    RayQuery(RayQuery&&) noexcept;
+    RayQuery& operator=(RayQuery&&) noexcept;
     ~RayQuery();
     /// The first hit within maxRange of origin along the unit vector dir, if any.
     std::optional<Hit> cast(glm::dvec3 origin, glm::dvec3 dir, double maxRange) const;
@@ -74,7 +74,7 @@ class RayQuery {
   private:
     RayQuery() = default;
     struct Impl;
-    Impl *m_impl = nullptr;
+    Impl* m_impl = nullptr;
 };
 
 /// One station's points in its own scanner frame (origin at the scanner, rotated by its yaw) and the 4×4 pose
@@ -83,6 +83,6 @@ struct StationCloud {
     host::PointCloud cloud;
     double pose[16];
 };
-StationCloud stationCloud(const ScanResult &scan, size_t station);
+StationCloud stationCloud(const ScanResult& scan, size_t station);
 
 } // namespace scenes

@@ -180,16 +180,16 @@ struct SceneDescription {
 };
 
 /// Reads a scene file. Errors (BadInput) name the file and the field: "office.json: walls[2].thickness: ...".
-host::Result<SceneDescription> loadSceneFile(const std::filesystem::path &path);
+host::Result<SceneDescription> loadSceneFile(const std::filesystem::path& path);
 /// Parses scene JSON text; `source` names it in errors.
-host::Result<SceneDescription> parseSceneJson(const std::string &text, const std::string &source);
+host::Result<SceneDescription> parseSceneJson(const std::string& text, const std::string& source);
 /// The description as JSON text (what loadSceneFile reads back to the same description).
-std::string sceneToJson(const SceneDescription &scene);
+std::string sceneToJson(const SceneDescription& scene);
 
 /// Checks ranges and references (ids unique, risers 0.15–0.18 m are not enforced but must be > 0, rects ordered,
 /// stations not inside solids). `source` names the scene in errors.
-host::Status validateScene(const SceneDescription &scene, const std::string &source);
+host::Status validateScene(const SceneDescription& scene, const std::string& source);
 
-const char *dirName(Dir d);
+const char* dirName(Dir d);
 
 } // namespace scenes

@@ -10,7 +10,7 @@
 
 namespace scenes {
 
-host::Result<BuiltScene> loadScene(host::Context &ctx, const std::string &nameOrPath) {
+host::Result<BuiltScene> loadScene(host::Context& ctx, const std::string& nameOrPath) {
     const std::filesystem::path p(nameOrPath);
     std::error_code ec;
     const bool isFile = p.extension() == ".json" || std::filesystem::exists(p, ec);
@@ -26,12 +26,12 @@ host::Result<BuiltScene> loadScene(host::Context &ctx, const std::string &nameOr
     return buildScene(ctx, *d);
 }
 
-host::Result<ScanResult> scanScene(host::Context &ctx, const ScanConfig &cfg, const BuiltScene &scene) {
+host::Result<ScanResult> scanScene(host::Context& ctx, const ScanConfig& cfg, const BuiltScene& scene) {
     return scanMesh(ctx, cfg, scene.mesh, scene.scanner, scene.stations);
 }
 
-host::Status writeScan(const std::filesystem::path &plyPath, const ScanResult &scan, const BuiltScene &scene,
-                       const std::filesystem::path &stationsDir) {
+host::Status writeScan(const std::filesystem::path& plyPath, const ScanResult& scan, const BuiltScene& scene,
+                       const std::filesystem::path& stationsDir) {
     host::PlyWriteOptions opt;
     opt.comments.push_back("scene " + scene.name);
     WS_TRY(host::writePly(plyPath, scan.cloud, opt));

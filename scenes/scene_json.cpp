@@ -20,33 +20,33 @@ struct FieldError {
 
 class Obj {
   public:
-    Obj(const json &j, std::string path) : m_j(j), m_path(std::move(path)) {
+    Obj(const json& j, std::string path) : m_j(j), m_path(std::move(path)) {
         if (!j.is_object()) fail("expected an object");
     }
     ~Obj() = default;
-    [[noreturn]] void fail(const std::string &what) const { throw FieldError{m_path + ": " + what}; }
-    std::string at(const std::string &k) const { return m_path.empty() ? k : m_path + "." + k; }
+    [[noreturn]] void fail(const std::string& what) const { throw FieldError{m_path + ": " + what}; }
+    std::string at(const std::string& k) const { return m_path.empty() ? k : m_path + "." + k; }
 
-    const json *find(const std::string &k) {
+    const json* find(const std::string& k) {
         m_used.insert(k);
         auto it = m_j.find(k);
         return it == m_j.end() ? nullptr : &*it;
     }
-    const json &need(const std::string &k) {
-        const json *v = find(k);
+    const json& need(const std::string& k) {
+        const json* v = find(k);
         if (!v) fail("missing field '" + k + "'");
         return *v;
     }
-    double num(const std::string &k, std::optional<double> def = std::nullopt) {
-        const json *v = find(k);
+    double num(const std::string& k, std::optional<double> def = std::nullopt) {
+        const json* v = find(k);
         if (!v) {
             if (!def) fail("missing field '" + k + "'");
             return *def;
         }
         return number(*v, at(k));
     }
-    int integer(const std::string &k, std::optional<int> def = std::nullopt) {
-        const json *v = find(k);
+    int integer(const std::string& k, std::optional<int> def = std::nullopt) {
+        const json* v = find(k);
         if (!v) {
             if (!def) fail("missing field '" + k + "'");
             return *def;
@@ -54,14 +54,14 @@ class Obj {
         if (!v->is_number_integer()) throw FieldError{at(k) + ": expected a whole number"};
         return v->get<int>();
     }
-    bool boolean(const std::string &k, bool def) {
-        const json *v = find(k);
+    bool boolean(const std::string& k, bool def) {
+        const json* v = find(k);
         if (!v) return def;
         if (!v->is_boolean()) throw FieldError{at(k) + ": expected true or false"};
         return v->get<bool>();
     }
-    std::string str(const std::string &k, std::optional<std::string> def = std::nullopt) {
-        const json *v = find(k);
+    std::string str(const std::string& k, std::optional<std::string> def = std::nullopt) {
+        const json* v = find(k);
         if (!v) {
             if (!def) fail("missing field '" + k + "'");
             return *def;
@@ -69,13 +69,13 @@ class Obj {
         if (!v->is_string()) throw FieldError{at(k) + ": expected a string"};
         return v->get<std::string>();
     }
-    std::vector<double> nums(const std::string &k, size_t n) {
-        const json &v = need(k);
+    std::vector<double> nums(const std::string& k, size_t n) {
+        const json& v = need(k);
         return numbers(v, at(k), n);
     }
-    const json &array(const std::string &k) {
+    const json& array(const std::string& k) {
         static const json EMPTY = json::array();
-        const json *v = find(k);
+        const json* v = find(k);
         if (!v) return EMPTY;
         if (!v->is_array()) throw FieldError{at(k) + ": expected an array"};
         return *v;
@@ -86,30 +86,31 @@ class Obj {
             if (!m_used.count(it.key())) fail("unknown field '" + it.key() + "'");
     }
 
-    static double number(const json &v, const std::string &path) {
+    static double number(const json& v, const std::string& path) {
         if (!v.is_number()) throw FieldError{path + ": expected a number"};
         const double d = v.get<double>();
         if (!std::isfinite(d)) throw FieldError{path + ": must be finite"};
         return d;
     }
-    static std::vector<double> numbers(const json &v, const std::string &path, size_t n) {
+    static std::vector<double> numbers(const json& v, const std::string& path, size_t n) {
         if (!v.is_array() || (n && v.size() != n))
             throw FieldError{path + ": expected an array of " + std::to_string(n) + " numbers"};
         std::vector<double> out;
-        for (size_t i = 0; i < v.size(); ++i)
-            out.push_back(number(v[i], path + "[" + std::to_string(i) + "]"));
+        for (size_t i = 0; i < v.size(); ++i) out.push_back(number(v[i], path + "[" + std::to_string(i) + "]"));
         return out;
     }
 
   private:
-    const json &m_j;
+    const json& m_j;
     std::string m_path;
     std::set<std::string> m_used;
 };
 
-Rect toRect(const std::vector<double> &v) { return {v[0], v[1], v[2], v[3]}; }
+Rect toRect(const std::vector<double>& v) {
+    return {v[0], v[1], v[2], v[3]};
+}
 
-Dir toDir(const std::string &s, const std::string &path) {
+Dir toDir(const std::string& s, const std::string& path) {
     if (s == "+x") return Dir::PosX;
     if (s == "-x") return Dir::NegX;
     if (s == "+y") return Dir::PosY;
@@ -117,22 +118,23 @@ Dir toDir(const std::string &s, const std::string &path) {
     throw FieldError{path + ": direction must be +x, -x, +y or -y, not '" + s + "'"};
 }
 
-std::string idx(const std::string &name, size_t i) { return name + "[" + std::to_string(i) + "]"; }
+std::string idx(const std::string& name, size_t i) {
+    return name + "[" + std::to_string(i) + "]";
+}
 
-std::vector<Rect> rects(Obj &o, const std::string &k) {
+std::vector<Rect> rects(Obj& o, const std::string& k) {
     std::vector<Rect> out;
-    const json &a = o.array(k);
-    for (size_t i = 0; i < a.size(); ++i)
-        out.push_back(toRect(Obj::numbers(a[i], idx(o.at(k), i), 4)));
+    const json& a = o.array(k);
+    for (size_t i = 0; i < a.size(); ++i) out.push_back(toRect(Obj::numbers(a[i], idx(o.at(k), i), 4)));
     return out;
 }
 
-SceneDescription parse(const json &root) {
+SceneDescription parse(const json& root) {
     SceneDescription d;
     Obj r(root, "");
     d.name = r.str("name");
     d.description = r.str("description", "");
-    const json &st = r.array("storeys");
+    const json& st = r.array("storeys");
     for (size_t i = 0; i < st.size(); ++i) {
         Obj o(st[i], idx("storeys", i));
         d.storeys.push_back({o.str("name", "storey " + std::to_string(i)), o.num("floor_z"), o.num("height")});
@@ -142,7 +144,7 @@ SceneDescription parse(const json &root) {
     auto storeyTop = [&](int s) {
         return s >= 0 && size_t(s) < d.storeys.size() ? d.storeys[size_t(s)].floorZ + d.storeys[size_t(s)].height : 3.0;
     };
-    const json &fl = r.array("floors");
+    const json& fl = r.array("floors");
     for (size_t i = 0; i < fl.size(); ++i) {
         Obj o(fl[i], idx("floors", i));
         FloorSpec f;
@@ -156,7 +158,7 @@ SceneDescription parse(const json &root) {
         o.done();
         d.floors.push_back(f);
     }
-    const json &ce = r.array("ceilings");
+    const json& ce = r.array("ceilings");
     for (size_t i = 0; i < ce.size(); ++i) {
         Obj o(ce[i], idx("ceilings", i));
         CeilingSpec c;
@@ -167,7 +169,7 @@ SceneDescription parse(const json &root) {
         o.done();
         d.ceilings.push_back(c);
     }
-    const json &wa = r.array("walls");
+    const json& wa = r.array("walls");
     for (size_t i = 0; i < wa.size(); ++i) {
         Obj o(wa[i], idx("walls", i));
         WallSpec w;
@@ -179,7 +181,7 @@ SceneDescription parse(const json &root) {
         w.thickness = o.num("thickness", 0.15);
         w.z0 = o.num("z0", storeyZ(w.storey) - 0.2);
         w.z1 = o.num("z1", storeyTop(w.storey));
-        const json &ops = o.array("openings");
+        const json& ops = o.array("openings");
         for (size_t k = 0; k < ops.size(); ++k) {
             Obj p(ops[k], idx(o.at("openings"), k));
             OpeningSpec op;
@@ -192,7 +194,7 @@ SceneDescription parse(const json &root) {
             op.bottom = p.num("bottom", 0);
             op.top = p.num("top", 2.1);
             op.threshold = p.num("threshold", 0);
-            for (const auto &c : p.array("connects")) {
+            for (const auto& c : p.array("connects")) {
                 if (!c.is_number_integer()) p.fail("connects: expected surface ids");
                 op.connects.push_back(c.get<int>());
             }
@@ -202,7 +204,7 @@ SceneDescription parse(const json &root) {
         o.done();
         d.walls.push_back(w);
     }
-    const json &sa = r.array("stairs");
+    const json& sa = r.array("stairs");
     for (size_t i = 0; i < sa.size(); ++i) {
         Obj o(sa[i], idx("stairs", i));
         StairSpec s;
@@ -216,7 +218,7 @@ SceneDescription parse(const json &root) {
         s.baseZ = o.num("base_z", storeyZ(s.fromStorey));
         s.riser = o.num("riser", 0.16);
         s.tread = o.num("tread", 0.28);
-        for (const auto &f : o.array("flights")) {
+        for (const auto& f : o.array("flights")) {
             if (!f.is_number_integer()) o.fail("flights: expected riser counts");
             s.flights.push_back(f.get<int>());
         }
@@ -225,7 +227,7 @@ SceneDescription parse(const json &root) {
         o.done();
         d.stairs.push_back(s);
     }
-    const json &ra = r.array("ramps");
+    const json& ra = r.array("ramps");
     for (size_t i = 0; i < ra.size(); ++i) {
         Obj o(ra[i], idx("ramps", i));
         RampSpec p;
@@ -240,7 +242,7 @@ SceneDescription parse(const json &root) {
         o.done();
         d.ramps.push_back(p);
     }
-    const json &fu = r.array("furniture");
+    const json& fu = r.array("furniture");
     for (size_t i = 0; i < fu.size(); ++i) {
         Obj o(fu[i], idx("furniture", i));
         FurnitureSpec f;
@@ -255,7 +257,7 @@ SceneDescription parse(const json &root) {
         o.done();
         d.furniture.push_back(f);
     }
-    const json &co = r.array("columns");
+    const json& co = r.array("columns");
     for (size_t i = 0; i < co.size(); ++i) {
         Obj o(co[i], idx("columns", i));
         ColumnSpec c;
@@ -269,7 +271,7 @@ SceneDescription parse(const json &root) {
         o.done();
         d.columns.push_back(c);
     }
-    const json &ba = r.array("barriers");
+    const json& ba = r.array("barriers");
     for (size_t i = 0; i < ba.size(); ++i) {
         Obj o(ba[i], idx("barriers", i));
         BarrierSpec b;
@@ -282,9 +284,9 @@ SceneDescription parse(const json &root) {
         o.done();
         d.barriers.push_back(b);
     }
-    if (const json *sc = r.find("scanner")) {
+    if (const json* sc = r.find("scanner")) {
         Obj o(*sc, "scanner");
-        auto &s = d.scanner;
+        auto& s = d.scanner;
         s.azStepDeg = o.num("az_step_deg", s.azStepDeg);
         s.elStepDeg = o.num("el_step_deg", s.elStepDeg);
         s.elMinDeg = o.num("el_min_deg", s.elMinDeg);
@@ -294,7 +296,7 @@ SceneDescription parse(const json &root) {
         s.noiseSigma = o.num("noise_sigma", s.noiseSigma);
         o.done();
     }
-    const json &sts = r.array("stations");
+    const json& sts = r.array("stations");
     for (size_t i = 0; i < sts.size(); ++i) {
         Obj o(sts[i], idx("stations", i));
         StationSpec s;
@@ -305,7 +307,7 @@ SceneDescription parse(const json &root) {
         o.done();
         d.stations.push_back(s);
     }
-    const json &pa = r.array("pairs");
+    const json& pa = r.array("pairs");
     for (size_t i = 0; i < pa.size(); ++i) {
         Obj o(pa[i], idx("pairs", i));
         PairSpec p;
@@ -315,7 +317,7 @@ SceneDescription parse(const json &root) {
         p.goal = {b[0], b[1], b[2]};
         p.reachable = o.boolean("reachable", true);
         p.reason = o.str("reason", "");
-        const json &rs = o.array("routes");
+        const json& rs = o.array("routes");
         for (size_t k = 0; k < rs.size(); ++k) {
             Obj q(rs[k], idx(o.at("routes"), k));
             RouteNeeds n;
@@ -334,27 +336,29 @@ SceneDescription parse(const json &root) {
     return d;
 }
 
-json rj(const Rect &r) { return {r.x0, r.y0, r.x1, r.y1}; }
+json rj(const Rect& r) {
+    return {r.x0, r.y0, r.x1, r.y1};
+}
 
 } // namespace
 
-host::Result<SceneDescription> parseSceneJson(const std::string &text, const std::string &source) {
+host::Result<SceneDescription> parseSceneJson(const std::string& text, const std::string& source) {
     json root;
     try {
         root = json::parse(text);
-    } catch (const json::parse_error &e) {
+    } catch (const json::parse_error& e) {
         return host::Error::badInput(source + ": not valid JSON: " + e.what());
     }
     try {
         return parse(root);
-    } catch (const FieldError &e) {
+    } catch (const FieldError& e) {
         return host::Error::badInput(source + ": " + (e.message.rfind(": ", 0) == 0 ? e.message.substr(2) : e.message));
-    } catch (const json::exception &e) {
+    } catch (const json::exception& e) {
         return host::Error::badInput(source + ": " + e.what());
     }
 }
 
-host::Result<SceneDescription> loadSceneFile(const std::filesystem::path &path) {
+host::Result<SceneDescription> loadSceneFile(const std::filesystem::path& path) {
     std::error_code ec;
     if (!std::filesystem::is_regular_file(path, ec))
         return host::Error::badInput(path.string() +
@@ -369,16 +373,15 @@ host::Result<SceneDescription> loadSceneFile(const std::filesystem::path &path) 
     return d;
 }
 
-std::string sceneToJson(const SceneDescription &d) {
+std::string sceneToJson(const SceneDescription& d) {
     json j;
     j["name"] = d.name;
     j["description"] = d.description;
-    for (const auto &s : d.storeys)
+    for (const auto& s : d.storeys)
         j["storeys"].push_back({{"name", s.name}, {"floor_z", s.floorZ}, {"height", s.height}});
-    for (const auto &f : d.floors) {
+    for (const auto& f : d.floors) {
         json rs = json::array();
-        for (const auto &r : f.rects)
-            rs.push_back(rj(r));
+        for (const auto& r : f.rects) rs.push_back(rj(r));
         j["floors"].push_back({{"id", f.id},
                                {"name", f.name},
                                {"kind", f.kind},
@@ -387,15 +390,14 @@ std::string sceneToJson(const SceneDescription &d) {
                                {"thickness", f.thickness},
                                {"rects", rs}});
     }
-    for (const auto &c : d.ceilings) {
+    for (const auto& c : d.ceilings) {
         json rs = json::array();
-        for (const auto &r : c.rects)
-            rs.push_back(rj(r));
+        for (const auto& r : c.rects) rs.push_back(rj(r));
         j["ceilings"].push_back({{"storey", c.storey}, {"z", c.z}, {"thickness", c.thickness}, {"rects", rs}});
     }
-    for (const auto &w : d.walls) {
+    for (const auto& w : d.walls) {
         json ops = json::array();
-        for (const auto &o : w.openings)
+        for (const auto& o : w.openings)
             ops.push_back({{"name", o.name},
                            {"kind", o.kind},
                            {"at", o.at},
@@ -413,7 +415,7 @@ std::string sceneToJson(const SceneDescription &d) {
                               {"z1", w.z1},
                               {"openings", ops}});
     }
-    for (const auto &s : d.stairs)
+    for (const auto& s : d.stairs)
         j["stairs"].push_back({{"name", s.name},
                                {"from_storey", s.fromStorey},
                                {"to_storey", s.toStorey},
@@ -426,7 +428,7 @@ std::string sceneToJson(const SceneDescription &d) {
                                {"flights", s.flights},
                                {"landing_length", s.landingLength},
                                {"first_surface_id", s.firstSurfaceId}});
-    for (const auto &r : d.ramps)
+    for (const auto& r : d.ramps)
         j["ramps"].push_back({{"id", r.id},
                               {"name", r.name},
                               {"storey", r.storey},
@@ -435,7 +437,7 @@ std::string sceneToJson(const SceneDescription &d) {
                               {"z0", r.z0},
                               {"z1", r.z1},
                               {"base_z", r.baseZ}});
-    for (const auto &f : d.furniture)
+    for (const auto& f : d.furniture)
         j["furniture"].push_back({{"name", f.name},
                                   {"kind", f.kind},
                                   {"surface_id", f.surfaceId},
@@ -444,30 +446,30 @@ std::string sceneToJson(const SceneDescription &d) {
                                   {"height", f.height},
                                   {"top_thickness", f.topThickness},
                                   {"leg", f.leg}});
-    for (const auto &c : d.columns)
+    for (const auto& c : d.columns)
         j["columns"].push_back({{"name", c.name},
                                 {"centre", {c.centre.x, c.centre.y}},
                                 {"radius", c.radius},
                                 {"round", c.round},
                                 {"z0", c.z0},
                                 {"z1", c.z1}});
-    for (const auto &b : d.barriers)
+    for (const auto& b : d.barriers)
         j["barriers"].push_back({{"name", b.name},
                                  {"kind", b.kind},
                                  {"rect", rj(b.rect)},
                                  {"base_z", b.baseZ},
                                  {"height", b.height},
                                  {"on_surface", b.onSurface}});
-    const auto &s = d.scanner;
+    const auto& s = d.scanner;
     j["scanner"] = {{"az_step_deg", s.azStepDeg}, {"el_step_deg", s.elStepDeg}, {"el_min_deg", s.elMinDeg},
                     {"el_max_deg", s.elMaxDeg},   {"min_range", s.minRange},    {"max_range", s.maxRange},
                     {"noise_sigma", s.noiseSigma}};
-    for (const auto &st : d.stations)
+    for (const auto& st : d.stations)
         j["stations"].push_back(
             {{"name", st.name}, {"position", {st.position.x, st.position.y, st.position.z}}, {"yaw_deg", st.yawDeg}});
-    for (const auto &p : d.pairs) {
+    for (const auto& p : d.pairs) {
         json rs = json::array();
-        for (const auto &r : p.routes)
+        for (const auto& r : p.routes)
             rs.push_back({{"via", r.via},
                           {"stairs", r.stairs},
                           {"min_width_m", r.minWidth},

@@ -41,16 +41,18 @@ struct PresetInfo {
 /// The built-in presets: office (default, about 7 million points), office-small, ramps, narrow, ...
 std::vector<PresetInfo> listPresets();
 /// A preset's description; unknown names are BadInput listing the known ones.
-host::Result<SceneDescription> presetDescription(const std::string &name);
+host::Result<SceneDescription> presetDescription(const std::string& name);
 
 /// Description → triangles and truth. Validates first (BadInput naming `scene.name` and the field).
-host::Result<BuiltScene> buildScene(host::Context &ctx, const SceneDescription &scene);
+host::Result<BuiltScene> buildScene(host::Context& ctx, const SceneDescription& scene);
 /// A preset by name, or a scene JSON file when `nameOrPath` ends in .json or names an existing file.
-host::Result<BuiltScene> loadScene(host::Context &ctx, const std::string &nameOrPath);
-inline host::Result<BuiltScene> loadPreset(host::Context &ctx, const std::string &name) { return loadScene(ctx, name); }
+host::Result<BuiltScene> loadScene(host::Context& ctx, const std::string& nameOrPath);
+inline host::Result<BuiltScene> loadPreset(host::Context& ctx, const std::string& name) {
+    return loadScene(ctx, name);
+}
 
 /// Scans a built scene from its stations. The cloud's label/labelId hold the truth per point.
-host::Result<ScanResult> scanScene(host::Context &ctx, const ScanConfig &cfg, const BuiltScene &scene);
+host::Result<ScanResult> scanScene(host::Context& ctx, const ScanConfig& cfg, const BuiltScene& scene);
 
 /// OBJ mesh scenes (see mesh_scene.h for the details).
 struct MeshSceneConfig {
@@ -61,12 +63,12 @@ struct MeshSceneConfig {
     double maxWalkSlopeDeg = 35;      ///< faces within this of +Z are floors or ramps
     ScannerSpec scanner;              ///< default steps 0.3°
 };
-host::Result<BuiltScene> loadMeshScene(host::Context &ctx, const MeshSceneConfig &cfg,
-                                       const std::filesystem::path &objPath);
+host::Result<BuiltScene> loadMeshScene(host::Context& ctx, const MeshSceneConfig& cfg,
+                                       const std::filesystem::path& objPath);
 
 /// Writes the merged cloud as PLY and the truth sidecar beside it (`scan.truth.json`); with `stationsDir`, each
 /// station's cloud in its own frame plus its pose (station_NN.ply, station_NN.pose.txt, stations.json).
-host::Status writeScan(const std::filesystem::path &plyPath, const ScanResult &scan, const BuiltScene &scene,
-                       const std::filesystem::path &stationsDir = {});
+host::Status writeScan(const std::filesystem::path& plyPath, const ScanResult& scan, const BuiltScene& scene,
+                       const std::filesystem::path& stationsDir = {});
 
 } // namespace scenes

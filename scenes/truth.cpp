@@ -16,9 +16,11 @@ constexpr std::string_view CLASS_NAMES[CLASS_COUNT] = {"other",          "floor"
                                                        "ramp",           "wall",    "ceiling",     "furniture_top",
                                                        "furniture_side", "barrier", "column",      "landing"};
 
-double cross2(glm::dvec2 a, glm::dvec2 b) { return a.x * b.y - a.y * b.x; }
+double cross2(glm::dvec2 a, glm::dvec2 b) {
+    return a.x * b.y - a.y * b.x;
+}
 
-bool insideConvex(const std::vector<glm::dvec2> &fp, glm::dvec2 p) {
+bool insideConvex(const std::vector<glm::dvec2>& fp, glm::dvec2 p) {
     for (size_t i = 0; i < fp.size(); ++i)
         if (cross2(fp[(i + 1) % fp.size()] - fp[i], p - fp[i]) < 0) return false;
     return true;
@@ -30,11 +32,10 @@ double segmentDistance(glm::dvec2 p, glm::dvec2 a, glm::dvec2 b) {
     return glm::length(p - (a + t * ab));
 }
 
-double footprintDistance(const std::vector<glm::dvec2> &fp, glm::dvec2 p) {
+double footprintDistance(const std::vector<glm::dvec2>& fp, glm::dvec2 p) {
     if (insideConvex(fp, p)) return 0;
     double d = std::numeric_limits<double>::infinity();
-    for (size_t i = 0; i < fp.size(); ++i)
-        d = std::min(d, segmentDistance(p, fp[i], fp[(i + 1) % fp.size()]));
+    for (size_t i = 0; i < fp.size(); ++i) d = std::min(d, segmentDistance(p, fp[i], fp[(i + 1) % fp.size()]));
     return d;
 }
 
@@ -46,8 +47,12 @@ std::string fmt2(double v) {
     return s.str();
 }
 
-nlohmann::json rectJson(const Rect &r) { return {r.x0, r.y0, r.x1, r.y1}; }
-nlohmann::json vecJson(glm::dvec3 v) { return {v.x, v.y, v.z}; }
+nlohmann::json rectJson(const Rect& r) {
+    return {r.x0, r.y0, r.x1, r.y1};
+}
+nlohmann::json vecJson(glm::dvec3 v) {
+    return {v.x, v.y, v.z};
+}
 
 } // namespace
 
@@ -62,7 +67,7 @@ std::optional<SurfaceClass> classFromName(std::string_view name) {
     return std::nullopt;
 }
 
-const char *dirName(Dir d) {
+const char* dirName(Dir d) {
     switch (d) {
     case Dir::PosX:
         return "+x";
@@ -96,17 +101,17 @@ double Patch::heightAt(glm::dvec2 p) const {
     return zLow + std::clamp(f, 0.0, 1.0) * (zHigh - zLow);
 }
 
-const TruthSurface *SceneTruth::surface(int id) const {
-    for (const auto &s : surfaces)
+const TruthSurface* SceneTruth::surface(int id) const {
+    for (const auto& s : surfaces)
         if (s.id == id) return &s;
     return nullptr;
 }
 
-const TruthSurface *SceneTruth::surfaceAt(glm::dvec3 p, double tol) const {
-    const TruthSurface *best = nullptr;
+const TruthSurface* SceneTruth::surfaceAt(glm::dvec3 p, double tol) const {
+    const TruthSurface* best = nullptr;
     double bestDz = tol;
-    for (const auto &s : surfaces)
-        for (const auto &patch : s.patches)
+    for (const auto& s : surfaces)
+        for (const auto& patch : s.patches)
             if (patch.rect.contains({p.x, p.y})) {
                 const double dz = std::abs(patch.heightAt({p.x, p.y}) - p.z);
                 if (dz <= bestDz) bestDz = dz, best = &s;
@@ -115,16 +120,16 @@ const TruthSurface *SceneTruth::surfaceAt(glm::dvec3 p, double tol) const {
 }
 
 std::optional<double> SceneTruth::heightAt(int id, glm::dvec2 p, double margin) const {
-    const TruthSurface *s = surface(id);
+    const TruthSurface* s = surface(id);
     if (!s) return std::nullopt;
-    for (const auto &patch : s->patches)
+    for (const auto& patch : s->patches)
         if (patch.rect.contains(p, margin)) return patch.heightAt(p);
     return std::nullopt;
 }
 
 double SceneTruth::distanceToNearestWall(glm::dvec3 p) const {
     double d = std::numeric_limits<double>::infinity();
-    for (const auto &s : solids)
+    for (const auto& s : solids)
         if (s.cls == SurfaceClass::Wall && p.z >= s.z0 && p.z <= s.z1)
             d = std::min(d, footprintDistance(s.footprint, {p.x, p.y}));
     return d;
@@ -133,7 +138,7 @@ double SceneTruth::distanceToNearestWall(glm::dvec3 p) const {
 double SceneTruth::distanceToNearestObstacle(glm::dvec3 p, double stepHeight, double bodyHeight) const {
     double d = std::numeric_limits<double>::infinity();
     const double lo = p.z + stepHeight, hi = p.z + bodyHeight;
-    for (const auto &s : solids) {
+    for (const auto& s : solids) {
         if (!(s.z1 > lo && s.z0 < hi)) continue;
         // A stair's body or a ramp's wedge rising from within a step of the feet is the way on, not an obstacle:
         // the treads above are climbed one riser at a time. (A landing or a slab overhead still counts.)
@@ -143,12 +148,12 @@ double SceneTruth::distanceToNearestObstacle(glm::dvec3 p, double stepHeight, do
     return d;
 }
 
-const Solid *SceneTruth::segmentHitsSolid(glm::dvec3 a, glm::dvec3 b, double shrink, double inset) const {
+const Solid* SceneTruth::segmentHitsSolid(glm::dvec3 a, glm::dvec3 b, double shrink, double inset) const {
     const double len = glm::length(b - a);
     if (len <= 2 * shrink) return nullptr;
     const glm::dvec3 dir = (b - a) / len;
     const double t0 = shrink, t1 = len - shrink;
-    for (const auto &s : solids) {
+    for (const auto& s : solids) {
         // Clip the segment against the prism: the two z planes and each footprint edge's half-plane.
         double lo = t0, hi = t1;
         auto clip = [&](double num, double den) { // keep t with num + den * t <= 0
@@ -174,36 +179,36 @@ const Solid *SceneTruth::segmentHitsSolid(glm::dvec3 a, glm::dvec3 b, double shr
     return nullptr;
 }
 
-const Solid *SceneTruth::solidContaining(glm::dvec3 p) const {
-    for (const auto &s : solids)
+const Solid* SceneTruth::solidContaining(glm::dvec3 p) const {
+    for (const auto& s : solids)
         if (p.z > s.z0 && p.z < s.z1 && insideConvex(s.footprint, {p.x, p.y})) return &s;
     return nullptr;
 }
 
 bool SceneTruth::isFreeAt(glm::dvec3 p, double tol, double stepHeight, double bodyHeight) const {
-    const TruthSurface *s = surfaceAt(p, tol);
+    const TruthSurface* s = surfaceAt(p, tol);
     if (!s || !s->walkable) return false;
     return distanceToNearestObstacle(p, stepHeight, bodyHeight) > 0;
 }
 
 std::vector<TruthDoor> SceneTruth::narrowPassages(double width) const {
     std::vector<TruthDoor> out;
-    for (const auto &d : doors)
+    for (const auto& d : doors)
         if ((d.kind == "door" || d.kind == "passage" || d.kind == "opening") && d.width < width) out.push_back(d);
     return out;
 }
 
 double SceneTruth::walkableArea() const {
     double a = 0;
-    for (const auto &s : surfaces)
+    for (const auto& s : surfaces)
         if (s.walkable) a += s.area;
     return a;
 }
 
-Reachability reachableFor(const PairSpec &pair, const AbilityLimits &lim) {
+Reachability reachableFor(const PairSpec& pair, const AbilityLimits& lim) {
     if (pair.routes.empty()) return {false, pair.reason.empty() ? std::string("no way exists") : pair.reason};
     std::string why;
-    for (const auto &r : pair.routes) {
+    for (const auto& r : pair.routes) {
         std::string fail;
         if (r.stairs && !lim.stairs)
             fail = "needs stairs";
@@ -220,24 +225,23 @@ Reachability reachableFor(const PairSpec &pair, const AbilityLimits &lim) {
     return {false, why};
 }
 
-nlohmann::json truthToJson(const SceneTruth &t) {
+nlohmann::json truthToJson(const SceneTruth& t) {
     using nlohmann::json;
     json j;
     j["format"] = "walkscan-truth";
     j["version"] = 1;
     j["scene"] = t.scene;
     json classes = json::object();
-    for (uint16_t i = 0; i < CLASS_COUNT; ++i)
-        classes[std::string(CLASS_NAMES[i])] = i;
+    for (uint16_t i = 0; i < CLASS_COUNT; ++i) classes[std::string(CLASS_NAMES[i])] = i;
     j["classes"] = classes;
     j["object_id_base"] = OBJECT_ID_BASE;
     j["storeys"] = json::array();
-    for (const auto &s : t.storeys)
+    for (const auto& s : t.storeys)
         j["storeys"].push_back({{"name", s.name}, {"floor_z", s.floorZ}, {"height", s.height}});
     j["surfaces"] = json::array();
-    for (const auto &s : t.surfaces) {
+    for (const auto& s : t.surfaces) {
         json ps = json::array();
-        for (const auto &p : s.patches) {
+        for (const auto& p : s.patches) {
             json pj = {{"rect", rectJson(p.rect)}, {"z", p.zLow}};
             if (p.zHigh != p.zLow) pj["z_high"] = p.zHigh, pj["rise"] = dirName(p.dir);
             ps.push_back(pj);
@@ -253,7 +257,7 @@ nlohmann::json truthToJson(const SceneTruth &t) {
                                  {"patches", ps}});
     }
     j["barriers"] = json::array();
-    for (const auto &b : t.barriers)
+    for (const auto& b : t.barriers)
         j["barriers"].push_back(
             {{"name", b.name},
              {"kind", b.kind},
@@ -264,7 +268,7 @@ nlohmann::json truthToJson(const SceneTruth &t) {
              {"on_surface", b.onSurface},
              {"centre", vecJson({(b.rect.x0 + b.rect.x1) / 2, (b.rect.y0 + b.rect.y1) / 2, b.baseZ})}});
     j["doors"] = json::array();
-    for (const auto &d : t.doors)
+    for (const auto& d : t.doors)
         j["doors"].push_back({{"name", d.name},
                               {"kind", d.kind},
                               {"wall", d.wall},
@@ -274,20 +278,20 @@ nlohmann::json truthToJson(const SceneTruth &t) {
                               {"threshold_m", d.threshold},
                               {"connects", d.connects}});
     j["narrow_passages"] = json::array();
-    for (const auto &d : t.narrowPassages(0.8))
+    for (const auto& d : t.narrowPassages(0.8))
         j["narrow_passages"].push_back(
             {{"name", d.name}, {"centre", vecJson(d.centre)}, {"width_m", d.width}, {"limit_m", 0.8}});
     j["rooms"] = json::array();
-    for (const auto &s : t.surfaces)
+    for (const auto& s : t.surfaces)
         if (s.walkable && s.kind != "stair_tread" && s.kind != "landing" && s.kind != "ramp") {
             json doors = json::array();
-            for (const auto &d : t.doors)
+            for (const auto& d : t.doors)
                 if (std::find(d.connects.begin(), d.connects.end(), s.id) != d.connects.end()) doors.push_back(d.name);
             j["rooms"].push_back(
                 {{"name", s.name}, {"kind", s.kind}, {"surface", s.id}, {"storey", s.storey}, {"doors", doors}});
         }
     j["stairs"] = json::array();
-    for (const auto &s : t.stairs)
+    for (const auto& s : t.stairs)
         j["stairs"].push_back({{"name", s.name},
                                {"from_storey", s.fromStorey},
                                {"to_storey", s.toStorey},
@@ -299,10 +303,9 @@ nlohmann::json truthToJson(const SceneTruth &t) {
                                {"base_z", s.baseZ},
                                {"top_z", s.topZ}});
     j["solids"] = json::array();
-    for (const auto &s : t.solids) {
+    for (const auto& s : t.solids) {
         json fp = json::array();
-        for (auto p : s.footprint)
-            fp.push_back({p.x, p.y});
+        for (auto p : s.footprint) fp.push_back({p.x, p.y});
         j["solids"].push_back({{"name", s.name},
                                {"class", std::string(className(s.cls))},
                                {"object_id", s.objectId},
@@ -311,12 +314,11 @@ nlohmann::json truthToJson(const SceneTruth &t) {
                                {"z1", s.z1}});
     }
     j["stations"] = json::array();
-    for (const auto &s : t.stations)
-        j["stations"].push_back({{"name", s.name}, {"position", vecJson(s.position)}});
+    for (const auto& s : t.stations) j["stations"].push_back({{"name", s.name}, {"position", vecJson(s.position)}});
     j["pairs"] = json::array();
-    for (const auto &p : t.pairs) {
+    for (const auto& p : t.pairs) {
         json routes = json::array();
-        for (const auto &r : p.routes)
+        for (const auto& r : p.routes)
             routes.push_back({{"via", r.via},
                               {"stairs", r.stairs},
                               {"min_width_m", r.minWidth},
@@ -338,7 +340,7 @@ nlohmann::json truthToJson(const SceneTruth &t) {
     return j;
 }
 
-host::Status writeTruthFile(const std::filesystem::path &path, const SceneTruth &truth) {
+host::Status writeTruthFile(const std::filesystem::path& path, const SceneTruth& truth) {
     std::ofstream f(path, std::ios::trunc);
     if (!f) return host::Error::runtime(path.string() + ": cannot open for writing");
     f << truthToJson(truth).dump(1) << "\n";
@@ -346,7 +348,7 @@ host::Status writeTruthFile(const std::filesystem::path &path, const SceneTruth 
     return host::Ok{};
 }
 
-std::filesystem::path truthPathFor(const std::filesystem::path &scanPath) {
+std::filesystem::path truthPathFor(const std::filesystem::path& scanPath) {
     auto p = scanPath;
     p.replace_extension(".truth.json");
     return p;

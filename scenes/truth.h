@@ -86,9 +86,9 @@ struct SceneTruth {
     std::vector<PairSpec> pairs;
     std::vector<StationSpec> stations;
 
-    const TruthSurface *surface(int id) const;
+    const TruthSurface* surface(int id) const;
     /// The walk (or furniture-top) surface whose patch contains p in plan with its height within `tol` of p.z.
-    const TruthSurface *surfaceAt(glm::dvec3 p, double tol = 0.05) const;
+    const TruthSurface* surfaceAt(glm::dvec3 p, double tol = 0.05) const;
     /// Height of surface `id` at p (plan), if p lies on it or within `margin` metres of it.
     std::optional<double> heightAt(int id, glm::dvec2 p, double margin = 1e-9) const;
     /// Horizontal distance from p to the nearest wall (class Wall) whose height range contains p.z (m); openings
@@ -100,9 +100,9 @@ struct SceneTruth {
     double distanceToNearestObstacle(glm::dvec3 p, double stepHeight = 0.2, double bodyHeight = 1.8) const;
     /// The first solid that the segment a→b passes through, if any (`shrink` metres are spared at both ends; a
     /// segment that only grazes a face, less than `inset` metres deep, does not count).
-    const Solid *segmentHitsSolid(glm::dvec3 a, glm::dvec3 b, double shrink = 0.0, double inset = 1e-3) const;
+    const Solid* segmentHitsSolid(glm::dvec3 a, glm::dvec3 b, double shrink = 0.0, double inset = 1e-3) const;
     /// The solid that contains p, if any.
-    const Solid *solidContaining(glm::dvec3 p) const;
+    const Solid* solidContaining(glm::dvec3 p) const;
     /// Free standing room at p: p lies on a walkable surface (within `tol` in height) and no solid occupies the
     /// body's height range [p.z + stepHeight, p.z + bodyHeight] there (not under a table, not in a cabinet).
     bool isFreeAt(glm::dvec3 p, double tol = 0.05, double stepHeight = 0.2, double bodyHeight = 1.8) const;
@@ -125,14 +125,14 @@ struct Reachability {
     std::string reason; ///< why not, e.g. "needs stairs", "passage 0.70 m narrower than 0.80 m"
 };
 /// Whether the pair is reachable for `limits`, from its known routes.
-Reachability reachableFor(const PairSpec &pair, const AbilityLimits &limits);
+Reachability reachableFor(const PairSpec& pair, const AbilityLimits& limits);
 
 /// The truth as JSON (the sidecar's content) and back.
-nlohmann::json truthToJson(const SceneTruth &truth);
-host::Status writeTruthFile(const std::filesystem::path &path, const SceneTruth &truth);
-host::Result<SceneTruth> readTruthFile(const std::filesystem::path &path);
+nlohmann::json truthToJson(const SceneTruth& truth);
+host::Status writeTruthFile(const std::filesystem::path& path, const SceneTruth& truth);
+host::Result<SceneTruth> readTruthFile(const std::filesystem::path& path);
 
 /// "scan.ply" -> "scan.truth.json".
-std::filesystem::path truthPathFor(const std::filesystem::path &scanPath);
+std::filesystem::path truthPathFor(const std::filesystem::path& scanPath);
 
 } // namespace scenes

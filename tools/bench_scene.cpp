@@ -18,7 +18,7 @@ struct Run {
     uint64_t rays = 0, points = 0;
 };
 
-Run scanOnce(const scenes::BuiltScene &scene, int packet, int threads, size_t points, int repeat) {
+Run scanOnce(const scenes::BuiltScene& scene, int packet, int threads, size_t points, int repeat) {
     Run best;
     best.seconds = 1e30;
     for (int r = 0; r < repeat; ++r) {
@@ -41,7 +41,7 @@ Run scanOnce(const scenes::BuiltScene &scene, int packet, int threads, size_t po
 
 } // namespace
 
-int main(int argc, char **argv) {
+int main(int argc, char** argv) {
     size_t points = 0;
     int repeat = 2;
     for (int i = 1; i + 1 < argc; i += 2) {
@@ -62,7 +62,7 @@ int main(int argc, char **argv) {
     std::printf("%-28s %8s %10s %10s %9s %9s %7s\n", "variant", "seconds", "rays", "points", "Mrays/s", "Mpts/s",
                 "speedup");
     struct Variant {
-        const char *name;
+        const char* name;
         int packet, threads;
     };
     const Variant variants[] = {{"rtcIntersect1, 1 thread", 1, 1},
@@ -72,7 +72,7 @@ int main(int argc, char **argv) {
                                 {"rtcIntersect16, all threads", 16, 0}};
     double base = 0;
     Run full{};
-    for (const auto &v : variants) {
+    for (const auto& v : variants) {
         const Run r = scanOnce(*scene, v.packet, v.threads, points, repeat);
         if (base == 0) base = r.seconds;
         if (v.packet == 16 && v.threads == 0) full = r;

@@ -33,7 +33,9 @@ host::Result<PrefixSum> PrefixSum::create(const Context& ctx, const PrefixSumCon
     return k;
 }
 
-std::uint32_t PrefixSum::blockSize() const { return m_workgroup * shaders::PREFIX_SUM_ITEMS_PER_THREAD; }
+std::uint32_t PrefixSum::blockSize() const {
+    return m_workgroup * shaders::PREFIX_SUM_ITEMS_PER_THREAD;
+}
 
 host::Status PrefixSum::record(Sequence& seq, const Buffer& input, const Buffer& output, std::uint64_t count) const {
     if (count == 0) return host::Ok{};

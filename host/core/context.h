@@ -15,8 +15,8 @@ namespace host {
 enum class LogLevel { Debug, Info, Warning, Error };
 
 struct StageTiming {
-    std::string stage;   ///< short stage name, e.g. "downsample"; "graph: spans" is a phase inside stage "graph"
-    double seconds = 0;  ///< wall-clock seconds
+    std::string stage;  ///< short stage name, e.g. "downsample"; "graph: spans" is a phase inside stage "graph"
+    double seconds = 0; ///< wall-clock seconds
     /// A phase timed inside another stage ("stage: phase"): shown, but not added to totals a second time.
     bool isPhase() const { return stage.find(": ") != std::string::npos; }
 };

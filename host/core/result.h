@@ -10,9 +10,9 @@
 namespace host {
 
 enum class ErrorCode {
-    BadInput,    ///< the user's file, parameter or query is wrong (CLI exit code 2)
-    Runtime,     ///< the machine or a library failed (CLI exit code 1)
-    Cancelled,   ///< the caller asked the stage to stop (CLI exit code 1)
+    BadInput,  ///< the user's file, parameter or query is wrong (CLI exit code 2)
+    Runtime,   ///< the machine or a library failed (CLI exit code 1)
+    Cancelled, ///< the caller asked the stage to stop (CLI exit code 1)
 };
 
 struct Error {
@@ -36,15 +36,27 @@ template <class T> class [[nodiscard]] Result {
     bool ok() const { return std::holds_alternative<T>(m_v); }
     explicit operator bool() const { return ok(); }
 
-    T& value() & { assert(ok()); return std::get<T>(m_v); }
-    const T& value() const& { assert(ok()); return std::get<T>(m_v); }
-    T&& value() && { assert(ok()); return std::get<T>(std::move(m_v)); }
+    T& value() & {
+        assert(ok());
+        return std::get<T>(m_v);
+    }
+    const T& value() const& {
+        assert(ok());
+        return std::get<T>(m_v);
+    }
+    T&& value() && {
+        assert(ok());
+        return std::get<T>(std::move(m_v));
+    }
     T* operator->() { return &value(); }
     const T* operator->() const { return &value(); }
     T& operator*() & { return value(); }
     const T& operator*() const& { return value(); }
 
-    const Error& error() const { assert(!ok()); return std::get<Error>(m_v); }
+    const Error& error() const {
+        assert(!ok());
+        return std::get<Error>(m_v);
+    }
 
   private:
     std::variant<T, Error> m_v;

@@ -13,15 +13,21 @@ using V = glm::dvec3;
 using Q = glm::dquat;
 constexpr double PI = 3.14159265358979323846;
 
-size_t ix(P p) { return size_t(p); }
+size_t ix(P p) {
+    return size_t(p);
+}
 
-Q frameFromAxes(const V& x, const V& y, const V& z) { return glm::normalize(glm::quat_cast(glm::dmat3(x, y, z))); }
+Q frameFromAxes(const V& x, const V& y, const V& z) {
+    return glm::normalize(glm::quat_cast(glm::dmat3(x, y, z)));
+}
 
 V unitOr(const V& v, const V& fallback) {
     const double l = glm::length(v);
     return l > 1e-12 ? v / l : fallback;
 }
-V perpTo(const V& v, const V& axis) { return v - glm::dot(v, axis) * axis; }
+V perpTo(const V& v, const V& axis) {
+    return v - glm::dot(v, axis) * axis;
+}
 
 // A segment frame with long axis z (unit) and a lateral reference (made perpendicular to z).
 Q frameZY(const V& z, const V& yRef) {
@@ -133,7 +139,8 @@ class Retargeter {
         const V origin = at(P::Pelvis);
         const V py = unitOr(at(P::HipL) - at(P::HipR), V(0, 1, 0));
         V fwd = glm::cross(py, V(0, 0, 1));
-        if (!m_lm.pelvisForward.empty()) fwd = m_lm.pelvisForward[f];
+        if (!m_lm.pelvisForward.empty())
+            fwd = m_lm.pelvisForward[f];
         else if (m_lm.hasRotations && m_cal.hasTwistRef[ix(P::Pelvis)])
             fwd = m_lm.rotationAt(f, P::Pelvis) * m_cal.twistRef[ix(P::Pelvis)];
         const V px = unitOr(perpTo(fwd, py), glm::cross(py, V(0, 0, 1)));

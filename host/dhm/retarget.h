@@ -33,8 +33,9 @@ struct ClipLandmarks {
     /// Plug-in-Gait defines the pelvis); empty for skeleton clips.
     std::vector<glm::dvec3> pelvisForward;
     /// Marker clips with Plug-in-Gait's femur outputs (LFEO/LFEL, RFEO/RFEL): each thigh's lateral axis per frame,
-    /// pointing to the body's left for both legs as Plug-in-Gait's does (the DHM's thigh y axis), unit; NaN where a marker is missing; empty
-    /// otherwise. It gives the thigh's twist where the knee is too straight for its hinge plane to tell it.
+    /// pointing to the body's left for both legs as Plug-in-Gait's does (the DHM's thigh y axis), unit; NaN where a
+    /// marker is missing; empty otherwise. It gives the thigh's twist where the knee is too straight for its hinge
+    /// plane to tell it.
     std::array<std::vector<glm::dvec3>, 2> thighLateral;
 
     const glm::dvec3& at(size_t frame, DhmPoint p) const { return position[frame * DHM_POINTS + size_t(p)]; }

@@ -89,8 +89,12 @@ const DhmDofInfo DOFS[DHM_DOFS] = {
 
 } // namespace
 
-const DhmPointInfo& dhmPointInfo(DhmPoint p) { return POINTS[int(p)]; }
-const DhmDofInfo& dhmDofInfo(int dof) { return DOFS[dof]; }
+const DhmPointInfo& dhmPointInfo(DhmPoint p) {
+    return POINTS[int(p)];
+}
+const DhmDofInfo& dhmDofInfo(int dof) {
+    return DOFS[dof];
+}
 
 int dhmDofByName(const std::string& name) {
     for (int i = 0; i < DHM_DOFS; ++i)
@@ -115,7 +119,9 @@ DhmPoint dhmMirrorPoint(DhmPoint p) {
     return p;
 }
 
-double DhmBody::segmentLength(DhmPoint p) const { return glm::length(offset[int(p)]); }
+double DhmBody::segmentLength(DhmPoint p) const {
+    return glm::length(offset[int(p)]);
+}
 
 double DhmBody::legLength(Side s) const {
     const bool l = s == Side::Left;

@@ -62,7 +62,9 @@ const Keys HIP_ROT = {{0, 2}, {15, 4}, {50, -3}, {70, -5}, {90, 1}, {100, 2}};
 const Keys PELVIS_OBL = {
     {0, 0}, {15, 3}, {50, 0}, {65, -3}, {100, 0}}; // left side up in left stance  // left side up in left stance
 
-double rad(double deg) { return deg * PI / 180.0; }
+double rad(double deg) {
+    return deg * PI / 180.0;
+}
 constexpr double STANCE_END = 0.62;
 
 // The posture (angles only; pelvis position left at 0) at left-cycle phase φ. Right side: half a cycle later.

@@ -8,7 +8,9 @@
 namespace host {
 
 namespace {
-bool isExported(DhmPoint p) { return p != DhmPoint::HeelL && p != DhmPoint::HeelR; }
+bool isExported(DhmPoint p) {
+    return p != DhmPoint::HeelL && p != DhmPoint::HeelR;
+}
 } // namespace
 
 Clip dhmMotionToClip(const DhmMotion& motion) {

@@ -56,7 +56,9 @@ std::string rtrim(std::string s) {
     return s.substr(b);
 }
 
-Error bad(const std::string& src, const std::string& what) { return Error::badInput(src + ": " + what); }
+Error bad(const std::string& src, const std::string& what) {
+    return Error::badInput(src + ": " + what);
+}
 
 Result<C3dParameters> parseParameters(const std::vector<uint8_t>& b, size_t start, size_t end, const Decoder& dec,
                                       const std::string& src) {

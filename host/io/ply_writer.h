@@ -28,15 +28,15 @@ struct PlyWriteOptions {
 };
 
 /// The PLY property names the writer uses for ground truth, for readers that want to keep them.
-constexpr const char *PLY_LABEL_PROPERTY = "scalar_label";
-constexpr const char *PLY_INSTANCE_PROPERTY = "scalar_instance";
-constexpr const char *PLY_STATION_PROPERTY = "scalar_station";
+constexpr const char* PLY_LABEL_PROPERTY = "scalar_label";
+constexpr const char* PLY_INSTANCE_PROPERTY = "scalar_instance";
+constexpr const char* PLY_STATION_PROPERTY = "scalar_station";
 
 /// Writes `cloud` to `path`. Optional per-point arrays are written only when their size equals the point count;
 /// an array of another non-zero size is a programmer error reported as Error::runtime. Errors name the file.
-Status writePly(const std::filesystem::path &path, const PointCloud &cloud, const PlyWriteOptions &options = {});
+Status writePly(const std::filesystem::path& path, const PointCloud& cloud, const PlyWriteOptions& options = {});
 
 /// The whole PLY file as bytes (what writePly writes), for tests and in-memory use.
-Result<std::string> encodePly(const PointCloud &cloud, const PlyWriteOptions &options = {});
+Result<std::string> encodePly(const PointCloud& cloud, const PlyWriteOptions& options = {});
 
 } // namespace host

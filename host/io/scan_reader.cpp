@@ -131,8 +131,7 @@ Result<PointCloud> shiftToLocal(const ReadScansConfig& cfg, std::vector<RawScan>
             out.scannerOrigins.insert(out.scannerOrigins.end(), scans[s].stations.begin(), scans[s].stations.end());
         }
     }
-    if (out.scannerOrigins.size() >= UINT16_MAX)
-        return Error::badInput(source + ": more than 65534 scanner stations");
+    if (out.scannerOrigins.size() >= UINT16_MAX) return Error::badInput(source + ": more than 65534 scanner stations");
     for (const auto& s : scans) rep.warnings.insert(rep.warnings.end(), s.warnings.begin(), s.warnings.end());
     const bool anyStation = !out.scannerOrigins.empty();
     size_t total = rep.pointsRead;

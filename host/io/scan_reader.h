@@ -38,16 +38,16 @@ struct ReadReport {
 
 /// One scan file, read in double precision, before the shift to a local origin. Formats fill what they have.
 struct RawScan {
-    std::vector<glm::dvec3> xyz;         ///< metres, file frame
-    std::vector<float> intensity;        ///< empty or one per point
-    std::vector<glm::u8vec3> colour;     ///< empty or one per point
-    std::vector<uint16_t> label;         ///< empty or one per point
-    std::vector<int32_t> labelId;        ///< empty or one per point
-    std::optional<glm::dvec3> viewpoint; ///< scanner position in the file frame (PCD VIEWPOINT)
-    std::vector<glm::dvec3> stations;    ///< several scanner positions in the file frame (PLY scanner_origin comments)
+    std::vector<glm::dvec3> xyz;          ///< metres, file frame
+    std::vector<float> intensity;         ///< empty or one per point
+    std::vector<glm::u8vec3> colour;      ///< empty or one per point
+    std::vector<uint16_t> label;          ///< empty or one per point
+    std::vector<int32_t> labelId;         ///< empty or one per point
+    std::optional<glm::dvec3> viewpoint;  ///< scanner position in the file frame (PCD VIEWPOINT)
+    std::vector<glm::dvec3> stations;     ///< several scanner positions in the file frame (PLY scanner_origin comments)
     std::vector<uint16_t> stationOfPoint; ///< empty, or each point's index into `stations` (PLY station property)
-    std::string source;                  ///< file name
-    bool float32Xyz = false;             ///< the file stores a coordinate as float32 (PLY, PCD)
+    std::string source;                   ///< file name
+    bool float32Xyz = false;              ///< the file stores a coordinate as float32 (PLY, PCD)
     /// What the reader noticed but did not refuse, each naming the file: float32 coordinates too far from 0 to keep
     /// 1 mm of precision, a PCD VIEWPOINT far from every point (PCL's default 0 0 0 for a georeferenced cloud).
     std::vector<std::string> warnings;

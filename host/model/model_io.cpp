@@ -140,9 +140,10 @@ Status writeModelFiles(const EnvironmentModel& m, const std::filesystem::path& f
     j["voxel_size"] = m.voxelSize;
     j["grid_origin"] = vec3Json(m.gridOrigin);
     j["device"] = m.device;
-    j["parameters"] = {
-        {"max_slope_deg", m.maxSlopeDeg}, {"normal_radius_m", m.normalRadius},
-        {"normal_wide_radius_m", m.normalWideRadius}, {"voxel_size_m", m.voxelSize}};
+    j["parameters"] = {{"max_slope_deg", m.maxSlopeDeg},
+                       {"normal_radius_m", m.normalRadius},
+                       {"normal_wide_radius_m", m.normalWideRadius},
+                       {"voxel_size_m", m.voxelSize}};
     j["scanner_origins"] = nlohmann::json::array();
     for (const auto& s : m.scannerOrigins) j["scanner_origins"].push_back(vec3Json(s));
     size_t walk = 0;

@@ -35,8 +35,8 @@ const Font& font() {
     static Font f;
     static std::once_flag once;
     std::call_once(once, [] {
-        for (const char* path : {"/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
-                                 "/usr/share/fonts/TTF/DejaVuSans.ttf"}) {
+        for (const char* path :
+             {"/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf", "/usr/share/fonts/TTF/DejaVuSans.ttf"}) {
             std::ifstream in(path, std::ios::binary);
             if (!in) continue;
             f.data.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
@@ -55,8 +55,14 @@ Canvas::Canvas(int width, int height, Rgba background) : m_image(width, height, 
 
 void Canvas::setView(glm::dvec2 lo, glm::dvec2 hi, int marginPx) {
     glm::dvec2 size = hi - lo;
-    if (size.x < 1e-9) { lo.x -= 0.5; size.x = 1; }
-    if (size.y < 1e-9) { lo.y -= 0.5; size.y = 1; }
+    if (size.x < 1e-9) {
+        lo.x -= 0.5;
+        size.x = 1;
+    }
+    if (size.y < 1e-9) {
+        lo.y -= 0.5;
+        size.y = 1;
+    }
     const double availW = std::max(1, m_image.width - 2 * marginPx);
     const double availH = std::max(1, m_image.height - 2 * marginPx);
     m_scale = std::min(availW / size.x, availH / size.y);
@@ -73,7 +79,10 @@ glm::dvec2 Canvas::toPixel(glm::dvec2 world) const {
 void Canvas::blend(int x, int y, Rgba c) {
     if (!m_image.contains(x, y) || c.a == 0) return;
     Rgba& d = m_image.at(x, y);
-    if (c.a == 255) { d = c; return; }
+    if (c.a == 255) {
+        d = c;
+        return;
+    }
     const int a = c.a;
     d.r = static_cast<uint8_t>((c.r * a + d.r * (255 - a)) / 255);
     d.g = static_cast<uint8_t>((c.g * a + d.g * (255 - a)) / 255);
@@ -137,7 +146,9 @@ void Canvas::ring(glm::dvec2 centre, double radiusPx, double widthPx, Rgba c) {
         }
 }
 
-bool Canvas::fontAvailable() { return font().ok; }
+bool Canvas::fontAvailable() {
+    return font().ok;
+}
 
 double Canvas::text(glm::dvec2 pos, const std::string& s, double sizePx, Rgba c, TextAlign align) {
     const Font& f = font();
@@ -165,16 +176,19 @@ double Canvas::text(glm::dvec2 pos, const std::string& s, double sizePx, Rgba c,
             }
         stbtt_FreeBitmap(bmp, nullptr);
         x += adv * static_cast<double>(scale);
-        if (i + 1 < s.size()) x += static_cast<double>(scale) * stbtt_GetCodepointKernAdvance(&f.info, ch, static_cast<unsigned char>(s[i + 1]));
+        if (i + 1 < s.size())
+            x += static_cast<double>(scale) *
+                 stbtt_GetCodepointKernAdvance(&f.info, ch, static_cast<unsigned char>(s[i + 1]));
     }
     return width;
 }
 
 Rgba paletteColour(int id) {
-    static const Rgba TABLE[] = {{31, 119, 180, 255}, {255, 127, 14, 255}, {44, 160, 44, 255},  {214, 39, 40, 255},
-                                 {148, 103, 189, 255}, {140, 86, 75, 255}, {227, 119, 194, 255}, {127, 127, 127, 255},
-                                 {188, 189, 34, 255},  {23, 190, 207, 255}, {174, 199, 232, 255}, {255, 187, 120, 255},
-                                 {152, 223, 138, 255}, {255, 152, 150, 255}, {197, 176, 213, 255}, {196, 156, 148, 255}};
+    static const Rgba TABLE[] = {
+        {31, 119, 180, 255},  {255, 127, 14, 255},  {44, 160, 44, 255},   {214, 39, 40, 255},
+        {148, 103, 189, 255}, {140, 86, 75, 255},   {227, 119, 194, 255}, {127, 127, 127, 255},
+        {188, 189, 34, 255},  {23, 190, 207, 255},  {174, 199, 232, 255}, {255, 187, 120, 255},
+        {152, 223, 138, 255}, {255, 152, 150, 255}, {197, 176, 213, 255}, {196, 156, 148, 255}};
     if (id < 0) return {200, 200, 200, 255};
     return TABLE[static_cast<size_t>(id) % (sizeof TABLE / sizeof TABLE[0])];
 }
@@ -214,14 +228,28 @@ Image linePlot(const PlotSpec& spec) {
     for (const auto& s : spec.series)
         for (size_t i = 0; i < std::min(s.x.size(), s.y.size()); ++i) {
             if (!std::isfinite(s.x[i]) || !std::isfinite(s.y[i])) continue;
-            xmin = std::min(xmin, s.x[i]); xmax = std::max(xmax, s.x[i]);
-            ymin = std::min(ymin, s.y[i]); ymax = std::max(ymax, s.y[i]);
+            xmin = std::min(xmin, s.x[i]);
+            xmax = std::max(xmax, s.x[i]);
+            ymin = std::min(ymin, s.y[i]);
+            ymax = std::max(ymax, s.y[i]);
         }
-    if (xmin > xmax) { xmin = 0; xmax = 1; ymin = 0; ymax = 1; }
-    if (xmax - xmin < 1e-12) { xmin -= 0.5; xmax += 0.5; }
-    if (ymax - ymin < 1e-12) { ymin -= 0.5; ymax += 0.5; }
+    if (xmin > xmax) {
+        xmin = 0;
+        xmax = 1;
+        ymin = 0;
+        ymax = 1;
+    }
+    if (xmax - xmin < 1e-12) {
+        xmin -= 0.5;
+        xmax += 0.5;
+    }
+    if (ymax - ymin < 1e-12) {
+        ymin -= 0.5;
+        ymax += 0.5;
+    }
     const double ystep = niceStep(ymax - ymin, 5), xstep = niceStep(xmax - xmin, 6);
-    ymin = std::floor(ymin / ystep) * ystep; ymax = std::ceil(ymax / ystep) * ystep;
+    ymin = std::floor(ymin / ystep) * ystep;
+    ymax = std::ceil(ymax / ystep) * ystep;
 
     const double left = 62, right = spec.width - 16.0, top = 34, bottom = spec.height - 46.0;
     auto px = [&](double x) { return left + (x - xmin) / (xmax - xmin) * (right - left); };

@@ -50,7 +50,7 @@ Status writePng(const Image& image, const std::filesystem::path& path) {
     std::vector<uint8_t> raw(rowBytes * static_cast<size_t>(image.height));
     for (int y = 0; y < image.height; ++y) {
         uint8_t* row = raw.data() + rowBytes * static_cast<size_t>(y);
-        row[0] = 0;  // filter: none
+        row[0] = 0; // filter: none
         std::memcpy(row + 1, &image.pixels[static_cast<size_t>(y) * static_cast<size_t>(image.width)],
                     static_cast<size_t>(image.width) * 4);
     }
@@ -64,7 +64,7 @@ Status writePng(const Image& image, const std::filesystem::path& path) {
     std::vector<uint8_t> ihdr;
     putU32(ihdr, static_cast<uint32_t>(image.width));
     putU32(ihdr, static_cast<uint32_t>(image.height));
-    ihdr.insert(ihdr.end(), {8, 6, 0, 0, 0});  // 8-bit, RGBA, deflate, adaptive filters, no interlace
+    ihdr.insert(ihdr.end(), {8, 6, 0, 0, 0}); // 8-bit, RGBA, deflate, adaptive filters, no interlace
     putChunk(out, "IHDR", ihdr);
     putChunk(out, "IDAT", compressed);
     putChunk(out, "IEND", {});
@@ -130,12 +130,22 @@ Result<Image> readPng(const std::filesystem::path& path) {
             int c = i >= channels ? prev[i - channels] : 0;
             int x = src[1 + i];
             switch (filter) {
-            case 0: break;
-            case 1: x += a; break;
-            case 2: x += b; break;
-            case 3: x += (a + b) / 2; break;
-            case 4: x += paeth(a, b, c); break;
-            default: return Error::badInput(name + ": bad PNG filter type");
+            case 0:
+                break;
+            case 1:
+                x += a;
+                break;
+            case 2:
+                x += b;
+                break;
+            case 3:
+                x += (a + b) / 2;
+                break;
+            case 4:
+                x += paeth(a, b, c);
+                break;
+            default:
+                return Error::badInput(name + ": bad PNG filter type");
             }
             cur[i] = static_cast<uint8_t>(x);
         }
@@ -153,7 +163,8 @@ Result<Image> readPng(const std::filesystem::path& path) {
 
 size_t countDistinctColours(const Image& image) {
     std::unordered_set<uint32_t> seen;
-    for (const auto& p : image.pixels) seen.insert((uint32_t(p.r) << 24) | (uint32_t(p.g) << 16) | (uint32_t(p.b) << 8) | p.a);
+    for (const auto& p : image.pixels)
+        seen.insert((uint32_t(p.r) << 24) | (uint32_t(p.g) << 16) | (uint32_t(p.b) << 8) | p.a);
     return seen.size();
 }
 

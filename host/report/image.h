@@ -17,12 +17,14 @@ struct Rgba {
 struct Image {
     int width = 0;
     int height = 0;
-    std::vector<Rgba> pixels;  ///< row-major, top row first
+    std::vector<Rgba> pixels; ///< row-major, top row first
 
     Image() = default;
     Image(int w, int h, Rgba fill = {255, 255, 255, 255})
         : width(w), height(h), pixels(static_cast<size_t>(w) * static_cast<size_t>(h), fill) {}
-    Rgba& at(int x, int y) { return pixels[static_cast<size_t>(y) * static_cast<size_t>(width) + static_cast<size_t>(x)]; }
+    Rgba& at(int x, int y) {
+        return pixels[static_cast<size_t>(y) * static_cast<size_t>(width) + static_cast<size_t>(x)];
+    }
     const Rgba& at(int x, int y) const {
         return pixels[static_cast<size_t>(y) * static_cast<size_t>(width) + static_cast<size_t>(x)];
     }

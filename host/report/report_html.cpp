@@ -16,11 +16,20 @@ std::string escape(const std::string& s) {
     std::string out;
     for (char c : s) {
         switch (c) {
-        case '<': out += "&lt;"; break;
-        case '>': out += "&gt;"; break;
-        case '&': out += "&amp;"; break;
-        case '"': out += "&quot;"; break;
-        default: out += c;
+        case '<':
+            out += "&lt;";
+            break;
+        case '>':
+            out += "&gt;";
+            break;
+        case '&':
+            out += "&amp;";
+            break;
+        case '"':
+            out += "&quot;";
+            break;
+        default:
+            out += c;
         }
     }
     return out;
@@ -67,7 +76,8 @@ Result<std::vector<std::string>> writeReport(Context& ctx, const ReportData& d, 
     if (d.walk && d.model && !d.walk->motion.frames.empty()) {
         const size_t n = d.walk->motion.frames.size();
         for (int k = 0; k < 4; ++k) {
-            const size_t frame = std::min(n - 1, static_cast<size_t>((static_cast<double>(k) + 0.5) / 4.0 * static_cast<double>(n)));
+            const size_t frame =
+                std::min(n - 1, static_cast<size_t>((static_cast<double>(k) + 0.5) / 4.0 * static_cast<double>(n)));
             const std::string name = "dhm_" + std::to_string(k + 1) + ".png";
             WS_TRY(save(renderDhmSideView(*d.walk, *d.model, frame), name));
             dhmImages.push_back("images/" + name);
@@ -77,7 +87,11 @@ Result<std::vector<std::string>> writeReport(Context& ctx, const ReportData& d, 
     std::vector<std::string> plotImages;
     if (d.walk && d.reference) {
         const auto walkCurves = walkStepCurves(*d.walk);
-        struct Joint { DhmDof dof; const char* title; int lead; };
+        struct Joint {
+            DhmDof dof;
+            const char* title;
+            int lead;
+        };
         const Joint joints[] = {
             {DhmDof::HipLFlexion, "left hip flexion (left foot leading)", 0},
             {DhmDof::HipRFlexion, "right hip flexion (right foot leading)", 1},
@@ -116,7 +130,8 @@ Result<std::vector<std::string>> writeReport(Context& ctx, const ReportData& d, 
     if (d.model) {
         h << "<h2>Top view</h2>\n<p class=note>Walk surfaces coloured by id; other points grey (darker is higher); "
              "graph cylinders and edges in blue (stairs purple); barriers red rings; alternative paths thin and "
-             "coloured; the chosen trajectory black; start green, goal red; footprints left blue, right orange, on stairs "
+             "coloured; the chosen trajectory black; start green, goal red; footprints left blue, right orange, on "
+             "stairs "
              "green (left darker), on ramps brown.</p>\n"
              "<img src=\"images/top_view.png\" alt=\"top view\">\n";
     }
@@ -141,8 +156,8 @@ Result<std::vector<std::string>> writeReport(Context& ctx, const ReportData& d, 
             h << "<h3>Joint-angle differences to the reference clip</h3>\n<table><tr><th class=l>DOF</th><th>max "
                  "(deg)</th><th>RMS (deg)</th></tr>\n";
             for (auto& [dof, j] : d.metrics["joint_differences_to_clip"].items())
-                h << "<tr><td class=l>" << escape(dof) << "</td><td>" << fmt(j.value("max_deg", 0.0), 2)
-                  << "</td><td>" << fmt(j.value("rms_deg", 0.0), 2) << "</td></tr>\n";
+                h << "<tr><td class=l>" << escape(dof) << "</td><td>" << fmt(j.value("max_deg", 0.0), 2) << "</td><td>"
+                  << fmt(j.value("rms_deg", 0.0), 2) << "</td></tr>\n";
             h << "</table>\n";
         }
     }
@@ -184,27 +199,32 @@ Result<std::vector<std::string>> writeReport(Context& ctx, const ReportData& d, 
     }
     if (d.graph) {
         h << "<h2>Barriers</h2>\n";
-        if (d.graph->barriers.empty()) h << "<p>None found.</p>\n";
+        if (d.graph->barriers.empty())
+            h << "<p>None found.</p>\n";
         else {
             h << "<table><tr><th class=l>kind</th><th>x</th><th>y</th><th>z</th><th>height, width or slope</th>"
                  "<th>edges</th></tr>\n";
             const glm::dvec3 o = d.model ? d.model->origin : glm::dvec3(0);
             for (const auto& b : d.graph->barriers) {
-                std::string value = b.kind == BarrierKind::SteepSlope
-                                        ? fmt(static_cast<double>(b.value) * 180 / 3.14159265358979323846, 1) + " deg"
-                                        : fmt(static_cast<double>(b.value) * (b.kind == BarrierKind::NarrowPassage ? 1 : 1000),
-                                              b.kind == BarrierKind::NarrowPassage ? 2 : 0) +
-                                              (b.kind == BarrierKind::NarrowPassage ? " m wide" : " mm high");
-                h << "<tr><td class=l>" << barrierKindName(b.kind) << "</td><td>" << fmt(static_cast<double>(b.position.x) + o.x, 2)
-                  << "</td><td>" << fmt(static_cast<double>(b.position.y) + o.y, 2) << "</td><td>" << fmt(static_cast<double>(b.position.z) + o.z, 2)
-                  << "</td><td>" << value << "</td><td>" << b.edges.size() << "</td></tr>\n";
+                std::string value =
+                    b.kind == BarrierKind::SteepSlope
+                        ? fmt(static_cast<double>(b.value) * 180 / 3.14159265358979323846, 1) + " deg"
+                        : fmt(static_cast<double>(b.value) * (b.kind == BarrierKind::NarrowPassage ? 1 : 1000),
+                              b.kind == BarrierKind::NarrowPassage ? 2 : 0) +
+                              (b.kind == BarrierKind::NarrowPassage ? " m wide" : " mm high");
+                h << "<tr><td class=l>" << barrierKindName(b.kind) << "</td><td>"
+                  << fmt(static_cast<double>(b.position.x) + o.x, 2) << "</td><td>"
+                  << fmt(static_cast<double>(b.position.y) + o.y, 2) << "</td><td>"
+                  << fmt(static_cast<double>(b.position.z) + o.z, 2) << "</td><td>" << value << "</td><td>"
+                  << b.edges.size() << "</td></tr>\n";
             }
             h << "</table>\n";
         }
     }
     if (d.route) {
         h << "<h2>Paths</h2>\n";
-        if (!d.route->reachable) h << "<p><b>Not reachable:</b> " << escape(d.route->reason) << "</p>\n";
+        if (!d.route->reachable)
+            h << "<p><b>Not reachable:</b> " << escape(d.route->reason) << "</p>\n";
         else {
             h << "<table><tr><th class=l>path</th><th>length (m)</th><th>turns (rad)</th><th>stairs (m)</th>"
                  "<th>barriers</th><th>narrowest (m)</th><th>cost</th></tr>\n";

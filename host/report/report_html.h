@@ -20,18 +20,18 @@ namespace host {
 
 struct ReportData {
     std::string title = "walkscan report";
-    std::string scene;                    ///< scan files or the built-in scene's name
-    std::string subject;                  ///< the subject / reference clip
-    std::string device;                   ///< the device that built the model
-    std::vector<StageTiming> timings;     ///< the per-stage table
+    std::string scene;                ///< scan files or the built-in scene's name
+    std::string subject;              ///< the subject / reference clip
+    std::string device;               ///< the device that built the model
+    std::vector<StageTiming> timings; ///< the per-stage table
     const EnvironmentModel* model = nullptr;
     const NavGraph* graph = nullptr;
     const RouteResult* route = nullptr;
     const WalkResult* walk = nullptr;
     const GaitReference* reference = nullptr;
-    nlohmann::json metrics;               ///< metrics.json as written
-    std::vector<std::string> files;       ///< files beside the report, relative to its folder
-    std::vector<std::string> notes;       ///< free lines (sources cited, warnings)
+    nlohmann::json metrics;         ///< metrics.json as written
+    std::vector<std::string> files; ///< files beside the report, relative to its folder
+    std::vector<std::string> notes; ///< free lines (sources cited, warnings)
     /// The job's further walks (e.g. the demo's stairs up and down): a name, their folder and metrics.json each,
     /// shown as a table with the steps counted by mode.
     struct OtherWalk {

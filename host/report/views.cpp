@@ -14,11 +14,14 @@ constexpr Rgba BARRIER{214, 39, 40, 255};
 constexpr Rgba PATH{20, 20, 20, 255};
 
 Rgba shade(Rgba c, double f) {
-    return {static_cast<uint8_t>(std::clamp(c.r * f, 0.0, 255.0)), static_cast<uint8_t>(std::clamp(c.g * f, 0.0, 255.0)),
+    return {static_cast<uint8_t>(std::clamp(c.r * f, 0.0, 255.0)),
+            static_cast<uint8_t>(std::clamp(c.g * f, 0.0, 255.0)),
             static_cast<uint8_t>(std::clamp(c.b * f, 0.0, 255.0)), c.a};
 }
 
-Rgba withAlpha(Rgba c, uint8_t a) { return {c.r, c.g, c.b, a}; }
+Rgba withAlpha(Rgba c, uint8_t a) {
+    return {c.r, c.g, c.b, a};
+}
 
 } // namespace
 
@@ -62,7 +65,10 @@ Image renderTopView(const TopViewConfig& cfg, const EnvironmentModel& model, con
                 const int x = static_cast<int>(px.x) + dx, y = static_cast<int>(px.y) + dy;
                 if (x < 0 || y < 0 || x >= width || y >= height) continue;
                 const size_t k = static_cast<size_t>(y) * static_cast<size_t>(width) + static_cast<size_t>(x);
-                if (p.z >= top[k]) { top[k] = p.z; colour[k] = c; }
+                if (p.z >= top[k]) {
+                    top[k] = p.z;
+                    colour[k] = c;
+                }
             }
     }
     for (int y = 0; y < height; ++y)
@@ -128,7 +134,10 @@ Image renderDhmSideView(const WalkResult& walk, const EnvironmentModel& model, s
     const DhmPose pose = dhmForwardKinematics(walk.motion.body, walk.motion.frames[frame]);
     const glm::dvec3 centre = pose.position[static_cast<int>(DhmPoint::Pelvis)];
     // Picture coordinates: u along the walking direction, v up; 2.6 m × ~2.3 m around the pelvis.
-    auto uv = [&](const glm::dvec3& p) { const glm::dvec3 d = p - centre; return glm::dvec2(glm::dot(d, fwd), d.z); };
+    auto uv = [&](const glm::dvec3& p) {
+        const glm::dvec3 d = p - centre;
+        return glm::dvec2(glm::dot(d, fwd), d.z);
+    };
     const double floorZ = centre.z - 1.05;
     cv.setView({-1.3, floorZ - 0.8 - centre.z + 0.8}, {1.3, 1.1}, 8);
     for (size_t i = 0; i < model.points.size(); ++i) {

@@ -13,9 +13,9 @@
 namespace host {
 
 struct TopViewConfig {
-    int width = 1400;           ///< pixels; the height follows the model's aspect ratio, [200, 8000]
-    int maxHeight = 1400;       ///< pixels
-    bool drawCylinders = true;  ///< the graph's nodes as circles of their radius
+    int width = 1400;          ///< pixels; the height follows the model's aspect ratio, [200, 8000]
+    int maxHeight = 1400;      ///< pixels
+    bool drawCylinders = true; ///< the graph's nodes as circles of their radius
     bool drawEdges = true;
     size_t maxPoints = 4000000; ///< points drawn at most (evenly decimated beyond)
 };

@@ -17,7 +17,9 @@ namespace {
 
 constexpr double PI = 3.14159265358979323846;
 
-std::string metres(double v) { return formatMetres(v); }
+std::string metres(double v) {
+    return formatMetres(v);
+}
 
 using Mask = uint32_t; // one bit per Constraint
 

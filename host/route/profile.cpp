@@ -54,7 +54,8 @@ Result<AbilityProfile> loadProfile(const std::string& nameOrFile) {
     WS_TRY(num("walking_speed", p.walkingSpeed, 0.01, 3));
     WS_TRY(num("body_half_width", p.bodyHalfWidth, 0.1, 0.8));
     if (j.contains("may_use_stairs")) {
-        if (!j["may_use_stairs"].is_boolean()) return Error::badInput(path.string() + ": 'may_use_stairs' must be true or false");
+        if (!j["may_use_stairs"].is_boolean())
+            return Error::badInput(path.string() + ": 'may_use_stairs' must be true or false");
         p.mayUseStairs = j["may_use_stairs"].get<bool>();
     }
     if (j.contains("stair_step_to")) {
@@ -69,11 +70,21 @@ Result<PreferenceWeights> parsePreference(const std::string& text) {
     PreferenceWeights w;
     w.name = text;
     if (text == "shortest") return w;
-    if (text == "fewest-turns") { w.turns = 2.0; return w; }
-    if (text == "widest") { w.narrowest = 100.0; return w; }
-    if (text == "avoid-stairs") { w.stairs = 20.0; return w; }
+    if (text == "fewest-turns") {
+        w.turns = 2.0;
+        return w;
+    }
+    if (text == "widest") {
+        w.narrowest = 100.0;
+        return w;
+    }
+    if (text == "avoid-stairs") {
+        w.stairs = 20.0;
+        return w;
+    }
     if (text.find('=') == std::string::npos)
-        return Error::badInput("--prefer: '" + text + "' is not shortest, fewest-turns, widest, avoid-stairs or weights "
+        return Error::badInput("--prefer: '" + text +
+                               "' is not shortest, fewest-turns, widest, avoid-stairs or weights "
                                "like length=1,turns=0.5");
     w = PreferenceWeights{};
     w.name = "weights";
@@ -89,13 +100,21 @@ Result<PreferenceWeights> parsePreference(const std::string& text) {
         auto v = parseDouble(item.substr(eq + 1), "--prefer " + key);
         if (!v) return v.error();
         if (*v < 0) return Error::badInput("--prefer " + key + ": weights are non-negative");
-        if (key == "length") w.length = *v;
-        else if (key == "turns") w.turns = *v;
-        else if (key == "narrow" || key == "widest") w.narrow = *v;
-        else if (key == "stairs") w.stairs = *v;
-        else if (key == "barriers") w.barriers = *v;
-        else if (key == "narrowest") w.narrowest = *v;
-        else return Error::badInput("--prefer: unknown cost term '" + key + "' (length, turns, narrow, stairs, barriers, narrowest)");
+        if (key == "length")
+            w.length = *v;
+        else if (key == "turns")
+            w.turns = *v;
+        else if (key == "narrow" || key == "widest")
+            w.narrow = *v;
+        else if (key == "stairs")
+            w.stairs = *v;
+        else if (key == "barriers")
+            w.barriers = *v;
+        else if (key == "narrowest")
+            w.narrowest = *v;
+        else
+            return Error::badInput("--prefer: unknown cost term '" + key +
+                                   "' (length, turns, narrow, stairs, barriers, narrowest)");
         start = end + 1;
     }
     if (w.length + w.turns + w.narrow + w.stairs + w.barriers + w.narrowest <= 0)

@@ -11,14 +11,14 @@ namespace host {
 
 struct AbilityProfile {
     std::string name = "adult";
-    double maxStepUp = 0.20;        ///< metres, the highest single step the subject climbs, [0, 0.5]
-    double maxStepDown = 0.20;      ///< metres, [0, 0.5]
-    double minPassageWidth = 0.60;  ///< metres, the narrowest passage the subject fits through, [0.2, 3]
+    double maxStepUp = 0.20;       ///< metres, the highest single step the subject climbs, [0, 0.5]
+    double maxStepDown = 0.20;     ///< metres, [0, 0.5]
+    double minPassageWidth = 0.60; ///< metres, the narrowest passage the subject fits through, [0.2, 3]
     bool mayUseStairs = true;
-    double maxSlopeDeg = 15;        ///< degrees, the steepest ramp the subject takes, [0, 45]
-    double walkingSpeed = 1.3;      ///< metres/second, (0, 3]
-    double bodyHalfWidth = 0.25;    ///< metres, used for the trajectory's wall clearance, [0.1, 0.8]
-    bool stairStepTo = false;       ///< takes stairs step-to (both feet on each tread), not one foot per tread
+    double maxSlopeDeg = 15;     ///< degrees, the steepest ramp the subject takes, [0, 45]
+    double walkingSpeed = 1.3;   ///< metres/second, (0, 3]
+    double bodyHalfWidth = 0.25; ///< metres, used for the trajectory's wall clearance, [0.1, 0.8]
+    bool stairStepTo = false;    ///< takes stairs step-to (both feet on each tread), not one foot per tread
 };
 
 /// Built-in profiles: "adult" (unimpaired adult), "elderly" (lower steps, slower, wider berth, gentle slopes, stairs
@@ -33,11 +33,11 @@ Result<AbilityProfile> loadProfile(const std::string& nameOrFile);
 /// Weights of the path cost terms (see route.h): cost = Σ weight_i · term_i.
 struct PreferenceWeights {
     std::string name = "shortest";
-    double length = 1.0;     ///< per metre
-    double turns = 0.0;      ///< per radian of heading change
-    double narrow = 0.0;     ///< per metre walked, times 1/clearance (m⁻¹)
-    double stairs = 0.0;     ///< per metre on stairs
-    double barriers = 0.0;   ///< per barrier crossed
+    double length = 1.0;   ///< per metre
+    double turns = 0.0;    ///< per radian of heading change
+    double narrow = 0.0;   ///< per metre walked, times 1/clearance (m⁻¹)
+    double stairs = 0.0;   ///< per metre on stairs
+    double barriers = 0.0; ///< per barrier crossed
     /// Per m⁻¹ of 1 / (the path's narrowest passage width). When positive, the first candidates are searched among
     /// the paths of the largest possible narrowest width (a widest path), so a wider door wins over a shorter way.
     double narrowest = 0.0;

@@ -18,7 +18,9 @@ namespace {
 
 constexpr double PI = 3.14159265358979323846;
 
-std::string metres(double v) { return formatMetres(v); }
+std::string metres(double v) {
+    return formatMetres(v);
+}
 
 double horizontalLength(const NavGraph& g, const NavEdge& e) {
     const glm::vec3 d = g.nodes[e.b].position - g.nodes[e.a].position;
@@ -50,7 +52,8 @@ SearchGraph searchGraphFor(const NavGraph& g, const AbilityProfile* profile, con
 bool nearEnds(const NavGraph& g, const NavEdge& e, const glm::dvec3& start, const glm::dvec3& goal, double zone) {
     for (uint32_t n : {e.a, e.b}) {
         const glm::dvec3 p(g.nodes[n].position);
-        if (std::hypot(p.x - start.x, p.y - start.y) < zone || std::hypot(p.x - goal.x, p.y - goal.y) < zone) return true;
+        if (std::hypot(p.x - start.x, p.y - start.y) < zone || std::hypot(p.x - goal.x, p.y - goal.y) < zone)
+            return true;
     }
     return false;
 }
@@ -67,11 +70,14 @@ PathCostTerms costTerms(const NavGraph& g, const GraphPath& p, const SearchGraph
         const double len = horizontalLength(g, e);
         t.length += len;
         t.narrow += len / std::max(0.05, static_cast<double>(e.minClearance));
-        if (e.isStair) { t.stairs += len; out.usesStairs = true; }
+        if (e.isStair) {
+            t.stairs += len;
+            out.usesStairs = true;
+        }
         barriers.insert(barriers.end(), e.barriers.begin(), e.barriers.end());
         if (!nearEnds(g, e, start, goal, endZone)) out.minWidth = std::min(out.minWidth, edgePassageWidth(g, ei));
     }
-    if (out.minWidth > 1e8) {  // every edge lies near the ends: take them all
+    if (out.minWidth > 1e8) { // every edge lies near the ends: take them all
         for (uint32_t ei : out.edges) out.minWidth = std::min(out.minWidth, edgePassageWidth(g, ei));
     }
     if (p.arcs.empty()) out.minWidth = 0;
@@ -100,8 +106,8 @@ PathCostTerms costTerms(const NavGraph& g, const GraphPath& p, const SearchGraph
 }
 
 double weighted(const PathCostTerms& t, const PreferenceWeights& w) {
-    return w.length * t.length + w.turns * t.turns + w.narrow * t.narrow + w.stairs * t.stairs + w.barriers * t.barriers +
-           w.narrowest * t.narrowest;
+    return w.length * t.length + w.turns * t.turns + w.narrow * t.narrow + w.stairs * t.stairs +
+           w.barriers * t.barriers + w.narrowest * t.narrowest;
 }
 
 /// The fraction of a's length on edges that b uses too; `bSorted` is b's edges in increasing order.
@@ -122,7 +128,8 @@ std::vector<uint32_t> sortedEdges(const CandidatePath& c) {
 }
 
 Status checkConfig(const RouteConfig& cfg) {
-    if (!(cfg.snapDistance > 0 && cfg.snapDistance <= 5)) return Error::badInput("route: snap distance outside (0, 5] m");
+    if (!(cfg.snapDistance > 0 && cfg.snapDistance <= 5))
+        return Error::badInput("route: snap distance outside (0, 5] m");
     if (cfg.kShortest < 1 || cfg.kShortest > 50) return Error::badInput("route: k shortest outside [1, 50]");
     if (!(cfg.maxLengthRatio >= 1)) return Error::badInput("route: max length ratio below 1");
     if (cfg.maxCandidates < 1 || cfg.maxCandidates > 100) return Error::badInput("route: candidates outside [1, 100]");
@@ -131,7 +138,9 @@ Status checkConfig(const RouteConfig& cfg) {
     return Ok{};
 }
 
-bool finite(const glm::dvec3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
+bool finite(const glm::dvec3& v) {
+    return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z);
+}
 
 } // namespace
 
@@ -146,8 +155,8 @@ RoutePlanner::RoutePlanner(const EnvironmentModel& model, const NavGraph& graph)
 
 RoutePlanner::~RoutePlanner() = default;
 
-Result<RouteResult> planRoute(Context& ctx, const RouteConfig& cfg, const EnvironmentModel& model, const NavGraph& graph,
-                              const RouteQuery& query) {
+Result<RouteResult> planRoute(Context& ctx, const RouteConfig& cfg, const EnvironmentModel& model,
+                              const NavGraph& graph, const RouteQuery& query) {
     RoutePlanner planner(model, graph);
     return planner.plan(ctx, cfg, query);
 }
@@ -243,7 +252,9 @@ Result<RouteResult> RoutePlanner::plan(Context& ctx, const RouteConfig& cfg, con
         std::vector<double> width(sg.arcCount());
         for (size_t a = 0; a < sg.arcCount(); ++a) {
             const NavEdge& e = graph.edges[sg.edgeIds[a]];
-            width[a] = nearEnds(graph, e, out.startOnFloor, out.goalOnFloor, cfg.endZone) ? 1e9 : edgePassageWidth(graph, sg.edgeIds[a]);
+            width[a] = nearEnds(graph, e, out.startOnFloor, out.goalOnFloor, cfg.endZone)
+                           ? 1e9
+                           : edgePassageWidth(graph, sg.edgeIds[a]);
         }
         const double best = widestPathCapacity(sg, width, out.startNode, out.goalNode);
         const SearchGraph wide = filterArcs(sg, width, best - 0.02);
@@ -254,7 +265,10 @@ Result<RouteResult> RoutePlanner::plan(Context& ctx, const RouteConfig& cfg, con
             for (size_t i = 0; i + 1 < p.nodes.size(); ++i) {
                 const uint32_t e = wide.edgeIds[p.arcs[i]];
                 for (uint32_t a = sg.offsets[p.nodes[i]]; a < sg.offsets[p.nodes[i] + 1]; ++a)
-                    if (sg.edgeIds[a] == e && sg.targets[a] == p.nodes[i + 1]) { q.arcs.push_back(a); break; }
+                    if (sg.edgeIds[a] == e && sg.targets[a] == p.nodes[i + 1]) {
+                        q.arcs.push_back(a);
+                        break;
+                    }
             }
             raw.push_back(std::move(q));
         }
@@ -279,12 +293,13 @@ Result<RouteResult> RoutePlanner::plan(Context& ctx, const RouteConfig& cfg, con
         cands.push_back(std::move(c));
     }
     std::stable_sort(cands.begin(), cands.end(), [](const auto& a, const auto& b) { return a.cost < b.cost; });
-    std::vector<std::vector<uint32_t>> keptEdges;  // each kept path's edges, sorted
+    std::vector<std::vector<uint32_t>> keptEdges; // each kept path's edges, sorted
     for (auto& c : cands) {
         std::vector<uint32_t> edges = sortedEdges(c);
         bool duplicate = false;
         for (size_t k = 0; k < out.paths.size() && !duplicate; ++k)
-            duplicate = overlap(graph, c, keptEdges[k]) > cfg.maxOverlap && overlap(graph, out.paths[k], edges) > cfg.maxOverlap;
+            duplicate = overlap(graph, c, keptEdges[k]) > cfg.maxOverlap &&
+                        overlap(graph, out.paths[k], edges) > cfg.maxOverlap;
         if (!duplicate) {
             out.paths.push_back(std::move(c));
             keptEdges.push_back(std::move(edges));
@@ -337,7 +352,7 @@ Result<RouteResult> RoutePlanner::plan(Context& ctx, const RouteConfig& cfg, con
         const double nu = glm::length(u), nv = glm::length(v);
         return nu > 1e-6 && nv > 1e-6 && glm::dot(u, v) < -0.5 * nu * nv;
     };
-    size_t first = 0, last = nodes.size();  // the nodes [first, last) are waypoints
+    size_t first = 0, last = nodes.size(); // the nodes [first, last) are waypoints
     for (size_t k = first + 1; k < last; ++k)
         if (holds(k, out.startOnFloor)) first = k;
     for (size_t k = last - 1; k-- > first;)
@@ -356,7 +371,8 @@ Result<RouteResult> RoutePlanner::plan(Context& ctx, const RouteConfig& cfg, con
     // Drop waypoints closer than 5 cm to the previous one (start inside its node's cylinder, say).
     std::vector<glm::dvec3> wp;
     for (const auto& p : waypoints)
-        if (wp.empty() || std::hypot(p.x - wp.back().x, p.y - wp.back().y) > 0.05 || &p == &waypoints.back()) wp.push_back(p);
+        if (wp.empty() || std::hypot(p.x - wp.back().x, p.y - wp.back().y) > 0.05 || &p == &waypoints.back())
+            wp.push_back(p);
     TrajectoryConfig tc = cfg.trajectory;
     tc.bodyHalfWidth = query.profile.bodyHalfWidth;
     auto traj = optimiseTrajectory(ctx, tc, wp, space);

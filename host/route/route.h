@@ -38,8 +38,8 @@ struct RouteConfig {
 };
 
 struct RouteQuery {
-    glm::dvec3 start{0.0};  ///< world metres
-    glm::dvec3 goal{0.0};   ///< world metres
+    glm::dvec3 start{0.0}; ///< world metres
+    glm::dvec3 goal{0.0};  ///< world metres
     AbilityProfile profile;
     PreferenceWeights preference;
 };
@@ -59,21 +59,21 @@ struct CandidatePath {
     std::vector<uint32_t> edges;
     PathCostTerms terms;
     double cost = 0;
-    double minWidth = 0;  ///< m, narrowest passage on the path (2 × the smallest edge clearance), ends excluded
+    double minWidth = 0; ///< m, narrowest passage on the path (2 × the smallest edge clearance), ends excluded
     bool usesStairs = false;
-    std::vector<uint32_t> barriers;  ///< barrier indices crossed
+    std::vector<uint32_t> barriers; ///< barrier indices crossed
 };
 
 struct RouteResult {
     bool reachable = false;
-    std::string reason;                ///< why not, when not reachable
-    glm::dvec3 startOnFloor{0.0};      ///< local metres: the snapped start
+    std::string reason;           ///< why not, when not reachable
+    glm::dvec3 startOnFloor{0.0}; ///< local metres: the snapped start
     glm::dvec3 goalOnFloor{0.0};
     uint32_t startNode = 0, goalNode = 0;
-    std::vector<CandidatePath> paths;  ///< the chosen path first, then alternatives by cost
-    int chosen = -1;                   ///< index into paths, -1 when unreachable
-    Trajectory trajectory;             ///< of the chosen path (local metres)
-    std::vector<StageTiming> timings;  ///< snap, candidates, choice, trajectory
+    std::vector<CandidatePath> paths; ///< the chosen path first, then alternatives by cost
+    int chosen = -1;                  ///< index into paths, -1 when unreachable
+    Trajectory trajectory;            ///< of the chosen path (local metres)
+    std::vector<StageTiming> timings; ///< snap, candidates, choice, trajectory
 };
 
 class GraphFreeSpace;
@@ -105,7 +105,7 @@ class RoutePlanner {
 /// says reachable = false and why: "goal is not connected to the start" when no walker could get there, else the
 /// profile's limits that bind and where (explainUnreachable: "needs stairs, profile forbids them", "passage 0.70 m
 /// is narrower than 0.80 m at (...)", "threshold 0.03 m is higher than 0.02 m at (...)").
-Result<RouteResult> planRoute(Context& ctx, const RouteConfig& cfg, const EnvironmentModel& model, const NavGraph& graph,
-                              const RouteQuery& query);
+Result<RouteResult> planRoute(Context& ctx, const RouteConfig& cfg, const EnvironmentModel& model,
+                              const NavGraph& graph, const RouteQuery& query);
 
 } // namespace host

@@ -32,7 +32,7 @@ double widestPathCapacity(const SearchGraph& g, const std::vector<double>& capac
     if (s >= g.nodeCount() || t >= g.nodeCount()) return 0;
     if (s == t) return std::numeric_limits<double>::infinity();
     std::vector<double> best(g.nodeCount(), 0);
-    std::priority_queue<std::pair<double, uint32_t>> heap;  // max-heap on the bottleneck so far
+    std::priority_queue<std::pair<double, uint32_t>> heap; // max-heap on the bottleneck so far
     best[s] = std::numeric_limits<double>::infinity();
     heap.push({best[s], s});
     while (!heap.empty()) {
@@ -108,7 +108,10 @@ std::optional<GraphPath> PathSearch::aStar(uint32_t s, uint32_t t, const std::ve
     const SearchGraph& g = *m_graph;
     const std::vector<double>& h = distancesTo(t);
     if (h[s] == INF || bannedNode[s]) return std::nullopt;
-    for (uint32_t v : m_touched) { m_g[v] = INF; m_prevArc[v] = UINT32_MAX; }
+    for (uint32_t v : m_touched) {
+        m_g[v] = INF;
+        m_prevArc[v] = UINT32_MAX;
+    }
     m_touched.clear();
     using Item = std::pair<double, uint32_t>;
     std::priority_queue<Item, std::vector<Item>, std::greater<>> open;
@@ -120,7 +123,10 @@ std::optional<GraphPath> PathSearch::aStar(uint32_t s, uint32_t t, const std::ve
         auto [f, v] = open.top();
         open.pop();
         if (f > m_g[v] + h[v] + 1e-12) continue;
-        if (v == t) { found = true; break; }
+        if (v == t) {
+            found = true;
+            break;
+        }
         for (uint32_t a = g.offsets[v]; a < g.offsets[v + 1]; ++a) {
             const uint32_t u = g.targets[a];
             if (bannedArc[a] || bannedNode[u] || h[u] == INF) continue;
@@ -181,8 +187,8 @@ std::vector<GraphPath> PathSearch::kShortest(uint32_t s, uint32_t t, size_t k) {
             // Ban the next arc of every accepted path that shares this root.
             banned.clear();
             for (const GraphPath& p : result) {
-                if (p.nodes.size() > i + 1 && std::equal(p.nodes.begin(), p.nodes.begin() + static_cast<long>(i) + 1,
-                                                         last.nodes.begin())) {
+                if (p.nodes.size() > i + 1 &&
+                    std::equal(p.nodes.begin(), p.nodes.begin() + static_cast<long>(i) + 1, last.nodes.begin())) {
                     arcBetween(p.nodes[i], p.nodes[i + 1], banned);
                 }
             }
@@ -219,7 +225,11 @@ std::vector<GraphPath> PathSearch::boundedDepthFirst(uint32_t s, uint32_t t, dou
     const std::vector<double>& h = distancesTo(t);
     if (h[s] > maxWeight) return out;
     std::vector<uint8_t> onPath(g.nodeCount(), 0);
-    struct Frame { uint32_t node; uint32_t nextArc; double weight; };
+    struct Frame {
+        uint32_t node;
+        uint32_t nextArc;
+        double weight;
+    };
     std::vector<Frame> stack{{s, g.offsets[s], 0}};
     std::vector<uint32_t> arcs;
     onPath[s] = 1;

@@ -12,10 +12,10 @@ namespace host {
 
 /// Directed arcs in compressed rows. An undirected edge appears as two arcs with the same edge id.
 struct SearchGraph {
-    std::vector<uint32_t> offsets;  ///< size nodeCount()+1; arcs of node v are [offsets[v], offsets[v+1])
-    std::vector<uint32_t> targets;  ///< arc → head node
-    std::vector<double> weights;    ///< arc → weight (> 0, finite)
-    std::vector<uint32_t> edgeIds;  ///< arc → id of the edge it came from
+    std::vector<uint32_t> offsets; ///< size nodeCount()+1; arcs of node v are [offsets[v], offsets[v+1])
+    std::vector<uint32_t> targets; ///< arc → head node
+    std::vector<double> weights;   ///< arc → weight (> 0, finite)
+    std::vector<uint32_t> edgeIds; ///< arc → id of the edge it came from
 
     size_t nodeCount() const { return offsets.empty() ? 0 : offsets.size() - 1; }
     size_t arcCount() const { return targets.size(); }
@@ -31,8 +31,8 @@ struct Arc {
 SearchGraph buildSearchGraph(size_t nodeCount, const std::vector<Arc>& arcs);
 
 struct GraphPath {
-    std::vector<uint32_t> nodes;  ///< from source to target
-    std::vector<uint32_t> arcs;   ///< arc indices, nodes.size()-1 of them
+    std::vector<uint32_t> nodes; ///< from source to target
+    std::vector<uint32_t> arcs;  ///< arc indices, nodes.size()-1 of them
     double weight = 0;
 };
 

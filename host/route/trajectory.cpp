@@ -6,7 +6,7 @@
 namespace host {
 
 double FreeSpace::clearanceAscent(const glm::dvec3& p, glm::dvec3& direction) const {
-    const double h = 0.02;  // finite-difference step (m)
+    const double h = 0.02; // finite-difference step (m)
     const double cx = clearance(p + glm::dvec3(h, 0, 0)) - clearance(p - glm::dvec3(h, 0, 0));
     const double cy = clearance(p + glm::dvec3(0, h, 0)) - clearance(p - glm::dvec3(0, h, 0));
     const double len = std::sqrt(cx * cx + cy * cy);
@@ -64,7 +64,7 @@ CubicSpline1D::Sample CubicSpline1D::sample(double t, size_t& seg) const {
     if (m_t.size() == 1) return {m_y[0], 0, 0};
     t = std::clamp(t, m_t.front(), m_t.back());
     size_t i = std::min(seg, m_t.size() - 2);
-    if (m_t[i] > t) i = segment(t);  // the hint is ahead of t: search
+    if (m_t[i] > t) i = segment(t); // the hint is ahead of t: search
     while (i + 2 < m_t.size() && m_t[i + 1] <= t) ++i;
     seg = i;
     const double h = m_t[i + 1] - m_t[i], A = (m_t[i + 1] - t) / h, B = (t - m_t[i]) / h;
@@ -135,8 +135,8 @@ struct PentadiagonalCholesky {
 
 } // namespace
 
-Result<Trajectory> optimiseTrajectory(Context& ctx, const TrajectoryConfig& cfg, const std::vector<glm::dvec3>& waypoints,
-                                      const FreeSpace& space) {
+Result<Trajectory> optimiseTrajectory(Context& ctx, const TrajectoryConfig& cfg,
+                                      const std::vector<glm::dvec3>& waypoints, const FreeSpace& space) {
     if (waypoints.size() < 2) return Error::badInput("trajectory: needs at least two waypoints");
     for (const auto& p : waypoints)
         if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z))
@@ -144,7 +144,8 @@ Result<Trajectory> optimiseTrajectory(Context& ctx, const TrajectoryConfig& cfg,
     if (!(cfg.spacing >= 0.01 && cfg.spacing <= 1)) return Error::badInput("trajectory: spacing outside [0.01, 1] m");
     if (!(cfg.smoothingLength >= 0.05 && cfg.smoothingLength <= 20))
         return Error::badInput("trajectory: smoothing length outside [0.05, 20] m");
-    if (!(cfg.pelvisHeight > 0 && cfg.pelvisHeight <= 2)) return Error::badInput("trajectory: pelvis height outside (0, 2] m");
+    if (!(cfg.pelvisHeight > 0 && cfg.pelvisHeight <= 2))
+        return Error::badInput("trajectory: pelvis height outside (0, 2] m");
 
     const double required = cfg.bodyHalfWidth + cfg.margin;
     if (!(cfg.bandSpacing >= cfg.spacing && cfg.bandSpacing <= 1))
@@ -160,7 +161,7 @@ Result<Trajectory> optimiseTrajectory(Context& ctx, const TrajectoryConfig& cfg,
         glm::dvec3 g;
         double c = space.clearanceAscent(target[i], g);
         floorClear[i] = std::min(required, c);
-        if (i == 0 || i + 1 == n) continue;  // the ends stay where the walker starts and stops
+        if (i == 0 || i + 1 == n) continue; // the ends stay where the walker starts and stops
         for (int step = 0; step < cfg.pushSteps && c < required; ++step) {
             if (g == glm::dvec3(0)) break;
             const glm::dvec3 cand = target[i] + g * std::min(cfg.bandSpacing, required - c);
@@ -185,8 +186,11 @@ Result<Trajectory> optimiseTrajectory(Context& ctx, const TrajectoryConfig& cfg,
     // The matrix diagonals: DᵀD of second differences (1, −2, 1) plus diag(w).
     std::vector<double> d0(n, 0.0), d1(n, 0.0), d2(n, 0.0);
     for (size_t r = 0; r + 2 < n; ++r) {
-        d0[r] += 1; d0[r + 1] += 4; d0[r + 2] += 1;
-        d1[r] += -2; d1[r + 1] += -2;
+        d0[r] += 1;
+        d0[r + 1] += 4;
+        d0[r + 2] += 1;
+        d1[r] += -2;
+        d1[r + 1] += -2;
         d2[r] += 1;
     }
     std::vector<double> a0(n), rhsX(n), rhsY(n), solX(n), solY(n);
@@ -206,7 +210,10 @@ Result<Trajectory> optimiseTrajectory(Context& ctx, const TrajectoryConfig& cfg,
             const glm::dvec3 cand(solX[i], solY[i], target[i].z);
             const double c = space.clearance(cand);
             if (c + 1e-9 < floorClear[i] || c <= 0) {
-                if (w[i] < 1e3) { w[i] = std::max(w[i] * 1e4, 1.0); pinned = true; }
+                if (w[i] < 1e3) {
+                    w[i] = std::max(w[i] * 1e4, 1.0);
+                    pinned = true;
+                }
                 band[i] = target[i];
             } else {
                 band[i] = cand;

@@ -44,18 +44,18 @@ struct TrajectoryConfig {
 };
 
 struct Trajectory {
-    std::vector<glm::dvec3> points;      ///< pelvis positions (local metres)
-    std::vector<glm::dvec3> floor;       ///< the walk-surface point under each pelvis position
-    std::vector<double> clearance;       ///< metres from each floor point to the nearest obstacle
-    std::vector<double> promised;        ///< per point: min(bodyHalfWidth + margin, clearance the path itself had)
-    std::vector<double> curvature;       ///< 1/m, horizontal
-    double length = 0;                   ///< metres, horizontal arc length
-    double minClearance = 0;             ///< metres, over all points
+    std::vector<glm::dvec3> points; ///< pelvis positions (local metres)
+    std::vector<glm::dvec3> floor;  ///< the walk-surface point under each pelvis position
+    std::vector<double> clearance;  ///< metres from each floor point to the nearest obstacle
+    std::vector<double> promised;   ///< per point: min(bodyHalfWidth + margin, clearance the path itself had)
+    std::vector<double> curvature;  ///< 1/m, horizontal
+    double length = 0;              ///< metres, horizontal arc length
+    double minClearance = 0;        ///< metres, over all points
 };
 
 /// `waypoints` are floor points (start, node centres, goal), at least two, finite.
-Result<Trajectory> optimiseTrajectory(Context& ctx, const TrajectoryConfig& cfg, const std::vector<glm::dvec3>& waypoints,
-                                      const FreeSpace& space);
+Result<Trajectory> optimiseTrajectory(Context& ctx, const TrajectoryConfig& cfg,
+                                      const std::vector<glm::dvec3>& waypoints, const FreeSpace& space);
 
 /// Natural cubic spline through (t_i, y_i), t strictly increasing; evaluates value at t (clamped to the range).
 class CubicSpline1D {
@@ -74,7 +74,7 @@ class CubicSpline1D {
 
   private:
     size_t segment(double t) const;
-    std::vector<double> m_t, m_y, m_m;  // m = second derivatives at knots
+    std::vector<double> m_t, m_y, m_m; // m = second derivatives at knots
 };
 
 } // namespace host

@@ -173,7 +173,6 @@ void computeWalkMetrics(WalkResult& walk, const GaitReference& reference, const 
                     const double slip = 1000 * glm::length(glm::dvec2(sole[size_t(i)]) - touchAt[size_t(s)][size_t(i)]);
                     m.footSlipMm = std::max(m.footSlipMm, slip);
                     if (st) st->slipMm = std::max(st->slipMm, slip);
-
                 }
                 touching[size_t(s)][size_t(i)] = t;
             }

@@ -121,8 +121,10 @@ double Walker::reachFoot(DhmPosture& q, Side side, const DhmPose& pelvisPose, co
             }
             if (lastOff < 1e-3) break;
             x = r.posture;
-            if (way == 0) holdFootYaw(m_body, x, side, yaw, m_geo, p);
-            else x[size_t(rot)] += side == Side::Left ? -dy : dy;
+            if (way == 0)
+                holdFootYaw(m_body, x, side, yaw, m_geo, p);
+            else
+                x[size_t(rot)] += side == Side::Left ? -dy : dy;
             x[size_t(rot)] = m_ref.clampToRange(rot, std::clamp(x[size_t(rot)], rot0 - 0.6, rot0 + 0.6));
         }
     }
@@ -139,13 +141,13 @@ struct StairStep {
     bool up;
     double h0, h1, turn;
     WalkStep st;
-    StairFoot sf;            // the stance foot
-    DhmPosture target{};     // A7
+    StairFoot sf;        // the stance foot
+    DhmPosture target{}; // A7
     std::array<DhmPosture, FRAMES_PER_STEP> frames;
     std::array<DhmPose, FRAMES_PER_STEP> poses;
     std::array<double, FRAMES_PER_STEP> heading{};
-    int iTo = 0;             // the trailing foot's toe-off frame
-    double phiOff = 0;       // ... and phase
+    int iTo = 0;       // the trailing foot's toe-off frame
+    double phiOff = 0; // ... and phase
     DhmPosture atToeOff{};
     std::array<ClampedSpline, 3> path; // the swing ankle's path (A9)
     double p2 = 0;                     // its last inner knot
@@ -214,8 +216,8 @@ void Walker::stairTarget(StairStep& S) {
     target[size_t(kneeSt)] = plan.join ? 0.5 * S.qCur[size_t(kneeSt)] : S.G(StairJoint::KneeFlexion, 0.5);
     target[size_t(dof(DhmDof::ToeLExtension, stance))] = 0;
     target[size_t(dof(DhmDof::ToeLExtension, sw))] = plan.landingPitch; // the toes flat under a forefoot landing
-    for (int d : {dof(DhmDof::HipLAbduction, stance), dof(DhmDof::HipLRotation, stance),
-                  dof(DhmDof::AnkleLInversion, stance)})
+    for (int d :
+         {dof(DhmDof::HipLAbduction, stance), dof(DhmDof::HipLRotation, stance), dof(DhmDof::AnkleLInversion, stance)})
         target[size_t(d)] = S.qCur[size_t(d)];
     // At φ = 1 the stance foot lies flat: its plant is where the flat foot's pivot point is. The swing leg starts
     // from the key-frame each time, so that the search's rounds do not accumulate its turns.

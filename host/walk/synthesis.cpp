@@ -974,8 +974,7 @@ Result<WalkPace> checkWalkInputs(const WalkConfig& cfg, const Trajectory& trajec
         return Error::badInput("stride " + std::to_string(cfg.stride) + " m is outside (0, 2] m");
     const double stride = cfg.stride > 0 ? cfg.stride : reference.strideLength;
     if (!(stride > 0) || stride > 2.0)
-        return Error::badInput("the reference clip's stride " + std::to_string(stride) +
-                               " m is outside (0, 2] m");
+        return Error::badInput("the reference clip's stride " + std::to_string(stride) + " m is outside (0, 2] m");
     if (cfg.stride > 0 && reference.strideLength > 0 &&
         !(cfg.stride >= STRIDE_RATIO_MIN * reference.strideLength &&
           cfg.stride <= STRIDE_RATIO_MAX * reference.strideLength)) {
@@ -983,17 +982,15 @@ Result<WalkPace> checkWalkInputs(const WalkConfig& cfg, const Trajectory& trajec
         std::snprintf(buf, sizeof buf,
                       "stride %.3f m is outside the range this gait adapts to, [%.2f, %.2f] m (%.1f to %.1f times "
                       "its clip's %.2f m)",
-                      cfg.stride, STRIDE_RATIO_MIN * reference.strideLength,
-                      STRIDE_RATIO_MAX * reference.strideLength, STRIDE_RATIO_MIN, STRIDE_RATIO_MAX,
-                      reference.strideLength);
+                      cfg.stride, STRIDE_RATIO_MIN * reference.strideLength, STRIDE_RATIO_MAX * reference.strideLength,
+                      STRIDE_RATIO_MIN, STRIDE_RATIO_MAX, reference.strideLength);
         return Error::badInput(buf);
     }
     if (cfg.cadence != 0 && !(cfg.cadence >= 20 && cfg.cadence <= 250))
         return Error::badInput("cadence " + std::to_string(cfg.cadence) + " steps/min is outside [20, 250]");
     const double cadence = cfg.cadence > 0 ? cfg.cadence : reference.cadence;
     if (!(cadence >= 20 && cadence <= 250))
-        return Error::badInput("the reference clip's cadence " + std::to_string(cadence) +
-                               " steps/min is implausible");
+        return Error::badInput("the reference clip's cadence " + std::to_string(cadence) + " steps/min is implausible");
     if (!std::isnan(cfg.stepWidth) && !(cfg.stepWidth >= 0 && cfg.stepWidth <= 0.6))
         return Error::badInput("step width " + std::to_string(cfg.stepWidth) + " m is outside [0, 0.6] m");
     if (!(cfg.footprint.radius > 0 && cfg.footprint.radius <= 1) || !(cfg.footprint.clusterGap > 0) ||
@@ -1052,8 +1049,8 @@ Result<WalkResult> synthesiseWalk(Context& ctx, const WalkConfig& cfg, const Env
     const Polyline path = makePolyline(trajectory.points);
     const Polyline floorLine = makePolyline(floorPointsOf(trajectory, *grid));
     if (path.length() < 0.5 * stride)
-        return Error::badInput("the trajectory (" + std::to_string(path.length()) +
-                               " m) is shorter than one step (" + std::to_string(0.5 * stride) + " m)");
+        return Error::badInput("the trajectory (" + std::to_string(path.length()) + " m) is shorter than one step (" +
+                               std::to_string(0.5 * stride) + " m)");
     const Polyline goals = resample(path, 0.5 * stride);
 
     // 4. Step by step. The walk ends at the goal, or where it cannot go on (with the reason): no progress along the

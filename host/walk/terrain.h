@@ -23,10 +23,10 @@
 namespace host::walkdetail {
 
 struct TerrainConfig {
-    double sampleStep = 0.01;  ///< metres of arc between profile samples, [0.005, 0.05]
+    double sampleStep = 0.01;   ///< metres of arc between profile samples, [0.005, 0.05]
     double searchRadius = 0.08; ///< metres: each sample takes the walk point horizontally nearest it within this
-    double minRiser = 0.05;    ///< metres: a height change at least this large between segments is a riser, > 0
-    double rampSlopeDeg = 2.0; ///< degrees: a step whose heels differ by a steeper slope is a ramp step, > 0
+    double minRiser = 0.05;     ///< metres: a height change at least this large between segments is a riser, > 0
+    double rampSlopeDeg = 2.0;  ///< degrees: a step whose heels differ by a steeper slope is a ramp step, > 0
 };
 
 /// One surface along the path: [s0, s1] in arc length (walking direction), its height at s0 and its slope.

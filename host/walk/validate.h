@@ -19,7 +19,7 @@
 namespace host {
 
 struct ValidateConfig {
-    WalkConfig walk;            ///< stride, cadence and first foot are set from the target
+    WalkConfig walk; ///< stride, cadence and first foot are set from the target
     /// The DHM reproduces the person: where the target's own swing foot passes lower over its floor than
     /// walk.minClearance (the DHM's sole points on some gait-lab clips pass at or below their floor), the walk keeps
     /// the target's clearance instead, never below 0, so that the lift does not bend the hip and knee away from the

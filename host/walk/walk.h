@@ -112,15 +112,15 @@ struct WalkConfig {
     /// the clearance lift gives some of it back).
     double swingKneeGain = 0.25;
     double swingKneeGainShorter = 0.5;
-    double ikTolerance = 0.002;  ///< metres: CCD stops when the swing heel is this
-                                 ///< close to x_f, (0, 0.05]
-    double maxReachError = 0.02; ///< metres: a larger CCD residual makes the
-                                 ///< footprint unreachable, (0, 0.5]
-    int ccdIterations = 40;      ///< CCD sweeps over the leg DOF, [1, 1000]
-    double maxTurnPerStep = 0.6; ///< radians of heading change one step may take, (0, π/2]
-    int maxSteps = 0;            ///< 0: 3 × trajectory length / step length + 20
-    double goalTolerance = 0.0;  ///< metres of trajectory left at which the walk
-                                 ///< stops; 0: half a step length
+    double ikTolerance = 0.002;    ///< metres: CCD stops when the swing heel is this
+                                   ///< close to x_f, (0, 0.05]
+    double maxReachError = 0.02;   ///< metres: a larger CCD residual makes the
+                                   ///< footprint unreachable, (0, 0.5]
+    int ccdIterations = 40;        ///< CCD sweeps over the leg DOF, [1, 1000]
+    double maxTurnPerStep = 0.6;   ///< radians of heading change one step may take, (0, π/2]
+    int maxSteps = 0;              ///< 0: 3 × trajectory length / step length + 20
+    double goalTolerance = 0.0;    ///< metres of trajectory left at which the walk
+                                   ///< stops; 0: half a step length
     double nosingClearance = 0.02; ///< metres the swing sole keeps above every stair nosing it passes, [0, 0.2]
     int stallSteps = 3;            ///< steps without progress along the trajectory that end the walk, [1, 100]
     StairPattern stairPattern = StairPattern::StepOverStep;

@@ -13,8 +13,8 @@ WS_BEGIN_NAMESPACE
 
 /// Push constants of both prefix-sum kernels.
 struct PrefixSumPush {
-    uint count;        ///< values in the bound range (the last block may be partial)
-    uint first_block;  ///< block index of this dispatch's workgroup 0 within the bound range (dispatch splitting)
+    uint count;       ///< values in the bound range (the last block may be partial)
+    uint first_block; ///< block index of this dispatch's workgroup 0 within the bound range (dispatch splitting)
     uint pad0;
     uint pad1;
 };
@@ -26,15 +26,15 @@ WS_CHECK_OFFSET(PrefixSumPush, pad1, 12)
 
 /// Values each invocation scans serially; 16 amortises the workgroup barriers (3x faster than 4 on lavapipe).
 WS_CONST uint PREFIX_SUM_ITEMS_PER_THREAD = 16u;
-WS_CONST uint PREFIX_SUM_MAX_WORKGROUP = 256u;  ///< upper bound for the shared-memory arrays
+WS_CONST uint PREFIX_SUM_MAX_WORKGROUP = 256u; ///< upper bound for the shared-memory arrays
 
 // prefix_sum_blocks.comp
-WS_CONST uint PREFIX_SUM_BINDING_INPUT = 0u;   ///< uint[count]
-WS_CONST uint PREFIX_SUM_BINDING_OUTPUT = 1u;  ///< uint[count], exclusive scan within each block
-WS_CONST uint PREFIX_SUM_BINDING_SUMS = 2u;    ///< uint[blocks], total of each block
+WS_CONST uint PREFIX_SUM_BINDING_INPUT = 0u;  ///< uint[count]
+WS_CONST uint PREFIX_SUM_BINDING_OUTPUT = 1u; ///< uint[count], exclusive scan within each block
+WS_CONST uint PREFIX_SUM_BINDING_SUMS = 2u;   ///< uint[blocks], total of each block
 // prefix_sum_add.comp
-WS_CONST uint PREFIX_SUM_BINDING_DATA = 0u;     ///< uint[count], block-local scan, completed in place
-WS_CONST uint PREFIX_SUM_BINDING_OFFSETS = 1u;  ///< uint[blocks], exclusive scan of the block totals
+WS_CONST uint PREFIX_SUM_BINDING_DATA = 0u;    ///< uint[count], block-local scan, completed in place
+WS_CONST uint PREFIX_SUM_BINDING_OFFSETS = 1u; ///< uint[blocks], exclusive scan of the block totals
 
 WS_END_NAMESPACE
 

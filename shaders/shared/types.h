@@ -28,22 +28,34 @@
 #define WS_CONST inline constexpr
 #define WS_BEGIN_NAMESPACE namespace shaders {
 #define WS_END_NAMESPACE }
-#define WS_CHECK_LAYOUT(type, size, align)                                                                           \
-    static_assert(sizeof(type) == (size), #type ": size differs from the std430 layout");                           \
+#define WS_CHECK_LAYOUT(type, size, align)                                                                             \
+    static_assert(sizeof(type) == (size), #type ": size differs from the std430 layout");                              \
     static_assert(alignof(type) == (align), #type ": alignment differs from the std430 layout");
-#define WS_CHECK_OFFSET(type, field, offset)                                                                         \
+#define WS_CHECK_OFFSET(type, field, offset)                                                                           \
     static_assert(offsetof(type, field) == (offset), #type "::" #field ": offset differs from the std430 layout");
 
 namespace shaders {
 using uint = std::uint32_t;
 static_assert(sizeof(int) == 4 && sizeof(float) == 4, "GLSL int and float are 32-bit");
 
-struct alignas(8) uvec2 { uint x, y; };
-struct alignas(8) ivec2 { int x, y; };
-struct alignas(8) vec2 { float x, y; };
-struct alignas(16) uvec4 { uint x, y, z, w; };
-struct alignas(16) ivec4 { int x, y, z, w; };
-struct alignas(16) vec4 { float x, y, z, w; };
+struct alignas(8) uvec2 {
+    uint x, y;
+};
+struct alignas(8) ivec2 {
+    int x, y;
+};
+struct alignas(8) vec2 {
+    float x, y;
+};
+struct alignas(16) uvec4 {
+    uint x, y, z, w;
+};
+struct alignas(16) ivec4 {
+    int x, y, z, w;
+};
+struct alignas(16) vec4 {
+    float x, y, z, w;
+};
 } // namespace shaders
 #endif
 

@@ -48,19 +48,19 @@ WS_CONST uint DOWNSAMPLE_BINDING_STATION = 5u;   ///< out uint[voxels]
 // index in the data is global (voxel v, brick b), and each binding holds a window of its array, starting at the
 // global index named here (gpu/kernels/voxel_model.cpp plans the chunks; all bases are 0 for one chunk).
 struct VoxelNormalsPush {
-    uint voxel_count;    ///< end (global, exclusive) of this chunk's voxels
-    uint first_group;    ///< dispatch splitting, relative to first_voxel
-    uint offset_count;   ///< the radius sphere: the first offset_count offsets (host::normalOffsets)
-    uint inner_count;    ///< pca: the first inner_count offsets are the inner sphere (host::innerOffsetCount)
-    uint min_neighbours; ///< pca: fewer occupied neighbours leave the normal undefined
-    float min_spread;    ///< pca: middle eigenvalue / trace below this is a line
-    float tau;           ///< orient: plane distance (metres) for the edge repair, half a voxel
-    uint scanner_count;  ///< orient: entries in the scanner buffer
-    uint first_voxel;    ///< first voxel (global) of this chunk
-    uint own_voxel;      ///< global voxel at element 0 of brick_slot, station and the outputs
-    uint own_brick;      ///< global brick at element 0 of neighbours
-    uint window_voxel;   ///< global voxel at element 0 of centroids (and of raw, variation as orient inputs)
-    uint window_brick;   ///< global brick at element 0 of masks and word_base
+    uint voxel_count;      ///< end (global, exclusive) of this chunk's voxels
+    uint first_group;      ///< dispatch splitting, relative to first_voxel
+    uint offset_count;     ///< the radius sphere: the first offset_count offsets (host::normalOffsets)
+    uint inner_count;      ///< pca: the first inner_count offsets are the inner sphere (host::innerOffsetCount)
+    uint min_neighbours;   ///< pca: fewer occupied neighbours leave the normal undefined
+    float min_spread;      ///< pca: middle eigenvalue / trace below this is a line
+    float tau;             ///< orient: plane distance (metres) for the edge repair, half a voxel
+    uint scanner_count;    ///< orient: entries in the scanner buffer
+    uint first_voxel;      ///< first voxel (global) of this chunk
+    uint own_voxel;        ///< global voxel at element 0 of brick_slot, station and the outputs
+    uint own_brick;        ///< global brick at element 0 of neighbours
+    uint window_voxel;     ///< global voxel at element 0 of centroids (and of raw, variation as orient inputs)
+    uint window_brick;     ///< global brick at element 0 of masks and word_base
     float distance_weight; ///< orient: weight of the plane distance in the plane choice (1 / tau, or 0: flatness only)
     uint fill_undefined;   ///< orient: 1 = a voxel without a fit of its own takes its candidates' plane
     uint wide_count;       ///< pca: offsets up to here are the wide fallback sphere (host::normalOffsets)

@@ -21,9 +21,9 @@ TEST(PlyWriter, FloatCloudWithAllProperties) {
     c.station = {0, 1};
     auto b = host::encodePly(c);
     ASSERT_TRUE(b.ok());
-    const std::string &s = *b;
+    const std::string& s = *b;
     const std::string header = s.substr(0, s.find("end_header\n") + 11);
-    for (const char *p :
+    for (const char* p :
          {"format binary_little_endian 1.0", "element vertex 2", "property float x", "property float nx",
           "property float intensity", "property uchar red", "property ushort scalar_label",
           "property int scalar_instance", "property ushort scalar_station"})

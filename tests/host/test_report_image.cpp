@@ -15,7 +15,8 @@ TEST(Png, WriteThenReadGivesTheSamePixels) {
     Image img(37, 21);
     for (int y = 0; y < img.height; ++y)
         for (int x = 0; x < img.width; ++x)
-            img.at(x, y) = {static_cast<uint8_t>(x * 7), static_cast<uint8_t>(y * 11), static_cast<uint8_t>(x ^ y), 200};
+            img.at(x, y) = {static_cast<uint8_t>(x * 7), static_cast<uint8_t>(y * 11), static_cast<uint8_t>(x ^ y),
+                            200};
     auto dir = testsupport::scratchDir("png");
     ASSERT_TRUE(writePng(img, dir / "a.png").ok());
     auto back = readPng(dir / "a.png");
@@ -34,7 +35,7 @@ TEST(Png, CorruptFilesGiveErrorsNamingTheFile) {
 
     std::ofstream(dir / "truncated.png", std::ios::binary) << bytes.substr(0, bytes.size() - 20);
     std::string flipped = bytes;
-    flipped[40] = static_cast<char>(flipped[40] ^ 0x55);  // inside IDAT: the CRC no longer matches
+    flipped[40] = static_cast<char>(flipped[40] ^ 0x55); // inside IDAT: the CRC no longer matches
     std::ofstream(dir / "flipped.png", std::ios::binary) << flipped;
     std::ofstream(dir / "text.png") << "not a png at all";
     for (const char* name : {"truncated.png", "flipped.png", "text.png", "missing.png"}) {

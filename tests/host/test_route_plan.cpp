@@ -46,7 +46,8 @@ const Building& building() {
     return b;
 }
 
-RouteQuery query(glm::dvec3 s, glm::dvec3 g, const std::string& profile = "adult", const std::string& pref = "shortest") {
+RouteQuery query(glm::dvec3 s, glm::dvec3 g, const std::string& profile = "adult",
+                 const std::string& pref = "shortest") {
     RouteQuery q;
     q.start = s;
     q.goal = g;
@@ -175,7 +176,7 @@ TEST(Route, TrajectoryNeverTurnsOnTheSpotWhereverTheStartIs) {
             ASSERT_TRUE(r.ok() && r->reachable) << x;
             const Trajectory& t = r->trajectory;
             for (size_t i = 0; i < t.curvature.size() && t.floor[i].y < 1.5; ++i) {
-                if (std::hypot(t.floor[i].x - x, t.floor[i].y - 1.0) > 0.5) break;  // the first half metre
+                if (std::hypot(t.floor[i].x - x, t.floor[i].y - 1.0) > 0.5) break; // the first half metre
                 if (std::abs(t.curvature[i]) > worst) worst = std::abs(t.curvature[i]), worstX = x;
             }
         }

@@ -81,8 +81,8 @@ TEST(PathSearch, BoundedDepthFirstFindsEveryPathUnderTheBound) {
         auto truth = allSimplePaths(g, 0, 7);
         if (truth.empty()) continue;
         const double bound = truth.front().weight * 1.3;
-        const size_t expected = static_cast<size_t>(
-            std::count_if(truth.begin(), truth.end(), [&](auto& p) { return p.weight <= bound; }));
+        const size_t expected =
+            static_cast<size_t>(std::count_if(truth.begin(), truth.end(), [&](auto& p) { return p.weight <= bound; }));
         auto dfs = search.boundedDepthFirst(0, 7, bound, 1000);
         EXPECT_EQ(dfs.size(), expected) << "seed " << seed;
         auto capped = search.boundedDepthFirst(0, 7, bound, 2);

@@ -29,22 +29,34 @@ const Pipeline& pipeline(const std::string& preset) {
     slot = std::make_unique<Pipeline>();
     Context ctx;
     auto scene = scenes::loadPreset(ctx, preset);
-    if (!scene) { ADD_FAILURE() << scene.error().message; return *slot; }
+    if (!scene) {
+        ADD_FAILURE() << scene.error().message;
+        return *slot;
+    }
     slot->scene = std::move(*scene);
     // Scans dense enough for 5 cm voxels everywhere on the floors (the graph's own scene tests use the same).
     scenes::ScanConfig scfg;
     // The ramps at a grazing angle need more points than the flat presets.
     scfg.targetPoints = preset == "office-small" ? 3000000 : preset == "ramps" ? 2000000 : 600000;
     auto scan = scenes::scanScene(ctx, scfg, slot->scene);
-    if (!scan) { ADD_FAILURE() << scan.error().message; return *slot; }
+    if (!scan) {
+        ADD_FAILURE() << scan.error().message;
+        return *slot;
+    }
     ModelConfig mc;
     mc.device = Device::Cpu;
     mc.grid.voxelSize = 0.05;
     auto built = buildEnvironmentModel(ctx, mc, scan->cloud);
-    if (!built) { ADD_FAILURE() << built.error().message; return *slot; }
+    if (!built) {
+        ADD_FAILURE() << built.error().message;
+        return *slot;
+    }
     slot->model = std::move(built->model);
     auto graph = buildNavGraph(ctx, NavGraphConfig{}, slot->model);
-    if (!graph) { ADD_FAILURE() << graph.error().message; return *slot; }
+    if (!graph) {
+        ADD_FAILURE() << graph.error().message;
+        return *slot;
+    }
     slot->graph = std::move(*graph);
     slot->planner = std::make_unique<RoutePlanner>(slot->model, slot->graph);
     return *slot;
@@ -92,7 +104,7 @@ TEST_P(RouteOnScene, EveryKnownPairGetsTheKnownAnswerForEachProfile) {
                     const bool named = w == "no door" ? r->reason.find("not connected") != std::string::npos
                                        : w == "step"  ? r->reason.find("step") != std::string::npos ||
                                                            r->reason.find("threshold") != std::string::npos
-                                                      : r->reason.find(w) != std::string::npos;
+                                                     : r->reason.find(w) != std::string::npos;
                     EXPECT_TRUE(named) << GetParam() << ": " << pair.name << ": truth '" << truth.reason << "' vs '"
                                        << r->reason << "'";
                 }
@@ -138,4 +150,3 @@ TEST(RouteOnOffice, WheelchairAvoidsTheStairsAndTheNarrowPassage) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Presets, RouteOnScene, ::testing::Values("office-small", "narrow", "ramps"));
-

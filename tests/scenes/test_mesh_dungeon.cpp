@@ -19,7 +19,7 @@ TEST(MeshScene, DungeonIsScannedWithItsStairsLabelled) {
     ASSERT_TRUE(s.ok()) << s.error().message;
     EXPECT_GE(s->stations.size(), 6u);
     ASSERT_GE(s->truth.stairs.size(), 1u);
-    for (const auto &st : s->truth.stairs) {
+    for (const auto& st : s->truth.stairs) {
         // Its stairs rise 0.2 m per step (see the up-facing faces' heights).
         EXPECT_NEAR(st.riser, 0.2, 0.03) << st.name;
         EXPECT_GE(st.treadIds.size(), 3u);
@@ -30,14 +30,13 @@ TEST(MeshScene, DungeonIsScannedWithItsStairsLabelled) {
     ASSERT_TRUE(scan.ok());
     EXPECT_NEAR(double(scan->cloud.size()), 200000.0, 20000.0);
     std::map<scenes::SurfaceClass, size_t> n;
-    for (auto l : scan->cloud.label)
-        n[scenes::SurfaceClass(l)]++;
+    for (auto l : scan->cloud.label) n[scenes::SurfaceClass(l)]++;
     EXPECT_GT(n[scenes::SurfaceClass::Floor], 20000u);
     EXPECT_GT(n[scenes::SurfaceClass::Wall], 10000u);
     EXPECT_GT(n[scenes::SurfaceClass::StairTread], 200u);
     EXPECT_GT(n[scenes::SurfaceClass::StairRiser], 50u);
     // Every stair found is seen and labelled on several treads (spiral stairs hide most treads from one station).
-    for (const auto &st : s->truth.stairs) {
+    for (const auto& st : s->truth.stairs) {
         std::map<int, size_t> perTread;
         for (size_t i = 0; i < scan->cloud.size(); ++i)
             if (std::find(st.treadIds.begin(), st.treadIds.end(), scan->cloud.labelId[i]) != st.treadIds.end())
@@ -47,7 +46,7 @@ TEST(MeshScene, DungeonIsScannedWithItsStairsLabelled) {
     // Treads carry the id of a stair tread surface, and lie at its height.
     for (size_t i = 0; i < scan->cloud.size(); ++i)
         if (scan->cloud.label[i] == uint16_t(scenes::SurfaceClass::StairTread)) {
-            const auto *surf = s->truth.surface(scan->cloud.labelId[i]);
+            const auto* surf = s->truth.surface(scan->cloud.labelId[i]);
             ASSERT_NE(surf, nullptr);
             EXPECT_EQ(surf->kind, "stair_tread");
             EXPECT_NEAR(scan->cloud.positions[i].z, surf->zMin, 0.02);

@@ -11,14 +11,14 @@
 
 namespace {
 
-std::filesystem::path writeFile(const std::string &name, const std::string &text) {
+std::filesystem::path writeFile(const std::string& name, const std::string& text) {
     static const auto dir = testsupport::scratchDir("mesh-files");
     const auto p = dir / name;
     std::ofstream(p) << text;
     return p;
 }
 
-std::string readError(const std::string &name, const std::string &text) {
+std::string readError(const std::string& name, const std::string& text) {
     const auto p = writeFile(name, text);
     auto r = scenes::readObj(p, false);
     EXPECT_FALSE(r.ok());
@@ -35,21 +35,19 @@ std::string roomObj() {
     auto box = [&](double x0, double y0, double z0, double x1, double y1, double z1, bool inward) {
         const double v[8][3] = {{x0, y0, z0}, {x1, y0, z0}, {x1, y1, z0}, {x0, y1, z0},
                                 {x0, y0, z1}, {x1, y0, z1}, {x1, y1, z1}, {x0, y1, z1}};
-        for (auto &p : v)
+        for (auto& p : v)
             s += "v " + std::to_string(p[0]) + " " + std::to_string(p[1]) + " " + std::to_string(p[2]) + "\n";
         const int f[6][4] = {{1, 4, 3, 2}, {5, 6, 7, 8}, {1, 2, 6, 5}, {2, 3, 7, 6}, {3, 4, 8, 7}, {4, 1, 5, 8}};
-        for (auto &q : f) {
+        for (auto& q : f) {
             s += "f";
-            for (int k = 0; k < 4; ++k)
-                s += " " + std::to_string(base + q[inward ? 3 - k : k]);
+            for (int k = 0; k < 4; ++k) s += " " + std::to_string(base + q[inward ? 3 - k : k]);
             s += "\n";
         }
         base += 8;
     };
     box(0, 0, 0, 10, 6, 3, true);
     // Steps as game meshes model them: each a slab from the tread below to its own.
-    for (int i = 0; i < 5; ++i)
-        box(6 + 0.28 * i, 1, 0.17 * i, 6 + 0.28 * (i + 1), 2.2, 0.17 * (i + 1), false);
+    for (int i = 0; i < 5; ++i) box(6 + 0.28 * i, 1, 0.17 * i, 6 + 0.28 * (i + 1), 2.2, 0.17 * (i + 1), false);
     return s;
 }
 

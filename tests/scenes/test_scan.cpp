@@ -21,9 +21,9 @@ struct Fixture {
 };
 
 /// office-small scanned once with the default config (seed 1, sigma 3 mm), shared by the tests that only read it.
-const Fixture &officeSmall() {
-    static Fixture *f = [] {
-        auto *x = new Fixture;
+const Fixture& officeSmall() {
+    static Fixture* f = [] {
+        auto* x = new Fixture;
         auto s = scenes::loadPreset(x->ctx, "office-small");
         EXPECT_TRUE(s.ok()) << s.error().message;
         x->scene = std::move(s.value());
@@ -35,18 +35,17 @@ const Fixture &officeSmall() {
     return *f;
 }
 
-std::map<SurfaceClass, size_t> classCounts(const host::PointCloud &c) {
+std::map<SurfaceClass, size_t> classCounts(const host::PointCloud& c) {
     std::map<SurfaceClass, size_t> m;
-    for (auto l : c.label)
-        m[SurfaceClass(l)]++;
+    for (auto l : c.label) m[SurfaceClass(l)]++;
     return m;
 }
 
 } // namespace
 
 TEST(Scan, SmallPresetsStayUnder200kPointsAndCarryEveryLabel) {
-    const auto &f = officeSmall();
-    const auto &c = f.scan.cloud;
+    const auto& f = officeSmall();
+    const auto& c = f.scan.cloud;
     EXPECT_GT(c.size(), 50000u);
     EXPECT_LE(c.size(), 200000u);
     ASSERT_EQ(c.label.size(), c.size());
@@ -60,7 +59,7 @@ TEST(Scan, SmallPresetsStayUnder200kPointsAndCarryEveryLabel) {
                      SurfaceClass::Ceiling, SurfaceClass::FurnitureTop, SurfaceClass::FurnitureSide,
                      SurfaceClass::Barrier, SurfaceClass::Column, SurfaceClass::Landing})
         EXPECT_GT(counts.count(cls) ? counts.at(cls) : 0u, 10u) << scenes::className(cls);
-    for (const char *name : {"ramps", "narrow"}) {
+    for (const char* name : {"ramps", "narrow"}) {
         host::Context ctx;
         auto s = scenes::loadPreset(ctx, name);
         ASSERT_TRUE(s.ok()) << s.error().message;
@@ -72,7 +71,7 @@ TEST(Scan, SmallPresetsStayUnder200kPointsAndCarryEveryLabel) {
 }
 
 TEST(Scan, EveryRayOfAClosedBuildingReturnsAndStationsFollowInOrder) {
-    const auto &f = officeSmall();
+    const auto& f = officeSmall();
     // The office is closed on all sides and every station stands > 0.4 m (min range) from all surfaces.
     EXPECT_EQ(f.scan.stats.points, f.scan.stats.rays);
     ASSERT_EQ(f.scan.stationBegin.size(), f.scan.stations.size() + 1);
@@ -125,8 +124,8 @@ TEST(Scan, RangeNoiseIsGaussianWithTheConfiguredSigma) {
 }
 
 TEST(Scan, WalkLabelledPointsLieOnTheirTrueSurfaceWithin4Sigma) {
-    const auto &f = officeSmall();
-    const auto &c = f.scan.cloud;
+    const auto& f = officeSmall();
+    const auto& c = f.scan.cloud;
     const double sigma = 0.003;
     size_t checked = 0, outside4 = 0;
     for (size_t i = 0; i < c.size(); ++i) {
@@ -148,9 +147,9 @@ TEST(Scan, WalkLabelledPointsLieOnTheirTrueSurfaceWithin4Sigma) {
 }
 
 TEST(Scan, LabelsAgreeWithGeometry) {
-    const auto &f = officeSmall();
-    const auto &c = f.scan.cloud;
-    const auto &t = f.scene.truth;
+    const auto& f = officeSmall();
+    const auto& c = f.scan.cloud;
+    const auto& t = f.scene.truth;
     size_t walls = 0;
     for (size_t i = 0; i < c.size(); ++i) {
         const auto cls = SurfaceClass(c.label[i]);
@@ -175,8 +174,7 @@ TEST(Scan, LabelsAgreeWithGeometry) {
             if (i % 5 == 0) {
                 // Noise may carry a point on a wall's top or a lintel's underside 4 sigma past it in z.
                 bool near = false;
-                for (double dz : {0.0, -0.012, 0.012})
-                    near |= t.distanceToNearestWall(p + glm::dvec3(0, 0, dz)) < 0.02;
+                for (double dz : {0.0, -0.012, 0.012}) near |= t.distanceToNearestWall(p + glm::dvec3(0, 0, dz)) < 0.02;
                 if (!near) {
                     // Slab edges and the top riser sliver are walls too; they sit on floor or stair solids.
                     near =
@@ -190,7 +188,7 @@ TEST(Scan, LabelsAgreeWithGeometry) {
             break;
         }
         if (scenes::isWalkClass(cls)) {
-            const auto *s = t.surface(c.labelId[i]);
+            const auto* s = t.surface(c.labelId[i]);
             ASSERT_NE(s, nullptr);
             EXPECT_TRUE(s->walkable);
             if (cls == SurfaceClass::StairTread) {
@@ -198,7 +196,7 @@ TEST(Scan, LabelsAgreeWithGeometry) {
             }
         }
         if (cls == SurfaceClass::FurnitureTop) {
-            const auto *s = t.surface(c.labelId[i]);
+            const auto* s = t.surface(c.labelId[i]);
             ASSERT_NE(s, nullptr);
             EXPECT_EQ(s->kind, "furniture_top");
         }
@@ -207,14 +205,14 @@ TEST(Scan, LabelsAgreeWithGeometry) {
 }
 
 TEST(Scan, NoPointIsBehindASolidAsSeenFromItsStation) {
-    const auto &f = officeSmall();
-    const auto &c = f.scan.cloud;
+    const auto& f = officeSmall();
+    const auto& c = f.scan.cloud;
     size_t checked = 0;
     for (size_t i = 0; i < c.size(); i += 3) {
         const glm::dvec3 o = f.scene.stations[c.station[i]].position;
         const glm::dvec3 p(c.positions[i]);
         // Spare 2 cm at the point (> 4 sigma of noise) so that the surface the point lies on does not count.
-        const auto *s = f.scene.truth.segmentHitsSolid(o, p, 0.02);
+        const auto* s = f.scene.truth.segmentHitsSolid(o, p, 0.02);
         if (s && s->cls != SurfaceClass::Other) {
             ADD_FAILURE() << "point " << i << " at " << p.x << "," << p.y << "," << p.z << " seen from station "
                           << c.station[i] << " lies behind " << s->name;
@@ -266,7 +264,7 @@ TEST(Scan, OffsetGivesDoubleWorldCoordinatesAndStationPosesMapBack) {
         ASSERT_EQ(sc.cloud.size(), r->stationBegin[st + 1] - r->stationBegin[st]);
         for (size_t k = 0; k < sc.cloud.size(); k += 101) {
             const glm::dvec3 q(sc.cloud.positions[k]);
-            const double *m = sc.pose;
+            const double* m = sc.pose;
             const glm::dvec3 w(m[0] * q.x + m[1] * q.y + m[2] * q.z + m[3], m[4] * q.x + m[5] * q.y + m[6] * q.z + m[7],
                                m[8] * q.x + m[9] * q.y + m[10] * q.z + m[11]);
             const glm::dvec3 expect = cfg.offset + glm::dvec3(r->cloud.positions[r->stationBegin[st] + k]);
@@ -277,10 +275,10 @@ TEST(Scan, OffsetGivesDoubleWorldCoordinatesAndStationPosesMapBack) {
 }
 
 TEST(Scan, DensityFallsOffWithRange) {
-    const auto &f = officeSmall();
+    const auto& f = officeSmall();
     // Angular sampling: points per m² of floor ∝ cos(incidence) / r². Count floor points of station 5 (corridor)
     // near to and far from it on the corridor floor.
-    const auto &c = f.scan.cloud;
+    const auto& c = f.scan.cloud;
     const glm::dvec3 o = f.scene.stations[4].position;
     size_t near = 0, far = 0;
     for (size_t i = f.scan.stationBegin[4]; i < f.scan.stationBegin[5]; ++i) {

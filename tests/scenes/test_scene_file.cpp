@@ -11,14 +11,14 @@
 
 namespace {
 
-std::filesystem::path writeFile(const std::string &name, const std::string &text) {
+std::filesystem::path writeFile(const std::string& name, const std::string& text) {
     static const auto dir = testsupport::scratchDir("scene-files");
     const auto p = dir / name;
     std::ofstream(p) << text;
     return p;
 }
 
-host::Error loadError(const std::filesystem::path &p) {
+host::Error loadError(const std::filesystem::path& p) {
     host::Context ctx;
     auto r = scenes::loadScene(ctx, p.string());
     EXPECT_FALSE(r.ok());
@@ -27,13 +27,15 @@ host::Error loadError(const std::filesystem::path &p) {
     return r.error();
 }
 
-bool has(const host::Error &e, const std::string &s) { return e.message.find(s) != std::string::npos; }
+bool has(const host::Error& e, const std::string& s) {
+    return e.message.find(s) != std::string::npos;
+}
 
 } // namespace
 
 TEST(SceneFile, PresetWrittenAsJsonScansToTheSameBytes) {
     host::Context ctx;
-    for (const char *name : {"narrow", "ramps", "office-small"}) {
+    for (const char* name : {"narrow", "ramps", "office-small"}) {
         auto d = scenes::presetDescription(name);
         ASSERT_TRUE(d.ok());
         const auto path = writeFile(std::string(name) + ".json", scenes::sceneToJson(*d));
@@ -64,7 +66,7 @@ TEST(SceneFile, MalformedJsonNamesFileAndPosition) {
 TEST(SceneFile, WrongTypeUnknownFieldAndMissingFieldNameTheField) {
     auto d = scenes::presetDescription("narrow").value();
     std::string text = scenes::sceneToJson(d);
-    auto bad = [&](const std::string &from, const std::string &to) {
+    auto bad = [&](const std::string& from, const std::string& to) {
         std::string t = text;
         const auto at = t.find(from);
         EXPECT_NE(at, std::string::npos) << from;

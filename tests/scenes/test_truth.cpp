@@ -10,7 +10,7 @@
 
 namespace {
 
-scenes::BuiltScene preset(const std::string &name) {
+scenes::BuiltScene preset(const std::string& name) {
     host::Context ctx;
     auto s = scenes::loadPreset(ctx, name);
     EXPECT_TRUE(s.ok()) << s.error().message;
@@ -21,13 +21,12 @@ scenes::BuiltScene preset(const std::string &name) {
 
 TEST(Truth, OfficeHasFourRoomsWithThresholdedDoorsAStaircaseAndAMezzanine) {
     const auto s = preset("office");
-    const auto &t = s.truth;
+    const auto& t = s.truth;
     int rooms = 0;
-    for (const auto &surf : t.surfaces)
-        rooms += surf.kind == "room";
+    for (const auto& surf : t.surfaces) rooms += surf.kind == "room";
     EXPECT_EQ(rooms, 4);
     int thresholds = 0;
-    for (const auto &d : t.doors)
+    for (const auto& d : t.doors)
         if (d.kind == "door") {
             EXPECT_GE(d.threshold, 0.01);
             EXPECT_LE(d.threshold, 0.03);
@@ -35,7 +34,7 @@ TEST(Truth, OfficeHasFourRoomsWithThresholdedDoorsAStaircaseAndAMezzanine) {
         }
     EXPECT_EQ(thresholds, 4);
     ASSERT_EQ(t.stairs.size(), 1u);
-    const auto &st = t.stairs[0];
+    const auto& st = t.stairs[0];
     EXPECT_GE(st.riser, 0.15);
     EXPECT_LE(st.riser, 0.18);
     EXPECT_GE(st.tread, 0.27);
@@ -50,21 +49,19 @@ TEST(Truth, OfficeHasFourRoomsWithThresholdedDoorsAStaircaseAndAMezzanine) {
     ASSERT_EQ(narrow.size(), 1u);
     EXPECT_NEAR(narrow[0].width, 0.70, 1e-9);
     bool cable = false;
-    for (const auto &b : t.barriers)
-        cable |= b.kind == "cable" && b.height > 0.005 && b.height < 0.03;
+    for (const auto& b : t.barriers) cable |= b.kind == "cable" && b.height > 0.005 && b.height < 0.03;
     EXPECT_TRUE(cable);
     bool window = false;
-    for (const auto &d : t.doors)
-        window |= d.kind == "window";
+    for (const auto& d : t.doors) window |= d.kind == "window";
     EXPECT_TRUE(window);
 }
 
 TEST(Truth, RampsPresetHasA1to12RampAndOneSteeperThan1to8) {
     const auto s = preset("ramps");
     std::vector<double> grades;
-    for (const auto &surf : s.truth.surfaces)
+    for (const auto& surf : s.truth.surfaces)
         if (surf.kind == "ramp") {
-            const auto &p = surf.patches.at(0);
+            const auto& p = surf.patches.at(0);
             const double run = (p.dir == scenes::Dir::PosX || p.dir == scenes::Dir::NegX) ? p.rect.x1 - p.rect.x0
                                                                                           : p.rect.y1 - p.rect.y0;
             grades.push_back((p.zHigh - p.zLow) / run);
@@ -77,7 +74,7 @@ TEST(Truth, RampsPresetHasA1to12RampAndOneSteeperThan1to8) {
 
 TEST(Truth, QueriesAgreeWithTheLayout) {
     const auto s = preset("office-small");
-    const auto &t = s.truth;
+    const auto& t = s.truth;
     // Corridor centre line between W1 (face at y 5.075) and W3 (face at 6.925).
     EXPECT_NEAR(t.distanceToNearestWall({3.5, 6.0, 1.0}), 0.925, 1e-9);
     // In a doorway the wall is open at walking height.
@@ -89,7 +86,7 @@ TEST(Truth, QueriesAgreeWithTheLayout) {
     EXPECT_GT(t.distanceToNearestWall({1.8, 1.0, 0.0}), 0.5);
     ASSERT_NE(t.surfaceAt({4, 2, 0}), nullptr);
     EXPECT_EQ(t.surfaceAt({4, 2, 0})->name, "room A");
-    const auto *tread = t.surfaceAt({20.1, 13, 0.16});
+    const auto* tread = t.surfaceAt({20.1, 13, 0.16});
     ASSERT_NE(tread, nullptr);
     EXPECT_EQ(tread->kind, "stair_tread");
     EXPECT_EQ(t.surfaceAt({4, 2, 0.5}), nullptr) << "half a metre above a floor is on no surface";
@@ -98,7 +95,7 @@ TEST(Truth, QueriesAgreeWithTheLayout) {
     EXPECT_FALSE(t.isFreeAt({6.3, 0.5, 0})) << "in cabinet A";
     EXPECT_FALSE(t.isFreeAt({2.5, 9.0, 0})) << "in column C1";
     EXPECT_TRUE(t.isFreeAt({20.1, 13, 0.16})) << "on the first tread";
-    const auto *wall = t.segmentHitsSolid({3.5, 3.0, 1.5}, {3.5, 6.0, 1.5});
+    const auto* wall = t.segmentHitsSolid({3.5, 3.0, 1.5}, {3.5, 6.0, 1.5});
     ASSERT_NE(wall, nullptr) << "room A to corridor through W1 away from the door";
     EXPECT_EQ(t.segmentHitsSolid({3.0, 3.0, 1.0}, {3.0, 6.0, 1.0}), nullptr) << "through door A";
 }
@@ -106,14 +103,14 @@ TEST(Truth, QueriesAgreeWithTheLayout) {
 TEST(Truth, PairsKnowWhoCanReachWhat) {
     const scenes::AbilityLimits walker{};
     const scenes::AbilityLimits wheelchair{0.02, 0.8, false, 4.8};
-    auto find = [](const scenes::SceneTruth &t, const std::string &name) {
-        for (const auto &p : t.pairs)
+    auto find = [](const scenes::SceneTruth& t, const std::string& name) {
+        for (const auto& p : t.pairs)
             if (p.name == name) return p;
         ADD_FAILURE() << "no pair " << name;
         return scenes::PairSpec{};
     };
     const auto office = preset("office");
-    for (const auto &p : office.truth.pairs) {
+    for (const auto& p : office.truth.pairs) {
         EXPECT_EQ(scenes::reachableFor(p, walker).reachable, p.reachable) << p.name;
         // Starts and goals lie on walk surfaces.
         EXPECT_NE(office.truth.surfaceAt(p.start), nullptr) << p.name;

@@ -13,8 +13,8 @@
 namespace testsupport {
 
 struct CliRun {
-    int code = -1;    ///< exit code, -1 when the program did not exit normally
-    std::string out;  ///< stdout
+    int code = -1;   ///< exit code, -1 when the program did not exit normally
+    std::string out; ///< stdout
 };
 
 /// `args` is passed to the shell as written (quote paths yourself).

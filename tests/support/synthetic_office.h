@@ -18,7 +18,7 @@ inline SyntheticModel syntheticOffice(double voxel, int rooms) {
         g.solid(-T, -T, 0, D + T, z, H);
         g.solid(W, -T, W + T, D + T, z, H);
         for (int side = 0; side < 2; ++side) {
-            const double wy = side == 0 ? RD : RD + CW;  // corridor wall line
+            const double wy = side == 0 ? RD : RD + CW; // corridor wall line
             for (int r = 0; r < rooms; ++r) {
                 const double x0 = r * RW, dx = x0 + 2.0;
                 g.solid(x0, wy - T / 2, dx, wy + T / 2, z, H);

@@ -1,5 +1,6 @@
 #pragma once
-// Where tests find ../shared/data, and a visible skip when it is absent. Tests that use it carry the CTest label `data`.
+// Where tests find ../shared/data, and a visible skip when it is absent. Tests that use it carry the CTest label
+// `data`.
 
 #include "walkscan/version.h"
 
@@ -20,7 +21,9 @@ inline std::filesystem::path dataDir() {
 }
 
 /// Path of a file under the data folder.
-inline std::filesystem::path dataFile(const std::string& relative) { return dataDir() / relative; }
+inline std::filesystem::path dataFile(const std::string& relative) {
+    return dataDir() / relative;
+}
 
 /// A scratch folder for one test, emptied first. Its name carries the process id: CTest runs each test case as its
 /// own process, in parallel, and cases of one file that shared a folder emptied it under each other.

@@ -3,16 +3,25 @@
 #include <gtest/gtest.h>
 
 namespace {
-const cli::CommandSpec SPEC{"model", "SCAN... -o MODEL", "test", "",
-                            {{"voxel", "M", "voxel size"}, {"json", "", "json"}, {"output", "DIR", "out", false, 'o'},
+const cli::CommandSpec SPEC{"model",
+                            "SCAN... -o MODEL",
+                            "test",
+                            "",
+                            {{"voxel", "M", "voxel size"},
+                             {"json", "", "json"},
+                             {"output", "DIR", "out", false, 'o'},
                              {"transform", "SCAN=FILE", "t", true}},
-                            1, SIZE_MAX};
+                            1,
+                            SIZE_MAX};
 
-std::vector<std::string> v(std::initializer_list<const char*> l) { return {l.begin(), l.end()}; }
+std::vector<std::string> v(std::initializer_list<const char*> l) {
+    return {l.begin(), l.end()};
+}
 } // namespace
 
 TEST(CliArgs, ParsesLongShortInlineAndRepeatable) {
-    auto a = v({"a.ply", "--voxel", "0.05", "-o", "m", "--json", "b.ply", "--transform=a.ply=t.txt", "--transform", "x=y"});
+    auto a =
+        v({"a.ply", "--voxel", "0.05", "-o", "m", "--json", "b.ply", "--transform=a.ply=t.txt", "--transform", "x=y"});
     auto r = cli::parseArgs(SPEC, a);
     ASSERT_TRUE(r.ok()) << r.error().message;
     EXPECT_EQ(r->positional.size(), 2u);

@@ -19,7 +19,9 @@ namespace {
 
 using Run = testsupport::CliRun;
 
-Run run(const std::string& args) { return testsupport::runWalkscan(args); }
+Run run(const std::string& args) {
+    return testsupport::runWalkscan(args);
+}
 
 std::filesystem::path graphFolder(const std::string& name) {
     const auto dir = testsupport::scratchDir(name);

@@ -17,7 +17,9 @@ namespace {
 
 using Run = testsupport::CliRun;
 
-Run run(const std::string& args) { return testsupport::runWalkscan(args); }
+Run run(const std::string& args) {
+    return testsupport::runWalkscan(args);
+}
 
 // A 2 × 2 m floor and a 2 m high wall, 2500 points/m², with two NaN rows.
 std::filesystem::path writeScan(const std::filesystem::path& dir) {

@@ -18,7 +18,9 @@ namespace {
 
 using Run = testsupport::CliRun;
 
-Run walkscan(const std::string& args, std::string* err = nullptr) { return testsupport::runWalkscan(args, err); }
+Run walkscan(const std::string& args, std::string* err = nullptr) {
+    return testsupport::runWalkscan(args, err);
+}
 
 const char* HEADER = "HIERARCHY\nROOT Hips\n{\n\tOFFSET 0 0 0\n\tCHANNELS 6 Xposition Yposition Zposition Zrotation "
                      "Xrotation Yrotation\n\tJOINT Spine\n\t{\n\t\tOFFSET 0 20 0\n\t\tCHANNELS 3 Zrotation Xrotation "

@@ -18,7 +18,9 @@ namespace {
 
 using Run = testsupport::CliRun;
 
-Run walkscan(const std::string& args, std::string* err = nullptr) { return testsupport::runWalkscan(args, err); }
+Run walkscan(const std::string& args, std::string* err = nullptr) {
+    return testsupport::runWalkscan(args, err);
+}
 
 } // namespace
 

@@ -38,7 +38,8 @@ TEST(DemoReport, EveryReferencedImageIsAValidNonBlankPng) {
     }
     // The top view, four DHM views and six joint-angle plots.
     EXPECT_GE(count, 11u);
-    for (const char* section : {"Stage timings", "Top view", "The digital human", "Joint angles", "Metrics", "Barriers"})
+    for (const char* section :
+         {"Stage timings", "Top view", "The digital human", "Joint angles", "Metrics", "Barriers"})
         EXPECT_NE(html.find(section), std::string::npos) << section;
     EXPECT_EQ(html.find("http://"), std::string::npos) << "self-contained: nothing fetched from the network";
     EXPECT_EQ(html.find("https://"), std::string::npos);
@@ -48,9 +49,9 @@ TEST(DemoReport, MetricsHaveTheDocumentedFields) {
     std::ifstream f(DIR / "metrics.json");
     ASSERT_TRUE(f) << "metrics.json missing";
     auto j = nlohmann::json::parse(f);
-    for (const char* key : {"steps", "frames", "path_length_m", "duration_s", "step_lengths_m", "cadence_steps_per_min",
-                            "speed_m_per_s", "joint_differences_to_clip", "foot_slip_mm", "penetration_mm",
-                            "per_step", "step_compute_s"})
+    for (const char* key :
+         {"steps", "frames", "path_length_m", "duration_s", "step_lengths_m", "cadence_steps_per_min", "speed_m_per_s",
+          "joint_differences_to_clip", "foot_slip_mm", "penetration_mm", "per_step", "step_compute_s"})
         EXPECT_TRUE(j.contains(key)) << key;
     EXPECT_GT(j["steps"].get<int>(), 4);
     // The method's 100 frames per step (φ += 0.01), plus the first frame.
@@ -83,7 +84,7 @@ TEST(DemoReport, TheBvhParsesWithWalkscansOwnReader) {
     auto clip = host::readBvh(DIR / "motion.bvh");
     ASSERT_TRUE(clip.ok()) << clip.error().message;
     EXPECT_GT(clip->frameCount, 100u);
-    for (const char* file : {"joint_angles.csv", "footprints.csv", "trajectory.csv", "model/model.json", "model/points.ply",
-                             "model/grid.vdb", "model/graph.json"})
+    for (const char* file : {"joint_angles.csv", "footprints.csv", "trajectory.csv", "model/model.json",
+                             "model/points.ply", "model/grid.vdb", "model/graph.json"})
         EXPECT_TRUE(fs::exists(DIR / file)) << file;
 }

@@ -22,7 +22,8 @@ TEST(ReportBrowser, OpensWithoutConsoleErrorsAndRendersTheReport) {
     const std::string cmd = std::string(chromium) +
                             " --headless --no-sandbox --disable-gpu --disable-quic --no-first-run"
                             " --disable-background-networking --disable-component-update --disable-sync"
-                            " --user-data-dir=" + (dir / "profile").string() +
+                            " --user-data-dir=" +
+                            (dir / "profile").string() +
                             " --enable-logging=stderr --v=0 --window-size=1400,2400 --screenshot=" + shot.string() +
                             " file://" + fs::absolute(report).string() + " > " + log.string() + " 2>&1";
     const int status = std::system(cmd.c_str());
@@ -31,7 +32,8 @@ TEST(ReportBrowser, OpensWithoutConsoleErrorsAndRendersTheReport) {
     std::string line, errors;
     while (std::getline(in, line))
         if (line.find("CONSOLE") != std::string::npos || line.find("Uncaught") != std::string::npos ||
-            line.find("ERR_FILE_NOT_FOUND") != std::string::npos || line.find("Failed to load resource") != std::string::npos)
+            line.find("ERR_FILE_NOT_FOUND") != std::string::npos ||
+            line.find("Failed to load resource") != std::string::npos)
             errors += line + "\n";
     EXPECT_TRUE(errors.empty()) << "console errors:\n" << errors;
     auto png = host::readPng(shot);

@@ -51,8 +51,14 @@ host::Result<ParsedArgs> parseArgs(const CommandSpec& spec, std::span<const std:
             out.positional.push_back(a);
             continue;
         }
-        if (a == "--") { onlyPositional = true; continue; }
-        if (a == "--help" || a == "-h") { out.set("help", "1"); continue; }
+        if (a == "--") {
+            onlyPositional = true;
+            continue;
+        }
+        if (a == "--help" || a == "-h") {
+            out.set("help", "1");
+            continue;
+        }
         const Option* opt = nullptr;
         std::string value;
         bool hasInlineValue = false;
@@ -75,7 +81,8 @@ host::Result<ParsedArgs> parseArgs(const CommandSpec& spec, std::span<const std:
             if (hasInlineValue) return host::Error::badInput("option '--" + opt->name + "' takes no value");
             value = "1";
         } else if (!hasInlineValue) {
-            if (i + 1 >= args.size()) return host::Error::badInput("option '--" + opt->name + "' needs a value " + opt->valueName);
+            if (i + 1 >= args.size())
+                return host::Error::badInput("option '--" + opt->name + "' needs a value " + opt->valueName);
             value = args[++i];
         }
         if (!opt->repeatable && out.has(opt->name))
@@ -98,8 +105,10 @@ std::string helpText(const CommandSpec& spec) {
     s << "\noptions:\n";
     auto line = [&](const std::string& left, const std::string& help) {
         s << "  " << left;
-        if (left.size() < 26) s << std::string(26 - left.size(), ' ');
-        else s << "\n" << std::string(28, ' ');
+        if (left.size() < 26)
+            s << std::string(26 - left.size(), ' ');
+        else
+            s << "\n" << std::string(28, ' ');
         s << help << "\n";
     };
     for (const auto& o : spec.options) {
@@ -156,8 +165,13 @@ std::unique_ptr<host::Context> makeConsoleContext(bool quiet, bool verbose) {
         if (level == host::LogLevel::Debug && !verbose) return;
         if (quiet && level == host::LogLevel::Info) return;
         std::lock_guard lock(state->mutex);
-        if (state->barOpen) { std::fputc('\n', stderr); state->barOpen = false; }
-        const char* prefix = level == host::LogLevel::Warning ? "warning: " : level == host::LogLevel::Error ? "error: " : "";
+        if (state->barOpen) {
+            std::fputc('\n', stderr);
+            state->barOpen = false;
+        }
+        const char* prefix = level == host::LogLevel::Warning ? "warning: "
+                             : level == host::LogLevel::Error ? "error: "
+                                                              : "";
         std::fprintf(stderr, "%s%.*s\n", prefix, static_cast<int>(msg.size()), msg.data());
     };
     auto progress = [state, quiet](std::string_view stage, double fraction) {
@@ -166,7 +180,10 @@ std::unique_ptr<host::Context> makeConsoleContext(bool quiet, bool verbose) {
         int percent = static_cast<int>(fraction * 100.0);
         bool newStage = state->currentStage != stage;
         if (newStage) {
-            if (state->barOpen) { std::fputc('\n', stderr); state->barOpen = false; }
+            if (state->barOpen) {
+                std::fputc('\n', stderr);
+                state->barOpen = false;
+            }
             state->currentStage = std::string(stage);
             state->lastPercent = -1;
         }

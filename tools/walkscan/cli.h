@@ -20,21 +20,21 @@ constexpr int EXIT_RUNTIME = 1;
 constexpr int EXIT_USAGE = 2;
 
 struct Option {
-    std::string name;       ///< long name without dashes, e.g. "voxel"
-    std::string valueName;  ///< empty for a flag, else shown in help, e.g. "M"
+    std::string name;      ///< long name without dashes, e.g. "voxel"
+    std::string valueName; ///< empty for a flag, else shown in help, e.g. "M"
     std::string help;
     bool repeatable = false;
-    char shortName = 0;     ///< e.g. 'o' for -o
+    char shortName = 0; ///< e.g. 'o' for -o
 };
 
 struct CommandSpec {
-    std::string name;         ///< "model"
-    std::string usage;        ///< "SCAN... -o MODEL [options]"
-    std::string summary;      ///< one line
-    std::string description;  ///< a paragraph, may be empty
+    std::string name;        ///< "model"
+    std::string usage;       ///< "SCAN... -o MODEL [options]"
+    std::string summary;     ///< one line
+    std::string description; ///< a paragraph, may be empty
     std::vector<Option> options;
     size_t minPositional = 0;
-    size_t maxPositional = 0;  ///< SIZE_MAX for any number
+    size_t maxPositional = 0; ///< SIZE_MAX for any number
 };
 
 class ParsedArgs {

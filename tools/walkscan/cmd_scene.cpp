@@ -31,7 +31,8 @@ int cmdScene(std::span<const std::string> args) {
          {"mesh", "FILE", "scan an OBJ mesh instead of a scene"},
          {"y-up", "", "the mesh is Y-up (converted to Z-up)"},
          {"station", "X,Y,Z", "a scanner station for --mesh (default: placed on its floors)", true},
-         {"max-stations", "N", "--mesh: at most N stations placed on its floors, besides those on its stairs (default 12)"},
+         {"max-stations", "N",
+          "--mesh: at most N stations placed on its floors, besides those on its stairs (default 12)"},
          {"packet", "N", "rays per Embree call: 1, 8 or 16 (default 16)"},
          {"no-intensity", "", "leave the intensity property out"},
          {"write-scene", "FILE", "also write the scene description as JSON (a start for your own scenes)"},
@@ -46,11 +47,11 @@ int cmdScene(std::span<const std::string> args) {
     if (!parsed->positional.empty() && parsed->positional[0] == "list") {
         if (json) {
             nlohmann::json j = nlohmann::json::array();
-            for (const auto &p : scenes::listPresets())
+            for (const auto& p : scenes::listPresets())
                 j.push_back({{"name", p.name}, {"summary", p.summary}, {"approx_points", p.approxPoints}});
             std::cout << j.dump(2) << "\n";
         } else {
-            for (const auto &p : scenes::listPresets()) {
+            for (const auto& p : scenes::listPresets()) {
                 char buf[256];
                 std::snprintf(buf, sizeof buf, "%-14s ~%9zu points  %s\n", p.name.c_str(), p.approxPoints,
                               p.summary.c_str());
@@ -110,7 +111,7 @@ int cmdScene(std::span<const std::string> args) {
             if (!n) return fail("scene", n.error());
             mc.maxStations = int(*n);
         }
-        for (const auto &s : parsed->all("station")) {
+        for (const auto& s : parsed->all("station")) {
             auto p = host::parseVec3(s, "--station");
             if (!p) return fail("scene", p.error());
             mc.stations.push_back(*p);
@@ -120,7 +121,7 @@ int cmdScene(std::span<const std::string> args) {
     } else {
         scene = scenes::loadScene(*ctx, parsed->positional[0]);
         if (scene && parsed->has("write-scene")) {
-            const std::string &name = parsed->positional[0];
+            const std::string& name = parsed->positional[0];
             auto d = std::filesystem::exists(name) ? scenes::loadSceneFile(name) : scenes::presetDescription(name);
             if (!d) return fail("scene", d.error());
             const std::string path = *parsed->get("write-scene");
@@ -138,7 +139,7 @@ int cmdScene(std::span<const std::string> args) {
         auto st = scenes::writeScan(out, *scan, *scene, parsed->getOr("stations-out", ""));
         if (!st) return fail("scene", st.error());
     }
-    const auto &s = scan->stats;
+    const auto& s = scan->stats;
     if (json) {
         nlohmann::json j{{"scene", scene->name},
                          {"output", out},

@@ -17,8 +17,12 @@ namespace fs = std::filesystem;
 
 namespace {
 
-nlohmann::json orNull(const std::string& s) { return s.empty() ? nlohmann::json() : nlohmann::json(s); }
-nlohmann::json orNull(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); }
+nlohmann::json orNull(const std::string& s) {
+    return s.empty() ? nlohmann::json() : nlohmann::json(s);
+}
+nlohmann::json orNull(double v) {
+    return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json();
+}
 
 } // namespace
 

@@ -17,7 +17,6 @@
 
 namespace cli {
 
-
 int cmdValidate(std::span<const std::string> args) {
     static const CommandSpec SPEC{
         "validate",
@@ -98,8 +97,9 @@ int cmdValidate(std::span<const std::string> args) {
     nlohmann::json je = nlohmann::json::object();
     for (const auto& e : r->errors) je[e.dof] = {{"max_deg", e.maxDeg}, {"rms_deg", e.rmsDeg}};
     j["errors"] = je;
-    j["clearance"] = {{"target_min_mm", std::isfinite(r->targetMinClearance) ? nlohmann::json(r->targetMinClearance * 1e3)
-                                                                          : nlohmann::json(nullptr)},
+    j["clearance"] = {{"target_min_mm", std::isfinite(r->targetMinClearance)
+                                            ? nlohmann::json(r->targetMinClearance * 1e3)
+                                            : nlohmann::json(nullptr)},
                       {"walk_min_mm", r->walkMinClearance * 1e3}};
     j["metrics"] = host::walkMetricsJson(r->walk.metrics);
     j["reached_goal"] = r->walk.reachedGoal;

@@ -1,6 +1,6 @@
 // walkscan: scans of buildings to walkable models, and digital humans walking through them.
-#include "commands.h"
 #include "cli.h"
+#include "commands.h"
 
 #include "walkscan/version.h"
 

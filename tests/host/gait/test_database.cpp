@@ -13,7 +13,9 @@
 namespace fs = std::filesystem;
 
 namespace {
-void writeText(const fs::path& p, const std::string& s) { std::ofstream(p, std::ios::binary) << s; }
+void writeText(const fs::path& p, const std::string& s) {
+    std::ofstream(p, std::ios::binary) << s;
+}
 } // namespace
 
 TEST(MotionExport, BvhWriteThenReadGivesTheSameMotion) {

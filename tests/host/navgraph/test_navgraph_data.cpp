@@ -8,8 +8,8 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
-#include <functional>
 #include <cmath>
+#include <functional>
 #include <iostream>
 #include <map>
 
@@ -47,7 +47,7 @@ TEST(NavGraphData, PclRoomFloorIsOneConnectedGraph) {
     auto g = host::buildNavGraph(ctx, {}, m);
     ASSERT_TRUE(g.ok()) << g.error().message;
     ASSERT_FALSE(m.surfaces.empty());
-    const float floorZ = m.surfaces[0].centroid.z;  // the largest walk surface (z ≈ -1.3 m world)
+    const float floorZ = m.surfaces[0].centroid.z; // the largest walk surface (z ≈ -1.3 m world)
     auto onFloor = [&](const host::NavNode& n) { return std::abs(n.position.z - floorZ) < 0.15f; };
     int32_t comp = -1;
     const double share = largestShare(*g, onFloor, &comp);
@@ -92,7 +92,8 @@ TEST(NavGraphData, DungeonLevelsAreConnectedThroughStairsAndRamps) {
     auto g = host::buildNavGraph(ctx, cfg, built->model);
     ASSERT_TRUE(g.ok()) << g.error().message;
     int32_t comp = -1;
-    const double share = largestShare(*g, [](const host::NavNode&) { return true; }, &comp);
+    const double share = largestShare(
+        *g, [](const host::NavNode&) { return true; }, &comp);
     float zLo = 1e9f, zHi = -1e9f, cLo = 1e9f, cHi = -1e9f;
     for (const auto& n : g->nodes) {
         zLo = std::min(zLo, n.position.z), zHi = std::max(zHi, n.position.z);

@@ -72,10 +72,11 @@ std::string describe(const WalkResult& w) {
         const Footprint* f = nullptr;
         for (const auto& x : w.footprints)
             if (x.step == s.index) f = &x;
-        std::snprintf(buf, sizeof buf, "step %d %s riser %.3f heel %.3f %.3f %.3f yaw %.1f ik %.4f clr %.1f pen %.1f slip %.1f %s\n",
+        std::snprintf(buf, sizeof buf,
+                      "step %d %s riser %.3f heel %.3f %.3f %.3f yaw %.1f ik %.4f clr %.1f pen %.1f slip %.1f %s\n",
                       s.index, stepModeName(s.mode), s.riser, f ? f->heel.x : 0.0, f ? f->heel.y : 0.0,
-                      f ? f->heel.z : 0.0, f ? f->yaw * 57.29578 : 0.0, s.ikResidual, s.minClearance * 1000, s.penetrationMm, s.slipMm,
-                      s.fallback.c_str());
+                      f ? f->heel.z : 0.0, f ? f->yaw * 57.29578 : 0.0, s.ikResidual, s.minClearance * 1000,
+                      s.penetrationMm, s.slipMm, s.fallback.c_str());
         out += buf;
     }
     return out;
@@ -135,7 +136,8 @@ TEST(WalkStairs, ClimbsAFlightOneFootPerTread) {
     // Every footprint on a tread lies on it: heel and ball over walk points of that tread's height.
     for (const auto& f : w->footprints) {
         if (f.step < 0) continue;
-        EXPECT_NEAR(f.heel.z, groundAt(f.heel.x + 0.05), 0.01) << "footprint of step " << f.step << "\n" << describe(*w);
+        EXPECT_NEAR(f.heel.z, groundAt(f.heel.x + 0.05), 0.01) << "footprint of step " << f.step << "\n"
+                                                               << describe(*w);
     }
     // The per-step output names the mode and the riser.
     const auto j = walkStepsJson(*w);
@@ -197,8 +199,10 @@ Peaks sagittalPeaks(const WalkResult& w, StepMode mode) {
     double neutralAnkle[2];
     for (int s = 0; s < 2; ++s) {
         const int o = s * 6;
-        const glm::dvec3 shank = neutral.position[size_t(int(DhmPoint::AnkleL) + o)] - neutral.position[size_t(int(DhmPoint::KneeL) + o)];
-        const glm::dvec3 foot = neutral.position[size_t(int(DhmPoint::ToeL) + o)] - neutral.position[size_t(int(DhmPoint::AnkleL) + o)];
+        const glm::dvec3 shank =
+            neutral.position[size_t(int(DhmPoint::AnkleL) + o)] - neutral.position[size_t(int(DhmPoint::KneeL) + o)];
+        const glm::dvec3 foot =
+            neutral.position[size_t(int(DhmPoint::ToeL) + o)] - neutral.position[size_t(int(DhmPoint::AnkleL) + o)];
         neutralAnkle[s] = angle(-shank, foot);
     }
     for (size_t f = 0; f < w.motion.frames.size(); ++f) {

@@ -172,8 +172,9 @@ TEST(WalkSynthesis, TheStanceFootPivotsOverItsForefootAsTheClipsDoes) {
     // These clips turn their stance foot outwards by up to 15° as the heel rises. Held at its flat yaw, the foot bent
     // the stance hip's rotation 6.1-8.3° (RMS 2.6-3.7°) away from the clip's; pivoting about the forefoot point that
     // carries, it follows the clip, and no sole point slides.
-    for (const char* clip : {"mocap/bandai/dataset-2_walk_active_001.bvh", "mocap/bandai/dataset-2_walk_masculine_001.bvh",
-                             "mocap/bandai/dataset-2_walk_masculine_002.bvh"}) {
+    for (const char* clip :
+         {"mocap/bandai/dataset-2_walk_active_001.bvh", "mocap/bandai/dataset-2_walk_masculine_001.bvh",
+          "mocap/bandai/dataset-2_walk_masculine_002.bvh"}) {
         WS_REQUIRE_DATA(testsupport::dataFile(clip));
         std::optional<ValidationResult> r;
         validateAgainstItself(clip, r);
