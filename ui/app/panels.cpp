@@ -149,12 +149,14 @@ void App::panelPreprocess() {
     if (!timings.empty() && ImGui::BeginTable("timings", 2, ImGuiTableFlags_BordersInnerH)) {
         double total = 0;
         for (const auto& t : timings) {
+            // The panel lists the stages; their phases ("graph: spans") are in the CLI's table and the report.
+            if (t.isPhase()) continue;
             ImGui::TableNextRow();
             ImGui::TableNextColumn();
             ImGui::TextUnformatted(t.stage.c_str());
             ImGui::TableNextColumn();
             ImGui::Text("%.3f s", t.seconds);
-            if (!t.isPhase()) total += t.seconds; // a phase is inside its stage's time
+            total += t.seconds;
         }
         ImGui::TableNextRow();
         ImGui::TableNextColumn();
