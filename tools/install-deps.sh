@@ -14,6 +14,7 @@ PACKAGES=(
     libembree-dev
     libpcl-dev python3-open3d # only for the baselines of tools/bench_model_compare
     xvfb xauth chromium
+    clang libclang-rt-14-dev clang-format ccache # CI: the sanitizer and libFuzzer builds, the format check, build cache
 )
 
 missing=()
