@@ -6,6 +6,7 @@ target_sources(walkscan_host PRIVATE
     walk/legs.cpp
     walk/reference.cpp
     walk/synthesis.cpp
+    walk/level_step.cpp
     walk/terrain.cpp
     walk/stairs.cpp
     walk/foot_pin.cpp

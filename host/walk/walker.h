@@ -34,6 +34,8 @@ constexpr int PIN_DOFS = 6;
 // Gait Posture 27:564: 65:35 to 70:30 in descent, against 59:41 on level ground), so double support lasts 15 % of the
 // cycle, 0.3 of a step.
 constexpr double STAIR_TOE_OFF = 0.3;
+// Radians toe down at which a foot going down a flight lands on its next tread, forefoot first.
+constexpr double STAIR_LANDING_PITCH = 15.0 * 3.14159265358979323846 / 180.0;
 
 // One stair step as the terrain plans it: where the swing heel lands (local metres, on the tread's height), the
 // foot's yaw, the heading at the end of the step and the riser crossed (metres, + up).

@@ -1,0 +1,714 @@
+// The level step of the micro level (A6-A9 on one walk surface, see walk.h): locomotion vector and footprint
+// search, target posture, stance and swing splines, the trailing foot pinned until toe-off, the clearance lift.
+#include "walk/legs.h"
+#include "walk/reference.h"
+#include "walk/spline.h"
+#include "walk/walker.h"
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+namespace host::walkdetail {
+
+namespace {
+
+constexpr double PI = 3.14159265358979323846;
+const double STANCE_KNOTS[] = {0, 0.4, 0.5, 0.6, 1};
+const double SWING_KNOTS[] = {0, 0.2, 0.4, 0.6, 0.8, 0.9, 1};
+constexpr int N_STANCE = 5, N_SWING = 7;
+// The trailing foot's pin corrections fade out over this much phase after toe-off.
+constexpr double TOE_OFF_FADE = 0.12;
+
+glm::dvec3 rotZ(const glm::dvec3& v, double a) {
+    const double c = std::cos(a), s = std::sin(a);
+    return {c * v.x - s * v.y, s * v.x + c * v.y, v.z};
+}
+
+// A spline over one step, of a value or of its difference to the clip
+// (WalkInterpolation).
+struct StepSpline {
+    ClampedSpline s;
+    bool displacement = true;
+};
+
+// One DOF's spline: meets v0 (slope s0) at 0 and v1 (slope s1) at 1, the clip's
+// values at the inner knots.
+template <class ClipFn>
+StepSpline makeSpline(const double* knots, int n, double v0, double s0, double v1, double s1, ClipFn clip,
+                      double clipS0, double clipS1, bool displacement) {
+    double y[ClampedSpline::MAX_KNOTS];
+    StepSpline out;
+    out.displacement = displacement;
+    for (int i = 0; i < n; ++i) y[i] = displacement ? 0.0 : clip(knots[i]);
+    if (displacement) {
+        y[0] = v0 - clip(0.0), y[n - 1] = v1 - clip(1.0);
+        out.s = ClampedSpline(knots, y, n, s0 - clipS0, s1 - clipS1);
+    } else {
+        y[0] = v0, y[n - 1] = v1;
+        out.s = ClampedSpline(knots, y, n, s0, s1);
+    }
+    return out;
+}
+
+double evalSpline(const StepSpline& sp, double phi, double clipValue) {
+    return sp.displacement ? clipValue + sp.s.value(phi) : sp.s.value(phi);
+}
+
+bool isSwingSplineDof(int d, Side swing) {
+    return d == dof(DhmDof::HipLRotation, swing) || d == dof(DhmDof::KneeLFlexion, swing) ||
+           d == dof(DhmDof::AnkleLDorsiflexion, swing) || d == dof(DhmDof::AnkleLInversion, swing) ||
+           d == dof(DhmDof::ToeLExtension, swing);
+}
+bool isSwingIkDof(int d, Side swing) {
+    return d == dof(DhmDof::HipLFlexion, swing) || d == dof(DhmDof::HipLAbduction, swing);
+}
+
+struct FrameWork {
+    DhmPosture q;
+    DhmPose pose;                         // after the stance placement (swing leg not yet solved)
+    glm::dvec3 path;                      // swing ankle on its spline (world)
+    glm::dvec3 pin{0};                    // correction that keeps the trailing foot where it stands
+    std::array<double, PIN_DOFS> delta{}; // the pin's joint corrections (hip flexion,
+                                          // abduction, knee, ankle, toe, hip rotation)
+    bool pinned = false;
+    double heading = 0;
+    double vault = 0;        // radians of stance-ankle plantarflexion added for clearance
+    PlantedFoot stanceFoot;  // the stance foot as this frame stood on it
+    bool stanceFlat = false; // ... and whether it had come down flat (its yaw held)
+};
+
+} // namespace
+
+double Walker::historySlope(const WalkResult& out, int d, double fallback) const {
+    const auto& fr = out.motion.frames;
+    const int n = int(std::min<size_t>(HISTORY, fr.size()));
+    if (n < 4) return fallback;
+    double y[HISTORY];
+    const size_t first = fr.size() - size_t(n);
+    for (int i = 0; i < n; ++i) {
+        const size_t f = first + size_t(i);
+        double v = fr[f][size_t(d)];
+        if (d == int(DhmDof::PelvisRotation)) v = wrapPi(v - out.headingOfFrame[f]);
+        y[i] = v;
+    }
+    for (int i = 1; i < n; ++i) y[i] = y[i - 1] + wrapPi(y[i] - y[i - 1]);
+    return cubicFitSlopeAtEnd(y, n, DPHI);
+}
+
+glm::dvec3 Walker::historyAnkleSlope(const WalkResult& out, Side side, const glm::dvec3& fallback) const {
+    const auto& fr = out.motion.frames;
+    const int n = int(std::min<size_t>(HISTORY, fr.size()));
+    if (n < 4) return fallback;
+    double y[3][HISTORY];
+    const size_t first = fr.size() - size_t(n);
+    for (int i = 0; i < n; ++i) {
+        const size_t f = first + size_t(i);
+        const DhmPose p = legPose(m_body, fr[f]);
+        const glm::dvec3 r =
+            rotZ(p.position[size_t(pt(DhmPoint::AnkleL, side))] - p.position[0], -out.headingOfFrame[f]);
+        for (int c = 0; c < 3; ++c) y[c][i] = r[c];
+    }
+    return {cubicFitSlopeAtEnd(y[0], n, DPHI), cubicFitSlopeAtEnd(y[1], n, DPHI), cubicFitSlopeAtEnd(y[2], n, DPHI)};
+}
+
+// The state one level step carries from stage to stage (A6 → A7 → footprint → A9 → frames → clearance → commit).
+struct LevelStep {
+    Side stance = Side::Left, sw = Side::Right;
+    int li = 0; // the stance side's index in m_feet
+    DhmPosture qCur{};
+    DhmPose poseCur;
+    glm::dvec3 xc{0.0}; // the pelvis at the step's start
+    WalkStep st;
+    // A6: the locomotion vector v (the new heading h1), its normal and the footprint's nominal offsets.
+    double arc = 0, h0 = 0, h1 = 0, turn = 0;
+    glm::dvec3 v{0.0}, nrm{0.0};
+    double lateral = 0, stepLen = 0;
+    bool last = false;
+    // A8: splines per DOF towards the target posture.
+    bool disp = true;
+    std::array<StepSpline, DHM_DOFS> spl;
+    std::array<bool, DHM_DOFS> splined{};
+    // A7: the target posture, the unsolved key-frame and the stance foot as it will stand at φ = 1.
+    DhmPosture target{}, keyTarget{};
+    PlantedFoot footAtEnd;
+    // The footprint found, the swing heel's target and the target posture's reach residual.
+    std::optional<FootprintCandidate> found;
+    glm::dvec3 xf{0.0};
+    double residual = 1e9;
+    DhmPose poseT;
+    // A9: the swing ankle's spline relative to the pelvis, and the frames.
+    std::array<StepSpline, 3> ankleSpl;
+    double phiTo = 0;
+    std::array<FrameWork, FRAMES_PER_STEP> fw;
+    int pinDofs[PIN_DOFS] = {};
+    // The swing's mid part, where the sole keeps minClearance.
+    double wA = 0, wB = 0;
+
+    // The lift profile's weight at φ: eases in after toe-off and out before contact.
+    double bump(double phi) const {
+        if (phi <= phiTo || phi >= 1.0) return 0.0;
+        return smoothstep((phi - phiTo) / std::max(1e-3, wA - phiTo)) *
+               smoothstep((1.0 - phi) / std::max(1e-3, 1.0 - wB));
+    }
+};
+
+Result<bool> Walker::levelStep(const Polyline& path, const Polyline& goals, WalkResult& out) {
+    const double t0 = threadCpuSeconds();
+    LevelStep s;
+    if (!levelLocomotion(s, path, goals, out)) return false; // the goal is reached or nothing lies ahead
+    levelTargetPosture(s, out);
+    WS_TRY(levelFootprint(s, path, out));
+    levelSwingPath(s, out);
+    levelStanceFrames(s);
+    levelSwingFrames(s);
+    levelClearance(s);
+    return levelCommit(s, out, t0);
+}
+
+bool Walker::levelLocomotion(LevelStep& s, const Polyline& path, const Polyline& goals, const WalkResult& out) const {
+    s.stance = m_stance, s.sw = other(s.stance);
+    s.li = s.stance == Side::Left ? 0 : 1;
+    const PlantedFoot& stanceFoot = m_feet[s.li];
+    s.qCur = out.motion.frames.back();
+    s.poseCur = legPose(m_body, s.qCur);
+    s.xc = s.poseCur.position[0];
+    const glm::dvec3 xc = s.xc;
+    WalkStep& st = s.st;
+    st.index = int(out.steps.size());
+    st.leading = s.stance;
+    st.startFrame = out.motion.frames.size() - 1;
+
+    // A6: sub-goal and locomotion vector. `goals` holds the trajectory resampled
+    // at half the stride.
+    s.arc = arcOf(glm::dvec3(xc.x, xc.y, stanceFoot.sole[HEEL].z));
+    const double arc = s.arc;
+    const double stopAt = m_cfg.goalTolerance > 0 ? m_cfg.goalTolerance : 0.5 * 0.5 * m_ref.stride;
+    if (goals.length() - arc < stopAt) return false;
+    size_t k = size_t(std::upper_bound(goals.arc.begin(), goals.arc.end(), arc) - goals.arc.begin());
+    k = k == 0 ? 0 : k - 1;
+    const glm::dvec3 xt = goals.p[std::min(k + 2, goals.p.size() - 1)];
+    glm::dvec3 v(xt.x - xc.x, xt.y - xc.y, 0);
+    if (glm::length(v) < 1e-6) return false;
+    v = glm::normalize(v);
+    double turn = wrapPi(std::atan2(v.y, v.x) - m_heading);
+    turn = std::clamp(turn, -m_cfg.maxTurnPerStep, m_cfg.maxTurnPerStep);
+    s.h0 = m_heading, s.h1 = m_heading + turn;
+    v = glm::dvec3(std::cos(s.h1), std::sin(s.h1), 0);
+    st.locomotion = v, st.subGoal = xt, st.turn = turn;
+    s.v = v, s.turn = turn;
+
+    // Footprint search: half a stride along v from the stance heel, the step
+    // width to the swing side; near the goal the step shortens so that the walk
+    // ends there.
+    s.nrm = glm::dvec3(-v.y, v.x, 0);
+    s.lateral = (s.sw == Side::Left ? 1.0 : -1.0) * m_ref.stepWidth;
+    double stepLen = 0.5 * m_ref.stride;
+    const double remaining = path.length() - arc;
+    bool last = false;
+    if (remaining < 1.5 * stepLen) stepLen = std::max(0.3 * stepLen, std::min(stepLen, remaining)), last = true;
+    st.last = last;
+    s.stepLen = stepLen, s.last = last;
+    // A8 splines per DOF (stance leg, pelvis orientation, upper body on the
+    // stance knots; swing-foot DOF on the swing knots), towards a target posture.
+    // The pelvis's rotation is splined relative to the heading.
+    s.disp = m_cfg.interpolation == WalkInterpolation::Displacement;
+    return true;
+}
+
+void Walker::levelSplines(LevelStep& s, const DhmPosture& target, const WalkResult& out) const {
+    for (int d = 3; d < DHM_DOFS; ++d) {
+        if (isSwingIkDof(d, s.sw)) continue;
+        const bool swingKnots = isSwingSplineDof(d, s.sw);
+        auto clip = [&](double phi) { return m_ref.value(s.stance, d, phi); };
+        double v0 = s.qCur[size_t(d)], v1 = target[size_t(d)];
+        if (d == 3) v0 = wrapPi(v0 - s.h0), v1 = wrapPi(v1 - s.h1);
+        const double c0 = m_ref.slopeAt0(s.stance, d), c1 = m_ref.slopeAt1(s.stance, d);
+        const double s0 = historySlope(out, d, c0);
+        s.spl[size_t(d)] = swingKnots ? makeSpline(SWING_KNOTS, N_SWING, v0, s0, v1, c1, clip, c0, c1, s.disp)
+                                      : makeSpline(STANCE_KNOTS, N_STANCE, v0, s0, v1, c1, clip, c0, c1, s.disp);
+        s.splined[size_t(d)] = true;
+    }
+}
+
+// The stance leg at φ: splined DOF, the pelvis turned by the heading ramp,
+// placed on the stance foot. While only the heel touches, the foot pivots
+// about it and turns as the clip's does; once flat it keeps that yaw (the
+// stance hip's rotation takes up the difference), so no sole point slides,
+// until it rolls onto one forefoot point and pivots about that (standFlat).
+DhmPose Walker::levelStanceFrame(const LevelStep& s, int frame, PlantedFoot& foot, bool& flat, DhmPosture& q) const {
+    const Side stance = s.stance, sw = s.sw;
+    const double phi = double(frame) * DPHI;
+    q = s.qCur;
+    for (int d = 3; d < DHM_DOFS; ++d)
+        if (s.splined[size_t(d)]) q[size_t(d)] = evalSpline(s.spl[size_t(d)], phi, m_ref.valueAt(stance, d, frame));
+    q[3] = s.h0 + s.turn * phi + q[3];
+    for (int d = DHM_LEG_DOF_FIRST; d < DHM_DOFS; ++d)
+        if (!isSwingIkDof(d, sw)) q[size_t(d)] = m_ref.clampToRange(d, q[size_t(d)]);
+    if (!flat) {
+        int anchor = HEEL;
+        q[0] = q[1] = q[2] = 0;
+        DhmPose p = legPose(m_body, q);
+        foot = plantFoot(foot.sole, footYaw(p, stance, m_geo), HEEL, stance, m_geo, &m_query);
+        restOnFootTracked(p, q, stance, foot, m_geo, &anchor);
+        // Flat: the ball or the toe tip has come within 2 mm of the walk points
+        // beneath (or mid-stance is reached).
+        const auto sole = solePoints(p, stance, m_geo);
+        if (anchor != HEEL || phi >= 0.6 || sole[BALL].z - foot.sole[BALL].z < 0.002 ||
+            sole[TIP].z - foot.sole[TIP].z < 0.002)
+            flat = true;
+        return p;
+    }
+    return standFlat(q, stance, foot, frame);
+}
+
+void Walker::levelTargetPosture(LevelStep& s, const WalkResult& out) const {
+    // A7: the key-frame at contact of the swing foot with the pelvis turned to
+    // the new heading; its stance foot as it will stand at φ = 1 (a first pass
+    // over the stance towards the unsolved key-frame gives the foot's yaw).
+    DhmPosture target = m_ref.ref->keyFrameAtContact(s.sw);
+    {
+        const DhmPosture clip1 = m_ref.ref->postureAtPhase(s.stance, 1.0);
+        for (int d = 3; d < DHM_LEG_DOF_FIRST; ++d) target[size_t(d)] = clip1[size_t(d)];
+        target[3] = s.h1 + clip1[3];
+    }
+    // In the range the frames clamp to, so that the frames reach the posture the CCD solved (a key-frame beyond
+    // it would land the swing heel off its footprint, and the heel would float through the next stance).
+    for (int d = DHM_LEG_DOF_FIRST; d < DHM_DOFS; ++d) target[size_t(d)] = m_ref.clampToRange(d, target[size_t(d)]);
+    s.target = target;
+    s.keyTarget = target;
+    s.footAtEnd = m_feet[s.li];
+    levelSplines(s, target, out);
+    bool flat = m_stanceFlat;
+    DhmPosture q;
+    // Frame by frame until the foot is flat, then on to φ = 1 in steps of 4 frames: the foot may pivot over its
+    // forefoot before the swing foot lands.
+    for (int i = 1; i <= FRAMES_PER_STEP;) {
+        levelStanceFrame(s, i, s.footAtEnd, flat, q);
+        i = !flat || i == FRAMES_PER_STEP ? i + 1 : std::min(i + 4, FRAMES_PER_STEP);
+    }
+}
+
+// Where the key-frame posture itself puts the swing heel (its natural
+// landing, with the stance foot as it will stand): the clip's own step. The
+// stride's change to the clip's moves it along v; the step width, when given,
+// replaces its lateral offset.
+void Walker::levelNaturalLanding(const LevelStep& s, double& along, double& side) const {
+    along = s.stepLen, side = s.lateral;
+    DhmPosture x = s.keyTarget;
+    const DhmPose p = placeOnStance(m_body, x, s.stance, s.footAtEnd, m_geo, true);
+    glm::dvec3 d = solePoints(p, s.sw, m_geo)[HEEL] - m_feet[s.li].sole[HEEL];
+    d.z = 0;
+    along = glm::dot(d, s.v) + 0.5 * (m_ref.stride - m_ref.ref->strideLength * m_ref.bodyScale);
+    if (std::isnan(m_cfg.stepWidth)) side = glm::dot(d, s.nrm);
+    if (s.last) along = std::min(along, s.stepLen);
+    // Before a riser the toe stays short of it (the next step climbs or descends it).
+    along = std::min(along, m_levelCap - m_geo.length);
+    along = std::max(along, 0.05);
+}
+
+Status Walker::levelFootprint(LevelStep& s, const Polyline& path, WalkResult& out) {
+    const PlantedFoot& stanceFoot = m_feet[s.li];
+    WalkStep& st = s.st;
+    const glm::dvec3 v = s.v, xc = s.xc;
+    double along = 0, side = 0;
+    levelNaturalLanding(s, along, side);
+    FootprintSearchConfig footprintCfg = m_cfg.footprint;
+    const double window = TerrainConfig{}.minRiser - 0.005;
+    footprintCfg.stepUp = std::min(footprintCfg.stepUp, window);
+    footprintCfg.stepDown = std::min(footprintCfg.stepDown, window);
+    for (int attempt = 0; attempt < 4; ++attempt) {
+        const double len = along * (1.0 - 0.2 * attempt);
+        glm::dvec3 centre = stanceFoot.sole[HEEL] + v * len + s.nrm * side;
+        // The search looks at the height of the walked surface there (a ramp rises under it), in a window that
+        // stops short of a stair's riser (the stair steps take those).
+        centre.z = m_terrain.heightAt(arcOf(glm::dvec3(centre.x, centre.y, stanceFoot.sole[HEEL].z)));
+        s.found = m_query.searchFootprint(centre, v, m_geo.length, footprintCfg);
+        if (!s.found && attempt == 0 && walkSurfaceResumes(path, centre)) {
+            // A gap in the scanned walk surface (floor hidden under furniture, a scan shadow) that the route
+            // crosses: the floor is taken to go on at the stance foot's height.
+            FootprintCandidate flat;
+            flat.centroid = centre;
+            s.found = flat;
+            st.fallback = "no walk points in the search cylinder (a gap in the walk surface); flat ground assumed "
+                          "at the stance foot's height";
+        }
+        if (!s.found) {
+            st.fallback = "no walk points in the search cylinder; shorter step tried";
+            continue;
+        }
+        s.xf = s.found->centroid;
+        // A step longer than 1.1 leg lengths (fast adult walking reaches about 0.9)
+        // counts as out of reach.
+        const double reach = glm::length(glm::dvec2(s.xf - stanceFoot.sole[HEEL]));
+        if (reach > 1.1 * m_body.legLength(s.sw) && attempt < 3) {
+            st.fallback = "target posture unreachable (step " + std::to_string(reach) +
+                          " m longer than 1.1 leg lengths); "
+                          "shorter step tried";
+            continue;
+        }
+        s.target = s.keyTarget;
+        s.residual = solveTarget(s.target, s.stance, s.footAtEnd, s.xf, st.ccdSweeps);
+        if (s.residual <= m_cfg.maxReachError) break;
+        st.fallback = "target posture unreachable (" + std::to_string(s.residual) + " m off); shorter step tried";
+    }
+    if (!s.found) {
+        st.fallback =
+            "walk stopped: no walk points ahead of (" + std::to_string(xc.x) + ", " + std::to_string(xc.y) + ")";
+        m_ctx.warn("walk: " + st.fallback);
+        out.metrics.fallbacks++;
+        return Error::badInput("step " + std::to_string(st.index) +
+                               ": the footprint search found no walk points "
+                               "within " +
+                               std::to_string(m_cfg.footprint.radius) + " m of the next footprint ahead of (" +
+                               std::to_string(xc.x) + ", " + std::to_string(xc.y) + ", " + std::to_string(xc.z) + ")");
+    }
+    if (s.residual > m_cfg.maxReachError) {
+        st.fallback = "target posture unreachable after shorter steps; nearest "
+                      "reachable posture used (" +
+                      std::to_string(s.residual) + " m off)";
+        m_ctx.warn("walk: step " + std::to_string(st.index) + ": " + st.fallback);
+    }
+    if (!s.found->flat && st.fallback.empty())
+        st.fallback = "no footprint within reach lets the sole rest on one height; the largest subset was taken";
+    if (!st.fallback.empty()) out.metrics.fallbacks++;
+    st.pointsInCylinder = s.found->pointsInCylinder, st.pointsInSubset = s.found->pointsInSubset;
+    st.subsets = s.found->subsets, st.searchShift = s.found->shift, st.ikResidual = s.residual;
+    s.poseT = placeOnStance(m_body, s.target, s.stance, s.footAtEnd, m_geo, true);
+    levelSplines(s, s.target, out);
+    return Ok{};
+}
+
+void Walker::levelSwingPath(LevelStep& s, const WalkResult& out) const {
+    const Side stance = s.stance, sw = s.sw;
+    // A9: the swing ankle relative to the pelvis in the heading frame.
+    const glm::dvec3 rel0 = rotZ(s.poseCur.position[size_t(pt(DhmPoint::AnkleL, sw))] - s.poseCur.position[0], -s.h0);
+    const glm::dvec3 rel1 = rotZ(s.poseT.position[size_t(pt(DhmPoint::AnkleL, sw))] - s.poseT.position[0], -s.h1);
+    const glm::dvec3 cs0 = m_ref.relAnkleSlopeAt0(stance, sw), cs1 = m_ref.relAnkleSlopeAt1(stance, sw);
+    const glm::dvec3 hs0 = historyAnkleSlope(out, sw, cs0);
+    for (int c = 0; c < 3; ++c) {
+        auto clip = [&](double phi) { return m_ref.relAnkle(stance, sw, phi)[c]; };
+        s.ankleSpl[size_t(c)] =
+            makeSpline(SWING_KNOTS, N_SWING, rel0[c], hs0[c], rel1[c], cs1[c], clip, cs0[c], cs1[c], s.disp);
+    }
+    s.phiTo = m_ref.toeOff[s.li];
+    const int pinDofs[PIN_DOFS] = {dof(DhmDof::HipLFlexion, sw),   dof(DhmDof::HipLAbduction, sw),
+                                   dof(DhmDof::KneeLFlexion, sw),  dof(DhmDof::AnkleLDorsiflexion, sw),
+                                   dof(DhmDof::ToeLExtension, sw), dof(DhmDof::HipLRotation, sw)};
+    std::copy(pinDofs, pinDofs + PIN_DOFS, s.pinDofs);
+}
+
+// Frames: the stance leg and pelvis first, then (levelSwingFrames) the swing leg on its path.
+void Walker::levelStanceFrames(LevelStep& s) {
+    const Side stance = s.stance, sw = s.sw;
+    PlantedFoot& stanceFoot = m_feet[s.li];
+    PlantedFoot& trailFoot = m_feet[1 - s.li];
+    const double phiTo = s.phiTo;
+    auto& fw = s.fw;
+    glm::dvec3 pinAtToeOff(0.0);
+    std::array<double, PIN_DOFS> deltaAtToeOff{};
+    for (int i = 1; i <= FRAMES_PER_STEP; ++i) {
+        const double phi = double(i) * DPHI;
+        FrameWork& w = fw[size_t(i - 1)];
+        DhmPosture q;
+        w.heading = s.h0 + s.turn * phi;
+        w.pose = levelStanceFrame(s, i, stanceFoot, m_stanceFlat, q);
+        glm::dvec3 rel;
+        for (int c = 0; c < 3; ++c) rel[c] = evalSpline(s.ankleSpl[size_t(c)], phi, m_ref.relAnkleAt(stance, sw, i)[c]);
+        w.path = w.pose.position[0] + rotZ(rel, w.heading);
+        w.q = q;
+        w.stanceFoot = stanceFoot;
+        w.stanceFlat = m_stanceFlat;
+        // Double support, until the clip's toe-off: both feet stay on their planted
+        // sole points. The pelvis moves from where the trailing foot carries it (as
+        // in the step before) to where the stance foot does, and both legs reach
+        // their feet by IK, so that the clip's own foot slide at contact is shared
+        // by the two legs instead of making a foot slide. Double support, until the
+        // clip's toe-off: the trailing foot stays on its planted sole points. Its
+        // leg starts from the clip's (knee and ankle from their splines, the hip
+        // aiming at the path) and a weighted least-squares step over hip flexion,
+        // abduction, knee and ankle brings the carrying sole point back onto its
+        // plant; the correction is spread over the joints instead of falling on the
+        // knee alone. After toe-off the correction fades out.
+        if (phi <= phiTo) {
+            DhmPosture qs = q;
+            qs = dhmLegIk(m_body, qs, sw, w.path, nullptr, true).posture;
+            const DhmPosture q0 = qs;
+            pinLeg(qs, sw, w.pose, trailFoot);
+            for (int j = 0; j < PIN_DOFS; ++j) w.delta[size_t(j)] = qs[size_t(s.pinDofs[j])] - q0[size_t(s.pinDofs[j])];
+            w.q = qs;
+            w.pinned = true;
+            DhmPose pp = w.pose;
+            updateLeg(m_body, qs, sw, pp);
+            w.pin = pp.position[size_t(pt(DhmPoint::AnkleL, sw))] - w.path;
+            pinAtToeOff = w.pin;
+            deltaAtToeOff = w.delta;
+        } else {
+            const double fade = 1.0 - smoothstep((phi - phiTo) / TOE_OFF_FADE);
+            w.pin = pinAtToeOff * fade;
+            for (int j = 0; j < PIN_DOFS; ++j) w.delta[size_t(j)] = deltaAtToeOff[size_t(j)] * fade;
+        }
+    }
+    // The stance foot at φ = 1 may stand a little otherwise than the target posture assumed (a foot pivoting over its
+    // forefoot turns as the clip's does, which the target foresaw from frames every 4): the swing ankle's path bends by
+    // the difference over the swing so that the heel lands on its footprint.
+    const glm::dvec3 miss = s.poseT.position[size_t(pt(DhmPoint::AnkleL, sw))] - fw[FRAMES_PER_STEP - 1].path;
+    for (int i = 1; i <= FRAMES_PER_STEP; ++i) {
+        const double phi = double(i) * DPHI;
+        if (phi > phiTo) fw[size_t(i - 1)].path += miss * smoothstep((phi - phiTo) / std::max(1e-3, 1.0 - phiTo));
+    }
+}
+
+// The swing leg after toe-off: its pin corrections (fading), the stride's knee adaptation, IK onto its path.
+void Walker::levelSwingFrames(LevelStep& s) {
+    const Side stance = s.stance, sw = s.sw;
+    PlantedFoot& trailFoot = m_feet[1 - s.li];
+    const double phiTo = s.phiTo;
+    const int* pinDofs = s.pinDofs;
+    const double swingLen = std::max(0.05, 1.0 - phiTo);
+    s.wA = phiTo + 0.15 * swingLen, s.wB = 1.0 - 0.15 * swingLen;
+    // Stride adaptation of the swing knee: its flexion above the swing's lowest
+    // value grows with the stride ratio.
+    const int kneeSw = dof(DhmDof::KneeLFlexion, sw);
+    double kneeLow = 1e9;
+    for (int i = 0; i <= 20; ++i)
+        kneeLow = std::min(kneeLow, m_ref.value(stance, kneeSw, phiTo + (1 - phiTo) * i / 20.0));
+    auto kneeExcursion = [&](int frame) { return std::max(0.0, m_ref.valueAt(stance, kneeSw, frame) - kneeLow); };
+    const double kneeGain = (m_ref.scale >= 1 ? m_cfg.swingKneeGain : m_cfg.swingKneeGainShorter) * (m_ref.scale - 1.0);
+    for (int i = 1; i <= FRAMES_PER_STEP; ++i) {
+        const double phi = double(i) * DPHI;
+        FrameWork& w = s.fw[size_t(i - 1)];
+        if (w.pinned) continue;
+        DhmPosture& q = w.q;
+        q[size_t(pinDofs[2])] += w.delta[2] + kneeGain * kneeExcursion(i) * s.bump(phi);
+        q[size_t(pinDofs[3])] += w.delta[3];
+        q[size_t(pinDofs[4])] += w.delta[4];
+        q[size_t(pinDofs[5])] += w.delta[5];
+        q = dhmLegIk(m_body, q, sw, w.path + w.pin, nullptr, true).posture;
+        // While the pin fades the foot rolls off its toe tip: a sole point that the faded correction would push
+        // below its plant's height rises onto it (the toe tip sank up to 7 mm into the office floor here).
+        if (phi - phiTo < TOE_OFF_FADE) {
+            DhmPose p = w.pose;
+            updateLeg(m_body, q, sw, p);
+            const auto sp = solePoints(p, sw, m_geo);
+            bool sinks = false;
+            for (int n = 0; n < 3; ++n) sinks |= trailFoot.sole[size_t(n)].z - sp[size_t(n)].z > 1e-4;
+            if (sinks) pinLeg(q, sw, w.pose, trailFoot, true);
+        }
+    }
+}
+// The clearance lift's per-frame state across its passes.
+struct LevelClearance {
+    double groundTop = 0; // metres: walk points between the two footprints lie below this
+    std::array<double, FRAMES_PER_STEP> shortfall{}, liftOf{};
+    std::array<int, FRAMES_PER_STEP> lowestOf{}; // the lowest swing sample of each frame
+    double minClear = 1e9, lift = 0;
+};
+
+// Clearance: the swing sole keeps minClearance above the walk points in mid-swing and never sinks from toe-off
+// to contact. Where it would not, the foot is lifted by the least weighted change of the swing hip's and knee's
+// flexion and the stance ankle's plantarflexion (the minimum-norm step along the lowest sole point's height
+// gradient), so the lift costs as little hip and knee difference to the clip as it can: the stance foot rises
+// onto its forefoot (vaulting, as people with little swing clearance do), the swing hip takes most of the rest
+// in late swing, where the leg reaches forward, the knee in mid-swing, where it hangs. The lift profile is
+// smooth: each frame's shortfall spreads over ±12 frames (a cos² window) and eases in after toe-off and out
+// before contact. (Lifting the swing knee alone bent it up to 20° off the clip on clips whose own foot passes
+// within a few millimetres of the floor.)
+void Walker::levelClearance(LevelStep& s) {
+    const PlantedFoot& stanceFoot = m_feet[s.li];
+    const PlantedFoot& trailFoot = m_feet[1 - s.li];
+    LevelClearance c;
+    c.groundTop = std::max({stanceFoot.sole[HEEL].z, trailFoot.sole[TIP].z, s.xf.z}) + 0.06;
+    constexpr int PASSES = 10; // the last one only measures
+    for (int pass = 0; pass < PASSES; ++pass) {
+        const bool any = measureShortfall(s, c);
+        if (!any || pass + 1 == PASSES) break;
+        liftSwing(s, c);
+    }
+    // The next step's trailing foot is the stance foot as the last frame stood on it (the vault re-places the
+    // frames on their own copies: the first placement's plants put the ball 1.3 mm from where it had touched).
+    m_feet[s.li] = s.fw[FRAMES_PER_STEP - 1].stanceFoot;
+    s.st.clearanceLift = c.lift;
+    s.st.toeOffPhase = s.phiTo;
+    s.st.minClearance = c.minClear;
+}
+
+// The lowest swing sole point of each frame and its shortfall; whether any frame falls short.
+bool Walker::measureShortfall(const LevelStep& s, LevelClearance& c) const {
+    bool any = false;
+    c.minClear = 1e9;
+    for (int i = 1; i <= FRAMES_PER_STEP; ++i) {
+        const double phi = double(i) * DPHI;
+        const FrameWork& w = s.fw[size_t(i - 1)];
+        c.shortfall[size_t(i - 1)] = 0;
+        if (w.pinned) continue;
+        const bool mid = phi >= s.wA && phi <= s.wB;
+        if (!mid && (phi <= s.phiTo + 0.02 || phi >= 0.98)) continue;
+        const double want = mid ? m_cfg.minClearance : 0.0;
+        DhmPose p = w.pose;
+        updateLeg(m_body, w.q, s.sw, p);
+        const auto samples = swingSamples(p, s.sw);
+        double lowest = 1e9;
+        for (int n = 0; n < int(samples.size()); ++n) {
+            const glm::dvec3& sp = samples[size_t(n)];
+            // Walk points between the two footprints lie at most a threshold's height above both; a sole point
+            // well above that needs no look-up.
+            double h = sp.z - c.groundTop;
+            if (sp.z <= c.groundTop + want) {
+                const auto g = ground(sp, 0.3, 0.15);
+                if (!g) continue;
+                h = sp.z - *g;
+            }
+            if (h < lowest) lowest = h, c.lowestOf[size_t(i - 1)] = n;
+        }
+        if (lowest > 1e8) continue;
+        if (mid) c.minClear = std::min(c.minClear, lowest);
+        if (lowest < want) {
+            c.shortfall[size_t(i - 1)] = (want - lowest + 0.0005) / std::max(0.05, s.bump(phi));
+            any = true;
+        }
+    }
+    return any;
+}
+
+// The smooth lift that covers every shortfall, and the joint step that gives it. The stance foot's state
+// runs through the frames in order: once a frame has vaulted, the later ones stand on the foot as the
+// vaulted frames left it (a vault can bring the toe tip down where the first placement did not).
+void Walker::liftSwing(LevelStep& s, LevelClearance& c) const {
+    constexpr int SPREAD = 12;
+    PlantedFoot running = s.fw[0].stanceFoot;
+    bool vaultedBefore = false;
+    double prevVault = 0;
+    for (int i = 1; i <= FRAMES_PER_STEP; ++i) {
+        FrameWork& w = s.fw[size_t(i - 1)];
+        if (w.pinned) {
+            running = w.stanceFoot;
+            continue;
+        }
+        PlantedFoot foot = w.stanceFoot;
+        if (vaultedBefore) {
+            for (int n = 0; n < 3; ++n) {
+                foot.touched[size_t(n)] = running.touched[size_t(n)];
+                if (running.touched[size_t(n)]) foot.sole[size_t(n)] = running.sole[size_t(n)];
+            }
+            foot.carrier = running.carrier;
+        }
+        double e = 0;
+        for (int j = std::max(1, i - SPREAD); j <= std::min(FRAMES_PER_STEP, i + SPREAD); ++j) {
+            const double cw = std::cos(0.5 * PI * double(j - i) / double(SPREAD + 1));
+            e = std::max(e, c.shortfall[size_t(j - 1)] * cw * cw);
+        }
+        e *= s.bump(double(i) * DPHI);
+        double by = 0;
+        if (e > 0) {
+            c.liftOf[size_t(i - 1)] += e;
+            c.lift = std::max(c.lift, c.liftOf[size_t(i - 1)]);
+            by = liftFrame(s, i, foot, size_t(c.lowestOf[size_t(i - 1)]), e, prevVault);
+        }
+        if (by > 0 || vaultedBefore) {
+            // The body rises on the stance leg (or stands on the foot as the vault left it): re-place it, the
+            // swing leg's joints kept.
+            const int ankleSt = dof(DhmDof::AnkleLDorsiflexion, s.stance);
+            w.vault += by;
+            DhmPosture x = w.q;
+            x[size_t(ankleSt)] = m_ref.clampToRange(ankleSt, x[size_t(ankleSt)] - by);
+            const DhmPose moved = standOnFoot(m_body, x, s.stance, foot, m_geo, w.stanceFlat);
+            w.stanceFoot = foot;
+            w.path += glm::dvec3(x[0] - w.q[0], x[1] - w.q[1], x[2] - w.q[2]);
+            w.q = x;
+            w.pose = moved;
+        }
+        vaultedBefore = vaultedBefore || w.vault > 0;
+        prevVault = w.vault;
+        running = foot;
+    }
+}
+
+// One frame's minimum-norm joint step that raises its lowest swing sole point `low` by e: the swing hip's and
+// knee's flexion change in the frame's posture; returns the stance ankle's share (radians of vault) for the caller to
+// apply.
+double Walker::liftFrame(LevelStep& s, int frame, const PlantedFoot& foot, size_t low, double e,
+                         double prevVault) const {
+    FrameWork& w = s.fw[size_t(frame - 1)];
+    // The vault's weight in the minimum-norm step: a degree of stance-ankle plantarflexion costs 1/4 of a degree of
+    // hip or knee flexion (the ankles are not among the joints whose fidelity to the clip matters most).
+    constexpr double VAULT_WEIGHT = 16.0, MAX_VAULT = 0.15, MAX_VAULT_RATE = 0.01;
+    const Side stance = s.stance, sw = s.sw;
+    const int jd[2] = {s.pinDofs[0], s.pinDofs[2]};
+    DhmPose p = w.pose;
+    updateLeg(m_body, w.q, sw, p);
+    const double z0 = swingSamples(p, sw)[low].z;
+    // Gradients of the lowest sole point's height: swing hip and knee flexion, and the stance ankle's
+    // plantarflexion, which raises the body over the stance forefoot (vaulting).
+    double grad[3];
+    const double h = 1e-3;
+    for (int j = 0; j < 2; ++j) {
+        DhmPosture x = w.q;
+        x[size_t(jd[j])] += h;
+        updateLeg(m_body, x, sw, p);
+        grad[j] = (swingSamples(p, sw)[low].z - z0) / h;
+    }
+    // The vault only once the stance heel has lifted off by itself (fully from 5 mm up), by 0.01 rad a
+    // frame more than the frame before and to 0.15 rad at most: its share grows continuously from zero
+    // instead of the body jumping onto the forefoot. The body stands on its forefoot then:
+    // plantarflexion turns the foot toe-down about the ankle and the body rises by the carrying point's
+    // lever in front of the ankle.
+    const auto soleSt = solePoints(w.pose, stance, m_geo);
+    const double heelUp = soleSt[HEEL].z - foot.sole[HEEL].z;
+    const double vaultRoom = std::max(0.0, std::min(MAX_VAULT, prevVault + MAX_VAULT_RATE) - w.vault);
+    const int carrier = soleSt[BALL].z - foot.sole[BALL].z <= soleSt[TIP].z - foot.sole[TIP].z ? BALL : TIP;
+    grad[2] = glm::length(glm::dvec2(soleSt[size_t(carrier)] - w.pose.position[size_t(pt(DhmPoint::AnkleL, stance))]));
+    const double wt[3] = {1.0, 1.0, VAULT_WEIGHT * smoothstep(heelUp / 0.005) * (vaultRoom > 0 ? 1.0 : 0.0)};
+    const double g2 = wt[0] * grad[0] * grad[0] + wt[1] * grad[1] * grad[1] + wt[2] * grad[2] * grad[2];
+    if (g2 < 1e-6) return 0;
+    for (int j = 0; j < 2; ++j)
+        w.q[size_t(jd[j])] = m_ref.clampToRange(jd[j], w.q[size_t(jd[j])] + wt[j] * grad[j] * e / g2);
+    return std::min(vaultRoom, wt[2] * grad[2] * e / g2);
+}
+
+// The frames join the walk and the swing foot lands: it becomes the stance foot, planted around its heel.
+bool Walker::levelCommit(LevelStep& s, WalkResult& out, double t0) {
+    const Side sw = s.sw;
+    const PlantedFoot& stanceFoot = m_feet[s.li];
+    PlantedFoot& trailFoot = m_feet[1 - s.li];
+    WalkStep& st = s.st;
+    for (int i = 1; i <= FRAMES_PER_STEP; ++i) {
+        out.motion.frames.push_back(s.fw[size_t(i - 1)].q);
+        out.stepOfFrame.push_back(st.index);
+        out.phaseOfFrame.push_back(double(i) * DPHI);
+        out.headingOfFrame.push_back(s.fw[size_t(i - 1)].heading);
+    }
+    // The first frame of the step (φ = 0) belongs to it too.
+    out.stepOfFrame[st.startFrame] = st.index;
+    out.phaseOfFrame[st.startFrame] = 0.0;
+    st.endFrame = out.motion.frames.size() - 1;
+
+    const DhmPose poseEnd = legPose(m_body, out.motion.frames.back());
+    const auto sole = solePoints(poseEnd, sw, m_geo);
+    trailFoot = plantFoot(sole, footYaw(poseEnd, sw, m_geo), HEEL, sw, m_geo, &m_query);
+    Footprint fp;
+    fp.side = sw;
+    fp.step = st.index;
+    fp.frame = st.endFrame;
+    fp.heel = trailFoot.sole[HEEL];
+    fp.yaw = trailFoot.yaw;
+    fp.searched = s.xf;
+    out.footprints.push_back(fp);
+    st.length = glm::dot(glm::dvec3(fp.heel - stanceFoot.sole[HEEL]) * glm::dvec3(1, 1, 0), s.v);
+    {
+        // Level or ramp: the ground's slope between the two heels, along the step.
+        const double rise = fp.heel.z - stanceFoot.sole[HEEL].z;
+        st.slopeDeg = st.length > 0.05 ? std::atan2(rise, st.length) * 180.0 / PI : 0.0;
+        const double rampDeg = TerrainConfig{}.rampSlopeDeg;
+        st.mode = st.slopeDeg > rampDeg    ? StepMode::RampUp
+                  : st.slopeDeg < -rampDeg ? StepMode::RampDown
+                                           : StepMode::Level;
+    }
+    m_heading = s.h1;
+    m_stance = sw;
+    m_stanceFlat = false;
+    st.computeSeconds = threadCpuSeconds() - t0;
+    out.steps.push_back(st);
+    return !s.last;
+}
+} // namespace host::walkdetail
