@@ -278,5 +278,5 @@ TEST(WalkStoreys, AWalkThatCannotFinishStopsWithTheReason) {
     ASSERT_TRUE(w) << w.error().message;
     EXPECT_FALSE(w->reachedGoal);
     EXPECT_EQ(w->metrics.steps, 4);
-    EXPECT_NE(w->stopReason.find("steps"), std::string::npos) << w->stopReason;
+    EXPECT_NE(w->stopReason.find("the bound for"), std::string::npos) << w->stopReason;
 }
