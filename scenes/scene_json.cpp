@@ -346,7 +346,8 @@ host::Result<SceneDescription> parseSceneJson(const std::string& text, const std
     json root;
     try {
         root = json::parse(text);
-    } catch (const json::parse_error& e) {
+    } catch (const json::exception& e) {
+        // Not only parse_error: a number too large for a double is out_of_range (406).
         return host::Error::badInput(source + ": not valid JSON: " + e.what());
     }
     try {

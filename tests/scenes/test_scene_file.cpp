@@ -63,6 +63,13 @@ TEST(SceneFile, MalformedJsonNamesFileAndPosition) {
     EXPECT_TRUE(has(e, p.string()) && has(e, "not valid JSON") && has(e, "line")) << e.message;
 }
 
+TEST(SceneFile, NumberTooLargeForADoubleIsAnErrorNotATermination) {
+    // Found by fuzz_scene_json: nlohmann throws out_of_range (406), not parse_error, for 1e400.
+    const auto p = writeFile("huge.json", "{\"name\": \"x\", \"storeys\": [ {\"floor_z\": 1e400} ]}\n");
+    const auto e = loadError(p);
+    EXPECT_TRUE(has(e, p.string()) && has(e, "not valid JSON") && has(e, "overflow")) << e.message;
+}
+
 TEST(SceneFile, WrongTypeUnknownFieldAndMissingFieldNameTheField) {
     auto d = scenes::presetDescription("narrow").value();
     std::string text = scenes::sceneToJson(d);
