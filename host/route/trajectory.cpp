@@ -1,7 +1,11 @@
 #include "route/trajectory.h"
 
+#include <glm/geometric.hpp>
+#include <glm/vec2.hpp>
+
 #include <algorithm>
 #include <cmath>
+#include <optional>
 
 namespace host {
 
@@ -133,6 +137,143 @@ struct PentadiagonalCholesky {
     }
 };
 
+// A flight of stairs is walked straight up its axis, as people do: the band's stretches that climb steeply (more than
+// STAIR_SLOPE over ±0.4 m, so two risers or more) are found, and the flight's axis is read from its treads: at each
+// steep band point, the floor within 0.5 m at that point's own height (sampled every 4 cm) is the tread's patch, a
+// strip whose long axis runs along the risers, so its short axis (by the patch's second moments) is the flight's. The
+// axes of the strips (patches at least 2.5× longer than wide) are averaged as doubled angles. The stretch, with 0.6 m
+// of floor before and after so that the walker turns on the floor or the landing, gets targets on one line of that
+// direction: through the stretch's mean lateral place, or the nearest lateral place where the line keeps the clearance
+// the band promises. Stretches of one direction separated by a landing shorter than 2.5 m become one line; a flight
+// whose treads disagree by more than about 10° (a curving flight) keeps the band's own targets.
+constexpr double STAIR_SLOPE = 0.3;
+
+struct StairLine {
+    size_t i0 = 0, i1 = 0; // band points [i0, i1] may go onto the line
+    size_t c0 = 0, c1 = 0; // ... and [c0, c1], the steep ones, must
+    glm::dvec2 dir{0.0};
+    glm::dvec2 doubled{0.0}; // Σ (cos 2φ, sin 2φ) of the treads' short axes
+    int treads = 0;
+};
+
+// The short axis of the tread under p (the floor within 0.5 m at p's height ± 1 cm), as an angle, or nullopt where
+// the patch is not a strip.
+std::optional<double> treadAxis(const glm::dvec3& p, const FreeSpace& space) {
+    constexpr double R = 0.5, H = 0.04;
+    double sx = 0, sy = 0, sxx = 0, syy = 0, sxy = 0;
+    int cnt = 0;
+    for (double dx = -R; dx <= R + 1e-9; dx += H)
+        for (double dy = -R; dy <= R + 1e-9; dy += H) {
+            if (dx * dx + dy * dy > R * R) continue;
+            const auto z = space.floorHeight(p + glm::dvec3(dx, dy, 0));
+            if (!z || std::abs(*z - p.z) > 0.01) continue;
+            sx += dx, sy += dy, sxx += dx * dx, syy += dy * dy, sxy += dx * dy, ++cnt;
+        }
+    if (cnt < 20) return std::nullopt;
+    const double mx = sx / cnt, my = sy / cnt;
+    const double cxx = sxx / cnt - mx * mx, cyy = syy / cnt - my * my, cxy = sxy / cnt - mx * my;
+    const double tr = cxx + cyy, det = cxx * cyy - cxy * cxy, disc = std::sqrt(std::max(0.0, 0.25 * tr * tr - det));
+    const double l1 = 0.5 * tr + disc, l2 = 0.5 * tr - disc;
+    if (!(l2 > 0) || l1 < 6 * l2) return std::nullopt; // the long side at least 2.5× the short one
+    // The major axis's angle; the flight runs along the minor one.
+    const double major = 0.5 * std::atan2(2 * cxy, cxx - cyy);
+    return major + 0.5 * 3.14159265358979323846;
+}
+
+std::vector<StairLine> stairLines(const std::vector<glm::dvec3>& band, const std::vector<double>& floorZ,
+                                  const std::vector<double>& s, const FreeSpace& space) {
+    const size_t n = band.size();
+    std::vector<StairLine> runs;
+    if (n < 5) return runs;
+    std::vector<char> steep(n, 0);
+    for (size_t i = 0, j0 = 0, j1 = 0; i < n; ++i) {
+        while (s[j0] < s[i] - 0.4) ++j0;
+        while (j1 + 1 < n && s[j1 + 1] <= s[i] + 0.4) ++j1;
+        const double ds = s[j1] - s[j0];
+        steep[i] = ds > 0.3 && std::abs(floorZ[j1] - floorZ[j0]) > STAIR_SLOPE * ds;
+    }
+    for (size_t i = 0; i < n;) {
+        if (!steep[i]) {
+            ++i;
+            continue;
+        }
+        StairLine r;
+        r.i0 = i;
+        while (i < n && steep[i]) {
+            glm::dvec3 p = band[i];
+            p.z = floorZ[i];
+            if (const auto phi = treadAxis(p, space)) {
+                r.doubled += glm::dvec2(std::cos(2 * *phi), std::sin(2 * *phi));
+                ++r.treads;
+            }
+            r.i1 = i++;
+        }
+        runs.push_back(r);
+    }
+    // Coherent: the doubled angles' mean resultant ≥ cos 20°, the treads' axes within about ±10°.
+    auto coherent = [](const StairLine& r) { return r.treads >= 2 && glm::length(r.doubled) >= 0.94 * r.treads; };
+    std::vector<StairLine> merged;
+    for (const auto& r : runs) {
+        if (!coherent(r)) continue;
+        if (!merged.empty()) {
+            StairLine& m = merged.back();
+            const double c = glm::dot(glm::normalize(m.doubled), glm::normalize(r.doubled)); // cos of twice the angle
+            if (s[r.i0] - s[m.i1] < 2.5 && c > std::cos(2 * 10.0 * 3.14159265358979323846 / 180.0)) {
+                m.i1 = r.i1, m.doubled += r.doubled, m.treads += r.treads;
+                continue;
+            }
+        }
+        merged.push_back(r);
+    }
+    for (auto& m : merged) {
+        m.c0 = m.i0, m.c1 = m.i1;
+        const double phi = 0.5 * std::atan2(m.doubled.y, m.doubled.x);
+        m.dir = glm::dvec2(std::cos(phi), std::sin(phi));
+        const glm::dvec2 way(band[m.i1].x - band[m.i0].x, band[m.i1].y - band[m.i0].y);
+        if (glm::dot(way, m.dir) < 0) m.dir = -m.dir;
+        const double a = s[m.i0] - 0.6, b = s[m.i1] + 0.6;
+        while (m.i0 > 1 && s[m.i0 - 1] >= a) --m.i0;
+        while (m.i1 + 2 < n && s[m.i1 + 1] <= b) ++m.i1;
+    }
+    // Extended stretches that now overlap give up the shared points to neither: the earlier one ends before.
+    for (size_t k = 1; k < merged.size(); ++k)
+        if (merged[k].i0 <= merged[k - 1].i1) merged[k - 1].i1 = std::max(merged[k - 1].c1, merged[k].i0 - 1);
+    return merged;
+}
+
+// The targets of one stair line: every steep point on it, at the nearest lateral place where all of them keep the
+// clearance the band promises, and the floor points before and after it as far out as they keep it too. False where
+// no lateral place within 1.5 m does; `from`, `to` are the points put on the line.
+bool straightenFlight(const StairLine& line, const std::vector<double>& floorClear, double required,
+                      const FreeSpace& space, std::vector<glm::dvec3>& target, size_t& from, size_t& to) {
+    if (line.c1 < line.c0 + 2) return false;
+    const glm::dvec2 d = line.dir, nrm(-d.y, d.x);
+    glm::dvec2 mean(0.0);
+    for (size_t i = line.c0; i <= line.c1; ++i) mean += glm::dvec2(target[i].x, target[i].y);
+    mean /= double(line.c1 - line.c0 + 1);
+    auto onLine = [&](size_t i, double offset) {
+        const glm::dvec2 q(target[i].x, target[i].y);
+        const glm::dvec2 x = mean + d * glm::dot(q - mean, d) + nrm * offset;
+        return glm::dvec3(x.x, x.y, target[i].z);
+    };
+    auto keeps = [&](size_t i, double offset) {
+        const double c = space.clearance(onLine(i, offset));
+        return c > 0 && c + 1e-9 >= std::min(required, floorClear[i]);
+    };
+    for (int k = 0; k <= 60; ++k) {
+        const double offset = 0.05 * double((k + 1) / 2) * (k % 2 ? 1.0 : -1.0); // nearest first
+        bool all = true;
+        for (size_t i = line.c0; i <= line.c1 && all; ++i) all = keeps(i, offset);
+        if (!all) continue;
+        from = line.c0, to = line.c1;
+        while (from > line.i0 && keeps(from - 1, offset)) --from;
+        while (to < line.i1 && keeps(to + 1, offset)) ++to;
+        for (size_t i = from; i <= to; ++i) target[i] = onLine(i, offset);
+        return true;
+    }
+    return false;
+}
+
 } // namespace
 
 Result<Trajectory> optimiseTrajectory(Context& ctx, const TrajectoryConfig& cfg,
@@ -176,12 +317,26 @@ Result<Trajectory> optimiseTrajectory(Context& ctx, const TrajectoryConfig& cfg,
     }
     if (ctx.isCancelled()) return Error::cancelled("trajectory: cancelled");
 
+    // 1b. Flights of stairs: their band points on a straight line up the flight's axis, held there firmly.
+    std::vector<double> bandS(n, 0.0), bandFloor(n);
+    for (size_t i = 0; i < n; ++i) {
+        if (i) bandS[i] = bandS[i - 1] + horizontal(band[i], band[i - 1]);
+        const auto fh = space.floorHeight(band[i]);
+        bandFloor[i] = fh ? *fh : band[i].z;
+    }
+    std::vector<char> onFlight(n, 0);
+    for (const auto& line : stairLines(band, bandFloor, bandS, space))
+        if (size_t from = 0, to = 0; straightenFlight(line, floorClear, required, space, target, from, to))
+            for (size_t i = from; i <= to; ++i) onFlight[i] = 1;
+
     // 2. Smoothing: x = argmin Σ w_i |x_i − t_i|² + Σ |x_{i−1} − 2x_i + x_{i+1}|², a symmetric pentadiagonal system
     //    solved exactly (banded Cholesky, O(n), one factor for x and y). w = (bandSpacing / smoothingLength)^4 gives
     //    a smoothing length of about smoothingLength; the ends are pinned. 3. A point that would break its promised
     //    clearance is pinned to its target (w × 1e4) and the system solved again, until none does.
     const double baseWeight = std::pow(cfg.bandSpacing / cfg.smoothingLength, 4.0);
     std::vector<double> w(n, baseWeight);
+    for (size_t i = 0; i < n; ++i)
+        if (onFlight[i]) w[i] = 10.0;
     w[0] = w[n - 1] = 1e6;
     // The matrix diagonals: DᵀD of second differences (1, −2, 1) plus diag(w).
     std::vector<double> d0(n, 0.0), d1(n, 0.0), d2(n, 0.0);

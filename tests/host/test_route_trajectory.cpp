@@ -34,7 +34,64 @@ class LCorridor : public FreeSpace {
     }
 };
 
+// A hall 6 m wide (y ∈ [0, 6]) with a flight rising along a direction `axis` (radians from +x) through the origin
+// region: floor at 0 before the first riser, 10 risers of 0.16 m on 0.28 m treads, a floor at 1.6 m after. Clearance
+// is the distance to the hall's long walls (the flight is as wide as the hall).
+class Flight : public FreeSpace {
+  public:
+    explicit Flight(double axis) : c(std::cos(axis)), s(std::sin(axis)) {}
+    double along(const glm::dvec3& p) const { return c * (p.x - 5) + s * (p.y - 3); }
+    double clearance(const glm::dvec3& p) const override {
+        return p.x < 0 || p.x > 10 || p.y < 0 || p.y > 6 ? 0 : std::min(p.y, 6 - p.y);
+    }
+    std::optional<double> floorHeight(const glm::dvec3& p) const override {
+        if (p.x < 0 || p.x > 10 || p.y < 0 || p.y > 6) return std::nullopt;
+        const double u = along(p) + 1.4; // the first riser 1.4 m before the hall's centre
+        const double k = std::clamp(std::floor(u / 0.28) + 1, 0.0, 10.0);
+        const double z = u < 0 ? 0.0 : 0.16 * k;
+        if (std::abs(z - p.z) > 0.25) return std::nullopt; // the layer asked for, within a step
+        return z;
+    }
+    double c, s;
+};
+
 } // namespace
+
+// A flight is walked straight up its axis, whatever line the graph's waypoints take across it; the walker turns on
+// the floor before and after.
+TEST(Trajectory, WalksAFlightStraightUpItsAxis) {
+    for (double axisDeg : {0.0, 20.0}) {
+        const double axis = axisDeg * 3.14159265358979323846 / 180;
+        Flight space(axis);
+        Context ctx;
+        // Waypoints that cross the flight on a diagonal, from low on one side to high on the other.
+        std::vector<glm::dvec3> wp;
+        for (int i = 0; i <= 8; ++i) {
+            glm::dvec3 p(1.0 + i, 1.5 + 0.35 * i, 0);
+            p.z = 0;
+            for (int it = 0; it < 12; ++it)
+                if (const auto z = space.floorHeight(p))
+                    p.z = *z;
+                else
+                    p.z += 0.16;
+            wp.push_back(p);
+        }
+        auto r = optimiseTrajectory(ctx, TrajectoryConfig{}, wp, space);
+        ASSERT_TRUE(r.ok()) << r.error().message;
+        const Trajectory& t = *r;
+        double worst = 0;
+        int onFlight = 0;
+        for (size_t i = 1; i + 1 < t.floor.size(); ++i) {
+            const double u = space.along(t.floor[i]) + 1.4;
+            if (u < 0.1 || u > 2.7) continue; // on the flight, clear of its first and last riser
+            const glm::dvec3 d = t.floor[i + 1] - t.floor[i - 1];
+            worst = std::max(worst, std::abs(std::remainder(std::atan2(d.y, d.x) - axis, 2 * 3.14159265358979323846)));
+            ++onFlight;
+        }
+        EXPECT_GT(onFlight, 20) << axisDeg;
+        EXPECT_LT(worst * 180 / 3.14159265358979323846, 1.0) << "axis " << axisDeg << "°";
+    }
+}
 
 TEST(Trajectory, KeepsClearOfWallsAndIsCurvatureContinuous) {
     LCorridor space;
