@@ -74,18 +74,26 @@ Terrain analyseTerrain(const TerrainConfig& cfg, const Polyline& floorLine, cons
     for (size_t i = 0; i < n; ++i) {
         s[i] = L * double(i) / double(n - 1);
         const glm::dvec3 p = floorLine.at(s[i]);
-        const auto g = ground.nearestHeight(p, cfg.searchRadius, 0.22, 0.22);
+        const glm::dvec3 a = floorLine.at(std::max(0.0, s[i] - 0.05)), b = floorLine.at(std::min(L, s[i] + 0.05));
+        glm::dvec3 f(b.x - a.x, b.y - a.y, 0);
+        const double fl = std::hypot(f.x, f.y);
+        f = fl > 1e-9 ? f / fl : glm::dvec3(1, 0, 0);
+        // The strip widens (0.5 m, then 1 m across) where it holds fewer than three points: a tread the scan
+        // covered sparsely, whose walk points may lie only near its ends.
+        std::optional<double> g;
+        for (double across : {cfg.stripAcross, 0.5, 1.0}) {
+            int count = 0;
+            g = ground.stripHeight(p, f, cfg.stripAlong, std::max(across, cfg.stripAcross), 0.22, 0.22, &count);
+            if (count >= 3) break;
+            g.reset();
+        }
         raw[i] = g ? *g : std::numeric_limits<double>::quiet_NaN();
     }
     for (size_t i = 0; i < n; ++i) h[i] = median5(raw, i);
-    // Gaps: samples with no walk point within the radius take the nearest one within twice it; what is still empty
-    // takes the nearer valid neighbour's height when the gap is short (a riser in a gap lands halfway across it), else
-    // the floor line's own height (the graph's floor under the trajectory).
-    for (size_t i = 0; i < n; ++i)
-        if (!std::isfinite(h[i])) {
-            const auto g = ground.nearestHeight(floorLine.at(s[i]), 2 * cfg.searchRadius, 0.22, 0.22);
-            if (g) h[i] = *g;
-        }
+    // Gaps: a gap up to 0.3 m long between two heights takes the lower one. Next to a riser the walk points stop short
+    // on the lower side (the normals there see the riser's face) and run to the nosing on the upper one, so the riser
+    // lands at the upper tread's edge, where it is. A longer gap takes the floor line's own height (the graph's floor
+    // under the trajectory).
     for (size_t i = 0; i < n;) {
         if (std::isfinite(h[i])) {
             ++i;
@@ -96,7 +104,7 @@ Terrain analyseTerrain(const TerrainConfig& cfg, const Polyline& floorLine, cons
         const bool left = i > 0, right = j < n;
         for (size_t k = i; k < j; ++k) {
             if (left && right && s[j] - s[i - 1] <= 0.3 + 2 * cfg.sampleStep)
-                h[k] = s[k] - s[i - 1] <= s[j] - s[k] ? h[i - 1] : h[j];
+                h[k] = std::min(h[i - 1], h[j]);
             else
                 h[k] = floorLine.at(s[k]).z;
         }
@@ -171,13 +179,19 @@ Terrain analyseTerrain(const TerrainConfig& cfg, const Polyline& floorLine, cons
             for (size_t i = 0; i + 1 < out.segments.size(); ++i) {
                 const double a = std::abs(out.riserAfter[i]);
                 if (a < 1.6 * r || a > 2.4 * r) continue;
+                // The missing tread lies on the riser's lower side (the gap before it took the lower height, so the
+                // riser found is the upper tread's edge): before it going up, after it going down.
+                const bool up = out.riserAfter[i] > 0;
                 const double at = out.segments[i].s1, z = out.segments[i].zAt(at) + 0.5 * out.riserAfter[i];
                 GroundSegment g;
-                g.s0 = at - 0.5 * d, g.s1 = at + 0.5 * d, g.z0 = z, g.slope = 0, g.inferred = true;
+                g.s0 = up ? at - d : at, g.s1 = up ? at : at + d, g.z0 = z, g.slope = 0, g.inferred = true;
                 if (g.s0 <= out.segments[i].s0 + 0.05 || g.s1 >= out.segments[i + 1].s1 - 0.05) continue;
-                out.segments[i].s1 = g.s0;
-                out.segments[i + 1].z0 = out.segments[i + 1].zAt(g.s1);
-                out.segments[i + 1].s0 = g.s1;
+                if (up) {
+                    out.segments[i].s1 = g.s0;
+                } else {
+                    out.segments[i + 1].z0 = out.segments[i + 1].zAt(g.s1);
+                    out.segments[i + 1].s0 = g.s1;
+                }
                 const double half = 0.5 * out.riserAfter[i];
                 out.segments.insert(out.segments.begin() + long(i) + 1, g);
                 out.riserAfter[i] = half;

@@ -3,11 +3,15 @@
 // trajectory's floor line, split into segments of one surface each (floors, landings, stair treads, ramps) with the
 // risers between them, and the built-in stair gait that drives the legs over risers.
 //
-// Profile: every `sampleStep` metres of horizontal arc length, the height of the walk point horizontally nearest the
-// floor line's point (within `searchRadius`, so a riser lies within half the points' spacing of where the profile
-// puts it) and within 0.22 m of its height (the floor line is the trajectory's walk-surface point under each
-// pelvis position, so the window picks the storey being walked, never a surface overhead), median-filtered over five
-// samples; gaps in the walk points up to 0.3 m long are bridged linearly. A riser is where the height 3 cm ahead
+// Profile: every `sampleStep` metres of horizontal arc length, the median height of the walk points in a strip across
+// the floor line at that point (±`stripAlong` along it, ±`stripAcross` across it, widened to 0.5 m and 1 m where it
+// holds fewer than three points) and within 0.22 m of its height (the floor line is the trajectory's walk-surface
+// point under each pelvis position, so the window picks the storey being walked, never a surface overhead). A riser
+// square to the path (a flight is walked up its axis) then lies within the strip's half-length of where the profile
+// puts it, also on a tread the scan covered sparsely. The profile is median-filtered over five samples; a gap in the
+// walk points up to 0.3 m long takes the lower of its two sides' heights (beside a riser the walk points stop short
+// on the lower side and run to the nosing on the upper one, so the riser lands on the nosing), a longer one the floor
+// line's height. A riser is where the height 3 cm ahead
 // differs from the height 3 cm behind by at least 80 % of `minRiser` (at the largest such difference within 6 cm); the
 // segments between risers are lines fitted to their samples clear of the risers' faces, and a riser whose two sides
 // differ by less than `minRiser` is dropped (smaller steps, door thresholds and cables, stay inside a level segment
@@ -23,10 +27,11 @@
 namespace host::walkdetail {
 
 struct TerrainConfig {
-    double sampleStep = 0.01;   ///< metres of arc between profile samples, [0.005, 0.05]
-    double searchRadius = 0.08; ///< metres: each sample takes the walk point horizontally nearest it within this
-    double minRiser = 0.05;     ///< metres: a height change at least this large between segments is a riser, > 0
-    double rampSlopeDeg = 2.0;  ///< degrees: a step whose heels differ by a steeper slope is a ramp step, > 0
+    double sampleStep = 0.01;  ///< metres of arc between profile samples, [0.005, 0.05]
+    double stripAlong = 0.015; ///< metres: half the strip's length along the path, [0.005, 0.05]
+    double stripAcross = 0.2;  ///< metres: half the strip's width across the path, [0.02, 0.5]
+    double minRiser = 0.05;    ///< metres: a height change at least this large between segments is a riser, > 0
+    double rampSlopeDeg = 2.0; ///< degrees: a step whose heels differ by a steeper slope is a ramp step, > 0
 };
 
 /// One surface along the path: [s0, s1] in arc length (walking direction), its height at s0 and its slope.

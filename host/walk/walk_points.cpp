@@ -84,6 +84,23 @@ std::optional<double> WalkPointQuery::nearestHeight(const glm::dvec3& p, double 
     return z;
 }
 
+std::optional<double> WalkPointQuery::stripHeight(const glm::dvec3& p, const glm::dvec3& forward, double halfAlong,
+                                                  double halfAcross, double below, double above, int* count) const {
+    m_strip.clear();
+    const double fx = forward.x, fy = forward.y;
+    m_grid->forEachInCylinder(p.x, p.y, std::hypot(halfAlong, halfAcross), p.z - below, p.z + above, [&](uint32_t k) {
+        const glm::vec3& q = m_grid->point(k);
+        const double dx = double(q.x) - p.x, dy = double(q.y) - p.y;
+        if (std::abs(dx * fx + dy * fy) <= halfAlong && std::abs(dy * fx - dx * fy) <= halfAcross)
+            m_strip.push_back(q.z);
+    });
+    if (count) *count = int(m_strip.size());
+    if (m_strip.empty()) return std::nullopt;
+    auto mid = m_strip.begin() + long(m_strip.size() / 2);
+    std::nth_element(m_strip.begin(), mid, m_strip.end());
+    return double(*mid);
+}
+
 std::optional<FootprintCandidate> WalkPointQuery::searchAt(const glm::dvec3& centre, const FootprintSearchConfig& cfg) {
     m_found.clear();
     m_grid->forEachInCylinder(centre.x, centre.y, cfg.radius, centre.z - cfg.stepDown, centre.z + cfg.stepUp,

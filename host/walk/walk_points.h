@@ -93,11 +93,18 @@ class WalkPointQuery {
     /// nullopt when there is none.
     std::optional<double> nearestHeight(const glm::dvec3& p, double radius, double below, double above) const;
 
+    /// Median height of the walk points in the horizontal rectangle centred at p with half-extents `halfAlong` along
+    /// the unit horizontal `forward` and `halfAcross` across it, with z in [p.z - below, p.z + above], and how many
+    /// there are (`count`); nullopt when there is none.
+    std::optional<double> stripHeight(const glm::dvec3& p, const glm::dvec3& forward, double halfAlong,
+                                      double halfAcross, double below, double above, int* count = nullptr) const;
+
   private:
     std::optional<FootprintCandidate> searchAt(const glm::dvec3& centre, const FootprintSearchConfig& cfg);
 
     const WalkPointGrid* m_grid;
-    std::vector<float> m_heights; // scratch
+    std::vector<float> m_heights;       // scratch
+    mutable std::vector<float> m_strip; // scratch of stripHeight
     std::vector<glm::vec3> m_found;
 };
 
