@@ -36,6 +36,24 @@ void Walker::flattenFoot(DhmPosture& q, Side side, DhmPose& pose) const {
     }
 }
 
+// The stance ankle's inversion that levels the foot across (its frame's left axis horizontal), by secant steps; the
+// pose is updated to it.
+void Walker::levelFootRoll(DhmPosture& q, Side side, DhmPose& pose) const {
+    const int a = dof(DhmDof::AnkleLInversion, side);
+    auto roll = [&](double v) {
+        q[size_t(a)] = v;
+        updateLeg(m_body, q, side, pose);
+        return (pose.rotation[size_t(pt(DhmPoint::AnkleL, side))] * glm::dvec3(0, 1, 0)).z;
+    };
+    double x0 = q[size_t(a)], f0 = roll(x0);
+    double x1 = x0 + 0.05, f1 = roll(x1);
+    for (int it = 0; it < 6 && std::abs(f1) > 1e-6; ++it) {
+        if (std::abs(f1 - f0) < 1e-12) break;
+        const double x2 = m_ref.clampToRange(a, x1 - f1 * (x1 - x0) / (f1 - f0));
+        x0 = x1, f0 = f1, x1 = x2, f1 = roll(x1);
+    }
+}
+
 // The stance leg of a stair step at one frame: q holds every angle but the stance ankle's, which blends from the
 // step's first frame to the flat foot by φ = 0.12 while the foot turns about its pivot sole point; the hip's rotation
 // keeps the foot's yaw and the pelvis is placed so that the pivot stays on its plant.
@@ -57,6 +75,7 @@ DhmPose Walker::stairStance(DhmPosture& q, Side stance, const StairFoot& foot, d
         } else {
             q[size_t(a)] = foot.ankle0;
         }
+        levelFootRoll(q, stance, pose);
         updateLeg(m_body, q, stance, pose);
         holdFootYaw(m_body, q, stance, foot.yaw, m_geo, pose);
     }
@@ -216,8 +235,13 @@ void Walker::stairTarget(StairStep& S) {
     target[size_t(kneeSt)] = plan.join ? 0.5 * S.qCur[size_t(kneeSt)] : S.G(StairJoint::KneeFlexion, 0.5);
     target[size_t(dof(DhmDof::ToeLExtension, stance))] = 0;
     target[size_t(dof(DhmDof::ToeLExtension, sw))] = plan.landingPitch; // the toes flat under a forefoot landing
-    for (int d :
-         {dof(DhmDof::HipLAbduction, stance), dof(DhmDof::HipLRotation, stance), dof(DhmDof::AnkleLInversion, stance)})
+    // The stance hip's abduction goes to the clip's at this phase, so that the pelvis stands over the stance foot as
+    // in the clip (kept from the step before, it would feed back into the next swing leg's reach and grow step by
+    // step); its rotation and the ankle's inversion start from where they are (the stance below keeps the foot's yaw
+    // and levels it across).
+    target[size_t(dof(DhmDof::HipLAbduction, stance))] =
+        m_ref.ref->postureAtPhase(stance, 1.0)[size_t(dof(DhmDof::HipLAbduction, stance))];
+    for (int d : {dof(DhmDof::HipLRotation, stance), dof(DhmDof::AnkleLInversion, stance)})
         target[size_t(d)] = S.qCur[size_t(d)];
     // At φ = 1 the stance foot lies flat: its plant is where the flat foot's pivot point is. The swing leg starts
     // from the key-frame each time, so that the search's rounds do not accumulate its turns.

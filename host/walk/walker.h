@@ -131,6 +131,7 @@ class Walker {
     std::optional<StairPlan> planStairStep(const Polyline& path, double& levelCap);
     double arcOf(const glm::dvec3& p) const; // arc length of p on the floor line near the walk's progress
     void flattenFoot(DhmPosture& q, Side side, DhmPose& pose) const;
+    void levelFootRoll(DhmPosture& q, Side side, DhmPose& pose) const;
     DhmPose stairStance(DhmPosture& q, Side stance, const StairFoot& foot, double phi) const;
     void flatFootJoints(Side side, const glm::dvec3& heel, double yaw, glm::dvec3& ankle, glm::dvec3& toe) const;
     double reachFoot(DhmPosture& q, Side side, const DhmPose& pelvisPose, const glm::dvec3& heel, double yaw,
