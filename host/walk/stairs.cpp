@@ -231,8 +231,12 @@ void Walker::stairTarget(StairStep& S) {
     }
     // A join step (step-to) does not carry the body over the next tread: the stance leg starts from where it is and
     // rises straight as the other foot comes up beside it.
-    target[size_t(hipSt)] = plan.join ? 0.5 * S.qCur[size_t(hipSt)] : S.G(StairJoint::HipFlexion, 0.5);
-    target[size_t(kneeSt)] = plan.join ? 0.5 * S.qCur[size_t(kneeSt)] : S.G(StairJoint::KneeFlexion, 0.5);
+    // A step onto the stance foot's own surface keeps the level clip's stance leg, so that the level step after it
+    // starts from the posture it expects.
+    if (!plan.ontoLevel) {
+        target[size_t(hipSt)] = plan.join ? 0.5 * S.qCur[size_t(hipSt)] : S.G(StairJoint::HipFlexion, 0.5);
+        target[size_t(kneeSt)] = plan.join ? 0.5 * S.qCur[size_t(kneeSt)] : S.G(StairJoint::KneeFlexion, 0.5);
+    }
     target[size_t(dof(DhmDof::ToeLExtension, stance))] = 0;
     target[size_t(dof(DhmDof::ToeLExtension, sw))] = plan.landingPitch; // the toes flat under a forefoot landing
     // The stance hip's abduction goes to the clip's at this phase, so that the pelvis stands over the stance foot as
@@ -311,8 +315,11 @@ void Walker::stairStanceFrames(StairStep& S) {
         for (int j : {0, 1}) {
             const int d = j == 0 ? hipSt : kneeSt;
             const StairJoint sj = j == 0 ? StairJoint::HipFlexion : StairJoint::KneeFlexion;
-            const double g = S.plan.join ? 0.0 : S.G(sj, 0.5 * phi);
-            const double g0 = S.plan.join ? 0.0 : S.G(sj, 0.0), g1 = S.plan.join ? 0.0 : S.G(sj, 0.5);
+            double g = S.plan.join ? 0.0 : S.G(sj, 0.5 * phi);
+            double g0 = S.plan.join ? 0.0 : S.G(sj, 0.0), g1 = S.plan.join ? 0.0 : S.G(sj, 0.5);
+            if (S.plan.ontoLevel)
+                g = m_ref.valueAt(stance, d, i), g0 = m_ref.valueAt(stance, d, 0),
+                g1 = m_ref.valueAt(stance, d, FRAMES_PER_STEP);
             q[size_t(d)] = g + (1 - w) * (qCur[size_t(d)] - g0) + w * (target[size_t(d)] - g1);
         }
         for (int d : {dof(DhmDof::HipLAbduction, stance), dof(DhmDof::AnkleLInversion, stance), toeSt})
@@ -405,6 +412,9 @@ void Walker::stairSwingPath(StairStep& S) {
     glm::dvec3 P1 = A0 + 0.45 * (A3 - A0), P2 = A3 + 0.25 * (A0 - A3);
     P1.z = std::max({zOver, A0.z + 0.03, A3.z + 0.03});
     P2.z = std::max(A3.z + 0.04, std::min(P1.z, zOver));
+    // Going down, the foot is over its footprint before it drops below the nosing it passed, so that the heel keeps
+    // the footprint's distance from the riser behind on the way down.
+    if (!S.up) P2.x = A3.x, P2.y = A3.y;
     const double t[4] = {S.phiOff, p1, S.p2, 1.0};
     for (int c = 0; c < 3; ++c) {
         const double y[4] = {A0[c], P1[c], P2[c], A3[c]};

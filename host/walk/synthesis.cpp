@@ -193,7 +193,9 @@ std::optional<StairPlan> Walker::planStairStep(const Polyline& path, double& lev
         levelCap = roomEnd - sHeel;
         if (std::abs(dzFeet) >= 0.8 * TerrainConfig{}.minRiser) {
             const double along = std::min(0.5 * m_ref.stride, roomEnd - L - sHeel);
-            return planAt(sHeel + along, seg, dzFeet);
+            StairPlan plan = planAt(sHeel + along, seg, dzFeet);
+            plan.ontoLevel = true;
+            return plan;
         }
         return std::nullopt;
     }
@@ -220,8 +222,9 @@ std::optional<StairPlan> Walker::planStairStep(const Polyline& path, double& lev
         plan.note = "no walk points on this tread (a scan shadow); its height inferred halfway up a double riser";
     }
     // Going down onto a tread the foot lands forefoot first, toe down by about the stair gait's ankle at contact
-    // (its plantarflexion less the shank's forward lean); the next step lowers the heel.
-    if (plan.riser < 0) plan.landingPitch = STAIR_LANDING_PITCH;
+    // (its plantarflexion less the shank's forward lean); the next step lowers the heel. Onto a landing or the floor
+    // it lands flat, for the level step that follows.
+    if (plan.riser < 0 && nextIsTread) plan.landingPitch = STAIR_LANDING_PITCH;
     return plan;
 }
 

@@ -46,6 +46,8 @@ struct StairPlan {
     double landingPitch = 0; ///< radians toe down at contact (a forefoot landing going down a flight), else 0
     std::string note;        ///< a fallback the plan took (reported with the step), or empty
     bool join = false;       ///< step-to: the trailing foot joins the stance foot on its tread
+    bool ontoLevel = false;  ///< the footprint lies on the stance foot's surface (only the trailing foot is across a
+                             ///< riser): the stance leg walks as on the level
     bool last = false;
 };
 // The stance foot of a stair step: it turns flat about `pivot` (a sole point, kept at pivotAt) from its ankle angle at
