@@ -457,6 +457,17 @@ void Walker::levelStanceFrames(LevelStep& s) {
         const double phi = double(i) * DPHI;
         if (phi > phiTo) fw[size_t(i - 1)].path += miss * smoothstep((phi - phiTo) / std::max(1e-3, 1.0 - phiTo));
     }
+    // Before a riser the step is shortened to stop short of it; the clip's swing, made for its own stride, reaches
+    // past its landing and back, and would put the toe into the riser. There the ankle goes no further forward than
+    // where it lands.
+    if (std::isfinite(m_levelCap)) {
+        const glm::dvec3 end = fw[FRAMES_PER_STEP - 1].path, f(std::cos(s.h1), std::sin(s.h1), 0);
+        for (int i = 1; i < FRAMES_PER_STEP; ++i) {
+            glm::dvec3& p = fw[size_t(i - 1)].path;
+            const double u = glm::dot(p - end, f);
+            if (u > 0) p -= f * u;
+        }
+    }
 }
 
 // The swing leg after toe-off: its pin corrections (fading), the stride's knee adaptation, IK onto its path.
@@ -555,7 +566,9 @@ bool Walker::measureShortfall(const LevelStep& s, LevelClearance& c) const {
             // well above that needs no look-up.
             double h = sp.z - c.groundTop;
             if (sp.z <= c.groundTop + want) {
-                const auto g = ground(sp, 0.3, 0.15);
+                // Only walk points up to groundTop count: higher ones belong to the next riser, which the level
+                // step's footprint stays short of (its toe 3 cm before it), not to the floor this foot swings over.
+                const auto g = ground(sp, 0.3, std::clamp(c.groundTop - sp.z, 0.0, 0.15));
                 if (!g) continue;
                 h = sp.z - *g;
             }

@@ -78,10 +78,10 @@ Terrain analyseTerrain(const TerrainConfig& cfg, const Polyline& floorLine, cons
         glm::dvec3 f(b.x - a.x, b.y - a.y, 0);
         const double fl = std::hypot(f.x, f.y);
         f = fl > 1e-9 ? f / fl : glm::dvec3(1, 0, 0);
-        // The strip widens (0.5 m, then 1 m across) where it holds fewer than three points: a tread the scan
+        // The strip widens (0.2 m, 0.5 m, then 1 m across) where it holds fewer than three points: a tread the scan
         // covered sparsely, whose walk points may lie only near its ends.
         std::optional<double> g;
-        for (double across : {cfg.stripAcross, 0.5, 1.0}) {
+        for (double across : {cfg.stripAcross, 0.2, 0.5, 1.0}) {
             int count = 0;
             g = ground.stripHeight(p, f, cfg.stripAlong, std::max(across, cfg.stripAcross), 0.22, 0.22, &count);
             if (count >= 3) break;

@@ -4,7 +4,7 @@
 // risers between them, and the built-in stair gait that drives the legs over risers.
 //
 // Profile: every `sampleStep` metres of horizontal arc length, the median height of the walk points in a strip across
-// the floor line at that point (±`stripAlong` along it, ±`stripAcross` across it, widened to 0.5 m and 1 m where it
+// the floor line at that point (±`stripAlong` along it, ±`stripAcross` across it, widened to 0.2, 0.5 and 1 m where it
 // holds fewer than three points) and within 0.22 m of its height (the floor line is the trajectory's walk-surface
 // point under each pelvis position, so the window picks the storey being walked, never a surface overhead). A riser
 // square to the path (a flight is walked up its axis) then lies within the strip's half-length of where the profile
@@ -29,7 +29,7 @@ namespace host::walkdetail {
 struct TerrainConfig {
     double sampleStep = 0.01;  ///< metres of arc between profile samples, [0.005, 0.05]
     double stripAlong = 0.015; ///< metres: half the strip's length along the path, [0.005, 0.05]
-    double stripAcross = 0.2;  ///< metres: half the strip's width across the path, [0.02, 0.5]
+    double stripAcross = 0.06; ///< metres: half the strip's width across the path, [0.02, 0.5]
     double minRiser = 0.05;    ///< metres: a height change at least this large between segments is a riser, > 0
     double rampSlopeDeg = 2.0; ///< degrees: a step whose heels differ by a steeper slope is a ramp step, > 0
 };
