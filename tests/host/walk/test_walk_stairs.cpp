@@ -161,10 +161,8 @@ TEST(WalkStairs, DescendsAFlightOneFootPerTread) {
     EXPECT_GE(down, RISERS);
 }
 
-// Step-to climbs the first three treads with both feet on each; from the fourth the joining foot lands twisted and the
-// walk degrades (the join step still uses the step-over-step stair gait's swing). Disabled until the join step has a
-// gait of its own.
-TEST(WalkStairs, DISABLED_StepToPutsBothFeetOnEachTread) {
+// Step-to climbs the flight with both feet on each tread: the leading foot onto the next tread, the other beside it.
+TEST(WalkStairs, StepToPutsBothFeetOnEachTread) {
     Context ctx;
     const auto model = flight();
     WalkConfig cfg;
@@ -218,18 +216,20 @@ Peaks sagittalPeaks(const WalkResult& w, StepMode mode) {
             const glm::dvec3 toe = pose.position[size_t(int(DhmPoint::ToeL) + o)];
             auto sag = [&](const glm::dvec3& v) { return glm::dvec3(glm::dot(v, fwd), 0, glm::dot(v, up)); };
             const glm::dvec3 thigh = sag(knee - hip), shank = sag(ankle - knee), foot = sag(toe - ankle);
+            const double dorsi = (neutralAnkle[s] - angle(-shank, foot)) * DEG;
             p.hipMax = std::max(p.hipMax, std::atan2(thigh.x, -thigh.z) * DEG);
             p.kneeMax = std::max(p.kneeMax, angle(thigh, shank) * DEG);
-            const double dorsi = (neutralAnkle[s] - angle(-shank, foot)) * DEG;
             p.ankleMax = std::max(p.ankleMax, dorsi), p.ankleMin = std::min(p.ankleMin, dorsi);
         }
     }
     return p;
 }
 
-// Measured on this flight: ascent knee 119°, hip 109°; descent knee 121° (the swing leg folds further than people's in
-// late swing, where the clearance lift raises the ankle). Disabled until the swing's ankle path and foot pitch follow
-// the stair gait's; the test states the acceptance bounds.
+// Measured on this flight: ascent knee 103°, ankle dorsiflexion 37°; descent knee 134°, hip 48°, ankle dorsiflexion
+// 72° (hips and the ascent's plantarflexion within bounds). The descending swing leg folds while its ankle keeps
+// the height of the tread it leaves, and the feet flatten on their treads with the shank leaning further forward
+// than people's. Disabled until the stair swing and stance follow the stair gait's ankle; the test states the
+// acceptance bounds.
 TEST(WalkStairs, DISABLED_SagittalPeaksLieWithinTwoAndAHalfSdOfHealthyAdults) {
     // Camargo et al. (2021), 15 adults, risers 10-18 cm: mean ± SD of the peaks; the DHM's within ±2.5 SD.
     Context ctx;
