@@ -185,7 +185,7 @@ walkscan_add_cli_test(cli.validate_help RC 0 REGEX "--reference CLIP --target CL
 walkscan_add_cli_test(cli.validate_needs_clips RC 2 REGEX "--reference and --target are required" COMMAND validate)
 walkscan_add_cli_test(cli.validate_missing_clip RC 2 REGEX "walkscan validate: error: .*nonexistent.bvh"
     COMMAND validate --reference nonexistent.bvh --target nonexistent.bvh)
-walkscan_add_cli_test(cli.validate_bandai RC 0 REGEX "\"knee_max_deg\".*\"dhm_walk\"|\"dhm_walk\".*\"knee_max_deg\"" LABELS data
+walkscan_add_cli_test(cli.validate_bandai RC 0 REGEX "\"by_events\".*\"event_offsets_ms\".*\"heel_strike_left\".*\"dhm_minus_replay\".*\"replay\".*\"toe_off_offset_ms\"" LABELS data
     COMMAND validate --reference ${WALKSCAN_DATA_DIR}/mocap/bandai/dataset-2_walk_normal_001.bvh
             --target ${WALKSCAN_DATA_DIR}/mocap/bandai/dataset-2_walk_normal_001.bvh --json
             -o ${CMAKE_BINARY_DIR}/test-output/validate)

@@ -39,6 +39,8 @@ walkscan_add_bench(bench_graph LIBS walkscan::host)
 walkscan_add_bench(bench_gait LIBS walkscan::host)
 walkscan_add_bench(bench_route LIBS walkscan::host)
 walkscan_add_bench(bench_walk LIBS walkscan::host)
+# The acceptance matrix of the flat-ground validation over every clip of the data folder (issue 18).
+walkscan_add_bench(validate_matrix LIBS walkscan::host)
 
 # The PCL baseline of bench_model (tools/bench_model_compare builds and runs it): only where PCL 1.13 is installed,
 # and not part of `all`, so PCL's heavy headers never slow the main build. Found through pkg-config, not

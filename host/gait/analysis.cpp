@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <numeric>
+#include <optional>
 
 namespace host {
 namespace {
@@ -107,74 +108,87 @@ DhmPosture GaitReference::postureAtPhase(Side leading, double phi) const {
     return q;
 }
 
-Result<GaitReference> analyseGait(Context& ctx, const GaitConfig& cfg, const DhmMotion& motion, double floorHeight) {
-    ScopedTimer timer(ctx, "gait analysis");
-    const std::string name = motion.source.empty() ? motion.name : motion.source;
+namespace {
+
+// The per-frame kinematics the events and the curves are taken from.
+struct FootKinematics {
+    std::vector<std::array<V, 4>> footPoints; // heelL, toeL, heelR, toeR (world metres)
+    std::vector<V> pelvis;
+    std::array<std::vector<V>, 2> ankles;
+    std::vector<V> dir;        // walking direction (unit, horizontal; 0 where never moving)
+    std::vector<double> speed; // pelvis's smoothed horizontal speed, m/s
+    double lowest = 0;         // lowest heel/toe z
+};
+
+FootKinematics footKinematics(const GaitConfig& cfg, const DhmMotion& motion) {
     const size_t F = motion.frames.size();
     const double dt = motion.frameTime;
-    if (!(dt > 0)) return Error::badInput(name + ": frame time must be positive");
-    if (F < 8)
-        return Error::badInput(name + ": " + std::to_string(F) + " frames are too few for a gait analysis (need 8)");
-    if (cfg.curveSamples < 2) return Error::badInput("gait analysis: curveSamples must be at least 2");
-
-    GaitReference ref;
-    ref.motion = motion;
-    // 1. Foot points and the pelvis per frame.
-    ref.footPoints.resize(F);
-    std::vector<V> pelvis(F);
-    std::array<std::vector<V>, 2> ankles;
-    ankles[0].resize(F), ankles[1].resize(F);
+    FootKinematics k;
+    k.footPoints.resize(F);
+    k.pelvis.resize(F);
+    k.ankles[0].resize(F), k.ankles[1].resize(F);
     const bool hasTip = glm::length(motion.body.offset[size_t(DhmPoint::ToeTipL)]) > 1e-6;
-    double lowest = 1e300;
+    k.lowest = 1e300;
     for (size_t f = 0; f < F; ++f) {
         const DhmPose pose = dhmForwardKinematics(motion.body, motion.frames[f]);
         auto p = [&](DhmPoint x) { return pose.position[size_t(x)]; };
-        ref.footPoints[f] = {p(DhmPoint::HeelL), hasTip ? p(DhmPoint::ToeTipL) : p(DhmPoint::ToeL), p(DhmPoint::HeelR),
-                             hasTip ? p(DhmPoint::ToeTipR) : p(DhmPoint::ToeR)};
-        pelvis[f] = p(DhmPoint::Pelvis);
-        ankles[0][f] = p(DhmPoint::AnkleL), ankles[1][f] = p(DhmPoint::AnkleR);
-        for (const V& v : ref.footPoints[f]) lowest = std::min(lowest, v.z);
+        k.footPoints[f] = {p(DhmPoint::HeelL), hasTip ? p(DhmPoint::ToeTipL) : p(DhmPoint::ToeL), p(DhmPoint::HeelR),
+                           hasTip ? p(DhmPoint::ToeTipR) : p(DhmPoint::ToeR)};
+        k.pelvis[f] = p(DhmPoint::Pelvis);
+        k.ankles[0][f] = p(DhmPoint::AnkleL), k.ankles[1][f] = p(DhmPoint::AnkleR);
+        for (const V& v : k.footPoints[f]) k.lowest = std::min(k.lowest, v.z);
     }
-    ref.floorHeight = std::isnan(floorHeight) ? lowest : floorHeight;
-
-    // 2. Walking direction and speed from the pelvis's smoothed horizontal velocity.
+    // The walking direction and speed from the pelvis's smoothed horizontal velocity.
     const int half = std::max(1, int(std::lround(cfg.headingWindow / dt / 2)));
-    std::vector<V> dir(F);
-    std::vector<double> speed(F);
+    k.dir.resize(F);
+    k.speed.resize(F);
     for (size_t f = 0; f < F; ++f) {
         const size_t a = f >= size_t(half) ? f - size_t(half) : 0, b = std::min(F - 1, f + size_t(half));
-        V v = (pelvis[b] - pelvis[a]) / (double(b - a) * dt);
+        V v = (k.pelvis[b] - k.pelvis[a]) / (double(b - a) * dt);
         v.z = 0;
-        speed[f] = glm::length(v);
-        dir[f] = speed[f] > 1e-9 ? v / speed[f] : V(0);
+        k.speed[f] = glm::length(v);
+        k.dir[f] = k.speed[f] > 1e-9 ? v / k.speed[f] : V(0);
     }
-    if (*std::max_element(speed.begin(), speed.end()) < cfg.minSpeed)
-        return Error::badInput(name + ": the pelvis never moves faster than " + std::to_string(cfg.minSpeed) +
-                               " m/s; no walking to analyse");
     // Directions where the pelvis is too slow are held from the nearest moving frame.
     for (size_t f = 1; f < F; ++f)
-        if (speed[f] < cfg.minSpeed && speed[f - 1] >= cfg.minSpeed) dir[f] = dir[f - 1];
+        if (k.speed[f] < cfg.minSpeed && k.speed[f - 1] >= cfg.minSpeed) k.dir[f] = k.dir[f - 1];
     for (size_t f = F - 1; f-- > 0;)
-        if (speed[f] < cfg.minSpeed && glm::length(dir[f + 1]) > 0 && glm::length(dir[f]) == 0) dir[f] = dir[f + 1];
+        if (k.speed[f] < cfg.minSpeed && glm::length(k.dir[f + 1]) > 0 && glm::length(k.dir[f]) == 0)
+            k.dir[f] = k.dir[f + 1];
+    return k;
+}
 
-    // 3. Events (Zeni et al. 2008): extrema of heel and toe positions relative to the pelvis along the direction.
+std::optional<Error> checkMotion(const GaitConfig& cfg, const DhmMotion& motion, const std::string& name) {
+    const size_t F = motion.frames.size();
+    if (!(motion.frameTime > 0)) return Error::badInput(name + ": frame time must be positive");
+    if (F < 8)
+        return Error::badInput(name + ": " + std::to_string(F) + " frames are too few for a gait analysis (need 8)");
+    if (cfg.curveSamples < 2) return Error::badInput("gait analysis: curveSamples must be at least 2");
+    return std::nullopt;
+}
+
+// Zeni et al. (2008): extrema of heel and toe positions relative to the pelvis along the walking direction, each
+// refined by the foot velocity; in time order.
+std::vector<GaitEvent> eventsOf(const GaitConfig& cfg, const FootKinematics& k, double dt) {
+    const size_t F = k.footPoints.size();
+    std::vector<GaitEvent> events;
     const int win = std::max(1, int(std::lround(cfg.minStepTime / dt)));
     for (int side = 0; side < 2; ++side) {
         std::vector<double> heel(F), toe(F);
         for (size_t f = 0; f < F; ++f) {
-            heel[f] = glm::dot(ref.footPoints[f][size_t(2 * side)] - pelvis[f], dir[f]);
-            toe[f] = glm::dot(ref.footPoints[f][size_t(2 * side + 1)] - pelvis[f], dir[f]);
+            heel[f] = glm::dot(k.footPoints[f][size_t(2 * side)] - k.pelvis[f], k.dir[f]);
+            toe[f] = glm::dot(k.footPoints[f][size_t(2 * side + 1)] - k.pelvis[f], k.dir[f]);
         }
         for (int kind = 0; kind < 2; ++kind) {
             const auto& y = kind == 0 ? heel : toe;
             const double sign = kind == 0 ? 1.0 : -1.0; // contacts: maxima of the heel; toe-offs: minima of the toe
             for (size_t f = 1; f + 1 < F; ++f) {
-                if (speed[f] < cfg.minSpeed || sign * y[f] <= 0) continue;
+                if (k.speed[f] < cfg.minSpeed || sign * y[f] <= 0) continue;
                 bool isExt = true;
-                for (int k = -win; k <= win && isExt; ++k) {
-                    const long g = long(f) + k;
-                    if (g < 0 || g >= long(F) || k == 0) continue;
-                    if (sign * y[size_t(g)] > sign * y[f] || (k < 0 && sign * y[size_t(g)] == sign * y[f]))
+                for (int j = -win; j <= win && isExt; ++j) {
+                    const long g = long(f) + j;
+                    if (g < 0 || g >= long(F) || j == 0) continue;
+                    if (sign * y[size_t(g)] > sign * y[f] || (j < 0 && sign * y[size_t(g)] == sign * y[f]))
                         isExt = false;
                 }
                 // An extremum at the clip's very edge may be cut off; require a quarter window on both sides.
@@ -184,16 +198,21 @@ Result<GaitReference> analyseGait(Context& ctx, const GaitConfig& cfg, const Dhm
                 e.foot = side == 0 ? Side::Left : Side::Right;
                 e.kind = kind == 0 ? GaitEventKind::InitialContact : GaitEventKind::ToeOff;
                 e.time = refineExtremum(y, f) * dt;
-                if (cfg.refineEvents) e.time = refineByFootVelocity(ref.footPoints, side, e, dt, cfg);
+                if (cfg.refineEvents) e.time = refineByFootVelocity(k.footPoints, side, e, dt, cfg);
                 e.frame = size_t(std::lround(e.time / dt));
-                ref.events.push_back(e);
+                events.push_back(e);
             }
         }
     }
-    std::sort(ref.events.begin(), ref.events.end(),
-              [](const GaitEvent& a, const GaitEvent& b) { return a.time < b.time; });
+    std::sort(events.begin(), events.end(), [](const GaitEvent& a, const GaitEvent& b) { return a.time < b.time; });
+    return events;
+}
 
-    // 4. Steps between alternating contacts; a repeated foot (a missed contact) ends the run of steps before it.
+// Steps between alternating contacts (the longest run; a repeated foot, a missed contact, ends a run) and the
+// cycles within it, with the per-frame step and phase. False when the run has fewer than two contacts.
+bool buildSteps(Context& ctx, const GaitConfig& cfg, const FootKinematics& k, double dt, const std::string& name,
+                GaitReference& ref) {
+    const size_t F = k.footPoints.size();
     std::vector<const GaitEvent*> contacts;
     for (const auto& e : ref.events)
         if (e.kind == GaitEventKind::InitialContact) contacts.push_back(&e);
@@ -208,8 +227,7 @@ Result<GaitReference> analyseGait(Context& ctx, const GaitConfig& cfg, const Dhm
     }
     const auto best =
         std::max_element(runs.begin(), runs.end(), [](const auto& a, const auto& b) { return a.size() < b.size(); });
-    if (best->size() < 2)
-        return Error::badInput(name + ": fewer than two alternating initial contacts found; no steps to analyse");
+    if (best->size() < 2) return false;
     const auto& run = *best;
     if (runs.size() > 1) {
         char msg[160];
@@ -217,6 +235,12 @@ Result<GaitReference> analyseGait(Context& ctx, const GaitConfig& cfg, const Dhm
                       name.c_str(), contacts.size() - run.size());
         ctx.debug(msg);
     }
+    auto track = [&](int point) {
+        std::vector<V> h(F);
+        for (size_t f = 0; f < F; ++f) h[f] = k.footPoints[f][size_t(point)];
+        return h;
+    };
+    const std::array<std::vector<V>, 2> heels = {track(0), track(2)};
     ref.stepOfFrame.assign(F, -1);
     ref.phaseOfFrame.assign(F, NaN);
     for (size_t i = 0; i + 1 < run.size(); ++i) {
@@ -226,18 +250,11 @@ Result<GaitReference> analyseGait(Context& ctx, const GaitConfig& cfg, const Dhm
         s.endTime = run[i + 1]->time;
         s.startFrame = run[i]->frame;
         s.endFrame = run[i + 1]->frame;
-        const int lead = s.leading == Side::Left ? 0 : 2, other = 2 - lead;
-        const std::vector<V> heelLead = [&] {
-            std::vector<V> h(F);
-            for (size_t f = 0; f < F; ++f) h[f] = ref.footPoints[f][size_t(lead)];
-            return h;
-        }();
-        std::vector<V> heelOther(F);
-        for (size_t f = 0; f < F; ++f) heelOther[f] = ref.footPoints[f][size_t(other)];
-        s.origin = sampleAt(heelLead, s.startTime / dt);
-        const V d = sampleAt(dir, 0.5 * (s.startTime + s.endTime) / dt);
+        const int lead = s.leading == Side::Left ? 0 : 1;
+        s.origin = sampleAt(heels[size_t(lead)], s.startTime / dt);
+        const V d = sampleAt(k.dir, 0.5 * (s.startTime + s.endTime) / dt);
         s.heading = std::atan2(d.y, d.x);
-        V delta = sampleAt(heelOther, s.endTime / dt) - s.origin;
+        V delta = sampleAt(heels[size_t(1 - lead)], s.endTime / dt) - s.origin;
         delta.z = 0;
         s.length = glm::dot(delta, glm::normalize(V(d.x, d.y, 0) + V(1e-12, 0, 0)));
         s.toeOffPhase = NaN;
@@ -255,15 +272,12 @@ Result<GaitReference> analyseGait(Context& ctx, const GaitConfig& cfg, const Dhm
         }
         ref.steps.push_back(s);
     }
-    // 5. Cycles: contact to contact of the same foot within the run.
     for (size_t i = 0; i + 2 < run.size(); ++i) {
         GaitCycle c;
         c.foot = run[i]->foot;
         c.startTime = run[i]->time;
         c.endTime = run[i + 2]->time;
-        const int h = c.foot == Side::Left ? 0 : 2;
-        std::vector<V> heel(F);
-        for (size_t f = 0; f < F; ++f) heel[f] = ref.footPoints[f][size_t(h)];
+        const auto& heel = heels[c.foot == Side::Left ? 0 : 1];
         V delta = sampleAt(heel, c.endTime / dt) - sampleAt(heel, c.startTime / dt);
         delta.z = 0;
         c.length = glm::length(delta);
@@ -275,8 +289,11 @@ Result<GaitReference> analyseGait(Context& ctx, const GaitConfig& cfg, const Dhm
             }
         ref.cycles.push_back(c);
     }
+    return true;
+}
 
-    // 6. Spatio-temporal summary.
+// Stride, cadence, speed and stance fraction from the steps and cycles.
+void summarise(const FootKinematics& k, double dt, GaitReference& ref) {
     double stepSum = 0, stepTime = 0;
     for (const auto& s : ref.steps) stepSum += s.length, stepTime += s.endTime - s.startTime;
     ref.stepLength = stepSum / double(ref.steps.size());
@@ -296,23 +313,25 @@ Result<GaitReference> analyseGait(Context& ctx, const GaitConfig& cfg, const Dhm
         ref.speed = stepSum / stepTime;
     }
     ref.stanceFraction = stanceN ? stance / stanceN : NaN;
-    {
-        const double t0 = ref.steps.front().startTime, t1 = ref.steps.back().endTime;
-        V travel = sampleAt(pelvis, t1 / dt) - sampleAt(pelvis, t0 / dt);
-        travel.z = 0;
-        ref.pelvisSpeed = glm::length(travel) / (t1 - t0);
-    }
+    const double t0 = ref.steps.front().startTime, t1 = ref.steps.back().endTime;
+    V travel = sampleAt(k.pelvis, t1 / dt) - sampleAt(k.pelvis, t0 / dt);
+    travel.z = 0;
+    ref.pelvisSpeed = glm::length(travel) / (t1 - t0);
+}
 
-    // 7. Phase curves. Values in the step frame: pelvis position from the step origin along the heading, height above
-    // the floor; pelvis rotation relative to the heading; joint angles as they are.
+// Phase curves. Values in the step frame: pelvis position from the step origin along the heading, height above the
+// floor; pelvis rotation relative to the heading; joint angles as they are.
+void buildCurves(const GaitConfig& cfg, const FootKinematics& k, double dt, GaitReference& ref) {
+    const DhmMotion& motion = ref.motion;
+    const size_t F = motion.frames.size();
     const int S = cfg.curveSamples;
     auto localValue = [&](double frame, int d, const V& origin, double heading) {
         if (d <= 2) {
-            const V p = sampleAt(pelvis, frame) - origin;
+            const V p = sampleAt(k.pelvis, frame) - origin;
             const double c = std::cos(heading), s = std::sin(heading);
             if (d == 0) return c * p.x + s * p.y;
             if (d == 1) return -s * p.x + c * p.y;
-            return sampleAt(pelvis, frame).z - ref.floorHeight;
+            return sampleAt(k.pelvis, frame).z - ref.floorHeight;
         }
         // Angles: interpolate on the unwrapped difference to the previous frame so ±180° does not tear.
         const double f = std::clamp(frame, 0.0, double(F - 1));
@@ -328,23 +347,20 @@ Result<GaitReference> analyseGait(Context& ctx, const GaitConfig& cfg, const Dhm
     for (const auto& s : ref.steps) {
         const int li = s.leading == Side::Left ? 0 : 1;
         const double c = std::cos(s.heading), sn = std::sin(s.heading);
+        auto timeAt = [&](int j) { return s.startTime + (s.endTime - s.startTime) * double(j) / double(S - 1); };
         for (int d = 0; d < DHM_DOFS; ++d) {
             std::vector<double> row(static_cast<size_t>(S));
-            for (int k = 0; k < S; ++k) {
-                const double t = s.startTime + (s.endTime - s.startTime) * double(k) / double(S - 1);
-                row[size_t(k)] = localValue(t / dt, d, s.origin, s.heading);
-            }
+            for (int j = 0; j < S; ++j) row[size_t(j)] = localValue(timeAt(j) / dt, d, s.origin, s.heading);
             stepAcc[size_t(li)][size_t(d)].rows.push_back(std::move(row));
         }
         for (int a = 0; a < 2; ++a) {
             std::array<std::vector<double>, 3> rows;
             for (auto& r : rows) r.resize(size_t(S));
-            for (int k = 0; k < S; ++k) {
-                const double t = s.startTime + (s.endTime - s.startTime) * double(k) / double(S - 1);
-                const V p = sampleAt(ankles[size_t(a)], t / dt) - s.origin;
-                rows[0][size_t(k)] = c * p.x + sn * p.y;
-                rows[1][size_t(k)] = -sn * p.x + c * p.y;
-                rows[2][size_t(k)] = p.z + s.origin.z - ref.floorHeight;
+            for (int j = 0; j < S; ++j) {
+                const V p = sampleAt(k.ankles[size_t(a)], timeAt(j) / dt) - s.origin;
+                rows[0][size_t(j)] = c * p.x + sn * p.y;
+                rows[1][size_t(j)] = -sn * p.x + c * p.y;
+                rows[2][size_t(j)] = p.z + s.origin.z - ref.floorHeight;
             }
             for (int x = 0; x < 3; ++x)
                 ankleAcc[size_t(li)][size_t(a)][size_t(x)].rows.push_back(std::move(rows[size_t(x)]));
@@ -368,14 +384,46 @@ Result<GaitReference> analyseGait(Context& ctx, const GaitConfig& cfg, const Dhm
             if ((cy.foot == Side::Right) != rightDof) continue;
             const GaitStep& s0 = ref.steps[ci]; // the cycle's first step starts at its contact
             std::vector<double> row(static_cast<size_t>(S));
-            for (int k = 0; k < S; ++k) {
-                const double t = cy.startTime + (cy.endTime - cy.startTime) * double(k) / double(S - 1);
-                row[size_t(k)] = localValue(t / dt, d, s0.origin, s0.heading);
+            for (int j = 0; j < S; ++j) {
+                const double t = cy.startTime + (cy.endTime - cy.startTime) * double(j) / double(S - 1);
+                row[size_t(j)] = localValue(t / dt, d, s0.origin, s0.heading);
             }
             acc.rows.push_back(std::move(row));
         }
         ref.cycleCurves[size_t(d)] = finish(acc, S);
     }
+}
+
+} // namespace
+
+Result<std::vector<GaitEvent>> detectGaitEvents(const GaitConfig& cfg, const DhmMotion& motion) {
+    const std::string name = motion.source.empty() ? motion.name : motion.source;
+    if (auto e = checkMotion(cfg, motion, name)) return *e;
+    return eventsOf(cfg, footKinematics(cfg, motion), motion.frameTime);
+}
+
+Result<GaitReference> analyseGait(Context& ctx, const GaitConfig& cfg, const DhmMotion& motion, double floorHeight) {
+    ScopedTimer timer(ctx, "gait analysis");
+    const std::string name = motion.source.empty() ? motion.name : motion.source;
+    if (auto e = checkMotion(cfg, motion, name)) return *e;
+    const double dt = motion.frameTime;
+    GaitReference ref;
+    ref.motion = motion;
+    // 1. Foot points, the pelvis and the walking direction per frame.
+    const FootKinematics k = footKinematics(cfg, motion);
+    ref.footPoints = k.footPoints;
+    ref.floorHeight = std::isnan(floorHeight) ? k.lowest : floorHeight;
+    if (*std::max_element(k.speed.begin(), k.speed.end()) < cfg.minSpeed)
+        return Error::badInput(name + ": the pelvis never moves faster than " + std::to_string(cfg.minSpeed) +
+                               " m/s; no walking to analyse");
+    // 2. Events, the same for every motion (detectGaitEvents).
+    ref.events = eventsOf(cfg, k, dt);
+    // 3. Steps and cycles.
+    if (!buildSteps(ctx, cfg, k, dt, name, ref))
+        return Error::badInput(name + ": fewer than two alternating initial contacts found; no steps to analyse");
+    // 4. Spatio-temporal summary and 5. phase curves.
+    summarise(k, dt, ref);
+    buildCurves(cfg, k, dt, ref);
     char msg[200];
     std::snprintf(msg, sizeof msg, "%s: %zu steps, %zu cycles, stride %.3f m, cadence %.1f steps/min, speed %.3f m/s",
                   motion.name.c_str(), ref.steps.size(), ref.cycles.size(), ref.strideLength, ref.cadence, ref.speed);

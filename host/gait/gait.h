@@ -108,6 +108,12 @@ struct GaitReference {
 Result<GaitReference> analyseGait(Context& ctx, const GaitConfig& cfg, const DhmMotion& motion,
                                   double floorHeight = std::numeric_limits<double>::quiet_NaN());
 
+/// The gait events of a motion, in time order: initial contacts and toe-offs of both feet (Zeni et al. 2008, each
+/// refined by the foot velocity, cfg.refineEvents). analyseGait takes its events from this same method, so a clip
+/// and a DHM's walk analysed alike have their events found alike (validate compares them). Errors (BadInput): a
+/// frame time that is not positive, fewer than 8 frames.
+Result<std::vector<GaitEvent>> detectGaitEvents(const GaitConfig& cfg, const DhmMotion& motion);
+
 /// Why a reference cannot drive a walk, or empty when it can: the walk takes each foot's step curves from the steps
 /// that foot leads, so it needs at least MIN_STEPS_PER_FOOT of each (a 1-second clip has one or two steps in all,
 /// and its speed and stride come from a single step).

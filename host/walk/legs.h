@@ -68,6 +68,10 @@ struct PlantedFoot {
     /// began and the clip's stance-foot yaw (relative to the heading) at that phase; NaN while it does not pivot.
     double pivotYaw = std::numeric_limits<double>::quiet_NaN();
     double pivotClipYaw = std::numeric_limits<double>::quiet_NaN();
+    /// Twisting flat about its carrier (WalkConfig::stanceFootTwist): its yaw when it came flat and the clip's
+    /// stance-foot yaw (relative to the heading) then; NaN before.
+    double twistYaw = std::numeric_limits<double>::quiet_NaN();
+    double twistClipYaw = std::numeric_limits<double>::quiet_NaN();
 };
 /// The foot laid flat around sole point `fixedPoint` (kept where it is), the
 /// others on the walk points beneath (or at the fixed point's height where

@@ -136,11 +136,13 @@ void computeWalkMetrics(WalkResult& walk, const GaitReference& reference, const 
     m.jointDifferences = walkJointDifferences(walk, reference.stepCurves);
 
     // Contacts, slip, penetration and float, frame by frame.
-    m.footSlipMm = m.penetrationMm = m.floatMm = 0;
+    m.footSlipMm = m.contactSlipMm = m.penetrationMm = m.floatMm = 0;
     m.minFootSeparation = 1e9;
     m.maxYawRateDegPerFrame = 0;
     std::array<std::array<bool, 3>, 2> touching{};
     std::array<std::array<glm::dvec2, 3>, 2> touchAt{};
+    std::array<std::array<glm::dvec3, 3>, 2> prevSole{};
+    std::array<double, 2> contactSlip{};
     for (auto& s : walk.steps) s.slipMm = s.penetrationMm = s.floatMm = 0;
     for (size_t f = 0; f < frames.size(); ++f) {
         const DhmPose pose = legPose(body, frames[f]);
@@ -153,7 +155,7 @@ void computeWalkMetrics(WalkResult& walk, const GaitReference& reference, const 
                 st ? st->leading == side : (!walk.steps.empty() && walk.steps.front().leading == side);
             const bool inContact = isStance || !st || phi <= st->toeOffPhase;
             const auto sole = solePoints(pose, side, geo);
-            double lowest = 1e9;
+            double lowest = 1e9, held = 1e9;
             bool allOverGround = true;
             for (int i = 0; i < 3; ++i) {
                 const auto g = ground.surfaceHeight(sole[size_t(i)], 0.03, 0.3, 0.15);
@@ -173,9 +175,20 @@ void computeWalkMetrics(WalkResult& walk, const GaitReference& reference, const 
                     const double slip = 1000 * glm::length(glm::dvec2(sole[size_t(i)]) - touchAt[size_t(s)][size_t(i)]);
                     m.footSlipMm = std::max(m.footSlipMm, slip);
                     if (st) st->slipMm = std::max(st->slipMm, slip);
+                    if (touching[size_t(s)][size_t(i)])
+                        held = std::min(held, 1000 * glm::length(glm::dvec2(sole[size_t(i)]) -
+                                                                 glm::dvec2(prevSole[size_t(s)][size_t(i)])));
                 }
                 touching[size_t(s)][size_t(i)] = t;
+                prevSole[size_t(s)][size_t(i)] = sole[size_t(i)];
             }
+            // The contact slip: per frame, how far the foot's best-held touching point moved (0 while it stands or
+            // twists about one point), summed over the contact; a foot off the ground starts a new sum.
+            bool anyTouching = false;
+            for (int i = 0; i < 3; ++i) anyTouching = anyTouching || touching[size_t(s)][size_t(i)];
+            if (!anyTouching) contactSlip[size_t(s)] = 0;
+            if (held < 1e9) contactSlip[size_t(s)] += held;
+            m.contactSlipMm = std::max(m.contactSlipMm, contactSlip[size_t(s)]);
             // Float needs the ground under every sole point: over a gap in the walk points the lowest point is
             // unknown (the foot may rest there on the floor assumed to go on), and the heel alone would count.
             if (isStance && allOverGround) {

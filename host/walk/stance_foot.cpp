@@ -39,6 +39,28 @@ DhmPose Walker::standFlat(DhmPosture& q, Side stance, PlantedFoot& foot, int fra
             if (i != f.carrier)
                 if (const auto g = m_query.surfaceHeight(sole[size_t(i)], 0.03, 0.05, 0.05)) f.sole[size_t(i)].z = *g;
     };
+    if (m_cfg.stanceFootTwist && std::isnan(foot.pivotYaw)) {
+        // Flat on the floor, the foot twists about the sole point that carries it as the clip's foot turns since it
+        // came flat (relative to the heading, so the heading's turn stays with the hip): the carrier keeps its
+        // place, the other plants turn about it and rest on the walk points beneath.
+        if (std::isnan(foot.twistYaw)) {
+            foot.twistYaw = foot.yaw, foot.twistClipYaw = clipYaw;
+        } else {
+            const double yaw = foot.twistYaw + wrapPi(clipYaw - foot.twistClipYaw), by = wrapPi(yaw - foot.yaw);
+            if (std::abs(by) > 1e-9) {
+                const glm::dvec3 c = foot.sole[size_t(foot.carrier)];
+                const double cs = std::cos(by), sn = std::sin(by);
+                for (int i = 0; i < 3; ++i) {
+                    if (i == foot.carrier) continue;
+                    glm::dvec3& p = foot.sole[size_t(i)];
+                    const glm::dvec3 r = p - c;
+                    p = glm::dvec3(c.x + cs * r.x - sn * r.y, c.y + sn * r.x + cs * r.y, p.z);
+                    if (const auto g = m_query.surfaceHeight(p, 0.03, 0.05, 0.05)) p.z = *g;
+                }
+                foot.yaw = yaw;
+            }
+        }
+    }
     if (!std::isnan(foot.pivotYaw)) {
         // Pivoting since the frame before: turned as the clip's foot has turned since the pivot began, while that
         // still leaves one point on the ground.

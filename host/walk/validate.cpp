@@ -43,6 +43,107 @@ std::vector<JointDifference> stepCurveDifferences(const std::array<std::array<Ph
     return out;
 }
 
+JointSummary summariseJointDifferences(const std::vector<JointDifference>& errors) {
+    JointSummary m;
+    double sum = 0;
+    int n = 0;
+    for (const auto& e : errors) {
+        const std::string& name = e.dof;
+        auto upd = [&](double& mx, double& rms) {
+            mx = std::max(mx, e.maxDeg), rms = std::max(rms, e.rmsDeg);
+            sum += e.rmsDeg, ++n;
+        };
+        if (name.rfind("hip_", 0) == 0)
+            upd(m.hipMaxDeg, m.hipRmsDeg);
+        else if (name.rfind("knee_", 0) == 0)
+            upd(m.kneeMaxDeg, m.kneeRmsDeg);
+        else if (name.rfind("ankle_", 0) == 0)
+            upd(m.ankleMaxDeg, m.ankleRmsDeg);
+    }
+    m.meanLegRmsDeg = n ? sum / n : 0.0;
+    return m;
+}
+
+namespace {
+
+// The DHM's time carried onto the target's clock: its step k (synthesised contact to contact) onto the target's
+// step k. NaN outside the steps both walks have.
+double onTargetClock(const WalkResult& walk, const GaitReference& target, double t) {
+    const double dt = walk.motion.frameTime;
+    const size_t n = std::min(walk.steps.size(), target.steps.size());
+    for (size_t k = 0; k < n; ++k) {
+        const double s = double(walk.steps[k].startFrame) * dt, e = double(walk.steps[k].endFrame) * dt;
+        if (t < s || t > e || !(e > s)) continue;
+        const GaitStep& ts = target.steps[k];
+        return ts.startTime + (t - s) / (e - s) * (ts.endTime - ts.startTime);
+    }
+    return std::nan("");
+}
+
+std::array<EventOffset, 4> eventOffsets(const WalkResult& walk, const GaitReference& dhm, const GaitReference& target) {
+    std::array<EventOffset, 4> out;
+    const double stepTime = 60.0 / std::max(1.0, target.cadence);
+    for (int i = 0; i < 4; ++i) {
+        EventOffset& o = out[size_t(i)];
+        o.foot = i % 2 == 0 ? Side::Left : Side::Right;
+        o.kind = i < 2 ? GaitEventKind::InitialContact : GaitEventKind::ToeOff;
+        double sum = 0, worst = 0;
+        for (const GaitEvent& e : dhm.events) {
+            if (e.foot != o.foot || e.kind != o.kind) continue;
+            const double t = onTargetClock(walk, target, e.time);
+            if (!std::isfinite(t)) continue;
+            double best = std::numeric_limits<double>::infinity();
+            for (const GaitEvent& g : target.events)
+                if (g.foot == o.foot && g.kind == o.kind && std::abs(t - g.time) < std::abs(best)) best = t - g.time;
+            if (!(std::abs(best) < 0.5 * stepTime)) continue;
+            sum += best, worst = std::max(worst, std::abs(best)), ++o.matched;
+        }
+        if (o.matched > 0) o.meanMs = 1e3 * sum / o.matched, o.maxAbsMs = 1e3 * worst;
+    }
+    return out;
+}
+
+double meanToeOffPhase(const GaitReference& g) {
+    double sum = 0;
+    int n = 0;
+    for (const GaitStep& s : g.steps)
+        if (std::isfinite(s.toeOffPhase)) sum += s.toeOffPhase, ++n;
+    return n ? sum / n : std::nan("");
+}
+
+} // namespace
+
+Result<EventValidation> validateByEvents(Context& ctx, const GaitConfig& cfg, const WalkResult& walk,
+                                         const GaitReference& reference, const GaitReference& target) {
+    EventValidation v;
+    DhmMotion motion = walk.motion;
+    motion.name = "the DHM's walk";
+    auto dhm = analyseGait(ctx, cfg, motion, target.floorHeight);
+    if (!dhm) return dhm.error().withContext("validate: the DHM's walk");
+    // A side whose steps the DHM's walk holds none of detected (a short walk: its first and last contacts sit at
+    // the motion's very ends, where no event is found) has no curves to compare; analyseGait leaves them zero.
+    auto curves = dhm->stepCurves;
+    for (int li = 0; li < 2; ++li) {
+        const Side lead = li == 0 ? Side::Left : Side::Right;
+        v.dhmSteps[size_t(li)] = int(
+            std::count_if(dhm->steps.begin(), dhm->steps.end(), [&](const GaitStep& s) { return s.leading == lead; }));
+        if (v.dhmSteps[size_t(li)] == 0)
+            for (auto& c : curves[size_t(li)]) c.mean.clear();
+    }
+    v.errors = stepCurveDifferences(curves, target.stepCurves);
+    v.summary = summariseJointDifferences(v.errors);
+    v.replayErrors = stepCurveDifferences(reference.stepCurves, target.stepCurves);
+    v.replaySummary = summariseJointDifferences(v.replayErrors);
+    v.offsets = eventOffsets(walk, *dhm, target);
+    for (const EventOffset& o : v.offsets)
+        if (o.matched > 0) v.maxAbsOffsetMs = std::max(v.maxAbsOffsetMs, o.maxAbsMs);
+    v.targetFrameMs = target.motion.frameTime * 1e3;
+    v.dhmStride = dhm->strideLength;
+    v.dhmCadence = dhm->cadence;
+    v.replayToeOffMs = (meanToeOffPhase(reference) - meanToeOffPhase(target)) * 60e3 / std::max(1.0, target.cadence);
+    return v;
+}
+
 double clipSwingClearance(const GaitReference& clip) {
     using namespace walkdetail;
     const FootGeometry geo = footGeometry(clip.motion.body);
@@ -169,16 +270,13 @@ Result<ValidationResult> validateWalk(Context& ctx, const ValidateConfig& cfg, c
     // 4. Comparison after phase normalisation.
     const auto dhmCurves = walkStepCurves(r.walk);
     r.errors = stepCurveDifferences(dhmCurves, target.stepCurves);
-    for (const auto& e : r.errors) {
-        const std::string& n = e.dof;
-        auto upd = [&](double& mx, double& rms) { mx = std::max(mx, e.maxDeg), rms = std::max(rms, e.rmsDeg); };
-        if (n.rfind("hip_", 0) == 0)
-            upd(r.hipMaxDeg, r.hipRmsDeg);
-        else if (n.rfind("knee_", 0) == 0)
-            upd(r.kneeMaxDeg, r.kneeRmsDeg);
-        else if (n.rfind("ankle_", 0) == 0)
-            upd(r.ankleMaxDeg, r.ankleRmsDeg);
-    }
+    const JointSummary sum = summariseJointDifferences(r.errors);
+    r.hipMaxDeg = sum.hipMaxDeg, r.hipRmsDeg = sum.hipRmsDeg, r.kneeMaxDeg = sum.kneeMaxDeg;
+    r.kneeRmsDeg = sum.kneeRmsDeg, r.ankleMaxDeg = sum.ankleMaxDeg, r.ankleRmsDeg = sum.ankleRmsDeg;
+    // 5. The same after normalisation by each walk's detected events, with the replay baseline.
+    auto ev = validateByEvents(ctx, cfg.gait, r.walk, reference, target);
+    if (!ev) return ev.error();
+    r.byEvents = std::move(ev).value();
     const auto& m = r.walk.metrics;
     r.dhmCadence = m.cadence;
     r.dhmSpeed = m.speed;
@@ -196,6 +294,13 @@ Result<ValidationResult> validateWalk(Context& ctx, const ValidateConfig& cfg, c
                   "validate: hip max %.2f° rms %.2f°, knee max %.2f° rms %.2f°, "
                   "ankle max %.2f° rms %.2f°",
                   r.hipMaxDeg, r.hipRmsDeg, r.kneeMaxDeg, r.kneeRmsDeg, r.ankleMaxDeg, r.ankleRmsDeg);
+    ctx.info(msg);
+    const JointSummary& es = r.byEvents.summary;
+    std::snprintf(msg, sizeof msg,
+                  "validate, by events: hip max %.2f° rms %.2f°, knee max %.2f° rms %.2f°, ankle max %.2f° rms "
+                  "%.2f°; events within %.1f ms",
+                  es.hipMaxDeg, es.hipRmsDeg, es.kneeMaxDeg, es.kneeRmsDeg, es.ankleMaxDeg, es.ankleRmsDeg,
+                  r.byEvents.maxAbsOffsetMs);
     ctx.info(msg);
     return r;
 }

@@ -27,6 +27,9 @@ struct ValidateConfig {
     bool targetClearance = true;
     double planeSpacing = 0.02; ///< metres between the flat plane's walk points, [0.005, 0.2]
     double planeMargin = 1.5;   ///< metres the plane extends beyond the target's path, [0.5, 20]
+    /// The analysis of the DHM's motion for the event-based comparison; the reference and target should have been
+    /// analysed with the same (gaitFromClipFile's default is GaitConfig{}), so that one method finds every event.
+    GaitConfig gait;
 };
 
 /// How far the clip's stance feet move forward over its floor in a step (metres along the step's heading, mean
@@ -37,6 +40,48 @@ struct ValidateConfig {
 struct ClipFootTravel {
     double heelSlide = std::numeric_limits<double>::quiet_NaN();
     double forefoot = std::numeric_limits<double>::quiet_NaN();
+};
+
+/// Joint-angle differences summarised per joint group: the largest max and RMS among the hip (flexion, abduction,
+/// internal rotation), knee and ankle DOF of both sides, and the mean RMS over all of them (meanLegRmsDeg, the
+/// cross-trial figure of merit).
+struct JointSummary {
+    double hipMaxDeg = 0, hipRmsDeg = 0, kneeMaxDeg = 0, kneeRmsDeg = 0, ankleMaxDeg = 0, ankleRmsDeg = 0;
+    double meanLegRmsDeg = 0;
+};
+JointSummary summariseJointDifferences(const std::vector<JointDifference>& errors);
+
+/// One kind of gait event (a foot's heel strike or toe-off) of the DHM's walk against the target's, both found by
+/// detectGaitEvents. A DHM event's time is carried onto the target's clock step by step (the DHM's step k, from one
+/// synthesised contact to the next, onto the target's step k, linearly), then paired with the target's nearest
+/// event of the same foot and kind within half a step. Milliseconds; + means the DHM's event comes later.
+struct EventOffset {
+    Side foot = Side::Left;
+    GaitEventKind kind = GaitEventKind::InitialContact;
+    int matched = 0; ///< DHM events paired with a target event
+    double meanMs = std::numeric_limits<double>::quiet_NaN();
+    double maxAbsMs = std::numeric_limits<double>::quiet_NaN();
+};
+
+/// The comparison the way a gait lab makes it: the DHM's motion analysed by analyseGait as the target clip was (its
+/// own heel strikes and toe-offs), each walk's step curves normalised by its own events; and the replay baseline:
+/// the reference clip's own curves (normalised by its own events) against the target's, i.e. what replaying the
+/// reference would score. With reference = target the replay scores 0.
+struct EventValidation {
+    std::vector<JointDifference> errors;       ///< DHM against target, per angle DOF, both leading sides
+    JointSummary summary;                      ///< of errors
+    std::vector<JointDifference> replayErrors; ///< reference against target, the same DOF in the same order
+    JointSummary replaySummary;                ///< of replayErrors
+    /// Heel strike left, right, toe-off left, right.
+    std::array<EventOffset, 4> offsets;
+    double maxAbsOffsetMs = 0; ///< over offsets
+    double targetFrameMs = 0;  ///< the target clip's frame time, ms (the acceptance's "1 frame")
+    double dhmStride = 0;      ///< m, from the DHM's detected heel strikes (its gait cycles, as the target's)
+    double dhmCadence = 0;     ///< steps/min, from the same events
+    /// The DHM's detected steps led by the left [0] and the right [1] foot; a side without any is left out of errors.
+    std::array<int, 2> dhmSteps{};
+    double replayToeOffMs = std::numeric_limits<double>::quiet_NaN(); ///< the reference's mean toe-off phase less
+                                                                      ///< the target's, times its step time
 };
 
 struct ValidationResult {
@@ -58,12 +103,20 @@ struct ValidationResult {
     /// Summaries over both sides: the largest max and RMS among hip
     /// flexion/abduction/rotation, knee, ankle DOF.
     double hipMaxDeg = 0, hipRmsDeg = 0, kneeMaxDeg = 0, kneeRmsDeg = 0, ankleMaxDeg = 0, ankleRmsDeg = 0;
+    /// The errors above use the DHM's synthesised step phase; byEvents normalises both walks by their detected events
+    /// and carries the replay baseline.
+    EventValidation byEvents;
 };
 
 /// Validates against a target. The DHM's body is the target's
 /// (target.motion.body).
 Result<ValidationResult> validateWalk(Context& ctx, const ValidateConfig& cfg, const GaitReference& reference,
                                       const GaitReference& target);
+
+/// The event-based comparison of a finished walk (EventValidation). `walk` walked the target's steps (validateWalk).
+/// Errors (BadInput): the DHM's motion has fewer than two alternating detected heel strikes.
+Result<EventValidation> validateByEvents(Context& ctx, const GaitConfig& cfg, const WalkResult& walk,
+                                         const GaitReference& reference, const GaitReference& target);
 
 /// The clip's own lowest swing sole point above its floor in mid-swing (metres), measured as the walk measures
 /// the DHM's (walk.h: WalkMetrics::minSwingClearanceMm), over its steps with a detected toe-off; NaN without any.

@@ -124,6 +124,12 @@ struct WalkConfig {
     double nosingClearance = 0.02; ///< metres the swing sole keeps above every stair nosing it passes, [0, 0.2]
     int stallSteps = 3;            ///< steps without progress along the trajectory that end the walk, [1, 100]
     StairPattern stairPattern = StairPattern::StepOverStep;
+    /// The flat stance foot of a level step twists on the floor about the sole point that carries it (the heel early
+    /// in stance, the ball late) as the clip's own stance foot turns relative to the heading, so that the stance
+    /// hip's rotation stays the clip's; the foot's other sole points then turn over the floor about it
+    /// (WalkMetrics::contactSlipMm measures the slip at the point that holds). false holds the flat foot's yaw, and
+    /// the stance hip's rotation takes up the clip's turn.
+    bool stanceFootTwist = false;
 };
 
 /// One footprint: where a heel touched down.
@@ -190,6 +196,10 @@ struct WalkMetrics {
     double maxYawRateDegPerFrame = 0;              ///< pelvis heading change between frames
     double meanStepSeconds = 0, maxStepSeconds = 0; ///< compute time per step (thread CPU seconds) (thread CPU seconds)
     int fallbacks = 0;
+    /// Slip at the contact point, mm: frame by frame, how far the foot's best-held touching sole point moved (one
+    /// touching in the frame before too), summed over each contact, the max over contacts. 0 for a foot that stands
+    /// or twists about the point that carries it, its slide for one that slides (footSlipMm counts any sole point).
+    double contactSlipMm = 0;
 };
 
 struct WalkResult {

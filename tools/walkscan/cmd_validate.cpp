@@ -30,6 +30,10 @@ int cmdValidate(std::span<const std::string> args) {
         "reference clip's phase curves and "
         "key-frames. Errors are per joint, max and RMS in degrees, after phase "
         "normalisation of both walks. "
+        "The DHM's walk is then analysed as the target clip is (heel strikes and toe-offs from the foot "
+        "kinematics, one method for both): both normalised by their own events, the errors sit beside the replay "
+        "baseline (the reference clip's own curves against the target's) and their difference, with each event's "
+        "timing offset in ms. "
         "Reference equal to target is the method paper's evaluation. -o writes "
         "motion.bvh (the DHM) and target.bvh "
         "(the target retargeted onto the DHM), both openable in Blender.",
@@ -97,6 +101,51 @@ int cmdValidate(std::span<const std::string> args) {
     nlohmann::json je = nlohmann::json::object();
     for (const auto& e : r->errors) je[e.dof] = {{"max_deg", e.maxDeg}, {"rms_deg", e.rmsDeg}};
     j["errors"] = je;
+    // The gait lab's comparison: both walks normalised by their own detected events, the replay baseline beside it.
+    auto summaryJson = [](const host::JointSummary& m) {
+        return nlohmann::json{{"hip_max_deg", m.hipMaxDeg},         {"hip_rms_deg", m.hipRmsDeg},
+                              {"knee_max_deg", m.kneeMaxDeg},       {"knee_rms_deg", m.kneeRmsDeg},
+                              {"ankle_max_deg", m.ankleMaxDeg},     {"ankle_rms_deg", m.ankleRmsDeg},
+                              {"mean_leg_rms_deg", m.meanLegRmsDeg}};
+    };
+    const host::EventValidation& ev = r->byEvents;
+    {
+        nlohmann::json dhmErr = nlohmann::json::object(), repErr = nlohmann::json::object(),
+                       diffErr = nlohmann::json::object();
+        for (size_t i = 0; i < ev.errors.size() && i < ev.replayErrors.size(); ++i) {
+            const auto &d = ev.errors[i], &p = ev.replayErrors[i];
+            dhmErr[d.dof] = {{"max_deg", d.maxDeg}, {"rms_deg", d.rmsDeg}};
+            repErr[p.dof] = {{"max_deg", p.maxDeg}, {"rms_deg", p.rmsDeg}};
+            diffErr[d.dof] = {{"max_deg", d.maxDeg - p.maxDeg}, {"rms_deg", d.rmsDeg - p.rmsDeg}};
+        }
+        nlohmann::json offsets = nlohmann::json::object();
+        for (const host::EventOffset& o : ev.offsets) {
+            const std::string key =
+                std::string(o.kind == host::GaitEventKind::InitialContact ? "heel_strike_" : "toe_off_") +
+                (o.foot == host::Side::Left ? "left" : "right");
+            offsets[key] = {
+                {"matched", o.matched}, {"mean_ms", finiteOrNull(o.meanMs)}, {"max_abs_ms", finiteOrNull(o.maxAbsMs)}};
+        }
+        const host::JointSummary &a = ev.summary, &b = ev.replaySummary;
+        j["by_events"] = {{"summary", summaryJson(a)},
+                          {"errors", dhmErr},
+                          {"event_offsets_ms", offsets},
+                          {"max_event_offset_ms", ev.maxAbsOffsetMs},
+                          {"target_frame_ms", ev.targetFrameMs},
+                          {"dhm_stride_m", ev.dhmStride},
+                          {"dhm_cadence_steps_per_min", ev.dhmCadence}};
+        j["replay"] = {
+            {"summary", summaryJson(b)}, {"errors", repErr}, {"toe_off_offset_ms", finiteOrNull(ev.replayToeOffMs)}};
+        j["dhm_minus_replay"] = {{"summary",
+                                  {{"hip_max_deg", a.hipMaxDeg - b.hipMaxDeg},
+                                   {"hip_rms_deg", a.hipRmsDeg - b.hipRmsDeg},
+                                   {"knee_max_deg", a.kneeMaxDeg - b.kneeMaxDeg},
+                                   {"knee_rms_deg", a.kneeRmsDeg - b.kneeRmsDeg},
+                                   {"ankle_max_deg", a.ankleMaxDeg - b.ankleMaxDeg},
+                                   {"ankle_rms_deg", a.ankleRmsDeg - b.ankleRmsDeg},
+                                   {"mean_leg_rms_deg", a.meanLegRmsDeg - b.meanLegRmsDeg}}},
+                                 {"errors", diffErr}};
+    }
     j["clearance"] = {{"target_min_mm", std::isfinite(r->targetMinClearance)
                                             ? nlohmann::json(r->targetMinClearance * 1e3)
                                             : nlohmann::json(nullptr)},
@@ -117,9 +166,30 @@ int cmdValidate(std::span<const std::string> args) {
                 "heading change %.1f deg, %d steps\n",
                 r->dhmStride, r->dhmCadence, r->dhmSpeed, r->dhmHeadingChange * 180 / 3.14159265358979,
                 r->walk.metrics.steps);
-    std::printf("joint-angle error after phase normalisation (deg):\n  %-30s %8s %8s\n", "dof", "max", "rms");
+    std::printf("joint-angle error, each walk normalised by its own detected heel strikes (deg); replay: the "
+                "reference's own curves against the target's:\n  %-30s %8s %8s %10s %10s %12s\n",
+                "dof", "DHM max", "DHM rms", "replay max", "replay rms", "DHM-replay rms");
+    for (size_t i = 0; i < ev.errors.size() && i < ev.replayErrors.size(); ++i) {
+        const auto &d = ev.errors[i], &p = ev.replayErrors[i];
+        std::printf("  %-30s %8.2f %8.2f %10.2f %10.2f %+12.2f\n", d.dof.c_str(), d.maxDeg, d.rmsDeg, p.maxDeg,
+                    p.rmsDeg, d.rmsDeg - p.rmsDeg);
+    }
+    for (const auto* m : {&ev.summary, &ev.replaySummary})
+        std::printf("%s hip max %.2f rms %.2f, knee max %.2f rms %.2f, ankle max %.2f rms %.2f, mean leg rms %.2f\n",
+                    m == &ev.summary ? "summary, DHM:   " : "summary, replay:", m->hipMaxDeg, m->hipRmsDeg,
+                    m->kneeMaxDeg, m->kneeRmsDeg, m->ankleMaxDeg, m->ankleRmsDeg, m->meanLegRmsDeg);
+    std::printf("DHM minus replay: mean leg rms %+.2f deg (negative: the adaptation helped)\n",
+                ev.summary.meanLegRmsDeg - ev.replaySummary.meanLegRmsDeg);
+    std::printf("event timing, DHM against target (ms, + later; the target's frame is %.1f ms):\n", ev.targetFrameMs);
+    for (const host::EventOffset& o : ev.offsets)
+        std::printf("  %-12s %-5s  mean %+7.1f  max |%5.1f|  (%d events)\n",
+                    o.kind == host::GaitEventKind::InitialContact ? "heel strike" : "toe-off",
+                    o.foot == host::Side::Left ? "left" : "right", o.meanMs, o.maxAbsMs, o.matched);
+    std::printf("DHM stride from its detected heel strikes: %.3f m (target %.3f m, %+.1f %%)\n", ev.dhmStride,
+                r->targetStride, 100 * (ev.dhmStride / r->targetStride - 1));
+    std::printf("by the DHM's synthesised step phase (deg):\n  %-30s %8s %8s\n", "dof", "max", "rms");
     for (const auto& e : r->errors) std::printf("  %-30s %8.2f %8.2f\n", e.dof.c_str(), e.maxDeg, e.rmsDeg);
-    std::printf("summary: hip max %.2f rms %.2f, knee max %.2f rms %.2f, ankle "
+    std::printf("summary by step phase: hip max %.2f rms %.2f, knee max %.2f rms %.2f, ankle "
                 "max %.2f rms %.2f\n",
                 r->hipMaxDeg, r->hipRmsDeg, r->kneeMaxDeg, r->kneeRmsDeg, r->ankleMaxDeg, r->ankleRmsDeg);
     const auto& m = r->walk.metrics;

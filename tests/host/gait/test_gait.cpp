@@ -77,3 +77,46 @@ TEST(GaitAnalysis, StandingStillOrTooShortIsABadInput) {
     m.frames.resize(3);
     EXPECT_FALSE(host::analyseGait(ctx, {}, m).ok());
 }
+
+TEST(GaitAnalysis, EventsAreFoundByOneMethodThatMovesWithTheMotion) {
+    // validate compares the DHM's detected events with the target's, so analyseGait must take its events from
+    // detectGaitEvents itself, and an event must move with the motion: the same walk started 20 frames later has
+    // every event (away from the cut edge) 20 frames earlier, to within the sub-frame refinement's rounding.
+    host::Context ctx;
+    auto g = host::defaultReferenceGait(ctx);
+    ASSERT_TRUE(g.ok()) << g.error().message;
+    auto events = host::detectGaitEvents(host::GaitConfig{}, g->motion);
+    ASSERT_TRUE(events.ok()) << events.error().message;
+    ASSERT_EQ(events->size(), g->events.size());
+    for (size_t i = 0; i < events->size(); ++i) {
+        EXPECT_EQ((*events)[i].time, g->events[i].time) << i;
+        EXPECT_EQ((*events)[i].kind, g->events[i].kind) << i;
+        EXPECT_EQ((*events)[i].foot, g->events[i].foot) << i;
+    }
+    const size_t cut = 20;
+    host::DhmMotion later = g->motion;
+    later.frames.erase(later.frames.begin(), later.frames.begin() + long(cut));
+    auto shifted = host::detectGaitEvents(host::GaitConfig{}, later);
+    ASSERT_TRUE(shifted.ok()) << shifted.error().message;
+    const double dt = g->motion.frameTime, shift = double(cut) * dt;
+    int compared = 0;
+    for (const auto& e : g->events) {
+        if (e.time < shift + 0.6 || e.time > double(g->motion.frames.size()) * dt - 0.6) continue; // edges
+        const host::GaitEvent* best = nullptr;
+        for (const auto& s : *shifted)
+            if (s.kind == e.kind && s.foot == e.foot &&
+                (!best || std::abs(s.time + shift - e.time) < std::abs(best->time + shift - e.time)))
+                best = &s;
+        ASSERT_TRUE(best) << "event at " << e.time;
+        EXPECT_NEAR(best->time + shift, e.time, 1e-9) << "event at " << e.time;
+        ++compared;
+    }
+    EXPECT_GE(compared, 20);
+    // Too few frames: a bad input that names the motion.
+    later.frames.resize(5);
+    later.source = "short-walk.bvh";
+    auto bad = host::detectGaitEvents(host::GaitConfig{}, later);
+    ASSERT_FALSE(bad.ok());
+    EXPECT_EQ(bad.error().code, host::ErrorCode::BadInput);
+    EXPECT_NE(bad.error().message.find("short-walk"), std::string::npos) << bad.error().message;
+}

@@ -1,0 +1,214 @@
+// The acceptance matrix of the micro level's fidelity (issue 18), as one table: `validate` with reference = target on
+// every clip under mocap/ and gaitlab/ of the data folder, then every ordered pair of different trials of one style
+// among the Bandai dataset-2 clips (reference A, target B). Each row gives the DHM's errors after normalisation by
+// each walk's own detected events, the event timing offsets, the realised stride, and for the pairs the replay
+// baseline (A's own curves against B) and the difference.
+//
+//   validate_matrix [DATA_DIR] [--same-only | --pairs-only] [--twist | --no-twist]
+// --twist / --no-twist set WalkConfig::stanceFootTwist (the flat stance foot twisting about its contact point).
+// DATA_DIR defaults to $WALKSCAN_DATA, else ../shared/data beside the source tree. Exit 2 when it holds no clips.
+#include "walk/validate.h"
+
+#include "walkscan/version.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+using namespace host;
+namespace fs = std::filesystem;
+
+namespace {
+
+// The acceptance's thresholds (reference = target): every hip DOF max 3°, RMS 1.5°; knee max 5°; stride 1 %; events
+// within one of the target's frames.
+constexpr double HIP_MAX = 3.0, HIP_RMS = 1.5, KNEE_MAX = 5.0, STRIDE_PCT = 1.0;
+
+std::vector<fs::path> clipsUnder(const fs::path& dir) {
+    std::vector<fs::path> out;
+    std::error_code ec;
+    if (!fs::is_directory(dir, ec)) return out;
+    for (const auto& e : fs::recursive_directory_iterator(dir, ec)) {
+        const std::string ext = e.path().extension().string();
+        if (e.is_regular_file() && (ext == ".bvh" || ext == ".c3d")) out.push_back(e.path());
+    }
+    std::sort(out.begin(), out.end());
+    return out;
+}
+
+// "dataset-2_walk_normal_001.bvh" -> "normal"; empty for other names.
+std::string bandaiStyle(const fs::path& p) {
+    const std::string n = p.stem().string(), pre = "dataset-2_walk_";
+    if (n.rfind(pre, 0) != 0) return {};
+    const std::string rest = n.substr(pre.size());
+    const auto us = rest.rfind('_');
+    return us == std::string::npos ? std::string{} : rest.substr(0, us);
+}
+
+const GaitReference* gaitOf(const fs::path& p, std::map<std::string, std::unique_ptr<GaitReference>>& cache) {
+    auto& g = cache[p.string()];
+    if (!g) {
+        Context ctx;
+        auto r = gaitFromClipFile(ctx, p);
+        if (!r) {
+            std::fprintf(stderr, "%s: %s\n", p.string().c_str(), r.error().message.c_str());
+            return nullptr;
+        }
+        g = std::make_unique<GaitReference>(std::move(r).value());
+    }
+    return g.get();
+}
+
+double hipWorst(const std::vector<JointDifference>& e, bool rms) {
+    double w = 0;
+    for (const auto& j : e)
+        if (j.dof.rfind("hip_", 0) == 0) w = std::max(w, rms ? j.rmsDeg : j.maxDeg);
+    return w;
+}
+double hipRotationMax(const std::vector<JointDifference>& e) {
+    double w = 0;
+    for (const auto& j : e)
+        if (j.dof.find("internal_rotation") != std::string::npos) w = std::max(w, j.maxDeg);
+    return w;
+}
+
+// Per DOF (by events and by the synthesised phase) and per event kind, for --detail.
+void printDetail(const ValidationResult& r) {
+    const EventValidation& ev = r.byEvents;
+    for (size_t i = 0; i < ev.errors.size() && i < r.errors.size(); ++i)
+        if (ev.errors[i].dof.find("hip_") == 0 || ev.errors[i].dof.find("knee_") == 0 ||
+            ev.errors[i].dof.find("ankle_") == 0)
+            std::printf("    %-28s events max %6.2f rms %6.2f | phase max %6.2f rms %6.2f\n", ev.errors[i].dof.c_str(),
+                        ev.errors[i].maxDeg, ev.errors[i].rmsDeg, r.errors[i].maxDeg, r.errors[i].rmsDeg);
+    for (const EventOffset& o : ev.offsets)
+        std::printf("    %s %s: mean %+.1f ms, max |%.1f| ms, %d paired\n",
+                    o.kind == GaitEventKind::InitialContact ? "heel strike" : "toe-off",
+                    o.foot == Side::Left ? "left" : "right", o.meanMs, o.maxAbsMs, o.matched);
+    std::printf("    DHM steps %zu (detected %d left-led, %d right-led), stride by events %.3f m, by footprints %.3f "
+                "m, target %.3f m\n",
+                r.walk.steps.size(), ev.dhmSteps[0], ev.dhmSteps[1], ev.dhmStride, r.dhmStride, r.targetStride);
+}
+
+} // namespace
+
+int main(int argc, char** argv) {
+    fs::path data;
+    bool same = true, pairs = true, detail = false;
+    std::string only; // --only SUBSTRING: the clips whose path holds it
+    ValidateConfig cfg;
+    for (int i = 1; i < argc; ++i) {
+        if (!std::strcmp(argv[i], "--same-only"))
+            pairs = false;
+        else if (!std::strcmp(argv[i], "--pairs-only"))
+            same = false;
+        else if (!std::strcmp(argv[i], "--detail"))
+            detail = true;
+        else if (!std::strcmp(argv[i], "--only") && i + 1 < argc)
+            only = argv[++i];
+        else if (!std::strcmp(argv[i], "--twist") || !std::strcmp(argv[i], "--no-twist"))
+            cfg.walk.stanceFootTwist = argv[i][2] == 't';
+        else if (argv[i][0] == '-') {
+            std::fprintf(stderr,
+                         "validate_matrix: unknown option %s\nusage: validate_matrix [DATA_DIR] "
+                         "[--same-only | --pairs-only] [--twist | --no-twist]\n",
+                         argv[i]);
+            return 2;
+        } else
+            data = argv[i];
+    }
+    if (data.empty()) {
+        const char* env = std::getenv("WALKSCAN_DATA");
+        data = env && *env ? fs::path(env) : fs::path(WALKSCAN_DATA_DIR_DEFAULT);
+    }
+    std::vector<fs::path> clips = clipsUnder(data / "mocap");
+    for (const auto& p : clipsUnder(data / "gaitlab")) clips.push_back(p);
+    if (clips.empty()) {
+        std::fprintf(stderr, "validate_matrix: %s: no .bvh or .c3d clips under mocap/ or gaitlab/\n",
+                     data.string().c_str());
+        return 2;
+    }
+    std::map<std::string, std::unique_ptr<GaitReference>> cache;
+    int failures = 0;
+    if (same) {
+        std::printf("reference = target, normalised by each walk's detected events (deg; events ms; stride %%)\n");
+        std::printf("%-40s %6s %6s %6s %6s %6s %7s %7s %7s %6s %6s\n", "clip", "hipMax", "hipRms", "hipRot", "knMax",
+                    "ankMax", "evMax", "frame", "stride", "slip", "cSlip");
+        int rows = 0, pass = 0;
+        for (const auto& p : clips) {
+            if (!only.empty() && p.string().find(only) == std::string::npos) continue;
+            const GaitReference* g = gaitOf(p, cache);
+            if (!g) continue;
+            Context ctx;
+            auto r = validateWalk(ctx, cfg, *g, *g);
+            const std::string name = fs::relative(p, data).string();
+            if (!r) {
+                std::printf("%-40s error: %s\n", name.c_str(), r.error().message.c_str());
+                ++failures;
+                continue;
+            }
+            const EventValidation& ev = r->byEvents;
+            const double stridePct = 100 * (ev.dhmStride / r->targetStride - 1);
+            const bool ok = hipWorst(ev.errors, false) <= HIP_MAX && hipWorst(ev.errors, true) <= HIP_RMS &&
+                            ev.summary.kneeMaxDeg <= KNEE_MAX && std::abs(stridePct) <= STRIDE_PCT &&
+                            ev.maxAbsOffsetMs <= ev.targetFrameMs && r->walk.metrics.contactSlipMm <= 1.0;
+            ++rows, pass += ok;
+            std::printf("%-40s %6.2f %6.2f %6.2f %6.2f %6.2f %7.1f %7.1f %+7.2f %6.2f %6.3f %s\n", name.c_str(),
+                        hipWorst(ev.errors, false), hipWorst(ev.errors, true), hipRotationMax(ev.errors),
+                        ev.summary.kneeMaxDeg, ev.summary.ankleMaxDeg, ev.maxAbsOffsetMs, ev.targetFrameMs, stridePct,
+                        r->walk.metrics.footSlipMm, r->walk.metrics.contactSlipMm, ok ? "pass" : "FAIL");
+            if (detail) printDetail(*r);
+        }
+        std::printf("reference = target: %d of %d clips meet hip max %.0f/rms %.1f, knee max %.0f, stride %.0f %%, "
+                    "events 1 frame, contact slip 1 mm\n\n",
+                    pass, rows, HIP_MAX, HIP_RMS, KNEE_MAX, STRIDE_PCT);
+        failures += rows - pass;
+    }
+    if (pairs) {
+        std::map<std::string, std::vector<fs::path>> styles;
+        for (const auto& p : clips)
+            if (const std::string s = bandaiStyle(p); !s.empty()) styles[s].push_back(p);
+        std::printf("cross-trial Bandai dataset-2 pairs (reference -> target), mean leg RMS after event "
+                    "normalisation (deg)\n");
+        std::printf("%-24s %-24s %7s %7s %7s %7s %7s\n", "reference", "target", "dSpeed%", "DHM", "replay", "DHM-rep",
+                    "knDHM");
+        int rows = 0, pass = 0;
+        for (const auto& [style, list] : styles) {
+            if (list.size() < 2) continue;
+            for (const auto& a : list)
+                for (const auto& b : list) {
+                    if (a == b) continue;
+                    const GaitReference *ga = gaitOf(a, cache), *gb = gaitOf(b, cache);
+                    if (!ga || !gb) continue;
+                    Context ctx;
+                    auto r = validateWalk(ctx, cfg, *ga, *gb);
+                    if (!r) {
+                        std::printf("%-24s %-24s error: %s\n", a.stem().string().c_str(), b.stem().string().c_str(),
+                                    r.error().message.c_str());
+                        ++failures;
+                        continue;
+                    }
+                    const EventValidation& ev = r->byEvents;
+                    const double dSpeed = 100 * (gb->speed / ga->speed - 1);
+                    const double diff = ev.summary.meanLegRmsDeg - ev.replaySummary.meanLegRmsDeg;
+                    // The acceptance: no worse than replay, and 1° better where the speeds differ by 10 % or more.
+                    const bool ok = std::abs(dSpeed) >= 10 ? diff <= -1.0 : diff <= 0.0;
+                    ++rows, pass += ok;
+                    std::printf("%-24s %-24s %+7.1f %7.2f %7.2f %+7.2f %7.2f %s\n",
+                                a.stem().string().substr(15).c_str(), b.stem().string().substr(15).c_str(), dSpeed,
+                                ev.summary.meanLegRmsDeg, ev.replaySummary.meanLegRmsDeg, diff, ev.summary.kneeRmsDeg,
+                                ok ? "pass" : "FAIL");
+                }
+        }
+        std::printf("cross-trial: %d of %d pairs meet DHM <= replay (1 deg better where speeds differ >= 10 %%)\n",
+                    pass, rows);
+        failures += rows - pass;
+    }
+    return failures == 0 ? 0 : 1;
+}
