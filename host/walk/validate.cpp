@@ -111,12 +111,36 @@ double meanToeOffPhase(const GaitReference& g) {
     return n ? sum / n : std::nan("");
 }
 
+// The motion sampled at another frame time (linear between frames, angles along their shorter way): the DHM's
+// walk as a capture at the target's rate would record it. The event detector's sub-frame estimate depends on the
+// rate (the same Bandai clip resampled from 30 Hz to 180 Hz has its heel strikes 12-14 ms earlier), so both walks
+// are analysed at the same one.
+DhmMotion resampled(const DhmMotion& m, double frameTime) {
+    DhmMotion out = m;
+    out.frames.clear();
+    out.frameTime = frameTime;
+    const double last = double(m.frames.size() - 1);
+    for (double t = 0; t / m.frameTime <= last + 1e-9; t += frameTime) {
+        const double x = std::min(t / m.frameTime, last);
+        const size_t i = std::min(size_t(x), m.frames.size() - 2);
+        const double u = x - double(i);
+        DhmPosture q;
+        for (int d = 0; d < DHM_DOFS; ++d) {
+            const double a = m.frames[i][size_t(d)], b = m.frames[i + 1][size_t(d)];
+            q[size_t(d)] = a + u * (d >= 3 ? wrapPi(b - a) : b - a);
+        }
+        out.frames.push_back(q);
+    }
+    return out;
+}
+
 } // namespace
 
 Result<EventValidation> validateByEvents(Context& ctx, const GaitConfig& cfg, const WalkResult& walk,
                                          const GaitReference& reference, const GaitReference& target) {
     EventValidation v;
-    DhmMotion motion = walk.motion;
+    if (walk.motion.frames.size() < 2) return Error::badInput("validate: the DHM's walk has fewer than two frames");
+    DhmMotion motion = resampled(walk.motion, target.motion.frameTime);
     motion.name = "the DHM's walk";
     auto dhm = analyseGait(ctx, cfg, motion, target.floorHeight);
     if (!dhm) return dhm.error().withContext("validate: the DHM's walk");

@@ -265,11 +265,12 @@ TEST(WalkSynthesis, ValidationByDetectedEventsCarriesTheReplayBaseline) {
     }
     EXPECT_NEAR(ev.targetFrameMs, 1e3 * reference(NORMAL)->motion.frameTime, 1e-9);
     EXPECT_GT(ev.dhmStride, 0.0);
-    // The DHM's heel strikes come within one of the target's frames (33 ms) of the target's; its toe-offs within
-    // two (measured: 39 ms at most; the acceptance of one frame is not met yet). Its stride from the detected heel
+    // The DHM's heel strikes come within half of one of the target's frames (33 ms) of the target's (measured: 8 ms;
+    // analysed at its own 5 ms frames instead of the target's rate they came 9-17 ms early); its toe-offs within two
+    // frames (measured: 39 ms at most; the acceptance of one frame is not met yet). Its stride from the detected heel
     // strikes is within 4 % of the target's, as the footprints' is (the clip's own feet slide on its floor).
     for (const EventOffset& o : ev.offsets)
-        EXPECT_LE(o.maxAbsMs, (o.kind == GaitEventKind::InitialContact ? 1.0 : 2.0) * ev.targetFrameMs)
+        EXPECT_LE(o.maxAbsMs, (o.kind == GaitEventKind::InitialContact ? 0.5 : 2.0) * ev.targetFrameMs)
             << (o.foot == Side::Left ? "left " : "right ") << int(o.kind);
     EXPECT_NEAR(ev.dhmStride, same->targetStride, 0.04 * same->targetStride);
     EXPECT_NEAR(ev.dhmStride, same->dhmStride, 0.01 * same->targetStride);
