@@ -39,6 +39,7 @@ DhmPose Walker::standFlat(DhmPosture& q, Side stance, PlantedFoot& foot, int fra
             if (i != f.carrier)
                 if (const auto g = m_query.surfaceHeight(sole[size_t(i)], 0.03, 0.05, 0.05)) f.sole[size_t(i)].z = *g;
     };
+    int twistedAbout = -1; // the sole point the foot twisted about in this frame, or -1
     if (m_cfg.stanceFootTwist && std::isnan(foot.pivotYaw)) {
         // Flat on the floor, the foot twists about the sole point that carries it as the clip's foot turns since it
         // came flat (relative to the heading, so the heading's turn stays with the hip): the carrier keeps its
@@ -47,17 +48,32 @@ DhmPose Walker::standFlat(DhmPosture& q, Side stance, PlantedFoot& foot, int fra
             foot.twistYaw = foot.yaw, foot.twistClipYaw = clipYaw;
         } else {
             const double yaw = foot.twistYaw + wrapPi(clipYaw - foot.twistClipYaw), by = wrapPi(yaw - foot.yaw);
+            // About the point on the ground: the sole point lowest above the walk points beneath it (the heel
+            // early in stance, the ball once the heel rises), as the foot stands with its yaw held.
+            int about = -1;
             if (std::abs(by) > 1e-9) {
-                const glm::dvec3 c = foot.sole[size_t(foot.carrier)];
+                DhmPosture x = q;
+                PlantedFoot held = foot;
+                const auto sole = solePoints(standOnFoot(m_body, x, stance, held, m_geo, true), stance, m_geo);
+                double lowest = 1e9;
+                for (int i : {HEEL, BALL, TIP}) {
+                    const auto g = m_query.surfaceHeight(sole[size_t(i)], 0.03, 0.05, 0.05);
+                    const double h = sole[size_t(i)].z - (g ? *g : held.sole[size_t(i)].z);
+                    if (h < lowest - 1e-4) lowest = h, about = i;
+                }
+            }
+            if (about >= 0) {
+                const glm::dvec3 c = foot.sole[size_t(about)];
                 const double cs = std::cos(by), sn = std::sin(by);
                 for (int i = 0; i < 3; ++i) {
-                    if (i == foot.carrier) continue;
+                    if (i == about) continue;
                     glm::dvec3& p = foot.sole[size_t(i)];
                     const glm::dvec3 r = p - c;
                     p = glm::dvec3(c.x + cs * r.x - sn * r.y, c.y + sn * r.x + cs * r.y, p.z);
                     if (const auto g = m_query.surfaceHeight(p, 0.03, 0.05, 0.05)) p.z = *g;
                 }
                 foot.yaw = yaw;
+                twistedAbout = about;
             }
         }
     }
@@ -77,6 +93,14 @@ DhmPose Walker::standFlat(DhmPosture& q, Side stance, PlantedFoot& foot, int fra
         foot.pivotYaw = foot.pivotClipYaw = std::numeric_limits<double>::quiet_NaN(); // held at the last yaw
     }
     const DhmPose p = standOnFoot(m_body, q, stance, foot, m_geo, true);
+    if (twistedAbout >= 0) {
+        // The plants follow the foot as it now stands (its yaw as the hip reached it), so that the body does not
+        // jump when the carrier passes from one point to another.
+        const auto sole = solePoints(p, stance, m_geo);
+        for (int i = 0; i < 3; ++i)
+            if (i != twistedAbout)
+                foot.sole[size_t(i)].x = sole[size_t(i)].x, foot.sole[size_t(i)].y = sole[size_t(i)].y;
+    }
     if (pivots(p, foot)) {
         foot.pivotYaw = foot.yaw, foot.pivotClipYaw = clipYaw;
         replant(p, foot);

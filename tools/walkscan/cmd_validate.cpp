@@ -21,7 +21,7 @@ int cmdValidate(std::span<const std::string> args) {
     static const CommandSpec SPEC{
         "validate",
         "--reference CLIP --target CLIP [--interpolation displacement|keyframes] "
-        "[--walk-clearance] [--json] [-o DIR]",
+        "[--walk-clearance] [--twist] [--json] [-o DIR]",
         "Walk the target clip's walk on flat ground with only the reference clip "
         "and report joint-angle errors.",
         "The DHM (the target's body) follows the target's pelvis path with the "
@@ -41,6 +41,7 @@ int cmdValidate(std::span<const std::string> args) {
          {"target", "CLIP", "target clip (.bvh or .c3d)"},
          {"interpolation", "MODE", "displacement (default) or keyframes (the method's own spline)"},
          {"walk-clearance", "", "keep the walk's 11 mm swing clearance even where the target's own foot passes lower"},
+         {"twist", "", "let the flat stance foot twist on the floor about its contact point as the clip's foot turns"},
          {"json", "", "print JSON instead of text"},
          {"output", "DIR", "write motion.bvh and target.bvh here", false, 'o'}},
         0,
@@ -53,6 +54,7 @@ int cmdValidate(std::span<const std::string> args) {
         return fail("validate", host::Error::badInput("--reference and --target are required"));
     host::ValidateConfig cfg;
     cfg.targetClearance = !parsed->has("walk-clearance");
+    cfg.walk.stanceFootTwist = parsed->has("twist");
     const std::string mode = parsed->getOr("interpolation", "displacement");
     if (mode == "keyframes")
         cfg.walk.interpolation = host::WalkInterpolation::KeyFrames;
@@ -193,9 +195,9 @@ int cmdValidate(std::span<const std::string> args) {
                 "max %.2f rms %.2f\n",
                 r->hipMaxDeg, r->hipRmsDeg, r->kneeMaxDeg, r->kneeRmsDeg, r->ankleMaxDeg, r->ankleRmsDeg);
     const auto& m = r->walk.metrics;
-    std::printf("feet: slip %.2f mm, penetration %.2f mm, float %.2f mm, min "
+    std::printf("feet: slip %.2f mm (at the contact point %.2f mm), penetration %.2f mm, float %.2f mm, min "
                 "swing clearance %.1f mm\n",
-                m.footSlipMm, m.penetrationMm, m.floatMm, m.minSwingClearanceMm);
+                m.footSlipMm, m.contactSlipMm, m.penetrationMm, m.floatMm, m.minSwingClearanceMm);
     std::printf("swing clearance kept: %.1f mm (the target's own: %.1f mm)\n", r->walkMinClearance * 1e3,
                 r->targetMinClearance * 1e3);
     std::printf("compute: %.3f ms per step (max %.3f)\n", m.meanStepSeconds * 1e3, m.maxStepSeconds * 1e3);

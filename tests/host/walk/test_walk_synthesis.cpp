@@ -285,6 +285,35 @@ TEST(WalkSynthesis, ValidationByDetectedEventsCarriesTheReplayBaseline) {
                 pair->byEvents.summary.meanLegRmsDeg, pair->byEvents.replaySummary.meanLegRmsDeg);
 }
 
+TEST(WalkSynthesis, TheFlatStanceFootTwistsAboutItsContactPointAsTheClipsDoes) {
+    // The clip's flat stance foot turns on the floor (6.2° outwards on normal_001's left foot between φ 0.4 and 0.8);
+    // held at its yaw, the turn lands in the stance hip's rotation (6.05° max by events). Twisting about the sole
+    // point on the ground (WalkConfig::stanceFootTwist) follows the clip: measured 2.0° max, with 0.45 mm of slip
+    // at the contact point. Its other sole points move over the floor as the foot turns (footSlipMm, 13 mm).
+    WS_REQUIRE_DATA(testsupport::dataFile(NORMAL));
+    const GaitReference* ref = reference(NORMAL);
+    ASSERT_TRUE(ref);
+    double rotation[2] = {0, 0};
+    for (int twist = 0; twist < 2; ++twist) {
+        ValidateConfig cfg;
+        cfg.walk.stanceFootTwist = twist == 1;
+        Context ctx;
+        auto r = validateWalk(ctx, cfg, *ref, *ref);
+        ASSERT_TRUE(r) << r.error().message;
+        for (const auto& e : r->byEvents.errors)
+            if (e.dof.find("_internal_rotation") != std::string::npos && e.dof.rfind("hip_", 0) == 0)
+                rotation[twist] = std::max(rotation[twist], e.maxDeg);
+        EXPECT_LE(r->walk.metrics.contactSlipMm, 1.0) << "twist " << twist;
+        EXPECT_LE(r->walk.metrics.penetrationMm, 5.0) << "twist " << twist;
+        EXPECT_LE(r->walk.metrics.floatMm, 5.0) << "twist " << twist;
+        if (twist == 0) {
+            EXPECT_LE(r->walk.metrics.footSlipMm, 1.0); // held, no sole point moves
+        }
+    }
+    EXPECT_GT(rotation[0], 5.0) << "held foot";
+    EXPECT_LE(rotation[1], 3.0) << "twisting foot";
+}
+
 TEST(WalkSynthesis, StepsOverADoorThreshold) {
     WS_REQUIRE_DATA(testsupport::dataFile(NORMAL));
     const GaitReference* ref = reference(NORMAL);
