@@ -138,8 +138,8 @@ int main(int argc, char** argv) {
     int failures = 0;
     if (same) {
         std::printf("reference = target, normalised by each walk's detected events (deg; events ms; stride %%)\n");
-        std::printf("%-40s %6s %6s %6s %6s %6s %7s %7s %7s %6s %6s\n", "clip", "hipMax", "hipRms", "hipRot", "knMax",
-                    "ankMax", "evMax", "frame", "stride", "slip", "cSlip");
+        std::printf("%-40s %6s %6s %6s %6s %6s %7s %7s %7s %6s %6s %6s\n", "clip", "hipMax", "hipRms", "hipRot",
+                    "knMax", "ankMax", "evMax", "frame", "stride", "slip", "cSlip", "legRms");
         int rows = 0, pass = 0;
         for (const auto& p : clips) {
             if (!only.empty() && p.string().find(only) == std::string::npos) continue;
@@ -159,10 +159,11 @@ int main(int argc, char** argv) {
                             ev.summary.kneeMaxDeg <= KNEE_MAX && std::abs(stridePct) <= STRIDE_PCT &&
                             ev.maxAbsOffsetMs <= ev.targetFrameMs && r->walk.metrics.contactSlipMm <= 1.0;
             ++rows, pass += ok;
-            std::printf("%-40s %6.2f %6.2f %6.2f %6.2f %6.2f %7.1f %7.1f %+7.2f %6.2f %6.3f %s\n", name.c_str(),
+            std::printf("%-40s %6.2f %6.2f %6.2f %6.2f %6.2f %7.1f %7.1f %+7.2f %6.2f %6.3f %6.2f %s\n", name.c_str(),
                         hipWorst(ev.errors, false), hipWorst(ev.errors, true), hipRotationMax(ev.errors),
                         ev.summary.kneeMaxDeg, ev.summary.ankleMaxDeg, ev.maxAbsOffsetMs, ev.targetFrameMs, stridePct,
-                        r->walk.metrics.footSlipMm, r->walk.metrics.contactSlipMm, ok ? "pass" : "FAIL");
+                        r->walk.metrics.footSlipMm, r->walk.metrics.contactSlipMm, ev.summary.meanLegRmsDeg,
+                        ok ? "pass" : "FAIL");
             if (detail) printDetail(*r);
         }
         std::printf("reference = target: %d of %d clips meet hip max %.0f/rms %.1f, knee max %.0f, stride %.0f %%, "
