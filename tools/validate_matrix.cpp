@@ -4,8 +4,9 @@
 // each walk's own detected events, the event timing offsets, the realised stride, and for the pairs the replay
 // baseline (A's own curves against B) and the difference.
 //
-//   validate_matrix [DATA_DIR] [--same-only | --pairs-only] [--twist | --no-twist]
-// --twist / --no-twist set WalkConfig::stanceFootTwist (the flat stance foot twisting about its contact point).
+//   validate_matrix [DATA_DIR] [--same-only | --pairs-only] [--twist | --no-twist] [--exact-stride]
+// --twist / --no-twist set WalkConfig::stanceFootTwist (the flat stance foot twisting about its contact point),
+// --exact-stride WalkConfig::exactStride.
 // DATA_DIR defaults to $WALKSCAN_DATA, else ../shared/data beside the source tree. Exit 2 when it holds no clips.
 #include "walk/validate.h"
 
@@ -108,6 +109,8 @@ int main(int argc, char** argv) {
             pairs = false;
         else if (!std::strcmp(argv[i], "--pairs-only"))
             same = false;
+        else if (!std::strcmp(argv[i], "--exact-stride"))
+            cfg.walk.exactStride = true;
         else if (!std::strcmp(argv[i], "--detail"))
             detail = true;
         else if (!std::strcmp(argv[i], "--only") && i + 1 < argc)
@@ -117,7 +120,7 @@ int main(int argc, char** argv) {
         else if (argv[i][0] == '-') {
             std::fprintf(stderr,
                          "validate_matrix: unknown option %s\nusage: validate_matrix [DATA_DIR] "
-                         "[--same-only | --pairs-only] [--twist | --no-twist]\n",
+                         "[--same-only | --pairs-only] [--twist | --no-twist] [--exact-stride]\n",
                          argv[i]);
             return 2;
         } else

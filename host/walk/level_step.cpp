@@ -301,6 +301,7 @@ void Walker::levelNaturalLanding(const LevelStep& s, double& along, double& side
     d.z = 0;
     along = glm::dot(d, s.v) + 0.5 * (m_ref.stride - m_ref.ref->strideLength * m_ref.bodyScale);
     if (std::isnan(m_cfg.stepWidth)) side = glm::dot(d, s.nrm);
+    if (m_cfg.exactStride) along = s.stepLen;
     if (s.last) along = std::min(along, s.stepLen);
     // Before a riser the toe stays short of it (the next step climbs or descends it).
     along = std::min(along, m_levelCap - m_geo.length);

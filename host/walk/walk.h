@@ -130,6 +130,10 @@ struct WalkConfig {
     /// (WalkMetrics::contactSlipMm measures the slip at the point that holds). false holds the flat foot's yaw, and
     /// the stance hip's rotation takes up the clip's turn.
     bool stanceFootTwist = false;
+    /// Each level footprint lands half the commanded stride ahead of the stance heel (the CCD target posture
+    /// reaches it), instead of where the clip's key-frame posture puts the heel with a planted stance foot (short of
+    /// the clip's own step by the slide of its feet on its floor). false keeps the key-frame's landing.
+    bool exactStride = false;
 };
 
 /// One footprint: where a heel touched down.

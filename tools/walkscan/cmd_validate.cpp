@@ -21,7 +21,7 @@ int cmdValidate(std::span<const std::string> args) {
     static const CommandSpec SPEC{
         "validate",
         "--reference CLIP --target CLIP [--interpolation displacement|keyframes] "
-        "[--walk-clearance] [--twist] [--json] [-o DIR]",
+        "[--walk-clearance] [--twist] [--exact-stride] [--json] [-o DIR]",
         "Walk the target clip's walk on flat ground with only the reference clip "
         "and report joint-angle errors.",
         "The DHM (the target's body) follows the target's pelvis path with the "
@@ -42,6 +42,7 @@ int cmdValidate(std::span<const std::string> args) {
          {"interpolation", "MODE", "displacement (default) or keyframes (the method's own spline)"},
          {"walk-clearance", "", "keep the walk's 11 mm swing clearance even where the target's own foot passes lower"},
          {"twist", "", "let the flat stance foot twist on the floor about its contact point as the clip's foot turns"},
+         {"exact-stride", "", "land each footprint half the target's stride ahead (not where the key-frame puts it)"},
          {"json", "", "print JSON instead of text"},
          {"output", "DIR", "write motion.bvh and target.bvh here", false, 'o'}},
         0,
@@ -55,6 +56,7 @@ int cmdValidate(std::span<const std::string> args) {
     host::ValidateConfig cfg;
     cfg.targetClearance = !parsed->has("walk-clearance");
     cfg.walk.stanceFootTwist = parsed->has("twist");
+    cfg.walk.exactStride = parsed->has("exact-stride");
     const std::string mode = parsed->getOr("interpolation", "displacement");
     if (mode == "keyframes")
         cfg.walk.interpolation = host::WalkInterpolation::KeyFrames;

@@ -314,6 +314,30 @@ TEST(WalkSynthesis, TheFlatStanceFootTwistsAboutItsContactPointAsTheClipsDoes) {
     EXPECT_LE(rotation[1], 3.0) << "twisting foot";
 }
 
+TEST(WalkSynthesis, AnExactStrideLandsEveryFootprintHalfTheCommandedStrideAhead) {
+    // The key-frame posture lands the heel short of the clip's step by the slide of the clip's feet on its floor
+    // (2.9 % of normal_001's stride, measured on the detected heel strikes). WalkConfig::exactStride lands each
+    // footprint half the commanded stride ahead instead: within 1 % on the footprints and on the heel strikes that
+    // the gait analysis finds on the DHM's walk, the knee still within 5° of the clip by events (measured 1.7°).
+    WS_REQUIRE_DATA(testsupport::dataFile(NORMAL));
+    const GaitReference* ref = reference(NORMAL);
+    ASSERT_TRUE(ref);
+    ValidateConfig cfg;
+    cfg.walk.exactStride = true;
+    Context ctx;
+    auto r = validateWalk(ctx, cfg, *ref, *ref);
+    ASSERT_TRUE(r) << r.error().message;
+    EXPECT_NEAR(r->dhmStride, r->targetStride, 0.01 * r->targetStride);
+    EXPECT_NEAR(r->byEvents.dhmStride, r->targetStride, 0.01 * r->targetStride);
+    EXPECT_LE(r->byEvents.summary.kneeMaxDeg, 5.0);
+    EXPECT_LE(r->walk.metrics.footSlipMm, 1.0);
+    EXPECT_TRUE(r->walk.reachedGoal);
+    // Held at the key-frame's landing, the same walk falls short by more than 1 %.
+    auto held = validateWalk(ctx, ValidateConfig{}, *ref, *ref);
+    ASSERT_TRUE(held) << held.error().message;
+    EXPECT_LT(held->byEvents.dhmStride, 0.99 * held->targetStride);
+}
+
 TEST(WalkSynthesis, StepsOverADoorThreshold) {
     WS_REQUIRE_DATA(testsupport::dataFile(NORMAL));
     const GaitReference* ref = reference(NORMAL);
