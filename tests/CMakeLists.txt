@@ -189,6 +189,12 @@ walkscan_add_cli_test(cli.validate_bandai RC 0 REGEX "\"by_events\".*\"event_off
     COMMAND validate --reference ${WALKSCAN_DATA_DIR}/mocap/bandai/dataset-2_walk_normal_001.bvh
             --target ${WALKSCAN_DATA_DIR}/mocap/bandai/dataset-2_walk_normal_001.bvh --json
             -o ${CMAKE_BINARY_DIR}/test-output/validate)
+# The acceptance matrix's tool on the Bandai normal trials: its table's two summaries (it exits 1 while rows fail
+# the acceptance, so the output decides), skipped visibly without the data.
+add_test(NAME tools.validate_matrix_normal COMMAND validate_matrix ${WALKSCAN_DATA_DIR} --only dataset-2_walk_normal_00)
+set_tests_properties(tools.validate_matrix_normal PROPERTIES LABELS data
+    PASS_REGULAR_EXPRESSION "reference = target: [0-9]+ of 4 clips.*cross-trial: [0-9]+ of 12 pairs"
+    SKIP_REGULAR_EXPRESSION "no \\.bvh or \\.c3d clips")
 walkscan_add_test(test_model_scenes SOURCES host/model/test_model_scenes.cpp LIBS walkscan::host walkscan::scenes)
 # The pipeline end to end on built-in scenes: scan → model → graph → route, against the scenes' truth.
 walkscan_add_test(test_pipeline_route SOURCES pipeline/test_route_scenes.cpp LIBS walkscan::host walkscan::scenes)

@@ -4,7 +4,9 @@
 // each walk's own detected events, the event timing offsets, the realised stride, and for the pairs the replay
 // baseline (A's own curves against B) and the difference.
 //
-//   validate_matrix [DATA_DIR] [--same-only | --pairs-only] [--twist | --no-twist] [--exact-stride]
+//   validate_matrix [DATA_DIR] [--same-only | --pairs-only] [--twist | --no-twist] [--exact-stride] [--only TEXT]
+//                   [--detail]
+// --only keeps the clips whose path holds TEXT; --detail prints each clip's DOF and events.
 // --twist / --no-twist set WalkConfig::stanceFootTwist (the flat stance foot twisting about its contact point),
 // --exact-stride WalkConfig::exactStride.
 // DATA_DIR defaults to $WALKSCAN_DATA, else ../shared/data beside the source tree. Exit 2 when it holds no clips.
@@ -118,10 +120,11 @@ int main(int argc, char** argv) {
         else if (!std::strcmp(argv[i], "--twist") || !std::strcmp(argv[i], "--no-twist"))
             cfg.walk.stanceFootTwist = argv[i][2] == 't';
         else if (argv[i][0] == '-') {
-            std::fprintf(stderr,
-                         "validate_matrix: unknown option %s\nusage: validate_matrix [DATA_DIR] "
-                         "[--same-only | --pairs-only] [--twist | --no-twist] [--exact-stride]\n",
-                         argv[i]);
+            std::fprintf(
+                stderr,
+                "validate_matrix: unknown option %s\nusage: validate_matrix [DATA_DIR] "
+                "[--same-only | --pairs-only] [--twist | --no-twist] [--exact-stride] [--only TEXT] [--detail]\n",
+                argv[i]);
             return 2;
         } else
             data = argv[i];
@@ -132,9 +135,11 @@ int main(int argc, char** argv) {
     }
     std::vector<fs::path> clips = clipsUnder(data / "mocap");
     for (const auto& p : clipsUnder(data / "gaitlab")) clips.push_back(p);
+    if (!only.empty())
+        std::erase_if(clips, [&](const fs::path& p) { return p.string().find(only) == std::string::npos; });
     if (clips.empty()) {
-        std::fprintf(stderr, "validate_matrix: %s: no .bvh or .c3d clips under mocap/ or gaitlab/\n",
-                     data.string().c_str());
+        std::fprintf(stderr, "validate_matrix: %s: no .bvh or .c3d clips under mocap/ or gaitlab/%s\n",
+                     data.string().c_str(), only.empty() ? "" : (" whose path holds '" + only + "'").c_str());
         return 2;
     }
     std::map<std::string, std::unique_ptr<GaitReference>> cache;
@@ -145,7 +150,6 @@ int main(int argc, char** argv) {
                     "knMax", "ankMax", "evMax", "frame", "stride", "slip", "cSlip", "legRms");
         int rows = 0, pass = 0;
         for (const auto& p : clips) {
-            if (!only.empty() && p.string().find(only) == std::string::npos) continue;
             const GaitReference* g = gaitOf(p, cache);
             if (!g) continue;
             Context ctx;
