@@ -4,6 +4,7 @@
 #include <cctype>
 #include <cstdlib>
 #include <cstring>
+#include <iterator>
 
 namespace gpu {
 
@@ -53,9 +54,9 @@ DeviceType toType(VkPhysicalDeviceType t) {
     }
 }
 
-/// The compute queue family (with graphics too when `needsGraphics`): one with timestamps if any, else the first.
-/// -1 when none.
-int pickQueueFamily(VkPhysicalDevice pd, bool needsGraphics, std::uint32_t& timestampBits) {
+/// The compute queue family (with graphics too when `needsGraphics`, presenting to `surface` when there is one): one
+/// with timestamps if any, else the first. -1 when none.
+int pickQueueFamily(VkPhysicalDevice pd, bool needsGraphics, VkSurfaceKHR surface, std::uint32_t& timestampBits) {
     std::uint32_t n = 0;
     vkGetPhysicalDeviceQueueFamilyProperties(pd, &n, nullptr);
     std::vector<VkQueueFamilyProperties> families(n);
@@ -64,6 +65,10 @@ int pickQueueFamily(VkPhysicalDevice pd, bool needsGraphics, std::uint32_t& time
     int first = -1;
     for (std::uint32_t i = 0; i < n; ++i) {
         if ((families[i].queueFlags & want) != want) continue;
+        if (surface != VK_NULL_HANDLE) {
+            VkBool32 presents = VK_FALSE;
+            if (vkGetPhysicalDeviceSurfaceSupportKHR(pd, i, surface, &presents) != VK_SUCCESS || !presents) continue;
+        }
         if (families[i].timestampValidBits > 0) {
             timestampBits = families[i].timestampValidBits;
             return int(i);
@@ -74,7 +79,8 @@ int pickQueueFamily(VkPhysicalDevice pd, bool needsGraphics, std::uint32_t& time
     return first;
 }
 
-DeviceInfo describeDevice(VkPhysicalDevice pd, std::uint32_t index, const ContextOptions& options, int& queueFamily) {
+DeviceInfo describeDevice(VkPhysicalDevice pd, std::uint32_t index, const ContextOptions& options, VkSurfaceKHR surface,
+                          int& queueFamily) {
     VkPhysicalDeviceProperties base{};
     vkGetPhysicalDeviceProperties(pd, &base);
 
@@ -124,10 +130,12 @@ DeviceInfo describeDevice(VkPhysicalDevice pd, std::uint32_t index, const Contex
             lim.deviceLocalHeapBytes = std::max<std::uint64_t>(lim.deviceLocalHeapBytes, mem.memoryHeaps[h].size);
     }
 
-    queueFamily = pickQueueFamily(pd, options.isGraphicsQueueRequired, lim.timestampValidBits);
+    queueFamily = pickQueueFamily(pd, options.isGraphicsQueueRequired, surface, lim.timestampValidBits);
     if (queueFamily < 0) {
         info.unsuitableReason =
-            options.isGraphicsQueueRequired ? "has no queue for both graphics and compute" : "has no compute queue";
+            std::string(options.isGraphicsQueueRequired ? "has no queue for both graphics and compute"
+                                                        : "has no compute queue") +
+            (surface != VK_NULL_HANDLE ? " that presents to the window" : "");
         return info;
     }
 
@@ -249,19 +257,10 @@ std::vector<std::string> instanceExtensionNames(const char* layer) {
 } // namespace
 
 const char* deviceTypeName(DeviceType type) {
-    switch (type) {
-    case DeviceType::Discrete:
-        return "discrete";
-    case DeviceType::Integrated:
-        return "integrated";
-    case DeviceType::Virtual:
-        return "virtual";
-    case DeviceType::Cpu:
-        return "cpu";
-    case DeviceType::Other:
-        return "other";
-    }
-    return "other";
+    // In the order of DeviceType.
+    static constexpr const char* NAMES[] = {"discrete", "integrated", "virtual", "cpu", "other"};
+    const auto i = static_cast<std::size_t>(type);
+    return i < std::size(NAMES) ? NAMES[i] : "other";
 }
 
 const char* resultName(VkResult r) {
@@ -274,6 +273,12 @@ const char* resultName(VkResult r) {
         return "VK_TIMEOUT";
     case VK_INCOMPLETE:
         return "VK_INCOMPLETE";
+    case VK_SUBOPTIMAL_KHR:
+        return "VK_SUBOPTIMAL_KHR";
+    case VK_ERROR_OUT_OF_DATE_KHR:
+        return "VK_ERROR_OUT_OF_DATE_KHR";
+    case VK_ERROR_SURFACE_LOST_KHR:
+        return "VK_ERROR_SURFACE_LOST_KHR";
     case VK_ERROR_OUT_OF_HOST_MEMORY:
         return "VK_ERROR_OUT_OF_HOST_MEMORY";
     case VK_ERROR_OUT_OF_DEVICE_MEMORY:
@@ -330,7 +335,44 @@ host::Result<std::unique_ptr<Context>> Context::create(const ContextOptions& opt
     const char* valEnv = envOrNull("WALKSCAN_VALIDATION");
     const bool wantValidation = options.validation.value_or(valEnv && std::string(valEnv) == "1");
 
-    // 2. The instance: Vulkan 1.2, no surface, validation and debug messenger when asked.
+    // 2. The instance: Vulkan 1.2, the requested extensions, validation and debug messenger when asked.
+    WS_TRY(ctx->createInstance(options, wantValidation));
+
+    // 3. The window's surface, when a renderer shares the context: devices are judged on presenting to it.
+    if (options.surface) {
+        auto surface = options.surface->createSurface(ctx->m_instance);
+        if (!surface) return surface.error();
+        ctx->m_surface = *surface;
+    }
+
+    // 4. Every physical device, described and judged; then the rule picks one.
+    std::uint32_t count = 0;
+    vkEnumeratePhysicalDevices(ctx->m_instance, &count, nullptr);
+    std::vector<VkPhysicalDevice> physical(count);
+    if (count > 0) vkEnumeratePhysicalDevices(ctx->m_instance, &count, physical.data());
+    if (physical.empty()) {
+        return host::Error::runtime("no Vulkan device: the loader created an instance but reported no physical "
+                                    "device; it read " +
+                                    driverSearchText());
+    }
+    std::vector<int> families(physical.size(), -1);
+    for (std::uint32_t i = 0; i < physical.size(); ++i) {
+        ctx->m_devices.push_back(describeDevice(physical[i], i, options, ctx->m_surface, families[i]));
+    }
+    auto choice = chooseDevice(ctx->m_devices, request, source);
+    if (!choice) return choice.error();
+    ctx->m_chosen = choice->index;
+    ctx->m_reason = choice->reason;
+    ctx->m_physical = physical[choice->index];
+    ctx->m_queueFamily = std::uint32_t(families[choice->index]);
+    vkGetPhysicalDeviceMemoryProperties(ctx->m_physical, &ctx->m_memory);
+
+    // 5. The logical device with one queue and the optional features the device has.
+    WS_TRY(ctx->createDevice(options));
+    return ctx;
+}
+
+host::Status Context::createInstance(const ContextOptions& options, bool wantValidation) {
     std::uint32_t loaderVersion = VK_API_VERSION_1_0;
     if (vkEnumerateInstanceVersion(&loaderVersion) != VK_SUCCESS || loaderVersion < API_VERSION) {
         return host::Error::runtime("the Vulkan loader supports version " + versionText(loaderVersion) +
@@ -373,7 +415,7 @@ host::Result<std::unique_ptr<Context>> Context::create(const ContextOptions& opt
                             VK_DEBUG_UTILS_MESSAGE_TYPE_VALIDATION_BIT_EXT |
                             VK_DEBUG_UTILS_MESSAGE_TYPE_PERFORMANCE_BIT_EXT;
     messenger.pfnUserCallback = &Context::debugCallback;
-    messenger.pUserData = ctx.get();
+    messenger.pUserData = this;
     const VkValidationFeatureEnableEXT enables[] = {VK_VALIDATION_FEATURE_ENABLE_SYNCHRONIZATION_VALIDATION_EXT};
     VkValidationFeaturesEXT features{VK_STRUCTURE_TYPE_VALIDATION_FEATURES_EXT, &messenger};
     features.enabledValidationFeatureCount = 1;
@@ -386,68 +428,60 @@ host::Result<std::unique_ptr<Context>> Context::create(const ContextOptions& opt
     ici.ppEnabledLayerNames = layers.data();
     ici.enabledExtensionCount = std::uint32_t(exts.size());
     ici.ppEnabledExtensionNames = exts.data();
-    if (VkResult r = vkCreateInstance(&ici, nullptr, &ctx->m_instance); r != VK_SUCCESS) {
-        ctx->m_instance = VK_NULL_HANDLE;
+    if (VkResult r = vkCreateInstance(&ici, nullptr, &m_instance); r != VK_SUCCESS) {
+        m_instance = VK_NULL_HANDLE;
         std::string hint = r == VK_ERROR_INCOMPATIBLE_DRIVER ? "no usable Vulkan driver"
                                                              : std::string("cannot create a Vulkan instance");
-        return host::Error::runtime(hint + ": vkCreateInstance (Vulkan 1.2, headless, validation " +
+        return host::Error::runtime(hint + ": vkCreateInstance (Vulkan 1.2, " +
+                                    (options.surface ? "window surface" : "headless") + ", validation " +
                                     (wantValidation ? "on" : "off") + ") failed with " + resultName(r) +
                                     "; the loader read " + driverSearchText() +
                                     " (install mesa-vulkan-drivers for the CPU device lavapipe, or a GPU driver)");
     }
     if (wantValidation) {
         auto createMessenger = reinterpret_cast<PFN_vkCreateDebugUtilsMessengerEXT>(
-            vkGetInstanceProcAddr(ctx->m_instance, "vkCreateDebugUtilsMessengerEXT"));
-        ctx->m_setObjectName = reinterpret_cast<PFN_vkSetDebugUtilsObjectNameEXT>(
-            vkGetInstanceProcAddr(ctx->m_instance, "vkSetDebugUtilsObjectNameEXT"));
+            vkGetInstanceProcAddr(m_instance, "vkCreateDebugUtilsMessengerEXT"));
+        m_setObjectName = reinterpret_cast<PFN_vkSetDebugUtilsObjectNameEXT>(
+            vkGetInstanceProcAddr(m_instance, "vkSetDebugUtilsObjectNameEXT"));
         if (!createMessenger) return host::Error::runtime("vkCreateDebugUtilsMessengerEXT is not available");
         messenger.pNext = nullptr;
-        if (VkResult r = createMessenger(ctx->m_instance, &messenger, nullptr, &ctx->m_debugMessenger); r != VK_SUCCESS)
+        if (VkResult r = createMessenger(m_instance, &messenger, nullptr, &m_debugMessenger); r != VK_SUCCESS)
             return vulkanError("validation messenger", "vkCreateDebugUtilsMessengerEXT", r);
     }
+    return host::Ok{};
+}
 
-    // 3. Every physical device, described and judged; then the rule picks one.
-    std::uint32_t count = 0;
-    vkEnumeratePhysicalDevices(ctx->m_instance, &count, nullptr);
-    std::vector<VkPhysicalDevice> physical(count);
-    if (count > 0) vkEnumeratePhysicalDevices(ctx->m_instance, &count, physical.data());
-    if (physical.empty()) {
-        return host::Error::runtime("no Vulkan device: the loader created an instance but reported no physical "
-                                    "device; it read " +
-                                    driverSearchText());
-    }
-    std::vector<int> families(physical.size(), -1);
-    for (std::uint32_t i = 0; i < physical.size(); ++i) {
-        ctx->m_devices.push_back(describeDevice(physical[i], i, options, families[i]));
-    }
-    auto choice = chooseDevice(ctx->m_devices, request, source);
-    if (!choice) return choice.error();
-    ctx->m_chosen = choice->index;
-    ctx->m_reason = choice->reason;
-    ctx->m_physical = physical[choice->index];
-    ctx->m_queueFamily = std::uint32_t(families[choice->index]);
-    vkGetPhysicalDeviceMemoryProperties(ctx->m_physical, &ctx->m_memory);
+host::Status Context::createDevice(const ContextOptions& options) {
+    // VkPhysicalDeviceFeatures is an array of VkBool32 by the spec's definition: the wanted ones the device has.
+    const VkPhysicalDeviceFeatures none{};
+    VkPhysicalDeviceFeatures supported{};
+    vkGetPhysicalDeviceFeatures(m_physical, &supported);
+    const auto* want = reinterpret_cast<const VkBool32*>(options.optionalFeatures ? options.optionalFeatures : &none);
+    const auto* has = reinterpret_cast<const VkBool32*>(&supported);
+    auto* on = reinterpret_cast<VkBool32*>(&m_features);
+    for (std::size_t i = 0; i < sizeof(VkPhysicalDeviceFeatures) / sizeof(VkBool32); ++i)
+        on[i] = (want[i] && has[i]) ? VK_TRUE : VK_FALSE;
 
-    // 4. The logical device with one compute queue.
     const float priority = 1.0f;
     VkDeviceQueueCreateInfo qci{VK_STRUCTURE_TYPE_DEVICE_QUEUE_CREATE_INFO};
-    qci.queueFamilyIndex = ctx->m_queueFamily;
+    qci.queueFamilyIndex = m_queueFamily;
     qci.queueCount = 1;
     qci.pQueuePriorities = &priority;
     std::vector<const char*> devExts;
     for (const std::string& e : options.deviceExtensions) devExts.push_back(e.c_str());
     VkDeviceCreateInfo dci{VK_STRUCTURE_TYPE_DEVICE_CREATE_INFO};
     dci.pNext = options.deviceFeatures;
+    dci.pEnabledFeatures = &m_features;
     dci.queueCreateInfoCount = 1;
     dci.pQueueCreateInfos = &qci;
     dci.enabledExtensionCount = std::uint32_t(devExts.size());
     dci.ppEnabledExtensionNames = devExts.data();
-    if (VkResult r = vkCreateDevice(ctx->m_physical, &dci, nullptr, &ctx->m_device); r != VK_SUCCESS) {
-        ctx->m_device = VK_NULL_HANDLE;
-        return vulkanError("device '" + ctx->chosen().name + "'", "vkCreateDevice", r);
+    if (VkResult r = vkCreateDevice(m_physical, &dci, nullptr, &m_device); r != VK_SUCCESS) {
+        m_device = VK_NULL_HANDLE;
+        return vulkanError("device '" + chosen().name + "'", "vkCreateDevice", r);
     }
-    vkGetDeviceQueue(ctx->m_device, ctx->m_queueFamily, 0, &ctx->m_queue);
-    return ctx;
+    vkGetDeviceQueue(m_device, m_queueFamily, 0, &m_queue);
+    return host::Ok{};
 }
 
 Context::~Context() {
@@ -455,6 +489,7 @@ Context::~Context() {
         vkDeviceWaitIdle(m_device);
         vkDestroyDevice(m_device, nullptr);
     }
+    if (m_surface) vkDestroySurfaceKHR(m_instance, m_surface, nullptr);
     if (m_debugMessenger) {
         auto destroy = reinterpret_cast<PFN_vkDestroyDebugUtilsMessengerEXT>(
             vkGetInstanceProcAddr(m_instance, "vkDestroyDebugUtilsMessengerEXT"));
@@ -516,6 +551,16 @@ host::Result<std::uint32_t> Context::findMemoryType(std::uint32_t typeBits, VkMe
 VkResult Context::submit(const VkSubmitInfo& info, VkFence fence) const {
     std::lock_guard lock(m_queueMutex);
     return vkQueueSubmit(m_queue, 1, &info, fence);
+}
+
+VkResult Context::present(const VkPresentInfoKHR& info) const {
+    std::lock_guard lock(m_queueMutex);
+    return vkQueuePresentKHR(m_queue, &info);
+}
+
+VkResult Context::waitIdle() const {
+    std::lock_guard lock(m_queueMutex);
+    return vkQueueWaitIdle(m_queue);
 }
 
 VkMemoryPropertyFlags Context::memoryTypeFlags(std::uint32_t index) const {

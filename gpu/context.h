@@ -1,7 +1,8 @@
 #pragma once
-// The Vulkan context of the compute core: an instance without any surface (headless), one physical device chosen
-// by a readable rule, a logical device with one compute queue, and, when asked, the Khronos validation layer with a
-// debug messenger that counts its messages (tests assert the count is zero).
+// The Vulkan context of walkscan, shared by the compute core and the viewer: an instance (headless, or with the
+// window's surface when a renderer asks), one physical device chosen by a readable rule, a logical device with one
+// queue (compute, and graphics + present for a renderer), and, when asked, the Khronos validation layer with a debug
+// messenger that counts its messages (tests assert the count is zero).
 //
 // Device choice: discrete > integrated > virtual > CPU (lavapipe). ContextOptions::device or the environment variable
 // WALKSCAN_DEVICE forces one: "auto", "gpu" (any non-CPU device), "discrete", "integrated", "virtual", "cpu", or a
@@ -30,6 +31,14 @@ namespace gpu {
 
 enum class MessageSeverity { Info, Warning, Error };
 
+/// Makes a window's surface once the instance exists (a renderer's window: glfwCreateWindowSurface).
+class SurfaceFactory {
+  public:
+    virtual ~SurfaceFactory() = default;
+    /// The surface, owned by the context from then on. An error fails Context::create() with it.
+    virtual host::Result<VkSurfaceKHR> createSurface(VkInstance instance) const = 0;
+};
+
 struct ContextOptions {
     /// "auto", "gpu", "discrete", "integrated", "virtual", "cpu" or a name substring. Unset: the environment variable
     /// WALKSCAN_DEVICE, else "auto".
@@ -42,10 +51,19 @@ struct ContextOptions {
     std::vector<std::string> instanceExtensions;
     std::vector<std::string> deviceExtensions;
     /// The queue must also do graphics (a renderer sharing the device); devices without such a family are
-    /// unsuitable. Presentation support needs a surface and is the renderer's check.
+    /// unsuitable.
     bool isGraphicsQueueRequired = false;
-    /// pNext chain of feature structs passed to vkCreateDevice (for example VkPhysicalDeviceVulkan12Features);
-    /// it must stay valid during create(). Null: no optional features.
+    /// The window whose surface the queue must present to (a renderer sharing the device); it must stay valid during
+    /// create(). The context owns the surface and destroys it before the instance; a device without a queue family
+    /// that presents to it is unsuitable, with that reason. Null: headless.
+    const SurfaceFactory* surface = nullptr;
+    /// Core features turned on where the chosen device supports them (e.g. largePoints for a renderer);
+    /// enabledFeatures() says which were. A device lacking one is still suitable. It must stay valid during create().
+    /// Null: none.
+    const VkPhysicalDeviceFeatures* optionalFeatures = nullptr;
+    /// pNext chain of feature structs passed to vkCreateDevice (for example VkPhysicalDeviceVulkan12Features, not
+    /// VkPhysicalDeviceFeatures2: core features go in optionalFeatures); it must stay valid during create(). Null:
+    /// none.
     const void* deviceFeatures = nullptr;
     /// Called for every validation message, in addition to counting it; may be called from driver threads.
     std::function<void(MessageSeverity, std::string_view)> onMessage;
@@ -66,9 +84,14 @@ class Context {
     VkInstance instance() const { return m_instance; }
     VkPhysicalDevice physicalDevice() const { return m_physical; }
     VkDevice device() const { return m_device; }
-    /// The one queue. Submit through submit(), which serialises callers (VkQueue needs external synchronisation).
+    /// The one queue. Submit, present and wait through submit(), present() and waitIdle(), which serialise callers
+    /// (VkQueue needs external synchronisation): a renderer and the compute kernels may share it from two threads.
     VkQueue queue() const { return m_queue; }
     std::uint32_t queueFamily() const { return m_queueFamily; }
+    /// The window's surface (ContextOptions::surface), or VK_NULL_HANDLE when headless.
+    VkSurfaceKHR surface() const { return m_surface; }
+    /// The optional core features that were turned on.
+    const VkPhysicalDeviceFeatures& enabledFeatures() const { return m_features; }
 
     /// Every device the loader reported, in enumeration order, each with its suitability.
     const std::vector<DeviceInfo>& devices() const { return m_devices; }
@@ -86,6 +109,10 @@ class Context {
 
     /// vkQueueSubmit of one batch under the queue's lock; safe to call from several threads.
     VkResult submit(const VkSubmitInfo& info, VkFence fence) const;
+    /// vkQueuePresentKHR under the queue's lock.
+    VkResult present(const VkPresentInfoKHR& info) const;
+    /// vkQueueWaitIdle under the queue's lock: all work submitted so far, by any caller, has finished.
+    VkResult waitIdle() const;
 
     /// A memory type index allowed by `typeBits` with all `required` flags, preferring one that also has `preferred`.
     host::Result<std::uint32_t> findMemoryType(std::uint32_t typeBits, VkMemoryPropertyFlags required,
@@ -97,12 +124,16 @@ class Context {
 
   private:
     Context() = default;
+    host::Status createInstance(const ContextOptions& options, bool wantValidation);
+    host::Status createDevice(const ContextOptions& options);
     static VKAPI_ATTR VkBool32 VKAPI_CALL debugCallback(VkDebugUtilsMessageSeverityFlagBitsEXT severity,
                                                         VkDebugUtilsMessageTypeFlagsEXT types,
                                                         const VkDebugUtilsMessengerCallbackDataEXT* data, void* user);
 
     VkInstance m_instance = VK_NULL_HANDLE;
     VkDebugUtilsMessengerEXT m_debugMessenger = VK_NULL_HANDLE;
+    VkSurfaceKHR m_surface = VK_NULL_HANDLE;
+    VkPhysicalDeviceFeatures m_features{};
     VkPhysicalDevice m_physical = VK_NULL_HANDLE;
     VkDevice m_device = VK_NULL_HANDLE;
     VkQueue m_queue = VK_NULL_HANDLE;

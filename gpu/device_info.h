@@ -41,7 +41,7 @@ struct DeviceInfo {
     std::uint32_t vendorId = 0;
     std::uint32_t deviceId = 0;
     DeviceLimits limits;
-    bool isSuitable = false;      ///< Vulkan 1.2+, a compute queue, the requested extensions
+    bool isSuitable = false;      ///< Vulkan 1.2+, a compute queue (graphics, present as asked), the extensions
     std::string unsuitableReason; ///< why not, when !isSuitable
 };
 

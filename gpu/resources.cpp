@@ -17,12 +17,34 @@ std::string mib(VkDeviceSize bytes) {
 
 } // namespace
 
-host::Result<Fence> createFence(const Context& ctx) {
+host::Result<Fence> createFence(const Context& ctx, bool signalled) {
     VkFenceCreateInfo info{VK_STRUCTURE_TYPE_FENCE_CREATE_INFO};
+    if (signalled) info.flags = VK_FENCE_CREATE_SIGNALED_BIT;
     VkFence f = VK_NULL_HANDLE;
     if (VkResult r = vkCreateFence(ctx.device(), &info, nullptr, &f); r != VK_SUCCESS)
         return vulkanError("fence", "vkCreateFence", r);
     return Fence(ctx, f);
+}
+
+host::Result<Semaphore> createSemaphore(const Context& ctx) {
+    VkSemaphoreCreateInfo info{VK_STRUCTURE_TYPE_SEMAPHORE_CREATE_INFO};
+    VkSemaphore sem = VK_NULL_HANDLE;
+    if (VkResult r = vkCreateSemaphore(ctx.device(), &info, nullptr, &sem); r != VK_SUCCESS)
+        return vulkanError("semaphore", "vkCreateSemaphore", r);
+    return Semaphore(ctx, sem);
+}
+
+host::Result<ShaderModule> createShaderModule(const Context& ctx, std::span<const std::uint32_t> spirv,
+                                              std::string_view name) {
+    const std::string what = "shader '" + std::string(name) + "'";
+    if (spirv.empty()) return host::Error::runtime(what + ": not embedded in the build");
+    VkShaderModuleCreateInfo info{VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO};
+    info.codeSize = spirv.size_bytes();
+    info.pCode = spirv.data();
+    VkShaderModule module = VK_NULL_HANDLE;
+    if (VkResult r = vkCreateShaderModule(ctx.device(), &info, nullptr, &module); r != VK_SUCCESS)
+        return vulkanError(what, "vkCreateShaderModule", r);
+    return ShaderModule(ctx, module);
 }
 
 host::Result<QueryPool> createTimestampPool(const Context& ctx, std::uint32_t count) {
@@ -98,7 +120,8 @@ void CommandBuffer::release() {
 
 // ---- Buffer ----
 
-host::Result<Buffer> Buffer::create(const Context& ctx, VkDeviceSize bytes, MemoryUse use, std::string label) {
+host::Result<Buffer> Buffer::create(const Context& ctx, VkDeviceSize bytes, MemoryUse use, std::string label,
+                                    VkBufferUsageFlags usage) {
     const DeviceLimits& lim = ctx.limits();
     const std::string what = "buffer '" + label + "' of " + std::to_string(bytes) + " bytes";
     if (bytes == 0) return host::Error::badInput(what + ": a buffer needs at least one byte");
@@ -115,7 +138,7 @@ host::Result<Buffer> Buffer::create(const Context& ctx, VkDeviceSize bytes, Memo
 
     VkBufferCreateInfo bi{VK_STRUCTURE_TYPE_BUFFER_CREATE_INFO};
     bi.size = bytes;
-    bi.usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT;
+    bi.usage = usage;
     bi.sharingMode = VK_SHARING_MODE_EXCLUSIVE;
     if (VkResult r = vkCreateBuffer(ctx.device(), &bi, nullptr, &b.m_buffer); r != VK_SUCCESS) {
         b.m_buffer = VK_NULL_HANDLE;
@@ -209,6 +232,82 @@ void Buffer::invalidate() const {
     vkInvalidateMappedMemoryRanges(m_ctx->device(), 1, &range);
 }
 
+// ---- Image ----
+
+host::Result<Image> Image::create(const Context& ctx, std::uint32_t width, std::uint32_t height, VkFormat format,
+                                  VkImageUsageFlags usage, VkImageAspectFlags aspect, std::string_view label) {
+    const std::string what =
+        "image '" + std::string(label) + "' of " + std::to_string(width) + "x" + std::to_string(height);
+    Image img;
+    img.m_ctx = &ctx;
+    VkImageCreateInfo ici{VK_STRUCTURE_TYPE_IMAGE_CREATE_INFO};
+    ici.imageType = VK_IMAGE_TYPE_2D;
+    ici.format = format;
+    ici.extent = {width, height, 1};
+    ici.mipLevels = 1;
+    ici.arrayLayers = 1;
+    ici.samples = VK_SAMPLE_COUNT_1_BIT;
+    ici.tiling = VK_IMAGE_TILING_OPTIMAL;
+    ici.usage = usage;
+    ici.initialLayout = VK_IMAGE_LAYOUT_UNDEFINED;
+    if (VkResult r = vkCreateImage(ctx.device(), &ici, nullptr, &img.m_image); r != VK_SUCCESS) {
+        img.m_image = VK_NULL_HANDLE;
+        return vulkanError(what, "vkCreateImage", r);
+    }
+    VkMemoryRequirements req{};
+    vkGetImageMemoryRequirements(ctx.device(), img.m_image, &req);
+    auto type = ctx.findMemoryType(req.memoryTypeBits, 0, VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT);
+    if (!type) return type.error().withContext(what);
+    VkMemoryAllocateInfo ai{VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO};
+    ai.allocationSize = req.size;
+    ai.memoryTypeIndex = *type;
+    if (VkResult r = vkAllocateMemory(ctx.device(), &ai, nullptr, &img.m_memory); r != VK_SUCCESS) {
+        img.m_memory = VK_NULL_HANDLE;
+        return vulkanError(what + " (" + mib(req.size) + ")", "vkAllocateMemory", r);
+    }
+    if (VkResult r = vkBindImageMemory(ctx.device(), img.m_image, img.m_memory, 0); r != VK_SUCCESS)
+        return vulkanError(what, "vkBindImageMemory", r);
+    VkImageViewCreateInfo vci{VK_STRUCTURE_TYPE_IMAGE_VIEW_CREATE_INFO};
+    vci.image = img.m_image;
+    vci.viewType = VK_IMAGE_VIEW_TYPE_2D;
+    vci.format = format;
+    vci.subresourceRange = {aspect, 0, 1, 0, 1};
+    VkImageView view = VK_NULL_HANDLE;
+    if (VkResult r = vkCreateImageView(ctx.device(), &vci, nullptr, &view); r != VK_SUCCESS)
+        return vulkanError(what, "vkCreateImageView", r);
+    img.m_view = ImageView(ctx, view);
+    ctx.setObjectName(VK_OBJECT_TYPE_IMAGE, std::uint64_t(img.m_image), std::string(label));
+    return img;
+}
+
+Image::Image(Image&& o) noexcept
+    : m_ctx(std::exchange(o.m_ctx, nullptr)), m_image(std::exchange(o.m_image, VK_NULL_HANDLE)),
+      m_memory(std::exchange(o.m_memory, VK_NULL_HANDLE)), m_view(std::move(o.m_view)) {}
+
+Image& Image::operator=(Image&& o) noexcept {
+    if (this != &o) {
+        reset();
+        m_ctx = std::exchange(o.m_ctx, nullptr);
+        m_image = std::exchange(o.m_image, VK_NULL_HANDLE);
+        m_memory = std::exchange(o.m_memory, VK_NULL_HANDLE);
+        m_view = std::move(o.m_view);
+    }
+    return *this;
+}
+
+Image::~Image() {
+    reset();
+}
+
+void Image::reset() {
+    m_view.reset();
+    if (!m_ctx) return;
+    if (m_image) vkDestroyImage(m_ctx->device(), m_image, nullptr);
+    if (m_memory) vkFreeMemory(m_ctx->device(), m_memory, nullptr);
+    m_image = VK_NULL_HANDLE;
+    m_memory = VK_NULL_HANDLE;
+}
+
 // ---- ComputePipeline ----
 
 host::Result<ComputePipeline> ComputePipeline::create(const Context& ctx, const ComputePipelineDesc& desc) {
@@ -256,13 +355,9 @@ host::Result<ComputePipeline> ComputePipeline::create(const Context& ctx, const 
         return vulkanError(what, "vkCreatePipelineLayout", r);
     p.m_layout = PipelineLayout(ctx, layout);
 
-    VkShaderModuleCreateInfo smi{VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO};
-    smi.codeSize = spirv.size_bytes();
-    smi.pCode = spirv.data();
-    VkShaderModule module = VK_NULL_HANDLE;
-    if (VkResult r = vkCreateShaderModule(dev, &smi, nullptr, &module); r != VK_SUCCESS)
-        return vulkanError(what, "vkCreateShaderModule", r);
-    ShaderModule moduleOwner(ctx, module);
+    auto moduleOwner = createShaderModule(ctx, spirv, desc.shader);
+    if (!moduleOwner) return moduleOwner.error();
+    VkShaderModule module = moduleOwner->get();
 
     std::vector<VkSpecializationMapEntry> entries;
     for (std::uint32_t i = 0; i < desc.specialization.size(); ++i) {

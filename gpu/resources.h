@@ -1,7 +1,8 @@
 #pragma once
-// Move-only RAII owners of the Vulkan objects the compute core creates. Each holds a pointer to its Context (which
-// must outlive it), destroys its handle in the destructor, and moves with std::exchange so a moved-from owner is
-// empty. Creation returns host::Result: failures (out of memory, a missing kernel) are values with readable reasons.
+// Move-only RAII owners of the Vulkan objects walkscan creates, for the compute core and the viewer's renderer alike.
+// Each holds a pointer to its Context (which must outlive it), destroys its handle in the destructor, and moves with
+// std::exchange so a moved-from owner is empty. Creation returns host::Result: failures (out of memory, a missing
+// kernel) are values with readable reasons.
 
 #include "gpu/context.h"
 
@@ -57,8 +58,17 @@ using DescriptorSetLayout = DeviceHandle<VkDescriptorSetLayout, vkDestroyDescrip
 using PipelineLayout = DeviceHandle<VkPipelineLayout, vkDestroyPipelineLayout>;
 using Pipeline = DeviceHandle<VkPipeline, vkDestroyPipeline>;
 using ShaderModule = DeviceHandle<VkShaderModule, vkDestroyShaderModule>;
+using Semaphore = DeviceHandle<VkSemaphore, vkDestroySemaphore>;
+using RenderPass = DeviceHandle<VkRenderPass, vkDestroyRenderPass>;
+using Framebuffer = DeviceHandle<VkFramebuffer, vkDestroyFramebuffer>;
+using ImageView = DeviceHandle<VkImageView, vkDestroyImageView>;
 
-host::Result<Fence> createFence(const Context& ctx);
+/// A fence, created signalled when `signalled` (a frame loop's first wait then returns at once).
+host::Result<Fence> createFence(const Context& ctx, bool signalled = false);
+host::Result<Semaphore> createSemaphore(const Context& ctx);
+/// A shader module of SPIR-V words; `name` names it in errors. An empty span is an error (a shader not embedded).
+host::Result<ShaderModule> createShaderModule(const Context& ctx, std::span<const std::uint32_t> spirv,
+                                              std::string_view name);
 /// A timestamp query pool with `count` queries.
 host::Result<QueryPool> createTimestampPool(const Context& ctx, std::uint32_t count);
 /// A pool for the context's compute queue family whose buffers can be reset one by one.
@@ -92,13 +102,19 @@ enum class MemoryUse {
     Readback,    ///< host-visible and cached, written by the device, read by the host
 };
 
-/// A storage buffer and its own memory allocation. Usage is always storage | transfer source | transfer destination.
+/// What a kernel's buffer is used for: storage, and transfers both ways (Sequence::upload/download).
+constexpr VkBufferUsageFlags STORAGE_BUFFER_USAGE =
+    VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT;
+
+/// A buffer and its own memory allocation.
 class Buffer {
   public:
     Buffer() = default;
     /// `bytes` > 0 and at most the device's maxMemoryAllocationSize; `label` names it in errors and in validation
-    /// messages. Errors: size out of range (badInput), out of device or host memory (runtime), with the sizes.
-    static host::Result<Buffer> create(const Context& ctx, VkDeviceSize bytes, MemoryUse use, std::string label);
+    /// messages; `usage` is a kernel's by default (a renderer passes vertex or transfer-destination usage). Errors:
+    /// size out of range (badInput), out of device or host memory (runtime), with the sizes.
+    static host::Result<Buffer> create(const Context& ctx, VkDeviceSize bytes, MemoryUse use, std::string label,
+                                       VkBufferUsageFlags usage = STORAGE_BUFFER_USAGE);
     Buffer(const Buffer&) = delete;
     Buffer& operator=(const Buffer&) = delete;
     Buffer(Buffer&& o) noexcept;
@@ -126,6 +142,30 @@ class Buffer {
     void* m_mapped = nullptr;
     bool m_isCoherent = true;
     std::string m_label;
+};
+
+/// A device-local 2D image with one view of it (a renderer's depth buffer or offscreen colour target).
+class Image {
+  public:
+    Image() = default;
+    /// Errors: out of device memory or an unsupported format/usage (runtime), naming `label` and the size.
+    static host::Result<Image> create(const Context& ctx, std::uint32_t width, std::uint32_t height, VkFormat format,
+                                      VkImageUsageFlags usage, VkImageAspectFlags aspect, std::string_view label);
+    Image(const Image&) = delete;
+    Image& operator=(const Image&) = delete;
+    Image(Image&& o) noexcept;
+    Image& operator=(Image&& o) noexcept;
+    ~Image();
+    void reset();
+
+    VkImage handle() const { return m_image; }
+    VkImageView view() const { return m_view.get(); }
+
+  private:
+    const Context* m_ctx = nullptr;
+    VkImage m_image = VK_NULL_HANDLE;
+    VkDeviceMemory m_memory = VK_NULL_HANDLE;
+    ImageView m_view;
 };
 
 /// A byte range of a buffer bound to one storage-buffer binding. `size` = VK_WHOLE_SIZE means "to the end".

@@ -40,8 +40,6 @@ configure_file(render/ui_shaders.cpp.in ${ui_gen_dir}/ui_shaders.cpp @ONLY)
 add_library(walkscan_ui STATIC
     ${ui_gen_dir}/ui_shaders.cpp ${ui_spv_headers}
     platform/window.cpp
-    render/vk_device.cpp
-    render/vk_resources.cpp
     render/swapchain.cpp
     render/renderer.cpp
     render/scene_layers.cpp
@@ -64,7 +62,7 @@ add_library(walkscan::ui ALIAS walkscan_ui)
 target_include_directories(walkscan_ui PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/.. PRIVATE ${ui_gen_dir})
 target_include_directories(walkscan_ui SYSTEM PRIVATE ${IMGUI_INCLUDE_DIR} ${IMGUI_INCLUDE_DIR}/backends)
 target_link_libraries(walkscan_ui
-    PUBLIC walkscan::host walkscan::scenes Vulkan::Vulkan glfw
+    PUBLIC walkscan::host walkscan::gpu walkscan::scenes Vulkan::Vulkan glfw
     PRIVATE PkgConfig::IMGUI walkscan::warnings)
 
 add_executable(walkscan-ui main.cpp)

@@ -9,7 +9,7 @@
 namespace {
 
 const char* USAGE = R"(usage: walkscan-ui [PATH...] [--script FILE] [--summary FILE.json] [--size WxH]
-                   [--bench [--bench-frames N] [--bench-budgets N,N,...]] [--unthrottled]
+                   [--bench [--bench-frames N] [--bench-budgets N,N,...]] [--unthrottled] [--device D]
 
 Opens scans (.ply .pcd .xyz .pts .txt .las) or a model folder in a window: preprocess them ("Build model"),
 pick start and goal on a walk surface, and inspect the result. Mouse: left drag orbits, right/middle drag or
@@ -23,6 +23,10 @@ shift+left pans, wheel zooms; F frames all, T looks from the top, Tab toggles fl
   --bench-frames N     frames per measured configuration (default 60)
   --bench-budgets LIST point budgets to measure (default 250000,1000000,2000000)
   --unthrottled        present without vsync where the display allows
+  --device D           who runs Build model's per-voxel stages, as in `walkscan model`: auto (the Vulkan kernels on
+                       the viewer's device when it is a hardware GPU, else the CPU reference; the default), gpu or cpu.
+                       The Vulkan device itself is chosen by WALKSCAN_DEVICE (auto, gpu, discrete, integrated,
+                       virtual, cpu or a name substring), as for every walkscan program
 
 Script commands: open PATH..., build, wait-build [S], start X,Y,Z, goal X,Y,Z, pick-start PX,PY,
 pick-goal PX,PY, subject ID, profile NAME, stride M, prefer NAME, walk, wait-walk [S], play, pause, speed X,
@@ -89,6 +93,13 @@ int main(int argc, char** argv) {
             }
         } else if (a == "--unthrottled") {
             opt.unthrottled = true;
+        } else if (a == "--device") {
+            auto device = host::parseDevice(value("--device"));
+            if (!device) {
+                std::cerr << "walkscan-ui: " << device.error().message << "\n";
+                return 2;
+            }
+            opt.modelDevice = *device;
         } else if (!a.empty() && a[0] == '-') {
             std::cerr << "walkscan-ui: unknown option " << a << " (see --help)\n";
             return 2;

@@ -388,4 +388,20 @@ host::Result<std::vector<std::uint8_t>> VoxelModelKernels::classify(host::Contex
     return out;
 }
 
+host::Result<std::unique_ptr<VoxelModelKernels>> modelKernelsFor(const Context& ctx, host::Device device,
+                                                                 host::Context& log) {
+    if (device == host::Device::Cpu) return std::unique_ptr<VoxelModelKernels>();
+    if (device == host::Device::Auto && ctx.chosen().type == DeviceType::Cpu) {
+        log.info("the Vulkan device is the CPU (" + ctx.chosen().name +
+                 "); the model stages use the CPU reference (device gpu runs the Vulkan kernels there)");
+        return std::unique_ptr<VoxelModelKernels>();
+    }
+    auto kernels = VoxelModelKernels::create(ctx);
+    if (!kernels && device == host::Device::Auto) {
+        log.info("no GPU kernels for the model stages (" + kernels.error().message + "); using the CPU reference");
+        return std::unique_ptr<VoxelModelKernels>();
+    }
+    return kernels;
+}
+
 } // namespace gpu

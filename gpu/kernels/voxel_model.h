@@ -61,4 +61,11 @@ class VoxelModelKernels final : public host::ModelAccelerator {
     std::size_t m_lastNormalChunks = 0;
 };
 
+/// The model stages' kernels on `ctx` as `device` asks (the CLI's `--device` and the viewer's alike): Cpu never
+/// (null); Gpu always, an error when they cannot be built; Auto on a hardware GPU only: on a CPU-only device (lavapipe)
+/// the CPU reference is about 4x faster than the kernels (bench_model), so Auto returns null there, or when the
+/// kernels cannot be built, with a note in `log` saying why the CPU reference runs.
+host::Result<std::unique_ptr<VoxelModelKernels>> modelKernelsFor(const Context& ctx, host::Device device,
+                                                                 host::Context& log);
+
 } // namespace gpu

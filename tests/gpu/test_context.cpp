@@ -73,11 +73,18 @@ TEST_F(GpuTest, UnknownKernelNameIsAnError) {
     EXPECT_NE(p.error().message.find("no_such_kernel"), std::string::npos);
 }
 
+// Options forcing `device`. Out of line: GCC 12 inlines the assignment of a fresh std::optional<std::string> into the
+// loops below and reports it as a read of an uninitialised string (-Wmaybe-uninitialized at -O3).
+[[gnu::noinline]] gpu::ContextOptions forcing(const char* device) {
+    gpu::ContextOptions opt;
+    opt.device = device;
+    return opt;
+}
+
 // The forcing rules, each on its own context (a context per case is cheap on lavapipe).
 TEST(GpuContext, ForcedByNameSubstringOrType) {
     for (const char* request : {"cpu", "auto", "LLVMPIPE"}) {
-        gpu::ContextOptions opt;
-        opt.device = request;
+        gpu::ContextOptions opt = forcing(request);
         opt.validation = true;
         auto ctx = gpu::Context::create(opt);
         ASSERT_TRUE(ctx) << request << ": " << ctx.error().message;
@@ -98,8 +105,7 @@ TEST(GpuContext, SharedWithARendererGetsAGraphicsAndComputeQueue) {
 
 TEST(GpuContext, AbsentDeviceIsAnErrorListingWhatWasFound) {
     for (const char* request : {"discrete", "gpu", "no-such-card"}) {
-        gpu::ContextOptions opt;
-        opt.device = request;
+        const gpu::ContextOptions opt = forcing(request);
         auto ctx = gpu::Context::create(opt);
         ASSERT_FALSE(ctx) << request;
         EXPECT_NE(ctx.error().message.find(request), std::string::npos) << ctx.error().message;
@@ -135,6 +141,40 @@ TEST(GpuContext, MissingExtensionsAreNamed) {
     auto b = gpu::Context::create(dev);
     ASSERT_FALSE(b);
     EXPECT_NE(b.error().message.find("VK_WALKSCAN_not_a_device_extension"), std::string::npos) << b.error().message;
+}
+
+// A renderer's surface is made from the new instance; its failure is create()'s, with the renderer's own reason.
+TEST(GpuContext, SurfaceThatCannotBeMadeFailsCreationWithItsReason) {
+    struct NoWindow final : gpu::SurfaceFactory {
+        mutable bool sawInstance = false;
+        host::Result<VkSurfaceKHR> createSurface(VkInstance instance) const override {
+            sawInstance = instance != VK_NULL_HANDLE;
+            return host::Error::runtime("cannot create a Vulkan surface for the window: test");
+        }
+    } window;
+    gpu::ContextOptions opt;
+    opt.surface = &window;
+    auto ctx = gpu::Context::create(opt);
+    ASSERT_FALSE(ctx);
+    EXPECT_TRUE(window.sawInstance);
+    EXPECT_NE(ctx.error().message.find("surface for the window: test"), std::string::npos) << ctx.error().message;
+}
+
+// Optional features are turned on exactly where the device has them, and a device lacking one is still chosen.
+TEST(GpuContext, OptionalFeaturesAreOnWhereTheDeviceHasThem) {
+    VkPhysicalDeviceFeatures wanted{};
+    wanted.largePoints = VK_TRUE;
+    wanted.sparseBinding = VK_TRUE; // lavapipe has no sparse resources
+    gpu::ContextOptions opt;
+    opt.optionalFeatures = &wanted;
+    auto ctx = gpu::Context::create(opt);
+    ASSERT_TRUE(ctx) << ctx.error().message;
+    VkPhysicalDeviceFeatures has{};
+    vkGetPhysicalDeviceFeatures((*ctx)->physicalDevice(), &has);
+    EXPECT_EQ((*ctx)->enabledFeatures().largePoints, has.largePoints);
+    EXPECT_EQ((*ctx)->enabledFeatures().sparseBinding, has.sparseBinding);
+    EXPECT_EQ((*ctx)->enabledFeatures().geometryShader, VK_FALSE) << "a feature not asked for stays off";
+    EXPECT_EQ((*ctx)->validationMessageCount(), 0u);
 }
 
 } // namespace

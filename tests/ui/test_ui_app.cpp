@@ -72,6 +72,13 @@ TEST(UiApp, UnknownOptionIsUsageError) {
     EXPECT_NE(r.output.find("--frobnicate"), std::string::npos);
 }
 
+TEST(UiApp, UnknownModelDeviceIsUsageError) {
+    // Parsed before any window opens, as `walkscan model --device` parses it.
+    ProcessRun r = run("env -u DISPLAY " + UI + " --device fastest");
+    EXPECT_EQ(r.code, 2) << r.output;
+    EXPECT_NE(r.output.find("--device 'fastest': expected auto, gpu or cpu"), std::string::npos) << r.output;
+}
+
 TEST(UiApp, ScriptTakesAScreenshotOfThePanelAndExitsCleanly) {
     WS_REQUIRE_XVFB(display);
     auto dir = testsupport::scratchDir("ui-script-smoke");
@@ -89,6 +96,8 @@ TEST(UiApp, ScriptTakesAScreenshotOfThePanelAndExitsCleanly) {
     nlohmann::json s = nlohmann::json::parse(f);
     EXPECT_EQ(s["validation_messages"], 0);
     EXPECT_GE(s["frames"].get<int>(), 4);
+    // The tests pin lavapipe, a CPU device: --device auto leaves Build model on the CPU reference there.
+    EXPECT_EQ(s["model_device"], "cpu");
 }
 
 // The user's whole session, scripted over a built-in scene (simulated scan of "narrow", 1.5 million points): open
@@ -135,6 +144,7 @@ TEST(UiApp, ScriptBuildsTheModelAndPlansARouteOverABuiltInScene) {
     ASSERT_EQ(s["builds"].size(), 1u);
     const auto& build = s["builds"][0];
     EXPECT_TRUE(build["ok"].get<bool>());
+    EXPECT_EQ(build["device"], "cpu"); // --device auto on lavapipe, a CPU device: the CPU reference
     EXPECT_GT(build["graph_nodes"].get<int>(), 10);
     const double seconds = build["seconds"].get<double>();
     const double frames = build["frames_during"].get<double>();
@@ -269,6 +279,27 @@ TEST(UiApp, ScriptShowsTheWalkPanelsJointAnglePlots) {
         frameRows += n > 250;
     }
     EXPECT_GT(frameRows, 300) << "the walk panel's plots are missing";
+}
+
+// Build model with --device gpu runs the Vulkan kernels on the viewer's own device (here lavapipe, where auto would
+// take the CPU reference): the model records that device, the renderer's, and validation stays silent with the
+// kernels and the frames sharing one queue.
+TEST(UiApp, BuildWithDeviceGpuRunsTheKernelsOnTheViewersDevice) {
+    WS_REQUIRE_XVFB(display);
+    auto dir = testsupport::scratchDir("ui-build-gpu");
+    writeFile(dir / "s.txt", "open scene:narrow@200000\nset voxel 0.1\nbuild\nwait-build 300\nquit\n");
+    ProcessRun r = run(UI + " --device gpu --size 640x480 --script " + (dir / "s.txt").string() + " --summary " +
+                       (dir / "summary.json").string());
+    ASSERT_EQ(r.code, 0) << r.output;
+    std::ifstream f(dir / "summary.json");
+    nlohmann::json s = nlohmann::json::parse(f);
+    EXPECT_EQ(s["validation_messages"], 0) << r.output;
+    const std::string kernels = "gpu: " + s["device"].get<std::string>(); // VoxelModelKernels::deviceName
+    EXPECT_EQ(s["model_device"], kernels);
+    ASSERT_EQ(s["builds"].size(), 1u) << r.output;
+    EXPECT_EQ(s["builds"][0]["device"], kernels) << r.output;
+    EXPECT_TRUE(s["builds"][0]["ok"].get<bool>()) << r.output;
+    EXPECT_GT(s["builds"][0]["points"].get<int>(), 1000) << r.output;
 }
 
 // A step height below the stair riser height is refused with both values named, as `walkscan model` refuses it; the

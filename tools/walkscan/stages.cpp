@@ -33,20 +33,9 @@ host::Result<ModelDevice> openModelDevice(host::Context& ctx, host::Device devic
         return out;
     }
     std::shared_ptr<gpu::Context> vk(std::move(made).value());
-    // On a CPU-only Vulkan device (lavapipe) the CPU reference is about 4x faster than the kernels (bench_model), so
-    // auto uses the kernels on hardware GPUs only; --device gpu still runs them anywhere.
-    if (device == host::Device::Auto && vk->chosen().type == gpu::DeviceType::Cpu) {
-        ctx.info("the only Vulkan device is the CPU (" + vk->chosen().name +
-                 "); the model stages use the CPU "
-                 "reference (--device gpu runs the Vulkan kernels there)");
-        return out;
-    }
-    auto k = gpu::VoxelModelKernels::create(*vk);
-    if (!k) {
-        if (device == host::Device::Gpu) return k.error().withContext("--device gpu");
-        ctx.info("no GPU kernels for the model stages (" + k.error().message + "); using the CPU reference");
-        return out;
-    }
+    auto k = gpu::modelKernelsFor(*vk, device, ctx);
+    if (!k) return k.error().withContext("--device gpu");
+    if (!*k) return out;
     out.vk = std::move(vk);
     out.kernels = std::move(k).value();
     out.name = out.kernels->deviceName();

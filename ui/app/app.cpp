@@ -1,5 +1,6 @@
 #include "ui/app/app.h"
 
+#include "gpu/kernels/voxel_model.h"
 #include "report/image.h"
 #include "route/profile.h"
 #include "ui/app/tools.h"
@@ -61,6 +62,14 @@ host::Result<std::unique_ptr<App>> App::create(const AppOptions& options) {
     auto renderer = Renderer::create(*app->m_window, ro);
     if (!renderer) return renderer.error();
     app->m_renderer = std::move(*renderer);
+    // The model stages on the renderer's device, where it is a real GPU (auto) or when asked (gpu).
+    app->m_params.device = options.modelDevice;
+    {
+        host::Context log([&app](host::LogLevel, std::string_view m) { app->status(std::string(m)); }, nullptr);
+        auto kernels = gpu::modelKernelsFor(app->m_renderer->device(), options.modelDevice, log);
+        if (!kernels) return kernels.error().withContext("--device gpu");
+        app->m_modelKernels = std::move(*kernels);
+    }
     app->m_cameraController = std::make_unique<CameraController>();
     app->m_pickTool = std::make_unique<PickTool>();
 
@@ -73,7 +82,7 @@ host::Result<std::unique_ptr<App>> App::create(const AppOptions& options) {
     WS_TRY(app->m_renderer->initImGui());
     // On the CPU device (lavapipe, about a million points per second per core) the budget adapts to hold 15 frames
     // per second, so the loop stays responsive while it refines; a GPU draws tens of millions per frame.
-    if (app->m_renderer->device().isCpuDevice()) {
+    if (app->m_renderer->device().chosen().type == gpu::DeviceType::Cpu) {
         app->m_lod.pointBudget = 200'000;
         app->m_lod.adaptive = true;
         app->m_lod.targetFps = 15;
@@ -81,7 +90,8 @@ host::Result<std::unique_ptr<App>> App::create(const AppOptions& options) {
         app->m_lod.pointBudget = 20'000'000;
     }
     app->m_browseDir = std::filesystem::current_path();
-    app->m_summary["device"] = app->m_renderer->device().deviceName();
+    app->m_summary["device"] = app->m_renderer->device().chosen().name;
+    app->m_summary["model_device"] = app->m_modelKernels ? app->m_modelKernels->deviceName() : std::string("cpu");
     app->m_summary["validation"] = app->m_renderer->device().isValidationEnabled();
     if (!options.open.empty()) app->openPaths(options.open);
     return app;
@@ -90,6 +100,9 @@ host::Result<std::unique_ptr<App>> App::create(const AppOptions& options) {
 App::~App() {
     cancelJobs();
     m_walkJob.cancel();
+    // The build may be running the kernels on the renderer's device: it ends before they and the device go.
+    m_buildJob.join();
+    m_modelKernels.reset();
     if (m_renderer) (void)m_renderer->waitFrame();
     if (m_imgui) {
         m_renderer->shutdownImGui();
@@ -144,7 +157,10 @@ void App::startBuild() {
     auto scan = m_scene.scan();
     PreprocessParams params = m_params;
     m_framesDuringBuild = 0;
-    m_buildJob.start("build", [scan, params](host::Context& ctx) { return buildModel(ctx, params, *scan); });
+    host::ModelAccelerator* accelerator = m_modelKernels.get();
+    m_buildJob.start("build", [scan, params, accelerator](host::Context& ctx) {
+        return buildModel(ctx, params, *scan, accelerator);
+    });
 }
 
 void App::cancelJobs() {
@@ -268,6 +284,7 @@ void App::pollJobs() {
         auto r = m_buildJob.take();
         nlohmann::json b{{"seconds", m_lastBuildSeconds}, {"frames_during", m_framesDuringBuild}, {"ok", r.ok()}};
         for (const auto& t : m_lastBuildTimings) b["timings_s"][t.stage] = t.seconds;
+        if (r) b["device"] = r->model->device;
         m_summary["builds"].push_back(b);
         if (!r) {
             fail("Build model: " + r.error().message, r.error().code == host::ErrorCode::BadInput ? 2 : 1);
@@ -706,7 +723,7 @@ void App::runBench() {
         return fps;
     };
     std::printf("walkscan-ui bench: device %s, %u x %u, %zu points loaded, %d frames per row\n",
-                m_renderer->device().deviceName().c_str(), m_renderer->extent().width, m_renderer->extent().height,
+                m_renderer->device().chosen().name.c_str(), m_renderer->extent().width, m_renderer->extent().height,
                 total, m_options.benchFrames);
     const double baseline = measure(false, total);
     std::printf("  %-18s %12s %10s %10s\n", "configuration", "points drawn", "fps", "vs LOD off");

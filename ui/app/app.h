@@ -24,6 +24,9 @@
 namespace host {
 struct Image;
 }
+namespace gpu {
+class VoxelModelKernels;
+}
 
 namespace ui {
 
@@ -42,6 +45,8 @@ struct AppOptions {
     int benchFrames = 60;                         ///< frames per measured configuration
     std::vector<size_t> benchBudgets;             ///< point budgets to measure (empty: 250k, 1M, 2M)
     bool unthrottled = false;                     ///< present without vsync
+    /// Who runs the model's per-voxel stages (PreprocessParams::device): auto, cpu or gpu.
+    host::Device modelDevice = host::Device::Auto;
 };
 
 /// A status line for the panel and the log.
@@ -118,6 +123,9 @@ class App {
     AppOptions m_options;
     std::unique_ptr<Window> m_window;
     std::unique_ptr<Renderer> m_renderer;
+    // The model stages' kernels on the renderer's device (null: the CPU reference); built jobs are joined before it
+    // goes, and it goes before the renderer and its context.
+    std::unique_ptr<gpu::VoxelModelKernels> m_modelKernels;
     std::unique_ptr<CameraController> m_cameraController;
     std::unique_ptr<PickTool> m_pickTool;
     bool m_imgui = false;

@@ -31,6 +31,8 @@ class JobBase {
 
     bool isRunning() const { return m_running.load(); }
     void cancel();
+    /// Waits for the work's thread to end (soon after cancel(): the stages check it).
+    void join();
     JobProgress progress() const;
     /// Stage timings recorded so far (finished stages).
     std::vector<host::StageTiming> timings() const;
@@ -40,7 +42,6 @@ class JobBase {
 
   protected:
     void launch(std::string name, std::function<void(host::Context&)> body);
-    void join();
 
   private:
     std::string m_name;

@@ -336,7 +336,7 @@ void App::panelView() {
     }
     const double fps = m_frameSeconds > 0 ? 1.0 / m_frameSeconds : 0;
     ImGui::Text("%.1f fps, %zu of %zu points drawn", fps, m_renderer->pointsDrawn(), m_renderer->pointsTotal());
-    ImGui::TextDisabled("%s", m_renderer->device().deviceName().c_str());
+    ImGui::TextDisabled("%s", m_renderer->device().chosen().name.c_str());
 }
 
 } // namespace ui

@@ -76,11 +76,13 @@ host::PipelineConfig pipelineConfig(const PreprocessParams& params) {
     cfg.model.normals.radius = params.normalRadius;
     cfg.model.classify.maxSlopeDeg = params.maxSlopeDeg;
     cfg.graph.stepHeight = params.stepHeight;
+    cfg.model.device = params.device;
     return cfg;
 }
 
-host::Result<BuiltModel> buildModel(host::Context& ctx, const PreprocessParams& params, const host::PointCloud& cloud) {
-    return host::runModelStage(ctx, pipelineConfig(params), cloud);
+host::Result<BuiltModel> buildModel(host::Context& ctx, const PreprocessParams& params, const host::PointCloud& cloud,
+                                    host::ModelAccelerator* accelerator) {
+    return host::runModelStage(ctx, pipelineConfig(params), cloud, accelerator);
 }
 
 host::Result<std::shared_ptr<const host::RouteResult>> planWalkRoute(host::Context& ctx, const BuiltModel& model,

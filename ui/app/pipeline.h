@@ -34,6 +34,9 @@ struct PreprocessParams {
     /// message (host::checkGraphConfig), never fitted by lowering the stair and barrier thresholds.
     double stepHeight = 0.20;
     double normalRadius = 0; ///< metres; 0: three voxels
+    /// Who runs the per-voxel stages, as `walkscan model --device`: Auto the Vulkan kernels on the renderer's device
+    /// when it is a hardware GPU, else the CPU reference; Gpu the kernels on any device; Cpu the reference.
+    host::Device device = host::Device::Auto;
 };
 
 /// The pipeline config of the panel's values (the rest at the pipeline's defaults, as the CLI has them).
@@ -61,9 +64,11 @@ struct OpenedScene {
 /// POINTS points when given.
 host::Result<OpenedScene> openScene(host::Context& ctx, const std::vector<std::filesystem::path>& paths);
 
-/// Builds the environment model from a cloud, then its navigation graph (host::runModelStage). A graph that fails
-/// keeps the model (BuiltModel::graphError says why).
-host::Result<BuiltModel> buildModel(host::Context& ctx, const PreprocessParams& params, const host::PointCloud& cloud);
+/// Builds the environment model from a cloud, then its navigation graph (host::runModelStage), the per-voxel stages on
+/// `accelerator` (the GPU kernels; null: the CPU reference). A graph that fails keeps the model (BuiltModel::graphError
+/// says why).
+host::Result<BuiltModel> buildModel(host::Context& ctx, const PreprocessParams& params, const host::PointCloud& cloud,
+                                    host::ModelAccelerator* accelerator);
 
 /// Plans the route (candidates, the chosen path, the pelvis trajectory) for a request (host::runRouteStage).
 host::Result<std::shared_ptr<const host::RouteResult>> planWalkRoute(host::Context& ctx, const BuiltModel& model,

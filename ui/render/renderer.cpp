@@ -52,6 +52,18 @@ std::vector<MeshVertex> sphereMesh(int rings, int segments) {
     return v;
 }
 
+/// The window as the context's surface factory.
+class WindowSurface final : public gpu::SurfaceFactory {
+  public:
+    explicit WindowSurface(const Window& window) : m_window(&window) {}
+    host::Result<VkSurfaceKHR> createSurface(VkInstance instance) const override {
+        return m_window->createSurface(instance);
+    }
+
+  private:
+    const Window* m_window;
+};
+
 struct ColourPush {
     glm::mat4 viewProj;
     glm::vec4 params;
@@ -67,11 +79,32 @@ struct ShapePush {
 host::Result<std::unique_ptr<Renderer>> Renderer::create(Window& window, const RendererOptions& options) {
     std::unique_ptr<Renderer> r(new Renderer(window));
     r->m_unthrottled = options.unthrottled;
-    auto dev = VulkanDevice::create(window, options.device);
-    if (!dev) return dev.error();
-    r->m_device = std::move(*dev);
-    const VulkanDevice& d = *r->m_device;
+    // 1. The context: the window's instance extensions and surface, a graphics queue presenting to it, swapchains,
+    // large points where the device has them.
+    gpu::ContextOptions co;
+    co.device = options.device;
+    co.validation = options.validation;
+    co.applicationName = "walkscan-ui";
+    co.instanceExtensions = Window::requiredInstanceExtensions();
+    co.deviceExtensions = {VK_KHR_SWAPCHAIN_EXTENSION_NAME};
+    co.isGraphicsQueueRequired = true;
+    const WindowSurface surface(window);
+    co.surface = &surface;
+    VkPhysicalDeviceFeatures wanted{};
+    wanted.largePoints = VK_TRUE;
+    co.optionalFeatures = &wanted;
+    auto ctx = gpu::Context::create(co);
+    if (!ctx) return ctx.error().withContext("the viewer's Vulkan device");
+    r->m_ctx = std::move(*ctx);
+    const gpu::Context& d = *r->m_ctx;
+    if (d.enabledFeatures().largePoints) {
+        VkPhysicalDeviceProperties props{};
+        vkGetPhysicalDeviceProperties(d.physicalDevice(), &props);
+        r->m_maxPointSize = std::max(1.f, props.limits.pointSizeRange[1]);
+    }
     r->m_layers.emplace(d);
+
+    // 2. The swapchain, its passes, the pipelines and meshes, the frame's command buffer and sync objects.
 
     auto format = Swapchain::chooseFormat(d);
     if (!format) return format.error();
@@ -91,28 +124,27 @@ host::Result<std::unique_ptr<Renderer>> Renderer::create(Window& window, const R
     WS_TRY(r->createPipelines());
     WS_TRY(r->createMeshes());
 
-    VkCommandBufferAllocateInfo ai{VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO};
-    ai.commandPool = d.commandPool();
-    ai.level = VK_COMMAND_BUFFER_LEVEL_PRIMARY;
-    ai.commandBufferCount = 1;
-    VkResult res = vkAllocateCommandBuffers(d.device(), &ai, &r->m_cmd);
-    if (res != VK_SUCCESS) return vkError("vkAllocateCommandBuffers", res);
-    auto fence = createFence(d, true);
+    auto pool = gpu::createCommandPool(d);
+    if (!pool) return pool.error();
+    r->m_commandPool = std::move(*pool);
+    auto cmd = gpu::CommandBuffer::allocate(d, r->m_commandPool);
+    if (!cmd) return cmd.error();
+    r->m_cmd = std::move(*cmd);
+    auto fence = gpu::createFence(d, true);
     if (!fence) return fence.error();
     r->m_frameFence = std::move(*fence);
-    auto sem = createSemaphore(d);
+    auto sem = gpu::createSemaphore(d);
     if (!sem) return sem.error();
     r->m_acquired = std::move(*sem);
     return r;
 }
 
 Renderer::~Renderer() {
-    if (m_device) vkDeviceWaitIdle(m_device->device());
+    if (m_ctx) (void)m_ctx->waitIdle();
     shutdownImGui();
-    if (m_device && m_cmd) vkFreeCommandBuffers(m_device->device(), m_device->commandPool(), 1, &m_cmd);
 }
 
-host::Result<RenderPass> Renderer::makePass(bool accumulate, bool load) const {
+host::Result<gpu::RenderPass> Renderer::makePass(bool accumulate, bool load) const {
     VkAttachmentDescription att[2]{};
     for (auto& a : att) {
         a.samples = VK_SAMPLE_COUNT_1_BIT;
@@ -178,9 +210,9 @@ host::Result<RenderPass> Renderer::makePass(bool accumulate, bool load) const {
     rpci.dependencyCount = 2;
     rpci.pDependencies = deps;
     VkRenderPass pass = VK_NULL_HANDLE;
-    VkResult res = vkCreateRenderPass(m_device->device(), &rpci, nullptr, &pass);
-    if (res != VK_SUCCESS) return vkError("vkCreateRenderPass", res);
-    return RenderPass(*m_device, pass);
+    VkResult res = vkCreateRenderPass(m_ctx->device(), &rpci, nullptr, &pass);
+    if (res != VK_SUCCESS) return gpu::vulkanError("render pass", "vkCreateRenderPass", res);
+    return gpu::RenderPass(*m_ctx, pass);
 }
 
 size_t Renderer::pointsDrawn() const {
@@ -196,9 +228,9 @@ host::Status Renderer::recreateSwapchain() {
     int w = 0, h = 0;
     m_window->framebufferSize(w, h);
     if (w <= 0 || h <= 0) return host::Ok{};
-    vkDeviceWaitIdle(m_device->device());
+    if (VkResult r = m_ctx->waitIdle(); r != VK_SUCCESS) return gpu::vulkanError("swapchain", "vkQueueWaitIdle", r);
     Swapchain old = std::move(m_swapchain);
-    auto s = Swapchain::create(*m_device, m_pass.get(), m_format, static_cast<uint32_t>(w), static_cast<uint32_t>(h),
+    auto s = Swapchain::create(*m_ctx, m_pass.get(), m_format, static_cast<uint32_t>(w), static_cast<uint32_t>(h),
                                m_unthrottled, old.handle());
     if (!s) return s.error();
     m_swapchain = std::move(*s);
@@ -207,14 +239,14 @@ host::Status Renderer::recreateSwapchain() {
     // The offscreen point image, the swapchain's size.
     const VkExtent2D e = m_swapchain.extent();
     m_accumFramebuffer.reset();
-    auto colour =
-        Image::create(*m_device, e.width, e.height, m_format.format,
-                      VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT, VK_IMAGE_ASPECT_COLOR_BIT);
+    auto colour = gpu::Image::create(*m_ctx, e.width, e.height, m_format.format,
+                                     VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT,
+                                     VK_IMAGE_ASPECT_COLOR_BIT, "point colour");
     if (!colour) return colour.error();
     m_accumColour = std::move(*colour);
-    auto depth = Image::create(*m_device, e.width, e.height, Swapchain::depthFormat(),
-                               VK_IMAGE_USAGE_DEPTH_STENCIL_ATTACHMENT_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT,
-                               VK_IMAGE_ASPECT_DEPTH_BIT);
+    auto depth = gpu::Image::create(*m_ctx, e.width, e.height, Swapchain::depthFormat(),
+                                    VK_IMAGE_USAGE_DEPTH_STENCIL_ATTACHMENT_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT,
+                                    VK_IMAGE_ASPECT_DEPTH_BIT, "point depth");
     if (!depth) return depth.error();
     m_accumDepth = std::move(*depth);
     VkImageView views[2] = {m_accumColour.view(), m_accumDepth.view()};
@@ -226,16 +258,16 @@ host::Status Renderer::recreateSwapchain() {
     fci.height = e.height;
     fci.layers = 1;
     VkFramebuffer fb = VK_NULL_HANDLE;
-    VkResult r = vkCreateFramebuffer(m_device->device(), &fci, nullptr, &fb);
-    if (r != VK_SUCCESS) return vkError("vkCreateFramebuffer (points)", r);
-    m_accumFramebuffer = Framebuffer(*m_device, fb);
+    VkResult r = vkCreateFramebuffer(m_ctx->device(), &fci, nullptr, &fb);
+    if (r != VK_SUCCESS) return gpu::vulkanError("point framebuffer", "vkCreateFramebuffer", r);
+    m_accumFramebuffer = gpu::Framebuffer(*m_ctx, fb);
     m_accumValid = false;
     return host::Ok{};
 }
 
 host::Status Renderer::createPipelines() {
-    const VulkanDevice& d = *m_device;
-    auto module = [&](const char* name) { return createShaderModule(d, findShader(name), name); };
+    const gpu::Context& d = *m_ctx;
+    auto module = [&](const char* name) { return gpu::createShaderModule(d, findShader(name), name); };
     auto colourVert = module("colour.vert");
     auto colourFrag = module("colour.frag");
     auto shapeVert = module("shape.vert");
@@ -250,8 +282,8 @@ host::Status Renderer::createPipelines() {
         ci.pPushConstantRanges = &range;
         VkPipelineLayout layout = VK_NULL_HANDLE;
         VkResult r = vkCreatePipelineLayout(d.device(), &ci, nullptr, &layout);
-        if (r != VK_SUCCESS) return vkError("vkCreatePipelineLayout", r);
-        m_colourLayout = PipelineLayout(d, layout);
+        if (r != VK_SUCCESS) return gpu::vulkanError("colour pipeline layout", "vkCreatePipelineLayout", r);
+        m_colourLayout = gpu::PipelineLayout(d, layout);
     }
     {
         VkPushConstantRange range{VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT, 0, sizeof(ShapePush)};
@@ -260,13 +292,13 @@ host::Status Renderer::createPipelines() {
         ci.pPushConstantRanges = &range;
         VkPipelineLayout layout = VK_NULL_HANDLE;
         VkResult r = vkCreatePipelineLayout(d.device(), &ci, nullptr, &layout);
-        if (r != VK_SUCCESS) return vkError("vkCreatePipelineLayout", r);
-        m_shapeLayout = PipelineLayout(d, layout);
+        if (r != VK_SUCCESS) return gpu::vulkanError("shape pipeline layout", "vkCreatePipelineLayout", r);
+        m_shapeLayout = gpu::PipelineLayout(d, layout);
     }
 
     auto build = [&](VkShaderModule vs, VkShaderModule fs, VkPrimitiveTopology topology, VkPipelineLayout layout,
                      const std::vector<VkVertexInputBindingDescription>& bindings,
-                     const std::vector<VkVertexInputAttributeDescription>& attrs) -> host::Result<Pipeline> {
+                     const std::vector<VkVertexInputAttributeDescription>& attrs) -> host::Result<gpu::Pipeline> {
         VkPipelineShaderStageCreateInfo stages[2]{};
         stages[0] = {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO};
         stages[0].stage = VK_SHADER_STAGE_VERTEX_BIT;
@@ -322,8 +354,8 @@ host::Status Renderer::createPipelines() {
         ci.renderPass = m_pass.get();
         VkPipeline p = VK_NULL_HANDLE;
         VkResult r = vkCreateGraphicsPipelines(d.device(), VK_NULL_HANDLE, 1, &ci, nullptr, &p);
-        if (r != VK_SUCCESS) return vkError("vkCreateGraphicsPipelines", r);
-        return Pipeline(d, p);
+        if (r != VK_SUCCESS) return gpu::vulkanError("graphics pipeline", "vkCreateGraphicsPipelines", r);
+        return gpu::Pipeline(d, p);
     };
 
     // Points and lines: positions (binding 0) and colours (binding 1) from one buffer, colours after positions.
@@ -357,10 +389,12 @@ host::Status Renderer::createPipelines() {
 }
 
 host::Status Renderer::createMeshes() {
-    auto upload = [&](const std::vector<MeshVertex>& v, Buffer& out, uint32_t& count) -> host::Status {
-        auto b = Buffer::create(*m_device, v.size() * sizeof(MeshVertex), VK_BUFFER_USAGE_VERTEX_BUFFER_BIT);
+    auto upload = [&](const std::vector<MeshVertex>& v, gpu::Buffer& out, uint32_t& count) -> host::Status {
+        auto b = gpu::Buffer::create(*m_ctx, v.size() * sizeof(MeshVertex), gpu::MemoryUse::Upload, "shape mesh",
+                                     VK_BUFFER_USAGE_VERTEX_BUFFER_BIT);
         if (!b) return b.error();
         std::memcpy(b->mapped(), v.data(), v.size() * sizeof(MeshVertex));
+        b->flush();
         out = std::move(*b);
         count = static_cast<uint32_t>(v.size());
         return host::Ok{};
@@ -371,7 +405,7 @@ host::Status Renderer::createMeshes() {
 }
 
 host::Status Renderer::initImGui() {
-    const VulkanDevice& d = *m_device;
+    const gpu::Context& d = *m_ctx;
     VkDescriptorPoolSize size{VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 16};
     VkDescriptorPoolCreateInfo pci{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
     pci.flags = VK_DESCRIPTOR_POOL_CREATE_FREE_DESCRIPTOR_SET_BIT;
@@ -380,12 +414,12 @@ host::Status Renderer::initImGui() {
     pci.pPoolSizes = &size;
     VkDescriptorPool pool = VK_NULL_HANDLE;
     VkResult r = vkCreateDescriptorPool(d.device(), &pci, nullptr, &pool);
-    if (r != VK_SUCCESS) return vkError("vkCreateDescriptorPool (ImGui)", r);
-    m_imguiPool = DescriptorPool(d, pool);
+    if (r != VK_SUCCESS) return gpu::vulkanError("ImGui descriptor pool", "vkCreateDescriptorPool", r);
+    m_imguiPool = gpu::DescriptorPool(d, pool);
 
     ImGui_ImplVulkan_InitInfo info{};
     info.Instance = d.instance();
-    info.PhysicalDevice = d.physical();
+    info.PhysicalDevice = d.physicalDevice();
     info.Device = d.device();
     info.QueueFamily = d.queueFamily();
     info.Queue = d.queue();
@@ -396,14 +430,14 @@ host::Status Renderer::initImGui() {
     if (!ImGui_ImplVulkan_Init(&info, m_pass.get()))
         return host::Error::runtime("ImGui's Vulkan backend failed to start");
     m_imguiReady = true;
-    WS_TRY(d.submitNow([](VkCommandBuffer cmd) { ImGui_ImplVulkan_CreateFontsTexture(cmd); }));
+    WS_TRY(submitNow([](VkCommandBuffer cmd) { ImGui_ImplVulkan_CreateFontsTexture(cmd); }));
     ImGui_ImplVulkan_DestroyFontUploadObjects();
     return host::Ok{};
 }
 
 void Renderer::shutdownImGui() {
     if (!m_imguiReady) return;
-    vkDeviceWaitIdle(m_device->device());
+    (void)m_ctx->waitIdle();
     ImGui_ImplVulkan_Shutdown();
     m_imguiReady = false;
     m_imguiPool.reset();
@@ -411,8 +445,30 @@ void Renderer::shutdownImGui() {
 
 host::Status Renderer::waitFrame() {
     VkFence fence = m_frameFence.get();
-    VkResult r = vkWaitForFences(m_device->device(), 1, &fence, VK_TRUE, UINT64_MAX);
-    if (r != VK_SUCCESS) return vkError("vkWaitForFences", r);
+    VkResult r = vkWaitForFences(m_ctx->device(), 1, &fence, VK_TRUE, UINT64_MAX);
+    if (r != VK_SUCCESS) return gpu::vulkanError("frame", "vkWaitForFences", r);
+    return host::Ok{};
+}
+
+host::Status Renderer::submitNow(const std::function<void(VkCommandBuffer)>& record) const {
+    auto cmd = gpu::CommandBuffer::allocate(*m_ctx, m_commandPool);
+    if (!cmd) return cmd.error();
+    auto fence = gpu::createFence(*m_ctx);
+    if (!fence) return fence.error();
+    VkCommandBufferBeginInfo bi{VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO};
+    bi.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
+    VkCommandBuffer c = cmd->get();
+    vkBeginCommandBuffer(c, &bi);
+    record(c);
+    vkEndCommandBuffer(c);
+    VkSubmitInfo si{VK_STRUCTURE_TYPE_SUBMIT_INFO};
+    si.commandBufferCount = 1;
+    si.pCommandBuffers = &c;
+    if (VkResult r = m_ctx->submit(si, fence->get()); r != VK_SUCCESS)
+        return gpu::vulkanError("one-off upload", "vkQueueSubmit", r);
+    VkFence f = fence->get();
+    if (VkResult r = vkWaitForFences(m_ctx->device(), 1, &f, VK_TRUE, UINT64_MAX); r != VK_SUCCESS)
+        return gpu::vulkanError("one-off upload", "vkWaitForFences", r);
     return host::Ok{};
 }
 
@@ -425,8 +481,7 @@ bool Renderer::recordPoints(VkCommandBuffer cmd, const FrameView& view) {
     }
     if (remaining == 0) return false;
     const size_t budget = std::max<size_t>(1, view.pointBudget);
-    ColourPush cp{view.viewProj,
-                  glm::vec4(std::clamp(view.pointSize, 1.f, m_device->maxPointSize()), view.clipHeight, 0, 0)};
+    ColourPush cp{view.viewProj, glm::vec4(std::clamp(view.pointSize, 1.f, m_maxPointSize), view.clipHeight, 0, 0)};
     vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, m_pointPipeline.get());
     for (size_t i = 0; i < LAYER_COUNT; ++i) {
         const auto& s = L.slot(static_cast<Layer>(i));
@@ -445,7 +500,7 @@ bool Renderer::recordPoints(VkCommandBuffer cmd, const FrameView& view) {
         // Walk surfaces are drawn a little larger so they read over the model points they coincide with.
         ColourPush p = cp;
         if (static_cast<Layer>(i) == Layer::WalkSurfaces)
-            p.params.x = std::clamp(view.pointSize + 1.f, 1.f, m_device->maxPointSize());
+            p.params.x = std::clamp(view.pointSize + 1.f, 1.f, m_maxPointSize);
         vkCmdPushConstants(cmd, m_colourLayout.get(), VK_SHADER_STAGE_VERTEX_BIT, 0, sizeof(p), &p);
         vkCmdDraw(cmd, count, 1, m_drawn[i], 0);
         m_drawn[i] += count;
@@ -495,7 +550,8 @@ void Renderer::recordOverlay(VkCommandBuffer cmd, const FrameView& view) {
 }
 
 host::Result<bool> Renderer::render(const FrameView& view, ImDrawData* ui, host::Image* screenshot) {
-    const VulkanDevice& d = *m_device;
+    const gpu::Context& d = *m_ctx;
+    VkCommandBuffer cmd = m_cmd.get();
     int w = 0, h = 0;
     m_window->framebufferSize(w, h);
     if (w <= 0 || h <= 0) return false;
@@ -512,13 +568,14 @@ host::Result<bool> Renderer::render(const FrameView& view, ImDrawData* ui, host:
         WS_TRY(recreateSwapchain());
         return false;
     }
-    if (r != VK_SUCCESS && r != VK_SUBOPTIMAL_KHR) return vkError("vkAcquireNextImageKHR", r);
+    if (r != VK_SUCCESS && r != VK_SUBOPTIMAL_KHR) return gpu::vulkanError("frame", "vkAcquireNextImageKHR", r);
 
     const VkExtent2D ext = m_swapchain.extent();
     if (screenshot) {
         VkDeviceSize bytes = VkDeviceSize(ext.width) * ext.height * 4;
-        if (!m_readback || m_readback.size() < bytes) {
-            auto b = Buffer::create(d, bytes, VK_BUFFER_USAGE_TRANSFER_DST_BIT);
+        if (!m_readback.handle() || m_readback.size() < bytes) {
+            auto b =
+                gpu::Buffer::create(d, bytes, gpu::MemoryUse::Readback, "screenshot", VK_BUFFER_USAGE_TRANSFER_DST_BIT);
             if (!b) return b.error();
             m_readback = std::move(*b);
         }
@@ -526,10 +583,10 @@ host::Result<bool> Renderer::render(const FrameView& view, ImDrawData* ui, host:
 
     VkFence fence = m_frameFence.get();
     vkResetFences(d.device(), 1, &fence);
-    vkResetCommandBuffer(m_cmd, 0);
+    vkResetCommandBuffer(cmd, 0);
     VkCommandBufferBeginInfo bi{VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO};
     bi.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
-    vkBeginCommandBuffer(m_cmd, &bi);
+    vkBeginCommandBuffer(cmd, &bi);
     VkViewport viewport{0.f, 0.f, static_cast<float>(ext.width), static_cast<float>(ext.height), 0.f, 1.f};
     VkRect2D scissor{{0, 0}, ext};
 
@@ -550,11 +607,11 @@ host::Result<bool> Renderer::render(const FrameView& view, ImDrawData* ui, host:
         rbi.pClearValues = clears;
         size_t remaining = pointsTotal() - std::min(pointsTotal(), pointsDrawn());
         if (restart || remaining > 0) {
-            vkCmdBeginRenderPass(m_cmd, &rbi, VK_SUBPASS_CONTENTS_INLINE);
-            vkCmdSetViewport(m_cmd, 0, 1, &viewport);
-            vkCmdSetScissor(m_cmd, 0, 1, &scissor);
-            recordPoints(m_cmd, view);
-            vkCmdEndRenderPass(m_cmd);
+            vkCmdBeginRenderPass(cmd, &rbi, VK_SUBPASS_CONTENTS_INLINE);
+            vkCmdSetViewport(cmd, 0, 1, &viewport);
+            vkCmdSetScissor(cmd, 0, 1, &scissor);
+            recordPoints(cmd, view);
+            vkCmdEndRenderPass(cmd);
         }
         m_accumKey = key;
         m_accumValid = true;
@@ -575,7 +632,7 @@ host::Result<bool> Renderer::render(const FrameView& view, ImDrawData* ui, host:
         toDst[1].image = m_swapchain.depthImage();
         toDst[1].srcAccessMask = VK_ACCESS_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT; // the previous frame's overlay
         toDst[1].subresourceRange = {VK_IMAGE_ASPECT_DEPTH_BIT, 0, 1, 0, 1};
-        vkCmdPipelineBarrier(m_cmd,
+        vkCmdPipelineBarrier(cmd,
                              VK_PIPELINE_STAGE_TRANSFER_BIT | VK_PIPELINE_STAGE_LATE_FRAGMENT_TESTS_BIT |
                                  VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT,
                              VK_PIPELINE_STAGE_TRANSFER_BIT, 0, 0, nullptr, 0, nullptr, 2, toDst);
@@ -583,11 +640,11 @@ host::Result<bool> Renderer::render(const FrameView& view, ImDrawData* ui, host:
         colourCopy.srcSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
         colourCopy.dstSubresource = colourCopy.srcSubresource;
         colourCopy.extent = {ext.width, ext.height, 1};
-        vkCmdCopyImage(m_cmd, m_accumColour.handle(), VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, m_swapchain.image(index),
+        vkCmdCopyImage(cmd, m_accumColour.handle(), VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, m_swapchain.image(index),
                        VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, 1, &colourCopy);
         VkImageCopy depthCopy = colourCopy;
         depthCopy.srcSubresource.aspectMask = depthCopy.dstSubresource.aspectMask = VK_IMAGE_ASPECT_DEPTH_BIT;
-        vkCmdCopyImage(m_cmd, m_accumDepth.handle(), VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, m_swapchain.depthImage(),
+        vkCmdCopyImage(cmd, m_accumDepth.handle(), VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, m_swapchain.depthImage(),
                        VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, 1, &depthCopy);
     }
 
@@ -596,12 +653,12 @@ host::Result<bool> Renderer::render(const FrameView& view, ImDrawData* ui, host:
     rbi.renderPass = m_pass.get();
     rbi.framebuffer = m_swapchain.framebuffer(index);
     rbi.renderArea = {{0, 0}, ext};
-    vkCmdBeginRenderPass(m_cmd, &rbi, VK_SUBPASS_CONTENTS_INLINE);
-    vkCmdSetViewport(m_cmd, 0, 1, &viewport);
-    vkCmdSetScissor(m_cmd, 0, 1, &scissor);
-    recordOverlay(m_cmd, view);
-    if (ui && m_imguiReady) ImGui_ImplVulkan_RenderDrawData(ui, m_cmd);
-    vkCmdEndRenderPass(m_cmd);
+    vkCmdBeginRenderPass(cmd, &rbi, VK_SUBPASS_CONTENTS_INLINE);
+    vkCmdSetViewport(cmd, 0, 1, &viewport);
+    vkCmdSetScissor(cmd, 0, 1, &scissor);
+    recordOverlay(cmd, view);
+    if (ui && m_imguiReady) ImGui_ImplVulkan_RenderDrawData(ui, cmd);
+    vkCmdEndRenderPass(cmd);
 
     if (screenshot) {
         VkImageMemoryBarrier toSrc{VK_STRUCTURE_TYPE_IMAGE_MEMORY_BARRIER};
@@ -612,12 +669,12 @@ host::Result<bool> Renderer::render(const FrameView& view, ImDrawData* ui, host:
         toSrc.srcQueueFamilyIndex = toSrc.dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
         toSrc.image = m_swapchain.image(index);
         toSrc.subresourceRange = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
-        vkCmdPipelineBarrier(m_cmd, VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT, VK_PIPELINE_STAGE_TRANSFER_BIT, 0, 0,
+        vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT, VK_PIPELINE_STAGE_TRANSFER_BIT, 0, 0,
                              nullptr, 0, nullptr, 1, &toSrc);
         VkBufferImageCopy copy{};
         copy.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
         copy.imageExtent = {ext.width, ext.height, 1};
-        vkCmdCopyImageToBuffer(m_cmd, toSrc.image, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, m_readback.handle(), 1, &copy);
+        vkCmdCopyImageToBuffer(cmd, toSrc.image, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, m_readback.handle(), 1, &copy);
         VkImageMemoryBarrier back = toSrc;
         back.srcAccessMask = VK_ACCESS_TRANSFER_READ_BIT;
         back.dstAccessMask = 0;
@@ -629,11 +686,11 @@ host::Result<bool> Renderer::render(const FrameView& view, ImDrawData* ui, host:
         host.srcQueueFamilyIndex = host.dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
         host.buffer = m_readback.handle();
         host.size = VK_WHOLE_SIZE;
-        vkCmdPipelineBarrier(m_cmd, VK_PIPELINE_STAGE_TRANSFER_BIT,
+        vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_TRANSFER_BIT,
                              VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT | VK_PIPELINE_STAGE_HOST_BIT, 0, 0, nullptr, 1, &host,
                              1, &back);
     }
-    vkEndCommandBuffer(m_cmd);
+    vkEndCommandBuffer(cmd);
 
     VkSemaphore wait = m_acquired.get();
     VkSemaphore signal = m_swapchain.renderDone(index);
@@ -644,11 +701,11 @@ host::Result<bool> Renderer::render(const FrameView& view, ImDrawData* ui, host:
     si.pWaitSemaphores = &wait;
     si.pWaitDstStageMask = &waitStage;
     si.commandBufferCount = 1;
-    si.pCommandBuffers = &m_cmd;
+    si.pCommandBuffers = &cmd;
     si.signalSemaphoreCount = 1;
     si.pSignalSemaphores = &signal;
-    r = vkQueueSubmit(d.queue(), 1, &si, fence);
-    if (r != VK_SUCCESS) return vkError("vkQueueSubmit", r);
+    r = d.submit(si, fence);
+    if (r != VK_SUCCESS) return gpu::vulkanError("frame", "vkQueueSubmit", r);
 
     VkSwapchainKHR sc = m_swapchain.handle();
     VkPresentInfoKHR pi{VK_STRUCTURE_TYPE_PRESENT_INFO_KHR};
@@ -657,12 +714,13 @@ host::Result<bool> Renderer::render(const FrameView& view, ImDrawData* ui, host:
     pi.swapchainCount = 1;
     pi.pSwapchains = &sc;
     pi.pImageIndices = &index;
-    VkResult pr = vkQueuePresentKHR(d.queue(), &pi);
+    VkResult pr = d.present(pi);
 
     if (screenshot) {
         WS_TRY(waitFrame());
         *screenshot = host::Image(static_cast<int>(ext.width), static_cast<int>(ext.height));
-        const auto* src = static_cast<const uint8_t*>(m_readback.mapped());
+        m_readback.invalidate();
+        const auto* src = reinterpret_cast<const uint8_t*>(m_readback.mapped());
         const bool bgra = m_swapchain.format() == VK_FORMAT_B8G8R8A8_UNORM;
         for (size_t i = 0; i < screenshot->pixels.size(); ++i) {
             const uint8_t* p = src + i * 4;
@@ -673,7 +731,7 @@ host::Result<bool> Renderer::render(const FrameView& view, ImDrawData* ui, host:
         WS_TRY(waitFrame());
         WS_TRY(recreateSwapchain());
     } else if (pr != VK_SUCCESS) {
-        return vkError("vkQueuePresentKHR", pr);
+        return gpu::vulkanError("frame", "vkQueuePresentKHR", pr);
     }
     return true;
 }

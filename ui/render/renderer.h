@@ -9,19 +9,26 @@
 // swapchain image and draws the lines, shapes and ImGui over it with the points' depth. So a still view refines to
 // the full cloud while a moving one costs only the budget (level of detail), and a walking digital human does not
 // restart the points.
+//
+// The device is a gpu::Context made with the window's instance extensions and surface, a graphics queue that presents
+// to it and the swapchain extension, chosen by the one rule of gpu/context.h (WALKSCAN_DEVICE); the compute kernels
+// may run on the same context (its queue is shared under a lock).
 
 #include "core/result.h"
+#include "gpu/context.h"
+#include "gpu/resources.h"
 #include "report/image.h"
 #include "ui/render/scene_layers.h"
 #include "ui/render/swapchain.h"
-#include "ui/render/vk_device.h"
 
 #include <glm/mat4x4.hpp>
 #include <glm/vec4.hpp>
 
 #include <array>
+#include <functional>
 #include <memory>
 #include <optional>
+#include <string>
 
 struct ImDrawData;
 
@@ -30,7 +37,10 @@ namespace ui {
 class Window;
 
 struct RendererOptions {
-    DeviceOptions device;
+    /// The device rule of gpu::ContextOptions::device; unset: WALKSCAN_DEVICE, else "auto".
+    std::optional<std::string> device;
+    /// The validation layer and its message counter; unset: on when WALKSCAN_VALIDATION is "1".
+    std::optional<bool> validation;
     bool unthrottled = false; ///< present without vsync where the surface allows (benchmarks)
 };
 
@@ -62,7 +72,8 @@ class Renderer {
     host::Result<bool> render(const FrameView& view, ImDrawData* ui, host::Image* screenshot);
 
     SceneLayers& layers() { return *m_layers; }
-    const VulkanDevice& device() const { return *m_device; }
+    /// The Vulkan context the renderer draws with (its device, its validation messages).
+    const gpu::Context& device() const { return *m_ctx; }
     VkExtent2D extent() const { return m_swapchain.extent(); }
     VkPresentModeKHR presentMode() const { return m_swapchain.presentMode(); }
     /// Points drawn so far into the current view, and the total of the visible point layers.
@@ -75,21 +86,24 @@ class Renderer {
     host::Status createPipelines();
     host::Status createMeshes();
     host::Status recreateSwapchain();
-    host::Result<RenderPass> makePass(bool accumulate, bool load) const;
+    host::Result<gpu::RenderPass> makePass(bool accumulate, bool load) const;
+    /// Records, submits and waits for a one-off command buffer (ImGui's font upload).
+    host::Status submitNow(const std::function<void(VkCommandBuffer)>& record) const;
     /// Records the next chunk of points into the accumulation pass; returns false when nothing was left to draw.
     bool recordPoints(VkCommandBuffer cmd, const FrameView& view);
     void recordOverlay(VkCommandBuffer cmd, const FrameView& view);
 
     Window* m_window;
-    std::unique_ptr<VulkanDevice> m_device;
+    std::unique_ptr<gpu::Context> m_ctx; // first member: destroyed after everything made from it
     std::optional<SceneLayers> m_layers; // made once the device exists
     VkSurfaceFormatKHR m_format{};
+    float m_maxPointSize = 1.f; // pixels; 1 without the largePoints feature
     bool m_unthrottled = false;
-    RenderPass m_pass;                    // swapchain image + depth: lines, shapes, ImGui over the copied points
-    RenderPass m_accumClear, m_accumLoad; // the offscreen point image, restarted or continued
+    gpu::RenderPass m_pass;                    // swapchain image + depth: lines, shapes, ImGui over the copied points
+    gpu::RenderPass m_accumClear, m_accumLoad; // the offscreen point image, restarted or continued
     Swapchain m_swapchain;
-    Image m_accumColour, m_accumDepth;
-    Framebuffer m_accumFramebuffer;
+    gpu::Image m_accumColour, m_accumDepth;
+    gpu::Framebuffer m_accumFramebuffer;
     struct AccumKey {
         glm::mat4 viewProj{0.f};
         float pointSize = 0;
@@ -101,15 +115,16 @@ class Renderer {
     AccumKey m_accumKey;
     bool m_accumValid = false;
     std::array<uint32_t, LAYER_COUNT> m_drawn{};
-    PipelineLayout m_colourLayout, m_shapeLayout;
-    Pipeline m_pointPipeline, m_linePipeline, m_shapePipeline;
-    Buffer m_cylinderMesh, m_sphereMesh;
+    gpu::PipelineLayout m_colourLayout, m_shapeLayout;
+    gpu::Pipeline m_pointPipeline, m_linePipeline, m_shapePipeline;
+    gpu::Buffer m_cylinderMesh, m_sphereMesh;
     uint32_t m_cylinderVertices = 0, m_sphereVertices = 0;
-    VkCommandBuffer m_cmd = VK_NULL_HANDLE;
-    Fence m_frameFence;
-    Semaphore m_acquired;
-    Buffer m_readback;
-    DescriptorPool m_imguiPool;
+    gpu::CommandPool m_commandPool;
+    gpu::CommandBuffer m_cmd;
+    gpu::Fence m_frameFence;
+    gpu::Semaphore m_acquired;
+    gpu::Buffer m_readback;
+    gpu::DescriptorPool m_imguiPool;
     bool m_imguiReady = false;
 };
 

@@ -3,7 +3,9 @@
 // (cylinders from a to b, spheres). The app fills them from host data (clouds, the model, the graph, paths, the walk);
 // the renderer owns their GPU buffers. Change layers only between frames (after Renderer::waitFrame()).
 
-#include "ui/render/vk_resources.h"
+#include "core/result.h"
+#include "gpu/context.h"
+#include "gpu/resources.h"
 
 #include <glm/vec3.hpp>
 
@@ -64,7 +66,7 @@ struct ShapeSet {
 
 class SceneLayers {
   public:
-    explicit SceneLayers(const VulkanDevice& dev) : m_dev(&dev) {}
+    explicit SceneLayers(const gpu::Context& ctx) : m_ctx(&ctx) {}
 
     /// Replaces a layer's points (drawn as point primitives). Upload them in a random order (see point_lod.h): the
     /// renderer draws them progressively from the start of the buffer.
@@ -85,11 +87,11 @@ class SceneLayers {
     uint64_t pointsVersion() const { return m_pointsVersion; }
 
     struct Slot {
-        Buffer points; // positions then colours
+        gpu::Buffer points; // positions then colours (host-visible vertex buffers)
         uint32_t pointCount = 0;
-        Buffer lines;
+        gpu::Buffer lines;
         uint32_t lineVertexCount = 0;
-        Buffer shapes; // cylinders then spheres
+        gpu::Buffer shapes; // cylinders then spheres
         uint32_t cylinderCount = 0, sphereCount = 0;
         bool visible = true;
     };
@@ -97,8 +99,8 @@ class SceneLayers {
 
   private:
     Slot& slot(Layer layer) { return m_slots[static_cast<size_t>(layer)]; }
-    host::Result<Buffer> upload(const ColouredVertices& v);
-    const VulkanDevice* m_dev;
+    host::Result<gpu::Buffer> upload(Layer layer, const ColouredVertices& v);
+    const gpu::Context* m_ctx;
     std::array<Slot, LAYER_COUNT> m_slots{};
     uint64_t m_pointsVersion = 1;
 };

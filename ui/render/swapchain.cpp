@@ -4,11 +4,11 @@
 
 namespace ui {
 
-host::Result<VkSurfaceFormatKHR> Swapchain::chooseFormat(const VulkanDevice& dev) {
+host::Result<VkSurfaceFormatKHR> Swapchain::chooseFormat(const gpu::Context& ctx) {
     uint32_t n = 0;
-    vkGetPhysicalDeviceSurfaceFormatsKHR(dev.physical(), dev.surface(), &n, nullptr);
+    vkGetPhysicalDeviceSurfaceFormatsKHR(ctx.physicalDevice(), ctx.surface(), &n, nullptr);
     std::vector<VkSurfaceFormatKHR> formats(n);
-    vkGetPhysicalDeviceSurfaceFormatsKHR(dev.physical(), dev.surface(), &n, formats.data());
+    vkGetPhysicalDeviceSurfaceFormatsKHR(ctx.physicalDevice(), ctx.surface(), &n, formats.data());
     if (formats.empty()) return host::Error::runtime("the window's surface offers no formats");
     for (VkFormat want : {VK_FORMAT_B8G8R8A8_UNORM, VK_FORMAT_R8G8B8A8_UNORM})
         for (const auto& f : formats)
@@ -16,14 +16,13 @@ host::Result<VkSurfaceFormatKHR> Swapchain::chooseFormat(const VulkanDevice& dev
     return host::Error::runtime("the window's surface offers no 8-bit UNORM RGBA/BGRA format");
 }
 
-host::Result<Swapchain> Swapchain::create(const VulkanDevice& dev, VkRenderPass pass, VkSurfaceFormatKHR format,
+host::Result<Swapchain> Swapchain::create(const gpu::Context& ctx, VkRenderPass pass, VkSurfaceFormatKHR format,
                                           uint32_t width, uint32_t height, bool unthrottled, VkSwapchainKHR old) {
     Swapchain s;
-    s.m_dev = &dev;
     s.m_format = format.format;
     VkSurfaceCapabilitiesKHR caps;
-    VkResult r = vkGetPhysicalDeviceSurfaceCapabilitiesKHR(dev.physical(), dev.surface(), &caps);
-    if (r != VK_SUCCESS) return vkError("vkGetPhysicalDeviceSurfaceCapabilitiesKHR", r);
+    VkResult r = vkGetPhysicalDeviceSurfaceCapabilitiesKHR(ctx.physicalDevice(), ctx.surface(), &caps);
+    if (r != VK_SUCCESS) return gpu::vulkanError("swapchain", "vkGetPhysicalDeviceSurfaceCapabilitiesKHR", r);
     if ((caps.supportedUsageFlags & (VK_IMAGE_USAGE_TRANSFER_SRC_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT)) !=
         (VK_IMAGE_USAGE_TRANSFER_SRC_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT))
         return host::Error::runtime("the window's swapchain images cannot be copied to and from (TRANSFER_SRC and "
@@ -39,9 +38,9 @@ host::Result<Swapchain> Swapchain::create(const VulkanDevice& dev, VkRenderPass 
     s.m_minImageCount = std::max(2u, caps.minImageCount);
 
     uint32_t nModes = 0;
-    vkGetPhysicalDeviceSurfacePresentModesKHR(dev.physical(), dev.surface(), &nModes, nullptr);
+    vkGetPhysicalDeviceSurfacePresentModesKHR(ctx.physicalDevice(), ctx.surface(), &nModes, nullptr);
     std::vector<VkPresentModeKHR> modes(nModes);
-    vkGetPhysicalDeviceSurfacePresentModesKHR(dev.physical(), dev.surface(), &nModes, modes.data());
+    vkGetPhysicalDeviceSurfacePresentModesKHR(ctx.physicalDevice(), ctx.surface(), &nModes, modes.data());
     s.m_presentMode = VK_PRESENT_MODE_FIFO_KHR;
     if (unthrottled) {
         for (VkPresentModeKHR want : {VK_PRESENT_MODE_IMMEDIATE_KHR, VK_PRESENT_MODE_MAILBOX_KHR})
@@ -52,7 +51,7 @@ host::Result<Swapchain> Swapchain::create(const VulkanDevice& dev, VkRenderPass 
     }
 
     VkSwapchainCreateInfoKHR ci{VK_STRUCTURE_TYPE_SWAPCHAIN_CREATE_INFO_KHR};
-    ci.surface = dev.surface();
+    ci.surface = ctx.surface();
     ci.minImageCount = count;
     ci.imageFormat = format.format;
     ci.imageColorSpace = format.colorSpace;
@@ -68,17 +67,19 @@ host::Result<Swapchain> Swapchain::create(const VulkanDevice& dev, VkRenderPass 
     ci.presentMode = s.m_presentMode;
     ci.clipped = VK_TRUE;
     ci.oldSwapchain = old;
-    r = vkCreateSwapchainKHR(dev.device(), &ci, nullptr, &s.m_swapchain);
-    if (r != VK_SUCCESS) return vkError("vkCreateSwapchainKHR", r);
+    VkSwapchainKHR swapchain = VK_NULL_HANDLE;
+    r = vkCreateSwapchainKHR(ctx.device(), &ci, nullptr, &swapchain);
+    if (r != VK_SUCCESS) return gpu::vulkanError("swapchain", "vkCreateSwapchainKHR", r);
+    s.m_swapchain = {ctx, swapchain};
 
     uint32_t n = 0;
-    vkGetSwapchainImagesKHR(dev.device(), s.m_swapchain, &n, nullptr);
+    vkGetSwapchainImagesKHR(ctx.device(), swapchain, &n, nullptr);
     s.m_images.resize(n);
-    vkGetSwapchainImagesKHR(dev.device(), s.m_swapchain, &n, s.m_images.data());
+    vkGetSwapchainImagesKHR(ctx.device(), swapchain, &n, s.m_images.data());
 
-    auto depth = Image::create(dev, s.m_extent.width, s.m_extent.height, depthFormat(),
-                               VK_IMAGE_USAGE_DEPTH_STENCIL_ATTACHMENT_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT,
-                               VK_IMAGE_ASPECT_DEPTH_BIT);
+    auto depth = gpu::Image::create(ctx, s.m_extent.width, s.m_extent.height, depthFormat(),
+                                    VK_IMAGE_USAGE_DEPTH_STENCIL_ATTACHMENT_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT,
+                                    VK_IMAGE_ASPECT_DEPTH_BIT, "swapchain depth");
     if (!depth) return depth.error();
     s.m_depth = std::move(*depth);
 
@@ -89,9 +90,9 @@ host::Result<Swapchain> Swapchain::create(const VulkanDevice& dev, VkRenderPass 
         vci.format = format.format;
         vci.subresourceRange = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
         VkImageView view = VK_NULL_HANDLE;
-        r = vkCreateImageView(dev.device(), &vci, nullptr, &view);
-        if (r != VK_SUCCESS) return vkError("vkCreateImageView (swapchain)", r);
-        s.m_views.emplace_back(dev, view);
+        r = vkCreateImageView(ctx.device(), &vci, nullptr, &view);
+        if (r != VK_SUCCESS) return gpu::vulkanError("swapchain image view", "vkCreateImageView", r);
+        s.m_views.emplace_back(ctx, view);
         VkImageView attachments[2] = {view, s.m_depth.view()};
         VkFramebufferCreateInfo fci{VK_STRUCTURE_TYPE_FRAMEBUFFER_CREATE_INFO};
         fci.renderPass = pass;
@@ -101,10 +102,10 @@ host::Result<Swapchain> Swapchain::create(const VulkanDevice& dev, VkRenderPass 
         fci.height = s.m_extent.height;
         fci.layers = 1;
         VkFramebuffer fb = VK_NULL_HANDLE;
-        r = vkCreateFramebuffer(dev.device(), &fci, nullptr, &fb);
-        if (r != VK_SUCCESS) return vkError("vkCreateFramebuffer", r);
-        s.m_framebuffers.emplace_back(dev, fb);
-        auto sem = createSemaphore(dev);
+        r = vkCreateFramebuffer(ctx.device(), &fci, nullptr, &fb);
+        if (r != VK_SUCCESS) return gpu::vulkanError("swapchain framebuffer", "vkCreateFramebuffer", r);
+        s.m_framebuffers.emplace_back(ctx, fb);
+        auto sem = gpu::createSemaphore(ctx);
         if (!sem) return sem.error();
         s.m_renderDone.push_back(std::move(*sem));
     }
@@ -114,8 +115,7 @@ host::Result<Swapchain> Swapchain::create(const VulkanDevice& dev, VkRenderPass 
 Swapchain& Swapchain::operator=(Swapchain&& o) noexcept {
     if (this != &o) {
         reset();
-        m_dev = std::exchange(o.m_dev, nullptr);
-        m_swapchain = std::exchange(o.m_swapchain, VK_NULL_HANDLE);
+        m_swapchain = std::move(o.m_swapchain);
         m_extent = o.m_extent;
         m_format = o.m_format;
         m_presentMode = o.m_presentMode;
@@ -135,8 +135,7 @@ void Swapchain::reset() {
     m_views.clear();
     m_depth.reset();
     m_images.clear();
-    if (m_dev && m_swapchain) vkDestroySwapchainKHR(m_dev->device(), m_swapchain, nullptr);
-    m_swapchain = VK_NULL_HANDLE;
+    m_swapchain.reset();
 }
 
 } // namespace ui
