@@ -68,42 +68,65 @@ uint8_t toColour(double v, Scalar type) {
     return static_cast<uint8_t>(std::lround(v));
 }
 
-} // namespace
+enum class Format { Ascii, BinLE, BinBE };
 
-Result<RawScan> readPlyRaw(const std::filesystem::path& path) {
-    const std::string file = path.string();
-    auto bufR = ioutil::readFile(path);
-    if (!bufR) return bufR.error();
-    const auto& buf = *bufR;
-    if (buf.empty()) return Error::badInput(file + ": empty file");
+/// What the header says, and where the body starts.
+struct Header {
+    Format format = Format::Ascii;
+    std::vector<Element> elements;
+    std::vector<glm::dvec3> origins; ///< from "comment scanner_origin I X Y Z"
+    size_t bodyStart = 0;            ///< byte offset of the first record
+    size_t lineNo = 0;               ///< of end_header
+};
 
+/// "comment scanner_origin I X Y Z": station I's position in the file frame (written by walkscan).
+Status parseOriginComment(const std::vector<std::string_view>& f, const std::string& where,
+                          std::vector<glm::dvec3>& origins) {
+    double idx = 0;
+    glm::dvec3 o;
+    if (f.size() != 6 || !ioutil::parseNumber(f[2], idx) || !ioutil::parseNumber(f[3], o.x) ||
+        !ioutil::parseNumber(f[4], o.y) || !ioutil::parseNumber(f[5], o.z) || !std::isfinite(o.x) ||
+        !std::isfinite(o.y) || !std::isfinite(o.z) || idx != double(origins.size()))
+        return Error::badInput(where + ": bad scanner_origin comment (expected 'comment scanner_origin " +
+                               std::to_string(origins.size()) + " X Y Z')");
+    origins.push_back(o);
+    return Ok{};
+}
+
+/// One "property ..." line of the current element.
+Result<Property> parseProperty(const std::vector<std::string_view>& f, std::string_view line,
+                               const std::string& where) {
+    Property p;
+    if (f.size() >= 2 && f[1] == "list") {
+        if (f.size() != 5 || !scalarFromName(f[2], p.countType) || !scalarFromName(f[3], p.type))
+            return Error::badInput(where + ": bad list property");
+        p.isList = true;
+        p.name = std::string(f[4]);
+    } else {
+        if (f.size() != 3 || !scalarFromName(f[1], p.type))
+            return Error::badInput(where + ": bad property " + ioutil::quoted(line));
+        p.name = std::string(f[2]);
+    }
+    p.role = roleOf(ioutil::lower(p.name));
+    return p;
+}
+
+/// The header from the "ply" magic to end_header.
+Result<Header> parseHeader(const std::string& file, const std::vector<uint8_t>& buf) {
+    Header h;
     size_t pos = 0;
     std::string_view line;
-    size_t lineNo = 0;
     if (!ioutil::nextLine(buf, pos, line) || line != "ply")
         return Error::badInput(file + ": not a PLY file (no 'ply' magic)");
-    ++lineNo;
-    enum class Format { Ascii, BinLE, BinBE } format = Format::Ascii;
+    h.lineNo = 1;
     bool haveFormat = false, haveEnd = false;
-    std::vector<Element> elements;
-    std::vector<glm::dvec3> origins;
     while (ioutil::nextLine(buf, pos, line)) {
-        ++lineNo;
+        ++h.lineNo;
         auto f = ioutil::splitFields(line);
         if (f.empty()) continue;
-        const std::string where = file + ": header line " + std::to_string(lineNo);
+        const std::string where = file + ": header line " + std::to_string(h.lineNo);
         if (f[0] == "comment" || f[0] == "obj_info") {
-            // "comment scanner_origin I X Y Z": station I's position in the file frame (written by walkscan).
-            if (f.size() >= 2 && f[1] == "scanner_origin") {
-                double idx = 0;
-                glm::dvec3 o;
-                if (f.size() != 6 || !ioutil::parseNumber(f[2], idx) || !ioutil::parseNumber(f[3], o.x) ||
-                    !ioutil::parseNumber(f[4], o.y) || !ioutil::parseNumber(f[5], o.z) || !std::isfinite(o.x) ||
-                    !std::isfinite(o.y) || !std::isfinite(o.z) || idx != double(origins.size()))
-                    return Error::badInput(where + ": bad scanner_origin comment (expected 'comment scanner_origin " +
-                                           std::to_string(origins.size()) + " X Y Z')");
-                origins.push_back(o);
-            }
+            if (f.size() >= 2 && f[1] == "scanner_origin") WS_TRY(parseOriginComment(f, where, h.origins));
             continue;
         }
         if (f[0] == "end_header") {
@@ -113,11 +136,11 @@ Result<RawScan> readPlyRaw(const std::filesystem::path& path) {
         if (f[0] == "format") {
             if (f.size() < 2) return Error::badInput(where + ": format line without a format");
             if (f[1] == "ascii")
-                format = Format::Ascii;
+                h.format = Format::Ascii;
             else if (f[1] == "binary_little_endian")
-                format = Format::BinLE;
+                h.format = Format::BinLE;
             else if (f[1] == "binary_big_endian")
-                format = Format::BinBE;
+                h.format = Format::BinBE;
             else
                 return Error::badInput(where + ": unknown format " + ioutil::quoted(f[1]));
             haveFormat = true;
@@ -126,91 +149,51 @@ Result<RawScan> readPlyRaw(const std::filesystem::path& path) {
             double n = 0;
             if (!ioutil::parseNumber(f[2], n) || n < 0 || n != std::floor(n) || n > 1e12)
                 return Error::badInput(where + ": bad element count " + ioutil::quoted(f[2]));
-            elements.push_back({std::string(f[1]), static_cast<size_t>(n), {}});
+            h.elements.push_back({std::string(f[1]), static_cast<size_t>(n), {}});
         } else if (f[0] == "property") {
-            if (elements.empty()) return Error::badInput(where + ": property before any element");
-            Property p;
-            if (f.size() >= 2 && f[1] == "list") {
-                if (f.size() != 5 || !scalarFromName(f[2], p.countType) || !scalarFromName(f[3], p.type))
-                    return Error::badInput(where + ": bad list property");
-                p.isList = true;
-                p.name = std::string(f[4]);
-            } else {
-                if (f.size() != 3 || !scalarFromName(f[1], p.type))
-                    return Error::badInput(where + ": bad property " + ioutil::quoted(line));
-                p.name = std::string(f[2]);
-            }
-            p.role = roleOf(ioutil::lower(p.name));
-            elements.back().props.push_back(p);
+            if (h.elements.empty()) return Error::badInput(where + ": property before any element");
+            auto p = parseProperty(f, line, where);
+            if (!p) return p.error();
+            h.elements.back().props.push_back(std::move(*p));
         } else {
             return Error::badInput(where + ": unknown header keyword " + ioutil::quoted(f[0]));
         }
     }
     if (!haveEnd) return Error::badInput(file + ": header has no end_header (truncated?)");
     if (!haveFormat) return Error::badInput(file + ": header has no format line");
+    h.bodyStart = pos;
+    return h;
+}
 
-    size_t vertexIdx = elements.size();
-    for (size_t i = 0; i < elements.size(); ++i)
-        if (elements[i].name == "vertex") {
-            vertexIdx = i;
-            break;
-        }
-    if (vertexIdx == elements.size()) return Error::badInput(file + ": no 'vertex' element");
-    const Element& vertex = elements[vertexIdx];
-    bool hasRole[11] = {};
-    for (const auto& p : vertex.props) {
-        if (p.isList && p.role != Role::None)
-            return Error::badInput(file + ": vertex property " + ioutil::quoted(p.name) + " is a list");
-        hasRole[static_cast<int>(p.role)] = true;
-    }
-    if (!hasRole[int(Role::X)] || !hasRole[int(Role::Y)] || !hasRole[int(Role::Z)])
-        return Error::badInput(file + ": vertex element lacks x, y or z");
-
-    // 1. The header's counts against the bytes after it, before anything is allocated: every record of the elements up
-    // to the vertices takes at least its fixed-size properties and list counts (binary) or a value and a separator per
-    // property (ascii).
-    {
-        const size_t available = buf.size() - pos + (format == Format::Ascii ? 1 : 0); // the last line may lack '\n'
-        auto minRecord = [&](const Element& el) {
-            size_t bytes = 0;
-            for (const auto& p : el.props)
-                bytes += format == Format::Ascii ? 2 : ioutil::scalarSize(p.isList ? p.countType : p.type);
-            return format == Format::Ascii ? std::max<size_t>(bytes, 1) : bytes; // ascii: a line per record
-        };
-        double before = 0;
-        for (size_t e = 0; e < vertexIdx; ++e) {
-            WS_TRY(ioutil::checkCount(file, "records of element " + ioutil::quoted(elements[e].name),
-                                      double(elements[e].count), minRecord(elements[e]),
-                                      available - std::min(available, size_t(before))));
-            before += double(elements[e].count) * double(minRecord(elements[e]));
-        }
-        WS_TRY(ioutil::checkCount(file, "vertices", double(vertex.count), minRecord(vertex),
+/// The header's counts against the bytes after it, before anything is allocated: every record of the elements up to
+/// the vertices takes at least its fixed-size properties and list counts (binary) or a value and a separator per
+/// property (ascii).
+Status checkCounts(const std::string& file, const std::vector<uint8_t>& buf, const Header& h, size_t vertexIdx) {
+    const size_t available = buf.size() - h.bodyStart + (h.format == Format::Ascii ? 1 : 0); // last line may lack '\n'
+    auto minRecord = [&](const Element& el) {
+        size_t bytes = 0;
+        for (const auto& p : el.props)
+            bytes += h.format == Format::Ascii ? 2 : ioutil::scalarSize(p.isList ? p.countType : p.type);
+        return h.format == Format::Ascii ? std::max<size_t>(bytes, 1) : bytes; // ascii: a line per record
+    };
+    double before = 0;
+    for (size_t e = 0; e < vertexIdx; ++e) {
+        WS_TRY(ioutil::checkCount(file, "records of element " + ioutil::quoted(h.elements[e].name),
+                                  double(h.elements[e].count), minRecord(h.elements[e]),
                                   available - std::min(available, size_t(before))));
+        before += double(h.elements[e].count) * double(minRecord(h.elements[e]));
     }
+    const Element& vertex = h.elements[vertexIdx];
+    return ioutil::checkCount(file, "vertices", double(vertex.count), minRecord(vertex),
+                              available - std::min(available, size_t(before)));
+}
 
-    RawScan out;
-    out.source = file;
-    for (const auto& p : vertex.props)
-        if ((p.role == Role::X || p.role == Role::Y || p.role == Role::Z) && p.type == Scalar::F32)
-            out.float32Xyz = true;
-    const size_t n = vertex.count;
-    out.xyz.resize(n);
-    const bool keepI = hasRole[int(Role::Intensity)];
-    const bool keepC = hasRole[int(Role::R)] && hasRole[int(Role::G)] && hasRole[int(Role::B)];
-    const bool keepL = hasRole[int(Role::Label)];
-    const bool keepLI = hasRole[int(Role::LabelId)];
-    if (keepI) out.intensity.resize(n);
-    if (keepC) out.colour.resize(n);
-    if (keepL) out.label.resize(n);
-    if (keepLI) out.labelId.resize(n);
-    // Per-point stations count only with the stations' positions; an index past them is an error after the read.
-    const bool keepS = hasRole[int(Role::Station)] && !origins.empty();
-    if (keepS) {
-        out.stations = origins;
-        out.stationOfPoint.resize(n);
-    }
+/// Where the vertex values go: the kept attributes of the scan, sized for the vertex count.
+struct VertexSink {
+    RawScan& out;
+    bool keepI = false, keepC = false, keepL = false, keepLI = false, keepS = false;
 
-    auto store = [&](size_t i, const Property& p, double v) {
+    void store(size_t i, const Property& p, double v) {
         switch (p.role) {
         case Role::X:
             out.xyz[i].x = v;
@@ -245,73 +228,86 @@ Result<RawScan> readPlyRaw(const std::filesystem::path& path) {
         case Role::None:
             break;
         }
-    };
-
-    if (format == Format::Ascii) {
-        // Elements before the vertex element: one record per line.
-        size_t skip = 0;
-        for (size_t e = 0; e < vertexIdx; ++e) skip += elements[e].count;
-        for (size_t s = 0; s < skip; ++s) {
-            if (!ioutil::nextLine(buf, pos, line))
-                return Error::badInput(file + ": file ends inside element " + ioutil::quoted(elements[0].name));
-            ++lineNo;
-        }
-        for (size_t i = 0; i < n; ++i) {
-            do {
-                if (!ioutil::nextLine(buf, pos, line))
-                    return Error::badInput(file + ": file ends after " + std::to_string(i) + " of " +
-                                           std::to_string(n) + " vertices (truncated, or a wrong header count)");
-                ++lineNo;
-            } while (line.find_first_not_of(" \t") == std::string_view::npos);
-            auto f = ioutil::splitFields(line);
-            size_t k = 0;
-            for (const auto& p : vertex.props) {
-                size_t items = 1;
-                if (p.isList) {
-                    double c = 0;
-                    if (k >= f.size() || !ioutil::parseNumber(f[k], c) || !(c >= 0 && c <= double(f.size()))) goto bad;
-                    ++k;
-                    items = static_cast<size_t>(c);
-                    k += items;
-                    if (k > f.size()) goto bad;
-                    continue;
-                }
-                double v = 0;
-                if (k >= f.size() || !ioutil::parseNumber(f[k], v)) goto bad;
-                store(i, p, v);
-                k += items;
-            }
-            if (k != f.size()) goto bad;
-            continue;
-        bad:
-            return Error::badInput(file + ": line " + std::to_string(lineNo) + ": expected " +
-                                   std::to_string(vertex.props.size()) + " vertex values, got " + ioutil::quoted(line));
-        }
-        return out;
     }
+};
 
-    const bool be = format == Format::BinBE;
-    // Skip binary records of earlier elements, honouring list properties.
-    auto skipRecord = [&](const Element& el, size_t& p) -> bool {
-        for (const auto& pr : el.props) {
-            if (pr.isList) {
-                size_t cs = ioutil::scalarSize(pr.countType);
-                if (p + cs > buf.size()) return false;
-                double c = ioutil::loadAsDouble(&buf[p], pr.countType, be);
-                if (!(c >= 0 && c <= double(buf.size()))) return false; // also keeps the size_t cast defined
-                p += cs + static_cast<size_t>(c) * ioutil::scalarSize(pr.type);
-            } else {
-                p += ioutil::scalarSize(pr.type);
+/// The ascii body: the records of the elements before the vertices skipped (one per line), then a line per vertex.
+Status readAsciiBody(const std::string& file, const std::vector<uint8_t>& buf, const Header& h, size_t vertexIdx,
+                     VertexSink& sink) {
+    size_t pos = h.bodyStart, lineNo = h.lineNo;
+    std::string_view line;
+    const Element& vertex = h.elements[vertexIdx];
+    size_t skip = 0;
+    for (size_t e = 0; e < vertexIdx; ++e) skip += h.elements[e].count;
+    for (size_t s = 0; s < skip; ++s) {
+        if (!ioutil::nextLine(buf, pos, line))
+            return Error::badInput(file + ": file ends inside element " + ioutil::quoted(h.elements[0].name));
+        ++lineNo;
+    }
+    const size_t n = vertex.count;
+    for (size_t i = 0; i < n; ++i) {
+        do {
+            if (!ioutil::nextLine(buf, pos, line))
+                return Error::badInput(file + ": file ends after " + std::to_string(i) + " of " + std::to_string(n) +
+                                       " vertices (truncated, or a wrong header count)");
+            ++lineNo;
+        } while (line.find_first_not_of(" \t") == std::string_view::npos);
+        auto f = ioutil::splitFields(line);
+        size_t k = 0;
+        for (const auto& p : vertex.props) {
+            size_t items = 1;
+            if (p.isList) {
+                double c = 0;
+                if (k >= f.size() || !ioutil::parseNumber(f[k], c) || !(c >= 0 && c <= double(f.size()))) goto bad;
+                ++k;
+                items = static_cast<size_t>(c);
+                k += items;
+                if (k > f.size()) goto bad;
+                continue;
             }
-            if (p > buf.size()) return false;
+            double v = 0;
+            if (k >= f.size() || !ioutil::parseNumber(f[k], v)) goto bad;
+            sink.store(i, p, v);
+            k += items;
         }
-        return true;
-    };
-    for (size_t e = 0; e < vertexIdx; ++e)
-        for (size_t r = 0; !elements[e].props.empty() && r < elements[e].count; ++r)
-            if (!skipRecord(elements[e], pos))
-                return Error::badInput(file + ": file ends inside element " + ioutil::quoted(elements[e].name));
+        if (k != f.size()) goto bad;
+        continue;
+    bad:
+        return Error::badInput(file + ": line " + std::to_string(lineNo) + ": expected " +
+                               std::to_string(vertex.props.size()) + " vertex values, got " + ioutil::quoted(line));
+    }
+    return Ok{};
+}
 
+/// Skips one binary record of `el` at `p`, honouring list properties; false when the file ends inside it.
+bool skipRecord(const std::vector<uint8_t>& buf, const Element& el, bool be, size_t& p) {
+    for (const auto& pr : el.props) {
+        if (pr.isList) {
+            size_t cs = ioutil::scalarSize(pr.countType);
+            if (p + cs > buf.size()) return false;
+            double c = ioutil::loadAsDouble(&buf[p], pr.countType, be);
+            if (!(c >= 0 && c <= double(buf.size()))) return false; // also keeps the size_t cast defined
+            p += cs + static_cast<size_t>(c) * ioutil::scalarSize(pr.type);
+        } else {
+            p += ioutil::scalarSize(pr.type);
+        }
+        if (p > buf.size()) return false;
+    }
+    return true;
+}
+
+/// The binary body: earlier elements' records skipped, then the vertices (a fixed stride unless a list is among them).
+Status readBinaryBody(const std::string& file, const std::vector<uint8_t>& buf, const Header& h, size_t vertexIdx,
+                      VertexSink& sink) {
+    const bool be = h.format == Format::BinBE;
+    size_t pos = h.bodyStart;
+    for (size_t e = 0; e < vertexIdx; ++e)
+        for (size_t r = 0; !h.elements[e].props.empty() && r < h.elements[e].count; ++r)
+            if (!skipRecord(buf, h.elements[e], be, pos))
+                return Error::badInput(file + ": file ends inside element " + ioutil::quoted(h.elements[e].name));
+
+    const Element& vertex = h.elements[vertexIdx];
+    const size_t n = vertex.count;
     bool fixed = true;
     size_t stride = 0;
     for (const auto& p : vertex.props) {
@@ -327,22 +323,22 @@ Result<RawScan> readPlyRaw(const std::filesystem::path& path) {
             const uint8_t* rec = &buf[pos + i * stride];
             size_t off = 0;
             for (const auto& p : vertex.props) {
-                if (p.role != Role::None) store(i, p, ioutil::loadAsDouble(rec + off, p.type, be));
+                if (p.role != Role::None) sink.store(i, p, ioutil::loadAsDouble(rec + off, p.type, be));
                 off += ioutil::scalarSize(p.type);
             }
         }
-        return out;
+        return Ok{};
     }
     for (size_t i = 0; i < n; ++i) {
         for (const auto& p : vertex.props) {
             if (p.isList) {
                 Element one{"", 1, {p}};
-                if (!skipRecord(one, pos)) goto truncated;
+                if (!skipRecord(buf, one, be, pos)) goto truncated;
                 continue;
             }
             const size_t s = ioutil::scalarSize(p.type);
             if (pos + s > buf.size()) goto truncated;
-            store(i, p, ioutil::loadAsDouble(&buf[pos], p.type, be));
+            sink.store(i, p, ioutil::loadAsDouble(&buf[pos], p.type, be));
             pos += s;
         }
         continue;
@@ -350,6 +346,70 @@ Result<RawScan> readPlyRaw(const std::filesystem::path& path) {
         return Error::badInput(file + ": file ends after " + std::to_string(i) + " of " + std::to_string(n) +
                                " vertices (truncated, or a wrong header count)");
     }
+    return Ok{};
+}
+
+} // namespace
+
+Result<RawScan> readPlyRaw(const std::filesystem::path& path) {
+    const std::string file = path.string();
+    auto bufR = ioutil::readFile(path);
+    if (!bufR) return bufR.error();
+    const auto& buf = *bufR;
+    if (buf.empty()) return Error::badInput(file + ": empty file");
+
+    // 1. The header, its vertex element and the roles of its properties.
+    auto header = parseHeader(file, buf);
+    if (!header) return header.error();
+    const Header& h = *header;
+    size_t vertexIdx = h.elements.size();
+    for (size_t i = 0; i < h.elements.size(); ++i)
+        if (h.elements[i].name == "vertex") {
+            vertexIdx = i;
+            break;
+        }
+    if (vertexIdx == h.elements.size()) return Error::badInput(file + ": no 'vertex' element");
+    const Element& vertex = h.elements[vertexIdx];
+    bool hasRole[11] = {};
+    for (const auto& p : vertex.props) {
+        if (p.isList && p.role != Role::None)
+            return Error::badInput(file + ": vertex property " + ioutil::quoted(p.name) + " is a list");
+        hasRole[static_cast<int>(p.role)] = true;
+    }
+    if (!hasRole[int(Role::X)] || !hasRole[int(Role::Y)] || !hasRole[int(Role::Z)])
+        return Error::badInput(file + ": vertex element lacks x, y or z");
+    // 2. The counts against the file's size, before anything is allocated.
+    WS_TRY(checkCounts(file, buf, h, vertexIdx));
+
+    // 3. The kept attributes, sized.
+    RawScan out;
+    out.source = file;
+    for (const auto& p : vertex.props)
+        if ((p.role == Role::X || p.role == Role::Y || p.role == Role::Z) && p.type == Scalar::F32)
+            out.float32Xyz = true;
+    const size_t n = vertex.count;
+    out.xyz.resize(n);
+    VertexSink sink{out};
+    sink.keepI = hasRole[int(Role::Intensity)];
+    sink.keepC = hasRole[int(Role::R)] && hasRole[int(Role::G)] && hasRole[int(Role::B)];
+    sink.keepL = hasRole[int(Role::Label)];
+    sink.keepLI = hasRole[int(Role::LabelId)];
+    if (sink.keepI) out.intensity.resize(n);
+    if (sink.keepC) out.colour.resize(n);
+    if (sink.keepL) out.label.resize(n);
+    if (sink.keepLI) out.labelId.resize(n);
+    // Per-point stations count only with the stations' positions; an index past them is an error after the read.
+    sink.keepS = hasRole[int(Role::Station)] && !h.origins.empty();
+    if (sink.keepS) {
+        out.stations = h.origins;
+        out.stationOfPoint.resize(n);
+    }
+
+    // 4. The body.
+    if (h.format == Format::Ascii)
+        WS_TRY(readAsciiBody(file, buf, h, vertexIdx, sink));
+    else
+        WS_TRY(readBinaryBody(file, buf, h, vertexIdx, sink));
     return out;
 }
 
