@@ -108,18 +108,53 @@ glm::dvec3 poseExtent(const Clip& clip, size_t frame) {
     return hi - lo;
 }
 
-} // namespace
-
-Result<Clip> parseBvh(std::string_view text, const std::string& src, const BvhReadConfig& cfg) {
-    if (cfg.unitScale < 0 || cfg.unitScale > 1000 || !std::isfinite(cfg.unitScale))
-        return Error::badInput(src + ": unit scale " + std::to_string(cfg.unitScale) + " is outside (0, 1000] m/unit");
-    Tokenizer tok(text);
+/// A joint's CHANNELS line after the keyword: the count, then that many channel names.
+Status parseChannels(Tokenizer& tok, const std::string& src, RawJoint& rj) {
     std::string_view t;
-    if (!tok.next(t) || t != "HIERARCHY") return errAt(src, tok.line(), "not a BVH file (expected HIERARCHY)");
+    if (rj.joint.isEndSite) return errAt(src, tok.line(), "an End Site cannot have CHANNELS");
+    if (!tok.next(t)) return errAt(src, tok.line(), "file ends inside CHANNELS (truncated hierarchy)");
+    double n = 0;
+    if (!toDouble(t, n) || n < 0 || n > 6 || n != std::floor(n))
+        return errAt(src, tok.line(), "channel count '" + std::string(t) + "' is not a number in 0..6");
+    const size_t declLine = tok.line();
+    for (int k = 0; k < int(n); ++k) {
+        // A channel count larger than the names that follow shows up as a keyword where a name should be.
+        if (!tok.next(t)) return errAt(src, declLine, "file ends inside CHANNELS (truncated hierarchy)");
+        Channel c;
+        if (t == "Xposition")
+            c = Channel::Xpos;
+        else if (t == "Yposition")
+            c = Channel::Ypos;
+        else if (t == "Zposition")
+            c = Channel::Zpos;
+        else if (t == "Xrotation")
+            c = Channel::Xrot;
+        else if (t == "Yrotation")
+            c = Channel::Yrot;
+        else if (t == "Zrotation")
+            c = Channel::Zrot;
+        else
+            return errAt(src, tok.line(),
+                         "joint '" + rj.joint.name + "' declares " + std::to_string(int(n)) + " channels but '" +
+                             std::string(t) + "' is not a channel name");
+        if (c <= Channel::Zpos) rj.joint.hasPositionChannels = true;
+        rj.channels.push_back(c);
+    }
+    return Ok{};
+}
 
+/// The joints of the hierarchy, in file order, and their channels.
+struct Hierarchy {
     std::vector<RawJoint> joints;
-    std::vector<int> stack; // open joints
     size_t totalChannels = 0;
+};
+
+/// ROOT/JOINT/End Site blocks with OFFSET and CHANNELS, after HIERARCHY and up to MOTION.
+Result<Hierarchy> parseHierarchy(Tokenizer& tok, const std::string& src) {
+    Hierarchy h;
+    auto& joints = h.joints;
+    std::vector<int> stack; // open joints
+    std::string_view t;
     auto readVec3 = [&](glm::dvec3& v) -> Status {
         for (int k = 0; k < 3; ++k) {
             if (!tok.next(t)) return errAt(src, tok.line(), "file ends inside an OFFSET (truncated hierarchy)");
@@ -128,8 +163,6 @@ Result<Clip> parseBvh(std::string_view text, const std::string& src, const BvhRe
         }
         return Ok{};
     };
-
-    // 1. Hierarchy: ROOT/JOINT/End Site blocks with OFFSET and CHANNELS.
     bool sawRoot = false;
     while (true) {
         if (!tok.next(t))
@@ -162,36 +195,8 @@ Result<Clip> parseBvh(std::string_view text, const std::string& src, const BvhRe
         } else if (t == "CHANNELS") {
             if (stack.empty()) return errAt(src, tok.line(), "CHANNELS outside a joint");
             auto& rj = joints[size_t(stack.back())];
-            if (rj.joint.isEndSite) return errAt(src, tok.line(), "an End Site cannot have CHANNELS");
-            if (!tok.next(t)) return errAt(src, tok.line(), "file ends inside CHANNELS (truncated hierarchy)");
-            double n = 0;
-            if (!toDouble(t, n) || n < 0 || n > 6 || n != std::floor(n))
-                return errAt(src, tok.line(), "channel count '" + std::string(t) + "' is not a number in 0..6");
-            const size_t declLine = tok.line();
-            for (int k = 0; k < int(n); ++k) {
-                // A channel count larger than the names that follow shows up as a keyword where a name should be.
-                if (!tok.next(t)) return errAt(src, declLine, "file ends inside CHANNELS (truncated hierarchy)");
-                Channel c;
-                if (t == "Xposition")
-                    c = Channel::Xpos;
-                else if (t == "Yposition")
-                    c = Channel::Ypos;
-                else if (t == "Zposition")
-                    c = Channel::Zpos;
-                else if (t == "Xrotation")
-                    c = Channel::Xrot;
-                else if (t == "Yrotation")
-                    c = Channel::Yrot;
-                else if (t == "Zrotation")
-                    c = Channel::Zrot;
-                else
-                    return errAt(src, tok.line(),
-                                 "joint '" + rj.joint.name + "' declares " + std::to_string(int(n)) +
-                                     " channels but '" + std::string(t) + "' is not a channel name");
-                if (c <= Channel::Zpos) rj.joint.hasPositionChannels = true;
-                rj.channels.push_back(c);
-            }
-            totalChannels += rj.channels.size();
+            WS_TRY(parseChannels(tok, src, rj));
+            h.totalChannels += rj.channels.size();
         } else if (t == "}") {
             if (stack.empty()) return errAt(src, tok.line(), "unbalanced '}'");
             stack.pop_back();
@@ -204,10 +209,12 @@ Result<Clip> parseBvh(std::string_view text, const std::string& src, const BvhRe
     if (!sawRoot || joints.empty()) return errAt(src, tok.line(), "the hierarchy has no ROOT joint");
     if (!stack.empty())
         return errAt(src, tok.line(), "MOTION before the hierarchy's braces close (truncated hierarchy)");
+    return h;
+}
 
-    // 2. Motion header.
-    size_t frames = 0;
-    double frameTime = 0;
+/// "Frames: N" and "Frame Time: T" after MOTION.
+Status parseMotionHeader(Tokenizer& tok, const std::string& src, size_t& frames, double& frameTime) {
+    std::string_view t;
     if (!tok.next(t) || t != "Frames:") return errAt(src, tok.line(), "expected 'Frames:' after MOTION");
     {
         double n = 0;
@@ -220,16 +227,13 @@ Result<Clip> parseBvh(std::string_view text, const std::string& src, const BvhRe
     if (!tok.next(t) || t != "Time:") return errAt(src, tok.line(), "expected 'Frame Time:'");
     if (!tok.next(t) || !toDouble(t, frameTime) || frameTime <= 0 || frameTime > 10)
         return errAt(src, tok.line(), "frame time is not a number in (0, 10] s");
+    return Ok{};
+}
 
-    // 3. Motion data: one line per frame with exactly totalChannels numbers.
-    Clip clip;
-    clip.source = src;
-    clip.frameTime = frameTime;
-    clip.frameCount = frames;
-    for (auto& rj : joints) clip.joints.push_back(rj.joint);
-    const size_t nj = joints.size();
-    clip.localTranslation.resize(frames * nj);
-    clip.localRotation.resize(frames * nj, glm::dquat(1, 0, 0, 0));
+/// The motion data: one line per frame with exactly totalChannels numbers, into the clip's local poses.
+Status parseFrames(Tokenizer& tok, const std::string& src, const Hierarchy& h, Clip& clip) {
+    std::string_view t;
+    const size_t frames = clip.frameCount, nj = h.joints.size(), totalChannels = h.totalChannels;
     std::vector<double> values(totalChannels);
     for (size_t f = 0; f < frames; ++f) {
         if (tok.atEnd())
@@ -258,9 +262,9 @@ Result<Clip> parseBvh(std::string_view text, const std::string& src, const BvhRe
                              " channels the hierarchy declares (channel count mismatch)");
         size_t k = 0;
         for (size_t j = 0; j < nj; ++j) {
-            glm::dvec3 tr = joints[j].joint.offset;
+            glm::dvec3 tr = h.joints[j].joint.offset;
             glm::dquat q(1, 0, 0, 0);
-            for (Channel c : joints[j].channels) {
+            for (Channel c : h.joints[j].channels) {
                 const double v = values[k++];
                 if (c <= Channel::Zpos)
                     tr[int(c)] = v; // replaces the offset component
@@ -274,24 +278,30 @@ Result<Clip> parseBvh(std::string_view text, const std::string& src, const BvhRe
     if (!tok.atEnd())
         return errAt(src, tok.peekLine(),
                      "more data after the " + std::to_string(frames) + " frames the header declares");
+    return Ok{};
+}
 
-    // 4. Calibration frame (T-pose) at the start.
-    if (cfg.dropCalibrationFrame && frames >= 4) {
-        double jump01 = 0, jump12 = 0;
-        for (size_t j = 0; j < nj; ++j) {
-            jump01 = std::max(jump01, rotationAngle(clip.localRotation[j], clip.localRotation[nj + j]));
-            jump12 = std::max(jump12, rotationAngle(clip.localRotation[nj + j], clip.localRotation[2 * nj + j]));
-        }
-        if (jump01 > glm::radians(45.0) && jump12 < glm::radians(15.0)) {
-            clip.localTranslation.erase(clip.localTranslation.begin(), clip.localTranslation.begin() + long(nj));
-            clip.localRotation.erase(clip.localRotation.begin(), clip.localRotation.begin() + long(nj));
-            clip.frameCount = --frames;
-            clip.droppedLeadingFrames = 1;
-        }
+/// Drops a calibration frame (T-pose) at the start: a jump of over 45° into frame 1, then under 15° on to frame 2.
+void dropCalibrationFrame(Clip& clip) {
+    const size_t nj = clip.joints.size();
+    if (clip.frameCount < 4) return;
+    double jump01 = 0, jump12 = 0;
+    for (size_t j = 0; j < nj; ++j) {
+        jump01 = std::max(jump01, rotationAngle(clip.localRotation[j], clip.localRotation[nj + j]));
+        jump12 = std::max(jump12, rotationAngle(clip.localRotation[nj + j], clip.localRotation[2 * nj + j]));
     }
+    if (jump01 > glm::radians(45.0) && jump12 < glm::radians(15.0)) {
+        clip.localTranslation.erase(clip.localTranslation.begin(), clip.localTranslation.begin() + long(nj));
+        clip.localRotation.erase(clip.localRotation.begin(), clip.localRotation.begin() + long(nj));
+        --clip.frameCount;
+        clip.droppedLeadingFrames = 1;
+    }
+}
 
-    // 5. Units and axes, converted once here.
-    const glm::dvec3 extent = poseExtent(clip, frames / 2);
+/// Units and axes, converted once here: to metres (cfg.unitScale, or the unit that makes the skeleton about 1.6 m
+/// tall) and to Z up.
+void convertUnitsAndAxes(Clip& clip, const BvhReadConfig& cfg) {
+    const glm::dvec3 extent = poseExtent(clip, clip.frameCount / 2);
     int up = 1;
     if (cfg.upAxis == BvhUpAxis::Z)
         up = 2;
@@ -317,6 +327,38 @@ Result<Clip> parseBvh(std::string_view text, const std::string& src, const BvhRe
     for (auto& j : clip.joints) j.offset = toZUp * (j.offset * scale);
     for (auto& v : clip.localTranslation) v = toZUp * (v * scale);
     for (auto& q : clip.localRotation) q = glm::normalize(toZUp * q * toZUpInv);
+}
+
+} // namespace
+
+Result<Clip> parseBvh(std::string_view text, const std::string& src, const BvhReadConfig& cfg) {
+    if (cfg.unitScale < 0 || cfg.unitScale > 1000 || !std::isfinite(cfg.unitScale))
+        return Error::badInput(src + ": unit scale " + std::to_string(cfg.unitScale) + " is outside (0, 1000] m/unit");
+    Tokenizer tok(text);
+    std::string_view t;
+    if (!tok.next(t) || t != "HIERARCHY") return errAt(src, tok.line(), "not a BVH file (expected HIERARCHY)");
+
+    // 1. Hierarchy; 2. motion header.
+    auto hierarchy = parseHierarchy(tok, src);
+    if (!hierarchy) return hierarchy.error();
+    size_t frames = 0;
+    double frameTime = 0;
+    WS_TRY(parseMotionHeader(tok, src, frames, frameTime));
+
+    // 3. Motion data.
+    Clip clip;
+    clip.source = src;
+    clip.frameTime = frameTime;
+    clip.frameCount = frames;
+    for (auto& rj : hierarchy->joints) clip.joints.push_back(rj.joint);
+    const size_t nj = hierarchy->joints.size();
+    clip.localTranslation.resize(frames * nj);
+    clip.localRotation.resize(frames * nj, glm::dquat(1, 0, 0, 0));
+    WS_TRY(parseFrames(tok, src, *hierarchy, clip));
+
+    // 4. Calibration frame at the start; 5. units and axes.
+    if (cfg.dropCalibrationFrame) dropCalibrationFrame(clip);
+    convertUnitsAndAxes(clip, cfg);
     return clip;
 }
 
