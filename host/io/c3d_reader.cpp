@@ -160,19 +160,23 @@ std::optional<double> lengthMetres(const C3dParameters& p, std::initializer_list
     return std::nullopt;
 }
 
-} // namespace
+/// The header's processor and parameter section, and the parameters in it.
+struct ParameterSection {
+    size_t paramBlock = 0; ///< first block of the section (1-based)
+    size_t nblocks = 0;    ///< its length in blocks
+};
 
-Result<C3dFile> parseC3d(const std::vector<uint8_t>& b, const std::string& src) {
+Result<ParameterSection> parseHeaderAndParameters(const std::vector<uint8_t>& b, const std::string& src, C3dFile& out) {
     if (b.size() < 2 * BLOCK) return bad(src, "not a C3D file (shorter than the header and one parameter block)");
     if (b[1] != 0x50) return bad(src, "not a C3D file (the header's key byte is not 0x50)");
-    const size_t paramBlock = b[0];
-    if (paramBlock < 2)
-        return bad(src,
-                   "the header points to parameter block " + std::to_string(paramBlock) + " (wrong parameter block)");
-    const size_t pstart = (paramBlock - 1) * BLOCK;
+    ParameterSection sec;
+    sec.paramBlock = b[0];
+    if (sec.paramBlock < 2)
+        return bad(src, "the header points to parameter block " + std::to_string(sec.paramBlock) +
+                            " (wrong parameter block)");
+    const size_t pstart = (sec.paramBlock - 1) * BLOCK;
     if (pstart + 4 > b.size())
         return bad(src, "the parameter section lies past the end of the file (wrong parameter block)");
-    C3dFile out;
     const int proc = int(b[pstart + 3]);
     if (proc == 84)
         out.processor = C3dProcessor::Intel;
@@ -183,18 +187,35 @@ Result<C3dFile> parseC3d(const std::vector<uint8_t>& b, const std::string& src) 
     else
         return bad(src, "unknown processor type " + std::to_string(proc) +
                             " in the parameter block (expected 84 Intel, 85 DEC or 86 MIPS; wrong parameter block)");
-    const size_t nblocks = b[pstart + 2];
-    if (nblocks == 0) return bad(src, "the parameter section declares zero blocks (wrong parameter block)");
-    const size_t pend = std::min(b.size(), pstart + nblocks * BLOCK);
+    sec.nblocks = b[pstart + 2];
+    if (sec.nblocks == 0) return bad(src, "the parameter section declares zero blocks (wrong parameter block)");
+    const size_t pend = std::min(b.size(), pstart + sec.nblocks * BLOCK);
     const Decoder dec(b, out.processor);
     auto paramsR = parseParameters(b, pstart, pend, dec, src);
     if (!paramsR) return paramsR.error();
     out.parameters = std::move(*paramsR);
-    const auto& P = out.parameters;
+    return sec;
+}
 
-    // Header values, the POINT group where it is more precise.
-    const int nPointsHdr = dec.u16(2), analogPerFrame = dec.u16(4);
-    const int first = dec.u16(6), last = dec.u16(8);
+/// The points' layout: header values, the POINT group where it is more precise.
+struct PointLayout {
+    size_t nPoints = 0;
+    int analogPerFrame = 0;
+    int first = 0; ///< the header's first frame
+    double scale = 0, rate = 0;
+    size_t dataStart = 0; ///< first block of the data section (1-based)
+    long frames = 0;
+    std::vector<std::string> labels;
+    std::vector<bool> isAngle; ///< angle outputs rather than markers
+};
+
+Result<PointLayout> pointLayout(const Decoder& dec, const C3dParameters& P, const ParameterSection& sec,
+                                const std::string& src) {
+    PointLayout L;
+    const int nPointsHdr = dec.u16(2);
+    L.analogPerFrame = dec.u16(4);
+    L.first = dec.u16(6);
+    const int last = dec.u16(8);
     const double scaleHdr = dec.f32(12);
     const size_t dataBlock = dec.u16(16);
     const double rateHdr = dec.f32(20);
@@ -202,77 +223,76 @@ Result<C3dFile> parseC3d(const std::vector<uint8_t>& b, const std::string& src) 
     const auto* labelsP = find(P, "POINT:LABELS");
     if (!usedP || usedP->numbers.empty() || !labelsP)
         return bad(src, "the parameter section lacks POINT:USED or POINT:LABELS (wrong parameter block)");
-    size_t nPoints = size_t(uint16_t(int16_t(usedP->numbers[0])));
+    L.nPoints = size_t(uint16_t(int16_t(usedP->numbers[0])));
+    const size_t nPoints = L.nPoints;
     if (nPoints != size_t(nPointsHdr))
         return bad(src, "POINT:USED (" + std::to_string(nPoints) + ") disagrees with the header's point count (" +
                             std::to_string(nPointsHdr) + "; wrong parameter block)");
-    double scale = number(P, "POINT:SCALE").value_or(scaleHdr);
-    double rate = number(P, "POINT:RATE").value_or(rateHdr);
-    if (!(rate > 0 && rate < 1e5)) return bad(src, "the point rate " + std::to_string(rate) + " Hz is not valid");
-    size_t dataStart = dataBlock;
-    if (auto ds = number(P, "POINT:DATA_START")) dataStart = size_t(uint16_t(int16_t(*ds)));
-    if (dataStart < paramBlock + nblocks)
-        return bad(src, "the data section (block " + std::to_string(dataStart) + ") overlaps the parameter section");
-    long frames = long(last) - long(first) + 1;
+    L.scale = number(P, "POINT:SCALE").value_or(scaleHdr);
+    L.rate = number(P, "POINT:RATE").value_or(rateHdr);
+    if (!(L.rate > 0 && L.rate < 1e5)) return bad(src, "the point rate " + std::to_string(L.rate) + " Hz is not valid");
+    L.dataStart = dataBlock;
+    if (auto ds = number(P, "POINT:DATA_START")) L.dataStart = size_t(uint16_t(int16_t(*ds)));
+    if (L.dataStart < sec.paramBlock + sec.nblocks)
+        return bad(src, "the data section (block " + std::to_string(L.dataStart) + ") overlaps the parameter section");
+    L.frames = long(last) - long(L.first) + 1;
     if (auto fr = number(P, "POINT:FRAMES")) {
         long v = long(*fr);
         if (v < 0) v += 65536; // int16 counts above 32767
-        if (v > frames) frames = v;
+        if (v > L.frames) L.frames = v;
     }
-    if (frames <= 0) return bad(src, "the file declares zero frames");
-    out.pointScale = scale;
-    out.firstFrame = first;
+    if (L.frames <= 0) return bad(src, "the file declares zero frames");
 
-    std::vector<std::string> labels = labelsP->strings;
+    L.labels = labelsP->strings;
     for (int k = 2; k <= 9; ++k)
         if (const auto* more = find(P, "POINT:LABELS" + std::to_string(k)))
-            labels.insert(labels.end(), more->strings.begin(), more->strings.end());
-    labels.resize(nPoints);
+            L.labels.insert(L.labels.end(), more->strings.begin(), more->strings.end());
+    L.labels.resize(nPoints);
     for (size_t i = 0; i < nPoints; ++i)
-        if (labels[i].empty()) labels[i] = "POINT" + std::to_string(i + 1);
-    std::string units = "mm";
-    if (const auto* u = find(P, "POINT:UNITS"); u && !u->strings.empty()) units = u->strings[0];
-    out.pointUnits = units;
-    const std::string lu = upper(units);
-    const double toMetres = lu == "M" ? 1.0 : lu == "CM" ? 0.01 : 0.001;
+        if (L.labels[i].empty()) L.labels[i] = "POINT" + std::to_string(i + 1);
     // Points that are angles: POINT:ANGLES if the file lists them, else labels ending in "Angles".
-    std::vector<bool> isAngle(nPoints, false);
+    L.isAngle.assign(nPoints, false);
     if (const auto* a = find(P, "POINT:ANGLES"); a && !a->strings.empty()) {
         for (size_t i = 0; i < nPoints; ++i)
-            isAngle[i] = std::find(a->strings.begin(), a->strings.end(), labels[i]) != a->strings.end();
+            L.isAngle[i] = std::find(a->strings.begin(), a->strings.end(), L.labels[i]) != a->strings.end();
     } else {
         for (size_t i = 0; i < nPoints; ++i) {
-            const std::string u = upper(labels[i]);
-            isAngle[i] = u.size() > 6 && u.compare(u.size() - 6, 6, "ANGLES") == 0;
+            const std::string u = upper(L.labels[i]);
+            L.isAngle[i] = u.size() > 6 && u.compare(u.size() - 6, 6, "ANGLES") == 0;
         }
     }
+    return L;
+}
 
-    // Data section.
-    const bool isFloat = scale < 0;
+/// The data section: the markers (metres) and angle outputs (radians) of every frame.
+Status readPointData(const std::vector<uint8_t>& b, const Decoder& dec, const PointLayout& L, double toMetres,
+                     const std::string& src, Clip& clip) {
+    const size_t nPoints = L.nPoints;
+    const long frames = L.frames;
+    const bool isFloat = L.scale < 0;
     const size_t word = isFloat ? 4 : 2;
-    const size_t frameBytes = (nPoints * 4 + size_t(analogPerFrame)) * word;
-    const size_t dstart = (dataStart - 1) * BLOCK;
+    const size_t frameBytes = (nPoints * 4 + size_t(L.analogPerFrame)) * word;
+    const size_t dstart = (L.dataStart - 1) * BLOCK;
     const size_t need = dstart + frameBytes * size_t(frames);
     if (need > b.size())
         return bad(src,
                    "the data section holds " +
                        std::to_string(b.size() > dstart ? (b.size() - dstart) / std::max<size_t>(1, frameBytes) : 0) +
                        " of the " + std::to_string(frames) + " frames declared (truncated file)");
-    Clip& clip = out.clip;
     clip.source = src;
-    clip.frameTime = 1.0 / rate;
+    clip.frameTime = 1.0 / L.rate;
     clip.frameCount = size_t(frames);
     std::vector<size_t> markerIdx(nPoints, SIZE_MAX);
     for (size_t i = 0; i < nPoints; ++i) {
-        if (isAngle[i]) {
-            clip.angleOutputs[labels[i]].assign(size_t(frames), glm::dvec3(NaN));
+        if (L.isAngle[i]) {
+            clip.angleOutputs[L.labels[i]].assign(size_t(frames), glm::dvec3(NaN));
         } else {
             markerIdx[i] = clip.markerNames.size();
-            clip.markerNames.push_back(labels[i]);
+            clip.markerNames.push_back(L.labels[i]);
         }
     }
     clip.markers.assign(size_t(frames) * clip.markerNames.size(), glm::dvec3(NaN));
-    const double s = std::abs(scale);
+    const double s = std::abs(L.scale);
     constexpr double DEG = 3.14159265358979323846 / 180.0;
     for (size_t f = 0; f < size_t(frames); ++f) {
         const size_t base = dstart + f * frameBytes;
@@ -291,36 +311,38 @@ Result<C3dFile> parseC3d(const std::vector<uint8_t>& b, const std::string& src) 
             const bool valid = residual >= 0 && !(v.x == 0 && v.y == 0 && v.z == 0) && std::isfinite(v.x) &&
                                std::isfinite(v.y) && std::isfinite(v.z);
             if (!valid) continue;
-            if (isAngle[i])
-                clip.angleOutputs[labels[i]][f] = v * DEG;
+            if (L.isAngle[i])
+                clip.angleOutputs[L.labels[i]][f] = v * DEG;
             else
                 clip.markers[f * clip.markerNames.size() + markerIdx[i]] = v * toMetres;
         }
     }
+    return Ok{};
+}
 
-    // Events: times are seconds from the capture's start; the trial starts at the header's first frame.
+/// Events: times are seconds from the capture's start; the trial starts at the header's first frame.
+void readEvents(const C3dParameters& P, int first, double rate, Clip& clip) {
     const auto* evUsed = find(P, "EVENT:USED");
     const auto* evCtx = find(P, "EVENT:CONTEXTS");
     const auto* evLab = find(P, "EVENT:LABELS");
     const auto* evTime = find(P, "EVENT:TIMES");
-    if (evUsed && evCtx && evLab && evTime && !evUsed->numbers.empty()) {
-        const size_t n = size_t(std::max(0.0, evUsed->numbers[0]));
-        const double t0 = double(first - 1) / rate;
-        for (size_t k = 0;
-             k < n && k < evCtx->strings.size() && k < evLab->strings.size() && 2 * k + 1 < evTime->numbers.size();
-             ++k) {
-            ClipEvent e;
-            e.context = evCtx->strings[k];
-            e.label = evLab->strings[k];
-            e.time = evTime->numbers[2 * k] * 60.0 + evTime->numbers[2 * k + 1] - t0;
-            clip.events.push_back(e);
-        }
-        std::sort(clip.events.begin(), clip.events.end(),
-                  [](const ClipEvent& a, const ClipEvent& c) { return a.time < c.time; });
+    if (!evUsed || !evCtx || !evLab || !evTime || evUsed->numbers.empty()) return;
+    const size_t n = size_t(std::max(0.0, evUsed->numbers[0]));
+    const double t0 = double(first - 1) / rate;
+    for (size_t k = 0;
+         k < n && k < evCtx->strings.size() && k < evLab->strings.size() && 2 * k + 1 < evTime->numbers.size(); ++k) {
+        ClipEvent e;
+        e.context = evCtx->strings[k];
+        e.label = evLab->strings[k];
+        e.time = evTime->numbers[2 * k] * 60.0 + evTime->numbers[2 * k + 1] - t0;
+        clip.events.push_back(e);
     }
+    std::sort(clip.events.begin(), clip.events.end(),
+              [](const ClipEvent& a, const ClipEvent& c) { return a.time < c.time; });
+}
 
-    // Subject.
-    auto& sp = clip.subject;
+/// The subject's measurements from the PROCESSING and SUBJECTS groups.
+void readSubject(const C3dParameters& P, SubjectParameters& sp) {
     sp.height = lengthMetres(P, {"PROCESSING:HEIGHT", "SUBJECTS:HEIGHT"});
     if (auto m = number(P, "PROCESSING:BODYMASS"); m && *m > 0) sp.mass = *m;
     sp.legLengthL = lengthMetres(P, {"PROCESSING:LLEGLENGTH"});
@@ -331,6 +353,31 @@ Result<C3dFile> parseC3d(const std::vector<uint8_t>& b, const std::string& src) 
     sp.ankleWidthR = lengthMetres(P, {"PROCESSING:RANKLEWIDTH"});
     sp.markerDiameter = lengthMetres(P, {"PROCESSING:MARKERDIAMETER"});
     if (const auto* nm = find(P, "SUBJECTS:NAMES"); nm && !nm->strings.empty()) sp.name = nm->strings[0];
+}
+
+} // namespace
+
+Result<C3dFile> parseC3d(const std::vector<uint8_t>& b, const std::string& src) {
+    // 1. Header and parameter section; 2. the points' layout.
+    C3dFile out;
+    auto sec = parseHeaderAndParameters(b, src, out);
+    if (!sec) return sec.error();
+    const Decoder dec(b, out.processor);
+    const auto& P = out.parameters;
+    auto layout = pointLayout(dec, P, *sec, src);
+    if (!layout) return layout.error();
+    out.pointScale = layout->scale;
+    out.firstFrame = layout->first;
+    std::string units = "mm";
+    if (const auto* u = find(P, "POINT:UNITS"); u && !u->strings.empty()) units = u->strings[0];
+    out.pointUnits = units;
+    const std::string lu = upper(units);
+    const double toMetres = lu == "M" ? 1.0 : lu == "CM" ? 0.01 : 0.001;
+
+    // 3. Data section; 4. events; 5. subject.
+    WS_TRY(readPointData(b, dec, *layout, toMetres, src, out.clip));
+    readEvents(P, layout->first, layout->rate, out.clip);
+    readSubject(P, out.clip.subject);
     return out;
 }
 
