@@ -129,6 +129,208 @@ std::vector<Rect> rects(Obj& o, const std::string& k) {
     return out;
 }
 
+/// The storeys' heights, for the defaults of the elements that stand on one.
+struct Storeys {
+    const std::vector<Storey>& list;
+    double z(int s) const { return s >= 0 && size_t(s) < list.size() ? list[size_t(s)].floorZ : 0.0; }
+    double top(int s) const {
+        return s >= 0 && size_t(s) < list.size() ? list[size_t(s)].floorZ + list[size_t(s)].height : 3.0;
+    }
+};
+
+FloorSpec parseFloor(const json& j, const std::string& path, size_t, const Storeys& storeys) {
+    Obj o(j, path);
+    FloorSpec f;
+    f.id = o.integer("id");
+    f.name = o.str("name", "floor " + std::to_string(f.id));
+    f.kind = o.str("kind", "room");
+    f.storey = o.integer("storey", 0);
+    f.z = o.num("z", storeys.z(f.storey));
+    f.thickness = o.num("thickness", 0.2);
+    f.rects = rects(o, "rects");
+    o.done();
+    return f;
+}
+
+CeilingSpec parseCeiling(const json& j, const std::string& path, size_t, const Storeys& storeys) {
+    Obj o(j, path);
+    CeilingSpec c;
+    c.storey = o.integer("storey", 0);
+    c.z = o.num("z", storeys.top(c.storey));
+    c.thickness = o.num("thickness", 0.2);
+    c.rects = rects(o, "rects");
+    o.done();
+    return c;
+}
+
+OpeningSpec parseOpening(const json& j, const std::string& path, size_t k, const std::string& wallName) {
+    Obj p(j, path);
+    OpeningSpec op;
+    op.name = p.str("name", wallName + " opening " + std::to_string(k));
+    op.kind = p.str("kind", "door");
+    if (op.kind != "door" && op.kind != "passage" && op.kind != "opening" && op.kind != "window")
+        p.fail("kind must be door, passage, opening or window");
+    op.at = p.num("at");
+    op.width = p.num("width");
+    op.bottom = p.num("bottom", 0);
+    op.top = p.num("top", 2.1);
+    op.threshold = p.num("threshold", 0);
+    for (const auto& c : p.array("connects")) {
+        if (!c.is_number_integer()) p.fail("connects: expected surface ids");
+        op.connects.push_back(c.get<int>());
+    }
+    p.done();
+    return op;
+}
+
+WallSpec parseWall(const json& j, const std::string& path, size_t i, const Storeys& storeys) {
+    Obj o(j, path);
+    WallSpec w;
+    w.name = o.str("name", "wall " + std::to_string(i));
+    w.storey = o.integer("storey", 0);
+    auto a = o.nums("from", 2), b = o.nums("to", 2);
+    w.from = {a[0], a[1]};
+    w.to = {b[0], b[1]};
+    w.thickness = o.num("thickness", 0.15);
+    w.z0 = o.num("z0", storeys.z(w.storey) - 0.2);
+    w.z1 = o.num("z1", storeys.top(w.storey));
+    const json& ops = o.array("openings");
+    for (size_t k = 0; k < ops.size(); ++k)
+        w.openings.push_back(parseOpening(ops[k], idx(o.at("openings"), k), k, w.name));
+    o.done();
+    return w;
+}
+
+StairSpec parseStair(const json& j, const std::string& path, size_t i, const Storeys& storeys) {
+    Obj o(j, path);
+    StairSpec s;
+    s.name = o.str("name", "stairs " + std::to_string(i));
+    s.fromStorey = o.integer("from_storey", 0);
+    s.toStorey = o.integer("to_storey", 1);
+    s.dir = toDir(o.str("dir"), o.at("dir"));
+    s.start = o.num("start");
+    auto ac = o.nums("across", 2);
+    s.across0 = ac[0], s.across1 = ac[1];
+    s.baseZ = o.num("base_z", storeys.z(s.fromStorey));
+    s.riser = o.num("riser", 0.16);
+    s.tread = o.num("tread", 0.28);
+    for (const auto& f : o.array("flights")) {
+        if (!f.is_number_integer()) o.fail("flights: expected riser counts");
+        s.flights.push_back(f.get<int>());
+    }
+    s.landingLength = o.num("landing_length", 1.2);
+    s.firstSurfaceId = o.integer("first_surface_id");
+    o.done();
+    return s;
+}
+
+RampSpec parseRamp(const json& j, const std::string& path, size_t, const Storeys& storeys) {
+    Obj o(j, path);
+    RampSpec p;
+    p.id = o.integer("id");
+    p.name = o.str("name", "ramp " + std::to_string(p.id));
+    p.storey = o.integer("storey", 0);
+    p.rect = toRect(o.nums("rect", 4));
+    p.dir = toDir(o.str("dir"), o.at("dir"));
+    p.z0 = o.num("z0");
+    p.z1 = o.num("z1");
+    p.baseZ = o.num("base_z", storeys.z(p.storey));
+    o.done();
+    return p;
+}
+
+FurnitureSpec parseFurniture(const json& j, const std::string& path, size_t i) {
+    Obj o(j, path);
+    FurnitureSpec f;
+    f.name = o.str("name", "furniture " + std::to_string(i));
+    f.kind = o.str("kind", "box");
+    f.surfaceId = o.integer("surface_id");
+    f.rect = toRect(o.nums("rect", 4));
+    f.baseZ = o.num("base_z", 0);
+    f.height = o.num("height");
+    f.topThickness = o.num("top_thickness", 0.03);
+    f.leg = o.num("leg", 0.05);
+    o.done();
+    return f;
+}
+
+ColumnSpec parseColumn(const json& j, const std::string& path, size_t i) {
+    Obj o(j, path);
+    ColumnSpec c;
+    c.name = o.str("name", "column " + std::to_string(i));
+    auto centre = o.nums("centre", 2);
+    c.centre = {centre[0], centre[1]};
+    c.radius = o.num("radius");
+    c.round = o.boolean("round", true);
+    c.z0 = o.num("z0", -0.2);
+    c.z1 = o.num("z1", 3.0);
+    o.done();
+    return c;
+}
+
+BarrierSpec parseBarrier(const json& j, const std::string& path, size_t i) {
+    Obj o(j, path);
+    BarrierSpec b;
+    b.name = o.str("name", "barrier " + std::to_string(i));
+    b.kind = o.str("kind", "cable");
+    b.rect = toRect(o.nums("rect", 4));
+    b.baseZ = o.num("base_z", 0);
+    b.height = o.num("height");
+    b.onSurface = o.integer("on_surface", 0);
+    o.done();
+    return b;
+}
+
+void parseScanner(const json& j, ScannerSpec& s) {
+    Obj o(j, "scanner");
+    s.azStepDeg = o.num("az_step_deg", s.azStepDeg);
+    s.elStepDeg = o.num("el_step_deg", s.elStepDeg);
+    s.elMinDeg = o.num("el_min_deg", s.elMinDeg);
+    s.elMaxDeg = o.num("el_max_deg", s.elMaxDeg);
+    s.minRange = o.num("min_range", s.minRange);
+    s.maxRange = o.num("max_range", s.maxRange);
+    s.noiseSigma = o.num("noise_sigma", s.noiseSigma);
+    o.done();
+}
+
+StationSpec parseStation(const json& j, const std::string& path, size_t i) {
+    Obj o(j, path);
+    StationSpec s;
+    s.name = o.str("name", "S" + std::to_string(i + 1));
+    auto p = o.nums("position", 3);
+    s.position = {p[0], p[1], p[2]};
+    s.yawDeg = o.num("yaw_deg", 0);
+    o.done();
+    return s;
+}
+
+RouteNeeds parseRouteNeeds(const json& j, const std::string& path) {
+    Obj q(j, path);
+    RouteNeeds n;
+    n.via = q.str("via", "");
+    n.stairs = q.boolean("stairs", false);
+    n.minWidth = q.num("min_width_m", 10);
+    n.maxStep = q.num("max_step_m", 0);
+    n.maxSlopeDeg = q.num("max_slope_deg", 0);
+    q.done();
+    return n;
+}
+
+PairSpec parsePair(const json& j, const std::string& path, size_t i) {
+    Obj o(j, path);
+    PairSpec p;
+    p.name = o.str("name", "pair " + std::to_string(i));
+    auto a = o.nums("start", 3), b = o.nums("goal", 3);
+    p.start = {a[0], a[1], a[2]};
+    p.goal = {b[0], b[1], b[2]};
+    p.reachable = o.boolean("reachable", true);
+    p.reason = o.str("reason", "");
+    const json& rs = o.array("routes");
+    for (size_t k = 0; k < rs.size(); ++k) p.routes.push_back(parseRouteNeeds(rs[k], idx(o.at("routes"), k)));
+    o.done();
+    return p;
+}
+
 SceneDescription parse(const json& root) {
     SceneDescription d;
     Obj r(root, "");
@@ -140,198 +342,28 @@ SceneDescription parse(const json& root) {
         d.storeys.push_back({o.str("name", "storey " + std::to_string(i)), o.num("floor_z"), o.num("height")});
         o.done();
     }
-    auto storeyZ = [&](int s) { return s >= 0 && size_t(s) < d.storeys.size() ? d.storeys[size_t(s)].floorZ : 0.0; };
-    auto storeyTop = [&](int s) {
-        return s >= 0 && size_t(s) < d.storeys.size() ? d.storeys[size_t(s)].floorZ + d.storeys[size_t(s)].height : 3.0;
+    const Storeys storeys{d.storeys};
+    // Each array in the file's documented order, an element at a time.
+    auto each = [&](const char* key, auto& out, auto parseOne) {
+        const json& items = r.array(key);
+        for (size_t i = 0; i < items.size(); ++i) out.push_back(parseOne(items[i], idx(key, i), i));
     };
-    const json& fl = r.array("floors");
-    for (size_t i = 0; i < fl.size(); ++i) {
-        Obj o(fl[i], idx("floors", i));
-        FloorSpec f;
-        f.id = o.integer("id");
-        f.name = o.str("name", "floor " + std::to_string(f.id));
-        f.kind = o.str("kind", "room");
-        f.storey = o.integer("storey", 0);
-        f.z = o.num("z", storeyZ(f.storey));
-        f.thickness = o.num("thickness", 0.2);
-        f.rects = rects(o, "rects");
-        o.done();
-        d.floors.push_back(f);
-    }
-    const json& ce = r.array("ceilings");
-    for (size_t i = 0; i < ce.size(); ++i) {
-        Obj o(ce[i], idx("ceilings", i));
-        CeilingSpec c;
-        c.storey = o.integer("storey", 0);
-        c.z = o.num("z", storeyTop(c.storey));
-        c.thickness = o.num("thickness", 0.2);
-        c.rects = rects(o, "rects");
-        o.done();
-        d.ceilings.push_back(c);
-    }
-    const json& wa = r.array("walls");
-    for (size_t i = 0; i < wa.size(); ++i) {
-        Obj o(wa[i], idx("walls", i));
-        WallSpec w;
-        w.name = o.str("name", "wall " + std::to_string(i));
-        w.storey = o.integer("storey", 0);
-        auto a = o.nums("from", 2), b = o.nums("to", 2);
-        w.from = {a[0], a[1]};
-        w.to = {b[0], b[1]};
-        w.thickness = o.num("thickness", 0.15);
-        w.z0 = o.num("z0", storeyZ(w.storey) - 0.2);
-        w.z1 = o.num("z1", storeyTop(w.storey));
-        const json& ops = o.array("openings");
-        for (size_t k = 0; k < ops.size(); ++k) {
-            Obj p(ops[k], idx(o.at("openings"), k));
-            OpeningSpec op;
-            op.name = p.str("name", w.name + " opening " + std::to_string(k));
-            op.kind = p.str("kind", "door");
-            if (op.kind != "door" && op.kind != "passage" && op.kind != "opening" && op.kind != "window")
-                p.fail("kind must be door, passage, opening or window");
-            op.at = p.num("at");
-            op.width = p.num("width");
-            op.bottom = p.num("bottom", 0);
-            op.top = p.num("top", 2.1);
-            op.threshold = p.num("threshold", 0);
-            for (const auto& c : p.array("connects")) {
-                if (!c.is_number_integer()) p.fail("connects: expected surface ids");
-                op.connects.push_back(c.get<int>());
-            }
-            p.done();
-            w.openings.push_back(op);
-        }
-        o.done();
-        d.walls.push_back(w);
-    }
-    const json& sa = r.array("stairs");
-    for (size_t i = 0; i < sa.size(); ++i) {
-        Obj o(sa[i], idx("stairs", i));
-        StairSpec s;
-        s.name = o.str("name", "stairs " + std::to_string(i));
-        s.fromStorey = o.integer("from_storey", 0);
-        s.toStorey = o.integer("to_storey", 1);
-        s.dir = toDir(o.str("dir"), o.at("dir"));
-        s.start = o.num("start");
-        auto ac = o.nums("across", 2);
-        s.across0 = ac[0], s.across1 = ac[1];
-        s.baseZ = o.num("base_z", storeyZ(s.fromStorey));
-        s.riser = o.num("riser", 0.16);
-        s.tread = o.num("tread", 0.28);
-        for (const auto& f : o.array("flights")) {
-            if (!f.is_number_integer()) o.fail("flights: expected riser counts");
-            s.flights.push_back(f.get<int>());
-        }
-        s.landingLength = o.num("landing_length", 1.2);
-        s.firstSurfaceId = o.integer("first_surface_id");
-        o.done();
-        d.stairs.push_back(s);
-    }
-    const json& ra = r.array("ramps");
-    for (size_t i = 0; i < ra.size(); ++i) {
-        Obj o(ra[i], idx("ramps", i));
-        RampSpec p;
-        p.id = o.integer("id");
-        p.name = o.str("name", "ramp " + std::to_string(p.id));
-        p.storey = o.integer("storey", 0);
-        p.rect = toRect(o.nums("rect", 4));
-        p.dir = toDir(o.str("dir"), o.at("dir"));
-        p.z0 = o.num("z0");
-        p.z1 = o.num("z1");
-        p.baseZ = o.num("base_z", storeyZ(p.storey));
-        o.done();
-        d.ramps.push_back(p);
-    }
-    const json& fu = r.array("furniture");
-    for (size_t i = 0; i < fu.size(); ++i) {
-        Obj o(fu[i], idx("furniture", i));
-        FurnitureSpec f;
-        f.name = o.str("name", "furniture " + std::to_string(i));
-        f.kind = o.str("kind", "box");
-        f.surfaceId = o.integer("surface_id");
-        f.rect = toRect(o.nums("rect", 4));
-        f.baseZ = o.num("base_z", 0);
-        f.height = o.num("height");
-        f.topThickness = o.num("top_thickness", 0.03);
-        f.leg = o.num("leg", 0.05);
-        o.done();
-        d.furniture.push_back(f);
-    }
-    const json& co = r.array("columns");
-    for (size_t i = 0; i < co.size(); ++i) {
-        Obj o(co[i], idx("columns", i));
-        ColumnSpec c;
-        c.name = o.str("name", "column " + std::to_string(i));
-        auto ce2 = o.nums("centre", 2);
-        c.centre = {ce2[0], ce2[1]};
-        c.radius = o.num("radius");
-        c.round = o.boolean("round", true);
-        c.z0 = o.num("z0", -0.2);
-        c.z1 = o.num("z1", 3.0);
-        o.done();
-        d.columns.push_back(c);
-    }
-    const json& ba = r.array("barriers");
-    for (size_t i = 0; i < ba.size(); ++i) {
-        Obj o(ba[i], idx("barriers", i));
-        BarrierSpec b;
-        b.name = o.str("name", "barrier " + std::to_string(i));
-        b.kind = o.str("kind", "cable");
-        b.rect = toRect(o.nums("rect", 4));
-        b.baseZ = o.num("base_z", 0);
-        b.height = o.num("height");
-        b.onSurface = o.integer("on_surface", 0);
-        o.done();
-        d.barriers.push_back(b);
-    }
-    if (const json* sc = r.find("scanner")) {
-        Obj o(*sc, "scanner");
-        auto& s = d.scanner;
-        s.azStepDeg = o.num("az_step_deg", s.azStepDeg);
-        s.elStepDeg = o.num("el_step_deg", s.elStepDeg);
-        s.elMinDeg = o.num("el_min_deg", s.elMinDeg);
-        s.elMaxDeg = o.num("el_max_deg", s.elMaxDeg);
-        s.minRange = o.num("min_range", s.minRange);
-        s.maxRange = o.num("max_range", s.maxRange);
-        s.noiseSigma = o.num("noise_sigma", s.noiseSigma);
-        o.done();
-    }
-    const json& sts = r.array("stations");
-    for (size_t i = 0; i < sts.size(); ++i) {
-        Obj o(sts[i], idx("stations", i));
-        StationSpec s;
-        s.name = o.str("name", "S" + std::to_string(i + 1));
-        auto p = o.nums("position", 3);
-        s.position = {p[0], p[1], p[2]};
-        s.yawDeg = o.num("yaw_deg", 0);
-        o.done();
-        d.stations.push_back(s);
-    }
-    const json& pa = r.array("pairs");
-    for (size_t i = 0; i < pa.size(); ++i) {
-        Obj o(pa[i], idx("pairs", i));
-        PairSpec p;
-        p.name = o.str("name", "pair " + std::to_string(i));
-        auto a = o.nums("start", 3), b = o.nums("goal", 3);
-        p.start = {a[0], a[1], a[2]};
-        p.goal = {b[0], b[1], b[2]};
-        p.reachable = o.boolean("reachable", true);
-        p.reason = o.str("reason", "");
-        const json& rs = o.array("routes");
-        for (size_t k = 0; k < rs.size(); ++k) {
-            Obj q(rs[k], idx(o.at("routes"), k));
-            RouteNeeds n;
-            n.via = q.str("via", "");
-            n.stairs = q.boolean("stairs", false);
-            n.minWidth = q.num("min_width_m", 10);
-            n.maxStep = q.num("max_step_m", 0);
-            n.maxSlopeDeg = q.num("max_slope_deg", 0);
-            q.done();
-            p.routes.push_back(n);
-        }
-        o.done();
-        d.pairs.push_back(p);
-    }
+    auto onStoreys = [&](auto parseOne) {
+        return [&storeys, parseOne](const json& j, const std::string& path, size_t i) {
+            return parseOne(j, path, i, storeys);
+        };
+    };
+    each("floors", d.floors, onStoreys(parseFloor));
+    each("ceilings", d.ceilings, onStoreys(parseCeiling));
+    each("walls", d.walls, onStoreys(parseWall));
+    each("stairs", d.stairs, onStoreys(parseStair));
+    each("ramps", d.ramps, onStoreys(parseRamp));
+    each("furniture", d.furniture, parseFurniture);
+    each("columns", d.columns, parseColumn);
+    each("barriers", d.barriers, parseBarrier);
+    if (const json* sc = r.find("scanner")) parseScanner(*sc, d.scanner);
+    each("stations", d.stations, parseStation);
+    each("pairs", d.pairs, parsePair);
     r.done();
     return d;
 }
