@@ -150,102 +150,44 @@ struct RoutePlanner::Cached {
     std::unique_ptr<PathSearch> search;
 };
 
-RoutePlanner::RoutePlanner(const EnvironmentModel& model, const NavGraph& graph)
-    : m_model(&model), m_graph(&graph), m_space(std::make_unique<GraphFreeSpace>(graph, model)) {}
+namespace {
 
-RoutePlanner::~RoutePlanner() = default;
-
-Result<RouteResult> planRoute(Context& ctx, const RouteConfig& cfg, const EnvironmentModel& model,
-                              const NavGraph& graph, const RouteQuery& query) {
-    RoutePlanner planner(model, graph);
-    return planner.plan(ctx, cfg, query);
+/// Snaps an end of the route to the walk surface and to the widest graph node that holds it. `p` is local, `world`
+/// the same point in world coordinates for the message, `which` "start" or "goal".
+Status snapToGraph(const GraphFreeSpace& space, const NavGraph& graph, const RouteConfig& cfg, const glm::dvec3& p,
+                   const char* which, const glm::dvec3& world, glm::dvec3& onFloor, uint32_t& node) {
+    auto w = space.nearestWalkPoint(p, cfg.snapDistance);
+    if (!w) {
+        // The floor under a scanner is never seen, but the graph fills it: a point inside a node's cylinder stands on
+        // that node's floor.
+        const glm::vec3 q(p);
+        for (uint32_t n : space.locator().containing(q, static_cast<float>(cfg.snapDistance)))
+            if (!w || std::abs(graph.nodes[n].position.z - q.z) < std::abs(float(w->z) - q.z))
+                w = glm::dvec3(p.x, p.y, graph.nodes[n].position.z);
+    }
+    if (!w)
+        return Error::badInput(std::string("route: ") + which + " " + formatVec3(world) + " is more than " +
+                               metres(cfg.snapDistance) + " from any walk surface");
+    onFloor = *w;
+    // Of the cylinders that hold the point, the widest: a walker standing there can move into it, and a small node
+    // squeezed against a table next to the goal must not make the goal look narrower than it is.
+    int32_t n = -1;
+    const float reachZ = static_cast<float>(graph.config.stepHeight + 0.1);
+    for (uint32_t c : space.locator().containing(glm::vec3(*w), reachZ))
+        if (n < 0 || graph.nodes[c].radius > graph.nodes[size_t(n)].radius) n = int32_t(c);
+    if (n < 0) n = space.locator().nearest(glm::vec3(*w), reachZ, 2.0f);
+    if (n < 0)
+        return Error::badInput(std::string("route: ") + which + " " + formatVec3(world) +
+                               " is on a walk surface that has no free space around it (no graph node within 2 m)");
+    node = static_cast<uint32_t>(n);
+    return Ok{};
 }
 
-Result<RouteResult> RoutePlanner::plan(Context& ctx, const RouteConfig& cfg, const RouteQuery& query) {
-    const EnvironmentModel& model = *m_model;
-    const NavGraph& graph = *m_graph;
-    WS_TRY(checkConfig(cfg));
-    if (!finite(query.start)) return Error::badInput("route: start coordinates are not finite");
-    if (!finite(query.goal)) return Error::badInput("route: goal coordinates are not finite");
-    if (graph.nodes.empty()) return Error::badInput("route: the model's navigation graph has no nodes");
-    RouteResult out;
-
-    // 1. Snap start and goal to the walk surface and to a node.
-    double t0 = nowSeconds();
-    const GraphFreeSpace& space = *m_space;
-    const glm::dvec3 startLocal = query.start - model.origin, goalLocal = query.goal - model.origin;
-    auto snap = [&](const glm::dvec3& p, const char* which, const glm::dvec3& world, glm::dvec3& onFloor,
-                    uint32_t& node) -> Status {
-        auto w = space.nearestWalkPoint(p, cfg.snapDistance);
-        if (!w) {
-            // The floor under a scanner is never seen, but the graph fills it: a point inside a node's cylinder
-            // stands on that node's floor.
-            const glm::vec3 q(p);
-            for (uint32_t n : space.locator().containing(q, static_cast<float>(cfg.snapDistance)))
-                if (!w || std::abs(graph.nodes[n].position.z - q.z) < std::abs(float(w->z) - q.z))
-                    w = glm::dvec3(p.x, p.y, graph.nodes[n].position.z);
-        }
-        if (!w)
-            return Error::badInput(std::string("route: ") + which + " " + formatVec3(world) + " is more than " +
-                                   metres(cfg.snapDistance) + " from any walk surface");
-        onFloor = *w;
-        // Of the cylinders that hold the point, the widest: a walker standing there can move into it, and a small
-        // node squeezed against a table next to the goal must not make the goal look narrower than it is.
-        int32_t n = -1;
-        const float reachZ = static_cast<float>(graph.config.stepHeight + 0.1);
-        for (uint32_t c : space.locator().containing(glm::vec3(*w), reachZ))
-            if (n < 0 || graph.nodes[c].radius > graph.nodes[size_t(n)].radius) n = int32_t(c);
-        if (n < 0) n = space.locator().nearest(glm::vec3(*w), reachZ, 2.0f);
-        if (n < 0)
-            return Error::badInput(std::string("route: ") + which + " " + formatVec3(world) +
-                                   " is on a walk surface that has no free space around it (no graph node within 2 m)");
-        node = static_cast<uint32_t>(n);
-        return Ok{};
-    };
-    WS_TRY(snap(startLocal, "start", query.start, out.startOnFloor, out.startNode));
-    WS_TRY(snap(goalLocal, "goal", query.goal, out.goalOnFloor, out.goalNode));
-    {
-        const glm::dvec3 d = out.goalOnFloor - out.startOnFloor;
-        if (std::sqrt(d.x * d.x + d.y * d.y + d.z * d.z) < 0.05)
-            return Error::badInput("route: start and goal are the same place " + formatVec3(query.start));
-    }
-    out.timings.push_back({"snap", nowSeconds() - t0});
-
-    // 2. Candidates over the graph the profile can pass.
-    t0 = nowSeconds();
-    // The search graph of this profile and preference, built once per planner.
-    char keyBuf[256];
-    const AbilityProfile& pr = query.profile;
-    const PreferenceWeights& pw = query.preference;
-    std::snprintf(keyBuf, sizeof keyBuf, "%g %g %g %d %g|%g %g %g %g %g %g", pr.maxStepUp, pr.maxStepDown,
-                  pr.minPassageWidth, pr.mayUseStairs ? 1 : 0, pr.maxSlopeDeg, pw.length, pw.turns, pw.narrow,
-                  pw.stairs, pw.barriers, pw.narrowest);
-    Cached* cached = nullptr;
-    for (auto& c : m_cache)
-        if (c->key == keyBuf) cached = c.get();
-    if (!cached) {
-        auto c = std::make_unique<Cached>();
-        c->key = keyBuf;
-        c->graph = searchGraphFor(graph, &query.profile, query.preference);
-        c->search = std::make_unique<PathSearch>(c->graph);
-        cached = c.get();
-        m_cache.push_back(std::move(c));
-    }
-    const SearchGraph& sg = cached->graph;
-    PathSearch& search = *cached->search;
-    const auto& toGoal = search.distancesTo(out.goalNode);
-    if (toGoal[out.startNode] == PathSearch::INF) {
-        out.reachable = false;
-        if (graph.nodes[out.startNode].component != graph.nodes[out.goalNode].component) {
-            out.reason = "goal is not connected to the start: they lie in separate parts of the walkable space";
-        } else {
-            // The limits of the profile that bind, and the obstacles that break them.
-            out.reason = explainUnreachable(graph, query.profile, out.startNode, out.goalNode);
-            if (out.reason.empty()) out.reason = "no path the profile '" + query.profile.name + "' can walk";
-        }
-        out.timings.push_back({"candidates", nowSeconds() - t0});
-        return out;
-    }
+/// The raw candidate paths: the widest ones when the preference weighs the narrowest passage, the k shortest, and
+/// a bounded depth-first search up to maxLengthRatio times the shortest (`toGoal`: the search's distances to the goal).
+std::vector<GraphPath> candidatePaths(const NavGraph& graph, const SearchGraph& sg, PathSearch& search,
+                                      const RouteConfig& cfg, const RouteQuery& query, const RouteResult& out,
+                                      const std::vector<double>& toGoal) {
     std::vector<GraphPath> raw;
     if (query.preference.narrowest > 0) {
         // Widest first: the paths whose narrowest passage is as wide as any path allows (2 cm of scan tolerance).
@@ -279,10 +221,12 @@ Result<RouteResult> RoutePlanner::plan(Context& ctx, const RouteConfig& cfg, con
                                             cfg.dfsMaxPaths, cfg.dfsMaxExpansions);
         raw.insert(raw.end(), dfs.begin(), dfs.end());
     }
-    out.timings.push_back({"candidates", nowSeconds() - t0});
+    return raw;
+}
 
-    // 3. Choice: cost terms, weighted by the preference; near-duplicates dropped.
-    t0 = nowSeconds();
+/// The candidates by cost (the terms weighted by the preference), near-duplicates dropped, into out.paths.
+void choosePaths(const NavGraph& graph, const SearchGraph& sg, const std::vector<GraphPath>& raw,
+                 const RouteConfig& cfg, const RouteQuery& query, RouteResult& out) {
     std::vector<CandidatePath> cands;
     std::set<std::vector<uint32_t>> seen;
     for (const GraphPath& p : raw) {
@@ -306,18 +250,17 @@ Result<RouteResult> RoutePlanner::plan(Context& ctx, const RouteConfig& cfg, con
         }
         if (out.paths.size() >= cfg.maxCandidates) break;
     }
-    out.chosen = 0;
-    out.reachable = true;
-    out.timings.push_back({"choice", nowSeconds() - t0});
+}
 
-    // 4. The trajectory along the chosen path.
-    t0 = nowSeconds();
-    // The walker heads straight for the farthest of the path's first nodes whose cylinder already holds the start,
-    // instead of stepping back to the start node's centre and turning round, which would bend the band into a
-    // hairpin; likewise at the goal. A cylinder is convex and free of obstacles, so the straight segment from a
-    // point inside it to its centre is free, and no tighter than the cylinder's clearance at that point. Where the
-    // path still turns back at its first node (by more than 120°), the walker heads for the next node when the two
-    // cylinders together cover the straight segment (so it is free as well); likewise at the goal.
+/// The waypoints of the trajectory along the chosen path, from the start on the floor to the goal on the floor.
+///
+/// The walker heads straight for the farthest of the path's first nodes whose cylinder already holds the start,
+/// instead of stepping back to the start node's centre and turning round, which would bend the band into a hairpin;
+/// likewise at the goal. A cylinder is convex and free of obstacles, so the straight segment from a point inside it
+/// to its centre is free, and no tighter than the cylinder's clearance at that point. Where the path still turns
+/// back at its first node (by more than 120°), the walker heads for the next node when the two cylinders together
+/// cover the straight segment (so it is free as well); likewise at the goal.
+std::vector<glm::dvec3> trajectoryWaypoints(const NavGraph& graph, const RouteResult& out) {
     const std::vector<uint32_t>& nodes = out.paths[0].nodes;
     auto centre = [&](size_t i) { return glm::dvec3(graph.nodes[nodes[i]].position); };
     auto holds = [&](size_t i, const glm::dvec3& p) {
@@ -373,9 +316,94 @@ Result<RouteResult> RoutePlanner::plan(Context& ctx, const RouteConfig& cfg, con
     for (const auto& p : waypoints)
         if (wp.empty() || std::hypot(p.x - wp.back().x, p.y - wp.back().y) > 0.05 || &p == &waypoints.back())
             wp.push_back(p);
+    return wp;
+}
+
+} // namespace
+
+RoutePlanner::RoutePlanner(const EnvironmentModel& model, const NavGraph& graph)
+    : m_model(&model), m_graph(&graph), m_space(std::make_unique<GraphFreeSpace>(graph, model)) {}
+
+RoutePlanner::~RoutePlanner() = default;
+
+Result<RouteResult> planRoute(Context& ctx, const RouteConfig& cfg, const EnvironmentModel& model,
+                              const NavGraph& graph, const RouteQuery& query) {
+    RoutePlanner planner(model, graph);
+    return planner.plan(ctx, cfg, query);
+}
+
+Result<RouteResult> RoutePlanner::plan(Context& ctx, const RouteConfig& cfg, const RouteQuery& query) {
+    const EnvironmentModel& model = *m_model;
+    const NavGraph& graph = *m_graph;
+    WS_TRY(checkConfig(cfg));
+    if (!finite(query.start)) return Error::badInput("route: start coordinates are not finite");
+    if (!finite(query.goal)) return Error::badInput("route: goal coordinates are not finite");
+    if (graph.nodes.empty()) return Error::badInput("route: the model's navigation graph has no nodes");
+    RouteResult out;
+
+    // 1. Snap start and goal to the walk surface and to a node.
+    double t0 = nowSeconds();
+    const GraphFreeSpace& space = *m_space;
+    const glm::dvec3 startLocal = query.start - model.origin, goalLocal = query.goal - model.origin;
+    WS_TRY(snapToGraph(space, graph, cfg, startLocal, "start", query.start, out.startOnFloor, out.startNode));
+    WS_TRY(snapToGraph(space, graph, cfg, goalLocal, "goal", query.goal, out.goalOnFloor, out.goalNode));
+    {
+        const glm::dvec3 d = out.goalOnFloor - out.startOnFloor;
+        if (std::sqrt(d.x * d.x + d.y * d.y + d.z * d.z) < 0.05)
+            return Error::badInput("route: start and goal are the same place " + formatVec3(query.start));
+    }
+    out.timings.push_back({"snap", nowSeconds() - t0});
+
+    // 2. Candidates over the graph the profile can pass.
+    t0 = nowSeconds();
+    // The search graph of this profile and preference, built once per planner.
+    char keyBuf[256];
+    const AbilityProfile& pr = query.profile;
+    const PreferenceWeights& pw = query.preference;
+    std::snprintf(keyBuf, sizeof keyBuf, "%g %g %g %d %g|%g %g %g %g %g %g", pr.maxStepUp, pr.maxStepDown,
+                  pr.minPassageWidth, pr.mayUseStairs ? 1 : 0, pr.maxSlopeDeg, pw.length, pw.turns, pw.narrow,
+                  pw.stairs, pw.barriers, pw.narrowest);
+    Cached* cached = nullptr;
+    for (auto& c : m_cache)
+        if (c->key == keyBuf) cached = c.get();
+    if (!cached) {
+        auto c = std::make_unique<Cached>();
+        c->key = keyBuf;
+        c->graph = searchGraphFor(graph, &query.profile, query.preference);
+        c->search = std::make_unique<PathSearch>(c->graph);
+        cached = c.get();
+        m_cache.push_back(std::move(c));
+    }
+    const SearchGraph& sg = cached->graph;
+    PathSearch& search = *cached->search;
+    const auto& toGoal = search.distancesTo(out.goalNode);
+    if (toGoal[out.startNode] == PathSearch::INF) {
+        out.reachable = false;
+        if (graph.nodes[out.startNode].component != graph.nodes[out.goalNode].component) {
+            out.reason = "goal is not connected to the start: they lie in separate parts of the walkable space";
+        } else {
+            // The limits of the profile that bind, and the obstacles that break them.
+            out.reason = explainUnreachable(graph, query.profile, out.startNode, out.goalNode);
+            if (out.reason.empty()) out.reason = "no path the profile '" + query.profile.name + "' can walk";
+        }
+        out.timings.push_back({"candidates", nowSeconds() - t0});
+        return out;
+    }
+    const std::vector<GraphPath> raw = candidatePaths(graph, sg, search, cfg, query, out, toGoal);
+    out.timings.push_back({"candidates", nowSeconds() - t0});
+
+    // 3. Choice: cost terms, weighted by the preference; near-duplicates dropped.
+    t0 = nowSeconds();
+    choosePaths(graph, sg, raw, cfg, query, out);
+    out.chosen = 0;
+    out.reachable = true;
+    out.timings.push_back({"choice", nowSeconds() - t0});
+
+    // 4. The trajectory along the chosen path.
+    t0 = nowSeconds();
     TrajectoryConfig tc = cfg.trajectory;
     tc.bodyHalfWidth = query.profile.bodyHalfWidth;
-    auto traj = optimiseTrajectory(ctx, tc, wp, space);
+    auto traj = optimiseTrajectory(ctx, tc, trajectoryWaypoints(graph, out), space);
     if (!traj) return traj.error();
     out.trajectory = std::move(traj).value();
     out.timings.push_back({"trajectory", nowSeconds() - t0});
