@@ -195,10 +195,19 @@ std::size_t Sequence::dispatchCount() const {
 }
 
 host::Status Sequence::build() {
-    const Context& ctx = *m_ctx;
     // 1. Staging: one upload and one readback buffer for all transfers, filled from the host spans now.
-    VkDeviceSize upBytes = 0, downBytes = 0;
     std::uint32_t sets = 0, descriptors = 0;
+    WS_TRY(buildStaging(sets, descriptors));
+    // 2. Descriptor sets, exactly as many as the dispatches need; timestamps around each dispatch.
+    auto setHandles = buildDescriptorSets(sets, descriptors);
+    if (!setHandles) return setHandles.error();
+    // 3. The command buffer: the operations in order, a barrier between consecutive ones.
+    return recordCommands(*setHandles);
+}
+
+host::Status Sequence::buildStaging(std::uint32_t& sets, std::uint32_t& descriptors) {
+    const Context& ctx = *m_ctx;
+    VkDeviceSize upBytes = 0, downBytes = 0;
     for (Op& op : m_ops) {
         if (op.kind == OpKind::Upload) {
             op.stagingOffset = upBytes;
@@ -228,8 +237,12 @@ host::Status Sequence::build() {
         if (!b) return b.error();
         m_downloadStaging = std::move(b).value();
     }
+    return host::Ok{};
+}
 
-    // 2. Descriptor sets, exactly as many as the dispatches need; timestamps around each dispatch.
+host::Result<std::vector<VkDescriptorSet>> Sequence::buildDescriptorSets(std::uint32_t sets,
+                                                                         std::uint32_t descriptors) {
+    const Context& ctx = *m_ctx;
     m_descriptors = DescriptorPool();
     std::vector<VkDescriptorSet> setHandles(sets, VK_NULL_HANDLE);
     if (sets) {
@@ -274,8 +287,11 @@ host::Status Sequence::build() {
         if (!q) return q.error();
         m_queries = std::move(q).value();
     }
+    return setHandles;
+}
 
-    // 3. The command buffer: the operations in order, a barrier between consecutive ones.
+host::Status Sequence::recordCommands(const std::vector<VkDescriptorSet>& setHandles) {
+    const Context& ctx = *m_ctx;
     if (!m_pool) {
         auto pool = createCommandPool(ctx);
         if (!pool) return pool.error();
@@ -341,7 +357,7 @@ host::Status Sequence::build() {
             break;
         }
     }
-    if (downBytes) {
+    if (m_downloadStaging.handle()) {
         // Device writes to the readback staging become visible to the host once the fence has signalled.
         VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
         mb.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;

@@ -132,6 +132,12 @@ class Sequence {
     void fail(host::Error error);
     bool checkRange(const Buffer& b, VkDeviceSize offset, VkDeviceSize bytes, const std::string& what);
     host::Status build();
+    /// The staging buffers, filled from the host spans; counts the dispatches' sets and descriptors.
+    host::Status buildStaging(std::uint32_t& sets, std::uint32_t& descriptors);
+    /// One descriptor set per dispatch, written; the timestamp pool.
+    host::Result<std::vector<VkDescriptorSet>> buildDescriptorSets(std::uint32_t sets, std::uint32_t descriptors);
+    /// The command buffer: the operations in order, a barrier between consecutive ones.
+    host::Status recordCommands(const std::vector<VkDescriptorSet>& setHandles);
 
     const Context* m_ctx;
     std::vector<Op> m_ops;
