@@ -33,9 +33,7 @@ host::Result<std::pair<size_t, std::string>> scanAssignment(const std::string& o
     return host::Error::badInput("--" + opt + " '" + text + "': '" + name + "' is not one of the scans given");
 }
 
-} // namespace
-
-int cmdModel(std::span<const std::string> args) {
+const CommandSpec& modelSpec() {
     static const CommandSpec SPEC{
         "model",
         "SCAN... -o MODEL [--voxel M | --density N] [--max-slope DEG] [--normal-radius M] [--device auto|gpu|cpu] "
@@ -67,103 +65,67 @@ int cmdModel(std::span<const std::string> args) {
          {"verbose", "", "more log lines on stderr"}},
         1,
         SIZE_MAX};
-    int code = EXIT_OK;
-    auto parsed = parseOrExit(SPEC, args, code);
-    if (!parsed) return code;
-    const bool json = parsed->has("json");
-    auto usage = [&](const host::Error& e) { return fail("model", e); };
-    if (!parsed->has("output")) return usage(host::Error::badInput("missing -o MODEL"));
-    if (parsed->has("voxel") && parsed->has("density"))
-        return usage(host::Error::badInput("give --voxel or --density, not both"));
+    return SPEC;
+}
 
+/// The pipeline config of the command line's values; usage errors name the option.
+host::Result<host::PipelineConfig> modelConfigFromArgs(const ParsedArgs& args) {
     host::PipelineConfig cfg;
-    auto voxel = parsed->number("voxel", 0);
-    auto density = parsed->number("density", 1000);
-    auto slope = parsed->number("max-slope", 20);
-    auto radius = parsed->number("normal-radius", 0);
-    auto wideFactor = parsed->number("wide-normal-factor", cfg.model.normals.wideRadiusFactor);
-    auto stepHeight = parsed->number("step-height", cfg.graph.stepHeight);
+    auto voxel = args.number("voxel", 0);
+    auto density = args.number("density", 1000);
+    auto slope = args.number("max-slope", 20);
+    auto radius = args.number("normal-radius", 0);
+    auto wideFactor = args.number("wide-normal-factor", cfg.model.normals.wideRadiusFactor);
+    auto stepHeight = args.number("step-height", cfg.graph.stepHeight);
     for (auto* r : {&voxel, &density, &slope, &radius, &wideFactor, &stepHeight})
-        if (!r->ok()) return usage(r->error());
-    if (parsed->has("voxel") && !(*voxel > 0)) return usage(host::Error::badInput("--voxel must be positive"));
-    if (parsed->has("normal-radius") && !(*radius > 0))
-        return usage(host::Error::badInput("--normal-radius must be positive"));
+        if (!r->ok()) return r->error();
+    if (args.has("voxel") && !(*voxel > 0)) return host::Error::badInput("--voxel must be positive");
+    if (args.has("normal-radius") && !(*radius > 0)) return host::Error::badInput("--normal-radius must be positive");
     cfg.model.grid.voxelSize = *voxel;
     cfg.model.grid.density = *density;
     cfg.model.classify.maxSlopeDeg = *slope;
     cfg.model.normals.radius = *radius;
-    if (!(*wideFactor >= 1)) return usage(host::Error::badInput("--wide-normal-factor must be at least 1"));
+    if (!(*wideFactor >= 1)) return host::Error::badInput("--wide-normal-factor must be at least 1");
     cfg.model.normals.wideRadiusFactor = *wideFactor;
-    if (parsed->has("refined-edges") && parsed->has("single-scale-normals"))
-        return usage(host::Error::badInput("--refined-edges and --single-scale-normals exclude each other"));
-    cfg.model.normals.refinedEdges = !parsed->has("single-scale-normals");
-    auto device = host::parseDevice(parsed->getOr("device", "auto"));
-    if (!device) return usage(device.error());
+    if (args.has("refined-edges") && args.has("single-scale-normals"))
+        return host::Error::badInput("--refined-edges and --single-scale-normals exclude each other");
+    cfg.model.normals.refinedEdges = !args.has("single-scale-normals");
+    auto device = host::parseDevice(args.getOr("device", "auto"));
+    if (!device) return device.error();
     cfg.model.device = *device;
     cfg.graph.stepHeight = *stepHeight;
     // Refused before the scans are read (host/pipeline checks it again before the model stage).
-    if (auto s = host::checkGraphConfig(cfg.graph); !s) return usage(s.error());
+    if (auto s = host::checkGraphConfig(cfg.graph); !s) return s.error();
+    return cfg;
+}
 
+/// The scans of the command line with their --transform and --origin.
+host::Result<std::vector<host::ScanInput>> scanInputsFromArgs(const ParsedArgs& args) {
     std::vector<host::ScanInput> scans;
-    for (const auto& s : parsed->positional) scans.push_back({s, {}, {}});
-    for (const auto& t : parsed->all("transform")) {
-        auto a = scanAssignment("transform", t, parsed->positional);
-        if (!a) return usage(a.error());
+    for (const auto& s : args.positional) scans.push_back({s, {}, {}});
+    for (const auto& t : args.all("transform")) {
+        auto a = scanAssignment("transform", t, args.positional);
+        if (!a) return a.error();
         auto m = host::readTransformFile(a->second);
-        if (!m) return usage(m.error());
+        if (!m) return m.error();
         scans[a->first].transform = *m;
     }
-    for (const auto& t : parsed->all("origin")) {
-        auto a = scanAssignment("origin", t, parsed->positional);
-        if (!a) return usage(a.error());
-        auto v = host::parseVec3(a->second, "--origin " + parsed->positional[a->first]);
-        if (!v) return usage(v.error());
+    for (const auto& t : args.all("origin")) {
+        auto a = scanAssignment("origin", t, args.positional);
+        if (!a) return a.error();
+        auto v = host::parseVec3(a->second, "--origin " + args.positional[a->first]);
+        if (!v) return v.error();
         scans[a->first].scannerOrigin = *v;
     }
+    return scans;
+}
 
-    if (auto st = host::checkModelFolder(*parsed->get("output")); !st) return usage(st.error()); // before the work
-    auto ctx = makeConsoleContext(json, parsed->has("verbose"));
-    // The GPU kernels: demanded by --device gpu, chosen by auto on a hardware GPU (stages.h).
-    auto modelDevice = openModelDevice(*ctx, cfg.model.device);
-    if (!modelDevice) return fail("model", modelDevice.error());
-    host::ReadReport report;
-    auto cloud = host::readScanStage(*ctx, scans, &report);
-    if (!cloud) return fail("model", cloud.error());
-    // The model and its navigation graph (stage "graph"); a model the graph cannot be built on is still written,
-    // without a graph (host/pipeline).
-    auto built = host::runModelStage(*ctx, cfg, *cloud, modelDevice->kernels.get());
-    if (!built) return fail("model", built.error());
-    const host::EnvironmentModel& m = *built->model;
-    nlohmann::json graphJson;
-    if (built->graph) {
-        const auto s = host::navGraphSummary(*built->graph);
-        graphJson = {{"nodes", s["nodes"]},
-                     {"edges", s["edges"]},
-                     {"components", s["components"]["count"]},
-                     {"barriers", s["barriers"]["by_kind"]}};
-    } else {
-        graphJson = {{"error", built->graphError ? built->graphError->message : "no graph"}};
-    }
-
-    nlohmann::json timings = nlohmann::json::object();
-    for (const auto& t : ctx->timings()) timings[t.stage] = t.seconds;
-    timings["total"] = ctx->totalSeconds();
+/// What was built: a JSON summary (--json) or the table.
+void printModel(const std::filesystem::path& out, const host::BuiltModel& built, const host::ReadReport& report,
+                const nlohmann::json& graphJson, nlohmann::json timings, const host::Context& ctx, bool json) {
+    const host::EnvironmentModel& m = *built.model;
     size_t walk = 0;
     for (auto w : m.isWalk) walk += w;
-    nlohmann::json extra;
-    extra["versions"] = libraryVersions();
-    extra["timings_s"] = timings;
-    extra["parameters"] = {{"density_per_m2", cfg.model.grid.voxelSize > 0 ? nlohmann::json(nullptr)
-                                                                           : nlohmann::json(cfg.model.grid.density)},
-                           {"device_requested", host::deviceName(cfg.model.device)}};
-    extra["inputs"] = parsed->positional;
-    const std::filesystem::path out = *parsed->get("output");
-    {
-        host::ScopedTimer t(*ctx, "write");
-        auto saved = host::writeModelFolder(*built, out, extra);
-        if (!saved) return fail("model", saved.error());
-    }
-
     nlohmann::json surfaces = nlohmann::json::array();
     for (const auto& s : m.surfaces)
         surfaces.push_back({{"id", s.id},
@@ -182,14 +144,14 @@ int cmdModel(std::span<const std::string> args) {
         j["voxels"] = m.points.size();
         j["walk_points"] = walk;
         j["surfaces"] = {{"count", m.surfaces.size()}, {"list", surfaces}};
-        j["surfaces_dropped_as_fragments"] = built->droppedFragments;
-        timings["write"] = ctx->timings().back().seconds;
+        j["surfaces_dropped_as_fragments"] = built.droppedFragments;
+        timings["write"] = ctx.timings().back().seconds;
         j["timings_s"] = timings;
         j["device"] = m.device;
         j["origin"] = {m.origin.x, m.origin.y, m.origin.z};
         j["graph"] = graphJson;
         std::cout << j.dump(2) << "\n";
-        return EXIT_OK;
+        return;
     }
     std::cout << "model: " << out.string() << "\n"
               << "  points in " << report.pointsRead << ", dropped " << report.droppedTotal() << ", voxels "
@@ -201,10 +163,71 @@ int cmdModel(std::span<const std::string> args) {
                     double(s.zMax) + m.origin.z, s.pointCount);
     }
     if (m.surfaces.size() > 10) std::cout << "  ... " << m.surfaces.size() - 10 << " more\n";
-    if (built->graph)
+    if (built.graph)
         std::cout << "  navigation graph: " << graphJson["nodes"] << " nodes, " << graphJson["edges"] << " edges, "
-                  << graphJson["components"] << " components, " << built->graph->barriers.size() << " barriers\n";
-    std::cout << timingTable(ctx->timings()) << std::flush;
+                  << graphJson["components"] << " components, " << built.graph->barriers.size() << " barriers\n";
+    std::cout << timingTable(ctx.timings()) << std::flush;
+}
+
+} // namespace
+
+int cmdModel(std::span<const std::string> args) {
+    int code = EXIT_OK;
+    auto parsed = parseOrExit(modelSpec(), args, code);
+    if (!parsed) return code;
+    const bool json = parsed->has("json");
+    auto usage = [&](const host::Error& e) { return fail("model", e); };
+    if (!parsed->has("output")) return usage(host::Error::badInput("missing -o MODEL"));
+    if (parsed->has("voxel") && parsed->has("density"))
+        return usage(host::Error::badInput("give --voxel or --density, not both"));
+    auto config = modelConfigFromArgs(*parsed);
+    if (!config) return usage(config.error());
+    const host::PipelineConfig& cfg = *config;
+    auto scanInputs = scanInputsFromArgs(*parsed);
+    if (!scanInputs) return usage(scanInputs.error());
+    const std::vector<host::ScanInput>& scans = *scanInputs;
+
+    if (auto st = host::checkModelFolder(*parsed->get("output")); !st) return usage(st.error()); // before the work
+    auto ctx = makeConsoleContext(json, parsed->has("verbose"));
+    // The GPU kernels: demanded by --device gpu, chosen by auto on a hardware GPU (stages.h).
+    auto modelDevice = openModelDevice(*ctx, cfg.model.device);
+    if (!modelDevice) return fail("model", modelDevice.error());
+    host::ReadReport report;
+    auto cloud = host::readScanStage(*ctx, scans, &report);
+    if (!cloud) return fail("model", cloud.error());
+    // The model and its navigation graph (stage "graph"); a model the graph cannot be built on is still written,
+    // without a graph (host/pipeline).
+    auto built = host::runModelStage(*ctx, cfg, *cloud, modelDevice->kernels.get());
+    if (!built) return fail("model", built.error());
+    nlohmann::json graphJson;
+    if (built->graph) {
+        const auto s = host::navGraphSummary(*built->graph);
+        graphJson = {{"nodes", s["nodes"]},
+                     {"edges", s["edges"]},
+                     {"components", s["components"]["count"]},
+                     {"barriers", s["barriers"]["by_kind"]}};
+    } else {
+        graphJson = {{"error", built->graphError ? built->graphError->message : "no graph"}};
+    }
+
+    nlohmann::json timings = nlohmann::json::object();
+    for (const auto& t : ctx->timings()) timings[t.stage] = t.seconds;
+    timings["total"] = ctx->totalSeconds();
+    nlohmann::json extra;
+    extra["versions"] = libraryVersions();
+    extra["timings_s"] = timings;
+    extra["parameters"] = {{"density_per_m2", cfg.model.grid.voxelSize > 0 ? nlohmann::json(nullptr)
+                                                                           : nlohmann::json(cfg.model.grid.density)},
+                           {"device_requested", host::deviceName(cfg.model.device)}};
+    extra["inputs"] = parsed->positional;
+    const std::filesystem::path out = *parsed->get("output");
+    {
+        host::ScopedTimer t(*ctx, "write");
+        auto saved = host::writeModelFolder(*built, out, extra);
+        if (!saved) return fail("model", saved.error());
+    }
+
+    printModel(out, *built, report, graphJson, timings, *ctx, json);
     return EXIT_OK;
 }
 

@@ -14,7 +14,9 @@
 
 namespace cli {
 
-int cmdScene(std::span<const std::string> args) {
+namespace {
+
+const CommandSpec& sceneSpec() {
     static const CommandSpec SPEC{
         "scene",
         "list | NAME|FILE.json -o scan.ply [options] | --mesh FILE.obj [--y-up] -o scan.ply",
@@ -39,25 +41,115 @@ int cmdScene(std::span<const std::string> args) {
          {"json", "", "print a summary as JSON on stdout"}},
         0,
         1};
+    return SPEC;
+}
+
+/// `walkscan scene list`: the presets, as a table or JSON.
+void printPresets(bool json) {
+    if (json) {
+        nlohmann::json j = nlohmann::json::array();
+        for (const auto& p : scenes::listPresets())
+            j.push_back({{"name", p.name}, {"summary", p.summary}, {"approx_points", p.approxPoints}});
+        std::cout << j.dump(2) << "\n";
+    } else {
+        for (const auto& p : scenes::listPresets()) {
+            char buf[256];
+            std::snprintf(buf, sizeof buf, "%-14s ~%9zu points  %s\n", p.name.c_str(), p.approxPoints,
+                          p.summary.c_str());
+            std::cout << buf;
+        }
+    }
+}
+
+/// The scan options of the command line; errors name the option.
+host::Result<scenes::ScanConfig> scanConfigFromArgs(const ParsedArgs& args) {
+    scenes::ScanConfig cfg;
+    if (auto v = args.get("points")) {
+        auto n = host::parseInteger(*v, "--points", 1, 2000000000LL);
+        if (!n) return n.error();
+        cfg.targetPoints = size_t(*n);
+    }
+    if (auto v = args.get("noise")) {
+        auto n = host::parseDouble(*v, "--noise");
+        if (!n) return n.error();
+        if (*n < 0 || *n >= 1) return host::Error::badInput("--noise must be in 0..1 m");
+        cfg.noiseSigma = *n;
+    }
+    if (auto v = args.get("seed")) {
+        auto n = host::parseInteger(*v, "--seed", 0, (1LL << 62));
+        if (!n) return n.error();
+        cfg.seed = uint64_t(*n);
+    }
+    if (auto v = args.get("offset")) {
+        auto o = host::parseVec3(*v, "--offset");
+        if (!o) return o.error();
+        cfg.offset = *o;
+    }
+    if (auto v = args.get("packet")) {
+        auto n = host::parseInteger(*v, "--packet", 1, 16);
+        if (!n) return n.error();
+        cfg.packetWidth = int(*n);
+    }
+    return cfg;
+}
+
+/// --mesh: the OBJ scene with the stations given or placed on its floors.
+host::Result<scenes::BuiltScene> loadMesh(host::Context& ctx, const ParsedArgs& args) {
+    scenes::MeshSceneConfig mc;
+    mc.yUp = args.has("y-up");
+    if (auto v = args.get("max-stations")) {
+        auto n = host::parseInteger(*v, "--max-stations", 1, 1000);
+        if (!n) return n.error();
+        mc.maxStations = int(*n);
+    }
+    for (const auto& s : args.all("station")) {
+        auto p = host::parseVec3(s, "--station");
+        if (!p) return p.error();
+        mc.stations.push_back(*p);
+    }
+    return scenes::loadMeshScene(ctx, mc, *args.get("mesh"));
+}
+
+/// What was scanned: a JSON summary (--json) or a line, after the timing table.
+void printScan(const std::string& out, const scenes::BuiltScene& scene, const scenes::ScanResult& scan,
+               const host::Context& ctx, bool json) {
+    const auto& s = scan.stats;
+    if (json) {
+        nlohmann::json j{{"scene", scene.name},
+                         {"output", out},
+                         {"truth", scenes::truthPathFor(out).string()},
+                         {"points", s.points},
+                         {"rays", s.rays},
+                         {"stations", scan.stations.size()},
+                         {"triangles", scene.mesh.triangleCount()},
+                         {"az_step_deg", s.azStepDeg},
+                         {"el_step_deg", s.elStepDeg},
+                         {"rays_per_s", s.seconds > 0 ? double(s.rays) / s.seconds : 0.0},
+                         {"timings_s", {{"build_bvh", s.buildSeconds}, {"cast", s.seconds}}}};
+        std::cout << j.dump(2) << "\n";
+    } else {
+        std::cerr << timingTable(ctx.timings(), "walkscan scene " + scene.name);
+        char buf[300];
+        std::snprintf(buf, sizeof buf,
+                      "walkscan scene: %s: %llu points from %zu stations (%llu rays, %.2f M rays/s, steps %.3f/%.3f "
+                      "deg) -> %s\n",
+                      scene.name.c_str(), (unsigned long long)s.points, scan.stations.size(),
+                      (unsigned long long)s.rays, s.seconds > 0 ? double(s.rays) / s.seconds / 1e6 : 0.0, s.azStepDeg,
+                      s.elStepDeg, out.c_str());
+        std::cout << buf;
+    }
+}
+
+} // namespace
+
+int cmdScene(std::span<const std::string> args) {
     int code = EXIT_OK;
-    auto parsed = parseOrExit(SPEC, args, code);
+    auto parsed = parseOrExit(sceneSpec(), args, code);
     if (!parsed) return code;
     const bool json = parsed->has("json");
 
     if (!parsed->positional.empty() && parsed->positional[0] == "list") {
-        if (json) {
-            nlohmann::json j = nlohmann::json::array();
-            for (const auto& p : scenes::listPresets())
-                j.push_back({{"name", p.name}, {"summary", p.summary}, {"approx_points", p.approxPoints}});
-            std::cout << j.dump(2) << "\n";
-        } else {
-            for (const auto& p : scenes::listPresets()) {
-                char buf[256];
-                std::snprintf(buf, sizeof buf, "%-14s ~%9zu points  %s\n", p.name.c_str(), p.approxPoints,
-                              p.summary.c_str());
-                std::cout << buf;
-            }
-        }
+        printPresets(json);
         return EXIT_OK;
     }
     const bool isMesh = parsed->has("mesh");
@@ -69,34 +161,9 @@ int cmdScene(std::span<const std::string> args) {
     if (!isMesh && (parsed->has("y-up") || parsed->has("station") || parsed->has("max-stations")))
         return fail("scene", host::Error::badInput("--y-up, --station and --max-stations apply to --mesh only"));
 
-    scenes::ScanConfig cfg;
-    if (auto v = parsed->get("points")) {
-        auto n = host::parseInteger(*v, "--points", 1, 2000000000LL);
-        if (!n) return fail("scene", n.error());
-        cfg.targetPoints = size_t(*n);
-    }
-    if (auto v = parsed->get("noise")) {
-        auto n = host::parseDouble(*v, "--noise");
-        if (!n) return fail("scene", n.error());
-        if (*n < 0 || *n >= 1) return fail("scene", host::Error::badInput("--noise must be in 0..1 m"));
-        cfg.noiseSigma = *n;
-    }
-    if (auto v = parsed->get("seed")) {
-        auto n = host::parseInteger(*v, "--seed", 0, (1LL << 62));
-        if (!n) return fail("scene", n.error());
-        cfg.seed = uint64_t(*n);
-    }
-    if (auto v = parsed->get("offset")) {
-        auto o = host::parseVec3(*v, "--offset");
-        if (!o) return fail("scene", o.error());
-        cfg.offset = *o;
-    }
-    if (auto v = parsed->get("packet")) {
-        auto n = host::parseInteger(*v, "--packet", 1, 16);
-        if (!n) return fail("scene", n.error());
-        cfg.packetWidth = int(*n);
-    }
-
+    auto config = scanConfigFromArgs(*parsed);
+    if (!config) return fail("scene", config.error());
+    scenes::ScanConfig cfg = *config;
     cfg.intensity = !parsed->has("no-intensity");
     if (isMesh && parsed->has("write-scene"))
         return fail("scene", host::Error::badInput("--write-scene applies to scene names and files, not --mesh"));
@@ -104,19 +171,7 @@ int cmdScene(std::span<const std::string> args) {
     auto ctx = makeConsoleContext(json);
     host::Result<scenes::BuiltScene> scene = host::Error::runtime("unset");
     if (isMesh) {
-        scenes::MeshSceneConfig mc;
-        mc.yUp = parsed->has("y-up");
-        if (auto v = parsed->get("max-stations")) {
-            auto n = host::parseInteger(*v, "--max-stations", 1, 1000);
-            if (!n) return fail("scene", n.error());
-            mc.maxStations = int(*n);
-        }
-        for (const auto& s : parsed->all("station")) {
-            auto p = host::parseVec3(s, "--station");
-            if (!p) return fail("scene", p.error());
-            mc.stations.push_back(*p);
-        }
-        scene = scenes::loadMeshScene(*ctx, mc, *parsed->get("mesh"));
+        scene = loadMesh(*ctx, *parsed);
         if (scene && cfg.targetPoints == 0) cfg.targetPoints = 2000000;
     } else {
         scene = scenes::loadScene(*ctx, parsed->positional[0]);
@@ -139,31 +194,7 @@ int cmdScene(std::span<const std::string> args) {
         auto st = scenes::writeScan(out, *scan, *scene, parsed->getOr("stations-out", ""));
         if (!st) return fail("scene", st.error());
     }
-    const auto& s = scan->stats;
-    if (json) {
-        nlohmann::json j{{"scene", scene->name},
-                         {"output", out},
-                         {"truth", scenes::truthPathFor(out).string()},
-                         {"points", s.points},
-                         {"rays", s.rays},
-                         {"stations", scan->stations.size()},
-                         {"triangles", scene->mesh.triangleCount()},
-                         {"az_step_deg", s.azStepDeg},
-                         {"el_step_deg", s.elStepDeg},
-                         {"rays_per_s", s.seconds > 0 ? double(s.rays) / s.seconds : 0.0},
-                         {"timings_s", {{"build_bvh", s.buildSeconds}, {"cast", s.seconds}}}};
-        std::cout << j.dump(2) << "\n";
-    } else {
-        std::cerr << timingTable(ctx->timings(), "walkscan scene " + scene->name);
-        char buf[300];
-        std::snprintf(buf, sizeof buf,
-                      "walkscan scene: %s: %llu points from %zu stations (%llu rays, %.2f M rays/s, steps %.3f/%.3f "
-                      "deg) -> %s\n",
-                      scene->name.c_str(), (unsigned long long)s.points, scan->stations.size(),
-                      (unsigned long long)s.rays, s.seconds > 0 ? double(s.rays) / s.seconds / 1e6 : 0.0, s.azStepDeg,
-                      s.elStepDeg, out.c_str());
-        std::cout << buf;
-    }
+    printScan(out, *scene, *scan, *ctx, json);
     return EXIT_OK;
 }
 
