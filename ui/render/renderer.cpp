@@ -549,6 +549,135 @@ void Renderer::recordOverlay(VkCommandBuffer cmd, const FrameView& view) {
     }
 }
 
+void Renderer::recordPointPass(VkCommandBuffer cmd, const FrameView& view, VkExtent2D ext) {
+    const VkViewport viewport{0.f, 0.f, static_cast<float>(ext.width), static_cast<float>(ext.height), 0.f, 1.f};
+    const VkRect2D scissor{{0, 0}, ext};
+    const AccumKey key{view.viewProj, view.pointSize, view.clipHeight, m_layers->pointsVersion(),
+                       ext.width,     ext.height};
+    const bool restart = !m_accumValid || !(key == m_accumKey);
+    if (restart) m_drawn.fill(0);
+    VkClearValue clears[2]{};
+    clears[0].color = {{view.clearColour.r, view.clearColour.g, view.clearColour.b, view.clearColour.a}};
+    clears[1].depthStencil = {1.f, 0};
+    VkRenderPassBeginInfo rbi{VK_STRUCTURE_TYPE_RENDER_PASS_BEGIN_INFO};
+    rbi.renderPass = restart ? m_accumClear.get() : m_accumLoad.get();
+    rbi.framebuffer = m_accumFramebuffer.get();
+    rbi.renderArea = {{0, 0}, ext};
+    rbi.clearValueCount = 2;
+    rbi.pClearValues = clears;
+    size_t remaining = pointsTotal() - std::min(pointsTotal(), pointsDrawn());
+    if (restart || remaining > 0) {
+        vkCmdBeginRenderPass(cmd, &rbi, VK_SUBPASS_CONTENTS_INLINE);
+        vkCmdSetViewport(cmd, 0, 1, &viewport);
+        vkCmdSetScissor(cmd, 0, 1, &scissor);
+        recordPoints(cmd, view);
+        vkCmdEndRenderPass(cmd);
+    }
+    m_accumKey = key;
+    m_accumValid = true;
+}
+
+void Renderer::recordCopyToSwapchain(VkCommandBuffer cmd, uint32_t index, VkExtent2D ext) {
+    VkImageMemoryBarrier toDst[2]{};
+    for (auto& b : toDst) {
+        b.sType = VK_STRUCTURE_TYPE_IMAGE_MEMORY_BARRIER;
+        b.oldLayout = VK_IMAGE_LAYOUT_UNDEFINED;
+        b.newLayout = VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL;
+        b.srcQueueFamilyIndex = b.dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
+        b.dstAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
+    }
+    toDst[0].image = m_swapchain.image(index);
+    toDst[0].subresourceRange = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
+    toDst[1].image = m_swapchain.depthImage();
+    toDst[1].srcAccessMask = VK_ACCESS_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT; // the previous frame's overlay
+    toDst[1].subresourceRange = {VK_IMAGE_ASPECT_DEPTH_BIT, 0, 1, 0, 1};
+    vkCmdPipelineBarrier(cmd,
+                         VK_PIPELINE_STAGE_TRANSFER_BIT | VK_PIPELINE_STAGE_LATE_FRAGMENT_TESTS_BIT |
+                             VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT,
+                         VK_PIPELINE_STAGE_TRANSFER_BIT, 0, 0, nullptr, 0, nullptr, 2, toDst);
+    VkImageCopy colourCopy{};
+    colourCopy.srcSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
+    colourCopy.dstSubresource = colourCopy.srcSubresource;
+    colourCopy.extent = {ext.width, ext.height, 1};
+    vkCmdCopyImage(cmd, m_accumColour.handle(), VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, m_swapchain.image(index),
+                   VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, 1, &colourCopy);
+    VkImageCopy depthCopy = colourCopy;
+    depthCopy.srcSubresource.aspectMask = depthCopy.dstSubresource.aspectMask = VK_IMAGE_ASPECT_DEPTH_BIT;
+    vkCmdCopyImage(cmd, m_accumDepth.handle(), VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, m_swapchain.depthImage(),
+                   VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, 1, &depthCopy);
+}
+
+void Renderer::recordScreenshotCopy(VkCommandBuffer cmd, uint32_t index, VkExtent2D ext) {
+    VkImageMemoryBarrier toSrc{VK_STRUCTURE_TYPE_IMAGE_MEMORY_BARRIER};
+    toSrc.srcAccessMask = VK_ACCESS_COLOR_ATTACHMENT_WRITE_BIT;
+    toSrc.dstAccessMask = VK_ACCESS_TRANSFER_READ_BIT;
+    toSrc.oldLayout = VK_IMAGE_LAYOUT_PRESENT_SRC_KHR;
+    toSrc.newLayout = VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL;
+    toSrc.srcQueueFamilyIndex = toSrc.dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
+    toSrc.image = m_swapchain.image(index);
+    toSrc.subresourceRange = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
+    vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT, VK_PIPELINE_STAGE_TRANSFER_BIT, 0, 0,
+                         nullptr, 0, nullptr, 1, &toSrc);
+    VkBufferImageCopy copy{};
+    copy.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
+    copy.imageExtent = {ext.width, ext.height, 1};
+    vkCmdCopyImageToBuffer(cmd, toSrc.image, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, m_readback.handle(), 1, &copy);
+    VkImageMemoryBarrier back = toSrc;
+    back.srcAccessMask = VK_ACCESS_TRANSFER_READ_BIT;
+    back.dstAccessMask = 0;
+    back.oldLayout = VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL;
+    back.newLayout = VK_IMAGE_LAYOUT_PRESENT_SRC_KHR;
+    VkBufferMemoryBarrier host{VK_STRUCTURE_TYPE_BUFFER_MEMORY_BARRIER};
+    host.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
+    host.dstAccessMask = VK_ACCESS_HOST_READ_BIT;
+    host.srcQueueFamilyIndex = host.dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
+    host.buffer = m_readback.handle();
+    host.size = VK_WHOLE_SIZE;
+    vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_TRANSFER_BIT,
+                         VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT | VK_PIPELINE_STAGE_HOST_BIT, 0, 0, nullptr, 1, &host, 1,
+                         &back);
+}
+
+VkResult Renderer::submitAndPresent(VkCommandBuffer cmd, uint32_t index, VkFence fence, VkResult& presented) {
+    const gpu::Context& d = *m_ctx;
+    VkSemaphore wait = m_acquired.get();
+    VkSemaphore signal = m_swapchain.renderDone(index);
+    // The swapchain image is first written by the copy, then by the overlay pass.
+    VkPipelineStageFlags waitStage = VK_PIPELINE_STAGE_TRANSFER_BIT | VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT;
+    VkSubmitInfo si{VK_STRUCTURE_TYPE_SUBMIT_INFO};
+    si.waitSemaphoreCount = 1;
+    si.pWaitSemaphores = &wait;
+    si.pWaitDstStageMask = &waitStage;
+    si.commandBufferCount = 1;
+    si.pCommandBuffers = &cmd;
+    si.signalSemaphoreCount = 1;
+    si.pSignalSemaphores = &signal;
+    if (VkResult r = d.submit(si, fence); r != VK_SUCCESS) return r;
+
+    VkSwapchainKHR sc = m_swapchain.handle();
+    VkPresentInfoKHR pi{VK_STRUCTURE_TYPE_PRESENT_INFO_KHR};
+    pi.waitSemaphoreCount = 1;
+    pi.pWaitSemaphores = &signal;
+    pi.swapchainCount = 1;
+    pi.pSwapchains = &sc;
+    pi.pImageIndices = &index;
+    presented = d.present(pi);
+    return VK_SUCCESS;
+}
+
+host::Status Renderer::readScreenshot(VkExtent2D ext, host::Image& screenshot) {
+    WS_TRY(waitFrame());
+    screenshot = host::Image(static_cast<int>(ext.width), static_cast<int>(ext.height));
+    m_readback.invalidate();
+    const auto* src = reinterpret_cast<const uint8_t*>(m_readback.mapped());
+    const bool bgra = m_swapchain.format() == VK_FORMAT_B8G8R8A8_UNORM;
+    for (size_t i = 0; i < screenshot.pixels.size(); ++i) {
+        const uint8_t* p = src + i * 4;
+        screenshot.pixels[i] = bgra ? host::Rgba{p[2], p[1], p[0], 255} : host::Rgba{p[0], p[1], p[2], 255};
+    }
+    return host::Ok{};
+}
+
 host::Result<bool> Renderer::render(const FrameView& view, ImDrawData* ui, host::Image* screenshot) {
     const gpu::Context& d = *m_ctx;
     VkCommandBuffer cmd = m_cmd.get();
@@ -587,68 +716,14 @@ host::Result<bool> Renderer::render(const FrameView& view, ImDrawData* ui, host:
     VkCommandBufferBeginInfo bi{VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO};
     bi.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
     vkBeginCommandBuffer(cmd, &bi);
-    VkViewport viewport{0.f, 0.f, static_cast<float>(ext.width), static_cast<float>(ext.height), 0.f, 1.f};
-    VkRect2D scissor{{0, 0}, ext};
 
     // 1. Points: restart when the view or the point layers changed, else continue with the next chunk.
-    const AccumKey key{view.viewProj, view.pointSize, view.clipHeight, m_layers->pointsVersion(),
-                       ext.width,     ext.height};
-    const bool restart = !m_accumValid || !(key == m_accumKey);
-    if (restart) m_drawn.fill(0);
-    {
-        VkClearValue clears[2]{};
-        clears[0].color = {{view.clearColour.r, view.clearColour.g, view.clearColour.b, view.clearColour.a}};
-        clears[1].depthStencil = {1.f, 0};
-        VkRenderPassBeginInfo rbi{VK_STRUCTURE_TYPE_RENDER_PASS_BEGIN_INFO};
-        rbi.renderPass = restart ? m_accumClear.get() : m_accumLoad.get();
-        rbi.framebuffer = m_accumFramebuffer.get();
-        rbi.renderArea = {{0, 0}, ext};
-        rbi.clearValueCount = 2;
-        rbi.pClearValues = clears;
-        size_t remaining = pointsTotal() - std::min(pointsTotal(), pointsDrawn());
-        if (restart || remaining > 0) {
-            vkCmdBeginRenderPass(cmd, &rbi, VK_SUBPASS_CONTENTS_INLINE);
-            vkCmdSetViewport(cmd, 0, 1, &viewport);
-            vkCmdSetScissor(cmd, 0, 1, &scissor);
-            recordPoints(cmd, view);
-            vkCmdEndRenderPass(cmd);
-        }
-        m_accumKey = key;
-        m_accumValid = true;
-    }
-
+    recordPointPass(cmd, view, ext);
     // 2. Copy the point image and its depth into this frame's swapchain image and depth.
-    {
-        VkImageMemoryBarrier toDst[2]{};
-        for (auto& b : toDst) {
-            b.sType = VK_STRUCTURE_TYPE_IMAGE_MEMORY_BARRIER;
-            b.oldLayout = VK_IMAGE_LAYOUT_UNDEFINED;
-            b.newLayout = VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL;
-            b.srcQueueFamilyIndex = b.dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
-            b.dstAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
-        }
-        toDst[0].image = m_swapchain.image(index);
-        toDst[0].subresourceRange = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
-        toDst[1].image = m_swapchain.depthImage();
-        toDst[1].srcAccessMask = VK_ACCESS_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT; // the previous frame's overlay
-        toDst[1].subresourceRange = {VK_IMAGE_ASPECT_DEPTH_BIT, 0, 1, 0, 1};
-        vkCmdPipelineBarrier(cmd,
-                             VK_PIPELINE_STAGE_TRANSFER_BIT | VK_PIPELINE_STAGE_LATE_FRAGMENT_TESTS_BIT |
-                                 VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT,
-                             VK_PIPELINE_STAGE_TRANSFER_BIT, 0, 0, nullptr, 0, nullptr, 2, toDst);
-        VkImageCopy colourCopy{};
-        colourCopy.srcSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
-        colourCopy.dstSubresource = colourCopy.srcSubresource;
-        colourCopy.extent = {ext.width, ext.height, 1};
-        vkCmdCopyImage(cmd, m_accumColour.handle(), VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, m_swapchain.image(index),
-                       VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, 1, &colourCopy);
-        VkImageCopy depthCopy = colourCopy;
-        depthCopy.srcSubresource.aspectMask = depthCopy.dstSubresource.aspectMask = VK_IMAGE_ASPECT_DEPTH_BIT;
-        vkCmdCopyImage(cmd, m_accumDepth.handle(), VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, m_swapchain.depthImage(),
-                       VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, 1, &depthCopy);
-    }
-
+    recordCopyToSwapchain(cmd, index, ext);
     // 3. Lines, shapes and the panels over the points, with the points' depth.
+    const VkViewport viewport{0.f, 0.f, static_cast<float>(ext.width), static_cast<float>(ext.height), 0.f, 1.f};
+    const VkRect2D scissor{{0, 0}, ext};
     VkRenderPassBeginInfo rbi{VK_STRUCTURE_TYPE_RENDER_PASS_BEGIN_INFO};
     rbi.renderPass = m_pass.get();
     rbi.framebuffer = m_swapchain.framebuffer(index);
@@ -660,73 +735,15 @@ host::Result<bool> Renderer::render(const FrameView& view, ImDrawData* ui, host:
     if (ui && m_imguiReady) ImGui_ImplVulkan_RenderDrawData(ui, cmd);
     vkCmdEndRenderPass(cmd);
 
-    if (screenshot) {
-        VkImageMemoryBarrier toSrc{VK_STRUCTURE_TYPE_IMAGE_MEMORY_BARRIER};
-        toSrc.srcAccessMask = VK_ACCESS_COLOR_ATTACHMENT_WRITE_BIT;
-        toSrc.dstAccessMask = VK_ACCESS_TRANSFER_READ_BIT;
-        toSrc.oldLayout = VK_IMAGE_LAYOUT_PRESENT_SRC_KHR;
-        toSrc.newLayout = VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL;
-        toSrc.srcQueueFamilyIndex = toSrc.dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
-        toSrc.image = m_swapchain.image(index);
-        toSrc.subresourceRange = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
-        vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT, VK_PIPELINE_STAGE_TRANSFER_BIT, 0, 0,
-                             nullptr, 0, nullptr, 1, &toSrc);
-        VkBufferImageCopy copy{};
-        copy.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
-        copy.imageExtent = {ext.width, ext.height, 1};
-        vkCmdCopyImageToBuffer(cmd, toSrc.image, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, m_readback.handle(), 1, &copy);
-        VkImageMemoryBarrier back = toSrc;
-        back.srcAccessMask = VK_ACCESS_TRANSFER_READ_BIT;
-        back.dstAccessMask = 0;
-        back.oldLayout = VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL;
-        back.newLayout = VK_IMAGE_LAYOUT_PRESENT_SRC_KHR;
-        VkBufferMemoryBarrier host{VK_STRUCTURE_TYPE_BUFFER_MEMORY_BARRIER};
-        host.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
-        host.dstAccessMask = VK_ACCESS_HOST_READ_BIT;
-        host.srcQueueFamilyIndex = host.dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
-        host.buffer = m_readback.handle();
-        host.size = VK_WHOLE_SIZE;
-        vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_TRANSFER_BIT,
-                             VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT | VK_PIPELINE_STAGE_HOST_BIT, 0, 0, nullptr, 1, &host,
-                             1, &back);
-    }
+    // 4. The presented image into the read-back buffer, for a screenshot.
+    if (screenshot) recordScreenshotCopy(cmd, index, ext);
     vkEndCommandBuffer(cmd);
 
-    VkSemaphore wait = m_acquired.get();
-    VkSemaphore signal = m_swapchain.renderDone(index);
-    // The swapchain image is first written by the copy, then by the overlay pass.
-    VkPipelineStageFlags waitStage = VK_PIPELINE_STAGE_TRANSFER_BIT | VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT;
-    VkSubmitInfo si{VK_STRUCTURE_TYPE_SUBMIT_INFO};
-    si.waitSemaphoreCount = 1;
-    si.pWaitSemaphores = &wait;
-    si.pWaitDstStageMask = &waitStage;
-    si.commandBufferCount = 1;
-    si.pCommandBuffers = &cmd;
-    si.signalSemaphoreCount = 1;
-    si.pSignalSemaphores = &signal;
-    r = d.submit(si, fence);
-    if (r != VK_SUCCESS) return gpu::vulkanError("frame", "vkQueueSubmit", r);
-
-    VkSwapchainKHR sc = m_swapchain.handle();
-    VkPresentInfoKHR pi{VK_STRUCTURE_TYPE_PRESENT_INFO_KHR};
-    pi.waitSemaphoreCount = 1;
-    pi.pWaitSemaphores = &signal;
-    pi.swapchainCount = 1;
-    pi.pSwapchains = &sc;
-    pi.pImageIndices = &index;
-    VkResult pr = d.present(pi);
-
-    if (screenshot) {
-        WS_TRY(waitFrame());
-        *screenshot = host::Image(static_cast<int>(ext.width), static_cast<int>(ext.height));
-        m_readback.invalidate();
-        const auto* src = reinterpret_cast<const uint8_t*>(m_readback.mapped());
-        const bool bgra = m_swapchain.format() == VK_FORMAT_B8G8R8A8_UNORM;
-        for (size_t i = 0; i < screenshot->pixels.size(); ++i) {
-            const uint8_t* p = src + i * 4;
-            screenshot->pixels[i] = bgra ? host::Rgba{p[2], p[1], p[0], 255} : host::Rgba{p[0], p[1], p[2], 255};
-        }
-    }
+    // 5. Submit and present; then the screenshot's pixels.
+    VkResult pr = VK_SUCCESS;
+    if (VkResult sr = submitAndPresent(cmd, index, fence, pr); sr != VK_SUCCESS)
+        return gpu::vulkanError("frame", "vkQueueSubmit", sr);
+    if (screenshot) WS_TRY(readScreenshot(ext, *screenshot));
     if (pr == VK_ERROR_OUT_OF_DATE_KHR || pr == VK_SUBOPTIMAL_KHR) {
         WS_TRY(waitFrame());
         WS_TRY(recreateSwapchain());

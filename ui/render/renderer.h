@@ -92,6 +92,14 @@ class Renderer {
     /// Records the next chunk of points into the accumulation pass; returns false when nothing was left to draw.
     bool recordPoints(VkCommandBuffer cmd, const FrameView& view);
     void recordOverlay(VkCommandBuffer cmd, const FrameView& view);
+    // The steps of render(): the point pass into the offscreen image (restarted when the view changed), its copy
+    // into the swapchain image, the copy of the presented image for a screenshot, submit + present, the read-back.
+    void recordPointPass(VkCommandBuffer cmd, const FrameView& view, VkExtent2D ext);
+    void recordCopyToSwapchain(VkCommandBuffer cmd, uint32_t index, VkExtent2D ext);
+    void recordScreenshotCopy(VkCommandBuffer cmd, uint32_t index, VkExtent2D ext);
+    /// The submit's result; `presented` gets vkQueuePresentKHR's.
+    VkResult submitAndPresent(VkCommandBuffer cmd, uint32_t index, VkFence fence, VkResult& presented);
+    host::Status readScreenshot(VkExtent2D ext, host::Image& screenshot);
 
     Window* m_window;
     std::unique_ptr<gpu::Context> m_ctx; // first member: destroyed after everything made from it
