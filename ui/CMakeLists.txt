@@ -50,6 +50,7 @@ add_library(walkscan_ui STATIC
     view/playback.cpp
     view/dhm_shapes.cpp
     app/script.cpp
+    app/script_runner.cpp
     app/background_job.cpp
     app/scene_state.cpp
     app/pipeline.cpp

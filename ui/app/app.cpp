@@ -3,6 +3,7 @@
 #include "gpu/kernels/voxel_model.h"
 #include "report/image.h"
 #include "route/profile.h"
+#include "ui/app/script_runner.h"
 #include "ui/app/tools.h"
 #include "ui/platform/window.h"
 #include "ui/render/renderer.h"
@@ -30,20 +31,6 @@ std::string formatXyz(const glm::dvec3& p) {
     return buf;
 }
 
-bool layerFromName(const std::string& name, Layer& out) {
-    static const std::pair<const char*, Layer> names[] = {
-        {"scan", Layer::RawPoints},   {"model", Layer::ModelPoints},     {"walk", Layer::WalkSurfaces},
-        {"nodes", Layer::GraphNodes}, {"edges", Layer::GraphEdges},      {"barriers", Layer::Barriers},
-        {"paths", Layer::Paths},      {"footprints", Layer::Footprints}, {"dhm", Layer::Dhm},
-        {"markers", Layer::Markers}};
-    for (const auto& [n, l] : names)
-        if (name == n) {
-            out = l;
-            return true;
-        }
-    return false;
-}
-
 } // namespace
 
 host::Result<std::unique_ptr<App>> App::create(const AppOptions& options) {
@@ -52,7 +39,7 @@ host::Result<std::unique_ptr<App>> App::create(const AppOptions& options) {
     if (options.script) {
         auto script = loadScript(*options.script);
         if (!script) return script.error();
-        app->m_script = std::move(*script);
+        app->m_scriptRunner = std::make_unique<ScriptRunner>(*app, *options.script, std::move(*script));
     }
     auto window = Window::create("walkscan", options.width, options.height, true);
     if (!window) return window.error();
@@ -353,195 +340,6 @@ void App::pollJobs() {
     }
 }
 
-// ---- the script ---------------------------------------------------------------------------------------------------
-
-void App::stepScript() {
-    if (!m_options.script || m_quit) return;
-    while (m_scriptPos < m_script.size() && !m_quit) {
-        const ScriptCommand& c = m_script[m_scriptPos];
-        if (!m_waiting) {
-            m_waiting = true;
-            m_commandStarted = false;
-            m_waitUntilFrame = m_frame + static_cast<uint64_t>(c.number);
-            m_waitDeadline = host::nowSeconds() + c.number;
-        }
-        if (!executeCommand(c)) return; // still waiting: next frame
-        m_waiting = false;
-        ++m_scriptPos;
-        // A screenshot is taken of this very frame: stop here so later commands do not change what it shows.
-        if (c.op == ScriptOp::Screenshot) return;
-    }
-    if (m_scriptPos >= m_script.size()) m_quit = true;
-}
-
-bool App::executeCommand(const ScriptCommand& c) {
-    const std::string where = m_options.script->string() + ":" + std::to_string(c.line) + ": ";
-    auto bad = [&](const std::string& msg) {
-        fail(where + msg, 2);
-        return true;
-    };
-    const bool busy = m_openJob.isRunning() || m_openJob.hasResult();
-    switch (c.op) {
-    case ScriptOp::Open: {
-        if (!m_commandStarted) { // first call: start the job, then wait for it
-            std::vector<std::filesystem::path> paths(c.args.begin(), c.args.end());
-            openPaths(paths);
-            m_commandStarted = true;
-        }
-        if (m_openJob.isRunning()) return false;
-        if (m_openJob.hasResult()) pollJobs();
-        return true; // an error already failed the script
-    }
-    case ScriptOp::Build:
-        if (busy) return false;
-        startBuild();
-        return true;
-    case ScriptOp::WaitBuild:
-        if (m_buildJob.hasResult()) pollJobs();
-        if (m_openJob.isRunning() || m_buildJob.isRunning()) {
-            if (host::nowSeconds() > m_waitDeadline) return bad("the build did not finish within the time limit");
-            return false;
-        }
-        return true;
-    case ScriptOp::Start:
-        setStart(c.xyz);
-        return true;
-    case ScriptOp::Goal:
-        setGoal(c.xyz);
-        return true;
-    case ScriptOp::PickStart:
-    case ScriptOp::PickGoal: {
-        VkExtent2D e = m_renderer->extent();
-        auto hit =
-            m_pickTool->pickAt(m_camera, m_scene.pickPoints(), static_cast<float>(c.xyz.x), static_cast<float>(c.xyz.y),
-                               static_cast<float>(e.width), static_cast<float>(e.height));
-        if (!hit) return bad("no walk-surface point under pixel " + c.args[0]);
-        glm::dvec3 world = m_scene.toWorld(*hit);
-        if (c.op == ScriptOp::PickStart)
-            setStart(world);
-        else
-            setGoal(world);
-        return true;
-    }
-    case ScriptOp::Subject:
-        m_walk.subject = c.args[0];
-        return true;
-    case ScriptOp::Profile: {
-        auto p = host::loadProfile(c.args[0]);
-        if (!p) return bad(p.error().message);
-        m_walk.profile = c.args[0];
-        return true;
-    }
-    case ScriptOp::Prefer: {
-        auto p = host::parsePreference(c.args[0]);
-        if (!p) return bad(p.error().message);
-        m_walk.preference = c.args[0];
-        return true;
-    }
-    case ScriptOp::Stride:
-        m_walk.stride = c.number;
-        return true;
-    case ScriptOp::Route:
-        if (busy || m_buildJob.isRunning()) return false;
-        startRoute();
-        return true;
-    case ScriptOp::WaitRoute:
-        if (m_routeJob.hasResult()) pollJobs();
-        if (m_routeJob.isRunning()) {
-            if (host::nowSeconds() > m_waitDeadline) return bad("the route was not planned within the time limit");
-            return false;
-        }
-        return true;
-    case ScriptOp::WaitRefined:
-        // At least one frame first: a view changed by the commands just before is only drawn from the next frame.
-        if (!m_commandStarted) {
-            m_commandStarted = true;
-            return false;
-        }
-        if (m_renderer->isRefined()) return true;
-        if (host::nowSeconds() > m_waitDeadline) return bad("the view was not fully drawn within the time limit");
-        return false;
-    case ScriptOp::Walk:
-    case ScriptOp::WaitWalk:
-    case ScriptOp::Play:
-    case ScriptOp::Pause:
-    case ScriptOp::Speed:
-    case ScriptOp::Seek:
-    case ScriptOp::WaitPlayback:
-    case ScriptOp::Export:
-        return executeWalkCommand(c);
-    case ScriptOp::WaitFrames:
-        return m_frame >= m_waitUntilFrame;
-    case ScriptOp::Camera: {
-        const std::string& sub = c.args[0];
-        if (sub == "frame-all")
-            frameAll();
-        else if (sub == "top")
-            m_camera.topView();
-        else if (sub == "angles")
-            m_camera.setAngles(static_cast<float>(glm::radians(c.xyz.x)), static_cast<float>(glm::radians(c.xyz.y)));
-        else if (sub == "target")
-            m_camera.setTarget(m_scene.toLocal(c.xyz));
-        else if (sub == "distance")
-            m_camera.setDistance(static_cast<float>(c.number));
-        return true;
-    }
-    case ScriptOp::Layer: {
-        Layer l;
-        if (!layerFromName(c.args[0], l)) return bad("unknown layer '" + c.args[0] + "'");
-        m_renderer->layers().setVisible(l, c.args[1] == "on");
-        return true;
-    }
-    case ScriptOp::ColourBy: {
-        ColourBy by;
-        if (!parseColourBy(c.args[0], by)) return bad("unknown colour mode '" + c.args[0] + "'");
-        setColourBy(by);
-        return true;
-    }
-    case ScriptOp::Set: {
-        const std::string& key = c.args[0];
-        const double v = c.number;
-        if (key == "voxel")
-            m_params.voxelSize = v;
-        else if (key == "density")
-            m_params.density = v;
-        else if (key == "max-slope")
-            m_params.maxSlopeDeg = v;
-        else if (key == "step-height")
-            m_params.stepHeight = v;
-        else if (key == "normal-radius")
-            m_params.normalRadius = v;
-        else if (key == "point-budget") {
-            m_lod.pointBudget = static_cast<size_t>(std::max(1.0, v));
-            m_lod.adaptive = false; // a budget asked for is kept
-        } else if (key == "lod")
-            m_lod.enabled = v != 0;
-        else if (key == "point-size")
-            m_pointSize = static_cast<float>(std::clamp(v, 1.0, 16.0));
-        else if (key == "panel")
-            m_showPanel = v != 0;
-        else if (key == "panel-height")
-            m_panelHeight = static_cast<float>(std::clamp(v, 100.0, 10000.0));
-        else if (key == "clip-height") {
-            m_clip = true;
-            m_clipHeight = v;
-        } else if (key == "clip")
-            m_clip = v != 0;
-        else
-            return bad("unknown setting '" + key + "'");
-        return true;
-    }
-    case ScriptOp::Screenshot:
-        if (busy) return false;
-        requestScreenshot(c.args[0]);
-        return true;
-    case ScriptOp::Quit:
-        m_quit = true;
-        return true;
-    }
-    return true;
-}
-
 // ---- the frame ----------------------------------------------------------------------------------------------------
 
 void App::handleInput(const InputState& in) {
@@ -584,7 +382,7 @@ void App::frame() {
 
     const InputState& in = m_window->beginFrame();
     pollJobs();
-    stepScript();
+    if (m_scriptRunner) m_scriptRunner->step();
     if (auto s = m_renderer->waitFrame(); !s) {
         fail(s.error().message, 1);
         m_quit = true;

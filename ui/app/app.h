@@ -7,7 +7,6 @@
 #include "ui/app/background_job.h"
 #include "ui/app/pipeline.h"
 #include "ui/app/scene_state.h"
-#include "ui/app/script.h"
 #include "ui/view/camera.h"
 #include "ui/view/colouring.h"
 #include "ui/view/playback.h"
@@ -35,6 +34,7 @@ struct InputState;
 class Renderer;
 class CameraController;
 class PickTool;
+class ScriptRunner;
 
 struct AppOptions {
     int width = 1280, height = 800;
@@ -96,13 +96,11 @@ class App {
     uint32_t validationMessageCount() const;
 
   private:
+    friend class ScriptRunner; // the script drives the app through its actions and settings, as the panels do
     App() = default;
     void frame();
     void handleInput(const InputState& in);
     void pollJobs();
-    void stepScript();
-    bool executeCommand(const ScriptCommand& c); // false: the command waits (call again next frame)
-    bool executeWalkCommand(const ScriptCommand& c);
     void drawPanels();
     void panelFile();
     void panelPreprocess();
@@ -169,12 +167,7 @@ class App {
     std::optional<std::filesystem::path> m_pendingScreenshot;
     std::vector<StatusLine> m_statusLog;
 
-    std::vector<ScriptCommand> m_script;
-    size_t m_scriptPos = 0;
-    uint64_t m_waitUntilFrame = 0;
-    double m_waitDeadline = 0;
-    bool m_waiting = false;
-    bool m_commandStarted = false;
+    std::unique_ptr<ScriptRunner> m_scriptRunner; // scripted mode
     int m_exitCode = 0;
     bool m_quit = false;
 

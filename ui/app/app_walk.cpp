@@ -114,52 +114,6 @@ void App::exportWalk(const std::filesystem::path& dir) {
     status("exported " + list + "report.html to " + dir.string());
 }
 
-bool App::executeWalkCommand(const ScriptCommand& c) {
-    const std::string where = m_options.script->string() + ":" + std::to_string(c.line) + ": ";
-    switch (c.op) {
-    case ScriptOp::Walk:
-        if (m_openJob.isRunning() || m_buildJob.isRunning() || m_routeJob.isRunning()) return false;
-        startWalk();
-        return true;
-    case ScriptOp::WaitWalk:
-        takeWalkResult();
-        if (m_walkJob.isRunning()) {
-            if (host::nowSeconds() > m_waitDeadline) fail(where + "the walk was not computed within the time limit", 1);
-            return m_quit;
-        }
-        return true;
-    case ScriptOp::Play:
-        m_playback.play();
-        return true;
-    case ScriptOp::Pause:
-        m_playback.pause();
-        return true;
-    case ScriptOp::Speed:
-        m_playback.setSpeed(c.number);
-        return true;
-    case ScriptOp::Seek:
-        m_playback.seek(c.number);
-        return true;
-    case ScriptOp::Export:
-        if (!m_walkResult) {
-            fail(where + "export: no walk to export (walk and wait-walk first)", 2);
-            return true;
-        }
-        exportWalk(c.args[0]);
-        return true;
-    case ScriptOp::WaitPlayback:
-        if (!m_walkResult) {
-            fail(where + "wait-playback: no walk to play (walk and wait-walk first)", 2);
-            return true;
-        }
-        if (m_playback.atEnd() || !m_playback.isPlaying()) return true;
-        if (host::nowSeconds() > m_waitDeadline) fail(where + "the playback did not end within the time limit", 1);
-        return m_quit;
-    default:
-        return true;
-    }
-}
-
 void App::panelWalk() {
     if (!ImGui::CollapsingHeader("Walk", ImGuiTreeNodeFlags_DefaultOpen)) return;
     if (m_walkJob.isRunning()) {
