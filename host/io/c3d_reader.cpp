@@ -216,9 +216,9 @@ Result<PointLayout> pointLayout(const Decoder& dec, const C3dParameters& P, cons
     L.analogPerFrame = dec.u16(4);
     L.first = dec.u16(6);
     const int last = dec.u16(8);
-    const double scaleHdr = dec.f32(12);
+    const double scaleHdr = double(dec.f32(12));
     const size_t dataBlock = dec.u16(16);
-    const double rateHdr = dec.f32(20);
+    const double rateHdr = double(dec.f32(20));
     const auto* usedP = find(P, "POINT:USED");
     const auto* labelsP = find(P, "POINT:LABELS");
     if (!usedP || usedP->numbers.empty() || !labelsP)
@@ -302,7 +302,7 @@ Status readPointData(const std::vector<uint8_t>& b, const Decoder& dec, const Po
             double residual;
             if (isFloat) {
                 v = glm::dvec3(dec.f32(at), dec.f32(at + 4), dec.f32(at + 8));
-                residual = dec.f32(at + 12);
+                residual = double(dec.f32(at + 12));
             } else {
                 v = glm::dvec3(dec.i16(at), dec.i16(at + 2), dec.i16(at + 4)) * s;
                 residual = dec.i16(at + 6);
