@@ -7,7 +7,6 @@
 #include "ui/app/background_job.h"
 #include "ui/app/pipeline.h"
 #include "ui/app/scene_state.h"
-#include "ui/app/script.h"
 #include "ui/view/camera.h"
 #include "ui/view/colouring.h"
 #include "ui/view/playback.h"
@@ -24,6 +23,9 @@
 namespace host {
 struct Image;
 }
+namespace gpu {
+class VoxelModelKernels;
+}
 
 namespace ui {
 
@@ -32,6 +34,7 @@ struct InputState;
 class Renderer;
 class CameraController;
 class PickTool;
+class ScriptRunner;
 
 struct AppOptions {
     int width = 1280, height = 800;
@@ -42,6 +45,8 @@ struct AppOptions {
     int benchFrames = 60;                         ///< frames per measured configuration
     std::vector<size_t> benchBudgets;             ///< point budgets to measure (empty: 250k, 1M, 2M)
     bool unthrottled = false;                     ///< present without vsync
+    /// Who runs the model's per-voxel stages (PreprocessParams::device): auto, cpu or gpu.
+    host::Device modelDevice = host::Device::Auto;
 };
 
 /// A status line for the panel and the log.
@@ -91,13 +96,11 @@ class App {
     uint32_t validationMessageCount() const;
 
   private:
+    friend class ScriptRunner; // the script drives the app through its actions and settings, as the panels do
     App() = default;
     void frame();
     void handleInput(const InputState& in);
     void pollJobs();
-    void stepScript();
-    bool executeCommand(const ScriptCommand& c); // false: the command waits (call again next frame)
-    bool executeWalkCommand(const ScriptCommand& c);
     void drawPanels();
     void panelFile();
     void panelPreprocess();
@@ -118,6 +121,9 @@ class App {
     AppOptions m_options;
     std::unique_ptr<Window> m_window;
     std::unique_ptr<Renderer> m_renderer;
+    // The model stages' kernels on the renderer's device (null: the CPU reference); built jobs are joined before it
+    // goes, and it goes before the renderer and its context.
+    std::unique_ptr<gpu::VoxelModelKernels> m_modelKernels;
     std::unique_ptr<CameraController> m_cameraController;
     std::unique_ptr<PickTool> m_pickTool;
     bool m_imgui = false;
@@ -161,12 +167,7 @@ class App {
     std::optional<std::filesystem::path> m_pendingScreenshot;
     std::vector<StatusLine> m_statusLog;
 
-    std::vector<ScriptCommand> m_script;
-    size_t m_scriptPos = 0;
-    uint64_t m_waitUntilFrame = 0;
-    double m_waitDeadline = 0;
-    bool m_waiting = false;
-    bool m_commandStarted = false;
+    std::unique_ptr<ScriptRunner> m_scriptRunner; // scripted mode
     int m_exitCode = 0;
     bool m_quit = false;
 
