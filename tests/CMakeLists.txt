@@ -141,7 +141,7 @@ endforeach()
 # The environment model.
 walkscan_add_test(test_host_io SOURCES host/io/test_scan_readers.cpp host/io/test_scan_readers_bad.cpp LIBS walkscan::host)
 walkscan_add_test(test_host_io_data SOURCES host/io/test_scan_readers_data.cpp LIBS walkscan::host LABELS data)
-walkscan_add_test(test_host_model SOURCES host/model/test_model_stages.cpp LIBS walkscan::host)
+walkscan_add_test(test_host_model SOURCES host/model/test_model_stages.cpp host/model/test_normals_paths.cpp LIBS walkscan::host)
 walkscan_add_test(test_host_model_io SOURCES host/model/test_model_io.cpp LIBS walkscan::host)
 walkscan_add_test(test_host_model_data SOURCES host/model/test_model_data.cpp LIBS walkscan::host LABELS data)
 walkscan_add_test(test_cmd_model SOURCES tools/test_cmd_model.cpp LIBS nlohmann_json::nlohmann_json)

@@ -23,11 +23,20 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <cstring>
 #include <map>
 #include <random>
 #include <thread>
 
 namespace {
+
+// CPU seconds (user + system) of all the process's threads so far: on a shared machine, where the wall clock waits
+// for other work, the CPU time of a stage is the steadier measure of its cost.
+double cpuSeconds() {
+    rusage ru{};
+    getrusage(RUSAGE_SELF, &ru);
+    return double(ru.ru_utime.tv_sec + ru.ru_stime.tv_sec) + 1e-6 * double(ru.ru_utime.tv_usec + ru.ru_stime.tv_usec);
+}
 
 double peakRssGiB() {
     rusage ru{};
@@ -48,6 +57,9 @@ int main(int argc, char** argv) {
          {"density", "N", "target density, points/m^2 (default 1000)"},
          {"reps", "R", "timed repetitions; the median per stage is printed (default 3)"},
          {"no-gpu", "", "only the CPU reference"},
+         {"reference-normals", "",
+          "also time the normals' straightforward form (estimateNormalsReference) against the pipeline's, alternating "
+          "on the same grid, and count the normals that differ"},
          {"write-cloud", "F", "also write the timed cloud to F (PLY) for tools/bench_model_compare's baselines"}},
         0,
         SIZE_MAX};
@@ -119,6 +131,42 @@ int main(int argc, char** argv) {
     Medians cpu, gpuMed;
     std::string cpuName, gpuName;
     if (int rc = runDevice(nullptr, cpu, cpuName)) return rc;
+    if (parsed->has("reference-normals")) {
+        // The baseline in the same run: both forms of the normals, alternating, on one grid and one down-sampling.
+        host::Context ctx;
+        auto grid = host::buildSparseGrid(ctx, cfg.grid, cloud);
+        if (!grid) return cli::fail("bench_model", grid.error());
+        auto down = host::downsampleVoxels(ctx, cfg.downsample, *grid, cloud);
+        if (!down) return cli::fail("bench_model", down.error());
+        std::vector<double> fastT, refT, fastCpu, refCpu;
+        size_t differing = 0;
+        for (int rep = 0; rep <= int(*reps); ++rep) {
+            double t = host::nowSeconds(), u = cpuSeconds();
+            auto ref = host::estimateNormalsReference(ctx, cfg.normals, *grid, *down, cloud.scannerOrigins);
+            const double tr = host::nowSeconds() - t, ur = cpuSeconds() - u;
+            t = host::nowSeconds();
+            u = cpuSeconds();
+            auto fast = host::estimateNormals(ctx, cfg.normals, *grid, *down, cloud.scannerOrigins);
+            const double tf = host::nowSeconds() - t, uf = cpuSeconds() - u;
+            if (!ref || !fast) return cli::fail("bench_model", ref ? fast.error() : ref.error());
+            differing = 0;
+            for (size_t v = 0; v < ref->size(); ++v)
+                differing += std::memcmp(&(*ref)[v], &(*fast)[v], sizeof(glm::vec3)) != 0;
+            if (rep == 0) continue;
+            refT.push_back(tr);
+            fastT.push_back(tf);
+            refCpu.push_back(ur);
+            fastCpu.push_back(uf);
+        }
+        auto median = [](std::vector<double> v) {
+            std::sort(v.begin(), v.end());
+            return v[v.size() / 2];
+        };
+        const double r = median(refT), f = median(fastT), rc = median(refCpu), fc = median(fastCpu);
+        std::printf("normals, alternating on one grid: reference %.3f s (%.3f CPU s), pipeline %.3f s (%.3f CPU s): "
+                    "%.2fx wall, %.2fx CPU; %zu of %zu normals differ\n",
+                    r, rc, f, fc, r / f, rc / fc, differing, grid->voxelCount());
+    }
     std::unique_ptr<gpu::Context> vk;
     std::unique_ptr<gpu::VoxelModelKernels> kernels;
     if (!parsed->has("no-gpu")) {

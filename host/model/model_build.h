@@ -73,6 +73,13 @@ Result<std::vector<glm::vec3>> estimateNormals(Context& ctx, const NormalsConfig
                                                const Downsampled& points,
                                                const std::vector<glm::dvec3>& scannerOrigins);
 
+/// estimateNormals in its straightforward form: every offset of the sphere looked up in the brick table, one by one.
+/// The same normals bit for bit (estimateNormals visits the same neighbours in the same order through row
+/// bitmasks and runs the same arithmetic); kept as the reference the fast path is tested against.
+Result<std::vector<glm::vec3>> estimateNormalsReference(Context& ctx, const NormalsConfig& cfg, const SparseGrid& grid,
+                                                        const Downsampled& points,
+                                                        const std::vector<glm::dvec3>& scannerOrigins);
+
 /// The free-space rule alone, for the voxels without a station (pts.station == NO_STATION) and with a normal: flips
 /// normals[v] in place. estimateNormals calls it; an accelerator that orients only toward scanners calls it after.
 void orientByFreeSpace(const NormalsConfig& cfg, const SparseGrid& grid, const Downsampled& pts,

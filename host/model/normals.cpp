@@ -1,4 +1,4 @@
-// Stage "normals", in three steps over the voxels, each with brick-level neighbour lookups (BrickNeighbours):
+// Stage "normals", in three steps over the voxels:
 //   1. PCA of the neighbour centroids (moments relative to the voxel's centroid) → an unoriented normal and the surface
 //      variation σ = λmin / (λ1 + λ2 + λ3) (0 on a plane, larger at edges and corners). Where no fit gives a plane
 //      (one scan ring far from its scanner, too few neighbours) the moments go on over a wide sphere
@@ -16,13 +16,17 @@
 //      takes the plane of its candidates;
 //   3. orientation toward the scanner, or by the free-space rule (see model_build.h).
 // All in float, in the GPU kernels' order (shaders/voxel_pca.comp, voxel_orient.comp), on the down-sampling's
-// bit-identical centroids: the choices of step 2 hinge on near-ties, which a float/double difference would tip.
-#include "model/model_build.h"
+// bit-identical centroids: the choices of step 2 hinge on near-ties, which a float/double difference would tip. The
+// arithmetic is normals_fit.h's; this file finds the neighbours. A sphere of offsets is a set of chords along z, one
+// per (dx, dy); each brick's neighbourhood is loaded once as 24-bit occupancy words of its rows (RowNeighbours), so a
+// voxel's neighbours on a chord are a shift and a mask of one word and each set bit is an occupied neighbour: the
+// empty offsets (two thirds of the sphere on a surface, nine tenths of the wide one) cost nothing, and no branch
+// tests them. normals_reference.cpp looks every offset up one by one and gives the same normals bit for bit.
+#include "model/normals_fit.h"
 
 #include "core/context.h"
-#include "model/pca.h"
-#include "shaders/shared/voxel_model.h"
 
+#include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
@@ -73,11 +77,6 @@ std::vector<glm::ivec3> normalOffsets(const NormalsConfig& cfg, double radiusVox
 
 namespace {
 
-// The edge repair's constants are the kernels' (shaders/shared/voxel_model.h), so both paths cannot drift apart.
-constexpr float REPAIR_EPS = shaders::VOXEL_REPAIR_EPS;
-constexpr float REPAIR_FLATNESS = shaders::VOXEL_REPAIR_FLATNESS;
-constexpr float REPAIR_COS = shaders::VOXEL_REPAIR_COS;
-
 // Distance (metres) from p along dir to the first occupied voxel at least two voxels out, or 0 when none within reach
 // or before the ray leaves the grid's bounding box. The ray is five voxels thick (± one voxel across its main axis)
 // so that a one-voxel hole in a sparsely sampled surface does not let it through. Brick lookups are cached per ray.
@@ -127,33 +126,182 @@ double freeDistance(const SparseGrid& g, glm::ivec3 lo, glm::ivec3 hi, const glm
 
 namespace {
 
-// Runs fn(voxel, localCoord, neighbours) for every voxel, in parallel over bricks, reporting progress as `stage`.
+using namespace normals_detail;
+
+// One part of the offset list as chords along z: for each (dx, dy) of the part, in the list's order, the bit set of its
+// dz (bit dz + 8). The offsets of a part are x-major, so visiting each chord's bits in ascending order visits the part
+// in the list's order.
+struct Chord {
+    int dx, dy;
+    uint32_t dzBits;
+};
+
+std::vector<Chord> chordsOf(const std::vector<glm::ivec3>& offsets, size_t k0, size_t k1) {
+    std::vector<Chord> out;
+    for (size_t k = k0; k < k1; ++k) {
+        const glm::ivec3 d = offsets[k];
+        if (out.empty() || out.back().dx != d.x || out.back().dy != d.y) out.push_back({d.x, d.y, 0});
+        out.back().dzBits |= 1u << (d.z + 8);
+    }
+    return out;
+}
+
+// Per brick, its occupancy as 64 rows of 8 bits: byte x·8 + y, bit z (the slot order's rows).
+std::vector<uint8_t> brickRowMasks(const BrickTable& bt) {
+    std::vector<uint8_t> masks(bt.origins.size() * 64, 0);
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, bt.origins.size(), 256), [&](const tbb::blocked_range<size_t>& r) {
+        for (size_t b = r.begin(); b < r.end(); ++b) {
+            const int32_t* s = bt.brickSlots(int32_t(b));
+            for (int row = 0; row < 64; ++row) {
+                unsigned bits = 0;
+                for (int z = 0; z < 8; ++z) bits |= unsigned(s[row * 8 + z] != EMPTY_SLOT) << z;
+                masks[size_t(b) * 64 + size_t(row)] = uint8_t(bits);
+            }
+        }
+    });
+    return masks;
+}
+
+// The neighbourhood of one brick as rows along z: for every (x, y) within `pad` voxels of the brick (pad ≤ 8), a 24-bit
+// occupancy word for z in [−8, 16) (bit z + 8) and, per 8-voxel piece of the row, where its voxel indices lie. A
+// voxel's neighbours on a chord are then one shift and one mask of its row word, and each set bit one read: no lookup
+// of an empty offset, no hashing. Owns its scratch (one per thread).
+class RowNeighbours {
+  public:
+    RowNeighbours(const BrickTable& bt, const std::vector<uint8_t>& masks, int pad)
+        : m_table(&bt), m_masks(&masks), m_pad(pad), m_span(BRICK_DIM + 2 * pad), m_bits(size_t(m_span * m_span)),
+          m_rows(size_t(m_span * m_span) * 3) {}
+
+    void load(int32_t brick) {
+        const glm::ivec3 bc = m_table->origins[size_t(brick)] >> BRICK_LOG2;
+        int32_t near[27];
+        for (int x = 0; x < 3; ++x)
+            for (int y = 0; y < 3; ++y)
+                for (int z = 0; z < 3; ++z)
+                    near[(x * 3 + y) * 3 + z] =
+                        z == 1 && x == 1 && y == 1 ? brick : m_table->findBrick(bc + glm::ivec3(x - 1, y - 1, z - 1));
+        for (int tx = 0; tx < m_span; ++tx)
+            for (int ty = 0; ty < m_span; ++ty) {
+                const int x = tx - m_pad + BRICK_DIM, y = ty - m_pad + BRICK_DIM; // in [0, 24)
+                const int row = (x & 7) * 8 + (y & 7);
+                const size_t r = size_t(tx * m_span + ty);
+                uint32_t bits = 0;
+                for (int z = 0; z < 3; ++z) {
+                    const int32_t k = near[((x >> 3) * 3 + (y >> 3)) * 3 + z];
+                    if (k < 0) {
+                        m_rows[r * 3 + size_t(z)] = nullptr; // its bits are 0: never read
+                        continue;
+                    }
+                    bits |= uint32_t((*m_masks)[size_t(k) * 64 + size_t(row)]) << (8 * z);
+                    m_rows[r * 3 + size_t(z)] = m_table->brickSlots(k) + row * 8;
+                }
+                m_bits[r] = bits;
+            }
+    }
+
+    /// Calls visit(u) for the occupied voxels u at local + (dx, dy, dz) over the chords, in their order.
+    template <class Visit> void forEach(const std::vector<Chord>& chords, glm::ivec3 l, Visit&& visit) const {
+        for (const Chord& ch : chords) {
+            const size_t r = size_t((l.x + ch.dx + m_pad) * m_span + (l.y + ch.dy + m_pad));
+            uint32_t hits = (m_bits[r] >> l.z) & ch.dzBits; // bit j: dz = j − 8, z = l.z + j − 8
+            while (hits) {
+                const int zi = l.z + __builtin_ctz(hits); // z + 8, in [0, 24)
+                hits &= hits - 1;
+                visit(m_rows[r * 3 + size_t(zi >> 3)][zi & 7]);
+            }
+        }
+    }
+
+  private:
+    const BrickTable* m_table;
+    const std::vector<uint8_t>* m_masks;
+    int m_pad, m_span;
+    std::vector<uint32_t> m_bits;
+    std::vector<const int32_t*> m_rows;
+};
+
+// Runs fn(voxel, localCoord, rows) for every voxel, in parallel over bricks, reporting progress.
 template <class Fn>
-void forEachVoxelByBrick(Context& ctx, const SparseGrid& grid, int reach, double progressFrom, double progressTo,
-                         Fn&& fn) {
+void forEachVoxelByRows(Context& ctx, const SparseGrid& grid, const std::vector<uint8_t>& masks, int pad,
+                        double progressFrom, double progressTo, Fn&& fn) {
     const BrickTable& bt = grid.bricks;
     const size_t nBricks = bt.origins.size();
     std::atomic<size_t> done{0};
     tbb::parallel_for(tbb::blocked_range<size_t>(0, nBricks, 16), [&](const tbb::blocked_range<size_t>& r) {
         if (ctx.isCancelled()) return;
-        BrickNeighbours near(bt, reach);
+        RowNeighbours rows(bt, masks, pad);
         for (size_t b = r.begin(); b < r.end(); ++b) {
-            near.load(int32_t(b));
+            rows.load(int32_t(b));
             const int32_t* own = bt.brickSlots(int32_t(b));
             for (int s = 0; s < BRICK_VOXELS; ++s)
-                if (own[s] != EMPTY_SLOT) fn(own[s], BrickNeighbours::localOfSlot(s), near);
+                if (own[s] != EMPTY_SLOT) fn(own[s], BrickNeighbours::localOfSlot(s), rows);
         }
         const size_t d = done.fetch_add(r.size()) + r.size();
         ctx.progress("normals", progressFrom + (progressTo - progressFrom) * double(d) / double(nBricks));
     });
 }
 
+// What the edge repair reads of a neighbour, in one 32-byte record: its centroid, its PCA plane (normal, σ; σ = 1 and
+// n = 0 where it has none) and the repair's weight 1 / (σ + ε)², computed once per voxel instead of once per visit.
+struct alignas(32) VoxelPlane {
+    glm::vec3 centroid;
+    float sigma;
+    glm::vec3 normal;
+    float weight;
+};
+
+// A voxel's radius-sphere neighbours for the edge repair, in offset order, with their plane's distance from the
+// voxel's centroid (infinite where the neighbour has no plane). One per thread.
+struct RepairScratch {
+    explicit RepairScratch(size_t capacity) : voxel(capacity), dist(capacity) {}
+    std::vector<int32_t> voxel;
+    std::vector<float> dist;
+};
+
+// repairVoxel (normals_fit.h) over neighbours gathered once: the same candidates, the same float operations on them
+// and the same order of the weighted sum, so the same normal bit for bit (tests/host/model/test_normals_paths.cpp).
+// The first pass computes each neighbour's plane distance once for both passes and picks the plane by the least
+// (score, index), which is what the reference's running minimum with its ties to the lower index gives; both passes
+// select with conditional moves rather than branches on the data, and a candidate left out of the weighted sum adds
+// +0, which leaves every partial sum as it was (none is −0: a sum that starts at +0 never becomes −0).
+glm::vec3 repairGathered(const RepairParams& p, const VoxelPlane* planes, int32_t v, const glm::dvec3* scanner,
+                         RepairScratch& s, size_t n) {
+    const VoxelPlane& self = planes[size_t(v)];
+    const glm::vec3 cv = self.centroid;
+    const bool own = self.sigma < 1.f;
+    if (!own && !p.refinedEdges) return glm::vec3(0.f);
+    int32_t best = own ? v : -1;
+    float bestScore = own ? self.sigma * REPAIR_FLATNESS : 1e30f;
+    for (size_t i = 0; i < n; ++i) {
+        const int32_t u = s.voxel[i];
+        const VoxelPlane& q = planes[size_t(u)];
+        const float dot = std::abs(glm::dot(cv - q.centroid, q.normal));
+        const float dist = q.sigma < 1.f ? dot : INFINITY;
+        s.dist[i] = dist;
+        const float score = dist * p.distanceWeight + q.sigma * REPAIR_FLATNESS;
+        const bool better = u != v && dist <= p.tau && (score < bestScore || (score == bestScore && u < best));
+        best = better ? u : best;
+        bestScore = better ? score : bestScore;
+    }
+    if (best < 0) return glm::vec3(0.f);
+    const glm::vec3 ref = planes[size_t(best)].normal;
+    glm::vec3 acc(0.f);
+    for (size_t i = 0; i < n; ++i) {
+        const VoxelPlane& q = planes[size_t(s.voxel[i])];
+        const float align = glm::dot(q.normal, ref);
+        const bool take = s.dist[i] <= p.tau && !(std::abs(align) < REPAIR_COS); // as the reference's two skips
+        const float w = align < 0.f ? -q.weight : q.weight;
+        acc += take ? w * q.normal : glm::vec3(0.f);
+    }
+    if (acc == glm::vec3(0.f)) acc = ref;
+    glm::dvec3 nrm = glm::normalize(glm::dvec3(acc));
+    if (scanner && glm::dot(nrm, *scanner - glm::dvec3(cv)) < 0) nrm = -nrm;
+    return glm::vec3(nrm);
+}
+
 } // namespace
 
-Result<std::vector<glm::vec3>> estimateNormals(Context& ctx, const NormalsConfig& cfg, const SparseGrid& grid,
-                                               const Downsampled& pts, const std::vector<glm::dvec3>& scannerOrigins) {
-    ScopedTimer timer(ctx, "normals");
-    const double h = grid.voxelSize;
+Status normals_detail::checkNormalsConfig(const NormalsConfig& cfg, double h) {
     const double rVox = normalRadiusVoxels(cfg, h);
     if (!(rVox >= 1 && rVox <= 8))
         return Error::badInput("--normal-radius " + std::to_string(rVox * h) + " m is " + std::to_string(rVox) +
@@ -162,121 +310,54 @@ Result<std::vector<glm::vec3>> estimateNormals(Context& ctx, const NormalsConfig
     if (!(cfg.minSpread >= 0 && cfg.minSpread < 1.0 / 3))
         return Error::badInput("normals: minSpread must lie in [0, 1/3)");
     if (!(cfg.wideRadiusFactor >= 1)) return Error::badInput("normals: wideRadiusFactor must be at least 1");
+    return Ok{};
+}
+
+Result<std::vector<glm::vec3>> estimateNormals(Context& ctx, const NormalsConfig& cfg, const SparseGrid& grid,
+                                               const Downsampled& pts, const std::vector<glm::dvec3>& scannerOrigins) {
+    ScopedTimer timer(ctx, "normals");
+    const double h = grid.voxelSize;
+    WS_TRY(checkNormalsConfig(cfg, h));
+    const double rVox = normalRadiusVoxels(cfg, h);
     size_t inner = 0, whole = 0;
     const std::vector<glm::ivec3> wide = normalOffsets(cfg, rVox, inner, whole);
-    const std::vector<glm::ivec3> offsets(wide.begin(), wide.begin() + std::ptrdiff_t(whole));
+    const std::vector<Chord> chords[3] = {chordsOf(wide, 0, inner), chordsOf(wide, inner, whole),
+                                          chordsOf(wide, whole, wide.size())};
     const int R = int(std::floor(rVox + 1e-9));
     const int wideR = int(std::floor(wideRadiusVoxels(cfg, rVox) + 1e-9));
     const size_t nv = grid.voxelCount();
-    const auto& c = pts.centroids;
+    const glm::vec3* c = pts.centroids.data();
+    const std::vector<uint8_t> masks = brickRowMasks(grid.bricks);
 
-    // 1. PCA, with refinedEdges at two scales: the inner sphere is the first `inner` offsets; where neither fits a
-    //    plane, the wide sphere continues the moments.
-    std::vector<glm::vec3> raw(nv, glm::vec3(0.f));
-    std::vector<float> variation(nv, 1.f); // 1 = no normal
-    forEachVoxelByBrick(ctx, grid, wideR, 0.0, 0.6, [&](int32_t v, glm::ivec3 l, const BrickNeighbours& near) {
-        const glm::vec3 cv = c[size_t(v)];
-        // Moments relative to the voxel's own centroid; the inner sphere (the first `inner` offsets) is fitted between
-        // the two loops, as the kernel does.
-        float m[6] = {0, 0, 0, 0, 0, 0};
-        glm::vec3 sum(0.f);
-        unsigned count = 0;
-        auto accumulate = [&](size_t k0, size_t k1) {
-            for (size_t k = k0; k < k1; ++k) {
-                const int32_t u = near.at(l, wide[k]);
-                if (u == EMPTY_SLOT) continue;
-                const glm::vec3 e = c[size_t(u)] - cv;
-                sum += e;
-                m[0] += e.x * e.x;
-                m[1] += e.x * e.y;
-                m[2] += e.x * e.z;
-                m[3] += e.y * e.y;
-                m[4] += e.y * e.z;
-                m[5] += e.z * e.z;
-                ++count;
-            }
-        };
-        glm::vec3 acc(0.f); // the fits' normals, weighted by 1 / (σ + ε)², signs aligned to the first
-        float bestSigma = 1;
-        auto fit = [&](const float* mo, glm::vec3 s1, unsigned n) {
-            if (n < unsigned(cfg.minNeighbours)) return;
-            const float inv = 1.f / float(n);
-            const glm::vec3 mean = s1 * inv;
-            const float cov[6] = {mo[0] * inv - mean.x * mean.x, mo[1] * inv - mean.x * mean.y,
-                                  mo[2] * inv - mean.x * mean.z, mo[3] * inv - mean.y * mean.y,
-                                  mo[4] * inv - mean.y * mean.z, mo[5] * inv - mean.z * mean.z};
-            glm::vec3 nrm;
-            float sigma = 1;
-            if (!pca::smallestEigenvector(cov, nrm, float(cfg.minSpread), &sigma)) return;
-            const float w = 1.f / ((sigma + REPAIR_EPS) * (sigma + REPAIR_EPS));
-            acc += (glm::dot(acc, nrm) < 0.f ? -w : w) * nrm;
-            bestSigma = std::min(bestSigma, sigma);
-        };
-        accumulate(0, inner);
-        if (inner < whole) fit(m, sum, count);
-        accumulate(inner, whole);
-        fit(m, sum, count);
-        if (bestSigma >= 1 && whole < wide.size()) {
-            accumulate(whole, wide.size());
-            fit(m, sum, count);
-        }
-        if (bestSigma >= 1) return;
-        raw[size_t(v)] = glm::normalize(acc);
-        variation[size_t(v)] = float(bestSigma);
+    // 1. PCA over the chords of each part.
+    const FitParams fp{unsigned(cfg.minNeighbours), float(cfg.minSpread), inner < whole, whole < wide.size()};
+    std::vector<VoxelPlane> planes(nv);
+    forEachVoxelByRows(ctx, grid, masks, wideR, 0.0, 0.6, [&](int32_t v, glm::ivec3 l, const RowNeighbours& rows) {
+        auto part = [&](int k, auto&& add) { rows.forEach(chords[k], l, add); };
+        VoxelPlane& q = planes[size_t(v)];
+        q.centroid = c[size_t(v)];
+        fitVoxel(fp, c, q.centroid, part, q.normal, q.sigma);
+        q.weight = 1.f / ((q.sigma + REPAIR_EPS) * (q.sigma + REPAIR_EPS));
     });
     if (ctx.isCancelled()) return Error::cancelled();
 
-    // 2. Edge repair and 3. orientation.
+    // 2. Edge repair and 3. orientation over the radius sphere: each voxel's neighbours and their plane distances
+    //    gathered once (RepairScratch), for both of the repair's passes.
     std::vector<glm::dvec3> scannersLocal;
     for (const auto& s : scannerOrigins) scannersLocal.push_back(s - grid.cloudOrigin);
     const float tau = float(0.5 * h);
-    const float distanceWeight = cfg.refinedEdges ? 1.f / tau : 0.f; // 0: the flattest candidate picks the plane
-    std::vector<glm::vec3> normals(nv, glm::vec3(0.f));
-    forEachVoxelByBrick(ctx, grid, R, 0.6, 1.0, [&](int32_t v, glm::ivec3 l, const BrickNeighbours& near) {
-        const glm::vec3 cv = c[size_t(v)];
-        // The candidate with the lowest score d · distanceWeight + σ · REPAIR_FLATNESS (ties to the lower index) picks
-        // the plane: the flattest, or (refinedEdges) a flat plane near the centroid. The normals of the candidates on
-        // that plane (within 25° of it) are averaged with weights 1 / (σ + ε)². With refinedEdges a voxel without a
-        // fit of its own (a line, too few neighbours) takes the plane of its candidates, if any.
-        const bool own = variation[size_t(v)] < 1.f;
-        if (!own && !cfg.refinedEdges) return;
-        int32_t best = own ? v : -1;
-        float bestScore = own ? variation[size_t(v)] * REPAIR_FLATNESS : 1e30f; // its own plane: d = 0
-        for (const auto& d : offsets) {
-            const int32_t u = near.at(l, d);
-            if (u == EMPTY_SLOT || u == v) continue;
-            const float su = variation[size_t(u)];
-            if (su >= 1.f) continue;
-            const float flat = su * REPAIR_FLATNESS; // a lower bound of the score: skip the loads when it cannot win
-            if (flat > bestScore || (flat == bestScore && u > best)) continue;
-            const float dist = std::abs(glm::dot(cv - c[size_t(u)], raw[size_t(u)]));
-            if (dist > tau) continue;
-            const float score = dist * distanceWeight + flat;
-            if (score > bestScore || (score == bestScore && u > best)) continue;
-            best = u;
-            bestScore = score;
-        }
-        if (best < 0) return;
-        const glm::vec3 ref = raw[size_t(best)];
-        glm::vec3 acc(0.f);
-        for (const auto& d : offsets) {
-            const int32_t u = near.at(l, d);
-            if (u == EMPTY_SLOT) continue;
-            const float su = variation[size_t(u)];
-            if (su >= 1.f) continue;
-            const glm::vec3 nu = raw[size_t(u)];
-            if (std::abs(glm::dot(cv - c[size_t(u)], nu)) > tau) continue;
-            const float align = glm::dot(nu, ref);
-            if (std::abs(align) < REPAIR_COS) continue;
-            const float w = 1.f / ((su + REPAIR_EPS) * (su + REPAIR_EPS));
-            acc += (align < 0.f ? -w : w) * nu;
-        }
-        if (acc == glm::vec3(0.f)) acc = ref; // the voxel's own normal may lie off the chosen plane
-        glm::dvec3 n = glm::normalize(glm::dvec3(acc));
+    const RepairParams rp{tau, cfg.refinedEdges ? 1.f / tau : 0.f, cfg.refinedEdges};
+    std::vector<glm::vec3> normals(nv);
+    tbb::enumerable_thread_specific<RepairScratch> scratch([&] { return RepairScratch(whole); });
+    forEachVoxelByRows(ctx, grid, masks, R, 0.6, 1.0, [&](int32_t v, glm::ivec3 l, const RowNeighbours& rows) {
+        RepairScratch& s = scratch.local();
+        size_t n = 0;
+        auto collect = [&](int32_t u) { s.voxel[n++] = u; };
+        rows.forEach(chords[INNER], l, collect);
+        rows.forEach(chords[SHELL], l, collect);
         const uint16_t st = pts.station[size_t(v)];
-        if (st != NO_STATION && st < scannersLocal.size() && glm::dot(n, scannersLocal[st] - glm::dvec3(cv)) < 0)
-            n = -n;
-        normals[size_t(v)] = glm::vec3(n);
+        const glm::dvec3* scanner = st != NO_STATION && st < scannersLocal.size() ? &scannersLocal[st] : nullptr;
+        normals[size_t(v)] = repairGathered(rp, planes.data(), v, scanner, s, n);
     });
     if (ctx.isCancelled()) return Error::cancelled();
     orientByFreeSpace(cfg, grid, pts, normals);

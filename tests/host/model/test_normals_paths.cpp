@@ -1,0 +1,85 @@
+// Stage "normals" as the pipeline runs it (estimateNormals: neighbours found through row bitmasks) against its
+// straightforward form (estimateNormalsReference: every offset of the sphere looked up one by one). Both run the same
+// arithmetic over the neighbours in the same order, so they must agree bit for bit: any difference means the fast
+// path visited another neighbour set or another order. Each cloud exercises a part of it: the two PCA scales and the
+// edge repair, the free-space orientation, the wide fallback sphere, radii from 1 to 8 voxels (8: the rows reach the
+// neighbour bricks' far side) and negative voxel coordinates (the room's centre is the cloud's origin).
+#include "model/model_build.h"
+
+#include "core/context.h"
+#include "synthetic_room.h"
+
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <iostream>
+
+namespace {
+
+struct Comparison {
+    size_t voxels = 0, defined = 0, differing = 0;
+};
+
+Comparison compareNormals(const host::PointCloud& cloud, double voxel, const host::NormalsConfig& ncfg) {
+    Comparison out;
+    host::Context ctx;
+    host::GridConfig gcfg;
+    gcfg.voxelSize = voxel;
+    auto grid = host::buildSparseGrid(ctx, gcfg, cloud);
+    EXPECT_TRUE(grid.ok()) << grid.error().message;
+    if (!grid.ok()) return out;
+    auto down = host::downsampleVoxels(ctx, {}, *grid, cloud);
+    EXPECT_TRUE(down.ok());
+    if (!down.ok()) return out;
+    auto fast = host::estimateNormals(ctx, ncfg, *grid, *down, cloud.scannerOrigins);
+    auto ref = host::estimateNormalsReference(ctx, ncfg, *grid, *down, cloud.scannerOrigins);
+    EXPECT_TRUE(fast.ok() && ref.ok());
+    if (!fast.ok() || !ref.ok()) return out;
+    EXPECT_EQ(fast->size(), ref->size());
+    out.voxels = ref->size();
+    for (size_t v = 0; v < out.voxels && v < fast->size(); ++v) {
+        out.defined += (*ref)[v] != glm::vec3(0.f);
+        out.differing += std::memcmp(&(*ref)[v], &(*fast)[v], sizeof(glm::vec3)) != 0;
+    }
+    std::cout << cloud.source << " at " << voxel << " m: " << out.voxels << " voxels, " << out.defined << " normals, "
+              << out.differing << " differ\n";
+    return out;
+}
+
+void expectSame(const host::PointCloud& cloud, double voxel, const host::NormalsConfig& ncfg) {
+    const Comparison c = compareNormals(cloud, voxel, ncfg);
+    EXPECT_GT(c.voxels, 1000u);
+    EXPECT_GT(double(c.defined), 0.9 * double(c.voxels)) << "most voxels have a normal to compare";
+    EXPECT_EQ(c.differing, 0u) << "normals that differ in any bit";
+}
+
+} // namespace
+
+TEST(NormalsPaths, RowBitmasksGiveTheReferenceNormalsOnARoomWithAScanner) {
+    const auto room = synth::makeRoom(1500);
+    host::NormalsConfig cfg;
+    expectSame(room.cloud, 0.04, cfg);
+    cfg.refinedEdges = false; // one PCA scale, the flattest candidate's plane
+    expectSame(room.cloud, 0.04, cfg);
+}
+
+TEST(NormalsPaths, RowBitmasksGiveTheReferenceNormalsWithoutAScannerFarFromTheOrigin) {
+    const auto room = synth::makeRoom(1000, {1e6, -1e6, 0}, false);
+    expectSame(room.cloud, 0.04, {});
+}
+
+TEST(NormalsPaths, RowBitmasksGiveTheReferenceNormalsThroughTheWideSphere) {
+    const auto cloud = synth::makeRingFloor();
+    expectSame(cloud, 0.05, {});
+}
+
+TEST(NormalsPaths, RowBitmasksGiveTheReferenceNormalsAtRadiiFromOneToEightVoxels) {
+    const auto room = synth::makeRoom(1500);
+    const double h = 0.05;
+    for (double rVox : {1.0, 2.5, 4.0, 8.0}) { // 4 voxels: the wide sphere reaches 8, across the neighbour bricks
+        host::NormalsConfig cfg;
+        cfg.radius = rVox * h;
+        cfg.minNeighbours = 4;
+        expectSame(room.cloud, h, cfg);
+    }
+}
