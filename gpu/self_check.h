@@ -1,6 +1,7 @@
 #pragma once
 // The compute self-check: the prefix-sum kernel on the chosen device against its CPU reference, with timings.
-// Used by `walkscan demo` to prove the device computes correctly before any pipeline stage relies on it.
+// `walkscan demo` runs the quick check to prove the device computes correctly before any pipeline stage relies on it;
+// `walkscan info --self-check` runs the full one.
 
 #include "gpu/context.h"
 
@@ -12,9 +13,16 @@
 
 namespace gpu {
 
+/// The quick check: 16 blocks of 4096 values, so the block scan, the scan of the block totals and the add all run
+/// (the full check's three dispatches), in milliseconds where the full check's transfers and CPU reference take most
+/// of a second on lavapipe.
+constexpr std::size_t SELF_CHECK_QUICK_VALUES = std::size_t(1) << 16;
+/// The full check: 10^7 values, 40 MB each way.
+constexpr std::size_t SELF_CHECK_FULL_VALUES = 10'000'000;
+
 struct SelfCheckConfig {
-    std::size_t values = 10'000'000; ///< uint32 values scanned, >= 1
-    std::uint32_t seed = 1;          ///< of the pseudo-random input (values in [0, 4096])
+    std::size_t values = SELF_CHECK_QUICK_VALUES; ///< uint32 values scanned, >= 1
+    std::uint32_t seed = 1;                       ///< of the pseudo-random input (values in [0, 4096])
 };
 
 struct SelfCheck {

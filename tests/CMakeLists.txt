@@ -78,8 +78,10 @@ walkscan_add_cli_test(cli.info_lists_devices RC 0 REGEX "\"chosen\".*llvmpipe.*m
     LABELS gpu COMMAND info --json)
 walkscan_add_cli_test(cli.info_absent_device RC 1 REGEX "no suitable discrete device; devices found: 'llvmpipe"
     LABELS gpu COMMAND info --device discrete)
-walkscan_add_cli_test(cli.demo_self_check RC 0 REGEX "self-check: prefix sum of 10000000 values matches"
+walkscan_add_cli_test(cli.demo_self_check RC 0 REGEX "self-check: prefix sum of 65536 values matches"
     LABELS gpu COMMAND demo --self-check-only -o ${CMAKE_BINARY_DIR}/test-output/demo-self-check)
+walkscan_add_cli_test(cli.info_full_self_check RC 0 REGEX "self-check: prefix sum of 10000000 values matches"
+    LABELS gpu COMMAND info --self-check)
 # scenes: the simulated scanner, presets, truth, scene files and mesh scenes.
 walkscan_add_test(test_ply_writer SOURCES host/test_ply_writer.cpp LIBS walkscan::host)
 walkscan_add_test(test_scenes

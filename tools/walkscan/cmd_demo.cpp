@@ -33,8 +33,9 @@ int cmdDemo(std::span<const std::string> args) {
         "demo",
         "[-o DIR] [--scene NAME] [--device auto|gpu|cpu|NAME] [--start X,Y,Z --goal X,Y,Z] [--profile P]",
         "Run the main job on the built-in default scene and write its outputs, with DIR/report.html, to DIR.",
-        "Steps: 1. choose the Vulkan device and report it; 2. a compute self-check (a prefix sum of 10^7 values on "
-        "the device against the CPU); 3. scan the built-in scene (default office, about 7 million points) with the "
+        "Steps: 1. choose the Vulkan device and report it; 2. a quick compute self-check (a prefix sum of 65,536 "
+        "values on the device against the CPU; 'walkscan info --self-check' runs the full one of 10^7); 3. scan the "
+        "built-in scene (default office, about 7 million points) with the "
         "simulated laser scanner; 4. the model and its navigation graph; 5. the route of the scene's demo pair (for "
         "the office: room A to room C, through two doors with thresholds and the corridor's corners); 6. the walk of "
         "the built-in reference gait, and a second walk up the scene's stairs and back (DIR/stairs-up, "
