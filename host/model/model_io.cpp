@@ -7,12 +7,14 @@
 #include "io/read_util.h"
 
 #include <glm/geometric.hpp>
+#include <tbb/parallel_for.h>
 
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <future>
 #include <unordered_map>
 
 #include <unistd.h>
@@ -104,30 +106,39 @@ std::filesystem::path folderPath(const std::filesystem::path& dir) {
 Status writeModelFiles(const EnvironmentModel& m, const std::filesystem::path& folder, const nlohmann::json& extra,
                        const ModelFolderFiles& more, const std::filesystem::path& shown) {
     const size_t n = m.points.size();
-    // 1. points.ply
+    // 0. grid.vdb in the background: the voxels of the points, value = point index. It needs nothing the other files
+    //    do, so OpenVDB's tree building and compression overlap the PLY, its content id and the graph's files. The
+    //    future is joined before this function returns, on every path (std::async's future waits in its destructor),
+    //    and the folder is renamed into place only after that, so the folder still appears whole or not at all.
+    auto vdb = std::async(std::launch::async, [&]() -> Status {
+        std::vector<uint32_t> order;
+        auto grid = gridFromVoxels(m.voxelSize, m.gridOrigin, m.origin, m.voxels, &order);
+        if (!grid) return grid.error().withContext(shown.string() + ": grid");
+        std::vector<int32_t> pointOfVoxel(order.begin(), order.end());
+        return writeGridVdb(*grid, pointOfVoxel, folder / "grid.vdb");
+    });
+
+    // 1. points.ply, its records filled in parallel into one buffer, hashed and written in one piece.
     const std::string header = plyHeader(n);
     std::vector<uint8_t> ply(header.size() + n * RECORD);
     std::memcpy(ply.data(), header.data(), header.size());
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 1 << 14), [&](const tbb::blocked_range<size_t>& r) {
+        for (size_t i = r.begin(); i < r.end(); ++i) {
+            const size_t at = header.size() + i * RECORD;
+            for (int a = 0; a < 3; ++a) putLE<float>(ply, at + 4 * size_t(a), m.points[i][a]);
+            for (int a = 0; a < 3; ++a) putLE<float>(ply, at + 12 + 4 * size_t(a), m.normals[i][a]);
+            ply[at + 24] = m.isWalk[i];
+            putLE<int32_t>(ply, at + 25, m.surfaceId[i]);
+        }
+    });
     glm::vec3 lo(0.f), hi(0.f);
     for (size_t i = 0; i < n; ++i) {
-        const size_t at = header.size() + i * RECORD;
-        for (int a = 0; a < 3; ++a) putLE<float>(ply, at + 4 * size_t(a), m.points[i][a]);
-        for (int a = 0; a < 3; ++a) putLE<float>(ply, at + 12 + 4 * size_t(a), m.normals[i][a]);
-        ply[at + 24] = m.isWalk[i];
-        putLE<int32_t>(ply, at + 25, m.surfaceId[i]);
         lo = i ? glm::min(lo, m.points[i]) : m.points[i];
         hi = i ? glm::max(hi, m.points[i]) : m.points[i];
     }
     const std::string contentId = contentIdOf(ply.data(), ply.size());
     WS_TRY(writeWhole(folder / "points.ply", ply.data(), ply.size(), shown / "points.ply"));
     ply = {};
-
-    // 2. grid.vdb: the voxels of the points, value = point index.
-    std::vector<uint32_t> order;
-    auto grid = gridFromVoxels(m.voxelSize, m.gridOrigin, m.origin, m.voxels, &order);
-    if (!grid) return grid.error().withContext(shown.string() + ": grid");
-    std::vector<int32_t> pointOfVoxel(order.begin(), order.end());
-    WS_TRY(writeGridVdb(*grid, pointOfVoxel, folder / "grid.vdb"));
 
     // 3. model.json
     nlohmann::json j;
@@ -163,7 +174,8 @@ Status writeModelFiles(const EnvironmentModel& m, const std::filesystem::path& f
 
     // 4. What the caller adds (the navigation graph), stamped with the content id.
     if (more) WS_TRY(more(folder, contentId));
-    return Ok{};
+    // 5. The grid written in the background.
+    return vdb.get();
 }
 
 } // namespace
