@@ -5,6 +5,7 @@
 #include "core/context.h"
 
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_reduce.h>
 #include <tbb/parallel_sort.h>
 
 #include <algorithm>
@@ -34,6 +35,135 @@ struct KeyIndex {
     uint32_t index;
     bool operator<(const KeyIndex& o) const { return key != o.key ? key < o.key : index < o.index; }
 };
+
+// The key's brick fields (offset-encoded, so monotone in the brick coordinate) and its slot.
+struct KeyFields {
+    uint64_t f[3], slot;
+};
+KeyFields fieldsOf(uint64_t key) {
+    const uint64_t mask = (uint64_t(1) << BRICK_BITS) - 1;
+    return {{key >> (2 * BRICK_BITS + 9) & mask, key >> (BRICK_BITS + 9) & mask, key >> 9 & mask}, key & 511};
+}
+glm::ivec3 voxelOfKey(uint64_t key) {
+    const KeyFields k = fieldsOf(key);
+    const int64_t off = int64_t(1) << (BRICK_BITS - 1);
+    const glm::ivec3 b(int(int64_t(k.f[0]) - off), int(int64_t(k.f[1]) - off), int(int64_t(k.f[2]) - off));
+    return b * BRICK_DIM + BrickNeighbours::localOfSlot(int(k.slot));
+}
+
+// Stable LSD radix sort of `items` by their upper 32 bits, `bits` of them significant, in parallel: per pass each of
+// a fixed set of chunks counts its digits, the counts are scanned digit-major, chunk-minor, and each chunk scatters
+// its items in order, so equal keys keep their order.
+void radixSortUpper(std::vector<uint64_t>& items, int bits) {
+    constexpr int DIGIT = 8, BUCKETS = 1 << DIGIT;
+    const size_t n = items.size();
+    const size_t chunks = std::max<size_t>(1, std::min<size_t>(64, n / 65536));
+    const size_t per = (n + chunks - 1) / chunks;
+    std::vector<uint64_t> tmp(n);
+    std::vector<size_t> count(chunks * BUCKETS);
+    for (int shift = 32; shift < 32 + bits; shift += DIGIT) {
+        std::fill(count.begin(), count.end(), 0);
+        tbb::parallel_for(size_t(0), chunks, [&](size_t c) {
+            size_t* h = &count[c * BUCKETS];
+            for (size_t i = c * per; i < std::min(n, (c + 1) * per); ++i) ++h[items[i] >> shift & (BUCKETS - 1)];
+        });
+        size_t sum = 0;
+        std::vector<size_t> start(chunks * BUCKETS);
+        for (int d = 0; d < BUCKETS; ++d)
+            for (size_t c = 0; c < chunks; ++c) {
+                start[c * BUCKETS + size_t(d)] = sum;
+                sum += count[c * BUCKETS + size_t(d)];
+            }
+        tbb::parallel_for(size_t(0), chunks, [&](size_t c) {
+            size_t* at = &start[c * BUCKETS];
+            for (size_t i = c * per; i < std::min(n, (c + 1) * per); ++i)
+                tmp[at[items[i] >> shift & (BUCKETS - 1)]++] = items[i];
+        });
+        items.swap(tmp);
+    }
+}
+
+// Fills g.pointOrder, g.voxelStart and g.voxels from the points' keys (index order): sorted by (key, index), i.e.
+// brick-major, slot order, points ascending inside a voxel. The keys' brick fields span a box; where that box's
+// compact key (box brick, slot) fits 32 bits (a box of up to 2^23 bricks: 670 m square at 3 cm voxels), a radix sort
+// of (compact key, index) pairs, else a comparison sort of the 64-bit keys. Both give the same order.
+void groupByVoxel(std::vector<KeyIndex>& keys, SparseGrid& g) {
+    const size_t n = keys.size();
+    struct Box {
+        uint64_t lo[3] = {UINT64_MAX, UINT64_MAX, UINT64_MAX}, hi[3] = {0, 0, 0};
+    };
+    const Box box = tbb::parallel_reduce(
+        tbb::blocked_range<size_t>(0, n, 1 << 16), Box{},
+        [&](const tbb::blocked_range<size_t>& r, Box b) {
+            for (size_t i = r.begin(); i < r.end(); ++i) {
+                const KeyFields k = fieldsOf(keys[i].key);
+                for (int a = 0; a < 3; ++a) {
+                    b.lo[a] = std::min(b.lo[a], k.f[a]);
+                    b.hi[a] = std::max(b.hi[a], k.f[a]);
+                }
+            }
+            return b;
+        },
+        [](Box a, const Box& b) {
+            for (int k = 0; k < 3; ++k) {
+                a.lo[k] = std::min(a.lo[k], b.lo[k]);
+                a.hi[k] = std::max(a.hi[k], b.hi[k]);
+            }
+            return a;
+        });
+    const uint64_t ny = box.hi[1] - box.lo[1] + 1, nz = box.hi[2] - box.lo[2] + 1;
+    const uint64_t span = (box.hi[0] - box.lo[0] + 1) * ny * nz * 512;
+    std::vector<uint64_t> sortedKey(n);
+    g.pointOrder.resize(n);
+    if (span <= (uint64_t(1) << 32)) {
+        std::vector<uint64_t> items(n);
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 1 << 16), [&](const tbb::blocked_range<size_t>& r) {
+            for (size_t i = r.begin(); i < r.end(); ++i) {
+                const KeyFields k = fieldsOf(keys[i].key);
+                const uint64_t compact =
+                    (((k.f[0] - box.lo[0]) * ny + (k.f[1] - box.lo[1])) * nz + (k.f[2] - box.lo[2])) * 512 + k.slot;
+                items[i] = compact << 32 | keys[i].index;
+            }
+        });
+        int bits = 1;
+        while (bits < 32 && (uint64_t(1) << bits) < span) ++bits;
+        radixSortUpper(items, bits);
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 1 << 16), [&](const tbb::blocked_range<size_t>& r) {
+            for (size_t i = r.begin(); i < r.end(); ++i) {
+                const uint32_t index = uint32_t(items[i]);
+                g.pointOrder[i] = index;
+                sortedKey[i] = keys[index].key;
+            }
+        });
+    } else {
+        tbb::parallel_sort(keys.begin(), keys.end());
+        tbb::parallel_for(size_t(0), n, [&](size_t i) {
+            g.pointOrder[i] = keys[i].index;
+            sortedKey[i] = keys[i].key;
+        });
+    }
+    // The voxels: where the sorted key changes, counted per chunk, then filled per chunk.
+    const size_t chunks = std::max<size_t>(1, std::min<size_t>(64, n / 65536));
+    const size_t per = (n + chunks - 1) / chunks;
+    std::vector<size_t> firsts(chunks + 1, 0);
+    tbb::parallel_for(size_t(0), chunks, [&](size_t c) {
+        size_t k = 0;
+        for (size_t i = c * per; i < std::min(n, (c + 1) * per); ++i) k += i == 0 || sortedKey[i] != sortedKey[i - 1];
+        firsts[c + 1] = k;
+    });
+    for (size_t c = 0; c < chunks; ++c) firsts[c + 1] += firsts[c];
+    g.voxelStart.resize(firsts[chunks] + 1);
+    g.voxels.resize(firsts[chunks]);
+    tbb::parallel_for(size_t(0), chunks, [&](size_t c) {
+        size_t v = firsts[c];
+        for (size_t i = c * per; i < std::min(n, (c + 1) * per); ++i)
+            if (i == 0 || sortedKey[i] != sortedKey[i - 1]) {
+                g.voxelStart[v] = uint32_t(i);
+                g.voxels[v++] = voxelOfKey(sortedKey[i]);
+            }
+    });
+    g.voxelStart.back() = uint32_t(n);
+}
 
 // The brick table and the OpenVDB tree from voxels already in brick-major order.
 Status buildBricksAndVdb(SparseGrid& g) {
@@ -201,20 +331,9 @@ Result<SparseGrid> buildSparseGrid(Context& ctx, const GridConfig& cfg, const Po
     ctx.progress("grid", 0.2);
     if (ctx.isCancelled()) return Error::cancelled();
 
-    // 2. Group the points by voxel.
-    tbb::parallel_sort(keys.begin(), keys.end());
+    // 2. Group the points by voxel, in parallel: a stable radix sort of compact keys where they fit 32 bits.
+    groupByVoxel(keys, g);
     ctx.progress("grid", 0.7);
-    g.pointOrder.resize(n);
-    g.voxelStart.reserve(n / 4 + 1);
-    g.voxels.reserve(n / 4 + 1);
-    for (size_t i = 0; i < n; ++i) {
-        g.pointOrder[i] = keys[i].index;
-        if (i == 0 || keys[i].key != keys[i - 1].key) {
-            g.voxelStart.push_back(uint32_t(i));
-            g.voxels.push_back(g.voxelOf(cloud.positions[keys[i].index]));
-        }
-    }
-    g.voxelStart.push_back(uint32_t(n));
     keys = {};
 
     // 3. Bricks and the OpenVDB tree.
