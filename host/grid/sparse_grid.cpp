@@ -10,7 +10,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <memory>
 #include <mutex>
+#include <type_traits>
 
 namespace host {
 
@@ -36,6 +38,13 @@ struct KeyIndex {
     bool operator<(const KeyIndex& o) const { return key != o.key ? key < o.key : index < o.index; }
 };
 
+// Scratch arrays of trivial types left uninitialised: every element is written before it is read, and the memset of
+// a value-initialised std::vector (hundreds of MB for tens of millions of points) ran serially ahead of the work.
+template <class T> std::unique_ptr<T[]> uninitialized(size_t n) {
+    static_assert(std::is_trivially_default_constructible_v<T>);
+    return std::unique_ptr<T[]>(new T[n]);
+}
+
 // The key's brick fields (offset-encoded, so monotone in the brick coordinate) and its slot.
 struct KeyFields {
     uint64_t f[3], slot;
@@ -54,12 +63,11 @@ glm::ivec3 voxelOfKey(uint64_t key) {
 // Stable LSD radix sort of `items` by their upper 32 bits, `bits` of them significant, in parallel: per pass each of
 // a fixed set of chunks counts its digits, the counts are scanned digit-major, chunk-minor, and each chunk scatters
 // its items in order, so equal keys keep their order.
-void radixSortUpper(std::vector<uint64_t>& items, int bits) {
+void radixSortUpper(std::unique_ptr<uint64_t[]>& items, size_t n, int bits) {
     constexpr int DIGIT = 8, BUCKETS = 1 << DIGIT;
-    const size_t n = items.size();
     const size_t chunks = std::max<size_t>(1, std::min<size_t>(64, n / 65536));
     const size_t per = (n + chunks - 1) / chunks;
-    std::vector<uint64_t> tmp(n);
+    auto tmp = uninitialized<uint64_t>(n);
     std::vector<size_t> count(chunks * BUCKETS);
     for (int shift = 32; shift < 32 + bits; shift += DIGIT) {
         std::fill(count.begin(), count.end(), 0);
@@ -87,8 +95,7 @@ void radixSortUpper(std::vector<uint64_t>& items, int bits) {
 // brick-major, slot order, points ascending inside a voxel. The keys' brick fields span a box; where that box's
 // compact key (box brick, slot) fits 32 bits (a box of up to 2^23 bricks: 670 m square at 3 cm voxels), a radix sort
 // of (compact key, index) pairs, else a comparison sort of the 64-bit keys. Both give the same order.
-void groupByVoxel(std::vector<KeyIndex>& keys, SparseGrid& g) {
-    const size_t n = keys.size();
+void groupByVoxel(KeyIndex* keys, size_t n, SparseGrid& g) {
     struct Box {
         uint64_t lo[3] = {UINT64_MAX, UINT64_MAX, UINT64_MAX}, hi[3] = {0, 0, 0};
     };
@@ -113,10 +120,10 @@ void groupByVoxel(std::vector<KeyIndex>& keys, SparseGrid& g) {
         });
     const uint64_t ny = box.hi[1] - box.lo[1] + 1, nz = box.hi[2] - box.lo[2] + 1;
     const uint64_t span = (box.hi[0] - box.lo[0] + 1) * ny * nz * 512;
-    std::vector<uint64_t> sortedKey(n);
+    auto sortedKey = uninitialized<uint64_t>(n);
     g.pointOrder.resize(n);
     if (span <= (uint64_t(1) << 32)) {
-        std::vector<uint64_t> items(n);
+        auto items = uninitialized<uint64_t>(n);
         tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 1 << 16), [&](const tbb::blocked_range<size_t>& r) {
             for (size_t i = r.begin(); i < r.end(); ++i) {
                 const KeyFields k = fieldsOf(keys[i].key);
@@ -127,7 +134,7 @@ void groupByVoxel(std::vector<KeyIndex>& keys, SparseGrid& g) {
         });
         int bits = 1;
         while (bits < 32 && (uint64_t(1) << bits) < span) ++bits;
-        radixSortUpper(items, bits);
+        radixSortUpper(items, n, bits);
         tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 1 << 16), [&](const tbb::blocked_range<size_t>& r) {
             for (size_t i = r.begin(); i < r.end(); ++i) {
                 const uint32_t index = uint32_t(items[i]);
@@ -136,7 +143,7 @@ void groupByVoxel(std::vector<KeyIndex>& keys, SparseGrid& g) {
             }
         });
     } else {
-        tbb::parallel_sort(keys.begin(), keys.end());
+        tbb::parallel_sort(keys, keys + n);
         tbb::parallel_for(size_t(0), n, [&](size_t i) {
             g.pointOrder[i] = keys[i].index;
             sortedKey[i] = keys[i].key;
@@ -311,7 +318,7 @@ Result<SparseGrid> buildSparseGrid(Context& ctx, const GridConfig& cfg, const Po
 
     // 1. A brick-major key per point.
     const size_t n = cloud.size();
-    std::vector<KeyIndex> keys(n);
+    auto keys = uninitialized<KeyIndex>(n); // every entry is written below (or the stage fails)
     std::atomic<bool> outOfRange{false};
     tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 1 << 14), [&](const tbb::blocked_range<size_t>& r) {
         for (size_t i = r.begin(); i < r.end(); ++i) {
@@ -332,9 +339,9 @@ Result<SparseGrid> buildSparseGrid(Context& ctx, const GridConfig& cfg, const Po
     if (ctx.isCancelled()) return Error::cancelled();
 
     // 2. Group the points by voxel, in parallel: a stable radix sort of compact keys where they fit 32 bits.
-    groupByVoxel(keys, g);
+    groupByVoxel(keys.get(), n, g);
     ctx.progress("grid", 0.7);
-    keys = {};
+    keys.reset();
 
     // 3. Bricks and the OpenVDB tree.
     WS_TRY(buildBricksAndVdb(g));

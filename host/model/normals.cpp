@@ -33,6 +33,7 @@
 #include <atomic>
 #include <cmath>
 #include <glm/vector_relational.hpp>
+#include <memory>
 
 namespace host {
 
@@ -331,7 +332,7 @@ Result<std::vector<glm::vec3>> estimateNormals(Context& ctx, const NormalsConfig
 
     // 1. PCA over the chords of each part.
     const FitParams fp{unsigned(cfg.minNeighbours), float(cfg.minSpread), inner < whole, whole < wide.size()};
-    std::vector<VoxelPlane> planes(nv);
+    std::unique_ptr<VoxelPlane[]> planes(new VoxelPlane[nv]); // every voxel's record is written in step 1
     forEachVoxelByRows(ctx, grid, masks, wideR, 0.0, 0.6, [&](int32_t v, glm::ivec3 l, const RowNeighbours& rows) {
         auto part = [&](int k, auto&& add) { rows.forEach(chords[k], l, add); };
         VoxelPlane& q = planes[size_t(v)];
@@ -357,7 +358,7 @@ Result<std::vector<glm::vec3>> estimateNormals(Context& ctx, const NormalsConfig
         rows.forEach(chords[SHELL], l, collect);
         const uint16_t st = pts.station[size_t(v)];
         const glm::dvec3* scanner = st != NO_STATION && st < scannersLocal.size() ? &scannersLocal[st] : nullptr;
-        normals[size_t(v)] = repairGathered(rp, planes.data(), v, scanner, s, n);
+        normals[size_t(v)] = repairGathered(rp, planes.get(), v, scanner, s, n);
     });
     if (ctx.isCancelled()) return Error::cancelled();
     orientByFreeSpace(cfg, grid, pts, normals);
