@@ -78,8 +78,10 @@ walkscan_add_cli_test(cli.info_lists_devices RC 0 REGEX "\"chosen\".*llvmpipe.*m
     LABELS gpu COMMAND info --json)
 walkscan_add_cli_test(cli.info_absent_device RC 1 REGEX "no suitable discrete device; devices found: 'llvmpipe"
     LABELS gpu COMMAND info --device discrete)
-walkscan_add_cli_test(cli.demo_self_check RC 0 REGEX "self-check: prefix sum of 10000000 values matches"
+walkscan_add_cli_test(cli.demo_self_check RC 0 REGEX "self-check: prefix sum of 65536 values matches"
     LABELS gpu COMMAND demo --self-check-only -o ${CMAKE_BINARY_DIR}/test-output/demo-self-check)
+walkscan_add_cli_test(cli.info_full_self_check RC 0 REGEX "self-check: prefix sum of 10000000 values matches"
+    LABELS gpu COMMAND info --self-check)
 # scenes: the simulated scanner, presets, truth, scene files and mesh scenes.
 walkscan_add_test(test_ply_writer SOURCES host/test_ply_writer.cpp LIBS walkscan::host)
 walkscan_add_test(test_scenes
@@ -141,7 +143,7 @@ endforeach()
 # The environment model.
 walkscan_add_test(test_host_io SOURCES host/io/test_scan_readers.cpp host/io/test_scan_readers_bad.cpp LIBS walkscan::host)
 walkscan_add_test(test_host_io_data SOURCES host/io/test_scan_readers_data.cpp LIBS walkscan::host LABELS data)
-walkscan_add_test(test_host_model SOURCES host/model/test_model_stages.cpp LIBS walkscan::host)
+walkscan_add_test(test_host_model SOURCES host/model/test_model_stages.cpp host/model/test_normals_paths.cpp LIBS walkscan::host)
 walkscan_add_test(test_host_model_io SOURCES host/model/test_model_io.cpp LIBS walkscan::host)
 walkscan_add_test(test_host_model_data SOURCES host/model/test_model_data.cpp LIBS walkscan::host LABELS data)
 walkscan_add_test(test_cmd_model SOURCES tools/test_cmd_model.cpp LIBS nlohmann_json::nlohmann_json)
