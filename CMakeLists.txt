@@ -27,6 +27,7 @@ find_package(Vulkan REQUIRED)
 find_package(embree 3 REQUIRED)
 find_package(GTest REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
+find_package(pugixml REQUIRED) # the XML section of E57 files
 
 configure_file(cmake/version.h.in ${CMAKE_BINARY_DIR}/generated/walkscan/version.h @ONLY)
 

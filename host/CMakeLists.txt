@@ -21,5 +21,5 @@ target_include_directories(walkscan_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${CM
 target_include_directories(walkscan_host PRIVATE ${CMAKE_SOURCE_DIR})
 target_link_libraries(walkscan_host
     PUBLIC glm::glm nlohmann_json::nlohmann_json Threads::Threads TBB::tbb
-    PRIVATE OpenVDB::openvdb
+    PRIVATE OpenVDB::openvdb pugixml::pugixml
     PRIVATE walkscan::warnings)

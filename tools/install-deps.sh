@@ -10,6 +10,7 @@ PACKAGES=(
     glslang-tools glslang-dev spirv-tools
     libglfw3-dev libglm-dev libimgui-dev libeigen3-dev
     nlohmann-json3-dev libstb-dev fonts-dejavu-core
+    libpugixml-dev # the XML section of E57 files
     libgtest-dev libgmock-dev
     libembree-dev
     libpcl-dev python3-open3d # only for the baselines of tools/bench_model_compare

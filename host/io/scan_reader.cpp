@@ -50,9 +50,11 @@ Result<RawScan> readScanRaw(const std::filesystem::path& path) {
     if (ext == ".pcd") return withWarnings(readPcdRaw(path));
     if (ext == ".xyz" || ext == ".pts" || ext == ".txt") return readXyzRaw(path);
     if (ext == ".las" || ext == ".laz") return readLasRaw(path);
+    if (ext == ".e57") return withWarnings(readE57Raw(path));
+    if (ext == ".ptx") return readPtxRaw(path);
     return Error::badInput(path.string() + ": unknown scan format '" +
                            (ext.empty() ? std::string("(no extension)") : ext) +
-                           "'; walkscan reads .ply .pcd .xyz .pts .txt .las");
+                           "'; walkscan reads .ply .pcd .xyz .pts .txt .las .e57 .ptx");
 }
 
 Result<glm::dmat4> readTransformFile(const std::filesystem::path& path) {
@@ -93,6 +95,10 @@ Result<PointCloud> shiftToLocal(const ReadScansConfig& cfg, std::vector<RawScan>
     std::string source;
     for (const auto& s : scans) {
         rep.pointsRead += s.xyz.size();
+        for (const auto& [reason, count] : s.dropped) {
+            rep.pointsRead += count;
+            rep.dropped[reason] += count;
+        }
         for (const auto& p : s.xyz)
             if (std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z)) {
                 lo = glm::min(lo, p);
@@ -134,7 +140,8 @@ Result<PointCloud> shiftToLocal(const ReadScansConfig& cfg, std::vector<RawScan>
     if (out.scannerOrigins.size() >= UINT16_MAX) return Error::badInput(source + ": more than 65534 scanner stations");
     for (const auto& s : scans) rep.warnings.insert(rep.warnings.end(), s.warnings.begin(), s.warnings.end());
     const bool anyStation = !out.scannerOrigins.empty();
-    size_t total = rep.pointsRead;
+    size_t total = 0;
+    for (const auto& s : scans) total += s.xyz.size();
     out.positions.reserve(total);
     if (allI) out.intensity.reserve(total);
     if (allC) out.colour.reserve(total);

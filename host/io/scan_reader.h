@@ -1,5 +1,5 @@
 #pragma once
-// Scan readers: PLY, PCD, XYZ/PTS/TXT and LAS files into a host::PointCloud, and the merge of several scans.
+// Scan readers: PLY, PCD, XYZ/PTS/TXT, LAS, E57 and PTX files into a host::PointCloud, and the merge of several scans.
 //
 // Coordinates are read in double precision, shifted to a local origin (recorded in PointCloud::origin, whole metres
 // near the cloud's centre) and only then stored as float, so a scan in a national grid (10^6 m) keeps the precision of
@@ -51,6 +51,9 @@ struct RawScan {
     /// What the reader noticed but did not refuse, each naming the file: float32 coordinates too far from 0 to keep
     /// 1 mm of precision, a PCD VIEWPOINT far from every point (PCL's default 0 0 0 for a georeferenced cloud).
     std::vector<std::string> warnings;
+    /// Records the reader itself dropped (not in `xyz`), by reason: "invalid" for E57 points flagged invalid and PTX
+    /// points at 0 0 0 (no return). They count as read in the ReadReport.
+    std::map<std::string, size_t> dropped;
 };
 
 /// Format readers. Each returns every record of the file (non-finite ones included; the shift drops them).
@@ -58,8 +61,14 @@ Result<RawScan> readPlyRaw(const std::filesystem::path& path);
 Result<RawScan> readPcdRaw(const std::filesystem::path& path);
 Result<RawScan> readXyzRaw(const std::filesystem::path& path); ///< .xyz, .pts, .txt
 Result<RawScan> readLasRaw(const std::filesystem::path& path); ///< .las 1.2–1.4, point formats 0–10
+/// .e57 (ASTM E2807): every data3D with its pose applied, one station per data3D when any has a pose (io/e57.h).
+Result<RawScan> readE57Raw(const std::filesystem::path& path);
+/// .ptx (Leica): every scan of the file with its 4×4 transform applied, one station per scan at its header's scanner
+/// position; points at 0 0 0 (no return) are dropped as "invalid".
+Result<RawScan> readPtxRaw(const std::filesystem::path& path);
 
-/// Chooses the reader by the (case-insensitive) extension: .ply .pcd .xyz .pts .txt .las (.laz: a clear error).
+/// Chooses the reader by the (case-insensitive) extension: .ply .pcd .xyz .pts .txt .las .e57 .ptx (.laz: a clear
+/// error).
 Result<RawScan> readScanRaw(const std::filesystem::path& path);
 
 /// Decompresses LZF (as used by PCD binary_compressed) into exactly `outSize` bytes; errors on corrupt input.

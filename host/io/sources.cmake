@@ -1,4 +1,4 @@
-# host/io: scan readers (PLY, PCD, XYZ/PTS/TXT, LAS) and the merge of scans into one PointCloud; the PLY writer.
+# host/io: scan readers (PLY, PCD, XYZ/PTS/TXT, LAS, E57, PTX) and the merge of scans into one PointCloud; the PLY writer.
 target_sources(walkscan_host PRIVATE
     io/ply_writer.cpp
     io/read_util.cpp
@@ -6,5 +6,7 @@ target_sources(walkscan_host PRIVATE
     io/pcd_reader.cpp
     io/xyz_reader.cpp
     io/las_reader.cpp
+    io/e57_pages.cpp
+    io/e57_reader.cpp
     io/scan_reader.cpp
 )
