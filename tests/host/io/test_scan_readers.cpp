@@ -239,8 +239,10 @@ TEST(LasReader, BadInputAndCompressedLas) {
 
 TEST(ScanReader, UnknownExtensionAndMissingFile) {
     auto dir = testsupport::scratchDir("reader-ext");
+    scanfiles::writeText(dir / "scan.rcp", "x");
+    EXPECT_NE(errorOf(dir / "scan.rcp").find("unknown scan format"), std::string::npos);
     scanfiles::writeText(dir / "scan.e57", "x");
-    EXPECT_NE(errorOf(dir / "scan.e57").find("unknown scan format"), std::string::npos);
+    EXPECT_NE(errorOf(dir / "scan.e57").find("not an E57 file"), std::string::npos);
     EXPECT_FALSE(host::readScan(dir / "absent.ply").ok());
 }
 
