@@ -139,7 +139,7 @@ foreach(t test_cmd_subjects test_cmd_subjects_data)
     add_dependencies(${t} walkscan)
 endforeach()
 # The environment model.
-walkscan_add_test(test_host_io SOURCES host/io/test_scan_readers.cpp host/io/test_scan_readers_bad.cpp LIBS walkscan::host)
+walkscan_add_test(test_host_io SOURCES host/io/test_scan_readers.cpp host/io/test_scan_readers_bad.cpp host/io/test_e57.cpp LIBS walkscan::host)
 walkscan_add_test(test_host_io_data SOURCES host/io/test_scan_readers_data.cpp host/io/test_e57_data.cpp LIBS walkscan::host LABELS data)
 walkscan_add_test(test_host_model SOURCES host/model/test_model_stages.cpp LIBS walkscan::host)
 walkscan_add_test(test_host_model_io SOURCES host/model/test_model_io.cpp LIBS walkscan::host)

@@ -8,5 +8,7 @@ target_sources(walkscan_host PRIVATE
     io/las_reader.cpp
     io/e57_pages.cpp
     io/e57_reader.cpp
+    io/e57_writer.cpp
+    io/ptx_reader.cpp
     io/scan_reader.cpp
 )
