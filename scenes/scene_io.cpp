@@ -1,10 +1,14 @@
 // Loading scenes by name or file, scanning them, and writing a scan with its truth and per-station files.
 #include "scenes.h"
 
+#include "io/e57.h"
 #include "io/ply_writer.h"
 
 #include <nlohmann/json.hpp>
 
+#include <glm/gtc/quaternion.hpp>
+
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 
@@ -74,6 +78,29 @@ host::Status writeScan(const std::filesystem::path& plyPath, const ScanResult& s
       << "\n";
     if (!f) return host::Error::runtime((stationsDir / "stations.json").string() + ": write failed");
     return host::Ok{};
+}
+
+host::Status writeStationsE57(const std::filesystem::path& e57Path, const ScanResult& scan, const BuiltScene& scene) {
+    auto writer = host::E57Writer::create(e57Path);
+    if (!writer) return writer.error();
+    const auto& c = scan.cloud;
+    for (size_t s = 0; s < scan.stations.size(); ++s) {
+        const auto& st = scan.stations[s];
+        host::E57WriteScan out;
+        out.name = st.name.empty() ? scene.name + " station " + std::to_string(s) : st.name;
+        const double half = st.yawDeg * M_PI / 360.0;
+        out.pose.rotation = glm::dquat(std::cos(half), 0.0, 0.0, std::sin(half));
+        out.pose.translation = c.origin + st.position;
+        // The inverse of the rotation the reader applies, so that reading gives back the merged cloud's doubles.
+        const glm::dmat3 toScanner = glm::transpose(glm::mat3_cast(out.pose.rotation));
+        const size_t b = scan.stationBegin[s], e = scan.stationBegin[s + 1];
+        out.xyz.reserve(e - b);
+        for (size_t i = b; i < e; ++i) out.xyz.push_back(toScanner * (glm::dvec3(c.positions[i]) - st.position));
+        if (!c.intensity.empty()) out.intensity.assign(c.intensity.begin() + long(b), c.intensity.begin() + long(e));
+        if (!c.colour.empty()) out.colour.assign(c.colour.begin() + long(b), c.colour.begin() + long(e));
+        WS_TRY(writer->addScan(out));
+    }
+    return writer->finish();
 }
 
 } // namespace scenes

@@ -71,4 +71,10 @@ host::Result<BuiltScene> loadMeshScene(host::Context& ctx, const MeshSceneConfig
 host::Status writeScan(const std::filesystem::path& plyPath, const ScanResult& scan, const BuiltScene& scene,
                        const std::filesystem::path& stationsDir = {});
 
+/// Writes every station's cloud as one E57 file: a data3D per station (named after it) holding its points in its
+/// scanner frame, as doubles computed from the merged cloud, with its pose (the yaw as a quaternion about +Z and the
+/// scanner position), and its intensity. Reading it back (host::readScan) gives the merged cloud's points to within
+/// 1e-9 m and one station per scanner. Errors name the file.
+host::Status writeStationsE57(const std::filesystem::path& e57Path, const ScanResult& scan, const BuiltScene& scene);
+
 } // namespace scenes

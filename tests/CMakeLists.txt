@@ -86,6 +86,7 @@ walkscan_add_test(test_scenes
     SOURCES scenes/test_scan.cpp scenes/test_truth.cpp scenes/test_scene_file.cpp
     LIBS walkscan::scenes)
 walkscan_add_test(test_mesh_scene SOURCES scenes/test_mesh_scene.cpp LIBS walkscan::scenes)
+walkscan_add_test(test_stations_e57 SOURCES scenes/test_stations_e57.cpp LIBS walkscan::scenes)
 walkscan_add_test(test_mesh_dungeon SOURCES scenes/test_mesh_dungeon.cpp LIBS walkscan::scenes LABELS data)
 set(SCENE_DATA ${CMAKE_CURRENT_SOURCE_DIR}/scenes/data)
 set(SCENE_OUT ${CMAKE_BINARY_DIR}/test-out/scene)

@@ -28,6 +28,9 @@ int cmdScene(std::span<const std::string> args) {
          {"seed", "S", "random seed (default 1); the same seed gives the same file"},
          {"offset", "X,Y,Z", "global offset added to every point, e.g. 500000,5000000,100 (double coordinates)"},
          {"stations-out", "DIR", "also write each station's cloud in its own frame with its pose"},
+         {"e57", "FILE",
+          "also write the stations as one E57 file: a data3D per station in its scanner frame with its pose "
+          "(reads back with walkscan model FILE.e57, opens in CloudCompare)"},
          {"mesh", "FILE", "scan an OBJ mesh instead of a scene"},
          {"y-up", "", "the mesh is Y-up (converted to Z-up)"},
          {"station", "X,Y,Z", "a scanner station for --mesh (default: placed on its floors)", true},
@@ -138,6 +141,10 @@ int cmdScene(std::span<const std::string> args) {
         host::ScopedTimer t(*ctx, "write");
         auto st = scenes::writeScan(out, *scan, *scene, parsed->getOr("stations-out", ""));
         if (!st) return fail("scene", st.error());
+        if (auto e57 = parsed->get("e57")) {
+            auto se = scenes::writeStationsE57(*e57, *scan, *scene);
+            if (!se) return fail("scene", se.error());
+        }
     }
     const auto& s = scan->stats;
     if (json) {
