@@ -6,6 +6,8 @@
 
 #include <pugixml.hpp>
 
+#include <sys/mman.h>
+
 #include <glm/mat3x3.hpp>
 
 #include <algorithm>
@@ -343,6 +345,20 @@ Result<std::vector<Scan>> parseXml(E57PageReader& pages) {
     return scans;
 }
 
+/// Asks Linux for transparent huge pages under a freshly reserved array: it is written once, front to back, and on a
+/// virtual machine the first touch of each 4 KiB page (a fault) cost about as much as decoding the points in it.
+template <class T> void adviseHugePages(const std::vector<T>& v) {
+#if defined(__linux__) && defined(MADV_HUGEPAGE)
+    constexpr uintptr_t HUGE = 2u << 20;
+    const auto begin = reinterpret_cast<uintptr_t>(v.data());
+    const uintptr_t end = begin + v.capacity() * sizeof(T);
+    const uintptr_t first = (begin + HUGE - 1) & ~(HUGE - 1), last = end & ~(HUGE - 1);
+    if (last > first) (void)madvise(reinterpret_cast<void*>(first), last - first, MADV_HUGEPAGE);
+#else
+    (void)v;
+#endif
+}
+
 uint64_t load64(const uint8_t* p) {
     uint64_t v;
     std::memcpy(&v, p, 8);
@@ -449,31 +465,32 @@ Result<Section> readSectionHeader(E57PageReader& pages, const Scan& s, const std
     return sec;
 }
 
-/// Reads the points of one data3D into `out` (appending), applying its pose.
-Status readPoints(E57PageReader& pages, Scan& s, const std::string& where, bool keepIntensity, bool keepColour,
-                  uint16_t station, bool stations, RawScan& out, size_t& invalid) {
-    auto secR = readSectionHeader(pages, s, where);
-    if (!secR) return secR.error();
-    const Section sec = *secR;
+/// The section of one data3D, with its recordCount checked against the bytes the section holds. `reserve` is the
+/// number of points worth reserving for it: its count where each record takes at least 3 bytes of the file (the
+/// memory then stays within a small multiple of the file), else 0 (the arrays grow with what is decoded).
+Result<Section> checkedSection(E57PageReader& pages, const Scan& s, const std::string& where, uint64_t& reserve) {
+    auto sec = readSectionHeader(pages, s, where);
+    if (!sec) return sec;
     const uint64_t count = s.info.recordCount;
-    if (count == 0) return Ok{};
     uint64_t bitsPerRecord = 0;
     for (const auto& f : s.fields) bitsPerRecord += f.recordBits();
-    const uint64_t sectionBytes = sec.end - sec.data;
+    const uint64_t sectionBytes = sec->end - sec->data;
     if (bitsPerRecord == 0 && count > 1)
         return Error::badInput(where + ": every field is constant, so " + std::to_string(count) +
                                " records would take no bytes; refused as a wrong recordCount");
-    if (bitsPerRecord > 0 && count > sectionBytes * 8 / bitsPerRecord)
+    if (count > 0 && bitsPerRecord > 0 && count > sectionBytes * 8 / bitsPerRecord)
         return Error::badInput(where + ": the XML says " + std::to_string(count) + " records of " +
                                std::to_string(bitsPerRecord) + " bits, but the binary section holds " +
                                std::to_string(sectionBytes) + " bytes; a truncated file or a wrong recordCount");
-    // Reserve only where the file's bytes bound the memory to a small multiple of themselves.
-    if (bitsPerRecord >= 24) {
-        out.xyz.reserve(out.xyz.size() + count);
-        if (keepIntensity) out.intensity.reserve(out.intensity.size() + count);
-        if (keepColour) out.colour.reserve(out.colour.size() + count);
-        if (stations) out.stationOfPoint.reserve(out.stationOfPoint.size() + count);
-    }
+    reserve = bitsPerRecord >= 24 ? count : 0;
+    return sec;
+}
+
+/// Reads the points of one data3D into `out` (appending), applying its pose.
+Status readPoints(E57PageReader& pages, Scan& s, const Section& sec, const std::string& where, bool keepIntensity,
+                  bool keepColour, uint16_t station, bool stations, RawScan& out, size_t& invalid) {
+    const uint64_t count = s.info.recordCount;
+    if (count == 0) return Ok{};
     const bool identity = !s.info.pose || (s.info.pose->rotation == glm::dquat(1, 0, 0, 0) &&
                                            s.info.pose->translation == glm::dvec3(0.0));
     const glm::dmat3 R = s.info.pose ? glm::mat3_cast(s.info.pose->rotation) : glm::dmat3(1.0);
@@ -608,23 +625,42 @@ Result<RawScan> readE57Raw(const std::filesystem::path& path) {
         keepColour = keepColour && s.red >= 0 && s.green >= 0 && s.blue >= 0;
         anyPose = anyPose || s.info.pose.has_value();
     }
+    // 1. Every section's header and count, before any point is read or any memory reserved.
+    std::vector<Section> sections;
+    uint64_t reserve = 0, records = 0;
+    for (size_t k = 0; k < scans.size(); ++k) {
+        uint64_t r = 0;
+        auto sec = checkedSection(pages, scans[k], scanWhere(file, k, scans[k].info.name), r);
+        if (!sec) return sec.error();
+        sections.push_back(*sec);
+        reserve += r;
+        records += scans[k].info.recordCount;
+    }
     RawScan out;
     out.source = file;
+    if (records == 0)
+        return Error::badInput(file + ": no points: its " + std::to_string(scans.size()) +
+                               (scans.size() == 1 ? " data3D scan holds" : " data3D scans hold") + " 0 records");
+    out.xyz.reserve(reserve);
+    if (keepIntensity) out.intensity.reserve(reserve);
+    if (keepColour) out.colour.reserve(reserve);
+    if (anyPose) out.stationOfPoint.reserve(reserve);
+    adviseHugePages(out.xyz);
+    adviseHugePages(out.intensity);
+    adviseHugePages(out.colour);
+    adviseHugePages(out.stationOfPoint);
+    // 2. The points, data3D after data3D.
     size_t invalid = 0;
-    uint64_t records = 0;
     for (size_t k = 0; k < scans.size(); ++k) {
         Scan& s = scans[k];
         const std::string where = scanWhere(file, k, s.info.name);
         if (!s.info.spherical)
             for (int i : {s.x, s.y, s.z}) out.float32Xyz = out.float32Xyz || s.fields[size_t(i)].kind == Kind::Float32;
         if (anyPose) out.stations.push_back(s.info.pose ? s.info.pose->translation : glm::dvec3(0.0));
-        WS_TRY(readPoints(pages, s, where, keepIntensity, keepColour, static_cast<uint16_t>(k), anyPose, out, invalid));
-        records += s.info.recordCount;
+        WS_TRY(readPoints(pages, s, sections[k], where, keepIntensity, keepColour, static_cast<uint16_t>(k), anyPose,
+                          out, invalid));
         s.fields.clear(); // the stream buffers
     }
-    if (records == 0)
-        return Error::badInput(file + ": no points: its " + std::to_string(scans.size()) +
-                               (scans.size() == 1 ? " data3D scan holds" : " data3D scans hold") + " 0 records");
     if (invalid) out.dropped["invalid"] = invalid;
     return out;
 }

@@ -26,8 +26,8 @@ Result<PointCloud> readScanStage(Context& ctx, const std::vector<ScanInput>& sca
         std::string reasons;
         for (const auto& [reason, count] : r.dropped)
             reasons += (reasons.empty() ? "" : ", ") + std::to_string(count) + " " + reason;
-        ctx.warn("dropped " + std::to_string(r.droppedTotal()) + " points with non-finite coordinates (" + reasons +
-                 ")");
+        // "nan"/"inf": non-finite coordinates; "invalid": E57 points flagged invalid, PTX points without a return.
+        ctx.warn("dropped " + std::to_string(r.droppedTotal()) + " points without valid coordinates (" + reasons + ")");
     }
     if (cloud->empty()) return Error::badInput("the scans hold no valid points");
     return std::move(*cloud);
