@@ -38,6 +38,7 @@ walkscan_add_bench(bench_model LIBS walkscan::cli walkscan::gpu walkscan::host)
 walkscan_add_bench(bench_graph LIBS walkscan::host)
 walkscan_add_bench(bench_gait LIBS walkscan::host)
 walkscan_add_bench(bench_route LIBS walkscan::host)
+walkscan_add_bench(bench_e57 LIBS walkscan::host)
 walkscan_add_bench(bench_walk LIBS walkscan::host)
 
 # The PCL baseline of bench_model (tools/bench_model_compare builds and runs it): only where PCL 1.13 is installed,
