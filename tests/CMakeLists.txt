@@ -119,6 +119,27 @@ add_test(NAME cli.scene.dungeon
     COMMAND walkscan scene --mesh ${WALKSCAN_DATA_DIR}/meshes/recast_dungeon.obj --y-up --points 100000
             -o ${SCENE_OUT}/dungeon.ply)
 set_tests_properties(cli.scene.dungeon PROPERTIES LABELS data)
+# E57 through the CLI: a scene's stations written as one E57 file and built into a model; the broken reference files
+# refused with exit 2 naming the file and the problem (label data; exit 77 = skipped when the data is absent).
+add_test(NAME cli.scene.stations_e57
+    COMMAND walkscan scene office-small --points 30000 -o ${SCENE_OUT}/e57-office-small.ply
+            --e57 ${SCENE_OUT}/office-small.e57)
+add_test(NAME cli.model.from_e57
+    COMMAND walkscan model ${SCENE_OUT}/office-small.e57 --voxel 0.1 --device cpu -o ${SCENE_OUT}/e57-model)
+set_tests_properties(cli.model.from_e57 PROPERTIES DEPENDS cli.scene.stations_e57
+    PASS_REGULAR_EXPRESSION "points in [0-9]+, dropped 0, .* walk surfaces [1-9]")
+set(E57_DATA ${WALKSCAN_DATA_DIR}/scans/e57)
+foreach(bad "bad-crc.e57|page 0 (bytes 0-1023): bad CRC-32C" "empty.e57|no data3D scans"
+        "InvalidCVHeader.e57|data3D 0: bad compressed-vector section header at byte 48" "ZeroPoints.e57|no points")
+    string(REPLACE "|" ";" parts "${bad}")
+    list(GET parts 0 file)
+    list(GET parts 1 text)
+    add_test(NAME cli.model.e57_refused.${file}
+        COMMAND sh -c "[ -f \"$1\" ] || { echo \"shared data absent, skipping: $1\"; exit 77; }; shift; exec \"$@\""
+                sh ${E57_DATA}/${file} ${EXPECT_EXIT} 2 "${file}: ${text}" $<TARGET_FILE:walkscan> model
+                ${E57_DATA}/${file} -o ${SCENE_OUT}/e57-refused)
+    set_tests_properties(cli.model.e57_refused.${file} PROPERTIES LABELS data SKIP_RETURN_CODE 77)
+endforeach()
 add_test(NAME cli.scene.max_stations_not_for_presets
     COMMAND ${EXPECT_EXIT} 2 "--y-up, --station and --max-stations apply to --mesh only" $<TARGET_FILE:walkscan> scene office-small --max-stations 30 -o ${SCENE_OUT}/x.ply)
 add_test(NAME cli.scene.max_stations_range

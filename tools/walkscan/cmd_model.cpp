@@ -43,7 +43,8 @@ int cmdModel(std::span<const std::string> args) {
         "Build the environment model (down-sampled points, oriented normals, walk surfaces) and its navigation graph "
         "from "
         "laser scans.",
-        "Scans: .ply .pcd .xyz .pts .txt .las (LAS 1.2-1.4). Several scans are merged; each may get a 4x4 transform\n"
+        "Scans: .ply .pcd .xyz .pts .txt .las (LAS 1.2-1.4) .e57 (every data3D with its pose) .ptx (every scan with\n"
+        "its transform). Several scans are merged; each may get a 4x4 transform\n"
         "(text file, row-major, into the common frame) and a scanner position (in the scan's own frame; a PCD\n"
         "VIEWPOINT is used when none is given). MODEL is a folder: points.ply, grid.vdb, model.json, and the\n"
         "navigation graph graph.bin/graph.json (see walkscan graph).",
