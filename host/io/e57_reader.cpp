@@ -258,7 +258,8 @@ Result<std::vector<Scan>> parseXml(E57PageReader& pages) {
                     q[k] = *v;
                 }
                 const double norm = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
-                if (!(norm > 1e-9)) return Error::badInput(where + ": the pose rotation is a zero quaternion");
+                if (!(norm > 1e-9) || !std::isfinite(norm))
+                    return Error::badInput(where + ": the pose rotation is a zero or non-finite quaternion");
                 pose.rotation = glm::dquat(q[0] / norm, q[1] / norm, q[2] / norm, q[3] / norm);
             }
             if (const pugi::xml_node t = p.child("translation")) {
@@ -357,6 +358,17 @@ template <class T> void adviseHugePages(const std::vector<T>& v) {
 #else
     (void)v;
 #endif
+}
+
+/// A decoded value as float: beyond float's range it saturates, NaN stays NaN (a plain cast would be undefined).
+float toFloat(double v) {
+    constexpr double MAX = std::numeric_limits<float>::max();
+    return static_cast<float>(v > MAX ? MAX : v < -MAX ? -MAX : v);
+}
+
+/// A scaled colour channel as 0-255; NaN (a corrupt field) is 0.
+uint8_t toChannel(double v) {
+    return static_cast<uint8_t>(v > 0 ? (v < 255 ? std::round(v) : 255.0) : 0.0);
 }
 
 uint64_t load64(const uint8_t* p) {
@@ -582,13 +594,11 @@ Status readPoints(E57PageReader& pages, Scan& s, const Section& sec, const std::
             }
             out.xyz.push_back(identity ? p : R * p + T);
             if (keepIntensity)
-                out.intensity.push_back(I && !(Ibad && Ibad[i] != 0) ? float((I[i] - iLo) * iScale) : 0.0f);
+                out.intensity.push_back(I && !(Ibad && Ibad[i] != 0) ? toFloat((I[i] - iLo) * iScale) : 0.0f);
             if (keepColour) {
                 glm::u8vec3 rgb(0);
                 if (!(Cbad && Cbad[i] != 0))
-                    for (int c = 0; c < 3; ++c)
-                        rgb[c] = C[c] ? uint8_t(std::clamp(std::round((C[c][i] - cLo[c]) * cScale[c]), 0.0, 255.0))
-                                      : uint8_t(0);
+                    for (int c = 0; c < 3; ++c) rgb[c] = C[c] ? toChannel((C[c][i] - cLo[c]) * cScale[c]) : uint8_t(0);
                 out.colour.push_back(rgb);
             }
             if (stations) out.stationOfPoint.push_back(station);

@@ -75,7 +75,8 @@ struct OutField {
     void encode(size_t n, bool last, std::vector<uint8_t>& out) {
         if (kind == Kind::Float32) {
             for (size_t i = next; i < next + n; ++i) {
-                const float v = static_cast<float>(f[i]);
+                constexpr double MAX = std::numeric_limits<float>::max(); // saturate: a plain cast would be UB
+                const float v = static_cast<float>(std::clamp(f[i], -MAX, MAX));
                 uint8_t b[4];
                 std::memcpy(b, &v, 4);
                 if constexpr (std::endian::native == std::endian::big) std::reverse(b, b + 4);

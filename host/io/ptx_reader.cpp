@@ -11,6 +11,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <limits>
 
 namespace host {
 
@@ -163,10 +164,16 @@ Result<RawScan> readPtxRaw(const std::filesystem::path& path) {
             out.xyz.emplace_back(x * m[0][0] + y * m[1][0] + z * m[2][0] + m[3][0],
                                  x * m[0][1] + y * m[1][1] + z * m[2][1] + m[3][1],
                                  x * m[0][2] + y * m[1][2] + z * m[2][2] + m[3][2]);
-            out.intensity.push_back(hasI ? static_cast<float>(v[3]) : 0.0f);
+            // Saturating casts: a float out of range or a NaN cast plainly would be undefined.
+            constexpr double FMAX = std::numeric_limits<float>::max();
+            out.intensity.push_back(hasI ? static_cast<float>(std::isnan(v[3]) ? 0.0 : std::clamp(v[3], -FMAX, FMAX))
+                                         : 0.0f);
             if (hasC) {
                 glm::u8vec3 c;
-                for (int k = 0; k < 3; ++k) c[k] = static_cast<uint8_t>(std::clamp(v[size_t(4 + k)], 0.0, 255.0));
+                for (int k = 0; k < 3; ++k) {
+                    const double ch = v[size_t(4 + k)];
+                    c[k] = static_cast<uint8_t>(ch > 0 ? (ch < 255 ? ch : 255.0) : 0.0);
+                }
                 out.colour.push_back(c);
             } else {
                 out.colour.emplace_back(0);
