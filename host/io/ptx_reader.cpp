@@ -17,10 +17,10 @@ namespace host {
 
 namespace {
 
-/// Lines of a file read 1 MiB at a time.
+/// Lines of a file read 64 KiB at a time.
 class LineReader {
   public:
-    explicit LineReader(std::FILE* fp) : m_fp(fp), m_buf(1 << 20) {}
+    explicit LineReader(std::FILE* fp) : m_fp(fp), m_buf(1 << 16) {}
 
     /// The next line without its '\n' / "\r\n"; false at the end of the file. A line longer than the buffer is
     /// returned in pieces (no valid PTX line is that long; the piece then fails to parse).
