@@ -82,7 +82,7 @@ sanitize_tests() {
 }
 
 # ---- 3. fuzz ---------------------------------------------------------------------------------------------------
-FUZZERS=(ply pcd las xyz bvh c3d scene_json model_folder)
+FUZZERS=(ply pcd las xyz e57 ptx bvh c3d scene_json model_folder)
 SEP=$'\n--walkscan-fuzz-next-file--\n' # tests/fuzz/fuzz_support.h FILE_SEPARATOR
 
 # seed_from FILE DIR [BYTES]: the file into DIR when it is at most BYTES (default 64 KiB), else its first BYTES.
@@ -111,6 +111,10 @@ make_corpus() {
     # The third-party data: small files whole, big ones as prefixes or cut to a few frames.
     if [ -d "$DATA" ]; then
         for f in "$DATA"/scans/pcl_room/*.pcd; do seed_from "$f" "$seeds/pcd" 8192; done
+        # E57: the reference files small enough to be seeds whole (a prefix of one lacks its XML, written last).
+        for f in "$DATA"/scans/e57/*.e57; do
+            if [ "$(stat -c %s "$f")" -le 65536 ]; then cp "$f" "$seeds/e57/"; fi
+        done
         local n=0
         for f in "$DATA"/mocap/*/*.bvh; do
             n=$((n + 1))

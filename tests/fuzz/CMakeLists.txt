@@ -1,6 +1,6 @@
 # libFuzzer harnesses, one per reader (WALKSCAN_FUZZ=ON with clang; tools/ci_checks.sh builds and runs them), and
 # fuzz_seeds, which writes tiny seed inputs with walkscan's own writers. Programs land in <build>/fuzz/.
-set(WALKSCAN_FUZZERS fuzz_ply fuzz_pcd fuzz_las fuzz_xyz fuzz_bvh fuzz_c3d fuzz_scene_json fuzz_model_folder)
+set(WALKSCAN_FUZZERS fuzz_ply fuzz_pcd fuzz_las fuzz_xyz fuzz_e57 fuzz_ptx fuzz_bvh fuzz_c3d fuzz_scene_json fuzz_model_folder)
 foreach(name IN LISTS WALKSCAN_FUZZERS)
     add_executable(${name} ${name}.cpp)
     target_link_libraries(${name} PRIVATE walkscan::host walkscan::warnings)

@@ -2,6 +2,7 @@
 // with walkscan's own writers (the PLY writer, the model and graph writers) and the reader tests' format writers
 // (tests/host/io/scan_files.h, written from the format specifications). tools/ci_checks.sh adds seeds made from
 // ../shared/data and from `walkscan scene` / `walkscan model`.
+#include "io/e57.h"
 #include "io/ply_writer.h"
 #include "model/model_io.h"
 #include "navgraph/graph_io.h"
@@ -45,7 +46,7 @@ int main(int argc, char** argv) {
         return 2;
     }
     const fs::path out = argv[1];
-    for (const char* d : {"ply", "pcd", "las", "xyz", "model_folder"}) fs::create_directories(out / d);
+    for (const char* d : {"ply", "pcd", "las", "xyz", "e57", "ptx", "model_folder"}) fs::create_directories(out / d);
     const auto pts = samplePoints({0, 0, 0});
     const auto far = samplePoints({500000.0, 5000000.0, 100.0});
 
@@ -90,6 +91,50 @@ int main(int argc, char** argv) {
     scanfiles::writeText(out / "xyz" / "xyz.xyz", xyz);
     scanfiles::writeText(out / "xyz" / "xyz_intensity_rgb.xyz", "# x y z i r g b\n" + xyzi);
     scanfiles::writeText(out / "xyz" / "pts.pts", pts_);
+
+    // E57: walkscan's writer in every encoding, two posed scans with intensity and colour.
+    using Enc = host::E57WriteOptions::Encoding;
+    const std::pair<const char*, host::E57WriteOptions> e57s[] = {{"float32", {Enc::Float32, 1e-4, false}},
+                                                                  {"float64", {Enc::Float64, 1e-4, false}},
+                                                                  {"scaled", {Enc::ScaledInteger, 1e-3, false}},
+                                                                  {"spherical", {Enc::Float32, 1e-4, true}}};
+    for (const auto& [name, opt] : e57s) {
+        auto w = host::E57Writer::create(out / "e57" / (std::string(name) + ".e57"), opt);
+        if (!w) {
+            std::fprintf(stderr, "fuzz_seeds: %s\n", w.error().message.c_str());
+            return 1;
+        }
+        for (int s = 0; s < 2; ++s) {
+            host::E57WriteScan scan;
+            scan.name = "station " + std::to_string(s);
+            scan.pose.rotation = glm::dquat(0.8, 0.0, 0.0, 0.6);
+            scan.pose.translation = {1.0 + s, 2.0, 1.5};
+            for (const auto& q : (s ? far : pts)) {
+                scan.xyz.push_back(q.p - (s ? glm::dvec3(500000.0, 5000000.0, 100.0) : glm::dvec3(0.0)));
+                scan.intensity.push_back(q.intensity);
+                scan.colour.push_back(q.rgb);
+            }
+            if (auto st = w->addScan(scan); !st) {
+                std::fprintf(stderr, "fuzz_seeds: %s\n", st.error().message.c_str());
+                return 1;
+            }
+        }
+        if (auto st = w->finish(); !st) {
+            std::fprintf(stderr, "fuzz_seeds: %s\n", st.error().message.c_str());
+            return 1;
+        }
+    }
+    // PTX: two scans, one with colour and a 0 0 0 point, one rotated and translated.
+    std::string ptx = "2\n3\n1 2 1.5\n1 0 0\n0 1 0\n0 0 1\n1 0 0 0\n0 1 0 0\n0 0 1 0\n1 2 1.5 1\n";
+    for (size_t i = 0; i < 6; ++i) {
+        const auto& q = pts[i];
+        ptx += (i == 3 ? std::string("0 0 0")
+                       : scanfiles::fmt(q.p.x) + " " + scanfiles::fmt(q.p.y) + " " + scanfiles::fmt(q.p.z)) +
+               " " + scanfiles::fmt(q.intensity) + " " + std::to_string(q.rgb.r) + " " + std::to_string(q.rgb.g) + " " +
+               std::to_string(q.rgb.b) + "\n";
+    }
+    ptx += "1\n2\n-5 0 0\n0 1 0\n-1 0 0\n0 0 1\n0 1 0 0\n-1 0 0 0\n0 0 1 0\n-5 0 0 1\n2 0 0 0.75\n1 1 1 0.5\n";
+    scanfiles::writeText(out / "ptx" / "two_scans.ptx", ptx);
 
     // The model folder of the harness's own tiny model, with an empty graph: one input that loads whole.
     const fs::path model = out / "model_folder" / "tiny.d";
