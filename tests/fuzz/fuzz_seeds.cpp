@@ -130,8 +130,8 @@ int main(int argc, char** argv) {
         const auto& q = pts[i];
         ptx += (i == 3 ? std::string("0 0 0")
                        : scanfiles::fmt(q.p.x) + " " + scanfiles::fmt(q.p.y) + " " + scanfiles::fmt(q.p.z)) +
-               " " + scanfiles::fmt(q.intensity) + " " + std::to_string(q.rgb.r) + " " + std::to_string(q.rgb.g) + " " +
-               std::to_string(q.rgb.b) + "\n";
+               " " + scanfiles::fmt(double(q.intensity)) + " " + std::to_string(q.rgb.r) + " " +
+               std::to_string(q.rgb.g) + " " + std::to_string(q.rgb.b) + "\n";
     }
     ptx += "1\n2\n-5 0 0\n0 1 0\n-1 0 0\n0 0 1\n0 1 0 0\n-1 0 0 0\n0 0 1 0\n-5 0 0 1\n2 0 0 0.75\n1 1 1 0.5\n";
     scanfiles::writeText(out / "ptx" / "two_scans.ptx", ptx);
