@@ -362,7 +362,7 @@ template <class T> void adviseHugePages(const std::vector<T>& v) {
 
 /// A decoded value as float: beyond float's range it saturates, NaN stays NaN (a plain cast would be undefined).
 float toFloat(double v) {
-    constexpr double MAX = std::numeric_limits<float>::max();
+    constexpr double MAX = double(std::numeric_limits<float>::max());
     return static_cast<float>(v > MAX ? MAX : v < -MAX ? -MAX : v);
 }
 

@@ -75,7 +75,7 @@ struct OutField {
     void encode(size_t n, bool last, std::vector<uint8_t>& out) {
         if (kind == Kind::Float32) {
             for (size_t i = next; i < next + n; ++i) {
-                constexpr double MAX = std::numeric_limits<float>::max(); // saturate: a plain cast would be UB
+                constexpr double MAX = double(std::numeric_limits<float>::max()); // saturate: a plain cast would be UB
                 const float v = static_cast<float>(std::clamp(f[i], -MAX, MAX));
                 uint8_t b[4];
                 std::memcpy(b, &v, 4);

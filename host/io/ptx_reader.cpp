@@ -165,7 +165,7 @@ Result<RawScan> readPtxRaw(const std::filesystem::path& path) {
                                  x * m[0][1] + y * m[1][1] + z * m[2][1] + m[3][1],
                                  x * m[0][2] + y * m[1][2] + z * m[2][2] + m[3][2]);
             // Saturating casts: a float out of range or a NaN cast plainly would be undefined.
-            constexpr double FMAX = std::numeric_limits<float>::max();
+            constexpr double FMAX = double(std::numeric_limits<float>::max());
             out.intensity.push_back(hasI ? static_cast<float>(std::isnan(v[3]) ? 0.0 : std::clamp(v[3], -FMAX, FMAX))
                                          : 0.0f);
             if (hasC) {
