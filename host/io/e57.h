@@ -57,6 +57,9 @@ struct E57WriteScan {
     std::vector<glm::dvec3> xyz;     ///< metres, scanner frame
     std::vector<float> intensity;    ///< empty, or one per point in [0, 1]
     std::vector<glm::u8vec3> colour; ///< empty, or one per point
+    /// Empty, or the cartesianInvalidState (sphericalInvalidState) of each point: 0 valid, 1 direction only, 2 no
+    /// return. Scanners export rays without a return this way; readers drop them.
+    std::vector<uint8_t> invalidState;
 };
 
 struct E57WriteOptions {

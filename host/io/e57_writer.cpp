@@ -187,6 +187,11 @@ Status E57Writer::addScan(const E57WriteScan& scan) {
     if (!scan.colour.empty() && scan.colour.size() != n)
         return Error::badInput(where + ": " + std::to_string(scan.colour.size()) + " colours for " + std::to_string(n) +
                                " points");
+    if (!scan.invalidState.empty() && scan.invalidState.size() != n)
+        return Error::badInput(where + ": " + std::to_string(scan.invalidState.size()) + " invalid states for " +
+                               std::to_string(n) + " points");
+    for (uint8_t v : scan.invalidState)
+        if (v > 2) return Error::badInput(where + ": an invalid state is 0, 1 or 2, not " + std::to_string(v));
     const auto& q = scan.pose.rotation;
     const auto& t = scan.pose.translation;
     for (double v : {q.w, q.x, q.y, q.z, t.x, t.y, t.z})
@@ -246,6 +251,11 @@ Status E57Writer::addScan(const E57WriteScan& scan) {
             for (size_t i = 0; i < n; ++i) v[i] = scan.xyz[i][a];
             fields.push_back(floatField(names[a], fk, v));
         }
+    }
+    if (!scan.invalidState.empty()) {
+        std::vector<int64_t> v(scan.invalidState.begin(), scan.invalidState.end());
+        fields.push_back(
+            integerField(m.options.spherical ? "sphericalInvalidState" : "cartesianInvalidState", v, 0, 2, ""));
     }
     if (!scan.intensity.empty()) {
         std::vector<double> v(scan.intensity.begin(), scan.intensity.end());

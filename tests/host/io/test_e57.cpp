@@ -126,6 +126,39 @@ TEST(E57Writer, RoundTripsEveryEncodingWithPoses) {
     }
 }
 
+// Points flagged invalid (cartesianInvalidState or sphericalInvalidState 1 or 2) are dropped and counted; the kept
+// ones keep their intensity and colour.
+TEST(E57Reader, InvalidPointsAreDroppedAndCounted) {
+    const auto dir = testsupport::scratchDir("e57-invalid");
+    for (bool spherical : {false, true}) {
+        SCOPED_TRACE(spherical ? "spherical" : "cartesian");
+        auto scan = ringScan(1000, 4.0, "flags");
+        for (size_t i = 0; i < scan.xyz.size(); ++i)
+            scan.invalidState.push_back(uint8_t(i % 10 == 3 ? 2 : i % 10 == 7));
+        host::E57WriteOptions opt;
+        opt.spherical = spherical;
+        const fs::path path = dir / (spherical ? "sph.e57" : "cart.e57");
+        auto w = host::E57Writer::create(path, opt);
+        ASSERT_TRUE(w.ok());
+        ASSERT_TRUE(w->addScan(scan).ok());
+        ASSERT_TRUE(w->finish().ok());
+        auto raw = host::readScanRaw(path);
+        ASSERT_TRUE(raw.ok()) << raw.error().message;
+        EXPECT_EQ(raw->xyz.size(), 800u);
+        EXPECT_EQ(raw->dropped.at("invalid"), 200u);
+        ASSERT_EQ(raw->intensity.size(), 800u);
+        EXPECT_FLOAT_EQ(raw->intensity[3], scan.intensity[4]); // record 3 was dropped
+        EXPECT_EQ(raw->colour[3], scan.colour[4]);
+        EXPECT_NEAR(glm::length(raw->xyz[3] - scan.xyz[4]), 0.0, 1e-9);
+        host::ReadReport rep;
+        auto cloud = host::readScan(path, &rep);
+        ASSERT_TRUE(cloud.ok());
+        EXPECT_EQ(rep.pointsRead, 1000u);
+        EXPECT_EQ(rep.pointsKept, 800u);
+        EXPECT_EQ(rep.dropped.at("invalid"), 200u);
+    }
+}
+
 TEST(E57Reader, BrokenFilesNameTheFileAndWhere) {
     const auto dir = testsupport::scratchDir("e57-broken");
     const fs::path good = dir / "good.e57";
