@@ -241,3 +241,10 @@ set_tests_properties(cli.model_refuses_a_step_below_the_stair_riser PROPERTIES D
 if(WALKSCAN_FUZZ)
     add_subdirectory(fuzz)
 endif()
+
+# walkscan batch (host/pipeline/batch.h) on the built-in narrow scene: three profiles, a resumed run that walks only
+# the missing row, bad rows reported with their reasons, a malformed manifest refused with its line.
+add_test(NAME cli.batch COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/test_batch.sh $<TARGET_FILE:walkscan>
+                                ${CMAKE_BINARY_DIR}/test-output/batch)
+set_tests_properties(cli.batch PROPERTIES ENVIRONMENT "${WALKSCAN_TEST_VK_ENV}" TIMEOUT 120)
+walkscan_add_cli_test(cli.batch_help RC 0 REGEX "model \\(or scan\\), subject, profile, start, goal" COMMAND batch --help)

@@ -15,6 +15,7 @@ PACKAGES=(
     libpcl-dev python3-open3d # only for the baselines of tools/bench_model_compare
     xvfb xauth chromium
     clang libclang-rt-14-dev clang-format ccache # CI: the sanitizer and libFuzzer builds, the format check, build cache
+    slurm-wlm munge # the Slurm test of walkscan batch --slurm (a one-node cluster on localhost)
 )
 
 missing=()

@@ -7,4 +7,5 @@ target_sources(walkscan_host PRIVATE
     pipeline/walk_stage.cpp
     pipeline/report_stage.cpp
     pipeline/main_job.cpp
+    pipeline/batch.cpp
 )
