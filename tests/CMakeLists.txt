@@ -248,3 +248,9 @@ add_test(NAME cli.batch COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/test_batc
                                 ${CMAKE_BINARY_DIR}/test-output/batch)
 set_tests_properties(cli.batch PROPERTIES ENVIRONMENT "${WALKSCAN_TEST_VK_ENV}" TIMEOUT 120)
 walkscan_add_cli_test(cli.batch_help RC 0 REGEX "model \\(or scan\\), subject, profile, start, goal" COMMAND batch --help)
+# walkscan batch --slurm through a real one-node Slurm on localhost (munged, slurmctld, slurmd in a temporary folder):
+# a 3-row manifest as a model job, a walk job array and a summary job. Skips visibly (77) where Slurm cannot start.
+add_test(NAME cli.batch_slurm COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/test_batch_slurm.sh
+                                      $<TARGET_FILE:walkscan> ${CMAKE_BINARY_DIR}/test-output/batch-slurm)
+set_tests_properties(cli.batch_slurm PROPERTIES ENVIRONMENT "${WALKSCAN_TEST_VK_ENV}" TIMEOUT 120 SKIP_RETURN_CODE 77
+    LABELS slurm)

@@ -265,9 +265,26 @@ Result<BatchSummary> runBatch(Context& ctx, const PipelineConfig& cfg, const std
         todo.push_back(i);
     }
 
+    // Model folders are numbered over the whole manifest, so every run (and every Slurm task) names them alike.
+    std::map<fs::path, std::string> modelNames;
+    for (const auto& row : rows) {
+        if (modelNames.count(row.sourcePath)) continue;
+        char num[16];
+        std::snprintf(num, sizeof num, "%02zu", modelNames.size() + 1);
+        modelNames[row.sourcePath] = std::string(num) + "-" + safeName(row.sourcePath.stem().string());
+    }
+    if (options.summaryOnly) {
+        for (size_t i : todo) {
+            auto& r = summary.rows[i];
+            std::ifstream f(out / "failed" / (rows[i].name + ".txt"));
+            r.reason = "not run";
+            if (f) std::getline(f, r.reason);
+        }
+        todo.clear();
+    }
+
     // 1. Each model once: a model folder is loaded, a scan is modelled into DIR/models/NN-NAME (reused when whole).
     std::map<fs::path, ModelSlot> models;
-    size_t built = 0;
     for (size_t i : todo) {
         const fs::path src = rows[i].sourcePath;
         if (models.count(src)) continue;
@@ -293,9 +310,7 @@ Result<BatchSummary> runBatch(Context& ctx, const PipelineConfig& cfg, const std
             slot.error = Error::badInput("model or scan not found: " + src.string());
             continue;
         }
-        char num[16];
-        std::snprintf(num, sizeof num, "%02zu", ++built);
-        const std::string rel = "models/" + std::string(num) + "-" + safeName(src.stem().string());
+        const std::string rel = "models/" + modelNames.at(src);
         const fs::path dir = out / rel;
         slot.folder = rel;
         if (fs::exists(dir / "model.json", ec)) {
@@ -311,7 +326,7 @@ Result<BatchSummary> runBatch(Context& ctx, const PipelineConfig& cfg, const std
         }
         auto m = runModelStage(ctx, cfg, *cloud);
         if (m && m->graph) {
-            const fs::path tmp = out / "models" / ("." + std::string(num) + ".tmp");
+            const fs::path tmp = out / "models" / ("." + modelNames.at(src) + ".tmp");
             fs::remove_all(tmp, ec);
             if (auto s = writeModelFolder(*m, tmp, {{"inputs", {src.string()}}}); !s) return s.error();
             fs::remove_all(dir, ec);
@@ -320,6 +335,17 @@ Result<BatchSummary> runBatch(Context& ctx, const PipelineConfig& cfg, const std
                 return Error::runtime("cannot rename " + tmp.string() + " to " + dir.string() + ": " + ec.message());
         }
         take(std::move(m));
+    }
+
+    if (options.modelsOnly) {
+        for (size_t i : todo) {
+            const ModelSlot& slot = models.at(rows[i].sourcePath);
+            summary.rows[i].ok = slot.model != nullptr;
+            if (!slot.model) summary.rows[i].reason = slot.error->withContext("model").message;
+        }
+        for (const auto& [src, slot] : models)
+            if (slot.error) ctx.warn("model " + src.string() + ": " + slot.error->message);
+        todo.clear();
     }
 
     // 2. Each subject once.
@@ -338,6 +364,10 @@ Result<BatchSummary> runBatch(Context& ctx, const PipelineConfig& cfg, const std
             r.ok = false;
             r.reason = e.message;
             ctx.warn(label + ": failed: " + e.message);
+            // The reason, for a summary made by another process (the Slurm summary job).
+            std::error_code e3;
+            fs::create_directories(out / "failed", e3);
+            (void)writeText(out / "failed" / (row.name + ".txt"), e.message + "\n");
         };
         const ModelSlot& slot = models.at(row.sourcePath);
         if (!slot.model) return failRow(slot.error->withContext("model"));
@@ -391,6 +421,7 @@ Result<BatchSummary> runBatch(Context& ctx, const PipelineConfig& cfg, const std
         fs::rename(tmp, folder, e2);
         if (e2) return failRow(Error::runtime("cannot rename " + tmp.string() + ": " + e2.message()));
         r.folder = "walks/" + row.name;
+        fs::remove(out / "failed" / (row.name + ".txt"), e2);
         ctx.info(label + ": walked, " + std::to_string(r.steps) + " steps, " + fmt(r.length, 2) + " m" +
                  (r.reached ? "" : " (stopped: " + r.reason + ")"));
     };
@@ -414,11 +445,37 @@ Result<BatchSummary> runBatch(Context& ctx, const PipelineConfig& cfg, const std
         const auto& r = summary.rows[i];
         (r.skipped ? summary.skipped : r.ok ? summary.walked : summary.failed)++;
     }
-    if (!options.onlyRow) {
+    if (!options.onlyRow && !options.modelsOnly) {
         WS_TRY(writeWhole(out / "batch.csv", batchCsv(summary.rows)));
         WS_TRY(writeWhole(out / "batch.html", batchHtml(summary.rows)));
     }
     return summary;
+}
+
+std::string shellQuote(const std::string& s) {
+    std::string q = "'";
+    for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+    return q + "'";
+}
+
+std::vector<std::pair<std::string, std::string>> batchSlurmScripts(const std::string& command, const fs::path& slurmDir,
+                                                                   size_t rows, const std::string& partition) {
+    auto script = [&](const std::string& name, const std::string& log, const std::string& extra,
+                      const std::string& mode) {
+        std::string s = "#!/bin/bash\n# walkscan batch on Slurm: " + name + "\n#SBATCH --job-name=walkscan-" + name +
+                        "\n#SBATCH --output=" + (slurmDir / log).string() + "\n#SBATCH --ntasks=1\n";
+        if (!partition.empty()) s += "#SBATCH --partition=" + partition + "\n";
+        s += extra;
+        s += "exec " + command + " " + mode + "\n";
+        return s;
+    };
+    return {
+        {"model.sbatch", script("model", "model-%j.out", "", "--models-only")},
+        {"walks.sbatch",
+         script("walks", "walks-%A_%a.out", "#SBATCH --array=0-" + std::to_string(rows == 0 ? 0 : rows - 1) + "\n",
+                "--row \"$SLURM_ARRAY_TASK_ID\"")},
+        {"summary.sbatch", script("summary", "summary-%j.out", "", "--summary-only")},
+    };
 }
 
 std::string batchCsv(const std::vector<BatchRowResult>& rows) {

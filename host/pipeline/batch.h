@@ -66,8 +66,14 @@ struct BatchOptions {
     std::filesystem::path out; ///< DIR
     unsigned jobs = 1;         ///< rows walked at once (threads), ≥ 1
     std::optional<std::filesystem::path> subjectsDir;
-    /// Only this 0-based row (the models it needs are still built or loaded); the summary is not written.
+    /// Only this 0-based row (the models it needs are built or loaded); the summary is not written. A Slurm array
+    /// task (SLURM_ARRAY_TASK_ID).
     std::optional<size_t> onlyRow;
+    /// Only build (or reuse) the models of the rows not yet complete: the Slurm model job.
+    bool modelsOnly = false;
+    /// Walk nothing: summarise the rows as their folders (and DIR/failed/NNN-....txt, a failed row's reason) say,
+    /// and write batch.csv and batch.html. The Slurm summary job.
+    bool summaryOnly = false;
 };
 
 struct BatchSummary {
@@ -80,6 +86,18 @@ struct BatchSummary {
 /// in its result.
 Result<BatchSummary> runBatch(Context& ctx, const PipelineConfig& cfg, const std::vector<BatchRow>& rows,
                               const BatchOptions& options);
+
+/// The sbatch scripts of a batch on Slurm: "model.sbatch" (builds the models), "walks.sbatch" (a job array, one task
+/// per row, SLURM_ARRAY_TASK_ID picks the row) and "summary.sbatch". `command` is the walkscan command line that runs
+/// the batch with the given manifest and options (absolute paths, shell-quoted); each script appends its mode
+/// (--models-only, --row $SLURM_ARRAY_TASK_ID, --summary-only). Logs go to DIR/slurm/NAME-%j.out (%A_%a for the
+/// array). `partition` empty: the cluster's default.
+std::vector<std::pair<std::string, std::string>> batchSlurmScripts(const std::string& command,
+                                                                   const std::filesystem::path& slurmDir, size_t rows,
+                                                                   const std::string& partition);
+
+/// `s` single-quoted for a POSIX shell.
+std::string shellQuote(const std::string& s);
 
 /// batch.csv and batch.html of the rows.
 std::string batchCsv(const std::vector<BatchRowResult>& rows);

@@ -62,6 +62,15 @@ sed -n 3p bad/batch.csv | grep -q ',failed,no,.*goal unreachable for profile .wh
 sed -n 4p bad/batch.csv | grep -q ',ok,yes,' || fail "row 3 should walk: $(cat bad/batch.csv)"
 [ "$(ls bad/walks)" = 003-builtin-adult ] || fail "only row 3 should have a folder: $(ls bad/walks)"
 
+# The summary alone (as the Slurm summary job makes it) keeps the failed rows' reasons.
+rm bad/batch.csv
+"$WS" batch bad.csv -o bad --summary-only > run3s.log 2>&1 || fail "summary only: $(cat run3s.log)"
+sed -n 3p bad/batch.csv | grep -q ',failed,no,.*goal unreachable for profile .wheelchair.' ||
+    fail "the summary lost row 2's reason: $(cat bad/batch.csv)"
+sed -n 4p bad/batch.csv | grep -q ',ok,yes,' || fail "the summary lost row 3: $(cat bad/batch.csv)"
+"$WS" batch bad.csv -o bad --row 3 > run3r.log 2>&1
+[ $? -eq 2 ] && grep -q -- "--row" run3r.log || fail "--row 3 of 3 rows should exit 2: $(cat run3r.log)"
+
 # 4. A malformed manifest: exit 2, naming the file, the line and the problem.
 printf 'model,subject,profile,start,goal\nnarrow.ply,builtin,adult,"2.5,1,0"\n' > short.csv
 "$WS" batch short.csv -o short > run4.log 2>&1
