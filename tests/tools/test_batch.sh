@@ -80,4 +80,7 @@ grep -q "short.csv:2: 4 fields where the header names 5" run4.log || fail "messa
 printf 'model,subject,profile,start,goal,speed\n' > col.csv
 "$WS" batch col.csv -o col > run5.log 2>&1
 [ $? -eq 2 ] && grep -q "col.csv:1: unknown column 'speed'" run5.log || fail "unknown column: $(cat run5.log)"
+printf 'model,subject,profile,start,goal\nnarrow.ply,builtin,adult,"2.5,1,0,"8.5,1,0"\n' > quote.csv
+"$WS" batch quote.csv -o quote > run6.log 2>&1
+[ $? -eq 2 ] && grep -q "quote.csv:2: unterminated quote" run6.log || fail "unterminated quote: $(cat run6.log)"
 echo "PASS"
