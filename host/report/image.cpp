@@ -42,10 +42,10 @@ int paeth(int a, int b, int c) {
 
 } // namespace
 
-Status writePng(const Image& image, const std::filesystem::path& path) {
+Result<std::vector<uint8_t>> encodePng(const Image& image) {
     if (image.width <= 0 || image.height <= 0 ||
         image.pixels.size() != static_cast<size_t>(image.width) * static_cast<size_t>(image.height))
-        return Error::runtime(path.string() + ": cannot write an empty or inconsistent image");
+        return Error::runtime("cannot encode an empty or inconsistent image as PNG");
     const size_t rowBytes = static_cast<size_t>(image.width) * 4 + 1;
     std::vector<uint8_t> raw(rowBytes * static_cast<size_t>(image.height));
     for (int y = 0; y < image.height; ++y) {
@@ -57,7 +57,7 @@ Status writePng(const Image& image, const std::filesystem::path& path) {
     uLongf compressedSize = compressBound(static_cast<uLong>(raw.size()));
     std::vector<uint8_t> compressed(compressedSize);
     if (compress2(compressed.data(), &compressedSize, raw.data(), static_cast<uLong>(raw.size()), 6) != Z_OK)
-        return Error::runtime(path.string() + ": PNG compression failed");
+        return Error::runtime("PNG compression failed");
     compressed.resize(compressedSize);
 
     std::vector<uint8_t> out(SIGNATURE.begin(), SIGNATURE.end());
@@ -68,6 +68,13 @@ Status writePng(const Image& image, const std::filesystem::path& path) {
     putChunk(out, "IHDR", ihdr);
     putChunk(out, "IDAT", compressed);
     putChunk(out, "IEND", {});
+    return out;
+}
+
+Status writePng(const Image& image, const std::filesystem::path& path) {
+    auto encoded = encodePng(image);
+    if (!encoded) return encoded.error().withContext(path.string());
+    const std::vector<uint8_t>& out = *encoded;
     std::ofstream f(path, std::ios::binary);
     if (!f) return Error::runtime(path.string() + ": cannot open for writing");
     f.write(reinterpret_cast<const char*>(out.data()), static_cast<std::streamsize>(out.size()));

@@ -31,6 +31,8 @@ struct Image {
     bool contains(int x, int y) const { return x >= 0 && y >= 0 && x < width && y < height; }
 };
 
+/// The bytes of an 8-bit RGBA PNG of the image (what writePng writes). Runtime error for an empty image.
+Result<std::vector<uint8_t>> encodePng(const Image& image);
 /// Writes an 8-bit RGBA PNG. Errors name the file.
 Status writePng(const Image& image, const std::filesystem::path& path);
 

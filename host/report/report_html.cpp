@@ -54,25 +54,25 @@ table{border-collapse:collapse;margin:8px 0}td,th{border:1px solid #ccc;padding:
 th{background:#f0f0f0}td.l,th.l{text-align:left}img{max-width:100%;border:1px solid #ddd;margin:4px}
 .grid{display:flex;flex-wrap:wrap}.note{color:#555;font-size:13px})";
 
-} // namespace
+/// The report's pictures in dir/images: the top view, the DHM side views, the joint-angle plots.
+struct Pictures {
+    std::vector<std::string> all, dhm, plots; ///< relative to the report's folder
+};
 
-Result<std::vector<std::string>> writeReport(Context& ctx, const ReportData& d, const std::filesystem::path& dir) {
+Result<Pictures> writePictures(Context& ctx, const ReportData& d, const std::filesystem::path& dir) {
     std::error_code ec;
     std::filesystem::create_directories(dir / "images", ec);
     if (ec) return Error::runtime("report: cannot create " + (dir / "images").string() + ": " + ec.message());
-    std::vector<std::string> images;
+    Pictures pics;
     auto save = [&](const Image& img, const std::string& name) -> Status {
         WS_TRY(writePng(img, dir / "images" / name));
-        images.push_back("images/" + name);
+        pics.all.push_back("images/" + name);
         return Ok{};
     };
-
-    // 1. Pictures.
     if (d.model) {
         WS_TRY(save(renderTopView(TopViewConfig{}, *d.model, d.graph, d.route, d.walk), "top_view.png"));
         ctx.progress("report", 0.3);
     }
-    std::vector<std::string> dhmImages;
     if (d.walk && d.model && !d.walk->motion.frames.empty()) {
         const size_t n = d.walk->motion.frames.size();
         for (int k = 0; k < 4; ++k) {
@@ -80,11 +80,10 @@ Result<std::vector<std::string>> writeReport(Context& ctx, const ReportData& d, 
                 std::min(n - 1, static_cast<size_t>((static_cast<double>(k) + 0.5) / 4.0 * static_cast<double>(n)));
             const std::string name = "dhm_" + std::to_string(k + 1) + ".png";
             WS_TRY(save(renderDhmSideView(*d.walk, *d.model, frame), name));
-            dhmImages.push_back("images/" + name);
+            pics.dhm.push_back("images/" + name);
         }
     }
     ctx.progress("report", 0.6);
-    std::vector<std::string> plotImages;
     if (d.walk && d.reference) {
         const auto walkCurves = walkStepCurves(*d.walk);
         struct Joint {
@@ -106,45 +105,15 @@ Result<std::vector<std::string>> writeReport(Context& ctx, const ReportData& d, 
             if (dhm.mean.empty() || ref.mean.empty()) continue;
             const std::string name = std::string("angle_") + dhmDofInfo(j.dof).name + ".png";
             WS_TRY(save(renderJointPlot(j.title, dhm, ref), name));
-            plotImages.push_back("images/" + name);
+            pics.plots.push_back("images/" + name);
         }
     }
     ctx.progress("report", 0.9);
+    return pics;
+}
 
-    // 2. The page.
-    std::ostringstream h;
-    h << "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>" << escape(d.title)
-      << "</title>\n<style>" << STYLE << "</style></head><body>\n";
-    h << "<h1>" << escape(d.title) << "</h1>\n<p>Scene: <b>" << escape(d.scene) << "</b>. Subject: <b>"
-      << escape(d.subject) << "</b>. Model built on: <b>" << escape(d.device) << "</b>.</p>\n";
-
-    h << "<h2>Stage timings</h2>\n<table><tr><th class=l>stage</th><th>seconds</th><th>share</th></tr>\n";
-    double total = 0;
-    for (const auto& t : d.timings)
-        if (!t.isPhase()) total += t.seconds; // a phase is inside its stage's time
-    for (const auto& t : d.timings)
-        h << "<tr><td class=l>" << escape(t.stage) << "</td><td>" << fmt(t.seconds, 4) << "</td><td>"
-          << fmt(total > 0 ? 100 * t.seconds / total : 0, 1) << " %</td></tr>\n";
-    h << "<tr><th class=l>total</th><th>" << fmt(total, 4) << "</th><th></th></tr></table>\n";
-
-    if (d.model) {
-        h << "<h2>Top view</h2>\n<p class=note>Walk surfaces coloured by id; other points grey (darker is higher); "
-             "graph cylinders and edges in blue (stairs purple); barriers red rings; alternative paths thin and "
-             "coloured; the chosen trajectory black; start green, goal red; footprints left blue, right orange, on "
-             "stairs "
-             "green (left darker), on ramps brown.</p>\n"
-             "<img src=\"images/top_view.png\" alt=\"top view\">\n";
-    }
-    if (!dhmImages.empty()) {
-        h << "<h2>The digital human</h2>\n<div class=grid>";
-        for (const auto& im : dhmImages) h << "<img src=\"" << im << "\" alt=\"DHM side view\">";
-        h << "</div>\n";
-    }
-    if (!plotImages.empty()) {
-        h << "<h2>Joint angles over the step phase: DHM against the reference clip</h2>\n<div class=grid>";
-        for (const auto& im : plotImages) h << "<img src=\"" << im << "\" alt=\"joint angle plot\">";
-        h << "</div>\n";
-    }
+/// The walk's metrics, its steps by mode and the job's other walks.
+void writeWalkTables(std::ostringstream& h, const ReportData& d) {
     if (!d.metrics.is_null()) {
         h << "<h2>Metrics</h2>\n<table><tr><th class=l>metric</th><th>value</th></tr>\n";
         for (auto& [k, v] : d.metrics.items()) {
@@ -197,6 +166,10 @@ Result<std::vector<std::string>> writeReport(Context& ctx, const ReportData& d, 
         }
         h << "</table>\n";
     }
+}
+
+/// The graph's barriers and the route's candidate paths.
+void writeGraphTables(std::ostringstream& h, const ReportData& d) {
     if (d.graph) {
         h << "<h2>Barriers</h2>\n";
         if (d.graph->barriers.empty())
@@ -238,6 +211,56 @@ Result<std::vector<std::string>> writeReport(Context& ctx, const ReportData& d, 
             h << "</table>\n";
         }
     }
+}
+
+} // namespace
+
+Result<std::vector<std::string>> writeReport(Context& ctx, const ReportData& d, const std::filesystem::path& dir) {
+    // 1. Pictures.
+    auto pics = writePictures(ctx, d, dir);
+    if (!pics) return pics.error();
+    const std::vector<std::string>& dhmImages = pics->dhm;
+    const std::vector<std::string>& plotImages = pics->plots;
+    std::vector<std::string> images = pics->all;
+
+    // 2. The page.
+    std::ostringstream h;
+    h << "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>" << escape(d.title)
+      << "</title>\n<style>" << STYLE << "</style></head><body>\n";
+    h << "<h1>" << escape(d.title) << "</h1>\n<p>Scene: <b>" << escape(d.scene) << "</b>. Subject: <b>"
+      << escape(d.subject) << "</b>. Model built on: <b>" << escape(d.device) << "</b>.</p>\n";
+
+    h << "<h2>Stage timings</h2>\n<table><tr><th class=l>stage</th><th>seconds</th><th>share</th></tr>\n";
+    double total = 0;
+    for (const auto& t : d.timings)
+        if (!t.isPhase()) total += t.seconds; // a phase is inside its stage's time
+    for (const auto& t : d.timings)
+        h << "<tr><td class=l>" << escape(t.stage) << "</td><td>" << fmt(t.seconds, 4) << "</td><td>"
+          << fmt(total > 0 ? 100 * t.seconds / total : 0, 1) << " %</td></tr>\n";
+    h << "<tr><th class=l>total</th><th>" << fmt(total, 4) << "</th><th></th></tr></table>\n";
+
+    if (d.model) {
+        h << "<h2>Top view</h2>\n<p class=note>Walk surfaces coloured by id; other points grey (darker is higher); "
+             "graph cylinders and edges in blue (stairs purple); barriers red rings; alternative paths thin and "
+             "coloured; the chosen trajectory black; start green, goal red; footprints left blue, right orange, on "
+             "stairs "
+             "green (left darker), on ramps brown. Each storey is drawn below its ceiling (its walk surfaces + "
+             "2.2 m).</p>\n"
+             "<img src=\"images/top_view.png\" alt=\"top view\">\n";
+    }
+    if (!dhmImages.empty()) {
+        h << "<h2>The digital human</h2>\n<div class=grid>";
+        for (const auto& im : dhmImages) h << "<img src=\"" << im << "\" alt=\"DHM side view\">";
+        h << "</div>\n";
+    }
+    if (!plotImages.empty()) {
+        h << "<h2>Joint angles over the step phase: DHM against the reference clip</h2>\n<div class=grid>";
+        for (const auto& im : plotImages) h << "<img src=\"" << im << "\" alt=\"joint angle plot\">";
+        h << "</div>\n";
+    }
+    if (!d.auditSection.empty()) h << d.auditSection;
+    writeWalkTables(h, d);
+    writeGraphTables(h, d);
     if (!d.files.empty()) {
         h << "<h2>Files</h2>\n<ul>\n";
         for (const auto& f : d.files) h << "<li><a href=\"" << escape(f) << "\">" << escape(f) << "</a></li>\n";

@@ -39,6 +39,8 @@ struct ReportData {
         nlohmann::json metrics;
     };
     std::vector<OtherWalk> otherWalks;
+    /// The accessibility audit's HTML (host::auditHtmlSection, its images beside the report); empty: none.
+    std::string auditSection;
 };
 
 /// Writes report.html and images/*.png into `dir`. Returns the image files written (relative to dir).

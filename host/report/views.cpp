@@ -25,32 +25,79 @@ Rgba withAlpha(Rgba c, uint8_t a) {
 
 } // namespace
 
-Image renderTopView(const TopViewConfig& cfg, const EnvironmentModel& model, const NavGraph* graph,
-                    const RouteResult* route, const WalkResult* walk) {
+std::vector<uint8_t> belowCeilingMask(const EnvironmentModel& model, double headroom) {
+    std::vector<uint8_t> keep(model.points.size(), 1);
+    if (headroom <= 0 || model.isWalk.size() != model.points.size()) return keep;
+    // Walk-surface heights per 0.5 m plan cell (distinct by 0.1 m, a few per cell: storeys, landings, tables). Only
+    // points of a walk surface count where the model has them: a stray walk-flagged point on a ceiling is no floor.
+    constexpr double CELL = 0.5;
+    const bool bySurface = model.surfaceId.size() == model.points.size();
+    auto isFloorPoint = [&](size_t i) { return model.isWalk[i] && (!bySurface || model.surfaceId[i] >= 0); };
     glm::dvec2 lo(1e30), hi(-1e30);
-    float zMin = 1e30f, zMax = -1e30f;
-    for (const auto& p : model.points) {
-        lo = glm::min(lo, glm::dvec2(p.x, p.y));
-        hi = glm::max(hi, glm::dvec2(p.x, p.y));
-        zMin = std::min(zMin, p.z);
-        zMax = std::max(zMax, p.z);
+    float lowestWalk = 1e30f;
+    for (size_t i = 0; i < model.points.size(); ++i) {
+        lo = glm::min(lo, glm::dvec2(model.points[i].x, model.points[i].y));
+        hi = glm::max(hi, glm::dvec2(model.points[i].x, model.points[i].y));
+        if (isFloorPoint(i)) lowestWalk = std::min(lowestWalk, model.points[i].z);
     }
-    if (model.points.empty()) lo = hi = glm::dvec2(0);
-    const int width = std::clamp(cfg.width, 200, 8000);
-    const double aspect = (hi.y - lo.y + 1) / (hi.x - lo.x + 1);
-    const int height = std::clamp(static_cast<int>(width * aspect) + 60, 200, std::max(200, cfg.maxHeight));
-    Canvas cv(width, height, {250, 250, 250, 255});
-    cv.setView(lo, hi, 24);
+    if (lowestWalk > 1e29f) return keep;
+    const int nx = static_cast<int>((hi.x - lo.x) / CELL) + 1, ny = static_cast<int>((hi.y - lo.y) / CELL) + 1;
+    std::vector<std::vector<float>> heights(static_cast<size_t>(nx) * static_cast<size_t>(ny));
+    auto cellOf = [&](const glm::vec3& p, int dx, int dy) -> std::vector<float>* {
+        const int x = static_cast<int>((static_cast<double>(p.x) - lo.x) / CELL) + dx,
+                  y = static_cast<int>((static_cast<double>(p.y) - lo.y) / CELL) + dy;
+        if (x < 0 || y < 0 || x >= nx || y >= ny) return nullptr;
+        return &heights[static_cast<size_t>(y) * static_cast<size_t>(nx) + static_cast<size_t>(x)];
+    };
+    for (size_t i = 0; i < model.points.size(); ++i) {
+        if (!isFloorPoint(i)) continue;
+        auto& h = *cellOf(model.points[i], 0, 0);
+        const float z = model.points[i].z;
+        auto near = std::find_if(h.begin(), h.end(), [&](float v) { return std::abs(v - z) < 0.1f; });
+        if (near == h.end() && h.size() < 16) h.push_back(z);
+    }
+    // A point's storey floor: the highest walk surface at most 5 cm above it within 0.5 m, then the lowest walk
+    // surface at most 1.5 m below that one within 1.25 m (a table top or a landing stands on the storey's floor;
+    // a mezzanine 3 m up is a storey of its own).
+    for (size_t i = 0; i < model.points.size(); ++i) {
+        const glm::vec3& p = model.points[i];
+        float top = -1e30f;
+        for (int dy = -1; dy <= 1; ++dy)
+            for (int dx = -1; dx <= 1; ++dx)
+                if (const auto* h = cellOf(p, dx, dy))
+                    for (float v : *h)
+                        if (v <= p.z + 0.05f) top = std::max(top, v);
+        if (top < -1e29f) top = lowestWalk;
+        float floorZ = top;
+        for (int dy = -2; dy <= 2; ++dy)
+            for (int dx = -2; dx <= 2; ++dx)
+                if (const auto* h = cellOf(p, dx, dy))
+                    for (float v : *h)
+                        if (v >= top - 1.5f && v < floorZ) floorZ = v;
+        keep[i] = static_cast<double>(p.z) <= static_cast<double>(floorZ) + headroom;
+    }
+    return keep;
+}
 
-    // Points: a height buffer so that upper storeys cover lower ones, as seen from above.
+namespace {
+
+/// The model's points seen from above (a height buffer, so that upper storeys cover lower ones), each storey cut at
+/// its ceiling.
+void drawPlanPoints(Canvas& cv, const TopViewConfig& cfg, const EnvironmentModel& model) {
+    const int width = cv.width(), height = cv.height();
+    float zMin = 1e30f, zMax = -1e30f;
+    for (const auto& p : model.points) zMin = std::min(zMin, p.z), zMax = std::max(zMax, p.z);
+    const std::vector<uint8_t> keep = belowCeilingMask(model, cfg.ceilingHeadroom);
     std::vector<float> top(static_cast<size_t>(width) * static_cast<size_t>(height), -1e30f);
     std::vector<Rgba> colour(top.size(), Rgba{250, 250, 250, 255});
     const size_t stride = std::max<size_t>(1, model.points.size() / std::max<size_t>(1, cfg.maxPoints));
     const double splat = std::max(1.0, model.voxelSize * cv.pixelsPerMetre());
     const int r = std::max(0, static_cast<int>(std::ceil(splat / 2.0)));
     for (size_t i = 0; i < model.points.size(); i += stride) {
+        if (!keep[i]) continue;
         const auto& p = model.points[i];
         const glm::dvec2 px = cv.toPixel({p.x, p.y});
+        if (px.x < -r || px.y < -r || px.x > width + r || px.y > height + r) continue;
         const double t = zMax > zMin ? static_cast<double>((p.z - zMin) / (zMax - zMin)) : 0.0;
         Rgba c;
         if (!model.isWalk.empty() && model.isWalk[i]) {
@@ -74,6 +121,25 @@ Image renderTopView(const TopViewConfig& cfg, const EnvironmentModel& model, con
     for (int y = 0; y < height; ++y)
         for (int x = 0; x < width; ++x)
             cv.blend(x, y, colour[static_cast<size_t>(y) * static_cast<size_t>(width) + static_cast<size_t>(x)]);
+}
+
+} // namespace
+
+Image renderTopView(const TopViewConfig& cfg, const EnvironmentModel& model, const NavGraph* graph,
+                    const RouteResult* route, const WalkResult* walk) {
+    glm::dvec2 lo(1e30), hi(-1e30);
+    for (const auto& p : model.points) {
+        lo = glm::min(lo, glm::dvec2(p.x, p.y));
+        hi = glm::max(hi, glm::dvec2(p.x, p.y));
+    }
+    if (model.points.empty()) lo = hi = glm::dvec2(0);
+    if (cfg.windowLo.x < cfg.windowHi.x && cfg.windowLo.y < cfg.windowHi.y) lo = cfg.windowLo, hi = cfg.windowHi;
+    const int width = std::clamp(cfg.width, 200, 8000);
+    const double aspect = (hi.y - lo.y + 1) / (hi.x - lo.x + 1);
+    const int height = std::clamp(static_cast<int>(width * aspect) + 60, 200, std::max(200, cfg.maxHeight));
+    Canvas cv(width, height, {250, 250, 250, 255});
+    cv.setView(lo, hi, 24);
+    drawPlanPoints(cv, cfg, model);
 
     if (graph) {
         if (cfg.drawCylinders)
@@ -121,6 +187,12 @@ Image renderTopView(const TopViewConfig& cfg, const EnvironmentModel& model, con
             }
             cv.worldLine(heel, heel + 0.22 * dir, 6, c);
         }
+    }
+    for (const auto& m : cfg.markers) {
+        const glm::dvec2 px = cv.toPixel(m.position);
+        cv.disc(px, 9, {255, 255, 255, 230});
+        cv.ring(px, 9, 2.5, m.colour);
+        if (!m.label.empty()) cv.text(px + glm::dvec2(11, 5), m.label, 13, m.colour);
     }
     return cv.takeImage();
 }

@@ -8,6 +8,7 @@
 #include "route/route.h"
 #include "walk/walk.h"
 
+#include <string>
 #include <vector>
 
 namespace host {
@@ -18,7 +19,24 @@ struct TopViewConfig {
     bool drawCylinders = true; ///< the graph's nodes as circles of their radius
     bool drawEdges = true;
     size_t maxPoints = 4000000; ///< points drawn at most (evenly decimated beyond)
+    /// Each storey seen from below its ceiling: a point more than this (m) above the highest walk surface under it
+    /// (within 0.5 m in plan) is left out, so the floor, not the ceiling, is seen. 0 draws every point.
+    double ceilingHeadroom = 2.2;
+    /// Crop to this plan rectangle (local metres, low and high corners); lo >= hi: the whole model.
+    glm::dvec2 windowLo{0}, windowHi{0};
+    /// Numbered marks drawn on top (the audit's findings): local plan position, colour, label.
+    struct Marker {
+        glm::dvec2 position{0};
+        Rgba colour{214, 39, 40, 255};
+        std::string label;
+    };
+    std::vector<Marker> markers;
 };
+
+/// Per point of the model, whether it lies at most `headroom` (m) above the highest walk surface below it (within
+/// 0.5 m in plan; points over no walk surface are judged against the lowest one): what a plan view of each storey
+/// shows.
+std::vector<uint8_t> belowCeilingMask(const EnvironmentModel& model, double headroom);
 
 /// Top view, +Y up in the picture. Walk points coloured by walk-surface id, other points grey (darker = higher), the
 /// graph, barriers (red), candidate paths (thin, the chosen one thick), the trajectory and the footprints (L blue,
