@@ -14,6 +14,7 @@ include(gait/sources.cmake)
 include(navgraph/sources.cmake)
 include(walk/sources.cmake)
 include(pipeline/sources.cmake)
+include(audit/sources.cmake)
 
 target_include_directories(walkscan_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/generated)
 # The repository root, privately, for the constants the CPU reference shares with the kernels

@@ -235,3 +235,20 @@ set_tests_properties(cli.model_refuses_a_step_below_the_stair_riser PROPERTIES D
 if(WALKSCAN_FUZZ)
     add_subdirectory(fuzz)
 endif()
+
+# The accessibility audit (host/audit): the built-in scenes against their truth, standards and the BCF archive read
+# back (minizip, libxml2), and the real room scan's plan (label data).
+find_package(LibXml2 REQUIRED)
+walkscan_add_test(test_audit_scenes SOURCES host/audit/test_audit_scenes.cpp LIBS walkscan::host walkscan::scenes)
+walkscan_add_test(test_audit_outputs SOURCES host/audit/test_audit_outputs.cpp
+    LIBS walkscan::host walkscan::scenes LibXml2::LibXml2 PkgConfig::MINIZIP)
+walkscan_add_test(test_audit_data SOURCES host/audit/test_audit_data.cpp LIBS walkscan::host LABELS data)
+walkscan_add_cli_test(cli.audit_help RC 0 REGEX "--standard ada2010\\|din18040\\|japan-bf\\|FILE.json" COMMAND audit --help)
+walkscan_add_cli_test(cli.audit_unknown_standard RC 2 REGEX "standard 'bs8300' is neither a shipped standard"
+    COMMAND audit nomodel --standard bs8300 -o ${CMAKE_BINARY_DIR}/test-output/audit-bad)
+walkscan_add_cli_test(cli.audit_unknown_key RC 2 REGEX "bad_key.json: unknown key 'door_width'"
+    COMMAND audit nomodel --standard ${CMAKE_CURRENT_SOURCE_DIR}/host/audit/data/bad_key.json
+            -o ${CMAKE_BINARY_DIR}/test-output/audit-bad)
+walkscan_add_cli_test(cli.audit_non_numeric RC 2 REGEX "not_a_number.json: 'threshold_max' must be a number"
+    COMMAND audit nomodel --standard ${CMAKE_CURRENT_SOURCE_DIR}/host/audit/data/not_a_number.json
+            -o ${CMAKE_BINARY_DIR}/test-output/audit-bad)

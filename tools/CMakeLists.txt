@@ -17,6 +17,7 @@ add_executable(walkscan
     walkscan/stages.cpp
     walkscan/cmd_run.cpp
     walkscan/cmd_walk.cpp
+    walkscan/cmd_audit.cpp
     walkscan/versions.cpp
     walkscan/gpu_report.cpp
 )

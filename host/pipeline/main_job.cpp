@@ -35,6 +35,19 @@ Result<MainJobOutput> runMainJob(Context& ctx, const PipelineConfig& cfg, const 
     }
     if (auto g = out.model.requireGraph(); !g) return g.error();
 
+    // 1b. The accessibility audit of the model, beside the report (audit.json, .csv, .html, .bcfzip).
+    std::string auditSection;
+    std::vector<std::string> auditFiles;
+    if (job.audit) {
+        auto audit = runAuditStage(ctx, out.model, *job.audit);
+        if (!audit) return audit.error();
+        auto written = writeAuditFiles(*audit, *out.model.model, out.model.graph.get(), job.out);
+        if (!written) return written.error();
+        auditFiles = *written;
+        auditSection = auditHtmlSection(*audit, "images/audit_plan.png");
+        out.audit = std::move(*audit);
+    }
+
     // 2. The report, written at the end or where a later stage stops.
     std::map<std::string, std::shared_ptr<const SubjectGait>> subjects;
     auto report = [&](const WalkOutput* walk, const std::string& stopped) -> Status {
@@ -57,7 +70,9 @@ Result<MainJobOutput> runMainJob(Context& ctx, const PipelineConfig& cfg, const 
             const fs::path sub = job.walks[i].subdir;
             for (const auto& f : w.files) files.push_back(sub.empty() ? f : (sub / f).string());
         }
+        files.insert(files.end(), auditFiles.begin(), auditFiles.end());
         r.files = std::move(files);
+        r.auditSection = auditSection;
         for (size_t i = 1; i < out.walks.size(); ++i)
             r.otherWalks.push_back({job.walks[i].name.empty() ? job.walks[i].subdir.string() : job.walks[i].name,
                                     job.walks[i].subdir.string(), out.walks[i].metrics});

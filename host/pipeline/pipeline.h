@@ -22,6 +22,7 @@
 //   still written without the graph, and a stage that needs the graph fails with that reason;
 // - subjects load in one place (loadSubject), the built-in gait and database entries alike.
 
+#include "audit/audit.h"
 #include "core/context.h"
 #include "core/result.h"
 #include "gait/database.h"
@@ -193,6 +194,20 @@ nlohmann::json walkMetrics(const WalkOutput& walk, double stride);
 /// bytes for the same walk.
 Result<std::vector<std::string>> writeWalkFiles(const std::filesystem::path& dir, const WalkOutput& walk);
 
+// ── audit ────────────────────────────────────────────────────────────────────────────────────────────────────────
+/// What to audit a model against (docs/design/audit.md).
+struct AuditRequest {
+    std::string standard = "ada2010"; ///< a shipped standard (ada2010, din18040, japan-bf) or a JSON file
+    /// Profiles whose reachability is judged: built-in names or JSON files (loadProfile).
+    std::vector<std::string> profiles = {"adult", "elderly", "wheelchair"};
+    std::optional<glm::dvec3> from; ///< world metres; nullopt: the largest walk surface
+    AuditConfig config;
+};
+
+/// The audit of a built model (timed as "audit"). BadInput: no graph, an unknown standard or profile, a standard
+/// file with an unknown key or a non-numeric value (named), a --from far from the graph.
+Result<AuditResult> runAuditStage(Context& ctx, const BuiltModel& model, const AuditRequest& request);
+
 // ── report ───────────────────────────────────────────────────────────────────────────────────────────────────────
 /// The report's inputs from what the stages produced (model, graph, route, walk, reference, metrics, subject and the
 /// walk's files); the caller adds the title, scene, device, notes and timings. `walk` may be null (stopped early).
@@ -221,6 +236,8 @@ struct MainJob {
     std::string sceneName;          ///< for the report
     std::vector<std::string> notes; ///< for the report (sources cited)
     nlohmann::json extra;           ///< merged into model.json
+    /// The audit written beside the report (audit.json, .csv, .html, .bcfzip) and shown in it; nullopt: none.
+    std::optional<AuditRequest> audit = AuditRequest{};
 };
 
 struct MainJobOutput {
@@ -228,6 +245,7 @@ struct MainJobOutput {
     std::filesystem::path modelDir;
     std::string device;
     std::vector<WalkOutput> walks;
+    std::optional<AuditResult> audit; ///< when the job asked for one
 };
 
 /// Model (built into OUT/model, or loaded), subjects, walks, report (OUT/report.html). A failing stage stops the job

@@ -6,5 +6,6 @@ target_sources(walkscan_host PRIVATE
     pipeline/route_stage.cpp
     pipeline/walk_stage.cpp
     pipeline/report_stage.cpp
+    pipeline/audit_stage.cpp
     pipeline/main_job.cpp
 )

@@ -24,5 +24,6 @@ int cmdGraph(std::span<const std::string> args);
 int cmdRoute(std::span<const std::string> args);
 int cmdValidate(std::span<const std::string> args);
 int cmdWalk(std::span<const std::string> args);
+int cmdAudit(std::span<const std::string> args);
 
 } // namespace cli

@@ -21,6 +21,7 @@ const cli::CommandEntry COMMANDS[] = {
     {"graph", "summary of a model's navigation graph: nodes, edges, components, barriers", cli::cmdGraph},
     {"route", "candidate paths, the chosen one and its pelvis trajectory", cli::cmdRoute},
     {"walk", "a digital human walks from start to goal through a model", cli::cmdWalk},
+    {"audit", "a model measured against an accessibility standard (ADA, DIN, Japan)", cli::cmdAudit},
     {"validate", "the micro level on flat ground against a target clip", cli::cmdValidate},
 };
 

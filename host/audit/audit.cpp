@@ -1,0 +1,325 @@
+// runAudit: the measuring steps in order, each element judged against the standard, then reachability per profile.
+#include "audit/measure.h"
+
+#include "route/constraints.h"
+
+#include <algorithm>
+#include <cmath>
+#include <deque>
+
+namespace host {
+
+using namespace audit_detail;
+
+const char* findingKindName(FindingKind kind) {
+    switch (kind) {
+    case FindingKind::DoorWidth:
+        return "door_width";
+    case FindingKind::Threshold:
+        return "threshold";
+    case FindingKind::ChangeInLevel:
+        return "change_in_level";
+    case FindingKind::CorridorWidth:
+        return "corridor_width";
+    case FindingKind::TurningSpace:
+        return "turning_space";
+    case FindingKind::RampSlope:
+        return "ramp_slope";
+    case FindingKind::RampCrossSlope:
+        return "ramp_cross_slope";
+    case FindingKind::RampRise:
+        return "ramp_rise";
+    case FindingKind::LandingLength:
+        return "landing_length";
+    case FindingKind::StairRiser:
+        return "stair_riser";
+    case FindingKind::StairTread:
+        return "stair_tread";
+    case FindingKind::Headroom:
+        return "headroom";
+    }
+    return "unknown";
+}
+
+size_t AuditResult::failCount() const {
+    return size_t(std::count_if(findings.begin(), findings.end(), [](const Finding& f) { return !f.pass; }));
+}
+
+namespace {
+
+struct Judge {
+    const Standard& standard;
+    std::vector<Finding>& out;
+    void add(FindingKind kind, const std::string& key, bool isMinimum, double measured, double sigma, glm::dvec3 at,
+             std::string element, std::string unit = "m", double extent = 0) {
+        if (auto f = judge(standard, kind, key, isMinimum, measured, sigma, at, std::move(element), std::move(unit))) {
+            f->extent = extent;
+            out.push_back(std::move(*f));
+        }
+    }
+};
+
+/// 1. Doors and the changes in level (thresholds inside a door, others elsewhere), and the graph's narrow passages.
+void auditDoorsAndBarriers(const std::vector<Opening>& openings, const std::vector<LevelChange>& levels,
+                           const NavGraph& graph, double sigma, Judge& j) {
+    std::vector<int> doorOf(levels.size(), -1);
+    for (size_t d = 0; d < openings.size(); ++d) {
+        const Opening& o = openings[d];
+        j.add(FindingKind::DoorWidth, "door_clear_width_min", true, o.width, std::sqrt(2.0) * sigma, o.centre,
+              "door " + std::to_string(d + 1), "m", o.depth);
+        for (size_t b = 0; b < levels.size(); ++b) {
+            const glm::dvec2 d2 = glm::dvec2(levels[b].centre) - glm::dvec2(o.centre);
+            const double across = std::abs(glm::dot(d2, o.axis));
+            const double through = std::abs(glm::dot(d2, glm::dvec2(-o.axis.y, o.axis.x)));
+            if (across <= 0.5 * o.width + 0.05 && through <= 0.5 * o.depth + 0.3 &&
+                std::abs(levels[b].centre.z - o.floorZ) < 0.1)
+                doorOf[b] = int(d);
+        }
+    }
+    int other = 0;
+    for (size_t b = 0; b < levels.size(); ++b) {
+        if (doorOf[b] >= 0)
+            j.add(FindingKind::Threshold, "threshold_max", false, levels[b].height, std::sqrt(2.0) * sigma,
+                  levels[b].centre, "door " + std::to_string(doorOf[b] + 1) + " threshold", "m", levels[b].length);
+        else
+            j.add(FindingKind::ChangeInLevel, "level_change_vertical_max", false, levels[b].height,
+                  std::sqrt(2.0) * sigma, levels[b].centre, "change in level " + std::to_string(++other), "m",
+                  levels[b].length);
+    }
+    for (size_t b = 0; b < graph.barriers.size(); ++b) {
+        const Barrier& bar = graph.barriers[b];
+        if (bar.kind == BarrierKind::HighStep) {
+            j.add(FindingKind::ChangeInLevel, "level_change_vertical_max", false, double(bar.value),
+                  std::sqrt(2.0) * sigma, glm::dvec3(bar.position), "step " + std::to_string(b), "m",
+                  double(bar.extent));
+            continue;
+        }
+        // A "passage" narrower than 0.3 m is a gap between obstacles that nobody walks through, not a passage.
+        if (bar.kind != BarrierKind::NarrowPassage || bar.value < 0.3f) continue;
+        const StandardValue* shortLen = j.standard.find("corridor_short_length_max");
+        const bool isShort =
+            shortLen && j.standard.find("corridor_width_short_min") && double(bar.extent) <= shortLen->value;
+        j.add(FindingKind::CorridorWidth, isShort ? "corridor_width_short_min" : "corridor_width_min", true,
+              double(bar.value), std::sqrt(2.0) * sigma, glm::dvec3(bar.position),
+              "narrow passage " + std::to_string(b), "m", double(bar.extent));
+    }
+}
+
+/// 2. Ramps: running and cross slope, rise, width, the landings at both ends.
+void auditRamps(const std::vector<Ramp>& ramps, double sigma, Judge& j) {
+    for (size_t k = 0; k < ramps.size(); ++k) {
+        const Ramp& r = ramps[k];
+        const std::string name = "ramp " + std::to_string(k + 1);
+        const double sSlope = std::sqrt(2.0) * sigma / std::max(r.length, 0.5);
+        const StandardValue* lowRise = j.standard.find("ramp_low_rise_max");
+        const bool low = lowRise && j.standard.find("ramp_slope_low_rise_max") && r.rise <= lowRise->value;
+        j.add(FindingKind::RampSlope, low ? "ramp_slope_low_rise_max" : "ramp_slope_max", false, r.slope, sSlope,
+              r.centre, name + " running slope", "ratio", r.length);
+        j.add(FindingKind::RampCrossSlope, "ramp_cross_slope_max", false, r.crossSlope, sSlope, r.centre,
+              name + " cross slope", "ratio", r.width);
+        j.add(FindingKind::RampRise, "ramp_rise_max", false, r.rise, std::sqrt(2.0) * sigma, r.centre,
+              name + " rise of the run", "m", r.length);
+        j.add(FindingKind::CorridorWidth, "ramp_width_min", true, r.width, std::sqrt(2.0) * sigma, r.centre,
+              name + " clear width", "m", r.length);
+        j.add(FindingKind::LandingLength, "landing_length_min", true, r.landingBottom, std::sqrt(2.0) * sigma, r.bottom,
+              name + " bottom landing", "m", r.landingBottom);
+        j.add(FindingKind::LandingLength, "landing_length_min", true, r.landingTop, std::sqrt(2.0) * sigma, r.top,
+              name + " top landing", "m", r.landingTop);
+    }
+}
+
+/// 3. Stairs: every riser and tread, and their uniformity over the flight.
+void auditStairs(const std::vector<Stair>& stairs, double sigma, Judge& j) {
+    const double s2 = std::sqrt(2.0) * sigma;
+    for (size_t k = 0; k < stairs.size(); ++k) {
+        const Stair& st = stairs[k];
+        const std::string name = "stairs " + std::to_string(k + 1);
+        std::vector<double> risers, treads;
+        for (size_t i = 0; i + 1 < st.levels.size(); ++i) {
+            const double h = st.levels[i + 1] - st.levels[i];
+            risers.push_back(h);
+            const glm::dvec3 at = 0.5 * (st.levelAt[i] + st.levelAt[i + 1]);
+            const StandardValue* lo = j.standard.find("stair_riser_min");
+            const bool tooLow = lo && h < lo->value;
+            j.add(FindingKind::StairRiser, tooLow ? "stair_riser_min" : "stair_riser_max", tooLow, h, s2, at,
+                  name + " riser " + std::to_string(i + 1));
+        }
+        // Treads: the levels between the bottom and the top that are not landings (deeper than 0.9 m).
+        for (size_t i = 1; i + 1 < st.levels.size(); ++i) {
+            if (st.levelDepth[i] > 0.9) continue;
+            double depth = st.levelDepth[i];
+            // The riser faces before and after the tread give its depth; the tread's walk points alone miss its
+            // nosing and its back corner, so their extent is only the fallback.
+            if (!std::isnan(st.riserPos[i - 1]) && !std::isnan(st.riserPos[i]))
+                depth = st.riserPos[i] - st.riserPos[i - 1];
+            treads.push_back(depth);
+            j.add(FindingKind::StairTread, "stair_tread_min", true, depth, s2, st.levelAt[i],
+                  name + " tread " + std::to_string(i), "m", depth);
+        }
+        const glm::dvec3 mid = st.levelAt[st.levelAt.size() / 2];
+        if (risers.size() >= 2) {
+            const auto [a, b] = std::minmax_element(risers.begin(), risers.end());
+            j.add(FindingKind::StairRiser, "stair_uniformity_max", false, *b - *a, s2, mid,
+                  name + " riser uniformity (largest minus smallest)");
+        }
+        if (treads.size() >= 2) {
+            const auto [a, b] = std::minmax_element(treads.begin(), treads.end());
+            j.add(FindingKind::StairTread, "stair_uniformity_max", false, *b - *a, s2, mid,
+                  name + " tread uniformity (largest minus smallest)");
+        }
+    }
+}
+
+/// Nodes reached from `source` over the edges the profile allows (or every edge without a profile), with the edge
+/// each was reached by.
+std::vector<int64_t> reach(const NavGraph& g, uint32_t source, const AbilityProfile* profile) {
+    std::vector<int64_t> via(g.nodes.size(), -2); // -2 unseen, -1 the source, else the edge
+    std::deque<uint32_t> q{source};
+    via[source] = -1;
+    while (!q.empty()) {
+        const uint32_t n = q.front();
+        q.pop_front();
+        for (uint32_t k = g.adjStart[n]; k < g.adjStart[n + 1]; ++k) {
+            const uint32_t e = g.adjEdges[k], m = g.other(e, n);
+            if (via[m] != -2) continue;
+            if (profile && !profileAllowsEdge(*profile, g, e, n, nullptr)) continue;
+            via[m] = e;
+            q.push_back(m);
+        }
+    }
+    return via;
+}
+
+/// 4. Reachability: per profile, which walk surfaces are reached from `source`, and what blocks the others.
+std::vector<ProfileReach> auditReach(const EnvironmentModel& model, const NavGraph& g, uint32_t source,
+                                     const std::vector<AbilityProfile>& profiles,
+                                     const std::vector<Finding>& findings) {
+    std::vector<ProfileReach> out;
+    const std::vector<int64_t> any = reach(g, source, nullptr);
+    for (const auto& p : profiles) {
+        ProfileReach pr{p.name, {}};
+        const std::vector<int64_t> via = reach(g, source, &p);
+        for (const auto& s : model.surfaces) {
+            int64_t reached = -1, connected = -1;
+            for (uint32_t n = 0; n < g.nodes.size(); ++n) {
+                if (g.nodes[n].surfaceId != s.id) continue;
+                if (via[n] != -2) reached = n;
+                if (any[n] != -2 && connected < 0) connected = n;
+            }
+            if (reached < 0 && connected < 0 &&
+                std::none_of(g.nodes.begin(), g.nodes.end(), [&](const NavNode& n) { return n.surfaceId == s.id; }))
+                continue; // no node stands on it (a table top, a speck): not a place to go
+            SurfaceReach sr;
+            sr.surfaceId = s.id;
+            sr.centroid = glm::dvec3(s.centroid) + model.origin;
+            sr.area = s.area;
+            sr.reachable = reached >= 0;
+            if (!sr.reachable && connected < 0) sr.reason = "no walkable connection in the model";
+            if (!sr.reachable && connected >= 0) {
+                // Walk back the unrestricted way; the edge nearest the source the profile refuses blocks it.
+                std::vector<std::pair<uint32_t, uint32_t>> path; // (edge, from node)
+                for (uint32_t n = uint32_t(connected); any[n] >= 0;) {
+                    const uint32_t e = uint32_t(any[n]), m = g.other(e, n);
+                    path.emplace_back(e, m);
+                    n = m;
+                }
+                for (auto it = path.rbegin(); it != path.rend(); ++it) {
+                    std::string why;
+                    if (profileAllowsEdge(p, g, it->first, it->second, &why)) continue;
+                    sr.reason = why;
+                    const glm::dvec3 mid = 0.5 * (glm::dvec3(g.nodes[g.edges[it->first].a].position) +
+                                                  glm::dvec3(g.nodes[g.edges[it->first].b].position));
+                    double best = 2.0;
+                    for (size_t f = 0; f < findings.size(); ++f) {
+                        const double d = glm::length(findings[f].location - mid) - (findings[f].pass ? 0 : 0.5);
+                        if (d < best) best = d, sr.blockedBy = int32_t(f);
+                    }
+                    break;
+                }
+            }
+            pr.surfaces.push_back(sr);
+        }
+        out.push_back(std::move(pr));
+    }
+    return out;
+}
+
+} // namespace
+
+Result<AuditResult> runAudit(Context& ctx, const AuditConfig& cfg, const EnvironmentModel& model, const NavGraph& graph,
+                             const Standard& standard, const std::vector<AbilityProfile>& profiles,
+                             std::optional<glm::dvec3> from) {
+    if (model.points.empty()) return Error::badInput("audit: the model has no points");
+    if (!(cfg.scanNoise >= 0 && cfg.scanNoise <= 0.05)) return Error::badInput("audit: scan noise outside [0, 0.05] m");
+    if (!(cfg.lintelMin >= 1.5 && cfg.lintelMin < cfg.lintelMax && cfg.lintelMax <= 3))
+        return Error::badInput("audit: the lintel band must satisfy 1.5 <= min < max <= 3 m");
+    if (!(cfg.rampMinTiltDeg > 0.5 && cfg.rampMinTiltDeg < 20) || !(cfg.rampMinArea > 0))
+        return Error::badInput("audit: ramp tilt outside (0.5, 20) deg or ramp area not positive");
+    if (!(cfg.levelChangeMin >= 0.003 && cfg.levelChangeMin <= 0.1))
+        return Error::badInput("audit: smallest change in level outside [0.003, 0.1] m");
+    if (!(cfg.planHeadroom >= 1 && cfg.planHeadroom <= 5))
+        return Error::badInput("audit: plan headroom outside [1, 5] m");
+    if (model.normals.size() != model.size() || model.isWalk.size() != model.size())
+        return Error::badInput("audit: the model has no normals or walk flags");
+    AuditResult out;
+    out.standard = standard;
+    out.config = cfg;
+    out.voxelSize = model.voxelSize;
+    out.origin = model.origin;
+    const double sigma = positionSigma(model.voxelSize, cfg.scanNoise);
+    Judge j{standard, out.findings};
+    {
+        ScopedTimer t(ctx, "audit: doors and barriers");
+        const PlanGrid grid(model, std::max(model.voxelSize, 0.02));
+        auditDoorsAndBarriers(findOpenings(cfg, model, grid), findLevelChanges(model, grid, cfg.levelChangeMin), graph,
+                              sigma, j);
+        if (ctx.isCancelled()) return Error::cancelled();
+        ScopedTimer t2(ctx, "audit: ramps and stairs");
+        auditRamps(findRamps(cfg, model, grid), sigma, j);
+        auditStairs(findStairs(cfg, model, graph, grid), sigma, j);
+    }
+    if (ctx.isCancelled()) return Error::cancelled();
+
+    // Reachability from --from, or from the largest walk surface.
+    glm::dvec3 start(0);
+    int32_t startSurface = -1;
+    if (from) {
+        start = *from - model.origin;
+    } else {
+        const WalkSurface* big = nullptr;
+        for (const auto& s : model.surfaces)
+            if (!big || s.area > big->area) big = &s;
+        if (big) start = glm::dvec3(big->centroid), startSurface = big->id;
+    }
+    int64_t source = -1;
+    double best = 1e30;
+    for (uint32_t n = 0; n < graph.nodes.size(); ++n) {
+        const glm::dvec3 p(graph.nodes[n].position);
+        if (startSurface >= 0 && graph.nodes[n].surfaceId != startSurface) continue;
+        const double d = glm::length(glm::dvec2(p - start)) + 4.0 * std::abs(p.z - start.z);
+        if (d < best) best = d, source = n;
+    }
+    if (from && (source < 0 || best > 2.0))
+        return Error::badInput("audit: --from " + std::to_string(from->x) + "," + std::to_string(from->y) + "," +
+                               std::to_string(from->z) + " is more than 2 m from any node of the graph");
+    out.from = start + model.origin;
+    if (source >= 0) {
+        ScopedTimer t(ctx, "audit: reachability");
+        out.reachability = auditReach(model, graph, uint32_t(source), profiles, out.findings);
+        // The routes a finding lies on: the profiles that reach a node within 1 m of it.
+        NodeLocator loc(graph);
+        for (const auto& p : profiles) {
+            const std::vector<int64_t> via = reach(graph, uint32_t(source), &p);
+            for (auto& f : out.findings) {
+                const auto near = loc.touching(glm::vec3(f.location), 1.0f, 0.6f);
+                if (std::any_of(near.begin(), near.end(), [&](uint32_t n) { return via[n] != -2; }))
+                    f.routes.push_back(p.name);
+            }
+        }
+    }
+    for (auto& f : out.findings) f.location += model.origin;
+    out.timings = ctx.timings();
+    return out;
+}
+
+} // namespace host

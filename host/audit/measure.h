@@ -1,0 +1,98 @@
+#pragma once
+// Internal to host/audit: the plan grid of the model's points and the measuring steps (one per element family).
+// Everything here is in the model's local metres; runAudit adds the origin.
+
+#include "audit/audit.h"
+
+#include <glm/glm.hpp>
+
+#include <cstdint>
+#include <vector>
+
+namespace host::audit_detail {
+
+/// The model's points by plan column: cell (ix, iy) holds the indices of the points above it, sorted by height.
+struct PlanGrid {
+    double cell = 0;
+    glm::dvec2 lo{0};
+    int nx = 0, ny = 0;
+    std::vector<uint32_t> start; ///< per cell (row-major, ix fastest), into items; size nx*ny+1
+    std::vector<uint32_t> items;
+
+    PlanGrid(const EnvironmentModel& model, double cellSize);
+    bool inside(int ix, int iy) const { return ix >= 0 && iy >= 0 && ix < nx && iy < ny; }
+    size_t index(int ix, int iy) const { return size_t(iy) * size_t(nx) + size_t(ix); }
+    glm::ivec2 cellOf(glm::dvec2 p) const {
+        return {int(std::floor((p.x - lo.x) / cell)), int(std::floor((p.y - lo.y) / cell))};
+    }
+    glm::dvec2 centre(int ix, int iy) const { return lo + glm::dvec2(ix + 0.5, iy + 0.5) * cell; }
+    /// Calls f(pointIndex) for every point in cells within `radius` (m) of p, in plan.
+    template <class F> void forNear(glm::dvec2 p, double radius, F&& f) const {
+        const glm::ivec2 a = cellOf(p - glm::dvec2(radius)), b = cellOf(p + glm::dvec2(radius));
+        for (int iy = std::max(0, a.y); iy <= std::min(ny - 1, b.y); ++iy)
+            for (int ix = std::max(0, a.x); ix <= std::min(nx - 1, b.x); ++ix) {
+                const size_t k = index(ix, iy);
+                for (uint32_t i = start[k]; i < start[k + 1]; ++i) f(items[i]);
+            }
+    }
+};
+
+/// One sigma of a position read from voxel centroids: the quantisation of a centroid inside its voxel and the
+/// scanner's range noise. A length between two such positions is sqrt(2) times this.
+double positionSigma(double voxel, double noise);
+
+/// A finding against `key` of the standard, or nothing when the standard does not set it. `isMinimum`: the limit
+/// is a minimum. Passes when the measured value is on the right side of the limit.
+std::optional<Finding> judge(const Standard& s, FindingKind kind, const std::string& key, bool isMinimum,
+                             double measured, double uncertainty, glm::dvec3 localPosition, std::string element,
+                             std::string unit = "m");
+
+/// A door opening found from the model: its centre on the floor, the axis across the opening (unit, plan), the
+/// clear width between the jambs and the depth of the lintel (the wall's thickness).
+struct Opening {
+    glm::dvec3 centre{0};
+    glm::dvec2 axis{1, 0};
+    double width = 0;
+    double depth = 0;
+    double floorZ = 0;
+};
+
+/// Walkable floor under a lintel with walls at both ends: doors, passages, openings (docs/design/audit.md).
+std::vector<Opening> findOpenings(const AuditConfig& cfg, const EnvironmentModel& model, const PlanGrid& grid);
+
+/// A change in level on a level floor: a strip of floor raised above the floor on both sides of it (a threshold, a
+/// cable or its cover, a rail). Its height is the strip's median rise over the mean of the floor either side.
+struct LevelChange {
+    glm::dvec3 centre{0}; ///< local, on the floor beside it
+    double height = 0;
+    double length = 0; ///< along the strip (m)
+};
+/// Strips at least `minHeight` (m) and at most 0.2 m high, 0.2 m long or more.
+std::vector<LevelChange> findLevelChanges(const EnvironmentModel& model, const PlanGrid& grid, double minHeight);
+
+/// A ramp run: a plane fitted to a region of tilted walk points.
+struct Ramp {
+    glm::dvec3 centre{0};  ///< local, on the plane
+    glm::dvec2 axis{1, 0}; ///< running direction, uphill, unit
+    double slope = 0;      ///< running slope, rise/run
+    double crossSlope = 0; ///< slope across the running direction, rise/run, >= 0
+    double rise = 0, length = 0, width = 0;
+    glm::dvec3 bottom{0}, top{0};             ///< centres of the low and high ends, local
+    double landingBottom = 0, landingTop = 0; ///< level floor beyond each end along the axis (m, capped at 3)
+    size_t points = 0;
+};
+std::vector<Ramp> findRamps(const AuditConfig& cfg, const EnvironmentModel& model, const PlanGrid& grid);
+
+/// A flight of stairs: the heights of its treads (bottom floor first, top floor last) and the positions of its
+/// risers along the climbing axis.
+struct Stair {
+    glm::dvec2 axis{1, 0};           ///< climbing direction in plan, unit
+    std::vector<double> levels;      ///< walk heights from the bottom floor to the top, ascending (m)
+    std::vector<glm::dvec3> levelAt; ///< a point on each level (local)
+    std::vector<double> levelDepth;  ///< each level's extent along the axis (m); landings and floors are long
+    std::vector<double> riserPos;    ///< riser i (between level i and i+1): its position along the axis, or NaN
+};
+std::vector<Stair> findStairs(const AuditConfig& cfg, const EnvironmentModel& model, const NavGraph& graph,
+                              const PlanGrid& grid);
+
+} // namespace host::audit_detail

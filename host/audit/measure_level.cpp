@@ -1,0 +1,104 @@
+// Changes in level measured from the model's walk points: strips of floor raised above a level floor on both sides.
+#include "audit/measure.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace host::audit_detail {
+
+namespace {
+
+double median(std::vector<double>& v) {
+    std::nth_element(v.begin(), v.begin() + long(v.size() / 2), v.end());
+    return v[v.size() / 2];
+}
+
+} // namespace
+
+std::vector<LevelChange> findLevelChanges(const EnvironmentModel& model, const PlanGrid& grid, double minHeight) {
+    // 1. The floor height per cell: the mean of the lowest layer's walk points (a cell holds one point per voxel,
+    //    so this is that voxel's centroid, the scan noise averaged over the voxel).
+    const size_t n = size_t(grid.nx) * size_t(grid.ny);
+    std::vector<double> h(n, std::nan(""));
+    for (size_t k = 0; k < n; ++k) {
+        double sum = 0, lowest = 1e30;
+        int count = 0;
+        for (uint32_t j = grid.start[k]; j < grid.start[k + 1]; ++j) {
+            const uint32_t i = grid.items[j];
+            if (!model.isWalk[i]) continue;
+            const double z = double(model.points[i].z);
+            if (count == 0) lowest = z;
+            if (z > lowest + 0.25) break; // the next storey or a table top: the cell's floor is done
+            sum += z, ++count;
+        }
+        if (count) h[k] = sum / count;
+    }
+    // 2. A cell is raised where the floor at both sides, 0.12 or 0.2 m away along x or along y, is level (within
+    //    3 mm: not a slope, not a step) and lower by minHeight or more. A side's height is the median of the cells
+    //    within 6 cm of it (a sparse scan leaves most cells of a floor empty).
+    const int w = std::max(1, int(std::lround(0.06 / grid.cell)));
+    std::vector<double> v;
+    auto sideHeight = [&](int ix, int iy, int dx, int dy) {
+        v.clear();
+        for (int y = iy + dy - w; y <= iy + dy + w; ++y)
+            for (int x = ix + dx - w; x <= ix + dx + w; ++x)
+                if (grid.inside(x, y) && !std::isnan(h[grid.index(x, y)])) v.push_back(h[grid.index(x, y)]);
+        return v.size() >= 2 ? median(v) : std::nan("");
+    };
+    std::vector<double> rise(n, std::nan(""));
+    for (int iy = 0; iy < grid.ny; ++iy)
+        for (int ix = 0; ix < grid.nx; ++ix) {
+            const double z = h[grid.index(ix, iy)];
+            if (std::isnan(z)) continue;
+            for (double dist : {0.12, 0.2}) {
+                const int d = std::max(2, int(std::lround(dist / grid.cell)));
+                for (int axis = 0; axis < 2; ++axis) {
+                    const double a = sideHeight(ix, iy, axis ? 0 : d, axis ? d : 0);
+                    const double b = sideHeight(ix, iy, axis ? 0 : -d, axis ? -d : 0);
+                    if (std::isnan(a) || std::isnan(b) || std::abs(a - b) > 0.003) continue;
+                    const double r = z - 0.5 * (a + b);
+                    if (r >= minHeight && r <= 0.2 &&
+                        (std::isnan(rise[grid.index(ix, iy)]) || r > rise[grid.index(ix, iy)]))
+                        rise[grid.index(ix, iy)] = r;
+                }
+            }
+        }
+    // 3. Strips: raised cells within three cells of each other; at least 0.2 m long.
+    std::vector<uint8_t> seen(n, 0);
+    std::vector<LevelChange> out;
+    for (size_t s = 0; s < n; ++s) {
+        if (std::isnan(rise[s]) || seen[s]) continue;
+        std::vector<size_t> stack{s}, member;
+        seen[s] = 1;
+        while (!stack.empty()) {
+            const size_t k = stack.back();
+            stack.pop_back();
+            member.push_back(k);
+            const int x0 = int(k % size_t(grid.nx)), y0 = int(k / size_t(grid.nx));
+            for (int dy = -3; dy <= 3; ++dy)
+                for (int dx = -3; dx <= 3; ++dx) {
+                    if (!grid.inside(x0 + dx, y0 + dy)) continue;
+                    const size_t q = grid.index(x0 + dx, y0 + dy);
+                    if (seen[q] || std::isnan(rise[q])) continue;
+                    seen[q] = 1;
+                    stack.push_back(q);
+                }
+        }
+        if (member.size() < 4) continue;
+        glm::dvec2 c(0), lo(1e30), hi(-1e30);
+        std::vector<double> r, base;
+        for (size_t k : member) {
+            const glm::dvec2 p = grid.centre(int(k % size_t(grid.nx)), int(k / size_t(grid.nx)));
+            c += p, lo = glm::min(lo, p), hi = glm::max(hi, p);
+            r.push_back(rise[k]);
+            base.push_back(h[k] - rise[k]);
+        }
+        c /= double(member.size());
+        const double length = std::max(hi.x - lo.x, hi.y - lo.y) + grid.cell;
+        if (length < 0.2) continue;
+        out.push_back({{c.x, c.y, median(base)}, median(r), length});
+    }
+    return out;
+}
+
+} // namespace host::audit_detail

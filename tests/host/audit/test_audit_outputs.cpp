@@ -1,0 +1,222 @@
+// The audit's standards (shipped files, a user's overrides, refusals naming the key) and its files: audit.json,
+// audit.csv and audit.bcfzip read back (minizip) with every XML file parsed by libxml2 and checked for the elements
+// BCF 2.1 requires.
+#include "audit/audit.h"
+#include "model/model_build.h"
+#include "navgraph/navgraph.h"
+#include "scenes/scenes.h"
+
+#include "test_data.h"
+
+#include <gtest/gtest.h>
+#include <libxml/parser.h>
+#include <libxml/tree.h>
+#include <unzip.h>
+
+#include <fstream>
+#include <map>
+#include <set>
+
+namespace {
+
+std::filesystem::path writeJson(const std::string& name, const std::string& text) {
+    const auto dir = testsupport::scratchDir("audit-standard");
+    const auto path = dir / name;
+    std::ofstream(path) << text;
+    return path;
+}
+
+TEST(AuditStandard, ShippedStandardsCarryTheIssueValuesAndClauses) {
+    auto ada = host::loadStandard("ada2010");
+    ASSERT_TRUE(ada) << ada.error().message;
+    ASSERT_NE(ada->find("door_clear_width_min"), nullptr);
+    EXPECT_DOUBLE_EQ(ada->find("door_clear_width_min")->value, 0.815);
+    EXPECT_EQ(ada->find("door_clear_width_min")->clause, "404.2.3");
+    EXPECT_DOUBLE_EQ(ada->find("threshold_max")->value, 0.013);
+    EXPECT_NEAR(ada->find("ramp_slope_max")->value, 1.0 / 12, 1e-4);
+    auto din = host::loadStandard("din18040");
+    ASSERT_TRUE(din) << din.error().message;
+    EXPECT_DOUBLE_EQ(din->find("door_clear_width_min")->value, 0.90);
+    EXPECT_DOUBLE_EQ(din->find("ramp_slope_max")->value, 0.06);
+    auto jp = host::loadStandard("japan-bf");
+    ASSERT_TRUE(jp) << jp.error().message;
+    EXPECT_DOUBLE_EQ(jp->find("stair_riser_max")->value, 0.16);
+    EXPECT_DOUBLE_EQ(jp->find("ramp_slope_low_rise_max")->value, 0.125);
+    for (const auto& id : host::builtinStandards()) {
+        auto s = host::loadStandard(id);
+        ASSERT_TRUE(s) << id;
+        for (const auto& [k, v] : s->values) EXPECT_FALSE(v.clause.empty()) << id << " " << k;
+    }
+}
+
+TEST(AuditStandard, AUserFileOverridesAnyValueOfItsBase) {
+    const auto path = writeJson("mine.json", R"({"base": "din18040", "values": {"door_clear_width_min": 0.95,
+        "threshold_max": {"value": 0.01, "clause": "house rule 7"}}, "headroom_min": 2.1})");
+    auto s = host::loadStandard(path.string());
+    ASSERT_TRUE(s) << s.error().message;
+    EXPECT_DOUBLE_EQ(s->find("door_clear_width_min")->value, 0.95);
+    EXPECT_EQ(s->find("door_clear_width_min")->clause, "4.3.3.2"); // the base's clause stays
+    EXPECT_EQ(s->find("threshold_max")->clause, "house rule 7");
+    EXPECT_DOUBLE_EQ(s->find("headroom_min")->value, 2.1);
+    EXPECT_DOUBLE_EQ(s->find("ramp_slope_max")->value, 0.06); // untouched values are the base's
+}
+
+TEST(AuditStandard, UnknownKeysAndNonNumbersAreRefusedNamingTheKey) {
+    auto unknown = host::loadStandard(writeJson("u.json", R"({"values": {"door_width_minimum": 0.9}})").string());
+    ASSERT_FALSE(unknown);
+    EXPECT_EQ(unknown.error().code, host::ErrorCode::BadInput);
+    EXPECT_NE(unknown.error().message.find("unknown key 'door_width_minimum'"), std::string::npos);
+    EXPECT_NE(unknown.error().message.find("u.json"), std::string::npos);
+    auto text = host::loadStandard(writeJson("t.json", R"({"threshold_max": "13 mm"})").string());
+    ASSERT_FALSE(text);
+    EXPECT_EQ(text.error().code, host::ErrorCode::BadInput);
+    EXPECT_NE(text.error().message.find("'threshold_max' must be a number"), std::string::npos);
+    auto base = host::loadStandard(writeJson("b.json", R"({"base": "bs8300"})").string());
+    ASSERT_FALSE(base);
+    EXPECT_NE(base.error().message.find("bs8300"), std::string::npos);
+    EXPECT_FALSE(host::loadStandard("nosuchstandard"));
+}
+
+/// The narrow scene audited once: its passage (0.70 m) and threshold (2 cm) fail ADA.
+struct Audited {
+    host::EnvironmentModel model;
+    host::NavGraph graph;
+    host::AuditResult audit;
+};
+const Audited& narrow() {
+    static std::unique_ptr<Audited> a;
+    if (a) return *a;
+    a = std::make_unique<Audited>();
+    host::Context ctx;
+    auto scene = scenes::loadPreset(ctx, "narrow");
+    auto scan = scenes::scanScene(ctx, {}, *scene);
+    host::ModelConfig mcfg;
+    mcfg.device = host::Device::Cpu;
+    auto built = host::buildEnvironmentModel(ctx, mcfg, scan->cloud);
+    EXPECT_TRUE(built);
+    a->model = std::move(built->model);
+    auto g = host::buildNavGraph(ctx, {}, a->model);
+    EXPECT_TRUE(g);
+    a->graph = std::move(*g);
+    auto r = host::runAudit(ctx, {}, a->model, a->graph, *host::loadStandard("ada2010"), host::builtinProfiles(),
+                            std::nullopt);
+    EXPECT_TRUE(r);
+    a->audit = std::move(*r);
+    return *a;
+}
+
+/// The archive's entries by name.
+std::map<std::string, std::string> readZip(const std::filesystem::path& path) {
+    std::map<std::string, std::string> out;
+    unzFile z = unzOpen(path.string().c_str());
+    EXPECT_NE(z, nullptr) << path;
+    if (!z) return out;
+    for (int r = unzGoToFirstFile(z); r == UNZ_OK; r = unzGoToNextFile(z)) {
+        char name[512];
+        unz_file_info info;
+        unzGetCurrentFileInfo(z, &info, name, sizeof name, nullptr, 0, nullptr, 0);
+        EXPECT_EQ(unzOpenCurrentFile(z), UNZ_OK) << name;
+        std::string data(info.uncompressed_size, '\0');
+        const int n = unzReadCurrentFile(z, data.data(), unsigned(data.size()));
+        EXPECT_EQ(n, int(data.size())) << name;
+        EXPECT_EQ(unzCloseCurrentFile(z), UNZ_OK) << name << ": CRC mismatch"; // minizip checks the CRC here
+        out[name] = data;
+    }
+    unzClose(z);
+    return out;
+}
+
+xmlNode* child(xmlNode* n, const char* name) {
+    for (xmlNode* c = n ? n->children : nullptr; c; c = c->next)
+        if (c->type == XML_ELEMENT_NODE && std::string(reinterpret_cast<const char*>(c->name)) == name) return c;
+    return nullptr;
+}
+
+std::string attr(xmlNode* n, const char* name) {
+    xmlChar* v = xmlGetProp(n, reinterpret_cast<const xmlChar*>(name));
+    std::string s = v ? reinterpret_cast<const char*>(v) : "";
+    xmlFree(v);
+    return s;
+}
+
+TEST(AuditOutputs, BcfArchiveHoldsOneWellFormedTopicPerFailingFinding) {
+    const auto& a = narrow();
+    ASSERT_GT(a.audit.failCount(), 0u);
+    const auto dir = testsupport::scratchDir("audit-bcf");
+    auto files = host::writeAuditFiles(a.audit, a.model, &a.graph, dir);
+    ASSERT_TRUE(files) << files.error().message;
+    const auto zip = readZip(dir / "audit.bcfzip");
+    ASSERT_TRUE(zip.count("bcf.version"));
+    std::set<std::string> topics;
+    for (const auto& [name, data] : zip) {
+        if (name.size() > 4 && name.substr(name.size() - 4) == ".png") {
+            EXPECT_EQ(data.substr(1, 3), "PNG") << name;
+            continue;
+        }
+        xmlDoc* doc = xmlReadMemory(data.data(), int(data.size()), name.c_str(), nullptr, XML_PARSE_NONET);
+        ASSERT_NE(doc, nullptr) << name << " is not well-formed XML";
+        xmlNode* root = xmlDocGetRootElement(doc);
+        const std::string rootName = reinterpret_cast<const char*>(root->name);
+        if (name == "bcf.version") {
+            EXPECT_EQ(rootName, "Version");
+            EXPECT_EQ(attr(root, "VersionId"), "2.1");
+        } else if (name.find("/markup.bcf") != std::string::npos) {
+            const std::string folder = name.substr(0, name.find('/'));
+            topics.insert(folder);
+            EXPECT_EQ(rootName, "Markup");
+            xmlNode* topic = child(root, "Topic");
+            ASSERT_NE(topic, nullptr) << name;
+            EXPECT_EQ(attr(topic, "Guid"), folder) << "the folder is named by the topic's GUID";
+            for (const char* e : {"Title", "CreationDate", "CreationAuthor"})
+                EXPECT_NE(child(topic, e), nullptr) << name << " lacks " << e;
+            xmlNode* vp = child(root, "Viewpoints");
+            ASSERT_NE(vp, nullptr) << name;
+            EXPECT_FALSE(attr(vp, "Guid").empty());
+            EXPECT_TRUE(zip.count(
+                folder + "/" + std::string(reinterpret_cast<const char*>(xmlNodeGetContent(child(vp, "Viewpoint"))))));
+            EXPECT_TRUE(zip.count(
+                folder + "/" + std::string(reinterpret_cast<const char*>(xmlNodeGetContent(child(vp, "Snapshot"))))));
+        } else if (name.find("/viewpoint.bcfv") != std::string::npos) {
+            EXPECT_EQ(rootName, "VisualizationInfo");
+            xmlNode* cam = child(root, "PerspectiveCamera");
+            ASSERT_NE(cam, nullptr) << name;
+            for (const char* e : {"CameraViewPoint", "CameraDirection", "CameraUpVector"}) {
+                xmlNode* v = child(cam, e);
+                ASSERT_NE(v, nullptr) << name << " lacks " << e;
+                for (const char* c : {"X", "Y", "Z"}) EXPECT_NE(child(v, c), nullptr) << name << " " << e << "/" << c;
+            }
+            EXPECT_NE(child(cam, "FieldOfView"), nullptr);
+        } else {
+            ADD_FAILURE() << "unexpected entry " << name;
+        }
+        xmlFreeDoc(doc);
+    }
+    EXPECT_EQ(topics.size(), a.audit.failCount());
+    for (const auto& t : topics) {
+        EXPECT_TRUE(zip.count(t + "/viewpoint.bcfv")) << t;
+        EXPECT_TRUE(zip.count(t + "/snapshot.png")) << t;
+    }
+}
+
+TEST(AuditOutputs, JsonAndCsvListEveryFindingWithItsClause) {
+    const auto& a = narrow();
+    const nlohmann::json j = host::auditJson(a.audit);
+    ASSERT_EQ(j["findings"].size(), a.audit.findings.size());
+    for (const auto& f : j["findings"]) {
+        for (const char* k : {"kind", "location", "measured", "uncertainty", "limit", "clause", "pass", "routes"})
+            EXPECT_TRUE(f.contains(k)) << k;
+        EXPECT_GT(f["uncertainty"].get<double>(), 0);
+        EXPECT_EQ(f["location"].size(), 3u);
+    }
+    ASSERT_EQ(j["reachability"].size(), 3u);
+    // The wheelchair does not pass the 0.70 m passage: some surface is unreachable, with a reason.
+    bool blocked = false;
+    for (const auto& s : j["reachability"][2]["surfaces"])
+        if (!s["reachable"].get<bool>()) blocked = !s["reason"].get<std::string>().empty();
+    EXPECT_TRUE(blocked);
+    const std::string csv = host::auditCsv(a.audit);
+    EXPECT_EQ(size_t(std::count(csv.begin(), csv.end(), '\n')), a.audit.findings.size() + 1);
+    EXPECT_NE(csv.find("404.2.3"), std::string::npos);
+}
+
+} // namespace
