@@ -12,6 +12,7 @@ PACKAGES=(
     nlohmann-json3-dev libstb-dev fonts-dejavu-core
     libgtest-dev libgmock-dev
     libembree-dev
+    libminizip-dev libxml2-dev # the audit's BCF archive (minizip) and the test that reads it back (libxml2)
     libpcl-dev python3-open3d # only for the baselines of tools/bench_model_compare
     xvfb xauth chromium
     clang libclang-rt-14-dev clang-format ccache # CI: the sanitizer and libFuzzer builds, the format check, build cache

@@ -280,24 +280,27 @@ Result<AuditResult> runAudit(Context& ctx, const AuditConfig& cfg, const Environ
     }
     if (ctx.isCancelled()) return Error::cancelled();
 
-    // Reachability from --from, or from the largest walk surface.
+    // Reachability from --from, or from the most open spot of the largest walk surface (its widest node: the
+    // surface's centroid may lie in a doorway, or outside an L-shaped room).
     glm::dvec3 start(0);
-    int32_t startSurface = -1;
+    int64_t source = -1;
+    double best = 1e30;
     if (from) {
         start = *from - model.origin;
+        for (uint32_t n = 0; n < graph.nodes.size(); ++n) {
+            const glm::dvec3 p(graph.nodes[n].position);
+            const double d = glm::length(glm::dvec2(p - start)) + 4.0 * std::abs(p.z - start.z);
+            if (d < best) best = d, source = n;
+        }
     } else {
         const WalkSurface* big = nullptr;
         for (const auto& s : model.surfaces)
             if (!big || s.area > big->area) big = &s;
-        if (big) start = glm::dvec3(big->centroid), startSurface = big->id;
-    }
-    int64_t source = -1;
-    double best = 1e30;
-    for (uint32_t n = 0; n < graph.nodes.size(); ++n) {
-        const glm::dvec3 p(graph.nodes[n].position);
-        if (startSurface >= 0 && graph.nodes[n].surfaceId != startSurface) continue;
-        const double d = glm::length(glm::dvec2(p - start)) + 4.0 * std::abs(p.z - start.z);
-        if (d < best) best = d, source = n;
+        float widest = -1;
+        for (uint32_t n = 0; n < graph.nodes.size() && big; ++n)
+            if (graph.nodes[n].surfaceId == big->id && graph.nodes[n].radius > widest)
+                widest = graph.nodes[n].radius, source = n;
+        if (source >= 0) start = glm::dvec3(graph.nodes[size_t(source)].position);
     }
     if (from && (source < 0 || best > 2.0))
         return Error::badInput("audit: --from " + std::to_string(from->x) + "," + std::to_string(from->y) + "," +
