@@ -125,8 +125,9 @@ std::string auditCsv(const AuditResult& a) {
 }
 
 Image renderAuditPlan(const AuditResult& a, const EnvironmentModel& model, const NavGraph* graph, int width,
-                      std::optional<glm::dvec3> focus, double radius) {
+                      std::optional<glm::dvec3> focus, double radius, const std::vector<uint8_t>* belowCeiling) {
     TopViewConfig cfg;
+    cfg.belowCeiling = belowCeiling;
     cfg.width = width;
     cfg.maxHeight = focus ? width : 1400;
     cfg.drawCylinders = false;

@@ -2,6 +2,8 @@
 // minizip. Each topic folder holds markup.bcf, viewpoint.bcfv and snapshot.png; bcf.version says 2.1.
 #include "audit/audit.h"
 
+#include "report/views.h"
+
 #include <zip.h>
 
 #include <glm/glm.hpp>
@@ -131,6 +133,7 @@ Status writeBcfZip(const AuditResult& a, const EnvironmentModel& model, const Na
             "\n  <DetailedVersion>2.1</DetailedVersion>\n</Version>\n";
         WS_TRY(addFile(zf, "bcf.version", version.data(), version.size(), archive));
         const std::string date = nowIso();
+        const std::vector<uint8_t> below = belowCeilingMask(model, a.config.planHeadroom); // once for all snapshots
         for (size_t i = 0; i < a.findings.size(); ++i) {
             const Finding& f = a.findings[i];
             if (f.pass) continue;
@@ -141,7 +144,7 @@ Status writeBcfZip(const AuditResult& a, const EnvironmentModel& model, const Na
             WS_TRY(addFile(zf, topic + "/markup.bcf", m.data(), m.size(), archive));
             const std::string v = viewpoint(f, vp);
             WS_TRY(addFile(zf, topic + "/viewpoint.bcfv", v.data(), v.size(), archive));
-            auto png = encodePng(renderAuditPlan(a, model, graph, 480, f.location, 3.0));
+            auto png = encodePng(renderAuditPlan(a, model, graph, 480, f.location, 3.0, &below));
             if (!png) return png.error().withContext(archive);
             WS_TRY(addFile(zf, topic + "/snapshot.png", png->data(), png->size(), archive));
         }

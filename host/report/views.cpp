@@ -87,7 +87,10 @@ void drawPlanPoints(Canvas& cv, const TopViewConfig& cfg, const EnvironmentModel
     const int width = cv.width(), height = cv.height();
     float zMin = 1e30f, zMax = -1e30f;
     for (const auto& p : model.points) zMin = std::min(zMin, p.z), zMax = std::max(zMax, p.z);
-    const std::vector<uint8_t> keep = belowCeilingMask(model, cfg.ceilingHeadroom);
+    std::vector<uint8_t> own;
+    if (!cfg.belowCeiling || cfg.belowCeiling->size() != model.points.size())
+        own = belowCeilingMask(model, cfg.ceilingHeadroom);
+    const std::vector<uint8_t>& keep = own.empty() ? *cfg.belowCeiling : own;
     std::vector<float> top(static_cast<size_t>(width) * static_cast<size_t>(height), -1e30f);
     std::vector<Rgba> colour(top.size(), Rgba{250, 250, 250, 255});
     const size_t stride = std::max<size_t>(1, model.points.size() / std::max<size_t>(1, cfg.maxPoints));

@@ -22,6 +22,9 @@ struct TopViewConfig {
     /// Each storey seen from below its ceiling: a point more than this (m) above the highest walk surface under it
     /// (within 0.5 m in plan) is left out, so the floor, not the ceiling, is seen. 0 draws every point.
     double ceilingHeadroom = 2.2;
+    /// belowCeilingMask(model, ceilingHeadroom) computed once by a caller drawing many views of one model (null:
+    /// computed here). Not owned; must match the model.
+    const std::vector<uint8_t>* belowCeiling = nullptr;
     /// Crop to this plan rectangle (local metres, low and high corners); lo >= hi: the whole model.
     glm::dvec2 windowLo{0}, windowHi{0};
     /// Numbered marks drawn on top (the audit's findings): local plan position, colour, label.
