@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include <fstream>
+#include <map>
 #include <regex>
 #include <set>
 
@@ -43,6 +44,19 @@ TEST(DemoReport, EveryReferencedImageIsAValidNonBlankPng) {
         EXPECT_NE(html.find(section), std::string::npos) << section;
     EXPECT_EQ(html.find("http://"), std::string::npos) << "self-contained: nothing fetched from the network";
     EXPECT_EQ(html.find("https://"), std::string::npos);
+}
+
+// The accessibility audit of the office beside the report and in it: its doors and its stairs measured.
+TEST(DemoReport, TheAuditIsBesideTheReportAndInIt) {
+    ASSERT_TRUE(fs::exists(DIR / "audit.json")) << "audit.json missing";
+    const nlohmann::json j = nlohmann::json::parse(slurp(DIR / "audit.json"));
+    std::map<std::string, int> kinds;
+    for (const auto& f : j["findings"]) kinds[f["kind"].get<std::string>()]++;
+    EXPECT_GE(kinds["door_width"], 5) << "the office has doors A-D, a passage and the mezzanine opening";
+    EXPECT_GE(kinds["stair_riser"], 20) << "20 risers (and their uniformity)";
+    for (const char* f : {"audit.csv", "audit.html", "audit.bcfzip", "images/audit_plan.png"})
+        EXPECT_TRUE(fs::exists(DIR / f)) << f;
+    EXPECT_NE(slurp(DIR / "report.html").find("Accessibility audit"), std::string::npos);
 }
 
 TEST(DemoReport, MetricsHaveTheDocumentedFields) {
