@@ -1,6 +1,7 @@
 // runAudit: the measuring steps in order, each element judged against the standard, then reachability per profile.
 #include "audit/measure.h"
 
+#include "core/parse.h"
 #include "route/constraints.h"
 
 #include <algorithm>
@@ -303,8 +304,7 @@ Result<AuditResult> runAudit(Context& ctx, const AuditConfig& cfg, const Environ
         if (source >= 0) start = glm::dvec3(graph.nodes[size_t(source)].position);
     }
     if (from && (source < 0 || best > 2.0))
-        return Error::badInput("audit: --from " + std::to_string(from->x) + "," + std::to_string(from->y) + "," +
-                               std::to_string(from->z) + " is more than 2 m from any node of the graph");
+        return Error::badInput("audit: --from " + formatVec3(*from) + " is more than 2 m from any node of the graph");
     out.from = start + model.origin;
     if (source >= 0) {
         ScopedTimer t(ctx, "audit: reachability");

@@ -64,17 +64,24 @@ std::string xyz(const char* tag, glm::dvec3 v) {
            ">";
 }
 
-std::string nowIso() {
+std::tm nowUtc() {
     const std::time_t t = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
     std::tm tm{};
     gmtime_r(&t, &tm);
+    return tm;
+}
+
+std::string isoDate(const std::tm& tm) {
     char buf[32];
     std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
     return buf;
 }
 
-Status addFile(zipFile zf, const std::string& name, const void* data, size_t size, const std::string& archive) {
+Status addFile(zipFile zf, const std::string& name, const void* data, size_t size, const std::string& archive,
+               const std::tm& when) {
     zip_fileinfo info{};
+    info.tmz_date = {uInt(when.tm_sec),  uInt(when.tm_min), uInt(when.tm_hour),
+                     uInt(when.tm_mday), uInt(when.tm_mon), uInt(when.tm_year + 1900)};
     if (zipOpenNewFileInZip(zf, name.c_str(), &info, nullptr, 0, nullptr, 0, nullptr, Z_DEFLATED,
                             Z_DEFAULT_COMPRESSION) != ZIP_OK)
         return Error::runtime(archive + ": cannot add " + name);
@@ -131,8 +138,9 @@ Status writeBcfZip(const AuditResult& a, const EnvironmentModel& model, const Na
             "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
             "<Version VersionId=\"2.1\" xmlns:xsi=\"http://www.w3.org/2001/XMLSchema-instance\">"
             "\n  <DetailedVersion>2.1</DetailedVersion>\n</Version>\n";
-        WS_TRY(addFile(zf, "bcf.version", version.data(), version.size(), archive));
-        const std::string date = nowIso();
+        const std::tm now = nowUtc();
+        const std::string date = isoDate(now);
+        WS_TRY(addFile(zf, "bcf.version", version.data(), version.size(), archive, now));
         const std::vector<uint8_t> below = belowCeilingMask(model, a.config.planHeadroom); // once for all snapshots
         for (size_t i = 0; i < a.findings.size(); ++i) {
             const Finding& f = a.findings[i];
@@ -141,12 +149,12 @@ Status writeBcfZip(const AuditResult& a, const EnvironmentModel& model, const Na
                                     num(f.location.x) + "," + num(f.location.y) + "," + num(f.location.z);
             const std::string topic = guidOf(key), vp = guidOf(key + "|viewpoint");
             const std::string m = markup(f, i + 1, topic, vp, date, a.standard.name);
-            WS_TRY(addFile(zf, topic + "/markup.bcf", m.data(), m.size(), archive));
+            WS_TRY(addFile(zf, topic + "/markup.bcf", m.data(), m.size(), archive, now));
             const std::string v = viewpoint(f, vp);
-            WS_TRY(addFile(zf, topic + "/viewpoint.bcfv", v.data(), v.size(), archive));
+            WS_TRY(addFile(zf, topic + "/viewpoint.bcfv", v.data(), v.size(), archive, now));
             auto png = encodePng(renderAuditPlan(a, model, graph, 480, f.location, 3.0, &below));
             if (!png) return png.error().withContext(archive);
-            WS_TRY(addFile(zf, topic + "/snapshot.png", png->data(), png->size(), archive));
+            WS_TRY(addFile(zf, topic + "/snapshot.png", png->data(), png->size(), archive, now));
         }
         return Ok{};
     };
