@@ -68,6 +68,8 @@ void auditDoorsAndBarriers(const std::vector<Opening>& openings, const std::vect
         const Opening& o = openings[d];
         j.add(FindingKind::DoorWidth, "door_clear_width_min", true, o.width, std::sqrt(2.0) * sigma, o.centre,
               "door " + std::to_string(d + 1), "m", o.depth);
+        j.add(FindingKind::Headroom, "headroom_min", true, o.headroom, std::sqrt(2.0) * sigma, o.centre,
+              "door " + std::to_string(d + 1) + " headroom under the lintel", "m", o.width);
         for (size_t b = 0; b < levels.size(); ++b) {
             const glm::dvec2 d2 = glm::dvec2(levels[b].centre) - glm::dvec2(o.centre);
             const double across = std::abs(glm::dot(d2, o.axis));

@@ -55,6 +55,7 @@ struct Opening {
     double width = 0;
     double depth = 0;
     double floorZ = 0;
+    double headroom = 0; ///< clear height under the lintel (m): its underside above the floor
 };
 
 /// Walkable floor under a lintel with walls at both ends: doors, passages, openings (docs/design/audit.md).

@@ -173,15 +173,17 @@ Opening measureOpening(const AuditConfig& cfg, const EnvironmentModel& model, co
     // A lintel has open space on both sides of the wall: a ceiling in the lintel band (a low room, a platform under
     // a roof) continues beside the strip, a lintel does not.
     size_t inStrip = 0, beside = 0;
+    std::vector<double> underside;
     grid.forNear(c, reach + 0.6, [&](uint32_t i) {
         const glm::dvec3 p(model.points[i]);
         if (p.z < floorZ + cfg.lintelMin || p.z > floorZ + cfg.lintelMax) return;
         const glm::dvec2 d = glm::dvec2(p.x, p.y) - c;
         if (std::abs(glm::dot(d, u)) > half) return;
         const double s = glm::dot(d, v) - 0.5 * (sMin + sMax);
-        if (std::abs(s) <= 0.5 * o.depth)
+        if (std::abs(s) <= 0.5 * o.depth) {
             ++inStrip;
-        else if (std::abs(s) >= 0.5 * o.depth + 0.1 && std::abs(s) <= 0.5 * o.depth + 0.5)
+            underside.push_back(p.z - floorZ);
+        } else if (std::abs(s) >= 0.5 * o.depth + 0.1 && std::abs(s) <= 0.5 * o.depth + 0.5)
             ++beside;
     });
     if (double(beside) > 0.25 * double(inStrip)) return o;
@@ -198,6 +200,8 @@ Opening measureOpening(const AuditConfig& cfg, const EnvironmentModel& model, co
     }
     const double a = kth(left, 2, true), b = kth(right, 2, false);
     o.width = b - a;
+    // The lintel's underside: the lowest tenth of its points (the faces above it rise to the ceiling).
+    o.headroom = kth(underside, underside.size() / 10, false);
     o.axis = u;
     const glm::dvec2 mid = c + u * (0.5 * (a + b)) + v * (0.5 * (sMin + sMax));
     o.centre = {mid.x, mid.y, floorZ};

@@ -86,6 +86,15 @@ void checkDoors(const Pipeline& p) {
         ASSERT_NE(best, nullptr) << d.name << " (" << d.width << " m) not found";
         EXPECT_NEAR(best->measured, d.width, 0.02) << d.name;
         EXPECT_EQ(best->pass, d.width >= 0.815) << d.name;
+        // The headroom under its lintel: the truth's clear height above the threshold, plus the threshold (the
+        // audit measures from the floor beside it), within 2 cm.
+        bool headroom = false;
+        for (const auto& f : p.audit.findings) {
+            if (f.kind != host::FindingKind::Headroom || planDistance(f.location, best->location) > 1e-6) continue;
+            headroom = true;
+            EXPECT_NEAR(f.measured, d.height + d.threshold, 0.02) << d.name << " headroom";
+        }
+        EXPECT_TRUE(headroom) << d.name << ": no headroom measured";
     }
     size_t matched = 0;
     for (const auto* f : doors)
