@@ -53,9 +53,11 @@ std::vector<LevelChange> findLevelChanges(const EnvironmentModel& model, const P
             for (double dist : {0.12, 0.2}) {
                 const int d = std::max(2, int(std::lround(dist / grid.cell)));
                 for (int axis = 0; axis < 2; ++axis) {
+                    // One side first: on most of a floor it is not lower, and the other side need not be read.
                     const double a = sideHeight(ix, iy, axis ? 0 : d, axis ? d : 0);
+                    if (std::isnan(a) || z - a < minHeight) continue;
                     const double b = sideHeight(ix, iy, axis ? 0 : -d, axis ? -d : 0);
-                    if (std::isnan(a) || std::isnan(b) || std::abs(a - b) > 0.003) continue;
+                    if (std::isnan(b) || std::abs(a - b) > 0.003) continue;
                     const double r = z - 0.5 * (a + b);
                     if (r >= minHeight && r <= 0.2 &&
                         (std::isnan(rise[grid.index(ix, iy)]) || r > rise[grid.index(ix, iy)]))
