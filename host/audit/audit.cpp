@@ -273,7 +273,13 @@ Result<AuditResult> runAudit(Context& ctx, const AuditConfig& cfg, const Environ
     Judge j{standard, out.findings};
     {
         ScopedTimer t(ctx, "audit: doors and barriers");
-        const PlanGrid grid(model, std::max(model.voxelSize, 0.02));
+        // The plan grid at the voxel size, coarser where the model's plan box would need more than 40 million
+        // cells (a campus, or a scan with returns far outside the building): memory stays bounded.
+        glm::dvec2 lo(1e30), hi(-1e30);
+        for (const auto& p : model.points)
+            lo = glm::min(lo, glm::dvec2(p.x, p.y)), hi = glm::max(hi, glm::dvec2(p.x, p.y));
+        const double area = std::max(1.0, (hi.x - lo.x + 1) * (hi.y - lo.y + 1));
+        const PlanGrid grid(model, std::max({model.voxelSize, 0.02, std::sqrt(area / 4e7)}));
         auditDoorsAndBarriers(findOpenings(cfg, model, grid), findLevelChanges(model, grid, cfg.levelChangeMin), graph,
                               sigma, j);
         if (ctx.isCancelled()) return Error::cancelled();

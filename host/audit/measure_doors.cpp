@@ -186,7 +186,7 @@ Opening measureOpening(const AuditConfig& cfg, const EnvironmentModel& model, co
         } else if (std::abs(s) >= 0.5 * o.depth + 0.1 && std::abs(s) <= 0.5 * o.depth + 0.5)
             ++beside;
     });
-    if (double(beside) > 0.25 * double(inStrip)) return o;
+    if (inStrip == 0 || double(beside) > 0.25 * double(inStrip)) return o;
     // And walkable floor on both sides: a gap between a cabinet and a wall has none.
     const glm::dvec2 mid0 = c + u * (0.5 * (kth(left, 2, true) + kth(right, 2, false))) + v * (0.5 * (sMin + sMax));
     for (double side : {-1.0, 1.0}) {
