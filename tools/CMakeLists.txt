@@ -18,6 +18,7 @@ add_executable(walkscan
     walkscan/cmd_run.cpp
     walkscan/cmd_walk.cpp
     walkscan/cmd_batch.cpp
+    walkscan/cmd_audit.cpp
     walkscan/versions.cpp
     walkscan/gpu_report.cpp
 )

@@ -25,5 +25,6 @@ int cmdRoute(std::span<const std::string> args);
 int cmdValidate(std::span<const std::string> args);
 int cmdWalk(std::span<const std::string> args);
 int cmdBatch(std::span<const std::string> args);
+int cmdAudit(std::span<const std::string> args);
 
 } // namespace cli

@@ -22,6 +22,7 @@ const cli::CommandEntry COMMANDS[] = {
     {"route", "candidate paths, the chosen one and its pelvis trajectory", cli::cmdRoute},
     {"walk", "a digital human walks from start to goal through a model", cli::cmdWalk},
     {"batch", "many walks from a CSV manifest, resumable, with a summary", cli::cmdBatch},
+    {"audit", "a model measured against an accessibility standard (ADA, DIN, Japan)", cli::cmdAudit},
     {"validate", "the micro level on flat ground against a target clip", cli::cmdValidate},
 };
 
