@@ -2,6 +2,7 @@
 # and OBJ mesh scenes. Depends on walkscan::host and Embree 3.
 add_library(walkscan_scenes STATIC
     build_scene.cpp
+    lattice.cpp
     mesh_builder.cpp
     mesh_scene.cpp
     obj_reader.cpp

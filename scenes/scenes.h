@@ -66,6 +66,14 @@ struct MeshSceneConfig {
 host::Result<BuiltScene> loadMeshScene(host::Context& ctx, const MeshSceneConfig& cfg,
                                        const std::filesystem::path& objPath);
 
+/// The cloud snapped to the centres of a cubic lattice of `cell` metres on world multiples of the cell, one point per
+/// occupied cell (as occupancy maps such as OctoMap export them): no normals, intensity or colour. The scanner
+/// positions are kept (the floor a scanner never sees under itself is the scan's, not the lattice's: an occupancy map
+/// from a moving sensor has no such holes), and each cell keeps the station, truth label and instance of its first
+/// point. BadInput: a cell outside [0.001, 10] m,
+/// a point more than 2^20 cells from the world origin.
+host::Result<host::PointCloud> snapToLattice(const host::PointCloud& cloud, double cell);
+
 /// Writes the merged cloud as PLY and the truth sidecar beside it (`scan.truth.json`); with `stationsDir`, each
 /// station's cloud in its own frame plus its pose (station_NN.ply, station_NN.pose.txt, stations.json).
 host::Status writeScan(const std::filesystem::path& plyPath, const ScanResult& scan, const BuiltScene& scene,

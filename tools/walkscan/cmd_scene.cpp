@@ -34,6 +34,9 @@ int cmdScene(std::span<const std::string> args) {
          {"max-stations", "N",
           "--mesh: at most N stations placed on its floors, besides those on its stairs (default 12)"},
          {"packet", "N", "rays per Embree call: 1, 8 or 16 (default 16)"},
+         {"lattice", "M",
+          "snap the scan to the centres of an M-metre lattice, one point per occupied cell, without normals or "
+          "intensity (as occupancy maps export them); the scanner positions are kept"},
          {"no-intensity", "", "leave the intensity property out"},
          {"write-scene", "FILE", "also write the scene description as JSON (a start for your own scenes)"},
          {"json", "", "print a summary as JSON on stdout"}},
@@ -97,6 +100,17 @@ int cmdScene(std::span<const std::string> args) {
         cfg.packetWidth = int(*n);
     }
 
+    double lattice = 0;
+    if (auto v = parsed->get("lattice")) {
+        auto n = host::parseDouble(*v, "--lattice");
+        if (!n) return fail("scene", n.error());
+        if (!(*n >= 0.001 && *n <= 10)) return fail("scene", host::Error::badInput("--lattice must be in 0.001..10 m"));
+        if (parsed->has("stations-out"))
+            return fail("scene", host::Error::badInput("--lattice and --stations-out exclude each other: a lattice "
+                                                       "has no stations"));
+        lattice = *n;
+    }
+
     cfg.intensity = !parsed->has("no-intensity");
     if (isMesh && parsed->has("write-scene"))
         return fail("scene", host::Error::badInput("--write-scene applies to scene names and files, not --mesh"));
@@ -133,6 +147,13 @@ int cmdScene(std::span<const std::string> args) {
     if (!scene) return fail("scene", scene.error());
     auto scan = scenes::scanScene(*ctx, cfg, *scene);
     if (!scan) return fail("scene", scan.error());
+    if (lattice > 0) {
+        auto snapped = scenes::snapToLattice(scan->cloud, lattice);
+        if (!snapped) return fail("scene", snapped.error());
+        scan->cloud = std::move(*snapped);
+        scan->stations.clear();
+        scan->stationBegin = {0, scan->cloud.size()};
+    }
     const std::string out = *parsed->get("output");
     {
         host::ScopedTimer t(*ctx, "write");
@@ -144,9 +165,11 @@ int cmdScene(std::span<const std::string> args) {
         nlohmann::json j{{"scene", scene->name},
                          {"output", out},
                          {"truth", scenes::truthPathFor(out).string()},
-                         {"points", s.points},
+                         {"points", scan->cloud.size()},
+                         {"points_scanned", s.points},
                          {"rays", s.rays},
                          {"stations", scan->stations.size()},
+                         {"lattice_m", lattice > 0 ? nlohmann::json(lattice) : nlohmann::json(nullptr)},
                          {"triangles", scene->mesh.triangleCount()},
                          {"az_step_deg", s.azStepDeg},
                          {"el_step_deg", s.elStepDeg},
@@ -163,6 +186,9 @@ int cmdScene(std::span<const std::string> args) {
                       (unsigned long long)s.rays, s.seconds > 0 ? double(s.rays) / s.seconds / 1e6 : 0.0, s.azStepDeg,
                       s.elStepDeg, out.c_str());
         std::cout << buf;
+        if (lattice > 0)
+            std::cout << "walkscan scene: snapped to a " << lattice << " m lattice: " << scan->cloud.size()
+                      << " points, one per occupied cell\n";
     }
     return EXIT_OK;
 }
