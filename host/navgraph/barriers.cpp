@@ -252,26 +252,28 @@ void addSlopeBarriers(const NavGraphConfig& cfg, const LayerField& f, const std:
 }
 
 /// Narrow passages: stretches of the medial ridge of the clearance where a body of the width limit does not fit,
-/// that join the space where it does fit at two ends (a corner's ridge touches it at one end only).
+/// that join the space where it does fit at two ends (a corner's ridge touches it at one end only). The clearance to
+/// obstacle points (LayerField::wallClearance): a gap in the floor points narrows no passage.
 void addPassageBarriers(const NavGraphConfig& cfg, const LayerField& f, const std::vector<uint8_t>& mask,
                         double minRadius, BarrierSet& out) {
     const size_t spans = f.spanCount();
     const float half = float(0.5 * cfg.minPassageWidth);
     const float cell = float(f.cell);
-    auto wide = [&](size_t s) { return mask[s] && f.clearance[s] >= half; };
+    auto wide = [&](size_t s) { return mask[s] && f.wallClearance[s] >= half; };
     // Ridge spans: clearance not below either neighbour of some opposite pair and clearly above one of them.
     std::vector<float> width(spans, 0.f);
     std::vector<uint8_t> ridge(spans, 0);
     for (uint32_t s = 0; s < spans; ++s) {
-        if (!mask[s] || f.clearance[s] >= half || f.clearance[s] < float(minRadius)) continue;
-        const float r = f.clearance[s];
+        if (!mask[s] || f.wallClearance[s] >= half || f.wallClearance[s] < float(minRadius)) continue;
+        const float r = f.wallClearance[s];
         for (int d = 0; d < 4; ++d) {
             int64_t n1 = f.neighbour(s, d), n2 = f.neighbour(s, d + 4);
-            float r1 = n1 >= 0 ? f.clearance[size_t(n1)] : 0.f, r2 = n2 >= 0 ? f.clearance[size_t(n2)] : 0.f;
+            float r1 = n1 >= 0 ? f.wallClearance[size_t(n1)] : 0.f, r2 = n2 >= 0 ? f.wallClearance[size_t(n2)] : 0.f;
             const float len = (d & 1) ? cell * 1.41421356f : cell;
             if (r < r1 - 0.1f * cell || r < r2 - 0.1f * cell || r < std::min(r1, r2) + 0.5f * len) continue;
             // Width across: the widest pair among the nearest obstacle points of the span and its two neighbours.
-            glm::vec2 p0 = f.site[s], p1 = n1 >= 0 ? f.site[size_t(n1)] : p0, p2 = n2 >= 0 ? f.site[size_t(n2)] : p0;
+            glm::vec2 p0 = f.wallSite[s], p1 = n1 >= 0 ? f.wallSite[size_t(n1)] : p0,
+                      p2 = n2 >= 0 ? f.wallSite[size_t(n2)] : p0;
             float wdt = std::max({glm::length(p0 - p1), glm::length(p0 - p2), glm::length(p1 - p2)});
             wdt = std::clamp(wdt, 2.f * r, 2.f * r + 2.f * cell);
             ridge[s] = 1;

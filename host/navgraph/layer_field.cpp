@@ -367,6 +367,49 @@ void markObstacles(const EnvironmentModel& m, const ColumnIndex& columnOf, float
     });
 }
 
+// 5c. Gaps in the floor points: a span without a link along an axis whose next column shows no point below its height
+//     + body other than within a step of it (see LayerField::gapSide). All points binned by column (a counting sort),
+//     each column's heights sorted.
+void markFloorGaps(const EnvironmentModel& m, const ColumnIndex& columnOf, float step, float body, LayerField& f) {
+    const size_t n = m.size(), spans = f.spanCount(), columns = size_t(f.nx) * size_t(f.ny);
+    std::vector<uint32_t> colOf(n);
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 1 << 15), [&](const tbb::blocked_range<size_t>& r) {
+        for (size_t i = r.begin(); i < r.end(); ++i) colOf[i] = columnOf(m.points[i]);
+    });
+    std::vector<uint32_t> start(columns + 1, 0);
+    for (const uint32_t c : colOf)
+        if (c != OUTSIDE) ++start[c + 1];
+    for (size_t c = 0; c < columns; ++c) start[c + 1] += start[c];
+    std::vector<float> zs(start[columns]);
+    {
+        std::vector<uint32_t> at(start.begin(), start.end() - 1);
+        for (size_t i = 0; i < n; ++i)
+            if (colOf[i] != OUTSIDE) zs[at[colOf[i]]++] = m.points[i].z;
+    }
+    colOf = {};
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, columns, 4096), [&](const tbb::blocked_range<size_t>& r) {
+        for (size_t c = r.begin(); c < r.end(); ++c) std::sort(zs.begin() + start[c], zs.begin() + start[c + 1]);
+    });
+    f.gapSide.assign(spans, 0);
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, spans, 1 << 14), [&](const tbb::blocked_range<size_t>& r) {
+        for (size_t sp = r.begin(); sp < r.end(); ++sp) {
+            for (int d = 0; d < 8; d += 2) {
+                if (f.link[sp][size_t(d)] != NO_LINK) continue;
+                const int xx = f.cx(uint32_t(sp)) + DX[size_t(d)], yy = f.cy(uint32_t(sp)) + DY[size_t(d)];
+                if (xx < 0 || yy < 0 || xx >= f.nx || yy >= f.ny) continue;
+                const size_t cc = size_t(yy) * size_t(f.nx) + size_t(xx);
+                const auto b = zs.begin() + start[cc], e = zs.begin() + start[cc + 1];
+                const float z = f.z[sp];
+                // Nothing up to a step below (a drop, a surface seen through), nothing from a step to a body above.
+                const bool below = b != e && *b <= z - step;
+                const auto up = std::upper_bound(b, e, z + step);
+                const bool wall = up != e && *up <= z + body;
+                if (!below && !wall) f.gapSide[sp] |= uint8_t(1u << (d / 2));
+            }
+        }
+    });
+}
+
 // 5. Links: in each of the 8 neighbour columns, the span nearest in height if within the step height.
 void linkSpans(float step, LayerField& f) {
     tbb::parallel_for(tbb::blocked_range<size_t>(0, size_t(f.ny), 16), [&](const tbb::blocked_range<size_t>& r) {
@@ -541,17 +584,26 @@ Result<LayerField> buildLayerField(Context& ctx, const NavGraphConfig& cfg, doub
         checkGradients(f);
     }
     {
+        ScopedTimer t(ctx, "graph: floor gaps");
+        markFloorGaps(m, columnOf, step, body, f);
+    }
+    {
         ScopedTimer t(ctx, "graph: enclosed gaps");
         closeEnclosedGaps(cfg.maxHoleWidth, f);
     }
     return f;
 }
 
-void computeClearance(LayerField& f) {
+namespace {
+
+/// The clearance of every free span by vector propagation; with gapsAreObstacles false, the sides in gapSide seed
+/// nothing (computeClearance).
+void propagateClearance(const LayerField& f, bool gapsAreObstacles, std::vector<float>& clearance,
+                        std::vector<glm::vec2>& site) {
     const size_t spans = f.spanCount();
     const float inf = std::numeric_limits<float>::infinity();
     std::vector<float> d2(spans, inf);
-    f.site.assign(spans, glm::vec2(0.f));
+    site.assign(spans, glm::vec2(0.f));
     const float half = float(0.5 * f.cell);
 
     // Seeds: blocked spans carry their obstacle points; a free span with no link on a side has the obstacle (a hole,
@@ -562,7 +614,7 @@ void computeClearance(LayerField& f) {
                 // A filled span that proved to be inside a wall is no obstacle point of its own: its neighbours see
                 // the wall at their cell edge, as if the column were empty (its obstacle point may be the far face).
                 if (f.filled[s]) continue;
-                f.site[s] = f.obstacleXY[s];
+                site[s] = f.obstacleXY[s];
                 d2[s] = 0;
                 continue;
             }
@@ -570,10 +622,11 @@ void computeClearance(LayerField& f) {
             for (int d = 0; d < 8; d += 2) {
                 const int64_t nb = f.neighbour(uint32_t(s), d);
                 if (nb >= 0 && !(f.filled[size_t(nb)] && f.blocked[size_t(nb)])) continue;
+                if (!gapsAreObstacles && nb < 0 && (f.gapSide[s] >> (d / 2) & 1)) continue;
                 glm::vec2 e = c + half * glm::vec2(float(DX[size_t(d)]), float(DY[size_t(d)]));
                 if (half * half < d2[s]) {
                     d2[s] = half * half;
-                    f.site[s] = e;
+                    site[s] = e;
                 }
             }
         }
@@ -584,11 +637,11 @@ void computeClearance(LayerField& f) {
     auto relax = [&](uint32_t s, glm::vec2 c, int d) {
         int64_t nb = f.neighbour(s, d);
         if (nb < 0 || d2[size_t(nb)] == inf) return;
-        glm::vec2 e = f.site[size_t(nb)] - c;
+        glm::vec2 e = site[size_t(nb)] - c;
         float dd = e.x * e.x + e.y * e.y;
         if (dd < d2[s]) {
             d2[s] = dd;
-            f.site[s] = f.site[size_t(nb)];
+            site[s] = site[size_t(nb)];
         }
     };
     auto visitColumn = [&](int x, int y, std::initializer_list<int> dirs) {
@@ -609,8 +662,22 @@ void computeClearance(LayerField& f) {
             for (int x = 0; x < f.nx; ++x) visitColumn(x, y, {4});
         }
     }
-    f.clearance.resize(spans);
-    for (size_t s = 0; s < spans; ++s) f.clearance[s] = d2[s] == inf ? 1e6f : std::sqrt(d2[s]);
+    clearance.resize(spans);
+    for (size_t s = 0; s < spans; ++s) clearance[s] = d2[s] == inf ? 1e6f : std::sqrt(d2[s]);
+}
+
+} // namespace
+
+void computeClearance(LayerField& f) {
+    if (f.gapSide.size() != f.spanCount()) f.gapSide.assign(f.spanCount(), 0);
+    tbb::parallel_invoke([&] { propagateClearance(f, true, f.clearance, f.site); },
+                         [&] { propagateClearance(f, false, f.wallClearance, f.wallSite); });
+    // A region no obstacle point bounds (a piece of floor with only unseen floor around it) is measured to its edges.
+    for (size_t s = 0; s < f.spanCount(); ++s)
+        if (f.wallClearance[s] > f.clearance[s] && f.wallClearance[s] >= 1e6f) {
+            f.wallClearance[s] = f.clearance[s];
+            f.wallSite[s] = f.site[s];
+        }
 }
 
 std::vector<int32_t> labelLayers(const LayerField& f, double barrierMinHeight, uint32_t& count) {

@@ -40,9 +40,18 @@ struct LayerField {
     std::vector<uint8_t> filled;              ///< 1: filled into a one-column hole (no walk point of its own)
     std::vector<glm::vec2> obstacleXY;        ///< blocked spans: one obstacle point (local xy)
     std::vector<std::array<uint8_t, 8>> link; ///< per direction, index of the linked span within its column
+    /// Per span, bit d / 2 for the directions d = 0, 2, 4, 6: no link that way, and the next column holds no point
+    /// below the span's height + bodyHeight other than within a step of it: a gap in the floor points (unseen floor,
+    /// a lattice's missing cells), not a wall, a step too high, furniture or a drop.
+    std::vector<uint8_t> gapSide;
     // filled by computeClearance
-    std::vector<float> clearance; ///< m; 0 on blocked spans
+    std::vector<float> clearance; ///< m; 0 on blocked spans; to obstacles and to the edges of the walk spans
     std::vector<glm::vec2> site;  ///< nearest obstacle point (local xy)
+    /// m: the same, with gaps in the floor points (gapSide) not counted as obstacles: what passage widths (narrow
+    /// passages, the edges' minClearance) are measured with, so a passage comes only from obstacle points in the
+    /// body's height band (or a drop), never from floor the scan did not see.
+    std::vector<float> wallClearance;
+    std::vector<glm::vec2> wallSite; ///< nearest obstacle point of wallClearance (local xy)
 
     size_t spanCount() const { return z.size(); }
     int cx(uint32_t s) const { return colXY[s].x; }

@@ -142,7 +142,8 @@ Walk walkSegment(const LayerField& f, const BarrierSet& bars, const std::vector<
         if (std::find(w.barriers.begin(), w.barriers.end(), b) == w.barriers.end()) w.barriers.push_back(b);
     };
     auto visit = [&](uint32_t s) {
-        w.minClearance = std::min(w.minClearance, f.clearance[s]);
+        // Passage width from obstacle points only: unseen floor beside the segment makes it no narrower.
+        w.minClearance = std::min(w.minClearance, f.wallClearance[s]);
         if (tag[s] < 0) return;
         const uint32_t b = uint32_t(tag[s]);
         // A passage or slope is met by entering it; a floor barrier or step by reaching both of its sides.
