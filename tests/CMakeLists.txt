@@ -190,6 +190,8 @@ walkscan_add_cli_test(cli.validate_bandai RC 0 REGEX "\"knee_max_deg\".*\"dhm_wa
             --target ${WALKSCAN_DATA_DIR}/mocap/bandai/dataset-2_walk_normal_001.bvh --json
             -o ${CMAKE_BINARY_DIR}/test-output/validate)
 walkscan_add_test(test_model_scenes SOURCES host/model/test_model_scenes.cpp LIBS walkscan::host walkscan::scenes)
+# Real floors: the voxel from the point spacing, gap bridging, no phantom passages, a 5 cm lattice export.
+walkscan_add_test(test_real_floors SOURCES host/model/test_real_floors.cpp LIBS walkscan::host walkscan::scenes)
 # The pipeline end to end on built-in scenes: scan → model → graph → route, against the scenes' truth.
 walkscan_add_test(test_pipeline_route SOURCES pipeline/test_route_scenes.cpp LIBS walkscan::host walkscan::scenes)
 # host/pipeline, the orchestration the CLI and the viewer share: refusals, a failed graph, several walks, world files.

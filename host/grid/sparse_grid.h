@@ -32,6 +32,24 @@ struct GridConfig {
 /// The voxel size the config asks for, or a bad-input error naming --voxel or --density.
 Result<double> voxelSizeFor(const GridConfig& cfg);
 
+/// The scan's own point spacing (metres), two ways:
+/// - nearest: the median, over `samples` points spread evenly through the cloud, of the distance to the nearest other
+///   point (exact duplicates, closer than 1 µm, do not count). A lattice export (one point per 5 cm cell) gives its
+///   pitch, 0.05 m; a terrestrial scan the spacing along its scan lines where they lie densest. Exact: every point
+///   within the search radius is looked at (a hash of cells, the radius doubled from 2 cm; at most 1 m).
+/// - coverage: the median, over the occupied cells of 25 cm (phase 0.37 cell, so floors at round heights are not
+///   split by the noise), of 0.25 m / √(points in the cell): the spacing at which half the scanned surface is
+///   sampled, where a terrestrial scan's far floors, between rings 10–40 cm apart, show.
+/// The spacing the model compares with 1/√density is the larger of the two.
+struct PointSpacing {
+    double nearest = 0;
+    double coverage = 0;
+    double spacing() const { return nearest > coverage ? nearest : coverage; }
+};
+
+/// Stage "point spacing" (see PointSpacing). Errors: an empty cloud, cancellation.
+Result<PointSpacing> estimatePointSpacing(Context& ctx, const PointCloud& cloud, size_t samples = 4096);
+
 constexpr int BRICK_LOG2 = 3; ///< bricks are OpenVDB's 8³ leaf nodes
 constexpr int BRICK_DIM = 1 << BRICK_LOG2;
 constexpr int BRICK_VOXELS = BRICK_DIM * BRICK_DIM * BRICK_DIM;

@@ -3,6 +3,10 @@
 
 #include "core/context.h"
 
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
 namespace host {
 
 Result<Device> parseDevice(const std::string& text) {
@@ -33,6 +37,36 @@ Result<ModelBuild> buildEnvironmentModel(Context& ctx, const ModelConfig& cfg, c
     // Validate every parameter before the first long stage, so a typo fails in milliseconds.
     auto h = voxelSizeFor(cfg.grid);
     if (!h) return h.error();
+    // The voxel: given, or the larger of the density's and the scan's own point spacing (said on the log).
+    GridConfig gridCfg = cfg.grid;
+    std::string voxelFrom = cfg.grid.voxelSize > 0 ? "voxel" : "density";
+    double spacing = 0;
+    if (cfg.grid.voxelSize <= 0 && cfg.voxelFromSpacing && !cloud.empty()) {
+        auto sp = estimatePointSpacing(ctx, cloud);
+        if (!sp) return sp.error();
+        spacing = sp->spacing();
+        // The nearest size that divides 1 m: its voxel boundaries lie on world multiples of it, so the voxels do
+        // not depend on where the cloud's local origin lies (a file read back, a cloud in memory), and a lattice
+        // export's points sit at its voxels' centres.
+        const double rounded = spacing < 0.5 ? 1.0 / std::max(1.0, std::round(1.0 / spacing)) : std::ceil(spacing);
+        char line[300];
+        if (rounded > *h) {
+            std::snprintf(line, sizeof line,
+                          "voxel %.3f m from the scan's point spacing %.4f m (nearest neighbours %.4f m, coverage "
+                          "%.4f m: sparser than --density %g asks for, %.4f m); give --voxel to override",
+                          rounded, spacing, sp->nearest, sp->coverage, cfg.grid.density, *h);
+            *h = rounded;
+            voxelFrom = "spacing";
+            ctx.warn(line);
+        } else {
+            std::snprintf(line, sizeof line,
+                          "voxel %.4f m from --density %g (the scan's point spacing is %.4f m: nearest neighbours "
+                          "%.4f m, coverage %.4f m)",
+                          *h, cfg.grid.density, spacing, sp->nearest, sp->coverage);
+            ctx.info(line);
+        }
+    }
+    gridCfg.voxelSize = *h;
     const double rVox = normalRadiusVoxels(cfg.normals, *h);
     if (!(rVox >= 1 && rVox <= 8))
         return Error::badInput("--normal-radius " + std::to_string(rVox * *h) + " m is " + std::to_string(rVox) +
@@ -42,7 +76,7 @@ Result<ModelBuild> buildEnvironmentModel(Context& ctx, const ModelConfig& cfg, c
                                ": it must lie in (0, 90) degrees");
 
     // 1. Grid.
-    auto grid = buildSparseGrid(ctx, cfg.grid, cloud);
+    auto grid = buildSparseGrid(ctx, gridCfg, cloud);
     if (!grid) return grid.error();
     // 2. Down-sampling.
     auto down =
@@ -75,6 +109,8 @@ Result<ModelBuild> buildEnvironmentModel(Context& ctx, const ModelConfig& cfg, c
     m.normalRadius = rVox * grid->voxelSize;
     m.normalWideRadius = wideRadiusVoxels(cfg.normals, rVox) * grid->voxelSize;
     m.device = gpu ? gpu->deviceName() : "cpu";
+    m.voxelFrom = voxelFrom;
+    m.pointSpacing = spacing;
     out.droppedFragments = surfaces->droppedFragments;
     out.grid = std::move(grid).value();
     return out;

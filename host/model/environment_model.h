@@ -34,6 +34,10 @@ struct EnvironmentModel {
     double normalRadius = 0;                ///< metres
     double normalWideRadius = 0; ///< metres: the fallback sphere where the radius fits no plane (= radius: off)
     std::string device;          ///< "cpu" or the Vulkan device name that built it
+    /// How voxelSize was chosen: "voxel" (given), "density" (1/√density), "spacing" (the scan's point spacing, larger
+    /// than 1/√density); empty for models saved before the choice was recorded.
+    std::string voxelFrom;
+    double pointSpacing = 0; ///< the scan's point spacing (m, PointSpacing::spacing); 0 = not estimated
     /// Content id of the saved model (model.json "content_id", a hash of points.ply): set by loadModel, empty for a
     /// model not yet saved. A navigation graph records the id of the model it was built on.
     std::string contentId;

@@ -121,6 +121,15 @@ struct SurfacesConfig {
     double maxHeightStep = 0;
     /// Surfaces smaller than this footprint (m²) are dropped as fragments (their points get surface id -1).
     double minArea = 0.1;
+    /// Gaps in the walk points up to this wide (m) are bridged where both sides are one level (heights within the
+    /// height continuity): along x, y and the diagonals, from a walk voxel whose next column holds no voxel at its
+    /// level to the first column that does, when that holds a walk voxel of the same level and the columns between
+    /// hold no voxel from a voxel below the floor to bridgeClearHeight above it (no wall foot, no furniture). The
+    /// shadow behind a chair leg, unseen strips between sparse scan lines, a lattice export's missing cells. [0, 1].
+    double maxGap = 0.3;
+    /// How high above the floor (m) the columns of a bridged gap must be empty: a wall or a cabinet standing in the
+    /// gap has points there even where its foot was not seen. > 0.
+    double bridgeClearHeight = 0.5;
 };
 
 struct SurfaceResult {
@@ -130,8 +139,9 @@ struct SurfaceResult {
     size_t droppedPoints = 0;
 };
 
-/// Stage "surfaces": region growing of walk points over voxel adjacency with height continuity. Area is the number of
-/// occupied (x, y) voxel columns × h²; the height range and centroid are over the surface's points.
+/// Stage "surfaces": region growing of walk points over voxel adjacency with height continuity, then gap bridging
+/// (SurfacesConfig::maxGap). Area is the number of occupied (x, y) voxel columns × h²; the height range and centroid
+/// are over the surface's points.
 Result<SurfaceResult> growWalkSurfaces(Context& ctx, const SurfacesConfig& cfg, const SparseGrid& grid,
                                        const std::vector<glm::vec3>& points, const std::vector<uint8_t>& isWalk);
 
@@ -156,7 +166,13 @@ class ModelAccelerator {
 };
 
 struct ModelConfig {
+    /// grid.voxelSize > 0 is used as given. Otherwise the voxel is the larger of 1/√grid.density and the scan's own
+    /// point spacing (estimatePointSpacing, rounded to the nearest size that divides 1 m) when voxelFromSpacing is set:
+    /// a scan sparser than the density asks for (a lattice export, a preset scanned at few points) would leave one
+    /// point per voxel with empty voxels between, so walk surfaces fall apart and the normals' spheres hold too few
+    /// points.
     GridConfig grid;
+    bool voxelFromSpacing = true;
     DownsampleConfig downsample;
     NormalsConfig normals;
     ClassifyConfig classify;
@@ -166,7 +182,7 @@ struct ModelConfig {
 };
 
 struct ModelBuild {
-    EnvironmentModel model;
+    EnvironmentModel model; ///< model.voxelFrom and model.pointSpacing say how its voxel was chosen
     SparseGrid grid;
     size_t droppedFragments = 0;
 };

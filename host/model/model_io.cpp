@@ -140,10 +140,13 @@ Status writeModelFiles(const EnvironmentModel& m, const std::filesystem::path& f
     j["voxel_size"] = m.voxelSize;
     j["grid_origin"] = vec3Json(m.gridOrigin);
     j["device"] = m.device;
-    j["parameters"] = {{"max_slope_deg", m.maxSlopeDeg},
-                       {"normal_radius_m", m.normalRadius},
-                       {"normal_wide_radius_m", m.normalWideRadius},
-                       {"voxel_size_m", m.voxelSize}};
+    j["parameters"] = {
+        {"max_slope_deg", m.maxSlopeDeg},
+        {"normal_radius_m", m.normalRadius},
+        {"normal_wide_radius_m", m.normalWideRadius},
+        {"voxel_size_m", m.voxelSize},
+        {"voxel_from", m.voxelFrom},
+        {"point_spacing_m", m.pointSpacing > 0 ? nlohmann::json(m.pointSpacing) : nlohmann::json(nullptr)}};
     j["scanner_origins"] = nlohmann::json::array();
     for (const auto& s : m.scannerOrigins) j["scanner_origins"].push_back(vec3Json(s));
     size_t walk = 0;
@@ -276,6 +279,10 @@ Result<EnvironmentModel> loadModel(const std::filesystem::path& dir) {
         m.maxSlopeDeg = j.at("parameters").at("max_slope_deg").get<double>();
         m.normalRadius = j.at("parameters").at("normal_radius_m").get<double>();
         m.normalWideRadius = j.at("parameters").value("normal_wide_radius_m", m.normalRadius); // older models: none
+        m.voxelFrom = j.at("parameters").value("voxel_from", "");
+        if (const auto it = j.at("parameters").find("point_spacing_m");
+            it != j.at("parameters").end() && it->is_number())
+            m.pointSpacing = it->get<double>();
         for (const auto& s : j.at("scanner_origins")) {
             auto v = vec3From(s, jsonPath + ": scanner_origins");
             if (!v) return v.error();

@@ -26,6 +26,44 @@ struct UnionFind {
     }
 };
 
+/// Joins the walk voxels on the two sides of gaps up to cfg.maxGap across (see SurfacesConfig::maxGap). Directions
+/// +x, +y, +x+y and +x−y suffice: the union is symmetric and every gap has a side that looks across it in one of them.
+void bridgeGaps(const SurfacesConfig& cfg, const SparseGrid& grid, const std::vector<glm::vec3>& points,
+                const std::vector<uint8_t>& isWalk, float maxDz, UnionFind& uf) {
+    const double h = grid.voxelSize;
+    const BrickTable& bt = grid.bricks;
+    const int clearUp = std::max(1, int(std::ceil(cfg.bridgeClearHeight / h)));
+    static constexpr glm::ivec2 DIRS[4] = {{1, 0}, {0, 1}, {1, 1}, {1, -1}};
+    for (int d = 0; d < 4; ++d) {
+        const glm::ivec2 dir = DIRS[d];
+        const double stepLength = d < 2 ? h : h * M_SQRT2;
+        // A gap of k − 1 empty columns between the sides is (k − 1) steps wide.
+        const int reach = int(std::floor(cfg.maxGap / stepLength + 1e-9)) + 1;
+        if (reach <= cfg.reach) continue; // the adjacency already joins these
+        for (size_t v = 0; v < grid.voxelCount(); ++v) {
+            if (!isWalk[v]) continue;
+            const glm::ivec3 c = grid.voxels[v];
+            auto columnHolds = [&](int k, int lo, int hi) {
+                for (int z = lo; z <= hi; ++z)
+                    if (bt.voxelAt({c.x + k * dir.x, c.y + k * dir.y, c.z + z}) != EMPTY_SLOT) return true;
+                return false;
+            };
+            if (columnHolds(1, -1, 1)) continue; // no gap starts here
+            for (int k = 2; k <= reach; ++k) {
+                if (columnHolds(k - 1, 2, clearUp)) break; // something stands in the gap
+                if (!columnHolds(k, -1, 1)) continue;
+                // The first column holding a voxel at this level: one level with a walk voxel there, or a wall.
+                for (int z = -1; z <= 1; ++z) {
+                    const int32_t u = bt.voxelAt({c.x + k * dir.x, c.y + k * dir.y, c.z + z});
+                    if (u == EMPTY_SLOT || !isWalk[size_t(u)]) continue;
+                    if (std::abs(points[size_t(u)].z - points[v].z) <= maxDz) uf.unite(uint32_t(u), uint32_t(v));
+                }
+                break;
+            }
+        }
+    }
+}
+
 } // namespace
 
 Result<SurfaceResult> growWalkSurfaces(Context& ctx, const SurfacesConfig& cfg, const SparseGrid& grid,
@@ -35,7 +73,11 @@ Result<SurfaceResult> growWalkSurfaces(Context& ctx, const SurfacesConfig& cfg, 
     if (!(cfg.minArea >= 0)) return Error::badInput("surfaces: the minimum area must be ≥ 0 m²");
     if (!(cfg.maxHeightStep >= 0)) return Error::badInput("surfaces: the height step must be ≥ 0 m");
     const double h = grid.voxelSize;
-    const float maxDz = float(cfg.maxHeightStep > 0 ? cfg.maxHeightStep : h);
+    if (!(cfg.maxGap >= 0 && cfg.maxGap <= 1)) return Error::badInput("surfaces: the bridged gap must lie in [0, 1] m");
+    if (!(cfg.bridgeClearHeight > 0)) return Error::badInput("surfaces: the bridge's clear height must be > 0 m");
+    // 0.1 mm over the step: a lattice export's centroids lie exactly one voxel apart, which float rounding can push
+    // either way.
+    const float maxDz = float(cfg.maxHeightStep > 0 ? cfg.maxHeightStep : h) + 1e-4f;
     const size_t nv = grid.voxelCount();
     if (points.size() != nv || isWalk.size() != nv) return Error::runtime("surfaces: inputs do not match the grid");
 
@@ -65,6 +107,9 @@ Result<SurfaceResult> growWalkSurfaces(Context& ctx, const SurfacesConfig& cfg, 
         }
         if (ctx.isCancelled()) return Error::cancelled();
     }
+
+    bridgeGaps(cfg, grid, points, isWalk, maxDz, uf);
+    if (ctx.isCancelled()) return Error::cancelled();
 
     // Components: footprint columns, height range, centroid.
     struct Acc {

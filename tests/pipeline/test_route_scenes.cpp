@@ -8,6 +8,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <map>
 #include <memory>
 
@@ -78,6 +79,7 @@ scenes::AbilityLimits limitsOf(const AbilityProfile& p) {
 }
 
 class RouteOnScene : public ::testing::TestWithParam<std::string> {};
+class RouteAtDefaultDensity : public ::testing::TestWithParam<std::string> {};
 
 } // namespace
 
@@ -150,3 +152,35 @@ TEST(RouteOnOffice, WheelchairAvoidsTheStairsAndTheNarrowPassage) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Presets, RouteOnScene, ::testing::Values("office-small", "narrow", "ramps"));
+
+// Each preset at its own default density (`walkscan scene NAME`, no --points) through the default model: the voxel
+// from --density 1000 or, where the scan is sparser, from its own point spacing. Every pair the truth says an adult
+// reaches is routed.
+TEST_P(RouteAtDefaultDensity, EveryReachablePairRoutesForAnAdult) {
+    Context ctx;
+    auto scene = scenes::loadPreset(ctx, GetParam());
+    ASSERT_TRUE(scene.ok()) << scene.error().message;
+    auto scan = scenes::scanScene(ctx, scenes::ScanConfig{}, *scene);
+    ASSERT_TRUE(scan.ok()) << scan.error().message;
+    ModelConfig mc;
+    mc.device = Device::Cpu;
+    auto built = buildEnvironmentModel(ctx, mc, scan->cloud);
+    ASSERT_TRUE(built.ok()) << built.error().message;
+    auto graph = buildNavGraph(ctx, NavGraphConfig{}, built->model);
+    ASSERT_TRUE(graph.ok()) << graph.error().message;
+    RoutePlanner planner(built->model, *graph);
+    for (const auto& pair : scene->truth.pairs) {
+        if (!pair.reachable) continue;
+        auto r = planner.plan(ctx, RouteConfig{}, queryFor(pair, built->model.origin, "adult"));
+        ASSERT_TRUE(r.ok()) << pair.name << ": " << r.error().message;
+        EXPECT_TRUE(r->reachable) << GetParam() << " (" << scan->cloud.size() << " points, voxel "
+                                  << built->model.voxelSize << " m from " << built->model.voxelFrom
+                                  << "): " << pair.name << ": " << r->reason;
+    }
+}
+
+INSTANTIATE_TEST_SUITE_P(Presets, RouteAtDefaultDensity, ::testing::Values("ramps", "narrow"), [](const auto& p) {
+    std::string s = p.param;
+    std::replace(s.begin(), s.end(), '-', '_');
+    return s;
+});

@@ -179,6 +179,8 @@ int cmdModel(std::span<const std::string> args) {
         for (const auto& [r, c] : report.dropped) reasons[r] = c;
         j["points_dropped"] = {{"total", report.droppedTotal()}, {"reasons", reasons}};
         j["voxel_size_m"] = m.voxelSize;
+        j["voxel_from"] = m.voxelFrom;
+        j["point_spacing_m"] = m.pointSpacing > 0 ? nlohmann::json(m.pointSpacing) : nlohmann::json(nullptr);
         j["voxels"] = m.points.size();
         j["walk_points"] = walk;
         j["surfaces"] = {{"count", m.surfaces.size()}, {"list", surfaces}};
@@ -193,8 +195,8 @@ int cmdModel(std::span<const std::string> args) {
     }
     std::cout << "model: " << out.string() << "\n"
               << "  points in " << report.pointsRead << ", dropped " << report.droppedTotal() << ", voxels "
-              << m.points.size() << " (" << m.voxelSize << " m), walk points " << walk << ", walk surfaces "
-              << m.surfaces.size() << ", device " << m.device << "\n";
+              << m.points.size() << " (" << m.voxelSize << " m from " << m.voxelFrom << "), walk points " << walk
+              << ", walk surfaces " << m.surfaces.size() << ", device " << m.device << "\n";
     for (size_t i = 0; i < std::min<size_t>(m.surfaces.size(), 10); ++i) {
         const auto& s = m.surfaces[i];
         std::printf("  surface %d: %.2f m^2, z %.3f..%.3f m, %u points\n", s.id, s.area, double(s.zMin) + m.origin.z,

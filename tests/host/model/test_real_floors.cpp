@@ -1,0 +1,229 @@
+// Real floors: the voxel follows the scan's own point spacing, gaps in a level floor are bridged, unseen floor makes
+// no narrow passage, and a scan snapped to a 5 cm lattice (as occupancy maps export them) still gives one floor per
+// room and routes every reachable truth pair.
+#include "../../support/synthetic_model.h"
+
+#include "core/context.h"
+#include "grid/sparse_grid.h"
+#include "model/model_build.h"
+#include "navgraph/navgraph.h"
+#include "route/route.h"
+#include "scenes/scenes.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+
+using namespace host;
+
+namespace {
+
+/// Points on a regular grid of `pitch` over [x0, x1) × [y0, y1) at height z, cell centres.
+void addFloor(PointCloud& c, double x0, double y0, double x1, double y1, double z, double pitch) {
+    for (double y = y0 + 0.5 * pitch; y < y1; y += pitch)
+        for (double x = x0 + 0.5 * pitch; x < x1; x += pitch) c.positions.emplace_back(float(x), float(y), float(z));
+}
+
+ModelConfig cpuModel(double voxel) {
+    ModelConfig mc;
+    mc.device = Device::Cpu;
+    mc.grid.voxelSize = voxel;
+    return mc;
+}
+
+} // namespace
+
+// A lattice gives its pitch; a dense grid its own, finer spacing. Exact to float rounding of the coordinates.
+TEST(PointSpacing, ALatticeGivesItsPitch) {
+    Context ctx;
+    for (double pitch : {0.01, 0.05, 0.12}) {
+        PointCloud c;
+        addFloor(c, 0, 0, 3, 3, 0, pitch);
+        addFloor(c, 0, 0, 3, 3, 2.5, pitch); // a ceiling: more than one surface changes nothing
+        auto s = estimatePointSpacing(ctx, c);
+        ASSERT_TRUE(s.ok()) << s.error().message;
+        EXPECT_NEAR(s->nearest, pitch, 1e-5) << pitch;
+        // 0.25 m cells hold whole rows of a pitch that divides them: exact; 0.12 m puts 2 or 3 rows in a cell.
+        if (pitch < 0.1) EXPECT_NEAR(s->coverage, pitch, 1e-5) << pitch;
+        EXPECT_NEAR(s->spacing(), pitch, 0.3 * pitch) << pitch;
+    }
+    // Scan lines 2 cm apart along, 20 cm across (a far floor): the nearest neighbours see the 2 cm, the coverage the
+    // sparse floor (0.25 m / √(12.5 × 1.25 points)), and the model goes by the coverage.
+    PointCloud lines;
+    for (double y = 0.1; y < 4; y += 0.2)
+        for (double x = 0.01; x < 4; x += 0.02) lines.positions.emplace_back(float(x), float(y), 0.f);
+    auto l = estimatePointSpacing(ctx, lines);
+    ASSERT_TRUE(l.ok());
+    EXPECT_NEAR(l->nearest, 0.02, 1e-5);
+    EXPECT_GT(l->coverage, 0.05);
+    EXPECT_LT(l->coverage, 0.08);
+    PointCloud empty;
+    EXPECT_FALSE(estimatePointSpacing(ctx, empty).ok());
+}
+
+// The model takes the larger of 1/√density and the spacing, unless --voxel is given, and records which.
+TEST(PointSpacing, TheModelTakesTheCoarserVoxelAndSaysSo) {
+    Context ctx;
+    PointCloud lattice;
+    addFloor(lattice, 0, 0, 4, 4, 0.025, 0.05);
+    auto m = buildEnvironmentModel(ctx, cpuModel(0), lattice);
+    ASSERT_TRUE(m.ok()) << m.error().message;
+    EXPECT_NEAR(m->model.voxelSize, 0.05, 1e-12);
+    EXPECT_EQ(m->model.voxelFrom, "spacing");
+    EXPECT_NEAR(m->model.pointSpacing, 0.05, 1e-5);
+    // One point per voxel, every voxel of the floor occupied: one walk surface.
+    EXPECT_EQ(m->model.surfaces.size(), 1u);
+
+    auto given = buildEnvironmentModel(ctx, cpuModel(0.03), lattice);
+    ASSERT_TRUE(given.ok());
+    EXPECT_NEAR(given->model.voxelSize, 0.03, 1e-12);
+    EXPECT_EQ(given->model.voxelFrom, "voxel");
+
+    PointCloud dense;
+    addFloor(dense, 0, 0, 2, 2, 0, 0.01);
+    auto d = buildEnvironmentModel(ctx, cpuModel(0), dense);
+    ASSERT_TRUE(d.ok());
+    EXPECT_NEAR(d->model.voxelSize, 1 / std::sqrt(1000.0), 1e-12);
+    EXPECT_EQ(d->model.voxelFrom, "density");
+    EXPECT_NEAR(d->model.pointSpacing, 0.01, 1e-5);
+}
+
+// A 0.25 m gap across a level floor is bridged; a 0.5 m one is not; nor is a 0.25 m gap with a 10 cm step across it
+// (the walkable step tolerance of the surfaces is one voxel, 5 cm) or with a wall standing in it.
+TEST(GapBridging, LevelGapsUpToThirtyCentimetresAreBridged) {
+    Context ctx;
+    auto surfacesWith = [&](double gap, double farZ, bool wall) {
+        PointCloud c;
+        addFloor(c, 0, 0, 2, 2, 0, 0.01);
+        addFloor(c, 2 + gap, 0, 4 + gap, 2, farZ, 0.01);
+        if (wall) // a low wall of 0.4 m whose foot the scan did not see, in the middle of the gap
+            for (double y = 0.005; y < 2; y += 0.01)
+                for (double z = 0.15; z < 0.4; z += 0.01) c.positions.emplace_back(float(2 + gap / 2), float(y), z);
+        auto m = buildEnvironmentModel(ctx, cpuModel(0.05), c);
+        EXPECT_TRUE(m.ok()) << m.error().message;
+        return m.ok() ? m->model.surfaces.size() : size_t(0);
+    };
+    EXPECT_EQ(surfacesWith(0.25, 0, false), 1u);
+    EXPECT_EQ(surfacesWith(0.5, 0, false), 2u);
+    EXPECT_EQ(surfacesWith(0.25, 0.10, false), 2u);
+    EXPECT_EQ(surfacesWith(0.25, 0, true), 2u);
+    SurfacesConfig off;
+    off.maxGap = 0;
+    ModelConfig mc = cpuModel(0.05);
+    mc.surfaces = off;
+    PointCloud c;
+    addFloor(c, 0, 0, 2, 2, 0, 0.01);
+    addFloor(c, 2.25, 0, 4, 2, 0, 0.01);
+    auto m = buildEnvironmentModel(ctx, mc, c);
+    ASSERT_TRUE(m.ok());
+    EXPECT_EQ(m->model.surfaces.size(), 2u) << "maxGap = 0 turns the bridging off";
+}
+
+// A corridor 2 m wide between walls whose floor the scan saw only in a 0.4 m strip over 1 m of its length (the rest
+// unseen, too wide to fill): no obstacle point lies within 0.8 m of the strip, so there is no narrow passage and the
+// edges across it are as wide as the corridor.
+TEST(PhantomPassage, AGapInTheFloorPointsIsNoNarrowPassage) {
+    testsupport::SyntheticModel g(0.05);
+    g.floor(0, 0, 3.5, 2, 0, 1);
+    g.floor(3.5, 0.8, 4.5, 1.2, 0, 1);
+    g.floor(4.5, 0, 8, 2, 0, 1);
+    g.solid(-0.2, -0.2, 8.2, 0, 0, 2.5);
+    g.solid(-0.2, 2, 8.2, 2.2, 0, 2.5);
+    g.solid(-0.2, 0, 0, 2, 0, 2.5);
+    g.solid(8, 0, 8.2, 2, 0, 2.5);
+    const EnvironmentModel model = g.build();
+    Context ctx;
+    auto graph = buildNavGraph(ctx, NavGraphConfig{}, model);
+    ASSERT_TRUE(graph.ok()) << graph.error().message;
+    for (const auto& b : graph->barriers)
+        EXPECT_NE(b.kind, BarrierKind::NarrowPassage)
+            << "a passage " << b.value << " m wide at (" << b.position.x << ", " << b.position.y << ")";
+    NodeLocator loc(*graph);
+    const int32_t a = loc.nearest({1, 1, 0}), b = loc.nearest({7, 1, 0});
+    ASSERT_GE(a, 0);
+    ASSERT_GE(b, 0);
+    EXPECT_EQ(graph->nodes[size_t(a)].component, graph->nodes[size_t(b)].component);
+    for (const auto& e : graph->edges) {
+        const auto& p = graph->nodes[e.a].position;
+        const auto& q = graph->nodes[e.b].position;
+        if (std::min(p.x, q.x) < 4 && std::max(p.x, q.x) > 4) // across the strip: the walls are 0.8 m away
+            EXPECT_GE(e.minWidth(), 1.5f) << "edge at x " << p.x << ".." << q.x;
+    }
+    // The node radii still keep to the seen floor: nothing stands on the unseen part.
+    for (const auto& n : graph->nodes)
+        if (n.position.x > 3.6f && n.position.x < 4.4f) EXPECT_LE(n.radius, 0.25f);
+}
+
+// The narrow preset snapped to a 5 cm lattice (one point per occupied cell, no normals): the model picks 5 cm voxels
+// from the spacing, each room's floor is one walk surface, every adult truth pair gets the truth's answer, and the
+// normals cost no more per voxel than on the raw scan.
+TEST(Lattice, TheNarrowPresetOnAFiveCentimetreLattice) {
+    Context ctx;
+    auto scene = scenes::loadPreset(ctx, "narrow");
+    ASSERT_TRUE(scene.ok()) << scene.error().message;
+    scenes::ScanConfig sc;
+    sc.targetPoints = 600000; // dense enough that every floor cell of 5 cm holds a point, as an occupancy map's
+    auto scan = scenes::scanScene(ctx, sc, *scene);
+    ASSERT_TRUE(scan.ok()) << scan.error().message;
+    auto lattice = scenes::snapToLattice(scan->cloud, 0.05);
+    ASSERT_TRUE(lattice.ok()) << lattice.error().message;
+    EXPECT_TRUE(lattice->normals.empty() && lattice->intensity.empty());
+    EXPECT_EQ(lattice->station.size(), lattice->size());
+    EXPECT_EQ(lattice->scannerOrigins.size(), scan->cloud.scannerOrigins.size());
+    EXPECT_LT(lattice->size(), scan->cloud.size() / 3);
+
+    Context latticeCtx, rawCtx;
+    ModelConfig mc;
+    mc.device = Device::Cpu;
+    auto built = buildEnvironmentModel(latticeCtx, mc, *lattice);
+    ASSERT_TRUE(built.ok()) << built.error().message;
+    const EnvironmentModel& m = built->model;
+    EXPECT_EQ(m.voxelFrom, "spacing");
+    EXPECT_NEAR(m.voxelSize, 0.05, 1e-9);
+
+    // One floor surface per room: ≥ 95 % of the walk points on a truth room lie in one model surface.
+    std::map<int, std::map<int32_t, size_t>> perRoom;
+    for (size_t i = 0; i < m.size(); ++i) {
+        if (!m.isWalk[i]) continue;
+        const scenes::TruthSurface* t = scene->truth.surfaceAt(m.origin + glm::dvec3(m.points[i]), 0.06);
+        if (t && t->kind == "room" && t->area > 2) ++perRoom[t->id][m.surfaceId[i]];
+    }
+    EXPECT_FALSE(perRoom.empty());
+    for (const auto& [room, counts] : perRoom) {
+        size_t total = 0, best = 0;
+        for (const auto& [sid, n] : counts) {
+            total += n;
+            if (sid >= 0) best = std::max(best, n);
+        }
+        EXPECT_GE(double(best), 0.95 * double(total)) << scene->truth.surface(room)->name;
+    }
+
+    auto graph = buildNavGraph(ctx, NavGraphConfig{}, m);
+    ASSERT_TRUE(graph.ok()) << graph.error().message;
+    RoutePlanner planner(m, *graph);
+    for (const auto& pair : scene->truth.pairs) {
+        RouteQuery q{pair.start, pair.goal, *loadProfile("adult"), *parsePreference("shortest")};
+        auto r = planner.plan(ctx, RouteConfig{}, q);
+        ASSERT_TRUE(r.ok()) << pair.name << ": " << r.error().message;
+        EXPECT_EQ(r->reachable, pair.reachable) << pair.name << ": " << r->reason;
+    }
+
+    // Normals per voxel: the lattice at its own spacing against the raw scan at the default voxel. The raw scan's
+    // voxels hold many points, the lattice's one: the neighbourhoods are the same size in voxels, so the cost per
+    // voxel should be alike; a voxel finer than the spacing would send most voxels to the wide fallback sphere.
+    auto raw = buildEnvironmentModel(rawCtx, mc, scan->cloud);
+    ASSERT_TRUE(raw.ok());
+    auto normalsPerVoxel = [](const Context& c, size_t voxels) {
+        for (const auto& t : c.timings())
+            if (t.stage == "normals") return t.seconds / double(voxels);
+        return -1.0;
+    };
+    const double latticeCost = normalsPerVoxel(latticeCtx, m.size());
+    const double rawCost = normalsPerVoxel(rawCtx, raw->model.size());
+    ASSERT_GT(latticeCost, 0);
+    ASSERT_GT(rawCost, 0);
+    // 1.5: timing noise on a shared machine; the fault this guards against cost 7 times as much.
+    EXPECT_LE(latticeCost, 1.5 * rawCost) << latticeCost * 1e6 << " µs vs " << rawCost * 1e6 << " µs per voxel";
+}
