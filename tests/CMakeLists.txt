@@ -122,6 +122,16 @@ add_test(NAME cli.scene.max_stations_not_for_presets
     COMMAND ${EXPECT_EXIT} 2 "--y-up, --station and --max-stations apply to --mesh only" $<TARGET_FILE:walkscan> scene office-small --max-stations 30 -o ${SCENE_OUT}/x.ply)
 add_test(NAME cli.scene.max_stations_range
     COMMAND ${EXPECT_EXIT} 2 "--max-stations" $<TARGET_FILE:walkscan> scene --mesh ${SCENE_DATA}/no_triangles.obj --max-stations 0 -o ${SCENE_OUT}/x.ply)
+# A scan snapped to a 5 cm lattice, then modelled: the model takes its voxel from the lattice's spacing and says so.
+add_test(NAME cli.scene.lattice
+    COMMAND walkscan scene narrow --points 30000 --lattice 0.05 -o ${SCENE_OUT}/narrow-lattice.ply --json)
+set_tests_properties(cli.scene.lattice PROPERTIES PASS_REGULAR_EXPRESSION "\"lattice_m\": 0.05")
+add_test(NAME cli.model.voxel_from_spacing
+    COMMAND walkscan model ${SCENE_OUT}/narrow-lattice.ply -o ${CMAKE_BINARY_DIR}/test-output/model-lattice --json)
+set_tests_properties(cli.model.voxel_from_spacing PROPERTIES DEPENDS cli.scene.lattice
+    PASS_REGULAR_EXPRESSION "\"voxel_from\": \"spacing\"")
+add_test(NAME cli.scene.lattice_range
+    COMMAND ${EXPECT_EXIT} 2 "--lattice must be in 0.001..10 m" $<TARGET_FILE:walkscan> scene narrow --lattice 0 -o ${SCENE_OUT}/x.ply)
 # Digital human, motion clips and gait (readers, DHM, retargeting, analysis, database, export). The *_data tests read
 # ../shared/data and carry the label `data`.
 walkscan_add_test(test_host_motion_io SOURCES host/io/test_bvh.cpp host/io/test_c3d.cpp LIBS walkscan::host)

@@ -48,8 +48,9 @@ int cmdModel(std::span<const std::string> args) {
         "VIEWPOINT is used when none is given). MODEL is a folder: points.ply, grid.vdb, model.json, and the\n"
         "navigation graph graph.bin/graph.json (see walkscan graph).",
         {{"output", "MODEL", "model folder to write (required)", false, 'o'},
-         {"voxel", "M", "voxel size in metres (default: from --density)"},
-         {"density", "N", "target density in points/m^2 (default 1000: voxel 1/sqrt(N) m)"},
+         {"voxel", "M",
+          "voxel size in metres (default: the larger of 1/sqrt(--density) and the scan's own point spacing)"},
+         {"density", "N", "target density in points/m^2 (default 1000: voxel 1/sqrt(N) m, or the scan's spacing)"},
          {"max-slope", "DEG", "walk surfaces: normal within DEG of +Z (default 20)"},
          {"normal-radius", "M", "PCA neighbourhood radius in metres (default 3 voxels)"},
          {"refined-edges", "",
