@@ -90,7 +90,9 @@ Result<ModelBuild> buildEnvironmentModel(Context& ctx, const ModelConfig& cfg, c
     auto walk = gpu ? gpu->classify(ctx, cfg.classify, *normals) : classifyWalk(ctx, cfg.classify, *normals);
     if (!walk) return walk.error();
     // 5. Walk surfaces.
-    auto surfaces = growWalkSurfaces(ctx, cfg.surfaces, *grid, down->centroids, *walk);
+    std::vector<glm::vec3> stations;
+    for (const auto& o : cloud.scannerOrigins) stations.emplace_back(o - cloud.origin);
+    auto surfaces = growWalkSurfaces(ctx, cfg.surfaces, *grid, down->centroids, *walk, stations);
     if (!surfaces) return surfaces.error();
 
     ModelBuild out;

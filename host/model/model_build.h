@@ -130,6 +130,10 @@ struct SurfacesConfig {
     /// How high above the floor (m) the columns of a bridged gap must be empty: a wall or a cabinet standing in the
     /// gap has points there even where its foot was not seen. > 0.
     double bridgeClearHeight = 0.5;
+    /// Under a scanner station (given to growWalkSurfaces), gaps up to 2 × this (m) are bridged where the gap starts
+    /// within this of the station horizontally and 0.3 m or more below it: the floor a scanner never sees under
+    /// itself (its blind cone, about 1.4 m across at 1.6 m with the tripod's −60°). 0 = off.
+    double blindRadius = 2.0;
 };
 
 struct SurfaceResult {
@@ -142,8 +146,10 @@ struct SurfaceResult {
 /// Stage "surfaces": region growing of walk points over voxel adjacency with height continuity, then gap bridging
 /// (SurfacesConfig::maxGap). Area is the number of occupied (x, y) voxel columns × h²; the height range and centroid
 /// are over the surface's points.
+/// `stations`: the scanner positions (local metres), for the blind spots under them; may be empty.
 Result<SurfaceResult> growWalkSurfaces(Context& ctx, const SurfacesConfig& cfg, const SparseGrid& grid,
-                                       const std::vector<glm::vec3>& points, const std::vector<uint8_t>& isWalk);
+                                       const std::vector<glm::vec3>& points, const std::vector<uint8_t>& isWalk,
+                                       const std::vector<glm::vec3>& stations = {});
 
 // ── the whole pipeline ───────────────────────────────────────────────────────────────────────────────────────────
 enum class Device { Auto, Cpu, Gpu };

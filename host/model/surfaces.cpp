@@ -29,7 +29,8 @@ struct UnionFind {
 /// Joins the walk voxels on the two sides of gaps up to cfg.maxGap across (see SurfacesConfig::maxGap). Directions
 /// +x, +y, +x+y and +x−y suffice: the union is symmetric and every gap has a side that looks across it in one of them.
 void bridgeGaps(const SurfacesConfig& cfg, const SparseGrid& grid, const std::vector<glm::vec3>& points,
-                const std::vector<uint8_t>& isWalk, float maxDz, UnionFind& uf) {
+                const std::vector<uint8_t>& isWalk, const std::vector<glm::vec3>& stations, float maxDz,
+                UnionFind& uf) {
     const double h = grid.voxelSize;
     const BrickTable& bt = grid.bricks;
     const int clearUp = std::max(1, int(std::ceil(cfg.bridgeClearHeight / h)));
@@ -39,26 +40,42 @@ void bridgeGaps(const SurfacesConfig& cfg, const SparseGrid& grid, const std::ve
         const double stepLength = d < 2 ? h : h * M_SQRT2;
         // A gap of k − 1 empty columns between the sides is (k − 1) steps wide.
         const int reach = int(std::floor(cfg.maxGap / stepLength + 1e-9)) + 1;
-        if (reach <= cfg.reach) continue; // the adjacency already joins these
+        const int blindReach = int(std::floor(2 * cfg.blindRadius / stepLength + 1e-9)) + 1;
+        if (std::max(reach, stations.empty() ? 0 : blindReach) <= cfg.reach) continue; // the adjacency joins these
+        const float blind2 = float(cfg.blindRadius * cfg.blindRadius);
         for (size_t v = 0; v < grid.voxelCount(); ++v) {
             if (!isWalk[v]) continue;
             const glm::ivec3 c = grid.voxels[v];
+            const glm::vec3& p = points[v];
+            const bool underStation = std::any_of(stations.begin(), stations.end(), [&](const glm::vec3& st) {
+                const float dx = st.x - p.x, dy = st.y - p.y;
+                return dx * dx + dy * dy < blind2 && st.z - p.z >= 0.3f;
+            });
+            const int kMax = underStation ? std::max(reach, blindReach) : reach;
             auto columnHolds = [&](int k, int lo, int hi) {
                 for (int z = lo; z <= hi; ++z)
                     if (bt.voxelAt({c.x + k * dir.x, c.y + k * dir.y, c.z + z}) != EMPTY_SLOT) return true;
                 return false;
             };
-            if (columnHolds(1, -1, 1)) continue; // no gap starts here
-            for (int k = 2; k <= reach; ++k) {
-                if (columnHolds(k - 1, 2, clearUp)) break; // something stands in the gap
-                if (!columnHolds(k, -1, 1)) continue;
-                // The first column holding a voxel at this level: one level with a walk voxel there, or a wall.
+            // A walk voxel of column k at this level (±1 voxel) and within the height continuity, or -1.
+            auto walkAt = [&](int k) {
                 for (int z = -1; z <= 1; ++z) {
                     const int32_t u = bt.voxelAt({c.x + k * dir.x, c.y + k * dir.y, c.z + z});
-                    if (u == EMPTY_SLOT || !isWalk[size_t(u)]) continue;
-                    if (std::abs(points[size_t(u)].z - points[v].z) <= maxDz) uf.unite(uint32_t(u), uint32_t(v));
+                    if (u != EMPTY_SLOT && isWalk[size_t(u)] && std::abs(points[size_t(u)].z - p.z) <= maxDz) return u;
                 }
-                break;
+                return int32_t(-1);
+            };
+            if (walkAt(1) >= 0) continue; // no gap starts here
+            // Across columns that are empty at this level or hold only floor the model did not flag walkable (a
+            // lattice's sparse cells, a blind spot's few returns); a column with anything above (a wall, a riser,
+            // furniture) ends the search.
+            for (int k = 1; k <= kMax; ++k) {
+                if (columnHolds(k, 2, clearUp)) break;
+                if (k < 2) continue;
+                if (const int32_t u = walkAt(k); u >= 0) {
+                    uf.unite(uint32_t(u), uint32_t(v));
+                    break;
+                }
             }
         }
     }
@@ -67,7 +84,8 @@ void bridgeGaps(const SurfacesConfig& cfg, const SparseGrid& grid, const std::ve
 } // namespace
 
 Result<SurfaceResult> growWalkSurfaces(Context& ctx, const SurfacesConfig& cfg, const SparseGrid& grid,
-                                       const std::vector<glm::vec3>& points, const std::vector<uint8_t>& isWalk) {
+                                       const std::vector<glm::vec3>& points, const std::vector<uint8_t>& isWalk,
+                                       const std::vector<glm::vec3>& stations) {
     ScopedTimer timer(ctx, "surfaces");
     if (cfg.reach < 1 || cfg.reach > 4) return Error::badInput("surfaces: reach must lie in [1, 4] voxels");
     if (!(cfg.minArea >= 0)) return Error::badInput("surfaces: the minimum area must be ≥ 0 m²");
@@ -108,7 +126,9 @@ Result<SurfaceResult> growWalkSurfaces(Context& ctx, const SurfacesConfig& cfg, 
         if (ctx.isCancelled()) return Error::cancelled();
     }
 
-    bridgeGaps(cfg, grid, points, isWalk, maxDz, uf);
+    if (!(cfg.blindRadius >= 0 && cfg.blindRadius <= 10))
+        return Error::badInput("surfaces: the blind radius must lie in [0, 10] m");
+    bridgeGaps(cfg, grid, points, isWalk, cfg.blindRadius > 0 ? stations : std::vector<glm::vec3>{}, maxDz, uf);
     if (ctx.isCancelled()) return Error::cancelled();
 
     // Components: footprint columns, height range, centroid.

@@ -109,8 +109,19 @@ TEST(GapBridging, LevelGapsUpToThirtyCentimetresAreBridged) {
     EXPECT_EQ(surfacesWith(0.5, 0, false), 2u);
     EXPECT_EQ(surfacesWith(0.25, 0.10, false), 2u);
     EXPECT_EQ(surfacesWith(0.25, 0, true), 2u);
+    // A 1.2 m gap is bridged under a scanner station (its blind spot), not elsewhere.
+    for (bool station : {true, false}) {
+        PointCloud c;
+        addFloor(c, 0, 0, 2, 2, 0, 0.01);
+        addFloor(c, 3.2, 0, 5, 2, 0, 0.01);
+        if (station) c.scannerOrigins.emplace_back(2.6, 1.0, 1.6);
+        auto m = buildEnvironmentModel(ctx, cpuModel(0.05), c);
+        ASSERT_TRUE(m.ok()) << m.error().message;
+        EXPECT_EQ(m->model.surfaces.size(), station ? 1u : 2u) << (station ? "under a station" : "no station");
+    }
     SurfacesConfig off;
     off.maxGap = 0;
+    off.blindRadius = 0;
     ModelConfig mc = cpuModel(0.05);
     mc.surfaces = off;
     PointCloud c;
