@@ -17,7 +17,7 @@ TEST_F(GpuTest, VoxelModelKernelsMatchTheCpuReferenceOnThePclRoomScan) {
     ASSERT_TRUE(cloud.ok()) << cloud.error().message;
     for (const bool refined : {false, true}) {
         SCOPED_TRACE(refined ? "refined edges" : "default normals");
-        const auto a = agreement::compare(ctx(), *cloud, {}, 0, refined); // the default density, as `walkscan model`
+        const auto a = agreement::compare(ctx(), *cloud, {}, 0, refined); // the default density's voxel (3.16 cm)
         EXPECT_GT(a.voxels, 30000u);
         EXPECT_LE(a.maxCentroidError, 1e-5);
         // Both paths run the same float steps; the device's own rounding (fused multiply-adds, acos) can still put a

@@ -26,6 +26,7 @@ inline Agreement compare(gpu::Context& ctx, const host::PointCloud& cloud, const
     host::Context hc;
     host::ModelConfig cfg;
     cfg.grid.voxelSize = voxel;
+    cfg.voxelFromSpacing = false; // voxel 0: the density's own voxel, whatever the scan's spacing
     cfg.normals.refinedEdges = refinedEdges;
     cfg.device = host::Device::Cpu;
     auto cpu = host::buildEnvironmentModel(hc, cfg, cloud);

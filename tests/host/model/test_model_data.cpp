@@ -11,11 +11,14 @@
 
 namespace {
 
-host::ModelBuild buildFrom(const std::vector<host::ScanInput>& scans) {
+/// fromSpacing false: the voxel of the default density alone (3.16 cm), as before the scan's spacing could coarsen it.
+host::ModelBuild buildFrom(const std::vector<host::ScanInput>& scans, bool fromSpacing = false) {
     host::Context ctx;
     auto cloud = host::readScans(ctx, {}, scans);
     EXPECT_TRUE(cloud.ok()) << cloud.error().message;
-    auto built = host::buildEnvironmentModel(ctx, {}, *cloud); // defaults: 1000 points/m², 20°, 3 voxels
+    host::ModelConfig cfg; // defaults: 1000 points/m², 20°, 3 voxels
+    cfg.voxelFromSpacing = fromSpacing;
+    auto built = host::buildEnvironmentModel(ctx, cfg, *cloud);
     EXPECT_TRUE(built.ok()) << built.error().message;
     return std::move(built).value();
 }
@@ -42,6 +45,22 @@ TEST(ModelData, PclRoomFloorIsTheLargestWalkSurfaceAndTheCeilingIsNone) {
             EXPECT_EQ(m.isWalk[i], 0);
         }
     EXPECT_GT(ceilingVoxels, 1000u) << "the ceiling is in the scan";
+}
+
+// `walkscan model`'s own default: the scan is sparser than 1000 points/m² over most of its surface (coverage spacing
+// 0.10 m), so the voxel comes from its spacing, and the floor is one walk surface of the room's size (about 17 m²,
+// against 4.8 m² as the largest of several at 3.16 cm), still the largest, with none at ceiling height.
+TEST(ModelData, PclRoomFloorIsOneSurfaceAtTheVoxelOfItsSpacing) {
+    const auto path = testsupport::dataFile("scans/pcl_room/room_scan1.pcd");
+    WS_REQUIRE_DATA(path);
+    const auto b = buildFrom({{path, {}, {}}}, true);
+    const auto& m = b.model;
+    EXPECT_EQ(m.voxelFrom, "spacing");
+    EXPECT_GT(m.voxelSize, 0.05);
+    ASSERT_FALSE(m.surfaces.empty());
+    EXPECT_NEAR(double(m.surfaces[0].centroid.z) + m.origin.z, -1.3, 0.1);
+    EXPECT_GT(m.surfaces[0].area, 15.0);
+    for (const auto& s : m.surfaces) EXPECT_LT(double(s.zMax) + m.origin.z, 1.0) << "surface " << s.id;
 }
 
 TEST(ModelData, PclRoomAtAMillionMetresGivesTheSameModel) {
