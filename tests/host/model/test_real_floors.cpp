@@ -46,7 +46,9 @@ TEST(PointSpacing, ALatticeGivesItsPitch) {
         ASSERT_TRUE(s.ok()) << s.error().message;
         EXPECT_NEAR(s->nearest, pitch, 1e-5) << pitch;
         // 0.25 m cells hold whole rows of a pitch that divides them: exact; 0.12 m puts 2 or 3 rows in a cell.
-        if (pitch < 0.1) EXPECT_NEAR(s->coverage, pitch, 1e-5) << pitch;
+        if (pitch < 0.1) {
+            EXPECT_NEAR(s->coverage, pitch, 1e-5) << pitch;
+        }
         EXPECT_NEAR(s->spacing(), pitch, 0.3 * pitch) << pitch;
     }
     // Scan lines 2 cm apart along, 20 cm across (a far floor): the nearest neighbours see the 2 cm, the coverage the
@@ -159,12 +161,15 @@ TEST(PhantomPassage, AGapInTheFloorPointsIsNoNarrowPassage) {
     for (const auto& e : graph->edges) {
         const auto& p = graph->nodes[e.a].position;
         const auto& q = graph->nodes[e.b].position;
-        if (std::min(p.x, q.x) < 4 && std::max(p.x, q.x) > 4) // across the strip: the walls are 0.8 m away
+        if (std::min(p.x, q.x) < 4 && std::max(p.x, q.x) > 4) { // across the strip: the walls are 0.8 m away
             EXPECT_GE(e.minWidth(), 1.5f) << "edge at x " << p.x << ".." << q.x;
+        }
     }
     // The node radii still keep to the seen floor: nothing stands on the unseen part.
     for (const auto& n : graph->nodes)
-        if (n.position.x > 3.6f && n.position.x < 4.4f) EXPECT_LE(n.radius, 0.25f);
+        if (n.position.x > 3.6f && n.position.x < 4.4f) {
+            EXPECT_LE(n.radius, 0.25f);
+        }
 }
 
 // The narrow preset snapped to a 5 cm lattice (one point per occupied cell, no normals): the model picks 5 cm voxels
