@@ -47,8 +47,9 @@ const CommandSpec& modelSpec() {
         "VIEWPOINT is used when none is given). MODEL is a folder: points.ply, grid.vdb, model.json, and the\n"
         "navigation graph graph.bin/graph.json (see walkscan graph).",
         {{"output", "MODEL", "model folder to write (required)", false, 'o'},
-         {"voxel", "M", "voxel size in metres (default: from --density)"},
-         {"density", "N", "target density in points/m^2 (default 1000: voxel 1/sqrt(N) m)"},
+         {"voxel", "M",
+          "voxel size in metres (default: the larger of 1/sqrt(--density) and the scan's own point spacing)"},
+         {"density", "N", "target density in points/m^2 (default 1000: voxel 1/sqrt(N) m, or the scan's spacing)"},
          {"max-slope", "DEG", "walk surfaces: normal within DEG of +Z (default 20)"},
          {"normal-radius", "M", "PCA neighbourhood radius in metres (default 3 voxels)"},
          {"refined-edges", "",
@@ -142,6 +143,8 @@ void printModel(const std::filesystem::path& out, const host::BuiltModel& built,
         for (const auto& [r, c] : report.dropped) reasons[r] = c;
         j["points_dropped"] = {{"total", report.droppedTotal()}, {"reasons", reasons}};
         j["voxel_size_m"] = m.voxelSize;
+        j["voxel_from"] = m.voxelFrom;
+        j["point_spacing_m"] = m.pointSpacing > 0 ? nlohmann::json(m.pointSpacing) : nlohmann::json(nullptr);
         j["voxels"] = m.points.size();
         j["walk_points"] = walk;
         j["surfaces"] = {{"count", m.surfaces.size()}, {"list", surfaces}};
@@ -156,8 +159,8 @@ void printModel(const std::filesystem::path& out, const host::BuiltModel& built,
     }
     std::cout << "model: " << out.string() << "\n"
               << "  points in " << report.pointsRead << ", dropped " << report.droppedTotal() << ", voxels "
-              << m.points.size() << " (" << m.voxelSize << " m), walk points " << walk << ", walk surfaces "
-              << m.surfaces.size() << ", device " << m.device << "\n";
+              << m.points.size() << " (" << m.voxelSize << " m from " << m.voxelFrom << "), walk points " << walk
+              << ", walk surfaces " << m.surfaces.size() << ", device " << m.device << "\n";
     for (size_t i = 0; i < std::min<size_t>(m.surfaces.size(), 10); ++i) {
         const auto& s = m.surfaces[i];
         std::printf("  surface %d: %.2f m^2, z %.3f..%.3f m, %u points\n", s.id, s.area, double(s.zMin) + m.origin.z,
