@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <deque>
+#include <unordered_set>
 
 namespace host {
 
@@ -193,7 +194,52 @@ std::vector<int64_t> reach(const NavGraph& g, uint32_t source, const AbilityProf
     return via;
 }
 
-/// 4. Reachability: per profile, which walk surfaces are reached from `source`, and what blocks the others.
+/// What blocks `from` (a node the unrestricted search reached) for profile p: walking back the unrestricted way, the
+/// edge nearest the source the profile refuses, its reason and the finding nearest it (within 2 m; failing ones
+/// count 0.5 m nearer).
+void blockerOf(const NavGraph& g, const std::vector<int64_t>& any, uint32_t from, const AbilityProfile& p,
+               const std::vector<Finding>& findings, SurfaceReach& sr) {
+    std::vector<std::pair<uint32_t, uint32_t>> path; // (edge, from node)
+    for (uint32_t n = from; any[n] >= 0;) {
+        const uint32_t e = uint32_t(any[n]), m = g.other(e, n);
+        path.emplace_back(e, m);
+        n = m;
+    }
+    for (auto it = path.rbegin(); it != path.rend(); ++it) {
+        std::string why;
+        if (profileAllowsEdge(p, g, it->first, it->second, &why)) continue;
+        sr.reason = why;
+        const glm::dvec3 mid = 0.5 * (glm::dvec3(g.nodes[g.edges[it->first].a].position) +
+                                      glm::dvec3(g.nodes[g.edges[it->first].b].position));
+        double best = 2.0;
+        for (size_t f = 0; f < findings.size(); ++f) {
+            const double d = glm::length(findings[f].location - mid) - (findings[f].pass ? 0 : 0.5);
+            if (d < best) best = d, sr.blockedBy = int32_t(f);
+        }
+        return;
+    }
+}
+
+/// The floor area (m²) the node discs of `nodes` cover, on a 10 cm raster.
+double discArea(const NavGraph& g, const std::vector<uint32_t>& nodes) {
+    constexpr double C = 0.1;
+    std::unordered_set<int64_t> cells;
+    for (uint32_t n : nodes) {
+        const glm::dvec3 c(g.nodes[n].position);
+        const double r = g.nodes[n].radius;
+        for (int64_t i = int64_t(std::floor((c.x - r) / C)); i <= int64_t(std::floor((c.x + r) / C)); ++i)
+            for (int64_t j = int64_t(std::floor((c.y - r) / C)); j <= int64_t(std::floor((c.y + r) / C)); ++j) {
+                const double dx = (double(i) + 0.5) * C - c.x, dy = (double(j) + 0.5) * C - c.y;
+                if (dx * dx + dy * dy <= r * r) cells.insert((i << 32) ^ (j & 0xffffffff));
+            }
+    }
+    return double(cells.size()) * C * C;
+}
+
+/// 4. Reachability: per profile, which walk surfaces are reached from `source`, and what blocks the others. One walk
+/// surface may hold rooms that a profile reaches only in part (one floor under a narrow passage and its doors): the
+/// nodes of a reached surface that the profile does not reach are listed as regions of their own (connected parts),
+/// each unreachable with its reason.
 std::vector<ProfileReach> auditReach(const EnvironmentModel& model, const NavGraph& g, uint32_t source,
                                      const std::vector<AbilityProfile>& profiles,
                                      const std::vector<Finding>& findings) {
@@ -204,43 +250,48 @@ std::vector<ProfileReach> auditReach(const EnvironmentModel& model, const NavGra
         const std::vector<int64_t> via = reach(g, source, &p);
         for (const auto& s : model.surfaces) {
             int64_t reached = -1, connected = -1;
+            std::vector<uint32_t> missed; // the surface's nodes the profile does not reach (the unrestricted way does)
+            bool hasNode = false;
             for (uint32_t n = 0; n < g.nodes.size(); ++n) {
                 if (g.nodes[n].surfaceId != s.id) continue;
+                hasNode = true;
                 if (via[n] != -2) reached = n;
                 if (any[n] != -2 && connected < 0) connected = n;
+                if (via[n] == -2 && any[n] != -2) missed.push_back(n);
             }
-            if (reached < 0 && connected < 0 &&
-                std::none_of(g.nodes.begin(), g.nodes.end(), [&](const NavNode& n) { return n.surfaceId == s.id; }))
-                continue; // no node stands on it (a table top, a speck): not a place to go
+            if (!hasNode) continue; // no node stands on it (a table top, a speck): not a place to go
             SurfaceReach sr;
             sr.surfaceId = s.id;
             sr.centroid = glm::dvec3(s.centroid) + model.origin;
             sr.area = s.area;
             sr.reachable = reached >= 0;
             if (!sr.reachable && connected < 0) sr.reason = "no walkable connection in the model";
-            if (!sr.reachable && connected >= 0) {
-                // Walk back the unrestricted way; the edge nearest the source the profile refuses blocks it.
-                std::vector<std::pair<uint32_t, uint32_t>> path; // (edge, from node)
-                for (uint32_t n = uint32_t(connected); any[n] >= 0;) {
-                    const uint32_t e = uint32_t(any[n]), m = g.other(e, n);
-                    path.emplace_back(e, m);
-                    n = m;
-                }
-                for (auto it = path.rbegin(); it != path.rend(); ++it) {
-                    std::string why;
-                    if (profileAllowsEdge(p, g, it->first, it->second, &why)) continue;
-                    sr.reason = why;
-                    const glm::dvec3 mid = 0.5 * (glm::dvec3(g.nodes[g.edges[it->first].a].position) +
-                                                  glm::dvec3(g.nodes[g.edges[it->first].b].position));
-                    double best = 2.0;
-                    for (size_t f = 0; f < findings.size(); ++f) {
-                        const double d = glm::length(findings[f].location - mid) - (findings[f].pass ? 0 : 0.5);
-                        if (d < best) best = d, sr.blockedBy = int32_t(f);
-                    }
-                    break;
-                }
-            }
+            if (!sr.reachable && connected >= 0) blockerOf(g, any, uint32_t(connected), p, findings, sr);
             pr.surfaces.push_back(sr);
+            if (!sr.reachable || missed.empty()) continue;
+            // The parts of a reached surface the profile does not reach, each a connected set of its missed nodes.
+            std::unordered_set<uint32_t> left(missed.begin(), missed.end());
+            while (!left.empty()) {
+                const uint32_t seed = *left.begin();
+                std::vector<uint32_t> part{seed};
+                left.erase(seed);
+                for (size_t k = 0; k < part.size(); ++k)
+                    for (uint32_t a = g.adjStart[part[k]]; a < g.adjStart[part[k] + 1]; ++a) {
+                        const uint32_t m = g.other(g.adjEdges[a], part[k]);
+                        if (left.erase(m)) part.push_back(m);
+                    }
+                const double area = discArea(g, part);
+                if (area < 0.5) continue; // a corner a node's disc pokes into, not a place to go
+                SurfaceReach pt;
+                pt.surfaceId = s.id;
+                glm::dvec3 c(0.0);
+                for (uint32_t n : part) c += glm::dvec3(g.nodes[n].position);
+                pt.centroid = c / double(part.size()) + model.origin;
+                pt.area = area;
+                pt.reachable = false;
+                blockerOf(g, any, part.front(), p, findings, pt);
+                pr.surfaces.push_back(pt);
+            }
         }
         out.push_back(std::move(pr));
     }

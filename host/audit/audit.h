@@ -112,7 +112,8 @@ struct Finding {
                                      ///< a ramp run's length, a tread's depth; 0 when not meaningful
 };
 
-/// One walk surface and whether a profile reaches it.
+/// One walk surface, or the part of one a profile does not reach (its nodes in one connected piece), and whether the
+/// profile reaches it.
 struct SurfaceReach {
     int32_t surfaceId = -1;
     glm::dvec3 centroid{0}; ///< world

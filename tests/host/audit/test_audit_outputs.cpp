@@ -213,7 +213,7 @@ TEST(AuditOutputs, JsonAndCsvListEveryFindingWithItsClause) {
     bool blocked = false;
     for (const auto& s : j["reachability"][2]["surfaces"])
         if (!s["reachable"].get<bool>()) blocked = !s["reason"].get<std::string>().empty();
-    EXPECT_TRUE(blocked);
+    EXPECT_TRUE(blocked) << j["reachability"][2].dump();
     const std::string csv = host::auditCsv(a.audit);
     EXPECT_EQ(size_t(std::count(csv.begin(), csv.end(), '\n')), a.audit.findings.size() + 1);
     EXPECT_NE(csv.find("404.2.3"), std::string::npos);
