@@ -1,5 +1,6 @@
 // The audit's files: audit.json, audit.csv, the plan, the HTML section and audit.html.
 #include "audit/audit.h"
+#include "report/report_html.h"
 
 #include "report/views.h"
 
@@ -15,23 +16,6 @@ std::string num(double v, int decimals = 4) {
     char buf[64];
     std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
     return buf;
-}
-
-std::string escapeHtml(const std::string& s) {
-    std::string out;
-    for (char c : s) {
-        if (c == '<')
-            out += "&lt;";
-        else if (c == '>')
-            out += "&gt;";
-        else if (c == '&')
-            out += "&amp;";
-        else if (c == '"')
-            out += "&quot;";
-        else
-            out += c;
-    }
-    return out;
 }
 
 std::string csvField(const std::string& s) {
@@ -148,12 +132,12 @@ Image renderAuditPlan(const AuditResult& a, const EnvironmentModel& model, const
 
 std::string auditHtmlSection(const AuditResult& a, const std::string& planImage) {
     std::ostringstream h;
-    h << "<h2>Accessibility audit: " << escapeHtml(a.standard.name) << "</h2>\n<p>" << a.findings.size()
+    h << "<h2>Accessibility audit: " << escapeMarkup(a.standard.name) << "</h2>\n<p>" << a.findings.size()
       << " findings, <b>" << a.failCount() << " fail</b>; measured from the model (voxel " << num(1000 * a.voxelSize, 0)
       << " mm, scan noise " << num(1000 * a.config.scanNoise, 1) << " mm). Reachability from (" << num(a.from.x, 2)
       << ", " << num(a.from.y, 2) << ", " << num(a.from.z, 2) << ").</p>\n";
     if (!planImage.empty())
-        h << "<p><img src=\"" << escapeHtml(planImage)
+        h << "<p><img src=\"" << escapeMarkup(planImage)
           << "\" alt=\"audit plan: failing findings numbered in red, passing ones green\" "
              "style=\"max-width:100%\"></p>\n";
     h << "<table>\n<tr><th>#</th><th>kind</th><th>element</th><th>location (m)</th><th>measured</th><th>&plusmn;</th>"
@@ -163,20 +147,20 @@ std::string auditHtmlSection(const AuditResult& a, const std::string& planImage)
         std::string routes;
         for (const auto& r : f.routes) routes += (routes.empty() ? "" : ", ") + r;
         h << "<tr" << (f.pass ? "" : " style=\"background:#fde0e0\"") << "><td>" << i + 1 << "</td><td>"
-          << findingKindName(f.kind) << "</td><td>" << escapeHtml(f.element) << "</td><td>" << num(f.location.x, 2)
+          << findingKindName(f.kind) << "</td><td>" << escapeMarkup(f.element) << "</td><td>" << num(f.location.x, 2)
           << ", " << num(f.location.y, 2) << ", " << num(f.location.z, 2) << "</td><td>" << display(f.measured, f.unit)
           << "</td><td>" << display(f.uncertainty, f.unit == "ratio" ? "ratio" : "m") << "</td><td>"
-          << (f.isMinimum ? "&ge; " : "&le; ") << display(f.limit, f.unit) << "</td><td>" << escapeHtml(f.clause)
-          << "</td><td>" << (f.pass ? "pass" : "<b>fail</b>") << "</td><td>" << escapeHtml(routes) << "</td></tr>\n";
+          << (f.isMinimum ? "&ge; " : "&le; ") << display(f.limit, f.unit) << "</td><td>" << escapeMarkup(f.clause)
+          << "</td><td>" << (f.pass ? "pass" : "<b>fail</b>") << "</td><td>" << escapeMarkup(routes) << "</td></tr>\n";
     }
     h << "</table>\n<h3>Reachability</h3>\n<table>\n<tr><th>profile</th><th>walk surface</th><th>area (m&sup2;)</th>"
          "<th>reachable</th><th>blocked by</th></tr>\n";
     for (const auto& p : a.reachability)
         for (const auto& s : p.surfaces) {
-            h << "<tr><td>" << escapeHtml(p.profile) << "</td><td>" << s.surfaceId << "</td><td>" << num(s.area, 1)
+            h << "<tr><td>" << escapeMarkup(p.profile) << "</td><td>" << s.surfaceId << "</td><td>" << num(s.area, 1)
               << "</td><td>" << (s.reachable ? "yes" : "<b>no</b>") << "</td><td>";
             if (!s.reachable && s.blockedBy >= 0) h << "#" << s.blockedBy + 1 << " ";
-            if (!s.reachable) h << escapeHtml(s.reason);
+            if (!s.reachable) h << escapeMarkup(s.reason);
             h << "</td></tr>\n";
         }
     h << "</table>\n";

@@ -1,6 +1,7 @@
 // audit.bcfzip: the failing findings as BCF 2.1 topics (buildingSMART BIM Collaboration Format), written with
 // minizip. Each topic folder holds markup.bcf, viewpoint.bcfv and snapshot.png; bcf.version says 2.1.
 #include "audit/audit.h"
+#include "report/report_html.h"
 
 #include "report/views.h"
 
@@ -16,23 +17,6 @@
 namespace host {
 
 namespace {
-
-std::string xmlEscape(const std::string& s) {
-    std::string out;
-    for (char c : s) {
-        if (c == '<')
-            out += "&lt;";
-        else if (c == '>')
-            out += "&gt;";
-        else if (c == '&')
-            out += "&amp;";
-        else if (c == '"')
-            out += "&quot;";
-        else
-            out += c;
-    }
-    return out;
-}
 
 uint64_t mix(uint64_t x) {
     x += 0x9e3779b97f4a7c15ull;
@@ -103,10 +87,10 @@ std::string markup(const Finding& f, size_t number, const std::string& topic, co
     return "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
            "<Markup xmlns:xsi=\"http://www.w3.org/2001/XMLSchema-instance\">\n"
            "  <Topic Guid=\"" +
-           topic + "\" TopicType=\"Issue\" TopicStatus=\"Open\">\n    <Title>" + xmlEscape(title) +
+           topic + "\" TopicType=\"Issue\" TopicStatus=\"Open\">\n    <Title>" + escapeMarkup(title) +
            "</Title>\n    <Priority>Normal</Priority>\n    <Labels>" + findingKindName(f.kind) +
            "</Labels>\n    <CreationDate>" + date +
-           "</CreationDate>\n    <CreationAuthor>walkscan</CreationAuthor>\n    <Description>" + xmlEscape(desc) +
+           "</CreationDate>\n    <CreationAuthor>walkscan</CreationAuthor>\n    <Description>" + escapeMarkup(desc) +
            "</Description>\n  </Topic>\n  <Viewpoints Guid=\"" + viewpoint +
            "\">\n    <Viewpoint>viewpoint.bcfv</Viewpoint>\n    <Snapshot>snapshot.png</Snapshot>\n  </Viewpoints>\n"
            "</Markup>\n";

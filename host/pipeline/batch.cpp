@@ -2,6 +2,7 @@
 #include "pipeline/batch.h"
 
 #include "core/parse.h"
+#include "report/report_html.h"
 
 #include <algorithm>
 #include <atomic>
@@ -118,29 +119,6 @@ std::string csvField(const std::string& s) {
     std::string q = "\"";
     for (char c : s) q += c == '"' ? std::string("\"\"") : std::string(1, c);
     return q + "\"";
-}
-
-std::string htmlEscape(const std::string& s) {
-    std::string o;
-    for (char c : s) {
-        switch (c) {
-        case '<':
-            o += "&lt;";
-            break;
-        case '>':
-            o += "&gt;";
-            break;
-        case '&':
-            o += "&amp;";
-            break;
-        case '"':
-            o += "&quot;";
-            break;
-        default:
-            o += c;
-        }
-    }
-    return o;
 }
 
 Status writeWhole(const fs::path& path, const std::string& text) {
@@ -516,10 +494,10 @@ std::string batchHtml(const std::vector<BatchRowResult>& rows) {
         auto cell = [&](const std::string& v) { return "<td>" + (r.ok ? v : std::string()) + "</td>"; };
         h += "<tr class=\"" + cls + "\"><td>" + std::to_string(i + 1) + "</td><td class=t>" +
              (r.folder.empty()
-                  ? htmlEscape(r.row.name)
-                  : "<a href=\"" + htmlEscape(r.folder) + "/metrics.json\">" + htmlEscape(r.row.name) + "</a>") +
-             "</td><td class=t>" + htmlEscape(r.row.source) + "</td><td class=t>" + htmlEscape(r.row.profile) +
-             "</td><td class=t>" + (r.reached ? "yes" : "no") + "</td><td class=t>" + htmlEscape(r.reason) + "</td>" +
+                  ? escapeMarkup(r.row.name)
+                  : "<a href=\"" + escapeMarkup(r.folder) + "/metrics.json\">" + escapeMarkup(r.row.name) + "</a>") +
+             "</td><td class=t>" + escapeMarkup(r.row.source) + "</td><td class=t>" + escapeMarkup(r.row.profile) +
+             "</td><td class=t>" + (r.reached ? "yes" : "no") + "</td><td class=t>" + escapeMarkup(r.reason) + "</td>" +
              cell(fmt(r.length, 2)) + cell(std::to_string(r.steps)) + cell(fmt(r.duration, 2)) + cell(fmt(r.speed, 2)) +
              cell(std::to_string(r.barriers)) + cell(fmt(r.narrowest, 2)) + "<td>" +
              (r.jointRmsDeg ? fmt(*r.jointRmsDeg, 1) : "") + "</td><td>" +
@@ -534,13 +512,13 @@ std::string batchHtml(const std::vector<BatchRowResult>& rows) {
     for (const auto& [profile, idx] : byProfile) {
         const int barH = 18, w = 520, left = 160;
         const int height = barH * static_cast<int>(idx.size()) + 30;
-        h += "<h2>profile " + htmlEscape(profile) + ": speed per walk (m/s)</h2>\n<svg width=\"" +
+        h += "<h2>profile " + escapeMarkup(profile) + ": speed per walk (m/s)</h2>\n<svg width=\"" +
              std::to_string(w + left + 60) + "\" height=\"" + std::to_string(height) + "\">\n";
         for (size_t k = 0; k < idx.size(); ++k) {
             const auto& r = rows[idx[k]];
             const int y = static_cast<int>(k) * barH + 4;
             const double len = r.ok ? r.speed / vmax * w : 0;
-            h += "<text x=\"0\" y=\"" + std::to_string(y + 13) + "\" font-size=\"12\">" + htmlEscape(r.row.name) +
+            h += "<text x=\"0\" y=\"" + std::to_string(y + 13) + "\" font-size=\"12\">" + escapeMarkup(r.row.name) +
                  "</text><rect x=\"" + std::to_string(left) + "\" y=\"" + std::to_string(y) + "\" width=\"" +
                  fmt(len, 1) + "\" height=\"" + std::to_string(barH - 4) + "\" fill=\"" +
                  (r.reached ? "#4a8"

@@ -10,9 +10,7 @@
 
 namespace host {
 
-namespace {
-
-std::string escape(const std::string& s) {
+std::string escapeMarkup(const std::string& s) {
     std::string out;
     for (char c : s) {
         switch (c) {
@@ -35,6 +33,8 @@ std::string escape(const std::string& s) {
     return out;
 }
 
+namespace {
+
 std::string fmt(double v, int decimals = 3) {
     char buf[64];
     std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
@@ -43,9 +43,9 @@ std::string fmt(double v, int decimals = 3) {
 
 std::string jsonCell(const nlohmann::json& v) {
     if (v.is_number_float()) return fmt(v.get<double>(), 3);
-    if (v.is_string()) return escape(v.get<std::string>());
-    if (v.is_array() && v.size() > 8) return escape(std::to_string(v.size()) + " values");
-    return escape(v.dump());
+    if (v.is_string()) return escapeMarkup(v.get<std::string>());
+    if (v.is_array() && v.size() > 8) return escapeMarkup(std::to_string(v.size()) + " values");
+    return escapeMarkup(v.dump());
 }
 
 const char* STYLE = R"(body{font-family:DejaVu Sans,Helvetica,Arial,sans-serif;margin:24px;color:#222;max-width:1500px}
@@ -118,15 +118,15 @@ void writeWalkTables(std::ostringstream& h, const ReportData& d) {
         h << "<h2>Metrics</h2>\n<table><tr><th class=l>metric</th><th>value</th></tr>\n";
         for (auto& [k, v] : d.metrics.items()) {
             if (v.is_object() || (v.is_array() && !v.empty() && v[0].is_object())) continue;
-            h << "<tr><td class=l>" << escape(k) << "</td><td>" << jsonCell(v) << "</td></tr>\n";
+            h << "<tr><td class=l>" << escapeMarkup(k) << "</td><td>" << jsonCell(v) << "</td></tr>\n";
         }
         h << "</table>\n";
         if (d.metrics.contains("joint_differences_to_clip") && d.metrics["joint_differences_to_clip"].is_object()) {
             h << "<h3>Joint-angle differences to the reference clip</h3>\n<table><tr><th class=l>DOF</th><th>max "
                  "(deg)</th><th>RMS (deg)</th></tr>\n";
             for (auto& [dof, j] : d.metrics["joint_differences_to_clip"].items())
-                h << "<tr><td class=l>" << escape(dof) << "</td><td>" << fmt(j.value("max_deg", 0.0), 2) << "</td><td>"
-                  << fmt(j.value("rms_deg", 0.0), 2) << "</td></tr>\n";
+                h << "<tr><td class=l>" << escapeMarkup(dof) << "</td><td>" << fmt(j.value("max_deg", 0.0), 2)
+                  << "</td><td>" << fmt(j.value("rms_deg", 0.0), 2) << "</td></tr>\n";
             h << "</table>\n";
         }
     }
@@ -143,7 +143,7 @@ void writeWalkTables(std::ostringstream& h, const ReportData& d) {
         h << "<h3>Steps by mode</h3>\n<table><tr><th class=l>mode</th><th>steps</th><th>max slip (mm)</th><th>max "
              "penetration (mm)</th><th>max float (mm)</th></tr>\n";
         for (const auto& [mode, m] : modes)
-            h << "<tr><td class=l>" << escape(mode) << "</td><td>" << fmt(m[0], 0) << "</td><td>" << fmt(m[1], 1)
+            h << "<tr><td class=l>" << escapeMarkup(mode) << "</td><td>" << fmt(m[0], 0) << "</td><td>" << fmt(m[1], 1)
               << "</td><td>" << fmt(m[2], 1) << "</td><td>" << fmt(m[3], 1) << "</td></tr>\n";
         h << "</table>\n";
     }
@@ -155,14 +155,15 @@ void writeWalkTables(std::ostringstream& h, const ReportData& d) {
             std::map<std::string, int> count;
             if (w.metrics.contains("per_step"))
                 for (const auto& s : w.metrics["per_step"]) count[s.value("mode", std::string("level"))]++;
-            h << "<tr><td class=l>" << escape(w.name) << "</td><td>"
-              << (w.metrics.value("reached_goal", false) ? "yes" : "no: " + escape(w.metrics.value("stop_reason", "")))
+            h << "<tr><td class=l>" << escapeMarkup(w.name) << "</td><td>"
+              << (w.metrics.value("reached_goal", false) ? "yes"
+                                                         : "no: " + escapeMarkup(w.metrics.value("stop_reason", "")))
               << "</td><td>" << w.metrics.value("steps", 0) << "</td><td>" << count["level"] << "</td><td>"
               << count["stairs_up"] << "</td><td>" << count["stairs_down"] << "</td><td>"
               << count["ramp_up"] + count["ramp_down"] << "</td><td>" << fmt(w.metrics.value("penetration_mm", 0.0), 1)
               << "</td><td>" << fmt(w.metrics.value("float_mm", 0.0), 1) << "</td><td>"
-              << fmt(w.metrics.value("foot_slip_mm", 0.0), 1) << "</td><td class=l><a href=\"" << escape(w.folder)
-              << "/metrics.json\">" << escape(w.folder) << "/</a></td></tr>\n";
+              << fmt(w.metrics.value("foot_slip_mm", 0.0), 1) << "</td><td class=l><a href=\"" << escapeMarkup(w.folder)
+              << "/metrics.json\">" << escapeMarkup(w.folder) << "/</a></td></tr>\n";
         }
         h << "</table>\n";
     }
@@ -197,7 +198,7 @@ void writeGraphTables(std::ostringstream& h, const ReportData& d) {
     if (d.route) {
         h << "<h2>Paths</h2>\n";
         if (!d.route->reachable)
-            h << "<p><b>Not reachable:</b> " << escape(d.route->reason) << "</p>\n";
+            h << "<p><b>Not reachable:</b> " << escapeMarkup(d.route->reason) << "</p>\n";
         else {
             h << "<table><tr><th class=l>path</th><th>length (m)</th><th>turns (rad)</th><th>stairs (m)</th>"
                  "<th>barriers</th><th>narrowest (m)</th><th>cost</th></tr>\n";
@@ -225,17 +226,17 @@ Result<std::vector<std::string>> writeReport(Context& ctx, const ReportData& d, 
 
     // 2. The page.
     std::ostringstream h;
-    h << "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>" << escape(d.title)
+    h << "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>" << escapeMarkup(d.title)
       << "</title>\n<style>" << STYLE << "</style></head><body>\n";
-    h << "<h1>" << escape(d.title) << "</h1>\n<p>Scene: <b>" << escape(d.scene) << "</b>. Subject: <b>"
-      << escape(d.subject) << "</b>. Model built on: <b>" << escape(d.device) << "</b>.</p>\n";
+    h << "<h1>" << escapeMarkup(d.title) << "</h1>\n<p>Scene: <b>" << escapeMarkup(d.scene) << "</b>. Subject: <b>"
+      << escapeMarkup(d.subject) << "</b>. Model built on: <b>" << escapeMarkup(d.device) << "</b>.</p>\n";
 
     h << "<h2>Stage timings</h2>\n<table><tr><th class=l>stage</th><th>seconds</th><th>share</th></tr>\n";
     double total = 0;
     for (const auto& t : d.timings)
         if (!t.isPhase()) total += t.seconds; // a phase is inside its stage's time
     for (const auto& t : d.timings)
-        h << "<tr><td class=l>" << escape(t.stage) << "</td><td>" << fmt(t.seconds, 4) << "</td><td>"
+        h << "<tr><td class=l>" << escapeMarkup(t.stage) << "</td><td>" << fmt(t.seconds, 4) << "</td><td>"
           << fmt(total > 0 ? 100 * t.seconds / total : 0, 1) << " %</td></tr>\n";
     h << "<tr><th class=l>total</th><th>" << fmt(total, 4) << "</th><th></th></tr></table>\n";
 
@@ -263,10 +264,11 @@ Result<std::vector<std::string>> writeReport(Context& ctx, const ReportData& d, 
     writeGraphTables(h, d);
     if (!d.files.empty()) {
         h << "<h2>Files</h2>\n<ul>\n";
-        for (const auto& f : d.files) h << "<li><a href=\"" << escape(f) << "\">" << escape(f) << "</a></li>\n";
+        for (const auto& f : d.files)
+            h << "<li><a href=\"" << escapeMarkup(f) << "\">" << escapeMarkup(f) << "</a></li>\n";
         h << "</ul>\n";
     }
-    for (const auto& n : d.notes) h << "<p class=note>" << escape(n) << "</p>\n";
+    for (const auto& n : d.notes) h << "<p class=note>" << escapeMarkup(n) << "</p>\n";
     h << "</body></html>\n";
     std::ofstream f(dir / "report.html");
     if (!f) return Error::runtime("report: cannot write " + (dir / "report.html").string());

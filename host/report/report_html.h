@@ -18,6 +18,9 @@
 
 namespace host {
 
+/// Text made safe inside HTML or XML (element text and quoted attribute values): < > & " as entities.
+std::string escapeMarkup(const std::string& s);
+
 struct ReportData {
     std::string title = "walkscan report";
     std::string scene;                ///< scan files or the built-in scene's name
