@@ -274,6 +274,49 @@ bool straightenFlight(const StairLine& line, const std::vector<double>& floorCle
     return false;
 }
 
+// 1. Targets: band points closer to a wall than `required` climb the clearance gradient (a few steps each). Each
+// point may not end closer to a wall than the path itself took it (or than `required`): floorClear.
+void pushTargets(const TrajectoryConfig& cfg, const std::vector<glm::dvec3>& band, const FreeSpace& space,
+                 double required, std::vector<glm::dvec3>& target, std::vector<double>& floorClear) {
+    const size_t n = band.size();
+    target = band;
+    floorClear.assign(n, 0.0);
+    for (size_t i = 0; i < n; ++i) {
+        glm::dvec3 g;
+        double c = space.clearanceAscent(target[i], g);
+        floorClear[i] = std::min(required, c);
+        if (i == 0 || i + 1 == n) continue; // the ends stay where the walker starts and stops
+        for (int step = 0; step < cfg.pushSteps && c < required; ++step) {
+            if (g == glm::dvec3(0)) break;
+            const glm::dvec3 cand = target[i] + g * std::min(cfg.bandSpacing, required - c);
+            glm::dvec3 gc;
+            const double cc = space.clearanceAscent(cand, gc);
+            if (cc <= c) break;
+            target[i] = {cand.x, cand.y, target[i].z};
+            c = cc;
+            g = gc;
+        }
+        floorClear[i] = std::max(floorClear[i], std::min(required, c));
+    }
+}
+
+// 1b. Flights of stairs: their band points' targets on a straight line up the flight's axis; which points are.
+std::vector<char> flightTargets(const std::vector<glm::dvec3>& band, const std::vector<double>& floorClear,
+                                double required, const FreeSpace& space, std::vector<glm::dvec3>& target) {
+    const size_t n = band.size();
+    std::vector<double> bandS(n, 0.0), bandFloor(n);
+    for (size_t i = 0; i < n; ++i) {
+        if (i) bandS[i] = bandS[i - 1] + horizontal(band[i], band[i - 1]);
+        const auto fh = space.floorHeight(band[i]);
+        bandFloor[i] = fh ? *fh : band[i].z;
+    }
+    std::vector<char> onFlight(n, 0);
+    for (const auto& line : stairLines(band, bandFloor, bandS, space))
+        if (size_t from = 0, to = 0; straightenFlight(line, floorClear, required, space, target, from, to))
+            for (size_t i = from; i <= to; ++i) onFlight[i] = 1;
+    return onFlight;
+}
+
 } // namespace
 
 Result<Trajectory> optimiseTrajectory(Context& ctx, const TrajectoryConfig& cfg,
@@ -294,40 +337,14 @@ Result<Trajectory> optimiseTrajectory(Context& ctx, const TrajectoryConfig& cfg,
     std::vector<glm::dvec3> band = resample(waypoints, cfg.bandSpacing);
     const size_t n = band.size();
 
-    // 1. Targets: band points closer to a wall than `required` climb the clearance gradient (a few steps each).
-    //    Each point may not end closer to a wall than the path itself took it (or than `required`): floorClear.
-    std::vector<glm::dvec3> target = band;
-    std::vector<double> floorClear(n);
-    for (size_t i = 0; i < n; ++i) {
-        glm::dvec3 g;
-        double c = space.clearanceAscent(target[i], g);
-        floorClear[i] = std::min(required, c);
-        if (i == 0 || i + 1 == n) continue; // the ends stay where the walker starts and stops
-        for (int step = 0; step < cfg.pushSteps && c < required; ++step) {
-            if (g == glm::dvec3(0)) break;
-            const glm::dvec3 cand = target[i] + g * std::min(cfg.bandSpacing, required - c);
-            glm::dvec3 gc;
-            const double cc = space.clearanceAscent(cand, gc);
-            if (cc <= c) break;
-            target[i] = {cand.x, cand.y, target[i].z};
-            c = cc;
-            g = gc;
-        }
-        floorClear[i] = std::max(floorClear[i], std::min(required, c));
-    }
+    // 1. Targets off the walls, each with the clearance it promises.
+    std::vector<glm::dvec3> target;
+    std::vector<double> floorClear;
+    pushTargets(cfg, band, space, required, target, floorClear);
     if (ctx.isCancelled()) return Error::cancelled("trajectory: cancelled");
 
     // 1b. Flights of stairs: their band points on a straight line up the flight's axis, held there firmly.
-    std::vector<double> bandS(n, 0.0), bandFloor(n);
-    for (size_t i = 0; i < n; ++i) {
-        if (i) bandS[i] = bandS[i - 1] + horizontal(band[i], band[i - 1]);
-        const auto fh = space.floorHeight(band[i]);
-        bandFloor[i] = fh ? *fh : band[i].z;
-    }
-    std::vector<char> onFlight(n, 0);
-    for (const auto& line : stairLines(band, bandFloor, bandS, space))
-        if (size_t from = 0, to = 0; straightenFlight(line, floorClear, required, space, target, from, to))
-            for (size_t i = from; i <= to; ++i) onFlight[i] = 1;
+    const std::vector<char> onFlight = flightTargets(band, floorClear, required, space, target);
 
     // 2. Smoothing: x = argmin Σ w_i |x_i − t_i|² + Σ |x_{i−1} − 2x_i + x_{i+1}|², a symmetric pentadiagonal system
     //    solved exactly (banded Cholesky, O(n), one factor for x and y). w = (bandSpacing / smoothingLength)^4 gives
