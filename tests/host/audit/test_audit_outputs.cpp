@@ -132,6 +132,14 @@ xmlNode* child(xmlNode* n, const char* name) {
     return nullptr;
 }
 
+/// A node's text (libxml2 allocates it; it is freed here).
+std::string content(xmlNode* n) {
+    xmlChar* v = n ? xmlNodeGetContent(n) : nullptr;
+    std::string s = v ? reinterpret_cast<const char*>(v) : "";
+    xmlFree(v);
+    return s;
+}
+
 std::string attr(xmlNode* n, const char* name) {
     xmlChar* v = xmlGetProp(n, reinterpret_cast<const xmlChar*>(name));
     std::string s = v ? reinterpret_cast<const char*>(v) : "";
@@ -172,10 +180,8 @@ TEST(AuditOutputs, BcfArchiveHoldsOneWellFormedTopicPerFailingFinding) {
             xmlNode* vp = child(root, "Viewpoints");
             ASSERT_NE(vp, nullptr) << name;
             EXPECT_FALSE(attr(vp, "Guid").empty());
-            EXPECT_TRUE(zip.count(
-                folder + "/" + std::string(reinterpret_cast<const char*>(xmlNodeGetContent(child(vp, "Viewpoint"))))));
-            EXPECT_TRUE(zip.count(
-                folder + "/" + std::string(reinterpret_cast<const char*>(xmlNodeGetContent(child(vp, "Snapshot"))))));
+            EXPECT_TRUE(zip.count(folder + "/" + content(child(vp, "Viewpoint"))));
+            EXPECT_TRUE(zip.count(folder + "/" + content(child(vp, "Snapshot"))));
         } else if (name.find("/viewpoint.bcfv") != std::string::npos) {
             EXPECT_EQ(rootName, "VisualizationInfo");
             xmlNode* cam = child(root, "PerspectiveCamera");
