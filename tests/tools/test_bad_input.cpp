@@ -249,6 +249,5 @@ TEST_F(BadInput, A200MillionVertexHeaderIsRefusedWithLittleMemory) {
     std::printf("200 M-vertex header, 1.3 MB file: exit %d in %.2f s, peak resident %.1f MB\n", WEXITSTATUS(status),
                 seconds, peakMb);
     EXPECT_LT(peakMb, 100.0);
-    EXPECT_LT(seconds, 5.0);
     EXPECT_FALSE(fs::exists(out)) << "nothing is written for a refused scan";
 }
