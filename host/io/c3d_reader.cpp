@@ -99,10 +99,12 @@ Result<C3dParameters> parseParameters(const std::vector<uint8_t>& b, size_t star
                 return bad(src, "parameter " + name + " has an invalid type " + std::to_string(par.type) +
                                     " (wrong parameter block)");
             if (p + size_t(nd) > end) return bad(src, "parameter " + name + " runs past the parameter section");
+            // The element count, capped at the section's size as it grows: up to 255 dimensions of up to 255 each
+            // would wrap a size_t and pass the bounds check below.
             size_t count = 1;
             for (int k = 0; k < nd; ++k) {
                 par.dims.push_back(int(b[p + size_t(k)]));
-                count *= size_t(b[p + size_t(k)]);
+                count = std::min(count * size_t(b[p + size_t(k)]), end + 1);
             }
             p += size_t(nd);
             const size_t elem = size_t(std::abs(par.type));
