@@ -6,6 +6,7 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <iterator>
 #include <limits>
@@ -22,8 +23,9 @@ constexpr int SEAM_WIDTH = 2;
 /// Radius (m) around a station within which a blind spot's floor is looked for.
 constexpr double FLOOR_RADIUS = BLIND_RADIUS + 0.5;
 
-/// Around one station, within FLOOR_RADIUS: per column, bit 0 where its floor's height is seen, bit 1 where it is
-/// seen within FLOOR_BAND columns along y (the band of a search along x), bit 2 the same along x.
+/// Around one station, within FLOOR_RADIUS: per column, bit 0 where a walk span shows its floor's height, bit 3 where
+/// any point does, bit 1 where either is seen within FLOOR_BAND columns along y (the band of a search along x), bit 2
+/// the same along x.
 struct StationDisk {
     int x0 = 0, y0 = 0, w = 0, h = 0; ///< the box of columns
     std::vector<uint8_t> bits;
@@ -268,9 +270,13 @@ std::vector<float> stationFloors(const RawSpans& raw, const ColumnGrid& f, float
     return stationFloor;
 }
 
-// Each station's StationDisk: where its floor's height is seen around it.
+// Each station's StationDisk: where its floor's height is seen around it. Seen means a walk span at that height or
+// a point there that is no vertical face (|n_z| above cos 70°, or too few neighbours for a normal): near a scanner
+// the floor's points at a wall's foot and on the sparse scan lines other stations lay across the blind spot have no
+// upright normal (a corner, a line of points), yet they show the floor; a riser's or a wall's face does not.
 std::vector<StationDisk> stationDisks(const RawSpans& raw, const ColumnGrid& f, float mergeTol,
-                                      const std::vector<glm::vec3>& stations, const std::vector<float>& stationFloor) {
+                                      const std::vector<glm::vec3>& stations, const std::vector<float>& stationFloor,
+                                      const std::vector<glm::vec3>& points, const std::vector<glm::vec3>& normals) {
     const double cell = f.cell;
     std::vector<StationDisk> disks(stations.size());
     for (size_t k = 0; k < stations.size(); ++k) {
@@ -293,13 +299,32 @@ std::vector<StationDisk> stationDisks(const RawSpans& raw, const ColumnGrid& f, 
                 for (uint32_t i = raw.start[cc]; i < raw.start[cc + 1]; ++i)
                     if (std::abs(raw.z[i] - zf) <= mergeTol) dk.bits[size_t(yy) * size_t(dk.w) + size_t(xx)] = 1;
             }
+    }
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, points.size(), 1 << 16), [&](const tbb::blocked_range<size_t>& r) {
+        for (size_t i = r.begin(); i < r.end(); ++i) {
+            const glm::vec3& p = points[i];
+            const glm::vec3& n = normals[i];
+            if (std::abs(n.z) <= 0.34f && n != glm::vec3(0.f)) continue;
+            for (size_t k = 0; k < stations.size(); ++k) {
+                StationDisk& dk = disks[k];
+                if (dk.w == 0 || !(std::abs(p.z - stationFloor[k]) <= mergeTol)) continue;
+                const int xx = int(std::floor((double(p.x) - f.corner.x) / cell)) - dk.x0,
+                          yy = int(std::floor((double(p.y) - f.corner.y) / cell)) - dk.y0;
+                if (xx < 0 || yy < 0 || xx >= dk.w || yy >= dk.h) continue;
+                std::atomic_ref<uint8_t> bits(dk.bits[size_t(yy) * size_t(dk.w) + size_t(xx)]);
+                if (!(bits.load(std::memory_order_relaxed) & 8)) bits.fetch_or(8, std::memory_order_relaxed);
+            }
+        }
+    });
+    for (size_t k = 0; k < stations.size(); ++k) {
+        StationDisk& dk = disks[k];
         for (int yy = 0; yy < dk.h; ++yy)
             for (int xx = 0; xx < dk.w; ++xx) {
                 uint8_t& b = dk.bits[size_t(yy) * size_t(dk.w) + size_t(xx)];
                 for (int w = -FLOOR_BAND; w <= FLOOR_BAND; ++w) {
-                    if (yy + w >= 0 && yy + w < dk.h && (dk.bits[size_t(yy + w) * size_t(dk.w) + size_t(xx)] & 1))
+                    if (yy + w >= 0 && yy + w < dk.h && (dk.bits[size_t(yy + w) * size_t(dk.w) + size_t(xx)] & 9))
                         b |= 2;
-                    if (xx + w >= 0 && xx + w < dk.w && (dk.bits[size_t(yy) * size_t(dk.w) + size_t(xx + w)] & 1))
+                    if (xx + w >= 0 && xx + w < dk.w && (dk.bits[size_t(yy) * size_t(dk.w) + size_t(xx + w)] & 9))
                         b |= 4;
                 }
             }
@@ -405,7 +430,8 @@ void addSeams(const RawSpans& raw, const ColumnGrid& f, float step, float mergeT
 } // namespace
 
 HoleFills fillHoles(Context& ctx, const NavGraphConfig& cfg, const RawSpans& raw, const ColumnGrid& grid,
-                    float mergeTol, const std::vector<glm::vec3>& stations) {
+                    float mergeTol, const std::vector<glm::vec3>& stations, const std::vector<glm::vec3>& points,
+                    const std::vector<glm::vec3>& normals) {
     HoleFills out;
     const ColumnGrid& f = grid;
     const double cell = grid.cell;
@@ -413,7 +439,7 @@ HoleFills fillHoles(Context& ctx, const NavGraphConfig& cfg, const RawSpans& raw
     const float step = float(cfg.stepHeight), body = float(cfg.bodyHeight);
     out.count.assign(columns, 0);
     const std::vector<float> stationFloor = stationFloors(raw, f, mergeTol, stations);
-    const std::vector<StationDisk> disks = stationDisks(raw, f, mergeTol, stations, stationFloor);
+    const std::vector<StationDisk> disks = stationDisks(raw, f, mergeTol, stations, stationFloor, points, normals);
     const std::vector<uint8_t> nearStation = blindSpotColumns(f, stations);
     FillGrid fg{&raw, f.nx, f.ny, cell,      f.corner.x,    f.corner.y,   mergeTol, step, float(cfg.barrierMinHeight),
                 0,    0,    0,    &stations, &stationFloor, &nearStation, &disks};

@@ -53,7 +53,10 @@ struct HoleFills {
 
 /// Holes up to cfg.maxHoleWidth along x, y or a diagonal; under each station (local positions) its blind spot; then
 /// the seams next to fills. raw.run must be set. mergeTol: the height within which two spans are one surface.
+/// points, normals: all the model's points (local) and their normals, walk or not: where a station's floor is seen
+/// around its blind spot.
 HoleFills fillHoles(Context& ctx, const NavGraphConfig& cfg, const RawSpans& raw, const ColumnGrid& grid,
-                    float mergeTol, const std::vector<glm::vec3>& stations);
+                    float mergeTol, const std::vector<glm::vec3>& stations, const std::vector<glm::vec3>& points,
+                    const std::vector<glm::vec3>& normals);
 
 } // namespace host::navgraph_detail
