@@ -244,16 +244,24 @@ std::vector<StairLine> stairLines(const std::vector<glm::dvec3>& band, const std
 // The targets of one stair line: every steep point on it, at the nearest lateral place where all of them keep the
 // clearance the band promises, and the floor points before and after it as far out as they keep it too. False where
 // no lateral place within 1.5 m does; `from`, `to` are the points put on the line.
-bool straightenFlight(const StairLine& line, const std::vector<double>& floorClear, double required,
-                      const FreeSpace& space, std::vector<glm::dvec3>& target, size_t& from, size_t& to) {
+bool straightenFlight(const StairLine& line, const std::vector<double>& bandS, const std::vector<double>& floorClear,
+                      double required, const FreeSpace& space, std::vector<glm::dvec3>& target, size_t& from,
+                      size_t& to) {
     if (line.c1 < line.c0 + 2) return false;
     const glm::dvec2 d = line.dir, nrm(-d.y, d.x);
     glm::dvec2 mean(0.0);
     for (size_t i = line.c0; i <= line.c1; ++i) mean += glm::dvec2(target[i].x, target[i].y);
     mean /= double(line.c1 - line.c0 + 1);
+    // A steep point keeps its place along the line; a floor point before or after the flight is as far from the
+    // flight's end along the line as it is along the band, so the walker leaves the line (turns) only that far past
+    // the first or last riser, even where the band itself turns at the nosing.
+    const double along0 = glm::dot(glm::dvec2(target[line.c0].x, target[line.c0].y) - mean, d);
+    const double along1 = glm::dot(glm::dvec2(target[line.c1].x, target[line.c1].y) - mean, d);
     auto onLine = [&](size_t i, double offset) {
-        const glm::dvec2 q(target[i].x, target[i].y);
-        const glm::dvec2 x = mean + d * glm::dot(q - mean, d) + nrm * offset;
+        double along = glm::dot(glm::dvec2(target[i].x, target[i].y) - mean, d);
+        if (i < line.c0) along = along0 - (bandS[line.c0] - bandS[i]);
+        if (i > line.c1) along = along1 + (bandS[i] - bandS[line.c1]);
+        const glm::dvec2 x = mean + d * along + nrm * offset;
         return glm::dvec3(x.x, x.y, target[i].z);
     };
     auto keeps = [&](size_t i, double offset) {
@@ -312,7 +320,7 @@ std::vector<char> flightTargets(const std::vector<glm::dvec3>& band, const std::
     }
     std::vector<char> onFlight(n, 0);
     for (const auto& line : stairLines(band, bandFloor, bandS, space))
-        if (size_t from = 0, to = 0; straightenFlight(line, floorClear, required, space, target, from, to))
+        if (size_t from = 0, to = 0; straightenFlight(line, bandS, floorClear, required, space, target, from, to))
             for (size_t i = from; i <= to; ++i) onFlight[i] = 1;
     return onFlight;
 }
