@@ -148,14 +148,14 @@ std::optional<StairPlan> Walker::planStairStep(const Polyline& path, double& lev
         };
         // The height the sole rests at (the highest walk point within 2 cm of the tread's height under it), or
         // nullopt where it does not fit.
-        auto fits = [&](const glm::dvec3& h) -> std::optional<double> {
+        auto fits = [&](const glm::dvec3& h, bool needHeel) -> std::optional<double> {
             const auto sole = soleAt(h);
             double top = -1e300;
             for (int k = 0; k < 3; ++k) {
                 const auto hz = m_query.surfaceHeight(sole[size_t(k)], k == HEEL ? 0.05 : 0.035, 0.02, 0.02);
                 if (hz)
                     top = std::max(top, *hz);
-                else if (k < 2)
+                else if (k == 1 || (k == HEEL && needHeel))
                     return std::nullopt;
             }
             for (int k = 0; k < 3; ++k) {
@@ -165,15 +165,22 @@ std::optional<StairPlan> Walker::planStairStep(const Polyline& path, double& lev
             }
             return top;
         };
+        // Where no place gives the heel its walk point too (a tread shorter than the foot with its margins, sparse
+        // points at the nosing), the nearest place with the ball on the tread and no sole point under a higher one:
+        // the heel over the nosing, as people climb, rather than the toe in the riser.
         bool fitted = false;
-        for (int k = 0; k <= 24 && !fitted; ++k) {
-            const double d = 0.01 * double((k + 1) / 2) * (k % 2 ? 1.0 : -1.0);
-            if (const auto top = fits(heel + f * d)) {
-                heel += f * d;
-                heel.z = *top;
-                fitted = true;
+        for (int pass = 0; pass < 2 && !fitted; ++pass)
+            for (int k = 0; k <= 24 && !fitted; ++k) {
+                const double d = 0.01 * double((k + 1) / 2) * (k % 2 ? 1.0 : -1.0);
+                if (const auto top = fits(heel + f * d, pass == 0)) {
+                    heel += f * d;
+                    heel.z = *top;
+                    fitted = true;
+                    if (pass == 1)
+                        plan.note = "no place within 12 cm lets the whole sole rest on this surface clear of the next "
+                                    "riser; the heel overhangs the nosing";
+                }
             }
-        }
         if (!fitted)
             plan.note = "no place within 12 cm lets the whole sole rest on this surface clear of the next riser; "
                         "the planned place taken";
@@ -186,8 +193,10 @@ std::optional<StairPlan> Walker::planStairStep(const Polyline& path, double& lev
     // The trailing foot stands across a riser from the stance foot (the step after the top or the bottom of a
     // flight): the swing leg leaves its tread as on the stairs, for a footprint on the stance foot's surface.
     const double dzFeet = sf.sole[HEEL].z - tf.sole[BALL].z;
+    // The level room before a riser ends 5 cm short of it: the 3 cm around a sole point in which a walk point counts
+    // as under it, and the 2 cm by which the profile may place a riser early or late.
     const double roomEnd = size_t(seg) + 1 < T.segments.size() && T.riserAfter[size_t(seg)] != 0.0
-                               ? g.s1 - 0.03
+                               ? g.s1 - 0.05
                                : std::numeric_limits<double>::infinity();
     if (roomEnd - L >= sHeel + minLevel) {
         levelCap = roomEnd - sHeel;
