@@ -172,6 +172,55 @@ TEST(PhantomPassage, AGapInTheFloorPointsIsNoNarrowPassage) {
         }
 }
 
+// A landing at the top of a flight, 1.6 m wide between walls, with a scanner 1.5 m above it: its blind spot (1 m round)
+// spans the landing from wall to wall, and the floor there shows only in the strips at the walls' feet, whose points
+// have no upright normal (the corner). Along x the blind spot has the flight on one side, so only the strips
+// enclose it: the landing is filled, the graph crosses it, and a node there has the walls' clearance.
+TEST(BlindSpot, AFloorSeenOnlyAtTheWallsFeetIsFilledUnderTheScanner) {
+    testsupport::SyntheticModel g(0.05);
+    for (int k = 0; k < 4; ++k) { // a flight up to the landing: treads 0.28 m, risers 0.16 m
+        const double x1 = 1.2 - 0.28 * k, z = 1.0 - 0.16 * (k + 1);
+        g.floor(x1 - 0.28, 0, x1, 1.6, z, 1 + k);
+        g.riserAcrossY(0, 1.6, x1, z, z + 0.16, false);
+    }
+    g.floor(1.2, 0, 4, 1.6, 1.0, 10); // the landing
+    g.solid(-0.2, -0.2, 4.2, 0, 0, 3);
+    g.solid(-0.2, 1.6, 4.2, 1.8, 0, 3);
+    g.solid(4, 0, 4.2, 1.6, 0, 3);
+    EnvironmentModel full = g.build();
+    const glm::vec3 station(2.0f, 0.8f, 2.5f);
+    EnvironmentModel model = full;
+    model.points.clear(), model.normals.clear(), model.isWalk.clear(), model.surfaceId.clear();
+    for (size_t i = 0; i < full.points.size(); ++i) {
+        const glm::vec3 p = full.points[i];
+        const float r = std::hypot(p.x - station.x, p.y - station.y);
+        if (r < 1.0f && std::abs(p.z - 1.0f) < 0.03f && full.isWalk[i]) {
+            if (p.y > 0.05f && p.y < 1.55f) continue; // unseen
+            model.points.push_back(p);                // the wall's foot: the floor, with the corner's tilted normal
+            model.normals.push_back(glm::normalize(glm::vec3(0, p.y < 0.8f ? 1 : -1, 1)));
+            model.isWalk.push_back(0);
+            model.surfaceId.push_back(-1);
+            continue;
+        }
+        model.points.push_back(p), model.normals.push_back(full.normals[i]);
+        model.isWalk.push_back(full.isWalk[i]), model.surfaceId.push_back(full.surfaceId[i]);
+    }
+    model.scannerOrigins.push_back(glm::dvec3(station));
+    Context ctx;
+    auto graph = buildNavGraph(ctx, NavGraphConfig{}, model);
+    ASSERT_TRUE(graph.ok()) << graph.error().message;
+    NodeLocator loc(*graph);
+    const int32_t a = loc.nearest({0.8, 0.8, 0.68}), b = loc.nearest({3.6, 0.8, 1.0});
+    ASSERT_GE(a, 0);
+    ASSERT_GE(b, 0);
+    EXPECT_EQ(graph->nodes[size_t(a)].component, graph->nodes[size_t(b)].component) << "the landing is crossed";
+    float best = 0;
+    for (const auto& n : graph->nodes)
+        if (std::hypot(n.position.x - 2.0f, n.position.y - 0.8f) < 0.3f && std::abs(n.position.z - 1.0f) < 0.05f)
+            best = std::max(best, n.radius);
+    EXPECT_GE(best, 0.5f) << "the node under the scanner keeps the walls' clearance (0.8 m)";
+}
+
 // The narrow preset snapped to a 5 cm lattice (one point per occupied cell, no normals): the model picks 5 cm voxels
 // from the spacing, each room's floor is one walk surface and every adult truth pair gets the truth's answer. (What the
 // normals cost per voxel there against the raw scan is measured in the log, not asserted: timings are no test.)
