@@ -363,7 +363,7 @@ bool Walker::pinTrailingFoot(Side sw, TrailingFoot& t, DhmPosture& q, DhmPose& p
         DhmPosture x = q;
         x[size_t(toeSw)] = t.toe0 + pitch;
         double off = 1;
-        for (int it = 0; it < 2; ++it) {
+        for (int it = 0; it < 4 && off > 0.0003; ++it) {
             x = dhmLegIk(m_body, x, sw, ankle, &t.toe).posture;
             updateLeg(m_body, x, sw, pose);
             holdFootYaw(m_body, x, sw, t.yaw, m_geo, pose);
