@@ -455,8 +455,8 @@ void Walker::stairSwingFrame(StairStep& S, int i) {
 }
 
 // Clearance: where a sole sample passes closer than nosingClearance to a tread in mid-swing (or below one near its
-// ends), the path rises there by the shortfall, spread smoothly over ten frames either side and never beyond the
-// shortfall itself, to nothing at toe-off and at contact; the frames are solved again.
+// ends, up to the frame before contact), the path rises there by the shortfall, spread smoothly over ten frames either
+// side and never beyond the shortfall itself, to nothing at toe-off and at contact; the frames are solved again.
 void Walker::stairClearance(StairStep& S) {
     const Side sw = S.sw;
     double minClear = 1e9, lift = 0;
@@ -471,7 +471,7 @@ void Walker::stairClearance(StairStep& S) {
         std::array<double, FRAMES_PER_STEP> shortfall{};
         bool any = false;
         minClear = 1e9;
-        for (int i = S.iTo + 2; i <= 95; ++i) {
+        for (int i = S.iTo + 1; i < FRAMES_PER_STEP; ++i) {
             const double phi = double(i) * DPHI;
             const double lo = lowestOf(S.poses[size_t(i - 1)]);
             if (lo > 1e8) continue;
@@ -485,7 +485,7 @@ void Walker::stairClearance(StairStep& S) {
         for (int i = S.iTo + 1; i < FRAMES_PER_STEP; ++i) {
             double e = 0;
             const double bi = bump(double(i) * DPHI);
-            for (int j = std::max(S.iTo + 1, i - SPREAD); j <= std::min(95, i + SPREAD); ++j) {
+            for (int j = std::max(S.iTo + 1, i - SPREAD); j <= std::min(FRAMES_PER_STEP - 1, i + SPREAD); ++j) {
                 if (shortfall[size_t(j - 1)] <= 0) continue;
                 const double cc = std::cos(0.5 * PI * double(j - i) / double(SPREAD + 1));
                 const double bj = std::max(1e-3, bump(double(j) * DPHI));
