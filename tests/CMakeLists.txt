@@ -288,7 +288,7 @@ walkscan_add_cli_test(cli.batch_help RC 0 REGEX "model \\(or scan\\), subject, p
 # a 3-row manifest as a model job, a walk job array and a summary job. Skips visibly (77) where Slurm cannot start.
 add_test(NAME cli.batch_slurm COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/test_batch_slurm.sh
                                       $<TARGET_FILE:walkscan> ${CMAKE_BINARY_DIR}/test-output/batch-slurm)
-set_tests_properties(cli.batch_slurm PROPERTIES ENVIRONMENT "${WALKSCAN_TEST_VK_ENV}" TIMEOUT 120 SKIP_RETURN_CODE 77
+set_tests_properties(cli.batch_slurm PROPERTIES ENVIRONMENT "${WALKSCAN_TEST_VK_ENV}" TIMEOUT 180 SKIP_RETURN_CODE 77
     LABELS slurm)
 # The accessibility audit (host/audit): the built-in scenes against their truth, standards and the BCF archive read
 # back (minizip, libxml2), and the real room scan's plan (label data).

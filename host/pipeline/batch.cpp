@@ -217,7 +217,9 @@ Result<BatchSummary> runBatch(Context& ctx, const PipelineConfig& cfg, const std
                               const BatchOptions& options) {
     const fs::path out = options.out;
     std::error_code ec;
+    // The summary walks nothing, so it needs neither folder: it still runs where the model job could not make them.
     for (const char* sub : {"models", "walks"}) {
+        if (options.summaryOnly) break;
         fs::create_directories(out / sub, ec);
         if (ec) return Error::runtime("cannot create " + (out / sub).string() + ": " + ec.message());
     }
@@ -252,10 +254,16 @@ Result<BatchSummary> runBatch(Context& ctx, const PipelineConfig& cfg, const std
         modelNames[row.sourcePath] = std::string(num) + "-" + safeName(row.sourcePath.stem().string());
     }
     if (options.summaryOnly) {
+        // A row with neither a folder nor a recorded failure never ran: on Slurm, its array task was cancelled (the
+        // model job failed, slurm/model.failed says how) or killed before it could record why.
+        std::string notRun =
+            "not run: no walk folder and no recorded failure (see " + (out / "slurm").string() + "/*.out)";
+        if (std::ifstream m(out / "slurm" / "model.failed"); m && std::getline(m, notRun))
+            notRun = "not run: " + notRun;
         for (size_t i : todo) {
             auto& r = summary.rows[i];
             std::ifstream f(out / "failed" / (rows[i].name + ".txt"));
-            r.reason = "not run";
+            r.reason = notRun;
             if (f) std::getline(f, r.reason);
         }
         todo.clear();
@@ -439,20 +447,26 @@ std::string shellQuote(const std::string& s) {
 std::vector<std::pair<std::string, std::string>> batchSlurmScripts(const std::string& command, const fs::path& slurmDir,
                                                                    size_t rows, const std::string& partition) {
     auto script = [&](const std::string& name, const std::string& log, const std::string& extra,
-                      const std::string& mode) {
+                      const std::string& run) {
         std::string s = "#!/bin/bash\n# walkscan batch on Slurm: " + name + "\n#SBATCH --job-name=walkscan-" + name +
                         "\n#SBATCH --output=" + (slurmDir / log).string() + "\n#SBATCH --ntasks=1\n";
         if (!partition.empty()) s += "#SBATCH --partition=" + partition + "\n";
         s += extra;
-        s += "exec " + command + " " + mode + "\n";
+        s += run;
         return s;
     };
+    // The model job records its failure for the summary job (the walk array is then cancelled and records nothing).
+    const std::string failed = shellQuote((slurmDir / "model.failed").string());
+    const std::string modelRun = "rm -f " + failed + "\n" + command + " --models-only\n" + R"sh(rc=$?
+if [ "$rc" -ne 0 ]; then
+    echo "the model job $SLURM_JOB_ID failed with exit status $rc (its log: slurm/model-$SLURM_JOB_ID.out)" > )sh" +
+                                 failed + "\nfi\nexit \"$rc\"\n";
     return {
-        {"model.sbatch", script("model", "model-%j.out", "", "--models-only")},
+        {"model.sbatch", script("model", "model-%j.out", "", modelRun)},
         {"walks.sbatch",
          script("walks", "walks-%A_%a.out", "#SBATCH --array=0-" + std::to_string(rows == 0 ? 0 : rows - 1) + "\n",
-                "--row \"$SLURM_ARRAY_TASK_ID\"")},
-        {"summary.sbatch", script("summary", "summary-%j.out", "", "--summary-only")},
+                "exec " + command + " --row \"$SLURM_ARRAY_TASK_ID\"\n")},
+        {"summary.sbatch", script("summary", "summary-%j.out", "", "exec " + command + " --summary-only\n")},
     };
 }
 

@@ -72,7 +72,8 @@ struct BatchOptions {
     /// Only build (or reuse) the models of the rows not yet complete: the Slurm model job.
     bool modelsOnly = false;
     /// Walk nothing: summarise the rows as their folders (and DIR/failed/NNN-....txt, a failed row's reason) say,
-    /// and write batch.csv and batch.html. The Slurm summary job.
+    /// and write batch.csv and batch.html; a row with neither did not run (with DIR/slurm/model.failed's reason when
+    /// there is one). Creates neither DIR/models nor DIR/walks. The Slurm summary job.
     bool summaryOnly = false;
 };
 
@@ -90,8 +91,9 @@ Result<BatchSummary> runBatch(Context& ctx, const PipelineConfig& cfg, const std
 /// The sbatch scripts of a batch on Slurm: "model.sbatch" (builds the models), "walks.sbatch" (a job array, one task
 /// per row, SLURM_ARRAY_TASK_ID picks the row) and "summary.sbatch". `command` is the walkscan command line that runs
 /// the batch with the given manifest and options (absolute paths, shell-quoted); each script appends its mode
-/// (--models-only, --row $SLURM_ARRAY_TASK_ID, --summary-only). Logs go to DIR/slurm/NAME-%j.out (%A_%a for the
-/// array). `partition` empty: the cluster's default.
+/// (--models-only, --row $SLURM_ARRAY_TASK_ID, --summary-only). A model job that fails writes why (its job id and
+/// exit status) to DIR/slurm/model.failed, which the summary gives as the reason of every row that did not run.
+/// Logs go to DIR/slurm/NAME-%j.out (%A_%a for the array). `partition` empty: the cluster's default.
 std::vector<std::pair<std::string, std::string>> batchSlurmScripts(const std::string& command,
                                                                    const std::filesystem::path& slurmDir, size_t rows,
                                                                    const std::string& partition);

@@ -13,7 +13,7 @@ fail() {
     for f in "$T"/slurmctld.log "$T"/slurmd.log "$T"/out/slurm/*.out; do [ -f "$f" ] && { echo "== $f"; tail -20 "$f"; }; done
     exit 1
 }
-for c in munged slurmctld slurmd sbatch squeue sinfo; do
+for c in munged slurmctld slurmd sbatch scontrol squeue sinfo; do
     command -v "$c" > /dev/null || skip "'$c' not found (install slurm-wlm and munge: tools/install-deps.sh)"
 done
 [ "$(id -u)" -eq 0 ] || skip "a private slurmctld/slurmd needs root here (running as uid $(id -u))"
@@ -105,4 +105,23 @@ cat out/batch.csv
 [ "$(grep -c ',ok,yes,' out/batch.csv)" -eq 3 ] || fail "all three walks should reach the goal"
 [ "$(ls out/walks | wc -l)" -eq 3 ] || fail "expected 3 walk folders: $(ls out/walks)"
 ls out/slurm/walks-*.out > /dev/null 2>&1 || fail "no array task output"
+
+# A model job that fails outright (a file where its models folder goes): the walk array must not wait for ever on
+# afterok. It is cancelled, and the summary still runs and names the model job's failure in every row.
+mkdir -p broken/out && : > broken/out/models
+sed 's|^narrow.ply|../narrow.ply|' three.csv > broken/three.csv
+"$WS" batch broken/three.csv -o broken/out --density 200 --slurm --partition walkscan > broken-submit.log 2>&1 ||
+    fail "submit (failing model job): $(cat broken-submit.log)"
+cat broken-submit.log
+for _ in $(seq 1 240); do
+    [ -z "$(squeue -h 2> /dev/null)" ] && break
+    sleep 0.25
+done
+[ -z "$(squeue -h)" ] || fail "jobs still queued 60 s after a failed model job: $(squeue)"
+[ -s broken/out/batch.csv ] || fail "no batch.csv from the summary job after a failed model job"
+cat broken/out/batch.csv
+[ "$(tail -n +2 broken/out/batch.csv | wc -l)" -eq 3 ] || fail "batch.csv should have 3 rows after a failed model job"
+[ "$(grep -c 'not run: the model job [0-9]* failed with exit status 1' broken/out/batch.csv)" -eq 3 ] ||
+    fail "every row should name the model job's failure"
+[ ! -e broken/out/walks ] || fail "a walk task ran although the model job failed"
 echo "PASS"

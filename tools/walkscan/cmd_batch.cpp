@@ -16,24 +16,37 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// The job id `sbatch --parsable` prints ("ID" or "ID;CLUSTER").
-host::Result<std::string> sbatch(const std::string& args) {
-    const std::string cmd = "sbatch --parsable " + args + " 2>&1";
+// What a Slurm command prints (stdout and stderr, without the last newline); Runtime naming it when it fails.
+host::Result<std::string> slurmCommand(const std::string& cmdLine) {
+    const std::string cmd = cmdLine + " 2>&1";
     FILE* p = popen(cmd.c_str(), "r");
-    if (!p) return host::Error::runtime("cannot run sbatch");
+    if (!p) return host::Error::runtime("cannot run '" + cmdLine + "'");
     std::string text;
     char buf[512];
     while (std::fgets(buf, sizeof buf, p)) text += buf;
     const int rc = pclose(p);
     while (!text.empty() && (text.back() == '\n' || text.back() == '\r')) text.pop_back();
-    if (rc != 0) return host::Error::runtime("'" + cmd + "' failed: " + text);
-    const std::string id = text.substr(0, text.find(';'));
+    if (rc != 0) return host::Error::runtime("'" + cmdLine + "' failed: " + text);
+    return text;
+}
+
+// The job id `sbatch --parsable` prints ("ID" or "ID;CLUSTER").
+host::Result<std::string> sbatch(const std::string& args) {
+    const std::string cmd = "sbatch --parsable " + args;
+    auto text = slurmCommand(cmd);
+    if (!text) return text.error();
+    const std::string id = text->substr(0, text->find(';'));
     if (id.empty() || id.find_first_not_of("0123456789") != std::string::npos)
-        return host::Error::runtime("'" + cmd + "' printed no job id: " + text);
+        return host::Error::runtime("'" + cmd + "' printed no job id: " + *text);
     return id;
 }
 
-// --slurm: the scripts into DIR/slurm, then model job → walk array (afterok) → summary (afterany).
+// --slurm: the scripts into DIR/slurm, then model job → walk array (afterok) → summary (afterany of both). A model job
+// that fails outright would leave the array pending for ever on afterok (DependencyNeverSatisfied), and the summary
+// behind it: --kill-on-invalid-dep=yes cancels the array instead, and the summary, after both whatever their end,
+// reports the rows as not run with the model job's failure (DIR/slurm/model.failed). The model job is submitted held
+// and released once both are queued: one that failed before the array named it would make that sbatch refuse the
+// dependency.
 int submitSlurm(const ParsedArgs& parsed, size_t rows) {
     std::error_code ec;
     const fs::path out = fs::absolute(*parsed.get("output"));
@@ -55,17 +68,24 @@ int submitSlurm(const ParsedArgs& parsed, size_t rows) {
         fs::permissions(slurmDir / name, fs::perms::owner_exec, fs::perm_options::add, ec);
     }
     auto q = [&](const char* name) { return host::shellQuote((slurmDir / name).string()); };
-    auto model = sbatch(q("model.sbatch"));
+    auto model = sbatch("--hold " + q("model.sbatch"));
     if (!model) return fail("batch", model.error());
-    std::printf("submitted model job %s\n", model->c_str());
-    auto walks = sbatch("--dependency=afterok:" + *model + " " + q("walks.sbatch"));
+    std::printf("submitted model job %s (held until the jobs after it are queued)\n", model->c_str());
+    auto walks = sbatch("--dependency=afterok:" + *model + " --kill-on-invalid-dep=yes " + q("walks.sbatch"));
     if (!walks) return fail("batch", walks.error());
-    std::printf("submitted walk array job %s (%zu tasks, --dependency=afterok:%s)\n", walks->c_str(), rows,
-                model->c_str());
-    auto summary = sbatch("--dependency=afterany:" + *walks + " " + q("summary.sbatch"));
+    std::printf("submitted walk array job %s (%zu tasks, --dependency=afterok:%s, cancelled if that job fails)\n",
+                walks->c_str(), rows, model->c_str());
+    const std::string after = *model + ":" + *walks;
+    auto summary = sbatch("--dependency=afterany:" + after + " " + q("summary.sbatch"));
     if (!summary) return fail("batch", summary.error());
-    std::printf("submitted summary job %s (--dependency=afterany:%s); it writes %s\n", summary->c_str(), walks->c_str(),
+    std::printf("submitted summary job %s (--dependency=afterany:%s); it writes %s\n", summary->c_str(), after.c_str(),
                 (out / "batch.csv").string().c_str());
+    if (auto released = slurmCommand("scontrol release " + *model); !released)
+        return fail("batch", released.error().withContext("the model job " + *model +
+                                                          " stays held (release it with "
+                                                          "'scontrol release " +
+                                                          *model + "')"));
+    std::printf("released model job %s\n", model->c_str());
     return EXIT_OK;
 }
 
@@ -94,8 +114,9 @@ int cmdBatch(std::span<const std::string> args) {
         "and the others still run; the exit status is 0 then. A malformed manifest exits 2 naming the line.\n"
         "With --slurm the batch runs on a Slurm cluster: DIR/slurm/ gets model.sbatch (builds the models),\n"
         "walks.sbatch (a job array, one task per row, SLURM_ARRAY_TASK_ID picks the row; it starts after the model\n"
-        "job succeeds, --dependency=afterok) and summary.sbatch (after the walks, whatever their outcome), and they\n"
-        "are submitted with sbatch; the jobs' logs go to DIR/slurm/*.out. --row, --models-only and --summary-only\n"
+        "job succeeds, --dependency=afterok, and is cancelled if it fails) and summary.sbatch (after both, whatever\n"
+        "their outcome: a failed model job's rows are reported as not run, with its exit status), and they are\n"
+        "submitted with sbatch; the jobs' logs go to DIR/slurm/*.out. --row, --models-only and --summary-only\n"
         "are what those jobs run.",
         {{"output", "DIR", "output folder (required)", false, 'o'},
          {"jobs", "N", "walks run at once, threads (default 1)"},
