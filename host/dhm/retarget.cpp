@@ -299,18 +299,18 @@ RetargetReport measureRetargetError(const DhmMotion& motion, const ClipLandmarks
     return r;
 }
 
-Result<RetargetResult> retargetClip(Context& ctx, const RetargetConfig& cfg, const Clip& clip) {
-    ScopedTimer timer(ctx, "retarget");
-    auto lmr = clipLandmarks(clip);
-    if (!lmr) return lmr.error();
-    ClipLandmarks lm = std::move(*lmr);
-    if (lm.frameCount < 2)
-        return Error::badInput(clip.source + ": the clip needs at least 2 frames, it has " +
-                               std::to_string(lm.frameCount));
-    WS_TRY(fillGaps(lm, clip.source));
-    const size_t F = lm.frameCount;
+namespace {
 
-    // 1. Floor: the feet's lowest points (5th percentile, robust to single bad samples).
+// The heights the feet come down to (5th percentiles, robust to single bad samples) and the floor under them.
+struct FootLevels {
+    bool hasToes = false; ///< the clip has both toe joints
+    double ankleLow = 0, toeLow = 0;
+    double floorZ = 0;
+};
+
+// 1. Floor: the feet's lowest points (5th percentile, robust to single bad samples).
+FootLevels footLevels(const RetargetConfig& cfg, const ClipLandmarks& lm) {
+    const size_t F = lm.frameCount;
     std::vector<double> toeZ, ankleZ, tipZ, heelZ;
     const bool hasToes = lm.present[ix(P::ToeL)] && lm.present[ix(P::ToeR)];
     for (size_t f = 0; f < F; ++f)
@@ -331,18 +331,26 @@ Result<RetargetResult> retargetClip(Context& ctx, const RetargetConfig& cfg, con
         if (!heelZ.empty()) floorZ = std::min(floorZ, percentile(heelZ, 0.05));
         if (!lm.present[ix(P::HeelL)] && tipZ.empty()) floorZ = std::min(floorZ, toeLow - 0.015);
     }
-    lm.floorHeight = floorZ;
+    return {hasToes, ankleLow, toeLow, floorZ};
+}
 
-    // 2. The body: a first guess from anthropometry, then the clip's own segment geometry.
-    auto meanDist = [&](P a, P b) {
-        double s = 0;
-        for (size_t f = 0; f < F; ++f) s += glm::length(lm.at(f, a) - lm.at(f, b));
-        return s / double(F);
-    };
+// The mean distance between two landmarks over the clip's frames.
+double meanDistance(const ClipLandmarks& lm, P a, P b) {
+    double s = 0;
+    for (size_t f = 0; f < lm.frameCount; ++f) s += glm::length(lm.at(f, a) - lm.at(f, b));
+    return s / double(lm.frameCount);
+}
+
+// 2. The body: a first guess from anthropometry (the height from the legs, or the subject's given height), with the
+// neutral foot the clip shows.
+Result<DhmBody> firstGuessBody(const Clip& clip, const ClipLandmarks& lm, const FootLevels& lv, double& heightEst) {
+    auto meanDist = [&](P a, P b) { return meanDistance(lm, a, b); };
+    const double ankleLow = lv.ankleLow, toeLow = lv.toeLow, floorZ = lv.floorZ;
+    const bool hasToes = lv.hasToes;
     const double legL = 0.5 * (meanDist(P::HipL, P::KneeL) + meanDist(P::KneeL, P::AnkleL) +
                                meanDist(P::HipR, P::KneeR) + meanDist(P::KneeR, P::AnkleR));
     const double ankleH = std::max(0.02, ankleLow - floorZ);
-    double heightEst = (legL + ankleH) / 0.530;
+    heightEst = (legL + ankleH) / 0.530;
     if (clip.subject.height && *clip.subject.height > 0.5 && *clip.subject.height < 2.5)
         heightEst = *clip.subject.height;
     heightEst = std::clamp(heightEst, 0.6, 2.4);
@@ -358,75 +366,73 @@ Result<RetargetResult> retargetClip(Context& ctx, const RetargetConfig& cfg, con
             body.offset[ix(L.toe)] = V(len * std::sqrt(1 - sinB * sinB), 0, -len * sinB);
         }
     }
-    Calibration cal;
+    return body;
+}
 
-    // 3. First pass: segment frames with fallback twist references; then calibrate the clip-bone twist axes.
-    // Calibration and mean offsets need no more than a few hundred frames: long clips are sampled evenly.
-    std::vector<size_t> samples;
-    for (size_t f = 0, stride = std::max<size_t>(1, F / 240); f < F; f += stride) samples.push_back(f);
-    std::vector<FrameSolve> solves(samples.size());
-    {
-        Retargeter r0(lm, body, cal, false);
-        for (size_t i = 0; i < samples.size(); ++i) solves[i] = r0.solve(samples[i], i ? &solves[i - 1] : nullptr);
-    }
-    // Neutral foot splay: the toe joint's median sideways angle in the shank frame, so that the subtalar inversion
-    // centres on 0 instead of absorbing a constant toe-out.
-    if (hasToes) {
-        for (bool left : {true, false}) {
-            const LimbIds L = limb(left);
-            std::vector<double> psi;
-            for (size_t i = 0; i < samples.size(); ++i) {
-                const V d = solves[i].toeDirInShank[left ? 0 : 1];
-                psi.push_back(std::atan2(d.y, std::max(1e-6, d.x)));
-            }
-            const double ps = percentile(psi, 0.5);
-            V& o = body.offset[ix(L.toe)];
-            const double horiz = std::hypot(o.x, o.y);
-            o = V(horiz * std::cos(ps), horiz * std::sin(ps), o.z);
+// Neutral foot splay: the toe joint's median sideways angle in the shank frame, so that the subtalar inversion
+// centres on 0 instead of absorbing a constant toe-out.
+void splayToes(const std::vector<FrameSolve>& solves, const std::vector<size_t>& samples, DhmBody& body) {
+    for (bool left : {true, false}) {
+        const LimbIds L = limb(left);
+        std::vector<double> psi;
+        for (size_t i = 0; i < samples.size(); ++i) {
+            const V d = solves[i].toeDirInShank[left ? 0 : 1];
+            psi.push_back(std::atan2(d.y, std::max(1e-6, d.x)));
         }
+        const double ps = percentile(psi, 0.5);
+        V& o = body.offset[ix(L.toe)];
+        const double horiz = std::hypot(o.x, o.y);
+        o = V(horiz * std::cos(ps), horiz * std::sin(ps), o.z);
     }
-    if (lm.hasRotations) {
-        auto calibrate = [&](P p, auto&& wanted, auto&& use) {
-            V sum(0);
-            int n = 0;
-            for (size_t i = 0; i < samples.size(); ++i) {
-                if (!use(i)) continue;
-                sum += glm::conjugate(lm.rotationAt(samples[i], p)) * wanted(i);
-                ++n;
-            }
-            if (n > 0 && glm::length(sum) > 1e-9) {
-                cal.twistRef[ix(p)] = glm::normalize(sum);
-                cal.hasTwistRef[ix(p)] = true;
-            }
-        };
-        for (bool left : {true, false}) {
-            const LimbIds L = limb(left);
-            const int kd = L.kneeDof, ed = L.elDof;
-            calibrate(
-                L.hip, [&](size_t f) { return solves[f].seg[ix(L.hip)] * V(0, 1, 0); },
-                [&](size_t f) { return std::abs(solves[f].posture[size_t(kd)]) > 20 * PI / 180; });
-            if (lm.present[ix(L.sh)] && lm.present[ix(L.el)])
-                calibrate(
-                    L.sh, [&](size_t f) { return solves[f].seg[ix(L.sh)] * V(0, 1, 0); },
-                    [&](size_t f) { return std::abs(solves[f].posture[size_t(ed)]) > 20 * PI / 180; });
+}
+
+// 3. The clip-bone twist axes (skeleton clips), calibrated on the first pass's segment frames.
+void calibrateTwists(const ClipLandmarks& lm, const std::vector<FrameSolve>& solves, const std::vector<size_t>& samples,
+                     Calibration& cal) {
+    auto calibrate = [&](P p, auto&& wanted, auto&& use) {
+        V sum(0);
+        int n = 0;
+        for (size_t i = 0; i < samples.size(); ++i) {
+            if (!use(i)) continue;
+            sum += glm::conjugate(lm.rotationAt(samples[i], p)) * wanted(i);
+            ++n;
         }
-        // Pelvis: the mean horizontal forward direction, as an axis of the clip's pelvis bone.
+        if (n > 0 && glm::length(sum) > 1e-9) {
+            cal.twistRef[ix(p)] = glm::normalize(sum);
+            cal.hasTwistRef[ix(p)] = true;
+        }
+    };
+    for (bool left : {true, false}) {
+        const LimbIds L = limb(left);
+        const int kd = L.kneeDof, ed = L.elDof;
         calibrate(
-            P::Pelvis, [&](size_t i) { return solves[i].seg[ix(P::Pelvis)] * V(1, 0, 0); },
-            [](size_t) { return true; });
-        if (lm.present[ix(P::Lumbar)]) {
+            L.hip, [&](size_t f) { return solves[f].seg[ix(L.hip)] * V(0, 1, 0); },
+            [&](size_t f) { return std::abs(solves[f].posture[size_t(kd)]) > 20 * PI / 180; });
+        if (lm.present[ix(L.sh)] && lm.present[ix(L.el)])
             calibrate(
-                P::Lumbar, [&](size_t f) { return solves[f].seg[ix(P::Lumbar)] * V(0, 1, 0); },
-                [](size_t) { return true; });
-            calibrate(
-                P::Neck, [&](size_t f) { return solves[f].seg[ix(P::Thorax)] * V(0, 1, 0); },
-                [](size_t) { return true; });
-        }
+                L.sh, [&](size_t f) { return solves[f].seg[ix(L.sh)] * V(0, 1, 0); },
+                [&](size_t f) { return std::abs(solves[f].posture[size_t(ed)]) > 20 * PI / 180; });
     }
+    // Pelvis: the mean horizontal forward direction, as an axis of the clip's pelvis bone.
+    calibrate(
+        P::Pelvis, [&](size_t i) { return solves[i].seg[ix(P::Pelvis)] * V(1, 0, 0); }, [](size_t) { return true; });
+    if (lm.present[ix(P::Lumbar)]) {
+        calibrate(
+            P::Lumbar, [&](size_t f) { return solves[f].seg[ix(P::Lumbar)] * V(0, 1, 0); },
+            [](size_t) { return true; });
+        calibrate(
+            P::Neck, [&](size_t f) { return solves[f].seg[ix(P::Thorax)] * V(0, 1, 0); }, [](size_t) { return true; });
+    }
+}
 
-    // 4. The body's offsets are the clip's mean geometry in the segment frames. Points on a segment's long axis do
-    // not depend on the twist references, so the first pass's frames serve (the heel, which does, comes last).
-    if (ctx.isCancelled()) return Error::cancelled();
+// 4. The body's offsets are the clip's mean geometry in the segment frames. Points on a segment's long axis do
+// not depend on the twist references, so the first pass's frames serve (the heel, which does, comes last).
+void fitBodyOffsets(const ClipLandmarks& lm, const std::vector<FrameSolve>& solves, const std::vector<size_t>& samples,
+                    const FootLevels& lv, DhmBody& body) {
+    const size_t F = lm.frameCount;
+    auto meanDist = [&](P a, P b) { return meanDistance(lm, a, b); };
+    const double toeLow = lv.toeLow;
+    const double ankleH = std::max(0.02, lv.ankleLow - lv.floorZ);
     auto setOffset = [&](P p, P parentSeg, P parentPoint) {
         if (lm.present[ix(p)] && lm.present[ix(parentPoint)])
             body.offset[ix(p)] = meanOffset(lm, solves, samples, p, parentSeg, parentPoint);
@@ -461,7 +467,79 @@ Result<RetargetResult> retargetClip(Context& ctx, const RetargetConfig& cfg, con
             if (lm.present[ix(L.hand)]) body.offset[ix(L.hand)] = V(0, 0, -meanDist(L.hand, L.wr));
         }
     }
-    body.soleHeight = ankleH;
+}
+
+// The heel markers (C3D) are fixed in the foot frame of the final pass.
+void fitHeelMarkers(const ClipLandmarks& lm, const std::vector<DhmPosture>& frames, DhmBody& body) {
+    const size_t F = lm.frameCount;
+    for (bool left : {true, false}) {
+        const LimbIds L = limb(left);
+        if (!lm.present[ix(L.heel)]) continue;
+        V sum(0);
+        for (size_t f = 0; f < F; ++f) {
+            const DhmPose pose = dhmForwardKinematics(body, frames[f]);
+            sum += glm::conjugate(pose.rotation[ix(L.ankle)]) * (lm.at(f, L.heel) - pose.position[ix(L.ankle)]);
+        }
+        body.offset[ix(L.heel)] = sum / double(F);
+    }
+}
+
+// How often and how far the joint angles leave their range of motion.
+void countRangeExcess(const DhmMotion& motion, RetargetReport& report) {
+    std::array<double, DHM_DOFS> worst{};
+    for (const auto& q : motion.frames) {
+        const auto e = dhmRangeExcess(q);
+        bool any = false;
+        for (int d = 6; d < DHM_DOFS; ++d) {
+            if (e[size_t(d)] > 1e-9) any = true;
+            worst[size_t(d)] = std::max(worst[size_t(d)], e[size_t(d)]);
+        }
+        if (any) ++report.framesOutsideRange;
+    }
+    const long wd = std::max_element(worst.begin(), worst.end()) - worst.begin();
+    if (worst[size_t(wd)] > 0) report.worstDofOutsideRange = dhmDofInfo(int(wd)).name;
+}
+
+} // namespace
+
+Result<RetargetResult> retargetClip(Context& ctx, const RetargetConfig& cfg, const Clip& clip) {
+    ScopedTimer timer(ctx, "retarget");
+    auto lmr = clipLandmarks(clip);
+    if (!lmr) return lmr.error();
+    ClipLandmarks lm = std::move(*lmr);
+    if (lm.frameCount < 2)
+        return Error::badInput(clip.source + ": the clip needs at least 2 frames, it has " +
+                               std::to_string(lm.frameCount));
+    WS_TRY(fillGaps(lm, clip.source));
+    const size_t F = lm.frameCount;
+
+    // 1. Floor.
+    const FootLevels levels = footLevels(cfg, lm);
+    lm.floorHeight = levels.floorZ;
+
+    // 2. The body: a first guess from anthropometry, then the clip's own segment geometry.
+    double heightEst = 0;
+    auto bodyR = firstGuessBody(clip, lm, levels, heightEst);
+    if (!bodyR) return bodyR.error();
+    DhmBody body = std::move(*bodyR);
+    Calibration cal;
+
+    // 3. First pass: segment frames with fallback twist references; then calibrate the clip-bone twist axes.
+    // Calibration and mean offsets need no more than a few hundred frames: long clips are sampled evenly.
+    std::vector<size_t> samples;
+    for (size_t f = 0, stride = std::max<size_t>(1, F / 240); f < F; f += stride) samples.push_back(f);
+    std::vector<FrameSolve> solves(samples.size());
+    {
+        Retargeter r0(lm, body, cal, false);
+        for (size_t i = 0; i < samples.size(); ++i) solves[i] = r0.solve(samples[i], i ? &solves[i - 1] : nullptr);
+    }
+    if (levels.hasToes) splayToes(solves, samples, body);
+    if (lm.hasRotations) calibrateTwists(lm, solves, samples, cal);
+
+    // 4. The body's offsets from the clip's mean geometry.
+    if (ctx.isCancelled()) return Error::cancelled();
+    fitBodyOffsets(lm, solves, samples, levels, body);
+    body.soleHeight = std::max(0.02, levels.ankleLow - levels.floorZ);
     char buf[160];
     std::snprintf(buf, sizeof buf, "segment lengths of clip %s (height about %.2f m)", clip.name.c_str(), heightEst);
     body.source = buf;
@@ -475,17 +553,7 @@ Result<RetargetResult> retargetClip(Context& ctx, const RetargetConfig& cfg, con
         prev = r2.solve(f, f ? &prev : nullptr);
         out.motion.frames[f] = prev.posture;
     }
-    // The heel markers (C3D) are fixed in the foot frame of the final pass.
-    for (bool left : {true, false}) {
-        const LimbIds L = limb(left);
-        if (!lm.present[ix(L.heel)]) continue;
-        V sum(0);
-        for (size_t f = 0; f < F; ++f) {
-            const DhmPose pose = dhmForwardKinematics(body, out.motion.frames[f]);
-            sum += glm::conjugate(pose.rotation[ix(L.ankle)]) * (lm.at(f, L.heel) - pose.position[ix(L.ankle)]);
-        }
-        body.offset[ix(L.heel)] = sum / double(F);
-    }
+    fitHeelMarkers(lm, out.motion.frames, body);
     out.motion.body = body;
     out.motion.frameTime = lm.frameTime;
     out.motion.name = clip.name;
@@ -493,18 +561,7 @@ Result<RetargetResult> retargetClip(Context& ctx, const RetargetConfig& cfg, con
 
     // 5. Report: joint-position error and range-of-motion excursions.
     out.report = measureRetargetError(out.motion, lm);
-    std::array<double, DHM_DOFS> worst{};
-    for (const auto& q : out.motion.frames) {
-        const auto e = dhmRangeExcess(q);
-        bool any = false;
-        for (int d = 6; d < DHM_DOFS; ++d) {
-            if (e[size_t(d)] > 1e-9) any = true;
-            worst[size_t(d)] = std::max(worst[size_t(d)], e[size_t(d)]);
-        }
-        if (any) ++out.report.framesOutsideRange;
-    }
-    const long wd = std::max_element(worst.begin(), worst.end()) - worst.begin();
-    if (worst[size_t(wd)] > 0) out.report.worstDofOutsideRange = dhmDofInfo(int(wd)).name;
+    countRangeExcess(out.motion, out.report);
     char msg[200];
     std::snprintf(msg, sizeof msg,
                   "%s: retargeted %zu frames onto the DHM, joint-position RMS %.2f mm, max %.2f mm over %d points",
