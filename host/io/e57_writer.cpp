@@ -176,10 +176,14 @@ Result<E57Writer> E57Writer::create(const std::filesystem::path& path, const E57
     return E57Writer(std::move(impl));
 }
 
-Status E57Writer::addScan(const E57WriteScan& scan) {
-    Impl& m = *m_impl;
-    const std::string where = m.pages->file() + ": scan " + std::to_string(m.scans) + " ('" + scan.name + "')";
-    if (m.finished) return Error::runtime(where + ": the writer is finished");
+namespace {
+
+// The scan's points' bounds and its pose rotation's norm, once its sizes, invalid states and values are checked.
+struct ScanBounds {
+    glm::dvec3 lo{0.0}, hi{0.0};
+    double qn = 1; ///< the pose quaternion's norm (> 0)
+};
+Result<ScanBounds> checkScan(const std::string& where, const E57WriteScan& scan) {
     const size_t n = scan.xyz.size();
     if (!scan.intensity.empty() && scan.intensity.size() != n)
         return Error::badInput(where + ": " + std::to_string(scan.intensity.size()) + " intensities for " +
@@ -207,14 +211,17 @@ Status E57Writer::addScan(const E57WriteScan& scan) {
         hi = glm::max(hi, p);
     }
     if (n == 0) lo = hi = glm::dvec3(0.0);
-    m.contentHash = fnv1a(scan.xyz.data(), n * sizeof(glm::dvec3), m.contentHash);
-    m.contentHash = fnv1a(&m.scans, sizeof m.scans, m.contentHash);
+    return ScanBounds{lo, hi, qn};
+}
 
-    // 1. The fields, in bytestream order.
+// 1. The fields, in bytestream order.
+Result<std::vector<OutField>> scanFields(const std::string& where, const E57WriteOptions& options,
+                                         const E57WriteScan& scan) {
     using Enc = E57WriteOptions::Encoding;
+    const size_t n = scan.xyz.size();
     std::vector<OutField> fields;
-    const Kind fk = m.options.encoding == Enc::Float32 ? Kind::Float32 : Kind::Float64;
-    if (m.options.spherical) {
+    const Kind fk = options.encoding == Enc::Float32 ? Kind::Float32 : Kind::Float64;
+    if (options.spherical) {
         std::vector<double> r(n), az(n), el(n);
         for (size_t i = 0; i < n; ++i) {
             const glm::dvec3& p = scan.xyz[i];
@@ -225,8 +232,8 @@ Status E57Writer::addScan(const E57WriteScan& scan) {
         fields.push_back(floatField("sphericalRange", fk, r));
         fields.push_back(floatField("sphericalAzimuth", fk, az));
         fields.push_back(floatField("sphericalElevation", fk, el));
-    } else if (m.options.encoding == Enc::ScaledInteger) {
-        const double s = m.options.resolution;
+    } else if (options.encoding == Enc::ScaledInteger) {
+        const double s = options.resolution;
         const char* names[3] = {"cartesianX", "cartesianY", "cartesianZ"};
         for (int a = 0; a < 3; ++a) {
             std::vector<int64_t> raw(n);
@@ -255,7 +262,7 @@ Status E57Writer::addScan(const E57WriteScan& scan) {
     if (!scan.invalidState.empty()) {
         std::vector<int64_t> v(scan.invalidState.begin(), scan.invalidState.end());
         fields.push_back(
-            integerField(m.options.spherical ? "sphericalInvalidState" : "cartesianInvalidState", v, 0, 2, ""));
+            integerField(options.spherical ? "sphericalInvalidState" : "cartesianInvalidState", v, 0, 2, ""));
     }
     if (!scan.intensity.empty()) {
         std::vector<double> v(scan.intensity.begin(), scan.intensity.end());
@@ -269,9 +276,11 @@ Status E57Writer::addScan(const E57WriteScan& scan) {
             fields.push_back(integerField(names[c], v, 0, 255, ""));
         }
     }
+    return fields;
+}
 
-    // 2. The section: header (patched at the end), then data packets of at most 64 KiB.
-    auto& w = *m.pages;
+// 2. The section: header (patched at the end), then data packets of at most 64 KiB. Returns where it begins.
+Result<uint64_t> writeSection(e57::E57PageWriter& w, std::vector<OutField>& fields, size_t n) {
     WS_TRY(w.align(8));
     const uint64_t sectionBegin = w.logicalPosition();
     uint8_t header[32] = {};
@@ -320,12 +329,19 @@ Status E57Writer::addScan(const E57WriteScan& scan) {
     put64(16, n > 0 ? e57::logicalToPhysical(dataBegin) : 0);
     put64(24, 0); // no index packets
     WS_TRY(w.patch(sectionBegin, header, sizeof header));
+    return sectionBegin;
+}
 
-    // 3. The data3D's XML.
-    const glm::dquat qu = q / qn;
+// 3. The data3D's XML.
+std::string data3DXml(const E57WriteScan& scan, const ScanBounds& bounds, const std::vector<OutField>& fields,
+                      uint64_t sectionBegin, uint64_t contentHash) {
+    const auto& q = scan.pose.rotation;
+    const auto& t = scan.pose.translation;
+    const size_t n = scan.xyz.size();
+    const glm::dvec3 lo = bounds.lo, hi = bounds.hi;
+    const glm::dquat qu = q / bounds.qn;
     std::string x = "    <vectorChild type=\"Structure\">\n";
-    x +=
-        "      <guid type=\"String\">" + cdata(guidOf(m.contentHash, fnv1a(&n, sizeof n, m.contentHash))) + "</guid>\n";
+    x += "      <guid type=\"String\">" + cdata(guidOf(contentHash, fnv1a(&n, sizeof n, contentHash))) + "</guid>\n";
     x += "      <name type=\"String\">" + cdata(scan.name) + "</name>\n";
     x += "      <pose type=\"Structure\">\n        <rotation type=\"Structure\">";
     x += "<w type=\"Float\">" + fmt17(qu.w) + "</w><x type=\"Float\">" + fmt17(qu.x) + "</x><y type=\"Float\">" +
@@ -354,7 +370,26 @@ Status E57Writer::addScan(const E57WriteScan& scan) {
     for (const auto& f : fields) x += "          " + f.xml + "\n";
     x += "        </prototype>\n        <codecs type=\"Vector\" allowHeterogeneousChildren=\"1\"></codecs>\n";
     x += "      </points>\n    </vectorChild>\n";
-    m.data3D += x;
+    return x;
+}
+
+} // namespace
+
+Status E57Writer::addScan(const E57WriteScan& scan) {
+    Impl& m = *m_impl;
+    const std::string where = m.pages->file() + ": scan " + std::to_string(m.scans) + " ('" + scan.name + "')";
+    if (m.finished) return Error::runtime(where + ": the writer is finished");
+    auto bounds = checkScan(where, scan);
+    if (!bounds) return bounds.error();
+    const size_t n = scan.xyz.size();
+    m.contentHash = fnv1a(scan.xyz.data(), n * sizeof(glm::dvec3), m.contentHash);
+    m.contentHash = fnv1a(&m.scans, sizeof m.scans, m.contentHash);
+
+    auto fields = scanFields(where, m.options, scan);
+    if (!fields) return fields.error();
+    auto sectionBegin = writeSection(*m.pages, *fields, n);
+    if (!sectionBegin) return sectionBegin.error();
+    m.data3D += data3DXml(scan, *bounds, *fields, *sectionBegin, m.contentHash);
     ++m.scans;
     return Ok{};
 }
