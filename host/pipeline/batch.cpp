@@ -213,18 +213,13 @@ Result<std::vector<BatchRow>> readBatchManifest(const fs::path& file) {
     return rows;
 }
 
-Result<BatchSummary> runBatch(Context& ctx, const PipelineConfig& cfg, const std::vector<BatchRow>& rows,
-                              const BatchOptions& options) {
+namespace {
+
+// Rows already complete (their folder's batch_row.json reads) are filled in as skipped; the others are returned.
+std::vector<size_t> rowsToDo(Context& ctx, const std::vector<BatchRow>& rows, const BatchOptions& options,
+                             BatchSummary& summary) {
     const fs::path out = options.out;
     std::error_code ec;
-    // The summary walks nothing, so it needs neither folder: it still runs where the model job could not make them.
-    for (const char* sub : {"models", "walks"}) {
-        if (options.summaryOnly) break;
-        fs::create_directories(out / sub, ec);
-        if (ec) return Error::runtime("cannot create " + (out / sub).string() + ": " + ec.message());
-    }
-    BatchSummary summary;
-    summary.rows.resize(rows.size());
     std::vector<size_t> todo;
     for (size_t i = 0; i < rows.size(); ++i) {
         auto& r = summary.rows[i];
@@ -244,8 +239,11 @@ Result<BatchSummary> runBatch(Context& ctx, const PipelineConfig& cfg, const std
         }
         todo.push_back(i);
     }
+    return todo;
+}
 
-    // Model folders are numbered over the whole manifest, so every run (and every Slurm task) names them alike.
+// Model folders are numbered over the whole manifest, so every run (and every Slurm task) names them alike.
+std::map<fs::path, std::string> modelFolderNames(const std::vector<BatchRow>& rows) {
     std::map<fs::path, std::string> modelNames;
     for (const auto& row : rows) {
         if (modelNames.count(row.sourcePath)) continue;
@@ -253,23 +251,31 @@ Result<BatchSummary> runBatch(Context& ctx, const PipelineConfig& cfg, const std
         std::snprintf(num, sizeof num, "%02zu", modelNames.size() + 1);
         modelNames[row.sourcePath] = std::string(num) + "-" + safeName(row.sourcePath.stem().string());
     }
-    if (options.summaryOnly) {
-        // A row with neither a folder nor a recorded failure never ran: on Slurm, its array task was cancelled (the
-        // model job failed, slurm/model.failed says how) or killed before it could record why.
-        std::string notRun =
-            "not run: no walk folder and no recorded failure (see " + (out / "slurm").string() + "/*.out)";
-        if (std::ifstream m(out / "slurm" / "model.failed"); m && std::getline(m, notRun))
-            notRun = "not run: " + notRun;
-        for (size_t i : todo) {
-            auto& r = summary.rows[i];
-            std::ifstream f(out / "failed" / (rows[i].name + ".txt"));
-            r.reason = notRun;
-            if (f) std::getline(f, r.reason);
-        }
-        todo.clear();
-    }
+    return modelNames;
+}
 
-    // 1. Each model once: a model folder is loaded, a scan is modelled into DIR/models/NN-NAME (reused when whole).
+// The summary job's view of the rows it did not see walked: their recorded failure, or why they did not run.
+void markNotRun(const fs::path& out, const std::vector<BatchRow>& rows, const std::vector<size_t>& todo,
+                BatchSummary& summary) {
+    // A row with neither a folder nor a recorded failure never ran: on Slurm, its array task was cancelled (the
+    // model job failed, slurm/model.failed says how) or killed before it could record why.
+    std::string notRun = "not run: no walk folder and no recorded failure (see " + (out / "slurm").string() + "/*.out)";
+    if (std::ifstream m(out / "slurm" / "model.failed"); m && std::getline(m, notRun)) notRun = "not run: " + notRun;
+    for (size_t i : todo) {
+        auto& r = summary.rows[i];
+        std::ifstream f(out / "failed" / (rows[i].name + ".txt"));
+        r.reason = notRun;
+        if (f) std::getline(f, r.reason);
+    }
+}
+
+// 1. Each model once: a model folder is loaded, a scan is modelled into DIR/models/NN-NAME (reused when whole).
+// Errors only for the output folder and cancellation; a model that cannot be had is its slot's error.
+Result<std::map<fs::path, ModelSlot>> prepareModels(Context& ctx, const PipelineConfig& cfg,
+                                                    const std::vector<BatchRow>& rows, const std::vector<size_t>& todo,
+                                                    const std::map<fs::path, std::string>& modelNames,
+                                                    const fs::path& out) {
+    std::error_code ec;
     std::map<fs::path, ModelSlot> models;
     for (size_t i : todo) {
         const fs::path src = rows[i].sourcePath;
@@ -322,6 +328,102 @@ Result<BatchSummary> runBatch(Context& ctx, const PipelineConfig& cfg, const std
         }
         take(std::move(m));
     }
+    return models;
+}
+
+// 3. One row's walk into a temporary folder renamed when whole; a failure is recorded in DIR/failed/NAME.txt.
+void walkRow(Context& ctx, const PipelineConfig& cfg, const fs::path& out, size_t i, const BatchRow& row,
+             const ModelSlot& slot, const Result<std::shared_ptr<const SubjectGait>>& subject, BatchRowResult& r) {
+    const std::string label = "row " + std::to_string(i + 1) + " (" + row.name + ")";
+    auto failRow = [&](const Error& e) {
+        r.ok = false;
+        r.reason = e.message;
+        ctx.warn(label + ": failed: " + e.message);
+        // The reason, for a summary made by another process (the Slurm summary job).
+        std::error_code e3;
+        fs::create_directories(out / "failed", e3);
+        (void)writeText(out / "failed" / (row.name + ".txt"), e.message + "\n");
+    };
+    if (!slot.model) return failRow(slot.error->withContext("model"));
+    if (!subject) return failRow(subject.error().withContext("subject"));
+    auto query = makeRouteQuery(row.start, row.goal, row.profile, row.preference);
+    if (!query) return failRow(query.error());
+    const fs::path tmp = out / "walks" / ("." + row.name + ".tmp");
+    const fs::path folder = out / "walks" / row.name;
+    std::error_code e2;
+    fs::remove_all(tmp, e2);
+    fs::create_directories(tmp, e2);
+    if (e2) return failRow(Error::runtime("cannot create " + tmp.string() + ": " + e2.message()));
+    Context rowCtx([&](LogLevel level, std::string_view msg) { ctx.log(level, label + ": " + std::string(msg)); }, {});
+    auto walked = runWalkStage(rowCtx, cfg, *slot.model, {*query, *subject, row.stride, tmp});
+    if (!walked) {
+        fs::remove_all(tmp, e2);
+        return failRow(walked.error());
+    }
+    const WalkResult& w = walked->walk;
+    r.ok = true;
+    r.reached = w.reachedGoal;
+    r.reason = w.reachedGoal ? "" : w.stopReason;
+    r.length = w.metrics.pathLength;
+    r.steps = w.metrics.steps;
+    r.duration = w.metrics.duration;
+    r.speed = w.metrics.speed;
+    if (walked->route && walked->route->chosen >= 0) {
+        const auto& p = walked->route->paths[static_cast<size_t>(walked->route->chosen)];
+        r.barriers = static_cast<int>(p.barriers.size());
+        r.narrowest = p.minWidth;
+    }
+    if (!w.metrics.jointDifferences.empty()) {
+        double sum = 0, mx = 0;
+        for (const auto& d : w.metrics.jointDifferences) {
+            sum += d.rmsDeg;
+            mx = std::max(mx, d.maxDeg);
+        }
+        r.jointRmsDeg = sum / double(w.metrics.jointDifferences.size());
+        r.jointMaxDeg = mx;
+    }
+    nlohmann::json j = rowJson(r);
+    j["line"] = row.line;
+    j["model"] = slot.folder;
+    if (auto s = writeText(tmp / "batch_row.json", j.dump(2) + "\n"); !s) {
+        fs::remove_all(tmp, e2);
+        return failRow(s.error());
+    }
+    fs::remove_all(folder, e2);
+    fs::rename(tmp, folder, e2);
+    if (e2) return failRow(Error::runtime("cannot rename " + tmp.string() + ": " + e2.message()));
+    r.folder = "walks/" + row.name;
+    fs::remove(out / "failed" / (row.name + ".txt"), e2);
+    ctx.info(label + ": walked, " + std::to_string(r.steps) + " steps, " + fmt(r.length, 2) + " m" +
+             (r.reached ? "" : " (stopped: " + r.reason + ")"));
+}
+
+} // namespace
+
+Result<BatchSummary> runBatch(Context& ctx, const PipelineConfig& cfg, const std::vector<BatchRow>& rows,
+                              const BatchOptions& options) {
+    const fs::path out = options.out;
+    std::error_code ec;
+    // The summary walks nothing, so it needs neither folder: it still runs where the model job could not make them.
+    for (const char* sub : {"models", "walks"}) {
+        if (options.summaryOnly) break;
+        fs::create_directories(out / sub, ec);
+        if (ec) return Error::runtime("cannot create " + (out / sub).string() + ": " + ec.message());
+    }
+    BatchSummary summary;
+    summary.rows.resize(rows.size());
+    std::vector<size_t> todo = rowsToDo(ctx, rows, options, summary);
+
+    const std::map<fs::path, std::string> modelNames = modelFolderNames(rows);
+    if (options.summaryOnly) {
+        markNotRun(out, rows, todo, summary);
+        todo.clear();
+    }
+
+    // 1. Each model once.
+    auto prepared = prepareModels(ctx, cfg, rows, todo, modelNames, out);
+    if (!prepared) return prepared.error();
+    const std::map<fs::path, ModelSlot> models = std::move(*prepared);
 
     if (options.modelsOnly) {
         for (size_t i : todo) {
@@ -342,74 +444,9 @@ Result<BatchSummary> runBatch(Context& ctx, const PipelineConfig& cfg, const std
 
     // 3. The walks, `jobs` at a time; each into a temporary folder renamed when whole.
     std::atomic<size_t> next{0};
-    auto walkRow = [&](size_t i) {
+    auto walkOne = [&](size_t i) {
         const BatchRow& row = rows[i];
-        BatchRowResult& r = summary.rows[i];
-        const std::string label = "row " + std::to_string(i + 1) + " (" + row.name + ")";
-        auto failRow = [&](const Error& e) {
-            r.ok = false;
-            r.reason = e.message;
-            ctx.warn(label + ": failed: " + e.message);
-            // The reason, for a summary made by another process (the Slurm summary job).
-            std::error_code e3;
-            fs::create_directories(out / "failed", e3);
-            (void)writeText(out / "failed" / (row.name + ".txt"), e.message + "\n");
-        };
-        const ModelSlot& slot = models.at(row.sourcePath);
-        if (!slot.model) return failRow(slot.error->withContext("model"));
-        const auto& subject = subjects.at(row.subject);
-        if (!subject) return failRow(subject.error().withContext("subject"));
-        auto query = makeRouteQuery(row.start, row.goal, row.profile, row.preference);
-        if (!query) return failRow(query.error());
-        const fs::path tmp = out / "walks" / ("." + row.name + ".tmp");
-        const fs::path folder = out / "walks" / row.name;
-        std::error_code e2;
-        fs::remove_all(tmp, e2);
-        fs::create_directories(tmp, e2);
-        if (e2) return failRow(Error::runtime("cannot create " + tmp.string() + ": " + e2.message()));
-        Context rowCtx([&](LogLevel level, std::string_view msg) { ctx.log(level, label + ": " + std::string(msg)); },
-                       {});
-        auto walked = runWalkStage(rowCtx, cfg, *slot.model, {*query, *subject, row.stride, tmp});
-        if (!walked) {
-            fs::remove_all(tmp, e2);
-            return failRow(walked.error());
-        }
-        const WalkResult& w = walked->walk;
-        r.ok = true;
-        r.reached = w.reachedGoal;
-        r.reason = w.reachedGoal ? "" : w.stopReason;
-        r.length = w.metrics.pathLength;
-        r.steps = w.metrics.steps;
-        r.duration = w.metrics.duration;
-        r.speed = w.metrics.speed;
-        if (walked->route && walked->route->chosen >= 0) {
-            const auto& p = walked->route->paths[static_cast<size_t>(walked->route->chosen)];
-            r.barriers = static_cast<int>(p.barriers.size());
-            r.narrowest = p.minWidth;
-        }
-        if (!w.metrics.jointDifferences.empty()) {
-            double sum = 0, mx = 0;
-            for (const auto& d : w.metrics.jointDifferences) {
-                sum += d.rmsDeg;
-                mx = std::max(mx, d.maxDeg);
-            }
-            r.jointRmsDeg = sum / double(w.metrics.jointDifferences.size());
-            r.jointMaxDeg = mx;
-        }
-        nlohmann::json j = rowJson(r);
-        j["line"] = row.line;
-        j["model"] = slot.folder;
-        if (auto s = writeText(tmp / "batch_row.json", j.dump(2) + "\n"); !s) {
-            fs::remove_all(tmp, e2);
-            return failRow(s.error());
-        }
-        fs::remove_all(folder, e2);
-        fs::rename(tmp, folder, e2);
-        if (e2) return failRow(Error::runtime("cannot rename " + tmp.string() + ": " + e2.message()));
-        r.folder = "walks/" + row.name;
-        fs::remove(out / "failed" / (row.name + ".txt"), e2);
-        ctx.info(label + ": walked, " + std::to_string(r.steps) + " steps, " + fmt(r.length, 2) + " m" +
-                 (r.reached ? "" : " (stopped: " + r.reason + ")"));
+        walkRow(ctx, cfg, out, i, row, models.at(row.sourcePath), subjects.at(row.subject), summary.rows[i]);
     };
     auto worker = [&] {
         for (size_t k; (k = next.fetch_add(1)) < todo.size();) {
@@ -417,7 +454,7 @@ Result<BatchSummary> runBatch(Context& ctx, const PipelineConfig& cfg, const std
                 summary.rows[todo[k]].reason = "cancelled";
                 continue;
             }
-            walkRow(todo[k]);
+            walkOne(todo[k]);
         }
     };
     const unsigned jobs = std::max(1u, std::min<unsigned>(options.jobs, static_cast<unsigned>(todo.size())));
