@@ -7,8 +7,11 @@
 // does not count; the machine the figures were taken on is a 2-core VM.
 //
 //   bench_walk [REFERENCE_CLIP] [--steps N]
+//   bench_walk --dhms N [--model DIR] [--scene NAME] [--threads T]   (many DHMs at once: bench_walk_dhms.cpp)
 // Default reference: ../shared/data/mocap/bandai/dataset-2_walk_normal_001.bvh
 // (Bandai Namco Research Motion Dataset).
+#include "bench_walk_dhms.h"
+
 #include "walk/validate.h"
 #include "walk/walk.h"
 
@@ -80,11 +83,32 @@ int main(int argc, char** argv) {
     std::filesystem::path clip =
         std::filesystem::path(WALKSCAN_DATA_DIR_DEFAULT) / "mocap/bandai/dataset-2_walk_normal_001.bvh";
     int targetSteps = 2000;
+    DhmsOptions dhms;
+    bool many = false;
     for (int i = 1; i < argc; ++i) {
         if (!std::strcmp(argv[i], "--steps") && i + 1 < argc)
             targetSteps = std::max(10, std::atoi(argv[++i]));
-        else
+        else if (!std::strcmp(argv[i], "--dhms") && i + 1 < argc) {
+            many = true;
+            dhms.dhms = std::atoi(argv[++i]);
+        } else if (!std::strcmp(argv[i], "--model") && i + 1 < argc)
+            dhms.modelDir = argv[++i];
+        else if (!std::strcmp(argv[i], "--scene") && i + 1 < argc)
+            dhms.scene = argv[++i];
+        else if (!std::strcmp(argv[i], "--threads") && i + 1 < argc)
+            dhms.threads = std::atoi(argv[++i]);
+        else if (argv[i][0] == '-') {
+            std::fprintf(stderr, "bench_walk: unknown option %s (or its value is missing)\n", argv[i]);
+            return 2;
+        } else
             clip = argv[i];
+    }
+    if (many) {
+        if (dhms.dhms < 1 || dhms.threads < 0) {
+            std::fprintf(stderr, "bench_walk: --dhms needs a count >= 1 and --threads one >= 0\n");
+            return 2;
+        }
+        return benchDhms(dhms);
     }
     if (!std::filesystem::exists(clip)) {
         std::fprintf(stderr,
