@@ -220,3 +220,35 @@ TEST(C3dReader, WrongParameterBlockIsAnErrorNamingTheFile) {
         EXPECT_NE(r.error().message.find(c.expect), std::string::npos) << r.error().message;
     }
 }
+
+// A parameter's element count is the product of its dimensions (up to 255 of up to 255 each): it must be refused
+// when it runs past the parameter section, not wrap a size_t past the bounds check and read outside the file (the
+// heap overflow fuzz_c3d found). Two products that overflow 64 bits: 255^255, and 128^8 · 64 = 2^62, whose four-byte
+// floats wrap the byte count to exactly 0, so that without the cap the check passed and the reader ran off the end.
+TEST(C3dReader, ParameterDimensionsThatOverflowTheCountAreRefused) {
+    const auto good = C3dBuilder(host::C3dProcessor::Intel).build({"LHEE"}, {{{1, 2, 3, 0}}}, -1.0f, 100.0f, {});
+    // The first parameter (POINT:USED) after the three group entries: its type byte, then its dimension count.
+    const size_t firstParam = 512 + 4 + (2 + 5 + 3) + (2 + 5 + 3) + (2 + 10 + 3);
+    const size_t typeAt = firstParam + 2 + 4 + 2;
+    struct Case {
+        const char* what;
+        int8_t type;
+        std::vector<uint8_t> dims;
+    };
+    std::vector<uint8_t> wrapToZero(8, 128);
+    wrapToZero.push_back(64);
+    for (const Case& c :
+         {Case{"255 dimensions of 255", 2, std::vector<uint8_t>(255, 255)}, Case{"2^62 floats", 4, wrapToZero}}) {
+        auto b = good;
+        b[typeAt] = uint8_t(c.type);
+        b[typeAt + 1] = uint8_t(c.dims.size());
+        std::copy(c.dims.begin(), c.dims.end(), b.begin() + long(typeAt + 2));
+        ASSERT_LE(typeAt + 2 + c.dims.size(), size_t(1024)) << "the dimensions stay inside the parameter section";
+        auto r = host::parseC3d(b, "overflow.c3d");
+        ASSERT_FALSE(r.ok()) << c.what;
+        EXPECT_EQ(r.error().code, host::ErrorCode::BadInput);
+        EXPECT_NE(r.error().message.find("overflow.c3d"), std::string::npos) << r.error().message;
+        EXPECT_NE(r.error().message.find("USED's data runs past the parameter section"), std::string::npos)
+            << c.what << ": " << r.error().message;
+    }
+}
