@@ -1,9 +1,9 @@
 // Reading a truth sidecar back (the inverse of truthToJson for the fields the queries use).
 #include "truth.h"
 
-#include <nlohmann/json.hpp>
+#include "core/json_file.h"
 
-#include <fstream>
+#include <nlohmann/json.hpp>
 
 namespace scenes {
 namespace {
@@ -23,10 +23,10 @@ Dir dirOf(const std::string& s) {
 } // namespace
 
 host::Result<SceneTruth> readTruthFile(const std::filesystem::path& path) {
-    std::ifstream f(path);
-    if (!f) return host::Error::badInput(path.string() + ": cannot open truth file");
+    auto parsed = host::readJsonFile(path);
+    if (!parsed) return parsed.error();
     try {
-        json j = json::parse(f);
+        const json j = std::move(*parsed);
         if (j.value("format", "") != "walkscan-truth")
             return host::Error::badInput(path.string() + ": not a walkscan truth file (format field missing)");
         if (j.value("version", 0) != 1)

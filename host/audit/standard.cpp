@@ -1,11 +1,11 @@
 // Standards: the shipped JSON files (embedded at build time) and a user's file overriding any of their values.
 #include "audit/audit.h"
 
+#include "core/json_file.h"
 #include "walkscan/audit_standards.h"
 
 #include <algorithm>
 #include <cmath>
-#include <fstream>
 
 namespace host {
 
@@ -121,13 +121,9 @@ Result<Standard> loadStandard(const std::string& idOrFile) {
         if (path.extension() == ".json") return Error::badInput(idOrFile + ": no such file");
         return builtin(idOrFile);
     }
-    nlohmann::json j;
-    try {
-        std::ifstream f(path);
-        j = nlohmann::json::parse(f);
-    } catch (const std::exception& e) {
-        return Error::badInput(path.string() + ": not valid JSON: " + e.what());
-    }
+    auto parsed = readJsonFile(path);
+    if (!parsed) return parsed.error();
+    nlohmann::json j = std::move(*parsed);
     if (!j.is_object()) return Error::badInput(path.string() + ": a standard is a JSON object");
     std::string base = "ada2010";
     if (j.contains("base")) {

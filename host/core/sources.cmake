@@ -1,4 +1,5 @@
 target_sources(walkscan_host PRIVATE
     core/context.cpp
+    core/json_file.cpp
     core/parse.cpp
 )

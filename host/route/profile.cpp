@@ -1,10 +1,9 @@
 #include "route/profile.h"
 
+#include "core/json_file.h"
 #include "core/parse.h"
 
 #include <nlohmann/json.hpp>
-
-#include <fstream>
 
 namespace host {
 
@@ -26,13 +25,9 @@ Result<AbilityProfile> loadProfile(const std::string& nameOrFile) {
         for (const auto& p : builtinProfiles()) names += (names.empty() ? "" : ", ") + p.name;
         return Error::badInput("profile '" + nameOrFile + "' is neither a built-in profile (" + names + ") nor a file");
     }
-    nlohmann::json j;
-    try {
-        std::ifstream f(path);
-        j = nlohmann::json::parse(f);
-    } catch (const std::exception& e) {
-        return Error::badInput(path.string() + ": not valid JSON: " + e.what());
-    }
+    auto parsed = readJsonFile(path);
+    if (!parsed) return parsed.error();
+    nlohmann::json j = std::move(*parsed);
     if (!j.is_object()) return Error::badInput(path.string() + ": a profile is a JSON object");
     AbilityProfile p;
     p.name = path.stem().string();

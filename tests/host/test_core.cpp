@@ -1,7 +1,11 @@
 #include "core/context.h"
+#include "core/json_file.h"
 #include "core/parse.h"
 
 #include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
 
 TEST(Parse, DoubleRejectsGarbageNanAndInfinity) {
     EXPECT_DOUBLE_EQ(*host::parseDouble("0.05", "--voxel"), 0.05);
@@ -48,4 +52,33 @@ TEST(Context, ProgressIsClampedAndCancelIsSeen) {
     EXPECT_FALSE(ctx.isCancelled());
     ctx.cancel();
     EXPECT_TRUE(ctx.isCancelled());
+}
+
+// The JSON files users hand in (standards, profiles, scene truth) are read by one function: what it refuses names the
+// file and says why.
+TEST(JsonFile, ReadsAnObjectAndNamesTheFileWhenItCannot) {
+    namespace fs = std::filesystem;
+    const fs::path dir = fs::path(::testing::TempDir()) / "walkscan-json-file";
+    fs::create_directories(dir);
+    auto write = [&](const char* name, const std::string& text) {
+        std::ofstream(dir / name) << text;
+        return dir / name;
+    };
+    auto good = host::readJsonFile(write("good.json", R"({"max_step_m": 0.02, "name": "mine"})"));
+    ASSERT_TRUE(good.ok()) << good.error().message;
+    EXPECT_DOUBLE_EQ((*good)["max_step_m"].get<double>(), 0.02);
+
+    struct Case {
+        fs::path path;
+        const char* why;
+    };
+    for (const Case& c : {Case{dir / "missing.json", "cannot open it"}, Case{dir, "cannot open it"},
+                          Case{write("syntax.json", "{ \"a\": 1,"), "not valid JSON"},
+                          Case{write("huge.json", "[1e999]"), "not valid JSON"}}) {
+        auto r = host::readJsonFile(c.path);
+        ASSERT_FALSE(r.ok()) << c.path;
+        EXPECT_EQ(r.error().code, host::ErrorCode::BadInput);
+        EXPECT_NE(r.error().message.find(c.path.string() + ": "), std::string::npos) << r.error().message;
+        EXPECT_NE(r.error().message.find(c.why), std::string::npos) << r.error().message;
+    }
 }
