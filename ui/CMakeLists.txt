@@ -49,6 +49,7 @@ add_library(walkscan_ui STATIC
     view/pick.cpp
     view/playback.cpp
     view/dhm_shapes.cpp
+    view/walk_set.cpp
     app/script.cpp
     app/script_runner.cpp
     app/background_job.cpp

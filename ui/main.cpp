@@ -12,7 +12,8 @@ const char* USAGE = R"(usage: walkscan-ui [PATH...] [--script FILE] [--summary F
                    [--bench [--bench-frames N] [--bench-budgets N,N,...]] [--unthrottled] [--device D]
 
 Opens scans (.ply .pcd .xyz .pts .txt .las) or a model folder in a window: preprocess them ("Build model"),
-pick start and goal on a walk surface, and inspect the result. Mouse: left drag orbits, right/middle drag or
+pick start and goal on a walk surface, and inspect the result. Walk folders (as walkscan walk and walkscan batch
+write them: motion.bvh) given with them play together, a digital human in its own colour for each. Mouse: left drag orbits, right/middle drag or
 shift+left pans, wheel zooms; F frames all, T looks from the top, Tab toggles fly mode (W A S D Q E).
 
   --script FILE        run the commands in FILE (one per line; see below), then exit

@@ -360,4 +360,36 @@ TEST(UiApp, ExportedWalkEqualsTheCliWalk) {
     EXPECT_EQ(cliMetrics.dump(), uiMetrics.dump());
 }
 
+// Several walks at once: walk folders written by `walkscan walk`, opened with their model, play together on one
+// clock, a digital human each, in world coordinates.
+TEST(UiApp, WalkFoldersPlayTogether) {
+    WS_REQUIRE_XVFB(display);
+    auto dir = testsupport::scratchDir("ui-walk-folders");
+    const std::string scan = (dir / "narrow.ply").string(), model = (dir / "model").string();
+    ProcessRun r = run(CLI + " scene narrow --points 1500000 -o " + scan);
+    ASSERT_EQ(r.code, 0) << r.output;
+    r = run(CLI + " model " + scan + " --voxel 0.05 --device cpu -o " + model);
+    ASSERT_EQ(r.code, 0) << r.output;
+    // Two walks across room R, one each way.
+    r = run(CLI + " walk " + model + " --subject builtin --start 6,1,0 --goal 9.2,5,0 -o " + (dir / "w1").string());
+    ASSERT_EQ(r.code, 0) << r.output;
+    r = run(CLI + " walk " + model + " --subject builtin --start 9.2,5,0 --goal 6,1,0 -o " + (dir / "w2").string());
+    ASSERT_EQ(r.code, 0) << r.output;
+    const std::string script = "open " + model + " " + (dir / "w1").string() + " " + (dir / "w2").string() +
+                               "\nplay\nwait-playback 120\nlayer scan off\ncamera frame-all\nwait-frames 2\n";
+    r = runScript(dir, script, "walks.png", "640x480");
+    ASSERT_EQ(r.code, 0) << r.output;
+    std::ifstream f(dir / "summary.json");
+    nlohmann::json s = nlohmann::json::parse(f);
+    EXPECT_EQ(s["validation_messages"], 0);
+    ASSERT_TRUE(s.contains("walk_set")) << s.dump(2);
+    EXPECT_EQ(s["walk_set"]["walks"], 2);
+    EXPECT_EQ(s["walk_set"]["names"][0], "w1");
+    EXPECT_EQ(s["walk_set"]["names"][1], "w2");
+    EXPECT_GT(s["walk_set"]["duration_s"].get<double>(), 2.0);
+    // Played to the end of the longer walk.
+    EXPECT_NEAR(s["walk_set"]["playback_time_s"].get<double>(), s["walk_set"]["duration_s"].get<double>(), 1e-6);
+    EXPECT_FALSE(s.contains("walks")) << "no walk was computed: the folders only play";
+}
+
 } // namespace

@@ -6,12 +6,17 @@
 #include "ui/view/pick.h"
 #include "ui/view/playback.h"
 #include "ui/view/point_lod.h"
+#include "ui/view/walk_set.h"
+
+#include "gait/export.h"
 
 #include <gtest/gtest.h>
 
 #include <glm/geometric.hpp>
 
 #include <algorithm>
+#include <filesystem>
+#include <fstream>
 #include <set>
 
 namespace {
@@ -247,6 +252,77 @@ TEST(DhmShapes, OneCapsulePerSegmentSpanningTheBody) {
     }
     EXPECT_EQ(left, right);
     EXPECT_GT(left, 5u);
+}
+
+// Walk folders played together: motion.bvh as `walkscan walk` writes it reads back into the DHM's motion; each walk
+// shows the frame of the shared clock's time until it ends, then stands at its last; each is a DHM of its own colour.
+TEST(WalkSet, WalkFoldersPlayTogetherOnOneClock) {
+    namespace fs = std::filesystem;
+    const fs::path dir = fs::path(::testing::TempDir()) / "walkscan-walk-set";
+    fs::remove_all(dir);
+    auto body = host::dhmBodyFromHeight(1.75);
+    ASSERT_TRUE(body.ok()) << body.error().message;
+    // Two straight walks at 100 frames per second: 0.1 s from x = 2000 m, and 0.2 s from y = 3000 m.
+    auto walk = [&](const char* name, size_t frames, int axis, double from) {
+        host::DhmMotion m;
+        m.body = *body;
+        m.frameTime = 0.01;
+        for (size_t f = 0; f < frames; ++f) {
+            host::DhmPosture q{};
+            q[size_t(host::DhmDof::PelvisZ)] = 0.95;
+            q[size_t(axis == 0 ? host::DhmDof::PelvisX : host::DhmDof::PelvisY)] = from + 0.013 * double(f);
+            m.frames.push_back(q);
+        }
+        fs::create_directories(dir / name);
+        EXPECT_TRUE(host::writeMotionBvh(dir / name / "motion.bvh", m).ok());
+    };
+    walk("001-a", 11, 0, 2000);
+    walk("002-b", 21, 1, 3000);
+    ASSERT_TRUE(ui::isWalkFolder(dir / "001-a"));
+    std::ofstream(dir / "001-a" / "model.json") << "{}";
+    EXPECT_FALSE(ui::isWalkFolder(dir / "001-a")) << "a model folder is no walk folder";
+    fs::remove(dir / "001-a" / "model.json");
+
+    ui::WalkSet set;
+    for (const char* name : {"001-a", "002-b"}) {
+        auto w = ui::loadWalkFolder(dir / name);
+        ASSERT_TRUE(w.ok()) << w.error().message;
+        EXPECT_EQ(w->name, name);
+        set.add(std::move(*w));
+    }
+    ASSERT_EQ(set.size(), 2u);
+    ASSERT_EQ(set.walks()[0].motion.frames.size(), 11u);
+    // World coordinates come back (BVH keeps 6 decimals of a metre).
+    EXPECT_NEAR(set.walks()[0].motion.frames[5][size_t(host::DhmDof::PelvisX)], 2000.065, 1e-5);
+    EXPECT_NEAR(set.duration(), 0.2, 1e-9);
+    EXPECT_EQ(set.frameAt(0, 0.05), 5u);
+    EXPECT_EQ(set.frameAt(1, 0.05), 5u);
+    EXPECT_EQ(set.frameAt(0, 0.15), 10u) << "a walk that has ended stands at its last frame";
+    EXPECT_EQ(set.frameAt(1, 0.15), 15u);
+    EXPECT_EQ(set.frameAt(1, 99.0), 20u);
+
+    // Two DHMs, each in its own colour, where their walks are at that time.
+    ui::ShapeSet s;
+    set.appendShapes(0.15, glm::dvec3(-2000, -3000, 0), s);
+    EXPECT_EQ(s.cylinders.size(), size_t(2 * (host::DHM_POINTS - 1)));
+    std::set<uint32_t> colours;
+    for (const auto& c : s.cylinders) colours.insert(c.colour);
+    EXPECT_EQ(colours.size(), 4u) << "two walks, each with its own colour and a darker right side";
+    // The first DHM (the first half of the spheres) stands at its walk's end, x = 2000.13 m, render-local 0.13.
+    ASSERT_EQ(s.spheres.size() % 2, 0u);
+    for (size_t i = 0; i < s.spheres.size() / 2; ++i) EXPECT_NEAR(s.spheres[i].a.x, 0.13f, 1.0f);
+    glm::dvec3 lo, hi;
+    ASSERT_TRUE(set.bounds(lo, hi));
+    EXPECT_NEAR(lo.x, 0.0, 1e-6); // the second walk stays at x = 0
+    EXPECT_NEAR(hi.x, 2000.13, 1e-5);
+    EXPECT_NEAR(hi.y, 3000.26, 1e-5);
+
+    // A folder without motion.bvh is refused naming the file.
+    auto missing = ui::loadWalkFolder(dir / "nothing");
+    ASSERT_FALSE(missing.ok());
+    EXPECT_EQ(missing.error().code, host::ErrorCode::BadInput);
+    EXPECT_NE(missing.error().message.find((dir / "nothing" / "motion.bvh").string()), std::string::npos)
+        << missing.error().message;
 }
 
 } // namespace

@@ -125,13 +125,18 @@ void App::openPaths(const std::vector<std::filesystem::path>& paths) {
         status("busy: wait for the running job or cancel it first", true);
         return;
     }
+    // Walk folders join the walks played together; the rest is the scene.
+    std::vector<std::filesystem::path> walks, rest;
+    for (const auto& p : paths) (isWalkFolder(p) ? walks : rest).push_back(p);
+    if (!walks.empty()) openWalks(walks);
+    if (rest.empty()) return;
     std::string what;
-    for (const auto& p : paths) {
+    for (const auto& p : rest) {
         if (!what.empty()) what += ' ';
         what += p.string();
     }
     status("opening " + what);
-    m_openJob.start("open", [paths](host::Context& ctx) { return openScene(ctx, paths); });
+    m_openJob.start("open", [rest](host::Context& ctx) { return openScene(ctx, rest); });
 }
 
 void App::startBuild() {
@@ -155,6 +160,7 @@ void App::cancelJobs() {
     m_buildJob.cancel();
     m_routeJob.cancel();
     m_subjectsJob.cancel();
+    m_walkSetJob.cancel();
 }
 
 std::optional<WalkRequest> App::requestFor(const char* action) {
@@ -467,6 +473,7 @@ void App::writeScreenshot(const host::Image& image) {
 void App::writeSummary() {
     if (!m_options.summary) return;
     m_summary["frames"] = m_frame;
+    if (m_summary.contains("walk_set")) m_summary["walk_set"]["playback_time_s"] = m_playback.time();
     m_summary["validation_messages"] = validationMessageCount();
     m_summary["exit_code"] = m_exitCode;
     std::ofstream f(*m_options.summary);

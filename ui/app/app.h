@@ -11,6 +11,7 @@
 #include "ui/view/colouring.h"
 #include "ui/view/playback.h"
 #include "ui/view/point_lod.h"
+#include "ui/view/walk_set.h"
 
 #include <nlohmann/json.hpp>
 
@@ -75,6 +76,10 @@ class App {
     std::optional<WalkRequest> requestFor(const char* action);
     /// Route, subject gait and the micro-level walk (background); the DHM then plays back.
     void startWalk();
+    /// Adds walk folders (motion.bvh as `walkscan walk` and `walkscan batch` write them) to the walks played
+    /// together on the walk's clock, each DHM in its own colour (read in the background). openPaths sends a folder
+    /// with motion.bvh and no model.json here.
+    void openWalks(const std::vector<std::filesystem::path>& dirs);
     /// Lists and analyses the subjects of a gait database folder (background; empty: the built-in gait only).
     void openSubjects(const std::filesystem::path& folder);
     void cancelJobs();
@@ -116,6 +121,8 @@ class App {
     void updateWalk(); // playback clock and the DHM's capsules, once per frame
     host::Status uploadFootprints();
     void takeWalkResult();
+    void takeWalkSet();
+    void panelWalkSet();
     void exportWalk(const std::filesystem::path& dir);
 
     AppOptions m_options;
@@ -149,8 +156,11 @@ class App {
     bool m_graphDirty = false, m_routeDirty = false;
     BackgroundJob<std::shared_ptr<const WalkOutput>> m_walkJob;
     std::shared_ptr<const WalkOutput> m_walkResult;
-    Playback m_playback;
+    Playback m_playback; // the computed walk's and the walk folders' one clock
+    BackgroundJob<std::vector<LoadedWalk>> m_walkSetJob;
+    WalkSet m_walkSet;
     size_t m_shownFrame = SIZE_MAX;
+    double m_shownTime = -1;               // the playback time the DHM layer shows; < 0: none yet
     std::optional<glm::dvec3> m_dhmPelvis; // world, of the frame shown
     bool m_followDhm = false;
     std::string m_exportDir = "walkscan-walk";

@@ -33,6 +33,50 @@ void App::startWalk() {
     m_walkJob.start("walk", [model, req, folder](host::Context& ctx) { return computeWalk(ctx, model, req, folder); });
 }
 
+void App::openWalks(const std::vector<std::filesystem::path>& dirs) {
+    if (m_walkSetJob.isRunning()) {
+        status("busy: the walk folders are still being read", true);
+        return;
+    }
+    status("reading " + std::to_string(dirs.size()) + " walk folder(s)");
+    m_walkSetJob.start("walks", [dirs](host::Context& ctx) -> host::Result<std::vector<LoadedWalk>> {
+        std::vector<LoadedWalk> walks;
+        for (size_t i = 0; i < dirs.size(); ++i) {
+            if (ctx.isCancelled()) return host::Error::cancelled();
+            ctx.progress("walks", double(i) / double(dirs.size()));
+            auto w = loadWalkFolder(dirs[i]);
+            if (!w) return w.error();
+            walks.push_back(std::move(*w));
+        }
+        return walks;
+    });
+}
+
+void App::takeWalkSet() {
+    if (!m_walkSetJob.hasResult()) return;
+    auto r = m_walkSetJob.take();
+    if (!r) {
+        fail("walks: " + r.error().message, r.error().code == host::ErrorCode::BadInput ? 2 : 1);
+        return;
+    }
+    for (auto& w : *r) m_walkSet.add(std::move(w));
+    // One clock over the computed walk and every folder: all start together at 0.
+    const double walkDuration = m_walkResult ? m_walkResult->walk.motion.duration() : 0.0;
+    const double frameTime =
+        m_walkResult ? m_walkResult->walk.motion.frameTime : m_walkSet.walks().front().motion.frameTime;
+    m_playback.reset(std::max(walkDuration, m_walkSet.duration()), frameTime);
+    m_shownTime = -1;
+    glm::dvec3 lo, hi;
+    if (m_scene.isEmpty() && m_walkSet.bounds(lo, hi))
+        m_camera.frameAll(m_scene.toLocal(lo - glm::dvec3(1, 1, 1)), m_scene.toLocal(hi + glm::dvec3(1, 1, 1)));
+    nlohmann::json names = nlohmann::json::array();
+    for (const auto& w : m_walkSet.walks()) names.push_back(w.name);
+    m_summary["walk_set"] = {{"walks", m_walkSet.size()}, {"duration_s", m_walkSet.duration()}, {"names", names}};
+    char buf[160];
+    std::snprintf(buf, sizeof buf, "%zu walks play together (%.2f s)", m_walkSet.size(), m_walkSet.duration());
+    status(buf);
+}
+
 void App::takeWalkResult() {
     if (!m_walkJob.hasResult()) return;
     auto r = m_walkJob.take();
@@ -44,8 +88,9 @@ void App::takeWalkResult() {
     const auto& w = m_walkResult->walk;
     m_scene.setRoute(m_walkResult->route);
     m_routeDirty = true;
-    m_playback.reset(w.motion.duration(), w.motion.frameTime);
+    m_playback.reset(std::max(w.motion.duration(), m_walkSet.duration()), w.motion.frameTime);
     m_shownFrame = SIZE_MAX;
+    m_shownTime = -1;
     if (auto s = uploadFootprints(); !s) fail(s.error().message, 1);
     char buf[200];
     std::snprintf(buf, sizeof buf, "walk: %d steps, %zu frames, %.2f m in %.2f s%s", w.metrics.steps, w.metrics.frames,
@@ -73,20 +118,27 @@ host::Status App::uploadFootprints() {
 
 void App::updateWalk() {
     takeWalkResult();
-    if (!m_walkResult) return;
+    takeWalkSet();
+    if (!m_walkResult && m_walkSet.empty()) return;
     m_playback.advance(m_lastDt);
-    const auto& motion = m_walkResult->walk.motion;
-    if (motion.frames.empty()) return;
-    const size_t frame = std::min(m_playback.frameIndex(), motion.frames.size() - 1);
-    if (frame == m_shownFrame) return;
-    m_shownFrame = frame;
-    const host::DhmPose pose = host::dhmForwardKinematics(motion.body, motion.frames[frame]);
+    const double t = m_playback.time();
+    if (t == m_shownTime) return;
+    m_shownTime = t;
     ShapeSet s;
-    const glm::dvec3 shift = m_scene.model() ? m_scene.model()->origin - m_scene.renderOrigin() : glm::dvec3(0.0);
-    appendDhmCapsules(pose, motion.body.height, shift, s, DHM_TRUNK, DHM_LEFT, DHM_RIGHT);
+    // The computed walk, in the model's local frame.
+    if (m_walkResult && !m_walkResult->walk.motion.frames.empty()) {
+        const auto& motion = m_walkResult->walk.motion;
+        const size_t frame = std::min(m_playback.frameIndex(), motion.frames.size() - 1);
+        m_shownFrame = frame;
+        const host::DhmPose pose = host::dhmForwardKinematics(motion.body, motion.frames[frame]);
+        const glm::dvec3 shift = m_scene.model() ? m_scene.model()->origin - m_scene.renderOrigin() : glm::dvec3(0.0);
+        appendDhmCapsules(pose, motion.body.height, shift, s, DHM_TRUNK, DHM_LEFT, DHM_RIGHT);
+        m_dhmPelvis = m_scene.toWorld(glm::vec3(pose.position[0] + shift));
+        if (m_followDhm) m_camera.setTarget(glm::vec3(pose.position[0] + shift));
+    }
+    // The walk folders, in world coordinates.
+    m_walkSet.appendShapes(t, -m_scene.renderOrigin(), s);
     if (auto st = m_renderer->layers().setShapes(Layer::Dhm, s); !st) fail(st.error().message, 1);
-    m_dhmPelvis = m_scene.toWorld(glm::vec3(pose.position[0] + shift));
-    if (m_followDhm) m_camera.setTarget(glm::vec3(pose.position[0] + shift));
 }
 
 void App::exportWalk(const std::filesystem::path& dir) {
@@ -122,11 +174,10 @@ void App::panelWalk() {
                            p.stage.empty() ? "walking" : p.stage.c_str());
         if (ImGui::Button("Cancel walk")) m_walkJob.cancel();
     }
-    if (!m_walkResult) {
-        ImGui::TextDisabled("press Walk (Route and subject) to compute the DHM's walk");
+    if (!m_walkResult && m_walkSet.empty()) {
+        ImGui::TextDisabled("press Walk (Route and subject) to compute the DHM's walk, or open walk folders");
         return;
     }
-    const auto& w = m_walkResult->walk;
     if (ImGui::Button(m_playback.isPlaying() ? "Pause" : "Play")) {
         if (m_playback.isPlaying())
             m_playback.pause();
@@ -144,6 +195,9 @@ void App::panelWalk() {
     float t = static_cast<float>(m_playback.time());
     ImGui::SetNextItemWidth(-1);
     if (ImGui::SliderFloat("##time", &t, 0.f, static_cast<float>(m_playback.duration()), "%.2f s")) m_playback.seek(t);
+    panelWalkSet();
+    if (!m_walkResult) return;
+    const auto& w = m_walkResult->walk;
 
     // Joint angles of the walk (left side, degrees over time) against the subject's reference over one cycle.
     const struct {
@@ -197,6 +251,24 @@ void App::panelWalk() {
     ImGui::InputText("##export", &m_exportDir);
     ImGui::SameLine();
     if (ImGui::Button("Export BVH, CSV, metrics")) exportWalk(m_exportDir);
+}
+
+void App::panelWalkSet() {
+    if (m_walkSetJob.isRunning()) ImGui::ProgressBar(static_cast<float>(m_walkSetJob.progress().fraction));
+    if (m_walkSet.empty()) return;
+    ImGui::Text("%zu walk folders playing together", m_walkSet.size());
+    for (size_t i = 0; i < m_walkSet.size(); ++i) {
+        const uint32_t c = WalkSet::colour(i);
+        ImGui::TextColored(
+            ImVec4(float(c & 0xff) / 255.f, float((c >> 8) & 0xff) / 255.f, float((c >> 16) & 0xff) / 255.f, 1.f),
+            "  %s (%.1f s)", m_walkSet.walks()[i].name.c_str(), m_walkSet.walks()[i].motion.duration());
+    }
+    if (ImGui::Button("Clear walk folders")) {
+        m_walkSet.clear();
+        m_shownTime = -1;
+        m_summary.erase("walk_set");
+        if (!m_walkResult) (void)m_renderer->layers().setShapes(Layer::Dhm, ShapeSet{});
+    }
 }
 
 } // namespace ui

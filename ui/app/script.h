@@ -2,7 +2,8 @@
 // The scripted mode's command file: one command per line, '#' starts a comment, blank lines are skipped. Paths are
 // taken as written (relative ones from the current directory). Coordinates are world metres "X,Y,Z".
 //
-//   open PATH...              scans (.ply .pcd .xyz .pts .txt .las) or a model folder
+//   open PATH...              scans (.ply .pcd .xyz .pts .txt .las) or a model folder; walk folders (motion.bvh
+//                             as `walkscan walk` and `walkscan batch` write them) play together on the walk's clock
 //   build                     starts "Build model" in the background (returns at once)
 //   wait-build [SECONDS]      draws frames until the build ends (default limit 600 s); a failed build stops the script
 //   start X,Y,Z | goal X,Y,Z  typed start / goal

@@ -139,8 +139,9 @@ bool ScriptRunner::executeJobCommand(const ScriptCommand& c) {
             app.openPaths(paths);
             m_commandStarted = true;
         }
-        if (app.m_openJob.isRunning()) return false;
+        if (app.m_openJob.isRunning() || app.m_walkSetJob.isRunning()) return false;
         if (app.m_openJob.hasResult()) app.pollJobs();
+        app.takeWalkSet();
         return true; // an error already failed the script
     }
     case ScriptOp::Build:
@@ -207,7 +208,8 @@ bool ScriptRunner::executeWalkCommand(const ScriptCommand& c) {
         app.exportWalk(c.args[0]);
         return true;
     case ScriptOp::WaitPlayback:
-        if (!app.m_walkResult) return fail(c, "wait-playback: no walk to play (walk and wait-walk first)", 2);
+        if (!app.m_walkResult && app.m_walkSet.empty())
+            return fail(c, "wait-playback: no walk to play (walk and wait-walk first, or open walk folders)", 2);
         if (app.m_playback.atEnd() || !app.m_playback.isPlaying()) return true;
         if (host::nowSeconds() > m_waitDeadline) fail(c, "the playback did not end within the time limit", 1);
         return app.m_quit;
