@@ -236,6 +236,7 @@ walkscan_add_test(test_real_floors SOURCES host/model/test_real_floors.cpp LIBS 
 walkscan_add_test(test_pipeline_route SOURCES pipeline/test_route_scenes.cpp LIBS walkscan::host walkscan::scenes)
 # host/pipeline, the orchestration the CLI and the viewer share: refusals, a failed graph, several walks, world files.
 walkscan_add_test(test_pipeline_stages SOURCES pipeline/test_pipeline_stages.cpp LIBS walkscan::host walkscan::scenes)
+walkscan_add_test(test_batch_scripts SOURCES pipeline/test_batch_scripts.cpp LIBS walkscan::host)
 
 # The main job: `walkscan demo` on the built-in office (the README's first command), then its report, files and the
 # report in a headless browser (label ui; skips visibly without chromium).
