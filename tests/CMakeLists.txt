@@ -236,6 +236,7 @@ walkscan_add_test(test_real_floors SOURCES host/model/test_real_floors.cpp LIBS 
 walkscan_add_test(test_pipeline_route SOURCES pipeline/test_route_scenes.cpp LIBS walkscan::host walkscan::scenes)
 # host/pipeline, the orchestration the CLI and the viewer share: refusals, a failed graph, several walks, world files.
 walkscan_add_test(test_pipeline_stages SOURCES pipeline/test_pipeline_stages.cpp LIBS walkscan::host walkscan::scenes)
+walkscan_add_test(test_batch_scripts SOURCES pipeline/test_batch_scripts.cpp LIBS walkscan::host)
 
 # The main job: `walkscan demo` on the built-in office (the README's first command), then its report, files and the
 # report in a headless browser (label ui; skips visibly without chromium).
@@ -288,7 +289,7 @@ walkscan_add_cli_test(cli.batch_help RC 0 REGEX "model \\(or scan\\), subject, p
 # a 3-row manifest as a model job, a walk job array and a summary job. Skips visibly (77) where Slurm cannot start.
 add_test(NAME cli.batch_slurm COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/test_batch_slurm.sh
                                       $<TARGET_FILE:walkscan> ${CMAKE_BINARY_DIR}/test-output/batch-slurm)
-set_tests_properties(cli.batch_slurm PROPERTIES ENVIRONMENT "${WALKSCAN_TEST_VK_ENV}" TIMEOUT 120 SKIP_RETURN_CODE 77
+set_tests_properties(cli.batch_slurm PROPERTIES ENVIRONMENT "${WALKSCAN_TEST_VK_ENV}" TIMEOUT 180 SKIP_RETURN_CODE 77
     LABELS slurm)
 # The accessibility audit (host/audit): the built-in scenes against their truth, standards and the BCF archive read
 # back (minizip, libxml2), and the real room scan's plan (label data).
