@@ -315,6 +315,9 @@ Status Walker::levelFootprint(LevelStep& s, const Polyline& path, WalkResult& ou
     double along = 0, side = 0;
     levelNaturalLanding(s, along, side);
     FootprintSearchConfig footprintCfg = m_cfg.footprint;
+    // The cylinder holds a walk point wherever the floor was scanned: at least three quarters of a voxel across, on a
+    // coarse model (a sparse scan's voxel follows its point spacing) as on a fine one.
+    footprintCfg.radius = std::max(footprintCfg.radius, 0.75 * m_query.grid().voxelSize());
     const double window = TerrainConfig{}.minRiser - 0.005;
     footprintCfg.stepUp = std::min(footprintCfg.stepUp, window);
     footprintCfg.stepDown = std::min(footprintCfg.stepDown, window);

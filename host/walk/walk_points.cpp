@@ -20,6 +20,7 @@ Result<WalkPointGrid> WalkPointGrid::build(const EnvironmentModel& model, double
         return Error::badInput("walk points: grid cell size " + std::to_string(cellSize) + " m is outside [0.01, 1] m");
     WalkPointGrid g;
     g.m_cell = cellSize;
+    g.m_voxel = model.voxelSize;
     double x0 = 1e300, y0 = 1e300, x1 = -1e300, y1 = -1e300;
     size_t walk = 0;
     for (size_t i = 0; i < n; ++i) {

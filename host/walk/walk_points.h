@@ -31,6 +31,8 @@ class WalkPointGrid {
 
     size_t size() const { return m_points.size(); }
     double cellSize() const { return m_cell; }
+    /// The model's voxel (m): the spacing of its walk points.
+    double voxelSize() const { return m_voxel; }
     const glm::vec3& point(uint32_t i) const { return m_points[i]; }
     /// Calls fn(index) for every walk point with horizontal distance < radius
     /// from (x, y) and z in [zMin, zMax].
@@ -39,6 +41,7 @@ class WalkPointGrid {
 
   private:
     double m_cell = 0.05;
+    double m_voxel = 0;
     double m_x0 = 0, m_y0 = 0;
     int m_nx = 0, m_ny = 0;
     std::vector<uint32_t> m_start;   // m_nx * m_ny + 1 offsets into m_points
@@ -76,6 +79,7 @@ struct FootprintCandidate {
 class WalkPointQuery {
   public:
     explicit WalkPointQuery(const WalkPointGrid& grid) : m_grid(&grid) {}
+    const WalkPointGrid& grid() const { return *m_grid; }
 
     /// The subset with the most points inside the cylinder centred at `centre`
     /// (horizontal) within the height window around centre.z; x_f is its
