@@ -1,7 +1,7 @@
 // PLY reader: ascii, binary_little_endian and binary_big_endian; float or double coordinates; intensity, colour,
 // label and instance properties kept, any other property skipped. Elements before "vertex" are skipped.
 #include "io/read_util.h"
-#include "io/scan_reader.h"
+#include "io/scan_stream.h"
 
 #include <algorithm>
 #include <cmath>
@@ -168,8 +168,8 @@ Result<Header> parseHeader(const std::string& file, const std::vector<uint8_t>& 
 /// The header's counts against the bytes after it, before anything is allocated: every record of the elements up to
 /// the vertices takes at least its fixed-size properties and list counts (binary) or a value and a separator per
 /// property (ascii).
-Status checkCounts(const std::string& file, const std::vector<uint8_t>& buf, const Header& h, size_t vertexIdx) {
-    const size_t available = buf.size() - h.bodyStart + (h.format == Format::Ascii ? 1 : 0); // last line may lack '\n'
+Status checkCounts(const std::string& file, uint64_t fileSize, const Header& h, size_t vertexIdx) {
+    const size_t available = size_t(fileSize) - h.bodyStart + (h.format == Format::Ascii ? 1 : 0); // last line: no '\n'
     auto minRecord = [&](const Element& el) {
         size_t bytes = 0;
         for (const auto& p : el.props)
@@ -188,10 +188,32 @@ Status checkCounts(const std::string& file, const std::vector<uint8_t>& buf, con
                               available - std::min(available, size_t(before)));
 }
 
-/// Where the vertex values go: the kept attributes of the scan, sized for the vertex count.
+/// Where the vertex values go: the kept attributes of the current chunk, handed on when full.
 struct VertexSink {
-    RawScan& out;
+    RawScan out; ///< the chunk
     bool keepI = false, keepC = false, keepL = false, keepLI = false, keepS = false;
+    size_t chunkPoints = 0, remaining = 0; ///< chunk size; vertices not yet stored
+    const ScanChunkFn* onChunk = nullptr;
+
+    /// Sizes the chunk for the next records.
+    void prepare() {
+        const size_t k = std::min(chunkPoints, remaining);
+        out.xyz.resize(k);
+        if (keepI) out.intensity.resize(k);
+        if (keepC) out.colour.resize(k);
+        if (keepL) out.label.resize(k);
+        if (keepLI) out.labelId.resize(k);
+        if (keepS) out.stationOfPoint.resize(k);
+    }
+    /// After record i of the chunk: hands the chunk on when it is full.
+    Status done(size_t& i) {
+        --remaining;
+        if (++i < out.xyz.size()) return Ok{};
+        WS_TRY((*onChunk)(out));
+        i = 0;
+        if (remaining > 0) prepare();
+        return Ok{};
+    }
 
     void store(size_t i, const Property& p, double v) {
         switch (p.role) {
@@ -232,22 +254,23 @@ struct VertexSink {
 };
 
 /// The ascii body: the records of the elements before the vertices skipped (one per line), then a line per vertex.
-Status readAsciiBody(const std::string& file, const std::vector<uint8_t>& buf, const Header& h, size_t vertexIdx,
+Status readAsciiBody(const std::string& file, ioutil::ByteStream& in, const Header& h, size_t vertexIdx,
                      VertexSink& sink) {
-    size_t pos = h.bodyStart, lineNo = h.lineNo;
+    size_t lineNo = h.lineNo;
     std::string_view line;
     const Element& vertex = h.elements[vertexIdx];
     size_t skip = 0;
     for (size_t e = 0; e < vertexIdx; ++e) skip += h.elements[e].count;
     for (size_t s = 0; s < skip; ++s) {
-        if (!ioutil::nextLine(buf, pos, line))
+        if (!in.nextLine(line))
             return Error::badInput(file + ": file ends inside element " + ioutil::quoted(h.elements[0].name));
         ++lineNo;
     }
     const size_t n = vertex.count;
+    size_t at = 0; // in the chunk
     for (size_t i = 0; i < n; ++i) {
         do {
-            if (!ioutil::nextLine(buf, pos, line))
+            if (!in.nextLine(line))
                 return Error::badInput(file + ": file ends after " + std::to_string(i) + " of " + std::to_string(n) +
                                        " vertices (truncated, or a wrong header count)");
             ++lineNo;
@@ -267,10 +290,11 @@ Status readAsciiBody(const std::string& file, const std::vector<uint8_t>& buf, c
             }
             double v = 0;
             if (k >= f.size() || !ioutil::parseNumber(f[k], v)) goto bad;
-            sink.store(i, p, v);
+            sink.store(at, p, v);
             k += items;
         }
         if (k != f.size()) goto bad;
+        WS_TRY(sink.done(at));
         continue;
     bad:
         return Error::badInput(file + ": line " + std::to_string(lineNo) + ": expected " +
@@ -279,31 +303,30 @@ Status readAsciiBody(const std::string& file, const std::vector<uint8_t>& buf, c
     return Ok{};
 }
 
-/// Skips one binary record of `el` at `p`, honouring list properties; false when the file ends inside it.
-bool skipRecord(const std::vector<uint8_t>& buf, const Element& el, bool be, size_t& p) {
+/// Skips one binary record of `el` at the cursor, honouring list properties; false when the file ends inside it.
+bool skipRecord(ioutil::ByteStream& in, const Element& el, bool be) {
     for (const auto& pr : el.props) {
         if (pr.isList) {
             size_t cs = ioutil::scalarSize(pr.countType);
-            if (p + cs > buf.size()) return false;
-            double c = ioutil::loadAsDouble(&buf[p], pr.countType, be);
-            if (!(c >= 0 && c <= double(buf.size()))) return false; // also keeps the size_t cast defined
-            p += cs + static_cast<size_t>(c) * ioutil::scalarSize(pr.type);
-        } else {
-            p += ioutil::scalarSize(pr.type);
+            if (!in.ensure(cs)) return false;
+            double c = ioutil::loadAsDouble(in.data(), pr.countType, be);
+            in.advance(cs);
+            if (!(c >= 0 && c <= double(in.size()))) return false; // also keeps the size_t cast defined
+            if (!in.skip(static_cast<uint64_t>(c) * ioutil::scalarSize(pr.type))) return false;
+        } else if (!in.skip(ioutil::scalarSize(pr.type))) {
+            return false;
         }
-        if (p > buf.size()) return false;
     }
     return true;
 }
 
 /// The binary body: earlier elements' records skipped, then the vertices (a fixed stride unless a list is among them).
-Status readBinaryBody(const std::string& file, const std::vector<uint8_t>& buf, const Header& h, size_t vertexIdx,
+Status readBinaryBody(const std::string& file, ioutil::ByteStream& in, const Header& h, size_t vertexIdx,
                       VertexSink& sink) {
     const bool be = h.format == Format::BinBE;
-    size_t pos = h.bodyStart;
     for (size_t e = 0; e < vertexIdx; ++e)
         for (size_t r = 0; !h.elements[e].props.empty() && r < h.elements[e].count; ++r)
-            if (!skipRecord(buf, h.elements[e], be, pos))
+            if (!skipRecord(in, h.elements[e], be))
                 return Error::badInput(file + ": file ends inside element " + ioutil::quoted(h.elements[e].name));
 
     const Element& vertex = h.elements[vertexIdx];
@@ -314,18 +337,24 @@ Status readBinaryBody(const std::string& file, const std::vector<uint8_t>& buf, 
         if (p.isList) fixed = false;
         stride += ioutil::scalarSize(p.type);
     }
+    size_t at = 0; // in the chunk
     if (fixed) {
-        const size_t avail = (buf.size() - pos) / (stride ? stride : 1);
+        const size_t avail = size_t(in.size() - in.offset()) / (stride ? stride : 1);
         if (avail < n)
             return Error::badInput(file + ": file ends after " + std::to_string(avail) + " of " + std::to_string(n) +
                                    " vertices (truncated, or a wrong header count)");
         for (size_t i = 0; i < n; ++i) {
-            const uint8_t* rec = &buf[pos + i * stride];
+            if (!in.ensure(stride))
+                return Error::badInput(file + ": file ends after " + std::to_string(i) + " of " + std::to_string(n) +
+                                       " vertices (a read failed)");
+            const uint8_t* rec = in.data();
             size_t off = 0;
             for (const auto& p : vertex.props) {
-                if (p.role != Role::None) sink.store(i, p, ioutil::loadAsDouble(rec + off, p.type, be));
+                if (p.role != Role::None) sink.store(at, p, ioutil::loadAsDouble(rec + off, p.type, be));
                 off += ioutil::scalarSize(p.type);
             }
+            in.advance(stride);
+            WS_TRY(sink.done(at));
         }
         return Ok{};
     }
@@ -333,14 +362,15 @@ Status readBinaryBody(const std::string& file, const std::vector<uint8_t>& buf, 
         for (const auto& p : vertex.props) {
             if (p.isList) {
                 Element one{"", 1, {p}};
-                if (!skipRecord(buf, one, be, pos)) goto truncated;
+                if (!skipRecord(in, one, be)) goto truncated;
                 continue;
             }
             const size_t s = ioutil::scalarSize(p.type);
-            if (pos + s > buf.size()) goto truncated;
-            sink.store(i, p, ioutil::loadAsDouble(&buf[pos], p.type, be));
-            pos += s;
+            if (!in.ensure(s)) goto truncated;
+            sink.store(at, p, ioutil::loadAsDouble(in.data(), p.type, be));
+            in.advance(s);
         }
+        WS_TRY(sink.done(at));
         continue;
     truncated:
         return Error::badInput(file + ": file ends after " + std::to_string(i) + " of " + std::to_string(n) +
@@ -351,17 +381,29 @@ Status readBinaryBody(const std::string& file, const std::vector<uint8_t>& buf, 
 
 } // namespace
 
-Result<RawScan> readPlyRaw(const std::filesystem::path& path) {
+Status streamPlyRaw(const std::filesystem::path& path, size_t chunkPoints, RawScan& head, const ScanChunkFn& onChunk) {
     const std::string file = path.string();
-    auto bufR = ioutil::readFile(path);
-    if (!bufR) return bufR.error();
-    const auto& buf = *bufR;
-    if (buf.empty()) return Error::badInput(file + ": empty file");
+    auto inR = ioutil::ByteStream::open(path);
+    if (!inR) return inR.error();
+    ioutil::ByteStream& in = *inR;
+    if (in.size() == 0) return Error::badInput(file + ": empty file");
 
-    // 1. The header, its vertex element and the roles of its properties.
-    auto header = parseHeader(file, buf);
+    // 1. The header (read from a prefix of the file that holds its end_header), its vertex element and the roles of
+    //    its properties.
+    std::vector<uint8_t> prefix;
+    for (size_t want = 1 << 16;; want *= 4) {
+        const size_t n = size_t(std::min<uint64_t>(want, in.size()));
+        in.ensure(n);
+        prefix.assign(in.data(), in.data() + std::min(n, in.available()));
+        const std::string_view text(reinterpret_cast<const char*>(prefix.data()), prefix.size());
+        // The end_header line whole, its '\n' included, or the whole file.
+        const size_t end = text.find("end_header");
+        if ((end != std::string_view::npos && text.find('\n', end) != std::string_view::npos) || n == in.size()) break;
+    }
+    auto header = parseHeader(file, prefix);
     if (!header) return header.error();
     const Header& h = *header;
+    prefix = {};
     size_t vertexIdx = h.elements.size();
     for (size_t i = 0; i < h.elements.size(); ++i)
         if (h.elements[i].name == "vertex") {
@@ -379,37 +421,39 @@ Result<RawScan> readPlyRaw(const std::filesystem::path& path) {
     if (!hasRole[int(Role::X)] || !hasRole[int(Role::Y)] || !hasRole[int(Role::Z)])
         return Error::badInput(file + ": vertex element lacks x, y or z");
     // 2. The counts against the file's size, before anything is allocated.
-    WS_TRY(checkCounts(file, buf, h, vertexIdx));
+    WS_TRY(checkCounts(file, in.size(), h, vertexIdx));
+    in.advance(h.bodyStart);
 
-    // 3. The kept attributes, sized.
-    RawScan out;
-    out.source = file;
+    // 3. The scan's own fields, and the kept attributes of each chunk.
+    head.source = file;
     for (const auto& p : vertex.props)
         if ((p.role == Role::X || p.role == Role::Y || p.role == Role::Z) && p.type == Scalar::F32)
-            out.float32Xyz = true;
-    const size_t n = vertex.count;
-    out.xyz.resize(n);
-    VertexSink sink{out};
+            head.float32Xyz = true;
+    VertexSink sink;
     sink.keepI = hasRole[int(Role::Intensity)];
     sink.keepC = hasRole[int(Role::R)] && hasRole[int(Role::G)] && hasRole[int(Role::B)];
     sink.keepL = hasRole[int(Role::Label)];
     sink.keepLI = hasRole[int(Role::LabelId)];
-    if (sink.keepI) out.intensity.resize(n);
-    if (sink.keepC) out.colour.resize(n);
-    if (sink.keepL) out.label.resize(n);
-    if (sink.keepLI) out.labelId.resize(n);
     // Per-point stations count only with the stations' positions; an index past them is an error after the read.
     sink.keepS = hasRole[int(Role::Station)] && !h.origins.empty();
-    if (sink.keepS) {
-        out.stations = h.origins;
-        out.stationOfPoint.resize(n);
-    }
+    if (sink.keepS) head.stations = h.origins;
+    sink.chunkPoints = std::max<size_t>(1, chunkPoints);
+    sink.remaining = vertex.count;
+    sink.onChunk = &onChunk;
+    if (sink.remaining == 0) return Ok{};
+    sink.prepare();
 
     // 4. The body.
-    if (h.format == Format::Ascii)
-        WS_TRY(readAsciiBody(file, buf, h, vertexIdx, sink));
-    else
-        WS_TRY(readBinaryBody(file, buf, h, vertexIdx, sink));
+    if (h.format == Format::Ascii) return readAsciiBody(file, in, h, vertexIdx, sink);
+    return readBinaryBody(file, in, h, vertexIdx, sink);
+}
+
+Result<RawScan> readPlyRaw(const std::filesystem::path& path) {
+    RawScan out;
+    WS_TRY(streamPlyRaw(path, SIZE_MAX, out, [&](RawScan& chunk) {
+        appendChunk(out, chunk);
+        return Status(Ok{});
+    }));
     return out;
 }
 

@@ -142,6 +142,11 @@ std::string farViewpointWarning(const std::string& file, const glm::dvec3& v, co
     for (const auto& p : xyz)
         if (std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z))
             for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], p[a]), hi[a] = std::max(hi[a], p[a]);
+    return farViewpointWarning(file, v, lo, hi);
+}
+
+std::string farViewpointWarning(const std::string& file, const glm::dvec3& v, const glm::dvec3& lo,
+                                const glm::dvec3& hi) {
     if (!std::isfinite(lo.x)) return {};
     double d2 = 0;
     for (int a = 0; a < 3; ++a) {
@@ -155,6 +160,74 @@ std::string farViewpointWarning(const std::string& file, const glm::dvec3& v, co
                   "unknown); ignored, give the scanner position with --origin SCAN=X,Y,Z",
                   v.x, v.y, v.z, std::sqrt(d2));
     return file + buf;
+}
+
+Result<ByteStream> ByteStream::open(const std::filesystem::path& path, size_t window) {
+    std::error_code ec;
+    if (std::filesystem::is_directory(path, ec)) return Error::badInput(path.string() + ": is a folder, not a file");
+    if (!std::filesystem::is_regular_file(path, ec)) return Error::badInput(path.string() + ": no such file");
+    const auto size = std::filesystem::file_size(path, ec);
+    if (ec) return Error::runtime(path.string() + ": cannot read its size");
+    ByteStream s;
+    s.m_file.reset(std::fopen(path.c_str(), "rb"));
+    if (!s.m_file) return Error::badInput(path.string() + ": cannot open");
+    s.m_size = size;
+    s.m_buf.resize(std::max<size_t>(window, 4096));
+    return s;
+}
+
+bool ByteStream::refill(size_t want) {
+    if (m_pos > 0) { // keep the unread bytes at the front
+        std::memmove(m_buf.data(), m_buf.data() + m_pos, m_end - m_pos);
+        m_base += m_pos;
+        m_end -= m_pos;
+        m_pos = 0;
+    }
+    if (m_buf.size() < want) m_buf.resize(std::max(want, 2 * m_buf.size()));
+    if (m_end == m_buf.size()) m_buf.resize(2 * m_buf.size()); // a line longer than the window
+    const size_t got = std::fread(m_buf.data() + m_end, 1, m_buf.size() - m_end, m_file.get());
+    if (got == 0 && std::ferror(m_file.get())) m_failed = true;
+    m_end += got;
+    return got > 0;
+}
+
+bool ByteStream::ensure(size_t n) {
+    while (available() < n)
+        if (!refill(n)) return false;
+    return true;
+}
+
+bool ByteStream::skip(uint64_t n) {
+    while (n > available()) {
+        n -= available();
+        m_pos = m_end;
+        if (!refill(0)) return false;
+    }
+    m_pos += size_t(n);
+    return true;
+}
+
+bool ByteStream::nextLine(std::string_view& line) {
+    size_t searched = 0;
+    for (;;) {
+        const char* base = reinterpret_cast<const char*>(m_buf.data() + m_pos);
+        const void* nl = std::memchr(base + searched, '\n', available() - searched);
+        if (nl) {
+            const size_t len = size_t(static_cast<const char*>(nl) - base);
+            line = std::string_view(base, len);
+            m_pos += len + 1;
+            break;
+        }
+        searched = available();
+        if (!refill(0)) {
+            if (available() == 0) return false;
+            line = std::string_view(reinterpret_cast<const char*>(m_buf.data() + m_pos), available());
+            m_pos = m_end;
+            break;
+        }
+    }
+    if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
+    return true;
 }
 
 std::string quoted(std::string_view s, size_t max) {

@@ -8,8 +8,10 @@
 
 #include <bit>
 #include <cstdint>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <memory>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -60,6 +62,42 @@ std::string float32PrecisionWarning(const std::string& file, double maxAbs);
 /// otherwise: the viewpoint is used). Names the file, the viewpoint and the distance.
 std::string farViewpointWarning(const std::string& file, const glm::dvec3& viewpoint,
                                 const std::vector<glm::dvec3>& xyz);
+/// The same from the bounding box [lo, hi] of the finite points (lo.x infinite: no finite point), for a streamed read.
+std::string farViewpointWarning(const std::string& file, const glm::dvec3& viewpoint, const glm::dvec3& lo,
+                                const glm::dvec3& hi);
+
+/// A file read forward through a window of bytes, refilled as the cursor moves: the streaming readers' way to their
+/// bytes, so that a file of any size is read in the memory of its window. Errors name the file.
+class ByteStream {
+  public:
+    /// Opens `path` with a window of `window` bytes (grown where one ensure() asks for more).
+    static Result<ByteStream> open(const std::filesystem::path& path, size_t window = size_t(1) << 22);
+
+    uint64_t size() const { return m_size; }           ///< of the file
+    uint64_t offset() const { return m_base + m_pos; } ///< of the cursor
+    const uint8_t* data() const { return m_buf.data() + m_pos; }
+    size_t available() const { return m_end - m_pos; } ///< bytes readable at data()
+    /// Makes at least n bytes from the cursor readable at data(); false where the file ends first.
+    bool ensure(size_t n);
+    void advance(size_t n) { m_pos += n; } ///< n ≤ available()
+    /// Moves the cursor n bytes on; false where the file ends first.
+    bool skip(uint64_t n);
+    /// The next line without '\n' and '\r', as ioutil::nextLine; valid until the next call. False at the end.
+    bool nextLine(std::string_view& line);
+    /// True once a read from the file failed (not at its end): the bytes after are missing.
+    bool failed() const { return m_failed; }
+
+  private:
+    struct Close {
+        void operator()(std::FILE* f) const { std::fclose(f); }
+    };
+    std::unique_ptr<std::FILE, Close> m_file;
+    std::vector<uint8_t> m_buf;
+    uint64_t m_size = 0, m_base = 0; ///< file offset of m_buf[0]
+    size_t m_pos = 0, m_end = 0;
+    bool m_failed = false;
+    bool refill(size_t want); ///< keeps [m_pos, m_end), reads more; false when nothing more came
+};
 
 /// `s` quoted for an error message: printable ASCII as is, anything else (control characters, escape sequences, raw
 /// bytes) as \xHH, cut to `max` characters with "..." so that a binary file never floods the terminal.

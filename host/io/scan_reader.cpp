@@ -1,5 +1,5 @@
 // Format dispatch, transforms, the merge of several scans and the shift to a local origin.
-#include "io/scan_reader.h"
+#include "io/scan_stream.h"
 
 #include "core/context.h"
 #include "io/read_util.h"
@@ -22,39 +22,121 @@ void ReadReport::add(const ReadReport& other) {
     for (const auto& [reason, count] : other.dropped) dropped[reason] += count;
 }
 
+void appendChunk(RawScan& into, RawScan& chunk) {
+    auto add = [](auto& to, auto& from) {
+        if (to.empty())
+            to = std::move(from);
+        else
+            to.insert(to.end(), from.begin(), from.end());
+    };
+    add(into.xyz, chunk.xyz);
+    add(into.intensity, chunk.intensity);
+    add(into.colour, chunk.colour);
+    add(into.label, chunk.label);
+    add(into.labelId, chunk.labelId);
+    add(into.stationOfPoint, chunk.stationOfPoint);
+}
+
 namespace {
 
-/// The warnings every format shares: float32 coordinates far from 0, a viewpoint far from the points (dropped).
-Result<RawScan> withWarnings(Result<RawScan> r) {
-    if (!r) return r;
-    if (r->float32Xyz) {
-        double maxAbs = 0;
-        for (const auto& p : r->xyz)
-            for (int a = 0; a < 3; ++a)
-                if (std::isfinite(p[a])) maxAbs = std::max(maxAbs, std::abs(p[a]));
-        if (auto w = ioutil::float32PrecisionWarning(r->source, maxAbs); !w.empty()) r->warnings.push_back(w);
+/// A reader that returns the whole scan, handed on in chunks: its per-point arrays go to the chunks, the rest to
+/// `head`.
+Status chunkWhole(Result<RawScan> r, size_t chunkPoints, RawScan& head, const ScanChunkFn& onChunk) {
+    if (!r) return r.error();
+    RawScan& all = *r;
+    head.source = all.source;
+    head.viewpoint = all.viewpoint;
+    head.stations = std::move(all.stations);
+    head.float32Xyz = all.float32Xyz;
+    head.warnings = std::move(all.warnings);
+    head.dropped = std::move(all.dropped);
+    const size_t n = all.xyz.size();
+    if (n == 0) return Ok{};
+    if (chunkPoints >= n) {
+        RawScan chunk;
+        chunk.xyz = std::move(all.xyz);
+        chunk.intensity = std::move(all.intensity);
+        chunk.colour = std::move(all.colour);
+        chunk.label = std::move(all.label);
+        chunk.labelId = std::move(all.labelId);
+        chunk.stationOfPoint = std::move(all.stationOfPoint);
+        return onChunk(chunk);
     }
-    if (r->viewpoint)
-        if (auto w = ioutil::farViewpointWarning(r->source, *r->viewpoint, r->xyz); !w.empty()) {
-            r->warnings.push_back(w);
-            r->viewpoint.reset();
-        }
-    return r;
+    for (size_t b = 0; b < n; b += chunkPoints) {
+        const size_t e = std::min(n, b + chunkPoints);
+        RawScan chunk;
+        auto part = [&](auto& to, const auto& from) {
+            if (from.size() == n) to.assign(from.begin() + std::ptrdiff_t(b), from.begin() + std::ptrdiff_t(e));
+        };
+        part(chunk.xyz, all.xyz);
+        part(chunk.intensity, all.intensity);
+        part(chunk.colour, all.colour);
+        part(chunk.label, all.label);
+        part(chunk.labelId, all.labelId);
+        part(chunk.stationOfPoint, all.stationOfPoint);
+        WS_TRY(onChunk(chunk));
+    }
+    return Ok{};
 }
 
 } // namespace
 
-Result<RawScan> readScanRaw(const std::filesystem::path& path) {
+Status streamScanRaw(const std::filesystem::path& path, size_t chunkPoints, RawScan& head, const ScanChunkFn& onChunk) {
     const std::string ext = ioutil::lower(path.extension().string());
-    if (ext == ".ply") return withWarnings(readPlyRaw(path));
-    if (ext == ".pcd") return withWarnings(readPcdRaw(path));
-    if (ext == ".xyz" || ext == ".pts" || ext == ".txt") return readXyzRaw(path);
-    if (ext == ".las" || ext == ".laz") return readLasRaw(path);
-    if (ext == ".e57") return withWarnings(readE57Raw(path));
-    if (ext == ".ptx") return readPtxRaw(path);
-    return Error::badInput(path.string() + ": unknown scan format '" +
-                           (ext.empty() ? std::string("(no extension)") : ext) +
-                           "'; walkscan reads .ply .pcd .xyz .pts .txt .las .e57 .ptx");
+    // What the warnings every format shares need, gathered on the way: the largest coordinate (float32 precision) and
+    // the bounding box of the finite points (a VIEWPOINT far from all of them).
+    double maxAbs = 0;
+    glm::dvec3 lo(std::numeric_limits<double>::infinity()), hi(-std::numeric_limits<double>::infinity());
+    const ScanChunkFn watch = [&](RawScan& chunk) {
+        for (const auto& p : chunk.xyz) {
+            for (int a = 0; a < 3; ++a)
+                if (std::isfinite(p[a])) maxAbs = std::max(maxAbs, std::abs(p[a]));
+            if (std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z)) {
+                lo = glm::min(lo, p);
+                hi = glm::max(hi, p);
+            }
+        }
+        return onChunk(chunk);
+    };
+    bool shared = true; // the float32 and VIEWPOINT warnings (not for the text formats, LAS and PTX)
+    if (ext == ".ply") {
+        WS_TRY(streamPlyRaw(path, chunkPoints, head, watch));
+    } else if (ext == ".pcd") {
+        WS_TRY(chunkWhole(readPcdRaw(path), chunkPoints, head, watch));
+    } else if (ext == ".xyz" || ext == ".pts" || ext == ".txt") {
+        shared = false;
+        WS_TRY(streamXyzRaw(path, chunkPoints, head, onChunk));
+    } else if (ext == ".las" || ext == ".laz") {
+        shared = false;
+        WS_TRY(chunkWhole(readLasRaw(path), chunkPoints, head, onChunk));
+    } else if (ext == ".e57") {
+        WS_TRY(chunkWhole(readE57Raw(path), chunkPoints, head, watch));
+    } else if (ext == ".ptx") {
+        shared = false;
+        WS_TRY(chunkWhole(readPtxRaw(path), chunkPoints, head, onChunk));
+    } else {
+        return Error::badInput(path.string() + ": unknown scan format '" +
+                               (ext.empty() ? std::string("(no extension)") : ext) +
+                               "'; walkscan reads .ply .pcd .xyz .pts .txt .las .e57 .ptx");
+    }
+    if (!shared) return Ok{};
+    if (head.float32Xyz)
+        if (auto w = ioutil::float32PrecisionWarning(head.source, maxAbs); !w.empty()) head.warnings.push_back(w);
+    if (head.viewpoint)
+        if (auto w = ioutil::farViewpointWarning(head.source, *head.viewpoint, lo, hi); !w.empty()) {
+            head.warnings.push_back(w);
+            head.viewpoint.reset();
+        }
+    return Ok{};
+}
+
+Result<RawScan> readScanRaw(const std::filesystem::path& path) {
+    RawScan out;
+    WS_TRY(streamScanRaw(path, SIZE_MAX, out, [&](RawScan& chunk) {
+        appendChunk(out, chunk);
+        return Status(Ok{});
+    }));
+    return out;
 }
 
 Result<glm::dmat4> readTransformFile(const std::filesystem::path& path) {

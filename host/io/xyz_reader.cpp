@@ -3,28 +3,36 @@
 // with '#' or "//" are comments; a first line that is not numeric is a column header. In .pts files the first line is
 // the point count, and the count must match the lines that follow.
 #include "io/read_util.h"
-#include "io/scan_reader.h"
+#include "io/scan_stream.h"
 
 #include <algorithm>
 #include <cmath>
 
 namespace host {
 
-Result<RawScan> readXyzRaw(const std::filesystem::path& path) {
+Status streamXyzRaw(const std::filesystem::path& path, size_t chunkPoints, RawScan& head, const ScanChunkFn& onChunk) {
     const std::string file = path.string();
-    auto bufR = ioutil::readFile(path);
-    if (!bufR) return bufR.error();
-    const auto& buf = *bufR;
+    auto inR = ioutil::ByteStream::open(path);
+    if (!inR) return inR.error();
+    ioutil::ByteStream& in = *inR;
     const bool isPts = ioutil::lower(path.extension().string()) == ".pts";
 
-    RawScan out;
-    out.source = file;
-    size_t pos = 0, lineNo = 0, columns = 0;
+    head.source = file;
+    RawScan out; // the chunk
+    chunkPoints = std::max<size_t>(1, chunkPoints);
+    size_t lineNo = 0, columns = 0, total = 0;
     std::optional<size_t> declared;
     bool sawData = false;
     std::string_view line;
-    out.xyz.reserve(buf.size() / 24);
-    while (ioutil::nextLine(buf, pos, line)) {
+    auto flush = [&]() -> Status {
+        if (out.xyz.empty()) return Ok{};
+        WS_TRY(onChunk(out));
+        out.xyz.clear();
+        out.intensity.clear();
+        out.colour.clear();
+        return Ok{};
+    };
+    while (in.nextLine(line)) {
         ++lineNo;
         auto f = ioutil::splitFields(line);
         if (f.empty() || f[0][0] == '#' || f[0].rfind("//", 0) == 0) continue;
@@ -36,7 +44,7 @@ Result<RawScan> readXyzRaw(const std::filesystem::path& path) {
                                        ioutil::quoted(line));
             // Every point takes a line of at least "0 0 0": a count beyond that is refused before the cast, which
             // would be undefined for 1e30, and before any memory is reserved for it.
-            WS_TRY(ioutil::checkCount(file, "points (count line)", c, 6, buf.size() - pos + 1));
+            WS_TRY(ioutil::checkCount(file, "points (count line)", c, 6, size_t(in.size() - in.offset()) + 1));
             declared = static_cast<size_t>(c);
             continue;
         }
@@ -53,8 +61,6 @@ Result<RawScan> readXyzRaw(const std::filesystem::path& path) {
                 return Error::badInput(
                     where + ": " + std::to_string(columns) +
                     " columns; expected 3 (x y z), 4 (+ intensity), 6 (+ r g b) or 7 (+ intensity r g b)");
-            if (columns == 4 || columns == 7) out.intensity.reserve(out.xyz.capacity());
-            if (columns >= 6) out.colour.reserve(out.xyz.capacity());
             sawData = true;
         } else if (f.size() != columns) {
             return Error::badInput(where + ": " + std::to_string(f.size()) + " columns where earlier lines have " +
@@ -69,10 +75,22 @@ Result<RawScan> readXyzRaw(const std::filesystem::path& path) {
             };
             out.colour.emplace_back(ch(v[c0]), ch(v[c0 + 1]), ch(v[c0 + 2]));
         }
+        ++total;
+        if (out.xyz.size() >= chunkPoints) WS_TRY(flush());
     }
-    if (declared && *declared != out.xyz.size())
+    WS_TRY(flush());
+    if (declared && *declared != total)
         return Error::badInput(file + ": the count line says " + std::to_string(*declared) + " points, the file has " +
-                               std::to_string(out.xyz.size()));
+                               std::to_string(total));
+    return Ok{};
+}
+
+Result<RawScan> readXyzRaw(const std::filesystem::path& path) {
+    RawScan out;
+    WS_TRY(streamXyzRaw(path, SIZE_MAX, out, [&](RawScan& chunk) {
+        appendChunk(out, chunk);
+        return Status(Ok{});
+    }));
     return out;
 }
 

@@ -1,6 +1,7 @@
 // The scan readers against files written from the format specifications (scan_files.h), bad input of each format,
 // and the real PCL room scan (label data).
 #include "io/scan_reader.h"
+#include "io/scan_stream.h"
 
 #include "core/context.h"
 #include "scan_files.h"
@@ -316,4 +317,52 @@ TEST(ScanReader, MergesScansWithTransformsAndScannerOrigins) {
     EXPECT_FALSE(host::readTransformFile(dir / "bad.txt").ok());
     scanfiles::writeText(dir / "proj.txt", "1 0 0 0\n0 1 0 0\n0 0 1 0\n0 0 1 1\n");
     EXPECT_FALSE(host::readTransformFile(dir / "proj.txt").ok());
+}
+
+// The streamed read hands on the same records as the whole read, in chunks of the size asked for (PLY in every
+// encoding, XYZ and PTS); an error of the callback stops the read and comes back.
+TEST(ScanReader, StreamedInChunksGivesTheWholeRead) {
+    auto dir = testsupport::scratchDir("reader-stream");
+    const auto pts = samplePoints({500000.25, 4000000.5, 12.0});
+    std::vector<fs::path> files;
+    for (std::string format : {"ascii", "binary_little_endian", "binary_big_endian"}) {
+        files.push_back(dir / (format + ".ply"));
+        scanfiles::writeBytes(files.back(), scanfiles::ply(pts, format, true));
+    }
+    std::string xyz;
+    for (const auto& q : pts)
+        xyz += scanfiles::fmt(q.p.x) + " " + scanfiles::fmt(q.p.y) + " " + scanfiles::fmt(q.p.z) + "\n";
+    files.push_back(dir / "a.xyz");
+    scanfiles::writeText(files.back(), xyz);
+    files.push_back(dir / "b.pts");
+    scanfiles::writeText(files.back(), std::to_string(pts.size()) + "\n" + xyz);
+    for (const auto& f : files)
+        for (const size_t chunk : {size_t(1), size_t(7), size_t(50), size_t(1000)}) {
+            auto whole = host::readScanRaw(f);
+            ASSERT_TRUE(whole.ok()) << f << ": " << whole.error().message;
+            host::RawScan head, all;
+            size_t chunks = 0;
+            auto st = host::streamScanRaw(f, chunk, head, [&](host::RawScan& c) {
+                EXPECT_LE(c.xyz.size(), chunk);
+                EXPECT_TRUE(c.intensity.empty() || c.intensity.size() == c.xyz.size());
+                ++chunks;
+                host::appendChunk(all, c);
+                return host::Status(host::Ok{});
+            });
+            ASSERT_TRUE(st.ok()) << f << ": " << st.error().message;
+            EXPECT_EQ(chunks, (pts.size() + chunk - 1) / chunk) << f << " in chunks of " << chunk;
+            EXPECT_EQ(all.xyz, whole->xyz) << f;
+            EXPECT_EQ(all.intensity, whole->intensity) << f;
+            EXPECT_EQ(all.colour, whole->colour) << f;
+            EXPECT_EQ(head.source, whole->source);
+            // Stopped by the callback after the second chunk.
+            host::RawScan head2;
+            size_t seen = 0;
+            st = host::streamScanRaw(f, 7, head2, [&](host::RawScan&) {
+                return ++seen == 2 ? host::Status(host::Error::runtime("enough")) : host::Status(host::Ok{});
+            });
+            ASSERT_FALSE(st.ok());
+            EXPECT_EQ(st.error().message, "enough");
+            EXPECT_EQ(seen, 2u);
+        }
 }
