@@ -230,6 +230,8 @@ set_tests_properties(tools.validate_matrix_normal PROPERTIES LABELS data
     PASS_REGULAR_EXPRESSION "reference = target: [0-9]+ of 4 clips.*cross-trial: [0-9]+ of 12 pairs"
     SKIP_REGULAR_EXPRESSION "no \\.bvh or \\.c3d clips")
 walkscan_add_test(test_model_scenes SOURCES host/model/test_model_scenes.cpp LIBS walkscan::host walkscan::scenes)
+# Out of core: the model streamed and built tile by tile is the in-memory one (voxels, normals, labels, surfaces).
+walkscan_add_test(test_out_of_core SOURCES host/model/test_out_of_core.cpp LIBS walkscan::host walkscan::scenes)
 # Real floors: the voxel from the point spacing, gap bridging, no phantom passages, a 5 cm lattice export.
 walkscan_add_test(test_real_floors SOURCES host/model/test_real_floors.cpp LIBS walkscan::host walkscan::scenes)
 # The pipeline end to end on built-in scenes: scan → model → graph → route, against the scenes' truth.

@@ -1,5 +1,5 @@
 // The environment-model pipeline as numbered steps, on the device the config chooses.
-#include "model/model_build.h"
+#include "model/out_of_core.h"
 
 #include "core/context.h"
 
@@ -28,6 +28,30 @@ const char* deviceName(Device d) {
     return "?";
 }
 
+double voxelForSpacing(Context& ctx, const ModelConfig& cfg, double h, const PointSpacing& sp, std::string& voxelFrom) {
+    const double spacing = sp.spacing();
+    // The nearest size that divides 1 m: its voxel boundaries lie on world multiples of it, so the voxels do not
+    // depend on where the cloud's local origin lies (a file read back, a cloud in memory), and a lattice export's
+    // points sit at its voxels' centres.
+    const double rounded = spacing < 0.5 ? 1.0 / std::max(1.0, std::round(1.0 / spacing)) : std::ceil(spacing);
+    char line[300];
+    if (rounded > h) {
+        std::snprintf(line, sizeof line,
+                      "voxel %.3f m from the scan's point spacing %.4f m (nearest neighbours %.4f m, coverage "
+                      "%.4f m: sparser than --density %g asks for, %.4f m); give --voxel to override",
+                      rounded, spacing, sp.nearest, sp.coverage, cfg.grid.density, h);
+        voxelFrom = "spacing";
+        ctx.warn(line);
+        return rounded;
+    }
+    std::snprintf(line, sizeof line,
+                  "voxel %.4f m from --density %g (the scan's point spacing is %.4f m: nearest neighbours "
+                  "%.4f m, coverage %.4f m)",
+                  h, cfg.grid.density, spacing, sp.nearest, sp.coverage);
+    ctx.info(line);
+    return h;
+}
+
 Result<ModelBuild> buildEnvironmentModel(Context& ctx, const ModelConfig& cfg, const PointCloud& cloud,
                                          ModelAccelerator* accelerator) {
     // 0. Device.
@@ -45,26 +69,7 @@ Result<ModelBuild> buildEnvironmentModel(Context& ctx, const ModelConfig& cfg, c
         auto sp = estimatePointSpacing(ctx, cloud);
         if (!sp) return sp.error();
         spacing = sp->spacing();
-        // The nearest size that divides 1 m: its voxel boundaries lie on world multiples of it, so the voxels do
-        // not depend on where the cloud's local origin lies (a file read back, a cloud in memory), and a lattice
-        // export's points sit at its voxels' centres.
-        const double rounded = spacing < 0.5 ? 1.0 / std::max(1.0, std::round(1.0 / spacing)) : std::ceil(spacing);
-        char line[300];
-        if (rounded > *h) {
-            std::snprintf(line, sizeof line,
-                          "voxel %.3f m from the scan's point spacing %.4f m (nearest neighbours %.4f m, coverage "
-                          "%.4f m: sparser than --density %g asks for, %.4f m); give --voxel to override",
-                          rounded, spacing, sp->nearest, sp->coverage, cfg.grid.density, *h);
-            *h = rounded;
-            voxelFrom = "spacing";
-            ctx.warn(line);
-        } else {
-            std::snprintf(line, sizeof line,
-                          "voxel %.4f m from --density %g (the scan's point spacing is %.4f m: nearest neighbours "
-                          "%.4f m, coverage %.4f m)",
-                          *h, cfg.grid.density, spacing, sp->nearest, sp->coverage);
-            ctx.info(line);
-        }
+        *h = voxelForSpacing(ctx, cfg, *h, *sp, voxelFrom);
     }
     gridCfg.voxelSize = *h;
     const double rVox = normalRadiusVoxels(cfg.normals, *h);

@@ -6,5 +6,6 @@ target_sources(walkscan_host PRIVATE
     model/classify.cpp
     model/surfaces.cpp
     model/build_model.cpp
+    model/out_of_core.cpp
     model/model_io.cpp
 )

@@ -1,6 +1,8 @@
 // Model stage: scans → cloud → environment model + navigation graph, and the model folder on disk.
 #include "pipeline/pipeline.h"
 
+#include "pipeline/out_of_core_stage.h"
+
 #include "model/model_io.h"
 #include "navgraph/graph_io.h"
 
@@ -33,19 +35,15 @@ Result<PointCloud> readScanStage(Context& ctx, const std::vector<ScanInput>& sca
     return std::move(*cloud);
 }
 
-Result<BuiltModel> runModelStage(Context& ctx, const PipelineConfig& cfg, const PointCloud& cloud,
-                                 ModelAccelerator* accelerator) {
-    // 1. The graph's thresholds first: a bad step height should not cost a model build.
-    WS_TRY(checkGraphConfig(cfg.graph));
-    // 2. The environment model.
-    auto built = buildEnvironmentModel(ctx, cfg.model, cloud, accelerator);
-    if (!built) return built.error();
+namespace {
+
+/// The model's navigation graph; a failed one keeps the model (the user can look at it and try other settings).
+Result<BuiltModel> withGraph(Context& ctx, const PipelineConfig& cfg, ModelBuild&& built) {
     if (ctx.isCancelled()) return Error::cancelled();
     BuiltModel out;
-    out.droppedFragments = built->droppedFragments;
-    auto model = std::make_shared<EnvironmentModel>(std::move(built->model));
+    out.droppedFragments = built.droppedFragments;
+    auto model = std::make_shared<EnvironmentModel>(std::move(built.model));
     out.model = model;
-    // 3. Its navigation graph; a failed one keeps the model (the user can look at it and try other settings).
     auto graph = runGraphStage(ctx, cfg.graph, *model);
     if (graph) {
         out.graph = std::move(*graph);
@@ -56,6 +54,27 @@ Result<BuiltModel> runModelStage(Context& ctx, const PipelineConfig& cfg, const 
         out.graphError = graph.error();
     }
     return out;
+}
+
+} // namespace
+
+Result<BuiltModel> runModelStage(Context& ctx, const PipelineConfig& cfg, const PointCloud& cloud,
+                                 ModelAccelerator* accelerator) {
+    // 1. The graph's thresholds first: a bad step height should not cost a model build.
+    WS_TRY(checkGraphConfig(cfg.graph));
+    // 2. The environment model, 3. its navigation graph.
+    auto built = buildEnvironmentModel(ctx, cfg.model, cloud, accelerator);
+    if (!built) return built.error();
+    return withGraph(ctx, cfg, std::move(*built));
+}
+
+Result<BuiltModel> runModelStageOutOfCore(Context& ctx, const PipelineConfig& cfg, const std::vector<ScanInput>& scans,
+                                          const OutOfCoreConfig& ooc, ReadReport* report, OutOfCoreStats* stats,
+                                          ModelAccelerator* accelerator) {
+    WS_TRY(checkGraphConfig(cfg.graph));
+    auto built = buildEnvironmentModelOutOfCore(ctx, cfg.model, ooc, scans, report, stats, accelerator);
+    if (!built) return built.error();
+    return withGraph(ctx, cfg, std::move(*built));
 }
 
 Status writeModelFolder(const BuiltModel& built, const fs::path& dir, const nlohmann::json& extra) {

@@ -11,8 +11,10 @@
 #include "core/parse.h"
 #include "io/scan_reader.h"
 #include "navgraph/graph_io.h"
+#include "pipeline/out_of_core_stage.h"
 #include "pipeline/pipeline.h"
 
+#include <cmath>
 #include <iostream>
 #include <optional>
 
@@ -37,7 +39,8 @@ const CommandSpec& modelSpec() {
     static const CommandSpec SPEC{
         "model",
         "SCAN... -o MODEL [--voxel M | --density N] [--max-slope DEG] [--normal-radius M] [--device auto|gpu|cpu] "
-        "[--transform SCAN=FILE] [--origin SCAN=X,Y,Z] [--step-height M] [--json]",
+        "[--transform SCAN=FILE] [--origin SCAN=X,Y,Z] [--step-height M] [--max-memory GB [--tile-bricks N] "
+        "[--temp-dir DIR]] [--json]",
         "Build the environment model (down-sampled points, oriented normals, walk surfaces) and its navigation graph "
         "from "
         "laser scans.",
@@ -63,6 +66,11 @@ const CommandSpec& modelSpec() {
          {"transform", "SCAN=FILE", "4x4 transform file for a scan", true},
          {"origin", "SCAN=X,Y,Z", "scanner position of a scan", true},
          {"step-height", "M", "navigation graph: walkable step height in metres (default 0.2)"},
+         {"max-memory", "GB",
+          "out of core: stream the scans and build the model tile by tile in about GB gigabytes, whatever the "
+          "scans' size (the same model; exit 2 when the model itself needs more)"},
+         {"tile-bricks", "N", "out of core: tiles of N x N bricks of 8 voxels (default: the largest that fits)"},
+         {"temp-dir", "DIR", "out of core: folder for the temporary spill files (default: the system's, e.g. /tmp)"},
          {"json", "", "print a JSON summary on stdout instead of the table"},
          {"verbose", "", "more log lines on stderr"}},
         1,
@@ -197,11 +205,29 @@ int cmdModel(std::span<const std::string> args) {
     auto modelDevice = openModelDevice(*ctx, cfg.model.device);
     if (!modelDevice) return fail("model", modelDevice.error());
     host::ReadReport report;
-    auto cloud = host::readScanStage(*ctx, scans, &report);
-    if (!cloud) return fail("model", cloud.error());
     // The model and its navigation graph (stage "graph"); a model the graph cannot be built on is still written,
-    // without a graph (host/pipeline).
-    auto built = host::runModelStage(*ctx, cfg, *cloud, modelDevice->kernels.get());
+    // without a graph (host/pipeline). With --max-memory the scans are streamed and modelled tile by tile.
+    host::Result<host::BuiltModel> built = host::Error::runtime("no model");
+    std::optional<host::OutOfCoreStats> oocStats;
+    if (parsed->has("max-memory") || parsed->has("tile-bricks") || parsed->has("temp-dir")) {
+        auto gb = parsed->number("max-memory", 4);
+        auto tiles = parsed->number("tile-bricks", 0);
+        if (!gb) return usage(gb.error());
+        if (!tiles) return usage(tiles.error());
+        if (!(*gb > 0)) return usage(host::Error::badInput("--max-memory must be a positive number of GB"));
+        if (!(*tiles >= 0 && *tiles <= 4096 && *tiles == std::floor(*tiles)))
+            return usage(host::Error::badInput("--tile-bricks must be a whole number in [0, 4096]"));
+        host::OutOfCoreConfig ooc;
+        ooc.maxMemory = *gb * 1e9;
+        ooc.tileBricks = int(*tiles);
+        ooc.tempDir = parsed->getOr("temp-dir", "");
+        oocStats.emplace();
+        built = host::runModelStageOutOfCore(*ctx, cfg, scans, ooc, &report, &*oocStats, modelDevice->kernels.get());
+    } else {
+        auto cloud = host::readScanStage(*ctx, scans, &report);
+        if (!cloud) return fail("model", cloud.error());
+        built = host::runModelStage(*ctx, cfg, *cloud, modelDevice->kernels.get());
+    }
     if (!built) return fail("model", built.error());
     nlohmann::json graphJson;
     if (built->graph) {
@@ -224,6 +250,12 @@ int cmdModel(std::span<const std::string> args) {
                                                                            : nlohmann::json(cfg.model.grid.density)},
                            {"device_requested", host::deviceName(cfg.model.device)}};
     extra["inputs"] = parsed->positional;
+    if (oocStats)
+        extra["out_of_core"] = {{"max_memory_gb", parsed->number("max-memory", 4).value()},
+                                {"tiles", oocStats->tiles},
+                                {"tile_bricks", oocStats->tileBricks},
+                                {"largest_tile_points", oocStats->maxTilePoints},
+                                {"spill_bytes", oocStats->spillBytes}};
     const std::filesystem::path out = *parsed->get("output");
     {
         host::ScopedTimer t(*ctx, "write");

@@ -1,0 +1,16 @@
+#pragma once
+// The model stage out of core (pipeline.h's runModelStage on streamed scans; host/model/out_of_core.h).
+
+#include "model/out_of_core.h"
+#include "pipeline/pipeline.h"
+
+namespace host {
+
+/// runModelStage on scans streamed from their files and modelled tile by tile (buildEnvironmentModelOutOfCore): the
+/// same model and graph, in memory bounded by `ooc.maxMemory` rather than following the points. `report` receives the
+/// read counts, `stats` the tiles.
+Result<BuiltModel> runModelStageOutOfCore(Context& ctx, const PipelineConfig& cfg, const std::vector<ScanInput>& scans,
+                                          const OutOfCoreConfig& ooc, ReadReport* report = nullptr,
+                                          OutOfCoreStats* stats = nullptr, ModelAccelerator* accelerator = nullptr);
+
+} // namespace host
