@@ -587,6 +587,13 @@ Result<ModelBuild> buildEnvironmentModelOutOfCore(Context& ctx, const ModelConfi
         std::vector<char> isOwn(nb, 0);
         for (const auto& [key, own] : tileBricksOf) {
             if (ctx.isCancelled()) return Error::cancelled();
+            if (tileBricksOf.size() == 1) { // one tile: the whole grid is its own, no halo to add
+                auto n = gpu ? gpu->normals(quiet.ctx, tileCfg, grid, down, scannerOrigins)
+                             : estimateNormals(quiet.ctx, tileCfg, grid, down, scannerOrigins);
+                if (!n) return n.error();
+                normals = std::move(*n);
+                break;
+            }
             const int64_t tx = int64_t(key) >> 32, ty = int32_t(uint32_t(key));
             const int64_t x0 = colLo.x + tx * tileBricks - haloBricks; // the tile and its halo: bricks [x0, x1)
             const int64_t x1 = colLo.x + (tx + 1) * tileBricks + haloBricks;
