@@ -27,6 +27,7 @@
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <limits>
 #include <unordered_map>
@@ -146,6 +147,18 @@ template <class Fn> Status forEachBlock(const SpillFile& f, uint64_t begin, uint
         WS_TRY(fn(buf.data(), n));
     }
     return Ok{};
+}
+
+/// A number for a message: three significant digits ("4", "0.81", "0.0316").
+std::string num(double x) {
+    char b[32];
+    std::snprintf(b, sizeof b, "%.3g", x);
+    return b;
+}
+
+/// Bytes for a message, in GB or MB.
+std::string bytes(double x) {
+    return x >= 1e9 ? num(x / 1e9) + " GB" : num(x / 1e6) + " MB";
 }
 
 int64_t floorDiv(int64_t a, int64_t b) {
@@ -368,8 +381,8 @@ Result<ModelBuild> buildEnvironmentModelOutOfCore(Context& ctx, const ModelConfi
     // 4. Tiles: the points per column of bricks, the tile edge that fits the bound, the points binned by tile.
     const double usable = ooc.maxMemory - BYTES_FIXED;
     if (!(usable > 0))
-        return Error::badInput("--max-memory " + std::to_string(ooc.maxMemory / 1e9) +
-                               " GB: walkscan itself takes about " + std::to_string(BYTES_FIXED / 1e9) + " GB");
+        return Error::badInput("--max-memory " + num(ooc.maxMemory / 1e9) + " GB: walkscan itself takes about " +
+                               bytes(BYTES_FIXED));
     const double tileCapacity = 0.5 * usable / BYTES_PER_TILE_POINT; // points
     int tileBricks = ooc.tileBricks;
     std::vector<uint64_t> tileStart; // per tile (dense over the tiles' box), then its end
@@ -433,11 +446,11 @@ Result<ModelBuild> buildEnvironmentModelOutOfCore(Context& ctx, const ModelConfi
                     break;
                 }
                 if (tb == 1)
-                    return Error::badInput(
-                        "--max-memory " + std::to_string(ooc.maxMemory / 1e9) + " GB: one column of 8×8 voxels (" +
-                        std::to_string(8 * h) + " m square) holds " + std::to_string(largest) +
-                        " points, more than the bound lets a tile hold (" + std::to_string(size_t(tileCapacity)) +
-                        "); give more memory or a larger --voxel");
+                    return Error::badInput("--max-memory " + num(ooc.maxMemory / 1e9) +
+                                           " GB: one column of 8×8 voxels (" + num(8 * h) + " m square) holds " +
+                                           std::to_string(largest) + " points, more than the bound lets a tile hold (" +
+                                           std::to_string(size_t(tileCapacity)) +
+                                           "); give more memory or a larger --voxel");
             }
         }
         tileN = (colHi - colLo) / int64_t(tileBricks) + int64_t(1);
@@ -476,9 +489,9 @@ Result<ModelBuild> buildEnvironmentModelOutOfCore(Context& ctx, const ModelConfi
             st.spillBytes += uint64_t(kept) * sizeof(SpillPoint);
         }
         ctx.info("out of core: " + std::to_string(kept) + " points in " + std::to_string(st.tiles) + " tiles of " +
-                 std::to_string(tileBricks) + "×" + std::to_string(tileBricks) + " bricks (" +
-                 std::to_string(tileBricks * 8 * h) + " m square), the largest " + std::to_string(st.maxTilePoints) +
-                 " points; bound " + std::to_string(ooc.maxMemory / 1e9) + " GB");
+                 std::to_string(tileBricks) + "×" + std::to_string(tileBricks) + " bricks (" + num(tileBricks * 8 * h) +
+                 " m square), the largest " + std::to_string(st.maxTilePoints) + " points; bound " +
+                 num(ooc.maxMemory / 1e9) + " GB");
     }
 
     // 5. Grid and down-sampling, tile by tile.
@@ -520,12 +533,12 @@ Result<ModelBuild> buildEnvironmentModelOutOfCore(Context& ctx, const ModelConfi
             flat.station.insert(flat.station.end(), down->station.begin(), down->station.end());
             flat.pointCount.insert(flat.pointCount.end(), down->pointCount.begin(), down->pointCount.end());
             if (double(voxels.size()) * BYTES_PER_VOXEL > usable)
-                return Error::badInput("--max-memory " + std::to_string(ooc.maxMemory / 1e9) +
-                                       " GB is too small for the model itself: it has more than " +
-                                       std::to_string(voxels.size()) + " voxels of " + std::to_string(h) +
-                                       " m, which take about " +
-                                       std::to_string(double(voxels.size()) * BYTES_PER_VOXEL / 1e9) +
-                                       " GB; give more memory or a larger --voxel");
+                return Error::badInput("--max-memory " + num(ooc.maxMemory / 1e9) +
+                                       " GB is too small for the model itself: its voxels (more than " +
+                                       std::to_string(voxels.size()) + " of " + num(h) + " m) take about " +
+                                       bytes(double(voxels.size()) * BYTES_PER_VOXEL) + " beside the " +
+                                       bytes(BYTES_FIXED) +
+                                       " walkscan takes itself; give more memory or a larger --voxel");
             ctx.progress("downsample", double(t + 1) / double(nTiles));
         }
     }
