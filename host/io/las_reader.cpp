@@ -1,7 +1,7 @@
 // LAS 1.2–1.4 reader, point data formats 0–10: X Y Z (scaled integers, scale and offset applied), intensity (scaled
 // to [0, 1]) and RGB where the format has it. LAZ (LASzip-compressed) files get a clear error.
 #include "io/read_util.h"
-#include "io/scan_reader.h"
+#include "io/scan_stream.h"
 
 #include <algorithm>
 #include <cmath>
@@ -16,16 +16,18 @@ const char* const LAZ_MESSAGE =
     "compressed LAS is not supported, decompress it first (e.g. laszip -i in.laz -o out.las)";
 } // namespace
 
-Result<RawScan> readLasRaw(const std::filesystem::path& path) {
+Status streamLasRaw(const std::filesystem::path& path, size_t chunkPoints, RawScan& head, const ScanChunkFn& onChunk) {
     const std::string file = path.string();
     if (ioutil::lower(path.extension().string()) == ".laz") return Error::badInput(file + ": " + LAZ_MESSAGE);
-    auto bufR = ioutil::readFile(path);
-    if (!bufR) return bufR.error();
-    const auto& buf = *bufR;
-    if (buf.size() < 227)
-        return Error::badInput(file + ": too short for a LAS header (" + std::to_string(buf.size()) + " bytes)");
-    if (std::memcmp(buf.data(), "LASF", 4) != 0)
-        return Error::badInput(file + ": not a LAS file (no 'LASF' signature)");
+    auto inR = ioutil::ByteStream::open(path);
+    if (!inR) return inR.error();
+    ioutil::ByteStream& in = *inR;
+    const uint64_t fileSize = in.size();
+    if (fileSize < 227)
+        return Error::badInput(file + ": too short for a LAS header (" + std::to_string(fileSize) + " bytes)");
+    if (!in.ensure(375 <= fileSize ? 375 : size_t(fileSize))) return Error::runtime(file + ": read failed");
+    const uint8_t* buf = in.data(); // the header's first 227 (up to 375) bytes
+    if (std::memcmp(buf, "LASF", 4) != 0) return Error::badInput(file + ": not a LAS file (no 'LASF' signature)");
     const uint8_t major = buf[24], minor = buf[25];
     if (major != 1 || minor > 4)
         return Error::badInput(file + ": LAS version " + std::to_string(major) + "." + std::to_string(minor) +
@@ -45,7 +47,7 @@ Result<RawScan> readLasRaw(const std::filesystem::path& path) {
     if (format > 10)
         return Error::badInput(file + ": unsupported point data format " + std::to_string(format) +
                                " (formats 0–10 are read)");
-    if (headerSize < 227 || headerSize > buf.size())
+    if (headerSize < 227 || headerSize > fileSize)
         return Error::badInput(file + ": bad header size " + std::to_string(headerSize));
     if (minor >= 4 && headerSize >= 375) {
         const uint64_t count64 = ioutil::loadScalar<uint64_t>(&buf[247], false);
@@ -55,7 +57,7 @@ Result<RawScan> readLasRaw(const std::filesystem::path& path) {
         return Error::badInput(file + ": point record length " + std::to_string(recordLength) +
                                " is shorter than format " + std::to_string(format) + "'s " +
                                std::to_string(MIN_RECORD[format]) + " bytes");
-    if (dataOffset < headerSize || dataOffset > buf.size())
+    if (dataOffset < headerSize || dataOffset > fileSize)
         return Error::badInput(file + ": offset to point data " + std::to_string(dataOffset) +
                                " lies outside the file");
     const glm::dvec3 scale(f64(131), f64(139), f64(147));
@@ -63,41 +65,65 @@ Result<RawScan> readLasRaw(const std::filesystem::path& path) {
     for (int a = 0; a < 3; ++a)
         if (!std::isfinite(scale[a]) || scale[a] == 0 || !std::isfinite(offset[a]))
             return Error::badInput(file + ": bad scale or offset in the header");
-    const uint64_t avail = (buf.size() - dataOffset) / recordLength;
+    const uint64_t avail = (fileSize - dataOffset) / recordLength;
     if (avail < count)
         return Error::badInput(file + ": file ends after " + std::to_string(avail) + " of " + std::to_string(count) +
                                " points (truncated, or a wrong point count in the header)");
-
-    RawScan out;
-    out.source = file;
+    head.source = file;
     const size_t n = static_cast<size_t>(count);
-    out.xyz.resize(n);
-    out.intensity.resize(n);
     const int rgb = RGB_OFFSET[format];
-    std::vector<uint16_t> rgb16;
-    if (rgb >= 0) rgb16.resize(n * 3);
+    auto readFailed = [&](size_t i) {
+        return Error::badInput(file + ": file ends after " + std::to_string(i) + " of " + std::to_string(n) +
+                               " points (a read failed)");
+    };
+    // The spec says 16-bit colour, but many writers store 0–255; scale only when values exceed 255: the largest
+    // channel first, in a pass of its own over the records.
     uint16_t maxChannel = 0;
-    for (size_t i = 0; i < n; ++i) {
-        const uint8_t* r = &buf[dataOffset + i * recordLength];
-        const int32_t x = ioutil::loadScalar<int32_t>(r, false), y = ioutil::loadScalar<int32_t>(r + 4, false),
-                      z = ioutil::loadScalar<int32_t>(r + 8, false);
-        out.xyz[i] = glm::dvec3(x, y, z) * scale + offset;
-        out.intensity[i] = static_cast<float>(ioutil::loadScalar<uint16_t>(r + 12, false)) / 65535.0f;
-        if (rgb >= 0)
-            for (int c = 0; c < 3; ++c) {
-                rgb16[i * 3 + size_t(c)] = ioutil::loadScalar<uint16_t>(r + rgb + 2 * c, false);
-                maxChannel = std::max(maxChannel, rgb16[i * 3 + size_t(c)]);
-            }
-    }
     if (rgb >= 0) {
-        // The spec says 16-bit colour, but many writers store 0–255; scale only when values exceed 255.
-        const bool wide = maxChannel > 255;
-        out.colour.resize(n);
-        for (size_t i = 0; i < n; ++i)
+        auto pre = ioutil::ByteStream::open(path);
+        if (!pre) return pre.error();
+        if (!pre->skip(dataOffset)) return readFailed(0);
+        for (size_t i = 0; i < n; ++i) {
+            if (!pre->ensure(recordLength)) return readFailed(i);
             for (int c = 0; c < 3; ++c)
-                out.colour[i][c] =
-                    static_cast<uint8_t>(wide ? rgb16[i * 3 + size_t(c)] >> 8 : rgb16[i * 3 + size_t(c)]);
+                maxChannel = std::max(maxChannel, ioutil::loadScalar<uint16_t>(pre->data() + rgb + 2 * c, false));
+            pre->advance(recordLength);
+        }
     }
+    const bool wide = maxChannel > 255;
+    if (!in.skip(dataOffset)) return readFailed(0);
+    RawScan out; // the chunk
+    chunkPoints = std::max<size_t>(1, chunkPoints);
+    for (size_t b = 0; b < n; b += chunkPoints) {
+        const size_t k = std::min(chunkPoints, n - b);
+        out.xyz.resize(k);
+        out.intensity.resize(k);
+        if (rgb >= 0) out.colour.resize(k);
+        for (size_t i = 0; i < k; ++i) {
+            if (!in.ensure(recordLength)) return readFailed(b + i);
+            const uint8_t* r = in.data();
+            const int32_t x = ioutil::loadScalar<int32_t>(r, false), y = ioutil::loadScalar<int32_t>(r + 4, false),
+                          z = ioutil::loadScalar<int32_t>(r + 8, false);
+            out.xyz[i] = glm::dvec3(x, y, z) * scale + offset;
+            out.intensity[i] = static_cast<float>(ioutil::loadScalar<uint16_t>(r + 12, false)) / 65535.0f;
+            if (rgb >= 0)
+                for (int c = 0; c < 3; ++c) {
+                    const uint16_t v = ioutil::loadScalar<uint16_t>(r + rgb + 2 * c, false);
+                    out.colour[i][c] = static_cast<uint8_t>(wide ? v >> 8 : v);
+                }
+            in.advance(recordLength);
+        }
+        WS_TRY(onChunk(out));
+    }
+    return Ok{};
+}
+
+Result<RawScan> readLasRaw(const std::filesystem::path& path) {
+    RawScan out;
+    WS_TRY(streamLasRaw(path, SIZE_MAX, out, [&](RawScan& chunk) {
+        appendChunk(out, chunk);
+        return Status(Ok{});
+    }));
     return out;
 }
 

@@ -108,7 +108,7 @@ Status streamScanRaw(const std::filesystem::path& path, size_t chunkPoints, RawS
         WS_TRY(streamXyzRaw(path, chunkPoints, head, onChunk));
     } else if (ext == ".las" || ext == ".laz") {
         shared = false;
-        WS_TRY(chunkWhole(readLasRaw(path), chunkPoints, head, onChunk));
+        WS_TRY(streamLasRaw(path, chunkPoints, head, onChunk));
     } else if (ext == ".e57") {
         WS_TRY(chunkWhole(readE57Raw(path), chunkPoints, head, watch));
     } else if (ext == ".ptx") {

@@ -320,7 +320,7 @@ TEST(ScanReader, MergesScansWithTransformsAndScannerOrigins) {
 }
 
 // The streamed read hands on the same records as the whole read, in chunks of the size asked for (PLY in every
-// encoding, XYZ and PTS); an error of the callback stops the read and comes back.
+// encoding, XYZ, PTS and LAS); an error of the callback stops the read and comes back.
 TEST(ScanReader, StreamedInChunksGivesTheWholeRead) {
     auto dir = testsupport::scratchDir("reader-stream");
     const auto pts = samplePoints({500000.25, 4000000.5, 12.0});
@@ -336,6 +336,11 @@ TEST(ScanReader, StreamedInChunksGivesTheWholeRead) {
     scanfiles::writeText(files.back(), xyz);
     files.push_back(dir / "b.pts");
     scanfiles::writeText(files.back(), std::to_string(pts.size()) + "\n" + xyz);
+    const std::pair<unsigned, const char*> lasFiles[] = {{1, "f1.las"}, {3, "f3.las"}, {7, "f7.las"}};
+    for (const auto& [format, name] : lasFiles) { // without colour, with colour, LAS 1.4's
+        files.push_back(dir / name);
+        scanfiles::writeBytes(files.back(), scanfiles::las(pts, format, {500000, 4000000, 0}));
+    }
     for (const auto& f : files)
         for (const size_t chunk : {size_t(1), size_t(7), size_t(50), size_t(1000)}) {
             auto whole = host::readScanRaw(f);
