@@ -2,7 +2,7 @@
 #include "io/e57.h"
 #include "io/e57_pages.h"
 #include "io/read_util.h"
-#include "io/scan_reader.h"
+#include "io/scan_stream.h"
 
 #include <pugixml.hpp>
 
@@ -499,8 +499,24 @@ Result<Section> checkedSection(E57PageReader& pages, const Scan& s, const std::s
 }
 
 /// Reads the points of one data3D into `out` (appending), applying its pose.
+/// The chunk `out` handed on (and emptied) once it holds `chunkPoints` points.
+struct ChunkSink {
+    size_t chunkPoints;
+    const ScanChunkFn* onChunk;
+    Status flush(RawScan& out) const {
+        if (out.xyz.empty()) return Ok{};
+        WS_TRY((*onChunk)(out));
+        out.xyz.clear();
+        out.intensity.clear();
+        out.colour.clear();
+        out.stationOfPoint.clear();
+        return Ok{};
+    }
+};
+
 Status readPoints(E57PageReader& pages, Scan& s, const Section& sec, const std::string& where, bool keepIntensity,
-                  bool keepColour, uint16_t station, bool stations, RawScan& out, size_t& invalid) {
+                  bool keepColour, uint16_t station, bool stations, RawScan& out, size_t& invalid,
+                  const ChunkSink& sink) {
     const uint64_t count = s.info.recordCount;
     if (count == 0) return Ok{};
     const bool identity = !s.info.pose || (s.info.pose->rotation == glm::dquat(1, 0, 0, 0) &&
@@ -602,6 +618,7 @@ Status readPoints(E57PageReader& pages, Scan& s, const Section& sec, const std::
                 out.colour.push_back(rgb);
             }
             if (stations) out.stationOfPoint.push_back(station);
+            if (out.xyz.size() >= sink.chunkPoints) WS_TRY(sink.flush(out));
         }
         decoded += n;
     }
@@ -620,7 +637,7 @@ Result<std::vector<E57ScanInfo>> readE57Info(const std::filesystem::path& path) 
     return out;
 }
 
-Result<RawScan> readE57Raw(const std::filesystem::path& path) {
+Status streamE57Raw(const std::filesystem::path& path, size_t chunkPoints, RawScan& head, const ScanChunkFn& onChunk) {
     const std::string file = path.string();
     auto pagesR = e57::E57PageReader::open(path);
     if (!pagesR) return pagesR.error();
@@ -646,11 +663,14 @@ Result<RawScan> readE57Raw(const std::filesystem::path& path) {
         reserve += r;
         records += scans[k].info.recordCount;
     }
-    RawScan out;
-    out.source = file;
+    head.source = file;
     if (records == 0)
         return Error::badInput(file + ": no points: its " + std::to_string(scans.size()) +
                                (scans.size() == 1 ? " data3D scan holds" : " data3D scans hold") + " 0 records");
+    // The chunk: the points of the data3D scans, one after the other, handed on every chunkPoints.
+    chunkPoints = std::max<size_t>(1, chunkPoints);
+    reserve = std::min<uint64_t>(reserve, chunkPoints);
+    RawScan out;
     out.xyz.reserve(reserve);
     if (keepIntensity) out.intensity.reserve(reserve);
     if (keepColour) out.colour.reserve(reserve);
@@ -659,19 +679,34 @@ Result<RawScan> readE57Raw(const std::filesystem::path& path) {
     adviseHugePages(out.intensity);
     adviseHugePages(out.colour);
     adviseHugePages(out.stationOfPoint);
+    // The scan's own fields, before its first point: the stations (one per data3D where any has a pose), float32.
+    for (const Scan& s : scans) {
+        if (!s.info.spherical)
+            for (int i : {s.x, s.y, s.z})
+                head.float32Xyz = head.float32Xyz || s.fields[size_t(i)].kind == Kind::Float32;
+        if (anyPose) head.stations.push_back(s.info.pose ? s.info.pose->translation : glm::dvec3(0.0));
+    }
     // 2. The points, data3D after data3D.
+    const ChunkSink sink{chunkPoints, &onChunk};
     size_t invalid = 0;
     for (size_t k = 0; k < scans.size(); ++k) {
         Scan& s = scans[k];
         const std::string where = scanWhere(file, k, s.info.name);
-        if (!s.info.spherical)
-            for (int i : {s.x, s.y, s.z}) out.float32Xyz = out.float32Xyz || s.fields[size_t(i)].kind == Kind::Float32;
-        if (anyPose) out.stations.push_back(s.info.pose ? s.info.pose->translation : glm::dvec3(0.0));
         WS_TRY(readPoints(pages, s, sections[k], where, keepIntensity, keepColour, static_cast<uint16_t>(k), anyPose,
-                          out, invalid));
+                          out, invalid, sink));
         s.fields.clear(); // the stream buffers
     }
-    if (invalid) out.dropped["invalid"] = invalid;
+    WS_TRY(sink.flush(out));
+    if (invalid) head.dropped["invalid"] = invalid;
+    return Ok{};
+}
+
+Result<RawScan> readE57Raw(const std::filesystem::path& path) {
+    RawScan out;
+    WS_TRY(streamE57Raw(path, SIZE_MAX, out, [&](RawScan& chunk) {
+        appendChunk(out, chunk);
+        return Status(Ok{});
+    }));
     return out;
 }
 

@@ -110,7 +110,7 @@ Status streamScanRaw(const std::filesystem::path& path, size_t chunkPoints, RawS
         shared = false;
         WS_TRY(streamLasRaw(path, chunkPoints, head, onChunk));
     } else if (ext == ".e57") {
-        WS_TRY(chunkWhole(readE57Raw(path), chunkPoints, head, watch));
+        WS_TRY(streamE57Raw(path, chunkPoints, head, watch));
     } else if (ext == ".ptx") {
         shared = false;
         WS_TRY(chunkWhole(readPtxRaw(path), chunkPoints, head, onChunk));

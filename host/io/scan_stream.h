@@ -17,13 +17,14 @@ using ScanChunkFn = std::function<Status(RawScan& chunk)>;
 /// `head` receives the scan's own fields (source, stations, viewpoint, float32Xyz) before the first chunk, and its
 /// warnings and reader-dropped counts (and a far VIEWPOINT reset, as readScanRaw does) after the last. An error from
 /// `onChunk` stops the read and is returned. PLY, LAS and XYZ/PTS/TXT are read through a window of a few MB, whatever
-/// their size (LAS with colour in two passes: its largest channel decides its scale); PCD, E57 and PTX are still read
-/// whole by their readers and then handed on in chunks.
+/// their size (LAS with colour in two passes: its largest channel decides its scale), E57 page by page; PCD and PTX
+/// are still read whole by their readers and then handed on in chunks.
 Status streamScanRaw(const std::filesystem::path& path, size_t chunkPoints, RawScan& head, const ScanChunkFn& onChunk);
 
 /// The native streaming readers streamScanRaw uses (without its warnings): records in chunks, as above.
 Status streamPlyRaw(const std::filesystem::path& path, size_t chunkPoints, RawScan& head, const ScanChunkFn& onChunk);
 Status streamXyzRaw(const std::filesystem::path& path, size_t chunkPoints, RawScan& head, const ScanChunkFn& onChunk);
+Status streamE57Raw(const std::filesystem::path& path, size_t chunkPoints, RawScan& head, const ScanChunkFn& onChunk);
 Status streamLasRaw(const std::filesystem::path& path, size_t chunkPoints, RawScan& head, const ScanChunkFn& onChunk);
 
 /// Appends a chunk's per-point arrays to `into` (moving them where `into` has none yet), for collecting readers.

@@ -23,10 +23,11 @@ namespace {
 namespace fs = std::filesystem;
 
 struct Files {
-    fs::path dir, stations, plain, xyz;
+    fs::path dir, stations, plain, xyz, e57;
 };
 
-/// office-small scanned at 160k points, written with its stations (PLY), without them (PLY) and as text (XYZ).
+/// office-small scanned at 160k points, written with its stations (PLY), without them (PLY), as text (XYZ) and as
+/// one E57 file of a data3D per station.
 const Files& files() {
     static const Files f = [] {
         Files out;
@@ -46,6 +47,8 @@ const Files& files() {
         host::PlyWriteOptions opt;
         opt.station = false;
         EXPECT_TRUE(host::writePly(out.plain, scan->cloud, opt).ok());
+        out.e57 = out.dir / "office.e57";
+        EXPECT_TRUE(scenes::writeStationsE57(out.e57, *scan, *scene).ok());
         out.xyz = out.dir / "office.xyz";
         std::ofstream x(out.xyz);
         x.precision(10);
@@ -155,6 +158,15 @@ TEST(OutOfCore, SameModelFromStreamedText) {
     host::OutOfCoreStats stats;
     const host::ModelBuild ooc = outOfCore(files().xyz, 4, stats);
     EXPECT_GT(stats.tiles, 4u);
+    expectSameModel(mem.model, ooc.model);
+}
+
+TEST(OutOfCore, SameModelFromStreamedE57) {
+    const host::ModelBuild& mem = inMemory(files().e57);
+    ASSERT_FALSE(mem.model.scannerOrigins.empty());
+    host::OutOfCoreStats stats;
+    const host::ModelBuild ooc = outOfCore(files().e57, 2, stats);
+    EXPECT_GT(stats.tiles, 20u);
     expectSameModel(mem.model, ooc.model);
 }
 
