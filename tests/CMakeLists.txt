@@ -154,6 +154,17 @@ add_test(NAME cli.model.voxel_from_spacing
     COMMAND walkscan model ${SCENE_OUT}/narrow-lattice.ply -o ${CMAKE_BINARY_DIR}/test-output/model-lattice --json)
 set_tests_properties(cli.model.voxel_from_spacing PROPERTIES DEPENDS cli.scene.lattice
     PASS_REGULAR_EXPRESSION "\"voxel_from\": \"spacing\"")
+# Out of core through the CLI: the lattice scan in tiles of two bricks gives the voxels of the in-memory model above;
+# a bound the model itself cannot fit in is refused with exit 2.
+add_test(NAME cli.model.out_of_core
+    COMMAND walkscan model ${SCENE_OUT}/narrow-lattice.ply --max-memory 1 --tile-bricks 2
+            -o ${CMAKE_BINARY_DIR}/test-output/model-lattice-ooc --json)
+set_tests_properties(cli.model.out_of_core PROPERTIES DEPENDS cli.scene.lattice
+    PASS_REGULAR_EXPRESSION "\"voxel_from\": \"spacing\"")
+add_test(NAME cli.model.out_of_core_too_small
+    COMMAND ${EXPECT_EXIT} 2 "too small for the model itself" $<TARGET_FILE:walkscan> model
+            ${SCENE_OUT}/narrow-lattice.ply --max-memory 0.2001 --tile-bricks 1 -o ${SCENE_OUT}/x-model)
+set_tests_properties(cli.model.out_of_core_too_small PROPERTIES DEPENDS cli.scene.lattice)
 add_test(NAME cli.scene.lattice_range
     COMMAND ${EXPECT_EXIT} 2 "--lattice must be in 0.001..10 m" $<TARGET_FILE:walkscan> scene narrow --lattice 0 -o ${SCENE_OUT}/x.ply)
 # Digital human, motion clips and gait (readers, DHM, retargeting, analysis, database, export). The *_data tests read
@@ -230,6 +241,8 @@ set_tests_properties(tools.validate_matrix_normal PROPERTIES LABELS data
     PASS_REGULAR_EXPRESSION "reference = target: [0-9]+ of 4 clips.*cross-trial: [0-9]+ of 12 pairs"
     SKIP_REGULAR_EXPRESSION "no \\.bvh or \\.c3d clips")
 walkscan_add_test(test_model_scenes SOURCES host/model/test_model_scenes.cpp LIBS walkscan::host walkscan::scenes)
+# Out of core: the model streamed and built tile by tile is the in-memory one (voxels, normals, labels, surfaces).
+walkscan_add_test(test_out_of_core SOURCES host/model/test_out_of_core.cpp LIBS walkscan::host walkscan::scenes)
 # Real floors: the voxel from the point spacing, gap bridging, no phantom passages, a 5 cm lattice export.
 walkscan_add_test(test_real_floors SOURCES host/model/test_real_floors.cpp LIBS walkscan::host walkscan::scenes)
 # The pipeline end to end on built-in scenes: scan → model → graph → route, against the scenes' truth.
