@@ -160,7 +160,8 @@ add_test(NAME cli.scene.lattice_range
 # ../shared/data and carry the label `data`.
 walkscan_add_test(test_host_motion_io SOURCES host/io/test_bvh.cpp host/io/test_c3d.cpp LIBS walkscan::host)
 walkscan_add_test(test_host_dhm SOURCES host/dhm/test_dhm.cpp host/dhm/test_retarget.cpp LIBS walkscan::host)
-walkscan_add_test(test_host_gait SOURCES host/gait/test_gait.cpp host/gait/test_database.cpp LIBS walkscan::host)
+walkscan_add_test(test_host_gait SOURCES host/gait/test_gait.cpp host/gait/test_database.cpp host/gait/test_speed_norms.cpp
+    LIBS walkscan::host)
 walkscan_add_test(test_host_motion_data
     SOURCES host/io/test_motion_io_data.cpp host/dhm/test_retarget_data.cpp host/gait/test_gait_data.cpp
     LIBS walkscan::host LABELS data)

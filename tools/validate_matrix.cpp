@@ -2,7 +2,7 @@
 // every clip under mocap/ and gaitlab/ of the data folder, then every ordered pair of different trials of one style
 // among the Bandai dataset-2 clips (reference A, target B). Each row gives the DHM's errors after normalisation by
 // each walk's own detected events, the event timing offsets, the realised stride, and for the pairs the replay
-// baseline (A's own curves against B) and the difference.
+// baseline (A's own curves against B) and the difference, and A's curves changed for B's speed against B (adRep).
 //
 //   validate_matrix [DATA_DIR] [--same-only | --pairs-only] [--twist | --no-twist] [--exact-stride] [--only TEXT]
 //                   [--detail]
@@ -184,8 +184,8 @@ int main(int argc, char** argv) {
             if (const std::string s = bandaiStyle(p); !s.empty()) styles[s].push_back(p);
         std::printf("cross-trial Bandai dataset-2 pairs (reference -> target), mean leg RMS after event "
                     "normalisation (deg)\n");
-        std::printf("%-24s %-24s %7s %7s %7s %7s %7s\n", "reference", "target", "dSpeed%", "DHM", "replay", "DHM-rep",
-                    "knDHM");
+        std::printf("%-24s %-24s %7s %7s %7s %7s %7s %7s\n", "reference", "target", "dSpeed%", "DHM", "replay",
+                    "DHM-rep", "knDHM", "adRep");
         int rows = 0, pass = 0;
         for (const auto& [style, list] : styles) {
             if (list.size() < 2) continue;
@@ -208,10 +208,17 @@ int main(int argc, char** argv) {
                     // The acceptance: no worse than replay, and 1° better where the speeds differ by 10 % or more.
                     const bool ok = std::abs(dSpeed) >= 10 ? diff <= -1.0 : diff <= 0.0;
                     ++rows, pass += ok;
-                    std::printf("%-24s %-24s %+7.1f %7.2f %7.2f %+7.2f %7.2f %s\n",
+                    std::printf("%-24s %-24s %+7.1f %7.2f %7.2f %+7.2f %7.2f %7.2f %s\n",
                                 a.stem().string().substr(15).c_str(), b.stem().string().substr(15).c_str(), dSpeed,
                                 ev.summary.meanLegRmsDeg, ev.replaySummary.meanLegRmsDeg, diff, ev.summary.kneeRmsDeg,
-                                ok ? "pass" : "FAIL");
+                                ev.adaptedReplaySummary.meanLegRmsDeg, ok ? "pass" : "FAIL");
+                    if (detail)
+                        for (size_t i = 0; i < ev.errors.size(); ++i)
+                            if (ev.errors[i].dof.find("hip_") == 0 || ev.errors[i].dof.find("knee_") == 0 ||
+                                ev.errors[i].dof.find("ankle_") == 0)
+                                std::printf("    %-28s rms DHM %5.2f replay %5.2f adapted replay %5.2f\n",
+                                            ev.errors[i].dof.c_str(), ev.errors[i].rmsDeg, ev.replayErrors[i].rmsDeg,
+                                            ev.adaptedReplayErrors[i].rmsDeg);
                 }
         }
         std::printf("cross-trial: %d of %d pairs meet DHM <= replay (1 deg better where speeds differ >= 10 %%)\n",

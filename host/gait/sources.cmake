@@ -4,4 +4,5 @@ target_sources(walkscan_host PRIVATE
     ${CMAKE_CURRENT_LIST_DIR}/export.cpp
     ${CMAKE_CURRENT_LIST_DIR}/database.cpp
     ${CMAKE_CURRENT_LIST_DIR}/default_gait.cpp
+    ${CMAKE_CURRENT_LIST_DIR}/speed_norms.cpp
 )

@@ -266,9 +266,9 @@ void Walker::levelTargetPosture(LevelStep& s, const WalkResult& out) const {
     // A7: the key-frame at contact of the swing foot with the pelvis turned to
     // the new heading; its stance foot as it will stand at φ = 1 (a first pass
     // over the stance towards the unsolved key-frame gives the foot's yaw).
-    DhmPosture target = m_ref.ref->keyFrameAtContact(s.sw);
+    DhmPosture target = m_ref.postureAtPhase(s.sw, 0.0);
     {
-        const DhmPosture clip1 = m_ref.ref->postureAtPhase(s.stance, 1.0);
+        const DhmPosture clip1 = m_ref.postureAtPhase(s.stance, 1.0);
         for (int d = 3; d < DHM_LEG_DOF_FIRST; ++d) target[size_t(d)] = clip1[size_t(d)];
         target[3] = s.h1 + clip1[3];
     }
@@ -486,7 +486,10 @@ void Walker::levelSwingFrames(LevelStep& s) {
     for (int i = 0; i <= 20; ++i)
         kneeLow = std::min(kneeLow, m_ref.value(stance, kneeSw, phiTo + (1 - phiTo) * i / 20.0));
     auto kneeExcursion = [&](int frame) { return std::max(0.0, m_ref.valueAt(stance, kneeSw, frame) - kneeLow); };
-    const double kneeGain = (m_ref.scale >= 1 ? m_cfg.swingKneeGain : m_cfg.swingKneeGainShorter) * (m_ref.scale - 1.0);
+    const double kneeGain =
+        m_cfg.speedAdaptation
+            ? 0.0
+            : (m_ref.scale >= 1 ? m_cfg.swingKneeGain : m_cfg.swingKneeGainShorter) * (m_ref.scale - 1.0);
     for (int i = 1; i <= FRAMES_PER_STEP; ++i) {
         const double phi = double(i) * DPHI;
         FrameWork& w = s.fw[size_t(i - 1)];

@@ -1,6 +1,8 @@
 // The walk's view of its reference clip and trajectory.
 #include "walk/reference.h"
 
+#include "gait/speed_norms.h"
+
 #include <cmath>
 
 namespace host::walkdetail {
@@ -9,6 +11,47 @@ namespace {
 glm::dvec3 rotZ(const glm::dvec3& v, double a) {
     const double c = std::cos(a), s = std::sin(a);
     return {c * v.x - s * v.y, s * v.x + c * v.y, v.z};
+}
+constexpr double DEG = 3.14159265358979323846 / 180.0;
+
+// The clip's step curves changed for a change dv of dimensionless speed (speed_norms.h): the knee angles of both legs
+// by the norms' slope at the leg's own cycle phase (the leading foot's cycle starts at the step's contact, so it
+// stands at 0.5·φ; the other foot's at 0.5 + 0.5·φ), and the key-frame ankle positions as the changed knee moves
+// them (the swing leg's IK aims at them). The norms' other joints and their foot-off timing are left out: the DHM's
+// hip flexion already follows the stride through its footprints and the stride-scaled ankle path, and on the Bandai
+// trial pairs that differ in speed the hip, ankle and timing slopes each moved the walk further from the faster or
+// slower trial (docs/design/measurements.md, "Speed adaptation").
+void adaptToSpeed(WalkReference& ref, const DhmBody& clipBody, double dv) {
+    const SpeedNorms& norms = builtinSpeedNorms();
+    for (Side lead : {Side::Left, Side::Right}) {
+        const size_t l = size_t(WalkReference::li(lead));
+        const auto before = ref.curves[l];
+        for (Side leg : {Side::Left, Side::Right}) {
+            auto& mean = ref.curves[l][size_t(walkdetail::dof(DhmDof::KneeLFlexion, leg))].mean;
+            const int n = int(mean.size());
+            for (int k = 0; k < n; ++k) {
+                const double phi = n > 1 ? double(k) / double(n - 1) : 0.0;
+                const double cycle = leg == lead ? 0.5 * phi : 0.5 + 0.5 * phi;
+                mean[size_t(k)] += norms.slopeAt(NormJoint::KneeFlexion, cycle) * dv * DEG;
+            }
+        }
+        auto& ankles = ref.ankles[l];
+        const int n = int(ankles[0][0].mean.size());
+        for (int k = 0; k < n; ++k) {
+            const double phi = n > 1 ? double(k) / double(n - 1) : 0.0;
+            DhmPosture q0{}, q1{};
+            for (int d = 0; d < DHM_DOFS; ++d)
+                q0[size_t(d)] = before[size_t(d)].at(phi), q1[size_t(d)] = ref.curves[l][size_t(d)].at(phi);
+            const DhmPose p0 = walkdetail::legPose(clipBody, q0), p1 = walkdetail::legPose(clipBody, q1);
+            for (Side a : {Side::Left, Side::Right}) {
+                const size_t pa = size_t(walkdetail::pt(DhmPoint::AnkleL, a));
+                const glm::dvec3 delta = p1.position[pa] - p0.position[pa];
+                auto& c = ankles[size_t(WalkReference::li(a))];
+                for (int x = 0; x < 3; ++x)
+                    if (size_t(k) < c[size_t(x)].mean.size()) c[size_t(x)].mean[size_t(k)] += delta[x];
+            }
+        }
+    }
 }
 } // namespace
 
@@ -59,10 +102,19 @@ WalkReference prepareReference(const WalkConfig& cfg, const GaitReference& refer
                 ref.restZ[li][a] = z.empty() ? 0.0 : *std::min_element(z.begin(), z.end());
             }
     }
+    // The walk's speed against the clip's, both dimensionless by their own body's leg, both as stride × cadence (a
+    // stride every two steps), so that a walk at the clip's own stride and cadence keeps the clip's curves exactly.
+    ref.curves = reference.stepCurves;
+    ref.ankles = reference.stepAnkles;
+    if (cfg.speedAdaptation && reference.strideLength > 0 && reference.cadence > 0 && refLeg > 0) {
+        ref.speedChange = dimensionlessSpeed(stride * cadence / 120.0, subject.legLength(Side::Left)) -
+                          dimensionlessSpeed(reference.strideLength * reference.cadence / 120.0, refLeg);
+        if (std::abs(ref.speedChange) > 1e-9) adaptToSpeed(ref, reference.motion.body, ref.speedChange);
+    }
     for (int d = 0; d < DHM_DOFS; ++d) {
         ref.rangeMin[size_t(d)] = dhmDofInfo(d).minValue, ref.rangeMax[size_t(d)] = dhmDofInfo(d).maxValue;
         if (d < DHM_LEG_DOF_FIRST) continue;
-        for (const auto& curves : reference.stepCurves)
+        for (const auto& curves : ref.curves)
             for (double v : curves[size_t(d)].mean) {
                 ref.rangeMin[size_t(d)] = std::min(ref.rangeMin[size_t(d)], v);
                 ref.rangeMax[size_t(d)] = std::max(ref.rangeMax[size_t(d)], v);

@@ -91,15 +91,27 @@ struct WalkReference {
     std::array<double, DHM_DOFS> rangeMin{}, rangeMax{};
     double clampToRange(int d, double v) const { return std::clamp(v, rangeMin[size_t(d)], rangeMax[size_t(d)]); }
 
+    // The clip's step curves as this walk uses them: changed for its speed (adaptToSpeed), else the clip's own.
+    std::array<std::array<PhaseCurve, DHM_DOFS>, 2> curves;
+    std::array<std::array<std::array<PhaseCurve, 3>, 2>, 2> ankles; ///< GaitReference::stepAnkles, likewise
+    /// Dimensionless speed of the walk less the clip's (speed_norms.h); 0 when the curves are the clip's own.
+    double speedChange = 0;
+
     static int li(Side s) { return s == Side::Left ? 0 : 1; }
-    const PhaseCurve& curve(Side lead, int d) const { return ref->stepCurves[size_t(li(lead))][size_t(d)]; }
+    const PhaseCurve& curve(Side lead, int d) const { return curves[size_t(li(lead))][size_t(d)]; }
+    /// The key-frame posture at a step phase from these curves (GaitReference::postureAtPhase of the adapted clip).
+    DhmPosture postureAtPhase(Side lead, double phi) const {
+        DhmPosture q{};
+        for (int d = 0; d < DHM_DOFS; ++d) q[size_t(d)] = curve(lead, d).at(phi);
+        return q;
+    }
     double value(Side lead, int d, double phi) const { return curve(lead, d).at(phi); }
     double valueAt(Side lead, int d, int frame) const { return frameValue[size_t(li(lead))][size_t(d)][size_t(frame)]; }
     double slopeAt0(Side lead, int d) const { return slope0[size_t(li(lead))][size_t(d)]; }
     double slopeAt1(Side lead, int d) const { return slope1[size_t(li(lead))][size_t(d)]; }
     // The key-frame ankle of `ankleSide` relative to the pelvis, heading frame, adapted to stride and body.
     glm::dvec3 relAnkle(Side lead, Side ankleSide, double phi) const {
-        const auto& a = ref->stepAnkles[size_t(li(lead))][size_t(li(ankleSide))];
+        const auto& a = ankles[size_t(li(lead))][size_t(li(ankleSide))];
         const double ax = a[0].at(phi), ay = a[1].at(phi), az = a[2].at(phi);
         glm::dvec3 r(ax - value(lead, 0, phi), ay - value(lead, 1, phi), az - value(lead, 2, phi));
         r.x *= scale;
@@ -116,7 +128,8 @@ struct WalkReference {
     }
 };
 
-/// The reference as one walk uses it: stride ratio, body scale, step width, toe-off phases. Inputs already checked.
+/// The reference as one walk uses it: stride ratio, body scale, step width, toe-off phases, its curves changed for the
+/// walk's speed (WalkConfig::speedAdaptation). Inputs already checked.
 WalkReference prepareReference(const WalkConfig& cfg, const GaitReference& reference, const DhmBody& subject,
                                double stride, double cadence);
 

@@ -61,7 +61,7 @@ Status Walker::start(const Polyline& path, const Polyline& floorLine, WalkResult
     const glm::dvec3 s0 = path.p.front();
     const glm::dvec3 ahead = path.at(std::min(path.length(), m_ref.stride));
     m_heading = std::atan2(ahead.y - s0.y, ahead.x - s0.x);
-    DhmPosture q = m_ref.ref->keyFrameAtContact(m_stance);
+    DhmPosture q = m_ref.postureAtPhase(m_stance, 0.0);
     q[3] = m_heading + q[3];
     q[0] = s0.x, q[1] = s0.y, q[2] = 0;
     DhmPose pose = legPose(m_body, q);

@@ -3,6 +3,7 @@
 
 #include "gait/database.h"
 #include "walk/legs.h"
+#include "walk/reference.h"
 
 #include <algorithm>
 #include <cmath>
@@ -301,6 +302,12 @@ Result<ValidationResult> validateWalk(Context& ctx, const ValidateConfig& cfg, c
     auto ev = validateByEvents(ctx, cfg.gait, r.walk, reference, target);
     if (!ev) return ev.error();
     r.byEvents = std::move(ev).value();
+    {
+        const walkdetail::WalkReference adapted =
+            walkdetail::prepareReference(wc, reference, target.motion.body, wc.stride, wc.cadence);
+        r.byEvents.adaptedReplayErrors = stepCurveDifferences(adapted.curves, target.stepCurves);
+        r.byEvents.adaptedReplaySummary = summariseJointDifferences(r.byEvents.adaptedReplayErrors);
+    }
     const auto& m = r.walk.metrics;
     r.dhmCadence = m.cadence;
     r.dhmSpeed = m.speed;

@@ -72,6 +72,11 @@ struct EventValidation {
     JointSummary summary;                      ///< of errors
     std::vector<JointDifference> replayErrors; ///< reference against target, the same DOF in the same order
     JointSummary replaySummary;                ///< of replayErrors
+    /// The reference's curves as the walk takes them, changed for the walk's speed (WalkConfig::speedAdaptation; the
+    /// reference's own without it), against the target's: what replaying the speed-adapted reference would score.
+    /// Set by validateWalk; the difference to replayErrors is the speed model's own part in the DHM's result.
+    std::vector<JointDifference> adaptedReplayErrors;
+    JointSummary adaptedReplaySummary; ///< of adaptedReplayErrors
     /// Heel strike left, right, toe-off left, right.
     std::array<EventOffset, 4> offsets;
     double maxAbsOffsetMs = 0; ///< over offsets

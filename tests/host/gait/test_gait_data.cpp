@@ -2,6 +2,7 @@
 #include "dhm/retarget.h"
 #include "gait/database.h"
 #include "gait/gait.h"
+#include "gait/speed_norms.h"
 #include "io/bvh_reader.h"
 #include "io/c3d_reader.h"
 
@@ -9,7 +10,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 namespace fs = std::filesystem;
 
@@ -161,4 +164,28 @@ TEST(GaitDatabaseData, TheMocapManifestDescribesEveryClip) {
     ASSERT_NE(e, nullptr);
     EXPECT_EQ(e->style, "elderly");
     EXPECT_EQ(e->licence, "CC BY-NC 4.0");
+}
+
+// The built-in speed slopes are the fit of the shared Schwartz 2008 files (to the table's 0.001 degree per unit of v*);
+// on a mismatch the test prints the table to put into host/gait/speed_norms_table.inc.
+TEST(SpeedNorms, BuiltInSlopesAreTheFitOfTheSharedNorms) {
+    const fs::path dir = testsupport::dataFile("norms/schwartz2008");
+    WS_REQUIRE_DATA(dir / "AKnee_FlexExt.txt");
+    auto fit = host::fitSpeedNorms(dir);
+    ASSERT_TRUE(fit.ok()) << fit.error().message;
+    const host::SpeedNorms& built = host::builtinSpeedNorms();
+    double worst = 0;
+    for (int j = 0; j < host::NORM_JOINTS; ++j)
+        for (int i = 0; i < host::NORM_SAMPLES; ++i)
+            worst =
+                std::max(worst, std::abs(fit->slopeDeg[size_t(j)][size_t(i)] - built.slopeDeg[size_t(j)][size_t(i)]));
+    EXPECT_LE(worst, 0.0005 + 1e-9);
+    if (worst > 0.0005 + 1e-9)
+        for (int j = 0; j < host::NORM_JOINTS; ++j) {
+            std::printf("    {");
+            for (int i = 0; i < host::NORM_SAMPLES; ++i)
+                std::printf("%s%.3f", i ? ", " : "", fit->slopeDeg[size_t(j)][size_t(i)]);
+            std::printf("},\n");
+        }
+    EXPECT_DOUBLE_EQ(fit->footOffSlope, built.footOffSlope);
 }
