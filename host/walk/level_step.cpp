@@ -190,6 +190,24 @@ bool Walker::levelLocomotion(LevelStep& s, const Polyline& path, const Polyline&
     const glm::dvec3 xt = goals.p[std::min(k + 2, goals.p.size() - 1)];
     glm::dvec3 v(xt.x - xc.x, xt.y - xc.y, 0);
     if (glm::length(v) < 1e-6) return false;
+    // The heading follows the path: the direction of its chord from the point abreast of the pelvis to the sub-goal,
+    // turned towards the path by a share of the pelvis's lateral offset from it (WalkConfig::headingLateralGain).
+    // Aiming the pelvis itself at the sub-goal (the full offset) took up the pelvis's offset after the start and its
+    // sway as heading, 4.4° off a straight path, and swung 10° past a (rounded) 90° corner before coming back; half
+    // the offset keeps within 2.3° and 1.2° there and the pelvis within 5 cm of the path (validate keeps 1: half cost
+    // its walks 0.07° of hip RMS).
+    {
+        const glm::dvec3 p = path.at(arc);
+        glm::dvec3 chord(xt.x - p.x, xt.y - p.y, 0);
+        const double L = glm::length(chord);
+        if (L > 1e-6) {
+            chord /= L;
+            const glm::dvec3 off(xc.x - p.x, xc.y - p.y, 0);
+            const double lateral = chord.x * off.y - chord.y * off.x; // + left of the path
+            const double h = std::atan2(chord.y, chord.x) - std::atan2(m_cfg.headingLateralGain * lateral, L);
+            v = glm::dvec3(std::cos(h), std::sin(h), 0);
+        }
+    }
     v = glm::normalize(v);
     double turn = wrapPi(std::atan2(v.y, v.x) - m_heading);
     turn = std::clamp(turn, -m_cfg.maxTurnPerStep, m_cfg.maxTurnPerStep);

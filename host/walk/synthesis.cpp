@@ -302,8 +302,8 @@ Result<WalkPace> checkWalkInputs(const WalkConfig& cfg, const Trajectory& trajec
     if (!(cfg.nosingClearance >= 0 && cfg.nosingClearance <= 0.2) || cfg.stallSteps < 1 || cfg.stallSteps > 100)
         return Error::badInput("nosing clearance or stall steps out of range");
     if (cfg.ccdIterations < 1 || cfg.ccdIterations > 1000 || !(cfg.ikTolerance > 0) || !(cfg.maxReachError > 0) ||
-        !(cfg.maxTurnPerStep > 0) || !(cfg.minClearance >= 0 && cfg.minClearance <= 0.2) ||
-        !(cfg.swingKneeGain >= 0 && cfg.swingKneeGain <= 2) ||
+        !(cfg.maxTurnPerStep > 0) || !(cfg.headingLateralGain >= 0 && cfg.headingLateralGain <= 1) ||
+        !(cfg.minClearance >= 0 && cfg.minClearance <= 0.2) || !(cfg.swingKneeGain >= 0 && cfg.swingKneeGain <= 2) ||
         !(cfg.swingKneeGainShorter >= 0 && cfg.swingKneeGainShorter <= 2))
         return Error::badInput("IK, turn or clearance parameters out of range");
     if (trajectory.points.size() < 2) return Error::badInput("the trajectory has fewer than two points");
@@ -311,6 +311,37 @@ Result<WalkPace> checkWalkInputs(const WalkConfig& cfg, const Trajectory& trajec
         if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z))
             return Error::badInput("the trajectory has a non-finite point");
     return WalkPace{stride, cadence};
+}
+
+// The sub-goals, one step apart, with every corner rounded off that turns by more than half of what a step may turn:
+// such a sub-goal and its neighbours move halfway towards the mean of their own neighbours, and so on until none turns
+// more (at most 500 rounds). A walker aiming at the sub-goals of a sharp corner (a 90° polyline corner: one sub-goal
+// turning by 90°, where a step turns by 34° at most) swung 24° past it and came back; on the rounded path the corner
+// is an arc that the steps follow, cut inside the corner as people cut it (half the limit: with 90 % of it the swing
+// past a 90° corner was still 3°). Smooth trajectories (the route's, a clip's pelvis path) stay as they are. The
+// sub-goals keep their arc lengths along the trajectory, by which the walk looks them up.
+Polyline walkableGoals(Polyline g, double maxTurn) {
+    const size_t n = g.p.size();
+    if (n < 3) return g;
+    auto turnAt = [&](size_t i) {
+        const glm::dvec2 a = glm::dvec2(g.p[i] - g.p[i - 1]), b = glm::dvec2(g.p[i + 1] - g.p[i]);
+        return std::abs(std::atan2(a.x * b.y - a.y * b.x, glm::dot(a, b)));
+    };
+    for (int round = 0; round < 500; ++round) {
+        bool any = false;
+        std::vector<glm::dvec3> next = g.p;
+        for (size_t i = 1; i + 1 < n; ++i) {
+            if (turnAt(i) <= 0.5 * maxTurn) continue;
+            any = true;
+            for (size_t j = std::max<size_t>(1, i - 1); j <= std::min(n - 2, i + 1); ++j) {
+                const glm::dvec3 mid = 0.5 * (g.p[j - 1] + g.p[j + 1]);
+                next[j] = glm::dvec3(0.5 * (glm::dvec2(g.p[j]) + glm::dvec2(mid)), g.p[j].z);
+            }
+        }
+        g.p = next;
+        if (!any) break;
+    }
+    return g;
 }
 
 // The walk-surface point under each pelvis point of the trajectory: its own floor points where it has them.
@@ -354,7 +385,7 @@ Result<WalkResult> synthesiseWalk(Context& ctx, const WalkConfig& cfg, const Env
     if (path.length() < 0.5 * stride)
         return Error::badInput("the trajectory (" + std::to_string(path.length()) + " m) is shorter than one step (" +
                                std::to_string(0.5 * stride) + " m)");
-    const Polyline goals = resample(path, 0.5 * stride);
+    const Polyline goals = walkableGoals(resample(path, 0.5 * stride), cfg.maxTurnPerStep);
 
     // 4. Step by step. The walk ends at the goal, or where it cannot go on (with the reason): no progress along the
     // trajectory for `stallSteps` steps, or more steps than the route can take (its length over 0.3 strides, plus

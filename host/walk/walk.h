@@ -8,7 +8,11 @@
 //  A6  Locomotion vector. The trajectory is resampled every half stride (one
 //  step length) into points s_k; when the
 //      pelvis x_c has passed s_k the sub-goal is x_t = s_{k+2} (about one
-//      stride ahead) and v = (x_t − x_c)/|x_t − x_c| (horizontal). Footprint: a
+//      stride ahead) and v = (x_t − x_c)/|x_t − x_c| (horizontal); here v is the
+//      direction of the path's chord from the point abreast of x_c to x_t, turned
+//      towards the path by a share of x_c's lateral offset from it, and the s_k
+//      round off every corner sharper than half the per-step turn limit (so the
+//      heading neither takes up the pelvis's sway nor swings past a corner). Footprint: a
 //      vertical cylinder (FootprintSearchConfig) centred one stride ahead of
 //      the swing foot's last heel position, measured from the stance heel: half
 //      a stride along v and the clip's step width to the swing side; of the
@@ -112,12 +116,17 @@ struct WalkConfig {
     /// the clearance lift gives some of it back).
     double swingKneeGain = 0.25;
     double swingKneeGainShorter = 0.5;
-    double ikTolerance = 0.002;    ///< metres: CCD stops when the swing heel is this
-                                   ///< close to x_f, (0, 0.05]
-    double maxReachError = 0.02;   ///< metres: a larger CCD residual makes the
-                                   ///< footprint unreachable, (0, 0.5]
-    int ccdIterations = 40;        ///< CCD sweeps over the leg DOF, [1, 1000]
-    double maxTurnPerStep = 0.6;   ///< radians of heading change one step may take, (0, π/2]
+    double ikTolerance = 0.002;  ///< metres: CCD stops when the swing heel is this
+                                 ///< close to x_f, (0, 0.05]
+    double maxReachError = 0.02; ///< metres: a larger CCD residual makes the
+                                 ///< footprint unreachable, (0, 0.5]
+    int ccdIterations = 40;      ///< CCD sweeps over the leg DOF, [1, 1000]
+    double maxTurnPerStep = 0.6; ///< radians of heading change one step may take, (0, π/2]
+    /// The share of the pelvis's lateral offset from the trajectory that a level step's heading turns back by, [0, 1]
+    /// (walk.h, A6): 0.5 follows a route's path within 2.3° of its direction and 5 cm of it; 1 aims the pelvis itself
+    /// at the sub-goal, as validate does, where the trajectory is the person's own pelvis path and its wander the
+    /// person's.
+    double headingLateralGain = 0.5;
     int maxSteps = 0;              ///< 0: 3 × trajectory length / step length + 20
     double goalTolerance = 0.0;    ///< metres of trajectory left at which the walk
                                    ///< stops; 0: half a step length
