@@ -4,11 +4,12 @@
 // each walk's own detected events, the event timing offsets, the realised stride, and for the pairs the replay
 // baseline (A's own curves against B) and the difference, and A's curves changed for B's speed against B (adRep).
 //
-//   validate_matrix [DATA_DIR] [--same-only | --pairs-only] [--twist | --no-twist] [--exact-stride] [--only TEXT]
-//                   [--detail]
+//   validate_matrix [DATA_DIR] [--same-only | --pairs-only] [--twist | --no-twist] [--exact-stride]
+//                   [--no-speed-adaptation] [--only TEXT] [--detail]
 // --only keeps the clips whose path holds TEXT; --detail prints each clip's DOF and events.
 // --twist / --no-twist set WalkConfig::stanceFootTwist (the flat stance foot twisting about its contact point),
-// --exact-stride WalkConfig::exactStride.
+// --exact-stride WalkConfig::exactStride, --no-speed-adaptation WalkConfig::speedAdaptation off (the swing knee gains
+// instead of the Schwartz 2008 knee slope).
 // DATA_DIR defaults to $WALKSCAN_DATA, else ../shared/data beside the source tree. Exit 2 when it holds no clips.
 #include "walk/validate.h"
 
@@ -113,6 +114,8 @@ int main(int argc, char** argv) {
             same = false;
         else if (!std::strcmp(argv[i], "--exact-stride"))
             cfg.walk.exactStride = true;
+        else if (!std::strcmp(argv[i], "--no-speed-adaptation"))
+            cfg.walk.speedAdaptation = false;
         else if (!std::strcmp(argv[i], "--detail"))
             detail = true;
         else if (!std::strcmp(argv[i], "--only") && i + 1 < argc)
@@ -120,11 +123,11 @@ int main(int argc, char** argv) {
         else if (!std::strcmp(argv[i], "--twist") || !std::strcmp(argv[i], "--no-twist"))
             cfg.walk.stanceFootTwist = argv[i][2] == 't';
         else if (argv[i][0] == '-') {
-            std::fprintf(
-                stderr,
-                "validate_matrix: unknown option %s\nusage: validate_matrix [DATA_DIR] "
-                "[--same-only | --pairs-only] [--twist | --no-twist] [--exact-stride] [--only TEXT] [--detail]\n",
-                argv[i]);
+            std::fprintf(stderr,
+                         "validate_matrix: unknown option %s\nusage: validate_matrix [DATA_DIR] "
+                         "[--same-only | --pairs-only] [--twist | --no-twist] [--exact-stride] [--no-speed-adaptation] "
+                         "[--only TEXT] [--detail]\n",
+                         argv[i]);
             return 2;
         } else
             data = argv[i];
