@@ -53,10 +53,54 @@ Result<GaitDatabase> readManifest(const fs::path& folder, const fs::path& manife
         SubjectEntry s;
         s.id = str(e, "id");
         const std::string file = str(e, "file");
-        if (s.id.empty() || file.empty()) return Error::badInput(where + ": \"id\" and \"file\" are required");
+        const bool hasClips = e.contains("clips") && !e["clips"].is_null();
+        if (s.id.empty() || (file.empty() && !hasClips))
+            return Error::badInput(where + ": \"id\" and \"file\" (or \"clips\") are required");
         if (db.find(s.id)) return Error::badInput(where + ": subject id '" + s.id + "' appears twice");
-        s.file = folder / file;
-        if (!fs::exists(s.file)) return Error::badInput(where + ": clip '" + s.file.string() + "' does not exist");
+        if (hasClips) {
+            if (!e["clips"].is_array() || e["clips"].empty())
+                return Error::badInput(where + ": \"clips\" must be a non-empty array");
+            size_t c = 0;
+            for (const auto& ce : e["clips"]) {
+                const std::string cw = where + ".clips[" + std::to_string(c++) + "]";
+                if (!ce.is_object()) return Error::badInput(cw + ": not an object");
+                SubjectClip clip;
+                const std::string cf = str(ce, "file");
+                if (cf.empty()) return Error::badInput(cw + ": \"file\" is required");
+                clip.file = folder / cf;
+                if (!fs::exists(clip.file))
+                    return Error::badInput(cw + ": clip '" + clip.file.string() + "' does not exist");
+                const std::string kind = str(ce, "kind");
+                if (kind == "stairs_up")
+                    clip.kind = ClipKind::StairsUp;
+                else if (kind == "stairs_down")
+                    clip.kind = ClipKind::StairsDown;
+                else if (!kind.empty() && kind != "level")
+                    return Error::badInput(cw + ": \"kind\" '" + kind +
+                                           "' is not one of level, stairs_up, stairs_down");
+                if (ce.contains("speed_mps") && !ce["speed_mps"].is_null()) {
+                    if (!ce["speed_mps"].is_number() || !(ce["speed_mps"].get<double>() > 0) ||
+                        ce["speed_mps"].get<double>() > 3)
+                        return Error::badInput(cw + ": \"speed_mps\" must be a number in (0, 3] m/s");
+                    clip.speed = ce["speed_mps"].get<double>();
+                }
+                s.clips.push_back(std::move(clip));
+            }
+            if (file.empty()) {
+                s.file = s.clips.front().file;
+                for (const auto& clip : s.clips)
+                    if (clip.kind == ClipKind::Level) {
+                        s.file = clip.file;
+                        break;
+                    }
+            }
+        }
+        if (!file.empty()) {
+            s.file = folder / file;
+            if (!fs::exists(s.file)) return Error::badInput(where + ": clip '" + s.file.string() + "' does not exist");
+            if (std::none_of(s.clips.begin(), s.clips.end(), [&](const SubjectClip& c) { return c.file == s.file; }))
+                s.clips.insert(s.clips.begin(), SubjectClip{s.file, ClipKind::Level, std::nullopt});
+        }
         s.style = str(e, "style");
         s.ageGroup = str(e, "age_group");
         s.gender = str(e, "gender");
@@ -97,6 +141,7 @@ Result<GaitDatabase> openGaitDatabase(const fs::path& folder, const std::optiona
         // Two files with one stem in different subfolders keep apart by their folder.
         if (db.find(s.id)) s.id = fs::relative(f, folder).replace_extension().generic_string();
         s.file = f;
+        s.clips.push_back(SubjectClip{f, ClipKind::Level, std::nullopt});
         db.subjects.push_back(std::move(s));
     }
     if (db.subjects.empty()) return Error::badInput(folder.string() + ": no .bvh or .c3d clips in the folder");
@@ -149,6 +194,97 @@ Result<SubjectGait> analyseSubject(Context& ctx, const SubjectEntry& subject, co
     if (!g) return g.error();
     out.gait = std::move(*g);
     out.retarget = rt->report;
+    return out;
+}
+
+const char* clipKindName(ClipKind k) {
+    switch (k) {
+    case ClipKind::StairsUp:
+        return "stairs_up";
+    case ClipKind::StairsDown:
+        return "stairs_down";
+    default:
+        return "level";
+    }
+}
+
+namespace {
+void blendCurve(PhaseCurve& into, const PhaseCurve& b, double w) {
+    for (size_t i = 0; i < into.mean.size(); ++i) into.mean[i] = (1 - w) * into.mean[i] + w * b.mean[i];
+    if (into.sd.size() == b.sd.size())
+        for (size_t i = 0; i < into.sd.size(); ++i) into.sd[i] = (1 - w) * into.sd[i] + w * b.sd[i];
+}
+} // namespace
+
+Result<GaitReference> blendGaits(const GaitReference& a, const GaitReference& b, double w) {
+    w = std::clamp(w, 0.0, 1.0);
+    GaitReference out = w < 0.5 ? a : b;
+    const GaitReference& other = w < 0.5 ? b : a;
+    const double wo = w < 0.5 ? w : 1 - w; // the other's weight
+    auto check = [](const PhaseCurve& x, const PhaseCurve& y) { return x.mean.size() == y.mean.size(); };
+    for (int d = 0; d < DHM_DOFS; ++d) {
+        if (!check(out.cycleCurves[size_t(d)], other.cycleCurves[size_t(d)]))
+            return Error::badInput("the two gaits to blend have curves of different lengths");
+        blendCurve(out.cycleCurves[size_t(d)], other.cycleCurves[size_t(d)], wo);
+        for (int l = 0; l < 2; ++l) {
+            if (!check(out.stepCurves[size_t(l)][size_t(d)], other.stepCurves[size_t(l)][size_t(d)]))
+                return Error::badInput("the two gaits to blend have curves of different lengths");
+            blendCurve(out.stepCurves[size_t(l)][size_t(d)], other.stepCurves[size_t(l)][size_t(d)], wo);
+        }
+    }
+    for (int l = 0; l < 2; ++l)
+        for (int a2 = 0; a2 < 2; ++a2)
+            for (int c = 0; c < 3; ++c) {
+                auto& x = out.stepAnkles[size_t(l)][size_t(a2)][size_t(c)];
+                const auto& y = other.stepAnkles[size_t(l)][size_t(a2)][size_t(c)];
+                if (!check(x, y)) return Error::badInput("the two gaits to blend have curves of different lengths");
+                blendCurve(x, y, wo);
+            }
+    auto mix = [&](double& x, double y) { x = (1 - wo) * x + wo * y; };
+    mix(out.stepLength, other.stepLength);
+    mix(out.strideLength, other.strideLength);
+    mix(out.cadence, other.cadence);
+    mix(out.speed, other.speed);
+    mix(out.pelvisSpeed, other.pelvisSpeed);
+    mix(out.stanceFraction, other.stanceFraction);
+    out.motion.name = a.motion.name + " + " + b.motion.name + " blended";
+    return out;
+}
+
+Result<SubjectGait> analyseSubjectAtSpeed(Context& ctx, const SubjectEntry& subject, double speed,
+                                          const GaitConfig& cfg) {
+    std::vector<const SubjectClip*> level;
+    for (const auto& c : subject.clips)
+        if (c.kind == ClipKind::Level) level.push_back(&c);
+    if (level.size() < 2) return analyseSubject(ctx, subject, cfg);
+    // 1. Every level clip analysed, with its speed.
+    std::vector<SubjectGait> gaits;
+    std::vector<double> speeds;
+    for (const SubjectClip* c : level) {
+        SubjectEntry one = subject;
+        one.file = c->file;
+        one.clips = {*c};
+        auto g = analyseSubject(ctx, one, cfg);
+        if (!g) return g.error().withContext(c->file.string());
+        speeds.push_back(c->speed ? *c->speed : g->gait.speed);
+        gaits.push_back(std::move(g).value());
+    }
+    // 2. The two nearest by speed: those either side of it, else the nearest alone.
+    size_t lo = gaits.size(), hi = gaits.size();
+    for (size_t i = 0; i < gaits.size(); ++i) {
+        if (speeds[i] <= speed && (lo == gaits.size() || speeds[i] > speeds[lo])) lo = i;
+        if (speeds[i] >= speed && (hi == gaits.size() || speeds[i] < speeds[hi])) hi = i;
+    }
+    if (lo == gaits.size() || hi == gaits.size() || lo == hi) {
+        const size_t i = lo != gaits.size() ? lo : hi;
+        return std::move(gaits[i]);
+    }
+    const double w = (speed - speeds[lo]) / (speeds[hi] - speeds[lo]);
+    auto blended = blendGaits(gaits[lo].gait, gaits[hi].gait, w);
+    if (!blended) return blended.error().withContext(subject.id);
+    SubjectGait out = std::move(gaits[w < 0.5 ? lo : hi]);
+    out.subject = subject;
+    out.gait = std::move(blended).value();
     return out;
 }
 

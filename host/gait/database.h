@@ -7,7 +7,10 @@
 //       "style": "normal", "age_group": "adult", "gender": "female", "height_m": 1.68,
 //       "source": "Bandai Namco Research Motion Dataset", "licence": "CC BY-NC 4.0" }, ... ] }
 // "file" is relative to the clip folder; "id" and "file" are required, the rest optional (unknown: omitted or null).
-// Without a manifest every .bvh and .c3d file below the folder is one subject, named after its file.
+// A subject may hold several clips instead of one "file": "clips": [ { "file": "...", "kind": "level" | "stairs_up" |
+// "stairs_down" (default "level"), "speed_mps": 1.2 (optional: measured from the clip when absent) }, ... ]; "file"
+// then names its first level clip (else its first clip). Without a manifest every .bvh and .c3d file below the folder
+// is one subject, named after its file.
 
 #include "core/context.h"
 #include "core/result.h"
@@ -22,13 +25,25 @@
 
 namespace host {
 
+/// What a clip shows: walking on the level, up or down stairs.
+enum class ClipKind { Level, StairsUp, StairsDown };
+/// "level", "stairs_up", "stairs_down".
+const char* clipKindName(ClipKind k);
+
+struct SubjectClip {
+    std::filesystem::path file;
+    ClipKind kind = ClipKind::Level;
+    std::optional<double> speed; ///< m/s as the manifest gives it; nullopt: measured from the clip
+};
+
 struct SubjectEntry {
     std::string id;
-    std::filesystem::path file;   ///< absolute or relative to the working folder; empty for the built-in gait
-    std::string style;            ///< "normal", "elderly", ... (empty when unknown)
-    std::string ageGroup;         ///< "adult", "child", "elderly", ... (empty when unknown)
-    std::string gender;           ///< "female", "male" or empty when unknown
-    std::optional<double> height; ///< metres
+    std::filesystem::path file;     ///< absolute or relative to the working folder; empty for the built-in gait
+    std::vector<SubjectClip> clips; ///< every clip of the subject (file among them); empty for the built-in gait
+    std::string style;              ///< "normal", "elderly", ... (empty when unknown)
+    std::string ageGroup;           ///< "adult", "child", "elderly", ... (empty when unknown)
+    std::string gender;             ///< "female", "male" or empty when unknown
+    std::optional<double> height;   ///< metres
     std::string source;
     std::string licence;
 };
@@ -57,6 +72,17 @@ struct SubjectGait {
     RetargetReport retarget;
 };
 Result<SubjectGait> analyseSubject(Context& ctx, const SubjectEntry& subject, const GaitConfig& cfg = {});
+
+/// Two gaits blended: each curve (step and cycle curves, step ankle paths) and stride, step length, cadence, speed
+/// and stance fraction as (1 − w)·a + w·b; the motion, events, steps and per-frame data are those of the nearer one
+/// (w < 0.5: a). w in [0, 1]. BadInput: the curves differ in their number of samples.
+Result<GaitReference> blendGaits(const GaitReference& a, const GaitReference& b, double w);
+
+/// The subject's level gait at a walking speed (m/s): with two or more level clips, the two whose speeds (the
+/// manifest's, else measured) lie nearest to it, blended linearly by speed (outside their range, the nearest clip
+/// alone); with one, that clip (analyseSubject). Errors: as analyseSubject, naming the clip.
+Result<SubjectGait> analyseSubjectAtSpeed(Context& ctx, const SubjectEntry& subject, double speed,
+                                          const GaitConfig& cfg = {});
 
 struct DefaultGaitConfig {
     double height = 1.75;   ///< body height, metres

@@ -102,6 +102,11 @@ TEST(GaitDatabase, BadManifestsAreErrorsNamingTheEntry) {
         {R"({"subjects": [{"id": "x", "file": "a.bvh", "height_m": -1}]})", "height_m"},
         {R"({"subjects": [{"id": "x", "file": "a.bvh"}, {"id": "x", "file": "a.bvh"}]})", "twice"},
         {R"({"subjects": []})", "no subjects"},
+        {R"({"subjects": [{"id": "x", "clips": []}]})", "subjects[0]: \"clips\" must be a non-empty array"},
+        {R"({"subjects": [{"id": "x", "clips": [{"file": "a.bvh", "kind": "ramp"}]}]})", "subjects[0].clips[0]"},
+        {R"({"subjects": [{"id": "x", "clips": [{"file": "a.bvh"}, {"file": "a.bvh", "speed_mps": 0}]}]})",
+         "subjects[0].clips[1]: \"speed_mps\""},
+        {R"({"subjects": [{"id": "x", "clips": [{"file": "gone.bvh"}]}]})", "does not exist"},
     };
     for (const auto& c : cases) {
         writeText(dir / "m.json", c.json);
@@ -114,4 +119,58 @@ TEST(GaitDatabase, BadManifestsAreErrorsNamingTheEntry) {
     EXPECT_FALSE(host::openGaitDatabase(dir / "nope").ok());
     const fs::path empty = testsupport::scratchDir("gait-db-empty");
     EXPECT_FALSE(host::openGaitDatabase(empty).ok());
+}
+
+// A subject with several level clips at different speeds (the built-in gait at 90, 110 and 130 steps/min, and one on
+// stairs, which the level gait never takes): at a speed between two of them the gait is their blend by speed (cadence
+// and every curve between theirs), beyond the fastest it is the fastest clip alone; the manifest's speed wins over the
+// measured one.
+TEST(GaitDatabase, SeveralClipsOfOneSubjectBlendTheTwoNearestBySpeed) {
+    const fs::path dir = testsupport::scratchDir("gait-db-speeds");
+    const struct {
+        const char* file;
+        double cadence;
+    } CLIPS[] = {{"w90.bvh", 90}, {"w110.bvh", 110}, {"w130.bvh", 130}};
+    for (const auto& c : CLIPS) {
+        host::DefaultGaitConfig cfg;
+        cfg.cycles = 4;
+        cfg.cadence = c.cadence;
+        ASSERT_TRUE(host::writeMotionBvh(dir / c.file, host::defaultGaitMotion(cfg)).ok());
+    }
+    writeText(dir / "manifest.json", R"({"subjects": [{"id": "walker", "clips": [
+        {"file": "w90.bvh", "kind": "level"}, {"file": "w130.bvh"}, {"file": "w110.bvh", "kind": "stairs_up"}]}]})");
+    auto db = host::openGaitDatabase(dir);
+    ASSERT_TRUE(db.ok()) << db.error().message;
+    const host::SubjectEntry* s = db->find("walker");
+    ASSERT_NE(s, nullptr);
+    ASSERT_EQ(s->clips.size(), 3u);
+    EXPECT_EQ(s->file, dir / "w90.bvh");
+    EXPECT_EQ(s->clips[2].kind, host::ClipKind::StairsUp);
+    EXPECT_STREQ(host::clipKindName(s->clips[2].kind), "stairs_up");
+    host::Context ctx;
+    auto slow = host::analyseSubjectAtSpeed(ctx, *s, 0.1);
+    auto fast = host::analyseSubjectAtSpeed(ctx, *s, 3.0);
+    ASSERT_TRUE(slow.ok()) << slow.error().message;
+    ASSERT_TRUE(fast.ok()) << fast.error().message;
+    EXPECT_NEAR(slow->gait.cadence, 90, 1.0);
+    EXPECT_NEAR(fast->gait.cadence, 130, 1.0);
+    const double mid = 0.5 * (slow->gait.speed + fast->gait.speed);
+    auto half = host::analyseSubjectAtSpeed(ctx, *s, mid);
+    ASSERT_TRUE(half.ok()) << half.error().message;
+    EXPECT_NEAR(half->gait.cadence, 110, 1.5);
+    EXPECT_NEAR(half->gait.speed, mid, 1e-9);
+    const int knee = int(host::DhmDof::KneeLFlexion);
+    for (size_t i = 0; i < half->gait.stepCurves[0][size_t(knee)].mean.size(); i += 10)
+        EXPECT_NEAR(
+            half->gait.stepCurves[0][size_t(knee)].mean[i],
+            0.5 * (slow->gait.stepCurves[0][size_t(knee)].mean[i] + fast->gait.stepCurves[0][size_t(knee)].mean[i]),
+            1e-9);
+    // The manifest's speeds: with w130 said to walk at 10 cm/s, a slow request gets it.
+    writeText(dir / "manifest.json", R"({"subjects": [{"id": "walker", "clips": [
+        {"file": "w90.bvh"}, {"file": "w130.bvh", "speed_mps": 0.1}]}]})");
+    auto db2 = host::openGaitDatabase(dir);
+    ASSERT_TRUE(db2.ok()) << db2.error().message;
+    auto said = host::analyseSubjectAtSpeed(ctx, *db2->find("walker"), 0.05);
+    ASSERT_TRUE(said.ok()) << said.error().message;
+    EXPECT_NEAR(said->gait.cadence, 130, 1.0);
 }
