@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <deque>
 #include <unordered_set>
 
@@ -63,7 +64,7 @@ struct Judge {
 
 /// 1. Doors and the changes in level (thresholds inside a door, others elsewhere), and the graph's narrow passages.
 void auditDoorsAndBarriers(const std::vector<Opening>& openings, const std::vector<LevelChange>& levels,
-                           const NavGraph& graph, double sigma, Judge& j) {
+                           const NavGraph& graph, const std::vector<Corridor>& corridors, double sigma, Judge& j) {
     std::vector<int> doorOf(levels.size(), -1);
     for (size_t d = 0; d < openings.size(); ++d) {
         const Opening& o = openings[d];
@@ -100,6 +101,12 @@ void auditDoorsAndBarriers(const std::vector<Opening>& openings, const std::vect
         }
         // A "passage" narrower than 0.3 m is a gap between obstacles that nobody walks through, not a passage.
         if (bar.kind != BarrierKind::NarrowPassage || bar.value < 0.3f) continue;
+        // A corridor measured from the obstacle points already reports this stretch.
+        if (std::any_of(corridors.begin(), corridors.end(), [&](const Corridor& c) {
+                return glm::length(glm::dvec2(c.narrowest) - glm::dvec2(bar.position.x, bar.position.y)) < 1.0 &&
+                       std::abs(c.narrowest.z - double(bar.position.z)) < 0.5;
+            }))
+            continue;
         const StandardValue* shortLen = j.standard.find("corridor_short_length_max");
         const bool isShort =
             shortLen && j.standard.find("corridor_width_short_min") && double(bar.extent) <= shortLen->value;
@@ -107,6 +114,62 @@ void auditDoorsAndBarriers(const std::vector<Opening>& openings, const std::vect
               double(bar.value), std::sqrt(2.0) * sigma, glm::dvec3(bar.position),
               "narrow passage " + std::to_string(b), "m", double(bar.extent));
     }
+}
+
+/// 1b. Corridors and passages: the narrowest clear width of each, against the short-stretch minimum where the
+/// stretch narrower than the full minimum is short enough (ADA 403.5.1), else the full minimum. `extent` is the
+/// narrow stretch's length (0: no part is narrower than the full minimum).
+void auditCorridors(const std::vector<Corridor>& corridors, double sigma, Judge& j) {
+    const StandardValue* shortLen = j.standard.find("corridor_short_length_max");
+    for (size_t k = 0; k < corridors.size(); ++k) {
+        const Corridor& c = corridors[k];
+        const bool isShort = shortLen && j.standard.find("corridor_width_short_min") && c.narrowLength > 0 &&
+                             c.narrowLength <= shortLen->value;
+        char len[32];
+        std::snprintf(len, sizeof len, "%.1f", c.length);
+        j.add(FindingKind::CorridorWidth, isShort ? "corridor_width_short_min" : "corridor_width_min", true, c.width,
+              std::sqrt(2.0) * sigma, c.narrowest, "corridor " + std::to_string(k + 1) + " (" + len + " m long)", "m",
+              c.narrowLength);
+    }
+}
+
+/// 1c. Turning spaces: in front of each door on both sides (the standard's diameter out from the wall's face) and at
+/// both ends of each corridor, the largest clear circle nearby. A place within 0.5 m of one already judged is not
+/// judged again (a corridor's end beside a door is the door's place).
+void auditTurning(const AuditConfig& cfg, const std::vector<ClearanceMap>& maps, const std::vector<Corridor>& corridors,
+                  const std::vector<Opening>& openings, double sigma, Judge& j) {
+    const StandardValue* need = j.standard.find("turning_diameter_min");
+    if (!need || maps.empty()) return;
+    std::vector<glm::dvec3> done;
+    auto levelAt = [&](double z) -> const ClearanceMap* {
+        const ClearanceMap* best = nullptr;
+        for (const auto& m : maps)
+            if (std::abs(m.z - z) < 0.6 && (!best || std::abs(m.z - z) < std::abs(best->z - z))) best = &m;
+        return best;
+    };
+    auto judgeAt = [&](glm::dvec3 place, const ClearanceMap* m, const std::string& element) {
+        if (!m) return;
+        for (const auto& d : done)
+            if (glm::length(glm::dvec2(d) - glm::dvec2(place)) < 0.5 && std::abs(d.z - place.z) < 0.5) return;
+        done.push_back(place);
+        const TurningSpace t = largestCircle(*m, glm::dvec2(place), cfg.turningSearchRadius, cfg.turningMaxDiameter);
+        if (!t.found) return;
+        j.add(FindingKind::TurningSpace, "turning_diameter_min", true, t.diameter, std::sqrt(2.0) * sigma, t.centre,
+              element + " turning space" + (t.unseenEdge ? " (bounded by unseen floor)" : ""), "m", t.diameter);
+    };
+    for (size_t d = 0; d < openings.size(); ++d) {
+        const Opening& o = openings[d];
+        const glm::dvec2 normal(-o.axis.y, o.axis.x);
+        for (int side : {1, -1}) {
+            const glm::dvec2 p = glm::dvec2(o.centre) + double(side) * normal * (0.5 * o.depth + 0.5 * need->value);
+            judgeAt(glm::dvec3(p, o.floorZ), levelAt(o.floorZ),
+                    "door " + std::to_string(d + 1) + (side > 0 ? " side 1" : " side 2"));
+        }
+    }
+    for (size_t k = 0; k < corridors.size(); ++k)
+        for (size_t e = 0; e < corridors[k].ends.size(); ++e)
+            judgeAt(corridors[k].ends[e], &maps[size_t(corridors[k].level)],
+                    "corridor " + std::to_string(k + 1) + " end " + std::to_string(e + 1));
 }
 
 /// 2. Ramps: running and cross slope, rise, width, the landings at both ends.
@@ -311,6 +374,12 @@ Result<AuditResult> runAudit(Context& ctx, const AuditConfig& cfg, const Environ
         return Error::badInput("audit: ramp tilt outside (0.5, 20) deg or ramp area not positive");
     if (!(cfg.levelChangeMin >= 0.003 && cfg.levelChangeMin <= 0.1))
         return Error::badInput("audit: smallest change in level outside [0.003, 0.1] m");
+    if (!(cfg.corridorMinWidth > 0 && cfg.corridorMinWidth < cfg.corridorMaxWidth && cfg.corridorMaxWidth <= 5) ||
+        !(cfg.corridorMinLength > 0 && cfg.corridorMinLength <= 10))
+        return Error::badInput("audit: corridor widths must satisfy 0 < min < max <= 5 m, the length (0, 10] m");
+    if (!(cfg.turningSearchRadius > 0 && cfg.turningSearchRadius <= 2) ||
+        !(cfg.turningMaxDiameter > 0 && cfg.turningMaxDiameter <= 10))
+        return Error::badInput("audit: turning search radius outside (0, 2] m or largest diameter outside (0, 10] m");
     if (!(cfg.planHeadroom >= 1 && cfg.planHeadroom <= 5))
         return Error::badInput("audit: plan headroom outside [1, 5] m");
     if (model.normals.size() != model.size() || model.isWalk.size() != model.size())
@@ -331,8 +400,20 @@ Result<AuditResult> runAudit(Context& ctx, const AuditConfig& cfg, const Environ
             lo = glm::min(lo, glm::dvec2(p.x, p.y)), hi = glm::max(hi, glm::dvec2(p.x, p.y));
         const double area = std::max(1.0, (hi.x - lo.x + 1) * (hi.y - lo.y + 1));
         const PlanGrid grid(model, std::max({model.voxelSize, 0.02, std::sqrt(area / 4e7)}));
-        auditDoorsAndBarriers(findOpenings(cfg, model, grid), findLevelChanges(model, grid, cfg.levelChangeMin), graph,
-                              sigma, j);
+        const std::vector<Opening> openings = findOpenings(cfg, model, grid);
+        if (ctx.isCancelled()) return Error::cancelled();
+        std::vector<Corridor> corridors;
+        std::vector<ClearanceMap> maps;
+        {
+            ScopedTimer t1(ctx, "audit: corridors and turning spaces");
+            maps = clearanceMaps(model, graph, grid);
+            const StandardValue* wmin = standard.find("corridor_width_min");
+            corridors = findCorridors(cfg, maps, wmin ? wmin->value : 0.915);
+            auditCorridors(corridors, sigma, j);
+            auditTurning(cfg, maps, corridors, openings, sigma, j);
+        }
+        if (ctx.isCancelled()) return Error::cancelled();
+        auditDoorsAndBarriers(openings, findLevelChanges(model, grid, cfg.levelChangeMin), graph, corridors, sigma, j);
         if (ctx.isCancelled()) return Error::cancelled();
         ScopedTimer t2(ctx, "audit: ramps and stairs");
         auditRamps(findRamps(cfg, model, grid), sigma, j);

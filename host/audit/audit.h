@@ -40,8 +40,9 @@ struct StandardValue {
 /// corridor_width_short_min, corridor_short_length_max, turning_diameter_min, stair_riser_min, stair_riser_max,
 /// stair_tread_min, stair_uniformity_max, headroom_min). A key a standard does not set is not checked.
 struct Standard {
-    std::string id;   ///< ada2010, din18040, japan-bf, or the file's stem
-    std::string name; ///< its title
+    std::string id;    ///< ada2010, din18040, japan-bf, or the file's stem
+    std::string name;  ///< its title
+    std::string notes; ///< what is and is not confirmed about its clauses, how a rule is judged ("notes" in the file)
     std::map<std::string, StandardValue> values;
     const StandardValue* find(const std::string& key) const;
 };
@@ -51,7 +52,8 @@ const std::vector<std::string>& standardKeys();
 /// The shipped standards' ids: ada2010, din18040, japan-bf.
 std::vector<std::string> builtinStandards();
 
-/// A shipped standard by id, or a JSON file: {"base": "ada2010" (default), "name": "...", "values": {KEY: NUMBER or
+/// A shipped standard by id, or a JSON file: {"base": "ada2010" (default), "name": "...", "notes": "...", "values":
+/// {KEY: NUMBER or
 /// {"value": NUMBER, "clause": "..."}}} whose values override the base's (a key may also stand at the top level).
 /// BadInput naming the file and the key: an unknown key, a value that is not a number, a negative value, an unknown
 /// base; a file that does not parse.
@@ -72,6 +74,14 @@ struct AuditConfig {
     /// Smallest change in level measured (m), [0.003, 0.1]: a strip of floor raised this much above a level floor on
     /// both sides. Below 2.5 sigma of a voxel centroid's height the floor's own noise would be reported.
     double levelChangeMin = 0.008;
+    /// Corridors and passages: stretches of the free floor's medial axis at least corridorMinLength long (m, > 0; a
+    /// doorway's stretch through its wall is shorter) whose clear width lies in [corridorMinWidth, corridorMaxWidth]
+    /// (m, 0 < min < max; narrower is a gap between obstacles, wider a room). Limits: length in (0, 10], max <= 5.
+    double corridorMinWidth = 0.3, corridorMaxWidth = 2.5, corridorMinLength = 1.0;
+    /// Turning spaces: the largest clear circle whose centre lies within turningSearchRadius (m, (0, 2]) of the
+    /// place (a corridor's end; in front of a door, the standard's diameter out from the wall), reported up to
+    /// turningMaxDiameter (m, (0, 10]: beyond it the place is a room).
+    double turningSearchRadius = 0.5, turningMaxDiameter = 3.0;
     /// Plan view ceiling: what lies more than this above the walk surface below it is left out (m), [1, 5].
     double planHeadroom = 2.2;
 };

@@ -42,7 +42,7 @@ Status writeFile(const std::filesystem::path& path, const std::string& text) {
 
 nlohmann::json auditJson(const AuditResult& a) {
     nlohmann::json j;
-    j["standard"] = {{"id", a.standard.id}, {"name", a.standard.name}};
+    j["standard"] = {{"id", a.standard.id}, {"name", a.standard.name}, {"notes", a.standard.notes}};
     nlohmann::json values = nlohmann::json::object();
     for (const auto& [k, v] : a.standard.values) values[k] = {{"value", v.value}, {"clause", v.clause}};
     j["standard"]["values"] = values;

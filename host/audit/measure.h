@@ -96,4 +96,71 @@ struct Stair {
 std::vector<Stair> findStairs(const AuditConfig& cfg, const EnvironmentModel& model, const NavGraph& graph,
                               const PlanGrid& grid);
 
+/// The walk surfaces that make one floor level (a storey's floor with what lies within a step or a platform's height
+/// of it), and its height.
+struct ClearanceLevel {
+    double z = 0;
+    std::vector<int32_t> surfaces;
+};
+
+/// One floor level's clearance on the plan grid: its floor cells (closed over gaps of a few centimetres), per cell
+/// the floor height, the obstacle points (any point more than a step, 0.2 m, and less than the body's height, 1.8 m,
+/// above the cell's floor), the blocked cells (an obstacle, or no floor of this level) and each free cell's distance
+/// to the nearest blocked cell's centre and which cell that is.
+struct ClearanceMap {
+    double cell = 0;
+    glm::dvec2 lo{0};
+    int nx = 0, ny = 0;
+    double z = 0; ///< the level's height
+    std::vector<float> floorZ;
+    std::vector<uint8_t> floor, blocked;
+    std::vector<uint32_t> obstacleStart; ///< per cell into obstaclePoints; size nx*ny+1
+    std::vector<glm::vec2> obstaclePoints;
+    std::vector<float> dist;     ///< m
+    std::vector<float> faceDist; ///< m, to the nearest obstacle cell alone (ignoring cells not known to be floor)
+    std::vector<int32_t> site;   ///< the nearest blocked cell, or -1
+
+    ClearanceMap(const EnvironmentModel& model, const PlanGrid& grid, const ClearanceLevel& level);
+    glm::ivec2 cellOf(glm::dvec2 p) const {
+        return {int(std::floor((p.x - lo.x) / cell)), int(std::floor((p.y - lo.y) / cell))};
+    }
+    glm::dvec2 centre(int ix, int iy) const { return lo + glm::dvec2(ix + 0.5, iy + 0.5) * cell; }
+    glm::dvec2 siteCentre(size_t c) const {
+        return centre(int(size_t(site[c]) % size_t(nx)), int(size_t(site[c]) / size_t(nx)));
+    }
+    /// How far one goes from p along the unit direction `dir` before the face of an obstacle (its points within a
+    /// cell of the ray) or a cell that is not known floor; at most maxRun (m). `atFace`: the run ended at a face.
+    double clearRun(glm::dvec2 p, glm::dvec2 dir, double maxRun, bool* atFace = nullptr) const;
+    /// The radius of the largest clear circle centred at p, at most maxRadius (m). `atFace`: an obstacle's face
+    /// bounds it (not a cell that is not known floor).
+    double clearRadius(glm::dvec2 p, double maxRadius, bool* atFace = nullptr) const;
+};
+/// One map per floor level: the walk surfaces with graph nodes on them, grouped by height (docs/design/audit.md).
+std::vector<ClearanceMap> clearanceMaps(const EnvironmentModel& model, const NavGraph& graph, const PlanGrid& grid);
+
+/// A corridor or passage: a stretch of the free floor's medial axis, corridorMinLength or longer, whose clear width
+/// lies in [corridorMinWidth, corridorMaxWidth].
+struct Corridor {
+    int level = 0;
+    glm::dvec2 axis{1, 0};        ///< along the corridor, unit
+    double length = 0;            ///< along its axis (m)
+    double width = 0;             ///< the narrowest clear width, from the obstacle points (m)
+    glm::dvec3 narrowest{0};      ///< where, local, on the floor
+    double narrowAlong = 0;       ///< its position along the axis (m)
+    double narrowLength = 0;      ///< the stretch around the narrowest that is narrower than narrowBelow (m), or 0
+    std::vector<glm::dvec3> ends; ///< both ends of the medial stretch, local
+};
+/// `narrowBelow`: the width below which a stretch counts as narrow (the standard's corridor minimum).
+std::vector<Corridor> findCorridors(const AuditConfig& cfg, const std::vector<ClearanceMap>& maps, double narrowBelow);
+
+/// The largest clear circle whose centre lies within searchRadius of `place` on the map's free floor.
+struct TurningSpace {
+    glm::dvec3 place{0};     ///< where a wheelchair must turn, local
+    glm::dvec3 centre{0};    ///< the best circle's centre, local, on the floor
+    double diameter = 0;     ///< m, at most maxDiameter
+    bool found = false;      ///< some free floor lies within the search disc
+    bool unseenEdge = false; ///< floor not seen (not an obstacle) bounds the circle: the diameter is a lower bound
+};
+TurningSpace largestCircle(const ClearanceMap& map, glm::dvec2 place, double searchRadius, double maxDiameter);
+
 } // namespace host::audit_detail

@@ -5,6 +5,7 @@ target_sources(walkscan_host PRIVATE
     audit/measure_doors.cpp
     audit/measure_level.cpp
     audit/measure_ramps_stairs.cpp
+    audit/measure_space.cpp
     audit/audit.cpp
     audit/audit_outputs.cpp
     audit/bcf.cpp

@@ -38,7 +38,8 @@ Status readValue(const std::string& where, const std::string& key, const nlohman
     return Ok{};
 }
 
-/// Applies the keys of `j` (a standard's JSON) over `s`. `top` allows the file-level keys id, name, base, values.
+/// Applies the keys of `j` (a standard's JSON) over `s`. `top` allows the file-level keys id, name, notes, base,
+/// values.
 Status applyJson(const std::string& where, const nlohmann::json& j, Standard& s) {
     if (!j.is_object()) return Error::badInput(where + ": a standard is a JSON object");
     for (const auto& [key, v] : j.items()) {
@@ -47,6 +48,9 @@ Status applyJson(const std::string& where, const nlohmann::json& j, Standard& s)
             (key == "id" ? s.id : s.name) = v.get<std::string>();
         } else if (key == "base") {
             continue;
+        } else if (key == "notes") {
+            if (!v.is_string()) return Error::badInput(where + ": 'notes' must be a string");
+            s.notes = v.get<std::string>();
         } else if (key == "values") {
             if (!v.is_object()) return Error::badInput(where + ": 'values' must be an object");
             for (const auto& [k, x] : v.items()) {

@@ -8,6 +8,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <iostream>
 #include <map>
@@ -134,6 +135,169 @@ void checkBarriers(const Pipeline& p) {
     }
 }
 
+/// The truth's clear run from p along the unit plan direction u: to the first solid in the body's height band or the
+/// end of the walkable floor (a drop, a step of more than 0.1 m), at most 3 m. Sphere-traced in steps of 5-20 mm.
+double truthRun(const scenes::SceneTruth& t, glm::dvec3 p, glm::dvec2 u) {
+    double s = 0, z = p.z;
+    while (s < 3.0) {
+        const glm::dvec3 q(p.x + u.x * s, p.y + u.y * s, z);
+        const scenes::TruthSurface* surf = t.surfaceAt(q, 0.1);
+        if (!surf || !surf->walkable) return s;
+        if (auto h = t.heightAt(surf->id, glm::dvec2(q))) z = *h;
+        const double d = t.distanceToNearestObstacle(glm::dvec3(q.x, q.y, z));
+        if (d <= 1e-4) return s;
+        s += std::clamp(d, 0.005, 0.02);
+    }
+    return 3.0;
+}
+
+/// The truth's clear width through p: the shortest chord through it over directions 2 degrees apart (through a point
+/// of a straight corridor the shortest chord is the one across).
+double truthChord(const scenes::SceneTruth& t, glm::dvec3 p) {
+    double best = 1e9;
+    for (int k = 0; k < 90; ++k) {
+        const glm::dvec2 u(std::cos(2.0 * k * DEG), std::sin(2.0 * k * DEG));
+        best = std::min(best, truthRun(t, p, u) + truthRun(t, p, -u));
+    }
+    return best;
+}
+
+/// Every corridor finding's narrowest width equals the truth's chord there (precision); each truth
+/// corridor leg (a patch of a "corridor" surface) has a finding inside it whose width is the leg's within 2 cm
+/// (recall). Returns the number of corridor findings.
+size_t checkCorridors(const Pipeline& p) {
+    // Two faces, each read from its voxel centroids: within 2 cm, or half a voxel where the voxels are coarser.
+    const double tol = std::max(0.02, 0.5 * p.model.voxelSize);
+    size_t n = 0;
+    for (const auto* f : findingsOf(p, host::FindingKind::CorridorWidth)) {
+        if (f->limitKey == "ramp_width_min" || f->element.rfind("corridor ", 0) != 0) continue;
+        ++n;
+        const double truth = truthChord(p.scene.truth, f->location);
+        std::cout << "  corridor " << f->element << ": measured " << f->measured << " m, truth " << truth
+                  << " m, narrow stretch " << f->extent << " m\n";
+        EXPECT_NEAR(f->measured, truth, tol) << f->element << " at " << f->location.x << "," << f->location.y;
+    }
+    for (const auto& s : p.scene.truth.surfaces) {
+        if (s.kind != "corridor") continue;
+        for (const auto& patch : s.patches) {
+            const double w = std::min(patch.rect.x1 - patch.rect.x0, patch.rect.y1 - patch.rect.y0);
+            const host::Finding* found = nullptr;
+            for (const auto* f : findingsOf(p, host::FindingKind::CorridorWidth))
+                if (f->element.rfind("corridor ", 0) == 0 && f->location.x > patch.rect.x0 &&
+                    f->location.x < patch.rect.x1 && f->location.y > patch.rect.y0 && f->location.y < patch.rect.y1)
+                    found = f;
+            EXPECT_NE(found, nullptr) << s.name << " leg " << patch.rect.x0 << "," << patch.rect.y0 << " not found";
+            if (!found) continue;
+            EXPECT_NEAR(found->measured, w, tol) << s.name << " leg at " << patch.rect.x0 << "," << patch.rect.y0;
+            EXPECT_EQ(found->pass, w >= 0.915);
+        }
+    }
+    return n;
+}
+
+/// The truth's clear circle at c (diameter, at most 3 m): to the nearest solid, and to the end of the walkable floor
+/// along rays 5 degrees apart (a stair well, a platform's edge: the solids' distance does not see a drop).
+double truthCircleAt(const scenes::SceneTruth& t, glm::dvec3 c) {
+    double r = std::min(1.5, t.distanceToNearestObstacle(c));
+    for (int k = 0; k < 72 && r > 0; ++k)
+        r = std::min(r, truthRun(t, c, {std::cos(5.0 * k * DEG), std::sin(5.0 * k * DEG)}));
+    return 2 * r;
+}
+
+/// The truth's largest clear circle (diameter, at most 3 m) centred within `radius` of `place`, on a 2 cm grid. The
+/// solids' distance bounds each centre's circle from above, so centres are tried best bound first.
+double truthLargestCircle(const scenes::SceneTruth& t, glm::dvec3 place, double radius = 0.0) {
+    std::vector<std::pair<double, glm::dvec3>> cand;
+    for (double dx = -radius; dx <= radius + 1e-9; dx += 0.02)
+        for (double dy = -radius; dy <= radius + 1e-9; dy += 0.02) {
+            if (dx * dx + dy * dy > radius * radius + 1e-9) continue;
+            const glm::dvec3 c(place.x + dx, place.y + dy, place.z);
+            if (t.isFreeAt(c)) cand.emplace_back(std::min(3.0, 2.0 * t.distanceToNearestObstacle(c)), c);
+        }
+    std::sort(cand.begin(), cand.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
+    double best = 0;
+    for (const auto& [bound, c] : cand) {
+        if (bound <= best) break;
+        best = std::max(best, truthCircleAt(t, c));
+    }
+    return best;
+}
+
+/// Whether the truth's nearest solid to p in the body's band is furniture (its footprint, a convex polygon).
+bool nearestIsFurniture(const scenes::SceneTruth& t, glm::dvec3 p) {
+    double best = 1e9;
+    bool furniture = false;
+    for (const auto& s : t.solids) {
+        if (s.z1 < p.z + 0.2 || s.z0 > p.z + 1.8 || s.footprint.size() < 2) continue;
+        double d = 1e9;
+        for (size_t i = 0; i < s.footprint.size(); ++i) {
+            const glm::dvec2 a = s.footprint[i], b = s.footprint[(i + 1) % s.footprint.size()];
+            const double u = std::clamp(glm::dot(glm::dvec2(p) - a, b - a) / glm::dot(b - a, b - a), 0.0, 1.0);
+            d = std::min(d, glm::length(glm::dvec2(p) - (a + u * (b - a))));
+        }
+        if (d < best) best = d, furniture = s.cls == scenes::SurfaceClass::FurnitureSide;
+    }
+    return furniture;
+}
+
+/// Turning spaces. At each finding's centre the truth's clear circle (to the nearest solid, or the end of the floor
+/// along rays 5 degrees apart) has the measured diameter. In front of every truth door on both sides (the audit's
+/// place: the standard's 1.525 m diameter out from the wall's face) a finding reports the truth's largest circle
+/// there.
+void checkTurning(const Pipeline& p) {
+    // A circle is bounded by one face: a wall's face lies on its voxel centroids (a few mm), a table top's edge is
+    // read from its outermost sample, up to a voxel inside it. Within a voxel plus 1 cm.
+    // A table's top is sampled in the scan's rows, up to 10 cm apart at these densities: its edge is read up to
+    // that far inside, the diameter up to twice that too large.
+    const double wallTol = p.model.voxelSize + 0.01;
+    const auto turns = findingsOf(p, host::FindingKind::TurningSpace);
+    for (const auto* f : turns) {
+        const double tol = nearestIsFurniture(p.scene.truth, f->location) ? 0.2 : wallTol;
+        // Where unseen floor bounds the circle the diameter is a lower bound (the truth has no shadows).
+        if (f->element.find("unseen") != std::string::npos) {
+            EXPECT_LE(f->measured, truthCircleAt(p.scene.truth, f->location) + tol) << f->element;
+            continue;
+        }
+        // The nearest solid exactly (a jamb's corner falls between rays), and the end of the floor along rays.
+        const double r = 0.5 * truthCircleAt(p.scene.truth, f->location);
+        std::cout << "  turning " << f->element << " at " << f->location.x << "," << f->location.y << ": measured "
+                  << f->measured << " m, truth " << 2 * r << " m\n";
+        EXPECT_NEAR(f->measured, 2 * r, tol) << f->element << " at " << f->location.x << "," << f->location.y;
+    }
+    for (const auto& d : p.scene.truth.doors) {
+        if (d.kind == "window") continue;
+        // Across the wall: the plan axis along which both sides are free floor.
+        glm::dvec2 n(1, 0);
+        if (!(p.scene.truth.isFreeAt(d.centre + glm::dvec3(1.0, 0, 0)) &&
+              p.scene.truth.isFreeAt(d.centre - glm::dvec3(1.0, 0, 0))))
+            n = glm::dvec2(0, 1);
+        for (int side : {1, -1}) {
+            const glm::dvec3 place = d.centre + glm::dvec3(double(side) * n * (0.075 + 0.5 * 1.525), 0.0);
+            // The audit's place stands on the measured wall depth: the truth's search disc is taken 5 cm smaller
+            // and 5 cm larger, and the measured diameter must lie between the two.
+            const double tol = wallTol;
+            const double lo = truthLargestCircle(p.scene.truth, place, 0.45);
+            const double hi = truthLargestCircle(p.scene.truth, place, 0.55);
+            const host::Finding* found = nullptr;
+            for (const auto* f : turns)
+                if (f->element.find(" side ") != std::string::npos && planDistance(f->location, place) < 0.6 &&
+                    std::abs(f->location.z - place.z) < 0.3)
+                    found = f;
+            EXPECT_NE(found, nullptr) << d.name << " side " << side << " at " << place.x << "," << place.y
+                                      << ": no turning space judged";
+            if (!found) continue;
+            std::cout << "  turning " << d.name << " side " << side << ": measured " << found->measured << " m, truth "
+                      << lo << "-" << hi << " m\n";
+            // Where unseen floor bounds it, the measured diameter is only a lower bound.
+            if (found->element.find("unseen") == std::string::npos) {
+                EXPECT_GE(found->measured, lo - tol) << d.name << " side " << side;
+            }
+            EXPECT_LE(found->measured, hi + tol) << d.name << " side " << side;
+            EXPECT_EQ(found->pass, found->measured >= 1.525);
+        }
+    }
+}
+
 TEST(AuditScenes, NarrowDoorsPassageThresholdAndCable) {
     const auto& p = pipeline("narrow");
     checkDoors(p);
@@ -142,9 +306,19 @@ TEST(AuditScenes, NarrowDoorsPassageThresholdAndCable) {
     EXPECT_TRUE(findingsOf(p, host::FindingKind::RampSlope).empty());
 }
 
+TEST(AuditScenes, NarrowCorridorsAndTurningSpaces) {
+    // 450 thousand points (voxels of 33 mm), not the preset's 112 thousand (67 mm): there a table's top is sampled
+    // in rows 5-10 cm apart and its corner is read up to 10 cm inside.
+    const auto& p = pipeline("narrow", 450000);
+    checkCorridors(p);
+    checkTurning(p);
+}
+
 TEST(AuditScenes, RampsSlopesRisesAndLandings) {
     const auto& p = pipeline("ramps");
     checkBarriers(p);
+    // The 2 m way between the platforms is a corridor (their edges rise 0.5 m into the body's band).
+    EXPECT_GE(checkCorridors(p), size_t(1));
     const auto slopes = findingsOf(p, host::FindingKind::RampSlope);
     size_t truthRamps = 0;
     for (const auto& s : p.scene.truth.surfaces) {
@@ -184,6 +358,8 @@ TEST(AuditScenes, OfficeSmallStairsDoorsAndThresholds) {
     const auto& p = pipeline("office-small", 1500000);
     checkDoors(p);
     checkBarriers(p);
+    checkCorridors(p);
+    checkTurning(p);
     ASSERT_FALSE(p.scene.truth.stairs.empty());
     const auto& st = p.scene.truth.stairs.front();
     std::vector<const host::Finding*> risers, treads;

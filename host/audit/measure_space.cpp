@@ -1,0 +1,516 @@
+// Corridors and turning spaces: the clearance of each floor level's free floor, measured from the model's obstacle
+// points in the body's height band (docs/design/audit.md).
+#include "audit/measure.h"
+
+#include <algorithm>
+#include <cmath>
+#include <deque>
+#include <limits>
+#include <numeric>
+
+namespace host::audit_detail {
+
+namespace {
+
+constexpr double STEP_HEIGHT = 0.2; // an obstacle rises more than a step above the floor ...
+constexpr double BODY_HEIGHT = 1.8; // ... and lies below the head (the graph's and the truth's band)
+
+/// The walk surfaces that make one floor level: a surface of 4 m² or more with graph nodes on it seeds a level unless
+/// one lies within 0.6 m of its height (a platform half a metre up shares the hall's level: its edge is an obstacle
+/// to the hall); smaller surfaces join a level within 0.3 m (the first tread) or none (the other treads).
+std::vector<ClearanceLevel> floorLevels(const EnvironmentModel& model, const NavGraph& graph) {
+    std::vector<uint8_t> hasNode(model.surfaces.size(), 0);
+    for (const auto& n : graph.nodes)
+        if (n.surfaceId >= 0 && size_t(n.surfaceId) < hasNode.size()) hasNode[size_t(n.surfaceId)] = 1;
+    std::vector<size_t> order(model.surfaces.size());
+    std::iota(order.begin(), order.end(), size_t(0));
+    std::sort(order.begin(), order.end(),
+              [&](size_t a, size_t b) { return model.surfaces[a].area > model.surfaces[b].area; });
+    std::vector<ClearanceLevel> levels;
+    for (size_t k : order) {
+        if (!hasNode[k]) continue;
+        const WalkSurface& s = model.surfaces[k];
+        const double z = s.centroid.z;
+        const bool big = s.area >= 4.0;
+        ClearanceLevel* join = nullptr;
+        for (auto& l : levels)
+            if (std::abs(l.z - z) < (big ? 0.6 : 0.3)) join = &l;
+        if (join)
+            join->surfaces.push_back(int32_t(k));
+        else if (big)
+            levels.push_back({z, {int32_t(k)}});
+    }
+    return levels;
+}
+
+/// Exact Euclidean distance transform with the nearest site (Felzenszwalb & Huttenlocher's lower envelope of
+/// parabolas, one pass per axis). `site[c]` is the index of the nearest cell with `isSite`, or -1 when none.
+void distanceTransform(int nx, int ny, const std::vector<uint8_t>& isSite, std::vector<float>& d2,
+                       std::vector<int32_t>& site) {
+    const float INF = 1e20f;
+    const size_t n = size_t(nx) * size_t(ny);
+    std::vector<float> f1(n, INF);
+    std::vector<int32_t> sx(n, -1);
+    // 1. Rows: the nearest site in the row, by two sweeps.
+    for (int iy = 0; iy < ny; ++iy) {
+        int last = -1;
+        for (int ix = 0; ix < nx; ++ix) {
+            const size_t c = size_t(iy) * size_t(nx) + size_t(ix);
+            if (isSite[c]) last = ix;
+            if (last >= 0) sx[c] = last, f1[c] = float((ix - last) * (ix - last));
+        }
+        last = -1;
+        for (int ix = nx - 1; ix >= 0; --ix) {
+            const size_t c = size_t(iy) * size_t(nx) + size_t(ix);
+            if (isSite[c]) last = ix;
+            if (last >= 0 && float((last - ix) * (last - ix)) < f1[c])
+                sx[c] = last, f1[c] = float((last - ix) * (last - ix));
+        }
+    }
+    // 2. Columns: the lower envelope of the parabolas f1(y') + (y - y')².
+    d2.assign(n, INF);
+    site.assign(n, -1);
+    std::vector<int> v(static_cast<size_t>(ny));
+    std::vector<float> z(size_t(ny) + 1);
+    for (int ix = 0; ix < nx; ++ix) {
+        auto f = [&](int iy) { return f1[size_t(iy) * size_t(nx) + size_t(ix)]; };
+        int k = -1;
+        for (int q = 0; q < ny; ++q) {
+            if (f(q) >= INF) continue;
+            while (k >= 0) {
+                const int p = v[size_t(k)];
+                const float s = ((f(q) + float(q * q)) - (f(p) + float(p * p))) / float(2 * (q - p));
+                if (s <= z[size_t(k)]) {
+                    --k;
+                    continue;
+                }
+                break;
+            }
+            ++k;
+            v[size_t(k)] = q;
+            if (k == 0) {
+                z[0] = -INF;
+            } else {
+                const int p = v[size_t(k - 1)];
+                z[size_t(k)] = ((f(q) + float(q * q)) - (f(p) + float(p * p))) / float(2 * (q - p));
+            }
+            z[size_t(k) + 1] = INF;
+        }
+        if (k < 0) continue;
+        int j = 0;
+        for (int q = 0; q < ny; ++q) {
+            while (z[size_t(j) + 1] < float(q)) ++j;
+            const int p = v[size_t(j)];
+            const size_t c = size_t(q) * size_t(nx) + size_t(ix);
+            const size_t src = size_t(p) * size_t(nx) + size_t(ix);
+            d2[c] = float((q - p) * (q - p)) + f(p);
+            site[c] = int32_t(size_t(p) * size_t(nx) + size_t(sx[src]));
+        }
+    }
+}
+
+} // namespace
+
+ClearanceMap::ClearanceMap(const EnvironmentModel& model, const PlanGrid& grid, const ClearanceLevel& level)
+    : cell(grid.cell), lo(grid.lo), nx(grid.nx), ny(grid.ny), z(level.z) {
+    const size_t n = size_t(nx) * size_t(ny);
+    std::vector<uint8_t> inLevel(model.surfaces.size(), 0);
+    for (int32_t s : level.surfaces) inLevel[size_t(s)] = 1;
+    // 1. The level's floor: per cell the lowest walk point of its surfaces, or any walk point within 0.1 m of its
+    //    height (a threshold's top is a surface of its own that no graph node stands on).
+    floorZ.assign(n, std::numeric_limits<float>::quiet_NaN());
+    std::vector<uint8_t> seen(n, 0);
+    for (size_t c = 0; c < n; ++c)
+        for (uint32_t i = grid.start[c]; i < grid.start[c + 1]; ++i) {
+            const uint32_t p = grid.items[i];
+            const int32_t s = model.surfaceId[p];
+            if ((s >= 0 && size_t(s) < inLevel.size() && inLevel[size_t(s)]) ||
+                (model.isWalk[p] && std::abs(double(model.points[p].z) - level.z) <= 0.1)) {
+                floorZ[c] = model.points[p].z;
+                seen[c] = 1;
+                break;
+            }
+        }
+    // 2. The floor: the seen floor closed over the gaps a scan leaves between its rings (0.1 m), and the disc under
+    //    each scanner station that the scanner cannot see (the unseen cells around the station's foot, up to 1.2 m
+    //    away). Other unseen cells (the shadow behind a column, under a table) are not known to be clear.
+    {
+        const float r = float(std::max(2.0, std::ceil(0.1 / cell)));
+        std::vector<float> d2;
+        std::vector<int32_t> near;
+        distanceTransform(nx, ny, seen, d2, near);
+        std::vector<uint8_t> outside(n, 0);
+        for (size_t c = 0; c < n; ++c) outside[c] = !(near[c] >= 0 && d2[c] <= r * r);
+        distanceTransform(nx, ny, outside, d2, near);
+        floor.assign(n, 0);
+        for (size_t c = 0; c < n; ++c) floor[c] = seen[c] || near[c] < 0 || d2[c] > r * r;
+        for (const glm::dvec3& w : model.scannerOrigins) {
+            const glm::dvec3 s = w - model.origin;
+            if (s.z < level.z + 0.3 || s.z > level.z + 2.5) continue;
+            const glm::ivec2 k0 = cellOf(glm::dvec2(s));
+            if (k0.x < 0 || k0.y < 0 || k0.x >= nx || k0.y >= ny) continue;
+            std::vector<size_t> stack{size_t(k0.y) * size_t(nx) + size_t(k0.x)};
+            std::vector<uint8_t> done(n, 0);
+            while (!stack.empty()) {
+                const size_t c = stack.back();
+                stack.pop_back();
+                const int ix = int(c % size_t(nx)), iy = int(c / size_t(nx));
+                if (done[c] || glm::length(centre(ix, iy) - glm::dvec2(s)) > 1.2) continue;
+                done[c] = 1;
+                // Something seen there between a step below the floor and the head (an obstacle, a drop to a
+                // lower floor): not the blind disc. A stray floor point with a tilted normal is.
+                bool seenThere = false;
+                for (uint32_t i = grid.start[c]; i < grid.start[c + 1] && !seenThere; ++i) {
+                    const double h = double(model.points[grid.items[i]].z) - level.z;
+                    seenThere = h < -STEP_HEIGHT || (h > 0.1 && h < BODY_HEIGHT);
+                }
+                if (!floor[c] && seenThere) continue;
+                floor[c] = 1;
+                const int nb[4][2] = {{1, 0}, {-1, 0}, {0, 1}, {0, -1}};
+                for (const auto& d : nb) {
+                    const int x = ix + d[0], y = iy + d[1];
+                    if (x >= 0 && y >= 0 && x < nx && y < ny) stack.push_back(size_t(y) * size_t(nx) + size_t(x));
+                }
+            }
+        }
+    }
+    // 3. A floor height for every cell: that of the nearest seen floor cell (breadth first), else the level's.
+    std::deque<size_t> q;
+    for (size_t c = 0; c < n; ++c)
+        if (seen[c]) q.push_back(c);
+    while (!q.empty()) {
+        const size_t c = q.front();
+        q.pop_front();
+        const int ix = int(c % size_t(nx)), iy = int(c / size_t(nx));
+        const int nb[4][2] = {{1, 0}, {-1, 0}, {0, 1}, {0, -1}};
+        for (const auto& d : nb) {
+            const int x = ix + d[0], y = iy + d[1];
+            if (x < 0 || y < 0 || x >= nx || y >= ny) continue;
+            const size_t m = size_t(y) * size_t(nx) + size_t(x);
+            if (!std::isnan(floorZ[m])) continue;
+            floorZ[m] = floorZ[c];
+            q.push_back(m);
+        }
+    }
+    for (auto& f : floorZ)
+        if (std::isnan(f)) f = float(level.z);
+    // 4. Obstacles: any point (walk or not) more than a step and less than the body's height above the cell's floor.
+    obstacleStart.assign(n + 1, 0);
+    for (size_t c = 0; c < n; ++c) {
+        const double bandLo = double(floorZ[c]) + STEP_HEIGHT, bandHi = double(floorZ[c]) + BODY_HEIGHT;
+        for (uint32_t i = grid.start[c]; i < grid.start[c + 1]; ++i) {
+            const glm::vec3& p = model.points[grid.items[i]];
+            if (double(p.z) > bandHi) break;
+            if (double(p.z) >= bandLo) obstaclePoints.emplace_back(p.x, p.y);
+        }
+        obstacleStart[c + 1] = uint32_t(obstaclePoints.size());
+    }
+    // 5. Blocked: an obstacle, or not known floor of this level (a wall's foot, a drop, an unseen shadow, the
+    //    outside). The clearance is the distance to the nearest blocked cell's centre.
+    //    The obstacle cells are closed over 0.1 m first: a sparse scan samples a table's top in rows.
+    {
+        const float r = float(std::max(2.0, std::ceil(0.1 / cell)));
+        std::vector<uint8_t> obst(n, 0), outside(n, 0);
+        for (size_t c = 0; c < n; ++c) obst[c] = obstacleStart[c + 1] > obstacleStart[c];
+        std::vector<float> d2;
+        std::vector<int32_t> near;
+        distanceTransform(nx, ny, obst, d2, near);
+        for (size_t c = 0; c < n; ++c) outside[c] = !(near[c] >= 0 && d2[c] <= r * r);
+        distanceTransform(nx, ny, outside, d2, near);
+        blocked.assign(n, 0);
+        for (size_t c = 0; c < n; ++c) blocked[c] = !floor[c] || obst[c] || (near[c] >= 0 && d2[c] > r * r);
+    }
+    //    A cell without seen floor holding points more than a step below its floor is a drop (a ramp's or a
+    //    platform's side seen from its top).
+    for (size_t c = 0; c < n; ++c)
+        if (!seen[c] && grid.start[c + 1] > grid.start[c] &&
+            double(model.points[grid.items[grid.start[c]]].z) < double(floorZ[c]) - STEP_HEIGHT)
+            blocked[c] = 1;
+    // 6. Steps within the level: floor cells beside one more than 0.1 m higher or lower (a stair's first tread, a
+    //    ramp's or a platform's side seen from its top) are blocked on both sides; a threshold or a ramp's slope is
+    //    not. An unseen cell has the height of the nearest seen one, so a step hidden in a gap of the scan shows as
+    //    a jump between two neighbours too.
+    {
+        std::vector<uint8_t> edge(n, 0);
+        for (int iy = 0; iy < ny; ++iy)
+            for (int ix = 0; ix < nx; ++ix) {
+                const size_t c = size_t(iy) * size_t(nx) + size_t(ix);
+                if (!floor[c]) continue;
+                if (ix + 1 < nx && floor[c + 1] && std::abs(double(floorZ[c + 1]) - double(floorZ[c])) > 0.1)
+                    edge[c] = edge[c + 1] = 1;
+                const size_t up = c + size_t(nx);
+                if (iy + 1 < ny && floor[up] && std::abs(double(floorZ[up]) - double(floorZ[c])) > 0.1)
+                    edge[c] = edge[up] = 1;
+            }
+        for (size_t c = 0; c < n; ++c) blocked[c] |= edge[c];
+    }
+    std::vector<float> d2;
+    distanceTransform(nx, ny, blocked, d2, site);
+    dist.resize(n);
+    for (size_t c = 0; c < n; ++c) dist[c] = site[c] < 0 ? 1e9f : std::sqrt(d2[c]) * float(cell);
+    // The distance to the obstacles alone (what unseen floor may hide).
+    std::vector<uint8_t> obst(n, 0);
+    for (size_t c = 0; c < n; ++c) obst[c] = obstacleStart[c + 1] > obstacleStart[c];
+    std::vector<int32_t> near;
+    distanceTransform(nx, ny, obst, d2, near);
+    faceDist.resize(n);
+    for (size_t c = 0; c < n; ++c) faceDist[c] = near[c] < 0 ? 1e9f : std::sqrt(d2[c]) * float(cell);
+}
+
+namespace {
+
+/// The nearest of the distances that another lies within `gap` of: a face is two points or more, a stray point is
+/// one. `fallback` when there is none. Sorts `d`.
+double confirmedNearest(std::vector<double>& d, double gap, double fallback) {
+    std::sort(d.begin(), d.end());
+    for (size_t i = 0; i + 1 < d.size(); ++i)
+        if (d[i + 1] - d[i] <= gap) return d[i];
+    return fallback;
+}
+
+} // namespace
+
+double ClearanceMap::clearRun(glm::dvec2 p, glm::dvec2 dir, double maxRun, bool* atFace) const {
+    // The obstacle points within a cell of the ray; the nearest that another confirms is the face (a voxel centroid
+    // on a face lies on it). Where no point is seen the first blocked cell (a drop, the level's edge) ends the run.
+    std::vector<double> along;
+    std::vector<size_t> visited;
+    double blockedAt = maxRun, face = maxRun;
+    const double lateral = 1.0 * cell;
+    for (double t = 0; t <= std::min({maxRun, blockedAt, face}) + 2 * cell; t += 0.5 * cell) {
+        const glm::ivec2 k = cellOf(p + dir * t);
+        if (k.x >= 0 && k.y >= 0 && k.x < nx && k.y < ny) {
+            const size_t c = size_t(k.y) * size_t(nx) + size_t(k.x);
+            if (!floor[c] && obstacleStart[c + 1] == obstacleStart[c]) blockedAt = std::min(blockedAt, t);
+        }
+        bool more = false;
+        for (int dy = -1; dy <= 1; ++dy)
+            for (int dx = -1; dx <= 1; ++dx) {
+                const int x = k.x + dx, y = k.y + dy;
+                if (x < 0 || y < 0 || x >= nx || y >= ny) continue;
+                const size_t c = size_t(y) * size_t(nx) + size_t(x);
+                if (std::find(visited.begin(), visited.end(), c) != visited.end()) continue;
+                visited.push_back(c);
+                for (uint32_t i = obstacleStart[c]; i < obstacleStart[c + 1]; ++i) {
+                    const glm::dvec2 d = glm::dvec2(obstaclePoints[i]) - p;
+                    const double a = glm::dot(d, dir), l = std::abs(d.x * dir.y - d.y * dir.x);
+                    if (a > 0 && l <= lateral) along.push_back(a), more = true;
+                }
+            }
+        if (more) face = confirmedNearest(along, cell, maxRun);
+    }
+    if (atFace) *atFace = face < maxRun && face <= blockedAt;
+    return std::min(face, blockedAt);
+}
+
+double ClearanceMap::clearRadius(glm::dvec2 p, double maxRadius, bool* atFace) const {
+    // The nearest obstacle point that another confirms (within a cell of it in distance), or the edge of the nearest
+    // blocked cell that holds no point.
+    const glm::ivec2 a = cellOf(p - glm::dvec2(maxRadius + cell)), b = cellOf(p + glm::dvec2(maxRadius + cell));
+    std::vector<double> d;
+    double edge = maxRadius;
+    for (int iy = std::max(0, a.y); iy <= std::min(ny - 1, b.y); ++iy)
+        for (int ix = std::max(0, a.x); ix <= std::min(nx - 1, b.x); ++ix) {
+            const size_t c = size_t(iy) * size_t(nx) + size_t(ix);
+            if (!blocked[c]) continue;
+            const double toCell = glm::length(centre(ix, iy) - p) - 0.75 * cell;
+            if (toCell > maxRadius) continue;
+            if (obstacleStart[c + 1] == obstacleStart[c]) {
+                if (floor[c]) continue; // a gap the closing filled between a table top's rows of samples
+                edge = std::min(edge, glm::length(centre(ix, iy) - p)); // read to the cell's centre: +-half a cell
+                continue;
+            }
+            for (uint32_t i = obstacleStart[c]; i < obstacleStart[c + 1]; ++i) {
+                const double r = glm::length(glm::dvec2(obstaclePoints[i]) - p);
+                if (r <= maxRadius) d.push_back(r);
+            }
+        }
+    const double face = d.empty() ? maxRadius : *std::min_element(d.begin(), d.end());
+    if (atFace) *atFace = face <= edge;
+    return std::min(face, edge);
+}
+
+std::vector<ClearanceMap> clearanceMaps(const EnvironmentModel& model, const NavGraph& graph, const PlanGrid& grid) {
+    std::vector<ClearanceMap> out;
+    for (const auto& level : floorLevels(model, graph)) out.emplace_back(model, grid, level);
+    return out;
+}
+
+std::vector<Corridor> findCorridors(const AuditConfig& cfg, const std::vector<ClearanceMap>& maps, double narrowBelow) {
+    std::vector<Corridor> out;
+    for (size_t li = 0; li < maps.size(); ++li) {
+        const ClearanceMap& m = maps[li];
+        const size_t n = size_t(m.nx) * size_t(m.ny);
+        // 1. The medial cells: free floor whose nearest obstacle lies on the other side from a neighbour's (the two
+        //    sites far apart, in directions more than 120 degrees apart). A corner's bisector (90 degrees) is not.
+        std::vector<uint8_t> medial(n, 0);
+        const double halfMin = 0.5 * cfg.corridorMinWidth, halfMax = 0.5 * cfg.corridorMaxWidth;
+        for (int iy = 0; iy < m.ny; ++iy)
+            for (int ix = 0; ix < m.nx; ++ix) {
+                const size_t c = size_t(iy) * size_t(m.nx) + size_t(ix);
+                if (m.blocked[c] || m.site[c] < 0 || double(m.dist[c]) < halfMin || double(m.dist[c]) > halfMax)
+                    continue;
+                const glm::dvec2 pc = m.centre(ix, iy), sc = m.siteCentre(c);
+                const int nb[4][2] = {{1, 0}, {-1, 0}, {0, 1}, {0, -1}};
+                for (const auto& d : nb) {
+                    const int x = ix + d[0], y = iy + d[1];
+                    if (x < 0 || y < 0 || x >= m.nx || y >= m.ny) continue;
+                    const size_t q = size_t(y) * size_t(m.nx) + size_t(x);
+                    if (m.blocked[q] || m.site[q] < 0) continue;
+                    const glm::dvec2 sq = m.siteCentre(q);
+                    if (glm::length(sc - sq) < std::max(3.0 * m.cell, double(m.dist[c]))) continue;
+                    const glm::dvec2 u = sc - pc, v = sq - m.centre(x, y);
+                    if (glm::dot(u, v) < -0.5 * glm::length(u) * glm::length(v)) {
+                        medial[c] = 1;
+                        break;
+                    }
+                }
+            }
+        // 2. Stretches: medial cells within two cells of each other whose directions across (to the nearest
+        //    obstacle) agree within 25 degrees, so that an L-shaped corridor is two legs; each at least
+        //    corridorMinLength long along its principal axis.
+        auto acrossOf = [&](size_t c) {
+            const glm::dvec2 d = m.siteCentre(c) - m.centre(int(c % size_t(m.nx)), int(c / size_t(m.nx)));
+            const double l = glm::length(d);
+            return l > 1e-9 ? d / l : glm::dvec2(0);
+        };
+        const double cosAgree = std::cos(25.0 * 3.14159265358979323846 / 180.0);
+        std::vector<int32_t> comp(n, -1);
+        int32_t next = 0;
+        for (size_t seed = 0; seed < n; ++seed) {
+            if (!medial[seed] || comp[seed] >= 0) continue;
+            std::vector<size_t> cells{seed};
+            comp[seed] = next;
+            const glm::dvec2 seedAcross = acrossOf(seed);
+            for (size_t k = 0; k < cells.size(); ++k) {
+                const int ix = int(cells[k] % size_t(m.nx)), iy = int(cells[k] / size_t(m.nx));
+                for (int dy = -2; dy <= 2; ++dy)
+                    for (int dx = -2; dx <= 2; ++dx) {
+                        const int x = ix + dx, y = iy + dy;
+                        if (x < 0 || y < 0 || x >= m.nx || y >= m.ny) continue;
+                        const size_t q = size_t(y) * size_t(m.nx) + size_t(x);
+                        if (medial[q] && comp[q] < 0 && std::abs(glm::dot(acrossOf(q), seedAcross)) >= cosAgree)
+                            comp[q] = next, cells.push_back(q);
+                    }
+            }
+            ++next;
+            glm::dvec2 mean(0);
+            for (size_t c : cells) mean += m.centre(int(c % size_t(m.nx)), int(c / size_t(m.nx)));
+            mean /= double(cells.size());
+            double sxx = 0, sxy = 0, syy = 0;
+            for (size_t c : cells) {
+                const glm::dvec2 d = m.centre(int(c % size_t(m.nx)), int(c / size_t(m.nx))) - mean;
+                sxx += d.x * d.x, sxy += d.x * d.y, syy += d.y * d.y;
+            }
+            const double theta = 0.5 * std::atan2(2 * sxy, sxx - syy);
+            const glm::dvec2 axis(std::cos(theta), std::sin(theta));
+            double a0 = 1e30, a1 = -1e30;
+            for (size_t c : cells) {
+                const double a = glm::dot(m.centre(int(c % size_t(m.nx)), int(c / size_t(m.nx))) - mean, axis);
+                a0 = std::min(a0, a), a1 = std::max(a1, a);
+            }
+            if (a1 - a0 + m.cell < cfg.corridorMinLength) continue;
+            // 3. The clear width across at the candidate cells (the narrowest by the cell map, and those under the
+            //    narrow limit), from the obstacle points: across is the direction to the nearest obstacle.
+            float coarseMin = 1e9f;
+            for (size_t c : cells) coarseMin = std::min(coarseMin, m.dist[c]);
+            Corridor cor;
+            cor.level = int(li);
+            cor.axis = axis;
+            cor.length = a1 - a0 + m.cell;
+            cor.width = 1e30;
+            std::vector<std::pair<double, double>> narrow; // (along, width) of cells narrower than narrowBelow
+            for (size_t c : cells) {
+                const double coarse = 2.0 * double(m.dist[c]);
+                if (coarse > 2.0 * double(coarseMin) + 4 * m.cell && coarse > narrowBelow + 4 * m.cell) continue;
+                const int ix = int(c % size_t(m.nx)), iy = int(c / size_t(m.nx));
+                const glm::dvec2 p = m.centre(ix, iy);
+                glm::dvec2 across = m.siteCentre(c) - p;
+                if (glm::length(across) < 1e-9) continue;
+                across = glm::normalize(across);
+                // The shortest chord through p between two faces, within 30 degrees of the direction to the
+                // nearest obstacle (beside a column the narrowest chord is not perpendicular to the wall).
+                const double reach = double(m.dist[c]) + 0.5 * cfg.corridorMaxWidth;
+                double w = 1e30;
+                for (int k = -6; k <= 6; ++k) {
+                    const double a = double(k) * 5.0 * 3.14159265358979323846 / 180.0;
+                    const glm::dvec2 u(across.x * std::cos(a) - across.y * std::sin(a),
+                                       across.x * std::sin(a) + across.y * std::cos(a));
+                    bool f1 = false, f2 = false;
+                    const double chord = m.clearRun(p, u, reach, &f1) + m.clearRun(p, -u, reach, &f2);
+                    if (f1 && f2) w = std::min(w, chord);
+                }
+                if (w > 1e29) continue; // an unseen stretch bounds it: no width is measured there
+                const double along = glm::dot(p - mean, axis);
+                if (w < narrowBelow) narrow.emplace_back(along, w);
+                if (w < cor.width) {
+                    cor.width = w;
+                    cor.narrowest = glm::dvec3(p, double(m.floorZ[c]));
+                    cor.narrowAlong = along;
+                }
+            }
+            if (cor.width > 1e29) continue;
+            // 4. The narrow stretch: the run of cells narrower than the limit around the narrowest (gaps of up to
+            //    three cells do not end it), or none.
+            std::sort(narrow.begin(), narrow.end());
+            double s0 = cor.narrowAlong, s1 = cor.narrowAlong;
+            for (bool grew = true; grew;) {
+                grew = false;
+                for (const auto& [a, w] : narrow) {
+                    if (a < s0 && a >= s0 - 3 * m.cell) s0 = a, grew = true;
+                    if (a > s1 && a <= s1 + 3 * m.cell) s1 = a, grew = true;
+                }
+            }
+            cor.narrowLength = narrow.empty() ? 0.0 : s1 - s0 + m.cell;
+            for (const auto& e : {a0, a1}) {
+                // The end cell nearest each end of the principal axis.
+                double best = 1e30;
+                glm::dvec3 at(0);
+                for (size_t c : cells) {
+                    const glm::dvec2 p = m.centre(int(c % size_t(m.nx)), int(c / size_t(m.nx)));
+                    const double d = std::abs(glm::dot(p - mean, axis) - e);
+                    if (d < best) best = d, at = glm::dvec3(p, double(m.floorZ[c]));
+                }
+                cor.ends.push_back(at);
+            }
+            out.push_back(cor);
+        }
+    }
+    return out;
+}
+
+TurningSpace largestCircle(const ClearanceMap& m, glm::dvec2 place, double searchRadius, double maxDiameter) {
+    TurningSpace t;
+    t.place = glm::dvec3(place, m.z);
+    // 1. The cell map's best centres within the search disc, on free floor.
+    const glm::ivec2 a = m.cellOf(place - glm::dvec2(searchRadius)), b = m.cellOf(place + glm::dvec2(searchRadius));
+    std::vector<std::pair<float, size_t>> cand;
+    float top = 0;
+    for (int iy = std::max(0, a.y); iy <= std::min(m.ny - 1, b.y); ++iy)
+        for (int ix = std::max(0, a.x); ix <= std::min(m.nx - 1, b.x); ++ix) {
+            const size_t c = size_t(iy) * size_t(m.nx) + size_t(ix);
+            if (m.blocked[c] || glm::length(m.centre(ix, iy) - place) > searchRadius) continue;
+            const float d = std::min(m.dist[c], float(0.5 * maxDiameter));
+            cand.emplace_back(d, c);
+            top = std::max(top, d);
+        }
+    if (cand.empty()) return t;
+    // 2. Refined from the obstacle points at the candidates within 1.5 cells of the best (the cell map reads a
+    //    centre up to half a cell off its face on each side).
+    for (const auto& [d, c] : cand) {
+        if (double(d) < double(top) - 1.5 * m.cell) continue;
+        const glm::dvec2 p = m.centre(int(c % size_t(m.nx)), int(c / size_t(m.nx)));
+        bool atFace = false;
+        const double r = m.clearRadius(p, 0.5 * maxDiameter, &atFace);
+        if (2 * r > t.diameter) t.diameter = 2 * r, t.centre = glm::dvec3(p, double(m.floorZ[c]));
+    }
+    // Unseen floor bounds the result where some centre's circle would be larger with only the obstacles counted
+    // (more than two cells, the cell map's slack): the diameter is then a lower bound.
+    double faceBound = 0;
+    for (const auto& [d, c] : cand) faceBound = std::max(faceBound, std::min(double(m.faceDist[c]), 0.5 * maxDiameter));
+    t.unseenEdge = 2 * faceBound > t.diameter + 2 * m.cell;
+    t.found = true;
+    return t;
+}
+
+} // namespace host::audit_detail
