@@ -237,9 +237,118 @@ void auditStairs(const std::vector<Stair>& stairs, double sigma, Judge& j) {
     }
 }
 
+/// Which edges a profile may take: the route stage's rule (host::profileAllowsEdge), except that a small step the
+/// graph refuses is judged against the audit's own measure of the threshold or cable there, and a width the graph
+/// refuses is judged again on the audit's clearance maps (measured from the obstacle points, as the corridors are):
+/// the edge is wide enough when a disc of the profile's passage width fits, and moves, from beside one end to beside
+/// the other (the free cells at least half that width from anything blocked, connected). The graph reads clearance
+/// on its coarser height field, and at the presets' default densities finds 0.45-0.64 m "passages" in a 1.0 m door
+/// and on a 1.2 m ramp.
+struct EdgeRule {
+    const NavGraph& g;
+    const std::vector<ClearanceMap>& maps;
+    const AbilityProfile& profile;
+    const std::vector<Finding>& findings;    // local positions
+    std::vector<std::vector<int32_t>> label; // per map: the connected piece of wide-enough cells, or -1
+
+    EdgeRule(const NavGraph& graph, const std::vector<ClearanceMap>& m, const AbilityProfile& p,
+             const std::vector<Finding>& f)
+        : g(graph), maps(m), profile(p), findings(f) {}
+
+    /// The piece of the wide-enough cells nearest p (within 0.6 m) on the level nearest its height, or -1.
+    int64_t pieceAt(glm::dvec3 p) {
+        size_t mi = maps.size();
+        for (size_t k = 0; k < maps.size(); ++k)
+            if (std::abs(maps[k].z - p.z) < 0.6 &&
+                (mi == maps.size() || std::abs(maps[k].z - p.z) < std::abs(maps[mi].z - p.z)))
+                mi = k;
+        if (mi == maps.size()) return -1;
+        const ClearanceMap& m = maps[mi];
+        if (label.empty()) label.resize(maps.size());
+        std::vector<int32_t>& lab = label[mi];
+        const size_t n = size_t(m.nx) * size_t(m.ny);
+        if (lab.empty()) {
+            lab.assign(n, -1);
+            const float half = float(0.5 * profile.minPassageWidth);
+            int32_t next = 0;
+            for (size_t seed = 0; seed < n; ++seed) {
+                if (lab[seed] >= 0 || m.blocked[seed] || m.dist[seed] < half) continue;
+                std::vector<size_t> stack{seed};
+                lab[seed] = next;
+                while (!stack.empty()) {
+                    const size_t c = stack.back();
+                    stack.pop_back();
+                    const int ix = int(c % size_t(m.nx)), iy = int(c / size_t(m.nx));
+                    const int nb[4][2] = {{1, 0}, {-1, 0}, {0, 1}, {0, -1}};
+                    for (const auto& d : nb) {
+                        const int x = ix + d[0], y = iy + d[1];
+                        if (x < 0 || y < 0 || x >= m.nx || y >= m.ny) continue;
+                        const size_t q = size_t(y) * size_t(m.nx) + size_t(x);
+                        if (lab[q] >= 0 || m.blocked[q] || m.dist[q] < half) continue;
+                        lab[q] = next;
+                        stack.push_back(q);
+                    }
+                }
+                ++next;
+            }
+        }
+        const glm::ivec2 a = m.cellOf(glm::dvec2(p) - glm::dvec2(0.6)), b = m.cellOf(glm::dvec2(p) + glm::dvec2(0.6));
+        double best = 0.6;
+        int64_t piece = -1;
+        for (int iy = std::max(0, a.y); iy <= std::min(m.ny - 1, b.y); ++iy)
+            for (int ix = std::max(0, a.x); ix <= std::min(m.nx - 1, b.x); ++ix) {
+                const size_t c = size_t(iy) * size_t(m.nx) + size_t(ix);
+                const double d = glm::length(m.centre(ix, iy) - glm::dvec2(p));
+                if (lab[c] >= 0 && d < best) best = d, piece = int64_t(mi) << 32 | int64_t(lab[c]);
+            }
+        return piece;
+    }
+
+    /// The highest change in level the audit measured within 0.6 m of the edge (a threshold, a cable), or -1.
+    double measuredStepNear(uint32_t e) const {
+        const glm::dvec3 a(g.nodes[g.edges[e].a].position), b(g.nodes[g.edges[e].b].position);
+        double h = -1;
+        for (const Finding& f : findings) {
+            if (f.kind != FindingKind::Threshold && f.kind != FindingKind::ChangeInLevel) continue;
+            const glm::dvec3 ab = b - a;
+            const double t =
+                glm::dot(ab, ab) > 0 ? std::clamp(glm::dot(f.location - a, ab) / glm::dot(ab, ab), 0.0, 1.0) : 0;
+            if (glm::length(glm::dvec2(f.location - (a + t * ab))) < 0.6 &&
+                std::abs(f.location.z - (a + t * ab).z) < 0.3)
+                h = std::max(h, f.measured);
+        }
+        return h;
+    }
+
+    bool allows(uint32_t e, uint32_t from, std::string* why) {
+        if (profileAllowsEdge(profile, g, e, from, why)) return true;
+        if (maps.empty()) return false;
+        // Refused: is it for a width, or a small step (up to 6 cm), alone? Those the audit measures itself.
+        AbilityProfile relaxed = profile;
+        relaxed.minPassageWidth = 0;
+        relaxed.maxStepUp = std::max(profile.maxStepUp, 0.06);
+        relaxed.maxStepDown = std::max(profile.maxStepDown, 0.06);
+        if (!profileAllowsEdge(relaxed, g, e, from, nullptr)) return false;
+        const NavEdge& ed = g.edges[e];
+        if (double(ed.minWidth()) < profile.minPassageWidth) {
+            const int64_t pa = pieceAt(glm::dvec3(g.nodes[ed.a].position));
+            const int64_t pb = pieceAt(glm::dvec3(g.nodes[ed.b].position));
+            if (pa < 0 || pa != pb) return false;
+        }
+        if (double(ed.stepUpFrom(from)) > profile.maxStepUp || double(ed.stepDownFrom(from)) > profile.maxStepDown) {
+            // The graph's step against the audit's own measure of the threshold or cable there (the graph reads a
+            // 20 mm threshold as 30 mm on its coarser height field); none measured there: the graph's stands.
+            const double h = measuredStepNear(e);
+            if (h < 0 || h > std::min(profile.maxStepUp, profile.maxStepDown) + 1e-9) return false;
+        }
+        if (why) why->clear();
+        return true;
+    }
+};
+
 /// Nodes reached from `source` over the edges the profile allows (or every edge without a profile), with the edge
 /// each was reached by.
-std::vector<int64_t> reach(const NavGraph& g, uint32_t source, const AbilityProfile* profile) {
+std::vector<int64_t> reach(const NavGraph& g, uint32_t source, EdgeRule* profile) {
     std::vector<int64_t> via(g.nodes.size(), -2); // -2 unseen, -1 the source, else the edge
     std::deque<uint32_t> q{source};
     via[source] = -1;
@@ -249,7 +358,7 @@ std::vector<int64_t> reach(const NavGraph& g, uint32_t source, const AbilityProf
         for (uint32_t k = g.adjStart[n]; k < g.adjStart[n + 1]; ++k) {
             const uint32_t e = g.adjEdges[k], m = g.other(e, n);
             if (via[m] != -2) continue;
-            if (profile && !profileAllowsEdge(*profile, g, e, n, nullptr)) continue;
+            if (profile && !profile->allows(e, n, nullptr)) continue;
             via[m] = e;
             q.push_back(m);
         }
@@ -260,7 +369,7 @@ std::vector<int64_t> reach(const NavGraph& g, uint32_t source, const AbilityProf
 /// What blocks `from` (a node the unrestricted search reached) for profile p: walking back the unrestricted way, the
 /// edge nearest the source the profile refuses, its reason and the finding nearest it (within 2 m; failing ones
 /// count 0.5 m nearer).
-void blockerOf(const NavGraph& g, const std::vector<int64_t>& any, uint32_t from, const AbilityProfile& p,
+void blockerOf(const NavGraph& g, const std::vector<int64_t>& any, uint32_t from, EdgeRule& p,
                const std::vector<Finding>& findings, SurfaceReach& sr) {
     std::vector<std::pair<uint32_t, uint32_t>> path; // (edge, from node)
     for (uint32_t n = from; any[n] >= 0;) {
@@ -270,7 +379,7 @@ void blockerOf(const NavGraph& g, const std::vector<int64_t>& any, uint32_t from
     }
     for (auto it = path.rbegin(); it != path.rend(); ++it) {
         std::string why;
-        if (profileAllowsEdge(p, g, it->first, it->second, &why)) continue;
+        if (p.allows(it->first, it->second, &why)) continue;
         sr.reason = why;
         const glm::dvec3 mid = 0.5 * (glm::dvec3(g.nodes[g.edges[it->first].a].position) +
                                       glm::dvec3(g.nodes[g.edges[it->first].b].position));
@@ -304,13 +413,16 @@ double discArea(const NavGraph& g, const std::vector<uint32_t>& nodes) {
 /// nodes of a reached surface that the profile does not reach are listed as regions of their own (connected parts),
 /// each unreachable with its reason.
 std::vector<ProfileReach> auditReach(const EnvironmentModel& model, const NavGraph& g, uint32_t source,
-                                     const std::vector<AbilityProfile>& profiles,
-                                     const std::vector<Finding>& findings) {
+                                     const std::vector<AbilityProfile>& profiles, const std::vector<ClearanceMap>& maps,
+                                     const std::vector<Finding>& findings,
+                                     std::vector<std::vector<int64_t>>& reachedBy) {
     std::vector<ProfileReach> out;
     const std::vector<int64_t> any = reach(g, source, nullptr);
-    for (const auto& p : profiles) {
-        ProfileReach pr{p.name, {}};
+    for (const auto& prof : profiles) {
+        ProfileReach pr{prof.name, {}};
+        EdgeRule p(g, maps, prof, findings);
         const std::vector<int64_t> via = reach(g, source, &p);
+        reachedBy.push_back(via);
         for (const auto& s : model.surfaces) {
             int64_t reached = -1, connected = -1;
             std::vector<uint32_t> missed; // the surface's nodes the profile does not reach (the unrestricted way does)
@@ -352,6 +464,7 @@ std::vector<ProfileReach> auditReach(const EnvironmentModel& model, const NavGra
                 pt.centroid = c / double(part.size()) + model.origin;
                 pt.area = area;
                 pt.reachable = false;
+                pt.nodes = part;
                 blockerOf(g, any, part.front(), p, findings, pt);
                 pr.surfaces.push_back(pt);
             }
@@ -391,6 +504,7 @@ Result<AuditResult> runAudit(Context& ctx, const AuditConfig& cfg, const Environ
     out.origin = model.origin;
     const double sigma = positionSigma(model.voxelSize, cfg.scanNoise);
     Judge j{standard, out.findings};
+    std::vector<ClearanceMap> maps;
     {
         ScopedTimer t(ctx, "audit: doors and barriers");
         // The plan grid at the voxel size, coarser where the model's plan box would need more than 40 million
@@ -403,7 +517,6 @@ Result<AuditResult> runAudit(Context& ctx, const AuditConfig& cfg, const Environ
         const std::vector<Opening> openings = findOpenings(cfg, model, grid);
         if (ctx.isCancelled()) return Error::cancelled();
         std::vector<Corridor> corridors;
-        std::vector<ClearanceMap> maps;
         {
             ScopedTimer t1(ctx, "audit: corridors and turning spaces");
             maps = clearanceMaps(model, graph, grid);
@@ -448,11 +561,13 @@ Result<AuditResult> runAudit(Context& ctx, const AuditConfig& cfg, const Environ
     out.from = start + model.origin;
     if (source >= 0) {
         ScopedTimer t(ctx, "audit: reachability");
-        out.reachability = auditReach(model, graph, uint32_t(source), profiles, out.findings);
+        std::vector<std::vector<int64_t>> reachedBy;
+        out.reachability = auditReach(model, graph, uint32_t(source), profiles, maps, out.findings, reachedBy);
         // The routes a finding lies on: the profiles that reach a node within 1 m of it.
         NodeLocator loc(graph);
-        for (const auto& p : profiles) {
-            const std::vector<int64_t> via = reach(graph, uint32_t(source), &p);
+        for (size_t k = 0; k < profiles.size(); ++k) {
+            const AbilityProfile& p = profiles[k];
+            const std::vector<int64_t>& via = reachedBy[k];
             for (auto& f : out.findings) {
                 const auto near = loc.touching(glm::vec3(f.location), 1.0f, 0.6f);
                 if (std::any_of(near.begin(), near.end(), [&](uint32_t n) { return via[n] != -2; }))

@@ -129,8 +129,9 @@ struct SurfaceReach {
     glm::dvec3 centroid{0}; ///< world
     double area = 0;        ///< m²
     bool reachable = false;
-    int32_t blockedBy = -1; ///< index into AuditResult::findings of what blocks it, or -1 (unknown or none)
-    std::string reason;     ///< why not, when unreachable (the graph's limit that binds)
+    int32_t blockedBy = -1;      ///< index into AuditResult::findings of what blocks it, or -1 (unknown or none)
+    std::string reason;          ///< why not, when unreachable (the graph's limit that binds)
+    std::vector<uint32_t> nodes; ///< the graph's nodes of a part of a surface (empty: the whole surface)
 };
 
 struct ProfileReach {

@@ -375,12 +375,12 @@ TEST(AuditScenes, OfficeSmallStairsDoorsAndThresholds) {
     EXPECT_TRUE(findingsOf(p, host::FindingKind::RampSlope).empty());
 }
 
-/// The wheelchair reachability the audit reports agrees with the truth's known routes under the same limits.
-/// Disabled: at the presets' default densities the navigation graph (host/navgraph, which the audit reads and does
-/// not own) reports a 0.11 m "narrow passage" in the narrow scene's room S and leaves the ramps scene's 1:12 ramp
-/// unconnected, so three pairs differ ("passage 0.11 m is narrower than 0.80 m", "no walkable connection"). Enable
-/// once the graph's density-aware passages are in.
-TEST(AuditScenes, DISABLED_WheelchairReachabilityMatchesTheTruth) {
+/// The wheelchair reachability the audit reports agrees with the truth's known routes under the same limits. Two
+/// things made three pairs differ before: the goal's answer was read from the last entry of its walk surface, which
+/// may be an unreached corner of it (a 0.6 m gap behind room S's column), not the part the goal lies in; and the
+/// graph's clearance, read on its coarse height field, refused the 1.2 m ramp as a 0.45 m passage (the audit now
+/// judges a width the graph refuses on its own clearance maps).
+TEST(AuditScenes, WheelchairReachabilityMatchesTheTruth) {
     for (const char* preset : {"narrow", "ramps"}) {
         const auto& p = pipeline(preset);
         const host::AbilityProfile wheel = host::builtinProfiles()[2];
@@ -403,10 +403,17 @@ TEST(AuditScenes, DISABLED_WheelchairReachabilityMatchesTheTruth) {
                     best = planDistance(q, goal), sid = p.model.surfaceId[i];
             }
             ASSERT_GE(sid, 0) << pair.name;
+            // The surface's own entry, unless the goal's node lies in a part of it the profile does not reach (a
+            // room behind a narrow passage on the same floor).
+            const int32_t goalNode = host::NodeLocator(p.graph).nearest(glm::vec3(goal), 0.3f, 1.0f);
             bool reached = false;
             std::string why;
             for (const auto& s : a->reachability[0].surfaces)
-                if (s.surfaceId == sid) reached = s.reachable, why = s.reason;
+                if (s.surfaceId == sid && s.nodes.empty()) reached = s.reachable, why = s.reason;
+            for (const auto& s : a->reachability[0].surfaces)
+                if (s.surfaceId == sid &&
+                    std::find(s.nodes.begin(), s.nodes.end(), uint32_t(goalNode)) != s.nodes.end())
+                    reached = false, why = s.reason;
             EXPECT_EQ(reached, scenes::reachableFor(pair, limits).reachable)
                 << preset << ": " << pair.name << ": " << why << " / " << scenes::reachableFor(pair, limits).reason;
         }
