@@ -519,10 +519,17 @@ Result<AuditResult> runAudit(Context& ctx, const AuditConfig& cfg, const Environ
         std::vector<Corridor> corridors;
         {
             ScopedTimer t1(ctx, "audit: corridors and turning spaces");
-            maps = clearanceMaps(model, graph, grid);
+            {
+                ScopedTimer t3(ctx, "audit: clearance maps");
+                maps = clearanceMaps(model, graph, grid);
+            }
             const StandardValue* wmin = standard.find("corridor_width_min");
-            corridors = findCorridors(cfg, maps, wmin ? wmin->value : 0.915);
+            {
+                ScopedTimer t3(ctx, "audit: corridors");
+                corridors = findCorridors(cfg, maps, wmin ? wmin->value : 0.915);
+            }
             auditCorridors(corridors, sigma, j);
+            ScopedTimer t3(ctx, "audit: turning spaces");
             auditTurning(cfg, maps, corridors, openings, sigma, j);
         }
         if (ctx.isCancelled()) return Error::cancelled();

@@ -95,7 +95,7 @@ nlohmann::json auditJson(const AuditResult& a) {
 
 std::string auditCsv(const AuditResult& a) {
     std::ostringstream os;
-    os << "id,kind,element,x,y,z,measured,uncertainty,unit,limit,limit_key,clause,pass,routes\n";
+    os << "id,kind,element,x,y,z,measured,uncertainty,unit,limit,limit_key,clause,pass,routes,extent_m\n";
     for (size_t i = 0; i < a.findings.size(); ++i) {
         const Finding& f = a.findings[i];
         std::string routes;
@@ -103,7 +103,8 @@ std::string auditCsv(const AuditResult& a) {
         os << i + 1 << "," << findingKindName(f.kind) << "," << csvField(f.element) << "," << num(f.location.x, 3)
            << "," << num(f.location.y, 3) << "," << num(f.location.z, 3) << "," << num(f.measured, 5) << ","
            << num(f.uncertainty, 5) << "," << f.unit << "," << num(f.limit, 5) << "," << f.limitKey << ","
-           << csvField(f.clause) << "," << (f.pass ? "pass" : "fail") << "," << csvField(routes) << "\n";
+           << csvField(f.clause) << "," << (f.pass ? "pass" : "fail") << "," << csvField(routes) << ","
+           << num(f.extent, 3) << "\n";
     }
     return os.str();
 }
@@ -141,7 +142,7 @@ std::string auditHtmlSection(const AuditResult& a, const std::string& planImage)
           << "\" alt=\"audit plan: failing findings numbered in red, passing ones green\" "
              "style=\"max-width:100%\"></p>\n";
     h << "<table>\n<tr><th>#</th><th>kind</th><th>element</th><th>location (m)</th><th>measured</th><th>&plusmn;</th>"
-         "<th>limit</th><th>clause</th><th>result</th><th>routes</th></tr>\n";
+         "<th>limit</th><th>clause</th><th>result</th><th>routes</th><th>extent (m)</th></tr>\n";
     for (size_t i = 0; i < a.findings.size(); ++i) {
         const Finding& f = a.findings[i];
         std::string routes;
@@ -151,7 +152,8 @@ std::string auditHtmlSection(const AuditResult& a, const std::string& planImage)
           << ", " << num(f.location.y, 2) << ", " << num(f.location.z, 2) << "</td><td>" << display(f.measured, f.unit)
           << "</td><td>" << display(f.uncertainty, f.unit == "ratio" ? "ratio" : "m") << "</td><td>"
           << (f.isMinimum ? "&ge; " : "&le; ") << display(f.limit, f.unit) << "</td><td>" << escapeMarkup(f.clause)
-          << "</td><td>" << (f.pass ? "pass" : "<b>fail</b>") << "</td><td>" << escapeMarkup(routes) << "</td></tr>\n";
+          << "</td><td>" << (f.pass ? "pass" : "<b>fail</b>") << "</td><td>" << escapeMarkup(routes) << "</td><td>"
+          << (f.extent > 0 ? num(f.extent, 2) : std::string()) << "</td></tr>\n";
     }
     h << "</table>\n<h3>Reachability</h3>\n<table>\n<tr><th>profile</th><th>walk surface</th><th>area (m&sup2;)</th>"
          "<th>reachable</th><th>blocked by</th></tr>\n";

@@ -144,13 +144,14 @@ ClearanceMap::ClearanceMap(const EnvironmentModel& model, const PlanGrid& grid, 
         distanceTransform(nx, ny, outside, d2, near);
         floor.assign(n, 0);
         for (size_t c = 0; c < n; ++c) floor[c] = seen[c] || near[c] < 0 || d2[c] > r * r;
+        std::vector<uint8_t> done;
         for (const glm::dvec3& w : model.scannerOrigins) {
             const glm::dvec3 s = w - model.origin;
             if (s.z < level.z + 0.3 || s.z > level.z + 2.5) continue;
             const glm::ivec2 k0 = cellOf(glm::dvec2(s));
             if (k0.x < 0 || k0.y < 0 || k0.x >= nx || k0.y >= ny) continue;
             std::vector<size_t> stack{size_t(k0.y) * size_t(nx) + size_t(k0.x)};
-            std::vector<uint8_t> done(n, 0);
+            done.assign(n, 0);
             while (!stack.empty()) {
                 const size_t c = stack.back();
                 stack.pop_back();
@@ -277,7 +278,7 @@ double ClearanceMap::clearRun(glm::dvec2 p, glm::dvec2 dir, double maxRun, bool*
     std::vector<size_t> visited;
     double blockedAt = maxRun, face = maxRun;
     const double lateral = 1.0 * cell;
-    for (double t = 0; t <= std::min({maxRun, blockedAt, face}) + 2 * cell; t += 0.5 * cell) {
+    for (double t = 0; t <= std::min({maxRun, blockedAt, face}) + 2 * cell; t += cell) {
         const glm::ivec2 k = cellOf(p + dir * t);
         if (k.x >= 0 && k.y >= 0 && k.x < nx && k.y < ny) {
             const size_t c = size_t(k.y) * size_t(nx) + size_t(k.x);
@@ -289,7 +290,9 @@ double ClearanceMap::clearRun(glm::dvec2 p, glm::dvec2 dir, double maxRun, bool*
                 const int x = k.x + dx, y = k.y + dy;
                 if (x < 0 || y < 0 || x >= nx || y >= ny) continue;
                 const size_t c = size_t(y) * size_t(nx) + size_t(x);
-                if (std::find(visited.begin(), visited.end(), c) != visited.end()) continue;
+                // A cell is met again only from the last few steps along the ray.
+                const auto from = visited.size() > 36 ? visited.end() - 36 : visited.begin();
+                if (std::find(from, visited.end(), c) != visited.end()) continue;
                 visited.push_back(c);
                 for (uint32_t i = obstacleStart[c]; i < obstacleStart[c + 1]; ++i) {
                     const glm::dvec2 d = glm::dvec2(obstaclePoints[i]) - p;
@@ -430,10 +433,10 @@ std::vector<Corridor> findCorridors(const AuditConfig& cfg, const std::vector<Cl
                 across = glm::normalize(across);
                 // The shortest chord through p between two faces, within 30 degrees of the direction to the
                 // nearest obstacle (beside a column the narrowest chord is not perpendicular to the wall).
-                const double reach = double(m.dist[c]) + 0.5 * cfg.corridorMaxWidth;
+                const double reach = 1.2 * double(m.dist[c]) + 4 * m.cell; // the chord 30 degrees off, and slack
                 double w = 1e30;
-                for (int k = -6; k <= 6; ++k) {
-                    const double a = double(k) * 5.0 * 3.14159265358979323846 / 180.0;
+                for (int k = -3; k <= 3; ++k) {
+                    const double a = double(k) * 10.0 * 3.14159265358979323846 / 180.0;
                     const glm::dvec2 u(across.x * std::cos(a) - across.y * std::sin(a),
                                        across.x * std::sin(a) + across.y * std::cos(a));
                     bool f1 = false, f2 = false;
@@ -500,8 +503,10 @@ TurningSpace largestCircle(const ClearanceMap& m, glm::dvec2 place, double searc
     for (const auto& [d, c] : cand) {
         if (double(d) < double(top) - 1.5 * m.cell) continue;
         const glm::dvec2 p = m.centre(int(c % size_t(m.nx)), int(c / size_t(m.nx)));
+        // The cell map's clearance is within a cell of the points' (faces lie inside their cells), or 0.1 m where
+        // the obstacles' closing bridged a gap: nothing farther need be looked at.
         bool atFace = false;
-        const double r = m.clearRadius(p, 0.5 * maxDiameter, &atFace);
+        const double r = m.clearRadius(p, std::min(0.5 * maxDiameter, double(d) + 0.15 + m.cell), &atFace);
         if (2 * r > t.diameter) t.diameter = 2 * r, t.centre = glm::dvec3(p, double(m.floorZ[c]));
     }
     // Unseen floor bounds the result where some centre's circle would be larger with only the obstacles counted

@@ -223,6 +223,26 @@ TEST(AuditOutputs, JsonAndCsvListEveryFindingWithItsClause) {
     const std::string csv = host::auditCsv(a.audit);
     EXPECT_EQ(size_t(std::count(csv.begin(), csv.end(), '\n')), a.audit.findings.size() + 1);
     EXPECT_NE(csv.find("404.2.3"), std::string::npos);
+    // Corridors (with their narrow stretch as extent_m) and turning spaces are findings like the others, in the JSON
+    // and in the CSV's last column; the standard carries its notes.
+    size_t corridors = 0, turning = 0;
+    for (const auto& f : j["findings"]) {
+        const std::string kind = f["kind"].get<std::string>(), element = f["element"].get<std::string>();
+        if (kind == "corridor_width" && element.rfind("corridor ", 0) == 0) {
+            ++corridors;
+            EXPECT_GE(f["extent_m"].get<double>(), 0.0);
+            EXPECT_EQ(f["clause"].get<std::string>().rfind("403.5.1", 0), 0u) << element;
+        }
+        if (kind == "turning_space") {
+            ++turning;
+            EXPECT_EQ(f["clause"].get<std::string>(), "304.3.1");
+        }
+    }
+    EXPECT_GE(corridors, 1u);
+    EXPECT_GE(turning, 4u); // both sides of both openings at least
+    EXPECT_EQ(csv.substr(0, csv.find('\n')).substr(csv.find('\n') - 9), ",extent_m");
+    EXPECT_NE(csv.find("turning_space"), std::string::npos);
+    EXPECT_TRUE(j["standard"].contains("notes"));
 }
 
 } // namespace

@@ -55,6 +55,8 @@ const Pipeline& pipeline(const std::string& preset, size_t points = 0) {
     p->audit = std::move(*audit);
     std::cout << preset << ": " << scan->cloud.size() << " points, voxel " << p->model.voxelSize << " m, "
               << p->audit.findings.size() << " findings (" << p->audit.failCount() << " fail)\n";
+    for (const auto& t : p->audit.timings)
+        if (t.stage.rfind("audit", 0) == 0) std::cout << "  " << t.stage << ": " << t.seconds << " s\n";
     for (const auto& f : p->audit.findings)
         std::cout << "  " << host::findingKindName(f.kind) << " " << f.element << " " << f.measured << " at "
                   << f.location.x << "," << f.location.y << "," << f.location.z << (f.pass ? "" : " FAIL") << "\n";
