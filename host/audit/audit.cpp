@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <deque>
 #include <unordered_set>
 
@@ -63,7 +64,7 @@ struct Judge {
 
 /// 1. Doors and the changes in level (thresholds inside a door, others elsewhere), and the graph's narrow passages.
 void auditDoorsAndBarriers(const std::vector<Opening>& openings, const std::vector<LevelChange>& levels,
-                           const NavGraph& graph, double sigma, Judge& j) {
+                           const NavGraph& graph, const std::vector<Corridor>& corridors, double sigma, Judge& j) {
     std::vector<int> doorOf(levels.size(), -1);
     for (size_t d = 0; d < openings.size(); ++d) {
         const Opening& o = openings[d];
@@ -100,6 +101,12 @@ void auditDoorsAndBarriers(const std::vector<Opening>& openings, const std::vect
         }
         // A "passage" narrower than 0.3 m is a gap between obstacles that nobody walks through, not a passage.
         if (bar.kind != BarrierKind::NarrowPassage || bar.value < 0.3f) continue;
+        // A corridor measured from the obstacle points already reports this stretch.
+        if (std::any_of(corridors.begin(), corridors.end(), [&](const Corridor& c) {
+                return glm::length(glm::dvec2(c.narrowest) - glm::dvec2(bar.position.x, bar.position.y)) < 1.0 &&
+                       std::abs(c.narrowest.z - double(bar.position.z)) < 0.5;
+            }))
+            continue;
         const StandardValue* shortLen = j.standard.find("corridor_short_length_max");
         const bool isShort =
             shortLen && j.standard.find("corridor_width_short_min") && double(bar.extent) <= shortLen->value;
@@ -107,6 +114,62 @@ void auditDoorsAndBarriers(const std::vector<Opening>& openings, const std::vect
               double(bar.value), std::sqrt(2.0) * sigma, glm::dvec3(bar.position),
               "narrow passage " + std::to_string(b), "m", double(bar.extent));
     }
+}
+
+/// 1b. Corridors and passages: the narrowest clear width of each, against the short-stretch minimum where the
+/// stretch narrower than the full minimum is short enough (ADA 403.5.1), else the full minimum. `extent` is the
+/// narrow stretch's length (0: no part is narrower than the full minimum).
+void auditCorridors(const std::vector<Corridor>& corridors, double sigma, Judge& j) {
+    const StandardValue* shortLen = j.standard.find("corridor_short_length_max");
+    for (size_t k = 0; k < corridors.size(); ++k) {
+        const Corridor& c = corridors[k];
+        const bool isShort = shortLen && j.standard.find("corridor_width_short_min") && c.narrowLength > 0 &&
+                             c.narrowLength <= shortLen->value;
+        char len[32];
+        std::snprintf(len, sizeof len, "%.1f", c.length);
+        j.add(FindingKind::CorridorWidth, isShort ? "corridor_width_short_min" : "corridor_width_min", true, c.width,
+              std::sqrt(2.0) * sigma, c.narrowest, "corridor " + std::to_string(k + 1) + " (" + len + " m long)", "m",
+              c.narrowLength);
+    }
+}
+
+/// 1c. Turning spaces: in front of each door on both sides (the standard's diameter out from the wall's face) and at
+/// both ends of each corridor, the largest clear circle nearby. A place within 0.5 m of one already judged is not
+/// judged again (a corridor's end beside a door is the door's place).
+void auditTurning(const AuditConfig& cfg, const std::vector<ClearanceMap>& maps, const std::vector<Corridor>& corridors,
+                  const std::vector<Opening>& openings, double sigma, Judge& j) {
+    const StandardValue* need = j.standard.find("turning_diameter_min");
+    if (!need || maps.empty()) return;
+    std::vector<glm::dvec3> done;
+    auto levelAt = [&](double z) -> const ClearanceMap* {
+        const ClearanceMap* best = nullptr;
+        for (const auto& m : maps)
+            if (std::abs(m.z - z) < 0.6 && (!best || std::abs(m.z - z) < std::abs(best->z - z))) best = &m;
+        return best;
+    };
+    auto judgeAt = [&](glm::dvec3 place, const ClearanceMap* m, const std::string& element) {
+        if (!m) return;
+        for (const auto& d : done)
+            if (glm::length(glm::dvec2(d) - glm::dvec2(place)) < 0.5 && std::abs(d.z - place.z) < 0.5) return;
+        done.push_back(place);
+        const TurningSpace t = largestCircle(*m, glm::dvec2(place), cfg.turningSearchRadius, cfg.turningMaxDiameter);
+        if (!t.found) return;
+        j.add(FindingKind::TurningSpace, "turning_diameter_min", true, t.diameter, std::sqrt(2.0) * sigma, t.centre,
+              element + " turning space" + (t.unseenEdge ? " (bounded by unseen floor)" : ""), "m", t.diameter);
+    };
+    for (size_t d = 0; d < openings.size(); ++d) {
+        const Opening& o = openings[d];
+        const glm::dvec2 normal(-o.axis.y, o.axis.x);
+        for (int side : {1, -1}) {
+            const glm::dvec2 p = glm::dvec2(o.centre) + double(side) * normal * (0.5 * o.depth + 0.5 * need->value);
+            judgeAt(glm::dvec3(p, o.floorZ), levelAt(o.floorZ),
+                    "door " + std::to_string(d + 1) + (side > 0 ? " side 1" : " side 2"));
+        }
+    }
+    for (size_t k = 0; k < corridors.size(); ++k)
+        for (size_t e = 0; e < corridors[k].ends.size(); ++e)
+            judgeAt(corridors[k].ends[e], &maps[size_t(corridors[k].level)],
+                    "corridor " + std::to_string(k + 1) + " end " + std::to_string(e + 1));
 }
 
 /// 2. Ramps: running and cross slope, rise, width, the landings at both ends.
@@ -174,9 +237,118 @@ void auditStairs(const std::vector<Stair>& stairs, double sigma, Judge& j) {
     }
 }
 
+/// Which edges a profile may take: the route stage's rule (host::profileAllowsEdge), except that a small step the
+/// graph refuses is judged against the audit's own measure of the threshold or cable there, and a width the graph
+/// refuses is judged again on the audit's clearance maps (measured from the obstacle points, as the corridors are):
+/// the edge is wide enough when a disc of the profile's passage width fits, and moves, from beside one end to beside
+/// the other (the free cells at least half that width from anything blocked, connected). The graph reads clearance
+/// on its coarser height field, and at the presets' default densities finds 0.45-0.64 m "passages" in a 1.0 m door
+/// and on a 1.2 m ramp.
+struct EdgeRule {
+    const NavGraph& g;
+    const std::vector<ClearanceMap>& maps;
+    const AbilityProfile& profile;
+    const std::vector<Finding>& findings;    // local positions
+    std::vector<std::vector<int32_t>> label; // per map: the connected piece of wide-enough cells, or -1
+
+    EdgeRule(const NavGraph& graph, const std::vector<ClearanceMap>& m, const AbilityProfile& p,
+             const std::vector<Finding>& f)
+        : g(graph), maps(m), profile(p), findings(f) {}
+
+    /// The piece of the wide-enough cells nearest p (within 0.6 m) on the level nearest its height, or -1.
+    int64_t pieceAt(glm::dvec3 p) {
+        size_t mi = maps.size();
+        for (size_t k = 0; k < maps.size(); ++k)
+            if (std::abs(maps[k].z - p.z) < 0.6 &&
+                (mi == maps.size() || std::abs(maps[k].z - p.z) < std::abs(maps[mi].z - p.z)))
+                mi = k;
+        if (mi == maps.size()) return -1;
+        const ClearanceMap& m = maps[mi];
+        if (label.empty()) label.resize(maps.size());
+        std::vector<int32_t>& lab = label[mi];
+        const size_t n = size_t(m.nx) * size_t(m.ny);
+        if (lab.empty()) {
+            lab.assign(n, -1);
+            const float half = float(0.5 * profile.minPassageWidth);
+            int32_t next = 0;
+            for (size_t seed = 0; seed < n; ++seed) {
+                if (lab[seed] >= 0 || m.blocked[seed] || m.dist[seed] < half) continue;
+                std::vector<size_t> stack{seed};
+                lab[seed] = next;
+                while (!stack.empty()) {
+                    const size_t c = stack.back();
+                    stack.pop_back();
+                    const int ix = int(c % size_t(m.nx)), iy = int(c / size_t(m.nx));
+                    const int nb[4][2] = {{1, 0}, {-1, 0}, {0, 1}, {0, -1}};
+                    for (const auto& d : nb) {
+                        const int x = ix + d[0], y = iy + d[1];
+                        if (x < 0 || y < 0 || x >= m.nx || y >= m.ny) continue;
+                        const size_t q = size_t(y) * size_t(m.nx) + size_t(x);
+                        if (lab[q] >= 0 || m.blocked[q] || m.dist[q] < half) continue;
+                        lab[q] = next;
+                        stack.push_back(q);
+                    }
+                }
+                ++next;
+            }
+        }
+        const glm::ivec2 a = m.cellOf(glm::dvec2(p) - glm::dvec2(0.6)), b = m.cellOf(glm::dvec2(p) + glm::dvec2(0.6));
+        double best = 0.6;
+        int64_t piece = -1;
+        for (int iy = std::max(0, a.y); iy <= std::min(m.ny - 1, b.y); ++iy)
+            for (int ix = std::max(0, a.x); ix <= std::min(m.nx - 1, b.x); ++ix) {
+                const size_t c = size_t(iy) * size_t(m.nx) + size_t(ix);
+                const double d = glm::length(m.centre(ix, iy) - glm::dvec2(p));
+                if (lab[c] >= 0 && d < best) best = d, piece = int64_t(mi) << 32 | int64_t(lab[c]);
+            }
+        return piece;
+    }
+
+    /// The highest change in level the audit measured within 0.6 m of the edge (a threshold, a cable), or -1.
+    double measuredStepNear(uint32_t e) const {
+        const glm::dvec3 a(g.nodes[g.edges[e].a].position), b(g.nodes[g.edges[e].b].position);
+        double h = -1;
+        for (const Finding& f : findings) {
+            if (f.kind != FindingKind::Threshold && f.kind != FindingKind::ChangeInLevel) continue;
+            const glm::dvec3 ab = b - a;
+            const double t =
+                glm::dot(ab, ab) > 0 ? std::clamp(glm::dot(f.location - a, ab) / glm::dot(ab, ab), 0.0, 1.0) : 0;
+            if (glm::length(glm::dvec2(f.location - (a + t * ab))) < 0.6 &&
+                std::abs(f.location.z - (a + t * ab).z) < 0.3)
+                h = std::max(h, f.measured);
+        }
+        return h;
+    }
+
+    bool allows(uint32_t e, uint32_t from, std::string* why) {
+        if (profileAllowsEdge(profile, g, e, from, why)) return true;
+        if (maps.empty()) return false;
+        // Refused: is it for a width, or a small step (up to 6 cm), alone? Those the audit measures itself.
+        AbilityProfile relaxed = profile;
+        relaxed.minPassageWidth = 0;
+        relaxed.maxStepUp = std::max(profile.maxStepUp, 0.06);
+        relaxed.maxStepDown = std::max(profile.maxStepDown, 0.06);
+        if (!profileAllowsEdge(relaxed, g, e, from, nullptr)) return false;
+        const NavEdge& ed = g.edges[e];
+        if (double(ed.minWidth()) < profile.minPassageWidth) {
+            const int64_t pa = pieceAt(glm::dvec3(g.nodes[ed.a].position));
+            const int64_t pb = pieceAt(glm::dvec3(g.nodes[ed.b].position));
+            if (pa < 0 || pa != pb) return false;
+        }
+        if (double(ed.stepUpFrom(from)) > profile.maxStepUp || double(ed.stepDownFrom(from)) > profile.maxStepDown) {
+            // The graph's step against the audit's own measure of the threshold or cable there (the graph reads a
+            // 20 mm threshold as 30 mm on its coarser height field); none measured there: the graph's stands.
+            const double h = measuredStepNear(e);
+            if (h < 0 || h > std::min(profile.maxStepUp, profile.maxStepDown) + 1e-9) return false;
+        }
+        if (why) why->clear();
+        return true;
+    }
+};
+
 /// Nodes reached from `source` over the edges the profile allows (or every edge without a profile), with the edge
 /// each was reached by.
-std::vector<int64_t> reach(const NavGraph& g, uint32_t source, const AbilityProfile* profile) {
+std::vector<int64_t> reach(const NavGraph& g, uint32_t source, EdgeRule* profile) {
     std::vector<int64_t> via(g.nodes.size(), -2); // -2 unseen, -1 the source, else the edge
     std::deque<uint32_t> q{source};
     via[source] = -1;
@@ -186,7 +358,7 @@ std::vector<int64_t> reach(const NavGraph& g, uint32_t source, const AbilityProf
         for (uint32_t k = g.adjStart[n]; k < g.adjStart[n + 1]; ++k) {
             const uint32_t e = g.adjEdges[k], m = g.other(e, n);
             if (via[m] != -2) continue;
-            if (profile && !profileAllowsEdge(*profile, g, e, n, nullptr)) continue;
+            if (profile && !profile->allows(e, n, nullptr)) continue;
             via[m] = e;
             q.push_back(m);
         }
@@ -197,7 +369,7 @@ std::vector<int64_t> reach(const NavGraph& g, uint32_t source, const AbilityProf
 /// What blocks `from` (a node the unrestricted search reached) for profile p: walking back the unrestricted way, the
 /// edge nearest the source the profile refuses, its reason and the finding nearest it (within 2 m; failing ones
 /// count 0.5 m nearer).
-void blockerOf(const NavGraph& g, const std::vector<int64_t>& any, uint32_t from, const AbilityProfile& p,
+void blockerOf(const NavGraph& g, const std::vector<int64_t>& any, uint32_t from, EdgeRule& p,
                const std::vector<Finding>& findings, SurfaceReach& sr) {
     std::vector<std::pair<uint32_t, uint32_t>> path; // (edge, from node)
     for (uint32_t n = from; any[n] >= 0;) {
@@ -207,7 +379,7 @@ void blockerOf(const NavGraph& g, const std::vector<int64_t>& any, uint32_t from
     }
     for (auto it = path.rbegin(); it != path.rend(); ++it) {
         std::string why;
-        if (profileAllowsEdge(p, g, it->first, it->second, &why)) continue;
+        if (p.allows(it->first, it->second, &why)) continue;
         sr.reason = why;
         const glm::dvec3 mid = 0.5 * (glm::dvec3(g.nodes[g.edges[it->first].a].position) +
                                       glm::dvec3(g.nodes[g.edges[it->first].b].position));
@@ -241,13 +413,16 @@ double discArea(const NavGraph& g, const std::vector<uint32_t>& nodes) {
 /// nodes of a reached surface that the profile does not reach are listed as regions of their own (connected parts),
 /// each unreachable with its reason.
 std::vector<ProfileReach> auditReach(const EnvironmentModel& model, const NavGraph& g, uint32_t source,
-                                     const std::vector<AbilityProfile>& profiles,
-                                     const std::vector<Finding>& findings) {
+                                     const std::vector<AbilityProfile>& profiles, const std::vector<ClearanceMap>& maps,
+                                     const std::vector<Finding>& findings,
+                                     std::vector<std::vector<int64_t>>& reachedBy) {
     std::vector<ProfileReach> out;
     const std::vector<int64_t> any = reach(g, source, nullptr);
-    for (const auto& p : profiles) {
-        ProfileReach pr{p.name, {}};
+    for (const auto& prof : profiles) {
+        ProfileReach pr{prof.name, {}};
+        EdgeRule p(g, maps, prof, findings);
         const std::vector<int64_t> via = reach(g, source, &p);
+        reachedBy.push_back(via);
         for (const auto& s : model.surfaces) {
             int64_t reached = -1, connected = -1;
             std::vector<uint32_t> missed; // the surface's nodes the profile does not reach (the unrestricted way does)
@@ -289,6 +464,7 @@ std::vector<ProfileReach> auditReach(const EnvironmentModel& model, const NavGra
                 pt.centroid = c / double(part.size()) + model.origin;
                 pt.area = area;
                 pt.reachable = false;
+                pt.nodes = part;
                 blockerOf(g, any, part.front(), p, findings, pt);
                 pr.surfaces.push_back(pt);
             }
@@ -311,6 +487,12 @@ Result<AuditResult> runAudit(Context& ctx, const AuditConfig& cfg, const Environ
         return Error::badInput("audit: ramp tilt outside (0.5, 20) deg or ramp area not positive");
     if (!(cfg.levelChangeMin >= 0.003 && cfg.levelChangeMin <= 0.1))
         return Error::badInput("audit: smallest change in level outside [0.003, 0.1] m");
+    if (!(cfg.corridorMinWidth > 0 && cfg.corridorMinWidth < cfg.corridorMaxWidth && cfg.corridorMaxWidth <= 5) ||
+        !(cfg.corridorMinLength > 0 && cfg.corridorMinLength <= 10))
+        return Error::badInput("audit: corridor widths must satisfy 0 < min < max <= 5 m, the length (0, 10] m");
+    if (!(cfg.turningSearchRadius > 0 && cfg.turningSearchRadius <= 2) ||
+        !(cfg.turningMaxDiameter > 0 && cfg.turningMaxDiameter <= 10))
+        return Error::badInput("audit: turning search radius outside (0, 2] m or largest diameter outside (0, 10] m");
     if (!(cfg.planHeadroom >= 1 && cfg.planHeadroom <= 5))
         return Error::badInput("audit: plan headroom outside [1, 5] m");
     if (model.normals.size() != model.size() || model.isWalk.size() != model.size())
@@ -322,6 +504,7 @@ Result<AuditResult> runAudit(Context& ctx, const AuditConfig& cfg, const Environ
     out.origin = model.origin;
     const double sigma = positionSigma(model.voxelSize, cfg.scanNoise);
     Judge j{standard, out.findings};
+    std::vector<ClearanceMap> maps;
     {
         ScopedTimer t(ctx, "audit: doors and barriers");
         // The plan grid at the voxel size, coarser where the model's plan box would need more than 40 million
@@ -331,8 +514,26 @@ Result<AuditResult> runAudit(Context& ctx, const AuditConfig& cfg, const Environ
             lo = glm::min(lo, glm::dvec2(p.x, p.y)), hi = glm::max(hi, glm::dvec2(p.x, p.y));
         const double area = std::max(1.0, (hi.x - lo.x + 1) * (hi.y - lo.y + 1));
         const PlanGrid grid(model, std::max({model.voxelSize, 0.02, std::sqrt(area / 4e7)}));
-        auditDoorsAndBarriers(findOpenings(cfg, model, grid), findLevelChanges(model, grid, cfg.levelChangeMin), graph,
-                              sigma, j);
+        const std::vector<Opening> openings = findOpenings(cfg, model, grid);
+        if (ctx.isCancelled()) return Error::cancelled();
+        std::vector<Corridor> corridors;
+        {
+            ScopedTimer t1(ctx, "audit: corridors and turning spaces");
+            {
+                ScopedTimer t3(ctx, "audit: clearance maps");
+                maps = clearanceMaps(model, graph, grid);
+            }
+            const StandardValue* wmin = standard.find("corridor_width_min");
+            {
+                ScopedTimer t3(ctx, "audit: corridors");
+                corridors = findCorridors(cfg, maps, wmin ? wmin->value : 0.915);
+            }
+            auditCorridors(corridors, sigma, j);
+            ScopedTimer t3(ctx, "audit: turning spaces");
+            auditTurning(cfg, maps, corridors, openings, sigma, j);
+        }
+        if (ctx.isCancelled()) return Error::cancelled();
+        auditDoorsAndBarriers(openings, findLevelChanges(model, grid, cfg.levelChangeMin), graph, corridors, sigma, j);
         if (ctx.isCancelled()) return Error::cancelled();
         ScopedTimer t2(ctx, "audit: ramps and stairs");
         auditRamps(findRamps(cfg, model, grid), sigma, j);
@@ -367,11 +568,13 @@ Result<AuditResult> runAudit(Context& ctx, const AuditConfig& cfg, const Environ
     out.from = start + model.origin;
     if (source >= 0) {
         ScopedTimer t(ctx, "audit: reachability");
-        out.reachability = auditReach(model, graph, uint32_t(source), profiles, out.findings);
+        std::vector<std::vector<int64_t>> reachedBy;
+        out.reachability = auditReach(model, graph, uint32_t(source), profiles, maps, out.findings, reachedBy);
         // The routes a finding lies on: the profiles that reach a node within 1 m of it.
         NodeLocator loc(graph);
-        for (const auto& p : profiles) {
-            const std::vector<int64_t> via = reach(graph, uint32_t(source), &p);
+        for (size_t k = 0; k < profiles.size(); ++k) {
+            const AbilityProfile& p = profiles[k];
+            const std::vector<int64_t>& via = reachedBy[k];
             for (auto& f : out.findings) {
                 const auto near = loc.touching(glm::vec3(f.location), 1.0f, 0.6f);
                 if (std::any_of(near.begin(), near.end(), [&](uint32_t n) { return via[n] != -2; }))
