@@ -1,28 +1,50 @@
 // Stage "surfaces": union-find over walk voxels joined by voxel adjacency (reach in x/y, one voxel in z) and height
-// continuity, with the same brick-level neighbour lookup as the normals.
+// continuity, with the same brick-level neighbour lookup as the normals; the unions and the gap bridging run in
+// parallel on a lock-free union-find whose result does not depend on their order.
 #include "model/model_build.h"
 
 #include "core/context.h"
 
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
+#include <atomic>
 #include <cmath>
-#include <numeric>
+#include <memory>
 
 namespace host {
 
 namespace {
 
+// Union-find safe to unite from many threads at once: a root is linked under a smaller root by compare-and-swap, so
+// parent[x] ≤ x always holds, no cycle can form, and each component's root is its smallest index whatever the order
+// of the unions — the partition and the roots are those of a serial run. find halves the path with relaxed stores
+// (each only moves a pointer to an ancestor).
 struct UnionFind {
-    std::vector<uint32_t> parent;
-    explicit UnionFind(size_t n) : parent(n) { std::iota(parent.begin(), parent.end(), 0u); }
+    std::unique_ptr<std::atomic<uint32_t>[]> parent;
+    explicit UnionFind(size_t n) : parent(new std::atomic<uint32_t>[n]) {
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 1 << 16), [&](const tbb::blocked_range<size_t>& r) {
+            for (size_t i = r.begin(); i < r.end(); ++i) parent[i].store(uint32_t(i), std::memory_order_relaxed);
+        });
+    }
     uint32_t find(uint32_t x) {
-        while (parent[x] != x) x = parent[x] = parent[parent[x]];
-        return x;
+        for (;;) {
+            const uint32_t p = parent[x].load(std::memory_order_relaxed);
+            if (p == x) return x;
+            const uint32_t g = parent[p].load(std::memory_order_relaxed);
+            if (g != p) parent[x].store(g, std::memory_order_relaxed);
+            x = g;
+        }
     }
     void unite(uint32_t a, uint32_t b) {
-        a = find(a);
-        b = find(b);
-        if (a != b) parent[std::max(a, b)] = std::min(a, b); // smallest index as root: deterministic
+        for (;;) {
+            a = find(a);
+            b = find(b);
+            if (a == b) return;
+            if (a < b) std::swap(a, b); // link the larger root under the smaller: deterministic roots
+            uint32_t expected = a;
+            if (parent[a].compare_exchange_weak(expected, b, std::memory_order_relaxed)) return;
+        }
     }
 };
 
@@ -43,41 +65,45 @@ void bridgeGaps(const SurfacesConfig& cfg, const SparseGrid& grid, const std::ve
         const int blindReach = int(std::floor(2 * cfg.blindRadius / stepLength + 1e-9)) + 1;
         if (std::max(reach, stations.empty() ? 0 : blindReach) <= cfg.reach) continue; // the adjacency joins these
         const float blind2 = float(cfg.blindRadius * cfg.blindRadius);
-        for (size_t v = 0; v < grid.voxelCount(); ++v) {
-            if (!isWalk[v]) continue;
-            const glm::ivec3 c = grid.voxels[v];
-            const glm::vec3& p = points[v];
-            const bool underStation = std::any_of(stations.begin(), stations.end(), [&](const glm::vec3& st) {
-                const float dx = st.x - p.x, dy = st.y - p.y;
-                return dx * dx + dy * dy < blind2 && st.z - p.z >= 0.3f;
+        tbb::parallel_for(
+            tbb::blocked_range<size_t>(0, grid.voxelCount(), 4096), [&](const tbb::blocked_range<size_t>& rv) {
+                for (size_t v = rv.begin(); v < rv.end(); ++v) {
+                    if (!isWalk[v]) continue;
+                    const glm::ivec3 c = grid.voxels[v];
+                    const glm::vec3& p = points[v];
+                    const bool underStation = std::any_of(stations.begin(), stations.end(), [&](const glm::vec3& st) {
+                        const float dx = st.x - p.x, dy = st.y - p.y;
+                        return dx * dx + dy * dy < blind2 && st.z - p.z >= 0.3f;
+                    });
+                    const int kMax = underStation ? std::max(reach, blindReach) : reach;
+                    auto columnHolds = [&](int k, int lo, int hi) {
+                        for (int z = lo; z <= hi; ++z)
+                            if (bt.voxelAt({c.x + k * dir.x, c.y + k * dir.y, c.z + z}) != EMPTY_SLOT) return true;
+                        return false;
+                    };
+                    // A walk voxel of column k at this level (±1 voxel) and within the height continuity, or -1.
+                    auto walkAt = [&](int k) {
+                        for (int z = -1; z <= 1; ++z) {
+                            const int32_t u = bt.voxelAt({c.x + k * dir.x, c.y + k * dir.y, c.z + z});
+                            if (u != EMPTY_SLOT && isWalk[size_t(u)] && std::abs(points[size_t(u)].z - p.z) <= maxDz)
+                                return u;
+                        }
+                        return int32_t(-1);
+                    };
+                    if (walkAt(1) >= 0) continue; // no gap starts here
+                    // Across columns that are empty at this level or hold only floor the model did not flag walkable (a
+                    // lattice's sparse cells, a blind spot's few returns); a column with anything above (a wall, a
+                    // riser, furniture) ends the search.
+                    for (int k = 1; k <= kMax; ++k) {
+                        if (columnHolds(k, 2, clearUp)) break;
+                        if (k < 2) continue;
+                        if (const int32_t u = walkAt(k); u >= 0) {
+                            uf.unite(uint32_t(u), uint32_t(v));
+                            break;
+                        }
+                    }
+                }
             });
-            const int kMax = underStation ? std::max(reach, blindReach) : reach;
-            auto columnHolds = [&](int k, int lo, int hi) {
-                for (int z = lo; z <= hi; ++z)
-                    if (bt.voxelAt({c.x + k * dir.x, c.y + k * dir.y, c.z + z}) != EMPTY_SLOT) return true;
-                return false;
-            };
-            // A walk voxel of column k at this level (±1 voxel) and within the height continuity, or -1.
-            auto walkAt = [&](int k) {
-                for (int z = -1; z <= 1; ++z) {
-                    const int32_t u = bt.voxelAt({c.x + k * dir.x, c.y + k * dir.y, c.z + z});
-                    if (u != EMPTY_SLOT && isWalk[size_t(u)] && std::abs(points[size_t(u)].z - p.z) <= maxDz) return u;
-                }
-                return int32_t(-1);
-            };
-            if (walkAt(1) >= 0) continue; // no gap starts here
-            // Across columns that are empty at this level or hold only floor the model did not flag walkable (a
-            // lattice's sparse cells, a blind spot's few returns); a column with anything above (a wall, a riser,
-            // furniture) ends the search.
-            for (int k = 1; k <= kMax; ++k) {
-                if (columnHolds(k, 2, clearUp)) break;
-                if (k < 2) continue;
-                if (const int32_t u = walkAt(k); u >= 0) {
-                    uf.unite(uint32_t(u), uint32_t(v));
-                    break;
-                }
-            }
-        }
     }
 }
 
@@ -106,25 +132,29 @@ Result<SurfaceResult> growWalkSurfaces(Context& ctx, const SurfacesConfig& cfg, 
             for (int z = -1; z <= 1; ++z)
                 if (x > 0 || (x == 0 && (y > 0 || (y == 0 && z > 0)))) offsets.emplace_back(x, y, z);
 
+    // The unions in parallel over bricks (UnionFind gives the serial partition and roots).
     UnionFind uf(nv);
     const BrickTable& bt = grid.bricks;
-    BrickNeighbours near(bt, cfg.reach);
-    for (size_t b = 0; b < bt.origins.size(); ++b) {
-        near.load(int32_t(b));
-        const int32_t* own = bt.brickSlots(int32_t(b));
-        for (int s = 0; s < BRICK_VOXELS; ++s) {
-            const int32_t v = own[s];
-            if (v == EMPTY_SLOT || !isWalk[size_t(v)]) continue;
-            const glm::ivec3 l = BrickNeighbours::localOfSlot(s);
-            for (const auto& d : offsets) {
-                const int32_t u = near.at(l, d);
-                if (u == EMPTY_SLOT || !isWalk[size_t(u)]) continue;
-                if (std::abs(points[size_t(u)].z - points[size_t(v)].z) > maxDz) continue;
-                uf.unite(uint32_t(u), uint32_t(v));
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, bt.origins.size(), 16), [&](const tbb::blocked_range<size_t>& rb) {
+        if (ctx.isCancelled()) return;
+        BrickNeighbours near(bt, cfg.reach);
+        for (size_t b = rb.begin(); b < rb.end(); ++b) {
+            near.load(int32_t(b));
+            const int32_t* own = bt.brickSlots(int32_t(b));
+            for (int s = 0; s < BRICK_VOXELS; ++s) {
+                const int32_t v = own[s];
+                if (v == EMPTY_SLOT || !isWalk[size_t(v)]) continue;
+                const glm::ivec3 l = BrickNeighbours::localOfSlot(s);
+                for (const auto& d : offsets) {
+                    const int32_t u = near.at(l, d);
+                    if (u == EMPTY_SLOT || !isWalk[size_t(u)]) continue;
+                    if (std::abs(points[size_t(u)].z - points[size_t(v)].z) > maxDz) continue;
+                    uf.unite(uint32_t(u), uint32_t(v));
+                }
             }
         }
-        if (ctx.isCancelled()) return Error::cancelled();
-    }
+    });
+    if (ctx.isCancelled()) return Error::cancelled();
 
     if (!(cfg.blindRadius >= 0 && cfg.blindRadius <= 10))
         return Error::badInput("surfaces: the blind radius must lie in [0, 10] m");
