@@ -35,6 +35,13 @@
 #include <glm/vector_relational.hpp>
 #include <memory>
 
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+#define WALKSCAN_NORMALS_AVX2 1
+#include <immintrin.h>
+#else
+#define WALKSCAN_NORMALS_AVX2 0
+#endif
+
 namespace host {
 
 double normalRadiusVoxels(const NormalsConfig& cfg, double h) {
@@ -213,6 +220,23 @@ class RowNeighbours {
         }
     }
 
+    /// Calls visit(local, u) for every occupied voxel u within `reach` (≤ the pad) of the brick, local in
+    /// [−reach, 8 + reach)³.
+    template <class Visit> void forEachNear(int reach, Visit&& visit) const {
+        const uint32_t keep = (uint32_t(1) << (BRICK_DIM + 2 * reach)) - 1;
+        for (int x = -reach; x < BRICK_DIM + reach; ++x)
+            for (int y = -reach; y < BRICK_DIM + reach; ++y) {
+                const size_t r = size_t((x + m_pad) * m_span + (y + m_pad));
+                uint32_t bits = (m_bits[r] >> (BRICK_DIM - reach)) & keep; // bit j: z = j − reach
+                while (bits) {
+                    const int j = __builtin_ctz(bits);
+                    bits &= bits - 1;
+                    const int zi = j + BRICK_DIM - reach; // z + 8
+                    visit(glm::ivec3(x, y, j - reach), m_rows[r * 3 + size_t(zi >> 3)][zi & 7]);
+                }
+            }
+    }
+
   private:
     const BrickTable* m_table;
     const std::vector<uint8_t>* m_masks;
@@ -221,9 +245,9 @@ class RowNeighbours {
     std::vector<const int32_t*> m_rows;
 };
 
-// Runs fn(voxel, localCoord, rows) for every voxel, in parallel over bricks, reporting progress.
+// Runs fn(brick, rows) for every brick, rows loaded around it, in parallel over bricks, reporting progress.
 template <class Fn>
-void forEachVoxelByRows(Context& ctx, const SparseGrid& grid, const std::vector<uint8_t>& masks, int pad,
+void forEachBrickByRows(Context& ctx, const SparseGrid& grid, const std::vector<uint8_t>& masks, int pad,
                         double progressFrom, double progressTo, Fn&& fn) {
     const BrickTable& bt = grid.bricks;
     const size_t nBricks = bt.origins.size();
@@ -233,14 +257,160 @@ void forEachVoxelByRows(Context& ctx, const SparseGrid& grid, const std::vector<
         RowNeighbours rows(bt, masks, pad);
         for (size_t b = r.begin(); b < r.end(); ++b) {
             rows.load(int32_t(b));
-            const int32_t* own = bt.brickSlots(int32_t(b));
-            for (int s = 0; s < BRICK_VOXELS; ++s)
-                if (own[s] != EMPTY_SLOT) fn(own[s], BrickNeighbours::localOfSlot(s), rows);
+            fn(int32_t(b), rows);
         }
         const size_t d = done.fetch_add(r.size()) + r.size();
         ctx.progress("normals", progressFrom + (progressTo - progressFrom) * double(d) / double(nBricks));
     });
 }
+
+// Runs fn(voxel, localCoord, rows) for every voxel, in parallel over bricks, reporting progress.
+template <class Fn>
+void forEachVoxelByRows(Context& ctx, const SparseGrid& grid, const std::vector<uint8_t>& masks, int pad,
+                        double progressFrom, double progressTo, Fn&& fn) {
+    forEachBrickByRows(ctx, grid, masks, pad, progressFrom, progressTo, [&](int32_t b, const RowNeighbours& rows) {
+        const int32_t* own = grid.bricks.brickSlots(b);
+        for (int s = 0; s < BRICK_VOXELS; ++s)
+            if (own[s] != EMPTY_SLOT) fn(own[s], BrickNeighbours::localOfSlot(s), rows);
+    });
+}
+
+#if WALKSCAN_NORMALS_AVX2
+// ── Step 1 over eight voxels at once ─────────────────────────────────────────────────────────────────────────────
+// A brick's neighbourhood within the radius as a dense tile of centroids and occupancy, laid out with one axis
+// innermost (the lane axis): a row of the brick along that axis is the 8 lanes of a vector, and each offset of the
+// sphere is one unaligned load of 8 neighbours per channel, an empty one masked to +0. The lane axis is the one with
+// the fewest rows holding a voxel (along a floor x or y, along a wall one of the wall's), so the lanes are mostly full.
+// Coordinates in the tile are permuted to (p, q, w): the two other axes, then the lane axis.
+glm::ivec3 permuted(glm::ivec3 d, int axis) {
+    return axis == 2 ? d : (axis == 1 ? glm::ivec3(d.x, d.z, d.y) : glm::ivec3(d.y, d.z, d.x));
+}
+glm::ivec3 unpermuted(int p, int q, int w, int axis) {
+    return axis == 2 ? glm::ivec3(p, q, w) : (axis == 1 ? glm::ivec3(p, w, q) : glm::ivec3(w, p, q));
+}
+
+// The lane axis of a brick from its row masks (brickRowMasks: byte x·8 + y, bit z).
+int laneAxis(const uint8_t* bm) {
+    int rows[3] = {0, 0, 0};
+    for (int i = 0; i < 64; ++i) rows[2] += bm[i] != 0;
+    for (int a = 0; a < 8; ++a) {
+        unsigned alongY = 0, alongX = 0;
+        for (int b = 0; b < 8; ++b) {
+            alongY |= bm[a * 8 + b]; // x = a: the z of rows along y
+            alongX |= bm[b * 8 + a]; // y = a: the z of rows along x
+        }
+        rows[1] += __builtin_popcount(alongY);
+        rows[0] += __builtin_popcount(alongX);
+    }
+    return rows[2] <= rows[0] && rows[2] <= rows[1] ? 2 : (rows[1] <= rows[0] ? 1 : 0);
+}
+
+// The occupied lanes (bit w) of the brick's row (p, q) along the lane axis.
+unsigned laneBits(const uint8_t* bm, int axis, int p, int q) {
+    if (axis == 2) return bm[p * 8 + q];
+    unsigned bits = 0;
+    for (int w = 0; w < 8; ++w) bits |= unsigned((axis == 1 ? bm[p * 8 + w] : bm[w * 8 + p]) >> q & 1) << w;
+    return bits;
+}
+
+class MomentTile {
+  public:
+    explicit MomentTile(int pad)
+        : m_pad(pad), m_span(BRICK_DIM + 2 * pad), m_x(cells(), 0.f), m_y(cells(), 0.f), m_z(cells(), 0.f),
+          m_occ(cells(), 0) {}
+
+    /// The tile index step of offset d for lane axis `axis`.
+    int offsetOf(glm::ivec3 d, int axis) const {
+        const glm::ivec3 t = permuted(d, axis);
+        return (t.x * m_span + t.y) * m_span + t.z;
+    }
+    /// The tile index of brick-local coordinate l (each in [−pad, 8 + pad)).
+    int indexOf(glm::ivec3 l) const { return offsetOf(l + m_pad, m_axis); }
+
+    void load(const RowNeighbours& rows, const glm::vec3* c, int axis) {
+        for (const int i : m_written) m_occ[size_t(i)] = 0;
+        m_written.clear();
+        m_axis = axis;
+        rows.forEachNear(m_pad, [&](glm::ivec3 l, int32_t u) {
+            const int i = indexOf(l);
+            m_x[size_t(i)] = c[size_t(u)].x;
+            m_y[size_t(i)] = c[size_t(u)].y;
+            m_z[size_t(i)] = c[size_t(u)].z;
+            m_occ[size_t(i)] = -1;
+            m_written.push_back(i);
+        });
+    }
+    const float* x() const { return m_x.data(); }
+    const float* y() const { return m_y.data(); }
+    const float* z() const { return m_z.data(); }
+    const int32_t* occupied() const { return m_occ.data(); } ///< −1 (all bits set) where a voxel lies, else 0
+
+  private:
+    size_t cells() const { return size_t(m_span) * size_t(m_span) * size_t(m_span); }
+    int m_pad, m_span, m_axis = 2;
+    std::vector<float> m_x, m_y, m_z; // stale where not occupied: always masked
+    std::vector<int32_t> m_occ;
+    std::vector<int> m_written;
+};
+
+// Eight voxels' moments (Moments: m[0..5], sum) after the inner sphere and after the whole one, lane by lane.
+struct alignas(32) LaneMoments {
+    float v[9][8]; // m[0..5], sum.x, sum.y, sum.z
+    int32_t count[8];
+
+    Moments lane(int w) const {
+        Moments mo;
+        for (int j = 0; j < 6; ++j) mo.m[j] = v[j][w];
+        mo.sum = glm::vec3(v[6][w], v[7][w], v[8][w]);
+        mo.count = unsigned(count[w]);
+        return mo;
+    }
+};
+
+// Moments::add for the 8 voxels of the tile row at `base` over offsets [0, whole), the sums stored after `inner` and
+// after `whole`: per lane the same float operations in the same order (multiplications and additions apart: no FMA,
+// which would round once where the scalar path rounds twice).
+__attribute__((target("avx2"))) void laneMomentsAvx2(const MomentTile& t, int base, const int32_t* off, size_t inner,
+                                                     size_t whole, LaneMoments out[2]) {
+    const float *X = t.x(), *Y = t.y(), *Z = t.z();
+    const int32_t* O = t.occupied();
+    const __m256 cx = _mm256_loadu_ps(X + base), cy = _mm256_loadu_ps(Y + base), cz = _mm256_loadu_ps(Z + base);
+    __m256 xx = _mm256_setzero_ps(), xy = xx, xz = xx, yy = xx, yz = xx, zz = xx, sx = xx, sy = xx, sz = xx;
+    __m256i n = _mm256_setzero_si256();
+    size_t k = 0;
+    for (int part = 0; part < 2; ++part) {
+        for (const size_t end = part == 0 ? inner : whole; k < end; ++k) {
+            const int o = base + off[k];
+            const __m256i occ = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(O + o));
+            const __m256 m = _mm256_castsi256_ps(occ);
+            const __m256 ex = _mm256_and_ps(_mm256_sub_ps(_mm256_loadu_ps(X + o), cx), m);
+            const __m256 ey = _mm256_and_ps(_mm256_sub_ps(_mm256_loadu_ps(Y + o), cy), m);
+            const __m256 ez = _mm256_and_ps(_mm256_sub_ps(_mm256_loadu_ps(Z + o), cz), m);
+            sx = _mm256_add_ps(sx, ex);
+            sy = _mm256_add_ps(sy, ey);
+            sz = _mm256_add_ps(sz, ez);
+            xx = _mm256_add_ps(xx, _mm256_mul_ps(ex, ex));
+            xy = _mm256_add_ps(xy, _mm256_mul_ps(ex, ey));
+            xz = _mm256_add_ps(xz, _mm256_mul_ps(ex, ez));
+            yy = _mm256_add_ps(yy, _mm256_mul_ps(ey, ey));
+            yz = _mm256_add_ps(yz, _mm256_mul_ps(ey, ez));
+            zz = _mm256_add_ps(zz, _mm256_mul_ps(ez, ez));
+            n = _mm256_sub_epi32(n, occ);
+        }
+        LaneMoments& lm = out[part];
+        _mm256_store_ps(lm.v[0], xx);
+        _mm256_store_ps(lm.v[1], xy);
+        _mm256_store_ps(lm.v[2], xz);
+        _mm256_store_ps(lm.v[3], yy);
+        _mm256_store_ps(lm.v[4], yz);
+        _mm256_store_ps(lm.v[5], zz);
+        _mm256_store_ps(lm.v[6], sx);
+        _mm256_store_ps(lm.v[7], sy);
+        _mm256_store_ps(lm.v[8], sz);
+        _mm256_store_si256(reinterpret_cast<__m256i*>(lm.count), n);
+    }
+}
+#endif
 
 // What the edge repair reads of a neighbour, in one 32-byte record: its centroid, its PCA plane (normal, σ; σ = 1 and
 // n = 0 where it has none) and the repair's weight 1 / (σ + ε)², computed once per voxel instead of once per visit.
@@ -302,6 +472,23 @@ glm::vec3 repairGathered(const RepairParams& p, const VoxelPlane* planes, int32_
 
 } // namespace
 
+namespace {
+std::atomic<bool> g_vectorPath{true};
+} // namespace
+
+bool normals_detail::vectorFitEnabled() {
+#if WALKSCAN_NORMALS_AVX2
+    static const bool avx2 = __builtin_cpu_supports("avx2");
+    return avx2 && g_vectorPath.load(std::memory_order_relaxed);
+#else
+    return false;
+#endif
+}
+
+bool normals_detail::setVectorFit(bool on) {
+    return g_vectorPath.exchange(on);
+}
+
 Status normals_detail::checkNormalsConfig(const NormalsConfig& cfg, double h) {
     const double rVox = normalRadiusVoxels(cfg, h);
     if (!(rVox >= 1 && rVox <= 8))
@@ -333,13 +520,59 @@ Result<std::vector<glm::vec3>> estimateNormals(Context& ctx, const NormalsConfig
     // 1. PCA over the chords of each part.
     const FitParams fp{unsigned(cfg.minNeighbours), float(cfg.minSpread), inner < whole, whole < wide.size()};
     std::unique_ptr<VoxelPlane[]> planes(new VoxelPlane[nv]); // every voxel's record is written in step 1
-    forEachVoxelByRows(ctx, grid, masks, wideR, 0.0, 0.6, [&](int32_t v, glm::ivec3 l, const RowNeighbours& rows) {
-        auto part = [&](int k, auto&& add) { rows.forEach(chords[k], l, add); };
-        VoxelPlane& q = planes[size_t(v)];
-        q.centroid = c[size_t(v)];
-        fitVoxel(fp, c, q.centroid, part, q.normal, q.sigma);
-        q.weight = 1.f / ((q.sigma + REPAIR_EPS) * (q.sigma + REPAIR_EPS));
-    });
+    if (vectorFitEnabled()) {
+#if WALKSCAN_NORMALS_AVX2
+        // Eight voxels at a time over the radius sphere (MomentTile); the wide shell, where a voxel needs it, one
+        // voxel at a time over the rows, continuing its lane's moments.
+        tbb::enumerable_thread_specific<MomentTile> tiles([&] { return MomentTile(R); });
+        const MomentTile layout(R);
+        std::vector<int32_t> steps[3]; // per lane axis, the tile index step of each offset of the radius sphere
+        for (int a = 0; a < 3; ++a)
+            for (size_t k = 0; k < whole; ++k) steps[a].push_back(layout.offsetOf(wide[k], a));
+        const BrickTable& bt = grid.bricks;
+        forEachBrickByRows(ctx, grid, masks, wideR, 0.0, 0.6, [&](int32_t b, const RowNeighbours& rows) {
+            MomentTile& tile = tiles.local();
+            const uint8_t* bm = &masks[size_t(b) * 64];
+            const int axis = laneAxis(bm);
+            tile.load(rows, c, axis);
+            const int32_t* own = bt.brickSlots(b);
+            LaneMoments lm[2];
+            for (int p = 0; p < BRICK_DIM; ++p)
+                for (int q = 0; q < BRICK_DIM; ++q) {
+                    unsigned lanes = laneBits(bm, axis, p, q);
+                    if (!lanes) continue;
+                    laneMomentsAvx2(tile, tile.indexOf(unpermuted(p, q, 0, axis)), steps[axis].data(), inner, whole,
+                                    lm);
+                    while (lanes) {
+                        const int w = __builtin_ctz(lanes);
+                        lanes &= lanes - 1;
+                        const glm::ivec3 l = unpermuted(p, q, w, axis);
+                        const int32_t v = own[BrickTable::slotOf(l)];
+                        VoxelPlane& rec = planes[size_t(v)];
+                        rec.centroid = c[size_t(v)];
+                        PlaneFit pf;
+                        if (fp.innerSplit) pf.fit(fp, lm[0].lane(w));
+                        Moments mo = lm[1].lane(w);
+                        pf.fit(fp, mo);
+                        if (!pf.fitted() && fp.hasWide) {
+                            rows.forEach(chords[WIDE], l, [&](int32_t u) { mo.add(c[size_t(u)] - rec.centroid); });
+                            pf.fit(fp, mo);
+                        }
+                        pf.finish(rec.normal, rec.sigma);
+                        rec.weight = 1.f / ((rec.sigma + REPAIR_EPS) * (rec.sigma + REPAIR_EPS));
+                    }
+                }
+        });
+#endif
+    } else {
+        forEachVoxelByRows(ctx, grid, masks, wideR, 0.0, 0.6, [&](int32_t v, glm::ivec3 l, const RowNeighbours& rows) {
+            auto part = [&](int k, auto&& add) { rows.forEach(chords[k], l, add); };
+            VoxelPlane& q = planes[size_t(v)];
+            q.centroid = c[size_t(v)];
+            fitVoxel(fp, c, q.centroid, part, q.normal, q.sigma);
+            q.weight = 1.f / ((q.sigma + REPAIR_EPS) * (q.sigma + REPAIR_EPS));
+        });
+    }
     if (ctx.isCancelled()) return Error::cancelled();
 
     // 2. Edge repair and 3. orientation over the radius sphere: each voxel's neighbours and their plane distances

@@ -11,6 +11,7 @@
 
 #include <glm/geometric.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 
@@ -35,19 +36,15 @@ struct FitParams {
     bool hasWide = false;    ///< the wide shell is not empty
 };
 
-/// Step 1 for the voxel with centroid cv: moments of its neighbours' centroids relative to cv, fitted after the inner
-/// sphere (innerSplit) and after the whole one, continued over the wide shell where neither fits a plane. part(k, add)
-/// calls add(u) for every occupied neighbour u of part k in offset order. Sets normal and sigma (σ = 1: no plane).
-template <class Parts>
-inline void fitVoxel(const FitParams& p, const glm::vec3* c, glm::vec3 cv, Parts&& part, glm::vec3& normal,
-                     float& sigmaOut) {
-    // Moments relative to the voxel's own centroid; the inner sphere is fitted between the two parts, as the kernel
-    // does.
-    float m[6] = {0, 0, 0, 0, 0, 0};
-    glm::vec3 sum(0.f);
+/// The moments of step 1: of the neighbours' centroids relative to the voxel's own (e = c[u] − cv), summed in the
+/// order of the offset list. normals.cpp's vector path sums eight voxels' moments lane by lane with the same float
+/// operations in the same order (an empty offset adds +0, which leaves every sum as it was) and hands each lane's
+/// sums to PlaneFit.
+struct Moments {
+    float m[6] = {0, 0, 0, 0, 0, 0}; ///< xx xy xz yy yz zz
+    glm::vec3 sum{0.f};
     unsigned count = 0;
-    auto add = [&](int32_t u) {
-        const glm::vec3 e = c[size_t(u)] - cv;
+    void add(glm::vec3 e) {
         sum += e;
         m[0] += e.x * e.x;
         m[1] += e.x * e.y;
@@ -56,13 +53,18 @@ inline void fitVoxel(const FitParams& p, const glm::vec3* c, glm::vec3 cv, Parts
         m[4] += e.y * e.z;
         m[5] += e.z * e.z;
         ++count;
-    };
-    glm::vec3 acc(0.f); // the fits' normals, weighted by 1 / (σ + ε)², signs aligned to the first
+    }
+};
+
+/// The fits of step 1 over growing moments: each fit's normal weighted by 1 / (σ + ε)², signs aligned to the first.
+struct PlaneFit {
+    glm::vec3 acc{0.f};
     float bestSigma = 1;
-    auto fit = [&] {
-        if (count < p.minNeighbours) return;
-        const float inv = 1.f / float(count);
-        const glm::vec3 mean = sum * inv;
+    void fit(const FitParams& p, const Moments& mo) {
+        if (mo.count < p.minNeighbours) return;
+        const float inv = 1.f / float(mo.count);
+        const glm::vec3 mean = mo.sum * inv;
+        const float* m = mo.m;
         const float cov[6] = {m[0] * inv - mean.x * mean.x, m[1] * inv - mean.x * mean.y, m[2] * inv - mean.x * mean.z,
                               m[3] * inv - mean.y * mean.y, m[4] * inv - mean.y * mean.z, m[5] * inv - mean.z * mean.z};
         glm::vec3 nrm;
@@ -71,22 +73,40 @@ inline void fitVoxel(const FitParams& p, const glm::vec3* c, glm::vec3 cv, Parts
         const float w = 1.f / ((sigma + REPAIR_EPS) * (sigma + REPAIR_EPS));
         acc += (glm::dot(acc, nrm) < 0.f ? -w : w) * nrm;
         bestSigma = std::min(bestSigma, sigma);
-    };
+    }
+    bool fitted() const { return bestSigma < 1; }
+    /// The blended normal and the flattest fit's σ, or (0, 0, 0) and σ = 1 where no fit gave a plane.
+    void finish(glm::vec3& normal, float& sigmaOut) const {
+        if (!fitted()) {
+            normal = glm::vec3(0.f);
+            sigmaOut = 1.f;
+            return;
+        }
+        normal = glm::normalize(acc);
+        sigmaOut = bestSigma;
+    }
+};
+
+/// Step 1 for the voxel with centroid cv: moments of its neighbours' centroids relative to cv, fitted after the inner
+/// sphere (innerSplit) and after the whole one, continued over the wide shell where neither fits a plane. part(k, add)
+/// calls add(u) for every occupied neighbour u of part k in offset order. Sets normal and sigma (σ = 1: no plane).
+template <class Parts>
+inline void fitVoxel(const FitParams& p, const glm::vec3* c, glm::vec3 cv, Parts&& part, glm::vec3& normal,
+                     float& sigmaOut) {
+    // Moments relative to the voxel's own centroid; the inner sphere is fitted between the two parts, as the kernel
+    // does.
+    Moments mo;
+    auto add = [&](int32_t u) { mo.add(c[size_t(u)] - cv); };
+    PlaneFit pf;
     part(INNER, add);
-    if (p.innerSplit) fit();
+    if (p.innerSplit) pf.fit(p, mo);
     part(SHELL, add);
-    fit();
-    if (bestSigma >= 1 && p.hasWide) {
+    pf.fit(p, mo);
+    if (!pf.fitted() && p.hasWide) {
         part(WIDE, add);
-        fit();
+        pf.fit(p, mo);
     }
-    if (bestSigma >= 1) {
-        normal = glm::vec3(0.f);
-        sigmaOut = 1.f;
-        return;
-    }
-    normal = glm::normalize(acc);
-    sigmaOut = bestSigma;
+    pf.finish(normal, sigmaOut);
 }
 
 struct RepairParams {

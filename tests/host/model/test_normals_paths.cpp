@@ -31,18 +31,28 @@ Comparison compareNormals(const host::PointCloud& cloud, double voxel, const hos
     auto down = host::downsampleVoxels(ctx, {}, *grid, cloud);
     EXPECT_TRUE(down.ok());
     if (!down.ok()) return out;
-    auto fast = host::estimateNormals(ctx, ncfg, *grid, *down, cloud.scannerOrigins);
     auto ref = host::estimateNormalsReference(ctx, ncfg, *grid, *down, cloud.scannerOrigins);
-    EXPECT_TRUE(fast.ok() && ref.ok());
-    if (!fast.ok() || !ref.ok()) return out;
-    EXPECT_EQ(fast->size(), ref->size());
+    EXPECT_TRUE(ref.ok());
+    if (!ref.ok()) return out;
     out.voxels = ref->size();
-    for (size_t v = 0; v < out.voxels && v < fast->size(); ++v) {
-        out.defined += (*ref)[v] != glm::vec3(0.f);
-        out.differing += std::memcmp(&(*ref)[v], &(*fast)[v], sizeof(glm::vec3)) != 0;
+    for (size_t v = 0; v < out.voxels; ++v) out.defined += (*ref)[v] != glm::vec3(0.f);
+    // Both forms of step 1: eight voxels at a time (AVX2, where the CPU has it) and one at a time.
+    for (const bool vector : {true, false}) {
+        const bool was = host::normals_detail::setVectorFit(vector);
+        auto fast = host::estimateNormals(ctx, ncfg, *grid, *down, cloud.scannerOrigins);
+        host::normals_detail::setVectorFit(was);
+        EXPECT_TRUE(fast.ok());
+        if (!fast.ok()) return out;
+        EXPECT_EQ(fast->size(), ref->size());
+        size_t differing = 0;
+        for (size_t v = 0; v < out.voxels && v < fast->size(); ++v)
+            differing += std::memcmp(&(*ref)[v], &(*fast)[v], sizeof(glm::vec3)) != 0;
+        std::cout << cloud.source << " at " << voxel << " m, "
+                  << (vector && host::normals_detail::vectorFitEnabled() ? "vector" : "scalar")
+                  << " step 1: " << out.voxels << " voxels, " << out.defined << " normals, " << differing
+                  << " differ\n";
+        out.differing += differing;
     }
-    std::cout << cloud.source << " at " << voxel << " m: " << out.voxels << " voxels, " << out.defined << " normals, "
-              << out.differing << " differ\n";
     return out;
 }
 
