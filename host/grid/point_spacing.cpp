@@ -1,6 +1,6 @@
 // Stage "point spacing": the median nearest-neighbour distance of a sample of the cloud's points, exact within the
 // search radius, from one pass over the cloud per radius tried; and the coverage spacing, from the points per
-// occupied 25 cm cell.
+// occupied 25 cm cell, counted in hash tables.
 #include "grid/sparse_grid.h"
 
 #include "core/context.h"
@@ -10,7 +10,6 @@
 #include <tbb/blocked_range.h>
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
-#include <tbb/parallel_sort.h>
 
 #include <algorithm>
 #include <cmath>
@@ -35,32 +34,84 @@ uint64_t cellKey(int64_t x, int64_t y, int64_t z) {
     return uint64_t(x & MASK) << 42 | uint64_t(y & MASK) << 21 | uint64_t(z & MASK);
 }
 
+/// The filter of cells near a sample (nearestSpacing): 2^21 bits, 256 KB, a few per cent of them set by 4096 samples.
+constexpr int FILTER_LOG2 = 21;
+constexpr size_t FILTER_BITS = size_t(1) << FILTER_LOG2;
+uint64_t filterBit(uint64_t key) {
+    return (key * 0x9E3779B97F4A7C15ull) >> (64 - FILTER_LOG2);
+}
+
 glm::i64vec3 cellOf(const glm::vec3& p, double inv) {
     return {int64_t(std::floor(double(p.x) * inv)), int64_t(std::floor(double(p.y) * inv)),
             int64_t(std::floor(double(p.z) * inv))};
 }
 
+/// Points per cell key: open addressing with linear probing, grown at half load. UINT64_MAX marks a free entry
+/// (cellKey uses 63 bits).
+class CellCounts {
+  public:
+    CellCounts() : m_keys(1024, FREE), m_counts(1024, 0) {}
+    void add(uint64_t key, uint32_t count = 1) {
+        if (2 * (m_used + 1) > m_keys.size()) grow();
+        const size_t at = slotOf(key);
+        if (m_keys[at] == FREE) {
+            m_keys[at] = key;
+            ++m_used;
+        }
+        m_counts[at] += count;
+    }
+    template <class Fn> void forEach(Fn&& fn) const {
+        for (size_t i = 0; i < m_keys.size(); ++i)
+            if (m_keys[i] != FREE) fn(m_keys[i], m_counts[i]);
+    }
+    size_t size() const { return m_used; }
+
+  private:
+    static constexpr uint64_t FREE = UINT64_MAX;
+    size_t slotOf(uint64_t key) const {
+        const size_t mask = m_keys.size() - 1;
+        size_t at = size_t((key * 0x9E3779B97F4A7C15ull) >> 20) & mask;
+        while (m_keys[at] != FREE && m_keys[at] != key) at = (at + 1) & mask;
+        return at;
+    }
+    void grow() {
+        std::vector<uint64_t> keys(m_keys.size() * 2, FREE);
+        std::vector<uint32_t> counts(keys.size(), 0);
+        keys.swap(m_keys);
+        counts.swap(m_counts);
+        for (size_t i = 0; i < keys.size(); ++i)
+            if (keys[i] != FREE) {
+                const size_t at = slotOf(keys[i]);
+                m_keys[at] = keys[i];
+                m_counts[at] = counts[i];
+            }
+    }
+    std::vector<uint64_t> m_keys;
+    std::vector<uint32_t> m_counts;
+    size_t m_used = 0;
+};
+
 Result<double> coverageSpacing(Context& ctx, const PointCloud& cloud) {
     const size_t n = cloud.size();
-    std::vector<uint64_t> keys(n);
     const double inv = 1.0 / COVER_CELL;
+    // Points per occupied cell, counted per thread in hash tables (a few thousand cells for a building) and merged:
+    // the same counts as grouping the sorted keys, without sorting millions of them.
+    tbb::enumerable_thread_specific<CellCounts> local;
     tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 1 << 15), [&](const tbb::blocked_range<size_t>& r) {
+        CellCounts& counts = local.local();
         for (size_t i = r.begin(); i < r.end(); ++i) {
             const glm::vec3& p = cloud.positions[i];
-            keys[i] = cellKey(int64_t(std::floor(double(p.x) * inv + COVER_PHASE)),
-                              int64_t(std::floor(double(p.y) * inv + COVER_PHASE)),
-                              int64_t(std::floor(double(p.z) * inv + COVER_PHASE)));
+            counts.add(cellKey(int64_t(std::floor(double(p.x) * inv + COVER_PHASE)),
+                               int64_t(std::floor(double(p.y) * inv + COVER_PHASE)),
+                               int64_t(std::floor(double(p.z) * inv + COVER_PHASE))));
         }
     });
-    tbb::parallel_sort(keys.begin(), keys.end());
     if (ctx.isCancelled()) return Error::cancelled();
+    CellCounts all;
+    for (const CellCounts& counts : local) counts.forEach([&](uint64_t key, uint32_t count) { all.add(key, count); });
     std::vector<float> spacing; // per occupied cell: the cell over √(its points), the spacing of a flat patch
-    for (size_t i = 0; i < n;) {
-        size_t j = i;
-        while (j < n && keys[j] == keys[i]) ++j;
-        spacing.push_back(float(COVER_CELL / std::sqrt(double(j - i))));
-        i = j;
-    }
+    spacing.reserve(all.size());
+    all.forEach([&](uint64_t, uint32_t count) { spacing.push_back(float(COVER_CELL / std::sqrt(double(count)))); });
     std::nth_element(spacing.begin(), spacing.begin() + ptrdiff_t(spacing.size() / 2), spacing.end());
     return double(spacing[spacing.size() / 2]);
 }
@@ -76,15 +127,23 @@ Result<double> nearestSpacing(Context& ctx, const PointCloud& cloud, size_t samp
     for (double r = FIRST_RADIUS;; r *= 2) {
         const double inv = 1.0 / r;
         // Every cell within one of a sample's cell lists the sample: a point within r of it lies in one of them.
+        // A bit per hashed cell key where some sample's cells lie: most points lie far from every sample, and one bit
+        // test passes them by without a hash-map lookup.
         std::unordered_map<uint64_t, std::vector<uint32_t>> near;
         near.reserve(m * 27);
+        std::vector<uint64_t> listed(FILTER_BITS / 64, 0);
         for (uint32_t k = 0; k < m; ++k) {
             const glm::vec3& p = cloud.positions[sample[k]];
             if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z)) continue;
             const glm::i64vec3 c = cellOf(p, inv);
             for (int dx = -1; dx <= 1; ++dx)
                 for (int dy = -1; dy <= 1; ++dy)
-                    for (int dz = -1; dz <= 1; ++dz) near[cellKey(c.x + dx, c.y + dy, c.z + dz)].push_back(k);
+                    for (int dz = -1; dz <= 1; ++dz) {
+                        const uint64_t key = cellKey(c.x + dx, c.y + dy, c.z + dz);
+                        near[key].push_back(k);
+                        const uint64_t bit = filterBit(key);
+                        listed[bit >> 6] |= uint64_t(1) << (bit & 63);
+                    }
         }
         const float inf = std::numeric_limits<float>::infinity();
         tbb::enumerable_thread_specific<std::vector<float>> local([&] { return std::vector<float>(m, inf); });
@@ -94,7 +153,9 @@ Result<double> nearestSpacing(Context& ctx, const PointCloud& cloud, size_t samp
                 const glm::vec3& p = cloud.positions[i];
                 if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z)) continue;
                 const glm::i64vec3 c = cellOf(p, inv);
-                const auto it = near.find(cellKey(c.x, c.y, c.z));
+                const uint64_t key = cellKey(c.x, c.y, c.z), bit = filterBit(key);
+                if (!(listed[bit >> 6] >> (bit & 63) & 1)) continue;
+                const auto it = near.find(key);
                 if (it == near.end()) continue;
                 for (const uint32_t k : it->second) {
                     const float d = glm::length(p - cloud.positions[sample[k]]);
