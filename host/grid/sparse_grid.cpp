@@ -10,9 +10,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <memory>
 #include <mutex>
+#include <new>
 #include <type_traits>
+
+#include <sys/mman.h>
 
 namespace host {
 
@@ -40,9 +44,29 @@ struct KeyIndex {
 
 // Scratch arrays of trivial types left uninitialised: every element is written before it is read, and the memset of
 // a value-initialised std::vector (hundreds of MB for tens of millions of points) ran serially ahead of the work.
-template <class T> std::unique_ptr<T[]> uninitialized(size_t n) {
-    static_assert(std::is_trivially_default_constructible_v<T>);
-    return std::unique_ptr<T[]>(new T[n]);
+// Arrays of 16 MB and more are asked for in transparent huge pages (where the kernel grants them on request): the
+// grid's scratch for 7M points is ~300 MB, 70,000 page faults in 4 KB pages, which cost a fifth of the stage's CPU
+// time in a virtual machine; in 2 MB pages they are a few hundred.
+struct FreeDeleter {
+    void operator()(void* p) const { std::free(p); }
+};
+template <class T> using Scratch = std::unique_ptr<T[], FreeDeleter>;
+
+template <class T> Scratch<T> uninitialized(size_t n) {
+    static_assert(std::is_trivially_default_constructible_v<T> && std::is_trivially_destructible_v<T>);
+    const size_t bytes = std::max<size_t>(1, n * sizeof(T));
+    constexpr size_t HUGE_PAGE = size_t(2) << 20;
+    void* p = nullptr;
+#ifdef MADV_HUGEPAGE
+    if (bytes >= 8 * HUGE_PAGE) {
+        const size_t rounded = (bytes + HUGE_PAGE - 1) / HUGE_PAGE * HUGE_PAGE;
+        p = std::aligned_alloc(HUGE_PAGE, rounded);
+        if (p) madvise(p, rounded, MADV_HUGEPAGE); // advice only: 4 KB pages where refused
+    }
+#endif
+    if (!p) p = std::malloc(bytes);
+    if (!p) throw std::bad_alloc();
+    return Scratch<T>(static_cast<T*>(p));
 }
 
 // The key's brick fields (offset-encoded, so monotone in the brick coordinate) and its slot.
@@ -63,7 +87,7 @@ glm::ivec3 voxelOfKey(uint64_t key) {
 // Stable LSD radix sort of `items` by their upper 32 bits, `bits` of them significant, in parallel: per pass each of
 // a fixed set of chunks counts its digits, the counts are scanned digit-major, chunk-minor, and each chunk scatters
 // its items in order, so equal keys keep their order.
-void radixSortUpper(std::unique_ptr<uint64_t[]>& items, size_t n, int bits) {
+void radixSortUpper(Scratch<uint64_t>& items, size_t n, int bits) {
     constexpr int DIGIT = 8, BUCKETS = 1 << DIGIT;
     const size_t chunks = std::max<size_t>(1, std::min<size_t>(64, n / 65536));
     const size_t per = (n + chunks - 1) / chunks;
