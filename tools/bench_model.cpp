@@ -59,7 +59,7 @@ int main(int argc, char** argv) {
          {"no-gpu", "", "only the CPU reference"},
          {"reference-normals", "",
           "also time the normals' straightforward form (estimateNormalsReference) against the pipeline's, alternating "
-          "on the same grid, and count the normals that differ"},
+          "on the same grid, and count the normals that differ; also the pipeline with step 1 one voxel at a time"},
          {"write-cloud", "F", "also write the timed cloud to F (PLY) for tools/bench_model_compare's baselines"}},
         0,
         SIZE_MAX};
@@ -138,8 +138,8 @@ int main(int argc, char** argv) {
         if (!grid) return cli::fail("bench_model", grid.error());
         auto down = host::downsampleVoxels(ctx, cfg.downsample, *grid, cloud);
         if (!down) return cli::fail("bench_model", down.error());
-        std::vector<double> fastT, refT, fastCpu, refCpu;
-        size_t differing = 0;
+        std::vector<double> fastT, refT, fastCpu, refCpu, scalarT, scalarCpu;
+        size_t differing = 0, scalarDiffering = 0;
         for (int rep = 0; rep <= int(*reps); ++rep) {
             double t = host::nowSeconds(), u = cpuSeconds();
             auto ref = host::estimateNormalsReference(ctx, cfg.normals, *grid, *down, cloud.scannerOrigins);
@@ -148,15 +148,27 @@ int main(int argc, char** argv) {
             u = cpuSeconds();
             auto fast = host::estimateNormals(ctx, cfg.normals, *grid, *down, cloud.scannerOrigins);
             const double tf = host::nowSeconds() - t, uf = cpuSeconds() - u;
-            if (!ref || !fast) return cli::fail("bench_model", ref ? fast.error() : ref.error());
-            differing = 0;
-            for (size_t v = 0; v < ref->size(); ++v)
+            // The pipeline with step 1 one voxel at a time (its form without AVX2).
+            const bool was = host::normals_detail::setVectorFit(false);
+            t = host::nowSeconds();
+            u = cpuSeconds();
+            auto scalar = host::estimateNormals(ctx, cfg.normals, *grid, *down, cloud.scannerOrigins);
+            const double ts = host::nowSeconds() - t, us = cpuSeconds() - u;
+            host::normals_detail::setVectorFit(was);
+            if (!ref || !fast || !scalar)
+                return cli::fail("bench_model", !ref ? ref.error() : (!fast ? fast.error() : scalar.error()));
+            differing = scalarDiffering = 0;
+            for (size_t v = 0; v < ref->size(); ++v) {
                 differing += std::memcmp(&(*ref)[v], &(*fast)[v], sizeof(glm::vec3)) != 0;
+                scalarDiffering += std::memcmp(&(*ref)[v], &(*scalar)[v], sizeof(glm::vec3)) != 0;
+            }
             if (rep == 0) continue;
             refT.push_back(tr);
             fastT.push_back(tf);
+            scalarT.push_back(ts);
             refCpu.push_back(ur);
             fastCpu.push_back(uf);
+            scalarCpu.push_back(us);
         }
         auto median = [](std::vector<double> v) {
             std::sort(v.begin(), v.end());
@@ -166,6 +178,11 @@ int main(int argc, char** argv) {
         std::printf("normals, alternating on one grid: reference %.3f s (%.3f CPU s), pipeline %.3f s (%.3f CPU s): "
                     "%.2fx wall, %.2fx CPU; %zu of %zu normals differ\n",
                     r, rc, f, fc, r / f, rc / fc, differing, grid->voxelCount());
+        const double sc = median(scalarT), scc = median(scalarCpu);
+        std::printf("normals, step 1 %s against one voxel at a time: %.3f s (%.3f CPU s) against %.3f s (%.3f CPU s): "
+                    "%.2fx wall, %.2fx CPU; %zu of %zu normals of the latter differ from the reference\n",
+                    host::normals_detail::vectorFitEnabled() ? "eight voxels at a time (AVX2)" : "(no AVX2: scalar)", f,
+                    fc, sc, scc, sc / f, scc / fc, scalarDiffering, grid->voxelCount());
     }
     std::unique_ptr<gpu::Context> vk;
     std::unique_ptr<gpu::VoxelModelKernels> kernels;
