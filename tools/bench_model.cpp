@@ -59,7 +59,7 @@ int main(int argc, char** argv) {
          {"no-gpu", "", "only the CPU reference"},
          {"reference-normals", "",
           "also time the normals' straightforward form (estimateNormalsReference) against the pipeline's, alternating "
-          "on the same grid, and count the normals that differ; also the pipeline with step 1 one voxel at a time"},
+          "on the same grid, and count the normals that differ; also the pipeline with steps 1-2 one voxel at a time"},
          {"write-cloud", "F", "also write the timed cloud to F (PLY) for tools/bench_model_compare's baselines"}},
         0,
         SIZE_MAX};
@@ -148,13 +148,13 @@ int main(int argc, char** argv) {
             u = cpuSeconds();
             auto fast = host::estimateNormals(ctx, cfg.normals, *grid, *down, cloud.scannerOrigins);
             const double tf = host::nowSeconds() - t, uf = cpuSeconds() - u;
-            // The pipeline with step 1 one voxel at a time (its form without AVX2).
-            const bool was = host::normals_detail::setVectorFit(false);
+            // The pipeline with steps 1 and 2 one voxel at a time (its form without AVX2).
+            const bool was = host::normals_detail::setVectorPath(false);
             t = host::nowSeconds();
             u = cpuSeconds();
             auto scalar = host::estimateNormals(ctx, cfg.normals, *grid, *down, cloud.scannerOrigins);
             const double ts = host::nowSeconds() - t, us = cpuSeconds() - u;
-            host::normals_detail::setVectorFit(was);
+            host::normals_detail::setVectorPath(was);
             if (!ref || !fast || !scalar)
                 return cli::fail("bench_model", !ref ? ref.error() : (!fast ? fast.error() : scalar.error()));
             differing = scalarDiffering = 0;
@@ -179,10 +179,11 @@ int main(int argc, char** argv) {
                     "%.2fx wall, %.2fx CPU; %zu of %zu normals differ\n",
                     r, rc, f, fc, r / f, rc / fc, differing, grid->voxelCount());
         const double sc = median(scalarT), scc = median(scalarCpu);
-        std::printf("normals, step 1 %s against one voxel at a time: %.3f s (%.3f CPU s) against %.3f s (%.3f CPU s): "
-                    "%.2fx wall, %.2fx CPU; %zu of %zu normals of the latter differ from the reference\n",
-                    host::normals_detail::vectorFitEnabled() ? "eight voxels at a time (AVX2)" : "(no AVX2: scalar)", f,
-                    fc, sc, scc, sc / f, scc / fc, scalarDiffering, grid->voxelCount());
+        std::printf(
+            "normals, steps 1-2 %s against one voxel at a time: %.3f s (%.3f CPU s) against %.3f s (%.3f CPU s): "
+            "%.2fx wall, %.2fx CPU; %zu of %zu normals of the latter differ from the reference\n",
+            host::normals_detail::vectorPathEnabled() ? "eight voxels at a time (AVX2)" : "(no AVX2: scalar)", f, fc,
+            sc, scc, sc / f, scc / fc, scalarDiffering, grid->voxelCount());
     }
     std::unique_ptr<gpu::Context> vk;
     std::unique_ptr<gpu::VoxelModelKernels> kernels;

@@ -81,11 +81,11 @@ Result<std::vector<glm::vec3>> estimateNormalsReference(Context& ctx, const Norm
                                                         const std::vector<glm::dvec3>& scannerOrigins);
 
 namespace normals_detail {
-/// Whether estimateNormals sums step 1's moments eight voxels at a time (AVX2, where the CPU has it and the switch is
-/// on) or one voxel at a time: the same normals bit for bit. setVectorFit switches it for the whole process (for
-/// tests and benchmarks) and returns what it was.
-bool vectorFitEnabled();
-bool setVectorFit(bool on);
+/// Whether estimateNormals runs steps 1 (the moments and fits) and 2 (the edge repair) eight voxels at a time (AVX2,
+/// where the CPU has it and the switch is on) or one voxel at a time: the same normals bit for bit. setVectorPath
+/// switches it for the whole process (for tests and benchmarks) and returns what it was.
+bool vectorPathEnabled();
+bool setVectorPath(bool on);
 } // namespace normals_detail
 
 /// The free-space rule alone, for the voxels without a station (pts.station == NO_STATION) and with a normal: flips

@@ -21,7 +21,11 @@
 // per (dx, dy); each brick's neighbourhood is loaded once as 24-bit occupancy words of its rows (RowNeighbours), so a
 // voxel's neighbours on a chord are a shift and a mask of one word and each set bit is an occupied neighbour: the
 // empty offsets (two thirds of the sphere on a surface, nine tenths of the wide one) cost nothing, and no branch
-// tests them. normals_reference.cpp looks every offset up one by one and gives the same normals bit for bit.
+// tests them. Where the CPU has AVX2, steps 1 and 2 run eight voxels at a time instead: a row of the brick is the 8
+// lanes, the brick's neighbourhood a dense tile (MomentTile, PlaneTile) in which each offset of the sphere is one load
+// per channel, and every lane runs the scalar path's float operations in its order (an empty offset adds +0 and is
+// never a candidate). normals_reference.cpp looks every offset up one by one; all three give the same normals bit
+// for bit.
 #include "model/normals_fit.h"
 
 #include "core/context.h"
@@ -470,13 +474,151 @@ glm::vec3 repairGathered(const RepairParams& p, const VoxelPlane* planes, int32_
     return glm::vec3(nrm);
 }
 
+#if WALKSCAN_NORMALS_AVX2
+// ── Steps 2 and 3 over eight voxels at once ──────────────────────────────────────────────────────────────────────
+// repairGathered lane by lane: the brick's radius neighbourhood as a dense tile of the VoxelPlane records (8 float
+// channels) and the voxel indices (−1 where empty), in MomentTile's layout. Both passes run over every offset of the
+// radius sphere in the list's order; an empty offset is never a candidate and adds +0 to the weighted sum, so each
+// lane sees the candidates, the choices and the partial sums of repairGathered.
+class PlaneTile {
+  public:
+    explicit PlaneTile(int pad) : m_pad(pad), m_span(BRICK_DIM + 2 * pad), m_index(cells(), -1) {
+        for (auto& ch : m_f) ch.assign(cells(), 0.f);
+    }
+    int offsetOf(glm::ivec3 d, int axis) const {
+        const glm::ivec3 t = permuted(d, axis);
+        return (t.x * m_span + t.y) * m_span + t.z;
+    }
+    int indexOf(glm::ivec3 l) const { return offsetOf(l + m_pad, m_axis); }
+    void load(const RowNeighbours& rows, const VoxelPlane* planes, int axis) {
+        for (const int i : m_written) m_index[size_t(i)] = -1;
+        m_written.clear();
+        m_axis = axis;
+        rows.forEachNear(m_pad, [&](glm::ivec3 l, int32_t u) {
+            const size_t i = size_t(indexOf(l));
+            const VoxelPlane& q = planes[size_t(u)];
+            const float f[8] = {q.centroid.x, q.centroid.y, q.centroid.z, q.sigma,
+                                q.normal.x,   q.normal.y,   q.normal.z,   q.weight};
+            for (int k = 0; k < 8; ++k) m_f[k][i] = f[k];
+            m_index[i] = u;
+            m_written.push_back(int(i));
+        });
+    }
+    /// Channels: 0–2 centroid, 3 σ, 4–6 normal, 7 weight (stale where empty: never used there).
+    const float* channel(int k) const { return m_f[k].data(); }
+    const int32_t* index() const { return m_index.data(); }
+
+  private:
+    size_t cells() const { return size_t(m_span) * size_t(m_span) * size_t(m_span); }
+    int m_pad, m_span, m_axis = 2;
+    std::vector<float> m_f[8];
+    std::vector<int32_t> m_index;
+    std::vector<int> m_written;
+};
+
+// Eight voxels' repair: the chosen candidate (best, −1: none) and the weighted sum of the aligned normals.
+struct alignas(32) LaneRepair {
+    int32_t best[8];
+    float acc[3][8];
+};
+
+// |(cv − q.centroid) · q.normal| where the tile's record at o has a plane, else ∞: as repairGathered (glm::dot sums
+// (x + y) + z).
+__attribute__((target("avx2"))) inline __m256 planeDistance(const PlaneTile& t, int o, __m256 cx, __m256 cy,
+                                                            __m256 cz) {
+    const __m256 dx = _mm256_sub_ps(cx, _mm256_loadu_ps(t.channel(0) + o)),
+                 dy = _mm256_sub_ps(cy, _mm256_loadu_ps(t.channel(1) + o)),
+                 dz = _mm256_sub_ps(cz, _mm256_loadu_ps(t.channel(2) + o));
+    const __m256 dot = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(dx, _mm256_loadu_ps(t.channel(4) + o)),
+                                                   _mm256_mul_ps(dy, _mm256_loadu_ps(t.channel(5) + o))),
+                                     _mm256_mul_ps(dz, _mm256_loadu_ps(t.channel(6) + o)));
+    return _mm256_blendv_ps(_mm256_set1_ps(INFINITY), _mm256_andnot_ps(_mm256_set1_ps(-0.f), dot),
+                            _mm256_cmp_ps(_mm256_loadu_ps(t.channel(3) + o), _mm256_set1_ps(1.f), _CMP_LT_OQ));
+}
+
+__attribute__((target("avx2"))) void laneRepairAvx2(const RepairParams& p, const PlaneTile& t, const VoxelPlane* planes,
+                                                    int base, const int32_t* off, size_t whole, LaneRepair& out) {
+    const float *CX = t.channel(0), *CY = t.channel(1), *CZ = t.channel(2), *SG = t.channel(3), *NX = t.channel(4),
+                *NY = t.channel(5), *NZ = t.channel(6), *WT = t.channel(7);
+    const int32_t* IX = t.index();
+    const __m256 sign = _mm256_set1_ps(-0.f), one = _mm256_set1_ps(1.f), tau = _mm256_set1_ps(p.tau),
+                 dw = _mm256_set1_ps(p.distanceWeight), flat = _mm256_set1_ps(REPAIR_FLATNESS),
+                 zero = _mm256_setzero_ps();
+    const __m256i none = _mm256_set1_epi32(-1);
+    const __m256 cx = _mm256_loadu_ps(CX + base), cy = _mm256_loadu_ps(CY + base), cz = _mm256_loadu_ps(CZ + base);
+    const __m256 selfSigma = _mm256_loadu_ps(SG + base);
+    const __m256i self = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(IX + base));
+    const __m256 own = _mm256_cmp_ps(selfSigma, one, _CMP_LT_OQ);
+    __m256i best = _mm256_blendv_epi8(none, self, _mm256_castps_si256(own));
+    __m256 bestScore = _mm256_blendv_ps(_mm256_set1_ps(1e30f), _mm256_mul_ps(selfSigma, flat), own);
+    for (size_t k = 0; k < whole; ++k) {
+        const int o = base + off[k];
+        const __m256i u = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(IX + o));
+        const __m256 dist = planeDistance(t, o, cx, cy, cz);
+        const __m256 score = _mm256_add_ps(_mm256_mul_ps(dist, dw), _mm256_mul_ps(_mm256_loadu_ps(SG + o), flat));
+        const __m256i occupiedOther = _mm256_andnot_si256(_mm256_cmpeq_epi32(u, self), _mm256_cmpgt_epi32(u, none));
+        const __m256 wins = _mm256_or_ps(_mm256_cmp_ps(score, bestScore, _CMP_LT_OQ),
+                                         _mm256_and_ps(_mm256_cmp_ps(score, bestScore, _CMP_EQ_OQ),
+                                                       _mm256_castsi256_ps(_mm256_cmpgt_epi32(best, u))));
+        const __m256 better = _mm256_and_ps(_mm256_and_ps(_mm256_castsi256_ps(occupiedOther), wins),
+                                            _mm256_cmp_ps(dist, tau, _CMP_LE_OQ));
+        best = _mm256_blendv_epi8(best, u, _mm256_castps_si256(better));
+        bestScore = _mm256_blendv_ps(bestScore, score, better);
+    }
+    _mm256_store_si256(reinterpret_cast<__m256i*>(out.best), best);
+    alignas(32) float ref[3][8];
+    for (int w = 0; w < 8; ++w) {
+        const glm::vec3 n = out.best[w] >= 0 ? planes[size_t(out.best[w])].normal : glm::vec3(0.f);
+        ref[0][w] = n.x;
+        ref[1][w] = n.y;
+        ref[2][w] = n.z;
+    }
+    const __m256 rx = _mm256_load_ps(ref[0]), ry = _mm256_load_ps(ref[1]), rz = _mm256_load_ps(ref[2]);
+    const __m256 cosLimit = _mm256_set1_ps(REPAIR_COS);
+    __m256 ax = zero, ay = zero, az = zero;
+    for (size_t k = 0; k < whole; ++k) {
+        const int o = base + off[k];
+        const __m256i u = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(IX + o));
+        const __m256 dist = planeDistance(t, o, cx, cy, cz);
+        const __m256 nx = _mm256_loadu_ps(NX + o), ny = _mm256_loadu_ps(NY + o), nz = _mm256_loadu_ps(NZ + o);
+        const __m256 align =
+            _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(nx, rx), _mm256_mul_ps(ny, ry)), _mm256_mul_ps(nz, rz));
+        const __m256 take = _mm256_and_ps(
+            _mm256_and_ps(_mm256_castsi256_ps(_mm256_cmpgt_epi32(u, none)), _mm256_cmp_ps(dist, tau, _CMP_LE_OQ)),
+            _mm256_cmp_ps(_mm256_andnot_ps(sign, align), cosLimit, _CMP_NLT_UQ)); // !(|a| < cos)
+        const __m256 wt = _mm256_loadu_ps(WT + o);
+        const __m256 w = _mm256_blendv_ps(wt, _mm256_xor_ps(wt, sign), _mm256_cmp_ps(align, zero, _CMP_LT_OQ));
+        ax = _mm256_add_ps(ax, _mm256_and_ps(_mm256_mul_ps(w, nx), take));
+        ay = _mm256_add_ps(ay, _mm256_and_ps(_mm256_mul_ps(w, ny), take));
+        az = _mm256_add_ps(az, _mm256_and_ps(_mm256_mul_ps(w, nz), take));
+    }
+    _mm256_store_ps(out.acc[0], ax);
+    _mm256_store_ps(out.acc[1], ay);
+    _mm256_store_ps(out.acc[2], az);
+}
+
+// repairGathered's ending for one lane of laneRepairAvx2.
+glm::vec3 finishRepair(const RepairParams& p, const VoxelPlane* planes, int32_t v, const glm::dvec3* scanner,
+                       const LaneRepair& r, int w) {
+    const VoxelPlane& self = planes[size_t(v)];
+    if (!(self.sigma < 1.f) && !p.refinedEdges) return glm::vec3(0.f);
+    const int32_t best = r.best[w];
+    if (best < 0) return glm::vec3(0.f);
+    glm::vec3 acc(r.acc[0][w], r.acc[1][w], r.acc[2][w]);
+    if (acc == glm::vec3(0.f)) acc = planes[size_t(best)].normal;
+    glm::dvec3 nrm = glm::normalize(glm::dvec3(acc));
+    if (scanner && glm::dot(nrm, *scanner - glm::dvec3(self.centroid)) < 0) nrm = -nrm;
+    return glm::vec3(nrm);
+}
+#endif
+
 } // namespace
 
 namespace {
 std::atomic<bool> g_vectorPath{true};
 } // namespace
 
-bool normals_detail::vectorFitEnabled() {
+bool normals_detail::vectorPathEnabled() {
 #if WALKSCAN_NORMALS_AVX2
     static const bool avx2 = __builtin_cpu_supports("avx2");
     return avx2 && g_vectorPath.load(std::memory_order_relaxed);
@@ -485,7 +627,7 @@ bool normals_detail::vectorFitEnabled() {
 #endif
 }
 
-bool normals_detail::setVectorFit(bool on) {
+bool normals_detail::setVectorPath(bool on) {
     return g_vectorPath.exchange(on);
 }
 
@@ -520,7 +662,7 @@ Result<std::vector<glm::vec3>> estimateNormals(Context& ctx, const NormalsConfig
     // 1. PCA over the chords of each part.
     const FitParams fp{unsigned(cfg.minNeighbours), float(cfg.minSpread), inner < whole, whole < wide.size()};
     std::unique_ptr<VoxelPlane[]> planes(new VoxelPlane[nv]); // every voxel's record is written in step 1
-    if (vectorFitEnabled()) {
+    if (vectorPathEnabled()) {
 #if WALKSCAN_NORMALS_AVX2
         // Eight voxels at a time over the radius sphere (MomentTile); the wide shell, where a voxel needs it, one
         // voxel at a time over the rows, continuing its lane's moments.
@@ -582,17 +724,52 @@ Result<std::vector<glm::vec3>> estimateNormals(Context& ctx, const NormalsConfig
     const float tau = float(0.5 * h);
     const RepairParams rp{tau, cfg.refinedEdges ? 1.f / tau : 0.f, cfg.refinedEdges};
     std::vector<glm::vec3> normals(nv);
-    tbb::enumerable_thread_specific<RepairScratch> scratch([&] { return RepairScratch(whole); });
-    forEachVoxelByRows(ctx, grid, masks, R, 0.6, 1.0, [&](int32_t v, glm::ivec3 l, const RowNeighbours& rows) {
-        RepairScratch& s = scratch.local();
-        size_t n = 0;
-        auto collect = [&](int32_t u) { s.voxel[n++] = u; };
-        rows.forEach(chords[INNER], l, collect);
-        rows.forEach(chords[SHELL], l, collect);
-        const uint16_t st = pts.station[size_t(v)];
-        const glm::dvec3* scanner = st != NO_STATION && st < scannersLocal.size() ? &scannersLocal[st] : nullptr;
-        normals[size_t(v)] = repairGathered(rp, planes.get(), v, scanner, s, n);
-    });
+    if (vectorPathEnabled()) {
+#if WALKSCAN_NORMALS_AVX2
+        tbb::enumerable_thread_specific<PlaneTile> tiles([&] { return PlaneTile(R); });
+        const PlaneTile layout(R);
+        std::vector<int32_t> steps[3];
+        for (int a = 0; a < 3; ++a)
+            for (size_t k = 0; k < whole; ++k) steps[a].push_back(layout.offsetOf(wide[k], a));
+        const BrickTable& bt = grid.bricks;
+        forEachBrickByRows(ctx, grid, masks, R, 0.6, 1.0, [&](int32_t b, const RowNeighbours& rows) {
+            PlaneTile& tile = tiles.local();
+            const uint8_t* bm = &masks[size_t(b) * 64];
+            const int axis = laneAxis(bm);
+            tile.load(rows, planes.get(), axis);
+            const int32_t* own = bt.brickSlots(b);
+            LaneRepair lr;
+            for (int p = 0; p < BRICK_DIM; ++p)
+                for (int q = 0; q < BRICK_DIM; ++q) {
+                    unsigned lanes = laneBits(bm, axis, p, q);
+                    if (!lanes) continue;
+                    laneRepairAvx2(rp, tile, planes.get(), tile.indexOf(unpermuted(p, q, 0, axis)), steps[axis].data(),
+                                   whole, lr);
+                    while (lanes) {
+                        const int w = __builtin_ctz(lanes);
+                        lanes &= lanes - 1;
+                        const int32_t v = own[BrickTable::slotOf(unpermuted(p, q, w, axis))];
+                        const uint16_t st = pts.station[size_t(v)];
+                        const glm::dvec3* scanner =
+                            st != NO_STATION && st < scannersLocal.size() ? &scannersLocal[st] : nullptr;
+                        normals[size_t(v)] = finishRepair(rp, planes.get(), v, scanner, lr, w);
+                    }
+                }
+        });
+#endif
+    } else {
+        tbb::enumerable_thread_specific<RepairScratch> scratch([&] { return RepairScratch(whole); });
+        forEachVoxelByRows(ctx, grid, masks, R, 0.6, 1.0, [&](int32_t v, glm::ivec3 l, const RowNeighbours& rows) {
+            RepairScratch& s = scratch.local();
+            size_t n = 0;
+            auto collect = [&](int32_t u) { s.voxel[n++] = u; };
+            rows.forEach(chords[INNER], l, collect);
+            rows.forEach(chords[SHELL], l, collect);
+            const uint16_t st = pts.station[size_t(v)];
+            const glm::dvec3* scanner = st != NO_STATION && st < scannersLocal.size() ? &scannersLocal[st] : nullptr;
+            normals[size_t(v)] = repairGathered(rp, planes.get(), v, scanner, s, n);
+        });
+    }
     if (ctx.isCancelled()) return Error::cancelled();
     orientByFreeSpace(cfg, grid, pts, normals);
     return normals;

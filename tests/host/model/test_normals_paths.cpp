@@ -36,11 +36,11 @@ Comparison compareNormals(const host::PointCloud& cloud, double voxel, const hos
     if (!ref.ok()) return out;
     out.voxels = ref->size();
     for (size_t v = 0; v < out.voxels; ++v) out.defined += (*ref)[v] != glm::vec3(0.f);
-    // Both forms of step 1: eight voxels at a time (AVX2, where the CPU has it) and one at a time.
+    // Both forms of steps 1 and 2: eight voxels at a time (AVX2, where the CPU has it) and one at a time.
     for (const bool vector : {true, false}) {
-        const bool was = host::normals_detail::setVectorFit(vector);
+        const bool was = host::normals_detail::setVectorPath(vector);
         auto fast = host::estimateNormals(ctx, ncfg, *grid, *down, cloud.scannerOrigins);
-        host::normals_detail::setVectorFit(was);
+        host::normals_detail::setVectorPath(was);
         EXPECT_TRUE(fast.ok());
         if (!fast.ok()) return out;
         EXPECT_EQ(fast->size(), ref->size());
@@ -48,8 +48,8 @@ Comparison compareNormals(const host::PointCloud& cloud, double voxel, const hos
         for (size_t v = 0; v < out.voxels && v < fast->size(); ++v)
             differing += std::memcmp(&(*ref)[v], &(*fast)[v], sizeof(glm::vec3)) != 0;
         std::cout << cloud.source << " at " << voxel << " m, "
-                  << (vector && host::normals_detail::vectorFitEnabled() ? "vector" : "scalar")
-                  << " step 1: " << out.voxels << " voxels, " << out.defined << " normals, " << differing
+                  << (vector && host::normals_detail::vectorPathEnabled() ? "vector" : "scalar")
+                  << " steps 1-2: " << out.voxels << " voxels, " << out.defined << " normals, " << differing
                   << " differ\n";
         out.differing += differing;
     }
