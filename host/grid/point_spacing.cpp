@@ -70,11 +70,13 @@ class CellCounts {
     static constexpr uint64_t FREE = UINT64_MAX;
     size_t slotOf(uint64_t key) const {
         const size_t mask = m_keys.size() - 1;
-        size_t at = size_t((key * 0x9E3779B97F4A7C15ull) >> 20) & mask;
+        // The product's top bits: its low ones do not depend on the key's high bits (the cell's x).
+        size_t at = size_t((key * 0x9E3779B97F4A7C15ull) >> (64 - m_log2));
         while (m_keys[at] != FREE && m_keys[at] != key) at = (at + 1) & mask;
         return at;
     }
     void grow() {
+        ++m_log2;
         std::vector<uint64_t> keys(m_keys.size() * 2, FREE);
         std::vector<uint32_t> counts(keys.size(), 0);
         keys.swap(m_keys);
@@ -89,6 +91,7 @@ class CellCounts {
     std::vector<uint64_t> m_keys;
     std::vector<uint32_t> m_counts;
     size_t m_used = 0;
+    int m_log2 = 10; // m_keys.size() = 2^m_log2
 };
 
 Result<double> coverageSpacing(Context& ctx, const PointCloud& cloud) {
