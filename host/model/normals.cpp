@@ -385,7 +385,7 @@ __attribute__((target("avx2"))) void laneMomentsAvx2(const MomentTile& t, int ba
     for (int part = 0; part < 2; ++part) {
         for (const size_t end = part == 0 ? inner : whole; k < end; ++k) {
             const int o = base + off[k];
-            const __m256i occ = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(O + o));
+            const __m256i occ = _mm256_loadu_si256(reinterpret_cast<const __m256i_u*>(O + o));
             const __m256 m = _mm256_castsi256_ps(occ);
             const __m256 ex = _mm256_and_ps(_mm256_sub_ps(_mm256_loadu_ps(X + o), cx), m);
             const __m256 ey = _mm256_and_ps(_mm256_sub_ps(_mm256_loadu_ps(Y + o), cy), m);
@@ -411,7 +411,7 @@ __attribute__((target("avx2"))) void laneMomentsAvx2(const MomentTile& t, int ba
         _mm256_store_ps(lm.v[6], sx);
         _mm256_store_ps(lm.v[7], sy);
         _mm256_store_ps(lm.v[8], sz);
-        _mm256_store_si256(reinterpret_cast<__m256i*>(lm.count), n);
+        _mm256_storeu_si256(reinterpret_cast<__m256i_u*>(lm.count), n);
     }
 }
 #endif
@@ -547,13 +547,13 @@ __attribute__((target("avx2"))) void laneRepairAvx2(const RepairParams& p, const
     const __m256i none = _mm256_set1_epi32(-1);
     const __m256 cx = _mm256_loadu_ps(CX + base), cy = _mm256_loadu_ps(CY + base), cz = _mm256_loadu_ps(CZ + base);
     const __m256 selfSigma = _mm256_loadu_ps(SG + base);
-    const __m256i self = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(IX + base));
+    const __m256i self = _mm256_loadu_si256(reinterpret_cast<const __m256i_u*>(IX + base));
     const __m256 own = _mm256_cmp_ps(selfSigma, one, _CMP_LT_OQ);
     __m256i best = _mm256_blendv_epi8(none, self, _mm256_castps_si256(own));
     __m256 bestScore = _mm256_blendv_ps(_mm256_set1_ps(1e30f), _mm256_mul_ps(selfSigma, flat), own);
     for (size_t k = 0; k < whole; ++k) {
         const int o = base + off[k];
-        const __m256i u = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(IX + o));
+        const __m256i u = _mm256_loadu_si256(reinterpret_cast<const __m256i_u*>(IX + o));
         const __m256 dist = planeDistance(t, o, cx, cy, cz);
         const __m256 score = _mm256_add_ps(_mm256_mul_ps(dist, dw), _mm256_mul_ps(_mm256_loadu_ps(SG + o), flat));
         const __m256i occupiedOther = _mm256_andnot_si256(_mm256_cmpeq_epi32(u, self), _mm256_cmpgt_epi32(u, none));
@@ -565,7 +565,7 @@ __attribute__((target("avx2"))) void laneRepairAvx2(const RepairParams& p, const
         best = _mm256_blendv_epi8(best, u, _mm256_castps_si256(better));
         bestScore = _mm256_blendv_ps(bestScore, score, better);
     }
-    _mm256_store_si256(reinterpret_cast<__m256i*>(out.best), best);
+    _mm256_storeu_si256(reinterpret_cast<__m256i_u*>(out.best), best);
     alignas(32) float ref[3][8];
     for (int w = 0; w < 8; ++w) {
         const glm::vec3 n = out.best[w] >= 0 ? planes[size_t(out.best[w])].normal : glm::vec3(0.f);
@@ -578,7 +578,7 @@ __attribute__((target("avx2"))) void laneRepairAvx2(const RepairParams& p, const
     __m256 ax = zero, ay = zero, az = zero;
     for (size_t k = 0; k < whole; ++k) {
         const int o = base + off[k];
-        const __m256i u = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(IX + o));
+        const __m256i u = _mm256_loadu_si256(reinterpret_cast<const __m256i_u*>(IX + o));
         const __m256 dist = planeDistance(t, o, cx, cy, cz);
         const __m256 nx = _mm256_loadu_ps(NX + o), ny = _mm256_loadu_ps(NY + o), nz = _mm256_loadu_ps(NZ + o);
         const __m256 align =
