@@ -21,7 +21,11 @@
 // per (dx, dy); each brick's neighbourhood is loaded once as 24-bit occupancy words of its rows (RowNeighbours), so a
 // voxel's neighbours on a chord are a shift and a mask of one word and each set bit is an occupied neighbour: the
 // empty offsets (two thirds of the sphere on a surface, nine tenths of the wide one) cost nothing, and no branch
-// tests them. normals_reference.cpp looks every offset up one by one and gives the same normals bit for bit.
+// tests them. Where the CPU has AVX2, steps 1 and 2 run eight voxels at a time instead: a row of the brick is the 8
+// lanes, the brick's neighbourhood a dense tile (MomentTile, PlaneTile) in which each offset of the sphere is one load
+// per channel, and every lane runs the scalar path's float operations in its order (an empty offset adds +0 and is
+// never a candidate). normals_reference.cpp looks every offset up one by one; all three give the same normals bit
+// for bit.
 #include "model/normals_fit.h"
 
 #include "core/context.h"
@@ -34,6 +38,13 @@
 #include <cmath>
 #include <glm/vector_relational.hpp>
 #include <memory>
+
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+#define WALKSCAN_NORMALS_AVX2 1
+#include <immintrin.h>
+#else
+#define WALKSCAN_NORMALS_AVX2 0
+#endif
 
 namespace host {
 
@@ -213,6 +224,23 @@ class RowNeighbours {
         }
     }
 
+    /// Calls visit(local, u) for every occupied voxel u within `reach` (≤ the pad) of the brick, local in
+    /// [−reach, 8 + reach)³.
+    template <class Visit> void forEachNear(int reach, Visit&& visit) const {
+        const uint32_t keep = (uint32_t(1) << (BRICK_DIM + 2 * reach)) - 1;
+        for (int x = -reach; x < BRICK_DIM + reach; ++x)
+            for (int y = -reach; y < BRICK_DIM + reach; ++y) {
+                const size_t r = size_t((x + m_pad) * m_span + (y + m_pad));
+                uint32_t bits = (m_bits[r] >> (BRICK_DIM - reach)) & keep; // bit j: z = j − reach
+                while (bits) {
+                    const int j = __builtin_ctz(bits);
+                    bits &= bits - 1;
+                    const int zi = j + BRICK_DIM - reach; // z + 8
+                    visit(glm::ivec3(x, y, j - reach), m_rows[r * 3 + size_t(zi >> 3)][zi & 7]);
+                }
+            }
+    }
+
   private:
     const BrickTable* m_table;
     const std::vector<uint8_t>* m_masks;
@@ -221,9 +249,9 @@ class RowNeighbours {
     std::vector<const int32_t*> m_rows;
 };
 
-// Runs fn(voxel, localCoord, rows) for every voxel, in parallel over bricks, reporting progress.
+// Runs fn(brick, rows) for every brick, rows loaded around it, in parallel over bricks, reporting progress.
 template <class Fn>
-void forEachVoxelByRows(Context& ctx, const SparseGrid& grid, const std::vector<uint8_t>& masks, int pad,
+void forEachBrickByRows(Context& ctx, const SparseGrid& grid, const std::vector<uint8_t>& masks, int pad,
                         double progressFrom, double progressTo, Fn&& fn) {
     const BrickTable& bt = grid.bricks;
     const size_t nBricks = bt.origins.size();
@@ -233,14 +261,160 @@ void forEachVoxelByRows(Context& ctx, const SparseGrid& grid, const std::vector<
         RowNeighbours rows(bt, masks, pad);
         for (size_t b = r.begin(); b < r.end(); ++b) {
             rows.load(int32_t(b));
-            const int32_t* own = bt.brickSlots(int32_t(b));
-            for (int s = 0; s < BRICK_VOXELS; ++s)
-                if (own[s] != EMPTY_SLOT) fn(own[s], BrickNeighbours::localOfSlot(s), rows);
+            fn(int32_t(b), rows);
         }
         const size_t d = done.fetch_add(r.size()) + r.size();
         ctx.progress("normals", progressFrom + (progressTo - progressFrom) * double(d) / double(nBricks));
     });
 }
+
+// Runs fn(voxel, localCoord, rows) for every voxel, in parallel over bricks, reporting progress.
+template <class Fn>
+void forEachVoxelByRows(Context& ctx, const SparseGrid& grid, const std::vector<uint8_t>& masks, int pad,
+                        double progressFrom, double progressTo, Fn&& fn) {
+    forEachBrickByRows(ctx, grid, masks, pad, progressFrom, progressTo, [&](int32_t b, const RowNeighbours& rows) {
+        const int32_t* own = grid.bricks.brickSlots(b);
+        for (int s = 0; s < BRICK_VOXELS; ++s)
+            if (own[s] != EMPTY_SLOT) fn(own[s], BrickNeighbours::localOfSlot(s), rows);
+    });
+}
+
+#if WALKSCAN_NORMALS_AVX2
+// ── Step 1 over eight voxels at once ─────────────────────────────────────────────────────────────────────────────
+// A brick's neighbourhood within the radius as a dense tile of centroids and occupancy, laid out with one axis
+// innermost (the lane axis): a row of the brick along that axis is the 8 lanes of a vector, and each offset of the
+// sphere is one unaligned load of 8 neighbours per channel, an empty one masked to +0. The lane axis is the one with
+// the fewest rows holding a voxel (along a floor x or y, along a wall one of the wall's), so the lanes are mostly full.
+// Coordinates in the tile are permuted to (p, q, w): the two other axes, then the lane axis.
+glm::ivec3 permuted(glm::ivec3 d, int axis) {
+    return axis == 2 ? d : (axis == 1 ? glm::ivec3(d.x, d.z, d.y) : glm::ivec3(d.y, d.z, d.x));
+}
+glm::ivec3 unpermuted(int p, int q, int w, int axis) {
+    return axis == 2 ? glm::ivec3(p, q, w) : (axis == 1 ? glm::ivec3(p, w, q) : glm::ivec3(w, p, q));
+}
+
+// The lane axis of a brick from its row masks (brickRowMasks: byte x·8 + y, bit z).
+int laneAxis(const uint8_t* bm) {
+    int rows[3] = {0, 0, 0};
+    for (int i = 0; i < 64; ++i) rows[2] += bm[i] != 0;
+    for (int a = 0; a < 8; ++a) {
+        unsigned alongY = 0, alongX = 0;
+        for (int b = 0; b < 8; ++b) {
+            alongY |= bm[a * 8 + b]; // x = a: the z of rows along y
+            alongX |= bm[b * 8 + a]; // y = a: the z of rows along x
+        }
+        rows[1] += __builtin_popcount(alongY);
+        rows[0] += __builtin_popcount(alongX);
+    }
+    return rows[2] <= rows[0] && rows[2] <= rows[1] ? 2 : (rows[1] <= rows[0] ? 1 : 0);
+}
+
+// The occupied lanes (bit w) of the brick's row (p, q) along the lane axis.
+unsigned laneBits(const uint8_t* bm, int axis, int p, int q) {
+    if (axis == 2) return bm[p * 8 + q];
+    unsigned bits = 0;
+    for (int w = 0; w < 8; ++w) bits |= unsigned((axis == 1 ? bm[p * 8 + w] : bm[w * 8 + p]) >> q & 1) << w;
+    return bits;
+}
+
+class MomentTile {
+  public:
+    explicit MomentTile(int pad)
+        : m_pad(pad), m_span(BRICK_DIM + 2 * pad), m_x(cells(), 0.f), m_y(cells(), 0.f), m_z(cells(), 0.f),
+          m_occ(cells(), 0) {}
+
+    /// The tile index step of offset d for lane axis `axis`.
+    int offsetOf(glm::ivec3 d, int axis) const {
+        const glm::ivec3 t = permuted(d, axis);
+        return (t.x * m_span + t.y) * m_span + t.z;
+    }
+    /// The tile index of brick-local coordinate l (each in [−pad, 8 + pad)).
+    int indexOf(glm::ivec3 l) const { return offsetOf(l + m_pad, m_axis); }
+
+    void load(const RowNeighbours& rows, const glm::vec3* c, int axis) {
+        for (const int i : m_written) m_occ[size_t(i)] = 0;
+        m_written.clear();
+        m_axis = axis;
+        rows.forEachNear(m_pad, [&](glm::ivec3 l, int32_t u) {
+            const int i = indexOf(l);
+            m_x[size_t(i)] = c[size_t(u)].x;
+            m_y[size_t(i)] = c[size_t(u)].y;
+            m_z[size_t(i)] = c[size_t(u)].z;
+            m_occ[size_t(i)] = -1;
+            m_written.push_back(i);
+        });
+    }
+    const float* x() const { return m_x.data(); }
+    const float* y() const { return m_y.data(); }
+    const float* z() const { return m_z.data(); }
+    const int32_t* occupied() const { return m_occ.data(); } ///< −1 (all bits set) where a voxel lies, else 0
+
+  private:
+    size_t cells() const { return size_t(m_span) * size_t(m_span) * size_t(m_span); }
+    int m_pad, m_span, m_axis = 2;
+    std::vector<float> m_x, m_y, m_z; // stale where not occupied: always masked
+    std::vector<int32_t> m_occ;
+    std::vector<int> m_written;
+};
+
+// Eight voxels' moments (Moments: m[0..5], sum) after the inner sphere and after the whole one, lane by lane.
+struct alignas(32) LaneMoments {
+    float v[9][8]; // m[0..5], sum.x, sum.y, sum.z
+    int32_t count[8];
+
+    Moments lane(int w) const {
+        Moments mo;
+        for (int j = 0; j < 6; ++j) mo.m[j] = v[j][w];
+        mo.sum = glm::vec3(v[6][w], v[7][w], v[8][w]);
+        mo.count = unsigned(count[w]);
+        return mo;
+    }
+};
+
+// Moments::add for the 8 voxels of the tile row at `base` over offsets [0, whole), the sums stored after `inner` and
+// after `whole`: per lane the same float operations in the same order (multiplications and additions apart: no FMA,
+// which would round once where the scalar path rounds twice).
+__attribute__((target("avx2"))) void laneMomentsAvx2(const MomentTile& t, int base, const int32_t* off, size_t inner,
+                                                     size_t whole, LaneMoments out[2]) {
+    const float *X = t.x(), *Y = t.y(), *Z = t.z();
+    const int32_t* O = t.occupied();
+    const __m256 cx = _mm256_loadu_ps(X + base), cy = _mm256_loadu_ps(Y + base), cz = _mm256_loadu_ps(Z + base);
+    __m256 xx = _mm256_setzero_ps(), xy = xx, xz = xx, yy = xx, yz = xx, zz = xx, sx = xx, sy = xx, sz = xx;
+    __m256i n = _mm256_setzero_si256();
+    size_t k = 0;
+    for (int part = 0; part < 2; ++part) {
+        for (const size_t end = part == 0 ? inner : whole; k < end; ++k) {
+            const int o = base + off[k];
+            const __m256i occ = _mm256_loadu_si256(reinterpret_cast<const __m256i_u*>(O + o));
+            const __m256 m = _mm256_castsi256_ps(occ);
+            const __m256 ex = _mm256_and_ps(_mm256_sub_ps(_mm256_loadu_ps(X + o), cx), m);
+            const __m256 ey = _mm256_and_ps(_mm256_sub_ps(_mm256_loadu_ps(Y + o), cy), m);
+            const __m256 ez = _mm256_and_ps(_mm256_sub_ps(_mm256_loadu_ps(Z + o), cz), m);
+            sx = _mm256_add_ps(sx, ex);
+            sy = _mm256_add_ps(sy, ey);
+            sz = _mm256_add_ps(sz, ez);
+            xx = _mm256_add_ps(xx, _mm256_mul_ps(ex, ex));
+            xy = _mm256_add_ps(xy, _mm256_mul_ps(ex, ey));
+            xz = _mm256_add_ps(xz, _mm256_mul_ps(ex, ez));
+            yy = _mm256_add_ps(yy, _mm256_mul_ps(ey, ey));
+            yz = _mm256_add_ps(yz, _mm256_mul_ps(ey, ez));
+            zz = _mm256_add_ps(zz, _mm256_mul_ps(ez, ez));
+            n = _mm256_sub_epi32(n, occ);
+        }
+        LaneMoments& lm = out[part];
+        _mm256_store_ps(lm.v[0], xx);
+        _mm256_store_ps(lm.v[1], xy);
+        _mm256_store_ps(lm.v[2], xz);
+        _mm256_store_ps(lm.v[3], yy);
+        _mm256_store_ps(lm.v[4], yz);
+        _mm256_store_ps(lm.v[5], zz);
+        _mm256_store_ps(lm.v[6], sx);
+        _mm256_store_ps(lm.v[7], sy);
+        _mm256_store_ps(lm.v[8], sz);
+        _mm256_storeu_si256(reinterpret_cast<__m256i_u*>(lm.count), n);
+    }
+}
+#endif
 
 // What the edge repair reads of a neighbour, in one 32-byte record: its centroid, its PCA plane (normal, σ; σ = 1 and
 // n = 0 where it has none) and the repair's weight 1 / (σ + ε)², computed once per voxel instead of once per visit.
@@ -300,7 +474,162 @@ glm::vec3 repairGathered(const RepairParams& p, const VoxelPlane* planes, int32_
     return glm::vec3(nrm);
 }
 
+#if WALKSCAN_NORMALS_AVX2
+// ── Steps 2 and 3 over eight voxels at once ──────────────────────────────────────────────────────────────────────
+// repairGathered lane by lane: the brick's radius neighbourhood as a dense tile of the VoxelPlane records (8 float
+// channels) and the voxel indices (−1 where empty), in MomentTile's layout. Both passes run over every offset of the
+// radius sphere in the list's order; an empty offset is never a candidate and adds +0 to the weighted sum, so each
+// lane sees the candidates, the choices and the partial sums of repairGathered.
+class PlaneTile {
+  public:
+    explicit PlaneTile(int pad) : m_pad(pad), m_span(BRICK_DIM + 2 * pad), m_index(cells(), -1) {
+        for (auto& ch : m_f) ch.assign(cells(), 0.f);
+    }
+    int offsetOf(glm::ivec3 d, int axis) const {
+        const glm::ivec3 t = permuted(d, axis);
+        return (t.x * m_span + t.y) * m_span + t.z;
+    }
+    int indexOf(glm::ivec3 l) const { return offsetOf(l + m_pad, m_axis); }
+    void load(const RowNeighbours& rows, const VoxelPlane* planes, int axis) {
+        for (const int i : m_written) m_index[size_t(i)] = -1;
+        m_written.clear();
+        m_axis = axis;
+        rows.forEachNear(m_pad, [&](glm::ivec3 l, int32_t u) {
+            const size_t i = size_t(indexOf(l));
+            const VoxelPlane& q = planes[size_t(u)];
+            const float f[8] = {q.centroid.x, q.centroid.y, q.centroid.z, q.sigma,
+                                q.normal.x,   q.normal.y,   q.normal.z,   q.weight};
+            for (int k = 0; k < 8; ++k) m_f[k][i] = f[k];
+            m_index[i] = u;
+            m_written.push_back(int(i));
+        });
+    }
+    /// Channels: 0–2 centroid, 3 σ, 4–6 normal, 7 weight (stale where empty: never used there).
+    const float* channel(int k) const { return m_f[k].data(); }
+    const int32_t* index() const { return m_index.data(); }
+
+  private:
+    size_t cells() const { return size_t(m_span) * size_t(m_span) * size_t(m_span); }
+    int m_pad, m_span, m_axis = 2;
+    std::vector<float> m_f[8];
+    std::vector<int32_t> m_index;
+    std::vector<int> m_written;
+};
+
+// Eight voxels' repair: the chosen candidate (best, −1: none) and the weighted sum of the aligned normals.
+struct alignas(32) LaneRepair {
+    int32_t best[8];
+    float acc[3][8];
+};
+
+// |(cv − q.centroid) · q.normal| where the tile's record at o has a plane, else ∞: as repairGathered (glm::dot sums
+// (x + y) + z).
+__attribute__((target("avx2"))) inline __m256 planeDistance(const PlaneTile& t, int o, __m256 cx, __m256 cy,
+                                                            __m256 cz) {
+    const __m256 dx = _mm256_sub_ps(cx, _mm256_loadu_ps(t.channel(0) + o)),
+                 dy = _mm256_sub_ps(cy, _mm256_loadu_ps(t.channel(1) + o)),
+                 dz = _mm256_sub_ps(cz, _mm256_loadu_ps(t.channel(2) + o));
+    const __m256 dot = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(dx, _mm256_loadu_ps(t.channel(4) + o)),
+                                                   _mm256_mul_ps(dy, _mm256_loadu_ps(t.channel(5) + o))),
+                                     _mm256_mul_ps(dz, _mm256_loadu_ps(t.channel(6) + o)));
+    return _mm256_blendv_ps(_mm256_set1_ps(INFINITY), _mm256_andnot_ps(_mm256_set1_ps(-0.f), dot),
+                            _mm256_cmp_ps(_mm256_loadu_ps(t.channel(3) + o), _mm256_set1_ps(1.f), _CMP_LT_OQ));
+}
+
+__attribute__((target("avx2"))) void laneRepairAvx2(const RepairParams& p, const PlaneTile& t, const VoxelPlane* planes,
+                                                    int base, const int32_t* off, size_t whole, LaneRepair& out) {
+    const float *CX = t.channel(0), *CY = t.channel(1), *CZ = t.channel(2), *SG = t.channel(3), *NX = t.channel(4),
+                *NY = t.channel(5), *NZ = t.channel(6), *WT = t.channel(7);
+    const int32_t* IX = t.index();
+    const __m256 sign = _mm256_set1_ps(-0.f), one = _mm256_set1_ps(1.f), tau = _mm256_set1_ps(p.tau),
+                 dw = _mm256_set1_ps(p.distanceWeight), flat = _mm256_set1_ps(REPAIR_FLATNESS),
+                 zero = _mm256_setzero_ps();
+    const __m256i none = _mm256_set1_epi32(-1);
+    const __m256 cx = _mm256_loadu_ps(CX + base), cy = _mm256_loadu_ps(CY + base), cz = _mm256_loadu_ps(CZ + base);
+    const __m256 selfSigma = _mm256_loadu_ps(SG + base);
+    const __m256i self = _mm256_loadu_si256(reinterpret_cast<const __m256i_u*>(IX + base));
+    const __m256 own = _mm256_cmp_ps(selfSigma, one, _CMP_LT_OQ);
+    __m256i best = _mm256_blendv_epi8(none, self, _mm256_castps_si256(own));
+    __m256 bestScore = _mm256_blendv_ps(_mm256_set1_ps(1e30f), _mm256_mul_ps(selfSigma, flat), own);
+    for (size_t k = 0; k < whole; ++k) {
+        const int o = base + off[k];
+        const __m256i u = _mm256_loadu_si256(reinterpret_cast<const __m256i_u*>(IX + o));
+        const __m256 dist = planeDistance(t, o, cx, cy, cz);
+        const __m256 score = _mm256_add_ps(_mm256_mul_ps(dist, dw), _mm256_mul_ps(_mm256_loadu_ps(SG + o), flat));
+        const __m256i occupiedOther = _mm256_andnot_si256(_mm256_cmpeq_epi32(u, self), _mm256_cmpgt_epi32(u, none));
+        const __m256 wins = _mm256_or_ps(_mm256_cmp_ps(score, bestScore, _CMP_LT_OQ),
+                                         _mm256_and_ps(_mm256_cmp_ps(score, bestScore, _CMP_EQ_OQ),
+                                                       _mm256_castsi256_ps(_mm256_cmpgt_epi32(best, u))));
+        const __m256 better = _mm256_and_ps(_mm256_and_ps(_mm256_castsi256_ps(occupiedOther), wins),
+                                            _mm256_cmp_ps(dist, tau, _CMP_LE_OQ));
+        best = _mm256_blendv_epi8(best, u, _mm256_castps_si256(better));
+        bestScore = _mm256_blendv_ps(bestScore, score, better);
+    }
+    _mm256_storeu_si256(reinterpret_cast<__m256i_u*>(out.best), best);
+    alignas(32) float ref[3][8];
+    for (int w = 0; w < 8; ++w) {
+        const glm::vec3 n = out.best[w] >= 0 ? planes[size_t(out.best[w])].normal : glm::vec3(0.f);
+        ref[0][w] = n.x;
+        ref[1][w] = n.y;
+        ref[2][w] = n.z;
+    }
+    const __m256 rx = _mm256_load_ps(ref[0]), ry = _mm256_load_ps(ref[1]), rz = _mm256_load_ps(ref[2]);
+    const __m256 cosLimit = _mm256_set1_ps(REPAIR_COS);
+    __m256 ax = zero, ay = zero, az = zero;
+    for (size_t k = 0; k < whole; ++k) {
+        const int o = base + off[k];
+        const __m256i u = _mm256_loadu_si256(reinterpret_cast<const __m256i_u*>(IX + o));
+        const __m256 dist = planeDistance(t, o, cx, cy, cz);
+        const __m256 nx = _mm256_loadu_ps(NX + o), ny = _mm256_loadu_ps(NY + o), nz = _mm256_loadu_ps(NZ + o);
+        const __m256 align =
+            _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(nx, rx), _mm256_mul_ps(ny, ry)), _mm256_mul_ps(nz, rz));
+        const __m256 take = _mm256_and_ps(
+            _mm256_and_ps(_mm256_castsi256_ps(_mm256_cmpgt_epi32(u, none)), _mm256_cmp_ps(dist, tau, _CMP_LE_OQ)),
+            _mm256_cmp_ps(_mm256_andnot_ps(sign, align), cosLimit, _CMP_NLT_UQ)); // !(|a| < cos)
+        const __m256 wt = _mm256_loadu_ps(WT + o);
+        const __m256 w = _mm256_blendv_ps(wt, _mm256_xor_ps(wt, sign), _mm256_cmp_ps(align, zero, _CMP_LT_OQ));
+        ax = _mm256_add_ps(ax, _mm256_and_ps(_mm256_mul_ps(w, nx), take));
+        ay = _mm256_add_ps(ay, _mm256_and_ps(_mm256_mul_ps(w, ny), take));
+        az = _mm256_add_ps(az, _mm256_and_ps(_mm256_mul_ps(w, nz), take));
+    }
+    _mm256_store_ps(out.acc[0], ax);
+    _mm256_store_ps(out.acc[1], ay);
+    _mm256_store_ps(out.acc[2], az);
+}
+
+// repairGathered's ending for one lane of laneRepairAvx2.
+glm::vec3 finishRepair(const RepairParams& p, const VoxelPlane* planes, int32_t v, const glm::dvec3* scanner,
+                       const LaneRepair& r, int w) {
+    const VoxelPlane& self = planes[size_t(v)];
+    if (!(self.sigma < 1.f) && !p.refinedEdges) return glm::vec3(0.f);
+    const int32_t best = r.best[w];
+    if (best < 0) return glm::vec3(0.f);
+    glm::vec3 acc(r.acc[0][w], r.acc[1][w], r.acc[2][w]);
+    if (acc == glm::vec3(0.f)) acc = planes[size_t(best)].normal;
+    glm::dvec3 nrm = glm::normalize(glm::dvec3(acc));
+    if (scanner && glm::dot(nrm, *scanner - glm::dvec3(self.centroid)) < 0) nrm = -nrm;
+    return glm::vec3(nrm);
+}
+#endif
+
 } // namespace
+
+namespace {
+std::atomic<bool> g_vectorPath{true};
+} // namespace
+
+bool normals_detail::vectorPathEnabled() {
+#if WALKSCAN_NORMALS_AVX2
+    static const bool avx2 = __builtin_cpu_supports("avx2");
+    return avx2 && g_vectorPath.load(std::memory_order_relaxed);
+#else
+    return false;
+#endif
+}
+
+bool normals_detail::setVectorPath(bool on) {
+    return g_vectorPath.exchange(on);
+}
 
 Status normals_detail::checkNormalsConfig(const NormalsConfig& cfg, double h) {
     const double rVox = normalRadiusVoxels(cfg, h);
@@ -333,13 +662,59 @@ Result<std::vector<glm::vec3>> estimateNormals(Context& ctx, const NormalsConfig
     // 1. PCA over the chords of each part.
     const FitParams fp{unsigned(cfg.minNeighbours), float(cfg.minSpread), inner < whole, whole < wide.size()};
     std::unique_ptr<VoxelPlane[]> planes(new VoxelPlane[nv]); // every voxel's record is written in step 1
-    forEachVoxelByRows(ctx, grid, masks, wideR, 0.0, 0.6, [&](int32_t v, glm::ivec3 l, const RowNeighbours& rows) {
-        auto part = [&](int k, auto&& add) { rows.forEach(chords[k], l, add); };
-        VoxelPlane& q = planes[size_t(v)];
-        q.centroid = c[size_t(v)];
-        fitVoxel(fp, c, q.centroid, part, q.normal, q.sigma);
-        q.weight = 1.f / ((q.sigma + REPAIR_EPS) * (q.sigma + REPAIR_EPS));
-    });
+    if (vectorPathEnabled()) {
+#if WALKSCAN_NORMALS_AVX2
+        // Eight voxels at a time over the radius sphere (MomentTile); the wide shell, where a voxel needs it, one
+        // voxel at a time over the rows, continuing its lane's moments.
+        tbb::enumerable_thread_specific<MomentTile> tiles([&] { return MomentTile(R); });
+        const MomentTile layout(R);
+        std::vector<int32_t> steps[3]; // per lane axis, the tile index step of each offset of the radius sphere
+        for (int a = 0; a < 3; ++a)
+            for (size_t k = 0; k < whole; ++k) steps[a].push_back(layout.offsetOf(wide[k], a));
+        const BrickTable& bt = grid.bricks;
+        forEachBrickByRows(ctx, grid, masks, wideR, 0.0, 0.6, [&](int32_t b, const RowNeighbours& rows) {
+            MomentTile& tile = tiles.local();
+            const uint8_t* bm = &masks[size_t(b) * 64];
+            const int axis = laneAxis(bm);
+            tile.load(rows, c, axis);
+            const int32_t* own = bt.brickSlots(b);
+            LaneMoments lm[2];
+            for (int p = 0; p < BRICK_DIM; ++p)
+                for (int q = 0; q < BRICK_DIM; ++q) {
+                    unsigned lanes = laneBits(bm, axis, p, q);
+                    if (!lanes) continue;
+                    laneMomentsAvx2(tile, tile.indexOf(unpermuted(p, q, 0, axis)), steps[axis].data(), inner, whole,
+                                    lm);
+                    while (lanes) {
+                        const int w = __builtin_ctz(lanes);
+                        lanes &= lanes - 1;
+                        const glm::ivec3 l = unpermuted(p, q, w, axis);
+                        const int32_t v = own[BrickTable::slotOf(l)];
+                        VoxelPlane& rec = planes[size_t(v)];
+                        rec.centroid = c[size_t(v)];
+                        PlaneFit pf;
+                        if (fp.innerSplit) pf.fit(fp, lm[0].lane(w));
+                        Moments mo = lm[1].lane(w);
+                        pf.fit(fp, mo);
+                        if (!pf.fitted() && fp.hasWide) {
+                            rows.forEach(chords[WIDE], l, [&](int32_t u) { mo.add(c[size_t(u)] - rec.centroid); });
+                            pf.fit(fp, mo);
+                        }
+                        pf.finish(rec.normal, rec.sigma);
+                        rec.weight = 1.f / ((rec.sigma + REPAIR_EPS) * (rec.sigma + REPAIR_EPS));
+                    }
+                }
+        });
+#endif
+    } else {
+        forEachVoxelByRows(ctx, grid, masks, wideR, 0.0, 0.6, [&](int32_t v, glm::ivec3 l, const RowNeighbours& rows) {
+            auto part = [&](int k, auto&& add) { rows.forEach(chords[k], l, add); };
+            VoxelPlane& q = planes[size_t(v)];
+            q.centroid = c[size_t(v)];
+            fitVoxel(fp, c, q.centroid, part, q.normal, q.sigma);
+            q.weight = 1.f / ((q.sigma + REPAIR_EPS) * (q.sigma + REPAIR_EPS));
+        });
+    }
     if (ctx.isCancelled()) return Error::cancelled();
 
     // 2. Edge repair and 3. orientation over the radius sphere: each voxel's neighbours and their plane distances
@@ -349,17 +724,52 @@ Result<std::vector<glm::vec3>> estimateNormals(Context& ctx, const NormalsConfig
     const float tau = float(0.5 * h);
     const RepairParams rp{tau, cfg.refinedEdges ? 1.f / tau : 0.f, cfg.refinedEdges};
     std::vector<glm::vec3> normals(nv);
-    tbb::enumerable_thread_specific<RepairScratch> scratch([&] { return RepairScratch(whole); });
-    forEachVoxelByRows(ctx, grid, masks, R, 0.6, 1.0, [&](int32_t v, glm::ivec3 l, const RowNeighbours& rows) {
-        RepairScratch& s = scratch.local();
-        size_t n = 0;
-        auto collect = [&](int32_t u) { s.voxel[n++] = u; };
-        rows.forEach(chords[INNER], l, collect);
-        rows.forEach(chords[SHELL], l, collect);
-        const uint16_t st = pts.station[size_t(v)];
-        const glm::dvec3* scanner = st != NO_STATION && st < scannersLocal.size() ? &scannersLocal[st] : nullptr;
-        normals[size_t(v)] = repairGathered(rp, planes.get(), v, scanner, s, n);
-    });
+    if (vectorPathEnabled()) {
+#if WALKSCAN_NORMALS_AVX2
+        tbb::enumerable_thread_specific<PlaneTile> tiles([&] { return PlaneTile(R); });
+        const PlaneTile layout(R);
+        std::vector<int32_t> steps[3];
+        for (int a = 0; a < 3; ++a)
+            for (size_t k = 0; k < whole; ++k) steps[a].push_back(layout.offsetOf(wide[k], a));
+        const BrickTable& bt = grid.bricks;
+        forEachBrickByRows(ctx, grid, masks, R, 0.6, 1.0, [&](int32_t b, const RowNeighbours& rows) {
+            PlaneTile& tile = tiles.local();
+            const uint8_t* bm = &masks[size_t(b) * 64];
+            const int axis = laneAxis(bm);
+            tile.load(rows, planes.get(), axis);
+            const int32_t* own = bt.brickSlots(b);
+            LaneRepair lr;
+            for (int p = 0; p < BRICK_DIM; ++p)
+                for (int q = 0; q < BRICK_DIM; ++q) {
+                    unsigned lanes = laneBits(bm, axis, p, q);
+                    if (!lanes) continue;
+                    laneRepairAvx2(rp, tile, planes.get(), tile.indexOf(unpermuted(p, q, 0, axis)), steps[axis].data(),
+                                   whole, lr);
+                    while (lanes) {
+                        const int w = __builtin_ctz(lanes);
+                        lanes &= lanes - 1;
+                        const int32_t v = own[BrickTable::slotOf(unpermuted(p, q, w, axis))];
+                        const uint16_t st = pts.station[size_t(v)];
+                        const glm::dvec3* scanner =
+                            st != NO_STATION && st < scannersLocal.size() ? &scannersLocal[st] : nullptr;
+                        normals[size_t(v)] = finishRepair(rp, planes.get(), v, scanner, lr, w);
+                    }
+                }
+        });
+#endif
+    } else {
+        tbb::enumerable_thread_specific<RepairScratch> scratch([&] { return RepairScratch(whole); });
+        forEachVoxelByRows(ctx, grid, masks, R, 0.6, 1.0, [&](int32_t v, glm::ivec3 l, const RowNeighbours& rows) {
+            RepairScratch& s = scratch.local();
+            size_t n = 0;
+            auto collect = [&](int32_t u) { s.voxel[n++] = u; };
+            rows.forEach(chords[INNER], l, collect);
+            rows.forEach(chords[SHELL], l, collect);
+            const uint16_t st = pts.station[size_t(v)];
+            const glm::dvec3* scanner = st != NO_STATION && st < scannersLocal.size() ? &scannersLocal[st] : nullptr;
+            normals[size_t(v)] = repairGathered(rp, planes.get(), v, scanner, s, n);
+        });
+    }
     if (ctx.isCancelled()) return Error::cancelled();
     orientByFreeSpace(cfg, grid, pts, normals);
     return normals;
