@@ -15,6 +15,7 @@ include(navgraph/sources.cmake)
 include(walk/sources.cmake)
 include(pipeline/sources.cmake)
 include(audit/sources.cmake)
+include(register/sources.cmake)
 
 target_include_directories(walkscan_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/generated)
 # The repository root, privately, for the constants the CPU reference shares with the kernels

@@ -178,6 +178,7 @@ walkscan_add_test(test_host_io_data SOURCES host/io/test_scan_readers_data.cpp h
 walkscan_add_test(test_host_model SOURCES host/model/test_model_stages.cpp host/model/test_normals_paths.cpp LIBS walkscan::host)
 walkscan_add_test(test_host_model_io SOURCES host/model/test_model_io.cpp LIBS walkscan::host)
 walkscan_add_test(test_host_model_data SOURCES host/model/test_model_data.cpp LIBS walkscan::host LABELS data)
+walkscan_add_test(test_register SOURCES host/register/test_register.cpp LIBS walkscan::scenes walkscan::host)
 walkscan_add_test(test_cmd_model SOURCES tools/test_cmd_model.cpp LIBS nlohmann_json::nlohmann_json)
 target_compile_definitions(test_cmd_model PRIVATE WALKSCAN_BIN="$<TARGET_FILE:walkscan>")
 target_include_directories(test_cmd_model PRIVATE ${CMAKE_BINARY_DIR}/generated)

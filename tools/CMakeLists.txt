@@ -19,6 +19,7 @@ add_executable(walkscan
     walkscan/cmd_walk.cpp
     walkscan/cmd_batch.cpp
     walkscan/cmd_audit.cpp
+    walkscan/cmd_register.cpp
     walkscan/versions.cpp
     walkscan/gpu_report.cpp
 )

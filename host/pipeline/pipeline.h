@@ -31,6 +31,7 @@
 #include "model/environment_model.h"
 #include "model/model_build.h"
 #include "navgraph/navgraph.h"
+#include "register/register.h"
 #include "report/report_html.h"
 #include "route/route.h"
 #include "walk/walk.h"
@@ -96,6 +97,21 @@ Status writeModelFolder(const BuiltModel& built, const std::filesystem::path& di
 /// graph.bin that does not read is then an error). BadInput: not a model folder (no model.json), or a file that does
 /// not parse (named).
 Result<BuiltModel> loadModelFolder(const std::filesystem::path& dir, bool withGraph = true);
+
+// ── registration ─────────────────────────────────────────────────────────────────────────────────────────────────
+/// Reads each scan file on its own (timed as "read") and registers them (host/register/register.h; scans[0] is the
+/// reference). BadInput: a reader's error, fewer than two scans, a scan too small to register (named). A scan that
+/// does not register is no error here: the result says why (Registration::failures).
+Result<Registration> runRegisterStage(Context& ctx, const RegisterConfig& cfg,
+                                      const std::vector<std::filesystem::path>& scans);
+
+/// register.json: per scan its file, whether it registered (or why not), its 4×4 pose (row-major, file coordinates
+/// into the common frame), overlap, residual RMS, ICP iterations, tilt; the voxel; `timings` merged in when given.
+nlohmann::json registrationJson(const Registration& reg, const nlohmann::json& timings = {});
+
+/// Writes DIR/register.json and, per registered scan, DIR/NN-STEM.pose.txt (the format --transform reads). Runtime
+/// errors name the file.
+Status writeRegistration(const Registration& reg, const std::filesystem::path& dir, const nlohmann::json& timings = {});
 
 // ── graph stage ──────────────────────────────────────────────────────────────────────────────────────────────────
 /// BadInput naming the values and what to change when the thresholds do not fit together: a step height below the

@@ -9,4 +9,5 @@ target_sources(walkscan_host PRIVATE
     pipeline/audit_stage.cpp
     pipeline/main_job.cpp
     pipeline/batch.cpp
+    pipeline/register_stage.cpp
 )

@@ -37,7 +37,7 @@ const CommandSpec& modelSpec() {
     static const CommandSpec SPEC{
         "model",
         "SCAN... -o MODEL [--voxel M | --density N] [--max-slope DEG] [--normal-radius M] [--device auto|gpu|cpu] "
-        "[--transform SCAN=FILE] [--origin SCAN=X,Y,Z] [--step-height M] [--json]",
+        "[--transform SCAN=FILE] [--origin SCAN=X,Y,Z] [--register] [--step-height M] [--json]",
         "Build the environment model (down-sampled points, oriented normals, walk surfaces) and its navigation graph "
         "from "
         "laser scans.",
@@ -61,6 +61,9 @@ const CommandSpec& modelSpec() {
           "(default 2; 1 = off)"},
          {"device", "D", "auto, gpu or cpu (default auto)"},
          {"transform", "SCAN=FILE", "4x4 transform file for a scan", true},
+         {"register", "",
+          "align the scans first (as 'walkscan register'; the first scan is the reference) and record the poses in "
+          "model.json"},
          {"origin", "SCAN=X,Y,Z", "scanner position of a scan", true},
          {"step-height", "M", "navigation graph: walkable step height in metres (default 0.2)"},
          {"json", "", "print a JSON summary on stdout instead of the table"},
@@ -189,13 +192,28 @@ int cmdModel(std::span<const std::string> args) {
     const host::PipelineConfig& cfg = *config;
     auto scanInputs = scanInputsFromArgs(*parsed);
     if (!scanInputs) return usage(scanInputs.error());
-    const std::vector<host::ScanInput>& scans = *scanInputs;
+    std::vector<host::ScanInput>& scans = *scanInputs;
+    if (parsed->has("register") && parsed->has("transform"))
+        return usage(host::Error::badInput("--register and --transform exclude each other: the registration finds "
+                                           "every scan's pose"));
 
     if (auto st = host::checkModelFolder(*parsed->get("output")); !st) return usage(st.error()); // before the work
     auto ctx = makeConsoleContext(json, parsed->has("verbose"));
     // The GPU kernels: demanded by --device gpu, chosen by auto on a hardware GPU (stages.h).
     auto modelDevice = openModelDevice(*ctx, cfg.model.device);
     if (!modelDevice) return fail("model", modelDevice.error());
+    // With --register, each scan's pose comes from the registration (stage "register"), which refuses to guess.
+    nlohmann::json registration;
+    if (parsed->has("register")) {
+        std::vector<std::filesystem::path> paths;
+        for (const auto& s : scans) paths.push_back(s.path);
+        auto reg = host::runRegisterStage(*ctx, {}, paths);
+        if (!reg) return fail("model", reg.error());
+        if (!reg->allRegistered())
+            return fail("model", host::Error::badInput("--register: not every scan registered: " + reg->failures()));
+        for (size_t i = 0; i < scans.size(); ++i) scans[i].transform = reg->scans[i].pose;
+        registration = host::registrationJson(*reg);
+    }
     host::ReadReport report;
     auto cloud = host::readScanStage(*ctx, scans, &report);
     if (!cloud) return fail("model", cloud.error());
@@ -224,6 +242,7 @@ int cmdModel(std::span<const std::string> args) {
                                                                            : nlohmann::json(cfg.model.grid.density)},
                            {"device_requested", host::deviceName(cfg.model.device)}};
     extra["inputs"] = parsed->positional;
+    if (!registration.is_null()) extra["registration"] = registration;
     const std::filesystem::path out = *parsed->get("output");
     {
         host::ScopedTimer t(*ctx, "write");

@@ -26,5 +26,6 @@ int cmdValidate(std::span<const std::string> args);
 int cmdWalk(std::span<const std::string> args);
 int cmdBatch(std::span<const std::string> args);
 int cmdAudit(std::span<const std::string> args);
+int cmdRegister(std::span<const std::string> args);
 
 } // namespace cli

@@ -17,6 +17,7 @@ const cli::CommandEntry COMMANDS[] = {
     {"run", "every stage in order: scans to a walk and its report", cli::cmdRun},
     {"scene", "simulated laser scans of built-in scenes and meshes, with truth", cli::cmdScene},
     {"subjects", "gait database subjects with speed, stride and cadence", cli::cmdSubjects},
+    {"register", "scans without poses aligned: a pose, overlap and residual per scan", cli::cmdRegister},
     {"model", "scans to an environment model (points, normals, walk surfaces)", cli::cmdModel},
     {"graph", "summary of a model's navigation graph: nodes, edges, components, barriers", cli::cmdGraph},
     {"route", "candidate paths, the chosen one and its pelvis trajectory", cli::cmdRoute},

@@ -1,0 +1,411 @@
+// The registration's orchestration (register.h): sample and level every scan, then grow the map scan by scan (coarse
+// hypotheses, each refined by ICP), then refine every scan against all the others.
+#include "register/register.h"
+
+#include "core/context.h"
+#include "register/linalg.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <memory>
+#include <optional>
+#include <unordered_set>
+
+namespace host {
+
+namespace {
+
+/// With approximate poses, heights are searched this far (metres): less than a storey, so a floor never meets the
+/// ceiling below it.
+constexpr double APPROXIMATE_HEIGHT = 1.5;
+
+/// The working frame is the reference scan's local frame (relative to its origin), levelled. A scan's working
+/// transform maps its own local points (relative to its origin) into it.
+struct Working {
+    ScanSample sample;
+    std::optional<Levelling> level;
+    std::string levelError;
+    glm::dmat4 pre{1.0};     ///< levelled about its centroid, where its file put it: the prior hypothesis
+    glm::dvec3 pivot{0.0};   ///< its centroid there
+    glm::dmat4 current{1.0}; ///< the registered transform, once registered
+    bool registered = false;
+};
+
+/// A growing set of samples with at most one per voxel (the first scan to fill a voxel keeps it): where two scans
+/// overlap the map holds the surface once, so its histograms and ICP pairs weigh every surface alike.
+class SampleMap {
+  public:
+    explicit SampleMap(double voxel) : m_voxel(voxel) {}
+    void add(const ScanSample& s, const glm::dmat4& toWorking) {
+        const glm::dmat3 rot(toWorking);
+        for (size_t i = 0; i < s.points.size(); ++i) {
+            const glm::dvec3 p = reg::apply(toWorking, s.points[i]);
+            const glm::ivec3 c(glm::floor(p / m_voxel));
+            const uint64_t key = (uint64_t(uint32_t(c.x)) & 0x1FFFFF) << 42 |
+                                 (uint64_t(uint32_t(c.y)) & 0x1FFFFF) << 21 | (uint64_t(uint32_t(c.z)) & 0x1FFFFF);
+            if (!m_keys.insert(key).second) continue;
+            points.push_back(p);
+            normals.push_back(glm::vec3(rot * glm::dvec3(s.normals[i])));
+        }
+    }
+    std::vector<glm::dvec3> points;
+    std::vector<glm::vec3> normals;
+
+  private:
+    double m_voxel;
+    std::unordered_set<uint64_t> m_keys;
+};
+
+std::string percent(double f) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.1f %%", 100 * f);
+    return buf;
+}
+
+std::vector<glm::dvec3> transformed(const std::vector<glm::dvec3>& pts, const glm::dmat4& m) {
+    std::vector<glm::dvec3> out(pts.size());
+    for (size_t i = 0; i < pts.size(); ++i) out[i] = reg::apply(m, pts[i]);
+    return out;
+}
+
+std::vector<glm::vec3> rotated(const std::vector<glm::vec3>& ns, const glm::dmat4& m) {
+    const glm::dmat3 r(m);
+    std::vector<glm::vec3> out(ns.size());
+    for (size_t i = 0; i < ns.size(); ++i) out[i] = glm::vec3(r * glm::dvec3(ns[i]));
+    return out;
+}
+
+/// The ICP from a pose already within a few voxels: the match distance starts at four times its end.
+IcpConfig fineConfig(const RegisterConfig& cfg) {
+    IcpConfig fine = cfg.icp;
+    fine.startDistance = std::min(cfg.icp.startDistance, 4 * cfg.icp.endDistance);
+    return fine;
+}
+
+/// Phase timers summed over the scans, added to the context once each.
+struct PhaseClock {
+    double sample = 0, level = 0, coarse = 0, icp = 0, refine = 0;
+};
+
+/// One try of scan `w` against the map: the coarse hypotheses, the best few refined by ICP, the largest overlap kept.
+struct Try {
+    IcpResult icp;
+    double coarseScore = 0;
+    bool any = false;
+    bool tieBrokenByPrior = false; ///< a tie between distinct poses went to the one nearer the placement as given
+    std::string ambiguity;         ///< why the pose cannot be trusted although it fits
+};
+
+/// Two results that put the scan in different places (its centroid 0.3 m or more apart, or 3° or more of turn).
+bool distinct(const glm::dmat4& a, const glm::dmat4& b, const glm::dvec3& centroid) {
+    return glm::length(reg::apply(a, centroid) - reg::apply(b, centroid)) > 0.3 ||
+           reg::rotationAngleDeg(glm::dmat3(glm::inverse(a) * b)) > 3.0;
+}
+
+/// `prior` places the scan where it is expected (its own frame levelled, or that corrected as a neighbour's was);
+/// `local` searches near there only (approximate poses), else anywhere.
+Try tryScan(const RegisterConfig& cfg, const SampleMap& map, const IcpTarget& target, const Working& w,
+            const glm::dmat4& prior, bool local, PhaseClock& clock) {
+    double t0 = nowSeconds();
+    const auto pts = transformed(w.sample.points, prior);
+    const auto nrm = rotated(w.sample.normals, prior);
+    const glm::dvec3 pivot = reg::apply(prior, w.sample.centroid);
+    CoarseConfig coarse = cfg.coarse;
+    if (local) {
+        coarse.maxYawDeg = std::min(coarse.maxYawDeg, cfg.approximateYawDeg);
+        coarse.maxShift = cfg.approximateShift;
+        coarse.maxHeightShift = std::min(cfg.approximateShift, APPROXIMATE_HEIGHT);
+    }
+    auto candidates = coarseAlign(coarse, map.points, map.normals, pts, nrm, pivot);
+    // Near the placement as given, the placement itself is the first hypothesis.
+    if (local) candidates.insert(candidates.begin(), CoarseCandidate{0.0, glm::dmat3(1.0), glm::dvec3(0.0), 1.0});
+    clock.coarse += nowSeconds() - t0;
+    t0 = nowSeconds();
+    // Each hypothesis (the best few) refined on an even subsample.
+    const size_t stride = std::max<size_t>(1, pts.size() / cfg.candidateSamples);
+    std::vector<glm::dvec3> subPts;
+    std::vector<glm::vec3> subNrm;
+    for (size_t i = 0; i < pts.size(); i += stride) subPts.push_back(pts[i]), subNrm.push_back(nrm[i]);
+    struct Refined {
+        IcpResult icp;
+        double coarseScore;
+        // The overlap of all samples and of the walls together: the floor alone matches on any floor.
+        double score() const { return icp.overlap + icp.wallOverlap; }
+    };
+    std::vector<Refined> refined;
+    for (size_t k = 0; k < candidates.size() && int(k) < cfg.icpCandidates; ++k) {
+        const auto& c = candidates[k];
+        refined.push_back({icpPointToPlane(cfg.icp, target, subPts, subNrm, reg::rigid(c.rotation, c.shift)), c.score});
+    }
+    Try out;
+    if (refined.empty()) {
+        clock.icp += nowSeconds() - t0;
+        return out;
+    }
+    // The best fit; the poses that fit within ambiguityTolerance of it are ties. With approximate poses the tie
+    // nearest to the placement as given wins (the frames tell repeated rooms apart); without, a distinct tie makes
+    // the scan ambiguous.
+    std::sort(refined.begin(), refined.end(), [](const auto& a, const auto& b) { return a.score() > b.score(); });
+    const double tie = (1 - cfg.ambiguityTolerance) * refined[0].score();
+    const Refined* chosen = &refined[0];
+    auto displacement = [&](const Refined& r) { return glm::length(reg::apply(r.icp.transform, pivot) - pivot); };
+    for (const auto& r : refined) {
+        if (&r == &refined[0] || r.score() < tie || !distinct(r.icp.transform, refined[0].icp.transform, pivot))
+            continue;
+        if (!local) {
+            char buf[200];
+            std::snprintf(buf, sizeof buf,
+                          "ambiguous: two distinct poses fit alike (overlap %.1f %% and %.1f %%), as in repeated rooms "
+                          "or a corridor; give the scans approximate poses",
+                          100 * refined[0].icp.overlap, 100 * r.icp.overlap);
+            out.ambiguity = buf;
+            break;
+        }
+        out.tieBrokenByPrior = true;
+        if (displacement(r) < displacement(*chosen)) chosen = &r;
+    }
+    out.coarseScore = chosen->coarseScore;
+    out.any = true;
+    out.icp = icpPointToPlane(fineConfig(cfg), target, pts, nrm, chosen->icp.transform);
+    out.icp.transform = out.icp.transform * prior;
+    clock.icp += nowSeconds() - t0;
+    return out;
+}
+
+std::string rejection(const RegisterConfig& cfg, const Try& t) {
+    if (!t.any) return "no walls to align on (the coarse search found no hypothesis)";
+    if (!t.ambiguity.empty()) return t.ambiguity;
+    if (t.icp.overlap < cfg.minOverlap)
+        return "overlap " + percent(t.icp.overlap) + " with the registered scans is below the " +
+               percent(cfg.minOverlap) + " needed";
+    if (t.icp.wallOverlap < cfg.minWallOverlap)
+        return "the walls' overlap " + percent(t.icp.wallOverlap) + " with the registered scans is below the " +
+               percent(cfg.minWallOverlap) + " needed (only floors meet)";
+    if (t.icp.constraint < cfg.minConstraint) {
+        char buf[160];
+        std::snprintf(buf, sizeof buf,
+                      "the overlap does not fix the pose (constraint %.3f below %.3f): it could slide, as along a "
+                      "corridor",
+                      t.icp.constraint, cfg.minConstraint);
+        return buf;
+    }
+    if (!t.icp.converged)
+        return "ICP did not converge in " + std::to_string(t.icp.iterations) + " iterations (overlap " +
+               percent(t.icp.overlap) + ")";
+    return {};
+}
+
+} // namespace
+
+bool Registration::allRegistered() const {
+    return std::all_of(scans.begin(), scans.end(), [](const ScanPose& s) { return s.registered; });
+}
+
+std::string Registration::failures() const {
+    std::string out;
+    for (const auto& s : scans)
+        if (!s.registered) out += (out.empty() ? "" : "; ") + s.source + ": " + s.reason;
+    return out;
+}
+
+Status checkRegisterConfig(const RegisterConfig& cfg) {
+    auto bad = [](const std::string& what) { return Error::badInput("register: " + what); };
+    if (!(cfg.sample.voxelSize >= 0.01 && cfg.sample.voxelSize <= 1)) return bad("voxel must be in [0.01, 1] m");
+    if (!(cfg.sample.normalRadius >= 0)) return bad("normal radius must be >= 0 m");
+    if (cfg.sample.minSamples < 10) return bad("minSamples must be >= 10");
+    if (!(cfg.coarse.yawBinDeg >= 0.1 && cfg.coarse.yawBinDeg <= 5)) return bad("yaw bin must be in [0.1, 5] deg");
+    if (cfg.coarse.maxYawCandidates < 1) return bad("maxYawCandidates must be >= 1");
+    if (!(cfg.coarse.yawPeakRatio > 0 && cfg.coarse.yawPeakRatio <= 1)) return bad("yawPeakRatio must be in (0, 1]");
+    if (!(cfg.coarse.cellSize >= 0.02 && cfg.coarse.cellSize <= 1)) return bad("plan cell must be in [0.02, 1] m");
+    if (!(cfg.coarse.heightBin >= 0.005 && cfg.coarse.heightBin <= 0.5))
+        return bad("height bin must be in [0.005, 0.5] m");
+    if (!(cfg.coarse.wallMaxNz >= 0 && cfg.coarse.wallMaxNz < 1)) return bad("wallMaxNz must be in [0, 1)");
+    if (!(cfg.coarse.floorMinNz > 0 && cfg.coarse.floorMinNz <= 1)) return bad("floorMinNz must be in (0, 1]");
+    if (cfg.icp.maxIterations < 1) return bad("ICP iterations must be >= 1");
+    if (!(cfg.icp.endDistance > 0) || !(cfg.icp.startDistance > 0))
+        return bad("ICP start and end distances must be positive");
+    if (!(cfg.icp.maxNormalAngleDeg > 0 && cfg.icp.maxNormalAngleDeg <= 90))
+        return bad("ICP normal angle must be in (0, 90] deg");
+    if (!(cfg.minOverlap > 0 && cfg.minOverlap <= 1)) return bad("minimum overlap must be in (0, 1]");
+    if (!(cfg.ambiguityTolerance >= 0 && cfg.ambiguityTolerance < 1))
+        return bad("ambiguityTolerance must be in [0, 1)");
+    if (!(cfg.coarse.maxYawDeg >= 0 && cfg.coarse.maxYawDeg <= 180)) return bad("maxYawDeg must be in [0, 180]");
+    if (!(cfg.approximateShift > 0)) return bad("approximateShift must be > 0 m");
+    if (!(cfg.coarse.maxShift >= 0)) return bad("maxShift must be >= 0 m");
+    if (!(cfg.coarse.maxHeightShift >= 0)) return bad("maxHeightShift must be >= 0 m");
+    if (!(cfg.approximateYawDeg > 0 && cfg.approximateYawDeg <= 180))
+        return bad("approximateYawDeg must be in (0, 180]");
+    if (!(cfg.minWallOverlap >= 0 && cfg.minWallOverlap <= 1)) return bad("minimum wall overlap must be in [0, 1]");
+    if (!(cfg.minConstraint >= 0 && cfg.minConstraint <= 1.0 / 3)) return bad("minConstraint must be in [0, 1/3]");
+    if (cfg.candidateSamples < 100) return bad("candidateSamples must be >= 100");
+    if (cfg.icpCandidates < 1) return bad("icpCandidates must be >= 1");
+    if (cfg.refineSweeps < 0) return bad("refineSweeps must be >= 0");
+    return Ok{};
+}
+
+Result<Registration> registerScans(Context& ctx, const RegisterConfig& cfg, const std::vector<PointCloud>& scans) {
+    ScopedTimer timer(ctx, "register");
+    WS_TRY(checkRegisterConfig(cfg));
+    if (scans.size() < 2)
+        return Error::badInput("registration needs at least two scans, got " + std::to_string(scans.size()));
+    PhaseClock clock;
+
+    // 1. Every scan's samples and levelling.
+    std::vector<Working> work(scans.size());
+    for (size_t i = 0; i < scans.size(); ++i) {
+        double t0 = nowSeconds();
+        auto s = sampleScan(ctx, cfg.sample, scans[i]);
+        if (!s) return s.error();
+        work[i].sample = std::move(*s);
+        clock.sample += nowSeconds() - t0;
+        t0 = nowSeconds();
+        auto l = levelScan(cfg.level, work[i].sample);
+        clock.level += nowSeconds() - t0;
+        if (l) {
+            work[i].level = *l;
+        } else if (i == 0) {
+            return l.error().withContext("the reference scan");
+        } else {
+            work[i].levelError = l.error().message;
+        }
+        ctx.progress("register", 0.2 * double(i + 1) / double(scans.size()));
+        if (ctx.isCancelled()) return Error::cancelled();
+    }
+    // The levelled frames: each scan turned level about its centroid, where its file put it (relative to the
+    // reference's origin): the prior hypothesis.
+    for (auto& w : work) {
+        if (!w.level) continue;
+        w.pivot = w.sample.centroid + (w.sample.origin - work[0].sample.origin);
+        w.pre = reg::rigid(w.level->rotation, w.pivot - w.level->rotation * w.sample.centroid);
+    }
+    work[0].current = work[0].pre;
+    work[0].registered = true;
+
+    // 2. The map grows scan by scan: passes over the pending scans while a pass adds one.
+    std::vector<std::string> reasons(scans.size());
+    for (size_t i = 1; i < work.size(); ++i)
+        if (!work[i].level) reasons[i] = work[i].levelError;
+    std::vector<Try> tries(scans.size());
+    SampleMap map(cfg.sample.voxelSize);
+    map.add(work[0].sample, work[0].current);
+    auto target = std::make_unique<IcpTarget>(map.points, map.normals);
+    size_t done = 1;
+    auto accept = [&](size_t i, const Try& t) {
+        work[i].current = t.icp.transform;
+        work[i].registered = true;
+        map.add(work[i].sample, work[i].current);
+        target = std::make_unique<IcpTarget>(map.points, map.normals);
+        ctx.progress("register", 0.2 + 0.6 * double(++done) / double(scans.size()));
+    };
+    if (cfg.approximatePoses) {
+        // Nearest first: the pending scan whose placement as given lies nearest to a registered scan's, searched near
+        // that placement only (anywhere, a scan that overlaps the map little fits a repeated room better than its
+        // own place). A failure waits for the map to grow.
+        std::vector<bool> failed(work.size(), false);
+        for (;;) {
+            size_t next = 0;
+            double best = std::numeric_limits<double>::max();
+            for (size_t i = 1; i < work.size(); ++i) {
+                if (work[i].registered || !work[i].level || failed[i]) continue;
+                for (size_t j = 0; j < work.size(); ++j) {
+                    if (!work[j].registered) continue;
+                    const double d = glm::length(work[i].pivot - work[j].pivot);
+                    if (d < best) best = d, next = i;
+                }
+            }
+            if (next == 0) break;
+            Try t = tryScan(cfg, map, *target, work[next], work[next].pre, true, clock);
+            tries[next] = t;
+            reasons[next] = rejection(cfg, t);
+            if (!reasons[next].empty()) {
+                failed[next] = true;
+                continue;
+            }
+            accept(next, t);
+            std::fill(failed.begin(), failed.end(), false);
+            if (ctx.isCancelled()) return Error::cancelled();
+        }
+    } else {
+        for (bool added = true; added;) {
+            added = false;
+            for (size_t i = 1; i < work.size(); ++i) {
+                if (work[i].registered || !work[i].level) continue;
+                Try t = tryScan(cfg, map, *target, work[i], work[i].pre, false, clock);
+                tries[i] = t;
+                reasons[i] = rejection(cfg, t);
+                if (!reasons[i].empty()) continue;
+                accept(i, t);
+                added = true;
+                if (ctx.isCancelled()) return Error::cancelled();
+            }
+        }
+    }
+
+    // 3. Every registered scan refined against all the others, from where it lies (the reference stays put).
+    const double t0 = nowSeconds();
+    const IcpConfig fine = fineConfig(cfg);
+    for (int sweep = 0; sweep < cfg.refineSweeps; ++sweep) {
+        for (size_t i = 0; i < work.size(); ++i) {
+            if (!work[i].registered) continue;
+            SampleMap others(cfg.sample.voxelSize);
+            for (size_t j = 0; j < work.size(); ++j)
+                if (j != i && work[j].registered) others.add(work[j].sample, work[j].current);
+            if (others.points.empty()) continue;
+            const IcpTarget t(std::move(others.points), std::move(others.normals));
+            if (i == 0) { // the reference is the gauge: only its overlap and residual, where it lies
+                IcpConfig stats = fine;
+                stats.maxIterations = 0;
+                tries[0].icp =
+                    icpPointToPlane(stats, t, work[0].sample.points, work[0].sample.normals, work[0].current);
+                tries[0].any = true;
+                continue;
+            }
+            auto r = icpPointToPlane(fine, t, work[i].sample.points, work[i].sample.normals, work[i].current);
+            tries[i].icp = r;
+            reasons[i] = rejection(cfg, tries[i]);
+            if (reasons[i].empty()) {
+                work[i].current = r.transform;
+            } else {
+                work[i].registered = false; // never a pose the ICP could not settle
+            }
+        }
+        if (ctx.isCancelled()) return Error::cancelled();
+    }
+    clock.refine += nowSeconds() - t0;
+
+    // 4. Poses in file coordinates: world = o0 + W (x − oi).
+    Registration out;
+    out.voxelSize = cfg.sample.voxelSize;
+    for (size_t i = 0; i < work.size(); ++i) {
+        ScanPose p;
+        p.source = scans[i].source;
+        p.registered = work[i].registered;
+        p.reason = p.registered ? std::string() : reasons[i];
+        if (!p.registered && p.reason.empty()) p.reason = "not registered";
+        if (p.registered)
+            p.pose = reg::rigid(glm::dmat3(1.0), work[0].sample.origin) * work[i].current *
+                     reg::rigid(glm::dmat3(1.0), -work[i].sample.origin);
+        p.overlap = tries[i].icp.overlap;
+        p.wallOverlap = tries[i].icp.wallOverlap;
+        p.constraint = tries[i].icp.constraint;
+        p.rms = tries[i].icp.rms;
+        p.iterations = tries[i].icp.iterations;
+        p.converged = i == 0 ? true : tries[i].icp.converged;
+        p.tiltDeg = work[i].level ? work[i].level->tiltDeg : 0;
+        p.coarseScore = tries[i].coarseScore;
+        p.tieBrokenByPrior = tries[i].tieBrokenByPrior;
+        p.samples = work[i].sample.points.size();
+        out.scans.push_back(std::move(p));
+    }
+    ctx.addTiming("register: sample", clock.sample);
+    ctx.addTiming("register: level", clock.level);
+    ctx.addTiming("register: coarse", clock.coarse);
+    ctx.addTiming("register: icp", clock.icp);
+    ctx.addTiming("register: refine", clock.refine);
+    ctx.progress("register", 1.0);
+    return out;
+}
+
+} // namespace host

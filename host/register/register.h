@@ -1,0 +1,241 @@
+#pragma once
+// Registration of scans without poses (one module header; one source file per stage):
+//
+//   PointCloud per scan ──sample──▶ ScanSample (voxel centroids + PCA normals, the scan's own frame)
+//        ──level──▶ Levelling (the dominant floor normal turned to +Z: the tilt)
+//        ──coarse──▶ CoarseCandidate list (yaw from the wall directions' histograms, then x, y from the correlation of
+//                     the wall occupancy in plan and z from the floor heights where the plans overlap)
+//        ──icp──▶ IcpResult (point-to-plane ICP on the samples against the map of the scans registered so far)
+//   = Registration: a 4×4 pose per scan, its overlap and residual RMS, or the reason it did not register.
+//
+// The common frame is the reference scan's (scan 0) levelled: its pose is a pure rotation about its centroid that
+// turns its floor normal to +Z, so the registered scans lie where scan 0 lay, level. Every pose maps the scan's file
+// coordinates (world metres, as the reader returns them: origin + positions) into that frame.
+//
+// Scans are added one at a time to a growing map: each pass tries every scan still pending against the map (coarse
+// candidates, each refined by ICP, the one with the largest overlap kept) and accepts it when its overlap reaches
+// RegisterConfig::minOverlap and its ICP converged; passes repeat while one adds a scan. Then every scan is refined
+// again against all the others (RegisterConfig::refineSweeps). A scan that never registers keeps no pose: its
+// ScanPose says why (overlap too small, ICP not converged, no floor), never a guess.
+//
+// Units: metres and degrees in the configs; each stage converts to its own units once, at its top.
+
+#include "core/result.h"
+#include "io/point_cloud.h"
+
+#include <glm/mat3x3.hpp>
+#include <glm/mat4x4.hpp>
+#include <glm/vec3.hpp>
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace host {
+
+class Context;
+
+// ── sample ───────────────────────────────────────────────────────────────────────────────────────────────────────
+struct SampleConfig {
+    /// Voxel of the down-sampling (metres), [0.01, 1]: one centroid per occupied voxel. The ICP's accuracy does not
+    /// hang on it (a plane's centroids lie on the plane), its cost and reach do.
+    double voxelSize = 0.05;
+    /// PCA neighbourhood radius (metres) of the normals; 0 = three voxels.
+    double normalRadius = 0;
+    /// A scan with fewer samples (voxels with a normal) than this is refused: BadInput naming it. ≥ 10.
+    size_t minSamples = 200;
+};
+
+/// A scan's voxel model: the samples the other stages read. Immutable once built.
+struct ScanSample {
+    std::string source;               ///< the scan's file name, for messages
+    glm::dvec3 origin{0.0};           ///< the cloud's local origin (world metres); points are relative to it
+    std::vector<glm::dvec3> points;   ///< voxel centroids with a normal, metres, relative to `origin`
+    std::vector<glm::vec3> normals;   ///< unit, one per point, toward the scanner (or the free side)
+    glm::dvec3 centroid{0.0};         ///< mean of `points`
+    std::vector<glm::dvec3> stations; ///< scanner positions, relative to `origin` (may be empty)
+};
+
+/// Stage "sample" (timed by registerScans). Errors: BadInput naming the scan when it is empty or has fewer than
+/// minSamples samples; a bad voxel size.
+Result<ScanSample> sampleScan(Context& ctx, const SampleConfig& cfg, const PointCloud& cloud);
+
+// ── level ────────────────────────────────────────────────────────────────────────────────────────────────────────
+struct LevelConfig {
+    /// The floor normal is looked for within this many degrees of +Z (a tripod's bubble is good to 1–2°), (0, 45].
+    double maxTiltDeg = 15;
+    /// Normals within this many degrees of the histogram's peak belong to the horizontal planes that are fitted,
+    /// (0, 10].
+    double bandDeg = 3;
+    /// Fewer samples than this on horizontal planes: no floor, the scan cannot be levelled. ≥ 10.
+    size_t minSupport = 100;
+};
+
+struct Levelling {
+    glm::dmat3 rotation{1.0}; ///< turns the floor normal to +Z (the smallest such rotation)
+    glm::dvec3 floorNormal{0, 0, 1};
+    double tiltDeg = 0; ///< angle between the floor normal and +Z before levelling
+    size_t support = 0; ///< samples on the fitted horizontal planes
+};
+
+/// Gravity from the dominant floor normal: the peak of the normals' histogram near ±Z, then the common normal of the
+/// horizontal planes around it (every sample within bandDeg of the peak, each plane centred on its own height, one
+/// PCA), so floors and ceilings at several heights all count. BadInput naming the scan: no horizontal plane.
+Result<Levelling> levelScan(const LevelConfig& cfg, const ScanSample& scan);
+
+// ── coarse ───────────────────────────────────────────────────────────────────────────────────────────────────────
+struct CoarseConfig {
+    double yawBinDeg = 0.5;     ///< bin of the wall-direction histograms (degrees), [0.1, 5]
+    int maxYawCandidates = 4;   ///< yaw hypotheses tried (each peak of the correlation and its turn by 180°), ≥ 1
+    double yawPeakRatio = 0.35; ///< a secondary yaw peak counts when at least this fraction of the highest, (0, 1]
+    double cellSize = 0.2;      ///< plan cell of the wall occupancy (metres), [0.02, 1]
+    double heightBin = 0.02;    ///< bin of the floor-height histograms (metres), [0.005, 0.5]
+    double wallMaxNz = 0.3;     ///< a sample with |n.z| below this is on a wall, [0, 1)
+    double floorMinNz = 0.95;   ///< a sample with |n.z| above this is on a floor or ceiling, (0, 1]
+    /// Yaw hypotheses within this many degrees of the placement as given, [0, 180]: 180 searches every yaw; the
+    /// registration narrows it when the scans' frames are trusted (RegisterConfig::approximatePoses).
+    double maxYawDeg = 180;
+    /// Plan shifts (metres, beyond the turn about the pivot) at most this long, ≥ 0; 0 searches every shift.
+    double maxShift = 0;
+    /// Height shifts at most this long (metres), ≥ 0; 0 = up to 10 m.
+    double maxHeightShift = 0;
+};
+
+/// A hypothesis: the levelled scan turned by `yawRad` about +Z through the pivot, which is `rotation` then `shift`,
+/// lies on the levelled map.
+struct CoarseCandidate {
+    double yawRad = 0;
+    glm::dmat3 rotation{1.0}; ///< about +Z at the local origin
+    glm::dvec3 shift{0.0};    ///< metres, applied after `rotation`
+    double score = 0;         ///< fraction of the scan's wall cells that land on the map's walls, [0, 1]
+};
+
+/// Both inputs levelled, in one local frame (metres); yaws turn about `pivot` (the scan's centroid). Candidates best
+/// first; empty when either has no wall.
+std::vector<CoarseCandidate> coarseAlign(const CoarseConfig& cfg, const std::vector<glm::dvec3>& mapPoints,
+                                         const std::vector<glm::vec3>& mapNormals,
+                                         const std::vector<glm::dvec3>& scanPoints,
+                                         const std::vector<glm::vec3>& scanNormals, const glm::dvec3& pivot);
+
+// ── icp ──────────────────────────────────────────────────────────────────────────────────────────────────────────
+struct IcpConfig {
+    int maxIterations = 80;        ///< ≥ 1
+    double startDistance = 0.5;    ///< pairs farther apart than this (metres) are not matched at first, > 0
+    double endDistance = 0.05;     ///< the distance shrinks to this (metres) as the ICP settles; the overlap's, > 0
+    double maxNormalAngleDeg = 30; ///< pairs whose normals differ more are not matched, (0, 90]
+    double convergedRotationDeg = 1e-4; ///< converged when one step turns less than this and
+    double convergedTranslation = 1e-5; ///< moves less than this (metres)
+};
+
+/// The points and normals an ICP matches against, in a k-d tree for nearest-neighbour queries (exact, at any match
+/// distance). Immutable once built; queries are const and thread-safe.
+class IcpTarget {
+  public:
+    IcpTarget(std::vector<glm::dvec3> points, std::vector<glm::vec3> normals);
+    /// Index of the nearest point within `maxDistance` of p, or -1.
+    int64_t nearest(const glm::dvec3& p, double maxDistance) const;
+    /// The points and normals (in the tree's order, not the order given).
+    const std::vector<glm::dvec3>& points() const { return m_points; }
+    const std::vector<glm::vec3>& normals() const { return m_normals; }
+
+  private:
+    static constexpr size_t LEAF = 8; ///< points per leaf
+    void build(std::vector<uint32_t>& order, size_t b, size_t e);
+    void search(size_t b, size_t e, const glm::dvec3& p, double& best2, int64_t& found) const;
+    std::vector<glm::dvec3> m_points;
+    std::vector<glm::vec3> m_normals;
+    std::vector<uint8_t> m_axis; ///< split axis of the node whose median is point m (the middle of its range)
+};
+
+struct IcpResult {
+    glm::dmat4 transform{1.0}; ///< source frame → target frame
+    double rms = 0;            ///< point-to-plane residual RMS (metres) over the pairs within endDistance
+    double overlap = 0;        ///< fraction of the source samples with a pair within endDistance, [0, 1]
+    /// The same fraction among the source's wall samples (|n.z| < 0.3): the floor alone lies on any floor, so only
+    /// the walls say that two scans' plans agree.
+    double wallOverlap = 0;
+    /// How well the pairs pin the translation, [0, 1/3]: the smallest eigenvalue of the pairs' Σ w n nᵀ per pair;
+    /// near 0 the scan can slide along some direction (a corridor's walls all run one way) and the pose is not fixed.
+    double constraint = 0;
+    size_t pairs = 0;
+    int iterations = 0;
+    bool converged = false; ///< the last step was below both convergence limits at endDistance
+};
+
+/// Point-to-plane ICP from `initial`: each step matches every source sample to its nearest target sample (within the
+/// current distance, oriented normals within maxNormalAngleDeg), solves the linearised 6-DOF least squares with Huber
+/// weights and applies the step; the distance shrinks from startDistance to endDistance. Too few pairs (< 6) stops it
+/// unconverged.
+IcpResult icpPointToPlane(const IcpConfig& cfg, const IcpTarget& target, const std::vector<glm::dvec3>& sourcePoints,
+                          const std::vector<glm::vec3>& sourceNormals, const glm::dmat4& initial);
+
+// ── the whole registration ───────────────────────────────────────────────────────────────────────────────────────
+struct RegisterConfig {
+    SampleConfig sample;
+    LevelConfig level;
+    CoarseConfig coarse;
+    IcpConfig icp;
+    /// A scan registers when at least this fraction of its samples lies within icp.endDistance of the map, (0, 1],
+    double minOverlap = 0.1;
+    /// and at least this fraction of its wall samples (|n.z| < 0.3), [0, 1],
+    double minWallOverlap = 0.1;
+    /// and its pairs pin the translation at least this well (IcpResult::constraint), [0, 1/3].
+    double minConstraint = 0.01;
+    /// The scans' own frames are roughly registered already (within approximateYawDeg of yaw and a few metres, as
+    /// from a scanner's compass and GNSS or a coarse manual placement): yaw hypotheses stay within approximateYawDeg,
+    /// and of the poses that fit alike the one nearest to the placement as given wins. Off, every yaw is tried and
+    /// two distinct poses that fit alike (a repeated room, a corridor) leave the scan unregistered as ambiguous.
+    bool approximatePoses = false;
+    double approximateYawDeg = 25; ///< degrees, (0, 180]
+    /// Metres, > 0: how far from its placement as given a scan's centroid is searched with approximatePoses. The
+    /// reference's own error counts: its frame turned by 10° moves a scan 10 m away by 1.7 m.
+    double approximateShift = 4;
+    /// Hypotheses whose fit (overlap plus wall overlap) is within this fraction of the best's fit alike, [0, 1).
+    double ambiguityTolerance = 0.03;
+    /// Samples per scan the ICP of each coarse hypothesis uses (an even subsample) to choose among them, ≥ 100.
+    size_t candidateSamples = 4000;
+    /// Coarse candidates refined by ICP per try (the best by coarse score), ≥ 1.
+    int icpCandidates = 3;
+    /// Sweeps of the final refinement of every scan against all the others, ≥ 0.
+    int refineSweeps = 2;
+};
+
+/// One scan's outcome.
+struct ScanPose {
+    std::string source;
+    bool registered = false;
+    std::string reason;     ///< why it did not register (empty when it did)
+    glm::dmat4 pose{1.0};   ///< file coordinates → common frame (world metres); identity when not registered
+    double overlap = 0;     ///< with the other scans, [0, 1]
+    double wallOverlap = 0; ///< of its wall samples with the other scans, [0, 1]
+    double constraint = 0;  ///< how well its pairs pin the translation (IcpResult::constraint)
+    double rms = 0;         ///< point-to-plane residual RMS on the overlap (metres)
+    int iterations = 0;     ///< of the last ICP
+    bool converged = false; ///< the last ICP converged
+    double tiltDeg = 0;     ///< the levelling's tilt
+    double coarseScore = 0; ///< of the chosen coarse candidate (0 for the reference)
+    /// With approximatePoses: another pose fitted alike and the one nearer to the placement as given was chosen.
+    bool tieBrokenByPrior = false;
+    size_t samples = 0; ///< voxel samples the ICP used
+};
+
+struct Registration {
+    std::vector<ScanPose> scans; ///< in input order; scans[0] is the reference
+    double voxelSize = 0;        ///< of the samples (metres)
+    bool allRegistered() const;
+    /// "scan_b.ply: overlap 3 % is below 20 %; ..." for the scans that did not register (empty when all did).
+    std::string failures() const;
+};
+
+/// Registers the scans (each in its own frame; scans[0] is the reference). Timed as stage "register" with its phases
+/// "register: sample", "register: level", "register: coarse", "register: icp", "register: refine" (each summed over
+/// the scans); progress under "register". Errors (BadInput,
+/// naming the scan): fewer than two scans, an empty scan or one with too few samples, a config value out of range;
+/// cancellation. A scan that does not register is no error: its ScanPose says why.
+Result<Registration> registerScans(Context& ctx, const RegisterConfig& cfg, const std::vector<PointCloud>& scans);
+
+/// BadInput naming the field when a config value is out of its limits.
+Status checkRegisterConfig(const RegisterConfig& cfg);
+
+} // namespace host

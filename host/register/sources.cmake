@@ -1,0 +1,8 @@
+# host/register: registration of scans without poses (levelling, coarse yaw and translation, point-to-plane ICP).
+target_sources(walkscan_host PRIVATE
+    register/sample.cpp
+    register/level.cpp
+    register/coarse.cpp
+    register/icp.cpp
+    register/register.cpp
+)
