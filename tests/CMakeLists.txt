@@ -142,6 +142,23 @@ foreach(bad "bad-crc.e57|page 0 (bytes 0-1023): bad CRC-32C" "empty.e57|no data3
                 ${E57_DATA}/${file} -o ${SCENE_OUT}/e57-refused)
     set_tests_properties(cli.model.e57_refused.${file} PROPERTIES LABELS data SKIP_RETURN_CODE 77)
 endforeach()
+# walkscan register: one scan is refused (exit 2, saying why); PCL's two room scans register and model (label data).
+add_test(NAME cli.register.one_scan
+    COMMAND ${EXPECT_EXIT} 2 "registration needs at least two scans, got 1" $<TARGET_FILE:walkscan> register
+            ${SCENE_OUT}/office-small.e57 -o ${SCENE_OUT}/register-one)
+set(PCL_ROOM ${WALKSCAN_DATA_DIR}/scans/pcl_room)
+add_test(NAME cli.register.pcl_room
+    COMMAND sh -c "[ -f \"$1\" ] || { echo \"shared data absent, skipping: $1\"; exit 77; }; shift; exec \"$@\""
+            sh ${PCL_ROOM}/room_scan1.pcd $<TARGET_FILE:walkscan> register ${PCL_ROOM}/room_scan1.pcd
+            ${PCL_ROOM}/room_scan2.pcd -o ${SCENE_OUT}/register-pcl-room)
+set_tests_properties(cli.register.pcl_room PROPERTIES LABELS data SKIP_RETURN_CODE 77
+    PASS_REGULAR_EXPRESSION "room_scan2.pcd: overlap [0-9.]+ %, rms")
+add_test(NAME cli.model.register_pcl_room
+    COMMAND sh -c "[ -f \"$1\" ] || { echo \"shared data absent, skipping: $1\"; exit 77; }; shift; exec \"$@\""
+            sh ${PCL_ROOM}/room_scan1.pcd $<TARGET_FILE:walkscan> model --register --device cpu
+            ${PCL_ROOM}/room_scan1.pcd ${PCL_ROOM}/room_scan2.pcd -o ${SCENE_OUT}/register-pcl-room-model)
+set_tests_properties(cli.model.register_pcl_room PROPERTIES LABELS data SKIP_RETURN_CODE 77
+    PASS_REGULAR_EXPRESSION "walk surfaces [1-9]")
 add_test(NAME cli.scene.max_stations_not_for_presets
     COMMAND ${EXPECT_EXIT} 2 "--y-up, --station and --max-stations apply to --mesh only" $<TARGET_FILE:walkscan> scene office-small --max-stations 30 -o ${SCENE_OUT}/x.ply)
 add_test(NAME cli.scene.max_stations_range

@@ -43,6 +43,7 @@ walkscan_add_bench(bench_gait LIBS walkscan::host)
 walkscan_add_bench(bench_route LIBS walkscan::host)
 walkscan_add_bench(bench_e57 LIBS walkscan::host)
 walkscan_add_bench(bench_walk LIBS walkscan::host)
+walkscan_add_bench(bench_register LIBS walkscan::scenes walkscan::host)
 # The acceptance matrix of the flat-ground validation over every clip of the data folder (issue 18).
 walkscan_add_bench(validate_matrix LIBS walkscan::host)
 

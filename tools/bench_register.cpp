@@ -1,0 +1,136 @@
+// bench_register: registration accuracy and time on the office's stations and on PCL's two room scans.
+//   1. office-small, each station's cloud moved off its place by a random rigid perturbation (up to 10° of yaw, 2° of
+//      tilt and 1 m, seed 20) and registered with approximatePoses; the recovered poses against the perturbations, up
+//      to the one motion of the whole set (the reference's frame, levelled): the worst angle and shift at a scanner.
+//   2. ../shared/data/scans/pcl_room (when present): overlap, residual RMS, yaw and shift of the second scan.
+// Usage: bench_register [POINTS] (default 300000 for the office).
+#include "core/context.h"
+#include "io/scan_reader.h"
+#include "register/register.h"
+#include "scenes/scenes.h"
+#include "walkscan/version.h"
+
+#include <glm/gtc/matrix_transform.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <random>
+#include <string>
+
+namespace {
+
+constexpr double DEG = M_PI / 180.0;
+
+glm::dvec3 apply(const glm::dmat4& m, const glm::dvec3& p) {
+    return glm::dvec3(m * glm::dvec4(p, 1.0));
+}
+
+double angleDeg(const glm::dmat3& r) {
+    return std::acos(std::clamp((r[0][0] + r[1][1] + r[2][2] - 1) / 2, -1.0, 1.0)) / DEG;
+}
+
+glm::dmat4 perturbation(std::mt19937_64& rng, const glm::dvec3& pivot, double maxYawDeg, double maxTiltDeg,
+                        double maxShift) {
+    std::uniform_real_distribution<double> u(-1, 1), u01(0, 1);
+    const double yaw = maxYawDeg * u(rng) * DEG, tilt = maxTiltDeg * u01(rng) * DEG, axis = M_PI * u(rng);
+    const glm::dvec3 dir = glm::normalize(glm::dvec3(u(rng), u(rng), u(rng)));
+    const glm::dvec3 shift = dir * (maxShift * u01(rng));
+    glm::dmat4 m = glm::translate(glm::dmat4(1.0), pivot + shift);
+    m = glm::rotate(m, tilt, glm::dvec3(std::cos(axis), std::sin(axis), 0));
+    m = glm::rotate(m, yaw, glm::dvec3(0, 0, 1));
+    return glm::translate(m, -pivot);
+}
+
+int office(size_t points) {
+    host::Context ctx;
+    auto scene = scenes::loadPreset(ctx, "office-small");
+    if (!scene) return std::fprintf(stderr, "%s\n", scene.error().message.c_str()), 1;
+    scenes::ScanConfig sc;
+    sc.targetPoints = points;
+    auto scan = scenes::scanScene(ctx, sc, *scene);
+    if (!scan) return std::fprintf(stderr, "%s\n", scan.error().message.c_str()), 1;
+    std::mt19937_64 rng(20);
+    std::vector<glm::dmat4> perturb;
+    std::vector<host::PointCloud> clouds;
+    for (size_t s = 0; s < scan->stations.size(); ++s) {
+        const glm::dvec3 station = scan->cloud.origin + scan->stations[s].position;
+        perturb.push_back(perturbation(rng, station, 10, 2, 1));
+        host::PointCloud c;
+        c.source = "station_" + std::to_string(s);
+        const glm::dvec3 moved = apply(perturb.back(), station);
+        c.origin = glm::round(moved);
+        c.scannerOrigins = {moved};
+        for (size_t i = scan->stationBegin[s]; i < scan->stationBegin[s + 1]; ++i)
+            c.positions.push_back(
+                glm::vec3(apply(perturb.back(), scan->cloud.origin + glm::dvec3(scan->cloud.positions[i])) - c.origin));
+        c.station.assign(c.positions.size(), 0);
+        clouds.push_back(std::move(c));
+    }
+    host::RegisterConfig cfg;
+    cfg.approximatePoses = true;
+    if (const char* v = std::getenv("BENCH_MIN_OVERLAP")) cfg.minOverlap = cfg.minWallOverlap = std::atof(v);
+    if (const char* v = std::getenv("BENCH_MIN_CONSTRAINT")) cfg.minConstraint = std::atof(v);
+    host::Context rctx;
+    auto reg = host::registerScans(rctx, cfg, clouds);
+    if (!reg) return std::fprintf(stderr, "%s\n", reg.error().message.c_str()), 1;
+    std::printf("office-small, %zu stations, %zu points\n", clouds.size(), scan->cloud.size());
+    for (const auto& t : rctx.timings()) std::printf("  %-18s %.2f s\n", t.stage.c_str(), t.seconds);
+    const glm::dmat4 gInv = glm::inverse(reg->scans[0].pose * perturb[0]);
+    double worstAngle = 0, worstShift = 0;
+    size_t registered = 0;
+    for (size_t s = 0; s < clouds.size(); ++s) {
+        const auto& p = reg->scans[s];
+        if (!p.registered) {
+            std::printf("  %s: not registered: %s\n", p.source.c_str(), p.reason.c_str());
+            continue;
+        }
+        ++registered;
+        const glm::dmat4 e = gInv * p.pose * perturb[s];
+        const glm::dvec3 st = scan->cloud.origin + scan->stations[s].position;
+        const double angle = angleDeg(glm::dmat3(e)), shift = glm::length(apply(e, st) - st);
+        worstAngle = std::max(worstAngle, angle);
+        worstShift = std::max(worstShift, shift);
+        std::printf("  %s: %.4f deg, %.2f mm at its scanner; overlap %.1f %%, rms %.2f mm\n", p.source.c_str(), angle,
+                    1000 * shift, 100 * p.overlap, 1000 * p.rms);
+    }
+    std::printf("  registered %zu of %zu; worst %.4f deg, %.2f mm\n", registered, clouds.size(), worstAngle,
+                1000 * worstShift);
+    return 0;
+}
+
+int pclRoom() {
+    const char* env = std::getenv("WALKSCAN_DATA");
+    const std::filesystem::path dir =
+        std::filesystem::path(env && *env ? env : WALKSCAN_DATA_DIR_DEFAULT) / "scans" / "pcl_room";
+    if (!std::filesystem::exists(dir / "room_scan1.pcd")) {
+        std::printf("pcl_room: shared data absent, skipped (%s)\n", dir.string().c_str());
+        return 0;
+    }
+    std::vector<host::PointCloud> clouds;
+    for (const char* f : {"room_scan1.pcd", "room_scan2.pcd"}) {
+        auto c = host::readScan(dir / f);
+        if (!c) return std::fprintf(stderr, "%s\n", c.error().message.c_str()), 1;
+        clouds.push_back(std::move(*c));
+    }
+    host::Context ctx;
+    const double t0 = host::nowSeconds();
+    auto reg = host::registerScans(ctx, {}, clouds);
+    if (!reg) return std::fprintf(stderr, "%s\n", reg.error().message.c_str()), 1;
+    const auto& s = reg->scans[1];
+    const glm::dvec3 t(s.pose[3]);
+    std::printf("pcl_room: %s; overlap %.1f %%, rms %.2f mm, yaw %.2f deg, shift %.3f %.3f %.3f m, %.2f s\n",
+                s.registered ? "registered" : s.reason.c_str(), 100 * s.overlap, 1000 * s.rms,
+                std::atan2(s.pose[0][1], s.pose[0][0]) / DEG, t.x, t.y, t.z, host::nowSeconds() - t0);
+    return 0;
+}
+
+} // namespace
+
+int main(int argc, char** argv) {
+    const size_t points = argc > 1 ? size_t(std::atol(argv[1])) : 300000;
+    if (int rc = office(points); rc) return rc;
+    return pclRoom();
+}
