@@ -3,7 +3,8 @@
 //      tilt and 1 m, seed 20) and registered with approximatePoses; the recovered poses against the perturbations, up
 //      to the one motion of the whole set (the reference's frame, levelled): the worst angle and shift at a scanner.
 //   2. ../shared/data/scans/pcl_room (when present): overlap, residual RMS, yaw and shift of the second scan.
-// Usage: bench_register [POINTS] (default 300000 for the office).
+// Usage: bench_register [POINTS] (default 300000 for the office). For exploring the thresholds: BENCH_GLOBAL=1 (every
+// yaw and shift, no approximate poses), BENCH_MIN_OVERLAP, BENCH_MIN_CONSTRAINT, BENCH_END_DISTANCE (metres).
 #include "core/context.h"
 #include "io/scan_reader.h"
 #include "register/register.h"
@@ -70,9 +71,10 @@ int office(size_t points) {
         clouds.push_back(std::move(c));
     }
     host::RegisterConfig cfg;
-    cfg.approximatePoses = true;
+    cfg.approximatePoses = std::getenv("BENCH_GLOBAL") == nullptr;
     if (const char* v = std::getenv("BENCH_MIN_OVERLAP")) cfg.minOverlap = cfg.minWallOverlap = std::atof(v);
     if (const char* v = std::getenv("BENCH_MIN_CONSTRAINT")) cfg.minConstraint = std::atof(v);
+    if (const char* v = std::getenv("BENCH_END_DISTANCE")) cfg.icp.endDistance = std::atof(v);
     host::Context rctx;
     auto reg = host::registerScans(rctx, cfg, clouds);
     if (!reg) return std::fprintf(stderr, "%s\n", reg.error().message.c_str()), 1;
