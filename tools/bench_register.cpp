@@ -4,7 +4,8 @@
 //      to the one motion of the whole set (the reference's frame, levelled): the worst angle and shift at a scanner.
 //   2. ../shared/data/scans/pcl_room (when present): overlap, residual RMS, yaw and shift of the second scan.
 // Usage: bench_register [POINTS] (default 300000 for the office). For exploring the thresholds: BENCH_GLOBAL=1 (every
-// yaw and shift, no approximate poses), BENCH_MIN_OVERLAP, BENCH_MIN_CONSTRAINT, BENCH_END_DISTANCE (metres).
+// yaw and shift, no approximate poses), BENCH_MIN_OVERLAP, BENCH_MIN_CONSTRAINT, BENCH_END_DISTANCE (metres),
+// BENCH_SCALE (the perturbation's scale; 0 = the true poses).
 #include "core/context.h"
 #include "io/scan_reader.h"
 #include "register/register.h"
@@ -58,7 +59,8 @@ int office(size_t points) {
     std::vector<host::PointCloud> clouds;
     for (size_t s = 0; s < scan->stations.size(); ++s) {
         const glm::dvec3 station = scan->cloud.origin + scan->stations[s].position;
-        perturb.push_back(perturbation(rng, station, 10, 2, 1));
+        const double k = std::getenv("BENCH_SCALE") ? std::atof(std::getenv("BENCH_SCALE")) : 1.0;
+        perturb.push_back(perturbation(rng, station, 10 * k, 2 * k, 1 * k));
         host::PointCloud c;
         c.source = "station_" + std::to_string(s);
         const glm::dvec3 moved = apply(perturb.back(), station);

@@ -61,7 +61,7 @@ nlohmann::json registrationJson(const Registration& reg, const nlohmann::json& t
         j["icp_converged"] = s.converged;
         j["tilt_deg"] = s.tiltDeg;
         j["coarse_score"] = s.coarseScore;
-        j["tie_broken_by_given_pose"] = s.tieBrokenByPrior;
+        j["kept_given_placement"] = s.keptPlacement;
         j["samples"] = s.samples;
         list.push_back(j);
     }

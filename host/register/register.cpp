@@ -94,8 +94,8 @@ struct Try {
     IcpResult icp;
     double coarseScore = 0;
     bool any = false;
-    bool tieBrokenByPrior = false; ///< a tie between distinct poses went to the one nearer the placement as given
-    std::string ambiguity;         ///< why the pose cannot be trusted although it fits
+    bool keptPlacement = false; ///< approximate poses: the placement as given fitted on its own
+    std::string ambiguity;      ///< why the pose cannot be trusted although it fits
 };
 
 /// Two results that put the scan in different places (its centroid 0.3 m or more apart, or 3° or more of turn).
@@ -144,28 +144,32 @@ Try tryScan(const RegisterConfig& cfg, const SampleMap& map, const IcpTarget& ta
         clock.icp += nowSeconds() - t0;
         return out;
     }
-    // The best fit; the poses that fit within ambiguityTolerance of it are ties. With approximate poses the tie
-    // nearest to the placement as given wins (the frames tell repeated rooms apart); without, a distinct tie makes
-    // the scan ambiguous.
-    std::sort(refined.begin(), refined.end(), [](const auto& a, const auto& b) { return a.score() > b.score(); });
+    // The best fit; a distinct pose that fits within ambiguityTolerance of it makes the scan ambiguous.
+    // With approximate poses the placement as given (refined[0]) comes first: when it fits on its own it is kept,
+    // whatever fits better elsewhere (a room or a column bay of the same shape a few metres on).
+    auto fits = [&](const IcpResult& r) {
+        return r.converged && r.overlap >= cfg.minOverlap && r.wallOverlap >= cfg.minWallOverlap &&
+               r.constraint >= cfg.minConstraint;
+    };
+    const bool placementFits = local && fits(refined[0].icp);
+    if (!placementFits)
+        std::sort(refined.begin(), refined.end(), [](const auto& a, const auto& b) { return a.score() > b.score(); });
     const double tie = (1 - cfg.ambiguityTolerance) * refined[0].score();
     const Refined* chosen = &refined[0];
-    auto displacement = [&](const Refined& r) { return glm::length(reg::apply(r.icp.transform, pivot) - pivot); };
     for (const auto& r : refined) {
+        if (placementFits) break;
         if (&r == &refined[0] || r.score() < tie || !distinct(r.icp.transform, refined[0].icp.transform, pivot))
             continue;
-        if (!local) {
-            char buf[200];
-            std::snprintf(buf, sizeof buf,
-                          "ambiguous: two distinct poses fit alike (overlap %.1f %% and %.1f %%), as in repeated rooms "
-                          "or a corridor; give the scans approximate poses",
-                          100 * refined[0].icp.overlap, 100 * r.icp.overlap);
-            out.ambiguity = buf;
-            break;
-        }
-        out.tieBrokenByPrior = true;
-        if (displacement(r) < displacement(*chosen)) chosen = &r;
+        char buf[200];
+        std::snprintf(buf, sizeof buf,
+                      "ambiguous: two distinct poses fit alike (overlap %.1f %% and %.1f %%), as in repeated rooms "
+                      "or a corridor%s",
+                      100 * refined[0].icp.overlap, 100 * r.icp.overlap,
+                      local ? "" : "; give the scans approximate poses");
+        out.ambiguity = buf;
+        break;
     }
+    out.keptPlacement = placementFits;
     out.coarseScore = chosen->coarseScore;
     out.any = true;
     out.icp = icpPointToPlane(fineConfig(cfg), target, pts, nrm, chosen->icp.transform);
@@ -395,7 +399,7 @@ Result<Registration> registerScans(Context& ctx, const RegisterConfig& cfg, cons
         p.converged = i == 0 ? true : tries[i].icp.converged;
         p.tiltDeg = work[i].level ? work[i].level->tiltDeg : 0;
         p.coarseScore = tries[i].coarseScore;
-        p.tieBrokenByPrior = tries[i].tieBrokenByPrior;
+        p.keptPlacement = tries[i].keptPlacement;
         p.samples = work[i].sample.points.size();
         out.scans.push_back(std::move(p));
     }

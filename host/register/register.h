@@ -182,10 +182,11 @@ struct RegisterConfig {
     double minWallOverlap = 0.1;
     /// and its pairs pin the translation at least this well (IcpResult::constraint), [0, 1/3].
     double minConstraint = 0.01;
-    /// The scans' own frames are roughly registered already (within approximateYawDeg of yaw and a few metres, as
-    /// from a scanner's compass and GNSS or a coarse manual placement): yaw hypotheses stay within approximateYawDeg,
-    /// and of the poses that fit alike the one nearest to the placement as given wins. Off, every yaw is tried and
-    /// two distinct poses that fit alike (a repeated room, a corridor) leave the scan unregistered as ambiguous.
+    /// The scans' own frames are roughly registered already (within approximateYawDeg of yaw and approximateShift, as
+    /// from a scanner's compass and GNSS or a coarse manual placement): a scan is searched only near its placement as
+    /// given, the placement itself first; when it fits on its own (overlap, walls, constraint, converged) it is kept,
+    /// whatever fits better elsewhere. Off, every yaw and shift is tried. Either way two distinct poses that fit alike
+    /// (ambiguityTolerance) leave the scan unregistered as ambiguous.
     bool approximatePoses = false;
     double approximateYawDeg = 25; ///< degrees, (0, 180]
     /// Metres, > 0: how far from its placement as given a scan's centroid is searched with approximatePoses. The
@@ -215,8 +216,8 @@ struct ScanPose {
     bool converged = false; ///< the last ICP converged
     double tiltDeg = 0;     ///< the levelling's tilt
     double coarseScore = 0; ///< of the chosen coarse candidate (0 for the reference)
-    /// With approximatePoses: another pose fitted alike and the one nearer to the placement as given was chosen.
-    bool tieBrokenByPrior = false;
+    /// With approximatePoses: the placement as given fitted on its own and was refined (not searched further).
+    bool keptPlacement = false;
     size_t samples = 0; ///< voxel samples the ICP used
 };
 
