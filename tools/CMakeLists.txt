@@ -19,6 +19,7 @@ add_executable(walkscan
     walkscan/cmd_walk.cpp
     walkscan/cmd_batch.cpp
     walkscan/cmd_audit.cpp
+    walkscan/cmd_register.cpp
     walkscan/versions.cpp
     walkscan/gpu_report.cpp
 )
@@ -43,6 +44,7 @@ walkscan_add_bench(bench_route LIBS walkscan::host)
 walkscan_add_bench(bench_e57 LIBS walkscan::host)
 walkscan_add_bench(bench_walk LIBS walkscan::scenes walkscan::host)
 target_sources(bench_walk PRIVATE bench_walk_dhms.cpp)
+walkscan_add_bench(bench_register LIBS walkscan::scenes walkscan::host)
 # The acceptance matrix of the flat-ground validation over every clip of the data folder (issue 18).
 walkscan_add_bench(validate_matrix LIBS walkscan::host)
 
