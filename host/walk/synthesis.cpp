@@ -329,9 +329,32 @@ Result<WalkPace> checkWalkInputs(const WalkConfig& cfg, const Trajectory& trajec
 // is an arc that the steps follow, cut inside the corner as people cut it (half the limit: with 90 % of it the swing
 // past a 90° corner was still 3°). Smooth trajectories (the route's, a clip's pelvis path) stay as they are. The
 // sub-goals keep their arc lengths along the trajectory, by which the walk looks them up.
-Polyline walkableGoals(Polyline g, double maxTurn) {
+//
+// A sub-goal moves no further than the route left room for: the trajectory's clearance beyond what it promised at its
+// nearest point (a route's turn on a stair landing has none to spare: cutting it walked the flight 0.7 m off its
+// line), and not at all where the path rises or falls (stairs, ramps). A trajectory without clearances (a clip's
+// pelvis path) gives its sub-goals all the room they need.
+Polyline walkableGoals(Polyline g, double maxTurn, const Trajectory& trajectory) {
     const size_t n = g.p.size();
     if (n < 3) return g;
+    const std::vector<glm::dvec3> original = g.p;
+    std::vector<double> room(n, std::numeric_limits<double>::infinity());
+    const bool known = trajectory.clearance.size() == trajectory.points.size() &&
+                       trajectory.promised.size() == trajectory.points.size() && !trajectory.points.empty();
+    for (size_t i = 0; i < n; ++i) {
+        if (known) {
+            double best = std::numeric_limits<double>::infinity();
+            for (size_t k = 0; k < trajectory.points.size(); ++k) {
+                const glm::dvec3& q = trajectory.points[k];
+                if (std::abs(q.z - g.p[i].z) > 0.5) continue;
+                const double d = glm::length(glm::dvec2(q) - glm::dvec2(g.p[i]));
+                if (d < best) best = d, room[i] = std::max(0.0, trajectory.clearance[k] - trajectory.promised[k]);
+            }
+        }
+        const double dzPrev = i > 0 ? std::abs(g.p[i].z - g.p[i - 1].z) : 0.0;
+        const double dzNext = i + 1 < n ? std::abs(g.p[i + 1].z - g.p[i].z) : 0.0;
+        if (std::max(dzPrev, dzNext) > 0.02) room[i] = 0;
+    }
     auto turnAt = [&](size_t i) {
         const glm::dvec2 a = glm::dvec2(g.p[i] - g.p[i - 1]), b = glm::dvec2(g.p[i + 1] - g.p[i]);
         return std::abs(std::atan2(a.x * b.y - a.y * b.x, glm::dot(a, b)));
@@ -345,6 +368,12 @@ Polyline walkableGoals(Polyline g, double maxTurn) {
             for (size_t j = std::max<size_t>(1, i - 1); j <= std::min(n - 2, i + 1); ++j) {
                 const glm::dvec3 mid = 0.5 * (g.p[j - 1] + g.p[j + 1]);
                 next[j] = glm::dvec3(0.5 * (glm::dvec2(g.p[j]) + glm::dvec2(mid)), g.p[j].z);
+                const glm::dvec2 moved = glm::dvec2(next[j]) - glm::dvec2(original[j]);
+                const double len = glm::length(moved);
+                if (len > room[j]) {
+                    const glm::dvec2 q = glm::dvec2(original[j]) + moved * (room[j] / len);
+                    next[j] = glm::dvec3(q, g.p[j].z);
+                }
             }
         }
         g.p = next;
@@ -394,7 +423,7 @@ Result<WalkResult> synthesiseWalk(Context& ctx, const WalkConfig& cfg, const Env
     if (path.length() < 0.5 * stride)
         return Error::badInput("the trajectory (" + std::to_string(path.length()) + " m) is shorter than one step (" +
                                std::to_string(0.5 * stride) + " m)");
-    const Polyline goals = walkableGoals(resample(path, 0.5 * stride), cfg.maxTurnPerStep);
+    const Polyline goals = walkableGoals(resample(path, 0.5 * stride), cfg.maxTurnPerStep, trajectory);
 
     // 4. Step by step. The walk ends at the goal, or where it cannot go on (with the reason): no progress along the
     // trajectory for `stallSteps` steps, or more steps than the route can take (its length over 0.3 strides, plus
