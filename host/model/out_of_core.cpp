@@ -196,33 +196,64 @@ bool finite(const glm::dvec3& p) {
     return std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z);
 }
 
-} // namespace
-
-Result<ModelBuild> buildEnvironmentModelOutOfCore(Context& ctx, const ModelConfig& cfg, const OutOfCoreConfig& ooc,
-                                                  const std::vector<ScanInput>& inputs, ReadReport* report,
-                                                  OutOfCoreStats* stats, ModelAccelerator* accelerator) {
-    // 0. Device and parameters, before the first long stage.
-    if (cfg.device == Device::Gpu && !accelerator)
-        return Error::runtime("--device gpu: no GPU (Vulkan compute) device is available; use --device cpu or auto");
-    ModelAccelerator* gpu = cfg.device == Device::Cpu ? nullptr : accelerator;
-    auto h0 = voxelSizeFor(cfg.grid);
-    if (!h0) return h0.error();
-    if (!(ooc.maxMemory > 0)) return Error::badInput("--max-memory must be positive");
-    if (ooc.tileBricks < 0) return Error::badInput("the tile size must be ≥ 0 bricks");
-    if (!(cfg.classify.maxSlopeDeg > 0 && cfg.classify.maxSlopeDeg < 90))
-        return Error::badInput("--max-slope " + std::to_string(cfg.classify.maxSlopeDeg) +
-                               ": it must lie in (0, 90) degrees");
-    if (inputs.empty()) return Error::badInput("no scan files given");
-    const size_t chunkPoints = std::max<size_t>(1024, ooc.chunkPoints);
-    const fs::path tempDir = ooc.tempDir.empty() ? fs::temp_directory_path() : ooc.tempDir;
+/// What the stages of the out-of-core build share: the inputs, then what each stage finds for the ones after it.
+struct OutOfCoreBuild {
+    OutOfCoreBuild(Context& c, const ModelConfig& m, const OutOfCoreConfig& o, const std::vector<ScanInput>& in,
+                   ModelAccelerator* g, size_t chunk, fs::path temp)
+        : ctx(c), cfg(m), ooc(o), inputs(in), gpu(g), chunkPoints(chunk), tempDir(std::move(temp)) {}
+    Context& ctx;
+    const ModelConfig& cfg;
+    const OutOfCoreConfig& ooc;
+    const std::vector<ScanInput>& inputs;
+    ModelAccelerator* gpu;
+    size_t chunkPoints;
+    fs::path tempDir;
     OutOfCoreStats st;
+    // 1. read
+    std::vector<ScanPlan> plans;
+    size_t kept = 0;
+    std::string source;
+    glm::dvec3 origin{0.0};
+    std::vector<glm::dvec3> scannerOrigins;
+    // 2. spill
+    bool wantSpacing = false;
+    SpillFile spill;
+    // 3. voxel
+    double h = 0;
+    std::string voxelFrom;
+    double pointSpacing = 0;
+    double rVox = 0;
+    GridConfig gridCfg;
+    // 4. tiles
+    double usable = 0;
+    int tileBricks = 0;
+    std::vector<uint64_t> tileStart; // per tile (dense over the tiles' box), then its end
+    // Tiles are anchored at the lowest brick column: tile (tx, ty) holds the columns colLo + [tx, tx + 1) · edge.
+    glm::i64vec2 colLo{INT64_MAX}, colHi{INT64_MIN}, tileN{1};
+    SpillFile binned;
+    const SpillFile* tilesFile = nullptr;
+    // 5. downsample
+    std::vector<glm::ivec3> voxels;
+    Downsampled flat; // in tile order
+};
+
+/// 1. Pass 1 over the scans: bounds, counts and stations; the local origin and the merged scanner stations.
+Status readPass(OutOfCoreBuild& ob, ReadReport* report) {
+    Context& ctx = ob.ctx;
+    const std::vector<ScanInput>& inputs = ob.inputs;
+    const size_t chunkPoints = ob.chunkPoints;
+    std::vector<ScanPlan>& plans = ob.plans;
+    size_t& kept = ob.kept;
+    std::string& source = ob.source;
+    glm::dvec3& origin = ob.origin;
+    std::vector<glm::dvec3>& scannerOrigins = ob.scannerOrigins;
+    OutOfCoreStats& st = ob.st;
 
     // 1. Pass 1: bounds, counts and stations, as readScans and shiftToLocal find them.
     ReadReport rep;
-    std::vector<ScanPlan> plans(inputs.size());
+    plans.resize(inputs.size());
     glm::dvec3 lo(std::numeric_limits<double>::infinity()), hi(-std::numeric_limits<double>::infinity());
-    size_t kept = 0, nan = 0, inf = 0;
-    std::string source;
+    size_t nan = 0, inf = 0;
     {
         ScopedTimer timer(ctx, "read");
         for (size_t s = 0; s < inputs.size(); ++s) {
@@ -275,14 +306,12 @@ Result<ModelBuild> buildEnvironmentModelOutOfCore(Context& ctx, const ModelConfi
             source += (source.empty() ? "" : ", ") + head.source;
         }
     }
-    glm::dvec3 origin(0.0);
     if (std::isfinite(lo.x)) origin = glm::round((lo + hi) * 0.5 / 1.0) * 1.0; // ReadScansConfig's rounding
     const glm::dvec3 extent = std::isfinite(lo.x) ? hi - lo : glm::dvec3(0);
     if (extent.x > 1e5 || extent.y > 1e5 || extent.z > 1e5)
         return Error::badInput(source + ": the cloud spans more than 100 km (" +
                                std::to_string(glm::max(extent.x, glm::max(extent.y, extent.z))) +
                                " m); wrong units or a stray point?");
-    std::vector<glm::dvec3> scannerOrigins;
     for (auto& plan : plans) {
         if (plan.station) {
             plan.stationOf = uint16_t(scannerOrigins.size());
@@ -306,14 +335,28 @@ Result<ModelBuild> buildEnvironmentModelOutOfCore(Context& ctx, const ModelConfi
     }
     if (kept == 0) return Error::badInput("the scans hold no valid points");
     st.points = kept;
+    return Ok{};
+}
+
+/// 2. Pass 2: the points, local and in float, into the spill file; the point spacing's coverage on the way.
+Status spillPass(OutOfCoreBuild& ob, PointSpacingEstimator& spacing) {
+    Context& ctx = ob.ctx;
+    const std::vector<ScanInput>& inputs = ob.inputs;
+    const size_t chunkPoints = ob.chunkPoints;
+    const std::vector<ScanPlan>& plans = ob.plans;
+    const size_t kept = ob.kept;
+    const std::string& source = ob.source;
+    const glm::dvec3 origin = ob.origin;
+    const bool wantSpacing = ob.wantSpacing;
+    OutOfCoreStats& st = ob.st;
+    const fs::path& tempDir = ob.tempDir;
 
     // 2. Pass 2: the local float positions and stations into the spill file, in cloud order; the point spacing's
     //    coverage and samples on the way.
-    const bool wantSpacing = cfg.grid.voxelSize <= 0 && cfg.voxelFromSpacing;
-    PointSpacingEstimator spacing(kept);
     auto spillR = SpillFile::create(tempDir);
     if (!spillR) return spillR.error();
-    const SpillFile& spill = *spillR;
+    ob.spill = std::move(*spillR);
+    const SpillFile& spill = ob.spill;
     {
         ScopedTimer timer(ctx, "spill");
         SpillWriter out(spill, 0, size_t(1) << 16);
@@ -348,12 +391,23 @@ Result<ModelBuild> buildEnvironmentModelOutOfCore(Context& ctx, const ModelConfi
                                    " points, then " + std::to_string(written) + ")");
         st.spillBytes += uint64_t(kept) * sizeof(SpillPoint);
     }
+    return Ok{};
+}
+
+/// 3. The voxel size (ob.h comes in as the config gives it) and the normal radius it makes.
+Status voxelPass(OutOfCoreBuild& ob, PointSpacingEstimator& spacing) {
+    Context& ctx = ob.ctx;
+    const ModelConfig& cfg = ob.cfg;
+    const size_t kept = ob.kept;
+    const bool wantSpacing = ob.wantSpacing;
+    const SpillFile& spill = ob.spill;
+    double& h = ob.h;
+    std::string& voxelFrom = ob.voxelFrom;
+    double& pointSpacing = ob.pointSpacing;
 
     // 3. The voxel: given, from the density, or from the scan's point spacing (its nearest-neighbour passes over the
     //    spill file).
-    double h = *h0;
-    std::string voxelFrom = cfg.grid.voxelSize > 0 ? "voxel" : "density";
-    double pointSpacing = 0;
+    voxelFrom = cfg.grid.voxelSize > 0 ? "voxel" : "density";
     if (wantSpacing) {
         ScopedTimer timer(ctx, "point spacing");
         std::vector<glm::vec3> pos;
@@ -371,23 +425,37 @@ Result<ModelBuild> buildEnvironmentModelOutOfCore(Context& ctx, const ModelConfi
         h = voxelForSpacing(ctx, cfg, h, sp, voxelFrom);
     }
     spacing = PointSpacingEstimator(0);
-    const double rVox = normalRadiusVoxels(cfg.normals, h);
+    ob.rVox = normalRadiusVoxels(cfg.normals, h);
+    const double rVox = ob.rVox;
     if (!(rVox >= 1 && rVox <= 8))
         return Error::badInput("--normal-radius " + std::to_string(rVox * h) + " m is " + std::to_string(rVox) +
                                " voxels of " + std::to_string(h) + " m; it must lie in [1, 8] voxels");
-    GridConfig gridCfg = cfg.grid;
-    gridCfg.voxelSize = h;
+    ob.gridCfg = cfg.grid;
+    ob.gridCfg.voxelSize = h;
+    return Ok{};
+}
 
-    // 4. Tiles: the points per column of bricks, the tile edge that fits the bound, the points binned by tile.
-    const double usable = ooc.maxMemory - BYTES_FIXED;
+/// 4. Tiles: the points per column of bricks, the tile edge that fits the bound, the points binned by tile.
+Status tilesPass(OutOfCoreBuild& ob) {
+    Context& ctx = ob.ctx;
+    const OutOfCoreConfig& ooc = ob.ooc;
+    const size_t kept = ob.kept;
+    const std::string& source = ob.source;
+    const SpillFile& spill = ob.spill;
+    const double h = ob.h;
+    const fs::path& tempDir = ob.tempDir;
+    OutOfCoreStats& st = ob.st;
+
+    ob.usable = ooc.maxMemory - BYTES_FIXED;
+    const double usable = ob.usable;
     if (!(usable > 0))
         return Error::badInput("--max-memory " + num(ooc.maxMemory / 1e9) + " GB: walkscan itself takes about " +
                                bytes(BYTES_FIXED));
     const double tileCapacity = 0.5 * usable / BYTES_PER_TILE_POINT; // points
-    int tileBricks = ooc.tileBricks;
-    std::vector<uint64_t> tileStart; // per tile (dense over the tiles' box), then its end
-    // Tiles are anchored at the lowest brick column: tile (tx, ty) holds the columns colLo + [tx, tx + 1) · edge.
-    glm::i64vec2 colLo(INT64_MAX), colHi(INT64_MIN), tileN(1);
+    int& tileBricks = ob.tileBricks;
+    tileBricks = ooc.tileBricks;
+    std::vector<uint64_t>& tileStart = ob.tileStart;
+    glm::i64vec2 &colLo = ob.colLo, &colHi = ob.colHi, &tileN = ob.tileN;
     auto brickColumn = [&](const glm::vec3& p, glm::i64vec2& col) {
         const glm::dvec3 q = glm::floor(glm::dvec3(p) / h); // as buildSparseGrid: the grid's corner is the origin
         col = {int64_t(q.x) >> BRICK_LOG2, int64_t(q.y) >> BRICK_LOG2};
@@ -397,8 +465,8 @@ Result<ModelBuild> buildEnvironmentModelOutOfCore(Context& ctx, const ModelConfi
         const int64_t tx = (col.x - colLo.x) / tileBricks, ty = (col.y - colLo.y) / tileBricks;
         return size_t(tx * tileN.y + ty);
     };
-    SpillFile binned;
-    const SpillFile* tilesFile = &spill;
+    SpillFile& binned = ob.binned;
+    ob.tilesFile = &spill;
     {
         ScopedTimer timer(ctx, "tiles");
         std::unordered_map<uint64_t, uint64_t> columns; // brick column → points
@@ -470,7 +538,7 @@ Result<ModelBuild> buildEnvironmentModelOutOfCore(Context& ctx, const ModelConfi
             auto b = SpillFile::create(tempDir);
             if (!b) return b.error();
             binned = std::move(*b);
-            tilesFile = &binned;
+            ob.tilesFile = &binned;
             const size_t buffer = std::clamp<size_t>(
                 size_t(0.1 * usable / double(sizeof(SpillPoint)) / double(st.tiles)), 256, size_t(1) << 16);
             std::vector<std::unique_ptr<SpillWriter>> writers(nTiles);
@@ -493,10 +561,26 @@ Result<ModelBuild> buildEnvironmentModelOutOfCore(Context& ctx, const ModelConfi
                  " m square), the largest " + std::to_string(st.maxTilePoints) + " points; bound " +
                  num(ooc.maxMemory / 1e9) + " GB");
     }
+    return Ok{};
+}
 
-    // 5. Grid and down-sampling, tile by tile.
-    std::vector<glm::ivec3> voxels;
-    Downsampled flat; // in tile order
+/// 5. Grid and down-sampling, tile by tile, into ob.voxels and ob.flat (in tile order).
+Status downsamplePass(OutOfCoreBuild& ob) {
+    Context& ctx = ob.ctx;
+    const ModelConfig& cfg = ob.cfg;
+    const OutOfCoreConfig& ooc = ob.ooc;
+    ModelAccelerator* gpu = ob.gpu;
+    const std::vector<uint64_t>& tileStart = ob.tileStart;
+    const SpillFile* tilesFile = ob.tilesFile;
+    const glm::dvec3 origin = ob.origin;
+    const std::string& source = ob.source;
+    const std::vector<glm::dvec3>& scannerOrigins = ob.scannerOrigins;
+    const GridConfig& gridCfg = ob.gridCfg;
+    const double usable = ob.usable;
+    const double h = ob.h;
+    std::vector<glm::ivec3>& voxels = ob.voxels;
+    Downsampled& flat = ob.flat;
+
     double gridSeconds = 0, downSeconds = 0;
     {
         QuietContext quiet;
@@ -544,12 +628,17 @@ Result<ModelBuild> buildEnvironmentModelOutOfCore(Context& ctx, const ModelConfi
     }
     ctx.addTiming("grid", gridSeconds);
     ctx.addTiming("downsample", downSeconds);
-    binned = SpillFile();
-    *spillR = SpillFile();
+    return Ok{};
+}
 
-    // The whole voxel grid (the output), in the in-memory order: brick-major, slot order inside a brick.
-    SparseGrid grid;
-    Downsampled down;
+/// The whole voxel grid (the output), in the in-memory order: brick-major, slot order inside a brick.
+Status wholeGrid(OutOfCoreBuild& ob, SparseGrid& grid, Downsampled& down) {
+    Context& ctx = ob.ctx;
+    const double h = ob.h;
+    const glm::dvec3 origin = ob.origin;
+    std::vector<glm::ivec3>& voxels = ob.voxels;
+    Downsampled& flat = ob.flat;
+
     {
         ScopedTimer timer(ctx, "grid: voxels");
         std::vector<uint32_t> order;
@@ -568,10 +657,24 @@ Result<ModelBuild> buildEnvironmentModelOutOfCore(Context& ctx, const ModelConfi
         }
         flat = {};
     }
+    return Ok{};
+}
+
+/// 6. Normals, tile by tile with a halo, into normals (one per voxel of grid, zero where none); then oriented.
+Status normalsPass(OutOfCoreBuild& ob, const SparseGrid& grid, const Downsampled& down,
+                   std::vector<glm::vec3>& normals) {
+    Context& ctx = ob.ctx;
+    const ModelConfig& cfg = ob.cfg;
+    ModelAccelerator* gpu = ob.gpu;
+    const double rVox = ob.rVox;
+    const double h = ob.h;
+    const glm::dvec3 origin = ob.origin;
+    const std::vector<glm::dvec3>& scannerOrigins = ob.scannerOrigins;
+    const glm::i64vec2 colLo = ob.colLo;
+    const int tileBricks = ob.tileBricks;
 
     // 6. Normals, tile by tile with a halo of the normal radius plus the wide radius (so each neighbour whose plane a
     //    tile voxel reads has its whole neighbourhood); the orientation by free space on the whole grid after.
-    std::vector<glm::vec3> normals(grid.voxelCount(), glm::vec3(0.f));
     {
         ScopedTimer timer(ctx, "normals");
         const BrickTable& bt = grid.bricks;
@@ -652,6 +755,60 @@ Result<ModelBuild> buildEnvironmentModelOutOfCore(Context& ctx, const ModelConfi
         }
         orientByFreeSpace(cfg.normals, grid, down, normals);
     }
+    return Ok{};
+}
+
+} // namespace
+
+Result<ModelBuild> buildEnvironmentModelOutOfCore(Context& ctx, const ModelConfig& cfg, const OutOfCoreConfig& ooc,
+                                                  const std::vector<ScanInput>& inputs, ReadReport* report,
+                                                  OutOfCoreStats* stats, ModelAccelerator* accelerator) {
+    // 0. Device and parameters, before the first long stage.
+    if (cfg.device == Device::Gpu && !accelerator)
+        return Error::runtime("--device gpu: no GPU (Vulkan compute) device is available; use --device cpu or auto");
+    ModelAccelerator* gpu = cfg.device == Device::Cpu ? nullptr : accelerator;
+    auto h0 = voxelSizeFor(cfg.grid);
+    if (!h0) return h0.error();
+    if (!(ooc.maxMemory > 0)) return Error::badInput("--max-memory must be positive");
+    if (ooc.tileBricks < 0) return Error::badInput("the tile size must be ≥ 0 bricks");
+    if (!(cfg.classify.maxSlopeDeg > 0 && cfg.classify.maxSlopeDeg < 90))
+        return Error::badInput("--max-slope " + std::to_string(cfg.classify.maxSlopeDeg) +
+                               ": it must lie in (0, 90) degrees");
+    if (inputs.empty()) return Error::badInput("no scan files given");
+    OutOfCoreBuild ob(ctx, cfg, ooc, inputs, gpu, std::max<size_t>(1024, ooc.chunkPoints),
+                      ooc.tempDir.empty() ? fs::temp_directory_path() : ooc.tempDir);
+    // 1. Pass 1: bounds, counts and stations, as readScans and shiftToLocal find them.
+    WS_TRY(readPass(ob, report));
+
+    // 2. Pass 2: the local float positions and stations into the spill file, in cloud order; the point spacing's
+    //    coverage and samples on the way.
+    ob.wantSpacing = cfg.grid.voxelSize <= 0 && cfg.voxelFromSpacing;
+    PointSpacingEstimator spacing(ob.kept);
+    WS_TRY(spillPass(ob, spacing));
+
+    // 3. The voxel: given, from the density, or from the scan's point spacing.
+    ob.h = *h0;
+    WS_TRY(voxelPass(ob, spacing));
+
+    // 4. Tiles: the points per column of bricks, the tile edge that fits the bound, the points binned by tile.
+    WS_TRY(tilesPass(ob));
+
+    // 5. Grid and down-sampling, tile by tile.
+    WS_TRY(downsamplePass(ob));
+    ob.binned = SpillFile();
+    ob.spill = SpillFile();
+
+    // The whole voxel grid (the output), in the in-memory order.
+    SparseGrid grid;
+    Downsampled down;
+    WS_TRY(wholeGrid(ob, grid, down));
+
+    // 6. Normals, tile by tile with a halo; the orientation by free space on the whole grid after.
+    std::vector<glm::vec3> normals(grid.voxelCount(), glm::vec3(0.f));
+    WS_TRY(normalsPass(ob, grid, down, normals));
+    const std::vector<glm::dvec3>& scannerOrigins = ob.scannerOrigins;
+    const glm::dvec3 origin = ob.origin;
+    const double rVox = ob.rVox;
 
     // 7. Classification and walk surfaces on the whole voxel grid.
     auto walk = gpu ? gpu->classify(ctx, cfg.classify, normals) : classifyWalk(ctx, cfg.classify, normals);
@@ -677,11 +834,11 @@ Result<ModelBuild> buildEnvironmentModelOutOfCore(Context& ctx, const ModelConfi
     m.normalRadius = rVox * grid.voxelSize;
     m.normalWideRadius = wideRadiusVoxels(cfg.normals, rVox) * grid.voxelSize;
     m.device = gpu ? gpu->deviceName() : "cpu";
-    m.voxelFrom = voxelFrom;
-    m.pointSpacing = pointSpacing;
+    m.voxelFrom = ob.voxelFrom;
+    m.pointSpacing = ob.pointSpacing;
     out.droppedFragments = surfaces->droppedFragments;
     out.grid = std::move(grid);
-    if (stats) *stats = st;
+    if (stats) *stats = ob.st;
     return out;
 }
 
