@@ -201,6 +201,77 @@ std::string rejection(const RegisterConfig& cfg, const Try& t) {
     return {};
 }
 
+/// 1. Every scan's samples and levelling, and the levelled frames (the prior hypothesis); the reference registered.
+Result<std::vector<Working>> prepareScans(Context& ctx, const RegisterConfig& cfg, const std::vector<PointCloud>& scans,
+                                          PhaseClock& clock) {
+    std::vector<Working> work(scans.size());
+    for (size_t i = 0; i < scans.size(); ++i) {
+        double t0 = nowSeconds();
+        auto s = sampleScan(ctx, cfg.sample, scans[i]);
+        if (!s) return s.error();
+        work[i].sample = std::move(*s);
+        clock.sample += nowSeconds() - t0;
+        t0 = nowSeconds();
+        auto l = levelScan(cfg.level, work[i].sample);
+        clock.level += nowSeconds() - t0;
+        if (l) {
+            work[i].level = *l;
+        } else if (i == 0) {
+            return l.error().withContext("the reference scan");
+        } else {
+            work[i].levelError = l.error().message;
+        }
+        ctx.progress("register", 0.2 * double(i + 1) / double(scans.size()));
+        if (ctx.isCancelled()) return Error::cancelled();
+    }
+    // The levelled frames: each scan turned level about its centroid, where its file put it (relative to the
+    // reference's origin): the prior hypothesis.
+    for (auto& w : work) {
+        if (!w.level) continue;
+        w.pivot = w.sample.centroid + (w.sample.origin - work[0].sample.origin);
+        w.pre = reg::rigid(w.level->rotation, w.pivot - w.level->rotation * w.sample.centroid);
+    }
+    work[0].current = work[0].pre;
+    work[0].registered = true;
+    return work;
+}
+
+/// 3. Every registered scan refined against all the others, from where it lies (the reference stays put).
+Status refineScans(Context& ctx, const RegisterConfig& cfg, std::vector<Working>& work, std::vector<Try>& tries,
+                   std::vector<std::string>& reasons, PhaseClock& clock) {
+    const double t0 = nowSeconds();
+    const IcpConfig fine = fineConfig(cfg);
+    for (int sweep = 0; sweep < cfg.refineSweeps; ++sweep) {
+        for (size_t i = 0; i < work.size(); ++i) {
+            if (!work[i].registered) continue;
+            SampleMap others(cfg.sample.voxelSize);
+            for (size_t j = 0; j < work.size(); ++j)
+                if (j != i && work[j].registered) others.add(work[j].sample, work[j].current);
+            if (others.points.empty()) continue;
+            const IcpTarget t(std::move(others.points), std::move(others.normals));
+            if (i == 0) { // the reference is the gauge: only its overlap and residual, where it lies
+                IcpConfig stats = fine;
+                stats.maxIterations = 0;
+                tries[0].icp =
+                    icpPointToPlane(stats, t, work[0].sample.points, work[0].sample.normals, work[0].current);
+                tries[0].any = true;
+                continue;
+            }
+            auto r = icpPointToPlane(fine, t, work[i].sample.points, work[i].sample.normals, work[i].current);
+            tries[i].icp = r;
+            reasons[i] = rejection(cfg, tries[i]);
+            if (reasons[i].empty()) {
+                work[i].current = r.transform;
+            } else {
+                work[i].registered = false; // never a pose the ICP could not settle
+            }
+        }
+        if (ctx.isCancelled()) return Error::cancelled();
+    }
+    clock.refine += nowSeconds() - t0;
+    return Ok{};
+}
+
 } // namespace
 
 bool Registration::allRegistered() const {
@@ -257,35 +328,9 @@ Result<Registration> registerScans(Context& ctx, const RegisterConfig& cfg, cons
     PhaseClock clock;
 
     // 1. Every scan's samples and levelling.
-    std::vector<Working> work(scans.size());
-    for (size_t i = 0; i < scans.size(); ++i) {
-        double t0 = nowSeconds();
-        auto s = sampleScan(ctx, cfg.sample, scans[i]);
-        if (!s) return s.error();
-        work[i].sample = std::move(*s);
-        clock.sample += nowSeconds() - t0;
-        t0 = nowSeconds();
-        auto l = levelScan(cfg.level, work[i].sample);
-        clock.level += nowSeconds() - t0;
-        if (l) {
-            work[i].level = *l;
-        } else if (i == 0) {
-            return l.error().withContext("the reference scan");
-        } else {
-            work[i].levelError = l.error().message;
-        }
-        ctx.progress("register", 0.2 * double(i + 1) / double(scans.size()));
-        if (ctx.isCancelled()) return Error::cancelled();
-    }
-    // The levelled frames: each scan turned level about its centroid, where its file put it (relative to the
-    // reference's origin): the prior hypothesis.
-    for (auto& w : work) {
-        if (!w.level) continue;
-        w.pivot = w.sample.centroid + (w.sample.origin - work[0].sample.origin);
-        w.pre = reg::rigid(w.level->rotation, w.pivot - w.level->rotation * w.sample.centroid);
-    }
-    work[0].current = work[0].pre;
-    work[0].registered = true;
+    auto prepared = prepareScans(ctx, cfg, scans, clock);
+    if (!prepared) return prepared.error();
+    std::vector<Working> work = std::move(*prepared);
 
     // 2. The map grows scan by scan: passes over the pending scans while a pass adds one.
     std::vector<std::string> reasons(scans.size());
@@ -348,36 +393,7 @@ Result<Registration> registerScans(Context& ctx, const RegisterConfig& cfg, cons
     }
 
     // 3. Every registered scan refined against all the others, from where it lies (the reference stays put).
-    const double t0 = nowSeconds();
-    const IcpConfig fine = fineConfig(cfg);
-    for (int sweep = 0; sweep < cfg.refineSweeps; ++sweep) {
-        for (size_t i = 0; i < work.size(); ++i) {
-            if (!work[i].registered) continue;
-            SampleMap others(cfg.sample.voxelSize);
-            for (size_t j = 0; j < work.size(); ++j)
-                if (j != i && work[j].registered) others.add(work[j].sample, work[j].current);
-            if (others.points.empty()) continue;
-            const IcpTarget t(std::move(others.points), std::move(others.normals));
-            if (i == 0) { // the reference is the gauge: only its overlap and residual, where it lies
-                IcpConfig stats = fine;
-                stats.maxIterations = 0;
-                tries[0].icp =
-                    icpPointToPlane(stats, t, work[0].sample.points, work[0].sample.normals, work[0].current);
-                tries[0].any = true;
-                continue;
-            }
-            auto r = icpPointToPlane(fine, t, work[i].sample.points, work[i].sample.normals, work[i].current);
-            tries[i].icp = r;
-            reasons[i] = rejection(cfg, tries[i]);
-            if (reasons[i].empty()) {
-                work[i].current = r.transform;
-            } else {
-                work[i].registered = false; // never a pose the ICP could not settle
-            }
-        }
-        if (ctx.isCancelled()) return Error::cancelled();
-    }
-    clock.refine += nowSeconds() - t0;
+    WS_TRY(refineScans(ctx, cfg, work, tries, reasons, clock));
 
     // 4. Poses in file coordinates: world = o0 + W (x − oi).
     Registration out;
