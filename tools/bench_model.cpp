@@ -44,6 +44,62 @@ double peakRssGiB() {
     return double(ru.ru_maxrss) / (1024.0 * 1024.0); // ru_maxrss is in KiB on Linux
 }
 
+// The baseline in the same run: both forms of the normals, alternating, on one grid and one down-sampling (and the
+// pipeline with steps 1-2 one voxel at a time); 0, or the exit code of the failure.
+int benchReferenceNormals(const host::ModelConfig& cfg, const host::PointCloud& cloud, int reps) {
+    host::Context ctx;
+    auto grid = host::buildSparseGrid(ctx, cfg.grid, cloud);
+    if (!grid) return cli::fail("bench_model", grid.error());
+    auto down = host::downsampleVoxels(ctx, cfg.downsample, *grid, cloud);
+    if (!down) return cli::fail("bench_model", down.error());
+    std::vector<double> fastT, refT, fastCpu, refCpu, scalarT, scalarCpu;
+    size_t differing = 0, scalarDiffering = 0;
+    for (int rep = 0; rep <= reps; ++rep) {
+        double t = host::nowSeconds(), u = cpuSeconds();
+        auto ref = host::estimateNormalsReference(ctx, cfg.normals, *grid, *down, cloud.scannerOrigins);
+        const double tr = host::nowSeconds() - t, ur = cpuSeconds() - u;
+        t = host::nowSeconds();
+        u = cpuSeconds();
+        auto fast = host::estimateNormals(ctx, cfg.normals, *grid, *down, cloud.scannerOrigins);
+        const double tf = host::nowSeconds() - t, uf = cpuSeconds() - u;
+        // The pipeline with steps 1 and 2 one voxel at a time (its form without AVX2).
+        const bool was = host::normals_detail::setVectorPath(false);
+        t = host::nowSeconds();
+        u = cpuSeconds();
+        auto scalar = host::estimateNormals(ctx, cfg.normals, *grid, *down, cloud.scannerOrigins);
+        const double ts = host::nowSeconds() - t, us = cpuSeconds() - u;
+        host::normals_detail::setVectorPath(was);
+        if (!ref || !fast || !scalar)
+            return cli::fail("bench_model", !ref ? ref.error() : (!fast ? fast.error() : scalar.error()));
+        differing = scalarDiffering = 0;
+        for (size_t v = 0; v < ref->size(); ++v) {
+            differing += std::memcmp(&(*ref)[v], &(*fast)[v], sizeof(glm::vec3)) != 0;
+            scalarDiffering += std::memcmp(&(*ref)[v], &(*scalar)[v], sizeof(glm::vec3)) != 0;
+        }
+        if (rep == 0) continue;
+        refT.push_back(tr);
+        fastT.push_back(tf);
+        scalarT.push_back(ts);
+        refCpu.push_back(ur);
+        fastCpu.push_back(uf);
+        scalarCpu.push_back(us);
+    }
+    auto median = [](std::vector<double> v) {
+        std::sort(v.begin(), v.end());
+        return v[v.size() / 2];
+    };
+    const double r = median(refT), f = median(fastT), rc = median(refCpu), fc = median(fastCpu);
+    std::printf("normals, alternating on one grid: reference %.3f s (%.3f CPU s), pipeline %.3f s (%.3f CPU s): "
+                "%.2fx wall, %.2fx CPU; %zu of %zu normals differ\n",
+                r, rc, f, fc, r / f, rc / fc, differing, grid->voxelCount());
+    const double sc = median(scalarT), scc = median(scalarCpu);
+    std::printf("normals, steps 1-2 %s against one voxel at a time: %.3f s (%.3f CPU s) against %.3f s (%.3f CPU s): "
+                "%.2fx wall, %.2fx CPU; %zu of %zu normals of the latter differ from the reference\n",
+                host::normals_detail::vectorPathEnabled() ? "eight voxels at a time (AVX2)" : "(no AVX2: scalar)", f,
+                fc, sc, scc, sc / f, scc / fc, scalarDiffering, grid->voxelCount());
+    return 0;
+}
+
 } // namespace
 
 int main(int argc, char** argv) {
@@ -131,60 +187,8 @@ int main(int argc, char** argv) {
     Medians cpu, gpuMed;
     std::string cpuName, gpuName;
     if (int rc = runDevice(nullptr, cpu, cpuName)) return rc;
-    if (parsed->has("reference-normals")) {
-        // The baseline in the same run: both forms of the normals, alternating, on one grid and one down-sampling.
-        host::Context ctx;
-        auto grid = host::buildSparseGrid(ctx, cfg.grid, cloud);
-        if (!grid) return cli::fail("bench_model", grid.error());
-        auto down = host::downsampleVoxels(ctx, cfg.downsample, *grid, cloud);
-        if (!down) return cli::fail("bench_model", down.error());
-        std::vector<double> fastT, refT, fastCpu, refCpu, scalarT, scalarCpu;
-        size_t differing = 0, scalarDiffering = 0;
-        for (int rep = 0; rep <= int(*reps); ++rep) {
-            double t = host::nowSeconds(), u = cpuSeconds();
-            auto ref = host::estimateNormalsReference(ctx, cfg.normals, *grid, *down, cloud.scannerOrigins);
-            const double tr = host::nowSeconds() - t, ur = cpuSeconds() - u;
-            t = host::nowSeconds();
-            u = cpuSeconds();
-            auto fast = host::estimateNormals(ctx, cfg.normals, *grid, *down, cloud.scannerOrigins);
-            const double tf = host::nowSeconds() - t, uf = cpuSeconds() - u;
-            // The pipeline with steps 1 and 2 one voxel at a time (its form without AVX2).
-            const bool was = host::normals_detail::setVectorPath(false);
-            t = host::nowSeconds();
-            u = cpuSeconds();
-            auto scalar = host::estimateNormals(ctx, cfg.normals, *grid, *down, cloud.scannerOrigins);
-            const double ts = host::nowSeconds() - t, us = cpuSeconds() - u;
-            host::normals_detail::setVectorPath(was);
-            if (!ref || !fast || !scalar)
-                return cli::fail("bench_model", !ref ? ref.error() : (!fast ? fast.error() : scalar.error()));
-            differing = scalarDiffering = 0;
-            for (size_t v = 0; v < ref->size(); ++v) {
-                differing += std::memcmp(&(*ref)[v], &(*fast)[v], sizeof(glm::vec3)) != 0;
-                scalarDiffering += std::memcmp(&(*ref)[v], &(*scalar)[v], sizeof(glm::vec3)) != 0;
-            }
-            if (rep == 0) continue;
-            refT.push_back(tr);
-            fastT.push_back(tf);
-            scalarT.push_back(ts);
-            refCpu.push_back(ur);
-            fastCpu.push_back(uf);
-            scalarCpu.push_back(us);
-        }
-        auto median = [](std::vector<double> v) {
-            std::sort(v.begin(), v.end());
-            return v[v.size() / 2];
-        };
-        const double r = median(refT), f = median(fastT), rc = median(refCpu), fc = median(fastCpu);
-        std::printf("normals, alternating on one grid: reference %.3f s (%.3f CPU s), pipeline %.3f s (%.3f CPU s): "
-                    "%.2fx wall, %.2fx CPU; %zu of %zu normals differ\n",
-                    r, rc, f, fc, r / f, rc / fc, differing, grid->voxelCount());
-        const double sc = median(scalarT), scc = median(scalarCpu);
-        std::printf(
-            "normals, steps 1-2 %s against one voxel at a time: %.3f s (%.3f CPU s) against %.3f s (%.3f CPU s): "
-            "%.2fx wall, %.2fx CPU; %zu of %zu normals of the latter differ from the reference\n",
-            host::normals_detail::vectorPathEnabled() ? "eight voxels at a time (AVX2)" : "(no AVX2: scalar)", f, fc,
-            sc, scc, sc / f, scc / fc, scalarDiffering, grid->voxelCount());
-    }
+    if (parsed->has("reference-normals"))
+        if (int rc = benchReferenceNormals(cfg, cloud, int(*reps))) return rc;
     std::unique_ptr<gpu::Context> vk;
     std::unique_ptr<gpu::VoxelModelKernels> kernels;
     if (!parsed->has("no-gpu")) {
