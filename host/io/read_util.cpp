@@ -172,7 +172,8 @@ Result<ByteStream> ByteStream::open(const std::filesystem::path& path, size_t wi
     s.m_file.reset(std::fopen(path.c_str(), "rb"));
     if (!s.m_file) return Error::badInput(path.string() + ": cannot open");
     s.m_size = size;
-    s.m_buf.resize(std::max<size_t>(window, 4096));
+    // No larger than the file (and a byte, so the window never fills at its end): a small file costs no 4 MB.
+    s.m_buf.resize(std::max<size_t>(std::min<size_t>(window, size_t(size) + 1), 4096));
     return s;
 }
 
