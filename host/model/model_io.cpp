@@ -263,7 +263,9 @@ Result<nlohmann::json> loadModelJson(const std::filesystem::path& dir) {
     if (!buf) return Error::badInput(dir.string() + ": not a model folder (" + buf.error().message + ")");
     nlohmann::json j = nlohmann::json::parse(buf->begin(), buf->end(), nullptr, false);
     if (j.is_discarded()) return Error::badInput(path.string() + ": not valid JSON");
-    if (!j.is_object() || j.value("format", "") != FORMAT_NAME)
+    // (A "format" that is no string is no model either: value() would throw on it.)
+    if (!j.is_object() || !j.contains("format") || !j["format"].is_string() ||
+        j["format"].get<std::string>() != FORMAT_NAME)
         return Error::badInput(path.string() + ": not a walkscan model (\"format\" is not \"" + FORMAT_NAME + "\")");
     if (!j.contains("format_version") || !j["format_version"].is_number_integer() ||
         j["format_version"].get<int>() != FORMAT_VERSION)

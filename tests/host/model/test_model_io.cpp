@@ -95,6 +95,11 @@ TEST(ModelIo, DamagedFoldersAreClearErrors) {
     expectError("version", "different version");
     std::ofstream(dir / "m" / "model.json") << "{ not json";
     expectError("json", "model.json");
+    // A "format" that is no string (fuzz_model_folder found it ending in std::terminate).
+    j["format_version"] = 0;
+    j["format"] = nlohmann::json::array({1, 2});
+    std::ofstream(dir / "m" / "model.json") << j.dump();
+    expectError("format not a string", "not a walkscan model");
     ASSERT_TRUE(host::saveModel(m, dir / "m").ok());
 
     // A grid file that is not a .vdb.
