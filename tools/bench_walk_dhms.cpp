@@ -11,9 +11,10 @@
 // A DHM needs its next step before its current one has played (a step covers about 0.55 s): the per-step times
 // (mean, p95, max) say how far under that each step stays.
 //
-// Each walk is synthesiseWalk as the walk stage calls it (the walk-point grid of the model built per walk, then the
-// steps, then the walk metrics); its cost beyond its steps is reported as the per-walk setup. The routes are planned
-// once per (pair, direction, profile) before the clock starts: the routes are shared, built data.
+// Each walk is synthesiseWalk as the walk stage calls it (on the model's walk-point grid, built once and shared by
+// every walk on the model, as the walk stage shares it; then the steps, then the walk metrics); its cost beyond its
+// steps is reported as the per-walk setup. The routes are planned once per (pair, direction, profile) and the grid
+// built once before the clock starts: both are shared, built data (the grid's build time is printed).
 #include "bench_walk_dhms.h"
 
 #include "pipeline/pipeline.h"
@@ -169,13 +170,13 @@ std::vector<std::shared_ptr<const SubjectGait>> benchSubjects(Context& ctx) {
 
 // One DHM's walk, as the walk stage makes it (pipeline/walk_stage.cpp): the subject's own stride, step-to stairs
 // for a profile that takes them so.
-DhmRun walkOne(const BuiltModel& model, const BenchRoute& route, const SubjectGait& subject) {
+DhmRun walkOne(const WalkPointGrid& walkPoints, const BenchRoute& route, const SubjectGait& subject) {
     Context ctx = silentContext();
     WalkConfig cfg;
     if (route.stairStepTo) cfg.stairPattern = StairPattern::StepTo;
     DhmRun run;
     const double t0 = threadCpuSeconds();
-    auto w = synthesiseWalk(ctx, cfg, *model.model, route.route->trajectory, subject.gait, subject.gait.motion.body);
+    auto w = synthesiseWalk(ctx, cfg, walkPoints, route.route->trajectory, subject.gait, subject.gait.motion.body);
     run.cpuSeconds = threadCpuSeconds() - t0;
     if (!w) {
         run.error = w.error().message;
@@ -233,6 +234,16 @@ int benchDhms(const DhmsOptions& o) {
         return 1;
     }
 
+    // The model's walk-point grid, built once and shared by every walk (BuiltModel::walkPointGrid).
+    const double g0 = threadCpuSeconds();
+    const auto walkGrid = model->walkPointGrid();
+    if (!walkGrid) {
+        std::fprintf(stderr, "bench_walk: %s\n", walkGrid.error().message.c_str());
+        return 1;
+    }
+    std::printf("  walk-point grid: %zu walk points, built once in %.1f ms CPU and shared by every walk\n",
+                (*walkGrid)->size(), 1e3 * (threadCpuSeconds() - g0));
+
     // 4. The DHMs: DHM i takes subject i mod S and route (i / S + i) mod R, so every subject meets every route and
     // profile; `threads` workers take the next DHM as they finish one.
     const unsigned threads = o.threads > 0 ? unsigned(o.threads) : std::max(1u, std::thread::hardware_concurrency());
@@ -244,7 +255,7 @@ int benchDhms(const DhmsOptions& o) {
         const double c0 = threadCpuSeconds();
         for (size_t i; (i = next.fetch_add(1)) < n;) {
             const BenchRoute& route = routes[(i / subjects.size() + i) % routes.size()];
-            runs[i] = walkOne(*model, route, *subjects[i % subjects.size()]);
+            runs[i] = walkOne(**walkGrid, route, *subjects[i % subjects.size()]);
             runs[i].who = subjects[i % subjects.size()]->subject.id + " on " + route.name + " (" + route.profile + ")";
         }
         threadCpu[t] = threadCpuSeconds() - c0;
@@ -279,21 +290,6 @@ int benchDhms(const DhmsOptions& o) {
         steps.insert(steps.end(), r.stepSeconds.begin(), r.stepSeconds.end());
     }
     for (double c : threadCpu) cpu += c;
-    // Of the per-walk setup, the walk-point grid synthesiseWalk builds of the model for each walk (the same grid
-    // every time: it could be built once and shared), timed alone on this thread.
-    double gridSeconds = 0;
-    {
-        const int reps = 5;
-        const double g0 = threadCpuSeconds();
-        for (int k = 0; k < reps; ++k) {
-            auto grid = WalkPointGrid::build(*model->model);
-            if (!grid) {
-                std::fprintf(stderr, "bench_walk: %s\n", grid.error().message.c_str());
-                return 1;
-            }
-        }
-        gridSeconds = (threadCpuSeconds() - g0) / reps;
-    }
     const Percentiles p = percentiles(steps);
     const double frames30 = motion * 30;
     const double realtimeWall = motion / wall;
@@ -312,11 +308,10 @@ int benchDhms(const DhmsOptions& o) {
         motion, ok ? motion / double(ok) : 0.0, steps.size(), frames, motion > 0 ? double(frames) / motion : 0.0,
         frames30);
     std::printf(
-        "  wall %.2f s, CPU %.2f s (%.2f cores busy); per walk: %.1f ms CPU, of it %.1f ms setup (the walk-point "
-        "grid, the floor line, the metrics) and %.1f ms steps\n",
+        "  wall %.2f s, CPU %.2f s (%.2f cores busy); per walk: %.1f ms CPU, of it %.1f ms setup (the floor line, "
+        "the terrain profile, the metrics) and %.1f ms steps\n",
         wall, cpu, cpu / wall, ok ? 1e3 * walkCpu / double(ok) : 0.0, ok ? 1e3 * (walkCpu - stepCpu) / double(ok) : 0.0,
         ok ? 1e3 * stepCpu / double(ok) : 0.0);
-    std::printf("  of the setup, the walk-point grid of the model: %.1f ms CPU per walk\n", 1e3 * gridSeconds);
     std::printf("  per step: mean %.3f ms, median %.3f ms, p95 %.3f ms, max %.3f ms CPU (a step covers %.2f s of "
                 "motion)\n",
                 p.mean * 1e3, p.median * 1e3, p.p95 * 1e3, p.max * 1e3,
@@ -325,12 +320,6 @@ int benchDhms(const DhmsOptions& o) {
     std::printf("  DHMs walking at once in real time at 30 Hz (N_realtime = frames per second / 30): %.0f by wall time "
                 "on this machine as loaded; %.0f on %u otherwise idle cores (from the walks' own CPU time)\n",
                 realtimeWall, realtimeCpu, threads);
-    // Were the grid built once for the model and shared (it is built data, like the model), each walk would cost
-    // its CPU time less the grid: a projection from the figures above, not a measurement.
-    const double sharedCpu = walkCpu - double(ok) * gridSeconds;
-    const double realtimeShared = sharedCpu > 0 ? motion / sharedCpu * threads : 0;
-    std::printf("  projected with one walk-point grid shared by all walks: %.0f on %u otherwise idle cores\n",
-                realtimeShared, threads);
     std::printf("  goal >= 1000 on 2 cores: %s (wall), %s (CPU)\n", realtimeWall >= 1000 ? "met" : "NOT met",
                 realtimeCpu >= 1000 ? "met" : "NOT met");
     return ok > 0 ? 0 : 1;

@@ -19,6 +19,26 @@ Result<const NavGraph*> BuiltModel::requireGraph() const {
     return Error::badInput("the model has no navigation graph (build it with 'walkscan graph MODEL')");
 }
 
+Result<std::shared_ptr<const WalkPointGrid>> BuiltModel::walkPointGrid() const {
+    if (!model) return Error::badInput("no model");
+    auto build = [&]() -> Result<std::shared_ptr<const WalkPointGrid>> {
+        auto grid = WalkPointGrid::build(*model);
+        if (!grid) return grid.error();
+        return std::shared_ptr<const WalkPointGrid>(std::make_shared<WalkPointGrid>(std::move(*grid)));
+    };
+    if (!walkGridCache) return build();
+    std::lock_guard lock(walkGridCache->mutex);
+    if (walkGridCache->grid) {
+        if (walkGridCache->builtFor.lock() == model) return walkGridCache->grid;
+        return build(); // a copy whose model was replaced: its own grid, the shared one kept for the others
+    }
+    auto grid = build();
+    if (!grid) return grid.error();
+    walkGridCache->grid = *grid;
+    walkGridCache->builtFor = model;
+    return grid;
+}
+
 Result<PointCloud> readScanStage(Context& ctx, const std::vector<ScanInput>& scans, ReadReport* report) {
     ReadReport local;
     ReadReport& r = report ? *report : local;

@@ -41,6 +41,7 @@
 
 #include <filesystem>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <string>
 #include <vector>
@@ -81,6 +82,18 @@ struct BuiltModel {
     size_t droppedFragments = 0;     ///< walk-surface fragments dropped by the model stage (0 when loaded)
     /// The graph, or a BadInput error saying why there is none (for the route and walk stages).
     Result<const NavGraph*> requireGraph() const;
+    /// The model's walk-point grid (the footprint search's index), built on first use and then shared by every walk
+    /// on this model and its copies; safe to call from several threads. A copy whose model was replaced gets a grid of
+    /// its own model (built for the call, not kept). BadInput: the model has no walk points.
+    Result<std::shared_ptr<const WalkPointGrid>> walkPointGrid() const;
+
+    /// Built data behind walkPointGrid (shared by the copies of one BuiltModel).
+    struct WalkGridCache {
+        std::mutex mutex;
+        std::weak_ptr<const EnvironmentModel> builtFor; ///< the model `grid` indexes
+        std::shared_ptr<const WalkPointGrid> grid;
+    };
+    std::shared_ptr<WalkGridCache> walkGridCache = std::make_shared<WalkGridCache>();
 };
 
 /// Model stage then graph stage. `accelerator` runs the per-voxel steps (the GPU kernels; null: the CPU reference);

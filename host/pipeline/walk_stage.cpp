@@ -52,7 +52,9 @@ Result<WalkOutput> walkWithPlanner(Context& ctx, const PipelineConfig& cfg, cons
     // A profile that takes stairs step-to (both feet on each tread) walks them so.
     if (request.query.profile.stairStepTo) wcfg.stairPattern = StairPattern::StepTo;
     const SubjectGait& subject = *request.subject;
-    auto w = synthesiseWalk(ctx, wcfg, *model.model, out.route->trajectory, subject.gait, subject.gait.motion.body);
+    auto walkPoints = model.walkPointGrid();
+    if (!walkPoints) return walkPoints.error().withContext("walk");
+    auto w = synthesiseWalk(ctx, wcfg, **walkPoints, out.route->trajectory, subject.gait, subject.gait.motion.body);
     if (!w) return w.error().withContext("walk");
     out.walk = std::move(*w);
     out.metrics = walkMetrics(out, wcfg.stride);

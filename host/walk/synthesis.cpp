@@ -425,13 +425,21 @@ std::vector<glm::dvec3> floorPointsOf(const Trajectory& trajectory, const WalkPo
 Result<WalkResult> synthesiseWalk(Context& ctx, const WalkConfig& cfg, const EnvironmentModel& walkPoints,
                                   const Trajectory& trajectory, const GaitReference& reference,
                                   const DhmBody& subject) {
+    // The inputs first: a bad stride costs no grid.
+    WS_TRY(checkWalkInputs(cfg, trajectory, reference));
+    auto grid = WalkPointGrid::build(walkPoints);
+    if (!grid) return grid.error();
+    return synthesiseWalk(ctx, cfg, *grid, trajectory, reference, subject);
+}
+
+Result<WalkResult> synthesiseWalk(Context& ctx, const WalkConfig& cfg, const WalkPointGrid& grid,
+                                  const Trajectory& trajectory, const GaitReference& reference,
+                                  const DhmBody& subject) {
     ScopedTimer timer(ctx, "micro level");
     // 1. Check the inputs.
     const auto pace = checkWalkInputs(cfg, trajectory, reference);
     if (!pace) return pace.error();
     const double stride = pace->stride, cadence = pace->cadence;
-    auto grid = WalkPointGrid::build(walkPoints);
-    if (!grid) return grid.error();
 
     // 2. What the walk takes from the reference, and the sole as the clip shows it.
     const WalkReference ref = prepareReference(cfg, reference, subject, stride, cadence);
@@ -440,7 +448,7 @@ Result<WalkResult> synthesiseWalk(Context& ctx, const WalkConfig& cfg, const Env
     // 3. The trajectory as a polyline, its floor line (the walk-surface point under each pelvis position, which
     // picks the storey walked), and resampled every half stride for the sub-goals.
     const Polyline path = makePolyline(trajectory.points);
-    const Polyline floorLine = makePolyline(floorPointsOf(trajectory, *grid));
+    const Polyline floorLine = makePolyline(floorPointsOf(trajectory, grid));
     if (path.length() < 0.5 * stride)
         return Error::badInput("the trajectory (" + std::to_string(path.length()) + " m) is shorter than one step (" +
                                std::to_string(0.5 * stride) + " m)");
@@ -455,7 +463,7 @@ Result<WalkResult> synthesiseWalk(Context& ctx, const WalkConfig& cfg, const Env
     out.motion.name = "walk";
     out.motion.source =
         "synthesised from " + (reference.motion.name.empty() ? std::string("reference") : reference.motion.name);
-    Walker walker(ctx, cfg, *grid, ref, subject, geo);
+    Walker walker(ctx, cfg, grid, ref, subject, geo);
     WS_TRY(walker.start(path, floorLine, out));
     int risers = 0;
     for (double r : walker.terrain().riserAfter) risers += r != 0.0;

@@ -249,6 +249,9 @@ struct WalkResult {
 /// to shorter steps (reported per step).
 Result<WalkResult> synthesiseWalk(Context& ctx, const WalkConfig& cfg, const EnvironmentModel& walkPoints,
                                   const Trajectory& trajectory, const GaitReference& reference, const DhmBody& subject);
+/// The same on the model's walk-point grid, built once (WalkPointGrid::build) and shared by every walk on one model.
+Result<WalkResult> synthesiseWalk(Context& ctx, const WalkConfig& cfg, const WalkPointGrid& walkPoints,
+                                  const Trajectory& trajectory, const GaitReference& reference, const DhmBody& subject);
 
 /// Per-DOF difference of a walk to phase curves (angle DOF; pelvis rotation
 /// relative to the heading): each frame against curves[leading][dof] at its

@@ -19,6 +19,7 @@
 
 #include <cmath>
 #include <fstream>
+#include <thread>
 
 using namespace host;
 namespace fs = std::filesystem;
@@ -166,6 +167,51 @@ TEST(PipelineWalkStage, SeveralWalksOnOneModelWriteWorldCoordinates) {
     ASSERT_EQ(mixed.size(), 2u);
     EXPECT_FALSE(mixed[0].ok());
     EXPECT_TRUE(mixed[1].ok()) << mixed[1].error().message;
+}
+
+// The walk-point grid is built data of the model: built once, on first use, and shared by every walk on the model
+// and by the model's copies (batch rows, bench DHMs, several walks), also when several threads ask at once; a copy
+// whose model was replaced indexes its own model.
+TEST(PipelineWalkStage, TheModelsWalkPointGridIsBuiltOnceAndShared) {
+    const Narrow& n = narrow();
+    ASSERT_TRUE(n.built.ok()) << n.built.error().message;
+    const BuiltModel copy = *n.built;
+    std::vector<std::shared_ptr<const WalkPointGrid>> seen(4);
+    std::vector<std::thread> threads;
+    for (size_t t = 0; t < seen.size(); ++t)
+        threads.emplace_back([&, t] {
+            auto g = (t % 2 ? copy : *n.built).walkPointGrid();
+            if (g) seen[t] = *g;
+        });
+    for (auto& t : threads) t.join();
+    ASSERT_TRUE(seen[0]);
+    for (const auto& g : seen) EXPECT_EQ(g.get(), seen[0].get());
+    size_t walkPoints = 0;
+    for (auto f : n.built->model->isWalk) walkPoints += f != 0;
+    EXPECT_EQ(seen[0]->size(), walkPoints);
+
+    // Another model in a copy: its own grid (half the walk points), never the first model's.
+    BuiltModel other = copy;
+    auto half = std::make_shared<EnvironmentModel>(*copy.model);
+    size_t kept = 0;
+    for (size_t i = 0; i < half->isWalk.size(); ++i)
+        if (half->isWalk[i] && (i % 2)) half->isWalk[i] = 0;
+    for (auto f : half->isWalk) kept += f != 0;
+    other.model = half;
+    auto g = other.walkPointGrid();
+    ASSERT_TRUE(g.ok()) << g.error().message;
+    EXPECT_NE(g->get(), seen[0].get());
+    EXPECT_EQ((*g)->size(), kept);
+    EXPECT_LT(kept, walkPoints);
+
+    // No walk points: BadInput, as WalkPointGrid::build says.
+    BuiltModel none = copy;
+    auto bare = std::make_shared<EnvironmentModel>(*copy.model);
+    std::fill(bare->isWalk.begin(), bare->isWalk.end(), 0);
+    none.model = bare;
+    auto empty = none.walkPointGrid();
+    ASSERT_FALSE(empty.ok());
+    EXPECT_EQ(empty.error().code, ErrorCode::BadInput);
 }
 
 // The main job (walkscan run, batch) out of core: the scan streamed from its file and modelled tile by tile gives the
