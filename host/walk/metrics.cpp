@@ -163,8 +163,8 @@ void computeWalkMetrics(WalkResult& walk, const GaitReference& reference, const 
                 st ? st->leading == side : (!walk.steps.empty() && walk.steps.front().leading == side);
             const bool inContact = isStance || !st || phi <= st->toeOffPhase;
             const auto sole = solePoints(pose, side, geo);
-            double lowest = 1e9;
-            std::array<double, 3> heightOf{};
+            std::array<double, 3> heightOf{}, groundOf{};
+            std::array<bool, 3> hasGround{};
             bool allOverGround = true;
             for (int i = 0; i < 3; ++i) {
                 const auto g = ground.surfaceHeight(sole[size_t(i)], 0.03, 0.3, 0.15);
@@ -173,24 +173,42 @@ void computeWalkMetrics(WalkResult& walk, const GaitReference& reference, const 
                     allOverGround = false;
                     continue;
                 }
+                groundOf[size_t(i)] = *g;
+                hasGround[size_t(i)] = true;
                 const double h = sole[size_t(i)].z - *g;
                 heightOf[size_t(i)] = h;
-                // Penetration and float against the local surface under the sole point (on a slope the highest
-                // point within 3 cm lies above it); the contacts and the slip keep the highest point. A sole point
-                // 5 cm or more above the highest point is no penetration and, lowest of the three, a float far over
-                // any bound: it keeps that height (the plane fits are most of the metrics' cost).
-                const double hs =
-                    h >= 0.05 ? h : sole[size_t(i)].z - *ground.localSurfaceHeight(sole[size_t(i)], 0.03, 0.3, 0.15);
-                lowest = std::min(lowest, hs);
-                m.penetrationMm = std::max(m.penetrationMm, -hs * 1000);
-                if (st) st->penetrationMm = std::max(st->penetrationMm, -hs * 1000);
-
                 const bool t = inContact && h < TOUCH_BAND;
                 if (t && !touching[size_t(s)][size_t(i)]) touchAt[size_t(s)][size_t(i)] = glm::dvec2(sole[size_t(i)]);
                 if (t)
                     m.solePointSlipMm = std::max(m.solePointSlipMm, 1000 * glm::length(glm::dvec2(sole[size_t(i)]) -
                                                                                        touchAt[size_t(s)][size_t(i)]));
                 touching[size_t(s)][size_t(i)] = t;
+            }
+            // Penetration and float against the local surface under the sole point (on a slope the highest point
+            // within 3 cm lies above it); the contacts and the slip keep the highest point. The local surface is
+            // never above the highest point, so a sole point's height over it is at least its height h over the
+            // highest point: the plane fits (most of the metrics' cost) are made only where that can change a
+            // figure: for penetration where h < 0, and for the stance foot's float at its lowest points, lowest h
+            // first, until the next h is no lower than the lowest height found. A sole point 5 cm or more above
+            // the highest point keeps that height (no penetration; lowest of the three, a float far over any bound).
+            std::array<double, 3> local{};
+            std::array<bool, 3> fitted{};
+            auto localHeight = [&](int i) {
+                if (!fitted[size_t(i)]) {
+                    const double h = heightOf[size_t(i)];
+                    local[size_t(i)] = h >= 0.05
+                                           ? h
+                                           : sole[size_t(i)].z - ground.localSurfaceHeight(sole[size_t(i)], 0.03, 0.3,
+                                                                                           0.15, groundOf[size_t(i)]);
+                    fitted[size_t(i)] = true;
+                }
+                return local[size_t(i)];
+            };
+            for (int i = 0; i < 3; ++i) {
+                if (!hasGround[size_t(i)] || heightOf[size_t(i)] >= 0) continue;
+                const double hs = localHeight(i);
+                m.penetrationMm = std::max(m.penetrationMm, -hs * 1000);
+                if (st) st->penetrationMm = std::max(st->penetrationMm, -hs * 1000);
             }
             std::array<double, 3> loadHeight{1e9, 1e9, 1e9};
             for (int i = 0; i < 3; ++i)
@@ -214,6 +232,14 @@ void computeWalkMetrics(WalkResult& walk, const GaitReference& reference, const 
             // Float needs the ground under every sole point: over a gap in the walk points the lowest point is
             // unknown (the foot may rest there on the floor assumed to go on), and the heel alone would count.
             if (isStance && allOverGround) {
+                std::array<int, 3> order{0, 1, 2};
+                std::sort(order.begin(), order.end(),
+                          [&](int a, int b) { return heightOf[size_t(a)] < heightOf[size_t(b)]; });
+                double lowest = 1e9;
+                for (int i : order) {
+                    if (heightOf[size_t(i)] >= lowest) break;
+                    lowest = std::min(lowest, localHeight(i));
+                }
                 m.floatMm = std::max(m.floatMm, lowest * 1000);
                 if (st) st->floatMm = std::max(st->floatMm, lowest * 1000);
             }

@@ -117,24 +117,29 @@ std::optional<double> WalkPointQuery::localSurfaceHeight(const glm::dvec3& p, do
                                                          double above) const {
     const auto top = surfaceHeight(p, radius, below, above);
     if (!top) return std::nullopt;
+    return localSurfaceHeight(p, radius, below, above, *top);
+}
+
+double WalkPointQuery::localSurfaceHeight(const glm::dvec3& p, double radius, double below, double above,
+                                          double top) const {
     constexpr double MIN_TILT = 0.04366; // tan 2.5°: a level floor keeps its highest point (the plane through its
                                          // noise would read a centimetre's scatter of points as a tilt)
     constexpr double MAX_RESIDUAL = 0.004;
     constexpr double MIN_FIT_RADIUS =
         0.1; // m: over a smaller disc a few millimetres of noise tilt the plane by degrees
     const double r = std::max({radius, 1.5 * m_grid->voxelSize(), MIN_FIT_RADIUS});
-    const auto pl = fitLocalPlane(*m_grid, p, r, *top, below, above);
+    const auto pl = fitLocalPlane(*m_grid, p, r, top, below, above);
     if (!pl) return top;
     const double tilt = pl->tilt();
     if (tilt > MAX_TILT || tilt < MIN_TILT || pl->residual > MAX_RESIDUAL) return top;
     // The highest point near p lies no higher above the plane than the slope raises it within `radius` (and
     // 2 mm of noise): otherwise the points near p are not on that plane (a lip, the foot of a wall).
-    if (*top - pl->base > radius * tilt + 0.002) return top;
+    if (top - pl->base > radius * tilt + 0.002) return top;
     // A slope, not a tilted patch of a level floor's noise: the plane over twice the disc is sloped the same way
     // (its gradient within a third of this one's; a level floor's wider plane is level, a ramp's keeps its slope).
-    const auto wide = fitLocalPlane(*m_grid, p, 2 * r, *top, below, above);
+    const auto wide = fitLocalPlane(*m_grid, p, 2 * r, top, below, above);
     if (!wide || std::hypot(wide->b - pl->b, wide->c - pl->c) > tilt / 3) return top;
-    return std::min(*top, pl->base);
+    return std::min(top, pl->base);
 }
 
 std::optional<double> WalkPointQuery::nearestHeight(const glm::dvec3& p, double radius, double below,

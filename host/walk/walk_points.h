@@ -102,6 +102,8 @@ class WalkPointQuery {
     /// it than the slope explains: an edge or a step, or the plane over twice the disc sloped otherwise: a tilted
     /// patch of a level floor) it is the highest point within `radius` (surfaceHeight). nullopt when there is none.
     std::optional<double> localSurfaceHeight(const glm::dvec3& p, double radius, double below, double above) const;
+    /// The same where surfaceHeight(p, radius, below, above) is known already (`top`): it is not searched again.
+    double localSurfaceHeight(const glm::dvec3& p, double radius, double below, double above, double top) const;
     /// Height of the walk point horizontally nearest p within `radius`, with z in [p.z - below, p.z + above];
     /// nullopt when there is none.
     std::optional<double> nearestHeight(const glm::dvec3& p, double radius, double below, double above) const;
