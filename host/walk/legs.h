@@ -21,7 +21,9 @@ constexpr int HEEL = 0, BALL = 1, TIP = 2;
 
 /// An angle (radians) wrapped to [-π, π].
 inline double wrapPi(double a) {
-    return std::remainder(a, 2 * 3.14159265358979323846);
+    constexpr double PI = 3.14159265358979323846;
+    if (a >= -PI && a <= PI) return a; // what remainder gives there, without its division (a hot path)
+    return std::remainder(a, 2 * PI);
 }
 /// Metres above its plant's height within which a sole point counts as touching down (the walk metrics' contact
 /// band): it keeps the place where it came this close.
