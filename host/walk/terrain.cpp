@@ -62,12 +62,9 @@ std::optional<double> surfaceInStrip(const WalkPointQuery& ground, const glm::dv
     thread_local std::vector<std::pair<float, float>> pts; // (height, signed distance across, + left)
     pts.clear();
     const WalkPointGrid& grid = ground.grid();
-    grid.forEachInCylinder(p.x, p.y, std::hypot(halfAlong, halfAcross), p.z - below, p.z + above, [&](uint32_t k) {
+    grid.forEachInStrip(p.x, p.y, f.x, f.y, halfAlong, halfAcross, p.z - below, p.z + above, [&](uint32_t k) {
         const glm::vec3& q = grid.point(k);
-        const double dx = double(q.x) - p.x, dy = double(q.y) - p.y;
-        const double across = dy * f.x - dx * f.y;
-        if (std::abs(dx * f.x + dy * f.y) <= halfAlong && std::abs(across) <= halfAcross)
-            pts.emplace_back(q.z, float(across));
+        pts.emplace_back(q.z, float((double(q.y) - p.y) * f.x - (double(q.x) - p.x) * f.y));
     });
     count = 0;
     if (pts.empty()) return std::nullopt;

@@ -159,12 +159,8 @@ std::optional<double> WalkPointQuery::stripHeight(const glm::dvec3& p, const glm
                                                   double halfAcross, double below, double above, int* count) const {
     m_strip.clear();
     const double fx = forward.x, fy = forward.y;
-    m_grid->forEachInCylinder(p.x, p.y, std::hypot(halfAlong, halfAcross), p.z - below, p.z + above, [&](uint32_t k) {
-        const glm::vec3& q = m_grid->point(k);
-        const double dx = double(q.x) - p.x, dy = double(q.y) - p.y;
-        if (std::abs(dx * fx + dy * fy) <= halfAlong && std::abs(dy * fx - dx * fy) <= halfAcross)
-            m_strip.push_back(q.z);
-    });
+    m_grid->forEachInStrip(p.x, p.y, fx, fy, halfAlong, halfAcross, p.z - below, p.z + above,
+                           [&](uint32_t k) { m_strip.push_back(m_grid->point(k).z); });
     if (count) *count = int(m_strip.size());
     if (m_strip.empty()) return std::nullopt;
     auto mid = m_strip.begin() + long(m_strip.size() / 2);

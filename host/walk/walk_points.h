@@ -38,6 +38,12 @@ class WalkPointGrid {
     /// from (x, y) and z in [zMin, zMax].
     template <class Fn>
     void forEachInCylinder(double x, double y, double radius, double zMin, double zMax, Fn&& fn) const;
+    /// Calls fn(index) for every walk point in the horizontal rectangle centred at (x, y) with half-extents
+    /// `halfAlong` along the unit horizontal (fx, fy) and `halfAcross` across it, z in [zMin, zMax]. It visits only
+    /// the cells the rectangle overlaps: a long thin strip costs its own area, not that of the disc around it.
+    template <class Fn>
+    void forEachInStrip(double x, double y, double fx, double fy, double halfAlong, double halfAcross, double zMin,
+                        double zMax, Fn&& fn) const;
 
   private:
     double m_cell = 0.05;
@@ -140,6 +146,52 @@ void WalkPointGrid::forEachInCylinder(double x, double y, double radius, double 
                 if (dx * dx + dy * dy < r2 && double(p.z) >= zMin && double(p.z) <= zMax) fn(k);
             }
         }
+}
+
+template <class Fn>
+void WalkPointGrid::forEachInStrip(double x, double y, double fx, double fy, double halfAlong, double halfAcross,
+                                   double zMin, double zMax, Fn&& fn) const {
+    if (m_nx == 0) return;
+    // The rectangle's corners, in order around it.
+    const double ax = fx * halfAlong, ay = fy * halfAlong, bx = -fy * halfAcross, by = fx * halfAcross;
+    const double cx[4] = {x + ax + bx, x + ax - bx, x - ax - bx, x - ax + bx};
+    const double cy[4] = {y + ay + by, y + ay - by, y - ay - by, y - ay + by};
+    const double yLo = std::min({cy[0], cy[1], cy[2], cy[3]}), yHi = std::max({cy[0], cy[1], cy[2], cy[3]});
+    const int j0 = std::max(0, int(std::floor((yLo - m_y0) / m_cell)));
+    const int j1 = std::min(m_ny - 1, int(std::floor((yHi - m_y0) / m_cell)));
+    constexpr double PAD = 1e-7; // metres: rounding never drops a cell the rectangle touches
+    for (int j = j0; j <= j1; ++j) {
+        // The x extent of the rectangle within this row of cells: over its edges clipped to the row's band.
+        const double bandLo = std::max(yLo, m_y0 + j * m_cell) - PAD,
+                     bandHi = std::min(yHi, m_y0 + (j + 1) * m_cell) + PAD;
+        double xLo = 1e300, xHi = -1e300;
+        for (int e = 0; e < 4; ++e) {
+            const double x0 = cx[e], y0 = cy[e], x1 = cx[(e + 1) % 4], y1 = cy[(e + 1) % 4];
+            double t0 = 0, t1 = 1;
+            if (y1 != y0) {
+                const double ta = (bandLo - y0) / (y1 - y0), tb = (bandHi - y0) / (y1 - y0);
+                t0 = std::max(0.0, std::min(ta, tb)), t1 = std::min(1.0, std::max(ta, tb));
+                if (t0 > t1) continue;
+            } else if (y0 < bandLo || y0 > bandHi) {
+                continue;
+            }
+            const double xa = x0 + t0 * (x1 - x0), xb = x0 + t1 * (x1 - x0);
+            xLo = std::min({xLo, xa, xb}), xHi = std::max({xHi, xa, xb});
+        }
+        if (xLo > xHi) continue;
+        const int i0 = std::max(0, int(std::floor((xLo - PAD - m_x0) / m_cell)));
+        const int i1 = std::min(m_nx - 1, int(std::floor((xHi + PAD - m_x0) / m_cell)));
+        for (int i = i0; i <= i1; ++i) {
+            const size_t c = size_t(j) * size_t(m_nx) + size_t(i);
+            for (uint32_t k = m_start[c]; k < m_start[c + 1]; ++k) {
+                const glm::vec3& p = m_points[k];
+                const double dx = double(p.x) - x, dy = double(p.y) - y;
+                if (std::abs(dx * fx + dy * fy) <= halfAlong && std::abs(dy * fx - dx * fy) <= halfAcross &&
+                    double(p.z) >= zMin && double(p.z) <= zMax)
+                    fn(k);
+            }
+        }
+    }
 }
 
 /// A flat walk surface for tests and the validation: a square grid of walk

@@ -3,9 +3,12 @@
 #include "walk/spline.h"
 #include "walk/walk_points.h"
 
+#include <glm/vec2.hpp>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <vector>
 
 using namespace host;
 
@@ -35,6 +38,39 @@ TEST(WalkPointGrid, RejectsModelsWithoutWalkPointsOrWithMismatchedArrays) {
     EXPECT_FALSE(WalkPointGrid::build(bad));
     EXPECT_FALSE(WalkPointGrid::build(flatWalkPlane(0, 1, 0, 1, 0, 0.1),
                                       5.0)); // cell size out of range
+}
+
+// A strip visits exactly the points inside its rectangle, in any direction and at any size (from thinner than a
+// cell to longer than the grid), against a test of every point; strips over the grid's edge clip to it.
+TEST(WalkPointGrid, AStripVisitsExactlyThePointsInItsRectangle) {
+    EnvironmentModel m = flatWalkPlane(-1, 3, -2, 1, 0.0, 0.013);
+    for (size_t i = 0; i < m.points.size(); ++i) m.points[i].z = float(0.001 * double(i % 7)); // heights to filter
+    auto g = WalkPointGrid::build(m, 0.05);
+    ASSERT_TRUE(g.ok()) << g.error().message;
+    std::vector<glm::vec3> pts;
+    for (size_t i = 0; i < g->size(); ++i) pts.push_back(g->point(uint32_t(i)));
+    int cases = 0;
+    for (double angle = 0; angle < 2 * M_PI; angle += 0.37)
+        for (double halfAlong : {0.004, 0.015, 0.2})
+            for (double halfAcross : {0.02, 0.5, 3.0})
+                for (const glm::dvec2 c : {glm::dvec2(0.51, -0.33), glm::dvec2(-0.98, 0.9), glm::dvec2(2.7, -1.6)}) {
+                    const double fx = std::cos(angle), fy = std::sin(angle);
+                    size_t expected = 0;
+                    for (const auto& p : pts) {
+                        const double dx = double(p.x) - c.x, dy = double(p.y) - c.y;
+                        expected += std::abs(dx * fx + dy * fy) <= halfAlong &&
+                                    std::abs(dy * fx - dx * fy) <= halfAcross && p.z >= 0.002f && p.z <= 0.005f;
+                    }
+                    std::vector<uint32_t> seen;
+                    g->forEachInStrip(c.x, c.y, fx, fy, halfAlong, halfAcross, 0.002, 0.005,
+                                      [&](uint32_t k) { seen.push_back(k); });
+                    std::sort(seen.begin(), seen.end());
+                    EXPECT_EQ(std::adjacent_find(seen.begin(), seen.end()), seen.end()) << "a point visited twice";
+                    EXPECT_EQ(seen.size(), expected)
+                        << angle << " " << halfAlong << " " << halfAcross << " at " << c.x << "," << c.y;
+                    cases += expected > 0;
+                }
+    EXPECT_GT(cases, 100); // most strips hold points
 }
 
 TEST(WalkPointQuery, FootprintOnFlatGroundIsTheCylinderCentre) {
