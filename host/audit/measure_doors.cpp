@@ -173,7 +173,7 @@ Opening measureOpening(const AuditConfig& cfg, const EnvironmentModel& model, co
     // A lintel has open space on both sides of the wall: a ceiling in the lintel band (a low room, a platform under
     // a roof) continues beside the strip, a lintel does not.
     size_t inStrip = 0, beside = 0;
-    std::vector<double> underside;
+    std::vector<glm::dvec2> underside; // (along the opening, height above the floor)
     grid.forNear(c, reach + 0.6, [&](uint32_t i) {
         const glm::dvec3 p(model.points[i]);
         if (p.z < floorZ + cfg.lintelMin || p.z > floorZ + cfg.lintelMax) return;
@@ -182,7 +182,7 @@ Opening measureOpening(const AuditConfig& cfg, const EnvironmentModel& model, co
         const double s = glm::dot(d, v) - 0.5 * (sMin + sMax);
         if (std::abs(s) <= 0.5 * o.depth) {
             ++inStrip;
-            underside.push_back(p.z - floorZ);
+            underside.push_back({glm::dot(d, u), p.z - floorZ});
         } else if (std::abs(s) >= 0.5 * o.depth + 0.1 && std::abs(s) <= 0.5 * o.depth + 0.5)
             ++beside;
     });
@@ -200,8 +200,16 @@ Opening measureOpening(const AuditConfig& cfg, const EnvironmentModel& model, co
     }
     const double a = kth(left, 2, true), b = kth(right, 2, false);
     o.width = b - a;
-    // The lintel's underside: the lowest tenth of its points (the faces above it rise to the ceiling).
-    o.headroom = kth(underside, underside.size() / 10, false);
+    // The lintel's underside: the third lowest point between the jambs, a plan cell clear of each. The jambs' faces
+    // rise into the lintel band up to the underside and lie lower, so they are left out by place, not by share: the
+    // faces of the wall above the opening rise to the ceiling and can outnumber the underside many times (a narrow
+    // passage in a deep wall), so a lowest share of all the points would land on those faces, above the underside.
+    std::vector<double> between, all;
+    for (const auto& q : underside) {
+        all.push_back(q.y);
+        if (q.x > a + grid.cell && q.x < b - grid.cell) between.push_back(q.y);
+    }
+    o.headroom = between.size() >= 3 ? kth(between, 2, false) : kth(all, all.size() / 10, false);
     o.axis = u;
     const glm::dvec2 mid = c + u * (0.5 * (a + b)) + v * (0.5 * (sMin + sMax));
     o.centre = {mid.x, mid.y, floorZ};
