@@ -512,7 +512,7 @@ double discArea(const NavGraph& g, const std::vector<uint32_t>& nodes) {
 /// 4. Reachability: per profile, which walk surfaces are reached from `source`, and what blocks the others. One walk
 /// surface may hold rooms that a profile reaches only in part (one floor under a narrow passage and its doors): the
 /// nodes of a reached surface that the profile does not reach are listed as regions of their own (connected parts),
-/// each unreachable with its reason.
+/// each unreachable with its reason (what blocks it, or no walkable connection at all).
 std::vector<ProfileReach> auditReach(const EnvironmentModel& model, const NavGraph& g, uint32_t source,
                                      const std::vector<AbilityProfile>& profiles, const std::vector<ClearanceMap>& maps,
                                      const std::vector<Finding>& findings,
@@ -526,14 +526,16 @@ std::vector<ProfileReach> auditReach(const EnvironmentModel& model, const NavGra
         reachedBy.push_back(via);
         for (const auto& s : model.surfaces) {
             int64_t reached = -1, connected = -1;
-            std::vector<uint32_t> missed; // the surface's nodes the profile does not reach (the unrestricted way does)
+            std::vector<uint32_t> missed; // the surface's nodes the profile does not reach
             bool hasNode = false;
             for (uint32_t n = 0; n < g.nodes.size(); ++n) {
                 if (g.nodes[n].surfaceId != s.id) continue;
                 hasNode = true;
                 if (via[n] != -2) reached = n;
                 if (any[n] != -2 && connected < 0) connected = n;
-                if (via[n] == -2 && any[n] != -2) missed.push_back(n);
+                // Also those no way reaches: one surface may span a wall (a closed room's floor level with the
+                // rooms beside it), and its part there is not reached because the rest is.
+                if (via[n] == -2) missed.push_back(n);
             }
             if (!hasNode) continue; // no node stands on it (a table top, a speck): not a place to go
             SurfaceReach sr;
@@ -566,7 +568,11 @@ std::vector<ProfileReach> auditReach(const EnvironmentModel& model, const NavGra
                 pt.area = area;
                 pt.reachable = false;
                 pt.nodes = part;
-                blockerOf(g, any, part.front(), p, findings, pt);
+                // A part is one connected set, so the unrestricted way reaches all of it or none of it.
+                if (any[part.front()] == -2)
+                    pt.reason = "no walkable connection in the model";
+                else
+                    blockerOf(g, any, part.front(), p, findings, pt);
                 pr.surfaces.push_back(pt);
             }
         }
