@@ -329,6 +329,10 @@ set_tests_properties(cli.batch_slurm PROPERTIES ENVIRONMENT "${WALKSCAN_TEST_VK_
 # back (minizip, libxml2), and the real room scan's plan (label data).
 find_package(LibXml2 REQUIRED)
 walkscan_add_test(test_audit_scenes SOURCES host/audit/test_audit_scenes.cpp LIBS walkscan::host walkscan::scenes)
+# The office at its default density, on the demo's model (fixture cli.demo).
+walkscan_add_test(test_audit_office SOURCES host/audit/test_audit_office.cpp LIBS walkscan::host walkscan::scenes
+    FIXTURES demo_output)
+target_compile_definitions(test_audit_office PRIVATE WALKSCAN_DEMO_DIR="${WALKSCAN_DEMO_DIR}")
 walkscan_add_test(test_audit_outputs SOURCES host/audit/test_audit_outputs.cpp
     LIBS walkscan::host walkscan::scenes LibXml2::LibXml2 PkgConfig::MINIZIP)
 walkscan_add_test(test_audit_data SOURCES host/audit/test_audit_data.cpp LIBS walkscan::host LABELS data)

@@ -1,0 +1,31 @@
+// The audit of the built-in office at its default density: the model `walkscan demo` builds (7 million simulated
+// points, the default model and graph; the CTest fixture cli.demo), audited against ADA 2010 and compared with the
+// office's truth. Reading the demo's model folder spares a second 7-million-point model build.
+#include "audit_scene_checks.h"
+
+#include <filesystem>
+
+using namespace auditscenes;
+
+namespace {
+
+const std::filesystem::path MODEL = std::filesystem::path(WALKSCAN_DEMO_DIR) / "model";
+
+TEST(AuditOffice, DoorsThresholdsCableAndStairsAtTheDefaultDensity) {
+    ASSERT_TRUE(std::filesystem::exists(MODEL / "model.json")) << MODEL << ": run cli.demo first";
+    const auto& p = pipeline("office", 0, 0, MODEL.string());
+    checkDoors(p);
+    checkBarriers(p);
+    checkCorridors(p);
+    // The office has no low place away from its doors (the mezzanine's underside is 3.0 m up).
+    EXPECT_EQ(checkHeadroom(p, 2.03), size_t(0));
+    checkStairs(p);
+    EXPECT_TRUE(findingsOf(p, host::FindingKind::RampSlope).empty());
+}
+
+TEST(AuditOffice, WheelchairReachabilityMatchesTheTruth) {
+    ASSERT_TRUE(std::filesystem::exists(MODEL / "model.json")) << MODEL << ": run cli.demo first";
+    checkWheelchairReachability(pipeline("office", 0, 0, MODEL.string()), "office");
+}
+
+} // namespace
