@@ -36,6 +36,18 @@ std::vector<LevelChange> findLevelChanges(const EnvironmentModel& model, const P
         }
         if (count) h[k] = sum / count;
     }
+    // A cell with a solid standing on it (points that are not walk 0.1-0.5 m above its floor) is a wall's or a
+    // box's foot, never a strip to step over: the voxels there hold some of the solid's face and sit above the
+    // floor beside them (a wall's foot nearest a scanner: 1 cm). It may still be a side of a raised cell.
+    std::vector<uint8_t> standsUnder(n, 0);
+    for (size_t k = 0; k < n; ++k) {
+        if (std::isnan(h[k])) continue;
+        for (uint32_t j = grid.start[k]; j < grid.start[k + 1] && !standsUnder[k]; ++j) {
+            const uint32_t i = grid.items[j];
+            const double dz = double(model.points[i].z) - h[k];
+            standsUnder[k] = !model.isWalk[i] && dz >= 0.1 && dz <= 0.5;
+        }
+    }
     // 2. A cell is raised where the floor at both sides, 0.12 or 0.2 m away along x or along y, is level (within
     //    3 mm: not a slope, not a step) and lower by minHeight or more. A side's height is the median of the cells
     //    within 6 cm of it (a sparse scan leaves most cells of a floor empty).
@@ -47,14 +59,16 @@ std::vector<LevelChange> findLevelChanges(const EnvironmentModel& model, const P
                 if (grid.inside(x, y) && !std::isnan(h[grid.index(x, y)])) v.push_back(h[grid.index(x, y)]);
         return v.size() >= 2 ? median(v) : std::nan("");
     };
-    // Each cell's rise on its own (rows in parallel).
+    // Each cell's rise on its own (rows in parallel), and the axes along which it was found (bit 0: sides at ±x,
+    // bit 1: at ±y).
     std::vector<double> rise(n, std::nan(""));
+    std::vector<uint8_t> acrossAxes(n, 0);
     tbb::parallel_for(tbb::blocked_range<int>(0, grid.ny, 16), [&](const tbb::blocked_range<int>& rows) {
         std::vector<double> v;
         for (int iy = rows.begin(); iy < rows.end(); ++iy)
             for (int ix = 0; ix < grid.nx; ++ix) {
                 const double z = h[grid.index(ix, iy)];
-                if (std::isnan(z)) continue;
+                if (std::isnan(z) || standsUnder[grid.index(ix, iy)]) continue;
                 for (double dist : {0.12, 0.2}) {
                     const int d = std::max(2, int(std::lround(dist / grid.cell)));
                     for (int axis = 0; axis < 2; ++axis) {
@@ -65,7 +79,9 @@ std::vector<LevelChange> findLevelChanges(const EnvironmentModel& model, const P
                         if (std::isnan(b) || std::abs(a - b) > 0.003) continue;
                         const double r = z - 0.5 * (a + b);
                         double& best = rise[grid.index(ix, iy)];
-                        if (r >= minHeight && r <= 0.2 && (std::isnan(best) || r > best)) best = r;
+                        if (r < minHeight || r > 0.2) continue;
+                        acrossAxes[grid.index(ix, iy)] |= uint8_t(1u << axis);
+                        if (std::isnan(best) || r > best) best = r;
                     }
                 }
             }
@@ -88,6 +104,13 @@ std::vector<LevelChange> findLevelChanges(const EnvironmentModel& model, const P
             c /= double(member.size());
             const double length = std::max(hi.x - lo.x, hi.y - lo.y) + grid.cell;
             if (length < 0.2) return;
+            // A strip is raised across itself: most of its cells have the lower floor on both sides across it. Cells
+            // raised only against floor further along the strip are a bump along a line, not a strip over a floor
+            // (a wall's foot where the voxels nearest a scanner hold more of the wall: 1 cm for 0.45 m).
+            const int across = hi.x - lo.x >= hi.y - lo.y ? 1 : 0;
+            size_t crossing = 0;
+            for (size_t k : member) crossing += (acrossAxes[k] >> across) & 1u;
+            if (2 * crossing < member.size()) return;
             out.push_back({{c.x, c.y, median(base)},
                            median(r),
                            length,
