@@ -167,6 +167,31 @@ inline void checkBarriers(const Pipeline& p) {
         }
         EXPECT_TRUE(found) << b.name << " (" << b.height << " m) not found";
     }
+    // Precision: 95 % or more of the threshold findings and the raised strips among the changes in level lie at a
+    // truth door's threshold or on a truth barrier (a cable found in two strips is two true findings). The other
+    // changes in level, named "step", are the graph's steps too high (a platform's edge, a ramp's side): edges of
+    // the truth's surfaces, not barriers.
+    size_t heights = 0, matched = 0;
+    for (const auto& f : p.audit.findings) {
+        if ((f.kind != host::FindingKind::Threshold && f.kind != host::FindingKind::ChangeInLevel) ||
+            f.limitKey == "level_change_bevel_slope_max" || f.element.rfind("step ", 0) == 0)
+            continue;
+        ++heights;
+        bool truth = false;
+        for (const auto& d : p.scene.truth.doors)
+            truth = truth || (d.threshold >= 0.005 && planDistance(f.location, d.centre) <= 0.6 &&
+                              std::abs(f.location.z - d.centre.z) < 0.3);
+        for (const auto& b : p.scene.truth.barriers) {
+            const glm::dvec3 q = f.location;
+            truth = truth || (q.x >= b.rect.x0 - 0.3 && q.x <= b.rect.x1 + 0.3 && q.y >= b.rect.y0 - 0.3 &&
+                              q.y <= b.rect.y1 + 0.3);
+        }
+        matched += truth ? 1 : 0;
+        if (!truth)
+            std::cout << "  not in the truth: " << f.element << " " << f.measured << " m at " << f.location.x << ","
+                      << f.location.y << "," << f.location.z << "\n";
+    }
+    EXPECT_GE(double(matched), 0.95 * double(heights)) << matched << " of " << heights << " level findings are true";
 }
 
 /// The truth's clear run from p along the unit plan direction u: to the first solid in the body's height band or the
