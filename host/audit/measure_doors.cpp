@@ -200,16 +200,17 @@ Opening measureOpening(const AuditConfig& cfg, const EnvironmentModel& model, co
     }
     const double a = kth(left, 2, true), b = kth(right, 2, false);
     o.width = b - a;
-    // The lintel's underside: the third lowest point between the jambs, a plan cell clear of each. The jambs' faces
-    // rise into the lintel band up to the underside and lie lower, so they are left out by place, not by share: the
-    // faces of the wall above the opening rise to the ceiling and can outnumber the underside many times (a narrow
-    // passage in a deep wall), so a lowest share of all the points would land on those faces, above the underside.
+    // The lintel's underside: the second lowest point between the jambs, half a plan cell clear of each (a stray
+    // point below it is left out). The jambs' faces rise into the lintel band up to the underside and lie lower, so
+    // they are left out by place, not by share: the faces of the wall above the opening rise to the ceiling and can
+    // outnumber the underside many times (a narrow passage in a deep wall), so a lowest share of all the points
+    // would land on those faces, above the underside.
     std::vector<double> between, all;
     for (const auto& q : underside) {
         all.push_back(q.y);
-        if (q.x > a + grid.cell && q.x < b - grid.cell) between.push_back(q.y);
+        if (q.x > a + 0.5 * grid.cell && q.x < b - 0.5 * grid.cell) between.push_back(q.y);
     }
-    o.headroom = between.size() >= 3 ? kth(between, 2, false) : kth(all, all.size() / 10, false);
+    o.headroom = between.size() >= 2 ? kth(between, 1, false) : kth(all, all.size() / 10, false);
     o.axis = u;
     const glm::dvec2 mid = c + u * (0.5 * (a + b)) + v * (0.5 * (sMin + sMax));
     o.centre = {mid.x, mid.y, floorZ};
