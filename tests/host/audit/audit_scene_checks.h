@@ -19,6 +19,7 @@
 #include <map>
 #include <memory>
 #include <string>
+#include <tuple>
 
 namespace auditscenes {
 
@@ -454,10 +455,16 @@ inline void checkWheelchairReachability(const Pipeline& p, const std::string& pr
     const scenes::AbilityLimits limits{wheel.maxStepUp, wheel.minPassageWidth, wheel.mayUseStairs, wheel.maxSlopeDeg};
     auto standard = host::loadStandard("ada2010");
     ASSERT_TRUE(standard);
+    std::map<std::tuple<double, double, double>, host::AuditResult> byStart; // pairs sharing a start share its audit
     for (const auto& pair : p.scene.truth.pairs) {
-        host::Context ctx;
-        auto a = host::runAudit(ctx, {}, p.model, p.graph, *standard, {wheel}, pair.start);
-        ASSERT_TRUE(a) << a.error().message;
+        const auto key = std::make_tuple(pair.start.x, pair.start.y, pair.start.z);
+        if (!byStart.count(key)) {
+            host::Context ctx;
+            auto audit = host::runAudit(ctx, {}, p.model, p.graph, *standard, {wheel}, pair.start);
+            ASSERT_TRUE(audit) << audit.error().message;
+            byStart.emplace(key, std::move(*audit));
+        }
+        const host::AuditResult* a = &byStart.at(key);
         // The walk surface under the goal: the model's surface of the nearest walk point at its height (the
         // default density leaves gaps of a few decimetres in a floor).
         const glm::dvec3 goal(pair.goal - p.model.origin);
