@@ -17,15 +17,20 @@ void translatePose(DhmPose& p, const glm::dvec3& d) {
 
 } // namespace
 
-// The stance ankle's dorsiflexion that lays the foot flat (heel and ball sole points at one height), by secant steps
-// on the leg's own kinematics; the pose is updated to it.
-void Walker::flattenFoot(DhmPosture& q, Side side, DhmPose& pose) const {
+// The stance ankle's dorsiflexion that lays the foot flat (the heel and the lower of the forefoot points that rest on
+// the tread at one height; both forefoot points where neither rests), by secant steps on the leg's own kinematics; the
+// pose is updated to it.
+void Walker::flattenFoot(DhmPosture& q, Side side, DhmPose& pose, const std::array<bool, 3>& rests) const {
     const int a = dof(DhmDof::AnkleLDorsiflexion, side);
+    const bool any = rests[BALL] || rests[TIP];
     auto tilt = [&](double v) {
         q[size_t(a)] = v;
         updateLeg(m_body, q, side, pose);
         const auto s = solePoints(pose, side, m_geo);
-        return std::min(s[BALL].z, s[TIP].z) - s[HEEL].z;
+        double fore = 1e300;
+        for (int k : {BALL, TIP})
+            if (rests[size_t(k)] || !any) fore = std::min(fore, s[size_t(k)].z);
+        return fore - s[HEEL].z;
     };
     double x0 = q[size_t(a)], f0 = tilt(x0);
     double x1 = x0 + 0.05, f1 = tilt(x1);
@@ -70,7 +75,7 @@ DhmPose Walker::stairStance(DhmPosture& q, Side stance, const StairFoot& foot, d
     for (int it = 0; it < 2; ++it) {
         if (w > 0) {
             const double start = foot.ankle0;
-            flattenFoot(q, stance, pose);
+            flattenFoot(q, stance, pose, foot.rests);
             q[size_t(a)] = start + w * (q[size_t(a)] - start);
         } else {
             q[size_t(a)] = foot.ankle0;
@@ -80,9 +85,15 @@ DhmPose Walker::stairStance(DhmPosture& q, Side stance, const StairFoot& foot, d
         holdFootYaw(m_body, q, stance, foot.yaw, m_geo, pose);
     }
     const auto sole = solePoints(pose, stance, m_geo);
-    // The pivot keeps its place; the lowest sole point rests on the plant's height.
+    // The pivot keeps its place; the lowest sole point that rests on the tread rests on the plant's height. A point
+    // over the nosing's edge is in the air: where the ankle cannot lay the foot flat at the end of a descending
+    // stance (the shank leans far forward), the foot rolls onto its ball, its heel rising, rather than holding a toe
+    // tip beyond the nosing at the tread's height with the heel and ball lifting off the tread.
     glm::dvec3 d = foot.pivotAt - sole[size_t(foot.pivot)];
-    d.z = foot.pivotAt.z - std::min({sole[HEEL].z, sole[BALL].z, sole[TIP].z});
+    double lowest = 1e300;
+    for (int k = 0; k < 3; ++k)
+        if (foot.rests[size_t(k)] || k == foot.pivot) lowest = std::min(lowest, sole[size_t(k)].z);
+    d.z = foot.pivotAt.z - lowest;
     translatePose(pose, d);
     q[0] += d.x, q[1] += d.y, q[2] += d.z;
     return pose;
@@ -203,6 +214,12 @@ Result<bool> Walker::stairStep(const StairPlan& plan, WalkResult& out) {
         S.sf.pivotAt = sole[size_t(S.sf.pivot)];
         S.sf.yaw = m_feet[S.stance == Side::Left ? 0 : 1].yaw;
         S.sf.ankle0 = S.qCur[size_t(dof(DhmDof::AnkleLDorsiflexion, S.stance))];
+        // Over the tread: a walk point within the walk metrics' 3 cm and 2 cm of the plant's height.
+        for (int k = 0; k < 3; ++k) {
+            glm::dvec3 x = sole[size_t(k)];
+            x.z = S.sf.pivotAt.z;
+            S.sf.rests[size_t(k)] = k == S.sf.pivot || m_query.surfaceHeight(x, 0.03, 0.02, 0.02).has_value();
+        }
     }
     stairTarget(S);
     stairStanceFrames(S);

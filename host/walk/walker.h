@@ -51,11 +51,13 @@ struct StairPlan {
     bool last = false;
 };
 // The stance foot of a stair step: it turns flat about `pivot` (a sole point, kept at pivotAt) from its ankle angle at
-// the step's start.
+// the step's start. `rests`: the sole points over walk points of the tread's height (a toe tip that hangs over the
+// nosing going down, a heel over it going up, rest on nothing); the pivot always rests.
 struct StairFoot {
     int pivot = HEEL;
     glm::dvec3 pivotAt{0.0};
     double yaw = 0, ankle0 = 0;
+    std::array<bool, 3> rests{true, true, true};
 };
 
 // A level step's state between its stages, and its clearance lift's (synthesis.cpp).
@@ -132,7 +134,7 @@ class Walker {
     // from the stance heel) a level footprint's toe may reach, or +inf.
     std::optional<StairPlan> planStairStep(const Polyline& path, double& levelCap);
     double arcOf(const glm::dvec3& p) const; // arc length of p on the floor line near the walk's progress
-    void flattenFoot(DhmPosture& q, Side side, DhmPose& pose) const;
+    void flattenFoot(DhmPosture& q, Side side, DhmPose& pose, const std::array<bool, 3>& rests) const;
     void levelFootRoll(DhmPosture& q, Side side, DhmPose& pose) const;
     DhmPose stairStance(DhmPosture& q, Side stance, const StairFoot& foot, double phi) const;
     void flatFootJoints(Side side, const glm::dvec3& heel, double yaw, glm::dvec3& ankle, glm::dvec3& toe) const;

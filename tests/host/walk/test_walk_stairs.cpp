@@ -443,3 +443,21 @@ TEST(WalkStairs, ATurnOnTheTopLandingGoesDownOneTreadAtATime) {
                                      << describe(*w);
     }
 }
+
+// Going down, the stance foot's toe tip hangs over the nosing (the heel keeps its distance from the riser behind), and
+// at the end of its stance the ankle cannot lay the foot flat: the foot rolls onto its ball on the tread, its heel
+// rising. Resting the lowest sole point on the tread, the toe tip in the air beyond the nosing, held the tip at the
+// tread's height while heel and ball rose off it (3.1 mm on every tread here, 9.6 mm on the office).
+TEST(WalkStairs, TheDescendingStanceFootStaysOnItsTread) {
+    Context ctx;
+    const auto model = flight();
+    auto w = synthesiseWalk(ctx, WalkConfig{}, model, along(7.5, 0.5), builtin(), builtin().motion.body);
+    ASSERT_TRUE(w) << w.error().message;
+    EXPECT_TRUE(w->reachedGoal) << w->stopReason;
+    for (const auto& s : w->steps) {
+        // 2 mm: the synthetic treads' walk points lie on their planes exactly (the level steps here float up to
+        // 1.7 mm, their heel strike); the acceptance bound against a real scan's points is 5 mm.
+        if (s.mode != StepMode::StairsDown) continue;
+        EXPECT_LE(s.floatMm, 2.0) << "step " << s.index << "\n" << describe(*w);
+    }
+}
