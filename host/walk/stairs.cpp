@@ -372,6 +372,9 @@ TrailingFoot Walker::trailingFoot(const StairStep& S) const {
 
 // The trailing foot turns about its toe joint as the body moves away (its heel rises, the toes stay flat where they
 // stand), by the least pitch that lets the leg reach it. False where no pitch up to 40° does: it leaves the ground.
+// Each round turns the hip to the foot's yaw and then reaches ankle and toe joint by IK, so that the round ends on
+// the joints' places (ending on the yaw's turn left them up to the 1.5 mm accepted off, and the foot slid with them);
+// a pitch counts once the leg reaches them to 0.4 mm.
 bool Walker::pinTrailingFoot(Side sw, TrailingFoot& t, DhmPosture& q, DhmPose& pose) const {
     const int toeSw = dof(DhmDof::ToeLExtension, sw);
     for (double pitch = t.pitch; pitch <= 0.7; pitch += 0.02) {
@@ -380,12 +383,15 @@ bool Walker::pinTrailingFoot(Side sw, TrailingFoot& t, DhmPosture& q, DhmPose& p
         DhmPosture x = q;
         x[size_t(toeSw)] = t.toe0 + pitch;
         double off = 1;
-        for (int it = 0; it < 4 && off > 0.0003; ++it) {
-            x = dhmLegIk(m_body, x, sw, ankle, &t.toe).posture;
+        double yawErr = 1;
+        for (int it = 0; it < 8 && (off > 0.0003 || yawErr > 1e-3); ++it) {
             updateLeg(m_body, x, sw, pose);
             holdFootYaw(m_body, x, sw, t.yaw, m_geo, pose);
+            x = dhmLegIk(m_body, x, sw, ankle, &t.toe).posture;
+            updateLeg(m_body, x, sw, pose);
             off = std::max(glm::length(pose.position[size_t(pt(DhmPoint::AnkleL, sw))] - ankle),
                            glm::length(pose.position[size_t(pt(DhmPoint::ToeL, sw))] - t.toe));
+            yawErr = std::abs(wrapPi(t.yaw - footYaw(pose, sw, m_geo)));
         }
         // The toe joint's extension that keeps the toe tip on its plant.
         auto tipErr = [&](double v) {
@@ -398,7 +404,7 @@ bool Walker::pinTrailingFoot(Side sw, TrailingFoot& t, DhmPosture& q, DhmPose& p
             const double x2 = m_ref.clampToRange(toeSw, x1 - f1 * (x1 - x0) / (f1 - f0));
             x0 = x1, f0 = f1, x1 = x2, f1 = tipErr(x1);
         }
-        if (off <= 0.0015) {
+        if (off <= 0.0004) {
             q = x, t.pitch = pitch;
             return true;
         }

@@ -461,3 +461,33 @@ TEST(WalkStairs, TheDescendingStanceFootStaysOnItsTread) {
         EXPECT_LE(s.floatMm, 2.0) << "step " << s.index << "\n" << describe(*w);
     }
 }
+
+// Through a stair step's double support the trailing foot turns about its toe joint, which stays where it stood. The
+// pin ended on the hip's rotation that holds the foot's yaw after the leg's IK had reached the joint, and took the
+// joints up to 1.5 mm off it: the foot slid sideways with them (1.1 mm at the ball going down the office's flight).
+TEST(WalkStairs, TheTrailingFootKeepsItsPlaceThroughDoubleSupport) {
+    const auto model = flight();
+    for (const bool down : {false, true}) {
+        Context ctx;
+        auto w = synthesiseWalk(ctx, WalkConfig{}, model, down ? along(7.5, 0.5) : along(0.5, 7.5), builtin(),
+                                builtin().motion.body);
+        ASSERT_TRUE(w) << w.error().message;
+        double worst = 0;
+        int worstStep = -1;
+        for (const auto& s : w->steps) {
+            if (s.mode == StepMode::Level) continue;
+            const int o = s.leading == Side::Left ? 6 : 0; // the trailing foot's points
+            const size_t toe = size_t(int(DhmPoint::ToeL) + o);
+            const glm::dvec3 at = dhmForwardKinematics(w->motion.body, w->motion.frames[s.startFrame]).position[toe];
+            for (size_t f = s.startFrame + 1; f <= s.endFrame && w->phaseOfFrame[f] <= s.toeOffPhase; ++f) {
+                const glm::dvec3 p = dhmForwardKinematics(w->motion.body, w->motion.frames[f]).position[toe];
+                const double d = glm::length(p - at) * 1000;
+                if (d > worst) worst = d, worstStep = s.index;
+            }
+        }
+        // 0.5 mm: the pin's IK reaches its target to 0.3 mm; the slip bound is 1 mm.
+        EXPECT_LE(worst, 0.5) << (down ? "down" : "up") << ": the toe joint moved " << worst << " mm in step "
+                              << worstStep << "\n"
+                              << describe(*w);
+    }
+}
