@@ -69,10 +69,13 @@ DhmPose Walker::stairStance(DhmPosture& q, Side stance, const StairFoot& foot, d
     for (auto& s : yawOnly.sole) s = glm::dvec3(0.0);
     yawOnly.touched = {true, true, true};
     DhmPose pose = placeOnStance(m_body, q, stance, yawOnly, m_geo, true);
-    // The ankle's dorsiflexion turns the foot's yaw a little too (its axis is oblique): the yaw is held again after
-    // each change of the ankle.
+    // The ankle's dorsiflexion turns the foot's yaw a little too (its axis is oblique), and the hip's rotation that
+    // holds the yaw tilts the foot again: the three are repeated until the ankle settles (to 0.1 mrad, 0.02 mm at the
+    // ball), so that the foot both lies flat and keeps its yaw. Two rounds left the ball up to 2.9 mm above its tread
+    // in mid-stance going up.
     const double w = smoothstep(phi / 0.12);
-    for (int it = 0; it < 2; ++it) {
+    double last = 1e9;
+    for (int it = 0; it < 8; ++it) {
         if (w > 0) {
             const double start = foot.ankle0;
             flattenFoot(q, stance, pose, foot.rests);
@@ -83,6 +86,8 @@ DhmPose Walker::stairStance(DhmPosture& q, Side stance, const StairFoot& foot, d
         levelFootRoll(q, stance, pose);
         updateLeg(m_body, q, stance, pose);
         holdFootYaw(m_body, q, stance, foot.yaw, m_geo, pose);
+        if (std::abs(q[size_t(a)] - last) < 1e-4) break;
+        last = q[size_t(a)];
     }
     const auto sole = solePoints(pose, stance, m_geo);
     // The pivot keeps its place; the lowest sole point that rests on the tread rests on the plant's height. A point

@@ -491,3 +491,19 @@ TEST(WalkStairs, TheTrailingFootKeepsItsPlaceThroughDoubleSupport) {
                               << describe(*w);
     }
 }
+
+// Going up, the stance foot lies flat on its tread through its stance while the hip's rotation holds its yaw: the
+// ankle's flattening and the yaw's hold tilt it in turn, and two rounds of them left the ball up to 2.9 mm above the
+// tread in mid-stance (every step here, 6.9 mm with the rest height on the office).
+TEST(WalkStairs, TheClimbingStanceFootLiesFlatOnItsTread) {
+    Context ctx;
+    const auto model = flight();
+    auto w = synthesiseWalk(ctx, WalkConfig{}, model, along(0.5, 7.5), builtin(), builtin().motion.body);
+    ASSERT_TRUE(w) << w.error().message;
+    EXPECT_TRUE(w->reachedGoal) << w->stopReason;
+    for (const auto& s : w->steps) {
+        // 2 mm, as going down: the synthetic treads' walk points lie on their planes exactly.
+        if (s.mode != StepMode::StairsUp) continue;
+        EXPECT_LE(s.floatMm, 2.0) << "step " << s.index << "\n" << describe(*w);
+    }
+}
