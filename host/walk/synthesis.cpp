@@ -155,18 +155,25 @@ std::optional<StairPlan> Walker::planStairStep(const Polyline& path, double& lev
         auto soleAt = [&](const glm::dvec3& h) {
             return std::array<glm::dvec3, 3>{h, h + local(m_neutralBall[si]), h + local(m_neutralTip[si])};
         };
-        // The height the sole rests at (the highest walk point within 2 cm of the tread's height under it), or
-        // nullopt where it does not fit.
+        // The height the sole rests at, or nullopt where it does not fit. A sole point is over the tread where a walk
+        // point within 2 cm of the tread's height lies within 5 cm of the heel or 3.5 cm of the ball or the toe tip;
+        // the sole rests on the highest walk point within the walk metrics' 3 cm of a sole point (the wider window
+        // only where none is that near). The heel's 5 cm reached the raised points along the foot of the riser
+        // behind going down (3.5 cm from the heel) and a tread's high points beyond the metrics' reach going up: the
+        // sole rested 4 to 5 mm above the points under heel and ball.
         auto fits = [&](const glm::dvec3& h, bool needHeel) -> std::optional<double> {
             const auto sole = soleAt(h);
-            double top = -1e300;
+            double top = -1e300, topWide = -1e300;
             for (int k = 0; k < 3; ++k) {
                 const auto hz = m_query.surfaceHeight(sole[size_t(k)], k == HEEL ? 0.05 : 0.035, 0.02, 0.02);
                 if (hz)
-                    top = std::max(top, *hz);
+                    topWide = std::max(topWide, *hz);
                 else if (k == 1 || (k == HEEL && needHeel))
                     return std::nullopt;
+                if (const auto near = m_query.surfaceHeight(sole[size_t(k)], 0.03, 0.02, 0.02))
+                    top = std::max(top, *near);
             }
+            if (!(top > -1e299)) top = topWide;
             for (int k = 0; k < 3; ++k) {
                 glm::dvec3 x = sole[size_t(k)];
                 x.z = top;

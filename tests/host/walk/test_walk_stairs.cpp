@@ -507,3 +507,34 @@ TEST(WalkStairs, TheClimbingStanceFootLiesFlatOnItsTread) {
         EXPECT_LE(s.floatMm, 2.0) << "step " << s.index << "\n" << describe(*w);
     }
 }
+
+// A scan often keeps a row of walk points a few millimetres up along the foot of a riser (the riser's lowest points,
+// their normals tipped up by the corner). Going down, the heel stays clear of the riser behind and the sole rests on
+// the tread, not on that row: the tread's height under the sole is the highest walk point within the walk metrics'
+// 3 cm of a sole point. The heel's 5 cm window reached the row, 5 mm above the tread, and the sole floated that much
+// over heel and ball (as on the office's flight).
+TEST(WalkStairs, TheSoleRestsOnTheTreadNotOnRaisedPointsAlongTheRiserBehind) {
+    testsupport::SyntheticModel m(0.03);
+    m.floor(0, 0, X0, 1.6, 0.0, 0);
+    for (int k = 1; k < RISERS; ++k) {
+        const double x = X0 + (k - 1) * TREAD;
+        m.floor(x, 0, x + TREAD, 1.6, k * RISER, k);
+        m.riserAcrossY(0, 1.6, x, (k - 1) * RISER, k * RISER, false);
+        // The last row of the tread's points, 2.5 cm from the riser up to the next tread.
+        m.bump(x + TREAD - 0.03, 0, x + TREAD, 1.6, k * RISER, 0.005);
+    }
+    const double top = X0 + (RISERS - 1) * TREAD;
+    m.riserAcrossY(0, 1.6, top, (RISERS - 1) * RISER, RISERS * RISER, false);
+    m.floor(top, 0, top + 3.0, 1.6, RISERS * RISER, RISERS);
+    const auto model = m.build();
+    Context ctx;
+    auto w = synthesiseWalk(ctx, WalkConfig{}, model, along(7.5, 0.5), builtin(), builtin().motion.body);
+    ASSERT_TRUE(w) << w.error().message;
+    EXPECT_TRUE(w->reachedGoal) << w->stopReason;
+    for (const auto& s : w->steps) {
+        // 2 mm, as on the plain flight; the row stands 5 mm up.
+        if (s.mode != StepMode::StairsDown) continue;
+        EXPECT_LE(s.floatMm, 2.0) << "step " << s.index << "\n" << describe(*w);
+        EXPECT_LE(s.penetrationMm, 2.0) << "step " << s.index << "\n" << describe(*w);
+    }
+}
