@@ -19,6 +19,9 @@ const double SWING_KNOTS[] = {0, 0.2, 0.4, 0.6, 0.8, 0.9, 1};
 constexpr int N_STANCE = 5, N_SWING = 7;
 // The trailing foot's pin corrections fade out over this much phase after toe-off.
 constexpr double TOE_OFF_FADE = 0.12;
+// Metres a landing heel may lie below the highest walk point within 3 cm of it: half the walks' 5 mm penetration
+// bound, the other half left to the stance foot's roll over the points under ball and toe tip.
+constexpr double HEEL_SINK = 0.0025;
 
 glm::dvec3 rotZ(const glm::dvec3& v, double a) {
     const double c = std::cos(a), s = std::sin(a);
@@ -421,6 +424,15 @@ Status Walker::levelFootprint(LevelStep& s, const Polyline& path, WalkResult& ou
             continue;
         }
         s.xf = s.found->centroid;
+        // The heel sinks no deeper than HEEL_SINK below the walk points within the walk metrics' 3 cm of it (in the
+        // subset's band, its cluster gap either side of the centroid). The centroid is the mean of the whole 10 cm
+        // cylinder: where the floor is uneven near the heel (by a wall, a riser) the points beside it lie above it, and
+        // before the office's flight a point 4.4 mm above the floor lay 1 cm from a heel the mean put 1.8 mm below the
+        // floor there. Where the mean is near the points around the heel (a floor's scan noise) the heel keeps it: put
+        // on the highest point near it, the heel stood clear of the others and did not touch down.
+        if (s.found->pointsInSubset > 0)
+            if (const auto h = m_query.surfaceHeight(s.xf, 0.03, footprintCfg.clusterGap, footprintCfg.clusterGap))
+                s.xf.z = std::max(s.xf.z, *h - HEEL_SINK);
         // A step longer than 1.1 leg lengths (fast adult walking reaches about 0.9)
         // counts as out of reach.
         const double reach = glm::length(glm::dvec2(s.xf - stanceFoot.sole[HEEL]));

@@ -538,3 +538,47 @@ TEST(WalkStairs, TheSoleRestsOnTheTreadNotOnRaisedPointsAlongTheRiserBehind) {
         EXPECT_LE(s.penetrationMm, 2.0) << "step " << s.index << "\n" << describe(*w);
     }
 }
+
+// A floor with one raised walk point (4.5 mm up, a scan's outlier or the edge of a tile) beside where a heel lands:
+// the footprint search's centroid is the mean height of its 10 cm cylinder, and a heel landing at that height lay
+// under the raised point beside it by its full height (before the office's flight 6 mm, over the 5 mm bound). The
+// heel sinks no more than 2.5 mm below the walk points within the metrics' 3 cm of it.
+TEST(WalkLevel, AHeelLandsNoDeeperThanHalfThePenetrationBoundBelowThePointsBesideIt) {
+    Trajectory t;
+    for (double x = 0.5; x <= 8.5 + 1e-9; x += 0.1) {
+        t.floor.emplace_back(x, 0.8, 0.0);
+        t.points.emplace_back(x, 0.8, 0.95);
+    }
+    t.length = 8.0;
+    auto walkOn = [&](const std::vector<glm::dvec2>& raised) {
+        testsupport::SyntheticModel m(0.03);
+        m.floor(0, 0, 9, 1.6, 0.0, 0);
+        for (const auto& p : raised) m.bump(p.x - 0.015, p.y - 0.015, p.x + 0.015, p.y + 0.015, 0.0, 0.0045);
+        const auto model = m.build();
+        Context ctx;
+        auto w = synthesiseWalk(ctx, WalkConfig{}, model, t, builtin(), builtin().motion.body);
+        EXPECT_TRUE(w) << w.error().message;
+        return std::make_pair(model, *w);
+    };
+    const auto [plain, w0] = walkOn({});
+    // The walk point nearest 1 cm ahead of each heel on the plain floor, raised.
+    std::vector<glm::dvec2> raised;
+    for (const auto& f : w0.footprints) {
+        if (f.step < 1) continue;
+        const glm::dvec2 p(f.heel.x + 0.01, f.heel.y);
+        raised.emplace_back(0.015 + 0.03 * std::round((p.x - 0.015) / 0.03),
+                            0.015 + 0.03 * std::round((p.y - 0.015) / 0.03));
+    }
+    const auto [model, w] = walkOn(raised);
+    EXPECT_TRUE(w.reachedGoal) << w.stopReason;
+    auto grid = WalkPointGrid::build(model);
+    ASSERT_TRUE(grid) << grid.error().message;
+    const WalkPointQuery q(*grid);
+    for (const auto& f : w.footprints) {
+        if (f.step < 1) continue;
+        const auto top = q.surfaceHeight(f.heel, 0.03, 0.02, 0.02);
+        ASSERT_TRUE(top);
+        // 0.1 mm over 2.5: the landing's IK reaches the footprint to a fraction of a millimetre.
+        EXPECT_LE(*top - f.heel.z, 0.0026) << "footprint of step " << f.step << "\n" << describe(w);
+    }
+}
