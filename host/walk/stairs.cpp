@@ -379,7 +379,9 @@ TrailingFoot Walker::trailingFoot(const StairStep& S) const {
 // stand), by the least pitch that lets the leg reach it. False where no pitch up to 40° does: it leaves the ground.
 // Each round turns the hip to the foot's yaw and then reaches ankle and toe joint by IK, so that the round ends on
 // the joints' places (ending on the yaw's turn left them up to the 1.5 mm accepted off, and the foot slid with them);
-// a pitch counts once the leg reaches them to 0.4 mm.
+// a pitch counts once the leg reaches them to 0.4 mm with the foot's yaw held to 0.005 rad (where the hip's rotation
+// cannot hold it, after a turn onto a flight, the IK reached the joints with the foot rolled about the line between
+// them and its heel slid over the tread: 17.5 mm on the office-small scan).
 bool Walker::pinTrailingFoot(Side sw, TrailingFoot& t, DhmPosture& q, DhmPose& pose) const {
     const int toeSw = dof(DhmDof::ToeLExtension, sw);
     for (double pitch = t.pitch; pitch <= 0.7; pitch += 0.02) {
@@ -409,7 +411,7 @@ bool Walker::pinTrailingFoot(Side sw, TrailingFoot& t, DhmPosture& q, DhmPose& p
             const double x2 = m_ref.clampToRange(toeSw, x1 - f1 * (x1 - x0) / (f1 - f0));
             x0 = x1, f0 = f1, x1 = x2, f1 = tipErr(x1);
         }
-        if (off <= 0.0004) {
+        if (off <= 0.0004 && yawErr <= 0.005) {
             q = x, t.pitch = pitch;
             return true;
         }
