@@ -330,8 +330,9 @@ Peaks sagittalPeaks(const WalkResult& w, StepMode mode) {
     return p;
 }
 
-// Measured on this flight: ascent knee 103°, ankle dorsiflexion 37°; descent knee 134°, hip 48°, ankle dorsiflexion
-// 72° (hips and the ascent's plantarflexion within bounds). The descending swing leg folds while its ankle keeps
+// Measured on this flight: ascent knee 102°, ankle dorsiflexion 37°; descent knee 134°, hip 48°, ankle dorsiflexion
+// 78° (the trailing foot's, pinned through double support; the stance foot's reaches 68°), plantarflexion -45° (the
+// ascent's hip 50° and plantarflexion -10° within bounds). The descending swing leg folds while its ankle keeps
 // the height of the tread it leaves, and the feet flatten on their treads with the shank leaning further forward
 // than people's. Disabled until the stair swing and stance follow the stair gait's ankle; the test states the
 // acceptance bounds.
