@@ -17,15 +17,20 @@ void translatePose(DhmPose& p, const glm::dvec3& d) {
 
 } // namespace
 
-// The stance ankle's dorsiflexion that lays the foot flat (heel and ball sole points at one height), by secant steps
-// on the leg's own kinematics; the pose is updated to it.
-void Walker::flattenFoot(DhmPosture& q, Side side, DhmPose& pose) const {
+// The stance ankle's dorsiflexion that lays the foot flat (the heel and the lower of the forefoot points that rest on
+// the tread at one height; both forefoot points where neither rests), by secant steps on the leg's own kinematics; the
+// pose is updated to it.
+void Walker::flattenFoot(DhmPosture& q, Side side, DhmPose& pose, const std::array<bool, 3>& rests) const {
     const int a = dof(DhmDof::AnkleLDorsiflexion, side);
+    const bool any = rests[BALL] || rests[TIP];
     auto tilt = [&](double v) {
         q[size_t(a)] = v;
         updateLeg(m_body, q, side, pose);
         const auto s = solePoints(pose, side, m_geo);
-        return std::min(s[BALL].z, s[TIP].z) - s[HEEL].z;
+        double fore = 1e300;
+        for (int k : {BALL, TIP})
+            if (rests[size_t(k)] || !any) fore = std::min(fore, s[size_t(k)].z);
+        return fore - s[HEEL].z;
     };
     double x0 = q[size_t(a)], f0 = tilt(x0);
     double x1 = x0 + 0.05, f1 = tilt(x1);
@@ -64,13 +69,16 @@ DhmPose Walker::stairStance(DhmPosture& q, Side stance, const StairFoot& foot, d
     for (auto& s : yawOnly.sole) s = glm::dvec3(0.0);
     yawOnly.touched = {true, true, true};
     DhmPose pose = placeOnStance(m_body, q, stance, yawOnly, m_geo, true);
-    // The ankle's dorsiflexion turns the foot's yaw a little too (its axis is oblique): the yaw is held again after
-    // each change of the ankle.
+    // The ankle's dorsiflexion turns the foot's yaw a little too (its axis is oblique), and the hip's rotation that
+    // holds the yaw tilts the foot again: the three are repeated until the ankle settles (to 0.1 mrad, 0.02 mm at the
+    // ball), so that the foot both lies flat and keeps its yaw. Two rounds left the ball up to 2.9 mm above its tread
+    // in mid-stance going up.
     const double w = smoothstep(phi / 0.12);
-    for (int it = 0; it < 2; ++it) {
+    double last = 1e9;
+    for (int it = 0; it < 8; ++it) {
         if (w > 0) {
             const double start = foot.ankle0;
-            flattenFoot(q, stance, pose);
+            flattenFoot(q, stance, pose, foot.rests);
             q[size_t(a)] = start + w * (q[size_t(a)] - start);
         } else {
             q[size_t(a)] = foot.ankle0;
@@ -78,11 +86,19 @@ DhmPose Walker::stairStance(DhmPosture& q, Side stance, const StairFoot& foot, d
         levelFootRoll(q, stance, pose);
         updateLeg(m_body, q, stance, pose);
         holdFootYaw(m_body, q, stance, foot.yaw, m_geo, pose);
+        if (std::abs(q[size_t(a)] - last) < 1e-4) break;
+        last = q[size_t(a)];
     }
     const auto sole = solePoints(pose, stance, m_geo);
-    // The pivot keeps its place; the lowest sole point rests on the plant's height.
+    // The pivot keeps its place; the lowest sole point that rests on the tread rests on the plant's height. A point
+    // over the nosing's edge is in the air: where the ankle cannot lay the foot flat at the end of a descending
+    // stance (the shank leans far forward), the foot rolls onto its ball, its heel rising, rather than holding a toe
+    // tip beyond the nosing at the tread's height with the heel and ball lifting off the tread.
     glm::dvec3 d = foot.pivotAt - sole[size_t(foot.pivot)];
-    d.z = foot.pivotAt.z - std::min({sole[HEEL].z, sole[BALL].z, sole[TIP].z});
+    double lowest = 1e300;
+    for (int k = 0; k < 3; ++k)
+        if (foot.rests[size_t(k)] || k == foot.pivot) lowest = std::min(lowest, sole[size_t(k)].z);
+    d.z = foot.pivotAt.z - lowest;
     translatePose(pose, d);
     q[0] += d.x, q[1] += d.y, q[2] += d.z;
     return pose;
@@ -203,6 +219,12 @@ Result<bool> Walker::stairStep(const StairPlan& plan, WalkResult& out) {
         S.sf.pivotAt = sole[size_t(S.sf.pivot)];
         S.sf.yaw = m_feet[S.stance == Side::Left ? 0 : 1].yaw;
         S.sf.ankle0 = S.qCur[size_t(dof(DhmDof::AnkleLDorsiflexion, S.stance))];
+        // Over the tread: a walk point within the walk metrics' 3 cm and 2 cm of the plant's height.
+        for (int k = 0; k < 3; ++k) {
+            glm::dvec3 x = sole[size_t(k)];
+            x.z = S.sf.pivotAt.z;
+            S.sf.rests[size_t(k)] = k == S.sf.pivot || m_query.surfaceHeight(x, 0.03, 0.02, 0.02).has_value();
+        }
     }
     stairTarget(S);
     stairStanceFrames(S);
@@ -355,6 +377,11 @@ TrailingFoot Walker::trailingFoot(const StairStep& S) const {
 
 // The trailing foot turns about its toe joint as the body moves away (its heel rises, the toes stay flat where they
 // stand), by the least pitch that lets the leg reach it. False where no pitch up to 40° does: it leaves the ground.
+// Each round turns the hip to the foot's yaw and then reaches ankle and toe joint by IK, so that the round ends on
+// the joints' places (ending on the yaw's turn left them up to the 1.5 mm accepted off, and the foot slid with them);
+// a pitch counts once the leg reaches them to 0.4 mm with the foot's yaw held to 0.005 rad (where the hip's rotation
+// cannot hold it, after a turn onto a flight, the IK reached the joints with the foot rolled about the line between
+// them and its heel slid over the tread: 17.5 mm on the office-small scan).
 bool Walker::pinTrailingFoot(Side sw, TrailingFoot& t, DhmPosture& q, DhmPose& pose) const {
     const int toeSw = dof(DhmDof::ToeLExtension, sw);
     for (double pitch = t.pitch; pitch <= 0.7; pitch += 0.02) {
@@ -363,12 +390,15 @@ bool Walker::pinTrailingFoot(Side sw, TrailingFoot& t, DhmPosture& q, DhmPose& p
         DhmPosture x = q;
         x[size_t(toeSw)] = t.toe0 + pitch;
         double off = 1;
-        for (int it = 0; it < 4 && off > 0.0003; ++it) {
-            x = dhmLegIk(m_body, x, sw, ankle, &t.toe).posture;
+        double yawErr = 1;
+        for (int it = 0; it < 8 && (off > 0.0003 || yawErr > 1e-3); ++it) {
             updateLeg(m_body, x, sw, pose);
             holdFootYaw(m_body, x, sw, t.yaw, m_geo, pose);
+            x = dhmLegIk(m_body, x, sw, ankle, &t.toe).posture;
+            updateLeg(m_body, x, sw, pose);
             off = std::max(glm::length(pose.position[size_t(pt(DhmPoint::AnkleL, sw))] - ankle),
                            glm::length(pose.position[size_t(pt(DhmPoint::ToeL, sw))] - t.toe));
+            yawErr = std::abs(wrapPi(t.yaw - footYaw(pose, sw, m_geo)));
         }
         // The toe joint's extension that keeps the toe tip on its plant.
         auto tipErr = [&](double v) {
@@ -381,7 +411,7 @@ bool Walker::pinTrailingFoot(Side sw, TrailingFoot& t, DhmPosture& q, DhmPose& p
             const double x2 = m_ref.clampToRange(toeSw, x1 - f1 * (x1 - x0) / (f1 - f0));
             x0 = x1, f0 = f1, x1 = x2, f1 = tipErr(x1);
         }
-        if (off <= 0.0015) {
+        if (off <= 0.0004 && yawErr <= 0.005) {
             q = x, t.pitch = pitch;
             return true;
         }

@@ -330,8 +330,9 @@ Peaks sagittalPeaks(const WalkResult& w, StepMode mode) {
     return p;
 }
 
-// Measured on this flight: ascent knee 103°, ankle dorsiflexion 37°; descent knee 134°, hip 48°, ankle dorsiflexion
-// 72° (hips and the ascent's plantarflexion within bounds). The descending swing leg folds while its ankle keeps
+// Measured on this flight: ascent knee 102°, ankle dorsiflexion 37°; descent knee 134°, hip 48°, ankle dorsiflexion
+// 78° (the trailing foot's, pinned through double support; the stance foot's reaches 68°), plantarflexion -45° (the
+// ascent's hip 50° and plantarflexion -10° within bounds). The descending swing leg folds while its ankle keeps
 // the height of the tread it leaves, and the feet flatten on their treads with the shank leaning further forward
 // than people's. Disabled until the stair swing and stance follow the stair gait's ankle; the test states the
 // acceptance bounds.
@@ -442,4 +443,191 @@ TEST(WalkStairs, ATurnOnTheTopLandingGoesDownOneTreadAtATime) {
             EXPECT_EQ(onTread[k], 1) << "turn at x " << xc << ", radius " << r << ": tread " << k << "\n"
                                      << describe(*w);
     }
+}
+
+// Going down, the stance foot's toe tip hangs over the nosing (the heel keeps its distance from the riser behind), and
+// at the end of its stance the ankle cannot lay the foot flat: the foot rolls onto its ball on the tread, its heel
+// rising. Resting the lowest sole point on the tread, the toe tip in the air beyond the nosing, held the tip at the
+// tread's height while heel and ball rose off it (3.1 mm on every tread here, 9.6 mm on the office).
+TEST(WalkStairs, TheDescendingStanceFootStaysOnItsTread) {
+    Context ctx;
+    const auto model = flight();
+    auto w = synthesiseWalk(ctx, WalkConfig{}, model, along(7.5, 0.5), builtin(), builtin().motion.body);
+    ASSERT_TRUE(w) << w.error().message;
+    EXPECT_TRUE(w->reachedGoal) << w->stopReason;
+    for (const auto& s : w->steps) {
+        // 2 mm: the synthetic treads' walk points lie on their planes exactly (the level steps here float up to
+        // 1.7 mm, their heel strike); the acceptance bound against a real scan's points is 5 mm.
+        if (s.mode != StepMode::StairsDown) continue;
+        EXPECT_LE(s.floatMm, 2.0) << "step " << s.index << "\n" << describe(*w);
+    }
+}
+
+// Through a stair step's double support the trailing foot turns about its toe joint, which stays where it stood. The
+// pin ended on the hip's rotation that holds the foot's yaw after the leg's IK had reached the joint, and took the
+// joints up to 1.5 mm off it: the foot slid sideways with them (1.1 mm at the ball going down the office's flight).
+TEST(WalkStairs, TheTrailingFootKeepsItsPlaceThroughDoubleSupport) {
+    const auto model = flight();
+    for (const bool down : {false, true}) {
+        Context ctx;
+        auto w = synthesiseWalk(ctx, WalkConfig{}, model, down ? along(7.5, 0.5) : along(0.5, 7.5), builtin(),
+                                builtin().motion.body);
+        ASSERT_TRUE(w) << w.error().message;
+        double worst = 0;
+        int worstStep = -1;
+        for (const auto& s : w->steps) {
+            if (s.mode == StepMode::Level) continue;
+            const int o = s.leading == Side::Left ? 6 : 0; // the trailing foot's points
+            const size_t toe = size_t(int(DhmPoint::ToeL) + o);
+            const glm::dvec3 at = dhmForwardKinematics(w->motion.body, w->motion.frames[s.startFrame]).position[toe];
+            for (size_t f = s.startFrame + 1; f <= s.endFrame && w->phaseOfFrame[f] <= s.toeOffPhase; ++f) {
+                const glm::dvec3 p = dhmForwardKinematics(w->motion.body, w->motion.frames[f]).position[toe];
+                const double d = glm::length(p - at) * 1000;
+                if (d > worst) worst = d, worstStep = s.index;
+            }
+        }
+        // 0.5 mm: the pin's IK reaches its target to 0.3 mm; the slip bound is 1 mm.
+        EXPECT_LE(worst, 0.5) << (down ? "down" : "up") << ": the toe joint moved " << worst << " mm in step "
+                              << worstStep << "\n"
+                              << describe(*w);
+    }
+}
+
+// Going up, the stance foot lies flat on its tread through its stance while the hip's rotation holds its yaw: the
+// ankle's flattening and the yaw's hold tilt it in turn, and two rounds of them left the ball up to 2.9 mm above the
+// tread in mid-stance (every step here, 6.9 mm with the rest height on the office).
+TEST(WalkStairs, TheClimbingStanceFootLiesFlatOnItsTread) {
+    Context ctx;
+    const auto model = flight();
+    auto w = synthesiseWalk(ctx, WalkConfig{}, model, along(0.5, 7.5), builtin(), builtin().motion.body);
+    ASSERT_TRUE(w) << w.error().message;
+    EXPECT_TRUE(w->reachedGoal) << w->stopReason;
+    for (const auto& s : w->steps) {
+        // 2 mm, as going down: the synthetic treads' walk points lie on their planes exactly.
+        if (s.mode != StepMode::StairsUp) continue;
+        EXPECT_LE(s.floatMm, 2.0) << "step " << s.index << "\n" << describe(*w);
+    }
+}
+
+// A scan often keeps a row of walk points a few millimetres up along the foot of a riser (the riser's lowest points,
+// their normals tipped up by the corner). Going down, the heel stays clear of the riser behind and the sole rests on
+// the tread, not on that row: the tread's height under the sole is the highest walk point within the walk metrics'
+// 3 cm of a sole point. The heel's 5 cm window reached the row, 5 mm above the tread, and the sole floated that much
+// over heel and ball (as on the office's flight).
+TEST(WalkStairs, TheSoleRestsOnTheTreadNotOnRaisedPointsAlongTheRiserBehind) {
+    testsupport::SyntheticModel m(0.03);
+    m.floor(0, 0, X0, 1.6, 0.0, 0);
+    for (int k = 1; k < RISERS; ++k) {
+        const double x = X0 + (k - 1) * TREAD;
+        m.floor(x, 0, x + TREAD, 1.6, k * RISER, k);
+        m.riserAcrossY(0, 1.6, x, (k - 1) * RISER, k * RISER, false);
+        // The last row of the tread's points, 2.5 cm from the riser up to the next tread.
+        m.bump(x + TREAD - 0.03, 0, x + TREAD, 1.6, k * RISER, 0.005);
+    }
+    const double top = X0 + (RISERS - 1) * TREAD;
+    m.riserAcrossY(0, 1.6, top, (RISERS - 1) * RISER, RISERS * RISER, false);
+    m.floor(top, 0, top + 3.0, 1.6, RISERS * RISER, RISERS);
+    const auto model = m.build();
+    Context ctx;
+    auto w = synthesiseWalk(ctx, WalkConfig{}, model, along(7.5, 0.5), builtin(), builtin().motion.body);
+    ASSERT_TRUE(w) << w.error().message;
+    EXPECT_TRUE(w->reachedGoal) << w->stopReason;
+    for (const auto& s : w->steps) {
+        // 2 mm, as on the plain flight; the row stands 5 mm up.
+        if (s.mode != StepMode::StairsDown) continue;
+        EXPECT_LE(s.floatMm, 2.0) << "step " << s.index << "\n" << describe(*w);
+        EXPECT_LE(s.penetrationMm, 2.0) << "step " << s.index << "\n" << describe(*w);
+    }
+}
+
+// A floor with one raised walk point (4.5 mm up, a scan's outlier or the edge of a tile) beside where a heel lands:
+// the footprint search's centroid is the mean height of its 10 cm cylinder, and a heel landing at that height lay
+// under the raised point beside it by its full height (before the office's flight 6 mm, over the 5 mm bound). The
+// heel sinks no more than 2.5 mm below the walk points within the metrics' 3 cm of it.
+TEST(WalkLevel, AHeelLandsNoDeeperThanHalfThePenetrationBoundBelowThePointsBesideIt) {
+    Trajectory t;
+    for (double x = 0.5; x <= 8.5 + 1e-9; x += 0.1) {
+        t.floor.emplace_back(x, 0.8, 0.0);
+        t.points.emplace_back(x, 0.8, 0.95);
+    }
+    t.length = 8.0;
+    auto walkOn = [&](const std::vector<glm::dvec2>& raised) {
+        testsupport::SyntheticModel m(0.03);
+        m.floor(0, 0, 9, 1.6, 0.0, 0);
+        for (const auto& p : raised) m.bump(p.x - 0.015, p.y - 0.015, p.x + 0.015, p.y + 0.015, 0.0, 0.0045);
+        const auto model = m.build();
+        Context ctx;
+        auto w = synthesiseWalk(ctx, WalkConfig{}, model, t, builtin(), builtin().motion.body);
+        EXPECT_TRUE(w) << w.error().message;
+        return std::make_pair(model, *w);
+    };
+    const auto [plain, w0] = walkOn({});
+    // The walk point nearest 1 cm ahead of each heel on the plain floor, raised.
+    std::vector<glm::dvec2> raised;
+    for (const auto& f : w0.footprints) {
+        if (f.step < 1) continue;
+        const glm::dvec2 p(f.heel.x + 0.01, f.heel.y);
+        raised.emplace_back(0.015 + 0.03 * std::round((p.x - 0.015) / 0.03),
+                            0.015 + 0.03 * std::round((p.y - 0.015) / 0.03));
+    }
+    const auto [model, w] = walkOn(raised);
+    EXPECT_TRUE(w.reachedGoal) << w.stopReason;
+    auto grid = WalkPointGrid::build(model);
+    ASSERT_TRUE(grid) << grid.error().message;
+    const WalkPointQuery q(*grid);
+    for (const auto& f : w.footprints) {
+        if (f.step < 1) continue;
+        const auto top = q.surfaceHeight(f.heel, 0.03, 0.02, 0.02);
+        ASSERT_TRUE(top);
+        // 0.1 mm over 2.5: the landing's IK reaches the footprint to a fraction of a millimetre.
+        EXPECT_LE(*top - f.heel.z, 0.0026) << "footprint of step " << f.step << "\n" << describe(w);
+    }
+}
+
+// A walk that turns on the top landing onto the flight going down twists the trailing foot's leg: where the hip's
+// rotation cannot hold the foot's yaw, the leg's IK reaches the ankle and toe joint with the foot rolled about the
+// line between them, its heel sliding sideways over its tread (by 17.5 mm on the office-small scan, the foot rolled
+// 21°). A pitch of the trailing foot counts only with its yaw held; otherwise its heel rises further, or it leaves
+// its tread.
+TEST(WalkStairs, TheTrailingFootKeepsItsYawWhenTheWalkTurnsOntoTheFlight) {
+    const auto model = flight();
+    const double top = X0 + (RISERS - 1) * TREAD;
+    double worst = 0;
+    std::string at;
+    for (const auto& [cx, r] : std::vector<std::pair<double, double>>{
+             {0.3, 0.2}, {0.35, 0.3}, {0.5, 0.3}, {0.7, 0.2}, {0.95, 0.3}, {1.0, 0.2}}) {
+        Trajectory t;
+        auto add = [&](double x, double y) {
+            const glm::dvec3 f(x, y, groundAt(x));
+            t.floor.push_back(f);
+            t.points.push_back(f + glm::dvec3(0, 0, 0.95));
+        };
+        const double xc = top + cx, y0 = 0.8 - r;
+        for (double y = -0.6; y < y0; y += 0.05) add(xc, y);
+        for (int k = 0; k <= 10; ++k) {
+            const double a = 0.5 * 3.14159265358979 * k / 10.0;
+            add(xc - r + r * std::cos(a), y0 + r * std::sin(a));
+        }
+        for (double x = xc - r - 0.05; x >= 0.5; x -= 0.05) add(x, 0.8);
+        Context ctx;
+        auto w = synthesiseWalk(ctx, WalkConfig{}, model, t, builtin(), builtin().motion.body);
+        ASSERT_TRUE(w) << w.error().message;
+        for (const auto& s : w->steps) {
+            if (s.mode == StepMode::Level) continue;
+            // The trailing foot's roll: the rise of its segment's left axis, from the step's first frame through
+            // double support.
+            const size_t foot = size_t(int(DhmPoint::AnkleL) + (s.leading == Side::Left ? 6 : 0));
+            auto roll = [&](size_t f) {
+                return (dhmForwardKinematics(w->motion.body, w->motion.frames[f]).rotation[foot] * glm::dvec3(0, 1, 0))
+                    .z;
+            };
+            const double r0 = roll(s.startFrame);
+            for (size_t f = s.startFrame + 1; f <= s.endFrame && w->phaseOfFrame[f] <= s.toeOffPhase; ++f)
+                if (const double d = std::abs(roll(f) - r0); d > worst)
+                    worst = d, at = "turn at x " + std::to_string(xc) + ", radius " + std::to_string(r) + ", step " +
+                                    std::to_string(s.index) + "\n" + describe(*w);
+        }
+    }
+    // 0.02 (1.1°): the yaw is held to 0.005 rad, and the roll that comes with it is a few times that.
+    EXPECT_LE(worst, 0.02) << at;
 }
