@@ -5,11 +5,12 @@
 // baseline (A's own curves against B) and the difference, and A's curves changed for B's speed against B (adRep).
 //
 //   validate_matrix [DATA_DIR] [--same-only | --pairs-only] [--twist | --no-twist] [--exact-stride]
-//                   [--no-speed-adaptation] [--only TEXT] [--detail]
+//                   [--no-speed-adaptation] [--stride-heading] [--only TEXT] [--detail]
 // --only keeps the clips whose path holds TEXT; --detail prints each clip's DOF and events.
 // --twist / --no-twist set WalkConfig::stanceFootTwist (the flat stance foot twisting about its contact point),
 // --exact-stride WalkConfig::exactStride, --no-speed-adaptation WalkConfig::speedAdaptation off (the swing knee gains
-// instead of the Schwartz 2008 knee slope).
+// instead of the Schwartz 2008 knee slope), --stride-heading GaitConfig::strideHeading for the clips' and the DHM's
+// gait analyses alike (each step's heading over its stride).
 // DATA_DIR defaults to $WALKSCAN_DATA, else ../shared/data beside the source tree. Exit 2 when it holds no clips.
 #include "walk/validate.h"
 
@@ -56,11 +57,12 @@ std::string bandaiStyle(const fs::path& p) {
     return us == std::string::npos ? std::string{} : rest.substr(0, us);
 }
 
-const GaitReference* gaitOf(const fs::path& p, std::map<std::string, std::unique_ptr<GaitReference>>& cache) {
+const GaitReference* gaitOf(const fs::path& p, const GaitConfig& gc,
+                            std::map<std::string, std::unique_ptr<GaitReference>>& cache) {
     auto& g = cache[p.string()];
     if (!g) {
         Context ctx;
-        auto r = gaitFromClipFile(ctx, p);
+        auto r = gaitFromClipFile(ctx, p, gc);
         if (!r) {
             std::fprintf(stderr, "%s: %s\n", p.string().c_str(), r.error().message.c_str());
             return nullptr;
@@ -116,6 +118,8 @@ int main(int argc, char** argv) {
             cfg.walk.exactStride = true;
         else if (!std::strcmp(argv[i], "--no-speed-adaptation"))
             cfg.walk.speedAdaptation = false;
+        else if (!std::strcmp(argv[i], "--stride-heading"))
+            cfg.gait.strideHeading = true;
         else if (!std::strcmp(argv[i], "--detail"))
             detail = true;
         else if (!std::strcmp(argv[i], "--only") && i + 1 < argc)
@@ -126,7 +130,7 @@ int main(int argc, char** argv) {
             std::fprintf(stderr,
                          "validate_matrix: unknown option %s\nusage: validate_matrix [DATA_DIR] "
                          "[--same-only | --pairs-only] [--twist | --no-twist] [--exact-stride] [--no-speed-adaptation] "
-                         "[--only TEXT] [--detail]\n",
+                         "[--stride-heading] [--only TEXT] [--detail]\n",
                          argv[i]);
             return 2;
         } else
@@ -153,7 +157,7 @@ int main(int argc, char** argv) {
                     "knMax", "ankMax", "evMax", "frame", "stride", "slip", "soleSl", "legRms");
         int rows = 0, pass = 0;
         for (const auto& p : clips) {
-            const GaitReference* g = gaitOf(p, cache);
+            const GaitReference* g = gaitOf(p, cfg.gait, cache);
             if (!g) continue;
             Context ctx;
             auto r = validateWalk(ctx, cfg, *g, *g);
@@ -195,7 +199,7 @@ int main(int argc, char** argv) {
             for (const auto& a : list)
                 for (const auto& b : list) {
                     if (a == b) continue;
-                    const GaitReference *ga = gaitOf(a, cache), *gb = gaitOf(b, cache);
+                    const GaitReference *ga = gaitOf(a, cfg.gait, cache), *gb = gaitOf(b, cfg.gait, cache);
                     if (!ga || !gb) continue;
                     Context ctx;
                     auto r = validateWalk(ctx, cfg, *ga, *gb);

@@ -158,6 +158,18 @@ FootKinematics footKinematics(const GaitConfig& cfg, const DhmMotion& motion) {
     return k;
 }
 
+// The walking direction of a step (GaitConfig::strideHeading): the pelvis's horizontal displacement over one stride
+// (two step times) centred on the step's middle, `mid` seconds, or over the longest such window the motion holds;
+// where it moves less than a centimetre, the smoothed direction there.
+V strideDirection(const FootKinematics& k, double mid, double stepTime, double dt) {
+    const double last = double(k.pelvis.size() - 1) * dt;
+    const double half = std::min({stepTime, mid, last - mid});
+    V d = sampleAt(k.pelvis, (mid + half) / dt) - sampleAt(k.pelvis, (mid - half) / dt);
+    d.z = 0;
+    if (glm::length(d) < 0.01) return sampleAt(k.dir, mid / dt);
+    return glm::normalize(d);
+}
+
 std::optional<Error> checkMotion(const GaitConfig& cfg, const DhmMotion& motion, const std::string& name) {
     const size_t F = motion.frames.size();
     if (!(motion.frameTime > 0)) return Error::badInput(name + ": frame time must be positive");
@@ -252,7 +264,9 @@ bool buildSteps(Context& ctx, const GaitConfig& cfg, const FootKinematics& k, do
         s.endFrame = run[i + 1]->frame;
         const int lead = s.leading == Side::Left ? 0 : 1;
         s.origin = sampleAt(heels[size_t(lead)], s.startTime / dt);
-        const V d = sampleAt(k.dir, 0.5 * (s.startTime + s.endTime) / dt);
+        const double mid = 0.5 * (s.startTime + s.endTime);
+        const V d =
+            cfg.strideHeading ? strideDirection(k, mid, s.endTime - s.startTime, dt) : sampleAt(k.dir, mid / dt);
         s.heading = std::atan2(d.y, d.x);
         V delta = sampleAt(heels[size_t(1 - lead)], s.endTime / dt) - s.origin;
         delta.z = 0;

@@ -26,8 +26,19 @@ struct GaitConfig {
     double maxStepTime = 1.6;
     /// Samples of each phase curve over [0, 1] (≥ 2).
     int curveSamples = 101;
-    /// Smoothing window of the pelvis velocity that gives the walking direction, seconds.
+    /// Smoothing window of the pelvis velocity that gives the walking direction, seconds: the direction the events
+    /// are found along, and without strideHeading each step's heading (that window's direction at mid-step).
     double headingWindow = 0.5;
+    /// Each step's heading (GaitStep::heading) from the pelvis's horizontal displacement over one stride (two step
+    /// times) centred on the step's middle, where the pelvis's side-to-side sway (one period a stride) cancels. The
+    /// headingWindow direction at mid-step covers about one step, over which the pelvis moves towards the stance
+    /// foot: the steps' headings alternate from foot to foot on a straight walk (±6.2° on the built-in gait, 2-5°
+    /// apart on the Bandai clips), and the curves relative to them (the pelvis's rotation, the ankles' paths) carry
+    /// that zigzag into every walk driven by them; on the Bandai trial pairs the DHM's stance hip rotation then
+    /// differed from replaying the reference by up to 3°. Off by default for now: the stair and ramp steps were
+    /// tuned on the built-in gait's zigzag curves (with it on, a turn on a top landing lands a foot 13 cm inside a
+    /// tread, and one office route stalls at the head of its flight).
+    bool strideHeading = false;
     /// Refine each Zeni event with the foot-velocity method (O'Connor et al. 2007), searched within refineWindow
     /// seconds after a contact estimate and around a toe-off estimate.
     bool refineEvents = true;
@@ -51,7 +62,8 @@ struct GaitStep {
     double length = 0;      ///< metres, heel to heel along the walking direction
     double toeOffPhase = 0; ///< φ at which the other (swing) foot leaves the ground, NaN when not detected
     glm::dvec3 origin{0};   ///< the leading heel at contact (world, metres): origin of the step frame
-    double heading = 0;     ///< walking direction (radians about +Z from +X) during the step
+    /// Walking direction (radians about +Z from +X) during the step (GaitConfig::strideHeading).
+    double heading = 0;
 };
 
 /// A gait cycle (stride): from one foot's initial contact to its next.

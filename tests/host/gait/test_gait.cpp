@@ -9,6 +9,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 
@@ -62,6 +63,25 @@ TEST(GaitAnalysis, BuiltInGaitHasItsDesignedCadenceAndContacts) {
     const auto ic = g->keyFrameAtContact(host::Side::Left);
     EXPECT_NEAR(glm::degrees(ic[size_t(host::DhmDof::HipLFlexion)]), 30.0, 4.0);
     EXPECT_LT(ic[size_t(host::DhmDof::HipRFlexion)], 0.0);
+}
+
+TEST(GaitAnalysis, AStraightWalksStepsAllHeadAlongItByTheirStrides) {
+    // The built-in gait walks straight along +X, its pelvis swaying towards each stance foot. With strideHeading a
+    // step's heading is the pelvis's travel over the stride centred on it, where the sway cancels: every step within
+    // 0.5° of +X (measured 0.1°). The 0.5 s smoothed velocity at mid-step (the default), one step's travel, leans
+    // towards the stance side: +6.2° and -6.2° from step to step, and the curves relative to those headings (the
+    // pelvis's rotation +2° to +10° for a left-led step where it swings -4° to +4°) carry the zigzag.
+    host::Context ctx;
+    host::GaitConfig cfg;
+    cfg.strideHeading = true;
+    auto g = host::analyseGait(ctx, cfg, host::defaultGaitMotion(), 0.0);
+    ASSERT_TRUE(g.ok()) << g.error().message;
+    for (size_t i = 0; i < g->steps.size(); ++i) EXPECT_NEAR(glm::degrees(g->steps[i].heading), 0.0, 0.5) << i;
+    for (int li = 0; li < 2; ++li) {
+        const auto& rot = g->stepCurves[size_t(li)][size_t(host::DhmDof::PelvisRotation)];
+        const auto [lo, hi] = std::minmax_element(rot.mean.begin(), rot.mean.end());
+        EXPECT_NEAR(glm::degrees(*lo + *hi), 0.0, 1.0) << "the pelvis swings about the heading, lead " << li;
+    }
 }
 
 TEST(GaitAnalysis, StandingStillOrTooShortIsABadInput) {

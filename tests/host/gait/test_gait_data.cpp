@@ -18,13 +18,13 @@ namespace fs = std::filesystem;
 
 namespace {
 
-host::Result<host::GaitReference> analyseFile(const std::filesystem::path& p) {
+host::Result<host::GaitReference> analyseFile(const std::filesystem::path& p, const host::GaitConfig& cfg = {}) {
     host::Context ctx;
     auto clip = host::readClip(p);
     if (!clip) return clip.error();
     auto rt = host::retargetClip(ctx, {}, *clip);
     if (!rt) return rt.error();
-    return host::analyseGait(ctx, {}, rt->motion, rt->landmarks.floorHeight);
+    return host::analyseGait(ctx, cfg, rt->motion, rt->landmarks.floorHeight);
 }
 
 // Steps alternate feet and each starts where the previous ended.
@@ -50,6 +50,26 @@ TEST_P(BandaiDataset2, SpeedMatchesPelvisTravelAndStepsAlternate) {
     expectAlternatingWithoutGaps(*g, GetParam());
     // A 10 m walk: at least four steps.
     EXPECT_GE(g->steps.size(), 8u);
+}
+
+TEST_P(BandaiDataset2, StepsHeadAlongTheWalkByTheirStrides) {
+    // Straight walks: with GaitConfig::strideHeading the mean heading of the left-led steps and of the right-led ones
+    // within 1° of each other (each over its stride, where the pelvis's sway cancels; the 0.5 s smoothed velocity at
+    // mid-step sets them 2-5° apart).
+    const auto path = testsupport::dataFile(std::string("mocap/bandai/dataset-2_walk_") + GetParam() + ".bvh");
+    WS_REQUIRE_DATA(path);
+    host::GaitConfig cfg;
+    cfg.strideHeading = true;
+    auto g = analyseFile(path, cfg);
+    ASSERT_TRUE(g.ok()) << g.error().message;
+    double sum[2] = {0, 0};
+    int n[2] = {0, 0};
+    for (const auto& s : g->steps) {
+        const int li = s.leading == host::Side::Left ? 0 : 1;
+        sum[li] += std::remainder(s.heading - g->steps.front().heading, 2 * 3.14159265358979323846), ++n[li];
+    }
+    ASSERT_TRUE(n[0] > 0 && n[1] > 0);
+    EXPECT_LE(std::abs(glm::degrees(sum[0] / n[0] - sum[1] / n[1])), 1.0) << GetParam();
 }
 
 INSTANTIATE_TEST_SUITE_P(Clips, BandaiDataset2,

@@ -317,6 +317,42 @@ TEST(WalkSynthesis, TheFlatStanceFootTwistsAboutItsContactPointAsTheClipsDoes) {
     EXPECT_GT(soleSlip[1], 3.0) << "twisting foot: its other sole points turn over the floor";
 }
 
+TEST(WalkSynthesis, StepHeadingsOverTheirStridesKeepTheReferencesStanceHipRotation) {
+    // elderly_003 driving the DHM along elderly_001's walk, the stance foot twisting as the clip's (stanceFootTwist).
+    // With each step's heading from the pelvis's smoothed velocity at mid-step the reference's curves carry its own
+    // heading zigzag from foot to foot (2-5°) into the walk, whose heading follows the target's path: the left hip's
+    // internal rotation differs from the target's by 3.04° RMS where replaying the reference differs by 1.36°
+    // (+1.68°). Headings over each step's stride (GaitConfig::strideHeading, for the clips and the DHM alike): within
+    // 0.2° of replay's RMS on either hip (measured +0.12°, the right hip 0.88° against 0.76°).
+    const char* a = "mocap/bandai/dataset-2_walk_elderly_003.bvh";
+    const char* b = "mocap/bandai/dataset-2_walk_elderly_001.bvh";
+    WS_REQUIRE_DATA(testsupport::dataFile(a));
+    double worst[2] = {0, 0}; // DHM less replay, hip internal rotation RMS, the worse side
+    for (int stride = 0; stride < 2; ++stride) {
+        GaitConfig gc;
+        gc.strideHeading = stride == 1;
+        Context ctx;
+        auto ga = gaitFromClipFile(ctx, testsupport::dataFile(a), gc);
+        auto gb = gaitFromClipFile(ctx, testsupport::dataFile(b), gc);
+        ASSERT_TRUE(ga && gb);
+        ValidateConfig cfg;
+        cfg.gait = gc;
+        cfg.walk.stanceFootTwist = true;
+        auto r = validateWalk(ctx, cfg, *ga, *gb);
+        ASSERT_TRUE(r) << r.error().message;
+        const auto& ev = r->byEvents;
+        for (size_t i = 0; i < ev.errors.size(); ++i)
+            if (ev.errors[i].dof.find("_internal_rotation") != std::string::npos &&
+                ev.errors[i].dof.rfind("hip_", 0) == 0)
+                worst[stride] = std::max(worst[stride], ev.errors[i].rmsDeg - ev.replayErrors[i].rmsDeg);
+        EXPECT_LE(r->walk.metrics.footSlipMm, 1.0) << "stride heading " << stride;
+        std::printf("stride heading %d: hip rotation rms DHM less replay %+.2f deg (worse side)\n", stride,
+                    worst[stride]);
+    }
+    EXPECT_GT(worst[0], 1.0) << "mid-step headings";
+    EXPECT_LE(worst[1], 0.2) << "stride headings";
+}
+
 TEST(WalkSynthesis, AnExactStrideLandsEveryFootprintHalfTheCommandedStrideAhead) {
     // The key-frame posture lands the heel short of the clip's step by the slide of the clip's feet on its floor
     // (2.9 % of normal_001's stride, measured on the detected heel strikes). WalkConfig::exactStride lands each
