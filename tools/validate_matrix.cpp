@@ -81,7 +81,8 @@ double hipWorst(const std::vector<JointDifference>& e, bool rms) {
 double hipRotationMax(const std::vector<JointDifference>& e) {
     double w = 0;
     for (const auto& j : e)
-        if (j.dof.find("internal_rotation") != std::string::npos) w = std::max(w, j.maxDeg);
+        if (j.dof.rfind("hip_", 0) == 0 && j.dof.find("internal_rotation") != std::string::npos)
+            w = std::max(w, j.maxDeg);
     return w;
 }
 
