@@ -24,6 +24,16 @@ constexpr int CLEARANCE_ROUNDS = 1;
 constexpr uint32_t OUTSIDE = std::numeric_limits<uint32_t>::max();
 // Columns more than this would need over ~2 GB of per-column tables: the cell is too small for the building.
 constexpr size_t MAX_COLUMNS = size_t(250) * 1000 * 1000;
+// Rad: a level surface and one that slopes along the jump between them by more than this meet at a ramp's side
+// (cutRampSides); also what "level" means there. The walker takes a step steeper than 2° for a ramp step; a 1:20 ramp
+// is 2.9°.
+constexpr double SIDE_SLOPE = 2.0 * 3.14159265358979323846 / 180.0;
+// Spans on its own side of a jump along the link, and either way along the jump, to which cutRampSides fits a surface.
+constexpr int SIDE_REACH = 3;
+constexpr int SIDE_SPAN = 5;
+// M: the lowest ramp side cutRampSides cuts. The walker crosses smaller steps within a level step (its risers start
+// at 5 cm), as it does a threshold; and a ramp seen in voxels is itself uneven by a few centimetres.
+constexpr float SIDE_MIN_JUMP = 0.05f;
 
 struct Bounds {
     glm::vec2 lo{std::numeric_limits<float>::max()};
@@ -479,6 +489,154 @@ void checkGradients(LayerField& f) {
     });
 }
 
+// 5d. Ramp sides. A link across a height jump between a level surface and one that slopes along the jump is cut:
+//     such a jump changes its height along its own length, as the open side of a ramp does (nothing at its foot, the
+//     whole rise at its head). It is no step anyone takes in passing: its height depends on where it is crossed and
+//     the foot beyond lands on a cross-slope; a person goes round to the ramp's foot, and where the side is lower than
+//     a step it is still an edge to keep clear of. A step up onto a ramp's low end, a threshold across a ramp or a
+//     kerb along a stair keep their links (the surfaces either side slope alike along the jump). Surfaces are
+//     Theil-Sen lines fitted to the heights of linked spans: along the link, SIDE_REACH spans on each one's own side
+//     of the jump; along the jump, SIDE_SPAN either way. The span gradients will not do on a ramp seen in voxels: its
+//     heights come in plateaus where columns without walk points of their own were filled, so neighbouring spans
+//     read its slope or none. The jump is the gap between the two lines along the link, at least SIDE_MIN_JUMP (and
+//     barrierMin). Where a column holds both sides of the edge (its span averages floor and ramp) the jump is also
+//     measured over two cells, and the link of the two with the larger height change is cut; a link beside a cut one
+//     that climbs the same rise is cut with it, so that the side has no gap a walk slips through. Only the four axis
+//     links are cut: the graph's walks, layers and clearance seeds go through those.
+void cutRampSides(float barrierMin, LayerField& f) {
+    const float rate = float(std::tan(SIDE_SLOPE)), cell = float(f.cell), minJump = std::max(barrierMin, SIDE_MIN_JUMP);
+    const size_t spans = f.spanCount();
+    // A line fitted to the heights of `back` linked spans behind span t (along e + 4), t and `ahead` in front, along
+    // axis direction e: Theil-Sen (the median of the pairwise slopes, then the median intercept), robust to the
+    // plateaus. Its rise per metre and its height at t; false where the links end sooner or the heights are no line.
+    struct Line {
+        float slope = 0, z = 0;
+    };
+    auto fit = [&](uint32_t t, int e, int back, int ahead, Line& out) {
+        std::array<float, 2 * SIDE_SPAN + 1> zs{};
+        std::array<float, SIDE_SPAN*(2 * SIDE_SPAN + 1)> pairs{};
+        int behind = 0;
+        uint32_t cur = t;
+        std::array<uint32_t, SIDE_SPAN> path;
+        for (int k = 0; k < back; ++k) {
+            const int64_t nb = f.neighbour(cur, (e + 4) % 8);
+            if (nb < 0) break;
+            cur = uint32_t(nb);
+            path[size_t(behind++)] = cur;
+        }
+        int n = 0;
+        for (int k = behind - 1; k >= 0; --k) zs[size_t(n++)] = f.z[path[size_t(k)]]; // farthest behind first
+        zs[size_t(n++)] = f.z[t];
+        cur = t;
+        for (int k = 0; k < ahead; ++k) {
+            const int64_t nb = f.neighbour(cur, e);
+            if (nb < 0) break;
+            cur = uint32_t(nb);
+            zs[size_t(n++)] = f.z[cur];
+        }
+        // Only a whole run: near a wall, or in a corner where a riser meets a stair's side wall, spans mix surfaces.
+        if (n != back + ahead + 1) return false;
+        size_t m = 0;
+        for (int i = 0; i < n; ++i)
+            for (int j = i + 1; j < n; ++j) pairs[m++] = (zs[size_t(j)] - zs[size_t(i)]) / float(j - i);
+        std::nth_element(pairs.begin(), pairs.begin() + long(m / 2), pairs.begin() + long(m));
+        const float perCell = pairs[m / 2];
+        for (int i = 0; i < n; ++i) zs[size_t(i)] -= perCell * float(i - behind);
+        std::array<float, 2 * SIDE_SPAN + 1> res = zs;
+        std::nth_element(zs.begin(), zs.begin() + n / 2, zs.begin() + n);
+        out = {perCell / cell, zs[size_t(n / 2)]};
+        // One surface: all heights but a fifth within minJump of the line (a ramp's plateaus are a few centimetres,
+        // and a side's own row mixes in a span of the floor here and there; a run that crosses a riser or a side into
+        // another surface is no line).
+        int off = 0;
+        for (int i = 0; i < n; ++i) off += std::abs(res[size_t(i)] - out.z) >= minJump;
+        return off <= n / 5;
+    };
+    // Whether the jump from span s to span t, `cells` columns on in axis direction d, is a ramp side: the two
+    // surfaces, each fitted on its own side of the gap along d, meet at its middle at heights minJump apart or more,
+    // their slopes along the jump (fitted across d) differ by `rate` or more, and one of them is level.
+    auto isSide = [&](uint32_t s, uint32_t t, int d, int cells) {
+        Line ls, lt;
+        if (!fit(s, d, SIDE_REACH, 0, ls) || !fit(t, d, 0, SIDE_REACH, lt)) return false;
+        const float half = 0.5f * float(cells) * cell;
+        if (!(std::abs((lt.z - lt.slope * half) - (ls.z + ls.slope * half)) >= minJump)) return false;
+        const int e = (d + 2) % 8;
+        Line es, et;
+        if (!fit(s, e, SIDE_SPAN, SIDE_SPAN, es) || !fit(t, e, SIDE_SPAN, SIDE_SPAN, et)) return false;
+        // One side is level (its slopes along and across the jump under `rate`): the floor beside the ramp. Inside a
+        // ramp seen in voxels the heights down its fall line come in plateaus a few centimetres apart and its cross
+        // slope is noise; neither side is level there.
+        const bool sLevel = std::abs(es.slope) < rate && std::abs(ls.slope) < rate;
+        const bool tLevel = std::abs(et.slope) < rate && std::abs(lt.slope) < rate;
+        if (!(std::abs(et.slope - es.slope) >= rate && (sLevel || tLevel))) return false;
+        // The sloping side is a surface, not a strip one column wide whose heights happen to rise along it (a door
+        // threshold seen in part by its columns): the next span away from the jump slopes alike.
+        const uint32_t slopeSide = tLevel ? s : t;
+        const int64_t beyond = f.neighbour(slopeSide, tLevel ? (d + 4) % 8 : d);
+        Line eb;
+        if (beyond < 0 || !fit(uint32_t(beyond), e, SIDE_SPAN, SIDE_SPAN, eb)) return false;
+        const Line& near = tLevel ? es : et;
+        const Line& level = tLevel ? et : es;
+        return std::abs(eb.slope - level.slope) >= rate && (eb.slope > level.slope) == (near.slope > level.slope);
+    };
+    std::vector<uint8_t> cut(spans, 0); // bit d: cut the link of span s in direction d
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, spans, 1 << 14), [&](const tbb::blocked_range<size_t>& r) {
+        for (size_t s = r.begin(); s < r.end(); ++s) {
+            for (int d = 0; d < 8; d += 2) {
+                const int64_t nb = f.neighbour(uint32_t(s), d);
+                if (nb < 0) continue;
+                const float j1 = f.z[size_t(nb)] - f.z[s];
+                // Cheap screen: a jump of minJump shows as half of it at least over one cell, or over two.
+                if (std::abs(j1) >= 0.5f * minJump && isSide(uint32_t(s), uint32_t(nb), d, 1)) {
+                    cut[s] |= uint8_t(1u << d);
+                    continue;
+                }
+                const int64_t n2 = f.neighbour(uint32_t(nb), d);
+                if (n2 < 0) continue;
+                const float j2 = f.z[size_t(n2)] - f.z[size_t(nb)];
+                if (std::abs(j1) >= std::abs(j2) && std::abs(j1 + j2) >= 0.5f * minJump &&
+                    isSide(uint32_t(s), uint32_t(n2), d, 2))
+                    cut[s] |= uint8_t(1u << d);
+            }
+        }
+    });
+    // A side smeared over two columns (two spans between floor and ramp that average both) can escape the test in a
+    // column here and there; the link beside a cut one that crosses the same rise (minJump within two cells, the same
+    // way up) is cut with it, so that the side has no gap a walk slips through.
+    const std::vector<uint8_t> found = cut;
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, spans, 1 << 14), [&](const tbb::blocked_range<size_t>& r) {
+        for (size_t s = r.begin(); s < r.end(); ++s) {
+            for (int d = 0; d < 8; d += 2) {
+                if (cut[s] >> d & 1) continue;
+                const int64_t nb = f.neighbour(uint32_t(s), d);
+                if (nb < 0) continue;
+                const int64_t n2 = f.neighbour(uint32_t(nb), d);
+                const float j1 = f.z[size_t(nb)] - f.z[s];
+                const float j2 = n2 < 0 ? 0.f : f.z[size_t(n2)] - f.z[size_t(nb)];
+                const float rise = std::abs(j1 + j2) > std::abs(j1) ? j1 + j2 : j1;
+                if (std::abs(rise) < minJump || std::abs(j1) < std::abs(j2)) continue;
+                for (const int e : {(d + 2) % 8, (d + 6) % 8}) {
+                    const int64_t side = f.neighbour(uint32_t(s), e);
+                    if (side < 0 || !(found[size_t(side)] >> d & 1)) continue;
+                    const int64_t sn = f.neighbour(uint32_t(side), d);
+                    if (sn < 0 || (f.z[size_t(sn)] - f.z[size_t(side)] > 0) != (rise > 0)) continue;
+                    cut[s] |= uint8_t(1u << d);
+                }
+            }
+        }
+    });
+    for (size_t s = 0; s < spans; ++s) {
+        if (!cut[s]) continue;
+        for (int d = 0; d < 8; d += 2) {
+            if (!(cut[s] >> d & 1)) continue;
+            const int64_t nb = f.neighbour(uint32_t(s), d);
+            if (nb < 0) continue; // already cut from the other side
+            f.link[s][size_t(d)] = NO_LINK;
+            f.link[size_t(nb)][size_t((d + 4) % 8)] = NO_LINK;
+        }
+    }
+}
+
 // 6. Free spans enclosed along x or y by obstacles less than maxHoleWidth apart are closed: the hidden core of a
 //    wall or a pillar (the scan sees a wall's faces, never its inside, and the hole fill spans it), the floor under
 //    a table whose top the scan saw in lines with gaps between them, a gap no one fits through. A span open on one
@@ -587,6 +745,10 @@ Result<LayerField> buildLayerField(Context& ctx, const NavGraphConfig& cfg, doub
     {
         ScopedTimer t(ctx, "graph: floor gaps");
         markFloorGaps(m, columnOf, step, body, f);
+    }
+    {
+        ScopedTimer t(ctx, "graph: ramp sides");
+        cutRampSides(float(cfg.barrierMinHeight), f);
     }
     {
         ScopedTimer t(ctx, "graph: enclosed gaps");
