@@ -113,6 +113,15 @@ Terrain analyseTerrain(const TerrainConfig& cfg, const Polyline& floorLine, cons
         f = fl > 1e-9 ? f / fl : glm::dvec3(1, 0, 0);
         // The strip widens (0.2 m, 0.5 m, then 1 m across) where it holds fewer than three points: a tread the scan
         // covered sparsely, whose walk points may lie only near its ends.
+        // A widened strip reaches past the surface under the path: beside a ramp scanned in sparse lines it holds the
+        // floor on both sides and none of the ramp. Its height counts only where it goes on from the last height
+        // found within 0.3 m or meets the floor line (each within half a riser); else the sample is a gap.
+        double last = std::numeric_limits<double>::quiet_NaN();
+        for (size_t q = i; q-- > 0 && s[i] - s[q] <= 0.3;)
+            if (std::isfinite(raw[q])) {
+                last = raw[q];
+                break;
+            }
         std::optional<double> g;
         for (double across : {cfg.stripAcross, 0.2, 0.5, 1.0}) {
             int count = 0;
@@ -120,6 +129,9 @@ Terrain analyseTerrain(const TerrainConfig& cfg, const Polyline& floorLine, cons
                 g = ground.stripHeight(p, f, cfg.stripAlong, cfg.stripAcross, 0.22, 0.22, &count);
             else
                 g = surfaceInStrip(ground, p, f, cfg.stripAlong, across, 0.22, 0.22, 0.5 * cfg.minRiser, count);
+            if (g && across > cfg.stripAcross && std::abs(*g - p.z) >= 0.5 * cfg.minRiser &&
+                !(std::abs(*g - last) < 0.5 * cfg.minRiser))
+                count = 0;
             if (count >= 3) break;
             g.reset();
         }
@@ -140,7 +152,23 @@ Terrain analyseTerrain(const TerrainConfig& cfg, const Polyline& floorLine, cons
         const bool left = i > 0, right = j < n;
         // Two sides within half a riser of each other are one surface the scan left bare (a shadow on a landing),
         // however long the gap: it goes on from one side to the other.
-        const bool sameSurface = left && right && std::abs(h[j] - h[i - 1]) < 0.5 * cfg.minRiser;
+        bool sameSurface = left && right && std::abs(h[j] - h[i - 1]) < 0.5 * cfg.minRiser;
+        // So are two sides on one sloping line, a ramp the scan saw in sparse lines (a gap of 0.25 m rises 4 cm on
+        // 1:6): the slope over the 10 cm before the gap (already filled) carried across it meets the far side within
+        // half a riser, and the slope from the far side to the next height found (5 to 35 cm on) carried back meets
+        // the near side. A riser has a level tread on either side, whose slope carries neither side to the other.
+        const size_t m = size_t(std::max(1L, std::lround(0.1 / cfg.sampleStep)));
+        if (left && right && !sameSurface && i >= m + 1 && std::isfinite(h[i - 1 - m])) {
+            size_t b = j + 1;
+            while (b < n && (!std::isfinite(h[b]) || s[b] - s[j] < 0.05) && s[b] - s[j] <= 0.35) ++b;
+            if (b < n && std::isfinite(h[b]) && s[b] - s[j] <= 0.35) {
+                const double before = (h[i - 1] - h[i - 1 - m]) / (s[i - 1] - s[i - 1 - m]);
+                const double after = (h[b] - h[j]) / (s[b] - s[j]);
+                const double run = s[j] - s[i - 1];
+                sameSurface = std::abs(h[i - 1] + before * run - h[j]) < 0.5 * cfg.minRiser &&
+                              std::abs(h[j] - after * run - h[i - 1]) < 0.5 * cfg.minRiser;
+            }
+        }
         for (size_t k = i; k < j; ++k) {
             if (sameSurface)
                 h[k] = h[i - 1] + (h[j] - h[i - 1]) * (s[k] - s[i - 1]) / (s[j] - s[i - 1]);
