@@ -104,6 +104,7 @@ Terrain analyseTerrain(const TerrainConfig& cfg, const Polyline& floorLine, cons
     const double L = floorLine.length();
     const size_t n = std::max<size_t>(2, size_t(std::ceil(L / cfg.sampleStep)) + 1);
     std::vector<double> s(n), raw(n), h(n);
+    std::vector<uint8_t> widened(n, 0); // raw[i] came from a strip widened across the path
     for (size_t i = 0; i < n; ++i) {
         s[i] = L * double(i) / double(n - 1);
         const glm::dvec3 p = floorLine.at(s[i]);
@@ -113,15 +114,6 @@ Terrain analyseTerrain(const TerrainConfig& cfg, const Polyline& floorLine, cons
         f = fl > 1e-9 ? f / fl : glm::dvec3(1, 0, 0);
         // The strip widens (0.2 m, 0.5 m, then 1 m across) where it holds fewer than three points: a tread the scan
         // covered sparsely, whose walk points may lie only near its ends.
-        // A widened strip reaches past the surface under the path: beside a ramp scanned in sparse lines it holds the
-        // floor on both sides and none of the ramp. Its height counts only where it goes on from the last height
-        // found within 0.3 m or meets the floor line (each within half a riser); else the sample is a gap.
-        double last = std::numeric_limits<double>::quiet_NaN();
-        for (size_t q = i; q-- > 0 && s[i] - s[q] <= 0.3;)
-            if (std::isfinite(raw[q])) {
-                last = raw[q];
-                break;
-            }
         std::optional<double> g;
         for (double across : {cfg.stripAcross, 0.2, 0.5, 1.0}) {
             int count = 0;
@@ -129,13 +121,37 @@ Terrain analyseTerrain(const TerrainConfig& cfg, const Polyline& floorLine, cons
                 g = ground.stripHeight(p, f, cfg.stripAlong, cfg.stripAcross, 0.22, 0.22, &count);
             else
                 g = surfaceInStrip(ground, p, f, cfg.stripAlong, across, 0.22, 0.22, 0.5 * cfg.minRiser, count);
-            if (g && across > cfg.stripAcross && std::abs(*g - p.z) >= 0.5 * cfg.minRiser &&
-                !(std::abs(*g - last) < 0.5 * cfg.minRiser))
-                count = 0;
-            if (count >= 3) break;
+            if (count >= 3) {
+                widened[i] = across > cfg.stripAcross;
+                break;
+            }
             g.reset();
         }
         raw[i] = g ? *g : std::numeric_limits<double>::quiet_NaN();
+    }
+    // A widened strip can reach past the surface under the path: beside a ramp scanned in sparse lines it holds the
+    // floor on both sides and none of the ramp. A run of widened heights at most 0.3 m long that lies a riser or more
+    // below (or above) the heights found on both sides of it, within 0.35 m, is such a surface and is dropped; a tread
+    // between two others lies between them.
+    for (size_t i = 0; i < n;) {
+        if (!widened[i] || !std::isfinite(raw[i])) {
+            ++i;
+            continue;
+        }
+        size_t j = i + 1; // the run: widened heights within half a riser of its first
+        while (j < n && (!std::isfinite(raw[j]) || (widened[j] && std::abs(raw[j] - raw[i]) < 0.5 * cfg.minRiser)) &&
+               s[j] - s[i] <= 0.3)
+            ++j;
+        size_t a = i;
+        while (a > 0 && !std::isfinite(raw[a - 1]) && s[i] - s[a - 1] <= 0.35) --a;
+        size_t b = j;
+        while (b < n && !std::isfinite(raw[b]) && s[b] - s[j - 1] <= 0.35) ++b;
+        if (a > 0 && b < n && std::isfinite(raw[a - 1]) && std::isfinite(raw[b])) {
+            const double dPrev = raw[i] - raw[a - 1], dNext = raw[i] - raw[b];
+            if (std::abs(dPrev) >= cfg.minRiser && std::abs(dNext) >= cfg.minRiser && (dPrev > 0) == (dNext > 0))
+                for (size_t k = i; k < j; ++k) raw[k] = std::numeric_limits<double>::quiet_NaN();
+        }
+        i = j;
     }
     for (size_t i = 0; i < n; ++i) h[i] = median5(raw, i);
     // Gaps: a gap up to 0.3 m long between two heights takes the lower one. Next to a riser the walk points stop short
