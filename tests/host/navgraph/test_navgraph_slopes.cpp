@@ -107,3 +107,82 @@ TEST(NavGraphSlopes, AGentleRampIsNoBarrier) {
 }
 
 } // namespace
+
+namespace {
+
+// A ramp with open sides: the floor runs on along both of them, so each side is a drop that grows from nothing at the
+// ramp's foot to the platform's height at its head. Hall x∈[0,9], y∈[0,4]; the ramp x∈[3,6], y∈[1.4,2.6] rises
+// OPEN_RISE; the platform x∈[6,9] is reached by the ramp only (its edge beside the ramp is a step of OPEN_RISE).
+constexpr double OPEN_X0 = 3, OPEN_X1 = 6, OPEN_Y0 = 1.4, OPEN_Y1 = 2.6, OPEN_RISE = 0.5;
+
+const host::NavGraph& openRamp() {
+    static const host::NavGraph* g = [] {
+        testsupport::SyntheticModel m(VOXEL);
+        m.solid(-0.1, -0.1, 9.1, 0, 0, 2.5);
+        m.solid(-0.1, 4, 9.1, 4.1, 0, 2.5);
+        m.solid(-0.1, -0.1, 0, 4.1, 0, 2.5);
+        m.solid(9, -0.1, 9.1, 4.1, 0, 2.5);
+        m.floor(0, 0, OPEN_X0, 4, 0, 0);
+        m.floor(OPEN_X0, 0, OPEN_X1, OPEN_Y0, 0, 0);
+        m.floor(OPEN_X0, OPEN_Y1, OPEN_X1, 4, 0, 0);
+        m.rampX(OPEN_X0, OPEN_Y0, OPEN_X1, OPEN_Y1, 0, OPEN_RISE, 1);
+        m.riserAcrossY(0, OPEN_Y0, OPEN_X1, 0, OPEN_RISE, false);
+        m.riserAcrossY(OPEN_Y1, 4, OPEN_X1, 0, OPEN_RISE, false);
+        m.floor(OPEN_X1, 0, 9, 4, OPEN_RISE, 2);
+        host::Context ctx;
+        auto r = host::buildNavGraph(ctx, {}, m.build());
+        if (!r) ADD_FAILURE() << r.error().message;
+        return new host::NavGraph(r ? std::move(*r) : host::NavGraph{});
+    }();
+    return *g;
+}
+
+bool onRamp(const glm::dvec3& p) {
+    return p.x > OPEN_X0 && p.x < OPEN_X1 && p.y > OPEN_Y0 && p.y < OPEN_Y1;
+}
+
+} // namespace
+
+// The open side of a ramp is no step: where its drop is 5 cm or more (the walker's smallest riser) no edge climbs it,
+// so routes go round to the foot, even where the drop is lower than the step height (the first 2.4 m here: 0.2 m at
+// x = 4.2). Without the ramp-side rule the floor beside the ramp links to the ramp along those 2.4 m.
+TEST(NavGraphSlopes, NoEdgeStepsOntoARampOverItsOpenSide) {
+    const auto& g = openRamp();
+    ASSERT_FALSE(g.nodes.empty());
+    const double slope = OPEN_RISE / (OPEN_X1 - OPEN_X0);
+    int sideEdges = 0;
+    for (const auto& e : g.edges) {
+        const glm::dvec3 a(g.nodes[e.a].position), b(g.nodes[e.b].position);
+        if (onRamp(a) == onRamp(b)) continue;
+        const glm::dvec3& r = onRamp(a) ? a : b;
+        const glm::dvec3& o = onRamp(a) ? b : a;
+        if (o.y >= OPEN_Y0 && o.y <= OPEN_Y1) continue; // through the foot or the head
+        // Where the edge leaves the ramp through its side.
+        const double side = o.y < OPEN_Y0 ? OPEN_Y0 : OPEN_Y1;
+        const double x = r.x + (side - r.y) / (o.y - r.y) * (o.x - r.x);
+        // A crossing within half a voxel of where the side reaches 5 cm is a step of under 5 cm.
+        const double drop = (x - OPEN_X0) * slope;
+        if (drop >= 0.05 + 0.5 * VOXEL * slope) {
+            ++sideEdges;
+            ADD_FAILURE() << "edge from (" << o.x << ", " << o.y << ", " << o.z << ") onto the ramp at (" << r.x << ", "
+                          << r.y << ", " << r.z << ") over its side at x = " << x << " (a drop of " << drop << " m)";
+        }
+    }
+    EXPECT_EQ(sideEdges, 0);
+}
+
+// The ramp still joins the hall and the platform, and the floor beside the ramp is still part of the hall.
+TEST(NavGraphSlopes, AnOpenSidedRampStillJoinsTheHallToThePlatform) {
+    const auto& g = openRamp();
+    host::NodeLocator loc(g);
+    const int32_t hall = loc.nearest({1.5f, 2.f, 0.f}), top = loc.nearest({7.5f, 2.f, float(OPEN_RISE)});
+    const int32_t south = loc.nearest({5.f, 0.7f, 0.f}), north = loc.nearest({5.f, 3.3f, 0.f});
+    ASSERT_GE(hall, 0);
+    ASSERT_GE(top, 0);
+    ASSERT_GE(south, 0);
+    ASSERT_GE(north, 0);
+    const auto comp = [&](int32_t i) { return g.nodes[size_t(i)].component; };
+    EXPECT_EQ(comp(hall), comp(top));
+    EXPECT_EQ(comp(hall), comp(south));
+    EXPECT_EQ(comp(hall), comp(north));
+}
