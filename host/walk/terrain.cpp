@@ -104,7 +104,6 @@ Terrain analyseTerrain(const TerrainConfig& cfg, const Polyline& floorLine, cons
     const double L = floorLine.length();
     const size_t n = std::max<size_t>(2, size_t(std::ceil(L / cfg.sampleStep)) + 1);
     std::vector<double> s(n), raw(n), h(n);
-    std::vector<uint8_t> widened(n, 0); // raw[i] came from a strip widened across the path
     for (size_t i = 0; i < n; ++i) {
         s[i] = L * double(i) / double(n - 1);
         const glm::dvec3 p = floorLine.at(s[i]);
@@ -121,37 +120,10 @@ Terrain analyseTerrain(const TerrainConfig& cfg, const Polyline& floorLine, cons
                 g = ground.stripHeight(p, f, cfg.stripAlong, cfg.stripAcross, 0.22, 0.22, &count);
             else
                 g = surfaceInStrip(ground, p, f, cfg.stripAlong, across, 0.22, 0.22, 0.5 * cfg.minRiser, count);
-            if (count >= 3) {
-                widened[i] = across > cfg.stripAcross;
-                break;
-            }
+            if (count >= 3) break;
             g.reset();
         }
         raw[i] = g ? *g : std::numeric_limits<double>::quiet_NaN();
-    }
-    // A widened strip can reach past the surface under the path: beside a ramp scanned in sparse lines it holds the
-    // floor on both sides and none of the ramp. A run of widened heights at most 0.3 m long that lies a riser or more
-    // below (or above) the heights found on both sides of it, within 0.35 m, is such a surface and is dropped; a tread
-    // between two others lies between them.
-    for (size_t i = 0; i < n;) {
-        if (!widened[i] || !std::isfinite(raw[i])) {
-            ++i;
-            continue;
-        }
-        size_t j = i + 1; // the run: widened heights within half a riser of its first
-        while (j < n && (!std::isfinite(raw[j]) || (widened[j] && std::abs(raw[j] - raw[i]) < 0.5 * cfg.minRiser)) &&
-               s[j] - s[i] <= 0.3)
-            ++j;
-        size_t a = i;
-        while (a > 0 && !std::isfinite(raw[a - 1]) && s[i] - s[a - 1] <= 0.35) --a;
-        size_t b = j;
-        while (b < n && !std::isfinite(raw[b]) && s[b] - s[j - 1] <= 0.35) ++b;
-        if (a > 0 && b < n && std::isfinite(raw[a - 1]) && std::isfinite(raw[b])) {
-            const double dPrev = raw[i] - raw[a - 1], dNext = raw[i] - raw[b];
-            if (std::abs(dPrev) >= cfg.minRiser && std::abs(dNext) >= cfg.minRiser && (dPrev > 0) == (dNext > 0))
-                for (size_t k = i; k < j; ++k) raw[k] = std::numeric_limits<double>::quiet_NaN();
-        }
-        i = j;
     }
     for (size_t i = 0; i < n; ++i) h[i] = median5(raw, i);
     // Gaps: a gap up to 0.3 m long between two heights takes the lower one. Next to a riser the walk points stop short

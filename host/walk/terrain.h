@@ -11,7 +11,8 @@
 // puts it, also on a tread the scan covered sparsely. The profile is median-filtered over five samples; a gap in the
 // walk points up to 0.3 m long takes the lower of its two sides' heights (beside a riser the walk points stop short
 // on the lower side and run to the nosing on the upper one, so the riser lands on the nosing), a longer one the floor
-// line's height. A riser is where the height 3 cm ahead
+// line's height; a gap whose two sides are one surface (within half a riser, or on one sloping line: a ramp scanned in
+// sparse lines) is bridged along it. A riser is where the height 3 cm ahead
 // differs from the height 3 cm behind by at least 80 % of `minRiser` (at the largest such difference within 6 cm); the
 // segments between risers are lines fitted to their samples clear of the risers' faces, and a riser whose two sides
 // differ by less than `minRiser` is dropped (smaller steps, door thresholds and cables, stay inside a level segment
