@@ -608,6 +608,12 @@ void cutRampSides(float barrierMin, LayerField& f) {
         for (size_t s = r.begin(); s < r.end(); ++s) {
             for (int d = 0; d < 8; d += 2) {
                 if (cut[s] >> d & 1) continue;
+                bool besideCut = false;
+                for (const int e : {(d + 2) % 8, (d + 6) % 8}) {
+                    const int64_t side = f.neighbour(uint32_t(s), e);
+                    besideCut = besideCut || (side >= 0 && (found[size_t(side)] >> d & 1));
+                }
+                if (!besideCut) continue;
                 const int64_t nb = f.neighbour(uint32_t(s), d);
                 if (nb < 0) continue;
                 const int64_t n2 = f.neighbour(uint32_t(nb), d);
