@@ -140,7 +140,23 @@ Terrain analyseTerrain(const TerrainConfig& cfg, const Polyline& floorLine, cons
         const bool left = i > 0, right = j < n;
         // Two sides within half a riser of each other are one surface the scan left bare (a shadow on a landing),
         // however long the gap: it goes on from one side to the other.
-        const bool sameSurface = left && right && std::abs(h[j] - h[i - 1]) < 0.5 * cfg.minRiser;
+        bool sameSurface = left && right && std::abs(h[j] - h[i - 1]) < 0.5 * cfg.minRiser;
+        // So are two sides on one sloping line, a ramp the scan saw in sparse lines (a gap of 0.25 m rises 4 cm on
+        // 1:6): the slope over the 10 cm before the gap (already filled) carried across it meets the far side within
+        // half a riser, and the slope from the far side to the next height found (5 to 35 cm on) carried back meets
+        // the near side. A riser has a level tread on either side, whose slope carries neither side to the other.
+        const size_t m = size_t(std::max(1L, std::lround(0.1 / cfg.sampleStep)));
+        if (left && right && !sameSurface && i >= m + 1 && std::isfinite(h[i - 1 - m])) {
+            size_t b = j + 1;
+            while (b < n && (!std::isfinite(h[b]) || s[b] - s[j] < 0.05) && s[b] - s[j] <= 0.35) ++b;
+            if (b < n && std::isfinite(h[b]) && s[b] - s[j] <= 0.35) {
+                const double before = (h[i - 1] - h[i - 1 - m]) / (s[i - 1] - s[i - 1 - m]);
+                const double after = (h[b] - h[j]) / (s[b] - s[j]);
+                const double run = s[j] - s[i - 1];
+                sameSurface = std::abs(h[i - 1] + before * run - h[j]) < 0.5 * cfg.minRiser &&
+                              std::abs(h[j] - after * run - h[i - 1]) < 0.5 * cfg.minRiser;
+            }
+        }
         for (size_t k = i; k < j; ++k) {
             if (sameSurface)
                 h[k] = h[i - 1] + (h[j] - h[i - 1]) * (s[k] - s[i - 1]) / (s[j] - s[i - 1]);
