@@ -1,5 +1,5 @@
-// Stage "grid": voxel keys, a parallel sort that groups points by voxel (brick-major), the brick table, and the
-// OpenVDB tree built leaf by leaf from the bricks (no per-voxel tree insertions).
+// Stage "grid": voxel keys, a parallel sort that groups points by voxel (brick-major) and the brick table. The OpenVDB
+// tree is built only where grid.vdb is written (vdb_io.cpp), leaf by leaf from the bricks.
 #include "grid/vdb_grid.h"
 
 #include "core/context.h"
@@ -197,46 +197,32 @@ void groupByVoxel(KeyIndex* keys, size_t n, SparseGrid& g) {
 }
 
 // The brick table and the OpenVDB tree from voxels already in brick-major order.
-Status buildBricksAndVdb(SparseGrid& g) {
+// The brick table of voxels already in brick order: the bricks found in one pass, the slot table allocated once (it
+// grew brick by brick before, each growth copying it whole: 70-140 MB for the office scan's 1.7 M voxels) and filled
+// brick by brick in parallel.
+void buildBricks(SparseGrid& g) {
     BrickTable& bt = g.bricks;
-    for (size_t i = 0; i < g.voxels.size(); ++i) {
+    const size_t n = g.voxels.size();
+    std::vector<uint32_t> start;
+    for (size_t i = 0; i < n; ++i) {
         const glm::ivec3 b = g.voxels[i] >> BRICK_LOG2;
-        if (bt.origins.empty() || bt.origins.back() != b * BRICK_DIM) {
-            bt.index.emplace(BrickTable::packBrick(b), int32_t(bt.origins.size()));
-            bt.origins.push_back(b * BRICK_DIM);
-            bt.slots.resize(bt.slots.size() + BRICK_VOXELS, EMPTY_SLOT);
-        }
-        const glm::ivec3 l = g.voxels[i] & (BRICK_DIM - 1);
-        bt.slots[(bt.origins.size() - 1) * BRICK_VOXELS + size_t(BrickTable::slotOf(l))] = int32_t(i);
+        if (start.empty() || (g.voxels[start.back()] >> BRICK_LOG2) != b) start.push_back(uint32_t(i));
     }
-    try {
-        ensureOpenVdb();
-        auto grid = openvdb::Int32Grid::create(EMPTY_SLOT);
-        auto& tree = grid->tree();
-        using Leaf = openvdb::Int32Tree::LeafNodeType;
-        static_assert(Leaf::DIM == BRICK_DIM, "bricks are OpenVDB leaf nodes");
-        for (size_t b = 0; b < bt.origins.size(); ++b) {
-            const glm::ivec3 o = bt.origins[b];
-            auto* leaf = new Leaf(openvdb::Coord(o.x, o.y, o.z), EMPTY_SLOT, false);
-            const int32_t* s = bt.brickSlots(int32_t(b));
-            for (int k = 0; k < BRICK_VOXELS; ++k)
-                if (s[k] != EMPTY_SLOT) leaf->setValueOn(openvdb::Index(k), s[k]); // leaf offset = (x·8+y)·8+z too
-            tree.addLeaf(leaf);
+    const size_t nb = start.size();
+    start.push_back(uint32_t(n));
+    bt.origins.resize(nb);
+    bt.slots.resize(nb * BRICK_VOXELS);
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, nb, 64), [&](const tbb::blocked_range<size_t>& r) {
+        for (size_t b = r.begin(); b < r.end(); ++b) {
+            bt.origins[b] = (g.voxels[start[b]] >> BRICK_LOG2) * BRICK_DIM;
+            int32_t* s = bt.slots.data() + b * BRICK_VOXELS;
+            std::fill(s, s + BRICK_VOXELS, EMPTY_SLOT);
+            for (uint32_t i = start[b]; i < start[b + 1]; ++i)
+                s[BrickTable::slotOf(g.voxels[i] & (BRICK_DIM - 1))] = int32_t(i);
         }
-        const double h = g.voxelSize;
-        // Index space = walkscan voxel coordinates; OpenVDB puts voxel centres at integer coordinates, ours at +½.
-        auto xf = openvdb::math::Transform::createLinearTransform(h);
-        const glm::dvec3 t = g.gridOrigin - g.cloudOrigin + glm::dvec3(0.5 * h);
-        xf->postTranslate(openvdb::Vec3d(t.x, t.y, t.z));
-        grid->setTransform(xf);
-        grid->setName("voxel_index");
-        auto holder = std::make_shared<VdbGridHolder>();
-        holder->grid = grid;
-        g.vdb = holder;
-    } catch (const std::exception& e) {
-        return Error::runtime(std::string("OpenVDB: ") + e.what());
-    }
-    return Ok{};
+    });
+    bt.index.reserve(nb);
+    for (size_t b = 0; b < nb; ++b) bt.index.emplace(BrickTable::packBrick(bt.origins[b] >> BRICK_LOG2), int32_t(b));
 }
 
 } // namespace
@@ -367,8 +353,8 @@ Result<SparseGrid> buildSparseGrid(Context& ctx, const GridConfig& cfg, const Po
     ctx.progress("grid", 0.7);
     keys.reset();
 
-    // 3. Bricks and the OpenVDB tree.
-    WS_TRY(buildBricksAndVdb(g));
+    // 3. Bricks.
+    buildBricks(g);
     ctx.progress("grid", 1.0);
     ctx.debug("grid: " + std::to_string(g.voxels.size()) + " voxels in " + std::to_string(g.bricks.origins.size()) +
               " bricks, voxel " + std::to_string(g.voxelSize) + " m");
@@ -398,7 +384,7 @@ Result<SparseGrid> gridFromVoxels(double voxelSize, glm::dvec3 gridOrigin, glm::
         if (order) order->push_back(keys[i].index);
     }
     g.voxelStart.push_back(uint32_t(keys.size()));
-    WS_TRY(buildBricksAndVdb(g));
+    buildBricks(g);
     return g;
 }
 

@@ -107,8 +107,6 @@ struct BrickLayout {
 struct SparseGrid;
 BrickLayout makeBrickLayout(const SparseGrid& grid);
 
-struct VdbGridHolder; // OpenVDB kept out of this header (grid/vdb_grid.h)
-
 /// Immutable once built. Voxels are stored brick by brick, slot order inside a brick, so each brick's voxels are a
 /// contiguous index range (GPU-friendly and deterministic).
 struct SparseGrid {
@@ -119,7 +117,6 @@ struct SparseGrid {
     std::vector<uint32_t> voxelStart; ///< voxels.size() + 1 offsets into pointOrder
     std::vector<uint32_t> pointOrder; ///< cloud point indices grouped by voxel (ascending inside a voxel)
     BrickTable bricks;
-    std::shared_ptr<const VdbGridHolder> vdb; ///< the OpenVDB grid (value = voxel index), background EMPTY_SLOT
 
     size_t voxelCount() const { return voxels.size(); }
     /// Local offset of the grid corner: voxel of local point p = floor((p + cornerOffset()) / h).
@@ -127,7 +124,8 @@ struct SparseGrid {
     glm::ivec3 voxelOf(const glm::vec3& local) const;
 };
 
-/// Stage "grid": the occupied voxels of the cloud in an OpenVDB grid and its brick table. Errors: an empty cloud, a
+/// Stage "grid": the occupied voxels of the cloud and their brick table (OpenVDB's leaf layout; writeGridVdb builds the
+/// OpenVDB tree from it). Errors: an empty cloud, a
 /// bad voxel size, a cloud wider than ±2^20 voxels around its origin.
 Result<SparseGrid> buildSparseGrid(Context& ctx, const GridConfig& cfg, const PointCloud& cloud);
 

@@ -1,14 +1,10 @@
 #pragma once
-// Internal to host/grid: the OpenVDB side of SparseGrid. Only grid sources include OpenVDB.
+// Internal to host/grid: the OpenVDB side of SparseGrid (its .vdb file). Only grid sources include OpenVDB.
 #include "grid/sparse_grid.h"
 
 #include <openvdb/openvdb.h>
 
 namespace host {
-
-struct VdbGridHolder {
-    openvdb::Int32Grid::Ptr grid; ///< value = voxel index, background EMPTY_SLOT, index space = walkscan voxel coords
-};
 
 /// openvdb::initialize(), once per process.
 void ensureOpenVdb();

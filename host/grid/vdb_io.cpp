@@ -2,17 +2,40 @@
 #include "grid/vdb_grid.h"
 
 #include <openvdb/tools/Prune.h>
+#include <tbb/parallel_for.h>
+
+#include <memory>
 
 namespace host {
 
 Status writeGridVdb(const SparseGrid& g, const std::vector<int32_t>& pointOfVoxel, const std::filesystem::path& path) {
-    if (!g.vdb || !g.vdb->grid) return Error::runtime("writeGridVdb: the grid has no OpenVDB tree");
     if (pointOfVoxel.size() != g.voxels.size()) return Error::runtime("writeGridVdb: one value per voxel expected");
     try {
         ensureOpenVdb();
-        auto index = g.vdb->grid->deepCopy();
-        for (auto leaf = index->tree().beginLeaf(); leaf; ++leaf)
-            for (auto v = leaf->beginValueOn(); v; ++v) v.setValue(pointOfVoxel[size_t(*v)]);
+        // The tree leaf by leaf from the bricks (a brick is an OpenVDB leaf, slot = leaf offset), the leaves filled in
+        // parallel and added in brick order: no per-voxel tree insertions and no copy of a voxel-index tree.
+        using Leaf = openvdb::Int32Tree::LeafNodeType;
+        static_assert(Leaf::DIM == BRICK_DIM, "bricks are OpenVDB leaf nodes");
+        const BrickTable& bt = g.bricks;
+        std::vector<std::unique_ptr<Leaf>> leaves(bt.origins.size());
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, leaves.size(), 64), [&](const tbb::blocked_range<size_t>& r) {
+            for (size_t b = r.begin(); b < r.end(); ++b) {
+                const glm::ivec3 o = bt.origins[b];
+                auto leaf = std::make_unique<Leaf>(openvdb::Coord(o.x, o.y, o.z), EMPTY_SLOT, false);
+                const int32_t* s = bt.brickSlots(int32_t(b));
+                for (int k = 0; k < BRICK_VOXELS; ++k)
+                    if (s[k] != EMPTY_SLOT) leaf->setValueOn(openvdb::Index(k), pointOfVoxel[size_t(s[k])]);
+                leaves[b] = std::move(leaf);
+            }
+        });
+        auto index = openvdb::Int32Grid::create(EMPTY_SLOT);
+        for (auto& leaf : leaves) index->tree().addLeaf(leaf.release()); // the tree owns it from here
+        // Index space = walkscan voxel coordinates; OpenVDB puts voxel centres at integer coordinates, ours at +½.
+        const double h = g.voxelSize;
+        auto xf = openvdb::math::Transform::createLinearTransform(h);
+        const glm::dvec3 t = g.gridOrigin - g.cloudOrigin + glm::dvec3(0.5 * h);
+        xf->postTranslate(openvdb::Vec3d(t.x, t.y, t.z));
+        index->setTransform(xf);
         index->setName("voxel_index");
         index->setGridClass(openvdb::GRID_UNKNOWN);
         auto densityTree = std::make_shared<openvdb::FloatTree>(index->tree(), 0.f, 1.f, openvdb::TopologyCopy());

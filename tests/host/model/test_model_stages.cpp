@@ -87,10 +87,9 @@ TEST(Grid, VoxelPhaseIsFixedToTheLocalOrigin) {
     ASSERT_EQ(g->voxelCount(), 2u) << "0.49 and 0.51 fall into different voxels, 0.51 and 0.52 into one";
     EXPECT_EQ(g->voxels[0], glm::ivec3(1, 0, 0));
     EXPECT_EQ(g->voxelStart[2] - g->voxelStart[1], 2u);
-    // Brick table and voxel list agree, and the OpenVDB tree was built.
+    // Brick table and voxel list agree.
     for (size_t v = 0; v < g->voxelCount(); ++v) EXPECT_EQ(g->bricks.voxelAt(g->voxels[v]), int32_t(v));
     EXPECT_EQ(g->bricks.voxelAt(g->voxels[0] + glm::ivec3(0, 1, 0)), host::EMPTY_SLOT);
-    EXPECT_TRUE(g->vdb != nullptr);
 }
 
 TEST(Grid, RejectsEmptyCloudsAndCloudsTooWideForTheVoxel) {
