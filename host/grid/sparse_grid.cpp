@@ -54,19 +54,7 @@ template <class T> using Scratch = std::unique_ptr<T[], FreeDeleter>;
 
 template <class T> Scratch<T> uninitialized(size_t n) {
     static_assert(std::is_trivially_default_constructible_v<T> && std::is_trivially_destructible_v<T>);
-    const size_t bytes = std::max<size_t>(1, n * sizeof(T));
-    constexpr size_t HUGE_PAGE = size_t(2) << 20;
-    void* p = nullptr;
-#ifdef MADV_HUGEPAGE
-    if (bytes >= 8 * HUGE_PAGE) {
-        const size_t rounded = (bytes + HUGE_PAGE - 1) / HUGE_PAGE * HUGE_PAGE;
-        p = std::aligned_alloc(HUGE_PAGE, rounded);
-        if (p) madvise(p, rounded, MADV_HUGEPAGE); // advice only: 4 KB pages where refused
-    }
-#endif
-    if (!p) p = std::malloc(bytes);
-    if (!p) throw std::bad_alloc();
-    return Scratch<T>(static_cast<T*>(p));
+    return Scratch<T>(static_cast<T*>(allocateTable(n * sizeof(T))));
 }
 
 // The key's brick fields (offset-encoded, so monotone in the brick coordinate) and its slot.
@@ -226,6 +214,22 @@ void buildBricks(SparseGrid& g) {
 }
 
 } // namespace
+
+void* allocateTable(size_t bytes) {
+    bytes = std::max<size_t>(1, bytes);
+    constexpr size_t HUGE_PAGE = size_t(2) << 20;
+    void* p = nullptr;
+#ifdef MADV_HUGEPAGE
+    if (bytes >= 8 * HUGE_PAGE) {
+        const size_t rounded = (bytes + HUGE_PAGE - 1) / HUGE_PAGE * HUGE_PAGE;
+        p = std::aligned_alloc(HUGE_PAGE, rounded);
+        if (p) madvise(p, rounded, MADV_HUGEPAGE); // advice only: 4 KB pages where refused
+    }
+#endif
+    if (!p) p = std::malloc(bytes);
+    if (!p) throw std::bad_alloc();
+    return p;
+}
 
 void ensureOpenVdb() {
     static std::once_flag once;

@@ -14,9 +14,12 @@
 #include <glm/vec3.hpp>
 
 #include <cstdint>
+#include <cstdlib>
 #include <filesystem>
 #include <memory>
+#include <new>
 #include <unordered_map>
+#include <utility>
 #include <vector>
 
 namespace host {
@@ -55,12 +58,31 @@ constexpr int BRICK_DIM = 1 << BRICK_LOG2;
 constexpr int BRICK_VOXELS = BRICK_DIM * BRICK_DIM * BRICK_DIM;
 constexpr int32_t EMPTY_SLOT = -1;
 
+/// Memory for large tables: `bytes` from malloc, or, from 16 MB up, 2 MB-aligned and advised into transparent huge
+/// pages (a 100 MB table is 25,000 page faults in 4 KB pages, costly in a virtual machine). Freed with std::free.
+void* allocateTable(size_t bytes);
+
+/// A std::vector allocator whose resize leaves trivial elements uninitialised (the brick table writes every slot as it
+/// is built; value-initialising it first was a serial memset of the whole table), in allocateTable's memory.
+template <class T> struct TableAllocator {
+    using value_type = T;
+    TableAllocator() = default;
+    template <class U> TableAllocator(const TableAllocator<U>&) noexcept {}
+    T* allocate(size_t n) { return static_cast<T*>(allocateTable(n * sizeof(T))); }
+    void deallocate(T* p, size_t) noexcept { std::free(p); }
+    template <class U> void construct(U* p) noexcept { ::new (static_cast<void*>(p)) U; }
+    template <class U, class... A> void construct(U* p, A&&... a) {
+        ::new (static_cast<void*>(p)) U(std::forward<A>(a)...);
+    }
+    template <class U> bool operator==(const TableAllocator<U>&) const noexcept { return true; }
+};
+
 /// The occupied 8³ bricks: for each, its origin (voxel coordinates, multiples of 8) and 512 slots holding the index of
 /// the voxel stored there or EMPTY_SLOT. Slot order is x-major like OpenVDB's leaf: slot = (x·8 + y)·8 + z.
 struct BrickTable {
     std::vector<glm::ivec3> origins;
-    std::vector<int32_t> slots;                  ///< origins.size() × 512
-    std::unordered_map<uint64_t, int32_t> index; ///< packed brick coordinate → brick
+    std::vector<int32_t, TableAllocator<int32_t>> slots; ///< origins.size() × 512
+    std::unordered_map<uint64_t, int32_t> index;         ///< packed brick coordinate → brick
 
     static int slotOf(glm::ivec3 inBrick) { return (inBrick.x * BRICK_DIM + inBrick.y) * BRICK_DIM + inBrick.z; }
     static uint64_t packBrick(glm::ivec3 brickCoord);
