@@ -414,6 +414,125 @@ __attribute__((target("avx2"))) void laneMomentsAvx2(const MomentTile& t, int ba
         _mm256_storeu_si256(reinterpret_cast<__m256i_u*>(lm.count), n);
     }
 }
+
+// Eight voxels' PlaneFit state (acc, bestSigma), lane by lane.
+struct alignas(32) LaneFit {
+    float acc[3][8] = {};
+    float best[8] = {1, 1, 1, 1, 1, 1, 1, 1};
+
+    PlaneFit lane(int w) const {
+        PlaneFit pf;
+        pf.acc = glm::vec3(acc[0][w], acc[1][w], acc[2][w]);
+        pf.bestSigma = best[w];
+        return pf;
+    }
+};
+
+// m · inv − u · v: a covariance entry of PlaneFit::fit.
+__attribute__((target("avx2"))) inline __m256 covOf(const float* m, __m256 inv, __m256 u, __m256 v) {
+    return _mm256_sub_ps(_mm256_mul_ps(_mm256_load_ps(m), inv), _mm256_mul_ps(u, v));
+}
+// glm::cross(x, y) = (x.y·y.z − y.y·x.z, x.z·y.x − y.z·x.x, x.x·y.y − y.x·x.y), lane by lane.
+__attribute__((target("avx2"))) inline void crossLanes(__m256 xx, __m256 xy, __m256 xz, __m256 yx, __m256 yy, __m256 yz,
+                                                       __m256 out[3]) {
+    out[0] = _mm256_sub_ps(_mm256_mul_ps(xy, yz), _mm256_mul_ps(yy, xz));
+    out[1] = _mm256_sub_ps(_mm256_mul_ps(xz, yx), _mm256_mul_ps(yz, xx));
+    out[2] = _mm256_sub_ps(_mm256_mul_ps(xx, yy), _mm256_mul_ps(yx, xy));
+}
+// glm::dot of vec3: (x + y) + z, lane by lane.
+__attribute__((target("avx2"))) inline __m256 dotLanes(__m256 ax, __m256 ay, __m256 az, __m256 bx, __m256 by,
+                                                       __m256 bz) {
+    return _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(ax, bx), _mm256_mul_ps(ay, by)), _mm256_mul_ps(az, bz));
+}
+
+// PlaneFit::fit (with pca::smallestEigenvector) for eight voxels' moments at once: per lane the scalar path's float
+// operations in its order (no FMA; comparisons chosen so that NaN takes the scalar branch), a lane whose fit fails
+// leaving its state as it was. Only acos and cos run lane by lane, through the same library calls.
+__attribute__((target("avx2"))) void laneFitAvx2(const FitParams& fp, const LaneMoments& lm, LaneFit& f) {
+    const __m256 one = _mm256_set1_ps(1.f), zero = _mm256_setzero_ps(), sign = _mm256_set1_ps(-0.f);
+    const __m256i count = _mm256_load_si256(reinterpret_cast<const __m256i*>(lm.count));
+    __m256 ok = _mm256_castsi256_ps(_mm256_cmpgt_epi32(count, _mm256_set1_epi32(int(fp.minNeighbours) - 1)));
+    if (_mm256_movemask_ps(ok) == 0) return;
+    const __m256 inv = _mm256_div_ps(one, _mm256_cvtepi32_ps(count));
+    const __m256 mx = _mm256_mul_ps(_mm256_load_ps(lm.v[6]), inv), my = _mm256_mul_ps(_mm256_load_ps(lm.v[7]), inv),
+                 mz = _mm256_mul_ps(_mm256_load_ps(lm.v[8]), inv);
+    const __m256 c0 = covOf(lm.v[0], inv, mx, mx), c1 = covOf(lm.v[1], inv, mx, my), c2 = covOf(lm.v[2], inv, mx, mz),
+                 c3 = covOf(lm.v[3], inv, my, my), c4 = covOf(lm.v[4], inv, my, mz), c5 = covOf(lm.v[5], inv, mz, mz);
+    const __m256 trace = _mm256_add_ps(_mm256_add_ps(c0, c3), c5);
+    ok = _mm256_and_ps(ok, _mm256_cmp_ps(trace, zero, _CMP_GT_OQ));
+    const __m256 a00 = _mm256_div_ps(c0, trace), a01 = _mm256_div_ps(c1, trace), a02 = _mm256_div_ps(c2, trace),
+                 a11 = _mm256_div_ps(c3, trace), a12 = _mm256_div_ps(c4, trace), a22 = _mm256_div_ps(c5, trace);
+    const __m256 p1 =
+        _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(a01, a01), _mm256_mul_ps(a02, a02)), _mm256_mul_ps(a12, a12));
+    const __m256 q = _mm256_set1_ps(1.f / 3.f);
+    const __m256 d0 = _mm256_sub_ps(a00, q), d1 = _mm256_sub_ps(a11, q), d2 = _mm256_sub_ps(a22, q);
+    const __m256 p2 =
+        _mm256_add_ps(_mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(d0, d0), _mm256_mul_ps(d1, d1)), _mm256_mul_ps(d2, d2)),
+                      _mm256_mul_ps(_mm256_set1_ps(2.f), p1));
+    ok = _mm256_and_ps(ok, _mm256_cmp_ps(p2, _mm256_set1_ps(1e-12f), _CMP_NLT_UQ));
+    const __m256 pp = _mm256_sqrt_ps(_mm256_div_ps(p2, _mm256_set1_ps(6.f)));
+    const __m256 b00 = _mm256_div_ps(d0, pp), b11 = _mm256_div_ps(d1, pp), b22 = _mm256_div_ps(d2, pp),
+                 b01 = _mm256_div_ps(a01, pp), b02 = _mm256_div_ps(a02, pp), b12 = _mm256_div_ps(a12, pp);
+    const __m256 t0 = _mm256_mul_ps(b00, _mm256_sub_ps(_mm256_mul_ps(b11, b22), _mm256_mul_ps(b12, b12)));
+    const __m256 t1 = _mm256_mul_ps(b01, _mm256_sub_ps(_mm256_mul_ps(b01, b22), _mm256_mul_ps(b12, b02)));
+    const __m256 t2 = _mm256_mul_ps(b02, _mm256_sub_ps(_mm256_mul_ps(b01, b12), _mm256_mul_ps(b11, b02)));
+    __m256 r = _mm256_mul_ps(_mm256_set1_ps(0.5f), _mm256_add_ps(_mm256_sub_ps(t0, t1), t2));
+    const __m256 below = _mm256_cmp_ps(r, _mm256_set1_ps(-1.f), _CMP_LT_OQ), above = _mm256_cmp_ps(r, one, _CMP_GT_OQ);
+    r = _mm256_blendv_ps(_mm256_blendv_ps(r, one, above), _mm256_set1_ps(-1.f), below);
+    alignas(32) float rs[8], cosA[8], cosB[8];
+    _mm256_store_ps(rs, r);
+    for (unsigned live = unsigned(_mm256_movemask_ps(ok)), w = 0; w < 8; ++w) {
+        cosA[w] = cosB[w] = 0.f;
+        if (!(live >> w & 1)) continue;
+        const float phi = std::acos(rs[w]) / 3.f;
+        cosA[w] = std::cos(phi);
+        cosB[w] = std::cos(phi + float(2.0943951023931957)); // + 2π/3
+    }
+    const __m256 twoP = _mm256_mul_ps(_mm256_set1_ps(2.f), pp);
+    const __m256 lMax = _mm256_add_ps(q, _mm256_mul_ps(twoP, _mm256_load_ps(cosA)));
+    const __m256 lMin = _mm256_add_ps(q, _mm256_mul_ps(twoP, _mm256_load_ps(cosB)));
+    const __m256 lMid = _mm256_sub_ps(_mm256_sub_ps(one, lMax), lMin);
+    ok = _mm256_and_ps(ok, _mm256_cmp_ps(_mm256_sub_ps(lMid, lMin), _mm256_set1_ps(pca::MIN_SEPARATION), _CMP_NLT_UQ));
+    ok = _mm256_and_ps(ok, _mm256_cmp_ps(lMid, _mm256_set1_ps(fp.minSpread), _CMP_NLT_UQ));
+    __m256 lambda = lMin, nx = zero, ny = zero, nz = zero;
+    for (int step = 0; step < 3; ++step) {
+        const __m256 e00 = _mm256_sub_ps(a00, lambda), e11 = _mm256_sub_ps(a11, lambda),
+                     e22 = _mm256_sub_ps(a22, lambda);
+        __m256 x0[3], x1[3], x2[3];
+        crossLanes(e00, a01, a02, a01, e11, a12, x0); // r0 × r1
+        crossLanes(e00, a01, a02, a02, a12, e22, x1); // r0 × r2
+        crossLanes(a01, e11, a12, a02, a12, e22, x2); // r1 × r2
+        const __m256 s0 = dotLanes(x0[0], x0[1], x0[2], x0[0], x0[1], x0[2]),
+                     s1 = dotLanes(x1[0], x1[1], x1[2], x1[0], x1[1], x1[2]),
+                     s2 = dotLanes(x2[0], x2[1], x2[2], x2[0], x2[1], x2[2]);
+        const __m256 first = _mm256_and_ps(_mm256_cmp_ps(s0, s1, _CMP_GE_OQ), _mm256_cmp_ps(s0, s2, _CMP_GE_OQ));
+        const __m256 second = _mm256_cmp_ps(s1, s2, _CMP_GE_OQ);
+        __m256 best[3];
+        for (int k = 0; k < 3; ++k) best[k] = _mm256_blendv_ps(_mm256_blendv_ps(x2[k], x1[k], second), x0[k], first);
+        const __m256 m12 = _mm256_blendv_ps(s1, s2, _mm256_cmp_ps(s1, s2, _CMP_LT_OQ)); // glm::max(s1, s2)
+        const __m256 len2 = _mm256_blendv_ps(s0, m12, _mm256_cmp_ps(s0, m12, _CMP_LT_OQ));
+        ok = _mm256_and_ps(ok, _mm256_cmp_ps(len2, _mm256_set1_ps(1e-24f), _CMP_GT_OQ));
+        const __m256 len = _mm256_sqrt_ps(len2);
+        nx = _mm256_div_ps(best[0], len);
+        ny = _mm256_div_ps(best[1], len);
+        nz = _mm256_div_ps(best[2], len);
+        lambda = dotLanes(nx, ny, nz, dotLanes(a00, a01, a02, nx, ny, nz), dotLanes(a01, a11, a12, nx, ny, nz),
+                          dotLanes(a02, a12, a22, nx, ny, nz));
+    }
+    if (_mm256_movemask_ps(ok) == 0) return;
+    const __m256 sigma = _mm256_blendv_ps(lambda, zero, _mm256_cmp_ps(lambda, zero, _CMP_LT_OQ));
+    const __m256 se = _mm256_add_ps(sigma, _mm256_set1_ps(REPAIR_EPS));
+    const __m256 w = _mm256_div_ps(one, _mm256_mul_ps(se, se));
+    const __m256 ax = _mm256_load_ps(f.acc[0]), ay = _mm256_load_ps(f.acc[1]), az = _mm256_load_ps(f.acc[2]);
+    const __m256 ws =
+        _mm256_blendv_ps(w, _mm256_xor_ps(w, sign), _mm256_cmp_ps(dotLanes(ax, ay, az, nx, ny, nz), zero, _CMP_LT_OQ));
+    _mm256_store_ps(f.acc[0], _mm256_blendv_ps(ax, _mm256_add_ps(ax, _mm256_mul_ps(ws, nx)), ok));
+    _mm256_store_ps(f.acc[1], _mm256_blendv_ps(ay, _mm256_add_ps(ay, _mm256_mul_ps(ws, ny)), ok));
+    _mm256_store_ps(f.acc[2], _mm256_blendv_ps(az, _mm256_add_ps(az, _mm256_mul_ps(ws, nz)), ok));
+    const __m256 best = _mm256_load_ps(f.best);
+    const __m256 lower = _mm256_blendv_ps(best, sigma, _mm256_cmp_ps(sigma, best, _CMP_LT_OQ)); // std::min
+    _mm256_store_ps(f.best, _mm256_blendv_ps(best, lower, ok));
+}
 #endif
 
 // What the edge repair reads of a neighbour, in one 32-byte record: its centroid, its PCA plane (normal, σ; σ = 1 and
@@ -685,6 +804,9 @@ Result<std::vector<glm::vec3>> estimateNormals(Context& ctx, const NormalsConfig
                     if (!lanes) continue;
                     laneMomentsAvx2(tile, tile.indexOf(unpermuted(p, q, 0, axis)), steps[axis].data(), inner, whole,
                                     lm);
+                    LaneFit lf;
+                    if (fp.innerSplit) laneFitAvx2(fp, lm[0], lf);
+                    laneFitAvx2(fp, lm[1], lf);
                     while (lanes) {
                         const int w = __builtin_ctz(lanes);
                         lanes &= lanes - 1;
@@ -692,11 +814,9 @@ Result<std::vector<glm::vec3>> estimateNormals(Context& ctx, const NormalsConfig
                         const int32_t v = own[BrickTable::slotOf(l)];
                         VoxelPlane& rec = planes[size_t(v)];
                         rec.centroid = c[size_t(v)];
-                        PlaneFit pf;
-                        if (fp.innerSplit) pf.fit(fp, lm[0].lane(w));
-                        Moments mo = lm[1].lane(w);
-                        pf.fit(fp, mo);
+                        PlaneFit pf = lf.lane(w);
                         if (!pf.fitted() && fp.hasWide) {
+                            Moments mo = lm[1].lane(w);
                             rows.forEach(chords[WIDE], l, [&](int32_t u) { mo.add(c[size_t(u)] - rec.centroid); });
                             pf.fit(fp, mo);
                         }
