@@ -380,6 +380,10 @@ Result<SparseGrid> gridFromVoxels(double voxelSize, glm::dvec3 gridOrigin, glm::
     g.voxelSize = voxelSize;
     g.gridOrigin = gridOrigin;
     g.cloudOrigin = cloudOrigin;
+    g.voxels.reserve(keys.size());
+    g.voxelStart.reserve(keys.size() + 1);
+    g.pointOrder.reserve(keys.size());
+    if (order) order->reserve(keys.size());
     for (size_t i = 0; i < keys.size(); ++i) {
         if (i > 0 && keys[i].key == keys[i - 1].key) return Error::badInput("the same voxel is listed twice");
         g.voxels.push_back(coords[keys[i].index]);
