@@ -3,8 +3,10 @@
 // stance hip's rotation holds the foot's yaw exactly.
 #include "builtin_gait.h"
 #include "gait/database.h"
+#include "test_data.h"
 #include "walk/legs.h"
 #include "walk/reference.h"
+#include "walk/validate.h"
 #include "walk/walk.h"
 
 #include <gtest/gtest.h>
@@ -235,6 +237,100 @@ TEST(WalkBuiltin, CornersOf45And90DegreesAreFollowedWithinThreeDegrees) {
             "feet %.3f m apart at least; the pelvis within %.3f m of the path from 3 m after the corner\n",
             deg, before * 180 / PI, after * 180 / PI, worstFoot * 180 / PI, w->metrics.minFootSeparation, offset);
     }
+}
+
+// Foot progression (issues 17 and 18): on a straight flat walk each foot lands toed out by a physiological angle, the
+// same on both sides: the angle of the heel-to-toe line against the heading it lands in, positive outwards (a left
+// foot turned left, a right foot turned right). Healthy adults at free speed walk with about 5-8 deg toe-out (Seber et
+// al. 1981; Schwartz et al. 2008, about 8 deg at contact at free speed); the bound is [-2, +12] deg, and the walk lands
+// each foot as its clip does at contact (within 2 deg). The progression angles of consecutive feet differ by at most
+// 10 deg plus the heading change between them (mirrored: a left and a right foot both toed out by 7 deg are 14 deg
+// apart in yaw but equal here). Measured before the fix: both feet toed in by 12 deg where the clip's own land at
+// 0 deg, the step frame's heading having been turned by the pelvis's sway.
+void expectToeOut(const GaitReference& ref, const Trajectory& path, const EnvironmentModel& plane, bool physiological) {
+    constexpr double PI = 3.14159265358979323846;
+    // The heel-to-toe line of a foot (toe tip where the body has one, as the gait analysis takes it).
+    const bool hasTip = glm::length(ref.motion.body.offset[size_t(DhmPoint::ToeTipL)]) > 1e-6;
+    auto outwards = [&](const glm::dvec3& heel, const glm::dvec3& toe, double heading, int side) {
+        return walkdetail::wrapPi(std::atan2(toe.y - heel.y, toe.x - heel.x) - heading) * (side == 0 ? 1.0 : -1.0) *
+               180 / PI;
+    };
+    double clipOut[2] = {0, 0};
+    int clipN[2] = {0, 0};
+    // The clip's walking direction at a contact: its stride, from that heel to the same heel's next contact (free of
+    // the pelvis's sway from one foot to the other).
+    for (size_t i = 0; i + 2 < ref.steps.size(); ++i) {
+        const GaitStep& st = ref.steps[i];
+        const int side = st.leading == Side::Left ? 0 : 1;
+        const glm::dvec3 stride = ref.steps[i + 2].origin - st.origin;
+        const auto& fp = ref.footPoints[st.startFrame];
+        clipOut[side] += outwards(fp[size_t(2 * side)], fp[size_t(2 * side + 1)], std::atan2(stride.y, stride.x), side);
+        ++clipN[side];
+    }
+    Context ctx;
+    auto w = synthesiseWalk(ctx, WalkConfig{}, plane, path, ref, ref.motion.body);
+    ASSERT_TRUE(w) << w.error().message;
+    ASSERT_GE(w->footprints.size(), 6u);
+    ASSERT_TRUE(clipN[0] > 0 && clipN[1] > 0);
+    double lo[2] = {1e9, 1e9}, hi[2] = {-1e9, -1e9}, sum[2] = {0, 0}, worstPair = 0, prevOut = 0, prevHeading = 0;
+    int n[2] = {0, 0};
+    bool first = true;
+    for (const Footprint& fp : w->footprints) {
+        if (fp.step < 0) continue;
+        const double h = w->headingOfFrame[fp.frame];
+        const int side = fp.side == Side::Left ? 0 : 1;
+        const DhmPose pose = dhmForwardKinematics(ref.motion.body, w->motion.frames[fp.frame]);
+        const DhmPoint heel = side == 0 ? DhmPoint::HeelL : DhmPoint::HeelR;
+        const DhmPoint toe =
+            side == 0 ? (hasTip ? DhmPoint::ToeTipL : DhmPoint::ToeL) : (hasTip ? DhmPoint::ToeTipR : DhmPoint::ToeR);
+        const double out = outwards(pose.position[size_t(heel)], pose.position[size_t(toe)], h, side);
+        lo[side] = std::min(lo[side], out), hi[side] = std::max(hi[side], out), sum[side] += out, ++n[side];
+        if (!first)
+            worstPair =
+                std::max(worstPair, std::abs(out - prevOut) - std::abs(walkdetail::wrapPi(h - prevHeading)) * 180 / PI);
+        first = false, prevOut = out, prevHeading = h;
+    }
+    std::printf("%s: toe-out at contact, the clip's own: left %+.1f, right %+.1f deg; the walk's: left %+.1f..%+.1f, "
+                "right %+.1f..%+.1f deg; consecutive feet %.1f deg apart beyond the heading change\n",
+                ref.motion.name.c_str(), clipOut[0] / clipN[0], clipOut[1] / clipN[1], lo[0], hi[0], lo[1], hi[1],
+                worstPair);
+    for (int side = 0; side < 2; ++side) {
+        if (physiological) {
+            EXPECT_GE(lo[side], -2.0) << side;
+            EXPECT_LE(hi[side], 12.0) << side;
+        }
+        EXPECT_NEAR(sum[side] / n[side], clipOut[side] / clipN[side], 2.0) << side;
+    }
+    // A clip's own left-right difference (an asymmetric walker's) is its own.
+    EXPECT_LE(worstPair, 10.0 + (physiological ? 0.0 : std::abs(clipOut[0] / clipN[0] - clipOut[1] / clipN[1])));
+}
+
+// Disabled: fails today (the walk lands the built-in gait's feet toed in by 12 deg, its clip's own at 6 deg toe-in).
+// With GaitConfig::strideHeading the walk lands them as the clip does (left -6.0, right -5.9 deg against the clip's
+// -6.0, -5.9): what remains is the body's missing tibial torsion (below).
+// Two causes, both traced: the gait analysis takes a step's heading from the pelvis velocity smoothed over 0.5 s, about
+// one step, so it leans about 6 deg towards the next foot with the pelvis's sway and the pelvis rotation relative to it
+// alternates by as much (over a stride centred on the step the walk lands each foot as its clip does, within 1 deg,
+// but three stair, ramp and stance-twist bounds then go 0.06-1.5 over); and the built-in body's shank has no tibial
+// torsion, so its feet land toed in by 6 deg (a 13 deg torsion of its feet gives +8 deg, with more slip in the office).
+TEST(WalkBuiltin, DISABLED_FeetLandWithAPhysiologicalToeOutOnBothSides) {
+    SCOPED_TRACE("built-in gait");
+    expectToeOut(builtin(), straight(5.0), flatWalkPlane(-2, 8, -1.5, 2.5, 0.0, 0.02), true);
+}
+
+// With the steps' headings over their strides (GaitConfig::strideHeading) the walk lands this clip's feet as the clip
+// does: the clip's own left +5.0, right +19.9 deg, the walk's +4.8, +21.1 deg. With the headings at mid-step (the
+// default) it failed by 2.6 deg on the right foot (the walk's +6.1, +22.5 deg), the step heading leaning with the
+// pelvis's sway.
+TEST(WalkBuiltin, AClipsFeetLandWithItsOwnToeOutWithStrideHeadings) {
+    const auto clip = testsupport::dataFile("mocap/bandai/dataset-2_walk_normal_001.bvh");
+    WS_REQUIRE_DATA(clip);
+    Context ctx;
+    GaitConfig cfg;
+    cfg.strideHeading = true;
+    auto ref = gaitFromClipFile(ctx, clip, cfg);
+    ASSERT_TRUE(ref) << ref.error().message;
+    expectToeOut(*ref, straight(6.0), flatWalkPlane(-2, 9, -1.5, 2.5, 0.0, 0.02), false);
 }
 
 TEST(WalkBuiltin, SlipIsMeasuredAtTheLoadedContactPointAndASlideCounts) {
