@@ -253,6 +253,18 @@ std::optional<StairPlan> Walker::planStairStep(const Polyline& path, double& lev
     const bool up = T.riserAfter[size_t(seg)] > 0;
     double sh = next.s0 + 0.05;
     if (nextIsTread) sh = up ? std::max(next.s0 - 0.01, next.s1 - 0.035 - L) : next.s0 + 0.035;
+    // A flight that leaves the landing in a direction the walker has not yet turned to (a tight turn just before it):
+    // the stair footprint, placed at the flight's direction, lies further round than one step turns, and the swing
+    // leg cannot reach it (15 cm off after a quarter turn on a top landing, the next treads' feet then 10-13 cm
+    // inside theirs). While the stance foot's surface leaves room for a level step that gets on (its heel 10 cm
+    // past the stance heel, the toe short of the riser), the walker turns on the landing first, as people do.
+    if (dzFeet == 0.0 && roomEnd - sHeel >= L + 0.1) {
+        const glm::dvec3 a = m_floor->at(std::max(0.0, sh - 0.05)), b = m_floor->at(std::min(path.length(), sh + 0.05));
+        if (std::abs(wrapPi(std::atan2(b.y - a.y, b.x - a.x) - m_heading)) > m_cfg.maxTurnPerStep) {
+            levelCap = roomEnd - sHeel;
+            return std::nullopt;
+        }
+    }
     StairPlan plan = planAt(sh, seg + 1, T.riserAfter[size_t(seg)]);
     if (next.inferred) {
         plan.heel.z = next.zAt(sh);

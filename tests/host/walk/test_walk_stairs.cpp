@@ -406,14 +406,16 @@ TEST(WalkStairs, TheLastLevelStepBeforeAFlightKeepsTheToeOutOfTheRiser) {
     }
 }
 
-// A walk that turns on the top landing onto the flight going down: its last level step ends with the toe over the
-// top nosing, and the stair step after it took the stance foot for one on the top tread and went down to the second
-// (from these turns; on the office from the mezzanine to 3,6,0). One foot per tread: the stance foot stands on its
-// heel's surface.
-TEST(WalkStairs, ATurnOnTheTopLandingGoesDownOneTreadAtATime) {
+// Walks that turn on the top landing onto the flight going down, each with its metrics: (x of the walk along +y on
+// the landing beyond the top nosing, radius of its quarter turn onto y = 0.8).
+struct LandingTurn {
+    double xc = 0, r = 0;
+    WalkResult walk;
+};
+std::vector<LandingTurn> landingTurns() {
     const auto model = flight();
     const double top = X0 + (RISERS - 1) * TREAD;
-    // (x of the walk along +y on the landing beyond the top nosing, radius of its quarter turn onto y = 0.8)
+    std::vector<LandingTurn> out;
     for (const auto& [cx, r] : std::vector<std::pair<double, double>>{
              {0.3, 0.2}, {0.35, 0.3}, {0.5, 0.3}, {0.7, 0.2}, {0.95, 0.3}, {1.0, 0.2}}) {
         Trajectory t;
@@ -433,15 +435,43 @@ TEST(WalkStairs, ATurnOnTheTopLandingGoesDownOneTreadAtATime) {
         for (size_t i = 1; i < t.floor.size(); ++i) t.length += glm::length(glm::dvec2(t.floor[i] - t.floor[i - 1]));
         Context ctx;
         auto w = synthesiseWalk(ctx, WalkConfig{}, model, t, builtin(), builtin().motion.body);
-        ASSERT_TRUE(w) << w.error().message;
-        EXPECT_TRUE(w->reachedGoal) << w->stopReason;
+        EXPECT_TRUE(w) << w.error().message;
+        if (!w) continue;
+        std::printf("turn at x %.2f, radius %.1f: penetration %.2f mm, float %.2f mm, slip %.2f mm\n", xc, r,
+                    w->metrics.penetrationMm, w->metrics.floatMm, w->metrics.footSlipMm);
+        out.push_back({xc, r, std::move(*w)});
+    }
+    return out;
+}
+
+// A walk that turns on the top landing onto the flight going down: its last level step ends with the toe over the
+// top nosing, and the stair step after it took the stance foot for one on the top tread and went down to the second
+// (from these turns; on the office from the mezzanine to 3,6,0). One foot per tread: the stance foot stands on its
+// heel's surface.
+TEST(WalkStairs, ATurnOnTheTopLandingGoesDownOneTreadAtATime) {
+    for (const auto& [xc, r, w] : landingTurns()) {
+        EXPECT_TRUE(w.reachedGoal) << w.stopReason;
         std::map<int, int> onTread; // a forefoot landing puts the heel up to 6 cm above its tread
-        for (const auto& f : w->footprints)
+        for (const auto& f : w.footprints)
             if (f.step >= 0 && f.heel.z > 0.08 && f.heel.z < RISERS * RISER - 0.05)
                 onTread[int((f.heel.z + 0.03) / RISER)]++;
         for (int k = 1; k < RISERS; ++k)
             EXPECT_EQ(onTread[k], 1) << "turn at x " << xc << ", radius " << r << ": tread " << k << "\n"
-                                     << describe(*w);
+                                     << describe(w);
+    }
+}
+
+// Disabled: fails today. The feet of those walks stand on their treads (the acceptance's 5 mm against the walk points,
+// slip 1 mm). By turn (x, radius), penetration / float / slip in mm: 0.3/0.2: 11.0/6.2/0.8, 0.35/0.3: 10.7/6.3/0.8,
+// 0.5/0.3: 1.1/1.7/4.5, 0.7/0.2: 0.7/1.9/3.1, 0.95/0.3: 125.3/29.1/31.1, 1.0/0.2: 19.3/1.9/2.9 (105.6/46.1/20.0 before
+// the walker turned on the landing first: its first stair footprint, at the flight's direction while the pelvis had
+// turned only part of the way, was 15 cm out of the swing leg's reach, and the next two feet stood 10 to 13 cm inside
+// their treads).
+TEST(WalkStairs, DISABLED_ATurnOnTheTopLandingKeepsTheFeetOnTheirTreads) {
+    for (const auto& [xc, r, w] : landingTurns()) {
+        EXPECT_LE(w.metrics.penetrationMm, 5.0) << "turn at x " << xc << ", radius " << r << "\n" << describe(w);
+        EXPECT_LE(w.metrics.floatMm, 5.0) << "turn at x " << xc << ", radius " << r;
+        EXPECT_LE(w.metrics.footSlipMm, 1.0) << "turn at x " << xc << ", radius " << r;
     }
 }
 
