@@ -20,7 +20,7 @@ int cmdWalk(std::span<const std::string> args) {
     static const CommandSpec SPEC{
         "walk",
         "MODEL --subject ID|FILE --start X,Y,Z --goal X,Y,Z [--stride M] [--profile NAME|FILE] [--prefer P] -o DIR "
-        "[--json]",
+        "[--twist] [--json]",
         "Walk a digital human from start to goal through a model folder: route, then step-by-step gait synthesis.",
         "The subject is a clip file (.bvh, .c3d: its gait is the reference and its body the DHM's), 'builtin' (the "
         "project's reference gait), or an id from --subjects DIR (a gait database). The route follows the ability "
@@ -35,6 +35,8 @@ int cmdWalk(std::span<const std::string> args) {
          {"profile", "NAME|FILE", "ability profile (default adult)"},
          {"prefer", "P", "path preference (default shortest)"},
          {"output", "DIR", "write the walk's files here", false, 'o'},
+         {"twist", "",
+          "let the flat stance foot twist on the floor about its loaded contact point as the clip's foot turns"},
          {"json", "", "print metrics.json on stdout"}},
         1,
         1};
@@ -71,7 +73,8 @@ int cmdWalk(std::span<const std::string> args) {
     std::error_code ec;
     fs::create_directories(out, ec);
     if (ec) return fail("walk", host::Error::runtime("cannot create " + out.string() + ": " + ec.message()));
-    const host::PipelineConfig cfg;
+    host::PipelineConfig cfg;
+    cfg.walk.stanceFootTwist = parsed->has("twist");
     auto walked = host::runWalkStage(*ctx, cfg, *model, {*query, *subject, stride, out});
     if (!walked) return fail("walk", walked.error());
     nlohmann::json j = walked->metrics;
