@@ -88,7 +88,42 @@ int office(size_t points) {
     if (!reg) return std::fprintf(stderr, "%s\n", reg.error().message.c_str()), 1;
     std::printf("office-small, %zu stations, %zu points\n", clouds.size(), scan->cloud.size());
     for (const auto& t : rctx.timings()) std::printf("  %-18s %.2f s\n", t.stage.c_str(), t.seconds);
-    const glm::dmat4 gInv = glm::inverse(reg->scans[0].pose * perturb[0]);
+    // The recovered poses against the truth up to the one motion of the whole set: that of the first registered scan.
+    size_t first = 0;
+    while (first + 1 < clouds.size() && !reg->scans[first].registered) ++first;
+    const glm::dmat4 gInv = glm::inverse(reg->scans[first].pose * perturb[first]);
+    // The same up to the one motion that fits every registered scanner best (plan Procrustes and the mean height:
+    // the set's own motion is no scan's error, and anchoring it on one scan adds that scan's error to every other).
+    {
+        std::vector<glm::dvec3> at, truth;
+        for (size_t s = 0; s < clouds.size(); ++s) {
+            if (!reg->scans[s].registered) continue;
+            const glm::dvec3 st = scan->cloud.origin + scan->stations[s].position;
+            at.push_back(apply(reg->scans[s].pose * perturb[s], st));
+            truth.push_back(st);
+        }
+        glm::dvec3 a(0.0), b(0.0);
+        for (size_t k = 0; k < at.size(); ++k) a += at[k], b += truth[k];
+        a /= double(at.size()), b /= double(at.size());
+        double sn = 0, cs = 0;
+        for (size_t k = 0; k < at.size(); ++k) {
+            const glm::dvec2 p(at[k] - a), q(truth[k] - b);
+            cs += p.x * q.x + p.y * q.y, sn += p.x * q.y - p.y * q.x;
+        }
+        const double yaw = std::atan2(sn, cs);
+        glm::dmat4 fit = glm::translate(glm::dmat4(1.0), b);
+        fit = glm::rotate(fit, yaw, glm::dvec3(0, 0, 1));
+        fit = glm::translate(fit, -a);
+        double fa = 0, fs = 0;
+        for (size_t s = 0; s < clouds.size(); ++s) {
+            if (!reg->scans[s].registered) continue;
+            const glm::dmat4 e = fit * reg->scans[s].pose * perturb[s];
+            const glm::dvec3 st = scan->cloud.origin + scan->stations[s].position;
+            fa = std::max(fa, angleDeg(glm::dmat3(e)));
+            fs = std::max(fs, glm::length(apply(e, st) - st));
+        }
+        std::printf("  up to the best-fitting motion of the set: worst %.4f deg, %.2f mm\n", fa, 1000 * fs);
+    }
     double worstAngle = 0, worstShift = 0;
     size_t registered = 0;
     for (size_t s = 0; s < clouds.size(); ++s) {
@@ -103,8 +138,13 @@ int office(size_t points) {
         const double angle = angleDeg(glm::dmat3(e)), shift = glm::length(apply(e, st) - st);
         worstAngle = std::max(worstAngle, angle);
         worstShift = std::max(worstShift, shift);
-        std::printf("  %s: %.4f deg, %.2f mm at its scanner; overlap %.1f %%, rms %.2f mm\n", p.source.c_str(), angle,
-                    1000 * shift, 100 * p.overlap, 1000 * p.rms);
+        const glm::dmat4& q = perturb[s];
+        const glm::dvec3 ev = apply(e, st) - st;
+        std::printf("  %s: %.4f deg, %.2f mm at its scanner (%.3f %.3f %.3f m); overlap %.1f %%, rms %.2f mm (given: "
+                    "yaw %.2f deg, shift %.3f %.3f %.3f m)\n",
+                    p.source.c_str(), angle, 1000 * shift, ev.x, ev.y, ev.z, 100 * p.overlap, 1000 * p.rms,
+                    std::atan2(q[0][1], q[0][0]) / DEG, apply(q, st).x - st.x, apply(q, st).y - st.y,
+                    apply(q, st).z - st.z);
     }
     if (cfg.poseGraph)
         std::printf("  pose graph: %zu pairs, %zu with a fitting candidate, %zu chosen; worst chosen edge %.2f mm, "

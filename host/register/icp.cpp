@@ -27,6 +27,7 @@ struct Sums {
     std::array<double, 6> b{};
     double r2 = 0;
     size_t pairs = 0, wallPairs = 0;
+    size_t paired = 0; ///< source samples with at least one pair (of several targets)
     glm::dvec3 sum{0.0};
 };
 
@@ -113,6 +114,15 @@ void IcpTarget::within(const glm::dvec3& p, double radius, std::vector<uint32_t>
 
 IcpResult icpPointToPlane(const IcpConfig& cfg, const IcpTarget& target, const std::vector<glm::dvec3>& sourcePoints,
                           const std::vector<glm::vec3>& sourceNormals, const glm::dmat4& initial) {
+    return icpPointToPlane(cfg, std::vector<PosedTarget>{{&target, glm::dmat4(1.0)}}, sourcePoints, sourceNormals,
+                           initial);
+}
+
+IcpResult icpPointToPlane(const IcpConfig& cfg, const std::vector<PosedTarget>& targets,
+                          const std::vector<glm::dvec3>& sourcePoints, const std::vector<glm::vec3>& sourceNormals,
+                          const glm::dmat4& initial) {
+    std::vector<glm::dmat4> inverse;
+    for (const auto& t : targets) inverse.push_back(glm::inverse(t.pose));
     const double cosMax = std::cos(cfg.maxNormalAngleDeg * DEG);
     const size_t n = sourcePoints.size(), blocks = (n + BLOCK - 1) / BLOCK;
     IcpResult out;
@@ -129,23 +139,31 @@ IcpResult icpPointToPlane(const IcpConfig& cfg, const IcpTarget& target, const s
             Sums& s = parts[blk];
             for (size_t i = blk * BLOCK; i < std::min(n, (blk + 1) * BLOCK); ++i) {
                 const glm::dvec3 q = reg::apply(out.transform, sourcePoints[i]);
-                const int64_t j = target.nearest(q, d);
-                if (j < 0) continue;
-                const glm::dvec3 nt(target.normals()[size_t(j)]);
-                // Oriented normals: the two faces of a wall, seen from its two rooms, never pair.
-                if (glm::dot(rot * glm::dvec3(sourceNormals[i]), nt) < cosMax) continue;
-                const double r = glm::dot(q - target.points()[size_t(j)], nt);
-                s.r2 += r * r;
-                ++s.pairs;
-                if (std::fabs(sourceNormals[i].z) < WALL_MAX_NZ) ++s.wallPairs;
-                s.sum += q;
-                if (!centre) continue;
-                const double w = std::fabs(r) <= huber ? 1.0 : huber / std::fabs(r);
-                const glm::dvec3 u = glm::cross(q - *centre, nt);
-                const double jac[6] = {u.x, u.y, u.z, nt.x, nt.y, nt.z};
-                for (int a = 0; a < 6; ++a) {
-                    s.b[size_t(a)] -= w * jac[a] * r;
-                    for (int b = 0; b <= a; ++b) s.a[size_t(6 * a + b)] += w * jac[a] * jac[b];
+                bool paired = false;
+                for (size_t k = 0; k < targets.size(); ++k) {
+                    const IcpTarget& target = *targets[k].target;
+                    const int64_t j = target.nearest(reg::apply(inverse[k], q), d);
+                    if (j < 0) continue;
+                    const glm::dvec3 nt = glm::dmat3(targets[k].pose) * glm::dvec3(target.normals()[size_t(j)]);
+                    // Oriented normals: the two faces of a wall, seen from its two rooms, never pair.
+                    if (glm::dot(rot * glm::dvec3(sourceNormals[i]), nt) < cosMax) continue;
+                    const double r = glm::dot(q - reg::apply(targets[k].pose, target.points()[size_t(j)]), nt);
+                    s.r2 += r * r;
+                    ++s.pairs;
+                    if (!paired) {
+                        paired = true;
+                        ++s.paired;
+                        if (std::fabs(sourceNormals[i].z) < WALL_MAX_NZ) ++s.wallPairs;
+                    }
+                    s.sum += q;
+                    if (!centre) continue;
+                    const double w = std::fabs(r) <= huber ? 1.0 : huber / std::fabs(r);
+                    const glm::dvec3 u = glm::cross(q - *centre, nt);
+                    const double jac[6] = {u.x, u.y, u.z, nt.x, nt.y, nt.z};
+                    for (int a = 0; a < 6; ++a) {
+                        s.b[size_t(a)] -= w * jac[a] * r;
+                        for (int b = 0; b <= a; ++b) s.a[size_t(6 * a + b)] += w * jac[a] * jac[b];
+                    }
                 }
             }
         });
@@ -155,6 +173,7 @@ IcpResult icpPointToPlane(const IcpConfig& cfg, const IcpTarget& target, const s
             for (size_t k = 0; k < 6; ++k) total.b[k] += p.b[k];
             total.r2 += p.r2;
             total.pairs += p.pairs;
+            total.paired += p.paired;
             total.wallPairs += p.wallPairs;
             total.sum += p.sum;
         }
@@ -171,7 +190,20 @@ IcpResult icpPointToPlane(const IcpConfig& cfg, const IcpTarget& target, const s
         const Sums s = accumulate(dist, &centre);
         if (s.pairs < MIN_PAIRS) break;
         std::array<double, 6> x{};
-        if (!reg::solve6(s.a, s.b, x)) break;
+        std::array<double, 36> a = s.a;
+        std::array<double, 6> b = s.b;
+        // Locked rotation axes: their rows and columns replaced by the identity, their steps 0.
+        for (int k = 0; k < 3; ++k) {
+            if (!(k < 2 ? cfg.lockTilt || cfg.lockYaw : cfg.lockYaw)) continue;
+            for (int c = 0; c < 6; ++c) a[size_t(6 * k + c)] = a[size_t(6 * c + k)] = 0;
+            a[size_t(7 * k)] = 1, b[size_t(k)] = 0;
+        }
+        if (cfg.lockPlan)
+            for (int k = 3; k < 5; ++k) {
+                for (int c = 0; c < 6; ++c) a[size_t(6 * k + c)] = a[size_t(6 * c + k)] = 0;
+                a[size_t(7 * k)] = 1, b[size_t(k)] = 0;
+            }
+        if (!reg::solve6(a, b, x)) break;
         const glm::dvec3 w(x[0], x[1], x[2]), t(x[3], x[4], x[5]);
         const glm::dmat3 r = reg::rotationOf(w);
         // q ↦ centre + r (q − centre) + t, applied after the current transform.
@@ -199,7 +231,7 @@ IcpResult icpPointToPlane(const IcpConfig& cfg, const IcpTarget& target, const s
         out.constraint = q / double(fin.pairs);
     }
     out.pairs = fin.pairs;
-    out.overlap = n ? double(fin.pairs) / double(n) : 0.0;
+    out.overlap = n ? double(fin.paired) / double(n) : 0.0;
     size_t walls = 0;
     for (const auto& nn : sourceNormals) walls += std::fabs(nn.z) < WALL_MAX_NZ;
     out.wallOverlap = walls ? double(fin.wallPairs) / double(walls) : 0.0;

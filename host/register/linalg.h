@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <vector>
 
 namespace host::reg {
 
@@ -73,6 +74,33 @@ inline bool solve6(std::array<double, 36> a, std::array<double, 6> b, std::array
         b[i] /= a[6 * i + i];
     }
     x = b;
+    return true;
+}
+
+/// Solves the n × n symmetric positive definite system a x = b (row-major) by Cholesky, in place; false when a is not
+/// positive definite.
+inline bool solveSpd(std::vector<double> a, std::vector<double> b, size_t n, std::vector<double>& x) {
+    for (size_t j = 0; j < n; ++j) {
+        double d = a[n * j + j];
+        for (size_t k = 0; k < j; ++k) d -= a[n * j + k] * a[n * j + k];
+        if (!(d > 1e-300)) return false;
+        d = std::sqrt(d);
+        a[n * j + j] = d;
+        for (size_t i = j + 1; i < n; ++i) {
+            double s = a[n * i + j];
+            for (size_t k = 0; k < j; ++k) s -= a[n * i + k] * a[n * j + k];
+            a[n * i + j] = s / d;
+        }
+    }
+    for (size_t i = 0; i < n; ++i) {
+        for (size_t k = 0; k < i; ++k) b[i] -= a[n * i + k] * b[k];
+        b[i] /= a[n * i + i];
+    }
+    for (size_t i = n; i-- > 0;) {
+        for (size_t k = i + 1; k < n; ++k) b[i] -= a[n * k + i] * b[k];
+        b[i] /= a[n * i + i];
+    }
+    x = std::move(b);
     return true;
 }
 

@@ -5,6 +5,8 @@
 #include "core/context.h"
 #include "register/linalg.h"
 
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -27,6 +29,7 @@ struct Working {
     ScanSample sample;
     std::optional<Levelling> level;
     std::string levelError;
+    std::string refusal;     ///< why the agreement of all the scans (jointScans) refused it
     glm::dmat4 pre{1.0};     ///< levelled about its centroid, where its file put it: the prior hypothesis
     glm::dvec3 pivot{0.0};   ///< its centroid there
     glm::dmat4 current{1.0}; ///< the registered transform, once registered
@@ -396,6 +399,250 @@ Status graphScans(Context& ctx, const RegisterConfig& cfg, std::vector<Working>&
     return Ok{};
 }
 
+/// The motion about +Z (and along it) that lays `from` onto `to` in the least squares (plan Procrustes, the mean
+/// height difference): the one motion of a whole set of scans, which the scans' agreement cannot fix.
+glm::dmat4 planMotion(const std::vector<glm::dvec3>& from, const std::vector<glm::dvec3>& to) {
+    glm::dvec3 a(0.0), b(0.0);
+    for (size_t i = 0; i < from.size(); ++i) a += from[i], b += to[i];
+    a /= double(from.size()), b /= double(to.size());
+    double sc = 0, cc = 0;
+    for (size_t i = 0; i < from.size(); ++i) {
+        const glm::dvec2 p = glm::dvec2(from[i] - a), q = glm::dvec2(to[i] - b);
+        cc += p.x * q.x + p.y * q.y;
+        sc += p.x * q.y - p.y * q.x;
+    }
+    const double yaw = from.size() > 1 ? std::atan2(sc, cc) : 0.0;
+    const glm::dmat3 r(std::cos(yaw), std::sin(yaw), 0, -std::sin(yaw), std::cos(yaw), 0, 0, 0, 1);
+    return reg::rigid(r, b - r * a);
+}
+
+constexpr int AZIMUTH_BINS = 720; ///< 0.5° bins of the wall azimuths (oriented, over 360°)
+
+/// The oriented azimuths of a scan's wall normals under `m`, smoothed over three bins.
+std::vector<double> azimuthHistogram(const ScanSample& s, const glm::dmat4& m) {
+    const glm::dmat3 r(m);
+    std::vector<double> h(AZIMUTH_BINS, 0.0);
+    for (const auto& n0 : s.normals) {
+        const glm::dvec3 n = r * glm::dvec3(n0);
+        if (std::fabs(n.z) >= 0.3) continue;
+        double a = std::atan2(n.y, n.x);
+        if (a < 0) a += 2 * M_PI;
+        h[size_t(std::min(AZIMUTH_BINS - 1, int(a / (2 * M_PI) * AZIMUTH_BINS)))] += 1;
+    }
+    std::vector<double> out(h.size());
+    for (int b = 0; b < AZIMUTH_BINS; ++b)
+        out[size_t(b)] = 0.5 * h[size_t(b)] +
+                         0.25 * (h[size_t((b + 1) % AZIMUTH_BINS)] + h[size_t((b + AZIMUTH_BINS - 1) % AZIMUTH_BINS)]);
+    return out;
+}
+
+/// A turn by `yaw` (radians) about +Z through `pivot`.
+glm::dmat4 yawAbout(double yaw, const glm::dvec3& pivot) {
+    const glm::dmat3 r(std::cos(yaw), std::sin(yaw), 0, -std::sin(yaw), std::cos(yaw), 0, 0, 0, 1);
+    return reg::rigid(r, pivot - r * pivot);
+}
+
+/// 2a. With approximate poses: the scans' yaws made to agree. Each scan's wall azimuths are correlated with the
+/// others' (their sum) within twice placementYawDeg and the scan turned about its centroid to the peak; three rounds,
+/// then the mean turn is taken out, so the common frame keeps the yaw the placements as given share.
+void agreeYaws(const RegisterConfig& cfg, std::vector<Working>& work, const std::vector<size_t>& live) {
+    const double bin = 2 * M_PI / AZIMUTH_BINS;
+    const int reach = int(std::ceil(2 * cfg.placementYawDeg * M_PI / 180 / bin));
+    std::vector<double> turned(work.size(), 0.0);
+    for (int round = 0; round < 3; ++round) {
+        std::vector<std::vector<double>> h(work.size());
+        std::vector<double> sum(AZIMUTH_BINS, 0.0);
+        for (size_t i : live) {
+            h[i] = azimuthHistogram(work[i].sample, work[i].current);
+            for (int b = 0; b < AZIMUTH_BINS; ++b) sum[size_t(b)] += h[i][size_t(b)];
+        }
+        for (size_t i : live) {
+            std::vector<double> score(size_t(2 * reach + 1), 0.0);
+            for (int sft = -reach; sft <= reach; ++sft) {
+                double c = 0;
+                for (int b = 0; b < AZIMUTH_BINS; ++b) {
+                    const size_t k = size_t((b + sft + AZIMUTH_BINS) % AZIMUTH_BINS);
+                    c += h[i][size_t(b)] * (sum[k] - h[i][k]);
+                }
+                score[size_t(sft + reach)] = c;
+            }
+            const size_t best = size_t(std::max_element(score.begin(), score.end()) - score.begin());
+            double off = double(best) - reach;
+            if (best > 0 && best + 1 < score.size()) {
+                const double l = score[best - 1], c = score[best], r = score[best + 1], d = l - 2 * c + r;
+                if (d < 0) off += std::clamp(0.5 * (l - r) / d, -0.5, 0.5);
+            }
+            const double yaw = off * bin;
+            const glm::dvec3 pivot = reg::apply(work[i].current, work[i].sample.centroid);
+            work[i].current = yawAbout(yaw, pivot) * work[i].current;
+            turned[i] += yaw;
+        }
+    }
+    double mean = 0;
+    for (size_t i : live) mean += turned[i];
+    mean /= double(live.size());
+    for (size_t i : live)
+        work[i].current = yawAbout(-mean, reg::apply(work[i].current, work[i].sample.centroid)) * work[i].current;
+}
+
+/// One Gauss-Newton step of every scan's translation at once (the joint ICP): each scan's samples (about
+/// `samples` of them, evenly spread) pair with their nearest point in each other scan within `distance` (oriented
+/// normals within the ICP's angle), and the point-to-plane residuals of all pairs of all scans give one linear system
+/// in the 3 × n shifts (both ends of a pair move), Huber-weighted at a quarter of the distance, the mean shift held at
+/// 0 (the one motion of the whole set is the gauge). `lockPlan`: heights only. Returns the largest shift (metres); 0
+/// when no pair.
+double jointShiftStep(const RegisterConfig& cfg, std::vector<Working>& work, const std::vector<size_t>& live,
+                      const std::vector<std::unique_ptr<IcpTarget>>& tree, double distance, size_t samples,
+                      bool lockPlan) {
+    const size_t m = live.size(), dim = 3 * m;
+    const double cosMax = std::cos(cfg.icp.maxNormalAngleDeg * M_PI / 180), huber = distance / 4;
+    std::vector<glm::dmat4> inverse(m);
+    std::vector<glm::dvec3> lo(m, glm::dvec3(std::numeric_limits<double>::max())), hi(m, -lo[0]);
+    for (size_t a = 0; a < m; ++a) {
+        const Working& w = work[live[a]];
+        inverse[a] = glm::inverse(w.current);
+        for (const auto& p : w.sample.points) {
+            const glm::dvec3 q = reg::apply(w.current, p);
+            lo[a] = glm::min(lo[a], q), hi[a] = glm::max(hi[a], q);
+        }
+    }
+    std::vector<std::vector<double>> hs(m, std::vector<double>(dim * dim, 0.0)), gs(m, std::vector<double>(dim, 0.0));
+    std::vector<size_t> pairs(m, 0);
+    tbb::parallel_for(size_t(0), m, [&](size_t a) {
+        const Working& w = work[live[a]];
+        const size_t stride = std::max<size_t>(1, w.sample.points.size() / samples);
+        const glm::dmat3 rot(w.current);
+        auto& h = hs[a];
+        auto& g = gs[a];
+        for (size_t b = 0; b < m; ++b) {
+            if (b == a || glm::any(glm::greaterThan(lo[a], hi[b] + distance)) ||
+                glm::any(glm::greaterThan(lo[b], hi[a] + distance)))
+                continue;
+            const glm::dmat3 rotB(work[live[b]].current);
+            for (size_t i = 0; i < w.sample.points.size(); i += stride) {
+                const glm::dvec3 q = reg::apply(w.current, w.sample.points[i]);
+                const int64_t j = tree[live[b]]->nearest(reg::apply(inverse[b], q), distance);
+                if (j < 0) continue;
+                const glm::dvec3 n = rotB * glm::dvec3(tree[live[b]]->normals()[size_t(j)]);
+                if (glm::dot(rot * glm::dvec3(w.sample.normals[i]), n) < cosMax) continue;
+                const double r = glm::dot(q - reg::apply(work[live[b]].current, tree[live[b]]->points()[size_t(j)]), n);
+                const double wt = std::fabs(r) <= huber ? 1.0 : huber / std::fabs(r);
+                ++pairs[a];
+                // r(x) = n·(q + x_a − p − x_b): the Jacobian is +n on a's shift and −n on b's.
+                for (int u = 0; u < 3; ++u) {
+                    g[3 * a + size_t(u)] -= wt * n[u] * r;
+                    g[3 * b + size_t(u)] += wt * n[u] * r;
+                    for (int v = 0; v < 3; ++v) {
+                        const double e = wt * n[u] * n[v];
+                        h[(3 * a + size_t(u)) * dim + 3 * a + size_t(v)] += e;
+                        h[(3 * b + size_t(u)) * dim + 3 * b + size_t(v)] += e;
+                        h[(3 * a + size_t(u)) * dim + 3 * b + size_t(v)] -= e;
+                        h[(3 * b + size_t(u)) * dim + 3 * a + size_t(v)] -= e;
+                    }
+                }
+            }
+        }
+    });
+    std::vector<double> h(dim * dim, 0.0), g(dim, 0.0);
+    size_t total = 0;
+    for (size_t a = 0; a < m; ++a) {
+        for (size_t k = 0; k < dim * dim; ++k) h[k] += hs[a][k];
+        for (size_t k = 0; k < dim; ++k) g[k] += gs[a][k];
+        total += pairs[a];
+    }
+    if (total == 0) return 0;
+    double scale = 0;
+    for (size_t k = 0; k < dim; ++k) scale = std::max(scale, h[k * dim + k]);
+    for (size_t a = 0; a < m; ++a)
+        for (int u = 0; u < 3; ++u) {
+            const size_t k = 3 * a + size_t(u);
+            // The gauge: the mean shift held at 0 (a stiff penalty on the sum); a tiny ridge keeps a scan with no pair
+            // (or a locked axis) where it is.
+            for (size_t b = 0; b < m; ++b) h[k * dim + 3 * b + size_t(u)] += scale / double(m);
+            h[k * dim + k] += 1e-9 * scale;
+            if (lockPlan && u < 2) {
+                for (size_t c = 0; c < dim; ++c) h[k * dim + c] = h[c * dim + k] = 0;
+                h[k * dim + k] = 1, g[k] = 0;
+            }
+        }
+    std::vector<double> x;
+    if (!reg::solveSpd(h, g, dim, x)) return 0;
+    double largest = 0;
+    for (size_t a = 0; a < m; ++a) {
+        const glm::dvec3 t(x[3 * a], x[3 * a + 1], x[3 * a + 2]);
+        work[live[a]].current = reg::rigid(glm::dmat3(1.0), t) * work[live[a]].current;
+        largest = std::max(largest, glm::length(t));
+    }
+    return largest;
+}
+
+/// 2. With approximate poses: every scan refined against all the others at once, from where its file put it
+/// (levelled, the yaws agreed: agreeYaws), first in translation only, then turning about +Z, the match distance
+/// shrinking over the sweeps; after each sweep the one motion of the whole set that the placements as given agree
+/// on is restored (planMotion), so the common frame stays the one the approximate poses share and no single scan's
+/// error (the reference's included) turns the others' placements.
+Status jointScans(Context& ctx, const RegisterConfig& cfg, std::vector<Working>& work, PhaseClock& clock) {
+    const double t0 = nowSeconds();
+    const size_t n = work.size();
+    std::vector<size_t> live;
+    for (size_t i = 0; i < n; ++i)
+        if (work[i].level) live.push_back(i), work[i].current = work[i].pre, work[i].registered = true;
+    std::vector<glm::dvec3> given;
+    for (size_t i : live) given.push_back(work[i].pivot);
+    agreeYaws(cfg, work, live);
+    // Heights first, over the whole reach of the placements (floors of one storey meet within 2 m, storeys lie
+    // farther apart): in the plan the office repeats every 2 m, and at that reach walls pair with the wall of the next
+    // room. Then the plan within 1 m, every scan's shift at once (jointShiftStep), then each scan's yaw.
+    const double heights[] = {2.0, 1.5, 1.0, 0.6, 0.3};
+    const double shifts[] = {1.0, 0.8, 0.6, 0.45, 0.3, 0.2, 0.12, 0.08, 0.05};
+    const double yaws[] = {0.2, 0.12, 0.08, 0.05};
+    std::vector<std::unique_ptr<IcpTarget>> tree(n);
+    for (size_t i : live) tree[i] = std::make_unique<IcpTarget>(work[i].sample.points, work[i].sample.normals);
+    for (size_t k = 0; k < std::size(heights) + std::size(shifts); ++k) {
+        const bool height = k < std::size(heights);
+        const double d = height ? heights[k] : shifts[k - std::size(heights)];
+        for (int it = 0; it < 30; ++it)
+            if (jointShiftStep(cfg, work, live, tree, d, cfg.candidateSamples, height) < 1e-4) break;
+    }
+    for (const double d : yaws) {
+        for (size_t i : live) {
+            std::vector<PosedTarget> t;
+            for (size_t j : live)
+                if (j != i) t.push_back({tree[j].get(), work[j].current});
+            IcpConfig c = cfg.icp;
+            c.startDistance = c.endDistance = d;
+            c.maxIterations = 20;
+            c.lockTilt = true;
+            const auto r = icpPointToPlane(c, t, work[i].sample.points, work[i].sample.normals, work[i].current);
+            if (r.pairs >= 6) work[i].current = r.transform;
+        }
+        std::vector<glm::dvec3> now;
+        for (size_t i : live) now.push_back(reg::apply(work[i].current, work[i].sample.centroid));
+        const glm::dmat4 g = planMotion(now, given);
+        for (size_t i : live) work[i].current = g * work[i].current;
+        if (ctx.isCancelled()) return Error::cancelled();
+    }
+    // The shifts once more at the final distance, all at once: the yaws moved each scan alone.
+    for (int it = 0; it < 30; ++it)
+        if (jointShiftStep(cfg, work, live, tree, cfg.icp.endDistance, size_t(1) << 30, false) < 1e-5) break;
+    // A scan the agreement moved farther than its placement can be off (twice placementShift; its yaw turns it about
+    // its own centroid) is not where the others put it but where nothing holds it (a closed room that overlaps none).
+    for (size_t k = 0; k < live.size(); ++k) {
+        Working& w = work[live[k]];
+        const double moved = glm::length(reg::apply(w.current, w.sample.centroid) - given[k]);
+        if (moved <= 2 * cfg.placementShift) continue;
+        w.registered = false;
+        char buf[200];
+        std::snprintf(buf, sizeof buf,
+                      "the scans agree on no place for it within %.2f m of its placement as given (it moved %.2f m; "
+                      "it overlaps the others too little to be held)",
+                      2 * cfg.placementShift, moved);
+        w.refusal = buf;
+    }
+    clock.icp += nowSeconds() - t0;
+    return Ok{};
+}
+
 /// 3. Every registered scan refined against all the others, from where it lies (the reference stays put).
 Status refineScans(Context& ctx, const RegisterConfig& cfg, std::vector<Working>& work, std::vector<Try>& tries,
                    std::vector<std::string>& reasons, PhaseClock& clock) {
@@ -409,7 +656,9 @@ Status refineScans(Context& ctx, const RegisterConfig& cfg, std::vector<Working>
                 if (j != i && work[j].registered) others.add(work[j].sample, work[j].current);
             if (others.points.empty()) continue;
             const IcpTarget t(std::move(others.points), std::move(others.normals));
-            if (i == 0) { // the reference is the gauge: only its overlap and residual, where it lies
+            // The reference is the gauge (only its overlap and residual, where it lies), except where the scans'
+            // agreement set the frame (jointScans): there it is refined and checked like the others.
+            if (i == 0 && !(cfg.approximatePoses && !cfg.poseGraph)) {
                 IcpConfig stats = fine;
                 stats.maxIterations = 0;
                 tries[0].icp =
@@ -560,36 +809,14 @@ Result<Registration> registerScans(Context& ctx, const RegisterConfig& cfg, cons
         target = std::make_unique<IcpTarget>(map.points, map.normals);
         ctx.progress("register", 0.2 + 0.6 * double(++done) / double(scans.size()));
     };
-    if (cfg.approximatePoses && cfg.poseGraph) {
-        WS_TRY(graphScans(ctx, cfg, work, tries, reasons, clock, out));
-    } else if (cfg.approximatePoses) {
-        // Nearest first: the pending scan whose placement as given lies nearest to a registered scan's, searched near
-        // that placement only (anywhere, a scan that overlaps the map little fits a repeated room better than its
-        // own place). A failure waits for the map to grow.
-        std::vector<bool> failed(work.size(), false);
-        for (;;) {
-            size_t next = 0;
-            double best = std::numeric_limits<double>::max();
-            for (size_t i = 1; i < work.size(); ++i) {
-                if (work[i].registered || !work[i].level || failed[i]) continue;
-                for (size_t j = 0; j < work.size(); ++j) {
-                    if (!work[j].registered) continue;
-                    const double d = glm::length(work[i].pivot - work[j].pivot);
-                    if (d < best) best = d, next = i;
-                }
-            }
-            if (next == 0) break;
-            Try t = tryScan(cfg, map, *target, work[next], work[next].pre, true, clock);
-            tries[next] = t;
-            reasons[next] = rejection(cfg, t);
-            if (!reasons[next].empty()) {
-                failed[next] = true;
-                continue;
-            }
-            accept(next, t);
-            std::fill(failed.begin(), failed.end(), false);
-            if (ctx.isCancelled()) return Error::cancelled();
+    if (cfg.approximatePoses && !cfg.poseGraph) {
+        WS_TRY(jointScans(ctx, cfg, work, clock));
+        for (size_t i = 0; i < work.size(); ++i) {
+            tries[i].any = work[i].registered;
+            if (!work[i].registered && work[i].level) reasons[i] = work[i].refusal;
         }
+    } else if (cfg.approximatePoses) {
+        WS_TRY(graphScans(ctx, cfg, work, tries, reasons, clock, out));
     } else {
         for (bool added = true; added;) {
             added = false;

@@ -126,6 +126,12 @@ struct IcpConfig {
     double maxNormalAngleDeg = 30; ///< pairs whose normals differ more are not matched, (0, 90]
     double convergedRotationDeg = 1e-4; ///< converged when one step turns less than this and
     double convergedTranslation = 1e-5; ///< moves less than this (metres)
+    /// Turns about +Z only (both scans levelled: their tilts stay as they are).
+    bool lockTilt = false;
+    /// No turn at all, translation only (the yaw already agreed).
+    bool lockYaw = false;
+    /// No plan (x, y) translation: with lockYaw, heights only.
+    bool lockPlan = false;
 };
 
 /// The points and normals an ICP matches against, in a k-d tree for nearest-neighbour queries (exact, at any match
@@ -172,6 +178,20 @@ struct IcpResult {
 /// unconverged.
 IcpResult icpPointToPlane(const IcpConfig& cfg, const IcpTarget& target, const std::vector<glm::dvec3>& sourcePoints,
                           const std::vector<glm::vec3>& sourceNormals, const glm::dmat4& initial);
+
+/// A target placed in the common frame: its points and normals under `pose`.
+struct PosedTarget {
+    const IcpTarget* target = nullptr;
+    glm::dmat4 pose{1.0};
+};
+
+/// The same against several targets at once (each scan against each of the others, the sum over every pair
+/// minimised: a sample pairs with its nearest point in each target, not only with the nearest of them all, so scans
+/// still misplaced pull toward their mean instead of holding the sample on the nearest one's layer). The overlap
+/// counts a sample once however many targets it pairs with; the constraint is per pair.
+IcpResult icpPointToPlane(const IcpConfig& cfg, const std::vector<PosedTarget>& targets,
+                          const std::vector<glm::dvec3>& sourcePoints, const std::vector<glm::vec3>& sourceNormals,
+                          const glm::dmat4& initial);
 
 // ── residual ─────────────────────────────────────────────────────────────────────────────────────────────────────
 struct ResidualConfig {
@@ -263,11 +283,14 @@ struct RegisterConfig {
     double minWallOverlap = 0.1;
     /// and its pairs pin the translation at least this well (IcpResult::constraint), [0, 1/3].
     double minConstraint = 0.01;
-    /// The scans' own frames are roughly registered already (within approximateYawDeg of yaw and approximateShift, as
-    /// from a scanner's compass and GNSS or a coarse manual placement): a scan is searched only near its placement as
-    /// given, the placement itself first; when it fits on its own (overlap, walls, constraint, converged) it is kept,
-    /// whatever fits better elsewhere. Off, every yaw and shift is tried. Either way two distinct poses that fit alike
-    /// (ambiguityTolerance) leave the scan unregistered as ambiguous.
+    /// The scans' own frames are roughly registered already (within placementYawDeg of yaw and placementShift, as
+    /// from E57 poses, a scanner's compass and GNSS or a coarse manual placement): every scan is refined from its
+    /// placement as given against all the others at once (register.cpp jointScans: the yaws agreed on the wall
+    /// azimuths, then every scan's shift solved jointly, heights first within 2 m, then the plan within 1 m, then each
+    /// yaw), in the frame the placements agree on (the mean shift and turn of the set is 0; the reference is no
+    /// gauge). A scan the others cannot hold within twice placementShift of its placement, or that fails the
+    /// acceptance (overlap, walls, constraint, converged), keeps no pose. Off, every yaw and shift is tried and the map
+    /// grows from the reference.
     bool approximatePoses = false;
     double approximateYawDeg = 25; ///< degrees, (0, 180]
     /// Metres, > 0: how far from its placement as given a scan's centroid is searched with approximatePoses. The

@@ -39,7 +39,8 @@ const CommandSpec& modelSpec() {
     static const CommandSpec SPEC{
         "model",
         "SCAN... -o MODEL [--voxel M | --density N] [--max-slope DEG] [--normal-radius M] [--device auto|gpu|cpu] "
-        "[--transform SCAN=FILE] [--origin SCAN=X,Y,Z] [--register] [--step-height M] [--max-memory GB "
+        "[--transform SCAN=FILE] [--origin SCAN=X,Y,Z] [--register [--approximate-poses]] [--step-height M] "
+        "[--max-memory GB "
         "[--tile-bricks N] [--temp-dir DIR]] [--json]",
         "Build the environment model (down-sampled points, oriented normals, walk surfaces) and its navigation graph "
         "from "
@@ -64,6 +65,9 @@ const CommandSpec& modelSpec() {
           "(default 2; 1 = off)"},
          {"device", "D", "auto, gpu or cpu (default auto)"},
          {"transform", "SCAN=FILE", "4x4 transform file for a scan", true},
+         {"approximate-poses", "",
+          "with --register: the scans' own poses are approximate (within 10 deg of yaw and 1 m) and are refined "
+          "together from there (as 'walkscan register --approximate-poses')"},
          {"register", "",
           "align the scans first (as 'walkscan register'; the first scan is the reference) and record the poses in "
           "model.json"},
@@ -205,6 +209,8 @@ int cmdModel(std::span<const std::string> args) {
         return usage(host::Error::badInput("--register and --transform exclude each other: the registration finds "
                                            "every scan's pose"));
 
+    if (parsed->has("approximate-poses") && !parsed->has("register"))
+        return usage(host::Error::badInput("--approximate-poses needs --register"));
     if (auto st = host::checkModelFolder(*parsed->get("output")); !st) return usage(st.error()); // before the work
     auto ctx = makeConsoleContext(json, parsed->has("verbose"));
     // The GPU kernels: demanded by --device gpu, chosen by auto on a hardware GPU (stages.h).
@@ -215,7 +221,9 @@ int cmdModel(std::span<const std::string> args) {
     if (parsed->has("register")) {
         std::vector<std::filesystem::path> paths;
         for (const auto& s : scans) paths.push_back(s.path);
-        auto reg = host::runRegisterStage(*ctx, {}, paths);
+        host::RegisterConfig rcfg;
+        rcfg.approximatePoses = parsed->has("approximate-poses");
+        auto reg = host::runRegisterStage(*ctx, rcfg, paths);
         if (!reg) return fail("model", reg.error());
         if (!reg->allRegistered())
             return fail("model", host::Error::badInput("--register: not every scan registered: " + reg->failures()));

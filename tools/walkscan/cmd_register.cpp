@@ -14,7 +14,7 @@ namespace {
 const CommandSpec& registerSpec() {
     static const CommandSpec SPEC{
         "register",
-        "SCAN... -o DIR [--voxel M] [--min-overlap F] [--json]",
+        "SCAN... -o DIR [--voxel M] [--min-overlap F] [--approximate-poses] [--json]",
         "Align scans without poses: a 4x4 pose per scan into the first scan's frame, levelled.",
         "Each scan is down-sampled to voxels with PCA normals and levelled on its dominant floor normal; its yaw "
         "comes\n"
@@ -26,6 +26,10 @@ const CommandSpec& registerSpec() {
         {{"output", "DIR", "folder to write register.json and the pose files into (required)", false, 'o'},
          {"voxel", "M", "sample voxel in metres, [0.01, 1] (default 0.05)"},
          {"min-overlap", "F", "a scan registers when this fraction of it lies on the others, (0, 1] (default 0.1)"},
+         {"approximate-poses", "",
+          "the scans' own poses (E57 poses, --stations-out files) are approximate, within 10 deg of yaw and 1 m: "
+          "every scan is refined from there against all the others at once, in the frame they agree on, instead of "
+          "searched from nothing"},
          {"json", "", "print register.json on stdout instead of the table"},
          {"verbose", "", "more log lines on stderr"}},
         1,
@@ -49,6 +53,7 @@ host::Result<host::RegisterConfig> registerConfigFromArgs(const ParsedArgs& args
     if (!(*overlap > 0 && *overlap <= 1)) return host::Error::badInput("--min-overlap must be in (0, 1]");
     cfg.sample.voxelSize = *voxel;
     cfg.minOverlap = *overlap;
+    cfg.approximatePoses = args.has("approximate-poses");
     // The ICP's last match distance follows the voxel: a sample lies within a voxel of its surface.
     cfg.icp.endDistance = std::max(cfg.icp.endDistance, *voxel);
     return cfg;

@@ -204,3 +204,102 @@ TEST(PoseGraph, StationWithNoConsistentEdgeIsNotPosed) {
     EXPECT_FALSE(none.posed[1]);
     EXPECT_FALSE(none.posed[2]);
 }
+
+namespace {
+
+/// The office's stations, each moved off its place by a rigid perturbation of up to 10° of yaw, 2° of tilt and 1 m
+/// (seed 20, as tools/bench_register), each its own cloud in that perturbed frame (its approximate pose applied);
+/// `truth[s]` maps station s's perturbed coordinates back to the scene's.
+struct PerturbedStations {
+    std::vector<host::PointCloud> clouds;
+    std::vector<glm::dmat4> truth;
+    std::vector<glm::dvec3> scanners; ///< true scanner positions
+};
+
+PerturbedStations perturbedOffice(size_t points) {
+    host::Context ctx;
+    auto scene = scenes::loadPreset(ctx, "office-small");
+    EXPECT_TRUE(scene.ok()) << scene.error().message;
+    scenes::ScanConfig sc;
+    sc.targetPoints = points;
+    auto scan = scenes::scanScene(ctx, sc, *scene);
+    EXPECT_TRUE(scan.ok()) << scan.error().message;
+    std::mt19937_64 rng(20);
+    std::uniform_real_distribution<double> u(-1, 1), u01(0, 1);
+    PerturbedStations out;
+    for (size_t s = 0; s < scan->stations.size(); ++s) {
+        const glm::dvec3 station = scan->cloud.origin + scan->stations[s].position;
+        const double yaw = 10 * u(rng) * M_PI / 180, tilt = 2 * u01(rng) * M_PI / 180, axis = M_PI * u(rng);
+        const glm::dvec3 dir = glm::normalize(glm::dvec3(u(rng), u(rng), u(rng)));
+        const glm::dvec3 shift = dir * u01(rng);
+        glm::dmat4 m = glm::translate(glm::dmat4(1.0), station + shift);
+        m = glm::rotate(m, tilt, glm::dvec3(std::cos(axis), std::sin(axis), 0));
+        m = glm::rotate(m, yaw, glm::dvec3(0, 0, 1));
+        m = glm::translate(m, -station);
+        host::PointCloud c;
+        c.source = "station_" + std::to_string(s);
+        const glm::dvec3 moved = host::reg::apply(m, station);
+        c.origin = glm::round(moved);
+        c.scannerOrigins = {moved};
+        for (size_t i = scan->stationBegin[s]; i < scan->stationBegin[s + 1]; ++i)
+            c.positions.push_back(
+                glm::vec3(host::reg::apply(m, scan->cloud.origin + glm::dvec3(scan->cloud.positions[i])) - c.origin));
+        c.station.assign(c.positions.size(), 0);
+        out.clouds.push_back(std::move(c));
+        out.truth.push_back(glm::inverse(m));
+        out.scanners.push_back(station);
+    }
+    return out;
+}
+
+} // namespace
+
+// The acceptance: stations whose poses are off by up to 10° of yaw, 2° of tilt and 1 m are recovered within
+// 1 cm and 0.1° (relative to each other: the common frame is the one the approximate poses agree on). Growing the map
+// from the reference, station 2 landed 2.000 m off (the office repeats every 2 m) and the stations after it followed;
+// the stations refined together from their placements land where the truth is. The closed store (station 10, no door)
+// overlaps no other station: it must be refused, not posed.
+TEST(Register, ApproximatePosesOfTheOfficeAreRecovered) {
+    const auto office = perturbedOffice(1200000);
+    host::RegisterConfig cfg;
+    cfg.approximatePoses = true;
+    host::Context ctx;
+    auto reg = host::registerScans(ctx, cfg, office.clouds);
+    ASSERT_TRUE(reg.ok()) << reg.error().message;
+    // The one motion of the whole set is no station's error: the one that fits the registered scanners best (plan
+    // Procrustes and the mean height) takes it out.
+    std::vector<glm::dvec3> at, truth;
+    for (size_t s = 0; s < reg->scans.size(); ++s)
+        if (reg->scans[s].registered)
+            at.push_back(host::reg::apply(reg->scans[s].pose * glm::inverse(office.truth[s]), office.scanners[s])),
+                truth.push_back(office.scanners[s]);
+    ASSERT_FALSE(at.empty()) << reg->failures();
+    glm::dvec3 ca(0.0), cb(0.0);
+    for (size_t k = 0; k < at.size(); ++k) ca += at[k], cb += truth[k];
+    ca /= double(at.size()), cb /= double(at.size());
+    double sn = 0, cs = 0;
+    for (size_t k = 0; k < at.size(); ++k) {
+        const glm::dvec2 p(at[k] - ca), q(truth[k] - cb);
+        cs += p.x * q.x + p.y * q.y, sn += p.x * q.y - p.y * q.x;
+    }
+    glm::dmat4 frame = glm::translate(glm::dmat4(1.0), cb);
+    frame = glm::rotate(frame, std::atan2(sn, cs), glm::dvec3(0, 0, 1));
+    frame = glm::translate(frame, -ca);
+    size_t registered = 0;
+    for (size_t s = 0; s < reg->scans.size(); ++s) {
+        const auto& p = reg->scans[s];
+        if (s == 10) {
+            EXPECT_FALSE(p.registered) << "the closed store overlaps no other station";
+            continue;
+        }
+        if (!p.registered) continue;
+        ++registered;
+        const glm::dmat4 e = frame * p.pose * glm::inverse(office.truth[s]);
+        const glm::dvec3 scanner = office.scanners[s];
+        EXPECT_LT(host::reg::rotationAngleDeg(glm::dmat3(e)), 0.1) << p.source;
+        EXPECT_LT(glm::length(host::reg::apply(e, scanner) - scanner), 0.01) << p.source;
+    }
+    // Every station that sees another through a door or an opening (all but the store; room B's station sees the
+    // others on 9 % of its samples, under the 10 % the acceptance asks, and may be refused).
+    EXPECT_GE(registered, 13u) << reg->failures();
+}
