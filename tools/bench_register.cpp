@@ -8,8 +8,9 @@
 // BENCH_SCALE (the perturbation's scale; 0 = the true poses), BENCH_GRAPH=1 (the pose graph instead of the growth one
 // by one; WALKSCAN_GRAPH_DEBUG=1 prints its edges). The room pair: BENCH_ROOM_VOXEL, BENCH_ROOM_END (the registration's
 // voxel and final match distance), BENCH_ROOM_WRITE=DIR (walkscan's pose of scan 2 into scan 1, for bench_register_pcl
-// --init), BENCH_ROOM_POSE=FILE (score that pose instead: one of bench_register_pcl's), BENCH_ROOM_FULL=M (then a
-// point-to-plane ICP on the full-resolution points to a match distance of M metres).
+// --init), BENCH_ROOM_ONLY=1 (no office), BENCH_ROOM_SCALE=1 (scan 2 scaled by 0.990–1.010 and registered again),
+// BENCH_ROOM_POSE=FILE (score that pose instead: one of bench_register_pcl's), BENCH_ROOM_FULL=M (then a point-to-plane
+// ICP on the full-resolution points to a match distance of M metres).
 #include "core/context.h"
 #include "io/scan_reader.h"
 #include "register/linalg.h"
@@ -257,6 +258,38 @@ int pclRoom() {
                     angleDeg(glm::dmat3(r.transform)), 1000 * glm::length(glm::dvec3(r.transform[3])));
         rel = r.transform * rel;
     }
+    if (std::getenv("BENCH_ROOM_SCALE")) {
+        // Experiment: is scan 2 scaled against scan 1 (a range bias or a scale in one scanner's calibration)? Scan 2
+        // scaled about its file origin by s, registered again from the pose above (point-to-plane ICP on the 5 cm
+        // samples), then the full-resolution residual on the overlap.
+        host::Context sctx;
+        auto s0 = host::sampleScan(sctx, host::SampleConfig{}, clouds[0]);
+        if (!s0) return std::fprintf(stderr, "%s\n", s0.error().message.c_str()), 1;
+        std::vector<glm::dvec3> t0pts;
+        for (const auto& p : s0->points) t0pts.push_back(p + s0->origin);
+        const host::IcpTarget sampleTarget(t0pts, s0->normals);
+        const auto full0 = world(0, glm::dmat4(1.0));
+        const host::IcpTarget fullTarget(full0, std::vector<glm::vec3>(full0.size()));
+        for (int k = -10; k <= 10; ++k) {
+            const double scale = 1 + 0.001 * k;
+            host::PointCloud c = clouds[1];
+            for (auto& p : c.positions) p = glm::vec3(glm::dvec3(p) * scale + c.origin * (scale - 1));
+            auto s1 = host::sampleScan(sctx, host::SampleConfig{}, c);
+            if (!s1) return std::fprintf(stderr, "%s\n", s1.error().message.c_str()), 1;
+            std::vector<glm::dvec3> src;
+            for (const auto& p : s1->points) src.push_back(p + s1->origin);
+            host::IcpConfig ic;
+            ic.startDistance = 0.2;
+            const auto r = host::icpPointToPlane(ic, sampleTarget, src, s1->normals, rel);
+            std::vector<glm::dvec3> w;
+            for (const auto& p : c.positions) w.push_back(apply(r.transform, c.origin + glm::dvec3(p)));
+            const auto res = host::overlapResidual(host::ResidualConfig{}, fullTarget, w, false);
+            std::printf("  scale %.3f: sample rms %.2f mm, overlap %.1f %%; full resolution rms %.2f mm (%.1f %%), "
+                        "walls %.2f mm (%zu)\n",
+                        scale, 1000 * r.rms, 100 * r.overlap, 1000 * res.rms, 100 * res.inlierFraction,
+                        1000 * res.wallRms, res.wallPoints);
+        }
+    }
     const auto w0 = world(0, glm::dmat4(1.0)), w1 = world(1, rel);
     const host::IcpTarget t0tree(w0, std::vector<glm::vec3>(w0.size())), t1tree(w1, std::vector<glm::vec3>(w1.size()));
     const glm::dmat4 d = glm::inverse(glm::inverse(reg->scans[0].pose) * reg->scans[1].pose) * rel;
@@ -284,6 +317,6 @@ int pclRoom() {
 
 int main(int argc, char** argv) {
     const size_t points = argc > 1 ? size_t(std::atol(argv[1])) : 300000;
-    if (int rc = office(points); rc) return rc;
+    if (int rc = std::getenv("BENCH_ROOM_ONLY") ? 0 : office(points); rc) return rc;
     return pclRoom();
 }
