@@ -159,6 +159,16 @@ add_test(NAME cli.model.register_pcl_room
             ${PCL_ROOM}/room_scan1.pcd ${PCL_ROOM}/room_scan2.pcd -o ${SCENE_OUT}/register-pcl-room-model)
 set_tests_properties(cli.model.register_pcl_room PROPERTIES LABELS data SKIP_RETURN_CODE 77
     PASS_REGULAR_EXPRESSION "walk surfaces [1-9]")
+# --approximate-poses: only with --register; PCL's pair is turned by 40 deg, no approximate pose: refused, not guessed.
+add_test(NAME cli.model.approximate_poses_needs_register
+    COMMAND ${EXPECT_EXIT} 2 "--approximate-poses needs --register" $<TARGET_FILE:walkscan> model --approximate-poses
+            ${SCENE_OUT}/office-small.e57 -o ${SCENE_OUT}/approximate-no-register)
+add_test(NAME cli.register.pcl_room_approximate_refused
+    COMMAND sh -c "[ -f \"$1\" ] || { echo \"shared data absent, skipping: $1\"; exit 77; }; shift; exec \"$@\""
+            sh ${PCL_ROOM}/room_scan1.pcd ${EXPECT_EXIT} 2 "not every scan registered" $<TARGET_FILE:walkscan> register
+            --approximate-poses ${PCL_ROOM}/room_scan1.pcd ${PCL_ROOM}/room_scan2.pcd
+            -o ${SCENE_OUT}/register-pcl-room-approximate)
+set_tests_properties(cli.register.pcl_room_approximate_refused PROPERTIES LABELS data SKIP_RETURN_CODE 77)
 add_test(NAME cli.scene.max_stations_not_for_presets
     COMMAND ${EXPECT_EXIT} 2 "--y-up, --station and --max-stations apply to --mesh only" $<TARGET_FILE:walkscan> scene office-small --max-stations 30 -o ${SCENE_OUT}/x.ply)
 add_test(NAME cli.scene.max_stations_range
