@@ -31,7 +31,9 @@ DATA=${WALKSCAN_DATA:-$ROOT/../shared/data}
 ASAN_BUILD=$ROOT/build-asan
 JOBS=2
 # Tests that the sanitized build does not run (ctest -E regex), with why: see the header above.
-ASAN_EXCLUDE='^(cli\.demo|DemoReport\.)'
+# Register.ApproximatePosesOfTheOfficeAreRecovered registers the office's 15 stations at 1.2 M points (58 s of CPU
+# in the release build).
+ASAN_EXCLUDE='^(cli\.demo|DemoReport\.|Register\.ApproximatePosesOfTheOfficeAreRecovered$)'
 declare -a TIMES=()
 
 stage() { echo; echo "==== ci: $*"; }
