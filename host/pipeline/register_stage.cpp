@@ -61,7 +61,6 @@ nlohmann::json registrationJson(const Registration& reg, const nlohmann::json& t
         j["icp_converged"] = s.converged;
         j["tilt_deg"] = s.tiltDeg;
         j["coarse_score"] = s.coarseScore;
-        j["kept_given_placement"] = s.keptPlacement;
         j["samples"] = s.samples;
         auto residualJson = [](const OverlapResidual& r) {
             return nlohmann::json{{"rms_m", r.rms},

@@ -97,8 +97,7 @@ struct Try {
     IcpResult icp;
     double coarseScore = 0;
     bool any = false;
-    bool keptPlacement = false; ///< approximate poses: the placement as given fitted on its own
-    std::string ambiguity;      ///< why the pose cannot be trusted although it fits
+    std::string ambiguity; ///< why the pose cannot be trusted although it fits
 };
 
 /// The coarse search near a placement as given (approximate poses): yaw, shift and height within their bounds.
@@ -123,18 +122,14 @@ bool distinct(const glm::dmat4& a, const glm::dmat4& b, const glm::dvec3& centro
            reg::rotationAngleDeg(glm::dmat3(glm::inverse(a) * b)) > 3.0;
 }
 
-/// `prior` places the scan where it is expected (its own frame levelled, or that corrected as a neighbour's was);
-/// `local` searches near there only (approximate poses), else anywhere.
+/// `prior` places the scan where it is expected (its own frame levelled); every yaw and shift is searched from there.
 Try tryScan(const RegisterConfig& cfg, const SampleMap& map, const IcpTarget& target, const Working& w,
-            const glm::dmat4& prior, bool local, PhaseClock& clock) {
+            const glm::dmat4& prior, PhaseClock& clock) {
     double t0 = nowSeconds();
     const auto pts = transformed(w.sample.points, prior);
     const auto nrm = rotated(w.sample.normals, prior);
     const glm::dvec3 pivot = reg::apply(prior, w.sample.centroid);
-    const CoarseConfig coarse = local ? nearCoarse(cfg) : cfg.coarse;
-    auto candidates = coarseAlign(coarse, map.points, map.normals, pts, nrm, pivot);
-    // Near the placement as given, the placement itself is the first hypothesis.
-    if (local) candidates.insert(candidates.begin(), CoarseCandidate{0.0, glm::dmat3(1.0), glm::dvec3(0.0), 1.0});
+    auto candidates = coarseAlign(cfg.coarse, map.points, map.normals, pts, nrm, pivot);
     clock.coarse += nowSeconds() - t0;
     t0 = nowSeconds();
     // Each hypothesis (the best few) refined on an even subsample.
@@ -158,31 +153,20 @@ Try tryScan(const RegisterConfig& cfg, const SampleMap& map, const IcpTarget& ta
         return out;
     }
     // The best fit; a distinct pose that fits within ambiguityTolerance of it makes the scan ambiguous.
-    // With approximate poses the placement as given (refined[0]) comes first: when it fits on its own it is kept,
-    // whatever fits better elsewhere (a room or a column bay of the same shape a few metres on).
-    auto fits = [&](const IcpResult& r) {
-        return r.converged && r.overlap >= cfg.minOverlap && r.wallOverlap >= cfg.minWallOverlap &&
-               r.constraint >= cfg.minConstraint;
-    };
-    const bool placementFits = local && fits(refined[0].icp);
-    if (!placementFits)
-        std::sort(refined.begin(), refined.end(), [](const auto& a, const auto& b) { return a.score() > b.score(); });
+    std::sort(refined.begin(), refined.end(), [](const auto& a, const auto& b) { return a.score() > b.score(); });
     const double tie = (1 - cfg.ambiguityTolerance) * refined[0].score();
     const Refined* chosen = &refined[0];
     for (const auto& r : refined) {
-        if (placementFits) break;
         if (&r == &refined[0] || r.score() < tie || !distinct(r.icp.transform, refined[0].icp.transform, pivot))
             continue;
         char buf[200];
         std::snprintf(buf, sizeof buf,
                       "ambiguous: two distinct poses fit alike (overlap %.1f %% and %.1f %%), as in repeated rooms "
-                      "or a corridor%s",
-                      100 * refined[0].icp.overlap, 100 * r.icp.overlap,
-                      local ? "" : "; give the scans approximate poses");
+                      "or a corridor; give the scans approximate poses",
+                      100 * refined[0].icp.overlap, 100 * r.icp.overlap);
         out.ambiguity = buf;
         break;
     }
-    out.keptPlacement = placementFits;
     out.coarseScore = chosen->coarseScore;
     out.any = true;
     out.icp = icpPointToPlane(fineConfig(cfg), target, pts, nrm, chosen->icp.transform);
@@ -822,7 +806,7 @@ Result<Registration> registerScans(Context& ctx, const RegisterConfig& cfg, cons
             added = false;
             for (size_t i = 1; i < work.size(); ++i) {
                 if (work[i].registered || !work[i].level) continue;
-                Try t = tryScan(cfg, map, *target, work[i], work[i].pre, false, clock);
+                Try t = tryScan(cfg, map, *target, work[i], work[i].pre, clock);
                 tries[i] = t;
                 reasons[i] = rejection(cfg, t);
                 if (!reasons[i].empty()) continue;
@@ -861,7 +845,6 @@ Result<Registration> registerScans(Context& ctx, const RegisterConfig& cfg, cons
         p.converged = i == 0 ? true : tries[i].icp.converged;
         p.tiltDeg = work[i].level ? work[i].level->tiltDeg : 0;
         p.coarseScore = tries[i].coarseScore;
-        p.keptPlacement = tries[i].keptPlacement;
         p.samples = work[i].sample.points.size();
         p.residual = residual[i];
         p.noise = noise[i];

@@ -339,9 +339,7 @@ struct ScanPose {
     bool converged = false; ///< the last ICP converged
     double tiltDeg = 0;     ///< the levelling's tilt
     double coarseScore = 0; ///< of the chosen coarse candidate (0 for the reference)
-    /// With approximatePoses: the placement as given fitted on its own and was refined (not searched further).
-    bool keptPlacement = false;
-    size_t samples = 0; ///< voxel samples the ICP used
+    size_t samples = 0;     ///< voxel samples the ICP used
     /// Its full-resolution points against the other registered scans' on their overlap (residual.cpp): the RMS on
     /// the inliers, their fraction and threshold, the walls' own figures. Zero when it did not register.
     OverlapResidual residual;
