@@ -8,8 +8,9 @@
 // BENCH_SCALE (the perturbation's scale; 0 = the true poses), BENCH_GRAPH=1 (the pose graph instead of the growth one
 // by one; WALKSCAN_GRAPH_DEBUG=1 prints its edges). The room pair: BENCH_ROOM_VOXEL, BENCH_ROOM_END (the registration's
 // voxel and final match distance), BENCH_ROOM_WRITE=DIR (walkscan's pose of scan 2 into scan 1, for bench_register_pcl
-// --init), BENCH_ROOM_POSE=FILE (score that pose instead: one of bench_register_pcl's), BENCH_ROOM_FULL=M (then a
-// point-to-plane ICP on the full-resolution points to a match distance of M metres).
+// --init), BENCH_ROOM_ONLY=1 (no office), BENCH_ROOM_SCALE=1 (scan 2 scaled by 0.990–1.010 and registered again),
+// BENCH_ROOM_POSE=FILE (score that pose instead: one of bench_register_pcl's), BENCH_ROOM_FULL=M (then a point-to-plane
+// ICP on the full-resolution points to a match distance of M metres).
 #include "core/context.h"
 #include "io/scan_reader.h"
 #include "register/linalg.h"
@@ -88,7 +89,42 @@ int office(size_t points) {
     if (!reg) return std::fprintf(stderr, "%s\n", reg.error().message.c_str()), 1;
     std::printf("office-small, %zu stations, %zu points\n", clouds.size(), scan->cloud.size());
     for (const auto& t : rctx.timings()) std::printf("  %-18s %.2f s\n", t.stage.c_str(), t.seconds);
-    const glm::dmat4 gInv = glm::inverse(reg->scans[0].pose * perturb[0]);
+    // The recovered poses against the truth up to the one motion of the whole set: that of the first registered scan.
+    size_t first = 0;
+    while (first + 1 < clouds.size() && !reg->scans[first].registered) ++first;
+    const glm::dmat4 gInv = glm::inverse(reg->scans[first].pose * perturb[first]);
+    // The same up to the one motion that fits every registered scanner best (plan Procrustes and the mean height:
+    // the set's own motion is no scan's error, and anchoring it on one scan adds that scan's error to every other).
+    {
+        std::vector<glm::dvec3> at, truth;
+        for (size_t s = 0; s < clouds.size(); ++s) {
+            if (!reg->scans[s].registered) continue;
+            const glm::dvec3 st = scan->cloud.origin + scan->stations[s].position;
+            at.push_back(apply(reg->scans[s].pose * perturb[s], st));
+            truth.push_back(st);
+        }
+        glm::dvec3 a(0.0), b(0.0);
+        for (size_t k = 0; k < at.size(); ++k) a += at[k], b += truth[k];
+        a /= double(at.size()), b /= double(at.size());
+        double sn = 0, cs = 0;
+        for (size_t k = 0; k < at.size(); ++k) {
+            const glm::dvec2 p(at[k] - a), q(truth[k] - b);
+            cs += p.x * q.x + p.y * q.y, sn += p.x * q.y - p.y * q.x;
+        }
+        const double yaw = std::atan2(sn, cs);
+        glm::dmat4 fit = glm::translate(glm::dmat4(1.0), b);
+        fit = glm::rotate(fit, yaw, glm::dvec3(0, 0, 1));
+        fit = glm::translate(fit, -a);
+        double fa = 0, fs = 0;
+        for (size_t s = 0; s < clouds.size(); ++s) {
+            if (!reg->scans[s].registered) continue;
+            const glm::dmat4 e = fit * reg->scans[s].pose * perturb[s];
+            const glm::dvec3 st = scan->cloud.origin + scan->stations[s].position;
+            fa = std::max(fa, angleDeg(glm::dmat3(e)));
+            fs = std::max(fs, glm::length(apply(e, st) - st));
+        }
+        std::printf("  up to the best-fitting motion of the set: worst %.4f deg, %.2f mm\n", fa, 1000 * fs);
+    }
     double worstAngle = 0, worstShift = 0;
     size_t registered = 0;
     for (size_t s = 0; s < clouds.size(); ++s) {
@@ -103,8 +139,13 @@ int office(size_t points) {
         const double angle = angleDeg(glm::dmat3(e)), shift = glm::length(apply(e, st) - st);
         worstAngle = std::max(worstAngle, angle);
         worstShift = std::max(worstShift, shift);
-        std::printf("  %s: %.4f deg, %.2f mm at its scanner; overlap %.1f %%, rms %.2f mm\n", p.source.c_str(), angle,
-                    1000 * shift, 100 * p.overlap, 1000 * p.rms);
+        const glm::dmat4& q = perturb[s];
+        const glm::dvec3 ev = apply(e, st) - st;
+        std::printf("  %s: %.4f deg, %.2f mm at its scanner (%.3f %.3f %.3f m); overlap %.1f %%, rms %.2f mm (given: "
+                    "yaw %.2f deg, shift %.3f %.3f %.3f m)\n",
+                    p.source.c_str(), angle, 1000 * shift, ev.x, ev.y, ev.z, 100 * p.overlap, 1000 * p.rms,
+                    std::atan2(q[0][1], q[0][0]) / DEG, apply(q, st).x - st.x, apply(q, st).y - st.y,
+                    apply(q, st).z - st.z);
     }
     if (cfg.poseGraph)
         std::printf("  pose graph: %zu pairs, %zu with a fitting candidate, %zu chosen; worst chosen edge %.2f mm, "
@@ -217,6 +258,38 @@ int pclRoom() {
                     angleDeg(glm::dmat3(r.transform)), 1000 * glm::length(glm::dvec3(r.transform[3])));
         rel = r.transform * rel;
     }
+    if (std::getenv("BENCH_ROOM_SCALE")) {
+        // Experiment: is scan 2 scaled against scan 1 (a range bias or a scale in one scanner's calibration)? Scan 2
+        // scaled about its file origin by s, registered again from the pose above (point-to-plane ICP on the 5 cm
+        // samples), then the full-resolution residual on the overlap.
+        host::Context sctx;
+        auto s0 = host::sampleScan(sctx, host::SampleConfig{}, clouds[0]);
+        if (!s0) return std::fprintf(stderr, "%s\n", s0.error().message.c_str()), 1;
+        std::vector<glm::dvec3> t0pts;
+        for (const auto& p : s0->points) t0pts.push_back(p + s0->origin);
+        const host::IcpTarget sampleTarget(t0pts, s0->normals);
+        const auto full0 = world(0, glm::dmat4(1.0));
+        const host::IcpTarget fullTarget(full0, std::vector<glm::vec3>(full0.size()));
+        for (int k = -10; k <= 10; ++k) {
+            const double scale = 1 + 0.001 * k;
+            host::PointCloud c = clouds[1];
+            for (auto& p : c.positions) p = glm::vec3(glm::dvec3(p) * scale + c.origin * (scale - 1));
+            auto s1 = host::sampleScan(sctx, host::SampleConfig{}, c);
+            if (!s1) return std::fprintf(stderr, "%s\n", s1.error().message.c_str()), 1;
+            std::vector<glm::dvec3> src;
+            for (const auto& p : s1->points) src.push_back(p + s1->origin);
+            host::IcpConfig ic;
+            ic.startDistance = 0.2;
+            const auto r = host::icpPointToPlane(ic, sampleTarget, src, s1->normals, rel);
+            std::vector<glm::dvec3> w;
+            for (const auto& p : c.positions) w.push_back(apply(r.transform, c.origin + glm::dvec3(p)));
+            const auto res = host::overlapResidual(host::ResidualConfig{}, fullTarget, w, false);
+            std::printf("  scale %.3f: sample rms %.2f mm, overlap %.1f %%; full resolution rms %.2f mm (%.1f %%), "
+                        "walls %.2f mm (%zu)\n",
+                        scale, 1000 * r.rms, 100 * r.overlap, 1000 * res.rms, 100 * res.inlierFraction,
+                        1000 * res.wallRms, res.wallPoints);
+        }
+    }
     const auto w0 = world(0, glm::dmat4(1.0)), w1 = world(1, rel);
     const host::IcpTarget t0tree(w0, std::vector<glm::vec3>(w0.size())), t1tree(w1, std::vector<glm::vec3>(w1.size()));
     const glm::dmat4 d = glm::inverse(glm::inverse(reg->scans[0].pose) * reg->scans[1].pose) * rel;
@@ -244,6 +317,6 @@ int pclRoom() {
 
 int main(int argc, char** argv) {
     const size_t points = argc > 1 ? size_t(std::atol(argv[1])) : 300000;
-    if (int rc = office(points); rc) return rc;
+    if (int rc = std::getenv("BENCH_ROOM_ONLY") ? 0 : office(points); rc) return rc;
     return pclRoom();
 }
