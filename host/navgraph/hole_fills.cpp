@@ -167,8 +167,11 @@ void axisFills(const FillGrid& g, size_t c, int axis, int reach, bool levelOnly,
             const float t = float(a.k) / float(a.k + b.k);
             const float slope =
                 a.slope * b.slope > 0 ? (std::abs(a.slope) < std::abs(b.slope) ? a.slope : b.slope) : 0.f;
+            // Sides at one height are level whatever their normals say: a slope of a few tenths of a per cent (the
+            // PCA normals' noise on a tread beside a riser), extrapolated across a wide blind spot, would otherwise
+            // part sides millimetres apart by more than the tolerance and leave the tread a hole.
             const float residual = (b.z - a.z) - slope * float(a.k + b.k) * stepLength;
-            const bool level = std::abs(residual) < 0.5f * g.barrier;
+            const bool level = std::min(std::abs(residual), std::abs(b.z - a.z)) < 0.5f * g.barrier;
             if (levelOnly && !level) continue;
             const float z = level ? a.z + t * (b.z - a.z) : (t < 0.5f || (t == 0.5f && a.z < b.z) ? a.z : b.z);
             if (present(z)) continue;
@@ -270,7 +273,12 @@ void fillColumn(const FillGrid& g, size_t c, float body, std::vector<Fill>& out,
         // Not over a surface seen or filled less than a body height below (a tread filled along its width).
         const bool filledBelow = std::any_of(out.begin(), out.end(),
                                              [&](const Fill& f) { return f.z < zf - g.mergeTol && f.z > zf - body; });
-        if (enclosed && !filledBelow && !seenThrough(zf, body)) out.push_back({zf, glm::vec2(0.f), -1});
+        // Nor under a surface seen or filled less than a step above: that is a tread or a step beside the floor (the
+        // floor picked for a scanner on a landing is a tread where its blind cone hides the landing), not a hole in it.
+        auto stepAbove = [&](float z) { return z > zf + g.mergeTol && z <= zf + g.step; };
+        const bool underStep = std::any_of(raw.z.begin() + raw.start[c], raw.z.begin() + raw.start[c + 1], stepAbove) ||
+                               std::any_of(out.begin(), out.end(), [&](const Fill& f) { return stepAbove(f.z); });
+        if (enclosed && !filledBelow && !underStep && !seenThrough(zf, body)) out.push_back({zf, glm::vec2(0.f), -1});
     }
     std::sort(out.begin(), out.end(), [](const Fill& p, const Fill& q) { return p.z < q.z; });
 }
