@@ -24,6 +24,18 @@ constexpr int CLEARANCE_ROUNDS = 1;
 constexpr uint32_t OUTSIDE = std::numeric_limits<uint32_t>::max();
 // Columns more than this would need over ~2 GB of per-column tables: the cell is too small for the building.
 constexpr size_t MAX_COLUMNS = size_t(250) * 1000 * 1000;
+// markFloorGaps: a point whose normal points down by more than this cosine (about 60° from the vertical) is an
+// underside; one less than SLAB_DEPTH (m) below a floor is that floor's slab (concrete 0.15-0.35 m, with a suspended
+// ceiling or a raised floor up to about half a metre), not the edge of a drop.
+constexpr float UNDERSIDE_COS = 0.5f;
+constexpr float SLAB_DEPTH = 0.6f;
+
+/// A point's height in its column, and whether it is an underside (markFloorGaps).
+struct ColumnZ {
+    float z;
+    bool underside;
+    bool operator<(const ColumnZ& o) const { return z < o.z; }
+};
 
 struct Bounds {
     glm::vec2 lo{std::numeric_limits<float>::max()};
@@ -369,7 +381,10 @@ void markObstacles(const EnvironmentModel& m, const ColumnIndex& columnOf, float
 
 // 5c. Gaps in the floor points: a span without a link along an axis whose next column shows no point below its height
 //     + body other than within a step of it (see LayerField::gapSide). All points binned by column (a counting sort),
-//     each column's heights sorted.
+//     each column's heights sorted. A point below is a drop only when it is not the underside of the slab the floor
+//     lies on: a storey above another holds the lower storey's floor and ceiling in every column, and its unseen floor
+//     (a mezzanine scanned at grazing angles) is a gap, not an edge. Beyond a real edge (a stair well, a balcony) no
+//     underside lies just below the floor's level: the points below are a floor, treads or walls.
 void markFloorGaps(const EnvironmentModel& m, const ColumnIndex& columnOf, float step, float body, LayerField& f) {
     const size_t n = m.size(), spans = f.spanCount(), columns = size_t(f.nx) * size_t(f.ny);
     std::vector<uint32_t> colOf(n);
@@ -380,17 +395,30 @@ void markFloorGaps(const EnvironmentModel& m, const ColumnIndex& columnOf, float
     for (const uint32_t c : colOf)
         if (c != OUTSIDE) ++start[c + 1];
     for (size_t c = 0; c < columns; ++c) start[c + 1] += start[c];
-    std::vector<float> zs(start[columns]);
+    std::vector<ColumnZ> zs(start[columns]);
     {
         std::vector<uint32_t> at(start.begin(), start.end() - 1);
         for (size_t i = 0; i < n; ++i)
-            if (colOf[i] != OUTSIDE) zs[at[colOf[i]]++] = m.points[i].z;
+            if (colOf[i] != OUTSIDE) zs[at[colOf[i]]++] = {m.points[i].z, m.normals[i].z < -UNDERSIDE_COS};
     }
     colOf = {};
     tbb::parallel_for(tbb::blocked_range<size_t>(0, columns, 4096), [&](const tbb::blocked_range<size_t>& r) {
         for (size_t c = r.begin(); c < r.end(); ++c) std::sort(zs.begin() + start[c], zs.begin() + start[c + 1]);
     });
     f.gapSide.assign(spans, 0);
+    // An underside less than SLAB_DEPTH below z in column (x, y) or in the columns one further along (dx, dy) and
+    // beside it across that direction.
+    auto slabBeyond = [&](int x, int y, int dx, int dy, float z) {
+        const int at[4][2] = {{x, y}, {x + dx, y + dy}, {x + dy, y + dx}, {x - dy, y - dx}};
+        for (const auto& q : at) {
+            if (q[0] < 0 || q[1] < 0 || q[0] >= f.nx || q[1] >= f.ny) continue;
+            const size_t cc = size_t(q[1]) * size_t(f.nx) + size_t(q[0]);
+            const auto b = zs.begin() + start[cc], e = zs.begin() + start[cc + 1];
+            for (auto it = std::lower_bound(b, e, ColumnZ{z - SLAB_DEPTH, false}); it != e && it->z < z; ++it)
+                if (it->underside) return true;
+        }
+        return false;
+    };
     tbb::parallel_for(tbb::blocked_range<size_t>(0, spans, 1 << 14), [&](const tbb::blocked_range<size_t>& r) {
         for (size_t sp = r.begin(); sp < r.end(); ++sp) {
             for (int d = 0; d < 8; d += 2) {
@@ -400,10 +428,14 @@ void markFloorGaps(const EnvironmentModel& m, const ColumnIndex& columnOf, float
                 const size_t cc = size_t(yy) * size_t(f.nx) + size_t(xx);
                 const auto b = zs.begin() + start[cc], e = zs.begin() + start[cc + 1];
                 const float z = f.z[sp];
-                // Nothing up to a step below (a drop, a surface seen through), nothing from a step to a body above.
-                const bool below = b != e && *b <= z - step;
-                const auto up = std::upper_bound(b, e, z + step);
-                const bool wall = up != e && *up <= z + body;
+                // Nothing up to a step below (a drop, a surface seen through) but under the floor's own slab, nothing
+                // from a step to a body above. The slab's underside is looked for in the next column and the three
+                // beyond it (ahead and to either side, never back under the span): a coarse scan of the ceiling
+                // below leaves columns without a point of it.
+                const bool below = std::upper_bound(b, e, ColumnZ{z - step, false}) != b &&
+                                   !slabBeyond(xx, yy, DX[size_t(d)], DY[size_t(d)], z);
+                const auto up = std::upper_bound(b, e, ColumnZ{z + step, false});
+                const bool wall = up != e && up->z <= z + body;
                 if (!below && !wall) f.gapSide[sp] |= uint8_t(1u << (d / 2));
             }
         }

@@ -41,8 +41,9 @@ struct LayerField {
     std::vector<glm::vec2> obstacleXY;        ///< blocked spans: one obstacle point (local xy)
     std::vector<std::array<uint8_t, 8>> link; ///< per direction, index of the linked span within its column
     /// Per span, bit d / 2 for the directions d = 0, 2, 4, 6: no link that way, and the next column holds no point
-    /// below the span's height + bodyHeight other than within a step of it: a gap in the floor points (unseen floor,
-    /// a lattice's missing cells), not a wall, a step too high, furniture or a drop.
+    /// below the span's height + bodyHeight other than within a step of it, or only points under an underside less
+    /// than 0.6 m below it there or in the columns beyond (the slab over a storey beneath): a gap in the floor points
+    /// (unseen floor, a lattice's missing cells), not a wall, a step too high, furniture or a drop.
     std::vector<uint8_t> gapSide;
     // filled by computeClearance
     std::vector<float> clearance; ///< m; 0 on blocked spans; to obstacles and to the edges of the walk spans
