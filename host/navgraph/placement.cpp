@@ -240,7 +240,7 @@ Walk walkSegment(const LayerField& f, const BarrierSet& bars, const std::vector<
 std::vector<NavEdge> buildEdges(Context& ctx, const NavGraphConfig& cfg, const LayerField& f,
                                 const std::vector<NavNode>& nodes, const std::vector<uint32_t>& nodeSpan,
                                 const BarrierSet& bars) {
-    // 1. Candidate pairs: cylinders that overlap horizontally and vertically (bases within one step height). A bucket
+    // 1. Candidate pairs: cylinders that overlap horizontally and vertically (bases within 1.5 step heights). A bucket
     //    grid finds them; each pair is tested once, in the bucket holding the lower corner of their boxes' overlap.
     const float B = 1.0f;
     glm::vec2 lo(std::numeric_limits<float>::max()), hi(std::numeric_limits<float>::lowest());
@@ -274,7 +274,10 @@ std::vector<NavEdge> buildEdges(Context& ctx, const NavGraphConfig& cfg, const L
                     for (int x = x0; x <= x1; ++x) items[fill[size_t(y) * size_t(bx) + size_t(x)]++] = i;
             }
         }
-        const float h = float(cfg.stepHeight);
+        // Bases within a step, widened by the half-step band each node claims (placeNodes): a node may stand on a
+        // column that straddles a riser, whose span lies between the two treads, and own the tread beside it; the
+        // walk below still takes every link within a step.
+        const float h = float(1.5 * cfg.stepHeight);
         for (int y = 0; y < by; ++y) {
             for (int x = 0; x < bx; ++x) {
                 const size_t bk = size_t(y) * size_t(bx) + size_t(x);
