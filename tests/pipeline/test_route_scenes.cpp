@@ -184,3 +184,52 @@ INSTANTIATE_TEST_SUITE_P(Presets, RouteAtDefaultDensity, ::testing::Values("ramp
     std::replace(s.begin(), s.end(), '-', '_');
     return s;
 });
+
+namespace {
+class RouteOnOfficeSmallScan : public ::testing::TestWithParam<size_t> {};
+} // namespace
+
+// The office scanned coarsely, with the voxel the model picks from the scan's spacing (0.091 m at 400 k points,
+// 0.077 m at 600 k, 0.05 m at 1.5 M): every pair gets the truth's answer for an adult and a wheelchair user. These are
+// the densities where unseen floor used to read as obstacles: the last tread before the landing, in the blind cone
+// of the scanner standing on it (its sides a few millimetres apart, parted by the normals' noise); a tread filled at
+// the landing scanner's floor height under the next tread up, its riser then a wall across the flight; and the
+// mezzanine's unseen floor beside room D's floor and ceiling seen below it, taken for the edge of a drop (phantom
+// passages of 0.1-0.45 m on the landing and the mezzanine). The store stays closed, the stairs stay out of a
+// wheelchair's reach.
+TEST_P(RouteOnOfficeSmallScan, StairPairsConnectAndEveryPairGetsTheTruthsAnswer) {
+    Context ctx;
+    auto scene = scenes::loadPreset(ctx, "office-small");
+    ASSERT_TRUE(scene.ok()) << scene.error().message;
+    scenes::ScanConfig scfg;
+    scfg.targetPoints = GetParam();
+    auto scan = scenes::scanScene(ctx, scfg, *scene);
+    ASSERT_TRUE(scan.ok()) << scan.error().message;
+    ModelConfig mc;
+    mc.device = Device::Cpu;
+    auto built = buildEnvironmentModel(ctx, mc, scan->cloud);
+    ASSERT_TRUE(built.ok()) << built.error().message;
+    auto graph = buildNavGraph(ctx, NavGraphConfig{}, built->model);
+    ASSERT_TRUE(graph.ok()) << graph.error().message;
+    RoutePlanner planner(built->model, *graph);
+    size_t stairPairs = 0;
+    for (const std::string profile : {"adult", "wheelchair"}) {
+        for (const auto& pair : scene->truth.pairs) {
+            const RouteQuery q = queryFor(pair, built->model.origin, profile);
+            const scenes::Reachability truth = scenes::reachableFor(pair, limitsOf(q.profile));
+            auto r = planner.plan(ctx, RouteConfig{}, q);
+            ASSERT_TRUE(r.ok()) << pair.name << " (" << profile << "): " << r.error().message;
+            EXPECT_EQ(r->reachable, truth.reachable)
+                << scan->cloud.size() << " points, voxel " << built->model.voxelSize << " m: " << pair.name << " ("
+                << profile << "): truth says '" << truth.reason << "', route says '" << r->reason << "'";
+            const bool stairs =
+                std::any_of(pair.routes.begin(), pair.routes.end(), [](const auto& n) { return n.stairs; });
+            stairPairs += profile == "adult" && pair.reachable && stairs;
+        }
+    }
+    EXPECT_GE(stairPairs, 2u) << "the office's truth has lost its stair pairs";
+}
+
+INSTANTIATE_TEST_SUITE_P(Points, RouteOnOfficeSmallScan,
+                         ::testing::Values(size_t(400000), size_t(600000), size_t(1500000)),
+                         [](const auto& p) { return std::to_string(p.param); });
