@@ -231,5 +231,5 @@ TEST_P(RouteOnOfficeSmallScan, StairPairsConnectAndEveryPairGetsTheTruthsAnswer)
 }
 
 INSTANTIATE_TEST_SUITE_P(Points, RouteOnOfficeSmallScan,
-                         ::testing::Values(size_t(400000), size_t(600000), size_t(1500000)),
+                         ::testing::Values(size_t(400000), size_t(600000), size_t(1500000), size_t(2000000)),
                          [](const auto& p) { return std::to_string(p.param); });
