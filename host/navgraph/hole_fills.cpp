@@ -273,11 +273,11 @@ void fillColumn(const FillGrid& g, size_t c, float body, std::vector<Fill>& out,
         // Not over a surface seen or filled less than a body height below (a tread filled along its width).
         const bool filledBelow = std::any_of(out.begin(), out.end(),
                                              [&](const Fill& f) { return f.z < zf - g.mergeTol && f.z > zf - body; });
-        // Nor under a surface seen or filled less than a step above: that is a tread or a step beside the floor (the
-        // floor picked for a scanner on a landing is a tread where its blind cone hides the landing), not a hole in it.
-        auto stepAbove = [&](float z) { return z > zf + g.mergeTol && z <= zf + g.step; };
-        const bool underStep = std::any_of(raw.z.begin() + raw.start[c], raw.z.begin() + raw.start[c + 1], stepAbove) ||
-                               std::any_of(out.begin(), out.end(), [&](const Fill& f) { return stepAbove(f.z); });
+        // Nor under a walk surface seen a riser to a step above: that is a tread beside the floor (the floor picked
+        // for a scanner on a landing is a tread where its blind cone hides the landing), not a hole in it. (Seen, not
+        // filled: a tread filled across its width is judged by filledBelow.)
+        auto stepAbove = [&](float z) { return z >= zf + g.riserMin && z <= zf + g.step; };
+        const bool underStep = std::any_of(raw.z.begin() + raw.start[c], raw.z.begin() + raw.start[c + 1], stepAbove);
         if (enclosed && !filledBelow && !underStep && !seenThrough(zf, body)) out.push_back({zf, glm::vec2(0.f), -1});
     }
     std::sort(out.begin(), out.end(), [](const Fill& p, const Fill& q) { return p.z < q.z; });
