@@ -5,6 +5,7 @@
 #include "synthetic_model.h"
 
 #include "builtin_gait.h"
+#include "walk/legs.h"
 #include "walk/walk.h"
 
 #include <gtest/gtest.h>
@@ -185,4 +186,32 @@ TEST(WalkRamps, LegsShiftAsInclineAndDeclineWalkingDo) {
         EXPECT_GE(onRamp - level, c.minDeg) << c.what;
         EXPECT_LE(onRamp - level, c.maxDeg) << c.what;
     }
+}
+
+// A foot planted on a coarse model's ramp (5 cm voxels, a sparse scan's) with its heel a few millimetres above the
+// slope and its toe tip down a 1:6 ramp, between four walk points 3.5 cm away: the tip rests on the slope, not at the
+// heel's height. No walk point lies within the 3 cm under the tip, and those beyond lie 4.7 cm below the heel;
+// planted at the heel's height, the tip carried the stance foot and the body 5 cm above the ramp (the ramps scene at
+// 2M points, the step after the 1:6 ramp's head going down: float 87 mm).
+TEST(WalkRamps, AFootPlantedDownASparseRampRestsOnTheSlope) {
+    testsupport::SyntheticModel m(0.05);
+    m.rampX(0.0, 0.0, 3.0, 1.0, 0.0, 0.5, 1);
+    auto grid = WalkPointGrid::build(m.build());
+    ASSERT_TRUE(grid) << grid.error().message;
+    const WalkPointQuery q(*grid);
+    walkdetail::FootGeometry g;
+    g.offset[walkdetail::HEEL] = {0.0, 0.0}, g.offset[walkdetail::BALL] = {0.19, 0.0};
+    g.offset[walkdetail::TIP] = {0.255, 0.0};
+    auto slope = [](double x) { return x / 6.0; };
+    // Facing -x (down the ramp): the tip at (2.0, 0.5), a corner of four voxels.
+    const glm::dvec3 heel(2.255, 0.5, slope(2.255) + 0.005);
+    const auto foot = walkdetail::plantFoot({heel, heel, heel}, PI, walkdetail::HEEL, Side::Left, g, &q);
+    EXPECT_NEAR(foot.sole[walkdetail::HEEL].z, heel.z, 1e-12);
+    EXPECT_NEAR(foot.sole[walkdetail::TIP].x, 2.0, 1e-9);
+    EXPECT_NEAR(foot.sole[walkdetail::TIP].z, slope(2.0), 0.002);
+    EXPECT_NEAR(foot.sole[walkdetail::BALL].z, slope(2.065), 0.005);
+    // Up the ramp the same: the tip 4.3 cm above the heel.
+    const glm::dvec3 low(1.745, 0.5, slope(1.745) + 0.005);
+    const auto up = walkdetail::plantFoot({low, low, low}, 0.0, walkdetail::HEEL, Side::Left, g, &q);
+    EXPECT_NEAR(up.sole[walkdetail::TIP].z, slope(2.0), 0.002);
 }
