@@ -134,17 +134,19 @@ PlantedFoot plantFoot(const std::array<glm::dvec3, 3>& sole, double yaw, int fix
             p.z = sole[size_t(fixedPoint)].z;
             if (ground) {
                 // The highest walk point within 3 cm and 5 cm of the fixed point's height; where there is none, the
-                // local surface (a slope's plane) within a voxel, at most 5 cm (a coarse model's points lie up to
-                // two voxels apart), and within what a walk surface up to 20° (a ramp) drops or rises over the distance
-                // from the fixed point, with a centimetre for noise. On a 1:6 ramp the toe tip lies 4.4 cm below the
-                // heel and a heel resting a few millimetres high put the points under it outside ±5 cm; planted at the
-                // heel's height, the tip then carried the foot and the body 5 cm above the ramp (the ramps scene
-                // at 2M points, voxel 3.2 cm: the step after the 1:6 ramp's head going down).
+                // local surface (a slope's plane) where a walk point lies within 5 cm (a coarse model's points lie
+                // up to two voxels apart) and within what a walk surface up to 20° (a ramp) drops or rises over the
+                // distance from the fixed point, with a centimetre for noise. On a 1:6 ramp the toe tip lies 4.4 cm
+                // below the heel and a heel resting a few millimetres high put the points under it outside ±5 cm;
+                // planted at the heel's height, the tip then carried the foot and the body 5 cm above the ramp (the
+                // ramps scene at 2M points, voxel 3.2 cm: the step after the 1:6 ramp's head going down), and on the
+                // 1:12 ramp a tip 2 cm high where no point lay within a voxel of it left the next heel 13.5 mm above
+                // its footprint. A voxel's reach (the default scan's 9 cm) took points too far away: 19.5 mm deep.
                 auto h = ground->surfaceHeight(p, 0.03, 0.05, 0.05);
                 if (!h) {
                     const double band =
                         std::max(0.05, 0.36397 * glm::length(glm::dvec2(p - sole[size_t(fixedPoint)])) + 0.01);
-                    h = ground->localSurfaceHeight(p, std::clamp(ground->grid().voxelSize(), 0.03, 0.05), band, band);
+                    h = ground->localSurfaceHeight(p, 0.05, band, band);
                     // Within a centimetre of the fixed point's height (a level floor with a gap in its points) the
                     // foot lies level at that height, as it did before.
                     if (h && std::abs(*h - p.z) < 0.01) h.reset();

@@ -99,8 +99,8 @@ struct PlantedFoot {
 };
 /// The foot laid flat around sole point `fixedPoint` (kept where it is), the
 /// others on the walk points beneath: the highest within 3 cm horizontally and 5 cm of the fixed point's height, else
-/// the local surface within a voxel (3 to 5 cm) and the height a 20° walk surface spans over the distance from the
-/// fixed point plus 1 cm (or at the fixed point's height where there are none).
+/// the local surface where a walk point lies within 5 cm, within the height a 20° walk surface spans over the distance
+/// from the fixed point plus 1 cm (or at the fixed point's height where there are none).
 PlantedFoot plantFoot(const std::array<glm::dvec3, 3>& sole, double yaw, int fixedPoint, Side side,
                       const FootGeometry& g, const WalkPointQuery* ground);
 

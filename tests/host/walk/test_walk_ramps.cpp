@@ -215,3 +215,32 @@ TEST(WalkRamps, AFootPlantedDownASparseRampRestsOnTheSlope) {
     const auto up = walkdetail::plantFoot({low, low, low}, 0.0, walkdetail::HEEL, Side::Left, g, &q);
     EXPECT_NEAR(up.sole[walkdetail::TIP].z, slope(2.0), 0.002);
 }
+
+// Up a 1:12 ramp scanned on a 3.2 cm grid with a gap of 4 cm about the toe tip (a scan shadow, a sparse line): the
+// tip rests on the slope 2 cm above the heel, not at the heel's height. Planted there, it left the next heel 13.5 mm
+// above its footprint on the ramps scene at 2M points.
+TEST(WalkRamps, AFootPlantedOverAGapInARampRestsOnTheSlope) {
+    testsupport::SyntheticModel s(0.032);
+    s.rampX(0.0, 0.0, 6.0, 1.0, 0.0, 0.5, 1);
+    EnvironmentModel m = s.build();
+    const glm::dvec2 tip(2.0, 0.5);
+    EnvironmentModel gap = m;
+    gap.points.clear(), gap.normals.clear(), gap.isWalk.clear(), gap.surfaceId.clear();
+    for (size_t i = 0; i < m.points.size(); ++i) {
+        if (glm::length(glm::dvec2(m.points[i].x, m.points[i].y) - tip) < 0.04) continue;
+        gap.points.push_back(m.points[i]), gap.normals.push_back(m.normals[i]);
+        gap.isWalk.push_back(m.isWalk[i]), gap.surfaceId.push_back(m.surfaceId[i]);
+    }
+    ASSERT_LT(gap.points.size(), m.points.size());
+    auto grid = WalkPointGrid::build(gap);
+    ASSERT_TRUE(grid) << grid.error().message;
+    const WalkPointQuery q(*grid);
+    walkdetail::FootGeometry g;
+    g.offset[walkdetail::HEEL] = {0.0, 0.0}, g.offset[walkdetail::BALL] = {0.19, 0.0};
+    g.offset[walkdetail::TIP] = {0.255, 0.0};
+    auto slope = [](double x) { return x / 12.0; };
+    const glm::dvec3 heel(tip.x - 0.255, tip.y, slope(tip.x - 0.255));
+    const auto foot = walkdetail::plantFoot({heel, heel, heel}, 0.0, walkdetail::HEEL, Side::Left, g, &q);
+    EXPECT_NEAR(foot.sole[walkdetail::TIP].x, tip.x, 1e-9);
+    EXPECT_NEAR(foot.sole[walkdetail::TIP].z, slope(tip.x), 0.002);
+}
