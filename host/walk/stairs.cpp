@@ -4,6 +4,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <glm/mat3x3.hpp>
+#include <glm/matrix.hpp>
 
 namespace host::walkdetail {
 
@@ -15,12 +17,24 @@ void translatePose(DhmPose& p, const glm::dvec3& d) {
     for (auto& x : p.position) x += d;
 }
 
+// The first step of a secant solve from x0: by a slope the last solve found where there is one (the tilt and roll of
+// the next frame's foot change with their angle nearly as in the last), else a 0.05 rad probe.
+double firstSecantStep(double x0, double f0, const double* slope) {
+    return slope && std::abs(*slope) > 1e-9 ? x0 - f0 / *slope : x0 + 0.05;
+}
+
+// Keeps the slope of the last secant step, where it is one.
+void keepSlope(double* slope, double x0, double f0, double x1, double f1) {
+    if (slope && std::abs(x1 - x0) > 1e-12 && std::abs(f1 - f0) > 1e-12) *slope = (f1 - f0) / (x1 - x0);
+}
+
 } // namespace
 
 // The stance ankle's dorsiflexion that lays the foot flat (the heel and the lower of the forefoot points that rest on
 // the tread at one height; both forefoot points where neither rests), by secant steps on the leg's own kinematics; the
-// pose is updated to it.
-void Walker::flattenFoot(DhmPosture& q, Side side, DhmPose& pose, const std::array<bool, 3>& rests) const {
+// pose is updated to it. `slope`, where given, starts the steps and receives their last slope.
+void Walker::flattenFoot(DhmPosture& q, Side side, DhmPose& pose, const std::array<bool, 3>& rests,
+                         double* slope) const {
     const int a = dof(DhmDof::AnkleLDorsiflexion, side);
     const bool any = rests[BALL] || rests[TIP];
     auto tilt = [&](double v) {
@@ -33,17 +47,19 @@ void Walker::flattenFoot(DhmPosture& q, Side side, DhmPose& pose, const std::arr
         return fore - s[HEEL].z;
     };
     double x0 = q[size_t(a)], f0 = tilt(x0);
-    double x1 = x0 + 0.05, f1 = tilt(x1);
+    if (std::abs(f0) <= 1e-6) return;
+    double x1 = std::clamp(firstSecantStep(x0, f0, slope), -1.2, 1.2), f1 = tilt(x1);
     for (int it = 0; it < 6 && std::abs(f1) > 1e-6; ++it) {
         if (std::abs(f1 - f0) < 1e-12) break;
         const double x2 = std::clamp(x1 - f1 * (x1 - x0) / (f1 - f0), -1.2, 1.2);
         x0 = x1, f0 = f1, x1 = x2, f1 = tilt(x1);
     }
+    keepSlope(slope, x0, f0, x1, f1);
 }
 
 // The stance ankle's inversion that levels the foot across (its frame's left axis horizontal), by secant steps; the
-// pose is updated to it.
-void Walker::levelFootRoll(DhmPosture& q, Side side, DhmPose& pose) const {
+// pose is updated to it. `slope` as in flattenFoot.
+void Walker::levelFootRoll(DhmPosture& q, Side side, DhmPose& pose, double* slope) const {
     const int a = dof(DhmDof::AnkleLInversion, side);
     auto roll = [&](double v) {
         q[size_t(a)] = v;
@@ -51,19 +67,112 @@ void Walker::levelFootRoll(DhmPosture& q, Side side, DhmPose& pose) const {
         return (pose.rotation[size_t(pt(DhmPoint::AnkleL, side))] * glm::dvec3(0, 1, 0)).z;
     };
     double x0 = q[size_t(a)], f0 = roll(x0);
-    double x1 = x0 + 0.05, f1 = roll(x1);
+    if (std::abs(f0) <= 1e-6) return;
+    double x1 = m_ref.clampToRange(a, firstSecantStep(x0, f0, slope)), f1 = roll(x1);
     for (int it = 0; it < 6 && std::abs(f1) > 1e-6; ++it) {
         if (std::abs(f1 - f0) < 1e-12) break;
         const double x2 = m_ref.clampToRange(a, x1 - f1 * (x1 - x0) / (f1 - f0));
         x0 = x1, f0 = f1, x1 = x2, f1 = roll(x1);
     }
+    keepSlope(slope, x0, f0, x1, f1);
+}
+
+// The stance ankle's flat dorsiflexion, its inversion and the hip's rotation together, by Newton steps on the three
+// conditions stairStance's rounds hold one at a time: the foot flat at the flat ankle (its tilt, metres), level across
+// and at its yaw at the ankle blended by w (its left axis's rise and the yaw's error). The Jacobian comes from the
+// frame before, updated by each step (Broyden), and is measured afresh (forward differences) where there is none or
+// a step does not reduce the error. False, q and pose as they were solved, where the steps do not reach the
+// tolerance (1e-6 rad, 0.15 µm of tilt) within 8 steps or leave an angle's range: the rounds then take over.
+bool Walker::stanceNewton(DhmPosture& q, Side stance, const StairFoot& foot, double w, StanceWarm& warm,
+                          DhmPose& pose) const {
+    const int a = dof(DhmDof::AnkleLDorsiflexion, stance);
+    const int inv = dof(DhmDof::AnkleLInversion, stance), rot = dof(DhmDof::HipLRotation, stance);
+    const bool any = foot.rests[BALL] || foot.rests[TIP];
+    auto tilt = [&]() {
+        const auto s = solePoints(pose, stance, m_geo);
+        double fore = 1e300;
+        for (int k : {BALL, TIP})
+            if (foot.rests[size_t(k)] || !any) fore = std::min(fore, s[size_t(k)].z);
+        return fore - s[HEEL].z;
+    };
+    using V = std::array<double, 3>;
+    auto eval = [&](const V& x, V& f) {
+        q[size_t(a)] = x[0], q[size_t(inv)] = x[1], q[size_t(rot)] = x[2];
+        updateLeg(m_body, q, stance, pose);
+        f[0] = tilt();
+        if (w < 1) {
+            q[size_t(a)] = foot.ankle0 + w * (x[0] - foot.ankle0);
+            updateLeg(m_body, q, stance, pose);
+        }
+        f[1] = (pose.rotation[size_t(pt(DhmPoint::AnkleL, stance))] * glm::dvec3(0, 1, 0)).z;
+        f[2] = wrapPi(footYaw(pose, stance, m_geo) - foot.yaw);
+    };
+    // The error in radians: the tilt over the heel-to-ball length.
+    const double len = std::max(0.05, glm::length(m_geo.offset[BALL]));
+    auto norm = [&](const V& f) { return std::max({std::abs(f[0]) / len, std::abs(f[1]), std::abs(f[2])}); };
+    auto& J = warm.J;
+    V x{std::isnan(warm.flat) ? q[size_t(a)] : warm.flat, q[size_t(inv)], q[size_t(rot)]}, f{};
+    eval(x, f);
+    double e = norm(f);
+    auto measure = [&]() {
+        for (int c = 0; c < 3; ++c) {
+            V y = x, g{};
+            y[size_t(c)] += 1e-6;
+            eval(y, g);
+            for (int r = 0; r < 3; ++r) J[size_t(r)][size_t(c)] = (g[size_t(r)] - f[size_t(r)]) / 1e-6;
+        }
+        warm.haveJ = true;
+    };
+    if (!warm.haveJ) measure();
+    bool fresh = false;
+    for (int it = 0; it < 8 && e > 1e-6; ++it) {
+        const glm::dmat3 M(J[0][0], J[1][0], J[2][0], J[0][1], J[1][1], J[2][1], J[0][2], J[1][2], J[2][2]);
+        if (std::abs(glm::determinant(M)) < 1e-12) {
+            if (fresh) break;
+            measure(), fresh = true;
+            continue;
+        }
+        const glm::dvec3 dx = -(glm::inverse(M) * glm::dvec3(f[0], f[1], f[2]));
+        V y{x[0] + dx.x, x[1] + dx.y, x[2] + dx.z}, g{};
+        if (std::abs(y[0]) > 1.2 || y[1] != m_ref.clampToRange(inv, y[1])) break;
+        eval(y, g);
+        const double eg = norm(g);
+        if (eg >= e) {
+            // Not a descent: measure the Jacobian here once, else give up.
+            eval(x, f);
+            if (fresh) break;
+            measure(), fresh = true;
+            continue;
+        }
+        // Broyden's update: J += (Δf − J dx) dxᵀ / |dx|².
+        const double dd = glm::dot(dx, dx);
+        if (dd > 0) {
+            const double d[3] = {dx.x, dx.y, dx.z};
+            for (int r = 0; r < 3; ++r) {
+                double jd = 0;
+                for (int c = 0; c < 3; ++c) jd += J[size_t(r)][size_t(c)] * d[c];
+                const double u = (g[size_t(r)] - f[size_t(r)] - jd) / dd;
+                for (int c = 0; c < 3; ++c) J[size_t(r)][size_t(c)] += u * d[c];
+            }
+        }
+        x = y, f = g, e = eg, fresh = false;
+    }
+    if (e > 1e-6) {
+        warm.haveJ = false;
+        return false;
+    }
+    warm.flat = x[0];
+    return true;
 }
 
 // The stance leg of a stair step at one frame: q holds every angle but the stance ankle's, which blends from the
 // step's first frame to the flat foot by φ = 0.12 while the foot turns about its pivot sole point; the hip's rotation
-// keeps the foot's yaw and the pelvis is placed so that the pivot stays on its plant.
-DhmPose Walker::stairStance(DhmPosture& q, Side stance, const StairFoot& foot, double phi) const {
+// keeps the foot's yaw and the pelvis is placed so that the pivot stays on its plant. `warm`, where given, carries the
+// solves from the frame before: they start from its flat ankle, roll and hip rotation, and it receives this frame's.
+DhmPose Walker::stairStance(DhmPosture& q, Side stance, const StairFoot& foot, double phi, StanceWarm* warm) const {
     const int a = dof(DhmDof::AnkleLDorsiflexion, stance);
+    const int inv = dof(DhmDof::AnkleLInversion, stance), rot = dof(DhmDof::HipLRotation, stance);
+    if (warm && !std::isnan(warm->roll)) q[size_t(inv)] = warm->roll, q[size_t(rot)] = warm->rotation;
     PlantedFoot yawOnly;
     yawOnly.yaw = foot.yaw;
     for (auto& s : yawOnly.sole) s = glm::dvec3(0.0);
@@ -74,20 +183,32 @@ DhmPose Walker::stairStance(DhmPosture& q, Side stance, const StairFoot& foot, d
     // ball), so that the foot both lies flat and keeps its yaw. Two rounds left the ball up to 2.9 mm above its tread
     // in mid-stance going up.
     const double w = smoothstep(phi / 0.12);
-    double last = 1e9;
-    for (int it = 0; it < 8; ++it) {
+    // Each round's flattening starts from the flat ankle of the round (or frame) before, not from the blend.
+    double last = 1e9, flat = warm && !std::isnan(warm->flat) ? warm->flat : q[size_t(a)];
+    double* flatSlope = warm ? &warm->flatSlope : nullptr;
+    double* rollSlope = warm ? &warm->rollSlope : nullptr;
+    const DhmPosture q0 = q;
+    const bool solved = warm && w > 0 && stanceNewton(q, stance, foot, w, *warm, pose);
+    if (!solved && warm) q = q0, updateLeg(m_body, q, stance, pose);
+    for (int it = 0; it < 8 && !solved; ++it) {
         if (w > 0) {
             const double start = foot.ankle0;
-            flattenFoot(q, stance, pose, foot.rests);
-            q[size_t(a)] = start + w * (q[size_t(a)] - start);
+            q[size_t(a)] = flat;
+            flattenFoot(q, stance, pose, foot.rests, flatSlope);
+            flat = q[size_t(a)];
+            q[size_t(a)] = start + w * (flat - start);
         } else {
             q[size_t(a)] = foot.ankle0;
         }
-        levelFootRoll(q, stance, pose);
-        updateLeg(m_body, q, stance, pose);
+        // The roll's solve leaves the pose at q.
+        levelFootRoll(q, stance, pose, rollSlope);
         holdFootYaw(m_body, q, stance, foot.yaw, m_geo, pose);
         if (std::abs(q[size_t(a)] - last) < 1e-4) break;
         last = q[size_t(a)];
+    }
+    if (warm) {
+        if (w > 0 && !solved) warm->flat = flat;
+        warm->roll = q[size_t(inv)], warm->rotation = q[size_t(rot)];
     }
     const auto sole = solePoints(pose, stance, m_geo);
     // The pivot keeps its place; the lowest sole point that rests on the tread rests on the plant's height. A point
@@ -320,6 +441,7 @@ void Walker::stairStanceFrames(StairStep& S) {
     const DhmPosture& target = S.target;
     const int hipSt = S.hipSt(), kneeSt = S.kneeSt(), toeSt = dof(DhmDof::ToeLExtension, stance);
     TrailingFoot trail = trailingFoot(S);
+    StanceWarm warm; // the stance ankle's solves start where the frame before ended
     S.iTo = int(std::lround(STAIR_TOE_OFF * FRAMES_PER_STEP));
     for (int i = 1; i <= FRAMES_PER_STEP; ++i) {
         const double phi = double(i) * DPHI;
@@ -346,7 +468,7 @@ void Walker::stairStanceFrames(StairStep& S) {
         }
         for (int d : {dof(DhmDof::HipLAbduction, stance), dof(DhmDof::AnkleLInversion, stance), toeSt})
             q[size_t(d)] = qCur[size_t(d)] + w * (target[size_t(d)] - qCur[size_t(d)]);
-        DhmPose pose = stairStance(q, stance, S.sf, phi);
+        DhmPose pose = stairStance(q, stance, S.sf, phi, &warm);
         if (i <= S.iTo && !trail.released && !pinTrailingFoot(S.sw, trail, q, pose)) {
             trail.released = true;
             S.iTo = std::max(1, i - 1);
@@ -382,13 +504,16 @@ TrailingFoot Walker::trailingFoot(const StairStep& S) const {
 // a pitch counts once the leg reaches them to 0.4 mm with the foot's yaw held to 0.005 rad (where the hip's rotation
 // cannot hold it, after a turn onto a flight, the IK reached the joints with the foot rolled about the line between
 // them and its heel slid over the tread: 17.5 mm on the office-small scan).
+// Each frame's rounds start from the hip rotation the frame before was pinned with, and the toe joint's solve, which
+// moves neither ankle nor toe joint, runs only for the pitch that counts.
 bool Walker::pinTrailingFoot(Side sw, TrailingFoot& t, DhmPosture& q, DhmPose& pose) const {
-    const int toeSw = dof(DhmDof::ToeLExtension, sw);
+    const int toeSw = dof(DhmDof::ToeLExtension, sw), rotSw = dof(DhmDof::HipLRotation, sw);
     for (double pitch = t.pitch; pitch <= 0.7; pitch += 0.02) {
         const glm::dquat r = glm::angleAxis(pitch, t.axis);
         const glm::dvec3 ankle = t.toe + r * (t.ankle - t.toe);
         DhmPosture x = q;
         x[size_t(toeSw)] = t.toe0 + pitch;
+        if (!std::isnan(t.rotation)) x[size_t(rotSw)] = t.rotation;
         double off = 1;
         double yawErr = 1;
         for (int it = 0; it < 8 && (off > 0.0003 || yawErr > 1e-3); ++it) {
@@ -400,21 +525,22 @@ bool Walker::pinTrailingFoot(Side sw, TrailingFoot& t, DhmPosture& q, DhmPose& p
                            glm::length(pose.position[size_t(pt(DhmPoint::ToeL, sw))] - t.toe));
             yawErr = std::abs(wrapPi(t.yaw - footYaw(pose, sw, m_geo)));
         }
+        if (off > 0.0004 || yawErr > 0.005) continue;
         // The toe joint's extension that keeps the toe tip on its plant.
         auto tipErr = [&](double v) {
             x[size_t(toeSw)] = v;
             updateLeg(m_body, x, sw, pose);
             return solePoints(pose, sw, m_geo)[TIP].z - t.tip.z;
         };
-        double x0 = x[size_t(toeSw)], f0 = tipErr(x0), x1 = x0 + 0.05, f1 = tipErr(x1);
+        double x0 = x[size_t(toeSw)], f0 = tipErr(x0);
+        double x1 = m_ref.clampToRange(toeSw, firstSecantStep(x0, f0, &t.tipSlope)), f1 = tipErr(x1);
         for (int it = 0; it < 4 && std::abs(f1) > 1e-5 && std::abs(f1 - f0) > 1e-12; ++it) {
             const double x2 = m_ref.clampToRange(toeSw, x1 - f1 * (x1 - x0) / (f1 - f0));
             x0 = x1, f0 = f1, x1 = x2, f1 = tipErr(x1);
         }
-        if (off <= 0.0004 && yawErr <= 0.005) {
-            q = x, t.pitch = pitch;
-            return true;
-        }
+        keepSlope(&t.tipSlope, x0, f0, x1, f1);
+        q = x, t.pitch = pitch, t.rotation = x[size_t(rotSw)];
+        return true;
     }
     return false;
 }

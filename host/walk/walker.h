@@ -12,6 +12,7 @@
 #include <algorithm>
 #include <array>
 #include <ctime>
+#include <limits>
 #include <optional>
 
 namespace host::walkdetail {
@@ -68,6 +69,19 @@ struct TrailingFoot {
     glm::dvec3 ankle{0.0}, toe{0.0}, tip{0.0}, axis{0.0};
     double yaw = 0, toe0 = 0, pitch = 0;
     bool released = false;
+    // The last pinned frame's hip rotation (NaN before the first) and the toe joint's slope found there: the next
+    // frame starts from them.
+    double rotation = std::numeric_limits<double>::quiet_NaN(), tipSlope = 0;
+};
+// The stance ankle's solves carried from one stair frame to the next: the flat foot's dorsiflexion (NaN before the
+// first frame), the slopes of the tilt and roll that the secant steps found, and the converged roll and hip rotation.
+struct StanceWarm {
+    double flat = std::numeric_limits<double>::quiet_NaN(), flatSlope = 0, rollSlope = 0;
+    double roll = std::numeric_limits<double>::quiet_NaN(), rotation = 0;
+    // The Jacobian of the foot's tilt, roll and yaw error in the flat ankle, roll and hip rotation (stairStance's
+    // Newton steps), valid once `haveJ`.
+    std::array<std::array<double, 3>, 3> J{};
+    bool haveJ = false;
 };
 struct LevelClearance;
 
@@ -134,9 +148,13 @@ class Walker {
     // from the stance heel) a level footprint's toe may reach, or +inf.
     std::optional<StairPlan> planStairStep(const Polyline& path, double& levelCap);
     double arcOf(const glm::dvec3& p) const; // arc length of p on the floor line near the walk's progress
-    void flattenFoot(DhmPosture& q, Side side, DhmPose& pose, const std::array<bool, 3>& rests) const;
-    void levelFootRoll(DhmPosture& q, Side side, DhmPose& pose) const;
-    DhmPose stairStance(DhmPosture& q, Side stance, const StairFoot& foot, double phi) const;
+    void flattenFoot(DhmPosture& q, Side side, DhmPose& pose, const std::array<bool, 3>& rests,
+                     double* slope = nullptr) const;
+    void levelFootRoll(DhmPosture& q, Side side, DhmPose& pose, double* slope = nullptr) const;
+    DhmPose stairStance(DhmPosture& q, Side stance, const StairFoot& foot, double phi,
+                        StanceWarm* warm = nullptr) const;
+    bool stanceNewton(DhmPosture& q, Side stance, const StairFoot& foot, double w, StanceWarm& warm,
+                      DhmPose& pose) const;
     void flatFootJoints(Side side, const glm::dvec3& heel, double yaw, glm::dvec3& ankle, glm::dvec3& toe) const;
     double reachFoot(DhmPosture& q, Side side, const DhmPose& pelvisPose, const glm::dvec3& heel, double yaw,
                      double pitch) const;
