@@ -514,7 +514,10 @@ bool Walker::pinTrailingFoot(Side sw, TrailingFoot& t, DhmPosture& q, DhmPose& p
         DhmPosture x = q;
         x[size_t(toeSw)] = t.toe0 + pitch;
         if (!std::isnan(t.rotation)) x[size_t(rotSw)] = t.rotation;
-        double off = 1;
+        // The reach's miss hardly depends on the hip's rotation: a pitch whose leg misses by more than the 0.4 mm
+        // accepted, the same to 0.1 µm as the round before, is given up there (rounds to the eighth left it as it
+        // was).
+        double off = 1, lastOff = 1;
         double yawErr = 1;
         for (int it = 0; it < 8 && (off > 0.0003 || yawErr > 1e-3); ++it) {
             updateLeg(m_body, x, sw, pose);
@@ -524,6 +527,8 @@ bool Walker::pinTrailingFoot(Side sw, TrailingFoot& t, DhmPosture& q, DhmPose& p
             off = std::max(glm::length(pose.position[size_t(pt(DhmPoint::AnkleL, sw))] - ankle),
                            glm::length(pose.position[size_t(pt(DhmPoint::ToeL, sw))] - t.toe));
             yawErr = std::abs(wrapPi(t.yaw - footYaw(pose, sw, m_geo)));
+            if (it > 0 && off > 0.0004 + 1e-6 && std::abs(off - lastOff) < 1e-7) break;
+            lastOff = off;
         }
         if (off > 0.0004 || yawErr > 0.005) continue;
         // The toe joint's extension that keeps the toe tip on its plant.
