@@ -519,8 +519,8 @@ bool Walker::pinTrailingFoot(Side sw, TrailingFoot& t, DhmPosture& q, DhmPose& p
         // was).
         double off = 1, lastOff = 1;
         double yawErr = 1;
+        updateLeg(m_body, x, sw, pose); // each round after the first starts where the last one updated the pose
         for (int it = 0; it < 8 && (off > 0.0003 || yawErr > 1e-3); ++it) {
-            updateLeg(m_body, x, sw, pose);
             holdFootYaw(m_body, x, sw, t.yaw, m_geo, pose);
             x = dhmLegIk(m_body, x, sw, ankle, &t.toe).posture;
             updateLeg(m_body, x, sw, pose);
@@ -651,13 +651,19 @@ void Walker::stairClearance(StairStep& S) {
         return lo;
     };
     auto bump = [&](double phi) { return std::sin(PI * std::clamp((phi - S.phiOff) / (1 - S.phiOff), 0.0, 1.0)); };
+    // Each frame's lowest point, measured again only where the pass before re-solved the frame.
+    std::array<double, FRAMES_PER_STEP> lowest{};
+    std::array<bool, FRAMES_PER_STEP> stale{};
+    stale.fill(true);
     for (int pass = 0; pass < 8; ++pass) {
         std::array<double, FRAMES_PER_STEP> shortfall{};
         bool any = false;
         minClear = 1e9;
         for (int i = S.iTo + 1; i < FRAMES_PER_STEP; ++i) {
             const double phi = double(i) * DPHI;
-            const double lo = lowestOf(S.poses[size_t(i - 1)]);
+            if (stale[size_t(i - 1)]) lowest[size_t(i - 1)] = lowestOf(S.poses[size_t(i - 1)]);
+            stale[size_t(i - 1)] = false;
+            const double lo = lowest[size_t(i - 1)];
             if (lo > 1e8) continue;
             const bool mid = phi >= S.phiOff + 0.1 && phi <= 0.9;
             const double want = mid ? m_cfg.nosingClearance : 0.0;
@@ -679,6 +685,7 @@ void Walker::stairClearance(StairStep& S) {
             S.raise[size_t(i - 1)] = std::min(0.3, S.raise[size_t(i - 1)] + e);
             lift = std::max(lift, S.raise[size_t(i - 1)]);
             stairSwingFrame(S, i);
+            stale[size_t(i - 1)] = true;
         }
     }
     S.st.clearanceLift = lift;
