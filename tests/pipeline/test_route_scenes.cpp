@@ -4,6 +4,7 @@
 #include "navgraph/navgraph.h"
 #include "route/route.h"
 #include "route/search_graph.h"
+#include "scene_model.h"
 #include "scenes/scenes.h"
 
 #include <gtest/gtest.h>
@@ -29,36 +30,17 @@ const Pipeline& pipeline(const std::string& preset) {
     if (slot) return *slot;
     slot = std::make_unique<Pipeline>();
     Context ctx;
-    auto scene = scenes::loadPreset(ctx, preset);
-    if (!scene) {
-        ADD_FAILURE() << scene.error().message;
+    // Scans dense enough for 5 cm voxels everywhere on the floors (the graph's own scene tests use the same); the
+    // ramps at a grazing angle need more points than the flat presets.
+    const size_t points = preset == "office-small" ? 3000000 : preset == "ramps" ? 2000000 : 600000;
+    auto m = testsupport::sceneModel(ctx, preset, points, 0.05);
+    if (!m) {
+        ADD_FAILURE() << m.error().message;
         return *slot;
     }
-    slot->scene = std::move(*scene);
-    // Scans dense enough for 5 cm voxels everywhere on the floors (the graph's own scene tests use the same).
-    scenes::ScanConfig scfg;
-    // The ramps at a grazing angle need more points than the flat presets.
-    scfg.targetPoints = preset == "office-small" ? 3000000 : preset == "ramps" ? 2000000 : 600000;
-    auto scan = scenes::scanScene(ctx, scfg, slot->scene);
-    if (!scan) {
-        ADD_FAILURE() << scan.error().message;
-        return *slot;
-    }
-    ModelConfig mc;
-    mc.device = Device::Cpu;
-    mc.grid.voxelSize = 0.05;
-    auto built = buildEnvironmentModel(ctx, mc, scan->cloud);
-    if (!built) {
-        ADD_FAILURE() << built.error().message;
-        return *slot;
-    }
-    slot->model = std::move(built->model);
-    auto graph = buildNavGraph(ctx, NavGraphConfig{}, slot->model);
-    if (!graph) {
-        ADD_FAILURE() << graph.error().message;
-        return *slot;
-    }
-    slot->graph = std::move(*graph);
+    slot->scene = std::move(m->scene);
+    slot->model = std::move(m->model);
+    slot->graph = std::move(m->graph);
     slot->planner = std::make_unique<RoutePlanner>(slot->model, slot->graph);
     return *slot;
 }
@@ -158,24 +140,15 @@ INSTANTIATE_TEST_SUITE_P(Presets, RouteOnScene, ::testing::Values("office-small"
 // reaches is routed.
 TEST_P(RouteAtDefaultDensity, EveryReachablePairRoutesForAnAdult) {
     Context ctx;
-    auto scene = scenes::loadPreset(ctx, GetParam());
-    ASSERT_TRUE(scene.ok()) << scene.error().message;
-    auto scan = scenes::scanScene(ctx, scenes::ScanConfig{}, *scene);
-    ASSERT_TRUE(scan.ok()) << scan.error().message;
-    ModelConfig mc;
-    mc.device = Device::Cpu;
-    auto built = buildEnvironmentModel(ctx, mc, scan->cloud);
-    ASSERT_TRUE(built.ok()) << built.error().message;
-    auto graph = buildNavGraph(ctx, NavGraphConfig{}, built->model);
-    ASSERT_TRUE(graph.ok()) << graph.error().message;
-    RoutePlanner planner(built->model, *graph);
-    for (const auto& pair : scene->truth.pairs) {
+    auto m = testsupport::sceneModel(ctx, GetParam());
+    ASSERT_TRUE(m.ok()) << m.error().message;
+    RoutePlanner planner(m->model, m->graph);
+    for (const auto& pair : m->scene.truth.pairs) {
         if (!pair.reachable) continue;
-        auto r = planner.plan(ctx, RouteConfig{}, queryFor(pair, built->model.origin, "adult"));
+        auto r = planner.plan(ctx, RouteConfig{}, queryFor(pair, m->model.origin, "adult"));
         ASSERT_TRUE(r.ok()) << pair.name << ": " << r.error().message;
-        EXPECT_TRUE(r->reachable) << GetParam() << " (" << scan->cloud.size() << " points, voxel "
-                                  << built->model.voxelSize << " m from " << built->model.voxelFrom
-                                  << "): " << pair.name << ": " << r->reason;
+        EXPECT_TRUE(r->reachable) << GetParam() << " (" << m->points << " points, voxel " << m->model.voxelSize
+                                  << " m from " << m->model.voxelFrom << "): " << pair.name << ": " << r->reason;
     }
 }
 
@@ -199,29 +172,19 @@ class RouteOnOfficeSmallScan : public ::testing::TestWithParam<size_t> {};
 // wheelchair's reach.
 TEST_P(RouteOnOfficeSmallScan, StairPairsConnectAndEveryPairGetsTheTruthsAnswer) {
     Context ctx;
-    auto scene = scenes::loadPreset(ctx, "office-small");
-    ASSERT_TRUE(scene.ok()) << scene.error().message;
-    scenes::ScanConfig scfg;
-    scfg.targetPoints = GetParam();
-    auto scan = scenes::scanScene(ctx, scfg, *scene);
-    ASSERT_TRUE(scan.ok()) << scan.error().message;
-    ModelConfig mc;
-    mc.device = Device::Cpu;
-    auto built = buildEnvironmentModel(ctx, mc, scan->cloud);
-    ASSERT_TRUE(built.ok()) << built.error().message;
-    auto graph = buildNavGraph(ctx, NavGraphConfig{}, built->model);
-    ASSERT_TRUE(graph.ok()) << graph.error().message;
-    RoutePlanner planner(built->model, *graph);
+    auto m = testsupport::sceneModel(ctx, "office-small", GetParam());
+    ASSERT_TRUE(m.ok()) << m.error().message;
+    RoutePlanner planner(m->model, m->graph);
     size_t stairPairs = 0;
     for (const std::string profile : {"adult", "wheelchair"}) {
-        for (const auto& pair : scene->truth.pairs) {
-            const RouteQuery q = queryFor(pair, built->model.origin, profile);
+        for (const auto& pair : m->scene.truth.pairs) {
+            const RouteQuery q = queryFor(pair, m->model.origin, profile);
             const scenes::Reachability truth = scenes::reachableFor(pair, limitsOf(q.profile));
             auto r = planner.plan(ctx, RouteConfig{}, q);
             ASSERT_TRUE(r.ok()) << pair.name << " (" << profile << "): " << r.error().message;
             EXPECT_EQ(r->reachable, truth.reachable)
-                << scan->cloud.size() << " points, voxel " << built->model.voxelSize << " m: " << pair.name << " ("
-                << profile << "): truth says '" << truth.reason << "', route says '" << r->reason << "'";
+                << m->points << " points, voxel " << m->model.voxelSize << " m: " << pair.name << " (" << profile
+                << "): truth says '" << truth.reason << "', route says '" << r->reason << "'";
             const bool stairs =
                 std::any_of(pair.routes.begin(), pair.routes.end(), [](const auto& n) { return n.stairs; });
             stairPairs += profile == "adult" && pair.reachable && stairs;
