@@ -479,17 +479,23 @@ TEST(WalkStairs, DISABLED_ATurnOnTheTopLandingKeepsTheFeetOnTheirTreads) {
 // at the end of its stance the ankle cannot lay the foot flat: the foot rolls onto its ball on the tread, its heel
 // rising. Resting the lowest sole point on the tread, the toe tip in the air beyond the nosing, held the tip at the
 // tread's height while heel and ball rose off it (3.1 mm on every tread here, 9.6 mm on the office).
-TEST(WalkStairs, TheDescendingStanceFootStaysOnItsTread) {
-    Context ctx;
+// Going up, the stance foot lies flat on its tread through its stance while the hip's rotation holds its yaw: the
+// ankle's flattening and the yaw's hold tilt it in turn, and two rounds of them left the ball up to 2.9 mm above the
+// tread in mid-stance (every step here, 6.9 mm with the rest height on the office).
+TEST(WalkStairs, TheStanceFootStaysFlatOnItsTreadGoingDownAndUp) {
     const auto model = flight();
-    auto w = synthesiseWalk(ctx, WalkConfig{}, model, along(7.5, 0.5), builtin(), builtin().motion.body);
-    ASSERT_TRUE(w) << w.error().message;
-    EXPECT_TRUE(w->reachedGoal) << w->stopReason;
-    for (const auto& s : w->steps) {
-        // 2 mm: the synthetic treads' walk points lie on their planes exactly (the level steps here float up to
-        // 1.7 mm, their heel strike); the acceptance bound against a real scan's points is 5 mm.
-        if (s.mode != StepMode::StairsDown) continue;
-        EXPECT_LE(s.floatMm, 2.0) << "step " << s.index << "\n" << describe(*w);
+    for (const bool down : {true, false}) {
+        Context ctx;
+        auto w = synthesiseWalk(ctx, WalkConfig{}, model, down ? along(7.5, 0.5) : along(0.5, 7.5), builtin(),
+                                builtin().motion.body);
+        ASSERT_TRUE(w) << w.error().message;
+        EXPECT_TRUE(w->reachedGoal) << w->stopReason;
+        for (const auto& s : w->steps) {
+            // 2 mm: the synthetic treads' walk points lie on their planes exactly (the level steps here float up to
+            // 1.7 mm, their heel strike); the acceptance bound against a real scan's points is 5 mm.
+            if (s.mode != (down ? StepMode::StairsDown : StepMode::StairsUp)) continue;
+            EXPECT_LE(s.floatMm, 2.0) << (down ? "down" : "up") << ", step " << s.index << "\n" << describe(*w);
+        }
     }
 }
 
@@ -520,22 +526,6 @@ TEST(WalkStairs, TheTrailingFootKeepsItsPlaceThroughDoubleSupport) {
         EXPECT_LE(worst, 0.5) << (down ? "down" : "up") << ": the toe joint moved " << worst << " mm in step "
                               << worstStep << "\n"
                               << describe(*w);
-    }
-}
-
-// Going up, the stance foot lies flat on its tread through its stance while the hip's rotation holds its yaw: the
-// ankle's flattening and the yaw's hold tilt it in turn, and two rounds of them left the ball up to 2.9 mm above the
-// tread in mid-stance (every step here, 6.9 mm with the rest height on the office).
-TEST(WalkStairs, TheClimbingStanceFootLiesFlatOnItsTread) {
-    Context ctx;
-    const auto model = flight();
-    auto w = synthesiseWalk(ctx, WalkConfig{}, model, along(0.5, 7.5), builtin(), builtin().motion.body);
-    ASSERT_TRUE(w) << w.error().message;
-    EXPECT_TRUE(w->reachedGoal) << w->stopReason;
-    for (const auto& s : w->steps) {
-        // 2 mm, as going down: the synthetic treads' walk points lie on their planes exactly.
-        if (s.mode != StepMode::StairsUp) continue;
-        EXPECT_LE(s.floatMm, 2.0) << "step " << s.index << "\n" << describe(*w);
     }
 }
 
