@@ -610,28 +610,10 @@ TEST(WalkLevel, AHeelLandsNoDeeperThanHalfThePenetrationBoundBelowThePointsBesid
 // 21°). A pitch of the trailing foot counts only with its yaw held; otherwise its heel rises further, or it leaves
 // its tread.
 TEST(WalkStairs, TheTrailingFootKeepsItsYawWhenTheWalkTurnsOntoTheFlight) {
-    const auto model = flight();
-    const double top = X0 + (RISERS - 1) * TREAD;
     double worst = 0;
     std::string at;
-    for (const auto& [cx, r] : std::vector<std::pair<double, double>>{
-             {0.3, 0.2}, {0.35, 0.3}, {0.5, 0.3}, {0.7, 0.2}, {0.95, 0.3}, {1.0, 0.2}}) {
-        Trajectory t;
-        auto add = [&](double x, double y) {
-            const glm::dvec3 f(x, y, groundAt(x));
-            t.floor.push_back(f);
-            t.points.push_back(f + glm::dvec3(0, 0, 0.95));
-        };
-        const double xc = top + cx, y0 = 0.8 - r;
-        for (double y = -0.6; y < y0; y += 0.05) add(xc, y);
-        for (int k = 0; k <= 10; ++k) {
-            const double a = 0.5 * 3.14159265358979 * k / 10.0;
-            add(xc - r + r * std::cos(a), y0 + r * std::sin(a));
-        }
-        for (double x = xc - r - 0.05; x >= 0.5; x -= 0.05) add(x, 0.8);
-        Context ctx;
-        auto w = synthesiseWalk(ctx, WalkConfig{}, model, t, builtin(), builtin().motion.body);
-        ASSERT_TRUE(w) << w.error().message;
+    for (const auto& [xc, r, walk] : landingTurns()) {
+        const WalkResult* w = &walk;
         for (const auto& s : w->steps) {
             if (s.mode == StepMode::Level) continue;
             // The trailing foot's roll: the rise of its segment's left axis, from the step's first frame through
