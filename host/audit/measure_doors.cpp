@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <numeric>
 
 namespace host::audit_detail {
@@ -135,6 +136,66 @@ double kth(std::vector<double> v, size_t k, bool largest) {
     return v[k];
 }
 
+/// Where one jamb's face lies along the opening's axis `u` (t from `c`), from the solid points `idx` on that side
+/// (`left`: the opening lies toward +t). A voxel centroid on the jamb's face lies on the face: with three such points
+/// (normal within 37 degrees of the axis) a voxel of the innermost, the face is the third innermost point, as
+/// before. A jamb the scan did not see (its face turned away from every station) has none; the innermost points are
+/// then the centroids of the wall faces' last voxels, which lie half the face's run within that voxel short of its
+/// end: a jamb read up to half a voxel into the wall, so a width up to a voxel too wide. Where the voxel grid is
+/// aligned with the opening (within 3 degrees), the end is read back from each such centroid: the face covers its
+/// voxel from the side away from the opening to the end, so the end lies at twice the centroid less that side (at
+/// most the voxel's other side); the median over the innermost voxel column holding three of them.
+double jambFace(const EnvironmentModel& model, glm::dvec2 c, glm::dvec2 u, const std::vector<uint32_t>& idx,
+                bool left) {
+    std::vector<double> t;
+    t.reserve(idx.size());
+    for (uint32_t i : idx) t.push_back(glm::dot(glm::dvec2(model.points[i].x, model.points[i].y) - c, u));
+    const double raw = kth(t, 2, left);
+    const int axis = std::abs(u.x) >= std::abs(u.y) ? 0 : 1;
+    const double h = model.voxelSize;
+    if (model.normals.size() != model.size() || model.voxels.size() != model.size() || !(h > 0) ||
+        std::abs(u[axis]) < std::cos(3.0 * 3.14159265358979323846 / 180.0))
+        return raw;
+    size_t onFace = 0;
+    for (size_t k = 0; k < idx.size(); ++k) {
+        const glm::vec3 n = model.normals[idx[k]];
+        if (std::abs(t[k] - raw) <= h && std::abs(glm::dot(glm::dvec2(n.x, n.y), u)) > 0.8) ++onFace;
+    }
+    if (onFace >= 3) return raw;
+    const double sign = u[axis] > 0 ? 1.0 : -1.0;
+    const double g = model.gridOrigin[axis] - model.origin[axis];
+    std::map<int, std::vector<double>> byColumn; // voxel index along the axis -> the face's end read from each point
+    for (size_t k = 0; k < idx.size(); ++k) {
+        const uint32_t i = idx[k];
+        const glm::vec3 n = model.normals[i];
+        if (std::abs(double(n.z)) > 0.3 || std::abs(glm::dot(glm::dvec2(n.x, n.y), u)) > 0.3)
+            continue; // not a wall face
+        const int vi = model.voxels[i][axis];
+        const double lo = g + double(vi) * h, pa = double(model.points[i][axis]);
+        if (pa < lo - 1e-4 || pa > lo + h + 1e-4) return raw; // the voxels are not where the grid says
+        const double tLo = t[k] + sign * (lo - pa), tHi = t[k] + sign * (lo + h - pa);
+        const double nearSide = left ? std::max(tLo, tHi) : std::min(tLo, tHi);
+        const double farSide = left ? std::min(tLo, tHi) : std::max(tLo, tHi);
+        const double end = 2.0 * t[k] - farSide;
+        byColumn[vi].push_back(left ? std::clamp(end, t[k], nearSide) : std::clamp(end, nearSide, t[k]));
+    }
+    // The innermost column: toward +t on the left side, so the largest index where the axis points along +t.
+    const bool largestIndex = (sign > 0) == left;
+    const std::vector<double>* column = nullptr;
+    if (largestIndex) {
+        for (auto it = byColumn.rbegin(); it != byColumn.rend() && !column; ++it)
+            if (it->second.size() >= 3) column = &it->second;
+    } else {
+        for (auto it = byColumn.begin(); it != byColumn.end() && !column; ++it)
+            if (it->second.size() >= 3) column = &it->second;
+    }
+    if (!column) return raw;
+    std::vector<double> ends = *column;
+    std::nth_element(ends.begin(), ends.begin() + long(ends.size() / 2), ends.end());
+    const double end = ends[ends.size() / 2];
+    return left ? std::max(raw, end) : std::min(raw, end);
+}
+
 /// The opening of one strip of lintel cells, or a width of 0 when it has no jambs at both ends.
 Opening measureOpening(const AuditConfig& cfg, const EnvironmentModel& model, const PlanGrid& grid,
                        const std::vector<glm::dvec2>& cells, double floorZ) {
@@ -159,6 +220,7 @@ Opening measureOpening(const AuditConfig& cfg, const EnvironmentModel& model, co
     if (o.depth > 0.6 || half < 0.2 || half > 1.5) return o;
     // Jamb faces: the solid points beside the strip, between knee and lintel height, in the wall's depth.
     std::vector<double> left, right;
+    std::vector<uint32_t> leftIdx, rightIdx;
     const double reach = half + 0.4;
     grid.forNear(c, reach + 0.1, [&](uint32_t i) {
         const glm::dvec3 p(model.points[i]);
@@ -168,6 +230,7 @@ Opening measureOpening(const AuditConfig& cfg, const EnvironmentModel& model, co
         const double t = glm::dot(d, u);
         if (std::abs(t) > reach) return;
         (t < 0 ? left : right).push_back(t);
+        (t < 0 ? leftIdx : rightIdx).push_back(i);
     });
     if (left.size() < 3 || right.size() < 3) return o;
     // A lintel has open space on both sides of the wall: a ceiling in the lintel band (a low room, a platform under
@@ -198,7 +261,7 @@ Opening measureOpening(const AuditConfig& cfg, const EnvironmentModel& model, co
         });
         if (!floor) return o;
     }
-    const double a = kth(left, 2, true), b = kth(right, 2, false);
+    const double a = jambFace(model, c, u, leftIdx, true), b = jambFace(model, c, u, rightIdx, false);
     o.width = b - a;
     // The lintel's underside: the second lowest point between the jambs, half a plan cell clear of each (a stray
     // point below it is left out). The jambs' faces rise into the lintel band up to the underside and lie lower, so
