@@ -257,6 +257,33 @@ std::vector<Stair> findStairs(const AuditConfig& cfg, const EnvironmentModel& mo
             t0 = std::min(t0, glm::dot(q, st.axis) - r), t1 = std::max(t1, glm::dot(q, st.axis) + r);
             s0 = std::min(s0, glm::dot(q, perp) - 0.5), s1 = std::max(s1, glm::dot(q, perp) + 0.5);
         }
+        glm::dvec2 riserAxis = st.axis;
+        // The risers' direction from their faces where twenty points or more see them: the node heights' gradient
+        // (the axis) leans a few degrees off (the nodes lie unevenly across the flight), and a riser's position read
+        // along a leaning axis moves with where across the flight its points lie (office-small at 3 M points: 5
+        // degrees spread each riser's points over 13 cm and read treads 8 and 9 0.258 and 0.332 m of 0.28). The
+        // levels and the box stay on the axis; each riser is placed where its plane crosses the box's middle line.
+        if (model.normals.size() == model.size()) {
+            glm::dvec2 facing(0);
+            size_t count = 0;
+            grid.forNear(c + st.axis * (0.5 * (t0 + t1)) + perp * (0.5 * (s0 + s1)), 0.5 * std::max(t1 - t0, s1 - s0),
+                         [&](uint32_t i) {
+                             const glm::dvec3 p(model.points[i]);
+                             const glm::vec3 n = model.normals[i];
+                             if (model.isWalk[i] || p.z < zLo - 0.3 || p.z > zHi + 0.3 || std::abs(double(n.z)) > 0.3)
+                                 return;
+                             const glm::dvec2 q = glm::dvec2(p.x, p.y) - c, m(n.x, n.y);
+                             const double t = glm::dot(q, st.axis), s = glm::dot(q, perp), l = glm::length(m);
+                             if (t < t0 || t > t1 || s < s0 || s > s1 || l < 1e-6) return;
+                             if (glm::dot(m, st.axis) > -0.9 * l) return; // facing down the flight within 25 degrees
+                             facing -= m / l, ++count;
+                         });
+            // Within 10 degrees of the gradient: more is a wall across the flight's box, not its risers.
+            if (count >= 20 && glm::length(facing) > 1e-9 &&
+                glm::dot(glm::normalize(facing), st.axis) > std::cos(10.0 * 3.14159265358979323846 / 180.0)) {
+                riserAxis = glm::normalize(facing);
+            }
+        }
         // 3. The walk points in the flight's box, by height: each tread, landing and floor is one level.
         std::vector<std::pair<double, uint32_t>> zs;
         const double reach = std::max(t1 - t0, s1 - s0);
@@ -317,9 +344,14 @@ std::vector<Stair> findStairs(const AuditConfig& cfg, const EnvironmentModel& mo
             // A riser faces down the flight and stands where the level above it begins (a wall across the flight
             // at that height, a bulkhead, is elsewhere).
             if (along > -0.7 || !(std::abs(t - frontEdge[k + 1]) <= 0.1)) return;
-            riser[k].push_back(t);
+            riser[k].push_back(glm::dot(q, riserAxis));
         });
-        for (auto& r : riser) st.riserPos.push_back(r.size() >= 2 ? median(r) : std::nan(""));
+        // Each riser's plane (across riserAxis) where it crosses the flight's middle line, along the axis.
+        const double sMidLine = 0.5 * (s0 + s1);
+        for (auto& r : riser)
+            st.riserPos.push_back(r.size() >= 2 ? (median(r) - sMidLine * glm::dot(perp, riserAxis)) /
+                                                      glm::dot(st.axis, riserAxis)
+                                                : std::nan(""));
         // 5. Open risers: per riser, the vertical gaps between the points in its plane (a closed riser's face is
         //    sampled every voxel or so), and the points seen through it below the upper tread.
         const double v = std::max(model.voxelSize, 0.02), sMid = 0.5 * (s0 + s1), sHalf = 0.25 * (s1 - s0);
