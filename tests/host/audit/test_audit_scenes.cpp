@@ -181,6 +181,21 @@ TEST(AuditScenes, OfficeSmallStairsDoorsAndThresholds) {
     EXPECT_TRUE(findingsOf(p, host::FindingKind::RampSlope).empty());
 }
 
+/// #19's own items (doors and the passage, thresholds and the cable, risers and treads) hold at other densities than
+/// the test above's: the same building scanned at 2 and 3 million points. Before, a jamb the scan did not see read
+/// up to half a voxel into the wall (the wall faces' last voxel centroids) and each riser was read along the node
+/// heights' gradient, a few degrees off the flight (at 3 M points treads 8 and 9 read 0.258 and 0.332 m of 0.28).
+/// Corridor widths and turning spaces still move by 2-4 cm with the sampling (docs/design/audit.md).
+TEST(AuditScenes, OfficeSmallAcceptanceAtTwoMoreDensities) {
+    for (size_t points : {size_t(2000000), size_t(3000000)}) {
+        SCOPED_TRACE("office-small at " + std::to_string(points) + " points");
+        const auto& p = pipeline("office-small", points);
+        checkDoors(p);
+        checkBarriers(p);
+        checkStairs(p);
+    }
+}
+
 /// The wheelchair reachability the audit reports agrees with the truth's known routes under the same limits. Two
 /// things made three pairs differ before: the goal's answer was read from the last entry of its walk surface, which
 /// may be an unreached corner of it (a 0.6 m gap behind room S's column), not the part the goal lies in; and the
