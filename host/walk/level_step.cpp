@@ -407,8 +407,13 @@ Status Walker::levelFootprint(LevelStep& s, const Polyline& path, WalkResult& ou
         const double len = along * (1.0 - 0.2 * attempt);
         glm::dvec3 centre = stanceFoot.sole[HEEL] + v * len + s.nrm * side;
         // The search looks at the height of the walked surface there (a ramp rises under it), in a window that
-        // stops short of a stair's riser (the stair steps take those).
-        centre.z = m_terrain.heightAt(arcOf(glm::dvec3(centre.x, centre.y, stanceFoot.sole[HEEL].z)));
+        // stops short of a stair's riser (the stair steps take those). Before a riser the height is the level room's:
+        // a centre beside a sharp corner of the path projects past it (the office's top landing turns 80° 27 cm
+        // before its first riser; a walker 40 cm beside the flight line searched at the first tread's height, found
+        // the tread 16 cm down and could not reach it, step after step, and the walk stalled).
+        double arcC = arcOf(glm::dvec3(centre.x, centre.y, stanceFoot.sole[HEEL].z));
+        if (std::isfinite(m_levelCap)) arcC = std::min(arcC, arcOf(stanceFoot.sole[HEEL]) + m_levelCap);
+        centre.z = m_terrain.heightAt(arcC);
         s.found = m_query.searchFootprint(centre, v, m_geo.length, footprintCfg);
         if (!s.found && walkSurfaceResumes(path, centre)) {
             // A gap in the scanned walk surface (floor hidden under furniture, a scan shadow) that the route
