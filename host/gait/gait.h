@@ -36,8 +36,8 @@ struct GaitConfig {
     /// apart on the Bandai clips), and the curves relative to them (the pelvis's rotation, the ankles' paths) carry
     /// that zigzag into every walk driven by them; on the Bandai trial pairs the DHM's stance hip rotation then
     /// differed from replaying the reference by up to 3°. Off by default for now: the stair and ramp steps were
-    /// tuned on the built-in gait's zigzag curves (with it on, a turn on a top landing lands a foot 13 cm inside a
-    /// tread, and one office route stalls at the head of its flight).
+    /// tuned on the built-in gait's zigzag curves (with it on, one office route's S-bend through a door penetrates
+    /// 6.1 mm and slips 1.8 mm, and a stair, a ramp and two level tests exceed their bounds; measurements.md).
     bool strideHeading = false;
     /// Refine each Zeni event with the foot-velocity method (O'Connor et al. 2007), searched within refineWindow
     /// seconds after a contact estimate and around a toe-off estimate.
