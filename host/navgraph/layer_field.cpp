@@ -34,6 +34,10 @@ constexpr int SIDE_SPAN = 5;
 // M: the lowest ramp side cutRampSides cuts. The walker crosses smaller steps within a level step (its risers start
 // at 5 cm), as it does a threshold; and a ramp seen in voxels is itself uneven by a few centimetres.
 constexpr float SIDE_MIN_JUMP = 0.05f;
+// M: how far the jump must clear SIDE_MIN_JUMP. A floor snapped to a 5 cm lattice (an occupancy map's cells) lies at
+// two levels a lattice step apart where it sits between them, and lines fitted to the two levels meet 5.00-5.05 cm
+// apart, a side of exactly SIDE_MIN_JUMP in the middle of a room.
+constexpr float SIDE_JUMP_MARGIN = 0.002f;
 
 // markFloorGaps: a point whose normal points down by more than this cosine (about 60° from the vertical) is an
 // underside; one less than SLAB_DEPTH (m) below a floor is that floor's slab (concrete 0.15-0.35 m, with a suspended
@@ -592,7 +596,8 @@ void cutRampSides(float barrierMin, LayerField& f) {
         Line ls, lt;
         if (!fit(s, d, SIDE_REACH, 0, ls) || !fit(t, d, 0, SIDE_REACH, lt)) return false;
         const float half = 0.5f * float(cells) * cell;
-        if (!(std::abs((lt.z - lt.slope * half) - (ls.z + ls.slope * half)) >= minJump)) return false;
+        if (!(std::abs((lt.z - lt.slope * half) - (ls.z + ls.slope * half)) >= minJump + SIDE_JUMP_MARGIN))
+            return false;
         const int e = (d + 2) % 8;
         Line es, et;
         if (!fit(s, e, SIDE_SPAN, SIDE_SPAN, es) || !fit(t, e, SIDE_SPAN, SIDE_SPAN, et)) return false;
