@@ -101,11 +101,12 @@ std::array<std::array<PhaseCurve, DHM_DOFS>, 2> walkStepCurves(const WalkResult&
 
 namespace walkdetail {
 
-void computeWalkMetrics(WalkResult& walk, const GaitReference& reference, const WalkPointQuery& ground,
-                        const FootGeometry& geo) {
+namespace {
+
+// The walk's counts, times, path length, cadence and speed, and its joint angles against the reference's curves.
+void summariseWalk(WalkResult& walk, const GaitReference& reference) {
     WalkMetrics& m = walk.metrics;
     const auto& frames = walk.motion.frames;
-    const DhmBody& body = walk.motion.body;
     m.steps = int(walk.steps.size());
     m.frames = frames.size();
     m.duration = walk.motion.duration();
@@ -135,6 +136,16 @@ void computeWalkMetrics(WalkResult& walk, const GaitReference& reference, const 
     m.cadence = walkTime > 0 ? 60.0 * double(walk.steps.size()) / walkTime : 0.0;
     m.speed = walkTime > 0 ? m.pathLength / walkTime : 0.0;
     m.jointDifferences = walkJointDifferences(walk, reference.stepCurves);
+}
+
+} // namespace
+
+void computeWalkMetrics(WalkResult& walk, const GaitReference& reference, const WalkPointQuery& ground,
+                        const FootGeometry& geo) {
+    summariseWalk(walk, reference);
+    WalkMetrics& m = walk.metrics;
+    const auto& frames = walk.motion.frames;
+    const DhmBody& body = walk.motion.body;
 
     // Contacts, slip, penetration and float, frame by frame. The slip is measured at the loaded contact point
     // (loadedSolePoint: the heel of a flat foot, then the ball once the heel rises, then the toe tip). A foot that
