@@ -199,6 +199,80 @@ std::vector<double> levelFronts(const std::vector<std::vector<double>>& levelT, 
     return out;
 }
 
+/// A flight's box: its centre c, the climbing axis and the direction across it, and the box's extent along (t) and
+/// across (s) them from c.
+struct FlightBox {
+    glm::dvec2 c, axis, perp;
+    double t0, t1, s0, s1;
+    glm::dvec2 centre() const { return c + axis * (0.5 * (t0 + t1)) + perp * (0.5 * (s0 + s1)); }
+    double reach() const { return std::max(t1 - t0, s1 - s0); }
+};
+
+/// The risers' direction from their faces where twenty points or more see them: the node heights' gradient (the
+/// axis) leans a few degrees off (the nodes lie unevenly across the flight), and a riser's position read along a
+/// leaning axis moves with where across the flight its points lie (office-small at 3 M points: 5 degrees spread each
+/// riser's points over 13 cm and read treads 8 and 9 0.258 and 0.332 m of 0.28). The levels and the box stay on the
+/// axis; each riser is placed where its plane crosses the box's middle line. The axis itself where the faces say
+/// nothing (or lean more than 10 degrees off it: a wall across the flight's box, not its risers).
+glm::dvec2 riserFacing(const EnvironmentModel& model, const PlanGrid& grid, const FlightBox& box, double zLo,
+                       double zHi) {
+    if (model.normals.size() != model.size()) return box.axis;
+    glm::dvec2 facing(0);
+    size_t count = 0;
+    grid.forNear(box.centre(), 0.5 * box.reach(), [&](uint32_t i) {
+        const glm::dvec3 p(model.points[i]);
+        const glm::vec3 n = model.normals[i];
+        if (model.isWalk[i] || p.z < zLo - 0.3 || p.z > zHi + 0.3 || std::abs(double(n.z)) > 0.3) return;
+        const glm::dvec2 q = glm::dvec2(p.x, p.y) - box.c, m(n.x, n.y);
+        const double t = glm::dot(q, box.axis), s = glm::dot(q, box.perp), l = glm::length(m);
+        if (t < box.t0 || t > box.t1 || s < box.s0 || s > box.s1 || l < 1e-6) return;
+        if (glm::dot(m, box.axis) > -0.9 * l) return; // facing down the flight within 25 degrees
+        facing -= m / l, ++count;
+    });
+    if (count >= 20 && glm::length(facing) > 1e-9 &&
+        glm::dot(glm::normalize(facing), box.axis) > std::cos(10.0 * 3.14159265358979323846 / 180.0))
+        return glm::normalize(facing);
+    return box.axis;
+}
+
+/// Open risers: per riser, the vertical gaps between the points in its plane (a closed riser's face is sampled every
+/// voxel or so), and the points seen through it below the upper tread. Needs st.levels and st.riserPos.
+void measureOpenRisers(const EnvironmentModel& model, const PlanGrid& grid, const FlightBox& box,
+                       const std::vector<double>& frontEdge, Stair& st) {
+    const size_t risers = st.levels.size() - 1;
+    const double v = std::max(model.voxelSize, 0.02), sMid = 0.5 * (box.s0 + box.s1), sHalf = 0.25 * (box.s1 - box.s0);
+    std::vector<std::vector<double>> inPlane(risers);
+    st.riserSeeThrough.assign(risers, 0);
+    std::vector<double> at(risers);
+    for (size_t k = 0; k < risers; ++k) at[k] = !std::isnan(st.riserPos[k]) ? st.riserPos[k] : frontEdge[k + 1];
+    grid.forNear(box.centre(), box.reach(), [&](uint32_t i) {
+        const glm::dvec3 p(model.points[i]);
+        const glm::dvec2 q = glm::dvec2(p.x, p.y) - box.c;
+        const double t = glm::dot(q, box.axis), s = glm::dot(q, box.perp);
+        if (std::abs(s - sMid) > sHalf) return;
+        for (size_t k = 0; k < risers; ++k) {
+            if (std::isnan(at[k])) continue;
+            if (std::abs(t - at[k]) <= v && p.z > st.levels[k] + 0.01 && p.z < st.levels[k + 1] - 0.01)
+                inPlane[k].push_back(p.z);
+            if (t > at[k] + v && t < at[k] + 0.2 && p.z > st.levels.front() - 0.05 && p.z < st.levels[k + 1] - 0.05)
+                ++st.riserSeeThrough[k];
+        }
+    });
+    for (size_t k = 0; k < risers; ++k) {
+        if (std::isnan(at[k])) {
+            st.riserGap.push_back(std::nan(""));
+            continue;
+        }
+        auto& z = inPlane[k];
+        z.push_back(st.levels[k]);
+        z.push_back(st.levels[k + 1]);
+        std::sort(z.begin(), z.end());
+        double gap = 0;
+        for (size_t m = 1; m < z.size(); ++m) gap = std::max(gap, z[m] - z[m - 1]);
+        st.riserGap.push_back(gap);
+    }
+}
+
 } // namespace
 
 std::vector<Stair> findStairs(const AuditConfig& cfg, const EnvironmentModel& model, const NavGraph& graph,
@@ -257,37 +331,11 @@ std::vector<Stair> findStairs(const AuditConfig& cfg, const EnvironmentModel& mo
             t0 = std::min(t0, glm::dot(q, st.axis) - r), t1 = std::max(t1, glm::dot(q, st.axis) + r);
             s0 = std::min(s0, glm::dot(q, perp) - 0.5), s1 = std::max(s1, glm::dot(q, perp) + 0.5);
         }
-        glm::dvec2 riserAxis = st.axis;
-        // The risers' direction from their faces where twenty points or more see them: the node heights' gradient
-        // (the axis) leans a few degrees off (the nodes lie unevenly across the flight), and a riser's position read
-        // along a leaning axis moves with where across the flight its points lie (office-small at 3 M points: 5
-        // degrees spread each riser's points over 13 cm and read treads 8 and 9 0.258 and 0.332 m of 0.28). The
-        // levels and the box stay on the axis; each riser is placed where its plane crosses the box's middle line.
-        if (model.normals.size() == model.size()) {
-            glm::dvec2 facing(0);
-            size_t count = 0;
-            grid.forNear(c + st.axis * (0.5 * (t0 + t1)) + perp * (0.5 * (s0 + s1)), 0.5 * std::max(t1 - t0, s1 - s0),
-                         [&](uint32_t i) {
-                             const glm::dvec3 p(model.points[i]);
-                             const glm::vec3 n = model.normals[i];
-                             if (model.isWalk[i] || p.z < zLo - 0.3 || p.z > zHi + 0.3 || std::abs(double(n.z)) > 0.3)
-                                 return;
-                             const glm::dvec2 q = glm::dvec2(p.x, p.y) - c, m(n.x, n.y);
-                             const double t = glm::dot(q, st.axis), s = glm::dot(q, perp), l = glm::length(m);
-                             if (t < t0 || t > t1 || s < s0 || s > s1 || l < 1e-6) return;
-                             if (glm::dot(m, st.axis) > -0.9 * l) return; // facing down the flight within 25 degrees
-                             facing -= m / l, ++count;
-                         });
-            // Within 10 degrees of the gradient: more is a wall across the flight's box, not its risers.
-            if (count >= 20 && glm::length(facing) > 1e-9 &&
-                glm::dot(glm::normalize(facing), st.axis) > std::cos(10.0 * 3.14159265358979323846 / 180.0)) {
-                riserAxis = glm::normalize(facing);
-            }
-        }
+        const FlightBox box{c, st.axis, perp, t0, t1, s0, s1};
+        const glm::dvec2 riserAxis = riserFacing(model, grid, box, zLo, zHi);
         // 3. The walk points in the flight's box, by height: each tread, landing and floor is one level.
         std::vector<std::pair<double, uint32_t>> zs;
-        const double reach = std::max(t1 - t0, s1 - s0);
-        grid.forNear(c + st.axis * (0.5 * (t0 + t1)) + perp * (0.5 * (s0 + s1)), reach, [&](uint32_t i) {
+        grid.forNear(box.centre(), box.reach(), [&](uint32_t i) {
             const glm::dvec3 p(model.points[i]);
             const glm::dvec2 q = glm::dvec2(p.x, p.y) - c;
             const double t = glm::dot(q, st.axis), s = glm::dot(q, perp);
@@ -328,7 +376,7 @@ std::vector<Stair> findStairs(const AuditConfig& cfg, const EnvironmentModel& mo
         st.levelFront = levelFronts(levelT, 0.6, 4);
         // 4. Riser faces: solid points facing down the flight between two levels; their median position.
         std::vector<std::vector<double>> riser(st.levels.size() - 1);
-        grid.forNear(c + st.axis * (0.5 * (t0 + t1)) + perp * (0.5 * (s0 + s1)), reach, [&](uint32_t i) {
+        grid.forNear(box.centre(), box.reach(), [&](uint32_t i) {
             const glm::dvec3 p(model.points[i]);
             if (model.isWalk[i]) return;
             const double along = double(model.normals[i].x) * st.axis.x + double(model.normals[i].y) * st.axis.y;
@@ -352,40 +400,8 @@ std::vector<Stair> findStairs(const AuditConfig& cfg, const EnvironmentModel& mo
             st.riserPos.push_back(r.size() >= 2 ? (median(r) - sMidLine * glm::dot(perp, riserAxis)) /
                                                       glm::dot(st.axis, riserAxis)
                                                 : std::nan(""));
-        // 5. Open risers: per riser, the vertical gaps between the points in its plane (a closed riser's face is
-        //    sampled every voxel or so), and the points seen through it below the upper tread.
-        const double v = std::max(model.voxelSize, 0.02), sMid = 0.5 * (s0 + s1), sHalf = 0.25 * (s1 - s0);
-        std::vector<std::vector<double>> inPlane(riser.size());
-        st.riserSeeThrough.assign(riser.size(), 0);
-        std::vector<double> at(riser.size());
-        for (size_t k = 0; k < riser.size(); ++k)
-            at[k] = !std::isnan(st.riserPos[k]) ? st.riserPos[k] : frontEdge[k + 1];
-        grid.forNear(c + st.axis * (0.5 * (t0 + t1)) + perp * (0.5 * (s0 + s1)), reach, [&](uint32_t i) {
-            const glm::dvec3 p(model.points[i]);
-            const glm::dvec2 q = glm::dvec2(p.x, p.y) - c;
-            const double t = glm::dot(q, st.axis), s = glm::dot(q, perp);
-            if (std::abs(s - sMid) > sHalf) return;
-            for (size_t k = 0; k < riser.size(); ++k) {
-                if (std::isnan(at[k])) continue;
-                if (std::abs(t - at[k]) <= v && p.z > st.levels[k] + 0.01 && p.z < st.levels[k + 1] - 0.01)
-                    inPlane[k].push_back(p.z);
-                if (t > at[k] + v && t < at[k] + 0.2 && p.z > st.levels.front() - 0.05 && p.z < st.levels[k + 1] - 0.05)
-                    ++st.riserSeeThrough[k];
-            }
-        });
-        for (size_t k = 0; k < riser.size(); ++k) {
-            if (std::isnan(at[k])) {
-                st.riserGap.push_back(std::nan(""));
-                continue;
-            }
-            auto& z = inPlane[k];
-            z.push_back(st.levels[k]);
-            z.push_back(st.levels[k + 1]);
-            std::sort(z.begin(), z.end());
-            double gap = 0;
-            for (size_t m = 1; m < z.size(); ++m) gap = std::max(gap, z[m] - z[m - 1]);
-            st.riserGap.push_back(gap);
-        }
+        // 5. Open risers.
+        measureOpenRisers(model, grid, box, frontEdge, st);
         // Positions are along the axis from c; keep them so (the caller only differences them).
         out.push_back(std::move(st));
     }
