@@ -82,6 +82,52 @@ std::optional<double> surfaceInStrip(const WalkPointQuery& ground, const glm::dv
     return double(pts[b + (e - b) / 2].first);
 }
 
+// The profile's gaps (NaN heights), filled. A gap up to 0.3 m long between two heights takes the lower one. Next to a
+// riser the walk points stop short on the lower side (the normals there see the riser's face) and run to the nosing
+// on the upper one, so the riser lands at the upper tread's edge, where it is. A longer gap takes the floor line's own
+// height (the graph's floor under the trajectory).
+void fillProfileGaps(const TerrainConfig& cfg, const Polyline& floorLine, const std::vector<double>& s,
+                     std::vector<double>& h) {
+    const size_t n = h.size();
+    for (size_t i = 0; i < n;) {
+        if (std::isfinite(h[i])) {
+            ++i;
+            continue;
+        }
+        size_t j = i;
+        while (j < n && !std::isfinite(h[j])) ++j;
+        const bool left = i > 0, right = j < n;
+        // Two sides within half a riser of each other are one surface the scan left bare (a shadow on a landing),
+        // however long the gap: it goes on from one side to the other.
+        bool sameSurface = left && right && std::abs(h[j] - h[i - 1]) < 0.5 * cfg.minRiser;
+        // So are two sides on one sloping line, a ramp the scan saw in sparse lines (a gap of 0.25 m rises 4 cm on
+        // 1:6): the slope over the 10 cm before the gap (already filled) carried across it meets the far side within
+        // half a riser, and the slope from the far side to the next height found (5 to 35 cm on) carried back meets
+        // the near side. A riser has a level tread on either side, whose slope carries neither side to the other.
+        const size_t m = size_t(std::max(1L, std::lround(0.1 / cfg.sampleStep)));
+        if (left && right && !sameSurface && i >= m + 1 && std::isfinite(h[i - 1 - m])) {
+            size_t b = j + 1;
+            while (b < n && (!std::isfinite(h[b]) || s[b] - s[j] < 0.05) && s[b] - s[j] <= 0.35) ++b;
+            if (b < n && std::isfinite(h[b]) && s[b] - s[j] <= 0.35) {
+                const double before = (h[i - 1] - h[i - 1 - m]) / (s[i - 1] - s[i - 1 - m]);
+                const double after = (h[b] - h[j]) / (s[b] - s[j]);
+                const double run = s[j] - s[i - 1];
+                sameSurface = std::abs(h[i - 1] + before * run - h[j]) < 0.5 * cfg.minRiser &&
+                              std::abs(h[j] - after * run - h[i - 1]) < 0.5 * cfg.minRiser;
+            }
+        }
+        for (size_t k = i; k < j; ++k) {
+            if (sameSurface)
+                h[k] = h[i - 1] + (h[j] - h[i - 1]) * (s[k] - s[i - 1]) / (s[j] - s[i - 1]);
+            else if (left && right && s[j] - s[i - 1] <= 0.3 + 2 * cfg.sampleStep)
+                h[k] = std::min(h[i - 1], h[j]);
+            else
+                h[k] = floorLine.at(s[k]).z;
+        }
+        i = j;
+    }
+}
+
 } // namespace
 
 double Terrain::heightAt(double s) const {
@@ -126,47 +172,7 @@ Terrain analyseTerrain(const TerrainConfig& cfg, const Polyline& floorLine, cons
         raw[i] = g ? *g : std::numeric_limits<double>::quiet_NaN();
     }
     for (size_t i = 0; i < n; ++i) h[i] = median5(raw, i);
-    // Gaps: a gap up to 0.3 m long between two heights takes the lower one. Next to a riser the walk points stop short
-    // on the lower side (the normals there see the riser's face) and run to the nosing on the upper one, so the riser
-    // lands at the upper tread's edge, where it is. A longer gap takes the floor line's own height (the graph's floor
-    // under the trajectory).
-    for (size_t i = 0; i < n;) {
-        if (std::isfinite(h[i])) {
-            ++i;
-            continue;
-        }
-        size_t j = i;
-        while (j < n && !std::isfinite(h[j])) ++j;
-        const bool left = i > 0, right = j < n;
-        // Two sides within half a riser of each other are one surface the scan left bare (a shadow on a landing),
-        // however long the gap: it goes on from one side to the other.
-        bool sameSurface = left && right && std::abs(h[j] - h[i - 1]) < 0.5 * cfg.minRiser;
-        // So are two sides on one sloping line, a ramp the scan saw in sparse lines (a gap of 0.25 m rises 4 cm on
-        // 1:6): the slope over the 10 cm before the gap (already filled) carried across it meets the far side within
-        // half a riser, and the slope from the far side to the next height found (5 to 35 cm on) carried back meets
-        // the near side. A riser has a level tread on either side, whose slope carries neither side to the other.
-        const size_t m = size_t(std::max(1L, std::lround(0.1 / cfg.sampleStep)));
-        if (left && right && !sameSurface && i >= m + 1 && std::isfinite(h[i - 1 - m])) {
-            size_t b = j + 1;
-            while (b < n && (!std::isfinite(h[b]) || s[b] - s[j] < 0.05) && s[b] - s[j] <= 0.35) ++b;
-            if (b < n && std::isfinite(h[b]) && s[b] - s[j] <= 0.35) {
-                const double before = (h[i - 1] - h[i - 1 - m]) / (s[i - 1] - s[i - 1 - m]);
-                const double after = (h[b] - h[j]) / (s[b] - s[j]);
-                const double run = s[j] - s[i - 1];
-                sameSurface = std::abs(h[i - 1] + before * run - h[j]) < 0.5 * cfg.minRiser &&
-                              std::abs(h[j] - after * run - h[i - 1]) < 0.5 * cfg.minRiser;
-            }
-        }
-        for (size_t k = i; k < j; ++k) {
-            if (sameSurface)
-                h[k] = h[i - 1] + (h[j] - h[i - 1]) * (s[k] - s[i - 1]) / (s[j] - s[i - 1]);
-            else if (left && right && s[j] - s[i - 1] <= 0.3 + 2 * cfg.sampleStep)
-                h[k] = std::min(h[i - 1], h[j]);
-            else
-                h[k] = floorLine.at(s[k]).z;
-        }
-        i = j;
-    }
+    fillProfileGaps(cfg, floorLine, s, h);
     // Risers: where the height 3 cm ahead differs from the height 3 cm behind by at least 80 % of a riser, at the
     // largest such difference within 6 cm (a ramp rises 1 cm over 6 cm at 1:6; a riser all at once).
     const int k = std::max(1, int(std::lround(0.03 / cfg.sampleStep)));
