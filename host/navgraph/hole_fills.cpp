@@ -26,6 +26,14 @@ constexpr double FLOOR_RADIUS = BLIND_RADIUS + 0.5;
 constexpr double FLIGHT_TREAD_MAX = 0.45;
 /// How far (m) two risers of one flight may differ in the height field (the centroids' noise at a coarse voxel).
 constexpr float FLIGHT_RISER_TOLERANCE = 0.03f;
+/// A surface whose walk normals slope by at most this (dz per metre; 2°, as cutRampSides's level) is level; one that
+/// slopes by more, up to RAMP_INCLINE (1:8, the steepest ramp building codes allow for short rises), is a ramp. (A
+/// stair flight's normals, where they span tread and riser, slope by some 30°.)
+constexpr float LEVEL_INCLINE = 0.0349f;
+constexpr float RAMP_INCLINE = 0.125f;
+bool isRamp(float incline) {
+    return incline > LEVEL_INCLINE && incline <= RAMP_INCLINE;
+}
 
 /// A tread the scan (or the model) missed in a column of a flight: the sides of the hole along x or y, `low` and
 /// `high` columns (at klow and khigh steps from column (x, y), in directions -sgn and +sgn) two risers apart, where the
@@ -109,7 +117,8 @@ void axisFills(const FillGrid& g, size_t c, int axis, int reach, bool levelOnly,
         float z;
         int k;
         int32_t surface;
-        float slope; ///< dz per metre along the axis, from the walk normals
+        float slope;   ///< dz per metre along the axis, from the walk normals
+        float incline; ///< |dz| per metre along the steepest direction, from the walk normals
     };
     Hit hits[2][8];
     int count[2] = {0, 0};
@@ -135,7 +144,9 @@ void axisFills(const FillGrid& g, size_t c, int axis, int reach, bool levelOnly,
                 if (skip(z)) continue;
                 bool known = false;
                 for (int h = 0; h < count[side]; ++h) known = known || std::abs(hits[side][h].z - z) <= g.mergeTol;
-                if (!known) hits[side][count[side]++] = {z, at, raw.surface[i], slopeAlong(raw.grad[i])};
+                if (!known)
+                    hits[side][count[side]++] = {z, at, raw.surface[i], slopeAlong(raw.grad[i]),
+                                                 glm::length(raw.grad[i])};
             }
         }
         if (count[side] == 0) return;
@@ -173,7 +184,16 @@ void axisFills(const FillGrid& g, size_t c, int axis, int reach, bool levelOnly,
             const float residual = (b.z - a.z) - slope * float(a.k + b.k) * stepLength;
             const bool level = std::min(std::abs(residual), std::abs(b.z - a.z)) < 0.5f * g.barrier;
             if (levelOnly && !level) continue;
-            const float z = level ? a.z + t * (b.z - a.z) : (t < 0.5f || (t == 0.5f && a.z < b.z) ? a.z : b.z);
+            // Between a level side and a ramp (the hole at a ramp's side, where the scan saw its edge row only in
+            // part), the hole is the ramp's, at the height the ramp's slope along the axis gives: each side's own
+            // height up to the middle would put floor-height cells into the ramp's edge row, and leave the ramp's side
+            // a gap there that cutRampSides could not close.
+            const bool rampA = isRamp(a.incline) && b.incline <= LEVEL_INCLINE;
+            const bool rampB = isRamp(b.incline) && a.incline <= LEVEL_INCLINE;
+            const float z = level   ? a.z + t * (b.z - a.z)
+                            : rampA ? a.z + a.slope * float(a.k) * stepLength
+                            : rampB ? b.z - b.slope * float(b.k) * stepLength
+                                    : (t < 0.5f || (t == 0.5f && a.z < b.z) ? a.z : b.z);
             if (present(z)) continue;
             auto it =
                 std::find_if(out.begin(), out.end(), [&](const Fill& f) { return std::abs(f.z - z) <= g.mergeTol; });
