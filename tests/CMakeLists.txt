@@ -280,6 +280,8 @@ walkscan_add_test(test_real_floors SOURCES host/model/test_real_floors.cpp LIBS 
 walkscan_add_test(test_pipeline_route SOURCES pipeline/test_route_scenes.cpp LIBS walkscan::host walkscan::scenes)
 # The ramps preset at its default density walked end to end, every truth pair both ways.
 walkscan_add_test(test_walk_ramps_scene SOURCES pipeline/test_walk_ramps_scene.cpp LIBS walkscan::host walkscan::scenes)
+# office-small walked end to end, every truth pair and each stair pair back, against #17's contact bounds (disabled).
+walkscan_add_test(test_walk_office_small SOURCES pipeline/test_walk_office_small.cpp LIBS walkscan::host walkscan::scenes)
 # host/pipeline, the orchestration the CLI and the viewer share: refusals, a failed graph, several walks, world files.
 walkscan_add_test(test_pipeline_stages SOURCES pipeline/test_pipeline_stages.cpp LIBS walkscan::host walkscan::scenes)
 walkscan_add_test(test_batch_scripts SOURCES pipeline/test_batch_scripts.cpp LIBS walkscan::host)

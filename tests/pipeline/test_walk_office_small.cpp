@@ -1,0 +1,103 @@
+// #17's acceptance on office-small, end to end: scan → model → graph → route → walk, every pair the truth says an
+// adult reaches and each stair pair walked back the other way, against the contact bounds (penetration and float
+// ≤ 5 mm against the walk points, stance slip ≤ 1 mm, the swing sole ≥ 2 cm over every nosing, one foot per tread).
+// Disabled: no density of office-small meets it yet (docs/design/audit.md, "office-small at its default density":
+// at 0.81-3 M points one walk or more goes over a bound, at the preset's own 142 k the stair pairs are not
+// connected). Run it with --gtest_also_run_disabled_tests; it prints each walk's figures.
+#include "builtin_gait.h"
+#include "route/route.h"
+#include "scene_model.h"
+#include "walk/walk.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <map>
+
+using namespace host;
+
+namespace {
+
+class WalkOfficeSmall : public ::testing::TestWithParam<size_t> {};
+
+/// Footprints per tread of the truth's stair: each footprint goes to the tread nearest its heel's height among those
+/// within 0.25 m of the heel in plan and 8 cm in height (going down the heel rides a few cm above its tread).
+std::map<int, int> footprintsPerTread(const WalkResult& w, const scenes::SceneTruth& truth, const glm::dvec3& origin) {
+    std::map<int, int> out;
+    if (truth.stairs.empty()) return out;
+    for (const auto& f : w.footprints) {
+        if (f.step < 0) continue;
+        const glm::dvec3 h = f.heel + origin;
+        int best = -1;
+        double bestDz = 0.08;
+        for (const auto& s : truth.surfaces) {
+            const auto& ids = truth.stairs.front().treadIds;
+            if (std::find(ids.begin(), ids.end(), s.id) == ids.end() || s.patches.empty()) continue;
+            const scenes::Rect& r = s.patches.front().rect;
+            const double dx = std::max({r.x0 - h.x, 0.0, h.x - r.x1}), dy = std::max({r.y0 - h.y, 0.0, h.y - r.y1});
+            const double dz = std::abs(s.patches.front().zLow - h.z);
+            if (std::hypot(dx, dy) <= 0.25 && dz < bestDz) best = s.id, bestDz = dz;
+        }
+        if (best >= 0) ++out[best];
+    }
+    return out;
+}
+
+} // namespace
+
+TEST_P(WalkOfficeSmall, DISABLED_EveryTruthPairAndEachStairPairBackWalksWithinTheContactBounds) {
+    Context ctx;
+    auto m = testsupport::sceneModel(ctx, "office-small", GetParam());
+    ASSERT_TRUE(m.ok()) << m.error().message;
+    std::printf("office-small: %zu points, voxel %.4f m\n", m->points, m->model.voxelSize);
+    RoutePlanner planner(m->model, m->graph);
+    const auto& gait = testsupport::builtinGait();
+    const auto& truth = m->scene.truth;
+    ASSERT_FALSE(truth.stairs.empty());
+    const size_t treads = truth.stairs.front().treadIds.size();
+    int walks = 0;
+    for (const auto& pair : truth.pairs) {
+        if (!pair.reachable) continue;
+        const bool stairs = std::any_of(pair.routes.begin(), pair.routes.end(), [](const auto& n) { return n.stairs; });
+        for (const bool back : {false, true}) {
+            if (back && !stairs) continue;
+            const glm::dvec3 start = back ? pair.goal : pair.start, goal = back ? pair.start : pair.goal;
+            const std::string name = pair.name + (back ? " (back)" : "");
+            const RouteQuery q{start, goal, *loadProfile("adult"), *parsePreference("shortest")};
+            auto r = planner.plan(ctx, RouteConfig{}, q);
+            ASSERT_TRUE(r.ok()) << name << ": " << r.error().message;
+            EXPECT_TRUE(r->reachable) << name << ": " << r->reason;
+            if (!r->reachable) continue;
+            auto w = synthesiseWalk(ctx, WalkConfig{}, m->model, r->trajectory, gait, gait.motion.body);
+            ASSERT_TRUE(w.ok()) << name << ": " << w.error().message;
+            ++walks;
+            double nosing = 1e9;
+            for (const auto& s : w->steps)
+                if (s.mode == StepMode::StairsUp || s.mode == StepMode::StairsDown)
+                    nosing = std::min(nosing, s.minClearance);
+            const auto perTread = footprintsPerTread(*w, truth, m->model.origin);
+            size_t once = 0;
+            for (const auto& [id, n] : perTread) once += n == 1;
+            std::printf("%s: %s, slip %.2f mm, penetration %.2f mm, float %.2f mm", name.c_str(),
+                        w->reachedGoal ? "reached" : "stopped", w->metrics.footSlipMm, w->metrics.penetrationMm,
+                        w->metrics.floatMm);
+            if (stairs) std::printf(", nosing %.1f mm, %zu of %zu treads stepped on once", nosing * 1000, once, treads);
+            std::printf("\n");
+            EXPECT_TRUE(w->reachedGoal) << name << ": " << w->stopReason;
+            EXPECT_LE(w->metrics.penetrationMm, 5.0) << name;
+            EXPECT_LE(w->metrics.floatMm, 5.0) << name;
+            EXPECT_LE(w->metrics.footSlipMm, 1.0) << name;
+            if (!stairs) continue;
+            EXPECT_GE(nosing, 0.02 - 1e-4) << name;
+            EXPECT_EQ(once, treads) << name << ": a tread skipped or stepped on twice";
+            EXPECT_EQ(perTread.size(), treads) << name;
+        }
+    }
+    EXPECT_EQ(walks, 7) << "five truth pairs an adult reaches, two of them by the stairs and back";
+}
+
+// The preset's own density, and 3 million points (0.52° steps, the densest measured).
+INSTANTIATE_TEST_SUITE_P(Points, WalkOfficeSmall, ::testing::Values(size_t(0), size_t(3000000)),
+                         [](const auto& p) { return p.param ? std::to_string(p.param) : std::string("default"); });
