@@ -477,8 +477,21 @@ inline void checkWheelchairReachability(const Pipeline& p, const std::string& pr
         }
         ASSERT_GE(sid, 0) << pair.name;
         // The surface's own entry, unless the goal's node lies in a part of it the profile does not reach (a
-        // room behind a narrow passage on the same floor).
-        const int32_t goalNode = host::NodeLocator(p.graph).nearest(glm::vec3(goal), 0.3f, 1.0f);
+        // room behind a narrow passage on the same floor). Where the graph's nearest node stands on no walk surface
+        // (a scrap of floor too small for one), the goal's node is that surface's nearest within 1.5 m: office-small's
+        // store at 2 M points, its floor mostly the blind disc under its scanner, has its nearest node on no surface
+        // and 7 nodes on the ground floor's 1.06 m away, a part no way reaches; the store read reached.
+        int32_t goalNode = host::NodeLocator(p.graph).nearest(glm::vec3(goal), 0.3f, 1.0f);
+        if (goalNode < 0 || p.graph.nodes[size_t(goalNode)].surfaceId != sid) {
+            goalNode = -1;
+            double nearest = 1.5;
+            for (uint32_t n = 0; n < p.graph.nodes.size(); ++n) {
+                const glm::dvec3 q(p.graph.nodes[n].position);
+                if (p.graph.nodes[n].surfaceId == sid && std::abs(q.z - goal.z) < 0.3 &&
+                    planDistance(q, goal) < nearest)
+                    nearest = planDistance(q, goal), goalNode = int32_t(n);
+            }
+        }
         bool reached = false;
         std::string why;
         for (const auto& s : a->reachability[0].surfaces)
