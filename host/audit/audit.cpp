@@ -436,11 +436,17 @@ struct EdgeRule {
             const int64_t pb = pieceAt(glm::dvec3(g.nodes[ed.b].position));
             if (pa < 0 || pa != pb) return false;
         }
-        if (double(ed.stepUpFrom(from)) > profile.maxStepUp || double(ed.stepDownFrom(from)) > profile.maxStepDown) {
+        // A floor barrier the graph found on the edge (a threshold, a cable cover) is judged by its height, not the
+        // edge's steps (route/constraints.cpp): an edge through office-small's door C at 1.5 M points steps 17 mm
+        // while its threshold reads 30 mm, and judging the steps alone let a wheelchair through it.
+        const double limit = std::min(profile.maxStepUp, profile.maxStepDown);
+        const double barrier = edgeBarrierHeight(g, e);
+        if (barrier > limit + 0.005 || double(ed.stepUpFrom(from)) > profile.maxStepUp ||
+            double(ed.stepDownFrom(from)) > profile.maxStepDown) {
             // The graph's step against the audit's own measure of the threshold or cable there (the graph reads a
             // 20 mm threshold as 30 mm on its coarser height field); none measured there: the graph's stands.
             const double h = measuredStepNear(e);
-            if (h < 0 || h > std::min(profile.maxStepUp, profile.maxStepDown) + 1e-9) return false;
+            if (h < 0 || h > limit + 1e-9) return false;
         }
         if (why) why->clear();
         return true;

@@ -179,12 +179,14 @@ TEST(AuditScenes, OfficeSmallStairsDoorsAndThresholds) {
     EXPECT_EQ(checkHeadroom(p, 2.03), size_t(0));
     checkStairs(p);
     EXPECT_TRUE(findingsOf(p, host::FindingKind::RampSlope).empty());
+    checkWheelchairReachability(p, "office-small");
 }
 
-/// #19's own items (doors and the passage, thresholds and the cable, risers and treads) hold at other densities than
-/// the test above's: the same building scanned at 2 and 3 million points. Before, a jamb the scan did not see read
-/// up to half a voxel into the wall (the wall faces' last voxel centroids) and each riser was read along the node
-/// heights' gradient, a few degrees off the flight (at 3 M points treads 8 and 9 read 0.258 and 0.332 m of 0.28).
+/// #19's own items (doors and the passage, thresholds and the cable, risers and treads, the wheelchair reachability)
+/// hold at other densities than the test above's: the same building scanned at 2 and 3 million points. Before, a
+/// jamb the scan did not see read up to half a voxel into the wall (the wall faces' last voxel centroids) and each
+/// riser was read along the node heights' gradient, a few degrees off the flight (at 3 M points treads 8 and 9 read
+/// 0.258 and 0.332 m of 0.28).
 /// Corridor widths and turning spaces still move by 2-4 cm with the sampling (docs/design/audit.md).
 TEST(AuditScenes, OfficeSmallAcceptanceAtTwoMoreDensities) {
     for (size_t points : {size_t(2000000), size_t(3000000)}) {
@@ -193,6 +195,7 @@ TEST(AuditScenes, OfficeSmallAcceptanceAtTwoMoreDensities) {
         checkDoors(p);
         checkBarriers(p);
         checkStairs(p);
+        checkWheelchairReachability(p, "office-small");
     }
 }
 
