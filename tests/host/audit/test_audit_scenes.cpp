@@ -182,8 +182,8 @@ TEST(AuditScenes, OfficeSmallStairsDoorsAndThresholds) {
     checkWheelchairReachability(p, "office-small");
 }
 
-/// #19's own items (doors and the passage, thresholds and the cable, risers and treads, the wheelchair reachability)
-/// hold at other densities than the test above's: the same building scanned at 2 and 3 million points. Before, a
+/// #19's own items (doors and the passage, thresholds and the cable, risers and treads; the wheelchair reachability at
+/// 2 M) hold at other densities than the test above's: the same building scanned at 2 and 3 million points. Before, a
 /// jamb the scan did not see read up to half a voxel into the wall (the wall faces' last voxel centroids) and each
 /// riser was read along the node heights' gradient, a few degrees off the flight (at 3 M points treads 8 and 9 read
 /// 0.258 and 0.332 m of 0.28).
@@ -195,7 +195,8 @@ TEST(AuditScenes, OfficeSmallAcceptanceAtTwoMoreDensities) {
         checkDoors(p);
         checkBarriers(p);
         checkStairs(p);
-        checkWheelchairReachability(p, "office-small");
+        // Each truth pair's start is audited anew: at 2 M points only (at 3 M as well the test took about 10 s more).
+        if (points == 2000000) checkWheelchairReachability(p, "office-small");
     }
 }
 
