@@ -113,6 +113,82 @@ Status Walker::start(const Polyline& path, const Polyline& floorLine, WalkResult
     return Ok{};
 }
 
+// One stair footprint: the swing heel at arc length `sh` of the floor line, beside it by half the step width, on
+// segment `onSeg`'s height, moved along the walking direction until the sole fits its tread; `riser` crossed.
+StairPlan Walker::stairPlanAt(const Polyline& path, double sh, int onSeg, double riser) const {
+    const Terrain& T = m_terrain;
+    const double L = m_geo.length;
+    const double sideSign = m_stance == Side::Left ? -1.0 : 1.0; // the swing foot's side
+    StairPlan plan;
+    const double ds = 0.05;
+    const glm::dvec3 a = m_floor->at(std::max(0.0, sh - ds)), b = m_floor->at(std::min(path.length(), sh + ds));
+    double heading = std::atan2(b.y - a.y, b.x - a.x);
+    heading = m_heading + std::clamp(wrapPi(heading - m_heading), -m_cfg.maxTurnPerStep, m_cfg.maxTurnPerStep);
+    const glm::dvec3 nrm(-std::sin(heading), std::cos(heading), 0);
+    glm::dvec3 heel = m_floor->at(sh) + nrm * (0.5 * sideSign * m_ref.stepWidth);
+    heel.z = T.segments[size_t(onSeg)].zAt(sh);
+    // The sole on the tread: heel and ball over walk points of its height, and under no sole point (within the
+    // 3 cm the walk metrics look) a walk point higher than the sole by more than 4 mm: not the next riser's top
+    // going up, nor the tread behind going down, nor the raised points along a riser's foot. The profile puts a
+    // riser within a few centimetres of its place, so the foot moves along the walking direction by up to 12 cm,
+    // nearest first, until it fits; the sole then rests on the highest walk point under it.
+    const glm::dvec3 f(std::cos(heading), std::sin(heading), 0);
+    const int si = m_stance == Side::Left ? 1 : 0;
+    auto local = [&](const glm::dvec3& v) { return f * v.x + nrm * v.y; };
+    auto soleAt = [&](const glm::dvec3& h) {
+        return std::array<glm::dvec3, 3>{h, h + local(m_neutralBall[si]), h + local(m_neutralTip[si])};
+    };
+    // The height the sole rests at, or nullopt where it does not fit. A sole point is over the tread where a walk
+    // point within 2 cm of the tread's height lies within 5 cm of the heel or 3.5 cm of the ball or the toe tip;
+    // the sole rests on the highest walk point within the walk metrics' 3 cm of a sole point (the wider window
+    // only where none is that near). The heel's 5 cm reached the raised points along the foot of the riser
+    // behind going down (3.5 cm from the heel) and a tread's high points beyond the metrics' reach going up: the
+    // sole rested 4 to 5 mm above the points under heel and ball.
+    auto fits = [&](const glm::dvec3& h, bool needHeel) -> std::optional<double> {
+        const auto sole = soleAt(h);
+        double top = -1e300, topWide = -1e300;
+        for (int k = 0; k < 3; ++k) {
+            const auto hz = m_query.surfaceHeight(sole[size_t(k)], k == HEEL ? 0.05 : 0.035, 0.02, 0.02);
+            if (hz)
+                topWide = std::max(topWide, *hz);
+            else if (k == 1 || (k == HEEL && needHeel))
+                return std::nullopt;
+            if (const auto near = m_query.surfaceHeight(sole[size_t(k)], 0.03, 0.02, 0.02)) top = std::max(top, *near);
+        }
+        if (!(top > -1e299)) top = topWide;
+        for (int k = 0; k < 3; ++k) {
+            glm::dvec3 x = sole[size_t(k)];
+            x.z = top;
+            if (m_query.surfaceHeight(x, 0.035, -0.004, 0.35)) return std::nullopt;
+        }
+        return top;
+    };
+    // Where no place gives the heel its walk point too (a tread shorter than the foot with its margins, sparse
+    // points at the nosing), the nearest place with the ball on the tread and no sole point under a higher one:
+    // the heel over the nosing, as people climb, rather than the toe in the riser.
+    bool fitted = false;
+    for (int pass = 0; pass < 2 && !fitted; ++pass)
+        for (int k = 0; k <= 24 && !fitted; ++k) {
+            const double d = 0.01 * double((k + 1) / 2) * (k % 2 ? 1.0 : -1.0);
+            if (const auto top = fits(heel + f * d, pass == 0)) {
+                heel += f * d;
+                heel.z = *top;
+                fitted = true;
+                if (pass == 1)
+                    plan.note = "no place within 12 cm lets the whole sole rest on this surface clear of the next "
+                                "riser; the heel overhangs the nosing";
+            }
+        }
+    if (!fitted)
+        plan.note = "no place within 12 cm lets the whole sole rest on this surface clear of the next riser; "
+                    "the planned place taken";
+    plan.heel = heel;
+    plan.yaw = plan.heading = heading;
+    plan.riser = riser;
+    plan.last = path.length() - sh < 0.5 * L;
+    return plan;
+}
+
 std::optional<StairPlan> Walker::planStairStep(const Polyline& path, double& levelCap) {
     levelCap = std::numeric_limits<double>::infinity();
     const Terrain& T = m_terrain;
@@ -133,79 +209,7 @@ std::optional<StairPlan> Walker::planStairStep(const Polyline& path, double& lev
             seg = atHeel;
     }
     const double minLevel = 0.25; // metres: the shortest level step worth taking before a riser
-    const double sideSign = m_stance == Side::Left ? -1.0 : 1.0; // the swing foot's side
     const GroundSegment& g = T.segments[size_t(seg)];
-    auto planAt = [&](double sh, int onSeg, double riser) {
-        StairPlan plan;
-        const double ds = 0.05;
-        const glm::dvec3 a = m_floor->at(std::max(0.0, sh - ds)), b = m_floor->at(std::min(path.length(), sh + ds));
-        double heading = std::atan2(b.y - a.y, b.x - a.x);
-        heading = m_heading + std::clamp(wrapPi(heading - m_heading), -m_cfg.maxTurnPerStep, m_cfg.maxTurnPerStep);
-        const glm::dvec3 nrm(-std::sin(heading), std::cos(heading), 0);
-        glm::dvec3 heel = m_floor->at(sh) + nrm * (0.5 * sideSign * m_ref.stepWidth);
-        heel.z = T.segments[size_t(onSeg)].zAt(sh);
-        // The sole on the tread: heel and ball over walk points of its height, and under no sole point (within the
-        // 3 cm the walk metrics look) a walk point higher than the sole by more than 4 mm: not the next riser's top
-        // going up, nor the tread behind going down, nor the raised points along a riser's foot. The profile puts a
-        // riser within a few centimetres of its place, so the foot moves along the walking direction by up to 12 cm,
-        // nearest first, until it fits; the sole then rests on the highest walk point under it.
-        const glm::dvec3 f(std::cos(heading), std::sin(heading), 0);
-        const int si = m_stance == Side::Left ? 1 : 0;
-        auto local = [&](const glm::dvec3& v) { return f * v.x + nrm * v.y; };
-        auto soleAt = [&](const glm::dvec3& h) {
-            return std::array<glm::dvec3, 3>{h, h + local(m_neutralBall[si]), h + local(m_neutralTip[si])};
-        };
-        // The height the sole rests at, or nullopt where it does not fit. A sole point is over the tread where a walk
-        // point within 2 cm of the tread's height lies within 5 cm of the heel or 3.5 cm of the ball or the toe tip;
-        // the sole rests on the highest walk point within the walk metrics' 3 cm of a sole point (the wider window
-        // only where none is that near). The heel's 5 cm reached the raised points along the foot of the riser
-        // behind going down (3.5 cm from the heel) and a tread's high points beyond the metrics' reach going up: the
-        // sole rested 4 to 5 mm above the points under heel and ball.
-        auto fits = [&](const glm::dvec3& h, bool needHeel) -> std::optional<double> {
-            const auto sole = soleAt(h);
-            double top = -1e300, topWide = -1e300;
-            for (int k = 0; k < 3; ++k) {
-                const auto hz = m_query.surfaceHeight(sole[size_t(k)], k == HEEL ? 0.05 : 0.035, 0.02, 0.02);
-                if (hz)
-                    topWide = std::max(topWide, *hz);
-                else if (k == 1 || (k == HEEL && needHeel))
-                    return std::nullopt;
-                if (const auto near = m_query.surfaceHeight(sole[size_t(k)], 0.03, 0.02, 0.02))
-                    top = std::max(top, *near);
-            }
-            if (!(top > -1e299)) top = topWide;
-            for (int k = 0; k < 3; ++k) {
-                glm::dvec3 x = sole[size_t(k)];
-                x.z = top;
-                if (m_query.surfaceHeight(x, 0.035, -0.004, 0.35)) return std::nullopt;
-            }
-            return top;
-        };
-        // Where no place gives the heel its walk point too (a tread shorter than the foot with its margins, sparse
-        // points at the nosing), the nearest place with the ball on the tread and no sole point under a higher one:
-        // the heel over the nosing, as people climb, rather than the toe in the riser.
-        bool fitted = false;
-        for (int pass = 0; pass < 2 && !fitted; ++pass)
-            for (int k = 0; k <= 24 && !fitted; ++k) {
-                const double d = 0.01 * double((k + 1) / 2) * (k % 2 ? 1.0 : -1.0);
-                if (const auto top = fits(heel + f * d, pass == 0)) {
-                    heel += f * d;
-                    heel.z = *top;
-                    fitted = true;
-                    if (pass == 1)
-                        plan.note = "no place within 12 cm lets the whole sole rest on this surface clear of the next "
-                                    "riser; the heel overhangs the nosing";
-                }
-            }
-        if (!fitted)
-            plan.note = "no place within 12 cm lets the whole sole rest on this surface clear of the next riser; "
-                        "the planned place taken";
-        plan.heel = heel;
-        plan.yaw = plan.heading = heading;
-        plan.riser = riser;
-        plan.last = path.length() - sh < 0.5 * L;
-        return plan;
-    };
     // The trailing foot stands across a riser from the stance foot (the step after the top or the bottom of a
     // flight): the swing leg leaves its tread as on the stairs, for a footprint on the stance foot's surface.
     // Only a riser between the two feet counts: on a ramp the feet of one step differ by its slope times the step
@@ -230,7 +234,7 @@ std::optional<StairPlan> Walker::planStairStep(const Polyline& path, double& lev
         levelCap = roomEnd - sHeel;
         if (std::abs(dzFeet) >= 0.8 * TerrainConfig{}.minRiser) {
             const double along = std::min(0.5 * m_ref.stride, roomEnd - L - sHeel);
-            StairPlan plan = planAt(sHeel + along, seg, dzFeet);
+            StairPlan plan = stairPlanAt(path, sHeel + along, seg, dzFeet);
             plan.ontoLevel = true;
             return plan;
         }
@@ -238,7 +242,7 @@ std::optional<StairPlan> Walker::planStairStep(const Polyline& path, double& lev
     }
     // Step-to: the trailing foot first joins the stance foot on its tread, beside it.
     if (m_cfg.stairPattern == StairPattern::StepTo && std::abs(dzFeet) >= 0.8 * TerrainConfig{}.minRiser) {
-        StairPlan plan = planAt(sHeel, seg, dzFeet);
+        StairPlan plan = stairPlanAt(path, sHeel, seg, dzFeet);
         plan.join = true;
         return plan;
     }
@@ -265,7 +269,7 @@ std::optional<StairPlan> Walker::planStairStep(const Polyline& path, double& lev
             return std::nullopt;
         }
     }
-    StairPlan plan = planAt(sh, seg + 1, T.riserAfter[size_t(seg)]);
+    StairPlan plan = stairPlanAt(path, sh, seg + 1, T.riserAfter[size_t(seg)]);
     if (next.inferred) {
         plan.heel.z = next.zAt(sh);
         plan.note = "no walk points on this tread (a scan shadow); its height inferred halfway up a double riser";

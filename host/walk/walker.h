@@ -147,6 +147,7 @@ class Walker {
     // it, or the trailing foot on another tread across a riser); `levelCap` receives how far (metres along the path
     // from the stance heel) a level footprint's toe may reach, or +inf.
     std::optional<StairPlan> planStairStep(const Polyline& path, double& levelCap);
+    StairPlan stairPlanAt(const Polyline& path, double sh, int onSeg, double riser) const;
     double arcOf(const glm::dvec3& p) const; // arc length of p on the floor line near the walk's progress
     void flattenFoot(DhmPosture& q, Side side, DhmPose& pose, const std::array<bool, 3>& rests,
                      double* slope = nullptr) const;
