@@ -6,6 +6,8 @@
 #include <cmath>
 #include <glm/mat3x3.hpp>
 #include <glm/matrix.hpp>
+#include <optional>
+#include <utility>
 
 namespace host::walkdetail {
 
@@ -83,7 +85,7 @@ void Walker::levelFootRoll(DhmPosture& q, Side side, DhmPose& pose, double* slop
 // frame before, updated by each step (Broyden), and is measured afresh (forward differences) where there is none or
 // a step does not reduce the error. False, q and pose as they were solved, where the steps do not reach the
 // tolerance (1e-6 rad, 0.15 µm of tilt) within 8 steps or leave an angle's range: the rounds then take over.
-bool Walker::stanceNewton(DhmPosture& q, Side stance, const StairFoot& foot, double w, StanceWarm& warm,
+bool Walker::stanceNewton(DhmPosture& q, Side stance, const StairFoot& foot, double w, double phi, StanceWarm& warm,
                           DhmPose& pose) const {
     const int a = dof(DhmDof::AnkleLDorsiflexion, stance);
     const int inv = dof(DhmDof::AnkleLInversion, stance), rot = dof(DhmDof::HipLRotation, stance);
@@ -100,8 +102,8 @@ bool Walker::stanceNewton(DhmPosture& q, Side stance, const StairFoot& foot, dou
         q[size_t(a)] = x[0], q[size_t(inv)] = x[1], q[size_t(rot)] = x[2];
         updateLeg(m_body, q, stance, pose);
         f[0] = tilt();
-        if (w < 1) {
-            q[size_t(a)] = foot.ankle0 + w * (x[0] - foot.ankle0);
+        if (const double v = stanceAnkle(foot, w, phi, x[0]); v != x[0]) {
+            q[size_t(a)] = v;
             updateLeg(m_body, q, stance, pose);
         }
         f[1] = (pose.rotation[size_t(pt(DhmPoint::AnkleL, stance))] * glm::dvec3(0, 1, 0)).z;
@@ -165,6 +167,35 @@ bool Walker::stanceNewton(DhmPosture& q, Side stance, const StairFoot& foot, dou
     return true;
 }
 
+// The toe joint's extension that brings the toe tip to the ball's height, where the toes held as they are would tip
+// below it (a heel risen about the ball); never less extended than they are. The pose is updated to it.
+void Walker::flattenToes(DhmPosture& q, Side side, DhmPose& pose) const {
+    const int toe = dof(DhmDof::ToeLExtension, side);
+    auto err = [&](double v) {
+        q[size_t(toe)] = v;
+        updateLeg(m_body, q, side, pose);
+        const auto s = solePoints(pose, side, m_geo);
+        return s[TIP].z - s[BALL].z;
+    };
+    double x0 = q[size_t(toe)], f0 = err(x0);
+    if (f0 >= 0) return;
+    double x1 = m_ref.clampToRange(toe, x0 + 0.05), f1 = err(x1);
+    for (int it = 0; it < 5 && std::abs(f1) > 1e-5 && std::abs(f1 - f0) > 1e-12; ++it) {
+        const double x2 = m_ref.clampToRange(toe, x1 - f1 * (x1 - x0) / (f1 - f0));
+        x0 = x1, f0 = f1, x1 = x2, f1 = err(x1);
+    }
+}
+
+// The stance ankle's dorsiflexion at φ: from its angle at the step's start to the flat foot's `flat` by φ = 0.12 (w
+// the blend), and, where the foot caps it, no further than the stair gait's curve at the stance leg's cycle (φ / 2),
+// the cap coming in with the blend (at φ = 0 no lower than the ankle's start).
+double Walker::stanceAnkle(const StairFoot& foot, double w, double phi, double flat) const {
+    const double blend = foot.ankle0 + w * (flat - foot.ankle0);
+    if (!foot.capAnkle) return blend;
+    const double cap = stairAngle(foot.up, StairJoint::AnkleDorsiflexion, 0.5 * phi, 0.0);
+    return std::min(blend, cap + (1 - w) * std::max(0.0, foot.ankle0 - cap));
+}
+
 // The stance leg of a stair step at one frame: q holds every angle but the stance ankle's, which blends from the
 // step's first frame to the flat foot by φ = 0.12 while the foot turns about its pivot sole point; the hip's rotation
 // keeps the foot's yaw and the pelvis is placed so that the pivot stays on its plant. `warm`, where given, carries the
@@ -188,15 +219,14 @@ DhmPose Walker::stairStance(DhmPosture& q, Side stance, const StairFoot& foot, d
     double* flatSlope = warm ? &warm->flatSlope : nullptr;
     double* rollSlope = warm ? &warm->rollSlope : nullptr;
     const DhmPosture q0 = q;
-    const bool solved = warm && w > 0 && stanceNewton(q, stance, foot, w, *warm, pose);
+    const bool solved = warm && w > 0 && stanceNewton(q, stance, foot, w, phi, *warm, pose);
     if (!solved && warm) q = q0, updateLeg(m_body, q, stance, pose);
     for (int it = 0; it < 8 && !solved; ++it) {
         if (w > 0) {
-            const double start = foot.ankle0;
             q[size_t(a)] = flat;
             flattenFoot(q, stance, pose, foot.rests, flatSlope);
             flat = q[size_t(a)];
-            q[size_t(a)] = start + w * (flat - start);
+            q[size_t(a)] = stanceAnkle(foot, w, phi, flat);
         } else {
             q[size_t(a)] = foot.ankle0;
         }
@@ -210,16 +240,43 @@ DhmPose Walker::stairStance(DhmPosture& q, Side stance, const StairFoot& foot, d
         if (w > 0 && !solved) warm->flat = flat;
         warm->roll = q[size_t(inv)], warm->rotation = q[size_t(rot)];
     }
+    // A heel that rises at the stair gait's ankle turns the foot about its ball, which stays where the flat foot's
+    // is (the pivot's place less the flat foot's heel-to-ball offset), and the toes stay flat on the tread (their
+    // joint extends until the toe tip is at the ball's height): rolling over toes held straight, the foot came down
+    // on its toe tip, which slid forward 14 mm on each tread going up.
+    glm::dvec3 anchorAt = foot.pivotAt;
+    int anchor = foot.pivot;
+    double plantZ = foot.pivotAt.z;
+    const double flatAnkle = solved ? warm->flat : flat;
+    if (w > 0 && q[size_t(a)] < flatAnkle - 1e-9) {
+        if (foot.pivot == HEEL) {
+            // The flat, level foot at its held yaw: the neutral foot's heel-to-ball offset turned to the yaw (the
+            // flat pose at this frame's hip rotation, held for the raised foot, turned the offset with the ankle's
+            // oblique axis: the ball slid 5 mm sideways as the heel rose).
+            const glm::dvec3& b = m_neutralBall[stance == Side::Left ? 0 : 1];
+            const double c = std::cos(foot.yaw), sn = std::sin(foot.yaw);
+            anchor = BALL;
+            anchorAt = foot.pivotAt + glm::dvec3(c * b.x - sn * b.y, sn * b.x + c * b.y, b.z);
+            // The ball rests on the walk points under it as the heel leaves the tread (over 0.1 rad of rise): the
+            // plant's height is the highest point under any sole point, and a ball held there floated 5 mm over a
+            // landing of the office's flight.
+            glm::dvec3 at = anchorAt;
+            at.z = foot.pivotAt.z;
+            if (const auto g = m_query.surfaceHeight(at, 0.03, 0.02, 0.02))
+                plantZ += smoothstep((flatAnkle - q[size_t(a)]) / 0.1) * (*g - foot.pivotAt.z);
+        }
+        flattenToes(q, stance, pose);
+    }
     const auto sole = solePoints(pose, stance, m_geo);
     // The pivot keeps its place; the lowest sole point that rests on the tread rests on the plant's height. A point
     // over the nosing's edge is in the air: where the ankle cannot lay the foot flat at the end of a descending
     // stance (the shank leans far forward), the foot rolls onto its ball, its heel rising, rather than holding a toe
     // tip beyond the nosing at the tread's height with the heel and ball lifting off the tread.
-    glm::dvec3 d = foot.pivotAt - sole[size_t(foot.pivot)];
+    glm::dvec3 d = anchorAt - sole[size_t(anchor)];
     double lowest = 1e300;
     for (int k = 0; k < 3; ++k)
         if (foot.rests[size_t(k)] || k == foot.pivot) lowest = std::min(lowest, sole[size_t(k)].z);
-    d.z = foot.pivotAt.z - lowest;
+    d.z = plantZ - lowest;
     translatePose(pose, d);
     q[0] += d.x, q[1] += d.y, q[2] += d.z;
     return pose;
@@ -235,21 +292,21 @@ void Walker::flatFootJoints(Side side, const glm::dvec3& heel, double yaw, glm::
 }
 
 // The swing leg reaching its footprint: the foot at yaw ψ, flat with its heel sole point at `heel`, or pitched toe
-// down by `pitch` radians about its ball (a forefoot landing, the ball where the flat foot's would be). Analytic IK,
-// with the hip's rotation turned until the foot's yaw is the footprint's. Returns the ankle's miss (metres).
+// down by `pitch` radians about its toe joint (a forefoot landing, the ball where the flat foot's would be). Analytic
+// IK, with the hip's rotation turned until the foot's yaw is the footprint's. Returns the ankle's miss (metres).
 double Walker::reachFoot(DhmPosture& q, Side side, const DhmPose& pelvisPose, const glm::dvec3& heel, double yaw,
                          double pitch) const {
     glm::dvec3 ankle, toe;
     flatFootJoints(side, heel, yaw, ankle, toe);
     if (pitch != 0) {
-        const int s = side == Side::Left ? 0 : 1;
-        const double c = std::cos(yaw), sn = std::sin(yaw);
-        const glm::dvec3 ball = heel + glm::dvec3(c * m_neutralBall[s].x - sn * m_neutralBall[s].y,
-                                                  sn * m_neutralBall[s].x + c * m_neutralBall[s].y, 0);
+        // About the toe joint: the ball sole point lies straight below it, so that turning about the sole point
+        // moved the joint forward by the sole's depth times the pitch's sine, and the ball and the flattened toes
+        // with it (8 mm going up the office's flight at 25°, the toe tip then within the walk metrics' 3 cm of the
+        // next riser).
+        const double sn = std::sin(yaw), c = std::cos(yaw);
         const glm::dvec3 axis(-sn, c, 0); // the foot's left: a positive turn about it lowers the toe
         const glm::dquat r = glm::angleAxis(pitch, axis);
-        ankle = ball + r * (ankle - ball);
-        toe = ball + r * (toe - ball);
+        ankle = toe + r * (ankle - toe);
     }
     // The hip's rotation turns the foot to the footprint's yaw (closed form, then the leg reaches the foot again),
     // within 0.6 rad of where it started; a round that turns the foot away is undone.
@@ -308,6 +365,8 @@ struct StairStep {
     std::array<ClampedSpline, 3> path; // the swing ankle's path (A9)
     double p2 = 0;                     // its last inner knot
     glm::dvec3 ankleAtContact{0.0};
+    double landingPitch = 0;                     // radians toe down at contact (A7)
+    bool trailCap = false;                       // the trailing foot's ankle keeps to the stair gait's
     std::array<double, FRAMES_PER_STEP> raise{}; // metres the path rises for clearance, per frame
     StairStep(const StairPlan& p, Side s) : plan(p), stance(s), sw(other(s)), up(p.riser > 0), h0(0), h1(0), turn(0) {}
     double G(StairJoint j, double cycle) const { return stairAngle(up, j, cycle, plan.riser); }
@@ -340,6 +399,13 @@ Result<bool> Walker::stairStep(const StairPlan& plan, WalkResult& out) {
         S.sf.pivotAt = sole[size_t(S.sf.pivot)];
         S.sf.yaw = m_feet[S.stance == Side::Left ? 0 : 1].yaw;
         S.sf.ankle0 = S.qCur[size_t(dof(DhmDof::AnkleLDorsiflexion, S.stance))];
+        // From the second stair step of a flight on, the stance ankle keeps to the stair gait's: the first one's
+        // stance foot comes from a level step (flat, the level clip's ankle), and rising on its ball from there to
+        // the stair gait's ankle by the step's end took the heel 17 cm up on the top landing going down, the toes
+        // then beyond their range on the next step. The trailing foot keeps to it where it did so in its stance.
+        S.sf.capAnkle = !plan.join && !plan.ontoLevel && !out.steps.empty() && out.steps.back().mode == st.mode;
+        S.trailCap = S.sf.capAnkle && m_stairCapped;
+        S.sf.up = S.up;
         // Over the tread: a walk point within the walk metrics' 3 cm and 2 cm of the plant's height.
         for (int k = 0; k < 3; ++k) {
             glm::dvec3 x = sole[size_t(k)];
@@ -381,7 +447,11 @@ void Walker::stairTarget(StairStep& S) {
         target[size_t(kneeSt)] = plan.join ? 0.5 * S.qCur[size_t(kneeSt)] : S.G(StairJoint::KneeFlexion, 0.5);
     }
     target[size_t(dof(DhmDof::ToeLExtension, stance))] = 0;
-    target[size_t(dof(DhmDof::ToeLExtension, sw))] = plan.landingPitch; // the toes flat under a forefoot landing
+    // The toes flat under a forefoot landing.
+    const int toeSw = dof(DhmDof::ToeLExtension, sw);
+    double& pitch = S.landingPitch;
+    pitch = plan.landingPitch;
+    target[size_t(toeSw)] = pitch;
     // The stance hip's abduction goes to the clip's at this phase, so that the pelvis stands over the stance foot as
     // in the clip (kept from the step before, it would feed back into the next swing leg's reach and grow step by
     // step); its rotation and the ankle's inversion start from where they are (the stance below keeps the foot's yaw
@@ -395,8 +465,9 @@ void Walker::stairTarget(StairStep& S) {
     const DhmPosture swingKey = target;
     auto placeTarget = [&](DhmPosture& x) {
         for (int d = dof(DhmDof::HipLFlexion, sw), e = d + 7; d < e; ++d) x[size_t(d)] = swingKey[size_t(d)];
+        x[size_t(toeSw)] = pitch;
         DhmPose p = stairStance(x, stance, S.sf, 1.0);
-        return reachFoot(x, sw, p, plan.heel, plan.yaw, plan.landingPitch);
+        return reachFoot(x, sw, p, plan.heel, plan.yaw, pitch);
     };
     DhmPosture x = target;
     double miss = placeTarget(x);
@@ -422,7 +493,19 @@ void Walker::stairTarget(StairStep& S) {
         if (stepSize < 1e-3) break;
     }
     target = x;
-    placeTarget(target);
+    miss = placeTarget(target);
+    // Going up onto a tread, the foot lands on its forefoot where flat it would take the ankle beyond the stair
+    // gait's at contact (a tread reached with the
+    // shank leaning far forward): it turns about its ball, heel up, by the excess (twice, the ankle's change with the
+    // pitch being nearly but not quite the pitch).
+    if (S.up && plan.ontoTread && !plan.join && !plan.ontoLevel) {
+        const int ankSw = dof(DhmDof::AnkleLDorsiflexion, sw);
+        const double atContact = S.G(StairJoint::AnkleDorsiflexion, 0.0);
+        for (int it = 0; it < 2 && target[size_t(ankSw)] > atContact + 1e-3; ++it) {
+            pitch = std::min(0.5, pitch + target[size_t(ankSw)] - atContact);
+            miss = placeTarget(target);
+        }
+    }
     S.st.ikResidual = miss;
     S.st.fallback = plan.note;
     if (miss > m_cfg.maxReachError) {
@@ -469,6 +552,8 @@ void Walker::stairStanceFrames(StairStep& S) {
         for (int d : {dof(DhmDof::HipLAbduction, stance), dof(DhmDof::AnkleLInversion, stance), toeSt})
             q[size_t(d)] = qCur[size_t(d)] + w * (target[size_t(d)] - qCur[size_t(d)]);
         DhmPose pose = stairStance(q, stance, S.sf, phi, &warm);
+        // The trailing leg goes on along its cycle from the middle.
+        if (S.trailCap) trail.ankleCap = S.G(StairJoint::AnkleDorsiflexion, 0.5 + 0.5 * phi);
         if (i <= S.iTo && !trail.released && !pinTrailingFoot(S.sw, trail, q, pose)) {
             trail.released = true;
             S.iTo = std::max(1, i - 1);
@@ -508,6 +593,32 @@ TrailingFoot Walker::trailingFoot(const StairStep& S) const {
 // moves neither ankle nor toe joint, runs only for the pitch that counts.
 bool Walker::pinTrailingFoot(Side sw, TrailingFoot& t, DhmPosture& q, DhmPose& pose) const {
     const int toeSw = dof(DhmDof::ToeLExtension, sw), rotSw = dof(DhmDof::HipLRotation, sw);
+    const int ankSw = dof(DhmDof::AnkleLDorsiflexion, sw);
+    // The toe joint's extension that keeps the toe tip on its plant (false where its range cannot, by 1 mm), and the
+    // pitch taken.
+    auto accept = [&](DhmPosture& x, double pitch, bool force) {
+        auto tipErr = [&](double v) {
+            x[size_t(toeSw)] = v;
+            updateLeg(m_body, x, sw, pose);
+            return solePoints(pose, sw, m_geo)[TIP].z - t.tip.z;
+        };
+        double slope = t.tipSlope;
+        double x0 = x[size_t(toeSw)], f0 = tipErr(x0);
+        double x1 = m_ref.clampToRange(toeSw, firstSecantStep(x0, f0, &slope)), f1 = tipErr(x1);
+        for (int it = 0; it < 4 && std::abs(f1) > 1e-5 && std::abs(f1 - f0) > 1e-12; ++it) {
+            const double x2 = m_ref.clampToRange(toeSw, x1 - f1 * (x1 - x0) / (f1 - f0));
+            x0 = x1, f0 = f1, x1 = x2, f1 = tipErr(x1);
+        }
+        if (!force && std::abs(f1) > 0.001) return false;
+        keepSlope(&slope, x0, f0, x1, f1);
+        t.tipSlope = slope;
+        q = x, t.pitch = pitch, t.rotation = x[size_t(rotSw)];
+        return true;
+    };
+    // The least pitch that reaches the joints with the ankle within its cap and the toe tip on its plant; where none
+    // does up to 40°, the least that reaches them (a pitch beyond the toes' range dipped the tip 19 mm into the
+    // tread going down the office's flight).
+    std::optional<std::pair<DhmPosture, double>> reached;
     for (double pitch = t.pitch; pitch <= 0.7; pitch += 0.02) {
         const glm::dquat r = glm::angleAxis(pitch, t.axis);
         const glm::dvec3 ankle = t.toe + r * (t.ankle - t.toe);
@@ -531,22 +642,13 @@ bool Walker::pinTrailingFoot(Side sw, TrailingFoot& t, DhmPosture& q, DhmPose& p
             lastOff = off;
         }
         if (off > 0.0004 || yawErr > 0.005) continue;
-        // The toe joint's extension that keeps the toe tip on its plant.
-        auto tipErr = [&](double v) {
-            x[size_t(toeSw)] = v;
-            updateLeg(m_body, x, sw, pose);
-            return solePoints(pose, sw, m_geo)[TIP].z - t.tip.z;
-        };
-        double x0 = x[size_t(toeSw)], f0 = tipErr(x0);
-        double x1 = m_ref.clampToRange(toeSw, firstSecantStep(x0, f0, &t.tipSlope)), f1 = tipErr(x1);
-        for (int it = 0; it < 4 && std::abs(f1) > 1e-5 && std::abs(f1 - f0) > 1e-12; ++it) {
-            const double x2 = m_ref.clampToRange(toeSw, x1 - f1 * (x1 - x0) / (f1 - f0));
-            x0 = x1, f0 = f1, x1 = x2, f1 = tipErr(x1);
-        }
-        keepSlope(&t.tipSlope, x0, f0, x1, f1);
-        q = x, t.pitch = pitch, t.rotation = x[size_t(rotSw)];
-        return true;
+        if (!reached) reached.emplace(x, pitch);
+        if (x[size_t(ankSw)] > t.ankleCap) continue;
+        DhmPosture y = x;
+        if (accept(y, pitch, false)) return true;
+        break;
     }
+    if (reached) return accept(reached->first, reached->second, true);
     return false;
 }
 
@@ -558,19 +660,27 @@ void Walker::stairSwingPath(StairStep& S) {
     const glm::dvec3 A0 = S.poses[size_t(S.iTo - 1)].position[size_t(pt(DhmPoint::AnkleL, sw))];
     const glm::dvec3 A3 = poseT.position[size_t(pt(DhmPoint::AnkleL, sw))];
     S.ankleAtContact = A3;
+    glm::dvec3 P1 = A0 + 0.45 * (A3 - A0), P2 = A3 + 0.25 * (A0 - A3);
     double zTop = -1e300;
     {
-        const double sa = arcOf(solePoints(S.poses[size_t(S.iTo - 1)], sw, m_geo)[BALL]);
-        const double sb = arcOf(solePoints(poseT, sw, m_geo)[TIP]);
-        for (double x = std::min(sa, sb); x <= std::max(sa, sb) + 1e-9; x += 0.02)
-            zTop = std::max(zTop, m_terrain.heightAt(x));
+        double sa = arcOf(solePoints(S.poses[size_t(S.iTo - 1)], sw, m_geo)[BALL]);
+        double sb = arcOf(solePoints(poseT, sw, m_geo)[TIP]);
+        if (sa > sb) std::swap(sa, sb);
+        // Going down, the highest surface under the sole where the path's first knot holds the ankle (12 cm behind
+        // it to 25 cm ahead): the tread the foot leaves lies a riser above the one it passes over there, and the
+        // first knot held at the height of the tread left put the ankle 11 cm above where it left it, the knee
+        // folding to 124° (people's peaks 87 ± 6°). The clearance lift still keeps every nosing's clearance.
+        if (!S.up) {
+            const double s1 = arcOf(P1);
+            sa = std::max(sa, s1 - 0.12), sb = std::min(sb, s1 + 0.25);
+        }
+        for (double x = sa; x <= sb + 1e-9; x += 0.02) zTop = std::max(zTop, m_terrain.heightAt(x));
         if (!(zTop > -1e299)) zTop = std::max(S.plan.heel.z, m_feet[S.stance == Side::Left ? 0 : 1].sole[HEEL].z);
     }
     const double ankleAboveSole = m_neutralAnkle[sw == Side::Left ? 0 : 1].z;
     const double zOver = zTop + m_cfg.nosingClearance + ankleAboveSole + 0.03;
     const double p1 = S.phiOff + 0.4 * (1 - S.phiOff);
     S.p2 = S.phiOff + 0.8 * (1 - S.phiOff);
-    glm::dvec3 P1 = A0 + 0.45 * (A3 - A0), P2 = A3 + 0.25 * (A0 - A3);
     P1.z = std::max({zOver, A0.z + 0.03, A3.z + 0.03});
     P2.z = std::max(A3.z + 0.04, std::min(P1.z, zOver));
     // Going down, the foot is over its footprint before it drops below the nosing it passed, so that the heel keeps
@@ -736,6 +846,7 @@ void Walker::stairCommit(StairStep& S, WalkResult& out) {
     m_heading = S.h1;
     m_stance = S.sw;
     m_stanceFlat = true;
+    m_stairCapped = S.sf.capAnkle;
 }
 
 } // namespace host::walkdetail

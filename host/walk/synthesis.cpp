@@ -277,6 +277,7 @@ std::optional<StairPlan> Walker::planStairStep(const Polyline& path, double& lev
     // Going down onto a tread the foot lands forefoot first, toe down by about the stair gait's ankle at contact
     // (its plantarflexion less the shank's forward lean); the next step lowers the heel. Onto a landing or the floor
     // it lands flat, for the level step that follows.
+    plan.ontoTread = nextIsTread;
     if (plan.riser < 0 && nextIsTread) plan.landingPitch = STAIR_LANDING_PITCH;
     return plan;
 }

@@ -50,15 +50,19 @@ struct StairPlan {
     bool ontoLevel = false;  ///< the footprint lies on the stance foot's surface (only the trailing foot is across a
                              ///< riser): the stance leg walks as on the level
     bool last = false;
+    bool ontoTread = false; ///< the footprint lies on a tread of the flight (not a landing or the floor)
 };
 // The stance foot of a stair step: it turns flat about `pivot` (a sole point, kept at pivotAt) from its ankle angle at
 // the step's start. `rests`: the sole points over walk points of the tread's height (a toe tip that hangs over the
 // nosing going down, a heel over it going up, rest on nothing); the pivot always rests.
+// `capAnkle`: once down, the stance ankle dorsiflexes no further than the stair gait's curve (ascending where `up`);
+// where laying the foot flat would take more, the heel rises, the foot turning about its ball.
 struct StairFoot {
     int pivot = HEEL;
     glm::dvec3 pivotAt{0.0};
     double yaw = 0, ankle0 = 0;
     std::array<bool, 3> rests{true, true, true};
+    bool capAnkle = false, up = true;
 };
 
 // A level step's state between its stages, and its clearance lift's (synthesis.cpp).
@@ -72,6 +76,9 @@ struct TrailingFoot {
     // The last pinned frame's hip rotation (NaN before the first) and the toe joint's slope found there: the next
     // frame starts from them.
     double rotation = std::numeric_limits<double>::quiet_NaN(), tipSlope = 0;
+    // The dorsiflexion (radians) its ankle does not exceed at this frame (the stair gait's curve): the heel rises
+    // further where the leg's reach would take more.
+    double ankleCap = std::numeric_limits<double>::infinity();
 };
 // The stance ankle's solves carried from one stair frame to the next: the flat foot's dorsiflexion (NaN before the
 // first frame), the slopes of the tilt and roll that the secant steps found, and the converged roll and hip rotation.
@@ -154,8 +161,10 @@ class Walker {
     void levelFootRoll(DhmPosture& q, Side side, DhmPose& pose, double* slope = nullptr) const;
     DhmPose stairStance(DhmPosture& q, Side stance, const StairFoot& foot, double phi,
                         StanceWarm* warm = nullptr) const;
-    bool stanceNewton(DhmPosture& q, Side stance, const StairFoot& foot, double w, StanceWarm& warm,
+    bool stanceNewton(DhmPosture& q, Side stance, const StairFoot& foot, double w, double phi, StanceWarm& warm,
                       DhmPose& pose) const;
+    double stanceAnkle(const StairFoot& foot, double w, double phi, double flat) const;
+    void flattenToes(DhmPosture& q, Side side, DhmPose& pose) const;
     void flatFootJoints(Side side, const glm::dvec3& heel, double yaw, glm::dvec3& ankle, glm::dvec3& toe) const;
     double reachFoot(DhmPosture& q, Side side, const DhmPose& pelvisPose, const glm::dvec3& heel, double yaw,
                      double pitch) const;
@@ -200,8 +209,9 @@ class Walker {
     glm::dvec3 m_neutralAnkle[2], m_neutralToe[2], m_neutralBall[2], m_neutralTip[2];
     const Polyline* m_floor = nullptr;
     Terrain m_terrain;
-    double m_arc = 0;      // the pelvis's arc length along the trajectory
-    double m_levelCap = 0; // metres along the path from the stance heel a level footprint's toe may reach
+    double m_arc = 0;           // the pelvis's arc length along the trajectory
+    double m_levelCap = 0;      // metres along the path from the stance heel a level footprint's toe may reach
+    bool m_stairCapped = false; // the last stair step's stance ankle kept to the stair gait's (StairFoot::capAnkle)
 };
 
 } // namespace host::walkdetail

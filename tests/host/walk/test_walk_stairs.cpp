@@ -7,6 +7,7 @@
 
 #include "builtin_gait.h"
 #include "gait/database.h"
+#include "walk/legs.h"
 #include "walk/metrics_json.h"
 #include "walk/reference.h"
 #include "walk/terrain.h"
@@ -82,6 +83,16 @@ std::string describe(const WalkResult& w) {
         out += buf;
     }
     return out;
+}
+
+// The sole points (heel, ball, toe tip) of a footprint at its contact, and the height of the lower of heel and ball
+// (the one that lands: the heel on the level, the ball where a foot lands on its forefoot on a tread).
+std::array<glm::dvec3, 3> soleAtContact(const WalkResult& w, const Footprint& f) {
+    return solePoints(legPose(w.motion.body, w.motion.frames[f.frame]), f.side, footGeometry(w.motion.body));
+}
+double landsAt(const WalkResult& w, const Footprint& f) {
+    const auto sole = soleAtContact(w, f);
+    return std::min(sole[HEEL].z, sole[BALL].z);
 }
 
 Terrain terrainOf(const EnvironmentModel& model, const Trajectory& t) {
@@ -168,16 +179,19 @@ TEST(WalkStairs, ClimbsAFlightOneFootPerTread) {
     EXPECT_TRUE(w->reachedGoal) << w->stopReason;
     std::map<int, int> onTread; // footprints per tread (by height)
     for (const auto& f : w->footprints)
-        if (f.step >= 0) onTread[int(std::lround(f.heel.z / RISER))]++;
+        if (f.step >= 0) onTread[int(std::lround(landsAt(*w, f) / RISER))]++;
     for (int k = 1; k < RISERS; ++k) EXPECT_EQ(onTread[k], 1) << "tread " << k << "\n" << describe(*w);
     int up = 0;
     for (const auto& s : w->steps) up += s.mode == StepMode::StairsUp;
     EXPECT_GE(up, RISERS);
-    // Every footprint on a tread lies on it: heel and ball over walk points of that tread's height.
+    // Every footprint on a tread lies on it: heel and ball over that tread, the one that lands on its height (the
+    // heel above it where the foot lands on its forefoot).
     for (const auto& f : w->footprints) {
         if (f.step < 0) continue;
-        EXPECT_NEAR(f.heel.z, groundAt(f.heel.x + 0.05), 0.01) << "footprint of step " << f.step << "\n"
-                                                               << describe(*w);
+        const auto sole = soleAtContact(*w, f);
+        EXPECT_NEAR(landsAt(*w, f), groundAt(f.heel.x + 0.05), 0.01) << "footprint of step " << f.step << "\n"
+                                                                     << describe(*w);
+        EXPECT_EQ(groundAt(f.heel.x + 0.05), groundAt(sole[BALL].x)) << "footprint of step " << f.step;
     }
     // The per-step output names the mode and the riser.
     const auto j = walkStepsJson(*w);
@@ -277,14 +291,17 @@ TEST(WalkStairs, StepToPutsBothFeetOnEachTread) {
     EXPECT_TRUE(w->reachedGoal) << w->stopReason;
     std::map<int, int> onTread;
     for (const auto& f : w->footprints)
-        if (f.step >= 0) onTread[int(std::lround(f.heel.z / RISER))]++;
+        if (f.step >= 0) onTread[int(std::lround(landsAt(*w, f) / RISER))]++;
     for (int k = 1; k < RISERS; ++k) EXPECT_EQ(onTread[k], 2) << "tread " << k << "\n" << describe(*w);
 }
 
 // Peak sagittal angles over the flight's middle steps (the first and last two left out), from the joint positions as
-// any tool reading motion.bvh would compute them: hip flexion is the thigh's angle from the vertical in the heading's
-// plane, knee flexion the angle between thigh and shank, ankle dorsiflexion the angle between shank and foot less
-// the neutral posture's.
+// any tool reading motion.bvh would compute them, as Camargo et al. (2021) define them (OpenSim joint angles, each
+// segment relative to the one above it): hip flexion is the thigh's angle from the pelvis's down axis in the pelvis's
+// sagittal plane (the pelvis's frame from its joints: left hip less right hip across, pelvis to lumbar joint up), knee
+// flexion the angle between thigh and shank, ankle dorsiflexion the angle between shank and foot less the neutral
+// posture's, both in the heading's plane. The thigh's angle from the vertical, taken before for the hip, counted the
+// pelvis's forward tilt against the hip (about 10 degrees, the clip's tilt).
 struct Peaks {
     double hipMax = -1e9, kneeMax = -1e9, ankleMax = -1e9, ankleMin = 1e9;
 };
@@ -322,7 +339,13 @@ Peaks sagittalPeaks(const WalkResult& w, StepMode mode) {
             auto sag = [&](const glm::dvec3& v) { return glm::dvec3(glm::dot(v, fwd), 0, glm::dot(v, up)); };
             const glm::dvec3 thigh = sag(knee - hip), shank = sag(ankle - knee), foot = sag(toe - ankle);
             const double dorsi = (neutralAnkle[s] - angle(-shank, foot)) * DEG;
-            p.hipMax = std::max(p.hipMax, std::atan2(thigh.x, -thigh.z) * DEG);
+            // The neutral thigh lies along the pelvis's down axis.
+            const glm::dvec3 across =
+                glm::normalize(pose.position[size_t(DhmPoint::HipL)] - pose.position[size_t(DhmPoint::HipR)]);
+            glm::dvec3 pelvisUp = pose.position[size_t(DhmPoint::Lumbar)] - pose.position[size_t(DhmPoint::Pelvis)];
+            pelvisUp = glm::normalize(pelvisUp - across * glm::dot(pelvisUp, across));
+            const glm::dvec3 pelvisFwd = glm::cross(across, pelvisUp), t = knee - hip;
+            p.hipMax = std::max(p.hipMax, std::atan2(glm::dot(t, pelvisFwd), -glm::dot(t, pelvisUp)) * DEG);
             p.kneeMax = std::max(p.kneeMax, angle(thigh, shank) * DEG);
             p.ankleMax = std::max(p.ankleMax, dorsi), p.ankleMin = std::min(p.ankleMin, dorsi);
         }
@@ -330,12 +353,12 @@ Peaks sagittalPeaks(const WalkResult& w, StepMode mode) {
     return p;
 }
 
-// Measured on this flight: ascent knee 102°, ankle dorsiflexion 37°; descent knee 134°, hip 48°, ankle dorsiflexion
-// 78° (the trailing foot's, pinned through double support; the stance foot's reaches 68°), plantarflexion -45° (the
-// ascent's hip 50° and plantarflexion -10° within bounds). The descending swing leg folds while its ankle keeps
-// the height of the tread it leaves, and the feet flatten on their treads with the shank leaning further forward
-// than people's. Disabled until the stair swing and stance follow the stair gait's ankle; the test states the
-// acceptance bounds.
+// Measured on this flight: ascent knee 98.9°, hip 57.4°, ankle -30.7° to 16.5°; descent knee 102.5°, hip 36.4°,
+// ankle -28.1° to 25.5° (before the stance ankle kept to the stair gait's: ascent knee 102°, ankle to 37° dorsi;
+// descent knee 134°, hip 58°, ankle -45° to 78°, the feet flat on their treads with the shank leaning far forward).
+// Two lie outside: the ascent's plantarflexion (the trailing foot reaching its tread at toe-off on a straight knee,
+// the pelvis risen over the stance foot's ball) and the descent's knee (the swing leg folding as it leaves its
+// tread). Disabled until both are within; the test states the acceptance bounds.
 TEST(WalkStairs, DISABLED_SagittalPeaksLieWithinTwoAndAHalfSdOfHealthyAdults) {
     // Camargo et al. (2021), 15 adults, risers 10-18 cm: mean ± SD of the peaks; the DHM's within ±2.5 SD.
     Context ctx;
@@ -344,6 +367,8 @@ TEST(WalkStairs, DISABLED_SagittalPeaksLieWithinTwoAndAHalfSdOfHealthyAdults) {
     auto down = synthesiseWalk(ctx, WalkConfig{}, model, along(7.5, 0.5), builtin(), builtin().motion.body);
     ASSERT_TRUE(up && down);
     const Peaks a = sagittalPeaks(*up, StepMode::StairsUp), d = sagittalPeaks(*down, StepMode::StairsDown);
+    std::printf("ascent knee %.1f, hip %.1f, ankle %.1f to %.1f; descent knee %.1f, hip %.1f, ankle %.1f to %.1f\n",
+                a.kneeMax, a.hipMax, a.ankleMin, a.ankleMax, d.kneeMax, d.hipMax, d.ankleMin, d.ankleMax);
     auto within = [](double v, double mean, double sd) { return std::abs(v - mean) <= 2.5 * sd; };
     EXPECT_TRUE(within(a.kneeMax, 85.8, 5.4)) << "ascent knee " << a.kneeMax;
     EXPECT_TRUE(within(a.hipMax, 54.5, 5.3)) << "ascent hip " << a.hipMax;
