@@ -241,7 +241,7 @@ DhmPose Walker::stairStance(DhmPosture& q, Side stance, const StairFoot& foot, d
         warm->roll = q[size_t(inv)], warm->rotation = q[size_t(rot)];
     }
     // A heel that rises at the stair gait's ankle turns the foot about its ball, which stays where the flat foot's
-    // is (the pivot's place less the flat foot's heel-to-ball offset), and the toes stay flat on the tread (their
+    // is (StairFoot::ballAt, resting on it over 0.1 rad of rise), and the toes stay flat on the tread (their
     // joint extends until the toe tip is at the ball's height): rolling over toes held straight, the foot came down
     // on its toe tip, which slid forward 14 mm on each tread going up.
     glm::dvec3 anchorAt = foot.pivotAt;
@@ -250,20 +250,9 @@ DhmPose Walker::stairStance(DhmPosture& q, Side stance, const StairFoot& foot, d
     const double flatAnkle = solved ? warm->flat : flat;
     if (w > 0 && q[size_t(a)] < flatAnkle - 1e-9) {
         if (foot.pivot == HEEL) {
-            // The flat, level foot at its held yaw: the neutral foot's heel-to-ball offset turned to the yaw (the
-            // flat pose at this frame's hip rotation, held for the raised foot, turned the offset with the ankle's
-            // oblique axis: the ball slid 5 mm sideways as the heel rose).
-            const glm::dvec3& b = m_neutralBall[stance == Side::Left ? 0 : 1];
-            const double c = std::cos(foot.yaw), sn = std::sin(foot.yaw);
             anchor = BALL;
-            anchorAt = foot.pivotAt + glm::dvec3(c * b.x - sn * b.y, sn * b.x + c * b.y, b.z);
-            // The ball rests on the walk points under it as the heel leaves the tread (over 0.1 rad of rise): the
-            // plant's height is the highest point under any sole point, and a ball held there floated 5 mm over a
-            // landing of the office's flight.
-            glm::dvec3 at = anchorAt;
-            at.z = foot.pivotAt.z;
-            if (const auto g = m_query.surfaceHeight(at, 0.03, 0.02, 0.02))
-                plantZ += smoothstep((flatAnkle - q[size_t(a)]) / 0.1) * (*g - foot.pivotAt.z);
+            anchorAt = foot.ballAt;
+            plantZ += smoothstep((flatAnkle - q[size_t(a)]) / 0.1) * (foot.ballAt.z - foot.pivotAt.z);
         }
         flattenToes(q, stance, pose);
     }
@@ -399,6 +388,17 @@ Result<bool> Walker::stairStep(const StairPlan& plan, WalkResult& out) {
         S.sf.pivotAt = sole[size_t(S.sf.pivot)];
         S.sf.yaw = m_feet[S.stance == Side::Left ? 0 : 1].yaw;
         S.sf.ankle0 = S.qCur[size_t(dof(DhmDof::AnkleLDorsiflexion, S.stance))];
+        // Where its heel rises, the flat, level foot's ball at its held yaw: the neutral foot's heel-to-ball offset
+        // turned to the yaw (the flat pose at each frame's hip rotation, held for the raised foot, turned the offset
+        // with the ankle's oblique axis: the ball slid 5 mm sideways as the heel rose), on the walk points under it
+        // (the plant's height is the highest point under any sole point: a ball held there floated 5 mm over a
+        // landing of the office's flight).
+        {
+            const glm::dvec3& b = m_neutralBall[S.stance == Side::Left ? 0 : 1];
+            const double c = std::cos(S.sf.yaw), sn = std::sin(S.sf.yaw);
+            S.sf.ballAt = S.sf.pivotAt + glm::dvec3(c * b.x - sn * b.y, sn * b.x + c * b.y, 0.0);
+            if (const auto g = m_query.surfaceHeight(S.sf.ballAt, 0.03, 0.02, 0.02)) S.sf.ballAt.z = *g;
+        }
         // From the second stair step of a flight on, the stance ankle keeps to the stair gait's: the first one's
         // stance foot comes from a level step (flat, the level clip's ankle), and rising on its ball from there to
         // the stair gait's ankle by the step's end took the heel 17 cm up on the top landing going down, the toes
@@ -554,7 +554,12 @@ void Walker::stairStanceFrames(StairStep& S) {
         DhmPose pose = stairStance(q, stance, S.sf, phi, &warm);
         // The trailing leg goes on along its cycle from the middle.
         if (S.trailCap) trail.ankleCap = S.G(StairJoint::AnkleDorsiflexion, 0.5 + 0.5 * phi);
-        if (i <= S.iTo && !trail.released && !pinTrailingFoot(S.sw, trail, q, pose)) {
+        // The foot leaves its tread where the leg cannot reach it, and, keeping to the stair gait, where its push-off
+        // would take the ankle more than 0.1 rad past the curve's plantarflexion (reaching its tread on a straight
+        // knee as the body rose, the trailing ankle went to -31° at toe-off going up; people's peak is -12 ± 5°).
+        if (i <= S.iTo && !trail.released &&
+            (!pinTrailingFoot(S.sw, trail, q, pose) ||
+             (S.trailCap && q[size_t(dof(DhmDof::AnkleLDorsiflexion, S.sw))] < trail.ankleCap - 0.1))) {
             trail.released = true;
             S.iTo = std::max(1, i - 1);
         }
@@ -619,9 +624,22 @@ bool Walker::pinTrailingFoot(Side sw, TrailingFoot& t, DhmPosture& q, DhmPose& p
     // does up to 40°, the least that reaches them (a pitch beyond the toes' range dipped the tip 19 mm into the
     // tread going down the office's flight).
     std::optional<std::pair<DhmPosture, double>> reached;
-    for (double pitch = t.pitch; pitch <= 0.7; pitch += 0.02) {
+    const glm::dvec3 hip = pose.position[size_t(pt(DhmPoint::HipL, sw))];
+    const double legLength =
+        glm::length(pose.position[size_t(pt(DhmPoint::KneeL, sw))] - hip) +
+        glm::length(pose.position[size_t(pt(DhmPoint::AnkleL, sw))] - pose.position[size_t(pt(DhmPoint::KneeL, sw))]);
+    // Pitches 0.02 rad apart; past the cap, the next one by the ankle's excess (the ankle turns about as far as the
+    // foot pitches), so that a heel that must rise far does not take a leg solve per 0.02 rad.
+    for (double pitch = t.pitch, step = 0.02; pitch <= 0.7; pitch += step) {
+        step = 0.02;
         const glm::dquat r = glm::angleAxis(pitch, t.axis);
         const glm::dvec3 ankle = t.toe + r * (t.ankle - t.toe);
+        // Beyond the leg's length from the hip the ankle is out of reach, without the leg's solves; so is a pitch
+        // past the cap from one that did not reach in a frame before (the cap's pitch grows as the body goes on).
+        if (glm::length(ankle - hip) > legLength + 0.0004 || (reached && pitch >= t.unreached - 1e-9)) {
+            if (reached) break;
+            continue;
+        }
         DhmPosture x = q;
         x[size_t(toeSw)] = t.toe0 + pitch;
         if (!std::isnan(t.rotation)) x[size_t(rotSw)] = t.rotation;
@@ -641,9 +659,18 @@ bool Walker::pinTrailingFoot(Side sw, TrailingFoot& t, DhmPosture& q, DhmPose& p
             if (it > 0 && off > 0.0004 + 1e-6 && std::abs(off - lastOff) < 1e-7) break;
             lastOff = off;
         }
-        if (off > 0.0004 || yawErr > 0.005) continue;
+        // Past the least pitch that reaches, one that does not ends the search: the leg reaches none further (each
+        // took eight leg solves, 6 ms a step going down).
+        if (off > 0.0004 || yawErr > 0.005) {
+            if (!reached) continue;
+            t.unreached = pitch;
+            break;
+        }
         if (!reached) reached.emplace(x, pitch);
-        if (x[size_t(ankSw)] > t.ankleCap) continue;
+        if (x[size_t(ankSw)] > t.ankleCap) {
+            step = std::max(0.02, 0.02 * std::ceil((x[size_t(ankSw)] - t.ankleCap) / 0.02));
+            continue;
+        }
         DhmPosture y = x;
         if (accept(y, pitch, false)) return true;
         break;
@@ -679,9 +706,14 @@ void Walker::stairSwingPath(StairStep& S) {
     }
     const double ankleAboveSole = m_neutralAnkle[sw == Side::Left ? 0 : 1].z;
     const double zOver = zTop + m_cfg.nosingClearance + ankleAboveSole + 0.03;
-    const double p1 = S.phiOff + 0.4 * (1 - S.phiOff);
+    // Going up, the ankle reaches the first knot halfway through the swing: by 40 % of it, the foot rose over the
+    // nosing while it was still behind the hip, the knee folding to 99° (people's peak 86 ± 5°).
+    const double p1 = S.phiOff + (S.up ? 0.5 : 0.4) * (1 - S.phiOff);
     S.p2 = S.phiOff + 0.8 * (1 - S.phiOff);
-    P1.z = std::max({zOver, A0.z + 0.03, A3.z + 0.03});
+    // Going down, the foot leaves its tread over the nosing ahead, and the first knot holds the ankle no higher than
+    // where it left: 3 cm above, it stayed at the height of the tread left while the body went down and forward, and
+    // the knee folded to 102° (people's peak 87 ± 6°).
+    P1.z = std::max({zOver, S.up ? A0.z + 0.03 : A0.z, A3.z + 0.03});
     P2.z = std::max(A3.z + 0.04, std::min(P1.z, zOver));
     // Going down, the foot is over its footprint before it drops below the nosing it passed, so that the heel keeps
     // the footprint's distance from the riser behind on the way down.

@@ -63,6 +63,7 @@ struct StairFoot {
     double yaw = 0, ankle0 = 0;
     std::array<bool, 3> rests{true, true, true};
     bool capAnkle = false, up = true;
+    glm::dvec3 ballAt{0.0}; ///< where the ball rests as the heel rises (a heel pivot)
 };
 
 // A level step's state between its stages, and its clearance lift's (synthesis.cpp).
@@ -79,6 +80,8 @@ struct TrailingFoot {
     // The dorsiflexion (radians) its ankle does not exceed at this frame (the stair gait's curve): the heel rises
     // further where the leg's reach would take more.
     double ankleCap = std::numeric_limits<double>::infinity();
+    // The least pitch past the cap's search that did not reach (+inf before one).
+    double unreached = std::numeric_limits<double>::infinity();
 };
 // The stance ankle's solves carried from one stair frame to the next: the flat foot's dorsiflexion (NaN before the
 // first frame), the slopes of the tilt and roll that the secant steps found, and the converged roll and hip rotation.

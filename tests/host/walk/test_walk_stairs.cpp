@@ -353,13 +353,11 @@ Peaks sagittalPeaks(const WalkResult& w, StepMode mode) {
     return p;
 }
 
-// Measured on this flight: ascent knee 98.9°, hip 57.4°, ankle -30.7° to 16.5°; descent knee 102.5°, hip 36.4°,
-// ankle -28.1° to 25.5° (before the stance ankle kept to the stair gait's: ascent knee 102°, ankle to 37° dorsi;
-// descent knee 134°, hip 58°, ankle -45° to 78°, the feet flat on their treads with the shank leaning far forward).
-// Two lie outside: the ascent's plantarflexion (the trailing foot reaching its tread at toe-off on a straight knee,
-// the pelvis risen over the stance foot's ball) and the descent's knee (the swing leg folding as it leaves its
-// tread). Disabled until both are within; the test states the acceptance bounds.
-TEST(WalkStairs, DISABLED_SagittalPeaksLieWithinTwoAndAHalfSdOfHealthyAdults) {
+// Measured on this flight: ascent knee 94.7°, hip 56.4°, ankle -15.1° to 16.5°; descent knee 99.9°, hip 36.2°, ankle
+// -28.1° to 25.5°. Before the stance and trailing ankles kept to the stair gait's curve (the heel rising on the ball
+// where the foot flat would take more): ascent knee 102°, ankle to 37° dorsiflexion; descent knee 134°, hip 58°, ankle
+// -45° to 78°, the feet flat on their treads with the shank leaning far forward and the swing legs folding to reach.
+TEST(WalkStairs, SagittalPeaksLieWithinTwoAndAHalfSdOfHealthyAdults) {
     // Camargo et al. (2021), 15 adults, risers 10-18 cm: mean ± SD of the peaks; the DHM's within ±2.5 SD.
     Context ctx;
     const auto model = flight();
@@ -488,10 +486,11 @@ TEST(WalkStairs, ATurnOnTheTopLandingGoesDownOneTreadAtATime) {
 
 // Disabled: fails today. The feet of those walks stand on their treads (the acceptance's 5 mm against the walk points,
 // slip 1 mm). By turn (x, radius), penetration / float / slip in mm: 0.3/0.2: 11.0/6.2/0.8, 0.35/0.3: 10.7/6.3/0.8,
-// 0.5/0.3: 1.1/1.7/4.5, 0.7/0.2: 0.7/1.9/3.1, 0.95/0.3: 125.3/29.1/31.1, 1.0/0.2: 19.3/1.9/2.9 (105.6/46.1/20.0 before
-// the walker turned on the landing first: its first stair footprint, at the flight's direction while the pelvis had
-// turned only part of the way, was 15 cm out of the swing leg's reach, and the next two feet stood 10 to 13 cm inside
-// their treads).
+// 0.5/0.3: 1.1/1.7/4.5, 0.7/0.2: 0.0/1.9/0.1, 0.95/0.3: 122.3/37.7/18.4, 1.0/0.2: 19.3/1.8/0.9 (0.7/1.9/3.1,
+// 121.5/1.9/18.5 and 19.3/1.9/2.9 before the stair stance kept to the stair gait's ankle; 105.6/46.1/20.0 at 1.0/0.2
+// before the walker turned on the landing first: its first stair footprint, at the flight's direction while the pelvis
+// had turned only part of the way, was 15 cm out of the swing leg's reach, and the next two feet stood 10 to 13 cm
+// inside their treads).
 TEST(WalkStairs, DISABLED_ATurnOnTheTopLandingKeepsTheFeetOnTheirTreads) {
     for (const auto& [xc, r, w] : landingTurns()) {
         EXPECT_LE(w.metrics.penetrationMm, 5.0) << "turn at x " << xc << ", radius " << r << "\n" << describe(w);
