@@ -2,6 +2,7 @@
 target_sources(walkscan_host PRIVATE
     model/downsample.cpp
     model/normals.cpp
+    model/normals_lanes.cpp
     model/normals_reference.cpp
     model/classify.cpp
     model/treads.cpp

@@ -1,0 +1,577 @@
+// Stage "normals", steps 1 and 2 eight voxels at a time (AVX2, chosen at run time: normals_detail::vectorPathEnabled).
+// A row of the brick along one axis (the lane axis) is the 8 lanes of a vector, and the brick's neighbourhood a dense
+// tile (MomentTile for step 1, PlaneTile for step 2) with the lane axis innermost, in which each offset of the sphere
+// is one unaligned load of 8 neighbours per channel. Every lane runs the scalar path's float operations in its order,
+// so the normals equal normals.cpp's one-voxel-at-a-time path and normals_reference.cpp's bit for bit.
+//
+// Only the offsets where one of the row's occupied voxels has a neighbour are visited: the tile keeps, per row along
+// the lane axis, a word of its occupied cells, so an offset's 8 neighbours are one shift and mask of one word, and the
+// row's list of such offsets (in the list's order) is built once before the sums. On a surface two thirds of the
+// radius sphere's offsets hold no neighbour of any lane (the office: 42 of 123 hold one); an offset left out would
+// only have added +0 to every moment (a sum that starts at +0 stays as it was) and would not have been a candidate of
+// the repair, so leaving it out changes no bit.
+#include "model/normals_rows.h"
+
+#if WALKSCAN_NORMALS_AVX2
+
+#include <tbb/enumerable_thread_specific.h>
+
+#include <immintrin.h>
+
+#include <algorithm>
+#include <cmath>
+
+namespace host::normals_detail {
+
+namespace {
+
+// ── The tiles' layout ────────────────────────────────────────────────────────────────────────────────────────────
+// A brick's neighbourhood within `pad` voxels, coordinates permuted to (p, q, w): the two other axes, then the lane
+// axis. The lane axis is the one with the fewest rows holding a voxel (along a floor x or y, along a wall one of the
+// wall's), so the lanes are mostly full (the office: 7.2 of 8).
+glm::ivec3 permuted(glm::ivec3 d, int axis) {
+    return axis == 2 ? d : (axis == 1 ? glm::ivec3(d.x, d.z, d.y) : glm::ivec3(d.y, d.z, d.x));
+}
+glm::ivec3 unpermuted(int p, int q, int w, int axis) {
+    return axis == 2 ? glm::ivec3(p, q, w) : (axis == 1 ? glm::ivec3(p, w, q) : glm::ivec3(w, p, q));
+}
+
+// The lane axis of a brick from its row masks (BrickRows: byte x·8 + y, bit z).
+int laneAxis(const uint8_t* bm) {
+    int rows[3] = {0, 0, 0};
+    for (int i = 0; i < 64; ++i) rows[2] += bm[i] != 0;
+    for (int a = 0; a < 8; ++a) {
+        unsigned alongY = 0, alongX = 0;
+        for (int b = 0; b < 8; ++b) {
+            alongY |= bm[a * 8 + b]; // x = a: the z of rows along y
+            alongX |= bm[b * 8 + a]; // y = a: the z of rows along x
+        }
+        rows[1] += __builtin_popcount(alongY);
+        rows[0] += __builtin_popcount(alongX);
+    }
+    return rows[2] <= rows[0] && rows[2] <= rows[1] ? 2 : (rows[1] <= rows[0] ? 1 : 0);
+}
+
+// The occupied lanes (bit w) of the brick's row (p, q) along the lane axis.
+unsigned laneBits(const uint8_t* bm, int axis, int p, int q) {
+    if (axis == 2) return bm[p * 8 + q];
+    unsigned bits = 0;
+    for (int w = 0; w < 8; ++w) bits |= unsigned((axis == 1 ? bm[p * 8 + w] : bm[w * 8 + p]) >> q & 1) << w;
+    return bits;
+}
+
+// The offsets [0, n) of the list for one lane axis and one pad: each one's step in cells, in rows (p, q) and the
+// shift that brings its 8 neighbours of a lane row to bits 0–7 of their row's word (pad + its w).
+struct SphereSteps {
+    SphereSteps(const std::vector<glm::ivec3>& offsets, size_t n, int pad, int axis) {
+        const int span = BRICK_DIM + 2 * pad;
+        for (size_t k = 0; k < n; ++k) {
+            const glm::ivec3 t = permuted(offsets[k], axis);
+            cell.push_back((t.x * span + t.y) * span + t.z);
+            row.push_back(t.x * span + t.y);
+            shift.push_back(uint8_t(pad + t.z));
+        }
+    }
+    std::vector<int32_t> cell, row;
+    std::vector<uint8_t> shift;
+};
+
+// What both tiles share: the layout, the occupied cells of each row along the lane axis (bit w), and the cells
+// written by the last load, to clear before the next.
+class LaneTile {
+  public:
+    explicit LaneTile(int pad) : m_pad(pad), m_span(BRICK_DIM + 2 * pad), m_rowBits(size_t(m_span * m_span), 0) {}
+
+    int pad() const { return m_pad; }
+    /// The cell of brick-local coordinate l (each in [−pad, 8 + pad)) and the row along the lane axis it lies on.
+    int indexOf(glm::ivec3 l) const {
+        const glm::ivec3 t = permuted(l + m_pad, m_axis);
+        return (t.x * m_span + t.y) * m_span + t.z;
+    }
+    int rowOf(glm::ivec3 l) const {
+        const glm::ivec3 t = permuted(l + m_pad, m_axis);
+        return t.x * m_span + t.y;
+    }
+
+    /// The cell steps of the offsets [from, to) of `s` at which one of `lanes` of the lane row on row r0 has a
+    /// neighbour, in the list's order, written to out (room for to − from + 1); returns their count.
+    size_t liveOffsets(const SphereSteps& s, size_t from, size_t to, int r0, unsigned lanes, int32_t* out) const {
+        size_t n = 0;
+        const uint32_t* bits = m_rowBits.data() + r0;
+        for (size_t k = from; k < to; ++k) {
+            out[n] = s.cell[k];
+            n += ((bits[s.row[k]] >> s.shift[k]) & lanes) != 0;
+        }
+        return n;
+    }
+
+  protected:
+    // Starts a load for lane axis `axis`: the previous load's cells are cleared by the caller through written().
+    void begin(int axis) {
+        std::fill(m_rowBits.begin(), m_rowBits.end(), 0u);
+        m_written.clear();
+        m_axis = axis;
+    }
+    // Marks the cell of l occupied; returns it.
+    size_t mark(glm::ivec3 l) {
+        const glm::ivec3 t = permuted(l + m_pad, m_axis);
+        const int row = t.x * m_span + t.y;
+        m_rowBits[size_t(row)] |= 1u << t.z;
+        const int i = row * m_span + t.z;
+        m_written.push_back(i);
+        return size_t(i);
+    }
+    size_t cells() const { return size_t(m_span) * size_t(m_span) * size_t(m_span); }
+    const std::vector<int>& written() const { return m_written; }
+
+  private:
+    int m_pad, m_span, m_axis = 2;
+    std::vector<uint32_t> m_rowBits;
+    std::vector<int> m_written;
+};
+
+// ── Step 1 ───────────────────────────────────────────────────────────────────────────────────────────────────────
+// The centroids and occupancy of the neighbourhood: an empty cell's lane is masked to +0.
+class MomentTile : public LaneTile {
+  public:
+    explicit MomentTile(int pad)
+        : LaneTile(pad), m_x(cells(), 0.f), m_y(cells(), 0.f), m_z(cells(), 0.f), m_occ(cells(), 0) {}
+
+    void load(const RowNeighbours& rows, const glm::vec3* c, int axis) {
+        for (const int i : written()) m_occ[size_t(i)] = 0;
+        begin(axis);
+        rows.forEachNear(pad(), [&](glm::ivec3 l, int32_t u) {
+            const size_t i = mark(l);
+            m_x[i] = c[size_t(u)].x;
+            m_y[i] = c[size_t(u)].y;
+            m_z[i] = c[size_t(u)].z;
+            m_occ[i] = -1;
+        });
+    }
+    const float* x() const { return m_x.data(); }
+    const float* y() const { return m_y.data(); }
+    const float* z() const { return m_z.data(); }
+    const int32_t* occupied() const { return m_occ.data(); } ///< −1 (all bits set) where a voxel lies, else 0
+
+  private:
+    std::vector<float> m_x, m_y, m_z; // stale where not occupied: always masked
+    std::vector<int32_t> m_occ;
+};
+
+// Eight voxels' moments (Moments: m[0..5], sum) after the inner sphere and after the whole one, lane by lane.
+struct alignas(32) LaneMoments {
+    float v[9][8]; // m[0..5], sum.x, sum.y, sum.z
+    int32_t count[8];
+
+    Moments lane(int w) const {
+        Moments mo;
+        for (int j = 0; j < 6; ++j) mo.m[j] = v[j][w];
+        mo.sum = glm::vec3(v[6][w], v[7][w], v[8][w]);
+        mo.count = unsigned(count[w]);
+        return mo;
+    }
+};
+
+// Moments::add for the 8 voxels of the tile row at `base` over the live offsets (cell steps) off[0, whole), the sums
+// stored after `inner` of them and after `whole`: per lane the same float operations in the same order
+// (multiplications and additions apart: no FMA, which would round once where the scalar path rounds twice).
+__attribute__((target("avx2"))) void laneMomentsAvx2(const MomentTile& t, int base, const int32_t* off, size_t inner,
+                                                     size_t whole, LaneMoments out[2]) {
+    const float *X = t.x(), *Y = t.y(), *Z = t.z();
+    const int32_t* O = t.occupied();
+    const __m256 cx = _mm256_loadu_ps(X + base), cy = _mm256_loadu_ps(Y + base), cz = _mm256_loadu_ps(Z + base);
+    __m256 xx = _mm256_setzero_ps(), xy = xx, xz = xx, yy = xx, yz = xx, zz = xx, sx = xx, sy = xx, sz = xx;
+    __m256i n = _mm256_setzero_si256();
+    size_t k = 0;
+    for (int part = 0; part < 2; ++part) {
+        for (const size_t end = part == 0 ? inner : whole; k < end; ++k) {
+            const int o = base + off[k];
+            const __m256i occ = _mm256_loadu_si256(reinterpret_cast<const __m256i_u*>(O + o));
+            const __m256 m = _mm256_castsi256_ps(occ);
+            const __m256 ex = _mm256_and_ps(_mm256_sub_ps(_mm256_loadu_ps(X + o), cx), m);
+            const __m256 ey = _mm256_and_ps(_mm256_sub_ps(_mm256_loadu_ps(Y + o), cy), m);
+            const __m256 ez = _mm256_and_ps(_mm256_sub_ps(_mm256_loadu_ps(Z + o), cz), m);
+            sx = _mm256_add_ps(sx, ex);
+            sy = _mm256_add_ps(sy, ey);
+            sz = _mm256_add_ps(sz, ez);
+            xx = _mm256_add_ps(xx, _mm256_mul_ps(ex, ex));
+            xy = _mm256_add_ps(xy, _mm256_mul_ps(ex, ey));
+            xz = _mm256_add_ps(xz, _mm256_mul_ps(ex, ez));
+            yy = _mm256_add_ps(yy, _mm256_mul_ps(ey, ey));
+            yz = _mm256_add_ps(yz, _mm256_mul_ps(ey, ez));
+            zz = _mm256_add_ps(zz, _mm256_mul_ps(ez, ez));
+            n = _mm256_sub_epi32(n, occ);
+        }
+        LaneMoments& lm = out[part];
+        _mm256_store_ps(lm.v[0], xx);
+        _mm256_store_ps(lm.v[1], xy);
+        _mm256_store_ps(lm.v[2], xz);
+        _mm256_store_ps(lm.v[3], yy);
+        _mm256_store_ps(lm.v[4], yz);
+        _mm256_store_ps(lm.v[5], zz);
+        _mm256_store_ps(lm.v[6], sx);
+        _mm256_store_ps(lm.v[7], sy);
+        _mm256_store_ps(lm.v[8], sz);
+        _mm256_storeu_si256(reinterpret_cast<__m256i_u*>(lm.count), n);
+    }
+}
+
+// Eight voxels' PlaneFit state (acc, bestSigma), lane by lane.
+struct alignas(32) LaneFit {
+    float acc[3][8] = {};
+    float best[8] = {1, 1, 1, 1, 1, 1, 1, 1};
+
+    PlaneFit lane(int w) const {
+        PlaneFit pf;
+        pf.acc = glm::vec3(acc[0][w], acc[1][w], acc[2][w]);
+        pf.bestSigma = best[w];
+        return pf;
+    }
+};
+
+// m · inv − u · v: a covariance entry of PlaneFit::fit.
+__attribute__((target("avx2"))) inline __m256 covOf(const float* m, __m256 inv, __m256 u, __m256 v) {
+    return _mm256_sub_ps(_mm256_mul_ps(_mm256_load_ps(m), inv), _mm256_mul_ps(u, v));
+}
+// glm::cross(x, y) = (x.y·y.z − y.y·x.z, x.z·y.x − y.z·x.x, x.x·y.y − y.x·x.y), lane by lane.
+__attribute__((target("avx2"))) inline void crossLanes(__m256 xx, __m256 xy, __m256 xz, __m256 yx, __m256 yy, __m256 yz,
+                                                       __m256 out[3]) {
+    out[0] = _mm256_sub_ps(_mm256_mul_ps(xy, yz), _mm256_mul_ps(yy, xz));
+    out[1] = _mm256_sub_ps(_mm256_mul_ps(xz, yx), _mm256_mul_ps(yz, xx));
+    out[2] = _mm256_sub_ps(_mm256_mul_ps(xx, yy), _mm256_mul_ps(yx, xy));
+}
+// glm::dot of vec3: (x + y) + z, lane by lane.
+__attribute__((target("avx2"))) inline __m256 dotLanes(__m256 ax, __m256 ay, __m256 az, __m256 bx, __m256 by,
+                                                       __m256 bz) {
+    return _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(ax, bx), _mm256_mul_ps(ay, by)), _mm256_mul_ps(az, bz));
+}
+
+// PlaneFit::fit (with pca::smallestEigenvector) for eight voxels' moments at once: per lane the scalar path's float
+// operations in its order (no FMA; comparisons chosen so that NaN takes the scalar branch), a lane whose fit fails
+// leaving its state as it was. Only acos and cos run lane by lane, through the same library calls.
+__attribute__((target("avx2"))) void laneFitAvx2(const FitParams& fp, const LaneMoments& lm, LaneFit& f) {
+    const __m256 one = _mm256_set1_ps(1.f), zero = _mm256_setzero_ps(), sign = _mm256_set1_ps(-0.f);
+    const __m256i count = _mm256_load_si256(reinterpret_cast<const __m256i*>(lm.count));
+    __m256 ok = _mm256_castsi256_ps(_mm256_cmpgt_epi32(count, _mm256_set1_epi32(int(fp.minNeighbours) - 1)));
+    if (_mm256_movemask_ps(ok) == 0) return;
+    const __m256 inv = _mm256_div_ps(one, _mm256_cvtepi32_ps(count));
+    const __m256 mx = _mm256_mul_ps(_mm256_load_ps(lm.v[6]), inv), my = _mm256_mul_ps(_mm256_load_ps(lm.v[7]), inv),
+                 mz = _mm256_mul_ps(_mm256_load_ps(lm.v[8]), inv);
+    const __m256 c0 = covOf(lm.v[0], inv, mx, mx), c1 = covOf(lm.v[1], inv, mx, my), c2 = covOf(lm.v[2], inv, mx, mz),
+                 c3 = covOf(lm.v[3], inv, my, my), c4 = covOf(lm.v[4], inv, my, mz), c5 = covOf(lm.v[5], inv, mz, mz);
+    const __m256 trace = _mm256_add_ps(_mm256_add_ps(c0, c3), c5);
+    ok = _mm256_and_ps(ok, _mm256_cmp_ps(trace, zero, _CMP_GT_OQ));
+    const __m256 a00 = _mm256_div_ps(c0, trace), a01 = _mm256_div_ps(c1, trace), a02 = _mm256_div_ps(c2, trace),
+                 a11 = _mm256_div_ps(c3, trace), a12 = _mm256_div_ps(c4, trace), a22 = _mm256_div_ps(c5, trace);
+    const __m256 p1 =
+        _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(a01, a01), _mm256_mul_ps(a02, a02)), _mm256_mul_ps(a12, a12));
+    const __m256 q = _mm256_set1_ps(1.f / 3.f);
+    const __m256 d0 = _mm256_sub_ps(a00, q), d1 = _mm256_sub_ps(a11, q), d2 = _mm256_sub_ps(a22, q);
+    const __m256 p2 =
+        _mm256_add_ps(_mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(d0, d0), _mm256_mul_ps(d1, d1)), _mm256_mul_ps(d2, d2)),
+                      _mm256_mul_ps(_mm256_set1_ps(2.f), p1));
+    ok = _mm256_and_ps(ok, _mm256_cmp_ps(p2, _mm256_set1_ps(1e-12f), _CMP_NLT_UQ));
+    const __m256 pp = _mm256_sqrt_ps(_mm256_div_ps(p2, _mm256_set1_ps(6.f)));
+    const __m256 b00 = _mm256_div_ps(d0, pp), b11 = _mm256_div_ps(d1, pp), b22 = _mm256_div_ps(d2, pp),
+                 b01 = _mm256_div_ps(a01, pp), b02 = _mm256_div_ps(a02, pp), b12 = _mm256_div_ps(a12, pp);
+    const __m256 t0 = _mm256_mul_ps(b00, _mm256_sub_ps(_mm256_mul_ps(b11, b22), _mm256_mul_ps(b12, b12)));
+    const __m256 t1 = _mm256_mul_ps(b01, _mm256_sub_ps(_mm256_mul_ps(b01, b22), _mm256_mul_ps(b12, b02)));
+    const __m256 t2 = _mm256_mul_ps(b02, _mm256_sub_ps(_mm256_mul_ps(b01, b12), _mm256_mul_ps(b11, b02)));
+    __m256 r = _mm256_mul_ps(_mm256_set1_ps(0.5f), _mm256_add_ps(_mm256_sub_ps(t0, t1), t2));
+    const __m256 below = _mm256_cmp_ps(r, _mm256_set1_ps(-1.f), _CMP_LT_OQ), above = _mm256_cmp_ps(r, one, _CMP_GT_OQ);
+    r = _mm256_blendv_ps(_mm256_blendv_ps(r, one, above), _mm256_set1_ps(-1.f), below);
+    alignas(32) float rs[8], cosA[8], cosB[8];
+    _mm256_store_ps(rs, r);
+    for (unsigned live = unsigned(_mm256_movemask_ps(ok)), w = 0; w < 8; ++w) {
+        cosA[w] = cosB[w] = 0.f;
+        if (!(live >> w & 1)) continue;
+        const float phi = std::acos(rs[w]) / 3.f;
+        cosA[w] = std::cos(phi);
+        cosB[w] = std::cos(phi + float(2.0943951023931957)); // + 2π/3
+    }
+    const __m256 twoP = _mm256_mul_ps(_mm256_set1_ps(2.f), pp);
+    const __m256 lMax = _mm256_add_ps(q, _mm256_mul_ps(twoP, _mm256_load_ps(cosA)));
+    const __m256 lMin = _mm256_add_ps(q, _mm256_mul_ps(twoP, _mm256_load_ps(cosB)));
+    const __m256 lMid = _mm256_sub_ps(_mm256_sub_ps(one, lMax), lMin);
+    ok = _mm256_and_ps(ok, _mm256_cmp_ps(_mm256_sub_ps(lMid, lMin), _mm256_set1_ps(pca::MIN_SEPARATION), _CMP_NLT_UQ));
+    ok = _mm256_and_ps(ok, _mm256_cmp_ps(lMid, _mm256_set1_ps(fp.minSpread), _CMP_NLT_UQ));
+    __m256 lambda = lMin, nx = zero, ny = zero, nz = zero;
+    for (int step = 0; step < 3; ++step) {
+        const __m256 e00 = _mm256_sub_ps(a00, lambda), e11 = _mm256_sub_ps(a11, lambda),
+                     e22 = _mm256_sub_ps(a22, lambda);
+        __m256 x0[3], x1[3], x2[3];
+        crossLanes(e00, a01, a02, a01, e11, a12, x0); // r0 × r1
+        crossLanes(e00, a01, a02, a02, a12, e22, x1); // r0 × r2
+        crossLanes(a01, e11, a12, a02, a12, e22, x2); // r1 × r2
+        const __m256 s0 = dotLanes(x0[0], x0[1], x0[2], x0[0], x0[1], x0[2]),
+                     s1 = dotLanes(x1[0], x1[1], x1[2], x1[0], x1[1], x1[2]),
+                     s2 = dotLanes(x2[0], x2[1], x2[2], x2[0], x2[1], x2[2]);
+        const __m256 first = _mm256_and_ps(_mm256_cmp_ps(s0, s1, _CMP_GE_OQ), _mm256_cmp_ps(s0, s2, _CMP_GE_OQ));
+        const __m256 second = _mm256_cmp_ps(s1, s2, _CMP_GE_OQ);
+        __m256 best[3];
+        for (int k = 0; k < 3; ++k) best[k] = _mm256_blendv_ps(_mm256_blendv_ps(x2[k], x1[k], second), x0[k], first);
+        const __m256 m12 = _mm256_blendv_ps(s1, s2, _mm256_cmp_ps(s1, s2, _CMP_LT_OQ)); // glm::max(s1, s2)
+        const __m256 len2 = _mm256_blendv_ps(s0, m12, _mm256_cmp_ps(s0, m12, _CMP_LT_OQ));
+        ok = _mm256_and_ps(ok, _mm256_cmp_ps(len2, _mm256_set1_ps(1e-24f), _CMP_GT_OQ));
+        const __m256 len = _mm256_sqrt_ps(len2);
+        nx = _mm256_div_ps(best[0], len);
+        ny = _mm256_div_ps(best[1], len);
+        nz = _mm256_div_ps(best[2], len);
+        lambda = dotLanes(nx, ny, nz, dotLanes(a00, a01, a02, nx, ny, nz), dotLanes(a01, a11, a12, nx, ny, nz),
+                          dotLanes(a02, a12, a22, nx, ny, nz));
+    }
+    if (_mm256_movemask_ps(ok) == 0) return;
+    const __m256 sigma = _mm256_blendv_ps(lambda, zero, _mm256_cmp_ps(lambda, zero, _CMP_LT_OQ));
+    const __m256 se = _mm256_add_ps(sigma, _mm256_set1_ps(REPAIR_EPS));
+    const __m256 w = _mm256_div_ps(one, _mm256_mul_ps(se, se));
+    const __m256 ax = _mm256_load_ps(f.acc[0]), ay = _mm256_load_ps(f.acc[1]), az = _mm256_load_ps(f.acc[2]);
+    const __m256 ws =
+        _mm256_blendv_ps(w, _mm256_xor_ps(w, sign), _mm256_cmp_ps(dotLanes(ax, ay, az, nx, ny, nz), zero, _CMP_LT_OQ));
+    _mm256_store_ps(f.acc[0], _mm256_blendv_ps(ax, _mm256_add_ps(ax, _mm256_mul_ps(ws, nx)), ok));
+    _mm256_store_ps(f.acc[1], _mm256_blendv_ps(ay, _mm256_add_ps(ay, _mm256_mul_ps(ws, ny)), ok));
+    _mm256_store_ps(f.acc[2], _mm256_blendv_ps(az, _mm256_add_ps(az, _mm256_mul_ps(ws, nz)), ok));
+    const __m256 best = _mm256_load_ps(f.best);
+    const __m256 lower = _mm256_blendv_ps(best, sigma, _mm256_cmp_ps(sigma, best, _CMP_LT_OQ)); // std::min
+    _mm256_store_ps(f.best, _mm256_blendv_ps(best, lower, ok));
+}
+
+// ── Step 2 ───────────────────────────────────────────────────────────────────────────────────────────────────────
+// repairGathered lane by lane: the brick's radius neighbourhood as a dense tile of the VoxelPlane records (8 float
+// channels) and the voxel indices (−1 where empty). Both passes run over the row's live offsets in the list's order;
+// an empty offset is never a candidate and adds +0 to the weighted sum, so each lane sees the candidates, the choices
+// and the partial sums of repairGathered.
+class PlaneTile : public LaneTile {
+  public:
+    explicit PlaneTile(int pad) : LaneTile(pad), m_index(cells(), -1) {
+        for (auto& ch : m_f) ch.assign(cells(), 0.f);
+    }
+    void load(const RowNeighbours& rows, const VoxelPlane* planes, int axis) {
+        for (const int i : written()) m_index[size_t(i)] = -1;
+        begin(axis);
+        rows.forEachNear(pad(), [&](glm::ivec3 l, int32_t u) {
+            const size_t i = mark(l);
+            const VoxelPlane& q = planes[size_t(u)];
+            const float f[8] = {q.centroid.x, q.centroid.y, q.centroid.z, q.sigma,
+                                q.normal.x,   q.normal.y,   q.normal.z,   q.weight};
+            for (int k = 0; k < 8; ++k) m_f[k][i] = f[k];
+            m_index[i] = u;
+        });
+    }
+    /// Channels: 0–2 centroid, 3 σ, 4–6 normal, 7 weight (stale where empty: never used there).
+    const float* channel(int k) const { return m_f[k].data(); }
+    const int32_t* index() const { return m_index.data(); }
+
+  private:
+    std::vector<float> m_f[8];
+    std::vector<int32_t> m_index;
+};
+
+// Eight lanes' floats, one vector.
+struct alignas(32) LaneFloats {
+    float v[8];
+};
+
+// Eight voxels' repair: the chosen candidate (best, −1: none) and the weighted sum of the aligned normals.
+struct alignas(32) LaneRepair {
+    int32_t best[8];
+    float acc[3][8];
+};
+
+// |(cv − q.centroid) · q.normal| where the tile's record at o has a plane, else ∞: as repairGathered (glm::dot sums
+// (x + y) + z).
+__attribute__((target("avx2"))) inline __m256 planeDistance(const PlaneTile& t, int o, __m256 cx, __m256 cy,
+                                                            __m256 cz) {
+    const __m256 dx = _mm256_sub_ps(cx, _mm256_loadu_ps(t.channel(0) + o)),
+                 dy = _mm256_sub_ps(cy, _mm256_loadu_ps(t.channel(1) + o)),
+                 dz = _mm256_sub_ps(cz, _mm256_loadu_ps(t.channel(2) + o));
+    const __m256 dot = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(dx, _mm256_loadu_ps(t.channel(4) + o)),
+                                                   _mm256_mul_ps(dy, _mm256_loadu_ps(t.channel(5) + o))),
+                                     _mm256_mul_ps(dz, _mm256_loadu_ps(t.channel(6) + o)));
+    return _mm256_blendv_ps(_mm256_set1_ps(INFINITY), _mm256_andnot_ps(_mm256_set1_ps(-0.f), dot),
+                            _mm256_cmp_ps(_mm256_loadu_ps(t.channel(3) + o), _mm256_set1_ps(1.f), _CMP_LT_OQ));
+}
+
+// The repair of the 8 voxels of the tile row at `base` over the live offsets (cell steps) off[0, n); `dist` (n of them)
+// keeps the first pass's plane distances for the second.
+__attribute__((target("avx2"))) void laneRepairAvx2(const RepairParams& p, const PlaneTile& t, const VoxelPlane* planes,
+                                                    int base, const int32_t* off, size_t n, LaneFloats* dist,
+                                                    LaneRepair& out) {
+    const float *CX = t.channel(0), *CY = t.channel(1), *CZ = t.channel(2), *SG = t.channel(3), *NX = t.channel(4),
+                *NY = t.channel(5), *NZ = t.channel(6), *WT = t.channel(7);
+    const int32_t* IX = t.index();
+    const __m256 sign = _mm256_set1_ps(-0.f), one = _mm256_set1_ps(1.f), tau = _mm256_set1_ps(p.tau),
+                 dw = _mm256_set1_ps(p.distanceWeight), flat = _mm256_set1_ps(REPAIR_FLATNESS),
+                 zero = _mm256_setzero_ps();
+    const __m256i none = _mm256_set1_epi32(-1);
+    const __m256 cx = _mm256_loadu_ps(CX + base), cy = _mm256_loadu_ps(CY + base), cz = _mm256_loadu_ps(CZ + base);
+    const __m256 selfSigma = _mm256_loadu_ps(SG + base);
+    const __m256i self = _mm256_loadu_si256(reinterpret_cast<const __m256i_u*>(IX + base));
+    const __m256 own = _mm256_cmp_ps(selfSigma, one, _CMP_LT_OQ);
+    __m256i best = _mm256_blendv_epi8(none, self, _mm256_castps_si256(own));
+    __m256 bestScore = _mm256_blendv_ps(_mm256_set1_ps(1e30f), _mm256_mul_ps(selfSigma, flat), own);
+    for (size_t k = 0; k < n; ++k) {
+        const int o = base + off[k];
+        const __m256i u = _mm256_loadu_si256(reinterpret_cast<const __m256i_u*>(IX + o));
+        const __m256 d = planeDistance(t, o, cx, cy, cz);
+        _mm256_store_ps(dist[k].v, d);
+        const __m256 score = _mm256_add_ps(_mm256_mul_ps(d, dw), _mm256_mul_ps(_mm256_loadu_ps(SG + o), flat));
+        const __m256i occupiedOther = _mm256_andnot_si256(_mm256_cmpeq_epi32(u, self), _mm256_cmpgt_epi32(u, none));
+        const __m256 wins = _mm256_or_ps(_mm256_cmp_ps(score, bestScore, _CMP_LT_OQ),
+                                         _mm256_and_ps(_mm256_cmp_ps(score, bestScore, _CMP_EQ_OQ),
+                                                       _mm256_castsi256_ps(_mm256_cmpgt_epi32(best, u))));
+        const __m256 better =
+            _mm256_and_ps(_mm256_and_ps(_mm256_castsi256_ps(occupiedOther), wins), _mm256_cmp_ps(d, tau, _CMP_LE_OQ));
+        best = _mm256_blendv_epi8(best, u, _mm256_castps_si256(better));
+        bestScore = _mm256_blendv_ps(bestScore, score, better);
+    }
+    _mm256_storeu_si256(reinterpret_cast<__m256i_u*>(out.best), best);
+    alignas(32) float ref[3][8];
+    for (int w = 0; w < 8; ++w) {
+        const glm::vec3 nw = out.best[w] >= 0 ? planes[size_t(out.best[w])].normal : glm::vec3(0.f);
+        ref[0][w] = nw.x;
+        ref[1][w] = nw.y;
+        ref[2][w] = nw.z;
+    }
+    const __m256 rx = _mm256_load_ps(ref[0]), ry = _mm256_load_ps(ref[1]), rz = _mm256_load_ps(ref[2]);
+    const __m256 cosLimit = _mm256_set1_ps(REPAIR_COS);
+    __m256 ax = zero, ay = zero, az = zero;
+    for (size_t k = 0; k < n; ++k) {
+        const int o = base + off[k];
+        const __m256i u = _mm256_loadu_si256(reinterpret_cast<const __m256i_u*>(IX + o));
+        const __m256 d = _mm256_load_ps(dist[k].v);
+        const __m256 nx = _mm256_loadu_ps(NX + o), ny = _mm256_loadu_ps(NY + o), nz = _mm256_loadu_ps(NZ + o);
+        const __m256 align =
+            _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(nx, rx), _mm256_mul_ps(ny, ry)), _mm256_mul_ps(nz, rz));
+        const __m256 take = _mm256_and_ps(
+            _mm256_and_ps(_mm256_castsi256_ps(_mm256_cmpgt_epi32(u, none)), _mm256_cmp_ps(d, tau, _CMP_LE_OQ)),
+            _mm256_cmp_ps(_mm256_andnot_ps(sign, align), cosLimit, _CMP_NLT_UQ)); // !(|a| < cos)
+        const __m256 wt = _mm256_loadu_ps(WT + o);
+        const __m256 w = _mm256_blendv_ps(wt, _mm256_xor_ps(wt, sign), _mm256_cmp_ps(align, zero, _CMP_LT_OQ));
+        ax = _mm256_add_ps(ax, _mm256_and_ps(_mm256_mul_ps(w, nx), take));
+        ay = _mm256_add_ps(ay, _mm256_and_ps(_mm256_mul_ps(w, ny), take));
+        az = _mm256_add_ps(az, _mm256_and_ps(_mm256_mul_ps(w, nz), take));
+    }
+    _mm256_store_ps(out.acc[0], ax);
+    _mm256_store_ps(out.acc[1], ay);
+    _mm256_store_ps(out.acc[2], az);
+}
+
+// repairGathered's ending for one lane of laneRepairAvx2.
+glm::vec3 finishRepair(const RepairParams& p, const VoxelPlane* planes, int32_t v, const glm::dvec3* scanner,
+                       const LaneRepair& r, int w) {
+    const VoxelPlane& self = planes[size_t(v)];
+    if (!(self.sigma < 1.f) && !p.refinedEdges) return glm::vec3(0.f);
+    const int32_t best = r.best[w];
+    if (best < 0) return glm::vec3(0.f);
+    glm::vec3 acc(r.acc[0][w], r.acc[1][w], r.acc[2][w]);
+    if (acc == glm::vec3(0.f)) acc = planes[size_t(best)].normal;
+    glm::dvec3 nrm = glm::normalize(glm::dvec3(acc));
+    if (scanner && glm::dot(nrm, *scanner - glm::dvec3(self.centroid)) < 0) nrm = -nrm;
+    return glm::vec3(nrm);
+}
+
+} // namespace
+
+void fitPlanesLanes(Context& ctx, const NormalsSetup& s, VoxelPlane* planes) {
+    // Eight voxels at a time over the radius sphere (MomentTile); the wide shell, where a voxel needs it, one voxel at
+    // a time over the rows, continuing its lane's moments.
+    const int R = s.radius;
+    tbb::enumerable_thread_specific<MomentTile> tiles([&] { return MomentTile(R); });
+    tbb::enumerable_thread_specific<std::vector<int32_t>> lists([&] { return std::vector<int32_t>(s.whole + 1); });
+    const std::vector<SphereSteps> steps = {SphereSteps(s.offsets, s.whole, R, 0),
+                                            SphereSteps(s.offsets, s.whole, R, 1),
+                                            SphereSteps(s.offsets, s.whole, R, 2)};
+    const BrickTable& bt = s.grid->bricks;
+    const glm::vec3* c = s.centroids;
+    const FitParams& fp = s.fit;
+    forEachBrickByRows(ctx, *s.rows, s.wideRadius, 0.0, 0.6, [&](int32_t b, const RowNeighbours& rows) {
+        MomentTile& tile = tiles.local();
+        int32_t* live = lists.local().data();
+        const uint8_t* bm = s.rows->masksOf(b);
+        const int axis = laneAxis(bm);
+        const SphereSteps& st = steps[size_t(axis)];
+        tile.load(rows, c, axis);
+        const int32_t* own = bt.brickSlots(b);
+        LaneMoments lm[2];
+        for (int p = 0; p < BRICK_DIM; ++p)
+            for (int q = 0; q < BRICK_DIM; ++q) {
+                unsigned lanes = laneBits(bm, axis, p, q);
+                if (!lanes) continue;
+                const glm::ivec3 first = unpermuted(p, q, 0, axis);
+                const int r0 = tile.rowOf(first);
+                const size_t nInner = tile.liveOffsets(st, 0, s.inner, r0, lanes, live);
+                const size_t nWhole = nInner + tile.liveOffsets(st, s.inner, s.whole, r0, lanes, live + nInner);
+                laneMomentsAvx2(tile, tile.indexOf(first), live, nInner, nWhole, lm);
+                LaneFit lf;
+                if (fp.innerSplit) laneFitAvx2(fp, lm[0], lf);
+                laneFitAvx2(fp, lm[1], lf);
+                while (lanes) {
+                    const int w = __builtin_ctz(lanes);
+                    lanes &= lanes - 1;
+                    const glm::ivec3 l = unpermuted(p, q, w, axis);
+                    const int32_t v = own[BrickTable::slotOf(l)];
+                    VoxelPlane& rec = planes[size_t(v)];
+                    rec.centroid = c[size_t(v)];
+                    PlaneFit pf = lf.lane(w);
+                    if (!pf.fitted() && fp.hasWide) {
+                        Moments mo = lm[1].lane(w);
+                        rows.forEach(s.chords[WIDE], l, [&](int32_t u) { mo.add(c[size_t(u)] - rec.centroid); });
+                        pf.fit(fp, mo);
+                    }
+                    pf.finish(rec.normal, rec.sigma);
+                    rec.weight = 1.f / ((rec.sigma + REPAIR_EPS) * (rec.sigma + REPAIR_EPS));
+                }
+            }
+    });
+}
+
+namespace {
+// Per thread, a lane row's live offsets and the plane distances of the repair's first pass.
+struct RepairLists {
+    explicit RepairLists(size_t whole) : live(whole + 1), dist(whole + 1) {}
+    std::vector<int32_t> live;
+    std::vector<LaneFloats> dist;
+};
+} // namespace
+
+void repairLanes(Context& ctx, const NormalsSetup& s, const RepairParams& rp, const VoxelPlane* planes,
+                 const Downsampled& pts, const std::vector<glm::dvec3>& scannersLocal, glm::vec3* normals) {
+    const int R = s.radius;
+    tbb::enumerable_thread_specific<PlaneTile> tiles([&] { return PlaneTile(R); });
+    tbb::enumerable_thread_specific<RepairLists> lists([&] { return RepairLists(s.whole); });
+    const std::vector<SphereSteps> steps = {SphereSteps(s.offsets, s.whole, R, 0),
+                                            SphereSteps(s.offsets, s.whole, R, 1),
+                                            SphereSteps(s.offsets, s.whole, R, 2)};
+    const BrickTable& bt = s.grid->bricks;
+    forEachBrickByRows(ctx, *s.rows, R, 0.6, 1.0, [&](int32_t b, const RowNeighbours& rows) {
+        PlaneTile& tile = tiles.local();
+        RepairLists& scratch = lists.local();
+        const uint8_t* bm = s.rows->masksOf(b);
+        const int axis = laneAxis(bm);
+        const SphereSteps& st = steps[size_t(axis)];
+        tile.load(rows, planes, axis);
+        const int32_t* own = bt.brickSlots(b);
+        LaneRepair lr;
+        for (int p = 0; p < BRICK_DIM; ++p)
+            for (int q = 0; q < BRICK_DIM; ++q) {
+                unsigned lanes = laneBits(bm, axis, p, q);
+                if (!lanes) continue;
+                const glm::ivec3 first = unpermuted(p, q, 0, axis);
+                const size_t n = tile.liveOffsets(st, 0, s.whole, tile.rowOf(first), lanes, scratch.live.data());
+                laneRepairAvx2(rp, tile, planes, tile.indexOf(first), scratch.live.data(), n, scratch.dist.data(), lr);
+                while (lanes) {
+                    const int w = __builtin_ctz(lanes);
+                    lanes &= lanes - 1;
+                    const int32_t v = own[BrickTable::slotOf(unpermuted(p, q, w, axis))];
+                    const uint16_t st16 = pts.station[size_t(v)];
+                    const glm::dvec3* scanner =
+                        st16 != NO_STATION && st16 < scannersLocal.size() ? &scannersLocal[st16] : nullptr;
+                    normals[size_t(v)] = finishRepair(rp, planes, v, scanner, lr, w);
+                }
+            }
+    });
+}
+
+} // namespace host::normals_detail
+
+#endif
