@@ -474,19 +474,22 @@ glm::vec3 finishRepair(const RepairParams& p, const VoxelPlane* planes, int32_t 
 
 void fitPlanesLanes(Context& ctx, const NormalsSetup& s, VoxelPlane* planes) {
     // Eight voxels at a time over the radius sphere (MomentTile); the wide shell, where a voxel needs it, one voxel at
-    // a time over the rows, continuing its lane's moments.
+    // a time over the rows, continuing its lane's moments. The rows out to the wide sphere are loaded only for a brick
+    // where a voxel needs them (a ring of a far scan, a sparse corner: few on a dense scan), not for every brick.
     const int R = s.radius;
     tbb::enumerable_thread_specific<MomentTile> tiles([&] { return MomentTile(R); });
     tbb::enumerable_thread_specific<std::vector<int32_t>> lists([&] { return std::vector<int32_t>(s.whole + 1); });
+    tbb::enumerable_thread_specific<RowNeighbours> wideRows([&] { return RowNeighbours(*s.rows, s.wideRadius); });
     const std::vector<SphereSteps> steps = {SphereSteps(s.offsets, s.whole, R, 0),
                                             SphereSteps(s.offsets, s.whole, R, 1),
                                             SphereSteps(s.offsets, s.whole, R, 2)};
     const BrickTable& bt = s.grid->bricks;
     const glm::vec3* c = s.centroids;
     const FitParams& fp = s.fit;
-    forEachBrickByRows(ctx, *s.rows, s.wideRadius, 0.0, 0.6, [&](int32_t b, const RowNeighbours& rows) {
+    forEachBrickByRows(ctx, *s.rows, R, 0.0, 0.6, [&](int32_t b, const RowNeighbours& rows) {
         MomentTile& tile = tiles.local();
         int32_t* live = lists.local().data();
+        RowNeighbours* wide = nullptr; // loaded on first need
         const uint8_t* bm = s.rows->masksOf(b);
         const int axis = laneAxis(bm);
         const SphereSteps& st = steps[size_t(axis)];
@@ -514,8 +517,12 @@ void fitPlanesLanes(Context& ctx, const NormalsSetup& s, VoxelPlane* planes) {
                     rec.centroid = c[size_t(v)];
                     PlaneFit pf = lf.lane(w);
                     if (!pf.fitted() && fp.hasWide) {
+                        if (!wide) {
+                            wide = &wideRows.local();
+                            wide->load(b);
+                        }
                         Moments mo = lm[1].lane(w);
-                        rows.forEach(s.chords[WIDE], l, [&](int32_t u) { mo.add(c[size_t(u)] - rec.centroid); });
+                        wide->forEach(s.chords[WIDE], l, [&](int32_t u) { mo.add(c[size_t(u)] - rec.centroid); });
                         pf.fit(fp, mo);
                     }
                     pf.finish(rec.normal, rec.sigma);
