@@ -37,7 +37,7 @@ endfunction()
 
 walkscan_add_bench(bench_gpu LIBS walkscan::cli walkscan::gpu)
 walkscan_add_bench(bench_scene LIBS walkscan::scenes walkscan::host)
-walkscan_add_bench(bench_model LIBS walkscan::cli walkscan::gpu walkscan::host)
+walkscan_add_bench(bench_model LIBS walkscan::cli walkscan::gpu walkscan::host walkscan::scenes)
 walkscan_add_bench(bench_graph LIBS walkscan::host)
 walkscan_add_bench(bench_gait LIBS walkscan::host)
 walkscan_add_bench(bench_route LIBS walkscan::host)

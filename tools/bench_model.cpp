@@ -1,6 +1,7 @@
 // bench_model: the environment-model stages (grid, down-sampling, normals, classification, walk surfaces) on a large
 // cloud, per stage, after one warm-up run, with the process's peak memory.
 //   build/bin/bench_model [SCAN...] [--points N] [--voxel M | --density N] [--reps R] [--no-gpu] [--write-cloud F]
+//                         [--lattice M] [--normals-only]
 // Runs the CPU reference (TBB) and, where a Vulkan device exists, the GPU kernels on the same cloud, and prints the
 // per-stage medians of both and their ratios (GPU / CPU; < 1 means the GPU path is faster).
 // Without SCAN it generates a building-like cloud of N points (default 7,000,000): a 4 × 4 grid of 5 × 4 m rooms,
@@ -8,6 +9,9 @@
 // --write-cloud F writes the cloud it times (PLY with scalar_station and the writer's scanner_origin comments, plus
 // `comment bench voxel H`) for the
 // Open3D and PCL baselines; tools/bench_model_compare runs all three on one cloud and prints the ratios.
+// --lattice M snaps the cloud to an M-metre lattice first (one point per occupied cell, as occupancy maps export
+// them), the sparse case where the normals cost most per voxel; --normals-only times stage "normals" alone, wall and
+// CPU seconds, on one grid and one down-sampling.
 #include "bench_clouds.h"
 #include "cli.h"
 
@@ -18,6 +22,7 @@
 #include "io/ply_writer.h"
 #include "io/scan_reader.h"
 #include "model/model_build.h"
+#include "scenes/scenes.h"
 
 #include <sys/resource.h>
 
@@ -100,6 +105,40 @@ int benchReferenceNormals(const host::ModelConfig& cfg, const host::PointCloud& 
     return 0;
 }
 
+// Stage "normals" alone, repeated on one grid and one down-sampling: medians of the wall and CPU seconds; 0, or the
+// exit code of the failure.
+int benchNormalsOnly(const host::ModelConfig& cfg, const host::PointCloud& cloud, int reps) {
+    host::Context ctx;
+    auto grid = host::buildSparseGrid(ctx, cfg.grid, cloud);
+    if (!grid) return cli::fail("bench_model", grid.error());
+    auto down = host::downsampleVoxels(ctx, cfg.downsample, *grid, cloud);
+    if (!down) return cli::fail("bench_model", down.error());
+    std::vector<double> wall, cpu;
+    size_t defined = 0;
+    for (int rep = 0; rep <= reps; ++rep) {
+        const double t = host::nowSeconds(), u = cpuSeconds();
+        auto normals = host::estimateNormals(ctx, cfg.normals, *grid, *down, cloud.scannerOrigins);
+        if (!normals) return cli::fail("bench_model", normals.error());
+        if (rep == 0) {
+            defined = size_t(std::count_if(normals->begin(), normals->end(),
+                                           [](const glm::vec3& n) { return n != glm::vec3(0.f); }));
+            continue; // warm-up
+        }
+        wall.push_back(host::nowSeconds() - t);
+        cpu.push_back(cpuSeconds() - u);
+    }
+    std::sort(wall.begin(), wall.end());
+    std::sort(cpu.begin(), cpu.end());
+    const size_t nv = grid->voxelCount();
+    std::printf("normals only: voxel %.4f m, %zu voxels, %zu normals, %s: median %.3f s wall, %.3f CPU s (%.0f CPU ns "
+                "per voxel) over %d runs\n",
+                grid->voxelSize, nv, defined,
+                host::normals_detail::vectorPathEnabled() ? "eight voxels at a time (AVX2)" : "one voxel at a time",
+                wall[wall.size() / 2], cpu[cpu.size() / 2], 1e9 * cpu[cpu.size() / 2] / double(std::max<size_t>(nv, 1)),
+                reps);
+    return 0;
+}
+
 } // namespace
 
 int main(int argc, char** argv) {
@@ -116,7 +155,9 @@ int main(int argc, char** argv) {
          {"reference-normals", "",
           "also time the normals' straightforward form (estimateNormalsReference) against the pipeline's, alternating "
           "on the same grid, and count the normals that differ; also the pipeline with steps 1-2 one voxel at a time"},
-         {"write-cloud", "F", "also write the timed cloud to F (PLY) for tools/bench_model_compare's baselines"}},
+         {"write-cloud", "F", "also write the timed cloud to F (PLY) for tools/bench_model_compare's baselines"},
+         {"lattice", "M", "snap the cloud to an M-metre lattice first (one point per occupied cell)"},
+         {"normals-only", "", "time only stage \"normals\" (wall and CPU seconds) on one grid and one down-sampling"}},
         0,
         SIZE_MAX};
     std::vector<std::string> args(argv + 1, argv + argc);
@@ -127,7 +168,8 @@ int main(int argc, char** argv) {
     auto voxel = parsed->number("voxel", 0);
     auto density = parsed->number("density", 1000);
     auto reps = parsed->number("reps", 3);
-    for (auto* r : {&points, &voxel, &density, &reps})
+    auto lattice = parsed->number("lattice", 0);
+    for (auto* r : {&points, &voxel, &density, &reps, &lattice})
         if (!r->ok()) return cli::fail("bench_model", r->error());
 
     host::Context quiet;
@@ -142,11 +184,17 @@ int main(int argc, char** argv) {
         if (!r) return cli::fail("bench_model", r.error());
         cloud = std::move(r).value();
     }
+    if (*lattice > 0) {
+        auto snapped = scenes::snapToLattice(cloud, *lattice);
+        if (!snapped) return cli::fail("bench_model", snapped.error());
+        cloud = std::move(snapped).value();
+    }
     std::printf("bench_model: %zu points (%s), %u hardware threads, input in %.2f s\n", cloud.size(),
                 cloud.source.c_str(), std::thread::hardware_concurrency(), host::nowSeconds() - t0);
     host::ModelConfig cfg;
     cfg.grid.voxelSize = *voxel;
     cfg.grid.density = *density;
+    if (parsed->has("normals-only")) return benchNormalsOnly(cfg, cloud, int(*reps));
 
     using Medians = std::map<std::string, double>;
     auto runDevice = [&](host::ModelAccelerator* accel, Medians& med, std::string& device) -> int {
