@@ -135,19 +135,38 @@ std::vector<Chord> chordsOf(const std::vector<glm::ivec3>& offsets, size_t k0, s
 }
 
 BrickRows::BrickRows(const BrickTable& bt)
-    : table(&bt), masks(bt.origins.size() * 64, 0), near(bt.origins.size() * 27) {
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, bt.origins.size(), 256), [&](const tbb::blocked_range<size_t>& r) {
+    : table(&bt), masks(bt.origins.size() * 64, 0), near(bt.origins.size() * 27), rowStart(bt.origins.size() * 64) {
+    const size_t nb = bt.origins.size();
+    std::vector<int32_t> count(nb + 1, 0);
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, nb, 256), [&](const tbb::blocked_range<size_t>& r) {
         for (size_t b = r.begin(); b < r.end(); ++b) {
             const int32_t* s = bt.brickSlots(int32_t(b));
+            int n = 0;
             for (int row = 0; row < 64; ++row) {
                 unsigned bits = 0;
                 for (int z = 0; z < 8; ++z) bits |= unsigned(s[row * 8 + z] != EMPTY_SLOT) << z;
                 masks[b * 64 + size_t(row)] = uint8_t(bits);
+                n += __builtin_popcount(bits);
             }
+            count[b] = n;
             const glm::ivec3 bc = bt.origins[b] >> BRICK_LOG2;
             for (int i = 0; i < 27; ++i)
                 near[b * 27 + size_t(i)] =
                     i == 13 ? int32_t(b) : bt.findBrick(bc + glm::ivec3(i / 9 - 1, i / 3 % 3 - 1, i % 3 - 1));
+        }
+    });
+    int32_t total = 0; // the bricks' voxel counts → where each brick's voxels start in `packed`
+    for (size_t b = 0; b <= nb; ++b) total += std::exchange(count[b], total);
+    packed.resize(size_t(total));
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, nb, 256), [&](const tbb::blocked_range<size_t>& r) {
+        for (size_t b = r.begin(); b < r.end(); ++b) {
+            const int32_t* s = bt.brickSlots(int32_t(b));
+            int32_t at = count[b];
+            for (int row = 0; row < 64; ++row) {
+                rowStart[b * 64 + size_t(row)] = at;
+                for (int z = 0; z < 8; ++z)
+                    if (s[row * 8 + z] != EMPTY_SLOT) packed[size_t(at++)] = s[row * 8 + z];
+            }
         }
     });
 }

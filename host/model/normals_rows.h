@@ -35,18 +35,23 @@ struct Chord {
 std::vector<Chord> chordsOf(const std::vector<glm::ivec3>& offsets, size_t k0, size_t k1);
 
 /// Per brick, what RowNeighbours reads, built once for both steps: its occupancy as 64 rows of 8 bits (byte x·8 + y,
-/// bit z: the slot order's rows) and its 27 neighbour bricks (index (x·3 + y)·3 + z for the brick offset
-/// (x − 1, y − 1, z − 1); −1 where none), so that loading a brick's rows costs no hash lookup.
+/// bit z: the slot order's rows), its 27 neighbour bricks (index (x·3 + y)·3 + z for the brick offset
+/// (x − 1, y − 1, z − 1); −1 where none), so that loading a brick's rows costs no hash lookup, and its voxel indices
+/// packed in slot order: the voxel at bit z of row `row` is packed[rowStart[brick · 64 + row] + (the row's set bits
+/// below z)]. The packed table is 4 bytes a voxel where the slots are 2 KB a brick, mostly empty on a surface: reading
+/// a neighbour's index was the stall of loading a brick's neighbourhood.
 struct BrickRows {
     explicit BrickRows(const BrickTable& bt);
     const BrickTable* table;
     std::vector<uint8_t> masks;
     std::vector<int32_t> near;
+    std::vector<int32_t> rowStart, packed;
     const uint8_t* masksOf(int32_t brick) const { return &masks[size_t(brick) * 64]; }
 };
 
 /// The neighbourhood of one brick as rows along z: for every (x, y) within `pad` voxels of the brick (pad ≤ 8), a
-/// 24-bit occupancy word for z in [−8, 16) (bit z + 8) and, per 8-voxel piece of the row, where its voxel indices lie.
+/// 24-bit occupancy word for z in [−8, 16) (bit z + 8) and, per 8-voxel piece of the row, where its packed voxel
+/// indices start (BrickRows::packed).
 /// A voxel's neighbours on a chord are then one shift and one mask of its row word, and each set bit one read: no
 /// lookup of an empty offset, no hashing. Owns its scratch (one per thread).
 class RowNeighbours {
@@ -57,7 +62,6 @@ class RowNeighbours {
 
     void load(int32_t brick) {
         const int32_t* near = &m_src->near[size_t(brick) * 27];
-        const BrickTable& bt = *m_src->table;
         for (int tx = 0; tx < m_span; ++tx)
             for (int ty = 0; ty < m_span; ++ty) {
                 const int x = tx - m_pad + BRICK_DIM, y = ty - m_pad + BRICK_DIM; // in [0, 24)
@@ -71,7 +75,7 @@ class RowNeighbours {
                         continue;
                     }
                     bits |= uint32_t(m_src->masks[size_t(k) * 64 + size_t(row)]) << (8 * z);
-                    m_rows[r * 3 + size_t(z)] = bt.brickSlots(k) + row * 8;
+                    m_rows[r * 3 + size_t(z)] = m_src->packed.data() + m_src->rowStart[size_t(k) * 64 + size_t(row)];
                 }
                 m_bits[r] = bits;
             }
@@ -85,7 +89,7 @@ class RowNeighbours {
             while (hits) {
                 const int zi = l.z + __builtin_ctz(hits); // z + 8, in [0, 24)
                 hits &= hits - 1;
-                visit(m_rows[r * 3 + size_t(zi >> 3)][zi & 7]);
+                visit(voxelAt(r, zi));
             }
         }
     }
@@ -102,12 +106,18 @@ class RowNeighbours {
                     const int j = __builtin_ctz(bits);
                     bits &= bits - 1;
                     const int zi = j + BRICK_DIM - reach; // z + 8
-                    visit(glm::ivec3(x, y, j - reach), m_rows[r * 3 + size_t(zi >> 3)][zi & 7]);
+                    visit(glm::ivec3(x, y, j - reach), voxelAt(r, zi));
                 }
             }
     }
 
   private:
+    // The voxel at bit zi (z + 8, occupied) of row r: its piece's packed indices, at the rank of its bit in the piece.
+    int32_t voxelAt(size_t r, int zi) const {
+        const uint32_t below = (m_bits[r] >> (zi & ~7)) & ((1u << (zi & 7)) - 1);
+        return m_rows[r * 3 + size_t(zi >> 3)][__builtin_popcount(below)];
+    }
+
     const BrickRows* m_src;
     int m_pad, m_span;
     std::vector<uint32_t> m_bits;
