@@ -11,6 +11,7 @@
 
 #include <tbb/parallel_for.h>
 
+#include <array>
 #include <atomic>
 #include <cstdint>
 #include <vector>
@@ -113,10 +114,16 @@ class RowNeighbours {
 
   private:
     // The voxel at bit zi (z + 8, occupied) of row r: its piece's packed indices, at the rank of its bit in the piece.
+    // (The count is a table's: without -mpopcnt __builtin_popcount is a library call, 2 % of the stage.)
     int32_t voxelAt(size_t r, int zi) const {
         const uint32_t below = (m_bits[r] >> (zi & ~7)) & ((1u << (zi & 7)) - 1);
-        return m_rows[r * 3 + size_t(zi >> 3)][__builtin_popcount(below)];
+        return m_rows[r * 3 + size_t(zi >> 3)][BITS_SET[below]];
     }
+    static constexpr std::array<uint8_t, 256> BITS_SET = [] {
+        std::array<uint8_t, 256> t{};
+        for (unsigned i = 1; i < 256; ++i) t[i] = uint8_t(t[i >> 1] + (i & 1));
+        return t;
+    }();
 
     const BrickRows* m_src;
     int m_pad, m_span;
