@@ -150,12 +150,15 @@ void forEachBrickByRows(Context& ctx, const BrickRows& src, int pad, double prog
 
 /// What the edge repair reads of a neighbour, in one 32-byte record: its centroid, its PCA plane (normal, σ; σ = 1 and
 /// n = 0 where it has none) and the repair's weight 1 / (σ + ε)², computed once per voxel instead of once per visit.
-struct alignas(32) VoxelPlane {
+/// No alignas: the table comes from TableAllocator, which aligns only the large tables (to 2 MB, so a record never
+/// straddles a cache line there), and an over-aligned type in malloc's 16-byte memory would be undefined behaviour.
+struct VoxelPlane {
     glm::vec3 centroid;
     float sigma;
     glm::vec3 normal;
     float weight;
 };
+static_assert(sizeof(VoxelPlane) == 32);
 
 /// What both steps of both forms read: the offset list (normalOffsets) with its parts' ends and chords, the radius and
 /// the wide sphere's reach in whole voxels, the brick rows and the fit's parameters.
