@@ -22,6 +22,7 @@ add_executable(walkscan
     walkscan/cmd_register.cpp
     walkscan/versions.cpp
     walkscan/gpu_report.cpp
+    walkscan/large_pages.cpp
 )
 target_link_libraries(walkscan PRIVATE walkscan::cli walkscan::gpu walkscan::scenes walkscan::host walkscan::warnings
     OpenVDB::openvdb embree)
