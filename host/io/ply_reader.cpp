@@ -3,6 +3,8 @@
 #include "io/read_util.h"
 #include "io/scan_stream.h"
 
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <cmath>
 
@@ -210,10 +212,10 @@ struct VertexSink {
         if (keepLI) out.labelId.resize(k);
         if (keepS) out.stationOfPoint.resize(k);
     }
-    /// After record i of the chunk: hands the chunk on when it is full.
-    Status done(size_t& i) {
-        --remaining;
-        if (++i < out.xyz.size()) return Ok{};
+    /// After `count` records from record i of the chunk: hands the chunk on when it is full.
+    Status done(size_t& i, size_t count = 1) {
+        remaining -= count;
+        if ((i += count) < out.xyz.size()) return Ok{};
         WS_TRY((*onChunk)(out));
         i = 0;
         if (remaining > 0) prepare();
@@ -348,18 +350,32 @@ Status readBinaryBody(const std::string& file, ioutil::ByteStream& in, const Hea
         if (avail < n)
             return Error::badInput(file + ": file ends after " + std::to_string(avail) + " of " + std::to_string(n) +
                                    " vertices (truncated, or a wrong header count)");
-        for (size_t i = 0; i < n; ++i) {
-            if (!in.ensure(stride))
+        // The kept properties and their offsets in the record; the records decoded a window's worth at a time, in
+        // parallel (each record's values go to its own slot of the chunk).
+        struct Field {
+            const Property* p;
+            size_t offset;
+        };
+        std::vector<Field> fields;
+        for (size_t k = 0, off = 0; k < vertex.props.size(); off += ioutil::scalarSize(vertex.props[k++].type))
+            if (vertex.props[k].role != Role::None) fields.push_back({&vertex.props[k], off});
+        const size_t block = std::max<size_t>(1, (size_t(1) << 22) / std::max<size_t>(stride, 1));
+        for (size_t i = 0; i < n;) {
+            const size_t k = std::min({block, n - i, sink.out.xyz.size() - at});
+            if (!in.ensure(k * stride))
                 return Error::badInput(file + ": file ends after " + std::to_string(i) + " of " + std::to_string(n) +
                                        " vertices (a read failed)");
-            const uint8_t* rec = in.data();
-            size_t off = 0;
-            for (const auto& p : vertex.props) {
-                if (p.role != Role::None) sink.store(at, p, ioutil::loadAsDouble(rec + off, p.type, be));
-                off += ioutil::scalarSize(p.type);
-            }
-            in.advance(stride);
-            WS_TRY(sink.done(at));
+            const uint8_t* recs = in.data();
+            tbb::parallel_for(tbb::blocked_range<size_t>(0, k, 4096), [&](const tbb::blocked_range<size_t>& r) {
+                for (size_t j = r.begin(); j < r.end(); ++j) {
+                    const uint8_t* rec = recs + j * stride;
+                    for (const Field& f : fields)
+                        sink.store(at + j, *f.p, ioutil::loadAsDouble(rec + f.offset, f.p->type, be));
+                }
+            });
+            in.advance(k * stride);
+            i += k;
+            WS_TRY(sink.done(at, k));
         }
         return Ok{};
     }

@@ -82,32 +82,6 @@ size_t scalarSize(Scalar s) {
     return 0;
 }
 
-double loadAsDouble(const uint8_t* p, Scalar s, bool be) {
-    switch (s) {
-    case Scalar::I8:
-        return static_cast<double>(static_cast<int8_t>(*p));
-    case Scalar::U8:
-        return static_cast<double>(*p);
-    case Scalar::I16:
-        return static_cast<double>(loadScalar<int16_t>(p, be));
-    case Scalar::U16:
-        return static_cast<double>(loadScalar<uint16_t>(p, be));
-    case Scalar::I32:
-        return static_cast<double>(loadScalar<int32_t>(p, be));
-    case Scalar::U32:
-        return static_cast<double>(loadScalar<uint32_t>(p, be));
-    case Scalar::I64:
-        return static_cast<double>(loadScalar<int64_t>(p, be));
-    case Scalar::U64:
-        return static_cast<double>(loadScalar<uint64_t>(p, be));
-    case Scalar::F32:
-        return static_cast<double>(loadScalar<float>(p, be));
-    case Scalar::F64:
-        return loadScalar<double>(p, be);
-    }
-    return 0;
-}
-
 std::string lower(std::string_view s) {
     std::string out(s);
     for (char& c : out) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));

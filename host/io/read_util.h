@@ -45,7 +45,32 @@ template <class T> T loadScalar(const uint8_t* p, bool bigEndian) {
 /// Scalar types shared by PLY and PCD headers.
 enum class Scalar { I8, U8, I16, U16, I32, U32, I64, U64, F32, F64 };
 size_t scalarSize(Scalar s);
-double loadAsDouble(const uint8_t* p, Scalar s, bool bigEndian);
+/// The value at p as a double (inline: the binary readers call it per value).
+inline double loadAsDouble(const uint8_t* p, Scalar s, bool be) {
+    switch (s) {
+    case Scalar::I8:
+        return static_cast<double>(static_cast<int8_t>(*p));
+    case Scalar::U8:
+        return static_cast<double>(*p);
+    case Scalar::I16:
+        return static_cast<double>(loadScalar<int16_t>(p, be));
+    case Scalar::U16:
+        return static_cast<double>(loadScalar<uint16_t>(p, be));
+    case Scalar::I32:
+        return static_cast<double>(loadScalar<int32_t>(p, be));
+    case Scalar::U32:
+        return static_cast<double>(loadScalar<uint32_t>(p, be));
+    case Scalar::I64:
+        return static_cast<double>(loadScalar<int64_t>(p, be));
+    case Scalar::U64:
+        return static_cast<double>(loadScalar<uint64_t>(p, be));
+    case Scalar::F32:
+        return static_cast<double>(loadScalar<float>(p, be));
+    case Scalar::F64:
+        return loadScalar<double>(p, be);
+    }
+    return 0;
+}
 
 std::string lower(std::string_view s);
 

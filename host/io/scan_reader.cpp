@@ -4,6 +4,9 @@
 #include "core/context.h"
 #include "io/read_util.h"
 
+#include <tbb/parallel_for.h>
+#include <tbb/parallel_reduce.h>
+
 #include <cmath>
 #include <limits>
 
@@ -38,6 +41,35 @@ void appendChunk(RawScan& into, RawScan& chunk) {
 }
 
 namespace {
+
+/// The bounding box of the finite points (lo.x infinite where none is) and the largest finite coordinate magnitude,
+/// in parallel (min and max give the same result in any order).
+struct Extent {
+    glm::dvec3 lo{std::numeric_limits<double>::infinity()}, hi{-std::numeric_limits<double>::infinity()};
+    double maxAbs = 0;
+};
+Extent extentOf(const std::vector<glm::dvec3>& xyz) {
+    return tbb::parallel_reduce(
+        tbb::blocked_range<size_t>(0, xyz.size(), 1 << 15), Extent{},
+        [&](const tbb::blocked_range<size_t>& r, Extent e) {
+            for (size_t i = r.begin(); i < r.end(); ++i) {
+                const glm::dvec3& p = xyz[i];
+                for (int a = 0; a < 3; ++a)
+                    if (std::isfinite(p[a])) e.maxAbs = std::max(e.maxAbs, std::abs(p[a]));
+                if (std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z)) {
+                    e.lo = glm::min(e.lo, p);
+                    e.hi = glm::max(e.hi, p);
+                }
+            }
+            return e;
+        },
+        [](Extent a, const Extent& b) {
+            a.lo = glm::min(a.lo, b.lo);
+            a.hi = glm::max(a.hi, b.hi);
+            a.maxAbs = std::max(a.maxAbs, b.maxAbs);
+            return a;
+        });
+}
 
 /// A reader that returns the whole scan, handed on in chunks: its per-point arrays go to the chunks, the rest to
 /// `head`.
@@ -88,14 +120,10 @@ Status streamScanRaw(const std::filesystem::path& path, size_t chunkPoints, RawS
     double maxAbs = 0;
     glm::dvec3 lo(std::numeric_limits<double>::infinity()), hi(-std::numeric_limits<double>::infinity());
     const ScanChunkFn watch = [&](RawScan& chunk) {
-        for (const auto& p : chunk.xyz) {
-            for (int a = 0; a < 3; ++a)
-                if (std::isfinite(p[a])) maxAbs = std::max(maxAbs, std::abs(p[a]));
-            if (std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z)) {
-                lo = glm::min(lo, p);
-                hi = glm::max(hi, p);
-            }
-        }
+        const Extent e = extentOf(chunk.xyz);
+        maxAbs = std::max(maxAbs, e.maxAbs);
+        lo = glm::min(lo, e.lo);
+        hi = glm::max(hi, e.hi);
         return onChunk(chunk);
     };
     bool shared = true; // the float32 and VIEWPOINT warnings (not for the text formats, LAS and PTX)
@@ -181,11 +209,9 @@ Result<PointCloud> shiftToLocal(const ReadScansConfig& cfg, std::vector<RawScan>
             rep.pointsRead += count;
             rep.dropped[reason] += count;
         }
-        for (const auto& p : s.xyz)
-            if (std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z)) {
-                lo = glm::min(lo, p);
-                hi = glm::max(hi, p);
-            }
+        const Extent e = extentOf(s.xyz);
+        lo = glm::min(lo, e.lo);
+        hi = glm::max(hi, e.hi);
         allI = allI && s.intensity.size() == s.xyz.size();
         allC = allC && s.colour.size() == s.xyz.size();
         allL = allL && s.label.size() == s.xyz.size();
@@ -222,39 +248,60 @@ Result<PointCloud> shiftToLocal(const ReadScansConfig& cfg, std::vector<RawScan>
     if (out.scannerOrigins.size() >= UINT16_MAX) return Error::badInput(source + ": more than 65534 scanner stations");
     for (const auto& s : scans) rep.warnings.insert(rep.warnings.end(), s.warnings.begin(), s.warnings.end());
     const bool anyStation = !out.scannerOrigins.empty();
-    size_t total = 0;
-    for (const auto& s : scans) total += s.xyz.size();
-    out.positions.reserve(total);
-    if (allI) out.intensity.reserve(total);
-    if (allC) out.colour.reserve(total);
-    if (allL) out.label.reserve(total);
-    if (allLI) out.labelId.reserve(total);
-    if (anyStation) out.station.reserve(total);
-    size_t nan = 0, inf = 0;
-    for (size_t s = 0; s < scans.size(); ++s) {
-        const RawScan& sc = scans[s];
-        for (size_t i = 0; i < sc.xyz.size(); ++i) {
-            const glm::dvec3& p = sc.xyz[i];
-            if (std::isnan(p.x) || std::isnan(p.y) || std::isnan(p.z)) {
-                ++nan;
-                continue;
-            }
-            if (std::isinf(p.x) || std::isinf(p.y) || std::isinf(p.z)) {
-                ++inf;
-                continue;
-            }
-            out.positions.emplace_back(glm::vec3(p - out.origin));
-            if (allI) out.intensity.push_back(sc.intensity[i]);
-            if (allC) out.colour.push_back(sc.colour[i]);
-            if (allL) out.label.push_back(sc.label[i]);
-            if (allLI) out.labelId.push_back(sc.labelId[i]);
-            if (anyStation)
-                out.station.push_back(firstStation[s] != SIZE_MAX
-                                          ? static_cast<uint16_t>(firstStation[s] + sc.stationOfPoint[i])
-                                          : stationOf[s]);
+    // Each scan in blocks of points: the finite points of every block counted, then each block's copied to its place
+    // in the cloud, the blocks in parallel (the same cloud, in file order, as one pass would give).
+    struct Part {
+        size_t scan, begin, end, at = 0, nan = 0, inf = 0;
+    };
+    std::vector<Part> parts;
+    constexpr size_t BLOCK = size_t(1) << 16;
+    for (size_t s = 0; s < scans.size(); ++s)
+        for (size_t b = 0; b < scans[s].xyz.size(); b += BLOCK)
+            parts.push_back({s, b, std::min(scans[s].xyz.size(), b + BLOCK)});
+    tbb::parallel_for(size_t(0), parts.size(), [&](size_t k) {
+        Part& part = parts[k];
+        for (size_t i = part.begin; i < part.end; ++i) {
+            const glm::dvec3& p = scans[part.scan].xyz[i];
+            if (std::isnan(p.x) || std::isnan(p.y) || std::isnan(p.z))
+                ++part.nan;
+            else if (std::isinf(p.x) || std::isinf(p.y) || std::isinf(p.z))
+                ++part.inf;
         }
-        scans[s] = RawScan{}; // release the doubles as we go
+    });
+    size_t kept = 0, nan = 0, inf = 0;
+    for (Part& part : parts) {
+        part.at = kept;
+        kept += part.end - part.begin - part.nan - part.inf;
+        nan += part.nan;
+        inf += part.inf;
     }
+    out.positions.resize(kept);
+    if (allI) out.intensity.resize(kept);
+    if (allC) out.colour.resize(kept);
+    if (allL) out.label.resize(kept);
+    if (allLI) out.labelId.resize(kept);
+    if (anyStation) out.station.resize(kept);
+    tbb::parallel_for(size_t(0), parts.size(), [&](size_t k) {
+        const Part& part = parts[k];
+        const size_t s = part.scan;
+        const RawScan& sc = scans[s];
+        size_t o = part.at;
+        for (size_t i = part.begin; i < part.end; ++i) {
+            const glm::dvec3& p = sc.xyz[i];
+            if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z)) continue;
+            out.positions[o] = glm::vec3(p - out.origin);
+            if (allI) out.intensity[o] = sc.intensity[i];
+            if (allC) out.colour[o] = sc.colour[i];
+            if (allL) out.label[o] = sc.label[i];
+            if (allLI) out.labelId[o] = sc.labelId[i];
+            if (anyStation)
+                out.station[o] = firstStation[s] != SIZE_MAX
+                                     ? static_cast<uint16_t>(firstStation[s] + sc.stationOfPoint[i])
+                                     : stationOf[s];
+            ++o;
+        }
+    });
+    scans.clear(); // the doubles released
     if (nan) rep.dropped["nan"] = nan;
     if (inf) rep.dropped["inf"] = inf;
     rep.pointsKept = out.positions.size();
@@ -289,7 +336,11 @@ Result<PointCloud> readScans(Context& ctx, const ReadScansConfig& cfg, const std
                                                           : ": the scanner position is its VIEWPOINT"));
         if (in.transform) {
             const glm::dmat4& m = *in.transform;
-            for (auto& p : raw->xyz) p = glm::dvec3(m * glm::dvec4(p, 1.0));
+            tbb::parallel_for(tbb::blocked_range<size_t>(0, raw->xyz.size(), 1 << 15),
+                              [&](const tbb::blocked_range<size_t>& r) {
+                                  for (size_t i = r.begin(); i < r.end(); ++i)
+                                      raw->xyz[i] = glm::dvec3(m * glm::dvec4(raw->xyz[i], 1.0));
+                              });
             if (station) station = glm::dvec3(m * glm::dvec4(*station, 1.0));
             for (auto& o : raw->stations) o = glm::dvec3(m * glm::dvec4(o, 1.0));
         }
