@@ -209,8 +209,8 @@ void buildBricks(SparseGrid& g) {
                 s[BrickTable::slotOf(g.voxels[i] & (BRICK_DIM - 1))] = int32_t(i);
         }
     });
-    bt.index.reserve(nb);
-    for (size_t b = 0; b < nb; ++b) bt.index.emplace(BrickTable::packBrick(bt.origins[b] >> BRICK_LOG2), int32_t(b));
+    bt.index.reset(nb);
+    for (size_t b = 0; b < nb; ++b) bt.index.insert(BrickTable::packBrick(bt.origins[b] >> BRICK_LOG2), int32_t(b));
 }
 
 } // namespace
@@ -236,15 +236,30 @@ void ensureOpenVdb() {
     std::call_once(once, [] { openvdb::initialize(); });
 }
 
-uint64_t BrickTable::packBrick(glm::ivec3 b) {
-    const uint64_t mask = (uint64_t(1) << 21) - 1;
-    return (uint64_t(uint32_t(b.x)) & mask) << 42 | (uint64_t(uint32_t(b.y)) & mask) << 21 |
-           (uint64_t(uint32_t(b.z)) & mask);
+void BrickIndex::reset(size_t n) {
+    size_t capacity = 16;
+    m_shift = 60;
+    while (capacity < 2 * n) {
+        capacity *= 2;
+        --m_shift;
+    }
+    m_entries.assign(capacity, Entry{});
+    m_mask = capacity - 1;
+    m_size = 0;
 }
 
-int32_t BrickTable::findBrick(glm::ivec3 brickCoord) const {
-    auto it = index.find(packBrick(brickCoord));
-    return it == index.end() ? -1 : it->second;
+void BrickIndex::insert(uint64_t key, int32_t value) {
+    if (2 * (m_size + 1) > m_entries.size()) { // grown: the entries inserted again
+        std::vector<Entry> old;
+        old.swap(m_entries);
+        reset(m_size + 1 > 8 ? 2 * (m_size + 1) : 8);
+        for (const Entry& e : old)
+            if (e.key != EMPTY) insert(e.key, e.value);
+    }
+    size_t s = slotOf(key);
+    while (m_entries[s].key != EMPTY) s = (s + 1) & m_mask;
+    m_entries[s] = {key, value};
+    ++m_size;
 }
 
 int32_t BrickTable::voxelAt(glm::ivec3 v) const {
@@ -368,30 +383,50 @@ Result<SparseGrid> buildSparseGrid(Context& ctx, const GridConfig& cfg, const Po
 Result<SparseGrid> gridFromVoxels(double voxelSize, glm::dvec3 gridOrigin, glm::dvec3 cloudOrigin,
                                   const std::vector<glm::ivec3>& coords, std::vector<uint32_t>* order) {
     if (!(voxelSize > 0)) return Error::badInput("voxel size must be positive");
-    std::vector<KeyIndex> keys(coords.size());
-    for (size_t i = 0; i < coords.size(); ++i) {
-        for (int a = 0; a < 3; ++a)
-            if (coords[i][a] < -COORD_LIMIT || coords[i][a] >= COORD_LIMIT)
-                return Error::badInput("voxel coordinate out of range");
-        keys[i] = {voxelKey(coords[i]), uint32_t(i)};
+    const size_t n = coords.size();
+    if (n >= size_t(INT32_MAX)) return Error::badInput("more than 2^31 voxels");
+    // The keys in parallel; voxels already in brick order (a model's own, saved as the grid stage stored them) skip
+    // the sort. The voxels, offsets and order are then filled in parallel.
+    auto keys = uninitialized<KeyIndex>(n);
+    std::atomic<bool> outOfRange{false};
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 1 << 14), [&](const tbb::blocked_range<size_t>& r) {
+        for (size_t i = r.begin(); i < r.end(); ++i) {
+            for (int a = 0; a < 3; ++a)
+                if (coords[i][a] < -COORD_LIMIT || coords[i][a] >= COORD_LIMIT) outOfRange = true;
+            keys[i] = {voxelKey(coords[i]), uint32_t(i)};
+        }
+    });
+    if (outOfRange) return Error::badInput("voxel coordinate out of range");
+    auto ascending = [&] {
+        return tbb::parallel_reduce(
+            tbb::blocked_range<size_t>(1, std::max<size_t>(n, 1), 1 << 14), true,
+            [&](const tbb::blocked_range<size_t>& r, bool ok) {
+                for (size_t i = r.begin(); ok && i < r.end(); ++i) ok = keys[i - 1].key < keys[i].key;
+                return ok;
+            },
+            [](bool a, bool b) { return a && b; });
+    };
+    if (!ascending()) {
+        tbb::parallel_sort(keys.get(), keys.get() + n);
+        if (!ascending()) return Error::badInput("the same voxel is listed twice");
     }
-    tbb::parallel_sort(keys.begin(), keys.end());
     SparseGrid g;
     g.voxelSize = voxelSize;
     g.gridOrigin = gridOrigin;
     g.cloudOrigin = cloudOrigin;
-    g.voxels.reserve(keys.size());
-    g.voxelStart.reserve(keys.size() + 1);
-    g.pointOrder.reserve(keys.size());
-    if (order) order->reserve(keys.size());
-    for (size_t i = 0; i < keys.size(); ++i) {
-        if (i > 0 && keys[i].key == keys[i - 1].key) return Error::badInput("the same voxel is listed twice");
-        g.voxels.push_back(coords[keys[i].index]);
-        g.voxelStart.push_back(uint32_t(i));
-        g.pointOrder.push_back(keys[i].index);
-        if (order) order->push_back(keys[i].index);
-    }
-    g.voxelStart.push_back(uint32_t(keys.size()));
+    g.voxels.resize(n);
+    g.voxelStart.resize(n + 1);
+    g.pointOrder.resize(n);
+    if (order) order->resize(n);
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 1 << 14), [&](const tbb::blocked_range<size_t>& r) {
+        for (size_t i = r.begin(); i < r.end(); ++i) {
+            g.voxels[i] = coords[keys[i].index];
+            g.voxelStart[i] = uint32_t(i);
+            g.pointOrder[i] = keys[i].index;
+            if (order) (*order)[i] = keys[i].index;
+        }
+    });
+    g.voxelStart[n] = uint32_t(n);
     buildBricks(g);
     return g;
 }

@@ -77,17 +77,55 @@ template <class T> struct TableAllocator {
     template <class U> bool operator==(const TableAllocator<U>&) const noexcept { return true; }
 };
 
+/// Packed brick coordinate → brick: an open-addressing hash table (linear probing, a power-of-two capacity at most
+/// half full, Fibonacci hashing), so a lookup is a multiply and mostly one read of a 16-byte entry. The normals, the
+/// surfaces and the treads look bricks up millions of times; std::unordered_map's bucket and node chasing was a tenth
+/// of their time.
+class BrickIndex {
+  public:
+    /// Empties the table and sizes it for n keys.
+    void reset(size_t n);
+    /// Adds a key not yet in the table (keys are below 2^63).
+    void insert(uint64_t key, int32_t value);
+    /// The value of `key`, or -1.
+    int32_t find(uint64_t key) const {
+        if (m_entries.empty()) return -1;
+        for (size_t s = slotOf(key);; s = (s + 1) & m_mask) {
+            const Entry& e = m_entries[s];
+            if (e.key == key) return e.value;
+            if (e.key == EMPTY) return -1;
+        }
+    }
+    size_t size() const { return m_size; }
+
+  private:
+    static constexpr uint64_t EMPTY = ~uint64_t(0);
+    struct Entry {
+        uint64_t key = EMPTY;
+        int32_t value = -1;
+    };
+    size_t slotOf(uint64_t key) const { return size_t((key * 0x9E3779B97F4A7C15ull) >> m_shift); }
+    std::vector<Entry> m_entries;
+    size_t m_mask = 0, m_size = 0;
+    int m_shift = 63;
+};
+
 /// The occupied 8³ bricks: for each, its origin (voxel coordinates, multiples of 8) and 512 slots holding the index of
 /// the voxel stored there or EMPTY_SLOT. Slot order is x-major like OpenVDB's leaf: slot = (x·8 + y)·8 + z.
 struct BrickTable {
     std::vector<glm::ivec3> origins;
     std::vector<int32_t, TableAllocator<int32_t>> slots; ///< origins.size() × 512
-    std::unordered_map<uint64_t, int32_t> index;         ///< packed brick coordinate → brick
+    BrickIndex index;                                    ///< packed brick coordinate → brick
 
     static int slotOf(glm::ivec3 inBrick) { return (inBrick.x * BRICK_DIM + inBrick.y) * BRICK_DIM + inBrick.z; }
-    static uint64_t packBrick(glm::ivec3 brickCoord);
+    /// 21 bits per axis (two's complement, masked): below 2^63.
+    static uint64_t packBrick(glm::ivec3 b) {
+        const uint64_t mask = (uint64_t(1) << 21) - 1;
+        return (uint64_t(uint32_t(b.x)) & mask) << 42 | (uint64_t(uint32_t(b.y)) & mask) << 21 |
+               (uint64_t(uint32_t(b.z)) & mask);
+    }
     /// Brick holding voxel coordinate v (floor division by 8), or -1.
-    int32_t findBrick(glm::ivec3 brickCoord) const;
+    int32_t findBrick(glm::ivec3 brickCoord) const { return index.find(packBrick(brickCoord)); }
     /// Voxel index at voxel coordinate v, or EMPTY_SLOT. One hash lookup; prefer brick-level loops in hot code.
     int32_t voxelAt(glm::ivec3 v) const;
     const int32_t* brickSlots(int32_t brick) const { return slots.data() + size_t(brick) * BRICK_VOXELS; }

@@ -105,6 +105,69 @@ TEST(Grid, RejectsEmptyCloudsAndCloudsTooWideForTheVoxel) {
     EXPECT_NE(r.error().message.find("--voxel"), std::string::npos);
 }
 
+TEST(Grid, BrickIndexFindsEveryBrickAndNoOther) {
+    // Bricks of a slab and a scattered set, negative coordinates included, inserted past several growths of the
+    // table: each found with its value, their neighbours not listed are not.
+    host::BrickIndex index;
+    index.reset(4);
+    std::map<uint64_t, int32_t> truth;
+    for (int x = -40; x < 40; ++x)
+        for (int y = -30; y < 30; y += 3) {
+            const uint64_t key = host::BrickTable::packBrick({x, y, x % 7 - 3});
+            if (truth.count(key)) continue;
+            index.insert(key, int32_t(truth.size()));
+            truth[key] = int32_t(truth.size());
+        }
+    for (int k = 0; k < 500; ++k) {
+        const uint64_t key = host::BrickTable::packBrick({k * 977 % 4001 - 2000, k * 131 % 3001 - 1500, 1000 + k});
+        index.insert(key, int32_t(truth.size()));
+        truth[key] = int32_t(truth.size());
+    }
+    ASSERT_EQ(index.size(), truth.size());
+    for (const auto& [key, value] : truth) EXPECT_EQ(index.find(key), value);
+    size_t absent = 0;
+    for (int x = -45; x < 45; ++x)
+        for (int y = -32; y < 32; ++y) {
+            const uint64_t key = host::BrickTable::packBrick({x, y, x % 7 - 3});
+            if (!truth.count(key)) {
+                EXPECT_EQ(index.find(key), -1);
+                ++absent;
+            }
+        }
+    EXPECT_GT(absent, 1000u);
+    EXPECT_EQ(host::BrickIndex{}.find(0), -1);
+}
+
+TEST(Grid, GridFromVoxelsIsTheSameGridInAnyOrder) {
+    // The grid stage's own voxels (brick order) and the same voxels shuffled give one grid; `order` maps each stored
+    // voxel to its index in the list given; a voxel listed twice is refused.
+    const host::PointCloud cloud = synth::makeRoom(800).cloud;
+    host::Context ctx;
+    host::GridConfig cfg;
+    cfg.voxelSize = 0.05;
+    auto grid = host::buildSparseGrid(ctx, cfg, cloud);
+    ASSERT_TRUE(grid.ok());
+    const auto& voxels = grid->voxels;
+    std::vector<uint32_t> order;
+    auto same = host::gridFromVoxels(0.05, grid->gridOrigin, grid->cloudOrigin, voxels, &order);
+    ASSERT_TRUE(same.ok());
+    EXPECT_EQ(same->voxels, voxels);
+    for (size_t i = 0; i < order.size(); ++i) ASSERT_EQ(order[i], i);
+    std::vector<glm::ivec3> shuffled(voxels.rbegin(), voxels.rend());
+    std::swap(shuffled[1], shuffled[shuffled.size() / 2]);
+    auto back = host::gridFromVoxels(0.05, grid->gridOrigin, grid->cloudOrigin, shuffled, &order);
+    ASSERT_TRUE(back.ok());
+    EXPECT_EQ(back->voxels, voxels);
+    ASSERT_EQ(order.size(), voxels.size());
+    for (size_t i = 0; i < order.size(); ++i) ASSERT_EQ(shuffled[order[i]], voxels[i]);
+    EXPECT_EQ(back->bricks.origins, grid->bricks.origins);
+    for (size_t v = 0; v < voxels.size(); v += 97) EXPECT_EQ(back->bricks.voxelAt(voxels[v]), int32_t(v));
+    shuffled.push_back(shuffled[3]);
+    auto twice = host::gridFromVoxels(0.05, grid->gridOrigin, grid->cloudOrigin, shuffled);
+    ASSERT_FALSE(twice.ok());
+    EXPECT_NE(twice.error().message.find("twice"), std::string::npos);
+}
+
 TEST(Downsample, OneCentroidPerOccupiedVoxelIsTheMeanOfItsPoints) {
     auto room = synth::makeRoom(800);
     host::Context ctx;
