@@ -8,6 +8,7 @@
 
 #include <glm/geometric.hpp>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_reduce.h>
 
 #include <cerrno>
 #include <cmath>
@@ -15,6 +16,8 @@
 #include <cstring>
 #include <fstream>
 #include <future>
+#include <limits>
+#include <memory>
 #include <unordered_map>
 
 #include <unistd.h>
@@ -39,13 +42,17 @@ std::string plyHeader(size_t n) {
            "property uchar label\nproperty int surface_id\nend_header\n";
 }
 
-template <class T> void putLE(std::vector<uint8_t>& b, size_t at, T v) {
+template <class T> void putLE(uint8_t* at, T v) {
     uint8_t tmp[sizeof(T)];
     std::memcpy(tmp, &v, sizeof(T));
     if constexpr (std::endian::native == std::endian::big)
         for (size_t i = 0; i < sizeof(T) / 2; ++i) std::swap(tmp[i], tmp[sizeof(T) - 1 - i]);
-    std::memcpy(&b[at], tmp, sizeof(T));
+    std::memcpy(at, tmp, sizeof(T));
 }
+
+struct FreeBytes {
+    void operator()(uint8_t* p) const { std::free(p); }
+};
 
 nlohmann::json vec3Json(const glm::dvec3& v) {
     return nlohmann::json::array({v.x, v.y, v.z});
@@ -118,27 +125,38 @@ Status writeModelFiles(const EnvironmentModel& m, const std::filesystem::path& f
         return writeGridVdb(*grid, pointOfVoxel, folder / "grid.vdb");
     });
 
-    // 1. points.ply, its records filled in parallel into one buffer, hashed and written in one piece.
+    // 1. points.ply in one pass: its records and the bounds filled in parallel into one buffer (left uninitialised
+    //    before: every byte is written), hashed and written in one piece.
     const std::string header = plyHeader(n);
-    std::vector<uint8_t> ply(header.size() + n * RECORD);
-    std::memcpy(ply.data(), header.data(), header.size());
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 1 << 14), [&](const tbb::blocked_range<size_t>& r) {
-        for (size_t i = r.begin(); i < r.end(); ++i) {
-            const size_t at = header.size() + i * RECORD;
-            for (int a = 0; a < 3; ++a) putLE<float>(ply, at + 4 * size_t(a), m.points[i][a]);
-            for (int a = 0; a < 3; ++a) putLE<float>(ply, at + 12 + 4 * size_t(a), m.normals[i][a]);
-            ply[at + 24] = m.isWalk[i];
-            putLE<int32_t>(ply, at + 25, m.surfaceId[i]);
-        }
-    });
-    glm::vec3 lo(0.f), hi(0.f);
-    for (size_t i = 0; i < n; ++i) {
-        lo = i ? glm::min(lo, m.points[i]) : m.points[i];
-        hi = i ? glm::max(hi, m.points[i]) : m.points[i];
-    }
-    const std::string contentId = contentIdOf(ply.data(), ply.size());
-    WS_TRY(writeWhole(folder / "points.ply", ply.data(), ply.size(), shown / "points.ply"));
-    ply = {};
+    const size_t plySize = header.size() + n * RECORD;
+    std::unique_ptr<uint8_t[], FreeBytes> ply(static_cast<uint8_t*>(allocateTable(plySize)));
+    std::memcpy(ply.get(), header.data(), header.size());
+    struct Bounds {
+        glm::vec3 lo{std::numeric_limits<float>::infinity()}, hi{-std::numeric_limits<float>::infinity()};
+    };
+    const Bounds bounds = tbb::parallel_reduce(
+        tbb::blocked_range<size_t>(0, n, 1 << 14), Bounds{},
+        [&](const tbb::blocked_range<size_t>& r, Bounds b) {
+            for (size_t i = r.begin(); i < r.end(); ++i) {
+                uint8_t* rec = ply.get() + header.size() + i * RECORD;
+                for (int a = 0; a < 3; ++a) putLE<float>(rec + 4 * a, m.points[i][a]);
+                for (int a = 0; a < 3; ++a) putLE<float>(rec + 12 + 4 * a, m.normals[i][a]);
+                rec[24] = m.isWalk[i];
+                putLE<int32_t>(rec + 25, m.surfaceId[i]);
+                b.lo = glm::min(b.lo, m.points[i]);
+                b.hi = glm::max(b.hi, m.points[i]);
+            }
+            return b;
+        },
+        [](Bounds a, const Bounds& b) {
+            a.lo = glm::min(a.lo, b.lo);
+            a.hi = glm::max(a.hi, b.hi);
+            return a;
+        });
+    const glm::vec3 lo = n ? bounds.lo : glm::vec3(0.f), hi = n ? bounds.hi : glm::vec3(0.f);
+    const std::string contentId = contentIdOf(ply.get(), plySize);
+    WS_TRY(writeWhole(folder / "points.ply", ply.get(), plySize, shown / "points.ply"));
+    ply.reset();
 
     // 3. model.json
     nlohmann::json j;
