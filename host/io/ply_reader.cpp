@@ -6,7 +6,9 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
+#include <cstring>
 
 namespace host {
 
@@ -274,38 +276,78 @@ Status readAsciiBody(const std::string& file, ioutil::ByteStream& in, const Head
         ++lineNo;
     }
     const size_t n = vertex.count;
-    size_t at = 0; // in the chunk
-    for (size_t i = 0; i < n; ++i) {
-        do {
-            if (!in.nextLine(line))
-                return Error::badInput(file + ": file ends after " + std::to_string(i) + " of " + std::to_string(n) +
-                                       " vertices (truncated, or a wrong header count)");
-            ++lineNo;
-        } while (line.find_first_not_of(" \t") == std::string_view::npos);
+    // One vertex line into record `at` of the chunk; false when its values do not match the properties.
+    auto parseVertex = [&](std::string_view line, size_t at) {
         auto f = ioutil::splitFields(line);
         size_t k = 0;
         for (const auto& p : vertex.props) {
-            size_t items = 1;
             if (p.isList) {
                 double c = 0;
-                if (k >= f.size() || !ioutil::parseNumber(f[k], c) || !(c >= 0 && c <= double(f.size()))) goto bad;
-                ++k;
-                items = static_cast<size_t>(c);
-                k += items;
-                if (k > f.size()) goto bad;
+                if (k >= f.size() || !ioutil::parseNumber(f[k], c) || !(c >= 0 && c <= double(f.size()))) return false;
+                k += 1 + static_cast<size_t>(c);
+                if (k > f.size()) return false;
                 continue;
             }
             double v = 0;
-            if (k >= f.size() || !ioutil::parseNumber(f[k], v)) goto bad;
+            if (k >= f.size() || !ioutil::parseNumber(f[k], v)) return false;
             sink.store(at, p, v);
-            k += items;
+            ++k;
         }
-        if (k != f.size()) goto bad;
-        WS_TRY(sink.done(at));
-        continue;
-    bad:
-        return Error::badInput(file + ": line " + std::to_string(lineNo) + ": expected " +
-                               std::to_string(vertex.props.size()) + " vertex values, got " + ioutil::quoted(line));
+        return k == f.size();
+    };
+    // The vertex lines a window at a time: the window's whole lines found (blank ones skipped, as between records),
+    // then parsed in parallel; the first bad line, in file order, is the one reported.
+    struct Line {
+        std::string_view text;
+        size_t lineNo;
+    };
+    std::vector<Line> lines;
+    size_t at = 0; // in the chunk
+    for (size_t i = 0; i < n;) {
+        const size_t room = std::min(n - i, sink.out.xyz.size() - at);
+        const uint64_t left = in.size() - in.offset();
+        in.ensure(size_t(std::min<uint64_t>(left, uint64_t(1) << 22)));
+        const char* base = reinterpret_cast<const char*>(in.data());
+        const size_t avail = in.available();
+        const bool atEnd = in.offset() + avail >= in.size();
+        lines.clear();
+        size_t pos = 0;
+        while (lines.size() < room && pos < avail) {
+            const void* nl = std::memchr(base + pos, '\n', avail - pos);
+            if (!nl && !atEnd) break; // the line goes on past the window
+            const size_t end = nl ? size_t(static_cast<const char*>(nl) - base) : avail;
+            std::string_view text(base + pos, end - pos);
+            pos = nl ? end + 1 : avail;
+            if (!text.empty() && text.back() == '\r') text.remove_suffix(1);
+            ++lineNo;
+            if (text.find_first_not_of(" \t") != std::string_view::npos) lines.push_back({text, lineNo});
+        }
+        if (pos == 0) { // no whole line in the window
+            if (atEnd)
+                return Error::badInput(file + ": file ends after " + std::to_string(i) + " of " + std::to_string(n) +
+                                       " vertices (truncated, or a wrong header count)");
+            if (!in.ensure(avail + 1) && in.available() == avail)
+                return Error::badInput(file + ": file ends after " + std::to_string(i) + " of " + std::to_string(n) +
+                                       " vertices (a read failed)");
+            continue;
+        }
+        std::atomic<size_t> firstBad{SIZE_MAX};
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, lines.size(), 1024), [&](const tbb::blocked_range<size_t>& r) {
+            for (size_t k = r.begin(); k < r.end(); ++k)
+                if (!parseVertex(lines[k].text, at + k)) {
+                    size_t seen = firstBad.load();
+                    while (k < seen && !firstBad.compare_exchange_weak(seen, k)) {
+                    }
+                    return;
+                }
+        });
+        if (const size_t bad = firstBad.load(); bad != SIZE_MAX)
+            return Error::badInput(file + ": line " + std::to_string(lines[bad].lineNo) + ": expected " +
+                                   std::to_string(vertex.props.size()) + " vertex values, got " +
+                                   ioutil::quoted(lines[bad].text));
+        in.advance(pos);
+        i += lines.size();
+        if (!lines.empty()) WS_TRY(sink.done(at, lines.size()));
     }
     return Ok{};
 }

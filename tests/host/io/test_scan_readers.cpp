@@ -9,6 +9,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -97,6 +98,63 @@ TEST(PlyReader, BadInput) {
                          "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n"
                          "property float z\nend_header\n1 2 abc\n");
     EXPECT_NE(errorOf(dir / "garbage.ply").find("line 8"), std::string::npos);
+}
+
+// Files of several of the readers' 4 MB windows: every record decoded across the windows' seams, in every encoding;
+// in ascii, blank lines between the records skipped and a bad line far into the file named by its number.
+TEST(PlyReader, FilesOfSeveralWindowsReadWhole) {
+    auto dir = testsupport::scratchDir("reader-ply-large");
+    std::vector<Pt> pts(200000);
+    for (size_t i = 0; i < pts.size(); ++i) {
+        pts[i].p = {0.001 * double(i), 3 * std::sin(double(i)), 0.002 * double(i % 1000)};
+        pts[i].intensity = float(i % 97) / 97.f;
+        pts[i].rgb = {uint8_t(i), uint8_t(i >> 8), uint8_t(i >> 16)};
+    }
+    auto expectAll = [&](const fs::path& p) {
+        auto c = host::readScan(p);
+        ASSERT_TRUE(c.ok()) << p << ": " << c.error().message;
+        expectSamePoints(*c, pts, 1e-5); // float locals up to 100 m from the origin: a half ulp is 4 µm
+        ASSERT_EQ(c->colour.size(), pts.size());
+        ASSERT_EQ(c->intensity.size(), pts.size());
+        for (size_t i = 0; i < pts.size(); ++i) {
+            ASSERT_EQ(c->colour[i], pts[i].rgb) << p << " point " << i;
+            ASSERT_NEAR(c->intensity[i], pts[i].intensity, 1e-6) << p << " point " << i;
+        }
+    };
+    for (std::string format : {"ascii", "binary_little_endian", "binary_big_endian"}) {
+        const fs::path p = dir / (format + ".ply");
+        const auto bytes = scanfiles::ply(pts, format, true);
+        ASSERT_GT(bytes.size(), size_t(5) << 20);
+        scanfiles::writeBytes(p, bytes);
+        expectAll(p);
+    }
+    // Blank lines (spaces, a CR) after every 999th record; and the same file with record 150,000 spoiled, whose line
+    // the error must name.
+    const auto ascii = scanfiles::ply(pts, "ascii", true);
+    const std::string text(ascii.begin(), ascii.end());
+    size_t records = 0, at = text.find("end_header\n") + 11, badLine = 0;
+    std::string spaced = text.substr(0, at), spoiled;
+    while (at < text.size()) {
+        const size_t nl = text.find('\n', at);
+        if (records == 150000) {
+            badLine = size_t(std::count(spaced.begin(), spaced.end(), '\n')) + 1;
+            spoiled = spaced + "1 2 abc\n";
+        } else if (!spoiled.empty()) {
+            spoiled += text.substr(at, nl + 1 - at);
+        }
+        spaced += text.substr(at, nl + 1 - at);
+        at = nl + 1;
+        if (++records % 999 == 0) {
+            spaced += " \t \r\n";
+            if (!spoiled.empty()) spoiled += " \t \r\n";
+        }
+    }
+    scanfiles::writeText(dir / "blank.ply", spaced);
+    expectAll(dir / "blank.ply");
+    scanfiles::writeText(dir / "bad.ply", spoiled);
+    const std::string e = errorOf(dir / "bad.ply");
+    EXPECT_NE(e.find("line " + std::to_string(badLine) + ":"), std::string::npos) << e;
+    EXPECT_NE(e.find("1 2 abc"), std::string::npos) << e;
 }
 
 TEST(PcdReader, AsciiBinaryAndCompressedWithViewpoint) {
