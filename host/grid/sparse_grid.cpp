@@ -44,17 +44,23 @@ struct KeyIndex {
 
 // Scratch arrays of trivial types left uninitialised: every element is written before it is read, and the memset of
 // a value-initialised std::vector (hundreds of MB for tens of millions of points) ran serially ahead of the work.
-// Arrays of 16 MB and more are asked for in transparent huge pages (where the kernel grants them on request): the
+// Arrays of 16 MB and more are advised into transparent huge pages (where the kernel grants them on request): the
 // grid's scratch for 7M points is ~300 MB, 70,000 page faults in 4 KB pages, which cost a fifth of the stage's CPU
-// time in a virtual machine; in 2 MB pages they are a few hundred.
-struct FreeDeleter {
-    void operator()(void* p) const { std::free(p); }
-};
-template <class T> using Scratch = std::unique_ptr<T[], FreeDeleter>;
+// time in a virtual machine; in 2 MB pages they are a few hundred. They come from operator new[], so the walkscan
+// program's (tools/walkscan/large_pages.cpp) hands the grid the blocks the read just let go, already paged in.
+template <class T> using Scratch = std::unique_ptr<T[]>;
 
 template <class T> Scratch<T> uninitialized(size_t n) {
     static_assert(std::is_trivially_default_constructible_v<T> && std::is_trivially_destructible_v<T>);
-    return Scratch<T>(static_cast<T*>(allocateTable(n * sizeof(T))));
+    Scratch<T> s(new T[std::max<size_t>(n, 1)]); // default-initialised: left as it is
+#ifdef MADV_HUGEPAGE
+    constexpr uintptr_t HUGE_PAGE = uintptr_t(2) << 20;
+    const uintptr_t begin = (reinterpret_cast<uintptr_t>(s.get()) + HUGE_PAGE - 1) & ~(HUGE_PAGE - 1);
+    const uintptr_t end = (reinterpret_cast<uintptr_t>(s.get() + n)) & ~(HUGE_PAGE - 1);
+    if (n * sizeof(T) >= 8 * HUGE_PAGE && end > begin)
+        madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE); // advice only
+#endif
+    return s;
 }
 
 // The key's brick fields (offset-encoded, so monotone in the brick coordinate) and its slot.
@@ -132,8 +138,31 @@ void groupByVoxel(KeyIndex* keys, size_t n, SparseGrid& g) {
         });
     const uint64_t ny = box.hi[1] - box.lo[1] + 1, nz = box.hi[2] - box.lo[2] + 1;
     const uint64_t span = (box.hi[0] - box.lo[0] + 1) * ny * nz * 512;
-    auto sortedKey = uninitialized<uint64_t>(n);
     g.pointOrder.resize(n);
+    // The voxels: where the sorted key changes, counted per chunk, then filled per chunk. `sameAsPrevious(i)` and
+    // `voxelAt(i)` read the sorted keys in place (gathering each point's full key by its index was a random read of
+    // the 16-byte keys per point: at 30 M points, most of the stage).
+    auto fillVoxels = [&](auto sameAsPrevious, auto voxelAt) {
+        const size_t chunks = std::max<size_t>(1, std::min<size_t>(64, n / 65536));
+        const size_t per = (n + chunks - 1) / chunks;
+        std::vector<size_t> firsts(chunks + 1, 0);
+        tbb::parallel_for(size_t(0), chunks, [&](size_t c) {
+            size_t k = 0;
+            for (size_t i = c * per; i < std::min(n, (c + 1) * per); ++i) k += i == 0 || !sameAsPrevious(i);
+            firsts[c + 1] = k;
+        });
+        for (size_t c = 0; c < chunks; ++c) firsts[c + 1] += firsts[c];
+        g.voxelStart.resize(firsts[chunks] + 1);
+        g.voxels.resize(firsts[chunks]);
+        tbb::parallel_for(size_t(0), chunks, [&](size_t c) {
+            size_t v = firsts[c];
+            for (size_t i = c * per; i < std::min(n, (c + 1) * per); ++i)
+                if (i == 0 || !sameAsPrevious(i)) {
+                    g.voxelStart[v] = uint32_t(i);
+                    g.voxels[v++] = voxelAt(i);
+                }
+        });
+    };
     if (span <= (uint64_t(1) << 32)) {
         auto items = uninitialized<uint64_t>(n);
         tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 1 << 16), [&](const tbb::blocked_range<size_t>& r) {
@@ -148,39 +177,24 @@ void groupByVoxel(KeyIndex* keys, size_t n, SparseGrid& g) {
         while (bits < 32 && (uint64_t(1) << bits) < span) ++bits;
         radixSortUpper(items, n, bits);
         tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 1 << 16), [&](const tbb::blocked_range<size_t>& r) {
-            for (size_t i = r.begin(); i < r.end(); ++i) {
-                const uint32_t index = uint32_t(items[i]);
-                g.pointOrder[i] = index;
-                sortedKey[i] = keys[index].key;
-            }
+            for (size_t i = r.begin(); i < r.end(); ++i) g.pointOrder[i] = uint32_t(items[i]);
         });
+        // The compact key decoded back into the key's fields, at the voxels' first points only.
+        fillVoxels([&](size_t i) { return items[i] >> 32 == items[i - 1] >> 32; },
+                   [&](size_t i) {
+                       const uint64_t compact = items[i] >> 32;
+                       uint64_t b = compact >> 9;
+                       const uint64_t z = b % nz + box.lo[2];
+                       b /= nz;
+                       const uint64_t y = b % ny + box.lo[1], x = b / ny + box.lo[0];
+                       return voxelOfKey(x << (2 * BRICK_BITS + 9) | y << (BRICK_BITS + 9) | z << 9 | (compact & 511));
+                   });
     } else {
         tbb::parallel_sort(keys, keys + n);
-        tbb::parallel_for(size_t(0), n, [&](size_t i) {
-            g.pointOrder[i] = keys[i].index;
-            sortedKey[i] = keys[i].key;
-        });
+        tbb::parallel_for(size_t(0), n, [&](size_t i) { g.pointOrder[i] = keys[i].index; });
+        fillVoxels([&](size_t i) { return keys[i].key == keys[i - 1].key; },
+                   [&](size_t i) { return voxelOfKey(keys[i].key); });
     }
-    // The voxels: where the sorted key changes, counted per chunk, then filled per chunk.
-    const size_t chunks = std::max<size_t>(1, std::min<size_t>(64, n / 65536));
-    const size_t per = (n + chunks - 1) / chunks;
-    std::vector<size_t> firsts(chunks + 1, 0);
-    tbb::parallel_for(size_t(0), chunks, [&](size_t c) {
-        size_t k = 0;
-        for (size_t i = c * per; i < std::min(n, (c + 1) * per); ++i) k += i == 0 || sortedKey[i] != sortedKey[i - 1];
-        firsts[c + 1] = k;
-    });
-    for (size_t c = 0; c < chunks; ++c) firsts[c + 1] += firsts[c];
-    g.voxelStart.resize(firsts[chunks] + 1);
-    g.voxels.resize(firsts[chunks]);
-    tbb::parallel_for(size_t(0), chunks, [&](size_t c) {
-        size_t v = firsts[c];
-        for (size_t i = c * per; i < std::min(n, (c + 1) * per); ++i)
-            if (i == 0 || sortedKey[i] != sortedKey[i - 1]) {
-                g.voxelStart[v] = uint32_t(i);
-                g.voxels[v++] = voxelOfKey(sortedKey[i]);
-            }
-    });
     g.voxelStart.back() = uint32_t(n);
 }
 

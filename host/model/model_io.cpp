@@ -50,10 +50,6 @@ template <class T> void putLE(uint8_t* at, T v) {
     std::memcpy(at, tmp, sizeof(T));
 }
 
-struct FreeBytes {
-    void operator()(uint8_t* p) const { std::free(p); }
-};
-
 nlohmann::json vec3Json(const glm::dvec3& v) {
     return nlohmann::json::array({v.x, v.y, v.z});
 }
@@ -129,7 +125,7 @@ Status writeModelFiles(const EnvironmentModel& m, const std::filesystem::path& f
     //    before: every byte is written), hashed and written in one piece.
     const std::string header = plyHeader(n);
     const size_t plySize = header.size() + n * RECORD;
-    std::unique_ptr<uint8_t[], FreeBytes> ply(static_cast<uint8_t*>(allocateTable(plySize)));
+    std::unique_ptr<uint8_t[]> ply(new uint8_t[plySize]); // default-initialised: every byte is written below
     std::memcpy(ply.get(), header.data(), header.size());
     struct Bounds {
         glm::vec3 lo{std::numeric_limits<float>::infinity()}, hi{-std::numeric_limits<float>::infinity()};
