@@ -5,9 +5,13 @@
 // A few large blocks are kept after delete for the next large new they fit (up to 1.5 times its size): the kernel
 // zeroes every fresh page, and at 30 M points that zeroing (the scan's doubles freed, the grid's scratch asked for
 // next) was 40 % of the CPU time. The kept blocks are let go whenever a large new finds none that fits, so they never
-// add to the memory a stage asks for at once.
+// add to the memory a stage asks for at once; out of core (--max-memory, whose budget counts what the stages hold),
+// none are kept (cli::keepLargeBlocks).
 // Every block still comes from malloc and goes back through free, so new and delete stay one matched pair.
 // Sanitized builds keep their runtime's own operator new (it tracks new/delete pairs itself).
+#include "stages.h"
+
+#include <atomic>
 #include <cstddef>
 #include <cstdlib>
 #include <mutex>
@@ -45,6 +49,8 @@ struct KeptBlocks {
     Kept blocks[KEPT_BLOCKS];
     std::size_t count = 0, bytes = 0;
 };
+std::atomic<bool> keepBlocks{true};
+
 KeptBlocks& kept() {
     static KeptBlocks* k = new (std::malloc(sizeof(KeptBlocks))) KeptBlocks; // never destroyed: used until exit
     return *k;
@@ -84,7 +90,7 @@ void* allocate(std::size_t n) noexcept {
 void release(void* p) noexcept {
     if (!p) return;
     const std::size_t size = malloc_usable_size(p);
-    if (size >= LARGE) {
+    if (size >= LARGE && keepBlocks.load(std::memory_order_relaxed)) {
         KeptBlocks& k = kept();
         std::lock_guard lock(k.mutex);
         if (k.count < KEPT_BLOCKS && k.bytes + size <= KEPT_BYTES) {
@@ -106,6 +112,15 @@ void* allocateOrThrow(std::size_t n) {
 }
 
 } // namespace
+
+void cli::keepLargeBlocks(bool on) noexcept {
+    keepBlocks = on;
+    if (on) return;
+    KeptBlocks& k = kept();
+    std::lock_guard lock(k.mutex);
+    for (std::size_t i = 0; i < k.count; ++i) std::free(k.blocks[i].p);
+    k.count = k.bytes = 0;
+}
 
 void* operator new(std::size_t n) {
     return allocateOrThrow(n);
@@ -137,5 +152,9 @@ void operator delete(void* p, const std::nothrow_t&) noexcept {
 void operator delete[](void* p, const std::nothrow_t&) noexcept {
     release(p);
 }
+
+#else
+
+void cli::keepLargeBlocks(bool) noexcept {}
 
 #endif

@@ -62,6 +62,7 @@ host::Result<std::optional<host::OutOfCoreConfig>> outOfCoreFromArgs(const Parse
     if (!(*gb > 0)) return host::Error::badInput("--max-memory must be a positive number of GB");
     if (!(*tiles >= 0 && *tiles <= 4096 && *tiles == std::floor(*tiles)))
         return host::Error::badInput("--tile-bricks must be a whole number in [0, 4096]");
+    keepLargeBlocks(false);
     host::OutOfCoreConfig ooc;
     ooc.maxMemory = *gb * 1e9;
     ooc.tileBricks = int(*tiles);

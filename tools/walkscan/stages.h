@@ -39,6 +39,10 @@ host::Result<host::RouteQuery> routeQueryFromArgs(const ParsedArgs& args);
 /// them is given (`walkscan model`, `run`, `batch`); nullopt when none is. BadInput naming the option.
 host::Result<std::optional<host::OutOfCoreConfig>> outOfCoreFromArgs(const ParsedArgs& args);
 
+/// Whether the walkscan program keeps large freed blocks for the next large allocation (large_pages.cpp); turned off
+/// out of core, whose memory budget counts only what the stages hold.
+void keepLargeBlocks(bool on) noexcept;
+
 /// Runs the main job (host::runMainJob) on the model device `cfg.model.device` asks for (unless the job reuses a
 /// model folder), then prints the model, the walk, the timing table and the report's path; returns the exit code.
 /// A failing stage stops the run with its error and keeps what the stages before it wrote.
