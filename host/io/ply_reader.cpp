@@ -277,8 +277,8 @@ Status readAsciiBody(const std::string& file, ioutil::ByteStream& in, const Head
     }
     const size_t n = vertex.count;
     // One vertex line into record `at` of the chunk; false when its values do not match the properties.
-    auto parseVertex = [&](std::string_view line, size_t at) {
-        auto f = ioutil::splitFields(line);
+    auto parseVertex = [&](std::string_view text, size_t at) {
+        auto f = ioutil::splitFields(text);
         size_t k = 0;
         for (const auto& p : vertex.props) {
             if (p.isList) {
