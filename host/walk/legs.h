@@ -96,6 +96,9 @@ struct PlantedFoot {
     /// (restOnFootTracked), whichever point is deepest, so that it keeps its place whatever re-places the body
     /// (a vault over the stance forefoot included).
     int twistedAbout = -1;
+    /// The yaw the flat foot twisted towards in this frame (NaN where it did not twist): a re-placement of the frame
+    /// (the clearance vault) twists it again from the frame before as re-placed.
+    double twistTo = std::numeric_limits<double>::quiet_NaN();
 };
 /// The foot laid flat around sole point `fixedPoint` (kept where it is), the
 /// others on the walk points beneath: the highest within 3 cm horizontally and 5 cm of the fixed point's height, else

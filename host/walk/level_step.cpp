@@ -726,18 +726,6 @@ void Walker::liftSwing(LevelStep& s, LevelClearance& c) const {
                 foot.touched[size_t(n)] = running.touched[size_t(n)];
                 if (running.touched[size_t(n)]) foot.sole[size_t(n)] = running.sole[size_t(n)];
             }
-            // A foot that twisted in this frame turns as much about the point it turned about, as the vaulted frames
-            // left the foot (stanceFootTwist).
-            if (const int t = foot.twistedAbout; t >= 0 && running.touched[size_t(t)]) {
-                const double by = wrapPi(foot.yaw - running.yaw), cs = std::cos(by), sn = std::sin(by);
-                const glm::dvec3 about = running.sole[size_t(t)];
-                for (int n = 0; n < 3; ++n)
-                    if (n != t && running.touched[size_t(n)]) {
-                        const glm::dvec3 r = foot.sole[size_t(n)] - about;
-                        foot.sole[size_t(n)].x = about.x + cs * r.x - sn * r.y;
-                        foot.sole[size_t(n)].y = about.y + sn * r.x + cs * r.y;
-                    }
-            }
             foot.carrier = running.carrier;
         }
         double e = 0;
@@ -765,7 +753,18 @@ void Walker::liftSwing(LevelStep& s, LevelClearance& c) const {
             w.vault += by;
             DhmPosture x = w.q;
             x[size_t(ankleSt)] = m_ref.clampToRange(ankleSt, x[size_t(ankleSt)] - by);
-            const DhmPose moved = standOnFoot(m_body, x, s.stance, foot, m_geo, w.stanceFlat);
+            DhmPose moved;
+            if (!std::isnan(foot.twistTo)) {
+                // A foot that twisted in this frame twists again from the frame before as re-placed, about the point
+                // that carries it on the vaulted body (stanceFootTwist): the vault may hand the load to another.
+                PlantedFoot before = foot;
+                before.sole = running.sole, before.touched = running.touched, before.carrier = running.carrier;
+                before.yaw = running.yaw, before.twistedAbout = running.twistedAbout;
+                moved = twistStanceFoot(x, s.stance, before, foot.twistTo);
+                foot = before;
+            } else {
+                moved = standOnFoot(m_body, x, s.stance, foot, m_geo, w.stanceFlat);
+            }
             w.stanceFoot = foot;
             w.path += glm::dvec3(x[0] - w.q[0], x[1] - w.q[1], x[2] - w.q[2]);
             w.q = x;

@@ -18,6 +18,73 @@ void Walker::prepareClipFootYaw() {
     }
 }
 
+// The heights of a pose's stance sole points above the walk points beneath them as the walk metrics find them
+// (computeWalkMetrics' look-up), metres; a point over no walk points (a gap in the scan) is not on the ground there.
+std::array<double, 3> Walker::soleHeights(const DhmPose& p, Side stance) const {
+    const auto sole = solePoints(p, stance, m_geo);
+    std::array<double, 3> h{};
+    for (int i : {HEEL, BALL, TIP}) {
+        const auto g = m_query.surfaceHeight(sole[size_t(i)], 0.03, 0.3, 0.15);
+        h[size_t(i)] = g ? sole[size_t(i)].z - *g : std::numeric_limits<double>::infinity();
+    }
+    return h;
+}
+
+// Flat on the floor, the foot twists about the sole point that carries it: that point keeps its place, the other
+// plants turn about it and rest on the walk points beneath. Which point carries is the walk metrics' rule
+// (loadedSolePoint) on the pose the turned foot reaches, not on the pose before the turn: on a scanned floor a flat
+// foot's heel and ball lie within a fraction of a millimetre of the walk points, and the walk points beneath a turned
+// plant may be that much higher or lower than beneath the plant before, which hands the load from one point to the
+// other. A turn about a point that then does not carry drags the one that does over the floor (0.3-0.9 mm a frame on
+// the office). So the turn is tried about each point that may carry, the one that carries the foot held at its yaw
+// first, and the first whose turned pose it carries is taken; where none carries its own turn, the foot holds its yaw
+// in this frame and catches up with the clip's turn in a later one.
+DhmPose Walker::twistStanceFoot(DhmPosture& q, Side stance, PlantedFoot& foot, double to) const {
+    foot.twistTo = to;
+    const double by = wrapPi(to - foot.yaw);
+    DhmPosture held = q;
+    PlantedFoot heldFoot = foot;
+    heldFoot.twistedAbout = -1;
+    const DhmPose heldPose = standOnFoot(m_body, held, stance, heldFoot, m_geo, true);
+    if (std::abs(by) <= 1e-9) {
+        foot = heldFoot, q = held;
+        return heldPose;
+    }
+    const auto h = soleHeights(heldPose, stance);
+    int first = loadedSolePoint(h);
+    if (first < 0) first = int(std::min_element(h.begin(), h.end()) - h.begin());
+    std::array<int, 3> order{first, first == HEEL ? BALL : HEEL, first == TIP ? BALL : TIP};
+    if (h[size_t(order[2])] < h[size_t(order[1])]) std::swap(order[1], order[2]);
+    for (const int about : order) {
+        if (about != first && !(heldFoot.touched[size_t(about)] && h[size_t(about)] < TOUCH_BAND)) continue;
+        PlantedFoot turned = foot;
+        const glm::dvec3 c = turned.sole[size_t(about)];
+        const double cs = std::cos(by), sn = std::sin(by);
+        for (int i = 0; i < 3; ++i) {
+            if (i == about) continue;
+            glm::dvec3& pl = turned.sole[size_t(i)];
+            const glm::dvec3 r = pl - c;
+            pl = glm::dvec3(c.x + cs * r.x - sn * r.y, c.y + sn * r.x + cs * r.y, pl.z);
+            if (const auto g = m_query.surfaceHeight(pl, 0.03, 0.05, 0.05)) pl.z = *g;
+        }
+        turned.yaw = to;
+        turned.twistedAbout = about;
+        DhmPosture x = q;
+        const DhmPose p = standOnFoot(m_body, x, stance, turned, m_geo, true);
+        const int loaded = loadedSolePoint(soleHeights(p, stance));
+        if (loaded != about && !(loaded < 0 && about == first)) continue;
+        // The plants follow the foot as it now stands (its yaw as the hip reached it), so that the body does not
+        // jump when the load passes from one point to another.
+        const auto sole = solePoints(p, stance, m_geo);
+        for (int i = 0; i < 3; ++i)
+            if (i != about) turned.sole[size_t(i)].x = sole[size_t(i)].x, turned.sole[size_t(i)].y = sole[size_t(i)].y;
+        foot = turned, q = x;
+        return p;
+    }
+    foot = heldFoot, q = held;
+    return heldPose;
+}
+
 // The clip's stance foot turns while it rolls over its forefoot (by 5-15° between heel rise and toe-off on
 // the Bandai clips); a foot whose yaw is held there bends the stance hip's rotation away from the clip's by as much.
 // With the heel and the other forefoot point clear of the ground, the one point left on it is a pivot: the foot's
@@ -40,57 +107,7 @@ DhmPose Walker::standFlat(DhmPosture& q, Side stance, PlantedFoot& foot, int fra
             if (i != f.carrier)
                 if (const auto g = m_query.surfaceHeight(sole[size_t(i)], 0.03, 0.05, 0.05)) f.sole[size_t(i)].z = *g;
     };
-    // The heights of a pose's sole points above the walk points beneath them (or their plants' where there are
-    // none).
-    auto heights = [&](const DhmPose& p, const PlantedFoot& f) {
-        const auto sole = solePoints(p, stance, m_geo);
-        std::array<double, 3> h{};
-        for (int i : {HEEL, BALL, TIP}) {
-            const auto g = m_query.surfaceHeight(sole[size_t(i)], 0.03, 0.05, 0.05);
-            h[size_t(i)] = sole[size_t(i)].z - (g ? *g : f.sole[size_t(i)].z);
-        }
-        return h;
-    };
-    // The foot's plants turned by `by` about sole point `about`, resting on the walk points beneath.
-    auto twistAbout = [&](PlantedFoot& f, int about, double by, double yaw) {
-        const glm::dvec3 c = f.sole[size_t(about)];
-        const double cs = std::cos(by), sn = std::sin(by);
-        for (int i = 0; i < 3; ++i) {
-            if (i == about) continue;
-            glm::dvec3& p = f.sole[size_t(i)];
-            const glm::dvec3 r = p - c;
-            p = glm::dvec3(c.x + cs * r.x - sn * r.y, c.y + sn * r.x + cs * r.y, p.z);
-            if (const auto g = m_query.surfaceHeight(p, 0.03, 0.05, 0.05)) p.z = *g;
-        }
-        f.yaw = yaw;
-    };
-    int twistedAbout = -1; // the sole point the foot twisted about in this frame, or -1
-    PlantedFoot untwisted = foot;
-    const DhmPosture unturned = q;
-    double twistBy = 0, twistTo = 0;
-    if (m_cfg.stanceFootTwist && std::isnan(foot.pivotYaw)) {
-        // Flat on the floor, the foot twists about the sole point that carries it as the clip's foot turns since it
-        // came flat (relative to the heading, so the heading's turn stays with the hip): the carrier keeps its
-        // place, the other plants turn about it and rest on the walk points beneath.
-        if (std::isnan(foot.twistYaw)) {
-            foot.twistYaw = foot.yaw, foot.twistClipYaw = clipYaw;
-        } else {
-            twistTo = foot.twistYaw + wrapPi(clipYaw - foot.twistClipYaw), twistBy = wrapPi(twistTo - foot.yaw);
-            // About the loaded contact point, as the walk metrics find it (loadedSolePoint) as the foot stands
-            // with its yaw held: the heel early in stance, the ball once the heel rises, the toe tip last; the
-            // lowest sole point where none is within the contact band.
-            if (std::abs(twistBy) > 1e-9) {
-                DhmPosture x = q;
-                PlantedFoot held = foot;
-                const auto h = heights(standOnFoot(m_body, x, stance, held, m_geo, true), held);
-                int about = loadedSolePoint(h);
-                if (about < 0) about = int(std::min_element(h.begin(), h.end()) - h.begin());
-                untwisted = foot;
-                twistAbout(foot, about, twistBy, twistTo);
-                twistedAbout = about;
-            }
-        }
-    }
+    foot.twistTo = std::numeric_limits<double>::quiet_NaN();
     if (!std::isnan(foot.pivotYaw)) {
         // Pivoting since the frame before: turned as the clip's foot has turned since the pivot began, while that
         // still leaves one point on the ground.
@@ -106,29 +123,20 @@ DhmPose Walker::standFlat(DhmPosture& q, Side stance, PlantedFoot& foot, int fra
             return p;
         }
         foot.pivotYaw = foot.pivotClipYaw = std::numeric_limits<double>::quiet_NaN(); // held at the last yaw
-    }
-    foot.twistedAbout = twistedAbout;
-    DhmPose p = standOnFoot(m_body, q, stance, foot, m_geo, true);
-    if (twistedAbout >= 0) {
-        // The point the twisted foot stands on by the same rule may differ from the one the held foot stood on (a
-        // tenth of a millimetre decides between a flat foot's heel and ball): the twist is then made about that one.
-        const int loaded = loadedSolePoint(heights(p, foot));
-        if (loaded >= 0 && loaded != twistedAbout) {
-            foot = untwisted;
-            q = unturned;
-            twistAbout(foot, loaded, twistBy, twistTo);
-            twistedAbout = foot.twistedAbout = loaded;
-            p = standOnFoot(m_body, q, stance, foot, m_geo, true);
+    } else if (m_cfg.stanceFootTwist && std::isnan(foot.twistYaw)) {
+        foot.twistYaw = foot.yaw, foot.twistClipYaw = clipYaw;
+    } else if (m_cfg.stanceFootTwist) {
+        // Flat on the floor, the foot twists as the clip's foot turns since it came flat (relative to the heading,
+        // so the heading's turn stays with the hip).
+        const DhmPose p = twistStanceFoot(q, stance, foot, foot.twistYaw + wrapPi(clipYaw - foot.twistClipYaw));
+        if (pivots(p, foot)) {
+            foot.pivotYaw = foot.yaw, foot.pivotClipYaw = clipYaw;
+            replant(p, foot);
         }
+        return p;
     }
-    if (twistedAbout >= 0) {
-        // The plants follow the foot as it now stands (its yaw as the hip reached it), so that the body does not
-        // jump when the carrier passes from one point to another.
-        const auto sole = solePoints(p, stance, m_geo);
-        for (int i = 0; i < 3; ++i)
-            if (i != twistedAbout)
-                foot.sole[size_t(i)].x = sole[size_t(i)].x, foot.sole[size_t(i)].y = sole[size_t(i)].y;
-    }
+    foot.twistedAbout = -1;
+    DhmPose p = standOnFoot(m_body, q, stance, foot, m_geo, true);
     if (pivots(p, foot)) {
         foot.pivotYaw = foot.yaw, foot.pivotClipYaw = clipYaw;
         replant(p, foot);

@@ -183,6 +183,11 @@ class Walker {
     // The stance foot at a frame once it is flat: its yaw held by the stance hip's rotation, or, rolling over the
     // forefoot with one point on the ground, pivoting about that point as the clip's foot turns.
     DhmPose standFlat(DhmPosture& q, Side stance, PlantedFoot& foot, int frame) const;
+    // The flat stance foot turned from its plants to yaw `to` about the sole point that carries the turned foot, q
+    // placed on it (stance_foot.cpp); where no point carries its own turn the foot holds its yaw in this frame.
+    // foot.twistTo receives `to`.
+    DhmPose twistStanceFoot(DhmPosture& q, Side stance, PlantedFoot& foot, double to) const;
+    std::array<double, 3> soleHeights(const DhmPose& p, Side stance) const;
 
     Context& m_ctx;
     const WalkConfig& m_cfg;

@@ -435,3 +435,71 @@ TEST(WalkBuiltin, CrossesAScannersBlindSpotAtEveryStride) {
     }
     EXPECT_EQ(crossed, 9);
 }
+
+namespace {
+// A level floor as a scan gives it: walk points 2.5 cm apart whose heights scatter by `sigma` (normal, cut at 3σ; the
+// office's scanned floor scatters by 1.9-2.7 mm, with holes where the scanner saw nothing), without walk points in
+// 10 cm bands across the walk every 37 cm where `bands` (then a flat foot often has one or two sole points over no
+// walk points, as at the office's stair foot).
+EnvironmentModel scannedFloor(unsigned seed, float sigma, bool bands) {
+    const EnvironmentModel plane = flatWalkPlane(-2, 14, -1.5, 2.5, 0.0, 0.025);
+    EnvironmentModel floor = plane;
+    floor.points.clear(), floor.normals.clear(), floor.isWalk.clear(), floor.surfaceId.clear();
+    std::mt19937 rng(seed);
+    std::normal_distribution<float> noise(0.0f, std::max(sigma, 1e-9f));
+    for (size_t i = 0; i < plane.points.size(); ++i) {
+        glm::vec3 p = plane.points[i];
+        if (sigma > 0) p.z = std::clamp(noise(rng), -3 * sigma, 3 * sigma);
+        if (bands && std::fmod(p.x + 10.0f, 0.37f) < 0.10f) continue;
+        floor.points.push_back(p), floor.normals.push_back(plane.normals[i]);
+        floor.isWalk.push_back(plane.isWalk[i]), floor.surfaceId.push_back(plane.surfaceId[i]);
+    }
+    floor.surfaces[0].pointCount = uint32_t(floor.points.size());
+    return floor;
+}
+
+// The largest slip, penetration and float (mm) of twisting-foot walks of the built-in gait over `floors`.
+std::array<double, 3> twistingWalks(const std::vector<EnvironmentModel>& floors) {
+    const GaitReference& ref = builtin();
+    WalkConfig cfg;
+    cfg.stanceFootTwist = true;
+    std::array<double, 3> worst{};
+    for (const EnvironmentModel& floor : floors) {
+        Context ctx;
+        auto w = synthesiseWalk(ctx, cfg, floor, straight(10.0), ref, ref.motion.body);
+        EXPECT_TRUE(w) << w.error().message;
+        if (!w) continue;
+        EXPECT_TRUE(w->reachedGoal) << w->stopReason;
+        const auto& m = w->metrics;
+        std::printf("slip %.2f mm, penetration %.2f mm, float %.2f mm\n", m.footSlipMm, m.penetrationMm, m.floatMm);
+        worst = {std::max(worst[0], m.footSlipMm), std::max(worst[1], m.penetrationMm), std::max(worst[2], m.floatMm)};
+    }
+    return worst;
+}
+} // namespace
+
+// The stance foot twisting as the clip's foot turns (WalkConfig::stanceFootTwist) on a scanned floor, whose walk
+// points lie a fraction of a millimetre higher or lower under each plant the twist turns: the twist is made about
+// the point that carries the turned foot, not the one that carried it before the turn (without: a 1.3 mm jump of the
+// toe tip where the clearance vault ends and the heel comes down, on two of these floors), and again about the point
+// that carries it once the clearance vault has lifted the body onto its forefoot (without: the vaulted frames turned
+// the foot about the point that carried it before the vault, off the ground then, and the toe tip dragged 0.3 mm a
+// frame, 2.7 mm in one contact). The bounds: 1 mm slip, 5 mm penetration and float.
+TEST(WalkBuiltin, TheTwistingStanceFootDoesNotSlipOnAScannedFloor) {
+    std::vector<EnvironmentModel> floors;
+    for (unsigned seed : {2u, 3u}) floors.push_back(scannedFloor(seed, 0.0015f, false));
+    floors.push_back(scannedFloor(7, 0.001f, false));
+    const auto [slip, penetration, floatMm] = twistingWalks(floors);
+    EXPECT_LE(slip, 1.0);
+    EXPECT_LE(penetration, 5.0);
+    EXPECT_LE(floatMm, 5.0);
+}
+
+// The same over gaps in the walk points: a sole point over none is not on the ground as the walk metrics see it,
+// so the twist is not made about it (10 mm of slip at the ball where the foot turned about a heel over a gap).
+TEST(WalkBuiltin, TheTwistingStanceFootDoesNotSlipOverGapsInTheWalkPoints) {
+    const auto [slip, penetration, floatMm] = twistingWalks({scannedFloor(0, 0.0f, true)});
+    EXPECT_LE(slip, 1.0);
+    EXPECT_LE(penetration, 5.0);
+    EXPECT_LE(floatMm, 5.0);
+}
