@@ -815,7 +815,12 @@ double Walker::liftFrame(LevelStep& s, int frame, const PlantedFoot& foot, size_
     const double vaultRoom = std::max(0.0, std::min(MAX_VAULT, prevVault + MAX_VAULT_RATE) - w.vault);
     const int carrier = soleSt[BALL].z - foot.sole[BALL].z <= soleSt[TIP].z - foot.sole[TIP].z ? BALL : TIP;
     grad[2] = glm::length(glm::dvec2(soleSt[size_t(carrier)] - w.pose.position[size_t(pt(DhmPoint::AnkleL, stance))]));
-    const double wt[3] = {1.0, 1.0, VAULT_WEIGHT * smoothstep(heelUp / 0.005) * (vaultRoom > 0 ? 1.0 : 0.0)};
+    // A room of less than MIN_VAULT_ROOM is none: the vault's full weight would take nearly all of the step and give
+    // none of the rise (such a room is left where the frame before vaulted a few microradians more in a later pass;
+    // with the stance foot twisting, HC040A's first step then kept 8.8 mm of the 11 mm clearance after all passes).
+    constexpr double MIN_VAULT_ROOM = 1e-4;
+    const double wt[3] = {1.0, 1.0,
+                          VAULT_WEIGHT * smoothstep(heelUp / 0.005) * (vaultRoom > MIN_VAULT_ROOM ? 1.0 : 0.0)};
     const double g2 = wt[0] * grad[0] * grad[0] + wt[1] * grad[1] * grad[1] + wt[2] * grad[2] * grad[2];
     if (g2 < 1e-6) return 0;
     double d[2] = {wt[0] * grad[0] * e / g2, wt[1] * grad[1] * e / g2};

@@ -156,15 +156,20 @@ TEST(WalkSynthesis, ClipsThatSwingLowKeepTheirOwnClearanceAndTheirHipAndKnee) {
         SCOPED_TRACE(clip);
         EXPECT_LT(r->targetMinClearance, WalkConfig{}.minClearance);
         expectFidelityAndContact(*r);
-        // With --walk-clearance the same clip keeps 11 mm.
-        ValidateConfig keep;
-        keep.targetClearance = false;
-        Context ctx;
-        const GaitReference* ref = reference(clip);
-        auto k = validateWalk(ctx, keep, *ref, *ref);
-        ASSERT_TRUE(k) << k.error().message;
-        EXPECT_EQ(k->walkMinClearance, WalkConfig{}.minClearance);
-        EXPECT_GE(k->walk.metrics.minSwingClearanceMm, 9.5);
+        // With --walk-clearance the same clip keeps 11 mm, its stance foot held or twisting (twisting, HC040A kept
+        // 8.8 mm while the clearance vault gave a room of a few microradians its full weight: nearly all of the lift
+        // step, none of the rise).
+        for (const bool twist : {false, true}) {
+            ValidateConfig keep;
+            keep.targetClearance = false;
+            keep.walk.stanceFootTwist = twist;
+            Context ctx;
+            const GaitReference* ref = reference(clip);
+            auto k = validateWalk(ctx, keep, *ref, *ref);
+            ASSERT_TRUE(k) << k.error().message;
+            EXPECT_EQ(k->walkMinClearance, WalkConfig{}.minClearance);
+            EXPECT_GE(k->walk.metrics.minSwingClearanceMm, 9.5) << "twist " << twist;
+        }
     }
 }
 
