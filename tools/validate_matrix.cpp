@@ -5,12 +5,14 @@
 // baseline (A's own curves against B) and the difference, and A's curves changed for B's speed against B (adRep).
 //
 //   validate_matrix [DATA_DIR] [--same-only | --pairs-only] [--twist | --no-twist] [--exact-stride]
-//                   [--no-speed-adaptation] [--stride-heading] [--only TEXT] [--detail]
+//                   [--no-speed-adaptation] [--stride-heading | --no-stride-heading] [--only TEXT]
+//                   [--detail]
 // --only keeps the clips whose path holds TEXT; --detail prints each clip's DOF and events.
 // --twist / --no-twist set WalkConfig::stanceFootTwist (the flat stance foot twisting about its contact point),
 // --exact-stride WalkConfig::exactStride, --no-speed-adaptation WalkConfig::speedAdaptation off (the swing knee gains
-// instead of the Schwartz 2008 knee slope), --stride-heading GaitConfig::strideHeading for the clips' and the DHM's
-// gait analyses alike (each step's heading over its stride).
+// instead of the Schwartz 2008 knee slope), --stride-heading / --no-stride-heading GaitConfig::strideHeading on / off
+// for the clips' and the DHM's gait analyses alike (each step's heading over its stride, or the pelvis's direction at
+// mid-step; default: GaitConfig's).
 // DATA_DIR defaults to $WALKSCAN_DATA, else ../shared/data beside the source tree. Exit 2 when it holds no clips.
 #include "walk/validate.h"
 
@@ -121,6 +123,8 @@ int main(int argc, char** argv) {
             cfg.walk.speedAdaptation = false;
         else if (!std::strcmp(argv[i], "--stride-heading"))
             cfg.gait.strideHeading = true;
+        else if (!std::strcmp(argv[i], "--no-stride-heading"))
+            cfg.gait.strideHeading = false;
         else if (!std::strcmp(argv[i], "--detail"))
             detail = true;
         else if (!std::strcmp(argv[i], "--only") && i + 1 < argc)
@@ -131,7 +135,7 @@ int main(int argc, char** argv) {
             std::fprintf(stderr,
                          "validate_matrix: unknown option %s\nusage: validate_matrix [DATA_DIR] "
                          "[--same-only | --pairs-only] [--twist | --no-twist] [--exact-stride] [--no-speed-adaptation] "
-                         "[--stride-heading] [--only TEXT] [--detail]\n",
+                         "[--stride-heading | --no-stride-heading] [--only TEXT] [--detail]\n",
                          argv[i]);
             return 2;
         } else

@@ -149,9 +149,10 @@ Status writeGraphFiles(const NavGraph& graph, const std::filesystem::path& dir);
 /// an id in the gait database `subjectsDir`. BadInput: an id with no database, an id not in it, a clip that does not
 /// read or analyse (named). A commanded `stride` (metres, > 0) picks the level gait of a subject with several level
 /// clips (analyseSubjectAtStride: the blend of the two nearest by speed at that stride); 0 takes its first level clip.
+/// `gait`: the analysis of the subject's clips (its step headings, GaitConfig::strideHeading).
 Result<std::shared_ptr<const SubjectGait>> loadSubject(Context& ctx, const std::string& subject,
                                                        const std::optional<std::filesystem::path>& subjectsDir,
-                                                       double stride = 0);
+                                                       double stride = 0, const GaitConfig& gait = {});
 
 /// One row of a subject listing.
 struct SubjectRow {

@@ -8,7 +8,8 @@ namespace host {
 namespace fs = std::filesystem;
 
 Result<std::shared_ptr<const SubjectGait>> loadSubject(Context& ctx, const std::string& id,
-                                                       const std::optional<fs::path>& subjectsDir, double stride) {
+                                                       const std::optional<fs::path>& subjectsDir, double stride,
+                                                       const GaitConfig& gait) {
     SubjectEntry subject;
     std::error_code ec;
     if (id.empty() || id == "builtin") {
@@ -27,7 +28,7 @@ Result<std::shared_ptr<const SubjectGait>> loadSubject(Context& ctx, const std::
                                "' is neither 'builtin', a clip file, nor an id (give --subjects DIR)");
     }
     ScopedTimer t(ctx, "subject");
-    auto g = stride > 0 ? analyseSubjectAtStride(ctx, subject, stride) : analyseSubject(ctx, subject);
+    auto g = stride > 0 ? analyseSubjectAtStride(ctx, subject, stride, gait) : analyseSubject(ctx, subject, gait);
     if (!g) return g.error();
     if (const std::string why = gaitUnusableReason(g->gait); !why.empty())
         return Error::badInput("subject '" + id + "': " + why);

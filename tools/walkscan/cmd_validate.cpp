@@ -25,6 +25,10 @@ host::Result<host::ValidateConfig> validateConfig(const ParsedArgs& parsed, cons
     cfg.targetClearance = !parsed.has("walk-clearance");
     cfg.walk.stanceFootTwist = parsed.has("twist");
     cfg.walk.exactStride = parsed.has("exact-stride");
+    if (parsed.has("stride-heading") && parsed.has("no-stride-heading"))
+        return host::Error::badInput("--stride-heading and --no-stride-heading exclude each other");
+    if (parsed.has("stride-heading")) cfg.gait.strideHeading = true;
+    if (parsed.has("no-stride-heading")) cfg.gait.strideHeading = false;
     if (mode == "keyframes")
         cfg.walk.interpolation = host::WalkInterpolation::KeyFrames;
     else if (mode != "displacement")
@@ -179,7 +183,7 @@ int cmdValidate(std::span<const std::string> args) {
     static const CommandSpec SPEC{
         "validate",
         "--reference CLIP --target CLIP [--interpolation displacement|keyframes] "
-        "[--walk-clearance] [--twist] [--exact-stride] [--json] [-o DIR]",
+        "[--walk-clearance] [--twist] [--exact-stride] [--stride-heading | --no-stride-heading] [--json] [-o DIR]",
         "Walk the target clip's walk on flat ground with only the reference clip "
         "and report joint-angle errors.",
         "The DHM (the target's body) follows the target's pelvis path with the "
@@ -202,6 +206,9 @@ int cmdValidate(std::span<const std::string> args) {
          {"twist", "",
           "let the flat stance foot twist on the floor about its loaded contact point as the clip's foot turns"},
          {"exact-stride", "", "land each footprint half the target's stride ahead (not where the key-frame puts it)"},
+         {"stride-heading", "",
+          "take each step's heading (the clips' and the DHM's) from the pelvis's travel over the stride centred on it"},
+         {"no-stride-heading", "", "take each step's heading from the pelvis's direction at mid-step (the default)"},
          {"json", "", "print JSON instead of text"},
          {"output", "DIR", "write motion.bvh and target.bvh here", false, 'o'}},
         0,
@@ -216,9 +223,9 @@ int cmdValidate(std::span<const std::string> args) {
     auto cfg = validateConfig(*parsed, mode);
     if (!cfg) return fail("validate", cfg.error());
     auto ctx = makeConsoleContext(isJson);
-    auto ref = host::gaitFromClipFile(*ctx, *parsed->get("reference"));
+    auto ref = host::gaitFromClipFile(*ctx, *parsed->get("reference"), cfg->gait);
     if (!ref) return fail("validate", ref.error());
-    auto target = host::gaitFromClipFile(*ctx, *parsed->get("target"));
+    auto target = host::gaitFromClipFile(*ctx, *parsed->get("target"), cfg->gait);
     if (!target) return fail("validate", target.error());
     auto r = host::validateWalk(*ctx, *cfg, *ref, *target);
     if (!r) return fail("validate", r.error());

@@ -20,7 +20,7 @@ int cmdWalk(std::span<const std::string> args) {
     static const CommandSpec SPEC{
         "walk",
         "MODEL --subject ID|FILE --start X,Y,Z --goal X,Y,Z [--stride M] [--profile NAME|FILE] [--prefer P] -o DIR "
-        "[--twist] [--json]",
+        "[--twist] [--stride-heading | --no-stride-heading] [--json]",
         "Walk a digital human from start to goal through a model folder: route, then step-by-step gait synthesis.",
         "The subject is a clip file (.bvh, .c3d: its gait is the reference and its body the DHM's), 'builtin' (the "
         "project's reference gait), or an id from --subjects DIR (a gait database). The route follows the ability "
@@ -37,6 +37,8 @@ int cmdWalk(std::span<const std::string> args) {
          {"output", "DIR", "write the walk's files here", false, 'o'},
          {"twist", "",
           "let the flat stance foot twist on the floor about its loaded contact point as the clip's foot turns"},
+         {"stride-heading", "", "take each step's heading from the pelvis's travel over the stride centred on it"},
+         {"no-stride-heading", "", "take each step's heading from the pelvis's direction at mid-step (the default)"},
          {"json", "", "print metrics.json on stdout"}},
         1,
         1};
@@ -61,7 +63,12 @@ int cmdWalk(std::span<const std::string> args) {
     // 1. The subject, 2. the model folder and its graph, 3. route and walk (files written as they come).
     std::optional<fs::path> subjectsDir;
     if (auto d = parsed->get("subjects")) subjectsDir = *d;
-    auto subject = host::loadSubject(*ctx, parsed->getOr("subject", "builtin"), subjectsDir, stride);
+    host::GaitConfig gait;
+    if (parsed->has("stride-heading") && parsed->has("no-stride-heading"))
+        return fail("walk", host::Error::badInput("--stride-heading and --no-stride-heading exclude each other"));
+    if (parsed->has("stride-heading")) gait.strideHeading = true;
+    if (parsed->has("no-stride-heading")) gait.strideHeading = false;
+    auto subject = host::loadSubject(*ctx, parsed->getOr("subject", "builtin"), subjectsDir, stride, gait);
     if (!subject) return fail("walk", subject.error());
     const fs::path dir = parsed->positional[0];
     double t0 = host::nowSeconds();
