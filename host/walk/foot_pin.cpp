@@ -63,6 +63,19 @@ void Walker::pinLeg(DhmPosture& q, Side side, const DhmPose& pose, PlantedFoot& 
         updateLeg(m_body, x, side, p);
         return solePoints(p, side, m_geo);
     };
+    // A sole point that has not touched has its plant's height from the flat foot's layout, but comes down where the
+    // leg brings it, off that place (the toe joint bent, the foot turned): it sinks no deeper than HEEL_SINK below the
+    // walk points within the metrics' 3 cm of where it is. The office's door S-bend put a trailing toe tip 8 mm off
+    // its layout's place over a patch of floor 7.6 mm high, and it went 6.1 mm into the patch as the heel rose.
+    {
+        const auto s0 = sole(q);
+        for (int i = 0; i < 3; ++i) {
+            if (foot.touched[size_t(i)]) continue;
+            const glm::dvec3 at(s0[size_t(i)].x, s0[size_t(i)].y, foot.sole[size_t(i)].z);
+            if (const auto h = m_query.surfaceHeight(at, 0.03, 0.05, 0.05))
+                foot.sole[size_t(i)].z = std::max(foot.sole[size_t(i)].z, *h - HEEL_SINK);
+        }
+    }
     for (int it = 0; it < 6; ++it) {
         const auto s0 = sole(q);
         double deepest = 0;

@@ -19,9 +19,6 @@ const double SWING_KNOTS[] = {0, 0.2, 0.4, 0.6, 0.8, 0.9, 1};
 constexpr int N_STANCE = 5, N_SWING = 7;
 // The trailing foot's pin corrections fade out over this much phase after toe-off.
 constexpr double TOE_OFF_FADE = 0.12;
-// Metres a landing heel may lie below the highest walk point within 3 cm of it: half the walks' 5 mm penetration
-// bound, the other half left to the stance foot's roll over the points under ball and toe tip.
-constexpr double HEEL_SINK = 0.0025;
 
 glm::dvec3 rotZ(const glm::dvec3& v, double a) {
     const double c = std::cos(a), s = std::sin(a);

@@ -29,6 +29,10 @@ inline double smoothstep(double x) {
     return x * x * (3 - 2 * x);
 }
 
+// Metres a landing heel (and a trailing sole point coming down off its layout's place) may lie below the highest walk
+// point within 3 cm of it: half the walks' 5 mm penetration bound, the other half left to the stance foot's roll over
+// the points under ball and toe tip.
+constexpr double HEEL_SINK = 0.0025;
 // The trailing leg's pinned joints: hip flexion, abduction, knee, ankle, toe, hip rotation.
 constexpr int PIN_DOFS = 6;
 // φ at which the trailing foot leaves its tread on stairs: stance takes 65 % of the stair cycle (Beaulieu et al. 2008,
