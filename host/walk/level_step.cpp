@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <string>
 
 namespace host::walkdetail {
@@ -400,6 +401,7 @@ Status Walker::levelFootprint(LevelStep& s, const Polyline& path, WalkResult& ou
     const double window = TerrainConfig{}.minRiser - 0.005;
     footprintCfg.stepUp = std::min(footprintCfg.stepUp, window);
     footprintCfg.stepDown = std::min(footprintCfg.stepDown, window);
+    double minHeel = -std::numeric_limits<double>::infinity(); // the lowest the heel may land (HEEL_SINK)
     for (int attempt = 0; attempt < 4; ++attempt) {
         const double len = along * (1.0 - 0.2 * attempt);
         glm::dvec3 centre = stanceFoot.sole[HEEL] + v * len + s.nrm * side;
@@ -432,9 +434,16 @@ Status Walker::levelFootprint(LevelStep& s, const Polyline& path, WalkResult& ou
         // before the office's flight a point 4.4 mm above the floor lay 1 cm from a heel the mean put 1.8 mm below the
         // floor there. Where the mean is near the points around the heel (a floor's scan noise) the heel keeps it: put
         // on the highest point near it, the heel stood clear of the others and did not touch down.
+        minHeel = -std::numeric_limits<double>::infinity();
         if (s.found->pointsInSubset > 0)
-            if (const auto h = m_query.surfaceHeight(s.xf, 0.03, footprintCfg.clusterGap, footprintCfg.clusterGap))
+            if (const auto h = m_query.surfaceHeight(s.xf, 0.03, footprintCfg.clusterGap, footprintCfg.clusterGap)) {
                 s.xf.z = std::max(s.xf.z, *h - HEEL_SINK);
+                // The landing goes no lower than that below the local surface, the metrics' measure (on a level
+                // floor the highest point; on a slope the plane under the heel, which the highest point 3 cm up a
+                // 1:6 ramp lies 5 mm above: held up to it, the heel floated over the ramp).
+                minHeel = m_query.localSurfaceHeight(s.xf, 0.03, footprintCfg.clusterGap, footprintCfg.clusterGap, *h) -
+                          HEEL_SINK;
+            }
         // A step longer than 1.1 leg lengths (fast adult walking reaches about 0.9)
         // counts as out of reach.
         const double reach = glm::length(glm::dvec2(s.xf - stanceFoot.sole[HEEL]));
@@ -445,7 +454,7 @@ Status Walker::levelFootprint(LevelStep& s, const Polyline& path, WalkResult& ou
             continue;
         }
         s.target = s.keyTarget;
-        s.residual = solveTarget(s.target, s.stance, s.footAtEnd, s.xf, st.ccdSweeps);
+        s.residual = solveTarget(s.target, s.stance, s.footAtEnd, s.xf, st.ccdSweeps, minHeel);
         if (s.residual <= m_cfg.maxReachError) break;
         st.fallback = "target posture unreachable (" + std::to_string(s.residual) + " m off); shorter step tried";
     }

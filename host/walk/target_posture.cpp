@@ -7,24 +7,31 @@
 
 namespace host::walkdetail {
 
-double Walker::solveTarget(DhmPosture& q, Side stance, const PlantedFoot& foot, const glm::dvec3& xf, int& sweeps) {
+double Walker::solveTarget(DhmPosture& q, Side stance, const PlantedFoot& foot, const glm::dvec3& xf, int& sweeps,
+                           double minHeel) {
     const Side sw = other(stance);
     const DhmPosture q0 = q;
     // Regularisation keeps the solution near the key-frame: 0.1 rad away costs as
     // much as 0.3 mm of residual.
     const double lambda = 1e-5;
+    // The heel's height below the footprint's, weighted by `lowWeight` (1: the plain distance).
+    double lowWeight = 1.0;
     auto cost = [&](DhmPosture& x) {
         const DhmPose p = placeOnStance(m_body, x, stance, foot, m_geo, false);
         const glm::dvec3 heel = solePoints(p, sw, m_geo)[HEEL];
-        const glm::dvec3 e = heel - xf;
+        glm::dvec3 e = heel - xf;
+        if (e.z < 0) e.z *= lowWeight;
         double reg = 0;
         for (int d = DHM_LEG_DOF_FIRST; d < DHM_DOFS; ++d)
             reg += (x[size_t(d)] - q0[size_t(d)]) * (x[size_t(d)] - q0[size_t(d)]);
         return glm::dot(e, e) + lambda * reg;
     };
+    double low = 0; // metres the heel lies below minHeel (residual's last call)
     auto residual = [&](DhmPosture& x) {
         const DhmPose p = placeOnStance(m_body, x, stance, foot, m_geo, true);
-        return glm::length(solePoints(p, sw, m_geo)[HEEL] - xf);
+        const glm::dvec3 e = solePoints(p, sw, m_geo)[HEEL] - xf;
+        low = minHeel - (xf.z + e.z);
+        return glm::length(e);
     };
     struct Joint {
         int a, b;
@@ -50,7 +57,19 @@ double Walker::solveTarget(DhmPosture& q, Side stance, const PlantedFoot& foot, 
     };
     double res = residual(q);
     sweeps = 0;
-    for (int it = 0; it < m_cfg.ccdIterations && res > m_cfg.ikTolerance; ++it) {
+    // Within the tolerance the heel may land on either side of the footprint; below a footprint that stands at its
+    // HEEL_SINK limit (minHeel), it sinks by more than that allows (a walk's last, shortened step landed 0.8 mm below
+    // its footprint, 3.3 mm under a raised walk point beside the heel, where its other steps landed 1.5 mm above).
+    // Such a landing goes on with the height below the footprint weighted until the heel is no lower than
+    // LOW_TOLERANCE below minHeel.
+    constexpr double LOW_TOLERANCE = 1e-4;
+    int it = 0;
+    auto unfinished = [&] {
+        return it < m_cfg.ccdIterations &&
+               (res > m_cfg.ikTolerance || (lowWeight > 1.0 && low > LOW_TOLERANCE && res <= m_cfg.maxReachError));
+    };
+    if (!unfinished() && low > LOW_TOLERANCE && res <= m_cfg.maxReachError) lowWeight = 4.0;
+    for (; unfinished(); ++it) {
         ++sweeps;
         // 40 % of each joint's best turn in the first sweeps, growing to the full turn: the change spreads over the
         // joints, and the last millimetres converge quickly.
@@ -79,6 +98,7 @@ double Walker::solveTarget(DhmPosture& q, Side stance, const PlantedFoot& foot, 
             if (e1 < e0) q = x;
         }
         res = residual(q);
+        if (!unfinished() && lowWeight == 1.0 && low > LOW_TOLERANCE && res <= m_cfg.maxReachError) lowWeight = 4.0;
     }
     return res;
 }

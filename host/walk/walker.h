@@ -178,7 +178,9 @@ class Walker {
         return false;
     }
     glm::dvec3 historyAnkleSlope(const WalkResult& out, Side side, const glm::dvec3& fallback) const;
-    double solveTarget(DhmPosture& q, Side stance, const PlantedFoot& foot, const glm::dvec3& xf, int& sweeps);
+    // The target posture's CCD: the swing heel onto xf within the tolerance, and no lower than minHeel.
+    double solveTarget(DhmPosture& q, Side stance, const PlantedFoot& foot, const glm::dvec3& xf, int& sweeps,
+                       double minHeel = -std::numeric_limits<double>::infinity());
     std::array<glm::dvec3, 5> swingSamples(const DhmPose& pose, Side side) const;
     void pinLeg(DhmPosture& q, Side side, const DhmPose& pose, PlantedFoot& foot, bool heightOnly = false) const;
     // The clip's stance-foot yaw relative to the heading at each frame of a step, per leading side (the pivot over
