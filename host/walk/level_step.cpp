@@ -388,6 +388,37 @@ void Walker::levelNaturalLanding(const LevelStep& s, double& along, double& side
     along = std::max(along, 0.05);
 }
 
+// The swing foot lands heel first: where the target posture puts its ball or toe tip below the walk surface under it
+// (a step shortened before a riser bends the swing leg's knee and hip to reach a nearer footprint, and the foot, its
+// ankle at the key-frame's angle, came down toe first: Bandai's masculine walk put the ball 5-10 mm into the floor
+// before the office-like flight), the swing ankle dorsiflexes by the angle that lifts it onto the surface about the
+// heel, and the target is solved again with it.
+void Walker::levelHeelFirst(LevelStep& s, double minHeel) {
+    if (!s.found || s.residual > m_cfg.maxReachError) return;
+    const int ankle = dof(DhmDof::AnkleLDorsiflexion, s.sw);
+    for (int pass = 0; pass < 2; ++pass) {
+        const DhmPose p = placeOnStance(m_body, s.target, s.stance, s.footAtEnd, m_geo, true);
+        const auto sole = solePoints(p, s.sw, m_geo);
+        double need = 0;
+        for (int n : {BALL, TIP}) {
+            const glm::dvec3 at(sole[size_t(n)].x, sole[size_t(n)].y, s.xf.z);
+            const auto g = m_query.localSurfaceHeight(at, 0.03, 0.05, 0.05);
+            const double arm = glm::length(glm::dvec2(sole[size_t(n)] - sole[HEEL]));
+            if (!g || arm < 0.02) continue;
+            const double depth = *g - sole[size_t(n)].z;
+            if (depth > 1e-4) need = std::max(need, std::asin(std::min(1.0, depth / arm)));
+        }
+        if (need <= 0) return;
+        DhmPosture q = s.target;
+        q[size_t(ankle)] = m_ref.clampToRange(ankle, q[size_t(ankle)] + need);
+        int sweeps = 0;
+        const double res = solveTarget(q, s.stance, s.footAtEnd, s.xf, sweeps, minHeel);
+        s.st.ccdSweeps += sweeps;
+        if (res > m_cfg.maxReachError) return;
+        s.target = q, s.residual = res;
+    }
+}
+
 Status Walker::levelFootprint(LevelStep& s, const Polyline& path, WalkResult& out) {
     const PlantedFoot& stanceFoot = m_feet[s.li];
     WalkStep& st = s.st;
@@ -478,6 +509,7 @@ Status Walker::levelFootprint(LevelStep& s, const Polyline& path, WalkResult& ou
     if (!s.found->flat && st.fallback.empty())
         st.fallback = "no footprint within reach lets the sole rest on one height; the largest subset was taken";
     if (!st.fallback.empty()) out.metrics.fallbacks++;
+    levelHeelFirst(s, minHeel);
     st.pointsInCylinder = s.found->pointsInCylinder, st.pointsInSubset = s.found->pointsInSubset;
     st.subsets = s.found->subsets, st.searchShift = s.found->shift, st.ikResidual = s.residual;
     s.poseT = placeOnStance(m_body, s.target, s.stance, s.footAtEnd, m_geo, true);
