@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <string>
 
 namespace host::walkdetail {
@@ -19,9 +20,6 @@ const double SWING_KNOTS[] = {0, 0.2, 0.4, 0.6, 0.8, 0.9, 1};
 constexpr int N_STANCE = 5, N_SWING = 7;
 // The trailing foot's pin corrections fade out over this much phase after toe-off.
 constexpr double TOE_OFF_FADE = 0.12;
-// Metres a landing heel may lie below the highest walk point within 3 cm of it: half the walks' 5 mm penetration
-// bound, the other half left to the stance foot's roll over the points under ball and toe tip.
-constexpr double HEEL_SINK = 0.0025;
 
 glm::dvec3 rotZ(const glm::dvec3& v, double a) {
     const double c = std::cos(a), s = std::sin(a);
@@ -390,6 +388,37 @@ void Walker::levelNaturalLanding(const LevelStep& s, double& along, double& side
     along = std::max(along, 0.05);
 }
 
+// The swing foot lands heel first: where the target posture puts its ball or toe tip below the walk surface under it
+// (a step shortened before a riser bends the swing leg's knee and hip to reach a nearer footprint, and the foot, its
+// ankle at the key-frame's angle, came down toe first: Bandai's masculine walk put the ball 5-10 mm into the floor
+// before the office-like flight), the swing ankle dorsiflexes by the angle that lifts it onto the surface about the
+// heel, and the target is solved again with it.
+void Walker::levelHeelFirst(LevelStep& s, double minHeel) {
+    if (!s.found || s.residual > m_cfg.maxReachError) return;
+    const int ankle = dof(DhmDof::AnkleLDorsiflexion, s.sw);
+    for (int pass = 0; pass < 2; ++pass) {
+        const DhmPose p = placeOnStance(m_body, s.target, s.stance, s.footAtEnd, m_geo, true);
+        const auto sole = solePoints(p, s.sw, m_geo);
+        double need = 0;
+        for (int n : {BALL, TIP}) {
+            const glm::dvec3 at(sole[size_t(n)].x, sole[size_t(n)].y, s.xf.z);
+            const auto g = m_query.localSurfaceHeight(at, 0.03, 0.05, 0.05);
+            const double arm = glm::length(glm::dvec2(sole[size_t(n)] - sole[HEEL]));
+            if (!g || arm < 0.02) continue;
+            const double depth = *g - sole[size_t(n)].z;
+            if (depth > 1e-4) need = std::max(need, std::asin(std::min(1.0, depth / arm)));
+        }
+        if (need <= 0) return;
+        DhmPosture q = s.target;
+        q[size_t(ankle)] = m_ref.clampToRange(ankle, q[size_t(ankle)] + need);
+        int sweeps = 0;
+        const double res = solveTarget(q, s.stance, s.footAtEnd, s.xf, sweeps, minHeel);
+        s.st.ccdSweeps += sweeps;
+        if (res > m_cfg.maxReachError) return;
+        s.target = q, s.residual = res;
+    }
+}
+
 Status Walker::levelFootprint(LevelStep& s, const Polyline& path, WalkResult& out) {
     const PlantedFoot& stanceFoot = m_feet[s.li];
     WalkStep& st = s.st;
@@ -403,6 +432,7 @@ Status Walker::levelFootprint(LevelStep& s, const Polyline& path, WalkResult& ou
     const double window = TerrainConfig{}.minRiser - 0.005;
     footprintCfg.stepUp = std::min(footprintCfg.stepUp, window);
     footprintCfg.stepDown = std::min(footprintCfg.stepDown, window);
+    double minHeel = -std::numeric_limits<double>::infinity(); // the lowest the heel may land (HEEL_SINK)
     for (int attempt = 0; attempt < 4; ++attempt) {
         const double len = along * (1.0 - 0.2 * attempt);
         glm::dvec3 centre = stanceFoot.sole[HEEL] + v * len + s.nrm * side;
@@ -435,9 +465,16 @@ Status Walker::levelFootprint(LevelStep& s, const Polyline& path, WalkResult& ou
         // before the office's flight a point 4.4 mm above the floor lay 1 cm from a heel the mean put 1.8 mm below the
         // floor there. Where the mean is near the points around the heel (a floor's scan noise) the heel keeps it: put
         // on the highest point near it, the heel stood clear of the others and did not touch down.
+        minHeel = -std::numeric_limits<double>::infinity();
         if (s.found->pointsInSubset > 0)
-            if (const auto h = m_query.surfaceHeight(s.xf, 0.03, footprintCfg.clusterGap, footprintCfg.clusterGap))
+            if (const auto h = m_query.surfaceHeight(s.xf, 0.03, footprintCfg.clusterGap, footprintCfg.clusterGap)) {
                 s.xf.z = std::max(s.xf.z, *h - HEEL_SINK);
+                // The landing goes no lower than that below the local surface, the metrics' measure (on a level
+                // floor the highest point; on a slope the plane under the heel, which the highest point 3 cm up a
+                // 1:6 ramp lies 5 mm above: held up to it, the heel floated over the ramp).
+                minHeel = m_query.localSurfaceHeight(s.xf, 0.03, footprintCfg.clusterGap, footprintCfg.clusterGap, *h) -
+                          HEEL_SINK;
+            }
         // A step longer than 1.1 leg lengths (fast adult walking reaches about 0.9)
         // counts as out of reach.
         const double reach = glm::length(glm::dvec2(s.xf - stanceFoot.sole[HEEL]));
@@ -448,7 +485,7 @@ Status Walker::levelFootprint(LevelStep& s, const Polyline& path, WalkResult& ou
             continue;
         }
         s.target = s.keyTarget;
-        s.residual = solveTarget(s.target, s.stance, s.footAtEnd, s.xf, st.ccdSweeps);
+        s.residual = solveTarget(s.target, s.stance, s.footAtEnd, s.xf, st.ccdSweeps, minHeel);
         if (s.residual <= m_cfg.maxReachError) break;
         st.fallback = "target posture unreachable (" + std::to_string(s.residual) + " m off); shorter step tried";
     }
@@ -472,6 +509,7 @@ Status Walker::levelFootprint(LevelStep& s, const Polyline& path, WalkResult& ou
     if (!s.found->flat && st.fallback.empty())
         st.fallback = "no footprint within reach lets the sole rest on one height; the largest subset was taken";
     if (!st.fallback.empty()) out.metrics.fallbacks++;
+    levelHeelFirst(s, minHeel);
     st.pointsInCylinder = s.found->pointsInCylinder, st.pointsInSubset = s.found->pointsInSubset;
     st.subsets = s.found->subsets, st.searchShift = s.found->shift, st.ikResidual = s.residual;
     s.poseT = placeOnStance(m_body, s.target, s.stance, s.footAtEnd, m_geo, true);

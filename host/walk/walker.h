@@ -29,6 +29,10 @@ inline double smoothstep(double x) {
     return x * x * (3 - 2 * x);
 }
 
+// Metres a landing heel (and a trailing sole point coming down off its layout's place) may lie below the highest walk
+// point within 3 cm of it: half the walks' 5 mm penetration bound, the other half left to the stance foot's roll over
+// the points under ball and toe tip.
+constexpr double HEEL_SINK = 0.0025;
 // The trailing leg's pinned joints: hip flexion, abduction, knee, ankle, toe, hip rotation.
 constexpr int PIN_DOFS = 6;
 // φ at which the trailing foot leaves its tread on stairs: stance takes 65 % of the stair cycle (Beaulieu et al. 2008,
@@ -126,6 +130,8 @@ class Walker {
     // an error when no walk points lie ahead.
     Status levelFootprint(LevelStep& s, const Polyline& path, WalkResult& out);
     void levelNaturalLanding(const LevelStep& s, double& along, double& side) const;
+    // The target posture's swing ankle dorsiflexed until its ball and toe tip are not below the walk surface.
+    void levelHeelFirst(LevelStep& s, double minHeel);
     // A8: the splines of the DOF towards `target`.
     void levelSplines(LevelStep& s, const DhmPosture& target, const WalkResult& out) const;
     DhmPose levelStanceFrame(const LevelStep& s, int frame, PlantedFoot& foot, bool& flat, DhmPosture& q) const;
@@ -187,7 +193,9 @@ class Walker {
         return false;
     }
     glm::dvec3 historyAnkleSlope(const WalkResult& out, Side side, const glm::dvec3& fallback) const;
-    double solveTarget(DhmPosture& q, Side stance, const PlantedFoot& foot, const glm::dvec3& xf, int& sweeps);
+    // The target posture's CCD: the swing heel onto xf within the tolerance, and no lower than minHeel.
+    double solveTarget(DhmPosture& q, Side stance, const PlantedFoot& foot, const glm::dvec3& xf, int& sweeps,
+                       double minHeel = -std::numeric_limits<double>::infinity());
     std::array<glm::dvec3, 5> swingSamples(const DhmPose& pose, Side side) const;
     void pinLeg(DhmPosture& q, Side side, const DhmPose& pose, PlantedFoot& foot, bool heightOnly = false) const;
     // The clip's stance-foot yaw relative to the heading at each frame of a step, per leading side (the pivot over
