@@ -104,6 +104,10 @@ Result<ModelBuild> buildEnvironmentModel(Context& ctx, const ModelConfig& cfg, c
             (*normals)[v] = glm::vec3(0.f, 0.f, 1.f);
         }
     }
+    // 4c. A lattice scan's floors split by a cell boundary: their walk points on the boundary (one level surface).
+    auto lattice = levelLatticeWalkSurfaces(ctx, cfg.lattice, *grid, down->centroids, *walk);
+    if (!lattice) return lattice.error();
+    for (const auto& [v, z] : lattice->heights) down->centroids[v].z = z;
     // 5. Walk surfaces.
     std::vector<glm::vec3> stations;
     for (const auto& o : cloud.scannerOrigins) stations.emplace_back(o - cloud.origin);
@@ -128,6 +132,7 @@ Result<ModelBuild> buildEnvironmentModel(Context& ctx, const ModelConfig& cfg, c
     m.device = gpu ? gpu->deviceName() : "cpu";
     m.voxelFrom = voxelFrom;
     m.pointSpacing = spacing;
+    m.latticePitch = lattice->pitch;
     out.droppedFragments = surfaces->droppedFragments;
     out.grid = std::move(grid).value();
     return out;

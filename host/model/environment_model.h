@@ -38,6 +38,10 @@ struct EnvironmentModel {
     /// than 1/√density); empty for models saved before the choice was recorded.
     std::string voxelFrom;
     double pointSpacing = 0; ///< the scan's point spacing (m, PointSpacing::spacing); 0 = not estimated
+    /// The pitch (m) of the lattice the scan was quantised to (an occupancy-map export read at a voxel equal to its
+    /// pitch), 0 = not a lattice. Its walk heights are known to ± pitch / 2: a floor whose points filled two layers
+    /// lies on the boundary between them (see levelLatticeWalkSurfaces).
+    double latticePitch = 0;
     /// Content id of the saved model (model.json "content_id", a hash of points.ply): set by loadModel, empty for a
     /// model not yet saved. A navigation graph records the id of the model it was built on.
     std::string contentId;

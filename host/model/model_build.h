@@ -14,6 +14,7 @@
 #include "model/environment_model.h"
 
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace host {
@@ -166,6 +167,38 @@ Result<std::vector<uint32_t>> findLevelTreads(Context& ctx, const TreadConfig& c
                                               const std::vector<glm::vec3>& normals,
                                               const std::vector<uint8_t>& isWalk);
 
+/// Stage "lattice heights" (levelLatticeWalkSurfaces): walk-surface heights on a scan quantised to a lattice.
+struct LatticeConfig {
+    bool enabled = true;
+    /// A voxel's centroid counts as on its centre within this fraction of the voxel on every axis. (0, 0.5). Float
+    /// rounding of a lattice's coordinates is far below it; the mean of raw points almost never lies so close.
+    double centreTolerance = 0.01;
+    /// The scan is a lattice (at the voxel's pitch) when at least this fraction of the voxels have their centroid on
+    /// the centre. (0.5, 1].
+    double minFraction = 0.9;
+    /// Columns (in x and y, at the same level) around a single walk voxel in which the two-layer columns of its floor
+    /// are looked for. [1, 4].
+    int reach = 2;
+};
+
+struct LatticeHeights {
+    double pitch = 0; ///< the lattice pitch (m, = the voxel); 0: the scan is not a lattice and nothing moves
+    /// (voxel index, new local z): the walk points put on the boundary between the two layers of their floor.
+    std::vector<std::pair<uint32_t, float>> heights;
+};
+
+/// Stage "lattice heights". On a lattice scan (most centroids on their voxel's centre: one point per occupied cell
+/// at a voxel equal to the pitch) a level surface on a cell boundary occupies the cells on both sides of it, so its
+/// walk points take two heights one pitch apart. The walk surface is then the boundary: where a column holds exactly
+/// two walk voxels one above the other both points are put on the face between them, and so is a single walk voxel
+/// of that floor (within cfg.reach columns, at its level, the two-layer columns around it share one face and
+/// outnumber the single ones). Any other walk point keeps its centre: the surface lies within half a pitch of it.
+/// Either way the walk height is known to ± pitch / 2 (model.json "lattice"). Off a lattice it returns pitch 0 and no
+/// heights, and the model is as without it. Errors: inputs that do not match the grid, parameters out of range.
+Result<LatticeHeights> levelLatticeWalkSurfaces(Context& ctx, const LatticeConfig& cfg, const SparseGrid& grid,
+                                                const std::vector<glm::vec3>& points,
+                                                const std::vector<uint8_t>& isWalk);
+
 struct SurfacesConfig {
     /// Horizontal reach of the voxel adjacency (voxels, 1–4): walk voxels within this many voxels in x and y and one
     /// voxel in z are neighbours. 2 bridges the one-voxel holes of sparse, grazing-angle floor sampling.
@@ -237,6 +270,7 @@ struct ModelConfig {
     NormalsConfig normals;
     ClassifyConfig classify;
     TreadConfig treads;
+    LatticeConfig lattice;
     SurfacesConfig surfaces;
     /// Auto prefers the accelerator (the GPU) when one is given, else the CPU reference; Gpu demands it.
     Device device = Device::Auto;

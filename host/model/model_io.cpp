@@ -158,6 +158,11 @@ Status writeModelFiles(const EnvironmentModel& m, const std::filesystem::path& f
         {"voxel_size_m", m.voxelSize},
         {"voxel_from", m.voxelFrom},
         {"point_spacing_m", m.pointSpacing > 0 ? nlohmann::json(m.pointSpacing) : nlohmann::json(nullptr)}};
+    if (m.latticePitch > 0)
+        j["lattice"] = {{"pitch_m", m.latticePitch},
+                        {"walk_height", "a floor whose points fill the cells on both sides of a cell boundary lies on "
+                                        "the boundary; any other walk point on its cell's centre"},
+                        {"walk_height_uncertainty_m", 0.5 * m.latticePitch}};
     j["scanner_origins"] = nlohmann::json::array();
     for (const auto& s : m.scannerOrigins) j["scanner_origins"].push_back(vec3Json(s));
     size_t walk = 0;
@@ -297,6 +302,8 @@ Result<EnvironmentModel> loadModel(const std::filesystem::path& dir) {
         if (const auto it = j.at("parameters").find("point_spacing_m");
             it != j.at("parameters").end() && it->is_number())
             m.pointSpacing = it->get<double>();
+        if (const auto it = j.find("lattice"); it != j.end() && it->is_object())
+            m.latticePitch = it->value("pitch_m", 0.0);
         for (const auto& s : j.at("scanner_origins")) {
             auto v = vec3From(s, jsonPath + ": scanner_origins");
             if (!v) return v.error();

@@ -823,6 +823,10 @@ Result<ModelBuild> buildEnvironmentModelOutOfCore(Context& ctx, const ModelConfi
             normals[v] = glm::vec3(0.f, 0.f, 1.f);
         }
     }
+    // A lattice scan's floors split by a cell boundary: their walk points on the boundary (one level surface).
+    auto lattice = levelLatticeWalkSurfaces(ctx, cfg.lattice, grid, down.centroids, *walk);
+    if (!lattice) return lattice.error();
+    for (const auto& [v, z] : lattice->heights) down.centroids[v].z = z;
     std::vector<glm::vec3> stations;
     for (const auto& o : scannerOrigins) stations.emplace_back(o - origin);
     auto surfaces = growWalkSurfaces(ctx, cfg.surfaces, grid, down.centroids, *walk, stations);
@@ -846,6 +850,7 @@ Result<ModelBuild> buildEnvironmentModelOutOfCore(Context& ctx, const ModelConfi
     m.device = gpu ? gpu->deviceName() : "cpu";
     m.voxelFrom = ob.voxelFrom;
     m.pointSpacing = ob.pointSpacing;
+    m.latticePitch = lattice->pitch;
     out.droppedFragments = surfaces->droppedFragments;
     out.grid = std::move(grid);
     if (stats) *stats = ob.st;

@@ -5,6 +5,7 @@ target_sources(walkscan_host PRIVATE
     model/normals_reference.cpp
     model/classify.cpp
     model/treads.cpp
+    model/lattice.cpp
     model/surfaces.cpp
     model/build_model.cpp
     model/out_of_core.cpp

@@ -1,0 +1,119 @@
+// Stage "lattice heights": a scan exported as an occupancy lattice (one point on the centre of each occupied cell, as
+// OctoMap and many SLAM tools write it) read at a voxel equal to its pitch keeps one point per voxel, on the voxel's
+// centre. A floor that lies on a cell boundary then occupies the cells on both sides of it: its walk points take two
+// heights one pitch apart, interleaved, which reads as a field of 2.5 cm steps (at 5 cm) or as slopes to anything that
+// fits the terrain under a foot. The floor is the boundary between the two layers; the walk points are put on it.
+#include "model/model_build.h"
+
+#include "core/context.h"
+
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+namespace host {
+
+namespace {
+
+enum Role : uint8_t { NONE = 0, SINGLE = 1, PAIR_BOTTOM = 2, PAIR_TOP = 3 };
+
+} // namespace
+
+Result<LatticeHeights> levelLatticeWalkSurfaces(Context& ctx, const LatticeConfig& cfg, const SparseGrid& grid,
+                                                const std::vector<glm::vec3>& points,
+                                                const std::vector<uint8_t>& isWalk) {
+    ScopedTimer timer(ctx, "lattice heights");
+    const size_t nv = grid.voxelCount();
+    if (points.size() != nv || isWalk.size() != nv)
+        return Error::runtime("lattice heights: inputs do not match the grid");
+    if (!(cfg.centreTolerance > 0 && cfg.centreTolerance < 0.5))
+        return Error::badInput("lattice heights: the centre tolerance must lie in (0, 0.5) voxels");
+    if (!(cfg.minFraction > 0.5 && cfg.minFraction <= 1))
+        return Error::badInput("lattice heights: the lattice fraction must lie in (0.5, 1]");
+    if (!(cfg.reach >= 1 && cfg.reach <= 4))
+        return Error::badInput("lattice heights: the reach must lie in [1, 4] columns");
+    LatticeHeights out;
+    if (!cfg.enabled || nv == 0) return out;
+    const double h = grid.voxelSize;
+    const glm::dvec3 corner = grid.cornerOffset();
+    auto centre = [&](size_t v) { return (glm::dvec3(grid.voxels[v]) + 0.5) * h - corner; };
+
+    // 1. Is it a lattice? Centroids of raw points almost never sit within a hundredth of a voxel of the centre on
+    // all three axes; a lattice's sit there (to float rounding) in every voxel.
+    const double tol = cfg.centreTolerance * h;
+    size_t onCentre = 0;
+    for (size_t v = 0; v < nv; ++v) {
+        const glm::dvec3 d = glm::dvec3(points[v]) - centre(v);
+        if (std::abs(d.x) <= tol && std::abs(d.y) <= tol && std::abs(d.z) <= tol) ++onCentre;
+    }
+    if (double(onCentre) < cfg.minFraction * double(nv)) return out;
+    out.pitch = h;
+
+    // 2. Each walk voxel's role in its column: a run of exactly two walk voxels one above the other is one level
+    // surface split by the boundary between them; a run of three or more (a nosing, a steep edge) is left as it is.
+    const BrickTable& bt = grid.bricks;
+    auto walkAt = [&](glm::ivec3 c) {
+        const int32_t u = bt.voxelAt(c);
+        return u != EMPTY_SLOT && isWalk[size_t(u)] != 0;
+    };
+    std::vector<uint8_t> role(nv, NONE);
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, nv, 4096), [&](const tbb::blocked_range<size_t>& r) {
+        for (size_t v = r.begin(); v < r.end(); ++v) {
+            if (!isWalk[v]) continue;
+            const glm::ivec3 c = grid.voxels[v];
+            const bool up = walkAt(c + glm::ivec3(0, 0, 1)), down = walkAt(c + glm::ivec3(0, 0, -1));
+            if (!up && !down)
+                role[v] = SINGLE;
+            else if (up && !down && !walkAt(c + glm::ivec3(0, 0, 2)))
+                role[v] = PAIR_BOTTOM;
+            else if (down && !up && !walkAt(c + glm::ivec3(0, 0, -2)))
+                role[v] = PAIR_TOP;
+        }
+    });
+
+    // 3. The heights. A pair's two points go to the face between its cells. A single walk voxel (a column where the
+    // scan filled only one of the two cells) joins the face of the pairs around it, within cfg.reach columns at its
+    // own level, where they all share one face and outnumber the singles there: the same floor. Otherwise it keeps
+    // its centre (a tread that lies inside one layer: its height is known to half a pitch).
+    const int reach = cfg.reach;
+    std::vector<float> z(nv, NAN);
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, nv, 4096), [&](const tbb::blocked_range<size_t>& r) {
+        for (size_t v = r.begin(); v < r.end(); ++v) {
+            const double cz = centre(v).z;
+            if (role[v] == PAIR_BOTTOM)
+                z[v] = float(cz + 0.5 * h);
+            else if (role[v] == PAIR_TOP)
+                z[v] = float(cz - 0.5 * h);
+            else if (role[v] == SINGLE) {
+                const glm::ivec3 c = grid.voxels[v];
+                int above = 0, below = 0, singles = 0;
+                for (int dx = -reach; dx <= reach; ++dx)
+                    for (int dy = -reach; dy <= reach; ++dy) {
+                        const int32_t u = bt.voxelAt({c.x + dx, c.y + dy, c.z});
+                        if (u == EMPTY_SLOT) continue;
+                        above += role[size_t(u)] == PAIR_BOTTOM;
+                        below += role[size_t(u)] == PAIR_TOP;
+                        singles += role[size_t(u)] == SINGLE;
+                    }
+                if (above > 0 && below == 0 && above >= singles)
+                    z[v] = float(cz + 0.5 * h);
+                else if (below > 0 && above == 0 && below >= singles)
+                    z[v] = float(cz - 0.5 * h);
+            }
+        }
+    });
+    for (size_t v = 0; v < nv; ++v)
+        if (!std::isnan(z[v])) out.heights.push_back({uint32_t(v), z[v]});
+    char line[200];
+    std::snprintf(line, sizeof line,
+                  "lattice scan (pitch %.3f m): %zu of %zu walk points put on the boundary between two occupied "
+                  "layers",
+                  h, out.heights.size(),
+                  size_t(std::count_if(isWalk.begin(), isWalk.end(), [](uint8_t w) { return w; })));
+    ctx.info(line);
+    return out;
+}
+
+} // namespace host
