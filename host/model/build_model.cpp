@@ -105,9 +105,13 @@ Result<ModelBuild> buildEnvironmentModel(Context& ctx, const ModelConfig& cfg, c
         }
     }
     // 4c. A lattice scan's floors split by a cell boundary: their walk points on the boundary (one level surface).
-    auto lattice = levelLatticeWalkSurfaces(ctx, cfg.lattice, *grid, down->centroids, *walk);
+    auto lattice = levelLatticeWalkSurfaces(ctx, cfg.lattice, *grid, down->centroids, *normals, *walk);
     if (!lattice) return lattice.error();
     for (const auto& [v, z] : lattice->heights) down->centroids[v].z = z;
+    for (const uint32_t v : lattice->edges) {
+        (*walk)[v] = 1;
+        (*normals)[v] = glm::vec3(0.f, 0.f, 1.f);
+    }
     // 5. Walk surfaces.
     std::vector<glm::vec3> stations;
     for (const auto& o : cloud.scannerOrigins) stations.emplace_back(o - cloud.origin);

@@ -23,10 +23,11 @@ enum Role : uint8_t { NONE = 0, SINGLE = 1, PAIR_BOTTOM = 2, PAIR_TOP = 3 };
 
 Result<LatticeHeights> levelLatticeWalkSurfaces(Context& ctx, const LatticeConfig& cfg, const SparseGrid& grid,
                                                 const std::vector<glm::vec3>& points,
-                                                const std::vector<uint8_t>& isWalk) {
+                                                const std::vector<glm::vec3>& normals,
+                                                const std::vector<uint8_t>& modelWalk) {
     ScopedTimer timer(ctx, "lattice heights");
     const size_t nv = grid.voxelCount();
-    if (points.size() != nv || isWalk.size() != nv)
+    if (points.size() != nv || normals.size() != nv || modelWalk.size() != nv)
         return Error::runtime("lattice heights: inputs do not match the grid");
     if (!(cfg.centreTolerance > 0 && cfg.centreTolerance < 0.5))
         return Error::badInput("lattice heights: the centre tolerance must lie in (0, 0.5) voxels");
@@ -34,6 +35,8 @@ Result<LatticeHeights> levelLatticeWalkSurfaces(Context& ctx, const LatticeConfi
         return Error::badInput("lattice heights: the lattice fraction must lie in (0.5, 1]");
     if (!(cfg.reach >= 1 && cfg.reach <= 4))
         return Error::badInput("lattice heights: the reach must lie in [1, 4] columns");
+    if (!(cfg.maxEdgeTiltDeg > 0 && cfg.maxEdgeTiltDeg < 90))
+        return Error::badInput("lattice heights: the edge tilt limit must lie in (0, 90) degrees");
     LatticeHeights out;
     if (!cfg.enabled || nv == 0) return out;
     const double h = grid.voxelSize;
@@ -51,9 +54,32 @@ Result<LatticeHeights> levelLatticeWalkSurfaces(Context& ctx, const LatticeConfi
     if (double(onCentre) < cfg.minFraction * double(nv)) return out;
     out.pitch = h;
 
-    // 2. Each walk voxel's role in its column: a run of exactly two walk voxels one above the other is one level
-    // surface split by the boundary between them; a run of three or more (a nosing, a steep edge) is left as it is.
+    // 2. Edges. A surface's edge cell on a lattice also holds what stands below the edge (a riser under a nosing, the
+    // side of a slab), so its normal tilts past the slope limit even where the cell is the top of its column: a tread
+    // split by a boundary loses its front row and no longer meets the tread below. A top cell that faces up and lies
+    // level with a walk cell in a column beside it is that surface's edge, and walks.
     const BrickTable& bt = grid.bricks;
+    const float cosUp = float(std::cos(cfg.maxEdgeTiltDeg * M_PI / 180.0));
+    std::vector<uint8_t> isWalk = modelWalk;
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, nv, 4096), [&](const tbb::blocked_range<size_t>& r) {
+        for (size_t v = r.begin(); v < r.end(); ++v) {
+            if (modelWalk[v] || !(normals[v].z >= cosUp)) continue;
+            const glm::ivec3 c = grid.voxels[v];
+            if (bt.voxelAt(c + glm::ivec3(0, 0, 1)) != EMPTY_SLOT) continue;
+            bool level = false;
+            for (int dx = -1; dx <= 1 && !level; ++dx)
+                for (int dy = -1; dy <= 1 && !level; ++dy) {
+                    const int32_t u = (dx || dy) ? bt.voxelAt({c.x + dx, c.y + dy, c.z}) : EMPTY_SLOT;
+                    level = u != EMPTY_SLOT && modelWalk[size_t(u)] != 0;
+                }
+            if (level) isWalk[v] = 1;
+        }
+    });
+    for (size_t v = 0; v < nv; ++v)
+        if (isWalk[v] && !modelWalk[v]) out.edges.push_back(uint32_t(v));
+
+    // 3. Each walk voxel's role in its column: a run of exactly two walk voxels one above the other is one level
+    // surface split by the boundary between them; a run of three or more (a nosing, a steep edge) is left as it is.
     auto walkAt = [&](glm::ivec3 c) {
         const int32_t u = bt.voxelAt(c);
         return u != EMPTY_SLOT && isWalk[size_t(u)] != 0;
@@ -73,7 +99,7 @@ Result<LatticeHeights> levelLatticeWalkSurfaces(Context& ctx, const LatticeConfi
         }
     });
 
-    // 3. The heights. A pair's two points go to the face between its cells. A single walk voxel (a column where the
+    // 4. The heights. A pair's two points go to the face between its cells. A single walk voxel (a column where the
     // scan filled only one of the two cells) joins the face of the pairs around it, within cfg.reach columns at its
     // own level, where they all share one face and outnumber the singles there: the same floor. Otherwise it keeps
     // its centre (a tread that lies inside one layer: its height is known to half a pitch).
@@ -109,9 +135,9 @@ Result<LatticeHeights> levelLatticeWalkSurfaces(Context& ctx, const LatticeConfi
     char line[200];
     std::snprintf(line, sizeof line,
                   "lattice scan (pitch %.3f m): %zu of %zu walk points put on the boundary between two occupied "
-                  "layers",
+                  "layers, %zu edge cells made walk points",
                   h, out.heights.size(),
-                  size_t(std::count_if(isWalk.begin(), isWalk.end(), [](uint8_t w) { return w; })));
+                  size_t(std::count_if(isWalk.begin(), isWalk.end(), [](uint8_t w) { return w; })), out.edges.size());
     ctx.info(line);
     return out;
 }

@@ -179,12 +179,18 @@ struct LatticeConfig {
     /// Columns (in x and y, at the same level) around a single walk voxel in which the two-layer columns of its floor
     /// are looked for. [1, 4].
     int reach = 2;
+    /// An edge cell (the top of its column, level with a walk cell beside it) walks when its normal is within this of
+    /// +Z (degrees): a tread's nosing cell that also holds the riser (45-70°), never a wall's top face seen from the
+    /// side (90°) or a cell facing down. (0, 90).
+    double maxEdgeTiltDeg = 70;
 };
 
 struct LatticeHeights {
     double pitch = 0; ///< the lattice pitch (m, = the voxel); 0: the scan is not a lattice and nothing moves
     /// (voxel index, new local z): the walk points put on the boundary between the two layers of their floor.
     std::vector<std::pair<uint32_t, float>> heights;
+    /// Voxel indices, ascending: the edge cells made walk points (their normal set to +Z, as a level tread's).
+    std::vector<uint32_t> edges;
 };
 
 /// Stage "lattice heights". On a lattice scan (most centroids on their voxel's centre: one point per occupied cell
@@ -192,11 +198,15 @@ struct LatticeHeights {
 /// walk points take two heights one pitch apart. The walk surface is then the boundary: where a column holds exactly
 /// two walk voxels one above the other both points are put on the face between them, and so is a single walk voxel
 /// of that floor (within cfg.reach columns, at its level, the two-layer columns around it share one face and
-/// outnumber the single ones). Any other walk point keeps its centre: the surface lies within half a pitch of it.
-/// Either way the walk height is known to ± pitch / 2 (model.json "lattice"). Off a lattice it returns pitch 0 and no
-/// heights, and the model is as without it. Errors: inputs that do not match the grid, parameters out of range.
+/// outnumber the single ones); first, a surface's edge cell (the top of its column, facing up within
+/// cfg.maxEdgeTiltDeg and level with a walk cell beside it), whose normal the riser or side below it tilted, is made a
+/// walk point, so a tread split by a boundary keeps its front row. Any other walk point keeps its centre: the surface
+/// lies within half a pitch of it. Either way the walk height is known to ± pitch / 2 (model.json "lattice"). Off a
+/// lattice it returns pitch 0 and no heights, and the model is as without it. Errors: inputs that do not match the
+/// grid, parameters out of range.
 Result<LatticeHeights> levelLatticeWalkSurfaces(Context& ctx, const LatticeConfig& cfg, const SparseGrid& grid,
                                                 const std::vector<glm::vec3>& points,
+                                                const std::vector<glm::vec3>& normals,
                                                 const std::vector<uint8_t>& isWalk);
 
 struct SurfacesConfig {

@@ -824,9 +824,13 @@ Result<ModelBuild> buildEnvironmentModelOutOfCore(Context& ctx, const ModelConfi
         }
     }
     // A lattice scan's floors split by a cell boundary: their walk points on the boundary (one level surface).
-    auto lattice = levelLatticeWalkSurfaces(ctx, cfg.lattice, grid, down.centroids, *walk);
+    auto lattice = levelLatticeWalkSurfaces(ctx, cfg.lattice, grid, down.centroids, normals, *walk);
     if (!lattice) return lattice.error();
     for (const auto& [v, z] : lattice->heights) down.centroids[v].z = z;
+    for (const uint32_t v : lattice->edges) {
+        (*walk)[v] = 1;
+        normals[v] = glm::vec3(0.f, 0.f, 1.f);
+    }
     std::vector<glm::vec3> stations;
     for (const auto& o : scannerOrigins) stations.emplace_back(o - origin);
     auto surfaces = growWalkSurfaces(ctx, cfg.surfaces, grid, down.centroids, *walk, stations);
