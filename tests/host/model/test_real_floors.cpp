@@ -421,3 +421,86 @@ TEST(Lattice, TheNarrowPresetOnAFiveCentimetreLattice) {
         EXPECT_EQ(r->reachable, pair.reachable) << pair.name << ": " << r->reason;
     }
 }
+
+namespace {
+
+/// A floor 3 m × 1.2 m at z = 0 and a flight of five 16 cm risers and 30 cm treads up from x = 3 m to a landing at
+/// 0.80 m, scanned densely (about 25 points per 5 cm cell) with 3 mm of range noise along each surface's normal.
+PointCloud floorAndFlight(uint32_t seed) {
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<float> u(0.f, 1.f);
+    std::normal_distribution<float> noise(0.f, 0.003f);
+    PointCloud c;
+    auto area = [&](float x0, float x1, float z0, float z1, bool level) {
+        const float extent = level ? (x1 - x0) * 1.2f : (z1 - z0) * 1.2f;
+        for (int i = 0, n = int(extent * 10000); i < n; ++i) {
+            const float y = 1.2f * u(rng);
+            if (level)
+                c.positions.emplace_back(x0 + (x1 - x0) * u(rng), y, z0 + noise(rng));
+            else
+                c.positions.emplace_back(x0 + noise(rng), y, z0 + (z1 - z0) * u(rng));
+        }
+    };
+    area(0.f, 3.f, 0.f, 0.f, true);
+    for (int k = 1; k <= 5; ++k) {
+        const float x = 3.f + 0.3f * float(k - 1), z = 0.16f * float(k);
+        area(x, x, z - 0.16f, z, false);                   // riser
+        area(x, k == 5 ? x + 0.8f : x + 0.3f, z, z, true); // tread (the last one a landing)
+    }
+    return c;
+}
+
+} // namespace
+
+// On a lattice whose cell boundaries pass through the floor (z = 0) and the landing (0.80 m), each of them fills the
+// cells on both sides and its centroids take two heights 5 cm apart. The floor is the boundary: every walk point of
+// the floor and of the landing lies on it (to float rounding, 0.1 mm), the treads that lie inside one layer keep their
+// cell's centre (within half a pitch of the truth), the flight stays one walk-connected component, and the raw scan
+// is no lattice (its points stay where the centroids put them).
+TEST(Lattice, AFloorOnACellBoundaryIsOneLevelSurface) {
+    Context ctx;
+    const PointCloud raw = floorAndFlight(7);
+    auto lattice = scenes::snapToLattice(raw, 0.05);
+    ASSERT_TRUE(lattice.ok()) << lattice.error().message;
+    auto built = buildEnvironmentModel(ctx, cpuModel(0.05), *lattice);
+    ASSERT_TRUE(built.ok()) << built.error().message;
+    const EnvironmentModel& m = built->model;
+    EXPECT_NEAR(m.latticePitch, 0.05, 1e-9);
+
+    size_t floorWalk = 0, floorOff = 0, landingWalk = 0, landingOff = 0, treadWalk = 0, treadOff = 0;
+    for (size_t i = 0; i < m.size(); ++i) {
+        if (!m.isWalk[i]) continue;
+        const glm::dvec3 p = m.origin + glm::dvec3(m.points[i]);
+        if (p.y < 0.1 || p.y > 1.1) continue; // the flight's open sides
+        if (p.x > 0.1 && p.x < 2.9 && p.z < 0.1) {
+            ++floorWalk;
+            floorOff += std::abs(p.z) > 1e-4;
+        } else if (p.x > 4.3 && p.x < 4.9 && p.z > 0.7) {
+            ++landingWalk;
+            landingOff += std::abs(p.z - 0.8) > 1e-4;
+        } else if (p.x > 3.05 && p.x < 4.15 && std::fmod(p.x - 3.0, 0.3) > 0.05 && std::fmod(p.x - 3.0, 0.3) < 0.25) {
+            ++treadWalk;
+            const double truth = 0.16 * std::ceil((p.x - 3.0) / 0.3);
+            treadOff += std::abs(p.z - truth) > 0.025 + 1e-4;
+        }
+    }
+    EXPECT_GT(floorWalk, 1000u);
+    EXPECT_LE(double(floorOff), 0.01 * double(floorWalk)) << "floor walk points off z = 0";
+    EXPECT_GT(landingWalk, 200u);
+    EXPECT_LE(double(landingOff), 0.02 * double(landingWalk)) << "landing walk points off z = 0.80 m";
+    EXPECT_GT(treadWalk, 100u);
+    EXPECT_EQ(treadOff, 0u) << "tread walk points more than half a pitch off their tread";
+
+    auto graph = buildNavGraph(ctx, NavGraphConfig{}, m);
+    ASSERT_TRUE(graph.ok()) << graph.error().message;
+    NodeLocator locator(*graph);
+    const int32_t a = locator.nearest(glm::vec3(glm::dvec3(1.0, 0.6, 0.0) - m.origin));
+    const int32_t b = locator.nearest(glm::vec3(glm::dvec3(4.6, 0.6, 0.8) - m.origin));
+    ASSERT_GE(a, 0);
+    ASSERT_GE(b, 0);
+    EXPECT_EQ(graph->nodes[size_t(a)].component, graph->nodes[size_t(b)].component) << "the flight connects";
+
+    auto rawBuilt = buildEnvironmentModel(ctx, cpuModel(0.05), raw);
+    ASSERT_TRUE(rawBuilt.ok()) << rawBuilt.error().message;
+    EXPECT_EQ(rawBuilt->model.latticePitch, 0.0) << "a raw scan is no lattice";
+}
