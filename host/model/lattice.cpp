@@ -84,13 +84,28 @@ Result<LatticeHeights> levelLatticeWalkSurfaces(Context& ctx, const LatticeConfi
         const int32_t u = bt.voxelAt(c);
         return u != EMPTY_SLOT && isWalk[size_t(u)] != 0;
     };
-    std::vector<uint8_t> role(nv, NONE);
+    // A surface fills at most two cells of a column (its noise is far below a pitch); a run of three or more walk
+    // cells is a face the normals or the level-treads stage took for level (a riser on a boundary, whose cells lie in
+    // the columns on both sides of it): its top cell is the edge of the surface above it, the others are no walk
+    // points.
+    auto runBelow = [&](glm::ivec3 c) {
+        int n = 0;
+        while (n < 3 && walkAt(c - glm::ivec3(0, 0, n + 1))) ++n;
+        return n;
+    };
+    std::vector<uint8_t> role(nv, NONE), stacked(nv, 0);
     tbb::parallel_for(tbb::blocked_range<size_t>(0, nv, 4096), [&](const tbb::blocked_range<size_t>& r) {
         for (size_t v = r.begin(); v < r.end(); ++v) {
             if (!isWalk[v]) continue;
             const glm::ivec3 c = grid.voxels[v];
             const bool up = walkAt(c + glm::ivec3(0, 0, 1)), down = walkAt(c + glm::ivec3(0, 0, -1));
-            if (!up && !down)
+            const int below = runBelow(c), above = up ? (walkAt(c + glm::ivec3(0, 0, 2)) ? 2 : 1) : 0;
+            if (below + above >= 2) {
+                if (up)
+                    stacked[v] = 1;
+                else
+                    role[v] = SINGLE;
+            } else if (!up && !down)
                 role[v] = SINGLE;
             else if (up && !down && !walkAt(c + glm::ivec3(0, 0, 2)))
                 role[v] = PAIR_BOTTOM;
@@ -100,10 +115,18 @@ Result<LatticeHeights> levelLatticeWalkSurfaces(Context& ctx, const LatticeConfi
     });
 
     // 4. The heights. A pair's two points go to the face between its cells. A single walk voxel (a column where the
-    // scan filled only one of the two cells) joins the face of the pairs around it, within cfg.reach columns at its
-    // own level, where they all share one face and outnumber the singles there: the same floor. Otherwise it keeps
-    // its centre (a tread that lies inside one layer: its height is known to half a pitch).
+    // scan filled only one of the two cells) goes to the face between its level k and the level beside it where the
+    // walk cells within cfg.reach columns show that floor on one side only and in number, at least half the singles
+    // at its own level: single cells one level up (a floor sampled so sparsely that each column filled one cell, the
+    // upper or the lower) or pairs on the face above (a floor whose columns hold both cells but for a few). A riser's
+    // cell or a nosing's pair beside a tread is too few to move it. A pair one level up or down ({k+1, k+2},
+    // {k-2, k-1}) is another surface: a small step, a slope; then, as with evidence on both sides, the single keeps
+    // its centre (a tread inside one layer: its height is known to half a pitch).
     const int reach = cfg.reach;
+    auto roleAt = [&](glm::ivec3 c) {
+        const int32_t u = bt.voxelAt(c);
+        return u == EMPTY_SLOT ? NONE : Role(role[size_t(u)]);
+    };
     std::vector<float> z(nv, NAN);
     tbb::parallel_for(tbb::blocked_range<size_t>(0, nv, 4096), [&](const tbb::blocked_range<size_t>& r) {
         for (size_t v = r.begin(); v < r.end(); ++v) {
@@ -114,30 +137,39 @@ Result<LatticeHeights> levelLatticeWalkSurfaces(Context& ctx, const LatticeConfi
                 z[v] = float(cz - 0.5 * h);
             else if (role[v] == SINGLE) {
                 const glm::ivec3 c = grid.voxels[v];
-                int above = 0, below = 0, singles = 0;
+                int upSingles = 0, downSingles = 0, upPairs = 0, downPairs = 0, same = 0, other = 0;
                 for (int dx = -reach; dx <= reach; ++dx)
                     for (int dy = -reach; dy <= reach; ++dy) {
-                        const int32_t u = bt.voxelAt({c.x + dx, c.y + dy, c.z});
-                        if (u == EMPTY_SLOT) continue;
-                        above += role[size_t(u)] == PAIR_BOTTOM;
-                        below += role[size_t(u)] == PAIR_TOP;
-                        singles += role[size_t(u)] == SINGLE;
+                        const glm::ivec3 q{c.x + dx, c.y + dy, c.z};
+                        const Role at = roleAt(q), up = roleAt(q + glm::ivec3(0, 0, 1)),
+                                   down = roleAt(q + glm::ivec3(0, 0, -1));
+                        same += at == SINGLE;
+                        upPairs += at == PAIR_BOTTOM;
+                        downPairs += at == PAIR_TOP;
+                        upSingles += up == SINGLE;
+                        downSingles += down == SINGLE;
+                        other += up == PAIR_BOTTOM || down == PAIR_TOP;
                     }
-                if (above > 0 && below == 0 && above >= singles)
+                const bool above = upSingles + upPairs > 0 && 2 * (upSingles + upPairs) >= same;
+                const bool below = downSingles + downPairs > 0 && 2 * (downSingles + downPairs) >= same;
+                if (other == 0 && above && !below)
                     z[v] = float(cz + 0.5 * h);
-                else if (below > 0 && above == 0 && below >= singles)
+                else if (other == 0 && below && !above)
                     z[v] = float(cz - 0.5 * h);
             }
         }
     });
-    for (size_t v = 0; v < nv; ++v)
+    for (size_t v = 0; v < nv; ++v) {
         if (!std::isnan(z[v])) out.heights.push_back({uint32_t(v), z[v]});
-    char line[200];
+        if (stacked[v]) out.stacked.push_back(uint32_t(v));
+    }
+    char line[300];
     std::snprintf(line, sizeof line,
                   "lattice scan (pitch %.3f m): %zu of %zu walk points put on the boundary between two occupied "
-                  "layers, %zu edge cells made walk points",
+                  "layers, %zu edge cells made walk points, %zu cells of stacks no longer",
                   h, out.heights.size(),
-                  size_t(std::count_if(isWalk.begin(), isWalk.end(), [](uint8_t w) { return w; })), out.edges.size());
+                  size_t(std::count_if(isWalk.begin(), isWalk.end(), [](uint8_t w) { return w; })), out.edges.size(),
+                  out.stacked.size());
     ctx.info(line);
     return out;
 }

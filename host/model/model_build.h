@@ -191,19 +191,23 @@ struct LatticeHeights {
     std::vector<std::pair<uint32_t, float>> heights;
     /// Voxel indices, ascending: the edge cells made walk points (their normal set to +Z, as a level tread's).
     std::vector<uint32_t> edges;
+    /// Voxel indices, ascending: walk cells under the top of a stack of three or more in a column (a riser taken
+    /// for level), no longer walk points.
+    std::vector<uint32_t> stacked;
 };
 
 /// Stage "lattice heights". On a lattice scan (most centroids on their voxel's centre: one point per occupied cell
 /// at a voxel equal to the pitch) a level surface on a cell boundary occupies the cells on both sides of it, so its
 /// walk points take two heights one pitch apart. The walk surface is then the boundary: where a column holds exactly
 /// two walk voxels one above the other both points are put on the face between them, and so is a single walk voxel
-/// of that floor (within cfg.reach columns, at its level, the two-layer columns around it share one face and
-/// outnumber the single ones); first, a surface's edge cell (the top of its column, facing up within
-/// cfg.maxEdgeTiltDeg and level with a walk cell beside it), whose normal the riser or side below it tilted, is made a
-/// walk point, so a tread split by a boundary keeps its front row. Any other walk point keeps its centre: the surface
-/// lies within half a pitch of it. Either way the walk height is known to ± pitch / 2 (model.json "lattice"). Off a
-/// lattice it returns pitch 0 and no heights, and the model is as without it. Errors: inputs that do not match the
-/// grid, parameters out of range.
+/// of that floor (within cfg.reach columns the walk cells show it on one side of its level only: singles one level
+/// up or down, or two-layer columns on one face, at least half as many as the singles at its level); first, a surface's
+/// edge cell (the top of its column, facing up within cfg.maxEdgeTiltDeg and level with a walk cell beside it), whose
+/// normal the riser or side below it tilted, is made a walk point, so a tread split by a boundary keeps its front row.
+/// A stack of three or more walk cells in a column is a face, not a surface: only its top cell stays a walk point. Any
+/// other walk point keeps its centre: the surface lies within half a pitch of it. Either way the walk height is known
+/// to ± pitch / 2 (model.json "lattice"). Off a lattice it returns pitch 0 and no heights, and the model is as without
+/// it. Errors: inputs that do not match the grid, parameters out of range.
 Result<LatticeHeights> levelLatticeWalkSurfaces(Context& ctx, const LatticeConfig& cfg, const SparseGrid& grid,
                                                 const std::vector<glm::vec3>& points,
                                                 const std::vector<glm::vec3>& normals,

@@ -827,6 +827,7 @@ Result<ModelBuild> buildEnvironmentModelOutOfCore(Context& ctx, const ModelConfi
     auto lattice = levelLatticeWalkSurfaces(ctx, cfg.lattice, grid, down.centroids, normals, *walk);
     if (!lattice) return lattice.error();
     for (const auto& [v, z] : lattice->heights) down.centroids[v].z = z;
+    for (const uint32_t v : lattice->stacked) (*walk)[v] = 0;
     for (const uint32_t v : lattice->edges) {
         (*walk)[v] = 1;
         normals[v] = glm::vec3(0.f, 0.f, 1.f);
