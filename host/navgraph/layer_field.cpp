@@ -351,6 +351,11 @@ Status assembleSpans(const RawSpans& raw, HoleFills& fills, LayerField& f) {
 void markObstacles(const EnvironmentModel& m, const ColumnIndex& columnOf, float step, float highStep, float body,
                    LayerField& f) {
     const size_t n = m.size(), spans = f.spanCount(), columns = size_t(f.nx) * size_t(f.ny);
+    // On a lattice scan a point stands for its whole cell: what it saw lies anywhere in it. A riser's top cell holds
+    // the riser up to its nosing, half a pitch under the centre, so its centre reads up to a pitch more above the tread
+    // below than the riser is (a 16 cm riser at 5 cm reads 0.20 m); it is in the way only where the bottom of its cell
+    // is. (Walk points on a lattice carry their surface's height already: levelLatticeWalkSurfaces.)
+    const float cellLow = float(0.5 * m.latticePitch);
     {
         std::vector<uint32_t> first(spans, OUTSIDE);
         tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 1 << 15), [&](const tbb::blocked_range<size_t>& r) {
@@ -362,7 +367,7 @@ void markObstacles(const EnvironmentModel& m, const ColumnIndex& columnOf, float
                     const float dz = p.z - f.z[sp];
                     // A walk point a step or so above is the next tread across a riser in this column, not an
                     // obstacle; a walk surface higher than a step can be (a table top) stands in the way.
-                    if (!(dz > (m.isWalk[i] ? highStep : step) && dz <= body)) continue;
+                    if (!(dz > (m.isWalk[i] ? highStep : step + cellLow) && dz <= body)) continue;
                     std::atomic_ref<uint32_t> slot(first[sp]);
                     uint32_t cur = slot.load(std::memory_order_relaxed);
                     while (uint32_t(i) < cur &&
