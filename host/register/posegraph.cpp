@@ -77,17 +77,12 @@ glm::dmat4 yawOnly(const glm::dmat4& m, const glm::dvec3& pivot) {
     return toMatrix(p);
 }
 
-PoseGraphSolution solvePoseGraph(const PoseGraphConfig& cfg, const std::vector<glm::dvec3>& pivots,
-                                 const std::vector<PoseGraphEdge>& edges) {
-    const size_t n = pivots.size();
-    PoseGraphSolution out;
-    out.poses.assign(n, glm::dmat4(1.0));
-    out.posed.assign(n, false);
-    out.chosen.assign(edges.size(), -1);
-    out.support.resize(edges.size());
-    if (n == 0) return out;
+namespace {
 
-    // 1. Each candidate's support: the triangles a–k–b whose other two edges hold candidates that compose to it.
+/// 1. Each candidate's support: the triangles a–k–b whose other two edges hold candidates that compose to it.
+void candidateSupport(const PoseGraphConfig& cfg, const std::vector<glm::dvec3>& pivots,
+                      const std::vector<PoseGraphEdge>& edges, PoseGraphSolution& out) {
+    const size_t n = pivots.size();
     std::vector<std::vector<std::pair<size_t, bool>>> at(n); // per node: (edge, node is the edge's a)
     for (size_t e = 0; e < edges.size(); ++e) {
         at[edges[e].a].push_back({e, true});
@@ -117,10 +112,14 @@ PoseGraphSolution solvePoseGraph(const PoseGraphConfig& cfg, const std::vector<g
             }
         }
     }
+}
 
-    // 2. Kruskal on the candidates, best supported first: one joining two groups of nodes is taken (the second group
-    // moved onto the first), one within a group only where it agrees with the poses there (else its edge's next
-    // candidate may). An edge with no agreeing candidate is left out.
+/// 2. Kruskal on the candidates, best supported first: one joining two groups of nodes is taken (the second group
+/// moved onto the first), one within a group only where it agrees with the poses there (else its edge's next
+/// candidate may). An edge with no agreeing candidate is left out. Sets out.chosen, out.posed and out.poses.
+void chooseCandidates(const PoseGraphConfig& cfg, const std::vector<glm::dvec3>& pivots,
+                      const std::vector<PoseGraphEdge>& edges, PoseGraphSolution& out) {
+    const size_t n = pivots.size();
     struct Item {
         size_t edge, cand, support;
         double score;
@@ -154,10 +153,14 @@ PoseGraphSolution solvePoseGraph(const PoseGraphConfig& cfg, const std::vector<g
         out.posed[k] = group[k] == group[0];
         if (out.posed[k]) out.poses[k] = yawOnly(gauge * pose[k], pivots[k]);
     }
+}
 
-    // 3. Gauss-Newton on (yaw, x, y, z) of every posed node but node 0 over the chosen edges: each edge's residual is
-    // the distance at which the two ends put the far node's pivot, and the turn between them (weighted by
-    // cfg.angleWeight metres per radian).
+/// 3. Gauss-Newton on (yaw, x, y, z) of every posed node but node 0 over the chosen edges: each edge's residual is the
+/// distance at which the two ends put the far node's pivot, and the turn between them (weighted by cfg.angleWeight
+/// metres per radian).
+void adjustPoses(const PoseGraphConfig& cfg, const std::vector<glm::dvec3>& pivots,
+                 const std::vector<PoseGraphEdge>& edges, PoseGraphSolution& out) {
+    const size_t n = pivots.size();
     std::vector<size_t> index(n, SIZE_MAX);
     size_t unknowns = 0;
     for (size_t k = 1; k < n; ++k)
@@ -225,7 +228,22 @@ PoseGraphSolution solvePoseGraph(const PoseGraphConfig& cfg, const std::vector<g
     }
     for (size_t k = 0; k < n; ++k)
         if (out.posed[k]) out.poses[k] = toMatrix(x[k]);
+}
 
+} // namespace
+
+PoseGraphSolution solvePoseGraph(const PoseGraphConfig& cfg, const std::vector<glm::dvec3>& pivots,
+                                 const std::vector<PoseGraphEdge>& edges) {
+    const size_t n = pivots.size();
+    PoseGraphSolution out;
+    out.poses.assign(n, glm::dmat4(1.0));
+    out.posed.assign(n, false);
+    out.chosen.assign(edges.size(), -1);
+    out.support.resize(edges.size());
+    if (n == 0) return out;
+    candidateSupport(cfg, pivots, edges, out);
+    chooseCandidates(cfg, pivots, edges, out);
+    adjustPoses(cfg, pivots, edges, out);
     // 4. What is left on the chosen edges after the adjustment: the loops' disagreement spread over them.
     for (size_t e = 0; e < edges.size(); ++e) {
         if (out.chosen[e] < 0 || !out.posed[edges[e].a]) continue;
