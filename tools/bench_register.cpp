@@ -78,12 +78,24 @@ int office(size_t points) {
         c.station.assign(c.positions.size(), 0);
         clouds.push_back(std::move(c));
     }
+    if (std::getenv("BENCH_SPACING")) {
+        host::Context sctx;
+        for (const auto& c : clouds) {
+            auto sm = host::sampleScan(sctx, host::SampleConfig{}, c);
+            if (sm)
+                std::printf("  %s: %zu points, %zu samples, spacing %.1f mm\n", c.source.c_str(), c.size(),
+                            sm->points.size(), 1000 * sm->spacing);
+        }
+        return 0;
+    }
     host::RegisterConfig cfg;
     cfg.approximatePoses = std::getenv("BENCH_GLOBAL") == nullptr;
     cfg.poseGraph = std::getenv("BENCH_GRAPH") != nullptr;
     if (const char* v = std::getenv("BENCH_MIN_OVERLAP")) cfg.minOverlap = cfg.minWallOverlap = std::atof(v);
     if (const char* v = std::getenv("BENCH_MIN_CONSTRAINT")) cfg.minConstraint = std::atof(v);
     if (const char* v = std::getenv("BENCH_END_DISTANCE")) cfg.icp.endDistance = std::atof(v);
+    cfg.reachFromSpacing = std::getenv("BENCH_NO_REACH") == nullptr;
+    cfg.checkFreeSpace = std::getenv("BENCH_NO_FREE_SPACE") == nullptr;
     host::Context rctx;
     auto reg = host::registerScans(rctx, cfg, clouds);
     if (!reg) return std::fprintf(stderr, "%s\n", reg.error().message.c_str()), 1;
@@ -124,6 +136,35 @@ int office(size_t points) {
             fs = std::max(fs, glm::length(apply(e, st) - st));
         }
         std::printf("  up to the best-fitting motion of the set: worst %.4f deg, %.2f mm\n", fa, 1000 * fs);
+        // Per station, registered or not: where the registration held it (a refused one's last pose, never applied)
+        // against the truth, and the acceptance's figures. The frame: the motion of the station that the most others
+        // agree with (within 2 cm at their scanners), so one wrong station does not bias every other's figure.
+        size_t anchor = 0, agreeing = 0;
+        for (size_t c = 0; c < clouds.size(); ++c) {
+            const glm::dmat4 g = glm::inverse(reg->scans[c].heldPose * perturb[c]);
+            size_t k = 0;
+            for (size_t s = 0; s < clouds.size(); ++s) {
+                const glm::dvec3 st = scan->cloud.origin + scan->stations[s].position;
+                k += glm::length(apply(g * reg->scans[s].heldPose * perturb[s], st) - st) < 0.02;
+            }
+            if (k > agreeing) agreeing = k, anchor = c;
+        }
+        const glm::dmat4 frame = glm::inverse(reg->scans[anchor].heldPose * perturb[anchor]);
+        std::printf("  per station against the frame of station %zu, with which %zu stations agree within 2 cm:\n",
+                    anchor, agreeing);
+        std::printf("  station  result    angle_deg   shift_mm  overlap  walls  constraint  free-space  reason\n");
+        for (size_t s = 0; s < clouds.size(); ++s) {
+            const auto& p = reg->scans[s];
+            const glm::dmat4 e = frame * p.heldPose * perturb[s];
+            const glm::dvec3 st = scan->cloud.origin + scan->stations[s].position;
+            char fsText[48];
+            std::snprintf(fsText, sizeof fsText, "%.1f%%/%zu", 100 * p.freeSpace.conflict,
+                          p.freeSpace.conflicts + p.freeSpace.agreeing);
+            std::printf("  %7zu  %-8s %10.4f %10.1f  %6.1f%% %5.1f%%  %10.4f  %10s  %.100s\n", s,
+                        p.registered ? "posed" : "refused", angleDeg(glm::dmat3(e)),
+                        1000 * glm::length(apply(e, st) - st), 100 * p.overlap, 100 * p.wallOverlap, p.constraint,
+                        fsText, p.reason.c_str());
+        }
     }
     double worstAngle = 0, worstShift = 0;
     size_t registered = 0;
@@ -155,6 +196,111 @@ int office(size_t points) {
     std::printf("  registered %zu of %zu; worst %.4f deg, %.2f mm\n", registered, clouds.size(), worstAngle,
                 1000 * worstShift);
     return 0;
+}
+
+/// The points of cloud `k` in world coordinates under `m`.
+std::vector<glm::dvec3> worldPoints(const std::vector<host::PointCloud>& clouds, size_t k, const glm::dmat4& m) {
+    std::vector<glm::dvec3> out;
+    for (const auto& p : clouds[k].positions) out.push_back(apply(m, clouds[k].origin + glm::dvec3(p)));
+    return out;
+}
+
+/// BENCH_ROOM_FULL: a point-to-plane ICP on the full-resolution points (normals by PCA within 8 cm, facing the scanner
+/// at each file's origin) from `rel`, to a match distance of `endDistance` metres; `rel` moved to its result.
+void fullResolutionIcp(const std::vector<host::PointCloud>& clouds, double endDistance, glm::dmat4& rel) {
+    auto world = [&](size_t k, const glm::dmat4& m) { return worldPoints(clouds, k, m); };
+    auto withNormals = [&](size_t k, const glm::dmat4& m, std::vector<glm::dvec3>& pts, std::vector<glm::vec3>& ns) {
+        const auto all = world(k, m);
+        const host::IcpTarget tree(all, std::vector<glm::vec3>(all.size()));
+        const glm::dvec3 eye = apply(m, glm::dvec3(0.0));
+        std::vector<uint32_t> nb;
+        for (const auto& p : all) {
+            nb.clear();
+            tree.within(p, 0.08, nb);
+            if (nb.size() < 8) continue;
+            glm::dvec3 c(0.0);
+            for (auto j : nb) c += tree.points()[j];
+            c /= double(nb.size());
+            std::array<double, 9> cov{};
+            for (auto j : nb) {
+                const glm::dvec3 d = tree.points()[j] - c;
+                for (int r = 0; r < 3; ++r)
+                    for (int q = 0; q < 3; ++q) cov[size_t(3 * r + q)] += d[r] * d[q];
+            }
+            glm::dvec3 n = host::reg::smallestEigenvector(cov);
+            if (glm::dot(n, eye - p) < 0) n = -n;
+            pts.push_back(p);
+            ns.push_back(glm::vec3(n));
+        }
+    };
+    std::vector<glm::dvec3> tp, sp;
+    std::vector<glm::vec3> tn, sn;
+    withNormals(0, glm::dmat4(1.0), tp, tn);
+    withNormals(1, rel, sp, sn);
+    host::IcpConfig ic;
+    ic.startDistance = 0.1;
+    ic.endDistance = endDistance;
+    const host::IcpTarget full(tp, tn);
+    const auto r = host::icpPointToPlane(ic, full, sp, sn, glm::dmat4(1.0));
+    std::printf("  full-resolution ICP to %.3f m: rms %.2f mm, overlap %.1f %%, %d iterations, converged %d, "
+                "turned %.4f deg, moved %.2f mm\n",
+                ic.endDistance, 1000 * r.rms, 100 * r.overlap, r.iterations, int(r.converged),
+                angleDeg(glm::dmat3(r.transform)), 1000 * glm::length(glm::dvec3(r.transform[3])));
+    rel = r.transform * rel;
+}
+
+/// BENCH_ROOM_SCALE: is scan 2 scaled against scan 1 (a range bias or a scale in one scanner's calibration)? Scan 2
+/// scaled about its file origin by 0.990–1.010, registered again from `rel` (point-to-plane ICP on the 5 cm samples),
+/// then the full-resolution residual on the overlap. Returns the exit code.
+int scaleSweep(const std::vector<host::PointCloud>& clouds, const glm::dmat4& rel) {
+    auto world = [&](size_t k, const glm::dmat4& m) { return worldPoints(clouds, k, m); };
+    host::Context sctx;
+    auto s0 = host::sampleScan(sctx, host::SampleConfig{}, clouds[0]);
+    if (!s0) return std::fprintf(stderr, "%s\n", s0.error().message.c_str()), 1;
+    std::vector<glm::dvec3> t0pts;
+    for (const auto& p : s0->points) t0pts.push_back(p + s0->origin);
+    const host::IcpTarget sampleTarget(t0pts, s0->normals);
+    const auto full0 = world(0, glm::dmat4(1.0));
+    const host::IcpTarget fullTarget(full0, std::vector<glm::vec3>(full0.size()));
+    for (int k = -10; k <= 10; ++k) {
+        const double scale = 1 + 0.001 * k;
+        host::PointCloud c = clouds[1];
+        for (auto& p : c.positions) p = glm::vec3(glm::dvec3(p) * scale + c.origin * (scale - 1));
+        auto s1 = host::sampleScan(sctx, host::SampleConfig{}, c);
+        if (!s1) return std::fprintf(stderr, "%s\n", s1.error().message.c_str()), 1;
+        std::vector<glm::dvec3> src;
+        for (const auto& p : s1->points) src.push_back(p + s1->origin);
+        host::IcpConfig ic;
+        ic.startDistance = 0.2;
+        const auto r = host::icpPointToPlane(ic, sampleTarget, src, s1->normals, rel);
+        std::vector<glm::dvec3> w;
+        for (const auto& p : c.positions) w.push_back(apply(r.transform, c.origin + glm::dvec3(p)));
+        const auto res = host::overlapResidual(host::ResidualConfig{}, fullTarget, w, false);
+        std::printf("  scale %.3f: sample rms %.2f mm, overlap %.1f %%; full resolution rms %.2f mm (%.1f %%), "
+                    "walls %.2f mm (%zu)\n",
+                    scale, 1000 * r.rms, 100 * r.overlap, 1000 * res.rms, 100 * res.inlierFraction, 1000 * res.wallRms,
+                    res.wallPoints);
+    }
+    return 0;
+}
+
+/// BENCH_ROOM_POSE: a pose file of scan 2 into scan 1's frame (as bench_register_pcl writes them) into `rel`; false
+/// with a message when it cannot be read.
+bool readPose(const char* file, glm::dmat4& rel) {
+    FILE* f = std::fopen(file, "r");
+    if (!f) return std::fprintf(stderr, "%s: cannot read\n", file), false;
+    char line[512];
+    int r = 0;
+    while (r < 4 && std::fgets(line, sizeof line, f)) {
+        if (line[0] == '#') continue;
+        double v[4];
+        if (std::sscanf(line, "%lf %lf %lf %lf", &v[0], &v[1], &v[2], &v[3]) != 4) break;
+        for (int c = 0; c < 4; ++c) rel[c][r] = v[c];
+        ++r;
+    }
+    std::fclose(f);
+    if (r < 4) return std::fprintf(stderr, "%s: not a 4x4 pose\n", file), false;
+    return true;
 }
 
 int pclRoom() {
@@ -195,101 +341,13 @@ int pclRoom() {
         std::fclose(f);
     }
     if (const char* file = std::getenv("BENCH_ROOM_POSE")) {
-        FILE* f = std::fopen(file, "r");
-        if (!f) return std::fprintf(stderr, "%s: cannot read\n", file), 1;
-        char line[512];
-        int r = 0;
-        while (r < 4 && std::fgets(line, sizeof line, f)) {
-            if (line[0] == '#') continue;
-            double v[4];
-            if (std::sscanf(line, "%lf %lf %lf %lf", &v[0], &v[1], &v[2], &v[3]) != 4) break;
-            for (int c = 0; c < 4; ++c) rel[c][r] = v[c];
-            ++r;
-        }
-        std::fclose(f);
-        if (r < 4) return std::fprintf(stderr, "%s: not a 4x4 pose\n", file), 1;
+        if (!readPose(file, rel)) return 1;
         std::printf("  scored pose: %s\n", file);
     }
-    auto world = [&](size_t k, const glm::dmat4& m) {
-        std::vector<glm::dvec3> out;
-        for (const auto& p : clouds[k].positions) out.push_back(apply(m, clouds[k].origin + glm::dvec3(p)));
-        return out;
-    };
-    if (const char* fullEnd = std::getenv("BENCH_ROOM_FULL")) {
-        // Experiment: a point-to-plane ICP on the full-resolution points (normals by PCA within 8 cm, facing the
-        // scanner at each file's origin) from the pose above; BENCH_ROOM_FULL is its final match distance (metres).
-        auto withNormals = [&](size_t k, const glm::dmat4& m, std::vector<glm::dvec3>& pts,
-                               std::vector<glm::vec3>& ns) {
-            const auto all = world(k, m);
-            const host::IcpTarget tree(all, std::vector<glm::vec3>(all.size()));
-            const glm::dvec3 eye = apply(m, glm::dvec3(0.0));
-            std::vector<uint32_t> nb;
-            for (const auto& p : all) {
-                nb.clear();
-                tree.within(p, 0.08, nb);
-                if (nb.size() < 8) continue;
-                glm::dvec3 c(0.0);
-                for (auto j : nb) c += tree.points()[j];
-                c /= double(nb.size());
-                std::array<double, 9> cov{};
-                for (auto j : nb) {
-                    const glm::dvec3 d = tree.points()[j] - c;
-                    for (int r = 0; r < 3; ++r)
-                        for (int q = 0; q < 3; ++q) cov[size_t(3 * r + q)] += d[r] * d[q];
-                }
-                glm::dvec3 n = host::reg::smallestEigenvector(cov);
-                if (glm::dot(n, eye - p) < 0) n = -n;
-                pts.push_back(p);
-                ns.push_back(glm::vec3(n));
-            }
-        };
-        std::vector<glm::dvec3> tp, sp;
-        std::vector<glm::vec3> tn, sn;
-        withNormals(0, glm::dmat4(1.0), tp, tn);
-        withNormals(1, rel, sp, sn);
-        host::IcpConfig ic;
-        ic.startDistance = 0.1;
-        ic.endDistance = std::atof(fullEnd);
-        const host::IcpTarget full(tp, tn);
-        const auto r = host::icpPointToPlane(ic, full, sp, sn, glm::dmat4(1.0));
-        std::printf("  full-resolution ICP to %.3f m: rms %.2f mm, overlap %.1f %%, %d iterations, converged %d, "
-                    "turned %.4f deg, moved %.2f mm\n",
-                    ic.endDistance, 1000 * r.rms, 100 * r.overlap, r.iterations, int(r.converged),
-                    angleDeg(glm::dmat3(r.transform)), 1000 * glm::length(glm::dvec3(r.transform[3])));
-        rel = r.transform * rel;
-    }
-    if (std::getenv("BENCH_ROOM_SCALE")) {
-        // Experiment: is scan 2 scaled against scan 1 (a range bias or a scale in one scanner's calibration)? Scan 2
-        // scaled about its file origin by s, registered again from the pose above (point-to-plane ICP on the 5 cm
-        // samples), then the full-resolution residual on the overlap.
-        host::Context sctx;
-        auto s0 = host::sampleScan(sctx, host::SampleConfig{}, clouds[0]);
-        if (!s0) return std::fprintf(stderr, "%s\n", s0.error().message.c_str()), 1;
-        std::vector<glm::dvec3> t0pts;
-        for (const auto& p : s0->points) t0pts.push_back(p + s0->origin);
-        const host::IcpTarget sampleTarget(t0pts, s0->normals);
-        const auto full0 = world(0, glm::dmat4(1.0));
-        const host::IcpTarget fullTarget(full0, std::vector<glm::vec3>(full0.size()));
-        for (int k = -10; k <= 10; ++k) {
-            const double scale = 1 + 0.001 * k;
-            host::PointCloud c = clouds[1];
-            for (auto& p : c.positions) p = glm::vec3(glm::dvec3(p) * scale + c.origin * (scale - 1));
-            auto s1 = host::sampleScan(sctx, host::SampleConfig{}, c);
-            if (!s1) return std::fprintf(stderr, "%s\n", s1.error().message.c_str()), 1;
-            std::vector<glm::dvec3> src;
-            for (const auto& p : s1->points) src.push_back(p + s1->origin);
-            host::IcpConfig ic;
-            ic.startDistance = 0.2;
-            const auto r = host::icpPointToPlane(ic, sampleTarget, src, s1->normals, rel);
-            std::vector<glm::dvec3> w;
-            for (const auto& p : c.positions) w.push_back(apply(r.transform, c.origin + glm::dvec3(p)));
-            const auto res = host::overlapResidual(host::ResidualConfig{}, fullTarget, w, false);
-            std::printf("  scale %.3f: sample rms %.2f mm, overlap %.1f %%; full resolution rms %.2f mm (%.1f %%), "
-                        "walls %.2f mm (%zu)\n",
-                        scale, 1000 * r.rms, 100 * r.overlap, 1000 * res.rms, 100 * res.inlierFraction,
-                        1000 * res.wallRms, res.wallPoints);
-        }
-    }
+    auto world = [&](size_t k, const glm::dmat4& m) { return worldPoints(clouds, k, m); };
+    if (const char* fullEnd = std::getenv("BENCH_ROOM_FULL")) fullResolutionIcp(clouds, std::atof(fullEnd), rel);
+    if (std::getenv("BENCH_ROOM_SCALE"))
+        if (int rc = scaleSweep(clouds, rel); rc) return rc;
     const auto w0 = world(0, glm::dmat4(1.0)), w1 = world(1, rel);
     const host::IcpTarget t0tree(w0, std::vector<glm::vec3>(w0.size())), t1tree(w1, std::vector<glm::vec3>(w1.size()));
     const glm::dmat4 d = glm::inverse(glm::inverse(reg->scans[0].pose) * reg->scans[1].pose) * rel;

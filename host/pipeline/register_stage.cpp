@@ -80,6 +80,14 @@ nlohmann::json registrationJson(const Registration& reg, const nlohmann::json& t
         // Full resolution, on the overlap with the other scans (the rms_m above is the voxel samples' ICP's).
         j["residual_full_resolution"] = s.registered ? residualJson(s.residual) : nlohmann::json(nullptr);
         j["noise_floor"] = s.registered ? residualJson(s.noise) : nlohmann::json(nullptr);
+        // The free-space check: its samples in the other stations' free space and theirs in its own, over those judged.
+        j["free_space"] = {{"conflict_fraction", s.freeSpace.conflict},
+                           {"conflicts", s.freeSpace.conflicts},
+                           {"agreeing", s.freeSpace.agreeing},
+                           {"refused", s.freeSpace.refused},
+                           {"most_with", s.freeSpace.worstOther >= 0
+                                             ? nlohmann::json(reg.scans[size_t(s.freeSpace.worstOther)].source)
+                                             : nlohmann::json(nullptr)}};
         list.push_back(j);
     }
     nlohmann::json out{{"reference", reg.scans.empty() ? "" : reg.scans[0].source},

@@ -142,12 +142,15 @@ IcpResult icpPointToPlane(const IcpConfig& cfg, const std::vector<PosedTarget>& 
                 bool paired = false;
                 for (size_t k = 0; k < targets.size(); ++k) {
                     const IcpTarget& target = *targets[k].target;
-                    const int64_t j = target.nearest(reg::apply(inverse[k], q), d);
+                    const int64_t j = target.nearest(reg::apply(inverse[k], q), d + cfg.planeReach);
                     if (j < 0) continue;
                     const glm::dvec3 nt = glm::dmat3(targets[k].pose) * glm::dvec3(target.normals()[size_t(j)]);
                     // Oriented normals: the two faces of a wall, seen from its two rooms, never pair.
                     if (glm::dot(rot * glm::dvec3(sourceNormals[i]), nt) < cosMax) continue;
-                    const double r = glm::dot(q - reg::apply(targets[k].pose, target.points()[size_t(j)]), nt);
+                    const glm::dvec3 off = q - reg::apply(targets[k].pose, target.points()[size_t(j)]);
+                    const double r = glm::dot(off, nt);
+                    // Beyond the match distance (within planeReach more) only on the target's plane.
+                    if (glm::dot(off, off) > d * d && std::fabs(r) > d / 2) continue;
                     s.r2 += r * r;
                     ++s.pairs;
                     if (!paired) {

@@ -505,11 +505,14 @@ double jointShiftStep(const RegisterConfig& cfg, std::vector<Working>& work, con
             const glm::dmat3 rotB(work[live[b]].current);
             for (size_t i = 0; i < w.sample.points.size(); i += stride) {
                 const glm::dvec3 q = reg::apply(w.current, w.sample.points[i]);
-                const int64_t j = tree[live[b]]->nearest(reg::apply(inverse[b], q), distance);
+                const int64_t j = tree[live[b]]->nearest(reg::apply(inverse[b], q), distance + cfg.icp.planeReach);
                 if (j < 0) continue;
                 const glm::dvec3 n = rotB * glm::dvec3(tree[live[b]]->normals()[size_t(j)]);
                 if (glm::dot(rot * glm::dvec3(w.sample.normals[i]), n) < cosMax) continue;
-                const double r = glm::dot(q - reg::apply(work[live[b]].current, tree[live[b]]->points()[size_t(j)]), n);
+                const glm::dvec3 off = q - reg::apply(work[live[b]].current, tree[live[b]]->points()[size_t(j)]);
+                const double r = glm::dot(off, n);
+                // Beyond the match distance (within planeReach more) only on the other scan's plane (IcpConfig).
+                if (glm::dot(off, off) > distance * distance && std::fabs(r) > distance / 2) continue;
                 const double wt = std::fabs(r) <= huber ? 1.0 : huber / std::fabs(r);
                 ++pairs[a];
                 // r(x) = n·(q + x_a − p − x_b): the Jacobian is +n on a's shift and −n on b's.
@@ -665,6 +668,34 @@ Status refineScans(Context& ctx, const RegisterConfig& cfg, std::vector<Working>
     return Ok{};
 }
 
+/// 3b. The registered scans checked against the stations' free space (checkFreeSpace); a scan refused there keeps the
+/// reason, naming the station that saw through it.
+std::vector<FreeSpaceVerdict> verifyFreeSpace(const RegisterConfig& cfg, std::vector<Working>& work,
+                                              std::vector<std::string>& reasons) {
+    std::vector<FreeSpaceScan> in(work.size());
+    for (size_t i = 0; i < work.size(); ++i) {
+        in[i].active = work[i].registered;
+        if (!in[i].active) continue;
+        in[i].points = transformed(work[i].sample.points, work[i].current);
+        in[i].hasScanner = work[i].sample.stations.size() == 1;
+        if (in[i].hasScanner) in[i].scanner = reg::apply(work[i].current, work[i].sample.stations[0]);
+    }
+    auto out = checkFreeSpace(cfg.freeSpace, in);
+    for (size_t i = 0; i < work.size(); ++i) {
+        if (!out[i].refused) continue;
+        work[i].registered = false;
+        char buf[320];
+        std::snprintf(buf, sizeof buf,
+                      "posed where the other stations saw empty space: %zu samples conflict (its own in their free "
+                      "space, theirs in its), %.1f %% of the %zu judged, above the %.1f %% allowed; most with %s (a "
+                      "room laid on the one beside it, or a storey off, does this)",
+                      out[i].conflicts, 100 * out[i].conflict, out[i].conflicts + out[i].agreeing,
+                      100 * cfg.freeSpace.maxConflict, work[size_t(out[i].worstOther)].sample.source.c_str());
+        reasons[i] = buf;
+    }
+    return out;
+}
+
 /// 4. Every registered scan's full-resolution points against the other registered scans' (in the common frame,
 /// relative to the reference's origin), and against themselves (the noise floor).
 void measureResiduals(const RegisterConfig& cfg, const std::vector<PointCloud>& scans, const std::vector<Working>& work,
@@ -761,20 +792,31 @@ Status checkRegisterConfig(const RegisterConfig& cfg) {
     if (!(cfg.residual.inlierThreshold > 0)) return bad("residual inlier threshold must be > 0 m");
     if (cfg.residual.maxQueries < 1) return bad("residual maxQueries must be >= 1");
     if (cfg.residualTargetPoints < 1000) return bad("residualTargetPoints must be >= 1000");
+    if (!(cfg.freeSpace.binDeg >= 0.1 && cfg.freeSpace.binDeg <= 10))
+        return bad("free-space bin must be in [0.1, 10] deg");
+    if (!(cfg.freeSpace.margin > 0)) return bad("free-space margin must be > 0 m");
+    if (!(cfg.freeSpace.maxConflict >= 0 && cfg.freeSpace.maxConflict < 1))
+        return bad("free-space maxConflict must be in [0, 1)");
+    if (!(cfg.icp.planeReach >= 0)) return bad("ICP planeReach must be >= 0 m");
     return Ok{};
 }
 
-Result<Registration> registerScans(Context& ctx, const RegisterConfig& cfg, const std::vector<PointCloud>& scans) {
+Result<Registration> registerScans(Context& ctx, const RegisterConfig& asked, const std::vector<PointCloud>& scans) {
     ScopedTimer timer(ctx, "register");
-    WS_TRY(checkRegisterConfig(cfg));
+    WS_TRY(checkRegisterConfig(asked));
     if (scans.size() < 2)
         return Error::badInput("registration needs at least two scans, got " + std::to_string(scans.size()));
     PhaseClock clock;
 
     // 1. Every scan's samples and levelling.
-    auto prepared = prepareScans(ctx, cfg, scans, clock);
+    auto prepared = prepareScans(ctx, asked, scans, clock);
     if (!prepared) return prepared.error();
     std::vector<Working> work = std::move(*prepared);
+    // The pairs reach as far beyond the match distance as the sparsest scan's samples lie beyond the voxel.
+    RegisterConfig cfg = asked;
+    if (cfg.reachFromSpacing)
+        for (const auto& w : work)
+            cfg.icp.planeReach = std::max(cfg.icp.planeReach, w.sample.spacing - cfg.sample.voxelSize);
 
     // 2. The map grows scan by scan: passes over the pending scans while a pass adds one.
     std::vector<std::string> reasons(scans.size());
@@ -820,6 +862,19 @@ Result<Registration> registerScans(Context& ctx, const RegisterConfig& cfg, cons
     // 3. Every registered scan refined against all the others, from where it lies (the reference stays put).
     WS_TRY(refineScans(ctx, cfg, work, tries, reasons, clock));
 
+    // 3b. No pose that another station saw through.
+    std::vector<FreeSpaceVerdict> freeSpace(scans.size());
+    if (cfg.checkFreeSpace) {
+        freeSpace = verifyFreeSpace(cfg, work, reasons);
+        // The scans left refined and checked once more without the refused ones: an overlap that lay on a refused
+        // scan holds nothing.
+        if (std::any_of(freeSpace.begin(), freeSpace.end(), [](const FreeSpaceVerdict& v) { return v.refused; })) {
+            RegisterConfig once = cfg;
+            once.refineSweeps = 1;
+            WS_TRY(refineScans(ctx, once, work, tries, reasons, clock));
+        }
+    }
+
     // 4. The full-resolution residuals on the overlaps, and each scan's noise floor.
     double t4 = nowSeconds();
     std::vector<OverlapResidual> residual(scans.size()), noise(scans.size());
@@ -834,9 +889,10 @@ Result<Registration> registerScans(Context& ctx, const RegisterConfig& cfg, cons
         p.registered = work[i].registered;
         p.reason = p.registered ? std::string() : reasons[i];
         if (!p.registered && p.reason.empty()) p.reason = "not registered";
-        if (p.registered)
-            p.pose = reg::rigid(glm::dmat3(1.0), work[0].sample.origin) * work[i].current *
-                     reg::rigid(glm::dmat3(1.0), -work[i].sample.origin);
+        if (work[i].level)
+            p.heldPose = reg::rigid(glm::dmat3(1.0), work[0].sample.origin) * work[i].current *
+                         reg::rigid(glm::dmat3(1.0), -work[i].sample.origin);
+        if (p.registered) p.pose = p.heldPose;
         p.overlap = tries[i].icp.overlap;
         p.wallOverlap = tries[i].icp.wallOverlap;
         p.constraint = tries[i].icp.constraint;
@@ -848,6 +904,7 @@ Result<Registration> registerScans(Context& ctx, const RegisterConfig& cfg, cons
         p.samples = work[i].sample.points.size();
         p.residual = residual[i];
         p.noise = noise[i];
+        p.freeSpace = freeSpace[i];
         out.scans.push_back(std::move(p));
     }
     ctx.addTiming("register: sample", clock.sample);

@@ -55,6 +55,11 @@ struct ScanSample {
     std::vector<glm::vec3> normals;   ///< unit, one per point, toward the scanner (or the free side)
     glm::dvec3 centroid{0.0};         ///< mean of `points`
     std::vector<glm::dvec3> stations; ///< scanner positions, relative to `origin` (may be empty)
+    /// The samples' spacing (metres): the 90th percentile of the distance from a sample to its nearest other sample.
+    /// About the voxel where the scan is denser than the voxel; larger where it is sparser (the points far apart at
+    /// range, where the overlap with other scans mostly lies), and there a sample's nearest neighbour in another scan
+    /// lies that far off on the same surface.
+    double spacing = 0;
 };
 
 /// Stage "sample" (timed by registerScans). Errors: BadInput naming the scan when it is empty or has fewer than
@@ -132,6 +137,11 @@ struct IcpConfig {
     bool lockYaw = false;
     /// No plan (x, y) translation: with lockYaw, heights only.
     bool lockPlan = false;
+    /// Metres, ≥ 0: a pair farther apart than the match distance, by at most this much more, still pairs when the
+    /// source sample lies within half the match distance of the target's plane. A sparse scan's nearest sample on
+    /// the same wall lies up to its spacing away (ScanSample::spacing; 10–15 cm on the office's far walls at 20,000
+    /// points per station), so at a match distance of 5 cm most of its overlap would go unpaired. 0: off.
+    double planeReach = 0;
 };
 
 /// The points and normals an ICP matches against, in a k-d tree for nearest-neighbour queries (exact, at any match
@@ -228,6 +238,42 @@ struct OverlapResidual {
 OverlapResidual overlapResidual(const ResidualConfig& cfg, const IcpTarget& target,
                                 const std::vector<glm::dvec3>& queries, bool leaveOneOut);
 
+// ── free space ───────────────────────────────────────────────────────────────────────────────────────────────────
+struct FreeSpaceConfig {
+    /// Angular bin of each station's range image (degrees), [0.1, 10].
+    double binDeg = 1.0;
+    /// A sample this much nearer (metres) to another station's scanner than every return around its direction lies
+    /// in the space that station saw empty, > 0. Larger than the samples' error (a voxel) and a wall's thickness is
+    /// not needed: what it catches is a room laid 2 m off, a storey off, across a corridor.
+    double margin = 0.2;
+    /// A scan whose samples and the other stations' conflict on more than this fraction of those judged (the
+    /// conflicts and the samples on the other's returns) is refused, [0, 1),
+    double maxConflict = 0.05;
+    /// when at least this many conflict.
+    size_t minConflicts = 50;
+};
+
+/// One scan for the check: its samples in the common frame and, when known, its scanner's position there.
+struct FreeSpaceScan {
+    std::vector<glm::dvec3> points;
+    glm::dvec3 scanner{0.0};
+    bool hasScanner = false; ///< without one it sees nothing (only its samples are judged by the others' views)
+    bool active = true;      ///< false: not posed, left out
+};
+
+struct FreeSpaceVerdict {
+    bool refused = false;
+    double conflict = 0;  ///< conflicts / (conflicts + agreeing), with the scans still trusted when it was judged
+    size_t conflicts = 0; ///< its samples in the others' free space, and theirs in its own
+    size_t agreeing = 0;  ///< samples of either on the other's returns
+    int worstOther = -1;  ///< the scan it conflicts with most, -1 when none
+};
+
+/// Every active scan's samples judged by every other station's range image, and the other way round; the scan that
+/// conflicts most (beyond cfg.maxConflict and cfg.minConflicts) is refused, then the others judged again without it,
+/// until none is beyond (freespace.cpp).
+std::vector<FreeSpaceVerdict> checkFreeSpace(const FreeSpaceConfig& cfg, const std::vector<FreeSpaceScan>& scans);
+
 // ── pose graph ───────────────────────────────────────────────────────────────────────────────────────────────────
 struct PoseGraphConfig {
     /// Two poses of a station agree (a loop closes) when they put its pivot at most this far apart (metres) and
@@ -323,14 +369,25 @@ struct RegisterConfig {
     double placementYawDeg = 10;
     /// Points of the other scans the residual measures against at most (an even subsample beyond), ≥ 1000.
     size_t residualTargetPoints = 2000000;
+    /// The posed scans' check against the stations' free space (checkFreeSpace): a scan placed where another station
+    /// saw through it is refused, and says which.
+    bool checkFreeSpace = true;
+    FreeSpaceConfig freeSpace;
+    /// The ICP's planeReach raised to the sparsest scan's spacing beyond the voxel (ScanSample::spacing − voxel), so
+    /// the match distances and the overlap hold at the scans' own density.
+    bool reachFromSpacing = true;
 };
 
 /// One scan's outcome.
 struct ScanPose {
     std::string source;
     bool registered = false;
-    std::string reason;     ///< why it did not register (empty when it did)
-    glm::dmat4 pose{1.0};   ///< file coordinates → common frame (world metres); identity when not registered
+    std::string reason;   ///< why it did not register (empty when it did)
+    glm::dmat4 pose{1.0}; ///< file coordinates → common frame (world metres); identity when not registered
+    /// Where the registration had the scan when it was refused (file coordinates → common frame), for diagnosis
+    /// (tools/bench_register measures how far off the refused ones were); never a pose to apply. Identity when the
+    /// scan never had one (no floor); equal to `pose` when registered.
+    glm::dmat4 heldPose{1.0};
     double overlap = 0;     ///< with the other scans, [0, 1]
     double wallOverlap = 0; ///< of its wall samples with the other scans, [0, 1]
     double constraint = 0;  ///< how well its pairs pin the translation (IcpResult::constraint)
@@ -345,6 +402,8 @@ struct ScanPose {
     OverlapResidual residual;
     /// The same measurement of the scan against itself, each point left out of its own plane: its noise floor.
     OverlapResidual noise;
+    /// The free-space check (RegisterConfig::checkFreeSpace): its conflicts with the other posed scans.
+    FreeSpaceVerdict freeSpace;
 };
 
 struct Registration {

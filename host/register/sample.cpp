@@ -6,9 +6,41 @@
 #include "core/context.h"
 #include "model/model_build.h"
 
+#include <algorithm>
 #include <cmath>
 
 namespace host {
+
+namespace {
+
+/// The 90th percentile of the distance from a sample to its nearest other sample (an even subset of at most 4000
+/// asked), searched up to 20 voxels; at least the voxel. Not the median: most samples lie on the near walls, where the
+/// scan is dense, and the overlap with other scans lies on the far ones, seen through doors, where it is sparse.
+double sampleSpacing(const std::vector<glm::dvec3>& pts, double voxel) {
+    const IcpTarget tree(pts, std::vector<glm::vec3>(pts.size()));
+    const size_t stride = std::max<size_t>(1, pts.size() / 4000);
+    std::vector<double> d;
+    std::vector<uint32_t> near;
+    for (size_t i = 0; i < pts.size(); i += stride) {
+        double best = 20 * voxel;
+        for (double r = 1.5 * voxel; r <= 20 * voxel && best >= 20 * voxel; r *= 2) {
+            near.clear();
+            tree.within(pts[i], r, near);
+            for (uint32_t j : near) {
+                const double e = glm::length(tree.points()[j] - pts[i]);
+                if (e > 1e-9) best = std::min(best, e);
+            }
+            if (best > r) best = 20 * voxel; // the nearest may lie beyond r: widen
+        }
+        d.push_back(best);
+    }
+    if (d.empty()) return voxel;
+    const size_t k = d.size() * 9 / 10;
+    std::nth_element(d.begin(), d.begin() + long(k), d.end());
+    return std::max(voxel, d[k]);
+}
+
+} // namespace
 
 Result<ScanSample> sampleScan(Context& ctx, const SampleConfig& cfg, const PointCloud& cloud) {
     const std::string name = cloud.source.empty() ? std::string("a scan") : cloud.source;
@@ -47,6 +79,7 @@ Result<ScanSample> sampleScan(Context& ctx, const SampleConfig& cfg, const Point
                                std::to_string(cfg.voxelSize) + " m with a surface normal, fewer than the " +
                                std::to_string(cfg.minSamples) + " a registration needs");
     s.centroid = sum / double(s.points.size());
+    s.spacing = sampleSpacing(s.points, cfg.voxelSize);
     for (const auto& o : cloud.scannerOrigins) s.stations.push_back(o - cloud.origin);
     return s;
 }

@@ -7,4 +7,5 @@ target_sources(walkscan_host PRIVATE
     register/register.cpp
     register/residual.cpp
     register/posegraph.cpp
+    register/freespace.cpp
 )

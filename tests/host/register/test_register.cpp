@@ -252,15 +252,11 @@ PerturbedStations perturbedOffice(size_t points) {
     return out;
 }
 
-} // namespace
-
-// The acceptance: stations whose poses are off by up to 10° of yaw, 2° of tilt and 1 m are recovered within
-// 1 cm and 0.1° (relative to each other: the common frame is the one the approximate poses agree on). Growing the map
-// from the reference, station 2 landed 2.000 m off (the office repeats every 2 m) and the stations after it followed;
-// the stations refined together from their placements land where the truth is. The closed store (station 10, no door)
-// overlaps no other station: it must be refused, not posed.
-TEST(Register, ApproximatePosesOfTheOfficeAreRecovered) {
-    const auto office = perturbedOffice(1200000);
+/// The office's perturbed stations at `points` registered with approximate poses: every station posed lies within 1 cm
+/// and 0.1° of the truth (up to the one motion of the whole set), the closed store is not posed where it is wrong, and
+/// at least `minPosed` are posed. Every refused one says why.
+void expectOfficeRecovered(size_t points, size_t minPosed) {
+    const auto office = perturbedOffice(points);
     host::RegisterConfig cfg;
     cfg.approximatePoses = true;
     host::Context ctx;
@@ -288,18 +284,85 @@ TEST(Register, ApproximatePosesOfTheOfficeAreRecovered) {
     size_t registered = 0;
     for (size_t s = 0; s < reg->scans.size(); ++s) {
         const auto& p = reg->scans[s];
-        if (s == 10) {
-            EXPECT_FALSE(p.registered) << "the closed store overlaps no other station";
+        if (!p.registered) {
+            EXPECT_FALSE(p.reason.empty()) << p.source;
             continue;
         }
-        if (!p.registered) continue;
         ++registered;
         const glm::dmat4 e = frame * p.pose * glm::inverse(office.truth[s]);
         const glm::dvec3 scanner = office.scanners[s];
         EXPECT_LT(host::reg::rotationAngleDeg(glm::dmat3(e)), 0.1) << p.source;
         EXPECT_LT(glm::length(host::reg::apply(e, scanner) - scanner), 0.01) << p.source;
     }
-    // Every station that sees another through a door or an opening (all but the store; room B's station sees the
-    // others on 9 % of its samples, under the 10 % the acceptance asks, and may be refused).
-    EXPECT_GE(registered, 13u) << reg->failures();
+    EXPECT_GE(registered, minPosed) << reg->failures();
+}
+
+} // namespace
+
+// The acceptance: stations whose poses are off by up to 10° of yaw, 2° of tilt and 1 m are recovered within
+// 1 cm and 0.1° (relative to each other: the common frame is the one the approximate poses agree on). Growing the map
+// from the reference, station 2 landed 2.000 m off (the office repeats every 2 m) and the stations after it followed;
+// the stations refined together from their placements land where the truth is. Every station that sees another
+// through a door or an opening is posed (13 of 15: the closed store sees none, room B's station sees the others on
+// 9 % of its samples).
+TEST(Register, ApproximatePosesOfTheOfficeAreRecovered) {
+    expectOfficeRecovered(1200000, 13);
+}
+
+// At half that density (40,000 points per station) the agreement lays the mezzanine's station a storey off, where
+// its walls fit the rooms below: without the free-space check it is posed 3 m off, unflagged; with it, it is refused
+// because the stations below saw through it, and every station posed is right.
+TEST(Register, ApproximatePosesAtLowDensityAreRightOrRefused) {
+    expectOfficeRecovered(600000, 10);
+}
+
+// The free-space check on the office's stations at 300,000 points (20,000 per station), each at its true pose: none
+// conflicts. One of them laid 2 m off (the office's repeat) stands where the other stations saw empty space: it is
+// refused, and the station that saw through it is named; the others stay trusted. Without the check such a pose
+// passes whenever its walls fit the neighbouring room.
+TEST(Register, FreeSpaceRefusesAStationLaidOnTheRoomBeside) {
+    host::Context ctx;
+    auto scene = scenes::loadPreset(ctx, "office-small");
+    ASSERT_TRUE(scene.ok()) << scene.error().message;
+    scenes::ScanConfig sc;
+    sc.targetPoints = 300000;
+    auto scan = scenes::scanScene(ctx, sc, *scene);
+    ASSERT_TRUE(scan.ok()) << scan.error().message;
+    std::vector<host::FreeSpaceScan> truth;
+    for (size_t s = 0; s < scan->stations.size(); ++s) {
+        host::PointCloud c;
+        c.source = "station_" + std::to_string(s);
+        c.origin = scan->cloud.origin;
+        c.scannerOrigins = {scan->cloud.origin + scan->stations[s].position};
+        for (size_t i = scan->stationBegin[s]; i < scan->stationBegin[s + 1]; ++i)
+            c.positions.push_back(scan->cloud.positions[i]);
+        auto sample = host::sampleScan(ctx, {}, c);
+        ASSERT_TRUE(sample.ok()) << sample.error().message;
+        host::FreeSpaceScan f;
+        for (const auto& p : sample->points) f.points.push_back(p + sample->origin);
+        f.scanner = c.scannerOrigins[0];
+        f.hasScanner = true;
+        truth.push_back(std::move(f));
+    }
+    const host::FreeSpaceConfig cfg;
+    const auto right = host::checkFreeSpace(cfg, truth);
+    for (size_t s = 0; s < right.size(); ++s) {
+        EXPECT_FALSE(right[s].refused) << s << ": " << right[s].conflicts << " conflicts, " << right[s].conflict;
+        EXPECT_LT(right[s].conflict, cfg.maxConflict) << s;
+    }
+    for (const glm::dvec3 off : {glm::dvec3(2, 0, 0), glm::dvec3(-2, 0, 0), glm::dvec3(0, 2, 0)}) {
+        for (size_t wrong : {size_t(2), size_t(9)}) {
+            auto moved = truth;
+            for (auto& p : moved[wrong].points) p += off;
+            moved[wrong].scanner += off;
+            const auto v = host::checkFreeSpace(cfg, moved);
+            EXPECT_TRUE(v[wrong].refused) << "station " << wrong << " moved by " << off.x << ", " << off.y << ", "
+                                          << off.z << ": conflict " << v[wrong].conflict;
+            EXPECT_GE(v[wrong].worstOther, 0);
+            for (size_t s = 0; s < v.size(); ++s)
+                if (s != wrong) {
+                    EXPECT_FALSE(v[s].refused) << s << " is right; " << wrong << " is the wrong one";
+                }
+        }
+    }
 }
