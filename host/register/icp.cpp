@@ -20,6 +20,7 @@ constexpr double DEG = M_PI / 180.0;
 constexpr size_t BLOCK = 2048;      ///< source samples per parallel block (blocks are summed in order: deterministic)
 constexpr double SHRINK = 0.7;      ///< the match distance shrinks by this factor per step down to endDistance
 constexpr size_t MIN_PAIRS = 6;     ///< fewer pairs fix no pose
+constexpr size_t SETTLE = 5;        ///< steps at the end distance over which a pose that goes nowhere has settled
 constexpr float WALL_MAX_NZ = 0.3f; ///< a source sample with |n.z| below this is on a wall (IcpResult::wallOverlap)
 
 struct Sums {
@@ -131,7 +132,7 @@ IcpResult icpPointToPlane(const IcpConfig& cfg, const std::vector<PosedTarget>& 
 
     // One pass over the pairs at distance d: the normal equations about `centre` (target frame), or only the residual
     // statistics when `centre` is null.
-    auto accumulate = [&](double d, const glm::dvec3* centre) {
+    auto accumulate = [&](double d, const glm::dvec3* centre, double reach) {
         std::vector<Sums> parts(blocks);
         const glm::dmat3 rot(out.transform);
         const double huber = d / 4;
@@ -142,7 +143,7 @@ IcpResult icpPointToPlane(const IcpConfig& cfg, const std::vector<PosedTarget>& 
                 bool paired = false;
                 for (size_t k = 0; k < targets.size(); ++k) {
                     const IcpTarget& target = *targets[k].target;
-                    const int64_t j = target.nearest(reg::apply(inverse[k], q), d + cfg.planeReach);
+                    const int64_t j = target.nearest(reg::apply(inverse[k], q), d + reach);
                     if (j < 0) continue;
                     const glm::dvec3 nt = glm::dmat3(targets[k].pose) * glm::dvec3(target.normals()[size_t(j)]);
                     // Oriented normals: the two faces of a wall, seen from its two rooms, never pair.
@@ -188,9 +189,10 @@ IcpResult icpPointToPlane(const IcpConfig& cfg, const std::vector<PosedTarget>& 
     glm::dvec3 centre(0.0);
     for (const auto& p : sourcePoints) centre += p;
     centre = reg::apply(out.transform, n ? centre / double(n) : centre);
+    std::vector<glm::dmat4> settled; // the poses after each step at the end distance
     for (int it = 0; it < cfg.maxIterations; ++it) {
         out.iterations = it + 1;
-        const Sums s = accumulate(dist, &centre);
+        const Sums s = accumulate(dist, &centre, 0.0);
         if (s.pairs < MIN_PAIRS) break;
         std::array<double, 6> x{};
         std::array<double, 36> a = s.a;
@@ -217,10 +219,26 @@ IcpResult icpPointToPlane(const IcpConfig& cfg, const std::vector<PosedTarget>& 
             out.converged = true;
             break;
         }
+        // Settled: at the end distance the pairs on its edge may come and go with each step (a sparse scan's samples
+        // lie about one match distance apart), so the steps need not shrink, but the pose no longer goes anywhere:
+        // over the last SETTLE steps it moved less than ten times the limits of one step.
+        if (dist <= cfg.endDistance) {
+            settled.push_back(out.transform);
+            if (settled.size() > SETTLE) {
+                const glm::dmat4 net = out.transform * glm::inverse(settled[settled.size() - 1 - SETTLE]);
+                if (glm::length(reg::apply(net, centre) - centre) < 10 * cfg.convergedTranslation &&
+                    reg::rotationAngleDeg(glm::dmat3(net)) < 10 * cfg.convergedRotationDeg) {
+                    out.converged = true;
+                    break;
+                }
+            }
+        }
         // Shrink when the step no longer moves much at this distance (a tenth of it), or every step once close.
         if (glm::length(t) < 0.1 * dist || glm::length(w) < 0.1 * DEG) dist = std::max(cfg.endDistance, dist * SHRINK);
     }
-    const Sums fin = accumulate(cfg.endDistance, &centre);
+    // The figures at the scans' own spacing (planeReach); the steps above without it, whose pairs on the far side of
+    // the match distance come and go with each step and would keep the ICP from settling.
+    const Sums fin = accumulate(cfg.endDistance, &centre, cfg.planeReach);
     // How well the pairs pin the translation: the smallest eigenvalue of Σ w n nᵀ per pair (1/3 for normals spread
     // evenly over three axes, 0 along a corridor whose walls all run one way).
     if (fin.pairs > 0) {

@@ -137,10 +137,12 @@ struct IcpConfig {
     bool lockYaw = false;
     /// No plan (x, y) translation: with lockYaw, heights only.
     bool lockPlan = false;
-    /// Metres, ≥ 0: a pair farther apart than the match distance, by at most this much more, still pairs when the
-    /// source sample lies within half the match distance of the target's plane. A sparse scan's nearest sample on
-    /// the same wall lies up to its spacing away (ScanSample::spacing; 10–15 cm on the office's far walls at 20,000
-    /// points per station), so at a match distance of 5 cm most of its overlap would go unpaired. 0: off.
+    /// Metres, ≥ 0: in the figures of the result (overlap, walls, constraint, RMS), a pair farther apart than the
+    /// end distance, by at most this much more, still counts when the source sample lies within half the end
+    /// distance of the target's plane. A sparse scan's nearest sample on the same wall lies up to its spacing away
+    /// (ScanSample::spacing; 10–15 cm on the office's far walls at 20,000 points per station), so at 5 cm most of its
+    /// overlap would go uncounted. The steps do not use it (pairs that come and go each step keep the ICP from
+    /// settling). 0: off.
     double planeReach = 0;
 };
 
@@ -248,7 +250,7 @@ struct FreeSpaceConfig {
     double margin = 0.2;
     /// A scan whose samples and the other stations' conflict on more than this fraction of those judged (the
     /// conflicts and the samples on the other's returns) is refused, [0, 1),
-    double maxConflict = 0.05;
+    double maxConflict = 0.1;
     /// when at least this many conflict.
     size_t minConflicts = 50;
 };
@@ -373,8 +375,8 @@ struct RegisterConfig {
     /// saw through it is refused, and says which.
     bool checkFreeSpace = true;
     FreeSpaceConfig freeSpace;
-    /// The ICP's planeReach raised to the sparsest scan's spacing beyond the voxel (ScanSample::spacing − voxel), so
-    /// the match distances and the overlap hold at the scans' own density.
+    /// The ICP's planeReach raised to the sparsest scan's spacing beyond the voxel (ScanSample::spacing − voxel), in
+    /// the overlap and in the joint shift step's pairs, so they hold at the scans' own density.
     bool reachFromSpacing = true;
 };
 

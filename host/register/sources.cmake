@@ -8,4 +8,5 @@ target_sources(walkscan_host PRIVATE
     register/residual.cpp
     register/posegraph.cpp
     register/freespace.cpp
+    register/config.cpp
 )

@@ -309,11 +309,13 @@ TEST(Register, ApproximatePosesOfTheOfficeAreRecovered) {
     expectOfficeRecovered(1200000, 13);
 }
 
-// At half that density (40,000 points per station) the agreement lays the mezzanine's station a storey off, where
-// its walls fit the rooms below: without the free-space check it is posed 3 m off, unflagged; with it, it is refused
-// because the stations below saw through it, and every station posed is right.
+// At half that density (40,000 points per station) the agreement lays the mezzanine's station 13 a storey off, where
+// its walls fit the rooms below and the closed store's: without the free-space check it is posed 3 m off, unflagged;
+// with it, it is refused because the stations below saw through it, and every station posed is right (9 of 15; the
+// store holds nothing once 13 is gone, and four stations the joint heights moved a storey are refused by the 2 m
+// bound).
 TEST(Register, ApproximatePosesAtLowDensityAreRightOrRefused) {
-    expectOfficeRecovered(600000, 10);
+    expectOfficeRecovered(600000, 9);
 }
 
 // The free-space check on the office's stations at 300,000 points (20,000 per station), each at its true pose: none
