@@ -15,8 +15,10 @@
 // Scans are added one at a time to a growing map: each pass tries every scan still pending against the map (coarse
 // candidates, each refined by ICP, the one with the largest overlap kept) and accepts it when its overlap reaches
 // RegisterConfig::minOverlap and its ICP converged; passes repeat while one adds a scan. Then every scan is refined
-// again against all the others (RegisterConfig::refineSweeps). A scan that never registers keeps no pose: its
-// ScanPose says why (overlap too small, ICP not converged, no floor), never a guess.
+// again against all the others (RegisterConfig::refineSweeps), and every posed scan is checked against the other
+// stations' free space (checkFreeSpace: a scan placed where another station saw through it is refused). A scan that
+// never registers keeps no pose: its ScanPose says why (overlap too small, ICP not converged, no floor, seen
+// through), never a guess.
 //
 // Units: metres and degrees in the configs; each stage converts to its own units once, at its top.
 
