@@ -32,8 +32,9 @@ ASAN_BUILD=$ROOT/build-asan
 JOBS=2
 # Tests that the sanitized build does not run (ctest -E regex), with why: see the header above.
 # Register.ApproximatePosesOfTheOfficeAreRecovered registers the office's 15 stations at 1.2 M points (58 s of CPU
-# in the release build). AuditOffice.* audit the model cli.demo builds (its fixture), which this build leaves out.
-ASAN_EXCLUDE='^(cli\.demo|DemoReport\.|AuditOffice\.|Register\.ApproximatePosesOfTheOfficeAreRecovered$)'
+# in the release build), Register.ApproximatePosesAtLowDensityAreRightOrRefused at 600 k (51 s). AuditOffice.* audit
+# the model cli.demo builds (its fixture), which this build leaves out.
+ASAN_EXCLUDE='^(cli\.demo|DemoReport\.|AuditOffice\.|Register\.ApproximatePoses(OfTheOfficeAreRecovered|AtLowDensityAreRightOrRefused)$)'
 declare -a TIMES=()
 
 stage() { echo; echo "==== ci: $*"; }
