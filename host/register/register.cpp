@@ -505,11 +505,14 @@ double jointShiftStep(const RegisterConfig& cfg, std::vector<Working>& work, con
             const glm::dmat3 rotB(work[live[b]].current);
             for (size_t i = 0; i < w.sample.points.size(); i += stride) {
                 const glm::dvec3 q = reg::apply(w.current, w.sample.points[i]);
-                const int64_t j = tree[live[b]]->nearest(reg::apply(inverse[b], q), distance);
+                const int64_t j = tree[live[b]]->nearest(reg::apply(inverse[b], q), distance + cfg.icp.planeReach);
                 if (j < 0) continue;
                 const glm::dvec3 n = rotB * glm::dvec3(tree[live[b]]->normals()[size_t(j)]);
                 if (glm::dot(rot * glm::dvec3(w.sample.normals[i]), n) < cosMax) continue;
-                const double r = glm::dot(q - reg::apply(work[live[b]].current, tree[live[b]]->points()[size_t(j)]), n);
+                const glm::dvec3 off = q - reg::apply(work[live[b]].current, tree[live[b]]->points()[size_t(j)]);
+                const double r = glm::dot(off, n);
+                // Beyond the match distance (within planeReach more) only on the other scan's plane (IcpConfig).
+                if (glm::dot(off, off) > distance * distance && std::fabs(r) > distance / 2) continue;
                 const double wt = std::fabs(r) <= huber ? 1.0 : huber / std::fabs(r);
                 ++pairs[a];
                 // r(x) = n·(q + x_a − p − x_b): the Jacobian is +n on a's shift and −n on b's.
@@ -665,6 +668,34 @@ Status refineScans(Context& ctx, const RegisterConfig& cfg, std::vector<Working>
     return Ok{};
 }
 
+/// 3b. The registered scans checked against the stations' free space (checkFreeSpace); a scan refused there keeps the
+/// reason, naming the station that saw through it.
+std::vector<FreeSpaceVerdict> verifyFreeSpace(const RegisterConfig& cfg, std::vector<Working>& work,
+                                              std::vector<std::string>& reasons) {
+    std::vector<FreeSpaceScan> in(work.size());
+    for (size_t i = 0; i < work.size(); ++i) {
+        in[i].active = work[i].registered;
+        if (!in[i].active) continue;
+        in[i].points = transformed(work[i].sample.points, work[i].current);
+        in[i].hasScanner = work[i].sample.stations.size() == 1;
+        if (in[i].hasScanner) in[i].scanner = reg::apply(work[i].current, work[i].sample.stations[0]);
+    }
+    auto out = checkFreeSpace(cfg.freeSpace, in);
+    for (size_t i = 0; i < work.size(); ++i) {
+        if (!out[i].refused) continue;
+        work[i].registered = false;
+        char buf[320];
+        std::snprintf(buf, sizeof buf,
+                      "posed where the other stations saw empty space: %zu samples conflict (its own in their free "
+                      "space, theirs in its), %.1f %% of the %zu judged, above the %.1f %% allowed; most with %s (a "
+                      "room laid on the one beside it, or a storey off, does this)",
+                      out[i].conflicts, 100 * out[i].conflict, out[i].conflicts + out[i].agreeing,
+                      100 * cfg.freeSpace.maxConflict, work[size_t(out[i].worstOther)].sample.source.c_str());
+        reasons[i] = buf;
+    }
+    return out;
+}
+
 /// 4. Every registered scan's full-resolution points against the other registered scans' (in the common frame,
 /// relative to the reference's origin), and against themselves (the noise floor).
 void measureResiduals(const RegisterConfig& cfg, const std::vector<PointCloud>& scans, const std::vector<Working>& work,
@@ -707,74 +738,22 @@ void measureResiduals(const RegisterConfig& cfg, const std::vector<PointCloud>& 
 
 } // namespace
 
-bool Registration::allRegistered() const {
-    return std::all_of(scans.begin(), scans.end(), [](const ScanPose& s) { return s.registered; });
-}
-
-std::string Registration::failures() const {
-    std::string out;
-    for (const auto& s : scans)
-        if (!s.registered) out += (out.empty() ? "" : "; ") + s.source + ": " + s.reason;
-    return out;
-}
-
-Status checkRegisterConfig(const RegisterConfig& cfg) {
-    auto bad = [](const std::string& what) { return Error::badInput("register: " + what); };
-    if (!(cfg.sample.voxelSize >= 0.01 && cfg.sample.voxelSize <= 1)) return bad("voxel must be in [0.01, 1] m");
-    if (!(cfg.sample.normalRadius >= 0)) return bad("normal radius must be >= 0 m");
-    if (cfg.sample.minSamples < 10) return bad("minSamples must be >= 10");
-    if (!(cfg.coarse.yawBinDeg >= 0.1 && cfg.coarse.yawBinDeg <= 5)) return bad("yaw bin must be in [0.1, 5] deg");
-    if (cfg.coarse.maxYawCandidates < 1) return bad("maxYawCandidates must be >= 1");
-    if (!(cfg.coarse.yawPeakRatio > 0 && cfg.coarse.yawPeakRatio <= 1)) return bad("yawPeakRatio must be in (0, 1]");
-    if (!(cfg.coarse.cellSize >= 0.02 && cfg.coarse.cellSize <= 1)) return bad("plan cell must be in [0.02, 1] m");
-    if (!(cfg.coarse.heightBin >= 0.005 && cfg.coarse.heightBin <= 0.5))
-        return bad("height bin must be in [0.005, 0.5] m");
-    if (!(cfg.coarse.wallMaxNz >= 0 && cfg.coarse.wallMaxNz < 1)) return bad("wallMaxNz must be in [0, 1)");
-    if (!(cfg.coarse.floorMinNz > 0 && cfg.coarse.floorMinNz <= 1)) return bad("floorMinNz must be in (0, 1]");
-    if (cfg.icp.maxIterations < 1) return bad("ICP iterations must be >= 1");
-    if (!(cfg.icp.endDistance > 0) || !(cfg.icp.startDistance > 0))
-        return bad("ICP start and end distances must be positive");
-    if (!(cfg.icp.maxNormalAngleDeg > 0 && cfg.icp.maxNormalAngleDeg <= 90))
-        return bad("ICP normal angle must be in (0, 90] deg");
-    if (!(cfg.minOverlap > 0 && cfg.minOverlap <= 1)) return bad("minimum overlap must be in (0, 1]");
-    if (!(cfg.ambiguityTolerance >= 0 && cfg.ambiguityTolerance < 1))
-        return bad("ambiguityTolerance must be in [0, 1)");
-    if (!(cfg.coarse.maxYawDeg >= 0 && cfg.coarse.maxYawDeg <= 180)) return bad("maxYawDeg must be in [0, 180]");
-    if (!(cfg.approximateShift > 0)) return bad("approximateShift must be > 0 m");
-    if (!(cfg.placementShift > 0)) return bad("placementShift must be > 0 m");
-    if (!(cfg.placementYawDeg > 0 && cfg.placementYawDeg <= 180)) return bad("placementYawDeg must be in (0, 180]");
-    if (cfg.pairCandidates < 1) return bad("pairCandidates must be >= 1");
-    if (!(cfg.graph.loopShift > 0) || !(cfg.graph.loopAngleDeg > 0)) return bad("graph loop limits must be positive");
-    if (!(cfg.graph.angleWeight > 0) || cfg.graph.iterations < 0)
-        return bad("graph angleWeight must be > 0 and iterations >= 0");
-    if (!(cfg.coarse.maxShift >= 0)) return bad("maxShift must be >= 0 m");
-    if (!(cfg.coarse.maxHeightShift >= 0)) return bad("maxHeightShift must be >= 0 m");
-    if (!(cfg.approximateYawDeg > 0 && cfg.approximateYawDeg <= 180))
-        return bad("approximateYawDeg must be in (0, 180]");
-    if (!(cfg.minWallOverlap >= 0 && cfg.minWallOverlap <= 1)) return bad("minimum wall overlap must be in [0, 1]");
-    if (!(cfg.minConstraint >= 0 && cfg.minConstraint <= 1.0 / 3)) return bad("minConstraint must be in [0, 1/3]");
-    if (cfg.candidateSamples < 100) return bad("candidateSamples must be >= 100");
-    if (cfg.icpCandidates < 1) return bad("icpCandidates must be >= 1");
-    if (cfg.refineSweeps < 0) return bad("refineSweeps must be >= 0");
-    if (!(cfg.residual.radius > 0 && cfg.residual.radius <= 1)) return bad("residual radius must be in (0, 1] m");
-    if (cfg.residual.minNeighbours < 3) return bad("residual minNeighbours must be >= 3");
-    if (!(cfg.residual.inlierThreshold > 0)) return bad("residual inlier threshold must be > 0 m");
-    if (cfg.residual.maxQueries < 1) return bad("residual maxQueries must be >= 1");
-    if (cfg.residualTargetPoints < 1000) return bad("residualTargetPoints must be >= 1000");
-    return Ok{};
-}
-
-Result<Registration> registerScans(Context& ctx, const RegisterConfig& cfg, const std::vector<PointCloud>& scans) {
+Result<Registration> registerScans(Context& ctx, const RegisterConfig& asked, const std::vector<PointCloud>& scans) {
     ScopedTimer timer(ctx, "register");
-    WS_TRY(checkRegisterConfig(cfg));
+    WS_TRY(checkRegisterConfig(asked));
     if (scans.size() < 2)
         return Error::badInput("registration needs at least two scans, got " + std::to_string(scans.size()));
     PhaseClock clock;
 
     // 1. Every scan's samples and levelling.
-    auto prepared = prepareScans(ctx, cfg, scans, clock);
+    auto prepared = prepareScans(ctx, asked, scans, clock);
     if (!prepared) return prepared.error();
     std::vector<Working> work = std::move(*prepared);
+    // The pairs reach as far beyond the match distance as the sparsest scan's samples lie beyond the voxel.
+    RegisterConfig cfg = asked;
+    if (cfg.reachFromSpacing)
+        for (const auto& w : work)
+            cfg.icp.planeReach = std::max(cfg.icp.planeReach, w.sample.spacing - cfg.sample.voxelSize);
 
     // 2. The map grows scan by scan: passes over the pending scans while a pass adds one.
     std::vector<std::string> reasons(scans.size());
@@ -820,6 +799,19 @@ Result<Registration> registerScans(Context& ctx, const RegisterConfig& cfg, cons
     // 3. Every registered scan refined against all the others, from where it lies (the reference stays put).
     WS_TRY(refineScans(ctx, cfg, work, tries, reasons, clock));
 
+    // 3b. No pose that another station saw through.
+    std::vector<FreeSpaceVerdict> freeSpace(scans.size());
+    if (cfg.checkFreeSpace) {
+        freeSpace = verifyFreeSpace(cfg, work, reasons);
+        // The scans left refined and checked once more without the refused ones: an overlap that lay on a refused
+        // scan holds nothing.
+        if (std::any_of(freeSpace.begin(), freeSpace.end(), [](const FreeSpaceVerdict& v) { return v.refused; })) {
+            RegisterConfig once = cfg;
+            once.refineSweeps = 1;
+            WS_TRY(refineScans(ctx, once, work, tries, reasons, clock));
+        }
+    }
+
     // 4. The full-resolution residuals on the overlaps, and each scan's noise floor.
     double t4 = nowSeconds();
     std::vector<OverlapResidual> residual(scans.size()), noise(scans.size());
@@ -834,9 +826,10 @@ Result<Registration> registerScans(Context& ctx, const RegisterConfig& cfg, cons
         p.registered = work[i].registered;
         p.reason = p.registered ? std::string() : reasons[i];
         if (!p.registered && p.reason.empty()) p.reason = "not registered";
-        if (p.registered)
-            p.pose = reg::rigid(glm::dmat3(1.0), work[0].sample.origin) * work[i].current *
-                     reg::rigid(glm::dmat3(1.0), -work[i].sample.origin);
+        if (work[i].level)
+            p.heldPose = reg::rigid(glm::dmat3(1.0), work[0].sample.origin) * work[i].current *
+                         reg::rigid(glm::dmat3(1.0), -work[i].sample.origin);
+        if (p.registered) p.pose = p.heldPose;
         p.overlap = tries[i].icp.overlap;
         p.wallOverlap = tries[i].icp.wallOverlap;
         p.constraint = tries[i].icp.constraint;
@@ -848,6 +841,7 @@ Result<Registration> registerScans(Context& ctx, const RegisterConfig& cfg, cons
         p.samples = work[i].sample.points.size();
         p.residual = residual[i];
         p.noise = noise[i];
+        p.freeSpace = freeSpace[i];
         out.scans.push_back(std::move(p));
     }
     ctx.addTiming("register: sample", clock.sample);

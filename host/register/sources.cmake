@@ -7,4 +7,6 @@ target_sources(walkscan_host PRIVATE
     register/register.cpp
     register/residual.cpp
     register/posegraph.cpp
+    register/freespace.cpp
+    register/config.cpp
 )
