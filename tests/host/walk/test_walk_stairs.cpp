@@ -633,3 +633,34 @@ TEST(WalkStairs, TheTrailingFootKeepsItsYawWhenTheWalkTurnsOntoTheFlight) {
     // 0.02 (1.1°): the yaw is held to 0.005 rad, and the roll that comes with it is a few times that.
     EXPECT_LE(worst, 0.02) << at;
 }
+
+// The first level step after a descent starts its stance splines from the clip's own slopes, not from the stair gait's
+// joint velocities at its landing: carried into the displacement splines, those rolled the stance foot onto its toe
+// tip at once (at the foot of office-small's flight at 3 M points its heel rose 18 cm within 20 frames, the body
+// fell onto the swing leg and the swing heel went 7 cm into the bottom tread; here 7 cm through loading response).
+// Through loading response (the first tenth of the step) the stance heel rises no more than 4 cm, going down the
+// flight and coming off its top (3.5 and 1.7 cm now).
+TEST(WalkStairs, TheFirstLevelStepAfterAFlightKeepsItsStanceHeelDown) {
+    Context ctx;
+    const auto model = flight();
+    const FootGeometry geo = footGeometry(builtin().motion.body);
+    for (const bool down : {true, false}) {
+        auto w = down ? synthesiseWalk(ctx, WalkConfig{}, model, along(7.5, 0.5), builtin(), builtin().motion.body)
+                      : synthesiseWalk(ctx, WalkConfig{}, model, along(0.5, 7.5), builtin(), builtin().motion.body);
+        ASSERT_TRUE(w) << w.error().message;
+        EXPECT_TRUE(w->reachedGoal) << w->stopReason;
+        const WalkStep* first = nullptr;
+        for (size_t i = 1; i < w->steps.size() && !first; ++i)
+            if (w->steps[i].mode == StepMode::Level && w->steps[i - 1].mode != StepMode::Level) first = &w->steps[i];
+        ASSERT_NE(first, nullptr) << describe(*w);
+        const auto heelAt = [&](size_t f) {
+            return solePoints(dhmForwardKinematics(w->motion.body, w->motion.frames[f]), first->leading, geo)[0];
+        };
+        const glm::dvec3 h0 = heelAt(first->startFrame);
+        double rise = 0;
+        for (size_t f = first->startFrame; f <= first->endFrame && w->phaseOfFrame[f] <= 0.1; ++f)
+            rise = std::max(rise, heelAt(f).z - h0.z);
+        EXPECT_LE(rise, 0.04) << (down ? "down" : "up") << ", step " << first->index << "\n" << describe(*w);
+        EXPECT_LE(first->penetrationMm, 5.0) << (down ? "down" : "up") << "\n" << describe(*w);
+    }
+}
