@@ -423,6 +423,15 @@ Status Walker::levelFootprint(LevelStep& s, const Polyline& path, WalkResult& ou
         if (std::isfinite(m_levelCap)) arcC = std::min(arcC, arcOf(stanceFoot.sole[HEEL]) + m_levelCap);
         centre.z = m_terrain.heightAt(arcC);
         s.found = m_query.searchFootprint(centre, v, m_geo.length, footprintCfg);
+        // Where the search had to move off the step's own centre to find walk points at all (its cylinder holds none),
+        // the centre lies in a gap, and the gap's edge is no better a place to stand: up to the search's 24 cm short of
+        // the step. The shortened step moved the next stance's pelvis back over the trailing foot, which slid 37 mm
+        // (office-small at 2 M points, the blind disc under scanner S7). The floor is taken to go on there, as where
+        // the search finds nothing.
+        if (s.found && s.found->shift != 0.0 &&
+            !m_query.surfaceHeight(centre, footprintCfg.radius, footprintCfg.stepDown, footprintCfg.stepUp) &&
+            walkSurfaceResumes(path, centre))
+            s.found.reset();
         if (!s.found && walkSurfaceResumes(path, centre)) {
             // A gap in the scanned walk surface (floor hidden under furniture, a scan shadow) that the route
             // crosses: the floor is taken to go on at the stance foot's height.

@@ -664,3 +664,33 @@ TEST(WalkStairs, TheFirstLevelStepAfterAFlightKeepsItsStanceHeelDown) {
         EXPECT_LE(first->penetrationMm, 5.0) << (down ? "down" : "up") << "\n" << describe(*w);
     }
 }
+
+// A gap in the scanned floor across the path (the blind disc under a scanner: office-small's under S7 is 1.6 m across
+// at 2 M points). A footprint whose heel would fall in it, or whose forefoot would, is put there on the floor taken to
+// go on (the fallback says so), not moved back to the gap's edge: the footprint search moved it up to 24 cm short
+// until the whole sole stood on scanned floor, and the next stance's pelvis then moved back over the trailing foot,
+// which slid (37 mm at 2 M points, 3.2 mm on the 7 M office's mezzanine descent).
+TEST(WalkLevel, AGapInTheScannedFloorShortensNoStep) {
+    Trajectory t;
+    for (double x = 0.5; x <= 8.5 + 1e-9; x += 0.1) {
+        t.floor.emplace_back(x, 0.8, 0.0);
+        t.points.emplace_back(x, 0.8, 0.95);
+    }
+    t.length = 8.0;
+    for (const double gapAt : {3.6, 3.75, 3.9, 4.05}) {
+        testsupport::SyntheticModel m(0.03);
+        m.floor(0, 0, gapAt, 1.6, 0.0, 0);
+        m.floor(gapAt + 1.2, 0, 9, 1.6, 0.0, 0);
+        const auto model = m.build();
+        Context ctx;
+        auto w = synthesiseWalk(ctx, WalkConfig{}, model, t, builtin(), builtin().motion.body);
+        ASSERT_TRUE(w) << w.error().message;
+        EXPECT_TRUE(w->reachedGoal) << w->stopReason;
+        // The steps between the first and the last keep the stride's half (0.64 m) to within the search's shift
+        // step (4 cm) and some: 0.55 m.
+        for (size_t i = 1; i + 1 < w->steps.size(); ++i)
+            EXPECT_GE(w->steps[i].length, 0.55) << "gap at " << gapAt << ", step " << i << "\n" << describe(*w);
+        EXPECT_LE(w->metrics.footSlipMm, 1.0) << "gap at " << gapAt << "\n" << describe(*w);
+        EXPECT_LE(w->metrics.penetrationMm, 5.0) << "gap at " << gapAt << "\n" << describe(*w);
+    }
+}
