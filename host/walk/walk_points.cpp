@@ -218,11 +218,13 @@ std::optional<FootprintCandidate> WalkPointQuery::searchFootprint(const glm::dve
         const int samples = 5;
         for (int i = 0; i < samples && flat; ++i) {
             const glm::dvec3 p = cand->centroid + fwd * (footLength * double(i) / double(samples - 1));
-            // A sample over no walk points (a gap in the scan: the blind disc under a scanner, a shadow) does not
-            // count against the place; only walk points at another height do. Counted, the search moved the step
-            // back until the whole sole stood on scanned floor, up to 24 cm short at a gap's edge, and the next
-            // stance's pelvis moved back over the trailing foot, which slid (office-small, 2 and 7 M points).
+            // A sample over no walk points at any height within half a metre (a gap in the scan: the blind disc
+            // under a scanner, a shadow) does not count against the place; walk points at another height do, and so
+            // do those beyond the search's band (a stairwell's first tread below a landing's edge). Counted, the gap
+            // moved the step back until the whole sole stood on scanned floor, up to 24 cm short at its edge, and the
+            // next stance's pelvis moved back over the trailing foot, which slid (office-small, 2 and 7 M points).
             const auto h = surfaceHeight(p, r, cfg.stepDown, cfg.stepUp);
+            if (!h && surfaceHeight(p, r, 0.5, 0.5)) flat = false;
             if (h && std::abs(*h - cand->centroid.z) > cfg.flatTolerance) flat = false;
         }
         if (flat) return cand;
