@@ -216,6 +216,7 @@ std::optional<FootprintCandidate> WalkPointQuery::searchFootprint(const glm::dve
         // The sole: heel at x_f, samples every few centimetres to the toe tip.
         bool flat = true;
         const int samples = 5;
+        double lo = cand->centroid.z, hi = cand->centroid.z;
         for (int i = 0; i < samples && flat; ++i) {
             const glm::dvec3 p = cand->centroid + fwd * (footLength * double(i) / double(samples - 1));
             // A sample over no walk points at any height within half a metre (a gap in the scan: the blind disc
@@ -226,6 +227,12 @@ std::optional<FootprintCandidate> WalkPointQuery::searchFootprint(const glm::dve
             const auto h = surfaceHeight(p, r, cfg.stepDown, cfg.stepUp);
             if (!h && surfaceHeight(p, r, 0.5, 0.5)) flat = false;
             if (h && std::abs(*h - cand->centroid.z) > cfg.flatTolerance) flat = false;
+            // The heights under the sole span no more than the tolerance either: a subset chained across a
+            // threshold's edge (its edge voxels' heights between the floor's and the top's) has its centroid between
+            // the two, within the tolerance of both; the heel stood on the 7 M office's door B threshold 5.7 mm
+            // below its top, the toe on the floor beyond.
+            if (h) lo = std::min(lo, *h), hi = std::max(hi, *h);
+            if (hi - lo > cfg.flatTolerance) flat = false;
         }
         if (flat) return cand;
     }

@@ -118,6 +118,39 @@ TEST(WalkPointQuery, ThresholdAndFloorAreSeparateSubsetsAndTheSoleLandsFlat) {
     EXPECT_TRUE(std::abs(straddle->centroid.z) < 1e-6 || std::abs(straddle->centroid.z - 0.02) < 1e-6);
 }
 
+// A 15 mm threshold whose edge rows read halfway up (voxel centroids across its edges): floor, edges and top chain
+// into one height subset, its centroid between floor and top and within the flat tolerance of both. A sole that
+// counts as flat spans no more than that tolerance in height, so it does not stand half on the top and half on the
+// floor (the 7 M office's door B threshold: a heel 5.7 mm below the top, the toe on the floor beyond).
+TEST(WalkPointQuery, ASoleThatCountsAsFlatDoesNotStraddleAThresholdsEdge) {
+    EnvironmentModel m = flatWalkPlane(-1, 6, -2, 2, 0.0, 0.02);
+    for (auto& p : m.points) {
+        if (p.x > 1.99f && p.x < 2.01f) p.z = 0.0075f;
+        if (p.x > 2.01f && p.x < 2.13f) p.z = 0.015f;
+        if (p.x > 2.13f && p.x < 2.15f) p.z = 0.0075f;
+    }
+    auto g = WalkPointGrid::build(m);
+    ASSERT_TRUE(g);
+    WalkPointQuery q(*g);
+    const FootprintSearchConfig cfg;
+    int flat = 0;
+    for (double x = 1.7; x <= 2.2 + 1e-9; x += 0.02) {
+        const auto f = q.searchFootprint({x, 0.0, 0.015}, {1, 0, 0}, 0.25, cfg);
+        ASSERT_TRUE(f);
+        if (!f->flat) continue;
+        ++flat;
+        double lo = 1e9, hi = -1e9;
+        for (int i = 0; i < 5; ++i) {
+            const auto h = q.surfaceHeight(f->centroid + glm::dvec3(0.25 * i / 4.0, 0, 0), 0.01, 0.25, 0.25);
+            ASSERT_TRUE(h);
+            lo = std::min(lo, *h), hi = std::max(hi, *h);
+        }
+        EXPECT_LE(hi - lo, cfg.flatTolerance + 1e-9)
+            << "centre x " << x << ": heel at x " << f->centroid.x << " z " << f->centroid.z << ", shift " << f->shift;
+    }
+    EXPECT_GT(flat, 0);
+}
+
 TEST(WalkPointQuery, LocalSurfaceHeightIsThePlaneUnderThePointOnASlopeAndTheHighestPointOnALevelFloorOrAStep) {
     // A 1:6 ramp rising along x, walk points 2 cm apart.
     EnvironmentModel ramp = flatWalkPlane(0, 2, -1, 1, 0.0, 0.02);
