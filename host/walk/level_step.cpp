@@ -459,7 +459,8 @@ Status Walker::levelFootprint(LevelStep& s, const Polyline& path, WalkResult& ou
         // (office-small at 2 M points, the blind disc under scanner S7). The floor is taken to go on there, as where
         // the search finds nothing.
         if (s.found && s.found->shift != 0.0 &&
-            !m_query.surfaceHeight(centre, footprintCfg.radius, footprintCfg.stepDown, footprintCfg.stepUp) &&
+            !m_query.surfaceHeight(centre, std::max(footprintCfg.radius, GAP_RADIUS), footprintCfg.stepDown,
+                                   footprintCfg.stepUp) &&
             walkSurfaceResumes(path, centre))
             s.found.reset();
         if (!s.found && walkSurfaceResumes(path, centre)) {

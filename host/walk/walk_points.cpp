@@ -225,7 +225,7 @@ std::optional<FootprintCandidate> WalkPointQuery::searchFootprint(const glm::dve
             // moved the step back until the whole sole stood on scanned floor, up to 24 cm short at its edge, and the
             // next stance's pelvis moved back over the trailing foot, which slid (office-small, 2 and 7 M points).
             const auto h = surfaceHeight(p, r, cfg.stepDown, cfg.stepUp);
-            if (!h && surfaceHeight(p, r, 0.5, 0.5)) flat = false;
+            if (!h && surfaceHeight(p, std::max(r, GAP_RADIUS), 0.5, 0.5)) flat = false;
             if (h && std::abs(*h - cand->centroid.z) > cfg.flatTolerance) flat = false;
             // The heights under the sole span no more than the tolerance either: a subset chained across a
             // threshold's edge (its edge voxels' heights between the floor's and the top's) has its centroid between

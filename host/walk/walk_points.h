@@ -55,6 +55,11 @@ class WalkPointGrid {
 };
 
 /// Where the footprint search looks, and how it splits the points it finds.
+/// A gap in the scanned walk surface is a place with no walk point within this radius (metres) of it: wider than the
+/// sampling of a sparse scan's lines on a ramp (0.1-0.25 m apart at the ramps preset's density), narrower than a
+/// scanner's blind disc.
+inline constexpr double GAP_RADIUS = 0.2;
+
 struct FootprintSearchConfig {
     double radius = 0.10;         ///< metres, radius of the vertical search cylinder, (0, 1]
     double stepUp = 0.25;         ///< metres above the reference height the cylinder reaches, [0, 1]
