@@ -118,6 +118,8 @@ struct FrameWork {
     double vault = 0;        // radians of stance-ankle plantarflexion added for clearance
     PlantedFoot stanceFoot;  // the stance foot as this frame stood on it
     bool stanceFlat = false; // ... and whether it had come down flat (its yaw held)
+    double footTurn = 0;     // radians: how far the first placement turned the stance foot in this frame
+    bool pivoted = false;    // ... and whether that was a pivot over the forefoot (standFlat)
 };
 
 } // namespace
@@ -567,7 +569,10 @@ void Walker::levelStanceFrames(LevelStep& s) {
         FrameWork& w = fw[size_t(i - 1)];
         DhmPosture q;
         w.heading = s.h0 + s.turn * phi;
+        const double yawBefore = stanceFoot.yaw;
         w.pose = levelStanceFrame(s, i, stanceFoot, m_stanceFlat, q);
+        w.footTurn = wrapPi(stanceFoot.yaw - yawBefore);
+        w.pivoted = !std::isnan(stanceFoot.pivotYaw);
         glm::dvec3 rel;
         for (int c = 0; c < 3; ++c) rel[c] = evalSpline(s.ankleSpl[size_t(c)], phi, m_ref.relAnkleAt(stance, sw, i)[c]);
         w.path = w.pose.position[0] + rotZ(rel, w.heading);
@@ -782,6 +787,9 @@ void Walker::liftSwing(LevelStep& s, LevelClearance& c) const {
                 if (running.touched[size_t(n)]) foot.sole[size_t(n)] = running.sole[size_t(n)];
             }
             foot.carrier = running.carrier;
+            // A flat foot's yaw runs through the re-placed frames as its plants do: the frame before's as
+            // re-placed, turned by what the first placement turned it in this frame (a pivot over the forefoot).
+            if (w.stanceFlat) foot.yaw = running.yaw + w.footTurn;
         }
         double e = 0;
         const double bi = s.bump(double(i) * DPHI);
@@ -818,7 +826,21 @@ void Walker::liftSwing(LevelStep& s, LevelClearance& c) const {
                 moved = twistStanceFoot(x, s.stance, before, foot.twistTo);
                 foot = before;
             } else {
+                const PlantedFoot unmoved = foot;
+                const DhmPosture x0 = x;
                 moved = standOnFoot(m_body, x, s.stance, foot, m_geo, w.stanceFlat);
+                // The first placement's pivot turned the foot about its one forefoot point on the ground; on the
+                // vaulted body the heel or the other forefoot point may be on the ground too, and turning the foot
+                // there drags it: the turn swings that point off its plant, and once it is the deepest the foot
+                // jumps back onto it (the office's held stance foot slid its ball 1.6 mm so). The foot holds the
+                // frame before's yaw then.
+                if (vaultedBefore && w.pivoted && w.footTurn != 0 && !pivotsOnForefoot(moved, s.stance, foot)) {
+                    foot = unmoved;
+                    foot.yaw = running.yaw;
+                    foot.pivotYaw = foot.pivotClipYaw = std::numeric_limits<double>::quiet_NaN();
+                    x = x0;
+                    moved = standOnFoot(m_body, x, s.stance, foot, m_geo, true);
+                }
             }
             w.stanceFoot = foot;
             w.path += glm::dvec3(x[0] - w.q[0], x[1] - w.q[1], x[2] - w.q[2]);

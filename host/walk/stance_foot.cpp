@@ -85,6 +85,13 @@ DhmPose Walker::twistStanceFoot(DhmPosture& q, Side stance, PlantedFoot& foot, d
     return heldPose;
 }
 
+bool Walker::pivotsOnForefoot(const DhmPose& p, Side stance, const PlantedFoot& f) const {
+    const int c = f.carrier, other = c == BALL ? TIP : BALL;
+    const auto sole = solePoints(p, stance, m_geo);
+    return (c == BALL || c == TIP) && f.touched[size_t(c)] && sole[HEEL].z - f.sole[HEEL].z > PIVOT_CLEAR &&
+           sole[size_t(other)].z - f.sole[size_t(other)].z > PIVOT_CLEAR;
+}
+
 // The clip's stance foot turns while it rolls over its forefoot (by 5-15° between heel rise and toe-off on
 // the Bandai clips); a foot whose yaw is held there bends the stance hip's rotation away from the clip's by as much.
 // With the heel and the other forefoot point clear of the ground, the one point left on it is a pivot: the foot's
@@ -92,13 +99,7 @@ DhmPose Walker::twistStanceFoot(DhmPosture& q, Side stance, PlantedFoot& foot, d
 // hip), and that point keeps its place.
 DhmPose Walker::standFlat(DhmPosture& q, Side stance, PlantedFoot& foot, int frame) const {
     const double clipYaw = m_clipFootYaw[size_t(WalkReference::li(stance))][size_t(frame)];
-    // One forefoot point carries, the heel and the other are clear of their plants.
-    auto pivots = [&](const DhmPose& p, const PlantedFoot& f) {
-        const int c = f.carrier, other = c == BALL ? TIP : BALL;
-        const auto sole = solePoints(p, stance, m_geo);
-        return (c == BALL || c == TIP) && f.touched[size_t(c)] && sole[HEEL].z - f.sole[HEEL].z > PIVOT_CLEAR &&
-               sole[size_t(other)].z - f.sole[size_t(other)].z > PIVOT_CLEAR;
-    };
+    auto pivots = [&](const DhmPose& p, const PlantedFoot& f) { return pivotsOnForefoot(p, stance, f); };
     // The points off the ground will touch down where the pivot has turned them: on the walk points beneath them
     // then, not at the height their plant had in the flat foot's layout.
     auto replant = [&](const DhmPose& p, PlantedFoot& f) {

@@ -204,6 +204,9 @@ class Walker {
     // The stance foot at a frame once it is flat: its yaw held by the stance hip's rotation, or, rolling over the
     // forefoot with one point on the ground, pivoting about that point as the clip's foot turns.
     DhmPose standFlat(DhmPosture& q, Side stance, PlantedFoot& foot, int frame) const;
+    // Whether the stance foot standing as `p` pivots over its forefoot: one forefoot point carries, the heel and the
+    // other forefoot point are clear of their plants (PIVOT_CLEAR).
+    bool pivotsOnForefoot(const DhmPose& p, Side stance, const PlantedFoot& f) const;
     // The flat stance foot turned from its plants to yaw `to` about the sole point that carries the turned foot, q
     // placed on it (stance_foot.cpp); where no point carries its own turn the foot holds its yaw in this frame.
     // foot.twistTo receives `to`.
