@@ -19,16 +19,7 @@ namespace {
 
 enum Role : uint8_t { NONE = 0, SINGLE = 1, PAIR_BOTTOM = 2, PAIR_TOP = 3 };
 
-} // namespace
-
-Result<LatticeHeights> levelLatticeWalkSurfaces(Context& ctx, const LatticeConfig& cfg, const SparseGrid& grid,
-                                                const std::vector<glm::vec3>& points,
-                                                const std::vector<glm::vec3>& normals,
-                                                const std::vector<uint8_t>& modelWalk) {
-    ScopedTimer timer(ctx, "lattice heights");
-    const size_t nv = grid.voxelCount();
-    if (points.size() != nv || normals.size() != nv || modelWalk.size() != nv)
-        return Error::runtime("lattice heights: inputs do not match the grid");
+Status checkLatticeConfig(const LatticeConfig& cfg) {
     if (!(cfg.centreTolerance > 0 && cfg.centreTolerance < 0.5))
         return Error::badInput("lattice heights: the centre tolerance must lie in (0, 0.5) voxels");
     if (!(cfg.minFraction > 0.5 && cfg.minFraction <= 1))
@@ -37,29 +28,35 @@ Result<LatticeHeights> levelLatticeWalkSurfaces(Context& ctx, const LatticeConfi
         return Error::badInput("lattice heights: the reach must lie in [1, 4] columns");
     if (!(cfg.maxEdgeTiltDeg > 0 && cfg.maxEdgeTiltDeg < 90))
         return Error::badInput("lattice heights: the edge tilt limit must lie in (0, 90) degrees");
-    LatticeHeights out;
-    if (!cfg.enabled || nv == 0) return out;
+    return Ok{};
+}
+
+/// Whether the grid's points sit on their voxels' centres (a lattice read at its own pitch). Centroids of raw points
+/// almost never sit within a hundredth of a voxel of the centre on all three axes; a lattice's sit there (to float
+/// rounding) in every voxel.
+bool onLattice(const LatticeConfig& cfg, const SparseGrid& grid, const std::vector<glm::vec3>& points) {
+    const size_t nv = grid.voxelCount();
     const double h = grid.voxelSize;
     const glm::dvec3 corner = grid.cornerOffset();
-    auto centre = [&](size_t v) { return (glm::dvec3(grid.voxels[v]) + 0.5) * h - corner; };
-
-    // 1. Is it a lattice? Centroids of raw points almost never sit within a hundredth of a voxel of the centre on
-    // all three axes; a lattice's sit there (to float rounding) in every voxel.
     const double tol = cfg.centreTolerance * h;
     size_t onCentre = 0;
     for (size_t v = 0; v < nv; ++v) {
-        const glm::dvec3 d = glm::dvec3(points[v]) - centre(v);
+        const glm::dvec3 d = glm::dvec3(points[v]) - ((glm::dvec3(grid.voxels[v]) + 0.5) * h - corner);
         if (std::abs(d.x) <= tol && std::abs(d.y) <= tol && std::abs(d.z) <= tol) ++onCentre;
     }
-    if (double(onCentre) < cfg.minFraction * double(nv)) return out;
-    out.pitch = h;
+    return double(onCentre) >= cfg.minFraction * double(nv);
+}
 
-    // 2. Edges. A surface's edge cell on a lattice also holds what stands below the edge (a riser under a nosing, the
+/// The walk flags with each surface's edge cells added.
+std::vector<uint8_t> latticeEdgeWalk(const LatticeConfig& cfg, const SparseGrid& grid,
+                                     const std::vector<glm::vec3>& normals, const std::vector<uint8_t>& modelWalk) {
+    // A surface's edge cell on a lattice also holds what stands below the edge (a riser under a nosing, the
     // side of a slab), so its normal tilts past the slope limit even where the cell is the top of its column: a tread
     // split by a boundary loses its front row and no longer meets the tread below. A top cell that faces up and lies
     // level with a walk cell in a column beside it is that surface's edge, and walks.
     const BrickTable& bt = grid.bricks;
     const float cosUp = float(std::cos(cfg.maxEdgeTiltDeg * M_PI / 180.0));
+    const size_t nv = grid.voxelCount();
     std::vector<uint8_t> isWalk = modelWalk;
     tbb::parallel_for(tbb::blocked_range<size_t>(0, nv, 4096), [&](const tbb::blocked_range<size_t>& r) {
         for (size_t v = r.begin(); v < r.end(); ++v) {
@@ -75,46 +72,18 @@ Result<LatticeHeights> levelLatticeWalkSurfaces(Context& ctx, const LatticeConfi
             if (level) isWalk[v] = 1;
         }
     });
-    for (size_t v = 0; v < nv; ++v)
-        if (isWalk[v] && !modelWalk[v]) out.edges.push_back(uint32_t(v));
+    return isWalk;
+}
 
-    // 3. Each walk voxel's role in its column: a run of exactly two walk voxels one above the other is one level
-    // surface split by the boundary between them; a run of three or more (a nosing, a steep edge) is left as it is.
-    auto walkAt = [&](glm::ivec3 c) {
-        const int32_t u = bt.voxelAt(c);
-        return u != EMPTY_SLOT && isWalk[size_t(u)] != 0;
-    };
-    // A surface fills at most two cells of a column (its noise is far below a pitch); a run of three or more walk
-    // cells is a face the normals or the level-treads stage took for level (a riser on a boundary, whose cells lie in
-    // the columns on both sides of it): its top cell is the edge of the surface above it, the others are no walk
-    // points.
-    auto runBelow = [&](glm::ivec3 c) {
-        int n = 0;
-        while (n < 3 && walkAt(c - glm::ivec3(0, 0, n + 1))) ++n;
-        return n;
-    };
-    std::vector<uint8_t> role(nv, NONE), stacked(nv, 0);
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, nv, 4096), [&](const tbb::blocked_range<size_t>& r) {
-        for (size_t v = r.begin(); v < r.end(); ++v) {
-            if (!isWalk[v]) continue;
-            const glm::ivec3 c = grid.voxels[v];
-            const bool up = walkAt(c + glm::ivec3(0, 0, 1)), down = walkAt(c + glm::ivec3(0, 0, -1));
-            const int below = runBelow(c), above = up ? (walkAt(c + glm::ivec3(0, 0, 2)) ? 2 : 1) : 0;
-            if (below + above >= 2) {
-                if (up)
-                    stacked[v] = 1;
-                else
-                    role[v] = SINGLE;
-            } else if (!up && !down)
-                role[v] = SINGLE;
-            else if (up && !down && !walkAt(c + glm::ivec3(0, 0, 2)))
-                role[v] = PAIR_BOTTOM;
-            else if (down && !up && !walkAt(c + glm::ivec3(0, 0, -2)))
-                role[v] = PAIR_TOP;
-        }
-    });
-
-    // 4. The heights. A pair's two points go to the face between its cells. A single walk voxel (a column where the
+/// The height each walk voxel is put at (NaN: it keeps its centre).
+std::vector<float> latticeSurfaceHeights(const LatticeConfig& cfg, const SparseGrid& grid,
+                                         const std::vector<uint8_t>& role) {
+    const size_t nv = grid.voxelCount();
+    const double h = grid.voxelSize;
+    const glm::dvec3 corner = grid.cornerOffset();
+    const BrickTable& bt = grid.bricks;
+    auto centre = [&](size_t v) { return (glm::dvec3(grid.voxels[v]) + 0.5) * h - corner; };
+    // A pair's two points go to the face between its cells. A single walk voxel (a column where the
     // scan filled only one of the two cells) goes to the face between its level k and the level beside it where the
     // walk cells within cfg.reach columns show that floor on one side only and in number, at least half the singles
     // at its own level: single cells one level up (a floor sampled so sparsely that each column filled one cell, the
@@ -159,6 +128,72 @@ Result<LatticeHeights> levelLatticeWalkSurfaces(Context& ctx, const LatticeConfi
             }
         }
     });
+    return z;
+}
+
+} // namespace
+
+Result<LatticeHeights> levelLatticeWalkSurfaces(Context& ctx, const LatticeConfig& cfg, const SparseGrid& grid,
+                                                const std::vector<glm::vec3>& points,
+                                                const std::vector<glm::vec3>& normals,
+                                                const std::vector<uint8_t>& modelWalk) {
+    ScopedTimer timer(ctx, "lattice heights");
+    const size_t nv = grid.voxelCount();
+    if (points.size() != nv || normals.size() != nv || modelWalk.size() != nv)
+        return Error::runtime("lattice heights: inputs do not match the grid");
+    if (auto ok = checkLatticeConfig(cfg); !ok) return ok.error();
+    LatticeHeights out;
+    if (!cfg.enabled || nv == 0) return out;
+    const double h = grid.voxelSize;
+
+    // 1. Is it a lattice (onLattice)?
+    if (!onLattice(cfg, grid, points)) return out;
+    out.pitch = h;
+
+    // 2. Edges (latticeEdgeWalk).
+    const BrickTable& bt = grid.bricks;
+    const std::vector<uint8_t> isWalk = latticeEdgeWalk(cfg, grid, normals, modelWalk);
+    for (size_t v = 0; v < nv; ++v)
+        if (isWalk[v] && !modelWalk[v]) out.edges.push_back(uint32_t(v));
+
+    // 3. Each walk voxel's role in its column: a run of exactly two walk voxels one above the other is one level
+    // surface split by the boundary between them; a run of three or more (a nosing, a steep edge) is left as it is.
+    auto walkAt = [&](glm::ivec3 c) {
+        const int32_t u = bt.voxelAt(c);
+        return u != EMPTY_SLOT && isWalk[size_t(u)] != 0;
+    };
+    // A surface fills at most two cells of a column (its noise is far below a pitch); a run of three or more walk
+    // cells is a face the normals or the level-treads stage took for level (a riser on a boundary, whose cells lie in
+    // the columns on both sides of it): its top cell is the edge of the surface above it, the others are no walk
+    // points.
+    auto runBelow = [&](glm::ivec3 c) {
+        int n = 0;
+        while (n < 3 && walkAt(c - glm::ivec3(0, 0, n + 1))) ++n;
+        return n;
+    };
+    std::vector<uint8_t> role(nv, NONE), stacked(nv, 0);
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, nv, 4096), [&](const tbb::blocked_range<size_t>& r) {
+        for (size_t v = r.begin(); v < r.end(); ++v) {
+            if (!isWalk[v]) continue;
+            const glm::ivec3 c = grid.voxels[v];
+            const bool up = walkAt(c + glm::ivec3(0, 0, 1)), down = walkAt(c + glm::ivec3(0, 0, -1));
+            const int below = runBelow(c), above = up ? (walkAt(c + glm::ivec3(0, 0, 2)) ? 2 : 1) : 0;
+            if (below + above >= 2) {
+                if (up)
+                    stacked[v] = 1;
+                else
+                    role[v] = SINGLE;
+            } else if (!up && !down)
+                role[v] = SINGLE;
+            else if (up && !down && !walkAt(c + glm::ivec3(0, 0, 2)))
+                role[v] = PAIR_BOTTOM;
+            else if (down && !up && !walkAt(c + glm::ivec3(0, 0, -2)))
+                role[v] = PAIR_TOP;
+        }
+    });
+
+    // 4. The heights (latticeSurfaceHeights).
+    const std::vector<float> z = latticeSurfaceHeights(cfg, grid, role);
     for (size_t v = 0; v < nv; ++v) {
         if (!std::isnan(z[v])) out.heights.push_back({uint32_t(v), z[v]});
         if (stacked[v]) out.stacked.push_back(uint32_t(v));
