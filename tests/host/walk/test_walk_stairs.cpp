@@ -701,7 +701,7 @@ TEST(WalkLevel, AGapInTheScannedFloorShortensNoStep) {
         t.points.emplace_back(x, 0.8, 0.95);
     }
     t.length = 8.0;
-    for (const double gapAt : {3.6, 3.75, 3.9, 4.05}) {
+    for (const double gapAt : {3.6, 3.65, 3.7, 3.75, 3.9, 4.05}) {
         testsupport::SyntheticModel m(0.03);
         m.floor(0, 0, gapAt, 1.6, 0.0, 0);
         m.floor(gapAt + 1.2, 0, 9, 1.6, 0.0, 0);
@@ -712,7 +712,8 @@ TEST(WalkLevel, AGapInTheScannedFloorShortensNoStep) {
         EXPECT_TRUE(w->reachedGoal) << w->stopReason;
         // The steps between the first and the last keep the stride's half (0.64 m) but for what a footprint within
         // GAP_RADIUS of the scanned floor gives up to stand on it (placed on the floor's edge, not in the gap) and
-        // the search's shift step (4 cm): 0.40 m. The search had moved such steps 24 cm short to the gap's edge.
+        // the search's shift step (4 cm): 0.40 m. The search had moved such steps to the gap's edge, up to 24 cm
+        // short and the cylinder's 10 cm more (0.33 and 0.36 m with the gap at 3.65 and 3.70 m).
         for (size_t i = 1; i + 1 < w->steps.size(); ++i)
             EXPECT_GE(w->steps[i].length, 0.64 - GAP_RADIUS - 0.04) << "gap at " << gapAt << ", step " << i << "\n"
                                                                     << describe(*w);
