@@ -115,18 +115,7 @@ int office(size_t points) {
             at.push_back(apply(reg->scans[s].pose * perturb[s], st));
             truth.push_back(st);
         }
-        glm::dvec3 a(0.0), b(0.0);
-        for (size_t k = 0; k < at.size(); ++k) a += at[k], b += truth[k];
-        a /= double(at.size()), b /= double(at.size());
-        double sn = 0, cs = 0;
-        for (size_t k = 0; k < at.size(); ++k) {
-            const glm::dvec2 p(at[k] - a), q(truth[k] - b);
-            cs += p.x * q.x + p.y * q.y, sn += p.x * q.y - p.y * q.x;
-        }
-        const double yaw = std::atan2(sn, cs);
-        glm::dmat4 fit = glm::translate(glm::dmat4(1.0), b);
-        fit = glm::rotate(fit, yaw, glm::dvec3(0, 0, 1));
-        fit = glm::translate(fit, -a);
+        const glm::dmat4 fit = host::reg::bestPlanMotion(at, truth);
         double fa = 0, fs = 0;
         for (size_t s = 0; s < clouds.size(); ++s) {
             if (!reg->scans[s].registered) continue;

@@ -136,4 +136,21 @@ inline glm::dvec3 apply(const glm::dmat4& m, const glm::dvec3& p) {
     return glm::dvec3(m * glm::dvec4(p, 1.0));
 }
 
+/// The motion about +Z (a yaw and a shift) that best carries the points `from` onto `to` (pairwise, equal counts, at
+/// least one): the plan's least-squares rotation (2-D Procrustes) about the centroids, the centroids' shift in full
+/// (heights too). A registration's figures "up to the one motion of the whole set" take it out.
+inline glm::dmat4 bestPlanMotion(const std::vector<glm::dvec3>& from, const std::vector<glm::dvec3>& to) {
+    glm::dvec3 a(0.0), b(0.0);
+    for (size_t k = 0; k < from.size(); ++k) a += from[k], b += to[k];
+    a /= double(from.size()), b /= double(from.size());
+    double sn = 0, cs = 0;
+    for (size_t k = 0; k < from.size(); ++k) {
+        const glm::dvec2 p(from[k] - a), q(to[k] - b);
+        cs += p.x * q.x + p.y * q.y, sn += p.x * q.y - p.y * q.x;
+    }
+    glm::dmat4 m = glm::translate(glm::dmat4(1.0), b);
+    m = glm::rotate(m, std::atan2(sn, cs), glm::dvec3(0, 0, 1));
+    return glm::translate(m, -a);
+}
+
 } // namespace host::reg

@@ -270,17 +270,7 @@ void expectOfficeRecovered(size_t points, size_t minPosed) {
             at.push_back(host::reg::apply(reg->scans[s].pose * glm::inverse(office.truth[s]), office.scanners[s])),
                 truth.push_back(office.scanners[s]);
     ASSERT_FALSE(at.empty()) << reg->failures();
-    glm::dvec3 ca(0.0), cb(0.0);
-    for (size_t k = 0; k < at.size(); ++k) ca += at[k], cb += truth[k];
-    ca /= double(at.size()), cb /= double(at.size());
-    double sn = 0, cs = 0;
-    for (size_t k = 0; k < at.size(); ++k) {
-        const glm::dvec2 p(at[k] - ca), q(truth[k] - cb);
-        cs += p.x * q.x + p.y * q.y, sn += p.x * q.y - p.y * q.x;
-    }
-    glm::dmat4 frame = glm::translate(glm::dmat4(1.0), cb);
-    frame = glm::rotate(frame, std::atan2(sn, cs), glm::dvec3(0, 0, 1));
-    frame = glm::translate(frame, -ca);
+    const glm::dmat4 frame = host::reg::bestPlanMotion(at, truth);
     size_t registered = 0;
     for (size_t s = 0; s < reg->scans.size(); ++s) {
         const auto& p = reg->scans[s];
