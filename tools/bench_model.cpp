@@ -184,7 +184,7 @@ int main(int argc, char** argv) {
         if (!r) return cli::fail("bench_model", r.error());
         cloud = std::move(r).value();
     }
-    if (*lattice > 0) {
+    if (parsed->has("lattice")) {
         auto snapped = scenes::snapToLattice(cloud, *lattice);
         if (!snapped) return cli::fail("bench_model", snapped.error());
         cloud = std::move(snapped).value();
