@@ -93,6 +93,10 @@ bool setVectorPath(bool on);
 /// normals[v] in place. estimateNormals calls it; an accelerator that orients only toward scanners calls it after.
 void orientByFreeSpace(const NormalsConfig& cfg, const SparseGrid& grid, const Downsampled& pts,
                        std::vector<glm::vec3>& normals);
+/// The free-space rule marched as model_build.h states it (five voxel lookups at every half-voxel sample), which
+/// estimateNormalsReference uses; orientByFreeSpace gives the same normals bit for bit through per-brick masks.
+void orientByFreeSpaceReference(const NormalsConfig& cfg, const SparseGrid& grid, const Downsampled& pts,
+                                std::vector<glm::vec3>& normals);
 
 /// The radius in voxels that a config gives for voxel size h (for tests and the GPU kernel).
 double normalRadiusVoxels(const NormalsConfig& cfg, double voxelSize);

@@ -14,7 +14,7 @@
 //      neighbours' planes contain the floor voxel, the wall's planes do not. A stair nosing takes the tread's or the
 //      riser's normal, not a blend. With refinedEdges a voxel without a fit of its own (a line, too few neighbours)
 //      takes the plane of its candidates;
-//   3. orientation toward the scanner, or by the free-space rule (see model_build.h).
+//   3. orientation toward the scanner, or by the free-space rule (model_build.h; free_space.cpp).
 // All in float, in the GPU kernels' order (shaders/voxel_pca.comp, voxel_orient.comp), on the down-sampling's
 // bit-identical centroids: the choices of step 2 hinge on near-ties, which a float/double difference would tip. The
 // arithmetic is normals_fit.h's; normals_rows.h finds the neighbours (RowNeighbours: the sphere as chords along z over
@@ -72,55 +72,6 @@ std::vector<glm::ivec3> normalOffsets(const NormalsConfig& cfg, double radiusVox
     std::copy(head.begin(), head.end(), offsets.begin());
     return offsets;
 }
-
-namespace {
-
-// Distance (metres) from p along dir to the first occupied voxel at least two voxels out, or 0 when none within reach
-// or before the ray leaves the grid's bounding box. The ray is five voxels thick (± one voxel across its main axis)
-// so that a one-voxel hole in a sparsely sampled surface does not let it through. Brick lookups are cached per ray.
-double freeDistance(const SparseGrid& g, glm::ivec3 lo, glm::ivec3 hi, const glm::vec3& p, glm::dvec3 dir,
-                    double reach) {
-    const double h = g.voxelSize;
-    const glm::ivec3 self = g.voxelOf(p);
-    const glm::dvec3 a = glm::abs(dir);
-    const int major = a.x >= a.y && a.x >= a.z ? 0 : (a.y >= a.z ? 1 : 2);
-    glm::ivec3 e1(0), e2(0);
-    e1[(major + 1) % 3] = 1;
-    e2[(major + 2) % 3] = 1;
-    constexpr int CACHE = 8;
-    glm::ivec3 cachedBrick[CACHE];
-    const int32_t* cachedSlots[CACHE];
-    int cached = 0, next = 0;
-    auto occupied = [&](glm::ivec3 v) {
-        const glm::ivec3 b = v >> BRICK_LOG2;
-        const int32_t* slots = nullptr;
-        int k = 0;
-        for (; k < cached; ++k)
-            if (cachedBrick[k] == b) {
-                slots = cachedSlots[k];
-                break;
-            }
-        if (k == cached) {
-            const int32_t idx = g.bricks.findBrick(b);
-            slots = idx < 0 ? nullptr : g.bricks.brickSlots(idx);
-            cachedBrick[next] = b;
-            cachedSlots[next] = slots;
-            next = (next + 1) % CACHE;
-            cached = std::min(cached + 1, CACHE);
-        }
-        return slots && slots[BrickTable::slotOf(v & (BRICK_DIM - 1))] != EMPTY_SLOT;
-    };
-    for (double t = 2 * h; t <= reach; t += 0.5 * h) {
-        const glm::ivec3 v = g.voxelOf(glm::vec3(glm::dvec3(p) + dir * t));
-        if (glm::any(glm::lessThan(v, lo - 1)) || glm::any(glm::greaterThan(v, hi + 1))) return 0;
-        if (v == self) continue;
-        for (const glm::ivec3& d : {glm::ivec3(0), e1, -e1, e2, -e2})
-            if (occupied(v + d)) return t;
-    }
-    return 0;
-}
-
-} // namespace
 
 namespace normals_detail {
 
@@ -335,24 +286,6 @@ Result<std::vector<glm::vec3>> estimateNormals(Context& ctx, const NormalsConfig
     if (ctx.isCancelled()) return Error::cancelled();
     orientByFreeSpace(cfg, grid, pts, normals);
     return normals;
-}
-
-void orientByFreeSpace(const NormalsConfig& cfg, const SparseGrid& grid, const Downsampled& pts,
-                       std::vector<glm::vec3>& normals) {
-    glm::ivec3 lo(INT32_MAX), hi(INT32_MIN);
-    for (const auto& v : grid.voxels) {
-        lo = glm::min(lo, v);
-        hi = glm::max(hi, v);
-    }
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, normals.size(), 1024), [&](const tbb::blocked_range<size_t>& r) {
-        for (size_t v = r.begin(); v < r.end(); ++v) {
-            if (pts.station[v] != NO_STATION || normals[v] == glm::vec3(0.f)) continue;
-            const glm::dvec3 n(normals[v]);
-            const double up = freeDistance(grid, lo, hi, pts.centroids[v], n, cfg.freeSpaceReach);
-            const double down = freeDistance(grid, lo, hi, pts.centroids[v], -n, cfg.freeSpaceReach);
-            if (down > up || (down == up && n.z < 0)) normals[v] = -normals[v];
-        }
-    });
 }
 
 } // namespace host

@@ -134,7 +134,7 @@ Result<std::vector<glm::vec3>> estimateNormalsReference(Context& ctx, const Norm
         normals[size_t(v)] = repairVoxel(rp, c, raw.data(), variation.data(), v, scanner, sphere);
     });
     if (ctx.isCancelled()) return Error::cancelled();
-    orientByFreeSpace(cfg, grid, pts, normals);
+    orientByFreeSpaceReference(cfg, grid, pts, normals);
     return normals;
 }
 

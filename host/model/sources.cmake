@@ -4,6 +4,7 @@ target_sources(walkscan_host PRIVATE
     model/normals.cpp
     model/normals_lanes.cpp
     model/normals_reference.cpp
+    model/free_space.cpp
     model/classify.cpp
     model/treads.cpp
     model/lattice.cpp

@@ -1,0 +1,299 @@
+// Step 3 of stage "normals" for the voxels without a scanner position: the free-space rule (model_build.h). A ray
+// along ±n from the voxel's centroid, sampled every half voxel from two voxels out up to freeSpaceReach, ends at the
+// first sample whose voxel or one of its four neighbours across the ray's major axis is occupied (a ray five voxels
+// thick, so that a one-voxel hole in a sparsely sampled surface does not let it through), or gives 0 where it leaves
+// the grid's bounding box or reaches nothing.
+//
+// orientByFreeSpaceReference marches it as written: at every sample, five voxel lookups. That is about 1,600 lookups
+// for a 10 m ray and made an occupancy-map export (no scanner positions) cost 20× more per voxel than a scan. The
+// pipeline's orientByFreeSpace gives the same normals bit for bit from cross-dilated occupancy masks: per brick and
+// major axis, 512 bits set where the voxel or one of its four cross neighbours is occupied, and a byte telling which
+// of the brick's eight 4³ quarters holds any. A sample is then one bit test, and a brick or quarter with nothing set
+// is crossed at once: the samples well inside it are stepped over (sample k lies 2 + k / 2 voxels out, computed, not
+// summed, so that stepping over them leaves every returned distance the reference's).
+#include "model/model_build.h"
+
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <glm/vector_relational.hpp>
+#include <vector>
+
+namespace host {
+
+namespace {
+
+struct RaySetup {
+    glm::ivec3 self;
+    int major;
+    glm::ivec3 e1{0}, e2{0};
+};
+
+RaySetup raySetup(const SparseGrid& g, const glm::vec3& p, const glm::dvec3& dir) {
+    RaySetup s;
+    s.self = g.voxelOf(p);
+    const glm::dvec3 a = glm::abs(dir);
+    s.major = a.x >= a.y && a.x >= a.z ? 0 : (a.y >= a.z ? 1 : 2);
+    s.e1[(s.major + 1) % 3] = 1;
+    s.e2[(s.major + 2) % 3] = 1;
+    return s;
+}
+
+void voxelBounds(const SparseGrid& grid, glm::ivec3& lo, glm::ivec3& hi) {
+    lo = glm::ivec3(INT32_MAX);
+    hi = glm::ivec3(INT32_MIN);
+    for (const auto& v : grid.voxels) {
+        lo = glm::min(lo, v);
+        hi = glm::max(hi, v);
+    }
+}
+
+bool outside(glm::ivec3 v, glm::ivec3 lo, glm::ivec3 hi) {
+    return glm::any(glm::lessThan(v, lo - 1)) || glm::any(glm::greaterThan(v, hi + 1));
+}
+
+// The ray's sample k, metres from its start: two voxels out, then every half voxel.
+double sampleAt(double h, int64_t k) {
+    return 2 * h + 0.5 * h * double(k);
+}
+
+double freeDistanceReference(const SparseGrid& g, glm::ivec3 lo, glm::ivec3 hi, const glm::vec3& p, glm::dvec3 dir,
+                             double reach) {
+    const double h = g.voxelSize;
+    const RaySetup s = raySetup(g, p, dir);
+    for (int64_t k = 0;; ++k) {
+        const double t = sampleAt(h, k);
+        if (t > reach) break;
+        const glm::ivec3 v = g.voxelOf(glm::vec3(glm::dvec3(p) + dir * t));
+        if (outside(v, lo, hi)) return 0;
+        if (v == s.self) continue;
+        for (const glm::ivec3& d : {glm::ivec3(0), s.e1, -s.e1, s.e2, -s.e2})
+            if (g.bricks.voxelAt(v + d) != EMPTY_SLOT) return t;
+    }
+    return 0;
+}
+
+// One brick's occupancy as eight words: word x, byte y, bit z (the slot order (x·8 + y)·8 + z).
+using BrickBits = std::array<uint64_t, 8>;
+
+BrickBits occupancy(const BrickTable& t, int32_t brick) {
+    BrickBits out{};
+    const int32_t* slots = t.brickSlots(brick);
+    for (int s = 0; s < BRICK_VOXELS; ++s)
+        if (slots[s] != EMPTY_SLOT) out[size_t(s >> 6)] |= uint64_t(1) << (s & 63);
+    return out;
+}
+
+constexpr uint64_t LOW_BITS = 0x0101010101010101ull;  // z = 0 of every byte
+constexpr uint64_t HIGH_BITS = 0x8080808080808080ull; // z = 7
+
+// The occupancy of the neighbour voxel one step along +axis (toward = +1) or −axis (toward = −1), as seen from each
+// voxel of brick `here`, with the next brick `next` (along that direction) supplying the face voxels.
+BrickBits shifted(const BrickBits& here, const BrickBits& next, int axis, int toward) {
+    BrickBits out{};
+    for (size_t x = 0; x < 8; ++x) {
+        const uint64_t w = here[x];
+        if (axis == 0) {
+            if (toward > 0)
+                out[x] = x < 7 ? here[x + 1] : next[0];
+            else
+                out[x] = x > 0 ? here[x - 1] : next[7];
+        } else if (axis == 1) {
+            out[x] = toward > 0 ? (w >> 8) | (next[x] << 56) : (w << 8) | (next[x] >> 56);
+        } else {
+            out[x] = toward > 0 ? ((w >> 1) & ~HIGH_BITS) | ((next[x] & LOW_BITS) << 7)
+                                : ((w << 1) & ~LOW_BITS) | ((next[x] & HIGH_BITS) >> 7);
+        }
+    }
+    return out;
+}
+
+// Which 4³ quarter of a brick holds any set bit: bit (x / 4) · 4 + (y / 4) · 2 + z / 4.
+uint8_t quarters(const BrickBits& m) {
+    uint8_t out = 0;
+    for (int qx = 0; qx < 2; ++qx) {
+        const uint64_t w = m[size_t(4 * qx)] | m[size_t(4 * qx + 1)] | m[size_t(4 * qx + 2)] | m[size_t(4 * qx + 3)];
+        for (int qy = 0; qy < 2; ++qy)
+            for (int qz = 0; qz < 2; ++qz) {
+                const uint64_t sel = (0xFFFFFFFFull << (32 * qy)) & (0x0F0F0F0F0F0F0F0Full << (4 * qz));
+                if (w & sel) out |= uint8_t(1 << (qx * 4 + qy * 2 + qz));
+            }
+    }
+    return out;
+}
+
+// Per major axis m, the bricks whose cross-dilated mask is not empty: for each, bit (x, y, z) is set where voxel
+// (x, y, z) of the brick or one of its neighbours ±e1, ±e2 across m is occupied.
+struct CrossMasks {
+    BrickIndex index[3];
+    std::vector<BrickBits> masks[3];
+    std::vector<uint8_t> quarters[3]; ///< per mask: quarters(mask)
+};
+
+CrossMasks crossMasks(const SparseGrid& grid) {
+    CrossMasks out;
+    const BrickTable& table = grid.bricks;
+    const size_t nb = table.origins.size();
+    std::vector<BrickBits> own(nb);
+    tbb::parallel_for(size_t(0), nb, [&](size_t b) { own[b] = occupancy(table, int32_t(b)); });
+    auto bitsOf = [&](glm::ivec3 brick) {
+        const int32_t idx = table.findBrick(brick);
+        return idx < 0 ? BrickBits{} : own[size_t(idx)];
+    };
+    for (int m = 0; m < 3; ++m) {
+        const int c1 = (m + 1) % 3, c2 = (m + 2) % 3;
+        std::vector<uint64_t> keys;
+        keys.reserve(nb * 5);
+        for (const glm::ivec3& o : table.origins) {
+            const glm::ivec3 b = o >> BRICK_LOG2;
+            keys.push_back(BrickTable::packBrick(b));
+            for (const int c : {c1, c2})
+                for (const int s : {-1, 1}) {
+                    glm::ivec3 n = b;
+                    n[c] += s;
+                    keys.push_back(BrickTable::packBrick(n));
+                }
+        }
+        std::sort(keys.begin(), keys.end());
+        keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
+        std::vector<BrickBits> masks(keys.size());
+        std::vector<char> nonEmpty(keys.size(), 0);
+        tbb::parallel_for(size_t(0), keys.size(), [&](size_t k) {
+            const uint64_t mask = (uint64_t(1) << 21) - 1;
+            auto field = [&](int shift) { // 21-bit two's complement back to int
+                const auto u = int32_t(uint32_t((keys[k] >> shift) & mask) << 11);
+                return u >> 11;
+            };
+            const glm::ivec3 b(field(42), field(21), field(0));
+            BrickBits d = bitsOf(b);
+            for (const int c : {c1, c2})
+                for (const int s : {-1, 1}) {
+                    glm::ivec3 n = b;
+                    n[c] += s;
+                    const BrickBits sh = shifted(bitsOf(b), bitsOf(n), c, s);
+                    for (size_t x = 0; x < 8; ++x) d[x] |= sh[x];
+                }
+            masks[k] = d;
+            nonEmpty[k] = std::any_of(d.begin(), d.end(), [](uint64_t w) { return w != 0; });
+        });
+        size_t kept = 0;
+        for (size_t k = 0; k < keys.size(); ++k) kept += nonEmpty[k] != 0;
+        out.index[m].reset(kept);
+        out.masks[m].reserve(kept);
+        out.quarters[m].reserve(kept);
+        for (size_t k = 0; k < keys.size(); ++k) {
+            if (!nonEmpty[k]) continue;
+            out.index[m].insert(keys[k], int32_t(out.masks[m].size()));
+            out.masks[m].push_back(masks[k]);
+            out.quarters[m].push_back(quarters(masks[k]));
+        }
+    }
+    return out;
+}
+
+// The ray parameter (metres) at which the ray q0 + dir · t / h (voxel units) leaves the box of `size` voxels at
+// `origin`, shrunk by `eps` voxels on every side: the samples before it lie inside the box whatever the float
+// rounding of their positions.
+double boxExit(glm::ivec3 origin, int size, const glm::dvec3& q0, const glm::dvec3& dir, double h, double eps) {
+    double t = INFINITY;
+    for (int i = 0; i < 3; ++i) {
+        if (dir[i] == 0) continue;
+        const double face = dir[i] > 0 ? double(origin[i] + size) - eps : double(origin[i]) + eps;
+        t = std::min(t, (face - q0[i]) * h / dir[i]);
+    }
+    return t;
+}
+
+double freeDistance(const CrossMasks& cm, const SparseGrid& g, glm::ivec3 lo, glm::ivec3 hi, double eps,
+                    const glm::vec3& p, glm::dvec3 dir, double reach) {
+    const double h = g.voxelSize;
+    const RaySetup s = raySetup(g, p, dir);
+    const BrickIndex& index = cm.index[s.major];
+    const std::vector<BrickBits>& masks = cm.masks[s.major];
+    const std::vector<uint8_t>& summary = cm.quarters[s.major];
+    const glm::dvec3 corner = g.cornerOffset();
+    const glm::dvec3 q0 = (glm::dvec3(p) + corner) / h;
+    glm::ivec3 brick(INT32_MIN);
+    int32_t idx = -1;
+    // Steps over the samples before the ray leaves the box and goes on at the first one past it: the box holds no
+    // set bit, and a sample past it lies outside it (the box is convex).
+    auto skipBox = [&](int64_t& k, glm::ivec3 origin, int size) {
+        const double exit = std::min(boxExit(origin, size, q0, dir, h, eps), reach + h);
+        const int64_t here = k;
+        k = std::max(here, int64_t(std::ceil((exit - 2 * h) / (0.5 * h))) - 1);
+        while (k > here && sampleAt(h, k) >= exit) --k; // the last sample before the exit, whatever the rounding
+    };
+    for (int64_t k = 0;; ++k) {
+        const double t = sampleAt(h, k);
+        if (t > reach) break;
+        // SparseGrid::voxelOf, with the sample's position rounded to float as there
+        const glm::dvec3 q = (glm::dvec3(glm::vec3(glm::dvec3(p) + dir * t)) + corner) / h;
+        const glm::ivec3 v(glm::floor(q));
+        if (outside(v, lo, hi)) return 0;
+        if (v == s.self) continue;
+        const glm::ivec3 b = v >> BRICK_LOG2;
+        if (b != brick) {
+            brick = b;
+            idx = index.find(BrickTable::packBrick(b));
+        }
+        if (idx < 0) { // nothing occupied within a voxel of this brick across the axis
+            skipBox(k, b * BRICK_DIM, BRICK_DIM);
+            continue;
+        }
+        const glm::ivec3 l = v & (BRICK_DIM - 1);
+        const glm::ivec3 qtr = l >> 2;
+        if (!((summary[size_t(idx)] >> (qtr.x * 4 + qtr.y * 2 + qtr.z)) & 1)) {
+            skipBox(k, b * BRICK_DIM + qtr * 4, 4);
+            continue;
+        }
+        if ((masks[size_t(idx)][size_t(l.x)] >> (l.y * 8 + l.z)) & 1) return t;
+    }
+    return 0;
+}
+
+} // namespace
+
+void orientByFreeSpaceReference(const NormalsConfig& cfg, const SparseGrid& grid, const Downsampled& pts,
+                                std::vector<glm::vec3>& normals) {
+    glm::ivec3 lo, hi;
+    voxelBounds(grid, lo, hi);
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, normals.size(), 1024), [&](const tbb::blocked_range<size_t>& r) {
+        for (size_t v = r.begin(); v < r.end(); ++v) {
+            if (pts.station[v] != NO_STATION || normals[v] == glm::vec3(0.f)) continue;
+            const glm::dvec3 n(normals[v]);
+            const double up = freeDistanceReference(grid, lo, hi, pts.centroids[v], n, cfg.freeSpaceReach);
+            const double down = freeDistanceReference(grid, lo, hi, pts.centroids[v], -n, cfg.freeSpaceReach);
+            if (down > up || (down == up && n.z < 0)) normals[v] = -normals[v];
+        }
+    });
+}
+
+void orientByFreeSpace(const NormalsConfig& cfg, const SparseGrid& grid, const Downsampled& pts,
+                       std::vector<glm::vec3>& normals) {
+    bool any = false;
+    for (size_t v = 0; v < normals.size() && !any; ++v)
+        any = pts.station[v] == NO_STATION && normals[v] != glm::vec3(0.f);
+    if (!any) return; // every voxel oriented toward its scanner: no masks to build
+    glm::ivec3 lo, hi;
+    voxelBounds(grid, lo, hi);
+    const CrossMasks cm = crossMasks(grid);
+    // A sample's position is rounded to float in local metres: at most half an ulp of the largest coordinate, taken
+    // four times over (the corner offset is below a voxel), plus a thousandth of a voxel.
+    double extent = 2;
+    for (int i = 0; i < 3; ++i) extent = std::max({extent, std::abs(double(lo[i])) + 2, std::abs(double(hi[i])) + 2});
+    const double eps = 1e-3 + 4 * extent * std::ldexp(1.0, -24);
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, normals.size(), 1024), [&](const tbb::blocked_range<size_t>& r) {
+        for (size_t v = r.begin(); v < r.end(); ++v) {
+            if (pts.station[v] != NO_STATION || normals[v] == glm::vec3(0.f)) continue;
+            const glm::dvec3 n(normals[v]);
+            const double up = freeDistance(cm, grid, lo, hi, eps, pts.centroids[v], n, cfg.freeSpaceReach);
+            const double down = freeDistance(cm, grid, lo, hi, eps, pts.centroids[v], -n, cfg.freeSpaceReach);
+            if (down > up || (down == up && n.z < 0)) normals[v] = -normals[v];
+        }
+    });
+}
+
+} // namespace host
