@@ -22,13 +22,22 @@ Result<Downsampled> downsampleVoxels(Context& ctx, const DownsampleConfig&, cons
     out.pointCount.resize(nv);
     const bool haveStations = cloud.station.size() == cloud.size();
     const float h = float(grid.voxelSize);
+    // The points are read in voxel order, scattered over the scan's order: each read a cache miss without the
+    // prefetch of the point PREFETCH places ahead in the block (the block's own range; none past its end).
+    constexpr uint32_t PREFETCH = 24;
     tbb::parallel_for(tbb::blocked_range<size_t>(0, nv, 4096), [&](const tbb::blocked_range<size_t>& r) {
+        const uint32_t blockEnd = grid.voxelStart[r.end()];
         for (size_t v = r.begin(); v < r.end(); ++v) {
             const glm::vec3 corner = glm::vec3(grid.voxels[v]) * h;
             glm::vec3 sum(0.f);
             uint16_t st = NO_STATION;
             const uint32_t b = grid.voxelStart[v], e = grid.voxelStart[v + 1];
             for (uint32_t k = b; k < e; ++k) {
+                if (k + PREFETCH < blockEnd) {
+                    const uint32_t ahead = grid.pointOrder[k + PREFETCH];
+                    __builtin_prefetch(&cloud.positions[ahead]);
+                    if (haveStations) __builtin_prefetch(&cloud.station[ahead]);
+                }
                 const uint32_t i = grid.pointOrder[k];
                 sum += cloud.positions[i] - corner;
                 if (haveStations) st = std::min(st, cloud.station[i]);
