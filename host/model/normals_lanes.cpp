@@ -246,9 +246,30 @@ __attribute__((target("avx2"))) inline __m256 dotLanes(__m256 ax, __m256 ay, __m
     return _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(ax, bx), _mm256_mul_ps(ay, by)), _mm256_mul_ps(az, bz));
 }
 
+// pca::trigCubicRoots lane by lane: the same float operations in the same order (lanes outside [−1, 1] are the
+// caller's dead lanes, whatever they hold).
+__attribute__((target("avx2"))) inline void trigCubicRootsAvx2(__m256 r, __m256& cosPhi, __m256& cosPhiThird) {
+    const __m256 ax = _mm256_andnot_ps(_mm256_set1_ps(-0.f), r);
+    __m256 poly = _mm256_set1_ps(pca::ACOS[7]);
+    for (int k = 6; k >= 0; --k) poly = _mm256_add_ps(_mm256_mul_ps(poly, ax), _mm256_set1_ps(pca::ACOS[k]));
+    const __m256 half = _mm256_mul_ps(_mm256_sqrt_ps(_mm256_sub_ps(_mm256_set1_ps(1.f), ax)), poly);
+    const __m256 negative = _mm256_cmp_ps(r, _mm256_setzero_ps(), _CMP_LT_OQ);
+    const __m256 angle = _mm256_blendv_ps(half, _mm256_sub_ps(_mm256_set1_ps(pca::PI), half), negative);
+    const __m256 phi = _mm256_div_ps(angle, _mm256_set1_ps(3.f));
+    const __m256 phi2 = _mm256_mul_ps(phi, phi);
+    __m256 c = _mm256_set1_ps(pca::COS[6]), sn = _mm256_set1_ps(pca::SIN[6]);
+    for (int k = 5; k >= 0; --k) {
+        c = _mm256_add_ps(_mm256_mul_ps(c, phi2), _mm256_set1_ps(pca::COS[k]));
+        sn = _mm256_add_ps(_mm256_mul_ps(sn, phi2), _mm256_set1_ps(pca::SIN[k]));
+    }
+    cosPhi = c;
+    cosPhiThird = _mm256_sub_ps(_mm256_mul_ps(_mm256_set1_ps(-0.5f), c),
+                                _mm256_mul_ps(_mm256_set1_ps(pca::HALF_SQRT3), _mm256_mul_ps(sn, phi)));
+}
+
 // PlaneFit::fit (with pca::smallestEigenvector) for eight voxels' moments at once: per lane the scalar path's float
 // operations in its order (no FMA; comparisons chosen so that NaN takes the scalar branch), a lane whose fit fails
-// leaving its state as it was. Only acos and cos run lane by lane, through the same library calls.
+// leaving its state as it was.
 __attribute__((target("avx2"))) void laneFitAvx2(const FitParams& fp, const LaneMoments& lm, LaneFit& f) {
     const __m256 one = _mm256_set1_ps(1.f), zero = _mm256_setzero_ps(), sign = _mm256_set1_ps(-0.f);
     const __m256i count = _mm256_load_si256(reinterpret_cast<const __m256i*>(lm.count));
@@ -280,18 +301,11 @@ __attribute__((target("avx2"))) void laneFitAvx2(const FitParams& fp, const Lane
     __m256 r = _mm256_mul_ps(_mm256_set1_ps(0.5f), _mm256_add_ps(_mm256_sub_ps(t0, t1), t2));
     const __m256 below = _mm256_cmp_ps(r, _mm256_set1_ps(-1.f), _CMP_LT_OQ), above = _mm256_cmp_ps(r, one, _CMP_GT_OQ);
     r = _mm256_blendv_ps(_mm256_blendv_ps(r, one, above), _mm256_set1_ps(-1.f), below);
-    alignas(32) float rs[8], cosA[8], cosB[8];
-    _mm256_store_ps(rs, r);
-    for (unsigned live = unsigned(_mm256_movemask_ps(ok)), w = 0; w < 8; ++w) {
-        cosA[w] = cosB[w] = 0.f;
-        if (!(live >> w & 1)) continue;
-        const float phi = std::acos(rs[w]) / 3.f;
-        cosA[w] = std::cos(phi);
-        cosB[w] = std::cos(phi + float(2.0943951023931957)); // + 2π/3
-    }
+    __m256 cosPhi, cosPhiThird;
+    trigCubicRootsAvx2(r, cosPhi, cosPhiThird);
     const __m256 twoP = _mm256_mul_ps(_mm256_set1_ps(2.f), pp);
-    const __m256 lMax = _mm256_add_ps(q, _mm256_mul_ps(twoP, _mm256_load_ps(cosA)));
-    const __m256 lMin = _mm256_add_ps(q, _mm256_mul_ps(twoP, _mm256_load_ps(cosB)));
+    const __m256 lMax = _mm256_add_ps(q, _mm256_mul_ps(twoP, cosPhi));
+    const __m256 lMin = _mm256_add_ps(q, _mm256_mul_ps(twoP, cosPhiThird));
     const __m256 lMid = _mm256_sub_ps(_mm256_sub_ps(one, lMax), lMin);
     ok = _mm256_and_ps(ok, _mm256_cmp_ps(_mm256_sub_ps(lMid, lMin), _mm256_set1_ps(pca::MIN_SEPARATION), _CMP_NLT_UQ));
     ok = _mm256_and_ps(ok, _mm256_cmp_ps(lMid, _mm256_set1_ps(fp.minSpread), _CMP_NLT_UQ));
