@@ -71,11 +71,6 @@ void bridgeGaps(const SurfacesConfig& cfg, const SparseGrid& grid, const std::ve
                     if (!isWalk[v]) continue;
                     const glm::ivec3 c = grid.voxels[v];
                     const glm::vec3& p = points[v];
-                    const bool underStation = std::any_of(stations.begin(), stations.end(), [&](const glm::vec3& st) {
-                        const float dx = st.x - p.x, dy = st.y - p.y;
-                        return dx * dx + dy * dy < blind2 && st.z - p.z >= 0.3f;
-                    });
-                    const int kMax = underStation ? std::max(reach, blindReach) : reach;
                     auto columnHolds = [&](int k, int lo, int hi) {
                         for (int z = lo; z <= hi; ++z)
                             if (bt.voxelAt({c.x + k * dir.x, c.y + k * dir.y, c.z + z}) != EMPTY_SLOT) return true;
@@ -90,7 +85,12 @@ void bridgeGaps(const SurfacesConfig& cfg, const SparseGrid& grid, const std::ve
                         }
                         return int32_t(-1);
                     };
-                    if (walkAt(1) >= 0) continue; // no gap starts here
+                    if (walkAt(1) >= 0) continue; // no gap starts here (most walk voxels: the stations wait till here)
+                    const bool underStation = std::any_of(stations.begin(), stations.end(), [&](const glm::vec3& st) {
+                        const float dx = st.x - p.x, dy = st.y - p.y;
+                        return dx * dx + dy * dy < blind2 && st.z - p.z >= 0.3f;
+                    });
+                    const int kMax = underStation ? std::max(reach, blindReach) : reach;
                     // Across columns that are empty at this level or hold only floor the model did not flag walkable (a
                     // lattice's sparse cells, a blind spot's few returns); a column with anything above (a wall, a
                     // riser, furniture) ends the search.
