@@ -75,6 +75,47 @@ std::vector<uint8_t> latticeEdgeWalk(const LatticeConfig& cfg, const SparseGrid&
     return isWalk;
 }
 
+/// The walk cells of a face. A column's run of three or more occupied cells one above the other is a face (a riser,
+/// the side of a slab, a wall's foot), not a surface: a level surface fills at most two cells of a column. Its cells
+/// between the top and the bottom are no walk points, whatever their normal says; its top (the edge of the surface
+/// above: a tread's nosing) and its bottom (the last row of the surface below the face) stay walk points only where
+/// they lie level with a surface cell in a column beside them (a walk cell in a run of at most two). On a flight whose
+/// riser lies on a cell boundary, the columns on both sides hold the riser; the normals or the level-treads stage took
+/// some of its cells for level, and they made the tread beside it read as three heights 25 mm apart. 1: no longer a
+/// walk point.
+std::vector<uint8_t> latticeFaceCells(const SparseGrid& grid, const std::vector<uint8_t>& isWalk) {
+    const size_t nv = grid.voxelCount();
+    const BrickTable& bt = grid.bricks;
+    auto occupied = [&](glm::ivec3 c) { return bt.voxelAt(c) != EMPTY_SLOT; };
+    auto runOf = [&](glm::ivec3 c, int dz) {
+        int n = 0;
+        while (n < 2 && occupied(c + glm::ivec3(0, 0, dz * (n + 1)))) ++n;
+        return n;
+    };
+    std::vector<uint8_t> surface(nv, 0);
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, nv, 4096), [&](const tbb::blocked_range<size_t>& r) {
+        for (size_t v = r.begin(); v < r.end(); ++v)
+            if (isWalk[v]) surface[v] = runOf(grid.voxels[v], 1) + runOf(grid.voxels[v], -1) <= 1;
+    });
+    std::vector<uint8_t> face(nv, 0);
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, nv, 4096), [&](const tbb::blocked_range<size_t>& r) {
+        for (size_t v = r.begin(); v < r.end(); ++v) {
+            if (!isWalk[v] || surface[v]) continue;
+            const glm::ivec3 c = grid.voxels[v];
+            const int up = runOf(c, 1), down = runOf(c, -1);
+            bool level = false;
+            if (up == 0 || down == 0)
+                for (int dx = -1; dx <= 1 && !level; ++dx)
+                    for (int dy = -1; dy <= 1 && !level; ++dy) {
+                        const int32_t u = (dx || dy) ? bt.voxelAt({c.x + dx, c.y + dy, c.z}) : EMPTY_SLOT;
+                        level = u != EMPTY_SLOT && surface[size_t(u)] != 0;
+                    }
+            face[v] = !level;
+        }
+    });
+    return face;
+}
+
 /// The height each walk voxel is put at (NaN: it keeps its centre).
 std::vector<float> latticeSurfaceHeights(const LatticeConfig& cfg, const SparseGrid& grid,
                                          const std::vector<uint8_t>& role) {
@@ -131,6 +172,86 @@ std::vector<float> latticeSurfaceHeights(const LatticeConfig& cfg, const SparseG
     return z;
 }
 
+/// Level patches: the walk voxels joined through columns side by side (and the cells above and below) whose heights
+/// differ by at most half a pitch. A patch whose heights all lie within one pitch is one level surface the lattice
+/// cannot resolve further (a tread inside one layer, a floor on a boundary): all its points go to the height most of
+/// them have. The per-column rules above see a few columns each, and on a flight the cells a riser on a boundary
+/// leaves in the columns on both sides of it (taken for level by the normals or the level-treads stage) put a tread's
+/// front columns on its lower face and the columns next to the riser above on its upper face: the tread read as three
+/// heights 25 mm apart, under the sole of one foot. A patch spreading over more than a pitch (a ramp, a floor joined
+/// to a step of more than a pitch) is left as the rules put it. Returns the voxels moved and their new heights.
+std::vector<std::pair<uint32_t, float>> latticeLevelPatches(const SparseGrid& grid, const std::vector<uint8_t>& walk,
+                                                            std::vector<float>& height) {
+    const size_t nv = grid.voxelCount();
+    const double h = grid.voxelSize;
+    const BrickTable& bt = grid.bricks;
+    std::vector<uint32_t> parent(nv);
+    for (size_t v = 0; v < nv; ++v) parent[v] = uint32_t(v);
+    auto find = [&](uint32_t v) {
+        while (parent[v] != v) v = parent[v] = parent[parent[v]];
+        return v;
+    };
+    const float join = float(0.5 * h + 1e-4);
+    for (size_t v = 0; v < nv; ++v) {
+        if (!walk[v]) continue;
+        const glm::ivec3 c = grid.voxels[v];
+        for (int dx = -1; dx <= 1; ++dx)
+            for (int dy = -1; dy <= 1; ++dy)
+                for (int dz = -1; dz <= 1; ++dz) {
+                    const int32_t u = bt.voxelAt(c + glm::ivec3(dx, dy, dz));
+                    if (u == EMPTY_SLOT || size_t(u) <= v || !walk[size_t(u)]) continue;
+                    if (std::abs(height[size_t(u)] - height[v]) > join) continue;
+                    const uint32_t a = find(uint32_t(v)), b = find(uint32_t(u));
+                    if (a != b) parent[std::max(a, b)] = std::min(a, b);
+                }
+    }
+    // Per patch: its lowest and highest height and how many points sit at each half pitch.
+    struct Patch {
+        float lo = INFINITY, hi = -INFINITY;
+        std::vector<std::pair<long, uint32_t>> counts; // (height in half pitches, points)
+    };
+    std::vector<int32_t> patchOf(nv, -1);
+    std::vector<Patch> patches;
+    const double half = 0.5 * h;
+    for (size_t v = 0; v < nv; ++v) {
+        if (!walk[v]) continue;
+        const uint32_t r = find(uint32_t(v));
+        if (patchOf[r] < 0) {
+            patchOf[r] = int32_t(patches.size());
+            patches.emplace_back();
+        }
+        patchOf[v] = patchOf[r];
+        Patch& p = patches[size_t(patchOf[v])];
+        p.lo = std::min(p.lo, height[v]);
+        p.hi = std::max(p.hi, height[v]);
+        const long key = std::lround(double(height[v]) / half);
+        auto it = std::find_if(p.counts.begin(), p.counts.end(), [&](const auto& kc) { return kc.first == key; });
+        if (it == p.counts.end())
+            p.counts.push_back({key, 1});
+        else
+            ++it->second;
+    }
+    std::vector<float> target(patches.size(), NAN);
+    for (size_t i = 0; i < patches.size(); ++i) {
+        const Patch& p = patches[i];
+        if (p.counts.size() < 2 || double(p.hi - p.lo) > h + 1e-4) continue;
+        const auto best = std::max_element(p.counts.begin(), p.counts.end(), [](const auto& a, const auto& b) {
+            return a.second < b.second || (a.second == b.second && a.first > b.first);
+        });
+        target[i] = float(double(best->first) * half);
+    }
+    std::vector<std::pair<uint32_t, float>> moved;
+    for (size_t v = 0; v < nv; ++v) {
+        if (!walk[v] || std::isnan(target[size_t(patchOf[v])])) continue;
+        const float t = target[size_t(patchOf[v])];
+        if (std::abs(t - height[v]) > 1e-5f) {
+            height[v] = t;
+            moved.push_back({uint32_t(v), t});
+        }
+    }
+    return moved;
+}
+
 } // namespace
 
 Result<LatticeHeights> levelLatticeWalkSurfaces(Context& ctx, const LatticeConfig& cfg, const SparseGrid& grid,
@@ -152,7 +273,16 @@ Result<LatticeHeights> levelLatticeWalkSurfaces(Context& ctx, const LatticeConfi
 
     // 2. Edges (latticeEdgeWalk).
     const BrickTable& bt = grid.bricks;
-    const std::vector<uint8_t> isWalk = latticeEdgeWalk(cfg, grid, normals, modelWalk);
+    std::vector<uint8_t> isWalk = latticeEdgeWalk(cfg, grid, normals, modelWalk);
+
+    // 2b. Faces (latticeFaceCells): the walk cells inside a column's run of three or more occupied cells.
+    const std::vector<uint8_t> face = latticeFaceCells(grid, isWalk);
+    std::vector<uint8_t> faceCell(nv, 0);
+    for (size_t v = 0; v < nv; ++v)
+        if (face[v]) {
+            isWalk[v] = 0;
+            faceCell[v] = modelWalk[v];
+        }
     for (size_t v = 0; v < nv; ++v)
         if (isWalk[v] && !modelWalk[v]) out.edges.push_back(uint32_t(v));
 
@@ -193,18 +323,30 @@ Result<LatticeHeights> levelLatticeWalkSurfaces(Context& ctx, const LatticeConfi
     });
 
     // 4. The heights (latticeSurfaceHeights).
-    const std::vector<float> z = latticeSurfaceHeights(cfg, grid, role);
+    std::vector<float> z = latticeSurfaceHeights(cfg, grid, role);
+    const size_t onFace = size_t(std::count_if(z.begin(), z.end(), [](float f) { return !std::isnan(f); }));
+
+    // 5. Each level patch at one height (latticeLevelPatches).
+    std::vector<uint8_t> walkLeft(nv, 0);
+    std::vector<float> height(nv, 0.f);
+    for (size_t v = 0; v < nv; ++v) {
+        walkLeft[v] = isWalk[v] && !stacked[v];
+        height[v] = std::isnan(z[v]) ? points[v].z : z[v];
+    }
+    const auto levelled = latticeLevelPatches(grid, walkLeft, height);
+    for (const auto& [v, hz] : levelled) z[v] = hz;
     for (size_t v = 0; v < nv; ++v) {
         if (!std::isnan(z[v])) out.heights.push_back({uint32_t(v), z[v]});
-        if (stacked[v]) out.stacked.push_back(uint32_t(v));
+        if (stacked[v] || faceCell[v]) out.stacked.push_back(uint32_t(v));
     }
-    char line[300];
+    out.levelled = levelled.size();
+    char line[400];
     std::snprintf(line, sizeof line,
                   "lattice scan (pitch %.3f m): %zu of %zu walk points put on the boundary between two occupied "
-                  "layers, %zu edge cells made walk points, %zu cells of stacks no longer",
-                  h, out.heights.size(),
-                  size_t(std::count_if(isWalk.begin(), isWalk.end(), [](uint8_t w) { return w; })), out.edges.size(),
-                  out.stacked.size());
+                  "layers, %zu edge cells made walk points, %zu cells of stacks no longer, %zu points put at their "
+                  "level patch's height",
+                  h, onFace, size_t(std::count_if(isWalk.begin(), isWalk.end(), [](uint8_t w) { return w; })),
+                  out.edges.size(), out.stacked.size(), out.levelled);
     ctx.info(line);
     return out;
 }

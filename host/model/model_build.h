@@ -194,6 +194,9 @@ struct LatticeHeights {
     /// Voxel indices, ascending: walk cells under the top of a stack of three or more in a column (a riser taken
     /// for level), no longer walk points.
     std::vector<uint32_t> stacked;
+    /// How many of the heights are their level patch's (a surface whose heights all lie within one pitch: at the
+    /// height most of its points have), not the one their column's cells gave.
+    size_t levelled = 0;
 };
 
 /// Stage "lattice heights". On a lattice scan (most centroids on their voxel's centre: one point per occupied cell

@@ -504,3 +504,67 @@ TEST(Lattice, AFloorOnACellBoundaryIsOneLevelSurface) {
     ASSERT_TRUE(rawBuilt.ok()) << rawBuilt.error().message;
     EXPECT_EQ(rawBuilt->model.latticePitch, 0.0) << "a raw scan is no lattice";
 }
+
+namespace {
+
+/// The office's flight (16 cm risers, 28 cm treads) from a floor at z = 0 at x = 3 m: eight risers up to a landing
+/// at 1.28 m, scanned densely with 3 mm of range noise. On a 5 cm lattice only the risers at x = 3.00 and 4.40 m lie on
+/// cell boundaries, and only the floor and the tread at 0.80 m.
+PointCloud officeFlight(uint32_t seed) {
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<float> u(0.f, 1.f);
+    std::normal_distribution<float> noise(0.f, 0.003f);
+    PointCloud c;
+    auto area = [&](float x0, float x1, float z0, float z1, bool level) {
+        const float extent = level ? (x1 - x0) * 1.2f : (z1 - z0) * 1.2f;
+        for (int i = 0, n = int(extent * 10000); i < n; ++i) {
+            const float y = 1.2f * u(rng);
+            if (level)
+                c.positions.emplace_back(x0 + (x1 - x0) * u(rng), y, z0 + noise(rng));
+            else
+                c.positions.emplace_back(x0 + noise(rng), y, z0 + (z1 - z0) * u(rng));
+        }
+    };
+    area(0.f, 3.f, 0.f, 0.f, true);
+    for (int k = 1; k <= 8; ++k) {
+        const float x = 3.f + 0.28f * float(k - 1), z = 0.16f * float(k);
+        area(x, x, z - 0.16f, z, false);
+        area(x, k == 8 ? x + 0.8f : x + 0.28f, z, z, true);
+    }
+    return c;
+}
+
+} // namespace
+
+// The office's flight on a 5 cm lattice: a tread is one level surface, so all its walk points lie at one height (to
+// float rounding), within half a pitch of the truth, over the whole tread and the cell beyond each of its edges (the
+// lattice moves an edge by up to half a cell). Each column's cells alone put the tread at 0.96 m, behind the riser on
+// the boundary at x = 4.40 m, at three heights 25 mm apart (the riser's cells beside it taken for level): a foot on it
+// rested on one and went 25 mm into the next.
+TEST(Lattice, EachTreadOfAFlightIsOneHeight) {
+    Context ctx;
+    auto lattice = scenes::snapToLattice(officeFlight(11), 0.05);
+    ASSERT_TRUE(lattice.ok()) << lattice.error().message;
+    auto built = buildEnvironmentModel(ctx, cpuModel(0.05), *lattice);
+    ASSERT_TRUE(built.ok()) << built.error().message;
+    const EnvironmentModel& m = built->model;
+    ASSERT_NEAR(m.latticePitch, 0.05, 1e-9);
+
+    for (int k = 0; k <= 8; ++k) {
+        const double truth = 0.16 * k;
+        const double x0 = k == 0 ? 0.2 : 3.0 + 0.28 * (k - 1), x1 = k == 0 ? 3.0 : k == 8 ? x0 + 0.75 : x0 + 0.28;
+        double lo = 1e9, hi = -1e9;
+        size_t n = 0;
+        for (size_t i = 0; i < m.size(); ++i) {
+            if (!m.isWalk[i]) continue;
+            const glm::dvec3 p = m.origin + glm::dvec3(m.points[i]);
+            if (p.y < 0.1 || p.y > 1.1 || p.x < x0 - 0.05 || p.x > x1 + 0.05 || std::abs(p.z - truth) > 0.06) continue;
+            lo = std::min(lo, p.z);
+            hi = std::max(hi, p.z);
+            ++n;
+        }
+        EXPECT_GT(n, 50u) << "tread at " << truth;
+        EXPECT_LE(hi - lo, 1e-4) << "tread at " << truth << " m: walk points from " << lo << " to " << hi;
+        EXPECT_LE(std::max(hi - truth, truth - lo), 0.025 + 1e-4) << "tread at " << truth;
+    }
+}
