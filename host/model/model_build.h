@@ -207,10 +207,13 @@ struct LatticeHeights {
 /// up or down, or two-layer columns on one face, at least half as many as the singles at its level); first, a surface's
 /// edge cell (the top of its column, facing up within cfg.maxEdgeTiltDeg and level with a walk cell beside it), whose
 /// normal the riser or side below it tilted, is made a walk point, so a tread split by a boundary keeps its front row.
-/// A stack of three or more walk cells in a column is a face, not a surface: only its top cell stays a walk point. Any
-/// other walk point keeps its centre: the surface lies within half a pitch of it. Either way the walk height is known
-/// to ± pitch / 2 (model.json "lattice"). Off a lattice it returns pitch 0 and no heights, and the model is as without
-/// it. Errors: inputs that do not match the grid, parameters out of range.
+/// A stack of three or more walk cells in a column is a face, not a surface: only its top cell stays a walk point; so
+/// is any run of three or more occupied cells: none of its cells walks but its top and bottom, and those only level
+/// with a surface cell beside them. Any other walk point keeps its centre: the surface lies within half a pitch of it.
+/// Last, a level patch (walk points joined through neighbouring columns within half a pitch) whose heights lie within
+/// one pitch goes to the height most of its points have: one height per tread, floor and landing. Either way the walk
+/// height is known to ± pitch / 2 (model.json "lattice"). Off a lattice it returns pitch 0 and no heights, and the
+/// model is as without it. Errors: inputs that do not match the grid, parameters out of range.
 Result<LatticeHeights> levelLatticeWalkSurfaces(Context& ctx, const LatticeConfig& cfg, const SparseGrid& grid,
                                                 const std::vector<glm::vec3>& points,
                                                 const std::vector<glm::vec3>& normals,

@@ -175,7 +175,12 @@ Status writeModelFiles(const EnvironmentModel& m, const std::filesystem::path& f
     if (m.latticePitch > 0)
         j["lattice"] = {{"pitch_m", m.latticePitch},
                         {"walk_height", "a floor whose points fill the cells on both sides of a cell boundary lies on "
-                                        "the boundary; any other walk point on its cell's centre"},
+                                        "the boundary; any other walk point on its cell's centre; a level patch "
+                                        "whose heights lie within one pitch at the height most of its points have; "
+                                        "a face's cells (three or more in a column) no walk points but its top and "
+                                        "bottom beside a surface"},
+                        {"contacts", "penetration and float are measured against these walk heights; the surface "
+                                     "lies within walk_height_uncertainty_m of them"},
                         {"walk_height_uncertainty_m", 0.5 * m.latticePitch}};
     j["scanner_origins"] = nlohmann::json::array();
     for (const auto& s : m.scannerOrigins) j["scanner_origins"].push_back(vec3Json(s));
