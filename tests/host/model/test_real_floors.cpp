@@ -1,6 +1,7 @@
 // Real floors: the voxel follows the scan's own point spacing, gaps in a level floor are bridged, unseen floor makes
 // no narrow passage, and a scan snapped to a 5 cm lattice (as occupancy maps export them) still gives one floor per
 // room and routes every reachable truth pair.
+#include "../../support/builtin_gait.h"
 #include "../../support/synthetic_model.h"
 
 #include "core/context.h"
@@ -10,6 +11,7 @@
 #include "navgraph/navgraph.h"
 #include "route/route.h"
 #include "scenes/scenes.h"
+#include "walk/walk.h"
 
 #include <gtest/gtest.h>
 
@@ -566,5 +568,43 @@ TEST(Lattice, EachTreadOfAFlightIsOneHeight) {
         EXPECT_GT(n, 50u) << "tread at " << truth;
         EXPECT_LE(hi - lo, 1e-4) << "tread at " << truth << " m: walk points from " << lo << " to " << hi;
         EXPECT_LE(std::max(hi - truth, truth - lo), 0.025 + 1e-4) << "tread at " << truth;
+    }
+}
+
+// The office's flight on a 5 cm lattice walked up and down with the built-in gait along y = 0.6 m: both walks reach
+// their goal within the contact bounds against the walk points (penetration and float ≤ 5 mm, slip ≤ 1 mm) with one
+// footprint per tread. With each column's cells alone the tread at 0.96 m read as three heights and a foot went
+// 25 mm into it.
+TEST(Lattice, TheOfficeFlightIsWalkedWithinTheContactBounds) {
+    Context ctx;
+    auto lattice = scenes::snapToLattice(officeFlight(11), 0.05);
+    ASSERT_TRUE(lattice.ok()) << lattice.error().message;
+    auto built = buildEnvironmentModel(ctx, cpuModel(0.05), *lattice);
+    ASSERT_TRUE(built.ok()) << built.error().message;
+    const EnvironmentModel& m = built->model;
+    auto groundAt = [](double x) { return x < 3.0 ? 0.0 : 0.16 * std::min(8, 1 + int(std::floor((x - 3.0) / 0.28))); };
+    for (const bool up : {true, false}) {
+        const double x0 = up ? 0.8 : 5.5, x1 = up ? 5.5 : 0.8, dir = up ? 1 : -1;
+        Trajectory t;
+        for (double x = x0; dir * (x1 - x) >= -1e-9; x += 0.1 * dir) {
+            const glm::dvec3 f = glm::dvec3(x, 0.6, groundAt(x)) - m.origin;
+            t.floor.push_back(f);
+            t.points.push_back(f + glm::dvec3(0, 0, 0.95));
+        }
+        t.length = std::abs(x1 - x0);
+        const auto& ref = testsupport::builtinGait();
+        auto w = synthesiseWalk(ctx, WalkConfig{}, m, t, ref, ref.motion.body);
+        ASSERT_TRUE(w) << w.error().message;
+        const char* way = up ? "up" : "down";
+        EXPECT_TRUE(w->reachedGoal) << way << ": " << w->stopReason;
+        EXPECT_LE(w->metrics.penetrationMm, 5.0) << way;
+        EXPECT_LE(w->metrics.floatMm, 5.0) << way;
+        EXPECT_LE(w->metrics.footSlipMm, 1.0) << way;
+        std::map<int, int> onTread; // footprints per tread, by the middle of the sole
+        for (const auto& f : w->footprints) {
+            const double x = f.heel.x + m.origin.x + 0.1 * std::cos(f.yaw);
+            if (f.step >= 0 && x > 3.0 && x < 4.96) ++onTread[1 + int(std::floor((x - 3.0) / 0.28))];
+        }
+        for (int k = 1; k <= 7; ++k) EXPECT_EQ(onTread[k], 1) << way << ": tread " << k;
     }
 }
