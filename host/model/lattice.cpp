@@ -195,11 +195,12 @@ std::vector<std::pair<uint32_t, float>> latticeLevelPatches(const SparseGrid& gr
     for (size_t v = 0; v < nv; ++v) {
         if (!walk[v]) continue;
         const glm::ivec3 c = grid.voxels[v];
-        for (int dx = -1; dx <= 1; ++dx)
-            for (int dy = -1; dy <= 1; ++dy)
-                for (int dz = -1; dz <= 1; ++dz) {
+        // The 13 neighbours after it in (z, y, x) order: each pair of neighbours is looked at once.
+        for (int dz = 0; dz <= 1; ++dz)
+            for (int dy = dz ? -1 : 0; dy <= 1; ++dy)
+                for (int dx = (dz || dy) ? -1 : 1; dx <= 1; ++dx) {
                     const int32_t u = bt.voxelAt(c + glm::ivec3(dx, dy, dz));
-                    if (u == EMPTY_SLOT || size_t(u) <= v || !walk[size_t(u)]) continue;
+                    if (u == EMPTY_SLOT || !walk[size_t(u)]) continue;
                     if (std::abs(height[size_t(u)] - height[v]) > join) continue;
                     const uint32_t a = find(uint32_t(v)), b = find(uint32_t(u));
                     if (a != b) parent[std::max(a, b)] = std::min(a, b);
