@@ -82,6 +82,30 @@ std::optional<double> surfaceInStrip(const WalkPointQuery& ground, const glm::dv
     return double(pts[b + (e - b) / 2].first);
 }
 
+// The height change across the riser at sample r: lines fitted to the profile 4-12 cm before and after it (clear of
+// the face the median filter and the ±3 cm difference smear, and of the risers before and after, samples lo and hi),
+// each evaluated at r. A segment's own line spans everything between two risers: a platform and the ramp down from
+// it fitted as one line misses the foot of the ramp by centimetres, and a profile that runs down a ramp in the
+// plateaus of a sparse scan steps by up to 4.6 cm at once; the two segments' lines there differed by 6 and 27 cm,
+// and the walker took the foot of a 1:6 ramp and a stretch of a 1:12 one as stair steps. NaN where a side holds
+// fewer than three samples.
+double localRiser(const std::vector<double>& s, const std::vector<double>& h, size_t r, size_t lo, size_t hi) {
+    auto lineAt = [&](double from, double to) {
+        double sx = 0, sy = 0, sxx = 0, sxy = 0;
+        int n = 0;
+        for (size_t i = lo; i <= hi; ++i) {
+            const double x = s[i] - s[r];
+            if (x < from || x > to || s[i] < s[lo] + 0.04 || s[i] > s[hi] - 0.04) continue;
+            sx += x, sy += h[i], sxx += x * x, sxy += x * h[i], ++n;
+        }
+        if (n < 3) return std::numeric_limits<double>::quiet_NaN();
+        const double den = n * sxx - sx * sx;
+        const double b = den > 1e-12 ? (n * sxy - sx * sy) / den : 0.0;
+        return (sy - b * sx) / n;
+    };
+    return lineAt(0.04, 0.12) - lineAt(-0.12, -0.04);
+}
+
 // The profile's gaps (NaN heights), filled. A gap up to 0.3 m long between two heights takes the lower one. Next to a
 // riser the walk points stop short on the lower side (the normals there see the riser's face) and run to the nosing
 // on the upper one, so the riser lands at the upper tread's edge, where it is. A longer gap takes the floor line's own
@@ -194,7 +218,8 @@ Terrain analyseTerrain(const TerrainConfig& cfg, const Polyline& floorLine, cons
         risers.push_back((i + b) / 2);
     }
     // Segments between the risers, each a line fitted to its samples clear of the risers' faces; a riser whose two
-    // sides' fits differ by less than minRiser is dropped and its segments fitted as one.
+    // sides' fits differ by less than minRiser, or whose profile steps by less than that right beside it
+    // (localRiser), is dropped and its segments fitted as one.
     auto fitBetween = [&](size_t a, size_t b) {
         size_t a2 = a, b2 = b;
         if (b - a > size_t(2 * k + 4)) a2 = a == 0 ? a : a + size_t(k), b2 = b + 1 == n ? b : b - size_t(k);
@@ -211,7 +236,9 @@ Terrain analyseTerrain(const TerrainConfig& cfg, const Polyline& floorLine, cons
         segs.push_back(fitBetween(prev, n - 1));
         for (size_t i = 0; i < risers.size(); ++i) {
             const double d = segs[i + 1].z0 - segs[i].zAt(segs[i].s1);
-            if (std::abs(d) < cfg.minRiser) {
+            const double local =
+                localRiser(s, h, risers[i], i == 0 ? 0 : risers[i - 1], i + 1 < risers.size() ? risers[i + 1] : n - 1);
+            if (std::abs(d) < cfg.minRiser || std::abs(local) < cfg.minRiser) {
                 risers.erase(risers.begin() + long(i));
                 changed = true;
                 break;

@@ -3,6 +3,7 @@
 // lie in lines 0.1-0.25 m apart and the model's spans on them come in plateaus; the routes must enter each ramp at
 // its foot (never step onto it over its open side) and the walker must take the ramp as a slope (never as stairs).
 #include "builtin_gait.h"
+#include "gait/database.h"
 #include "route/route.h"
 #include "scene_model.h"
 #include "walk/walk.h"
@@ -13,32 +14,42 @@
 
 using namespace host;
 
+// Both ways, with the built-in gait's steps headed as by default and with their headings over their strides
+// (GaitConfig::strideHeading). With the latter the walk from platform to platform came to the foot of the 1:6 ramp
+// after its U-turn in the hall where the terrain had put a 6 cm "riser" (a platform and the ramp down from it fitted
+// as one line, against the hall floor's), took it as a stair step down and put its heel 40.8 mm into the ramp.
 TEST(WalkRampsScene, EveryTruthPairBothWaysWalksWithinFiveMillimetresAtDefaultDensity) {
     Context ctx;
     auto m = testsupport::sceneModel(ctx, "ramps");
     ASSERT_TRUE(m.ok()) << m.error().message;
     RoutePlanner planner(m->model, m->graph);
-    const auto& gait = testsupport::builtinGait();
+    GaitConfig strideCfg;
+    strideCfg.strideHeading = true;
+    auto strideGait = analyseGait(ctx, strideCfg, defaultGaitMotion(), 0.0);
+    ASSERT_TRUE(strideGait.ok()) << strideGait.error().message;
     int walks = 0;
-    for (const auto& pair : m->scene.truth.pairs) {
-        if (!pair.reachable) continue;
-        for (const bool back : {false, true}) {
-            const glm::dvec3 start = back ? pair.goal : pair.start, goal = back ? pair.start : pair.goal;
-            const std::string name = pair.name + (back ? " (back)" : "");
-            const RouteQuery q{start, goal, *loadProfile("adult"), *parsePreference("shortest")};
-            auto r = planner.plan(ctx, RouteConfig{}, q);
-            ASSERT_TRUE(r.ok()) << name << ": " << r.error().message;
-            ASSERT_TRUE(r->reachable) << name << ": " << r->reason;
-            auto w = synthesiseWalk(ctx, WalkConfig{}, m->model, r->trajectory, gait, gait.motion.body);
-            ASSERT_TRUE(w.ok()) << name << ": " << w.error().message;
-            ++walks;
-            std::printf("%s: penetration %.2f mm, float %.2f mm, slip %.2f mm\n", name.c_str(),
-                        w->metrics.penetrationMm, w->metrics.floatMm, w->metrics.footSlipMm);
-            EXPECT_TRUE(w->reachedGoal) << name << ": " << w->stopReason;
-            // The acceptance for ramps: penetration and float within 5 mm of the walk points.
-            EXPECT_LE(w->metrics.penetrationMm, 5.0) << name;
-            EXPECT_LE(w->metrics.floatMm, 5.0) << name;
+    for (const bool overStride : {false, true}) {
+        const GaitReference& gait = overStride ? *strideGait : testsupport::builtinGait();
+        for (const auto& pair : m->scene.truth.pairs) {
+            if (!pair.reachable) continue;
+            for (const bool back : {false, true}) {
+                const glm::dvec3 start = back ? pair.goal : pair.start, goal = back ? pair.start : pair.goal;
+                const std::string name = pair.name + (back ? " (back)" : "") + (overStride ? ", stride headings" : "");
+                const RouteQuery q{start, goal, *loadProfile("adult"), *parsePreference("shortest")};
+                auto r = planner.plan(ctx, RouteConfig{}, q);
+                ASSERT_TRUE(r.ok()) << name << ": " << r.error().message;
+                ASSERT_TRUE(r->reachable) << name << ": " << r->reason;
+                auto w = synthesiseWalk(ctx, WalkConfig{}, m->model, r->trajectory, gait, gait.motion.body);
+                ASSERT_TRUE(w.ok()) << name << ": " << w.error().message;
+                ++walks;
+                std::printf("%s: penetration %.2f mm, float %.2f mm, slip %.2f mm\n", name.c_str(),
+                            w->metrics.penetrationMm, w->metrics.floatMm, w->metrics.footSlipMm);
+                EXPECT_TRUE(w->reachedGoal) << name << ": " << w->stopReason;
+                // The acceptance for ramps: penetration and float within 5 mm of the walk points.
+                EXPECT_LE(w->metrics.penetrationMm, 5.0) << name;
+                EXPECT_LE(w->metrics.floatMm, 5.0) << name;
+            }
         }
     }
-    EXPECT_EQ(walks, 8);
+    EXPECT_EQ(walks, 16);
 }
