@@ -304,15 +304,17 @@ void Walker::levelSplines(LevelStep& s, const DhmPosture& target, const WalkResu
         double v0 = s.qCur[size_t(d)], v1 = target[size_t(d)];
         if (d == 3) v0 = wrapPi(v0 - s.h0), v1 = wrapPi(v1 - s.h1);
         const double c0 = m_ref.slopeAt0(s.stance, d), c1 = m_ref.slopeAt1(s.stance, d);
-        // The first level step after a descent starts from the clip's own slopes: the stair gait's joint velocities at
-        // its landing (the knee and ankle taking up the drop) are not the level clip's, and carried into the
-        // displacement splines they rolled the stance foot onto its toe tip at once. At the foot of office-small's
-        // flight (3 M points) its heel rose 18 cm within 20 frames, the body fell onto the swing leg and the swing
-        // heel went 7 cm into the bottom tread; on the synthetic flight the heel rose 7 cm through loading response,
-        // 3.5 cm from the clip's slopes. (Off the top of an ascent the history's slopes rise it less: 1.7 cm, against
-        // 3.5 cm from the clip's.)
-        const bool afterDescent = !out.steps.empty() && out.steps.back().mode == StepMode::StairsDown;
-        const double s0 = afterDescent ? c0 : historySlope(out, d, c0);
+        // The first level step after a flight starts from the clip's own slopes: the stair gait's joint velocities at
+        // its landing (the knee and ankle taking up the drop, or the lift onto the top) are not the level clip's, and
+        // carried into the displacement splines they rolled the stance foot onto its toe tip at once. At the foot of
+        // office-small's flight (3 M points) its heel rose 18 cm within 20 frames, the body fell onto the swing leg and
+        // the swing heel went 7 cm into the bottom tread; on the synthetic flight the heel rose 7 cm through loading
+        // response, 3.5 cm from the clip's slopes. Off the top of an ascent the history's slopes rose it 1.7 cm with
+        // the steps' headings at mid-step, but 4.9 cm with the headings over their strides (GaitConfig::strideHeading);
+        // from the clip's slopes 3.4 cm either way.
+        const StepMode last = out.steps.empty() ? StepMode::Level : out.steps.back().mode;
+        const bool afterStairs = last == StepMode::StairsDown || last == StepMode::StairsUp;
+        const double s0 = afterStairs ? c0 : historySlope(out, d, c0);
         s.spl[size_t(d)] = swingKnots ? makeSpline(SWING_KNOTS, N_SWING, v0, s0, v1, c1, clip, c0, c1, s.disp)
                                       : makeSpline(STANCE_KNOTS, N_STANCE, v0, s0, v1, c1, clip, c0, c1, s.disp);
         s.splined[size_t(d)] = true;

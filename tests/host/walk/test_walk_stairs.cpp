@@ -28,6 +28,19 @@ const GaitReference& builtin() {
     return testsupport::builtinGait();
 }
 
+// The built-in gait with its steps' headings over their strides (GaitConfig::strideHeading).
+const GaitReference& builtinOverStrides() {
+    static const GaitReference ref = [] {
+        Context ctx;
+        GaitConfig cfg;
+        cfg.strideHeading = true;
+        auto r = analyseGait(ctx, cfg, defaultGaitMotion(), 0.0);
+        EXPECT_TRUE(r) << r.error().message;
+        return r ? std::move(r).value() : GaitReference{};
+    }();
+    return ref;
+}
+
 constexpr double RISER = 0.16, TREAD = 0.28, X0 = 3.0; // the first riser at x = X0
 constexpr int RISERS = 10;
 
@@ -658,35 +671,42 @@ TEST(WalkStairs, TheTrailingFootKeepsItsYawWhenTheWalkTurnsOntoTheFlight) {
     EXPECT_LE(worst, 0.02) << at;
 }
 
-// The first level step after a descent starts its stance splines from the clip's own slopes, not from the stair gait's
+// The first level step after a flight starts its stance splines from the clip's own slopes, not from the stair gait's
 // joint velocities at its landing: carried into the displacement splines, those rolled the stance foot onto its toe
-// tip at once (at the foot of office-small's flight at 3 M points its heel rose 18 cm within 20 frames, the body
-// fell onto the swing leg and the swing heel went 7 cm into the bottom tread; here 7 cm through loading response).
-// Through loading response (the first tenth of the step) the stance heel rises no more than 4 cm, going down the
-// flight and coming off its top (3.5 and 1.7 cm now).
+// tip at once (at the foot of office-small's flight at 3 M points its heel rose 18 cm within 20 frames, the body fell
+// onto the swing leg and the swing heel went 7 cm into the bottom tread; here 7 cm through loading response). Off the
+// top of the flight the history's slopes rose it 1.7 cm with the default headings but 4.9 cm with the headings over
+// the strides. Through loading response (the first tenth of the step) the stance heel rises no more than 4 cm, going
+// down the flight and coming off its top, with either headings (3.5 cm each now).
 TEST(WalkStairs, TheFirstLevelStepAfterAFlightKeepsItsStanceHeelDown) {
     Context ctx;
     const auto model = flight();
     const FootGeometry geo = footGeometry(builtin().motion.body);
-    for (const bool down : {true, false}) {
-        auto w = down ? synthesiseWalk(ctx, WalkConfig{}, model, along(7.5, 0.5), builtin(), builtin().motion.body)
-                      : synthesiseWalk(ctx, WalkConfig{}, model, along(0.5, 7.5), builtin(), builtin().motion.body);
-        ASSERT_TRUE(w) << w.error().message;
-        EXPECT_TRUE(w->reachedGoal) << w->stopReason;
-        const WalkStep* first = nullptr;
-        for (size_t i = 1; i < w->steps.size() && !first; ++i)
-            if (w->steps[i].mode == StepMode::Level && w->steps[i - 1].mode != StepMode::Level) first = &w->steps[i];
-        ASSERT_NE(first, nullptr) << describe(*w);
-        const auto heelAt = [&](size_t f) {
-            return solePoints(dhmForwardKinematics(w->motion.body, w->motion.frames[f]), first->leading, geo)[0];
-        };
-        const glm::dvec3 h0 = heelAt(first->startFrame);
-        double rise = 0;
-        for (size_t f = first->startFrame; f <= first->endFrame && w->phaseOfFrame[f] <= 0.1; ++f)
-            rise = std::max(rise, heelAt(f).z - h0.z);
-        EXPECT_LE(rise, 0.04) << (down ? "down" : "up") << ", step " << first->index << "\n" << describe(*w);
-        EXPECT_LE(first->penetrationMm, 5.0) << (down ? "down" : "up") << "\n" << describe(*w);
-    }
+    for (const bool overStrides : {false, true})
+        for (const bool down : {true, false}) {
+            const GaitReference& ref = overStrides ? builtinOverStrides() : builtin();
+            auto w = down ? synthesiseWalk(ctx, WalkConfig{}, model, along(7.5, 0.5), ref, ref.motion.body)
+                          : synthesiseWalk(ctx, WalkConfig{}, model, along(0.5, 7.5), ref, ref.motion.body);
+            ASSERT_TRUE(w) << w.error().message;
+            const std::string what = std::string(down ? "down" : "up") + (overStrides ? ", stride headings" : "");
+            EXPECT_TRUE(w->reachedGoal) << what << ": " << w->stopReason;
+            const WalkStep* first = nullptr;
+            for (size_t i = 1; i < w->steps.size() && !first; ++i)
+                if (w->steps[i].mode == StepMode::Level && w->steps[i - 1].mode != StepMode::Level)
+                    first = &w->steps[i];
+            ASSERT_NE(first, nullptr) << describe(*w);
+            const auto heelAt = [&](size_t f) {
+                return solePoints(dhmForwardKinematics(w->motion.body, w->motion.frames[f]), first->leading, geo)[0];
+            };
+            const glm::dvec3 h0 = heelAt(first->startFrame);
+            double rise = 0;
+            for (size_t f = first->startFrame; f <= first->endFrame && w->phaseOfFrame[f] <= 0.1; ++f)
+                rise = std::max(rise, heelAt(f).z - h0.z);
+            std::printf("%s: the first level step's stance heel rises %.1f mm through loading response\n", what.c_str(),
+                        rise * 1000);
+            EXPECT_LE(rise, 0.04) << what << ", step " << first->index << "\n" << describe(*w);
+            EXPECT_LE(first->penetrationMm, 5.0) << what << "\n" << describe(*w);
+        }
 }
 
 // A gap in the scanned floor across the path (the blind disc under a scanner: office-small's under S7 is 1.6 m across
