@@ -36,10 +36,11 @@ struct GaitConfig {
     /// apart on the Bandai clips), and the curves relative to them (the pelvis's rotation, the ankles' paths) carry
     /// that zigzag into every walk driven by them; on the Bandai trial pairs the DHM's stance hip rotation then
     /// differed from replaying the reference by up to 3°. Off by default for now (`walk` and `validate` take
-    /// --stride-heading): the stair and ramp steps were tuned on the built-in gait's zigzag curves, and with it on two
-    /// office routes slip 1.01 and 1.38 mm, the ramps preset's platform-to-platform walk takes the foot of its 1:6
-    /// ramp as a stair step 48 mm deep, a 1:6 ramp floats 5.7 mm and one clip's held stance foot turns the hip
-    /// 2.06° RMS off the clip's (measurements.md "Step headings over the stride").
+    /// --stride-heading): the stair and ramp steps were tuned on the built-in gait's zigzag curves, and with it on a
+    /// 1:6 ramp floats 5.7 mm (the stance foot on its toe tip's plant, the highest point within 3 cm), the stair
+    /// descent's swing knee folds to 101.35° (Camargo 2021's 87.0 ± 5.7°: 2.5 SD is 101.25°) and one clip's held
+    /// stance foot turns the hip 2.06° RMS off the clip's (measurements.md "Step headings over the stride"). The
+    /// office pairs are within bounds with it on.
     bool strideHeading = false;
     /// Refine each Zeni event with the foot-velocity method (O'Connor et al. 2007), searched within refineWindow
     /// seconds after a contact estimate and around a toe-off estimate.
