@@ -1,19 +1,19 @@
 // #17's acceptance on office-small, end to end: scan → model → graph → route → walk, every pair the truth says an
 // adult reaches and each stair pair walked back the other way, against the contact bounds (penetration and float
 // ≤ 5 mm against the walk points, stance slip ≤ 1 mm, the swing sole ≥ 2 cm over every nosing, one foot per tread).
+// The walks are the command line's (`walkscan scene`, `model --device cpu`, `walk --subject builtin`): the same
+// scan file, stages and defaults, so a figure printed here is the one `walkscan walk` prints.
 // Disabled: no density of office-small meets it yet (docs/design/audit.md, "office-small at its default density":
 // at 0.81-3 M points one walk or more goes over a bound, at the preset's own 142 k the stair pairs are not
 // connected). Run it with --gtest_also_run_disabled_tests; it prints each walk's figures.
-#include "builtin_gait.h"
-#include "route/route.h"
 #include "scene_model.h"
-#include "walk/walk.h"
 
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <map>
 
 using namespace host;
@@ -49,11 +49,16 @@ std::map<int, int> footprintsPerTread(const WalkResult& w, const scenes::SceneTr
 
 TEST_P(WalkOfficeSmall, DISABLED_EveryTruthPairAndEachStairPairBackWalksWithinTheContactBounds) {
     Context ctx;
-    auto m = testsupport::sceneModel(ctx, "office-small", GetParam());
+    // What `walkscan scene office-small [--points N]`, `walkscan model --device cpu` and `walkscan walk --subject
+    // builtin` walk: the same files, stages and defaults (testsupport::cliSceneModel, runWalkStage).
+    const auto dir =
+        std::filesystem::path(::testing::TempDir()) / ("walkscan-office-small-" + std::to_string(GetParam()));
+    auto m = testsupport::cliSceneModel(ctx, "office-small", dir, GetParam());
     ASSERT_TRUE(m.ok()) << m.error().message;
-    std::printf("office-small: %zu points, voxel %.4f m\n", m->points, m->model.voxelSize);
-    RoutePlanner planner(m->model, m->graph);
-    const auto& gait = testsupport::builtinGait();
+    const EnvironmentModel& model = *m->built.model;
+    std::printf("office-small: %zu points, voxel %.4f m\n", m->points, model.voxelSize);
+    auto subject = loadSubject(ctx, "builtin", std::nullopt);
+    ASSERT_TRUE(subject.ok()) << subject.error().message;
     const auto& truth = m->scene.truth;
     ASSERT_FALSE(truth.stairs.empty());
     const size_t treads = truth.stairs.front().treadIds.size();
@@ -66,18 +71,16 @@ TEST_P(WalkOfficeSmall, DISABLED_EveryTruthPairAndEachStairPairBackWalksWithinTh
             const glm::dvec3 start = back ? pair.goal : pair.start, goal = back ? pair.start : pair.goal;
             const std::string name = pair.name + (back ? " (back)" : "");
             const RouteQuery q{start, goal, *loadProfile("adult"), *parsePreference("shortest")};
-            auto r = planner.plan(ctx, RouteConfig{}, q);
-            ASSERT_TRUE(r.ok()) << name << ": " << r.error().message;
-            EXPECT_TRUE(r->reachable) << name << ": " << r->reason;
-            if (!r->reachable) continue;
-            auto w = synthesiseWalk(ctx, WalkConfig{}, m->model, r->trajectory, gait, gait.motion.body);
-            ASSERT_TRUE(w.ok()) << name << ": " << w.error().message;
+            auto out = runWalkStage(ctx, PipelineConfig{}, m->built, WalkRequest{q, *subject, 0, {}});
+            EXPECT_TRUE(out.ok()) << name << ": " << out.error().message; // an unreachable goal is an error here
+            if (!out.ok()) continue;
+            const WalkResult* w = &out->walk;
             ++walks;
             double nosing = 1e9;
             for (const auto& s : w->steps)
                 if (s.mode == StepMode::StairsUp || s.mode == StepMode::StairsDown)
                     nosing = std::min(nosing, s.minClearance);
-            const auto perTread = footprintsPerTread(*w, truth, m->model.origin);
+            const auto perTread = footprintsPerTread(*w, truth, model.origin);
             size_t once = 0;
             for (const auto& [id, n] : perTread) once += n == 1;
             std::printf("%s: %s, slip %.2f mm, penetration %.2f mm, float %.2f mm", name.c_str(),
