@@ -138,6 +138,12 @@ double Terrain::heightAt(double s) const {
     return profile[i] + (x - double(i)) * (profile[j] - profile[i]);
 }
 
+bool Terrain::levelWithin(double s0, double s1, double maxSlope) const {
+    for (const auto& g : segments)
+        if (g.s1 >= s0 && g.s0 <= s1 && std::abs(g.slope) > maxSlope) return false;
+    return true;
+}
+
 int Terrain::segmentAt(double s) const {
     int lo = 0;
     for (int i = 0; i < int(segments.size()); ++i)

@@ -54,6 +54,8 @@ struct Terrain {
     double profileStep = 0.01;
     /// Index of the segment holding arc length s (the last one whose s0 ≤ s).
     int segmentAt(double s) const;
+    /// Whether every segment over [s0, s1] (arc length, metres) slopes by no more than maxSlope (dz/ds): no ramp there.
+    bool levelWithin(double s0, double s1, double maxSlope) const;
     /// Ground height at arc length s: the profile, linearly between its samples (a ramp that flattens onto a
     /// landing, an uneven floor); 0 without a profile.
     double heightAt(double s) const;

@@ -202,7 +202,13 @@ std::optional<FootprintCandidate> WalkPointQuery::searchFootprint(const glm::dve
     glm::dvec3 fwd(forward.x, forward.y, 0.0);
     const double len = std::hypot(fwd.x, fwd.y);
     fwd = len > 1e-9 ? fwd / len : glm::dvec3(1, 0, 0);
-    std::optional<FootprintCandidate> first;
+    // Where no centre lets the sole rest flat (FootprintSearchConfig::levelFallback): the first centre tried was
+    // taken whatever its sole stood on, on office-small at 2 M points a chain across door D's 1 cm threshold (its
+    // edge voxels between the floor's height and the top's): the heel 3 mm up, the sole 8 mm under the threshold's
+    // points, where a centre two shifts on stood level on the floor, its toe over the rim of the blind disc under
+    // scanner S7 (which counts against every sole that reaches it). The least span instead of the nearest level one
+    // moved steps by up to 24 cm for a millimetre of noise where every centre failed over holes in a sparse scan.
+    std::optional<FootprintCandidate> first, level;
     const double r = std::max(0.01, 0.5 * m_grid->cellSize());
     for (int k = 0; k <= 2 * cfg.maxShifts; ++k) {
         // 0, -1, +1, -2, +2, ...: shorter steps first, so a threshold is stepped
@@ -235,7 +241,16 @@ std::optional<FootprintCandidate> WalkPointQuery::searchFootprint(const glm::dve
             if (hi - lo > cfg.flatTolerance) flat = false;
         }
         if (flat) return cand;
+        if (!cfg.levelFallback || level) continue;
+        // The whole sole's span (the loop above stops at the first sample that fails).
+        for (int i = 0; i < samples; ++i) {
+            const glm::dvec3 p = cand->centroid + fwd * (footLength * double(i) / double(samples - 1));
+            if (const auto h = surfaceHeight(p, r, cfg.stepDown, cfg.stepUp))
+                lo = std::min(lo, *h), hi = std::max(hi, *h);
+        }
+        if (hi - lo <= cfg.flatTolerance) level = cand;
     }
+    if (level) first = level;
     if (first) first->flat = false;
     return first;
 }

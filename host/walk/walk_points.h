@@ -72,6 +72,10 @@ struct FootprintSearchConfig {
                                   ///< walking direction, > 0
     int maxShifts = 6;            ///< alternatives tried on either side when the sole would
                                   ///< not rest flat, [0, 50]
+    /// Where no centre lets the sole rest flat: true takes the nearest centre whose sole samples span no more than
+    /// flatTolerance, those over no walk points aside (a sole that failed over a hole only), before the step's own
+    /// centre; false (a ramp, where no sole spans so little) takes the step's own centre's largest subset.
+    bool levelFallback = true;
 };
 
 struct FootprintCandidate {

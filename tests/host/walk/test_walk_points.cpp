@@ -151,6 +151,48 @@ TEST(WalkPointQuery, ASoleThatCountsAsFlatDoesNotStraddleAThresholdsEdge) {
     EXPECT_GT(flat, 0);
 }
 
+// Where no centre lets the sole rest flat, the search takes the nearest one whose sole stands level, a sample over a
+// hole aside, not the step's own centre's chain across a threshold: office-small at 2 M points, door D's 1 cm
+// threshold (its edge rows halfway up) and beyond it the blind disc under a scanner, whose rim counts against every
+// sole that reaches it. The step's own centre put the heel on the chain 3 mm up, the sole 8 mm under the threshold.
+TEST(WalkPointQuery, WithNoFlatPlaceTheSoleStandsLevelBesideAHoleRatherThanAcrossAThreshold) {
+    EnvironmentModel m = flatWalkPlane(-1, 6, -2, 2, 0.0, 0.02);
+    std::vector<glm::vec3> kept;
+    for (auto p : m.points) {
+        if (p.x > 1.99f && p.x < 2.01f) p.z = 0.005f;
+        if (p.x > 2.01f && p.x < 2.13f) p.z = 0.01f;
+        if (p.x > 2.13f && p.x < 2.15f) p.z = 0.005f;
+        if (p.x > 2.40f && p.x < 3.0f) continue; // the hole
+        kept.push_back(p);
+    }
+    m.points = kept;
+    m.isWalk.assign(kept.size(), 1);
+    m.normals.assign(kept.size(), glm::vec3(0, 0, 1));
+    m.voxels.assign(kept.size(), glm::ivec3(0));
+    m.surfaceId.assign(kept.size(), 0);
+    auto g = WalkPointGrid::build(m);
+    ASSERT_TRUE(g);
+    WalkPointQuery q(*g);
+    FootprintSearchConfig cfg;
+    cfg.maxShifts = 2; // heels 2.02-2.18 m: on the threshold, or beyond it with the toe over the hole
+    const auto f = q.searchFootprint({2.10, 0.0, 0.0}, {1, 0, 0}, 0.25, cfg);
+    ASSERT_TRUE(f);
+    EXPECT_FALSE(f->flat);
+    EXPECT_NEAR(f->shift, 0.08, 1e-9);
+    double lo = f->centroid.z, hi = f->centroid.z;
+    int over = 0;
+    for (int i = 0; i < 5; ++i) {
+        const auto h = q.surfaceHeight(f->centroid + glm::dvec3(0.25 * i / 4.0, 0, 0), 0.025, 0.25, 0.25);
+        if (!h) {
+            ++over;
+            continue;
+        }
+        lo = std::min(lo, *h), hi = std::max(hi, *h);
+    }
+    EXPECT_GE(over, 1) << "the toe over the hole";
+    EXPECT_LE(hi - lo, cfg.flatTolerance) << "heel at x " << f->centroid.x << " z " << f->centroid.z;
+}
+
 TEST(WalkPointQuery, LocalSurfaceHeightIsThePlaneUnderThePointOnASlopeAndTheHighestPointOnALevelFloorOrAStep) {
     // A 1:6 ramp rising along x, walk points 2 cm apart.
     EnvironmentModel ramp = flatWalkPlane(0, 2, -1, 1, 0.0, 0.02);
