@@ -122,6 +122,15 @@ struct FrameWork {
     bool pivoted = false;    // ... and whether that was a pivot over the forefoot (standFlat)
 };
 
+// Where no centre lets the sole rest flat, one whose sole stands level beside a hole is taken before the step's own
+// on a level floor (FootprintSearchConfig::levelFallback); on a ramp, or next to one within the centres tried and a
+// foot's length of arc, no sole stands level and the step's own centre stays.
+bool noRampNear(const Terrain& terrain, double arc, const FootprintSearchConfig& cfg, double footLength) {
+    const double reach = cfg.maxShifts * cfg.shiftStep;
+    return terrain.levelWithin(arc - reach, arc + reach + footLength,
+                               std::tan(TerrainConfig{}.rampSlopeDeg * M_PI / 180));
+}
+
 } // namespace
 
 double Walker::historySlope(const WalkResult& out, int d, double fallback) const {
@@ -454,14 +463,8 @@ Status Walker::levelFootprint(LevelStep& s, const Polyline& path, WalkResult& ou
         double arcC = arcOf(glm::dvec3(centre.x, centre.y, stanceFoot.sole[HEEL].z));
         if (std::isfinite(m_levelCap)) arcC = std::min(arcC, arcOf(stanceFoot.sole[HEEL]) + m_levelCap);
         centre.z = m_terrain.heightAt(arcC);
-        // Where no centre lets the sole rest flat, one whose sole stands level beside a hole is taken before the
-        // step's own on a level floor; on a ramp (or next to one, within the centres tried and a foot's length) no
-        // sole stands level and the step's own centre stays.
         footprintCfg.levelFallback =
-            m_cfg.footprint.levelFallback &&
-            m_terrain.levelWithin(arcC - footprintCfg.maxShifts * footprintCfg.shiftStep,
-                                  arcC + footprintCfg.maxShifts * footprintCfg.shiftStep + m_geo.length,
-                                  std::tan(TerrainConfig{}.rampSlopeDeg * M_PI / 180));
+            m_cfg.footprint.levelFallback && noRampNear(m_terrain, arcC, footprintCfg, m_geo.length);
         s.found = m_query.searchFootprint(centre, v, m_geo.length, footprintCfg);
         // Where the search had to move off the step's own centre to find walk points at all (its cylinder holds none),
         // the centre lies in a gap, and the gap's edge is no better a place to stand: up to the search's 24 cm short of
