@@ -403,7 +403,14 @@ Result<bool> Walker::stairStep(const StairPlan& plan, WalkResult& out) {
         // stance foot comes from a level step (flat, the level clip's ankle), and rising on its ball from there to
         // the stair gait's ankle by the step's end took the heel 17 cm up on the top landing going down, the toes
         // then beyond their range on the next step. The trailing foot keeps to it where it did so in its stance.
-        S.sf.capAnkle = !plan.join && !plan.ontoLevel && !out.steps.empty() && out.steps.back().mode == st.mode;
+        const bool sameMode = !out.steps.empty() && out.steps.back().mode == st.mode;
+        // So does a step onto a landing's level going up where another flight follows (the landing between two
+        // flights): its stance foot came from a tread, and laying it flat took the ankle to 37 degrees (people's
+        // peak 14 ± 3). At the top the foot lies flat for the level step after it.
+        const int segAt = m_terrain.segmentAt(arcOf(S.sf.pivotAt));
+        const bool flightAhead =
+            size_t(segAt) + 1 < m_terrain.segments.size() && m_terrain.riserAfter[size_t(segAt)] != 0.0;
+        S.sf.capAnkle = !plan.join && (!plan.ontoLevel || (S.up && flightAhead)) && sameMode;
         S.trailCap = S.sf.capAnkle && m_stairCapped;
         S.sf.up = S.up;
         // Over the tread: a walk point within the walk metrics' 3 cm and 2 cm of the plant's height.
@@ -498,7 +505,12 @@ void Walker::stairTarget(StairStep& S) {
     // gait's at contact (a tread reached with the
     // shank leaning far forward): it turns about its ball, heel up, by the excess (twice, the ankle's change with the
     // pitch being nearly but not quite the pitch).
-    if (S.up && plan.ontoTread && !plan.join && !plan.ontoLevel) {
+    // So it does onto a landing between two flights (landing flat, its ankle went to 27 degrees), not at the top,
+    // where the level step after it starts from a flat foot.
+    const int segTo = m_terrain.segmentAt(arcOf(plan.heel));
+    const bool flightAhead =
+        size_t(segTo) + 1 < m_terrain.segments.size() && m_terrain.riserAfter[size_t(segTo)] != 0.0;
+    if (S.up && (plan.ontoTread || flightAhead) && !plan.join && !plan.ontoLevel) {
         const int ankSw = dof(DhmDof::AnkleLDorsiflexion, sw);
         const double atContact = S.G(StairJoint::AnkleDorsiflexion, 0.0);
         for (int it = 0; it < 2 && target[size_t(ankSw)] > atContact + 1e-3; ++it) {
@@ -688,7 +700,7 @@ void Walker::stairSwingPath(StairStep& S) {
     const glm::dvec3 A3 = poseT.position[size_t(pt(DhmPoint::AnkleL, sw))];
     S.ankleAtContact = A3;
     glm::dvec3 P1 = A0 + 0.45 * (A3 - A0), P2 = A3 + 0.25 * (A0 - A3);
-    double zTop = -1e300;
+    double zTop = -1e300, zTop2 = -1e300;
     {
         double sa = arcOf(solePoints(S.poses[size_t(S.iTo - 1)], sw, m_geo)[BALL]);
         double sb = arcOf(solePoints(poseT, sw, m_geo)[TIP]);
@@ -697,12 +709,24 @@ void Walker::stairSwingPath(StairStep& S) {
         // it to 25 cm ahead): the tread the foot leaves lies a riser above the one it passes over there, and the
         // first knot held at the height of the tread left put the ankle 11 cm above where it left it, the knee
         // folding to 124° (people's peaks 87 ± 6°). The clearance lift still keeps every nosing's clearance.
+        // The second knot, over the footprint going down, by the surface under the sole there the same way: held
+        // at the first knot's height, it kept the ankle over a tread 37 cm above its contact where the swing
+        // passed over a landing's edge (the first knot over the landing, the footprint two risers below it), and
+        // the knee folded to 122 degrees dropping it in the last fifth of the swing.
+        double sa2 = sa, sb2 = sb;
         if (!S.up) {
-            const double s1 = arcOf(P1);
+            const double s1 = arcOf(P1), s2 = arcOf(A3);
+            sa2 = std::max(sa, s2 - 0.12), sb2 = std::min(sb, s2 + 0.25);
             sa = std::max(sa, s1 - 0.12), sb = std::min(sb, s1 + 0.25);
         }
         for (double x = sa; x <= sb + 1e-9; x += 0.02) zTop = std::max(zTop, m_terrain.heightAt(x));
+        for (double x = sa2; x <= sb2 + 1e-9; x += 0.02) zTop2 = std::max(zTop2, m_terrain.heightAt(x));
         if (!(zTop > -1e299)) zTop = std::max(S.plan.heel.z, m_feet[S.stance == Side::Left ? 0 : 1].sole[HEEL].z);
+        // Only where the foot leaves a landing or lands off a tread: between treads the knot stays (lowered there,
+        // the clearance lift took the swing ankle to -44 degrees plantarflexion).
+        const GroundSegment& from = m_terrain.segments[size_t(m_terrain.segmentAt(arcOf(A0)))];
+        const bool offLanding = from.length() >= m_geo.length + 0.25;
+        if (!(zTop2 > -1e299) || S.up || (S.plan.ontoTread && !offLanding)) zTop2 = zTop;
     }
     const double ankleAboveSole = m_neutralAnkle[sw == Side::Left ? 0 : 1].z;
     const double zOver = zTop + m_cfg.nosingClearance + ankleAboveSole + 0.03;
@@ -714,7 +738,7 @@ void Walker::stairSwingPath(StairStep& S) {
     // where it left: 3 cm above, it stayed at the height of the tread left while the body went down and forward, and
     // the knee folded to 102° (people's peak 87 ± 6°).
     P1.z = std::max({zOver, S.up ? A0.z + 0.03 : A0.z, A3.z + 0.03});
-    P2.z = std::max(A3.z + 0.04, std::min(P1.z, zOver));
+    P2.z = std::max(A3.z + 0.04, std::min(P1.z, zTop2 + m_cfg.nosingClearance + ankleAboveSole + 0.03));
     // Going down, the foot is over its footprint before it drops below the nosing it passed, so that the heel keeps
     // the footprint's distance from the riser behind on the way down.
     if (!S.up) P2.x = A3.x, P2.y = A3.y;
