@@ -356,6 +356,7 @@ struct StairStep {
     glm::dvec3 ankleAtContact{0.0};
     double landingPitch = 0;                     // radians toe down at contact (A7)
     bool trailCap = false;                       // the trailing foot's ankle keeps to the stair gait's
+    bool flightAhead = false;                    // the stance foot's surface has a riser ahead (a landing)
     std::array<double, FRAMES_PER_STEP> raise{}; // metres the path rises for clearance, per frame
     StairStep(const StairPlan& p, Side s) : plan(p), stance(s), sw(other(s)), up(p.riser > 0), h0(0), h1(0), turn(0) {}
     double G(StairJoint j, double cycle) const { return stairAngle(up, j, cycle, plan.riser); }
@@ -410,6 +411,7 @@ Result<bool> Walker::stairStep(const StairPlan& plan, WalkResult& out) {
         const int segAt = m_terrain.segmentAt(arcOf(S.sf.pivotAt));
         const bool flightAhead =
             size_t(segAt) + 1 < m_terrain.segments.size() && m_terrain.riserAfter[size_t(segAt)] != 0.0;
+        S.flightAhead = flightAhead;
         S.sf.capAnkle = !plan.join && (!plan.ontoLevel || (S.up && flightAhead)) && sameMode;
         S.trailCap = S.sf.capAnkle && m_stairCapped;
         S.sf.up = S.up;
@@ -722,6 +724,10 @@ void Walker::stairSwingPath(StairStep& S) {
         for (double x = sa; x <= sb + 1e-9; x += 0.02) zTop = std::max(zTop, m_terrain.heightAt(x));
         for (double x = sa2; x <= sb2 + 1e-9; x += 0.02) zTop2 = std::max(zTop2, m_terrain.heightAt(x));
         if (!(zTop > -1e299)) zTop = std::max(S.plan.heel.z, m_feet[S.stance == Side::Left ? 0 : 1].sole[HEEL].z);
+        // Going up, the foot passes over nothing higher than the surface it lands on: with its toe tip within the
+        // profile's 2 cm of the next riser (the last tread below a landing), the landing's height was taken, and
+        // the knee folded to 102 degrees lifting the ankle over it (people's peak 86 ± 5).
+        if (S.up) zTop = std::min(zTop, S.plan.heel.z);
         // Only where the foot leaves a landing or lands off a tread: between treads the knot stays (lowered there,
         // the clearance lift took the swing ankle to -44 degrees plantarflexion).
         const GroundSegment& from = m_terrain.segments[size_t(m_terrain.segmentAt(arcOf(A0)))];
@@ -737,7 +743,9 @@ void Walker::stairSwingPath(StairStep& S) {
     // Going down, the foot leaves its tread over the nosing ahead, and the first knot holds the ankle no higher than
     // where it left: 3 cm above, it stayed at the height of the tread left while the body went down and forward, and
     // the knee folded to 102° (people's peak 87 ± 6°).
-    P1.z = std::max({zOver, S.up ? A0.z + 0.03 : A0.z, A3.z + 0.03});
+    // Onto a landing's level there is no tread below to reach for: held at the height of the tread left, the foot
+    // stayed there while it went 0.4 m on, the hip flexing to 65 degrees (people's peak 31 ± 4).
+    P1.z = std::max({zOver, S.up ? A0.z + 0.03 : S.plan.ontoTread ? A0.z : A3.z + 0.03, A3.z + 0.03});
     P2.z = std::max(A3.z + 0.04, std::min(P1.z, zTop2 + m_cfg.nosingClearance + ankleAboveSole + 0.03));
     // Going down, the foot is over its footprint before it drops below the nosing it passed, so that the heel keeps
     // the footprint's distance from the riser behind on the way down.
@@ -766,6 +774,11 @@ void Walker::stairSwingFrame(StairStep& S, int i) {
     const StairJoint A = StairJoint::AnkleDorsiflexion;
     q[size_t(ankSw)] =
         S.G(A, c) + (1 - ua) * (a0[size_t(ankSw)] - S.G(A, cTo)) + ub * (a1[size_t(ankSw)] - S.G(A, 1.0));
+    // Going down onto the stance foot's level (the landing's first level step, the foot from the tread behind): the
+    // ankle goes from toe-off to its flat landing. On the stair gait's curve it plantarflexed for a tread's forefoot
+    // landing, the toe 10 cm down over the landing, and the clearance lift that raised it flexed the hip to 53
+    // degrees.
+    if (!S.up && S.plan.ontoLevel) q[size_t(ankSw)] = a0[size_t(ankSw)] + u * (a1[size_t(ankSw)] - a0[size_t(ankSw)]);
     for (int d : {dof(DhmDof::HipLAbduction, sw), dof(DhmDof::HipLRotation, sw), dof(DhmDof::AnkleLInversion, sw),
                   dof(DhmDof::ToeLExtension, sw), hipSw, kneeSw})
         q[size_t(d)] = a0[size_t(d)] + u * (a1[size_t(d)] - a0[size_t(d)]);
@@ -796,6 +809,11 @@ void Walker::stairSwingFrame(StairStep& S, int i) {
             const double x2 = m_ref.clampToRange(ankSw, x1 - f1 * (x1 - x0) / (f1 - f0));
             x0 = x1, f0 = f1, x1 = x2, f1 = pitchErr(x1);
         }
+        // Going up onto a landing's level with a flight ahead, no further dorsiflexed than on the path below
+        // (keeping the pitch there took the ankle to 21.5 degrees stepping from the last tread onto the landing;
+        // people's peak 14 ± 3): the passes after lift the toe the rest of the way. (At the top, where the level
+        // step after it starts from this one's landing, the toe caught the top floor's nosing: 19 mm.)
+        if (S.up && S.plan.ontoLevel && S.flightAhead) q[size_t(ankSw)] = std::min(q[size_t(ankSw)], q0[size_t(ankSw)]);
     } else {
         q = dhmLegIk(m_body, q, sw, a).posture;
     }

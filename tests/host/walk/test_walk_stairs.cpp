@@ -445,18 +445,19 @@ bool withinSd(double v, double mean, double sd) {
     return std::abs(v - mean) <= 2.5 * sd;
 }
 
-// Measured: ascent knee 94.7, hip 63.7, ankle -15.7 to 21.7; descent knee 100.0, hip 65.5, ankle -48.5 to 38.6.
-// Before, the foot going up landed flat on the landing and the stance ankle on the landing did not keep to the stair
-// gait's curve, and the swing foot going down came over its footprint on a tread held at the height of the landing
-// behind it (two risers above the footprint): ascent ankle to 37.7 dorsiflexion, descent knee 119.6 (on the office's
-// flight 122.2). Still outside (the disabled test below): ascent ankle dorsiflexion (0.6 over), descent hip (the long
-// swings between the landing and a tread), plantar- and dorsiflexion.
-TEST(WalkStairs, TheStepsOntoAndOffAMidFlightLandingKeepTheKneeWithinTwoAndAHalfSd) {
+// Measured: ascent knee 94.7, hip 63.7, ankle -15.7 to 16.8; descent knee 99.9, hip 61.7, ankle -48.5 to 38.6.
+// Before, going up, the foot landed flat on the landing, the stance ankle there did not keep to the stair gait's
+// curve, and the swing over the last tread took the landing's height for the nosing it passes; going down, the swing
+// foot came over its footprint on a tread held at the height of the landing behind it (two risers above the
+// footprint), and onto the landing it stayed at the height of the tread it left: ascent ankle to 37.7 dorsiflexion,
+// descent knee 119.6 (on the office's flight 101.7 up, 122.2 down). Still outside (the disabled test below): the
+// descent's hip (the long swing from the landing onto the first tread) and ankle.
+TEST(WalkStairs, TheStepsOntoAndOffAMidFlightLandingKeepTheAscentAndTheKneeWithinTwoAndAHalfSd) {
     const auto [a, d] = midFlightLandingPeaks();
     EXPECT_TRUE(withinSd(a.kneeMax, 85.8, 5.4)) << "ascent knee " << a.kneeMax;
     EXPECT_TRUE(withinSd(a.hipMax, 54.5, 5.3)) << "ascent hip " << a.hipMax;
+    EXPECT_TRUE(withinSd(a.ankleMax, 13.9, 2.9)) << "ascent ankle dorsiflexion " << a.ankleMax;
     EXPECT_TRUE(withinSd(a.ankleMin, -12.1, 5.2)) << "ascent ankle plantarflexion " << a.ankleMin;
-    EXPECT_LE(a.ankleMax, 25.0) << "ascent ankle dorsiflexion";
     EXPECT_TRUE(withinSd(d.kneeMax, 87.0, 5.7)) << "descent knee " << d.kneeMax;
 }
 
