@@ -561,7 +561,12 @@ void Walker::stairStanceFrames(StairStep& S) {
             if (S.plan.ontoLevel)
                 g = m_ref.valueAt(stance, d, i), g0 = m_ref.valueAt(stance, d, 0),
                 g1 = m_ref.valueAt(stance, d, FRAMES_PER_STEP);
-            q[size_t(d)] = g + (1 - w) * (qCur[size_t(d)] - g0) + w * (target[size_t(d)] - g1);
+            // A step onto the stance foot's level (the landing's first) leaves the stair step's bent stance knee by
+            // 0.6 of the step: blended over the whole step, the knee stayed bent through the swing, the pelvis 6 cm
+            // low over the landing, and the swing hip flexed to 43 degrees reaching the footprint going down
+            // (people's peak 31 ± 4).
+            const double wl = S.plan.ontoLevel ? smoothstep(std::min(1.0, phi / 0.6)) : w;
+            q[size_t(d)] = g + (1 - wl) * (qCur[size_t(d)] - g0) + wl * (target[size_t(d)] - g1);
         }
         for (int d : {dof(DhmDof::HipLAbduction, stance), dof(DhmDof::AnkleLInversion, stance), toeSt})
             q[size_t(d)] = qCur[size_t(d)] + w * (target[size_t(d)] - qCur[size_t(d)]);
