@@ -720,10 +720,16 @@ void Walker::stairSwingPath(StairStep& S) {
         // at the first knot's height, it kept the ankle over a tread 37 cm above its contact where the swing
         // passed over a landing's edge (the first knot over the landing, the footprint two risers below it), and
         // the knee folded to 122 degrees dropping it in the last fifth of the swing.
+        // Off a landing onto its first tread, from the heel on (7 cm behind the ankle): the landing's edge, 6 cm
+        // behind the heel, held the ankle 12 cm over the landing above the footprint, the knee folding under the hip
+        // to 86 degrees and the hip to 54 (44 now; people's peak 31 ± 4); the clearance lift clears the edge.
+        const GroundSegment& from = m_terrain.segments[size_t(m_terrain.segmentAt(arcOf(A0)))];
+        const bool offLanding = from.length() >= m_geo.length + 0.25;
         double sa2 = sa, sb2 = sb;
         if (!S.up) {
             const double s1 = arcOf(P1), s2 = arcOf(A3);
-            sa2 = std::max(sa, s2 - 0.12), sb2 = std::min(sb, s2 + 0.25);
+            const double behind = offLanding && S.plan.ontoTread ? 0.07 : 0.12;
+            sa2 = std::max(sa, s2 - behind), sb2 = std::min(sb, s2 + 0.25);
             sa = std::max(sa, s1 - 0.12), sb = std::min(sb, s1 + 0.25);
         }
         for (double x = sa; x <= sb + 1e-9; x += 0.02) zTop = std::max(zTop, m_terrain.heightAt(x));
@@ -735,8 +741,6 @@ void Walker::stairSwingPath(StairStep& S) {
         if (S.up) zTop = std::min(zTop, S.plan.heel.z);
         // Only where the foot leaves a landing or lands off a tread: between treads the knot stays (lowered there,
         // the clearance lift took the swing ankle to -44 degrees plantarflexion).
-        const GroundSegment& from = m_terrain.segments[size_t(m_terrain.segmentAt(arcOf(A0)))];
-        const bool offLanding = from.length() >= m_geo.length + 0.25;
         if (!(zTop2 > -1e299) || S.up || (S.plan.ontoTread && !offLanding)) zTop2 = zTop;
     }
     const double ankleAboveSole = m_neutralAnkle[sw == Side::Left ? 0 : 1].z;
