@@ -723,8 +723,13 @@ void Walker::stairSwingPath(StairStep& S) {
         // Off a landing onto its first tread, from the heel on (7 cm behind the ankle): the landing's edge, 6 cm
         // behind the heel, held the ankle 12 cm over the landing above the footprint, the knee folding under the hip
         // to 86 degrees and the hip to 54 (44 now; people's peak 31 ± 4); the clearance lift clears the edge.
-        const GroundSegment& from = m_terrain.segments[size_t(m_terrain.segmentAt(arcOf(A0)))];
-        const bool offLanding = from.length() >= m_geo.length + 0.25;
+        // A landing between two flights: a level surface with a riser either side (at the top of a flight, where the
+        // walk comes off a floor, the stair gait's own swing keeps the plantarflexion in bounds: -25 degrees, -44 with
+        // the knot lowered).
+        const size_t fromSeg = size_t(m_terrain.segmentAt(arcOf(A0)));
+        const bool offLanding = m_terrain.segments[fromSeg].length() >= m_geo.length + 0.25 && fromSeg > 0 &&
+                                m_terrain.riserAfter[fromSeg - 1] != 0.0 && fromSeg + 1 < m_terrain.segments.size() &&
+                                m_terrain.riserAfter[fromSeg] != 0.0;
         double sa2 = sa, sb2 = sb;
         if (!S.up) {
             const double s1 = arcOf(P1), s2 = arcOf(A3);

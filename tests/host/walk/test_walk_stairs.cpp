@@ -445,7 +445,7 @@ bool withinSd(double v, double mean, double sd) {
     return std::abs(v - mean) <= 2.5 * sd;
 }
 
-// Measured: ascent knee 94.7, hip 63.7, ankle -15.9 to 16.8; descent knee 99.9, hip 61.7, ankle -48.5 to 32.3.
+// Measured: ascent knee 94.7, hip 63.7, ankle -15.9 to 16.8; descent knee 99.9, hip 53.4, ankle -48.5 to 32.3.
 // Before, going up, the foot landed flat on the landing, the stance ankle there did not keep to the stair gait's
 // curve, and the swing over the last tread took the landing's height for the nosing it passes; going down, the swing
 // foot came over its footprint on a tread held at the height of the landing behind it (two risers above the
