@@ -356,6 +356,7 @@ struct StairStep {
     glm::dvec3 ankleAtContact{0.0};
     double landingPitch = 0;                     // radians toe down at contact (A7)
     bool trailCap = false;                       // the trailing foot's ankle keeps to the stair gait's
+    bool flightAhead = false;                    // the stance foot's surface has a riser ahead (a landing)
     std::array<double, FRAMES_PER_STEP> raise{}; // metres the path rises for clearance, per frame
     StairStep(const StairPlan& p, Side s) : plan(p), stance(s), sw(other(s)), up(p.riser > 0), h0(0), h1(0), turn(0) {}
     double G(StairJoint j, double cycle) const { return stairAngle(up, j, cycle, plan.riser); }
@@ -403,7 +404,15 @@ Result<bool> Walker::stairStep(const StairPlan& plan, WalkResult& out) {
         // stance foot comes from a level step (flat, the level clip's ankle), and rising on its ball from there to
         // the stair gait's ankle by the step's end took the heel 17 cm up on the top landing going down, the toes
         // then beyond their range on the next step. The trailing foot keeps to it where it did so in its stance.
-        S.sf.capAnkle = !plan.join && !plan.ontoLevel && !out.steps.empty() && out.steps.back().mode == st.mode;
+        const bool sameMode = !out.steps.empty() && out.steps.back().mode == st.mode;
+        // So does a step onto a landing's level going up where another flight follows (the landing between two
+        // flights): its stance foot came from a tread, and laying it flat took the ankle to 37 degrees (people's
+        // peak 14 ± 3). At the top the foot lies flat for the level step after it.
+        const int segAt = m_terrain.segmentAt(arcOf(S.sf.pivotAt));
+        const bool flightAhead =
+            size_t(segAt) + 1 < m_terrain.segments.size() && m_terrain.riserAfter[size_t(segAt)] != 0.0;
+        S.flightAhead = flightAhead;
+        S.sf.capAnkle = !plan.join && (!plan.ontoLevel || (S.up && flightAhead)) && sameMode;
         S.trailCap = S.sf.capAnkle && m_stairCapped;
         S.sf.up = S.up;
         // Over the tread: a walk point within the walk metrics' 3 cm and 2 cm of the plant's height.
@@ -498,7 +507,12 @@ void Walker::stairTarget(StairStep& S) {
     // gait's at contact (a tread reached with the
     // shank leaning far forward): it turns about its ball, heel up, by the excess (twice, the ankle's change with the
     // pitch being nearly but not quite the pitch).
-    if (S.up && plan.ontoTread && !plan.join && !plan.ontoLevel) {
+    // So it does onto a landing between two flights (landing flat, its ankle went to 27 degrees), not at the top,
+    // where the level step after it starts from a flat foot.
+    const int segTo = m_terrain.segmentAt(arcOf(plan.heel));
+    const bool flightAhead =
+        size_t(segTo) + 1 < m_terrain.segments.size() && m_terrain.riserAfter[size_t(segTo)] != 0.0;
+    if (S.up && (plan.ontoTread || flightAhead) && !plan.join && !plan.ontoLevel) {
         const int ankSw = dof(DhmDof::AnkleLDorsiflexion, sw);
         const double atContact = S.G(StairJoint::AnkleDorsiflexion, 0.0);
         for (int it = 0; it < 2 && target[size_t(ankSw)] > atContact + 1e-3; ++it) {
@@ -547,7 +561,12 @@ void Walker::stairStanceFrames(StairStep& S) {
             if (S.plan.ontoLevel)
                 g = m_ref.valueAt(stance, d, i), g0 = m_ref.valueAt(stance, d, 0),
                 g1 = m_ref.valueAt(stance, d, FRAMES_PER_STEP);
-            q[size_t(d)] = g + (1 - w) * (qCur[size_t(d)] - g0) + w * (target[size_t(d)] - g1);
+            // A step onto the stance foot's level (the landing's first) leaves the stair step's bent stance knee by
+            // 0.6 of the step: blended over the whole step, the knee stayed bent through the swing, the pelvis 6 cm
+            // low over the landing, and the swing hip flexed to 43 degrees reaching the footprint going down
+            // (people's peak 31 ± 4).
+            const double wl = S.plan.ontoLevel ? smoothstep(std::min(1.0, phi / 0.6)) : w;
+            q[size_t(d)] = g + (1 - wl) * (qCur[size_t(d)] - g0) + wl * (target[size_t(d)] - g1);
         }
         for (int d : {dof(DhmDof::HipLAbduction, stance), dof(DhmDof::AnkleLInversion, stance), toeSt})
             q[size_t(d)] = qCur[size_t(d)] + w * (target[size_t(d)] - qCur[size_t(d)]);
@@ -688,7 +707,7 @@ void Walker::stairSwingPath(StairStep& S) {
     const glm::dvec3 A3 = poseT.position[size_t(pt(DhmPoint::AnkleL, sw))];
     S.ankleAtContact = A3;
     glm::dvec3 P1 = A0 + 0.45 * (A3 - A0), P2 = A3 + 0.25 * (A0 - A3);
-    double zTop = -1e300;
+    double zTop = -1e300, zTop2 = -1e300;
     {
         double sa = arcOf(solePoints(S.poses[size_t(S.iTo - 1)], sw, m_geo)[BALL]);
         double sb = arcOf(solePoints(poseT, sw, m_geo)[TIP]);
@@ -697,12 +716,37 @@ void Walker::stairSwingPath(StairStep& S) {
         // it to 25 cm ahead): the tread the foot leaves lies a riser above the one it passes over there, and the
         // first knot held at the height of the tread left put the ankle 11 cm above where it left it, the knee
         // folding to 124° (people's peaks 87 ± 6°). The clearance lift still keeps every nosing's clearance.
+        // The second knot, over the footprint going down, by the surface under the sole there the same way: held
+        // at the first knot's height, it kept the ankle over a tread 37 cm above its contact where the swing
+        // passed over a landing's edge (the first knot over the landing, the footprint two risers below it), and
+        // the knee folded to 122 degrees dropping it in the last fifth of the swing.
+        // Off a landing onto its first tread, from the heel on (7 cm behind the ankle): the landing's edge, 6 cm
+        // behind the heel, held the ankle 12 cm over the landing above the footprint, the knee folding under the hip
+        // to 86 degrees and the hip to 54 (44 now; people's peak 31 ± 4); the clearance lift clears the edge.
+        // A landing between two flights: a level surface with a riser either side (at the top of a flight, where the
+        // walk comes off a floor, the stair gait's own swing keeps the plantarflexion in bounds: -25 degrees, -44 with
+        // the knot lowered).
+        const size_t fromSeg = size_t(m_terrain.segmentAt(arcOf(A0)));
+        const bool offLanding = m_terrain.segments[fromSeg].length() >= m_geo.length + 0.25 && fromSeg > 0 &&
+                                m_terrain.riserAfter[fromSeg - 1] != 0.0 && fromSeg + 1 < m_terrain.segments.size() &&
+                                m_terrain.riserAfter[fromSeg] != 0.0;
+        double sa2 = sa, sb2 = sb;
         if (!S.up) {
-            const double s1 = arcOf(P1);
+            const double s1 = arcOf(P1), s2 = arcOf(A3);
+            const double behind = offLanding && S.plan.ontoTread ? 0.07 : 0.12;
+            sa2 = std::max(sa, s2 - behind), sb2 = std::min(sb, s2 + 0.25);
             sa = std::max(sa, s1 - 0.12), sb = std::min(sb, s1 + 0.25);
         }
         for (double x = sa; x <= sb + 1e-9; x += 0.02) zTop = std::max(zTop, m_terrain.heightAt(x));
+        for (double x = sa2; x <= sb2 + 1e-9; x += 0.02) zTop2 = std::max(zTop2, m_terrain.heightAt(x));
         if (!(zTop > -1e299)) zTop = std::max(S.plan.heel.z, m_feet[S.stance == Side::Left ? 0 : 1].sole[HEEL].z);
+        // Going up, the foot passes over nothing higher than the surface it lands on: with its toe tip within the
+        // profile's 2 cm of the next riser (the last tread below a landing), the landing's height was taken, and
+        // the knee folded to 102 degrees lifting the ankle over it (people's peak 86 ± 5).
+        if (S.up) zTop = std::min(zTop, S.plan.heel.z);
+        // Only where the foot leaves a landing or lands off a tread: between treads the knot stays (lowered there,
+        // the clearance lift took the swing ankle to -44 degrees plantarflexion).
+        if (!(zTop2 > -1e299) || S.up || (S.plan.ontoTread && !offLanding)) zTop2 = zTop;
     }
     const double ankleAboveSole = m_neutralAnkle[sw == Side::Left ? 0 : 1].z;
     const double zOver = zTop + m_cfg.nosingClearance + ankleAboveSole + 0.03;
@@ -713,8 +757,10 @@ void Walker::stairSwingPath(StairStep& S) {
     // Going down, the foot leaves its tread over the nosing ahead, and the first knot holds the ankle no higher than
     // where it left: 3 cm above, it stayed at the height of the tread left while the body went down and forward, and
     // the knee folded to 102° (people's peak 87 ± 6°).
-    P1.z = std::max({zOver, S.up ? A0.z + 0.03 : A0.z, A3.z + 0.03});
-    P2.z = std::max(A3.z + 0.04, std::min(P1.z, zOver));
+    // Onto a landing's level there is no tread below to reach for: held at the height of the tread left, the foot
+    // stayed there while it went 0.4 m on, the hip flexing to 65 degrees (people's peak 31 ± 4).
+    P1.z = std::max({zOver, S.up ? A0.z + 0.03 : S.plan.ontoTread ? A0.z : A3.z + 0.03, A3.z + 0.03});
+    P2.z = std::max(A3.z + 0.04, std::min(P1.z, zTop2 + m_cfg.nosingClearance + ankleAboveSole + 0.03));
     // Going down, the foot is over its footprint before it drops below the nosing it passed, so that the heel keeps
     // the footprint's distance from the riser behind on the way down.
     if (!S.up) P2.x = A3.x, P2.y = A3.y;
@@ -742,6 +788,11 @@ void Walker::stairSwingFrame(StairStep& S, int i) {
     const StairJoint A = StairJoint::AnkleDorsiflexion;
     q[size_t(ankSw)] =
         S.G(A, c) + (1 - ua) * (a0[size_t(ankSw)] - S.G(A, cTo)) + ub * (a1[size_t(ankSw)] - S.G(A, 1.0));
+    // Going down onto the stance foot's level (the landing's first level step, the foot from the tread behind): the
+    // ankle goes from toe-off to its flat landing. On the stair gait's curve it plantarflexed for a tread's forefoot
+    // landing, the toe 10 cm down over the landing, and the clearance lift that raised it flexed the hip to 53
+    // degrees.
+    if (!S.up && S.plan.ontoLevel) q[size_t(ankSw)] = a0[size_t(ankSw)] + u * (a1[size_t(ankSw)] - a0[size_t(ankSw)]);
     for (int d : {dof(DhmDof::HipLAbduction, sw), dof(DhmDof::HipLRotation, sw), dof(DhmDof::AnkleLInversion, sw),
                   dof(DhmDof::ToeLExtension, sw), hipSw, kneeSw})
         q[size_t(d)] = a0[size_t(d)] + u * (a1[size_t(d)] - a0[size_t(d)]);
@@ -772,6 +823,11 @@ void Walker::stairSwingFrame(StairStep& S, int i) {
             const double x2 = m_ref.clampToRange(ankSw, x1 - f1 * (x1 - x0) / (f1 - f0));
             x0 = x1, f0 = f1, x1 = x2, f1 = pitchErr(x1);
         }
+        // Going up onto a landing's level with a flight ahead, no further dorsiflexed than on the path below
+        // (keeping the pitch there took the ankle to 21.5 degrees stepping from the last tread onto the landing;
+        // people's peak 14 ± 3): the passes after lift the toe the rest of the way. (At the top, where the level
+        // step after it starts from this one's landing, the toe caught the top floor's nosing: 19 mm.)
+        if (S.up && S.plan.ontoLevel && S.flightAhead) q[size_t(ankSw)] = std::min(q[size_t(ankSw)], q0[size_t(ankSw)]);
     } else {
         q = dhmLegIk(m_body, q, sw, a).posture;
     }
