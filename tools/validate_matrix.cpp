@@ -6,8 +6,11 @@
 //
 //   validate_matrix [DATA_DIR] [--same-only | --pairs-only] [--twist | --no-twist] [--exact-stride]
 //                   [--no-speed-adaptation] [--stride-heading | --no-stride-heading] [--only TEXT]
-//                   [--detail]
-// --only keeps the clips whose path holds TEXT; --detail prints each clip's DOF and events.
+//                   [--contact-span] [--no-refine-events] [--detail]
+// --only keeps the clips whose path holds TEXT; --detail prints each clip's DOF, events and the target's stance-foot
+// travel. --contact-span sets ValidateConfig::contactSpan (the clips' curves over their first to last contact, the
+// span the DHM's walk covers); --no-refine-events GaitConfig::refineEvents off (Zeni's events alone) for the clips'
+// and the DHM's analyses alike.
 // --twist / --no-twist set WalkConfig::stanceFootTwist (the flat stance foot twisting about its contact point),
 // --exact-stride WalkConfig::exactStride, --no-speed-adaptation WalkConfig::speedAdaptation off (the swing knee gains
 // instead of the Schwartz 2008 knee slope), --stride-heading / --no-stride-heading GaitConfig::strideHeading on / off
@@ -103,6 +106,8 @@ void printDetail(const ValidationResult& r) {
     std::printf("    DHM steps %zu (detected %d left-led, %d right-led), stride by events %.3f m, by footprints %.3f "
                 "m, target %.3f m\n",
                 r.walk.steps.size(), ev.dhmSteps[0], ev.dhmSteps[1], ev.dhmStride, r.dhmStride, r.targetStride);
+    std::printf("    target's stance feet per step: heel slide %.3f m, forefoot %.3f m (of a %.3f m step)\n",
+                r.targetFootTravel.heelSlide, r.targetFootTravel.forefoot, 0.5 * r.targetStride);
 }
 
 } // namespace
@@ -125,6 +130,10 @@ int main(int argc, char** argv) {
             cfg.gait.strideHeading = true;
         else if (!std::strcmp(argv[i], "--no-stride-heading"))
             cfg.gait.strideHeading = false;
+        else if (!std::strcmp(argv[i], "--contact-span"))
+            cfg.contactSpan = true;
+        else if (!std::strcmp(argv[i], "--no-refine-events"))
+            cfg.gait.refineEvents = false;
         else if (!std::strcmp(argv[i], "--detail"))
             detail = true;
         else if (!std::strcmp(argv[i], "--only") && i + 1 < argc)
@@ -135,7 +144,8 @@ int main(int argc, char** argv) {
             std::fprintf(stderr,
                          "validate_matrix: unknown option %s\nusage: validate_matrix [DATA_DIR] "
                          "[--same-only | --pairs-only] [--twist | --no-twist] [--exact-stride] [--no-speed-adaptation] "
-                         "[--stride-heading | --no-stride-heading] [--only TEXT] [--detail]\n",
+                         "[--stride-heading | --no-stride-heading] [--only TEXT] [--contact-span] [--no-refine-events] "
+                         "[--detail]\n",
                          argv[i]);
             return 2;
         } else
@@ -173,7 +183,7 @@ int main(int argc, char** argv) {
                 continue;
             }
             const EventValidation& ev = r->byEvents;
-            const double stridePct = 100 * (ev.dhmStride / r->targetStride - 1);
+            const double stridePct = 100 * (ev.dhmStride / ev.targetStride - 1);
             const bool ok = hipWorst(ev.errors, false) <= HIP_MAX && hipWorst(ev.errors, true) <= HIP_RMS &&
                             ev.summary.kneeMaxDeg <= KNEE_MAX && std::abs(stridePct) <= STRIDE_PCT &&
                             ev.maxAbsOffsetMs <= ev.targetFrameMs && r->walk.metrics.footSlipMm <= 1.0;

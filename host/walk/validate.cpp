@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <optional>
 
 namespace host {
 
@@ -137,10 +138,39 @@ DhmMotion resampled(const DhmMotion& m, double frameTime) {
 
 } // namespace
 
+Result<GaitReference> contactSpanGait(Context& ctx, const GaitConfig& cfg, const GaitReference& clip) {
+    if (clip.steps.empty()) return Error::badInput(clip.motion.name + ": no steps to take the contact span of");
+    const size_t f0 = clip.steps.front().startFrame,
+                 f1 = std::min(clip.steps.back().endFrame, clip.motion.frames.size() - 1);
+    DhmMotion span = clip.motion;
+    span.frames.assign(clip.motion.frames.begin() + long(f0), clip.motion.frames.begin() + long(f1) + 1);
+    auto g = analyseGait(ctx, cfg, span, clip.floorHeight);
+    if (!g) return g.error().withContext(clip.motion.name + ", its first to its last contact");
+    return std::move(g).value();
+}
+
 Result<EventValidation> validateByEvents(Context& ctx, const GaitConfig& cfg, const WalkResult& walk,
-                                         const GaitReference& reference, const GaitReference& target) {
+                                         const GaitReference& reference, const GaitReference& target,
+                                         const StepCurveSet* adaptedReference, bool contactSpan) {
     EventValidation v;
     if (walk.motion.frames.size() < 2) return Error::badInput("validate: the DHM's walk has fewer than two frames");
+    // With contactSpan every walk is analysed over the same span: the DHM's walk runs from the target's first contact
+    // to its last, so its first and last steps carry no detected events; the clips are cut the same way.
+    std::optional<GaitReference> targetCut, referenceCut;
+    if (contactSpan) {
+        auto t = contactSpanGait(ctx, cfg, target);
+        if (!t) return t.error().withContext("validate: the target");
+        targetCut = std::move(t).value();
+        if (&reference != &target) {
+            auto r = contactSpanGait(ctx, cfg, reference);
+            if (!r) return r.error().withContext("validate: the reference");
+            referenceCut = std::move(r).value();
+        }
+    }
+    const GaitReference& tgt = targetCut ? *targetCut : target;
+    const GaitReference& ref = referenceCut                         ? *referenceCut
+                               : targetCut && &reference == &target ? *targetCut
+                                                                    : reference;
     DhmMotion motion = resampled(walk.motion, target.motion.frameTime);
     motion.name = "the DHM's walk";
     auto dhm = analyseGait(ctx, cfg, motion, target.floorHeight);
@@ -155,10 +185,15 @@ Result<EventValidation> validateByEvents(Context& ctx, const GaitConfig& cfg, co
         if (v.dhmSteps[size_t(li)] == 0)
             for (auto& c : curves[size_t(li)]) c.mean.clear();
     }
-    v.errors = stepCurveDifferences(curves, target.stepCurves);
+    v.errors = stepCurveDifferences(curves, tgt.stepCurves);
     v.summary = summariseJointDifferences(v.errors);
-    v.replayErrors = stepCurveDifferences(reference.stepCurves, target.stepCurves);
+    v.replayErrors = stepCurveDifferences(ref.stepCurves, tgt.stepCurves);
     v.replaySummary = summariseJointDifferences(v.replayErrors);
+    if (adaptedReference) {
+        v.adaptedReplayErrors = stepCurveDifferences(*adaptedReference, tgt.stepCurves);
+        v.adaptedReplaySummary = summariseJointDifferences(v.adaptedReplayErrors);
+    }
+    v.targetStride = tgt.strideLength;
     v.offsets = eventOffsets(walk, *dhm, target);
     for (const EventOffset& o : v.offsets)
         if (o.matched > 0) v.maxAbsOffsetMs = std::max(v.maxAbsOffsetMs, o.maxAbsMs);
@@ -301,15 +336,11 @@ Result<ValidationResult> validateWalk(Context& ctx, const ValidateConfig& cfg, c
     r.hipMaxDeg = sum.hipMaxDeg, r.hipRmsDeg = sum.hipRmsDeg, r.kneeMaxDeg = sum.kneeMaxDeg;
     r.kneeRmsDeg = sum.kneeRmsDeg, r.ankleMaxDeg = sum.ankleMaxDeg, r.ankleRmsDeg = sum.ankleRmsDeg;
     // 5. The same after normalisation by each walk's detected events, with the replay baseline.
-    auto ev = validateByEvents(ctx, cfg.gait, r.walk, reference, target);
+    const walkdetail::WalkReference adapted =
+        walkdetail::prepareReference(wc, reference, target.motion.body, wc.stride, wc.cadence);
+    auto ev = validateByEvents(ctx, cfg.gait, r.walk, reference, target, &adapted.curves, cfg.contactSpan);
     if (!ev) return ev.error();
     r.byEvents = std::move(ev).value();
-    {
-        const walkdetail::WalkReference adapted =
-            walkdetail::prepareReference(wc, reference, target.motion.body, wc.stride, wc.cadence);
-        r.byEvents.adaptedReplayErrors = stepCurveDifferences(adapted.curves, target.stepCurves);
-        r.byEvents.adaptedReplaySummary = summariseJointDifferences(r.byEvents.adaptedReplayErrors);
-    }
     const auto& m = r.walk.metrics;
     r.dhmCadence = m.cadence;
     r.dhmSpeed = m.speed;

@@ -30,6 +30,9 @@ struct ValidateConfig {
     /// The analysis of the DHM's motion for the event-based comparison; the reference and target should have been
     /// analysed with the same (gaitFromClipFile's default is GaitConfig{}), so that one method finds every event.
     GaitConfig gait;
+    /// The event-based comparison takes the clips' curves over their contact spans (EventValidation; off: the whole
+    /// clips' curves).
+    bool contactSpan = false;
 };
 
 /// How far the clip's stance feet move forward over its floor in a step (metres along the step's heading, mean
@@ -67,6 +70,15 @@ struct EventOffset {
 /// own heel strikes and toe-offs), each walk's step curves normalised by its own events; and the replay baseline:
 /// the reference clip's own curves (normalised by its own events) against the target's, i.e. what replaying the
 /// reference would score. With reference = target the replay scores 0.
+///
+/// With contactSpan every walk is analysed over the same kind of span (contactSpanGait): the DHM's walk runs from
+/// the target's first contact to its last, where no event can be detected, so its curves hold the target's steps but
+/// the first and the last; the target's and the reference's curves are then taken over their own contact spans alike.
+/// Against the whole clip's curves a walk that repeated the target's steps exactly scores 0.09-0.48° mean leg RMS on
+/// the Bandai dataset-2 clips (knee 0.16-0.73°) from the two steps alone. Off by default: the DHM walks every step
+/// from the reference's mean curves over all its steps, and against the span's curves the clips' own knee max
+/// (reference = target) rose from 3.76 to 4.22° in the mean while the trial pairs stayed as they were
+/// (measurements.md, "Where the DHM's knee and ankle lose to replay").
 struct EventValidation {
     std::vector<JointDifference> errors;       ///< DHM against target, per angle DOF, both leading sides
     JointSummary summary;                      ///< of errors
@@ -74,7 +86,8 @@ struct EventValidation {
     JointSummary replaySummary;                ///< of replayErrors
     /// The reference's curves as the walk takes them, changed for the walk's speed (WalkConfig::speedAdaptation; the
     /// reference's own without it), against the target's: what replaying the speed-adapted reference would score.
-    /// Set by validateWalk; the difference to replayErrors is the speed model's own part in the DHM's result.
+    /// Set by validateWalk (validateByEvents with adaptedReference); the difference to replayErrors is the speed
+    /// model's own part in the DHM's result.
     std::vector<JointDifference> adaptedReplayErrors;
     JointSummary adaptedReplaySummary; ///< of adaptedReplayErrors
     /// Heel strike left, right, toe-off left, right.
@@ -82,6 +95,7 @@ struct EventValidation {
     double maxAbsOffsetMs = 0; ///< over offsets
     double targetFrameMs = 0;  ///< the target clip's frame time, ms (the acceptance's "1 frame")
     double dhmStride = 0;      ///< m, from the DHM's detected heel strikes (its gait cycles, as the target's)
+    double targetStride = 0;   ///< m, the target's stride over the curves' span (the whole clip, or its contact span)
     double dhmCadence = 0;     ///< steps/min, from the same events
     /// The DHM's detected steps led by the left [0] and the right [1] foot; a side without any is left out of errors.
     std::array<int, 2> dhmSteps{};
@@ -118,10 +132,21 @@ struct ValidationResult {
 Result<ValidationResult> validateWalk(Context& ctx, const ValidateConfig& cfg, const GaitReference& reference,
                                       const GaitReference& target);
 
+using StepCurveSet = std::array<std::array<PhaseCurve, DHM_DOFS>, 2>;
+
+/// The clip analysed again over its frames from its first detected contact to its last (the span the DHM's walk of
+/// it covers), by analyseGait with `cfg`: the contacts at the span's ends are not detected, as on the DHM's walk.
+/// Errors (BadInput): the span holds fewer than two alternating detected heel strikes.
+Result<GaitReference> contactSpanGait(Context& ctx, const GaitConfig& cfg, const GaitReference& clip);
+
 /// The event-based comparison of a finished walk (EventValidation). `walk` walked the target's steps (validateWalk).
-/// Errors (BadInput): the DHM's motion has fewer than two alternating detected heel strikes.
+/// `adaptedReference`: the reference's curves as the walk took them, for adaptedReplayErrors (left empty without);
+/// `contactSpan`: the clips' curves over their contact spans (EventValidation).
+/// Errors (BadInput): the DHM's motion, or with contactSpan the target's or the reference's contact span, has fewer
+/// than two alternating detected heel strikes.
 Result<EventValidation> validateByEvents(Context& ctx, const GaitConfig& cfg, const WalkResult& walk,
-                                         const GaitReference& reference, const GaitReference& target);
+                                         const GaitReference& reference, const GaitReference& target,
+                                         const StepCurveSet* adaptedReference = nullptr, bool contactSpan = false);
 
 /// The clip's own lowest swing sole point above its floor in mid-swing (metres), measured as the walk measures
 /// the DHM's (walk.h: WalkMetrics::minSwingClearanceMm), over its steps with a detected toe-off; NaN without any.

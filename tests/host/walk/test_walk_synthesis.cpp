@@ -290,6 +290,41 @@ TEST(WalkSynthesis, ValidationByDetectedEventsCarriesTheReplayBaseline) {
                 pair->byEvents.summary.meanLegRmsDeg, pair->byEvents.replaySummary.meanLegRmsDeg);
 }
 
+TEST(WalkSynthesis, AWalkThatRepeatsTheTargetsFramesScoresZeroByEvents) {
+    // The DHM's walk runs from the target's first detected contact to its last, so no event is found at its ends and
+    // its curves hold the target's steps but the first and the last. A walk that repeats the target's own frames over
+    // that span scores 0 by events against the target's contact span (ValidateConfig::contactSpan), and against the
+    // whole clip's curves 0.43° mean leg RMS on normal_001 (knee 0.53°) from the two missing steps alone.
+    WS_REQUIRE_DATA(testsupport::dataFile(NORMAL));
+    const GaitReference* target = reference(NORMAL);
+    ASSERT_TRUE(target);
+    const size_t f0 = target->steps.front().startFrame,
+                 f1 = std::min(target->steps.back().endFrame, target->motion.frames.size() - 1);
+    WalkResult walk;
+    walk.motion = target->motion;
+    walk.motion.frames.assign(target->motion.frames.begin() + long(f0), target->motion.frames.begin() + long(f1) + 1);
+    for (const GaitStep& s : target->steps) {
+        WalkStep w;
+        w.leading = s.leading;
+        w.startFrame = s.startFrame - f0, w.endFrame = std::min(s.endFrame, f1) - f0;
+        walk.steps.push_back(w);
+    }
+    Context ctx;
+    auto whole = validateByEvents(ctx, GaitConfig{}, walk, *target, *target);
+    ASSERT_TRUE(whole) << whole.error().message;
+    EXPECT_GT(whole->summary.meanLegRmsDeg, 0.2);
+    auto ev = validateByEvents(ctx, GaitConfig{}, walk, *target, *target, nullptr, true);
+    ASSERT_TRUE(ev) << ev.error().message;
+    ASSERT_FALSE(ev->errors.empty());
+    for (const JointDifference& e : ev->errors) EXPECT_LT(e.maxDeg, 1e-6) << e.dof;
+    EXPECT_EQ(ev->replaySummary.meanLegRmsDeg, 0.0);
+    EXPECT_NEAR(ev->dhmStride, ev->targetStride, 1e-9);
+    // The span drops exactly the clip's first and last steps.
+    auto span = contactSpanGait(ctx, GaitConfig{}, *target);
+    ASSERT_TRUE(span) << span.error().message;
+    EXPECT_EQ(span->steps.size() + 2, target->steps.size());
+}
+
 TEST(WalkSynthesis, TheFlatStanceFootTwistsAboutItsContactPointAsTheClipsDoes) {
     // The clip's flat stance foot turns on the floor (6.2° outwards on normal_001's left foot between φ 0.4 and 0.8);
     // held at its yaw, the turn lands in the stance hip's rotation (6.05° max by events). Twisting about the loaded
