@@ -1,7 +1,8 @@
 // bench_register: registration accuracy and time on the office's stations and on PCL's two room scans.
 //   1. office-small, each station's cloud moved off its place by a random rigid perturbation (up to 10° of yaw, 2° of
-//      tilt and 1 m, seed 20) and registered with approximatePoses; the recovered poses against the perturbations, up
-//      to the one motion of the whole set (the reference's frame, levelled): the worst angle and shift at a scanner.
+//      tilt and 1 m, seed 20 or BENCH_SEED) and registered with approximatePoses; the recovered poses against the
+//      perturbations, up to the one motion of the whole set (the reference's frame, levelled): the worst angle and
+//      shift at a scanner.
 //   2. ../shared/data/scans/pcl_room (when present): overlap, residual RMS, yaw and shift of the second scan.
 // Usage: bench_register [POINTS] (default 300000 for the office). For exploring the thresholds: BENCH_GLOBAL=1 (every
 // yaw and shift, no approximate poses), BENCH_MIN_OVERLAP, BENCH_MIN_CONSTRAINT, BENCH_END_DISTANCE (metres),
@@ -32,13 +33,8 @@ namespace {
 
 constexpr double DEG = M_PI / 180.0;
 
-glm::dvec3 apply(const glm::dmat4& m, const glm::dvec3& p) {
-    return glm::dvec3(m * glm::dvec4(p, 1.0));
-}
-
-double angleDeg(const glm::dmat3& r) {
-    return std::acos(std::clamp((r[0][0] + r[1][1] + r[2][2] - 1) / 2, -1.0, 1.0)) / DEG;
-}
+using host::reg::apply;
+using host::reg::rotationAngleDeg;
 
 glm::dmat4 perturbation(std::mt19937_64& rng, const glm::dvec3& pivot, double maxYawDeg, double maxTiltDeg,
                         double maxShift) {
@@ -60,7 +56,8 @@ int office(size_t points) {
     sc.targetPoints = points;
     auto scan = scenes::scanScene(ctx, sc, *scene);
     if (!scan) return std::fprintf(stderr, "%s\n", scan.error().message.c_str()), 1;
-    std::mt19937_64 rng(20);
+    const char* seed = std::getenv("BENCH_SEED");
+    std::mt19937_64 rng(seed ? std::strtoull(seed, nullptr, 10) : 20);
     std::vector<glm::dmat4> perturb;
     std::vector<host::PointCloud> clouds;
     for (size_t s = 0; s < scan->stations.size(); ++s) {
@@ -121,7 +118,7 @@ int office(size_t points) {
             if (!reg->scans[s].registered) continue;
             const glm::dmat4 e = fit * reg->scans[s].pose * perturb[s];
             const glm::dvec3 st = scan->cloud.origin + scan->stations[s].position;
-            fa = std::max(fa, angleDeg(glm::dmat3(e)));
+            fa = std::max(fa, rotationAngleDeg(glm::dmat3(e)));
             fs = std::max(fs, glm::length(apply(e, st) - st));
         }
         std::printf("  up to the best-fitting motion of the set: worst %.4f deg, %.2f mm\n", fa, 1000 * fs);
@@ -150,7 +147,7 @@ int office(size_t points) {
             std::snprintf(fsText, sizeof fsText, "%.1f%%/%zu", 100 * p.freeSpace.conflict,
                           p.freeSpace.conflicts + p.freeSpace.agreeing);
             std::printf("  %7zu  %-8s %10.4f %10.1f  %6.1f%% %5.1f%%  %10.4f  %10s  %.100s\n", s,
-                        p.registered ? "posed" : "refused", angleDeg(glm::dmat3(e)),
+                        p.registered ? "posed" : "refused", rotationAngleDeg(glm::dmat3(e)),
                         1000 * glm::length(apply(e, st) - st), 100 * p.overlap, 100 * p.wallOverlap, p.constraint,
                         fsText, p.reason.c_str());
         }
@@ -166,7 +163,7 @@ int office(size_t points) {
         ++registered;
         const glm::dmat4 e = gInv * p.pose * perturb[s];
         const glm::dvec3 st = scan->cloud.origin + scan->stations[s].position;
-        const double angle = angleDeg(glm::dmat3(e)), shift = glm::length(apply(e, st) - st);
+        const double angle = rotationAngleDeg(glm::dmat3(e)), shift = glm::length(apply(e, st) - st);
         worstAngle = std::max(worstAngle, angle);
         worstShift = std::max(worstShift, shift);
         const glm::dmat4& q = perturb[s];
@@ -234,7 +231,7 @@ void fullResolutionIcp(const std::vector<host::PointCloud>& clouds, double endDi
     std::printf("  full-resolution ICP to %.3f m: rms %.2f mm, overlap %.1f %%, %d iterations, converged %d, "
                 "turned %.4f deg, moved %.2f mm\n",
                 ic.endDistance, 1000 * r.rms, 100 * r.overlap, r.iterations, int(r.converged),
-                angleDeg(glm::dmat3(r.transform)), 1000 * glm::length(glm::dvec3(r.transform[3])));
+                rotationAngleDeg(glm::dmat3(r.transform)), 1000 * glm::length(glm::dvec3(r.transform[3])));
     rel = r.transform * rel;
 }
 
@@ -340,7 +337,7 @@ int pclRoom() {
     const auto w0 = world(0, glm::dmat4(1.0)), w1 = world(1, rel);
     const host::IcpTarget t0tree(w0, std::vector<glm::vec3>(w0.size())), t1tree(w1, std::vector<glm::vec3>(w1.size()));
     const glm::dmat4 d = glm::inverse(glm::inverse(reg->scans[0].pose) * reg->scans[1].pose) * rel;
-    std::printf("  pose against walkscan's: %.4f deg, %.2f mm at scan 2's scanner\n", angleDeg(glm::dmat3(d)),
+    std::printf("  pose against walkscan's: %.4f deg, %.2f mm at scan 2's scanner\n", rotationAngleDeg(glm::dmat3(d)),
                 1000 * glm::length(glm::dvec3(d[3])));
     for (double radius : {0.05, 0.08}) {
         host::ResidualConfig rc;

@@ -10,9 +10,11 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <limits>
 #include <memory>
 #include <optional>
+#include <unordered_map>
 #include <unordered_set>
 
 namespace host {
@@ -469,6 +471,112 @@ void agreeYaws(const RegisterConfig& cfg, std::vector<Working>& work, const std:
         work[i].current = yawAbout(-mean, reg::apply(work[i].current, work[i].sample.centroid)) * work[i].current;
 }
 
+/// 2b. With approximate poses: the scans' heights made to agree on their floors' own planes. Per pair of scans whose
+/// plans meet, the histogram (bins of coarse.heightBin) of the height differences of their horizontal samples
+/// (|n.z| ≥ coarse.floorMinNz) facing the same way within one plan cell of HEIGHT_PAIR_CELL, over the pair's reach
+/// (each placement is off by at most placementShift in height, so the pair by twice that); its peak, refined, is the
+/// pair's height difference, weighted by the peak's support. Then every scan's height at once in the least squares
+/// over the pairs (the mean held at 0), a pair whose difference the others contradict by more than HEIGHT_OUTLIER
+/// dropped and the heights solved again. A nearest-neighbour ICP at a 2 m reach cannot do this: its pairs land on
+/// tabletops and stair treads as readily as on the floor, and at 600 k points on the office it moved half the
+/// stations a storey down and the other half up.
+constexpr double HEIGHT_PAIR_CELL = 0.5;  ///< metres: plan cells in which two scans' floor samples pair
+constexpr double HEIGHT_OUTLIER = 0.1;    ///< metres: a pair's difference that the solved heights miss by more
+constexpr size_t HEIGHT_MIN_SUPPORT = 50; ///< paired samples at a pair's peak, at least
+
+void agreeHeights(const RegisterConfig& cfg, std::vector<Working>& work, const std::vector<size_t>& live, bool debug) {
+    const size_t m = live.size();
+    const double bin = cfg.coarse.heightBin, reach = 2 * cfg.placementShift;
+    const long half = long(std::ceil(reach / bin));
+    auto key = [](const glm::dvec3& p, bool up) {
+        const int64_t x = int64_t(std::floor(p.x / HEIGHT_PAIR_CELL)), y = int64_t(std::floor(p.y / HEIGHT_PAIR_CELL));
+        return (uint64_t(x) << 32 ^ uint64_t(uint32_t(y))) * 2 + uint64_t(up);
+    };
+    // Per scan: its horizontal samples in the working frame, and the heights in each (cell, facing).
+    std::vector<std::vector<std::pair<glm::dvec3, bool>>> flat(m);
+    std::vector<std::unordered_map<uint64_t, std::vector<double>>> cells(m);
+    std::vector<glm::dvec2> lo(m, glm::dvec2(std::numeric_limits<double>::max())), hi(m, -lo[0]);
+    for (size_t a = 0; a < m; ++a) {
+        const Working& w = work[live[a]];
+        const glm::dmat3 rot(w.current);
+        for (size_t i = 0; i < w.sample.points.size(); ++i) {
+            const glm::dvec3 n = rot * glm::dvec3(w.sample.normals[i]);
+            if (std::fabs(n.z) < cfg.coarse.floorMinNz) continue;
+            const glm::dvec3 q = reg::apply(w.current, w.sample.points[i]);
+            flat[a].push_back({q, n.z > 0});
+            cells[a][key(q, n.z > 0)].push_back(q.z);
+            lo[a] = glm::min(lo[a], glm::dvec2(q)), hi[a] = glm::max(hi[a], glm::dvec2(q));
+        }
+    }
+    struct Pair {
+        size_t a, b;
+        double d, weight; ///< scan a is to rise by d against scan b
+        bool kept = true;
+    };
+    std::vector<std::vector<Pair>> found(m);
+    tbb::parallel_for(size_t(0), m, [&](size_t a) {
+        const size_t stride = std::max<size_t>(1, flat[a].size() / cfg.candidateSamples);
+        for (size_t b = a + 1; b < m; ++b) {
+            if (glm::any(glm::greaterThan(lo[a], hi[b] + reach)) || glm::any(glm::greaterThan(lo[b], hi[a] + reach)))
+                continue;
+            std::vector<double> hist(size_t(2 * half + 1), 0.0);
+            for (size_t i = 0; i < flat[a].size(); i += stride) {
+                auto it = cells[b].find(key(flat[a][i].first, flat[a][i].second));
+                if (it == cells[b].end()) continue;
+                for (double z : it->second) {
+                    const long k = std::lround((z - flat[a][i].first.z) / bin);
+                    if (k >= -half && k <= half) hist[size_t(k + half)] += 1.0 / double(it->second.size());
+                }
+            }
+            // Per sample of a, its cell's heights in b count once together: a cell with many samples of b does not
+            // outweigh the others. The support is the samples of a at the peak (its bin and the two beside).
+            const size_t best = size_t(std::max_element(hist.begin(), hist.end()) - hist.begin());
+            if (best == 0 || best + 1 >= hist.size()) continue;
+            const double l = hist[best - 1], c = hist[best], r = hist[best + 1], support = l + c + r;
+            if (support < double(HEIGHT_MIN_SUPPORT) / double(stride)) continue;
+            const double dd = l - 2 * c + r, off = dd < 0 ? std::clamp(0.5 * (l - r) / dd, -0.5, 0.5) : 0.0;
+            found[a].push_back({a, b, (double(best) - double(half) + off) * bin, support * double(stride)});
+        }
+    });
+    std::vector<Pair> pairs;
+    for (auto& f : found) pairs.insert(pairs.end(), f.begin(), f.end());
+    if (pairs.empty()) return;
+    std::vector<double> x(m, 0.0);
+    for (int round = 0; round < 4; ++round) {
+        // Σ w (x_a − x_b − d)², the mean of x held at 0 (a stiff penalty), a tiny ridge for a scan with no pair.
+        std::vector<double> h(m * m, 0.0), g(m, 0.0);
+        double scale = 0;
+        for (const auto& p : pairs) {
+            if (!p.kept) continue;
+            h[p.a * m + p.a] += p.weight, h[p.b * m + p.b] += p.weight;
+            h[p.a * m + p.b] -= p.weight, h[p.b * m + p.a] -= p.weight;
+            g[p.a] += p.weight * p.d, g[p.b] -= p.weight * p.d;
+            scale = std::max({scale, h[p.a * m + p.a], h[p.b * m + p.b]});
+        }
+        for (size_t a = 0; a < m; ++a) {
+            for (size_t b = 0; b < m; ++b) h[a * m + b] += scale / double(m);
+            h[a * m + a] += 1e-9 * scale + 1e-12;
+        }
+        if (!reg::solveSpd(h, g, m, x)) return;
+        bool changed = false;
+        for (auto& p : pairs) {
+            const bool keep = std::fabs(x[p.a] - x[p.b] - p.d) <= HEIGHT_OUTLIER;
+            changed |= keep != p.kept;
+            p.kept = keep;
+        }
+        if (!changed) break;
+    }
+    for (size_t a = 0; a < m; ++a) {
+        work[live[a]].current = reg::rigid(glm::dmat3(1.0), glm::dvec3(0, 0, x[a])) * work[live[a]].current;
+        if (debug) std::fprintf(stderr, "  heights: %s rises %.3f m\n", work[live[a]].sample.source.c_str(), x[a]);
+    }
+    if (debug)
+        for (const auto& p : pairs)
+            std::fprintf(stderr, "  heights: pair %s-%s d %.3f m, support %.0f%s\n",
+                         work[live[p.a]].sample.source.c_str(), work[live[p.b]].sample.source.c_str(), p.d, p.weight,
+                         p.kept ? "" : " (dropped)");
+}
+
 /// One Gauss-Newton step of every scan's translation at once (the joint ICP): each scan's samples (about
 /// `samples` of them, evenly spread) pair with their nearest point in each other scan within `distance` (oriented
 /// normals within the ICP's angle), and the point-to-plane residuals of all pairs of all scans give one linear system
@@ -576,11 +684,23 @@ Status jointScans(Context& ctx, const RegisterConfig& cfg, std::vector<Working>&
         if (work[i].level) live.push_back(i), work[i].current = work[i].pre, work[i].registered = true;
     std::vector<glm::dvec3> given;
     for (size_t i : live) given.push_back(work[i].pivot);
+    const bool debug = std::getenv("WALKSCAN_JOINT_DEBUG") != nullptr;
+    auto trace = [&](const char* stage) {
+        if (!debug) return;
+        for (size_t k = 0; k < live.size(); ++k) {
+            const glm::dvec3 d = reg::apply(work[live[k]].current, work[live[k]].sample.centroid) - given[k];
+            std::fprintf(stderr, "  %s: %s moved %.3f %.3f %.3f m\n", stage, work[live[k]].sample.source.c_str(), d.x,
+                         d.y, d.z);
+        }
+    };
     agreeYaws(cfg, work, live);
-    // Heights first, over the whole reach of the placements (floors of one storey meet within 2 m, storeys lie
-    // farther apart): in the plan the office repeats every 2 m, and at that reach walls pair with the wall of the next
-    // room. Then the plan within 1 m, every scan's shift at once (jointShiftStep), then each scan's yaw.
-    const double heights[] = {2.0, 1.5, 1.0, 0.6, 0.3};
+    // Heights first, from the floors' own planes over the whole reach of the placements (agreeHeights), then the
+    // nearest-neighbour pairs at 0.3 m (a tabletop or the next stair tread is farther from its floor once the
+    // floors agree): in the plan the office repeats every 2 m, and at that reach walls pair with the wall of the
+    // next room. Then the plan within 1 m, every scan's shift at once (jointShiftStep), then each scan's yaw.
+    agreeHeights(cfg, work, live, debug);
+    trace("floor heights");
+    const double heights[] = {0.3};
     const double shifts[] = {1.0, 0.8, 0.6, 0.45, 0.3, 0.2, 0.12, 0.08, 0.05};
     const double yaws[] = {0.2, 0.12, 0.08, 0.05};
     std::vector<std::unique_ptr<IcpTarget>> tree(n);
@@ -591,6 +711,7 @@ Status jointScans(Context& ctx, const RegisterConfig& cfg, std::vector<Working>&
         for (int it = 0; it < 30; ++it)
             if (jointShiftStep(cfg, work, live, tree, d, cfg.candidateSamples, height) < 1e-4) break;
     }
+    trace("shifts");
     for (const double d : yaws) {
         for (size_t i : live) {
             std::vector<PosedTarget> t;
