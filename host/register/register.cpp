@@ -385,23 +385,6 @@ Status graphScans(Context& ctx, const RegisterConfig& cfg, std::vector<Working>&
     return Ok{};
 }
 
-/// The motion about +Z (and along it) that lays `from` onto `to` in the least squares (plan Procrustes, the mean
-/// height difference): the one motion of a whole set of scans, which the scans' agreement cannot fix.
-glm::dmat4 planMotion(const std::vector<glm::dvec3>& from, const std::vector<glm::dvec3>& to) {
-    glm::dvec3 a(0.0), b(0.0);
-    for (size_t i = 0; i < from.size(); ++i) a += from[i], b += to[i];
-    a /= double(from.size()), b /= double(to.size());
-    double sc = 0, cc = 0;
-    for (size_t i = 0; i < from.size(); ++i) {
-        const glm::dvec2 p = glm::dvec2(from[i] - a), q = glm::dvec2(to[i] - b);
-        cc += p.x * q.x + p.y * q.y;
-        sc += p.x * q.y - p.y * q.x;
-    }
-    const double yaw = from.size() > 1 ? std::atan2(sc, cc) : 0.0;
-    const glm::dmat3 r(std::cos(yaw), std::sin(yaw), 0, -std::sin(yaw), std::cos(yaw), 0, 0, 0, 1);
-    return reg::rigid(r, b - r * a);
-}
-
 constexpr int AZIMUTH_BINS = 720; ///< 0.5° bins of the wall azimuths (oriented, over 360°)
 
 /// The oriented azimuths of a scan's wall normals under `m`, smoothed over three bins.
@@ -480,9 +463,9 @@ void agreeYaws(const RegisterConfig& cfg, std::vector<Working>& work, const std:
 /// dropped and the heights solved again. A nearest-neighbour ICP at a 2 m reach cannot do this: its pairs land on
 /// tabletops and stair treads as readily as on the floor, and at 600 k points on the office it moved half the
 /// stations a storey down and the other half up.
-constexpr double HEIGHT_PAIR_CELL = 0.5;  ///< metres: plan cells in which two scans' floor samples pair
+constexpr double HEIGHT_PAIR_CELL = 1.0;  ///< metres: plan cells in which two scans' floor samples pair
 constexpr double HEIGHT_OUTLIER = 0.1;    ///< metres: a pair's difference that the solved heights miss by more
-constexpr size_t HEIGHT_MIN_SUPPORT = 50; ///< paired samples at a pair's peak, at least
+constexpr size_t HEIGHT_MIN_SUPPORT = 20; ///< paired samples at a pair's peak, at least
 
 void agreeHeights(const RegisterConfig& cfg, std::vector<Working>& work, const std::vector<size_t>& live, bool debug) {
     const size_t m = live.size();
@@ -494,7 +477,8 @@ void agreeHeights(const RegisterConfig& cfg, std::vector<Working>& work, const s
     };
     // Per scan: its horizontal samples in the working frame, and the heights in each (cell, facing).
     std::vector<std::vector<std::pair<glm::dvec3, bool>>> flat(m);
-    std::vector<std::unordered_map<uint64_t, std::vector<double>>> cells(m);
+    // A cell's heights as (height bin, samples) runs: a floor is one or two bins, so a pair costs its samples alone.
+    std::vector<std::unordered_map<uint64_t, std::vector<std::pair<long, double>>>> cells(m);
     std::vector<glm::dvec2> lo(m, glm::dvec2(std::numeric_limits<double>::max())), hi(m, -lo[0]);
     for (size_t a = 0; a < m; ++a) {
         const Working& w = work[live[a]];
@@ -504,8 +488,19 @@ void agreeHeights(const RegisterConfig& cfg, std::vector<Working>& work, const s
             if (std::fabs(n.z) < cfg.coarse.floorMinNz) continue;
             const glm::dvec3 q = reg::apply(w.current, w.sample.points[i]);
             flat[a].push_back({q, n.z > 0});
-            cells[a][key(q, n.z > 0)].push_back(q.z);
+            cells[a][key(q, n.z > 0)].push_back({std::lround(q.z / bin), 1.0});
             lo[a] = glm::min(lo[a], glm::dvec2(q)), hi[a] = glm::max(hi[a], glm::dvec2(q));
+        }
+        for (auto& [k, runs] : cells[a]) {
+            std::sort(runs.begin(), runs.end());
+            size_t out = 0;
+            for (size_t i = 0; i < runs.size(); ++i) {
+                if (out > 0 && runs[out - 1].first == runs[i].first)
+                    runs[out - 1].second += 1;
+                else
+                    runs[out++] = runs[i];
+            }
+            runs.resize(out);
         }
     }
     struct Pair {
@@ -515,27 +510,29 @@ void agreeHeights(const RegisterConfig& cfg, std::vector<Working>& work, const s
     };
     std::vector<std::vector<Pair>> found(m);
     tbb::parallel_for(size_t(0), m, [&](size_t a) {
-        const size_t stride = std::max<size_t>(1, flat[a].size() / cfg.candidateSamples);
         for (size_t b = a + 1; b < m; ++b) {
             if (glm::any(glm::greaterThan(lo[a], hi[b] + reach)) || glm::any(glm::greaterThan(lo[b], hi[a] + reach)))
                 continue;
             std::vector<double> hist(size_t(2 * half + 1), 0.0);
-            for (size_t i = 0; i < flat[a].size(); i += stride) {
-                auto it = cells[b].find(key(flat[a][i].first, flat[a][i].second));
+            for (const auto& [q, up] : flat[a]) {
+                auto it = cells[b].find(key(q, up));
                 if (it == cells[b].end()) continue;
-                for (double z : it->second) {
-                    const long k = std::lround((z - flat[a][i].first.z) / bin);
-                    if (k >= -half && k <= half) hist[size_t(k + half)] += 1.0 / double(it->second.size());
+                // Per sample of a, its cell's heights in b count once together: a cell with many samples of b does
+                // not outweigh the others.
+                double total = 0;
+                for (const auto& run : it->second) total += run.second;
+                for (const auto& [zb, count] : it->second) {
+                    const long k = std::lround(double(zb) - q.z / bin);
+                    if (k >= -half && k <= half) hist[size_t(k + half)] += count / total;
                 }
             }
-            // Per sample of a, its cell's heights in b count once together: a cell with many samples of b does not
-            // outweigh the others. The support is the samples of a at the peak (its bin and the two beside).
+            // The support is the samples of a at the peak (its bin and the two beside).
             const size_t best = size_t(std::max_element(hist.begin(), hist.end()) - hist.begin());
             if (best == 0 || best + 1 >= hist.size()) continue;
             const double l = hist[best - 1], c = hist[best], r = hist[best + 1], support = l + c + r;
-            if (support < double(HEIGHT_MIN_SUPPORT) / double(stride)) continue;
+            if (support < double(HEIGHT_MIN_SUPPORT)) continue;
             const double dd = l - 2 * c + r, off = dd < 0 ? std::clamp(0.5 * (l - r) / dd, -0.5, 0.5) : 0.0;
-            found[a].push_back({a, b, (double(best) - double(half) + off) * bin, support * double(stride)});
+            found[a].push_back({a, b, (double(best) - double(half) + off) * bin, support});
         }
     });
     std::vector<Pair> pairs;
@@ -581,11 +578,17 @@ void agreeHeights(const RegisterConfig& cfg, std::vector<Working>& work, const s
 /// `samples` of them, evenly spread) pair with their nearest point in each other scan within `distance` (oriented
 /// normals within the ICP's angle), and the point-to-plane residuals of all pairs of all scans give one linear system
 /// in the 3 × n shifts (both ends of a pair move), Huber-weighted at a quarter of the distance, the mean shift held at
-/// 0 (the one motion of the whole set is the gauge). `lockPlan`: heights only. Returns the largest shift (metres); 0
-/// when no pair.
+/// 0 (the one motion of the whole set is the gauge). `lockPlan`: heights only. `heldHeight` (per live scan, empty for
+/// none): each scan's centroid height is held there by a spring of HEIGHT_SPRING × the stiffest axis: a scan whose
+/// pairs fix its height (floors) moves as they say, one whose pairs barely do (walls through a door, their normals a
+/// hair off level) stays at the height its floors agreed on instead of drifting (at 300 k points on the office a
+/// group of three stations drifted 5 m down over the plan's sweeps). Returns the largest shift (metres); 0 when no
+/// pair.
+constexpr double HEIGHT_SPRING = 1e-3;
+
 double jointShiftStep(const RegisterConfig& cfg, std::vector<Working>& work, const std::vector<size_t>& live,
                       const std::vector<std::unique_ptr<IcpTarget>>& tree, double distance, size_t samples,
-                      bool lockPlan) {
+                      bool lockPlan, const std::vector<double>& heldHeight) {
     const size_t m = live.size(), dim = 3 * m;
     const double cosMax = std::cos(cfg.icp.maxNormalAngleDeg * M_PI / 180), huber = distance / 4;
     std::vector<glm::dmat4> inverse(m);
@@ -655,6 +658,11 @@ double jointShiftStep(const RegisterConfig& cfg, std::vector<Working>& work, con
             // (or a locked axis) where it is.
             for (size_t b = 0; b < m; ++b) h[k * dim + 3 * b + size_t(u)] += scale / double(m);
             h[k * dim + k] += 1e-9 * scale;
+            if (u == 2 && !heldHeight.empty()) {
+                const double z = reg::apply(work[live[a]].current, work[live[a]].sample.centroid).z;
+                h[k * dim + k] += HEIGHT_SPRING * scale;
+                g[k] -= HEIGHT_SPRING * scale * (z - heldHeight[a]);
+            }
             if (lockPlan && u < 2) {
                 for (size_t c = 0; c < dim; ++c) h[k * dim + c] = h[c * dim + k] = 0;
                 h[k * dim + k] = 1, g[k] = 0;
@@ -674,8 +682,8 @@ double jointShiftStep(const RegisterConfig& cfg, std::vector<Working>& work, con
 /// 2. With approximate poses: every scan refined against all the others at once, from where its file put it
 /// (levelled, the yaws agreed: agreeYaws), first in translation only, then turning about +Z, the match distance
 /// shrinking over the sweeps; after each sweep the one motion of the whole set that the placements as given agree
-/// on is restored (planMotion), so the common frame stays the one the approximate poses share and no single scan's
-/// error (the reference's included) turns the others' placements.
+/// on is restored (reg::bestPlanMotion), so the common frame stays the one the approximate poses share and no single
+/// scan's error (the reference's included) turns the others' placements.
 Status jointScans(Context& ctx, const RegisterConfig& cfg, std::vector<Working>& work, PhaseClock& clock) {
     const double t0 = nowSeconds();
     const size_t n = work.size();
@@ -700,6 +708,8 @@ Status jointScans(Context& ctx, const RegisterConfig& cfg, std::vector<Working>&
     // next room. Then the plan within 1 m, every scan's shift at once (jointShiftStep), then each scan's yaw.
     agreeHeights(cfg, work, live, debug);
     trace("floor heights");
+    std::vector<double> held;
+    for (size_t i : live) held.push_back(reg::apply(work[i].current, work[i].sample.centroid).z);
     const double heights[] = {0.3};
     const double shifts[] = {1.0, 0.8, 0.6, 0.45, 0.3, 0.2, 0.12, 0.08, 0.05};
     const double yaws[] = {0.2, 0.12, 0.08, 0.05};
@@ -709,7 +719,7 @@ Status jointScans(Context& ctx, const RegisterConfig& cfg, std::vector<Working>&
         const bool height = k < std::size(heights);
         const double d = height ? heights[k] : shifts[k - std::size(heights)];
         for (int it = 0; it < 30; ++it)
-            if (jointShiftStep(cfg, work, live, tree, d, cfg.candidateSamples, height) < 1e-4) break;
+            if (jointShiftStep(cfg, work, live, tree, d, cfg.candidateSamples, height, held) < 1e-4) break;
     }
     trace("shifts");
     for (const double d : yaws) {
@@ -726,13 +736,13 @@ Status jointScans(Context& ctx, const RegisterConfig& cfg, std::vector<Working>&
         }
         std::vector<glm::dvec3> now;
         for (size_t i : live) now.push_back(reg::apply(work[i].current, work[i].sample.centroid));
-        const glm::dmat4 g = planMotion(now, given);
+        const glm::dmat4 g = reg::bestPlanMotion(now, given);
         for (size_t i : live) work[i].current = g * work[i].current;
         if (ctx.isCancelled()) return Error::cancelled();
     }
     // The shifts once more at the final distance, all at once: the yaws moved each scan alone.
     for (int it = 0; it < 30; ++it)
-        if (jointShiftStep(cfg, work, live, tree, cfg.icp.endDistance, size_t(1) << 30, false) < 1e-5) break;
+        if (jointShiftStep(cfg, work, live, tree, cfg.icp.endDistance, size_t(1) << 30, false, held) < 1e-5) break;
     // A scan the agreement moved farther than its placement can be off (twice placementShift; its yaw turns it about
     // its own centroid) is not where the others put it but where nothing holds it (a closed room that overlaps none).
     for (size_t k = 0; k < live.size(); ++k) {
@@ -815,6 +825,109 @@ std::vector<FreeSpaceVerdict> verifyFreeSpace(const RegisterConfig& cfg, std::ve
         reasons[i] = buf;
     }
     return out;
+}
+
+/// 3c. The posed scans must hold together: two groups of stations that each fit among themselves, their place against
+/// each other held by nothing, are no one registration. Per pair of posed scans, each one's samples (about
+/// HOLD_SAMPLES, evenly spread) paired with the other's at the end distance as the ICP pairs them (oriented normals,
+/// planeReach on the plane); the pairs' plan normals summed as Σ n nᵀ (2 × 2, in samples). Groups merge while the sum
+/// between two of them fixes the plan in both directions (its smaller eigenvalue ≥ HOLD_MIN_STRENGTH); the largest
+/// group is kept (with approximate poses; else the reference's) and every other posed scan is refused, saying with
+/// which it was posed. At 300 k points on the office stations 0 and 4 fitted each other 0.12 m off the other posed
+/// stations, met by them only on walls across that shift.
+constexpr size_t HOLD_SAMPLES = 8000;
+constexpr double HOLD_MIN_STRENGTH = 20;
+
+void verifyHeldTogether(const RegisterConfig& cfg, std::vector<Working>& work, std::vector<std::string>& reasons) {
+    std::vector<size_t> posed;
+    for (size_t i = 0; i < work.size(); ++i)
+        if (work[i].registered) posed.push_back(i);
+    const size_t m = posed.size();
+    if (m < 2) return;
+    const bool debug = std::getenv("WALKSCAN_JOINT_DEBUG") != nullptr;
+    std::vector<std::unique_ptr<IcpTarget>> tree(m);
+    std::vector<std::vector<glm::dvec3>> pts(m);
+    std::vector<std::vector<glm::vec3>> nrm(m);
+    std::vector<glm::dvec3> lo(m, glm::dvec3(std::numeric_limits<double>::max())), hi(m, -lo[0]);
+    for (size_t a = 0; a < m; ++a) {
+        const Working& w = work[posed[a]];
+        pts[a] = transformed(w.sample.points, w.current);
+        nrm[a] = rotated(w.sample.normals, w.current);
+        for (const auto& q : pts[a]) lo[a] = glm::min(lo[a], q), hi[a] = glm::max(hi[a], q);
+        tree[a] = std::make_unique<IcpTarget>(pts[a], nrm[a]);
+    }
+    const double d = cfg.icp.endDistance, reach = d + cfg.icp.planeReach;
+    const double cosMax = std::cos(cfg.icp.maxNormalAngleDeg * M_PI / 180);
+    // strength[a][b]: Σ n nᵀ (xx, xy, yy) of a's samples paired on b, scaled to all of a's samples.
+    std::vector<std::vector<glm::dvec3>> strength(m, std::vector<glm::dvec3>(m, glm::dvec3(0.0)));
+    tbb::parallel_for(size_t(0), m, [&](size_t a) {
+        const size_t stride = std::max<size_t>(1, pts[a].size() / HOLD_SAMPLES);
+        for (size_t b = 0; b < m; ++b) {
+            if (b == a || glm::any(glm::greaterThan(lo[a], hi[b] + reach)) ||
+                glm::any(glm::greaterThan(lo[b], hi[a] + reach)))
+                continue;
+            glm::dvec3 sum(0.0);
+            for (size_t i = 0; i < pts[a].size(); i += stride) {
+                const int64_t j = tree[b]->nearest(pts[a][i], reach);
+                if (j < 0) continue;
+                const glm::dvec3 n(tree[b]->normals()[size_t(j)]);
+                if (glm::dot(glm::dvec3(nrm[a][i]), n) < cosMax) continue;
+                const glm::dvec3 off = pts[a][i] - tree[b]->points()[size_t(j)];
+                if (glm::dot(off, off) > d * d && std::fabs(glm::dot(off, n)) > d / 2) continue;
+                sum += glm::dvec3(n.x * n.x, n.x * n.y, n.y * n.y);
+            }
+            strength[a][b] = sum * double(stride);
+        }
+    });
+    auto smallest = [](const glm::dvec3& s) {
+        const double t = 0.5 * (s.x + s.z), q = std::sqrt(0.25 * (s.x - s.z) * (s.x - s.z) + s.y * s.y);
+        return t - q;
+    };
+    std::vector<size_t> group(m);
+    for (size_t a = 0; a < m; ++a) group[a] = a;
+    for (bool merged = true; merged;) {
+        merged = false;
+        for (size_t ga = 0; ga < m && !merged; ++ga)
+            for (size_t gb = ga + 1; gb < m && !merged; ++gb) {
+                glm::dvec3 cross(0.0);
+                bool any = false;
+                for (size_t a = 0; a < m; ++a)
+                    for (size_t b = 0; b < m; ++b)
+                        if (group[a] == ga && group[b] == gb) cross += strength[a][b] + strength[b][a], any = true;
+                if (!any || smallest(cross) < HOLD_MIN_STRENGTH) continue;
+                for (auto& g : group)
+                    if (g == gb) g = ga;
+                merged = true;
+            }
+    }
+    std::vector<size_t> count(m, 0);
+    for (size_t g : group) ++count[g];
+    size_t keep = size_t(std::max_element(count.begin(), count.end()) - count.begin());
+    if (!(cfg.approximatePoses && !cfg.poseGraph) && posed[0] == 0) keep = group[0];
+    for (size_t a = 0; a < m; ++a) {
+        if (debug)
+            for (size_t b = a + 1; b < m; ++b)
+                if (smallest(strength[a][b] + strength[b][a]) > 0)
+                    std::fprintf(stderr, "  held: %s-%s strength %.1f\n", work[posed[a]].sample.source.c_str(),
+                                 work[posed[b]].sample.source.c_str(), smallest(strength[a][b] + strength[b][a]));
+        if (group[a] == keep) continue;
+        std::string with;
+        glm::dvec3 cross(0.0);
+        for (size_t b = 0; b < m; ++b) {
+            if (b != a && group[b] == group[a]) with += (with.empty() ? "" : ", ") + work[posed[b]].sample.source;
+            if (group[b] != group[a]) continue;
+            for (size_t c = 0; c < m; ++c)
+                if (group[c] == keep) cross += strength[b][c] + strength[c][b];
+        }
+        char buf[200];
+        std::snprintf(buf, sizeof buf,
+                      "posed %s, but the %zu posed scans beyond meet %s on too little to fix the plan in both "
+                      "directions (%.0f samples, %.0f needed): its place against them is not held",
+                      with.empty() ? "alone" : ("with " + with + " only").c_str(), count[keep],
+                      with.empty() ? "it" : "them", smallest(cross), HOLD_MIN_STRENGTH);
+        work[posed[a]].registered = false;
+        reasons[posed[a]] = buf;
+    }
 }
 
 /// 4. Every registered scan's full-resolution points against the other registered scans' (in the common frame,
@@ -932,6 +1045,9 @@ Result<Registration> registerScans(Context& ctx, const RegisterConfig& asked, co
             WS_TRY(refineScans(ctx, once, work, tries, reasons, clock));
         }
     }
+
+    // 3c. No group of posed scans that the others do not hold.
+    verifyHeldTogether(cfg, work, reasons);
 
     // 4. The full-resolution residuals on the overlaps, and each scan's noise floor.
     double t4 = nowSeconds();

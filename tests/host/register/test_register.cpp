@@ -299,13 +299,22 @@ TEST(Register, ApproximatePosesOfTheOfficeAreRecovered) {
     expectOfficeRecovered(1200000, 13);
 }
 
-// At half that density (40,000 points per station) the agreement lays the mezzanine's station 13 a storey off, where
-// its walls fit the rooms below and the closed store's: without the free-space check it is posed 3 m off, unflagged;
-// with it, it is refused because the stations below saw through it, and every station posed is right (9 of 15; the
-// store holds nothing once 13 is gone, and four stations the joint heights moved a storey are refused by the 2 m
-// bound).
+// At half that density (40,000 points per station) a nearest-neighbour ICP of the heights at a 2 m reach laid
+// stations 7 and 11–14 a storey off (their floors on tabletops and stair treads): 13 was posed 3 m off, its walls on
+// the rooms below, and is refused by the free-space check; the other four by the 2 m bound, so 9 of 15 were right.
+// With the heights agreed on the floors' own planes (agreeHeights) every station but the closed store is posed, and
+// right.
 TEST(Register, ApproximatePosesAtLowDensityAreRightOrRefused) {
-    expectOfficeRecovered(600000, 9);
+    expectOfficeRecovered(600000, 14);
+}
+
+// At a quarter of that density (20,000 points per station) the heights agree on the floors, but stations 0 and 4
+// (room A and the corridor's west end) fit each other 0.12 m off the others in the plan, which meet them only on
+// walls seen at grazing range; without the check that the posed scans hold together both are posed 0.12 m off,
+// unflagged (the free-space check's 0.2 m margin does not see it). With it they are refused, saying with which they
+// were posed, and every station posed is right.
+TEST(Register, ApproximatePosesAtQuarterDensityAreRightOrRefused) {
+    expectOfficeRecovered(300000, 4);
 }
 
 // The free-space check on the office's stations at 300,000 points (20,000 per station), each at its true pose: none
