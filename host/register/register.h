@@ -336,11 +336,12 @@ struct RegisterConfig {
     /// The scans' own frames are roughly registered already (within placementYawDeg of yaw and placementShift, as
     /// from E57 poses, a scanner's compass and GNSS or a coarse manual placement): every scan is refined from its
     /// placement as given against all the others at once (register.cpp jointScans: the yaws agreed on the wall
-    /// azimuths, then every scan's shift solved jointly, heights first within 2 m, then the plan within 1 m, then each
-    /// yaw), in the frame the placements agree on (the mean shift and turn of the set is 0; the reference is no
-    /// gauge). A scan the others cannot hold within twice placementShift of its placement, or that fails the
-    /// acceptance (overlap, walls, constraint, converged), keeps no pose. Off, every yaw and shift is tried and the map
-    /// grows from the reference.
+    /// azimuths, the heights on the floors' own planes within twice placementShift, then every scan's shift solved
+    /// jointly, the plan within 1 m, then each yaw), in the frame the placements agree on (the mean shift and turn of
+    /// the set is 0; the reference is no gauge). A scan the others cannot hold within twice placementShift of its
+    /// placement, or that fails the acceptance (overlap, walls, constraint, converged, free space, held together with
+    /// the largest group of posed scans), keeps no pose. Off, every yaw and shift is tried and the map grows from the
+    /// reference.
     bool approximatePoses = false;
     double approximateYawDeg = 25; ///< degrees, (0, 180]
     /// Metres, > 0: how far from its placement as given a scan's centroid is searched with approximatePoses. The
