@@ -18,6 +18,11 @@ constexpr double PI = 3.14159265358979323846;
 const double STANCE_KNOTS[] = {0, 0.4, 0.5, 0.6, 1};
 const double SWING_KNOTS[] = {0, 0.2, 0.4, 0.6, 0.8, 0.9, 1};
 constexpr int N_STANCE = 5, N_SWING = 7;
+// The flat stance foot twists (WalkConfig::stanceFootTwist) on ground sloped less than this along the step (radians,
+// 1°: a floor's unevenness, below which the ramp shift moves nothing either). On a ramp it holds its yaw: a sparse
+// ramp's walk points lie 10-25 cm apart, a turned plant over none keeps the height it had, and the twist moved the
+// forefoot plants up to 2 cm under the slope (the ramps preset's 1:12 ramp: the trailing toe tip 16.7 mm into it).
+constexpr double TWIST_MAX_SLOPE = 0.017453292519943295;
 // The trailing foot's pin corrections fade out over this much phase after toe-off.
 constexpr double TOE_OFF_FADE = 0.12;
 
@@ -348,7 +353,7 @@ DhmPose Walker::levelStanceFrame(const LevelStep& s, int frame, PlantedFoot& foo
             flat = true;
         return p;
     }
-    return standFlat(q, stance, foot, frame);
+    return standFlat(q, stance, foot, frame, m_cfg.stanceFootTwist && std::abs(s.slope) < TWIST_MAX_SLOPE);
 }
 
 void Walker::levelTargetPosture(LevelStep& s, const WalkResult& out) const {

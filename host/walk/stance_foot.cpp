@@ -97,7 +97,7 @@ bool Walker::pivotsOnForefoot(const DhmPose& p, Side stance, const PlantedFoot& 
 // With the heel and the other forefoot point clear of the ground, the one point left on it is a pivot: the foot's
 // yaw follows the clip's change since the pivot began (relative to the heading, so the heading's turn stays with the
 // hip), and that point keeps its place.
-DhmPose Walker::standFlat(DhmPosture& q, Side stance, PlantedFoot& foot, int frame) const {
+DhmPose Walker::standFlat(DhmPosture& q, Side stance, PlantedFoot& foot, int frame, bool twist) const {
     const double clipYaw = m_clipFootYaw[size_t(WalkReference::li(stance))][size_t(frame)];
     auto pivots = [&](const DhmPose& p, const PlantedFoot& f) { return pivotsOnForefoot(p, stance, f); };
     // The points off the ground will touch down where the pivot has turned them: on the walk points beneath them
@@ -124,9 +124,9 @@ DhmPose Walker::standFlat(DhmPosture& q, Side stance, PlantedFoot& foot, int fra
             return p;
         }
         foot.pivotYaw = foot.pivotClipYaw = std::numeric_limits<double>::quiet_NaN(); // held at the last yaw
-    } else if (m_cfg.stanceFootTwist && std::isnan(foot.twistYaw)) {
+    } else if (twist && std::isnan(foot.twistYaw)) {
         foot.twistYaw = foot.yaw, foot.twistClipYaw = clipYaw;
-    } else if (m_cfg.stanceFootTwist) {
+    } else if (twist) {
         // Flat on the floor, the foot twists as the clip's foot turns since it came flat (relative to the heading,
         // so the heading's turn stays with the hip).
         const DhmPose p = twistStanceFoot(q, stance, foot, foot.twistYaw + wrapPi(clipYaw - foot.twistClipYaw));

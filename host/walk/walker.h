@@ -203,7 +203,7 @@ class Walker {
     void prepareClipFootYaw();
     // The stance foot at a frame once it is flat: its yaw held by the stance hip's rotation, or, rolling over the
     // forefoot with one point on the ground, pivoting about that point as the clip's foot turns.
-    DhmPose standFlat(DhmPosture& q, Side stance, PlantedFoot& foot, int frame) const;
+    DhmPose standFlat(DhmPosture& q, Side stance, PlantedFoot& foot, int frame, bool twist) const;
     // Whether the stance foot standing as `p` pivots over its forefoot: one forefoot point carries, the heel and the
     // other forefoot point are clear of their plants (PIVOT_CLEAR).
     bool pivotsOnForefoot(const DhmPose& p, Side stance, const PlantedFoot& f) const;

@@ -13,7 +13,10 @@
 
 using namespace host;
 
-TEST(WalkRampsScene, EveryTruthPairBothWaysWalksWithinFiveMillimetresAtDefaultDensity) {
+namespace {
+
+// Every truth pair walked both ways with `cfg`, against the bounds for ramps.
+void walkEveryPairBothWays(const WalkConfig& cfg) {
     Context ctx;
     auto m = testsupport::sceneModel(ctx, "ramps");
     ASSERT_TRUE(m.ok()) << m.error().message;
@@ -29,7 +32,7 @@ TEST(WalkRampsScene, EveryTruthPairBothWaysWalksWithinFiveMillimetresAtDefaultDe
             auto r = planner.plan(ctx, RouteConfig{}, q);
             ASSERT_TRUE(r.ok()) << name << ": " << r.error().message;
             ASSERT_TRUE(r->reachable) << name << ": " << r->reason;
-            auto w = synthesiseWalk(ctx, WalkConfig{}, m->model, r->trajectory, gait, gait.motion.body);
+            auto w = synthesiseWalk(ctx, cfg, m->model, r->trajectory, gait, gait.motion.body);
             ASSERT_TRUE(w.ok()) << name << ": " << w.error().message;
             ++walks;
             std::printf("%s: penetration %.2f mm, float %.2f mm, slip %.2f mm\n", name.c_str(),
@@ -41,4 +44,19 @@ TEST(WalkRampsScene, EveryTruthPairBothWaysWalksWithinFiveMillimetresAtDefaultDe
         }
     }
     EXPECT_EQ(walks, 8);
+}
+
+} // namespace
+
+TEST(WalkRampsScene, EveryTruthPairBothWaysWalksWithinFiveMillimetresAtDefaultDensity) {
+    walkEveryPairBothWays(WalkConfig{});
+}
+
+// The same with the flat stance foot twisting as the clip's turns (WalkConfig::stanceFootTwist). On the ramps it holds
+// its yaw: twisting there, a forefoot plant over none of the sparse ramp's walk points kept the height it had and the
+// trailing toe tip went 16.7 mm into the 1:12 ramp (hall east to the 1:12 platform).
+TEST(WalkRampsScene, EveryTruthPairBothWaysWalksWithinFiveMillimetresWithTheTwistingStanceFoot) {
+    WalkConfig cfg;
+    cfg.stanceFootTwist = true;
+    walkEveryPairBothWays(cfg);
 }
