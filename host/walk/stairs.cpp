@@ -797,7 +797,11 @@ void Walker::stairClearance(StairStep& S) {
     std::array<double, FRAMES_PER_STEP> lowest{};
     std::array<bool, FRAMES_PER_STEP> stale{};
     stale.fill(true);
-    for (int pass = 0; pass < 8; ++pass) {
+    // Passes of measure-and-lift, the last one only measuring. A walk that converged within fewer stops there; with
+    // the twisting stance foot (WalkConfig::stanceFootTwist) the swing foot of the first stair step going down leaves
+    // a foot turned out by the clip's toe-out, and 8 passes left it 0.2 mm short of a 5 cm nosing clearance.
+    constexpr int PASSES = 12;
+    for (int pass = 0; pass < PASSES; ++pass) {
         std::array<double, FRAMES_PER_STEP> shortfall{};
         bool any = false;
         minClear = 1e9;
@@ -812,7 +816,7 @@ void Walker::stairClearance(StairStep& S) {
             if (mid) minClear = std::min(minClear, lo);
             if (lo < want) shortfall[size_t(i - 1)] = want - lo + 0.001, any = true;
         }
-        if (!any || pass == 7) break;
+        if (!any || pass + 1 == PASSES) break;
         constexpr int SPREAD = 10;
         for (int i = S.iTo + 1; i < FRAMES_PER_STEP; ++i) {
             double e = 0;

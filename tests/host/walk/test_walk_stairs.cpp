@@ -229,22 +229,28 @@ TEST(WalkStairs, DescendsAFlightOneFootPerTread) {
 
 // A swing foot that passes a nosing too low rises straight up by the shortfall and clears it: raising the ankle alone
 // bent the knee further and tipped the toe down with it, so the lowest point stayed where it was pass after pass.
+// Also after a stance foot that twisted as the clip's turns (WalkConfig::stanceFootTwist): with 8 passes of the lift
+// the first step going down kept 49.8 mm of a 5 cm clearance.
 TEST(WalkStairs, TheClearanceLiftClearsEveryNosingGoingDownAndUp) {
     for (const double clearance : {0.02, 0.05}) {
-        WalkConfig cfg;
-        cfg.nosingClearance = clearance;
         for (const bool down : {true, false}) {
-            Context ctx;
-            const auto model = flight();
-            auto w = synthesiseWalk(ctx, cfg, model, down ? along(7.5, 0.5) : along(0.5, 7.5), builtin(),
-                                    builtin().motion.body);
-            ASSERT_TRUE(w) << w.error().message;
-            EXPECT_TRUE(w->reachedGoal) << w->stopReason;
-            for (const auto& s : w->steps) {
-                if (s.mode != StepMode::Level) {
-                    EXPECT_GE(s.minClearance, clearance - 1e-4)
-                        << (down ? "down" : "up") << ", clearance " << clearance << ", step " << s.index << "\n"
-                        << describe(*w);
+            for (const bool twist : {false, true}) {
+                WalkConfig cfg;
+                cfg.nosingClearance = clearance;
+                cfg.stanceFootTwist = twist;
+                Context ctx;
+                const auto model = flight();
+                auto w = synthesiseWalk(ctx, cfg, model, down ? along(7.5, 0.5) : along(0.5, 7.5), builtin(),
+                                        builtin().motion.body);
+                ASSERT_TRUE(w) << w.error().message;
+                EXPECT_TRUE(w->reachedGoal) << w->stopReason;
+                for (const auto& s : w->steps) {
+                    if (s.mode != StepMode::Level) {
+                        EXPECT_GE(s.minClearance, clearance - 1e-4)
+                            << (down ? "down" : "up") << (twist ? ", twisting" : "") << ", clearance " << clearance
+                            << ", step " << s.index << "\n"
+                            << describe(*w);
+                    }
                 }
             }
         }
