@@ -23,7 +23,10 @@ namespace {
 host::Result<host::ValidateConfig> validateConfig(const ParsedArgs& parsed, const std::string& mode) {
     host::ValidateConfig cfg;
     cfg.targetClearance = !parsed.has("walk-clearance");
-    cfg.walk.stanceFootTwist = parsed.has("twist");
+    if (parsed.has("twist") && parsed.has("no-twist"))
+        return host::Error::badInput("--twist and --no-twist exclude each other");
+    if (parsed.has("twist")) cfg.walk.stanceFootTwist = true;
+    if (parsed.has("no-twist")) cfg.walk.stanceFootTwist = false;
     cfg.walk.exactStride = parsed.has("exact-stride");
     if (parsed.has("stride-heading") && parsed.has("no-stride-heading"))
         return host::Error::badInput("--stride-heading and --no-stride-heading exclude each other");
@@ -183,7 +186,8 @@ int cmdValidate(std::span<const std::string> args) {
     static const CommandSpec SPEC{
         "validate",
         "--reference CLIP --target CLIP [--interpolation displacement|keyframes] "
-        "[--walk-clearance] [--twist] [--exact-stride] [--stride-heading | --no-stride-heading] [--json] [-o DIR]",
+        "[--walk-clearance] [--twist | --no-twist] [--exact-stride] [--stride-heading | --no-stride-heading] [--json] "
+        "[-o DIR]",
         "Walk the target clip's walk on flat ground with only the reference clip "
         "and report joint-angle errors.",
         "The DHM (the target's body) follows the target's pelvis path with the "
@@ -205,6 +209,8 @@ int cmdValidate(std::span<const std::string> args) {
          {"walk-clearance", "", "keep the walk's 11 mm swing clearance even where the target's own foot passes lower"},
          {"twist", "",
           "let the flat stance foot twist on the floor about its loaded contact point as the clip's foot turns"},
+         {"no-twist", "",
+          "hold the flat stance foot's yaw; the stance hip's rotation takes the clip's turn (the default)"},
          {"exact-stride", "", "land each footprint half the target's stride ahead (not where the key-frame puts it)"},
          {"stride-heading", "",
           "take each step's heading (the clips' and the DHM's) from the pelvis's travel over the stride centred on it"},

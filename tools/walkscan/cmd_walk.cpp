@@ -20,7 +20,7 @@ int cmdWalk(std::span<const std::string> args) {
     static const CommandSpec SPEC{
         "walk",
         "MODEL --subject ID|FILE --start X,Y,Z --goal X,Y,Z [--stride M] [--profile NAME|FILE] [--prefer P] -o DIR "
-        "[--twist] [--stride-heading | --no-stride-heading] [--json]",
+        "[--twist | --no-twist] [--stride-heading | --no-stride-heading] [--json]",
         "Walk a digital human from start to goal through a model folder: route, then step-by-step gait synthesis.",
         "The subject is a clip file (.bvh, .c3d: its gait is the reference and its body the DHM's), 'builtin' (the "
         "project's reference gait), or an id from --subjects DIR (a gait database). The route follows the ability "
@@ -37,6 +37,8 @@ int cmdWalk(std::span<const std::string> args) {
          {"output", "DIR", "write the walk's files here", false, 'o'},
          {"twist", "",
           "let the flat stance foot twist on the floor about its loaded contact point as the clip's foot turns"},
+         {"no-twist", "",
+          "hold the flat stance foot's yaw; the stance hip's rotation takes the clip's turn (the default)"},
          {"stride-heading", "", "take each step's heading from the pelvis's travel over the stride centred on it"},
          {"no-stride-heading", "", "take each step's heading from the pelvis's direction at mid-step (the default)"},
          {"json", "", "print metrics.json on stdout"}},
@@ -50,6 +52,8 @@ int cmdWalk(std::span<const std::string> args) {
     auto query = routeQueryFromArgs(*parsed);
     if (!query) return fail("walk", query.error());
     if (!parsed->has("output")) return fail("walk", host::Error::badInput("-o DIR is required"));
+    if (parsed->has("twist") && parsed->has("no-twist"))
+        return fail("walk", host::Error::badInput("--twist and --no-twist exclude each other"));
 
     double stride = 0;
     if (parsed->has("stride")) {
@@ -81,7 +85,8 @@ int cmdWalk(std::span<const std::string> args) {
     fs::create_directories(out, ec);
     if (ec) return fail("walk", host::Error::runtime("cannot create " + out.string() + ": " + ec.message()));
     host::PipelineConfig cfg;
-    cfg.walk.stanceFootTwist = parsed->has("twist");
+    if (parsed->has("twist")) cfg.walk.stanceFootTwist = true;
+    if (parsed->has("no-twist")) cfg.walk.stanceFootTwist = false;
     auto walked = host::runWalkStage(*ctx, cfg, *model, {*query, *subject, stride, out});
     if (!walked) return fail("walk", walked.error());
     nlohmann::json j = walked->metrics;
