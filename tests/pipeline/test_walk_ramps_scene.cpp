@@ -14,11 +14,14 @@
 
 using namespace host;
 
-// Both ways, with the built-in gait's steps headed as by default and with their headings over their strides
+namespace {
+
+// Every truth pair walked both ways with `cfg`, against the bounds for ramps: with the built-in gait's steps
+// headed as by default and, where `overStrideToo`, also with their headings over their strides
 // (GaitConfig::strideHeading). With the latter the walk from platform to platform came to the foot of the 1:6 ramp
 // after its U-turn in the hall where the terrain had put a 6 cm "riser" (a platform and the ramp down from it fitted
 // as one line, against the hall floor's), took it as a stair step down and put its heel 40.8 mm into the ramp.
-TEST(WalkRampsScene, EveryTruthPairBothWaysWalksWithinFiveMillimetresAtDefaultDensity) {
+void walkEveryPairBothWays(const WalkConfig& cfg, bool overStrideToo) {
     Context ctx;
     auto m = testsupport::sceneModel(ctx, "ramps");
     ASSERT_TRUE(m.ok()) << m.error().message;
@@ -29,6 +32,7 @@ TEST(WalkRampsScene, EveryTruthPairBothWaysWalksWithinFiveMillimetresAtDefaultDe
     ASSERT_TRUE(strideGait.ok()) << strideGait.error().message;
     int walks = 0;
     for (const bool overStride : {false, true}) {
+        if (overStride && !overStrideToo) continue;
         const GaitReference& gait = overStride ? *strideGait : testsupport::builtinGait();
         for (const auto& pair : m->scene.truth.pairs) {
             if (!pair.reachable) continue;
@@ -39,7 +43,7 @@ TEST(WalkRampsScene, EveryTruthPairBothWaysWalksWithinFiveMillimetresAtDefaultDe
                 auto r = planner.plan(ctx, RouteConfig{}, q);
                 ASSERT_TRUE(r.ok()) << name << ": " << r.error().message;
                 ASSERT_TRUE(r->reachable) << name << ": " << r->reason;
-                auto w = synthesiseWalk(ctx, WalkConfig{}, m->model, r->trajectory, gait, gait.motion.body);
+                auto w = synthesiseWalk(ctx, cfg, m->model, r->trajectory, gait, gait.motion.body);
                 ASSERT_TRUE(w.ok()) << name << ": " << w.error().message;
                 ++walks;
                 std::printf("%s: penetration %.2f mm, float %.2f mm, slip %.2f mm\n", name.c_str(),
@@ -51,5 +55,20 @@ TEST(WalkRampsScene, EveryTruthPairBothWaysWalksWithinFiveMillimetresAtDefaultDe
             }
         }
     }
-    EXPECT_EQ(walks, 16);
+    EXPECT_EQ(walks, overStrideToo ? 16 : 8);
+}
+
+} // namespace
+
+TEST(WalkRampsScene, EveryTruthPairBothWaysWalksWithinFiveMillimetresAtDefaultDensity) {
+    walkEveryPairBothWays(WalkConfig{}, true);
+}
+
+// The same with the flat stance foot twisting as the clip's turns (WalkConfig::stanceFootTwist). On the ramps it holds
+// its yaw: twisting there, a forefoot plant over none of the sparse ramp's walk points kept the height it had and the
+// trailing toe tip went 16.7 mm into the 1:12 ramp (hall east to the 1:12 platform).
+TEST(WalkRampsScene, EveryTruthPairBothWaysWalksWithinFiveMillimetresWithTheTwistingStanceFoot) {
+    WalkConfig cfg;
+    cfg.stanceFootTwist = true;
+    walkEveryPairBothWays(cfg, false);
 }
