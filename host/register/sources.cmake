@@ -5,6 +5,7 @@ target_sources(walkscan_host PRIVATE
     register/coarse.cpp
     register/icp.cpp
     register/register.cpp
+    register/joint.cpp
     register/residual.cpp
     register/posegraph.cpp
     register/freespace.cpp
