@@ -925,11 +925,18 @@ void Walker::stairCommit(StairStep& S, WalkResult& out) {
         trailFoot.touched[size_t(k)] = sole[size_t(k)].z - lowest < 0.003;
         if (trailFoot.touched[size_t(k)]) trailFoot.sole[size_t(k)] = sole[size_t(k)];
     }
+    // The footprint is where the foot stands on its tread. A forefoot landing (going up, its heel 9 cm above the tread
+    // on the office's flight) stands on its ball through the stance after it: its heel sole point lies where the flat
+    // foot's does, ball fixed, on the walk points under it. The raised heel at contact, recorded as it was, left every
+    // ascent's footprints out of a count by tread height. A foot that did not reach its footprint (the nearest
+    // posture used) stands nowhere: its record stays the heel where the leg brought it.
+    const bool reached = st.ikResidual <= m_cfg.maxReachError;
+    const int lands = !reached || trailFoot.touched[HEEL] ? HEEL : trailFoot.touched[BALL] ? BALL : TIP;
     Footprint fp;
     fp.side = S.sw;
     fp.step = st.index;
     fp.frame = st.endFrame;
-    fp.heel = sole[HEEL];
+    fp.heel = lands == HEEL ? sole[HEEL] : plantFoot(sole, trailFoot.yaw, lands, S.sw, m_geo, &m_query).sole[HEEL];
     fp.yaw = trailFoot.yaw;
     fp.searched = S.plan.heel;
     out.footprints.push_back(fp);

@@ -240,6 +240,46 @@ TEST(WalkStairs, DescendsAFlightOneFootPerTread) {
     EXPECT_GE(down, RISERS);
 }
 
+// A stair footprint is where the foot stands on its tread: its heel sole point on the height of the tread under its
+// ball, within 1 cm, and in plan within 1 cm of where the heel lies at its lowest in the stance after it, not above
+// it. Going up, the foot lands on its forefoot and its stance keeps the heel raised over the nosing (3.8 cm at its
+// lowest here); the footprint recorded the raised heel at contact, 9.6 cm above every tread here (9 cm on the
+// office), so that a count of footprints by tread height found none of the ascent's.
+TEST(WalkStairs, AStairFootprintIsWhereTheFootStandsOnItsTread) {
+    const auto model = flight();
+    for (const bool down : {false, true}) {
+        Context ctx;
+        auto w = synthesiseWalk(ctx, WalkConfig{}, model, down ? along(7.5, 0.5) : along(0.5, 7.5), builtin(),
+                                builtin().motion.body);
+        ASSERT_TRUE(w) << w.error().message;
+        EXPECT_TRUE(w->reachedGoal) << w->stopReason;
+        const FootGeometry g = footGeometry(w->motion.body);
+        int onFlight = 0;
+        for (const Footprint& f : w->footprints) {
+            // The footprints on the flight's treads (the floor and the top landing aside), by the ball.
+            const double ball = soleAtContact(*w, f)[BALL].x;
+            if (f.step < 0 || ball < X0 || ball > X0 + (RISERS - 1) * TREAD) continue;
+            ++onFlight;
+            const std::string at = std::string(down ? "down" : "up") + ", footprint of step " + std::to_string(f.step);
+            EXPECT_NEAR(f.heel.z, groundAt(ball), 0.01) << at << "\n" << describe(*w);
+            // The foot standing: its heel at its lowest from contact through the step it carries.
+            ASSERT_LT(size_t(f.step + 1), w->steps.size()) << at;
+            const WalkStep& carried = w->steps[size_t(f.step + 1)];
+            ASSERT_EQ(carried.leading, f.side) << at;
+            glm::dvec3 stands(0, 0, 1e9);
+            for (size_t fr = f.frame; fr <= carried.endFrame; ++fr) {
+                const glm::dvec3 h = solePoints(legPose(w->motion.body, w->motion.frames[fr]), f.side, g)[HEEL];
+                if (h.z < stands.z) stands = h;
+            }
+            EXPECT_LE(glm::length(glm::dvec2(stands - f.heel)), 0.01)
+                << at << ": heel standing at " << stands.x << " " << stands.y << "\n"
+                << describe(*w);
+            EXPECT_LE(f.heel.z, stands.z + 0.001) << at << "\n" << describe(*w);
+        }
+        EXPECT_GE(onFlight, RISERS - 1) << (down ? "down" : "up");
+    }
+}
+
 // A swing foot that passes a nosing too low rises straight up by the shortfall and clears it: raising the ankle alone
 // bent the knee further and tipped the toe down with it, so the lowest point stayed where it was pass after pass.
 // Also after a stance foot that twisted as the clip's turns (WalkConfig::stanceFootTwist): with 8 passes of the lift
