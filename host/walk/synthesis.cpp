@@ -144,18 +144,24 @@ StairPlan Walker::stairPlanAt(const Polyline& path, double sh, int onSeg, double
     // only where none is that near). The heel's 5 cm reached the raised points along the foot of the riser
     // behind going down (3.5 cm from the heel) and a tread's high points beyond the metrics' reach going up: the
     // sole rested 4 to 5 mm above the points under heel and ball.
-    auto fits = [&](const glm::dvec3& h, bool needHeel) -> std::optional<double> {
+    auto fits = [&](const glm::dvec3& h, bool needHeel, bool level) -> std::optional<double> {
         const auto sole = soleAt(h);
-        double top = -1e300, topWide = -1e300;
+        double top = -1e300, topWide = -1e300, low = 1e300;
         for (int k = 0; k < 3; ++k) {
             const auto hz = m_query.surfaceHeight(sole[size_t(k)], k == HEEL ? 0.05 : 0.035, 0.02, 0.02);
             if (hz)
                 topWide = std::max(topWide, *hz);
             else if (k == 1 || (k == HEEL && needHeel))
                 return std::nullopt;
-            if (const auto near = m_query.surfaceHeight(sole[size_t(k)], 0.03, 0.02, 0.02)) top = std::max(top, *near);
+            if (const auto near = m_query.surfaceHeight(sole[size_t(k)], 0.03, 0.02, 0.02))
+                top = std::max(top, *near), low = std::min(low, *near);
         }
         if (!(top > -1e299)) top = topWide;
+        // Level: the highest walk points near the sole points lie within LEVEL_SPREAD of each other, so that the sole
+        // resting on the highest floats over none of them by more (a raised point along the foot of the riser ahead
+        // within the toe tip's 3 cm held the sole 6.8 mm over the points under its ball on office-small at 3 M).
+        constexpr double LEVEL_SPREAD = 0.004;
+        if (level && top - low > LEVEL_SPREAD) return std::nullopt;
         for (int k = 0; k < 3; ++k) {
             glm::dvec3 x = sole[size_t(k)];
             x.z = top;
@@ -166,15 +172,17 @@ StairPlan Walker::stairPlanAt(const Polyline& path, double sh, int onSeg, double
     // Where no place gives the heel its walk point too (a tread shorter than the foot with its margins, sparse
     // points at the nosing), the nearest place with the ball on the tread and no sole point under a higher one:
     // the heel over the nosing, as people climb, rather than the toe in the riser.
+    // First where the sole's points are level under it (fits' `level`), the heel on the tread or over the nosing, then
+    // anywhere.
     bool fitted = false;
-    for (int pass = 0; pass < 2 && !fitted; ++pass)
+    for (int pass = 0; pass < 4 && !fitted; ++pass)
         for (int k = 0; k <= 24 && !fitted; ++k) {
             const double d = 0.01 * double((k + 1) / 2) * (k % 2 ? 1.0 : -1.0);
-            if (const auto top = fits(heel + f * d, pass == 0)) {
+            if (const auto top = fits(heel + f * d, pass % 2 == 0, pass < 2)) {
                 heel += f * d;
                 heel.z = *top;
                 fitted = true;
-                if (pass == 1)
+                if (pass % 2 == 1)
                     plan.note = "no place within 12 cm lets the whole sole rest on this surface clear of the next "
                                 "riser; the heel overhangs the nosing";
             }

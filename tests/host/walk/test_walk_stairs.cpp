@@ -729,15 +729,18 @@ TEST(WalkStairs, TheSoleRestsOnTheTreadNotOnRaisedPointsAlongTheRiserBehind) {
     m.riserAcrossY(0, 1.6, top, (RISERS - 1) * RISER, RISERS * RISER, false);
     m.floor(top, 0, top + 3.0, 1.6, RISERS * RISER, RISERS);
     const auto model = m.build();
-    Context ctx;
-    auto w = synthesiseWalk(ctx, WalkConfig{}, model, along(7.5, 0.5), builtin(), builtin().motion.body);
-    ASSERT_TRUE(w) << w.error().message;
-    EXPECT_TRUE(w->reachedGoal) << w->stopReason;
-    for (const auto& s : w->steps) {
-        // 2 mm, as on the plain flight; the row stands 5 mm up.
-        if (s.mode != StepMode::StairsDown) continue;
-        EXPECT_LE(s.floatMm, 2.0) << "step " << s.index << "\n" << describe(*w);
-        EXPECT_LE(s.penetrationMm, 2.0) << "step " << s.index << "\n" << describe(*w);
+    for (const bool down : {true, false}) {
+        Context ctx;
+        auto w = synthesiseWalk(ctx, WalkConfig{}, model, down ? along(7.5, 0.5) : along(0.5, 7.5), builtin(),
+                                builtin().motion.body);
+        ASSERT_TRUE(w) << w.error().message;
+        EXPECT_TRUE(w->reachedGoal) << w->stopReason;
+        for (const auto& s : w->steps) {
+            // 2 mm, as on the plain flight; the row stands 5 mm up.
+            if (s.mode != (down ? StepMode::StairsDown : StepMode::StairsUp)) continue;
+            EXPECT_LE(s.floatMm, 2.0) << (down ? "down" : "up") << ", step " << s.index << "\n" << describe(*w);
+            EXPECT_LE(s.penetrationMm, 2.0) << (down ? "down" : "up") << ", step " << s.index << "\n" << describe(*w);
+        }
     }
 }
 
