@@ -142,7 +142,17 @@ PlantedFoot plantFoot(const std::array<glm::dvec3, 3>& sole, double yaw, int fix
                 // ramps scene at 2M points, voxel 3.2 cm: the step after the 1:6 ramp's head going down), and on the
                 // 1:12 ramp a tip 2 cm high where no point lay within a voxel of it left the next heel 13.5 mm above
                 // its footprint. A voxel's reach (the default scan's 9 cm) took points too far away: 19.5 mm deep.
+                // On a slope the highest point within 3 cm lies above the surface under p by up to the slope times
+                // 3 cm (5 mm on 1:6: with the steps' headings over their strides the stance foot of every other step
+                // stood that high on its toe tip, float 5.7 mm). The plant comes three quarters of the way down to
+                // the local surface (WalkPointQuery::localSurfaceHeight, the plane of the walk points about p; on a
+                // level floor the highest point itself). Planted on the plane itself, the heel and tip of a stance
+                // foot on the 1:12 ramp rested on one surface and its loaded point slid 23.7 mm mid-ramp going down
+                // (mid-step headings); halfway down, the stance ankle's shift on the 1:6 ramp left its bounds
+                // (`test_walk_ramps`, stride headings). At three quarters the ramp walks slip 0.2-2.3 mm with either
+                // heading (0.1-4.3 mm on the highest point).
                 auto h = ground->surfaceHeight(p, 0.03, 0.05, 0.05);
+                if (h) *h += 0.75 * (ground->localSurfaceHeight(p, 0.03, 0.05, 0.05, *h) - *h);
                 if (!h) {
                     const double band =
                         std::max(0.05, 0.36397 * glm::length(glm::dvec2(p - sole[size_t(fixedPoint)])) + 0.01);

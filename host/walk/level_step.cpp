@@ -527,6 +527,31 @@ Status Walker::levelFootprint(LevelStep& s, const Polyline& path, WalkResult& ou
         if (s.residual <= m_cfg.maxReachError) break;
         st.fallback = "target posture unreachable (" + std::to_string(s.residual) + " m off); shorter step tried";
     }
+    // A step the search lengthened so that the whole sole rests on one height (the last step off a ramp, moved on 12
+    // cm onto the floor beyond its foot: 0.76 m on 1:6 going down) may leave the swing leg short of it, within
+    // maxReachError: 14.4 mm, and the heel landed that high above its footprint. Where the footprint at the step's own
+    // centre (the sole across the ramp's foot) is reached better, the step lands there (`test_walk_ramps` 1:6 down,
+    // mid-step headings: float 8.6 mm without this, 4.0 mm with it).
+    if (s.found && s.found->shift > 0 && s.residual > 0.005) {
+        FootprintSearchConfig c0 = footprintCfg;
+        c0.maxShifts = 0;
+        glm::dvec3 centre = s.found->centroid - v * s.found->shift;
+        centre.z = m_terrain.heightAt(arcOf(glm::dvec3(centre.x, centre.y, stanceFoot.sole[HEEL].z)));
+        if (auto f0 = m_query.searchFootprint(centre, v, m_geo.length, c0)) {
+            glm::dvec3 xf = f0->centroid;
+            double mh = -std::numeric_limits<double>::infinity();
+            if (f0->pointsInSubset > 0)
+                if (const auto h = m_query.surfaceHeight(xf, 0.03, c0.clusterGap, c0.clusterGap)) {
+                    xf.z = std::max(xf.z, *h - HEEL_SINK);
+                    mh = m_query.localSurfaceHeight(xf, 0.03, c0.clusterGap, c0.clusterGap, *h) - HEEL_SINK;
+                }
+            DhmPosture q = s.keyTarget;
+            int sweeps = 0;
+            const double res = solveTarget(q, s.stance, s.footAtEnd, xf, sweeps, mh);
+            st.ccdSweeps += sweeps;
+            if (res < s.residual) s.found = f0, s.xf = xf, s.target = q, s.residual = res, minHeel = mh;
+        }
+    }
     if (!s.found) {
         st.fallback =
             "walk stopped: no walk points ahead of (" + std::to_string(xc.x) + ", " + std::to_string(xc.y) + ")";

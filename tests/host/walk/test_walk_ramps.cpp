@@ -1,5 +1,6 @@
 // The micro level on ramps, on analytic geometry with the built-in reference gait (no external data): a 1:12 and a
-// 1:6 ramp between a floor and a platform, walked up and down. The sole rests on the slope (penetration and float
+// 1:6 ramp between a floor and a platform, walked up and down (with the steps' headings at mid-step and over their
+// strides). The sole rests on the slope (penetration and float
 // within 5 mm, the bound for ramps), the steps on the ramp are ramp steps with the ramp's slope (never stair
 // steps).
 #include "synthetic_model.h"
@@ -74,6 +75,21 @@ struct RampCase {
     bool up;
     bool step = false; // a riser on the walk before the ramp
 };
+void rampSteps(const RampCase& c, const GaitReference& gait);
+
+// The built-in gait with its steps' headings over their strides (GaitConfig::strideHeading).
+const GaitReference& builtinOverStrides() {
+    static const GaitReference ref = [] {
+        Context ctx;
+        GaitConfig cfg;
+        cfg.strideHeading = true;
+        auto r = analyseGait(ctx, cfg, defaultGaitMotion(), 0.0);
+        EXPECT_TRUE(r) << r.error().message;
+        return r ? std::move(r).value() : GaitReference{};
+    }();
+    return ref;
+}
+
 void PrintTo(const RampCase& c, std::ostream* os) {
     *os << "1:" << c.run / RISE << (c.up ? " up" : " down") << (c.step ? " after a step" : "");
 }
@@ -84,12 +100,20 @@ class WalkRamps : public ::testing::TestWithParam<RampCase> {};
 
 TEST_P(WalkRamps, TheSoleRestsOnTheSlopeInRampSteps) {
     const RampCase c = GetParam();
+    for (const bool overStrides : {false, true}) {
+        SCOPED_TRACE(overStrides ? "steps' headings over their strides" : "steps' headings at mid-step");
+        rampSteps(c, overStrides ? builtinOverStrides() : testsupport::builtinGait());
+    }
+}
+
+namespace {
+void rampSteps(const RampCase& c, const GaitReference& gait) {
     Context ctx;
     const auto model = ramp(c.run, c.step);
     const double end = X0 + c.run + 2.5;
     auto w =
         synthesiseWalk(ctx, WalkConfig{}, model, c.up ? along(0.5, end, c.run, c.step) : along(end, 0.5, c.run, c.step),
-                       testsupport::builtinGait(), testsupport::builtinGait().motion.body);
+                       gait, gait.motion.body);
     ASSERT_TRUE(w) << w.error().message;
     EXPECT_TRUE(w->reachedGoal) << w->stopReason;
     // The bound for ramps: penetration and float within 5 mm of the walk points. After a step the walk is
@@ -100,6 +124,9 @@ TEST_P(WalkRamps, TheSoleRestsOnTheSlopeInRampSteps) {
         EXPECT_LE(w->metrics.penetrationMm, 5.0) << describe(*w);
         EXPECT_LE(w->metrics.floatMm, 5.0) << describe(*w);
     }
+    // The stance foot holds its place on the slope: planted on the ramp's plane itself, the loaded point of a stance
+    // foot on the 1:12 ramp slid 23.7 mm going down.
+    EXPECT_LE(w->metrics.footSlipMm, 3.0) << describe(*w);
     const double slopeDeg = std::atan2(RISE, c.run) * 180 / PI;
     int onRamp = 0;
     // Stair steps only over the riser before the ramp (one to cross it, one to bring the trailing foot over): never on
@@ -118,6 +145,7 @@ TEST_P(WalkRamps, TheSoleRestsOnTheSlopeInRampSteps) {
     for (const auto& s : w->steps) steepest = std::max(steepest, std::abs(s.slopeDeg));
     EXPECT_NEAR(steepest, slopeDeg, 2.0) << describe(*w);
 }
+} // namespace
 
 INSTANTIATE_TEST_SUITE_P(RampsUpAndDown, WalkRamps,
                          ::testing::Values(RampCase{6.0, true}, RampCase{6.0, false}, RampCase{3.0, true},
