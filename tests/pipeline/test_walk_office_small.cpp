@@ -3,9 +3,10 @@
 // ≤ 5 mm against the walk points, stance slip ≤ 1 mm, the swing sole ≥ 2 cm over every nosing, one foot per tread).
 // The walks are the command line's (`walkscan scene`, `model --device cpu`, `walk --subject builtin`): the same
 // scan file, stages and defaults, so a figure printed here is the one `walkscan walk` prints.
-// Disabled: no density of office-small meets it yet (docs/design/audit.md, "office-small at its default density":
-// at 0.81-3 M points one walk or more goes over a bound, at the preset's own 142 k the stair pairs are not
-// connected). Run it with --gtest_also_run_disabled_tests; it prints each walk's figures.
+// It runs at 3 M points (0.52° scanner steps), where every walk meets the bounds. At the preset's own density (142 k
+// points, 2.4° steps) the stair pairs are not connected, and at 2 M one walk floats 8.6 mm, so that instance is
+// disabled (docs/design/audit.md, "office-small at its default density"); run it with
+// --gtest_also_run_disabled_tests. Each walk's figures are printed.
 #include "scene_model.h"
 
 #include <gtest/gtest.h>
@@ -21,6 +22,7 @@ using namespace host;
 namespace {
 
 class WalkOfficeSmall : public ::testing::TestWithParam<size_t> {};
+class WalkOfficeSmallDefault : public WalkOfficeSmall {};
 
 /// Footprints per tread of the truth's stair: each footprint goes to the tread nearest its heel's height among those
 /// within 0.25 m of the heel in plan and 8 cm in height (going down the heel rides a few cm above its tread).
@@ -45,15 +47,12 @@ std::map<int, int> footprintsPerTread(const WalkResult& w, const scenes::SceneTr
     return out;
 }
 
-} // namespace
-
-TEST_P(WalkOfficeSmall, DISABLED_EveryTruthPairAndEachStairPairBackWalksWithinTheContactBounds) {
+void walkEveryPair(size_t points) {
     Context ctx;
     // What `walkscan scene office-small [--points N]`, `walkscan model --device cpu` and `walkscan walk --subject
     // builtin` walk: the same files, stages and defaults (testsupport::cliSceneModel, runWalkStage).
-    const auto dir =
-        std::filesystem::path(::testing::TempDir()) / ("walkscan-office-small-" + std::to_string(GetParam()));
-    auto m = testsupport::cliSceneModel(ctx, "office-small", dir, GetParam());
+    const auto dir = std::filesystem::path(::testing::TempDir()) / ("walkscan-office-small-" + std::to_string(points));
+    auto m = testsupport::cliSceneModel(ctx, "office-small", dir, points);
     ASSERT_TRUE(m.ok()) << m.error().message;
     const EnvironmentModel& model = *m->built.model;
     std::printf("office-small: %zu points, voxel %.4f m\n", m->points, model.voxelSize);
@@ -101,6 +100,18 @@ TEST_P(WalkOfficeSmall, DISABLED_EveryTruthPairAndEachStairPairBackWalksWithinTh
     EXPECT_EQ(walks, 7) << "five truth pairs an adult reaches, two of them by the stairs and back";
 }
 
-// The preset's own density, and 3 million points (0.52° steps, the densest measured).
-INSTANTIATE_TEST_SUITE_P(Points, WalkOfficeSmall, ::testing::Values(size_t(0), size_t(3000000)),
-                         [](const auto& p) { return p.param ? std::to_string(p.param) : std::string("default"); });
+} // namespace
+
+TEST_P(WalkOfficeSmall, EveryTruthPairAndEachStairPairBackWalksWithinTheContactBounds) {
+    walkEveryPair(GetParam());
+}
+
+TEST_P(WalkOfficeSmallDefault, DISABLED_EveryTruthPairAndEachStairPairBackWalksWithinTheContactBounds) {
+    walkEveryPair(GetParam());
+}
+
+// 3 million points (0.52° steps, the densest measured), and the preset's own density (not met).
+INSTANTIATE_TEST_SUITE_P(Points, WalkOfficeSmall, ::testing::Values(size_t(3000000)),
+                         [](const auto& p) { return std::to_string(p.param); });
+INSTANTIATE_TEST_SUITE_P(Points, WalkOfficeSmallDefault, ::testing::Values(size_t(0)),
+                         [](const auto&) { return std::string("default"); });
