@@ -409,9 +409,10 @@ void Walker::levelNaturalLanding(const LevelStep& s, double& along, double& side
     if (std::isnan(m_cfg.stepWidth)) side = glm::dot(d, s.nrm);
     if (m_cfg.exactStride) along = s.stepLen;
     if (s.last) along = std::min(along, s.stepLen);
-    // Before a riser the toe stays short of it (the next step climbs or descends it).
+    // Before a riser the toe stays short of it (the next step climbs or descends it); a step that turns on a landing
+    // before a flight may land beside the stance heel for that (Walker::planStairStep), otherwise 5 cm at least.
     along = std::min(along, m_levelCap - m_geo.length);
-    along = std::max(along, 0.05);
+    along = std::max(along, std::min(0.05, m_levelCap - m_geo.length));
 }
 
 // The swing foot lands heel first: where the target posture puts its ball or toe tip below the walk surface under it

@@ -260,9 +260,13 @@ std::optional<StairPlan> Walker::planStairStep(const Polyline& path, double& lev
     // A flight that leaves the landing in a direction the walker has not yet turned to (a tight turn just before it):
     // the stair footprint, placed at the flight's direction, lies further round than one step turns, and the swing
     // leg cannot reach it (15 cm off after a quarter turn on a top landing, the next treads' feet then 10-13 cm
-    // inside theirs). While the stance foot's surface leaves room for a level step that gets on (its heel 10 cm
-    // past the stance heel, the toe short of the riser), the walker turns on the landing first, as people do.
-    if (dzFeet == 0.0 && roomEnd - sHeel >= L + 0.1) {
+    // inside theirs). While the stance foot's surface leaves room for a level step that gets on (its toe short of
+    // the riser, the heel up to beside the stance heel: a turning step on the spot), the walker turns on the landing
+    // first, as people do. Asking for the heel 10 cm past the stance heel left no room after a stance foot that
+    // twisted as the clip's (WalkConfig::stanceFootTwist: its heel 3-4 cm further round the turn, 0.5 cm to spare
+    // after a quarter turn 0.65 m before the top nosing), and the stair step then turned by 58-62° at once, its
+    // footprint 8.6-12.4 cm out of reach (129.8 mm penetration on the next tread, whose foot skipped the one below).
+    if (dzFeet == 0.0 && roomEnd - sHeel >= L) {
         const glm::dvec3 a = m_floor->at(std::max(0.0, sh - 0.05)), b = m_floor->at(std::min(path.length(), sh + 0.05));
         if (std::abs(wrapPi(std::atan2(b.y - a.y, b.x - a.x) - m_heading)) > m_cfg.maxTurnPerStep) {
             levelCap = roomEnd - sHeel;

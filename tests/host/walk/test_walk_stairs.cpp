@@ -552,7 +552,7 @@ struct LandingTurn {
     double xc = 0, r = 0;
     WalkResult walk;
 };
-std::vector<LandingTurn> landingTurns() {
+std::vector<LandingTurn> landingTurns(const WalkConfig& cfg = WalkConfig{}) {
     const auto model = flight();
     const double top = X0 + (RISERS - 1) * TREAD;
     std::vector<LandingTurn> out;
@@ -574,7 +574,7 @@ std::vector<LandingTurn> landingTurns() {
         t.length = 0;
         for (size_t i = 1; i < t.floor.size(); ++i) t.length += glm::length(glm::dvec2(t.floor[i] - t.floor[i - 1]));
         Context ctx;
-        auto w = synthesiseWalk(ctx, WalkConfig{}, model, t, builtin(), builtin().motion.body);
+        auto w = synthesiseWalk(ctx, cfg, model, t, builtin(), builtin().motion.body);
         EXPECT_TRUE(w) << w.error().message;
         if (!w) continue;
         std::printf("turn at x %.2f, radius %.1f: penetration %.2f mm, float %.2f mm, slip %.2f mm\n", xc, r,
@@ -588,22 +588,31 @@ std::vector<LandingTurn> landingTurns() {
 // top nosing, and the stair step after it took the stance foot for one on the top tread and went down to the second
 // (from these turns; on the office from the mezzanine to 3,6,0). One foot per tread: the stance foot stands on its
 // heel's surface.
+// Also with the stance foot twisting as the clip's (WalkConfig::stanceFootTwist): the last level step's heel lies 3-4
+// cm further round the turn, and the step that turns on the landing first lands beside it (at x 6.47 it needed its heel
+// 10 cm past the stance heel, and the stair step went 12.4 cm out of reach instead, the next foot past tread 9).
 TEST(WalkStairs, ATurnOnTheTopLandingGoesDownOneTreadAtATime) {
-    for (const auto& [xc, r, w] : landingTurns()) {
-        EXPECT_TRUE(w.reachedGoal) << w.stopReason;
-        std::map<int, int> onTread; // a forefoot landing puts the heel up to 6 cm above its tread
-        for (const auto& f : w.footprints)
-            if (f.step >= 0 && f.heel.z > 0.08 && f.heel.z < RISERS * RISER - 0.05)
-                onTread[int((f.heel.z + 0.03) / RISER)]++;
-        for (int k = 1; k < RISERS; ++k)
-            EXPECT_EQ(onTread[k], 1) << "turn at x " << xc << ", radius " << r << ": tread " << k << "\n"
-                                     << describe(w);
+    for (const bool twist : {false, true}) {
+        WalkConfig cfg;
+        cfg.stanceFootTwist = twist;
+        for (const auto& [xc, r, w] : landingTurns(cfg)) {
+            EXPECT_TRUE(w.reachedGoal) << w.stopReason;
+            std::map<int, int> onTread; // a forefoot landing puts the heel up to 6 cm above its tread
+            for (const auto& f : w.footprints)
+                if (f.step >= 0 && f.heel.z > 0.08 && f.heel.z < RISERS * RISER - 0.05)
+                    onTread[int((f.heel.z + 0.03) / RISER)]++;
+            for (int k = 1; k < RISERS; ++k)
+                EXPECT_EQ(onTread[k], 1) << (twist ? "twisting" : "held") << " stance foot, turn at x " << xc
+                                         << ", radius " << r << ": tread " << k << "\n"
+                                         << describe(w);
+        }
     }
 }
 
 // Disabled: fails today. The feet of those walks stand on their treads (the acceptance's 5 mm against the walk points,
 // slip 1 mm). By turn (x, radius), penetration / float / slip in mm: 0.3/0.2: 11.0/6.2/0.8, 0.35/0.3: 10.7/6.3/0.8,
-// 0.5/0.3: 1.1/1.7/4.5, 0.7/0.2: 0.0/1.9/0.1, 0.95/0.3: 122.3/37.7/18.4, 1.0/0.2: 19.3/1.8/0.9 (0.7/1.9/3.1,
+// 0.5/0.3: 1.1/1.7/4.5, 0.7/0.2: 0.0/1.9/0.1, 0.95/0.3: 0.2/1.9/0.9, 1.0/0.2: 0.0/1.9/0.95 (122.3/37.7/18.4
+// at 0.95/0.3 before the step that turns on the landing first could land beside the stance heel; 0.7/1.9/3.1,
 // 121.5/1.9/18.5 and 19.3/1.9/2.9 before the stair stance kept to the stair gait's ankle; 105.6/46.1/20.0 at 1.0/0.2
 // before the walker turned on the landing first: its first stair footprint, at the flight's direction while the pelvis
 // had turned only part of the way, was 15 cm out of the swing leg's reach, and the next two feet stood 10 to 13 cm
