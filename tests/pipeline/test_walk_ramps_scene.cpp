@@ -26,14 +26,10 @@ void walkEveryPairBothWays(const WalkConfig& cfg, bool overStrideToo) {
     auto m = testsupport::sceneModel(ctx, "ramps");
     ASSERT_TRUE(m.ok()) << m.error().message;
     RoutePlanner planner(m->model, m->graph);
-    GaitConfig strideCfg;
-    strideCfg.strideHeading = true;
-    auto strideGait = analyseGait(ctx, strideCfg, defaultGaitMotion(), 0.0);
-    ASSERT_TRUE(strideGait.ok()) << strideGait.error().message;
     int walks = 0;
     for (const bool overStride : {false, true}) {
         if (overStride && !overStrideToo) continue;
-        const GaitReference& gait = overStride ? *strideGait : testsupport::builtinGait();
+        const GaitReference& gait = overStride ? testsupport::builtinGaitOverStrides() : testsupport::builtinGait();
         for (const auto& pair : m->scene.truth.pairs) {
             if (!pair.reachable) continue;
             for (const bool back : {false, true}) {

@@ -77,19 +77,6 @@ struct RampCase {
 };
 void rampSteps(const RampCase& c, const GaitReference& gait);
 
-// The built-in gait with its steps' headings over their strides (GaitConfig::strideHeading).
-const GaitReference& builtinOverStrides() {
-    static const GaitReference ref = [] {
-        Context ctx;
-        GaitConfig cfg;
-        cfg.strideHeading = true;
-        auto r = analyseGait(ctx, cfg, defaultGaitMotion(), 0.0);
-        EXPECT_TRUE(r) << r.error().message;
-        return r ? std::move(r).value() : GaitReference{};
-    }();
-    return ref;
-}
-
 void PrintTo(const RampCase& c, std::ostream* os) {
     *os << "1:" << c.run / RISE << (c.up ? " up" : " down") << (c.step ? " after a step" : "");
 }
@@ -102,7 +89,7 @@ TEST_P(WalkRamps, TheSoleRestsOnTheSlopeInRampSteps) {
     const RampCase c = GetParam();
     for (const bool overStrides : {false, true}) {
         SCOPED_TRACE(overStrides ? "steps' headings over their strides" : "steps' headings at mid-step");
-        rampSteps(c, overStrides ? builtinOverStrides() : testsupport::builtinGait());
+        rampSteps(c, overStrides ? testsupport::builtinGaitOverStrides() : testsupport::builtinGait());
     }
 }
 

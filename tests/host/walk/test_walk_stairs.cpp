@@ -28,19 +28,6 @@ const GaitReference& builtin() {
     return testsupport::builtinGait();
 }
 
-// The built-in gait with its steps' headings over their strides (GaitConfig::strideHeading).
-const GaitReference& builtinOverStrides() {
-    static const GaitReference ref = [] {
-        Context ctx;
-        GaitConfig cfg;
-        cfg.strideHeading = true;
-        auto r = analyseGait(ctx, cfg, defaultGaitMotion(), 0.0);
-        EXPECT_TRUE(r) << r.error().message;
-        return r ? std::move(r).value() : GaitReference{};
-    }();
-    return ref;
-}
-
 constexpr double RISER = 0.16, TREAD = 0.28, X0 = 3.0; // the first riser at x = X0
 constexpr int RISERS = 10;
 
@@ -840,7 +827,7 @@ TEST(WalkStairs, TheFirstLevelStepAfterAFlightKeepsItsStanceHeelDown) {
     const FootGeometry geo = footGeometry(builtin().motion.body);
     for (const bool overStrides : {false, true})
         for (const bool down : {true, false}) {
-            const GaitReference& ref = overStrides ? builtinOverStrides() : builtin();
+            const GaitReference& ref = overStrides ? testsupport::builtinGaitOverStrides() : builtin();
             auto w = down ? synthesiseWalk(ctx, WalkConfig{}, model, along(7.5, 0.5), ref, ref.motion.body)
                           : synthesiseWalk(ctx, WalkConfig{}, model, along(0.5, 7.5), ref, ref.motion.body);
             ASSERT_TRUE(w) << w.error().message;
