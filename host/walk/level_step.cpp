@@ -490,6 +490,12 @@ Status Walker::levelFootprint(LevelStep& s, const Polyline& path, WalkResult& ou
     // The cylinder holds a walk point wherever the floor was scanned: at least three quarters of a voxel across, on a
     // coarse model (a sparse scan's voxel follows its point spacing) as on a fine one.
     footprintCfg.radius = std::max(footprintCfg.radius, 0.75 * m_query.grid().voxelSize());
+    // Whether the walk surface goes on beyond a gap is asked within the metrics' 3 cm of the trajectory, or half a
+    // voxel's diagonal where the walk points lie further apart (one centroid per 14 cm cell at office-small's default
+    // density): a 3 cm disc every 10 cm along the path missed the top landing's few walk points and the flight's
+    // treads beyond them, and the walk from the mezzanine down to room D stopped on the landing (unchanged at cells up
+    // to 4.2 cm).
+    const double resumeRadius = std::max(0.03, M_SQRT1_2 * m_query.grid().voxelSize());
     const double window = TerrainConfig{}.minRiser - 0.005;
     footprintCfg.stepUp = std::min(footprintCfg.stepUp, window);
     footprintCfg.stepDown = std::min(footprintCfg.stepDown, window);
@@ -516,9 +522,9 @@ Status Walker::levelFootprint(LevelStep& s, const Polyline& path, WalkResult& ou
         if (s.found && s.found->shift != 0.0 &&
             !m_query.surfaceHeight(centre, std::max(footprintCfg.radius, GAP_RADIUS), footprintCfg.stepDown,
                                    footprintCfg.stepUp) &&
-            walkSurfaceResumes(path, centre))
+            walkSurfaceResumes(path, centre, resumeRadius))
             s.found.reset();
-        if (!s.found && walkSurfaceResumes(path, centre)) {
+        if (!s.found && walkSurfaceResumes(path, centre, resumeRadius)) {
             // A gap in the scanned walk surface (floor hidden under furniture, a scan shadow) that the route
             // crosses: the floor is taken to go on at the stance foot's height.
             FootprintCandidate flat;

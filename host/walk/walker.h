@@ -185,13 +185,14 @@ class Walker {
         return m_query.surfaceHeight(p, 0.03, below, above);
     }
     double historySlope(const WalkResult& out, int d, double fallback) const;
-    // Whether walk points lie on the trajectory beyond `centre` (within 2 m along it, at centre's height ± 0.25 m).
-    bool walkSurfaceResumes(const Polyline& path, const glm::dvec3& centre) const {
+    // Whether walk points lie on the trajectory beyond `centre` (within 2 m along it, at centre's height ± 0.25 m,
+    // within `radius` of a sample every 10 cm).
+    bool walkSurfaceResumes(const Polyline& path, const glm::dvec3& centre, double radius = 0.03) const {
         const double s0 = arcOf(centre);
         for (double s = s0 + 0.2; s <= std::min(path.length(), s0 + 2.0); s += 0.1) {
             glm::dvec3 p = path.at(s);
             p.z = centre.z;
-            if (ground(p, 0.25, 0.25)) return true;
+            if (m_query.surfaceHeight(p, radius, 0.25, 0.25)) return true;
         }
         return false;
     }

@@ -5,10 +5,12 @@
 // scan file, stages and defaults, so a figure printed here is the one `walkscan walk` prints.
 // It runs at 2 M and 3 M points (0.64° and 0.52° scanner steps), where every walk meets the bounds (at 2 M the last
 // level step before the flight read the first riser's face as a ramp until the level step's slope kept clear of it).
-// At the preset's own density (142 k points, 2.4° steps) every pair routes, but the stair walks do not meet the
-// bounds (slip 3.2-3.4 mm at the first step onto the upper flight, treads skipped, mezzanine to room D stops at the
-// top of the flight; docs/design/measurements.md, "office-small at its default density"), so that instance is
-// disabled; run it with --gtest_also_run_disabled_tests. Each walk's figures are printed.
+// At the preset's own density (142 k points, 2.4° steps) every pair routes and every walk reaches its goal, but not
+// within the bounds (slip 1.09-1.12 mm in a level turning step on the ground floor 3 m before the lower flight, its
+// ball without a walk point within 3 cm; 14-15 of 18 treads stepped on once and 0 mm over a nosing; room C to room D's
+// toe over a voxel at a door jamb's foot that mixes floor and wall, 75.52 mm; docs/design/measurements.md,
+// "office-small at its default density"), so that instance is disabled; run it with --gtest_also_run_disabled_tests.
+// Each walk's figures are printed.
 #include "scene_model.h"
 
 #include <gtest/gtest.h>
@@ -151,7 +153,10 @@ TEST(WalkOfficeSmallTwist, RoomsAToCAndCToDKeepTheTwistingStanceFootOnTheFloor) 
 // At the preset's own density (14.3 cm voxels, one centroid per cell on a tread) the stair walks that reach their
 // goal keep the sole out of the walk points: a stair footprint whose search found no place, taken at the profile's
 // height, read tread 0.32 m 2.4 cm low and put room D to mezzanine's ball 24.14 mm into the tread
-// (Walker::stairPlanAt). The other bounds are not met there (the disabled instance above; docs/design/measurements.md).
+// (Walker::stairPlanAt). Mezzanine to room D reaches too: it stopped on the top landing, whose few walk points (x
+// 26.25-26.63 m, one centroid per 14 cm cell) and the flight's treads beyond a 3 cm disc every 10 cm along the path
+// missed, so the gap ahead was not taken for one the floor goes on across (Walker::levelFootprint's resumeRadius). The
+// other bounds are not met there (the disabled instance above; docs/design/measurements.md).
 TEST(WalkOfficeSmallDefaultStairs, TheStairWalksThatReachKeepTheSoleOutOfTheTreads) {
     Context ctx;
     const auto dir = std::filesystem::path(::testing::TempDir()) / "walkscan-office-small-stairs-0";
@@ -162,7 +167,8 @@ TEST(WalkOfficeSmallDefaultStairs, TheStairWalksThatReachKeepTheSoleOutOfTheTrea
     const auto& pairs = m->scene.truth.pairs;
     for (const auto& walk : {std::pair<std::string, bool>{"corridor to mezzanine", false},
                              {"corridor to mezzanine", true},
-                             {"room D to mezzanine above it", false}}) {
+                             {"room D to mezzanine above it", false},
+                             {"room D to mezzanine above it", true}}) {
         const std::string& name = walk.first; // (a lambda may not capture a structured binding in C++20)
         const bool back = walk.second;
         const auto pair = std::find_if(pairs.begin(), pairs.end(), [&](const auto& p) { return p.name == name; });
