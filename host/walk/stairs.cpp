@@ -38,6 +38,13 @@ bool onMidFlightLanding(const Terrain& T, double s, double footLength) {
            i + 1 < T.segments.size() && T.riserAfter[i] != 0.0;
 }
 
+// Whether a foot at `s` metres along the path stands on a level, longer than the foot and 25 cm, from which a flight
+// goes down: a landing between two flights or the top floor, going down.
+bool onLevelAboveFlight(const Terrain& T, double s, double footLength) {
+    const size_t i = size_t(T.segmentAt(s));
+    return T.segments[i].length() >= footLength + 0.25 && i + 1 < T.segments.size() && T.riserAfter[i] < 0.0;
+}
+
 // The built-in stair gait's peak ankle dorsiflexion over its cycle (radians): Camargo et al. (2021)'s mean peak,
 // 13.9 degrees going up, 25.8 going down.
 double stairPeakDorsiflexion(bool up) {
@@ -394,7 +401,7 @@ struct StairStep {
     double landingPitch = 0;     // radians toe down at contact (A7)
     bool trailCap = false;       // the trailing foot's ankle keeps to the stair gait's
     bool flightAhead = false;    // the stance foot's surface has a riser ahead (a landing)
-    bool offLanding = false;     // the swing foot leaves a landing between two flights (A9)
+    bool offLanding = false;     // the swing foot leaves a landing between two flights, or the top floor going down
     bool stepOffLanding = false; // ... going down onto the first tread below it, from a stance foot on it too
     std::array<double, FRAMES_PER_STEP> raise{}; // metres the path rises for clearance, per frame
     StairStep(const StairPlan& p, Side s) : plan(p), stance(s), sw(other(s)), up(p.riser > 0), h0(0), h1(0), turn(0) {}
@@ -458,11 +465,34 @@ Result<bool> Walker::stairStep(const StairPlan& plan, WalkResult& out) {
         // ankle dorsiflexes no further than the stair gait's peak (people's mean, 13.9 degrees), the heel rising on the
         // ball beyond it, and its trailing foot (on the last tread) leaves it where its push-off would take the ankle
         // past the curve's plantarflexion. Laid flat it took the ankle to 24.3 degrees (people's peak 13.9 ± 2.9), and
-        // the trailing ankle, pinned to its tread, to -38.9 (-12.1 ± 5.2) on the office's flight. (The same cap on the
-        // first stair step down, whose stance foot on the top floor reaches the ankle's 68.75-degree limit, landed
-        // the swing foot on the first tread at 44 degrees and slipped the next step's trailing foot 125 mm: not
-        // kept.)
+        // the trailing ankle, pinned to its tread, to -38.9 (-12.1 ± 5.2) on the office's flight. (The first stair
+        // step down has its own cap, below.)
         if (!plan.join && S.up && plan.ontoLevel && !flightAhead && sameMode) S.sf.capAnkle = S.sf.capPeak = true;
+        // The swing foot leaves a landing between two flights (its trailing foot stands there), or, going down, the
+        // top floor: its swing passes over the level's edge onto a tread as off a landing.
+        const double swingAt = arcOf(S.poseCur.position[size_t(pt(DhmPoint::AnkleL, S.sw))]);
+        S.offLanding = !plan.join && (onMidFlightLanding(m_terrain, swingAt, m_geo.length) ||
+                                      (!S.up && onLevelAboveFlight(m_terrain, swingAt, m_geo.length)));
+        // ... going down onto the first tread of a flight from a level where both feet stand: a landing between two
+        // flights or the top floor (the same reach, about twice a tread ahead and a riser down). Taken as a step
+        // between treads off the top floor, it reached the tread with the swing hip at 70.8 degrees (people's peak
+        // 31 ± 4) on the analytic flight, 62.8 on the office's, the pelvis lowered early. The whole stance foot
+        // stands on the level (its toe tip too): after a turn at the head of a flight the stance toe can reach over
+        // the first tread and the footprint lie beside it, not twice a tread ahead; taken so there (office-small at
+        // 3 M points, a 2 cm step), the capped stance foot below sent the next step's trailing foot 23.7 mm into the
+        // first tread.
+        S.stepOffLanding = !S.up && !plan.join && plan.ontoTread &&
+                           onLevelAboveFlight(m_terrain, swingAt, m_geo.length) &&
+                           onLevelAboveFlight(m_terrain, arcOf(S.sf.pivotAt), m_geo.length) &&
+                           onLevelAboveFlight(m_terrain, arcOf(sole[TIP]), m_geo.length);
+        // The first stair step down from a level where both feet stand (the top floor, a landing between two
+        // flights), its stance foot flat from a level step: the stance ankle dorsiflexes no further than the stair
+        // gait's peak (people's mean, 25.8 degrees), the heel rising on the ball beyond it, as in the step after the
+        // top going up. Laid flat, it reached the ankle's 68.75-degree limit on the top floor (people's peak 25.8 ±
+        // 3.6). Before the step was taken as one off a landing, the cap alone landed the swing foot on the office's
+        // first tread at 44 degrees and slipped the next step's trailing foot 125 mm. The next step's trailing foot
+        // (this stance foot) keeps to the stair gait's curve, as within the flight.
+        if (S.stepOffLanding && !sameMode) S.sf.capAnkle = S.sf.capPeak = true;
         S.trailCap = S.sf.capAnkle && m_stairCapped;
         S.sf.up = S.up;
         // Over the tread: a walk point within the walk metrics' 3 cm and 2 cm of the plant's height.
@@ -477,12 +507,6 @@ Result<bool> Walker::stairStep(const StairPlan& plan, WalkResult& out) {
         // 2 cm further back than the held walk's) the ball sank 14 mm into the landing as the heel rose.
         if (S.sf.rests[HEEL] && S.sf.rests[TIP]) S.sf.rests[BALL] = true;
     }
-    // The swing foot leaves a landing between two flights (its trailing foot stands there).
-    S.offLanding =
-        !plan.join &&
-        onMidFlightLanding(m_terrain, arcOf(S.poseCur.position[size_t(pt(DhmPoint::AnkleL, S.sw))]), m_geo.length);
-    S.stepOffLanding =
-        !S.up && plan.ontoTread && S.offLanding && onMidFlightLanding(m_terrain, arcOf(S.sf.pivotAt), m_geo.length);
     stairTarget(S);
     stairStanceFrames(S);
     stairSwingPath(S);
@@ -801,9 +825,10 @@ void Walker::stairSwingPath(StairStep& S) {
         // Off a landing onto its first tread, from the heel on (7 cm behind the ankle): the landing's edge, 6 cm
         // behind the heel, held the ankle 12 cm over the landing above the footprint, the knee folding under the hip
         // to 86 degrees and the hip to 54 (44 now; people's peak 31 ± 4); the clearance lift clears the edge.
-        // A landing between two flights: a level surface with a riser either side (at the top of a flight, where the
-        // walk comes off a floor, the stair gait's own swing keeps the plantarflexion in bounds: -25 degrees, -44 with
-        // the knot lowered).
+        // A landing between two flights, or the top floor going down (S.offLanding): there the second knot also
+        // follows the surface under the sole over the footprint. Held at the top floor's height, it kept the trailing
+        // foot's ankle over the first tread while the body went down, the knee folding to 116.0 degrees on its way
+        // to the second tread (people's peak 87 ± 6).
         double sa2 = sa, sb2 = sb;
         if (!S.up) {
             const double s1 = arcOf(P1), s2 = arcOf(A3);
@@ -1074,7 +1099,7 @@ void Walker::stairCommit(StairStep& S, WalkResult& out) {
     m_heading = S.h1;
     m_stance = S.sw;
     m_stanceFlat = true;
-    m_stairCapped = S.sf.capAnkle && !S.sf.capPeak;
+    m_stairCapped = S.sf.capAnkle && (!S.sf.capPeak || !S.up); // the first step down's peak cap carries on
 }
 
 } // namespace host::walkdetail

@@ -599,6 +599,46 @@ TEST(WalkStoreys, AWalkThatCannotFinishStopsWithTheReason) {
 // past its landing. The clearance lift there raised the foot by the swing hip's flexion, which carried it forward with
 // the rise: 7 cm below the first tread's top, over the riser, from these starts. It now lifts the ankle where its
 // path holds it.
+// The first two stair steps down from the top floor (the swing foot from the floor onto the first tread, then the
+// trailing foot off the floor onto the second), which `SagittalPeaks...` leaves out. They join level walking to the
+// descent, so each peak lies within the descent's ±2.5 SD (Camargo 2021) or no further out than the same walk's level
+// steps, as `TheStepAfterTheTopGoingUp...` holds the ascent's. Both swing off a level above the flight as off a landing
+// between two flights, and the first one's stance ankle keeps to the descent's peak dorsiflexion. Measured: knee 66.1,
+// hip 37.8, ankle -6.6 to 24.8; knee 88.9, hip 28.4, ankle -26.5 to 25.8. Before, as steps between treads with the
+// stance foot laid flat on the floor: knee 105.3, hip 59.7, ankle -24.9 to 67.2; knee 117.8, hip 46.7, ankle -24.6 to
+// 66.6. The first step's plantarflexion falls short of both modes (-6.6 against level's -18 and the descent's -29 ±
+// 4.5: the swing ankle goes straight from toe-off to its contact angle off a level), so only its excess is bounded.
+TEST(WalkStairs, TheFirstStepsDownFromTheTopFloorLieBetweenTheDescentAndLevelWalking) {
+    Context ctx;
+    const auto model = flight();
+    auto w = synthesiseWalk(ctx, WalkConfig{}, model, along(8.3, 0.5), builtin(), builtin().motion.body);
+    ASSERT_TRUE(w) << w.error().message;
+    ASSERT_TRUE(w->reachedGoal) << describe(*w);
+    int first = -1;
+    for (const auto& s : w->steps)
+        if (s.mode == StepMode::StairsDown && first < 0) first = s.index;
+    ASSERT_GE(first, 3) << describe(*w);
+    const Peaks l = stepPeaks(*w, 1, first - 1);
+    auto between = [](double v, double level, double mean, double sd) {
+        return v >= std::min(level, mean - 2.5 * sd) - 1e-9 && v <= std::max(level, mean + 2.5 * sd) + 1e-9;
+    };
+    for (int k = first; k <= first + 1; ++k) {
+        const Peaks d = stepPeaks(*w, k, k);
+        std::printf("step %d: knee %.1f, hip %.1f, ankle %.1f to %.1f\n", k, d.kneeMax, d.hipMax, d.ankleMin,
+                    d.ankleMax);
+        EXPECT_TRUE(between(d.kneeMax, l.kneeMax, 87.0, 5.7)) << "step " << k << ": knee " << d.kneeMax;
+        EXPECT_TRUE(between(d.hipMax, l.hipMax, 31.2, 3.6)) << "step " << k << ": hip " << d.hipMax;
+        EXPECT_TRUE(between(d.ankleMax, l.ankleMax, 25.8, 3.6))
+            << "step " << k << ": ankle dorsiflexion " << d.ankleMax;
+        // Plantarflexion no further than the envelope (the first step's falls short of it, above).
+        EXPECT_GE(d.ankleMin, std::min(l.ankleMin, -29.1 - 2.5 * 4.5) - 1e-9)
+            << "step " << k << ": ankle plantarflexion " << d.ankleMin;
+    }
+    EXPECT_LE(w->metrics.penetrationMm, 5.0) << describe(*w);
+    EXPECT_LE(w->metrics.floatMm, 5.0) << describe(*w);
+    EXPECT_LE(w->metrics.footSlipMm, 1.0) << describe(*w);
+}
+
 TEST(WalkStairs, TheLastLevelStepBeforeAFlightKeepsTheToeOutOfTheRiser) {
     const auto model = flight();
     for (double x0 : {0.5, 0.6, 0.7, 0.75, 0.8}) {
