@@ -448,20 +448,29 @@ inline void checkStairs(const Pipeline& p) {
     EXPECT_GE(judged, size_t(st.risers / 2));
 }
 
-/// The wheelchair reachability the audit reports from each truth pair's start agrees with the truth's known routes
-/// under the same limits (`scenes::reachableFor`).
-inline void checkWheelchairReachability(const Pipeline& p, const std::string& preset) {
+/// The truth pairs whose wheelchair reachability, as the audit reports it from the pair's start, differs from the
+/// truth's known routes under the same limits (`scenes::reachableFor`), each named with both reasons. `pairs`: how
+/// many pairs were compared.
+inline std::vector<std::string> wheelchairMismatches(const Pipeline& p, const std::string& preset, size_t* pairs) {
+    std::vector<std::string> out;
+    *pairs = 0;
     const host::AbilityProfile wheel = host::builtinProfiles()[2];
     const scenes::AbilityLimits limits{wheel.maxStepUp, wheel.minPassageWidth, wheel.mayUseStairs, wheel.maxSlopeDeg};
     auto standard = host::loadStandard("ada2010");
-    ASSERT_TRUE(standard);
+    if (!standard) {
+        ADD_FAILURE() << standard.error().message;
+        return out;
+    }
     std::map<std::tuple<double, double, double>, host::AuditResult> byStart; // pairs sharing a start share its audit
     for (const auto& pair : p.scene.truth.pairs) {
         const auto key = std::make_tuple(pair.start.x, pair.start.y, pair.start.z);
         if (!byStart.count(key)) {
             host::Context ctx;
             auto audit = host::runAudit(ctx, {}, p.model, p.graph, *standard, {wheel}, pair.start);
-            ASSERT_TRUE(audit) << audit.error().message;
+            if (!audit) {
+                ADD_FAILURE() << audit.error().message;
+                return out;
+            }
             byStart.emplace(key, std::move(*audit));
         }
         const host::AuditResult* a = &byStart.at(key);
@@ -475,7 +484,11 @@ inline void checkWheelchairReachability(const Pipeline& p, const std::string& pr
             if (p.model.surfaceId[i] >= 0 && std::abs(q.z - goal.z) < 0.1 && planDistance(q, goal) < best)
                 best = planDistance(q, goal), sid = p.model.surfaceId[i];
         }
-        ASSERT_GE(sid, 0) << pair.name;
+        ++*pairs;
+        if (sid < 0) {
+            out.push_back(pair.name + ": no walk surface under the goal");
+            continue;
+        }
         // The surface's own entry, unless the goal's node lies in a part of it the profile does not reach (a
         // room behind a narrow passage on the same floor). Where the graph's nearest node stands on no walk surface
         // (a scrap of floor too small for one), the goal's node is that surface's nearest within 1.5 m: office-small's
@@ -499,9 +512,244 @@ inline void checkWheelchairReachability(const Pipeline& p, const std::string& pr
         for (const auto& s : a->reachability[0].surfaces)
             if (s.surfaceId == sid && std::find(s.nodes.begin(), s.nodes.end(), uint32_t(goalNode)) != s.nodes.end())
                 reached = false, why = s.reason;
-        EXPECT_EQ(reached, scenes::reachableFor(pair, limits).reachable)
-            << preset << ": " << pair.name << ": " << why << " / " << scenes::reachableFor(pair, limits).reason;
+        if (reached != scenes::reachableFor(pair, limits).reachable)
+            out.push_back(preset + ": " + pair.name + ": audit " + (reached ? "reached" : "not reached (" + why + ")") +
+                          ", truth " + (reached ? "not: " + scenes::reachableFor(pair, limits).reason : "reached"));
     }
+    return out;
+}
+
+/// The wheelchair reachability the audit reports from each truth pair's start agrees with the truth's known routes
+/// under the same limits (`scenes::reachableFor`).
+inline void checkWheelchairReachability(const Pipeline& p, const std::string& preset) {
+    size_t pairs = 0;
+    for (const auto& m : wheelchairMismatches(p, preset, &pairs)) ADD_FAILURE() << m;
+}
+
+/// One line of #19's acceptance on one scene: what it asks, what the audit measured against the truth, whether it
+/// holds, and (a measurement out of its tolerance) whether the audit's own uncertainty says it cannot meet it: the
+/// largest error's finding carries a one-sigma uncertainty above the tolerance and the error lies within two of it
+/// (a detection fault, such as two risers read as one, lies further out and is not excused).
+struct AcceptanceLine {
+    std::string line, measured;
+    bool pass = false;
+    bool saysSo = false;
+};
+
+/// Every line of the acceptance on one scene (doors, the narrow passage, thresholds, cables, stairs, ramps, their
+/// precision, the wheelchair reachability), as rows; nothing here adds a test failure. The match rules are those of
+/// the checks above: a door within 0.5 m in plan (0.3 m in height), a threshold within 0.6 m of its door, a cable's
+/// strip within 0.3 m of its rectangle, a ramp's slope finding inside its patch, a riser or tread on its flight.
+inline std::vector<AcceptanceLine> acceptanceLines(const Pipeline& p, const std::string& preset) {
+    const scenes::SceneTruth& t = p.scene.truth;
+    std::vector<AcceptanceLine> rows;
+    char buf[256];
+    // The largest |measured - truth| among matched findings and its finding's uncertainty, for one tolerance.
+    struct Errors {
+        double worst = 0, sigma = 0;
+        size_t n = 0;
+        void add(double err, double unc) {
+            ++n;
+            if (std::abs(err) > std::abs(worst)) worst = err, sigma = unc;
+        }
+    };
+    auto within = [&](const std::string& line, const Errors& e, double tol, double scale, const char* unit) {
+        AcceptanceLine r{line, "", e.n == 0 || std::abs(e.worst) <= tol + 1e-12, false};
+        std::snprintf(buf, sizeof buf, "%zu measured, worst %+.1f %s (uncertainty %.1f %s)", e.n, scale * e.worst, unit,
+                      scale * e.sigma, unit);
+        r.measured = e.n ? buf : "none measured";
+        r.saysSo = !r.pass && e.sigma > tol && std::abs(e.worst) <= 2 * e.sigma;
+        rows.push_back(r);
+    };
+    auto count = [&](const std::string& line, size_t found, size_t of, bool pass) {
+        std::snprintf(buf, sizeof buf, "%zu of %zu", found, of);
+        rows.push_back({line, buf, pass, false});
+    };
+
+    // Doors, passages and openings; the narrow passages (narrower than 0.8 m) on their own line.
+    const auto doors = findingsOf(p, host::FindingKind::DoorWidth);
+    size_t truthDoors = 0, foundDoors = 0;
+    Errors doorErr, passageErr;
+    std::string missingDoors;
+    for (const auto& d : t.doors) {
+        if (d.kind == "window") continue;
+        ++truthDoors;
+        const host::Finding* best = nullptr;
+        for (const auto* f : doors)
+            if (planDistance(f->location, d.centre) < 0.5 && std::abs(f->location.z - d.centre.z) < 0.3) best = f;
+        if (!best) {
+            missingDoors += " " + d.name;
+            continue;
+        }
+        ++foundDoors;
+        (d.width < 0.8 ? passageErr : doorErr).add(best->measured - d.width, best->uncertainty);
+    }
+    if (truthDoors)
+        count("doors found (recall 1.0)" + (missingDoors.empty() ? std::string() : "; missing:" + missingDoors),
+              foundDoors, truthDoors, foundDoors == truthDoors);
+    size_t doorsTrue = 0;
+    for (const auto* f : doors)
+        for (const auto& d : t.doors)
+            if (d.kind != "window" && planDistance(f->location, d.centre) < 0.5) {
+                ++doorsTrue;
+                break;
+            }
+    if (truthDoors) within("door clear widths within 2 cm", doorErr, 0.02, 100, "cm");
+    if (!t.narrowPassages().empty()) within("narrow passage width within 2 cm", passageErr, 0.02, 100, "cm");
+
+    // Thresholds (in the doors) and cables (changes in level elsewhere); the bevels are judged on their own.
+    size_t truthThresholds = 0, foundThresholds = 0;
+    Errors thresholdErr, cableErr;
+    std::string missingThresholds;
+    for (const auto& d : t.doors) {
+        if (d.threshold < 0.005) continue;
+        ++truthThresholds;
+        bool found = false;
+        for (const auto* f : findingsOf(p, host::FindingKind::Threshold)) {
+            if (planDistance(f->location, d.centre) > 0.6 || f->limitKey == "level_change_bevel_slope_max") continue;
+            found = true;
+            thresholdErr.add(f->measured - d.threshold, f->uncertainty);
+        }
+        foundThresholds += found ? 1 : 0;
+        if (!found) missingThresholds += " " + d.name;
+    }
+    if (truthThresholds)
+        count("thresholds found (recall 1.0)" +
+                  (missingThresholds.empty() ? std::string() : "; missing at:" + missingThresholds),
+              foundThresholds, truthThresholds, foundThresholds == truthThresholds);
+    if (truthThresholds) within("threshold heights within 5 mm", thresholdErr, 0.005, 1000, "mm");
+    size_t truthCables = 0, foundCables = 0;
+    for (const auto& b : t.barriers) {
+        if (b.kind != "cable") continue;
+        ++truthCables;
+        bool found = false;
+        for (const auto* f : findingsOf(p, host::FindingKind::ChangeInLevel)) {
+            const glm::dvec3 q = f->location;
+            if (q.x < b.rect.x0 - 0.3 || q.x > b.rect.x1 + 0.3 || q.y < b.rect.y0 - 0.3 || q.y > b.rect.y1 + 0.3 ||
+                f->limitKey == "level_change_bevel_slope_max")
+                continue;
+            found = true;
+            cableErr.add(f->measured - b.height, f->uncertainty);
+        }
+        foundCables += found ? 1 : 0;
+    }
+    if (truthCables) count("cables found (recall 1.0)", foundCables, truthCables, foundCables == truthCables);
+    if (truthCables) within("cable heights within 5 mm", cableErr, 0.005, 1000, "mm");
+    // The level findings' precision (the graph's too-high steps, "step ...", are surfaces' edges, not barriers).
+    size_t heights = 0, heightsTrue = 0;
+    for (const auto& f : p.audit.findings) {
+        if ((f.kind != host::FindingKind::Threshold && f.kind != host::FindingKind::ChangeInLevel) ||
+            f.limitKey == "level_change_bevel_slope_max" || f.element.rfind("step ", 0) == 0)
+            continue;
+        ++heights;
+        bool truth = false;
+        for (const auto& d : t.doors)
+            truth = truth || (d.threshold >= 0.005 && planDistance(f.location, d.centre) <= 0.6 &&
+                              std::abs(f.location.z - d.centre.z) < 0.3);
+        for (const auto& b : t.barriers) {
+            const glm::dvec3 q = f.location;
+            truth = truth || (q.x >= b.rect.x0 - 0.3 && q.x <= b.rect.x1 + 0.3 && q.y >= b.rect.y0 - 0.3 &&
+                              q.y <= b.rect.y1 + 0.3);
+        }
+        heightsTrue += truth ? 1 : 0;
+    }
+
+    // Stairs: every riser (recall), each within 1 cm; the treads within 2 cm. A riser or tread finding lies on the
+    // flight when it is within 0.5 m in plan of one of its treads or landings.
+    std::vector<const host::Finding*> risers, treads;
+    stairSteps(p, risers, treads);
+    size_t stepsTrue = 0;
+    auto onStair = [&](const host::Finding* f) {
+        for (const auto& st : t.stairs) {
+            std::vector<int> ids = st.treadIds;
+            ids.insert(ids.end(), st.landingIds.begin(), st.landingIds.end());
+            for (int id : ids)
+                if (const scenes::TruthSurface* s = t.surface(id))
+                    for (const auto& patch : s->patches)
+                        if (patch.rect.contains(glm::dvec2(f->location), 0.5)) return true;
+        }
+        return false;
+    };
+    for (const auto* f : risers) stepsTrue += onStair(f) ? 1 : 0;
+    for (const auto* f : treads) stepsTrue += onStair(f) ? 1 : 0;
+    if (!t.stairs.empty()) {
+        int truthRisers = 0;
+        for (const auto& st : t.stairs) truthRisers += st.risers;
+        const auto& st = t.stairs.front();
+        count("stair risers found (recall 1.0; as many as the truth's)", risers.size(), size_t(truthRisers),
+              int(risers.size()) == truthRisers);
+        Errors riserErr, treadErr;
+        for (const auto* f : risers) riserErr.add(f->measured - st.riser, f->uncertainty);
+        for (const auto* f : treads) treadErr.add(f->measured - st.tread, f->uncertainty);
+        within("risers within 1 cm", riserErr, 0.01, 100, "cm");
+        count("treads found (the truth's less the landing, at most one more missed)", treads.size(),
+              size_t(truthRisers - 1), int(treads.size()) >= truthRisers - 2);
+        within("treads within 2 cm", treadErr, 0.02, 100, "cm");
+    }
+
+    // Ramps: every truth ramp has a slope finding inside its patch, within 0.3 degrees.
+    const auto slopes = findingsOf(p, host::FindingKind::RampSlope);
+    size_t truthRamps = 0, foundRamps = 0, rampsTrue = 0;
+    Errors slopeErr;
+    for (const auto& s : t.surfaces) {
+        if (s.kind != "ramp") continue;
+        ++truthRamps;
+        const scenes::Patch& patch = s.patches.front();
+        const double run = (patch.dir == scenes::Dir::PosX || patch.dir == scenes::Dir::NegX)
+                               ? patch.rect.x1 - patch.rect.x0
+                               : patch.rect.y1 - patch.rect.y0;
+        const double truthSlope = (patch.zHigh - patch.zLow) / run;
+        const host::Finding* found = nullptr;
+        for (const auto* f : slopes)
+            if (patch.rect.contains(glm::dvec2(f->location))) found = f;
+        if (!found) continue;
+        ++foundRamps;
+        // In degrees; the slope's uncertainty (rise/run) taken to degrees at the measured slope.
+        const double m = found->measured;
+        slopeErr.add((std::atan(m) - std::atan(truthSlope)) / DEG, found->uncertainty / (1 + m * m) / DEG);
+    }
+    for (const auto* f : slopes)
+        for (const auto& s : t.surfaces)
+            if (s.kind == "ramp" && s.patches.front().rect.contains(glm::dvec2(f->location))) {
+                ++rampsTrue;
+                break;
+            }
+    if (truthRamps) {
+        count("ramps found (recall 1.0)", foundRamps, truthRamps, foundRamps == truthRamps);
+        within("ramp slopes within 0.3 deg", slopeErr, 0.3, 1, "deg");
+    }
+
+    // Precision among the findings of those kinds (doors, thresholds and raised strips, risers and treads, ramps).
+    const size_t all = doors.size() + heights + risers.size() + treads.size() + slopes.size();
+    const size_t correct = doorsTrue + heightsTrue + stepsTrue + rampsTrue;
+    std::snprintf(buf, sizeof buf,
+                  "%zu of %zu true (doors %zu/%zu, levels %zu/%zu, stair steps %zu/%zu, ramps %zu/%zu)", correct, all,
+                  doorsTrue, doors.size(), heightsTrue, heights, stepsTrue, risers.size() + treads.size(), rampsTrue,
+                  slopes.size());
+    rows.push_back({"precision >= 0.95 among those kinds", buf, double(correct) >= 0.95 * double(all), false});
+
+    size_t pairs = 0;
+    const auto mismatches = wheelchairMismatches(p, preset, &pairs);
+    std::string why;
+    for (const auto& m : mismatches) why += "; " + m;
+    std::snprintf(buf, sizeof buf, "%zu of %zu pairs agree", pairs - mismatches.size(), pairs);
+    rows.push_back({"wheelchair reachability = scenes::reachableFor", buf + why, mismatches.empty(), false});
+    return rows;
+}
+
+/// Prints the lines as a table (scene, voxel, each line with its measure and verdict) and returns how many fail.
+inline size_t printAcceptance(const Pipeline& p, const std::string& preset, const std::vector<AcceptanceLine>& rows) {
+    size_t failing = 0;
+    std::cout << "acceptance of #19 on " << preset << " (voxel " << p.model.voxelSize << " m):\n";
+    for (const auto& r : rows) {
+        failing += r.pass ? 0 : 1;
+        std::cout << "  | " << r.line << " | " << r.measured << " | "
+                  << (r.pass     ? "pass"
+                      : r.saysSo ? "FAIL (the uncertainty says so)"
+                                 : "FAIL")
+                  << " |\n";
+    }
+    return failing;
 }
 
 } // namespace auditscenes

@@ -30,4 +30,14 @@ TEST(AuditOffice, WheelchairReachabilityMatchesTheTruth) {
     checkWheelchairReachability(pipeline("office", 0, 0, MODEL.string()), "office");
 }
 
+/// #19's acceptance line by line on the office at its default density (AcceptanceLineByLineAtTheDefaultDensities in
+/// test_audit_scenes for the other scenes).
+TEST(AuditOffice, AcceptanceLineByLine) {
+    ASSERT_TRUE(std::filesystem::exists(MODEL / "model.json")) << MODEL << ": run cli.demo first";
+    const auto& p = pipeline("office", 0, 0, MODEL.string());
+    const auto rows = acceptanceLines(p, "office");
+    printAcceptance(p, "office", rows);
+    for (const auto& r : rows) EXPECT_TRUE(r.pass) << r.line << ": " << r.measured;
+}
+
 } // namespace

@@ -209,4 +209,37 @@ TEST(AuditScenes, WheelchairReachabilityMatchesTheTruth) {
     for (const char* preset : {"narrow", "ramps"}) checkWheelchairReachability(pipeline(preset), preset);
 }
 
+/// #19's acceptance line by line on the scenes at their default densities (the preset's own angular steps, the
+/// default model on the CPU): every truth door, threshold, cable, stair and ramp found, their measures within the
+/// tolerances, precision 0.95 among those kinds and the wheelchair reachability of every truth pair as the truth's.
+/// The office (7 million points) is checked on the demo's model in test_audit_office. narrow and ramps meet every
+/// line. office-small (141,750 points, 14.3 cm voxels) does not: its door widths and the narrow passage are off by more
+/// than the tolerance and their findings' uncertainty (5.8 cm) says so; the lines below it misses outright
+/// (docs/design/audit.md, "office-small at its default density"). Any other line failing there fails the test.
+TEST(AuditScenes, AcceptanceLineByLineAtTheDefaultDensities) {
+    const std::vector<std::string> officeSmallMisses = {
+        "doors found",             // the mezzanine opening: no point of its jambs' faces
+        "thresholds found",        // doors A, B and D: a 10-20 mm strip about as deep as one voxel
+        "cables found",            // the cable protector, likewise
+        "stair risers found",      // two pairs of the upper flight's risers read as one 0.32 m riser
+        "risers within 1 cm",      // those two (+16 cm, beyond two sigmas of a riser's uncertainty)
+        "treads found",            // and the treads between them
+        "treads within 2 cm",      // the tread across a merged riser
+        "wheelchair reachability", // room A to room B: the corridor's edges refused as 0.43-0.58 m passages
+    };
+    for (const char* preset : {"narrow", "ramps", "office-small"}) {
+        SCOPED_TRACE(preset);
+        const auto& p = pipeline(preset);
+        const auto rows = acceptanceLines(p, preset);
+        printAcceptance(p, preset, rows);
+        for (const auto& r : rows) {
+            if (r.pass) continue;
+            const bool coarse = std::string(preset) == "office-small";
+            bool known = false;
+            for (const auto& m : officeSmallMisses) known = known || r.line.rfind(m, 0) == 0;
+            EXPECT_TRUE(coarse && (r.saysSo || known)) << preset << ": " << r.line << ": " << r.measured;
+        }
+    }
+}
+
 } // namespace
