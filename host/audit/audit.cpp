@@ -342,7 +342,8 @@ void auditStairs(const EnvironmentModel& model, const std::vector<Stair>& stairs
 /// graph refuses is judged against the audit's own measure of the threshold or cable there, and a width the graph
 /// refuses is judged again on the audit's clearance maps (measured from the obstacle points, as the corridors are):
 /// the edge is wide enough when a disc of the profile's passage width fits, and moves, from beside one end to beside
-/// the other (the free cells at least half that width from anything blocked, connected). The graph reads clearance
+/// the other (the free cells at least half that width from anything blocked, connected; floor between a station's
+/// rings, unseen in a sparse scan, counted as floor: ClearanceMap::passDist). The graph reads clearance
 /// on its coarser height field, and at the presets' default densities finds 0.45-0.64 m "passages" in a 1.0 m door
 /// and on a 1.2 m ramp.
 struct EdgeRule {
@@ -373,7 +374,7 @@ struct EdgeRule {
             const float half = float(0.5 * profile.minPassageWidth);
             int32_t next = 0;
             for (size_t seed = 0; seed < n; ++seed) {
-                if (lab[seed] >= 0 || m.blocked[seed] || m.dist[seed] < half) continue;
+                if (lab[seed] >= 0 || m.passDist[seed] < half) continue;
                 std::vector<size_t> stack{seed};
                 lab[seed] = next;
                 while (!stack.empty()) {
@@ -385,7 +386,7 @@ struct EdgeRule {
                         const int x = ix + d[0], y = iy + d[1];
                         if (x < 0 || y < 0 || x >= m.nx || y >= m.ny) continue;
                         const size_t q = size_t(y) * size_t(m.nx) + size_t(x);
-                        if (lab[q] >= 0 || m.blocked[q] || m.dist[q] < half) continue;
+                        if (lab[q] >= 0 || m.passDist[q] < half) continue;
                         lab[q] = next;
                         stack.push_back(q);
                     }

@@ -168,7 +168,11 @@ struct ClearanceMap {
     std::vector<glm::vec2> obstaclePoints;
     std::vector<float> dist;     ///< m
     std::vector<float> faceDist; ///< m, to the nearest obstacle cell alone (ignoring cells not known to be floor)
-    std::vector<int32_t> site;   ///< the nearest blocked cell, or -1
+    /// Unseen cells between one station's rings on the floor (seen floor on both sides along the ray from the
+    /// station, nothing standing between), and the clearance with them counted as floor (m): for passing through.
+    std::vector<uint8_t> ringFloor;
+    std::vector<float> passDist;
+    std::vector<int32_t> site; ///< the nearest blocked cell, or -1
 
     ClearanceMap(const EnvironmentModel& model, const PlanGrid& grid, const ClearanceLevel& level);
     glm::ivec2 cellOf(glm::dvec2 p) const {

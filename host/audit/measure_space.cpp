@@ -14,6 +14,10 @@ namespace {
 
 constexpr double STEP_HEIGHT = 0.2; // an obstacle rises more than a step above the floor ...
 constexpr double BODY_HEIGHT = 1.8; // ... and lies below the head (the graph's and the truth's band)
+// The widest gap between a station's rings on the floor that is taken for floor (m): twice office-small's, 0.4-0.6 m
+// at 4 m from its stations; beyond a few metres the rings of a sparse scan lie further apart than any floor a
+// shadow-free ray should be trusted to bridge.
+constexpr double RING_GAP_MAX = 1.0;
 
 /// Exact Euclidean distance transform with the nearest site (Felzenszwalb & Huttenlocher's lower envelope of
 /// parabolas, one pass per axis). `site[c]` is the index of the nearest cell with `isSite`, or -1 when none.
@@ -175,6 +179,75 @@ ClearanceMap::ClearanceMap(const EnvironmentModel& model, const PlanGrid& grid, 
             }
         }
     }
+    // 2b. The gaps between one station's rings grow with the range (the rings lie a step's angle apart as seen from
+    //     the scanner's height: at office-small's 2.4° step 0.4-0.6 m apart 4 m from a station 1.5 m up), wider than
+    //     the closing above bridges, and a corridor between two stations is then cut across by unseen floor. An
+    //     unseen cell lies between rings where, along the plan ray from a station of this level through it, seen
+    //     floor lies on both sides within RING_GAP_MAX together, its heights within 0.1 m of each other (the
+    //     level's steps, 6. below), and nothing stands between them: a shadow has its occluder (a point in the body's
+    //     band, or below a step) between it and the station, a gap between rings has floor on both sides. Such cells
+    //     count as floor for passing through (`passDist`), not for the widths and circles: a face no station saw (a
+    //     column's face turned away from every station) would bound them unseen.
+    {
+        std::vector<uint8_t> stop(n, 0);
+        for (size_t c = 0; c < n; ++c)
+            for (uint32_t i = grid.start[c]; i < grid.start[c + 1] && !stop[c]; ++i) {
+                const double h = double(model.points[grid.items[i]].z) - level.z;
+                stop[c] = h < -STEP_HEIGHT || (h > STEP_HEIGHT && h < BODY_HEIGHT);
+            }
+        // Widened by the closing's radius, as the obstacles are below: a sparse scan samples a table's top in rows,
+        // and the floor under it, seen between them at a low angle, is not a gap between rings.
+        {
+            const float r = float(std::max(2.0, std::ceil(0.1 / cell)));
+            std::vector<float> d2;
+            std::vector<int32_t> near;
+            distanceTransform(nx, ny, stop, d2, near);
+            for (size_t c = 0; c < n; ++c) stop[c] = near[c] >= 0 && d2[c] <= r * r;
+        }
+        std::vector<glm::dvec2> stations;
+        for (const glm::dvec3& w : model.scannerOrigins) {
+            const glm::dvec3 st = w - model.origin;
+            if (st.z >= level.z + 0.3 && st.z <= level.z + 2.5) stations.emplace_back(st);
+        }
+        // The first cell along the ray from p in direction u (beyond p's own cell) that is seen floor (its distance
+        // and height), or nothing where an obstacle, the grid's edge, the station or `maxRun` comes first.
+        auto firstFloor = [&](glm::dvec2 p, glm::dvec2 u, double maxRun, double stationAt,
+                              double& run) -> std::optional<float> {
+            const glm::ivec2 own = cellOf(p);
+            for (double t = 0.5 * cell; t <= std::min(maxRun, stationAt); t += 0.5 * cell) {
+                const glm::ivec2 k = cellOf(p + t * u);
+                if (k == own) continue;
+                if (k.x < 0 || k.y < 0 || k.x >= nx || k.y >= ny) return std::nullopt;
+                const size_t q = size_t(k.y) * size_t(nx) + size_t(k.x);
+                if (seen[q]) {
+                    run = t;
+                    return floorZ[q];
+                }
+                if (stop[q]) return std::nullopt;
+            }
+            return std::nullopt;
+        };
+        ringFloor.assign(n, 0);
+        for (int iy = 0; iy < ny; ++iy)
+            for (int ix = 0; ix < nx; ++ix) {
+                const size_t c = size_t(iy) * size_t(nx) + size_t(ix);
+                if (floor[c] || stop[c]) continue;
+                const glm::dvec2 p = centre(ix, iy);
+                for (const glm::dvec2& st : stations) {
+                    const double d = glm::length(st - p);
+                    if (d < cell) continue;
+                    const glm::dvec2 u = (st - p) / d;
+                    double before = 0, after = 0;
+                    const auto zb = firstFloor(p, u, RING_GAP_MAX, d, before);
+                    if (!zb) continue;
+                    const auto za = firstFloor(p, -u, RING_GAP_MAX - before, 1e9, after);
+                    if (za && std::abs(double(*za) - double(*zb)) <= 0.1) {
+                        ringFloor[c] = 1;
+                        break;
+                    }
+                }
+            }
+    }
     // 3. A floor height for every cell: that of the nearest seen floor cell (breadth first), else the level's.
     std::deque<size_t> q;
     for (size_t c = 0; c < n; ++c)
@@ -249,6 +322,16 @@ ClearanceMap::ClearanceMap(const EnvironmentModel& model, const PlanGrid& grid, 
     distanceTransform(nx, ny, blocked, d2, site);
     dist.resize(n);
     for (size_t c = 0; c < n; ++c) dist[c] = site[c] < 0 ? 1e9f : std::sqrt(d2[c]) * float(cell);
+    // The clearance for passing through: the cells between a station's rings (2b) free unless something else blocks
+    // them (they lie beyond the obstacles' closing radius from any point in the body's band).
+    {
+        std::vector<uint8_t> pass(n, 0);
+        for (size_t c = 0; c < n; ++c) pass[c] = blocked[c] && !(ringFloor[c] && !floor[c]);
+        std::vector<int32_t> near;
+        distanceTransform(nx, ny, pass, d2, near);
+        passDist.resize(n);
+        for (size_t c = 0; c < n; ++c) passDist[c] = near[c] < 0 ? 1e9f : std::sqrt(d2[c]) * float(cell);
+    }
     // The distance to the obstacles alone (what unseen floor may hide).
     std::vector<uint8_t> obst(n, 0);
     for (size_t c = 0; c < n; ++c) obst[c] = obstacleStart[c + 1] > obstacleStart[c];

@@ -218,14 +218,13 @@ TEST(AuditScenes, WheelchairReachabilityMatchesTheTruth) {
 /// (docs/design/audit.md, "office-small at its default density"). Any other line failing there fails the test.
 TEST(AuditScenes, AcceptanceLineByLineAtTheDefaultDensities) {
     const std::vector<std::string> officeSmallMisses = {
-        "doors found",             // the mezzanine opening: no point of its jambs' faces
-        "thresholds found",        // doors A, B and D: a 10-20 mm strip about as deep as one voxel
-        "cables found",            // the cable protector, likewise
-        "stair risers found",      // two pairs of the upper flight's risers read as one 0.32 m riser
-        "risers within 1 cm",      // those two (+16 cm, beyond two sigmas of a riser's uncertainty)
-        "treads found",            // and the treads between them
-        "treads within 2 cm",      // the tread across a merged riser
-        "wheelchair reachability", // room A to room B: the corridor's edges refused as 0.43-0.58 m passages
+        "doors found",        // the mezzanine opening: no point of its jambs' faces
+        "thresholds found",   // doors A, B and D: a 10-20 mm strip about as deep as one voxel
+        "cables found",       // the cable protector, likewise
+        "stair risers found", // two pairs of the upper flight's risers read as one 0.32 m riser
+        "risers within 1 cm", // those two (+16 cm, beyond two sigmas of a riser's uncertainty)
+        "treads found",       // and the treads between them
+        "treads within 2 cm", // the tread across a merged riser
     };
     for (const char* preset : {"narrow", "ramps", "office-small"}) {
         SCOPED_TRACE(preset);
