@@ -273,6 +273,13 @@ add_test(NAME tools.validate_matrix_normal COMMAND validate_matrix ${WALKSCAN_DA
 set_tests_properties(tools.validate_matrix_normal PROPERTIES LABELS data
     PASS_REGULAR_EXPRESSION "reference = target: [0-9]+ of 4 clips.*cross-trial: [0-9]+ of 12 pairs"
     SKIP_REGULAR_EXPRESSION "no \\.bvh or \\.c3d clips")
+# Its options come from one table: --help lists each with its argument; an unknown one exits 2 with the usage.
+add_test(NAME tools.validate_matrix_help COMMAND ${CMAKE_COMMAND} -DEXPECT_RC=0
+    "-DEXPECT_REGEX=usage: validate_matrix.*--pairs-only.*--only TEXT.*--speed-model"
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/tools/expect_run.cmake -- $<TARGET_FILE:validate_matrix> --help)
+add_test(NAME tools.validate_matrix_unknown_option COMMAND ${CMAKE_COMMAND} -DEXPECT_RC=2
+    "-DEXPECT_REGEX=unknown option --no-such-option.*usage: validate_matrix"
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/tools/expect_run.cmake -- $<TARGET_FILE:validate_matrix> --no-such-option)
 walkscan_add_test(test_model_scenes SOURCES host/model/test_model_scenes.cpp LIBS walkscan::host walkscan::scenes)
 # Out of core: the model streamed and built tile by tile is the in-memory one (voxels, normals, labels, surfaces).
 walkscan_add_test(test_out_of_core SOURCES host/model/test_out_of_core.cpp LIBS walkscan::host walkscan::scenes)

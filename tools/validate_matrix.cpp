@@ -4,24 +4,9 @@
 // each walk's own detected events, the event timing offsets, the realised stride, and for the pairs the replay
 // baseline (A's own curves against B) and the difference, and A's curves changed for B's speed against B (adRep).
 //
-//   validate_matrix [DATA_DIR] [--same-only | --pairs-only] [--twist | --no-twist] [--exact-stride]
-//                   [--no-speed-adaptation] [--stride-heading | --no-stride-heading] [--only TEXT]
-//                   [--contact-span] [--no-refine-events] [--key-frame-seams] [--key-frame-lead PHI] [--detail]
-//                   [--no-swing-knee-gains] [--speed-model]
-// --only keeps the clips whose path holds TEXT; --detail prints each clip's DOF, events and the target's stance-foot
-// travel. --contact-span sets ValidateConfig::contactSpan (the clips' curves over their first to last contact, the
-// span the DHM's walk covers); --no-refine-events GaitConfig::refineEvents off (Zeni's events alone) for the clips'
-// and the DHM's analyses alike.
-// --twist / --no-twist set WalkConfig::stanceFootTwist (the flat stance foot twisting about its contact point),
-// --exact-stride WalkConfig::exactStride, --no-speed-adaptation WalkConfig::speedAdaptation off (the swing knee gains
-// instead of the Schwartz 2008 knee slope), --stride-heading / --no-stride-heading GaitConfig::strideHeading on / off
-// for the clips' and the DHM's gait analyses alike (each step's heading over its stride, or the pelvis's direction at
-// mid-step; default: GaitConfig's). --key-frame-seams sets WalkConfig::keyFrameSeams (the two leads' curves joined at
-// each contact), --key-frame-lead PHI WalkConfig::keyFrameLead (the leg angles PHI of a step ahead of the contacts).
-// --no-swing-knee-gains sets WalkConfig::swingKneeGain and swingKneeGainShorter to 0 (with --no-speed-adaptation
-// the walk keeps the clip's key-frame angles at any speed). --speed-model prints the norms' and the DHM's change of
-// angle with speed against the trial pairs' own (printSpeedModel) and runs nothing else.
-// DATA_DIR defaults to $WALKSCAN_DATA, else ../shared/data beside the source tree. Exit 2 when it holds no clips.
+//   validate_matrix [DATA_DIR] [OPTION...]    (--help lists the options: the table OPTIONS below)
+// DATA_DIR defaults to $WALKSCAN_DATA, else ../shared/data beside the source tree. Exit 2 when it holds no clips or an
+// option is not valid, 1 when a clip or pair fails the acceptance.
 #include "walk/validate.h"
 
 #include "gait/speed_norms.h"
@@ -229,165 +214,221 @@ void printSpeedModel(const std::map<std::string, std::vector<fs::path>>& styles,
     std::printf("\n");
 }
 
+// What the command line asks for.
+struct MatrixOptions {
+    fs::path data;
+    bool same = true, pairs = true, detail = false, speedModel = false;
+    std::string only; // the clips whose path holds it
+    ValidateConfig cfg;
+};
+
+// One command-line option: its name, the argument it takes (nullptr: none), what it does, and how it sets the
+// options; apply returns false where the argument is not valid.
+struct Option {
+    const char* name;
+    const char* arg;
+    const char* help;
+    bool (*apply)(MatrixOptions& o, const char* arg);
+};
+
+const Option OPTIONS[] = {
+    {"--same-only", nullptr, "reference = target only",
+     [](MatrixOptions& o, const char*) { return o.pairs = false, true; }},
+    {"--pairs-only", nullptr, "the cross-trial pairs only",
+     [](MatrixOptions& o, const char*) { return o.same = false, true; }},
+    {"--twist", nullptr, "WalkConfig::stanceFootTwist on (the flat stance foot twisting about its contact point)",
+     [](MatrixOptions& o, const char*) { return o.cfg.walk.stanceFootTwist = true, true; }},
+    {"--no-twist", nullptr, "WalkConfig::stanceFootTwist off",
+     [](MatrixOptions& o, const char*) { return o.cfg.walk.stanceFootTwist = false, true; }},
+    {"--exact-stride", nullptr, "WalkConfig::exactStride on",
+     [](MatrixOptions& o, const char*) { return o.cfg.walk.exactStride = true, true; }},
+    {"--no-speed-adaptation", nullptr,
+     "WalkConfig::speedAdaptation off (the swing knee gains instead of the Schwartz 2008 knee slope)",
+     [](MatrixOptions& o, const char*) { return o.cfg.walk.speedAdaptation = false, true; }},
+    {"--no-swing-knee-gains", nullptr,
+     "WalkConfig::swingKneeGain and swingKneeGainShorter 0 (with --no-speed-adaptation the walk keeps the clip's "
+     "key-frame angles at any speed)",
+     [](MatrixOptions& o, const char*) {
+         return o.cfg.walk.swingKneeGain = o.cfg.walk.swingKneeGainShorter = 0, true;
+     }},
+    {"--stride-heading", nullptr,
+     "GaitConfig::strideHeading on for the clips' and the DHM's analyses alike (each step's heading over its stride)",
+     [](MatrixOptions& o, const char*) { return o.cfg.gait.strideHeading = true, true; }},
+    {"--no-stride-heading", nullptr, "GaitConfig::strideHeading off (the pelvis's direction at mid-step)",
+     [](MatrixOptions& o, const char*) { return o.cfg.gait.strideHeading = false, true; }},
+    {"--contact-span", nullptr,
+     "ValidateConfig::contactSpan (the clips' curves over their first to last contact, the span the DHM's walk covers)",
+     [](MatrixOptions& o, const char*) { return o.cfg.contactSpan = true, true; }},
+    {"--no-refine-events", nullptr,
+     "GaitConfig::refineEvents off (Zeni's events alone) for the clips' and the DHM's analyses alike",
+     [](MatrixOptions& o, const char*) { return o.cfg.gait.refineEvents = false, true; }},
+    {"--only", "TEXT", "keep the clips whose path holds TEXT",
+     [](MatrixOptions& o, const char* arg) { return o.only = arg, true; }},
+    {"--detail", nullptr, "print each clip's DOF, events and the target's stance-foot travel",
+     [](MatrixOptions& o, const char*) { return o.detail = true, true; }},
+    {"--speed-model", nullptr,
+     "print the norms' and the DHM's change of angle with speed against the trial pairs' own, and run nothing else",
+     [](MatrixOptions& o, const char*) { return o.speedModel = true, true; }},
+};
+
+void printUsage(std::FILE* to) {
+    std::fprintf(to, "usage: validate_matrix [DATA_DIR] [OPTION...]\n"
+                     "DATA_DIR defaults to $WALKSCAN_DATA, else ../shared/data beside the source tree.\n");
+    for (const Option& op : OPTIONS) {
+        const std::string name = std::string(op.name) + (op.arg ? std::string(" ") + op.arg : std::string());
+        std::fprintf(to, "  %-24s %s\n", name.c_str(), op.help);
+    }
+}
+
+// The options into o; 0 to go on, else the exit status (2: a bad option, after the usage; -1: --help shown).
+int parseOptions(int argc, char** argv, MatrixOptions& o) {
+    for (int i = 1; i < argc; ++i) {
+        if (!std::strcmp(argv[i], "--help") || !std::strcmp(argv[i], "-h")) {
+            printUsage(stdout);
+            return -1;
+        }
+        if (argv[i][0] != '-') {
+            o.data = argv[i];
+            continue;
+        }
+        const Option* op = std::find_if(std::begin(OPTIONS), std::end(OPTIONS),
+                                        [&](const Option& x) { return !std::strcmp(x.name, argv[i]); });
+        if (op == std::end(OPTIONS)) {
+            std::fprintf(stderr, "validate_matrix: unknown option %s\n", argv[i]);
+            printUsage(stderr);
+            return 2;
+        }
+        if (op->arg && i + 1 >= argc) {
+            std::fprintf(stderr, "validate_matrix: %s needs %s\n", op->name, op->arg);
+            return 2;
+        }
+        const char* arg = op->arg ? argv[++i] : nullptr;
+        if (!op->apply(o, arg)) {
+            std::fprintf(stderr, "validate_matrix: %s %s: not valid (%s)\n", op->name, arg ? arg : "", op->help);
+            return 2;
+        }
+    }
+    return 0;
+}
+
+// Reference = target on every clip; the number of clips that fail the acceptance or do not walk.
+int runSame(const MatrixOptions& o, const std::vector<fs::path>& clips,
+            std::map<std::string, std::unique_ptr<GaitReference>>& cache) {
+    int failures = 0;
+    std::printf("reference = target, normalised by each walk's detected events (deg; events ms; stride %%)\n");
+    std::printf("%-40s %6s %6s %6s %6s %6s %7s %7s %7s %6s %6s %6s\n", "clip", "hipMax", "hipRms", "hipRot", "knMax",
+                "ankMax", "evMax", "frame", "stride", "slip", "soleSl", "legRms");
+    int rows = 0, pass = 0;
+    for (const auto& p : clips) {
+        const GaitReference* g = gaitOf(p, o.cfg.gait, cache);
+        if (!g) continue;
+        Context ctx;
+        auto r = validateWalk(ctx, o.cfg, *g, *g);
+        const std::string name = fs::relative(p, o.data).string();
+        if (!r) {
+            std::printf("%-40s error: %s\n", name.c_str(), r.error().message.c_str());
+            ++failures;
+            continue;
+        }
+        const EventValidation& ev = r->byEvents;
+        const double stridePct = 100 * (ev.dhmStride / ev.targetStride - 1);
+        const bool ok = hipWorst(ev.errors, false) <= HIP_MAX && hipWorst(ev.errors, true) <= HIP_RMS &&
+                        ev.summary.kneeMaxDeg <= KNEE_MAX && std::abs(stridePct) <= STRIDE_PCT &&
+                        ev.maxAbsOffsetMs <= ev.targetFrameMs && r->walk.metrics.footSlipMm <= 1.0;
+        ++rows, pass += ok;
+        std::printf("%-40s %6.2f %6.2f %6.2f %6.2f %6.2f %7.1f %7.1f %+7.2f %6.2f %6.3f %6.2f %s\n", name.c_str(),
+                    hipWorst(ev.errors, false), hipWorst(ev.errors, true), hipRotationMax(ev.errors),
+                    ev.summary.kneeMaxDeg, ev.summary.ankleMaxDeg, ev.maxAbsOffsetMs, ev.targetFrameMs, stridePct,
+                    r->walk.metrics.footSlipMm, r->walk.metrics.solePointSlipMm, ev.summary.meanLegRmsDeg,
+                    ok ? "pass" : "FAIL");
+        if (o.detail) printDetail(*r);
+    }
+    std::printf("reference = target: %d of %d clips meet hip max %.0f/rms %.1f, knee max %.0f, stride %.0f %%, "
+                "events 1 frame, contact slip 1 mm\n\n",
+                pass, rows, HIP_MAX, HIP_RMS, KNEE_MAX, STRIDE_PCT);
+    return rows - pass + failures;
+}
+
+// Every ordered pair of different trials of one Bandai style; the number of pairs that fail or do not walk.
+int runPairs(const MatrixOptions& o, const std::vector<fs::path>& clips,
+             std::map<std::string, std::unique_ptr<GaitReference>>& cache) {
+    int failures = 0;
+    std::map<std::string, std::vector<fs::path>> styles;
+    for (const auto& p : clips)
+        if (const std::string s = bandaiStyle(p); !s.empty()) styles[s].push_back(p);
+    std::printf("cross-trial Bandai dataset-2 pairs (reference -> target), mean leg RMS after event "
+                "normalisation (deg)\n");
+    std::printf("%-24s %-24s %7s %7s %7s %7s %7s %7s\n", "reference", "target", "dSpeed%", "DHM", "replay", "DHM-rep",
+                "knDHM", "adRep");
+    int rows = 0, pass = 0;
+    for (const auto& [style, list] : styles) {
+        if (list.size() < 2) continue;
+        for (const auto& a : list)
+            for (const auto& b : list) {
+                if (a == b) continue;
+                const GaitReference *ga = gaitOf(a, o.cfg.gait, cache), *gb = gaitOf(b, o.cfg.gait, cache);
+                if (!ga || !gb) continue;
+                Context ctx;
+                auto r = validateWalk(ctx, o.cfg, *ga, *gb);
+                if (!r) {
+                    std::printf("%-24s %-24s error: %s\n", a.stem().string().c_str(), b.stem().string().c_str(),
+                                r.error().message.c_str());
+                    ++failures;
+                    continue;
+                }
+                const EventValidation& ev = r->byEvents;
+                const double dSpeed = 100 * (gb->speed / ga->speed - 1);
+                const double diff = ev.summary.meanLegRmsDeg - ev.replaySummary.meanLegRmsDeg;
+                // The acceptance: no worse than replay, and 1° better where the speeds differ by 10 % or more.
+                const bool ok = std::abs(dSpeed) >= 10 ? diff <= -1.0 : diff <= 0.0;
+                ++rows, pass += ok;
+                std::printf("%-24s %-24s %+7.1f %7.2f %7.2f %+7.2f %7.2f %7.2f %s\n",
+                            a.stem().string().substr(15).c_str(), b.stem().string().substr(15).c_str(), dSpeed,
+                            ev.summary.meanLegRmsDeg, ev.replaySummary.meanLegRmsDeg, diff, ev.summary.kneeRmsDeg,
+                            ev.adaptedReplaySummary.meanLegRmsDeg, ok ? "pass" : "FAIL");
+                if (o.detail)
+                    for (size_t i = 0; i < ev.errors.size(); ++i)
+                        if (ev.errors[i].dof.find("hip_") == 0 || ev.errors[i].dof.find("knee_") == 0 ||
+                            ev.errors[i].dof.find("ankle_") == 0)
+                            std::printf("    %-28s rms DHM %5.2f replay %5.2f adapted replay %5.2f\n",
+                                        ev.errors[i].dof.c_str(), ev.errors[i].rmsDeg, ev.replayErrors[i].rmsDeg,
+                                        ev.adaptedReplayErrors[i].rmsDeg);
+            }
+    }
+    std::printf("cross-trial: %d of %d pairs meet DHM <= replay (1 deg better where speeds differ >= 10 %%)\n", pass,
+                rows);
+    return rows - pass + failures;
+}
+
 } // namespace
 
 int main(int argc, char** argv) {
-    fs::path data;
-    bool same = true, pairs = true, detail = false, speedModel = false;
-    std::string only; // --only SUBSTRING: the clips whose path holds it
-    ValidateConfig cfg;
-    for (int i = 1; i < argc; ++i) {
-        if (!std::strcmp(argv[i], "--same-only"))
-            pairs = false;
-        else if (!std::strcmp(argv[i], "--pairs-only"))
-            same = false;
-        else if (!std::strcmp(argv[i], "--exact-stride"))
-            cfg.walk.exactStride = true;
-        else if (!std::strcmp(argv[i], "--no-speed-adaptation"))
-            cfg.walk.speedAdaptation = false;
-        else if (!std::strcmp(argv[i], "--no-swing-knee-gains"))
-            cfg.walk.swingKneeGain = cfg.walk.swingKneeGainShorter = 0;
-        else if (!std::strcmp(argv[i], "--stride-heading"))
-            cfg.gait.strideHeading = true;
-        else if (!std::strcmp(argv[i], "--no-stride-heading"))
-            cfg.gait.strideHeading = false;
-        else if (!std::strcmp(argv[i], "--contact-span"))
-            cfg.contactSpan = true;
-        else if (!std::strcmp(argv[i], "--no-refine-events"))
-            cfg.gait.refineEvents = false;
-        else if (!std::strcmp(argv[i], "--key-frame-seams"))
-            cfg.walk.keyFrameSeams = true;
-        else if (!std::strcmp(argv[i], "--key-frame-lead") && i + 1 < argc) {
-            char* end = nullptr;
-            cfg.walk.keyFrameLead = std::strtod(argv[++i], &end);
-            if (end == argv[i] || *end != '\0' || !(std::abs(cfg.walk.keyFrameLead) <= 0.05)) {
-                std::fprintf(stderr,
-                             "validate_matrix: --key-frame-lead %s: not a fraction of a step in [-0.05, 0.05]\n",
-                             argv[i]);
-                return 2;
-            }
-        } else if (!std::strcmp(argv[i], "--speed-model"))
-            speedModel = true;
-        else if (!std::strcmp(argv[i], "--detail"))
-            detail = true;
-        else if (!std::strcmp(argv[i], "--only") && i + 1 < argc)
-            only = argv[++i];
-        else if (!std::strcmp(argv[i], "--twist") || !std::strcmp(argv[i], "--no-twist"))
-            cfg.walk.stanceFootTwist = argv[i][2] == 't';
-        else if (argv[i][0] == '-') {
-            std::fprintf(
-                stderr,
-                "validate_matrix: unknown option %s\nusage: validate_matrix [DATA_DIR] "
-                "[--same-only | --pairs-only] [--twist | --no-twist] [--exact-stride] [--no-speed-adaptation] "
-                "[--stride-heading | --no-stride-heading] [--only TEXT] [--contact-span] [--no-refine-events] "
-                "[--key-frame-seams] [--key-frame-lead PHI] [--detail] [--no-swing-knee-gains] [--speed-model]\n",
-                argv[i]);
-            return 2;
-        } else
-            data = argv[i];
-    }
-    if (data.empty()) {
+    MatrixOptions opt;
+    if (const int rc = parseOptions(argc, argv, opt)) return rc < 0 ? 0 : rc;
+    if (opt.data.empty()) {
         const char* env = std::getenv("WALKSCAN_DATA");
-        data = env && *env ? fs::path(env) : fs::path(WALKSCAN_DATA_DIR_DEFAULT);
+        opt.data = env && *env ? fs::path(env) : fs::path(WALKSCAN_DATA_DIR_DEFAULT);
     }
-    std::vector<fs::path> clips = clipsUnder(data / "mocap");
-    for (const auto& p : clipsUnder(data / "gaitlab")) clips.push_back(p);
-    if (!only.empty())
-        std::erase_if(clips, [&](const fs::path& p) { return p.string().find(only) == std::string::npos; });
+    std::vector<fs::path> clips = clipsUnder(opt.data / "mocap");
+    for (const auto& p : clipsUnder(opt.data / "gaitlab")) clips.push_back(p);
+    if (!opt.only.empty())
+        std::erase_if(clips, [&](const fs::path& p) { return p.string().find(opt.only) == std::string::npos; });
     if (clips.empty()) {
         std::fprintf(stderr, "validate_matrix: %s: no .bvh or .c3d clips under mocap/ or gaitlab/%s\n",
-                     data.string().c_str(), only.empty() ? "" : (" whose path holds '" + only + "'").c_str());
+                     opt.data.string().c_str(),
+                     opt.only.empty() ? "" : (" whose path holds '" + opt.only + "'").c_str());
         return 2;
     }
     std::map<std::string, std::unique_ptr<GaitReference>> cache;
-    int failures = 0;
-    if (speedModel) { // the clips' analyses alone, no walks
+    if (opt.speedModel) { // the clips' analyses alone, no walks
         std::map<std::string, std::vector<fs::path>> styles;
         for (const auto& p : clips)
             if (const std::string s = bandaiStyle(p); !s.empty()) styles[s].push_back(p);
-        printSpeedModel(styles, cfg, cache);
+        printSpeedModel(styles, opt.cfg, cache);
         return 0;
     }
-    if (same) {
-        std::printf("reference = target, normalised by each walk's detected events (deg; events ms; stride %%)\n");
-        std::printf("%-40s %6s %6s %6s %6s %6s %7s %7s %7s %6s %6s %6s\n", "clip", "hipMax", "hipRms", "hipRot",
-                    "knMax", "ankMax", "evMax", "frame", "stride", "slip", "soleSl", "legRms");
-        int rows = 0, pass = 0;
-        for (const auto& p : clips) {
-            const GaitReference* g = gaitOf(p, cfg.gait, cache);
-            if (!g) continue;
-            Context ctx;
-            auto r = validateWalk(ctx, cfg, *g, *g);
-            const std::string name = fs::relative(p, data).string();
-            if (!r) {
-                std::printf("%-40s error: %s\n", name.c_str(), r.error().message.c_str());
-                ++failures;
-                continue;
-            }
-            const EventValidation& ev = r->byEvents;
-            const double stridePct = 100 * (ev.dhmStride / ev.targetStride - 1);
-            const bool ok = hipWorst(ev.errors, false) <= HIP_MAX && hipWorst(ev.errors, true) <= HIP_RMS &&
-                            ev.summary.kneeMaxDeg <= KNEE_MAX && std::abs(stridePct) <= STRIDE_PCT &&
-                            ev.maxAbsOffsetMs <= ev.targetFrameMs && r->walk.metrics.footSlipMm <= 1.0;
-            ++rows, pass += ok;
-            std::printf("%-40s %6.2f %6.2f %6.2f %6.2f %6.2f %7.1f %7.1f %+7.2f %6.2f %6.3f %6.2f %s\n", name.c_str(),
-                        hipWorst(ev.errors, false), hipWorst(ev.errors, true), hipRotationMax(ev.errors),
-                        ev.summary.kneeMaxDeg, ev.summary.ankleMaxDeg, ev.maxAbsOffsetMs, ev.targetFrameMs, stridePct,
-                        r->walk.metrics.footSlipMm, r->walk.metrics.solePointSlipMm, ev.summary.meanLegRmsDeg,
-                        ok ? "pass" : "FAIL");
-            if (detail) printDetail(*r);
-        }
-        std::printf("reference = target: %d of %d clips meet hip max %.0f/rms %.1f, knee max %.0f, stride %.0f %%, "
-                    "events 1 frame, contact slip 1 mm\n\n",
-                    pass, rows, HIP_MAX, HIP_RMS, KNEE_MAX, STRIDE_PCT);
-        failures += rows - pass;
-    }
-    if (pairs) {
-        std::map<std::string, std::vector<fs::path>> styles;
-        for (const auto& p : clips)
-            if (const std::string s = bandaiStyle(p); !s.empty()) styles[s].push_back(p);
-        std::printf("cross-trial Bandai dataset-2 pairs (reference -> target), mean leg RMS after event "
-                    "normalisation (deg)\n");
-        std::printf("%-24s %-24s %7s %7s %7s %7s %7s %7s\n", "reference", "target", "dSpeed%", "DHM", "replay",
-                    "DHM-rep", "knDHM", "adRep");
-        int rows = 0, pass = 0;
-        for (const auto& [style, list] : styles) {
-            if (list.size() < 2) continue;
-            for (const auto& a : list)
-                for (const auto& b : list) {
-                    if (a == b) continue;
-                    const GaitReference *ga = gaitOf(a, cfg.gait, cache), *gb = gaitOf(b, cfg.gait, cache);
-                    if (!ga || !gb) continue;
-                    Context ctx;
-                    auto r = validateWalk(ctx, cfg, *ga, *gb);
-                    if (!r) {
-                        std::printf("%-24s %-24s error: %s\n", a.stem().string().c_str(), b.stem().string().c_str(),
-                                    r.error().message.c_str());
-                        ++failures;
-                        continue;
-                    }
-                    const EventValidation& ev = r->byEvents;
-                    const double dSpeed = 100 * (gb->speed / ga->speed - 1);
-                    const double diff = ev.summary.meanLegRmsDeg - ev.replaySummary.meanLegRmsDeg;
-                    // The acceptance: no worse than replay, and 1° better where the speeds differ by 10 % or more.
-                    const bool ok = std::abs(dSpeed) >= 10 ? diff <= -1.0 : diff <= 0.0;
-                    ++rows, pass += ok;
-                    std::printf("%-24s %-24s %+7.1f %7.2f %7.2f %+7.2f %7.2f %7.2f %s\n",
-                                a.stem().string().substr(15).c_str(), b.stem().string().substr(15).c_str(), dSpeed,
-                                ev.summary.meanLegRmsDeg, ev.replaySummary.meanLegRmsDeg, diff, ev.summary.kneeRmsDeg,
-                                ev.adaptedReplaySummary.meanLegRmsDeg, ok ? "pass" : "FAIL");
-                    if (detail)
-                        for (size_t i = 0; i < ev.errors.size(); ++i)
-                            if (ev.errors[i].dof.find("hip_") == 0 || ev.errors[i].dof.find("knee_") == 0 ||
-                                ev.errors[i].dof.find("ankle_") == 0)
-                                std::printf("    %-28s rms DHM %5.2f replay %5.2f adapted replay %5.2f\n",
-                                            ev.errors[i].dof.c_str(), ev.errors[i].rmsDeg, ev.replayErrors[i].rmsDeg,
-                                            ev.adaptedReplayErrors[i].rmsDeg);
-                }
-        }
-        std::printf("cross-trial: %d of %d pairs meet DHM <= replay (1 deg better where speeds differ >= 10 %%)\n",
-                    pass, rows);
-        failures += rows - pass;
-    }
+    int failures = 0;
+    if (opt.same) failures += runSame(opt, clips, cache);
+    if (opt.pairs) failures += runPairs(opt, clips, cache);
     return failures == 0 ? 0 : 1;
 }
