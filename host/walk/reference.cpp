@@ -66,45 +66,6 @@ void adaptToSpeed(WalkReference& ref, const DhmBody& clipBody, double dv) {
     }
 }
 
-// The step curves of one lead end where the other lead's begin (lead L's end is the right foot's contact, lead R's
-// start; lead R's end is lead L's start). Each leg angle moves to the mean of the two over the `width` of the step
-// next to the contact (linear ramps), so that the two meet there (WalkConfig::keyFrameSeams).
-void joinSeams(WalkReference& ref, double width) {
-    auto& c = ref.curves;
-    for (int d = DHM_LEG_DOF_FIRST; d < DHM_DOFS; ++d) {
-        auto& l = c[0][size_t(d)].mean;
-        auto& r = c[1][size_t(d)].mean;
-        if (l.size() < 2 || r.size() < 2) continue;
-        const double atRightContact = 0.5 * (l.back() + r.front()), atLeftContact = 0.5 * (r.back() + l.front());
-        for (int lead = 0; lead < 2; ++lead) {
-            auto& m = lead == 0 ? l : r;
-            const double d0 = (lead == 0 ? atLeftContact : atRightContact) - m.front();
-            const double d1 = (lead == 0 ? atRightContact : atLeftContact) - m.back();
-            const int n = int(m.size());
-            for (int k = 0; k < n; ++k) {
-                const double phi = double(k) / double(n - 1);
-                m[size_t(k)] += d0 * std::max(0.0, 1 - phi / width) + d1 * std::max(0.0, 1 - (1 - phi) / width);
-            }
-        }
-    }
-}
-
-// The leg angles taken `lead` of a step later in the clip's walk (WalkConfig::keyFrameLead): past a step's end from
-// the next step's curves (the other lead's), before its start from the previous step's. The seams must be joined.
-void leadKeyFrames(WalkReference& ref, double lead) {
-    const auto before = ref.curves;
-    for (int l = 0; l < 2; ++l)
-        for (int d = DHM_LEG_DOF_FIRST; d < DHM_DOFS; ++d) {
-            const PhaseCurve& own = before[size_t(l)][size_t(d)];
-            const PhaseCurve& other = before[size_t(1 - l)][size_t(d)];
-            auto& m = ref.curves[size_t(l)][size_t(d)].mean;
-            const int n = int(m.size());
-            for (int k = 0; k < n; ++k) {
-                const double x = (n > 1 ? double(k) / double(n - 1) : 0.0) + lead;
-                m[size_t(k)] = x > 1 ? other.at(x - 1) : x < 0 ? other.at(x + 1) : own.at(x);
-            }
-        }
-}
 } // namespace
 
 Polyline makePolyline(const std::vector<glm::dvec3>& pts) {
@@ -163,8 +124,6 @@ WalkReference prepareReference(const WalkConfig& cfg, const GaitReference& refer
                           dimensionlessSpeed(reference.strideLength * reference.cadence / 120.0, refLeg);
         if (std::abs(ref.speedChange) > 1e-9) adaptToSpeed(ref, reference.motion.body, ref.speedChange);
     }
-    if (cfg.keyFrameSeams || cfg.keyFrameLead != 0) joinSeams(ref, 0.2);
-    if (cfg.keyFrameLead != 0) leadKeyFrames(ref, cfg.keyFrameLead);
     for (int d = 0; d < DHM_DOFS; ++d) {
         ref.rangeMin[size_t(d)] = dhmDofInfo(d).minValue, ref.rangeMax[size_t(d)] = dhmDofInfo(d).maxValue;
         if (d < DHM_LEG_DOF_FIRST) continue;

@@ -382,9 +382,6 @@ Result<WalkPace> checkWalkInputs(const WalkConfig& cfg, const Trajectory& trajec
     const double cadence = cfg.cadence > 0 ? cfg.cadence : reference.cadence;
     if (!(cadence >= 20 && cadence <= 250))
         return Error::badInput("the reference clip's cadence " + std::to_string(cadence) + " steps/min is implausible");
-    if (!(std::abs(cfg.keyFrameLead) <= 0.05))
-        return Error::badInput("key-frame lead " + std::to_string(cfg.keyFrameLead) +
-                               " of a step is outside [-0.05, 0.05]");
     if (!std::isnan(cfg.stepWidth) && !(cfg.stepWidth >= 0 && cfg.stepWidth <= 0.6))
         return Error::badInput("step width " + std::to_string(cfg.stepWidth) + " m is outside [0, 0.6] m");
     if (!(cfg.footprint.radius > 0 && cfg.footprint.radius <= 1) || !(cfg.footprint.clusterGap > 0) ||

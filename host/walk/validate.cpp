@@ -337,12 +337,9 @@ Result<ValidationResult> validateWalk(Context& ctx, const ValidateConfig& cfg, c
     r.hipMaxDeg = sum.hipMaxDeg, r.hipRmsDeg = sum.hipRmsDeg, r.kneeMaxDeg = sum.kneeMaxDeg;
     r.kneeRmsDeg = sum.kneeRmsDeg, r.ankleMaxDeg = sum.ankleMaxDeg, r.ankleRmsDeg = sum.ankleRmsDeg;
     // 5. The same after normalisation by each walk's detected events, with the replay baseline.
-    // The adapted replay is the clip's curves changed for the speed only: the key-frame seams and lead are the
-    // walk's, not the clip's.
-    WalkConfig replayCfg = wc;
-    replayCfg.keyFrameLead = 0, replayCfg.keyFrameSeams = false;
+    // The adapted replay is the clip's curves changed for the speed, as the walk takes them.
     const walkdetail::WalkReference adapted =
-        walkdetail::prepareReference(replayCfg, reference, target.motion.body, wc.stride, wc.cadence);
+        walkdetail::prepareReference(wc, reference, target.motion.body, wc.stride, wc.cadence);
     auto ev = validateByEvents(ctx, cfg.gait, r.walk, reference, target, &adapted.curves, cfg.contactSpan);
     if (!ev) return ev.error();
     r.byEvents = std::move(ev).value();

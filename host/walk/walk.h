@@ -153,18 +153,6 @@ struct WalkConfig {
     /// phase"). The hip flexion follows the stride through the footprints and the ankle path.
     /// false keeps the clip's angles and scales the swing knee by the gains.
     bool speedAdaptation = true;
-    /// The leg joint-angle key-frames run this fraction of a step ahead of the synthesised contacts (the angle at
-    /// phase φ is the clip's at φ + keyFrameLead, across the contact into the next step's curves); in [-0.05, 0.05].
-    /// Any value other than 0 also joins the two leads' curves at each contact (keyFrameSeams). The DHM's foot lands
-    /// held on its footprint where the clip's heel slides on, and the gait-lab event detector finds its contacts
-    /// later in the clip's angle curves than the clip's own; on the Bandai trials 0.005 gave the lowest event-based
-    /// errors (docs/design/measurements.md, "Key-frame seams and lead"). 0 keeps the clip's timing.
-    double keyFrameLead = 0.0;
-    /// Joins the two leads' step curves at each contact: a clip whose analysed run starts and ends with the same
-    /// foot has one step more of that lead, so the mean curves of the two leads differ where one passes into the
-    /// other (Bandai normal_001: the left knee 1.1° at the right contact). Each lead's leg angles move to the mean of
-    /// the two over the 20 % of the step next to the contact. false keeps each lead's own mean.
-    bool keyFrameSeams = false;
 };
 
 /// One footprint: where a heel touched down.
