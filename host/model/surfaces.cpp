@@ -48,8 +48,19 @@ struct UnionFind {
     }
 };
 
+// Whether a brick holds a walk voxel: most bricks (walls, ceilings, furniture) hold none, and then the brick's
+// neighbourhood (a hash lookup per brick around it) is not loaded.
+bool holdsWalk(const int32_t* own, const std::vector<uint8_t>& isWalk) {
+    for (int s = 0; s < BRICK_VOXELS; ++s)
+        if (own[s] != EMPTY_SLOT && isWalk[size_t(own[s])]) return true;
+    return false;
+}
+
 /// Joins the walk voxels on the two sides of gaps up to cfg.maxGap across (see SurfacesConfig::maxGap). Directions
 /// +x, +y, +x+y and +x−y suffice: the union is symmetric and every gap has a side that looks across it in one of them.
+/// One pass over the bricks for all four directions: whether the next column holds a walk voxel at this level (most
+/// walk voxels: no gap starts there) is read from the brick's neighbourhood, the rare search across a gap by hash
+/// lookups. The unions' order does not change the partition (UnionFind).
 void bridgeGaps(const SurfacesConfig& cfg, const SparseGrid& grid, const std::vector<glm::vec3>& points,
                 const std::vector<uint8_t>& isWalk, const std::vector<glm::vec3>& stations, float maxDz,
                 UnionFind& uf) {
@@ -57,20 +68,43 @@ void bridgeGaps(const SurfacesConfig& cfg, const SparseGrid& grid, const std::ve
     const BrickTable& bt = grid.bricks;
     const int clearUp = std::max(1, int(std::ceil(cfg.bridgeClearHeight / h)));
     static constexpr glm::ivec2 DIRS[4] = {{1, 0}, {0, 1}, {1, 1}, {1, -1}};
+    int reachOf[4], kMaxOf[4];
+    bool any = false;
     for (int d = 0; d < 4; ++d) {
-        const glm::ivec2 dir = DIRS[d];
         const double stepLength = d < 2 ? h : h * M_SQRT2;
         // A gap of k − 1 empty columns between the sides is (k − 1) steps wide.
-        const int reach = int(std::floor(cfg.maxGap / stepLength + 1e-9)) + 1;
+        reachOf[d] = int(std::floor(cfg.maxGap / stepLength + 1e-9)) + 1;
         const int blindReach = int(std::floor(2 * cfg.blindRadius / stepLength + 1e-9)) + 1;
-        if (std::max(reach, stations.empty() ? 0 : blindReach) <= cfg.reach) continue; // the adjacency joins these
-        const float blind2 = float(cfg.blindRadius * cfg.blindRadius);
-        tbb::parallel_for(
-            tbb::blocked_range<size_t>(0, grid.voxelCount(), 4096), [&](const tbb::blocked_range<size_t>& rv) {
-                for (size_t v = rv.begin(); v < rv.end(); ++v) {
-                    if (!isWalk[v]) continue;
-                    const glm::ivec3 c = grid.voxels[v];
-                    const glm::vec3& p = points[v];
+        kMaxOf[d] = std::max(reachOf[d], blindReach);
+        // The adjacency joins what this direction would.
+        if (std::max(reachOf[d], stations.empty() ? 0 : blindReach) <= cfg.reach) reachOf[d] = kMaxOf[d] = 0;
+        any = any || reachOf[d] > 0;
+    }
+    if (!any) return;
+    const float blind2 = float(cfg.blindRadius * cfg.blindRadius);
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, bt.origins.size(), 16), [&](const tbb::blocked_range<size_t>& rb) {
+        BrickNeighbours near(bt, 1);
+        for (size_t b = rb.begin(); b < rb.end(); ++b) {
+            const int32_t* own = bt.brickSlots(int32_t(b));
+            if (!holdsWalk(own, isWalk)) continue;
+            near.load(int32_t(b));
+            for (int s = 0; s < BRICK_VOXELS; ++s) {
+                const int32_t v = own[s];
+                if (v == EMPTY_SLOT || !isWalk[size_t(v)]) continue;
+                const glm::ivec3 l = BrickNeighbours::localOfSlot(s);
+                const glm::ivec3 c = grid.voxels[size_t(v)];
+                const glm::vec3& p = points[size_t(v)];
+                auto isLevelWalk = [&](int32_t u) {
+                    return u != EMPTY_SLOT && isWalk[size_t(u)] && std::abs(points[size_t(u)].z - p.z) <= maxDz;
+                };
+                int underStation = -1; // not yet known
+                for (int d = 0; d < 4; ++d) {
+                    if (reachOf[d] == 0) continue;
+                    const glm::ivec2 dir = DIRS[d];
+                    // A walk voxel in the next column at this level (±1 voxel): no gap starts here.
+                    if (isLevelWalk(near.at(l, {dir.x, dir.y, -1})) || isLevelWalk(near.at(l, {dir.x, dir.y, 0})) ||
+                        isLevelWalk(near.at(l, {dir.x, dir.y, 1})))
+                        continue;
                     auto columnHolds = [&](int k, int lo, int hi) {
                         for (int z = lo; z <= hi; ++z)
                             if (bt.voxelAt({c.x + k * dir.x, c.y + k * dir.y, c.z + z}) != EMPTY_SLOT) return true;
@@ -80,19 +114,18 @@ void bridgeGaps(const SurfacesConfig& cfg, const SparseGrid& grid, const std::ve
                     auto walkAt = [&](int k) {
                         for (int z = -1; z <= 1; ++z) {
                             const int32_t u = bt.voxelAt({c.x + k * dir.x, c.y + k * dir.y, c.z + z});
-                            if (u != EMPTY_SLOT && isWalk[size_t(u)] && std::abs(points[size_t(u)].z - p.z) <= maxDz)
-                                return u;
+                            if (isLevelWalk(u)) return u;
                         }
                         return int32_t(-1);
                     };
-                    if (walkAt(1) >= 0) continue; // no gap starts here (most walk voxels: the stations wait till here)
-                    const bool underStation = std::any_of(stations.begin(), stations.end(), [&](const glm::vec3& st) {
-                        const float dx = st.x - p.x, dy = st.y - p.y;
-                        return dx * dx + dy * dy < blind2 && st.z - p.z >= 0.3f;
-                    });
-                    const int kMax = underStation ? std::max(reach, blindReach) : reach;
-                    // Across columns that are empty at this level or hold only floor the model did not flag walkable (a
-                    // lattice's sparse cells, a blind spot's few returns); a column with anything above (a wall, a
+                    if (underStation < 0)
+                        underStation = std::any_of(stations.begin(), stations.end(), [&](const glm::vec3& st) {
+                            const float dx = st.x - p.x, dy = st.y - p.y;
+                            return dx * dx + dy * dy < blind2 && st.z - p.z >= 0.3f;
+                        });
+                    const int kMax = underStation ? kMaxOf[d] : reachOf[d];
+                    // Across columns that are empty at this level or hold only floor the model did not flag walkable
+                    // (a lattice's sparse cells, a blind spot's few returns); a column with anything above (a wall, a
                     // riser, furniture) ends the search.
                     for (int k = 1; k <= kMax; ++k) {
                         if (columnHolds(k, 2, clearUp)) break;
@@ -103,8 +136,9 @@ void bridgeGaps(const SurfacesConfig& cfg, const SparseGrid& grid, const std::ve
                         }
                     }
                 }
-            });
-    }
+            }
+        }
+    });
 }
 
 } // namespace
@@ -139,8 +173,9 @@ Result<SurfaceResult> growWalkSurfaces(Context& ctx, const SurfacesConfig& cfg, 
         if (ctx.isCancelled()) return;
         BrickNeighbours near(bt, cfg.reach);
         for (size_t b = rb.begin(); b < rb.end(); ++b) {
-            near.load(int32_t(b));
             const int32_t* own = bt.brickSlots(int32_t(b));
+            if (!holdsWalk(own, isWalk)) continue;
+            near.load(int32_t(b));
             for (int s = 0; s < BRICK_VOXELS; ++s) {
                 const int32_t v = own[s];
                 if (v == EMPTY_SLOT || !isWalk[size_t(v)]) continue;
@@ -168,32 +203,47 @@ Result<SurfaceResult> growWalkSurfaces(Context& ctx, const SurfacesConfig& cfg, 
         glm::dvec3 sum{0.0};
         uint32_t count = 0;
     };
+    // The roots first, in parallel: no union runs any more, so find only shortens paths. A root is its component's
+    // smallest index, so the serial pass meets it before the component's other voxels and numbers the components in
+    // the order of their first voxels, as a serial find in that pass did.
+    std::vector<uint32_t> rootOf(nv);
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, nv, 1 << 14), [&](const tbb::blocked_range<size_t>& r) {
+        for (size_t v = r.begin(); v < r.end(); ++v) rootOf[v] = isWalk[v] ? uf.find(uint32_t(v)) : UINT32_MAX;
+    });
     std::vector<int32_t> compOf(nv, -1);
     std::vector<Acc> comps;
-    std::vector<uint32_t> rootComp(nv, UINT32_MAX);
     for (size_t v = 0; v < nv; ++v) {
-        if (!isWalk[v]) continue;
-        const uint32_t root = uf.find(uint32_t(v));
-        if (rootComp[root] == UINT32_MAX) {
-            rootComp[root] = uint32_t(comps.size());
+        const uint32_t root = rootOf[v];
+        if (root == UINT32_MAX) continue;
+        if (root == v) {
+            compOf[v] = int32_t(comps.size());
             comps.emplace_back();
+        } else {
+            compOf[v] = compOf[root];
         }
-        Acc& a = comps[rootComp[root]];
-        compOf[v] = int32_t(rootComp[root]);
+        Acc& a = comps[size_t(compOf[v])];
         const glm::ivec3 c = grid.voxels[v];
-        a.columns.push_back(uint64_t(uint32_t(c.x)) << 32 | uint32_t(c.y));
+        // A column's voxels of one brick come one after another (slot order: z fastest); its repeats count once.
+        const uint64_t column = uint64_t(uint32_t(c.x)) << 32 | uint32_t(c.y);
+        if (a.columns.empty() || a.columns.back() != column) a.columns.push_back(column);
         a.zMin = std::min(a.zMin, points[v].z);
         a.zMax = std::max(a.zMax, points[v].z);
         a.sum += glm::dvec3(points[v]);
         ++a.count;
     }
+    // The footprints' distinct columns, the components sorted in parallel.
+    std::vector<size_t> uniqueColumns(comps.size());
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, comps.size(), 1), [&](const tbb::blocked_range<size_t>& r) {
+        for (size_t k = r.begin(); k < r.end(); ++k) {
+            auto& cols = comps[k].columns;
+            std::sort(cols.begin(), cols.end());
+            uniqueColumns[k] = size_t(std::unique(cols.begin(), cols.end()) - cols.begin());
+        }
+    });
     SurfaceResult out;
     std::vector<std::pair<double, uint32_t>> kept; // (area, component)
     for (uint32_t k = 0; k < comps.size(); ++k) {
-        auto& cols = comps[k].columns;
-        std::sort(cols.begin(), cols.end());
-        const size_t unique = size_t(std::unique(cols.begin(), cols.end()) - cols.begin());
-        const double area = double(unique) * h * h;
+        const double area = double(uniqueColumns[k]) * h * h;
         if (area < cfg.minArea) {
             ++out.droppedFragments;
             out.droppedPoints += comps[k].count;
@@ -216,9 +266,11 @@ Result<SurfaceResult> growWalkSurfaces(Context& ctx, const SurfacesConfig& cfg, 
         out.surfaces.push_back(s);
         idOfComp[kept[i].second] = int32_t(i);
     }
-    out.surfaceId.assign(nv, -1);
-    for (size_t v = 0; v < nv; ++v)
-        if (compOf[v] >= 0) out.surfaceId[v] = idOfComp[size_t(compOf[v])];
+    out.surfaceId.resize(nv);
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, nv, 1 << 14), [&](const tbb::blocked_range<size_t>& r) {
+        for (size_t v = r.begin(); v < r.end(); ++v)
+            out.surfaceId[v] = compOf[v] >= 0 ? idOfComp[size_t(compOf[v])] : -1;
+    });
     ctx.progress("surfaces", 1.0);
     return out;
 }
