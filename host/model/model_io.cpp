@@ -105,24 +105,15 @@ std::filesystem::path folderPath(const std::filesystem::path& dir) {
     return p;
 }
 
-/// Every file of the model into `folder` (the temporary folder); errors name `shown`, the folder being saved.
-Status writeModelFiles(const EnvironmentModel& m, const std::filesystem::path& folder, const nlohmann::json& extra,
-                       const ModelFolderFiles& more, const std::filesystem::path& shown) {
+/// points.ply in one pass: its records and the bounds filled in parallel into one buffer (left uninitialised before:
+/// every byte is written), hashed and written in one piece. Gives the content id and the bounds for model.json.
+struct PlyWritten {
+    std::string contentId;
+    glm::vec3 lo{0.f}, hi{0.f};
+};
+Result<PlyWritten> writePointsPly(const EnvironmentModel& m, const std::filesystem::path& path,
+                                  const std::filesystem::path& shown) {
     const size_t n = m.points.size();
-    // 0. grid.vdb in the background: the voxels of the points, value = point index. It needs nothing the other files
-    //    do, so OpenVDB's tree building and compression overlap the PLY, its content id and the graph's files. The
-    //    future is joined before this function returns, on every path (std::async's future waits in its destructor),
-    //    and the folder is renamed into place only after that, so the folder still appears whole or not at all.
-    auto vdb = std::async(std::launch::async, [&]() -> Status {
-        std::vector<uint32_t> order;
-        auto grid = gridFromVoxels(m.voxelSize, m.gridOrigin, m.origin, m.voxels, &order);
-        if (!grid) return grid.error().withContext(shown.string() + ": grid");
-        std::vector<int32_t> pointOfVoxel(order.begin(), order.end());
-        return writeGridVdb(*grid, pointOfVoxel, folder / "grid.vdb");
-    });
-
-    // 1. points.ply in one pass: its records and the bounds filled in parallel into one buffer (left uninitialised
-    //    before: every byte is written), hashed and written in one piece.
     const std::string header = plyHeader(n);
     const size_t plySize = header.size() + n * RECORD;
     std::unique_ptr<uint8_t[]> ply(new uint8_t[plySize]); // default-initialised: every byte is written below
@@ -149,16 +140,25 @@ Status writeModelFiles(const EnvironmentModel& m, const std::filesystem::path& f
             a.hi = glm::max(a.hi, b.hi);
             return a;
         });
-    const glm::vec3 lo = n ? bounds.lo : glm::vec3(0.f), hi = n ? bounds.hi : glm::vec3(0.f);
-    const std::string contentId = contentIdOf(ply.get(), plySize);
-    WS_TRY(writeWhole(folder / "points.ply", ply.get(), plySize, shown / "points.ply"));
-    ply.reset();
+    PlyWritten out;
+    if (n) {
+        out.lo = bounds.lo;
+        out.hi = bounds.hi;
+    }
+    out.contentId = contentIdOf(ply.get(), plySize);
+    WS_TRY(writeWhole(path, ply.get(), plySize, shown));
+    return out;
+}
 
-    // 3. model.json
+/// model.json into `folder`: the model's record, `extra` merged in.
+Status writeModelJson(const EnvironmentModel& m, const PlyWritten& ply, const std::filesystem::path& folder,
+                      const nlohmann::json& extra, const std::filesystem::path& shown) {
+    const size_t n = m.points.size();
+    const glm::vec3 lo = ply.lo, hi = ply.hi;
     nlohmann::json j;
     j["format"] = FORMAT_NAME;
     j["format_version"] = FORMAT_VERSION;
-    j["content_id"] = contentId;
+    j["content_id"] = ply.contentId;
     j["files"] = {{"points", "points.ply"}, {"grid", "grid.vdb"}};
     j["origin"] = vec3Json(m.origin);
     j["bounds_m"] = {{"min", {lo.x, lo.y, lo.z}}, {"max", {hi.x, hi.y, hi.z}}};
@@ -198,11 +198,7 @@ Status writeModelFiles(const EnvironmentModel& m, const std::filesystem::path& f
     if (!extra.is_null()) j.merge_patch(extra);
     const std::string text = j.dump(2) + "\n";
     WS_TRY(writeWhole(folder / "model.json", text.data(), text.size(), shown / "model.json"));
-
-    // 4. What the caller adds (the navigation graph), stamped with the content id.
-    if (more) WS_TRY(more(folder, contentId));
-    // 5. The grid written in the background.
-    return vdb.get();
+    return Ok{};
 }
 
 } // namespace
@@ -238,47 +234,110 @@ Status checkModelFolder(const std::filesystem::path& given) {
     return Ok{};
 }
 
-Status saveModel(const EnvironmentModel& m, const std::filesystem::path& dir, const nlohmann::json& extra,
-                 const ModelFolderFiles& more) {
+struct ModelFolderWrite::Impl {
+    std::shared_ptr<const EnvironmentModel> model;
+    std::filesystem::path shown, target, tmp, old; ///< as given; the folder; its temporary and replaced siblings
+    std::future<Result<PlyWritten>> ply;
+    std::future<Status> vdb;
+    bool finished = false;
+
+    /// Joins the background writes (on every path: they write into `tmp`) and removes the temporary folder.
+    void abandon() {
+        if (ply.valid()) ply.wait();
+        if (vdb.valid()) vdb.wait();
+        std::error_code ec;
+        std::filesystem::remove_all(tmp, ec);
+    }
+};
+
+Result<std::unique_ptr<ModelFolderWrite>> ModelFolderWrite::begin(std::shared_ptr<const EnvironmentModel> model,
+                                                                  const std::filesystem::path& dir) {
     namespace fs = std::filesystem;
+    if (!model) return Error::runtime("saveModel: no model");
+    const EnvironmentModel& m = *model;
     const size_t n = m.points.size();
     if (m.normals.size() != n || m.isWalk.size() != n || m.surfaceId.size() != n || m.voxels.size() != n)
         return Error::runtime("saveModel: the model's per-point arrays differ in length");
     WS_TRY(checkModelFolder(dir));
-    const fs::path target = folderPath(dir);
+    auto impl = std::make_unique<Impl>();
+    impl->model = std::move(model);
+    impl->shown = dir;
+    impl->target = folderPath(dir);
     const std::string pid = std::to_string(::getpid());
-    const fs::path tmp = target.parent_path() / ("." + target.filename().string() + ".writing-" + pid);
-    const fs::path old = target.parent_path() / ("." + target.filename().string() + ".old-" + pid);
+    impl->tmp = impl->target.parent_path() / ("." + impl->target.filename().string() + ".writing-" + pid);
+    impl->old = impl->target.parent_path() / ("." + impl->target.filename().string() + ".old-" + pid);
     std::error_code ec;
-    fs::create_directories(target.parent_path(), ec);
-    fs::remove_all(tmp, ec);
-    if (!fs::create_directory(tmp, ec) || ec)
+    fs::create_directories(impl->target.parent_path(), ec);
+    fs::remove_all(impl->tmp, ec);
+    if (!fs::create_directory(impl->tmp, ec) || ec)
         return Error::runtime(dir.string() + ": cannot create the model folder: " + ec.message());
-    // 1. Every file into the temporary folder; on failure it goes, and the old folder stays as it was.
-    if (auto w = writeModelFiles(m, tmp, extra, more, dir); !w) {
-        fs::remove_all(tmp, ec);
-        return w.error();
-    }
+    // points.ply and grid.vdb in the background, each on its own thread (their parallel loops share the TBB
+    // workers): neither needs anything the other files do, nor the graph the caller may build meanwhile. The grid
+    // is the voxels of the points, value = point index; OpenVDB's tree building and compression are mostly serial,
+    // so they overlap the PLY, its content id and the caller's work.
+    const Impl& st = *impl;
+    impl->ply = std::async(std::launch::async,
+                           [&st] { return writePointsPly(*st.model, st.tmp / "points.ply", st.shown / "points.ply"); });
+    impl->vdb = std::async(std::launch::async, [&st]() -> Status {
+        const EnvironmentModel& mm = *st.model;
+        std::vector<uint32_t> order;
+        auto grid = gridFromVoxels(mm.voxelSize, mm.gridOrigin, mm.origin, mm.voxels, &order);
+        if (!grid) return grid.error().withContext(st.shown.string() + ": grid");
+        std::vector<int32_t> pointOfVoxel(order.begin(), order.end());
+        return writeGridVdb(*grid, pointOfVoxel, st.tmp / "grid.vdb");
+    });
+    return std::unique_ptr<ModelFolderWrite>(new ModelFolderWrite(std::move(impl)));
+}
+
+ModelFolderWrite::ModelFolderWrite(std::unique_ptr<Impl> impl) : m_impl(std::move(impl)) {}
+
+ModelFolderWrite::~ModelFolderWrite() {
+    if (m_impl && !m_impl->finished) m_impl->abandon();
+}
+
+Status ModelFolderWrite::finish(const nlohmann::json& extra, const ModelFolderFiles& more) {
+    namespace fs = std::filesystem;
+    Impl& st = *m_impl;
+    if (st.finished) return Error::runtime("ModelFolderWrite::finish: called twice");
+    st.finished = true;
+    auto fail = [&st](const Error& e) -> Status {
+        st.abandon();
+        return e;
+    };
+    // 1. Every file into the temporary folder: points.ply (its content id and bounds go into model.json),
+    //    model.json, what the caller adds (the navigation graph, stamped with the content id), and the grid. On
+    //    failure the folder goes, and the old folder stays as it was.
+    auto ply = st.ply.get();
+    if (!ply) return fail(ply.error());
+    if (auto j = writeModelJson(*st.model, *ply, st.tmp, extra, st.shown); !j) return fail(j.error());
+    if (more)
+        if (auto w = more(st.tmp, ply->contentId); !w) return fail(w.error());
+    if (auto v = st.vdb.get(); !v) return fail(v.error());
     // 2. The temporary folder replaces the old one (a rename cannot replace a folder that holds files).
-    const bool replacing = fs::exists(target, ec);
+    std::error_code ec;
+    const bool replacing = fs::exists(st.target, ec);
     if (replacing) {
-        fs::remove_all(old, ec);
-        fs::rename(target, old, ec);
-        if (ec) {
-            const std::string why = ec.message();
-            fs::remove_all(tmp, ec);
-            return Error::runtime(dir.string() + ": cannot replace the old model folder: " + why);
-        }
+        fs::remove_all(st.old, ec);
+        fs::rename(st.target, st.old, ec);
+        if (ec)
+            return fail(Error::runtime(st.shown.string() + ": cannot replace the old model folder: " + ec.message()));
     }
-    fs::rename(tmp, target, ec);
+    fs::rename(st.tmp, st.target, ec);
     if (ec) {
         const std::string why = ec.message();
-        if (replacing) fs::rename(old, target, ec);
-        fs::remove_all(tmp, ec);
-        return Error::runtime(dir.string() + ": cannot rename the new model into place: " + why);
+        if (replacing) fs::rename(st.old, st.target, ec);
+        return fail(Error::runtime(st.shown.string() + ": cannot rename the new model into place: " + why));
     }
-    if (replacing) fs::remove_all(old, ec);
+    if (replacing) fs::remove_all(st.old, ec);
     return Ok{};
+}
+
+Status saveModel(const EnvironmentModel& m, const std::filesystem::path& dir, const nlohmann::json& extra,
+                 const ModelFolderFiles& more) {
+    // The caller's model, not owned (the aliasing constructor): it outlives this call, which finishes the write.
+    auto w = ModelFolderWrite::begin(std::shared_ptr<const EnvironmentModel>(std::shared_ptr<void>(), &m), dir);
+    if (!w) return w.error();
+    return (*w)->finish(extra, more);
 }
 
 Result<nlohmann::json> loadModelJson(const std::filesystem::path& dir) {

@@ -10,6 +10,7 @@
 
 #include <filesystem>
 #include <functional>
+#include <memory>
 #include <string>
 
 namespace host {
@@ -24,6 +25,31 @@ using ModelFolderFiles = std::function<Status(const std::filesystem::path& folde
 /// BadInput: `dir` cannot be a model folder (see checkModelFolder). Runtime: a write failed (disk full).
 Status saveModel(const EnvironmentModel& model, const std::filesystem::path& dir, const nlohmann::json& extra = {},
                  const ModelFolderFiles& more = {});
+
+/// saveModel in two steps, so that the largest files are written while the caller goes on working (the navigation
+/// graph is built): begin() checks the folder as saveModel does, creates the temporary sibling folder and starts
+/// writing points.ply and grid.vdb into it in the background; finish() waits for them, adds model.json and `more`
+/// and renames the folder into place. The folder still appears whole or not at all: a failed finish, or a write
+/// abandoned without one (the destructor: an error or a cancellation in the caller's work), waits for the background
+/// writes and removes the temporary folder, leaving the old folder as it was.
+class ModelFolderWrite {
+  public:
+    /// `model` is read by the background writes: it must not change until finish() returns or the destructor runs.
+    /// Errors as saveModel's before anything is written (the folder, the model's per-point arrays).
+    static Result<std::unique_ptr<ModelFolderWrite>> begin(std::shared_ptr<const EnvironmentModel> model,
+                                                           const std::filesystem::path& dir);
+    /// Waits for points.ply and grid.vdb, writes model.json (`extra` merged into it) and `more`, then renames the
+    /// folder into place. Errors as saveModel's; called once.
+    Status finish(const nlohmann::json& extra = {}, const ModelFolderFiles& more = {});
+    ~ModelFolderWrite();
+    ModelFolderWrite(const ModelFolderWrite&) = delete;
+    ModelFolderWrite& operator=(const ModelFolderWrite&) = delete;
+
+  private:
+    struct Impl;
+    explicit ModelFolderWrite(std::unique_ptr<Impl> impl);
+    std::unique_ptr<Impl> m_impl;
+};
 
 /// Whether `dir` can be written as a model folder, checked without writing anything (run it before long work):
 /// the first existing folder on its path must be writable, and an existing `dir` must be empty or hold only model

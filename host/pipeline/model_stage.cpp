@@ -58,12 +58,14 @@ Result<PointCloud> readScanStage(Context& ctx, const std::vector<ScanInput>& sca
 namespace {
 
 /// The model's navigation graph; a failed one keeps the model (the user can look at it and try other settings).
-Result<BuiltModel> withGraph(Context& ctx, const PipelineConfig& cfg, ModelBuild&& built) {
+/// `onModel` (when given) sees the model before the graph is built on it.
+Result<BuiltModel> withGraph(Context& ctx, const PipelineConfig& cfg, ModelBuild&& built, const ModelReadyFn& onModel) {
     if (ctx.isCancelled()) return Error::cancelled();
     BuiltModel out;
     out.droppedFragments = built.droppedFragments;
     auto model = std::make_shared<EnvironmentModel>(std::move(built.model));
     out.model = model;
+    if (onModel) onModel(out.model);
     auto graph = runGraphStage(ctx, cfg.graph, *model);
     if (graph) {
         out.graph = std::move(*graph);
@@ -79,22 +81,22 @@ Result<BuiltModel> withGraph(Context& ctx, const PipelineConfig& cfg, ModelBuild
 } // namespace
 
 Result<BuiltModel> runModelStage(Context& ctx, const PipelineConfig& cfg, const PointCloud& cloud,
-                                 ModelAccelerator* accelerator) {
+                                 ModelAccelerator* accelerator, const ModelReadyFn& onModel) {
     // 1. The graph's thresholds first: a bad step height should not cost a model build.
     WS_TRY(checkGraphConfig(cfg.graph));
     // 2. The environment model, 3. its navigation graph.
     auto built = buildEnvironmentModel(ctx, cfg.model, cloud, accelerator);
     if (!built) return built.error();
-    return withGraph(ctx, cfg, std::move(*built));
+    return withGraph(ctx, cfg, std::move(*built), onModel);
 }
 
 Result<BuiltModel> runModelStageOutOfCore(Context& ctx, const PipelineConfig& cfg, const std::vector<ScanInput>& scans,
                                           const OutOfCoreConfig& ooc, ReadReport* report, OutOfCoreStats* stats,
-                                          ModelAccelerator* accelerator) {
+                                          ModelAccelerator* accelerator, const ModelReadyFn& onModel) {
     WS_TRY(checkGraphConfig(cfg.graph));
     auto built = buildEnvironmentModelOutOfCore(ctx, cfg.model, ooc, scans, report, stats, accelerator);
     if (!built) return built.error();
-    return withGraph(ctx, cfg, std::move(*built));
+    return withGraph(ctx, cfg, std::move(*built), onModel);
 }
 
 nlohmann::json outOfCoreJson(const OutOfCoreConfig& ooc, const OutOfCoreStats& stats) {
@@ -109,6 +111,21 @@ Status writeModelFolder(const BuiltModel& built, const fs::path& dir, const nloh
     if (!built.model) return Error::runtime("writeModelFolder: no model");
     // One folder, written whole: a reused folder never keeps an older model's graph beside the new model.
     return saveModelWithGraph(*built.model, built.graph.get(), dir, extra);
+}
+
+Result<std::unique_ptr<ModelFolderWrite>> beginModelFolder(std::shared_ptr<const EnvironmentModel> model,
+                                                           const fs::path& dir) {
+    return ModelFolderWrite::begin(std::move(model), dir);
+}
+
+Status finishModelFolder(ModelFolderWrite& writing, const BuiltModel& built, const nlohmann::json& extra) {
+    if (!built.model) return Error::runtime("finishModelFolder: no model");
+    // The graph's files stamped with the model's content id, as saveModelWithGraph writes them.
+    const NavGraph* graph = built.graph.get();
+    return writing.finish(extra, [graph](const fs::path& folder, const std::string& id) -> Status {
+        if (!graph) return Ok{};
+        return saveNavGraph(*graph, folder, id);
+    });
 }
 
 Result<BuiltModel> loadModelFolder(const fs::path& dir, bool withGraph) {

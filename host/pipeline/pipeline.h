@@ -30,6 +30,7 @@
 #include "io/scan_reader.h"
 #include "model/environment_model.h"
 #include "model/model_build.h"
+#include "model/model_io.h"
 #include "model/out_of_core.h"
 #include "navgraph/navgraph.h"
 #include "register/register.h"
@@ -40,6 +41,7 @@
 #include <nlohmann/json.hpp>
 
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -100,12 +102,22 @@ struct BuiltModel {
 /// cfg.model.device = Gpu demands one. The graph config is checked before the model is built (checkGraphConfig), so
 /// a bad step height costs no model build. Errors: the model stage's (bad config values, named; an empty cloud),
 /// cancellation at any point. A graph build that fails otherwise keeps the model (graph null, graphError set).
+/// `onModel`, when given, is called with the model as soon as it is built, before the graph stage (to start writing
+/// its files while the graph is built: beginModelFolder); the model does not change after.
+using ModelReadyFn = std::function<void(const std::shared_ptr<const EnvironmentModel>&)>;
 Result<BuiltModel> runModelStage(Context& ctx, const PipelineConfig& cfg, const PointCloud& cloud,
-                                 ModelAccelerator* accelerator = nullptr);
+                                 ModelAccelerator* accelerator = nullptr, const ModelReadyFn& onModel = {});
 
 /// Writes the model folder: points.ply, grid.vdb, model.json (with `extra` merged into it) and, when there is a
 /// graph, graph.bin and graph.json. Runtime errors name the file that could not be written.
 Status writeModelFolder(const BuiltModel& built, const std::filesystem::path& dir, const nlohmann::json& extra = {});
+/// writeModelFolder in two steps (ModelFolderWrite, host/model/model_io.h): beginModelFolder starts writing the
+/// model's points.ply and grid.vdb in the background as soon as the model is built (runModelStage's `onModel`);
+/// finishModelFolder adds model.json and the graph's files and renames the folder into place. The same folder and
+/// errors as writeModelFolder's; an unfinished write leaves no folder behind.
+Result<std::unique_ptr<ModelFolderWrite>> beginModelFolder(std::shared_ptr<const EnvironmentModel> model,
+                                                           const std::filesystem::path& dir);
+Status finishModelFolder(ModelFolderWrite& writing, const BuiltModel& built, const nlohmann::json& extra = {});
 
 /// Reads a model folder written by writeModelFolder and, with `withGraph`, its graph when graph.bin is there (a
 /// graph.bin that does not read is then an error). BadInput: not a model folder (no model.json), or a file that does

@@ -237,14 +237,23 @@ int cmdModel(std::span<const std::string> args) {
     std::optional<host::OutOfCoreStats> oocStats;
     auto oocCfg = outOfCoreFromArgs(*parsed);
     if (!oocCfg) return usage(oocCfg.error());
+    // The model folder's points.ply and grid.vdb are written in the background from the moment the model is built,
+    // while the graph is built; model.json (with every stage's timing) and the graph's files follow ("write"). A
+    // write that cannot begin is left to writeModelFolder, which reports its error.
+    const std::filesystem::path out = *parsed->get("output");
+    std::unique_ptr<host::ModelFolderWrite> writing;
+    auto startWriting = [&](const std::shared_ptr<const host::EnvironmentModel>& model) {
+        if (auto w = host::beginModelFolder(model, out)) writing = std::move(*w);
+    };
     if (*oocCfg) {
         const host::OutOfCoreConfig& ooc = **oocCfg;
         oocStats.emplace();
-        built = host::runModelStageOutOfCore(*ctx, cfg, scans, ooc, &report, &*oocStats, modelDevice->kernels.get());
+        built = host::runModelStageOutOfCore(*ctx, cfg, scans, ooc, &report, &*oocStats, modelDevice->kernels.get(),
+                                             startWriting);
     } else {
         auto cloud = host::readScanStage(*ctx, scans, &report);
         if (!cloud) return fail("model", cloud.error());
-        built = host::runModelStage(*ctx, cfg, *cloud, modelDevice->kernels.get());
+        built = host::runModelStage(*ctx, cfg, *cloud, modelDevice->kernels.get(), startWriting);
     }
     if (!built) return fail("model", built.error());
     nlohmann::json graphJson;
@@ -270,10 +279,10 @@ int cmdModel(std::span<const std::string> args) {
     extra["inputs"] = parsed->positional;
     if (oocStats) extra["out_of_core"] = host::outOfCoreJson(**oocCfg, *oocStats);
     if (!registration.is_null()) extra["registration"] = registration;
-    const std::filesystem::path out = *parsed->get("output");
     {
         host::ScopedTimer t(*ctx, "write");
-        auto saved = host::writeModelFolder(*built, out, extra);
+        auto saved =
+            writing ? host::finishModelFolder(*writing, *built, extra) : host::writeModelFolder(*built, out, extra);
         if (!saved) return fail("model", saved.error());
     }
 

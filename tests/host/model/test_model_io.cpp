@@ -249,3 +249,44 @@ TEST(ModelIo, AFailedSaveLeavesTheOldFolderAndNoTemporaryFiles) {
     }
     EXPECT_TRUE(host::loadModel(dir / "m").ok());
 }
+
+// The folder written in two steps (points.ply and grid.vdb in the background while the caller builds the graph):
+// finished, it holds the same files as saveModel's, the caller's files included; abandoned (an error or a
+// cancellation before finish), it leaves the old folder as it was and no temporary folder.
+TEST(ModelIo, AModelFolderWrittenInTwoStepsIsWholeOrAbsent) {
+    const auto dir = testsupport::scratchDir("model-io-two-steps");
+    const auto m = std::make_shared<const host::EnvironmentModel>(smallModel());
+    auto more = [](const std::filesystem::path& folder, const std::string& id) -> host::Status {
+        std::ofstream(folder / "graph.json") << id;
+        return host::Ok{};
+    };
+    ASSERT_TRUE(host::saveModel(*m, dir / "one", {}, more).ok());
+    {
+        auto w = host::ModelFolderWrite::begin(m, dir / "two");
+        ASSERT_TRUE(w.ok()) << w.error().message;
+        auto st = (*w)->finish({}, more);
+        ASSERT_TRUE(st.ok()) << st.error().message;
+        EXPECT_FALSE((*w)->finish().ok()) << "finish runs once";
+    }
+    EXPECT_EQ(listing(dir / "two"), (std::vector<std::string>{"graph.json", "grid.vdb", "model.json", "points.ply"}));
+    for (const char* f : {"points.ply", "model.json", "graph.json"})
+        EXPECT_EQ(readBytes(dir / "two" / f), readBytes(dir / "one" / f)) << f;
+    // grid.vdb: the same bytes but for the random UUID (36 characters) OpenVDB writes into every file's header.
+    const auto vdbOne = readBytes(dir / "one" / "grid.vdb"), vdbTwo = readBytes(dir / "two" / "grid.vdb");
+    ASSERT_EQ(vdbOne.size(), vdbTwo.size());
+    size_t differ = 0;
+    for (size_t i = 0; i < vdbOne.size(); ++i) differ += vdbOne[i] != vdbTwo[i] ? 1 : 0;
+    EXPECT_LE(differ, 36u);
+    const auto before = readBytes(dir / "two" / "points.ply");
+    for (const char* target : {"two", "three"}) {
+        auto w = host::ModelFolderWrite::begin(m, dir / target);
+        ASSERT_TRUE(w.ok()) << w.error().message;
+        w->reset(); // abandoned: the background writes are joined and their folder removed
+        EXPECT_EQ(listing(dir), (std::vector<std::string>{"one", "two"})) << target << ": no temporary folder is left";
+        EXPECT_EQ(readBytes(dir / "two" / "points.ply"), before) << target << ": the old model is intact";
+    }
+    std::ofstream(dir / "two" / "notes.txt") << "mine";
+    auto refused = host::ModelFolderWrite::begin(m, dir / "two");
+    ASSERT_FALSE(refused.ok()) << "the folder is checked before anything is written";
+    EXPECT_EQ(refused.error().code, host::ErrorCode::BadInput);
+}
