@@ -28,20 +28,28 @@ Result<MainJobOutput> runMainJob(Context& ctx, const PipelineConfig& cfg, const 
     } else {
         nlohmann::json extra = job.extra;
         Result<BuiltModel> built = Error::runtime("no model");
+        out.modelDir = job.out / "model";
+        // points.ply and grid.vdb are written while the graph is built (beginModelFolder); a write that cannot
+        // begin is left to writeModelFolder, which reports its error.
+        std::unique_ptr<ModelFolderWrite> writing;
+        auto startWriting = [&](const std::shared_ptr<const EnvironmentModel>& model) {
+            if (auto w = beginModelFolder(model, out.modelDir)) writing = std::move(*w);
+        };
         if (job.outOfCore) {
             OutOfCoreStats stats;
-            built = runModelStageOutOfCore(ctx, cfg, job.scans, *job.outOfCore, nullptr, &stats, job.accelerator);
+            built = runModelStageOutOfCore(ctx, cfg, job.scans, *job.outOfCore, nullptr, &stats, job.accelerator,
+                                           startWriting);
             extra["out_of_core"] = outOfCoreJson(*job.outOfCore, stats);
         } else {
             if (!job.cloud) return Error::badInput("no scans and no model folder given");
-            built = runModelStage(ctx, cfg, *job.cloud, job.accelerator);
+            built = runModelStage(ctx, cfg, *job.cloud, job.accelerator, startWriting);
         }
         if (!built) return built.error();
         out.model = std::move(*built);
-        out.modelDir = job.out / "model";
         out.device = job.deviceName;
         ScopedTimer t(ctx, "write model");
-        WS_TRY(writeModelFolder(out.model, out.modelDir, extra));
+        WS_TRY(writing ? finishModelFolder(*writing, out.model, extra)
+                       : writeModelFolder(out.model, out.modelDir, extra));
     }
     if (auto g = out.model.requireGraph(); !g) return g.error();
 
