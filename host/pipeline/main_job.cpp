@@ -30,15 +30,15 @@ Result<MainJobOutput> runMainJob(Context& ctx, const PipelineConfig& cfg, const 
         Result<BuiltModel> built = Error::runtime("no model");
         out.modelDir = job.out / "model";
         // points.ply and grid.vdb are written while the graph is built (beginModelFolder); a write that cannot
-        // begin is left to writeModelFolder, which reports its error.
+        // begin is left to writeModelFolder, which reports its error. Out of core, the folder is written after the
+        // graph: the grid's tree and the PLY's buffer are not held beside the graph's memory.
         std::unique_ptr<ModelFolderWrite> writing;
         auto startWriting = [&](const std::shared_ptr<const EnvironmentModel>& model) {
             if (auto w = beginModelFolder(model, out.modelDir)) writing = std::move(*w);
         };
         if (job.outOfCore) {
             OutOfCoreStats stats;
-            built = runModelStageOutOfCore(ctx, cfg, job.scans, *job.outOfCore, nullptr, &stats, job.accelerator,
-                                           startWriting);
+            built = runModelStageOutOfCore(ctx, cfg, job.scans, *job.outOfCore, nullptr, &stats, job.accelerator);
             extra["out_of_core"] = outOfCoreJson(*job.outOfCore, stats);
         } else {
             if (!job.cloud) return Error::badInput("no scans and no model folder given");

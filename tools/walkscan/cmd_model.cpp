@@ -239,7 +239,8 @@ int cmdModel(std::span<const std::string> args) {
     if (!oocCfg) return usage(oocCfg.error());
     // The model folder's points.ply and grid.vdb are written in the background from the moment the model is built,
     // while the graph is built; model.json (with every stage's timing) and the graph's files follow ("write"). A
-    // write that cannot begin is left to writeModelFolder, which reports its error.
+    // write that cannot begin is left to writeModelFolder, which reports its error. Out of core, the folder is
+    // written after the graph: the grid's tree and the PLY's buffer are not held beside the graph's memory.
     const std::filesystem::path out = *parsed->get("output");
     std::unique_ptr<host::ModelFolderWrite> writing;
     auto startWriting = [&](const std::shared_ptr<const host::EnvironmentModel>& model) {
@@ -248,8 +249,7 @@ int cmdModel(std::span<const std::string> args) {
     if (*oocCfg) {
         const host::OutOfCoreConfig& ooc = **oocCfg;
         oocStats.emplace();
-        built = host::runModelStageOutOfCore(*ctx, cfg, scans, ooc, &report, &*oocStats, modelDevice->kernels.get(),
-                                             startWriting);
+        built = host::runModelStageOutOfCore(*ctx, cfg, scans, ooc, &report, &*oocStats, modelDevice->kernels.get());
     } else {
         auto cloud = host::readScanStage(*ctx, scans, &report);
         if (!cloud) return fail("model", cloud.error());
