@@ -9,6 +9,9 @@ target_sources(walkscan_host PRIVATE
     walk/level_step.cpp
     walk/terrain.cpp
     walk/stairs.cpp
+    walk/stair_stance.cpp
+    walk/stair_trailing.cpp
+    walk/stair_swing.cpp
     walk/foot_pin.cpp
     walk/stance_foot.cpp
     walk/target_posture.cpp

@@ -152,8 +152,8 @@ class Walker {
     // The frames join the walk, the swing foot becomes the stance foot; false when this was the last step.
     bool levelCommit(LevelStep& s, WalkResult& out, double t0);
     Result<bool> stairStep(const StairPlan& plan, WalkResult& out);
-    // The stair step's stages (stairs.cpp): A7 target posture, A8 stance frames with the trailing foot, A9 swing path
-    // and frames, clearance, commit.
+    // The stair step's stages (stairs.cpp; stair_trailing.cpp, stair_swing.cpp; the stance leg's solves below in
+    // stair_stance.cpp): A7 target posture, A8 stance frames with the trailing foot, A9 swing path, clearance, commit.
     void stairTarget(StairStep& s);
     void stairStanceFrames(StairStep& s);
     TrailingFoot trailingFoot(const StairStep& s) const;
