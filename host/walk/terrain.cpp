@@ -10,6 +10,9 @@ namespace host::walkdetail {
 namespace {
 
 constexpr double DEG = 3.14159265358979323846 / 180.0;
+// Metres: the shortest part a riser-free segment splits into at a change of slope (a foot's length and then some:
+// a tread is never split, and the profile's few-centimetre bumps stay inside their segment).
+constexpr double SLOPE_BREAK_MIN = 1.0;
 
 double median5(const std::vector<double>& h, size_t i) {
     std::array<double, 5> w{};
@@ -80,6 +83,23 @@ std::optional<double> surfaceInStrip(const WalkPointQuery& ground, const glm::dv
     if (lo >= 0 || hi <= 0) return std::nullopt;
     count = int(e - b);
     return double(pts[b + (e - b) / 2].first);
+}
+
+// The height of a slope under p: the local walk surface's plane (WalkPointQuery::localSurfaceHeight over a disc of
+// `SLOPE_RADIUS`) where it fits a sloped surface there, nullopt elsewhere (a level surface, an edge or a step: the
+// plane does not fit a riser and its treads). Where the path crosses a ramp's foot obliquely the widened strips reach
+// the level floor beside the ramp, whose points outnumber the ramp's and whose heights run on into the ramp's foot
+// without a gap, so their cluster's median reads the floor for the first metre of the ramp.
+std::optional<double> slopeUnder(const WalkPointQuery& ground, const glm::dvec3& p, double below, double above) {
+    // Tuned: the ramps preset's default density puts the ramp's walk points in lines 0.1-0.25 m apart; at 0.1 and
+    // 0.15 m the disc held too few of them along the 1:12 ramp's first metre, at 0.2 m it missed some going down.
+    constexpr double SLOPE_RADIUS = 0.25;
+    const auto top = ground.surfaceHeight(p, SLOPE_RADIUS, below, above);
+    if (!top) return std::nullopt;
+    const double z = ground.localSurfaceHeight(p, SLOPE_RADIUS, below, above, *top);
+    // localSurfaceHeight returns the highest point itself where no sloped plane fits.
+    if (z >= *top - 1e-4) return std::nullopt;
+    return z;
 }
 
 // The height change across the riser at sample r: lines fitted to the profile 4-12 cm before and after it (clear of
@@ -187,13 +207,16 @@ Terrain analyseTerrain(const TerrainConfig& cfg, const Polyline& floorLine, cons
         glm::dvec3 f(b.x - a.x, b.y - a.y, 0);
         const double fl = std::hypot(f.x, f.y);
         f = fl > 1e-9 ? f / fl : glm::dvec3(1, 0, 0);
-        // The strip widens (0.2 m, 0.5 m, then 1 m across) where it holds fewer than three points: a tread the scan
-        // covered sparsely, whose walk points may lie only near its ends.
+        // Where the strip holds fewer than three points, a slope's plane under p gives the height (slopeUnder); else
+        // the strip widens (0.2 m, 0.5 m, then 1 m across): a tread the scan covered sparsely, whose walk points may
+        // lie only near its ends.
         std::optional<double> g;
         for (double across : {cfg.stripAcross, 0.2, 0.5, 1.0}) {
             int count = 0;
             if (across <= cfg.stripAcross)
                 g = ground.stripHeight(p, f, cfg.stripAlong, cfg.stripAcross, 0.22, 0.22, &count);
+            else if (across == 0.2 && (g = slopeUnder(ground, p, 0.22, 0.22)))
+                break;
             else
                 g = surfaceInStrip(ground, p, f, cfg.stripAlong, across, 0.22, 0.22, 0.5 * cfg.minRiser, count);
             if (count >= 3) break;
@@ -251,10 +274,38 @@ Terrain analyseTerrain(const TerrainConfig& cfg, const Polyline& floorLine, cons
             }
         }
         if (!changed) {
-            out.segments = std::move(segs);
+            // A segment with no riser in it may still hold surfaces of different slope: a floor, the ramp from it and
+            // the platform at its head. It splits where its samples stand furthest (over half a riser) from its line,
+            // until each part is one line: with the ramp and the floors fitted as one line, the whole walk sloped
+            // and no step found level ground (Terrain::levelWithin).
+            std::vector<GroundSegment> split;
+            std::vector<bool> riserEnds; // the segment ends at a riser (not at a change of slope)
+            auto splitFit = [&](auto&& self, size_t a, size_t b) -> void {
+                const GroundSegment g = fitBetween(a, b);
+                size_t worst = a;
+                double dev = 0;
+                for (size_t i = a; i <= b; ++i)
+                    if (s[i] - s[a] >= SLOPE_BREAK_MIN && s[b] - s[i] >= SLOPE_BREAK_MIN &&
+                        std::abs(h[i] - g.zAt(s[i])) > dev)
+                        dev = std::abs(h[i] - g.zAt(s[i])), worst = i;
+                if (dev <= 0.5 * cfg.minRiser) {
+                    split.push_back(g), riserEnds.push_back(false);
+                    return;
+                }
+                self(self, a, worst);
+                self(self, worst, b);
+            };
+            size_t from = 0;
+            for (size_t i = 0; i <= risers.size(); ++i) {
+                const size_t to = i < risers.size() ? risers[i] : n - 1;
+                splitFit(splitFit, from, to);
+                riserEnds.back() = i < risers.size();
+                from = to;
+            }
+            out.segments = std::move(split);
             out.riserAfter.assign(out.segments.size(), 0.0);
             for (size_t i = 0; i + 1 < out.segments.size(); ++i)
-                out.riserAfter[i] = out.segments[i + 1].z0 - out.segments[i].zAt(out.segments[i].s1);
+                if (riserEnds[i]) out.riserAfter[i] = out.segments[i + 1].z0 - out.segments[i].zAt(out.segments[i].s1);
         }
     }
     out.profile = h;

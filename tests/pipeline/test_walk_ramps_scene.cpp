@@ -48,6 +48,12 @@ void walkEveryPairBothWays(const WalkConfig& cfg, bool overStrideToo) {
                 // The acceptance for ramps: penetration and float within 5 mm of the walk points.
                 EXPECT_LE(w->metrics.penetrationMm, 5.0) << name;
                 EXPECT_LE(w->metrics.floatMm, 5.0) << name;
+                // The scene has no stairs: a ramp is walked as a slope. Crossing the 1:12 ramp's foot obliquely, the
+                // profile read the hall floor beside the ramp for its first metre and the walker took two stair
+                // steps onto it (risers 0.13 and 0.1 m) and two off it.
+                for (const auto& st : w->steps)
+                    EXPECT_TRUE(st.mode != StepMode::StairsUp && st.mode != StepMode::StairsDown)
+                        << name << ": step " << st.index << " is a stair step (riser " << st.riser << " m)";
             }
         }
     }
