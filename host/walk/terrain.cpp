@@ -13,6 +13,7 @@ constexpr double DEG = 3.14159265358979323846 / 180.0;
 // Metres: the shortest part a riser-free segment splits into at a change of slope (a foot's length and then some:
 // a tread is never split, and the profile's few-centimetre bumps stay inside their segment).
 constexpr double SLOPE_BREAK_MIN = 1.0;
+constexpr double MAX_RAMP_SLOPE = 0.36397; // tan 20°: the walk-surface slope limit
 
 double median5(const std::vector<double>& h, size_t i) {
     std::array<double, 5> w{};
@@ -274,10 +275,12 @@ Terrain analyseTerrain(const TerrainConfig& cfg, const Polyline& floorLine, cons
             }
         }
         if (!changed) {
-            // A segment with no riser in it may still hold surfaces of different slope: a floor, the ramp from it and
-            // the platform at its head. It splits where its samples stand furthest (over half a riser) from its line,
-            // until each part is one line: with the ramp and the floors fitted as one line, the whole walk sloped
-            // and no step found level ground (Terrain::levelWithin).
+            // A sloping segment (steeper than rampSlopeDeg) with no riser in it may hold surfaces of different slope:
+            // a floor, the ramp from it and the platform at its head. It splits where its samples stand furthest
+            // (over half a riser, at least SLOPE_BREAK_MIN from its ends) from its line, until each part is one
+            // line: with the ramp and the floors fitted as one line, the whole walk sloped and no step found level
+            // ground (Terrain::levelWithin; the walk down the 1:12 ramp then sank 22 mm at the hall's cable). A level
+            // segment is not split (office-small's sparse stair walks no longer reached the mezzanine).
             std::vector<GroundSegment> split;
             std::vector<bool> riserEnds; // the segment ends at a riser (not at a change of slope)
             auto splitFit = [&](auto&& self, size_t a, size_t b) -> void {
@@ -288,7 +291,14 @@ Terrain analyseTerrain(const TerrainConfig& cfg, const Polyline& floorLine, cons
                     if (s[i] - s[a] >= SLOPE_BREAK_MIN && s[b] - s[i] >= SLOPE_BREAK_MIN &&
                         std::abs(h[i] - g.zAt(s[i])) > dev)
                         dev = std::abs(h[i] - g.zAt(s[i])), worst = i;
-                if (dev <= 0.5 * cfg.minRiser) {
+                // Only into walkable slopes (at most 20°, a ramp's limit): a flight whose risers the profile missed
+                // is no floor and ramp, and stays one segment.
+                bool walkable = dev > 0.5 * cfg.minRiser && std::abs(g.slope) > std::tan(cfg.rampSlopeDeg * DEG);
+                if (walkable) {
+                    const GroundSegment l = fitBetween(a, worst), r = fitBetween(worst, b);
+                    walkable = std::abs(l.slope) <= MAX_RAMP_SLOPE && std::abs(r.slope) <= MAX_RAMP_SLOPE;
+                }
+                if (!walkable) {
                     split.push_back(g), riserEnds.push_back(false);
                     return;
                 }

@@ -4,8 +4,9 @@
 // risers between them, and the built-in stair gait that drives the legs over risers.
 //
 // Profile: every `sampleStep` metres of horizontal arc length, the median height of the walk points in a strip across
-// the floor line at that point (±`stripAlong` along it, ±`stripAcross` across it, widened to 0.2, 0.5 and 1 m where it
-// holds fewer than three points) and within 0.22 m of its height (the floor line is the trajectory's walk-surface
+// the floor line at that point (±`stripAlong` along it, ±`stripAcross` across it; where it holds fewer than three
+// points, the sloped plane under the path where one fits there, a ramp, else the strip widened to 0.2, 0.5 and 1 m)
+// and within 0.22 m of its height (the floor line is the trajectory's walk-surface
 // point under each pelvis position, so the window picks the storey being walked, never a surface overhead). A riser
 // square to the path (a flight is walked up its axis) then lies within the strip's half-length of where the profile
 // puts it, also on a tread the scan covered sparsely. The profile is median-filtered over five samples; a gap in the
@@ -16,7 +17,8 @@
 // differs from the height 3 cm behind by at least 80 % of `minRiser` (at the largest such difference within 6 cm); the
 // segments between risers are lines fitted to their samples clear of the risers' faces, and a riser whose two sides
 // differ by less than `minRiser` is dropped (smaller steps, door thresholds and cables, stay inside a level segment
-// and are cleared by the swing foot's clearance lift).
+// and are cleared by the swing foot's clearance lift). A segment splits, with no riser between its parts, where its
+// profile leaves its line by over half a riser with at least 1 m either side (a floor, a ramp, a platform).
 
 #include "walk/reference.h"
 #include "walk/walk_points.h"
