@@ -10,8 +10,9 @@ namespace host::walkdetail {
 namespace {
 
 constexpr double DEG = 3.14159265358979323846 / 180.0;
-// Metres: the shortest part a riser-free segment splits into at a change of slope (a foot's length and then some:
-// a tread is never split, and the profile's few-centimetre bumps stay inside their segment).
+// Metres: the shortest part a riser-free segment splits into at a change of slope. Tuned: a tread is never split and
+// the profile's few-centimetre bumps stay inside their segment; at 0.3 m the sparse 1:6 ramp of the ramps preset
+// broke into short pieces whose steps read no slope (0.12 m penetration).
 constexpr double SLOPE_BREAK_MIN = 1.0;
 constexpr double MAX_RAMP_SLOPE = 0.36397; // tan 20°: the walk-surface slope limit
 
