@@ -213,6 +213,7 @@ struct LevelStep {
     // A7: the target posture, the unsolved key-frame and the stance foot as it will stand at φ = 1.
     DhmPosture target{}, keyTarget{};
     PlantedFoot footAtEnd;
+    double minHeel = -std::numeric_limits<double>::infinity(); // the lowest the target's heel may land
     // The footprint found, the swing heel's target and the target posture's reach residual.
     std::optional<FootprintCandidate> found;
     glm::dvec3 xf{0.0};
@@ -244,7 +245,7 @@ Result<bool> Walker::levelStep(const Polyline& path, const Polyline& goals, Walk
     levelTargetPosture(s, out);
     WS_TRY(levelFootprint(s, path, out));
     levelSwingPath(s, out);
-    levelStanceFrames(s);
+    levelResolveOnFrames(s, out);
     levelSwingFrames(s);
     levelClearance(s);
     return levelCommit(s, out, t0);
@@ -422,10 +423,13 @@ void Walker::levelTargetPosture(LevelStep& s, const WalkResult& out) const {
     bool flat = m_stanceFlat;
     DhmPosture q;
     // Frame by frame until the foot is flat, then on to φ = 1 in steps of 4 frames: the foot may pivot over its
-    // forefoot before the swing foot lands.
+    // forefoot before the swing foot lands. A foot that twists on the floor goes frame by frame throughout: each
+    // frame turns it about the point that carries it then, so where it ends depends on every frame's turn, and
+    // turns of 4 frames' worth about the points those frames chose put it elsewhere.
+    const bool twists = m_cfg.stanceFootTwist && std::abs(s.slope) < TWIST_MAX_SLOPE;
     for (int i = 1; i <= FRAMES_PER_STEP;) {
         levelStanceFrame(s, i, s.footAtEnd, flat, q);
-        i = !flat || i == FRAMES_PER_STEP ? i + 1 : std::min(i + 4, FRAMES_PER_STEP);
+        i = !flat || twists || i == FRAMES_PER_STEP ? i + 1 : std::min(i + 4, FRAMES_PER_STEP);
     }
 }
 
@@ -618,6 +622,7 @@ Status Walker::levelFootprint(LevelStep& s, const Polyline& path, WalkResult& ou
         st.fallback = "no footprint within reach lets the sole rest on one height; the largest subset was taken";
     if (!st.fallback.empty()) out.metrics.fallbacks++;
     levelHeelFirst(s, minHeel);
+    s.minHeel = minHeel;
     st.pointsInCylinder = s.found->pointsInCylinder, st.pointsInSubset = s.found->pointsInSubset;
     st.subsets = s.found->subsets, st.searchShift = s.found->shift, st.ikResidual = s.residual;
     s.poseT = placeOnStance(m_body, s.target, s.stance, s.footAtEnd, m_geo, true);
@@ -642,6 +647,41 @@ void Walker::levelSwingPath(LevelStep& s, const WalkResult& out) const {
                                    dof(DhmDof::KneeLFlexion, sw),  dof(DhmDof::AnkleLDorsiflexion, sw),
                                    dof(DhmDof::ToeLExtension, sw), dof(DhmDof::HipLRotation, sw)};
     std::copy(pinDofs, pinDofs + PIN_DOFS, s.pinDofs);
+}
+
+// The stance frames, and the target solved again on the stance foot as they leave it. The target posture is solved
+// on the stance foot as a first pass over the stance towards the unsolved key-frame leaves it (footAtEnd); the
+// frames run towards the solved target. A foot that twists on the floor turns in each frame about the point that
+// carries it then, so the small difference between the two passes' stance postures may hand the load over a few
+// frames earlier or later and leave the foot centimetres elsewhere at φ = 1: on office-small (2 M points, corridor to
+// mezzanine, a 34° turning step) the ball stood 3.4 cm from footAtEnd, the pelvis with it, the swing leg (its knee
+// on its spline) could not reach the ankle's path by 7.6 mm and the heel landed 6.5 mm above its footprint. Where the
+// frames' pelvis at φ = 1 differs from the target's, the target is solved again on the frames' stance foot (from the
+// solved target, onto the same footprint) and the frames are placed again, twice at most; a new target that does not
+// reach its footprint is not taken.
+void Walker::levelResolveOnFrames(LevelStep& s, const WalkResult& out) {
+    const bool twists = m_cfg.stanceFootTwist && std::abs(s.slope) < TWIST_MAX_SLOPE;
+    const std::array<PlantedFoot, 2> feet{m_feet[0], m_feet[1]};
+    const bool flat = m_stanceFlat;
+    levelStanceFrames(s);
+    constexpr double PELVIS_TOLERANCE = 1e-3; // metres; a round figure, not tuned
+    for (int pass = 0; twists && s.found && pass < 2; ++pass) {
+        const glm::dvec3 off = s.fw[FRAMES_PER_STEP - 1].pose.position[0] - s.poseT.position[0];
+        if (glm::length(off) <= PELVIS_TOLERANCE) break;
+        PlantedFoot foot = s.fw[FRAMES_PER_STEP - 1].stanceFoot;
+        DhmPosture q = s.target;
+        int sweeps = 0;
+        const double res = solveTarget(q, s.stance, foot, s.xf, sweeps, s.minHeel);
+        s.st.ccdSweeps += sweeps;
+        if (res > m_cfg.maxReachError) break;
+        s.footAtEnd = foot, s.target = q, s.residual = res;
+        s.st.ikResidual = res;
+        s.poseT = placeOnStance(m_body, s.target, s.stance, s.footAtEnd, m_geo, true);
+        levelSplines(s, s.target, out);
+        levelSwingPath(s, out);
+        m_feet[0] = feet[0], m_feet[1] = feet[1], m_stanceFlat = flat;
+        levelStanceFrames(s);
+    }
 }
 
 // Frames: the stance leg and pelvis first, then (levelSwingFrames) the swing leg on its path.

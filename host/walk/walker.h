@@ -151,6 +151,8 @@ class Walker {
     double liftFrame(LevelStep& s, int frame, const PlantedFoot& foot, size_t low, double e, double prevVault) const;
     // The frames join the walk, the swing foot becomes the stance foot; false when this was the last step.
     bool levelCommit(LevelStep& s, WalkResult& out, double t0);
+    // The stance frames; with a twisting stance foot, the target solved again on the foot as the frames leave it.
+    void levelResolveOnFrames(LevelStep& s, const WalkResult& out);
     Result<bool> stairStep(const StairPlan& plan, WalkResult& out);
     // The stair step's stages (stairs.cpp): A7 target posture, A8 stance frames with the trailing foot, A9 swing path
     // and frames, clearance, commit.
