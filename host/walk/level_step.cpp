@@ -423,13 +423,10 @@ void Walker::levelTargetPosture(LevelStep& s, const WalkResult& out) const {
     bool flat = m_stanceFlat;
     DhmPosture q;
     // Frame by frame until the foot is flat, then on to φ = 1 in steps of 4 frames: the foot may pivot over its
-    // forefoot before the swing foot lands. A foot that twists on the floor goes frame by frame throughout: each
-    // frame turns it about the point that carries it then, so where it ends depends on every frame's turn, and
-    // turns of 4 frames' worth about the points those frames chose put it elsewhere.
-    const bool twists = m_cfg.stanceFootTwist && std::abs(s.slope) < TWIST_MAX_SLOPE;
+    // forefoot before the swing foot lands.
     for (int i = 1; i <= FRAMES_PER_STEP;) {
         levelStanceFrame(s, i, s.footAtEnd, flat, q);
-        i = !flat || twists || i == FRAMES_PER_STEP ? i + 1 : std::min(i + 4, FRAMES_PER_STEP);
+        i = !flat || i == FRAMES_PER_STEP ? i + 1 : std::min(i + 4, FRAMES_PER_STEP);
     }
 }
 
@@ -650,10 +647,10 @@ void Walker::levelSwingPath(LevelStep& s, const WalkResult& out) const {
 }
 
 // The stance frames, and the target solved again on the stance foot as they leave it. The target posture is solved
-// on the stance foot as a first pass over the stance towards the unsolved key-frame leaves it (footAtEnd); the
-// frames run towards the solved target. A foot that twists on the floor turns in each frame about the point that
-// carries it then, so the small difference between the two passes' stance postures may hand the load over a few
-// frames earlier or later and leave the foot centimetres elsewhere at φ = 1: on office-small (2 M points, corridor to
+// on the stance foot as a first pass over the stance towards the unsolved key-frame leaves it (footAtEnd, every 4
+// frames once flat); the frames run towards the solved target, frame by frame. A foot that twists on the floor turns
+// in each frame about the point that carries it then, so where it ends depends on every frame's turn and on the
+// stance postures, and the two passes may leave it centimetres apart at φ = 1: on office-small (2 M points, corridor to
 // mezzanine, a 34° turning step) the ball stood 3.4 cm from footAtEnd, the pelvis with it, the swing leg (its knee
 // on its spline) could not reach the ankle's path by 7.6 mm and the heel landed 6.5 mm above its footprint. Where the
 // frames' pelvis at φ = 1 differs from the target's, the target is solved again on the frames' stance foot (from the
