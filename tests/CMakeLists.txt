@@ -250,6 +250,8 @@ walkscan_add_test(test_walk_points SOURCES host/walk/test_walk_points.cpp LIBS w
 walkscan_add_test(test_walk_synthesis SOURCES host/walk/test_walk_synthesis.cpp LIBS walkscan::host LABELS data)
 walkscan_add_test(test_walk_builtin SOURCES host/walk/test_walk_builtin.cpp LIBS walkscan::host)
 walkscan_add_test(test_walk_stairs SOURCES host/walk/test_walk_stairs.cpp LIBS walkscan::host)
+walkscan_add_test(test_walk_stair_peaks SOURCES host/walk/test_walk_stair_peaks.cpp LIBS walkscan::host)
+walkscan_add_test(test_walk_stair_turns SOURCES host/walk/test_walk_stair_turns.cpp LIBS walkscan::host)
 walkscan_add_test(test_walk_ramps SOURCES host/walk/test_walk_ramps.cpp LIBS walkscan::host)
 walkscan_add_test(test_walk_building SOURCES host/walk/test_walk_building.cpp LIBS walkscan::host LABELS data)
 target_include_directories(test_walk_building PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/host/navgraph)

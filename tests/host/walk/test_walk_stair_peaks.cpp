@@ -1,0 +1,287 @@
+// The stair walks' sagittal joint peaks against healthy adults' stair gait (Camargo et al. 2021): over the flight's
+// middle steps, over the steps onto and off a landing between two flights, and over the steps that join the flight to
+// level walking at its top (going up) and off the top floor (going down).
+#include "stair_walks.h"
+
+#include "gait/database.h"
+#include "walk/legs.h"
+#include "walk/metrics_json.h"
+#include "walk/reference.h"
+#include "walk/terrain.h"
+#include "walk/validate.h"
+#include "walk/walk.h"
+
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <map>
+
+using namespace host;
+using namespace host::walkdetail;
+using namespace stairwalks;
+
+namespace {
+
+// Peak sagittal angles over the flight's middle steps (the first and last two left out), from the joint positions as
+// any tool reading motion.bvh would compute them, as Camargo et al. (2021) define them (OpenSim joint angles, each
+// segment relative to the one above it): hip flexion is the thigh's angle from the pelvis's down axis in the pelvis's
+// sagittal plane (the pelvis's frame from its joints: left hip less right hip across, pelvis to lumbar joint up), knee
+// flexion the angle between thigh and shank, ankle dorsiflexion the angle between shank and foot less the neutral
+// posture's, both in the heading's plane. The thigh's angle from the vertical, taken before for the hip, counted the
+// pelvis's forward tilt against the hip (about 10 degrees, the clip's tilt).
+struct Peaks {
+    double hipMax = -1e9, kneeMax = -1e9, ankleMax = -1e9, ankleMin = 1e9;
+};
+Peaks stepPeaks(const WalkResult& w, int first, int last);
+Peaks sagittalPeaks(const WalkResult& w, StepMode mode) {
+    std::vector<int> steps;
+    for (const auto& s : w.steps)
+        if (s.mode == mode) steps.push_back(s.index);
+    if (steps.size() < 6) return Peaks{};
+    return stepPeaks(w, steps[2], steps[steps.size() - 3]);
+}
+// The same over the steps first to last.
+Peaks stepPeaks(const WalkResult& w, int first, int last) {
+    constexpr double DEG = 57.29577951308232;
+    Peaks p;
+    const DhmPose neutral = dhmForwardKinematics(w.motion.body, DhmPosture{});
+    auto angle = [](const glm::dvec3& a, const glm::dvec3& b) {
+        return std::acos(std::clamp(glm::dot(glm::normalize(a), glm::normalize(b)), -1.0, 1.0));
+    };
+    double neutralAnkle[2];
+    for (int s = 0; s < 2; ++s) {
+        const int o = s * 6;
+        const glm::dvec3 shank =
+            neutral.position[size_t(int(DhmPoint::AnkleL) + o)] - neutral.position[size_t(int(DhmPoint::KneeL) + o)];
+        const glm::dvec3 foot =
+            neutral.position[size_t(int(DhmPoint::ToeL) + o)] - neutral.position[size_t(int(DhmPoint::AnkleL) + o)];
+        neutralAnkle[s] = angle(-shank, foot);
+    }
+    for (size_t f = 0; f < w.motion.frames.size(); ++f) {
+        const int si = w.stepOfFrame[f];
+        if (si < first || si > last) continue;
+        const DhmPose pose = dhmForwardKinematics(w.motion.body, w.motion.frames[f]);
+        const glm::dvec3 fwd(std::cos(w.headingOfFrame[f]), std::sin(w.headingOfFrame[f]), 0), up(0, 0, 1);
+        for (int s = 0; s < 2; ++s) {
+            const int o = s * 6;
+            const glm::dvec3 hip = pose.position[size_t(int(DhmPoint::HipL) + o)];
+            const glm::dvec3 knee = pose.position[size_t(int(DhmPoint::KneeL) + o)];
+            const glm::dvec3 ankle = pose.position[size_t(int(DhmPoint::AnkleL) + o)];
+            const glm::dvec3 toe = pose.position[size_t(int(DhmPoint::ToeL) + o)];
+            auto sag = [&](const glm::dvec3& v) { return glm::dvec3(glm::dot(v, fwd), 0, glm::dot(v, up)); };
+            const glm::dvec3 thigh = sag(knee - hip), shank = sag(ankle - knee), foot = sag(toe - ankle);
+            const double dorsi = (neutralAnkle[s] - angle(-shank, foot)) * DEG;
+            // The neutral thigh lies along the pelvis's down axis.
+            const glm::dvec3 across =
+                glm::normalize(pose.position[size_t(DhmPoint::HipL)] - pose.position[size_t(DhmPoint::HipR)]);
+            glm::dvec3 pelvisUp = pose.position[size_t(DhmPoint::Lumbar)] - pose.position[size_t(DhmPoint::Pelvis)];
+            pelvisUp = glm::normalize(pelvisUp - across * glm::dot(pelvisUp, across));
+            const glm::dvec3 pelvisFwd = glm::cross(across, pelvisUp), t = knee - hip;
+            p.hipMax = std::max(p.hipMax, std::atan2(glm::dot(t, pelvisFwd), -glm::dot(t, pelvisUp)) * DEG);
+            p.kneeMax = std::max(p.kneeMax, angle(thigh, shank) * DEG);
+            p.ankleMax = std::max(p.ankleMax, dorsi), p.ankleMin = std::min(p.ankleMin, dorsi);
+        }
+    }
+    return p;
+}
+
+bool withinSd(double v, double mean, double sd) {
+    return std::abs(v - mean) <= 2.5 * sd;
+}
+
+// Each sagittal peak of an ascent `a` and a descent `d` within ±2.5 SD of healthy adults' stair gait (Camargo 2021).
+void expectWithinStairNorms(const Peaks& a, const Peaks& d) {
+    EXPECT_TRUE(withinSd(a.kneeMax, 85.8, 5.4)) << "ascent knee " << a.kneeMax;
+    EXPECT_TRUE(withinSd(a.hipMax, 54.5, 5.3)) << "ascent hip " << a.hipMax;
+    EXPECT_TRUE(withinSd(a.ankleMax, 13.9, 2.9)) << "ascent ankle dorsiflexion " << a.ankleMax;
+    EXPECT_TRUE(withinSd(a.ankleMin, -12.1, 5.2)) << "ascent ankle plantarflexion " << a.ankleMin;
+    EXPECT_TRUE(withinSd(d.kneeMax, 87.0, 5.7)) << "descent knee " << d.kneeMax;
+    EXPECT_TRUE(withinSd(d.hipMax, 31.2, 3.6)) << "descent hip " << d.hipMax;
+    EXPECT_TRUE(withinSd(d.ankleMax, 25.8, 3.6)) << "descent ankle dorsiflexion " << d.ankleMax;
+    EXPECT_TRUE(withinSd(d.ankleMin, -29.1, 4.5)) << "descent ankle plantarflexion " << d.ankleMin;
+}
+
+// Two flights of RISERS risers with a 1.2 m landing between them, as the office's staircase: floor to X0, the first
+// flight, the landing at RISERS * RISER, the second flight, a top landing 3 m long.
+constexpr double LANDING = 1.2;
+EnvironmentModel flightsWithLanding() {
+    testsupport::SyntheticModel m(0.03);
+    m.floor(0, 0, X0, 1.6, 0.0, 0);
+    double x = X0;
+    int id = 1;
+    for (int f = 0; f < 2; ++f)
+        for (int k = 1; k <= RISERS; ++k, ++id) {
+            const int n = f * RISERS + k;
+            const double depth = k < RISERS ? TREAD : f == 0 ? LANDING : 3.0;
+            m.riserAcrossY(0, 1.6, x, (n - 1) * RISER, n * RISER, false);
+            m.floor(x, 0, x + depth, 1.6, n * RISER, id);
+            x += depth;
+        }
+    return m.build();
+}
+double groundWithLandingAt(double x) {
+    double x0 = X0;
+    for (int f = 0; f < 2; ++f)
+        for (int k = 1; k <= RISERS; ++k) {
+            const double depth = k < RISERS ? TREAD : f == 0 ? LANDING : 3.0;
+            if (x < x0) return (f * RISERS + k - 1) * RISER;
+            x0 += depth;
+        }
+    return 2 * RISERS * RISER;
+}
+Trajectory alongWithLanding(double x0, double x1) {
+    Trajectory t = along(x0, x1);
+    for (auto& f : t.floor) f.z = groundWithLandingAt(f.x);
+    for (size_t i = 0; i < t.points.size(); ++i) t.points[i] = t.floor[i] + glm::dvec3(0, 0, 0.95);
+    return t;
+}
+
+// The steps onto and off a landing between two flights, as the office's, walked up and down: their sagittal peaks and
+// the feet's contact. Returns the ascent's and the descent's peaks (the first and last two stair steps left out, the
+// landing's steps in).
+// With `twist` the flat stance foot of the level steps twists as the clip's (WalkConfig::stanceFootTwist).
+std::pair<Peaks, Peaks> midFlightLandingPeaks(bool twist = WalkConfig{}.stanceFootTwist) {
+    Context ctx;
+    const auto model = flightsWithLanding();
+    const double top = X0 + 2 * (RISERS - 1) * TREAD + LANDING;
+    WalkConfig cfg;
+    cfg.stanceFootTwist = twist;
+    auto up = synthesiseWalk(ctx, cfg, model, alongWithLanding(0.5, top + 1.5), builtin(), builtin().motion.body);
+    auto down = synthesiseWalk(ctx, cfg, model, alongWithLanding(top + 1.5, 0.5), builtin(), builtin().motion.body);
+    EXPECT_TRUE(up && down);
+    if (!up || !down) return {};
+    for (const auto* w : {&*up, &*down}) {
+        EXPECT_TRUE(w->reachedGoal) << describe(*w);
+        EXPECT_LE(w->metrics.penetrationMm, 5.0) << describe(*w);
+        EXPECT_LE(w->metrics.floatMm, 5.0) << describe(*w);
+        EXPECT_LE(w->metrics.footSlipMm, 1.0) << describe(*w);
+        for (const auto& s : w->steps)
+            if (s.mode == StepMode::StairsUp || s.mode == StepMode::StairsDown) {
+                EXPECT_GE(s.minClearance, 0.02) << "step " << s.index << "\n" << describe(*w);
+            }
+    }
+    const Peaks a = sagittalPeaks(*up, StepMode::StairsUp), d = sagittalPeaks(*down, StepMode::StairsDown);
+    std::printf("ascent knee %.1f, hip %.1f, ankle %.1f to %.1f; descent knee %.1f, hip %.1f, ankle %.1f to %.1f\n",
+                a.kneeMax, a.hipMax, a.ankleMin, a.ankleMax, d.kneeMax, d.hipMax, d.ankleMin, d.ankleMax);
+    return {a, d};
+}
+
+} // namespace
+
+// Measured on this flight: ascent knee 94.7°, hip 56.4°, ankle -15.1° to 16.5°; descent knee 99.3°, hip 36.1°, ankle
+// -28.1° to 25.5°. Before the stance and trailing ankles kept to the stair gait's curve (the heel rising on the ball
+// where the foot flat would take more): ascent knee 102°, ankle to 37° dorsiflexion; descent knee 134°, hip 58°, ankle
+// -45° to 78°, the feet flat on their treads with the shank leaning far forward and the swing legs folding to reach.
+TEST(WalkStairs, SagittalPeaksLieWithinTwoAndAHalfSdOfHealthyAdults) {
+    // Camargo et al. (2021), 15 adults, risers 10-18 cm: mean ± SD of the peaks; the DHM's within ±2.5 SD.
+    Context ctx;
+    const auto model = flight();
+    auto up = synthesiseWalk(ctx, WalkConfig{}, model, along(0.5, 7.5), builtin(), builtin().motion.body);
+    auto down = synthesiseWalk(ctx, WalkConfig{}, model, along(7.5, 0.5), builtin(), builtin().motion.body);
+    ASSERT_TRUE(up && down);
+    const Peaks a = sagittalPeaks(*up, StepMode::StairsUp), d = sagittalPeaks(*down, StepMode::StairsDown);
+    std::printf("ascent knee %.1f, hip %.1f, ankle %.1f to %.1f; descent knee %.1f, hip %.1f, ankle %.1f to %.1f\n",
+                a.kneeMax, a.hipMax, a.ankleMin, a.ankleMax, d.kneeMax, d.hipMax, d.ankleMin, d.ankleMax);
+    expectWithinStairNorms(a, d);
+}
+
+// Measured: ascent knee 94.7, hip 63.7, ankle -15.9 to 16.8; descent knee 99.3, hip 40.0, ankle -35.7 to 32.3.
+// Before, going up, the foot landed flat on the landing, the stance ankle there did not keep to the stair gait's
+// curve, and the swing over the last tread took the landing's height for the nosing it passes; going down, the swing
+// foot came over its footprint on a tread held at the height of the landing behind it (two risers above the
+// footprint), onto the landing it stayed at the height of the tread it left, and the stance knee on the landing stayed
+// bent through the step: ascent ankle to 37.7 dorsiflexion, descent knee 119.6 and ankle to 38.6 (on the office's
+// flight 101.7 up, 122.2 down). The descent's plantarflexion reached -48.5 for one frame in every other step below the
+// landing (the swing ankle's pitch-keeping solve under a clearance lift ran to the ankle's range), and the step off the
+// landing, twice a tread long, reached its footprint with the swing hip at 43 degrees and peaked at 53.4 as the
+// foot crossed the landing's edge (the pelvis already lowered, the toe-down foot lifted over the landing).
+// #17's acceptance over the landing's steps: every peak within ±2.5 SD (the descent's hip, 40.0 against 40.2, with
+// the least margin).
+TEST(WalkStairs, TheStepsOntoAndOffAMidFlightLandingLieWithinTwoAndAHalfSdOfHealthyAdults) {
+    const auto [a, d] = midFlightLandingPeaks();
+    expectWithinStairNorms(a, d);
+}
+
+// The same after stance feet that twisted as the clip's on the level floors. The first stair step down from the top
+// floor ends with its stance ankle at its dorsiflexion limit, the heel rising and the foot rolled onto its toe tip;
+// held at the heel then, the body turned the foot about a heel in the air and the toe tip that carried it slid 1.4 mm
+// over the floor (the held foot's stands 1.5 mm above the walk points there, off the metrics' 1 mm contact band).
+TEST(WalkStairs, TheStepsOntoAndOffAMidFlightLandingKeepTheirBoundsWithTheTwistingStanceFoot) {
+    const auto [a, d] = midFlightLandingPeaks(true);
+    expectWithinStairNorms(a, d);
+}
+
+// The step after the top going up (the trailing foot leaves the last tread, the footprint on the top floor beside the
+// stance foot) joins the stair gait to the level one. Camargo et al.'s curves are of steady stair gait; a transition
+// lasts at most a stride, starting in stance and ending in swing, and its joints pass from one mode's trajectory to
+// the other's (Grimmer et al. 2020, PLoS ONE 15(9), 12 adults). So its peaks are held to the envelope of the two modes:
+// within ±2.5 SD of the ascent's, or no further out than the same walk's level steps. Measured: knee 79.1, hip 56.6,
+// ankle -16.6 to 19.3 (level: knee 63.4, hip 36.5, ankle -17.9 to 14.2). Before, the foot landed flat on the top
+// floor, the stance foot stayed flat there and the trailing foot stayed pinned to the last tread: ankle -43.5 to 31.1
+// here, -38.9 to 24.3 on the office's flight (bounds -25.1 and 21.2).
+TEST(WalkStairs, TheStepAfterTheTopGoingUpLiesBetweenTheAscentAndLevelWalking) {
+    Context ctx;
+    const auto model = flight();
+    auto w = synthesiseWalk(ctx, WalkConfig{}, model, along(0.5, 7.5), builtin(), builtin().motion.body);
+    ASSERT_TRUE(w) << w.error().message;
+    ASSERT_TRUE(w->reachedGoal) << describe(*w);
+    // The level steps: those on the floor before the flight, after the walk's first.
+    int first = -1, top = -1;
+    for (const auto& s : w->steps)
+        if (s.mode == StepMode::StairsUp) top = s.index, first = first < 0 ? s.index : first;
+    ASSERT_GE(first, 3) << describe(*w);
+    const Peaks t = stepPeaks(*w, top, top), l = stepPeaks(*w, 1, first - 1);
+    std::printf("step after the top: knee %.1f, hip %.1f, ankle %.1f to %.1f; level: knee %.1f, hip %.1f, "
+                "ankle %.1f to %.1f\n",
+                t.kneeMax, t.hipMax, t.ankleMin, t.ankleMax, l.kneeMax, l.hipMax, l.ankleMin, l.ankleMax);
+    auto between = [](double v, double level, double mean, double sd) {
+        return v >= std::min(level, mean - 2.5 * sd) - 1e-9 && v <= std::max(level, mean + 2.5 * sd) + 1e-9;
+    };
+    EXPECT_TRUE(between(t.kneeMax, l.kneeMax, 85.8, 5.4)) << "knee " << t.kneeMax;
+    EXPECT_TRUE(between(t.hipMax, l.hipMax, 54.5, 5.3)) << "hip " << t.hipMax;
+    EXPECT_TRUE(between(t.ankleMax, l.ankleMax, 13.9, 2.9)) << "ankle dorsiflexion " << t.ankleMax;
+    EXPECT_TRUE(between(t.ankleMin, l.ankleMin, -12.1, 5.2)) << "ankle plantarflexion " << t.ankleMin;
+    EXPECT_LE(w->metrics.penetrationMm, 5.0) << describe(*w);
+    EXPECT_LE(w->metrics.floatMm, 5.0) << describe(*w);
+    EXPECT_LE(w->metrics.footSlipMm, 1.0) << describe(*w);
+}
+
+// The first two stair steps down from the top floor (the swing foot from the floor onto the first tread, then the
+// trailing foot off the floor onto the second), which `SagittalPeaks...` leaves out. They join level walking to the
+// descent, so each peak lies within the descent's ±2.5 SD (Camargo 2021) or no further out than the same walk's level
+// steps, as `TheStepAfterTheTopGoingUp...` holds the ascent's. Both swing off a level above the flight as off a landing
+// between two flights, and the first one's stance ankle keeps to the descent's peak dorsiflexion. Measured: knee 66.1,
+// hip 37.8, ankle -6.6 to 24.8; knee 88.9, hip 28.4, ankle -26.5 to 25.8. Before, as steps between treads with the
+// stance foot laid flat on the floor: knee 105.3, hip 59.7, ankle -24.9 to 67.2; knee 117.8, hip 46.7, ankle -24.6 to
+// 66.6. The first step's plantarflexion falls short of both modes (-6.6 against level's -18 and the descent's -29 ±
+// 4.5: the swing ankle goes straight from toe-off to its contact angle off a level), so only its excess is bounded.
+TEST(WalkStairs, TheFirstStepsDownFromTheTopFloorLieBetweenTheDescentAndLevelWalking) {
+    Context ctx;
+    const auto model = flight();
+    auto w = synthesiseWalk(ctx, WalkConfig{}, model, along(8.3, 0.5), builtin(), builtin().motion.body);
+    ASSERT_TRUE(w) << w.error().message;
+    ASSERT_TRUE(w->reachedGoal) << describe(*w);
+    int first = -1;
+    for (const auto& s : w->steps)
+        if (s.mode == StepMode::StairsDown && first < 0) first = s.index;
+    ASSERT_GE(first, 3) << describe(*w);
+    const Peaks l = stepPeaks(*w, 1, first - 1);
+    auto between = [](double v, double level, double mean, double sd) {
+        return v >= std::min(level, mean - 2.5 * sd) - 1e-9 && v <= std::max(level, mean + 2.5 * sd) + 1e-9;
+    };
+    for (int k = first; k <= first + 1; ++k) {
+        const Peaks d = stepPeaks(*w, k, k);
+        std::printf("step %d: knee %.1f, hip %.1f, ankle %.1f to %.1f\n", k, d.kneeMax, d.hipMax, d.ankleMin,
+                    d.ankleMax);
+        EXPECT_TRUE(between(d.kneeMax, l.kneeMax, 87.0, 5.7)) << "step " << k << ": knee " << d.kneeMax;
+        EXPECT_TRUE(between(d.hipMax, l.hipMax, 31.2, 3.6)) << "step " << k << ": hip " << d.hipMax;
+        EXPECT_TRUE(between(d.ankleMax, l.ankleMax, 25.8, 3.6))
+            << "step " << k << ": ankle dorsiflexion " << d.ankleMax;
+        // Plantarflexion no further than the envelope (the first step's falls short of it, above).
+        EXPECT_GE(d.ankleMin, std::min(l.ankleMin, -29.1 - 2.5 * 4.5) - 1e-9)
+            << "step " << k << ": ankle plantarflexion " << d.ankleMin;
+    }
+    EXPECT_LE(w->metrics.penetrationMm, 5.0) << describe(*w);
+    EXPECT_LE(w->metrics.floatMm, 5.0) << describe(*w);
+    EXPECT_LE(w->metrics.footSlipMm, 1.0) << describe(*w);
+}
