@@ -101,6 +101,12 @@ void expectWithinStairNorms(const Peaks& a, const Peaks& d) {
     EXPECT_TRUE(withinSd(d.ankleMin, -29.1, 4.5)) << "descent ankle plantarflexion " << d.ankleMin;
 }
 
+// A peak `v` of a step that joins level walking to a stair mode, within that mode's envelope: within ±2.5 SD of its
+// mean (Camargo 2021), or no further out than the same walk's level steps' peak `level`.
+bool between(double v, double level, double mean, double sd) {
+    return v >= std::min(level, mean - 2.5 * sd) - 1e-9 && v <= std::max(level, mean + 2.5 * sd) + 1e-9;
+}
+
 // Two flights of RISERS risers with a 1.2 m landing between them, as the office's staircase: floor to X0, the first
 // flight, the landing at RISERS * RISER, the second flight, a top landing 3 m long.
 constexpr double LANDING = 1.2;
@@ -234,9 +240,6 @@ TEST(WalkStairs, TheStepAfterTheTopGoingUpLiesBetweenTheAscentAndLevelWalking) {
     std::printf("step after the top: knee %.1f, hip %.1f, ankle %.1f to %.1f; level: knee %.1f, hip %.1f, "
                 "ankle %.1f to %.1f\n",
                 t.kneeMax, t.hipMax, t.ankleMin, t.ankleMax, l.kneeMax, l.hipMax, l.ankleMin, l.ankleMax);
-    auto between = [](double v, double level, double mean, double sd) {
-        return v >= std::min(level, mean - 2.5 * sd) - 1e-9 && v <= std::max(level, mean + 2.5 * sd) + 1e-9;
-    };
     EXPECT_TRUE(between(t.kneeMax, l.kneeMax, 85.8, 5.4)) << "knee " << t.kneeMax;
     EXPECT_TRUE(between(t.hipMax, l.hipMax, 54.5, 5.3)) << "hip " << t.hipMax;
     EXPECT_TRUE(between(t.ankleMax, l.ankleMax, 13.9, 2.9)) << "ankle dorsiflexion " << t.ankleMax;
@@ -266,9 +269,6 @@ TEST(WalkStairs, TheFirstStepsDownFromTheTopFloorLieBetweenTheDescentAndLevelWal
         if (s.mode == StepMode::StairsDown && first < 0) first = s.index;
     ASSERT_GE(first, 3) << describe(*w);
     const Peaks l = stepPeaks(*w, 1, first - 1);
-    auto between = [](double v, double level, double mean, double sd) {
-        return v >= std::min(level, mean - 2.5 * sd) - 1e-9 && v <= std::max(level, mean + 2.5 * sd) + 1e-9;
-    };
     for (int k = first; k <= first + 1; ++k) {
         const Peaks d = stepPeaks(*w, k, k);
         std::printf("step %d: knee %.1f, hip %.1f, ankle %.1f to %.1f\n", k, d.kneeMax, d.hipMax, d.ankleMin,
