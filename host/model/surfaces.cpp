@@ -56,6 +56,26 @@ bool holdsWalk(const int32_t* own, const std::vector<uint8_t>& isWalk) {
     return false;
 }
 
+/// Calls fn(v, l, near) for every walk voxel v, in parallel over the bricks that hold one: l is v's cell in its
+/// brick, near the brick's neighbourhood within `reach` bricks, loaded once per brick. stop() ends a chunk early.
+template <class Stop, class Fn>
+void forEachWalkVoxel(const BrickTable& bt, int reach, const std::vector<uint8_t>& isWalk, Stop stop, Fn fn) {
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, bt.origins.size(), 16), [&](const tbb::blocked_range<size_t>& rb) {
+        if (stop()) return;
+        BrickNeighbours near(bt, reach);
+        for (size_t b = rb.begin(); b < rb.end(); ++b) {
+            const int32_t* own = bt.brickSlots(int32_t(b));
+            if (!holdsWalk(own, isWalk)) continue;
+            near.load(int32_t(b));
+            for (int s = 0; s < BRICK_VOXELS; ++s) {
+                const int32_t v = own[s];
+                if (v == EMPTY_SLOT || !isWalk[size_t(v)]) continue;
+                fn(v, BrickNeighbours::localOfSlot(s), near);
+            }
+        }
+    });
+}
+
 /// Joins the walk voxels on the two sides of gaps up to cfg.maxGap across (see SurfacesConfig::maxGap). Directions
 /// +x, +y, +x+y and +x−y suffice: the union is symmetric and every gap has a side that looks across it in one of them.
 /// One pass over the bricks for all four directions: whether the next column holds a walk voxel at this level (most
@@ -82,63 +102,54 @@ void bridgeGaps(const SurfacesConfig& cfg, const SparseGrid& grid, const std::ve
     }
     if (!any) return;
     const float blind2 = float(cfg.blindRadius * cfg.blindRadius);
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, bt.origins.size(), 16), [&](const tbb::blocked_range<size_t>& rb) {
-        BrickNeighbours near(bt, 1);
-        for (size_t b = rb.begin(); b < rb.end(); ++b) {
-            const int32_t* own = bt.brickSlots(int32_t(b));
-            if (!holdsWalk(own, isWalk)) continue;
-            near.load(int32_t(b));
-            for (int s = 0; s < BRICK_VOXELS; ++s) {
-                const int32_t v = own[s];
-                if (v == EMPTY_SLOT || !isWalk[size_t(v)]) continue;
-                const glm::ivec3 l = BrickNeighbours::localOfSlot(s);
-                const glm::ivec3 c = grid.voxels[size_t(v)];
-                const glm::vec3& p = points[size_t(v)];
-                auto isLevelWalk = [&](int32_t u) {
-                    return u != EMPTY_SLOT && isWalk[size_t(u)] && std::abs(points[size_t(u)].z - p.z) <= maxDz;
+    forEachWalkVoxel(
+        bt, 1, isWalk, [] { return false; },
+        [&](int32_t v, glm::ivec3 l, const BrickNeighbours& near) {
+            const glm::ivec3 c = grid.voxels[size_t(v)];
+            const glm::vec3& p = points[size_t(v)];
+            auto isLevelWalk = [&](int32_t u) {
+                return u != EMPTY_SLOT && isWalk[size_t(u)] && std::abs(points[size_t(u)].z - p.z) <= maxDz;
+            };
+            int underStation = -1; // not yet known
+            for (int d = 0; d < 4; ++d) {
+                if (reachOf[d] == 0) continue;
+                const glm::ivec2 dir = DIRS[d];
+                // A walk voxel in the next column at this level (±1 voxel): no gap starts here.
+                if (isLevelWalk(near.at(l, {dir.x, dir.y, -1})) || isLevelWalk(near.at(l, {dir.x, dir.y, 0})) ||
+                    isLevelWalk(near.at(l, {dir.x, dir.y, 1})))
+                    continue;
+                auto columnHolds = [&](int k, int lo, int hi) {
+                    for (int z = lo; z <= hi; ++z)
+                        if (bt.voxelAt({c.x + k * dir.x, c.y + k * dir.y, c.z + z}) != EMPTY_SLOT) return true;
+                    return false;
                 };
-                int underStation = -1; // not yet known
-                for (int d = 0; d < 4; ++d) {
-                    if (reachOf[d] == 0) continue;
-                    const glm::ivec2 dir = DIRS[d];
-                    // A walk voxel in the next column at this level (±1 voxel): no gap starts here.
-                    if (isLevelWalk(near.at(l, {dir.x, dir.y, -1})) || isLevelWalk(near.at(l, {dir.x, dir.y, 0})) ||
-                        isLevelWalk(near.at(l, {dir.x, dir.y, 1})))
-                        continue;
-                    auto columnHolds = [&](int k, int lo, int hi) {
-                        for (int z = lo; z <= hi; ++z)
-                            if (bt.voxelAt({c.x + k * dir.x, c.y + k * dir.y, c.z + z}) != EMPTY_SLOT) return true;
-                        return false;
-                    };
-                    // A walk voxel of column k at this level (±1 voxel) and within the height continuity, or -1.
-                    auto walkAt = [&](int k) {
-                        for (int z = -1; z <= 1; ++z) {
-                            const int32_t u = bt.voxelAt({c.x + k * dir.x, c.y + k * dir.y, c.z + z});
-                            if (isLevelWalk(u)) return u;
-                        }
-                        return int32_t(-1);
-                    };
-                    if (underStation < 0)
-                        underStation = std::any_of(stations.begin(), stations.end(), [&](const glm::vec3& st) {
-                            const float dx = st.x - p.x, dy = st.y - p.y;
-                            return dx * dx + dy * dy < blind2 && st.z - p.z >= 0.3f;
-                        });
-                    const int kMax = underStation ? kMaxOf[d] : reachOf[d];
-                    // Across columns that are empty at this level or hold only floor the model did not flag walkable
-                    // (a lattice's sparse cells, a blind spot's few returns); a column with anything above (a wall, a
-                    // riser, furniture) ends the search.
-                    for (int k = 1; k <= kMax; ++k) {
-                        if (columnHolds(k, 2, clearUp)) break;
-                        if (k < 2) continue;
-                        if (const int32_t u = walkAt(k); u >= 0) {
-                            uf.unite(uint32_t(u), uint32_t(v));
-                            break;
-                        }
+                // A walk voxel of column k at this level (±1 voxel) and within the height continuity, or -1.
+                auto walkAt = [&](int k) {
+                    for (int z = -1; z <= 1; ++z) {
+                        const int32_t u = bt.voxelAt({c.x + k * dir.x, c.y + k * dir.y, c.z + z});
+                        if (isLevelWalk(u)) return u;
+                    }
+                    return int32_t(-1);
+                };
+                if (underStation < 0)
+                    underStation = std::any_of(stations.begin(), stations.end(), [&](const glm::vec3& st) {
+                        const float dx = st.x - p.x, dy = st.y - p.y;
+                        return dx * dx + dy * dy < blind2 && st.z - p.z >= 0.3f;
+                    });
+                const int kMax = underStation ? kMaxOf[d] : reachOf[d];
+                // Across columns that are empty at this level or hold only floor the model did not flag walkable
+                // (a lattice's sparse cells, a blind spot's few returns); a column with anything above (a wall, a
+                // riser, furniture) ends the search.
+                for (int k = 1; k <= kMax; ++k) {
+                    if (columnHolds(k, 2, clearUp)) break;
+                    if (k < 2) continue;
+                    if (const int32_t u = walkAt(k); u >= 0) {
+                        uf.unite(uint32_t(u), uint32_t(v));
+                        break;
                     }
                 }
             }
-        }
-    });
+        });
 }
 
 } // namespace
@@ -169,26 +180,16 @@ Result<SurfaceResult> growWalkSurfaces(Context& ctx, const SurfacesConfig& cfg, 
     // The unions in parallel over bricks (UnionFind gives the serial partition and roots).
     UnionFind uf(nv);
     const BrickTable& bt = grid.bricks;
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, bt.origins.size(), 16), [&](const tbb::blocked_range<size_t>& rb) {
-        if (ctx.isCancelled()) return;
-        BrickNeighbours near(bt, cfg.reach);
-        for (size_t b = rb.begin(); b < rb.end(); ++b) {
-            const int32_t* own = bt.brickSlots(int32_t(b));
-            if (!holdsWalk(own, isWalk)) continue;
-            near.load(int32_t(b));
-            for (int s = 0; s < BRICK_VOXELS; ++s) {
-                const int32_t v = own[s];
-                if (v == EMPTY_SLOT || !isWalk[size_t(v)]) continue;
-                const glm::ivec3 l = BrickNeighbours::localOfSlot(s);
-                for (const auto& d : offsets) {
-                    const int32_t u = near.at(l, d);
-                    if (u == EMPTY_SLOT || !isWalk[size_t(u)]) continue;
-                    if (std::abs(points[size_t(u)].z - points[size_t(v)].z) > maxDz) continue;
-                    uf.unite(uint32_t(u), uint32_t(v));
-                }
+    forEachWalkVoxel(
+        bt, cfg.reach, isWalk, [&] { return ctx.isCancelled(); },
+        [&](int32_t v, glm::ivec3 l, const BrickNeighbours& near) {
+            for (const auto& d : offsets) {
+                const int32_t u = near.at(l, d);
+                if (u == EMPTY_SLOT || !isWalk[size_t(u)]) continue;
+                if (std::abs(points[size_t(u)].z - points[size_t(v)].z) > maxDz) continue;
+                uf.unite(uint32_t(u), uint32_t(v));
             }
-        }
-    });
+        });
     if (ctx.isCancelled()) return Error::cancelled();
 
     if (!(cfg.blindRadius >= 0 && cfg.blindRadius <= 10))
