@@ -101,6 +101,27 @@ inline void stairSteps(const Pipeline& p, std::vector<const host::Finding*>& ris
         if (f->limitKey != "stair_uniformity_max") treads.push_back(f);
 }
 
+/// The change-in-level findings within 0.3 m of a truth cable's rectangle (its bevel-slope findings left out).
+inline std::vector<const host::Finding*> cableFindings(const Pipeline& p, const scenes::TruthBarrier& b) {
+    std::vector<const host::Finding*> out;
+    for (const auto* f : findingsOf(p, host::FindingKind::ChangeInLevel)) {
+        const glm::dvec3 q = f->location;
+        if (q.x < b.rect.x0 - 0.3 || q.x > b.rect.x1 + 0.3 || q.y < b.rect.y0 - 0.3 || q.y > b.rect.y1 + 0.3 ||
+            f->limitKey == "level_change_bevel_slope_max")
+            continue;
+        out.push_back(f);
+    }
+    return out;
+}
+
+/// A truth ramp's running slope (rise over run along its patch's direction).
+inline double truthRampSlope(const scenes::Patch& patch) {
+    const double run = (patch.dir == scenes::Dir::PosX || patch.dir == scenes::Dir::NegX)
+                           ? patch.rect.x1 - patch.rect.x0
+                           : patch.rect.y1 - patch.rect.y0;
+    return (patch.zHigh - patch.zLow) / run;
+}
+
 inline double planDistance(glm::dvec3 a, glm::dvec3 b) {
     return glm::length(glm::dvec2(a) - glm::dvec2(b));
 }
@@ -157,16 +178,9 @@ inline void checkBarriers(const Pipeline& p) {
     }
     for (const auto& b : p.scene.truth.barriers) {
         if (b.kind != "cable") continue;
-        bool found = false;
-        for (const auto* f : findingsOf(p, host::FindingKind::ChangeInLevel)) {
-            const glm::dvec3 q = f->location;
-            if (q.x < b.rect.x0 - 0.3 || q.x > b.rect.x1 + 0.3 || q.y < b.rect.y0 - 0.3 || q.y > b.rect.y1 + 0.3 ||
-                f->limitKey == "level_change_bevel_slope_max")
-                continue;
-            found = true;
-            EXPECT_NEAR(f->measured, b.height, 0.005) << b.name;
-        }
-        EXPECT_TRUE(found) << b.name << " (" << b.height << " m) not found";
+        const auto found = cableFindings(p, b);
+        for (const auto* f : found) EXPECT_NEAR(f->measured, b.height, 0.005) << b.name;
+        EXPECT_FALSE(found.empty()) << b.name << " (" << b.height << " m) not found";
     }
     // Precision: 95 % or more of the threshold findings and the raised strips among the changes in level lie at a
     // truth door's threshold or on a truth barrier (a cable found in two strips is two true findings). The other
@@ -622,16 +636,9 @@ inline std::vector<AcceptanceLine> acceptanceLines(const Pipeline& p, const std:
     for (const auto& b : t.barriers) {
         if (b.kind != "cable") continue;
         ++truthCables;
-        bool found = false;
-        for (const auto* f : findingsOf(p, host::FindingKind::ChangeInLevel)) {
-            const glm::dvec3 q = f->location;
-            if (q.x < b.rect.x0 - 0.3 || q.x > b.rect.x1 + 0.3 || q.y < b.rect.y0 - 0.3 || q.y > b.rect.y1 + 0.3 ||
-                f->limitKey == "level_change_bevel_slope_max")
-                continue;
-            found = true;
-            cableErr.add(f->measured - b.height, f->uncertainty);
-        }
-        foundCables += found ? 1 : 0;
+        const auto found = cableFindings(p, b);
+        for (const auto* f : found) cableErr.add(f->measured - b.height, f->uncertainty);
+        foundCables += found.empty() ? 0 : 1;
     }
     if (truthCables) count("cables found (recall 1.0)", foundCables, truthCables, foundCables == truthCables);
     if (truthCables) within("cable heights within 5 mm", cableErr, 0.005, 1000, "mm");
@@ -695,10 +702,7 @@ inline std::vector<AcceptanceLine> acceptanceLines(const Pipeline& p, const std:
         if (s.kind != "ramp") continue;
         ++truthRamps;
         const scenes::Patch& patch = s.patches.front();
-        const double run = (patch.dir == scenes::Dir::PosX || patch.dir == scenes::Dir::NegX)
-                               ? patch.rect.x1 - patch.rect.x0
-                               : patch.rect.y1 - patch.rect.y0;
-        const double truthSlope = (patch.zHigh - patch.zLow) / run;
+        const double truthSlope = truthRampSlope(patch);
         const host::Finding* found = nullptr;
         for (const auto* f : slopes)
             if (patch.rect.contains(glm::dvec2(f->location))) found = f;

@@ -136,10 +136,7 @@ TEST(AuditScenes, RampsSlopesRisesAndLandings) {
         if (s.kind != "ramp") continue;
         ++truthRamps;
         const scenes::Patch& patch = s.patches.front();
-        const double run = (patch.dir == scenes::Dir::PosX || patch.dir == scenes::Dir::NegX)
-                               ? patch.rect.x1 - patch.rect.x0
-                               : patch.rect.y1 - patch.rect.y0;
-        const double truthSlope = (patch.zHigh - patch.zLow) / run;
+        const double truthSlope = truthRampSlope(patch);
         const host::Finding* found = nullptr;
         for (const auto* f : slopes)
             if (f->location.x > patch.rect.x0 && f->location.x < patch.rect.x1 && f->location.y > patch.rect.y0 &&
