@@ -129,6 +129,35 @@ inline double planDistance(glm::dvec3 a, glm::dvec3 b) {
 /// Doors and passages: each found (recall 1.0) with its clear width within 2 cm (a jamb face read from voxel
 /// centroids is off by the scan noise, 3 mm, plus what the centroid of a partly filled voxel shifts); every door
 /// finding is a truth door (precision).
+/// Whether a finding counts among the level findings whose precision is checked (thresholds and raised strips; the
+/// bevel-slope findings and the graph's too-high steps, "step ...", which are surfaces' edges, left out).
+inline bool isLevelFinding(const host::Finding& f) {
+    return (f.kind == host::FindingKind::Threshold || f.kind == host::FindingKind::ChangeInLevel) &&
+           f.limitKey != "level_change_bevel_slope_max" && f.element.rfind("step ", 0) != 0;
+}
+
+/// Whether a level finding lies at a truth door's threshold or on a truth barrier (within 0.3 m of its rectangle).
+inline bool levelFindingIsTrue(const scenes::SceneTruth& t, const host::Finding& f) {
+    for (const auto& d : t.doors)
+        if (d.threshold >= 0.005 && planDistance(f.location, d.centre) <= 0.6 &&
+            std::abs(f.location.z - d.centre.z) < 0.3)
+            return true;
+    for (const auto& b : t.barriers) {
+        const glm::dvec3 q = f.location;
+        if (q.x >= b.rect.x0 - 0.3 && q.x <= b.rect.x1 + 0.3 && q.y >= b.rect.y0 - 0.3 && q.y <= b.rect.y1 + 0.3)
+            return true;
+    }
+    return false;
+}
+
+/// The slope finding of a truth ramp: the last one inside its patch, or null.
+inline const host::Finding* rampFindingIn(const Pipeline& p, const scenes::Patch& patch) {
+    const host::Finding* found = nullptr;
+    for (const auto* f : findingsOf(p, host::FindingKind::RampSlope))
+        if (patch.rect.contains(glm::dvec2(f->location))) found = f;
+    return found;
+}
+
 inline void checkDoors(const Pipeline& p) {
     const auto doors = findingsOf(p, host::FindingKind::DoorWidth);
     size_t truthDoors = 0;
@@ -188,19 +217,9 @@ inline void checkBarriers(const Pipeline& p) {
     // the truth's surfaces, not barriers.
     size_t heights = 0, matched = 0;
     for (const auto& f : p.audit.findings) {
-        if ((f.kind != host::FindingKind::Threshold && f.kind != host::FindingKind::ChangeInLevel) ||
-            f.limitKey == "level_change_bevel_slope_max" || f.element.rfind("step ", 0) == 0)
-            continue;
+        if (!isLevelFinding(f)) continue;
         ++heights;
-        bool truth = false;
-        for (const auto& d : p.scene.truth.doors)
-            truth = truth || (d.threshold >= 0.005 && planDistance(f.location, d.centre) <= 0.6 &&
-                              std::abs(f.location.z - d.centre.z) < 0.3);
-        for (const auto& b : p.scene.truth.barriers) {
-            const glm::dvec3 q = f.location;
-            truth = truth || (q.x >= b.rect.x0 - 0.3 && q.x <= b.rect.x1 + 0.3 && q.y >= b.rect.y0 - 0.3 &&
-                              q.y <= b.rect.y1 + 0.3);
-        }
+        const bool truth = levelFindingIsTrue(p.scene.truth, f);
         matched += truth ? 1 : 0;
         if (!truth)
             std::cout << "  not in the truth: " << f.element << " " << f.measured << " m at " << f.location.x << ","
@@ -645,20 +664,9 @@ inline std::vector<AcceptanceLine> acceptanceLines(const Pipeline& p, const std:
     // The level findings' precision (the graph's too-high steps, "step ...", are surfaces' edges, not barriers).
     size_t heights = 0, heightsTrue = 0;
     for (const auto& f : p.audit.findings) {
-        if ((f.kind != host::FindingKind::Threshold && f.kind != host::FindingKind::ChangeInLevel) ||
-            f.limitKey == "level_change_bevel_slope_max" || f.element.rfind("step ", 0) == 0)
-            continue;
+        if (!isLevelFinding(f)) continue;
         ++heights;
-        bool truth = false;
-        for (const auto& d : t.doors)
-            truth = truth || (d.threshold >= 0.005 && planDistance(f.location, d.centre) <= 0.6 &&
-                              std::abs(f.location.z - d.centre.z) < 0.3);
-        for (const auto& b : t.barriers) {
-            const glm::dvec3 q = f.location;
-            truth = truth || (q.x >= b.rect.x0 - 0.3 && q.x <= b.rect.x1 + 0.3 && q.y >= b.rect.y0 - 0.3 &&
-                              q.y <= b.rect.y1 + 0.3);
-        }
-        heightsTrue += truth ? 1 : 0;
+        heightsTrue += levelFindingIsTrue(t, f) ? 1 : 0;
     }
 
     // Stairs: every riser (recall), each within 1 cm; the treads within 2 cm. A riser or tread finding lies on the
@@ -703,9 +711,7 @@ inline std::vector<AcceptanceLine> acceptanceLines(const Pipeline& p, const std:
         ++truthRamps;
         const scenes::Patch& patch = s.patches.front();
         const double truthSlope = truthRampSlope(patch);
-        const host::Finding* found = nullptr;
-        for (const auto* f : slopes)
-            if (patch.rect.contains(glm::dvec2(f->location))) found = f;
+        const host::Finding* found = rampFindingIn(p, patch);
         if (!found) continue;
         ++foundRamps;
         // In degrees; the slope's uncertainty (rise/run) taken to degrees at the measured slope.

@@ -137,11 +137,7 @@ TEST(AuditScenes, RampsSlopesRisesAndLandings) {
         ++truthRamps;
         const scenes::Patch& patch = s.patches.front();
         const double truthSlope = truthRampSlope(patch);
-        const host::Finding* found = nullptr;
-        for (const auto* f : slopes)
-            if (f->location.x > patch.rect.x0 && f->location.x < patch.rect.x1 && f->location.y > patch.rect.y0 &&
-                f->location.y < patch.rect.y1)
-                found = f;
+        const host::Finding* found = rampFindingIn(p, patch);
         ASSERT_NE(found, nullptr) << s.name << " not found";
         // Slopes within 0.3 deg (the acceptance): a plane fitted to hundreds of centroids averages the noise out.
         EXPECT_NEAR(std::atan(found->measured) / DEG, std::atan(truthSlope) / DEG, 0.3) << s.name;
