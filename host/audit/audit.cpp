@@ -100,10 +100,22 @@ void judgeBevel(const EnvironmentModel& model, const PlanGrid& grid, const Level
     j.out.push_back(std::move(*f));
 }
 
+/// One sigma of a change in level's height. The height is not a difference of two positions each read to a voxel:
+/// it is the median of the strip's cells' rises, each a voxel centroid's height on the strip less the floor's on
+/// both sides, and a centroid on a level face lies on the face whatever the voxel. The cells' rises differ by the
+/// noise averaged in each voxel and by the strip's shape inside a voxel (how much of an edge voxel holds the lower
+/// floor, a cable's round top). The latter is a bias common to the cells, which the median's standard error
+/// (1.2533 spread / sqrt(m)) does not cover: it read 0.84 mm for the ramps scene's cable, 1.96 mm off. So the
+/// uncertainty is the cells' spread itself, with the scan noise over one centroid per cell (sigma_n / sqrt(m)) as
+/// its floor. Chosen against the scenes' errors (audit.md), not derived.
+double levelChangeSigma(const LevelChange& lc, double noise) {
+    return std::max(lc.riseSpread, noise / std::sqrt(double(std::max(1, lc.cells))));
+}
+
 /// 1. Doors and the changes in level (thresholds inside a door, others elsewhere), and the graph's narrow passages.
 void auditDoorsAndBarriers(const EnvironmentModel& model, const PlanGrid& grid, const std::vector<Opening>& openings,
                            const std::vector<LevelChange>& levels, const NavGraph& graph,
-                           const std::vector<Corridor>& corridors, double sigma, Judge& j) {
+                           const std::vector<Corridor>& corridors, double sigma, double noise, Judge& j) {
     std::vector<int> doorOf(levels.size(), -1);
     for (size_t d = 0; d < openings.size(); ++d) {
         const Opening& o = openings[d];
@@ -129,8 +141,8 @@ void auditDoorsAndBarriers(const EnvironmentModel& model, const PlanGrid& grid, 
         const LevelChange& lc = levels[b];
         if (doorOf[b] >= 0) {
             const std::string name = "door " + std::to_string(doorOf[b] + 1) + " threshold";
-            j.add(FindingKind::Threshold, "threshold_max", false, lc.height, std::sqrt(2.0) * sigma, lc.centre, name,
-                  "m", lc.length);
+            j.add(FindingKind::Threshold, "threshold_max", false, lc.height, levelChangeSigma(lc, noise), lc.centre,
+                  name, "m", lc.length);
             judgeBevel(model, grid, lc, FindingKind::Threshold, name, sigma, j);
         } else {
             // Above the vertical limit a bevelled edge may rise to level_change_bevelled_max (ADA 303.3); its bevel
@@ -140,7 +152,7 @@ void auditDoorsAndBarriers(const EnvironmentModel& model, const PlanGrid& grid, 
                                   j.standard.find("level_change_bevel_slope_max");
             const std::string name = "change in level " + std::to_string(++other);
             j.add(FindingKind::ChangeInLevel, bevelled ? "level_change_bevelled_max" : "level_change_vertical_max",
-                  false, lc.height, std::sqrt(2.0) * sigma, lc.centre, name, "m", lc.length);
+                  false, lc.height, levelChangeSigma(lc, noise), lc.centre, name, "m", lc.length);
             if (bevelled) judgeBevel(model, grid, lc, FindingKind::ChangeInLevel, name, sigma, j);
         }
     }
@@ -650,7 +662,7 @@ Result<AuditResult> runAudit(Context& ctx, const AuditConfig& cfg, const Environ
         }
         if (ctx.isCancelled()) return Error::cancelled();
         auditDoorsAndBarriers(model, grid, openings, findLevelChanges(model, grid, cfg.levelChangeMin), graph,
-                              corridors, sigma, j);
+                              corridors, sigma, cfg.scanNoise, j);
         {
             ScopedTimer t3(ctx, "audit: headroom");
             const StandardValue* hmin = standard.find("headroom_min");

@@ -91,8 +91,10 @@ std::vector<Opening> findOpenings(const AuditConfig& cfg, const EnvironmentModel
 /// A change in level on a level floor: a strip of floor raised above the floor on both sides of it (a threshold, a
 /// cable or its cover, a rail). Its height is the strip's median rise over the mean of the floor either side.
 struct LevelChange {
-    glm::dvec3 centre{0}; ///< local, on the floor beside it
-    double height = 0;
+    glm::dvec3 centre{0};   ///< local, on the floor beside it
+    double height = 0;      ///< the median of its cells' rises (m)
+    double riseSpread = 0;  ///< the spread of its cells' rises (1.4826 x their median absolute deviation, m)
+    int cells = 0;          ///< how many raised cells the strip holds
     double length = 0;      ///< along the strip (m)
     glm::dvec2 along{1, 0}; ///< the strip's direction in plan (its longer side), unit
 };

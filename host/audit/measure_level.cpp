@@ -111,8 +111,13 @@ std::vector<LevelChange> findLevelChanges(const EnvironmentModel& model, const P
             size_t crossing = 0;
             for (size_t k : member) crossing += (acrossAxes[k] >> across) & 1u;
             if (2 * crossing < member.size()) return;
+            const double height = median(r);
+            std::vector<double> dev;
+            for (double x : r) dev.push_back(std::abs(x - height));
             out.push_back({{c.x, c.y, median(base)},
-                           median(r),
+                           height,
+                           1.4826 * median(dev),
+                           int(member.size()),
                            length,
                            hi.x - lo.x >= hi.y - lo.y ? glm::dvec2(1, 0) : glm::dvec2(0, 1)});
         });

@@ -14,6 +14,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <iostream>
 #include <limits>
 #include <map>
@@ -139,6 +140,35 @@ inline void checkDoors(const Pipeline& p) {
             }
     EXPECT_GE(double(matched), 0.95 * double(doors.size()))
         << doors.size() << " door findings, " << truthDoors << " truth doors";
+}
+
+/// Each found threshold's and cable's height against its stated uncertainty: the uncertainty covers the error
+/// (at least half of it: within two sigma) without overstating it many times (at most 5 times the error, or 2.5 mm
+/// where the error is under 0.5 mm). Matched as in checkBarriers. Prints one line per finding.
+inline void checkLevelUncertainties(const Pipeline& p, const std::string& scene) {
+    auto check = [&](const host::Finding& f, double truth, const std::string& name) {
+        const double err = std::abs(f.measured - truth);
+        std::printf("%s %s: %.1f mm (truth %.1f), error %.2f mm, uncertainty %.2f mm\n", scene.c_str(), name.c_str(),
+                    1000 * f.measured, 1000 * truth, 1000 * err, 1000 * f.uncertainty);
+        EXPECT_GE(f.uncertainty, 0.5 * err) << scene << " " << name;
+        EXPECT_LE(f.uncertainty, 5 * std::max(err, 0.0005)) << scene << " " << name;
+    };
+    for (const auto& d : p.scene.truth.doors) {
+        if (d.threshold < 0.005) continue;
+        for (const auto* f : findingsOf(p, host::FindingKind::Threshold))
+            if (planDistance(f->location, d.centre) <= 0.6 && f->limitKey != "level_change_bevel_slope_max")
+                check(*f, d.threshold, d.name + " threshold");
+    }
+    for (const auto& b : p.scene.truth.barriers) {
+        if (b.kind != "cable") continue;
+        for (const auto* f : findingsOf(p, host::FindingKind::ChangeInLevel)) {
+            const glm::dvec3 q = f->location;
+            if (q.x < b.rect.x0 - 0.3 || q.x > b.rect.x1 + 0.3 || q.y < b.rect.y0 - 0.3 || q.y > b.rect.y1 + 0.3 ||
+                f->limitKey == "level_change_bevel_slope_max")
+                continue;
+            check(*f, b.height, b.name);
+        }
+    }
 }
 
 /// Thresholds (in doors) and cables (changes in level elsewhere): found, heights within 5 mm.

@@ -16,6 +16,7 @@ TEST(AuditOffice, DoorsThresholdsCableAndStairsAtTheDefaultDensity) {
     const auto& p = pipeline("office", 0, 0, MODEL.string());
     checkDoors(p);
     checkBarriers(p);
+    checkLevelUncertainties(p, "office");
     checkCorridors(p);
     // Turning spaces are not judged here: one (room C's west end, 2.354 m measured, 2.307 m truth) is bounded by
     // column C1's south-west face, which no station of the office sees, and misses checkTurning's voxel + 1 cm.

@@ -216,6 +216,13 @@ TEST(AuditScenes, WheelchairReachabilityMatchesTheTruth) {
 /// line. office-small (141,750 points, 14.3 cm voxels) does not: its door widths and the narrow passage are off by more
 /// than the tolerance and their findings' uncertainty (5.8 cm) says so; the lines below it misses outright
 /// (docs/design/audit.md, "office-small at its default density"). Any other line failing there fails the test.
+// The heights of thresholds and cables are differences of floor heights read from many voxel centroids, not of two
+// positions each quantised to the voxel: their uncertainty follows the cells' spread and covers the truth's errors
+// at every scene's default density (office-small's 14.3 cm voxel too) without being many times larger.
+TEST(AuditScenes, LevelChangeUncertaintiesCoverTheirErrors) {
+    for (const char* preset : {"narrow", "ramps", "office-small"}) checkLevelUncertainties(pipeline(preset), preset);
+}
+
 TEST(AuditScenes, AcceptanceLineByLineAtTheDefaultDensities) {
     const std::vector<std::string> officeSmallMisses = {
         "doors found",        // the mezzanine opening: no point of its jambs' faces
