@@ -211,13 +211,7 @@ inline void checkLevelUncertainties(const Pipeline& p, const std::string& scene)
     }
     for (const auto& b : p.scene.truth.barriers) {
         if (b.kind != "cable") continue;
-        for (const auto* f : findingsOf(p, host::FindingKind::ChangeInLevel)) {
-            const glm::dvec3 q = f->location;
-            if (q.x < b.rect.x0 - 0.3 || q.x > b.rect.x1 + 0.3 || q.y < b.rect.y0 - 0.3 || q.y > b.rect.y1 + 0.3 ||
-                f->limitKey == "level_change_bevel_slope_max")
-                continue;
-            check(*f, b.height, b.name);
-        }
+        for (const auto* f : cableFindings(p, b)) check(*f, b.height, b.name);
     }
 }
 
