@@ -36,6 +36,27 @@ constexpr double HEEL_RISE_RADIUS = 0.035;
 constexpr double TWIST_MAX_SLOPE = 0.017453292519943295;
 // The trailing foot's pin corrections fade out over this much phase after toe-off.
 constexpr double TOE_OFF_FADE = 0.12;
+
+// Whether a flight begins beyond a gap in the walk points at arc s0 (height z): walk points within `radius` of the
+// trajectory (a sample every 10 cm from 0.2 m to 2 m on) at the terrain profile's height ± 0.25 m, where the profile
+// lies over 0.25 m from z (beyond the band that Walker::walkSurfaceResumes asks in: a riser's drop or more). At 2 M
+// points office-small's top landing has no walk points for about 10 cm before the flight's head; the probe's discs
+// passed 4 cm from the top tread's lone point and the next tread lay 0.32 m down, and the walk down from the mezzanine
+// stopped there (with the twisting stance foot, which reaches the landing's edge on other footprints).
+bool flightBeyondGap(const Polyline& path, const Terrain& terrain, const WalkPointQuery& query, double s0, double z,
+                     double radius, double footLength) {
+    // The sole must lie on the level before the flight's first riser (flat ground is assumed under it).
+    for (double s = s0; s <= s0 + footLength; s += 0.01)
+        if (std::abs(terrain.heightAt(s) - z) > TerrainConfig{}.minRiser) return false;
+    for (double s = s0 + 0.2; s <= std::min(path.length(), s0 + 2.0); s += 0.1) {
+        const double planned = terrain.heightAt(s);
+        if (std::abs(planned - z) <= 0.25) continue;
+        glm::dvec3 p = path.at(s);
+        p.z = planned;
+        if (query.surfaceHeight(p, radius, 0.25, 0.25)) return true;
+    }
+    return false;
+}
 // Metres of arc either side of a riser where the terrain profile reads the riser's face rather than the ground
 // beside it: the strip's half-length (1.5 cm), the 5-sample median (2 cm) and a sample between profile points (1 cm)
 // add up to 4.5 cm.
@@ -497,6 +518,14 @@ Status Walker::levelFootprint(LevelStep& s, const Polyline& path, WalkResult& ou
     // treads beyond them, and the walk from the mezzanine down to room D stopped on the landing (unchanged at cells up
     // to 4.2 cm).
     const double resumeRadius = std::max(0.03, M_SQRT1_2 * m_query.grid().voxelSize());
+    // Where the search found nothing, the walk surface goes on beyond the gap at the gap's height, or a flight begins
+    // beyond it. (Where it found walk points off the step's own centre before a flight, they stand: reset for a flat
+    // step across the gap, mezzanine to room D's step onto the top landing went 0.64 m and its first steps down
+    // floated 155 mm.)
+    const auto resumes = [&](const glm::dvec3& c) {
+        return walkSurfaceResumes(path, c, resumeRadius) ||
+               flightBeyondGap(path, m_terrain, m_query, arcOf(c), c.z, resumeRadius, m_geo.length);
+    };
     const double window = TerrainConfig{}.minRiser - 0.005;
     footprintCfg.stepUp = std::min(footprintCfg.stepUp, window);
     footprintCfg.stepDown = std::min(footprintCfg.stepDown, window);
@@ -525,7 +554,7 @@ Status Walker::levelFootprint(LevelStep& s, const Polyline& path, WalkResult& ou
                                    footprintCfg.stepUp) &&
             walkSurfaceResumes(path, centre, resumeRadius))
             s.found.reset();
-        if (!s.found && walkSurfaceResumes(path, centre, resumeRadius)) {
+        if (!s.found && resumes(centre)) {
             // A gap in the scanned walk surface (floor hidden under furniture, a scan shadow) that the route
             // crosses: the floor is taken to go on at the stance foot's height.
             FootprintCandidate flat;
