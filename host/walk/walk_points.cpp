@@ -5,8 +5,60 @@
 #include <cmath>
 #include <limits>
 #include <string>
+#include <unordered_map>
 
 namespace host {
+
+namespace {
+
+/// The walk points' heights, each lowered to the floor level beside it where its voxel holds the foot of a surface
+/// rising from it (a wall, a door jamb, a riser: the voxel above is occupied and not walk surface). Such a voxel's
+/// centroid mixes the floor with the bottom of that surface and lies above the floor by up to half a voxel (6.6 cm
+/// at a door jamb's foot on office-small's 14.3 cm voxels, its normal still the floor's); the floor under it is the
+/// level of the walk points beside it whose voxels have nothing above them. It takes the highest of those in the
+/// eight columns around it, in its own voxel layer or the one below and no higher than itself (a floor or tread
+/// within the voxel under its centroid, not the next tread up or the floor a riser below); with none there, or
+/// without voxel coordinates (a synthetic plane), the centroid's height stays.
+std::vector<float> walkHeights(const EnvironmentModel& model) {
+    const size_t n = model.points.size();
+    std::vector<float> z(n);
+    for (size_t i = 0; i < n; ++i) z[i] = model.points[i].z;
+    if (model.voxels.size() != n || !(model.voxelSize > 0)) return z;
+    auto key = [](const glm::ivec3& v) {
+        return (uint64_t(uint32_t(v.x) & 0x1fffff) << 42) | (uint64_t(uint32_t(v.y) & 0x1fffff) << 21) |
+               uint64_t(uint32_t(v.z) & 0x1fffff);
+    };
+    std::unordered_map<uint64_t, uint32_t> walkAt; // walk voxel -> point
+    walkAt.reserve(size_t(std::count(model.isWalk.begin(), model.isWalk.end(), uint8_t(1))));
+    for (size_t i = 0; i < n; ++i)
+        if (model.isWalk[i]) walkAt.emplace(key(model.voxels[i]), uint32_t(i));
+    std::vector<uint8_t> covered(n, 0); // a walk voxel with a non-walk voxel above it
+    for (size_t i = 0; i < n; ++i) {
+        if (model.isWalk[i]) continue;
+        const auto it = walkAt.find(key(model.voxels[i] - glm::ivec3(0, 0, 1)));
+        if (it != walkAt.end()) covered[it->second] = 1;
+    }
+    const float voxel = float(model.voxelSize);
+    for (size_t i = 0; i < n; ++i) {
+        if (!covered[i]) continue;
+        const glm::ivec3 v = model.voxels[i];
+        const float zi = model.points[i].z;
+        float level = -std::numeric_limits<float>::infinity();
+        for (int dz = -1; dz <= 0; ++dz)
+            for (int dy = -1; dy <= 1; ++dy)
+                for (int dx = -1; dx <= 1; ++dx) {
+                    if (dx == 0 && dy == 0) continue;
+                    const auto it = walkAt.find(key(v + glm::ivec3(dx, dy, dz)));
+                    if (it == walkAt.end() || covered[it->second]) continue;
+                    const float zn = model.points[it->second].z;
+                    if (zn <= zi && zn >= zi - voxel) level = std::max(level, zn);
+                }
+        if (std::isfinite(level)) z[i] = level;
+    }
+    return z;
+}
+
+} // namespace
 
 Result<WalkPointGrid> WalkPointGrid::build(const EnvironmentModel& model, double cellSize) {
     const size_t n = model.points.size();
@@ -59,7 +111,12 @@ Result<WalkPointGrid> WalkPointGrid::build(const EnvironmentModel& model, double
     for (size_t c = 0; c < cells; ++c) g.m_start[c + 1] += g.m_start[c];
     g.m_points.resize(walk);
     std::vector<uint32_t> fill(g.m_start.begin(), g.m_start.end() - 1);
-    for (size_t k = 0; k < index.size(); ++k) g.m_points[fill[cellOf[k]]++] = model.points[index[k]];
+    const std::vector<float> z = walkHeights(model);
+    for (size_t k = 0; k < index.size(); ++k) {
+        glm::vec3 p = model.points[index[k]];
+        p.z = z[index[k]];
+        g.m_points[fill[cellOf[k]]++] = p;
+    }
     return g;
 }
 

@@ -231,6 +231,48 @@ TEST(WalkPointQuery, LocalSurfaceHeightOnATiltedPatchOfALevelFloorIsTheHighestPo
     EXPECT_DOUBLE_EQ(*local, *top);
 }
 
+TEST(WalkPointGrid, AWalkVoxelAtTheFootOfAWallStandsAtTheFloorsLevelBesideIt) {
+    // 10 cm voxels: a floor (layer 0, centroids at z 0) and a wall rising from column x = 5 (non-walk voxels in
+    // layers 1-5). The walk voxels at the wall's foot hold the floor and the wall's bottom: their centroids lie 4 cm
+    // up, with a floor normal. A post of one voxel at (10, 2) rises from a walk voxel whose neighbours lie 25 cm
+    // lower (another surface, not the floor under it): that one keeps its height.
+    constexpr double h = 0.1;
+    EnvironmentModel m;
+    m.voxelSize = h;
+    auto add = [&](glm::ivec3 v, double z, bool walk) {
+        m.points.emplace_back(float((v.x + 0.5) * h), float((v.y + 0.5) * h), float(z));
+        m.voxels.push_back(v);
+        m.normals.emplace_back(walk ? glm::vec3(0, 0, 1) : glm::vec3(1, 0, 0));
+        m.isWalk.push_back(walk);
+        m.surfaceId.push_back(walk ? 0 : -1);
+    };
+    for (int j = 0; j < 5; ++j)
+        for (int i = 0; i < 12; ++i) {
+            if (i == 10 && j == 2) continue;
+            add({i, j, 0}, i == 5 ? 0.04 : 0.0005 * ((i + j) % 3), true);
+        }
+    for (int j = 0; j < 5; ++j)
+        for (int k = 1; k <= 5; ++k) add({5, j, k}, (k + 0.5) * h, false);
+    add({10, 2, 2}, 0.25, true); // the post's top-of-base voxel: nothing at its height beside it
+    add({10, 2, 3}, 0.35, false);
+    auto g = WalkPointGrid::build(m);
+    ASSERT_TRUE(g);
+    WalkPointQuery q(*g);
+    // At the wall's foot: the highest floor voxel beside it (1 mm), not the mixed centroid's 4 cm.
+    const auto foot = q.surfaceHeight({0.55, 0.25, 0.0}, 0.03, 0.3, 0.15);
+    ASSERT_TRUE(foot);
+    EXPECT_NEAR(*foot, 0.001, 1e-6);
+    // A floor voxel with nothing above it keeps its own height.
+    EXPECT_NEAR(*q.surfaceHeight({0.35, 0.25, 0.0}, 0.03, 0.3, 0.15), 0.0005 * ((3 + 2) % 3), 1e-6);
+    // The post's voxel: no walk voxel within a voxel below it beside it.
+    EXPECT_NEAR(*q.surfaceHeight({1.05, 0.25, 0.25}, 0.03, 0.1, 0.1), 0.25, 1e-6);
+    // Without voxel coordinates (a synthetic cloud) the heights stay as the points give them.
+    m.voxels.clear();
+    auto g2 = WalkPointGrid::build(m);
+    ASSERT_TRUE(g2);
+    EXPECT_NEAR(*WalkPointQuery(*g2).surfaceHeight({0.55, 0.25, 0.0}, 0.03, 0.3, 0.15), 0.04, 1e-6);
+}
+
 TEST(WalkPointQuery, NoWalkPointsInReachIsNoFootprint) {
     const auto m = flatWalkPlane(0, 1, 0, 1, 0, 0.02);
     auto g = WalkPointGrid::build(m);
