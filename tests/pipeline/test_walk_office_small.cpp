@@ -7,9 +7,10 @@
 // level step before the flight read the first riser's face as a ramp until the level step's slope kept clear of it).
 // At the preset's own density (142 k points, 2.4° steps) every pair routes and every walk reaches its goal, but not
 // within the bounds (slip 1.09-1.12 mm in a level turning step on the ground floor 3 m before the lower flight, its
-// ball without a walk point within 3 cm; 14-15 of 18 treads stepped on once and 0 mm over a nosing; room C to room D's
-// toe over a voxel at a door jamb's foot that mixes floor and wall, 75.52 mm; docs/design/measurements.md,
-// "office-small at its default density"), so that instance is disabled; run it with --gtest_also_run_disabled_tests.
+// ball without a walk point within 3 cm; 15 of 18 treads stepped on once, the model holding no walk voxel on some
+// treads, and 0 mm over a nosing; docs/design/measurements.md, "office-small at its default density"), so that
+// instance is disabled; run it with --gtest_also_run_disabled_tests. The level pairs there meet the bounds
+// (WalkOfficeSmallDefaultLevel).
 // Each walk's figures are printed.
 #include "scene_model.h"
 
@@ -182,6 +183,38 @@ TEST(WalkOfficeSmallDefaultStairs, TheStairWalksThatReachKeepTheSoleOutOfTheTrea
         EXPECT_TRUE(out->walk.reachedGoal) << name << ": " << out->walk.stopReason;
         EXPECT_LE(out->walk.metrics.penetrationMm, 5.0) << name << (back ? " (back)" : "");
     }
+}
+
+// At the preset's own density the truth pairs walked on one level meet every contact bound. Room C to room D's toe
+// tip passed a door jamb's foot in early swing over the walk voxel there, which holds the floor and the jamb's bottom
+// 14 cm and whose centroid lay 6.6 cm above the floor with the floor's normal (penetration 75.52 mm); the walk-point
+// grid now holds a walk voxel with a non-walk voxel on it at the level of the floor voxels beside it
+// (WalkPointGrid::build), and the toe clears the floor there.
+TEST(WalkOfficeSmallDefaultLevel, TheLevelPairsKeepEveryContactBound) {
+    Context ctx;
+    const auto dir = std::filesystem::path(::testing::TempDir()) / "walkscan-office-small-level-0";
+    auto m = testsupport::cliSceneModel(ctx, "office-small", dir, 0);
+    ASSERT_TRUE(m.ok()) << m.error().message;
+    auto subject = loadSubject(ctx, "builtin", std::nullopt);
+    ASSERT_TRUE(subject.ok()) << subject.error().message;
+    int walks = 0;
+    for (const auto& pair : m->scene.truth.pairs) {
+        if (!pair.reachable ||
+            std::any_of(pair.routes.begin(), pair.routes.end(), [](const auto& n) { return n.stairs; }))
+            continue;
+        const RouteQuery q{pair.start, pair.goal, *loadProfile("adult"), *parsePreference("shortest")};
+        auto out = runWalkStage(ctx, PipelineConfig{}, m->built, WalkRequest{q, *subject, 0, {}});
+        ASSERT_TRUE(out.ok()) << pair.name << ": " << out.error().message;
+        ++walks;
+        const WalkMetrics& w = out->walk.metrics;
+        std::printf("%s: slip %.2f mm, penetration %.2f mm, float %.2f mm\n", pair.name.c_str(), w.footSlipMm,
+                    w.penetrationMm, w.floatMm);
+        EXPECT_TRUE(out->walk.reachedGoal) << pair.name << ": " << out->walk.stopReason;
+        EXPECT_LE(w.penetrationMm, 5.0) << pair.name;
+        EXPECT_LE(w.floatMm, 5.0) << pair.name;
+        EXPECT_LE(w.footSlipMm, 1.0) << pair.name;
+    }
+    EXPECT_EQ(walks, 3) << "rooms A to C, A to B and C to D";
 }
 
 // 2 and 3 million points (3 M: 0.52° steps, the densest measured), and the preset's own density (not met).
