@@ -16,9 +16,11 @@ namespace {
 /// centroid mixes the floor with the bottom of that surface and lies above the floor by up to half a voxel (6.6 cm
 /// at a door jamb's foot on office-small's 14.3 cm voxels, its normal still the floor's); the floor under it is the
 /// level of the walk points beside it whose voxels have nothing above them. It takes the highest of those in the
-/// eight columns around it, in its own voxel layer or the one below and no higher than itself (a floor or tread
-/// within the voxel under its centroid, not the next tread up or the floor a riser below); with none there, or
-/// without voxel coordinates (a synthetic plane), the centroid's height stays.
+/// eight columns around it, in its own voxel layer or the one below and no higher than itself nor more than a voxel
+/// lower (a floor or tread within the voxel under its centroid, not the next tread up). A walk voxel with another
+/// walk voxel on it is no such neighbour: at a flight's foot the floor voxel under the first tread's nosing (the
+/// riser's foot, 3 cm up) lay within a voxel of the tread's back voxel at 14.3 cm voxels, and took that tread's back
+/// 13 cm down. With none there, or without voxel coordinates (a synthetic plane), the centroid's height stays.
 std::vector<float> walkHeights(const EnvironmentModel& model) {
     const size_t n = model.points.size();
     std::vector<float> z(n);
@@ -48,8 +50,10 @@ std::vector<float> walkHeights(const EnvironmentModel& model) {
             for (int dy = -1; dy <= 1; ++dy)
                 for (int dx = -1; dx <= 1; ++dx) {
                     if (dx == 0 && dy == 0) continue;
-                    const auto it = walkAt.find(key(v + glm::ivec3(dx, dy, dz)));
-                    if (it == walkAt.end() || covered[it->second]) continue;
+                    const glm::ivec3 nv = v + glm::ivec3(dx, dy, dz);
+                    const auto it = walkAt.find(key(nv));
+                    if (it == walkAt.end() || covered[it->second] || walkAt.count(key(nv + glm::ivec3(0, 0, 1))))
+                        continue;
                     const float zn = model.points[it->second].z;
                     if (zn <= zi && zn >= zi - voxel) level = std::max(level, zn);
                 }

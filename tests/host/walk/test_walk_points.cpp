@@ -255,6 +255,14 @@ TEST(WalkPointGrid, AWalkVoxelAtTheFootOfAWallStandsAtTheFloorsLevelBesideIt) {
         for (int k = 1; k <= 5; ++k) add({5, j, k}, (k + 0.5) * h, false);
     add({10, 2, 2}, 0.25, true); // the post's top-of-base voxel: nothing at its height beside it
     add({10, 2, 3}, 0.35, false);
+    // A tread 12 cm up over columns x 8-9 at y 0, a non-walk voxel on both (the next riser, a wall). The floor voxel
+    // under its front (8, 0, 0) holds the first riser's foot, 3 cm up, within a voxel of the tread, but a walk voxel
+    // lies on it: it is no floor beside the tread's back, which stays at the tread's 12 cm.
+    m.points[size_t(8)].z = 0.03f; // the floor voxel (8, 0, 0)
+    add({8, 0, 1}, 0.12, true);
+    add({9, 0, 1}, 0.12, true);
+    add({8, 0, 2}, 0.25, false);
+    add({9, 0, 2}, 0.25, false);
     auto g = WalkPointGrid::build(m);
     ASSERT_TRUE(g);
     WalkPointQuery q(*g);
@@ -266,6 +274,7 @@ TEST(WalkPointGrid, AWalkVoxelAtTheFootOfAWallStandsAtTheFloorsLevelBesideIt) {
     EXPECT_NEAR(*q.surfaceHeight({0.35, 0.25, 0.0}, 0.03, 0.3, 0.15), 0.0005 * ((3 + 2) % 3), 1e-6);
     // The post's voxel: no walk voxel within a voxel below it beside it.
     EXPECT_NEAR(*q.surfaceHeight({1.05, 0.25, 0.25}, 0.03, 0.1, 0.1), 0.25, 1e-6);
+    EXPECT_NEAR(*q.surfaceHeight({0.95, 0.05, 0.12}, 0.03, 0.05, 0.05), 0.12, 1e-6);
     // Without voxel coordinates (a synthetic cloud) the heights stay as the points give them.
     m.voxels.clear();
     auto g2 = WalkPointGrid::build(m);
