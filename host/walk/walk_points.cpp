@@ -13,14 +13,14 @@ namespace {
 
 /// The walk points' heights, each lowered to the floor level beside it where its voxel holds the foot of a surface
 /// rising from it (a wall, a door jamb, a riser: the voxel above is occupied and not walk surface). Such a voxel's
-/// centroid mixes the floor with the bottom of that surface and lies above the floor by up to half a voxel (6.6 cm
-/// at a door jamb's foot on office-small's 14.3 cm voxels, its normal still the floor's); the floor under it is the
-/// level of the walk points beside it whose voxels have nothing above them. It takes the highest of those in the
-/// eight columns around it, in its own voxel layer or the one below and no higher than itself nor more than a voxel
-/// lower (a floor or tread within the voxel under its centroid, not the next tread up). A walk voxel with another
-/// walk voxel on it is no such neighbour: at a flight's foot the floor voxel under the first tread's nosing (the
-/// riser's foot, 3 cm up) lay within a voxel of the tread's back voxel at 14.3 cm voxels, and took that tread's back
-/// 13 cm down. With none there, or without voxel coordinates (a synthetic plane), the centroid's height stays.
+/// centroid mixes the floor with the bottom of that surface and lies above the floor, its normal still the floor's
+/// (6.6 cm at a door jamb's foot on office-small's 14.3 cm voxels, up to 11 cm along its corridor's walls); the floor
+/// under it is the level of the walk points beside it whose voxels have nothing above them. It takes the highest of
+/// those in the eight columns around it, in its own voxel layer or the one below and no higher than itself nor more
+/// than a voxel lower (a floor or tread within the voxel under its centroid, not the next tread up). A walk voxel with
+/// another walk voxel on it is no such neighbour: at a flight's foot the floor voxel under the first tread's nosing
+/// (the riser's foot, 3 cm up) lay within a voxel of the tread's back voxel at 14.3 cm voxels, and took that tread's
+/// back 13 cm down. With none there, or without voxel coordinates (a synthetic plane), the centroid's height stays.
 std::vector<float> walkHeights(const EnvironmentModel& model) {
     const size_t n = model.points.size();
     std::vector<float> z(n);
