@@ -184,6 +184,40 @@ TEST(WalkOfficeSmallDefaultStairs, TheStairWalksThatReachKeepTheSoleOutOfTheTrea
     }
 }
 
+// At the preset's own density the held stance foot of a level turning step on the ground floor (room D to mezzanine,
+// 3 m before the lower flight, and back) stands with its heel and toe tip over no walk point within the metrics' 3 cm,
+// planted 2.1 mm below the ball's walk point (going back: its ball over none, the toe tip's walk point 4.8 mm below
+// the heel's). The foot rocks from one plant to another as the clip's ankle and toe move, and the point that the walk
+// points carry by the metrics' rule drifts while another plant holds the foot: slip 1.12 and 1.09 mm. Holding the foot
+// at that point brought them to 0.53 and 0.81 mm but failed the 2 M and 3 M walks above on their first step down off
+// the mezzanine (docs/design/measurements.md, "The held stance foot placed on the point the walk points carry"), so
+// this test is disabled until a change passes both; run it with --gtest_also_run_disabled_tests.
+TEST(WalkOfficeSmallDefaultSlip, DISABLED_TheLevelTurningStepsBeforeTheFlightKeepTheLoadedPointInPlace) {
+    Context ctx;
+    const auto dir = std::filesystem::path(::testing::TempDir()) / "walkscan-office-small-slip-0";
+    auto m = testsupport::cliSceneModel(ctx, "office-small", dir, 0);
+    ASSERT_TRUE(m.ok()) << m.error().message;
+    auto subject = loadSubject(ctx, "builtin", std::nullopt);
+    ASSERT_TRUE(subject.ok()) << subject.error().message;
+    const auto& pairs = m->scene.truth.pairs;
+    const auto pair = std::find_if(pairs.begin(), pairs.end(),
+                                   [](const auto& p) { return p.name == "room D to mezzanine above it"; });
+    ASSERT_NE(pair, pairs.end());
+    for (const bool back : {false, true}) {
+        const RouteQuery q{back ? pair->goal : pair->start, back ? pair->start : pair->goal, *loadProfile("adult"),
+                           *parsePreference("shortest")};
+        auto out = runWalkStage(ctx, PipelineConfig{}, m->built, WalkRequest{q, *subject, 0, {}});
+        ASSERT_TRUE(out.ok()) << out.error().message;
+        const WalkMetrics& w = out->walk.metrics;
+        std::printf("room D to mezzanine%s: slip %.2f mm, penetration %.2f mm, float %.2f mm\n", back ? " (back)" : "",
+                    w.footSlipMm, w.penetrationMm, w.floatMm);
+        EXPECT_TRUE(out->walk.reachedGoal) << out->walk.stopReason;
+        EXPECT_LE(w.footSlipMm, 1.0) << (back ? "back" : "");
+        EXPECT_LE(w.penetrationMm, 5.0) << (back ? "back" : "");
+        EXPECT_LE(w.floatMm, 5.0) << (back ? "back" : "");
+    }
+}
+
 // 2 and 3 million points (3 M: 0.52° steps, the densest measured), and the preset's own density (not met).
 INSTANTIATE_TEST_SUITE_P(Points, WalkOfficeSmall, ::testing::Values(size_t(2000000), size_t(3000000)),
                          [](const auto& p) { return std::to_string(p.param); });
