@@ -16,10 +16,18 @@
 // room to the ceiling in one or two steps instead of one per brick. No step goes past the voxel box, where the
 // reference stops with 0. A sample's voxel is the floor of its coordinate times 1 / h unless that product lies within
 // a rounding bound of an integer, where the quotient decides: the voxel SparseGrid::voxelOf gives, without its three
-// divisions.
+// divisions. Where the CPU has AVX2, a ray running beside a surface (a bit test found nothing, so the next samples
+// are likely bit tests too) computes the voxels of its next four samples at once, each by the same float operations.
 #include "model/model_build.h"
 
 #include <tbb/parallel_for.h>
+
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+#define WALKSCAN_FREE_SPACE_AVX2 1
+#include <immintrin.h>
+#else
+#define WALKSCAN_FREE_SPACE_AVX2 0
+#endif
 
 #include <algorithm>
 #include <array>
@@ -284,13 +292,15 @@ BrickField brickField(const CrossMasks& cm, int axis, glm::ivec3 lo, glm::ivec3 
 
 // The ray parameter (metres) at which the ray q0 + dir · t / h (voxel units) leaves the box of `size` voxels at
 // `origin`, shrunk by `eps` voxels on every side: the samples before it lie inside the box whatever the float
-// rounding of their positions.
-double boxExit(glm::ivec3 origin, int size, const glm::dvec3& q0, const glm::dvec3& dir, double h, double eps) {
+// rounding of their positions. hOverDir is h / dir per axis: its product rounds twice where a division rounded once,
+// a relative 1e-16 of the parameter, some 1e-13 voxels at the largest box, far inside the eps margin (1e-3 voxels).
+double boxExit(glm::ivec3 origin, int size, const glm::dvec3& q0, const glm::dvec3& dir, const glm::dvec3& hOverDir,
+               double eps) {
     double t = INFINITY;
     for (int i = 0; i < 3; ++i) {
         if (dir[i] == 0) continue;
         const double face = dir[i] > 0 ? double(origin[i] + size) - eps : double(origin[i]) + eps;
-        t = std::min(t, (face - q0[i]) * h / dir[i]);
+        t = std::min(t, (face - q0[i]) * hOverDir[i]);
     }
     return t;
 }
@@ -304,6 +314,43 @@ struct RayContext {
     double tol; ///< a quotient within this of an integer is divided exactly (see cellOf)
 };
 
+// The samples whose voxels are computed at once (SAMPLE_BATCH where the CPU has AVX2, else one).
+constexpr int SAMPLE_BATCH = 4;
+
+#if WALKSCAN_FREE_SPACE_AVX2
+bool batchedSamples() {
+    static const bool avx2 = __builtin_cpu_supports("avx2");
+    return avx2;
+}
+
+// The voxels of samples k … k + 3 of the ray p + dir · t (cell[j]: sample k + j), each axis the float operations of
+// freeDistance's sample and cellOf in their order, four samples to a vector (no FMA: the scalar path rounds the product
+// and the sum apart). Returns the lanes (bit j) whose quotient lies within tol of an integer or beyond 1e9, where
+// cellOf divides instead: the caller computes those one by one.
+__attribute__((target("avx2"))) unsigned sampleCellsAvx2(const glm::vec3& p, const glm::dvec3& dir,
+                                                         const glm::dvec3& corner, double h, double invH, double tol,
+                                                         int64_t k, glm::ivec3 cell[SAMPLE_BATCH]) {
+    const __m256d kd = _mm256_add_pd(_mm256_set1_pd(double(k)), _mm256_set_pd(3, 2, 1, 0)); // exact below 2^53
+    const __m256d t = _mm256_add_pd(_mm256_set1_pd(2 * h), _mm256_mul_pd(_mm256_set1_pd(0.5 * h), kd)); // sampleAt
+    const __m256d sign = _mm256_set1_pd(-0.0), one = _mm256_set1_pd(1.0), tolv = _mm256_set1_pd(tol);
+    __m256d bad = _mm256_setzero_pd();
+    alignas(16) int32_t c[3][4];
+    for (int i = 0; i < 3; ++i) {
+        const __m256d x = _mm256_add_pd(_mm256_set1_pd(double(p[i])), _mm256_mul_pd(_mm256_set1_pd(dir[i]), t));
+        const __m256d xf = _mm256_cvtps_pd(_mm256_cvtpd_ps(x)); // the position rounded to float, as voxelOf's
+        const __m256d qa = _mm256_mul_pd(_mm256_add_pd(xf, _mm256_set1_pd(corner[i])), _mm256_set1_pd(invH));
+        const __m256d f = _mm256_floor_pd(qa);
+        const __m256d frac = _mm256_sub_pd(qa, f);
+        bad = _mm256_or_pd(bad, _mm256_cmp_pd(_mm256_andnot_pd(sign, qa), _mm256_set1_pd(1e9), _CMP_NLT_UQ));
+        bad = _mm256_or_pd(bad, _mm256_cmp_pd(frac, tolv, _CMP_LT_OQ));
+        bad = _mm256_or_pd(bad, _mm256_cmp_pd(_mm256_sub_pd(one, frac), tolv, _CMP_LT_OQ));
+        _mm_store_si128(reinterpret_cast<__m128i*>(c[i]), _mm256_cvttpd_epi32(f));
+    }
+    for (int j = 0; j < SAMPLE_BATCH; ++j) cell[j] = glm::ivec3(c[0][j], c[1][j], c[2][j]);
+    return unsigned(_mm256_movemask_pd(bad));
+}
+#endif
+
 double freeDistance(const RayContext& rc, const SparseGrid& g, const glm::vec3& p, glm::dvec3 dir, double reach) {
     const double h = g.voxelSize, invH = 1 / h, invHalfH = 2 / h;
     const RaySetup s = raySetup(g, p, dir);
@@ -314,11 +361,15 @@ double freeDistance(const RayContext& rc, const SparseGrid& g, const glm::vec3& 
     const glm::dvec3 q0 = (glm::dvec3(p) + corner) / h;
     const glm::ivec3 lo = rc.lo, hi = rc.hi;
     // Past this the ray has left the box [lo − 1, hi + 1], where the reference stops with 0: no step goes past it.
+    // h / dir once per ray (boxExit): a step over a box multiplies where it divided three times.
+    glm::dvec3 hOverDir(0.0);
+    for (int i = 0; i < 3; ++i)
+        if (dir[i] != 0) hOverDir[i] = h / dir[i];
     double boxEnd = reach + h;
     for (int i = 0; i < 3; ++i) {
         if (dir[i] == 0) continue;
         const double face = dir[i] > 0 ? double(hi[i] + 2) - rc.eps : double(lo[i] - 1) + rc.eps;
-        boxEnd = std::min(boxEnd, (face - q0[i]) * h / dir[i]);
+        boxEnd = std::min(boxEnd, (face - q0[i]) * hOverDir[i]);
     }
     // floor((x + corner) / h) as SparseGrid::voxelOf computes it: the product by 1 / h is within tol of the quotient,
     // so its floor is the quotient's unless it lies within tol of an integer, where the quotient itself decides.
@@ -346,18 +397,48 @@ double freeDistance(const RayContext& rc, const SparseGrid& g, const glm::vec3& 
     // Steps over the samples before the ray leaves the box and goes on at the first one past it: the box holds no
     // set bit, and a sample past it lies outside it (the box is convex).
     auto skipBox = [&](int64_t& k, glm::ivec3 origin, int size) {
-        const double exit = std::min(boxExit(origin, size, q0, dir, h, rc.eps), boxEnd);
+        const double exit = std::min(boxExit(origin, size, q0, dir, hOverDir, rc.eps), boxEnd);
         const int64_t here = k;
         const double ahead = (exit - 2 * h) * invHalfH; // the last sample before the exit, or the next after it
         k = ahead > double(here) ? int64_t(ahead) : here;
         while (k > here && sampleAt(h, k) >= exit) --k; // the last sample before the exit, whatever the rounding
     };
+    // SparseGrid::voxelOf of sample k, with the sample's position rounded to float as there
+    auto sampleCell = [&](int64_t k) {
+        const glm::dvec3 x(glm::vec3(glm::dvec3(p) + dir * sampleAt(h, k)));
+        return glm::ivec3(cellOf(x.x, 0), cellOf(x.y, 1), cellOf(x.z, 2));
+    };
+    // The voxels of samples [batchAt, batchEnd): after a bit test that found nothing (the ray runs beside a surface,
+    // where the next samples are bit tests too) four at a time, else one (a step over a box may follow).
+    glm::ivec3 cells[SAMPLE_BATCH];
+    int64_t batchAt = 0, batchEnd = 0;
+    bool beside = false;
+#if WALKSCAN_FREE_SPACE_AVX2
+    const bool batched = batchedSamples();
+#else
+    const bool batched = false;
+#endif
     for (int64_t k = 0;; ++k) {
         const double t = sampleAt(h, k);
         if (t > reach) break;
-        // SparseGrid::voxelOf, with the sample's position rounded to float as there
-        const glm::dvec3 x(glm::vec3(glm::dvec3(p) + dir * t));
-        const glm::ivec3 v(cellOf(x.x, 0), cellOf(x.y, 1), cellOf(x.z, 2));
+        if (k >= batchEnd) {
+            batchAt = k;
+#if WALKSCAN_FREE_SPACE_AVX2
+            if (batched && beside) {
+                batchEnd = k + SAMPLE_BATCH;
+                for (unsigned near = sampleCellsAvx2(p, dir, corner, h, invH, rc.tol, k, cells); near;
+                     near &= near - 1) {
+                    const int j = __builtin_ctz(near);
+                    cells[j] = sampleCell(k + j);
+                }
+            }
+#endif
+            if (!(batched && beside)) {
+                batchEnd = k + 1;
+                cells[0] = sampleCell(k);
+            }
+        }
+        const glm::ivec3 v = cells[k - batchAt];
         if (beyond(v)) return 0;
         if (v == s.self) continue;
         const glm::ivec3 b = v >> BRICK_LOG2;
@@ -370,15 +451,18 @@ double freeDistance(const RayContext& rc, const SparseGrid& g, const glm::vec3& 
             for (int i = 0; i < 3; ++i)
                 if (dir[i] < 0) corner0[i] -= side - 1;
             skipBox(k, corner0 * BRICK_DIM, side * BRICK_DIM);
+            beside = false;
             continue;
         }
         const glm::ivec3 l = v & (BRICK_DIM - 1);
         const glm::ivec3 qtr = l >> 2;
         if (!((summary[size_t(idx)] >> (qtr.x * 4 + qtr.y * 2 + qtr.z)) & 1)) {
             skipBox(k, b * BRICK_DIM + qtr * 4, 4);
+            beside = false;
             continue;
         }
         if ((masks[size_t(idx)][size_t(l.x)] >> (l.y * 8 + l.z)) & 1) return t;
+        beside = true;
     }
     return 0;
 }
