@@ -2,8 +2,9 @@
 // straightforward form (estimateNormalsReference: every offset of the sphere looked up one by one). Both run the same
 // arithmetic over the neighbours in the same order, so they must agree bit for bit: any difference means the fast
 // path visited another neighbour set or another order. Each cloud exercises a part of it: the two PCA scales and the
-// edge repair, the free-space orientation, the wide fallback sphere, radii from 1 to 8 voxels (8: the rows reach the
-// neighbour bricks' far side) and negative voxel coordinates (the room's centre is the cloud's origin).
+// edge repair, the free-space orientation (also on a lattice), the wide fallback sphere, radii from 1 to 8 voxels (8:
+// the rows reach the neighbour bricks' far side) and negative voxel coordinates (the room's centre is the cloud's
+// origin).
 #include "model/model_build.h"
 
 #include "core/context.h"
@@ -11,8 +12,11 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstring>
 #include <iostream>
+#include <set>
+#include <tuple>
 
 namespace {
 
@@ -87,6 +91,27 @@ TEST(NormalsPaths, RowBitmasksGiveTheReferenceNormalsWithoutAScannerInTwoRoomsFa
         cloud.positions.emplace_back(glm::vec3(glm::dvec3(p) + far.origin - cloud.origin));
     cloud.source = "two rooms";
     expectSame(cloud, 0.04, {});
+}
+
+TEST(NormalsPaths, RowBitmasksGiveTheReferenceNormalsWithoutAScannerOnALattice) {
+    // The room snapped to the centres of a 5 cm lattice, one point per cell, no scanner (an occupancy map's export)
+    // and 5 cm voxels: every voxel is oriented by the free-space rays, an axis-aligned ray's samples fall on voxel
+    // faces every other sample (where the voxel is the quotient's, not the product's) and the rays run beside the
+    // lattice's floors and walls, where the samples' voxels are computed four at a time.
+    const double h = 0.05;
+    const auto room = synth::makeRoom(1500, {0, 0, 0}, false).cloud;
+    host::PointCloud cloud; // positions only
+    cloud.origin = room.origin;
+    std::set<std::tuple<int, int, int>> seen;
+    for (const glm::vec3& p : room.positions) {
+        const glm::dvec3 w = glm::dvec3(p) + room.origin;
+        const int x = int(std::floor(w.x / h)), y = int(std::floor(w.y / h)), z = int(std::floor(w.z / h));
+        if (!seen.insert({x, y, z}).second) continue;
+        const glm::dvec3 c = (glm::dvec3(x, y, z) + 0.5) * h - room.origin;
+        cloud.positions.emplace_back(glm::vec3(c));
+    }
+    cloud.source = "lattice room";
+    expectSame(cloud, h, {});
 }
 
 TEST(NormalsPaths, RowBitmasksGiveTheReferenceNormalsThroughTheWideSphere) {
