@@ -46,9 +46,10 @@ struct RaySetup {
     glm::ivec3 e1{0}, e2{0};
 };
 
-RaySetup raySetup(const SparseGrid& g, const glm::vec3& p, const glm::dvec3& dir) {
+// self: the voxel of the ray's start (SparseGrid::voxelOf).
+RaySetup raySetup(glm::ivec3 self, const glm::dvec3& dir) {
     RaySetup s;
-    s.self = g.voxelOf(p);
+    s.self = self;
     const glm::dvec3 a = glm::abs(dir);
     s.major = a.x >= a.y && a.x >= a.z ? 0 : (a.y >= a.z ? 1 : 2);
     s.e1[(s.major + 1) % 3] = 1;
@@ -77,7 +78,7 @@ double sampleAt(double h, int64_t k) {
 double freeDistanceReference(const SparseGrid& g, glm::ivec3 lo, glm::ivec3 hi, const glm::vec3& p, glm::dvec3 dir,
                              double reach) {
     const double h = g.voxelSize;
-    const RaySetup s = raySetup(g, p, dir);
+    const RaySetup s = raySetup(g.voxelOf(p), dir);
     for (int64_t k = 0;; ++k) {
         const double t = sampleAt(h, k);
         if (t > reach) break;
@@ -353,12 +354,12 @@ __attribute__((target("avx2"))) unsigned sampleCellsAvx2(const glm::vec3& p, con
 
 double freeDistance(const RayContext& rc, const SparseGrid& g, const glm::vec3& p, glm::dvec3 dir, double reach) {
     const double h = g.voxelSize, invH = 1 / h, invHalfH = 2 / h;
-    const RaySetup s = raySetup(g, p, dir);
+    const glm::dvec3 corner = g.cornerOffset();
+    const glm::dvec3 q0 = (glm::dvec3(p) + corner) / h;
+    const RaySetup s = raySetup(glm::ivec3(glm::floor(q0)), dir); // voxelOf(p): the same quotient, not computed twice
     const BrickField& field = rc.fields[s.major];
     const std::vector<BrickBits>& masks = rc.cm->masks[s.major];
     const std::vector<uint8_t>& summary = rc.cm->quarters[s.major];
-    const glm::dvec3 corner = g.cornerOffset();
-    const glm::dvec3 q0 = (glm::dvec3(p) + corner) / h;
     const glm::ivec3 lo = rc.lo, hi = rc.hi;
     // Past this the ray has left the box [lo − 1, hi + 1], where the reference stops with 0: no step goes past it.
     // h / dir once per ray (boxExit): a step over a box multiplies where it divided three times.
