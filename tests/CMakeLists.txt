@@ -269,11 +269,12 @@ walkscan_add_cli_test(cli.validate_bandai RC 0 REGEX "\"by_events\".*\"event_off
     COMMAND validate --reference ${WALKSCAN_DATA_DIR}/mocap/bandai/dataset-2_walk_normal_001.bvh
             --target ${WALKSCAN_DATA_DIR}/mocap/bandai/dataset-2_walk_normal_001.bvh --json
             -o ${CMAKE_BINARY_DIR}/test-output/validate)
-# The acceptance matrix's tool on the Bandai normal trials: its table's two summaries (it exits 1 while rows fail
-# the acceptance, so the output decides), skipped visibly without the data.
+# The acceptance matrix's tool on the Bandai normal trials: its table's summaries, the event offsets' over the clips
+# and the pairs' mean difference to replay among them (it exits 1 while rows fail the acceptance, so the output
+# decides), skipped visibly without the data.
 add_test(NAME tools.validate_matrix_normal COMMAND validate_matrix ${WALKSCAN_DATA_DIR} --only dataset-2_walk_normal_00)
 set_tests_properties(tools.validate_matrix_normal PROPERTIES LABELS data
-    PASS_REGULAR_EXPRESSION "reference = target: [0-9]+ of 4 clips.*cross-trial: [0-9]+ of 12 pairs"
+    PASS_REGULAR_EXPRESSION "reference = target: [0-9]+ of 4 clips.*reference = target events: mean \\|offset\\| [0-9.]+ ms.*heel strikes [0-9.]+, toe-offs [0-9.]+.*within 1 frame on [0-9]+ of 4 clips.*cross-trial: [0-9]+ of 12 pairs.*mean DHM - replay [-+][0-9.]+ deg"
     SKIP_REGULAR_EXPRESSION "no \\.bvh or \\.c3d clips")
 # Its options come from one table: --help lists each with its argument; an unknown one exits 2 with the usage.
 add_test(NAME tools.validate_matrix_help COMMAND ${CMAKE_COMMAND} -DEXPECT_RC=0

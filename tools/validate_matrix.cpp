@@ -19,6 +19,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
+#include <limits>
 #include <map>
 #include <memory>
 #include <string>
@@ -319,6 +320,10 @@ int runSame(const MatrixOptions& o, const std::vector<fs::path>& clips,
     std::printf("%-40s %6s %6s %6s %6s %6s %7s %7s %7s %6s %6s %6s\n", "clip", "hipMax", "hipRms", "hipRot", "knMax",
                 "ankMax", "evMax", "frame", "stride", "slip", "soleSl", "legRms");
     int rows = 0, pass = 0;
+    // #18's event timing over the clips: each clip's mean offset per foot and kind (|·|, split by kind), the largest
+    // of those, and the clips whose largest single offset is within one of the target's frames (the acceptance).
+    double offSum[2] = {0, 0}, offLargest = 0;
+    int offCount[2] = {0, 0}, withinFrame = 0;
     for (const auto& p : clips) {
         const GaitReference* g = gaitOf(p, o.cfg.gait, cache);
         if (!g) continue;
@@ -336,6 +341,13 @@ int runSame(const MatrixOptions& o, const std::vector<fs::path>& clips,
                         ev.summary.kneeMaxDeg <= KNEE_MAX && std::abs(stridePct) <= STRIDE_PCT &&
                         ev.maxAbsOffsetMs <= ev.targetFrameMs && r->walk.metrics.footSlipMm <= 1.0;
         ++rows, pass += ok;
+        for (const EventOffset& e : ev.offsets) {
+            if (e.matched == 0 || !std::isfinite(e.meanMs)) continue;
+            const int k = e.kind == GaitEventKind::InitialContact ? 0 : 1;
+            offSum[k] += std::abs(e.meanMs), ++offCount[k];
+            offLargest = std::max(offLargest, std::abs(e.meanMs));
+        }
+        withinFrame += ev.maxAbsOffsetMs <= ev.targetFrameMs;
         std::printf("%-40s %6.2f %6.2f %6.2f %6.2f %6.2f %7.1f %7.1f %+7.2f %6.2f %6.3f %6.2f %s\n", name.c_str(),
                     hipWorst(ev.errors, false), hipWorst(ev.errors, true), hipRotationMax(ev.errors),
                     ev.summary.kneeMaxDeg, ev.summary.ankleMaxDeg, ev.maxAbsOffsetMs, ev.targetFrameMs, stridePct,
@@ -344,8 +356,13 @@ int runSame(const MatrixOptions& o, const std::vector<fs::path>& clips,
         if (o.detail) printDetail(*r);
     }
     std::printf("reference = target: %d of %d clips meet hip max %.0f/rms %.1f, knee max %.0f, stride %.0f %%, "
-                "events 1 frame, contact slip 1 mm\n\n",
+                "events 1 frame, contact slip 1 mm\n",
                 pass, rows, HIP_MAX, HIP_RMS, KNEE_MAX, STRIDE_PCT);
+    const auto meanOf = [](double sum, int n) { return n > 0 ? sum / n : std::numeric_limits<double>::quiet_NaN(); };
+    std::printf("reference = target events: mean |offset| %.2f ms per clip, foot and kind (heel strikes %.2f, toe-offs "
+                "%.2f), largest %.1f ms; every event within 1 frame on %d of %d clips\n\n",
+                meanOf(offSum[0] + offSum[1], offCount[0] + offCount[1]), meanOf(offSum[0], offCount[0]),
+                meanOf(offSum[1], offCount[1]), offLargest, withinFrame, rows);
     return rows - pass + failures;
 }
 
@@ -361,6 +378,7 @@ int runPairs(const MatrixOptions& o, const std::vector<fs::path>& clips,
     std::printf("%-24s %-24s %7s %7s %7s %7s %7s %7s\n", "reference", "target", "dSpeed%", "DHM", "replay", "DHM-rep",
                 "knDHM", "adRep");
     int rows = 0, pass = 0;
+    double diffSum = 0;
     for (const auto& [style, list] : styles) {
         if (list.size() < 2) continue;
         for (const auto& a : list)
@@ -381,7 +399,7 @@ int runPairs(const MatrixOptions& o, const std::vector<fs::path>& clips,
                 const double diff = ev.summary.meanLegRmsDeg - ev.replaySummary.meanLegRmsDeg;
                 // The acceptance: no worse than replay, and 1° better where the speeds differ by 10 % or more.
                 const bool ok = std::abs(dSpeed) >= 10 ? diff <= -1.0 : diff <= 0.0;
-                ++rows, pass += ok;
+                ++rows, pass += ok, diffSum += diff;
                 std::printf("%-24s %-24s %+7.1f %7.2f %7.2f %+7.2f %7.2f %7.2f %s\n",
                             a.stem().string().substr(15).c_str(), b.stem().string().substr(15).c_str(), dSpeed,
                             ev.summary.meanLegRmsDeg, ev.replaySummary.meanLegRmsDeg, diff, ev.summary.kneeRmsDeg,
@@ -395,8 +413,9 @@ int runPairs(const MatrixOptions& o, const std::vector<fs::path>& clips,
                                         ev.adaptedReplayErrors[i].rmsDeg);
             }
     }
-    std::printf("cross-trial: %d of %d pairs meet DHM <= replay (1 deg better where speeds differ >= 10 %%)\n", pass,
-                rows);
+    std::printf("cross-trial: %d of %d pairs meet DHM <= replay (1 deg better where speeds differ >= 10 %%); mean "
+                "DHM - replay %+.3f deg\n",
+                pass, rows, rows > 0 ? diffSum / rows : std::numeric_limits<double>::quiet_NaN());
     return rows - pass + failures;
 }
 
