@@ -174,6 +174,183 @@ void fillProfileGaps(const TerrainConfig& cfg, const Polyline& floorLine, const 
     }
 }
 
+// The unit vector along the floor line at arc length s (its chord over ±5 cm, horizontal); +x where it has none.
+glm::dvec3 pathDirection(const Polyline& floorLine, double s, double L) {
+    const glm::dvec3 a = floorLine.at(std::max(0.0, s - 0.05)), b = floorLine.at(std::min(L, s + 0.05));
+    glm::dvec3 f(b.x - a.x, b.y - a.y, 0);
+    const double fl = std::hypot(f.x, f.y);
+    return fl > 1e-9 ? f / fl : glm::dvec3(1, 0, 0);
+}
+
+// The profile's raw height at p (path direction f): the strip's median height. Where the strip holds fewer than
+// three points, a slope's plane under p gives the height (slopeUnder); else the strip widens (0.2 m, 0.5 m, then
+// 1 m across): a tread the scan covered sparsely, whose walk points may lie only near its ends. NaN where none holds
+// three points.
+double sampleHeight(const TerrainConfig& cfg, const WalkPointQuery& ground, const glm::dvec3& p, const glm::dvec3& f) {
+    std::optional<double> g;
+    for (double across : {cfg.stripAcross, 0.2, 0.5, 1.0}) {
+        int count = 0;
+        if (across <= cfg.stripAcross)
+            g = ground.stripHeight(p, f, cfg.stripAlong, cfg.stripAcross, 0.22, 0.22, &count);
+        else if (across == 0.2 && (g = slopeUnder(ground, p, 0.22, 0.22)))
+            break;
+        else
+            g = surfaceInStrip(ground, p, f, cfg.stripAlong, across, 0.22, 0.22, 0.5 * cfg.minRiser, count);
+        if (count >= 3) break;
+        g.reset();
+    }
+    return g ? *g : std::numeric_limits<double>::quiet_NaN();
+}
+
+// The filtered, gap-filled profile: arc lengths `s`, heights `h`, and `k`, the samples in 3 cm (the half-width of
+// the riser test's difference, and of a riser's face in a fit).
+struct Profile {
+    const std::vector<double>& s;
+    const std::vector<double>& h;
+    size_t k;
+    size_t size() const { return h.size(); }
+    // The segment from sample a to b: a line fitted to its samples clear of the risers' faces (k samples in from an
+    // end that is a riser, where the segment is long enough), spanning [s[a], s[b]].
+    GroundSegment fitBetween(size_t a, size_t b) const {
+        const size_t n = size();
+        size_t a2 = a, b2 = b;
+        if (b - a > size_t(2 * k + 4)) a2 = a == 0 ? a : a + k, b2 = b + 1 == n ? b : b - k;
+        GroundSegment g = fitSegment(s, h, a2, b2);
+        g.z0 = g.zAt(s[a]);
+        g.s0 = s[a], g.s1 = s[b];
+        return g;
+    }
+};
+
+// Risers: where the height 3 cm ahead differs from the height 3 cm behind by at least 80 % of a riser, at the largest
+// such difference within 6 cm (a ramp rises 1 cm over 6 cm at 1:6; a riser all at once). A sharp riser gives a
+// plateau of equal differences 6 cm wide; it sits at the plateau's middle. Sample indices, ascending.
+std::vector<size_t> findRisers(const TerrainConfig& cfg, const Profile& p) {
+    const size_t n = p.size(), k = p.k;
+    const int nms = std::max(1, int(std::lround(0.06 / cfg.sampleStep)));
+    std::vector<double> J(n, 0.0);
+    for (size_t i = k; i + k < n; ++i) J[i] = p.h[i + k] - p.h[i - k];
+    std::vector<size_t> risers;
+    for (size_t i = 0; i < n; ++i) {
+        if (std::abs(J[i]) < 0.8 * cfg.minRiser) continue;
+        bool isMax = true;
+        for (long j = long(i) - nms; j <= long(i) + nms && isMax; ++j)
+            if (j >= 0 && size_t(j) < n && j != long(i))
+                isMax = std::abs(J[size_t(j)]) < std::abs(J[i]) ||
+                        (std::abs(J[size_t(j)]) == std::abs(J[i]) && j > long(i));
+        if (!isMax) continue;
+        size_t b = i;
+        while (b + 1 < n && std::abs(J[b + 1]) >= 0.98 * std::abs(J[i]) && (J[b + 1] > 0) == (J[i] > 0)) ++b;
+        risers.push_back((i + b) / 2);
+    }
+    return risers;
+}
+
+// Drops the first riser whose two sides' fits (the segments between the risers, Profile::fitBetween) differ by less
+// than minRiser, or whose profile steps by less than that right beside it (localRiser): its segments are then fitted
+// as one. Whether one was dropped (the caller repeats until none is).
+bool dropFirstLowRiser(const TerrainConfig& cfg, const Profile& p, std::vector<size_t>& risers) {
+    const size_t n = p.size();
+    std::vector<GroundSegment> segs;
+    size_t prev = 0;
+    for (size_t r : risers) segs.push_back(p.fitBetween(prev, r)), prev = r;
+    segs.push_back(p.fitBetween(prev, n - 1));
+    for (size_t i = 0; i < risers.size(); ++i) {
+        const double d = segs[i + 1].z0 - segs[i].zAt(segs[i].s1);
+        const double local =
+            localRiser(p.s, p.h, risers[i], i == 0 ? 0 : risers[i - 1], i + 1 < risers.size() ? risers[i + 1] : n - 1);
+        if (std::abs(d) < cfg.minRiser || std::abs(local) < cfg.minRiser) {
+            risers.erase(risers.begin() + long(i));
+            return true;
+        }
+    }
+    return false;
+}
+
+// The riser-free stretch [a, b] as segments, appended to `split` (riserEnds: false for each). A sloping stretch
+// (steeper than rampSlopeDeg) may hold surfaces of different slope: a floor, the ramp from it and the platform at its
+// head. It splits where its samples stand furthest (over half a riser, at least SLOPE_BREAK_MIN from its ends) from
+// its line, until each part is one line: with the ramp and the floors fitted as one line, the whole walk sloped and
+// no step found level ground (Terrain::levelWithin; the walk down the 1:12 ramp then sank 22 mm at the hall's cable).
+// A level stretch is not split (office-small's sparse stair walks no longer reached the mezzanine).
+void splitAtSlopeChanges(const TerrainConfig& cfg, const Profile& p, size_t a, size_t b,
+                         std::vector<GroundSegment>& split, std::vector<bool>& riserEnds) {
+    const GroundSegment g = p.fitBetween(a, b);
+    size_t worst = a;
+    double dev = 0;
+    for (size_t i = a; i <= b; ++i)
+        if (p.s[i] - p.s[a] >= SLOPE_BREAK_MIN && p.s[b] - p.s[i] >= SLOPE_BREAK_MIN &&
+            std::abs(p.h[i] - g.zAt(p.s[i])) > dev)
+            dev = std::abs(p.h[i] - g.zAt(p.s[i])), worst = i;
+    // Only into walkable slopes (at most 20°, a ramp's limit): a flight whose risers the profile missed is no floor
+    // and ramp, and stays one segment.
+    bool walkable = dev > 0.5 * cfg.minRiser && std::abs(g.slope) > std::tan(cfg.rampSlopeDeg * DEG);
+    if (walkable) {
+        const GroundSegment l = p.fitBetween(a, worst), r = p.fitBetween(worst, b);
+        walkable = std::abs(l.slope) <= MAX_RAMP_SLOPE && std::abs(r.slope) <= MAX_RAMP_SLOPE;
+    }
+    if (!walkable) {
+        split.push_back(g), riserEnds.push_back(false);
+        return;
+    }
+    splitAtSlopeChanges(cfg, p, a, worst, split, riserEnds);
+    splitAtSlopeChanges(cfg, p, worst, b, split, riserEnds);
+}
+
+// The segments between the risers (each stretch split at its changes of slope) and the risers' heights into `out`.
+void segmentsBetween(const TerrainConfig& cfg, const Profile& p, const std::vector<size_t>& risers, Terrain& out) {
+    std::vector<GroundSegment> split;
+    std::vector<bool> riserEnds; // the segment ends at a riser (not at a change of slope)
+    size_t from = 0;
+    for (size_t i = 0; i <= risers.size(); ++i) {
+        const size_t to = i < risers.size() ? risers[i] : p.size() - 1;
+        splitAtSlopeChanges(cfg, p, from, to, split, riserEnds);
+        riserEnds.back() = i < risers.size();
+        from = to;
+    }
+    out.segments = std::move(split);
+    out.riserAfter.assign(out.segments.size(), 0.0);
+    for (size_t i = 0; i + 1 < out.segments.size(); ++i)
+        if (riserEnds[i]) out.riserAfter[i] = out.segments[i + 1].z0 - out.segments[i].zAt(out.segments[i].s1);
+}
+
+// A riser about twice the flight's usual one, between two treads of a flight, hides a tread the scan left without
+// walk points (a shadow): it is put back halfway, one usual tread deep, and marked inferred.
+void restoreHiddenTreads(Terrain& out) {
+    std::vector<double> rs, depths;
+    for (size_t i = 0; i + 1 < out.segments.size(); ++i)
+        if (out.riserAfter[i] != 0.0) rs.push_back(std::abs(out.riserAfter[i]));
+    for (size_t i = 1; i + 1 < out.segments.size(); ++i)
+        if (out.riserAfter[i - 1] != 0.0 && out.riserAfter[i] != 0.0 && out.segments[i].length() < 0.6)
+            depths.push_back(out.segments[i].length());
+    if (rs.size() < 3 || depths.size() < 2) return;
+    std::sort(rs.begin(), rs.end());
+    std::sort(depths.begin(), depths.end());
+    const double r = rs[rs.size() / 2], d = depths[depths.size() / 2];
+    for (size_t i = 0; i + 1 < out.segments.size(); ++i) {
+        const double a = std::abs(out.riserAfter[i]);
+        if (a < 1.6 * r || a > 2.4 * r) continue;
+        // The missing tread lies on the riser's lower side (the gap before it took the lower height, so the riser
+        // found is the upper tread's edge): before it going up, after it going down.
+        const bool up = out.riserAfter[i] > 0;
+        const double at = out.segments[i].s1, z = out.segments[i].zAt(at) + 0.5 * out.riserAfter[i];
+        GroundSegment g;
+        g.s0 = up ? at - d : at, g.s1 = up ? at : at + d, g.z0 = z, g.slope = 0, g.inferred = true;
+        if (g.s0 <= out.segments[i].s0 + 0.05 || g.s1 >= out.segments[i + 1].s1 - 0.05) continue;
+        if (up) {
+            out.segments[i].s1 = g.s0;
+        } else {
+            out.segments[i + 1].z0 = out.segments[i + 1].zAt(g.s1);
+            out.segments[i + 1].s0 = g.s1;
+        }
+        const double half = 0.5 * out.riserAfter[i];
+        out.segments.insert(out.segments.begin() + long(i) + 1, g);
+        out.riserAfter[i] = half;
+        out.riserAfter.insert(out.riserAfter.begin() + long(i) + 1, half);
+        ++i;
+    }
+}
+
 } // namespace
 
 double Terrain::heightAt(double s) const {
@@ -197,6 +374,8 @@ int Terrain::segmentAt(double s) const {
     return lo;
 }
 
+// The profile's stages: the raw height at each sample, a five-sample median, the gaps filled; the risers in it, less
+// those too low to be risers; the segments between them; the treads a shadow hid, put back.
 Terrain analyseTerrain(const TerrainConfig& cfg, const Polyline& floorLine, const WalkPointQuery& ground) {
     Terrain out;
     const double L = floorLine.length();
@@ -204,160 +383,18 @@ Terrain analyseTerrain(const TerrainConfig& cfg, const Polyline& floorLine, cons
     std::vector<double> s(n), raw(n), h(n);
     for (size_t i = 0; i < n; ++i) {
         s[i] = L * double(i) / double(n - 1);
-        const glm::dvec3 p = floorLine.at(s[i]);
-        const glm::dvec3 a = floorLine.at(std::max(0.0, s[i] - 0.05)), b = floorLine.at(std::min(L, s[i] + 0.05));
-        glm::dvec3 f(b.x - a.x, b.y - a.y, 0);
-        const double fl = std::hypot(f.x, f.y);
-        f = fl > 1e-9 ? f / fl : glm::dvec3(1, 0, 0);
-        // Where the strip holds fewer than three points, a slope's plane under p gives the height (slopeUnder); else
-        // the strip widens (0.2 m, 0.5 m, then 1 m across): a tread the scan covered sparsely, whose walk points may
-        // lie only near its ends.
-        std::optional<double> g;
-        for (double across : {cfg.stripAcross, 0.2, 0.5, 1.0}) {
-            int count = 0;
-            if (across <= cfg.stripAcross)
-                g = ground.stripHeight(p, f, cfg.stripAlong, cfg.stripAcross, 0.22, 0.22, &count);
-            else if (across == 0.2 && (g = slopeUnder(ground, p, 0.22, 0.22)))
-                break;
-            else
-                g = surfaceInStrip(ground, p, f, cfg.stripAlong, across, 0.22, 0.22, 0.5 * cfg.minRiser, count);
-            if (count >= 3) break;
-            g.reset();
-        }
-        raw[i] = g ? *g : std::numeric_limits<double>::quiet_NaN();
+        raw[i] = sampleHeight(cfg, ground, floorLine.at(s[i]), pathDirection(floorLine, s[i], L));
     }
     for (size_t i = 0; i < n; ++i) h[i] = median5(raw, i);
     fillProfileGaps(cfg, floorLine, s, h);
-    // Risers: where the height 3 cm ahead differs from the height 3 cm behind by at least 80 % of a riser, at the
-    // largest such difference within 6 cm (a ramp rises 1 cm over 6 cm at 1:6; a riser all at once).
-    const int k = std::max(1, int(std::lround(0.03 / cfg.sampleStep)));
-    const int nms = std::max(1, int(std::lround(0.06 / cfg.sampleStep)));
-    std::vector<double> J(n, 0.0);
-    for (size_t i = size_t(k); i + size_t(k) < n; ++i) J[i] = h[i + size_t(k)] - h[i - size_t(k)];
-    // A sharp riser gives a plateau of equal differences 6 cm wide; it sits at the plateau's middle.
-    std::vector<size_t> risers;
-    for (size_t i = 0; i < n; ++i) {
-        if (std::abs(J[i]) < 0.8 * cfg.minRiser) continue;
-        bool isMax = true;
-        for (long j = long(i) - nms; j <= long(i) + nms && isMax; ++j)
-            if (j >= 0 && size_t(j) < n && j != long(i))
-                isMax = std::abs(J[size_t(j)]) < std::abs(J[i]) ||
-                        (std::abs(J[size_t(j)]) == std::abs(J[i]) && j > long(i));
-        if (!isMax) continue;
-        size_t b = i;
-        while (b + 1 < n && std::abs(J[b + 1]) >= 0.98 * std::abs(J[i]) && (J[b + 1] > 0) == (J[i] > 0)) ++b;
-        risers.push_back((i + b) / 2);
+    const Profile profile{s, h, size_t(std::max(1, int(std::lround(0.03 / cfg.sampleStep))))};
+    std::vector<size_t> risers = findRisers(cfg, profile);
+    while (dropFirstLowRiser(cfg, profile, risers)) {
     }
-    // Segments between the risers, each a line fitted to its samples clear of the risers' faces; a riser whose two
-    // sides' fits differ by less than minRiser, or whose profile steps by less than that right beside it
-    // (localRiser), is dropped and its segments fitted as one.
-    auto fitBetween = [&](size_t a, size_t b) {
-        size_t a2 = a, b2 = b;
-        if (b - a > size_t(2 * k + 4)) a2 = a == 0 ? a : a + size_t(k), b2 = b + 1 == n ? b : b - size_t(k);
-        GroundSegment g = fitSegment(s, h, a2, b2);
-        g.z0 = g.zAt(s[a]);
-        g.s0 = s[a], g.s1 = s[b];
-        return g;
-    };
-    for (bool changed = true; changed;) {
-        changed = false;
-        std::vector<GroundSegment> segs;
-        size_t prev = 0;
-        for (size_t r : risers) segs.push_back(fitBetween(prev, r)), prev = r;
-        segs.push_back(fitBetween(prev, n - 1));
-        for (size_t i = 0; i < risers.size(); ++i) {
-            const double d = segs[i + 1].z0 - segs[i].zAt(segs[i].s1);
-            const double local =
-                localRiser(s, h, risers[i], i == 0 ? 0 : risers[i - 1], i + 1 < risers.size() ? risers[i + 1] : n - 1);
-            if (std::abs(d) < cfg.minRiser || std::abs(local) < cfg.minRiser) {
-                risers.erase(risers.begin() + long(i));
-                changed = true;
-                break;
-            }
-        }
-        if (!changed) {
-            // A sloping segment (steeper than rampSlopeDeg) with no riser in it may hold surfaces of different slope:
-            // a floor, the ramp from it and the platform at its head. It splits where its samples stand furthest
-            // (over half a riser, at least SLOPE_BREAK_MIN from its ends) from its line, until each part is one
-            // line: with the ramp and the floors fitted as one line, the whole walk sloped and no step found level
-            // ground (Terrain::levelWithin; the walk down the 1:12 ramp then sank 22 mm at the hall's cable). A level
-            // segment is not split (office-small's sparse stair walks no longer reached the mezzanine).
-            std::vector<GroundSegment> split;
-            std::vector<bool> riserEnds; // the segment ends at a riser (not at a change of slope)
-            auto splitFit = [&](auto&& self, size_t a, size_t b) -> void {
-                const GroundSegment g = fitBetween(a, b);
-                size_t worst = a;
-                double dev = 0;
-                for (size_t i = a; i <= b; ++i)
-                    if (s[i] - s[a] >= SLOPE_BREAK_MIN && s[b] - s[i] >= SLOPE_BREAK_MIN &&
-                        std::abs(h[i] - g.zAt(s[i])) > dev)
-                        dev = std::abs(h[i] - g.zAt(s[i])), worst = i;
-                // Only into walkable slopes (at most 20°, a ramp's limit): a flight whose risers the profile missed
-                // is no floor and ramp, and stays one segment.
-                bool walkable = dev > 0.5 * cfg.minRiser && std::abs(g.slope) > std::tan(cfg.rampSlopeDeg * DEG);
-                if (walkable) {
-                    const GroundSegment l = fitBetween(a, worst), r = fitBetween(worst, b);
-                    walkable = std::abs(l.slope) <= MAX_RAMP_SLOPE && std::abs(r.slope) <= MAX_RAMP_SLOPE;
-                }
-                if (!walkable) {
-                    split.push_back(g), riserEnds.push_back(false);
-                    return;
-                }
-                self(self, a, worst);
-                self(self, worst, b);
-            };
-            size_t from = 0;
-            for (size_t i = 0; i <= risers.size(); ++i) {
-                const size_t to = i < risers.size() ? risers[i] : n - 1;
-                splitFit(splitFit, from, to);
-                riserEnds.back() = i < risers.size();
-                from = to;
-            }
-            out.segments = std::move(split);
-            out.riserAfter.assign(out.segments.size(), 0.0);
-            for (size_t i = 0; i + 1 < out.segments.size(); ++i)
-                if (riserEnds[i]) out.riserAfter[i] = out.segments[i + 1].z0 - out.segments[i].zAt(out.segments[i].s1);
-        }
-    }
+    segmentsBetween(cfg, profile, risers, out);
     out.profile = h;
     out.profileStep = n > 1 ? L / double(n - 1) : cfg.sampleStep;
-    // A riser about twice the flight's usual one, between two treads of a flight, hides a tread the scan left
-    // without walk points (a shadow): it is put back halfway, one usual tread deep, and marked inferred.
-    {
-        std::vector<double> rs, depths;
-        for (size_t i = 0; i + 1 < out.segments.size(); ++i)
-            if (out.riserAfter[i] != 0.0) rs.push_back(std::abs(out.riserAfter[i]));
-        for (size_t i = 1; i + 1 < out.segments.size(); ++i)
-            if (out.riserAfter[i - 1] != 0.0 && out.riserAfter[i] != 0.0 && out.segments[i].length() < 0.6)
-                depths.push_back(out.segments[i].length());
-        if (rs.size() >= 3 && depths.size() >= 2) {
-            std::sort(rs.begin(), rs.end());
-            std::sort(depths.begin(), depths.end());
-            const double r = rs[rs.size() / 2], d = depths[depths.size() / 2];
-            for (size_t i = 0; i + 1 < out.segments.size(); ++i) {
-                const double a = std::abs(out.riserAfter[i]);
-                if (a < 1.6 * r || a > 2.4 * r) continue;
-                // The missing tread lies on the riser's lower side (the gap before it took the lower height, so the
-                // riser found is the upper tread's edge): before it going up, after it going down.
-                const bool up = out.riserAfter[i] > 0;
-                const double at = out.segments[i].s1, z = out.segments[i].zAt(at) + 0.5 * out.riserAfter[i];
-                GroundSegment g;
-                g.s0 = up ? at - d : at, g.s1 = up ? at : at + d, g.z0 = z, g.slope = 0, g.inferred = true;
-                if (g.s0 <= out.segments[i].s0 + 0.05 || g.s1 >= out.segments[i + 1].s1 - 0.05) continue;
-                if (up) {
-                    out.segments[i].s1 = g.s0;
-                } else {
-                    out.segments[i + 1].z0 = out.segments[i + 1].zAt(g.s1);
-                    out.segments[i + 1].s0 = g.s1;
-                }
-                const double half = 0.5 * out.riserAfter[i];
-                out.segments.insert(out.segments.begin() + long(i) + 1, g);
-                out.riserAfter[i] = half;
-                out.riserAfter.insert(out.riserAfter.begin() + long(i) + 1, half);
-                ++i;
-            }
-        }
-    }
+    restoreHiddenTreads(out);
     return out;
 }
 
