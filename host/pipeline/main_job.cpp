@@ -26,30 +26,20 @@ Result<MainJobOutput> runMainJob(Context& ctx, const PipelineConfig& cfg, const 
         out.modelDir = *job.modelDir;
         out.device = out.model.model->device.empty() ? "unknown" : out.model.model->device;
     } else {
-        nlohmann::json extra = job.extra;
-        Result<BuiltModel> built = Error::runtime("no model");
+        if (!job.outOfCore && !job.cloud) return Error::badInput("no scans and no model folder given");
         out.modelDir = job.out / "model";
-        // points.ply and grid.vdb are written while the graph is built (beginModelFolder); a write that cannot
-        // begin is left to writeModelFolder, which reports its error. Out of core, the folder is written after the
-        // graph: the grid's tree and the PLY's buffer are not held beside the graph's memory.
-        std::unique_ptr<ModelFolderWrite> writing;
-        auto startWriting = [&](const std::shared_ptr<const EnvironmentModel>& model) {
-            if (auto w = beginModelFolder(model, out.modelDir)) writing = std::move(*w);
-        };
-        if (job.outOfCore) {
-            OutOfCoreStats stats;
-            built = runModelStageOutOfCore(ctx, cfg, job.scans, *job.outOfCore, nullptr, &stats, job.accelerator);
-            extra["out_of_core"] = outOfCoreJson(*job.outOfCore, stats);
-        } else {
-            if (!job.cloud) return Error::badInput("no scans and no model folder given");
-            built = runModelStage(ctx, cfg, *job.cloud, job.accelerator, startWriting);
-        }
+        ModelFolderJob folder;
+        folder.dir = out.modelDir;
+        if (job.outOfCore)
+            folder.scans = &job.scans, folder.outOfCore = &*job.outOfCore;
+        else
+            folder.cloud = job.cloud;
+        folder.accelerator = job.accelerator;
+        folder.extra = [&job] { return job.extra; };
+        auto built = buildModelFolder(ctx, cfg, folder);
         if (!built) return built.error();
         out.model = std::move(*built);
         out.device = job.deviceName;
-        ScopedTimer t(ctx, "write model");
-        WS_TRY(writing ? finishModelFolder(*writing, out.model, extra)
-                       : writeModelFolder(out.model, out.modelDir, extra));
     }
     if (auto g = out.model.requireGraph(); !g) return g.error();
 

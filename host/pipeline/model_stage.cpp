@@ -113,6 +113,11 @@ Status writeModelFolder(const BuiltModel& built, const fs::path& dir, const nloh
     return saveModelWithGraph(*built.model, built.graph.get(), dir, extra);
 }
 
+namespace {
+
+/// writeModelFolder in two steps (ModelFolderWrite, host/model/model_io.h): beginModelFolder starts writing the
+/// model's points.ply and grid.vdb in the background; finishModelFolder adds model.json and the graph's files and
+/// renames the folder into place. The same folder and errors as writeModelFolder's.
 Result<std::unique_ptr<ModelFolderWrite>> beginModelFolder(std::shared_ptr<const EnvironmentModel> model,
                                                            const fs::path& dir) {
     return ModelFolderWrite::begin(std::move(model), dir);
@@ -126,6 +131,28 @@ Status finishModelFolder(ModelFolderWrite& writing, const BuiltModel& built, con
         if (!graph) return Ok{};
         return saveNavGraph(*graph, folder, id);
     });
+}
+
+} // namespace
+
+Result<BuiltModel> buildModelFolder(Context& ctx, const PipelineConfig& cfg, const ModelFolderJob& job) {
+    if (!job.cloud && !(job.scans && job.outOfCore)) return Error::badInput("buildModelFolder: no cloud and no scans");
+    // Declared before the model stage's result: an error or a cancellation there abandons the write (its
+    // destructor joins the background writers and removes the temporary folder).
+    std::unique_ptr<ModelFolderWrite> writing;
+    auto startWriting = [&](const std::shared_ptr<const EnvironmentModel>& model) {
+        if (auto w = beginModelFolder(model, job.dir)) writing = std::move(*w);
+    };
+    OutOfCoreStats stats;
+    auto built =
+        job.cloud ? runModelStage(ctx, cfg, *job.cloud, job.accelerator, startWriting)
+                  : runModelStageOutOfCore(ctx, cfg, *job.scans, *job.outOfCore, job.report, &stats, job.accelerator);
+    if (!built) return built.error();
+    nlohmann::json extra = job.extra ? job.extra() : nlohmann::json();
+    if (!job.cloud) extra["out_of_core"] = outOfCoreJson(*job.outOfCore, stats);
+    ScopedTimer t(ctx, job.writeStage);
+    WS_TRY(writing ? finishModelFolder(*writing, *built, extra) : writeModelFolder(*built, job.dir, extra));
+    return built;
 }
 
 Result<BuiltModel> loadModelFolder(const fs::path& dir, bool withGraph) {

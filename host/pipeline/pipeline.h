@@ -103,7 +103,7 @@ struct BuiltModel {
 /// a bad step height costs no model build. Errors: the model stage's (bad config values, named; an empty cloud),
 /// cancellation at any point. A graph build that fails otherwise keeps the model (graph null, graphError set).
 /// `onModel`, when given, is called with the model as soon as it is built, before the graph stage (to start writing
-/// its files while the graph is built: beginModelFolder); the model does not change after.
+/// its files while the graph is built: buildModelFolder); the model does not change after.
 using ModelReadyFn = std::function<void(const std::shared_ptr<const EnvironmentModel>&)>;
 Result<BuiltModel> runModelStage(Context& ctx, const PipelineConfig& cfg, const PointCloud& cloud,
                                  ModelAccelerator* accelerator = nullptr, const ModelReadyFn& onModel = {});
@@ -111,13 +111,26 @@ Result<BuiltModel> runModelStage(Context& ctx, const PipelineConfig& cfg, const 
 /// Writes the model folder: points.ply, grid.vdb, model.json (with `extra` merged into it) and, when there is a
 /// graph, graph.bin and graph.json. Runtime errors name the file that could not be written.
 Status writeModelFolder(const BuiltModel& built, const std::filesystem::path& dir, const nlohmann::json& extra = {});
-/// writeModelFolder in two steps (ModelFolderWrite, host/model/model_io.h): beginModelFolder starts writing the
-/// model's points.ply and grid.vdb in the background as soon as the model is built (runModelStage's `onModel`);
-/// finishModelFolder adds model.json and the graph's files and renames the folder into place. The same folder and
-/// errors as writeModelFolder's; an unfinished write leaves no folder behind.
-Result<std::unique_ptr<ModelFolderWrite>> beginModelFolder(std::shared_ptr<const EnvironmentModel> model,
-                                                           const std::filesystem::path& dir);
-Status finishModelFolder(ModelFolderWrite& writing, const BuiltModel& built, const nlohmann::json& extra = {});
+/// The model stage and the model folder, the one orchestration of `walkscan model` and runMainJob: runModelStage on
+/// `cloud`, or runModelStageOutOfCore on `scans` with `outOfCore` (`report` receiving the read counts; model.json
+/// then holds the tiles, outOfCoreJson), then the folder `dir` as writeModelFolder writes it. points.ply and grid.vdb
+/// are written in the background from the moment the model is built, while the graph is built; model.json (with
+/// `extra()` merged into it, made once the graph is built: the timings so far) and the graph's files follow, timed
+/// as `writeStage`. A write that cannot begin is left to writeModelFolder, which reports its error. Out of core, the
+/// folder is written after the graph: the grid's tree and the PLY's buffer are not held beside the graph's memory.
+/// The folder appears whole or not at all: an error or a cancellation in the model stage abandons the background
+/// write (its writers joined, its temporary folder removed). Errors: the model stage's, then the write's.
+struct ModelFolderJob {
+    std::filesystem::path dir;
+    const PointCloud* cloud = nullptr;             ///< the scans read (in memory), or
+    const std::vector<ScanInput>* scans = nullptr; ///< the scans streamed, with outOfCore
+    const OutOfCoreConfig* outOfCore = nullptr;
+    ReadReport* report = nullptr; ///< out of core: the read counts
+    ModelAccelerator* accelerator = nullptr;
+    std::function<nlohmann::json()> extra; ///< model.json's additions (none when empty)
+    std::string writeStage = "write model";
+};
+Result<BuiltModel> buildModelFolder(Context& ctx, const PipelineConfig& cfg, const ModelFolderJob& job);
 
 /// Reads a model folder written by writeModelFolder and, with `withGraph`, its graph when graph.bin is there (a
 /// graph.bin that does not read is then an error). BadInput: not a model folder (no model.json), or a file that does

@@ -270,6 +270,62 @@ TEST(PipelineMainJob, OutOfCoreGivesTheInMemoryModelAndWalk) {
     EXPECT_EQ(steps[0], steps[1]);
 }
 
+// The model folder's points.ply and grid.vdb are written while the graph is built (buildModelFolder): a finished
+// build leaves the folder whole, with `extra` in model.json; a build cancelled in the graph stage, after the write
+// began, abandons it: no folder, and no temporary folder beside it.
+TEST(PipelineModelFolder, IsWrittenWholeOrAbandonedWithTheGraphStage) {
+    Context scanCtx;
+    auto scene = scenes::loadPreset(scanCtx, "narrow");
+    ASSERT_TRUE(scene.ok()) << scene.error().message;
+    scenes::ScanConfig scfg;
+    scfg.targetPoints = 200000;
+    auto scan = scenes::scanScene(scanCtx, scfg, *scene);
+    ASSERT_TRUE(scan.ok()) << scan.error().message;
+    PipelineConfig cfg;
+    cfg.model.device = Device::Cpu;
+    const fs::path root = testsupport::scratchDir("pipeline-model-folder");
+    auto entries = [](const fs::path& d) {
+        std::vector<std::string> names;
+        for (const auto& e : fs::directory_iterator(d)) names.push_back(e.path().filename().string());
+        return names;
+    };
+    ModelFolderJob job;
+    job.cloud = &scan->cloud;
+    job.extra = [] { return nlohmann::json{{"note", "kept"}}; };
+    {
+        Context ctx;
+        job.dir = root / "whole" / "model";
+        auto built = buildModelFolder(ctx, cfg, job);
+        ASSERT_TRUE(built.ok()) << built.error().message;
+        ASSERT_TRUE(built->graph);
+        EXPECT_EQ(entries(root / "whole"), std::vector<std::string>{"model"});
+        for (const char* f : {"points.ply", "grid.vdb", "model.json", "graph.bin", "graph.json"})
+            EXPECT_TRUE(fs::exists(job.dir / f)) << f;
+        std::ifstream f(job.dir / "model.json");
+        EXPECT_EQ(nlohmann::json::parse(f).value("note", ""), "kept");
+    }
+    {
+        // Cancelled as the graph stage starts, when the background write has begun in its temporary folder.
+        Context* self = nullptr;
+        std::vector<std::string> whileWriting;
+        const fs::path parent = root / "cancelled";
+        fs::create_directories(parent);
+        Context ctx({}, [&](std::string_view stage, double) {
+            if (stage != "graph" || self->isCancelled()) return;
+            whileWriting = entries(parent);
+            self->cancel();
+        });
+        self = &ctx;
+        job.dir = parent / "model";
+        auto built = buildModelFolder(ctx, cfg, job);
+        ASSERT_FALSE(built.ok());
+        EXPECT_EQ(built.error().code, ErrorCode::Cancelled);
+        ASSERT_EQ(whileWriting.size(), 1u);
+        EXPECT_EQ(whileWriting[0].rfind(".model.writing-", 0), 0u) << whileWriting[0];
+        EXPECT_TRUE(entries(parent).empty());
+    }
+}
+
 // The main job (walkscan run, demo) passes each walk's commanded stride to loadSubject (issue 18): a subject of two
 // level clips whose strides differ (the built-in gait on a 1.6 m and a 1.9 m body) walks the blend picked at that
 // stride, once per id and stride; a walk without a stride takes the first level clip.

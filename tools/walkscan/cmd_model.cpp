@@ -233,28 +233,41 @@ int cmdModel(std::span<const std::string> args) {
     host::ReadReport report;
     // The model and its navigation graph (stage "graph"); a model the graph cannot be built on is still written,
     // without a graph (host/pipeline). With --max-memory the scans are streamed and modelled tile by tile.
-    host::Result<host::BuiltModel> built = host::Error::runtime("no model");
-    std::optional<host::OutOfCoreStats> oocStats;
     auto oocCfg = outOfCoreFromArgs(*parsed);
     if (!oocCfg) return usage(oocCfg.error());
-    // The model folder's points.ply and grid.vdb are written in the background from the moment the model is built,
-    // while the graph is built; model.json (with every stage's timing) and the graph's files follow ("write"). A
-    // write that cannot begin is left to writeModelFolder, which reports its error. Out of core, the folder is
-    // written after the graph: the grid's tree and the PLY's buffer are not held beside the graph's memory.
+    // The model folder's points.ply and grid.vdb are written in the background while the graph is built;
+    // model.json (with every stage's timing) and the graph's files follow ("write"; host::buildModelFolder).
     const std::filesystem::path out = *parsed->get("output");
-    std::unique_ptr<host::ModelFolderWrite> writing;
-    auto startWriting = [&](const std::shared_ptr<const host::EnvironmentModel>& model) {
-        if (auto w = host::beginModelFolder(model, out)) writing = std::move(*w);
-    };
+    host::ModelFolderJob folder;
+    folder.dir = out;
+    folder.accelerator = modelDevice->kernels.get();
+    folder.writeStage = "write";
+    host::PointCloud cloud;
     if (*oocCfg) {
-        const host::OutOfCoreConfig& ooc = **oocCfg;
-        oocStats.emplace();
-        built = host::runModelStageOutOfCore(*ctx, cfg, scans, ooc, &report, &*oocStats, modelDevice->kernels.get());
+        folder.scans = &scans, folder.outOfCore = &**oocCfg, folder.report = &report;
     } else {
-        auto cloud = host::readScanStage(*ctx, scans, &report);
-        if (!cloud) return fail("model", cloud.error());
-        built = host::runModelStage(*ctx, cfg, *cloud, modelDevice->kernels.get(), startWriting);
+        auto read = host::readScanStage(*ctx, scans, &report);
+        if (!read) return fail("model", read.error());
+        cloud = std::move(*read);
+        folder.cloud = &cloud;
     }
+    // model.json's additions, made once the graph is built: every stage's timing so far.
+    nlohmann::json timings = nlohmann::json::object();
+    folder.extra = [&] {
+        for (const auto& t : ctx->timings()) timings[t.stage] = t.seconds;
+        timings["total"] = ctx->totalSeconds();
+        nlohmann::json extra;
+        extra["versions"] = libraryVersions();
+        extra["timings_s"] = timings;
+        extra["parameters"] = {{"density_per_m2", cfg.model.grid.voxelSize > 0
+                                                      ? nlohmann::json(nullptr)
+                                                      : nlohmann::json(cfg.model.grid.density)},
+                               {"device_requested", host::deviceName(cfg.model.device)}};
+        extra["inputs"] = parsed->positional;
+        if (!registration.is_null()) extra["registration"] = registration;
+        return extra;
+    };
+    auto built = host::buildModelFolder(*ctx, cfg, folder);
     if (!built) return fail("model", built.error());
     nlohmann::json graphJson;
     if (built->graph) {
@@ -266,26 +279,6 @@ int cmdModel(std::span<const std::string> args) {
     } else {
         graphJson = {{"error", built->graphError ? built->graphError->message : "no graph"}};
     }
-
-    nlohmann::json timings = nlohmann::json::object();
-    for (const auto& t : ctx->timings()) timings[t.stage] = t.seconds;
-    timings["total"] = ctx->totalSeconds();
-    nlohmann::json extra;
-    extra["versions"] = libraryVersions();
-    extra["timings_s"] = timings;
-    extra["parameters"] = {{"density_per_m2", cfg.model.grid.voxelSize > 0 ? nlohmann::json(nullptr)
-                                                                           : nlohmann::json(cfg.model.grid.density)},
-                           {"device_requested", host::deviceName(cfg.model.device)}};
-    extra["inputs"] = parsed->positional;
-    if (oocStats) extra["out_of_core"] = host::outOfCoreJson(**oocCfg, *oocStats);
-    if (!registration.is_null()) extra["registration"] = registration;
-    {
-        host::ScopedTimer t(*ctx, "write");
-        auto saved =
-            writing ? host::finishModelFolder(*writing, *built, extra) : host::writeModelFolder(*built, out, extra);
-        if (!saved) return fail("model", saved.error());
-    }
-
     printModel(out, *built, report, graphJson, timings, *ctx, json);
     return EXIT_OK;
 }
