@@ -154,6 +154,7 @@ StairPlan Walker::stairPlanAt(const Polyline& path, double sh, int onSeg, double
     auto fits = [&](const glm::dvec3& h, bool needHeel, bool level) -> std::optional<double> {
         const auto sole = soleAt(h);
         double top = -1e300, topWide = -1e300, low = 1e300;
+        bool ballNear = false;
         for (int k = 0; k < 3; ++k) {
             const auto hz = m_query.surfaceHeight(sole[size_t(k)], k == HEEL ? heelReach : soleReach, 0.02, 0.02);
             if (hz)
@@ -161,14 +162,20 @@ StairPlan Walker::stairPlanAt(const Polyline& path, double sh, int onSeg, double
             else if (k == 1 || (k == HEEL && needHeel))
                 return std::nullopt;
             if (const auto near = m_query.surfaceHeight(sole[size_t(k)], 0.03, 0.02, 0.02))
-                top = std::max(top, *near), low = std::min(low, *near);
+                top = std::max(top, *near), low = std::min(low, *near), ballNear = ballNear || k == BALL;
         }
         if (!(top > -1e299)) top = topWide;
         // Level: the highest walk points near the sole points lie within LEVEL_SPREAD of each other, so that the sole
         // resting on the highest floats over none of them by more (a raised point along the foot of the riser ahead
         // within the toe tip's 3 cm held the sole 6.8 mm over the points under its ball on office-small at 3 M).
         constexpr double LEVEL_SPREAD = 0.004;
+        // The sole is level only where the ball, on which the stair foot lands and stands, has a walk point within
+        // the metrics' 3 cm, where the discs keep their own size (the walk points no further apart than they are
+        // wide): a ball whose only walk point lies between 3 and 3.5 cm, by a tread's nosing, counted as level with
+        // the heel, and the foot stood on its ball 6.5 mm short of the nosing with no walk point the metrics see
+        // under it (the twisting walk from office-small's mezzanine at 2 M points, 155.55 mm float on tread 3).
         if (level && top - low > LEVEL_SPREAD) return std::nullopt;
+        if (level && !ballNear && soleReach <= 0.035) return std::nullopt;
         for (int k = 0; k < 3; ++k) {
             glm::dvec3 x = sole[size_t(k)];
             x.z = top;

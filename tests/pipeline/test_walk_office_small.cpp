@@ -150,6 +150,44 @@ TEST(WalkOfficeSmallTwist, RoomsAToCAndCToDKeepTheTwistingStanceFootOnTheFloor) 
     }
 }
 
+// With the twisting stance foot at 2 M points, mezzanine to room D (the truth pair walked back): the walk reaches the
+// head of the flight a step earlier than the held walk, and its feet take the other sides of the treads. On tread 3
+// the right foot's footprint found the walk points under heel and ball 4.9 mm apart and moved 1 cm on to where the
+// ball's only walk point lay 3-3.5 cm off, which the footprint search counted as level; the foot stood on its ball
+// 6.5 mm short of the nosing with no walk point the metrics see under it, over the tread below (float 155.55 mm),
+// until a level sole needed a walk point within the metrics' 3 cm under its ball (Walker::stairPlanAt). The stance
+// slip is not held to its bound here: the first two steps down, after a 34° turn at the head whose footprint's heel
+// overhangs the nosing, slip 3.19 and 2.26 mm (docs/design/measurements.md).
+TEST(WalkOfficeSmallTwist, MezzanineToRoomDAt2MStandsEachStairFootOnItsTread) {
+    Context ctx;
+    const auto dir = std::filesystem::path(::testing::TempDir()) / "walkscan-office-small-twist-2000000";
+    auto m = testsupport::cliSceneModel(ctx, "office-small", dir, 2000000);
+    ASSERT_TRUE(m.ok()) << m.error().message;
+    auto subject = loadSubject(ctx, "builtin", std::nullopt);
+    ASSERT_TRUE(subject.ok()) << subject.error().message;
+    const auto& pairs = m->scene.truth.pairs;
+    const auto pair = std::find_if(pairs.begin(), pairs.end(),
+                                   [](const auto& p) { return p.name == "room D to mezzanine above it"; });
+    ASSERT_NE(pair, pairs.end());
+    PipelineConfig cfg;
+    cfg.walk.stanceFootTwist = true;
+    const RouteQuery q{pair->goal, pair->start, *loadProfile("adult"), *parsePreference("shortest")};
+    auto out = runWalkStage(ctx, cfg, m->built, WalkRequest{q, *subject, 0, {}});
+    ASSERT_TRUE(out.ok()) << out.error().message;
+    const WalkMetrics& w = out->walk.metrics;
+    std::printf("mezzanine to room D, twisting stance foot, 2 M points: slip %.2f mm, penetration %.2f mm, float %.2f "
+                "mm\n",
+                w.footSlipMm, w.penetrationMm, w.floatMm);
+    EXPECT_TRUE(out->walk.reachedGoal) << out->walk.stopReason;
+    EXPECT_LE(w.floatMm, 5.0);
+    EXPECT_LE(w.penetrationMm, 5.0);
+    for (const auto& st : out->walk.steps) {
+        if (st.mode == StepMode::StairsDown) {
+            EXPECT_LE(st.floatMm, 5.0) << "step " << st.index;
+        }
+    }
+}
+
 // At the preset's own density (14.3 cm voxels, one centroid per cell on a tread) the stair walks that reach their
 // goal keep the sole out of the walk points: a stair footprint whose search found no place, taken at the profile's
 // height, read tread 0.32 m 2.4 cm low and put room D to mezzanine's ball 24.14 mm into the tread
