@@ -3,6 +3,7 @@
 #pragma once
 
 #include "audit/audit.h"
+#include "io/scan_reader.h"
 #include "model/model_build.h"
 #include "model/model_io.h"
 #include "navgraph/graph_io.h"
@@ -33,9 +34,27 @@ struct Pipeline {
     host::AuditResult audit;
 };
 
+/// Moves a scan in memory into the frame that reading it back from its file gives it (host::readScans: the centre of
+/// its bounds, rounded to ReadScansConfig::originRounding), so that a model built from it is the one `walkscan model`
+/// builds from the file `walkscan scene` writes. The graph's nodes depend on the model's frame (office-small: 638
+/// nodes at the scan's origin, 735 centred), and so do its narrow passages, which the audit reports.
+inline void frameAsRead(host::PointCloud& cloud) {
+    if (cloud.positions.empty()) return;
+    glm::dvec3 lo(std::numeric_limits<double>::infinity()), hi(-std::numeric_limits<double>::infinity());
+    for (const auto& q : cloud.positions) {
+        const glm::dvec3 w = cloud.origin + glm::dvec3(q);
+        lo = glm::min(lo, w), hi = glm::max(hi, w);
+    }
+    const double step = host::ReadScansConfig{}.originRounding;
+    const glm::dvec3 o = glm::round((lo + hi) * 0.5 / step) * step;
+    for (auto& q : cloud.positions) q = glm::vec3(cloud.origin + glm::dvec3(q) - o);
+    cloud.origin = o;
+}
+
 /// The preset scanned at its own density (or at about `points`), the model at the default config (CPU; or `voxel`),
-/// the graph, the ADA audit with the built-in profiles from the largest walk surface; once per arguments. With
-/// `modelDir` the model and its graph are read from that saved model folder instead (the preset gives the truth).
+/// the graph, the ADA audit with the built-in profiles from the largest walk surface; once per arguments. The scan is
+/// put in the frame its written file is read in (frameAsRead): the pipeline is the command line's. With `modelDir` the
+/// model and its graph are read from that saved model folder instead (the preset gives the truth).
 inline const Pipeline& pipeline(const std::string& preset, size_t points = 0, double voxel = 0,
                                 const std::string& modelDir = {}) {
     static std::map<std::string, std::unique_ptr<Pipeline>> cache;
@@ -60,6 +79,7 @@ inline const Pipeline& pipeline(const std::string& preset, size_t points = 0, do
         auto scan = scenes::scanScene(ctx, scfg, p->scene);
         if (!scan) ADD_FAILURE() << scan.error().message;
         scanned = scan->cloud.size();
+        frameAsRead(scan->cloud);
         host::ModelConfig mcfg;
         mcfg.device = host::Device::Cpu;
         mcfg.grid.voxelSize = voxel; // 0: the default (the density or the scan's spacing)

@@ -3,9 +3,51 @@
 // itself (7 million points) is audited on the demo's model in test_audit_office.
 #include "audit_scene_checks.h"
 
+#include <unistd.h>
+
+#include <filesystem>
+
 using namespace auditscenes;
 
 namespace {
+
+/// office-small through the command line's path (the scan written as `walkscan scene` writes it and read back as
+/// `walkscan model` reads it) audits as the pipeline here does: the same findings, the graph's narrow passages
+/// included (they depend on the model's frame, which the reader chooses).
+TEST(AuditScenes, TheScanReadBackFromItsFileAuditsAsTheScanInMemory) {
+    const auto& p = pipeline("office-small");
+    host::Context ctx;
+    auto scan = scenes::scanScene(ctx, {}, p.scene);
+    ASSERT_TRUE(scan) << scan.error().message;
+    const std::filesystem::path dir =
+        std::filesystem::temp_directory_path() / ("walkscan_audit_read_back_" + std::to_string(::getpid()));
+    std::filesystem::create_directories(dir);
+    const auto written = scenes::writeScan(dir / "scan.ply", *scan, p.scene);
+    ASSERT_TRUE(written) << written.error().message;
+    auto cloud = host::readScan(dir / "scan.ply");
+    std::filesystem::remove_all(dir);
+    ASSERT_TRUE(cloud) << cloud.error().message;
+    host::ModelConfig mcfg;
+    mcfg.device = host::Device::Cpu;
+    auto built = host::buildEnvironmentModel(ctx, mcfg, *cloud);
+    ASSERT_TRUE(built) << built.error().message;
+    auto graph = host::buildNavGraph(ctx, {}, built->model);
+    ASSERT_TRUE(graph) << graph.error().message;
+    auto standard = host::loadStandard("ada2010");
+    ASSERT_TRUE(standard) << standard.error().message;
+    auto audit = host::runAudit(ctx, {}, built->model, *graph, *standard, host::builtinProfiles(), std::nullopt);
+    ASSERT_TRUE(audit) << audit.error().message;
+    EXPECT_EQ(graph->nodes.size(), p.graph.nodes.size());
+    ASSERT_EQ(audit->findings.size(), p.audit.findings.size());
+    for (size_t i = 0; i < audit->findings.size(); ++i) {
+        const host::Finding &a = audit->findings[i], &b = p.audit.findings[i];
+        EXPECT_EQ(a.element, b.element);
+        if (!(std::isnan(a.measured) && std::isnan(b.measured))) { // not measurable in both
+            EXPECT_NEAR(a.measured, b.measured, 1e-9) << a.element;
+        }
+        EXPECT_EQ(a.pass, b.pass) << a.element;
+    }
+}
 
 TEST(AuditScenes, DetailsHeadroomUnderBeamsAndTheRampsRunLength) {
     const auto& p = pipeline("details");
