@@ -192,9 +192,13 @@ void auditCorridors(const std::vector<Corridor>& corridors, double sigma, Judge&
                              c.narrowLength <= shortLen->value;
         char len[32];
         std::snprintf(len, sizeof len, "%.1f", c.length);
+        // Unseen space bounding the narrowest chord: the width is a lower bound, its uncertainty covers the faces'.
+        const double unseen = std::max(0.0, c.faceWidth - c.width);
         j.add(FindingKind::CorridorWidth, isShort ? "corridor_width_short_min" : "corridor_width_min", true, c.width,
-              std::sqrt(2.0) * sigma, c.narrowest, "corridor " + std::to_string(k + 1) + " (" + len + " m long)", "m",
-              c.narrowLength);
+              std::sqrt(2.0) * sigma + unseen, c.narrowest,
+              "corridor " + std::to_string(k + 1) + " (" + len + " m long)" +
+                  (unseen > 0 ? " (bounded by unseen floor)" : ""),
+              "m", c.narrowLength);
     }
 }
 

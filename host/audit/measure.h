@@ -205,6 +205,9 @@ struct Corridor {
     double narrowAlong = 0;       ///< its position along the axis (m)
     double narrowLength = 0;      ///< the stretch around the narrowest that is narrower than narrowBelow (m), or 0
     std::vector<glm::dvec3> ends; ///< both ends of the medial stretch, local
+    /// The narrowest chord between two seen faces (m); above `width` where unseen space (a face no station saw)
+    /// bounds a shorter chord: `width` is then a lower bound and the truth lies in [width, faceWidth].
+    double faceWidth = 0;
 };
 /// `narrowBelow`: the width below which a stretch counts as narrow (the standard's corridor minimum).
 std::vector<Corridor> findCorridors(const AuditConfig& cfg, const std::vector<ClearanceMap>& maps, double narrowBelow);

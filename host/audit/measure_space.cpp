@@ -361,7 +361,10 @@ double ClearanceMap::clearRun(glm::dvec2 p, glm::dvec2 dir, double maxRun, bool*
     std::vector<size_t> visited;
     double blockedAt = maxRun, face = maxRun;
     const double lateral = 1.0 * cell;
-    for (double t = 0; t <= std::min({maxRun, blockedAt, face}) + 2 * cell; t += cell) {
+    // How far beyond the first cell not known floor a face may stand and still end the run (the obstacles' closing
+    // radius, 5. in the constructor).
+    const double foot = std::max(2.0, std::ceil(0.1 / cell)) * cell;
+    for (double t = 0; t <= std::min(std::min(maxRun, face) + 2 * cell, blockedAt + foot); t += cell) {
         const glm::ivec2 k = cellOf(p + dir * t);
         if (k.x >= 0 && k.y >= 0 && k.x < nx && k.y < ny) {
             const size_t c = size_t(k.y) * size_t(nx) + size_t(k.x);
@@ -385,8 +388,12 @@ double ClearanceMap::clearRun(glm::dvec2 p, glm::dvec2 dir, double maxRun, bool*
             }
         if (more) face = confirmedNearest(along, cell, maxRun);
     }
-    if (atFace) *atFace = face < maxRun && face <= blockedAt;
-    return std::min(face, blockedAt);
+    // Cells not known floor with a face confirmed within `foot` beyond them are that face's foot, floor no station
+    // saw at so low an angle (or under a table top's edge): the face ends the run. Farther beyond, a face no station
+    // saw may stand anywhere from the first such cell on.
+    const bool faceEnds = face < maxRun && face <= blockedAt + foot;
+    if (atFace) *atFace = faceEnds;
+    return faceEnds ? face : std::min(face, blockedAt);
 }
 
 double ClearanceMap::clearRadius(glm::dvec2 p, double maxRadius, bool* atFace) const {
@@ -461,6 +468,16 @@ std::vector<Corridor> findCorridors(const AuditConfig& cfg, const std::vector<Cl
             return l > 1e-9 ? d / l : glm::dvec2(0);
         };
         const double cosAgree = std::cos(25.0 * 3.14159265358979323846 / 180.0);
+        // Whether the cell at which a run from p along u ended after r without a face may hide one: it lies within
+        // the obstacles' closing radius of a seen obstacle, and is not floor between a station's rings (2b in the
+        // constructor), which sparse scans leave everywhere on open floor.
+        const double foot = std::max(2.0, std::ceil(0.1 / m.cell)) * m.cell;
+        auto hidesFace = [&](glm::dvec2 p, glm::dvec2 u, double r) {
+            const glm::ivec2 k = m.cellOf(p + u * r);
+            if (k.x < 0 || k.y < 0 || k.x >= m.nx || k.y >= m.ny) return false;
+            const size_t q = size_t(k.y) * size_t(m.nx) + size_t(k.x);
+            return !m.ringFloor[q] && double(m.faceDist[q]) <= foot;
+        };
         std::vector<int32_t> comp(n, -1);
         int32_t next = 0;
         for (size_t seed = 0; seed < n; ++seed) {
@@ -505,6 +522,7 @@ std::vector<Corridor> findCorridors(const AuditConfig& cfg, const std::vector<Cl
             cor.axis = axis;
             cor.length = a1 - a0 + m.cell;
             cor.width = 1e30;
+            cor.faceWidth = 1e30;
             std::vector<std::pair<double, double>> narrow; // (along, width) of cells narrower than narrowBelow
             for (size_t c : cells) {
                 const double coarse = 2.0 * double(m.dist[c]);
@@ -516,17 +534,26 @@ std::vector<Corridor> findCorridors(const AuditConfig& cfg, const std::vector<Cl
                 across = glm::normalize(across);
                 // The shortest chord through p between two faces, within 30 degrees of the direction to the
                 // nearest obstacle (beside a column the narrowest chord is not perpendicular to the wall).
+                // A run that ends before its reach without a face ends at a cell not known to be floor. Where
+                // that cell lies beside a seen obstacle (a face no station saw, such as a column's side turned
+                // away from every station), the face may stand anywhere from there on, so a chord from a face to
+                // it is a lower bound on the width there (`wUnseen`), not a measure of it.
                 const double reach = 1.2 * double(m.dist[c]) + 4 * m.cell; // the chord 30 degrees off, and slack
-                double w = 1e30;
+                double w = 1e30, wUnseen = 1e30;
                 for (int k = -3; k <= 3; ++k) {
                     const double a = double(k) * 10.0 * 3.14159265358979323846 / 180.0;
                     const glm::dvec2 u(across.x * std::cos(a) - across.y * std::sin(a),
                                        across.x * std::sin(a) + across.y * std::cos(a));
                     bool f1 = false, f2 = false;
-                    const double chord = m.clearRun(p, u, reach, &f1) + m.clearRun(p, -u, reach, &f2);
-                    if (f1 && f2) w = std::min(w, chord);
+                    const double r1 = m.clearRun(p, u, reach, &f1), r2 = m.clearRun(p, -u, reach, &f2);
+                    if (f1 && f2)
+                        w = std::min(w, r1 + r2);
+                    else if ((f1 && r2 < reach && hidesFace(p, -u, r2)) || (f2 && r1 < reach && hidesFace(p, u, r1)))
+                        wUnseen = std::min(wUnseen, r1 + r2);
                 }
-                if (w > 1e29) continue; // an unseen stretch bounds it: no width is measured there
+                cor.faceWidth = std::min(cor.faceWidth, w);
+                w = std::min(w, wUnseen);
+                if (w > 1e29) continue; // no chord with a face at either end: no width is measured there
                 const double along = glm::dot(p - mean, axis);
                 if (w < narrowBelow) narrow.emplace_back(along, w);
                 if (w < cor.width) {
@@ -535,7 +562,7 @@ std::vector<Corridor> findCorridors(const AuditConfig& cfg, const std::vector<Cl
                     cor.narrowAlong = along;
                 }
             }
-            if (cor.width > 1e29) continue;
+            if (cor.faceWidth > 1e29) continue; // no chord between two seen faces: no width is known
             // 4. The narrow stretch: the run of cells narrower than the limit around the narrowest (gaps of up to
             //    three cells do not end it), or none.
             std::sort(narrow.begin(), narrow.end());

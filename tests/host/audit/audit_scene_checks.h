@@ -310,9 +310,16 @@ inline size_t checkCorridors(const Pipeline& p) {
         if (f->limitKey == "ramp_width_min" || f->element.rfind("corridor ", 0) != 0) continue;
         ++n;
         const double truth = truthChord(p.scene.truth, f->location);
-        std::cout << "  corridor " << f->element << ": measured " << f->measured << " m, truth " << truth
-                  << " m, narrow stretch " << f->extent << " m\n";
-        EXPECT_NEAR(f->measured, truth, tol) << f->element << " at " << f->location.x << "," << f->location.y;
+        std::cout << "  corridor " << f->element << ": measured " << f->measured << " +- " << f->uncertainty
+                  << " m, truth " << truth << " m, narrow stretch " << f->extent << " m\n";
+        // Where unseen space bounds the width (a face no station saw) it is a lower bound, and its uncertainty
+        // reaches the chord between seen faces: never wider than what is there, the truth within the uncertainty.
+        if (f->element.find("(bounded by unseen floor)") != std::string::npos) {
+            EXPECT_LE(f->measured, truth + tol) << f->element << " at " << f->location.x << "," << f->location.y;
+            EXPECT_GE(f->measured + f->uncertainty + tol, truth) << f->element;
+        } else {
+            EXPECT_NEAR(f->measured, truth, tol) << f->element << " at " << f->location.x << "," << f->location.y;
+        }
     }
     for (const auto& s : p.scene.truth.surfaces) {
         if (s.kind != "corridor") continue;
@@ -325,7 +332,12 @@ inline size_t checkCorridors(const Pipeline& p) {
                     found = f;
             EXPECT_NE(found, nullptr) << s.name << " leg " << patch.rect.x0 << "," << patch.rect.y0 << " not found";
             if (!found) continue;
-            EXPECT_NEAR(found->measured, w, tol) << s.name << " leg at " << patch.rect.x0 << "," << patch.rect.y0;
+            if (found->element.find("(bounded by unseen floor)") != std::string::npos) {
+                EXPECT_LE(found->measured, w + tol) << s.name << " leg at " << patch.rect.x0 << "," << patch.rect.y0;
+                EXPECT_GE(found->measured + found->uncertainty + tol, w) << s.name << " leg at " << patch.rect.x0;
+            } else {
+                EXPECT_NEAR(found->measured, w, tol) << s.name << " leg at " << patch.rect.x0 << "," << patch.rect.y0;
+            }
             EXPECT_EQ(found->pass, w >= 0.915);
         }
     }
