@@ -1,5 +1,6 @@
-// Corridors and turning spaces: the clearance of each floor level's free floor, measured from the model's obstacle
-// points in the body's height band (docs/design/audit.md).
+// Corridors and turning spaces: the clearance of each floor level's free floor,
+// measured from the model's obstacle points in the body's height band
+// (docs/design/audit.md).
 #include "audit/measure.h"
 
 #include <algorithm>
@@ -14,13 +15,15 @@ namespace {
 
 constexpr double STEP_HEIGHT = 0.2; // an obstacle rises more than a step above the floor ...
 constexpr double BODY_HEIGHT = 1.8; // ... and lies below the head (the graph's and the truth's band)
-// The widest gap between a station's rings on the floor that is taken for floor (m): twice office-small's, 0.4-0.6 m
-// at 4 m from its stations; beyond a few metres the rings of a sparse scan lie further apart than any floor a
+// The widest gap between a station's rings on the floor that is taken for floor
+// (m): twice office-small's, 0.4-0.6 m at 4 m from its stations; beyond a few
+// metres the rings of a sparse scan lie further apart than any floor a
 // shadow-free ray should be trusted to bridge.
 constexpr double RING_GAP_MAX = 1.0;
 
-/// Exact Euclidean distance transform with the nearest site (Felzenszwalb & Huttenlocher's lower envelope of
-/// parabolas, one pass per axis). `site[c]` is the index of the nearest cell with `isSite`, or -1 when none.
+/// Exact Euclidean distance transform with the nearest site (Felzenszwalb &
+/// Huttenlocher's lower envelope of parabolas, one pass per axis). `site[c]` is
+/// the index of the nearest cell with `isSite`, or -1 when none.
 void distanceTransform(int nx, int ny, const std::vector<uint8_t>& isSite, std::vector<float>& d2,
                        std::vector<int32_t>& site) {
     const float INF = 1e20f;
@@ -87,9 +90,11 @@ void distanceTransform(int nx, int ny, const std::vector<uint8_t>& isSite, std::
 
 } // namespace
 
-/// The walk surfaces that make one floor level: a surface of 4 m² or more with graph nodes on it seeds a level unless
-/// one lies within 0.6 m of its height (a platform half a metre up shares the hall's level: its edge is an obstacle
-/// to the hall); smaller surfaces join a level within 0.3 m (the first tread) or none (the other treads).
+/// The walk surfaces that make one floor level: a surface of 4 m² or more with
+/// graph nodes on it seeds a level unless one lies within 0.6 m of its height
+/// (a platform half a metre up shares the hall's level: its edge is an obstacle
+/// to the hall); smaller surfaces join a level within 0.3 m (the first tread)
+/// or none (the other treads).
 std::vector<ClearanceLevel> floorLevels(const EnvironmentModel& model, const NavGraph& graph) {
     std::vector<uint8_t> hasNode(model.surfaces.size(), 0);
     for (const auto& n : graph.nodes)
@@ -115,13 +120,33 @@ std::vector<ClearanceLevel> floorLevels(const EnvironmentModel& model, const Nav
     return levels;
 }
 
-ClearanceMap::ClearanceMap(const EnvironmentModel& model, const PlanGrid& grid, const ClearanceLevel& level)
-    : cell(grid.cell), lo(grid.lo), nx(grid.nx), ny(grid.ny), z(level.z) {
-    const size_t n = size_t(nx) * size_t(ny);
+namespace {
+
+/// The distance (m) from each cell to the nearest cell of `mask`, 1e9 where
+/// there is none; `near` the nearest.
+std::vector<float> metresTo(int nx, int ny, double cell, const std::vector<uint8_t>& mask, std::vector<int32_t>& near) {
+    std::vector<float> d2;
+    distanceTransform(nx, ny, mask, d2, near);
+    std::vector<float> out(d2.size());
+    for (size_t c = 0; c < out.size(); ++c) out[c] = near[c] < 0 ? 1e9f : std::sqrt(d2[c]) * float(cell);
+    return out;
+}
+
+/// The closing's radius in cells: 0.1 m, at least two cells (the gaps a scan
+/// leaves between its rings, a table top's rows of samples).
+float closingCells(double cell) {
+    return float(std::max(2.0, std::ceil(0.1 / cell)));
+}
+
+/// 1. The level's floor: per cell the lowest walk point of its surfaces, or any
+/// walk point within 0.1 m of its height
+///    (a threshold's top is a surface of its own that no graph node stands on).
+///    Returns the cells with one (seen).
+std::vector<uint8_t> seenFloor(const EnvironmentModel& model, const PlanGrid& grid, const ClearanceLevel& level,
+                               std::vector<float>& floorZ) {
+    const size_t n = size_t(grid.nx) * size_t(grid.ny);
     std::vector<uint8_t> inLevel(model.surfaces.size(), 0);
     for (int32_t s : level.surfaces) inLevel[size_t(s)] = 1;
-    // 1. The level's floor: per cell the lowest walk point of its surfaces, or any walk point within 0.1 m of its
-    //    height (a threshold's top is a surface of its own that no graph node stands on).
     floorZ.assign(n, std::numeric_limits<float>::quiet_NaN());
     std::vector<uint8_t> seen(n, 0);
     for (size_t c = 0; c < n; ++c)
@@ -135,120 +160,151 @@ ClearanceMap::ClearanceMap(const EnvironmentModel& model, const PlanGrid& grid, 
                 break;
             }
         }
-    // 2. The floor: the seen floor closed over the gaps a scan leaves between its rings (0.1 m), and the disc under
-    //    each scanner station that the scanner cannot see (the unseen cells around the station's foot, up to 1.2 m
-    //    away). Other unseen cells (the shadow behind a column, under a table) are not known to be clear.
+    return seen;
+}
+
+/// 2. The seen floor closed over the gaps a scan leaves between its rings (0.1
+/// m).
+std::vector<uint8_t> closedFloor(int nx, int ny, double cell, const std::vector<uint8_t>& seen) {
+    const size_t n = size_t(nx) * size_t(ny);
+    const float r = closingCells(cell);
+    std::vector<float> d2;
+    std::vector<int32_t> near;
+    distanceTransform(nx, ny, seen, d2, near);
+    std::vector<uint8_t> outside(n, 0);
+    for (size_t c = 0; c < n; ++c) outside[c] = !(near[c] >= 0 && d2[c] <= r * r);
+    distanceTransform(nx, ny, outside, d2, near);
+    std::vector<uint8_t> floor(n, 0);
+    for (size_t c = 0; c < n; ++c) floor[c] = seen[c] || near[c] < 0 || d2[c] > r * r;
+    return floor;
+}
+
+/// 2. The disc under each scanner station of the level that the scanner cannot
+/// see: the unseen cells around the
+///    station's foot, up to 1.2 m away, are floor. Other unseen cells (the
+///    shadow behind a column, under a table) are not known to be clear.
+void addBlindDiscs(ClearanceMap& m, const EnvironmentModel& model, const PlanGrid& grid, const ClearanceLevel& level) {
+    const size_t n = size_t(m.nx) * size_t(m.ny);
+    std::vector<uint8_t> done;
+    for (const glm::dvec3& w : model.scannerOrigins) {
+        const glm::dvec3 s = w - model.origin;
+        if (s.z < level.z + 0.3 || s.z > level.z + 2.5) continue;
+        const glm::ivec2 k0 = m.cellOf(glm::dvec2(s));
+        if (k0.x < 0 || k0.y < 0 || k0.x >= m.nx || k0.y >= m.ny) continue;
+        std::vector<size_t> stack{size_t(k0.y) * size_t(m.nx) + size_t(k0.x)};
+        done.assign(n, 0);
+        while (!stack.empty()) {
+            const size_t c = stack.back();
+            stack.pop_back();
+            const int ix = int(c % size_t(m.nx)), iy = int(c / size_t(m.nx));
+            if (done[c] || glm::length(m.centre(ix, iy) - glm::dvec2(s)) > 1.2) continue;
+            done[c] = 1;
+            // Something seen there between a step below the floor and the head (an
+            // obstacle, a drop to a lower floor): not the blind disc. A stray floor
+            // point with a tilted normal is.
+            bool seenThere = false;
+            for (uint32_t i = grid.start[c]; i < grid.start[c + 1] && !seenThere; ++i) {
+                const double h = double(model.points[grid.items[i]].z) - level.z;
+                seenThere = h < -STEP_HEIGHT || (h > 0.1 && h < BODY_HEIGHT);
+            }
+            if (!m.floor[c] && seenThere) continue;
+            m.floor[c] = 1;
+            const int nb[4][2] = {{1, 0}, {-1, 0}, {0, 1}, {0, -1}};
+            for (const auto& d : nb) {
+                const int x = ix + d[0], y = iy + d[1];
+                if (x >= 0 && y >= 0 && x < m.nx && y < m.ny) stack.push_back(size_t(y) * size_t(m.nx) + size_t(x));
+            }
+        }
+    }
+}
+
+/// 2b. The unseen cells between one station's rings on the floor. The gaps
+/// between a station's rings grow with the
+///     range (the rings lie a step's angle apart as seen from the scanner's
+///     height: at office-small's 2.4° step 0.4-0.6 m apart 4 m from a
+///     station 1.5 m up), wider than the closing bridges, and a corridor
+///     between two stations is then cut across by unseen floor. An unseen cell
+///     lies between rings where, along the plan ray from a station of this
+///     level through it, seen floor lies on both sides within RING_GAP_MAX
+///     together, its heights within 0.1 m of each other (the level's steps, 6.
+///     below), and nothing stands between them: a shadow has its occluder (a
+///     point in the body's band, or below a step) between it and the station, a
+///     gap between rings has floor on both sides. Such cells count as floor for
+///     passing through (`passDist`), not for the widths and circles: a face no
+///     station saw (a column's face turned away from every station) would bound
+///     them unseen.
+std::vector<uint8_t> floorBetweenRings(const ClearanceMap& m, const EnvironmentModel& model, const PlanGrid& grid,
+                                       const ClearanceLevel& level, const std::vector<uint8_t>& seen) {
+    const size_t n = size_t(m.nx) * size_t(m.ny);
+    const int nx = m.nx, ny = m.ny;
+    const double cell = m.cell;
+    std::vector<uint8_t> stop(n, 0);
+    for (size_t c = 0; c < n; ++c)
+        for (uint32_t i = grid.start[c]; i < grid.start[c + 1] && !stop[c]; ++i) {
+            const double h = double(model.points[grid.items[i]].z) - level.z;
+            stop[c] = h < -STEP_HEIGHT || (h > STEP_HEIGHT && h < BODY_HEIGHT);
+        }
+    // Widened by the closing's radius, as the obstacles are below: a sparse scan
+    // samples a table's top in rows, and the floor under it, seen between them at
+    // a low angle, is not a gap between rings.
     {
-        const float r = float(std::max(2.0, std::ceil(0.1 / cell)));
+        const float r = closingCells(cell);
         std::vector<float> d2;
         std::vector<int32_t> near;
-        distanceTransform(nx, ny, seen, d2, near);
-        std::vector<uint8_t> outside(n, 0);
-        for (size_t c = 0; c < n; ++c) outside[c] = !(near[c] >= 0 && d2[c] <= r * r);
-        distanceTransform(nx, ny, outside, d2, near);
-        floor.assign(n, 0);
-        for (size_t c = 0; c < n; ++c) floor[c] = seen[c] || near[c] < 0 || d2[c] > r * r;
-        std::vector<uint8_t> done;
-        for (const glm::dvec3& w : model.scannerOrigins) {
-            const glm::dvec3 s = w - model.origin;
-            if (s.z < level.z + 0.3 || s.z > level.z + 2.5) continue;
-            const glm::ivec2 k0 = cellOf(glm::dvec2(s));
-            if (k0.x < 0 || k0.y < 0 || k0.x >= nx || k0.y >= ny) continue;
-            std::vector<size_t> stack{size_t(k0.y) * size_t(nx) + size_t(k0.x)};
-            done.assign(n, 0);
-            while (!stack.empty()) {
-                const size_t c = stack.back();
-                stack.pop_back();
-                const int ix = int(c % size_t(nx)), iy = int(c / size_t(nx));
-                if (done[c] || glm::length(centre(ix, iy) - glm::dvec2(s)) > 1.2) continue;
-                done[c] = 1;
-                // Something seen there between a step below the floor and the head (an obstacle, a drop to a
-                // lower floor): not the blind disc. A stray floor point with a tilted normal is.
-                bool seenThere = false;
-                for (uint32_t i = grid.start[c]; i < grid.start[c + 1] && !seenThere; ++i) {
-                    const double h = double(model.points[grid.items[i]].z) - level.z;
-                    seenThere = h < -STEP_HEIGHT || (h > 0.1 && h < BODY_HEIGHT);
-                }
-                if (!floor[c] && seenThere) continue;
-                floor[c] = 1;
-                const int nb[4][2] = {{1, 0}, {-1, 0}, {0, 1}, {0, -1}};
-                for (const auto& d : nb) {
-                    const int x = ix + d[0], y = iy + d[1];
-                    if (x >= 0 && y >= 0 && x < nx && y < ny) stack.push_back(size_t(y) * size_t(nx) + size_t(x));
-                }
-            }
-        }
+        distanceTransform(nx, ny, stop, d2, near);
+        for (size_t c = 0; c < n; ++c) stop[c] = near[c] >= 0 && d2[c] <= r * r;
     }
-    // 2b. The gaps between one station's rings grow with the range (the rings lie a step's angle apart as seen from
-    //     the scanner's height: at office-small's 2.4° step 0.4-0.6 m apart 4 m from a station 1.5 m up), wider than
-    //     the closing above bridges, and a corridor between two stations is then cut across by unseen floor. An
-    //     unseen cell lies between rings where, along the plan ray from a station of this level through it, seen
-    //     floor lies on both sides within RING_GAP_MAX together, its heights within 0.1 m of each other (the
-    //     level's steps, 6. below), and nothing stands between them: a shadow has its occluder (a point in the body's
-    //     band, or below a step) between it and the station, a gap between rings has floor on both sides. Such cells
-    //     count as floor for passing through (`passDist`), not for the widths and circles: a face no station saw (a
-    //     column's face turned away from every station) would bound them unseen.
-    {
-        std::vector<uint8_t> stop(n, 0);
-        for (size_t c = 0; c < n; ++c)
-            for (uint32_t i = grid.start[c]; i < grid.start[c + 1] && !stop[c]; ++i) {
-                const double h = double(model.points[grid.items[i]].z) - level.z;
-                stop[c] = h < -STEP_HEIGHT || (h > STEP_HEIGHT && h < BODY_HEIGHT);
-            }
-        // Widened by the closing's radius, as the obstacles are below: a sparse scan samples a table's top in rows,
-        // and the floor under it, seen between them at a low angle, is not a gap between rings.
-        {
-            const float r = float(std::max(2.0, std::ceil(0.1 / cell)));
-            std::vector<float> d2;
-            std::vector<int32_t> near;
-            distanceTransform(nx, ny, stop, d2, near);
-            for (size_t c = 0; c < n; ++c) stop[c] = near[c] >= 0 && d2[c] <= r * r;
-        }
-        std::vector<glm::dvec2> stations;
-        for (const glm::dvec3& w : model.scannerOrigins) {
-            const glm::dvec3 st = w - model.origin;
-            if (st.z >= level.z + 0.3 && st.z <= level.z + 2.5) stations.emplace_back(st);
-        }
-        // The first cell along the ray from p in direction u (beyond p's own cell) that is seen floor (its distance
-        // and height), or nothing where an obstacle, the grid's edge, the station or `maxRun` comes first.
-        auto firstFloor = [&](glm::dvec2 p, glm::dvec2 u, double maxRun, double stationAt,
-                              double& run) -> std::optional<float> {
-            const glm::ivec2 own = cellOf(p);
-            for (double t = 0.5 * cell; t <= std::min(maxRun, stationAt); t += 0.5 * cell) {
-                const glm::ivec2 k = cellOf(p + t * u);
-                if (k == own) continue;
-                if (k.x < 0 || k.y < 0 || k.x >= nx || k.y >= ny) return std::nullopt;
-                const size_t q = size_t(k.y) * size_t(nx) + size_t(k.x);
-                if (seen[q]) {
-                    run = t;
-                    return floorZ[q];
-                }
-                if (stop[q]) return std::nullopt;
-            }
-            return std::nullopt;
-        };
-        ringFloor.assign(n, 0);
-        for (int iy = 0; iy < ny; ++iy)
-            for (int ix = 0; ix < nx; ++ix) {
-                const size_t c = size_t(iy) * size_t(nx) + size_t(ix);
-                if (floor[c] || stop[c]) continue;
-                const glm::dvec2 p = centre(ix, iy);
-                for (const glm::dvec2& st : stations) {
-                    const double d = glm::length(st - p);
-                    if (d < cell) continue;
-                    const glm::dvec2 u = (st - p) / d;
-                    double before = 0, after = 0;
-                    const auto zb = firstFloor(p, u, RING_GAP_MAX, d, before);
-                    if (!zb) continue;
-                    const auto za = firstFloor(p, -u, RING_GAP_MAX - before, 1e9, after);
-                    if (za && std::abs(double(*za) - double(*zb)) <= 0.1) {
-                        ringFloor[c] = 1;
-                        break;
-                    }
-                }
-            }
+    std::vector<glm::dvec2> stations;
+    for (const glm::dvec3& w : model.scannerOrigins) {
+        const glm::dvec3 st = w - model.origin;
+        if (st.z >= level.z + 0.3 && st.z <= level.z + 2.5) stations.emplace_back(st);
     }
-    // 3. A floor height for every cell: that of the nearest seen floor cell (breadth first), else the level's.
+    // The first cell along the ray from p in direction u (beyond p's own cell)
+    // that is seen floor (its distance and height), or nothing where an obstacle,
+    // the grid's edge, the station or `maxRun` comes first.
+    auto firstFloor = [&](glm::dvec2 p, glm::dvec2 u, double maxRun, double stationAt,
+                          double& run) -> std::optional<float> {
+        const glm::ivec2 own = m.cellOf(p);
+        for (double t = 0.5 * cell; t <= std::min(maxRun, stationAt); t += 0.5 * cell) {
+            const glm::ivec2 k = m.cellOf(p + t * u);
+            if (k == own) continue;
+            if (k.x < 0 || k.y < 0 || k.x >= nx || k.y >= ny) return std::nullopt;
+            const size_t q = size_t(k.y) * size_t(nx) + size_t(k.x);
+            if (seen[q]) {
+                run = t;
+                return m.floorZ[q];
+            }
+            if (stop[q]) return std::nullopt;
+        }
+        return std::nullopt;
+    };
+    std::vector<uint8_t> ringFloor(n, 0);
+    for (int iy = 0; iy < ny; ++iy)
+        for (int ix = 0; ix < nx; ++ix) {
+            const size_t c = size_t(iy) * size_t(nx) + size_t(ix);
+            if (m.floor[c] || stop[c]) continue;
+            const glm::dvec2 p = m.centre(ix, iy);
+            for (const glm::dvec2& st : stations) {
+                const double d = glm::length(st - p);
+                if (d < cell) continue;
+                const glm::dvec2 u = (st - p) / d;
+                double before = 0, after = 0;
+                const auto zb = firstFloor(p, u, RING_GAP_MAX, d, before);
+                if (!zb) continue;
+                const auto za = firstFloor(p, -u, RING_GAP_MAX - before, 1e9, after);
+                if (za && std::abs(double(*za) - double(*zb)) <= 0.1) {
+                    ringFloor[c] = 1;
+                    break;
+                }
+            }
+        }
+    return ringFloor;
+}
+
+/// 3. A floor height for every cell: that of the nearest seen floor cell
+/// (breadth first), else the level's.
+void spreadFloorHeights(int nx, int ny, const std::vector<uint8_t>& seen, double levelZ, std::vector<float>& floorZ) {
+    const size_t n = size_t(nx) * size_t(ny);
     std::deque<size_t> q;
     for (size_t c = 0; c < n; ++c)
         if (seen[c]) q.push_back(c);
@@ -267,84 +323,104 @@ ClearanceMap::ClearanceMap(const EnvironmentModel& model, const PlanGrid& grid, 
         }
     }
     for (auto& f : floorZ)
-        if (std::isnan(f)) f = float(level.z);
-    // 4. Obstacles: any point (walk or not) more than a step and less than the body's height above the cell's floor.
-    obstacleStart.assign(n + 1, 0);
+        if (std::isnan(f)) f = float(levelZ);
+}
+
+/// 4. Obstacles: any point (walk or not) more than a step and less than the
+/// body's height above the cell's floor.
+void collectObstacles(ClearanceMap& m, const EnvironmentModel& model, const PlanGrid& grid) {
+    const size_t n = size_t(m.nx) * size_t(m.ny);
+    m.obstacleStart.assign(n + 1, 0);
     for (size_t c = 0; c < n; ++c) {
-        const double bandLo = double(floorZ[c]) + STEP_HEIGHT, bandHi = double(floorZ[c]) + BODY_HEIGHT;
+        const double bandLo = double(m.floorZ[c]) + STEP_HEIGHT, bandHi = double(m.floorZ[c]) + BODY_HEIGHT;
         for (uint32_t i = grid.start[c]; i < grid.start[c + 1]; ++i) {
             const glm::vec3& p = model.points[grid.items[i]];
             if (double(p.z) > bandHi) break;
-            if (double(p.z) >= bandLo) obstaclePoints.emplace_back(p.x, p.y);
+            if (double(p.z) >= bandLo) m.obstaclePoints.emplace_back(p.x, p.y);
         }
-        obstacleStart[c + 1] = uint32_t(obstaclePoints.size());
+        m.obstacleStart[c + 1] = uint32_t(m.obstaclePoints.size());
     }
-    // 5. Blocked: an obstacle, or not known floor of this level (a wall's foot, a drop, an unseen shadow, the
-    //    outside). The clearance is the distance to the nearest blocked cell's centre.
-    //    The obstacle cells are closed over 0.1 m first: a sparse scan samples a table's top in rows.
+}
+
+/// 5. Blocked: an obstacle, or not known floor of this level (a wall's foot, a
+/// drop, an unseen shadow, the outside).
+///    The obstacle cells are closed over 0.1 m first: a sparse scan samples a
+///    table's top in rows.
+std::vector<uint8_t> blockedCells(const ClearanceMap& m, const EnvironmentModel& model, const PlanGrid& grid,
+                                  const std::vector<uint8_t>& seen) {
+    const int nx = m.nx, ny = m.ny;
+    const size_t n = size_t(nx) * size_t(ny);
+    std::vector<uint8_t> blocked(n, 0);
     {
-        const float r = float(std::max(2.0, std::ceil(0.1 / cell)));
+        const float r = closingCells(m.cell);
         std::vector<uint8_t> obst(n, 0), outside(n, 0);
-        for (size_t c = 0; c < n; ++c) obst[c] = obstacleStart[c + 1] > obstacleStart[c];
+        for (size_t c = 0; c < n; ++c) obst[c] = m.obstacleStart[c + 1] > m.obstacleStart[c];
         std::vector<float> d2;
         std::vector<int32_t> near;
         distanceTransform(nx, ny, obst, d2, near);
         for (size_t c = 0; c < n; ++c) outside[c] = !(near[c] >= 0 && d2[c] <= r * r);
         distanceTransform(nx, ny, outside, d2, near);
-        blocked.assign(n, 0);
-        for (size_t c = 0; c < n; ++c) blocked[c] = !floor[c] || obst[c] || (near[c] >= 0 && d2[c] > r * r);
+        for (size_t c = 0; c < n; ++c) blocked[c] = !m.floor[c] || obst[c] || (near[c] >= 0 && d2[c] > r * r);
     }
-    //    A cell without seen floor holding points more than a step below its floor is a drop (a ramp's or a
-    //    platform's side seen from its top).
+    //    A cell without seen floor holding points more than a step below its
+    //    floor is a drop (a ramp's or a platform's side seen from its top).
     for (size_t c = 0; c < n; ++c)
         if (!seen[c] && grid.start[c + 1] > grid.start[c] &&
-            double(model.points[grid.items[grid.start[c]]].z) < double(floorZ[c]) - STEP_HEIGHT)
+            double(model.points[grid.items[grid.start[c]]].z) < double(m.floorZ[c]) - STEP_HEIGHT)
             blocked[c] = 1;
-    // 6. Steps within the level: floor cells beside one more than 0.1 m higher or lower (a stair's first tread, a
-    //    ramp's or a platform's side seen from its top) are blocked on both sides; a threshold or a ramp's slope is
-    //    not. An unseen cell has the height of the nearest seen one, so a step hidden in a gap of the scan shows as
-    //    a jump between two neighbours too.
-    {
-        std::vector<uint8_t> edge(n, 0);
-        for (int iy = 0; iy < ny; ++iy)
-            for (int ix = 0; ix < nx; ++ix) {
-                const size_t c = size_t(iy) * size_t(nx) + size_t(ix);
-                if (!floor[c]) continue;
-                if (ix + 1 < nx && floor[c + 1] && std::abs(double(floorZ[c + 1]) - double(floorZ[c])) > 0.1)
-                    edge[c] = edge[c + 1] = 1;
-                const size_t up = c + size_t(nx);
-                if (iy + 1 < ny && floor[up] && std::abs(double(floorZ[up]) - double(floorZ[c])) > 0.1)
-                    edge[c] = edge[up] = 1;
-            }
-        for (size_t c = 0; c < n; ++c) blocked[c] |= edge[c];
-    }
-    std::vector<float> d2;
-    distanceTransform(nx, ny, blocked, d2, site);
-    dist.resize(n);
-    for (size_t c = 0; c < n; ++c) dist[c] = site[c] < 0 ? 1e9f : std::sqrt(d2[c]) * float(cell);
-    // The clearance for passing through: the cells between a station's rings (2b) free unless something else blocks
-    // them (they lie beyond the obstacles' closing radius from any point in the body's band).
-    {
-        std::vector<uint8_t> pass(n, 0);
-        for (size_t c = 0; c < n; ++c) pass[c] = blocked[c] && !(ringFloor[c] && !floor[c]);
-        std::vector<int32_t> near;
-        distanceTransform(nx, ny, pass, d2, near);
-        passDist.resize(n);
-        for (size_t c = 0; c < n; ++c) passDist[c] = near[c] < 0 ? 1e9f : std::sqrt(d2[c]) * float(cell);
-    }
+    // 6. Steps within the level: floor cells beside one more than 0.1 m higher or
+    // lower (a stair's first tread, a
+    //    ramp's or a platform's side seen from its top) are blocked on both
+    //    sides; a threshold or a ramp's slope is not. An unseen cell has the
+    //    height of the nearest seen one, so a step hidden in a gap of the scan
+    //    shows as a jump between two neighbours too.
+    std::vector<uint8_t> edge(n, 0);
+    for (int iy = 0; iy < ny; ++iy)
+        for (int ix = 0; ix < nx; ++ix) {
+            const size_t c = size_t(iy) * size_t(nx) + size_t(ix);
+            if (!m.floor[c]) continue;
+            if (ix + 1 < nx && m.floor[c + 1] && std::abs(double(m.floorZ[c + 1]) - double(m.floorZ[c])) > 0.1)
+                edge[c] = edge[c + 1] = 1;
+            const size_t up = c + size_t(nx);
+            if (iy + 1 < ny && m.floor[up] && std::abs(double(m.floorZ[up]) - double(m.floorZ[c])) > 0.1)
+                edge[c] = edge[up] = 1;
+        }
+    for (size_t c = 0; c < n; ++c) blocked[c] |= edge[c];
+    return blocked;
+}
+
+} // namespace
+
+ClearanceMap::ClearanceMap(const EnvironmentModel& model, const PlanGrid& grid, const ClearanceLevel& level)
+    : cell(grid.cell), lo(grid.lo), nx(grid.nx), ny(grid.ny), z(level.z) {
+    const size_t n = size_t(nx) * size_t(ny);
+    const std::vector<uint8_t> seen = seenFloor(model, grid, level, floorZ);
+    floor = closedFloor(nx, ny, cell, seen);
+    addBlindDiscs(*this, model, grid, level);
+    ringFloor = floorBetweenRings(*this, model, grid, level, seen);
+    spreadFloorHeights(nx, ny, seen, level.z, floorZ);
+    collectObstacles(*this, model, grid);
+    blocked = blockedCells(*this, model, grid, seen);
+    // The clearance: the distance to the nearest blocked cell's centre.
+    dist = metresTo(nx, ny, cell, blocked, site);
+    // The clearance for passing through: the cells between a station's rings (2b)
+    // free unless something else blocks them (they lie beyond the obstacles'
+    // closing radius from any point in the body's band).
+    std::vector<uint8_t> pass(n, 0);
+    for (size_t c = 0; c < n; ++c) pass[c] = blocked[c] && !(ringFloor[c] && !floor[c]);
+    std::vector<int32_t> near;
+    passDist = metresTo(nx, ny, cell, pass, near);
     // The distance to the obstacles alone (what unseen floor may hide).
     std::vector<uint8_t> obst(n, 0);
     for (size_t c = 0; c < n; ++c) obst[c] = obstacleStart[c + 1] > obstacleStart[c];
-    std::vector<int32_t> near;
-    distanceTransform(nx, ny, obst, d2, near);
-    faceDist.resize(n);
-    for (size_t c = 0; c < n; ++c) faceDist[c] = near[c] < 0 ? 1e9f : std::sqrt(d2[c]) * float(cell);
+    faceDist = metresTo(nx, ny, cell, obst, near);
 }
 
 namespace {
 
-/// The nearest of the distances that another lies within `gap` of: a face is two points or more, a stray point is
-/// one. `fallback` when there is none. Sorts `d`.
+/// The nearest of the distances that another lies within `gap` of: a face is
+/// two points or more, a stray point is one. `fallback` when there is none.
+/// Sorts `d`.
 double confirmedNearest(std::vector<double>& d, double gap, double fallback) {
     std::sort(d.begin(), d.end());
     for (size_t i = 0; i + 1 < d.size(); ++i)
@@ -355,14 +431,16 @@ double confirmedNearest(std::vector<double>& d, double gap, double fallback) {
 } // namespace
 
 double ClearanceMap::clearRun(glm::dvec2 p, glm::dvec2 dir, double maxRun, bool* atFace) const {
-    // The obstacle points within a cell of the ray; the nearest that another confirms is the face (a voxel centroid
-    // on a face lies on it). Where no point is seen the first blocked cell (a drop, the level's edge) ends the run.
+    // The obstacle points within a cell of the ray; the nearest that another
+    // confirms is the face (a voxel centroid on a face lies on it). Where no
+    // point is seen the first blocked cell (a drop, the level's edge) ends the
+    // run.
     std::vector<double> along;
     std::vector<size_t> visited;
     double blockedAt = maxRun, face = maxRun;
     const double lateral = 1.0 * cell;
-    // How far beyond the first cell not known floor a face may stand and still end the run (the obstacles' closing
-    // radius, 5. in the constructor).
+    // How far beyond the first cell not known floor a face may stand and still
+    // end the run (the obstacles' closing radius, 5. in the constructor).
     const double foot = std::max(2.0, std::ceil(0.1 / cell)) * cell;
     for (double t = 0; t <= std::min(std::min(maxRun, face) + 2 * cell, blockedAt + foot); t += cell) {
         const glm::ivec2 k = cellOf(p + dir * t);
@@ -388,17 +466,18 @@ double ClearanceMap::clearRun(glm::dvec2 p, glm::dvec2 dir, double maxRun, bool*
             }
         if (more) face = confirmedNearest(along, cell, maxRun);
     }
-    // Cells not known floor with a face confirmed within `foot` beyond them are that face's foot, floor no station
-    // saw at so low an angle (or under a table top's edge): the face ends the run. Farther beyond, a face no station
-    // saw may stand anywhere from the first such cell on.
+    // Cells not known floor with a face confirmed within `foot` beyond them are
+    // that face's foot, floor no station saw at so low an angle (or under a table
+    // top's edge): the face ends the run. Farther beyond, a face no station saw
+    // may stand anywhere from the first such cell on.
     const bool faceEnds = face < maxRun && face <= blockedAt + foot;
     if (atFace) *atFace = faceEnds;
     return faceEnds ? face : std::min(face, blockedAt);
 }
 
 double ClearanceMap::clearRadius(glm::dvec2 p, double maxRadius, bool* atFace) const {
-    // The nearest obstacle point that another confirms (within a cell of it in distance), or the edge of the nearest
-    // blocked cell that holds no point.
+    // The nearest obstacle point that another confirms (within a cell of it in
+    // distance), or the edge of the nearest blocked cell that holds no point.
     const glm::ivec2 a = cellOf(p - glm::dvec2(maxRadius + cell)), b = cellOf(p + glm::dvec2(maxRadius + cell));
     std::vector<double> d;
     double edge = maxRadius;
@@ -409,7 +488,9 @@ double ClearanceMap::clearRadius(glm::dvec2 p, double maxRadius, bool* atFace) c
             const double toCell = glm::length(centre(ix, iy) - p) - 0.75 * cell;
             if (toCell > maxRadius) continue;
             if (obstacleStart[c + 1] == obstacleStart[c]) {
-                if (floor[c]) continue; // a gap the closing filled between a table top's rows of samples
+                if (floor[c])
+                    continue; // a gap the closing filled between a table top's rows of
+                              // samples
                 edge = std::min(edge, glm::length(centre(ix, iy) - p)); // read to the cell's centre: +-half a cell
                 continue;
             }
@@ -434,8 +515,10 @@ std::vector<Corridor> findCorridors(const AuditConfig& cfg, const std::vector<Cl
     for (size_t li = 0; li < maps.size(); ++li) {
         const ClearanceMap& m = maps[li];
         const size_t n = size_t(m.nx) * size_t(m.ny);
-        // 1. The medial cells: free floor whose nearest obstacle lies on the other side from a neighbour's (the two
-        //    sites far apart, in directions more than 120 degrees apart). A corner's bisector (90 degrees) is not.
+        // 1. The medial cells: free floor whose nearest obstacle lies on the other
+        // side from a neighbour's (the two
+        //    sites far apart, in directions more than 120 degrees apart). A
+        //    corner's bisector (90 degrees) is not.
         std::vector<uint8_t> medial(n, 0);
         const double halfMin = 0.5 * cfg.corridorMinWidth, halfMax = 0.5 * cfg.corridorMaxWidth;
         for (int iy = 0; iy < m.ny; ++iy)
@@ -459,17 +542,19 @@ std::vector<Corridor> findCorridors(const AuditConfig& cfg, const std::vector<Cl
                     }
                 }
             }
-        // 2. Stretches: medial cells within two cells of each other whose directions across (to the nearest
-        //    obstacle) agree within 25 degrees, so that an L-shaped corridor is two legs; each at least
-        //    corridorMinLength long along its principal axis.
+        // 2. Stretches: medial cells within two cells of each other whose
+        // directions across (to the nearest
+        //    obstacle) agree within 25 degrees, so that an L-shaped corridor is two
+        //    legs; each at least corridorMinLength long along its principal axis.
         auto acrossOf = [&](size_t c) {
             const glm::dvec2 d = m.siteCentre(c) - m.centre(int(c % size_t(m.nx)), int(c / size_t(m.nx)));
             const double l = glm::length(d);
             return l > 1e-9 ? d / l : glm::dvec2(0);
         };
         const double cosAgree = std::cos(25.0 * 3.14159265358979323846 / 180.0);
-        // Whether the cell at which a run from p along u ended after r without a face may hide one: it lies within
-        // the obstacles' closing radius of a seen obstacle, and is not floor between a station's rings (2b in the
+        // Whether the cell at which a run from p along u ended after r without a
+        // face may hide one: it lies within the obstacles' closing radius of a seen
+        // obstacle, and is not floor between a station's rings (2b in the
         // constructor), which sparse scans leave everywhere on open floor.
         const double foot = std::max(2.0, std::ceil(0.1 / m.cell)) * m.cell;
         auto hidesFace = [&](glm::dvec2 p, glm::dvec2 u, double r) {
@@ -513,8 +598,10 @@ std::vector<Corridor> findCorridors(const AuditConfig& cfg, const std::vector<Cl
                 a0 = std::min(a0, a), a1 = std::max(a1, a);
             }
             if (a1 - a0 + m.cell < cfg.corridorMinLength) continue;
-            // 3. The clear width across at the candidate cells (the narrowest by the cell map, and those under the
-            //    narrow limit), from the obstacle points: across is the direction to the nearest obstacle.
+            // 3. The clear width across at the candidate cells (the narrowest by the
+            // cell map, and those under the
+            //    narrow limit), from the obstacle points: across is the direction to
+            //    the nearest obstacle.
             float coarseMin = 1e9f;
             for (size_t c : cells) coarseMin = std::min(coarseMin, m.dist[c]);
             Corridor cor;
@@ -532,12 +619,14 @@ std::vector<Corridor> findCorridors(const AuditConfig& cfg, const std::vector<Cl
                 glm::dvec2 across = m.siteCentre(c) - p;
                 if (glm::length(across) < 1e-9) continue;
                 across = glm::normalize(across);
-                // The shortest chord through p between two faces, within 30 degrees of the direction to the
-                // nearest obstacle (beside a column the narrowest chord is not perpendicular to the wall).
-                // A run that ends before its reach without a face ends at a cell not known to be floor. Where
-                // that cell lies beside a seen obstacle (a face no station saw, such as a column's side turned
-                // away from every station), the face may stand anywhere from there on, so a chord from a face to
-                // it is a lower bound on the width there (`wUnseen`), not a measure of it.
+                // The shortest chord through p between two faces, within 30 degrees of
+                // the direction to the nearest obstacle (beside a column the narrowest
+                // chord is not perpendicular to the wall). A run that ends before its
+                // reach without a face ends at a cell not known to be floor. Where that
+                // cell lies beside a seen obstacle (a face no station saw, such as a
+                // column's side turned away from every station), the face may stand
+                // anywhere from there on, so a chord from a face to it is a lower bound
+                // on the width there (`wUnseen`), not a measure of it.
                 const double reach = 1.2 * double(m.dist[c]) + 4 * m.cell; // the chord 30 degrees off, and slack
                 double w = 1e30, wUnseen = 1e30;
                 for (int k = -3; k <= 3; ++k) {
@@ -553,7 +642,9 @@ std::vector<Corridor> findCorridors(const AuditConfig& cfg, const std::vector<Cl
                 }
                 cor.faceWidth = std::min(cor.faceWidth, w);
                 w = std::min(w, wUnseen);
-                if (w > 1e29) continue; // no chord with a face at either end: no width is measured there
+                if (w > 1e29)
+                    continue; // no chord with a face at either end: no width is measured
+                              // there
                 const double along = glm::dot(p - mean, axis);
                 if (w < narrowBelow) narrow.emplace_back(along, w);
                 if (w < cor.width) {
@@ -563,7 +654,8 @@ std::vector<Corridor> findCorridors(const AuditConfig& cfg, const std::vector<Cl
                 }
             }
             if (cor.faceWidth > 1e29) continue; // no chord between two seen faces: no width is known
-            // 4. The narrow stretch: the run of cells narrower than the limit around the narrowest (gaps of up to
+            // 4. The narrow stretch: the run of cells narrower than the limit around
+            // the narrowest (gaps of up to
             //    three cells do not end it), or none.
             std::sort(narrow.begin(), narrow.end());
             double s0 = cor.narrowAlong, s1 = cor.narrowAlong;
@@ -608,19 +700,22 @@ TurningSpace largestCircle(const ClearanceMap& m, glm::dvec2 place, double searc
             top = std::max(top, d);
         }
     if (cand.empty()) return t;
-    // 2. Refined from the obstacle points at the candidates within 1.5 cells of the best (the cell map reads a
+    // 2. Refined from the obstacle points at the candidates within 1.5 cells of
+    // the best (the cell map reads a
     //    centre up to half a cell off its face on each side).
     for (const auto& [d, c] : cand) {
         if (double(d) < double(top) - 1.5 * m.cell) continue;
         const glm::dvec2 p = m.centre(int(c % size_t(m.nx)), int(c / size_t(m.nx)));
-        // The cell map's clearance is within a cell of the points' (faces lie inside their cells), or 0.1 m where
-        // the obstacles' closing bridged a gap: nothing farther need be looked at.
+        // The cell map's clearance is within a cell of the points' (faces lie
+        // inside their cells), or 0.1 m where the obstacles' closing bridged a gap:
+        // nothing farther need be looked at.
         bool atFace = false;
         const double r = m.clearRadius(p, std::min(0.5 * maxDiameter, double(d) + 0.15 + m.cell), &atFace);
         if (2 * r > t.diameter) t.diameter = 2 * r, t.centre = glm::dvec3(p, double(m.floorZ[c]));
     }
-    // Unseen floor bounds the result where some centre's circle would be larger with only the obstacles counted
-    // (more than two cells, the cell map's slack): the diameter is then a lower bound.
+    // Unseen floor bounds the result where some centre's circle would be larger
+    // with only the obstacles counted (more than two cells, the cell map's
+    // slack): the diameter is then a lower bound.
     double faceBound = 0;
     for (const auto& [d, c] : cand) faceBound = std::max(faceBound, std::min(double(m.faceDist[c]), 0.5 * maxDiameter));
     t.unseenEdge = 2 * faceBound > t.diameter + 2 * m.cell;
