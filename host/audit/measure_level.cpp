@@ -52,12 +52,25 @@ std::vector<LevelChange> findLevelChanges(const EnvironmentModel& model, const P
     //    3 mm: not a slope, not a step) and lower by minHeight or more. A side's height is the median of the cells
     //    within 6 cm of it (a sparse scan leaves most cells of a floor empty).
     const int w = std::max(1, int(std::lround(0.06 / grid.cell)));
-    auto sideHeight = [&](std::vector<double>& v, int ix, int iy, int dx, int dy) {
+    auto gatherSide = [&](std::vector<double>& v, int ix, int iy, int dx, int dy) {
         v.clear();
         for (int y = iy + dy - w; y <= iy + dy + w; ++y)
             for (int x = ix + dx - w; x <= ix + dx + w; ++x)
                 if (grid.inside(x, y) && !std::isnan(h[grid.index(x, y)])) v.push_back(h[grid.index(x, y)]);
+    };
+    auto sideHeight = [&](std::vector<double>& v, int ix, int iy, int dx, int dy) {
+        gatherSide(v, ix, iy, dx, dy);
         return v.size() >= 2 ? median(v) : std::nan("");
+    };
+    // Whether a side's height (the median above) lies minHeight or more below z, without ordering the cells (v is
+    // left holding them): z - x falls as x rises, so the median passes exactly when more than half the cells (the
+    // median's rank, v.size() / 2, counted from 0) pass.
+    auto sideLowerBy = [&](std::vector<double>& v, int ix, int iy, int dx, int dy, double z) {
+        gatherSide(v, ix, iy, dx, dy);
+        if (v.size() < 2) return false;
+        size_t lower = 0;
+        for (double x : v) lower += !(z - x < minHeight);
+        return lower >= v.size() / 2 + 1;
     };
     // Each cell's rise on its own (rows in parallel), and the axes along which it was found (bit 0: sides at ±x,
     // bit 1: at ±y).
@@ -72,9 +85,10 @@ std::vector<LevelChange> findLevelChanges(const EnvironmentModel& model, const P
                 for (double dist : {0.12, 0.2}) {
                     const int d = std::max(2, int(std::lround(dist / grid.cell)));
                     for (int axis = 0; axis < 2; ++axis) {
-                        // One side first: on most of a floor it is not lower, and the other side need not be read.
-                        const double a = sideHeight(v, ix, iy, axis ? 0 : d, axis ? d : 0);
-                        if (std::isnan(a) || z - a < minHeight) continue;
+                        // One side first: on most of a floor it is not lower, and the other side need not be read
+                        // (nor this side's median taken).
+                        if (!sideLowerBy(v, ix, iy, axis ? 0 : d, axis ? d : 0, z)) continue;
+                        const double a = median(v); // the side's cells, as sideLowerBy gathered them
                         const double b = sideHeight(v, ix, iy, axis ? 0 : -d, axis ? -d : 0);
                         if (std::isnan(b) || std::abs(a - b) > 0.003) continue;
                         const double r = z - 0.5 * (a + b);
