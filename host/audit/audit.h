@@ -187,9 +187,9 @@ std::string auditHtmlSection(const AuditResult& audit, const std::string& planIm
 
 /// BCF 2.1 (buildingSMART) as a zip: bcf.version, and per failing finding a folder named by its topic GUID with
 /// markup.bcf, viewpoint.bcfv (a perspective camera looking at the finding) and snapshot.png. Runtime errors name
-/// the file.
+/// the file. `belowCeiling` as for renderAuditPlan (null: computed here).
 Status writeBcfZip(const AuditResult& audit, const EnvironmentModel& model, const NavGraph* graph,
-                   const std::filesystem::path& path);
+                   const std::filesystem::path& path, const std::vector<uint8_t>* belowCeiling = nullptr);
 
 /// Writes audit.json, audit.csv, audit.html (with images/audit_plan.png) and audit.bcfzip into `dir` (created).
 /// Returns the files written, relative to dir.

@@ -193,7 +193,10 @@ Result<std::vector<std::string>> writeAuditFiles(const AuditResult& a, const Env
     files.push_back("audit.json");
     WS_TRY(writeFile(dir / "audit.csv", auditCsv(a)));
     files.push_back("audit.csv");
-    WS_TRY(writePng(renderAuditPlan(a, model, graph, 1400), dir / "images" / "audit_plan.png"));
+    // The plan and the BCF snapshots cut the model at the same ceilings: the mask is computed once for both.
+    const std::vector<uint8_t> below = belowCeilingMask(model, a.config.planHeadroom);
+    WS_TRY(
+        writePng(renderAuditPlan(a, model, graph, 1400, std::nullopt, 3.0, &below), dir / "images" / "audit_plan.png"));
     files.push_back("images/audit_plan.png");
     const std::string page = "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>walkscan audit</title>"
                              "<style>body{font-family:sans-serif;margin:2em}table{border-collapse:collapse}"
@@ -201,7 +204,7 @@ Result<std::vector<std::string>> writeAuditFiles(const AuditResult& a, const Env
                              auditHtmlSection(a, "images/audit_plan.png") + "</body></html>\n";
     WS_TRY(writeFile(dir / "audit.html", page));
     files.push_back("audit.html");
-    WS_TRY(writeBcfZip(a, model, graph, dir / "audit.bcfzip"));
+    WS_TRY(writeBcfZip(a, model, graph, dir / "audit.bcfzip", &below));
     files.push_back("audit.bcfzip");
     return files;
 }

@@ -5,6 +5,7 @@
 
 #include "report/views.h"
 
+#include <tbb/parallel_for.h>
 #include <zip.h>
 
 #include <glm/glm.hpp>
@@ -113,7 +114,7 @@ std::string viewpoint(const Finding& f, const std::string& guid) {
 } // namespace
 
 Status writeBcfZip(const AuditResult& a, const EnvironmentModel& model, const NavGraph* graph,
-                   const std::filesystem::path& path) {
+                   const std::filesystem::path& path, const std::vector<uint8_t>* belowCeiling) {
     const std::string archive = path.string();
     zipFile zf = zipOpen(archive.c_str(), APPEND_STATUS_CREATE);
     if (!zf) return Error::runtime(archive + ": cannot create");
@@ -125,10 +126,23 @@ Status writeBcfZip(const AuditResult& a, const EnvironmentModel& model, const Na
         const std::tm now = nowUtc();
         const std::string date = isoDate(now);
         WS_TRY(addFile(zf, "bcf.version", version.data(), version.size(), archive, now));
-        const std::vector<uint8_t> below = belowCeilingMask(model, a.config.planHeadroom); // once for all snapshots
-        for (size_t i = 0; i < a.findings.size(); ++i) {
+        std::vector<uint8_t> own; // the mask, once for all snapshots
+        if (!belowCeiling || belowCeiling->size() != model.points.size())
+            own = belowCeilingMask(model, a.config.planHeadroom);
+        const std::vector<uint8_t>& below = own.empty() ? *belowCeiling : own;
+        // A topic per failing finding (not those the voxel cannot judge). The snapshots (each a pass over the
+        // model's points and a PNG encoding) are independent: they are rendered in parallel, then added in order.
+        std::vector<size_t> failing;
+        for (size_t i = 0; i < a.findings.size(); ++i)
+            if (a.findings[i].fails()) failing.push_back(i);
+        std::vector<Result<std::vector<uint8_t>>> snapshots(failing.size(), Error::runtime("not rendered"));
+        tbb::parallel_for(size_t(0), failing.size(), [&](size_t k) {
+            snapshots[k] =
+                encodePng(renderAuditPlan(a, model, graph, 480, a.findings[failing[k]].location, 3.0, &below));
+        });
+        for (size_t k = 0; k < failing.size(); ++k) {
+            const size_t i = failing[k];
             const Finding& f = a.findings[i];
-            if (!f.fails()) continue; // a topic per failing finding (not those the voxel cannot judge)
             const std::string key = a.standard.id + "|" + findingKindName(f.kind) + "|" + f.element + "|" +
                                     num(f.location.x) + "," + num(f.location.y) + "," + num(f.location.z);
             const std::string topic = guidOf(key), vp = guidOf(key + "|viewpoint");
@@ -136,7 +150,7 @@ Status writeBcfZip(const AuditResult& a, const EnvironmentModel& model, const Na
             WS_TRY(addFile(zf, topic + "/markup.bcf", m.data(), m.size(), archive, now));
             const std::string v = viewpoint(f, vp);
             WS_TRY(addFile(zf, topic + "/viewpoint.bcfv", v.data(), v.size(), archive, now));
-            auto png = encodePng(renderAuditPlan(a, model, graph, 480, f.location, 3.0, &below));
+            const auto& png = snapshots[k];
             if (!png) return png.error().withContext(archive);
             WS_TRY(addFile(zf, topic + "/snapshot.png", png->data(), png->size(), archive, now));
         }

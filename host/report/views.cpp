@@ -1,5 +1,8 @@
 #include "report/views.h"
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -58,24 +61,26 @@ std::vector<uint8_t> belowCeilingMask(const EnvironmentModel& model, double head
     }
     // A point's storey floor: the highest walk surface at most 5 cm above it within 0.5 m, then the lowest walk
     // surface at most 1.5 m below that one within 1.25 m (a table top or a landing stands on the storey's floor;
-    // a mezzanine 3 m up is a storey of its own).
-    for (size_t i = 0; i < model.points.size(); ++i) {
-        const glm::vec3& p = model.points[i];
-        float top = -1e30f;
-        for (int dy = -1; dy <= 1; ++dy)
-            for (int dx = -1; dx <= 1; ++dx)
-                if (const auto* h = cellOf(p, dx, dy))
-                    for (float v : *h)
-                        if (v <= p.z + 0.05f) top = std::max(top, v);
-        if (top < -1e29f) top = lowestWalk;
-        float floorZ = top;
-        for (int dy = -2; dy <= 2; ++dy)
-            for (int dx = -2; dx <= 2; ++dx)
-                if (const auto* h = cellOf(p, dx, dy))
-                    for (float v : *h)
-                        if (v >= top - 1.5f && v < floorZ) floorZ = v;
-        keep[i] = static_cast<double>(p.z) <= static_cast<double>(floorZ) + headroom;
-    }
+    // a mezzanine 3 m up is a storey of its own). Each point on its own: points in parallel.
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, model.points.size(), 4096), [&](const auto& range) {
+        for (size_t i = range.begin(); i < range.end(); ++i) {
+            const glm::vec3& p = model.points[i];
+            float top = -1e30f;
+            for (int dy = -1; dy <= 1; ++dy)
+                for (int dx = -1; dx <= 1; ++dx)
+                    if (const auto* h = cellOf(p, dx, dy))
+                        for (float v : *h)
+                            if (v <= p.z + 0.05f) top = std::max(top, v);
+            if (top < -1e29f) top = lowestWalk;
+            float floorZ = top;
+            for (int dy = -2; dy <= 2; ++dy)
+                for (int dx = -2; dx <= 2; ++dx)
+                    if (const auto* h = cellOf(p, dx, dy))
+                        for (float v : *h)
+                            if (v >= top - 1.5f && v < floorZ) floorZ = v;
+            keep[i] = static_cast<double>(p.z) <= static_cast<double>(floorZ) + headroom;
+        }
+    });
     return keep;
 }
 
@@ -130,13 +135,14 @@ void drawPlanPoints(Canvas& cv, const TopViewConfig& cfg, const EnvironmentModel
 
 Image renderTopView(const TopViewConfig& cfg, const EnvironmentModel& model, const NavGraph* graph,
                     const RouteResult* route, const WalkResult* walk) {
+    const bool windowed = cfg.windowLo.x < cfg.windowHi.x && cfg.windowLo.y < cfg.windowHi.y;
     glm::dvec2 lo(1e30), hi(-1e30);
-    for (const auto& p : model.points) {
-        lo = glm::min(lo, glm::dvec2(p.x, p.y));
-        hi = glm::max(hi, glm::dvec2(p.x, p.y));
+    for (size_t i = 0; i < model.points.size() && !windowed; ++i) {
+        lo = glm::min(lo, glm::dvec2(model.points[i].x, model.points[i].y));
+        hi = glm::max(hi, glm::dvec2(model.points[i].x, model.points[i].y));
     }
     if (model.points.empty()) lo = hi = glm::dvec2(0);
-    if (cfg.windowLo.x < cfg.windowHi.x && cfg.windowLo.y < cfg.windowHi.y) lo = cfg.windowLo, hi = cfg.windowHi;
+    if (windowed) lo = cfg.windowLo, hi = cfg.windowHi;
     const int width = std::clamp(cfg.width, 200, 8000);
     const double aspect = (hi.y - lo.y + 1) / (hi.x - lo.x + 1);
     const int height = std::clamp(static_cast<int>(width * aspect) + 60, 200, std::max(200, cfg.maxHeight));
