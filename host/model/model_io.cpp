@@ -361,8 +361,6 @@ Result<nlohmann::json> loadModelJson(const std::filesystem::path& dir) {
 Result<EnvironmentModel> loadModel(const std::filesystem::path& dir) {
     auto jr = loadModelJson(dir);
     if (!jr) return jr.error();
-    // grid.vdb is read (and decompressed) on its own thread while points.ply is read and checked here.
-    auto voxels = std::async(std::launch::async, [path = dir / "grid.vdb"] { return readGridVdb(path); });
     const nlohmann::json& j = *jr;
     const std::string jsonPath = (dir / "model.json").string();
     EnvironmentModel m;
@@ -475,7 +473,7 @@ Result<EnvironmentModel> loadModel(const std::filesystem::path& dir) {
     }
 
     // grid.vdb: each point's voxel.
-    auto vox = voxels.get();
+    auto vox = readGridVdb(dir / "grid.vdb");
     if (!vox) return vox.error();
     if (vox->coords.size() != n)
         return Error::badInput((dir / "grid.vdb").string() + ": " + std::to_string(vox->coords.size()) +
