@@ -9,7 +9,6 @@
 #include <deque>
 #include <limits>
 #include <numeric>
-#include <optional>
 
 namespace host::audit_detail {
 
@@ -420,13 +419,8 @@ double ClearanceMap::clearRadius(glm::dvec2 p, double maxRadius, bool* atFace) c
 }
 
 std::vector<ClearanceMap> clearanceMaps(const EnvironmentModel& model, const NavGraph& graph, const PlanGrid& grid) {
-    // The levels' maps are independent: built in parallel, kept in the levels' order.
-    const std::vector<ClearanceLevel> levels = floorLevels(model, graph);
-    std::vector<std::optional<ClearanceMap>> maps(levels.size());
-    tbb::parallel_for(size_t(0), levels.size(), [&](size_t k) { maps[k].emplace(model, grid, levels[k]); });
     std::vector<ClearanceMap> out;
-    out.reserve(levels.size());
-    for (auto& m : maps) out.push_back(std::move(*m));
+    for (const auto& level : floorLevels(model, graph)) out.emplace_back(model, grid, level);
     return out;
 }
 
