@@ -2,8 +2,6 @@
 // points in the body's height band (docs/design/audit.md).
 #include "audit/measure.h"
 
-#include <tbb/parallel_for.h>
-
 #include <algorithm>
 #include <cmath>
 #include <deque>
@@ -508,20 +506,18 @@ std::vector<Corridor> findCorridors(const AuditConfig& cfg, const std::vector<Cl
             cor.length = a1 - a0 + m.cell;
             cor.width = 1e30;
             std::vector<std::pair<double, double>> narrow; // (along, width) of cells narrower than narrowBelow
-            // Each cell's width on its own (the chords are independent: cells in parallel), then the cells in order.
-            std::vector<double> widths(cells.size(), 1e30);
-            tbb::parallel_for(size_t(0), cells.size(), [&](size_t j) {
-                const size_t c = cells[j];
+            for (size_t c : cells) {
                 const double coarse = 2.0 * double(m.dist[c]);
-                if (coarse > 2.0 * double(coarseMin) + 4 * m.cell && coarse > narrowBelow + 4 * m.cell) return;
-                const glm::dvec2 p = m.centre(int(c % size_t(m.nx)), int(c / size_t(m.nx)));
+                if (coarse > 2.0 * double(coarseMin) + 4 * m.cell && coarse > narrowBelow + 4 * m.cell) continue;
+                const int ix = int(c % size_t(m.nx)), iy = int(c / size_t(m.nx));
+                const glm::dvec2 p = m.centre(ix, iy);
                 glm::dvec2 across = m.siteCentre(c) - p;
-                if (glm::length(across) < 1e-9) return;
+                if (glm::length(across) < 1e-9) continue;
                 across = glm::normalize(across);
                 // The shortest chord through p between two faces, within 30 degrees of the direction to the
                 // nearest obstacle (beside a column the narrowest chord is not perpendicular to the wall).
                 const double reach = 1.2 * double(m.dist[c]) + 4 * m.cell; // the chord 30 degrees off, and slack
-                double& w = widths[j];
+                double w = 1e30;
                 for (int k = -3; k <= 3; ++k) {
                     const double a = double(k) * 10.0 * 3.14159265358979323846 / 180.0;
                     const glm::dvec2 u(across.x * std::cos(a) - across.y * std::sin(a),
@@ -530,12 +526,7 @@ std::vector<Corridor> findCorridors(const AuditConfig& cfg, const std::vector<Cl
                     const double chord = m.clearRun(p, u, reach, &f1) + m.clearRun(p, -u, reach, &f2);
                     if (f1 && f2) w = std::min(w, chord);
                 }
-            });
-            for (size_t j = 0; j < cells.size(); ++j) {
-                const size_t c = cells[j];
-                const double w = widths[j];
-                if (w > 1e29) continue; // skipped, or an unseen stretch bounds it: no width is measured there
-                const glm::dvec2 p = m.centre(int(c % size_t(m.nx)), int(c / size_t(m.nx)));
+                if (w > 1e29) continue; // an unseen stretch bounds it: no width is measured there
                 const double along = glm::dot(p - mean, axis);
                 if (w < narrowBelow) narrow.emplace_back(along, w);
                 if (w < cor.width) {
