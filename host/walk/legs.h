@@ -28,6 +28,14 @@ inline double wrapPi(double a) {
 /// Metres above its plant's height within which a sole point counts as touching down (the walk metrics' contact
 /// band): it keeps the place where it came this close.
 constexpr double TOUCH_BAND = 0.001;
+/// Metres: a stance sole point this close above (or below) a walk point within the 3 cm disc under it is supported
+/// there (WalkMetrics::unsupportedSteps). 1 cm: well over the float bound the walks are held to (5 mm), so that a
+/// floating foot is counted by the float and a foot without any walk point under it by this.
+constexpr double SUPPORT_BAND = 0.01;
+/// Metres: how far in plan an unsupported stance sole point looks for the walk surface below it (up to 0.3 m down,
+/// the window of the metrics' other look-ups): about half a stair tread's depth (0.25-0.3 m), so that a sole point
+/// anywhere over a tread whose walk points are sparse (one centroid per coarse voxel) finds that tread.
+constexpr double SUPPORT_SEARCH_RADIUS = 0.15;
 /// A stance foot rolling over its forefoot pivots about the one point on the ground once the heel and the other
 /// forefoot point are this far (metres) above their plants (three times the contact band: clear of the walk metrics'
 /// contact test too).

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace host {
 
@@ -162,7 +163,13 @@ void computeWalkMetrics(WalkResult& walk, const GaitReference& reference, const 
     std::array<glm::dvec2, 2> loadedAt{};   // where it became the loaded point
     std::array<glm::dvec2, 2> loadedLast{}; // where it was in the frame before
     std::array<double, 2> slipBefore{};     // mm, the drift of the points that carried before it in this contact
-    for (auto& s : walk.steps) s.slipMm = s.penetrationMm = s.floatMm = 0;
+    for (auto& s : walk.steps) {
+        s.slipMm = s.penetrationMm = s.floatMm = s.unsupportedFloatMm = 0;
+        s.unsupported = true; // until a frame of its stance foot is supported
+    }
+    // Per step: the stance foot's lowest sole point over the walk surface below it within SUPPORT_SEARCH_RADIUS,
+    // the least over the step's frames before the foot was found supported (an unsupported step's height at best).
+    std::vector<double> belowLowest(walk.steps.size(), std::numeric_limits<double>::infinity());
     for (size_t f = 0; f < frames.size(); ++f) {
         const DhmPose pose = legPose(body, frames[f]);
         const int si = walk.stepOfFrame[f];
@@ -240,6 +247,22 @@ void computeWalkMetrics(WalkResult& walk, const GaitReference& reference, const 
                 loadedLast[size_t(s)] = at;
             }
             loaded[size_t(s)] = now;
+            // Support: a stance sole point within SUPPORT_BAND of the highest walk point in its 3 cm disc. Until the
+            // step's stance foot is found supported, its lowest sole point's height over the highest walk point
+            // below it within SUPPORT_SEARCH_RADIUS is kept (the wider look-ups only in those frames).
+            if (isStance && st && st->unsupported) {
+                bool supported = false;
+                for (int i = 0; i < 3; ++i)
+                    supported = supported || (hasGround[size_t(i)] && heightOf[size_t(i)] < SUPPORT_BAND);
+                if (supported) {
+                    st->unsupported = false;
+                } else {
+                    double& lowest = belowLowest[size_t(si)];
+                    for (const auto& p : sole)
+                        if (const auto g = ground.surfaceHeight(p, SUPPORT_SEARCH_RADIUS, 0.3, 0.0))
+                            lowest = std::min(lowest, p.z - *g);
+                }
+            }
             // Float needs the ground under every sole point: over a gap in the walk points the lowest point is
             // unknown (the foot may rest there on the floor assumed to go on), and the heel alone would count.
             if (isStance && allOverGround) {
@@ -264,6 +287,22 @@ void computeWalkMetrics(WalkResult& walk, const GaitReference& reference, const 
                          std::abs(wrapPi(walk.headingOfFrame[f] - walk.headingOfFrame[f - 1])) * RAD2DEG);
     }
     if (frames.empty()) m.minFootSeparation = 0;
+    m.unsupportedSteps = 0;
+    m.unsupportedFloatMm = 0;
+    for (size_t k = 0; k < walk.steps.size(); ++k) {
+        WalkStep& s = walk.steps[k];
+        if (s.startFrame >= s.endFrame) s.unsupported = false; // no frame to stand in
+        if (!s.unsupported) continue;
+        ++m.unsupportedSteps;
+        if (!std::isfinite(belowLowest[k])) {
+            s.unsupportedFloatMm = std::numeric_limits<double>::quiet_NaN();
+            continue;
+        }
+        s.unsupportedFloatMm = std::max(0.0, belowLowest[k] * 1000);
+        s.floatMm = std::max(s.floatMm, s.unsupportedFloatMm);
+        m.unsupportedFloatMm = std::max(m.unsupportedFloatMm, s.unsupportedFloatMm);
+        m.floatMm = std::max(m.floatMm, s.unsupportedFloatMm);
+    }
 }
 
 } // namespace walkdetail

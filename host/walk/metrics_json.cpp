@@ -1,5 +1,7 @@
 #include "walk/metrics_json.h"
 
+#include <cmath>
+
 namespace host {
 
 nlohmann::json walkMetricsJson(const WalkMetrics& m) {
@@ -15,6 +17,8 @@ nlohmann::json walkMetricsJson(const WalkMetrics& m) {
     j["sole_point_slip_mm"] = m.solePointSlipMm;
     j["penetration_mm"] = m.penetrationMm;
     j["float_mm"] = m.floatMm;
+    j["unsupported_steps"] = m.unsupportedSteps;
+    j["unsupported_float_mm"] = m.unsupportedFloatMm;
     j["min_swing_clearance_mm"] = m.minSwingClearanceMm;
     j["min_foot_separation_m"] = m.minFootSeparation;
     j["max_yaw_rate_deg_per_frame"] = m.maxYawRateDegPerFrame;
@@ -30,21 +34,25 @@ nlohmann::json walkStepsJson(const WalkResult& w) {
     constexpr double DEG = 180.0 / 3.14159265358979323846;
     nlohmann::json steps = nlohmann::json::array();
     for (const auto& s : w.steps)
-        steps.push_back({{"index", s.index},
-                         {"leading", s.leading == Side::Left ? "left" : "right"},
-                         {"mode", stepModeName(s.mode)},
-                         {"riser_m", s.riser},
-                         {"slope_deg", s.slopeDeg},
-                         {"length_m", s.length},
-                         {"turn_deg", s.turn * DEG},
-                         {"ik_residual_m", s.ikResidual},
-                         {"clearance_lift_m", s.clearanceLift},
-                         {"min_clearance_mm", s.minClearance * 1000},
-                         {"slip_mm", s.slipMm},
-                         {"penetration_mm", s.penetrationMm},
-                         {"float_mm", s.floatMm},
-                         {"compute_s", s.computeSeconds},
-                         {"fallback", s.fallback}});
+        steps.push_back(
+            {{"index", s.index},
+             {"leading", s.leading == Side::Left ? "left" : "right"},
+             {"mode", stepModeName(s.mode)},
+             {"riser_m", s.riser},
+             {"slope_deg", s.slopeDeg},
+             {"length_m", s.length},
+             {"turn_deg", s.turn * DEG},
+             {"ik_residual_m", s.ikResidual},
+             {"clearance_lift_m", s.clearanceLift},
+             {"min_clearance_mm", s.minClearance * 1000},
+             {"slip_mm", s.slipMm},
+             {"penetration_mm", s.penetrationMm},
+             {"float_mm", s.floatMm},
+             {"unsupported", s.unsupported},
+             {"unsupported_float_mm",
+              std::isnan(s.unsupportedFloatMm) ? nlohmann::json(nullptr) : nlohmann::json(s.unsupportedFloatMm)},
+             {"compute_s", s.computeSeconds},
+             {"fallback", s.fallback}});
     return steps;
 }
 

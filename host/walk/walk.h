@@ -191,6 +191,11 @@ struct WalkStep {
     // The walk metrics over this step's frames (computeWalkMetrics): slip at the loaded contact point (as
     // WalkMetrics::footSlipMm), penetration and stance float, mm.
     double slipMm = 0, penetrationMm = 0, floatMm = 0;
+    /// The stance foot stood on no walk point through the step (WalkMetrics::unsupportedSteps), and how high its
+    /// lowest sole point stood at best over the highest walk point below it within SUPPORT_SEARCH_RADIUS, mm (NaN
+    /// where none lies there; 0 for a supported step). floatMm holds it too where it is known.
+    bool unsupported = false;
+    double unsupportedFloatMm = 0;
 };
 
 struct JointDifference {
@@ -227,6 +232,13 @@ struct WalkMetrics {
     double maxYawRateDegPerFrame = 0;               ///< pelvis heading change between frames
     double meanStepSeconds = 0, maxStepSeconds = 0; ///< compute time per step (thread CPU seconds) (thread CPU seconds)
     int fallbacks = 0;
+    /// Steps whose stance foot stood on no walk point: in none of the step's frames did a sole point come within
+    /// SUPPORT_BAND of the highest walk point within 3 cm of it in plan (the disc the contacts and the float use).
+    /// Over a gap in the walk points that disc is empty, so such a foot passed penetration and float alike however
+    /// high it stood; its height is measured instead over the highest walk point below its sole within
+    /// SUPPORT_SEARCH_RADIUS (WalkStep::unsupportedFloatMm), and floatMm counts it too.
+    int unsupportedSteps = 0;
+    double unsupportedFloatMm = 0; ///< max over the unsupported steps with a walk point below (0 without any)
 };
 
 struct WalkResult {

@@ -407,6 +407,56 @@ TEST(WalkBuiltin, SlipIsMeasuredAtTheLoadedContactPointAndASlideCounts) {
     EXPECT_GT(slid.solePointSlipMm, 2.5);
 }
 
+// A stance foot that stands on no walk point is counted (issue 17: at office-small's default density a stair
+// footprint stood with its heel 14 cm over its tread, no walk point within 3 cm of its sole, and penetration and
+// float both passed it). The walk's own frames are measured again over the floor with the walk points near one
+// step's stance sole removed and those beyond lowered by 14 cm: that step is unsupported, and its float is its
+// height over the lowered floor beside it.
+TEST(WalkBuiltin, AStanceFootOverAGapInTheWalkPointsIsUnsupportedAndItsFloatCounts) {
+    using namespace walkdetail;
+    const GaitReference& ref = builtin();
+    const auto plane = flatWalkPlane(-2, 8, -1.5, 2.5, 0.0, 0.02);
+    Context ctx;
+    auto w = synthesiseWalk(ctx, WalkConfig{}, plane, straight(5.0), ref, ref.motion.body);
+    ASSERT_TRUE(w) << w.error().message;
+    ASSERT_GE(w->steps.size(), 5u);
+    EXPECT_EQ(w->metrics.unsupportedSteps, 0) << "every stance foot stands on the plane";
+    const DhmBody& body = w->motion.body;
+    const FootGeometry geo = calibratedFootGeometry(ref, body, 1.0);
+    const WalkStep& st = w->steps[3];
+    std::vector<glm::dvec2> sole;
+    for (size_t f = st.startFrame; f < st.endFrame; ++f)
+        for (const auto& p : solePoints(legPose(body, w->motion.frames[f]), st.leading, geo)) sole.emplace_back(p);
+    constexpr double drop = 0.14;
+    EnvironmentModel gap = plane;
+    gap.points.clear(), gap.normals.clear(), gap.isWalk.clear(), gap.surfaceId.clear();
+    for (size_t i = 0; i < plane.points.size(); ++i) {
+        double d = 1e9;
+        for (const auto& p : sole) d = std::min(d, glm::length(glm::dvec2(plane.points[i]) - p));
+        if (d < 0.06) continue; // no walk point within 3 cm of any of its sole points
+        glm::vec3 q = plane.points[i];
+        if (d < 0.2) q.z -= float(drop);
+        gap.points.push_back(q), gap.normals.push_back(plane.normals[i]);
+        gap.isWalk.push_back(plane.isWalk[i]), gap.surfaceId.push_back(plane.surfaceId[i]);
+    }
+    gap.surfaces[0].pointCount = uint32_t(gap.points.size());
+    auto grid = WalkPointGrid::build(gap);
+    ASSERT_TRUE(grid) << grid.error().message;
+    const WalkPointQuery ground(*grid);
+    WalkResult again = *w;
+    computeWalkMetrics(again, ref, ground, geo);
+    const WalkStep& at = again.steps[3];
+    std::printf("unsupported steps %d, step 3's float %.2f mm, the walk's float %.2f mm\n",
+                again.metrics.unsupportedSteps, at.unsupportedFloatMm, again.metrics.floatMm);
+    EXPECT_TRUE(at.unsupported);
+    EXPECT_GE(again.metrics.unsupportedSteps, 1);
+    EXPECT_FALSE(again.steps[2].unsupported) << "the foot before stands on the plane";
+    EXPECT_NEAR(at.unsupportedFloatMm, drop * 1000, 10.0) << "its height over the lowered floor beside it";
+    EXPECT_GE(at.floatMm, at.unsupportedFloatMm);
+    EXPECT_GE(again.metrics.floatMm, at.unsupportedFloatMm) << "the walk's float counts it";
+    EXPECT_GE(again.metrics.unsupportedFloatMm, at.unsupportedFloatMm);
+}
+
 // A scanner's blind spot: the floor under a station shows no points within about 0.7 m of it, and the graph fills
 // it. A walk across it assumes the floor goes on, whichever footprint try (full step or a shorter one) falls in it:
 // on the office, Bandai clips whose full step was out of reach stopped there when only the first try could.
