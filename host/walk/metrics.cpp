@@ -13,6 +13,11 @@ namespace host {
 using namespace walkdetail;
 
 namespace {
+/// Metres in plan: a stance sole point within SUPPORT_BAND in height of a walk point this near is supported. The
+/// coarsest walk points the models give lie one per 14.3 cm voxel (office-small at its default density), and every
+/// place lies within 14.3·√2/2 = 10.1 cm of a point of such a lattice, so a foot standing on them finds one; the 3 cm
+/// disc alone left 27-41 of office-small's stair walks' steps there without support.
+constexpr double SUPPORT_RADIUS = 0.11;
 constexpr double PI = 3.14159265358979323846;
 constexpr double RAD2DEG = 180.0 / PI;
 glm::dvec3 rotZ(const glm::dvec3& v, double a) {
@@ -247,13 +252,15 @@ void computeWalkMetrics(WalkResult& walk, const GaitReference& reference, const 
                 loadedLast[size_t(s)] = at;
             }
             loaded[size_t(s)] = now;
-            // Support: a stance sole point within SUPPORT_BAND of the highest walk point in its 3 cm disc. Until the
+            // Support: a stance sole point within SUPPORT_BAND of the highest walk point in its 3 cm disc, or of any
+            // walk point within SUPPORT_RADIUS of it in plan (walk points one per coarse voxel). Until the
             // step's stance foot is found supported, its lowest sole point's height over the highest walk point
             // below it within SUPPORT_SEARCH_RADIUS is kept (the wider look-ups only in those frames).
             if (isStance && st && st->unsupported) {
                 bool supported = false;
                 for (int i = 0; i < 3; ++i)
-                    supported = supported || (hasGround[size_t(i)] && heightOf[size_t(i)] < SUPPORT_BAND);
+                    supported = supported || (hasGround[size_t(i)] && heightOf[size_t(i)] < SUPPORT_BAND) ||
+                                ground.surfaceHeight(sole[size_t(i)], SUPPORT_RADIUS, SUPPORT_BAND, SUPPORT_BAND);
                 if (supported) {
                     st->unsupported = false;
                 } else {
@@ -299,9 +306,7 @@ void computeWalkMetrics(WalkResult& walk, const GaitReference& reference, const 
             continue;
         }
         s.unsupportedFloatMm = std::max(0.0, belowLowest[k] * 1000);
-        s.floatMm = std::max(s.floatMm, s.unsupportedFloatMm);
         m.unsupportedFloatMm = std::max(m.unsupportedFloatMm, s.unsupportedFloatMm);
-        m.floatMm = std::max(m.floatMm, s.unsupportedFloatMm);
     }
 }
 

@@ -193,7 +193,7 @@ struct WalkStep {
     double slipMm = 0, penetrationMm = 0, floatMm = 0;
     /// The stance foot stood on no walk point through the step (WalkMetrics::unsupportedSteps), and how high its
     /// lowest sole point stood at best over the highest walk point below it within SUPPORT_SEARCH_RADIUS, mm (NaN
-    /// where none lies there; 0 for a supported step). floatMm holds it too where it is known.
+    /// where none lies there, as over a gap the walk assumed the floor to go on across; 0 for a supported step).
     bool unsupported = false;
     double unsupportedFloatMm = 0;
 };
@@ -233,10 +233,11 @@ struct WalkMetrics {
     double meanStepSeconds = 0, maxStepSeconds = 0; ///< compute time per step (thread CPU seconds) (thread CPU seconds)
     int fallbacks = 0;
     /// Steps whose stance foot stood on no walk point: in none of the step's frames did a sole point come within
-    /// SUPPORT_BAND of the highest walk point within 3 cm of it in plan (the disc the contacts and the float use).
-    /// Over a gap in the walk points that disc is empty, so such a foot passed penetration and float alike however
-    /// high it stood; its height is measured instead over the highest walk point below its sole within
-    /// SUPPORT_SEARCH_RADIUS (WalkStep::unsupportedFloatMm), and floatMm counts it too.
+    /// SUPPORT_BAND of the highest walk point within 3 cm of it in plan (the disc the contacts and the float use), or
+    /// of any walk point within 11 cm of it (metrics.cpp, SUPPORT_RADIUS: walk points one per coarse voxel). Over a
+    /// gap in the walk points the 3 cm disc is empty, so such a foot passes penetration and float alike however high
+    /// it stands; its height is measured instead over the highest walk point below its sole within
+    /// SUPPORT_SEARCH_RADIUS (WalkStep::unsupportedFloatMm; floatMm keeps its own rule).
     int unsupportedSteps = 0;
     double unsupportedFloatMm = 0; ///< max over the unsupported steps with a walk point below (0 without any)
 };

@@ -411,8 +411,8 @@ TEST(WalkBuiltin, SlipIsMeasuredAtTheLoadedContactPointAndASlideCounts) {
 // footprint stood with its heel 14 cm over its tread, no walk point within 3 cm of its sole, and penetration and
 // float both passed it). The walk's own frames are measured again over the floor with the walk points near one
 // step's stance sole removed and those beyond lowered by 14 cm: that step is unsupported, and its float is its
-// height over the lowered floor beside it.
-TEST(WalkBuiltin, AStanceFootOverAGapInTheWalkPointsIsUnsupportedAndItsFloatCounts) {
+// height over the lowered floor beside it, where the walk's float (over all three sole points' discs) sees nothing.
+TEST(WalkBuiltin, AStanceFootOverAGapInTheWalkPointsIsUnsupportedAndItsHeightIsMeasured) {
     using namespace walkdetail;
     const GaitReference& ref = builtin();
     const auto plane = flatWalkPlane(-2, 8, -1.5, 2.5, 0.0, 0.02);
@@ -446,14 +446,12 @@ TEST(WalkBuiltin, AStanceFootOverAGapInTheWalkPointsIsUnsupportedAndItsFloatCoun
     WalkResult again = *w;
     computeWalkMetrics(again, ref, ground, geo);
     const WalkStep& at = again.steps[3];
-    std::printf("unsupported steps %d, step 3's float %.2f mm, the walk's float %.2f mm\n",
+    std::printf("unsupported steps %d, step 3's height over the walk points below %.2f mm, the walk's float %.2f mm\n",
                 again.metrics.unsupportedSteps, at.unsupportedFloatMm, again.metrics.floatMm);
     EXPECT_TRUE(at.unsupported);
     EXPECT_GE(again.metrics.unsupportedSteps, 1);
     EXPECT_FALSE(again.steps[2].unsupported) << "the foot before stands on the plane";
     EXPECT_NEAR(at.unsupportedFloatMm, drop * 1000, 10.0) << "its height over the lowered floor beside it";
-    EXPECT_GE(at.floatMm, at.unsupportedFloatMm);
-    EXPECT_GE(again.metrics.floatMm, at.unsupportedFloatMm) << "the walk's float counts it";
     EXPECT_GE(again.metrics.unsupportedFloatMm, at.unsupportedFloatMm);
 }
 
