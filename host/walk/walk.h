@@ -191,6 +191,11 @@ struct WalkStep {
     // The walk metrics over this step's frames (computeWalkMetrics): slip at the loaded contact point (as
     // WalkMetrics::footSlipMm), penetration and stance float, mm.
     double slipMm = 0, penetrationMm = 0, floatMm = 0;
+    /// The stance foot stood on no walk point through the step (WalkMetrics::unsupportedSteps), and how high its
+    /// lowest sole point stood at best over the highest walk point below it within SUPPORT_SEARCH_RADIUS, mm (NaN
+    /// where none lies there, as over a gap the walk assumed the floor to go on across; 0 for a supported step).
+    bool unsupported = false;
+    double unsupportedFloatMm = 0;
 };
 
 struct JointDifference {
@@ -227,6 +232,14 @@ struct WalkMetrics {
     double maxYawRateDegPerFrame = 0;               ///< pelvis heading change between frames
     double meanStepSeconds = 0, maxStepSeconds = 0; ///< compute time per step (thread CPU seconds) (thread CPU seconds)
     int fallbacks = 0;
+    /// Steps whose stance foot stood on no walk point: in none of the step's frames did a sole point come within
+    /// SUPPORT_BAND of the highest walk point within 3 cm of it in plan (the disc the contacts and the float use), or
+    /// of any walk point within 11 cm of it (metrics.cpp, SUPPORT_RADIUS: walk points one per coarse voxel). Over a
+    /// gap in the walk points the 3 cm disc is empty, so such a foot passes penetration and float alike however high
+    /// it stands; its height is measured instead over the highest walk point below its sole within
+    /// SUPPORT_SEARCH_RADIUS (WalkStep::unsupportedFloatMm; floatMm keeps its own rule).
+    int unsupportedSteps = 0;
+    double unsupportedFloatMm = 0; ///< max over the unsupported steps with a walk point below (0 without any)
 };
 
 struct WalkResult {
