@@ -37,34 +37,28 @@ Status checkTreadConfig(const TreadConfig& cfg, double maxSlopeDeg) {
     return Ok{};
 }
 
-} // namespace
+// Voxels: the level neighbourhood's half-width across (pass 1), a line's lateral reach (pass 2).
+constexpr int REACH = 2;
 
-Result<std::vector<uint32_t>> findLevelTreads(Context& ctx, const TreadConfig& cfg, double maxSlopeDeg,
-                                              double normalRadius, const SparseGrid& grid,
-                                              const std::vector<glm::vec3>& points,
-                                              const std::vector<glm::vec3>& normals,
-                                              const std::vector<uint8_t>& isWalk) {
-    ScopedTimer timer(ctx, "level treads");
-    const size_t nv = grid.voxelCount();
-    if (points.size() != nv || normals.size() != nv || isWalk.size() != nv)
-        return Error::runtime("level treads: inputs do not match the grid");
-    WS_TRY(checkTreadConfig(cfg, maxSlopeDeg));
-    if (!cfg.enabled || !(normalRadius > 0.5 * cfg.minTread)) return std::vector<uint32_t>{};
-    const float band = float(cfg.band);
-    // The level band of a plane inclined by θ is a strip 2·band / tan θ wide, its spread across (standard deviation)
-    // that over √12; a tread's level points must spread wider than a plane at the slope limit gives, with a margin.
-    const double tanMax = std::tan(maxSlopeDeg * M_PI / 180.0);
-    const float minSpread = float(cfg.spreadMargin * 2 * cfg.band / (tanMax * std::sqrt(12.0)));
-    const float cosMax = float(std::cos(maxSlopeDeg * M_PI / 180.0));
-    const float cosUp = float(std::cos(cfg.maxTiltDeg * M_PI / 180.0));
-    constexpr int REACH = 2;
+// What both passes read: the config, the grid and its voxels' centroids, normals and walk flags.
+struct TreadInputs {
+    const TreadConfig& cfg;
+    const SparseGrid& grid;
+    const std::vector<glm::vec3>& points;
+    const std::vector<glm::vec3>& normals;
+    const std::vector<uint8_t>& isWalk;
+};
 
-    const BrickTable& bt = grid.bricks;
-    // Pass 1: per voxel 1 where its level neighbours spread over an area (a tread), 2 where they lie along a line
-    // (a tread with one voxel column free of riser points, or a scan line on a slope), with the line's across
-    // direction.
-    std::vector<uint8_t> kind(nv, 0);
-    std::vector<glm::vec2> across(nv, glm::vec2(0.f));
+// Pass 1: per voxel 1 where its level neighbours spread over an area (a tread), 2 where they lie along a line
+// (a tread with one voxel column free of riser points, or a scan line on a slope), with the line's across
+// direction.
+void classifyLevelVoxels(const TreadInputs& in, float band, float minSpread, float cosMax, float cosUp,
+                         std::vector<uint8_t>& kind, std::vector<glm::vec2>& across) {
+    const TreadConfig& cfg = in.cfg;
+    const BrickTable& bt = in.grid.bricks;
+    const std::vector<glm::vec3>& points = in.points;
+    const std::vector<glm::vec3>& normals = in.normals;
+    const std::vector<uint8_t>& isWalk = in.isWalk;
     tbb::parallel_for(tbb::blocked_range<size_t>(0, bt.origins.size(), 16), [&](const tbb::blocked_range<size_t>& rb) {
         BrickNeighbours near(bt, REACH);
         for (size_t b = rb.begin(); b < rb.end(); ++b) {
@@ -117,11 +111,20 @@ Result<std::vector<uint32_t>> findLevelTreads(Context& ctx, const TreadConfig& c
             }
         }
     });
+}
 
-    // Pass 2: a line is a tread where the flight's pattern repeats around it: a tread (an area of pass 1) one riser
-    // above on one side and one below on the other, along its across direction, at about one tread's distance each
-    // (equal within a voxel) and risers equal within cfg.riserTolerance. A slope steeper than the limit has lines at
-    // every height and no area; a ledge or a single step has no tread on the far side.
+// Pass 2: a line is a tread where the flight's pattern repeats around it: a tread (an area of pass 1) one riser
+// above on one side and one below on the other, along its across direction, at about one tread's distance each
+// (equal within a voxel) and risers equal within cfg.riserTolerance. A slope steeper than the limit has lines at
+// every height and no area; a ledge or a single step has no tread on the far side.
+// The voxels flagged walk, ascending; `areaCount` of them areas of pass 1.
+std::vector<uint32_t> flightTreads(const TreadInputs& in, const std::vector<uint8_t>& kind,
+                                   const std::vector<glm::vec2>& across, size_t& areaCount) {
+    const TreadConfig& cfg = in.cfg;
+    const SparseGrid& grid = in.grid;
+    const BrickTable& bt = grid.bricks;
+    const std::vector<glm::vec3>& points = in.points;
+    const std::vector<uint8_t>& isWalk = in.isWalk;
     const double h = grid.voxelSize;
     const int reachXY = std::max(REACH, int(std::ceil(cfg.maxTread / h)));
     const int reachZ = int(std::ceil(cfg.maxRiser / h)) + 1;
@@ -184,7 +187,37 @@ Result<std::vector<uint32_t>> findLevelTreads(Context& ctx, const TreadConfig& c
     std::vector<uint32_t> all;
     for (const auto& f : found) all.insert(all.end(), f.begin(), f.end());
     std::sort(all.begin(), all.end());
-    const size_t areaCount = areas.combine(std::plus<size_t>());
+    areaCount = areas.combine(std::plus<size_t>());
+    return all;
+}
+
+} // namespace
+
+Result<std::vector<uint32_t>> findLevelTreads(Context& ctx, const TreadConfig& cfg, double maxSlopeDeg,
+                                              double normalRadius, const SparseGrid& grid,
+                                              const std::vector<glm::vec3>& points,
+                                              const std::vector<glm::vec3>& normals,
+                                              const std::vector<uint8_t>& isWalk) {
+    ScopedTimer timer(ctx, "level treads");
+    const size_t nv = grid.voxelCount();
+    if (points.size() != nv || normals.size() != nv || isWalk.size() != nv)
+        return Error::runtime("level treads: inputs do not match the grid");
+    WS_TRY(checkTreadConfig(cfg, maxSlopeDeg));
+    if (!cfg.enabled || !(normalRadius > 0.5 * cfg.minTread)) return std::vector<uint32_t>{};
+    const float band = float(cfg.band);
+    // The level band of a plane inclined by θ is a strip 2·band / tan θ wide, its spread across (standard deviation)
+    // that over √12; a tread's level points must spread wider than a plane at the slope limit gives, with a margin.
+    const double tanMax = std::tan(maxSlopeDeg * M_PI / 180.0);
+    const float minSpread = float(cfg.spreadMargin * 2 * cfg.band / (tanMax * std::sqrt(12.0)));
+    const float cosMax = float(std::cos(maxSlopeDeg * M_PI / 180.0));
+    const float cosUp = float(std::cos(cfg.maxTiltDeg * M_PI / 180.0));
+
+    const TreadInputs in{cfg, grid, points, normals, isWalk};
+    std::vector<uint8_t> kind(nv, 0);
+    std::vector<glm::vec2> across(nv, glm::vec2(0.f));
+    classifyLevelVoxels(in, band, minSpread, cosMax, cosUp, kind, across);
+    size_t areaCount = 0;
+    std::vector<uint32_t> all = flightTreads(in, kind, across, areaCount);
     ctx.debug("level treads: " + std::to_string(all.size()) + " voxels flagged walk, " +
               std::to_string(all.size() - areaCount) + " of them lines on a flight (minimum spread " +
               std::to_string(minSpread) + " m)");
