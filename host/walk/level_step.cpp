@@ -406,6 +406,7 @@ DhmPose Walker::levelStanceFrame(const LevelStep& s, int frame, PlantedFoot& foo
         q[0] = q[1] = q[2] = 0;
         DhmPose p = legPose(m_body, q);
         foot = plantFoot(foot.sole, footYaw(p, stance, m_geo), HEEL, stance, m_geo, &m_query);
+        planeMissingPlants(foot);
         restOnFootTracked(p, q, stance, foot, m_geo, &anchor);
         if (lowerRaisedPlants(p, stance, foot)) {
             q[0] = q[1] = q[2] = 0;

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <vector>
 
 namespace host::walkdetail {
 
@@ -49,6 +50,54 @@ bool Walker::lowerRaisedPlants(const DhmPose& p, Side stance, PlantedFoot& foot)
         if (foot.sole[size_t(i)].z - ground > TOUCH_BAND) foot.sole[size_t(i)].z = ground, lowered = true;
     }
     return lowered;
+}
+
+// A level stance foot's heel plant is its footprint and its ball and tip plants the walk points near their layout
+// places; a point with no walk point within the metrics' 3 cm (a coarse model's points lie a voxel apart) was planted
+// at the heel's height, off the line of the others: on office-small at its default density the ball's walk point lay
+// 2.1 mm above the heel's and the tip's plants, and the flat foot rocked ball -> tip -> heel. Such a point's plant lies
+// on one sole line fitted (least squares along the foot) to the heel's plant and the top layer of the walk points
+// under the foot (its length, the metrics' 3 cm either side), where the fit holds (two places along the foot at least
+// 3 cm apart, tilt up to 20 degrees, points within 4 mm of the line). A line, not a plane: the heel, ball and tip lie
+// nearly on one line, so the points' spread across the foot does not constrain a plane's roll. The pin leg's guard
+// (HEEL_SINK) and lowerRaisedPlants read only points over walk points, so they keep these plants as they are.
+void Walker::planeMissingPlants(PlantedFoot& foot) const {
+    std::array<bool, 3> missing{};
+    bool any = false;
+    for (int i : {BALL, TIP}) {
+        missing[size_t(i)] = !m_query.surfaceHeight(foot.sole[size_t(i)], 0.03, 0.3, 0.15);
+        any = any || missing[size_t(i)];
+    }
+    if (!any) return;
+    const glm::dvec3 heel = foot.sole[HEEL];
+    glm::dvec2 f(foot.sole[TIP].x - heel.x, foot.sole[TIP].y - heel.y);
+    const double len = glm::length(f);
+    if (!(len > 0.05)) return;
+    f /= len;
+    const glm::dvec2 c = glm::dvec2(heel) + 0.5 * len * f;
+    // The top layer: within a 20-degree slope over the foot's length of the heel's plant, a centimetre for noise.
+    const double band = 0.36397 * (len + 0.03) + 0.01;
+    std::vector<glm::dvec2> s{{0.0, heel.z}}; // (along the foot from the heel, height)
+    const auto& g = m_query.grid();
+    g.forEachInStrip(c.x, c.y, f.x, f.y, 0.5 * len + 0.03, 0.03, heel.z - band, heel.z + band, [&](uint32_t k) {
+        const glm::vec3& q = g.point(k);
+        s.push_back({(double(q.x) - heel.x) * f.x + (double(q.y) - heel.y) * f.y, double(q.z)});
+    });
+    double su = 0, sz = 0, suu = 0, suz = 0, lo = 1e9, hi = -1e9;
+    for (const auto& v : s)
+        su += v.x, sz += v.y, suu += v.x * v.x, suz += v.x * v.y, lo = std::min(lo, v.x), hi = std::max(hi, v.x);
+    const double n = double(s.size());
+    const double den = n * suu - su * su;
+    if (s.size() < 2 || hi - lo < 0.03 || !(den > 1e-12)) return;
+    const double b = (n * suz - su * sz) / den, a = (sz - b * su) / n;
+    if (std::abs(b) > 0.36397) return;
+    for (const auto& v : s)
+        if (std::abs(a + b * v.x - v.y) > 0.004) return;
+    for (int i : {BALL, TIP}) {
+        if (!missing[size_t(i)] || foot.touched[size_t(i)]) continue;
+        const glm::dvec3& p = foot.sole[size_t(i)];
+        foot.sole[size_t(i)].z = a + b * ((p.x - heel.x) * f.x + (p.y - heel.y) * f.y);
+    }
 }
 
 // Flat on the floor, the foot twists about the sole point that carries it: that point keeps its place, the other

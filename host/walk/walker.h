@@ -219,6 +219,7 @@ class Walker {
     DhmPose twistStanceFoot(DhmPosture& q, Side stance, PlantedFoot& foot, double to) const;
     std::array<double, 3> soleHeights(const DhmPose& p, Side stance) const;
     bool lowerRaisedPlants(const DhmPose& p, Side stance, PlantedFoot& foot) const;
+    void planeMissingPlants(PlantedFoot& foot) const;
 
     Context& m_ctx;
     const WalkConfig& m_cfg;

@@ -218,14 +218,12 @@ TEST(WalkOfficeSmallDefaultLevel, TheLevelPairsKeepEveryContactBound) {
 }
 
 // At the preset's own density the held stance foot of a level turning step on the ground floor (room D to mezzanine,
-// 3 m before the lower flight, and back) stands with its heel and toe tip over no walk point within the metrics' 3 cm,
-// planted 2.1 mm below the ball's walk point (going back: its ball over none, the toe tip's walk point 4.8 mm below
-// the heel's). The foot rocks from one plant to another as the clip's ankle and toe move, and the point that the walk
-// points carry by the metrics' rule drifts while another plant holds the foot: slip 1.12 and 1.09 mm. Holding the foot
-// at that point brought them to 0.53 and 0.81 mm but failed the 2 M and 3 M walks above on their first step down off
-// the mezzanine (docs/design/measurements.md, "The held stance foot placed on the point the walk points carry"), so
-// this test is disabled until a change passes both; run it with --gtest_also_run_disabled_tests.
-TEST(WalkOfficeSmallDefaultSlip, DISABLED_TheLevelTurningStepsBeforeTheFlightKeepTheLoadedPointInPlace) {
+// 3 m before the lower flight, and back) stands with its heel and toe tip over no walk point within the metrics' 3 cm
+// (going back: its ball over none, the toe tip's walk point 4.8 mm below the heel's). Planted at the heel's height, 2.1
+// mm below the ball's walk point, the foot rocked from one plant to another as the clip's ankle and toe move, and the
+// point that the walk points carry by the metrics' rule drifted while another plant held the foot: slip 1.12 and 1.09
+// mm. Such a plant now lies on the sole line fitted under the foot (Walker::planeMissingPlants): 0.45 and 0.75 mm.
+TEST(WalkOfficeSmallDefaultSlip, TheLevelTurningStepsBeforeTheFlightKeepTheLoadedPointInPlace) {
     Context ctx;
     const auto dir = std::filesystem::path(::testing::TempDir()) / "walkscan-office-small-slip-0";
     auto m = testsupport::cliSceneModel(ctx, "office-small", dir, 0);
