@@ -58,9 +58,12 @@ bool Walker::lowerRaisedPlants(const DhmPose& p, Side stance, PlantedFoot& foot)
 // 2.1 mm above the heel's and the tip's plants, and the flat foot rocked ball -> tip -> heel. Such a point's plant lies
 // on one sole line fitted (least squares along the foot) to the heel's plant and the top layer of the walk points
 // under the foot (its length, the metrics' 3 cm either side), where the fit holds (two places along the foot at least
-// 3 cm apart, tilt up to 20 degrees, points within 4 mm of the line). A line, not a plane: the heel, ball and tip lie
-// nearly on one line, so the points' spread across the foot does not constrain a plane's roll. The pin leg's guard
-// (HEEL_SINK) and lowerRaisedPlants read only points over walk points, so they keep these plants as they are.
+// 3 cm apart, points within 4 mm of the line) and is level (tilted under 2.5 degrees, the local plane's level rule,
+// WalkPointQuery::localSurfaceHeight): across a ramp's foot the line through floor and ramp points fitted within 4 mm
+// and put a toe tip over no walk point under the 1:6 ramp (the ramps scene, 17.5 mm penetration). A line, not a plane:
+// the heel, ball and tip lie nearly on one line, so the points' spread across the foot does not constrain a plane's
+// roll. The pin leg's guard (HEEL_SINK) and lowerRaisedPlants read only points over walk points, so they keep these
+// plants as they are.
 void Walker::planeMissingPlants(PlantedFoot& foot) const {
     std::array<bool, 3> missing{};
     bool any = false;
@@ -90,7 +93,7 @@ void Walker::planeMissingPlants(PlantedFoot& foot) const {
     const double den = n * suu - su * su;
     if (s.size() < 2 || hi - lo < 0.03 || !(den > 1e-12)) return;
     const double b = (n * suz - su * sz) / den, a = (sz - b * su) / n;
-    if (std::abs(b) > 0.36397) return;
+    if (std::abs(b) > 0.0437) return;
     for (const auto& v : s)
         if (std::abs(a + b * v.x - v.y) > 0.004) return;
     for (int i : {BALL, TIP}) {
