@@ -6,9 +6,9 @@
 // It runs at 2 M and 3 M points (0.64° and 0.52° scanner steps), where every walk meets the bounds (at 2 M the last
 // level step before the flight read the first riser's face as a ramp until the level step's slope kept clear of it).
 // At the preset's own density (142 k points, 2.4° steps) every pair routes and every walk reaches its goal, but not
-// within the bounds (slip 1.09-1.12 mm in a level turning step on the ground floor 3 m before the lower flight, its
-// ball without a walk point within 3 cm; 15 of 18 treads stepped on once, the model holding no walk voxel on some
-// treads, and 0 mm over a nosing; docs/design/measurements.md, "office-small at its default density"), so that
+// within the bounds (15 of 18 treads stepped on once, the model holding no walk voxel on some treads, and 0 mm over a
+// nosing; the slip of 1.09-1.12 mm in a level turning step before the lower flight is met now,
+// WalkOfficeSmallDefaultSlip; docs/design/measurements.md, "office-small at its default density"), so that
 // instance is disabled; run it with --gtest_also_run_disabled_tests. The level pairs there meet the bounds
 // (WalkOfficeSmallDefaultLevel).
 // Each walk's figures are printed.
@@ -263,14 +263,12 @@ TEST(WalkOfficeSmallDefaultLevel, TheLevelPairsKeepEveryContactBound) {
 }
 
 // At the preset's own density the held stance foot of a level turning step on the ground floor (room D to mezzanine,
-// 3 m before the lower flight, and back) stands with its heel and toe tip over no walk point within the metrics' 3 cm,
-// planted 2.1 mm below the ball's walk point (going back: its ball over none, the toe tip's walk point 4.8 mm below
-// the heel's). The foot rocks from one plant to another as the clip's ankle and toe move, and the point that the walk
-// points carry by the metrics' rule drifts while another plant holds the foot: slip 1.12 and 1.09 mm. Holding the foot
-// at that point brought them to 0.53 and 0.81 mm but failed the 2 M and 3 M walks above on their first step down off
-// the mezzanine (docs/design/measurements.md, "The held stance foot placed on the point the walk points carry"), so
-// this test is disabled until a change passes both; run it with --gtest_also_run_disabled_tests.
-TEST(WalkOfficeSmallDefaultSlip, DISABLED_TheLevelTurningStepsBeforeTheFlightKeepTheLoadedPointInPlace) {
+// 3 m before the lower flight, and back) stands with its heel and toe tip over no walk point within the metrics' 3 cm
+// (going back: its ball over none, the toe tip's walk point 4.8 mm below the heel's). Planted at the heel's height, 2.1
+// mm below the ball's walk point, the foot rocked from one plant to another as the clip's ankle and toe move, and the
+// point that the walk points carry by the metrics' rule drifted while another plant held the foot: slip 1.12 and 1.09
+// mm. Such a plant now lies on the sole line fitted under the foot (Walker::planeMissingPlants): 0.45 and 0.75 mm.
+TEST(WalkOfficeSmallDefaultSlip, TheLevelTurningStepsBeforeTheFlightKeepTheLoadedPointInPlace) {
     Context ctx;
     const auto dir = std::filesystem::path(::testing::TempDir()) / "walkscan-office-small-slip-0";
     auto m = testsupport::cliSceneModel(ctx, "office-small", dir, 0);
