@@ -16,8 +16,12 @@
 // room to the ceiling in one or two steps instead of one per brick. No step goes past the voxel box, where the
 // reference stops with 0. A sample's voxel is the floor of its coordinate times 1 / h unless that product lies within
 // a rounding bound of an integer, where the quotient decides: the voxel SparseGrid::voxelOf gives, without its three
-// divisions. Where the CPU has AVX2, a ray running beside a surface (a bit test found nothing, so the next samples
-// are likely bit tests too) computes the voxels of its next four samples at once, each by the same float operations.
+// divisions. After a bit test that found nothing, the voxels ahead of the sample's along the major axis that hold no
+// set bit (within the brick) form an empty column: the ray crosses it in one step, as it crosses an empty quarter,
+// until it leaves the column sideways or reaches its first set bit (a floor's or a wall's near-axial normal leaves its
+// own surface's quarter in one step instead of a bit test per half voxel). Where the CPU has AVX2, a ray running beside
+// a surface (a bit test found nothing, so the next samples are likely bit tests too) computes the voxels of its next
+// four samples at once, each by the same float operations.
 #include "model/model_build.h"
 
 #include <tbb/parallel_for.h>
@@ -31,6 +35,7 @@
 
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <cmath>
 #include <cstdint>
 #include <glm/vector_relational.hpp>
@@ -295,16 +300,42 @@ BrickField brickField(const CrossMasks& cm, int axis, glm::ivec3 lo, glm::ivec3 
 // `origin`, shrunk by `eps` voxels on every side: the samples before it lie inside the box whatever the float
 // rounding of their positions. hOverDir is h / dir per axis: its product rounds twice where a division rounded once,
 // a relative 1e-16 of the parameter, some 1e-13 voxels at the largest box, far inside the eps margin (1e-3 voxels).
-double boxExit(glm::ivec3 origin, int size, const glm::dvec3& q0, const glm::dvec3& dir, const glm::dvec3& hOverDir,
-               double eps) {
+double boxExit(glm::ivec3 origin, glm::ivec3 size, const glm::dvec3& q0, const glm::dvec3& dir,
+               const glm::dvec3& hOverDir, double eps) {
     double t = INFINITY;
     for (int i = 0; i < 3; ++i) {
         if (dir[i] == 0) continue;
-        const double face = dir[i] > 0 ? double(origin[i] + size) - eps : double(origin[i]) + eps;
+        const double face = dir[i] > 0 ? double(origin[i] + size[i]) - eps : double(origin[i]) + eps;
         t = std::min(t, (face - q0[i]) * hOverDir[i]);
     }
     return t;
 }
+
+// The voxels after l (a voxel of the brick) along axis m, toward +m (up) or −m, that the brick's mask leaves unset
+// before its first set bit or the brick's face.
+int emptyRun(const BrickBits& mask, glm::ivec3 l, int m, bool up) {
+    unsigned col = 0; // bit i: the voxel at i along m
+    if (m == 2) {
+        col = unsigned(mask[size_t(l.x)] >> (l.y * 8)) & 0xFFu;
+    } else if (m == 1) {
+        const uint64_t w = mask[size_t(l.x)] >> l.z;
+        for (int i = 0; i < 8; ++i) col |= unsigned((w >> (8 * i)) & 1) << i;
+    } else {
+        const int bit = l.y * 8 + l.z;
+        for (int i = 0; i < 8; ++i) col |= unsigned((mask[size_t(i)] >> bit) & 1) << i;
+    }
+    const int at = l[m];
+    if (up) {
+        const unsigned ahead = col >> (at + 1);
+        return ahead ? std::countr_zero(ahead) : 7 - at;
+    }
+    const unsigned behind = (col << (8 - at)) & 0xFFu; // bit 7: the voxel at − 1
+    return behind ? std::countl_zero(uint8_t(behind)) : at;
+}
+
+// The shortest empty column (voxels after the sample's) stepped over rather than bit-tested: any. A floor of 3 gave the
+// same CPU time on the office lattice, so none is tuned.
+constexpr int MIN_COLUMN_RUN = 1;
 
 // What every ray of one orientation pass shares.
 struct RayContext {
@@ -397,7 +428,7 @@ double freeDistance(const RayContext& rc, const SparseGrid& g, const glm::vec3& 
     int side = 0;
     // Steps over the samples before the ray leaves the box and goes on at the first one past it: the box holds no
     // set bit, and a sample past it lies outside it (the box is convex).
-    auto skipBox = [&](int64_t& k, glm::ivec3 origin, int size) {
+    auto skipBox = [&](int64_t& k, glm::ivec3 origin, glm::ivec3 size) {
         const double exit = std::min(boxExit(origin, size, q0, dir, hOverDir, rc.eps), boxEnd);
         const int64_t here = k;
         const double ahead = (exit - 2 * h) * invHalfH; // the last sample before the exit, or the next after it
@@ -451,18 +482,31 @@ double freeDistance(const RayContext& rc, const SparseGrid& g, const glm::vec3& 
             glm::ivec3 corner0 = b;
             for (int i = 0; i < 3; ++i)
                 if (dir[i] < 0) corner0[i] -= side - 1;
-            skipBox(k, corner0 * BRICK_DIM, side * BRICK_DIM);
+            skipBox(k, corner0 * BRICK_DIM, glm::ivec3(side * BRICK_DIM));
             beside = false;
             continue;
         }
         const glm::ivec3 l = v & (BRICK_DIM - 1);
         const glm::ivec3 qtr = l >> 2;
         if (!((summary[size_t(idx)] >> (qtr.x * 4 + qtr.y * 2 + qtr.z)) & 1)) {
-            skipBox(k, b * BRICK_DIM + qtr * 4, 4);
+            skipBox(k, b * BRICK_DIM + qtr * 4, glm::ivec3(4));
             beside = false;
             continue;
         }
-        if ((masks[size_t(idx)][size_t(l.x)] >> (l.y * 8 + l.z)) & 1) return t;
+        const BrickBits& mask = masks[size_t(idx)];
+        if ((mask[size_t(l.x)] >> (l.y * 8 + l.z)) & 1) return t;
+        // The voxels after v along the major axis, within the brick, that hold no set bit: the ray stays in that
+        // column of one voxel's cross-section until it leaves it sideways or reaches the first set bit. A ray near the
+        // axis (a floor's or a wall's normal) crosses it in one step instead of a bit test per half voxel.
+        const int run = emptyRun(mask, l, s.major, dir[s.major] > 0);
+        if (run >= MIN_COLUMN_RUN) {
+            glm::ivec3 origin = v, size(1);
+            size[s.major] = run + 1;
+            if (dir[s.major] < 0) origin[s.major] -= run;
+            skipBox(k, origin, size);
+            beside = false;
+            continue;
+        }
         beside = true;
     }
     return 0;
