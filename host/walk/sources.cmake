@@ -7,6 +7,9 @@ target_sources(walkscan_host PRIVATE
     walk/reference.cpp
     walk/synthesis.cpp
     walk/level_step.cpp
+    walk/level_footprint.cpp
+    walk/level_stance.cpp
+    walk/level_swing.cpp
     walk/terrain.cpp
     walk/stairs.cpp
     walk/stair_stance.cpp

@@ -73,7 +73,7 @@ struct StairFoot {
     glm::dvec3 tipAt{0.0};  ///< where the toe tip rests on a foot rolled onto it (a heel pivot; its z unused)
 };
 
-// A level step's state between its stages, and its clearance lift's (synthesis.cpp).
+// A level step's state between its stages (level_step.h), and its clearance lift's (level_swing.cpp).
 struct LevelStep;
 struct StairStep;
 // The trailing foot of a stair step while it stays on its tread: its plants and the pitch its heel has risen by.
