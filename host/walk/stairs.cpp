@@ -49,10 +49,14 @@ Result<bool> Walker::stairStep(const StairPlan& plan, WalkResult& out) {
     st.subGoal = plan.heel;
     st.last = plan.last;
     // The stance foot: it turns flat about the sole point that carries it now (the heel after a heel strike, the ball
-    // after a forefoot landing), keeping its yaw.
+    // after a forefoot landing), keeping its yaw. The ball carries it only where it rests on a surface (a walk point
+    // within the walk metrics' 3 cm and 2 cm of it): after a turn at the head of a flight going down, a level step's
+    // foot can stand with its heel on the landing and its forefoot over the first tread, the ball drooping 11 mm
+    // below the landing in the air, and the foot laid flat about that ball put its heel 11 mm into the landing.
     {
         const auto sole = solePoints(S.poseCur, S.stance, m_geo);
-        S.sf.pivot = sole[BALL].z < sole[HEEL].z - 0.002 ? BALL : HEEL;
+        S.sf.pivot =
+            sole[BALL].z < sole[HEEL].z - 0.002 && m_query.surfaceHeight(sole[BALL], 0.03, 0.02, 0.02) ? BALL : HEEL;
         S.sf.pivotAt = sole[size_t(S.sf.pivot)];
         S.sf.yaw = m_feet[S.stance == Side::Left ? 0 : 1].yaw;
         S.sf.ankle0 = S.qCur[size_t(dof(DhmDof::AnkleLDorsiflexion, S.stance))];

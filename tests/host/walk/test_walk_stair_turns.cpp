@@ -101,15 +101,18 @@ TEST(WalkStairs, ATurnOnTheTopLandingGoesDownOneTreadAtATime) {
     }
 }
 
-// Disabled: fails today. The feet of those walks stand on their treads (the acceptance's 5 mm against the walk points,
-// slip 1 mm). By turn (x, radius), penetration / float / slip in mm: 0.3/0.2: 11.0/6.2/0.8, 0.35/0.3: 10.7/6.3/0.8,
-// 0.5/0.3: 1.1/1.7/4.5, 0.7/0.2: 0.0/1.9/0.1, 0.95/0.3: 0.2/1.9/0.9, 1.0/0.2: 0.0/1.9/0.95 (122.3/37.7/18.4
-// at 0.95/0.3 before the step that turns on the landing first could land beside the stance heel; 0.7/1.9/3.1,
-// 121.5/1.9/18.5 and 19.3/1.9/2.9 before the stair stance kept to the stair gait's ankle; 105.6/46.1/20.0 at 1.0/0.2
-// before the walker turned on the landing first: its first stair footprint, at the flight's direction while the pelvis
-// had turned only part of the way, was 15 cm out of the swing leg's reach, and the next two feet stood 10 to 13 cm
-// inside their treads).
-TEST(WalkStairs, DISABLED_ATurnOnTheTopLandingKeepsTheFeetOnTheirTreads) {
+// The feet of those walks stand on their treads (the acceptance's 5 mm against the walk points, slip 1 mm). By turn
+// (x, radius), penetration / float / slip in mm: 0.3/0.2: 1.8/1.9/0.07, 0.35/0.3: 0.0/1.9/0.5, 0.5/0.3: 1.1/1.7/0.1,
+// 0.7/0.2: 0.0/1.9/0.1, 0.95/0.3: 0.2/1.9/0.1, 1.0/0.2: 0.0/1.9/0.1. The two tight turns' last level foot stands with
+// its heel 4 cm inside the top nosing and its forefoot over the first tread, the ball drooping 11 mm below the landing
+// in the air: the stair step took that ball for the stance foot's carrier (a forefoot landing) and laid the foot flat
+// at its height, the heel 11 mm into the landing (11.0/6.2/0.8 and 10.6/6.3/0.8 before the ball had to rest on a
+// surface to carry it). (122.3/37.7/18.4 at 0.95/0.3 before the step that turns on the landing first could land
+// beside the stance heel; 0.7/1.9/3.1, 121.5/1.9/18.5 and 19.3/1.9/2.9 before the stair stance kept to the stair
+// gait's ankle; 105.6/46.1/20.0 at 1.0/0.2 before the walker turned on the landing first: its first stair footprint,
+// at the flight's direction while the pelvis had turned only part of the way, was 15 cm out of the swing leg's reach,
+// and the next two feet stood 10 to 13 cm inside their treads).
+TEST(WalkStairs, ATurnOnTheTopLandingKeepsTheFeetOnTheirTreads) {
     for (const auto& [xc, r, w] : landingTurns()) {
         EXPECT_LE(w.metrics.penetrationMm, 5.0) << "turn at x " << xc << ", radius " << r << "\n" << describe(w);
         EXPECT_LE(w.metrics.floatMm, 5.0) << "turn at x " << xc << ", radius " << r;
