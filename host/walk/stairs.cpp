@@ -49,12 +49,13 @@ Result<bool> Walker::stairStep(const StairPlan& plan, WalkResult& out) {
     st.subGoal = plan.heel;
     st.last = plan.last;
     // The stance foot: it turns flat about the sole point that carries it now (the heel after a heel strike, the ball
-    // after a forefoot landing), keeping its yaw. The ball does not where it lies over no surface while the heel
-    // rests on its own (a walk point within 3 cm and 5 mm of it): after a turn at the head of a flight going down, a
-    // level step's foot can stand with its heel on the landing and its forefoot over the first tread, the ball
-    // drooping 11 mm below the landing in the air, and the foot laid flat about that ball put its heel 11 mm into the
-    // landing. (The ball's walk points alone do not tell: a forefoot landing's ball can lie over a gap in a scan's
-    // walk points, and taken about its raised heel the foot went 140 mm into office-small's treads.)
+    // after a forefoot landing), keeping its yaw. The ball does not where it lies over no surface while the heel rests
+    // on its own (a walk point within 3 cm and 5 mm of it; the 5 mm is chosen, not tuned on these walks): after a turn
+    // at the head of a flight going down, a level step's foot can stand with its heel on the landing and its forefoot
+    // over the first tread, the ball drooping 11 mm below the landing in the air, and the foot laid flat about that
+    // ball put its heel 11 mm into the landing. (The ball's walk points alone do not tell: a forefoot landing's ball
+    // can lie over a gap in a scan's walk points, and taken about its raised heel the foot went 140 mm into
+    // office-small's treads.)
     {
         const auto sole = solePoints(S.poseCur, S.stance, m_geo);
         const bool ballInAir = !m_query.surfaceHeight(sole[BALL], 0.03, 0.02, 0.02) &&
