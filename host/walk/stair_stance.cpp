@@ -256,6 +256,25 @@ DhmPose Walker::stairStance(DhmPosture& q, Side stance, const StairFoot& foot, d
             plantZ += smoothstep((flatAnkle - q[size_t(a)]) / 0.1) * (foot.ballAt.z - foot.pivotAt.z);
         }
         flattenToes(q, stance, pose);
+        // A foot carried on its ball with its toes laid flat on the tread and its heel over the nosing (a forefoot
+        // landing whose heel cannot come down): the toe joint's axis is oblique, so the toes' extension that follows
+        // the foot's pitch swings the toe tip about the ball, across the foot's axis (0.7 mm a frame on the first
+        // tread after the head's turn, the tip tied with the ball as the loaded point). The toes keep the flat foot's
+        // direction from the ball at its yaw instead: the hip's rotation turns the raised heel a little, and ball and
+        // tip stay where they rest.
+        if (foot.pivot == BALL && !foot.rests[HEEL] && foot.rests[TIP]) {
+            const glm::dvec3 want = foot.tipAt - foot.ballAt;
+            const double wantDir = std::atan2(want.y, want.x);
+            double yaw = foot.yaw;
+            for (int it = 0; it < 4; ++it) {
+                const auto s1 = solePoints(pose, stance, m_geo);
+                const double err = wrapPi(std::atan2(s1[TIP].y - s1[BALL].y, s1[TIP].x - s1[BALL].x) - wantDir);
+                if (std::abs(err) < 1e-5) break;
+                yaw -= err;
+                holdFootYaw(m_body, q, stance, yaw, m_geo, pose);
+                flattenToes(q, stance, pose);
+            }
+        }
     }
     const auto sole = solePoints(pose, stance, m_geo);
     // The pivot keeps its place; the lowest sole point that rests on the tread rests on the plant's height. A point

@@ -156,9 +156,10 @@ TEST(WalkOfficeSmallTwist, RoomsAToCAndCToDKeepTheTwistingStanceFootOnTheFloor) 
 // the right foot's footprint found the walk points under heel and ball 4.9 mm apart and moved 1 cm on to where the
 // ball's only walk point lay 3-3.5 cm off, which the footprint search counted as level; the foot stood on its ball
 // 6.5 mm short of the nosing with no walk point the metrics see under it, over the tread below (float 155.55 mm),
-// until a level sole needed a walk point within the metrics' 3 cm under its ball (Walker::stairPlanAt). The stance
-// slip is not held to its bound here: the first two steps down, after a 34° turn at the head whose footprint's heel
-// overhangs the nosing, slip 3.19 and 2.26 mm (docs/design/measurements.md).
+// until a level sole needed a walk point within the metrics' 3 cm under its ball (Walker::stairPlanAt). The first two
+// steps down, after a 34° turn at the head whose footprint's heel overhangs the nosing, slipped 3.19 and 2.26 mm: the
+// stance foot on its ball with the heel up laid its toes flat, and their oblique joint swung the loaded toe tip about
+// the ball, until those toes kept the flat foot's direction (Walker::stairStance).
 TEST(WalkOfficeSmallTwist, MezzanineToRoomDAt2MStandsEachStairFootOnItsTread) {
     Context ctx;
     const auto dir = std::filesystem::path(::testing::TempDir()) / "walkscan-office-small-twist-2000000";
@@ -182,9 +183,11 @@ TEST(WalkOfficeSmallTwist, MezzanineToRoomDAt2MStandsEachStairFootOnItsTread) {
     EXPECT_TRUE(out->walk.reachedGoal) << out->walk.stopReason;
     EXPECT_LE(w.floatMm, 5.0);
     EXPECT_LE(w.penetrationMm, 5.0);
+    EXPECT_LE(w.footSlipMm, 1.0);
     for (const auto& st : out->walk.steps) {
         if (st.mode == StepMode::StairsDown) {
             EXPECT_LE(st.floatMm, 5.0) << "step " << st.index;
+            EXPECT_LE(st.slipMm, 1.0) << "step " << st.index;
         }
     }
 }
