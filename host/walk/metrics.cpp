@@ -144,6 +144,43 @@ void summariseWalk(WalkResult& walk, const GaitReference& reference) {
     m.jointDifferences = walkJointDifferences(walk, reference.stepCurves);
 }
 
+// Support in one frame of a step whose stance foot is not yet found supported: a stance sole point within
+// SUPPORT_BAND of the highest walk point in its 3 cm disc, or of any walk point within SUPPORT_RADIUS of it in plan
+// (walk points one per coarse voxel). Until then the lowest sole point's height over the highest walk point below
+// it within SUPPORT_SEARCH_RADIUS is kept in `lowest` (the wider look-ups only in those frames).
+void checkSupport(WalkStep& st, double& lowest, const std::array<glm::dvec3, 3>& sole,
+                  const std::array<bool, 3>& hasGround, const std::array<double, 3>& heightOf,
+                  const WalkPointQuery& ground) {
+    for (size_t i = 0; i < 3; ++i)
+        if ((hasGround[i] && heightOf[i] < SUPPORT_BAND) ||
+            ground.surfaceHeight(sole[i], SUPPORT_RADIUS, SUPPORT_BAND, SUPPORT_BAND)) {
+            st.unsupported = false;
+            return;
+        }
+    for (const auto& p : sole)
+        if (const auto g = ground.surfaceHeight(p, SUPPORT_SEARCH_RADIUS, 0.3, 0.0))
+            lowest = std::min(lowest, p.z - *g);
+}
+
+// The walk's and each step's unsupported counts and heights from the steps' lowest heights (NaN: no walk point below).
+void summariseSupport(WalkResult& walk, const std::vector<double>& belowLowest) {
+    WalkMetrics& m = walk.metrics;
+    m.unsupportedSteps = 0;
+    m.unsupportedFloatMm = 0;
+    for (size_t k = 0; k < walk.steps.size(); ++k) {
+        WalkStep& s = walk.steps[k];
+        if (s.startFrame >= s.endFrame) s.unsupported = false; // no frame to stand in
+        if (!s.unsupported) continue;
+        ++m.unsupportedSteps;
+        if (!std::isfinite(belowLowest[k])) {
+            s.unsupportedFloatMm = std::numeric_limits<double>::quiet_NaN();
+            continue;
+        }
+        s.unsupportedFloatMm = std::max(0.0, belowLowest[k] * 1000);
+        m.unsupportedFloatMm = std::max(m.unsupportedFloatMm, s.unsupportedFloatMm);
+    }
+}
+
 } // namespace
 
 void computeWalkMetrics(WalkResult& walk, const GaitReference& reference, const WalkPointQuery& ground,
@@ -252,24 +289,8 @@ void computeWalkMetrics(WalkResult& walk, const GaitReference& reference, const 
                 loadedLast[size_t(s)] = at;
             }
             loaded[size_t(s)] = now;
-            // Support: a stance sole point within SUPPORT_BAND of the highest walk point in its 3 cm disc, or of any
-            // walk point within SUPPORT_RADIUS of it in plan (walk points one per coarse voxel). Until the
-            // step's stance foot is found supported, its lowest sole point's height over the highest walk point
-            // below it within SUPPORT_SEARCH_RADIUS is kept (the wider look-ups only in those frames).
-            if (isStance && st && st->unsupported) {
-                bool supported = false;
-                for (int i = 0; i < 3; ++i)
-                    supported = supported || (hasGround[size_t(i)] && heightOf[size_t(i)] < SUPPORT_BAND) ||
-                                ground.surfaceHeight(sole[size_t(i)], SUPPORT_RADIUS, SUPPORT_BAND, SUPPORT_BAND);
-                if (supported) {
-                    st->unsupported = false;
-                } else {
-                    double& lowest = belowLowest[size_t(si)];
-                    for (const auto& p : sole)
-                        if (const auto g = ground.surfaceHeight(p, SUPPORT_SEARCH_RADIUS, 0.3, 0.0))
-                            lowest = std::min(lowest, p.z - *g);
-                }
-            }
+            if (isStance && st && st->unsupported)
+                checkSupport(*st, belowLowest[size_t(si)], sole, hasGround, heightOf, ground);
             // Float needs the ground under every sole point: over a gap in the walk points the lowest point is
             // unknown (the foot may rest there on the floor assumed to go on), and the heel alone would count.
             if (isStance && allOverGround) {
@@ -294,20 +315,7 @@ void computeWalkMetrics(WalkResult& walk, const GaitReference& reference, const 
                          std::abs(wrapPi(walk.headingOfFrame[f] - walk.headingOfFrame[f - 1])) * RAD2DEG);
     }
     if (frames.empty()) m.minFootSeparation = 0;
-    m.unsupportedSteps = 0;
-    m.unsupportedFloatMm = 0;
-    for (size_t k = 0; k < walk.steps.size(); ++k) {
-        WalkStep& s = walk.steps[k];
-        if (s.startFrame >= s.endFrame) s.unsupported = false; // no frame to stand in
-        if (!s.unsupported) continue;
-        ++m.unsupportedSteps;
-        if (!std::isfinite(belowLowest[k])) {
-            s.unsupportedFloatMm = std::numeric_limits<double>::quiet_NaN();
-            continue;
-        }
-        s.unsupportedFloatMm = std::max(0.0, belowLowest[k] * 1000);
-        m.unsupportedFloatMm = std::max(m.unsupportedFloatMm, s.unsupportedFloatMm);
-    }
+    summariseSupport(walk, belowLowest);
 }
 
 } // namespace walkdetail
