@@ -510,42 +510,49 @@ std::vector<ClearanceMap> clearanceMaps(const EnvironmentModel& model, const Nav
     return out;
 }
 
+namespace {
+
+// The medial cells of a level's map: free floor whose nearest obstacle lies on the other side from a neighbour's
+// (the two sites far apart, in directions more than 120 degrees apart). A corner's bisector (90 degrees) is not.
+std::vector<uint8_t> medialCells(const AuditConfig& cfg, const ClearanceMap& m) {
+    const size_t n = size_t(m.nx) * size_t(m.ny);
+    std::vector<uint8_t> medial(n, 0);
+    const double halfMin = 0.5 * cfg.corridorMinWidth, halfMax = 0.5 * cfg.corridorMaxWidth;
+    for (int iy = 0; iy < m.ny; ++iy)
+        for (int ix = 0; ix < m.nx; ++ix) {
+            const size_t c = size_t(iy) * size_t(m.nx) + size_t(ix);
+            if (m.blocked[c] || m.site[c] < 0 || double(m.dist[c]) < halfMin || double(m.dist[c]) > halfMax) continue;
+            const glm::dvec2 pc = m.centre(ix, iy), sc = m.siteCentre(c);
+            const int nb[4][2] = {{1, 0}, {-1, 0}, {0, 1}, {0, -1}};
+            for (const auto& d : nb) {
+                const int x = ix + d[0], y = iy + d[1];
+                if (x < 0 || y < 0 || x >= m.nx || y >= m.ny) continue;
+                const size_t q = size_t(y) * size_t(m.nx) + size_t(x);
+                if (m.blocked[q] || m.site[q] < 0) continue;
+                const glm::dvec2 sq = m.siteCentre(q);
+                if (glm::length(sc - sq) < std::max(3.0 * m.cell, double(m.dist[c]))) continue;
+                const glm::dvec2 u = sc - pc, v = sq - m.centre(x, y);
+                if (glm::dot(u, v) < -0.5 * glm::length(u) * glm::length(v)) {
+                    medial[c] = 1;
+                    break;
+                }
+            }
+        }
+    return medial;
+}
+
+} // namespace
+
 std::vector<Corridor> findCorridors(const AuditConfig& cfg, const std::vector<ClearanceMap>& maps, double narrowBelow) {
     std::vector<Corridor> out;
     for (size_t li = 0; li < maps.size(); ++li) {
         const ClearanceMap& m = maps[li];
         const size_t n = size_t(m.nx) * size_t(m.ny);
-        // 1. The medial cells: free floor whose nearest obstacle lies on the other
-        // side from a neighbour's (the two
-        //    sites far apart, in directions more than 120 degrees apart). A
-        //    corner's bisector (90 degrees) is not.
-        std::vector<uint8_t> medial(n, 0);
-        const double halfMin = 0.5 * cfg.corridorMinWidth, halfMax = 0.5 * cfg.corridorMaxWidth;
-        for (int iy = 0; iy < m.ny; ++iy)
-            for (int ix = 0; ix < m.nx; ++ix) {
-                const size_t c = size_t(iy) * size_t(m.nx) + size_t(ix);
-                if (m.blocked[c] || m.site[c] < 0 || double(m.dist[c]) < halfMin || double(m.dist[c]) > halfMax)
-                    continue;
-                const glm::dvec2 pc = m.centre(ix, iy), sc = m.siteCentre(c);
-                const int nb[4][2] = {{1, 0}, {-1, 0}, {0, 1}, {0, -1}};
-                for (const auto& d : nb) {
-                    const int x = ix + d[0], y = iy + d[1];
-                    if (x < 0 || y < 0 || x >= m.nx || y >= m.ny) continue;
-                    const size_t q = size_t(y) * size_t(m.nx) + size_t(x);
-                    if (m.blocked[q] || m.site[q] < 0) continue;
-                    const glm::dvec2 sq = m.siteCentre(q);
-                    if (glm::length(sc - sq) < std::max(3.0 * m.cell, double(m.dist[c]))) continue;
-                    const glm::dvec2 u = sc - pc, v = sq - m.centre(x, y);
-                    if (glm::dot(u, v) < -0.5 * glm::length(u) * glm::length(v)) {
-                        medial[c] = 1;
-                        break;
-                    }
-                }
-            }
-        // 2. Stretches: medial cells within two cells of each other whose
-        // directions across (to the nearest
-        //    obstacle) agree within 25 degrees, so that an L-shaped corridor is two
-        //    legs; each at least corridorMinLength long along its principal axis.
+        // 1. The medial cells.
+        const std::vector<uint8_t> medial = medialCells(cfg, m);
+        // 2. Stretches: medial cells within two cells of each other whose directions across (to the nearest
+        //    obstacle) agree within 25 degrees, so that an L-shaped corridor is two legs; each at least
+        //    corridorMinLength long along its principal axis.
         auto acrossOf = [&](size_t c) {
             const glm::dvec2 d = m.siteCentre(c) - m.centre(int(c % size_t(m.nx)), int(c / size_t(m.nx)));
             const double l = glm::length(d);
@@ -598,10 +605,8 @@ std::vector<Corridor> findCorridors(const AuditConfig& cfg, const std::vector<Cl
                 a0 = std::min(a0, a), a1 = std::max(a1, a);
             }
             if (a1 - a0 + m.cell < cfg.corridorMinLength) continue;
-            // 3. The clear width across at the candidate cells (the narrowest by the
-            // cell map, and those under the
-            //    narrow limit), from the obstacle points: across is the direction to
-            //    the nearest obstacle.
+            // 3. The clear width across at the candidate cells (the narrowest by the cell map, and those under the
+            //    narrow limit), from the obstacle points: across is the direction to the nearest obstacle.
             float coarseMin = 1e9f;
             for (size_t c : cells) coarseMin = std::min(coarseMin, m.dist[c]);
             Corridor cor;
@@ -642,9 +647,7 @@ std::vector<Corridor> findCorridors(const AuditConfig& cfg, const std::vector<Cl
                 }
                 cor.faceWidth = std::min(cor.faceWidth, w);
                 w = std::min(w, wUnseen);
-                if (w > 1e29)
-                    continue; // no chord with a face at either end: no width is measured
-                              // there
+                if (w > 1e29) continue; // no chord with a face at either end: no width is measured there
                 const double along = glm::dot(p - mean, axis);
                 if (w < narrowBelow) narrow.emplace_back(along, w);
                 if (w < cor.width) {
@@ -654,8 +657,7 @@ std::vector<Corridor> findCorridors(const AuditConfig& cfg, const std::vector<Cl
                 }
             }
             if (cor.faceWidth > 1e29) continue; // no chord between two seen faces: no width is known
-            // 4. The narrow stretch: the run of cells narrower than the limit around
-            // the narrowest (gaps of up to
+            // 4. The narrow stretch: the run of cells narrower than the limit around the narrowest (gaps of up to
             //    three cells do not end it), or none.
             std::sort(narrow.begin(), narrow.end());
             double s0 = cor.narrowAlong, s1 = cor.narrowAlong;
