@@ -90,9 +90,11 @@ FootGeometry footGeometry(const DhmBody& body) {
     const glm::dvec3 tip = hasTip ? pose.position[size_t(DhmPoint::ToeTipL)] : toe;
     double sole = pose.position[size_t(DhmPoint::AnkleL)].z - body.soleHeight;
     if (!(body.soleHeight > 0)) sole = std::min({heel.z, toe.z, tip.z});
-    g.lift[HEEL] = std::max(0.0, heel.z - sole);
-    g.lift[BALL] = std::max(0.0, toe.z - sole);
-    g.lift[TIP] = std::max(0.0, tip.z - sole);
+    for (auto& l : g.lift) {
+        l[HEEL] = std::max(0.0, heel.z - sole);
+        l[BALL] = std::max(0.0, toe.z - sole);
+        l[TIP] = std::max(0.0, tip.z - sole);
+    }
     g.offset[HEEL] = glm::dvec2(0);
     g.offset[BALL] = glm::dvec2(toe.x - heel.x, toe.y - heel.y);
     g.offset[TIP] = glm::dvec2(tip.x - heel.x, tip.y - heel.y);
@@ -103,9 +105,10 @@ FootGeometry footGeometry(const DhmBody& body) {
 
 std::array<glm::dvec3, 3> solePoints(const DhmPose& pose, Side side, const FootGeometry& g) {
     const auto P = [&](DhmPoint p) { return size_t(pt(p, side)); };
-    return {pose.position[P(DhmPoint::HeelL)] - g.lift[HEEL] * (pose.rotation[P(DhmPoint::HeelL)] * UP),
-            pose.position[P(DhmPoint::ToeL)] - g.lift[BALL] * UP,
-            pose.position[P(DhmPoint::ToeTipL)] - g.lift[TIP] * (pose.rotation[P(DhmPoint::ToeTipL)] * UP)};
+    const double* lift = g.lift[side == Side::Left ? 0 : 1];
+    return {pose.position[P(DhmPoint::HeelL)] - lift[HEEL] * (pose.rotation[P(DhmPoint::HeelL)] * UP),
+            pose.position[P(DhmPoint::ToeL)] - lift[BALL] * UP,
+            pose.position[P(DhmPoint::ToeTipL)] - lift[TIP] * (pose.rotation[P(DhmPoint::ToeTipL)] * UP)};
 }
 
 double footYaw(const DhmPose& pose, Side side, const FootGeometry& g) {

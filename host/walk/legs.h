@@ -66,12 +66,14 @@ void updateLeg(const DhmBody& body, const DhmPosture& q, Side side, DhmPose& pos
 /// Per-body constants: how far each sole point's DHM point sits above the sole,
 /// and the flat foot's layout.
 struct FootGeometry {
-    double lift[3] = {0, 0, 0}; ///< heel, toe joint (ball), toe tip: metres above
-                                ///< the sole in the neutral posture
-    glm::dvec2 offset[3];       ///< sole points relative to the heel in the neutral
-                                ///< foot (x forward, y left)
-    double length = 0.25;       ///< heel to toe tip, metres
-    double neutralYaw = 0;      ///< direction heel → ball in the neutral posture (radians)
+    /// Heel, toe joint (ball), toe tip: metres above the sole in the neutral posture, per foot ([0] left, [1]
+    /// right): the body's left foot for both (footGeometry); calibrated on a clip, each foot's ball its own
+    /// (calibratedFootGeometry).
+    double lift[2][3] = {{0, 0, 0}, {0, 0, 0}};
+    glm::dvec2 offset[3];  ///< sole points relative to the heel in the neutral
+                           ///< foot (x forward, y left)
+    double length = 0.25;  ///< heel to toe tip, metres
+    double neutralYaw = 0; ///< direction heel → ball in the neutral posture (radians)
 };
 FootGeometry footGeometry(const DhmBody& body);
 

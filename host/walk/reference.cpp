@@ -167,23 +167,49 @@ WalkReference prepareReference(const WalkConfig& cfg, const GaitReference& refer
 
 FootGeometry calibratedFootGeometry(const GaitReference& reference, const DhmBody& subject, double bodyScale) {
     FootGeometry geo = footGeometry(subject);
-    {
-        const FootGeometry refGeo = footGeometry(reference.motion.body);
-        std::array<std::vector<double>, 3> z;
-        for (size_t f = 0; f < reference.motion.frames.size(); ++f) {
-            if (reference.stepOfFrame.empty() || reference.stepOfFrame[f] < 0) continue;
-            const DhmPose p = legPose(reference.motion.body, reference.motion.frames[f]);
-            for (Side sd : {Side::Left, Side::Right}) {
-                const auto sole = solePoints(p, sd, refGeo);
-                for (int i = 0; i < 3; ++i) z[size_t(i)].push_back(sole[size_t(i)].z - reference.floorHeight);
-            }
+    const FootGeometry refGeo = footGeometry(reference.motion.body);
+    // Each sole point's heights over the floor, per foot ([side][point]).
+    std::array<std::array<std::vector<double>, 3>, 2> z;
+    for (size_t f = 0; f < reference.motion.frames.size(); ++f) {
+        if (reference.stepOfFrame.empty() || reference.stepOfFrame[f] < 0) continue;
+        const DhmPose p = legPose(reference.motion.body, reference.motion.frames[f]);
+        for (Side sd : {Side::Left, Side::Right}) {
+            const auto sole = solePoints(p, sd, refGeo);
+            for (int i = 0; i < 3; ++i)
+                z[size_t(WalkReference::li(sd))][size_t(i)].push_back(sole[size_t(i)].z - reference.floorHeight);
         }
-        for (int i = 0; i < 3; ++i) {
-            auto& v = z[size_t(i)];
-            if (v.empty()) continue;
-            const size_t k = v.size() / 50;
-            std::nth_element(v.begin(), v.begin() + long(k), v.end());
-            geo.lift[i] = std::clamp(geo.lift[i] + v[k] * bodyScale, -0.05, 0.1);
+    }
+    // The 2nd-percentile height of a set of heights.
+    auto low = [](std::vector<double> v) {
+        const size_t k = v.size() / 50;
+        std::nth_element(v.begin(), v.begin() + long(k), v.end());
+        return v[k];
+    };
+    // The ball per foot: the foot rolls over it in terminal stance, and its height there sets the pelvis's over the
+    // stance foot and so where the other foot comes down. A clip's two feet may stand differently on the same skeleton
+    // (Bandai youthful_001: the right ball 6.8 mm higher than the left; with the two pooled the right foot rolled over
+    // a ball 7 mm below the clip's, the pelvis rode 4-9 mm low through its terminal stance, and the left heel skimmed
+    // the floor for 100 ms before its contact, detected 19.5 ms late). A foot's own height counts only where it lies
+    // more than BALL_DEAD_BAND from the two feet's (a tuned round figure: well above the percentile's sampling noise,
+    // 0.07 mm between the built-in gait's mirrored feet, and far below the offsets it is for; without it that noise
+    // alone moved office-small's twisting mezzanine walk's level steps in room D 5.3 mm into the floor). The heel and
+    // the toe tip stay pooled: their lowest heights come from different postures (loading, push-off), and taken per
+    // foot they set a sole the clip's foot never stands on (CMU 07_01's right foot: heel 17.5 mm higher and toe tip
+    // 34 mm lower than the left's, its knee then 17.7° off the clip; the toe tip alone per foot raised the 28 clips'
+    // mean event offset from 8.38 to 8.62 ms).
+    constexpr double BALL_DEAD_BAND = 0.0005;
+    for (int i = 0; i < 3; ++i) {
+        if (z[0][size_t(i)].empty() || z[1][size_t(i)].empty()) continue;
+        std::vector<double> both = z[0][size_t(i)];
+        both.insert(both.end(), z[1][size_t(i)].begin(), z[1][size_t(i)].end());
+        const double pooled = low(both);
+        for (int s = 0; s < 2; ++s) {
+            double h = pooled;
+            if (i == BALL) {
+                const double own = low(z[size_t(s)][size_t(i)]) - pooled;
+                h += std::copysign(std::max(0.0, std::abs(own) - BALL_DEAD_BAND), own);
+            }
+            geo.lift[s][i] = std::clamp(geo.lift[s][i] + h * bodyScale, -0.05, 0.1);
         }
     }
     return geo;

@@ -134,7 +134,8 @@ WalkReference prepareReference(const WalkConfig& cfg, const GaitReference& refer
                                double stride, double cadence);
 
 /// The subject's sole geometry with each sole point's lift corrected so that its lowest height over the reference
-/// clip (2nd percentile) lies on the clip's floor, which absorbs marker and floor-estimate offsets of a few mm.
+/// clip (2nd percentile) lies on the clip's floor, which absorbs marker and floor-estimate offsets of a few mm: the
+/// ball per foot (each foot rolls over its own), the heel and the toe tip over both feet.
 FootGeometry calibratedFootGeometry(const GaitReference& reference, const DhmBody& subject, double bodyScale);
 
 } // namespace host::walkdetail
