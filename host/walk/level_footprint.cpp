@@ -49,6 +49,37 @@ bool noRampNear(const Terrain& terrain, double arc, const FootprintSearchConfig&
                                std::tan(TerrainConfig{}.rampSlopeDeg * M_PI / 180));
 }
 
+// The heel's clamps on the footprint xf that a search found (f; its subset's band is clusterGap either side of the
+// centroid), and the lowest the heel may then land (minHeel; -infinity where no walk point lies within 3 cm of it in
+// that band). The heel sinks no deeper than HEEL_SINK below the walk points within the walk metrics' 3 cm of it (in
+// the subset's band). The centroid is the mean of the whole 10 cm cylinder: where the floor is uneven near the heel
+// (by a wall, a riser) the points beside it lie above it, and before the office's flight a point 4.4 mm above the
+// floor lay 1 cm from a heel the mean put 1.8 mm below the floor there. Where the mean is near the points around the
+// heel (a floor's scan noise) the heel keeps it: put on the highest point near it, the heel stood clear of the others
+// and did not touch down. It rises no higher than HEEL_RISE over the highest walk point within HEEL_RISE_RADIUS, also
+// where none lies within 3 cm in the subset's band: office-small's room C to room D (default density, twisting stance
+// foot) found a footprint on a 2-point subset 14 mm over the floor, no point of it near the heel, and the heel stood
+// 13.8 mm over the floor until the forefoot came down. There a top more than the search's stepDown below is another
+// level (a riser down), not the floor under the heel, and is left alone.
+double clampHeel(const WalkPointQuery& query, const FootprintCandidate& f, double clusterGap, double stepDown,
+                 glm::dvec3& xf) {
+    double minHeel = -std::numeric_limits<double>::infinity();
+    if (f.pointsInSubset == 0) return minHeel;
+    const auto h = query.surfaceHeight(xf, 0.03, clusterGap, clusterGap);
+    if (h) xf.z = std::max(xf.z, *h - HEEL_SINK);
+    if (const auto top = query.surfaceHeight(xf, HEEL_RISE_RADIUS, 0.3, 0.15)) {
+        if (h)
+            xf.z = std::min(xf.z, std::max(*top + HEEL_RISE, *h - HEEL_SINK));
+        else if (xf.z - *top <= stepDown)
+            xf.z = std::min(xf.z, *top + HEEL_RISE);
+    }
+    // The landing goes no lower than that below the local surface, the metrics' measure (on a level floor the highest
+    // point; on a slope the plane under the heel, which the highest point 3 cm up a 1:6 ramp lies 5 mm above: held up
+    // to it, the heel floated over the ramp).
+    if (h) minHeel = query.localSurfaceHeight(xf, 0.03, clusterGap, clusterGap, *h) - HEEL_SINK;
+    return minHeel;
+}
+
 } // namespace
 
 // Where the key-frame posture itself puts the swing heel (its natural
@@ -168,24 +199,7 @@ Status Walker::levelFootprint(LevelStep& s, const Polyline& path, WalkResult& ou
             continue;
         }
         s.xf = s.found->centroid;
-        // The heel sinks no deeper than HEEL_SINK below the walk points within the walk metrics' 3 cm of it (in the
-        // subset's band, its cluster gap either side of the centroid). The centroid is the mean of the whole 10 cm
-        // cylinder: where the floor is uneven near the heel (by a wall, a riser) the points beside it lie above it, and
-        // before the office's flight a point 4.4 mm above the floor lay 1 cm from a heel the mean put 1.8 mm below the
-        // floor there. Where the mean is near the points around the heel (a floor's scan noise) the heel keeps it: put
-        // on the highest point near it, the heel stood clear of the others and did not touch down.
-        minHeel = -std::numeric_limits<double>::infinity();
-        if (s.found->pointsInSubset > 0)
-            if (const auto h = m_query.surfaceHeight(s.xf, 0.03, footprintCfg.clusterGap, footprintCfg.clusterGap)) {
-                s.xf.z = std::max(s.xf.z, *h - HEEL_SINK);
-                if (const auto top = m_query.surfaceHeight(s.xf, HEEL_RISE_RADIUS, 0.3, 0.15))
-                    s.xf.z = std::min(s.xf.z, std::max(*top + HEEL_RISE, *h - HEEL_SINK));
-                // The landing goes no lower than that below the local surface, the metrics' measure (on a level
-                // floor the highest point; on a slope the plane under the heel, which the highest point 3 cm up a
-                // 1:6 ramp lies 5 mm above: held up to it, the heel floated over the ramp).
-                minHeel = m_query.localSurfaceHeight(s.xf, 0.03, footprintCfg.clusterGap, footprintCfg.clusterGap, *h) -
-                          HEEL_SINK;
-            }
+        minHeel = clampHeel(m_query, *s.found, footprintCfg.clusterGap, footprintCfg.stepDown, s.xf);
         // A step longer than 1.1 leg lengths (fast adult walking reaches about 0.9)
         // counts as out of reach.
         const double reach = glm::length(glm::dvec2(s.xf - stanceFoot.sole[HEEL]));
@@ -212,14 +226,7 @@ Status Walker::levelFootprint(LevelStep& s, const Polyline& path, WalkResult& ou
         centre.z = m_terrain.heightAt(arcOf(glm::dvec3(centre.x, centre.y, stanceFoot.sole[HEEL].z)));
         if (auto f0 = m_query.searchFootprint(centre, v, m_geo.length, c0)) {
             glm::dvec3 xf = f0->centroid;
-            double mh = -std::numeric_limits<double>::infinity();
-            if (f0->pointsInSubset > 0)
-                if (const auto h = m_query.surfaceHeight(xf, 0.03, c0.clusterGap, c0.clusterGap)) {
-                    xf.z = std::max(xf.z, *h - HEEL_SINK);
-                    if (const auto top = m_query.surfaceHeight(xf, HEEL_RISE_RADIUS, 0.3, 0.15))
-                        xf.z = std::min(xf.z, std::max(*top + HEEL_RISE, *h - HEEL_SINK));
-                    mh = m_query.localSurfaceHeight(xf, 0.03, c0.clusterGap, c0.clusterGap, *h) - HEEL_SINK;
-                }
+            const double mh = clampHeel(m_query, *f0, c0.clusterGap, c0.stepDown, xf);
             DhmPosture q = s.keyTarget;
             int sweeps = 0;
             const double res = solveTarget(q, s.stance, s.footAtEnd, xf, sweeps, mh);
