@@ -45,13 +45,7 @@ std::array<glm::dvec3, 5> Walker::swingSamples(const DhmPose& pose, Side side) c
 // lets both stand while the heel rises, the hip rotation keeps the foot's yaw.
 // (With the carrier alone, the toes coming down as the clip's do slid the ball
 // or the tip by up to 1.8 mm at toe-off; without the hip rotation, holding both
-// forced the yaw through the knee, up to 10° off the clip.) Once that other point
-// has risen off its plant (PlantedFoot::lifted), it stays on the line through the
-// two plants: the foot keeps the yaw they held and does not turn about the one
-// still down. (Let go at the contact band, the twisting stance foot's trailing toe
-// tip on the 1:6 ramp's foot swung 5.1 mm sideways as the yaw went back to the
-// clip's about the ball, in the last double-support frame; a hysteresis on the
-// release would only move that turn to a higher band.) With heightOnly, only the
+// forced the yaw through the knee, up to 10° off the clip.) With heightOnly, only the
 // deepest point's height: it rises onto its plant's height wherever it is, and
 // the foot's plants stay as they are.
 void Walker::pinLeg(DhmPosture& q, Side side, const DhmPose& pose, PlantedFoot& foot, bool heightOnly) const {
@@ -89,24 +83,18 @@ void Walker::pinLeg(DhmPosture& q, Side side, const DhmPose& pose, PlantedFoot& 
         // Until the deepest point has touched, the last carrier holds the foot's place and the deepest point
         // only its height; once it touches it holds both where it touched.
         const int hold = foot.touched[size_t(k)] ? k : foot.carrier;
-        // The other forefoot point, where it has touched and stands on its plant's height; or, where it has risen
-        // off its plant, the foot's yaw: that point's offset across the line through the two plants.
-        int also = -1, across = -1;
-        glm::dvec2 line(0.0);
+        // The other forefoot point, where it has touched and stands on its plant's height.
+        int also = -1;
         if (!heightOnly && hold != HEEL) {
             const int o = hold == BALL ? TIP : BALL;
             if (foot.touched[size_t(o)] && foot.sole[size_t(o)].z - s0[size_t(o)].z > -TOUCH_BAND) also = o;
-            line = glm::dvec2(foot.sole[size_t(o)] - foot.sole[size_t(hold)]);
-            if (also < 0 && foot.lifted == o && glm::length(line) > 1e-3) across = o, line = glm::normalize(line);
         }
-        const int n = heightOnly ? 1 : also >= 0 ? 5 : across >= 0 ? 4 : 3;
-        const glm::dvec3 pivot = foot.sole[size_t(hold)];
+        const int n = heightOnly ? 1 : also >= 0 ? 5 : 3;
         auto pick = [&](const std::array<glm::dvec3, 3>& s, double* out) {
             out[0] = s[size_t(k)].z;
             if (n == 1) return;
             out[1] = s[size_t(hold)].x, out[2] = s[size_t(hold)].y;
             if (n == 5) out[3] = s[size_t(also)].x, out[4] = s[size_t(also)].y;
-            if (n == 4) out[3] = line.x * (s[size_t(across)].y - pivot.y) - line.y * (s[size_t(across)].x - pivot.x);
         };
         double e[5], c0[5];
         pick(s0, c0);
@@ -117,8 +105,7 @@ void Walker::pinLeg(DhmPosture& q, Side side, const DhmPose& pose, PlantedFoot& 
             // before the toe-off detected on the clip (pulling it down straightened the knee by up to 8°).
             if (e[0] < 0) e[0] = 0;
             if (n > 1) e[1] = t[size_t(hold)].x - c0[1], e[2] = t[size_t(hold)].y - c0[2];
-            if (n == 5) e[3] = t[size_t(also)].x - c0[3], e[4] = t[size_t(also)].y - c0[4];
-            if (n == 4) e[3] = -c0[3];
+            if (n > 3) e[3] = t[size_t(also)].x - c0[3], e[4] = t[size_t(also)].y - c0[4];
         }
         double norm = 0;
         for (int r = 0; r < n; ++r) norm += e[r] * e[r];
@@ -166,16 +153,13 @@ void Walker::pinLeg(DhmPosture& q, Side side, const DhmPose& pose, PlantedFoot& 
         if (!foot.touched[size_t(i)] && d > -TOUCH_BAND) {
             foot.sole[size_t(i)].x = s1[size_t(i)].x, foot.sole[size_t(i)].y = s1[size_t(i)].y;
             foot.touched[size_t(i)] = true;
-            if (foot.lifted == i) foot.lifted = -1;
         }
     }
     if (foot.touched[size_t(k)]) foot.carrier = k;
     // Points that have risen above the contact band have left the ground (touch down afresh).
     for (int i = 0; i < 3; ++i)
-        if (i != foot.carrier && foot.touched[size_t(i)] && foot.sole[size_t(i)].z - s1[size_t(i)].z < -TOUCH_BAND) {
+        if (i != foot.carrier && foot.touched[size_t(i)] && foot.sole[size_t(i)].z - s1[size_t(i)].z < -TOUCH_BAND)
             foot.touched[size_t(i)] = false;
-            if (i != HEEL && foot.carrier != HEEL) foot.lifted = i;
-        }
 }
 
 } // namespace host::walkdetail

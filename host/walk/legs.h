@@ -92,9 +92,6 @@ struct PlantedFoot {
     /// layout's place, and pinning it there would drag the foot).
     std::array<bool, 3> touched{};
     int carrier = HEEL; ///< the sole point that carried the body last (touched)
-    /// The forefoot point that rose off its plant while the other forefoot point carried (Walker::pinLeg), or -1:
-    /// until it touches again the foot keeps the yaw the two plants held.
-    int lifted = -1;
     /// Rolling over the forefoot with one point on the ground, the foot pivots about it: its yaw where the pivot
     /// began and the clip's stance-foot yaw (relative to the heading) at that phase; NaN while it does not pivot.
     double pivotYaw = std::numeric_limits<double>::quiet_NaN();
