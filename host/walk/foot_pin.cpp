@@ -30,6 +30,15 @@ void solveSmall(double (&A)[5][6], int n, double* x) {
     }
 }
 
+// Metres above its plant at which a touched forefoot point beside a forefoot carrier is let go: twice the contact
+// band it touched within (a hysteresis; the factor is tuned). Let go at the band itself, the point stopped holding the
+// hip rotation and the foot's yaw went back to the clip's about the carrier in one frame: the twisting stance foot's
+// trailing toe tip on the 1:6 ramp's foot, 1.0-1.1 mm over its plant in the last double-support frames, swung 5.1 mm
+// sideways and the walk slipped 6.28 mm; at twice the band it stays held to toe-off (1.51 mm). Keeping the yaw until
+// toe-off instead pinned the foot against the clips' turning forefoot (the hip rotation's max error up to 3 degrees
+// worse on the shared clips).
+constexpr double RELEASE_BAND = 2 * TOUCH_BAND;
+
 } // namespace
 
 std::array<glm::dvec3, 5> Walker::swingSamples(const DhmPose& pose, Side side) const {
@@ -45,7 +54,8 @@ std::array<glm::dvec3, 5> Walker::swingSamples(const DhmPose& pose, Side side) c
 // lets both stand while the heel rises, the hip rotation keeps the foot's yaw.
 // (With the carrier alone, the toes coming down as the clip's do slid the ball
 // or the tip by up to 1.8 mm at toe-off; without the hip rotation, holding both
-// forced the yaw through the knee, up to 10° off the clip.) With heightOnly, only the
+// forced the yaw through the knee, up to 10° off the clip.) It is let go only at
+// RELEASE_BAND above its plant. With heightOnly, only the
 // deepest point's height: it rises onto its plant's height wherever it is, and
 // the foot's plants stay as they are.
 void Walker::pinLeg(DhmPosture& q, Side side, const DhmPose& pose, PlantedFoot& foot, bool heightOnly) const {
@@ -83,11 +93,11 @@ void Walker::pinLeg(DhmPosture& q, Side side, const DhmPose& pose, PlantedFoot& 
         // Until the deepest point has touched, the last carrier holds the foot's place and the deepest point
         // only its height; once it touches it holds both where it touched.
         const int hold = foot.touched[size_t(k)] ? k : foot.carrier;
-        // The other forefoot point, where it has touched and stands on its plant's height.
+        // The other forefoot point, where it has touched and stands within RELEASE_BAND of its plant's height.
         int also = -1;
         if (!heightOnly && hold != HEEL) {
             const int o = hold == BALL ? TIP : BALL;
-            if (foot.touched[size_t(o)] && foot.sole[size_t(o)].z - s0[size_t(o)].z > -TOUCH_BAND) also = o;
+            if (foot.touched[size_t(o)] && foot.sole[size_t(o)].z - s0[size_t(o)].z > -RELEASE_BAND) also = o;
         }
         const int n = heightOnly ? 1 : also >= 0 ? 5 : 3;
         auto pick = [&](const std::array<glm::dvec3, 3>& s, double* out) {
@@ -156,10 +166,13 @@ void Walker::pinLeg(DhmPosture& q, Side side, const DhmPose& pose, PlantedFoot& 
         }
     }
     if (foot.touched[size_t(k)]) foot.carrier = k;
-    // Points that have risen above the contact band have left the ground (touch down afresh).
-    for (int i = 0; i < 3; ++i)
-        if (i != foot.carrier && foot.touched[size_t(i)] && foot.sole[size_t(i)].z - s1[size_t(i)].z < -TOUCH_BAND)
+    // Points that have risen above the contact band have left the ground (touch down afresh); a forefoot point beside
+    // a forefoot carrier above RELEASE_BAND.
+    for (int i = 0; i < 3; ++i) {
+        const double band = i != HEEL && foot.carrier != HEEL ? RELEASE_BAND : TOUCH_BAND;
+        if (i != foot.carrier && foot.touched[size_t(i)] && foot.sole[size_t(i)].z - s1[size_t(i)].z < -band)
             foot.touched[size_t(i)] = false;
+    }
 }
 
 } // namespace host::walkdetail
