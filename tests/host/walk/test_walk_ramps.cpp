@@ -14,6 +14,7 @@
 #include <cmath>
 #include <cstdio>
 #include <ostream>
+#include <string>
 
 using namespace host;
 
@@ -75,7 +76,7 @@ struct RampCase {
     bool up;
     bool step = false; // a riser on the walk before the ramp
 };
-void rampSteps(const RampCase& c, const GaitReference& gait);
+void rampSteps(const RampCase& c, const GaitReference& gait, bool twist);
 
 void PrintTo(const RampCase& c, std::ostream* os) {
     *os << "1:" << c.run / RISE << (c.up ? " up" : " down") << (c.step ? " after a step" : "");
@@ -85,22 +86,28 @@ class WalkRamps : public ::testing::TestWithParam<RampCase> {};
 
 } // namespace
 
+// With the flat stance foot twisting (WalkConfig::stanceFootTwist, the default) and held: on the 1:6 ramp down the
+// twisting walk's trailing toe tip, let go at the contact band in the step onto the bottom landing, turned about the
+// ball and slid 6.28 mm.
 TEST_P(WalkRamps, TheSoleRestsOnTheSlopeInRampSteps) {
     const RampCase c = GetParam();
-    for (const bool overStrides : {false, true}) {
-        SCOPED_TRACE(overStrides ? "steps' headings over their strides" : "steps' headings at mid-step");
-        rampSteps(c, overStrides ? testsupport::builtinGaitOverStrides() : testsupport::builtinGait());
-    }
+    for (const bool twist : {true, false})
+        for (const bool overStrides : {false, true}) {
+            SCOPED_TRACE(std::string(twist ? "twisting stance foot, " : "held stance foot, ") +
+                         (overStrides ? "steps' headings over their strides" : "steps' headings at mid-step"));
+            rampSteps(c, overStrides ? testsupport::builtinGaitOverStrides() : testsupport::builtinGait(), twist);
+        }
 }
 
 namespace {
-void rampSteps(const RampCase& c, const GaitReference& gait) {
+void rampSteps(const RampCase& c, const GaitReference& gait, bool twist) {
     Context ctx;
     const auto model = ramp(c.run, c.step);
     const double end = X0 + c.run + 2.5;
-    auto w =
-        synthesiseWalk(ctx, WalkConfig{}, model, c.up ? along(0.5, end, c.run, c.step) : along(end, 0.5, c.run, c.step),
-                       gait, gait.motion.body);
+    WalkConfig cfg;
+    cfg.stanceFootTwist = twist;
+    auto w = synthesiseWalk(ctx, cfg, model, c.up ? along(0.5, end, c.run, c.step) : along(end, 0.5, c.run, c.step),
+                            gait, gait.motion.body);
     ASSERT_TRUE(w) << w.error().message;
     EXPECT_TRUE(w->reachedGoal) << w->stopReason;
     // The bound for ramps: penetration and float within 5 mm of the walk points. After a step the walk is
