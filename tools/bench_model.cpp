@@ -1,7 +1,7 @@
 // bench_model: the environment-model stages (grid, down-sampling, normals, classification, walk surfaces) on a large
 // cloud, per stage, after one warm-up run, with the process's peak memory.
 //   build/bin/bench_model [SCAN...] [--points N] [--voxel M | --density N] [--reps R] [--no-gpu] [--write-cloud F]
-//                         [--lattice M] [--normals-only]
+//                         [--lattice M] [--normals-only] [--steps-cpu]
 // Runs the CPU reference (TBB) and, where a Vulkan device exists, the GPU kernels on the same cloud, and prints the
 // per-stage medians of both and their ratios (GPU / CPU; < 1 means the GPU path is faster).
 // Without SCAN it generates a building-like cloud of N points (default 7,000,000): a 4 × 4 grid of 5 × 4 m rooms,
@@ -11,7 +11,7 @@
 // Open3D and PCL baselines; tools/bench_model_compare runs all three on one cloud and prints the ratios.
 // --lattice M snaps the cloud to an M-metre lattice first (one point per occupied cell, as occupancy maps export
 // them), the sparse case where the normals cost most per voxel; --normals-only times stage "normals" alone, wall and
-// CPU seconds, on one grid and one down-sampling.
+// CPU seconds, on one grid and one down-sampling; --steps-cpu times each model step alone, wall and CPU seconds.
 #include "bench_clouds.h"
 #include "cli.h"
 
@@ -139,6 +139,69 @@ int benchNormalsOnly(const host::ModelConfig& cfg, const host::PointCloud& cloud
     return 0;
 }
 
+// Each model step alone on the CPU reference, in the pipeline's order on one cloud (grid, down-sampling, normals,
+// classification, walk surfaces; the model's other stages, level treads and lattice heights, are not model steps):
+// medians of the wall and CPU seconds (user + system of all threads) per step; 0, or the exit code of the failure. On
+// a shared machine the wall time of a parallel step follows the other work, its CPU seconds much less.
+int benchStepsCpu(const host::ModelConfig& cfg, const host::PointCloud& cloud, int reps) {
+    const char* names[] = {"grid", "downsample", "normals", "classify", "surfaces"};
+    std::vector<double> wall[5], cpu[5];
+    std::vector<glm::vec3> stations;
+    for (const auto& o : cloud.scannerOrigins) stations.emplace_back(o - cloud.origin);
+    size_t voxels = 0;
+    double h = 0;
+    for (int rep = 0; rep <= reps; ++rep) {
+        host::Context ctx;
+        double t = host::nowSeconds(), u = cpuSeconds();
+        double w[5], c[5];
+        auto lap = [&](int i) {
+            const double t1 = host::nowSeconds(), u1 = cpuSeconds();
+            w[i] = t1 - t;
+            c[i] = u1 - u;
+            t = t1;
+            u = u1;
+        };
+        auto grid = host::buildSparseGrid(ctx, cfg.grid, cloud);
+        if (!grid) return cli::fail("bench_model", grid.error());
+        lap(0);
+        auto down = host::downsampleVoxels(ctx, cfg.downsample, *grid, cloud);
+        if (!down) return cli::fail("bench_model", down.error());
+        lap(1);
+        auto normals = host::estimateNormals(ctx, cfg.normals, *grid, *down, cloud.scannerOrigins);
+        if (!normals) return cli::fail("bench_model", normals.error());
+        lap(2);
+        auto walk = host::classifyWalk(ctx, cfg.classify, *normals);
+        if (!walk) return cli::fail("bench_model", walk.error());
+        lap(3);
+        auto surfaces = host::growWalkSurfaces(ctx, cfg.surfaces, *grid, down->centroids, *walk, stations);
+        if (!surfaces) return cli::fail("bench_model", surfaces.error());
+        lap(4);
+        voxels = grid->voxelCount();
+        h = grid->voxelSize;
+        if (rep == 0) continue; // warm-up
+        for (int i = 0; i < 5; ++i) {
+            wall[i].push_back(w[i]);
+            cpu[i].push_back(c[i]);
+        }
+    }
+    auto median = [](std::vector<double> v) {
+        std::sort(v.begin(), v.end());
+        return v[v.size() / 2];
+    };
+    std::printf("model steps alone on the CPU: voxel %.4f m, %zu voxels, medians of %d runs\n", h, voxels, reps);
+    std::printf("  %-12s %10s %10s\n", "step", "wall s", "CPU s");
+    double stepsWall = 0, stepsCpu = 0;
+    for (int i = 0; i < 5; ++i) {
+        std::printf("  %-12s %10.3f %10.3f\n", names[i], median(wall[i]), median(cpu[i]));
+        if (i > 0) {
+            stepsWall += median(wall[i]);
+            stepsCpu += median(cpu[i]);
+        }
+    }
+    std::printf("  %-12s %10.3f %10.3f\n", "model steps", stepsWall, stepsCpu);
+    return 0;
+}
+
 } // namespace
 
 int main(int argc, char** argv) {
@@ -157,7 +220,9 @@ int main(int argc, char** argv) {
           "on the same grid, and count the normals that differ; also the pipeline with steps 1-2 one voxel at a time"},
          {"write-cloud", "F", "also write the timed cloud to F (PLY) for tools/bench_model_compare's baselines"},
          {"lattice", "M", "snap the cloud to an M-metre lattice first (one point per occupied cell)"},
-         {"normals-only", "", "time only stage \"normals\" (wall and CPU seconds) on one grid and one down-sampling"}},
+         {"normals-only", "", "time only stage \"normals\" (wall and CPU seconds) on one grid and one down-sampling"},
+         {"steps-cpu", "",
+          "time each model step alone on the CPU (wall and CPU seconds), at the --voxel or --density voxel"}},
         0,
         SIZE_MAX};
     std::vector<std::string> args(argv + 1, argv + argc);
@@ -195,6 +260,7 @@ int main(int argc, char** argv) {
     cfg.grid.voxelSize = *voxel;
     cfg.grid.density = *density;
     if (parsed->has("normals-only")) return benchNormalsOnly(cfg, cloud, int(*reps));
+    if (parsed->has("steps-cpu")) return benchStepsCpu(cfg, cloud, int(*reps));
 
     using Medians = std::map<std::string, double>;
     auto runDevice = [&](host::ModelAccelerator* accel, Medians& med, std::string& device) -> int {
