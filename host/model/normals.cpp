@@ -19,9 +19,10 @@
 // bit-identical centroids: the choices of step 2 hinge on near-ties, which a float/double difference would tip. The
 // arithmetic is normals_fit.h's; normals_rows.h finds the neighbours (RowNeighbours: the sphere as chords along z over
 // 24-bit occupancy words of each brick's rows). Where the CPU has AVX2, steps 1 and 2 run eight voxels at a time
-// instead (normals_lanes.cpp): a row of the brick is the 8 lanes, the brick's neighbourhood a dense tile in which each
-// offset of the sphere is one load per channel, and every lane runs the scalar path's float operations in its order.
-// normals_reference.cpp looks every offset up one by one; all three give the same normals bit for bit.
+// instead (normals_lanes.cpp): 8 voxels of a row are the 8 lanes, a block of 2³ bricks and its neighbourhood a dense
+// tile in which each offset of the sphere is one load per channel, and every lane runs the scalar path's float
+// operations in its order. normals_reference.cpp looks every offset up one by one; all three give the same normals bit
+// for bit.
 #include "model/normals_rows.h"
 
 #include <tbb/enumerable_thread_specific.h>
@@ -31,6 +32,7 @@
 #include <atomic>
 #include <cmath>
 #include <glm/vector_relational.hpp>
+#include <optional>
 
 namespace host {
 
@@ -243,6 +245,10 @@ Result<std::vector<glm::vec3>> estimateNormals(Context& ctx, const NormalsConfig
     //    until then (40 MB for the 7M office, in huge pages where granted: in 4 KB pages the first touch cost a tenth
     //    of the stage's CPU time).
     std::vector<VoxelPlane, TableAllocator<VoxelPlane>> planes(nv);
+#if WALKSCAN_NORMALS_AVX2
+    std::optional<LaneBlocks> blocks;
+    if (vectorPathEnabled()) s.blocks = &blocks.emplace(brickRows);
+#endif
     if (vectorPathEnabled()) {
 #if WALKSCAN_NORMALS_AVX2
         fitPlanesLanes(ctx, s, planes.data());

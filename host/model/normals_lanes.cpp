@@ -1,8 +1,11 @@
 // Stage "normals", steps 1 and 2 eight voxels at a time (AVX2, chosen at run time: normals_detail::vectorPathEnabled).
-// A row of the brick along one axis (the lane axis) is the 8 lanes of a vector, and the brick's neighbourhood a dense
-// tile (MomentTile for step 1, PlaneTile for step 2) with the lane axis innermost, in which each offset of the sphere
-// is one unaligned load of 8 neighbours per channel. Every lane runs the scalar path's float operations in its order,
-// so the normals equal normals.cpp's one-voxel-at-a-time path and normals_reference.cpp's bit for bit.
+// The bricks are taken in blocks of 2³ (LaneBlocks); a block's voxels and their neighbours within the radius are one
+// dense tile (MomentTile for step 1, PlaneTile for step 2) with the lane axis innermost, loaded straight from the brick
+// rows (BrickRows), and 8 voxels of a row along the lane axis are the 8 lanes of a vector, so each offset of the sphere
+// is one unaligned load of 8 neighbours per channel. A tile per brick loaded 4.3 neighbours per voxel of the brick
+// on the 7M office, a tile per block 2.6 (the halo is shared by 8 bricks). Every lane runs the scalar path's float
+// operations in its order, so the normals equal normals.cpp's one-voxel-at-a-time path and normals_reference.cpp's
+// bit for bit: which tile a voxel's lane lies in changes no operation.
 //
 // Only the offsets where one of the row's occupied voxels has a neighbour are visited: the tile keeps, per row along
 // the lane axis, a word of its occupied cells, so an offset's 8 neighbours are one shift and mask of one word, and the
@@ -19,26 +22,38 @@
 #include <immintrin.h>
 
 #include <algorithm>
+#include <array>
+#include <atomic>
 #include <cmath>
+#include <utility>
 
 namespace host::normals_detail {
 
 namespace {
 
 // ── The tiles' layout ────────────────────────────────────────────────────────────────────────────────────────────
-// A brick's neighbourhood within `pad` voxels, coordinates permuted to (p, q, w): the two other axes, then the lane
-// axis. The lane axis is the one with the fewest rows holding a voxel (along a floor x or y, along a wall one of the
-// wall's), so the lanes are mostly full (the office: 7.2 of 8).
-glm::ivec3 permuted(glm::ivec3 d, int axis) {
-    return axis == 2 ? d : (axis == 1 ? glm::ivec3(d.x, d.z, d.y) : glm::ivec3(d.y, d.z, d.x));
-}
-glm::ivec3 unpermuted(int p, int q, int w, int axis) {
-    return axis == 2 ? glm::ivec3(p, q, w) : (axis == 1 ? glm::ivec3(p, w, q) : glm::ivec3(w, p, q));
-}
+// A block's neighbourhood within `pad` voxels (tile coordinates t in [0, span)³, span = BLOCK_DIM + 2 pad, the block
+// at [pad, pad + BLOCK_DIM)), its cells ordered (p, q, w): the two other axes, then the lane axis. The lane axis is the
+// one with the fewest rows of 8 voxels holding a voxel (along a floor x or y, along a wall one of the wall's), so the
+// lanes are mostly full (the office: 7.2 of 8). A row along the lane axis is BLOCK_BRICKS lane rows of 8.
+struct TileLayout {
+    TileLayout(int pad, int laneAxis) : span(BLOCK_DIM + 2 * pad), axis(laneAxis) {
+        const int s2 = span * span;
+        cell = axis == 2 ? glm::ivec3(s2, span, 1) : (axis == 1 ? glm::ivec3(s2, 1, span) : glm::ivec3(1, s2, span));
+        row = axis == 2 ? glm::ivec3(span, 1, 0) : (axis == 1 ? glm::ivec3(span, 0, 1) : glm::ivec3(0, span, 1));
+    }
+    int cellOf(glm::ivec3 t) const { return t.x * cell.x + t.y * cell.y + t.z * cell.z; }
+    int rowOf(glm::ivec3 t) const { return t.x * row.x + t.y * row.y + t.z * row.z; }
+    /// The tile coordinate of (p, q, w).
+    glm::ivec3 tileOf(int p, int q, int w) const {
+        return axis == 2 ? glm::ivec3(p, q, w) : (axis == 1 ? glm::ivec3(p, w, q) : glm::ivec3(w, p, q));
+    }
+    int span, axis;
+    glm::ivec3 cell, row; // the strides of t in cells and in rows
+};
 
-// The lane axis of a brick from its row masks (BrickRows: byte x·8 + y, bit z).
-int laneAxis(const uint8_t* bm) {
-    int rows[3] = {0, 0, 0};
+// The lane rows of one brick's row masks (BrickRows: byte x·8 + y, bit z) along each axis.
+void addLaneRows(const uint8_t* bm, int rows[3]) {
     for (int i = 0; i < 64; ++i) rows[2] += bm[i] != 0;
     for (int a = 0; a < 8; ++a) {
         unsigned alongY = 0, alongX = 0;
@@ -49,122 +64,155 @@ int laneAxis(const uint8_t* bm) {
         rows[1] += __builtin_popcount(alongY);
         rows[0] += __builtin_popcount(alongX);
     }
-    return rows[2] <= rows[0] && rows[2] <= rows[1] ? 2 : (rows[1] <= rows[0] ? 1 : 0);
-}
-
-// The occupied lanes (bit w) of the brick's row (p, q) along the lane axis.
-unsigned laneBits(const uint8_t* bm, int axis, int p, int q) {
-    if (axis == 2) return bm[p * 8 + q];
-    unsigned bits = 0;
-    for (int w = 0; w < 8; ++w) bits |= unsigned((axis == 1 ? bm[p * 8 + w] : bm[w * 8 + p]) >> q & 1) << w;
-    return bits;
 }
 
 // The offsets [0, n) of the list for one lane axis and one pad: each one's step in cells, in rows (p, q) and the
-// shift that brings its 8 neighbours of a lane row to bits 0–7 of their row's word (pad + its w).
+// shift that brings its 8 neighbours of the lane row at w = 0 to bits 0–7 of their row's word (pad + its w).
 struct SphereSteps {
     SphereSteps(const std::vector<glm::ivec3>& offsets, size_t n, int pad, int axis) {
-        const int span = BRICK_DIM + 2 * pad;
+        const TileLayout t(pad, axis);
         for (size_t k = 0; k < n; ++k) {
-            const glm::ivec3 t = permuted(offsets[k], axis);
-            cell.push_back((t.x * span + t.y) * span + t.z);
-            row.push_back(t.x * span + t.y);
-            shift.push_back(uint8_t(pad + t.z));
+            cell.push_back(t.cellOf(offsets[k]));
+            row.push_back(t.rowOf(offsets[k]));
+            shift.push_back(uint8_t(pad + offsets[k][axis]));
         }
     }
     std::vector<int32_t> cell, row;
     std::vector<uint8_t> shift;
 };
 
-// What both tiles share: the layout, the occupied cells of each row along the lane axis (bit w), and the cells
-// written by the last load, to clear before the next.
+// The bits set below each 8-bit value (without -mpopcnt __builtin_popcount is a library call).
+constexpr std::array<uint8_t, 256> BITS_BELOW = [] {
+    std::array<uint8_t, 256> t{};
+    for (unsigned i = 1; i < 256; ++i) t[i] = uint8_t(t[i >> 1] + (i & 1));
+    return t;
+}();
+
+// What both tiles share: the layout, the occupied cells of each row along the lane axis (bit: the lane coordinate),
+// and the cells written by the last load, to clear before the next.
 class LaneTile {
   public:
-    explicit LaneTile(int pad) : m_pad(pad), m_span(BRICK_DIM + 2 * pad), m_rowBits(size_t(m_span * m_span), 0) {}
+    explicit LaneTile(int pad)
+        : m_pad(pad), m_span(BLOCK_DIM + 2 * pad), m_rowBits(size_t(m_span * m_span), 0), m_layout(pad, 2) {}
 
     int pad() const { return m_pad; }
-    /// The cell of brick-local coordinate l (each in [−pad, 8 + pad)) and the row along the lane axis it lies on.
-    int indexOf(glm::ivec3 l) const {
-        const glm::ivec3 t = permuted(l + m_pad, m_axis);
-        return (t.x * m_span + t.y) * m_span + t.z;
-    }
-    int rowOf(glm::ivec3 l) const {
-        const glm::ivec3 t = permuted(l + m_pad, m_axis);
-        return t.x * m_span + t.y;
-    }
+    const TileLayout& layout() const { return m_layout; }
+    uint64_t rowBits(int row) const { return m_rowBits[size_t(row)]; }
+    /// The block's brick at brick offset rel (each in [0, BLOCK_BRICKS)), or −1.
+    int32_t ownBrick(glm::ivec3 rel) const { return m_near[size_t(nearIndex(rel + 1))]; }
 
-    /// The cell steps of the offsets [from, to) of `s` at which one of `lanes` of the lane row on row r0 has a
-    /// neighbour, in the list's order, written to out (room for to − from + 1); returns their count.
-    size_t liveOffsets(const SphereSteps& s, size_t from, size_t to, int r0, unsigned lanes, int32_t* out) const {
+    /// The cell steps of the offsets [from, to) of `s` at which one of `lanes` of the lane row on row r0 starting at
+    /// lane coordinate w0 + pad has a neighbour, in the list's order, written to out (room for to − from + 1); returns
+    /// their count.
+    size_t liveOffsets(const SphereSteps& s, size_t from, size_t to, int r0, int w0, unsigned lanes,
+                       int32_t* out) const {
         size_t n = 0;
-        const uint32_t* bits = m_rowBits.data() + r0;
+        const uint64_t* bits = m_rowBits.data() + r0;
         for (size_t k = from; k < to; ++k) {
             out[n] = s.cell[k];
-            n += ((bits[s.row[k]] >> s.shift[k]) & lanes) != 0;
+            n += ((bits[s.row[k]] >> (s.shift[k] + w0)) & lanes) != 0;
         }
         return n;
     }
 
   protected:
-    // Starts a load for lane axis `axis`: the previous load's cells are cleared by the caller through written().
-    void begin(int axis) {
-        std::fill(m_rowBits.begin(), m_rowBits.end(), 0u);
+    // Loads block k: marks the cells of its voxels and of their neighbours within the pad, calling found(cell, voxel)
+    // for each. The neighbour bricks are those next to one of the block's bricks (BrickRows::near): a voxel within
+    // pad ≤ 8 of a block's voxel lies in one of them. The previous load's cells are cleared by the caller through
+    // written().
+    template <class Found> void gather(const BrickRows& src, const LaneBlocks& bl, size_t k, Found&& found) {
+        std::fill(m_rowBits.begin(), m_rowBits.end(), uint64_t(0));
         m_written.clear();
-        m_axis = axis;
-    }
-    // Marks the cell of l occupied; returns it.
-    size_t mark(glm::ivec3 l) {
-        const glm::ivec3 t = permuted(l + m_pad, m_axis);
-        const int row = t.x * m_span + t.y;
-        m_rowBits[size_t(row)] |= 1u << t.z;
-        const int i = row * m_span + t.z;
-        m_written.push_back(i);
-        return size_t(i);
+        m_layout = TileLayout(m_pad, bl.axis[k]);
+        m_near.fill(-1);
+        const glm::ivec3 corner = bl.corner[k];
+        for (int32_t j = bl.start[k]; j < bl.start[k + 1]; ++j) {
+            const int32_t b = bl.bricks[size_t(j)];
+            const glm::ivec3 rel = (src.table->origins[size_t(b)] >> BRICK_LOG2) - corner + 1; // in [1, B]
+            for (int i = 0; i < 27; ++i) {
+                const int32_t n = src.near[size_t(b) * 27 + size_t(i)];
+                if (n >= 0) m_near[size_t(nearIndex(rel + glm::ivec3(i / 9 - 1, i / 3 % 3 - 1, i % 3 - 1)))] = n;
+            }
+        }
+        const TileLayout& L = m_layout;
+        for (int i = 0; i < NEAR_SPAN * NEAR_SPAN * NEAR_SPAN; ++i) {
+            const int32_t n = m_near[size_t(i)];
+            if (n < 0) continue;
+            // The brick's local coordinates inside the tile: base + l in [0, span).
+            const glm::ivec3 base =
+                glm::ivec3(i / (NEAR_SPAN * NEAR_SPAN), i / NEAR_SPAN % NEAR_SPAN, i % NEAR_SPAN) * BRICK_DIM -
+                BRICK_DIM + m_pad;
+            const glm::ivec3 lo = glm::max(glm::ivec3(0), -base), hi = glm::min(glm::ivec3(BRICK_DIM), m_span - base);
+            if (lo.x >= hi.x || lo.y >= hi.y || lo.z >= hi.z) continue;
+            const unsigned zKeep = ((1u << hi.z) - 1) & ~((1u << lo.z) - 1);
+            const uint8_t* masks = src.masksOf(n);
+            const int32_t* rowStart = &src.rowStart[size_t(n) * 64];
+            for (int x = lo.x; x < hi.x; ++x)
+                for (int y = lo.y; y < hi.y; ++y) {
+                    const unsigned m = masks[x * 8 + y];
+                    unsigned bits = m & zKeep;
+                    if (!bits) continue;
+                    const int32_t* voxels = src.packed.data() + rowStart[x * 8 + y];
+                    const glm::ivec3 t0 = base + glm::ivec3(x, y, 0);
+                    const int row = L.rowOf(t0), cell0 = L.cellOf(t0);
+                    while (bits) {
+                        const int z = __builtin_ctz(bits);
+                        bits &= bits - 1;
+                        const int t = base.z + z;
+                        m_rowBits[size_t(row + z * L.row.z)] |= uint64_t(1) << (L.axis == 2 ? t : t0[L.axis]);
+                        const int cell = cell0 + z * L.cell.z;
+                        m_written.push_back(cell);
+                        found(size_t(cell), voxels[BITS_BELOW[m & ((1u << z) - 1)]]);
+                    }
+                }
+        }
     }
     size_t cells() const { return size_t(m_span) * size_t(m_span) * size_t(m_span); }
     const std::vector<int>& written() const { return m_written; }
 
   private:
-    int m_pad, m_span, m_axis = 2;
-    std::vector<uint32_t> m_rowBits;
+    static constexpr int NEAR_SPAN = BLOCK_BRICKS + 2;
+    static int nearIndex(glm::ivec3 r) { return (r.x * NEAR_SPAN + r.y) * NEAR_SPAN + r.z; }
+
+    int m_pad, m_span;
+    std::vector<uint64_t> m_rowBits;
     std::vector<int> m_written;
+    TileLayout m_layout;
+    std::array<int32_t, NEAR_SPAN * NEAR_SPAN * NEAR_SPAN> m_near{};
 };
 
 // ── Step 1 ───────────────────────────────────────────────────────────────────────────────────────────────────────
-// The centroids and occupancy of the neighbourhood: an empty cell's lane is masked to +0.
+// The centroids, occupancy and voxel indices of the neighbourhood: an empty cell's lane is masked to +0.
 class MomentTile : public LaneTile {
   public:
     explicit MomentTile(int pad)
-        : LaneTile(pad), m_x(cells(), 0.f), m_y(cells(), 0.f), m_z(cells(), 0.f), m_occ(cells(), 0) {}
+        : LaneTile(pad), m_x(cells(), 0.f), m_y(cells(), 0.f), m_z(cells(), 0.f), m_occ(cells(), 0),
+          m_index(cells(), -1) {}
 
     // As PlaneTile::load: the centroids are asked for (a prefetch each) as they are found and copied after.
-    void load(const RowNeighbours& rows, const glm::vec3* c, int axis) {
+    void load(const BrickRows& src, const LaneBlocks& bl, size_t k, const glm::vec3* c) {
         for (const int i : written()) m_occ[size_t(i)] = 0;
-        begin(axis);
-        m_voxel.clear();
-        rows.forEachNear(pad(), [&](glm::ivec3 l, int32_t u) {
-            m_occ[mark(l)] = -1;
-            m_voxel.push_back(u);
+        gather(src, bl, k, [&](size_t cell, int32_t u) {
+            m_occ[cell] = -1;
+            m_index[cell] = u;
             __builtin_prefetch(c + u);
         });
-        const std::vector<int>& cells = written();
-        for (size_t j = 0; j < cells.size(); ++j) {
-            const size_t i = size_t(cells[j]);
-            const glm::vec3 p = c[size_t(m_voxel[j])];
-            m_x[i] = p.x;
-            m_y[i] = p.y;
-            m_z[i] = p.z;
+        for (const int i : written()) {
+            const glm::vec3 p = c[size_t(m_index[size_t(i)])];
+            m_x[size_t(i)] = p.x;
+            m_y[size_t(i)] = p.y;
+            m_z[size_t(i)] = p.z;
         }
     }
     const float* x() const { return m_x.data(); }
     const float* y() const { return m_y.data(); }
     const float* z() const { return m_z.data(); }
     const int32_t* occupied() const { return m_occ.data(); } ///< −1 (all bits set) where a voxel lies, else 0
+    const int32_t* index() const { return m_index.data(); }  ///< the voxel, where occupied (stale elsewhere)
 
   private:
     std::vector<float> m_x, m_y, m_z; // stale where not occupied: always masked
-    std::vector<int32_t> m_occ;
-    std::vector<int32_t> m_voxel; // the voxel of each cell of written(), during a load
+    std::vector<int32_t> m_occ, m_index;
 };
 
 // Eight voxels' moments (Moments: m[0..5], sum) after the inner sphere and after the whole one, lane by lane.
@@ -359,7 +407,7 @@ __attribute__((target("avx2"))) void laneFitAvx2(const FitParams& fp, const Lane
 }
 
 // ── Step 2 ───────────────────────────────────────────────────────────────────────────────────────────────────────
-// repairGathered lane by lane: the brick's radius neighbourhood as a dense tile of the VoxelPlane records (8 float
+// repairGathered lane by lane: the block's radius neighbourhood as a dense tile of the VoxelPlane records (8 float
 // channels) and the voxel indices (−1 where empty). Both passes run over the row's live offsets in the list's order;
 // an empty offset is never a candidate and adds +0 to the weighted sum, so each lane sees the candidates, the choices
 // and the partial sums of repairGathered.
@@ -369,20 +417,19 @@ class PlaneTile : public LaneTile {
         for (auto& ch : m_f) ch.assign(cells(), 0.f);
     }
     // Two passes: the first finds the neighbourhood's voxels and asks for their records (a prefetch each), the second
-    // copies them into the channels. The records of the 27 bricks are scattered over the 32-byte table (40 MB for the
-    // 7M building); read where they are found, each miss stalled the copy (a tenth of the repair's samples).
-    void load(const RowNeighbours& rows, const VoxelPlane* planes, int axis) {
+    // copies them into the channels. The records of the neighbour bricks are scattered over the 32-byte table (40 MB
+    // for the 7M building); read where they are found, each miss stalled the copy (a tenth of the repair's samples).
+    void load(const BrickRows& src, const LaneBlocks& bl, size_t k, const VoxelPlane* planes) {
         for (const int i : written()) m_index[size_t(i)] = -1;
-        begin(axis);
-        rows.forEachNear(pad(), [&](glm::ivec3 l, int32_t u) {
-            m_index[mark(l)] = u;
+        gather(src, bl, k, [&](size_t cell, int32_t u) {
+            m_index[cell] = u;
             __builtin_prefetch(planes + u);
         });
         for (const int i : written()) {
             const VoxelPlane& q = planes[size_t(m_index[size_t(i)])];
             const float f[8] = {q.centroid.x, q.centroid.y, q.centroid.z, q.sigma,
                                 q.normal.x,   q.normal.y,   q.normal.z,   q.weight};
-            for (int k = 0; k < 8; ++k) m_f[k][size_t(i)] = f[k];
+            for (int c = 0; c < 8; ++c) m_f[c][size_t(i)] = f[c];
         }
     }
     /// Channels: 0–2 centroid, 3 σ, 4–6 normal, 7 weight (stale where empty: never used there).
@@ -527,10 +574,72 @@ glm::vec3 finishRepair(const RepairParams& p, const VoxelPlane* planes, int32_t 
 
 } // namespace
 
+LaneBlocks::LaneBlocks(const BrickRows& rows) {
+    const BrickTable& bt = *rows.table;
+    const size_t nb = bt.origins.size();
+    std::vector<std::pair<uint64_t, int32_t>> keyed(nb);
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, nb, 4096), [&](const tbb::blocked_range<size_t>& r) {
+        for (size_t b = r.begin(); b < r.end(); ++b) {
+            keyed[b] = {BrickTable::packBrick(bt.origins[b] >> (BRICK_LOG2 + BLOCK_LOG2)), int32_t(b)};
+        }
+    });
+    std::sort(keyed.begin(), keyed.end());
+    bricks.resize(nb);
+    for (size_t j = 0; j < nb; ++j) {
+        bricks[j] = keyed[j].second;
+        if (j == 0 || keyed[j].first != keyed[j - 1].first) {
+            start.push_back(int32_t(j));
+            corner.push_back((bt.origins[size_t(keyed[j].second)] >> (BRICK_LOG2 + BLOCK_LOG2)) * BLOCK_BRICKS);
+        }
+    }
+    start.push_back(int32_t(nb));
+    axis.resize(corner.size());
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, corner.size(), 256), [&](const tbb::blocked_range<size_t>& r) {
+        for (size_t k = r.begin(); k < r.end(); ++k) {
+            int n[3] = {0, 0, 0};
+            for (int32_t j = start[k]; j < start[k + 1]; ++j) addLaneRows(rows.masksOf(bricks[size_t(j)]), n);
+            axis[k] = uint8_t(n[2] <= n[0] && n[2] <= n[1] ? 2 : (n[1] <= n[0] ? 1 : 0));
+        }
+    });
+}
+
+namespace {
+
+// Runs fn(block, laneRow) over the blocks in parallel, reporting progress; fn visits the block's lane rows through
+// forEachLaneRow.
+template <class Fn>
+void forEachBlock(Context& ctx, const LaneBlocks& bl, double progressFrom, double progressTo, Fn&& fn) {
+    const size_t n = bl.size();
+    std::atomic<size_t> done{0};
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 4), [&](const tbb::blocked_range<size_t>& r) {
+        if (ctx.isCancelled()) return;
+        for (size_t k = r.begin(); k < r.end(); ++k) fn(k);
+        const size_t d = done.fetch_add(r.size()) + r.size();
+        ctx.progress("normals", progressFrom + (progressTo - progressFrom) * double(d) / double(n));
+    });
+}
+
+// Calls fn(p, q, w0, lanes) for every lane row of the tile's block holding a voxel: the row (p, q) of the tile, its
+// lanes at lane coordinates pad + w0 + [0, 8), `lanes` the occupied ones (bit w).
+template <class Fn> void forEachLaneRow(const LaneTile& tile, Fn&& fn) {
+    const int pad = tile.pad(), span = tile.layout().span;
+    for (int p = pad; p < pad + BLOCK_DIM; ++p)
+        for (int q = pad; q < pad + BLOCK_DIM; ++q) {
+            const uint64_t bits = tile.rowBits(p * span + q) >> pad;
+            if (!(bits & ((uint64_t(1) << BLOCK_DIM) - 1))) continue;
+            for (int w0 = 0; w0 < BLOCK_DIM; w0 += BRICK_DIM) {
+                const unsigned lanes = unsigned(bits >> w0) & 0xffu;
+                if (lanes) fn(p, q, w0, lanes);
+            }
+        }
+}
+
+} // namespace
+
 void fitPlanesLanes(Context& ctx, const NormalsSetup& s, VoxelPlane* planes) {
     // Eight voxels at a time over the radius sphere (MomentTile); the wide shell, where a voxel needs it, one voxel at
-    // a time over the rows, continuing its lane's moments. The rows out to the wide sphere are loaded only for a brick
-    // where a voxel needs them (a ring of a far scan, a sparse corner: few on a dense scan), not for every brick.
+    // a time over the rows of its brick, continuing its lane's moments. The rows out to the wide sphere are loaded
+    // only for a brick where a voxel needs them (a ring of a far scan, a sparse corner: few on a dense scan).
     const int R = s.radius;
     tbb::enumerable_thread_specific<MomentTile> tiles([&] { return MomentTile(R); });
     tbb::enumerable_thread_specific<std::vector<int32_t>> lists([&] { return std::vector<int32_t>(s.whole + 1); });
@@ -538,52 +647,50 @@ void fitPlanesLanes(Context& ctx, const NormalsSetup& s, VoxelPlane* planes) {
     const std::vector<SphereSteps> steps = {SphereSteps(s.offsets, s.whole, R, 0),
                                             SphereSteps(s.offsets, s.whole, R, 1),
                                             SphereSteps(s.offsets, s.whole, R, 2)};
-    const BrickTable& bt = s.grid->bricks;
     const glm::vec3* c = s.centroids;
     const FitParams& fp = s.fit;
-    forEachBrickByRows(ctx, *s.rows, R, 0.0, 0.6, [&](int32_t b, const RowNeighbours& rows) {
+    const LaneBlocks& bl = *s.blocks;
+    forEachBlock(ctx, bl, 0.0, 0.6, [&](size_t k) {
         MomentTile& tile = tiles.local();
         int32_t* live = lists.local().data();
-        RowNeighbours* wide = nullptr; // loaded on first need
-        const uint8_t* bm = s.rows->masksOf(b);
-        const int axis = laneAxis(bm);
-        const SphereSteps& st = steps[size_t(axis)];
-        tile.load(rows, c, axis);
-        const int32_t* own = bt.brickSlots(b);
+        RowNeighbours& wide = wideRows.local();
+        int32_t wideBrick = -1; // the brick whose wide rows are loaded: on first need
+        tile.load(*s.rows, bl, k, c);
+        const TileLayout& L = tile.layout();
+        const SphereSteps& st = steps[size_t(L.axis)];
+        const int32_t* index = tile.index();
         LaneMoments lm[2];
-        for (int p = 0; p < BRICK_DIM; ++p)
-            for (int q = 0; q < BRICK_DIM; ++q) {
-                unsigned lanes = laneBits(bm, axis, p, q);
-                if (!lanes) continue;
-                const glm::ivec3 first = unpermuted(p, q, 0, axis);
-                const int r0 = tile.rowOf(first);
-                const size_t nInner = tile.liveOffsets(st, 0, s.inner, r0, lanes, live);
-                const size_t nWhole = nInner + tile.liveOffsets(st, s.inner, s.whole, r0, lanes, live + nInner);
-                laneMomentsAvx2(tile, tile.indexOf(first), live, nInner, nWhole, lm);
-                LaneFit lf;
-                if (fp.innerSplit) laneFitAvx2(fp, lm[0], lf);
-                laneFitAvx2(fp, lm[1], lf);
-                while (lanes) {
-                    const int w = __builtin_ctz(lanes);
-                    lanes &= lanes - 1;
-                    const glm::ivec3 l = unpermuted(p, q, w, axis);
-                    const int32_t v = own[BrickTable::slotOf(l)];
-                    VoxelPlane& rec = planes[size_t(v)];
-                    rec.centroid = c[size_t(v)];
-                    PlaneFit pf = lf.lane(w);
-                    if (!pf.fitted() && fp.hasWide) {
-                        if (!wide) {
-                            wide = &wideRows.local();
-                            wide->load(b);
-                        }
-                        Moments mo = lm[1].lane(w);
-                        wide->forEach(s.chords[WIDE], l, [&](int32_t u) { mo.add(c[size_t(u)] - rec.centroid); });
-                        pf.fit(fp, mo);
+        forEachLaneRow(tile, [&](int p, int q, int w0, unsigned lanes) {
+            const int r0 = p * L.span + q, base = r0 * L.span + R + w0;
+            const size_t nInner = tile.liveOffsets(st, 0, s.inner, r0, w0, lanes, live);
+            const size_t nWhole = nInner + tile.liveOffsets(st, s.inner, s.whole, r0, w0, lanes, live + nInner);
+            laneMomentsAvx2(tile, base, live, nInner, nWhole, lm);
+            LaneFit lf;
+            if (fp.innerSplit) laneFitAvx2(fp, lm[0], lf);
+            laneFitAvx2(fp, lm[1], lf);
+            while (lanes) {
+                const int w = __builtin_ctz(lanes);
+                lanes &= lanes - 1;
+                const int32_t v = index[base + w];
+                VoxelPlane& rec = planes[size_t(v)];
+                rec.centroid = c[size_t(v)];
+                PlaneFit pf = lf.lane(w);
+                if (!pf.fitted() && fp.hasWide) {
+                    const glm::ivec3 inBlock = L.tileOf(p, q, R + w0 + w) - R;
+                    const int32_t b = tile.ownBrick(inBlock >> BRICK_LOG2);
+                    if (b != wideBrick) {
+                        wide.load(b);
+                        wideBrick = b;
                     }
-                    pf.finish(rec.normal, rec.sigma);
-                    rec.weight = 1.f / ((rec.sigma + REPAIR_EPS) * (rec.sigma + REPAIR_EPS));
+                    Moments mo = lm[1].lane(w);
+                    wide.forEach(s.chords[WIDE], inBlock & (BRICK_DIM - 1),
+                                 [&](int32_t u) { mo.add(c[size_t(u)] - rec.centroid); });
+                    pf.fit(fp, mo);
                 }
+                pf.finish(rec.normal, rec.sigma);
+                rec.weight = 1.f / ((rec.sigma + REPAIR_EPS) * (rec.sigma + REPAIR_EPS));
             }
+        });
     });
 }
 
@@ -604,33 +711,29 @@ void repairLanes(Context& ctx, const NormalsSetup& s, const RepairParams& rp, co
     const std::vector<SphereSteps> steps = {SphereSteps(s.offsets, s.whole, R, 0),
                                             SphereSteps(s.offsets, s.whole, R, 1),
                                             SphereSteps(s.offsets, s.whole, R, 2)};
-    const BrickTable& bt = s.grid->bricks;
-    forEachBrickByRows(ctx, *s.rows, R, 0.6, 1.0, [&](int32_t b, const RowNeighbours& rows) {
+    const LaneBlocks& bl = *s.blocks;
+    forEachBlock(ctx, bl, 0.6, 1.0, [&](size_t k) {
         PlaneTile& tile = tiles.local();
         RepairLists& scratch = lists.local();
-        const uint8_t* bm = s.rows->masksOf(b);
-        const int axis = laneAxis(bm);
-        const SphereSteps& st = steps[size_t(axis)];
-        tile.load(rows, planes, axis);
-        const int32_t* own = bt.brickSlots(b);
+        tile.load(*s.rows, bl, k, planes);
+        const TileLayout& L = tile.layout();
+        const SphereSteps& st = steps[size_t(L.axis)];
+        const int32_t* index = tile.index();
         LaneRepair lr;
-        for (int p = 0; p < BRICK_DIM; ++p)
-            for (int q = 0; q < BRICK_DIM; ++q) {
-                unsigned lanes = laneBits(bm, axis, p, q);
-                if (!lanes) continue;
-                const glm::ivec3 first = unpermuted(p, q, 0, axis);
-                const size_t n = tile.liveOffsets(st, 0, s.whole, tile.rowOf(first), lanes, scratch.live.data());
-                laneRepairAvx2(rp, tile, planes, tile.indexOf(first), scratch.live.data(), n, scratch.dist.data(), lr);
-                while (lanes) {
-                    const int w = __builtin_ctz(lanes);
-                    lanes &= lanes - 1;
-                    const int32_t v = own[BrickTable::slotOf(unpermuted(p, q, w, axis))];
-                    const uint16_t st16 = pts.station[size_t(v)];
-                    const glm::dvec3* scanner =
-                        st16 != NO_STATION && st16 < scannersLocal.size() ? &scannersLocal[st16] : nullptr;
-                    normals[size_t(v)] = finishRepair(rp, planes, v, scanner, lr, w);
-                }
+        forEachLaneRow(tile, [&](int p, int q, int w0, unsigned lanes) {
+            const int r0 = p * L.span + q, base = r0 * L.span + R + w0;
+            const size_t n = tile.liveOffsets(st, 0, s.whole, r0, w0, lanes, scratch.live.data());
+            laneRepairAvx2(rp, tile, planes, base, scratch.live.data(), n, scratch.dist.data(), lr);
+            while (lanes) {
+                const int w = __builtin_ctz(lanes);
+                lanes &= lanes - 1;
+                const int32_t v = index[base + w];
+                const uint16_t st16 = pts.station[size_t(v)];
+                const glm::dvec3* scanner =
+                    st16 != NO_STATION && st16 < scannersLocal.size() ? &scannersLocal[st16] : nullptr;
+                normals[size_t(v)] = finishRepair(rp, planes, v, scanner, lr, w);
             }
+        });
     });
 }
 

@@ -160,6 +160,8 @@ struct VoxelPlane {
 };
 static_assert(sizeof(VoxelPlane) == 32);
 
+struct LaneBlocks;
+
 /// What both steps of both forms read: the offset list (normalOffsets) with its parts' ends and chords, the radius and
 /// the wide sphere's reach in whole voxels, the brick rows and the fit's parameters.
 struct NormalsSetup {
@@ -171,9 +173,26 @@ struct NormalsSetup {
     std::vector<Chord> chords[3];
     int radius = 0, wideRadius = 0;
     FitParams fit;
+    const LaneBlocks* blocks = nullptr; ///< the eight-voxel form's blocks (normals_lanes.cpp)
 };
 
 #if WALKSCAN_NORMALS_AVX2
+/// The eight-voxel form's unit of work (normals_lanes.cpp): the bricks in blocks of BLOCK_BRICKS³ (a brick's block is
+/// its brick coordinate divided by BLOCK_BRICKS, rounded down), each block's voxels and their neighbours loaded into
+/// one dense tile. A tile reaches `pad` voxels beyond its block; per brick (8³) the neighbours it loads were 4.3 times
+/// the brick's own voxels on the 7M office, per block of 2³ bricks 2.6 times.
+constexpr int BLOCK_LOG2 = 1;
+constexpr int BLOCK_BRICKS = 1 << BLOCK_LOG2;
+constexpr int BLOCK_DIM = BRICK_DIM * BLOCK_BRICKS;
+struct LaneBlocks {
+    explicit LaneBlocks(const BrickRows& rows);
+    std::vector<int32_t> start;     ///< block k's bricks are bricks[start[k], start[k + 1])
+    std::vector<int32_t> bricks;    ///< grouped by block, ascending within one
+    std::vector<glm::ivec3> corner; ///< the block's first brick coordinate (a multiple of BLOCK_BRICKS)
+    std::vector<uint8_t> axis;      ///< the block's lane axis: the one with the fewest rows of 8 voxels holding a voxel
+    size_t size() const { return corner.size(); }
+};
+
 /// Step 1 eight voxels at a time (AVX2; normals_lanes.cpp): every voxel's VoxelPlane, bit for bit as the scalar path.
 void fitPlanesLanes(Context& ctx, const NormalsSetup& s, VoxelPlane* planes);
 /// Steps 2 and 3 (toward a scanner) eight voxels at a time: every voxel's normal, bit for bit as repairGathered.
