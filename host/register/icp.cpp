@@ -203,11 +203,11 @@ IcpResult icpPointToPlane(const IcpConfig& cfg, const std::vector<PosedTarget>& 
             for (int c = 0; c < 6; ++c) a[size_t(6 * k + c)] = a[size_t(6 * c + k)] = 0;
             a[size_t(7 * k)] = 1, b[size_t(k)] = 0;
         }
-        if (cfg.lockPlan)
-            for (int k = 3; k < 5; ++k) {
-                for (int c = 0; c < 6; ++c) a[size_t(6 * k + c)] = a[size_t(6 * c + k)] = 0;
-                a[size_t(7 * k)] = 1, b[size_t(k)] = 0;
-            }
+        for (int k = 3; k < 6; ++k) {
+            if (!(k < 5 ? cfg.lockPlan : cfg.lockHeight)) continue;
+            for (int c = 0; c < 6; ++c) a[size_t(6 * k + c)] = a[size_t(6 * c + k)] = 0;
+            a[size_t(7 * k)] = 1, b[size_t(k)] = 0;
+        }
         if (!reg::solve6(a, b, x)) break;
         const glm::dvec3 w(x[0], x[1], x[2]), t(x[3], x[4], x[5]);
         const glm::dmat3 r = reg::rotationOf(w);

@@ -139,6 +139,8 @@ struct IcpConfig {
     bool lockYaw = false;
     /// No plan (x, y) translation: with lockYaw, heights only.
     bool lockPlan = false;
+    /// No height (z) translation: the plan and the turns only.
+    bool lockHeight = false;
     /// Metres, ≥ 0: in the figures of the result (overlap, walls, constraint, RMS), a pair farther apart than the
     /// end distance, by at most this much more, still counts when the source sample lies within half the end
     /// distance of the target's plane. A sparse scan's nearest sample on the same wall lies up to its spacing away
