@@ -101,6 +101,11 @@ void agreeYaws(const RegisterConfig& cfg, std::vector<Working>& work, const std:
 constexpr double HEIGHT_PAIR_CELL = 1.0;  ///< metres: plan cells in which two scans' floor samples pair
 constexpr double HEIGHT_OUTLIER = 0.1;    ///< metres: a pair's difference that the solved heights miss by more
 constexpr size_t HEIGHT_MIN_SUPPORT = 20; ///< paired samples at a pair's peak, at least
+constexpr long HEIGHT_DISTINCT_BINS = 5;  ///< a second peak this many bins or more from the first is another height
+/// A pair whose second peak holds this much of the first's support or more is ambiguous: the peaks tie. Tuned on the
+/// office: room C and the corridor at 300 k points tie at 1.0 (a wrong height either way); stations 9 and 11 at 600 k,
+/// seed 21, peak at 0.62 and their first peak is right (left out, the mezzanine went 68 mm off in height).
+constexpr double HEIGHT_AMBIGUOUS = 0.8;
 
 void agreeHeights(const RegisterConfig& cfg, std::vector<Working>& work, const std::vector<size_t>& live, bool debug) {
     const size_t m = live.size();
@@ -166,6 +171,21 @@ void agreeHeights(const RegisterConfig& cfg, std::vector<Working>& work, const s
             if (best == 0 || best + 1 >= hist.size()) continue;
             const double l = hist[best - 1], c = hist[best], r = hist[best + 1], support = l + c + r;
             if (support < double(HEIGHT_MIN_SUPPORT)) continue;
+            // A pair whose histogram has a second peak of like support at another height says nothing about its
+            // height: at 300 k points room C and the corridor meet only in cells across the wall with the window,
+            // where one station's floor pairs with the other's sill and lintel (peaks at −1.00 and +0.98 m, none at
+            // 0); the pairs there form a tree, so no loop could drop it, and it split the office by 1 m.
+            double second = 0;
+            for (size_t k = 1; k + 1 < hist.size(); ++k)
+                if (std::labs(long(k) - long(best)) >= HEIGHT_DISTINCT_BINS)
+                    second = std::max(second, hist[k - 1] + hist[k] + hist[k + 1]);
+            if (second >= HEIGHT_AMBIGUOUS * support) {
+                if (debug)
+                    std::fprintf(stderr, "  heights: pair %s-%s ambiguous (peaks of %.0f and %.0f samples)\n",
+                                 work[live[a]].sample.source.c_str(), work[live[b]].sample.source.c_str(), support,
+                                 second);
+                continue;
+            }
             const double dd = l - 2 * c + r, off = dd < 0 ? std::clamp(0.5 * (l - r) / dd, -0.5, 0.5) : 0.0;
             found[a].push_back({a, b, (double(best) - double(half) + off) * bin, support});
         }
@@ -221,10 +241,12 @@ void agreeHeights(const RegisterConfig& cfg, std::vector<Working>& work, const s
 /// drifted 5 m down over the plan's sweeps). Returns the largest move of a scan's centroid, or of a sample at its
 /// farthest reach for a turn (metres); 0 when no pair.
 constexpr double HEIGHT_SPRING = 1e-3;
+/// Metres: the reach of the heights' own sweep; beyond it the plan sweeps hold every height where the floors put it.
+constexpr double HEIGHT_REACH = 0.3;
 
 double jointShiftStep(const RegisterConfig& cfg, std::vector<Working>& work, const std::vector<size_t>& live,
                       const std::vector<std::unique_ptr<IcpTarget>>& tree, double distance, size_t samples,
-                      bool lockPlan, const std::vector<double>& heldHeight, bool withYaw = false) {
+                      bool lockPlan, bool lockHeight, const std::vector<double>& heldHeight, bool withYaw = false) {
     const size_t m = live.size(), per = withYaw ? 4 : 3, dim = per * m;
     const double cosMax = std::cos(cfg.icp.maxNormalAngleDeg * M_PI / 180), huber = distance / 4;
     std::vector<glm::dmat4> inverse(m);
@@ -316,7 +338,7 @@ double jointShiftStep(const RegisterConfig& cfg, std::vector<Working>& work, con
                 h[k * dim + k] += HEIGHT_SPRING * s;
                 g[k] -= HEIGHT_SPRING * s * (z - heldHeight[a]);
             }
-            if (lockPlan && u != 2) {
+            if ((lockPlan && u != 2) || (lockHeight && u == 2)) {
                 for (size_t c = 0; c < dim; ++c) h[k * dim + c] = h[c * dim + k] = 0;
                 h[k * dim + k] = 1, g[k] = 0;
             }
@@ -366,7 +388,7 @@ Status jointScans(Context& ctx, const RegisterConfig& cfg, std::vector<Working>&
     trace("floor heights");
     std::vector<double> held;
     for (size_t i : live) held.push_back(reg::apply(work[i].current, work[i].sample.centroid).z);
-    const double heights[] = {0.3};
+    const double heights[] = {HEIGHT_REACH};
     const double shifts[] = {1.0, 0.8, 0.6, 0.45, 0.3, 0.2, 0.12, 0.08, 0.05};
     const double yaws[] = {0.2, 0.12, 0.08, 0.05};
     std::vector<std::unique_ptr<IcpTarget>> tree(n);
@@ -375,7 +397,9 @@ Status jointScans(Context& ctx, const RegisterConfig& cfg, std::vector<Working>&
         const bool height = k < std::size(heights);
         const double d = height ? heights[k] : shifts[k - std::size(heights)];
         for (int it = 0; it < 30; ++it)
-            if (jointShiftStep(cfg, work, live, tree, d, cfg.candidateSamples, height, held) < 1e-4) break;
+            if (jointShiftStep(cfg, work, live, tree, d, cfg.candidateSamples, height, !height && d > HEIGHT_REACH,
+                               held) < 1e-4)
+                break;
     }
     trace("shifts");
     for (const double d : yaws) {
@@ -387,6 +411,11 @@ Status jointScans(Context& ctx, const RegisterConfig& cfg, std::vector<Working>&
             c.startDistance = c.endDistance = d;
             c.maxIterations = 20;
             c.lockTilt = true;
+            // The heights are the floors' and the joint steps' (held by the spring): a scan turned alone against
+            // the others does not move up or down. With its height free, the closed store (no overlap) climbed
+            // 2.8 m at 300 k points from the true poses, and the restored mean height took every other station
+            // 0.2 m down with it.
+            c.lockHeight = true;
             const auto r = icpPointToPlane(c, t, work[i].sample.points, work[i].sample.normals, work[i].current);
             if (r.pairs >= 6) work[i].current = r.transform;
         }
@@ -396,15 +425,18 @@ Status jointScans(Context& ctx, const RegisterConfig& cfg, std::vector<Working>&
         for (size_t i : live) work[i].current = g * work[i].current;
         if (ctx.isCancelled()) return Error::cancelled();
     }
+    trace("yaws");
     // The shifts once more at the final distance, all at once: the yaws moved each scan alone. Then the yaws and
     // shifts together (RegisterConfig::jointYaw): one scan's yaw turned alone against the others leaves the far
     // stations off by the lever of its small error (at 600 k points, seed 21, the mezzanine 11–15 mm off at
     // 0.03–0.04°).
     for (int it = 0; it < 30; ++it)
-        if (jointShiftStep(cfg, work, live, tree, cfg.icp.endDistance, size_t(1) << 30, false, held) < 1e-5) break;
+        if (jointShiftStep(cfg, work, live, tree, cfg.icp.endDistance, size_t(1) << 30, false, false, held) < 1e-5)
+            break;
     if (cfg.jointYaw) {
         for (int it = 0; it < 30; ++it)
-            if (jointShiftStep(cfg, work, live, tree, cfg.icp.endDistance, size_t(1) << 30, false, held, true) < 1e-5)
+            if (jointShiftStep(cfg, work, live, tree, cfg.icp.endDistance, size_t(1) << 30, false, false, held, true) <
+                1e-5)
                 break;
         std::vector<glm::dvec3> now;
         for (size_t i : live) now.push_back(reg::apply(work[i].current, work[i].sample.centroid));
