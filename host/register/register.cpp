@@ -441,8 +441,9 @@ std::vector<FreeSpaceVerdict> verifyFreeSpace(const RegisterConfig& cfg, std::ve
 /// 3c. The posed scans must hold together: two groups of stations that each fit among themselves, their place against
 /// each other held by nothing, are no one registration. Per pair of posed scans, each one's samples (about
 /// HOLD_SAMPLES, evenly spread) paired with the other's at the end distance as the ICP pairs them (oriented normals,
-/// planeReach on the plane); the pairs' plan normals summed as Σ n nᵀ (2 × 2, in samples). Groups merge while the sum
-/// between two of them fixes the plan in both directions (its smaller eigenvalue ≥ HOLD_MIN_STRENGTH); the largest
+/// planeReach on the plane); the pairs' plan normals summed as Σ n nᵀ (2 × 2, in samples), and their Σ n_z². Groups
+/// merge while the sum between two of them fixes the plan in both directions and the height (the smaller eigenvalue
+/// and Σ n_z² each ≥ HOLD_MIN_STRENGTH); the largest
 /// group is kept (with approximate poses; else the reference's) and every other posed scan is refused, saying with
 /// which it was posed. At 300 k points on the office stations 0 and 4 fitted each other 0.12 m off the other posed
 /// stations, met by them only on walls across that shift.
@@ -469,15 +470,15 @@ void verifyHeldTogether(const RegisterConfig& cfg, std::vector<Working>& work, s
     }
     const double d = cfg.icp.endDistance, reach = d + cfg.icp.planeReach;
     const double cosMax = std::cos(cfg.icp.maxNormalAngleDeg * M_PI / 180);
-    // strength[a][b]: Σ n nᵀ (xx, xy, yy) of a's samples paired on b, scaled to all of a's samples.
-    std::vector<std::vector<glm::dvec3>> strength(m, std::vector<glm::dvec3>(m, glm::dvec3(0.0)));
+    // strength[a][b]: Σ n nᵀ (xx, xy, yy, and zz) of a's samples paired on b, scaled to all of a's samples.
+    std::vector<std::vector<glm::dvec4>> strength(m, std::vector<glm::dvec4>(m, glm::dvec4(0.0)));
     tbb::parallel_for(size_t(0), m, [&](size_t a) {
         const size_t stride = std::max<size_t>(1, pts[a].size() / HOLD_SAMPLES);
         for (size_t b = 0; b < m; ++b) {
             if (b == a || glm::any(glm::greaterThan(lo[a], hi[b] + reach)) ||
                 glm::any(glm::greaterThan(lo[b], hi[a] + reach)))
                 continue;
-            glm::dvec3 sum(0.0);
+            glm::dvec4 sum(0.0);
             for (size_t i = 0; i < pts[a].size(); i += stride) {
                 const int64_t j = tree[b]->nearest(pts[a][i], reach);
                 if (j < 0) continue;
@@ -485,14 +486,17 @@ void verifyHeldTogether(const RegisterConfig& cfg, std::vector<Working>& work, s
                 if (glm::dot(glm::dvec3(nrm[a][i]), n) < cosMax) continue;
                 const glm::dvec3 off = pts[a][i] - tree[b]->points()[size_t(j)];
                 if (glm::dot(off, off) > d * d && std::fabs(glm::dot(off, n)) > d / 2) continue;
-                sum += glm::dvec3(n.x * n.x, n.x * n.y, n.y * n.y);
+                sum += glm::dvec4(n.x * n.x, n.x * n.y, n.y * n.y, n.z * n.z);
             }
             strength[a][b] = sum * double(stride);
         }
     });
-    auto smallest = [](const glm::dvec3& s) {
+    // The weaker of the plan's smaller eigenvalue and the height's: a group whose pairs with the others are walls
+    // alone holds in the plan but not in height (at 300 k points the mezzanine's two stations, whose floors pair only
+    // with each other, were posed 0.12 m off in height, their walls on the others').
+    auto smallest = [](const glm::dvec4& s) {
         const double t = 0.5 * (s.x + s.z), q = std::sqrt(0.25 * (s.x - s.z) * (s.x - s.z) + s.y * s.y);
-        return t - q;
+        return std::min(t - q, s.w);
     };
     std::vector<size_t> group(m);
     for (size_t a = 0; a < m; ++a) group[a] = a;
@@ -500,7 +504,7 @@ void verifyHeldTogether(const RegisterConfig& cfg, std::vector<Working>& work, s
         merged = false;
         for (size_t ga = 0; ga < m && !merged; ++ga)
             for (size_t gb = ga + 1; gb < m && !merged; ++gb) {
-                glm::dvec3 cross(0.0);
+                glm::dvec4 cross(0.0);
                 bool any = false;
                 for (size_t a = 0; a < m; ++a)
                     for (size_t b = 0; b < m; ++b)
@@ -523,7 +527,7 @@ void verifyHeldTogether(const RegisterConfig& cfg, std::vector<Working>& work, s
                                  work[posed[b]].sample.source.c_str(), smallest(strength[a][b] + strength[b][a]));
         if (group[a] == keep) continue;
         std::string with;
-        glm::dvec3 cross(0.0);
+        glm::dvec4 cross(0.0);
         for (size_t b = 0; b < m; ++b) {
             if (b != a && group[b] == group[a]) with += (with.empty() ? "" : ", ") + work[posed[b]].sample.source;
             if (group[b] != group[a]) continue;
@@ -533,7 +537,7 @@ void verifyHeldTogether(const RegisterConfig& cfg, std::vector<Working>& work, s
         char buf[200];
         std::snprintf(buf, sizeof buf,
                       "posed %s, but the %zu posed scans beyond meet %s on too little to fix the plan in both "
-                      "directions (%.0f samples, %.0f needed): its place against them is not held",
+                      "directions and the height (%.0f samples, %.0f needed): its place against them is not held",
                       with.empty() ? "alone" : ("with " + with + " only").c_str(), count[keep],
                       with.empty() ? "it" : "them", smallest(cross), HOLD_MIN_STRENGTH);
         work[posed[a]].registered = false;
