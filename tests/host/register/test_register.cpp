@@ -216,7 +216,7 @@ struct PerturbedStations {
     std::vector<glm::dvec3> scanners; ///< true scanner positions
 };
 
-PerturbedStations perturbedOffice(size_t points, uint64_t seed = 20) {
+PerturbedStations perturbedOffice(size_t points, uint64_t seed = 20, double scale = 1) {
     host::Context ctx;
     auto scene = scenes::loadPreset(ctx, "office-small");
     EXPECT_TRUE(scene.ok()) << scene.error().message;
@@ -229,9 +229,10 @@ PerturbedStations perturbedOffice(size_t points, uint64_t seed = 20) {
     PerturbedStations out;
     for (size_t s = 0; s < scan->stations.size(); ++s) {
         const glm::dvec3 station = scan->cloud.origin + scan->stations[s].position;
-        const double yaw = 10 * u(rng) * M_PI / 180, tilt = 2 * u01(rng) * M_PI / 180, axis = M_PI * u(rng);
+        const double yaw = scale * 10 * u(rng) * M_PI / 180, tilt = scale * 2 * u01(rng) * M_PI / 180,
+                     axis = M_PI * u(rng);
         const glm::dvec3 dir = glm::normalize(glm::dvec3(u(rng), u(rng), u(rng)));
-        const glm::dvec3 shift = dir * u01(rng);
+        const glm::dvec3 shift = scale * dir * u01(rng);
         glm::dmat4 m = glm::translate(glm::dmat4(1.0), station + shift);
         m = glm::rotate(m, tilt, glm::dvec3(std::cos(axis), std::sin(axis), 0));
         m = glm::rotate(m, yaw, glm::dvec3(0, 0, 1));
@@ -323,6 +324,35 @@ TEST(Register, ApproximatePosesAtLowDensityOnASecondSeedAreWithinOneCentimetre) 
 // were posed, and every station posed is right.
 TEST(Register, ApproximatePosesAtQuarterDensityAreRightOrRefused) {
     expectOfficeRecovered(300000, 4);
+}
+
+// At the same density, every station given its true pose: a right agreement leaves each where it is. The floors'
+// heights split the office by 1 m there: room C and the corridor meet only in plan cells across the wall with the
+// window, their height histogram has two equal peaks (−1.00 and +0.98 m: floor against sill and lintel) and none at
+// 0, and their pair is the only one between the west rooms and the rest, so no loop dropped it; stations 0, 2, 3 and
+// 4 went 0.67 m down and the others 0.33 m up. Then the plan sweeps at 0.45–1.0 m moved room D and the mezzanine
+// 1.3–2.1 m up and down (a floor sample pairs with a tabletop or a tread at that reach), and the closed store, turned
+// alone against the others, climbed 2.8 m. Now an ambiguous pair says nothing, the heights stay the floors' beyond
+// the heights' own reach, and a scan turned alone keeps its height: every station is held at its true height, posed or
+// refused (the plan is not asserted here: some stations are still held centimetres off and refused).
+TEST(Register, TruePosesAtQuarterDensityKeepEveryStationsHeight) {
+    const auto office = perturbedOffice(300000, 20, 0.0);
+    host::RegisterConfig cfg;
+    cfg.approximatePoses = true;
+    host::Context ctx;
+    auto reg = host::registerScans(ctx, cfg, office.clouds);
+    ASSERT_TRUE(reg.ok()) << reg.error().message;
+    std::vector<glm::dvec3> at, truth;
+    for (size_t s = 0; s < reg->scans.size(); ++s)
+        if (reg->scans[s].registered)
+            at.push_back(host::reg::apply(reg->scans[s].pose, office.scanners[s])), truth.push_back(office.scanners[s]);
+    ASSERT_FALSE(at.empty()) << reg->failures();
+    const glm::dmat4 frame = host::reg::bestPlanMotion(at, truth);
+    for (size_t s = 0; s < reg->scans.size(); ++s) {
+        const glm::dvec3 held = host::reg::apply(frame * reg->scans[s].heldPose, office.scanners[s]);
+        EXPECT_LT(std::fabs(held.z - office.scanners[s].z), 0.01)
+            << reg->scans[s].source << (reg->scans[s].registered ? " posed" : " refused: " + reg->scans[s].reason);
+    }
 }
 
 // The free-space check on the office's stations at 300,000 points (20,000 per station), each at its true pose: none
