@@ -36,7 +36,7 @@ JOBS=2
 # the model cli.demo builds (its fixture), which this build leaves out. Register.ApproximatePosesAtQuarterDensity...
 # registers the stations at 300 k points (34 s), Points/WalkOfficeSmall.* walks office-small scanned at 2 M and 3 M
 # points; the same code runs sanitized on the smaller scans of the other register and walk tests.
-ASAN_EXCLUDE='^(cli\.demo|DemoReport\.|AuditOffice\.|Register\.ApproximatePoses(OfTheOfficeAreRecovered|AtLowDensityAreRightOrRefused|AtLowDensityOnASecondSeedAreWithinOneCentimetre|AtQuarterDensityAreRightOrRefused)$|Points/WalkOfficeSmall\.)'
+ASAN_EXCLUDE='^(cli\.demo|DemoReport\.|AuditOffice\.|Register\.ApproximatePoses(OfTheOfficeAreRecovered|AtLowDensityAreRightOrRefused|AtLowDensityOnASecondSeedAreWithinOneCentimetre|AtQuarterDensityAreRightOrRefused)$|Register\.TruePosesAtQuarterDensityKeepEveryStationsHeight$|Points/WalkOfficeSmall\.)'
 declare -a TIMES=()
 
 stage() { echo; echo "==== ci: $*"; }
