@@ -334,7 +334,8 @@ TEST(Register, ApproximatePosesAtQuarterDensityAreRightOrRefused) {
 // 1.3–2.1 m up and down (a floor sample pairs with a tabletop or a tread at that reach), and the closed store, turned
 // alone against the others, climbed 2.8 m. Now an ambiguous pair says nothing, the heights stay the floors' beyond
 // the heights' own reach, and a scan turned alone keeps its height: every station is held at its true height, posed or
-// refused (the plan is not asserted here: some stations are still held centimetres off and refused).
+// refused (the plan is not asserted here: stations are still held 2–10 cm off in it, the closed store 0.85 m, and
+// refused).
 TEST(Register, TruePosesAtQuarterDensityKeepEveryStationsHeight) {
     const auto office = perturbedOffice(300000, 20, 0.0);
     host::RegisterConfig cfg;
