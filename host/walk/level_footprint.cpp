@@ -102,6 +102,46 @@ void Walker::levelHeelFirst(LevelStep& s, double minHeel) {
     }
 }
 
+// Before a riser the level footprint's toe stays out of the step ahead: where the target posture puts the swing
+// ball or toe tip under a walk point higher than the footprint by more than the walks' 5 mm penetration bound (within
+// the walk metrics' 3 cm, up to 0.35 m above: the next tread, or a cell holding its nosing), the footprint moves back
+// along the foot, a centimetre at a time up to 12 cm, to the first place whose sole is clear of it and that the
+// posture reaches. The cap on the step (Walker::planStairStep) keeps the toe short of the riser where the profile
+// places it, along the path; the foot's own yaw and a tread the profile reads as a slope (one centroid per 14 cm cell
+// at office-small's default density, the cells by its nosing holding part of the riser) put it past the real one:
+// a turning step on the spot on tread 0.48 m (room D to the mezzanine) stood with its toe tip 2 cm past the nosing,
+// 58 mm under the nosing's walk point.
+void Walker::levelToeShortOfStep(LevelStep& s, double minHeel) {
+    if (!std::isfinite(m_levelCap) || !s.found || s.residual > m_cfg.maxReachError) return;
+    constexpr double BOUND = 0.005;
+    auto soleAt = [&](DhmPosture q) {
+        return solePoints(placeOnStance(m_body, q, s.stance, s.footAtEnd, m_geo, true), s.sw, m_geo);
+    };
+    auto underStep = [&](const std::array<glm::dvec3, 3>& sole, double z) {
+        for (int n : {BALL, TIP}) {
+            const glm::dvec3 at(sole[size_t(n)].x, sole[size_t(n)].y, z);
+            if (m_query.surfaceHeight(at, 0.03, -BOUND, 0.35)) return true;
+        }
+        return false;
+    };
+    const auto sole0 = soleAt(s.target);
+    if (!underStep(sole0, s.xf.z)) return;
+    glm::dvec3 back = sole0[HEEL] - sole0[TIP];
+    back.z = 0;
+    if (glm::length(back) < 1e-6) return;
+    back /= glm::length(back);
+    for (int k = 1; k <= 12; ++k) {
+        const glm::dvec3 xf = s.xf + back * (0.01 * double(k));
+        DhmPosture q = s.keyTarget;
+        int sweeps = 0;
+        const double res = solveTarget(q, s.stance, s.footAtEnd, xf, sweeps, minHeel);
+        s.st.ccdSweeps += sweeps;
+        if (res > m_cfg.maxReachError || underStep(soleAt(q), xf.z)) continue;
+        s.xf = xf, s.target = q, s.residual = res;
+        return;
+    }
+}
+
 Status Walker::levelFootprint(LevelStep& s, const Polyline& path, WalkResult& out) {
     const PlantedFoot& stanceFoot = m_feet[s.li];
     WalkStep& st = s.st;
@@ -244,6 +284,7 @@ Status Walker::levelFootprint(LevelStep& s, const Polyline& path, WalkResult& ou
                       std::to_string(s.residual) + " m off)";
         m_ctx.warn("walk: step " + std::to_string(st.index) + ": " + st.fallback);
     }
+    levelToeShortOfStep(s, minHeel);
     if (!s.found->flat && st.fallback.empty())
         st.fallback = "no footprint within reach lets the sole rest on one height; the largest subset was taken";
     if (!st.fallback.empty()) out.metrics.fallbacks++;

@@ -208,11 +208,17 @@ StairPlan Walker::stairPlanAt(const Polyline& path, double sh, int onSeg, double
         // (2.4 cm under tread 0.32 m on office-small's lower flight at its default density, one centroid per 14 cm
         // cell: the ball in the tread's walk points by as much). The sole rises onto the highest walk point within the
         // walk metrics' 3 cm of a sole point that lies above it by more than the 4 mm a fitted sole tolerates and by
-        // less than half the smallest riser (one surface to the profile): the tread under it, not the next one.
+        // less than half the smallest riser (one surface to the profile): the tread under it, not the next one. Where
+        // the profile's segment slopes under the foot (a tread read across the cells at its back and its nosing, which
+        // hold part of a riser), the sole may rise by as much as the segment's line rises over the places tried above
+        // the planned one: on office-small's lower flight at its default density the line at the heel lay 4.6 cm under
+        // tread 0.48 m's walk points, under the ball within 5 mm, and the ball landed 5 cm deep in the tread.
+        const GroundSegment& g = T.segments[size_t(onSeg)];
+        const double rise = g.zAt(std::clamp(sh + 0.12 + L, g.s0, g.s1)) - heel.z;
         const auto sole = soleAt(heel);
         double top = heel.z;
         for (const auto& p : sole)
-            if (const auto hz = m_query.surfaceHeight(p, 0.03, -0.004, 0.5 * TerrainConfig{}.minRiser))
+            if (const auto hz = m_query.surfaceHeight(p, 0.03, -0.004, std::max(0.5 * TerrainConfig{}.minRiser, rise)))
                 top = std::max(top, *hz);
         heel.z = top;
     }

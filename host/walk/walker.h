@@ -135,6 +135,8 @@ class Walker {
     void levelNaturalLanding(const LevelStep& s, double& along, double& side) const;
     // The target posture's swing ankle dorsiflexed until its ball and toe tip are not below the walk surface.
     void levelHeelFirst(LevelStep& s, double minHeel);
+    // Before a riser: the footprint moved back along the foot until its ball and toe tip are clear of the step ahead.
+    void levelToeShortOfStep(LevelStep& s, double minHeel);
     // A8: the splines of the DOF towards `target`.
     void levelSplines(LevelStep& s, const DhmPosture& target, const WalkResult& out) const;
     DhmPose levelStanceFrame(const LevelStep& s, int frame, PlantedFoot& foot, bool& flat, DhmPosture& q) const;
