@@ -211,8 +211,8 @@ StairPlan Walker::stairPlanAt(const Polyline& path, double sh, int onSeg, double
         // less than half the smallest riser (one surface to the profile): the tread under it, not the next one. Where
         // the profile's segment slopes under the foot (a tread read across the cells at its back and its nosing, which
         // hold part of a riser), the sole may rise by as much as the segment's line rises over the places tried above
-        // the planned one: on office-small's lower flight at its default density the line at the heel lay 4.6 cm under
-        // tread 0.48 m's walk points, under the ball within 5 mm, and the ball landed 5 cm deep in the tread.
+        // the planned one: on office-small's lower flight at its default density the planned heel lay on the line 5.1
+        // cm under the walk point of tread 0.48 m 5 mm from the ball, and the ball landed that deep in the tread.
         const GroundSegment& g = T.segments[size_t(onSeg)];
         const double rise = g.zAt(std::clamp(sh + 0.12 + L, g.s0, g.s1)) - heel.z;
         const auto sole = soleAt(heel);
