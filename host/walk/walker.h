@@ -99,6 +99,9 @@ struct StanceWarm {
     // Newton steps), valid once `haveJ`.
     std::array<std::array<double, 3>, 3> J{};
     bool haveJ = false;
+    // The hip rotation that held the toes of a foot carried on its ball in the flat foot's direction at the frame
+    // before (NaN before one did).
+    double toesRotation = std::numeric_limits<double>::quiet_NaN();
 };
 struct LevelClearance;
 
