@@ -261,14 +261,17 @@ DhmPose Walker::stairStance(DhmPosture& q, Side stance, const StairFoot& foot, d
         // heel cannot come down): the toe joint's axis is oblique, so the toes' extension that follows the foot's
         // pitch swings the toe tip about the ball, across the foot's axis (0.7 mm a frame on the first tread after
         // the head's turn, the tip tied with the ball as the loaded point). The toes keep the flat foot's direction
-        // from the ball at its yaw instead, by the hip's rotation (secant steps on the ball-to-tip direction, the
-        // toes laid flat afresh at each): the raised heel turns a little, and ball and tip stay where they rest.
-        // So too where the tip rests on no walk point (over the nosing, or a gap in the tread's points), the toes
-        // laid flat all the same: the heel-to-toe yaw that the rounds above hold is ill-defined on a foot
-        // pitched 50-70 degrees with its roll at the inversion's limit, and its hip rotation jumped between two
-        // solutions 48 degrees apart from frame to frame (office-small at 3 M points, mezzanine to room D): the toe
-        // tip swung 43 degrees about the ball and, its joint at the extension limit, dipped 7.95 mm into the tread.
-        // The steps start from the frame before's rotation, so that the toes follow one branch through the step.
+        // from the ball at its yaw instead: the hip's rotation turns the raised heel a little, and ball and tip stay
+        // where they rest. Where the tip rests on the tread, steps on the foot's held yaw find that rotation. Where
+        // it rests on no walk point (over the nosing, or a gap in the tread's points), the toes are laid flat all
+        // the same, and the heel-to-toe yaw those steps and the rounds above hold is ill-defined: on a foot pitched
+        // 50-70 degrees with its roll at the inversion's limit, the rounds' hip rotation jumped between two
+        // solutions 48 degrees apart from frame to frame (office-small at 3 M points, mezzanine to room D), the toe
+        // tip swinging 43 degrees about the ball and, its joint at the extension limit, dipping 7.95 mm into the
+        // tread; with the twisting stance foot at 2 M points, the tip swung 1.3-1.8 mm a frame about the ball. There
+        // secant steps on the hip's rotation bring the ball-to-tip direction itself to the flat foot's (the toes
+        // laid flat afresh at each), starting from the frame before's rotation, so that the toes follow one branch
+        // through the step.
         if (foot.pivot == BALL && !foot.rests[HEEL]) {
             const int toe = dof(DhmDof::ToeLExtension, stance);
             const glm::dvec3 want = foot.tipAt - foot.ballAt;
@@ -280,16 +283,28 @@ DhmPose Walker::stairStance(DhmPosture& q, Side stance, const StairFoot& foot, d
                 const auto s1 = solePoints(pose, stance, m_geo);
                 return wrapPi(std::atan2(s1[TIP].y - s1[BALL].y, s1[TIP].x - s1[BALL].x) - wantDir);
             };
-            const double r0 = q[size_t(rot)];
-            double x0 = m_ref.clampToRange(rot, warm && !std::isnan(warm->toesRotation) ? warm->toesRotation : r0);
-            double f0 = err(x0);
-            if (std::abs(f0) >= 1e-5) {
-                double x1 = m_ref.clampToRange(rot, x0 + (f0 > 0 ? -0.01 : 0.01)), f1 = err(x1);
-                for (int it = 0; it < 8 && std::abs(f1) >= 1e-5 && std::abs(f1 - f0) > 1e-12; ++it) {
-                    const double x2 = m_ref.clampToRange(rot, x1 - f1 * (x1 - x0) / (f1 - f0));
-                    x0 = x1, f0 = f1, x1 = x2, f1 = err(x1);
+            if (foot.rests[TIP]) {
+                double yaw = foot.yaw;
+                for (int it = 0; it < 4; ++it) {
+                    const auto s1 = solePoints(pose, stance, m_geo);
+                    const double e = wrapPi(std::atan2(s1[TIP].y - s1[BALL].y, s1[TIP].x - s1[BALL].x) - wantDir);
+                    if (std::abs(e) < 1e-5) break;
+                    yaw -= e;
+                    holdFootYaw(m_body, q, stance, yaw, m_geo, pose);
+                    flattenToes(q, stance, pose);
                 }
-                if (std::abs(f1) > std::abs(f0)) err(x0);
+            } else {
+                double x0 = m_ref.clampToRange(rot, warm && !std::isnan(warm->toesRotation) ? warm->toesRotation
+                                                                                            : q[size_t(rot)]);
+                double f0 = err(x0);
+                if (std::abs(f0) >= 1e-5) {
+                    double x1 = m_ref.clampToRange(rot, x0 + (f0 > 0 ? -0.01 : 0.01)), f1 = err(x1);
+                    for (int it = 0; it < 8 && std::abs(f1) >= 1e-5 && std::abs(f1 - f0) > 1e-12; ++it) {
+                        const double x2 = m_ref.clampToRange(rot, x1 - f1 * (x1 - x0) / (f1 - f0));
+                        x0 = x1, f0 = f1, x1 = x2, f1 = err(x1);
+                    }
+                    if (std::abs(f1) > std::abs(f0)) err(x0);
+                }
             }
             if (warm) warm->toesRotation = q[size_t(rot)];
         }
