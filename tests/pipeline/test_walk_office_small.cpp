@@ -193,6 +193,39 @@ TEST(WalkOfficeSmallTwist, MezzanineToRoomDAt2MStandsEachStairFootOnItsTread) {
     }
 }
 
+// At 3 M points, mezzanine to room D (the truth pair walked back), the held stance foot: on the first tread after the
+// head's turn the stance foot stands on its ball, its heel over the nosing and its toe tip on no walk point. The
+// stair stance held the foot's heel-to-toe yaw on a foot pitched 50-70 degrees with its roll at the inversion's
+// limit, and the hip's rotation jumped between two solutions frame to frame: the toe tip swung 43 degrees about the
+// ball and dipped 7.95 mm into the tread, until those toes too kept the flat foot's direction (Walker::stairStance).
+TEST(WalkOfficeSmallStairToes, MezzanineToRoomDAt3MKeepsTheBallCarriedToesOutOfTheTread) {
+    Context ctx;
+    const auto dir = std::filesystem::path(::testing::TempDir()) / "walkscan-office-small-3000000";
+    auto m = testsupport::cliSceneModel(ctx, "office-small", dir, 3000000);
+    ASSERT_TRUE(m.ok()) << m.error().message;
+    auto subject = loadSubject(ctx, "builtin", std::nullopt);
+    ASSERT_TRUE(subject.ok()) << subject.error().message;
+    const auto& pairs = m->scene.truth.pairs;
+    const auto pair = std::find_if(pairs.begin(), pairs.end(),
+                                   [](const auto& p) { return p.name == "room D to mezzanine above it"; });
+    ASSERT_NE(pair, pairs.end());
+    PipelineConfig cfg;
+    const RouteQuery q{pair->goal, pair->start, *loadProfile("adult"), *parsePreference("shortest")};
+    auto out = runWalkStage(ctx, cfg, m->built, WalkRequest{q, *subject, 0, {}});
+    ASSERT_TRUE(out.ok()) << out.error().message;
+    const WalkMetrics& w = out->walk.metrics;
+    std::printf("mezzanine to room D, 3 M points: slip %.2f mm, penetration %.2f mm, float %.2f mm\n", w.footSlipMm,
+                w.penetrationMm, w.floatMm);
+    EXPECT_TRUE(out->walk.reachedGoal) << out->walk.stopReason;
+    EXPECT_LE(w.footSlipMm, 1.0);
+    EXPECT_LE(w.penetrationMm, 5.0);
+    for (const auto& st : out->walk.steps) {
+        if (st.mode == StepMode::StairsDown) {
+            EXPECT_LE(st.penetrationMm, 5.0) << "step " << st.index;
+        }
+    }
+}
+
 // At the preset's own density (14.3 cm voxels, one centroid per cell on a tread) the stair walks that reach their
 // goal keep the sole out of the walk points: a stair footprint whose search found no place, taken at the profile's
 // height, read tread 0.32 m 2.4 cm low and put room D to mezzanine's ball 24.14 mm into the tread
