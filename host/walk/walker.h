@@ -99,6 +99,9 @@ struct StanceWarm {
     // Newton steps), valid once `haveJ`.
     std::array<std::array<double, 3>, 3> J{};
     bool haveJ = false;
+    // The hip rotation that held the toes of a foot carried on its ball in the flat foot's direction at the frame
+    // before (NaN before one did).
+    double toesRotation = std::numeric_limits<double>::quiet_NaN();
 };
 struct LevelClearance;
 
@@ -135,6 +138,8 @@ class Walker {
     void levelNaturalLanding(const LevelStep& s, double& along, double& side) const;
     // The target posture's swing ankle dorsiflexed until its ball and toe tip are not below the walk surface.
     void levelHeelFirst(LevelStep& s, double minHeel);
+    // Before a riser: the footprint moved back along the foot until its ball and toe tip are clear of the step ahead.
+    void levelToeShortOfStep(LevelStep& s, double minHeel);
     // A8: the splines of the DOF towards `target`.
     void levelSplines(LevelStep& s, const DhmPosture& target, const WalkResult& out) const;
     DhmPose levelStanceFrame(const LevelStep& s, int frame, PlantedFoot& foot, bool& flat, DhmPosture& q) const;
