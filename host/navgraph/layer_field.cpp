@@ -817,6 +817,11 @@ void propagateClearance(const LayerField& f, bool gapsAreObstacles, std::vector<
     std::vector<float> d2(spans, inf);
     site.assign(spans, glm::vec2(0.f));
     const float half = float(0.5 * f.cell);
+    // The sweep works in coordinates relative to the field's corner, so that its float distances, and the ties
+    // between obstacle points at equal distances, come out the same wherever the model's local origin lies; the sites
+    // are moved back to local coordinates at the end.
+    auto relative = [&](glm::vec2 p) { return glm::vec2(glm::dvec2(p) - f.corner); };
+    auto columnCentre = [&](int x, int y) { return glm::vec2(float((x + 0.5) * f.cell), float((y + 0.5) * f.cell)); };
 
     // Seeds: blocked spans carry their obstacle points; a free span with no link on a side has the obstacle (a hole,
     // a drop, a wall too high to step on) at that side's edge.
@@ -826,11 +831,11 @@ void propagateClearance(const LayerField& f, bool gapsAreObstacles, std::vector<
                 // A filled span that proved to be inside a wall is no obstacle point of its own: its neighbours see
                 // the wall at their cell edge, as if the column were empty (its obstacle point may be the far face).
                 if (f.filled[s]) continue;
-                site[s] = f.obstacleXY[s];
+                site[s] = relative(f.obstacleXY[s]);
                 d2[s] = 0;
                 continue;
             }
-            glm::vec2 c = f.centre(uint32_t(s));
+            const glm::vec2 c = columnCentre(f.cx(uint32_t(s)), f.cy(uint32_t(s)));
             for (int d = 0; d < 8; d += 2) {
                 const int64_t nb = f.neighbour(uint32_t(s), d);
                 if (nb >= 0 && !(f.filled[size_t(nb)] && f.blocked[size_t(nb)])) continue;
@@ -860,7 +865,7 @@ void propagateClearance(const LayerField& f, bool gapsAreObstacles, std::vector<
         const size_t c = size_t(y) * size_t(f.nx) + size_t(x);
         for (uint32_t s = f.cellStart[c]; s < f.cellStart[c + 1]; ++s) {
             if (f.blocked[s]) continue;
-            glm::vec2 ctr{float(f.corner.x + (x + 0.5) * f.cell), float(f.corner.y + (y + 0.5) * f.cell)};
+            const glm::vec2 ctr = columnCentre(x, y);
             for (int d : dirs) relax(s, ctr, d);
         }
     };
@@ -875,7 +880,10 @@ void propagateClearance(const LayerField& f, bool gapsAreObstacles, std::vector<
         }
     }
     clearance.resize(spans);
-    for (size_t s = 0; s < spans; ++s) clearance[s] = d2[s] == inf ? 1e6f : std::sqrt(d2[s]);
+    for (size_t s = 0; s < spans; ++s) {
+        clearance[s] = d2[s] == inf ? 1e6f : std::sqrt(d2[s]);
+        if (d2[s] != inf) site[s] = glm::vec2(glm::dvec2(site[s]) + f.corner);
+    }
 }
 
 } // namespace

@@ -286,7 +286,12 @@ std::vector<NavEdge> buildEdges(Context& ctx, const NavGraphConfig& cfg, const L
                         uint32_t i = std::min(items[p], items[q]), j = std::max(items[p], items[q]);
                         const NavNode &a = nodes[i], &b = nodes[j];
                         if (std::abs(a.position.z - b.position.z) > h) continue;
-                        glm::vec2 e = glm::vec2(a.position) - glm::vec2(b.position);
+                        // The centres' offset from their columns, not from their float positions: cylinders that
+                        // just touch are common, and the same pair must be decided the same way wherever the
+                        // model's local origin lies.
+                        const uint32_t si = nodeSpan[i], sj = nodeSpan[j];
+                        const glm::vec2 e{float(double(f.cx(si) - f.cx(sj)) * f.cell),
+                                          float(double(f.cy(si) - f.cy(sj)) * f.cell)};
                         float rr = a.radius + b.radius;
                         if (e.x * e.x + e.y * e.y >= rr * rr) continue;
                         float ox = std::max(a.position.x - a.radius, b.position.x - b.radius);
