@@ -4,12 +4,14 @@
 #include "navgraph/navgraph.h"
 #include "scenes/scenes.h"
 
+#include <glm/geometric.hpp>
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <iostream>
 #include <map>
 #include <memory>
+#include <vector>
 
 namespace {
 
@@ -160,6 +162,49 @@ TEST(NavGraphScenes, OfficeAgainstItsTruth) {
         }
     }
     EXPECT_FALSE(seen[size_t(b)]) << "the mezzanine is reachable without stairs";
+}
+
+// One scan gives one graph wherever its local origin lies. office-small's scan in the scene's own frame (local origin
+// 0, 0, 0: the demo's, in memory) and moved to the frame its written file is read in (the bounds' centre rounded to
+// 1 m: 14, 7, 3) has the same voxels (its 1/7 m voxel divides 1 m), yet its graph had 638 nodes / 1,357 edges against
+// 735 / 1,689: the clearance sweep compared float distances on local coordinates, where ties between obstacle points
+// at equal distances fell by rounding, and the edges decided cylinders that just touch on float positions.
+TEST(NavGraphScenes, TheGraphDoesNotDependOnWhereTheLocalOriginLies) {
+    host::Context ctx;
+    auto scene = scenes::loadPreset(ctx, "office-small");
+    ASSERT_TRUE(scene) << scene.error().message;
+    auto scan = scenes::scanScene(ctx, scenes::ScanConfig{}, *scene);
+    ASSERT_TRUE(scan) << scan.error().message;
+    host::PointCloud moved = scan->cloud;
+    const glm::dvec3 o{14.0, 7.0, 3.0};
+    for (auto& q : moved.positions) q = glm::vec3(moved.origin + glm::dvec3(q) - o);
+    moved.origin = o;
+    host::ModelConfig mcfg;
+    mcfg.device = host::Device::Cpu;
+    std::vector<host::NavGraph> graphs;
+    for (const host::PointCloud* cloud : {&scan->cloud, &moved}) {
+        auto built = host::buildEnvironmentModel(ctx, mcfg, *cloud);
+        ASSERT_TRUE(built) << built.error().message;
+        auto g = host::buildNavGraph(ctx, {}, built->model);
+        ASSERT_TRUE(g) << g.error().message;
+        std::cout << "local origin " << g->origin.x << ", " << g->origin.y << ", " << g->origin.z << ": "
+                  << built->model.size() << " voxels, " << g->nodes.size() << " nodes, " << g->edges.size()
+                  << " edges, " << g->barriers.size() << " barriers\n";
+        graphs.push_back(std::move(*g));
+    }
+    const host::NavGraph &a = graphs[0], &b = graphs[1];
+    ASSERT_EQ(a.nodes.size(), b.nodes.size());
+    EXPECT_EQ(a.edges.size(), b.edges.size());
+    EXPECT_EQ(a.barriers.size(), b.barriers.size());
+    size_t moved5mm = 0, radius1mm = 0;
+    for (size_t i = 0; i < a.nodes.size(); ++i) {
+        const glm::dvec3 wa = a.origin + glm::dvec3(a.nodes[i].position),
+                         wb = b.origin + glm::dvec3(b.nodes[i].position);
+        moved5mm += glm::length(wa - wb) > 0.005;
+        radius1mm += std::abs(a.nodes[i].radius - b.nodes[i].radius) > 0.001f;
+    }
+    EXPECT_EQ(moved5mm, 0u) << "nodes more than 5 mm apart in world coordinates";
+    EXPECT_EQ(radius1mm, 0u) << "node radii more than 1 mm apart";
 }
 
 } // namespace
