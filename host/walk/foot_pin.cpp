@@ -150,7 +150,21 @@ void Walker::pinLeg(DhmPosture& q, Side side, const DhmPose& pose, PlantedFoot& 
     for (int i = 0; i < 3; ++i) {
         const double d = foot.sole[size_t(i)].z - s1[size_t(i)].z;
         if (d > deepest) deepest = d, k = i;
-        if (!foot.touched[size_t(i)] && d > -TOUCH_BAND) {
+        if (foot.touched[size_t(i)]) continue;
+        // A point touches within the contact band of its plant's height, or of the walk points beneath it as the walk
+        // metrics find them where those lie above the plant (the guard above lets a plant lie up to HEEL_SINK under
+        // them): the walker's touch-down is then where the metrics see one, its plant no lower than those points or
+        // the point itself. On office-small (3 M points, room C to room D) a trailing toe
+        // tip's plant lay 2.3 mm under the highest walk point within 3 cm; the tip came down 1-1.7 mm above its plant,
+        // under that point, and moved 2.5 mm over two frames, which the metrics counted as the loaded point sliding.
+        bool touches = d > -TOUCH_BAND;
+        if (!touches)
+            if (const auto g = m_query.surfaceHeight(s1[size_t(i)], 0.03, 0.3, 0.15);
+                g && *g > foot.sole[size_t(i)].z && s1[size_t(i)].z - *g < TOUCH_BAND) {
+                foot.sole[size_t(i)].z = std::max(foot.sole[size_t(i)].z, std::min(s1[size_t(i)].z, *g));
+                touches = true;
+            }
+        if (touches) {
             foot.sole[size_t(i)].x = s1[size_t(i)].x, foot.sole[size_t(i)].y = s1[size_t(i)].y;
             foot.touched[size_t(i)] = true;
         }
