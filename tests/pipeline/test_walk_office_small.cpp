@@ -152,6 +152,33 @@ TEST(WalkOfficeSmallTwist, RoomsAToCAndCToDKeepTheTwistingStanceFootOnTheFloor) 
     }
 }
 
+// At 3 M points, room C to room D with the held stance foot: a trailing toe tip came down under the highest walk point
+// within 3 cm, its plant 2.3 mm under that point and the tip still over its plant's contact band, so the walker left
+// it free while the metrics had it as the loaded point, and it slid 2.5 mm (slip 2.61 mm) until it touched down where
+// the metrics see it touch (Walker::pinLeg).
+TEST(WalkOfficeSmallTrailing, RoomCToRoomDAt3MTouchesTheTrailingToeTipDownWhereTheMetricsSeeIt) {
+    Context ctx;
+    const auto dir = std::filesystem::path(::testing::TempDir()) / "walkscan-office-small-trailing-3000000";
+    auto m = testsupport::cliSceneModel(ctx, "office-small", dir, 3000000);
+    ASSERT_TRUE(m.ok()) << m.error().message;
+    auto subject = loadSubject(ctx, "builtin", std::nullopt);
+    ASSERT_TRUE(subject.ok()) << subject.error().message;
+    const auto& pairs = m->scene.truth.pairs;
+    const auto pair =
+        std::find_if(pairs.begin(), pairs.end(), [](const auto& p) { return p.name == "room C to room D"; });
+    ASSERT_NE(pair, pairs.end());
+    const RouteQuery q{pair->start, pair->goal, *loadProfile("adult"), *parsePreference("shortest")};
+    auto out = runWalkStage(ctx, PipelineConfig{}, m->built, WalkRequest{q, *subject, 0, {}});
+    ASSERT_TRUE(out.ok()) << out.error().message;
+    const WalkMetrics& w = out->walk.metrics;
+    std::printf("room C to room D, 3 M points: slip %.2f mm, penetration %.2f mm, float %.2f mm\n", w.footSlipMm,
+                w.penetrationMm, w.floatMm);
+    EXPECT_TRUE(out->walk.reachedGoal) << out->walk.stopReason;
+    EXPECT_LE(w.footSlipMm, 1.0);
+    EXPECT_LE(w.penetrationMm, 5.0);
+    EXPECT_LE(w.floatMm, 5.0);
+}
+
 // With the twisting stance foot at 2 M points, mezzanine to room D (the truth pair walked back): the walk reaches the
 // head of the flight a step earlier than the held walk, and its feet take the other sides of the treads. On tread 3
 // the right foot's footprint found the walk points under heel and ball 4.9 mm apart and moved 1 cm on to where the
