@@ -182,11 +182,11 @@ void correctStanceYaw(const DhmBody& body, DhmPosture& q, Side stance, double ya
 } // namespace
 
 DhmPose standOnFoot(const DhmBody& body, DhmPosture& q, Side stance, PlantedFoot& foot, const FootGeometry& g,
-                    bool correctYaw, int* anchor) {
+                    bool correctYaw, int* anchor, const WalkPointQuery* ground) {
     q[0] = q[1] = q[2] = 0;
     DhmPose pose = legPose(body, q);
     if (correctYaw) correctStanceYaw(body, q, stance, foot.yaw, g, pose);
-    restOnFootTracked(pose, q, stance, foot, g, anchor);
+    restOnFootTracked(pose, q, stance, foot, g, anchor, ground);
     return pose;
 }
 
@@ -200,8 +200,8 @@ int deepestSolePoint(const PlantedFoot& foot, const std::array<glm::dvec3, 3>& s
     return best;
 }
 
-void restOnFootTracked(DhmPose& pose, DhmPosture& q, Side stance, PlantedFoot& foot, const FootGeometry& g,
-                       int* anchor) {
+void restOnFootTracked(DhmPose& pose, DhmPosture& q, Side stance, PlantedFoot& foot, const FootGeometry& g, int* anchor,
+                       const WalkPointQuery* ground) {
     const auto sole = solePoints(pose, stance, g);
     double bestZ = 0;
     const int best = deepestSolePoint(foot, sole, bestZ);
@@ -210,16 +210,40 @@ void restOnFootTracked(DhmPose& pose, DhmPosture& q, Side stance, PlantedFoot& f
     const int t = foot.twistedAbout;
     const bool twistHolds =
         t >= 0 && foot.touched[size_t(t)] && sole[size_t(t)].z + bestZ - foot.sole[size_t(t)].z < TOUCH_BAND;
-    const int h = twistHolds ? t : foot.touched[size_t(best)] ? best : foot.carrier;
-    const glm::dvec3 pelvis(foot.sole[size_t(h)].x - sole[size_t(h)].x, foot.sole[size_t(h)].y - sole[size_t(h)].y,
-                            bestZ);
+    int h = twistHolds ? t : foot.touched[size_t(best)] ? best : foot.carrier;
+    auto pelvisOn = [&](int k) {
+        return glm::dvec3(foot.sole[size_t(k)].x - sole[size_t(k)].x, foot.sole[size_t(k)].y - sole[size_t(k)].y,
+                          bestZ);
+    };
+    glm::dvec3 pelvis = pelvisOn(h);
+    // One height reference for the foot's contacts: a point is on the ground within the contact band of its plant's
+    // height, or of the highest walk point within 3 cm beneath it as the walk metrics find it (a plant may lie a few
+    // millimetres under that point: plantFoot lays it three quarters of the way to the local plane), and the touched
+    // point the metrics load holds the body horizontally. On office-small (2 M points, mezzanine to room D) the vault
+    // rolled a held stance foot onto its toe tip, the deepest point against its plant, while the ball, its plant
+    // 2.4 mm under the highest walk point, stood up to 2.8 mm above that plant: on the ground and the lowest point by
+    // the metrics, free by the walker's rule, it moved 0.87 mm about the tip (and 0.74 mm more coming down).
+    std::array<double, 3> over{1e9, 1e9, 1e9}; // height over the walk points beneath (the metrics' reference)
+    if (ground) {
+        for (int i = 0; i < 3; ++i)
+            if (const auto gz = ground->surfaceHeight(sole[size_t(i)] + pelvis, 0.03, 0.3, 0.15))
+                over[size_t(i)] = sole[size_t(i)].z + bestZ - *gz;
+        std::array<double, 3> load{1e9, 1e9, 1e9};
+        for (int i = 0; i < 3; ++i)
+            if (foot.touched[size_t(i)]) load[size_t(i)] = over[size_t(i)];
+        if (const int l = loadedSolePoint(load); !twistHolds && l >= 0 && l != h) pelvis = pelvisOn(h = l);
+    }
     q[0] = pelvis.x, q[1] = pelvis.y, q[2] = pelvis.z;
     for (auto& p : pose.position) p += pelvis;
-    // Points that come within the contact band of their plant's height touch down where they are; points that
-    // rise above it have left the ground and will touch down afresh.
+    // Points that come within the contact band touch down where they are; points that rise above it have left the
+    // ground and will touch down afresh.
     for (int i = 0; i < 3; ++i) {
         const glm::dvec3 at = sole[size_t(i)] + pelvis;
-        const bool inBand = at.z - foot.sole[size_t(i)].z < TOUCH_BAND;
+        const bool onPlant = at.z - foot.sole[size_t(i)].z < TOUCH_BAND,
+                   inBand = onPlant || over[size_t(i)] < TOUCH_BAND;
+        // On the ground by the walk points only: its plant is no lower than those points or the point itself.
+        if (!onPlant && inBand)
+            foot.sole[size_t(i)].z = std::max(foot.sole[size_t(i)].z, std::min(at.z, at.z - over[size_t(i)]));
         if (foot.touched[size_t(i)]) {
             if (!inBand && i != best) foot.touched[size_t(i)] = false;
         } else if (inBand) {

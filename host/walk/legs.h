@@ -137,12 +137,14 @@ void restOnStance(DhmPose& pose, DhmPosture& q, Side stance, const PlantedFoot& 
 
 /// placeOnStance for the walk's own stance foot: the carrying sole point holds the body vertically; horizontally the
 /// body stays on the last carrier until the new one has touched down, and a point that touches keeps that place.
-/// Updates the foot's touched plants.
+/// Updates the foot's touched plants. With `ground`, a sole point is also on the ground within TOUCH_BAND of the
+/// highest walk point within 3 cm beneath it (the walk metrics' contact test), and the touched point the metrics load
+/// (loadedSolePoint over those heights) holds the body horizontally.
 DhmPose standOnFoot(const DhmBody& body, DhmPosture& q, Side stance, PlantedFoot& foot, const FootGeometry& g,
-                    bool correctYaw, int* anchor = nullptr);
+                    bool correctYaw, int* anchor = nullptr, const WalkPointQuery* ground = nullptr);
 /// The same from a pose of q with the pelvis at the origin (placed in place).
 void restOnFootTracked(DhmPose& pose, DhmPosture& q, Side stance, PlantedFoot& foot, const FootGeometry& g,
-                       int* anchor = nullptr);
+                       int* anchor = nullptr, const WalkPointQuery* ground = nullptr);
 
 /// The walk's metrics (WalkMetrics, the per-step slip, penetration and float) from its frames, over `ground`, with
 /// the body's foot geometry: what synthesiseWalk reports, measured again on frames that may have been changed.

@@ -220,7 +220,13 @@ void Walker::liftSwing(LevelStep& s, LevelClearance& c) const {
             } else {
                 const PlantedFoot unmoved = foot;
                 const DhmPosture x0 = x;
-                moved = standOnFoot(m_body, x, s.stance, foot, m_geo, w.stanceFlat);
+                // The vault rolls the held foot over its forefoot off the clip's own rocker: the sole points stand on
+                // the ground, and hold the body, by the walk points beneath as well as by their plants (standOnFoot's
+                // `ground`; a plant may lie a few millimetres under those points, where the metrics see the contact).
+                // Only here: the same rule in every flat stance frame (standFlat) changed where a 34° turning step's
+                // stance foot ended on office-small (3 M points, mezzanine to the rooms), the next step's trailing leg
+                // could not hold its ball and the foot slid 17 mm.
+                moved = standOnFoot(m_body, x, s.stance, foot, m_geo, w.stanceFlat, nullptr, &m_query);
                 // The first placement's pivot turned the foot about its one forefoot point on the ground; on the
                 // vaulted body the heel or the other forefoot point may be on the ground too, and turning the foot
                 // there drags it: the turn swings that point off its plant, and once it is the deepest the foot
@@ -231,7 +237,7 @@ void Walker::liftSwing(LevelStep& s, LevelClearance& c) const {
                     foot.yaw = running.yaw;
                     foot.pivotYaw = foot.pivotClipYaw = std::numeric_limits<double>::quiet_NaN();
                     x = x0;
-                    moved = standOnFoot(m_body, x, s.stance, foot, m_geo, true);
+                    moved = standOnFoot(m_body, x, s.stance, foot, m_geo, true, nullptr, &m_query);
                 }
             }
             w.stanceFoot = foot;
