@@ -179,6 +179,39 @@ TEST(WalkOfficeSmallTrailing, RoomCToRoomDAt3MTouchesTheTrailingToeTipDownWhereT
     EXPECT_LE(w.floatMm, 5.0);
 }
 
+// At 2 M points, mezzanine to room D with the held stance foot (the truth pair walked back): in a level turning step
+// near room D's door the swing toe fell short of its clearance and the vault rolled the stance foot onto its toe tip,
+// while the ball, its plant 2.4 mm under the highest walk point within 3 cm, stood within the metrics' contact band
+// of that point: the metrics' loaded point, free in the walker, it moved about the tip (slip 1.61 mm) until the vault's
+// re-placement held the foot on the point the metrics load (Walker::liftSwing, restOnFootTracked's `ground`).
+TEST(WalkOfficeSmallVault, MezzanineToRoomDAt2MHoldsTheVaultedStanceFootWhereTheMetricsLoadIt) {
+    Context ctx;
+    const auto dir = std::filesystem::path(::testing::TempDir()) / "walkscan-office-small-vault-2000000";
+    auto m = testsupport::cliSceneModel(ctx, "office-small", dir, 2000000);
+    ASSERT_TRUE(m.ok()) << m.error().message;
+    auto subject = loadSubject(ctx, "builtin", std::nullopt);
+    ASSERT_TRUE(subject.ok()) << subject.error().message;
+    const auto& pairs = m->scene.truth.pairs;
+    const auto pair = std::find_if(pairs.begin(), pairs.end(),
+                                   [](const auto& p) { return p.name == "room D to mezzanine above it"; });
+    ASSERT_NE(pair, pairs.end());
+    const RouteQuery q{pair->goal, pair->start, *loadProfile("adult"), *parsePreference("shortest")};
+    auto out = runWalkStage(ctx, PipelineConfig{}, m->built, WalkRequest{q, *subject, 0, {}});
+    ASSERT_TRUE(out.ok()) << out.error().message;
+    const WalkMetrics& w = out->walk.metrics;
+    std::printf("mezzanine to room D, 2 M points: slip %.2f mm, penetration %.2f mm, float %.2f mm\n", w.footSlipMm,
+                w.penetrationMm, w.floatMm);
+    EXPECT_TRUE(out->walk.reachedGoal) << out->walk.stopReason;
+    EXPECT_LE(w.footSlipMm, 1.0);
+    EXPECT_LE(w.penetrationMm, 5.0);
+    EXPECT_LE(w.floatMm, 5.0);
+    for (const auto& st : out->walk.steps) {
+        if (st.mode == StepMode::Level) {
+            EXPECT_LE(st.slipMm, 1.0) << "step " << st.index;
+        }
+    }
+}
+
 // With the twisting stance foot at 2 M points, mezzanine to room D (the truth pair walked back): the walk reaches the
 // head of the flight a step earlier than the held walk, and its feet take the other sides of the treads. On tread 3
 // the right foot's footprint found the walk points under heel and ball 4.9 mm apart and moved 1 cm on to where the
