@@ -127,14 +127,15 @@ struct Ramp {
 std::vector<Ramp> findRamps(const AuditConfig& cfg, const EnvironmentModel& model, const PlanGrid& grid);
 
 /// A flight of stairs: the heights of its treads (bottom floor first, top floor last) and the positions of its
-/// risers along the climbing axis.
+/// risers along the flight. Positions along the flight are read at right angles to the risers' faces (along the
+/// climbing axis where no faces are seen), from a point of the flight's own.
 struct Stair {
     glm::dvec2 axis{1, 0};           ///< climbing direction in plan, unit
     std::vector<double> levels;      ///< walk heights from the bottom floor to the top, ascending (m)
     std::vector<glm::dvec3> levelAt; ///< a point on each level (local)
-    std::vector<double> levelDepth;  ///< each level's extent along the axis (m); landings and floors are long
-    std::vector<double> riserPos;    ///< riser i (between level i and i+1): its position along the axis, or NaN
-    /// Where level i begins along the axis, beyond the middle of the level below (its nosing); NaN for the bottom.
+    std::vector<double> levelDepth;  ///< each level's extent along the flight (m); landings and floors are long
+    std::vector<double> riserPos;    ///< riser i (between level i and i+1): its position along the flight, or NaN
+    /// Where level i begins along the flight, beyond the middle of the level below (its nosing); NaN for the bottom.
     std::vector<double> levelFront;
     /// Riser i's largest vertical gap without points in its plane (within a voxel of it, over the flight's inner
     /// half across), from level i to level i+1 (m; NaN where the riser's place is not known), and how many points

@@ -184,17 +184,27 @@ std::vector<Ramp> findRamps(const AuditConfig& cfg, const EnvironmentModel& mode
 
 namespace {
 
-/// Where each level of a flight begins along its axis (levelT: each level's positions along it, sorted): the 5th
-/// percentile of its points beyond the middle of the level below and within `window` (m) of that middle; NaN for the
-/// bottom level and where fewer than `minPoints` are there.
-std::vector<double> levelFronts(const std::vector<std::vector<double>>& levelT, double window, size_t minPoints) {
+/// Where each level of a flight begins along it (levelT: each level's positions along the flight, sorted): the 5th
+/// percentile of its points beyond the middle of the level below and at most `stretch` (m) beyond that percentile
+/// itself (found by iterating from all the points, which moves it only back); NaN for the bottom level and where
+/// fewer than `minPoints` are there. The percentile of a stretch of the same length lies the same distance behind
+/// every level's nosing (5/95 of it), whatever lies beyond.
+std::vector<double> levelFronts(const std::vector<std::vector<double>>& levelT, double stretch, size_t minPoints) {
     std::vector<double> out(levelT.size(), std::nan(""));
     for (size_t k = 1; k < levelT.size(); ++k) {
         const double below = levelT[k - 1][levelT[k - 1].size() / 2];
         auto first = std::upper_bound(levelT[k].begin(), levelT[k].end(), below);
-        auto last = std::upper_bound(first, levelT[k].end(), below + window);
-        const size_t n = size_t(last - first);
-        if (n >= std::max<size_t>(minPoints, 1)) out[k] = *(first + long(n * 5 / 100));
+        size_t n = size_t(levelT[k].end() - first);
+        if (n < std::max<size_t>(minPoints, 1)) continue;
+        double f = *(first + long(n * 5 / 100));
+        for (int it = 0; it < 20; ++it) {
+            n = size_t(std::upper_bound(first, levelT[k].end(), f + stretch) - first);
+            if (n < std::max<size_t>(minPoints, 1)) break;
+            const double g = *(first + long(n * 5 / 100));
+            if (g == f) break;
+            f = g;
+        }
+        out[k] = f;
     }
     return out;
 }
@@ -211,9 +221,11 @@ struct FlightBox {
 /// The risers' direction from their faces where twenty points or more see them: the node heights' gradient (the
 /// axis) leans a few degrees off (the nodes lie unevenly across the flight), and a riser's position read along a
 /// leaning axis moves with where across the flight its points lie (office-small at 3 M points: 5 degrees spread each
-/// riser's points over 13 cm and read treads 8 and 9 0.258 and 0.332 m of 0.28). The levels and the box stay on the
-/// axis; each riser is placed where its plane crosses the box's middle line. The axis itself where the faces say
-/// nothing (or lean more than 10 degrees off it: a wall across the flight's box, not its risers).
+/// riser's points over 13 cm and read treads 8 and 9 0.258 and 0.332 m of 0.28). A tread's nosing leans the same
+/// way (the details scene's open stair: 5 degrees over its 1.2 m width move the nosing 10 cm along the axis), so the
+/// risers and the levels are placed along this direction, at right angles to the nosings (ADA 504.2 measures a tread
+/// so); the box stays on the axis. The axis itself where the faces say nothing (or lean more than 10 degrees off it:
+/// a wall across the flight's box, not its risers).
 glm::dvec2 riserFacing(const EnvironmentModel& model, const PlanGrid& grid, const FlightBox& box, double zLo,
                        double zHi) {
     if (model.normals.size() != model.size()) return box.axis;
@@ -236,8 +248,9 @@ glm::dvec2 riserFacing(const EnvironmentModel& model, const PlanGrid& grid, cons
 }
 
 /// Open risers: per riser, the vertical gaps between the points in its plane (a closed riser's face is sampled every
-/// voxel or so), and the points seen through it below the upper tread. Needs st.levels and st.riserPos.
-void measureOpenRisers(const EnvironmentModel& model, const PlanGrid& grid, const FlightBox& box,
+/// voxel or so), and the points seen through it below the upper tread. Needs st.levels and st.riserPos (positions
+/// along `facing`, riserFacing's direction).
+void measureOpenRisers(const EnvironmentModel& model, const PlanGrid& grid, const FlightBox& box, glm::dvec2 facing,
                        const std::vector<double>& frontEdge, Stair& st) {
     const size_t risers = st.levels.size() - 1;
     const double v = std::max(model.voxelSize, 0.02), sMid = 0.5 * (box.s0 + box.s1), sHalf = 0.25 * (box.s1 - box.s0);
@@ -248,7 +261,7 @@ void measureOpenRisers(const EnvironmentModel& model, const PlanGrid& grid, cons
     grid.forNear(box.centre(), box.reach(), [&](uint32_t i) {
         const glm::dvec3 p(model.points[i]);
         const glm::dvec2 q = glm::dvec2(p.x, p.y) - box.c;
-        const double t = glm::dot(q, box.axis), s = glm::dot(q, box.perp);
+        const double t = glm::dot(q, facing), s = glm::dot(q, box.perp);
         if (std::abs(s - sMid) > sHalf) return;
         for (size_t k = 0; k < risers; ++k) {
             if (std::isnan(at[k])) continue;
@@ -332,6 +345,7 @@ std::vector<Stair> findStairs(const AuditConfig& cfg, const EnvironmentModel& mo
             s0 = std::min(s0, glm::dot(q, perp) - 0.5), s1 = std::max(s1, glm::dot(q, perp) + 0.5);
         }
         const FlightBox box{c, st.axis, perp, t0, t1, s0, s1};
+        // Positions along the flight (the levels' and the risers') are read along the risers' facing, from c.
         const glm::dvec2 riserAxis = riserFacing(model, grid, box, zLo, zHi);
         // 3. The walk points in the flight's box, by height: each tread, landing and floor is one level.
         std::vector<std::pair<double, uint32_t>> zs;
@@ -356,7 +370,7 @@ std::vector<Stair> findStairs(const AuditConfig& cfg, const EnvironmentModel& mo
             glm::dvec3 at(0);
             for (uint32_t i : lv) {
                 z.push_back(double(model.points[i].z));
-                t.push_back(glm::dot(glm::dvec2(model.points[i].x, model.points[i].y) - c, st.axis));
+                t.push_back(glm::dot(glm::dvec2(model.points[i].x, model.points[i].y) - c, riserAxis));
                 at += glm::dvec3(model.points[i]);
             }
             const double zm = median(z);
@@ -369,11 +383,15 @@ std::vector<Stair> findStairs(const AuditConfig& cfg, const EnvironmentModel& mo
         }
         if (st.levels.size() < 3) continue;
         // Where each level begins: over all of it, for the riser faces (a floor at the top reaches back over the
-        // flight beside it; that part is not where the top riser stands); within 0.6 m (two treads' depth), for the
-        // nosings that give tread depths where riser faces are missing, so a long level (a platform) is judged over
-        // as short a stretch as a tread, with the same bias.
+        // flight beside it; that part is not where the top riser stands); over its first 0.15 m, for the nosings
+        // that give tread depths where riser faces are missing, so that every level, a tread or a platform, is
+        // judged over a stretch of the same length with the same bias. 0.15 m is the shortest tread the standards
+        // allow (Japan's for houses; ADA's least is 0.28 m): a shorter stretch would hold fewer points of a sparse
+        // scan. A stretch from the middle of the level below (0.6 m long, before) read the details scene's first
+        // tread 0.300 m of 0.28: the bottom floor's middle lies where the node cylinders' box reaches back to, and
+        // its stretch held only the tread's first 2 cm.
         const std::vector<double> frontEdge = levelFronts(levelT, 1e30, 1);
-        st.levelFront = levelFronts(levelT, 0.6, 4);
+        st.levelFront = levelFronts(levelT, 0.15, 4);
         // 4. Riser faces: solid points facing down the flight between two levels; their median position.
         std::vector<std::vector<double>> riser(st.levels.size() - 1);
         grid.forNear(box.centre(), box.reach(), [&](uint32_t i) {
@@ -391,18 +409,15 @@ std::vector<Stair> findStairs(const AuditConfig& cfg, const EnvironmentModel& mo
             if (p.z < st.levels[k] + 0.2 * h || p.z > st.levels[k + 1] - 0.2 * h) return;
             // A riser faces down the flight and stands where the level above it begins (a wall across the flight
             // at that height, a bulkhead, is elsewhere).
-            if (along > -0.7 || !(std::abs(t - frontEdge[k + 1]) <= 0.1)) return;
-            riser[k].push_back(glm::dot(q, riserAxis));
+            const double u = glm::dot(q, riserAxis);
+            if (along > -0.7 || !(std::abs(u - frontEdge[k + 1]) <= 0.1)) return;
+            riser[k].push_back(u);
         });
-        // Each riser's plane (across riserAxis) where it crosses the flight's middle line, along the axis.
-        const double sMidLine = 0.5 * (s0 + s1);
-        for (auto& r : riser)
-            st.riserPos.push_back(r.size() >= 2 ? (median(r) - sMidLine * glm::dot(perp, riserAxis)) /
-                                                      glm::dot(st.axis, riserAxis)
-                                                : std::nan(""));
+        // Each riser's plane: the median of its points' positions.
+        for (auto& r : riser) st.riserPos.push_back(r.size() >= 2 ? median(r) : std::nan(""));
         // 5. Open risers.
-        measureOpenRisers(model, grid, box, frontEdge, st);
-        // Positions are along the axis from c; keep them so (the caller only differences them).
+        measureOpenRisers(model, grid, box, riserAxis, frontEdge, st);
+        // Positions are along riserAxis from c; keep them so (the caller only differences them).
         out.push_back(std::move(st));
     }
     return out;
