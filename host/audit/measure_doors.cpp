@@ -153,7 +153,7 @@ double jambFace(const EnvironmentModel& model, glm::dvec2 c, glm::dvec2 u, const
     const double raw = kth(t, 2, left);
     const int axis = std::abs(u.x) >= std::abs(u.y) ? 0 : 1;
     const double h = model.voxelSize;
-    if (model.normals.size() != model.size() || model.voxels.size() != model.size() || !(h > 0) ||
+    if (model.normals.size() != model.size() || !(h > 0) ||
         std::abs(u[axis]) < std::cos(3.0 * 3.14159265358979323846 / 180.0))
         return raw;
     size_t onFace = 0;
@@ -170,9 +170,10 @@ double jambFace(const EnvironmentModel& model, glm::dvec2 c, glm::dvec2 u, const
         const glm::vec3 n = model.normals[i];
         if (std::abs(double(n.z)) > 0.3 || std::abs(glm::dot(glm::dvec2(n.x, n.y), u)) > 0.3)
             continue; // not a wall face
-        const int vi = model.voxels[i][axis];
-        const double lo = g + double(vi) * h, pa = double(model.points[i][axis]);
-        if (pa < lo - 1e-4 || pa > lo + h + 1e-4) return raw; // the voxels are not where the grid says
+        // The point's voxel along the axis: a voxel's centroid lies within it (grid.vdb is not needed for it).
+        const double pa = double(model.points[i][axis]);
+        const int vi = int(std::floor((pa - g) / h));
+        const double lo = g + double(vi) * h;
         const double tLo = t[k] + sign * (lo - pa), tHi = t[k] + sign * (lo + h - pa);
         const double nearSide = left ? std::max(tLo, tHi) : std::min(tLo, tHi);
         const double farSide = left ? std::min(tLo, tHi) : std::max(tLo, tHi);

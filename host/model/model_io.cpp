@@ -358,7 +358,7 @@ Result<nlohmann::json> loadModelJson(const std::filesystem::path& dir) {
     return j;
 }
 
-Result<EnvironmentModel> loadModel(const std::filesystem::path& dir) {
+Result<EnvironmentModel> loadModel(const std::filesystem::path& dir, bool withVoxels) {
     auto jr = loadModelJson(dir);
     if (!jr) return jr.error();
     const nlohmann::json& j = *jr;
@@ -473,6 +473,7 @@ Result<EnvironmentModel> loadModel(const std::filesystem::path& dir) {
     }
 
     // grid.vdb: each point's voxel.
+    if (!withVoxels) return m;
     auto vox = readGridVdb(dir / "grid.vdb");
     if (!vox) return vox.error();
     if (vox->coords.size() != n)

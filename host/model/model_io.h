@@ -59,8 +59,9 @@ Status checkModelFolder(const std::filesystem::path& dir);
 /// The content id of points.ply's bytes (a 64-bit FNV-1a hash, as "fnv1a64:<16 hex digits>").
 std::string contentIdOf(const uint8_t* data, size_t size);
 
-/// Reads a folder written by saveModel. Errors name the folder and the file at fault.
-Result<EnvironmentModel> loadModel(const std::filesystem::path& dir);
+/// Reads a folder written by saveModel. Errors name the folder and the file at fault. Without `withVoxels` grid.vdb
+/// is not read and the model's `voxels` stay empty (a user that needs only the points: the audit).
+Result<EnvironmentModel> loadModel(const std::filesystem::path& dir, bool withVoxels = true);
 
 /// model.json of a model folder, as written.
 Result<nlohmann::json> loadModelJson(const std::filesystem::path& dir);

@@ -155,12 +155,12 @@ Result<BuiltModel> buildModelFolder(Context& ctx, const PipelineConfig& cfg, con
     return built;
 }
 
-Result<BuiltModel> loadModelFolder(const fs::path& dir, bool withGraph) {
+Result<BuiltModel> loadModelFolder(const fs::path& dir, bool withGraph, bool withVoxels) {
     std::error_code ec;
     if (!fs::is_directory(dir, ec)) return Error::badInput(dir.string() + ": not a model folder");
     if (!fs::exists(dir / "model.json", ec))
         return Error::badInput(dir.string() + ": not a model folder (no model.json)");
-    auto model = loadModel(dir);
+    auto model = loadModel(dir, withVoxels);
     if (!model) return model.error();
     BuiltModel out;
     out.model = std::make_shared<EnvironmentModel>(std::move(*model));

@@ -134,8 +134,8 @@ Result<BuiltModel> buildModelFolder(Context& ctx, const PipelineConfig& cfg, con
 
 /// Reads a model folder written by writeModelFolder and, with `withGraph`, its graph when graph.bin is there (a
 /// graph.bin that does not read is then an error). BadInput: not a model folder (no model.json), or a file that does
-/// not parse (named).
-Result<BuiltModel> loadModelFolder(const std::filesystem::path& dir, bool withGraph = true);
+/// not parse (named). Without `withVoxels`, grid.vdb is not read (loadModel).
+Result<BuiltModel> loadModelFolder(const std::filesystem::path& dir, bool withGraph = true, bool withVoxels = true);
 
 // ── registration ─────────────────────────────────────────────────────────────────────────────────────────────────
 /// Reads each scan file on its own (timed as "read") and registers them (host/register/register.h; scans[0] is the

@@ -56,7 +56,8 @@ int cmdAudit(std::span<const std::string> args) {
     host::Result<host::BuiltModel> model = host::Error::runtime("no model");
     {
         host::ScopedTimer t(*ctx, "load model");
-        model = host::loadModelFolder(parsed->positional[0]);
+        // The audit reads each point's voxel from the point itself: grid.vdb (0.4 s on the 7 M office) is not read.
+        model = host::loadModelFolder(parsed->positional[0], true, false);
     }
     if (!model) return fail("audit", model.error());
     auto audit = host::runAuditStage(*ctx, *model, request);
