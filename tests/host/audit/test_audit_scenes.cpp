@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <filesystem>
+#include <map>
 
 using namespace auditscenes;
 
@@ -103,6 +104,40 @@ TEST(AuditScenes, DetailsHeadroomUnderBeamsAndTheRampsRunLength) {
     for (const auto* f : risers) EXPECT_NEAR(f->measured, st.riser, 0.01) << f->element;
     EXPECT_EQ(int(treads.size()), st.risers - 1);
     for (const auto* f : treads) EXPECT_NEAR(f->measured, st.tread, 0.02) << f->element;
+}
+
+/// The stairs' risers and treads come from the model's points; the graph only says where the flight is. Its nodes'
+/// cylinders set how far the flight's box reaches back over the bottom floor and on over the top one: with every
+/// stair node's radius 0.5 m larger, the open stair's risers and treads (nosing to nosing) read as before within
+/// 3 mm. (Nosings from a stretch that began at the bottom floor's middle moved tread 1 from 0.300 to 0.306 m.)
+TEST(AuditScenes, TheOpenStairsTreadsDoNotMoveWithTheGraphsNodeCylinders) {
+    const auto& p = pipeline("details");
+    host::NavGraph wider = p.graph;
+    std::vector<uint8_t> onStair(wider.nodes.size(), 0);
+    for (const auto& e : wider.edges)
+        if (e.isStair) onStair[e.a] = onStair[e.b] = 1;
+    for (size_t i = 0; i < wider.nodes.size(); ++i)
+        if (onStair[i]) wider.nodes[i].radius += 0.5f;
+    auto standard = host::loadStandard("ada2010");
+    ASSERT_TRUE(standard) << standard.error().message;
+    host::Context ctx;
+    auto a = host::runAudit(ctx, {}, p.model, wider, *standard, host::builtinProfiles(), std::nullopt);
+    ASSERT_TRUE(a) << a.error().message;
+    std::map<std::string, double> before;
+    for (const auto& f : p.audit.findings)
+        if ((f.kind == host::FindingKind::StairTread || f.kind == host::FindingKind::StairRiser) &&
+            f.limitKey != "stair_uniformity_max" && f.limitKey != "stair_open_riser_max")
+            before[f.element] = f.measured;
+    ASSERT_EQ(before.size(), size_t(5)); // three risers, two treads
+    size_t compared = 0;
+    for (const auto& f : a->findings) {
+        const auto it = before.find(f.element);
+        if (it == before.end()) continue;
+        ++compared;
+        std::cout << "  " << f.element << ": " << it->second << " m, with wider cylinders " << f.measured << " m\n";
+        EXPECT_NEAR(f.measured, it->second, 0.003) << f.element;
+    }
+    EXPECT_EQ(compared, before.size());
 }
 
 /// The bevel of a change in level above ADA's 6.4 mm (303.3: bevelled not steeper than 1:2). At 5 mm voxels the
