@@ -389,7 +389,7 @@ std::vector<Stair> findStairs(const AuditConfig& cfg, const EnvironmentModel& mo
         // allow (Japan's for houses; ADA's least is 0.28 m): a shorter stretch would hold fewer points of a sparse
         // scan. A stretch from the middle of the level below (0.6 m long, before) read the details scene's first
         // tread 0.300 m of 0.28: the bottom floor's middle lies where the node cylinders' box reaches back to, and
-        // its stretch held only the tread's first 2 cm.
+        // its stretch held only the tread's first 0.1 m.
         const std::vector<double> frontEdge = levelFronts(levelT, 1e30, 1);
         st.levelFront = levelFronts(levelT, 0.15, 4);
         // 4. Riser faces: solid points facing down the flight between two levels; their median position.
