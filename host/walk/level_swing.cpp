@@ -3,6 +3,13 @@
 
 namespace host::walkdetail {
 
+namespace {
+// The vault's re-placement holds the body by the walk points beneath as well as by the plants on ground sloped less
+// than this along the step (radians, 1°: the bound below which the flat stance foot twists and the ramp shift moves
+// nothing, level_stance.cpp).
+constexpr double VAULT_GROUND_MAX_SLOPE = 0.017453292519943295;
+} // namespace
+
 void Walker::levelSwingPath(LevelStep& s, const WalkResult& out) const {
     const Side stance = s.stance, sw = s.sw;
     // A9: the swing ankle relative to the pelvis in the heading frame.
@@ -226,7 +233,11 @@ void Walker::liftSwing(LevelStep& s, LevelClearance& c) const {
                 // Only here: the same rule in every flat stance frame (standFlat) changed where a 34° turning step's
                 // stance foot ended on office-small (3 M points, mezzanine to the rooms), the next step's trailing leg
                 // could not hold its ball and the foot slid 17 mm.
-                moved = standOnFoot(m_body, x, s.stance, foot, m_geo, w.stanceFlat, nullptr, &m_query);
+                // On ground sloped 1° or more along the step (a ramp) the plants stay the one reference: there the
+                // highest walk point within 3 cm lies up to 5 mm above the slope's plane the plants are on (1:6), and
+                // holding the vaulted body by it lifted a 1:6 descent's soles 5.2 mm off the ramp.
+                const WalkPointQuery* ground = std::abs(s.slope) < VAULT_GROUND_MAX_SLOPE ? &m_query : nullptr;
+                moved = standOnFoot(m_body, x, s.stance, foot, m_geo, w.stanceFlat, nullptr, ground);
                 // The first placement's pivot turned the foot about its one forefoot point on the ground; on the
                 // vaulted body the heel or the other forefoot point may be on the ground too, and turning the foot
                 // there drags it: the turn swings that point off its plant, and once it is the deepest the foot
@@ -237,7 +248,7 @@ void Walker::liftSwing(LevelStep& s, LevelClearance& c) const {
                     foot.yaw = running.yaw;
                     foot.pivotYaw = foot.pivotClipYaw = std::numeric_limits<double>::quiet_NaN();
                     x = x0;
-                    moved = standOnFoot(m_body, x, s.stance, foot, m_geo, true, nullptr, &m_query);
+                    moved = standOnFoot(m_body, x, s.stance, foot, m_geo, true, nullptr, ground);
                 }
             }
             w.stanceFoot = foot;
