@@ -86,7 +86,7 @@ class WalkRamps : public ::testing::TestWithParam<RampCase> {};
 
 } // namespace
 
-// With the flat stance foot twisting (WalkConfig::stanceFootTwist, the default) and held: on the 1:6 ramp down the
+// With the flat stance foot twisting (WalkConfig::stanceFootTwist, --twist) and held: on the 1:6 ramp down the
 // twisting walk's trailing toe tip, let go at the contact band in the step onto the bottom landing, turned about the
 // ball and slid 6.28 mm.
 TEST_P(WalkRamps, TheSoleRestsOnTheSlopeInRampSteps) {
