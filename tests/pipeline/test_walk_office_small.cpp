@@ -21,6 +21,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <map>
+#include <optional>
 
 using namespace host;
 
@@ -106,6 +107,43 @@ void walkEveryPair(size_t points) {
     EXPECT_EQ(walks, 7) << "five truth pairs an adult reaches, two of them by the stairs and back";
 }
 
+/// office-small at `points` (0: the preset's own density) as the command line models it, in TempDir's `dirName`, and
+/// its truth pair `name` walked by the built-in subject (back: from the pair's goal to its start), the walk's contact
+/// figures printed after `label`; a failure on the way is the test's, and the walk must reach its goal.
+std::optional<WalkOutput> walkTruthPair(const char* dirName, size_t points, const std::string& name, bool back,
+                                        const PipelineConfig& cfg, const char* label) {
+    Context ctx;
+    auto m =
+        testsupport::cliSceneModel(ctx, "office-small", std::filesystem::path(::testing::TempDir()) / dirName, points);
+    if (!m.ok()) {
+        ADD_FAILURE() << m.error().message;
+        return std::nullopt;
+    }
+    auto subject = loadSubject(ctx, "builtin", std::nullopt);
+    if (!subject.ok()) {
+        ADD_FAILURE() << subject.error().message;
+        return std::nullopt;
+    }
+    const auto& pairs = m->scene.truth.pairs;
+    const auto pair = std::find_if(pairs.begin(), pairs.end(), [&](const auto& p) { return p.name == name; });
+    if (pair == pairs.end()) {
+        ADD_FAILURE() << "no truth pair " << name;
+        return std::nullopt;
+    }
+    const RouteQuery q{back ? pair->goal : pair->start, back ? pair->start : pair->goal, *loadProfile("adult"),
+                       *parsePreference("shortest")};
+    auto out = runWalkStage(ctx, cfg, m->built, WalkRequest{q, *subject, 0, {}});
+    if (!out.ok()) {
+        ADD_FAILURE() << out.error().message;
+        return std::nullopt;
+    }
+    const WalkMetrics& w = out->walk.metrics;
+    std::printf("%s: slip %.2f mm, penetration %.2f mm, float %.2f mm\n", label, w.footSlipMm, w.penetrationMm,
+                w.floatMm);
+    EXPECT_TRUE(out->walk.reachedGoal) << out->walk.stopReason;
+    return std::move(*out);
+}
+
 } // namespace
 
 TEST_P(WalkOfficeSmall, EveryTruthPairAndEachStairPairBackWalksWithinTheContactBounds) {
@@ -157,23 +195,10 @@ TEST(WalkOfficeSmallTwist, RoomsAToCAndCToDKeepTheTwistingStanceFootOnTheFloor) 
 // it free while the metrics had it as the loaded point, and it slid 2.5 mm (slip 2.61 mm) until it touched down where
 // the metrics see it touch (Walker::pinLeg).
 TEST(WalkOfficeSmallTrailing, RoomCToRoomDAt3MTouchesTheTrailingToeTipDownWhereTheMetricsSeeIt) {
-    Context ctx;
-    const auto dir = std::filesystem::path(::testing::TempDir()) / "walkscan-office-small-trailing-3000000";
-    auto m = testsupport::cliSceneModel(ctx, "office-small", dir, 3000000);
-    ASSERT_TRUE(m.ok()) << m.error().message;
-    auto subject = loadSubject(ctx, "builtin", std::nullopt);
-    ASSERT_TRUE(subject.ok()) << subject.error().message;
-    const auto& pairs = m->scene.truth.pairs;
-    const auto pair =
-        std::find_if(pairs.begin(), pairs.end(), [](const auto& p) { return p.name == "room C to room D"; });
-    ASSERT_NE(pair, pairs.end());
-    const RouteQuery q{pair->start, pair->goal, *loadProfile("adult"), *parsePreference("shortest")};
-    auto out = runWalkStage(ctx, PipelineConfig{}, m->built, WalkRequest{q, *subject, 0, {}});
-    ASSERT_TRUE(out.ok()) << out.error().message;
+    const auto out = walkTruthPair("walkscan-office-small-trailing-3000000", 3000000, "room C to room D", false,
+                                   PipelineConfig{}, "room C to room D, 3 M points");
+    ASSERT_TRUE(out);
     const WalkMetrics& w = out->walk.metrics;
-    std::printf("room C to room D, 3 M points: slip %.2f mm, penetration %.2f mm, float %.2f mm\n", w.footSlipMm,
-                w.penetrationMm, w.floatMm);
-    EXPECT_TRUE(out->walk.reachedGoal) << out->walk.stopReason;
     EXPECT_LE(w.footSlipMm, 1.0);
     EXPECT_LE(w.penetrationMm, 5.0);
     EXPECT_LE(w.floatMm, 5.0);
@@ -185,23 +210,10 @@ TEST(WalkOfficeSmallTrailing, RoomCToRoomDAt3MTouchesTheTrailingToeTipDownWhereT
 // of that point: the metrics' loaded point, free in the walker, it moved about the tip (slip 1.61 mm) until the vault's
 // re-placement held the foot on the point the metrics load (Walker::liftSwing, restOnFootTracked's `ground`).
 TEST(WalkOfficeSmallVault, MezzanineToRoomDAt2MHoldsTheVaultedStanceFootWhereTheMetricsLoadIt) {
-    Context ctx;
-    const auto dir = std::filesystem::path(::testing::TempDir()) / "walkscan-office-small-vault-2000000";
-    auto m = testsupport::cliSceneModel(ctx, "office-small", dir, 2000000);
-    ASSERT_TRUE(m.ok()) << m.error().message;
-    auto subject = loadSubject(ctx, "builtin", std::nullopt);
-    ASSERT_TRUE(subject.ok()) << subject.error().message;
-    const auto& pairs = m->scene.truth.pairs;
-    const auto pair = std::find_if(pairs.begin(), pairs.end(),
-                                   [](const auto& p) { return p.name == "room D to mezzanine above it"; });
-    ASSERT_NE(pair, pairs.end());
-    const RouteQuery q{pair->goal, pair->start, *loadProfile("adult"), *parsePreference("shortest")};
-    auto out = runWalkStage(ctx, PipelineConfig{}, m->built, WalkRequest{q, *subject, 0, {}});
-    ASSERT_TRUE(out.ok()) << out.error().message;
+    const auto out = walkTruthPair("walkscan-office-small-vault-2000000", 2000000, "room D to mezzanine above it", true,
+                                   PipelineConfig{}, "mezzanine to room D, 2 M points");
+    ASSERT_TRUE(out);
     const WalkMetrics& w = out->walk.metrics;
-    std::printf("mezzanine to room D, 2 M points: slip %.2f mm, penetration %.2f mm, float %.2f mm\n", w.footSlipMm,
-                w.penetrationMm, w.floatMm);
-    EXPECT_TRUE(out->walk.reachedGoal) << out->walk.stopReason;
     EXPECT_LE(w.footSlipMm, 1.0);
     EXPECT_LE(w.penetrationMm, 5.0);
     EXPECT_LE(w.floatMm, 5.0);
@@ -222,26 +234,12 @@ TEST(WalkOfficeSmallVault, MezzanineToRoomDAt2MHoldsTheVaultedStanceFootWhereThe
 // stance foot on its ball with the heel up laid its toes flat, and their oblique joint swung the loaded toe tip about
 // the ball, until those toes kept the flat foot's direction (Walker::stairStance).
 TEST(WalkOfficeSmallTwist, MezzanineToRoomDAt2MStandsEachStairFootOnItsTread) {
-    Context ctx;
-    const auto dir = std::filesystem::path(::testing::TempDir()) / "walkscan-office-small-twist-2000000";
-    auto m = testsupport::cliSceneModel(ctx, "office-small", dir, 2000000);
-    ASSERT_TRUE(m.ok()) << m.error().message;
-    auto subject = loadSubject(ctx, "builtin", std::nullopt);
-    ASSERT_TRUE(subject.ok()) << subject.error().message;
-    const auto& pairs = m->scene.truth.pairs;
-    const auto pair = std::find_if(pairs.begin(), pairs.end(),
-                                   [](const auto& p) { return p.name == "room D to mezzanine above it"; });
-    ASSERT_NE(pair, pairs.end());
     PipelineConfig cfg;
     cfg.walk.stanceFootTwist = true;
-    const RouteQuery q{pair->goal, pair->start, *loadProfile("adult"), *parsePreference("shortest")};
-    auto out = runWalkStage(ctx, cfg, m->built, WalkRequest{q, *subject, 0, {}});
-    ASSERT_TRUE(out.ok()) << out.error().message;
+    const auto out = walkTruthPair("walkscan-office-small-twist-2000000", 2000000, "room D to mezzanine above it", true,
+                                   cfg, "mezzanine to room D, twisting stance foot, 2 M points");
+    ASSERT_TRUE(out);
     const WalkMetrics& w = out->walk.metrics;
-    std::printf("mezzanine to room D, twisting stance foot, 2 M points: slip %.2f mm, penetration %.2f mm, float %.2f "
-                "mm\n",
-                w.footSlipMm, w.penetrationMm, w.floatMm);
-    EXPECT_TRUE(out->walk.reachedGoal) << out->walk.stopReason;
     EXPECT_LE(w.floatMm, 5.0);
     EXPECT_LE(w.penetrationMm, 5.0);
     EXPECT_LE(w.footSlipMm, 1.0);
@@ -259,24 +257,10 @@ TEST(WalkOfficeSmallTwist, MezzanineToRoomDAt2MStandsEachStairFootOnItsTread) {
 // limit, and the hip's rotation jumped between two solutions frame to frame: the toe tip swung 43 degrees about the
 // ball and dipped 7.95 mm into the tread, until those toes too kept the flat foot's direction (Walker::stairStance).
 TEST(WalkOfficeSmallStairToes, MezzanineToRoomDAt3MKeepsTheBallCarriedToesOutOfTheTread) {
-    Context ctx;
-    const auto dir = std::filesystem::path(::testing::TempDir()) / "walkscan-office-small-3000000";
-    auto m = testsupport::cliSceneModel(ctx, "office-small", dir, 3000000);
-    ASSERT_TRUE(m.ok()) << m.error().message;
-    auto subject = loadSubject(ctx, "builtin", std::nullopt);
-    ASSERT_TRUE(subject.ok()) << subject.error().message;
-    const auto& pairs = m->scene.truth.pairs;
-    const auto pair = std::find_if(pairs.begin(), pairs.end(),
-                                   [](const auto& p) { return p.name == "room D to mezzanine above it"; });
-    ASSERT_NE(pair, pairs.end());
-    PipelineConfig cfg;
-    const RouteQuery q{pair->goal, pair->start, *loadProfile("adult"), *parsePreference("shortest")};
-    auto out = runWalkStage(ctx, cfg, m->built, WalkRequest{q, *subject, 0, {}});
-    ASSERT_TRUE(out.ok()) << out.error().message;
+    const auto out = walkTruthPair("walkscan-office-small-3000000", 3000000, "room D to mezzanine above it", true,
+                                   PipelineConfig{}, "mezzanine to room D, 3 M points");
+    ASSERT_TRUE(out);
     const WalkMetrics& w = out->walk.metrics;
-    std::printf("mezzanine to room D, 3 M points: slip %.2f mm, penetration %.2f mm, float %.2f mm\n", w.footSlipMm,
-                w.penetrationMm, w.floatMm);
-    EXPECT_TRUE(out->walk.reachedGoal) << out->walk.stopReason;
     EXPECT_LE(w.footSlipMm, 1.0);
     EXPECT_LE(w.penetrationMm, 5.0);
     for (const auto& st : out->walk.steps) {
