@@ -169,7 +169,7 @@ void Walker::pinLeg(DhmPosture& q, Side side, const DhmPose& pose, PlantedFoot& 
         // under that point, and moved 2.5 mm over two frames, which the metrics counted as the loaded point sliding.
         bool touches = d > -TOUCH_BAND;
         if (!touches)
-            if (const auto g = m_query.surfaceHeight(s1[size_t(i)], 0.03, 0.3, 0.15);
+            if (const auto g = m_query.contactHeight(s1[size_t(i)]);
                 g && *g > foot.sole[size_t(i)].z && s1[size_t(i)].z - *g < TOUCH_BAND) {
                 foot.sole[size_t(i)].z = std::max(foot.sole[size_t(i)].z, std::min(s1[size_t(i)].z, *g));
                 touches = true;

@@ -229,7 +229,7 @@ void restOnFootTracked(DhmPose& pose, DhmPosture& q, Side stance, PlantedFoot& f
     std::array<double, 3> over{1e9, 1e9, 1e9}; // height over the walk points beneath (the metrics' reference)
     if (ground) {
         for (int i = 0; i < 3; ++i)
-            if (const auto gz = ground->surfaceHeight(sole[size_t(i)] + pelvis, 0.03, 0.3, 0.15))
+            if (const auto gz = ground->contactHeight(sole[size_t(i)] + pelvis))
                 over[size_t(i)] = sole[size_t(i)].z + bestZ - *gz;
         std::array<double, 3> load{1e9, 1e9, 1e9};
         for (int i = 0; i < 3; ++i)

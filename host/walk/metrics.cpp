@@ -227,7 +227,7 @@ void computeWalkMetrics(WalkResult& walk, const GaitReference& reference, const 
             std::array<bool, 3> hasGround{};
             bool allOverGround = true;
             for (int i = 0; i < 3; ++i) {
-                const auto g = ground.surfaceHeight(sole[size_t(i)], 0.03, 0.3, 0.15);
+                const auto g = ground.contactHeight(sole[size_t(i)]);
                 if (!g) {
                     touching[size_t(s)][size_t(i)] = false;
                     allOverGround = false;
@@ -256,10 +256,12 @@ void computeWalkMetrics(WalkResult& walk, const GaitReference& reference, const 
             auto localHeight = [&](int i) {
                 if (!fitted[size_t(i)]) {
                     const double h = heightOf[size_t(i)];
-                    local[size_t(i)] = h >= 0.05
-                                           ? h
-                                           : sole[size_t(i)].z - ground.localSurfaceHeight(sole[size_t(i)], 0.03, 0.3,
-                                                                                           0.15, groundOf[size_t(i)]);
+                    local[size_t(i)] =
+                        h >= 0.05 ? h
+                                  : sole[size_t(i)].z -
+                                        ground.localSurfaceHeight(sole[size_t(i)], WalkPointQuery::CONTACT_RADIUS,
+                                                                  WalkPointQuery::CONTACT_BELOW,
+                                                                  WalkPointQuery::CONTACT_ABOVE, groundOf[size_t(i)]);
                     fitted[size_t(i)] = true;
                 }
                 return local[size_t(i)];

@@ -25,7 +25,7 @@ std::array<double, 3> Walker::soleHeights(const DhmPose& p, Side stance) const {
     const auto sole = solePoints(p, stance, m_geo);
     std::array<double, 3> h{};
     for (int i : {HEEL, BALL, TIP}) {
-        const auto g = m_query.surfaceHeight(sole[size_t(i)], 0.03, 0.3, 0.15);
+        const auto g = m_query.contactHeight(sole[size_t(i)]);
         h[size_t(i)] = g ? sole[size_t(i)].z - *g : std::numeric_limits<double>::infinity();
     }
     return h;
@@ -68,7 +68,7 @@ void Walker::planeMissingPlants(PlantedFoot& foot) const {
     std::array<bool, 3> missing{};
     bool any = false;
     for (int i : {BALL, TIP}) {
-        missing[size_t(i)] = !m_query.surfaceHeight(foot.sole[size_t(i)], 0.03, 0.3, 0.15);
+        missing[size_t(i)] = !m_query.contactHeight(foot.sole[size_t(i)]);
         any = any || missing[size_t(i)];
     }
     if (!any) return;

@@ -108,6 +108,13 @@ class WalkPointQuery {
     /// Height of the highest walk point within `radius` horizontally of p with z
     /// in [p.z - below, p.z + above]; nullopt when there is none.
     std::optional<double> surfaceHeight(const glm::dvec3& p, double radius, double below, double above) const;
+    /// The walk metrics' look-up of the ground under a sole point p (computeWalkMetrics): the highest walk point
+    /// within CONTACT_RADIUS (3 cm) of p, from CONTACT_BELOW (0.3 m) below it to CONTACT_ABOVE (0.15 m) above. The
+    /// walker's contact tests that must agree with the metrics use this one.
+    static constexpr double CONTACT_RADIUS = 0.03, CONTACT_BELOW = 0.3, CONTACT_ABOVE = 0.15;
+    std::optional<double> contactHeight(const glm::dvec3& p) const {
+        return surfaceHeight(p, CONTACT_RADIUS, CONTACT_BELOW, CONTACT_ABOVE);
+    }
     /// Height of the local walk surface at p's horizontal position: where a walk point lies within `radius` of p
     /// (z in [p.z - below, p.z + above]), the plane fitted to the top layer of the walk points within
     /// max(radius, 1.5 voxels, 10 cm), evaluated at p.x, p.y (never above the highest point within `radius`), so that a
