@@ -273,16 +273,8 @@ DhmPose Walker::stairStance(DhmPosture& q, Side stance, const StairFoot& foot, d
         // laid flat afresh at each), starting from the frame before's rotation, so that the toes follow one branch
         // through the step.
         if (foot.pivot == BALL && !foot.rests[HEEL]) {
-            const int toe = dof(DhmDof::ToeLExtension, stance);
             const glm::dvec3 want = foot.tipAt - foot.ballAt;
             const double wantDir = std::atan2(want.y, want.x);
-            auto err = [&](double r) {
-                q[size_t(rot)] = r, q[size_t(toe)] = toesIn;
-                updateLeg(m_body, q, stance, pose);
-                flattenToes(q, stance, pose);
-                const auto s1 = solePoints(pose, stance, m_geo);
-                return wrapPi(std::atan2(s1[TIP].y - s1[BALL].y, s1[TIP].x - s1[BALL].x) - wantDir);
-            };
             if (foot.rests[TIP]) {
                 double yaw = foot.yaw;
                 for (int it = 0; it < 4; ++it) {
@@ -294,6 +286,15 @@ DhmPose Walker::stairStance(DhmPosture& q, Side stance, const StairFoot& foot, d
                     flattenToes(q, stance, pose);
                 }
             } else {
+                // The ball-to-tip direction's error with the hip's rotation at r, the toes laid flat afresh.
+                const int toe = dof(DhmDof::ToeLExtension, stance);
+                auto err = [&](double r) {
+                    q[size_t(rot)] = r, q[size_t(toe)] = toesIn;
+                    updateLeg(m_body, q, stance, pose);
+                    flattenToes(q, stance, pose);
+                    const auto s1 = solePoints(pose, stance, m_geo);
+                    return wrapPi(std::atan2(s1[TIP].y - s1[BALL].y, s1[TIP].x - s1[BALL].x) - wantDir);
+                };
                 double x0 = m_ref.clampToRange(rot, warm && !std::isnan(warm->toesRotation) ? warm->toesRotation
                                                                                             : q[size_t(rot)]);
                 double f0 = err(x0);
