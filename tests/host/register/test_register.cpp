@@ -11,6 +11,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <optional>
 #include <random>
 
 namespace {
@@ -253,6 +254,18 @@ PerturbedStations perturbedOffice(size_t points, uint64_t seed = 20, double scal
     return out;
 }
 
+/// The one motion of the whole set, which is no station's error: the one that fits the registered scanners best (plan
+/// Procrustes and the mean height); nullopt when none is registered.
+std::optional<glm::dmat4> setMotion(const host::Registration& reg, const PerturbedStations& office) {
+    std::vector<glm::dvec3> at, truth;
+    for (size_t s = 0; s < reg.scans.size(); ++s)
+        if (reg.scans[s].registered)
+            at.push_back(host::reg::apply(reg.scans[s].pose * glm::inverse(office.truth[s]), office.scanners[s])),
+                truth.push_back(office.scanners[s]);
+    if (at.empty()) return std::nullopt;
+    return host::reg::bestPlanMotion(at, truth);
+}
+
 /// The office's perturbed stations at `points` registered with approximate poses: every station posed lies within 1 cm
 /// and 0.1° of the truth (up to the one motion of the whole set), the closed store is not posed where it is wrong, and
 /// at least `minPosed` are posed. Every refused one says why.
@@ -263,15 +276,9 @@ void expectOfficeRecovered(size_t points, size_t minPosed, uint64_t seed = 20) {
     host::Context ctx;
     auto reg = host::registerScans(ctx, cfg, office.clouds);
     ASSERT_TRUE(reg.ok()) << reg.error().message;
-    // The one motion of the whole set is no station's error: the one that fits the registered scanners best (plan
-    // Procrustes and the mean height) takes it out.
-    std::vector<glm::dvec3> at, truth;
-    for (size_t s = 0; s < reg->scans.size(); ++s)
-        if (reg->scans[s].registered)
-            at.push_back(host::reg::apply(reg->scans[s].pose * glm::inverse(office.truth[s]), office.scanners[s])),
-                truth.push_back(office.scanners[s]);
-    ASSERT_FALSE(at.empty()) << reg->failures();
-    const glm::dmat4 frame = host::reg::bestPlanMotion(at, truth);
+    const auto motion = setMotion(*reg, office);
+    ASSERT_TRUE(motion) << reg->failures();
+    const glm::dmat4 frame = *motion;
     size_t registered = 0;
     for (size_t s = 0; s < reg->scans.size(); ++s) {
         const auto& p = reg->scans[s];
@@ -343,12 +350,9 @@ TEST(Register, TruePosesAtQuarterDensityKeepEveryStationsHeight) {
     host::Context ctx;
     auto reg = host::registerScans(ctx, cfg, office.clouds);
     ASSERT_TRUE(reg.ok()) << reg.error().message;
-    std::vector<glm::dvec3> at, truth;
-    for (size_t s = 0; s < reg->scans.size(); ++s)
-        if (reg->scans[s].registered)
-            at.push_back(host::reg::apply(reg->scans[s].pose, office.scanners[s])), truth.push_back(office.scanners[s]);
-    ASSERT_FALSE(at.empty()) << reg->failures();
-    const glm::dmat4 frame = host::reg::bestPlanMotion(at, truth);
+    const auto motion = setMotion(*reg, office);
+    ASSERT_TRUE(motion) << reg->failures();
+    const glm::dmat4 frame = *motion;
     for (size_t s = 0; s < reg->scans.size(); ++s) {
         const glm::dvec3 held = host::reg::apply(frame * reg->scans[s].heldPose, office.scanners[s]);
         EXPECT_LT(std::fabs(held.z - office.scanners[s].z), 0.01)
