@@ -135,6 +135,24 @@ Result<bool> Walker::stairStep(const StairPlan& plan, WalkResult& out) {
         // on office-small's landing before the upper flight (no walk point within 3 cm of the ball, the stance heel
         // 2 cm further back than the held walk's) the ball sank 14 mm into the landing as the heel rose.
         if (S.sf.rests[HEEL] && S.sf.rests[TIP]) S.sf.rests[BALL] = true;
+        // A point the terrain profile puts on the pivot's own level (its segment, within the walk points' 2 cm of the
+        // plant's height) short of a riser up or of none rests on that level, a gap in the walk points under it
+        // notwithstanding: beyond the level's end going up lies the riser's face, not air. Left out on a coarse
+        // model (office-small at its default density, walk points 14 cm apart: none within 3 cm of the ball or tip
+        // on the landing before the upper flight), the foot was held at its heel alone and, the ankle capped as the
+        // shank leaned, its forefoot sank 53 mm into the landing. The level above a flight (a riser down after it) is
+        // left to the walk points: there a point short of the profile's riser may lie over the nosing.
+        {
+            const int seg = m_terrain.segmentAt(arcOf(S.sf.pivotAt));
+            const GroundSegment& g = m_terrain.segments[size_t(seg)];
+            if (size_t(seg) + 1 >= m_terrain.segments.size() || m_terrain.riserAfter[size_t(seg)] >= 0.0)
+                for (int k : {BALL, TIP}) {
+                    if (S.sf.rests[size_t(k)]) continue;
+                    const double at = arcOf(sole[size_t(k)]);
+                    S.sf.rests[size_t(k)] =
+                        m_terrain.segmentAt(at) == seg && at < g.s1 && std::abs(g.zAt(at) - S.sf.pivotAt.z) <= 0.02;
+                }
+        }
     }
     stairTarget(S);
     stairStanceFrames(S);

@@ -374,6 +374,28 @@ TEST(WalkOfficeSmallDefaultSlip, TheLevelTurningStepsBeforeTheFlightKeepTheLoade
     }
 }
 
+// At the preset's own density with the twisting stance foot, room D to mezzanine: the walk reaches the landing between
+// the flights with the stance foot of the first step up the upper flight flat on the landing, no walk point within the
+// metrics' 3 cm of its ball or toe tip (one centroid per 14 cm cell). Its heel alone rested by the walk points, so the
+// stair stance held the foot at its heel and, the ankle capped as the shank leaned, its forefoot sank 53.05 mm into the
+// landing (slip 7.14 mm as the next steps' trailing foot) until a forefoot point the terrain profile puts on the
+// stance foot's own level short of the riser up rests on that level (Walker::stairStep).
+TEST(WalkOfficeSmallTwist, RoomDToMezzanineAtTheDefaultDensityRestsTheForefootOnTheLandingBeforeTheUpperFlight) {
+    PipelineConfig cfg;
+    cfg.walk.stanceFootTwist = true;
+    const auto out = walkTruthPair("walkscan-office-small-twist-0", 0, "room D to mezzanine above it", false, cfg,
+                                   "room D to mezzanine, twisting stance foot, default density");
+    ASSERT_TRUE(out);
+    const WalkMetrics& w = out->walk.metrics;
+    EXPECT_LE(w.penetrationMm, 5.0);
+    EXPECT_LE(w.footSlipMm, 1.0);
+    for (const auto& st : out->walk.steps) {
+        if (st.mode == StepMode::StairsUp) {
+            EXPECT_LE(st.penetrationMm, 5.0) << "step " << st.index;
+        }
+    }
+}
+
 // 2 and 3 million points (3 M: 0.52° steps, the densest measured), and the preset's own density (not met).
 INSTANTIATE_TEST_SUITE_P(Points, WalkOfficeSmall, ::testing::Values(size_t(2000000), size_t(3000000)),
                          [](const auto& p) { return std::to_string(p.param); });
