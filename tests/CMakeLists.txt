@@ -31,6 +31,9 @@ function(walkscan_add_test name)
         DISCOVERY_MODE POST_BUILD
         WORKING_DIRECTORY ${CMAKE_BINARY_DIR}
         PROPERTIES ${props})
+    if(NOT "gpu" IN_LIST T_LABELS AND NOT "ui" IN_LIST T_LABELS)
+        set_property(GLOBAL APPEND PROPERTY WALKSCAN_CPU_TESTS ${name})
+    endif()
 endfunction()
 
 walkscan_add_test(test_host_core SOURCES host/test_core.cpp LIBS walkscan::host)

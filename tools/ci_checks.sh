@@ -70,20 +70,28 @@ format_check() {
 export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=1:strict_string_checks=1:detect_stack_use_after_return=1}
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
 
+# Only what the steps asked for is built: the test programs the sanitized tests run (target walkscan_cpu_tests: no
+# benchmarks, no programs of label gpu or ui, whose placeholders <program>_NOT_BUILT ctest then skips) and the fuzzers.
+# -fdebug-prefix-map: with -g, ccache hashes the build folder's absolute path (the debug information holds it) and a
+# clean clone elsewhere would miss every object; mapped to ".", a second clone's build is cache hits like the
+# release build (CCACHE_BASEDIR makes the other paths relative).
 sanitize_build() {
-    local launcher=()
+    local launcher=() targets=()
     if command -v ccache >/dev/null; then
         export CCACHE_BASEDIR="$ROOT"
         launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache -DCMAKE_C_COMPILER_LAUNCHER=ccache)
     fi
-    cmake -S . -B "$ASAN_BUILD" "${launcher[@]}" -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS_DEBUG="-O1 -g" -DCMAKE_C_FLAGS_DEBUG="-O1 -g" \
-        -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_C_COMPILER=clang -DWALKSCAN_SANITIZE=address,undefined \
-        -DWALKSCAN_FUZZ=ON -DWALKSCAN_UI=OFF ${WALKSCAN_CMAKE_ARGS:-} >/dev/null
-    cmake --build "$ASAN_BUILD" -j "$JOBS"
+    local flags="-O1 -g -fdebug-prefix-map=$ROOT=."
+    cmake -S . -B "$ASAN_BUILD" "${launcher[@]}" -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS_DEBUG="$flags" \
+        -DCMAKE_C_FLAGS_DEBUG="$flags" -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_C_COMPILER=clang \
+        -DWALKSCAN_SANITIZE=address,undefined -DWALKSCAN_FUZZ=ON -DWALKSCAN_UI=OFF ${WALKSCAN_CMAKE_ARGS:-} >/dev/null
+    if wants sanitize; then targets+=(walkscan_cpu_tests); fi
+    if wants fuzz; then targets+=(fuzzers); fi
+    cmake --build "$ASAN_BUILD" -j "$JOBS" --target "${targets[@]}"
 }
 
 sanitize_tests() {
-    ctest --test-dir "$ASAN_BUILD" --output-on-failure -j "$JOBS" -LE '^(ui|gpu)$' -E "$ASAN_EXCLUDE"
+    ctest --test-dir "$ASAN_BUILD" --output-on-failure -j "$JOBS" -LE '^(ui|gpu)$' -E "$ASAN_EXCLUDE|_NOT_BUILT\$"
 }
 
 # ---- 3. fuzz ---------------------------------------------------------------------------------------------------
