@@ -38,6 +38,13 @@ JOBS=2
 # points; the same code runs sanitized on the smaller scans of the other register and walk tests.
 ASAN_EXCLUDE='^(cli\.demo|DemoReport\.|AuditOffice\.|Register\.ApproximatePoses(OfTheOfficeAreRecovered|AtLowDensityAreRightOrRefused|AtLowDensityOnASecondSeedAreWithinOneCentimetre|AtQuarterDensityAreRightOrRefused)$|Register\.TruePosesAtQuarterDensityKeepEveryStationsHeight$|Points/WalkOfficeSmall\.)'
 declare -a TIMES=()
+# Also left out, as repeats of sanitized tests: NavGraphData.DungeonLevelsAreConnectedThroughStairsAndRamps models and
+# graphs the Recast dungeon scanned at 8 M points (50 s sanitized, 6 s in release); MeshScene.DungeonIsScannedWith...
+# and cli.scene.dungeon read and scan the same mesh sanitized, and the model and graph stages run sanitized on every
+# preset (NavGraphScenes.*). cli.register.pcl_room registers PCL's two room scans (42 s): cli.model.register_pcl_room
+# runs the same registration (runRegisterStage, the same defaults) of the same pair sanitized before its model, and
+# cli.register.pcl_room_approximate_refused the same command on them.
+ASAN_EXCLUDE+='|^(NavGraphData\.DungeonLevelsAreConnectedThroughStairsAndRamps|cli\.register\.pcl_room)$'
 
 stage() { echo; echo "==== ci: $*"; }
 rc=0
