@@ -354,6 +354,12 @@ add_test(NAME cli.batch_slurm COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/tes
                                       $<TARGET_FILE:walkscan> ${CMAKE_BINARY_DIR}/test-output/batch-slurm)
 set_tests_properties(cli.batch_slurm PROPERTIES ENVIRONMENT "${WALKSCAN_TEST_VK_ENV}" TIMEOUT 180 SKIP_RETURN_CODE 77
     LABELS slurm)
+# ctest -j starts the tests of the highest COST first. Without an earlier run's cost data (a clean clone) these, the
+# longest of the tests declared here (seconds in the sanitized build; cli.batch_slurm mostly waits on Slurm), would
+# start last and the run would end waiting on them alone.
+set_tests_properties(cli.batch_slurm PROPERTIES COST 19)
+set_tests_properties(cli.register.pcl_room cli.model.register_pcl_room PROPERTIES COST 42)
+set_tests_properties(cli.register.pcl_room_approximate_refused PROPERTIES COST 27)
 # The accessibility audit (host/audit): the built-in scenes against their truth, standards and the BCF archive read
 # back (minizip, libxml2), and the real room scan's plan (label data).
 find_package(LibXml2 REQUIRED)
