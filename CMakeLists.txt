@@ -43,9 +43,10 @@ endif()
 add_subdirectory(tools)
 add_subdirectory(tests)
 
-# walkscan_cpu_tests: the test programs of every label but gpu and ui (tests/CMakeLists.txt lists them) and the
-# programs their tests run; the sanitized build (tools/ci_checks.sh) builds only these and the fuzzers, not the
-# benchmarks or the Vulkan tests it does not run. A test program left out shows in ctest as <program>_NOT_BUILT.
+# walkscan_cpu_tests: the test programs, but for those of label gpu or ui and those reading cli.demo's output (which
+# needs Vulkan; tests/CMakeLists.txt picks them), and the programs their tests run. The sanitized build
+# (tools/ci_checks.sh) builds only these and the fuzzers, not the benchmarks or the Vulkan tests it does not run. A
+# test program left out shows in ctest as <program>_NOT_BUILT.
 get_property(WALKSCAN_CPU_TESTS GLOBAL PROPERTY WALKSCAN_CPU_TESTS)
 add_custom_target(walkscan_cpu_tests)
 add_dependencies(walkscan_cpu_tests ${WALKSCAN_CPU_TESTS} walkscan validate_matrix)

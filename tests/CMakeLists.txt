@@ -31,7 +31,9 @@ function(walkscan_add_test name)
         DISCOVERY_MODE POST_BUILD
         WORKING_DIRECTORY ${CMAKE_BINARY_DIR}
         PROPERTIES ${props})
-    if(NOT "gpu" IN_LIST T_LABELS AND NOT "ui" IN_LIST T_LABELS)
+    # walkscan_cpu_tests (CMakeLists.txt) leaves out the programs of label gpu or ui and those that read the output
+    # of cli.demo (label gpu).
+    if(NOT "gpu" IN_LIST T_LABELS AND NOT "ui" IN_LIST T_LABELS AND NOT "demo_output" IN_LIST T_FIXTURES)
         set_property(GLOBAL APPEND PROPERTY WALKSCAN_CPU_TESTS ${name})
     endif()
 endfunction()
