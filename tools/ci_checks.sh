@@ -11,7 +11,9 @@
 #                fails the step and leaves the input in build-asan/fuzz-artifacts/.
 #
 # Time on the 2-core CI machine, measured cold (no ccache): see the stage times printed at the end and the figures in
-# the comments of each step. The sanitized test subset is what keeps the whole CI under 30 minutes:
+# the comments of each step. Where the machine keeps its ccache between runs, the sanitizer build of a clean clone is
+# cache hits but for its links (-fdebug-prefix-map in sanitize_build). The sanitized test subset is what keeps the
+# whole CI under 30 minutes:
 #   - label ui is left out (the viewer is not even built here: WALKSCAN_UI=OFF): Xvfb, Chromium and the Vulkan
 #     swapchain are third-party code that the sanitizers would only slow down;
 #   - label gpu is left out: those tests spend their time inside lavapipe (uninstrumented Mesa), which the sanitizers
