@@ -80,7 +80,8 @@ export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=1:strict_strin
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
 
 # Only what the steps asked for is built: the test programs the sanitized tests run (target walkscan_cpu_tests: no
-# benchmarks, no programs of label gpu or ui, whose placeholders <program>_NOT_BUILT ctest then skips) and the fuzzers.
+# benchmarks, no programs of label gpu or ui or reading cli.demo's output, whose placeholders <program>_NOT_BUILT
+# ctest then skips) and the fuzzers.
 # -fdebug-prefix-map: with -g, ccache hashes the build folder's absolute path (the debug information holds it) and a
 # clean clone elsewhere would miss every object; mapped to ".", a second clone's build is cache hits like the
 # release build (CCACHE_BASEDIR makes the other paths relative).
