@@ -31,6 +31,11 @@ function(walkscan_add_test name)
         DISCOVERY_MODE POST_BUILD
         WORKING_DIRECTORY ${CMAKE_BINARY_DIR}
         PROPERTIES ${props})
+    # walkscan_cpu_tests (CMakeLists.txt) leaves out the programs of label gpu or ui and those that read the output
+    # of cli.demo (label gpu).
+    if(NOT "gpu" IN_LIST T_LABELS AND NOT "ui" IN_LIST T_LABELS AND NOT "demo_output" IN_LIST T_FIXTURES)
+        set_property(GLOBAL APPEND PROPERTY WALKSCAN_CPU_TESTS ${name})
+    endif()
 endfunction()
 
 walkscan_add_test(test_host_core SOURCES host/test_core.cpp LIBS walkscan::host)
@@ -351,6 +356,12 @@ add_test(NAME cli.batch_slurm COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/tes
                                       $<TARGET_FILE:walkscan> ${CMAKE_BINARY_DIR}/test-output/batch-slurm)
 set_tests_properties(cli.batch_slurm PROPERTIES ENVIRONMENT "${WALKSCAN_TEST_VK_ENV}" TIMEOUT 180 SKIP_RETURN_CODE 77
     LABELS slurm)
+# ctest -j starts the tests of the highest COST first. Without an earlier run's cost data (a clean clone) these, the
+# longest of the tests declared here (seconds in the sanitized build; cli.batch_slurm mostly waits on Slurm), would
+# start last and the run would end waiting on them alone.
+set_tests_properties(cli.batch_slurm PROPERTIES COST 19)
+set_tests_properties(cli.register.pcl_room cli.model.register_pcl_room PROPERTIES COST 42)
+set_tests_properties(cli.register.pcl_room_approximate_refused PROPERTIES COST 27)
 # The accessibility audit (host/audit): the built-in scenes against their truth, standards and the BCF archive read
 # back (minizip, libxml2), and the real room scan's plan (label data).
 find_package(LibXml2 REQUIRED)

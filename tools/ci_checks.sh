@@ -11,7 +11,9 @@
 #                fails the step and leaves the input in build-asan/fuzz-artifacts/.
 #
 # Time on the 2-core CI machine, measured cold (no ccache): see the stage times printed at the end and the figures in
-# the comments of each step. The sanitized test subset is what keeps the whole CI under 30 minutes:
+# the comments of each step. Where the machine keeps its ccache between runs, the sanitizer build of a clean clone is
+# cache hits but for its links (-fdebug-prefix-map in sanitize_build). The sanitized test subset is what keeps the
+# whole CI under 30 minutes:
 #   - label ui is left out (the viewer is not even built here: WALKSCAN_UI=OFF): Xvfb, Chromium and the Vulkan
 #     swapchain are third-party code that the sanitizers would only slow down;
 #   - label gpu is left out: those tests spend their time inside lavapipe (uninstrumented Mesa), which the sanitizers
@@ -38,6 +40,13 @@ JOBS=2
 # points; the same code runs sanitized on the smaller scans of the other register and walk tests.
 ASAN_EXCLUDE='^(cli\.demo|DemoReport\.|AuditOffice\.|Register\.ApproximatePoses(OfTheOfficeAreRecovered|AtLowDensityAreRightOrRefused|AtLowDensityOnASecondSeedAreWithinOneCentimetre|AtQuarterDensityAreRightOrRefused)$|Register\.TruePosesAtQuarterDensityKeepEveryStationsHeight$|Points/WalkOfficeSmall\.)'
 declare -a TIMES=()
+# Also left out, as repeats of sanitized tests: NavGraphData.DungeonLevelsAreConnectedThroughStairsAndRamps models and
+# graphs the Recast dungeon scanned at 8 M points (50 s sanitized, 6 s in release); MeshScene.DungeonIsScannedWith...
+# and cli.scene.dungeon read and scan the same mesh sanitized, and the model and graph stages run sanitized on every
+# preset (NavGraphScenes.*). cli.register.pcl_room registers PCL's two room scans (42 s): cli.model.register_pcl_room
+# runs the same registration (runRegisterStage, the same defaults) of the same pair sanitized before its model, and
+# cli.register.pcl_room_approximate_refused the same command on them.
+ASAN_EXCLUDE+='|^(NavGraphData\.DungeonLevelsAreConnectedThroughStairsAndRamps|cli\.register\.pcl_room)$'
 
 stage() { echo; echo "==== ci: $*"; }
 rc=0
@@ -70,20 +79,29 @@ format_check() {
 export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=1:strict_string_checks=1:detect_stack_use_after_return=1}
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
 
+# Only what the steps asked for is built: the test programs the sanitized tests run (target walkscan_cpu_tests: no
+# benchmarks, no programs of label gpu or ui or reading cli.demo's output, whose placeholders <program>_NOT_BUILT
+# ctest then skips) and the fuzzers.
+# -fdebug-prefix-map: with -g, ccache hashes the build folder's absolute path (the debug information holds it) and a
+# clean clone elsewhere would miss every object; mapped to ".", a second clone's build is cache hits like the
+# release build (CCACHE_BASEDIR makes the other paths relative).
 sanitize_build() {
-    local launcher=()
+    local launcher=() targets=()
     if command -v ccache >/dev/null; then
         export CCACHE_BASEDIR="$ROOT"
         launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache -DCMAKE_C_COMPILER_LAUNCHER=ccache)
     fi
-    cmake -S . -B "$ASAN_BUILD" "${launcher[@]}" -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS_DEBUG="-O1 -g" -DCMAKE_C_FLAGS_DEBUG="-O1 -g" \
-        -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_C_COMPILER=clang -DWALKSCAN_SANITIZE=address,undefined \
-        -DWALKSCAN_FUZZ=ON -DWALKSCAN_UI=OFF ${WALKSCAN_CMAKE_ARGS:-} >/dev/null
-    cmake --build "$ASAN_BUILD" -j "$JOBS"
+    local flags="-O1 -g -fdebug-prefix-map=$ROOT=."
+    cmake -S . -B "$ASAN_BUILD" "${launcher[@]}" -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS_DEBUG="$flags" \
+        -DCMAKE_C_FLAGS_DEBUG="$flags" -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_C_COMPILER=clang \
+        -DWALKSCAN_SANITIZE=address,undefined -DWALKSCAN_FUZZ=ON -DWALKSCAN_UI=OFF ${WALKSCAN_CMAKE_ARGS:-} >/dev/null
+    if wants sanitize; then targets+=(walkscan_cpu_tests); fi
+    if wants fuzz; then targets+=(fuzzers); fi
+    cmake --build "$ASAN_BUILD" -j "$JOBS" --target "${targets[@]}"
 }
 
 sanitize_tests() {
-    ctest --test-dir "$ASAN_BUILD" --output-on-failure -j "$JOBS" -LE '^(ui|gpu)$' -E "$ASAN_EXCLUDE"
+    ctest --test-dir "$ASAN_BUILD" --output-on-failure -j "$JOBS" -LE '^(ui|gpu)$' -E "$ASAN_EXCLUDE|_NOT_BUILT\$"
 }
 
 # ---- 3. fuzz ---------------------------------------------------------------------------------------------------
