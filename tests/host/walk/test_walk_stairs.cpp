@@ -500,3 +500,52 @@ TEST(WalkLevel, AGapInTheScannedFloorShortensNoStep) {
         EXPECT_LE(w->metrics.penetrationMm, 5.0) << "gap at " << gapAt << "\n" << describe(*w);
     }
 }
+
+// A hole in the walk points of the top landing, short of its head riser, where the first stair step down's stance
+// foot has its forefoot: a station's blind cone on a scanned landing (the office's upper landing under S15 at 7 M
+// points: 0-2 of the 8 cells of 5 cm in each row hold a walk point over 0.4 m x 0.4 m). The forefoot over it rests on
+// the landing all the same (the terrain profile has the level run on to the head riser): the stance foot rolls onto
+// its ball on the landing as the shank leans, not about its heel with the forefoot pitched into the landing (held so,
+// it went 86-94 mm below this landing, the walk's feet slipping 9.8-12.3 mm; 142 mm into the office's upper landing,
+// the next step's trailing foot sliding 33 mm).
+TEST(WalkStairs, AHoleInTheTopLandingsWalkPointsIsNoNosing) {
+    const double top = X0 + (RISERS - 1) * TREAD; // the head riser
+    for (const double holeFrom : {0.04, 0.08, 0.12}) {
+        // The flight of stair_walks.h, its top landing with no walk points over x top + holeFrom ... + 0.4 m, y
+        // 0.5 ... 1.1 m (the walk runs along y = 0.8).
+        testsupport::SyntheticModel m(0.03);
+        m.floor(0, 0, X0, 1.6, 0.0, 0);
+        for (int k = 1; k < RISERS; ++k) {
+            const double x = X0 + (k - 1) * TREAD;
+            m.floor(x, 0, x + TREAD, 1.6, k * RISER, k);
+            m.riserAcrossY(0, 1.6, x, (k - 1) * RISER, k * RISER, false);
+        }
+        m.riserAcrossY(0, 1.6, top, (RISERS - 1) * RISER, RISERS * RISER, false);
+        const double h0 = top + holeFrom, h1 = h0 + 0.4, z = RISERS * RISER;
+        m.floor(top, 0, top + 3.0, 0.5, z, RISERS);
+        m.floor(top, 1.1, top + 3.0, 1.6, z, RISERS);
+        m.floor(top, 0.5, h0, 1.1, z, RISERS);
+        m.floor(h1, 0.5, top + 3.0, 1.1, z, RISERS);
+        const auto model = m.build();
+        Context ctx;
+        auto w = synthesiseWalk(ctx, WalkConfig{}, model, along(7.5, 0.5), builtin(), builtin().motion.body);
+        ASSERT_TRUE(w) << w.error().message;
+        EXPECT_TRUE(w->reachedGoal) << w->stopReason;
+        // The first stair step down's stance foot: its sole points never below the landing's height by more than
+        // the walk's 5 mm penetration bound (the hole has no walk points for the metrics to measure it against).
+        const auto geo = footGeometry(builtin().motion.body);
+        const WalkStep* first = nullptr;
+        for (const auto& s : w->steps)
+            if (!first && s.mode == StepMode::StairsDown) first = &s;
+        ASSERT_NE(first, nullptr) << describe(*w);
+        double lowest = 1e9;
+        for (size_t f = first->startFrame; f <= first->endFrame; ++f)
+            for (const auto& p : solePoints(legPose(w->motion.body, w->motion.frames[f]), first->leading, geo))
+                if (p.x > top) lowest = std::min(lowest, p.z - z);
+        std::printf("hole from %.2f m: the first stair step down's stance foot %.1f mm below the landing at most\n",
+                    holeFrom, std::max(0.0, -lowest * 1000));
+        EXPECT_GE(lowest, -0.005) << "hole from " << holeFrom << "\n" << describe(*w);
+        EXPECT_LE(w->metrics.penetrationMm, 5.0) << "hole from " << holeFrom << "\n" << describe(*w);
+        EXPECT_LE(w->metrics.footSlipMm, 1.0) << "hole from " << holeFrom << "\n" << describe(*w);
+    }
+}
