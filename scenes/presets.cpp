@@ -139,13 +139,25 @@ SceneDescription office(double stepDeg) {
                  {"column D1", {21.0, 8.0}, 0.25, true, -0.2, 3.0}};
     d.barriers = {{"cable protector", "cable", {8.96, 5.075, 9.04, 6.925}, 0.0, 0.015, 1}};
 
-    // 6. Scanner stations 1.5 m above each floor.
+    // 6. Scanner stations 1.5 m above each floor, and the stairs' set-ups placed so every tread, the landing and the
+    //    upper landing are seen from above outside each station's blind cone (nothing below −60°, a disc of radius
+    //    (z_scanner − z) / tan 60° at height z). S12, 1.5 m over the landing, sees the first flight's lower treads and
+    //    the second's first ones, but its cone covers the first flight's top tread (1.44 m, x 22.24–22.52) and the
+    //    landing's middle and back. S16, 0.6 m over the landing at x 22.9, clears that tread's middle (cone edge
+    //    x 22.46 at 1.44 m, inside the strip the landing's riser shades) and sees the landing's back up to the second
+    //    flight's first riser, which shades it from the upper landing; S15 sees the landing's middle (in S12's and
+    //    S16's cones) from above. S15 stands 1.7 m over the upper landing, 1.06 m back from the top riser: its cone
+    //    (r 1.07 m at the top tread, 3.04 m) misses the tread but for its back centimetre, and covers the upper
+    //    landing where the descents' first stance feet stand (r 0.98 m). S17, 1.5 m over the mezzanine 1.1 m short of
+    //    its opening, sees that part of the upper landing through the opening. The scenes' test_station_coverage
+    //    checks the placement.
     d.scanner.azStepDeg = stepDeg;
     d.scanner.elStepDeg = stepDeg;
     const glm::dvec3 stations[] = {{4.5, 3.0, 1.5},  {12.5, 3.0, 1.5}, {2.0, 11.0, 1.5},  {9.0, 8.5, 1.5},
                                    {3.5, 6.0, 1.5},  {12.0, 6.0, 1.5}, {15.0, 10.0, 1.5}, {17.5, 13.0, 1.5},
                                    {19.0, 5.0, 1.5}, {24.0, 9.0, 1.5}, {26.7, 1.3, 1.5},  {23.1, 12.96, 3.1},
-                                   {19.0, 8.0, 4.7}, {25.0, 4.0, 4.7}, {27.0, 13.0, 4.7}};
+                                   {19.0, 8.0, 4.7}, {25.0, 4.0, 4.7}, {27.3, 13.0, 4.9}, {22.9, 12.96, 2.2},
+                                   {27.0, 10.9, 4.7}};
     int k = 0;
     for (auto p : stations) {
         ++k;
@@ -357,7 +369,7 @@ SceneDescription bevels() {
 
 std::vector<PresetInfo> listPresets() {
     return {
-        {"office", "office storey, L corridor, 4 rooms, stairs to a mezzanine (default)", 7000000},
+        {"office", "office storey, L corridor, 4 rooms, stairs to a mezzanine (default)", 7900000},
         {"office-small", "the office scanned coarsely, for tests", 150000},
         {"ramps", "hall with a 1:12 and a 1:6 ramp to two platforms", 120000},
         {"narrow", "three rooms, a 0.70 m passage and a thresholded door", 100000},
@@ -370,6 +382,10 @@ host::Result<SceneDescription> presetDescription(const std::string& name) {
     if (name == "office-small") {
         auto d = office(2.4);
         d.name = "office-small";
+        // The coarse scan keeps the fifteen stations it was first made with: the tests' figures on it come from that
+        // scan, and at 2.4° steps a tread gets about 1/50 of the office's returns from any placement.
+        d.stations.resize(15);
+        d.stations.back().position = {27.0, 13.0, 4.7};
         return d;
     }
     if (name == "ramps") return ramps();

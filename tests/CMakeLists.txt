@@ -85,7 +85,7 @@ walkscan_add_cli_test(cli.info_full_self_check RC 0 REGEX "self-check: prefix su
 # scenes: the simulated scanner, presets, truth, scene files and mesh scenes.
 walkscan_add_test(test_ply_writer SOURCES host/test_ply_writer.cpp LIBS walkscan::host)
 walkscan_add_test(test_scenes
-    SOURCES scenes/test_scan.cpp scenes/test_truth.cpp scenes/test_scene_file.cpp
+    SOURCES scenes/test_scan.cpp scenes/test_truth.cpp scenes/test_scene_file.cpp scenes/test_station_coverage.cpp
     LIBS walkscan::scenes)
 walkscan_add_test(test_mesh_scene SOURCES scenes/test_mesh_scene.cpp LIBS walkscan::scenes)
 walkscan_add_test(test_stations_e57 SOURCES scenes/test_stations_e57.cpp LIBS walkscan::scenes)
