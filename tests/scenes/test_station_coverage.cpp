@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -166,6 +167,7 @@ TEST(StationCoverage, StationsOverTheTopTreadsLeaveThemUnseen) {
     const auto s = office(Layout::Fifteen);
     int checked = 0;
     const auto gaps = coverageGaps(s, kMinDensity, &checked);
+    std::printf("fifteen stations, cells under %.0f /m²:%s\n", kMinDensity, describe(gaps).c_str());
     bool first = false, second = false;
     for (const auto& g : gaps) {
         first |= g.tread == "main stairs tread 9" && g.y0 < 12.7 && g.y1 > 13.2;
@@ -191,6 +193,7 @@ TEST(StationCoverage, AStationOnTheUpperLandingLeavesItsConeUnseen) {
     const auto s = office(Layout::Sixteen);
     int checked = 0;
     const auto gaps = coverageGaps(s, kMinDensity, &checked);
+    std::printf("sixteen stations, cells under %.0f /m²:%s\n", kMinDensity, describe(gaps).c_str());
     bool landing = false;
     for (const auto& g : gaps) landing |= g.tread == "upper landing" && g.x0 < 26.5 && g.y1 > 13.3;
     EXPECT_TRUE(landing) << "the upper landing unseen in S15's cone:" << describe(gaps);
