@@ -30,15 +30,17 @@ bool onLevelAboveFlight(const Terrain& T, double s, double footLength) {
 }
 
 // Whether the terrain profile has a foot's sole point at `s` metres along the path on the level segment `i` the
-// stance foot's pivot stands on, at the plant's height z: a level (a landing, a floor) longer than the foot and 25 cm,
-// its height there within the rest test's 2 cm of z, the point at least the rest test's 3 cm short of each riser that
-// bounds the segment (nearer a riser, a point with no walk point within 3 cm may lie over the nosing: the walk points
-// tell).
+// stance foot's pivot stands on, at the plant's height z: a level (a landing, a floor: longer than the foot and 25 cm,
+// sloped less than a ramp step, TerrainConfig::rampSlopeDeg), its height there within the rest test's 2 cm of z, the
+// point at least the rest test's 3 cm short of each riser that bounds the segment (nearer a riser, a point with no
+// walk point within 3 cm may lie over the nosing: the walk points tell).
 bool onLevelOfPivot(const Terrain& T, size_t i, double s, double z, double footLength) {
     const GroundSegment& g = T.segments[i];
     const double s0 = g.s0 + (i > 0 && T.riserAfter[i - 1] != 0.0 ? 0.03 : 0.0);
     const double s1 = g.s1 - (i + 1 < T.segments.size() && T.riserAfter[i] != 0.0 ? 0.03 : 0.0);
-    return g.length() >= footLength + 0.25 && s >= s0 && s <= s1 && std::abs(g.zAt(s) - z) <= 0.02;
+    const double level = std::tan(TerrainConfig{}.rampSlopeDeg * M_PI / 180.0);
+    return g.length() >= footLength + 0.25 && std::abs(g.slope) < level && s >= s0 && s <= s1 &&
+           std::abs(g.zAt(s) - z) <= 0.02;
 }
 
 } // namespace
@@ -140,9 +142,9 @@ Result<bool> Walker::stairStep(const StairPlan& plan, WalkResult& out) {
         // (a landing, the top floor) the terrain profile tells where its risers are: a sole point on the pivot's
         // level short of them rests on it, walk points or none. A gap in the walk points there is a part of the
         // floor the scan did not see (a station's blind cone), not a nosing: read as one, the held stance foot of the
-        // first stair step down from the office's upper landing (its ball and toe tip over S15's blind cone, 24 and
-        // 20 cm short of the head riser) was held at its heel while the shank leaned, and its forefoot went 142 mm
-        // into the landing.
+        // first stair step down from the office's upper landing (sixteen stations: its ball and toe tip over S15's
+        // cone, 24 and 20 cm short of the head riser) was held at its heel while the shank leaned, and its forefoot
+        // went 142 mm into the landing.
         const size_t pivotSeg = size_t(m_terrain.segmentAt(arcOf(S.sf.pivotAt)));
         for (int k = 0; k < 3; ++k) {
             glm::dvec3 x = sole[size_t(k)];
