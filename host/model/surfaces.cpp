@@ -1,6 +1,7 @@
 // Stage "surfaces": union-find over walk voxels joined by voxel adjacency (reach in x/y, one voxel in z) and height
-// continuity, with the same brick-level neighbour lookup as the normals; the unions and the gap bridging run in
-// parallel on a lock-free union-find whose result does not depend on their order.
+// continuity, read brick by brick over the bricks that hold a walk voxel (their walk masks found once from the walk
+// voxels); the unions and the gap bridging run in parallel on a lock-free union-find whose result does not depend on
+// their order, and the components are numbered in one pass over its parents.
 #include "model/model_build.h"
 
 #include "core/context.h"
@@ -8,7 +9,9 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <array>
 #include <atomic>
+#include <bit>
 #include <cmath>
 #include <memory>
 
@@ -48,42 +51,147 @@ struct UnionFind {
     }
 };
 
-// Whether a brick holds a walk voxel: most bricks (walls, ceilings, furniture) hold none, and then the brick's
-// neighbourhood (a hash lookup per brick around it) is not loaded.
-bool holdsWalk(const int32_t* own, const std::vector<uint8_t>& isWalk) {
-    for (int s = 0; s < BRICK_VOXELS; ++s)
-        if (own[s] != EMPTY_SLOT && isWalk[size_t(own[s])]) return true;
-    return false;
-}
+/// The bricks that hold a walk voxel (most bricks, walls, ceilings and furniture, hold none) and, per such brick, its
+/// walk voxels' slots as a 512-bit mask (word x, bit y·8 + z: the slot order). Found from the walk voxels alone, in
+/// one ascending pass: voxels are stored brick by brick, so a brick's walk voxels come one after another and a brick
+/// is looked up once; the bricks' slot tables (2 KB per brick) are not read.
+struct WalkBricks {
+    using Mask = std::array<uint64_t, BRICK_VOXELS / 64>;
+    std::vector<int32_t> bricks;  ///< ascending
+    std::vector<Mask> masks;      ///< per entry of `bricks`
+    std::vector<int32_t> entryOf; ///< per brick of the table: its entry in `bricks`, or -1
+
+    WalkBricks(const SparseGrid& grid, const std::vector<uint8_t>& isWalk) : entryOf(grid.bricks.origins.size(), -1) {
+        glm::ivec3 last(0);
+        for (size_t v = 0; v < isWalk.size(); ++v) {
+            if (!isWalk[v]) continue;
+            const glm::ivec3 c = grid.voxels[v];
+            const glm::ivec3 bc = c >> BRICK_LOG2;
+            if (bricks.empty() || bc != last) {
+                const int32_t b = grid.bricks.findBrick(bc);
+                entryOf[size_t(b)] = int32_t(bricks.size());
+                bricks.push_back(b);
+                masks.emplace_back();
+                last = bc;
+            }
+            const int s = BrickTable::slotOf(c & (BRICK_DIM - 1));
+            masks.back()[size_t(s >> 6)] |= uint64_t(1) << (s & 63);
+        }
+    }
+};
+
+/// The 3³ bricks around one brick (a reach of up to 8 voxels), with their walk masks: whether a neighbour is a walk
+/// voxel is a bit of a mask (27 masks, 1.7 KB), its index a read of its brick's slots.
+class WalkNeighbours {
+  public:
+    WalkNeighbours(const BrickTable& bt, const WalkBricks& wb) : m_bt(bt), m_wb(wb) {}
+    void load(int32_t brick) {
+        const glm::ivec3 bc = m_bt.origins[size_t(brick)] >> BRICK_LOG2;
+        for (int x = 0; x < 3; ++x)
+            for (int y = 0; y < 3; ++y)
+                for (int z = 0; z < 3; ++z) {
+                    const size_t i = size_t((x * 3 + y) * 3 + z);
+                    const int32_t k = m_bt.findBrick(bc + glm::ivec3(x - 1, y - 1, z - 1));
+                    const int32_t e = k < 0 ? -1 : m_wb.entryOf[size_t(k)];
+                    m_slots[i] = k < 0 ? nullptr : m_bt.brickSlots(k);
+                    m_walk[i] = e < 0 ? &NO_WALK : &m_wb.masks[size_t(e)];
+                }
+    }
+    /// Voxel index at in-brick coordinate `local` (0..7) plus offset `d` (|d| ≤ 8 per axis), or EMPTY_SLOT.
+    int32_t at(glm::ivec3 local, glm::ivec3 d) const {
+        const glm::ivec3 q = local + d + BRICK_DIM;
+        const int32_t* s = m_slots[brickOf(q)];
+        return s ? s[BrickTable::slotOf(q & (BRICK_DIM - 1))] : EMPTY_SLOT;
+    }
+    /// Whether that voxel exists and is a walk voxel.
+    bool isWalk(glm::ivec3 local, glm::ivec3 d) const {
+        const glm::ivec3 q = local + d + BRICK_DIM;
+        const int s = BrickTable::slotOf(q & (BRICK_DIM - 1));
+        return ((*m_walk[brickOf(q)])[size_t(s >> 6)] >> (s & 63)) & 1;
+    }
+
+  private:
+    static size_t brickOf(glm::ivec3 q) {
+        return size_t(((q.x >> BRICK_LOG2) * 3 + (q.y >> BRICK_LOG2)) * 3 + (q.z >> BRICK_LOG2));
+    }
+    static constexpr WalkBricks::Mask NO_WALK{};
+    const BrickTable& m_bt;
+    const WalkBricks& m_wb;
+    const int32_t* m_slots[27] = {};
+    const WalkBricks::Mask* m_walk[27] = {};
+};
 
 /// Calls fn(v, l, near) for every walk voxel v, in parallel over the bricks that hold one: l is v's cell in its
-/// brick, near the brick's neighbourhood within `reach` bricks, loaded once per brick. stop() ends a chunk early.
-template <class Stop, class Fn>
-void forEachWalkVoxel(const BrickTable& bt, int reach, const std::vector<uint8_t>& isWalk, Stop stop, Fn fn) {
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, bt.origins.size(), 16), [&](const tbb::blocked_range<size_t>& rb) {
+/// brick, near the brick's neighbourhood, loaded once per brick. stop() ends a chunk early.
+template <class Stop, class Fn> void forEachWalkVoxel(const BrickTable& bt, const WalkBricks& wb, Stop stop, Fn fn) {
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, wb.bricks.size(), 4), [&](const tbb::blocked_range<size_t>& rb) {
         if (stop()) return;
-        BrickNeighbours near(bt, reach);
-        for (size_t b = rb.begin(); b < rb.end(); ++b) {
-            const int32_t* own = bt.brickSlots(int32_t(b));
-            if (!holdsWalk(own, isWalk)) continue;
-            near.load(int32_t(b));
-            for (int s = 0; s < BRICK_VOXELS; ++s) {
-                const int32_t v = own[s];
-                if (v == EMPTY_SLOT || !isWalk[size_t(v)]) continue;
-                fn(v, BrickNeighbours::localOfSlot(s), near);
-            }
+        WalkNeighbours near(bt, wb);
+        for (size_t e = rb.begin(); e < rb.end(); ++e) {
+            const int32_t b = wb.bricks[e];
+            const int32_t* own = bt.brickSlots(b);
+            near.load(b);
+            for (size_t w = 0; w < wb.masks[e].size(); ++w)
+                for (uint64_t bits = wb.masks[e][w]; bits != 0; bits &= bits - 1) {
+                    const int s = int(w * 64) + std::countr_zero(bits);
+                    fn(own[s], BrickNeighbours::localOfSlot(s), near);
+                }
         }
     });
 }
 
+/// Voxel look-ups brick by brick for the search across a gap: it steps through a brick's columns (eight along x or y)
+/// and reads up to 18 voxels of each, a few z-bricks high, so the bricks last found are kept (one per z-brick, the
+/// search's at most four z-bricks distinct modulo 4), a voxel is a slot read and a column's run of voxels in one brick
+/// consecutive slots (slot order: z fastest), not a hash lookup each.
+class ColumnProbe {
+  public:
+    explicit ColumnProbe(const BrickTable& bt) : m_bt(bt) {}
+    /// Voxel index at voxel coordinate v, or EMPTY_SLOT (as BrickTable::voxelAt).
+    int32_t at(glm::ivec3 v) {
+        const int32_t* s = brick(v >> BRICK_LOG2);
+        return s ? s[BrickTable::slotOf(v & (BRICK_DIM - 1))] : EMPTY_SLOT;
+    }
+    /// Whether column (x, y) holds a voxel at a height in [z0, z1].
+    bool holds(int x, int y, int z0, int z1) {
+        for (int z = z0; z <= z1;) {
+            const int zEnd = std::min(z1, z | (BRICK_DIM - 1)); // the last z of this brick in the range
+            if (const int32_t* s = brick(glm::ivec3(x, y, z) >> BRICK_LOG2)) {
+                const int32_t* column = s + BrickTable::slotOf({x & (BRICK_DIM - 1), y & (BRICK_DIM - 1), 0});
+                for (int q = z & (BRICK_DIM - 1); q <= (zEnd & (BRICK_DIM - 1)); ++q)
+                    if (column[q] != EMPTY_SLOT) return true;
+            }
+            z = zEnd + 1;
+        }
+        return false;
+    }
+
+  private:
+    const int32_t* brick(glm::ivec3 bc) {
+        Entry& e = m_cache[size_t(bc.z & 3)];
+        if (!e.valid || e.coord != bc) {
+            const int32_t b = m_bt.findBrick(bc);
+            e = {bc, b < 0 ? nullptr : m_bt.brickSlots(b), true};
+        }
+        return e.slots;
+    }
+    struct Entry {
+        glm::ivec3 coord{0};
+        const int32_t* slots = nullptr;
+        bool valid = false;
+    };
+    const BrickTable& m_bt;
+    Entry m_cache[4];
+};
+
 /// Joins the walk voxels on the two sides of gaps up to cfg.maxGap across (see SurfacesConfig::maxGap). Directions
 /// +x, +y, +x+y and +x−y suffice: the union is symmetric and every gap has a side that looks across it in one of them.
-/// One pass over the bricks for all four directions: whether the next column holds a walk voxel at this level (most
-/// walk voxels: no gap starts there) is read from the brick's neighbourhood, the rare search across a gap by hash
-/// lookups. The unions' order does not change the partition (UnionFind).
-void bridgeGaps(const SurfacesConfig& cfg, const SparseGrid& grid, const std::vector<glm::vec3>& points,
-                const std::vector<uint8_t>& isWalk, const std::vector<glm::vec3>& stations, float maxDz,
-                UnionFind& uf) {
+/// One pass over the walk bricks for all four directions: whether the next column holds a walk voxel at this level
+/// (most walk voxels: no gap starts there) is read from the brick's neighbourhood and walk masks, the search across a
+/// gap through a ColumnProbe. The unions' order does not change the partition (UnionFind).
+void bridgeGaps(const SurfacesConfig& cfg, const SparseGrid& grid, const WalkBricks& wb,
+                const std::vector<glm::vec3>& points, const std::vector<uint8_t>& isWalk,
+                const std::vector<glm::vec3>& stations, float maxDz, UnionFind& uf) {
     const double h = grid.voxelSize;
     const BrickTable& bt = grid.bricks;
     const int clearUp = std::max(1, int(std::ceil(cfg.bridgeClearHeight / h)));
@@ -103,30 +211,30 @@ void bridgeGaps(const SurfacesConfig& cfg, const SparseGrid& grid, const std::ve
     if (!any) return;
     const float blind2 = float(cfg.blindRadius * cfg.blindRadius);
     forEachWalkVoxel(
-        bt, 1, isWalk, [] { return false; },
-        [&](int32_t v, glm::ivec3 l, const BrickNeighbours& near) {
+        bt, wb, [] { return false; },
+        [&](int32_t v, glm::ivec3 l, const WalkNeighbours& near) {
             const glm::ivec3 c = grid.voxels[size_t(v)];
             const glm::vec3& p = points[size_t(v)];
             auto isLevelWalk = [&](int32_t u) {
                 return u != EMPTY_SLOT && isWalk[size_t(u)] && std::abs(points[size_t(u)].z - p.z) <= maxDz;
             };
             int underStation = -1; // not yet known
+            ColumnProbe probe(bt);
             for (int d = 0; d < 4; ++d) {
                 if (reachOf[d] == 0) continue;
                 const glm::ivec2 dir = DIRS[d];
                 // A walk voxel in the next column at this level (±1 voxel): no gap starts here.
-                if (isLevelWalk(near.at(l, {dir.x, dir.y, -1})) || isLevelWalk(near.at(l, {dir.x, dir.y, 0})) ||
-                    isLevelWalk(near.at(l, {dir.x, dir.y, 1})))
-                    continue;
+                bool levelNext = false;
+                for (int z = -1; z <= 1 && !levelNext; ++z)
+                    levelNext = near.isWalk(l, {dir.x, dir.y, z}) && isLevelWalk(near.at(l, {dir.x, dir.y, z}));
+                if (levelNext) continue;
                 auto columnHolds = [&](int k, int lo, int hi) {
-                    for (int z = lo; z <= hi; ++z)
-                        if (bt.voxelAt({c.x + k * dir.x, c.y + k * dir.y, c.z + z}) != EMPTY_SLOT) return true;
-                    return false;
+                    return probe.holds(c.x + k * dir.x, c.y + k * dir.y, c.z + lo, c.z + hi);
                 };
                 // A walk voxel of column k at this level (±1 voxel) and within the height continuity, or -1.
                 auto walkAt = [&](int k) {
                     for (int z = -1; z <= 1; ++z) {
-                        const int32_t u = bt.voxelAt({c.x + k * dir.x, c.y + k * dir.y, c.z + z});
+                        const int32_t u = probe.at({c.x + k * dir.x, c.y + k * dir.y, c.z + z});
                         if (isLevelWalk(u)) return u;
                     }
                     return int32_t(-1);
@@ -180,13 +288,15 @@ Result<SurfaceResult> growWalkSurfaces(Context& ctx, const SurfacesConfig& cfg, 
     // The unions in parallel over bricks (UnionFind gives the serial partition and roots).
     UnionFind uf(nv);
     const BrickTable& bt = grid.bricks;
+    const WalkBricks walkBricks(grid, isWalk);
     forEachWalkVoxel(
-        bt, cfg.reach, isWalk, [&] { return ctx.isCancelled(); },
-        [&](int32_t v, glm::ivec3 l, const BrickNeighbours& near) {
+        bt, walkBricks, [&] { return ctx.isCancelled(); },
+        [&](int32_t v, glm::ivec3 l, const WalkNeighbours& near) {
+            const float z = points[size_t(v)].z;
             for (const auto& d : offsets) {
+                if (!near.isWalk(l, d)) continue;
                 const int32_t u = near.at(l, d);
-                if (u == EMPTY_SLOT || !isWalk[size_t(u)]) continue;
-                if (std::abs(points[size_t(u)].z - points[size_t(v)].z) > maxDz) continue;
+                if (std::abs(points[size_t(u)].z - z) > maxDz) continue;
                 uf.unite(uint32_t(u), uint32_t(v));
             }
         });
@@ -194,7 +304,8 @@ Result<SurfaceResult> growWalkSurfaces(Context& ctx, const SurfacesConfig& cfg, 
 
     if (!(cfg.blindRadius >= 0 && cfg.blindRadius <= 10))
         return Error::badInput("surfaces: the blind radius must lie in [0, 10] m");
-    bridgeGaps(cfg, grid, points, isWalk, cfg.blindRadius > 0 ? stations : std::vector<glm::vec3>{}, maxDz, uf);
+    bridgeGaps(cfg, grid, walkBricks, points, isWalk, cfg.blindRadius > 0 ? stations : std::vector<glm::vec3>{}, maxDz,
+               uf);
     if (ctx.isCancelled()) return Error::cancelled();
 
     // Components: footprint columns, height range, centroid.
@@ -204,25 +315,22 @@ Result<SurfaceResult> growWalkSurfaces(Context& ctx, const SurfacesConfig& cfg, 
         glm::dvec3 sum{0.0};
         uint32_t count = 0;
     };
-    // The roots first, in parallel: no union runs any more, so find only shortens paths. A root is its component's
-    // smallest index, so the serial pass meets it before the component's other voxels and numbers the components in
-    // the order of their first voxels, as a serial find in that pass did.
-    std::vector<uint32_t> rootOf(nv);
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, nv, 1 << 14), [&](const tbb::blocked_range<size_t>& r) {
-        for (size_t v = r.begin(); v < r.end(); ++v) rootOf[v] = isWalk[v] ? uf.find(uint32_t(v)) : UINT32_MAX;
-    });
-    std::vector<int32_t> compOf(nv, -1);
+    // Numbered in one ascending pass over the voxels, without a find: a voxel's parent is a smaller index of its
+    // component (parent[x] ≤ x) and a root its component's smallest, so the pass meets the root first, numbering the
+    // components in the order of their first voxels, and any other voxel after its parent, whose number it copies.
+    // The parents are overwritten with the numbers (each read before its voxel's number is written).
+    std::atomic<uint32_t>* compOf = uf.parent.get();
     std::vector<Acc> comps;
     for (size_t v = 0; v < nv; ++v) {
-        const uint32_t root = rootOf[v];
-        if (root == UINT32_MAX) continue;
-        if (root == v) {
-            compOf[v] = int32_t(comps.size());
+        if (!isWalk[v]) continue;
+        const uint32_t p = compOf[v].load(std::memory_order_relaxed);
+        if (p == v) {
+            compOf[v].store(uint32_t(comps.size()), std::memory_order_relaxed);
             comps.emplace_back();
         } else {
-            compOf[v] = compOf[root];
+            compOf[v].store(compOf[p].load(std::memory_order_relaxed), std::memory_order_relaxed);
         }
-        Acc& a = comps[size_t(compOf[v])];
+        Acc& a = comps[compOf[v].load(std::memory_order_relaxed)];
         const glm::ivec3 c = grid.voxels[v];
         // A column's voxels of one brick come one after another (slot order: z fastest); its repeats count once.
         const uint64_t column = uint64_t(uint32_t(c.x)) << 32 | uint32_t(c.y);
@@ -270,7 +378,7 @@ Result<SurfaceResult> growWalkSurfaces(Context& ctx, const SurfacesConfig& cfg, 
     out.surfaceId.resize(nv);
     tbb::parallel_for(tbb::blocked_range<size_t>(0, nv, 1 << 14), [&](const tbb::blocked_range<size_t>& r) {
         for (size_t v = r.begin(); v < r.end(); ++v)
-            out.surfaceId[v] = compOf[v] >= 0 ? idOfComp[size_t(compOf[v])] : -1;
+            out.surfaceId[v] = isWalk[v] ? idOfComp[compOf[v].load(std::memory_order_relaxed)] : -1;
     });
     ctx.progress("surfaces", 1.0);
     return out;
