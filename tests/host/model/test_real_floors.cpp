@@ -282,6 +282,37 @@ TEST(GapBridging, LevelGapsUpToThirtyCentimetresAreBridged) {
     EXPECT_EQ(m->model.surfaces.size(), 2u) << "maxGap = 0 turns the bridging off";
 }
 
+// Across a 0.25 m gap, a thin level bar (one voxel high, across the whole gap's length) stands from two voxels to the
+// clear height (0.5 m, 10 voxels of 5 cm) above the floor: the search across the gap stops there, at each height in
+// turn (every place in a brick's column of eight voxels, the ends of the column's run in each brick included); a bar
+// above the clear height does not stop it.
+TEST(GapBridging, AnythingUpToTheClearHeightInTheGapEndsTheBridge) {
+    Context ctx;
+    for (int j = 2; j <= 12; ++j) {
+        PointCloud c;
+        addFloor(c, 0, 0, 2, 2, 0.02, 0.01);
+        addFloor(c, 2.25, 0, 4.25, 2, 0.02, 0.01);
+        for (double y = 0.005; y < 2; y += 0.01) // in the gap's third column, [2.10, 2.15) m
+            for (double x = 2.11; x < 2.145; x += 0.01)
+                c.positions.emplace_back(float(x), float(y), float(0.02 + 0.05 * j));
+        auto m = buildEnvironmentModel(ctx, cpuModel(0.05), c);
+        ASSERT_TRUE(m.ok()) << m.error().message;
+        const EnvironmentModel& model = m->model;
+        auto surfaceNear = [&](glm::vec3 p) {
+            size_t best = 0;
+            for (size_t i = 1; i < model.points.size(); ++i)
+                if (glm::length(model.points[i] - p) < glm::length(model.points[best] - p)) best = i;
+            return model.surfaceId[best];
+        };
+        const glm::vec3 local = -glm::vec3(model.origin);
+        const int32_t a = surfaceNear(local + glm::vec3(1.0f, 1.0f, 0.02f));
+        const int32_t b = surfaceNear(local + glm::vec3(3.2f, 1.0f, 0.02f));
+        ASSERT_GE(a, 0) << "bar " << j << " voxels up";
+        ASSERT_GE(b, 0) << "bar " << j << " voxels up";
+        EXPECT_EQ(a == b, j > 10) << "bar " << j << " voxels up";
+    }
+}
+
 // A corridor 2 m wide between walls whose floor the scan saw only in a 0.4 m strip over 1 m of its length (the rest
 // unseen, too wide to fill): no obstacle point lies within 0.8 m of the strip, so there is no narrow passage and the
 // edges across it are as wide as the corridor.
