@@ -11,5 +11,6 @@ target_sources(walkscan_host PRIVATE
     model/surfaces.cpp
     model/build_model.cpp
     model/out_of_core.cpp
+    model/out_of_core_passes.cpp
     model/model_io.cpp
 )
