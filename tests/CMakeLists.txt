@@ -362,6 +362,7 @@ target_compile_definitions(test_audit_office PRIVATE WALKSCAN_DEMO_DIR="${WALKSC
 walkscan_add_test(test_audit_outputs SOURCES host/audit/test_audit_outputs.cpp
     LIBS walkscan::host walkscan::scenes LibXml2::LibXml2 PkgConfig::MINIZIP)
 walkscan_add_test(test_audit_data SOURCES host/audit/test_audit_data.cpp LIBS walkscan::host LABELS data)
+walkscan_add_test(test_audit_space SOURCES host/audit/test_audit_space.cpp LIBS walkscan::host)
 walkscan_add_cli_test(cli.audit_help RC 0 REGEX "--standard ada2010\\|din18040\\|japan-bf\\|FILE.json" COMMAND audit --help)
 walkscan_add_cli_test(cli.audit_unknown_standard RC 2 REGEX "standard 'bs8300' is neither a shipped standard"
     COMMAND audit nomodel --standard bs8300 -o ${CMAKE_BINARY_DIR}/test-output/audit-bad)

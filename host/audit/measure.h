@@ -175,6 +175,9 @@ struct ClearanceMap {
     /// station, nothing standing between), and the clearance with them counted as floor (m): for passing through.
     std::vector<uint8_t> ringFloor;
     std::vector<float> passDist;
+    /// The floor where a run ends (clearRun): the floor, and the gaps between scan rings that reach a seen face (the
+    /// seen floor closed together with the obstacles' cells, less those cells).
+    std::vector<uint8_t> runFloor;
     std::vector<int32_t> site; ///< the nearest blocked cell, or -1
 
     ClearanceMap(const EnvironmentModel& model, const PlanGrid& grid, const ClearanceLevel& level);

@@ -347,7 +347,7 @@ void collectObstacles(ClearanceMap& m, const EnvironmentModel& model, const Plan
 ///    The obstacle cells are closed over 0.1 m first: a sparse scan samples a
 ///    table's top in rows.
 std::vector<uint8_t> blockedCells(const ClearanceMap& m, const EnvironmentModel& model, const PlanGrid& grid,
-                                  const std::vector<uint8_t>& seen) {
+                                  const std::vector<uint8_t>& seen, std::vector<uint8_t>& closedObstacles) {
     const int nx = m.nx, ny = m.ny;
     const size_t n = size_t(nx) * size_t(ny);
     std::vector<uint8_t> blocked(n, 0);
@@ -360,7 +360,11 @@ std::vector<uint8_t> blockedCells(const ClearanceMap& m, const EnvironmentModel&
         distanceTransform(nx, ny, obst, d2, near);
         for (size_t c = 0; c < n; ++c) outside[c] = !(near[c] >= 0 && d2[c] <= r * r);
         distanceTransform(nx, ny, outside, d2, near);
-        for (size_t c = 0; c < n; ++c) blocked[c] = !m.floor[c] || obst[c] || (near[c] >= 0 && d2[c] > r * r);
+        closedObstacles.assign(n, 0);
+        for (size_t c = 0; c < n; ++c) {
+            closedObstacles[c] = obst[c] || (near[c] >= 0 && d2[c] > r * r);
+            blocked[c] = !m.floor[c] || closedObstacles[c];
+        }
     }
     //    A cell without seen floor holding points more than a step below its
     //    floor is a drop (a ramp's or a platform's side seen from its top).
@@ -400,7 +404,20 @@ ClearanceMap::ClearanceMap(const EnvironmentModel& model, const PlanGrid& grid, 
     ringFloor = floorBetweenRings(*this, model, grid, level, seen);
     spreadFloorHeights(nx, ny, seen, level.z, floorZ);
     collectObstacles(*this, model, grid);
-    blocked = blockedCells(*this, model, grid, seen);
+    std::vector<uint8_t> closedObstacles;
+    blocked = blockedCells(*this, model, grid, seen, closedObstacles);
+    // The floor for a run's end (clearRun): the seen floor closed together with the seen obstacles' cells, less the
+    // obstacles closed over their own gaps. Where a scan's rings run up to a face, the gaps between them reach the
+    // face, but the floor's closing alone leaves their last 0.1 m open (its erosion finds no floor beyond their
+    // ends), and a run through such a gap ended up to the closing's radius before the face: a width bounded that
+    // much short of what is there. A face no station saw holds no points, so the floor before it is not closed up
+    // to it; a face sampled in lines (the rings going on up it) is an obstacle between them, not floor.
+    {
+        std::vector<uint8_t> seenOrObstacle(n, 0);
+        for (size_t c = 0; c < n; ++c) seenOrObstacle[c] = seen[c] || obstacleStart[c + 1] > obstacleStart[c];
+        runFloor = closedFloor(nx, ny, cell, seenOrObstacle);
+        for (size_t c = 0; c < n; ++c) runFloor[c] = floor[c] || (runFloor[c] && !closedObstacles[c]);
+    }
     // The clearance: the distance to the nearest blocked cell's centre.
     dist = metresTo(nx, ny, cell, blocked, site);
     // The clearance for passing through: the cells between a station's rings (2b)
@@ -446,7 +463,7 @@ double ClearanceMap::clearRun(glm::dvec2 p, glm::dvec2 dir, double maxRun, bool*
         const glm::ivec2 k = cellOf(p + dir * t);
         if (k.x >= 0 && k.y >= 0 && k.x < nx && k.y < ny) {
             const size_t c = size_t(k.y) * size_t(nx) + size_t(k.x);
-            if (!floor[c] && obstacleStart[c + 1] == obstacleStart[c]) blockedAt = std::min(blockedAt, t);
+            if (!runFloor[c] && obstacleStart[c + 1] == obstacleStart[c]) blockedAt = std::min(blockedAt, t);
         }
         bool more = false;
         for (int dy = -1; dy <= 1; ++dy)
