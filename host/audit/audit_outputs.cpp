@@ -116,9 +116,11 @@ std::string auditCsv(const AuditResult& a) {
 }
 
 Image renderAuditPlan(const AuditResult& a, const EnvironmentModel& model, const NavGraph* graph, int width,
-                      std::optional<glm::dvec3> focus, double radius, const std::vector<uint8_t>* belowCeiling) {
+                      std::optional<glm::dvec3> focus, double radius, const std::vector<uint8_t>* belowCeiling,
+                      glm::vec2 heightRange) {
     TopViewConfig cfg;
     cfg.belowCeiling = belowCeiling;
+    cfg.heightRange = heightRange;
     cfg.width = width;
     cfg.maxHeight = focus ? width : 1400;
     cfg.drawCylinders = false;

@@ -130,6 +130,7 @@ Status writeBcfZip(const AuditResult& a, const EnvironmentModel& model, const Na
         if (!belowCeiling || belowCeiling->size() != model.points.size())
             own = belowCeilingMask(model, a.config.planHeadroom);
         const std::vector<uint8_t>& below = own.empty() ? *belowCeiling : own;
+        const glm::vec2 heights = pointHeightRange(model); // and the heights that shade them
         // A topic per failing finding (not those the voxel cannot judge). The snapshots (each a pass over the
         // model's points and a PNG encoding) are independent: they are rendered in parallel, then added in order.
         std::vector<size_t> failing;
@@ -138,7 +139,7 @@ Status writeBcfZip(const AuditResult& a, const EnvironmentModel& model, const Na
         std::vector<Result<std::vector<uint8_t>>> snapshots(failing.size(), Error::runtime("not rendered"));
         tbb::parallel_for(size_t(0), failing.size(), [&](size_t k) {
             snapshots[k] =
-                encodePng(renderAuditPlan(a, model, graph, 480, a.findings[failing[k]].location, 3.0, &below));
+                encodePng(renderAuditPlan(a, model, graph, 480, a.findings[failing[k]].location, 3.0, &below, heights));
         });
         for (size_t k = 0; k < failing.size(); ++k) {
             const size_t i = failing[k];

@@ -453,7 +453,15 @@ double ClearanceMap::clearRun(glm::dvec2 p, glm::dvec2 dir, double maxRun, bool*
     // point is seen the first blocked cell (a drop, the level's edge) ends the
     // run.
     std::vector<double> along;
-    std::vector<size_t> visited;
+    // The ray's cells so far, each once, in order: a cell around the current one was looked at before when it lies
+    // within a cell of one of the last eight (a step of one cell moves each index by at most one, and a straight
+    // ray's cell six steps back lies three cells or more away: no cell around it is met again).
+    std::vector<glm::ivec2> rayCells;
+    auto lookedAt = [&](int x, int y) {
+        for (size_t j = rayCells.size() > 8 ? rayCells.size() - 8 : 0; j < rayCells.size(); ++j)
+            if (std::abs(x - rayCells[j].x) <= 1 && std::abs(y - rayCells[j].y) <= 1) return true;
+        return false;
+    };
     double blockedAt = maxRun, face = maxRun;
     const double lateral = 1.0 * cell;
     // How far beyond the first cell not known floor a face may stand and still
@@ -465,22 +473,20 @@ double ClearanceMap::clearRun(glm::dvec2 p, glm::dvec2 dir, double maxRun, bool*
             const size_t c = size_t(k.y) * size_t(nx) + size_t(k.x);
             if (!runFloor[c] && obstacleStart[c + 1] == obstacleStart[c]) blockedAt = std::min(blockedAt, t);
         }
+        if (!rayCells.empty() && rayCells.back() == k) continue; // every cell around it looked at
         bool more = false;
         for (int dy = -1; dy <= 1; ++dy)
             for (int dx = -1; dx <= 1; ++dx) {
                 const int x = k.x + dx, y = k.y + dy;
-                if (x < 0 || y < 0 || x >= nx || y >= ny) continue;
+                if (x < 0 || y < 0 || x >= nx || y >= ny || lookedAt(x, y)) continue;
                 const size_t c = size_t(y) * size_t(nx) + size_t(x);
-                // A cell is met again only from the last few steps along the ray.
-                const auto from = visited.size() > 36 ? visited.end() - 36 : visited.begin();
-                if (std::find(from, visited.end(), c) != visited.end()) continue;
-                visited.push_back(c);
                 for (uint32_t i = obstacleStart[c]; i < obstacleStart[c + 1]; ++i) {
                     const glm::dvec2 d = glm::dvec2(obstaclePoints[i]) - p;
                     const double a = glm::dot(d, dir), l = std::abs(d.x * dir.y - d.y * dir.x);
                     if (a > 0 && l <= lateral) along.push_back(a), more = true;
                 }
             }
+        rayCells.push_back(k);
         if (more) face = confirmedNearest(along, cell, maxRun);
     }
     // Cells not known floor with a face confirmed within `foot` beyond them are

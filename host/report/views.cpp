@@ -84,14 +84,20 @@ std::vector<uint8_t> belowCeilingMask(const EnvironmentModel& model, double head
     return keep;
 }
 
+glm::vec2 pointHeightRange(const EnvironmentModel& model) {
+    float zMin = 1e30f, zMax = -1e30f;
+    for (const auto& p : model.points) zMin = std::min(zMin, p.z), zMax = std::max(zMax, p.z);
+    return {zMin, zMax};
+}
+
 namespace {
 
 /// The model's points seen from above (a height buffer, so that upper storeys cover lower ones), each storey cut at
 /// its ceiling.
 void drawPlanPoints(Canvas& cv, const TopViewConfig& cfg, const EnvironmentModel& model) {
     const int width = cv.width(), height = cv.height();
-    float zMin = 1e30f, zMax = -1e30f;
-    for (const auto& p : model.points) zMin = std::min(zMin, p.z), zMax = std::max(zMax, p.z);
+    const glm::vec2 range = cfg.heightRange.x <= cfg.heightRange.y ? cfg.heightRange : pointHeightRange(model);
+    const float zMin = range.x, zMax = range.y;
     std::vector<uint8_t> own;
     if (!cfg.belowCeiling || cfg.belowCeiling->size() != model.points.size())
         own = belowCeilingMask(model, cfg.ceilingHeadroom);
@@ -101,9 +107,16 @@ void drawPlanPoints(Canvas& cv, const TopViewConfig& cfg, const EnvironmentModel
     const size_t stride = std::max<size_t>(1, model.points.size() / std::max<size_t>(1, cfg.maxPoints));
     const double splat = std::max(1.0, model.voxelSize * cv.pixelsPerMetre());
     const int r = std::max(0, static_cast<int>(std::ceil(splat / 2.0)));
+    // The plan rectangle the picture shows, a pixel wider than its splats reach on every side: points outside it
+    // are passed over before their pixel is computed (a cropped view of a large model draws few of its points).
+    const double ppm = cv.pixelsPerMetre(), slack = (r + 1) / ppm;
+    const glm::dvec2 origin = cv.toPixel({0, 0});
+    const double wx0 = -origin.x / ppm - slack, wx1 = (width - origin.x) / ppm + slack;
+    const double wy0 = (origin.y - height) / ppm - slack, wy1 = origin.y / ppm + slack;
     for (size_t i = 0; i < model.points.size(); i += stride) {
         if (!keep[i]) continue;
         const auto& p = model.points[i];
+        if (double(p.x) < wx0 || double(p.x) > wx1 || double(p.y) < wy0 || double(p.y) > wy1) continue;
         const glm::dvec2 px = cv.toPixel({p.x, p.y});
         if (px.x < -r || px.y < -r || px.x > width + r || px.y > height + r) continue;
         const double t = zMax > zMin ? static_cast<double>((p.z - zMin) / (zMax - zMin)) : 0.0;

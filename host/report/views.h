@@ -25,6 +25,8 @@ struct TopViewConfig {
     /// belowCeilingMask(model, ceilingHeadroom) computed once by a caller drawing many views of one model (null:
     /// computed here). Not owned; must match the model.
     const std::vector<uint8_t>* belowCeiling = nullptr;
+    /// pointHeightRange(model), likewise (lowest above highest: computed here): the heights that shade the points.
+    glm::vec2 heightRange{1, 0};
     /// Crop to this plan rectangle (local metres, low and high corners); lo >= hi: the whole model.
     glm::dvec2 windowLo{0}, windowHi{0};
     /// Numbered marks drawn on top (the audit's findings): local plan position, colour, label.
@@ -40,6 +42,8 @@ struct TopViewConfig {
 /// 0.5 m in plan; points over no walk surface are judged against the lowest one): what a plan view of each storey
 /// shows.
 std::vector<uint8_t> belowCeilingMask(const EnvironmentModel& model, double headroom);
+/// The lowest and the highest of the model's points (local z, m).
+glm::vec2 pointHeightRange(const EnvironmentModel& model);
 
 /// Top view, +Y up in the picture. Walk points coloured by walk-surface id, other points grey (darker = higher), the
 /// graph, barriers (red), candidate paths (thin, the chosen one thick), the trajectory and the footprints (L blue,
