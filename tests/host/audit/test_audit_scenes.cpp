@@ -298,7 +298,7 @@ TEST(AuditScenes, AcceptanceLineByLineAtTheDefaultDensities) {
         "doors found",        // the mezzanine opening: no point of its jambs' faces
         "thresholds found",   // doors A, B and D: a 10-20 mm strip about as deep as one voxel
         "cables found",       // the cable protector, likewise
-        "stair risers found", // two pairs of the upper flight's risers read as one 0.32 m riser
+        "stair risers found", // two pairs of the lower flight's risers read as one 0.32 m riser (tilted treads)
         "risers within 1 cm", // those two (+16 cm, beyond two sigmas of a riser's uncertainty)
         "treads found",       // and the treads between them
         "treads within 2 cm", // the tread across a merged riser
