@@ -176,7 +176,7 @@ struct ClearanceMap {
     std::vector<uint8_t> ringFloor;
     std::vector<float> passDist;
     /// The floor where a run ends (clearRun): the floor, and the gaps between scan rings that reach a seen face (the
-    /// seen floor closed together with the obstacles' cells, less those cells).
+    /// seen floor closed together with the obstacles' cells, less the obstacles closed over their own gaps).
     std::vector<uint8_t> runFloor;
     std::vector<int32_t> site; ///< the nearest blocked cell, or -1
 
