@@ -1,7 +1,7 @@
 // The audit of the built-in office at its default density: the model `walkscan demo` builds (7 million simulated
 // points, the default model and graph; the CTest fixture cli.demo), audited against ADA 2010 and compared with the
 // office's truth. Reading the demo's model folder spares a second 7-million-point model build.
-#include "audit_scene_checks.h"
+#include "audit_acceptance.h"
 
 #include <filesystem>
 

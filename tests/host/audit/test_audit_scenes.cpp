@@ -1,7 +1,7 @@
 // The audit on the built-in scenes at their default densities (simulated scan → default model on the CPU → graph →
 // audit), against the scenes' truth: every door, threshold, cable, ramp and stair found and measured. The office
 // itself (7 million points) is audited on the demo's model in test_audit_office.
-#include "audit_scene_checks.h"
+#include "audit_acceptance.h"
 
 #include <unistd.h>
 
