@@ -1,7 +1,7 @@
 // The audit on the built-in scenes at their default densities (simulated scan → default model on the CPU → graph →
 // audit), against the scenes' truth: every door, threshold, cable, ramp and stair found and measured. The office
 // itself (7 million points) is audited on the demo's model in test_audit_office.
-#include "audit_scene_checks.h"
+#include "audit_acceptance.h"
 
 #include <unistd.h>
 
@@ -298,7 +298,7 @@ TEST(AuditScenes, AcceptanceLineByLineAtTheDefaultDensities) {
         "doors found",        // the mezzanine opening: no point of its jambs' faces
         "thresholds found",   // doors A, B and D: a 10-20 mm strip about as deep as one voxel
         "cables found",       // the cable protector, likewise
-        "stair risers found", // two pairs of the upper flight's risers read as one 0.32 m riser
+        "stair risers found", // two pairs of the lower flight's risers read as one 0.32 m riser (tilted treads)
         "risers within 1 cm", // those two (+16 cm, beyond two sigmas of a riser's uncertainty)
         "treads found",       // and the treads between them
         "treads within 2 cm", // the tread across a merged riser
