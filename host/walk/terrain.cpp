@@ -15,6 +15,11 @@ constexpr double DEG = 3.14159265358979323846 / 180.0;
 // broke into short pieces whose steps read no slope (0.12 m penetration).
 constexpr double SLOPE_BREAK_MIN = 1.0;
 constexpr double MAX_RAMP_SLOPE = 0.36397; // tan 20°: the walk-surface slope limit
+// Metres: the longest gap in the profile between two level treads that is read as the treads of a flight between them
+// (fillProfileGaps), and the most treads put back in one riser (restoreHiddenTreads). Chosen: three unseen treads of
+// 0.3 m (a steep flight's 0.25 m and a shallow one's 0.35 m alike); a longer gap is no flight's the scan saw.
+constexpr double MAX_HIDDEN_RUN = 1.2;
+constexpr int MAX_HIDDEN_TREADS = 3;
 
 double median5(const std::vector<double>& h, size_t i) {
     std::array<double, 5> w{};
@@ -162,16 +167,74 @@ void fillProfileGaps(const TerrainConfig& cfg, const Polyline& floorLine, const 
                               std::abs(h[j] - after * run - h[i - 1]) < 0.5 * cfg.minRiser;
             }
         }
+        // Two level sides a riser or more apart are treads of a flight with the treads between them unseen (a coarse
+        // scan keeps one walk point per voxel, and the path's strip misses a tread's few): the lower height runs on
+        // to the upper side, as across a short gap, and the riser found there is put back as the flight's risers and
+        // treads (restoreHiddenTreads). The floor line over a flight is the graph's, a slope off the treads by up
+        // to a tread's height, and the profile took it for sloped treads with risers of 0.4 m and -0.2 m within one
+        // ascending flight of office-small at its default density.
+        // Each side's slope over its own surface: up to 10 cm from the gap, no further than a jump of half a riser (a
+        // coarse scan's treads hold a voxel's few samples, the cell at a nosing another height beside them).
+        auto sideSlope = [&](size_t e, long dir) {
+            size_t k = e;
+            for (long q = long(e) + dir;
+                 q >= 0 && size_t(q) < n && std::isfinite(h[size_t(q)]) && std::abs(s[size_t(q)] - s[e]) <= 0.1 &&
+                 std::abs(h[size_t(q)] - h[size_t(q - dir)]) < 0.5 * cfg.minRiser;
+                 q += dir)
+                k = size_t(q);
+            return k == e ? 0.0 : (h[k] - h[e]) / (s[k] - s[e]);
+        };
+        const double level = std::tan(cfg.rampSlopeDeg * DEG);
+        // The gap rises as a flight does, steeper than a walkable ramp: one riser across a longer gap is the edge of a
+        // level the scan saw only beyond it (the top landing of office-small at its default density, its first walk
+        // points 0.6 m past the top nosing along the path), where the floor line knows the level better.
+        const double rise = std::abs(h[j] - h[i - 1]), gapRun = s[j] - s[i - 1];
+        const bool levelSides = left && right && !sameSurface && rise >= cfg.minRiser && gapRun <= MAX_HIDDEN_RUN &&
+                                rise > MAX_RAMP_SLOPE * gapRun && std::abs(sideSlope(i - 1, -1)) <= level &&
+                                std::abs(sideSlope(j, 1)) <= level;
         for (size_t k = i; k < j; ++k) {
             if (sameSurface)
                 h[k] = h[i - 1] + (h[j] - h[i - 1]) * (s[k] - s[i - 1]) / (s[j] - s[i - 1]);
-            else if (left && right && s[j] - s[i - 1] <= 0.3 + 2 * cfg.sampleStep)
+            else if (left && right && (s[j] - s[i - 1] <= 0.3 + 2 * cfg.sampleStep || levelSides))
                 h[k] = std::min(h[i - 1], h[j]);
             else
                 h[k] = floorLine.at(s[k]).z;
         }
         i = j;
     }
+}
+
+// A coarse scan's cell at a nosing holds part of the tread and part of the riser below it, its walk point between the
+// two treads' heights (at 14 cm voxels 6.6 cm over the lower tread and 9.4 cm under the upper one): no surface is
+// there. A run of the profile (samples within half a riser of the one before) shorter than a voxel whose heights lie
+// between those on either side of it, at least a riser from each, is such a cell, and its samples become a gap
+// (fillProfileGaps then puts the riser at the upper tread's edge). A tread the scan saw in one column of cells is one
+// too; it comes back as a tread the riser twice the flight's hides (restoreHiddenTreads).
+void eraseStraddlingCells(const TerrainConfig& cfg, double voxel, const std::vector<double>& s,
+                          std::vector<double>& h) {
+    const size_t n = h.size();
+    std::vector<size_t> erase;
+    for (size_t a = 0; a < n;) {
+        if (!std::isfinite(h[a])) {
+            ++a;
+            continue;
+        }
+        size_t b = a;
+        while (b + 1 < n && std::isfinite(h[b + 1]) && std::abs(h[b + 1] - h[b]) < 0.5 * cfg.minRiser) ++b;
+        long before = long(a) - 1, after = long(b) + 1;
+        while (before >= 0 && !std::isfinite(h[size_t(before)])) --before;
+        while (size_t(after) < n && !std::isfinite(h[size_t(after)])) ++after;
+        if (s[b] - s[a] < voxel && before >= 0 && size_t(after) < n) {
+            const double lo = std::min(h[size_t(before)], h[size_t(after)]);
+            const double hi = std::max(h[size_t(before)], h[size_t(after)]);
+            bool between = true;
+            for (size_t k = a; k <= b; ++k) between = between && h[k] >= lo + cfg.minRiser && h[k] <= hi - cfg.minRiser;
+            if (between)
+                for (size_t k = a; k <= b; ++k) erase.push_back(k);
+        }
+        a = b + 1;
+    }
+    for (size_t k : erase) h[k] = std::numeric_limits<double>::quiet_NaN();
 }
 
 // The unit vector along the floor line at arc length s (its chord over ±5 cm, horizontal); +x where it has none.
@@ -188,6 +251,10 @@ glm::dvec3 pathDirection(const Polyline& floorLine, double s, double L) {
 // three points.
 double sampleHeight(const TerrainConfig& cfg, const WalkPointQuery& ground, const glm::dvec3& p, const glm::dvec3& f) {
     std::optional<double> g;
+    // The widened strips reach at least half a voxel along the path: the walk points lie one per voxel, so a strip
+    // shorter than a voxel misses whole columns of them (at 14 cm voxels one sample in four or more held none, and the
+    // profile's gaps ran over whole treads).
+    const double along = std::max(cfg.stripAlong, 0.5 * ground.grid().voxelSize());
     for (double across : {cfg.stripAcross, 0.2, 0.5, 1.0}) {
         int count = 0;
         if (across <= cfg.stripAcross)
@@ -195,7 +262,7 @@ double sampleHeight(const TerrainConfig& cfg, const WalkPointQuery& ground, cons
         else if (across == 0.2 && (g = slopeUnder(ground, p, 0.22, 0.22)))
             break;
         else
-            g = surfaceInStrip(ground, p, f, cfg.stripAlong, across, 0.22, 0.22, 0.5 * cfg.minRiser, count);
+            g = surfaceInStrip(ground, p, f, along, across, 0.22, 0.22, 0.5 * cfg.minRiser, count);
         if (count >= 3) break;
         g.reset();
     }
@@ -314,8 +381,10 @@ void segmentsBetween(const TerrainConfig& cfg, const Profile& p, const std::vect
         if (riserEnds[i]) out.riserAfter[i] = out.segments[i + 1].z0 - out.segments[i].zAt(out.segments[i].s1);
 }
 
-// A riser about twice the flight's usual one, between two treads of a flight, hides a tread the scan left without
-// walk points (a shadow): it is put back halfway, one usual tread deep, and marked inferred.
+// A riser about twice the flight's usual one (or three or four times it), between two treads of a flight, hides the
+// treads the scan left without walk points (a shadow, or a coarse scan's sparse treads): they are put back on the
+// riser's lower side, the riser split evenly between them, one usual tread deep each (or sharing the lower tread's
+// run, below), and marked inferred.
 void restoreHiddenTreads(Terrain& out) {
     std::vector<double> rs, depths;
     for (size_t i = 0; i + 1 < out.segments.size(); ++i)
@@ -329,25 +398,41 @@ void restoreHiddenTreads(Terrain& out) {
     const double r = rs[rs.size() / 2], d = depths[depths.size() / 2];
     for (size_t i = 0; i + 1 < out.segments.size(); ++i) {
         const double a = std::abs(out.riserAfter[i]);
-        if (a < 1.6 * r || a > 2.4 * r) continue;
-        // The missing tread lies on the riser's lower side (the gap before it took the lower height, so the riser
+        const int risers = int(std::lround(a / r));
+        if (risers < 2 || risers > MAX_HIDDEN_TREADS + 1 || std::abs(a / r - risers) > 0.4) continue;
+        // The missing treads lie on the riser's lower side (the gap before it took the lower height, so the riser
         // found is the upper tread's edge): before it going up, after it going down.
         const bool up = out.riserAfter[i] > 0;
-        const double at = out.segments[i].s1, z = out.segments[i].zAt(at) + 0.5 * out.riserAfter[i];
-        GroundSegment g;
-        g.s0 = up ? at - d : at, g.s1 = up ? at : at + d, g.z0 = z, g.slope = 0, g.inferred = true;
-        if (g.s0 <= out.segments[i].s0 + 0.05 || g.s1 >= out.segments[i + 1].s1 - 0.05) continue;
-        if (up) {
-            out.segments[i].s1 = g.s0;
-        } else {
-            out.segments[i + 1].z0 = out.segments[i + 1].zAt(g.s1);
-            out.segments[i + 1].s0 = g.s1;
+        const int hidden = risers - 1;
+        // Where that side is itself a tread (a riser at its other end too), it and the treads it hides share its run
+        // evenly: the riser edges found bound them, and the usual depth along a path that crosses the flight
+        // obliquely or a first tread seen late left the tread found shorter than a foot (office-small at its default
+        // density: 0.17 m of 0.28, the toe then on the next riser).
+        const GroundSegment& lower = up ? out.segments[i] : out.segments[i + 1];
+        const bool lowerIsTread =
+            up ? i > 0 && out.riserAfter[i - 1] != 0.0 : i + 2 < out.segments.size() && out.riserAfter[i + 1] != 0.0;
+        const double dd = lowerIsTread ? lower.length() / (hidden + 1) : d;
+        const double at = out.segments[i].s1, span = hidden * dd;
+        if ((up && at - span <= out.segments[i].s0 + 0.05) || (!up && at + span >= out.segments[i + 1].s1 - 0.05))
+            continue;
+        const double step = out.riserAfter[i] / risers, zAt = out.segments[i].zAt(at);
+        std::vector<GroundSegment> treads(static_cast<size_t>(hidden));
+        for (int k = 0; k < hidden; ++k) {
+            GroundSegment& g = treads[size_t(k)];
+            g.s0 = up ? at - span + k * dd : at + k * dd;
+            g.s1 = g.s0 + dd;
+            g.z0 = zAt + (k + 1) * step, g.slope = 0, g.inferred = true;
         }
-        const double half = 0.5 * out.riserAfter[i];
-        out.segments.insert(out.segments.begin() + long(i) + 1, g);
-        out.riserAfter[i] = half;
-        out.riserAfter.insert(out.riserAfter.begin() + long(i) + 1, half);
-        ++i;
+        if (up) {
+            out.segments[i].s1 = at - span;
+        } else {
+            out.segments[i + 1].z0 = out.segments[i + 1].zAt(at + span);
+            out.segments[i + 1].s0 = at + span;
+        }
+        out.segments.insert(out.segments.begin() + long(i) + 1, treads.begin(), treads.end());
+        out.riserAfter[i] = step;
+        out.riserAfter.insert(out.riserAfter.begin() + long(i) + 1, size_t(hidden), step);
+        i += size_t(hidden);
     }
 }
 
@@ -386,6 +471,7 @@ Terrain analyseTerrain(const TerrainConfig& cfg, const Polyline& floorLine, cons
         raw[i] = sampleHeight(cfg, ground, floorLine.at(s[i]), pathDirection(floorLine, s[i], L));
     }
     for (size_t i = 0; i < n; ++i) h[i] = median5(raw, i);
+    eraseStraddlingCells(cfg, ground.grid().voxelSize(), s, h);
     fillProfileGaps(cfg, floorLine, s, h);
     const Profile profile{s, h, size_t(std::max(1, int(std::lround(0.03 / cfg.sampleStep))))};
     std::vector<size_t> risers = findRisers(cfg, profile);

@@ -5,15 +5,19 @@
 //
 // Profile: every `sampleStep` metres of horizontal arc length, the median height of the walk points in a strip across
 // the floor line at that point (±`stripAlong` along it, ±`stripAcross` across it; where it holds fewer than three
-// points, the sloped plane under the path where one fits there, a ramp, else the strip widened to 0.2, 0.5 and 1 m)
+// points, the sloped plane under the path where one fits there, a ramp, else the strip widened to 0.2, 0.5 and 1 m
+// across and to at least half a voxel along, so that it meets a coarse scan's columns of walk points)
 // and within 0.22 m of its height (the floor line is the trajectory's walk-surface
 // point under each pelvis position, so the window picks the storey being walked, never a surface overhead). A riser
 // square to the path (a flight is walked up its axis) then lies within the strip's half-length of where the profile
-// puts it, also on a tread the scan covered sparsely. The profile is median-filtered over five samples; a gap in the
-// walk points up to 0.3 m long takes the lower of its two sides' heights (beside a riser the walk points stop short
-// on the lower side and run to the nosing on the upper one, so the riser lands on the nosing), a longer one the floor
-// line's height; a gap whose two sides are one surface (within half a riser, or on one sloping line: a ramp scanned in
-// sparse lines) is bridged along it. A riser is where the height 3 cm ahead
+// puts it, also on a tread the scan covered sparsely. The profile is median-filtered over five samples; a run of it
+// shorter than a voxel between heights a riser or more from it on either side (a coarse scan's cell at a nosing, part
+// tread and part riser) is taken out. A gap in the walk points up to 0.3 m long takes the lower of its two sides'
+// heights (beside a riser the walk points stop short on the lower side and run to the nosing on the upper one, so the
+// riser lands on the nosing), and so does one up to 1.2 m between two level sides a riser or more apart (treads of a
+// flight with those between them unseen, put back below); a longer one takes the floor line's height; a gap whose two
+// sides are one surface (within half a riser, or on one sloping line: a ramp scanned in sparse lines) is bridged along
+// it. A riser is where the height 3 cm ahead
 // differs from the height 3 cm behind by at least 80 % of `minRiser` (at the largest such difference within 6 cm); the
 // segments between risers are lines fitted to their samples clear of the risers' faces, and a riser whose two sides
 // differ by less than `minRiser` is dropped (smaller steps, door thresholds and cables, stay inside a level segment
@@ -42,7 +46,7 @@ struct GroundSegment {
     double s0 = 0, s1 = 0; ///< metres of horizontal arc length
     double z0 = 0;         ///< metres, height at s0 (linear fit)
     double slope = 0;      ///< dz/ds along the walking direction
-    bool inferred = false; ///< a tread put back where the scan has no walk points on it (a riser twice the flight's)
+    bool inferred = false; ///< a tread put back where the scan left none (in a riser of 2-4 usual ones)
     double zAt(double s) const { return z0 + slope * (s - s0); }
     double length() const { return s1 - s0; }
 };

@@ -54,6 +54,52 @@ TEST(WalkTerrain, PutsBackATreadWithoutWalkPoints) {
     EXPECT_EQ(inferred, 1);
 }
 
+// A flight scanned coarsely (one walk point per 14 cm voxel, as office-small at its default density): two columns of
+// centroids per 0.28 m tread, and on treads 4, 5, 7 and 8 only on one side of the path, 0.35 m or more from it (the
+// scan saw them beside it), and the floor line a straight slope a tread ahead of the treads (a coarse graph's, off
+// them by up to a riser). The profile read such treads as slopes through the sparse samples and the floor line
+// across the gaps (0.42 and 0.44 here; on office-small risers of 0.4 m and -0.2 m inside the ascending flight); every
+// tread is level, the unseen ones put back between the treads seen, and every riser is the flight's, within half a
+// voxel of its face.
+TEST(WalkTerrain, ACoarseScanOfAFlightReadsLevelTreadsAndTheTrueRisers) {
+    constexpr double V = 0.14;
+    EnvironmentModel m;
+    m.voxelSize = V;
+    auto add = [&](double x, double y, double z) {
+        m.points.emplace_back(float(x), float(y), float(z));
+        m.normals.emplace_back(0.f, 0.f, 1.f);
+        m.isWalk.push_back(1);
+        m.surfaceId.push_back(0);
+    };
+    const double top = X0 + (RISERS - 1) * TREAD;
+    for (double y = 0.5 * V; y < 1.6; y += V) {
+        for (double x = 0.5 * V; x < X0; x += V) add(x, y, 0.0);
+        for (double x = top + 0.5 * V; x < top + 3.0; x += V) add(x, y, RISERS * RISER);
+        for (int k = 1; k < RISERS; ++k) {
+            const double x0 = X0 + (k - 1) * TREAD;
+            const bool beside = k == 4 || k == 5 || k == 7 || k == 8;
+            if (beside && y > 0.45) continue;
+            add(x0 + 0.5 * V, y, k * RISER), add(x0 + 1.5 * V, y, k * RISER);
+        }
+    }
+    auto grid = WalkPointGrid::build(m);
+    ASSERT_TRUE(grid) << grid.error().message;
+    WalkPointQuery q(*grid);
+    std::vector<glm::dvec3> floor;
+    for (double x = 1.0; x <= 8.0 + 1e-9; x += 0.1)
+        floor.emplace_back(x, 0.8, std::clamp((x + TREAD - X0) / TREAD * RISER, 0.0, RISERS * RISER));
+    const Terrain T = analyseTerrain(TerrainConfig{}, makePolyline(floor), q);
+    std::vector<double> at, height;
+    for (size_t i = 0; i + 1 < T.segments.size(); ++i)
+        if (T.riserAfter[i] != 0.0) at.push_back(T.segments[i].s1 + 1.0), height.push_back(T.riserAfter[i]);
+    ASSERT_EQ(at.size(), size_t(RISERS));
+    for (int k = 0; k < RISERS; ++k) {
+        EXPECT_NEAR(at[size_t(k)], X0 + k * TREAD, 0.5 * V) << "riser " << k + 1;
+        EXPECT_NEAR(height[size_t(k)], RISER, 0.01) << "riser " << k + 1;
+    }
+    for (const auto& g : T.segments) EXPECT_NEAR(g.slope, 0.0, 0.02) << "segment at " << g.s0 + 1.0 << " m";
+}
+
 // The top landing with a bare patch (a scan shadow, as on the office's upper landing) beside the top nosing, and a
 // path along the nosing 27 cm from it, as a walk turning on the landing takes. Over the patch the trajectory's floor
 // line holds the route's own height, which crossing a bare landing from its edge to the top tread dips towards the
