@@ -120,8 +120,15 @@ StairPlan Walker::stairPlanAt(const Polyline& path, double sh, int onSeg, double
     const double L = m_geo.length;
     const double sideSign = m_stance == Side::Left ? -1.0 : 1.0; // the swing foot's side
     StairPlan plan;
-    const double ds = 0.05;
-    const glm::dvec3 a = m_floor->at(std::max(0.0, sh - ds)), b = m_floor->at(std::min(path.length(), sh + ds));
+    // The step's heading: the floor line's direction from the stance heel to half a foot past the planned heel, the
+    // way the body goes over the step. Over the 5 cm about the planned heel alone it took the graph's bends at a
+    // coarse scan's flight: office-small's route at its default density turns by 40 degrees within 0.4 m at the head
+    // of the lower flight, a foot put on the landing there 13 degrees off the flight, and the hip could not hold it to
+    // its yaw as the body turned down the flight (the trailing foot let go at 4 % of the step, 145 mm into the
+    // landing's edge).
+    const double ds = std::max(0.05, 0.5 * L);
+    const double sFrom = std::min(sh - ds, arcOf(m_feet[m_stance == Side::Left ? 0 : 1].sole[HEEL]));
+    const glm::dvec3 a = m_floor->at(std::max(0.0, sFrom)), b = m_floor->at(std::min(path.length(), sh + ds));
     double heading = std::atan2(b.y - a.y, b.x - a.x);
     heading = m_heading + std::clamp(wrapPi(heading - m_heading), -m_cfg.maxTurnPerStep, m_cfg.maxTurnPerStep);
     const glm::dvec3 nrm(-std::sin(heading), std::cos(heading), 0);
@@ -204,6 +211,25 @@ StairPlan Walker::stairPlanAt(const Polyline& path, double sh, int onSeg, double
     if (!fitted) {
         plan.note = "no place within 12 cm lets the whole sole rest on this surface clear of the next riser; "
                     "the planned place taken";
+        // Where the tread has too few walk points for the sole to rest on, the foot still keeps clear of the walk
+        // points above it: the nearest place within the 12 cm whose sole points lie under no walk point higher by
+        // more than 4 mm. The profile puts a riser within a voxel of its place (a tread the scan saw in one column of
+        // cells, or none, put back between the risers found); taken at the planned place, the toe tip of a foot on
+        // office-small's tread 0.80 m at its default density stood under tread 0.96 m's first walk points, 150 mm
+        // into them.
+        for (int k = 0; k <= 24; ++k) {
+            const double d = 0.01 * double((k + 1) / 2) * (k % 2 ? 1.0 : -1.0);
+            const auto sole = soleAt(heel + f * d);
+            bool clear = true;
+            for (const auto& p : sole) clear = clear && !m_query.surfaceHeight(p, 0.035, -0.004, 0.35).has_value();
+            if (clear) {
+                heel += f * d;
+                if (k > 0)
+                    plan.note = "no place within 12 cm lets the whole sole rest on this surface clear of the next "
+                                "riser; the nearest place clear of it taken";
+                break;
+            }
+        }
         // The planned place is at the profile's height, which can read a tread low where its walk points are sparse
         // (2.4 cm under tread 0.32 m on office-small's lower flight at its default density, one centroid per 14 cm
         // cell: the ball in the tread's walk points by as much). The sole rises onto the highest walk point within the
@@ -310,7 +336,10 @@ std::optional<StairPlan> Walker::planStairStep(const Polyline& path, double& lev
     // whose ball lies over the first tread after a turn (its toe past the top nosing) has a riser between it and the
     // trailing heel, and the few tenths of a millimetre between their heights are no riser crossed.
     if (std::abs(dzFeet) < 0.8 * TerrainConfig{}.minRiser && roomEnd - sHeel >= L) {
-        const glm::dvec3 a = m_floor->at(std::max(0.0, sh - 0.05)), b = m_floor->at(std::min(path.length(), sh + 0.05));
+        // The flight's direction over a foot's length about the planned heel (over 5 cm it read the graph's bends on
+        // a coarse scan, and the walker turned on the spot before office-small's lower flight until it stopped).
+        const glm::dvec3 a = m_floor->at(std::max(0.0, sh - 0.5 * L)),
+                         b = m_floor->at(std::min(path.length(), sh + 0.5 * L));
         if (std::abs(wrapPi(std::atan2(b.y - a.y, b.x - a.x) - m_heading)) > m_cfg.maxTurnPerStep) {
             levelCap = roomEnd - sHeel;
             return std::nullopt;
@@ -319,7 +348,7 @@ std::optional<StairPlan> Walker::planStairStep(const Polyline& path, double& lev
     StairPlan plan = stairPlanAt(path, sh, seg + 1, T.riserAfter[size_t(seg)]);
     if (next.inferred) {
         plan.heel.z = next.zAt(sh);
-        plan.note = "no walk points on this tread (a scan shadow); its height inferred halfway up a double riser";
+        plan.note = "no walk points on this tread (a scan shadow); its height inferred from the flight's risers";
     }
     // Going down onto a tread the foot lands forefoot first, toe down by about the stair gait's ankle at contact
     // (its plantarflexion less the shank's forward lean); the next step lowers the heel. Onto a landing or the floor
