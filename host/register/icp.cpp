@@ -40,6 +40,8 @@ IcpTarget::IcpTarget(std::vector<glm::dvec3> points, std::vector<glm::vec3> norm
     std::vector<uint32_t> order(n);
     for (size_t i = 0; i < n; ++i) order[i] = uint32_t(i);
     m_axis.assign(n, 0);
+    if (n > 0) m_lo = m_hi = m_points[0];
+    for (const auto& q : m_points) m_lo = glm::min(m_lo, q), m_hi = glm::max(m_hi, q);
     build(order, 0, n);
     // The points and normals in tree order: a query walks memory in order.
     std::vector<glm::dvec3> p(n);
@@ -89,6 +91,10 @@ void IcpTarget::search(size_t b, size_t e, const glm::dvec3& p, double& best2, i
 int64_t IcpTarget::nearest(const glm::dvec3& p, double maxDistance) const {
     double best2 = maxDistance * maxDistance;
     int64_t found = -1;
+    // A query farther from the points' box than maxDistance finds nothing: no walk down the tree (in the joint steps
+    // and the yaws' ICP against every other station, most samples lie beyond most stations' boxes).
+    const glm::dvec3 out = glm::max(glm::dvec3(0.0), glm::max(m_lo - p, p - m_hi));
+    if (glm::dot(out, out) >= best2) return -1;
     search(0, m_points.size(), p, best2, found);
     return found;
 }

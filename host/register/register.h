@@ -170,7 +170,8 @@ class IcpTarget {
     void gather(size_t b, size_t e, const glm::dvec3& p, double r2, std::vector<uint32_t>& out) const;
     std::vector<glm::dvec3> m_points;
     std::vector<glm::vec3> m_normals;
-    std::vector<uint8_t> m_axis; ///< split axis of the node whose median is point m (the middle of its range)
+    std::vector<uint8_t> m_axis;     ///< split axis of the node whose median is point m (the middle of its range)
+    glm::dvec3 m_lo{0.0}, m_hi{0.0}; ///< the points' bounding box
 };
 
 struct IcpResult {
@@ -431,7 +432,9 @@ struct Registration {
 
 /// Registers the scans (each in its own frame; scans[0] is the reference). Timed as stage "register" with its phases
 /// "register: sample", "register: level", "register: coarse", "register: icp", "register: refine" (each summed over
-/// the scans); progress under "register". Errors (BadInput,
+/// the scans), "register: free space", "register: held together", "register: residual" and, with approximatePoses,
+/// the joint agreement's steps within "register: icp" ("register: joint yaw histograms", "… floor heights",
+/// "… shifts", "… yaws", "… final"); progress under "register". Errors (BadInput,
 /// naming the scan): fewer than two scans, an empty scan or one with too few samples, a config value out of range;
 /// cancellation. A scan that does not register is no error: its ScanPose says why.
 Result<Registration> registerScans(Context& ctx, const RegisterConfig& cfg, const std::vector<PointCloud>& scans);
