@@ -13,6 +13,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <limits>
+#include <string>
 #include <unordered_map>
 #include <utility>
 
@@ -379,13 +380,22 @@ Status jointScans(Context& ctx, const RegisterConfig& cfg, std::vector<Working>&
                          d.y, d.z);
         }
     };
+    double mark = nowSeconds();
+    // Each step's time as its own timing ("register: joint …"), so a profile names the costly one.
+    auto lap = [&](const char* stage) {
+        const double now = nowSeconds();
+        ctx.addTiming(std::string("register: joint ") + stage, now - mark);
+        mark = now;
+    };
     agreeYaws(cfg, work, live);
+    lap("yaw histograms");
     // Heights first, from the floors' own planes over the whole reach of the placements (agreeHeights), then the
     // nearest-neighbour pairs at 0.3 m (a tabletop or the next stair tread is farther from its floor once the
     // floors agree): in the plan the office repeats every 2 m, and at that reach walls pair with the wall of the
     // next room. Then the plan within 1 m, every scan's shift at once (jointShiftStep), then each scan's yaw.
     agreeHeights(cfg, work, live, debug);
     trace("floor heights");
+    lap("floor heights");
     std::vector<double> held;
     for (size_t i : live) held.push_back(reg::apply(work[i].current, work[i].sample.centroid).z);
     const double heights[] = {HEIGHT_REACH};
@@ -396,12 +406,15 @@ Status jointScans(Context& ctx, const RegisterConfig& cfg, std::vector<Working>&
     for (size_t k = 0; k < std::size(heights) + std::size(shifts); ++k) {
         const bool height = k < std::size(heights);
         const double d = height ? heights[k] : shifts[k - std::size(heights)];
-        for (int it = 0; it < 30; ++it)
+        int it = 0;
+        for (; it < 30; ++it)
             if (jointShiftStep(cfg, work, live, tree, d, cfg.candidateSamples, height, !height && d > HEIGHT_REACH,
                                held) < 1e-4)
                 break;
+        if (debug) std::fprintf(stderr, "  shifts at %.2f m: %d steps\n", d, it + 1);
     }
     trace("shifts");
+    lap("shifts");
     for (const double d : yaws) {
         for (size_t i : live) {
             std::vector<PosedTarget> t;
@@ -426,24 +439,34 @@ Status jointScans(Context& ctx, const RegisterConfig& cfg, std::vector<Working>&
         if (ctx.isCancelled()) return Error::cancelled();
     }
     trace("yaws");
+    lap("yaws");
     // The shifts once more at the final distance, all at once: the yaws moved each scan alone. Then the yaws and
     // shifts together (RegisterConfig::jointYaw): one scan's yaw turned alone against the others leaves the far
     // stations off by the lever of its small error (at 600 k points, seed 21, the mezzanine 11–15 mm off at
     // 0.03–0.04°).
-    for (int it = 0; it < 30; ++it)
-        if (jointShiftStep(cfg, work, live, tree, cfg.icp.endDistance, size_t(1) << 30, false, false, held) < 1e-5)
-            break;
+    int steps = 0;
+    for (; steps < 30; ++steps) {
+        const double mv =
+            jointShiftStep(cfg, work, live, tree, cfg.icp.endDistance, size_t(1) << 30, false, false, held);
+        if (debug) std::fprintf(stderr, "    step %d: %.2e m\n", steps, mv);
+        if (mv < 1e-5) break;
+    }
+    if (debug) std::fprintf(stderr, "  final shifts: %d steps\n", steps + 1);
     if (cfg.jointYaw) {
-        for (int it = 0; it < 30; ++it)
-            if (jointShiftStep(cfg, work, live, tree, cfg.icp.endDistance, size_t(1) << 30, false, false, held, true) <
-                1e-5)
-                break;
+        for (steps = 0; steps < 30; ++steps) {
+            const double mv =
+                jointShiftStep(cfg, work, live, tree, cfg.icp.endDistance, size_t(1) << 30, false, false, held, true);
+            if (debug) std::fprintf(stderr, "    step %d: %.2e m\n", steps, mv);
+            if (mv < 1e-5) break;
+        }
+        if (debug) std::fprintf(stderr, "  final yaws and shifts: %d steps\n", steps + 1);
         std::vector<glm::dvec3> now;
         for (size_t i : live) now.push_back(reg::apply(work[i].current, work[i].sample.centroid));
         const glm::dmat4 g = reg::bestPlanMotion(now, given);
         for (size_t i : live) work[i].current = g * work[i].current;
     }
     trace("joint yaws");
+    lap("final");
     // A scan the agreement moved farther than its placement can be off (twice placementShift; its yaw turns it about
     // its own centroid) is not where the others put it but where nothing holds it (a closed room that overlaps none).
     for (size_t k = 0; k < live.size(); ++k) {

@@ -651,7 +651,9 @@ Result<Registration> registerScans(Context& ctx, const RegisterConfig& asked, co
     // 3b. No pose that another station saw through.
     std::vector<FreeSpaceVerdict> freeSpace(scans.size());
     if (cfg.checkFreeSpace) {
+        const double t3 = nowSeconds();
         freeSpace = verifyFreeSpace(cfg, work, reasons);
+        ctx.addTiming("register: free space", nowSeconds() - t3);
         // The scans left refined and checked once more without the refused ones: an overlap that lay on a refused
         // scan holds nothing.
         if (std::any_of(freeSpace.begin(), freeSpace.end(), [](const FreeSpaceVerdict& v) { return v.refused; })) {
@@ -662,7 +664,9 @@ Result<Registration> registerScans(Context& ctx, const RegisterConfig& asked, co
     }
 
     // 3c. No group of posed scans that the others do not hold.
+    const double t3c = nowSeconds();
     verifyHeldTogether(cfg, work, reasons);
+    ctx.addTiming("register: held together", nowSeconds() - t3c);
 
     // 4. The full-resolution residuals on the overlaps, and each scan's noise floor.
     double t4 = nowSeconds();
