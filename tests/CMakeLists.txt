@@ -31,6 +31,11 @@ function(walkscan_add_test name)
         DISCOVERY_MODE POST_BUILD
         WORKING_DIRECTORY ${CMAKE_BINARY_DIR}
         PROPERTIES ${props})
+    # walkscan_cpu_tests (CMakeLists.txt) leaves out the programs of label gpu or ui and those that read the output
+    # of cli.demo (label gpu).
+    if(NOT "gpu" IN_LIST T_LABELS AND NOT "ui" IN_LIST T_LABELS AND NOT "demo_output" IN_LIST T_FIXTURES)
+        set_property(GLOBAL APPEND PROPERTY WALKSCAN_CPU_TESTS ${name})
+    endif()
 endfunction()
 
 walkscan_add_test(test_host_core SOURCES host/test_core.cpp LIBS walkscan::host)
@@ -85,7 +90,7 @@ walkscan_add_cli_test(cli.info_full_self_check RC 0 REGEX "self-check: prefix su
 # scenes: the simulated scanner, presets, truth, scene files and mesh scenes.
 walkscan_add_test(test_ply_writer SOURCES host/test_ply_writer.cpp LIBS walkscan::host)
 walkscan_add_test(test_scenes
-    SOURCES scenes/test_scan.cpp scenes/test_truth.cpp scenes/test_scene_file.cpp
+    SOURCES scenes/test_scan.cpp scenes/test_truth.cpp scenes/test_scene_file.cpp scenes/test_station_coverage.cpp
     LIBS walkscan::scenes)
 walkscan_add_test(test_mesh_scene SOURCES scenes/test_mesh_scene.cpp LIBS walkscan::scenes)
 walkscan_add_test(test_stations_e57 SOURCES scenes/test_stations_e57.cpp LIBS walkscan::scenes)
@@ -351,6 +356,12 @@ add_test(NAME cli.batch_slurm COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/tes
                                       $<TARGET_FILE:walkscan> ${CMAKE_BINARY_DIR}/test-output/batch-slurm)
 set_tests_properties(cli.batch_slurm PROPERTIES ENVIRONMENT "${WALKSCAN_TEST_VK_ENV}" TIMEOUT 180 SKIP_RETURN_CODE 77
     LABELS slurm)
+# ctest -j starts the tests of the highest COST first. Without an earlier run's cost data (a clean clone) these, the
+# longest of the tests declared here (seconds in the sanitized build; cli.batch_slurm mostly waits on Slurm), would
+# start last and the run would end waiting on them alone.
+set_tests_properties(cli.batch_slurm PROPERTIES COST 19)
+set_tests_properties(cli.register.pcl_room cli.model.register_pcl_room PROPERTIES COST 42)
+set_tests_properties(cli.register.pcl_room_approximate_refused PROPERTIES COST 27)
 # The accessibility audit (host/audit): the built-in scenes against their truth, standards and the BCF archive read
 # back (minizip, libxml2), and the real room scan's plan (label data).
 find_package(LibXml2 REQUIRED)
@@ -362,6 +373,7 @@ target_compile_definitions(test_audit_office PRIVATE WALKSCAN_DEMO_DIR="${WALKSC
 walkscan_add_test(test_audit_outputs SOURCES host/audit/test_audit_outputs.cpp
     LIBS walkscan::host walkscan::scenes LibXml2::LibXml2 PkgConfig::MINIZIP)
 walkscan_add_test(test_audit_data SOURCES host/audit/test_audit_data.cpp LIBS walkscan::host LABELS data)
+walkscan_add_test(test_audit_space SOURCES host/audit/test_audit_space.cpp LIBS walkscan::host)
 walkscan_add_cli_test(cli.audit_help RC 0 REGEX "--standard ada2010\\|din18040\\|japan-bf\\|FILE.json" COMMAND audit --help)
 walkscan_add_cli_test(cli.audit_unknown_standard RC 2 REGEX "standard 'bs8300' is neither a shipped standard"
     COMMAND audit nomodel --standard bs8300 -o ${CMAKE_BINARY_DIR}/test-output/audit-bad)

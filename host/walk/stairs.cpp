@@ -29,6 +29,20 @@ bool onLevelAboveFlight(const Terrain& T, double s, double footLength) {
     return T.segments[i].length() >= footLength + 0.25 && i + 1 < T.segments.size() && T.riserAfter[i] < 0.0;
 }
 
+// Whether the terrain profile has a foot's sole point at `s` metres along the path on the level segment `i` the
+// stance foot's pivot stands on, at the plant's height z: a level (a landing, a floor: longer than the foot and 25 cm,
+// sloped less than a ramp step, TerrainConfig::rampSlopeDeg), its height there within the rest test's 2 cm of z, the
+// point at least the rest test's 3 cm short of each riser that bounds the segment (nearer a riser, a point with no
+// walk point within 3 cm may lie over the nosing: the walk points tell).
+bool onLevelOfPivot(const Terrain& T, size_t i, double s, double z, double footLength) {
+    const GroundSegment& g = T.segments[i];
+    const double s0 = g.s0 + (i > 0 && T.riserAfter[i - 1] != 0.0 ? 0.03 : 0.0);
+    const double s1 = g.s1 - (i + 1 < T.segments.size() && T.riserAfter[i] != 0.0 ? 0.03 : 0.0);
+    const double level = std::tan(TerrainConfig{}.rampSlopeDeg * M_PI / 180.0);
+    return g.length() >= footLength + 0.25 && std::abs(g.slope) < level && s >= s0 && s <= s1 &&
+           std::abs(g.zAt(s) - z) <= 0.02;
+}
+
 } // namespace
 
 Result<bool> Walker::stairStep(const StairPlan& plan, WalkResult& out) {
@@ -124,35 +138,26 @@ Result<bool> Walker::stairStep(const StairPlan& plan, WalkResult& out) {
         if (S.stepOffLanding && !sameMode) S.sf.capAnkle = S.sf.capPeak = true;
         S.trailCap = S.sf.capAnkle && m_stairCapped;
         S.sf.up = S.up;
-        // Over the tread: a walk point within the walk metrics' 3 cm and 2 cm of the plant's height.
+        // Over the tread: a walk point within the walk metrics' 3 cm and 2 cm of the plant's height. On a level
+        // (a landing, the top floor) the terrain profile tells where its risers are: a sole point on the pivot's
+        // level short of them rests on it, walk points or none. A gap in the walk points there is a part of the
+        // floor the scan did not see (a station's blind cone), not a nosing: read as one, the held stance foot of the
+        // first stair step down from the office's upper landing (sixteen stations: its ball and toe tip over S15's
+        // cone, 24 and 20 cm short of the head riser) was held at its heel while the shank leaned, and its forefoot
+        // went 142 mm into the landing.
+        const size_t pivotSeg = size_t(m_terrain.segmentAt(arcOf(S.sf.pivotAt)));
         for (int k = 0; k < 3; ++k) {
             glm::dvec3 x = sole[size_t(k)];
             x.z = S.sf.pivotAt.z;
-            S.sf.rests[size_t(k)] = k == S.sf.pivot || m_query.surfaceHeight(x, 0.03, 0.02, 0.02).has_value();
+            S.sf.rests[size_t(k)] =
+                k == S.sf.pivot || m_query.surfaceHeight(x, 0.03, 0.02, 0.02).has_value() ||
+                onLevelOfPivot(m_terrain, pivotSeg, arcOf(sole[size_t(k)]), S.sf.pivotAt.z, m_geo.length);
         }
         // The ball lies between the heel and the toe tip: where both rest on the tread it does too, a gap in the walk
         // points under it notwithstanding. Left out, the foot was laid flat heel to tip and held by heel and tip alone:
         // on office-small's landing before the upper flight (no walk point within 3 cm of the ball, the stance heel
         // 2 cm further back than the held walk's) the ball sank 14 mm into the landing as the heel rose.
         if (S.sf.rests[HEEL] && S.sf.rests[TIP]) S.sf.rests[BALL] = true;
-        // A point the terrain profile puts on the pivot's own level (its segment, within the walk points' 2 cm of the
-        // plant's height) short of a riser up or of none rests on that level, a gap in the walk points under it
-        // notwithstanding: beyond the level's end going up lies the riser's face, not air. Left out on a coarse
-        // model (office-small at its default density, walk points 14 cm apart: none within 3 cm of the ball or tip
-        // on the landing before the upper flight), the foot was held at its heel alone and, the ankle capped as the
-        // shank leaned, its forefoot sank 53 mm into the landing. The level above a flight (a riser down after it) is
-        // left to the walk points: there a point short of the profile's riser may lie over the nosing.
-        {
-            const int seg = m_terrain.segmentAt(arcOf(S.sf.pivotAt));
-            const GroundSegment& g = m_terrain.segments[size_t(seg)];
-            if (size_t(seg) + 1 >= m_terrain.segments.size() || m_terrain.riserAfter[size_t(seg)] >= 0.0)
-                for (int k : {BALL, TIP}) {
-                    if (S.sf.rests[size_t(k)]) continue;
-                    const double at = arcOf(sole[size_t(k)]);
-                    S.sf.rests[size_t(k)] =
-                        m_terrain.segmentAt(at) == seg && at < g.s1 && std::abs(g.zAt(at) - S.sf.pivotAt.z) <= 0.02;
-                }
-        }
     }
     stairTarget(S);
     stairStanceFrames(S);

@@ -54,6 +54,52 @@ TEST(WalkTerrain, PutsBackATreadWithoutWalkPoints) {
     EXPECT_EQ(inferred, 1);
 }
 
+// A flight scanned coarsely (one walk point per 14 cm voxel, as office-small at its default density): two columns of
+// centroids per 0.28 m tread, and on treads 4, 5, 7 and 8 only on one side of the path, 0.35 m or more from it (the
+// scan saw them beside it), and the floor line a straight slope a tread ahead of the treads (a coarse graph's, off
+// them by up to a riser). The profile read such treads as slopes through the sparse samples and the floor line
+// across the gaps (0.42 and 0.44 here; on office-small risers of 0.4 m and -0.2 m inside the ascending flight); every
+// tread is level, the unseen ones put back between the treads seen, and every riser is the flight's, within half a
+// voxel of its face.
+TEST(WalkTerrain, ACoarseScanOfAFlightReadsLevelTreadsAndTheTrueRisers) {
+    constexpr double V = 0.14;
+    EnvironmentModel m;
+    m.voxelSize = V;
+    auto add = [&](double x, double y, double z) {
+        m.points.emplace_back(float(x), float(y), float(z));
+        m.normals.emplace_back(0.f, 0.f, 1.f);
+        m.isWalk.push_back(1);
+        m.surfaceId.push_back(0);
+    };
+    const double top = X0 + (RISERS - 1) * TREAD;
+    for (double y = 0.5 * V; y < 1.6; y += V) {
+        for (double x = 0.5 * V; x < X0; x += V) add(x, y, 0.0);
+        for (double x = top + 0.5 * V; x < top + 3.0; x += V) add(x, y, RISERS * RISER);
+        for (int k = 1; k < RISERS; ++k) {
+            const double x0 = X0 + (k - 1) * TREAD;
+            const bool beside = k == 4 || k == 5 || k == 7 || k == 8;
+            if (beside && y > 0.45) continue;
+            add(x0 + 0.5 * V, y, k * RISER), add(x0 + 1.5 * V, y, k * RISER);
+        }
+    }
+    auto grid = WalkPointGrid::build(m);
+    ASSERT_TRUE(grid) << grid.error().message;
+    WalkPointQuery q(*grid);
+    std::vector<glm::dvec3> floor;
+    for (double x = 1.0; x <= 8.0 + 1e-9; x += 0.1)
+        floor.emplace_back(x, 0.8, std::clamp((x + TREAD - X0) / TREAD * RISER, 0.0, RISERS * RISER));
+    const Terrain T = analyseTerrain(TerrainConfig{}, makePolyline(floor), q);
+    std::vector<double> at, height;
+    for (size_t i = 0; i + 1 < T.segments.size(); ++i)
+        if (T.riserAfter[i] != 0.0) at.push_back(T.segments[i].s1 + 1.0), height.push_back(T.riserAfter[i]);
+    ASSERT_EQ(at.size(), size_t(RISERS));
+    for (int k = 0; k < RISERS; ++k) {
+        EXPECT_NEAR(at[size_t(k)], X0 + k * TREAD, 0.5 * V) << "riser " << k + 1;
+        EXPECT_NEAR(height[size_t(k)], RISER, 0.01) << "riser " << k + 1;
+    }
+    for (const auto& g : T.segments) EXPECT_NEAR(g.slope, 0.0, 0.02) << "segment at " << g.s0 + 1.0 << " m";
+}
+
 // The top landing with a bare patch (a scan shadow, as on the office's upper landing) beside the top nosing, and a
 // path along the nosing 27 cm from it, as a walk turning on the landing takes. Over the patch the trajectory's floor
 // line holds the route's own height, which crossing a bare landing from its edge to the top tread dips towards the
@@ -498,5 +544,54 @@ TEST(WalkLevel, AGapInTheScannedFloorShortensNoStep) {
                                                                     << describe(*w);
         EXPECT_LE(w->metrics.footSlipMm, 1.0) << "gap at " << gapAt << "\n" << describe(*w);
         EXPECT_LE(w->metrics.penetrationMm, 5.0) << "gap at " << gapAt << "\n" << describe(*w);
+    }
+}
+
+// A hole in the walk points of the top landing, short of its head riser, where the first stair step down's stance
+// foot has its forefoot: a station's blind cone on a scanned landing (the office's upper landing under S15 at 7 M
+// points: 0-2 of the 8 cells of 5 cm in each row hold a walk point over 0.4 m x 0.4 m). The forefoot over it rests on
+// the landing all the same (the terrain profile has the level run on to the head riser): the stance foot rolls onto
+// its ball on the landing as the shank leans, not about its heel with the forefoot pitched into the landing (held so,
+// it went 86-94 mm below this landing, the walk's feet slipping 9.8-12.3 mm; 142 mm into the office's upper landing,
+// the next step's trailing foot sliding 33 mm).
+TEST(WalkStairs, AHoleInTheTopLandingsWalkPointsIsNoNosing) {
+    const double top = X0 + (RISERS - 1) * TREAD; // the head riser
+    for (const double holeFrom : {0.04, 0.08, 0.12}) {
+        // The flight of stair_walks.h, its top landing with no walk points over x top + holeFrom ... + 0.4 m, y
+        // 0.5 ... 1.1 m (the walk runs along y = 0.8).
+        testsupport::SyntheticModel m(0.03);
+        m.floor(0, 0, X0, 1.6, 0.0, 0);
+        for (int k = 1; k < RISERS; ++k) {
+            const double x = X0 + (k - 1) * TREAD;
+            m.floor(x, 0, x + TREAD, 1.6, k * RISER, k);
+            m.riserAcrossY(0, 1.6, x, (k - 1) * RISER, k * RISER, false);
+        }
+        m.riserAcrossY(0, 1.6, top, (RISERS - 1) * RISER, RISERS * RISER, false);
+        const double h0 = top + holeFrom, h1 = h0 + 0.4, z = RISERS * RISER;
+        m.floor(top, 0, top + 3.0, 0.5, z, RISERS);
+        m.floor(top, 1.1, top + 3.0, 1.6, z, RISERS);
+        m.floor(top, 0.5, h0, 1.1, z, RISERS);
+        m.floor(h1, 0.5, top + 3.0, 1.1, z, RISERS);
+        const auto model = m.build();
+        Context ctx;
+        auto w = synthesiseWalk(ctx, WalkConfig{}, model, along(7.5, 0.5), builtin(), builtin().motion.body);
+        ASSERT_TRUE(w) << w.error().message;
+        EXPECT_TRUE(w->reachedGoal) << w->stopReason;
+        // The first stair step down's stance foot: its sole points never below the landing's height by more than
+        // the walk's 5 mm penetration bound (the hole has no walk points for the metrics to measure it against).
+        const auto geo = footGeometry(builtin().motion.body);
+        const WalkStep* first = nullptr;
+        for (const auto& s : w->steps)
+            if (!first && s.mode == StepMode::StairsDown) first = &s;
+        ASSERT_NE(first, nullptr) << describe(*w);
+        double lowest = 1e9;
+        for (size_t f = first->startFrame; f <= first->endFrame; ++f)
+            for (const auto& p : solePoints(legPose(w->motion.body, w->motion.frames[f]), first->leading, geo))
+                if (p.x > top) lowest = std::min(lowest, p.z - z);
+        std::printf("hole from %.2f m: the first stair step down's stance foot %.1f mm below the landing at most\n",
+                    holeFrom, std::max(0.0, -lowest * 1000));
+        EXPECT_GE(lowest, -0.005) << "hole from " << holeFrom << "\n" << describe(*w);
+        EXPECT_LE(w->metrics.penetrationMm, 5.0) << "hole from " << holeFrom << "\n" << describe(*w);
+        EXPECT_LE(w->metrics.footSlipMm, 1.0) << "hole from " << holeFrom << "\n" << describe(*w);
     }
 }
