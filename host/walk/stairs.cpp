@@ -32,15 +32,12 @@ bool onLevelAboveFlight(const Terrain& T, double s, double footLength) {
 // Whether the terrain profile has a foot's sole point at `s` metres along the path on the level segment `i` the
 // stance foot's pivot stands on, at the plant's height z: a level (a landing, a floor: longer than the foot and 25 cm,
 // sloped less than a ramp step, TerrainConfig::rampSlopeDeg), its height there within the rest test's 2 cm of z, the
-// point at least the rest test's 3 cm short of each end of the segment that is a nosing, a riser down from it (nearer
-// one, a point with no walk point within 3 cm may lie over the nosing: the walk points tell). At a riser up the level
-// ends at the riser's face, not in the air: with the margin there too, on office-small at its default density (one
-// walk point per 14 cm cell) the toe tip of the first step up the upper flight, on the landing within 3 cm of the
-// profile's riser and no walk point within 3 cm of it, did not rest, and it slid 7.14 mm as the foot trailed.
+// point at least the rest test's 3 cm short of each riser that bounds the segment (nearer a riser, a point with no
+// walk point within 3 cm may lie over the nosing: the walk points tell).
 bool onLevelOfPivot(const Terrain& T, size_t i, double s, double z, double footLength) {
     const GroundSegment& g = T.segments[i];
-    const double s0 = g.s0 + (i > 0 && T.riserAfter[i - 1] > 0.0 ? 0.03 : 0.0);
-    const double s1 = g.s1 - (i + 1 < T.segments.size() && T.riserAfter[i] < 0.0 ? 0.03 : 0.0);
+    const double s0 = g.s0 + (i > 0 && T.riserAfter[i - 1] != 0.0 ? 0.03 : 0.0);
+    const double s1 = g.s1 - (i + 1 < T.segments.size() && T.riserAfter[i] != 0.0 ? 0.03 : 0.0);
     const double level = std::tan(TerrainConfig{}.rampSlopeDeg * M_PI / 180.0);
     return g.length() >= footLength + 0.25 && std::abs(g.slope) < level && s >= s0 && s <= s1 &&
            std::abs(g.zAt(s) - z) <= 0.02;
