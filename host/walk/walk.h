@@ -137,9 +137,9 @@ struct WalkConfig {
     /// in stance, the ball late) as the clip's own stance foot turns relative to the heading, so that the stance
     /// hip's rotation stays the clip's; the foot's other sole points then turn over the floor about it
     /// (WalkMetrics::footSlipMm measures the slip at that point). On ground sloped 1° or more along the step (a
-    /// ramp) the foot holds its yaw all the same. false holds the flat foot's yaw, and the stance hip's rotation takes
-    /// up the clip's turn.
-    bool stanceFootTwist = false;
+    /// ramp) the foot holds its yaw all the same. The default; false holds the flat foot's yaw, and the stance hip's
+    /// rotation takes up the clip's turn (`--no-twist`).
+    bool stanceFootTwist = true;
     /// Each level footprint lands half the commanded stride ahead of the stance heel (the CCD target posture
     /// reaches it), instead of where the clip's key-frame posture puts the heel with a planted stance foot (short of
     /// the clip's own step by the slide of its feet on its floor). false keeps the key-frame's landing.

@@ -208,9 +208,9 @@ int cmdValidate(std::span<const std::string> args) {
          {"interpolation", "MODE", "displacement (default) or keyframes (the method's own spline)"},
          {"walk-clearance", "", "keep the walk's 11 mm swing clearance even where the target's own foot passes lower"},
          {"twist", "",
-          "let the flat stance foot twist on the floor about its loaded contact point as the clip's foot turns"},
-         {"no-twist", "",
-          "hold the flat stance foot's yaw; the stance hip's rotation takes the clip's turn (the default)"},
+          "let the flat stance foot twist on the floor about its loaded contact point as the clip's foot turns (the "
+          "default)"},
+         {"no-twist", "", "hold the flat stance foot's yaw; the stance hip's rotation takes the clip's turn"},
          {"exact-stride", "", "land each footprint half the target's stride ahead (not where the key-frame puts it)"},
          {"stride-heading", "",
           "take each step's heading (the clips' and the DHM's) from the pelvis's travel over the stride centred on it"},

@@ -36,9 +36,9 @@ int cmdWalk(std::span<const std::string> args) {
          {"prefer", "P", "path preference (default shortest)"},
          {"output", "DIR", "write the walk's files here", false, 'o'},
          {"twist", "",
-          "let the flat stance foot twist on the floor about its loaded contact point as the clip's foot turns"},
-         {"no-twist", "",
-          "hold the flat stance foot's yaw; the stance hip's rotation takes the clip's turn (the default)"},
+          "let the flat stance foot twist on the floor about its loaded contact point as the clip's foot turns (the "
+          "default)"},
+         {"no-twist", "", "hold the flat stance foot's yaw; the stance hip's rotation takes the clip's turn"},
          {"stride-heading", "", "take each step's heading from the pelvis's travel over the stride centred on it"},
          {"no-stride-heading", "", "take each step's heading from the pelvis's direction at mid-step (the default)"},
          {"json", "", "print metrics.json on stdout"}},
