@@ -30,10 +30,10 @@ inline const GaitReference& builtin() {
 inline constexpr double RISER = 0.16, TREAD = 0.28, X0 = 3.0; // the first riser at x = X0
 inline constexpr int RISERS = 10;
 
-// A straight flight along +x across y ∈ [0, 1.6]: floor to X0, RISERS risers of RISER, treads of TREAD, a top landing
-// 3 m long. `skipTread` (1-based) leaves one tread without walk points (a scan shadow).
-inline EnvironmentModel flight(int skipTread = 0) {
-    testsupport::SyntheticModel m(0.03);
+// A straight flight along +x across y ∈ [0, 1.6] into `m`: floor to X0, RISERS risers of RISER, treads of TREAD, up
+// to the head riser at x = X0 + (RISERS - 1) · TREAD (the top landing is the caller's). `skipTread` (1-based) leaves
+// one tread without walk points (a scan shadow).
+inline void flightToTheHeadRiser(testsupport::SyntheticModel& m, int skipTread = 0) {
     m.floor(0, 0, X0, 1.6, 0.0, 0);
     for (int k = 1; k < RISERS; ++k) {
         const double x = X0 + (k - 1) * TREAD;
@@ -42,6 +42,13 @@ inline EnvironmentModel flight(int skipTread = 0) {
     }
     const double top = X0 + (RISERS - 1) * TREAD;
     m.riserAcrossY(0, 1.6, top, (RISERS - 1) * RISER, RISERS * RISER, false);
+}
+
+// The flight above with a top landing 3 m long.
+inline EnvironmentModel flight(int skipTread = 0) {
+    testsupport::SyntheticModel m(0.03);
+    flightToTheHeadRiser(m, skipTread);
+    const double top = X0 + (RISERS - 1) * TREAD;
     m.floor(top, 0, top + 3.0, 1.6, RISERS * RISER, RISERS);
     return m.build();
 }

@@ -109,14 +109,8 @@ TEST(WalkTerrain, ACoarseScanOfAFlightReadsLevelTreadsAndTheTrueRisers) {
 // patch.
 TEST(WalkTerrain, ALandingTurnAlongTheNosingStaysOnTheLanding) {
     testsupport::SyntheticModel m(0.03);
-    m.floor(0, 0, X0, 1.6, 0.0, 0);
-    for (int k = 1; k < RISERS; ++k) {
-        const double x = X0 + (k - 1) * TREAD;
-        m.floor(x, 0, x + TREAD, 1.6, k * RISER, k);
-        m.riserAcrossY(0, 1.6, x, (k - 1) * RISER, k * RISER, false);
-    }
+    flightToTheHeadRiser(m);
     const double top = X0 + (RISERS - 1) * TREAD, zTop = RISERS * RISER;
-    m.riserAcrossY(0, 1.6, top, (RISERS - 1) * RISER, zTop, false);
     // The landing around a bare patch [top, top + 1] × [0.5, 1.1].
     m.floor(top, 0, top + 3.0, 0.5, zTop, RISERS);
     m.floor(top, 1.1, top + 3.0, 1.6, zTop, RISERS);
@@ -560,13 +554,7 @@ TEST(WalkStairs, AHoleInTheTopLandingsWalkPointsIsNoNosing) {
         // The flight of stair_walks.h, its top landing with no walk points over x top + holeFrom ... + 0.4 m, y
         // 0.5 ... 1.1 m (the walk runs along y = 0.8).
         testsupport::SyntheticModel m(0.03);
-        m.floor(0, 0, X0, 1.6, 0.0, 0);
-        for (int k = 1; k < RISERS; ++k) {
-            const double x = X0 + (k - 1) * TREAD;
-            m.floor(x, 0, x + TREAD, 1.6, k * RISER, k);
-            m.riserAcrossY(0, 1.6, x, (k - 1) * RISER, k * RISER, false);
-        }
-        m.riserAcrossY(0, 1.6, top, (RISERS - 1) * RISER, RISERS * RISER, false);
+        flightToTheHeadRiser(m);
         const double h0 = top + holeFrom, h1 = h0 + 0.4, z = RISERS * RISER;
         m.floor(top, 0, top + 3.0, 0.5, z, RISERS);
         m.floor(top, 1.1, top + 3.0, 1.6, z, RISERS);
