@@ -277,10 +277,26 @@ void Walker::stairSwingFrame(StairStep& S, int i) {
 void Walker::stairClearance(StairStep& S) {
     const Side sw = S.sw;
     double minClear = 1e9, lift = 0;
+    // A sample's surface: the highest walk point within 3 cm, or, where the walk points lie further apart than that
+    // (14.3 cm voxels: office-small at its default density), the highest of the terrain's segments (its treads, the
+    // risers between them) within the same 3 cm along the path. Without it no sample of most stair swings found a
+    // surface in mid-swing, the step's clearance read 0 and no lift could see the nosing it passed.
     auto lowestOf = [&](const DhmPose& p) {
         double lo = 1e9;
-        for (const auto& x : swingSamples(p, sw))
-            if (const auto g = m_query.surfaceHeight(x, 0.03, 0.4, 0.4)) lo = std::min(lo, x.z - *g);
+        for (const auto& x : swingSamples(p, sw)) {
+            if (const auto g = m_query.surfaceHeight(x, 0.03, 0.4, 0.4)) {
+                lo = std::min(lo, x.z - *g);
+                continue;
+            }
+            if (m_terrain.segments.empty()) continue;
+            const double a = arcOf(x);
+            double g = -1e300;
+            for (const double d : {-0.03, 0.0, 0.03}) {
+                const GroundSegment& seg = m_terrain.segments[size_t(m_terrain.segmentAt(a + d))];
+                g = std::max(g, seg.zAt(std::clamp(a + d, seg.s0, seg.s1)));
+            }
+            if (x.z - g <= 0.4 && g - x.z <= 0.4) lo = std::min(lo, x.z - g);
+        }
         return lo;
     };
     auto bump = [&](double phi) { return std::sin(PI * std::clamp((phi - S.phiOff) / (1 - S.phiOff), 0.0, 1.0)); };

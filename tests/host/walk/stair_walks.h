@@ -31,9 +31,9 @@ inline constexpr double RISER = 0.16, TREAD = 0.28, X0 = 3.0; // the first riser
 inline constexpr int RISERS = 10;
 
 // A straight flight along +x across y ∈ [0, 1.6]: floor to X0, RISERS risers of RISER, treads of TREAD, a top landing
-// 3 m long. `skipTread` (1-based) leaves one tread without walk points (a scan shadow).
-inline EnvironmentModel flight(int skipTread = 0) {
-    testsupport::SyntheticModel m(0.03);
+// 3 m long. `skipTread` (1-based) leaves one tread without walk points (a scan shadow); `voxel` spaces the walk points.
+inline EnvironmentModel flight(int skipTread = 0, double voxel = 0.03) {
+    testsupport::SyntheticModel m(voxel);
     m.floor(0, 0, X0, 1.6, 0.0, 0);
     for (int k = 1; k < RISERS; ++k) {
         const double x = X0 + (k - 1) * TREAD;

@@ -264,6 +264,30 @@ TEST(WalkStairs, TheClearanceLiftClearsEveryNosingGoingDownAndUp) {
     }
 }
 
+// With walk points 14.3 cm apart (office-small's default voxel) a swing sole sample mostly finds none within the
+// 3 cm the clearance looks in: every frame of a swing without one read no surface, the step's clearance read 0 and
+// the lift never saw the nosing. The terrain's treads under the sample stand in for the walk points there.
+TEST(WalkStairs, TheClearanceOverSparseWalkPointsReadsTheTerrainsTreads) {
+    for (const bool down : {true, false}) {
+        WalkConfig cfg;
+        cfg.nosingClearance = 0.02;
+        Context ctx;
+        const auto model = flight(0, 1.0 / 7.0);
+        auto w =
+            synthesiseWalk(ctx, cfg, model, down ? along(7.5, 0.5) : along(0.5, 7.5), builtin(), builtin().motion.body);
+        ASSERT_TRUE(w) << w.error().message;
+        int stairSteps = 0;
+        for (const auto& s : w->steps) {
+            if (s.mode != StepMode::StairsUp && s.mode != StepMode::StairsDown) continue;
+            ++stairSteps;
+            EXPECT_GE(s.minClearance, cfg.nosingClearance - 1e-4)
+                << (down ? "down" : "up") << ", step " << s.index << "\n"
+                << describe(*w);
+        }
+        EXPECT_GE(stairSteps, RISERS - 2) << (down ? "down" : "up") << "\n" << describe(*w);
+    }
+}
+
 // A clip whose swing toe reaches forward past where it lands and rises toe up (Bandai's masculine walk) keeps it out
 // of the first step: the clearance lift next to a riser counts a sole point under the tread beyond it.
 TEST(WalkStairs, AClipWhoseToeReachesForwardClimbsWithoutSinkingOrFloating) {
