@@ -6,12 +6,12 @@
 // It runs at 2 M and 3 M points (0.64° and 0.52° scanner steps), where every walk meets the bounds (at 2 M the last
 // level step before the flight read the first riser's face as a ramp until the level step's slope kept clear of it).
 // At the preset's own density (142 k points, 2.4° steps) every pair routes and every walk reaches its goal, but not
-// within the bounds (16 of 18 treads stepped on once going down, the model holding no walk voxel on some treads, and
-// 0 mm over a nosing; the slip of 1.09-1.12 mm in a level turning step before the lower flight is met now,
-// WalkOfficeSmallDefaultSlip; docs/design/measurements.md, "office-small at its default density"), so that
-// instance is disabled; run it with --gtest_also_run_disabled_tests. The level pairs there meet the bounds
-// (WalkOfficeSmallDefaultLevel).
-// Each walk's figures are printed.
+// within the bounds (16-17 of 18 treads stepped on once going down: the first footprint on the flight has its heel at
+// tread 18's height 7 cm out over tread 17 and the next lands on tread 16; the swing clears every nosing by 2 cm since
+// the clearance reads the terrain's treads where no walk point lies within 3 cm; the slip of 1.09-1.12 mm in a level
+// turning step before the lower flight is met now, WalkOfficeSmallDefaultSlip; docs/design/measurements.md,
+// "office-small at its default density"), so that instance is disabled; run it with --gtest_also_run_disabled_tests.
+// The level pairs there meet the bounds (WalkOfficeSmallDefaultLevel). Each walk's figures are printed.
 #include "scene_model.h"
 
 #include <gtest/gtest.h>
