@@ -44,9 +44,9 @@ inline void flightToTheHeadRiser(testsupport::SyntheticModel& m, int skipTread =
     m.riserAcrossY(0, 1.6, top, (RISERS - 1) * RISER, RISERS * RISER, false);
 }
 
-// The flight above with a top landing 3 m long.
-inline EnvironmentModel flight(int skipTread = 0) {
-    testsupport::SyntheticModel m(0.03);
+// The flight above with a top landing 3 m long; `voxel` spaces the walk points.
+inline EnvironmentModel flight(int skipTread = 0, double voxel = 0.03) {
+    testsupport::SyntheticModel m(voxel);
     flightToTheHeadRiser(m, skipTread);
     const double top = X0 + (RISERS - 1) * TREAD;
     m.floor(top, 0, top + 3.0, 1.6, RISERS * RISER, RISERS);
