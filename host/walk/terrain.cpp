@@ -188,7 +188,9 @@ void fillProfileGaps(const TerrainConfig& cfg, const Polyline& floorLine, const 
         // The gap rises as a flight does, steeper than a walkable ramp: one riser across a longer gap is the edge of a
         // level the scan saw only beyond it (the top landing of office-small at its default density, its first walk
         // points 0.6 m past the top nosing along the path), where the floor line knows the level better.
-        const double rise = std::abs(h[j] - h[i - 1]), gapRun = s[j] - s[i - 1];
+        // (A gap at either end of the profile has one side only: nothing to measure.)
+        const double rise = left && right ? std::abs(h[j] - h[i - 1]) : 0.0,
+                     gapRun = left && right ? s[j] - s[i - 1] : 0.0;
         const bool levelSides = left && right && !sameSurface && rise >= cfg.minRiser && gapRun <= MAX_HIDDEN_RUN &&
                                 rise > MAX_RAMP_SLOPE * gapRun && std::abs(sideSlope(i - 1, -1)) <= level &&
                                 std::abs(sideSlope(j, 1)) <= level;
