@@ -4,6 +4,9 @@
 #include "core/parse.h"
 #include "route/constraints.h"
 
+#include <tbb/task_arena.h>
+#include <tbb/task_group.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -638,45 +641,75 @@ Result<AuditResult> runAudit(Context& ctx, const AuditConfig& cfg, const Environ
     Judge j{standard, out.findings};
     std::vector<ClearanceMap> maps;
     {
-        ScopedTimer t(ctx, "audit: doors and barriers");
+        ScopedTimer t(ctx, "audit: measuring");
         // The plan grid at the voxel size, coarser where the model's plan box would need more than 40 million
         // cells (a campus, or a scan with returns far outside the building): memory stays bounded.
         glm::dvec2 lo(1e30), hi(-1e30);
         for (const auto& p : model.points)
             lo = glm::min(lo, glm::dvec2(p.x, p.y)), hi = glm::max(hi, glm::dvec2(p.x, p.y));
         const double area = std::max(1.0, (hi.x - lo.x + 1) * (hi.y - lo.y + 1));
-        const PlanGrid grid(model, std::max({model.voxelSize, 0.02, std::sqrt(area / 4e7)}));
-        const std::vector<Opening> openings = findOpenings(cfg, model, grid);
-        if (ctx.isCancelled()) return Error::cancelled();
-        std::vector<Corridor> corridors;
+        std::optional<PlanGrid> planGrid;
         {
-            ScopedTimer t1(ctx, "audit: corridors and turning spaces");
-            {
-                ScopedTimer t3(ctx, "audit: clearance maps");
-                maps = clearanceMaps(model, graph, grid);
-            }
-            const StandardValue* wmin = standard.find("corridor_width_min");
-            {
+            ScopedTimer t1(ctx, "audit: plan grid");
+            planGrid.emplace(model, std::max({model.voxelSize, 0.02, std::sqrt(area / 4e7)}));
+        }
+        const PlanGrid& grid = *planGrid;
+        // The measuring steps read the model, the graph and the grid and nothing of each other but the openings:
+        // the clearance maps and corridors (the longest serial chain) run beside the others, each isolated so that a
+        // thread waiting inside one does not take up the other. The findings are judged afterwards, in the order
+        // they always had.
+        std::vector<Corridor> corridors;
+        std::vector<Opening> openings;
+        std::vector<LevelChange> levels;
+        std::vector<HeadroomPlace> headroom;
+        std::vector<Ramp> ramps;
+        std::vector<Stair> stairs;
+        const StandardValue* wmin = standard.find("corridor_width_min");
+        const StandardValue* hmin = standard.find("headroom_min");
+        tbb::task_group tasks;
+        tasks.run([&] {
+            tbb::this_task_arena::isolate([&] {
+                {
+                    ScopedTimer t3(ctx, "audit: clearance maps");
+                    maps = clearanceMaps(model, graph, grid);
+                }
+                if (ctx.isCancelled()) return;
                 ScopedTimer t3(ctx, "audit: corridors");
                 corridors = findCorridors(cfg, maps, wmin ? wmin->value : 0.915);
+            });
+        });
+        tbb::this_task_arena::isolate([&] {
+            {
+                ScopedTimer t3(ctx, "audit: openings");
+                openings = findOpenings(cfg, model, grid);
             }
-            auditCorridors(corridors, sigma, j);
+            if (ctx.isCancelled()) return;
+            {
+                ScopedTimer t3(ctx, "audit: changes in level");
+                levels = findLevelChanges(model, grid, cfg.levelChangeMin);
+            }
+            {
+                ScopedTimer t3(ctx, "audit: headroom");
+                const double below = std::max(cfg.headroomReportBelow, hmin ? hmin->value + 0.1 : 0.0);
+                headroom = findHeadroom(model, graph, grid, openings, below);
+            }
+            if (ctx.isCancelled()) return;
+            ScopedTimer t3(ctx, "audit: ramps and stairs");
+            ramps = findRamps(cfg, model, grid);
+            stairs = findStairs(cfg, model, graph, grid);
+        });
+        tasks.wait();
+        if (ctx.isCancelled()) return Error::cancelled();
+        ScopedTimer t1(ctx, "audit: judging");
+        auditCorridors(corridors, sigma, j);
+        {
             ScopedTimer t3(ctx, "audit: turning spaces");
             auditTurning(cfg, maps, corridors, openings, sigma, j);
         }
-        if (ctx.isCancelled()) return Error::cancelled();
-        auditDoorsAndBarriers(model, grid, openings, findLevelChanges(model, grid, cfg.levelChangeMin), graph,
-                              corridors, sigma, cfg.scanNoise, j);
-        {
-            ScopedTimer t3(ctx, "audit: headroom");
-            const StandardValue* hmin = standard.find("headroom_min");
-            const double below = std::max(cfg.headroomReportBelow, hmin ? hmin->value + 0.1 : 0.0);
-            auditHeadroom(findHeadroom(model, graph, grid, openings, below), sigma, j);
-        }
-        if (ctx.isCancelled()) return Error::cancelled();
-        ScopedTimer t2(ctx, "audit: ramps and stairs");
-        auditRamps(findRamps(cfg, model, grid), sigma, j);
-        auditStairs(model, findStairs(cfg, model, graph, grid), sigma, j);
+        auditDoorsAndBarriers(model, grid, openings, levels, graph, corridors, sigma, cfg.scanNoise, j);
+        auditHeadroom(headroom, sigma, j);
+        auditRamps(ramps, sigma, j);
+        auditStairs(model, stairs, sigma, j);
     }
     if (ctx.isCancelled()) return Error::cancelled();
 

@@ -3,6 +3,9 @@
 // (docs/design/audit.md).
 #include "audit/measure.h"
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <cmath>
 #include <deque>
@@ -23,7 +26,9 @@ constexpr double RING_GAP_MAX = 1.0;
 
 /// Exact Euclidean distance transform with the nearest site (Felzenszwalb &
 /// Huttenlocher's lower envelope of parabolas, one pass per axis). `site[c]` is
-/// the index of the nearest cell with `isSite`, or -1 when none.
+/// the index of the nearest cell with `isSite`, or -1 when none. Each row of the
+/// first pass and each column of the second is independent of the others: they
+/// run in parallel, with the same arithmetic per row and column.
 void distanceTransform(int nx, int ny, const std::vector<uint8_t>& isSite, std::vector<float>& d2,
                        std::vector<int32_t>& site) {
     const float INF = 1e20f;
@@ -31,61 +36,65 @@ void distanceTransform(int nx, int ny, const std::vector<uint8_t>& isSite, std::
     std::vector<float> f1(n, INF);
     std::vector<int32_t> sx(n, -1);
     // 1. Rows: the nearest site in the row, by two sweeps.
-    for (int iy = 0; iy < ny; ++iy) {
-        int last = -1;
-        for (int ix = 0; ix < nx; ++ix) {
-            const size_t c = size_t(iy) * size_t(nx) + size_t(ix);
-            if (isSite[c]) last = ix;
-            if (last >= 0) sx[c] = last, f1[c] = float((ix - last) * (ix - last));
+    tbb::parallel_for(tbb::blocked_range<int>(0, ny, 32), [&](const tbb::blocked_range<int>& rows) {
+        for (int iy = rows.begin(); iy < rows.end(); ++iy) {
+            int last = -1;
+            for (int ix = 0; ix < nx; ++ix) {
+                const size_t c = size_t(iy) * size_t(nx) + size_t(ix);
+                if (isSite[c]) last = ix;
+                if (last >= 0) sx[c] = last, f1[c] = float((ix - last) * (ix - last));
+            }
+            last = -1;
+            for (int ix = nx - 1; ix >= 0; --ix) {
+                const size_t c = size_t(iy) * size_t(nx) + size_t(ix);
+                if (isSite[c]) last = ix;
+                if (last >= 0 && float((last - ix) * (last - ix)) < f1[c])
+                    sx[c] = last, f1[c] = float((last - ix) * (last - ix));
+            }
         }
-        last = -1;
-        for (int ix = nx - 1; ix >= 0; --ix) {
-            const size_t c = size_t(iy) * size_t(nx) + size_t(ix);
-            if (isSite[c]) last = ix;
-            if (last >= 0 && float((last - ix) * (last - ix)) < f1[c])
-                sx[c] = last, f1[c] = float((last - ix) * (last - ix));
-        }
-    }
+    });
     // 2. Columns: the lower envelope of the parabolas f1(y') + (y - y')².
     d2.assign(n, INF);
     site.assign(n, -1);
-    std::vector<int> v(static_cast<size_t>(ny));
-    std::vector<float> z(size_t(ny) + 1);
-    for (int ix = 0; ix < nx; ++ix) {
-        auto f = [&](int iy) { return f1[size_t(iy) * size_t(nx) + size_t(ix)]; };
-        int k = -1;
-        for (int q = 0; q < ny; ++q) {
-            if (f(q) >= INF) continue;
-            while (k >= 0) {
-                const int p = v[size_t(k)];
-                const float s = ((f(q) + float(q * q)) - (f(p) + float(p * p))) / float(2 * (q - p));
-                if (s <= z[size_t(k)]) {
-                    --k;
-                    continue;
+    tbb::parallel_for(tbb::blocked_range<int>(0, nx, 32), [&](const tbb::blocked_range<int>& cols) {
+        std::vector<int> v(static_cast<size_t>(ny));
+        std::vector<float> z(size_t(ny) + 1);
+        for (int ix = cols.begin(); ix < cols.end(); ++ix) {
+            auto f = [&](int iy) { return f1[size_t(iy) * size_t(nx) + size_t(ix)]; };
+            int k = -1;
+            for (int q = 0; q < ny; ++q) {
+                if (f(q) >= INF) continue;
+                while (k >= 0) {
+                    const int p = v[size_t(k)];
+                    const float s = ((f(q) + float(q * q)) - (f(p) + float(p * p))) / float(2 * (q - p));
+                    if (s <= z[size_t(k)]) {
+                        --k;
+                        continue;
+                    }
+                    break;
                 }
-                break;
+                ++k;
+                v[size_t(k)] = q;
+                if (k == 0) {
+                    z[0] = -INF;
+                } else {
+                    const int p = v[size_t(k - 1)];
+                    z[size_t(k)] = ((f(q) + float(q * q)) - (f(p) + float(p * p))) / float(2 * (q - p));
+                }
+                z[size_t(k) + 1] = INF;
             }
-            ++k;
-            v[size_t(k)] = q;
-            if (k == 0) {
-                z[0] = -INF;
-            } else {
-                const int p = v[size_t(k - 1)];
-                z[size_t(k)] = ((f(q) + float(q * q)) - (f(p) + float(p * p))) / float(2 * (q - p));
+            if (k < 0) continue;
+            int j = 0;
+            for (int q = 0; q < ny; ++q) {
+                while (z[size_t(j) + 1] < float(q)) ++j;
+                const int p = v[size_t(j)];
+                const size_t c = size_t(q) * size_t(nx) + size_t(ix);
+                const size_t src = size_t(p) * size_t(nx) + size_t(ix);
+                d2[c] = float((q - p) * (q - p)) + f(p);
+                site[c] = int32_t(size_t(p) * size_t(nx) + size_t(sx[src]));
             }
-            z[size_t(k) + 1] = INF;
         }
-        if (k < 0) continue;
-        int j = 0;
-        for (int q = 0; q < ny; ++q) {
-            while (z[size_t(j) + 1] < float(q)) ++j;
-            const int p = v[size_t(j)];
-            const size_t c = size_t(q) * size_t(nx) + size_t(ix);
-            const size_t src = size_t(p) * size_t(nx) + size_t(ix);
-            d2[c] = float((q - p) * (q - p)) + f(p);
-            site[c] = int32_t(size_t(p) * size_t(nx) + size_t(sx[src]));
-        }
-    }
+    });
 }
 
 } // namespace
@@ -528,8 +537,13 @@ double ClearanceMap::clearRadius(glm::dvec2 p, double maxRadius, bool* atFace) c
 }
 
 std::vector<ClearanceMap> clearanceMaps(const EnvironmentModel& model, const NavGraph& graph, const PlanGrid& grid) {
+    // The levels' maps are independent: built in parallel, kept in the levels' order.
+    const std::vector<ClearanceLevel> levels = floorLevels(model, graph);
+    std::vector<std::optional<ClearanceMap>> built(levels.size());
+    tbb::parallel_for(size_t(0), levels.size(), [&](size_t k) { built[k].emplace(model, grid, levels[k]); });
     std::vector<ClearanceMap> out;
-    for (const auto& level : floorLevels(model, graph)) out.emplace_back(model, grid, level);
+    out.reserve(levels.size());
+    for (auto& m : built) out.push_back(std::move(*m));
     return out;
 }
 
@@ -562,6 +576,31 @@ std::vector<uint8_t> medialCells(const AuditConfig& cfg, const ClearanceMap& m) 
             }
         }
     return medial;
+}
+
+/// The shortest chord through p (the centre of cell c) between two faces, within 30 degrees of `across`, the direction
+/// to the nearest obstacle (beside a column the narrowest chord is not perpendicular to the wall), and the shortest
+/// chord from a face to a cell not known to be floor that may hide one (`hidesFace`): 1e30 where there is none. A run
+/// that ends before its reach without a face ends at a cell not known to be floor. Where that cell lies beside a seen
+/// obstacle (a face no station saw, such as a column's side turned away from every station), the face may stand
+/// anywhere from there on, so a chord from a face to it is a lower bound on the width there, not a measure of it.
+template <class HidesFace>
+std::pair<double, double> shortestChords(const ClearanceMap& m, size_t c, glm::dvec2 p, glm::dvec2 across,
+                                         HidesFace&& hidesFace) {
+    const double reach = 1.2 * double(m.dist[c]) + 4 * m.cell; // the chord 30 degrees off, and slack
+    double w = 1e30, wUnseen = 1e30;
+    for (int k = -3; k <= 3; ++k) {
+        const double a = double(k) * 10.0 * 3.14159265358979323846 / 180.0;
+        const glm::dvec2 u(across.x * std::cos(a) - across.y * std::sin(a),
+                           across.x * std::sin(a) + across.y * std::cos(a));
+        bool f1 = false, f2 = false;
+        const double r1 = m.clearRun(p, u, reach, &f1), r2 = m.clearRun(p, -u, reach, &f2);
+        if (f1 && f2)
+            w = std::min(w, r1 + r2);
+        else if ((f1 && r2 < reach && hidesFace(p, -u, r2)) || (f2 && r1 < reach && hidesFace(p, u, r1)))
+            wUnseen = std::min(wUnseen, r1 + r2);
+    }
+    return {w, wUnseen};
 }
 
 } // namespace
@@ -639,35 +678,32 @@ std::vector<Corridor> findCorridors(const AuditConfig& cfg, const std::vector<Cl
             cor.width = 1e30;
             cor.faceWidth = 1e30;
             std::vector<std::pair<double, double>> narrow; // (along, width) of cells narrower than narrowBelow
+            std::vector<size_t> candidates;
             for (size_t c : cells) {
                 const double coarse = 2.0 * double(m.dist[c]);
                 if (coarse > 2.0 * double(coarseMin) + 4 * m.cell && coarse > narrowBelow + 4 * m.cell) continue;
+                candidates.push_back(c);
+            }
+            // Each candidate's chords on its own (in parallel), taken in the cells' order below. Per candidate:
+            // the shortest chord between two faces and the shortest with one end at unseen floor (1e30: none).
+            std::vector<std::pair<double, double>> chords(candidates.size(), {1e30, 1e30});
+            tbb::parallel_for(tbb::blocked_range<size_t>(0, candidates.size(), 8),
+                              [&](const tbb::blocked_range<size_t>& range) {
+                                  for (size_t i = range.begin(); i < range.end(); ++i) {
+                                      const size_t c = candidates[i];
+                                      const glm::dvec2 p = m.centre(int(c % size_t(m.nx)), int(c / size_t(m.nx)));
+                                      glm::dvec2 across = m.siteCentre(c) - p;
+                                      if (glm::length(across) < 1e-9) continue;
+                                      chords[i] = shortestChords(m, c, p, glm::normalize(across), hidesFace);
+                                  }
+                              });
+            for (size_t i = 0; i < candidates.size(); ++i) {
+                const size_t c = candidates[i];
                 const int ix = int(c % size_t(m.nx)), iy = int(c / size_t(m.nx));
                 const glm::dvec2 p = m.centre(ix, iy);
-                glm::dvec2 across = m.siteCentre(c) - p;
-                if (glm::length(across) < 1e-9) continue;
-                across = glm::normalize(across);
-                // The shortest chord through p between two faces, within 30 degrees of
-                // the direction to the nearest obstacle (beside a column the narrowest
-                // chord is not perpendicular to the wall). A run that ends before its
-                // reach without a face ends at a cell not known to be floor. Where that
-                // cell lies beside a seen obstacle (a face no station saw, such as a
-                // column's side turned away from every station), the face may stand
-                // anywhere from there on, so a chord from a face to it is a lower bound
-                // on the width there (`wUnseen`), not a measure of it.
-                const double reach = 1.2 * double(m.dist[c]) + 4 * m.cell; // the chord 30 degrees off, and slack
-                double w = 1e30, wUnseen = 1e30;
-                for (int k = -3; k <= 3; ++k) {
-                    const double a = double(k) * 10.0 * 3.14159265358979323846 / 180.0;
-                    const glm::dvec2 u(across.x * std::cos(a) - across.y * std::sin(a),
-                                       across.x * std::sin(a) + across.y * std::cos(a));
-                    bool f1 = false, f2 = false;
-                    const double r1 = m.clearRun(p, u, reach, &f1), r2 = m.clearRun(p, -u, reach, &f2);
-                    if (f1 && f2)
-                        w = std::min(w, r1 + r2);
-                    else if ((f1 && r2 < reach && hidesFace(p, -u, r2)) || (f2 && r1 < reach && hidesFace(p, u, r1)))
-                        wUnseen = std::min(wUnseen, r1 + r2);
-                }
+                if (glm::length(m.siteCentre(c) - p) < 1e-9) continue;
+                double w = chords[i].first;
+                const double wUnseen = chords[i].second;
                 cor.faceWidth = std::min(cor.faceWidth, w);
                 w = std::min(w, wUnseen);
                 if (w > 1e29) continue; // no chord with a face at either end: no width is measured there
