@@ -17,6 +17,7 @@
 #include "report/image.h"
 #include "route/profile.h"
 
+#include <glm/vec4.hpp>
 #include <nlohmann/json.hpp>
 
 #include <filesystem>
@@ -178,10 +179,12 @@ std::string auditCsv(const AuditResult& audit);
 /// The plan: the model below each storey's ceiling, the graph's edges faint, the findings numbered (failing red,
 /// passing green). `focus`: crop to a square of `radius` metres around that world point (a finding's picture).
 /// `belowCeiling`: belowCeilingMask(model, planHeadroom) when the caller draws many plans (null: computed here);
-/// `heightRange` pointHeightRange(model) likewise (lowest above highest: computed here).
+/// `heightRange` pointHeightRange(model) likewise (lowest above highest: computed here); `chunkBounds`
+/// planChunkBounds(model) likewise (null: every point is looked at).
 Image renderAuditPlan(const AuditResult& audit, const EnvironmentModel& model, const NavGraph* graph, int width,
                       std::optional<glm::dvec3> focus = std::nullopt, double radius = 3.0,
-                      const std::vector<uint8_t>* belowCeiling = nullptr, glm::vec2 heightRange = {1, 0});
+                      const std::vector<uint8_t>* belowCeiling = nullptr, glm::vec2 heightRange = {1, 0},
+                      const std::vector<glm::vec4>* chunkBounds = nullptr);
 
 /// The HTML fragment (plan image path relative to the page, table, reachability) used by audit.html and the report.
 std::string auditHtmlSection(const AuditResult& audit, const std::string& planImage);

@@ -4,6 +4,9 @@
 
 #include "report/views.h"
 
+#include <tbb/task_arena.h>
+#include <tbb/task_group.h>
+
 #include <cstdio>
 #include <fstream>
 #include <sstream>
@@ -117,10 +120,11 @@ std::string auditCsv(const AuditResult& a) {
 
 Image renderAuditPlan(const AuditResult& a, const EnvironmentModel& model, const NavGraph* graph, int width,
                       std::optional<glm::dvec3> focus, double radius, const std::vector<uint8_t>* belowCeiling,
-                      glm::vec2 heightRange) {
+                      glm::vec2 heightRange, const std::vector<glm::vec4>* chunkBounds) {
     TopViewConfig cfg;
     cfg.belowCeiling = belowCeiling;
     cfg.heightRange = heightRange;
+    cfg.chunkBounds = chunkBounds;
     cfg.width = width;
     cfg.maxHeight = focus ? width : 1400;
     cfg.drawCylinders = false;
@@ -195,10 +199,21 @@ Result<std::vector<std::string>> writeAuditFiles(const AuditResult& a, const Env
     files.push_back("audit.json");
     WS_TRY(writeFile(dir / "audit.csv", auditCsv(a)));
     files.push_back("audit.csv");
-    // The plan and the BCF snapshots cut the model at the same ceilings: the mask is computed once for both.
+    // The plan and the BCF snapshots cut the model at the same ceilings: the mask is computed once for both. The
+    // plan (a serial pass over the points and a PNG encoding) is drawn beside the snapshots, which run in parallel
+    // among themselves, and written once both are done.
     const std::vector<uint8_t> below = belowCeilingMask(model, a.config.planHeadroom);
-    WS_TRY(
-        writePng(renderAuditPlan(a, model, graph, 1400, std::nullopt, 3.0, &below), dir / "images" / "audit_plan.png"));
+    Result<std::vector<uint8_t>> plan = Error::runtime("not rendered");
+    tbb::task_group planTask;
+    planTask.run([&] {
+        tbb::this_task_arena::isolate(
+            [&] { plan = encodePng(renderAuditPlan(a, model, graph, 1400, std::nullopt, 3.0, &below)); });
+    });
+    Status bcf = Ok{};
+    tbb::this_task_arena::isolate([&] { bcf = writeBcfZip(a, model, graph, dir / "audit.bcfzip", &below); });
+    planTask.wait();
+    if (!plan) return plan.error().withContext((dir / "images" / "audit_plan.png").string());
+    WS_TRY(writeFile(dir / "images" / "audit_plan.png", std::string(plan->begin(), plan->end())));
     files.push_back("images/audit_plan.png");
     const std::string page = "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>walkscan audit</title>"
                              "<style>body{font-family:sans-serif;margin:2em}table{border-collapse:collapse}"
@@ -206,7 +221,7 @@ Result<std::vector<std::string>> writeAuditFiles(const AuditResult& a, const Env
                              auditHtmlSection(a, "images/audit_plan.png") + "</body></html>\n";
     WS_TRY(writeFile(dir / "audit.html", page));
     files.push_back("audit.html");
-    WS_TRY(writeBcfZip(a, model, graph, dir / "audit.bcfzip", &below));
+    WS_TRY(bcf);
     files.push_back("audit.bcfzip");
     return files;
 }

@@ -130,7 +130,8 @@ Status writeBcfZip(const AuditResult& a, const EnvironmentModel& model, const Na
         if (!belowCeiling || belowCeiling->size() != model.points.size())
             own = belowCeilingMask(model, a.config.planHeadroom);
         const std::vector<uint8_t>& below = own.empty() ? *belowCeiling : own;
-        const glm::vec2 heights = pointHeightRange(model); // and the heights that shade them
+        const glm::vec2 heights = pointHeightRange(model);            // and the heights that shade them
+        const std::vector<glm::vec4> chunks = planChunkBounds(model); // and where each run of points lies
         // A topic per failing finding (not those the voxel cannot judge). The snapshots (each a pass over the
         // model's points and a PNG encoding) are independent: they are rendered in parallel, then added in order.
         std::vector<size_t> failing;
@@ -138,8 +139,8 @@ Status writeBcfZip(const AuditResult& a, const EnvironmentModel& model, const Na
             if (a.findings[i].fails()) failing.push_back(i);
         std::vector<Result<std::vector<uint8_t>>> snapshots(failing.size(), Error::runtime("not rendered"));
         tbb::parallel_for(size_t(0), failing.size(), [&](size_t k) {
-            snapshots[k] =
-                encodePng(renderAuditPlan(a, model, graph, 480, a.findings[failing[k]].location, 3.0, &below, heights));
+            snapshots[k] = encodePng(
+                renderAuditPlan(a, model, graph, 480, a.findings[failing[k]].location, 3.0, &below, heights, &chunks));
         });
         for (size_t k = 0; k < failing.size(); ++k) {
             const size_t i = failing[k];

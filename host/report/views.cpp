@@ -90,6 +90,20 @@ glm::vec2 pointHeightRange(const EnvironmentModel& model) {
     return {zMin, zMax};
 }
 
+std::vector<glm::vec4> planChunkBounds(const EnvironmentModel& model) {
+    const size_t n = model.points.size(), chunks = (n + PLAN_CHUNK_POINTS - 1) / PLAN_CHUNK_POINTS;
+    std::vector<glm::vec4> out(chunks);
+    tbb::parallel_for(size_t(0), chunks, [&](size_t k) {
+        glm::vec2 lo(1e30f), hi(-1e30f);
+        for (size_t i = k * PLAN_CHUNK_POINTS; i < std::min(n, (k + 1) * PLAN_CHUNK_POINTS); ++i) {
+            lo = glm::min(lo, glm::vec2(model.points[i]));
+            hi = glm::max(hi, glm::vec2(model.points[i]));
+        }
+        out[k] = {lo.x, lo.y, hi.x, hi.y};
+    });
+    return out;
+}
+
 namespace {
 
 /// The model's points seen from above (a height buffer, so that upper storeys cover lower ones), each storey cut at
@@ -113,7 +127,21 @@ void drawPlanPoints(Canvas& cv, const TopViewConfig& cfg, const EnvironmentModel
     const glm::dvec2 origin = cv.toPixel({0, 0});
     const double wx0 = -origin.x / ppm - slack, wx1 = (width - origin.x) / ppm + slack;
     const double wy0 = (origin.y - height) / ppm - slack, wy1 = origin.y / ppm + slack;
-    for (size_t i = 0; i < model.points.size(); i += stride) {
+    // Runs of points whose plan bounds lie outside that rectangle hold no point to draw (planChunkBounds).
+    const size_t n = model.points.size();
+    const std::vector<glm::vec4>* chunks =
+        cfg.chunkBounds && cfg.chunkBounds->size() == (n + PLAN_CHUNK_POINTS - 1) / PLAN_CHUNK_POINTS ? cfg.chunkBounds
+                                                                                                      : nullptr;
+    for (size_t i = 0; i < n; i += stride) {
+        if (chunks && i % PLAN_CHUNK_POINTS < stride) {
+            const glm::vec4& b = (*chunks)[i / PLAN_CHUNK_POINTS];
+            if (double(b.z) < wx0 || double(b.x) > wx1 || double(b.w) < wy0 || double(b.y) > wy1) {
+                // The first point of the stride's sequence in a later run.
+                const size_t next = (i / PLAN_CHUNK_POINTS + 1) * PLAN_CHUNK_POINTS;
+                i = (next + stride - 1) / stride * stride - stride;
+                continue;
+            }
+        }
         if (!keep[i]) continue;
         const auto& p = model.points[i];
         if (double(p.x) < wx0 || double(p.x) > wx1 || double(p.y) < wy0 || double(p.y) > wy1) continue;

@@ -8,6 +8,8 @@
 #include "route/route.h"
 #include "walk/walk.h"
 
+#include <glm/vec4.hpp>
+
 #include <string>
 #include <vector>
 
@@ -27,6 +29,8 @@ struct TopViewConfig {
     const std::vector<uint8_t>* belowCeiling = nullptr;
     /// pointHeightRange(model), likewise (lowest above highest: computed here): the heights that shade the points.
     glm::vec2 heightRange{1, 0};
+    /// planChunkBounds(model), likewise, for cropped views (null, or not the model's: every point is looked at).
+    const std::vector<glm::vec4>* chunkBounds = nullptr;
     /// Crop to this plan rectangle (local metres, low and high corners); lo >= hi: the whole model.
     glm::dvec2 windowLo{0}, windowHi{0};
     /// Numbered marks drawn on top (the audit's findings): local plan position, colour, label.
@@ -44,6 +48,13 @@ struct TopViewConfig {
 std::vector<uint8_t> belowCeilingMask(const EnvironmentModel& model, double headroom);
 /// The lowest and the highest of the model's points (local z, m).
 glm::vec2 pointHeightRange(const EnvironmentModel& model);
+/// The points taken in runs of this many consecutive ones, for planChunkBounds.
+constexpr size_t PLAN_CHUNK_POINTS = 4096;
+/// The plan bounds (x lo, y lo, x hi, y hi; local m) of each run of PLAN_CHUNK_POINTS consecutive points. A cropped
+/// view passes over the runs that lie outside its rectangle without looking at their points: a model's points are
+/// stored in voxel order, so a run covers a strip a few voxels wide (0.25 x 4 m on the 7 M office's model), and a
+/// 6 m snapshot of a large model looks at a fraction of them. The points drawn and their order are the same.
+std::vector<glm::vec4> planChunkBounds(const EnvironmentModel& model);
 
 /// Top view, +Y up in the picture. Walk points coloured by walk-surface id, other points grey (darker = higher), the
 /// graph, barriers (red), candidate paths (thin, the chosen one thick), the trajectory and the footprints (L blue,

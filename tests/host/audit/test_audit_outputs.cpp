@@ -4,6 +4,7 @@
 #include "audit/audit.h"
 #include "model/model_build.h"
 #include "navgraph/navgraph.h"
+#include "report/views.h"
 #include "scenes/scenes.h"
 
 #include "test_data.h"
@@ -254,6 +255,34 @@ TEST(AuditOutputs, JsonAndCsvListEveryFindingWithItsClause) {
     EXPECT_EQ(csv.substr(0, csv.find('\n')).substr(csv.find('\n') - 9), ",extent_m");
     EXPECT_NE(csv.find("turning_space"), std::string::npos);
     EXPECT_TRUE(j["standard"].contains("notes"));
+}
+
+TEST(AuditOutputs, ACroppedPlanIsTheSameDrawnFromTheRunsOfPointsInItsWindow) {
+    // The snapshots pass over the runs of points whose plan bounds miss their crop (planChunkBounds): each picture
+    // must be the one drawn from every point, pixel for pixel, at each failing finding and at the model's corners.
+    const Audited& a = narrow();
+    const std::vector<glm::vec4> chunks = host::planChunkBounds(a.model);
+    ASSERT_EQ(chunks.size(), (a.model.size() + host::PLAN_CHUNK_POINTS - 1) / host::PLAN_CHUNK_POINTS);
+    std::vector<glm::dvec3> places;
+    for (const auto& f : a.audit.findings)
+        if (f.fails()) places.push_back(f.location);
+    glm::vec3 lo(1e30f), hi(-1e30f);
+    for (const auto& p : a.model.points) lo = glm::min(lo, p), hi = glm::max(hi, p);
+    places.push_back(glm::dvec3(lo) + a.model.origin);
+    places.push_back(glm::dvec3(hi) + a.model.origin);
+    ASSERT_GE(places.size(), 4u);
+    for (const auto& at : places) {
+        const host::Image all = host::renderAuditPlan(a.audit, a.model, &a.graph, 480, at, 3.0);
+        const host::Image runs =
+            host::renderAuditPlan(a.audit, a.model, &a.graph, 480, at, 3.0, nullptr, {1, 0}, &chunks);
+        ASSERT_EQ(all.width, runs.width);
+        ASSERT_EQ(all.height, runs.height);
+        size_t differ = 0;
+        for (size_t k = 0; k < all.pixels.size(); ++k)
+            differ += all.pixels[k].r != runs.pixels[k].r || all.pixels[k].g != runs.pixels[k].g ||
+                      all.pixels[k].b != runs.pixels[k].b || all.pixels[k].a != runs.pixels[k].a;
+        EXPECT_EQ(differ, 0u) << "at " << at.x << ", " << at.y;
+    }
 }
 
 } // namespace
