@@ -9,6 +9,7 @@
 #include <glm/geometric.hpp>
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_reduce.h>
+#include <tbb/task_group.h>
 
 #include <cerrno>
 #include <cmath>
@@ -20,6 +21,8 @@
 #include <memory>
 #include <unordered_map>
 
+#include <fcntl.h>
+#include <sys/mman.h>
 #include <unistd.h>
 
 namespace host {
@@ -198,6 +201,87 @@ Status writeModelJson(const EnvironmentModel& m, const PlyWritten& ply, const st
     if (!extra.is_null()) j.merge_patch(extra);
     const std::string text = j.dump(2) + "\n";
     WS_TRY(writeWhole(folder / "model.json", text.data(), text.size(), shown / "model.json"));
+    return Ok{};
+}
+
+/// A file's bytes mapped read-only (a model's points.ply, tens of megabytes: mapping the page cache's pages costs
+/// far less than zeroing and filling a buffer of that size), else read whole.
+class MappedFile {
+  public:
+    MappedFile() = default;
+    MappedFile(const MappedFile&) = delete;
+    MappedFile& operator=(const MappedFile&) = delete;
+    MappedFile(MappedFile&& o) noexcept : m_map(o.m_map), m_size(o.m_size), m_copy(std::move(o.m_copy)) {
+        o.m_map = nullptr;
+        o.m_size = 0;
+    }
+    ~MappedFile() {
+        if (m_map) ::munmap(m_map, m_size);
+    }
+    const uint8_t* data() const { return m_map ? static_cast<const uint8_t*>(m_map) : m_copy.data(); }
+    size_t size() const { return m_map ? m_size : m_copy.size(); }
+
+    friend Result<MappedFile> mapFile(const std::filesystem::path& path);
+
+  private:
+    void* m_map = nullptr;
+    size_t m_size = 0;
+    std::vector<uint8_t> m_copy;
+};
+
+Result<MappedFile> mapFile(const std::filesystem::path& path) {
+    MappedFile f;
+    std::error_code ec;
+    const bool regular = std::filesystem::is_regular_file(path, ec);
+    const auto size = regular ? std::filesystem::file_size(path, ec) : 0;
+    if (regular && !ec && size > 0) {
+        const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+        if (fd >= 0) {
+            void* at = ::mmap(nullptr, size_t(size), PROT_READ, MAP_PRIVATE, fd, 0);
+            ::close(fd);
+            if (at != MAP_FAILED) {
+                f.m_map = at;
+                f.m_size = size_t(size);
+                return f;
+            }
+        }
+    }
+    auto buf = ioutil::readFile(path); // its errors name the file
+    if (!buf) return buf.error();
+    f.m_copy = std::move(*buf);
+    return f;
+}
+
+/// points.ply's n records from `dataAt` into the model's points, normals, walk flags and surface ids; the first
+/// record out of range is refused, naming it.
+Status readPointRecords(const MappedFile& buf, size_t dataAt, size_t n, const std::filesystem::path& plyPath,
+                        EnvironmentModel& m) {
+    m.points.resize(n);
+    m.normals.resize(n);
+    m.isWalk.resize(n);
+    m.surfaceId.resize(n);
+    const uint8_t* p = buf.data() + dataAt;
+    for (size_t i = 0; i < n; ++i, p += RECORD) {
+        for (int a = 0; a < 3; ++a) m.points[i][a] = ioutil::loadScalar<float>(p + 4 * a, false);
+        for (int a = 0; a < 3; ++a) m.normals[i][a] = ioutil::loadScalar<float>(p + 12 + 4 * a, false);
+        m.isWalk[i] = p[24];
+        m.surfaceId[i] = ioutil::loadScalar<int32_t>(p + 25, false);
+        if (m.surfaceId[i] < -1 || m.surfaceId[i] >= int32_t(m.surfaces.size()))
+            return Error::badInput(plyPath.string() + ": point " + std::to_string(i) + " has an unknown surface id");
+        // NaN or absurd values would pass silently into the graph and the walk: refuse them, naming the value.
+        for (int a = 0; a < 3; ++a)
+            if (!(std::abs(m.points[i][a]) <= MAX_LOCAL_M))
+                return Error::badInput(plyPath.string() + ": point " + std::to_string(i) + " has " + "xyz"[a] + " = " +
+                                       std::to_string(m.points[i][a]) + " (not finite or beyond ±100 km)");
+        const float len = glm::length(m.normals[i]);
+        if (!(len == 0 || std::abs(len - 1) < 1e-3f))
+            return Error::badInput(plyPath.string() + ": point " + std::to_string(i) + " has a normal of length " +
+                                   std::to_string(len) + " (not finite, not unit and not 0)");
+        if (m.isWalk[i] > 1)
+            return Error::badInput(plyPath.string() + ": point " + std::to_string(i) + " has label " +
+                                   std::to_string(m.isWalk[i]) + " (0 or 1)");
+    }
+
     return Ok{};
 }
 
@@ -423,9 +507,9 @@ Result<EnvironmentModel> loadModel(const std::filesystem::path& dir, bool withVo
 
     // points.ply, exactly as saveModel writes it.
     const auto plyPath = dir / "points.ply";
-    auto buf = ioutil::readFile(plyPath);
+    auto buf = mapFile(plyPath);
     if (!buf) return buf.error();
-    const std::string text(buf->begin(), buf->begin() + long(std::min<size_t>(buf->size(), 4096)));
+    const std::string text(buf->data(), buf->data() + std::min<size_t>(buf->size(), 4096));
     const size_t end = text.find("end_header\n");
     const size_t at = text.find("element vertex ");
     if (end == std::string::npos || at == std::string::npos ||
@@ -438,39 +522,18 @@ Result<EnvironmentModel> loadModel(const std::filesystem::path& dir, bool withVo
     if (buf->size() != dataAt + n * RECORD)
         return Error::badInput(plyPath.string() + ": size does not match " + std::to_string(n) +
                                " points (truncated?)");
-    // The content id model.json records is that of this points.ply: a folder that mixes two models is refused.
-    if (!m.contentId.empty()) {
-        const std::string id = contentIdOf(buf->data(), buf->size());
-        if (id != m.contentId)
-            return Error::badInput(plyPath.string() + ": content id " + id + " differs from " + m.contentId +
-                                   " in model.json: the folder mixes files of two models; rebuild it with "
-                                   "'walkscan model'");
-    }
-    m.points.resize(n);
-    m.normals.resize(n);
-    m.isWalk.resize(n);
-    m.surfaceId.resize(n);
-    const uint8_t* p = buf->data() + dataAt;
-    for (size_t i = 0; i < n; ++i, p += RECORD) {
-        for (int a = 0; a < 3; ++a) m.points[i][a] = ioutil::loadScalar<float>(p + 4 * a, false);
-        for (int a = 0; a < 3; ++a) m.normals[i][a] = ioutil::loadScalar<float>(p + 12 + 4 * a, false);
-        m.isWalk[i] = p[24];
-        m.surfaceId[i] = ioutil::loadScalar<int32_t>(p + 25, false);
-        if (m.surfaceId[i] < -1 || m.surfaceId[i] >= int32_t(m.surfaces.size()))
-            return Error::badInput(plyPath.string() + ": point " + std::to_string(i) + " has an unknown surface id");
-        // NaN or absurd values would pass silently into the graph and the walk: refuse them, naming the value.
-        for (int a = 0; a < 3; ++a)
-            if (!(std::abs(m.points[i][a]) <= MAX_LOCAL_M))
-                return Error::badInput(plyPath.string() + ": point " + std::to_string(i) + " has " + "xyz"[a] + " = " +
-                                       std::to_string(m.points[i][a]) + " (not finite or beyond ±100 km)");
-        const float len = glm::length(m.normals[i]);
-        if (!(len == 0 || std::abs(len - 1) < 1e-3f))
-            return Error::badInput(plyPath.string() + ": point " + std::to_string(i) + " has a normal of length " +
-                                   std::to_string(len) + " (not finite, not unit and not 0)");
-        if (m.isWalk[i] > 1)
-            return Error::badInput(plyPath.string() + ": point " + std::to_string(i) + " has label " +
-                                   std::to_string(m.isWalk[i]) + " (0 or 1)");
-    }
+    // The content id model.json records is that of this points.ply: a folder that mixes two models is refused. The
+    // hash (a serial pass over the file's bytes) is computed beside the records' reading, and checked first.
+    std::string id;
+    tbb::task_group hashing;
+    if (!m.contentId.empty()) hashing.run([&] { id = contentIdOf(buf->data(), buf->size()); });
+    const Status records = readPointRecords(*buf, dataAt, n, plyPath, m);
+    hashing.wait();
+    if (!m.contentId.empty() && id != m.contentId)
+        return Error::badInput(plyPath.string() + ": content id " + id + " differs from " + m.contentId +
+                               " in model.json: the folder mixes files of two models; rebuild it with "
+                               "'walkscan model'");
+    WS_TRY(records);
 
     // grid.vdb: each point's voxel.
     if (!withVoxels) return m;
