@@ -1,6 +1,9 @@
 // The plan grid, the uncertainty model, judging a value against a standard, and door openings found from the model.
 #include "audit/measure.h"
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <cmath>
 #include <map>
@@ -19,19 +22,26 @@ PlanGrid::PlanGrid(const EnvironmentModel& model, double cellSize) : cell(cellSi
     nx = int(std::floor((hi.x - lo.x) / cell)) + 1;
     ny = int(std::floor((hi.y - lo.y) / cell)) + 1;
     start.assign(size_t(nx) * size_t(ny) + 1, 0);
+    // Each point's cell (in parallel), then the cells' counts.
     std::vector<uint32_t> cellOfPoint(model.points.size());
-    for (size_t i = 0; i < model.points.size(); ++i) {
-        const glm::ivec2 c = cellOf({model.points[i].x, model.points[i].y});
-        cellOfPoint[i] = uint32_t(index(std::clamp(c.x, 0, nx - 1), std::clamp(c.y, 0, ny - 1)));
-        ++start[cellOfPoint[i] + 1];
-    }
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, model.points.size(), 1 << 14),
+                      [&](const tbb::blocked_range<size_t>& r) {
+                          for (size_t i = r.begin(); i < r.end(); ++i) {
+                              const glm::ivec2 c = cellOf({model.points[i].x, model.points[i].y});
+                              cellOfPoint[i] = uint32_t(index(std::clamp(c.x, 0, nx - 1), std::clamp(c.y, 0, ny - 1)));
+                          }
+                      });
+    for (size_t i = 0; i < model.points.size(); ++i) ++start[cellOfPoint[i] + 1];
     std::partial_sum(start.begin(), start.end(), start.begin());
     items.resize(model.points.size());
     std::vector<uint32_t> fill(start.begin(), start.end() - 1);
     for (size_t i = 0; i < model.points.size(); ++i) items[fill[cellOfPoint[i]]++] = uint32_t(i);
-    for (size_t k = 0; k + 1 < start.size(); ++k)
-        std::sort(items.begin() + start[k], items.begin() + start[k + 1],
-                  [&](uint32_t a, uint32_t b) { return model.points[a].z < model.points[b].z; });
+    // Each cell's points by height, the cells in parallel (the same sort of the same items per cell).
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, start.size() - 1, 4096), [&](const tbb::blocked_range<size_t>& r) {
+        for (size_t k = r.begin(); k < r.end(); ++k)
+            std::sort(items.begin() + start[k], items.begin() + start[k + 1],
+                      [&](uint32_t a, uint32_t b) { return model.points[a].z < model.points[b].z; });
+    });
 }
 
 double positionSigma(double voxel, double noise) {
