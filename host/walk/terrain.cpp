@@ -20,6 +20,8 @@ constexpr double MAX_RAMP_SLOPE = 0.36397; // tan 20°: the walk-surface slope l
 // 0.3 m (a steep flight's 0.25 m and a shallow one's 0.35 m alike); a longer gap is no flight's the scan saw.
 constexpr double MAX_HIDDEN_RUN = 1.2;
 constexpr int MAX_HIDDEN_TREADS = 3;
+// Metres: the longest segment between two risers taken for a tread of a flight (a level is longer: a landing).
+constexpr double MAX_TREAD = 0.6;
 
 double median5(const std::vector<double>& h, size_t i) {
     std::array<double, 5> w{};
@@ -136,9 +138,10 @@ double localRiser(const std::vector<double>& s, const std::vector<double>& h, si
 // The profile's gaps (NaN heights), filled. A gap up to 0.3 m long between two heights takes the lower one. Next to a
 // riser the walk points stop short on the lower side (the normals there see the riser's face) and run to the nosing
 // on the upper one, so the riser lands at the upper tread's edge, where it is. A longer gap takes the floor line's own
-// height (the graph's floor under the trajectory).
+// height (the graph's floor under the trajectory), except where the cases below know better. `gapRisers` gets the ends
+// (arc length) of each gap filled as a step between a level and a flight (placeRisersInGaps places its riser).
 void fillProfileGaps(const TerrainConfig& cfg, const Polyline& floorLine, const std::vector<double>& s,
-                     std::vector<double>& h) {
+                     std::vector<double>& h, std::vector<std::pair<double, double>>& gapRisers) {
     const size_t n = h.size();
     for (size_t i = 0; i < n;) {
         if (std::isfinite(h[i])) {
@@ -194,11 +197,41 @@ void fillProfileGaps(const TerrainConfig& cfg, const Polyline& floorLine, const 
         const bool levelSides = left && right && !sameSurface && rise >= cfg.minRiser && gapRun <= MAX_HIDDEN_RUN &&
                                 rise > MAX_RAMP_SLOPE * gapRun && std::abs(sideSlope(i - 1, -1)) <= level &&
                                 std::abs(sideSlope(j, 1)) <= level;
+        // One riser across a longer gap between two levels, a flight going on beyond one of them (the lower side
+        // goes lower still within a tread's 0.6 m beyond it, or the upper side higher): the edge of a landing or a
+        // floor the scan did not see near its nosing (office-small's upper landing at its default density under
+        // S15's blind cone, 0.9 m along the path down from it). The floor line there is the graph's, a slope from the
+        // level down to the first tread, and the profile that took it read the level sagging into the flight, no
+        // riser in it: the top riser stood 0.32 m late, past the first tread, and the level steps over the gap went
+        // down the slope 8 cm under the floor. The gap is a step: the upper level to where the floor line crosses
+        // the middle height, the lower one beyond; the riser found there is placed by the flight's tread depth
+        // (placeRisersInGaps).
+        bool flightBeside = false;
+        if (left && right && !sameSurface && !levelSides && rise >= cfg.minRiser && gapRun <= MAX_HIDDEN_RUN &&
+            std::abs(sideSlope(i - 1, -1)) <= level && std::abs(sideSlope(j, 1)) <= level) {
+            const double zLo = std::min(h[i - 1], h[j]), zHi = std::max(h[i - 1], h[j]);
+            for (size_t q = j; q < n && s[q] - s[j] <= MAX_TREAD && !flightBeside; ++q)
+                if (std::isfinite(h[q]))
+                    flightBeside = h[j] == zLo ? h[q] <= zLo - cfg.minRiser : h[q] >= zHi + cfg.minRiser;
+            for (long q = long(i) - 1; q >= 0 && s[i - 1] - s[size_t(q)] <= MAX_TREAD && !flightBeside; --q)
+                if (std::isfinite(h[size_t(q)]))
+                    flightBeside =
+                        h[i - 1] == zLo ? h[size_t(q)] <= zLo - cfg.minRiser : h[size_t(q)] >= zHi + cfg.minRiser;
+        }
+        size_t stepAt = j; // the first sample of the gap at the far side's height
+        if (flightBeside) {
+            const double mid = 0.5 * (h[i - 1] + h[j]);
+            while (stepAt > i && (floorLine.at(s[stepAt - 1]).z - mid) * (h[i - 1] - mid) <= 0.0) --stepAt;
+            if (stepAt == i) stepAt = (i + j) / 2; // the floor line already past the middle: the gap's middle
+            gapRisers.emplace_back(s[i - 1], s[j]);
+        }
         for (size_t k = i; k < j; ++k) {
             if (sameSurface)
                 h[k] = h[i - 1] + (h[j] - h[i - 1]) * (s[k] - s[i - 1]) / (s[j] - s[i - 1]);
             else if (left && right && (s[j] - s[i - 1] <= 0.3 + 2 * cfg.sampleStep || levelSides))
                 h[k] = std::min(h[i - 1], h[j]);
+            else if (flightBeside)
+                h[k] = k < stepAt ? h[i - 1] : h[j];
             else
                 h[k] = floorLine.at(s[k]).z;
         }
@@ -392,7 +425,7 @@ void restoreHiddenTreads(Terrain& out) {
     for (size_t i = 0; i + 1 < out.segments.size(); ++i)
         if (out.riserAfter[i] != 0.0) rs.push_back(std::abs(out.riserAfter[i]));
     for (size_t i = 1; i + 1 < out.segments.size(); ++i)
-        if (out.riserAfter[i - 1] != 0.0 && out.riserAfter[i] != 0.0 && out.segments[i].length() < 0.6)
+        if (out.riserAfter[i - 1] != 0.0 && out.riserAfter[i] != 0.0 && out.segments[i].length() < MAX_TREAD)
             depths.push_back(out.segments[i].length());
     if (rs.size() < 3 || depths.size() < 2) return;
     std::sort(rs.begin(), rs.end());
@@ -438,6 +471,55 @@ void restoreHiddenTreads(Terrain& out) {
     }
 }
 
+// A riser that fillProfileGaps put in a gap between a level and a flight (`gaps`: the gaps' ends, arc length) stands
+// where the floor line crossed between the two heights, which is no measure of where it is: the flight's tread next to
+// it is as deep as the flight's others (their median along the path), so the riser goes that far from the tread's
+// other riser, within the gap (the tread keeps the walk points seen on it). Left where the floor line put it, the first
+// tread down from office-small's upper landing read 0.53 m deep, a level, and the top riser 0.23 m early. The profile
+// between the riser's two places takes the height of the segment that now holds it.
+void placeRisersInGaps(Terrain& out, const std::vector<std::pair<double, double>>& gaps) {
+    const size_t n = out.segments.size();
+    auto isTread = [&](size_t i) {
+        return i > 0 && i + 1 < n && out.riserAfter[i - 1] != 0.0 && out.riserAfter[i] != 0.0 &&
+               (out.riserAfter[i - 1] > 0) == (out.riserAfter[i] > 0) && out.segments[i].length() < MAX_TREAD;
+    };
+    auto inGap = [&](double at) {
+        for (const auto& g : gaps)
+            if (at >= g.first - 0.03 && at <= g.second + 0.03) return &g;
+        return static_cast<const std::pair<double, double>*>(nullptr);
+    };
+    std::vector<double> depths;
+    for (size_t i = 1; i + 1 < n; ++i)
+        if (isTread(i) && !out.segments[i].inferred && !inGap(out.segments[i].s0) && !inGap(out.segments[i].s1))
+            depths.push_back(out.segments[i].length());
+    if (depths.size() < 2) return;
+    std::sort(depths.begin(), depths.end());
+    const double d = depths[depths.size() / 2];
+    for (size_t r = 0; r + 1 < n; ++r) {
+        const double at = out.segments[r].s1;
+        const auto* g = out.riserAfter[r] != 0.0 ? inGap(at) : nullptr;
+        if (!g) continue;
+        // The tread beside the riser: the segment after it where a riser of the same sense ends that one (the flight
+        // goes on after the gap), else the one before it where one begins it.
+        const bool after = r + 2 < n && out.riserAfter[r + 1] != 0.0 &&
+                           (out.riserAfter[r + 1] > 0) == (out.riserAfter[r] > 0) &&
+                           out.segments[r + 1].length() < MAX_TREAD + d,
+                   before = !after && r > 0 && out.riserAfter[r - 1] != 0.0 &&
+                            (out.riserAfter[r - 1] > 0) == (out.riserAfter[r] > 0) &&
+                            out.segments[r].length() < MAX_TREAD + d;
+        if (!after && !before) continue;
+        const double to = std::clamp(after ? out.segments[r + 1].s1 - d : out.segments[r].s0 + d, g->first, g->second);
+        GroundSegment &a = out.segments[r], &b = out.segments[r + 1];
+        const double z1 = b.zAt(to);
+        a.s1 = to;
+        b.z0 = z1, b.s0 = to;
+        for (size_t k = 0; k < out.profile.size(); ++k) {
+            const double sk = double(k) * out.profileStep;
+            if (sk > std::min(at, to) && sk < std::max(at, to)) out.profile[k] = sk < to ? a.zAt(sk) : b.zAt(sk);
+        }
+    }
+}
+
 } // namespace
 
 double Terrain::heightAt(double s) const {
@@ -474,7 +556,8 @@ Terrain analyseTerrain(const TerrainConfig& cfg, const Polyline& floorLine, cons
     }
     for (size_t i = 0; i < n; ++i) h[i] = median5(raw, i);
     eraseStraddlingCells(cfg, ground.grid().voxelSize(), s, h);
-    fillProfileGaps(cfg, floorLine, s, h);
+    std::vector<std::pair<double, double>> gapRisers;
+    fillProfileGaps(cfg, floorLine, s, h, gapRisers);
     const Profile profile{s, h, size_t(std::max(1, int(std::lround(0.03 / cfg.sampleStep))))};
     std::vector<size_t> risers = findRisers(cfg, profile);
     while (dropFirstLowRiser(cfg, profile, risers)) {
@@ -483,6 +566,7 @@ Terrain analyseTerrain(const TerrainConfig& cfg, const Polyline& floorLine, cons
     out.profile = h;
     out.profileStep = n > 1 ? L / double(n - 1) : cfg.sampleStep;
     restoreHiddenTreads(out);
+    placeRisersInGaps(out, gapRisers);
     return out;
 }
 

@@ -15,9 +15,11 @@
 // tread and part riser) is taken out. A gap in the walk points up to 0.3 m long takes the lower of its two sides'
 // heights (beside a riser the walk points stop short on the lower side and run to the nosing on the upper one, so the
 // riser lands on the nosing), and so does one up to 1.2 m between two level sides a riser or more apart (treads of a
-// flight with those between them unseen, put back below); a longer one takes the floor line's height; a gap whose two
-// sides are one surface (within half a riser, or on one sloping line: a ramp scanned in sparse lines) is bridged along
-// it. A riser is where the height 3 cm ahead
+// flight with those between them unseen, put back below). One up to 1.2 m between two levels a riser or more apart,
+// rising slower than a walkable ramp across it, with a flight going on beyond one of them (a landing's edge the scan
+// did not see) is a step, its riser placed one tread depth of the flight (the median along the path) from the tread
+// beside it. A longer gap takes the floor line's height; a gap whose two sides are one surface (within half a riser,
+// or on one sloping line: a ramp scanned in sparse lines) is bridged along it. A riser is where the height 3 cm ahead
 // differs from the height 3 cm behind by at least 80 % of `minRiser` (at the largest such difference within 6 cm); the
 // segments between risers are lines fitted to their samples clear of the risers' faces, and a riser whose two sides
 // differ by less than `minRiser` is dropped (smaller steps, door thresholds and cables, stay inside a level segment

@@ -607,3 +607,56 @@ TEST(WalkStairs, AHoleInTheTopLandingsWalkPointsIsNoNosing) {
         EXPECT_LE(w->metrics.footSlipMm, 1.0) << "hole from " << holeFrom << "\n" << describe(*w);
     }
 }
+
+// A coarse scan (walk points 1/7 m apart, office-small's default voxel) of the flight whose top landing has no walk
+// points under the path for 0.9 m back from the head riser (a station's blind cone: office-small's upper landing under
+// S15), the landing seen only along its far side. The trajectory's floor line over the bare stretch is the graph's, a
+// slope from the landing down to the top tread. The profile took that slope for the landing: no riser in it, the top
+// riser 0.3 m late past the top tread, the treads after it one out of place, and the level steps over the bare
+// stretch went down the slope under the landing; the first step down then landed beyond the top tread, at its height,
+// and the next on the tread below that. The gap is now a step, placed by the flight's tread depth: the top riser within
+// half a voxel of its place, the level steps on the landing, and the first step down on the top tread.
+TEST(WalkStairs, ACoarseTopLandingUnseenBeforeItsNosingIsSteppedOffOntoTheTopTread) {
+    constexpr double V = 1.0 / 7.0;
+    const double top = X0 + (RISERS - 1) * TREAD, z = RISERS * RISER, bare = 0.9;
+    testsupport::SyntheticModel m(V);
+    flightToTheHeadRiser(m);
+    m.floor(top, 0, top + 3.0, 0.3, z, RISERS);
+    m.floor(top + bare, 0.3, top + 3.0, 1.6, z, RISERS);
+    const auto model = m.build();
+    Trajectory t = along(7.5, 0.5);
+    for (auto& f : t.floor)
+        if (f.x > top && f.x < top + bare) f.z = (RISERS - 1) * RISER + RISER * (f.x - top) / bare;
+    for (size_t i = 0; i < t.points.size(); ++i) t.points[i] = t.floor[i] + glm::dvec3(0, 0, 0.95);
+
+    const Terrain T = terrainOf(model, t);
+    int risers = 0;
+    for (size_t i = 0; i + 1 < T.segments.size(); ++i) risers += T.riserAfter[i] != 0.0;
+    EXPECT_EQ(risers, RISERS);
+    ASSERT_GE(T.segments.size(), size_t(2));
+    EXPECT_NEAR(7.5 - T.segments[0].s1, top, 0.5 * V) << "the top riser";
+    EXPECT_NEAR(T.segments[0].zAt(T.segments[0].s1), z, 0.01) << "the landing at its nosing";
+
+    Context ctx;
+    auto w = synthesiseWalk(ctx, WalkConfig{}, model, t, builtin(), builtin().motion.body);
+    ASSERT_TRUE(w) << w.error().message;
+    EXPECT_TRUE(w->reachedGoal) << w->stopReason;
+    std::map<int, int> onTread;
+    const Footprint* first = nullptr;
+    for (const auto& f : w->footprints) {
+        if (f.step < 0) continue;
+        onTread[int(std::lround(f.heel.z / RISER))]++;
+        if (f.heel.x > top) {
+            EXPECT_NEAR(f.heel.z, z, 0.005) << "footprint of step " << f.step << " on the landing";
+        }
+        if (!first && w->steps[size_t(f.step)].mode == StepMode::StairsDown) first = &f;
+    }
+    for (int k = 1; k < RISERS; ++k) EXPECT_EQ(onTread[k], 1) << "tread " << k << "\n" << describe(*w);
+    ASSERT_NE(first, nullptr) << describe(*w);
+    // The first step down's foot, heel to toe tip at contact (along -x), on the top tread by at least 60 %.
+    const auto sole = soleAtContact(*w, *first);
+    const double on = std::min(sole[HEEL].x, top) - std::max(sole[TIP].x, top - TREAD);
+    EXPECT_GE(on / (sole[HEEL].x - sole[TIP].x), 0.6)
+        << "heel at " << sole[HEEL].x << ", toe tip at " << sole[TIP].x << "\n"
+        << describe(*w);
+}
