@@ -5,13 +5,13 @@
 // scan file, stages and defaults, so a figure printed here is the one `walkscan walk` prints.
 // It runs at 2 M and 3 M points (0.64° and 0.52° scanner steps), where every walk meets the bounds (at 2 M the last
 // level step before the flight read the first riser's face as a ramp until the level step's slope kept clear of it).
-// At the preset's own density (142 k points, 2.4° steps) every pair routes and every walk reaches its goal, but not
-// within the bounds (16-17 of 18 treads stepped on once going down: the first footprint on the flight has its heel at
-// tread 18's height 7 cm out over tread 17 and the next lands on tread 16; the swing clears every nosing by 2 cm since
-// the clearance reads the terrain's treads where no walk point lies within 3 cm; the slip of 1.09-1.12 mm in a level
-// turning step before the lower flight is met now, WalkOfficeSmallDefaultSlip; docs/design/measurements.md,
-// "office-small at its default density"), so that instance is disabled; run it with --gtest_also_run_disabled_tests.
-// The level pairs there meet the bounds (WalkOfficeSmallDefaultLevel). Each walk's figures are printed.
+// At the preset's own density (142 k points, 2.4° steps) every walk meets the bounds too. Going down, one footprint per
+// tread was 16-17 of 18 until the terrain profile read the upper landing, unseen under the path for 0.9 m before its
+// nosing, as a level with a riser at its edge: the graph's floor line there slopes down into the flight, and taken for
+// the landing it put the top riser past tread 18, the first footprint down then at tread 18's height 7-12 cm out over
+// tread 17 and the last landing footprints 7-8 cm under the floor (docs/design/measurements.md, "office-small at its
+// default density"). The level pairs there meet the bounds (WalkOfficeSmallDefaultLevel). Each walk's figures are
+// printed.
 #include "scene_model.h"
 
 #include <gtest/gtest.h>
@@ -150,7 +150,7 @@ TEST_P(WalkOfficeSmall, EveryTruthPairAndEachStairPairBackWalksWithinTheContactB
     walkEveryPair(GetParam());
 }
 
-TEST_P(WalkOfficeSmallDefault, DISABLED_EveryTruthPairAndEachStairPairBackWalksWithinTheContactBounds) {
+TEST_P(WalkOfficeSmallDefault, EveryTruthPairAndEachStairPairBackWalksWithinTheContactBounds) {
     walkEveryPair(GetParam());
 }
 
@@ -276,7 +276,7 @@ TEST(WalkOfficeSmallStairToes, MezzanineToRoomDAt3MKeepsTheBallCarriedToesOutOfT
 // (Walker::stairPlanAt). Mezzanine to room D reaches too: it stopped on the top landing, whose few walk points (x
 // 26.25-26.63 m, one centroid per 14 cm cell) and the flight's treads beyond a 3 cm disc every 10 cm along the path
 // missed, so the gap ahead was not taken for one the floor goes on across (Walker::levelFootprint's resumeRadius). The
-// other bounds are not met there (the disabled instance above; docs/design/measurements.md).
+// other bounds are met there too (the default-density instance above; docs/design/measurements.md).
 TEST(WalkOfficeSmallDefaultStairs, TheStairWalksThatReachKeepTheSoleOutOfTheTreads) {
     Context ctx;
     const auto dir = std::filesystem::path(::testing::TempDir()) / "walkscan-office-small-stairs-0";
@@ -396,7 +396,7 @@ TEST(WalkOfficeSmallTwist, RoomDToMezzanineAtTheDefaultDensityRestsTheForefootOn
     }
 }
 
-// 2 and 3 million points (3 M: 0.52° steps, the densest measured), and the preset's own density (not met).
+// 2 and 3 million points (3 M: 0.52° steps, the densest measured), and the preset's own density.
 INSTANTIATE_TEST_SUITE_P(Points, WalkOfficeSmall, ::testing::Values(size_t(2000000), size_t(3000000)),
                          [](const auto& p) { return std::to_string(p.param); });
 INSTANTIATE_TEST_SUITE_P(Points, WalkOfficeSmallDefault, ::testing::Values(size_t(0)),
