@@ -127,6 +127,7 @@ nlohmann::json walkMetrics(const WalkOutput& out, double stride) {
     j["reached_goal"] = w.reachedGoal;
     j["route_length_m"] = out.route ? out.route->trajectory.length : 0.0;
     if (!w.reachedGoal) j["stop_reason"] = w.stopReason;
+    if (!w.startFallback.empty()) j["start_fallback"] = w.startFallback;
     j["per_step"] = walkStepsJson(w);
     if (out.subject) {
         j["subject"] = out.subject->subject.id;

@@ -162,16 +162,32 @@ void checkSupport(WalkStep& st, double& lowest, const std::array<glm::dvec3, 3>&
             lowest = std::min(lowest, p.z - *g);
 }
 
-// The walk's and each step's unsupported counts and heights from the steps' lowest heights (NaN: no walk point below).
+// The fallback that the placement of step k's stance footprint reported: the step that placed it (the last
+// footprint of the stance side placed before step k), or the start's.
+const std::string& stanceFootprintFallback(const WalkResult& walk, size_t k) {
+    const WalkStep& s = walk.steps[k];
+    int placedBy = -1;
+    for (const Footprint& fp : walk.footprints)
+        if (fp.side == s.leading && fp.step < int(k)) placedBy = fp.step;
+    return placedBy >= 0 && size_t(placedBy) < walk.steps.size() ? walk.steps[size_t(placedBy)].fallback
+                                                                 : walk.startFallback;
+}
+
+// The walk's and each step's unsupported counts and heights from the steps' lowest heights (NaN: no walk point below),
+// and each unsupported step's reason: its stance footprint's reported fallback.
 void summariseSupport(WalkResult& walk, const std::vector<double>& belowLowest) {
     WalkMetrics& m = walk.metrics;
     m.unsupportedSteps = 0;
     m.unsupportedFloatMm = 0;
+    m.unreportedUnsupportedSteps = 0;
     for (size_t k = 0; k < walk.steps.size(); ++k) {
         WalkStep& s = walk.steps[k];
+        s.unsupportedReason.clear();
         if (s.startFrame >= s.endFrame) s.unsupported = false; // no frame to stand in
         if (!s.unsupported) continue;
         ++m.unsupportedSteps;
+        s.unsupportedReason = stanceFootprintFallback(walk, k);
+        if (s.unsupportedReason.empty()) ++m.unreportedUnsupportedSteps;
         if (!std::isfinite(belowLowest[k])) {
             s.unsupportedFloatMm = std::numeric_limits<double>::quiet_NaN();
             continue;

@@ -19,6 +19,7 @@ nlohmann::json walkMetricsJson(const WalkMetrics& m) {
     j["float_mm"] = m.floatMm;
     j["unsupported_steps"] = m.unsupportedSteps;
     j["unsupported_float_mm"] = m.unsupportedFloatMm;
+    j["unreported_unsupported_steps"] = m.unreportedUnsupportedSteps;
     j["min_swing_clearance_mm"] = m.minSwingClearanceMm;
     j["min_foot_separation_m"] = m.minFootSeparation;
     j["max_yaw_rate_deg_per_frame"] = m.maxYawRateDegPerFrame;
@@ -51,6 +52,7 @@ nlohmann::json walkStepsJson(const WalkResult& w) {
              {"unsupported", s.unsupported},
              {"unsupported_float_mm",
               std::isnan(s.unsupportedFloatMm) ? nlohmann::json(nullptr) : nlohmann::json(s.unsupportedFloatMm)},
+             {"unsupported_reason", s.unsupported ? nlohmann::json(s.unsupportedReason) : nlohmann::json(nullptr)},
              {"compute_s", s.computeSeconds},
              {"fallback", s.fallback}});
     return steps;

@@ -69,18 +69,32 @@ Status Walker::start(const Polyline& path, const Polyline& floorLine, WalkResult
     // trailing foot, planted around its lowest sole point) moves with it.
     // The storey is the trajectory's own: the floor line's height at the start, never a surface overhead. Where the
     // scan has no walk points right under the heel (the blind spot under a scanner station), the nearest walk points
-    // of that storey within 1 m give the height, and failing those the floor line itself.
+    // of that storey within 1 m give the height, and failing those the floor line itself. The feet then stand where
+    // the scan saw no floor (the walk metrics count the first stance unsupported), and the start reports that as its
+    // fallback: the office's truth pair from 12,6,0 starts under the station there, 0.3-0.45 m from the nearest walk
+    // point.
     double dz = 0;
     {
         glm::dvec3 p = solePoints(pose, m_stance, m_geo)[HEEL];
         p.z = floorLine.p.front().z;
         std::optional<double> h = ground(p, 0.3, 0.3);
-        for (double r = 0.1; !h && r <= 1.0; r += 0.15) h = m_query.surfaceHeight(p, r, 0.3, 0.3);
+        double within = 0;
+        for (double r = 0.1; !h && r <= 1.0; r += 0.15) h = m_query.surfaceHeight(p, r, 0.3, 0.3), within = r;
         if (!h)
             return Error::badInput("no walk-surface points within 1 m of the start's first heel at (" +
                                    std::to_string(p.x) + ", " + std::to_string(p.y) + ", " + std::to_string(p.z) +
                                    ") (model-local metres), on the storey the trajectory starts on");
         dz = *h - solePoints(pose, m_stance, m_geo)[HEEL].z;
+        if (within > 0) {
+            char buf[48];
+            std::snprintf(buf, sizeof buf, "%.2f m", within);
+            out.startFallback = "no walk points under the start's first heel (a gap in the walk surface, such as the "
+                                "blind disc under a scanner station); the floor assumed at the height of the walk "
+                                "points within " +
+                                std::string(buf);
+            m_ctx.warn("walk: start: " + out.startFallback);
+            out.metrics.fallbacks++;
+        }
     }
     for (Side s : {m_stance, other(m_stance)}) {
         auto sole = solePoints(pose, s, m_geo);

@@ -196,6 +196,11 @@ struct WalkStep {
     /// where none lies there, as over a gap the walk assumed the floor to go on across; 0 for a supported step).
     bool unsupported = false;
     double unsupportedFloatMm = 0;
+    /// For an unsupported step: the fallback that the placement of its stance footprint reported (the step that
+    /// placed it, or WalkResult::startFallback for the start's feet), which says why the foot stands where the scan
+    /// has no walk points: a gap the floor was assumed to go on across. Empty where that placement reported none (the
+    /// walker took the place for supported: WalkMetrics::unreportedUnsupportedSteps).
+    std::string unsupportedReason;
 };
 
 struct JointDifference {
@@ -240,6 +245,10 @@ struct WalkMetrics {
     /// SUPPORT_SEARCH_RADIUS (WalkStep::unsupportedFloatMm; floatMm keeps its own rule).
     int unsupportedSteps = 0;
     double unsupportedFloatMm = 0; ///< max over the unsupported steps with a walk point below (0 without any)
+    /// Unsupported steps whose stance footprint was placed without a reported fallback (WalkStep::unsupportedReason
+    /// empty): a place the walker took for supported that its stance did not find so. 0 where every unsupported
+    /// step stands over a gap the walk reported.
+    int unreportedUnsupportedSteps = 0;
 };
 
 struct WalkResult {
@@ -253,6 +262,10 @@ struct WalkResult {
     WalkMetrics metrics;
     bool reachedGoal = false;
     std::string stopReason; ///< empty when the goal was reached; else why the walk stopped before it
+    /// Empty, or how the start's feet were placed otherwise (no walk point under the first heel: a gap in the scan,
+    /// such as the blind disc under a scanner station; the floor assumed at the nearest walk points' height). Counted
+    /// in WalkMetrics::fallbacks.
+    std::string startFallback;
 };
 
 /// Walks the subject along the trajectory. `walkPoints` needs points and walk

@@ -104,8 +104,10 @@ int cmdWalk(std::span<const std::string> args) {
         if (!walk.reachedGoal) std::printf("stopped: %s\n", walk.stopReason.c_str());
         std::printf(
             "feet: slip %.2f mm, penetration %.2f mm, float %.2f mm, min swing clearance %.1f mm; %d fallbacks; %d "
-            "unsupported steps\n",
-            m.footSlipMm, m.penetrationMm, m.floatMm, m.minSwingClearanceMm, m.fallbacks, m.unsupportedSteps);
+            "unsupported steps (%d without a reported fallback)\n",
+            m.footSlipMm, m.penetrationMm, m.floatMm, m.minSwingClearanceMm, m.fallbacks, m.unsupportedSteps,
+            m.unreportedUnsupportedSteps);
+        if (!walk.startFallback.empty()) std::printf("start: %s\n", walk.startFallback.c_str());
         std::printf("micro level: %.3f ms per step (max %.3f)\n", m.meanStepSeconds * 1e3, m.maxStepSeconds * 1e3);
         std::cerr << timingTable(ctx->timings(), "walk timings");
     }

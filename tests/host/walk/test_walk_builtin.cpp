@@ -484,6 +484,46 @@ TEST(WalkBuiltin, CrossesAScannersBlindSpotAtEveryStride) {
     EXPECT_EQ(crossed, 9);
 }
 
+// Every stance foot that stands where the scan has no walk points is one the walk reported as a fallback (issue 17:
+// the 7 M office's walks had 8 unsupported stance feet, all in the blind disc under the station at 12,6, 1.2-1.7 m
+// across, which no step reaches across; the truth pair from 12,6,0 starts in it, and its first stance foot stood
+// unsupported with no fallback reported). A walk that starts under one station and crosses the blind spot of
+// another: the start reports its gap, each unsupported step names the fallback that placed its stance foot.
+TEST(WalkBuiltin, AStanceFootOverAScannersBlindSpotIsAReportedFallback) {
+    const GaitReference& ref = builtin();
+    EnvironmentModel plane = flatWalkPlane(-2, 8, -1.5, 2.5, 0.0, 0.02);
+    EnvironmentModel holed = plane;
+    holed.points.clear(), holed.normals.clear(), holed.isWalk.clear(), holed.surfaceId.clear();
+    for (size_t i = 0; i < plane.points.size(); ++i) {
+        const glm::vec2 p(plane.points[i]);
+        if (glm::length(p - glm::vec2(0.0f, 0.5f)) < 0.8f || glm::length(p - glm::vec2(2.6f, 0.5f)) < 0.7f) continue;
+        holed.points.push_back(plane.points[i]), holed.normals.push_back(plane.normals[i]);
+        holed.isWalk.push_back(plane.isWalk[i]), holed.surfaceId.push_back(plane.surfaceId[i]);
+    }
+    holed.surfaces[0].pointCount = uint32_t(holed.points.size());
+    Context ctx;
+    auto w = synthesiseWalk(ctx, WalkConfig{}, holed, straight(5.0), ref, ref.motion.body);
+    ASSERT_TRUE(w) << w.error().message;
+    EXPECT_TRUE(w->reachedGoal) << w->stopReason;
+    const auto& m = w->metrics;
+    std::printf("%d unsupported steps, %d without a reported fallback; %d fallbacks; start: %s\n", m.unsupportedSteps,
+                m.unreportedUnsupportedSteps, m.fallbacks, w->startFallback.c_str());
+    ASSERT_FALSE(w->steps.empty());
+    EXPECT_TRUE(w->steps[0].unsupported) << "the first stance foot stands in the blind spot at the start";
+    EXPECT_GE(m.unsupportedSteps, 2) << "and one at least in the one the walk crosses";
+    EXPECT_NE(w->startFallback.find("no walk points under the start's first heel"), std::string::npos)
+        << w->startFallback;
+    EXPECT_EQ(m.unreportedUnsupportedSteps, 0);
+    for (const auto& s : w->steps)
+        if (s.unsupported) {
+            std::printf("  step %d: %s\n", s.index, s.unsupportedReason.c_str());
+            EXPECT_NE(s.unsupportedReason.find("gap in the walk surface"), std::string::npos)
+                << "step " << s.index << ": " << s.unsupportedReason;
+        }
+    EXPECT_LE(m.penetrationMm, 5.0);
+    EXPECT_LE(m.floatMm, 5.0);
+}
+
 namespace {
 // A level floor as a scan gives it: walk points 2.5 cm apart whose heights scatter by `sigma` (normal, cut at 3σ; the
 // office's scanned floor scatters by 1.9-2.7 mm, with holes where the scanner saw nothing), without walk points in
