@@ -244,6 +244,10 @@ const Option OPTIONS[] = {
      [](MatrixOptions& o, const char*) { return o.cfg.walk.stanceFootTwist = false, true; }},
     {"--exact-stride", nullptr, "WalkConfig::exactStride on",
      [](MatrixOptions& o, const char*) { return o.cfg.walk.exactStride = true, true; }},
+    {"--no-heel-settle", nullptr,
+     "ValidateConfig::heelSettle off (the level footprint where the key-frame at contact holds the heel, the walk's "
+     "default)",
+     [](MatrixOptions& o, const char*) { return o.cfg.heelSettle = false, true; }},
     {"--no-speed-adaptation", nullptr,
      "WalkConfig::speedAdaptation off (the swing knee gains instead of the Schwartz 2008 knee slope)",
      [](MatrixOptions& o, const char*) { return o.cfg.walk.speedAdaptation = false, true; }},

@@ -83,16 +83,18 @@ double clampHeel(const WalkPointQuery& query, const FootprintCandidate& f, doubl
 } // namespace
 
 // Where the key-frame posture itself puts the swing heel (its natural
-// landing, with the stance foot as it will stand): the clip's own step. The
-// stride's change to the clip's moves it along v; the step width, when given,
-// replaces its lateral offset.
+// landing, with the stance foot as it will stand), with WalkConfig::heelSettle
+// moved on along v by the way the clip's heel still travels before it rests
+// (WalkReference::heelSettle): the clip's own step. The stride's change to the clip's moves it along v; the
+// step width, when given, replaces its lateral offset.
 void Walker::levelNaturalLanding(const LevelStep& s, double& along, double& side) const {
     along = s.stepLen, side = s.lateral;
     DhmPosture x = s.keyTarget;
     const DhmPose p = placeOnStance(m_body, x, s.stance, s.footAtEnd, m_geo, true);
     glm::dvec3 d = solePoints(p, s.sw, m_geo)[HEEL] - m_feet[s.li].sole[HEEL];
     d.z = 0;
-    along = glm::dot(d, s.v) + 0.5 * (m_ref.stride - m_ref.ref->strideLength * m_ref.bodyScale);
+    along = glm::dot(d, s.v) + (m_cfg.heelSettle ? m_ref.heelSettle : 0.0) +
+            0.5 * (m_ref.stride - m_ref.ref->strideLength * m_ref.bodyScale);
     if (std::isnan(m_cfg.stepWidth)) side = glm::dot(d, s.nrm);
     if (m_cfg.exactStride) along = s.stepLen;
     if (s.last) along = std::min(along, s.stepLen);

@@ -99,6 +99,8 @@ WalkReference prepareReference(const WalkConfig& cfg, const GaitReference& refer
         int n = 0;
         double to[2] = {0, 0};
         int nto[2] = {0, 0};
+        double settle = 0;
+        int nSettle = 0;
         for (const auto& s : reference.steps) {
             const size_t f = std::min(s.endFrame, reference.footPoints.size() - 1);
             const glm::dvec3 heel = reference.footPoints[f][s.leading == Side::Left ? 2 : 0];
@@ -106,7 +108,13 @@ WalkReference prepareReference(const WalkConfig& cfg, const GaitReference& refer
             sumW += std::abs(d.y), ++n;
             const int li = s.leading == Side::Left ? 0 : 1;
             if (std::isfinite(s.toeOffPhase)) to[li] += s.toeOffPhase, ++nto[li];
+            const size_t f3 = s.startFrame + size_t(std::lround(0.3 * double(s.endFrame - s.startFrame)));
+            if (f3 < reference.footPoints.size()) {
+                const glm::dvec3 rest = reference.footPoints[f3][s.leading == Side::Left ? 0 : 2];
+                settle += rotZ(rest - s.origin, -s.heading).x, ++nSettle;
+            }
         }
+        ref.heelSettle = nSettle ? settle / nSettle * ref.bodyScale : 0.0;
         ref.stepWidth = std::isnan(cfg.stepWidth) ? (n ? sumW / n * ref.bodyScale : 0.1) : cfg.stepWidth;
         for (int li = 0; li < 2; ++li) ref.toeOff[li] = nto[li] ? std::clamp(to[li] / nto[li], 0.02, 0.6) : 0.2;
         for (int li = 0; li < 2; ++li)

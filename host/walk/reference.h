@@ -77,6 +77,11 @@ struct WalkReference {
     double stride = 0, stepTime = 0, stepWidth = 0, scale = 1, bodyScale = 1;
     double toeOff[2] = {0.2, 0.2};
     double restZ[2][2] = {}; // [lead][ankle]: lowest ankle height above the floor over the step
+    /// Metres the clip's leading heel moves on along the step's heading from its detected contact to φ 0.3, mean over
+    /// its steps, on the subject's body: the detected contact (the foot centre's fastest descent) comes before the
+    /// heel is down, and the clip's heel comes to rest that far ahead of where the contact's posture holds it. The
+    /// level footprint, where the heel rests, lies that far ahead of the key-frame's heel (levelNaturalLanding).
+    double heelSettle = 0;
 
     // Tables filled once per walk (prepareReference): the clip's values at the step's frames (φ = i / 100), its end
     // slopes from the local cubic fits, and the key-frame ankle positions.

@@ -25,6 +25,9 @@ struct ValidateConfig {
     /// the target's clearance instead, never below 0, so that the lift does not bend the hip and knee away from the
     /// person's. false keeps walk.minClearance.
     bool targetClearance = true;
+    /// The walk's WalkConfig::heelSettle for the validation (the level footprint where the clip's heel rests); false
+    /// takes walk.heelSettle as given.
+    bool heelSettle = true;
     double planeSpacing = 0.02; ///< metres between the flat plane's walk points, [0.005, 0.2]
     double planeMargin = 1.5;   ///< metres the plane extends beyond the target's path, [0.5, 20]
     /// The analysis of the DHM's motion for the event-based comparison; the reference and target should have been

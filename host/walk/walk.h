@@ -144,6 +144,14 @@ struct WalkConfig {
     /// reaches it), instead of where the clip's key-frame posture puts the heel with a planted stance foot (short of
     /// the clip's own step by the slide of its feet on its floor). false keeps the key-frame's landing.
     bool exactStride = false;
+    /// The level footprint lies where the clip's heel comes to rest after its detected contact, not where the
+    /// key-frame posture at that contact holds it: the natural landing moves on along the heading by the clip's heel
+    /// settle (its leading heel's travel from the detected contact to φ 0.3, mean over its steps; 1.6-22.5 mm on the
+    /// shared clips, 12.2 mm on the built-in gait). Off by default in the walk: with it the built-in gait's ramp
+    /// descents slip 4.1-5.8 mm (bound 3) and seven walk tests on ramps, stairs and office-small fail; validate turns
+    /// it on (ValidateConfig::heelSettle), where it brings the strides within 0.4-4.6 % of the clips' (measurements.md,
+    /// "The level footprint where the clip's heel rests"). exactStride replaces the natural landing either way.
+    bool heelSettle = false;
     /// Where the walk's speed (stride × cadence) differs from its clip's, the clip's knee angles in the loading
     /// response (the leg's first 20 % of the cycle, ramped out by 25 %) change the way children's change across the
     /// speed groups of Schwartz et al. (2008) (gait/speed_norms.h): by the norms' slope per unit of dimensionless speed

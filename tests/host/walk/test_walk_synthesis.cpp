@@ -437,10 +437,11 @@ TEST(WalkSynthesis, StepHeadingsOverTheirStridesKeepTheReferencesStanceHipRotati
 }
 
 TEST(WalkSynthesis, AnExactStrideLandsEveryFootprintHalfTheCommandedStrideAhead) {
-    // The key-frame posture lands the heel short of the clip's step by the slide of the clip's feet on its floor
-    // (2.9 % of normal_001's stride, measured on the detected heel strikes). WalkConfig::exactStride lands each
-    // footprint half the commanded stride ahead instead: within 1 % on the footprints and on the heel strikes that
-    // the gait analysis finds on the DHM's walk, the knee still within 5° of the clip by events (measured 1.7°).
+    // The key-frame posture, moved on by the clip's heel settle, lands the heel short of the clip's step (1.7 % of
+    // normal_001's stride, measured on the detected heel strikes; 3.2 % at the contact posture's heel alone).
+    // WalkConfig::exactStride lands each footprint half the commanded stride ahead instead: within 1 % on the
+    // footprints and on the heel strikes that the gait analysis finds on the DHM's walk, the knee still within 5° of
+    // the clip by events (measured 1.7°).
     WS_REQUIRE_DATA(testsupport::dataFile(NORMAL));
     const GaitReference* ref = reference(NORMAL);
     ASSERT_TRUE(ref);
@@ -458,6 +459,31 @@ TEST(WalkSynthesis, AnExactStrideLandsEveryFootprintHalfTheCommandedStrideAhead)
     auto held = validateWalk(ctx, ValidateConfig{}, *ref, *ref);
     ASSERT_TRUE(held) << held.error().message;
     EXPECT_LT(held->byEvents.dhmStride, 0.99 * held->targetStride);
+}
+
+TEST(WalkSynthesis, TheLevelFootprintLiesWhereTheClipsHeelComesToRest) {
+    // The detected contact (the foot centre's fastest descent) comes before the clip's heel is down: normal_001's
+    // heel still moves on 10.6 mm (mean over its steps) to where it rests, and the level footprint taken at the
+    // contact posture's heel left the DHM's stride (from its detected heel strikes) 3.2 % short of the clip's. With
+    // the footprint where the clip's heel rests (WalkReference::heelSettle) it is 1.7 % short (what
+    // remains was not traced: the stance knee and ankle run 2-5° off the clip's frames through loading response).
+    // 2 % lies between the two.
+    WS_REQUIRE_DATA(testsupport::dataFile(NORMAL));
+    const GaitReference* ref = reference(NORMAL);
+    ASSERT_TRUE(ref);
+    Context ctx;
+    auto r = validateWalk(ctx, ValidateConfig{}, *ref, *ref);
+    ASSERT_TRUE(r) << r.error().message;
+    EXPECT_GT(r->byEvents.dhmStride, 0.98 * r->targetStride);
+    EXPECT_LT(r->byEvents.dhmStride, 1.01 * r->targetStride);
+    EXPECT_LE(r->walk.metrics.footSlipMm, 1.0);
+    EXPECT_TRUE(r->walk.reachedGoal);
+    // At the contact posture's heel (the walk's default) the same walk falls short by more than 2 %.
+    ValidateConfig atContact;
+    atContact.heelSettle = false;
+    auto held = validateWalk(ctx, atContact, *ref, *ref);
+    ASSERT_TRUE(held) << held.error().message;
+    EXPECT_LT(held->byEvents.dhmStride, 0.98 * held->targetStride);
 }
 
 TEST(WalkSynthesis, StepsOverADoorThreshold) {
