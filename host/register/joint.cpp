@@ -407,11 +407,18 @@ Status jointScans(Context& ctx, const RegisterConfig& cfg, std::vector<Working>&
         const bool height = k < std::size(heights);
         const double d = height ? heights[k] : shifts[k - std::size(heights)];
         int it = 0;
-        for (; it < 30; ++it)
-            if (jointShiftStep(cfg, work, live, tree, d, cfg.candidateSamples, height, !height && d > HEIGHT_REACH,
-                               held) < 1e-4)
-                break;
+        for (; it < 30; ++it) {
+            const double mv = jointShiftStep(cfg, work, live, tree, d, cfg.candidateSamples, height,
+                                             !height && d > HEIGHT_REACH, held);
+            if (debug) std::fprintf(stderr, "    step %d: %.2e m\n", it, mv);
+            if (mv < 1e-4) break;
+        }
         if (debug) std::fprintf(stderr, "  shifts at %.2f m: %d steps\n", d, it + 1);
+        if (debug && !height && d <= 0.45) {
+            char stage[32];
+            std::snprintf(stage, sizeof stage, "at %.2f m", d);
+            trace(stage);
+        }
     }
     trace("shifts");
     lap("shifts");
