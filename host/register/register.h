@@ -57,6 +57,9 @@ struct ScanSample {
     std::vector<glm::vec3> normals;   ///< unit, one per point, toward the scanner (or the free side)
     glm::dvec3 centroid{0.0};         ///< mean of `points`
     std::vector<glm::dvec3> stations; ///< scanner positions, relative to `origin` (may be empty)
+    /// The voxel centroids with no normal, relative to `origin`: returns all the same, which bound the space the
+    /// scanner saw empty (a wall seen at a grazing angle is too sparse for a normal; checkFreeSpace).
+    std::vector<glm::dvec3> bare;
     /// The samples' spacing (metres): the 90th percentile of the distance from a sample to its nearest other sample.
     /// About the voxel where the scan is denser than the voxel; larger where it is sparser (the points far apart at
     /// range, where the overlap with other scans mostly lies), and there a sample's nearest neighbour in another scan

@@ -13,6 +13,10 @@ namespace host {
 
 namespace {
 
+/// Voxels: the widest sphere the normals fit a voxel without a plane of its own on (NormalsConfig::wideRadiusFactor's
+/// limit).
+constexpr double WIDE_NORMAL_VOXELS = 8;
+
 /// The 90th percentile of the distance from a sample to its nearest other sample (an even subset of at most 4000
 /// asked), searched up to 20 voxels; at least the voxel. Not the median: most samples lie on the near walls, where the
 /// scan is dense, and the overlap with other scans lies on the far ones, seen through doors, where it is sparse.
@@ -57,6 +61,11 @@ Result<ScanSample> sampleScan(Context& ctx, const SampleConfig& cfg, const Point
     if (!pts) return pts.error();
     NormalsConfig nc;
     nc.radius = cfg.normalRadius > 0 ? cfg.normalRadius : 3 * cfg.voxelSize;
+    // Where scans overlap is mostly on the far walls, seen through doors, where the rings lie furthest apart: a voxel
+    // with no plane on the 3-voxel sphere is fitted again on the widest one the normals take (WIDE_NORMAL_VOXELS),
+    // not twice the radius. At 300,000 points on the office (54–155 mm spacing) the walls that tie the rooms to the
+    // corridor kept too few samples to hold them, and whole rooms settled 70–120 mm off in the plan.
+    nc.wideRadiusFactor = std::max(nc.wideRadiusFactor, WIDE_NORMAL_VOXELS * cfg.voxelSize / nc.radius);
     // Oriented toward the scanner (or by free space, which for one scan is the scanner's side too): the ICP pairs
     // only samples that face the same way, so a wall's two faces, 10–20 cm apart, are never taken for one surface.
     auto normals = estimateNormals(inner, nc, *g, *pts, cloud.scannerOrigins);
@@ -69,7 +78,10 @@ Result<ScanSample> sampleScan(Context& ctx, const SampleConfig& cfg, const Point
     glm::dvec3 sum(0.0);
     for (size_t v = 0; v < pts->centroids.size(); ++v) {
         const glm::vec3 n = (*normals)[v];
-        if (!(glm::dot(n, n) > 0.5f)) continue;
+        if (!(glm::dot(n, n) > 0.5f)) {
+            s.bare.push_back(glm::dvec3(pts->centroids[v]));
+            continue;
+        }
         s.points.push_back(glm::dvec3(pts->centroids[v]));
         s.normals.push_back(n);
         sum += s.points.back();
