@@ -21,16 +21,18 @@ namespace {
 /// angle, is judged by the nearest return around it).
 class RangeImage {
   public:
-    RangeImage(const std::vector<glm::dvec3>& pts, const glm::dvec3& eye, double binDeg)
+    RangeImage(const std::vector<glm::dvec3>& pts, const std::vector<glm::dvec3>& more, const glm::dvec3& eye,
+               double binDeg)
         : m_eye(eye), m_bin(binDeg * M_PI / 180), m_cols(int(std::ceil(2 * M_PI / m_bin))),
           m_rows(int(std::ceil(M_PI / m_bin))) {
         const size_t cells = size_t(m_cols) * size_t(m_rows);
         std::vector<float> lo(cells, std::numeric_limits<float>::infinity()), hi(cells, -1.0f);
-        for (const auto& p : pts) {
-            double d = 0;
-            const size_t c = cell(p, d);
-            lo[c] = std::min(lo[c], float(d)), hi[c] = std::max(hi[c], float(d));
-        }
+        for (const auto* list : {&pts, &more})
+            for (const auto& p : *list) {
+                double d = 0;
+                const size_t c = cell(p, d);
+                lo[c] = std::min(lo[c], float(d)), hi[c] = std::max(hi[c], float(d));
+            }
         m_near.assign(cells, std::numeric_limits<float>::infinity());
         m_far.assign(cells, -1.0f);
         for (int r = 0; r < m_rows; ++r)
@@ -78,7 +80,7 @@ std::vector<FreeSpaceVerdict> checkFreeSpace(const FreeSpaceConfig& cfg, const s
     std::vector<std::unique_ptr<RangeImage>> view(n);
     tbb::parallel_for(size_t(0), n, [&](size_t j) {
         if (scans[j].active && scans[j].hasScanner)
-            view[j] = std::make_unique<RangeImage>(scans[j].points, scans[j].scanner, cfg.binDeg);
+            view[j] = std::make_unique<RangeImage>(scans[j].points, scans[j].returns, scans[j].scanner, cfg.binDeg);
     });
     // seen[i][j]: scan i's samples that station j saw through, and those on j's returns.
     std::vector<std::vector<size_t>> through(n, std::vector<size_t>(n, 0)), on(n, std::vector<size_t>(n, 0));

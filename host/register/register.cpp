@@ -419,6 +419,7 @@ std::vector<FreeSpaceVerdict> verifyFreeSpace(const RegisterConfig& cfg, std::ve
         in[i].active = work[i].registered;
         if (!in[i].active) continue;
         in[i].points = transformed(work[i].sample.points, work[i].current);
+        in[i].returns = transformed(work[i].sample.bare, work[i].current);
         in[i].hasScanner = work[i].sample.stations.size() == 1;
         if (in[i].hasScanner) in[i].scanner = reg::apply(work[i].current, work[i].sample.stations[0]);
     }
@@ -648,9 +649,14 @@ Result<Registration> registerScans(Context& ctx, const RegisterConfig& asked, co
     // 3. Every registered scan refined against all the others, from where it lies (the reference stays put).
     WS_TRY(refineScans(ctx, cfg, work, tries, reasons, clock));
 
-    // 3b. No pose that another station saw through.
+    // 3b. No pose that another station saw through, judged among the scans held together (3c) only: a group of scans
+    // that fit each other and nothing else says nothing about where the others lie. At 300 k points on the office
+    // (seed 21) room D's two stations, fitting each other 0.38 m off, conflicted with the corridor's station 6, right
+    // to 2 mm: 6 conflicted on the larger fraction of its samples and was refused first, 8 and 9 then by the
+    // hold-together check.
     std::vector<FreeSpaceVerdict> freeSpace(scans.size());
     if (cfg.checkFreeSpace) {
+        verifyHeldTogether(cfg, work, reasons);
         const double t3 = nowSeconds();
         freeSpace = verifyFreeSpace(cfg, work, reasons);
         ctx.addTiming("register: free space", nowSeconds() - t3);

@@ -266,6 +266,8 @@ struct FreeSpaceConfig {
 /// One scan for the check: its samples in the common frame and, when known, its scanner's position there.
 struct FreeSpaceScan {
     std::vector<glm::dvec3> points;
+    /// More of the station's returns, not judged (the voxels without a normal): its range image holds them too.
+    std::vector<glm::dvec3> returns;
     glm::dvec3 scanner{0.0};
     bool hasScanner = false; ///< without one it sees nothing (only its samples are judged by the others' views)
     bool active = true;      ///< false: not posed, left out
