@@ -108,6 +108,27 @@ TEST(Register, ResidualSeparatesOffsetFromNoise) {
     EXPECT_LT(strict.rms, cross.rms);
 }
 
+// A far wall as a sparse scan sees it: horizontal rings 0.37 m apart (each dense along it), 8 m from the scanner. At
+// 5 cm voxels no 3-voxel sphere holds more than its own ring (a line, no plane), nor did the fallback at twice that
+// (0.30 m); the widest sphere the normals take (8 voxels, 0.40 m) holds the rings beside it. Without it such walls,
+// where the office's stations meet through doors at 300,000 points, kept no samples and the rooms they tie settled
+// 70–120 mm off in the plan.
+TEST(Register, SparseRingsOfAFarWallKeepTheirSamples) {
+    host::PointCloud c;
+    c.source = "far_wall.ply";
+    c.scannerOrigins = {glm::dvec3(0, 0, 1.5)};
+    for (int ring = 0; ring < 8; ++ring)
+        for (int i = 0; i < 600; ++i)
+            c.positions.push_back(glm::vec3(-3.0f + 0.01f * float(i), 8.0f, 0.37f * float(ring)));
+    c.station.assign(c.positions.size(), 0);
+    host::Context ctx;
+    auto s = host::sampleScan(ctx, {}, c);
+    ASSERT_TRUE(s.ok()) << s.error().message;
+    // 8 rings × 120 voxels along them; the two end rings see a neighbour on one side only, still a plane.
+    EXPECT_GE(s->points.size(), size_t(0.9 * 8 * 120));
+    for (const auto& n : s->normals) EXPECT_LT(n.y, -0.99f) << "the wall's normal faces the scanner";
+}
+
 TEST(Register, ResidualOfAFloorIsNoWall) {
     const auto a = noisyPlane(false, 0.001, 0, 3);
     const host::IcpTarget target(a, std::vector<glm::vec3>(a.size()));
@@ -328,9 +349,12 @@ TEST(Register, ApproximatePosesAtLowDensityOnASecondSeedAreWithinOneCentimetre) 
 // (room A and the corridor's west end) fit each other 0.12 m off the others in the plan, which meet them only on
 // walls seen at grazing range; without the check that the posed scans hold together both are posed 0.12 m off,
 // unflagged (the free-space check's 0.2 m margin does not see it). With it they are refused, saying with which they
-// were posed, and every station posed is right.
+// were posed, and every station posed is right. Then only 4 of 15 were posed (6, 7, 11, 14): the far walls that tie
+// the rooms together, seen through doors with their rings 10–15 cm apart, kept too few samples with a normal, and
+// rooms settled 70–120 mm off in the plan. With those voxels fitted on the widest sphere the normals take, the
+// corridor's station 5 and the mezzanine's 12 and 13 are posed too, and right.
 TEST(Register, ApproximatePosesAtQuarterDensityAreRightOrRefused) {
-    expectOfficeRecovered(300000, 4);
+    expectOfficeRecovered(300000, 7);
 }
 
 // At the same density, every station given its true pose: a right agreement leaves each where it is. The floors'
@@ -341,8 +365,7 @@ TEST(Register, ApproximatePosesAtQuarterDensityAreRightOrRefused) {
 // 1.3–2.1 m up and down (a floor sample pairs with a tabletop or a tread at that reach), and the closed store, turned
 // alone against the others, climbed 2.8 m. Now an ambiguous pair says nothing, the heights stay the floors' beyond
 // the heights' own reach, and a scan turned alone keeps its height: every station is held at its true height, posed or
-// refused (the plan is not asserted here: stations are still held 2–10 cm off in it, the closed store 0.85 m, and
-// refused).
+// refused. Every station posed is right to 1 cm and 0.1°, and at least 9 are posed (below).
 TEST(Register, TruePosesAtQuarterDensityKeepEveryStationsHeight) {
     const auto office = perturbedOffice(300000, 20, 0.0);
     host::RegisterConfig cfg;
@@ -353,11 +376,24 @@ TEST(Register, TruePosesAtQuarterDensityKeepEveryStationsHeight) {
     const auto motion = setMotion(*reg, office);
     ASSERT_TRUE(motion) << reg->failures();
     const glm::dmat4 frame = *motion;
+    size_t registered = 0;
     for (size_t s = 0; s < reg->scans.size(); ++s) {
         const glm::dvec3 held = host::reg::apply(frame * reg->scans[s].heldPose, office.scanners[s]);
         EXPECT_LT(std::fabs(held.z - office.scanners[s].z), 0.01)
             << reg->scans[s].source << (reg->scans[s].registered ? " posed" : " refused: " + reg->scans[s].reason);
+        if (!reg->scans[s].registered) continue;
+        ++registered;
+        const glm::dmat4 e = frame * reg->scans[s].pose * glm::inverse(office.truth[s]);
+        EXPECT_LT(host::reg::rotationAngleDeg(glm::dmat3(e)), 0.1) << reg->scans[s].source;
+        EXPECT_LT(glm::length(host::reg::apply(e, office.scanners[s]) - office.scanners[s]), 0.01)
+            << reg->scans[s].source;
     }
+    // The plan too, once the far walls keep their samples: the west rooms and the corridor (0, 2, 3, 4, 5) are posed
+    // with the east ones (6, 7, 11, 14). Station 5, right to 5 mm, was refused by the free-space check at 10.3 %
+    // conflict with station 4, whose range image held only its voxels with a normal: it looked along the corridor's
+    // wall at a grazing angle, kept no sample there, and so "saw through" station 5's samples on it. With every
+    // return in the range image it is not, and with 5 the two halves hold together.
+    EXPECT_GE(registered, 9u) << reg->failures();
 }
 
 // The free-space check on the office's stations at 300,000 points (20,000 per station), each at its true pose: none
