@@ -1,9 +1,9 @@
 // The free-space check of the registration (register.h checkFreeSpace): a scan posed where another station saw
-// through it is wrong, however well its walls fit. Each station with a known scanner position is a range image (its
-// samples' nearest and farthest range per direction); another scan's sample that lies nearer to that scanner than
-// every return around its direction, by more than the margin, lies in space the station saw empty. A room laid on the
-// one 2 m beside it, a floor laid a storey off, a closed room laid across a corridor: their walls stand where the
-// other stations looked through.
+// through it is wrong, however well its walls fit. Each station with a known scanner position is a range image (the
+// nearest and farthest range per direction of all its returns: its samples and its voxels with no normal); another
+// scan's sample that lies nearer to that scanner than every return around its direction, by more than the margin, lies
+// in space the station saw empty. A room laid on the one 2 m beside it, a floor laid a storey off, a closed room laid
+// across a corridor: their walls stand where the other stations looked through.
 #include "register/register.h"
 
 #include <tbb/parallel_for.h>
@@ -17,8 +17,9 @@ namespace host {
 namespace {
 
 /// One station's returns by direction from its scanner: per bin of azimuth and elevation, the nearest and farthest
-/// range of its samples, widened to the bin's eight neighbours (a point between two bins, or a wall seen at a grazing
-/// angle, is judged by the nearest return around it).
+/// range of its samples and of `more` (its voxels with no normal: a wall seen at a grazing angle is too sparse for one,
+/// and without them the station "saw through" it), widened to the bin's eight neighbours (a point between two bins,
+/// or a wall seen at a grazing angle, is judged by the nearest return around it).
 class RangeImage {
   public:
     RangeImage(const std::vector<glm::dvec3>& pts, const std::vector<glm::dvec3>& more, const glm::dvec3& eye,
