@@ -1,9 +1,9 @@
 // The free-space check of the registration (register.h checkFreeSpace): a scan posed where another station saw
-// through it is wrong, however well its walls fit. Each station with a known scanner position is a range image (its
-// samples' nearest and farthest range per direction); another scan's sample that lies nearer to that scanner than
-// every return around its direction, by more than the margin, lies in space the station saw empty. A room laid on the
-// one 2 m beside it, a floor laid a storey off, a closed room laid across a corridor: their walls stand where the
-// other stations looked through.
+// through it is wrong, however well its walls fit. Each station with a known scanner position is a range image (the
+// nearest and farthest range per direction of all its returns: its samples and its voxels with no normal); another
+// scan's sample that lies nearer to that scanner than every return around its direction, by more than the margin, lies
+// in space the station saw empty. A room laid on the one 2 m beside it, a floor laid a storey off, a closed room laid
+// across a corridor: their walls stand where the other stations looked through.
 #include "register/register.h"
 
 #include <tbb/parallel_for.h>
@@ -17,20 +17,23 @@ namespace host {
 namespace {
 
 /// One station's returns by direction from its scanner: per bin of azimuth and elevation, the nearest and farthest
-/// range of its samples, widened to the bin's eight neighbours (a point between two bins, or a wall seen at a grazing
-/// angle, is judged by the nearest return around it).
+/// range of its samples and of `more` (its voxels with no normal: a wall seen at a grazing angle is too sparse for one,
+/// and without them the station "saw through" it), widened to the bin's eight neighbours (a point between two bins,
+/// or a wall seen at a grazing angle, is judged by the nearest return around it).
 class RangeImage {
   public:
-    RangeImage(const std::vector<glm::dvec3>& pts, const glm::dvec3& eye, double binDeg)
+    RangeImage(const std::vector<glm::dvec3>& pts, const std::vector<glm::dvec3>& more, const glm::dvec3& eye,
+               double binDeg)
         : m_eye(eye), m_bin(binDeg * M_PI / 180), m_cols(int(std::ceil(2 * M_PI / m_bin))),
           m_rows(int(std::ceil(M_PI / m_bin))) {
         const size_t cells = size_t(m_cols) * size_t(m_rows);
         std::vector<float> lo(cells, std::numeric_limits<float>::infinity()), hi(cells, -1.0f);
-        for (const auto& p : pts) {
-            double d = 0;
-            const size_t c = cell(p, d);
-            lo[c] = std::min(lo[c], float(d)), hi[c] = std::max(hi[c], float(d));
-        }
+        for (const auto* list : {&pts, &more})
+            for (const auto& p : *list) {
+                double d = 0;
+                const size_t c = cell(p, d);
+                lo[c] = std::min(lo[c], float(d)), hi[c] = std::max(hi[c], float(d));
+            }
         m_near.assign(cells, std::numeric_limits<float>::infinity());
         m_far.assign(cells, -1.0f);
         for (int r = 0; r < m_rows; ++r)
@@ -78,7 +81,7 @@ std::vector<FreeSpaceVerdict> checkFreeSpace(const FreeSpaceConfig& cfg, const s
     std::vector<std::unique_ptr<RangeImage>> view(n);
     tbb::parallel_for(size_t(0), n, [&](size_t j) {
         if (scans[j].active && scans[j].hasScanner)
-            view[j] = std::make_unique<RangeImage>(scans[j].points, scans[j].scanner, cfg.binDeg);
+            view[j] = std::make_unique<RangeImage>(scans[j].points, scans[j].returns, scans[j].scanner, cfg.binDeg);
     });
     // seen[i][j]: scan i's samples that station j saw through, and those on j's returns.
     std::vector<std::vector<size_t>> through(n, std::vector<size_t>(n, 0)), on(n, std::vector<size_t>(n, 0));
