@@ -130,12 +130,13 @@ int benchNormalsOnly(const host::ModelConfig& cfg, const host::PointCloud& cloud
     std::sort(wall.begin(), wall.end());
     std::sort(cpu.begin(), cpu.end());
     const size_t nv = grid->voxelCount();
+    // The least CPU time beside the median: on a machine shared with other work, the run that work disturbed least.
     std::printf("normals only: voxel %.4f m, %zu voxels, %zu normals, %s: median %.3f s wall, %.3f CPU s (%.0f CPU ns "
-                "per voxel) over %d runs\n",
+                "per voxel), least %.3f CPU s over %d runs\n",
                 grid->voxelSize, nv, defined,
                 host::normals_detail::vectorPathEnabled() ? "eight voxels at a time (AVX2)" : "one voxel at a time",
                 wall[wall.size() / 2], cpu[cpu.size() / 2], 1e9 * cpu[cpu.size() / 2] / double(std::max<size_t>(nv, 1)),
-                reps);
+                cpu.front(), reps);
     return 0;
 }
 
