@@ -88,7 +88,7 @@ std::vector<Chord> chordsOf(const std::vector<glm::ivec3>& offsets, size_t k0, s
 }
 
 BrickRows::BrickRows(const BrickTable& bt)
-    : table(&bt), masks(bt.origins.size() * 64, 0), near(bt.origins.size() * 27), rowStart(bt.origins.size() * 64) {
+    : table(&bt), masks(bt.origins.size() * 64), near(bt.origins.size() * 27), rowStart(bt.origins.size() * 64) {
     const size_t nb = bt.origins.size();
     std::vector<int32_t> count(nb + 1, 0);
     tbb::parallel_for(tbb::blocked_range<size_t>(0, nb, 256), [&](const tbb::blocked_range<size_t>& r) {
@@ -247,11 +247,15 @@ Result<std::vector<glm::vec3>> estimateNormals(Context& ctx, const NormalsConfig
     std::vector<VoxelPlane, TableAllocator<VoxelPlane>> planes(nv);
 #if WALKSCAN_NORMALS_AVX2
     std::optional<LaneBlocks> blocks;
-    if (vectorPathEnabled()) s.blocks = &blocks.emplace(brickRows);
+    std::optional<KeptLoads> kept;
+    if (vectorPathEnabled()) {
+        s.blocks = &blocks.emplace(brickRows);
+        kept.emplace();
+    }
 #endif
     if (vectorPathEnabled()) {
 #if WALKSCAN_NORMALS_AVX2
-        fitPlanesLanes(ctx, s, planes.data());
+        fitPlanesLanes(ctx, s, planes.data(), *kept);
 #endif
     } else {
         forEachVoxelByRows(ctx, brickRows, s.wideRadius, 0.0, 0.6,
@@ -274,7 +278,7 @@ Result<std::vector<glm::vec3>> estimateNormals(Context& ctx, const NormalsConfig
     std::vector<glm::vec3> normals(nv);
     if (vectorPathEnabled()) {
 #if WALKSCAN_NORMALS_AVX2
-        repairLanes(ctx, s, rp, planes.data(), pts, scannersLocal, normals.data());
+        repairLanes(ctx, s, rp, planes.data(), *kept, pts, scannersLocal, normals.data());
 #endif
     } else {
         tbb::enumerable_thread_specific<RepairScratch> scratch([&] { return RepairScratch(s.whole); });

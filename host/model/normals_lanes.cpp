@@ -18,6 +18,7 @@
 #if WALKSCAN_NORMALS_AVX2
 
 #include <tbb/enumerable_thread_specific.h>
+#include <tbb/task_arena.h>
 
 #include <immintrin.h>
 
@@ -67,24 +68,44 @@ void addLaneRows(const uint8_t* bm, int rows[3]) {
 }
 
 // The offsets [0, n) of the list for one lane axis and one pad: each one's step in cells, in rows (p, q) and the
-// shift that brings its 8 neighbours of the lane row at w = 0 to bits 0–7 of their row's word (pad + its w).
+// shift that brings its 8 neighbours of the lane row at w = 0 to bits 0–7 of their row's word (pad + its w). The
+// arrays run on to a multiple of 8 (LaneTile::liveOffsets takes 8 offsets at a time) with offsets that never hold a
+// neighbour: row step 0 and a shift of 64, which leaves no bit of the word.
 struct SphereSteps {
-    SphereSteps(const std::vector<glm::ivec3>& offsets, size_t n, int pad, int axis) {
+    SphereSteps(const std::vector<glm::ivec3>& offsets, size_t n, int pad, int axis) : size(n) {
         const TileLayout t(pad, axis);
         for (size_t k = 0; k < n; ++k) {
             cell.push_back(t.cellOf(offsets[k]));
             row.push_back(t.rowOf(offsets[k]));
-            shift.push_back(uint8_t(pad + offsets[k][axis]));
+            shift.push_back(pad + offsets[k][axis]);
+        }
+        for (size_t k = n; k % 8 != 0; ++k) {
+            cell.push_back(0);
+            row.push_back(0);
+            shift.push_back(64);
         }
     }
+    size_t size;
     std::vector<int32_t> cell, row;
-    std::vector<uint8_t> shift;
+    std::vector<int64_t> shift;
 };
 
 // The bits set below each 8-bit value (without -mpopcnt __builtin_popcount is a library call).
 constexpr std::array<uint8_t, 256> BITS_BELOW = [] {
     std::array<uint8_t, 256> t{};
     for (unsigned i = 1; i < 256; ++i) t[i] = uint8_t(t[i >> 1] + (i & 1));
+    return t;
+}();
+
+// For each 8-bit mask, the positions of its set bits, ascending, then zeros: the permutation that packs the live
+// lanes of a vector to its front.
+constexpr std::array<std::array<uint8_t, 8>, 256> PACK = [] {
+    std::array<std::array<uint8_t, 8>, 256> t{};
+    for (unsigned m = 0; m < 256; ++m) {
+        int n = 0;
+        for (uint8_t b = 0; b < 8; ++b)
+            if (m >> b & 1) t[m][size_t(n++)] = b;
+    }
     return t;
 }();
 
@@ -101,17 +122,39 @@ class LaneTile {
     /// The block's brick at brick offset rel (each in [0, BLOCK_BRICKS)), or −1.
     int32_t ownBrick(glm::ivec3 rel) const { return m_near[size_t(nearIndex(rel + 1))]; }
 
-    /// The cell steps of the offsets [from, to) of `s` at which one of `lanes` of the lane row on row r0 starting at
-    /// lane coordinate w0 + pad has a neighbour, in the list's order, written to out (room for to − from + 1); returns
-    /// their count.
-    size_t liveOffsets(const SphereSteps& s, size_t from, size_t to, int r0, int w0, unsigned lanes,
-                       int32_t* out) const {
-        size_t n = 0;
-        const uint64_t* bits = m_rowBits.data() + r0;
-        for (size_t k = from; k < to; ++k) {
-            out[n] = s.cell[k];
-            n += ((bits[s.row[k]] >> (s.shift[k] + w0)) & lanes) != 0;
+    /// The cell steps of the offsets [0, s.size) at which one of `lanes` of the lane row on row r0 starting at lane
+    /// coordinate w0 + pad has a neighbour, in the list's order, written to out (room for s.size + 8); returns their
+    /// count, and in nInner how many of them lie among the first `inner` offsets (the list's first part: they come
+    /// first). Eight offsets at a time: the eight row words gathered, shifted and masked, and the cell steps of the
+    /// live ones packed to the front of a vector by the 8-bit mask (PACK) and stored, so no branch depends on the data.
+    __attribute__((target("avx2"))) size_t liveOffsets(const SphereSteps& s, size_t inner, int r0, int w0,
+                                                       unsigned lanes, int32_t* out, size_t& nInner) const {
+        const long long* bits = reinterpret_cast<const long long*>(m_rowBits.data() + r0);
+        const __m256i keep = _mm256_set1_epi64x(int64_t(lanes)), at = _mm256_set1_epi64x(w0);
+        const __m256i zero = _mm256_setzero_si256();
+        size_t n = 0, below = 0;
+        for (size_t k = 0; k < s.size; k += 8) {
+            const __m256i rows = _mm256_loadu_si256(reinterpret_cast<const __m256i_u*>(s.row.data() + k));
+            const __m256i lo = _mm256_i32gather_epi64(bits, _mm256_castsi256_si128(rows), 8);
+            const __m256i hi = _mm256_i32gather_epi64(bits, _mm256_extracti128_si256(rows, 1), 8);
+            const __m256i shLo =
+                _mm256_add_epi64(_mm256_loadu_si256(reinterpret_cast<const __m256i_u*>(s.shift.data() + k)), at);
+            const __m256i shHi =
+                _mm256_add_epi64(_mm256_loadu_si256(reinterpret_cast<const __m256i_u*>(s.shift.data() + k + 4)), at);
+            const __m256i emptyLo = _mm256_cmpeq_epi64(_mm256_and_si256(_mm256_srlv_epi64(lo, shLo), keep), zero);
+            const __m256i emptyHi = _mm256_cmpeq_epi64(_mm256_and_si256(_mm256_srlv_epi64(hi, shHi), keep), zero);
+            const unsigned live = ~unsigned(_mm256_movemask_pd(_mm256_castsi256_pd(emptyLo)) |
+                                            _mm256_movemask_pd(_mm256_castsi256_pd(emptyHi)) << 4) &
+                                  0xffu;
+            const __m256i cells = _mm256_loadu_si256(reinterpret_cast<const __m256i_u*>(s.cell.data() + k));
+            const __m256i order =
+                _mm256_cvtepu8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(PACK[live].data())));
+            _mm256_storeu_si256(reinterpret_cast<__m256i_u*>(out + n), _mm256_permutevar8x32_epi32(cells, order));
+            const size_t firstPart = k >= inner ? 0 : std::min<size_t>(8, inner - k);
+            below += BITS_BELOW[live & ((1u << firstPart) - 1)];
+            n += BITS_BELOW[live];
         }
+        nInner = below;
         return n;
     }
 
@@ -123,6 +166,7 @@ class LaneTile {
     template <class Found> void gather(const BrickRows& src, const LaneBlocks& bl, size_t k, Found&& found) {
         std::fill(m_rowBits.begin(), m_rowBits.end(), uint64_t(0));
         m_written.clear();
+        m_keys.clear();
         m_layout = TileLayout(m_pad, bl.axis[k]);
         m_near.fill(-1);
         const glm::ivec3 corner = bl.corner[k];
@@ -159,17 +203,42 @@ class LaneTile {
                         const int z = __builtin_ctz(bits);
                         bits &= bits - 1;
                         const int t = base.z + z;
-                        m_rowBits[size_t(row + z * L.row.z)] |= uint64_t(1) << (L.axis == 2 ? t : t0[L.axis]);
+                        const int r = row + z * L.row.z, w = L.axis == 2 ? t : t0[L.axis];
+                        m_rowBits[size_t(r)] |= uint64_t(1) << w;
                         const int cell = cell0 + z * L.cell.z;
                         m_written.push_back(cell);
+                        m_keys.push_back(uint16_t(r * 32 + w));
                         found(size_t(cell), voxels[BITS_BELOW[m & ((1u << z) - 1)]]);
                     }
                 }
         }
     }
+    // Loads a block whose cells an earlier gather found (its keys(), lane axis `axis`) with their voxels, in the same
+    // order: the same cells, row words and found(cell, voxel) calls as that gather, without its walk over the brick
+    // rows (the second tile of a block: step 2's PlaneTile after step 1's MomentTile).
+    template <class Found> void replay(int axis, const uint16_t* keys, const int32_t* voxels, size_t n, Found&& found) {
+        std::fill(m_rowBits.begin(), m_rowBits.end(), uint64_t(0));
+        m_written.clear();
+        m_layout = TileLayout(m_pad, axis);
+        const int span = m_span;
+        for (size_t i = 0; i < n; ++i) {
+            const int r = keys[i] >> 5, w = keys[i] & 31;
+            m_rowBits[size_t(r)] |= uint64_t(1) << w;
+            const int cell = r * span + w;
+            m_written.push_back(cell);
+            found(size_t(cell), voxels[i]);
+        }
+    }
     size_t cells() const { return size_t(m_span) * size_t(m_span) * size_t(m_span); }
-    const std::vector<int>& written() const { return m_written; }
 
+  public:
+    /// The last load's cells, in the order it found them.
+    const std::vector<int>& written() const { return m_written; }
+    /// The last gather's cells as row · 32 + lane coordinate (a row along the lane axis is at most 32 cells), in the
+    /// order it found them.
+    const std::vector<uint16_t>& keys() const { return m_keys; }
+
+  protected:
   private:
     static constexpr int NEAR_SPAN = BLOCK_BRICKS + 2;
     static int nearIndex(glm::ivec3 r) { return (r.x * NEAR_SPAN + r.y) * NEAR_SPAN + r.z; }
@@ -177,6 +246,7 @@ class LaneTile {
     int m_pad, m_span;
     std::vector<uint64_t> m_rowBits;
     std::vector<int> m_written;
+    std::vector<uint16_t> m_keys;
     TileLayout m_layout;
     std::array<int32_t, NEAR_SPAN * NEAR_SPAN * NEAR_SPAN> m_near{};
 };
@@ -419,12 +489,14 @@ class PlaneTile : public LaneTile {
     // Two passes: the first finds the neighbourhood's voxels and asks for their records (a prefetch each), the second
     // copies them into the channels. The records of the neighbour bricks are scattered over the 32-byte table (40 MB
     // for the 7M building); read where they are found, each miss stalled the copy (a tenth of the repair's samples).
-    void load(const BrickRows& src, const LaneBlocks& bl, size_t k, const VoxelPlane* planes) {
+    void load(const KeptLoads::Run& run, int axis, const VoxelPlane* planes) {
         for (const int i : written()) m_index[size_t(i)] = -1;
-        gather(src, bl, k, [&](size_t cell, int32_t u) {
-            m_index[cell] = u;
-            __builtin_prefetch(planes + u);
-        });
+        const size_t n = run.end - run.begin;
+        replay(axis, run.part->cell.data() + run.begin, run.part->voxel.data() + run.begin, n,
+               [&](size_t cell, int32_t u) {
+                   m_index[cell] = u;
+                   __builtin_prefetch(planes + u);
+               });
         for (const int i : written()) {
             const VoxelPlane& q = planes[size_t(m_index[size_t(i)])];
             const float f[8] = {q.centroid.x, q.centroid.y, q.centroid.z, q.sigma,
@@ -636,13 +708,13 @@ template <class Fn> void forEachLaneRow(const LaneTile& tile, Fn&& fn) {
 
 } // namespace
 
-void fitPlanesLanes(Context& ctx, const NormalsSetup& s, VoxelPlane* planes) {
+void fitPlanesLanes(Context& ctx, const NormalsSetup& s, VoxelPlane* planes, KeptLoads& kept) {
     // Eight voxels at a time over the radius sphere (MomentTile); the wide shell, where a voxel needs it, one voxel at
     // a time over the rows of its brick, continuing its lane's moments. The rows out to the wide sphere are loaded
     // only for a brick where a voxel needs them (a ring of a far scan, a sparse corner: few on a dense scan).
     const int R = s.radius;
     tbb::enumerable_thread_specific<MomentTile> tiles([&] { return MomentTile(R); });
-    tbb::enumerable_thread_specific<std::vector<int32_t>> lists([&] { return std::vector<int32_t>(s.whole + 1); });
+    tbb::enumerable_thread_specific<std::vector<int32_t>> lists([&] { return std::vector<int32_t>(s.whole + 8); });
     tbb::enumerable_thread_specific<RowNeighbours> wideRows([&] { return RowNeighbours(*s.rows, s.wideRadius); });
     const std::vector<SphereSteps> steps = {SphereSteps(s.offsets, s.whole, R, 0),
                                             SphereSteps(s.offsets, s.whole, R, 1),
@@ -650,20 +722,32 @@ void fitPlanesLanes(Context& ctx, const NormalsSetup& s, VoxelPlane* planes) {
     const glm::vec3* c = s.centroids;
     const FitParams& fp = s.fit;
     const LaneBlocks& bl = *s.blocks;
+    kept.runs.resize(bl.size());
+    const size_t reserve =
+        3 * s.grid->voxelCount() / size_t(std::max(1, tbb::this_task_arena::max_concurrency())) + 4096;
     forEachBlock(ctx, bl, 0.0, 0.6, [&](size_t k) {
         MomentTile& tile = tiles.local();
         int32_t* live = lists.local().data();
         RowNeighbours& wide = wideRows.local();
         int32_t wideBrick = -1; // the brick whose wide rows are loaded: on first need
         tile.load(*s.rows, bl, k, c);
+        KeptLoads::Part& part = kept.parts.local();
+        if (part.cell.capacity() == 0) { // a block's load holds 2.6 cells per voxel of the block on the 7M office
+            part.cell.reserve(reserve);
+            part.voxel.reserve(reserve);
+        }
+        const size_t begin = part.cell.size();
+        part.cell.insert(part.cell.end(), tile.keys().begin(), tile.keys().end());
+        for (const int i : tile.written()) part.voxel.push_back(tile.index()[i]);
+        kept.runs[k] = {&part, begin, part.cell.size()};
         const TileLayout& L = tile.layout();
         const SphereSteps& st = steps[size_t(L.axis)];
         const int32_t* index = tile.index();
         LaneMoments lm[2];
         forEachLaneRow(tile, [&](int p, int q, int w0, unsigned lanes) {
             const int r0 = p * L.span + q, base = r0 * L.span + R + w0;
-            const size_t nInner = tile.liveOffsets(st, 0, s.inner, r0, w0, lanes, live);
-            const size_t nWhole = nInner + tile.liveOffsets(st, s.inner, s.whole, r0, w0, lanes, live + nInner);
+            size_t nInner = 0;
+            const size_t nWhole = tile.liveOffsets(st, s.inner, r0, w0, lanes, live, nInner);
             laneMomentsAvx2(tile, base, live, nInner, nWhole, lm);
             LaneFit lf;
             if (fp.innerSplit) laneFitAvx2(fp, lm[0], lf);
@@ -697,14 +781,15 @@ void fitPlanesLanes(Context& ctx, const NormalsSetup& s, VoxelPlane* planes) {
 namespace {
 // Per thread, a lane row's live offsets and the plane distances of the repair's first pass.
 struct RepairLists {
-    explicit RepairLists(size_t whole) : live(whole + 1), dist(whole + 1) {}
+    explicit RepairLists(size_t whole) : live(whole + 8), dist(whole + 1) {}
     std::vector<int32_t> live;
     std::vector<LaneFloats> dist;
 };
 } // namespace
 
 void repairLanes(Context& ctx, const NormalsSetup& s, const RepairParams& rp, const VoxelPlane* planes,
-                 const Downsampled& pts, const std::vector<glm::dvec3>& scannersLocal, glm::vec3* normals) {
+                 const KeptLoads& kept, const Downsampled& pts, const std::vector<glm::dvec3>& scannersLocal,
+                 glm::vec3* normals) {
     const int R = s.radius;
     tbb::enumerable_thread_specific<PlaneTile> tiles([&] { return PlaneTile(R); });
     tbb::enumerable_thread_specific<RepairLists> lists([&] { return RepairLists(s.whole); });
@@ -715,14 +800,15 @@ void repairLanes(Context& ctx, const NormalsSetup& s, const RepairParams& rp, co
     forEachBlock(ctx, bl, 0.6, 1.0, [&](size_t k) {
         PlaneTile& tile = tiles.local();
         RepairLists& scratch = lists.local();
-        tile.load(*s.rows, bl, k, planes);
+        tile.load(kept.runs[k], bl.axis[k], planes);
         const TileLayout& L = tile.layout();
         const SphereSteps& st = steps[size_t(L.axis)];
         const int32_t* index = tile.index();
         LaneRepair lr;
         forEachLaneRow(tile, [&](int p, int q, int w0, unsigned lanes) {
             const int r0 = p * L.span + q, base = r0 * L.span + R + w0;
-            const size_t n = tile.liveOffsets(st, 0, s.whole, r0, w0, lanes, scratch.live.data());
+            size_t nInner = 0;
+            const size_t n = tile.liveOffsets(st, s.whole, r0, w0, lanes, scratch.live.data(), nInner);
             laneRepairAvx2(rp, tile, planes, base, scratch.live.data(), n, scratch.dist.data(), lr);
             while (lanes) {
                 const int w = __builtin_ctz(lanes);

@@ -9,6 +9,7 @@
 
 #include "core/context.h"
 
+#include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 
 #include <array>
@@ -42,11 +43,15 @@ std::vector<Chord> chordsOf(const std::vector<glm::ivec3>& offsets, size_t k0, s
 /// below z)]. The packed table is 4 bytes a voxel where the slots are 2 KB a brick, mostly empty on a surface: reading
 /// a neighbour's index was the stall of loading a brick's neighbourhood.
 struct BrickRows {
+    /// Every entry of the four tables is written by the constructor, so they are left uninitialised until then
+    /// (TableAllocator): zero-filling them first was a serial memset ahead of the parallel fill, 6 % of the stage's
+    /// samples on the 7M office.
+    template <class T> using Table = std::vector<T, TableAllocator<T>>;
     explicit BrickRows(const BrickTable& bt);
     const BrickTable* table;
-    std::vector<uint8_t> masks;
-    std::vector<int32_t> near;
-    std::vector<int32_t> rowStart, packed;
+    Table<uint8_t> masks;
+    Table<int32_t> near;
+    Table<int32_t> rowStart, packed;
     const uint8_t* masksOf(int32_t brick) const { return &masks[size_t(brick) * 64]; }
 };
 
@@ -193,11 +198,28 @@ struct LaneBlocks {
     size_t size() const { return corner.size(); }
 };
 
-/// Step 1 eight voxels at a time (AVX2; normals_lanes.cpp): every voxel's VoxelPlane, bit for bit as the scalar path.
-void fitPlanesLanes(Context& ctx, const NormalsSetup& s, VoxelPlane* planes);
+/// Step 1's load of each block's neighbourhood, kept for step 2, whose tile holds the same cells (normals_lanes.cpp):
+/// per thread, the cells found (row of the tile along the lane axis · 32 + lane coordinate) and their voxels, in the
+/// order the load found them; per block, where its run lies.
+struct KeptLoads {
+    struct Part {
+        std::vector<uint16_t, TableAllocator<uint16_t>> cell;
+        std::vector<int32_t, TableAllocator<int32_t>> voxel;
+    };
+    struct Run {
+        const Part* part;
+        size_t begin, end;
+    };
+    tbb::enumerable_thread_specific<Part> parts;
+    std::vector<Run> runs; ///< per block
+};
+/// Step 1 eight voxels at a time (AVX2; normals_lanes.cpp): every voxel's VoxelPlane, bit for bit as the scalar path;
+/// each block's loaded neighbourhood kept in `kept`.
+void fitPlanesLanes(Context& ctx, const NormalsSetup& s, VoxelPlane* planes, KeptLoads& kept);
 /// Steps 2 and 3 (toward a scanner) eight voxels at a time: every voxel's normal, bit for bit as repairGathered.
 void repairLanes(Context& ctx, const NormalsSetup& s, const RepairParams& rp, const VoxelPlane* planes,
-                 const Downsampled& pts, const std::vector<glm::dvec3>& scannersLocal, glm::vec3* normals);
+                 const KeptLoads& kept, const Downsampled& pts, const std::vector<glm::dvec3>& scannersLocal,
+                 glm::vec3* normals);
 #endif
 
 } // namespace host::normals_detail
