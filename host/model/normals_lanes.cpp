@@ -1,11 +1,12 @@
 // Stage "normals", steps 1 and 2 eight voxels at a time (AVX2, chosen at run time: normals_detail::vectorPathEnabled).
 // The bricks are taken in blocks of 2³ (LaneBlocks); a block's voxels and their neighbours within the radius are one
 // dense tile (MomentTile for step 1, PlaneTile for step 2) with the lane axis innermost, loaded straight from the brick
-// rows (BrickRows), and 8 voxels of a row along the lane axis are the 8 lanes of a vector, so each offset of the sphere
-// is one unaligned load of 8 neighbours per channel. A tile per brick loaded 4.3 neighbours per voxel of the brick
-// on the 7M office, a tile per block 2.6 (the halo is shared by 8 bricks). Every lane runs the scalar path's float
-// operations in its order, so the normals equal normals.cpp's one-voxel-at-a-time path and normals_reference.cpp's
-// bit for bit: which tile a voxel's lane lies in changes no operation.
+// rows (BrickRows) in step 1 and replayed from step 1's load of the block in step 2 (KeptLoads), and 8 voxels of a row
+// along the lane axis are the 8 lanes of a vector, so each offset of the sphere is one unaligned load of 8 neighbours
+// per channel. A tile per brick loaded 4.3 neighbours per voxel of the brick on the 7M office, a tile per block 2.6
+// (the halo is shared by 8 bricks). Every lane runs the scalar path's float operations in its order, so the normals
+// equal normals.cpp's one-voxel-at-a-time path and normals_reference.cpp's bit for bit: which tile a voxel's lane lies
+// in changes no operation.
 //
 // Only the offsets where one of the row's occupied voxels has a neighbour are visited: the tile keeps, per row along
 // the lane axis, a word of its occupied cells, so an offset's 8 neighbours are one shift and mask of one word, and the
@@ -18,7 +19,6 @@
 #if WALKSCAN_NORMALS_AVX2
 
 #include <tbb/enumerable_thread_specific.h>
-#include <tbb/task_arena.h>
 
 #include <immintrin.h>
 
@@ -238,7 +238,6 @@ class LaneTile {
     /// order it found them.
     const std::vector<uint16_t>& keys() const { return m_keys; }
 
-  protected:
   private:
     static constexpr int NEAR_SPAN = BLOCK_BRICKS + 2;
     static int nearIndex(glm::ivec3 r) { return (r.x * NEAR_SPAN + r.y) * NEAR_SPAN + r.z; }
@@ -489,14 +488,13 @@ class PlaneTile : public LaneTile {
     // Two passes: the first finds the neighbourhood's voxels and asks for their records (a prefetch each), the second
     // copies them into the channels. The records of the neighbour bricks are scattered over the 32-byte table (40 MB
     // for the 7M building); read where they are found, each miss stalled the copy (a tenth of the repair's samples).
-    void load(const KeptLoads::Run& run, int axis, const VoxelPlane* planes) {
+    void load(const KeptLoads& kept, size_t k, int axis, const VoxelPlane* planes) {
         for (const int i : written()) m_index[size_t(i)] = -1;
-        const size_t n = run.end - run.begin;
-        replay(axis, run.part->cell.data() + run.begin, run.part->voxel.data() + run.begin, n,
-               [&](size_t cell, int32_t u) {
-                   m_index[cell] = u;
-                   __builtin_prefetch(planes + u);
-               });
+        const size_t b = kept.begin[k];
+        replay(axis, kept.cell.data() + b, kept.voxel.data() + b, kept.end[k] - b, [&](size_t cell, int32_t u) {
+            m_index[cell] = u;
+            __builtin_prefetch(planes + u);
+        });
         for (const int i : written()) {
             const VoxelPlane& q = planes[size_t(m_index[size_t(i)])];
             const float f[8] = {q.centroid.x, q.centroid.y, q.centroid.z, q.sigma,
@@ -722,24 +720,22 @@ void fitPlanesLanes(Context& ctx, const NormalsSetup& s, VoxelPlane* planes, Kep
     const glm::vec3* c = s.centroids;
     const FitParams& fp = s.fit;
     const LaneBlocks& bl = *s.blocks;
-    kept.runs.resize(bl.size());
-    const size_t reserve =
-        3 * s.grid->voxelCount() / size_t(std::max(1, tbb::this_task_arena::max_concurrency())) + 4096;
+    kept.begin.resize(bl.size());
+    kept.end.resize(bl.size());
+    kept.cell.resize(8 * s.grid->voxelCount()); // the bound (KeptLoads); unwritten, untouched beyond what is used
+    kept.voxel.resize(8 * s.grid->voxelCount());
+    kept.used = 0;
     forEachBlock(ctx, bl, 0.0, 0.6, [&](size_t k) {
         MomentTile& tile = tiles.local();
         int32_t* live = lists.local().data();
         RowNeighbours& wide = wideRows.local();
         int32_t wideBrick = -1; // the brick whose wide rows are loaded: on first need
         tile.load(*s.rows, bl, k, c);
-        KeptLoads::Part& part = kept.parts.local();
-        if (part.cell.capacity() == 0) { // a block's load holds 2.6 cells per voxel of the block on the 7M office
-            part.cell.reserve(reserve);
-            part.voxel.reserve(reserve);
-        }
-        const size_t begin = part.cell.size();
-        part.cell.insert(part.cell.end(), tile.keys().begin(), tile.keys().end());
-        for (const int i : tile.written()) part.voxel.push_back(tile.index()[i]);
-        kept.runs[k] = {&part, begin, part.cell.size()};
+        const size_t found = tile.keys().size(), at = kept.used.fetch_add(found);
+        std::copy(tile.keys().begin(), tile.keys().end(), kept.cell.begin() + std::ptrdiff_t(at));
+        for (size_t i = 0; i < found; ++i) kept.voxel[at + i] = tile.index()[tile.written()[i]];
+        kept.begin[k] = at;
+        kept.end[k] = at + found;
         const TileLayout& L = tile.layout();
         const SphereSteps& st = steps[size_t(L.axis)];
         const int32_t* index = tile.index();
@@ -800,7 +796,7 @@ void repairLanes(Context& ctx, const NormalsSetup& s, const RepairParams& rp, co
     forEachBlock(ctx, bl, 0.6, 1.0, [&](size_t k) {
         PlaneTile& tile = tiles.local();
         RepairLists& scratch = lists.local();
-        tile.load(kept.runs[k], bl.axis[k], planes);
+        tile.load(kept, k, bl.axis[k], planes);
         const TileLayout& L = tile.layout();
         const SphereSteps& st = steps[size_t(L.axis)];
         const int32_t* index = tile.index();

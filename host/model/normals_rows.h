@@ -9,7 +9,6 @@
 
 #include "core/context.h"
 
-#include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 
 #include <array>
@@ -199,19 +198,17 @@ struct LaneBlocks {
 };
 
 /// Step 1's load of each block's neighbourhood, kept for step 2, whose tile holds the same cells (normals_lanes.cpp):
-/// per thread, the cells found (row of the tile along the lane axis · 32 + lane coordinate) and their voxels, in the
-/// order the load found them; per block, where its run lies.
+/// the cells found (row of the tile along the lane axis · 32 + lane coordinate) and their voxels, in the order the load
+/// found them, each block's run [begin[k], end[k]) taken from the shared tables as it is loaded. A voxel lies within
+/// the pad (≤ 8) of at most 2 blocks of 16 along each axis, so 8 per voxel bound the tables; they are one allocation
+/// each, left unwritten (TableAllocator, huge pages), so only the cells found (about 2.6 per voxel on the 7M office)
+/// are ever touched.
 struct KeptLoads {
-    struct Part {
-        std::vector<uint16_t, TableAllocator<uint16_t>> cell;
-        std::vector<int32_t, TableAllocator<int32_t>> voxel;
-    };
-    struct Run {
-        const Part* part;
-        size_t begin, end;
-    };
-    tbb::enumerable_thread_specific<Part> parts;
-    std::vector<Run> runs; ///< per block
+    template <class T> using Table = std::vector<T, TableAllocator<T>>;
+    Table<uint16_t> cell;
+    Table<int32_t> voxel;
+    std::vector<size_t> begin, end; ///< per block
+    std::atomic<size_t> used{0};
 };
 /// Step 1 eight voxels at a time (AVX2; normals_lanes.cpp): every voxel's VoxelPlane, bit for bit as the scalar path;
 /// each block's loaded neighbourhood kept in `kept`.
