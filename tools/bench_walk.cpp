@@ -6,7 +6,7 @@
 // thread (the walk's own per-step figures), so other load on a shared machine
 // does not count; the machine the figures were taken on is a 2-core VM.
 //
-//   bench_walk [REFERENCE_CLIP] [--steps N]
+//   bench_walk [REFERENCE_CLIP] [--steps N] [--no-twist]   (--no-twist: the flat stance foot holds its yaw)
 //   bench_walk --dhms N [--model DIR] [--scene NAME] [--threads T]   (many DHMs at once: bench_walk_dhms.cpp)
 // Default reference: ../shared/data/mocap/bandai/dataset-2_walk_normal_001.bvh
 // (Bandai Namco Research Motion Dataset).
@@ -85,9 +85,12 @@ int main(int argc, char** argv) {
     int targetSteps = 2000;
     DhmsOptions dhms;
     bool many = false;
+    WalkConfig cfg;
     for (int i = 1; i < argc; ++i) {
         if (!std::strcmp(argv[i], "--steps") && i + 1 < argc)
             targetSteps = std::max(10, std::atoi(argv[++i]));
+        else if (!std::strcmp(argv[i], "--no-twist"))
+            cfg.stanceFootTwist = false;
         else if (!std::strcmp(argv[i], "--dhms") && i + 1 < argc) {
             many = true;
             dhms.dhms = std::atoi(argv[++i]);
@@ -139,7 +142,7 @@ int main(int argc, char** argv) {
     size_t frames = 0;
     while (int(stepSeconds.size()) < targetSteps) {
         const double t0 = threadCpuSeconds();
-        auto w = synthesiseWalk(ctx, WalkConfig{}, plane, path, *ref, ref->motion.body);
+        auto w = synthesiseWalk(ctx, cfg, plane, path, *ref, ref->motion.body);
         cpu += threadCpuSeconds() - t0;
         if (!w) {
             std::fprintf(stderr, "bench_walk: %s\n", w.error().message.c_str());
@@ -175,7 +178,8 @@ int main(int argc, char** argv) {
     const double base = (threadCpuSeconds() - b0) / baseSteps;
 
     const double stepTime = 60.0 / ref->cadence; // seconds of motion one step covers
-    std::printf("bench_walk (walkscan %s), reference %s, 1 core\n", WALKSCAN_VERSION, clip.filename().string().c_str());
+    std::printf("bench_walk (walkscan %s), reference %s, %s stance foot, 1 core\n", WALKSCAN_VERSION,
+                clip.filename().string().c_str(), cfg.stanceFootTwist ? "twisting" : "held");
     std::printf("  walks: %d x %.0f m, %zu steps, %zu frames, %.3f s CPU (with the walk-point grid and the metrics)\n",
                 walks, length, stepSeconds.size(), frames, cpu);
     std::printf("  one step (100 frames): mean %.3f ms, median %.3f ms, p95 %.3f "
@@ -198,7 +202,7 @@ int main(int argc, char** argv) {
                     const EnvironmentModel* model = k == 0 ? &stairs : &ramp;
                     double (*z)(double) = k == 0 ? stairZ : rampZ;
                     const double to = k == 0 ? 9.0 : 11.0;
-                    auto w = synthesiseWalk(ctx, WalkConfig{}, *model, up ? over(0.5, to, z) : over(to, 0.5, z), *ref,
+                    auto w = synthesiseWalk(ctx, cfg, *model, up ? over(0.5, to, z) : over(to, 0.5, z), *ref,
                                             ref->motion.body);
                     if (!w) {
                         std::fprintf(stderr, "bench_walk: %s\n", w.error().message.c_str());

@@ -61,9 +61,13 @@ LegIkResult dhmLegIk(const DhmBody& body, const DhmPosture& posture, Side side, 
 
     // 3. Ankle: the toe joint towards its target, if one is given.
     if (toeTarget) {
-        const DhmPose p2 = dhmForwardKinematics(body, q);
-        const glm::dquat shank = p2.rotation[size_t(knee)];
-        const glm::dvec3 dir = glm::conjugate(shank) * (*toeTarget - p2.position[size_t(ankle)]);
+        // The shank's rotation and the ankle's place as dhmForwardKinematics gives them (the same products in the
+        // same order), over the chain pelvis, hip, knee alone: the body's other joints do not move them.
+        const glm::dquat thigh = pelvis * dhmJointRotation(q, hip);
+        const glm::dvec3 kneePos = hipPos + thigh * body.offset[size_t(knee)];
+        const glm::dquat shank = thigh * dhmJointRotation(q, knee);
+        const glm::dvec3 anklePos = kneePos + shank * body.offset[size_t(ankle)];
+        const glm::dvec3 dir = glm::conjugate(shank) * (*toeTarget - anklePos);
         if (glm::length(dir) > 1e-9 && glm::length(body.offset[size_t(toe)]) > 1e-9) {
             const TwoAxisSolution t = solveTwoAxis(dhmDofInfo(ankleDof).axis, dhmDofInfo(ankleDof + 1).axis,
                                                    glm::normalize(body.offset[size_t(toe)]), glm::normalize(dir),

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 
 namespace host::walkdetail {
 namespace {
@@ -32,37 +33,70 @@ const LegChain& legChain() {
     return chain;
 }
 
+// Whether two values have the same bits (a remembered result is reused only for the very inputs it came from).
+template <class T> bool sameBits(const T& a, const T& b) {
+    return std::memcmp(&a, &b, sizeof(T)) == 0;
+}
+
 // Each link's rotation from its DOF, remembered per thread with the angles it came from: the solvers pose one leg
 // many times a frame while changing few of its angles, and a remembered rotation is the one recomputing would give.
+// Each DOF's half-angle sine and cosine are remembered too: a link whose angles changed recomputes only those of the
+// DOFs that changed (a solver's step in one hip angle, the stance hip's rotation turned to a yaw).
 struct LinkRotation {
     double angle[3] = {NAN, NAN, NAN};
+    double sn[3] = {NAN, NAN, NAN}, cs[3] = {NAN, NAN, NAN};
     glm::dquat r{1, 0, 0, 0};
+};
+// A leg's last pose on this thread: its links' rotations, and their points with the inputs those came from besides
+// the angles (the hip's parent entry, each link's offset). The leading links whose inputs and angles are the last
+// call's have the last call's points again (a solver that moves the ankle or the toes leaves hip and knee as they
+// were, and posing the same leg again leaves them all), so only the links from the first changed one on are computed.
+struct LegMemo {
+    LinkRotation link[6];
+    bool valid = false;
+    glm::dvec3 rootPosition{0.0};
+    glm::dquat rootRotation{1, 0, 0, 0};
+    glm::dvec3 offset[6], position[6];
+    glm::dquat rotation[6];
 };
 
 void poseLeg(const DhmBody& body, const DhmPosture& q, const LegChain::Link* links, DhmPose& pose) {
-    thread_local LinkRotation remembered[2][6];
-    LinkRotation* memo = remembered[links == legChain().left ? 0 : 1];
+    thread_local LegMemo remembered[2];
+    LegMemo& memo = remembered[links == legChain().left ? 0 : 1];
+    const size_t root = size_t(links[0].parent);
+    bool same = memo.valid && sameBits(memo.rootPosition, pose.position[root]) &&
+                sameBits(memo.rootRotation, pose.rotation[root]);
+    memo.rootPosition = pose.position[root], memo.rootRotation = pose.rotation[root], memo.valid = true;
     for (int k = 0; k < 6; ++k) {
         const auto& l = links[k];
         const size_t i = size_t(l.point), p = size_t(l.parent);
-        pose.position[i] = pose.position[p] + pose.rotation[p] * body.offset[i];
-        if (l.dofCount == 0) {
-            pose.rotation[i] = pose.rotation[p];
+        LinkRotation& m = memo.link[k];
+        if (l.dofCount > 0) {
+            bool angles = true;
+            for (int d = 0; d < l.dofCount; ++d) angles = angles && m.angle[d] == q[size_t(l.firstDof + d)];
+            if (!angles) {
+                glm::dquat r(1, 0, 0, 0);
+                for (int d = 0; d < l.dofCount; ++d) {
+                    const double a = q[size_t(l.firstDof + d)];
+                    if (!sameBits(a, m.angle[d])) {
+                        const double h = 0.5 * a;
+                        m.sn[d] = std::sin(h), m.cs[d] = std::cos(h), m.angle[d] = a;
+                    }
+                    const double sn = m.sn[d];
+                    r = r * glm::dquat(m.cs[d], sn * l.axis[d].x, sn * l.axis[d].y, sn * l.axis[d].z);
+                }
+                m.r = r;
+                same = false;
+            }
+        }
+        same = same && sameBits(memo.offset[k], body.offset[i]);
+        if (same) {
+            pose.position[i] = memo.position[k], pose.rotation[i] = memo.rotation[k];
             continue;
         }
-        LinkRotation& m = memo[k];
-        bool same = true;
-        for (int d = 0; d < l.dofCount; ++d) same = same && m.angle[d] == q[size_t(l.firstDof + d)];
-        if (!same) {
-            glm::dquat r(1, 0, 0, 0);
-            for (int d = 0; d < l.dofCount; ++d) {
-                const double a = q[size_t(l.firstDof + d)], h = 0.5 * a, sn = std::sin(h);
-                r = r * glm::dquat(std::cos(h), sn * l.axis[d].x, sn * l.axis[d].y, sn * l.axis[d].z);
-                m.angle[d] = a;
-            }
-            m.r = r;
-        }
-        pose.rotation[i] = pose.rotation[p] * m.r;
+        pose.position[i] = pose.position[p] + pose.rotation[p] * body.offset[i];
+        pose.rotation[i] = l.dofCount == 0 ? pose.rotation[p] : pose.rotation[p] * m.r;
+        memo.offset[k] = body.offset[i], memo.position[k] = pose.position[i], memo.rotation[k] = pose.rotation[i];
     }
 }
 } // namespace
@@ -70,7 +104,14 @@ void poseLeg(const DhmBody& body, const DhmPosture& q, const LegChain::Link* lin
 DhmPose legPose(const DhmBody& body, const DhmPosture& q) {
     DhmPose pose;
     pose.position[0] = glm::dvec3(q[0], q[1], q[2]);
-    pose.rotation[0] = dhmJointRotation(q, DhmPoint::Pelvis);
+    // The pelvis's rotation (its DOF 3-5), remembered per thread with the angles it came from, as the legs' are.
+    thread_local bool pelvisKnown = false;
+    thread_local std::array<double, 3> pelvisAngles{};
+    thread_local glm::dquat pelvisRotation{1, 0, 0, 0};
+    const std::array<double, 3> angles{q[3], q[4], q[5]};
+    if (!pelvisKnown || !sameBits(angles, pelvisAngles))
+        pelvisKnown = true, pelvisAngles = angles, pelvisRotation = dhmJointRotation(q, DhmPoint::Pelvis);
+    pose.rotation[0] = pelvisRotation;
     poseLeg(body, q, legChain().left, pose);
     poseLeg(body, q, legChain().right, pose);
     return pose;

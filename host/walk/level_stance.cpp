@@ -61,7 +61,8 @@ DhmPose Walker::levelStanceFrame(const LevelStep& s, int frame, PlantedFoot& foo
 // on its spline) could not reach the ankle's path by 7.6 mm and the heel landed 6.5 mm above its footprint. Where the
 // frames' pelvis at φ = 1 differs from the target's, the target is solved again on the frames' stance foot (from the
 // solved target, onto the same footprint) and the frames are placed again, twice at most; a new target that does not
-// reach its footprint is not taken.
+// reach its footprint is not taken. The trailing foot is pinned once, on the frames taken (levelTrailingFrames): the
+// stance frames and the pelvis at φ = 1 do not depend on it.
 void Walker::levelResolveOnFrames(LevelStep& s, const WalkResult& out) {
     const bool twists = m_cfg.stanceFootTwist && std::abs(s.slope) < TWIST_MAX_SLOPE;
     const std::array<PlantedFoot, 2> feet{m_feet[0], m_feet[1]};
@@ -85,12 +86,30 @@ void Walker::levelResolveOnFrames(LevelStep& s, const WalkResult& out) {
         m_feet[0] = feet[0], m_feet[1] = feet[1], m_stanceFlat = flat;
         levelStanceFrames(s);
     }
+    levelTrailingFrames(s);
 }
 
-// Frames: the stance leg and pelvis first, then (levelSwingFrames) the swing leg on its path.
+// Frames: the stance leg and pelvis first, then (levelTrailingFrames) the swing ankle's path and the trailing foot
+// pinned, then (levelSwingFrames) the swing leg on its path.
 void Walker::levelStanceFrames(LevelStep& s) {
-    const Side stance = s.stance, sw = s.sw;
     PlantedFoot& stanceFoot = m_feet[s.li];
+    for (int i = 1; i <= FRAMES_PER_STEP; ++i) {
+        const double phi = double(i) * DPHI;
+        FrameWork& w = s.fw[size_t(i - 1)];
+        DhmPosture q;
+        w.heading = s.h0 + s.turn * phi;
+        const double yawBefore = stanceFoot.yaw;
+        w.pose = levelStanceFrame(s, i, stanceFoot, m_stanceFlat, q);
+        w.footTurn = wrapPi(stanceFoot.yaw - yawBefore);
+        w.pivoted = !std::isnan(stanceFoot.pivotYaw);
+        w.q = q;
+        w.stanceFoot = stanceFoot;
+        w.stanceFlat = m_stanceFlat;
+    }
+}
+
+void Walker::levelTrailingFrames(LevelStep& s) {
+    const Side stance = s.stance, sw = s.sw;
     PlantedFoot& trailFoot = m_feet[1 - s.li];
     const double phiTo = s.phiTo;
     auto& fw = s.fw;
@@ -99,18 +118,10 @@ void Walker::levelStanceFrames(LevelStep& s) {
     for (int i = 1; i <= FRAMES_PER_STEP; ++i) {
         const double phi = double(i) * DPHI;
         FrameWork& w = fw[size_t(i - 1)];
-        DhmPosture q;
-        w.heading = s.h0 + s.turn * phi;
-        const double yawBefore = stanceFoot.yaw;
-        w.pose = levelStanceFrame(s, i, stanceFoot, m_stanceFlat, q);
-        w.footTurn = wrapPi(stanceFoot.yaw - yawBefore);
-        w.pivoted = !std::isnan(stanceFoot.pivotYaw);
+        const DhmPosture q = w.q;
         glm::dvec3 rel;
         for (int c = 0; c < 3; ++c) rel[c] = evalSpline(s.ankleSpl[size_t(c)], phi, m_ref.relAnkleAt(stance, sw, i)[c]);
         w.path = w.pose.position[0] + rotZ(rel, w.heading);
-        w.q = q;
-        w.stanceFoot = stanceFoot;
-        w.stanceFlat = m_stanceFlat;
         // Double support, until the clip's toe-off: both feet stay on their planted
         // sole points. The pelvis moves from where the trailing foot carries it (as
         // in the step before) to where the stance foot does, and both legs reach

@@ -112,13 +112,35 @@ void Walker::planeMissingPlants(PlantedFoot& foot) const {
 // the office). So the turn is tried about each point that may carry, the one that carries the foot held at its yaw
 // first, and the first whose turned pose it carries is taken; where none carries its own turn, the foot holds its yaw
 // in this frame and catches up with the clip's turn in a later one.
+//
+// Every placement here is standOnFoot's on the same posture: the legs posed at the origin, the stance hip's rotation
+// turned to the held yaw or to `to`, then the body rested on the plants. The first two stages are the same for each
+// placement at one yaw, so they run once per yaw and each placement rests a copy (the same values as standOnFoot's).
 DhmPose Walker::twistStanceFoot(DhmPosture& q, Side stance, PlantedFoot& foot, double to) const {
     foot.twistTo = to;
     const double by = wrapPi(to - foot.yaw);
-    DhmPosture held = q;
+    DhmPosture atOrigin = q;
+    atOrigin[0] = atOrigin[1] = atOrigin[2] = 0;
+    const DhmPose origin = legPose(m_body, atOrigin);
+    // The posture and pose at the origin with the foot's yaw held at `yaw` (standOnFoot's correctYaw).
+    auto yawed = [&](double yaw, DhmPosture& x, DhmPose& p) {
+        x = atOrigin, p = origin;
+        holdFootYaw(m_body, x, stance, yaw, m_geo, p);
+    };
+    DhmPosture heldAt;
+    DhmPose heldAtPose;
+    yawed(foot.yaw, heldAt, heldAtPose);
+    // standOnFoot(m_body, x, stance, f, m_geo, true) for x = q and f's yaw that of `at`.
+    auto stand = [&](const DhmPosture& at, const DhmPose& atPose, DhmPosture& x, PlantedFoot& f) {
+        x = at;
+        DhmPose p = atPose;
+        restOnFootTracked(p, x, stance, f, m_geo);
+        return p;
+    };
+    DhmPosture held;
     PlantedFoot heldFoot = foot;
     heldFoot.twistedAbout = -1;
-    DhmPose heldPose = standOnFoot(m_body, held, stance, heldFoot, m_geo, true);
+    DhmPose heldPose = stand(heldAt, heldAtPose, held, heldFoot);
     if (std::abs(by) <= 1e-9) {
         foot = heldFoot, q = held;
         return heldPose;
@@ -136,14 +158,17 @@ DhmPose Walker::twistStanceFoot(DhmPosture& q, Side stance, PlantedFoot& foot, d
         const double below = -h[size_t(first)];
         if (heldFoot.touched[size_t(first)] || !(below > TOUCH_BAND && below < 0.05)) break;
         foot.sole[size_t(first)].z += below;
-        held = q, heldFoot = foot, heldFoot.twistedAbout = -1;
-        heldPose = standOnFoot(m_body, held, stance, heldFoot, m_geo, true);
+        heldFoot = foot, heldFoot.twistedAbout = -1;
+        heldPose = stand(heldAt, heldAtPose, held, heldFoot);
         h = soleHeights(heldPose, stance);
         first = loadedSolePoint(h);
         if (first < 0) first = int(std::min_element(h.begin(), h.end()) - h.begin());
     }
     std::array<int, 3> order{first, first == HEEL ? BALL : HEEL, first == TIP ? BALL : TIP};
     if (h[size_t(order[2])] < h[size_t(order[1])]) std::swap(order[1], order[2]);
+    DhmPosture turnedAt;
+    DhmPose turnedAtPose;
+    bool turnedYawed = false;
     for (const int about : order) {
         if (about != first && !(heldFoot.touched[size_t(about)] && h[size_t(about)] < TOUCH_BAND)) continue;
         PlantedFoot turned = foot;
@@ -158,8 +183,9 @@ DhmPose Walker::twistStanceFoot(DhmPosture& q, Side stance, PlantedFoot& foot, d
         }
         turned.yaw = to;
         turned.twistedAbout = about;
-        DhmPosture x = q;
-        const DhmPose p = standOnFoot(m_body, x, stance, turned, m_geo, true);
+        if (!turnedYawed) yawed(to, turnedAt, turnedAtPose), turnedYawed = true;
+        DhmPosture x;
+        const DhmPose p = stand(turnedAt, turnedAtPose, x, turned);
         const int loaded = loadedSolePoint(soleHeights(p, stance));
         if (loaded != about && !(loaded < 0 && about == first)) continue;
         // The plants follow the foot as it now stands (its yaw as the hip reached it), so that the body does not

@@ -145,8 +145,10 @@ class Walker {
     DhmPose levelStanceFrame(const LevelStep& s, int frame, PlantedFoot& foot, bool& flat, DhmPosture& q) const;
     // A9: the swing ankle's path relative to the pelvis.
     void levelSwingPath(LevelStep& s, const WalkResult& out) const;
-    // The frames' stance leg and pelvis, the trailing foot pinned through double support.
+    // The frames' stance leg and pelvis; then the swing ankle's path and the trailing foot pinned through double
+    // support.
     void levelStanceFrames(LevelStep& s);
+    void levelTrailingFrames(LevelStep& s);
     // The frames' swing leg after toe-off.
     void levelSwingFrames(LevelStep& s);
     // The swing sole lifted clear of the walk points.
