@@ -116,19 +116,34 @@ Result<WalkPointGrid> WalkPointGrid::build(const EnvironmentModel& model, double
     g.m_points.resize(walk);
     std::vector<uint32_t> fill(g.m_start.begin(), g.m_start.end() - 1);
     const std::vector<float> z = walkHeights(model);
+    g.m_cellTop.assign(cells, -std::numeric_limits<float>::infinity());
     for (size_t k = 0; k < index.size(); ++k) {
         glm::vec3 p = model.points[index[k]];
         p.z = z[index[k]];
         g.m_points[fill[cellOf[k]]++] = p;
+        g.m_cellTop[cellOf[k]] = std::max(g.m_cellTop[cellOf[k]], p.z);
     }
     return g;
 }
 
+double WalkPointGrid::highestInCylinder(double x, double y, double radius, double zMin, double zMax) const {
+    double best = -std::numeric_limits<double>::infinity();
+    const double r2 = radius * radius;
+    forEachCellInDisc(x, y, radius, [&](size_t c) {
+        if (!(double(m_cellTop[c]) > best)) return; // nothing in it raises the best
+        for (uint32_t k = m_start[c]; k < m_start[c + 1]; ++k) {
+            const glm::vec3& p = m_points[k];
+            const double dx = double(p.x) - x, dy = double(p.y) - y;
+            if (dx * dx + dy * dy < r2 && double(p.z) >= zMin && double(p.z) <= zMax)
+                best = std::max(best, double(p.z));
+        }
+    });
+    return best;
+}
+
 std::optional<double> WalkPointQuery::surfaceHeight(const glm::dvec3& p, double radius, double below,
                                                     double above) const {
-    double best = -std::numeric_limits<double>::infinity();
-    m_grid->forEachInCylinder(p.x, p.y, radius, p.z - below, p.z + above,
-                              [&](uint32_t k) { best = std::max(best, double(m_grid->point(k).z)); });
+    const double best = m_grid->highestInCylinder(p.x, p.y, radius, p.z - below, p.z + above);
     if (!std::isfinite(best)) return std::nullopt;
     return best;
 }

@@ -45,13 +45,23 @@ class WalkPointGrid {
     void forEachInStrip(double x, double y, double fx, double fy, double halfAlong, double halfAcross, double zMin,
                         double zMax, Fn&& fn) const;
 
+    /// The highest z of the walk points in horizontal reach < radius of (x, y) with z in [zMin, zMax], or -inf where
+    /// there is none. A cell whose highest point is no higher than the best so far is not searched.
+    double highestInCylinder(double x, double y, double radius, double zMin, double zMax) const;
+
   private:
+    /// Calls fn(c) for each cell c, row by row, that the disc of `radius` about (x, y) may reach: in each row of cells
+    /// the columns within the disc's chord over that row (padded against rounding), so that no cell holding a point
+    /// within the disc is left out and the cells come in the order of the full bounding box.
+    template <class Fn> void forEachCellInDisc(double x, double y, double radius, Fn&& fn) const;
+
     double m_cell = 0.05;
     double m_voxel = 0;
     double m_x0 = 0, m_y0 = 0;
     int m_nx = 0, m_ny = 0;
     std::vector<uint32_t> m_start;   // m_nx * m_ny + 1 offsets into m_points
     std::vector<glm::vec3> m_points; // walk points sorted by cell (local metres)
+    std::vector<float> m_cellTop;    // per cell, its points' highest z (-inf where it has none)
 };
 
 /// Where the footprint search looks, and how it splits the points it finds.
@@ -145,23 +155,36 @@ class WalkPointQuery {
     std::vector<glm::vec3> m_found;
 };
 
-template <class Fn>
-void WalkPointGrid::forEachInCylinder(double x, double y, double radius, double zMin, double zMax, Fn&& fn) const {
+template <class Fn> void WalkPointGrid::forEachCellInDisc(double x, double y, double radius, Fn&& fn) const {
     if (m_nx == 0) return;
     const int i0 = std::max(0, int(std::floor((x - radius - m_x0) / m_cell)));
     const int i1 = std::min(m_nx - 1, int(std::floor((x + radius - m_x0) / m_cell)));
     const int j0 = std::max(0, int(std::floor((y - radius - m_y0) / m_cell)));
     const int j1 = std::min(m_ny - 1, int(std::floor((y + radius - m_y0) / m_cell)));
     const double r2 = radius * radius;
-    for (int j = j0; j <= j1; ++j)
-        for (int i = i0; i <= i1; ++i) {
-            const size_t c = size_t(j) * size_t(m_nx) + size_t(i);
-            for (uint32_t k = m_start[c]; k < m_start[c + 1]; ++k) {
-                const glm::vec3& p = m_points[k];
-                const double dx = double(p.x) - x, dy = double(p.y) - y;
-                if (dx * dx + dy * dy < r2 && double(p.z) >= zMin && double(p.z) <= zMax) fn(k);
-            }
+    constexpr double PAD = 1e-7; // metres: rounding never drops a cell the disc reaches
+    for (int j = j0; j <= j1; ++j) {
+        // The row's nearest distance from y, and the disc's half chord there.
+        const double lo = m_y0 + j * m_cell - PAD, hi = m_y0 + (j + 1) * m_cell + PAD;
+        const double dy = y < lo ? lo - y : y > hi ? y - hi : 0.0;
+        if (dy * dy >= r2) continue;
+        const double w = std::sqrt(r2 - dy * dy) + PAD;
+        const int a = std::max(i0, int(std::floor((x - w - m_x0) / m_cell)));
+        const int b = std::min(i1, int(std::floor((x + w - m_x0) / m_cell)));
+        for (int i = a; i <= b; ++i) fn(size_t(j) * size_t(m_nx) + size_t(i));
+    }
+}
+
+template <class Fn>
+void WalkPointGrid::forEachInCylinder(double x, double y, double radius, double zMin, double zMax, Fn&& fn) const {
+    const double r2 = radius * radius;
+    forEachCellInDisc(x, y, radius, [&](size_t c) {
+        for (uint32_t k = m_start[c]; k < m_start[c + 1]; ++k) {
+            const glm::vec3& p = m_points[k];
+            const double dx = double(p.x) - x, dy = double(p.y) - y;
+            if (dx * dx + dy * dy < r2 && double(p.z) >= zMin && double(p.z) <= zMax) fn(k);
         }
+    });
 }
 
 template <class Fn>
