@@ -47,56 +47,34 @@ struct LinkRotation {
     double sn[3] = {NAN, NAN, NAN}, cs[3] = {NAN, NAN, NAN};
     glm::dquat r{1, 0, 0, 0};
 };
-// A leg's last pose on this thread: its links' rotations, and their points with the inputs those came from besides
-// the angles (the hip's parent entry, each link's offset). The leading links whose inputs and angles are the last
-// call's have the last call's points again (a solver that moves the ankle or the toes leaves hip and knee as they
-// were, and posing the same leg again leaves them all), so only the links from the first changed one on are computed.
-struct LegMemo {
-    LinkRotation link[6];
-    bool valid = false;
-    glm::dvec3 rootPosition{0.0};
-    glm::dquat rootRotation{1, 0, 0, 0};
-    glm::dvec3 offset[6], position[6];
-    glm::dquat rotation[6];
-};
-
 void poseLeg(const DhmBody& body, const DhmPosture& q, const LegChain::Link* links, DhmPose& pose) {
-    thread_local LegMemo remembered[2];
-    LegMemo& memo = remembered[links == legChain().left ? 0 : 1];
-    const size_t root = size_t(links[0].parent);
-    bool same = memo.valid && sameBits(memo.rootPosition, pose.position[root]) &&
-                sameBits(memo.rootRotation, pose.rotation[root]);
-    memo.rootPosition = pose.position[root], memo.rootRotation = pose.rotation[root], memo.valid = true;
+    thread_local LinkRotation remembered[2][6];
+    LinkRotation* memo = remembered[links == legChain().left ? 0 : 1];
     for (int k = 0; k < 6; ++k) {
         const auto& l = links[k];
         const size_t i = size_t(l.point), p = size_t(l.parent);
-        LinkRotation& m = memo.link[k];
-        if (l.dofCount > 0) {
-            bool angles = true;
-            for (int d = 0; d < l.dofCount; ++d) angles = angles && m.angle[d] == q[size_t(l.firstDof + d)];
-            if (!angles) {
-                glm::dquat r(1, 0, 0, 0);
-                for (int d = 0; d < l.dofCount; ++d) {
-                    const double a = q[size_t(l.firstDof + d)];
-                    if (!sameBits(a, m.angle[d])) {
-                        const double h = 0.5 * a;
-                        m.sn[d] = std::sin(h), m.cs[d] = std::cos(h), m.angle[d] = a;
-                    }
-                    const double sn = m.sn[d];
-                    r = r * glm::dquat(m.cs[d], sn * l.axis[d].x, sn * l.axis[d].y, sn * l.axis[d].z);
-                }
-                m.r = r;
-                same = false;
-            }
-        }
-        same = same && sameBits(memo.offset[k], body.offset[i]);
-        if (same) {
-            pose.position[i] = memo.position[k], pose.rotation[i] = memo.rotation[k];
+        pose.position[i] = pose.position[p] + pose.rotation[p] * body.offset[i];
+        if (l.dofCount == 0) {
+            pose.rotation[i] = pose.rotation[p];
             continue;
         }
-        pose.position[i] = pose.position[p] + pose.rotation[p] * body.offset[i];
-        pose.rotation[i] = l.dofCount == 0 ? pose.rotation[p] : pose.rotation[p] * m.r;
-        memo.offset[k] = body.offset[i], memo.position[k] = pose.position[i], memo.rotation[k] = pose.rotation[i];
+        LinkRotation& m = memo[k];
+        bool same = true;
+        for (int d = 0; d < l.dofCount; ++d) same = same && m.angle[d] == q[size_t(l.firstDof + d)];
+        if (!same) {
+            glm::dquat r(1, 0, 0, 0);
+            for (int d = 0; d < l.dofCount; ++d) {
+                const double a = q[size_t(l.firstDof + d)];
+                if (!sameBits(a, m.angle[d])) {
+                    const double h = 0.5 * a;
+                    m.sn[d] = std::sin(h), m.cs[d] = std::cos(h), m.angle[d] = a;
+                }
+                const double sn = m.sn[d];
+                r = r * glm::dquat(m.cs[d], sn * l.axis[d].x, sn * l.axis[d].y, sn * l.axis[d].z);
+            }
+            m.r = r;
+        }
+        pose.rotation[i] = pose.rotation[p] * m.r;
     }
 }
 } // namespace

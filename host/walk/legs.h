@@ -57,7 +57,8 @@ inline int loadedSolePoint(const std::array<double, 3>& height) {
 /// Forward kinematics of the pelvis and the legs only: the entries Pelvis and HipL … HeelR are set, the upper
 /// body's stay zero. The walk's geometry reads nothing above the pelvis, and this costs 17 of the full FK's 41
 /// sine-cosine pairs, fewer where a link's angles are those of the last call on this thread (its rotation is then
-/// reused). Same products in the same order as dhmForwardKinematics, so the same values.
+/// reused), or where a DOF's angle is (its sine and cosine are), or the pelvis's angles are (its rotation is). Same
+/// products in the same order as dhmForwardKinematics, so the same values.
 DhmPose legPose(const DhmBody& body, const DhmPosture& q);
 /// Recomputes the points of one leg in `pose` for q from the pose's pelvis entry (its position and rotation must
 /// be q's): at most 7 sine-cosine pairs, for the solvers that move one leg's joints.

@@ -50,9 +50,7 @@ class WalkPointGrid {
     double highestInCylinder(double x, double y, double radius, double zMin, double zMax) const;
 
   private:
-    /// Calls fn(c) for each cell c, row by row, that the disc of `radius` about (x, y) may reach: in each row of cells
-    /// the columns within the disc's chord over that row (padded against rounding), so that no cell holding a point
-    /// within the disc is left out and the cells come in the order of the full bounding box.
+    /// Calls fn(c) for each cell c of the bounding box of the disc of `radius` about (x, y), row by row.
     template <class Fn> void forEachCellInDisc(double x, double y, double radius, Fn&& fn) const;
 
     double m_cell = 0.05;
@@ -161,18 +159,8 @@ template <class Fn> void WalkPointGrid::forEachCellInDisc(double x, double y, do
     const int i1 = std::min(m_nx - 1, int(std::floor((x + radius - m_x0) / m_cell)));
     const int j0 = std::max(0, int(std::floor((y - radius - m_y0) / m_cell)));
     const int j1 = std::min(m_ny - 1, int(std::floor((y + radius - m_y0) / m_cell)));
-    const double r2 = radius * radius;
-    constexpr double PAD = 1e-7; // metres: rounding never drops a cell the disc reaches
-    for (int j = j0; j <= j1; ++j) {
-        // The row's nearest distance from y, and the disc's half chord there.
-        const double lo = m_y0 + j * m_cell - PAD, hi = m_y0 + (j + 1) * m_cell + PAD;
-        const double dy = y < lo ? lo - y : y > hi ? y - hi : 0.0;
-        if (dy * dy >= r2) continue;
-        const double w = std::sqrt(r2 - dy * dy) + PAD;
-        const int a = std::max(i0, int(std::floor((x - w - m_x0) / m_cell)));
-        const int b = std::min(i1, int(std::floor((x + w - m_x0) / m_cell)));
-        for (int i = a; i <= b; ++i) fn(size_t(j) * size_t(m_nx) + size_t(i));
-    }
+    for (int j = j0; j <= j1; ++j)
+        for (int i = i0; i <= i1; ++i) fn(size_t(j) * size_t(m_nx) + size_t(i));
 }
 
 template <class Fn>
