@@ -35,13 +35,27 @@ std::string escapeMarkup(const std::string& s) {
 
 namespace {
 
+/// A figure, or "not measured" where it is not finite (a JSON null read by figureOf).
 std::string fmt(double v, int decimals = 3) {
+    if (!std::isfinite(v)) return "not measured";
     char buf[64];
     std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
     return buf;
 }
 
+/// o[key] as a number: NaN where it is null (not measured) or missing, so that fmt says so and maxima skip it.
+double figureOf(const nlohmann::json& o, const char* key) {
+    const auto it = o.find(key);
+    return it != o.end() && it->is_number() ? it->get<double>() : std::nan("");
+}
+
+/// The larger figure; a figure not measured (NaN) leaves the other.
+double maxFigure(double a, double b) {
+    return std::isnan(a) ? b : std::isnan(b) ? a : std::max(a, b);
+}
+
 std::string jsonCell(const nlohmann::json& v) {
+    if (v.is_null()) return "not measured";
     if (v.is_number_float()) return fmt(v.get<double>(), 3);
     if (v.is_string()) return escapeMarkup(v.get<std::string>());
     if (v.is_array() && v.size() > 8) return escapeMarkup(std::to_string(v.size()) + " values");
@@ -157,10 +171,11 @@ void writeWalkTables(std::ostringstream& h, const ReportData& d) {
         std::map<std::string, std::array<double, 4>> modes; // count, slip, penetration, float (mm)
         for (const auto& s : d.metrics["per_step"]) {
             auto& m = modes[s.value("mode", std::string("level"))];
+            if (m[0] == 0) m = {0, std::nan(""), std::nan(""), std::nan("")}; // none measured yet
             m[0] += 1;
-            m[1] = std::max(m[1], s.value("slip_mm", 0.0));
-            m[2] = std::max(m[2], s.value("penetration_mm", 0.0));
-            m[3] = std::max(m[3], s.value("float_mm", 0.0));
+            m[1] = maxFigure(m[1], figureOf(s, "slip_mm"));
+            m[2] = maxFigure(m[2], figureOf(s, "penetration_mm"));
+            m[3] = maxFigure(m[3], figureOf(s, "float_mm"));
         }
         h << "<h3>Steps by mode</h3>\n<table><tr><th class=l>mode</th><th>steps</th><th>max slip (mm)</th><th>max "
              "penetration (mm)</th><th>max float (mm)</th></tr>\n";
@@ -182,9 +197,9 @@ void writeWalkTables(std::ostringstream& h, const ReportData& d) {
                                                          : "no: " + escapeMarkup(w.metrics.value("stop_reason", "")))
               << "</td><td>" << w.metrics.value("steps", 0) << "</td><td>" << count["level"] << "</td><td>"
               << count["stairs_up"] << "</td><td>" << count["stairs_down"] << "</td><td>"
-              << count["ramp_up"] + count["ramp_down"] << "</td><td>" << fmt(w.metrics.value("penetration_mm", 0.0), 1)
-              << "</td><td>" << fmt(w.metrics.value("float_mm", 0.0), 1) << "</td><td>"
-              << fmt(w.metrics.value("foot_slip_mm", 0.0), 1) << "</td><td class=l><a href=\"" << escapeMarkup(w.folder)
+              << count["ramp_up"] + count["ramp_down"] << "</td><td>" << fmt(figureOf(w.metrics, "penetration_mm"), 1)
+              << "</td><td>" << fmt(figureOf(w.metrics, "float_mm"), 1) << "</td><td>"
+              << fmt(figureOf(w.metrics, "foot_slip_mm"), 1) << "</td><td class=l><a href=\"" << escapeMarkup(w.folder)
               << "/metrics.json\">" << escapeMarkup(w.folder) << "/</a></td></tr>\n";
         }
         h << "</table>\n";

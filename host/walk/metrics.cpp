@@ -173,12 +173,14 @@ const std::string& stanceFootprintFallback(const WalkResult& walk, size_t k) {
                                                                  : walk.startFallback;
 }
 
-// The walk's and each step's unsupported counts and heights from the steps' lowest heights (NaN: no walk point below),
-// and each unsupported step's reason: its stance footprint's reported fallback.
+// The walk's and each step's unsupported counts and heights from the steps' lowest heights (NaN: no walk point below,
+// counted as not measured and left out of the walk's max), and each unsupported step's reason: its stance footprint's
+// reported fallback.
 void summariseSupport(WalkResult& walk, const std::vector<double>& belowLowest) {
     WalkMetrics& m = walk.metrics;
     m.unsupportedSteps = 0;
     m.unsupportedFloatMm = 0;
+    m.unmeasuredUnsupportedSteps = 0;
     m.unreportedUnsupportedSteps = 0;
     for (size_t k = 0; k < walk.steps.size(); ++k) {
         WalkStep& s = walk.steps[k];
@@ -190,11 +192,15 @@ void summariseSupport(WalkResult& walk, const std::vector<double>& belowLowest) 
         if (s.unsupportedReason.empty()) ++m.unreportedUnsupportedSteps;
         if (!std::isfinite(belowLowest[k])) {
             s.unsupportedFloatMm = std::numeric_limits<double>::quiet_NaN();
+            ++m.unmeasuredUnsupportedSteps;
             continue;
         }
         s.unsupportedFloatMm = std::max(0.0, belowLowest[k] * 1000);
         m.unsupportedFloatMm = std::max(m.unsupportedFloatMm, s.unsupportedFloatMm);
     }
+    // Unsupported steps and none of them measured: the walk's figure is not 0 mm but unknown.
+    if (m.unsupportedSteps > 0 && m.unmeasuredUnsupportedSteps == m.unsupportedSteps)
+        m.unsupportedFloatMm = std::numeric_limits<double>::quiet_NaN();
 }
 
 } // namespace

@@ -10,7 +10,8 @@ namespace host {
 
 nlohmann::json walkMetricsJson(const WalkMetrics& m);
 /// One object per step (metrics.json `per_step`): index, leading foot, mode (level, stairs_up, stairs_down, ramp_up,
-/// ramp_down), riser_m, slope_deg, length, turn, IK residual, clearance, compute time and fallback.
+/// ramp_down), riser_m, slope_deg, length, turn, IK residual, clearance, compute time and fallback. Every figure that
+/// is not finite (not measured) is null, never NaN.
 nlohmann::json walkStepsJson(const WalkResult& w);
 
 } // namespace host

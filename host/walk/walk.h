@@ -82,6 +82,9 @@ enum class WalkInterpolation { Displacement, KeyFrames };
 enum class StepMode { Level, StairsUp, StairsDown, RampUp, RampDown };
 /// "level", "stairs_up", "stairs_down", "ramp_up", "ramp_down".
 const char* stepModeName(StepMode m);
+/// Why an unsupported step's height over the walk points below it is not measured (WalkStep::unsupportedFloatMm NaN):
+/// the text's "not measured: " reason (legs.h: SUPPORT_SEARCH_RADIUS, and the 0.3 m the look-up goes down).
+inline constexpr const char* UNSUPPORTED_UNMEASURED = "no walk point within 15 cm of the sole in plan and 0.3 m below";
 /// How the feet take a flight: one foot per tread (step-over-step), or both feet on each tread, the same foot leading
 /// (step-to, as people with little strength or balance climb).
 enum class StairPattern { StepOverStep, StepTo };
@@ -244,7 +247,12 @@ struct WalkMetrics {
     /// it stands; its height is measured instead over the highest walk point below its sole within
     /// SUPPORT_SEARCH_RADIUS (WalkStep::unsupportedFloatMm; floatMm keeps its own rule).
     int unsupportedSteps = 0;
-    double unsupportedFloatMm = 0; ///< max over the unsupported steps with a walk point below (0 without any)
+    /// Max over the unsupported steps with a walk point below; 0 without unsupported steps, NaN (JSON null, "not
+    /// measured") where there are some but none has a walk point below (unmeasuredUnsupportedSteps).
+    double unsupportedFloatMm = 0;
+    /// Unsupported steps whose height could not be measured: no walk point below their sole within
+    /// SUPPORT_SEARCH_RADIUS (WalkStep::unsupportedFloatMm NaN); unsupportedFloatMm leaves them out.
+    int unmeasuredUnsupportedSteps = 0;
     /// Unsupported steps whose stance footprint was placed without a reported fallback (WalkStep::unsupportedReason
     /// empty): a place the walker took for supported that its stance did not find so. 0 where every unsupported
     /// step stands over a gap the walk reported.

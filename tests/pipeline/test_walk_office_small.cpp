@@ -22,6 +22,7 @@
 #include <filesystem>
 #include <map>
 #include <optional>
+#include <string>
 
 using namespace host;
 
@@ -29,6 +30,14 @@ namespace {
 
 class WalkOfficeSmall : public ::testing::TestWithParam<size_t> {};
 class WalkOfficeSmallDefault : public WalkOfficeSmall {};
+
+/// An unsupported step's height over the walk points below it, or why it is not measured.
+std::string unsupportedHeight(const WalkStep& s) {
+    if (std::isnan(s.unsupportedFloatMm)) return std::string("not measured: ") + UNSUPPORTED_UNMEASURED;
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%.1f mm over the walk points below", s.unsupportedFloatMm);
+    return buf;
+}
 
 /// Footprints per tread of the truth's stair: each footprint goes to the tread nearest its heel's height among those
 /// within 0.25 m of the heel in plan and 8 cm in height (going down the heel rides a few cm above its tread).
@@ -88,10 +97,12 @@ void walkEveryPair(size_t points) {
             const auto perTread = footprintsPerTread(*w, truth, model.origin);
             size_t once = 0;
             for (const auto& [id, n] : perTread) once += n == 1;
-            std::printf("%s: %s, slip %.2f mm, penetration %.2f mm, float %.2f mm, %d unsupported (%.1f mm up)",
+            std::printf("%s: %s, slip %.2f mm, penetration %.2f mm, float %.2f mm, %d unsupported (%.1f mm up, %d "
+                        "not measured)",
                         name.c_str(), w->reachedGoal ? "reached" : "stopped", w->metrics.footSlipMm,
                         w->metrics.penetrationMm, w->metrics.floatMm, w->metrics.unsupportedSteps,
-                        w->metrics.unsupportedFloatMm);
+                        std::isnan(w->metrics.unsupportedFloatMm) ? 0.0 : w->metrics.unsupportedFloatMm,
+                        w->metrics.unmeasuredUnsupportedSteps);
             if (stairs) std::printf(", nosing %.1f mm, %zu of %zu treads stepped on once", nosing * 1000, once, treads);
             std::printf("\n");
             EXPECT_TRUE(w->reachedGoal) << name << ": " << w->stopReason;
@@ -302,9 +313,9 @@ TEST(WalkOfficeSmallDefaultStairs, TheStairWalksThatReachKeepTheSoleOutOfTheTrea
                     out->walk.metrics.unsupportedSteps);
         for (const auto& s : out->walk.steps)
             if (s.unsupported)
-                std::printf("  unsupported step %d (%s): %.1f mm over the walk points below%s%s\n", s.index,
-                            stepModeName(s.mode), s.unsupportedFloatMm, s.fallback.empty() ? "" : "; ",
-                            s.fallback.c_str());
+                std::printf("  unsupported step %d (%s): %s%s%s\n", s.index, stepModeName(s.mode),
+                            unsupportedHeight(s).c_str(), s.unsupportedReason.empty() ? "" : "; ",
+                            s.unsupportedReason.c_str());
         EXPECT_TRUE(out->walk.reachedGoal) << name << ": " << out->walk.stopReason;
         EXPECT_LE(out->walk.metrics.penetrationMm, 5.0) << name << (back ? " (back)" : "");
     }

@@ -107,6 +107,14 @@ int cmdWalk(std::span<const std::string> args) {
             "unsupported steps (%d without a reported fallback)\n",
             m.footSlipMm, m.penetrationMm, m.floatMm, m.minSwingClearanceMm, m.fallbacks, m.unsupportedSteps,
             m.unreportedUnsupportedSteps);
+        // The unsupported stance feet's height over the walk points below them, or why it could not be measured.
+        const int unmeasured = m.unmeasuredUnsupportedSteps;
+        if (m.unsupportedSteps > unmeasured)
+            std::printf("unsupported steps: at most %.1f mm over the walk points below%s", m.unsupportedFloatMm,
+                        unmeasured > 0 ? "; " : "\n");
+        else if (unmeasured > 0)
+            std::printf("unsupported steps: height over the walk points below ");
+        if (unmeasured > 0) std::printf("not measured for %d: %s\n", unmeasured, host::UNSUPPORTED_UNMEASURED);
         if (!walk.startFallback.empty()) std::printf("start: %s\n", walk.startFallback.c_str());
         std::printf("micro level: %.3f ms per step (max %.3f)\n", m.meanStepSeconds * 1e3, m.maxStepSeconds * 1e3);
         std::cerr << timingTable(ctx->timings(), "walk timings");

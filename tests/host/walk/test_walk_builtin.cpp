@@ -5,6 +5,7 @@
 #include "gait/database.h"
 #include "test_data.h"
 #include "walk/legs.h"
+#include "walk/metrics_json.h"
 #include "walk/reference.h"
 #include "walk/validate.h"
 #include "walk/walk.h"
@@ -14,6 +15,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <functional>
+#include <limits>
 #include <random>
 
 using namespace host;
@@ -453,6 +456,100 @@ TEST(WalkBuiltin, AStanceFootOverAGapInTheWalkPointsIsUnsupportedAndItsHeightIsM
     EXPECT_FALSE(again.steps[2].unsupported) << "the foot before stands on the plane";
     EXPECT_NEAR(at.unsupportedFloatMm, drop * 1000, 10.0) << "its height over the lowered floor beside it";
     EXPECT_GE(again.metrics.unsupportedFloatMm, at.unsupportedFloatMm);
+}
+
+// An unsupported stance foot with no walk point below it at all (a gap the walk took for the floor going on across)
+// has a height that cannot be measured: it is counted as not measured, its figure and the walk's are JSON null, and
+// no figure reads NaN or 0 mm (at office-small's default density such steps printed "nan mm over the walk points
+// below" and the walk's unsupported_float_mm read 0). The walk's own frames are measured again with every walk point
+// within 25 cm in plan of one step's stance sole removed (SUPPORT_SEARCH_RADIUS: 15 cm).
+TEST(WalkBuiltin, AnUnsupportedStepWithNoWalkPointBelowIsNotMeasuredAndWritesNull) {
+    using namespace walkdetail;
+    const GaitReference& ref = builtin();
+    const auto plane = flatWalkPlane(-2, 8, -1.5, 2.5, 0.0, 0.02);
+    Context ctx;
+    auto w = synthesiseWalk(ctx, WalkConfig{}, plane, straight(5.0), ref, ref.motion.body);
+    ASSERT_TRUE(w) << w.error().message;
+    ASSERT_GE(w->steps.size(), 5u);
+    const DhmBody& body = w->motion.body;
+    const FootGeometry geo = calibratedFootGeometry(ref, body, 1.0);
+    const WalkStep& st = w->steps[3];
+    std::vector<glm::dvec2> sole;
+    for (size_t f = st.startFrame; f < st.endFrame; ++f)
+        for (const auto& p : solePoints(legPose(body, w->motion.frames[f]), st.leading, geo)) sole.emplace_back(p);
+    EnvironmentModel gap = plane;
+    gap.points.clear(), gap.normals.clear(), gap.isWalk.clear(), gap.surfaceId.clear();
+    for (size_t i = 0; i < plane.points.size(); ++i) {
+        double d = 1e9;
+        for (const auto& p : sole) d = std::min(d, glm::length(glm::dvec2(plane.points[i]) - p));
+        if (d < SUPPORT_SEARCH_RADIUS + 0.1) continue;
+        gap.points.push_back(plane.points[i]), gap.normals.push_back(plane.normals[i]);
+        gap.isWalk.push_back(plane.isWalk[i]), gap.surfaceId.push_back(plane.surfaceId[i]);
+    }
+    gap.surfaces[0].pointCount = uint32_t(gap.points.size());
+    auto grid = WalkPointGrid::build(gap);
+    ASSERT_TRUE(grid) << grid.error().message;
+    const WalkPointQuery ground(*grid);
+    WalkResult again = *w;
+    computeWalkMetrics(again, ref, ground, geo);
+    const WalkStep& at = again.steps[3];
+    const WalkMetrics& m = again.metrics;
+    std::printf("unsupported steps %d, %d not measured; the walk's unsupported height %s\n", m.unsupportedSteps,
+                m.unmeasuredUnsupportedSteps,
+                std::isnan(m.unsupportedFloatMm) ? "not measured" : std::to_string(m.unsupportedFloatMm).c_str());
+    ASSERT_TRUE(at.unsupported);
+    EXPECT_TRUE(std::isnan(at.unsupportedFloatMm)) << "no walk point below: not measured";
+    int unmeasured = 0;
+    for (const auto& s : again.steps) unmeasured += s.unsupported && std::isnan(s.unsupportedFloatMm);
+    EXPECT_EQ(m.unmeasuredUnsupportedSteps, unmeasured);
+    EXPECT_GE(m.unmeasuredUnsupportedSteps, 1);
+    if (m.unmeasuredUnsupportedSteps == m.unsupportedSteps) {
+        EXPECT_TRUE(std::isnan(m.unsupportedFloatMm)) << "none measured: the walk's figure is unknown, not 0 mm";
+    } else {
+        EXPECT_TRUE(std::isfinite(m.unsupportedFloatMm));
+    }
+
+    const nlohmann::json mj = walkMetricsJson(m), sj = walkStepsJson(again);
+    EXPECT_EQ(mj.at("unsupported_float_unmeasured_steps"), unmeasured);
+    if (!std::isfinite(m.unsupportedFloatMm)) {
+        EXPECT_TRUE(mj.at("unsupported_float_mm").is_null());
+    }
+    ASSERT_EQ(sj.size(), again.steps.size());
+    EXPECT_TRUE(sj[3].at("unsupported_float_mm").is_null());
+    // No number in memory or on disk is NaN or infinite (the report reads the object itself).
+    std::function<void(const nlohmann::json&)> finite = [&](const nlohmann::json& j) {
+        if (j.is_number_float()) {
+            EXPECT_TRUE(std::isfinite(j.get<double>())) << j;
+        }
+        if (j.is_structured())
+            for (const auto& v : j) finite(v);
+    };
+    finite(mj), finite(sj);
+    EXPECT_EQ(mj.dump().find("nan"), std::string::npos);
+    EXPECT_EQ(sj.dump().find("nan"), std::string::npos);
+}
+
+// Every walk figure the JSON writers are given that is not finite is written null: NaN is no JSON number.
+TEST(WalkBuiltin, TheMetricsJsonWritesANonFiniteFigureAsNull) {
+    WalkMetrics m;
+    m.penetrationMm = std::numeric_limits<double>::quiet_NaN();
+    m.floatMm = std::numeric_limits<double>::infinity();
+    m.stepLengths = {0.7, std::numeric_limits<double>::quiet_NaN()};
+    m.jointDifferences.push_back({"knee_l", std::numeric_limits<double>::quiet_NaN(), 1.0});
+    const nlohmann::json j = walkMetricsJson(m);
+    EXPECT_TRUE(j.at("penetration_mm").is_null());
+    EXPECT_TRUE(j.at("float_mm").is_null());
+    EXPECT_DOUBLE_EQ(j.at("step_lengths_m")[0].get<double>(), 0.7);
+    EXPECT_TRUE(j.at("step_lengths_m")[1].is_null());
+    EXPECT_TRUE(j.at("joint_differences_to_clip").at("knee_l").at("max_deg").is_null());
+    WalkResult w;
+    w.steps.resize(1);
+    w.steps[0].minClearance = std::numeric_limits<double>::quiet_NaN();
+    w.steps[0].slipMm = -std::numeric_limits<double>::infinity();
+    const nlohmann::json s = walkStepsJson(w);
+    EXPECT_TRUE(s[0].at("min_clearance_mm").is_null());
+    EXPECT_TRUE(s[0].at("slip_mm").is_null());
+    EXPECT_TRUE(nlohmann::json::parse(j.dump()).at("penetration_mm").is_null());
 }
 
 // A scanner's blind spot: the floor under a station shows no points within about 0.7 m of it, and the graph fills
