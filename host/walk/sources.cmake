@@ -20,5 +20,6 @@ target_sources(walkscan_host PRIVATE
     walk/target_posture.cpp
     walk/metrics.cpp
     walk/metrics_json.cpp
+    walk/stair_peaks.cpp
     walk/validate.cpp
 )

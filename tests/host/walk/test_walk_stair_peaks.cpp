@@ -7,6 +7,7 @@
 #include "walk/legs.h"
 #include "walk/metrics_json.h"
 #include "walk/reference.h"
+#include "walk/stair_peaks.h"
 #include "walk/terrain.h"
 #include "walk/validate.h"
 #include "walk/walk.h"
@@ -22,89 +23,29 @@ using namespace stairwalks;
 
 namespace {
 
-// Peak sagittal angles over the flight's middle steps (the first and last two left out), from the joint positions as
-// any tool reading motion.bvh would compute them, as Camargo et al. (2021) define them (OpenSim joint angles, each
-// segment relative to the one above it): hip flexion is the thigh's angle from the pelvis's down axis in the pelvis's
-// sagittal plane (the pelvis's frame from its joints: left hip less right hip across, pelvis to lumbar joint up), knee
-// flexion the angle between thigh and shank, ankle dorsiflexion the angle between shank and foot less the neutral
-// posture's, both in the heading's plane. The thigh's angle from the vertical, taken before for the hip, counted the
-// pelvis's forward tilt against the hip (about 10 degrees, the clip's tilt).
-struct Peaks {
-    double hipMax = -1e9, kneeMax = -1e9, ankleMax = -1e9, ankleMin = 1e9;
-};
-Peaks stepPeaks(const WalkResult& w, int first, int last);
-Peaks sagittalPeaks(const WalkResult& w, StepMode mode) {
-    std::vector<int> steps;
-    for (const auto& s : w.steps)
-        if (s.mode == mode) steps.push_back(s.index);
-    if (steps.size() < 6) return Peaks{};
-    return stepPeaks(w, steps[2], steps[steps.size() - 3]);
-}
-// The same over the steps first to last.
-Peaks stepPeaks(const WalkResult& w, int first, int last) {
-    constexpr double DEG = 57.29577951308232;
-    Peaks p;
-    const DhmPose neutral = dhmForwardKinematics(w.motion.body, DhmPosture{});
-    auto angle = [](const glm::dvec3& a, const glm::dvec3& b) {
-        return std::acos(std::clamp(glm::dot(glm::normalize(a), glm::normalize(b)), -1.0, 1.0));
-    };
-    double neutralAnkle[2];
-    for (int s = 0; s < 2; ++s) {
-        const int o = s * 6;
-        const glm::dvec3 shank =
-            neutral.position[size_t(int(DhmPoint::AnkleL) + o)] - neutral.position[size_t(int(DhmPoint::KneeL) + o)];
-        const glm::dvec3 foot =
-            neutral.position[size_t(int(DhmPoint::ToeL) + o)] - neutral.position[size_t(int(DhmPoint::AnkleL) + o)];
-        neutralAnkle[s] = angle(-shank, foot);
-    }
-    for (size_t f = 0; f < w.motion.frames.size(); ++f) {
-        const int si = w.stepOfFrame[f];
-        if (si < first || si > last) continue;
-        const DhmPose pose = dhmForwardKinematics(w.motion.body, w.motion.frames[f]);
-        const glm::dvec3 fwd(std::cos(w.headingOfFrame[f]), std::sin(w.headingOfFrame[f]), 0), up(0, 0, 1);
-        for (int s = 0; s < 2; ++s) {
-            const int o = s * 6;
-            const glm::dvec3 hip = pose.position[size_t(int(DhmPoint::HipL) + o)];
-            const glm::dvec3 knee = pose.position[size_t(int(DhmPoint::KneeL) + o)];
-            const glm::dvec3 ankle = pose.position[size_t(int(DhmPoint::AnkleL) + o)];
-            const glm::dvec3 toe = pose.position[size_t(int(DhmPoint::ToeL) + o)];
-            auto sag = [&](const glm::dvec3& v) { return glm::dvec3(glm::dot(v, fwd), 0, glm::dot(v, up)); };
-            const glm::dvec3 thigh = sag(knee - hip), shank = sag(ankle - knee), foot = sag(toe - ankle);
-            const double dorsi = (neutralAnkle[s] - angle(-shank, foot)) * DEG;
-            // The neutral thigh lies along the pelvis's down axis.
-            const glm::dvec3 across =
-                glm::normalize(pose.position[size_t(DhmPoint::HipL)] - pose.position[size_t(DhmPoint::HipR)]);
-            glm::dvec3 pelvisUp = pose.position[size_t(DhmPoint::Lumbar)] - pose.position[size_t(DhmPoint::Pelvis)];
-            pelvisUp = glm::normalize(pelvisUp - across * glm::dot(pelvisUp, across));
-            const glm::dvec3 pelvisFwd = glm::cross(across, pelvisUp), t = knee - hip;
-            p.hipMax = std::max(p.hipMax, std::atan2(glm::dot(t, pelvisFwd), -glm::dot(t, pelvisUp)) * DEG);
-            p.kneeMax = std::max(p.kneeMax, angle(thigh, shank) * DEG);
-            p.ankleMax = std::max(p.ankleMax, dorsi), p.ankleMin = std::min(p.ankleMin, dorsi);
-        }
-    }
-    return p;
-}
-
-bool withinSd(double v, double mean, double sd) {
-    return std::abs(v - mean) <= 2.5 * sd;
-}
+// The peaks as walk/stair_peaks.h measures them (from the joint positions, as any tool reading motion.bvh would).
+using Peaks = StairPeaks;
 
 // Each sagittal peak of an ascent `a` and a descent `d` within ±2.5 SD of healthy adults' stair gait (Camargo 2021).
 void expectWithinStairNorms(const Peaks& a, const Peaks& d) {
-    EXPECT_TRUE(withinSd(a.kneeMax, 85.8, 5.4)) << "ascent knee " << a.kneeMax;
-    EXPECT_TRUE(withinSd(a.hipMax, 54.5, 5.3)) << "ascent hip " << a.hipMax;
-    EXPECT_TRUE(withinSd(a.ankleMax, 13.9, 2.9)) << "ascent ankle dorsiflexion " << a.ankleMax;
-    EXPECT_TRUE(withinSd(a.ankleMin, -12.1, 5.2)) << "ascent ankle plantarflexion " << a.ankleMin;
-    EXPECT_TRUE(withinSd(d.kneeMax, 87.0, 5.7)) << "descent knee " << d.kneeMax;
-    EXPECT_TRUE(withinSd(d.hipMax, 31.2, 3.6)) << "descent hip " << d.hipMax;
-    EXPECT_TRUE(withinSd(d.ankleMax, 25.8, 3.6)) << "descent ankle dorsiflexion " << d.ankleMax;
-    EXPECT_TRUE(withinSd(d.ankleMin, -29.1, 4.5)) << "descent ankle plantarflexion " << d.ankleMin;
+    const StairNorms& up = camargoStairNorms(StepMode::StairsUp);
+    const StairNorms& down = camargoStairNorms(StepMode::StairsDown);
+    EXPECT_GT(a.steps, 0);
+    EXPECT_GT(d.steps, 0);
+    EXPECT_TRUE(withinStairNorm(a.kneeMax, up.kneeMax)) << "ascent knee " << a.kneeMax;
+    EXPECT_TRUE(withinStairNorm(a.hipMax, up.hipMax)) << "ascent hip " << a.hipMax;
+    EXPECT_TRUE(withinStairNorm(a.ankleMax, up.ankleMax)) << "ascent ankle dorsiflexion " << a.ankleMax;
+    EXPECT_TRUE(withinStairNorm(a.ankleMin, up.ankleMin)) << "ascent ankle plantarflexion " << a.ankleMin;
+    EXPECT_TRUE(withinStairNorm(d.kneeMax, down.kneeMax)) << "descent knee " << d.kneeMax;
+    EXPECT_TRUE(withinStairNorm(d.hipMax, down.hipMax)) << "descent hip " << d.hipMax;
+    EXPECT_TRUE(withinStairNorm(d.ankleMax, down.ankleMax)) << "descent ankle dorsiflexion " << d.ankleMax;
+    EXPECT_TRUE(withinStairNorm(d.ankleMin, down.ankleMin)) << "descent ankle plantarflexion " << d.ankleMin;
 }
 
 // A peak `v` of a step that joins level walking to a stair mode, within that mode's envelope: within ±2.5 SD of its
 // mean (Camargo 2021), or no further out than the same walk's level steps' peak `level`.
-bool between(double v, double level, double mean, double sd) {
-    return v >= std::min(level, mean - 2.5 * sd) - 1e-9 && v <= std::max(level, mean + 2.5 * sd) + 1e-9;
+bool between(double v, double level, const StairNorm& n) {
+    return v >= std::min(level, n.mean - 2.5 * n.sd) - 1e-9 && v <= std::max(level, n.mean + 2.5 * n.sd) + 1e-9;
 }
 
 // Two flights of RISERS risers with a 1.2 m landing between them, as the office's staircase: floor to X0, the first
@@ -237,13 +178,14 @@ TEST(WalkStairs, TheStepAfterTheTopGoingUpLiesBetweenTheAscentAndLevelWalking) {
         if (s.mode == StepMode::StairsUp) top = s.index, first = first < 0 ? s.index : first;
     ASSERT_GE(first, 3) << describe(*w);
     const Peaks t = stepPeaks(*w, top, top), l = stepPeaks(*w, 1, first - 1);
+    const StairNorms& up = camargoStairNorms(StepMode::StairsUp);
     std::printf("step after the top: knee %.1f, hip %.1f, ankle %.1f to %.1f; level: knee %.1f, hip %.1f, "
                 "ankle %.1f to %.1f\n",
                 t.kneeMax, t.hipMax, t.ankleMin, t.ankleMax, l.kneeMax, l.hipMax, l.ankleMin, l.ankleMax);
-    EXPECT_TRUE(between(t.kneeMax, l.kneeMax, 85.8, 5.4)) << "knee " << t.kneeMax;
-    EXPECT_TRUE(between(t.hipMax, l.hipMax, 54.5, 5.3)) << "hip " << t.hipMax;
-    EXPECT_TRUE(between(t.ankleMax, l.ankleMax, 13.9, 2.9)) << "ankle dorsiflexion " << t.ankleMax;
-    EXPECT_TRUE(between(t.ankleMin, l.ankleMin, -12.1, 5.2)) << "ankle plantarflexion " << t.ankleMin;
+    EXPECT_TRUE(between(t.kneeMax, l.kneeMax, up.kneeMax)) << "knee " << t.kneeMax;
+    EXPECT_TRUE(between(t.hipMax, l.hipMax, up.hipMax)) << "hip " << t.hipMax;
+    EXPECT_TRUE(between(t.ankleMax, l.ankleMax, up.ankleMax)) << "ankle dorsiflexion " << t.ankleMax;
+    EXPECT_TRUE(between(t.ankleMin, l.ankleMin, up.ankleMin)) << "ankle plantarflexion " << t.ankleMin;
     EXPECT_LE(w->metrics.penetrationMm, 5.0) << describe(*w);
     EXPECT_LE(w->metrics.floatMm, 5.0) << describe(*w);
     EXPECT_LE(w->metrics.footSlipMm, 1.0) << describe(*w);
@@ -269,19 +211,53 @@ TEST(WalkStairs, TheFirstStepsDownFromTheTopFloorLieBetweenTheDescentAndLevelWal
         if (s.mode == StepMode::StairsDown && first < 0) first = s.index;
     ASSERT_GE(first, 3) << describe(*w);
     const Peaks l = stepPeaks(*w, 1, first - 1);
+    const StairNorms& down = camargoStairNorms(StepMode::StairsDown);
     for (int k = first; k <= first + 1; ++k) {
         const Peaks d = stepPeaks(*w, k, k);
         std::printf("step %d: knee %.1f, hip %.1f, ankle %.1f to %.1f\n", k, d.kneeMax, d.hipMax, d.ankleMin,
                     d.ankleMax);
-        EXPECT_TRUE(between(d.kneeMax, l.kneeMax, 87.0, 5.7)) << "step " << k << ": knee " << d.kneeMax;
-        EXPECT_TRUE(between(d.hipMax, l.hipMax, 31.2, 3.6)) << "step " << k << ": hip " << d.hipMax;
-        EXPECT_TRUE(between(d.ankleMax, l.ankleMax, 25.8, 3.6))
+        EXPECT_TRUE(between(d.kneeMax, l.kneeMax, down.kneeMax)) << "step " << k << ": knee " << d.kneeMax;
+        EXPECT_TRUE(between(d.hipMax, l.hipMax, down.hipMax)) << "step " << k << ": hip " << d.hipMax;
+        EXPECT_TRUE(between(d.ankleMax, l.ankleMax, down.ankleMax))
             << "step " << k << ": ankle dorsiflexion " << d.ankleMax;
         // Plantarflexion no further than the envelope (the first step's falls short of it, above).
-        EXPECT_GE(d.ankleMin, std::min(l.ankleMin, -29.1 - 2.5 * 4.5) - 1e-9)
+        EXPECT_GE(d.ankleMin, std::min(l.ankleMin, down.ankleMin.mean - 2.5 * down.ankleMin.sd) - 1e-9)
             << "step " << k << ": ankle plantarflexion " << d.ankleMin;
     }
     EXPECT_LE(w->metrics.penetrationMm, 5.0) << describe(*w);
     EXPECT_LE(w->metrics.floatMm, 5.0) << describe(*w);
     EXPECT_LE(w->metrics.footSlipMm, 1.0) << describe(*w);
+}
+
+// metrics.json's `stair_peaks` and the printed lines carry the same peaks as the tests hold to Camargo's norms: the
+// ascent's block on the walk up, null with the reason for the mode the walk does not take, and a walk's printed line.
+TEST(WalkStairs, StairPeaksJsonCarriesEachModesPeaksAndTheirBounds) {
+    Context ctx;
+    const auto model = flight();
+    auto up = synthesiseWalk(ctx, WalkConfig{}, model, along(0.5, 7.5), builtin(), builtin().motion.body);
+    ASSERT_TRUE(up) << up.error().message;
+    const Peaks a = sagittalPeaks(*up, StepMode::StairsUp);
+    ASSERT_GT(a.steps, 0);
+    const nlohmann::json j = stairPeaksJson(*up);
+    ASSERT_TRUE(j.contains("ascent") && j["ascent"].is_object()) << j.dump(2);
+    const auto& ja = j["ascent"];
+    EXPECT_EQ(ja["steps"].get<int>(), a.steps);
+    EXPECT_DOUBLE_EQ(ja["hip_flexion_max_deg"].get<double>(), a.hipMax);
+    EXPECT_DOUBLE_EQ(ja["knee_flexion_max_deg"].get<double>(), a.kneeMax);
+    EXPECT_DOUBLE_EQ(ja["ankle_dorsi_max_deg"].get<double>(), a.ankleMax);
+    EXPECT_DOUBLE_EQ(ja["ankle_plantar_min_deg"].get<double>(), a.ankleMin);
+    const StairNorms& n = camargoStairNorms(StepMode::StairsUp);
+    EXPECT_EQ(ja["within_2_5_sd"]["knee_flexion_max"].get<bool>(), withinStairNorm(a.kneeMax, n.kneeMax));
+    EXPECT_EQ(ja["within_2_5_sd"]["hip_flexion_max"].get<bool>(), withinStairNorm(a.hipMax, n.hipMax));
+    EXPECT_EQ(ja["within_2_5_sd"]["ankle_dorsi_max"].get<bool>(), withinStairNorm(a.ankleMax, n.ankleMax));
+    EXPECT_EQ(ja["within_2_5_sd"]["ankle_plantar_min"].get<bool>(), withinStairNorm(a.ankleMin, n.ankleMin));
+    EXPECT_TRUE(ja["within_2_5_sd"]["all"].get<bool>()) << ja.dump(2);
+    // The walk up takes no step down: null, with the reason.
+    ASSERT_TRUE(j.contains("descent"));
+    EXPECT_TRUE(j["descent"].is_null());
+    EXPECT_NE(j.value("descent_reason", std::string()).find("0 stairs_down steps"), std::string::npos) << j.dump(2);
+    const std::string line = stairPeaksLine(*up, StepMode::StairsUp);
+    EXPECT_EQ(line.rfind("stairs up: hip ", 0), 0u) << line;
+    EXPECT_NE(line.find("(Camargo 2021 ±2.5 SD: all within)"), std::string::npos) << line;
+    EXPECT_TRUE(stairPeaksLine(*up, StepMode::StairsDown).empty());
 }
