@@ -3,6 +3,7 @@
 
 #include "gait/export.h"
 #include "walk/metrics_json.h"
+#include "walk/stair_peaks.h"
 
 #include <cmath>
 #include <cstdio>
@@ -129,6 +130,7 @@ nlohmann::json walkMetrics(const WalkOutput& out, double stride) {
     if (!w.reachedGoal) j["stop_reason"] = w.stopReason;
     if (!w.startFallback.empty()) j["start_fallback"] = w.startFallback;
     j["per_step"] = walkStepsJson(w);
+    j["stair_peaks"] = stairPeaksJson(w);
     if (out.subject) {
         j["subject"] = out.subject->subject.id;
         j["reference"] = out.subject->gait.motion.name;

@@ -5,6 +5,7 @@
 
 #include "core/parse.h"
 #include "pipeline/pipeline.h"
+#include "walk/stair_peaks.h"
 
 #include <nlohmann/json.hpp>
 
@@ -108,6 +109,8 @@ int cmdWalk(std::span<const std::string> args) {
             m.footSlipMm, m.penetrationMm, m.floatMm, m.minSwingClearanceMm, m.fallbacks, m.unsupportedSteps,
             m.unreportedUnsupportedSteps);
         if (!walk.startFallback.empty()) std::printf("start: %s\n", walk.startFallback.c_str());
+        for (const auto mode : {host::StepMode::StairsUp, host::StepMode::StairsDown})
+            if (const std::string l = host::stairPeaksLine(walk, mode); !l.empty()) std::printf("%s\n", l.c_str());
         std::printf("micro level: %.3f ms per step (max %.3f)\n", m.meanStepSeconds * 1e3, m.maxStepSeconds * 1e3);
         std::cerr << timingTable(ctx->timings(), "walk timings");
     }
