@@ -5,6 +5,7 @@
 
 #include "core/parse.h"
 #include "pipeline/pipeline.h"
+#include "walk/stair_peaks.h"
 
 #include <nlohmann/json.hpp>
 
@@ -116,6 +117,8 @@ int cmdWalk(std::span<const std::string> args) {
             std::printf("unsupported steps: height over the walk points below ");
         if (unmeasured > 0) std::printf("not measured for %d: %s\n", unmeasured, host::UNSUPPORTED_UNMEASURED);
         if (!walk.startFallback.empty()) std::printf("start: %s\n", walk.startFallback.c_str());
+        for (const auto mode : {host::StepMode::StairsUp, host::StepMode::StairsDown})
+            if (const std::string l = host::stairPeaksLine(walk, mode); !l.empty()) std::printf("%s\n", l.c_str());
         std::printf("micro level: %.3f ms per step (max %.3f)\n", m.meanStepSeconds * 1e3, m.maxStepSeconds * 1e3);
         std::cerr << timingTable(ctx->timings(), "walk timings");
     }
