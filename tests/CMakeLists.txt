@@ -267,6 +267,8 @@ walkscan_add_cli_test(cli.walk_bad_stride RC 2 REGEX "--stride 3 m is outside" C
 walkscan_add_cli_test(cli.walk_twist_and_no_twist RC 2 REGEX "--twist and --no-twist exclude each other"
     COMMAND walk nomodel --start 0,0,0 --goal 1,1,0 --twist --no-twist -o x)
 walkscan_add_cli_test(cli.validate_help RC 0 REGEX "--reference CLIP --target CLIP" COMMAND validate --help)
+walkscan_add_cli_test(cli.validate_help_heel_settle RC 0 REGEX "--no-heel-settle" COMMAND validate --help)
+walkscan_add_cli_test(cli.walk_help_heel_settle RC 0 REGEX "--heel-settle" COMMAND walk --help)
 walkscan_add_cli_test(cli.validate_needs_clips RC 2 REGEX "--reference and --target are required" COMMAND validate)
 walkscan_add_cli_test(cli.validate_missing_clip RC 2 REGEX "walkscan validate: error: .*nonexistent.bvh"
     COMMAND validate --reference nonexistent.bvh --target nonexistent.bvh)

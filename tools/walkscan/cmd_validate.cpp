@@ -28,6 +28,7 @@ host::Result<host::ValidateConfig> validateConfig(const ParsedArgs& parsed, cons
     if (parsed.has("twist")) cfg.walk.stanceFootTwist = true;
     if (parsed.has("no-twist")) cfg.walk.stanceFootTwist = false;
     cfg.walk.exactStride = parsed.has("exact-stride");
+    if (parsed.has("no-heel-settle")) cfg.heelSettle = false;
     if (parsed.has("stride-heading") && parsed.has("no-stride-heading"))
         return host::Error::badInput("--stride-heading and --no-stride-heading exclude each other");
     if (parsed.has("stride-heading")) cfg.gait.strideHeading = true;
@@ -186,7 +187,8 @@ int cmdValidate(std::span<const std::string> args) {
     static const CommandSpec SPEC{
         "validate",
         "--reference CLIP --target CLIP [--interpolation displacement|keyframes] "
-        "[--walk-clearance] [--twist | --no-twist] [--exact-stride] [--stride-heading | --no-stride-heading] [--json] "
+        "[--walk-clearance] [--twist | --no-twist] [--exact-stride] [--stride-heading | --no-stride-heading] "
+        "[--no-heel-settle] [--json] "
         "[-o DIR]",
         "Walk the target clip's walk on flat ground with only the reference clip "
         "and report joint-angle errors.",
@@ -215,6 +217,9 @@ int cmdValidate(std::span<const std::string> args) {
          {"stride-heading", "",
           "take each step's heading (the clips' and the DHM's) from the pelvis's travel over the stride centred on it"},
          {"no-stride-heading", "", "take each step's heading from the pelvis's direction at mid-step (the default)"},
+         {"no-heel-settle", "",
+          "land each level footprint where the reference's posture at contact holds the heel (the walk's default), "
+          "not where the clip's heel comes to rest"},
          {"json", "", "print JSON instead of text"},
          {"output", "DIR", "write motion.bvh and target.bvh here", false, 'o'}},
         0,

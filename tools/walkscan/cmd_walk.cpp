@@ -21,7 +21,7 @@ int cmdWalk(std::span<const std::string> args) {
     static const CommandSpec SPEC{
         "walk",
         "MODEL --subject ID|FILE --start X,Y,Z --goal X,Y,Z [--stride M] [--profile NAME|FILE] [--prefer P] -o DIR "
-        "[--twist | --no-twist] [--stride-heading | --no-stride-heading] [--json]",
+        "[--twist | --no-twist] [--stride-heading | --no-stride-heading] [--heel-settle] [--json]",
         "Walk a digital human from start to goal through a model folder: route, then step-by-step gait synthesis.",
         "The subject is a clip file (.bvh, .c3d: its gait is the reference and its body the DHM's), 'builtin' (the "
         "project's reference gait), or an id from --subjects DIR (a gait database). The route follows the ability "
@@ -42,6 +42,9 @@ int cmdWalk(std::span<const std::string> args) {
          {"no-twist", "", "hold the flat stance foot's yaw; the stance hip's rotation takes the clip's turn"},
          {"stride-heading", "", "take each step's heading from the pelvis's travel over the stride centred on it"},
          {"no-stride-heading", "", "take each step's heading from the pelvis's direction at mid-step (the default)"},
+         {"heel-settle", "",
+          "land each level footprint where the clip's heel comes to rest, not where its posture at contact holds it "
+          "(as 'walkscan validate' does by default)"},
          {"json", "", "print metrics.json on stdout"}},
         1,
         1};
@@ -88,6 +91,7 @@ int cmdWalk(std::span<const std::string> args) {
     host::PipelineConfig cfg;
     if (parsed->has("twist")) cfg.walk.stanceFootTwist = true;
     if (parsed->has("no-twist")) cfg.walk.stanceFootTwist = false;
+    if (parsed->has("heel-settle")) cfg.walk.heelSettle = true;
     auto walked = host::runWalkStage(*ctx, cfg, *model, {*query, *subject, stride, out});
     if (!walked) return fail("walk", walked.error());
     nlohmann::json j = walked->metrics;
