@@ -10,18 +10,58 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 
 using namespace host;
 
 namespace {
 
+// The route's heading (radians) at the trajectory point nearest `p` in plan.
+double routeHeadingAt(const Trajectory& t, const glm::dvec3& p) {
+    size_t best = 0;
+    double bestD = 1e300;
+    for (size_t i = 0; i < t.points.size(); ++i) {
+        const double d = glm::length(glm::dvec2(t.points[i] - p));
+        if (d < bestD) bestD = d, best = i;
+    }
+    const size_t a = best > 0 ? best - 1 : 0, b = std::min(best + 1, t.points.size() - 1);
+    const glm::dvec3 d = t.points[b] - t.points[a];
+    return std::atan2(d.y, d.x);
+}
+
+double wrapped(double a) {
+    return std::remainder(a, 2 * M_PI);
+}
+
+// The most, in degrees, by which a foot's yaw turns from one of its contacts to its next beyond the route's heading
+// turn between the two heels (each contact against the same foot's previous one).
+double worstFootYawBeyondRouteTurn(const WalkResult& w, const Trajectory& t) {
+    double worst = 0;
+    for (const Side side : {Side::Left, Side::Right}) {
+        const Footprint* prev = nullptr;
+        for (const auto& f : w.footprints) {
+            if (f.side != side) continue;
+            if (prev != nullptr) {
+                const double foot = std::abs(wrapped(f.yaw - prev->yaw));
+                const double route = std::abs(wrapped(routeHeadingAt(t, f.heel) - routeHeadingAt(t, prev->heel)));
+                worst = std::max(worst, (foot - route) * 180 / M_PI);
+            }
+            prev = &f;
+        }
+    }
+    return worst;
+}
+
 // Every truth pair walked both ways with `cfg`, against the bounds for ramps: with the built-in gait's steps
 // headed as by default and, where `overStrideToo`, also with their headings over their strides
 // (GaitConfig::strideHeading). With the latter the walk from platform to platform came to the foot of the 1:6 ramp
 // after its U-turn in the hall where the terrain had put a 6 cm "riser" (a platform and the ramp down from it fitted
 // as one line, against the hall floor's), took it as a stair step down and put its heel 40.8 mm into the ramp.
-void walkEveryPairBothWays(const WalkConfig& cfg, bool overStrideToo) {
+// Each walk prints how far its feet's yaw turns beyond the route's turn; where `checkYaw`, that is held to the issue's
+// bound.
+void walkEveryPairBothWays(const WalkConfig& cfg, bool overStrideToo, bool checkYaw = false) {
     Context ctx;
     auto m = testsupport::sceneModel(ctx, "ramps");
     ASSERT_TRUE(m.ok()) << m.error().message;
@@ -54,6 +94,14 @@ void walkEveryPairBothWays(const WalkConfig& cfg, bool overStrideToo) {
                 for (const auto& st : w->steps)
                     EXPECT_TRUE(st.mode != StepMode::StairsUp && st.mode != StepMode::StairsDown)
                         << name << ": step " << st.index << " is a stair step (riser " << st.riser << " m)";
+                // The acceptance for the foot's yaw: between one contact of a foot and its next, the yaw
+                // turns by no more than the route's own heading turns between them + 10°. Taken foot by foot, so
+                // that the two feet's toe-out (of opposite signs) is no "change".
+                const double worstYaw = worstFootYawBeyondRouteTurn(*w, r->trajectory);
+                std::printf("%s: foot yaw beyond the route's turn at most %.1f deg\n", name.c_str(), worstYaw);
+                if (checkYaw) {
+                    EXPECT_LE(worstYaw, 10.0) << name;
+                }
             }
         }
     }
@@ -76,4 +124,15 @@ TEST(WalkRampsScene, EveryTruthPairBothWaysWalksWithinFiveMillimetresWithTheTwis
     WalkConfig cfg;
     cfg.stanceFootTwist = true;
     walkEveryPairBothWays(cfg, true);
+}
+
+// The foot-yaw bound on the ramps preset: from one contact of a foot to its next, the foot's yaw turns by no
+// more than the route's heading between the two heels + 10°. Not met: at this pass the walks turn their feet up to
+// 27.5-67.8° beyond the route's turn. Platform to platform, after the 90° corner in the hall (level floor, not the
+// ramp), the left foot's progression angle goes +9.0° → −28.4° → −20.2° → −13.8° over its next four contacts against
+// its −11° to −15° on straight floor, and at the corner the feet lag the route's turn (heel 16 yawed 155° where the
+// route heads 83°). Kept disabled until the turning steps follow the route; run with
+// --gtest_also_run_disabled_tests.
+TEST(WalkRampsScene, DISABLED_TheFeetsYawTurnsWithinTenDegreesOfTheRoutesTurn) {
+    walkEveryPairBothWays(WalkConfig{}, true, true);
 }
