@@ -410,6 +410,45 @@ TEST(WalkBuiltin, SlipIsMeasuredAtTheLoadedContactPointAndASlideCounts) {
     EXPECT_GT(slid.solePointSlipMm, 2.5);
 }
 
+namespace {
+
+// The walk `w`'s own frames measured again (computeWalkMetrics) over `plane` with its walk points within `cut` in plan
+// of step `step`'s stance sole (over the step's frames) removed, and those within `lowerWithin` lowered by `drop`.
+// False where the walk-point grid cannot be built.
+bool remeasuredOverAGap(const WalkResult& w, const GaitReference& ref, const EnvironmentModel& plane, size_t step,
+                        double cut, double lowerWithin, double drop, WalkResult& again) {
+    using namespace walkdetail;
+    const DhmBody& body = w.motion.body;
+    const FootGeometry geo = calibratedFootGeometry(ref, body, 1.0);
+    const WalkStep& st = w.steps[step];
+    std::vector<glm::dvec2> sole;
+    for (size_t f = st.startFrame; f < st.endFrame; ++f)
+        for (const auto& p : solePoints(legPose(body, w.motion.frames[f]), st.leading, geo)) sole.emplace_back(p);
+    EnvironmentModel gap = plane;
+    gap.points.clear(), gap.normals.clear(), gap.isWalk.clear(), gap.surfaceId.clear();
+    for (size_t i = 0; i < plane.points.size(); ++i) {
+        double d = 1e9;
+        for (const auto& p : sole) d = std::min(d, glm::length(glm::dvec2(plane.points[i]) - p));
+        if (d < cut) continue;
+        glm::vec3 q = plane.points[i];
+        if (d < lowerWithin) q.z -= float(drop);
+        gap.points.push_back(q), gap.normals.push_back(plane.normals[i]);
+        gap.isWalk.push_back(plane.isWalk[i]), gap.surfaceId.push_back(plane.surfaceId[i]);
+    }
+    gap.surfaces[0].pointCount = uint32_t(gap.points.size());
+    auto grid = WalkPointGrid::build(gap);
+    if (!grid) {
+        ADD_FAILURE() << grid.error().message;
+        return false;
+    }
+    const WalkPointQuery ground(*grid);
+    again = w;
+    computeWalkMetrics(again, ref, ground, geo);
+    return true;
+}
+
+} // namespace
+
 // A stance foot that stands on no walk point is counted (issue 17: at office-small's default density a stair
 // footprint stood with its heel 14 cm over its tread, no walk point within 3 cm of its sole, and penetration and
 // float both passed it). The walk's own frames are measured again over the floor with the walk points near one
@@ -424,30 +463,10 @@ TEST(WalkBuiltin, AStanceFootOverAGapInTheWalkPointsIsUnsupportedAndItsHeightIsM
     ASSERT_TRUE(w) << w.error().message;
     ASSERT_GE(w->steps.size(), 5u);
     EXPECT_EQ(w->metrics.unsupportedSteps, 0) << "every stance foot stands on the plane";
-    const DhmBody& body = w->motion.body;
-    const FootGeometry geo = calibratedFootGeometry(ref, body, 1.0);
-    const WalkStep& st = w->steps[3];
-    std::vector<glm::dvec2> sole;
-    for (size_t f = st.startFrame; f < st.endFrame; ++f)
-        for (const auto& p : solePoints(legPose(body, w->motion.frames[f]), st.leading, geo)) sole.emplace_back(p);
     constexpr double drop = 0.14;
-    EnvironmentModel gap = plane;
-    gap.points.clear(), gap.normals.clear(), gap.isWalk.clear(), gap.surfaceId.clear();
-    for (size_t i = 0; i < plane.points.size(); ++i) {
-        double d = 1e9;
-        for (const auto& p : sole) d = std::min(d, glm::length(glm::dvec2(plane.points[i]) - p));
-        if (d < 0.06) continue; // no walk point within 3 cm of any of its sole points
-        glm::vec3 q = plane.points[i];
-        if (d < 0.2) q.z -= float(drop);
-        gap.points.push_back(q), gap.normals.push_back(plane.normals[i]);
-        gap.isWalk.push_back(plane.isWalk[i]), gap.surfaceId.push_back(plane.surfaceId[i]);
-    }
-    gap.surfaces[0].pointCount = uint32_t(gap.points.size());
-    auto grid = WalkPointGrid::build(gap);
-    ASSERT_TRUE(grid) << grid.error().message;
-    const WalkPointQuery ground(*grid);
-    WalkResult again = *w;
-    computeWalkMetrics(again, ref, ground, geo);
+    // No walk point within 3 cm of any of its sole points; those within 20 cm lowered.
+    WalkResult again;
+    ASSERT_TRUE(remeasuredOverAGap(*w, ref, plane, 3, 0.06, 0.2, drop, again));
     const WalkStep& at = again.steps[3];
     std::printf("unsupported steps %d, step 3's height over the walk points below %.2f mm, the walk's float %.2f mm\n",
                 again.metrics.unsupportedSteps, at.unsupportedFloatMm, again.metrics.floatMm);
@@ -471,27 +490,8 @@ TEST(WalkBuiltin, AnUnsupportedStepWithNoWalkPointBelowIsNotMeasuredAndWritesNul
     auto w = synthesiseWalk(ctx, WalkConfig{}, plane, straight(5.0), ref, ref.motion.body);
     ASSERT_TRUE(w) << w.error().message;
     ASSERT_GE(w->steps.size(), 5u);
-    const DhmBody& body = w->motion.body;
-    const FootGeometry geo = calibratedFootGeometry(ref, body, 1.0);
-    const WalkStep& st = w->steps[3];
-    std::vector<glm::dvec2> sole;
-    for (size_t f = st.startFrame; f < st.endFrame; ++f)
-        for (const auto& p : solePoints(legPose(body, w->motion.frames[f]), st.leading, geo)) sole.emplace_back(p);
-    EnvironmentModel gap = plane;
-    gap.points.clear(), gap.normals.clear(), gap.isWalk.clear(), gap.surfaceId.clear();
-    for (size_t i = 0; i < plane.points.size(); ++i) {
-        double d = 1e9;
-        for (const auto& p : sole) d = std::min(d, glm::length(glm::dvec2(plane.points[i]) - p));
-        if (d < SUPPORT_SEARCH_RADIUS + 0.1) continue;
-        gap.points.push_back(plane.points[i]), gap.normals.push_back(plane.normals[i]);
-        gap.isWalk.push_back(plane.isWalk[i]), gap.surfaceId.push_back(plane.surfaceId[i]);
-    }
-    gap.surfaces[0].pointCount = uint32_t(gap.points.size());
-    auto grid = WalkPointGrid::build(gap);
-    ASSERT_TRUE(grid) << grid.error().message;
-    const WalkPointQuery ground(*grid);
-    WalkResult again = *w;
-    computeWalkMetrics(again, ref, ground, geo);
+    WalkResult again;
+    ASSERT_TRUE(remeasuredOverAGap(*w, ref, plane, 3, SUPPORT_SEARCH_RADIUS + 0.1, 0, 0, again));
     const WalkStep& at = again.steps[3];
     const WalkMetrics& m = again.metrics;
     std::printf("unsupported steps %d, %d not measured; the walk's unsupported height %s\n", m.unsupportedSteps,
