@@ -281,7 +281,11 @@ void Walker::stairClearance(StairStep& S) {
     // (14.3 cm voxels: office-small at its default density), the highest of the terrain's segments (its treads, the
     // risers between them) within the same 3 cm along the path. Without it no sample of most stair swings found a
     // surface in mid-swing, the step's clearance read 0 and no lift could see the nosing it passed.
-    auto lowestOf = [&](const DhmPose& p) {
+    // Only in mid-swing: near contact (and toe-off) a sample is measured against the surface at its own place. Going
+    // up, a toe tip 1-3 cm short of the next riser with no walk point within 3 cm (walk points stopping short of the
+    // riser) read the tread above 3 cm on as its ground, and the foot was lifted a whole riser just before contact
+    // (the office's ascents: knee 109°, hip 73°); the footprint already keeps the sole off that riser.
+    auto lowestOf = [&](const DhmPose& p, bool widen) {
         double lo = 1e9;
         for (const auto& x : swingSamples(p, sw)) {
             if (const auto g = m_query.surfaceHeight(x, 0.03, 0.4, 0.4)) {
@@ -292,6 +296,7 @@ void Walker::stairClearance(StairStep& S) {
             const double a = arcOf(x);
             double g = -1e300;
             for (const double d : {-0.03, 0.0, 0.03}) {
+                if (!widen && d != 0.0) continue;
                 const GroundSegment& seg = m_terrain.segments[size_t(m_terrain.segmentAt(a + d))];
                 g = std::max(g, seg.zAt(std::clamp(a + d, seg.s0, seg.s1)));
             }
@@ -314,11 +319,11 @@ void Walker::stairClearance(StairStep& S) {
         minClear = 1e9;
         for (int i = S.iTo + 1; i < FRAMES_PER_STEP; ++i) {
             const double phi = double(i) * DPHI;
-            if (stale[size_t(i - 1)]) lowest[size_t(i - 1)] = lowestOf(S.poses[size_t(i - 1)]);
+            const bool mid = phi >= S.phiOff + 0.1 && phi <= 0.9;
+            if (stale[size_t(i - 1)]) lowest[size_t(i - 1)] = lowestOf(S.poses[size_t(i - 1)], mid);
             stale[size_t(i - 1)] = false;
             const double lo = lowest[size_t(i - 1)];
             if (lo > 1e8) continue;
-            const bool mid = phi >= S.phiOff + 0.1 && phi <= 0.9;
             const double want = mid ? m_cfg.nosingClearance : 0.0;
             if (mid) minClear = std::min(minClear, lo);
             if (lo < want) shortfall[size_t(i - 1)] = want - lo + 0.001, any = true;

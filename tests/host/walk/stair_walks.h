@@ -32,12 +32,13 @@ inline constexpr int RISERS = 10;
 
 // A straight flight along +x across y ∈ [0, 1.6] into `m`: floor to X0, RISERS risers of RISER, treads of TREAD, up
 // to the head riser at x = X0 + (RISERS - 1) · TREAD (the top landing is the caller's). `skipTread` (1-based) leaves
-// one tread without walk points (a scan shadow).
-inline void flightToTheHeadRiser(testsupport::SyntheticModel& m, int skipTread = 0) {
+// one tread without walk points (a scan shadow); `bareFront` metres of each tread's front (by the riser above it) have
+// none, as where a coarse scan's walk points stop short of the riser.
+inline void flightToTheHeadRiser(testsupport::SyntheticModel& m, int skipTread = 0, double bareFront = 0) {
     m.floor(0, 0, X0, 1.6, 0.0, 0);
     for (int k = 1; k < RISERS; ++k) {
         const double x = X0 + (k - 1) * TREAD;
-        if (k != skipTread) m.floor(x, 0, x + TREAD, 1.6, k * RISER, k);
+        if (k != skipTread) m.floor(x, 0, x + TREAD - bareFront, 1.6, k * RISER, k);
         m.riserAcrossY(0, 1.6, x, (k - 1) * RISER, k * RISER, false);
     }
     const double top = X0 + (RISERS - 1) * TREAD;
@@ -45,9 +46,9 @@ inline void flightToTheHeadRiser(testsupport::SyntheticModel& m, int skipTread =
 }
 
 // The flight above with a top landing 3 m long; `voxel` spaces the walk points.
-inline EnvironmentModel flight(int skipTread = 0, double voxel = 0.03) {
+inline EnvironmentModel flight(int skipTread = 0, double voxel = 0.03, double bareFront = 0) {
     testsupport::SyntheticModel m(voxel);
-    flightToTheHeadRiser(m, skipTread);
+    flightToTheHeadRiser(m, skipTread, bareFront);
     const double top = X0 + (RISERS - 1) * TREAD;
     m.floor(top, 0, top + 3.0, 1.6, RISERS * RISER, RISERS);
     return m.build();

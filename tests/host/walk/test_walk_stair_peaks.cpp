@@ -132,6 +132,28 @@ TEST(WalkStairs, SagittalPeaksLieWithinTwoAndAHalfSdOfHealthyAdults) {
     expectWithinStairNorms(a, d);
 }
 
+// The same where the walk points stop 12 cm short of each riser, 3.16 cm apart (the office's model: 3.16 cm voxels,
+// some treads' walk points ending 12 cm before the riser above). The swing's check in its last tenth found no walk
+// point within 3 cm of the toe tip and read the terrain's segments 3 cm either side of it: 1-3 cm short of the next
+// riser, that read the tread above as the tip's ground, and the foot was lifted a whole riser just before contact
+// (on the office's ascents knee 109°, hip 73°).
+TEST(WalkStairs, TheAscentsPeaksStayWithinTheNormsWhereTheWalkPointsStopShortOfEachRiser) {
+    Context ctx;
+    const auto model = flight(0, 0.0316, 0.12);
+    auto up = synthesiseWalk(ctx, WalkConfig{}, model, along(0.5, 7.5), builtin(), builtin().motion.body);
+    ASSERT_TRUE(up) << up.error().message;
+    const Peaks a = sagittalPeaks(*up, StepMode::StairsUp);
+    double lift = 0;
+    for (const auto& st : up->steps)
+        if (st.mode == StepMode::StairsUp) lift = std::max(lift, st.clearanceLift);
+    std::printf("ascent knee %.1f, hip %.1f, ankle %.1f to %.1f; largest swing lift %.3f m\n", a.kneeMax, a.hipMax,
+                a.ankleMin, a.ankleMax, lift);
+    const StairNorms& n = camargoStairNorms(StepMode::StairsUp);
+    EXPECT_TRUE(withinStairNorm(a.kneeMax, n.kneeMax)) << "ascent knee " << a.kneeMax << "\n" << describe(*up);
+    EXPECT_TRUE(withinStairNorm(a.hipMax, n.hipMax)) << "ascent hip " << a.hipMax;
+    EXPECT_LE(up->metrics.penetrationMm, 5.0) << describe(*up);
+}
+
 // Measured: ascent knee 94.7, hip 63.7, ankle -15.9 to 16.8; descent knee 99.3, hip 40.0, ankle -35.7 to 32.3.
 // Before, going up, the foot landed flat on the landing, the stance ankle there did not keep to the stair gait's
 // curve, and the swing over the last tread took the landing's height for the nosing it passes; going down, the swing
