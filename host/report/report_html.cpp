@@ -1,12 +1,16 @@
 #include "report/report_html.h"
 
 #include "report/views.h"
+#include "walk/stair_peaks.h"
 
 #include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <map>
 #include <sstream>
+#include <string>
+#include <utility>
+#include <vector>
 
 namespace host {
 
@@ -206,6 +210,42 @@ void writeWalkTables(std::ostringstream& h, const ReportData& d) {
     }
 }
 
+/// Each walk's stair peaks (metrics.json `stair_peaks`) against Camargo et al. (2021)'s healthy adults, mean ± 2.5 SD:
+/// one row per walk and stair mode with at least the steps the peaks need.
+void writeStairPeaks(std::ostringstream& h, const ReportData& d) {
+    std::vector<std::pair<std::string, const nlohmann::json*>> walks;
+    if (!d.metrics.is_null()) walks.emplace_back("the route", &d.metrics);
+    for (const auto& w : d.otherWalks) walks.emplace_back(w.name, &w.metrics);
+    std::ostringstream rows;
+    for (const auto& [name, m] : walks) {
+        if (!m->contains("stair_peaks") || !(*m)["stair_peaks"].is_object()) continue;
+        for (const auto mode : {StepMode::StairsUp, StepMode::StairsDown}) {
+            const char* key = mode == StepMode::StairsUp ? "ascent" : "descent";
+            const nlohmann::json& p = (*m)["stair_peaks"].value(key, nlohmann::json());
+            if (!p.is_object()) continue;
+            const StairNorms& c = camargoStairNorms(mode);
+            auto cell = [&](const char* k, const StairNorm& n) {
+                const double v = figureOf(p, k);
+                const bool in = std::isfinite(v) && withinStairNorm(v, n);
+                rows << "<td>" << fmt(v, 1) << (in ? "" : " (outside)") << "</td>";
+            };
+            rows << "<tr><td class=l>" << escapeMarkup(name) << "</td><td class=l>" << key << "</td><td>"
+                 << p.value("steps", 0) << "</td>";
+            cell("hip_flexion_max_deg", c.hipMax);
+            cell("knee_flexion_max_deg", c.kneeMax);
+            cell("ankle_plantar_min_deg", c.ankleMin);
+            cell("ankle_dorsi_max_deg", c.ankleMax);
+            rows << "</tr>\n";
+        }
+    }
+    if (rows.str().empty()) return;
+    h << "<h3>Stair kinematics against healthy adults</h3>\n<p class=note>Peak sagittal angles (degrees) over each "
+         "flight's middle steps, from the joint positions of motion.bvh, against Camargo et al. (2021), mean ± 2.5 "
+         "SD.</p>\n<table><tr><th class=l>walk</th><th class=l>mode</th><th>steps</th><th>hip flexion max</th><th>knee "
+         "flexion max</th><th>ankle plantarflexion min</th><th>ankle dorsiflexion max</th></tr>\n"
+      << rows.str() << "</table>\n";
+}
+
 /// The graph's barriers and the route's candidate paths.
 void writeGraphTables(std::ostringstream& h, const ReportData& d) {
     if (d.graph) {
@@ -300,6 +340,7 @@ Result<std::vector<std::string>> writeReport(Context& ctx, const ReportData& d, 
     }
     if (!d.auditSection.empty()) h << d.auditSection;
     writeWalkTables(h, d);
+    writeStairPeaks(h, d);
     writeGraphTables(h, d);
     if (!d.files.empty()) {
         h << "<h2>Files</h2>\n<ul>\n";

@@ -13,6 +13,7 @@
 #include <map>
 #include <regex>
 #include <set>
+#include <utility>
 
 namespace fs = std::filesystem;
 
@@ -57,6 +58,25 @@ TEST(DemoReport, TheAuditIsBesideTheReportAndInIt) {
     for (const char* f : {"audit.csv", "audit.html", "audit.bcfzip", "images/audit_plan.png"})
         EXPECT_TRUE(fs::exists(DIR / f)) << f;
     EXPECT_NE(slurp(DIR / "report.html").find("Accessibility audit"), std::string::npos);
+}
+
+// The demo's stair walk reports its sagittal peaks for the flight it climbs and descends (metrics.json `stair_peaks`),
+// and the report shows them against Camargo et al. (2021)'s healthy adults.
+TEST(DemoReport, TheStairWalksPeaksAreInTheirMetricsAndTheReport) {
+    for (const auto& [folder, key] : {std::pair{"stairs-up", "ascent"}, std::pair{"stairs-down", "descent"}}) {
+        std::ifstream f(DIR / folder / "metrics.json");
+        ASSERT_TRUE(f) << folder << "/metrics.json missing";
+        const auto j = nlohmann::json::parse(f);
+        ASSERT_TRUE(j.contains("stair_peaks")) << folder;
+        const auto& p = j["stair_peaks"][key];
+        ASSERT_TRUE(p.is_object()) << folder << ": " << j["stair_peaks"].dump();
+        EXPECT_GE(p["steps"].get<int>(), 1) << folder;
+        EXPECT_GT(p["knee_flexion_max_deg"].get<double>(), 45.0) << folder << ": a flight bends the knee";
+    }
+    const std::string html = slurp(DIR / "report.html");
+    EXPECT_NE(html.find("Stair kinematics against healthy adults"), std::string::npos);
+    EXPECT_NE(html.find("<td class=l>ascent</td>"), std::string::npos);
+    EXPECT_NE(html.find("<td class=l>descent</td>"), std::string::npos);
 }
 
 TEST(DemoReport, MetricsHaveTheDocumentedFields) {
