@@ -38,6 +38,39 @@ bool legPoint(int p) {
     return p == int(DhmPoint::Pelvis) || (p >= int(DhmPoint::HipL) && p <= int(DhmPoint::HeelR));
 }
 
+// The walk several tests measure again: the built-in gait 5 m straight over flat floor, at least `minSteps` steps.
+bool straightWalk(const EnvironmentModel& plane, size_t minSteps, WalkResult& out) {
+    const GaitReference& ref = builtin();
+    Context ctx;
+    auto w = synthesiseWalk(ctx, WalkConfig{}, plane, straight(5.0), ref, ref.motion.body);
+    if (!w) {
+        ADD_FAILURE() << w.error().message;
+        return false;
+    }
+    if (w->steps.size() < minSteps) {
+        ADD_FAILURE() << w->steps.size() << " steps, fewer than " << minSteps;
+        return false;
+    }
+    out = std::move(*w);
+    return true;
+}
+
+// The plane less its points within each disc (centre in plan, radius): a scanner's blind spots.
+EnvironmentModel withoutDiscs(const EnvironmentModel& plane, std::initializer_list<std::pair<glm::vec2, float>> discs) {
+    EnvironmentModel holed = plane;
+    holed.points.clear(), holed.normals.clear(), holed.isWalk.clear(), holed.surfaceId.clear();
+    for (size_t i = 0; i < plane.points.size(); ++i) {
+        const glm::vec2 p(plane.points[i]);
+        bool inside = false;
+        for (const auto& d : discs) inside = inside || glm::length(p - d.first) < d.second;
+        if (inside) continue;
+        holed.points.push_back(plane.points[i]), holed.normals.push_back(plane.normals[i]);
+        holed.isWalk.push_back(plane.isWalk[i]), holed.surfaceId.push_back(plane.surfaceId[i]);
+    }
+    holed.surfaces[0].pointCount = uint32_t(holed.points.size());
+    return holed;
+}
+
 } // namespace
 
 TEST(WalkBuiltin, WalksAStraightLineOnFlatGround) {
@@ -345,44 +378,42 @@ TEST(WalkBuiltin, SlipIsMeasuredAtTheLoadedContactPointAndASlideCounts) {
     using namespace walkdetail;
     const GaitReference& ref = builtin();
     const auto plane = flatWalkPlane(-2, 8, -1.5, 2.5, 0.0, 0.02);
-    Context ctx;
-    auto w = synthesiseWalk(ctx, WalkConfig{}, plane, straight(5.0), ref, ref.motion.body);
-    ASSERT_TRUE(w) << w.error().message;
-    ASSERT_GE(w->steps.size(), 4u);
-    EXPECT_LE(w->metrics.footSlipMm, 1.0);
+    WalkResult walk;
+    ASSERT_TRUE(straightWalk(plane, 4, walk));
+    EXPECT_LE(walk.metrics.footSlipMm, 1.0);
     auto grid = WalkPointGrid::build(plane);
     ASSERT_TRUE(grid) << grid.error().message;
     const WalkPointQuery ground(*grid);
-    const DhmBody& body = w->motion.body;
+    const DhmBody& body = walk.motion.body;
     // The sole as the walk calibrated it on its clip (the built-in gait's body is the subject's: scale 1).
     const FootGeometry geo = calibratedFootGeometry(ref, body, 1.0);
     {
-        WalkResult again = *w;
+        WalkResult again = walk;
         computeWalkMetrics(again, ref, ground, geo);
-        EXPECT_NEAR(again.metrics.footSlipMm, w->metrics.footSlipMm, 1e-9) << "the walk's own measure";
+        EXPECT_NEAR(again.metrics.footSlipMm, walk.metrics.footSlipMm, 1e-9) << "the walk's own measure";
     }
     // The longest stretch of frames (from the second step on) where a stance foot is alone on the floor, carried by
     // one sole point throughout (loadedSolePoint).
     size_t first = 0, last = 0;
     int carrier = -1;
     Side stance = Side::Left;
-    for (size_t k = 1; k < w->steps.size(); ++k) {
-        const WalkStep& s = w->steps[k];
+    for (size_t k = 1; k < walk.steps.size(); ++k) {
+        const WalkStep& s = walk.steps[k];
         size_t from = 0;
         int at = -1;
         for (size_t f = s.startFrame; f < s.endFrame; ++f) {
-            const DhmPose pose = legPose(body, w->motion.frames[f]);
+            const DhmPose pose = legPose(body, walk.motion.frames[f]);
             const auto sole = solePoints(pose, s.leading, geo), swing = solePoints(pose, other(s.leading), geo);
             const int loaded = loadedSolePoint({sole[HEEL].z, sole[BALL].z, sole[TIP].z});
             const bool alone =
-                w->phaseOfFrame[f] > s.toeOffPhase && std::min({swing[HEEL].z, swing[BALL].z, swing[TIP].z}) > 0.005;
+                walk.phaseOfFrame[f] > s.toeOffPhase && std::min({swing[HEEL].z, swing[BALL].z, swing[TIP].z}) > 0.005;
             if (!alone || loaded < 0 || loaded != at) from = f, at = alone ? loaded : -1;
             if (at >= 0 && f - from > last - first) first = from, last = f, carrier = at, stance = s.leading;
         }
     }
     ASSERT_GT(last, first + 10) << "a stretch of single support on one sole point";
     auto changed = [&](bool twist, double amount) {
-        WalkResult c = *w;
+        WalkResult c = walk;
         const glm::dvec3 centre = solePoints(legPose(body, c.motion.frames[first]), stance, geo)[size_t(carrier)];
         for (size_t f = first; f < c.motion.frames.size(); ++f) {
             const double k = amount * std::min(1.0, double(f - first) / double(last - first));
@@ -398,7 +429,7 @@ TEST(WalkBuiltin, SlipIsMeasuredAtTheLoadedContactPointAndASlideCounts) {
         // How far the sole point farthest from the carrier moved by the change.
         const int far = carrier == HEEL ? TIP : HEEL;
         const glm::dvec3 now = solePoints(legPose(body, c.motion.frames[last]), stance, geo)[size_t(far)];
-        const glm::dvec3 was = solePoints(legPose(body, w->motion.frames[last]), stance, geo)[size_t(far)];
+        const glm::dvec3 was = solePoints(legPose(body, walk.motion.frames[last]), stance, geo)[size_t(far)];
         return std::make_pair(c.metrics, 1000 * glm::length(glm::dvec2(now - was)));
     };
     const auto [twisted, farTurned] = changed(true, 3.0 * 3.14159265358979323846 / 180);
@@ -458,15 +489,13 @@ TEST(WalkBuiltin, AStanceFootOverAGapInTheWalkPointsIsUnsupportedAndItsHeightIsM
     using namespace walkdetail;
     const GaitReference& ref = builtin();
     const auto plane = flatWalkPlane(-2, 8, -1.5, 2.5, 0.0, 0.02);
-    Context ctx;
-    auto w = synthesiseWalk(ctx, WalkConfig{}, plane, straight(5.0), ref, ref.motion.body);
-    ASSERT_TRUE(w) << w.error().message;
-    ASSERT_GE(w->steps.size(), 5u);
-    EXPECT_EQ(w->metrics.unsupportedSteps, 0) << "every stance foot stands on the plane";
+    WalkResult walk;
+    ASSERT_TRUE(straightWalk(plane, 5, walk));
+    EXPECT_EQ(walk.metrics.unsupportedSteps, 0) << "every stance foot stands on the plane";
     constexpr double drop = 0.14;
     // No walk point within 3 cm of any of its sole points; those within 20 cm lowered.
     WalkResult again;
-    ASSERT_TRUE(remeasuredOverAGap(*w, ref, plane, 3, 0.06, 0.2, drop, again));
+    ASSERT_TRUE(remeasuredOverAGap(walk, ref, plane, 3, 0.06, 0.2, drop, again));
     const WalkStep& at = again.steps[3];
     std::printf("unsupported steps %d, step 3's height over the walk points below %.2f mm, the walk's float %.2f mm\n",
                 again.metrics.unsupportedSteps, at.unsupportedFloatMm, again.metrics.floatMm);
@@ -486,12 +515,10 @@ TEST(WalkBuiltin, AnUnsupportedStepWithNoWalkPointBelowIsNotMeasuredAndWritesNul
     using namespace walkdetail;
     const GaitReference& ref = builtin();
     const auto plane = flatWalkPlane(-2, 8, -1.5, 2.5, 0.0, 0.02);
-    Context ctx;
-    auto w = synthesiseWalk(ctx, WalkConfig{}, plane, straight(5.0), ref, ref.motion.body);
-    ASSERT_TRUE(w) << w.error().message;
-    ASSERT_GE(w->steps.size(), 5u);
+    WalkResult walk;
+    ASSERT_TRUE(straightWalk(plane, 5, walk));
     WalkResult again;
-    ASSERT_TRUE(remeasuredOverAGap(*w, ref, plane, 3, SUPPORT_SEARCH_RADIUS + 0.1, 0, 0, again));
+    ASSERT_TRUE(remeasuredOverAGap(walk, ref, plane, 3, SUPPORT_SEARCH_RADIUS + 0.1, 0, 0, again));
     const WalkStep& at = again.steps[3];
     const WalkMetrics& m = again.metrics;
     std::printf("unsupported steps %d, %d not measured; the walk's unsupported height %s\n", m.unsupportedSteps,
@@ -558,15 +585,7 @@ TEST(WalkBuiltin, TheMetricsJsonWritesANonFiniteFigureAsNull) {
 TEST(WalkBuiltin, CrossesAScannersBlindSpotAtEveryStride) {
     const GaitReference& ref = builtin();
     EnvironmentModel plane = flatWalkPlane(-2, 8, -1.5, 2.5, 0.0, 0.02);
-    const glm::vec3 station(2.6f, 0.5f, 0.0f);
-    EnvironmentModel holed = plane;
-    holed.points.clear(), holed.normals.clear(), holed.isWalk.clear(), holed.surfaceId.clear();
-    for (size_t i = 0; i < plane.points.size(); ++i) {
-        if (glm::length(glm::vec2(plane.points[i] - station)) < 0.7f) continue;
-        holed.points.push_back(plane.points[i]), holed.normals.push_back(plane.normals[i]);
-        holed.isWalk.push_back(plane.isWalk[i]), holed.surfaceId.push_back(plane.surfaceId[i]);
-    }
-    holed.surfaces[0].pointCount = uint32_t(holed.points.size());
+    const EnvironmentModel holed = withoutDiscs(plane, {{{2.6f, 0.5f}, 0.7f}});
     int crossed = 0;
     for (int k = 0; k < 9; ++k) { // strides 0.72 to 1.48 times the clip's
         WalkConfig cfg;
@@ -589,15 +608,7 @@ TEST(WalkBuiltin, CrossesAScannersBlindSpotAtEveryStride) {
 TEST(WalkBuiltin, AStanceFootOverAScannersBlindSpotIsAReportedFallback) {
     const GaitReference& ref = builtin();
     EnvironmentModel plane = flatWalkPlane(-2, 8, -1.5, 2.5, 0.0, 0.02);
-    EnvironmentModel holed = plane;
-    holed.points.clear(), holed.normals.clear(), holed.isWalk.clear(), holed.surfaceId.clear();
-    for (size_t i = 0; i < plane.points.size(); ++i) {
-        const glm::vec2 p(plane.points[i]);
-        if (glm::length(p - glm::vec2(0.0f, 0.5f)) < 0.8f || glm::length(p - glm::vec2(2.6f, 0.5f)) < 0.7f) continue;
-        holed.points.push_back(plane.points[i]), holed.normals.push_back(plane.normals[i]);
-        holed.isWalk.push_back(plane.isWalk[i]), holed.surfaceId.push_back(plane.surfaceId[i]);
-    }
-    holed.surfaces[0].pointCount = uint32_t(holed.points.size());
+    const EnvironmentModel holed = withoutDiscs(plane, {{{0.0f, 0.5f}, 0.8f}, {{2.6f, 0.5f}, 0.7f}});
     Context ctx;
     auto w = synthesiseWalk(ctx, WalkConfig{}, holed, straight(5.0), ref, ref.motion.body);
     ASSERT_TRUE(w) << w.error().message;
