@@ -276,6 +276,26 @@ Status Walker::levelFootprint(LevelStep& s, const Polyline& path, WalkResult& ou
             if (res < s.residual) s.found = f0, s.xf = xf, s.target = q, s.residual = res, minHeel = mh;
         }
     }
+    // The heel settle (WalkConfig::heelSettle) asks the key-frame at contact to reach that much further than its
+    // natural landing. Where a joint's range stops it short of the settled footprint (the CCD misses its own
+    // tolerance), the footprint goes back by the settle where that is reached better: on the 1:6 ramp going down, the
+    // first step off the head's platform stood with its stance ankle at its 20° dorsiflexion, 5.2 mm short of its
+    // footprint, and the heel landed that high over the slope (float 5.31 mm).
+    if (m_cfg.heelSettle && m_ref.heelSettle > 0 && s.found && s.residual > m_cfg.ikTolerance) {
+        FootprintSearchConfig c0 = footprintCfg;
+        c0.maxShifts = 0;
+        glm::dvec3 centre = s.found->centroid - v * m_ref.heelSettle;
+        centre.z = m_terrain.heightAt(arcOf(glm::dvec3(centre.x, centre.y, stanceFoot.sole[HEEL].z)));
+        if (auto f0 = m_query.searchFootprint(centre, v, m_geo.length, c0)) {
+            glm::dvec3 xf = f0->centroid;
+            const double mh = clampHeel(m_query, *f0, c0.clusterGap, c0.stepDown, xf);
+            DhmPosture q = s.keyTarget;
+            int sweeps = 0;
+            const double res = solveTarget(q, s.stance, s.footAtEnd, xf, sweeps, mh);
+            st.ccdSweeps += sweeps;
+            if (res < s.residual) s.found = f0, s.xf = xf, s.target = q, s.residual = res, minHeel = mh;
+        }
+    }
     if (!s.found) {
         st.fallback =
             "walk stopped: no walk points ahead of (" + std::to_string(xc.x) + ", " + std::to_string(xc.y) + ")";

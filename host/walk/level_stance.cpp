@@ -41,11 +41,16 @@ DhmPose Walker::levelStanceFrame(const LevelStep& s, int frame, PlantedFoot& foo
             p = legPose(m_body, q);
             restOnFootTracked(p, q, stance, foot, m_geo, &anchor);
         }
-        // Flat: the ball or the toe tip has come within 2 mm of the walk points
-        // beneath (or mid-stance is reached).
+        // Flat: the ball or the toe tip has come within 2 mm of its plant, or within the contact band of the walk
+        // points beneath it as the walk metrics find them (soleHeights), or mid-stance is reached. On a slope going
+        // down the forefoot's plants lie under the highest walk points near them (plantFoot), and a forefoot resting
+        // on those points stayed over 2 mm above its plants: the foot went on pivoting about its heel, turning by
+        // the clip's 7.6° to φ 0.6, while the metrics loaded its toe tip (the heel 1.5 mm up), which slid 5.8 mm
+        // (`test_walk_ramps` 1:12 down, held stance foot, stride headings, with the heel settle).
         const auto sole = solePoints(p, stance, m_geo);
+        const auto over = soleHeights(p, stance);
         if (anchor != HEEL || phi >= 0.6 || sole[BALL].z - foot.sole[BALL].z < 0.002 ||
-            sole[TIP].z - foot.sole[TIP].z < 0.002)
+            sole[TIP].z - foot.sole[TIP].z < 0.002 || over[BALL] < TOUCH_BAND || over[TIP] < TOUCH_BAND)
             flat = true;
         return p;
     }

@@ -76,7 +76,7 @@ struct RampCase {
     bool up;
     bool step = false; // a riser on the walk before the ramp
 };
-void rampSteps(const RampCase& c, const GaitReference& gait, bool twist);
+void rampSteps(const RampCase& c, const GaitReference& gait, bool twist, bool heelSettle = false);
 
 void PrintTo(const RampCase& c, std::ostream* os) {
     *os << "1:" << c.run / RISE << (c.up ? " up" : " down") << (c.step ? " after a step" : "");
@@ -99,13 +99,29 @@ TEST_P(WalkRamps, TheSoleRestsOnTheSlopeInRampSteps) {
         }
 }
 
+// With the heel settle (WalkConfig::heelSettle, `walkscan walk --heel-settle`), the same bounds. Going down the 1:12
+// ramp a settled heel stood 1.5 mm over the walk points, outside the metrics' contact band, while the forefoot lay
+// within it: the metrics loaded the toe tip, the foot went on pivoting about its heel (its forefoot's plants under
+// the walk points) and the tip slid 5.84 mm. Going down the 1:6 ramp the first step off the platform was 5.2 mm out
+// of the stance ankle's range, and the heel floated 5.31 mm.
+TEST_P(WalkRamps, TheSoleRestsOnTheSlopeWithTheHeelSettle) {
+    const RampCase c = GetParam();
+    for (const bool twist : {true, false})
+        for (const bool overStrides : {false, true}) {
+            SCOPED_TRACE(std::string(twist ? "twisting stance foot, " : "held stance foot, ") +
+                         (overStrides ? "steps' headings over their strides" : "steps' headings at mid-step"));
+            rampSteps(c, overStrides ? testsupport::builtinGaitOverStrides() : testsupport::builtinGait(), twist, true);
+        }
+}
+
 namespace {
-void rampSteps(const RampCase& c, const GaitReference& gait, bool twist) {
+void rampSteps(const RampCase& c, const GaitReference& gait, bool twist, bool heelSettle) {
     Context ctx;
     const auto model = ramp(c.run, c.step);
     const double end = X0 + c.run + 2.5;
     WalkConfig cfg;
     cfg.stanceFootTwist = twist;
+    cfg.heelSettle = heelSettle;
     auto w = synthesiseWalk(ctx, cfg, model, c.up ? along(0.5, end, c.run, c.step) : along(end, 0.5, c.run, c.step),
                             gait, gait.motion.body);
     ASSERT_TRUE(w) << w.error().message;
