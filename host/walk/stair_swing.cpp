@@ -12,6 +12,9 @@ namespace host::walkdetail {
 namespace {
 
 constexpr double PI = 3.14159265358979323846;
+// Metres ahead of a toe tip at toe-off within which a riser is the swing's first to clear (stairSwingPath): twice the
+// walk metrics' 3 cm reach, a chosen margin (the office's toe tips leave their treads 1-6 cm behind the riser ahead).
+constexpr double RISER_AHEAD = 0.06;
 
 } // namespace
 
@@ -152,6 +155,30 @@ void Walker::stairSwingPath(StairStep& S) {
     for (int c = 0; c < 3; ++c) {
         const double y[4] = {A0[c], P1[c], P2[c], A3[c]};
         S.path[size_t(c)] = ClampedSpline(t, y, 4, 0.0, 0.0);
+    }
+    // Going up, a toe that leaves its tread just behind the riser ahead rises in front of it before it goes forward:
+    // a knot a tenth of the way through the swing (where the mid-swing clearance check begins; at 8 % or 12 % the
+    // office ascents kept within too) holds the ankle over its toe-off place, at the height where the flat foot's sole
+    // would clear the terrain within RISER_AHEAD of the toe tip by nosingClearance (no higher than the first knot; none
+    // where the ankle left higher than that). The knee and hip flex to lift it, the ankle on the stair gait's curve.
+    // Without it the path rose little in the swing's first tenth while the foot went forward, and where the toe tip
+    // left its tread at the walk metrics' 3 cm from the walk points of the tread ahead, it came within them a frame or
+    // two after toe-off still a riser below them: the clearance lift raised the foot 15-20 cm in two or three frames,
+    // straight up with the knee folding to 78 degrees and the hip at 28, and keeping the foot's pitch took the ankle
+    // to its range, 20 degrees (the office's ascents: 21.6 from the joint positions; people's peak 13.9 ± 2.9).
+    if (S.up) {
+        const glm::dvec3 tip0 = solePoints(S.poses[size_t(S.iTo - 1)], sw, m_geo)[TIP];
+        const double s0 = arcOf(tip0);
+        double zAhead = -1e300;
+        for (double x = s0; x <= s0 + RISER_AHEAD + 1e-9; x += 0.01) zAhead = std::max(zAhead, m_terrain.heightAt(x));
+        const double zE = std::min(P1.z, zAhead + m_cfg.nosingClearance + ankleAboveSole);
+        if (zE > A0.z) {
+            const double tE[5] = {S.phiOff, S.phiOff + 0.1 * (1 - S.phiOff), p1, S.p2, 1.0};
+            for (int c = 0; c < 3; ++c) {
+                const double y[5] = {A0[c], c == 2 ? zE : A0[c], P1[c], P2[c], A3[c]};
+                S.path[size_t(c)] = ClampedSpline(tE, y, 5, 0.0, 0.0);
+            }
+        }
     }
     // Going down onto a tread the first knot holds the ankle at the height it left from, but the spline through it
     // (level from toe-off, falling after it) rises above that height in between, and the swing knee folded to

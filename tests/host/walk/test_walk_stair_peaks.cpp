@@ -283,3 +283,51 @@ TEST(WalkStairs, StairPeaksJsonCarriesEachModesPeaksAndTheirBounds) {
     EXPECT_NE(line.find("(Camargo 2021 ±2.5 SD: all within)"), std::string::npos) << line;
     EXPECT_TRUE(stairPeaksLine(*up, StepMode::StairsDown).empty());
 }
+
+namespace {
+
+// The flight of stair_walks.h with walk points `voxel` apart whose first row on each tread lies `lead` metres past
+// its riser (on a model's voxel grid it lies anywhere within a voxel of it).
+EnvironmentModel flightWithTreadsFrom(double voxel, double lead) {
+    testsupport::SyntheticModel m(voxel);
+    m.floor(0, 0, X0, 1.6, 0.0, 0);
+    for (int k = 1; k <= RISERS; ++k) {
+        const double x = X0 + (k - 1) * TREAD;
+        m.riserAcrossY(0, 1.6, x, (k - 1) * RISER, k * RISER, false);
+        m.floor(x - 0.5 * voxel + lead, 0, x + (k < RISERS ? TREAD : 3.0), 1.6, k * RISER, k);
+    }
+    return m.build();
+}
+
+} // namespace
+
+// Where the toe tip leaves its tread at the walk metrics' 3 cm from the first walk points of the tread ahead (3.5 cm
+// apart, 1.6 cm past each riser), it came within them a frame or two after toe-off while still a riser below them:
+// the clearance lift raised the foot 0.2 m in three frames, the knee folding to 78 degrees with the hip at 28, and the
+// ankle that kept the foot's pitch reached its range (ascent dorsiflexion 21.6 degrees from the joint positions, as
+// on the office's ascents; people's 13.9 ± 2.9, 2.5 SD 21.1). The swing's first knot now raises the toe in front of
+// the riser before the foot goes forward: 16.5 degrees, the largest lift 0.073 m (0.209 before).
+TEST(WalkStairs, TheAscentsSwingAnkleStaysWithinTheNormsWhereTheToeLeavesItsTreadAtTheReachOfTheTreadAhead) {
+    Context ctx;
+    const auto model = flightWithTreadsFrom(0.035, 0.016);
+    auto up = synthesiseWalk(ctx, WalkConfig{}, model, along(0.5, 7.5), builtin(), builtin().motion.body);
+    ASSERT_TRUE(up) << up.error().message;
+    EXPECT_TRUE(up->reachedGoal) << describe(*up);
+    const Peaks a = sagittalPeaks(*up, StepMode::StairsUp);
+    double lift = 0;
+    for (const auto& st : up->steps)
+        if (st.mode == StepMode::StairsUp) {
+            lift = std::max(lift, st.clearanceLift);
+            EXPECT_GE(st.minClearance, WalkConfig{}.nosingClearance - 1e-4) << "step " << st.index << "\n"
+                                                                            << describe(*up);
+        }
+    std::printf("ascent knee %.1f, hip %.1f, ankle %.1f to %.1f; largest swing lift %.3f m\n", a.kneeMax, a.hipMax,
+                a.ankleMin, a.ankleMax, lift);
+    const StairNorms& n = camargoStairNorms(StepMode::StairsUp);
+    EXPECT_TRUE(withinStairNorm(a.ankleMax, n.ankleMax)) << "ascent ankle dorsiflexion " << a.ankleMax;
+    EXPECT_TRUE(withinStairNorm(a.ankleMin, n.ankleMin)) << "ascent ankle plantarflexion " << a.ankleMin;
+    EXPECT_TRUE(withinStairNorm(a.kneeMax, n.kneeMax)) << "ascent knee " << a.kneeMax;
+    EXPECT_TRUE(withinStairNorm(a.hipMax, n.hipMax)) << "ascent hip " << a.hipMax;
+    EXPECT_LE(up->metrics.penetrationMm, 5.0) << describe(*up);
+    EXPECT_LE(up->metrics.floatMm, 5.0) << describe(*up);
+}
