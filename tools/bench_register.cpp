@@ -12,7 +12,11 @@
 // voxel and final match distance), BENCH_ROOM_WRITE=DIR (walkscan's pose of scan 2 into scan 1, for bench_register_pcl
 // --init), BENCH_ROOM_ONLY=1 (no office), BENCH_ROOM_SCALE=1 (scan 2 scaled by 0.990–1.010 and registered again),
 // BENCH_ROOM_POSE=FILE (score that pose instead: one of bench_register_pcl's), BENCH_ROOM_FULL=M (then a point-to-plane
-// ICP on the full-resolution points to a match distance of M metres).
+// ICP on the full-resolution points to a match distance of M metres), BENCH_ROOM_ELEVATION=K (both scans' elevation
+// angles about their scanners stretched by 1 + K before the registration: a scanner's angular error undone),
+// BENCH_ROOM_PROFILE=1 (each scan's floor and ceiling height against the distance from its own scanner),
+// BENCH_ROOM_PATCHES=L (the scans compared plane by plane on cubes of L/2, L and 2L metres; BENCH_ROOM_PATCH_LIST=1
+// lists every cube).
 #include "core/context.h"
 #include "io/scan_reader.h"
 #include "register/linalg.h"
@@ -27,6 +31,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <map>
 #include <random>
 #include <string>
 
@@ -272,6 +277,136 @@ int scaleSweep(const std::vector<host::PointCloud>& clouds, const glm::dmat4& re
     return 0;
 }
 
+/// BENCH_ROOM_PATCHES=L: the two scans compared plane by plane. Cubes of L metres that hold a plane in both scans
+/// (each scan's own PCA: thickness ≤ 10 % of the width, spread both ways), per cube each scan's RMS about its own
+/// plane (the noise at that scale), scan 2's points on scan 1's plane, the offset of scan 2's plane from scan 1's at
+/// scan 1's centroid and the angle between them.
+void planePatches(const std::vector<glm::dvec3>& w0, const std::vector<glm::dvec3>& w1, double cube) {
+    struct Acc {
+        std::vector<glm::dvec3> p[2];
+    };
+    std::map<std::array<long, 3>, Acc> cells;
+    auto key = [&](const glm::dvec3& p) {
+        return std::array<long, 3>{long(std::floor(p.x / cube)), long(std::floor(p.y / cube)),
+                                   long(std::floor(p.z / cube))};
+    };
+    for (const auto& p : w0) cells[key(p)].p[0].push_back(p);
+    for (const auto& p : w1) cells[key(p)].p[1].push_back(p);
+    struct Fit {
+        glm::dvec3 c{0.0}, n{0.0};
+        double rms = 0, ev[3]{};
+        bool ok = false;
+    };
+    auto fit = [&](const std::vector<glm::dvec3>& pts) {
+        Fit f;
+        if (pts.size() < 30) return f;
+        for (const auto& p : pts) f.c += p;
+        f.c /= double(pts.size());
+        std::array<double, 9> cov{};
+        for (const auto& p : pts) {
+            const glm::dvec3 d = p - f.c;
+            for (int r = 0; r < 3; ++r)
+                for (int q = 0; q < 3; ++q) cov[size_t(3 * r + q)] += d[r] * d[q];
+        }
+        f.n = host::reg::smallestEigenvector(cov);
+        // in-plane spread: the eigenvalues of the covariance projected on the plane
+        glm::dvec3 u = std::fabs(f.n.z) < 0.9 ? glm::normalize(glm::cross(f.n, glm::dvec3(0, 0, 1)))
+                                              : glm::normalize(glm::cross(f.n, glm::dvec3(1, 0, 0)));
+        const glm::dvec3 v = glm::cross(f.n, u);
+        double suu = 0, svv = 0, suv = 0, snn = 0;
+        for (const auto& p : pts) {
+            const glm::dvec3 d = p - f.c;
+            const double a = glm::dot(d, u), b = glm::dot(d, v), c = glm::dot(d, f.n);
+            suu += a * a, svv += b * b, suv += a * b, snn += c * c;
+        }
+        const double m = double(pts.size());
+        suu /= m, svv /= m, suv /= m, snn /= m;
+        const double tr = suu + svv, det = suu * svv - suv * suv, disc = std::sqrt(std::max(0.0, tr * tr / 4 - det));
+        f.ev[0] = snn, f.ev[1] = tr / 2 - disc, f.ev[2] = tr / 2 + disc;
+        f.rms = std::sqrt(snn);
+        f.ok = f.ev[1] >= 0.1 * f.ev[2] && f.rms <= 0.1 * std::sqrt(f.ev[2]);
+        return f;
+    };
+    struct Patch {
+        glm::dvec3 c, n;
+        double off, ang, rms0, rms1, cross;
+        size_t n0, n1;
+        bool wall;
+    };
+    std::vector<Patch> patches;
+    for (const auto& [k, a] : cells) {
+        const Fit f0 = fit(a.p[0]), f1 = fit(a.p[1]);
+        if (!f0.ok || !f1.ok) continue;
+        const double ang = std::acos(std::min(1.0, std::fabs(glm::dot(f0.n, f1.n)))) / DEG;
+        if (ang > 5) continue;
+        double cross = 0;
+        for (const auto& p : a.p[1]) cross += glm::dot(p - f0.c, f0.n) * glm::dot(p - f0.c, f0.n);
+        cross = std::sqrt(cross / double(a.p[1].size()));
+        patches.push_back({f0.c, f0.n, glm::dot(f1.c - f0.c, f0.n), ang, f0.rms, f1.rms, cross, a.p[0].size(),
+                           a.p[1].size(), std::fabs(f0.n.z) < 0.3});
+    }
+    for (int walls = 0; walls < 2; ++walls) {
+        double s0 = 0, s1 = 0, so = 0, sc = 0, sa = 0;
+        size_t m = 0, pts = 0;
+        for (const auto& p : patches) {
+            if (walls && !p.wall) continue;
+            s0 += p.rms0 * p.rms0, s1 += p.rms1 * p.rms1, so += p.off * p.off, sc += p.cross * p.cross,
+                sa += p.ang * p.ang, ++m, pts += p.n1;
+        }
+        if (!m) continue;
+        std::printf(
+            "  patches of %.2f m (%s): %zu (%zu scan-2 points); own rms about the patch's plane: scan1 %.2f mm, "
+            "scan2 %.2f mm; scan 2 on scan 1's plane %.2f mm; plane offsets rms %.2f mm, angles rms %.3f deg\n",
+            cube, walls ? "walls" : "all", m, pts, 1000 * std::sqrt(s0 / m), 1000 * std::sqrt(s1 / m),
+            1000 * std::sqrt(sc / m), 1000 * std::sqrt(so / m), std::sqrt(sa / m));
+    }
+    if (std::getenv("BENCH_ROOM_PATCH_LIST"))
+        for (const auto& p : patches)
+            std::printf("    patch %.2f %.2f %.2f n %.2f %.2f %.2f: off %.2f mm ang %.2f deg own %.2f/%.2f cross %.2f "
+                        "(%zu/%zu)\n",
+                        p.c.x, p.c.y, p.c.z, p.n.x, p.n.y, p.n.z, 1000 * p.off, p.ang, 1000 * p.rms0, 1000 * p.rms1,
+                        1000 * p.cross, p.n0, p.n1);
+}
+
+/// BENCH_ROOM_PROFILE=1: each scan in its own file frame (scanner at the origin): the ceiling's and the floor's height
+/// against the horizontal distance from the scanner (medians per 0.25 m ring: a tilt of the scanner averages out over
+/// the azimuths the ring holds).
+void heightProfiles(const std::vector<host::PointCloud>& clouds) {
+    for (size_t k = 0; k < clouds.size(); ++k) {
+        for (int ceiling = 0; ceiling < 2; ++ceiling) {
+            std::map<int, std::vector<double>> rings;
+            for (const auto& q : clouds[k].positions) {
+                const glm::dvec3 p = clouds[k].origin + glm::dvec3(q);
+                if (ceiling ? (p.z < 1.45 || p.z > 1.9) : (p.z < -1.55 || p.z > -1.15)) continue;
+                rings[int(std::floor(std::hypot(p.x, p.y) / 0.25))].push_back(p.z);
+            }
+            std::printf("  scan %zu %s height (mm) by distance from its scanner:", k + 1,
+                        ceiling ? "ceiling" : "floor");
+            for (auto& [r, zs] : rings) {
+                if (zs.size() < 50) continue;
+                std::nth_element(zs.begin(), zs.begin() + long(zs.size() / 2), zs.end());
+                std::printf(" %.2f:%.1f(%zu)", 0.25 * (r + 0.5), 1000 * zs[zs.size() / 2], zs.size());
+            }
+            std::printf("\n");
+        }
+    }
+}
+
+/// BENCH_ROOM_ELEVATION=K: both scans' elevation angles (about the scanner at the file origin) scaled by 1 + K before
+/// anything else: a scanner that squeezes its beams toward the horizon by the fraction K is undone.
+void scaleElevations(std::vector<host::PointCloud>& clouds, double k) {
+    for (auto& c : clouds)
+        for (auto& q : c.positions) {
+            const glm::dvec3 p = c.origin + glm::dvec3(q);
+            const double r = std::hypot(p.x, p.y), range = glm::length(p);
+            if (range <= 0) continue;
+            const double e = std::atan2(p.z, r) * (1 + k), rn = range * std::cos(e);
+            const glm::dvec3 out = r > 0 ? glm::dvec3(p.x / r * rn, p.y / r * rn, range * std::sin(e))
+                                         : glm::dvec3(0, 0, range * std::sin(e));
+            q = glm::vec3(out - c.origin);
+        }
+}
+
 /// BENCH_ROOM_POSE: a pose file of scan 2 into scan 1's frame (as bench_register_pcl writes them) into `rel`; false
 /// with a message when it cannot be read.
 bool readPose(const char* file, glm::dmat4& rel) {
@@ -305,6 +440,7 @@ int pclRoom() {
         if (!c) return std::fprintf(stderr, "%s\n", c.error().message.c_str()), 1;
         clouds.push_back(std::move(*c));
     }
+    if (const char* k = std::getenv("BENCH_ROOM_ELEVATION")) scaleElevations(clouds, std::atof(k));
     host::Context ctx;
     const double t0 = host::nowSeconds();
     host::RegisterConfig rcfg;
@@ -341,6 +477,11 @@ int pclRoom() {
     const glm::dmat4 d = glm::inverse(glm::inverse(reg->scans[0].pose) * reg->scans[1].pose) * rel;
     std::printf("  pose against walkscan's: %.4f deg, %.2f mm at scan 2's scanner\n", rotationAngleDeg(glm::dmat3(d)),
                 1000 * glm::length(glm::dvec3(d[3])));
+    if (std::getenv("BENCH_ROOM_PROFILE")) heightProfiles(clouds);
+    if (const char* cube = std::getenv("BENCH_ROOM_PATCHES")) {
+        const double l = std::atof(cube) > 0 ? std::atof(cube) : 0.5;
+        for (double f : {0.5, 1.0, 2.0}) planePatches(w0, w1, f * l);
+    }
     for (double radius : {0.05, 0.08}) {
         host::ResidualConfig rc;
         rc.radius = radius;
