@@ -446,3 +446,53 @@ TEST(Register, FreeSpaceRefusesAStationLaidOnTheRoomBeside) {
         }
     }
 }
+
+namespace {
+
+/// The cloud as a scanner that squeezes its beams toward its horizon sees it: every point's elevation angle about the
+/// scanner multiplied by `factor`, its range and azimuth kept.
+host::PointCloud squeezeElevations(const host::PointCloud& c, double factor) {
+    host::PointCloud out = c;
+    const glm::dvec3 eye = c.scannerOrigins[0];
+    for (auto& q : out.positions) {
+        const glm::dvec3 d = c.origin + glm::dvec3(q) - eye;
+        const double r = std::hypot(d.x, d.y), range = glm::length(d), e = std::atan2(d.z, r) * factor;
+        if (r <= 0) continue;
+        const glm::dvec3 p =
+            eye + glm::dvec3(d.x / r * range * std::cos(e), d.y / r * range * std::cos(e), range * std::sin(e));
+        q = glm::vec3(p - c.origin);
+    }
+    return out;
+}
+
+} // namespace
+
+// A scan whose geometry is off by its scanner's own error is no misregistration, and the residual on the overlap
+// cannot tell the two apart. PCL's two room scans, registered, leave 12.1 mm RMS on their walls against noise floors
+// of 5.6–5.8 mm, and every rigid fit tried leaves as much; each scan's ceiling falls 90 mm from above its scanner to
+// 2.5 m away, and with both scans' elevations stretched by 5 % about their scanners the same pose leaves 9.2 mm
+// (register.md, "The PCL pair's residual"). Here the same on room C's two stations of the office, given their true
+// poses: squeezed by 5 % toward each scanner's horizon they are still posed within 1 cm and 0.1° of each other, while
+// their residual on the overlap rises from their noise to beyond 1 cm.
+TEST(Register, AScannersElevationErrorRaisesTheResidualNotThePoseError) {
+    const auto office = perturbedOffice(1200000, 20, 0.0);
+    std::vector<double> rms;
+    for (double factor : {1.0, 0.95}) {
+        std::vector<host::PointCloud> pair;
+        for (size_t s : {size_t(2), size_t(3)}) pair.push_back(squeezeElevations(office.clouds[s], factor));
+        host::RegisterConfig cfg;
+        cfg.approximatePoses = true;
+        host::Context ctx;
+        auto reg = host::registerScans(ctx, cfg, pair);
+        ASSERT_TRUE(reg.ok()) << reg.error().message;
+        ASSERT_TRUE(reg->scans[0].registered && reg->scans[1].registered) << reg->failures();
+        const glm::dmat4 rel = glm::inverse(reg->scans[0].pose) * reg->scans[1].pose;
+        const glm::dvec3 scanner = office.scanners[3];
+        EXPECT_LT(host::reg::rotationAngleDeg(glm::dmat3(rel)), 0.1) << factor;
+        EXPECT_LT(glm::length(host::reg::apply(rel, scanner) - scanner), 0.01) << factor;
+        rms.push_back(reg->scans[1].residual.rms);
+    }
+    // 2.1 mm as scanned, 12.7 mm squeezed (1,200,000 points, the noise floor 2.7 mm); posed 0.3 and 8.2 mm off.
+    EXPECT_LT(rms[0], 0.004);
+    EXPECT_GT(rms[1], rms[0] + 0.006);
+}
