@@ -16,7 +16,8 @@
 // angles about their scanners stretched by 1 + K before the registration: a scanner's angular error undone),
 // BENCH_ROOM_PROFILE=1 (each scan's floor and ceiling height against the distance from its own scanner),
 // BENCH_ROOM_PATCHES=L (the scans compared plane by plane on cubes of L/2, L and 2L metres; BENCH_ROOM_PATCH_LIST=1
-// lists every cube).
+// lists every cube), BENCH_ROOM_BAND=1 (the residual of the points both scanners saw within 5, 10 and 20° of their
+// horizon).
 #include "core/context.h"
 #include "io/scan_reader.h"
 #include "register/linalg.h"
@@ -481,6 +482,23 @@ int pclRoom() {
     if (const char* cube = std::getenv("BENCH_ROOM_PATCHES")) {
         const double l = std::atof(cube) > 0 ? std::atof(cube) : 0.5;
         for (double f : {0.5, 1.0, 2.0}) planePatches(w0, w1, f * l);
+    }
+    if (std::getenv("BENCH_ROOM_BAND")) {
+        // Only the points both scanners saw within a few degrees of their horizon, where an error of the elevation
+        // angles moves a point least: what is left there is the plan's misalignment and the points' noise.
+        const glm::dvec3 eye1 = apply(rel, glm::dvec3(0.0));
+        for (double band : {5.0, 10.0, 20.0}) {
+            auto elevation = [](const glm::dvec3& v) { return std::atan2(std::fabs(v.z), std::hypot(v.x, v.y)) / DEG; };
+            std::vector<glm::dvec3> q;
+            for (const auto& p : w1)
+                if (elevation(p) <= band && elevation(p - eye1) <= band) q.push_back(p);
+            const auto r = host::overlapResidual(host::ResidualConfig{}, t0tree, q, false);
+            const auto n = host::overlapResidual(host::ResidualConfig{}, t1tree, q, true);
+            std::printf("  within %.0f deg of both horizons: %zu points, rms %.2f mm (%.1f %% of %zu), walls %.2f mm "
+                        "(%zu); scan 2's noise floor there %.2f mm, walls %.2f mm\n",
+                        band, q.size(), 1000 * r.rms, 100 * r.inlierFraction, r.overlapPoints, 1000 * r.wallRms,
+                        r.wallPoints, 1000 * n.rms, 1000 * n.wallRms);
+        }
     }
     for (double radius : {0.05, 0.08}) {
         host::ResidualConfig rc;
