@@ -98,6 +98,7 @@ void Walker::levelNaturalLanding(const LevelStep& s, double& along, double& side
     if (std::isnan(m_cfg.stepWidth)) side = glm::dot(d, s.nrm);
     if (m_cfg.exactStride) along = s.stepLen;
     if (s.last) along = std::min(along, s.stepLen);
+    along = std::min(along, s.cornerLen);
     // Before a riser the toe stays short of it (the next step climbs or descends it); a step that turns on a landing
     // before a flight may land beside the stance heel for that (Walker::planStairStep), otherwise 5 cm at least.
     along = std::min(along, m_levelCap - m_geo.length);

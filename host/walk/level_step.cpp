@@ -108,8 +108,8 @@ bool Walker::levelLocomotion(LevelStep& s, const Polyline& path, const Polyline&
         }
     }
     v = glm::normalize(v);
-    double turn = wrapPi(std::atan2(v.y, v.x) - m_heading);
-    turn = std::clamp(turn, -m_cfg.maxTurnPerStep, m_cfg.maxTurnPerStep);
+    const double desired = wrapPi(std::atan2(v.y, v.x) - m_heading);
+    double turn = std::clamp(desired, -m_cfg.maxTurnPerStep, m_cfg.maxTurnPerStep);
     s.h0 = m_heading, s.h1 = m_heading + turn;
     v = glm::dvec3(std::cos(s.h1), std::sin(s.h1), 0);
     st.locomotion = v, st.subGoal = xt, st.turn = turn;
@@ -146,6 +146,20 @@ bool Walker::levelLocomotion(LevelStep& s, const Polyline& path, const Polyline&
             if (b1 - b0 >= m_geo.length)
                 s.slope = std::clamp(std::atan2(m_terrain.heightAt(b1) - m_terrain.heightAt(b0), b1 - b0), -0.26, 0.26);
         }
+    }
+    // A turn sharper than a step may take (the heading wanted lies more than maxTurnPerStep off): the step turns by
+    // the most it may and goes on along v by that share of its length at most, as a person's steps shorten in a tight
+    // turn, so that the body turns near the corner instead of carrying on past it. The sub-goals round every corner
+    // the route leaves room to cut (walkableGoals) to turns within the limit; this takes the corners it leaves none
+    // (its clearance all promised, as beside a wall's corner). At full length the three 34° steps of a 90° corner
+    // with no room carried the pelvis 0.45 m past it, and it came back to the path at an angle, 6.8° off 3 m on; with
+    // the shorter steps 0.32 m and 3.7°. Only on level ground, as the step modes count it (the profile's slope along
+    // the step within TerrainConfig::rampSlopeDeg, no ramp within its reach): shortened there, the turning steps onto
+    // the ramps preset's 1:12 ramp at its foot (the hall's corner there) put a toe 17 mm into the ramp.
+    if (std::abs(desired) > m_cfg.maxTurnPerStep && std::abs(s.slope) <= TerrainConfig{}.rampSlopeDeg * PI / 180) {
+        const double a0 = arcOf(stanceFoot.sole[HEEL]);
+        if (m_terrain.levelWithin(a0, a0 + stepLen + m_geo.length, std::tan(TerrainConfig{}.rampSlopeDeg * PI / 180)))
+            s.cornerLen = stepLen * m_cfg.maxTurnPerStep / std::abs(desired);
     }
     // A8 splines per DOF (stance leg, pelvis orientation, upper body on the
     // stance knots; swing-foot DOF on the swing knots), towards a target posture.

@@ -130,6 +130,7 @@ struct LevelStep {
     double arc = 0, h0 = 0, h1 = 0, turn = 0;
     glm::dvec3 v{0.0}, nrm{0.0};
     double lateral = 0, stepLen = 0;
+    double cornerLen = std::numeric_limits<double>::infinity(); // metres: the most a turning step goes on along v
     bool last = false;
     double slope = 0; // radians (+ up) of the ground from the stance heel to the next footprint's toe
     // The ramp shift of DOF d at step phase φ (rampShift for the leg d belongs to: the stance leg's cycle is φ/2, the
