@@ -153,10 +153,16 @@ bool Walker::levelLocomotion(LevelStep& s, const Polyline& path, const Polyline&
     // the route leaves room to cut (walkableGoals) to turns within the limit; this takes the corners it leaves none
     // (its clearance all promised, as beside a wall's corner). At full length the three 34° steps of a 90° corner
     // with no room carried the pelvis 0.45 m past it, and it came back to the path at an angle, 6.8° off 3 m on; with
-    // the shorter steps 0.32 m and 3.7°. Only on level ground, as the step modes count it (the profile's slope along
-    // the step within TerrainConfig::rampSlopeDeg, no ramp within its reach): shortened there, the turning steps onto
-    // the ramps preset's 1:12 ramp at its foot (the hall's corner there) put a toe 17 mm into the ramp.
-    if (std::abs(desired) > m_cfg.maxTurnPerStep && std::abs(s.slope) <= TerrainConfig{}.rampSlopeDeg * PI / 180) {
+    // the shorter steps 0.32 m and 3.7°. Not where the ground rises along the step by more than a ramp step's slope
+    // (TerrainConfig::rampSlopeDeg), nor before a ramp within its reach: shortened there, the turning steps onto the
+    // foot of the ramps preset's 1:12 ramp (the hall's corner at its foot, going up) put a toe 17 mm into the ramp.
+    // Off a ramp's foot onto the level they keep within the walks' bounds (the same corner coming down, the stance
+    // heel on the ramp's last centimetres: 2.0° down). Nor before a riser within the step's reach (m_levelCap): there
+    // the stair planner turns the walker on the landing (Walker::planStairStep); with shortened turning steps before
+    // office-small's flights the walk from room D to the mezzanine sank 5.01 mm (2.69 mm without; 2 M points) and the
+    // walk from the mezzanine to the corridor passed a nosing 19.86 mm over it (3 M points; bounds 5 and 20 mm).
+    if (std::abs(desired) > m_cfg.maxTurnPerStep && s.slope <= TerrainConfig{}.rampSlopeDeg * PI / 180 &&
+        !std::isfinite(m_levelCap)) {
         const double a0 = arcOf(stanceFoot.sole[HEEL]);
         if (m_terrain.levelWithin(a0, a0 + stepLen + m_geo.length, std::tan(TerrainConfig{}.rampSlopeDeg * PI / 180)))
             s.cornerLen = stepLen * m_cfg.maxTurnPerStep / std::abs(desired);

@@ -127,11 +127,14 @@ TEST(WalkRampsScene, EveryTruthPairBothWaysWalksWithinFiveMillimetresWithTheTwis
 }
 
 // The foot-yaw bound on the ramps preset: from one contact of a foot to its next, the foot's yaw turns by no
-// more than the route's heading between the two heels + 10°. Not met: at this pass the walks turn their feet up to
-// 27.5-67.8° beyond the route's turn. Platform to platform, after the 90° corner in the hall (level floor, not the
-// ramp), the left foot's progression angle goes +9.0° → −28.4° → −20.2° → −13.8° over its next four contacts against
-// its −11° to −15° on straight floor, and at the corner the feet lag the route's turn (heel 16 yawed 155° where the
-// route heads 83°). Kept disabled until the turning steps follow the route; run with
+// more than the route's heading between the two heels + 10°. Not met: the walks turn their feet up to 12.6-67.8°
+// beyond the route's turn. The excess is in the turning steps at the hall's sharp corners at the ramps' feet, which the
+// sub-goals cannot round (no room beyond the route's promised clearance, the path rising beside them): each foot lands
+// along the step's own heading, and the body's path lags the route's 90° turn. Platform to platform the turning steps
+// now shorten at the corner (Walker::levelLocomotion: the pelvis 0.31 m past the corner's line, 0.72 m at full length;
+// 65.6° -> 54.5°), but a 90° turn still takes three steps of 34°, and a heel past the corner on a foot not yet turned
+// counts the whole lag; where the route turns onto a ramp going up (hall east to the 1:12 platform, 66.1°) the
+// turning steps keep their length. Kept disabled until the turning steps follow the route; run with
 // --gtest_also_run_disabled_tests.
 TEST(WalkRampsScene, DISABLED_TheFeetsYawTurnsWithinTenDegreesOfTheRoutesTurn) {
     walkEveryPairBothWays(WalkConfig{}, true, true);
