@@ -19,7 +19,7 @@
 // bit-identical centroids: the choices of step 2 hinge on near-ties, which a float/double difference would tip. The
 // arithmetic is normals_fit.h's; normals_rows.h finds the neighbours (RowNeighbours: the sphere as chords along z over
 // 24-bit occupancy words of each brick's rows). Where the CPU has AVX2, steps 1 and 2 run eight voxels at a time
-// instead (normals_lanes.cpp): 8 voxels of a row are the 8 lanes, a block of 2³ bricks and its neighbourhood a dense
+// instead (normals_lanes_*.cpp): 8 voxels of a row are the 8 lanes, a block of 2³ bricks and its neighbourhood a dense
 // tile in which each offset of the sphere is one load per channel, and every lane runs the scalar path's float
 // operations in its order. normals_reference.cpp looks every offset up one by one; all three give the same normals bit
 // for bit.

@@ -1,5 +1,5 @@
 #pragma once
-// Internal to host/model: how stage "normals" (normals.cpp, and its eight-voxel form in normals_lanes.cpp) finds a
+// Internal to host/model: how stage "normals" (normals.cpp, and its eight-voxel form in normals_lanes_*.cpp) finds a
 // voxel's neighbours. A sphere of offsets is a set of chords along z, one per (dx, dy); each brick's neighbourhood is
 // loaded once as 24-bit occupancy words of its rows (RowNeighbours), so a voxel's neighbours on a chord are a shift and
 // a mask of one word and each set bit is an occupied neighbour: the empty offsets (two thirds of the sphere on a
@@ -177,12 +177,12 @@ struct NormalsSetup {
     std::vector<Chord> chords[3];
     int radius = 0, wideRadius = 0;
     FitParams fit;
-    const LaneBlocks* blocks = nullptr; ///< the eight-voxel form's blocks (normals_lanes.cpp)
+    const LaneBlocks* blocks = nullptr; ///< the eight-voxel form's blocks (normals_lanes_tile.h)
 };
 
 #if WALKSCAN_NORMALS_AVX2
-/// The eight-voxel form's unit of work (normals_lanes.cpp): the bricks in blocks of BLOCK_BRICKS³ (a brick's block is
-/// its brick coordinate divided by BLOCK_BRICKS, rounded down), each block's voxels and their neighbours loaded into
+/// The eight-voxel form's unit of work (normals_lanes_tile.h): the bricks in blocks of BLOCK_BRICKS³ (a brick's block
+/// is its brick coordinate divided by BLOCK_BRICKS, rounded down), each block's voxels and their neighbours loaded into
 /// one dense tile. A tile reaches `pad` voxels beyond its block; per brick (8³) the neighbours it loads were 4.3 times
 /// the brick's own voxels on the 7M office, per block of 2³ bricks 2.6 times.
 constexpr int BLOCK_LOG2 = 1;
@@ -197,12 +197,12 @@ struct LaneBlocks {
     size_t size() const { return corner.size(); }
 };
 
-/// Step 1's load of each block's neighbourhood, kept for step 2, whose tile holds the same cells (normals_lanes.cpp):
-/// the cells found (row of the tile along the lane axis · 32 + lane coordinate) and their voxels, in the order the load
-/// found them, each block's run [begin[k], end[k]) taken from the shared tables as it is loaded. A voxel lies within
-/// the pad (≤ 8) of at most 2 blocks of 16 along each axis, so 8 per voxel bound the tables; they are one allocation
-/// each, left unwritten (TableAllocator, huge pages), so only the cells found (about 2.6 per voxel on the 7M office)
-/// are ever touched.
+/// Step 1's load of each block's neighbourhood, kept for step 2, whose tile holds the same cells
+/// (normals_lanes_fit.cpp): the cells found (row of the tile along the lane axis · 32 + lane coordinate) and their
+/// voxels, in the order the load found them, each block's run [begin[k], end[k]) taken from the shared tables as it is
+/// loaded. A voxel lies within the pad (≤ 8) of at most 2 blocks of 16 along each axis, so 8 per voxel bound the
+/// tables; they are one allocation each, left unwritten (TableAllocator, huge pages), so only the cells found
+/// (about 2.6 per voxel on the 7M office) are ever touched.
 struct KeptLoads {
     template <class T> using Table = std::vector<T, TableAllocator<T>>;
     Table<uint16_t> cell;
@@ -210,10 +210,11 @@ struct KeptLoads {
     std::vector<size_t> begin, end; ///< per block
     std::atomic<size_t> used{0};
 };
-/// Step 1 eight voxels at a time (AVX2; normals_lanes.cpp): every voxel's VoxelPlane, bit for bit as the scalar path;
-/// each block's loaded neighbourhood kept in `kept`.
+/// Step 1 eight voxels at a time (AVX2; normals_lanes_fit.cpp): every voxel's VoxelPlane, bit for bit as the scalar
+/// path; each block's loaded neighbourhood kept in `kept`.
 void fitPlanesLanes(Context& ctx, const NormalsSetup& s, VoxelPlane* planes, KeptLoads& kept);
-/// Steps 2 and 3 (toward a scanner) eight voxels at a time: every voxel's normal, bit for bit as repairGathered.
+/// Steps 2 and 3 (toward a scanner) eight voxels at a time (normals_lanes_repair.cpp): every voxel's normal, bit for
+/// bit as repairGathered.
 void repairLanes(Context& ctx, const NormalsSetup& s, const RepairParams& rp, const VoxelPlane* planes,
                  const KeptLoads& kept, const Downsampled& pts, const std::vector<glm::dvec3>& scannersLocal,
                  glm::vec3* normals);

@@ -2,8 +2,8 @@
 // Internal to host/model: the normal of a 3×3 covariance (eigenvector of its smallest eigenvalue), closed form so the
 // GLSL kernel can run the same steps: eigenvalues by the trigonometric method, the eigenvector as the largest cross
 // product of two rows of (A − λ_min I), refined by Rayleigh-quotient steps. In float the method's acos and cos are
-// polynomials (trigCubicRoots), which the eight-voxel form (normals_lanes.cpp) evaluates with the same operations, so
-// both stay equal bit for bit without a library call per lane.
+// polynomials (trigCubicRoots), which the eight-voxel form (normals_lanes_fit.cpp) evaluates with the same operations,
+// so both stay equal bit for bit without a library call per lane.
 
 #include "shaders/shared/voxel_model.h"
 
@@ -28,7 +28,7 @@ constexpr float PI = 3.14159265358979f, HALF_SQRT3 = 0.866025403784439f;
 
 /// With φ = acos(r) / 3 (r in [−1, 1]): cos φ and cos(φ + 2π/3) = −cos φ / 2 − (√3 / 2) sin φ, the two cosines of
 /// the trigonometric eigenvalue method, within a few float ulps of the library's acos and cos. Every operation is a
-/// separate float multiplication or addition in this order (no FMA): normals_lanes.cpp repeats them lane by lane.
+/// separate float multiplication or addition in this order (no FMA): normals_lanes_fit.cpp repeats them lane by lane.
 inline void trigCubicRoots(float r, float& cosPhi, float& cosPhiThird) {
     const float ax = std::abs(r);
     float poly = ACOS[7];

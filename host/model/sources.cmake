@@ -2,7 +2,8 @@
 target_sources(walkscan_host PRIVATE
     model/downsample.cpp
     model/normals.cpp
-    model/normals_lanes.cpp
+    model/normals_lanes_fit.cpp
+    model/normals_lanes_repair.cpp
     model/normals_reference.cpp
     model/free_space.cpp
     model/classify.cpp

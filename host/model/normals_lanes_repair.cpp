@@ -1,0 +1,233 @@
+// Stage "normals", step 2 (the edge repair) and step 3 (toward a scanner) eight voxels at a time: a block's plane tile
+// replayed from step 1's load of the block (KeptLoads, normals_lanes_fit.cpp), and the repair's two passes over a
+// lane row's live offsets, each lane running repairGathered's float operations in its order, so the normals equal
+// normals.cpp's one-voxel-at-a-time path bit for bit. The tiles' scheme: normals_lanes_tile.h.
+#include "model/normals_lanes_tile.h"
+
+#if WALKSCAN_NORMALS_AVX2
+
+#include <tbb/enumerable_thread_specific.h>
+
+#include <immintrin.h>
+
+#include <cmath>
+
+namespace host::normals_detail {
+
+namespace {
+
+// ── Step 2 ───────────────────────────────────────────────────────────────────────────────────────────────────────
+// repairGathered lane by lane: the block's radius neighbourhood as a dense tile of the VoxelPlane records (8 float
+// channels) and the voxel indices (−1 where empty). Both passes run over the row's live offsets in the list's order;
+// an empty offset is never a candidate and adds +0 to the weighted sum, so each lane sees the candidates, the choices
+// and the partial sums of repairGathered.
+class PlaneTile : public LaneTile {
+  public:
+    explicit PlaneTile(int pad) : LaneTile(pad), m_index(cells(), -1) {
+        for (auto& ch : m_f) ch.assign(cells(), 0.f);
+    }
+    // Two passes: the first finds the neighbourhood's voxels and asks for their records (a prefetch each), the second
+    // copies them into the channels. The records of the neighbour bricks are scattered over the 32-byte table (40 MB
+    // for the 7M building); read where they are found, each miss stalled the copy (a tenth of the repair's samples).
+    void load(const KeptLoads& kept, size_t k, int axis, const VoxelPlane* planes) {
+        for (const int i : written()) m_index[size_t(i)] = -1;
+        const size_t b = kept.begin[k];
+        replay(axis, kept.cell.data() + b, kept.voxel.data() + b, kept.end[k] - b, [&](size_t cell, int32_t u) {
+            m_index[cell] = u;
+            __builtin_prefetch(planes + u);
+        });
+        for (const int i : written()) {
+            const VoxelPlane& q = planes[size_t(m_index[size_t(i)])];
+            const float f[8] = {q.centroid.x, q.centroid.y, q.centroid.z, q.sigma,
+                                q.normal.x,   q.normal.y,   q.normal.z,   q.weight};
+            for (int c = 0; c < 8; ++c) m_f[c][size_t(i)] = f[c];
+        }
+    }
+    /// Channels: 0–2 centroid, 3 σ, 4–6 normal, 7 weight (stale where empty: never used there).
+    const float* channel(int k) const { return m_f[k].data(); }
+    const int32_t* index() const { return m_index.data(); }
+
+  private:
+    std::vector<float> m_f[8];
+    std::vector<int32_t> m_index;
+};
+
+// Eight lanes' floats, one vector.
+struct alignas(32) LaneFloats {
+    float v[8];
+};
+
+// Eight voxels' repair: the chosen candidate (best, −1: none) and the weighted sum of the aligned normals.
+struct alignas(32) LaneRepair {
+    int32_t best[8];
+    float acc[3][8];
+};
+
+// A running choice of the least (score, index) per lane: the repair's plane (repairGathered's ties to the lower index).
+struct ChoiceLanes {
+    __m256i best;
+    __m256 score;
+    __attribute__((target("avx2"))) void offer(__m256i u, __m256 s, __m256 eligible) {
+        const __m256 wins = _mm256_or_ps(
+            _mm256_cmp_ps(s, score, _CMP_LT_OQ),
+            _mm256_and_ps(_mm256_cmp_ps(s, score, _CMP_EQ_OQ), _mm256_castsi256_ps(_mm256_cmpgt_epi32(best, u))));
+        const __m256 better = _mm256_and_ps(eligible, wins);
+        best = _mm256_blendv_epi8(best, u, _mm256_castps_si256(better));
+        score = _mm256_blendv_ps(score, s, better);
+    }
+};
+
+// |(cv − q.centroid) · q.normal| where the tile's record at o has a plane, else ∞: as repairGathered (glm::dot sums
+// (x + y) + z).
+__attribute__((target("avx2"))) inline __m256 planeDistance(const PlaneTile& t, int o, __m256 cx, __m256 cy,
+                                                            __m256 cz) {
+    const __m256 dx = _mm256_sub_ps(cx, _mm256_loadu_ps(t.channel(0) + o)),
+                 dy = _mm256_sub_ps(cy, _mm256_loadu_ps(t.channel(1) + o)),
+                 dz = _mm256_sub_ps(cz, _mm256_loadu_ps(t.channel(2) + o));
+    const __m256 dot = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(dx, _mm256_loadu_ps(t.channel(4) + o)),
+                                                   _mm256_mul_ps(dy, _mm256_loadu_ps(t.channel(5) + o))),
+                                     _mm256_mul_ps(dz, _mm256_loadu_ps(t.channel(6) + o)));
+    return _mm256_blendv_ps(_mm256_set1_ps(INFINITY), _mm256_andnot_ps(_mm256_set1_ps(-0.f), dot),
+                            _mm256_cmp_ps(_mm256_loadu_ps(t.channel(3) + o), _mm256_set1_ps(1.f), _CMP_LT_OQ));
+}
+
+// The repair's first pass at one offset (the tile's cell o) for eight voxels: its plane distance, kept in `dist` for
+// the second pass, and its offer to the running choice.
+__attribute__((target("avx2"))) inline void offerPlane(const PlaneTile& t, int o, float* dist, __m256 cx, __m256 cy,
+                                                       __m256 cz, __m256i self, __m256 dw, __m256 tau,
+                                                       ChoiceLanes& chain) {
+    const __m256i none = _mm256_set1_epi32(-1);
+    const __m256i u = _mm256_loadu_si256(reinterpret_cast<const __m256i_u*>(t.index() + o));
+    const __m256 d = planeDistance(t, o, cx, cy, cz);
+    const __m256i occupied = _mm256_cmpgt_epi32(u, none);
+    _mm256_store_ps(dist, _mm256_blendv_ps(_mm256_set1_ps(INFINITY), d, _mm256_castsi256_ps(occupied))); // ∞: empty
+    const __m256 score = _mm256_add_ps(
+        _mm256_mul_ps(d, dw), _mm256_mul_ps(_mm256_loadu_ps(t.channel(3) + o), _mm256_set1_ps(REPAIR_FLATNESS)));
+    const __m256i occupiedOther = _mm256_andnot_si256(_mm256_cmpeq_epi32(u, self), occupied);
+    chain.offer(u, score, _mm256_and_ps(_mm256_castsi256_ps(occupiedOther), _mm256_cmp_ps(d, tau, _CMP_LE_OQ)));
+}
+
+// The repair of the 8 voxels of the tile row at `base` over the live offsets (cell steps) off[0, n); `dist` (n of them)
+// keeps the first pass's plane distances for the second.
+__attribute__((target("avx2"))) void laneRepairAvx2(const RepairParams& p, const PlaneTile& t, const VoxelPlane* planes,
+                                                    int base, const int32_t* off, size_t n, LaneFloats* dist,
+                                                    LaneRepair& out) {
+    const float *CX = t.channel(0), *CY = t.channel(1), *CZ = t.channel(2), *SG = t.channel(3), *NX = t.channel(4),
+                *NY = t.channel(5), *NZ = t.channel(6), *WT = t.channel(7);
+    const int32_t* IX = t.index();
+    const __m256 sign = _mm256_set1_ps(-0.f), one = _mm256_set1_ps(1.f), tau = _mm256_set1_ps(p.tau),
+                 dw = _mm256_set1_ps(p.distanceWeight), flat = _mm256_set1_ps(REPAIR_FLATNESS),
+                 zero = _mm256_setzero_ps();
+    const __m256i none = _mm256_set1_epi32(-1);
+    const __m256 cx = _mm256_loadu_ps(CX + base), cy = _mm256_loadu_ps(CY + base), cz = _mm256_loadu_ps(CZ + base);
+    const __m256 selfSigma = _mm256_loadu_ps(SG + base);
+    const __m256i self = _mm256_loadu_si256(reinterpret_cast<const __m256i_u*>(IX + base));
+    const __m256 own = _mm256_cmp_ps(selfSigma, one, _CMP_LT_OQ);
+    // The plane is the least (score, index) among the candidates, which no order of visiting them changes (the indices
+    // differ and a candidate's score is finite), so the offsets are taken in two interleaved chains, each its own
+    // running minimum, merged by the same rule at the end: one chain's choice waited on the previous offset's
+    // comparisons and blends (its latency, not the arithmetic, bounded the pass).
+    ChoiceLanes even{_mm256_blendv_epi8(none, self, _mm256_castps_si256(own)),
+                     _mm256_blendv_ps(_mm256_set1_ps(1e30f), _mm256_mul_ps(selfSigma, flat), own)},
+        odd{none, _mm256_set1_ps(1e30f)};
+    size_t j = 0;
+    for (; j + 1 < n; j += 2) {
+        offerPlane(t, base + off[j], dist[j].v, cx, cy, cz, self, dw, tau, even);
+        offerPlane(t, base + off[j + 1], dist[j + 1].v, cx, cy, cz, self, dw, tau, odd);
+    }
+    if (j < n) offerPlane(t, base + off[j], dist[j].v, cx, cy, cz, self, dw, tau, even);
+    even.offer(odd.best, odd.score, _mm256_castsi256_ps(_mm256_cmpgt_epi32(odd.best, none)));
+    const __m256i best = even.best;
+    _mm256_storeu_si256(reinterpret_cast<__m256i_u*>(out.best), best);
+    alignas(32) float ref[3][8];
+    for (int w = 0; w < 8; ++w) {
+        const glm::vec3 nw = out.best[w] >= 0 ? planes[size_t(out.best[w])].normal : glm::vec3(0.f);
+        ref[0][w] = nw.x;
+        ref[1][w] = nw.y;
+        ref[2][w] = nw.z;
+    }
+    const __m256 rx = _mm256_load_ps(ref[0]), ry = _mm256_load_ps(ref[1]), rz = _mm256_load_ps(ref[2]);
+    const __m256 cosLimit = _mm256_set1_ps(REPAIR_COS);
+    __m256 ax = zero, ay = zero, az = zero;
+    for (size_t k = 0; k < n; ++k) {
+        const int o = base + off[k];
+        const __m256 d = _mm256_load_ps(dist[k].v); // ∞ where the cell is empty
+        const __m256 nx = _mm256_loadu_ps(NX + o), ny = _mm256_loadu_ps(NY + o), nz = _mm256_loadu_ps(NZ + o);
+        const __m256 align =
+            _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(nx, rx), _mm256_mul_ps(ny, ry)), _mm256_mul_ps(nz, rz));
+        const __m256 take =
+            _mm256_and_ps(_mm256_cmp_ps(d, tau, _CMP_LE_OQ),
+                          _mm256_cmp_ps(_mm256_andnot_ps(sign, align), cosLimit, _CMP_NLT_UQ)); // !(|a| < cos)
+        const __m256 wt = _mm256_loadu_ps(WT + o);
+        const __m256 w = _mm256_blendv_ps(wt, _mm256_xor_ps(wt, sign), _mm256_cmp_ps(align, zero, _CMP_LT_OQ));
+        ax = _mm256_add_ps(ax, _mm256_and_ps(_mm256_mul_ps(w, nx), take));
+        ay = _mm256_add_ps(ay, _mm256_and_ps(_mm256_mul_ps(w, ny), take));
+        az = _mm256_add_ps(az, _mm256_and_ps(_mm256_mul_ps(w, nz), take));
+    }
+    _mm256_store_ps(out.acc[0], ax);
+    _mm256_store_ps(out.acc[1], ay);
+    _mm256_store_ps(out.acc[2], az);
+}
+
+// repairGathered's ending for one lane of laneRepairAvx2.
+glm::vec3 finishRepair(const RepairParams& p, const VoxelPlane* planes, int32_t v, const glm::dvec3* scanner,
+                       const LaneRepair& r, int w) {
+    const VoxelPlane& self = planes[size_t(v)];
+    if (!(self.sigma < 1.f) && !p.refinedEdges) return glm::vec3(0.f);
+    const int32_t best = r.best[w];
+    if (best < 0) return glm::vec3(0.f);
+    glm::vec3 acc(r.acc[0][w], r.acc[1][w], r.acc[2][w]);
+    if (acc == glm::vec3(0.f)) acc = planes[size_t(best)].normal;
+    glm::dvec3 nrm = glm::normalize(glm::dvec3(acc));
+    if (scanner && glm::dot(nrm, *scanner - glm::dvec3(self.centroid)) < 0) nrm = -nrm;
+    return glm::vec3(nrm);
+}
+
+// Per thread, a lane row's live offsets and the plane distances of the repair's first pass.
+struct RepairLists {
+    explicit RepairLists(size_t whole) : live(whole + 8), dist(whole + 1) {}
+    std::vector<int32_t> live;
+    std::vector<LaneFloats> dist;
+};
+
+} // namespace
+
+void repairLanes(Context& ctx, const NormalsSetup& s, const RepairParams& rp, const VoxelPlane* planes,
+                 const KeptLoads& kept, const Downsampled& pts, const std::vector<glm::dvec3>& scannersLocal,
+                 glm::vec3* normals) {
+    const int R = s.radius;
+    tbb::enumerable_thread_specific<PlaneTile> tiles([&] { return PlaneTile(R); });
+    tbb::enumerable_thread_specific<RepairLists> lists([&] { return RepairLists(s.whole); });
+    const std::vector<SphereSteps> steps = {SphereSteps(s.offsets, s.whole, R, 0),
+                                            SphereSteps(s.offsets, s.whole, R, 1),
+                                            SphereSteps(s.offsets, s.whole, R, 2)};
+    const LaneBlocks& bl = *s.blocks;
+    forEachBlock(ctx, bl, 0.6, 1.0, [&](size_t k) {
+        PlaneTile& tile = tiles.local();
+        RepairLists& scratch = lists.local();
+        tile.load(kept, k, bl.axis[k], planes);
+        const TileLayout& L = tile.layout();
+        const SphereSteps& st = steps[size_t(L.axis)];
+        const int32_t* index = tile.index();
+        LaneRepair lr;
+        forEachLaneRow(tile, [&](int p, int q, int w0, unsigned lanes) {
+            const int r0 = p * L.span + q, base = r0 * L.span + R + w0;
+            size_t nInner = 0;
+            const size_t n = tile.liveOffsets(st, s.whole, r0, w0, lanes, scratch.live.data(), nInner);
+            laneRepairAvx2(rp, tile, planes, base, scratch.live.data(), n, scratch.dist.data(), lr);
+            while (lanes) {
+                const int w = __builtin_ctz(lanes);
+                lanes &= lanes - 1;
+                const int32_t v = index[base + w];
+                const uint16_t st16 = pts.station[size_t(v)];
+                const glm::dvec3* scanner =
+                    st16 != NO_STATION && st16 < scannersLocal.size() ? &scannersLocal[st16] : nullptr;
+                normals[size_t(v)] = finishRepair(rp, planes, v, scanner, lr, w);
+            }
+        });
+    });
+}
+
+} // namespace host::normals_detail
+
+#endif
