@@ -10,6 +10,7 @@
 #include <immintrin.h>
 
 #include <algorithm>
+#include <cassert>
 #include <cmath>
 #include <utility>
 
@@ -278,13 +279,17 @@ LaneBlocks::LaneBlocks(const BrickRows& rows) {
     }
     start.push_back(int32_t(nb));
     axis.resize(corner.size());
+    laneRows.resize(corner.size() + 1);
     tbb::parallel_for(tbb::blocked_range<size_t>(0, corner.size(), 256), [&](const tbb::blocked_range<size_t>& r) {
         for (size_t k = r.begin(); k < r.end(); ++k) {
             int n[3] = {0, 0, 0};
             for (int32_t j = start[k]; j < start[k + 1]; ++j) addLaneRows(rows.masksOf(bricks[size_t(j)]), n);
             axis[k] = uint8_t(n[2] <= n[0] && n[2] <= n[1] ? 2 : (n[1] <= n[0] ? 1 : 0));
+            laneRows[k + 1] = size_t(n[axis[k]]); // a row of the block along its lane axis is one per brick
         }
     });
+    laneRows[0] = 0;
+    for (size_t k = 0; k < corner.size(); ++k) laneRows[k + 1] += laneRows[k];
 }
 
 void fitPlanesLanes(Context& ctx, const NormalsSetup& s, VoxelPlane* planes, KeptLoads& kept) {
@@ -306,6 +311,8 @@ void fitPlanesLanes(Context& ctx, const NormalsSetup& s, VoxelPlane* planes, Kep
     kept.cell.resize(8 * s.grid->voxelCount()); // the bound (KeptLoads); unwritten, untouched beyond what is used
     kept.voxel.resize(8 * s.grid->voxelCount());
     kept.used = 0;
+    kept.groupCount = steps[0].cell.size() / 8;
+    kept.groups.resize(bl.laneRows.back() * kept.groupCount); // every byte written below
     forEachBlock(ctx, bl, 0.0, 0.6, [&](size_t k) {
         MomentTile& tile = tiles.local();
         int32_t* live = lists.local().data();
@@ -321,10 +328,12 @@ void fitPlanesLanes(Context& ctx, const NormalsSetup& s, VoxelPlane* planes, Kep
         const SphereSteps& st = steps[size_t(L.axis)];
         const int32_t* index = tile.index();
         LaneMoments lm[2];
+        uint8_t* groups = kept.groups.data() + bl.laneRows[k] * kept.groupCount;
         forEachLaneRow(tile, [&](int p, int q, int w0, unsigned lanes) {
             const int r0 = p * L.span + q, base = r0 * L.span + R + w0;
             size_t nInner = 0;
-            const size_t nWhole = tile.liveOffsets(st, s.inner, r0, w0, lanes, live, nInner);
+            const size_t nWhole = tile.liveOffsets(st, s.inner, r0, w0, lanes, live, nInner, groups);
+            groups += kept.groupCount;
             laneMomentsAvx2(tile, base, live, nInner, nWhole, lm);
             LaneFit lf;
             if (fp.innerSplit) laneFitAvx2(fp, lm[0], lf);
@@ -352,6 +361,7 @@ void fitPlanesLanes(Context& ctx, const NormalsSetup& s, VoxelPlane* planes, Kep
                 rec.weight = 1.f / ((rec.sigma + REPAIR_EPS) * (rec.sigma + REPAIR_EPS));
             }
         });
+        assert(groups == kept.groups.data() + bl.laneRows[k + 1] * kept.groupCount);
     });
 }
 

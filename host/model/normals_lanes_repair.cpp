@@ -25,12 +25,16 @@ class PlaneTile : public LaneTile {
   public:
     explicit PlaneTile(int pad) : LaneTile(pad), m_index(cells(), -1) {
         for (auto& ch : m_f) ch.assign(cells(), 0.f);
+        m_f[3].assign(cells(), 1.f);
     }
     // Two passes: the first finds the neighbourhood's voxels and asks for their records (a prefetch each), the second
     // copies them into the channels. The records of the neighbour bricks are scattered over the 32-byte table (40 MB
     // for the 7M building); read where they are found, each miss stalled the copy (a tenth of the repair's samples).
     void load(const KeptLoads& kept, size_t k, int axis, const VoxelPlane* planes) {
-        for (const int i : written()) m_index[size_t(i)] = -1;
+        for (const int i : written()) {
+            m_index[size_t(i)] = -1;
+            m_f[3][size_t(i)] = 1.f; // no plane
+        }
         const size_t b = kept.begin[k];
         replay(axis, kept.cell.data() + b, kept.voxel.data() + b, kept.end[k] - b, [&](size_t cell, int32_t u) {
             m_index[cell] = u;
@@ -43,7 +47,8 @@ class PlaneTile : public LaneTile {
             for (int c = 0; c < 8; ++c) m_f[c][size_t(i)] = f[c];
         }
     }
-    /// Channels: 0–2 centroid, 3 σ, 4–6 normal, 7 weight (stale where empty: never used there).
+    /// Channels: 0–2 centroid, 3 σ (1 where empty: no plane), 4–6 normal, 7 weight (the others stale where empty:
+    /// never used there).
     const float* channel(int k) const { return m_f[k].data(); }
     const int32_t* index() const { return m_index.data(); }
 
@@ -77,51 +82,74 @@ struct ChoiceLanes {
     }
 };
 
-// |(cv − q.centroid) · q.normal| where the tile's record at o has a plane, else ∞: as repairGathered (glm::dot sums
-// (x + y) + z).
-__attribute__((target("avx2"))) inline __m256 planeDistance(const PlaneTile& t, int o, __m256 cx, __m256 cy,
-                                                            __m256 cz) {
-    const __m256 dx = _mm256_sub_ps(cx, _mm256_loadu_ps(t.channel(0) + o)),
-                 dy = _mm256_sub_ps(cy, _mm256_loadu_ps(t.channel(1) + o)),
-                 dz = _mm256_sub_ps(cz, _mm256_loadu_ps(t.channel(2) + o));
-    const __m256 dot = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(dx, _mm256_loadu_ps(t.channel(4) + o)),
-                                                   _mm256_mul_ps(dy, _mm256_loadu_ps(t.channel(5) + o))),
-                                     _mm256_mul_ps(dz, _mm256_loadu_ps(t.channel(6) + o)));
+// The tile's channels and voxel indices, read through pointers taken once per lane row (read through the tile, each
+// offset reloaded them: the store of its plane distance might have changed them, for all the compiler knew).
+struct PlaneChannels {
+    const float *cx, *cy, *cz, *sigma, *nx, *ny, *nz, *weight;
+    const int32_t* index;
+};
+
+// |(cv − q.centroid) · q.normal| where the tile's record at o has a plane, else ∞ (an empty cell's σ is 1: no plane):
+// as repairGathered (glm::dot sums (x + y) + z).
+__attribute__((target("avx2"))) inline __m256 planeDistance(const PlaneChannels& t, int o, __m256 sigma, __m256 cx,
+                                                            __m256 cy, __m256 cz) {
+    const __m256 dx = _mm256_sub_ps(cx, _mm256_loadu_ps(t.cx + o)), dy = _mm256_sub_ps(cy, _mm256_loadu_ps(t.cy + o)),
+                 dz = _mm256_sub_ps(cz, _mm256_loadu_ps(t.cz + o));
+    const __m256 dot = _mm256_add_ps(
+        _mm256_add_ps(_mm256_mul_ps(dx, _mm256_loadu_ps(t.nx + o)), _mm256_mul_ps(dy, _mm256_loadu_ps(t.ny + o))),
+        _mm256_mul_ps(dz, _mm256_loadu_ps(t.nz + o)));
     return _mm256_blendv_ps(_mm256_set1_ps(INFINITY), _mm256_andnot_ps(_mm256_set1_ps(-0.f), dot),
-                            _mm256_cmp_ps(_mm256_loadu_ps(t.channel(3) + o), _mm256_set1_ps(1.f), _CMP_LT_OQ));
+                            _mm256_cmp_ps(sigma, _mm256_set1_ps(1.f), _CMP_LT_OQ));
 }
 
 // The repair's first pass at one offset (the tile's cell o) for eight voxels: its plane distance, kept in `dist` for
-// the second pass, and its offer to the running choice.
-__attribute__((target("avx2"))) inline void offerPlane(const PlaneTile& t, int o, float* dist, __m256 cx, __m256 cy,
+// the second pass, and its offer to the running choice. An empty cell's distance is ∞ (its σ is 1), so it is never a
+// candidate and the second pass never takes it, as where repairGathered finds no neighbour: no test of its index.
+__attribute__((target("avx2"))) inline void offerPlane(const PlaneChannels& t, int o, float* dist, __m256 cx, __m256 cy,
                                                        __m256 cz, __m256i self, __m256 dw, __m256 tau,
                                                        ChoiceLanes& chain) {
-    const __m256i none = _mm256_set1_epi32(-1);
-    const __m256i u = _mm256_loadu_si256(reinterpret_cast<const __m256i_u*>(t.index() + o));
-    const __m256 d = planeDistance(t, o, cx, cy, cz);
-    const __m256i occupied = _mm256_cmpgt_epi32(u, none);
-    _mm256_store_ps(dist, _mm256_blendv_ps(_mm256_set1_ps(INFINITY), d, _mm256_castsi256_ps(occupied))); // ∞: empty
-    const __m256 score = _mm256_add_ps(
-        _mm256_mul_ps(d, dw), _mm256_mul_ps(_mm256_loadu_ps(t.channel(3) + o), _mm256_set1_ps(REPAIR_FLATNESS)));
-    const __m256i occupiedOther = _mm256_andnot_si256(_mm256_cmpeq_epi32(u, self), occupied);
-    chain.offer(u, score, _mm256_and_ps(_mm256_castsi256_ps(occupiedOther), _mm256_cmp_ps(d, tau, _CMP_LE_OQ)));
+    const __m256i u = _mm256_loadu_si256(reinterpret_cast<const __m256i_u*>(t.index + o));
+    const __m256 sigma = _mm256_loadu_ps(t.sigma + o);
+    const __m256 d = planeDistance(t, o, sigma, cx, cy, cz);
+    const __m256 score = _mm256_add_ps(_mm256_mul_ps(d, dw), _mm256_mul_ps(sigma, _mm256_set1_ps(REPAIR_FLATNESS)));
+    const __m256i other = _mm256_cmpeq_epi32(u, self); // inverted below
+    chain.offer(u, score, _mm256_andnot_ps(_mm256_castsi256_ps(other), _mm256_cmp_ps(d, tau, _CMP_LE_OQ)));
+    _mm256_store_ps(dist, d);
+}
+
+// The chosen planes' normals of eight lanes (0 where best is −1), as three vectors: each record's normal and weight
+// one 16-byte load, transposed.
+__attribute__((target("avx2"))) inline void chosenNormals(const VoxelPlane* planes, const int32_t* best, __m256& rx,
+                                                          __m256& ry, __m256& rz) {
+    static const float NONE[4] = {0.f, 0.f, 0.f, 0.f};
+    __m128 r[8];
+    for (int w = 0; w < 8; ++w) r[w] = _mm_loadu_ps(best[w] >= 0 ? &planes[size_t(best[w])].normal.x : NONE);
+    // 4×4 transposes of lanes 0–3 and 4–7: (x, y, z, weight) rows to x, y and z columns.
+    const __m128 a0 = _mm_unpacklo_ps(r[0], r[1]), a1 = _mm_unpacklo_ps(r[2], r[3]), a2 = _mm_unpackhi_ps(r[0], r[1]),
+                 a3 = _mm_unpackhi_ps(r[2], r[3]);
+    const __m128 b0 = _mm_unpacklo_ps(r[4], r[5]), b1 = _mm_unpacklo_ps(r[6], r[7]), b2 = _mm_unpackhi_ps(r[4], r[5]),
+                 b3 = _mm_unpackhi_ps(r[6], r[7]);
+    rx = _mm256_set_m128(_mm_movelh_ps(b0, b1), _mm_movelh_ps(a0, a1));
+    ry = _mm256_set_m128(_mm_movehl_ps(b1, b0), _mm_movehl_ps(a1, a0));
+    rz = _mm256_set_m128(_mm_movelh_ps(b2, b3), _mm_movelh_ps(a2, a3));
 }
 
 // The repair of the 8 voxels of the tile row at `base` over the live offsets (cell steps) off[0, n); `dist` (n of them)
 // keeps the first pass's plane distances for the second.
-__attribute__((target("avx2"))) void laneRepairAvx2(const RepairParams& p, const PlaneTile& t, const VoxelPlane* planes,
-                                                    int base, const int32_t* off, size_t n, LaneFloats* dist,
-                                                    LaneRepair& out) {
-    const float *CX = t.channel(0), *CY = t.channel(1), *CZ = t.channel(2), *SG = t.channel(3), *NX = t.channel(4),
-                *NY = t.channel(5), *NZ = t.channel(6), *WT = t.channel(7);
-    const int32_t* IX = t.index();
+__attribute__((target("avx2"))) void laneRepairAvx2(const RepairParams& p, const PlaneTile& tile,
+                                                    const VoxelPlane* planes, int base, const int32_t* off, size_t n,
+                                                    LaneFloats* dist, LaneRepair& out) {
+    const PlaneChannels t{tile.channel(0), tile.channel(1), tile.channel(2), tile.channel(3), tile.channel(4),
+                          tile.channel(5), tile.channel(6), tile.channel(7), tile.index()};
+    const float *NX = t.nx, *NY = t.ny, *NZ = t.nz, *WT = t.weight;
     const __m256 sign = _mm256_set1_ps(-0.f), one = _mm256_set1_ps(1.f), tau = _mm256_set1_ps(p.tau),
                  dw = _mm256_set1_ps(p.distanceWeight), flat = _mm256_set1_ps(REPAIR_FLATNESS),
                  zero = _mm256_setzero_ps();
     const __m256i none = _mm256_set1_epi32(-1);
-    const __m256 cx = _mm256_loadu_ps(CX + base), cy = _mm256_loadu_ps(CY + base), cz = _mm256_loadu_ps(CZ + base);
-    const __m256 selfSigma = _mm256_loadu_ps(SG + base);
-    const __m256i self = _mm256_loadu_si256(reinterpret_cast<const __m256i_u*>(IX + base));
+    const __m256 cx = _mm256_loadu_ps(t.cx + base), cy = _mm256_loadu_ps(t.cy + base),
+                 cz = _mm256_loadu_ps(t.cz + base);
+    const __m256 selfSigma = _mm256_loadu_ps(t.sigma + base);
+    const __m256i self = _mm256_loadu_si256(reinterpret_cast<const __m256i_u*>(t.index + base));
     const __m256 own = _mm256_cmp_ps(selfSigma, one, _CMP_LT_OQ);
     // The plane is the least (score, index) among the candidates, which no order of visiting them changes (the indices
     // differ and a candidate's score is finite), so the offsets are taken in two interleaved chains, each its own
@@ -139,14 +167,8 @@ __attribute__((target("avx2"))) void laneRepairAvx2(const RepairParams& p, const
     even.offer(odd.best, odd.score, _mm256_castsi256_ps(_mm256_cmpgt_epi32(odd.best, none)));
     const __m256i best = even.best;
     _mm256_storeu_si256(reinterpret_cast<__m256i_u*>(out.best), best);
-    alignas(32) float ref[3][8];
-    for (int w = 0; w < 8; ++w) {
-        const glm::vec3 nw = out.best[w] >= 0 ? planes[size_t(out.best[w])].normal : glm::vec3(0.f);
-        ref[0][w] = nw.x;
-        ref[1][w] = nw.y;
-        ref[2][w] = nw.z;
-    }
-    const __m256 rx = _mm256_load_ps(ref[0]), ry = _mm256_load_ps(ref[1]), rz = _mm256_load_ps(ref[2]);
+    __m256 rx, ry, rz;
+    chosenNormals(planes, out.best, rx, ry, rz);
     const __m256 cosLimit = _mm256_set1_ps(REPAIR_COS);
     __m256 ax = zero, ay = zero, az = zero;
     for (size_t k = 0; k < n; ++k) {
@@ -210,10 +232,11 @@ void repairLanes(Context& ctx, const NormalsSetup& s, const RepairParams& rp, co
         const SphereSteps& st = steps[size_t(L.axis)];
         const int32_t* index = tile.index();
         LaneRepair lr;
+        const uint8_t* groups = kept.groups.data() + bl.laneRows[k] * kept.groupCount;
         forEachLaneRow(tile, [&](int p, int q, int w0, unsigned lanes) {
-            const int r0 = p * L.span + q, base = r0 * L.span + R + w0;
-            size_t nInner = 0;
-            const size_t n = tile.liveOffsets(st, s.whole, r0, w0, lanes, scratch.live.data(), nInner);
+            const int base = (p * L.span + q) * L.span + R + w0;
+            const size_t n = LaneTile::keptOffsets(st, groups, scratch.live.data());
+            groups += kept.groupCount;
             laneRepairAvx2(rp, tile, planes, base, scratch.live.data(), n, scratch.dist.data(), lr);
             while (lanes) {
                 const int w = __builtin_ctz(lanes);

@@ -113,8 +113,10 @@ class LaneTile {
     /// count, and in nInner how many of them lie among the first `inner` offsets (the list's first part: they come
     /// first). Eight offsets at a time: the eight row words gathered, shifted and masked, and the cell steps of the
     /// live ones packed to the front of a vector by the 8-bit mask (PACK) and stored, so no branch depends on the data.
+    /// Each group of eight's mask is also stored to groups[k / 8] (s.size / 8 bytes), for keptOffsets.
     __attribute__((target("avx2"))) size_t liveOffsets(const SphereSteps& s, size_t inner, int r0, int w0,
-                                                       unsigned lanes, int32_t* out, size_t& nInner) const {
+                                                       unsigned lanes, int32_t* out, size_t& nInner,
+                                                       uint8_t* groups) const {
         const long long* bits = reinterpret_cast<const long long*>(m_rowBits.data() + r0);
         const __m256i keep = _mm256_set1_epi64x(int64_t(lanes)), at = _mm256_set1_epi64x(w0);
         const __m256i zero = _mm256_setzero_si256();
@@ -136,11 +138,27 @@ class LaneTile {
             const __m256i order =
                 _mm256_cvtepu8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(PACK[live].data())));
             _mm256_storeu_si256(reinterpret_cast<__m256i_u*>(out + n), _mm256_permutevar8x32_epi32(cells, order));
+            groups[k / 8] = uint8_t(live);
             const size_t firstPart = k >= inner ? 0 : std::min<size_t>(8, inner - k);
             below += BITS_BELOW[live & ((1u << firstPart) - 1)];
             n += BITS_BELOW[live];
         }
         nInner = below;
+        return n;
+    }
+    /// liveOffsets' list again from the group masks it stored (the same tile rows and lanes): the cell steps packed by
+    /// the masks alone, without the gathers of the row words.
+    __attribute__((target("avx2"))) static size_t keptOffsets(const SphereSteps& s, const uint8_t* groups,
+                                                              int32_t* out) {
+        size_t n = 0;
+        for (size_t k = 0; k < s.size; k += 8) {
+            const unsigned live = groups[k / 8];
+            const __m256i cells = _mm256_loadu_si256(reinterpret_cast<const __m256i_u*>(s.cell.data() + k));
+            const __m256i order =
+                _mm256_cvtepu8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(PACK[live].data())));
+            _mm256_storeu_si256(reinterpret_cast<__m256i_u*>(out + n), _mm256_permutevar8x32_epi32(cells, order));
+            n += BITS_BELOW[live];
+        }
         return n;
     }
 

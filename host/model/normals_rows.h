@@ -194,6 +194,9 @@ struct LaneBlocks {
     std::vector<int32_t> bricks;    ///< grouped by block, ascending within one
     std::vector<glm::ivec3> corner; ///< the block's first brick coordinate (a multiple of BLOCK_BRICKS)
     std::vector<uint8_t> axis;      ///< the block's lane axis: the one with the fewest rows of 8 voxels holding a voxel
+    /// Block k's lane rows (its rows of 8 voxels along its lane axis holding a voxel) are [laneRows[k],
+    /// laneRows[k + 1]) of all blocks' lane rows, in the order forEachLaneRow visits them.
+    std::vector<size_t> laneRows;
     size_t size() const { return corner.size(); }
 };
 
@@ -208,6 +211,12 @@ struct KeptLoads {
     Table<uint16_t> cell;
     Table<int32_t> voxel;
     std::vector<size_t> begin, end; ///< per block
+    /// Per lane row (LaneBlocks::laneRows) and group of eight offsets of the radius sphere, the 8-bit mask of the
+    /// offsets at which one of the row's voxels has a neighbour (step 1's live offsets, LaneTile::liveOffsets), so
+    /// step 2 packs the same list without scanning the row words again: one bit per offset and lane row, 16 bytes a
+    /// lane row at the default radius (about 2.2 bytes a voxel on the 7M office).
+    Table<uint8_t> groups;
+    size_t groupCount = 0; ///< bytes per lane row
     std::atomic<size_t> used{0};
 };
 /// Step 1 eight voxels at a time (AVX2; normals_lanes_fit.cpp): every voxel's VoxelPlane, bit for bit as the scalar
