@@ -10,6 +10,7 @@
 
 #include <immintrin.h>
 
+#include <algorithm>
 #include <cmath>
 
 namespace host::normals_detail {
@@ -27,25 +28,32 @@ class PlaneTile : public LaneTile {
         for (auto& ch : m_f) ch.assign(cells(), 0.f);
         m_f[3].assign(cells(), 1.f);
     }
-    // Two passes: the first finds the neighbourhood's voxels and asks for their records (a prefetch each), the second
-    // copies them into the channels. The records of the neighbour bricks are scattered over the 32-byte table (40 MB
-    // for the 7M building); read where they are found, each miss stalled the copy (a tenth of the repair's samples).
+    // One pass over step 1's load of the block, in its order: each cell's record copied into the channels, the record
+    // AHEAD cells on asked for (a prefetch). The records of the neighbour bricks are scattered over the 32-byte table
+    // (57 MB for the 7M building): read where they are found, each miss stalled the copy (a tenth of the repair's
+    // samples); all of a block's asked for before the copy, most had left the first-level cache when it came.
     void load(const KeptLoads& kept, size_t k, int axis, const VoxelPlane* planes) {
         for (const int i : written()) {
             m_index[size_t(i)] = -1;
             m_f[3][size_t(i)] = 1.f; // no plane
         }
-        const size_t b = kept.begin[k];
-        replay(axis, kept.cell.data() + b, kept.voxel.data() + b, kept.end[k] - b, [&](size_t cell, int32_t u) {
-            m_index[cell] = u;
-            __builtin_prefetch(planes + u);
-        });
-        for (const int i : written()) {
-            const VoxelPlane& q = planes[size_t(m_index[size_t(i)])];
+        constexpr size_t AHEAD = 48;
+        const size_t b = kept.begin[k], n = kept.end[k] - b;
+        const int32_t* voxels = kept.voxel.data() + b;
+        for (size_t i = 0; i < std::min(n, AHEAD); ++i) __builtin_prefetch(planes + voxels[i]);
+        float* ch[8];
+        for (int c = 0; c < 8; ++c) ch[c] = m_f[c].data(); // once: a channel's store might change m_f, for all we say
+        int32_t* index = m_index.data();
+        size_t at = 0;
+        replay(axis, kept.cell.data() + b, voxels, n, [&](size_t cell, int32_t u) {
+            if (at + AHEAD < n) __builtin_prefetch(planes + voxels[at + AHEAD]);
+            ++at;
+            index[cell] = u;
+            const VoxelPlane& q = planes[size_t(u)];
             const float f[8] = {q.centroid.x, q.centroid.y, q.centroid.z, q.sigma,
                                 q.normal.x,   q.normal.y,   q.normal.z,   q.weight};
-            for (int c = 0; c < 8; ++c) m_f[c][size_t(i)] = f[c];
-        }
+            for (int c = 0; c < 8; ++c) ch[c][cell] = f[c];
+        });
     }
     /// Channels: 0–2 centroid, 3 σ (1 where empty: no plane), 4–6 normal, 7 weight (the others stale where empty:
     /// never used there).
