@@ -248,6 +248,10 @@ const Option OPTIONS[] = {
      "ValidateConfig::heelSettle off (the level footprint where the key-frame at contact holds the heel, the walk's "
      "default)",
      [](MatrixOptions& o, const char*) { return o.cfg.heelSettle = false, true; }},
+    {"--forefoot-advance", nullptr,
+     "ValidateConfig::forefootAdvance on (the level footprint moved on by the clip's stance ball's advance from foot "
+     "flat to the contact)",
+     [](MatrixOptions& o, const char*) { return o.cfg.forefootAdvance = true, true; }},
     {"--no-speed-adaptation", nullptr,
      "WalkConfig::speedAdaptation off (the swing knee gains instead of the Schwartz 2008 knee slope)",
      [](MatrixOptions& o, const char*) { return o.cfg.walk.speedAdaptation = false, true; }},
@@ -258,9 +262,11 @@ const Option OPTIONS[] = {
          return o.cfg.walk.swingKneeGain = o.cfg.walk.swingKneeGainShorter = 0, true;
      }},
     {"--stride-heading", nullptr,
-     "GaitConfig::strideHeading on for the clips' and the DHM's analyses alike (each step's heading over its stride)",
+     "GaitConfig::strideHeading on for the clips' and the DHM's analyses alike (each step's heading over its stride; "
+     "the default)",
      [](MatrixOptions& o, const char*) { return o.cfg.gait.strideHeading = true, true; }},
-    {"--no-stride-heading", nullptr, "GaitConfig::strideHeading off (the pelvis's direction at mid-step)",
+    {"--no-stride-heading", nullptr,
+     "GaitConfig::strideHeading off (the pelvis's direction at mid-step, the walk's default)",
      [](MatrixOptions& o, const char*) { return o.cfg.gait.strideHeading = false, true; }},
     {"--contact-span", nullptr,
      "ValidateConfig::contactSpan (the clips' curves over their first to last contact, the span the DHM's walk covers)",

@@ -94,6 +94,7 @@ void Walker::levelNaturalLanding(const LevelStep& s, double& along, double& side
     glm::dvec3 d = solePoints(p, s.sw, m_geo)[HEEL] - m_feet[s.li].sole[HEEL];
     d.z = 0;
     along = glm::dot(d, s.v) + (m_cfg.heelSettle ? m_ref.heelSettle : 0.0) +
+            (m_cfg.forefootAdvance ? m_ref.forefootAdvance : 0.0) +
             0.5 * (m_ref.stride - m_ref.ref->strideLength * m_ref.bodyScale);
     if (std::isnan(m_cfg.stepWidth)) side = glm::dot(d, s.nrm);
     if (m_cfg.exactStride) along = s.stepLen;

@@ -99,8 +99,9 @@ WalkReference prepareReference(const WalkConfig& cfg, const GaitReference& refer
         int n = 0;
         double to[2] = {0, 0};
         int nto[2] = {0, 0};
-        double settle = 0;
-        int nSettle = 0;
+        double settle = 0, advance = 0;
+        int nSettle = 0, nAdvance = 0;
+        const FootGeometry clipGeo = footGeometry(reference.motion.body);
         for (const auto& s : reference.steps) {
             const size_t f = std::min(s.endFrame, reference.footPoints.size() - 1);
             const glm::dvec3 heel = reference.footPoints[f][s.leading == Side::Left ? 2 : 0];
@@ -113,8 +114,17 @@ WalkReference prepareReference(const WalkConfig& cfg, const GaitReference& refer
                 const glm::dvec3 rest = reference.footPoints[f3][s.leading == Side::Left ? 0 : 2];
                 settle += rotZ(rest - s.origin, -s.heading).x, ++nSettle;
             }
+            // The stance ball from φ 0.3 (the foot flat) to the step's end, the swing foot's contact.
+            if (f3 < reference.motion.frames.size() && s.endFrame < reference.motion.frames.size()) {
+                const auto ball = [&](size_t fr) {
+                    return solePoints(legPose(reference.motion.body, reference.motion.frames[fr]), s.leading,
+                                      clipGeo)[BALL];
+                };
+                advance += rotZ(ball(s.endFrame) - ball(f3), -s.heading).x, ++nAdvance;
+            }
         }
         ref.heelSettle = nSettle ? settle / nSettle * ref.bodyScale : 0.0;
+        ref.forefootAdvance = nAdvance ? advance / nAdvance * ref.bodyScale : 0.0;
         ref.stepWidth = std::isnan(cfg.stepWidth) ? (n ? sumW / n * ref.bodyScale : 0.1) : cfg.stepWidth;
         for (int li = 0; li < 2; ++li) ref.toeOff[li] = nto[li] ? std::clamp(to[li] / nto[li], 0.02, 0.6) : 0.2;
         for (int li = 0; li < 2; ++li)

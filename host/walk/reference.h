@@ -82,6 +82,12 @@ struct WalkReference {
     /// heel is down, and the clip's heel comes to rest that far ahead of where the contact's posture holds it. The
     /// level footprint, where the heel rests, lies that far ahead of the key-frame's heel (levelNaturalLanding).
     double heelSettle = 0;
+    /// Metres the clip's stance ball (the sole point under the toe joint) moves on along the step's heading from φ 0.3
+    /// (the foot flat) to the step's end (the swing foot's detected contact), mean over its steps, on the subject's
+    /// body: the clip's rigid foot rolls and slides forward over its forefoot in late stance, where the walk's stance
+    /// foot pivots about its planted ball, so the key-frame posture at contact puts the swing heel that much short of
+    /// the clip's on the walk's foot (levelNaturalLanding, WalkConfig::forefootAdvance).
+    double forefootAdvance = 0;
 
     // Tables filled once per walk (prepareReference): the clip's values at the step's frames (φ = i / 100), its end
     // slopes from the local cubic fits, and the key-frame ankle positions.

@@ -326,6 +326,7 @@ Result<ValidationResult> validateWalk(Context& ctx, const ValidateConfig& cfg, c
     wc.cadence = target.cadence;
     wc.firstLeading = target.steps.front().leading;
     if (cfg.heelSettle) wc.heelSettle = true;
+    if (cfg.forefootAdvance) wc.forefootAdvance = true;
     // The trajectory is the person's own pelvis path: the walk follows its lateral wander as the person did.
     wc.headingLateralGain = 1.0;
     auto walk = synthesiseWalk(ctx, wc, plane, r.trajectory, reference, target.motion.body);

@@ -28,11 +28,26 @@ struct ValidateConfig {
     /// The walk's WalkConfig::heelSettle for the validation (the level footprint where the clip's heel rests); false
     /// takes walk.heelSettle as given.
     bool heelSettle = true;
+    /// The walk's WalkConfig::forefootAdvance for the validation (the level footprint ahead by the clip's forefoot's
+    /// roll and slide to the contact); false takes walk.forefootAdvance as given. Off: it brings more strides within
+    /// 1 % (17 → 9 of 28 failing), but the key-frame posture stretched onto the further footprint fails the knee on
+    /// 10 clips instead of 8 and moves the toe-offs further off (measurements.md, "The stride's shortfall").
+    bool forefootAdvance = false;
     double planeSpacing = 0.02; ///< metres between the flat plane's walk points, [0.005, 0.2]
     double planeMargin = 1.5;   ///< metres the plane extends beyond the target's path, [0.5, 20]
     /// The analysis of the DHM's motion for the event-based comparison; the reference and target should have been
-    /// analysed with the same (gaitFromClipFile's default is GaitConfig{}), so that one method finds every event.
-    GaitConfig gait;
+    /// analysed with the same (gaitFromClipFile(…, ValidateConfig{}.gait); its own default is GaitConfig{}), so that
+    /// one method finds every event. Each step's heading over its stride (GaitConfig::strideHeading, off in the
+    /// walk's default): the mid-step pelvis direction zigzags from foot to foot (mean change from one step to the
+    /// next 3-9° on the Bandai elderly, old and childish clips), the clip's curves relative to it turn the DHM's pelvis
+    /// off its path by as much, alternating by foot, and the key-frame posture at contact lands the swing heel short
+    /// of the clip's step: dataset-1 childish_001's stride 3.0 % short, 0.04 % long with stride headings
+    /// (measurements.md, "The stride's shortfall: the step headings' zigzag and the clip's forefoot").
+    GaitConfig gait = [] {
+        GaitConfig g;
+        g.strideHeading = true;
+        return g;
+    }();
     /// The event-based comparison takes the clips' curves over their contact spans (EventValidation; off: the whole
     /// clips' curves).
     bool contactSpan = false;

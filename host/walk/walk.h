@@ -155,6 +155,14 @@ struct WalkConfig {
     /// it on (ValidateConfig::heelSettle), where it brings the strides within 0.4-4.6 % of the clips' (measurements.md,
     /// "The level footprint where the clip's heel rests"). exactStride replaces the natural landing either way.
     bool heelSettle = false;
+    /// The level footprint lies ahead of the key-frame's heel also by the clip's forefoot advance
+    /// (WalkReference::forefootAdvance): the clip's stance foot rolls and slides forward over its ball in late stance
+    /// (2-25 mm by the swing foot's contact on the shared clips), the walk's stance foot pivots about its planted
+    /// ball, and with the key-frame posture the swing heel lands that far short of the clip's step. Off by default,
+    /// in validate too (ValidateConfig::forefootAdvance: the posture stretched onto the further footprint moves the
+    /// knee off the clip's; measurements.md, "The stride's shortfall: the step headings' zigzag and the clip's
+    /// forefoot"). exactStride replaces the natural landing either way.
+    bool forefootAdvance = false;
     /// Where the walk's speed (stride × cadence) differs from its clip's, the clip's knee angles in the loading
     /// response (the leg's first 20 % of the cycle, ramped out by 25 %) change the way children's change across the
     /// speed groups of Schwartz et al. (2008) (gait/speed_norms.h): by the norms' slope per unit of dimensionless speed

@@ -215,8 +215,10 @@ int cmdValidate(std::span<const std::string> args) {
          {"no-twist", "", "hold the flat stance foot's yaw; the stance hip's rotation takes the clip's turn"},
          {"exact-stride", "", "land each footprint half the target's stride ahead (not where the key-frame puts it)"},
          {"stride-heading", "",
-          "take each step's heading (the clips' and the DHM's) from the pelvis's travel over the stride centred on it"},
-         {"no-stride-heading", "", "take each step's heading from the pelvis's direction at mid-step (the default)"},
+          "take each step's heading (the clips' and the DHM's) from the pelvis's travel over the stride centred on it "
+          "(the default)"},
+         {"no-stride-heading", "",
+          "take each step's heading from the pelvis's direction at mid-step (the walk's default)"},
          {"no-heel-settle", "",
           "land each level footprint where the reference's posture at contact holds the heel (the walk's default), "
           "not where the clip's heel comes to rest"},

@@ -5,6 +5,7 @@
 #include "gait/speed_norms.h"
 #include "io/bvh_reader.h"
 #include "io/c3d_reader.h"
+#include "walk/validate.h"
 
 #include "test_data.h"
 
@@ -96,6 +97,37 @@ TEST(GaitAnalysisData, ElderlyClipsAreSlowerWithShorterStridesThanYouthful) {
     // Every elderly clip is slower and shorter-striding than every youthful one.
     EXPECT_LT(elderlySpeed, youthSpeed);
     EXPECT_LT(elderlyStride, youthStride);
+}
+
+// Reference = target on a clip whose mid-step pelvis direction zigzags from foot to foot (dataset-1 childish_001: the
+// step headings change by 8.8° from one step to the next, mean over its steps, on a walk that turns 0.7° in all): its
+// curves relative to those headings turned the DHM's pelvis off its path, alternating by foot, and the key-frame
+// posture at contact landed the swing heel short of the clip's step; the DHM's stride (by its detected heel strikes)
+// was 3.0 % short of the clip's. Validate's analysis takes each step's heading over its stride (ValidateConfig::gait):
+// the headings change by 0.97° a step, and the stride is within the acceptance's 1 % (+0.04 %).
+TEST(GaitAnalysisData, ValidateTakesTheStepHeadingsOverTheStrideAndTheStrideIsTheClips) {
+    const auto path = testsupport::dataFile("mocap/bandai/dataset-1_walk_childish_001.bvh");
+    WS_REQUIRE_DATA(path);
+    const host::ValidateConfig cfg;
+    ASSERT_TRUE(cfg.gait.strideHeading);
+    auto g = analyseFile(path, cfg.gait);
+    ASSERT_TRUE(g.ok()) << g.error().message;
+    double turn = 0;
+    for (size_t i = 1; i < g->steps.size(); ++i)
+        turn += std::abs(std::remainder(g->steps[i].heading - g->steps[i - 1].heading, 2 * M_PI));
+    EXPECT_LT(turn / double(g->steps.size() - 1), 2.0 * M_PI / 180);
+    host::Context ctx;
+    auto r = host::validateWalk(ctx, cfg, *g, *g);
+    ASSERT_TRUE(r.ok()) << r.error().message;
+    EXPECT_NEAR(r->byEvents.dhmStride / r->byEvents.targetStride, 1.0, 0.01);
+    // With the mid-step headings (the walk's default) the same walk is more than 2 % short.
+    host::ValidateConfig midStep = cfg;
+    midStep.gait.strideHeading = false;
+    auto m = analyseFile(path, midStep.gait);
+    ASSERT_TRUE(m.ok()) << m.error().message;
+    auto held = host::validateWalk(ctx, midStep, *m, *m);
+    ASSERT_TRUE(held.ok()) << held.error().message;
+    EXPECT_LT(held->byEvents.dhmStride, 0.98 * held->byEvents.targetStride);
 }
 
 TEST(GaitAnalysisData, CmuWalksAlternate) {
