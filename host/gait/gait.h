@@ -35,9 +35,10 @@ struct GaitConfig {
     /// foot: the steps' headings alternate from foot to foot on a straight walk (±6.2° on the built-in gait, 2-5°
     /// apart on the Bandai clips), and the curves relative to them (the pelvis's rotation, the ankles' paths) carry
     /// that zigzag into every walk driven by them; on the Bandai trial pairs the DHM's stance hip rotation then
-    /// differed from replaying the reference by up to 3°. Off by default for now (`walk` and `validate` take
-    /// --stride-heading): the stair and ramp steps were tuned on the built-in gait's zigzag curves, and with it on a
-    /// 1:6 ramp floats 5.7 mm (the stance foot on its toe tip's plant, the highest point within 3 cm), the stair
+    /// differed from replaying the reference by up to 3°. Validate turns it on (ValidateConfig::gait: the zigzag also
+    /// left the DHM's strides short, up to 3 % on dataset-1 childish_001). Off by default for now in the walk (`walk`
+    /// takes --stride-heading): the stair and ramp steps were tuned on the built-in gait's zigzag curves, and with it
+    /// on a 1:6 ramp floats 5.7 mm (the stance foot on its toe tip's plant, the highest point within 3 cm), the stair
     /// descent's swing knee folds to 101.35° (Camargo 2021's 87.0 ± 5.7°: 2.5 SD is 101.25°) and one clip's held
     /// stance foot turns the hip 2.06° RMS off the clip's (measurements.md "Step headings over the stride"). The
     /// office pairs are within bounds with it on.
