@@ -6,7 +6,8 @@
 // thread (the walk's own per-step figures), so other load on a shared machine
 // does not count; the machine the figures were taken on is a 2-core VM.
 //
-//   bench_walk [REFERENCE_CLIP] [--steps N] [--no-twist]   (--no-twist: the flat stance foot holds its yaw)
+//   bench_walk [REFERENCE_CLIP] [--steps N] [--no-twist] [--only stairs|ramps]
+//     (--no-twist: the flat stance foot holds its yaw; --only: that terrain's walks alone, for a profiler)
 //   bench_walk --dhms N [--model DIR] [--scene NAME] [--threads T]   (many DHMs at once: bench_walk_dhms.cpp)
 // Default reference: ../shared/data/mocap/bandai/dataset-2_walk_normal_001.bvh
 // (Bandai Namco Research Motion Dataset).
@@ -23,6 +24,7 @@
 #include <cstring>
 #include <ctime>
 #include <filesystem>
+#include <limits>
 #include <map>
 #include <string>
 #include <vector>
@@ -86,12 +88,19 @@ int main(int argc, char** argv) {
     DhmsOptions dhms;
     bool many = false;
     WalkConfig cfg;
+    std::string only; // "stairs" or "ramps": that terrain's walks alone (no level walk, no baseline)
     for (int i = 1; i < argc; ++i) {
         if (!std::strcmp(argv[i], "--steps") && i + 1 < argc)
             targetSteps = std::max(10, std::atoi(argv[++i]));
         else if (!std::strcmp(argv[i], "--no-twist"))
             cfg.stanceFootTwist = false;
-        else if (!std::strcmp(argv[i], "--dhms") && i + 1 < argc) {
+        else if (!std::strcmp(argv[i], "--only") && i + 1 < argc) {
+            only = argv[++i];
+            if (only != "stairs" && only != "ramps") {
+                std::fprintf(stderr, "bench_walk: --only takes stairs or ramps\n");
+                return 2;
+            }
+        } else if (!std::strcmp(argv[i], "--dhms") && i + 1 < argc) {
             many = true;
             dhms.dhms = std::atoi(argv[++i]);
         } else if (!std::strcmp(argv[i], "--model") && i + 1 < argc)
@@ -126,72 +135,77 @@ int main(int argc, char** argv) {
         std::fprintf(stderr, "bench_walk: %s\n", ref.error().message.c_str());
         return 2;
     }
-    // A 30 m straight walk over a flat plane of walk points every 2 cm (about
-    // 300k points).
-    const double length = 30;
-    const EnvironmentModel plane = flatWalkPlane(-2, length + 2, -2, 2, 0.0, 0.02);
-    Trajectory path;
-    for (double x = 0; x <= length + 1e-9; x += 0.1) path.points.emplace_back(x, 0.0, 0.9);
-    path.length = length;
-
-    // Synthesis: repeat walks until targetSteps steps are done; per-step times
-    // from the walk itself.
-    std::vector<double> stepSeconds;
-    double cpu = 0;
-    int walks = 0;
-    size_t frames = 0;
-    while (int(stepSeconds.size()) < targetSteps) {
-        const double t0 = threadCpuSeconds();
-        auto w = synthesiseWalk(ctx, cfg, plane, path, *ref, ref->motion.body);
-        cpu += threadCpuSeconds() - t0;
-        if (!w) {
-            std::fprintf(stderr, "bench_walk: %s\n", w.error().message.c_str());
-            return 1;
-        }
-        for (const auto& s : w->steps) stepSeconds.push_back(s.computeSeconds);
-        frames += w->motion.frames.size();
-        ++walks;
-    }
-    std::sort(stepSeconds.begin(), stepSeconds.end());
-    double sum = 0;
-    for (double s : stepSeconds) sum += s;
-    const double mean = sum / double(stepSeconds.size());
-    const double median = stepSeconds[stepSeconds.size() / 2];
-    const double p95 = stepSeconds[stepSeconds.size() * 95 / 100];
-
-    // Baseline: 100 forward kinematics and one footprint search per step.
-    auto grid = WalkPointGrid::build(plane);
-    WalkPointQuery query(*grid);
-    const int baseSteps = std::max(200, targetSteps / 4);
+    // The level walk's mean step: the unit of the modes' ratios (NaN with --only).
+    double mean = std::numeric_limits<double>::quiet_NaN();
     double sink = 0;
-    const double b0 = threadCpuSeconds();
-    for (int k = 0; k < baseSteps; ++k) {
-        for (int f = 0; f < 100; ++f) {
-            DhmPosture q = ref->postureAtPhase(Side::Left, f / 100.0);
-            q[0] = 0.01 * k;
-            sink += dhmForwardKinematics(ref->motion.body, q).position[size_t(DhmPoint::ToeTipL)].z;
-        }
-        const auto fp =
-            query.searchFootprint({0.5 + 0.01 * (k % 1000), 0.1, 0.0}, {1, 0, 0}, 0.22, FootprintSearchConfig{});
-        sink += fp ? fp->centroid.x : 0.0;
-    }
-    const double base = (threadCpuSeconds() - b0) / baseSteps;
+    if (only.empty()) {
+        // A 30 m straight walk over a flat plane of walk points every 2 cm (about
+        // 300k points).
+        const double length = 30;
+        const EnvironmentModel plane = flatWalkPlane(-2, length + 2, -2, 2, 0.0, 0.02);
+        Trajectory path;
+        for (double x = 0; x <= length + 1e-9; x += 0.1) path.points.emplace_back(x, 0.0, 0.9);
+        path.length = length;
 
-    const double stepTime = 60.0 / ref->cadence; // seconds of motion one step covers
-    std::printf("bench_walk (walkscan %s), reference %s, %s stance foot, 1 core\n", WALKSCAN_VERSION,
-                clip.filename().string().c_str(), cfg.stanceFootTwist ? "twisting" : "held");
-    std::printf("  walks: %d x %.0f m, %zu steps, %zu frames, %.3f s CPU (with the walk-point grid and the metrics)\n",
-                walks, length, stepSeconds.size(), frames, cpu);
-    std::printf("  one step (100 frames): mean %.3f ms, median %.3f ms, p95 %.3f "
-                "ms  (target <= 0.5 ms; paper 271 ms)\n",
-                mean * 1e3, median * 1e3, p95 * 1e3);
-    std::printf("  steps per second: %.0f\n", 1.0 / mean);
-    std::printf("  baseline (100 FK + one footprint search): %.3f ms per step; "
-                "synthesis / baseline = %.1f\n",
-                base * 1e3, mean / base);
-    std::printf("  real time: a step covers %.3f s of motion (%.0f frames at 30 "
-                "Hz); DHMs walking at once in real time on one core: %.0f\n",
-                stepTime, stepTime * 30, stepTime / mean);
+        // Synthesis: repeat walks until targetSteps steps are done; per-step times
+        // from the walk itself.
+        std::vector<double> stepSeconds;
+        double cpu = 0;
+        int walks = 0;
+        size_t frames = 0;
+        while (int(stepSeconds.size()) < targetSteps) {
+            const double t0 = threadCpuSeconds();
+            auto w = synthesiseWalk(ctx, cfg, plane, path, *ref, ref->motion.body);
+            cpu += threadCpuSeconds() - t0;
+            if (!w) {
+                std::fprintf(stderr, "bench_walk: %s\n", w.error().message.c_str());
+                return 1;
+            }
+            for (const auto& s : w->steps) stepSeconds.push_back(s.computeSeconds);
+            frames += w->motion.frames.size();
+            ++walks;
+        }
+        std::sort(stepSeconds.begin(), stepSeconds.end());
+        double sum = 0;
+        for (double s : stepSeconds) sum += s;
+        mean = sum / double(stepSeconds.size());
+        const double median = stepSeconds[stepSeconds.size() / 2];
+        const double p95 = stepSeconds[stepSeconds.size() * 95 / 100];
+
+        // Baseline: 100 forward kinematics and one footprint search per step.
+        auto grid = WalkPointGrid::build(plane);
+        WalkPointQuery query(*grid);
+        const int baseSteps = std::max(200, targetSteps / 4);
+        const double b0 = threadCpuSeconds();
+        for (int k = 0; k < baseSteps; ++k) {
+            for (int f = 0; f < 100; ++f) {
+                DhmPosture q = ref->postureAtPhase(Side::Left, f / 100.0);
+                q[0] = 0.01 * k;
+                sink += dhmForwardKinematics(ref->motion.body, q).position[size_t(DhmPoint::ToeTipL)].z;
+            }
+            const auto fp =
+                query.searchFootprint({0.5 + 0.01 * (k % 1000), 0.1, 0.0}, {1, 0, 0}, 0.22, FootprintSearchConfig{});
+            sink += fp ? fp->centroid.x : 0.0;
+        }
+        const double base = (threadCpuSeconds() - b0) / baseSteps;
+
+        const double stepTime = 60.0 / ref->cadence; // seconds of motion one step covers
+        std::printf("bench_walk (walkscan %s), reference %s, %s stance foot, 1 core\n", WALKSCAN_VERSION,
+                    clip.filename().string().c_str(), cfg.stanceFootTwist ? "twisting" : "held");
+        std::printf(
+            "  walks: %d x %.0f m, %zu steps, %zu frames, %.3f s CPU (with the walk-point grid and the metrics)\n",
+            walks, length, stepSeconds.size(), frames, cpu);
+        std::printf("  one step (100 frames): mean %.3f ms, median %.3f ms, p95 %.3f "
+                    "ms  (target <= 0.5 ms; paper 271 ms)\n",
+                    mean * 1e3, median * 1e3, p95 * 1e3);
+        std::printf("  steps per second: %.0f\n", 1.0 / mean);
+        std::printf("  baseline (100 FK + one footprint search): %.3f ms per step; "
+                    "synthesis / baseline = %.1f\n",
+                    base * 1e3, mean / base);
+        std::printf("  real time: a step covers %.3f s of motion (%.0f frames at 30 "
+                    "Hz); DHMs walking at once in real time on one core: %.0f\n",
+                    stepTime, stepTime * 30, stepTime / mean);
+    }
     // Stairs and ramps: a 12-riser flight and a 1:12 ramp walked up and down, per-step time by mode.
     {
         const EnvironmentModel stairs = surfaceModel(-1, 12, stairZ), ramp = surfaceModel(-1, 14, rampZ);
@@ -199,6 +213,7 @@ int main(int argc, char** argv) {
         for (int rep = 0; rep < std::max(1, targetSteps / 200); ++rep)
             for (int k = 0; k < 2; ++k)
                 for (bool up : {true, false}) {
+                    if (!only.empty() && (k == 0) != (only == "stairs")) continue;
                     const EnvironmentModel* model = k == 0 ? &stairs : &ramp;
                     double (*z)(double) = k == 0 ? stairZ : rampZ;
                     const double to = k == 0 ? 9.0 : 11.0;
