@@ -74,11 +74,19 @@ double Walker::solveTarget(DhmPosture& q, Side stance, const PlantedFoot& foot, 
         // 40 % of each joint's best turn in the first sweeps, growing to the full turn: the change spreads over the
         // joints, and the last millimetres converge quickly.
         const double damping = std::min(1.0, 0.4 + 0.1 * it);
+        // The cost at q, carried from joint to joint: a joint's turn taken leaves q at the posture its last cost was
+        // evaluated at (cost depends on the leg DOFs alone, not on the root it sets), a turn not taken leaves q as it
+        // was. The residual between sweeps turns the stance hip (correctStanceYaw) and may raise lowWeight, so each
+        // sweep starts from the cost evaluated afresh.
+        double e0 = 0;
+        {
+            DhmPosture x = q;
+            e0 = cost(x);
+        }
         for (const Joint& j : joints) {
             const double ba = q[size_t(j.a)], bb = j.b >= 0 ? q[size_t(j.b)] : 0.0;
             const double h = 0.01;
             DhmPosture x = q;
-            const double e0 = cost(x);
             setJ(x, j, ba, bb, -h);
             const double em = cost(x);
             setJ(x, j, ba, bb, h);
@@ -95,7 +103,7 @@ double Walker::solveTarget(DhmPosture& q, Side stance, const PlantedFoot& foot, 
                 setJ(x, j, ba, bb, 0.5 * t);
                 e1 = cost(x);
             }
-            if (e1 < e0) q = x;
+            if (e1 < e0) q = x, e0 = e1;
         }
         res = residual(q);
         if (!unfinished() && lowWeight == 1.0 && low > LOW_TOLERANCE && res <= m_cfg.maxReachError) lowWeight = 4.0;
