@@ -75,6 +75,10 @@ struct LevelClearance {
     double groundTop = 0; // metres: walk points between the two footprints lie below this
     std::array<double, FRAMES_PER_STEP> shortfall{}, liftOf{};
     std::array<int, FRAMES_PER_STEP> lowestOf{}; // the lowest swing sample of each frame
+    // Each frame's lowest sample height as last measured, and whether the frame has stayed as it was since (the lift
+    // changes only the frames it lifts or re-places: the others are not measured again).
+    std::array<double, FRAMES_PER_STEP> lowest{};
+    std::array<bool, FRAMES_PER_STEP> measured{};
     double minClear = 1e9, lift = 0;
 };
 
@@ -132,29 +136,11 @@ bool Walker::measureShortfall(const LevelStep& s, LevelClearance& c) const {
         const bool mid = phi >= s.wA && phi <= s.wB;
         if (!mid && (phi <= s.phiTo + 0.02 || phi >= 0.98)) continue;
         const double want = mid ? m_cfg.minClearance : 0.0;
-        DhmPose p = w.pose;
-        updateLeg(m_body, w.q, s.sw, p);
-        const auto samples = swingSamples(p, s.sw);
-        double lowest = 1e9;
-        for (int n = 0; n < int(samples.size()); ++n) {
-            const glm::dvec3& sp = samples[size_t(n)];
-            // Walk points between the two footprints lie at most a threshold's height above both; a sole point
-            // well above that needs no look-up.
-            double h = sp.z - c.groundTop;
-            if (sp.z <= c.groundTop + want) {
-                // Only walk points up to groundTop count: higher ones belong to the next riser, which the level
-                // step's footprint stays short of (its toe 3 cm before it), not to the floor this foot swings over.
-                const auto g = ground(sp, 0.3, std::clamp(c.groundTop - sp.z, 0.0, 0.15));
-                if (!g) continue;
-                h = sp.z - *g;
-            }
-            // Next to a riser a sole point may reach past it: under the tread beyond, it is inside the step. (A
-            // clip whose toe swings forward past where it lands and rises toe up, Bandai's masculine walk, put
-            // the toe tip 5.5 cm inside the office's first step, over walk points the floor's look-up leaves out.)
-            if (s.holdAnkle)
-                if (const auto t = ground(sp, 0.0, 0.25); t && *t > c.groundTop) h = std::min(h, sp.z - *t);
-            if (h < lowest) lowest = h, c.lowestOf[size_t(i - 1)] = n;
+        if (!c.measured[size_t(i - 1)]) {
+            c.lowest[size_t(i - 1)] = lowestSample(s, w, want, c, i);
+            c.measured[size_t(i - 1)] = true;
         }
+        const double lowest = c.lowest[size_t(i - 1)];
         if (lowest > 1e8) continue;
         if (mid) c.minClear = std::min(c.minClear, lowest);
         if (lowest < want) {
@@ -163,6 +149,35 @@ bool Walker::measureShortfall(const LevelStep& s, LevelClearance& c) const {
         }
     }
     return any;
+}
+
+// The height of frame i's lowest swing sample above the walk points beneath it (c.lowestOf receives which sample), or
+// 1e9 where none lies over walk points; a sample more than `want` above groundTop is not looked up.
+double Walker::lowestSample(const LevelStep& s, const FrameWork& w, double want, LevelClearance& c, int i) const {
+    DhmPose p = w.pose;
+    updateLeg(m_body, w.q, s.sw, p);
+    const auto samples = swingSamples(p, s.sw);
+    double lowest = 1e9;
+    for (int n = 0; n < int(samples.size()); ++n) {
+        const glm::dvec3& sp = samples[size_t(n)];
+        // Walk points between the two footprints lie at most a threshold's height above both; a sole point
+        // well above that needs no look-up.
+        double h = sp.z - c.groundTop;
+        if (sp.z <= c.groundTop + want) {
+            // Only walk points up to groundTop count: higher ones belong to the next riser, which the level
+            // step's footprint stays short of (its toe 3 cm before it), not to the floor this foot swings over.
+            const auto g = ground(sp, 0.3, std::clamp(c.groundTop - sp.z, 0.0, 0.15));
+            if (!g) continue;
+            h = sp.z - *g;
+        }
+        // Next to a riser a sole point may reach past it: under the tread beyond, it is inside the step. (A
+        // clip whose toe swings forward past where it lands and rises toe up, Bandai's masculine walk, put
+        // the toe tip 5.5 cm inside the office's first step, over walk points the floor's look-up leaves out.)
+        if (s.holdAnkle)
+            if (const auto t = ground(sp, 0.0, 0.25); t && *t > c.groundTop) h = std::min(h, sp.z - *t);
+        if (h < lowest) lowest = h, c.lowestOf[size_t(i - 1)] = n;
+    }
+    return lowest;
 }
 
 // The smooth lift that covers every shortfall, and the joint step that gives it. The stance foot's state
@@ -204,6 +219,7 @@ void Walker::liftSwing(LevelStep& s, LevelClearance& c) const {
         }
         double by = 0;
         if (e > 0) {
+            c.measured[size_t(i - 1)] = false;
             c.liftOf[size_t(i - 1)] += e;
             c.lift = std::max(c.lift, c.liftOf[size_t(i - 1)]);
             by = liftFrame(s, i, foot, size_t(c.lowestOf[size_t(i - 1)]), e, prevVault);
@@ -211,6 +227,7 @@ void Walker::liftSwing(LevelStep& s, LevelClearance& c) const {
         if (by > 0 || vaultedBefore) {
             // The body rises on the stance leg (or stands on the foot as the vault left it): re-place it, the
             // swing leg's joints kept.
+            c.measured[size_t(i - 1)] = false;
             const int ankleSt = dof(DhmDof::AnkleLDorsiflexion, s.stance);
             w.vault += by;
             DhmPosture x = w.q;

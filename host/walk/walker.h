@@ -104,6 +104,7 @@ struct StanceWarm {
     double toesRotation = std::numeric_limits<double>::quiet_NaN();
 };
 struct LevelClearance;
+struct FrameWork;
 
 class Walker {
   public:
@@ -154,6 +155,7 @@ class Walker {
     // The swing sole lifted clear of the walk points.
     void levelClearance(LevelStep& s);
     bool measureShortfall(const LevelStep& s, LevelClearance& c) const;
+    double lowestSample(const LevelStep& s, const FrameWork& w, double want, LevelClearance& c, int frame) const;
     void liftSwing(LevelStep& s, LevelClearance& c) const;
     double liftFrame(LevelStep& s, int frame, const PlantedFoot& foot, size_t low, double e, double prevVault) const;
     // The frames join the walk, the swing foot becomes the stance foot; false when this was the last step.
