@@ -310,10 +310,28 @@ std::optional<StairPlan> Walker::planStairStep(const Polyline& path, double& lev
     const double roomEnd = size_t(seg) + 1 < T.segments.size() && T.riserAfter[size_t(seg)] != 0.0
                                ? g.s1 - 0.05
                                : std::numeric_limits<double>::infinity();
-    if (roomEnd - L >= sHeel + minLevel) {
+    // Going down, a landing between two flights: a level longer than the foot and a level step, with a flight down
+    // either side of it.
+    auto landingDown = [&](int i) {
+        return i > 0 && size_t(i) + 1 < T.segments.size() && T.riserAfter[size_t(i) - 1] < 0.0 &&
+               T.riserAfter[size_t(i)] < 0.0 && T.segments[size_t(i)].length() >= L + minLevel;
+    };
+    // On such a landing a level step is worth taking down to 10 cm (chosen, not tuned): the step off the landing
+    // reaches the first tread from the stance heel by the foot's length, the margins at the edge and whatever room
+    // the stance foot leaves before the room's end, and with 25 cm at least the office's 1.22 m landing left 21 cm
+    // there: the step off went 0.575 m ahead of the stance heel (0.35 m from the room's end), the swing foot
+    // travelling 1.215 m from the landing's back, and the swing hip flexed to 41.8 degrees (people's peak 31.2 ±
+    // 3.6).
+    const double minRoom = landingDown(seg) ? 0.1 : minLevel;
+    if (roomEnd - L >= sHeel + minRoom) {
         levelCap = roomEnd - sHeel;
+        // The landing's level steps (both feet on it) share the room left evenly, as few as a level step each (half
+        // the stride) allows, so that the last one is no shorter than it must be.
+        const double room = roomEnd - L - sHeel;
+        if (landingDown(seg) && std::abs(dzFeet) < 0.8 * TerrainConfig{}.minRiser)
+            levelCap = L + room / std::max(1.0, std::ceil(room / (0.5 * m_ref.stride) - 1e-9));
         if (std::abs(dzFeet) >= 0.8 * TerrainConfig{}.minRiser) {
-            const double along = std::min(0.5 * m_ref.stride, roomEnd - L - sHeel);
+            const double along = std::min(0.5 * m_ref.stride, room);
             StairPlan plan = stairPlanAt(path, sHeel + along, seg, dzFeet);
             plan.ontoLevel = true;
             return plan;

@@ -283,3 +283,75 @@ TEST(WalkStairs, StairPeaksJsonCarriesEachModesPeaksAndTheirBounds) {
     EXPECT_NE(line.find("(Camargo 2021 ±2.5 SD: all within)"), std::string::npos) << line;
     EXPECT_TRUE(stairPeaksLine(*up, StepMode::StairsDown).empty());
 }
+
+namespace {
+
+// Two flights of RISERS risers with a landing `landing` metres long between them (the lower flight from X0, a top
+// landing 3 m long), and the walk down them from the top landing to the floor.
+EnvironmentModel flightsWithLandingOf(double landing) {
+    testsupport::SyntheticModel m(0.03);
+    m.floor(0, 0, X0, 1.6, 0.0, 0);
+    double x = X0;
+    for (int n = 1; n <= 2 * RISERS; ++n) {
+        const double depth = n == RISERS ? landing : n == 2 * RISERS ? 3.0 : TREAD;
+        m.riserAcrossY(0, 1.6, x, (n - 1) * RISER, n * RISER, false);
+        m.floor(x, 0, x + depth, 1.6, n * RISER, n);
+        x += depth;
+    }
+    return m.build();
+}
+Trajectory downWithLandingOf(double landing) {
+    const double top = X0 + 2 * (RISERS - 1) * TREAD + landing;
+    Trajectory t = along(top + 1.5, 0.5);
+    for (auto& f : t.floor) {
+        double x0 = X0, z = 0;
+        for (int n = 1; n <= 2 * RISERS && f.x >= x0; ++n) z = n * RISER, x0 += n == RISERS ? landing : TREAD;
+        f.z = z;
+    }
+    for (size_t i = 0; i < t.points.size(); ++i) t.points[i] = t.floor[i] + glm::dvec3(0, 0, 0.95);
+    return t;
+}
+
+} // namespace
+
+// The step off a landing between two flights going down is a stair step, not a long reach over the landing: the
+// landing's last foot stands at its front (toe 5 cm short of the edge), so that the footprint on the first tread below
+// lies no further ahead of its heel than the foot, the edge's margins (5 cm before it, 3.5 cm past it) and the 10 cm
+// a level step on the landing is worth, and the step's hip peak lies within the descent's ±2.5 SD (Camargo 2021), its
+// knee and ankle no further out (a step from a level bends the knee less than one between treads). Before, a level step
+// on the landing had to be 25 cm long: on the office's 1.22 m landing (1.2 m here) the last foot stood 21 cm short of
+// the front and the step off reached 0.52 m ahead (0.575 m on the office's, hip 41.8 degrees there); on a 0.55 m
+// landing the one foot on it stood at its back and the step off reached 0.48 m, hip 62.8 and knee 109.9. Measured now:
+// 0.31 and 0.32 m, hip 33.6 and 36.6, knee 71.4 and 71.7.
+TEST(WalkStairs, TheStepOffAMidFlightLandingGoingDownIsAStairStepFromTheLandingsFront) {
+    const StairNorms& n = camargoStairNorms(StepMode::StairsDown);
+    for (const double landing : {0.55, 1.2}) {
+        Context ctx;
+        auto w = synthesiseWalk(ctx, WalkConfig{}, flightsWithLandingOf(landing), downWithLandingOf(landing), builtin(),
+                                builtin().motion.body);
+        ASSERT_TRUE(w) << w.error().message;
+        EXPECT_TRUE(w->reachedGoal) << describe(*w);
+        EXPECT_LE(w->metrics.penetrationMm, 5.0) << describe(*w);
+        EXPECT_LE(w->metrics.floatMm, 5.0) << describe(*w);
+        EXPECT_LE(w->metrics.footSlipMm, 1.0) << describe(*w);
+        for (const auto& s : w->steps)
+            if (s.mode == StepMode::StairsDown) {
+                EXPECT_GE(s.minClearance, 0.02) << "step " << s.index << "\n" << describe(*w);
+            }
+        // The step off: its footprint on the first tread below the landing.
+        int off = -1;
+        for (const auto& f : w->footprints)
+            if (f.step >= 0 && off < 0 && std::abs(f.heel.z - (RISERS - 1) * RISER) < 0.01) off = f.step;
+        ASSERT_GE(off, 1) << describe(*w);
+        const WalkStep& st = w->steps[size_t(off)];
+        const Peaks p = stepPeaks(*w, off, off);
+        std::printf("landing %.2f m: step off %d, %.3f m ahead, hip %.1f, knee %.1f, ankle %.1f to %.1f\n", landing,
+                    off, st.length, p.hipMax, p.kneeMax, p.ankleMin, p.ankleMax);
+        EXPECT_LE(st.length, footGeometry(w->motion.body).length + 0.05 + 0.035 + 0.1 + 0.01) << describe(*w);
+        EXPECT_TRUE(withinStairNorm(p.hipMax, n.hipMax)) << "landing " << landing << ": hip " << p.hipMax;
+        EXPECT_LE(p.kneeMax, n.kneeMax.mean + 2.5 * n.kneeMax.sd) << "landing " << landing;
+        EXPECT_LE(p.ankleMax, n.ankleMax.mean + 2.5 * n.ankleMax.sd) << "landing " << landing;
+        EXPECT_GE(p.ankleMin, n.ankleMin.mean - 2.5 * n.ankleMin.sd) << "landing " << landing;
+    }
+}
+
