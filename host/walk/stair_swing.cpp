@@ -192,8 +192,11 @@ void Walker::stairSwingFrame(StairStep& S, int i) {
     // Going down onto the stance foot's level (the landing's first level step, the foot from the tread behind): the
     // ankle goes from toe-off to its flat landing. On the stair gait's curve it plantarflexed for a tread's forefoot
     // landing, the toe 10 cm down over the landing, and the clearance lift that raised it flexed the hip to 53
-    // degrees.
-    if (!S.up && (S.plan.ontoLevel || S.stepOffLanding))
+    // degrees. So does the step onto a landing or the floor below a flight, which lands flat too (a step-to join keeps
+    // the curve): on the curve its toe went down over the last tread's nosing, the clearance lift raised the foot by
+    // 0.14 m on the office's flight (0.26 m on the analytic one) keeping the foot's pitch, and the ankle plantarflexed
+    // to -40.8 degrees (people's peak -29.1 ± 4.5).
+    if (!S.up && (S.plan.ontoLevel || S.stepOffLanding || (!S.plan.ontoTread && !S.plan.join)))
         q[size_t(ankSw)] = a0[size_t(ankSw)] + u * (a1[size_t(ankSw)] - a0[size_t(ankSw)]);
     for (int d : {dof(DhmDof::HipLAbduction, sw), dof(DhmDof::HipLRotation, sw), dof(DhmDof::AnkleLInversion, sw),
                   dof(DhmDof::ToeLExtension, sw), hipSw, kneeSw})

@@ -355,3 +355,31 @@ TEST(WalkStairs, TheStepOffAMidFlightLandingGoingDownIsAStairStepFromTheLandings
     }
 }
 
+// The step onto a landing going down (from the tread two above it, over the last tread's nosing) lands flat, as the
+// steps onto the landing's level after it do: its swing ankle goes from toe-off to its flat landing, and the step
+// plantarflexes no further than the flight's steps between treads. On the stair gait's curve, made for a forefoot
+// landing on a tread, the toe went down over the nosing, the clearance lift raised the foot 0.26 m with the ankle
+// keeping its pitch and the ankle reached -35.7 degrees here (-40.8 on the office's flight, people's peak -29.1 ±
+// 4.5, 2.5 SD -40.35), against -28.0 in the flight's steps. Measured now: -4.2 (to 29.2; hip 33.4, knee 88.4).
+TEST(WalkStairs, TheStepOntoAMidFlightLandingGoingDownPlantarflexesNoFurtherThanTheFlightsSteps) {
+    const double landing = 1.2;
+    Context ctx;
+    auto w = synthesiseWalk(ctx, WalkConfig{}, flightsWithLandingOf(landing), downWithLandingOf(landing), builtin(),
+                            builtin().motion.body);
+    ASSERT_TRUE(w) << w.error().message;
+    ASSERT_TRUE(w->reachedGoal) << describe(*w);
+    int first = -1, onto = -1;
+    for (const auto& s : w->steps)
+        if (s.mode == StepMode::StairsDown && first < 0) first = s.index;
+    for (const auto& f : w->footprints)
+        if (f.step >= 0 && onto < 0 && std::abs(f.heel.z - RISERS * RISER) < 0.01) onto = f.step;
+    ASSERT_GE(onto, first + 4) << describe(*w);
+    const Peaks flightSteps = stepPeaks(*w, first + 2, onto - 1), p = stepPeaks(*w, onto, onto);
+    std::printf("step onto the landing %d: ankle %.1f to %.1f, hip %.1f, knee %.1f; the flight's steps: ankle %.1f\n",
+                onto, p.ankleMin, p.ankleMax, p.hipMax, p.kneeMax, flightSteps.ankleMin);
+    EXPECT_GE(p.ankleMin, flightSteps.ankleMin - 1.0) << describe(*w);
+    EXPECT_LE(w->metrics.penetrationMm, 5.0) << describe(*w);
+    EXPECT_LE(w->metrics.floatMm, 5.0) << describe(*w);
+    EXPECT_LE(w->metrics.footSlipMm, 1.0) << describe(*w);
+    EXPECT_GE(w->steps[size_t(onto)].minClearance, 0.02) << describe(*w);
+}
