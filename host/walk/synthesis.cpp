@@ -316,12 +316,12 @@ std::optional<StairPlan> Walker::planStairStep(const Polyline& path, double& lev
         return i > 0 && size_t(i) + 1 < T.segments.size() && T.riserAfter[size_t(i) - 1] < 0.0 &&
                T.riserAfter[size_t(i)] < 0.0 && T.segments[size_t(i)].length() >= L + minLevel;
     };
-    // On such a landing a level step is worth taking down to 10 cm (chosen, not tuned): the step off the landing
-    // reaches the first tread from the stance heel by the foot's length, the margins at the edge and whatever room
-    // the stance foot leaves before the room's end, and with 25 cm at least the office's 1.22 m landing left 21 cm
-    // there: the step off went 0.575 m ahead of the stance heel (0.35 m from the room's end), the swing foot
-    // travelling 1.215 m from the landing's back, and the swing hip flexed to 41.8 degrees (people's peak 31.2 ±
-    // 3.6).
+    // On such a landing the last foot stands at the room's end, so that the step off it is a stair step (its
+    // footprint the foot's length and the edge's margins ahead of the stance heel, about 0.35 m, plus the room the
+    // stance foot leaves): a level step is worth taking there down to 10 cm of room (chosen, not tuned on these
+    // walks). With the 25 cm of other levels, the office's 1.22 m landing left its last foot 21 cm short of the room's
+    // end after the 0.64 m step across it, the step off reached 0.575 m ahead of the stance heel, the swing foot
+    // travelling 1.215 m from the landing's back, and the swing hip flexed to 41.8 degrees (people's peak 31.2 ± 3.6).
     const double minRoom = landingDown(seg) ? 0.1 : minLevel;
     if (roomEnd - L >= sHeel + minRoom) {
         levelCap = roomEnd - sHeel;
