@@ -94,10 +94,12 @@ void Walker::levelNaturalLanding(const LevelStep& s, double& along, double& side
     glm::dvec3 d = solePoints(p, s.sw, m_geo)[HEEL] - m_feet[s.li].sole[HEEL];
     d.z = 0;
     along = glm::dot(d, s.v) + (m_cfg.heelSettle ? m_ref.heelSettle : 0.0) +
+            (m_cfg.forefootAdvance ? m_ref.forefootAdvance : 0.0) +
             0.5 * (m_ref.stride - m_ref.ref->strideLength * m_ref.bodyScale);
     if (std::isnan(m_cfg.stepWidth)) side = glm::dot(d, s.nrm);
     if (m_cfg.exactStride) along = s.stepLen;
     if (s.last) along = std::min(along, s.stepLen);
+    along = std::min(along, s.cornerLen);
     // Before a riser the toe stays short of it (the next step climbs or descends it); a step that turns on a landing
     // before a flight may land beside the stance heel for that (Walker::planStairStep), otherwise 5 cm at least.
     along = std::min(along, m_levelCap - m_geo.length);

@@ -283,3 +283,151 @@ TEST(WalkStairs, StairPeaksJsonCarriesEachModesPeaksAndTheirBounds) {
     EXPECT_NE(line.find("(Camargo 2021 ±2.5 SD: all within)"), std::string::npos) << line;
     EXPECT_TRUE(stairPeaksLine(*up, StepMode::StairsDown).empty());
 }
+
+namespace {
+
+// The flight of stair_walks.h with walk points `voxel` apart whose first row on each tread lies `lead` metres past
+// its riser (on a model's voxel grid it lies anywhere within a voxel of it).
+EnvironmentModel flightWithTreadsFrom(double voxel, double lead) {
+    testsupport::SyntheticModel m(voxel);
+    m.floor(0, 0, X0, 1.6, 0.0, 0);
+    for (int k = 1; k <= RISERS; ++k) {
+        const double x = X0 + (k - 1) * TREAD;
+        m.riserAcrossY(0, 1.6, x, (k - 1) * RISER, k * RISER, false);
+        m.floor(x - 0.5 * voxel + lead, 0, x + (k < RISERS ? TREAD : 3.0), 1.6, k * RISER, k);
+    }
+    return m.build();
+}
+
+} // namespace
+
+// Where the toe tip leaves its tread at the walk metrics' 3 cm from the first walk points of the tread ahead (3.5 cm
+// apart, 1.6 cm past each riser), it came within them a frame or two after toe-off while still a riser below them:
+// the clearance lift raised the foot 0.2 m in three frames, the knee folding to 78 degrees with the hip at 28, and the
+// ankle that kept the foot's pitch reached its range (ascent dorsiflexion 21.6 degrees from the joint positions, as
+// on the office's ascents; people's 13.9 ± 2.9, 2.5 SD 21.1). The swing's first knot now raises the toe in front of
+// the riser before the foot goes forward: 16.5 degrees, the largest lift 0.073 m (0.209 before).
+TEST(WalkStairs, TheAscentsSwingAnkleStaysWithinTheNormsWhereTheToeLeavesItsTreadAtTheReachOfTheTreadAhead) {
+    Context ctx;
+    const auto model = flightWithTreadsFrom(0.035, 0.016);
+    auto up = synthesiseWalk(ctx, WalkConfig{}, model, along(0.5, 7.5), builtin(), builtin().motion.body);
+    ASSERT_TRUE(up) << up.error().message;
+    EXPECT_TRUE(up->reachedGoal) << describe(*up);
+    const Peaks a = sagittalPeaks(*up, StepMode::StairsUp);
+    double lift = 0;
+    for (const auto& st : up->steps)
+        if (st.mode == StepMode::StairsUp) {
+            lift = std::max(lift, st.clearanceLift);
+            EXPECT_GE(st.minClearance, WalkConfig{}.nosingClearance - 1e-4) << "step " << st.index << "\n"
+                                                                            << describe(*up);
+        }
+    std::printf("ascent knee %.1f, hip %.1f, ankle %.1f to %.1f; largest swing lift %.3f m\n", a.kneeMax, a.hipMax,
+                a.ankleMin, a.ankleMax, lift);
+    const StairNorms& n = camargoStairNorms(StepMode::StairsUp);
+    EXPECT_TRUE(withinStairNorm(a.ankleMax, n.ankleMax)) << "ascent ankle dorsiflexion " << a.ankleMax;
+    EXPECT_TRUE(withinStairNorm(a.ankleMin, n.ankleMin)) << "ascent ankle plantarflexion " << a.ankleMin;
+    EXPECT_TRUE(withinStairNorm(a.kneeMax, n.kneeMax)) << "ascent knee " << a.kneeMax;
+    EXPECT_TRUE(withinStairNorm(a.hipMax, n.hipMax)) << "ascent hip " << a.hipMax;
+    EXPECT_LE(up->metrics.penetrationMm, 5.0) << describe(*up);
+    EXPECT_LE(up->metrics.floatMm, 5.0) << describe(*up);
+}
+
+namespace {
+
+// Two flights of RISERS risers with a landing `landing` metres long between them (the lower flight from X0, a top
+// landing 3 m long), and the walk down them from the top landing to the floor.
+EnvironmentModel flightsWithLandingOf(double landing) {
+    testsupport::SyntheticModel m(0.03);
+    m.floor(0, 0, X0, 1.6, 0.0, 0);
+    double x = X0;
+    for (int n = 1; n <= 2 * RISERS; ++n) {
+        const double depth = n == RISERS ? landing : n == 2 * RISERS ? 3.0 : TREAD;
+        m.riserAcrossY(0, 1.6, x, (n - 1) * RISER, n * RISER, false);
+        m.floor(x, 0, x + depth, 1.6, n * RISER, n);
+        x += depth;
+    }
+    return m.build();
+}
+Trajectory downWithLandingOf(double landing) {
+    const double top = X0 + 2 * (RISERS - 1) * TREAD + landing;
+    Trajectory t = along(top + 1.5, 0.5);
+    for (auto& f : t.floor) {
+        double x0 = X0, z = 0;
+        for (int n = 1; n <= 2 * RISERS && f.x >= x0; ++n) z = n * RISER, x0 += n == RISERS ? landing : TREAD;
+        f.z = z;
+    }
+    for (size_t i = 0; i < t.points.size(); ++i) t.points[i] = t.floor[i] + glm::dvec3(0, 0, 0.95);
+    return t;
+}
+
+} // namespace
+
+// The step off a landing between two flights going down is a stair step, not a long reach over the landing: the
+// landing's last foot stands at its front (toe 5 cm short of the edge), so that the footprint on the first tread below
+// lies no further ahead of its heel than the foot, the edge's margins (5 cm before it, 3.5 cm past it) and the 10 cm
+// a level step on the landing is worth, and the step's hip peak lies within the descent's ±2.5 SD (Camargo 2021), its
+// knee and ankle no further out (a step from a level bends the knee less than one between treads). Before, a level step
+// on the landing had to be 25 cm long: on the office's 1.22 m landing (1.2 m here) the last foot stood 21 cm short of
+// the front and the step off reached 0.52 m ahead (0.575 m on the office's, hip 41.8 degrees there); on a 0.55 m
+// landing the one foot on it stood at its back and the step off reached 0.48 m, hip 62.8 and knee 109.9. Measured now:
+// 0.31 and 0.32 m, hip 33.6 and 36.6, knee 71.4 and 71.7.
+TEST(WalkStairs, TheStepOffAMidFlightLandingGoingDownIsAStairStepFromTheLandingsFront) {
+    const StairNorms& n = camargoStairNorms(StepMode::StairsDown);
+    for (const double landing : {0.55, 1.2}) {
+        Context ctx;
+        auto w = synthesiseWalk(ctx, WalkConfig{}, flightsWithLandingOf(landing), downWithLandingOf(landing), builtin(),
+                                builtin().motion.body);
+        ASSERT_TRUE(w) << w.error().message;
+        EXPECT_TRUE(w->reachedGoal) << describe(*w);
+        EXPECT_LE(w->metrics.penetrationMm, 5.0) << describe(*w);
+        EXPECT_LE(w->metrics.floatMm, 5.0) << describe(*w);
+        EXPECT_LE(w->metrics.footSlipMm, 1.0) << describe(*w);
+        for (const auto& s : w->steps)
+            if (s.mode == StepMode::StairsDown) {
+                EXPECT_GE(s.minClearance, 0.02) << "step " << s.index << "\n" << describe(*w);
+            }
+        // The step off: its footprint on the first tread below the landing.
+        int off = -1;
+        for (const auto& f : w->footprints)
+            if (f.step >= 0 && off < 0 && std::abs(f.heel.z - (RISERS - 1) * RISER) < 0.01) off = f.step;
+        ASSERT_GE(off, 1) << describe(*w);
+        const WalkStep& st = w->steps[size_t(off)];
+        const Peaks p = stepPeaks(*w, off, off);
+        std::printf("landing %.2f m: step off %d, %.3f m ahead, hip %.1f, knee %.1f, ankle %.1f to %.1f\n", landing,
+                    off, st.length, p.hipMax, p.kneeMax, p.ankleMin, p.ankleMax);
+        EXPECT_LE(st.length, footGeometry(w->motion.body).length + 0.05 + 0.035 + 0.1 + 0.01) << describe(*w);
+        EXPECT_TRUE(withinStairNorm(p.hipMax, n.hipMax)) << "landing " << landing << ": hip " << p.hipMax;
+        EXPECT_LE(p.kneeMax, n.kneeMax.mean + 2.5 * n.kneeMax.sd) << "landing " << landing;
+        EXPECT_LE(p.ankleMax, n.ankleMax.mean + 2.5 * n.ankleMax.sd) << "landing " << landing;
+        EXPECT_GE(p.ankleMin, n.ankleMin.mean - 2.5 * n.ankleMin.sd) << "landing " << landing;
+    }
+}
+
+// The step onto a landing going down (from the tread two above it, over the last tread's nosing) lands flat, as the
+// steps onto the landing's level after it do: its swing ankle goes from toe-off to its flat landing, and the step
+// plantarflexes no further than the flight's steps between treads. On the stair gait's curve, made for a forefoot
+// landing on a tread, the toe went down over the nosing, the clearance lift raised the foot 0.26 m with the ankle
+// keeping its pitch and the ankle reached -35.7 degrees here (-40.8 on the office's flight, people's peak -29.1 ±
+// 4.5, 2.5 SD -40.35), against -28.0 in the flight's steps. Measured now: -4.2 (to 29.2; hip 33.4, knee 88.4).
+TEST(WalkStairs, TheStepOntoAMidFlightLandingGoingDownPlantarflexesNoFurtherThanTheFlightsSteps) {
+    const double landing = 1.2;
+    Context ctx;
+    auto w = synthesiseWalk(ctx, WalkConfig{}, flightsWithLandingOf(landing), downWithLandingOf(landing), builtin(),
+                            builtin().motion.body);
+    ASSERT_TRUE(w) << w.error().message;
+    ASSERT_TRUE(w->reachedGoal) << describe(*w);
+    int first = -1, onto = -1;
+    for (const auto& s : w->steps)
+        if (s.mode == StepMode::StairsDown && first < 0) first = s.index;
+    for (const auto& f : w->footprints)
+        if (f.step >= 0 && onto < 0 && std::abs(f.heel.z - RISERS * RISER) < 0.01) onto = f.step;
+    ASSERT_GE(onto, first + 4) << describe(*w);
+    const Peaks flightSteps = stepPeaks(*w, first + 2, onto - 1), p = stepPeaks(*w, onto, onto);
+    std::printf("step onto the landing %d: ankle %.1f to %.1f, hip %.1f, knee %.1f; the flight's steps: ankle %.1f\n",
+                onto, p.ankleMin, p.ankleMax, p.hipMax, p.kneeMax, flightSteps.ankleMin);
+    EXPECT_GE(p.ankleMin, flightSteps.ankleMin - 1.0) << describe(*w);
+    EXPECT_LE(w->metrics.penetrationMm, 5.0) << describe(*w);
+    EXPECT_LE(w->metrics.floatMm, 5.0) << describe(*w);
+    EXPECT_LE(w->metrics.footSlipMm, 1.0) << describe(*w);
+    EXPECT_GE(w->steps[size_t(onto)].minClearance, 0.02) << describe(*w);
+}
