@@ -160,7 +160,11 @@ FootKinematics footKinematics(const GaitConfig& cfg, const DhmMotion& motion) {
 
 // The walking direction of a step (GaitConfig::strideHeading): the pelvis's horizontal displacement over one stride
 // (two step times) centred on the step's middle, `mid` seconds, or over the longest such window the motion holds;
-// where it moves less than a centimetre, the smoothed direction there.
+// where it moves less than a centimetre, the smoothed direction there. The window may reach past the run's first or
+// last detected contact: a walk's end contacts carry no events (the pelvis slow, or the motion's edge) though the
+// motion holds its steps, and there the stride still cancels the sway. A run of one step (validate's DHM walk on a
+// three-step clip) is headed so too; the mid-step direction there leans towards the stance foot (CMU 07_01's DHM step
+// -95.5° where its stride is -90.4° and the clip's steps -89.4° to -89.7°).
 V strideDirection(const FootKinematics& k, double mid, double stepTime, double dt) {
     const double last = double(k.pelvis.size() - 1) * dt;
     const double half = std::min({stepTime, mid, last - mid});

@@ -84,6 +84,33 @@ TEST(GaitAnalysis, AStraightWalksStepsAllHeadAlongItByTheirStrides) {
     }
 }
 
+TEST(GaitAnalysis, AOneStepRunIsHeadedOverTheStrideAroundItWhereTheMotionHoldsIt) {
+    // A short walk with one detected step (validate's DHM walk on a three-step clip: its first and last contacts at
+    // the walk's ends, where no event is found) still moves through the stride centred on that step: the motion holds
+    // half a step before its first contact and after its last. Its heading is the pelvis's travel over that stride,
+    // where the sway cancels: the built-in gait's step cut out with that much around it heads within 0.5° of +X (its
+    // walking direction). The 0.5 s smoothed velocity at mid-step, taken where a stride of detected contacts is
+    // lacking, leans 6.2° towards the stance side (on CMU 07_01 the DHM's one step would head -95.5° against the
+    // clip's -89.7°, its stride heading -90.4°).
+    host::Context ctx;
+    host::GaitConfig cfg;
+    cfg.strideHeading = true;
+    const host::DhmMotion full = host::defaultGaitMotion();
+    auto g = host::analyseGait(ctx, cfg, full, 0.0);
+    ASSERT_TRUE(g.ok()) << g.error().message;
+    ASSERT_GE(g->steps.size(), 6u);
+    const host::GaitStep& s = g->steps[3];
+    const double dt = full.frameTime, half = 0.5 * (s.endTime - s.startTime) + 0.05;
+    const long first = std::lround((s.startTime - half) / dt), last = std::lround((s.endTime + half) / dt);
+    host::DhmMotion cut = full;
+    cut.frames.assign(full.frames.begin() + first, full.frames.begin() + last + 1);
+    auto one = host::analyseGait(ctx, cfg, cut, 0.0);
+    ASSERT_TRUE(one.ok()) << one.error().message;
+    ASSERT_EQ(one->steps.size(), 1u) << "the cut holds one detected step";
+    EXPECT_EQ(one->steps[0].leading, s.leading);
+    EXPECT_NEAR(glm::degrees(one->steps[0].heading), 0.0, 0.5);
+}
+
 TEST(GaitAnalysis, StandingStillOrTooShortIsABadInput) {
     host::DefaultGaitConfig cfg;
     cfg.cycles = 2;
