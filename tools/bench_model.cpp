@@ -43,6 +43,19 @@ double cpuSeconds() {
     return double(ru.ru_utime.tv_sec + ru.ru_stime.tv_sec) + 1e-6 * double(ru.ru_utime.tv_usec + ru.ru_stime.tv_usec);
 }
 
+// The system CPU seconds (the kernel's, mostly page faults and the zeroing of fresh pages) and the minor page faults.
+double systemSeconds() {
+    rusage ru{};
+    getrusage(RUSAGE_SELF, &ru);
+    return double(ru.ru_stime.tv_sec) + 1e-6 * double(ru.ru_stime.tv_usec);
+}
+
+double pageFaults() {
+    rusage ru{};
+    getrusage(RUSAGE_SELF, &ru);
+    return double(ru.ru_minflt);
+}
+
 double peakRssGiB() {
     rusage ru{};
     getrusage(RUSAGE_SELF, &ru);
@@ -142,25 +155,30 @@ int benchNormalsOnly(const host::ModelConfig& cfg, const host::PointCloud& cloud
 
 // Each model step alone on the CPU reference, in the pipeline's order on one cloud (grid, down-sampling, normals,
 // classification, walk surfaces; the model's other stages, level treads and lattice heights, are not model steps):
-// medians of the wall and CPU seconds (user + system of all threads) per step; 0, or the exit code of the failure. On
+// medians of the wall and CPU seconds (user + system of all threads), the system seconds and the minor page faults per
+// step; 0, or the exit code of the failure. On
 // a shared machine the wall time of a parallel step follows the other work, its CPU seconds much less.
 int benchStepsCpu(const host::ModelConfig& cfg, const host::PointCloud& cloud, int reps) {
     const char* names[] = {"grid", "downsample", "normals", "classify", "surfaces"};
-    std::vector<double> wall[5], cpu[5];
+    std::vector<double> wall[5], cpu[5], sys[5], faults[5];
     std::vector<glm::vec3> stations;
     for (const auto& o : cloud.scannerOrigins) stations.emplace_back(o - cloud.origin);
     size_t voxels = 0;
     double h = 0;
     for (int rep = 0; rep <= reps; ++rep) {
         host::Context ctx;
-        double t = host::nowSeconds(), u = cpuSeconds();
-        double w[5], c[5];
+        double t = host::nowSeconds(), u = cpuSeconds(), k = systemSeconds(), f = pageFaults();
+        double w[5], c[5], ks[5], fs[5];
         auto lap = [&](int i) {
-            const double t1 = host::nowSeconds(), u1 = cpuSeconds();
+            const double t1 = host::nowSeconds(), u1 = cpuSeconds(), k1 = systemSeconds(), f1 = pageFaults();
             w[i] = t1 - t;
             c[i] = u1 - u;
+            ks[i] = k1 - k;
+            fs[i] = f1 - f;
             t = t1;
             u = u1;
+            k = k1;
+            f = f1;
         };
         auto grid = host::buildSparseGrid(ctx, cfg.grid, cloud);
         if (!grid) return cli::fail("bench_model", grid.error());
@@ -183,6 +201,8 @@ int benchStepsCpu(const host::ModelConfig& cfg, const host::PointCloud& cloud, i
         for (int i = 0; i < 5; ++i) {
             wall[i].push_back(w[i]);
             cpu[i].push_back(c[i]);
+            sys[i].push_back(ks[i]);
+            faults[i].push_back(fs[i]);
         }
     }
     auto median = [](std::vector<double> v) {
@@ -190,16 +210,19 @@ int benchStepsCpu(const host::ModelConfig& cfg, const host::PointCloud& cloud, i
         return v[v.size() / 2];
     };
     std::printf("model steps alone on the CPU: voxel %.4f m, %zu voxels, medians of %d runs\n", h, voxels, reps);
-    std::printf("  %-12s %10s %10s\n", "step", "wall s", "CPU s");
-    double stepsWall = 0, stepsCpu = 0;
+    std::printf("  %-12s %10s %10s %10s %10s\n", "step", "wall s", "CPU s", "system s", "faults");
+    double stepsWall = 0, stepsCpu = 0, stepsSys = 0, stepsFaults = 0;
     for (int i = 0; i < 5; ++i) {
-        std::printf("  %-12s %10.3f %10.3f\n", names[i], median(wall[i]), median(cpu[i]));
+        std::printf("  %-12s %10.3f %10.3f %10.3f %10.0f\n", names[i], median(wall[i]), median(cpu[i]), median(sys[i]),
+                    median(faults[i]));
         if (i > 0) {
             stepsWall += median(wall[i]);
             stepsCpu += median(cpu[i]);
+            stepsSys += median(sys[i]);
+            stepsFaults += median(faults[i]);
         }
     }
-    std::printf("  %-12s %10.3f %10.3f\n", "model steps", stepsWall, stepsCpu);
+    std::printf("  %-12s %10.3f %10.3f %10.3f %10.0f\n", "model steps", stepsWall, stepsCpu, stepsSys, stepsFaults);
     return 0;
 }
 

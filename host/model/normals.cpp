@@ -34,7 +34,31 @@
 #include <glm/vector_relational.hpp>
 #include <optional>
 
+#include <sys/mman.h>
+
 namespace host {
+
+namespace {
+
+// Advises the whole 2 MB pages inside [p, p + bytes) into transparent huge pages, before anything touches them. The
+// stage's tables of a few MB (the brick rows', allocateTable's 4 KB pages below its 16 MB) and the returned normals
+// (std::vector's memory) were 11,500 page faults on the 7M office, 0.13 of its 0.58 CPU s in the kernel; in 2 MB pages
+// they are a few dozen. Advice only: where refused, 4 KB pages as before. Smaller spans are left alone (the partial
+// pages at the ends stay in 4 KB pages, so nothing beyond the table is backed).
+void adviseHugePages([[maybe_unused]] const void* p, [[maybe_unused]] size_t bytes) {
+#ifdef MADV_HUGEPAGE
+    constexpr uintptr_t HUGE_PAGE = uintptr_t(2) << 20;
+    const auto begin = (reinterpret_cast<uintptr_t>(p) + HUGE_PAGE - 1) & ~(HUGE_PAGE - 1);
+    const auto end = (reinterpret_cast<uintptr_t>(p) + bytes) & ~(HUGE_PAGE - 1);
+    if (end > begin) madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
+#endif
+}
+
+template <class V> void adviseHugePages(const V& v) {
+    adviseHugePages(v.data(), v.capacity() * sizeof(typename V::value_type));
+}
+
+} // namespace
 
 double normalRadiusVoxels(const NormalsConfig& cfg, double h) {
     return cfg.radius > 0 ? cfg.radius / h : 3.0;
@@ -90,6 +114,9 @@ std::vector<Chord> chordsOf(const std::vector<glm::ivec3>& offsets, size_t k0, s
 BrickRows::BrickRows(const BrickTable& bt)
     : table(&bt), masks(bt.origins.size() * 64), near(bt.origins.size() * 27), rowStart(bt.origins.size() * 64) {
     const size_t nb = bt.origins.size();
+    adviseHugePages(masks); // allocated, not yet touched
+    adviseHugePages(near);
+    adviseHugePages(rowStart);
     std::vector<int32_t> count(nb + 1, 0);
     tbb::parallel_for(tbb::blocked_range<size_t>(0, nb, 256), [&](const tbb::blocked_range<size_t>& r) {
         for (size_t b = r.begin(); b < r.end(); ++b) {
@@ -110,6 +137,8 @@ BrickRows::BrickRows(const BrickTable& bt)
     });
     int32_t total = 0; // the bricks' voxel counts → where each brick's voxels start in `packed`
     for (size_t b = 0; b <= nb; ++b) total += std::exchange(count[b], total);
+    packed.reserve(size_t(total));
+    adviseHugePages(packed);
     packed.resize(size_t(total));
     tbb::parallel_for(tbb::blocked_range<size_t>(0, nb, 256), [&](const tbb::blocked_range<size_t>& r) {
         for (size_t b = r.begin(); b < r.end(); ++b) {
@@ -242,7 +271,7 @@ Result<std::vector<glm::vec3>> estimateNormals(Context& ctx, const NormalsConfig
     const glm::vec3* c = s.centroids;
 
     // 1. PCA over the chords of each part. Every voxel's record is written here; TableAllocator leaves them unwritten
-    //    until then (40 MB for the 7M office, in huge pages where granted: in 4 KB pages the first touch cost a tenth
+    //    until then (57 MB for the 7M office, in huge pages where granted: in 4 KB pages the first touch cost a tenth
     //    of the stage's CPU time).
     std::vector<VoxelPlane, TableAllocator<VoxelPlane>> planes(nv);
 #if WALKSCAN_NORMALS_AVX2
@@ -275,7 +304,10 @@ Result<std::vector<glm::vec3>> estimateNormals(Context& ctx, const NormalsConfig
     for (const auto& o : scannerOrigins) scannersLocal.push_back(o - grid.cloudOrigin);
     const float tau = float(0.5 * h);
     const RepairParams rp{tau, cfg.refinedEdges ? 1.f / tau : 0.f, cfg.refinedEdges};
-    std::vector<glm::vec3> normals(nv);
+    std::vector<glm::vec3> normals;
+    normals.reserve(nv);
+    adviseHugePages(normals); // before the zero fill, its first touch
+    normals.resize(nv);
     if (vectorPathEnabled()) {
 #if WALKSCAN_NORMALS_AVX2
         repairLanes(ctx, s, rp, planes.data(), *kept, pts, scannersLocal, normals.data());
