@@ -229,6 +229,21 @@ Status Walker::levelFootprint(LevelStep& s, const Polyline& path, WalkResult& ou
                                    footprintCfg.stepUp) &&
             walkSurfaceResumes(path, centre, resumeRadius))
             s.found.reset();
+        // On a ramp a shortened step (attempt > 0) keeps its own, shorter centre on the slope: where the search had
+        // to move off it (no walk point in its cylinder: at the ramps preset's default density the ramps' walk points
+        // lie in lines 0.1-0.25 m apart), it went to the same line as the longer step before it, which was out of
+        // reach, or back onto the platform at a ramp's head, beside the stance foot (a step in place: 1:6 down, strides
+        // 1.30 and 1.32 m and the heel settle). The slope is one plane there, and the ramp's profile gives the height.
+        // (The profile's own heights tell the slope: at the 1:6 ramp's head its fitted segment spans the platform and
+        // the ramp's first metre as one level line.)
+        if (attempt > 0 && s.found && s.found->shift != 0.0 &&
+            std::abs(m_terrain.heightAt(arcC + 0.5 * m_geo.length) - m_terrain.heightAt(arcC - 0.5 * m_geo.length)) >
+                m_geo.length * std::tan(TerrainConfig{}.rampSlopeDeg * M_PI / 180)) {
+            FootprintCandidate onSlope;
+            onSlope.centroid = centre;
+            onSlope.flat = false;
+            s.found = onSlope;
+        }
         if (!s.found && resumes(centre)) {
             // A gap in the scanned walk surface (floor hidden under furniture, a scan shadow) that the route
             // crosses: the floor is taken to go on at the stance foot's height.
@@ -308,6 +323,21 @@ Status Walker::levelFootprint(LevelStep& s, const Polyline& path, WalkResult& ou
                                "within " +
                                std::to_string(footprintCfg.radius) + " m of the next footprint ahead of (" +
                                std::to_string(xc.x) + ", " + std::to_string(xc.y) + ", " + std::to_string(xc.z) + ")");
+    }
+    // A step never goes on the spot: where every footprint found lies less than a quarter of the step asked ahead of
+    // the stance heel (the search moved it back), the walk stops there with the reason rather than stepping in place
+    // while the stall rule (WalkConfig::stallSteps) waits. The quarter and the 10 cm (below which the step was asked
+    // short on purpose: a turn beside the stance heel on a landing before a flight) are chosen, not tuned: the
+    // shortest attempt is 40 % of the step.
+    const double advance = glm::dot(glm::dvec3(s.xf - stanceFoot.sole[HEEL]) * glm::dvec3(1, 1, 0), v);
+    if (!s.last && along > 0.1 && advance < 0.25 * along) {
+        st.fallback = "walk stopped: no footprint within reach goes on from (" + std::to_string(xc.x) + ", " +
+                      std::to_string(xc.y) + ")";
+        m_ctx.warn("walk: " + st.fallback);
+        out.metrics.fallbacks++;
+        return Error::badInput("step " + std::to_string(st.index) + ": every footprint within reach lies " +
+                               std::to_string(advance) + " m ahead of the stance heel, a step in place (" +
+                               std::to_string(along) + " m asked)");
     }
     if (s.residual > m_cfg.maxReachError) {
         st.fallback = "target posture unreachable after shorter steps; nearest "

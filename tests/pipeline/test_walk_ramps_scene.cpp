@@ -139,3 +139,43 @@ TEST(WalkRampsScene, EveryTruthPairBothWaysWalksWithinFiveMillimetresWithTheTwis
 TEST(WalkRampsScene, DISABLED_TheFeetsYawTurnsWithinTenDegreesOfTheRoutesTurn) {
     walkEveryPairBothWays(WalkConfig{}, true, true);
 }
+
+// A walk never steps in place. Platform to platform back, at strides of 1.30 and 1.32 m and with the heel settle at
+// the built-in gait's own, the walker reached the head of the 1:6 ramp and stepped on the spot: no footprint down the
+// slope let the sole rest on one height, and the footprint search went back until the whole sole stood on the
+// platform, beside the stance foot (steps of 4-8 cm), while the stall rule let the walk go on. Every step but the
+// first and the last now goes on by a third of the stride's half at least.
+TEST(WalkRampsScene, NoStepInPlaceAtTheHeadOfTheSteepRamp) {
+    Context ctx;
+    auto m = testsupport::sceneModel(ctx, "ramps");
+    ASSERT_TRUE(m.ok()) << m.error().message;
+    RoutePlanner planner(m->model, m->graph);
+    const auto pair = std::find_if(m->scene.truth.pairs.begin(), m->scene.truth.pairs.end(),
+                                   [](const auto& p) { return p.name == "platform to platform"; });
+    ASSERT_NE(pair, m->scene.truth.pairs.end());
+    const RouteQuery q{pair->goal, pair->start, *loadProfile("adult"), *parsePreference("shortest")};
+    auto r = planner.plan(ctx, RouteConfig{}, q);
+    ASSERT_TRUE(r.ok()) << r.error().message;
+    ASSERT_TRUE(r->reachable) << r->reason;
+    const GaitReference& gait = testsupport::builtinGait();
+    struct Case {
+        const char* name;
+        double stride;
+        bool heelSettle;
+    };
+    for (const Case& c :
+         {Case{"stride 1.30 m", 1.30, false}, Case{"stride 1.32 m", 1.32, false}, Case{"heel settle", 0.0, true}}) {
+        WalkConfig cfg;
+        cfg.stride = c.stride;
+        cfg.heelSettle = c.heelSettle;
+        auto w = synthesiseWalk(ctx, cfg, m->model, r->trajectory, gait, gait.motion.body);
+        ASSERT_TRUE(w.ok()) << c.name << ": " << w.error().message;
+        EXPECT_TRUE(w->reachedGoal) << c.name << ": " << w->stopReason;
+        EXPECT_LE(w->metrics.penetrationMm, 5.0) << c.name;
+        EXPECT_LE(w->metrics.floatMm, 5.0) << c.name;
+        const double stride = c.stride > 0 ? c.stride : gait.strideLength;
+        for (size_t i = 1; i + 1 < w->steps.size(); ++i)
+            EXPECT_GE(w->steps[i].length, stride / 6)
+                << c.name << ": step " << w->steps[i].index << " (" << w->steps[i].fallback << ")";
+    }
+}
