@@ -327,10 +327,11 @@ Status Walker::levelFootprint(LevelStep& s, const Polyline& path, WalkResult& ou
     // A step never goes on the spot: where every footprint found lies less than a quarter of the step asked ahead of
     // the stance heel (the search moved it back), the walk stops there with the reason rather than stepping in place
     // while the stall rule (WalkConfig::stallSteps) waits. The quarter and the 10 cm (below which the step was asked
-    // short on purpose: a turn beside the stance heel on a landing before a flight) are chosen, not tuned: the
-    // shortest attempt is 40 % of the step.
+    // short on purpose) are chosen, not tuned: the shortest attempt is 40 % of the step. Not before a riser within
+    // reach (m_levelCap): there the stair planner places the landing's steps, beside or behind the stance heel where it
+    // turns the walker (office-small at 3 M points, room D to the mezzanine and back: a landing step 8 cm back).
     const double advance = glm::dot(glm::dvec3(s.xf - stanceFoot.sole[HEEL]) * glm::dvec3(1, 1, 0), v);
-    if (!s.last && along > 0.1 && advance < 0.25 * along) {
+    if (!s.last && !std::isfinite(m_levelCap) && along > 0.1 && advance < 0.25 * along) {
         st.fallback = "walk stopped: no footprint within reach goes on from (" + std::to_string(xc.x) + ", " +
                       std::to_string(xc.y) + ")";
         m_ctx.warn("walk: " + st.fallback);
