@@ -278,10 +278,11 @@ Status Walker::levelFootprint(LevelStep& s, const Polyline& path, WalkResult& ou
     // maxReachError: 14.4 mm, and the heel landed that high above its footprint. Where the footprint at the step's own
     // centre (the sole across the ramp's foot) is reached better, the step lands there (`test_walk_ramps` 1:6 down,
     // mid-step headings: float 8.6 mm without this, 4.0 mm with it).
-    if (s.found && s.found->shift > 0 && s.residual > 0.005) {
+    // The footprint `back` metres behind the one found, searched without shifts, where its target is reached better.
+    const auto tryBack = [&](double back) {
         FootprintSearchConfig c0 = footprintCfg;
         c0.maxShifts = 0;
-        glm::dvec3 centre = s.found->centroid - v * s.found->shift;
+        glm::dvec3 centre = s.found->centroid - v * back;
         centre.z = m_terrain.heightAt(arcOf(glm::dvec3(centre.x, centre.y, stanceFoot.sole[HEEL].z)));
         if (auto f0 = m_query.searchFootprint(centre, v, m_geo.length, c0)) {
             glm::dvec3 xf = f0->centroid;
@@ -292,27 +293,15 @@ Status Walker::levelFootprint(LevelStep& s, const Polyline& path, WalkResult& ou
             st.ccdSweeps += sweeps;
             if (res < s.residual) s.found = f0, s.xf = xf, s.target = q, s.residual = res, minHeel = mh;
         }
-    }
+    };
+    if (s.found && s.found->shift > 0 && s.residual > 0.005) tryBack(s.found->shift);
     // The heel settle (WalkConfig::heelSettle) asks the key-frame at contact to reach that much further than its
     // natural landing. Where a joint's range stops it short of the settled footprint (the CCD misses its own
     // tolerance), the footprint goes back by the settle where that is reached better: on the 1:6 ramp going down, the
     // first step off the head's platform stood with its stance ankle at its 20° dorsiflexion, 5.2 mm short of its
     // footprint, and the heel landed that high over the slope (float 5.31 mm).
-    if (m_cfg.heelSettle && m_ref.heelSettle > 0 && s.found && s.residual > m_cfg.ikTolerance) {
-        FootprintSearchConfig c0 = footprintCfg;
-        c0.maxShifts = 0;
-        glm::dvec3 centre = s.found->centroid - v * m_ref.heelSettle;
-        centre.z = m_terrain.heightAt(arcOf(glm::dvec3(centre.x, centre.y, stanceFoot.sole[HEEL].z)));
-        if (auto f0 = m_query.searchFootprint(centre, v, m_geo.length, c0)) {
-            glm::dvec3 xf = f0->centroid;
-            const double mh = clampHeel(m_query, *f0, c0.clusterGap, c0.stepDown, xf);
-            DhmPosture q = s.keyTarget;
-            int sweeps = 0;
-            const double res = solveTarget(q, s.stance, s.footAtEnd, xf, sweeps, mh);
-            st.ccdSweeps += sweeps;
-            if (res < s.residual) s.found = f0, s.xf = xf, s.target = q, s.residual = res, minHeel = mh;
-        }
-    }
+    if (m_cfg.heelSettle && m_ref.heelSettle > 0 && s.found && s.residual > m_cfg.ikTolerance)
+        tryBack(m_ref.heelSettle);
     if (!s.found) {
         st.fallback =
             "walk stopped: no walk points ahead of (" + std::to_string(xc.x) + ", " + std::to_string(xc.y) + ")";

@@ -34,6 +34,19 @@ Trajectory straight(double length) {
     return t;
 }
 
+// Two 6 m straights at pelvis height, the first along +X from the origin's line y = 0.5, the second from `corner` along
+// `dir`.
+Trajectory cornerPath(glm::dvec2 corner, glm::dvec2 dir) {
+    Trajectory t;
+    for (double x = 0; x < 6.0 - 1e-9; x += 0.05) t.points.emplace_back(x, 0.5, 0.95);
+    for (double s = 0; s <= 6.0 + 1e-9; s += 0.05) {
+        const glm::dvec2 p = corner + dir * s;
+        t.points.emplace_back(p.x, p.y, 0.95);
+    }
+    t.length = 12.0;
+    return t;
+}
+
 bool legPoint(int p) {
     return p == int(DhmPoint::Pelvis) || (p >= int(DhmPoint::HipL) && p <= int(DhmPoint::HeelR));
 }
@@ -233,13 +246,7 @@ TEST(WalkBuiltin, CornersOf45And90DegreesAreFollowedWithinThreeDegrees) {
     for (double deg : {45.0, 90.0, -45.0, -90.0}) {
         const double a = deg * PI / 180;
         const glm::dvec2 corner(6.0, 0.5), dir(std::cos(a), std::sin(a));
-        Trajectory t;
-        for (double x = 0; x < 6.0 - 1e-9; x += 0.05) t.points.emplace_back(x, 0.5, 0.95);
-        for (double s = 0; s <= 6.0 + 1e-9; s += 0.05) {
-            const glm::dvec2 p = corner + dir * s;
-            t.points.emplace_back(p.x, p.y, 0.95);
-        }
-        t.length = 12.0;
+        Trajectory t = cornerPath(corner, dir);
         const auto plane = flatWalkPlane(-2, 14, -7, 8, 0.0, 0.03);
         Context ctx;
         auto w = synthesiseWalk(ctx, WalkConfig{}, plane, t, ref, ref.motion.body);
@@ -289,13 +296,7 @@ TEST(WalkBuiltin, CornersTheRouteLeavesNoRoomToCutAreTurnedAtTheCorner) {
     for (double deg : {45.0, 90.0, -45.0, -90.0}) {
         const double a = deg * PI / 180;
         const glm::dvec2 corner(6.0, 0.5), dir(std::cos(a), std::sin(a));
-        Trajectory t;
-        for (double x = 0; x < 6.0 - 1e-9; x += 0.05) t.points.emplace_back(x, 0.5, 0.95);
-        for (double s = 0; s <= 6.0 + 1e-9; s += 0.05) {
-            const glm::dvec2 p = corner + dir * s;
-            t.points.emplace_back(p.x, p.y, 0.95);
-        }
-        t.length = 12.0;
+        Trajectory t = cornerPath(corner, dir);
         for (const auto& p : t.points) {
             t.floor.emplace_back(p.x, p.y, 0.0);
             t.clearance.push_back(0.35);
