@@ -47,6 +47,21 @@ Trajectory cornerPath(glm::dvec2 corner, glm::dvec2 dir) {
     return t;
 }
 
+// The built-in gait's walk along `t` on a flat floor around it, to its goal.
+bool cornerWalk(const Trajectory& t, WalkResult& out) {
+    const GaitReference& ref = builtin();
+    const auto plane = flatWalkPlane(-2, 14, -7, 8, 0.0, 0.03);
+    Context ctx;
+    auto w = synthesiseWalk(ctx, WalkConfig{}, plane, t, ref, ref.motion.body);
+    if (!w) {
+        ADD_FAILURE() << w.error().message;
+        return false;
+    }
+    EXPECT_TRUE(w->reachedGoal) << w->stopReason;
+    out = std::move(*w);
+    return true;
+}
+
 bool legPoint(int p) {
     return p == int(DhmPoint::Pelvis) || (p >= int(DhmPoint::HipL) && p <= int(DhmPoint::HeelR));
 }
@@ -242,21 +257,17 @@ TEST(WalkBuiltin, TheStanceHipsRotationHoldsTheFootsYawExactly) {
 // was 4.4° off before and swung 10.1° (24° without the rounding) past the 90° corner.
 TEST(WalkBuiltin, CornersOf45And90DegreesAreFollowedWithinThreeDegrees) {
     constexpr double PI = 3.14159265358979323846;
-    const GaitReference& ref = builtin();
     for (double deg : {45.0, 90.0, -45.0, -90.0}) {
         const double a = deg * PI / 180;
         const glm::dvec2 corner(6.0, 0.5), dir(std::cos(a), std::sin(a));
         Trajectory t = cornerPath(corner, dir);
-        const auto plane = flatWalkPlane(-2, 14, -7, 8, 0.0, 0.03);
-        Context ctx;
-        auto w = synthesiseWalk(ctx, WalkConfig{}, plane, t, ref, ref.motion.body);
-        ASSERT_TRUE(w) << w.error().message;
-        EXPECT_TRUE(w->reachedGoal) << deg << ": " << w->stopReason;
+        WalkResult walk;
+        ASSERT_TRUE(cornerWalk(t, walk)) << deg;
         double before = 0, after = 0, offset = 0;
         int nAfter = 0;
-        for (size_t f = 0; f < w->motion.frames.size(); ++f) {
-            const glm::dvec2 p(w->motion.frames[f][0], w->motion.frames[f][1]);
-            const double h = w->headingOfFrame[f];
+        for (size_t f = 0; f < walk.motion.frames.size(); ++f) {
+            const glm::dvec2 p(walk.motion.frames[f][0], walk.motion.frames[f][1]);
+            const double h = walk.headingOfFrame[f];
             if (p.x > 1.5 && p.x < corner.x - 3.0) before = std::max(before, std::abs(walkdetail::wrapPi(h)));
             const double along = glm::dot(p - corner, dir);
             if (along > 3.0 && along < 5.5) after = std::max(after, std::abs(walkdetail::wrapPi(h - a))), ++nAfter;
@@ -267,18 +278,18 @@ TEST(WalkBuiltin, CornersOf45And90DegreesAreFollowedWithinThreeDegrees) {
         EXPECT_GT(nAfter, 100) << deg;
         EXPECT_LE(after * 180 / PI, 3.0) << deg;
         EXPECT_LE(offset, 0.10) << deg;
-        EXPECT_NEAR(walkdetail::wrapPi(w->headingOfFrame.back() - w->headingOfFrame.front()) * 180 / PI, deg, 3.0);
+        EXPECT_NEAR(walkdetail::wrapPi(walk.headingOfFrame.back() - walk.headingOfFrame.front()) * 180 / PI, deg, 3.0);
         double worstFoot = 0;
-        for (const Footprint& fp : w->footprints)
+        for (const Footprint& fp : walk.footprints)
             if (fp.step >= 0)
-                worstFoot = std::max(worstFoot, std::abs(walkdetail::wrapPi(fp.yaw - w->headingOfFrame[fp.frame])));
+                worstFoot = std::max(worstFoot, std::abs(walkdetail::wrapPi(fp.yaw - walk.headingOfFrame[fp.frame])));
         EXPECT_LE(worstFoot * 180 / PI, 15.0) << deg;
-        EXPECT_GT(w->metrics.minFootSeparation, 0.02) << deg;
-        EXPECT_LE(w->metrics.footSlipMm, 1.0) << deg;
+        EXPECT_GT(walk.metrics.minFootSeparation, 0.02) << deg;
+        EXPECT_LE(walk.metrics.footSlipMm, 1.0) << deg;
         std::printf(
             "corner %+.0f deg: heading off by %.2f deg before, %.2f after; feet within %.1f deg of the heading; "
             "feet %.3f m apart at least; the pelvis within %.3f m of the path from 3 m after the corner\n",
-            deg, before * 180 / PI, after * 180 / PI, worstFoot * 180 / PI, w->metrics.minFootSeparation, offset);
+            deg, before * 180 / PI, after * 180 / PI, worstFoot * 180 / PI, walk.metrics.minFootSeparation, offset);
     }
 }
 
@@ -292,7 +303,6 @@ TEST(WalkBuiltin, CornersOf45And90DegreesAreFollowedWithinThreeDegrees) {
 // land within 15° of the heading, the legs never cross and the feet do not slide.
 TEST(WalkBuiltin, CornersTheRouteLeavesNoRoomToCutAreTurnedAtTheCorner) {
     constexpr double PI = 3.14159265358979323846;
-    const GaitReference& ref = builtin();
     for (double deg : {45.0, 90.0, -45.0, -90.0}) {
         const double a = deg * PI / 180;
         const glm::dvec2 corner(6.0, 0.5), dir(std::cos(a), std::sin(a));
@@ -302,19 +312,16 @@ TEST(WalkBuiltin, CornersTheRouteLeavesNoRoomToCutAreTurnedAtTheCorner) {
             t.clearance.push_back(0.35);
             t.promised.push_back(0.35);
         }
-        const auto plane = flatWalkPlane(-2, 14, -7, 8, 0.0, 0.03);
-        Context ctx;
-        auto w = synthesiseWalk(ctx, WalkConfig{}, plane, t, ref, ref.motion.body);
-        ASSERT_TRUE(w) << w.error().message;
-        EXPECT_TRUE(w->reachedGoal) << deg << ": " << w->stopReason;
+        WalkResult walk;
+        ASSERT_TRUE(cornerWalk(t, walk)) << deg;
         // Outside the corner: past the incoming leg's end, the pelvis's distance from the outgoing leg on the side
         // away from the turn.
         double outside = 0, after = 0, offset = 0;
         int nAfter = 0;
         const double turnSign = deg > 0 ? 1.0 : -1.0;
-        for (size_t f = 0; f < w->motion.frames.size(); ++f) {
-            const glm::dvec2 p(w->motion.frames[f][0], w->motion.frames[f][1]);
-            const double h = w->headingOfFrame[f];
+        for (size_t f = 0; f < walk.motion.frames.size(); ++f) {
+            const glm::dvec2 p(walk.motion.frames[f][0], walk.motion.frames[f][1]);
+            const double h = walk.headingOfFrame[f];
             const glm::dvec2 d = p - corner;
             const double pastIn = d.x;                                      // along the incoming leg, past the corner
             const double awayOut = -turnSign * (dir.x * d.y - dir.y * d.x); // beside the outgoing leg, outwards
@@ -326,22 +333,22 @@ TEST(WalkBuiltin, CornersTheRouteLeavesNoRoomToCutAreTurnedAtTheCorner) {
             }
         }
         double worstFoot = 0;
-        for (const Footprint& fp : w->footprints)
+        for (const Footprint& fp : walk.footprints)
             if (fp.step >= 0)
-                worstFoot = std::max(worstFoot, std::abs(walkdetail::wrapPi(fp.yaw - w->headingOfFrame[fp.frame])));
+                worstFoot = std::max(worstFoot, std::abs(walkdetail::wrapPi(fp.yaw - walk.headingOfFrame[fp.frame])));
         std::printf("no room, corner %+.0f deg: the pelvis %.3f m outside the corner; from 3 m after it the heading "
                     "within %.2f deg, the pelvis within %.3f m of the path; feet within %.1f deg of the heading, "
                     "%.3f m apart at least; slip %.2f mm\n",
-                    deg, outside, after * 180 / PI, offset, worstFoot * 180 / PI, w->metrics.minFootSeparation,
-                    w->metrics.footSlipMm);
+                    deg, outside, after * 180 / PI, offset, worstFoot * 180 / PI, walk.metrics.minFootSeparation,
+                    walk.metrics.footSlipMm);
         EXPECT_LE(outside, 0.35) << deg;
         EXPECT_GT(nAfter, 100) << deg;
         EXPECT_LE(after * 180 / PI, 4.0) << deg;
         EXPECT_LE(offset, 0.15) << deg;
-        EXPECT_NEAR(walkdetail::wrapPi(w->headingOfFrame.back() - w->headingOfFrame.front()) * 180 / PI, deg, 3.0);
+        EXPECT_NEAR(walkdetail::wrapPi(walk.headingOfFrame.back() - walk.headingOfFrame.front()) * 180 / PI, deg, 3.0);
         EXPECT_LE(worstFoot * 180 / PI, 15.0) << deg;
-        EXPECT_GT(w->metrics.minFootSeparation, 0.02) << deg;
-        EXPECT_LE(w->metrics.footSlipMm, 1.0) << deg;
+        EXPECT_GT(walk.metrics.minFootSeparation, 0.02) << deg;
+        EXPECT_LE(walk.metrics.footSlipMm, 1.0) << deg;
     }
 }
 
