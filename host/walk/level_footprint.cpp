@@ -177,6 +177,43 @@ void Walker::levelToeShortOfStep(LevelStep& s, double minHeel) {
     }
 }
 
+void Walker::levelFootprintBehind(LevelStep& s, const FootprintSearchConfig& cfg, double back, double& minHeel) {
+    const PlantedFoot& stanceFoot = m_feet[s.li];
+    FootprintSearchConfig c0 = cfg;
+    c0.maxShifts = 0;
+    glm::dvec3 centre = s.found->centroid - s.v * back;
+    centre.z = m_terrain.heightAt(arcOf(glm::dvec3(centre.x, centre.y, stanceFoot.sole[HEEL].z)));
+    if (auto f0 = m_query.searchFootprint(centre, s.v, m_geo.length, c0)) {
+        glm::dvec3 xf = f0->centroid;
+        const double mh = clampHeel(m_query, *f0, c0.clusterGap, c0.stepDown, xf);
+        DhmPosture q = s.keyTarget;
+        int sweeps = 0;
+        const double res = solveTarget(q, s.stance, s.footAtEnd, xf, sweeps, mh);
+        s.st.ccdSweeps += sweeps;
+        if (res < s.residual) s.found = f0, s.xf = xf, s.target = q, s.residual = res, minHeel = mh;
+    }
+}
+
+Status Walker::levelStepInPlace(LevelStep& s, double along, WalkResult& out) {
+    // A step never goes on the spot: where every footprint found lies less than a quarter of the step asked ahead of
+    // the stance heel (the search moved it back), the walk stops there with the reason rather than stepping in place
+    // while the stall rule (WalkConfig::stallSteps) waits. The quarter and the 10 cm (below which the step was asked
+    // short on purpose) are chosen, not tuned: the shortest attempt is 40 % of the step. Not before a riser within
+    // reach (m_levelCap): there the stair planner places the landing's steps, beside or behind the stance heel where it
+    // turns the walker (office-small at 3 M points, room D to the mezzanine and back: a landing step 8 cm back).
+    const double advance = glm::dot(glm::dvec3(s.xf - m_feet[s.li].sole[HEEL]) * glm::dvec3(1, 1, 0), s.v);
+    if (!s.last && !std::isfinite(m_levelCap) && along > 0.1 && advance < 0.25 * along) {
+        s.st.fallback = "walk stopped: no footprint within reach goes on from (" + std::to_string(s.xc.x) + ", " +
+                        std::to_string(s.xc.y) + ")";
+        m_ctx.warn("walk: " + s.st.fallback);
+        out.metrics.fallbacks++;
+        return Error::badInput("step " + std::to_string(s.st.index) + ": every footprint within reach lies " +
+                               std::to_string(advance) + " m ahead of the stance heel, a step in place (" +
+                               std::to_string(along) + " m asked)");
+    }
+    return Ok{};
+}
+
 Status Walker::levelFootprint(LevelStep& s, const Polyline& path, WalkResult& out) {
     const PlantedFoot& stanceFoot = m_feet[s.li];
     WalkStep& st = s.st;
@@ -278,30 +315,15 @@ Status Walker::levelFootprint(LevelStep& s, const Polyline& path, WalkResult& ou
     // maxReachError: 14.4 mm, and the heel landed that high above its footprint. Where the footprint at the step's own
     // centre (the sole across the ramp's foot) is reached better, the step lands there (`test_walk_ramps` 1:6 down,
     // mid-step headings: float 8.6 mm without this, 4.0 mm with it).
-    // The footprint `back` metres behind the one found, searched without shifts, where its target is reached better.
-    const auto tryBack = [&](double back) {
-        FootprintSearchConfig c0 = footprintCfg;
-        c0.maxShifts = 0;
-        glm::dvec3 centre = s.found->centroid - v * back;
-        centre.z = m_terrain.heightAt(arcOf(glm::dvec3(centre.x, centre.y, stanceFoot.sole[HEEL].z)));
-        if (auto f0 = m_query.searchFootprint(centre, v, m_geo.length, c0)) {
-            glm::dvec3 xf = f0->centroid;
-            const double mh = clampHeel(m_query, *f0, c0.clusterGap, c0.stepDown, xf);
-            DhmPosture q = s.keyTarget;
-            int sweeps = 0;
-            const double res = solveTarget(q, s.stance, s.footAtEnd, xf, sweeps, mh);
-            st.ccdSweeps += sweeps;
-            if (res < s.residual) s.found = f0, s.xf = xf, s.target = q, s.residual = res, minHeel = mh;
-        }
-    };
-    if (s.found && s.found->shift > 0 && s.residual > 0.005) tryBack(s.found->shift);
+    if (s.found && s.found->shift > 0 && s.residual > 0.005)
+        levelFootprintBehind(s, footprintCfg, s.found->shift, minHeel);
     // The heel settle (WalkConfig::heelSettle) asks the key-frame at contact to reach that much further than its
     // natural landing. Where a joint's range stops it short of the settled footprint (the CCD misses its own
     // tolerance), the footprint goes back by the settle where that is reached better: on the 1:6 ramp going down, the
     // first step off the head's platform stood with its stance ankle at its 20° dorsiflexion, 5.2 mm short of its
     // footprint, and the heel landed that high over the slope (float 5.31 mm).
     if (m_cfg.heelSettle && m_ref.heelSettle > 0 && s.found && s.residual > m_cfg.ikTolerance)
-        tryBack(m_ref.heelSettle);
+        levelFootprintBehind(s, footprintCfg, m_ref.heelSettle, minHeel);
     if (!s.found) {
         st.fallback =
             "walk stopped: no walk points ahead of (" + std::to_string(xc.x) + ", " + std::to_string(xc.y) + ")";
@@ -313,22 +335,7 @@ Status Walker::levelFootprint(LevelStep& s, const Polyline& path, WalkResult& ou
                                std::to_string(footprintCfg.radius) + " m of the next footprint ahead of (" +
                                std::to_string(xc.x) + ", " + std::to_string(xc.y) + ", " + std::to_string(xc.z) + ")");
     }
-    // A step never goes on the spot: where every footprint found lies less than a quarter of the step asked ahead of
-    // the stance heel (the search moved it back), the walk stops there with the reason rather than stepping in place
-    // while the stall rule (WalkConfig::stallSteps) waits. The quarter and the 10 cm (below which the step was asked
-    // short on purpose) are chosen, not tuned: the shortest attempt is 40 % of the step. Not before a riser within
-    // reach (m_levelCap): there the stair planner places the landing's steps, beside or behind the stance heel where it
-    // turns the walker (office-small at 3 M points, room D to the mezzanine and back: a landing step 8 cm back).
-    const double advance = glm::dot(glm::dvec3(s.xf - stanceFoot.sole[HEEL]) * glm::dvec3(1, 1, 0), v);
-    if (!s.last && !std::isfinite(m_levelCap) && along > 0.1 && advance < 0.25 * along) {
-        st.fallback = "walk stopped: no footprint within reach goes on from (" + std::to_string(xc.x) + ", " +
-                      std::to_string(xc.y) + ")";
-        m_ctx.warn("walk: " + st.fallback);
-        out.metrics.fallbacks++;
-        return Error::badInput("step " + std::to_string(st.index) + ": every footprint within reach lies " +
-                               std::to_string(advance) + " m ahead of the stance heel, a step in place (" +
-                               std::to_string(along) + " m asked)");
-    }
+    WS_TRY(levelStepInPlace(s, along, out));
     if (s.residual > m_cfg.maxReachError) {
         st.fallback = "target posture unreachable after shorter steps; nearest "
                       "reachable posture used (" +

@@ -137,6 +137,12 @@ class Walker {
     // an error when no walk points lie ahead.
     Status levelFootprint(LevelStep& s, const Polyline& path, WalkResult& out);
     void levelNaturalLanding(const LevelStep& s, double& along, double& side) const;
+    // The footprint `back` metres behind the one found, searched without shifts, taken where its target is reached
+    // better.
+    void levelFootprintBehind(LevelStep& s, const FootprintSearchConfig& cfg, double back, double& minHeel);
+    // An error (and the step's fallback) where the footprint found lies less than a quarter of the `along` asked ahead
+    // of the stance heel: a step in place.
+    Status levelStepInPlace(LevelStep& s, double along, WalkResult& out);
     // The target posture's swing ankle dorsiflexed until its ball and toe tip are not below the walk surface.
     void levelHeelFirst(LevelStep& s, double minHeel);
     // Before a riser: the footprint moved back along the foot until its ball and toe tip are clear of the step ahead.
